@@ -1,0 +1,171 @@
+//! The assembled actuator: state, right-hand side and analytic Jacobian (paper eqs. 1–12).
+//!
+//! State `y = [x, v, p1, p2, z]`:
+//!
+//! ```text
+//! x'  = v
+//! v'  = (p1·S1 − p2·S2 − F − Fr(v, z)) / m                    (eq. 9)
+//! p1' = E/V1(x) · (q1 − S1·v)                                 (eqs. 5, 8)
+//! p2' = E/V2(x) · (q2 + S2·v)                                 (eqs. 6, 7)
+//! z'  = v − σ0·|v|·z/g(v)                                     (eq. 11)
+//! ```
+//!
+//! with `x_v > 0`: `q1 = q(k_A, ps − p1)`, `q2 = −q(k_B, p2 − pr)`; `x_v < 0`:
+//! `q2 = q(k_B, ps − p2)`, `q1 = −q(k_A, p1 − pr)`; `x_v = 0`: no flow. `k_A`, `k_B` combine the
+//! valve port `Cd·π·d·|x_v|·√(2/ρ)` with the line throttles (see [`super::valve`]).
+
+use super::cylinder::Cylinder;
+use super::friction::LuGre;
+use super::valve::{orifice, series, SpoolPhase};
+use crate::solver::OdeSystem;
+use nalgebra::{SMatrix, SVector};
+
+/// State dimension.
+pub const N: usize = 5;
+/// State vector `[x, v, p1, p2, z]`.
+pub type State = SVector<f64, N>;
+/// Index of the rod position, m.
+pub const X: usize = 0;
+/// Index of the rod velocity, m/s.
+pub const V: usize = 1;
+/// Index of the cap-end pressure, Pa.
+pub const P1: usize = 2;
+/// Index of the rod-end pressure, Pa.
+pub const P2: usize = 3;
+/// Index of the bristle deflection, m.
+pub const Z: usize = 4;
+
+/// Physical constants of one actuator, SI, derived once from a validated problem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuator {
+    pub cylinder: Cylinder,
+    pub friction: LuGre,
+    /// Moving mass, kg.
+    pub mass_kg: f64,
+    /// External load F opposing extension, N.
+    pub load_n: f64,
+    /// Supply pressure ps, Pa.
+    pub supply_pa: f64,
+    /// Tank pressure pr, Pa.
+    pub tank_pa: f64,
+    /// Bulk modulus E, Pa.
+    pub bulk_modulus_pa: f64,
+    /// Square of the orifice transition pressure, Pa².
+    pub transition_pa2: f64,
+    /// Valve flow gain per metre of spool opening: `Cd·π·d·√(2/ρ)`.
+    pub valve_gain_per_m: f64,
+    /// Flow gain of the line-A throttle, `Cd·A_t·√(2/ρ)` (None: no throttle).
+    pub throttle_a_gain: Option<f64>,
+    /// Flow gain of the line-B throttle.
+    pub throttle_b_gain: Option<f64>,
+}
+
+/// Chamber flows and their pressure derivatives.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Flows {
+    /// Net flow into chamber 1, m³/s.
+    pub q1: f64,
+    /// Net flow into chamber 2, m³/s.
+    pub q2: f64,
+    pub dq1_dp1: f64,
+    pub dq2_dp2: f64,
+}
+
+impl Actuator {
+    /// Flows into the chambers at spool position `xv` (signed, m).
+    #[inline]
+    pub fn flows(&self, xv: f64, p1: f64, p2: f64) -> Flows {
+        if xv == 0.0 {
+            return Flows::default();
+        }
+        let kv = self.valve_gain_per_m * xv.abs();
+        let ka = series(kv, self.throttle_a_gain);
+        let kb = series(kv, self.throttle_b_gain);
+        let t2 = self.transition_pa2;
+        if xv > 0.0 {
+            let (qa, da) = orifice(ka, self.supply_pa - p1, t2);
+            let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
+            Flows { q1: qa, dq1_dp1: -da, q2: -qb, dq2_dp2: -db }
+        } else {
+            let (qb, db) = orifice(kb, self.supply_pa - p2, t2);
+            let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
+            Flows { q1: -qa, dq1_dp1: -da, q2: qb, dq2_dp2: -db }
+        }
+    }
+
+    /// Right-hand side at spool position `xv`.
+    #[inline]
+    pub fn rhs_at(&self, xv: f64, y: &State) -> State {
+        let (x, v, p1, p2, z) = (y[X], y[V], y[P1], y[P2], y[Z]);
+        let c = &self.cylinder;
+        let fl = self.flows(xv, p1, p2);
+        let (dz, fr) = self.friction.eval(v, z);
+        let (v1, _) = c.volume_a(x);
+        let (v2, _) = c.volume_b(x);
+        let e = self.bulk_modulus_pa;
+        State::new(
+            v,
+            (p1 * c.area_a_m2 - p2 * c.area_b_m2 - self.load_n - fr) / self.mass_kg,
+            e / v1 * (fl.q1 - c.area_a_m2 * v),
+            e / v2 * (fl.q2 + c.area_b_m2 * v),
+            dz,
+        )
+    }
+
+    /// Jacobian `∂f/∂y` at spool position `xv`.
+    pub fn jacobian_at(&self, xv: f64, y: &State) -> SMatrix<f64, N, N> {
+        let (x, v, p1, p2, z) = (y[X], y[V], y[P1], y[P2], y[Z]);
+        let c = &self.cylinder;
+        let fl = self.flows(xv, p1, p2);
+        let fr = self.friction.eval_with_partials(v, z);
+        let (v1, dv1) = c.volume_a(x);
+        let (v2, dv2) = c.volume_b(x);
+        let e = self.bulk_modulus_pa;
+        let m = self.mass_kg;
+        let r1 = fl.q1 - c.area_a_m2 * v;
+        let r2 = fl.q2 + c.area_b_m2 * v;
+        let mut j = SMatrix::<f64, N, N>::zeros();
+        j[(X, V)] = 1.0;
+        j[(V, V)] = -fr.dforce_dv / m;
+        j[(V, P1)] = c.area_a_m2 / m;
+        j[(V, P2)] = -c.area_b_m2 / m;
+        j[(V, Z)] = -fr.dforce_dz / m;
+        j[(P1, X)] = -e * dv1 / (v1 * v1) * r1;
+        j[(P1, V)] = -e / v1 * c.area_a_m2;
+        j[(P1, P1)] = e / v1 * fl.dq1_dp1;
+        j[(P2, X)] = -e * dv2 / (v2 * v2) * r2;
+        j[(P2, V)] = e / v2 * c.area_b_m2;
+        j[(P2, P2)] = e / v2 * fl.dq2_dp2;
+        j[(Z, V)] = fr.ddz_dv;
+        j[(Z, Z)] = fr.ddz_dz;
+        j
+    }
+
+    /// Friction force at a state, N.
+    pub fn friction_force(&self, y: &State) -> f64 {
+        self.friction.eval(y[V], y[Z]).1
+    }
+
+    /// The system to integrate over one spool phase.
+    pub fn on(&self, phase: SpoolPhase) -> PhaseSystem<'_> {
+        PhaseSystem { actuator: self, phase }
+    }
+}
+
+/// The actuator with the spool law of one phase: an [`OdeSystem`] smooth in time.
+#[derive(Debug, Clone, Copy)]
+pub struct PhaseSystem<'a> {
+    pub actuator: &'a Actuator,
+    pub phase: SpoolPhase,
+}
+
+impl OdeSystem<N> for PhaseSystem<'_> {
+    #[inline]
+    fn rhs(&self, t: f64, y: &State) -> State {
+        self.actuator.rhs_at(self.phase.position(t), y)
+    }
+
+    fn jacobian(&self, t: f64, y: &State) -> SMatrix<f64, N, N> {
+        self.actuator.jacobian_at(self.phase.position(t), y)
+    }
+}

@@ -1,0 +1,233 @@
+//! The 4/3 zero-overlap spool valve: the regularised orifice law, throttles in series, and the
+//! spool's response to the pulse command.
+//!
+//! Orifice (paper eqs. 1–4, SPEC §1): the pure law `q = Cd·A·√(2|Δp|/ρ)·sign(Δp)` has an
+//! infinite slope at `Δp = 0`, which stalls implicit solvers. With `k = Cd·A·√(2/ρ)` we use
+//!
+//! ```text
+//! q(Δp) = k·Δp / (Δp² + Δp_t²)^(1/4),   dq/dΔp = k·(Δp²/2 + Δp_t²) / (Δp² + Δp_t²)^(5/4)
+//! ```
+//!
+//! which equals the square-root law for `|Δp| ≫ Δp_t` and is linear near zero. The valve port
+//! area is `π·d·|x_v|` (full annulus, zero overlap). A throttle of area `A_t` in the same line has
+//! `k_t = Cd·A_t·√(2/ρ)`; with no volume between them the pair is one orifice with
+//! `k = 1/√(1/k_v² + 1/k_t²)`.
+//!
+//! Spool response to a pulse command (SPEC §1): `ramp` moves at constant speed covering the full
+//! opening in `t_sp` on both edges; `first-order` relaxes with time constant `t_sp/3` and counts as
+//! closed once `|x_v|` falls below 0.1 % of the opening; `t_sp = 0` is instantaneous. The spool
+//! position is an explicit function of time (the command is known in advance), so it is not an
+//! ODE state: the run is split into [`SpoolPhase`]s on which `x_v(t)` is smooth, and the
+//! integrator restarts at each phase boundary.
+
+/// `(q, dq/dΔp)` of the regularised orifice law.
+#[inline]
+pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
+    let s = dp * dp + dp_t2;
+    let r = s.sqrt().sqrt();
+    (k * dp / r, k * (0.5 * dp * dp + dp_t2) / (s * r))
+}
+
+/// Flow gain of two orifices in series (`kt = None`: no throttle).
+#[inline]
+pub fn series(kv: f64, kt: Option<f64>) -> f64 {
+    match kt {
+        None => kv,
+        Some(kt) => {
+            if kv == 0.0 {
+                0.0
+            } else {
+                kv * kt / (kv * kv + kt * kt).sqrt()
+            }
+        }
+    }
+}
+
+/// How the spool follows its command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResponseModel {
+    /// Constant spool speed, full opening reached in `t_sp`.
+    Ramp,
+    /// First-order lag with time constant `t_sp/3`.
+    FirstOrder,
+    /// Instantaneous switching whatever `t_sp`.
+    Instant,
+}
+
+impl ResponseModel {
+    /// All names, as written in problem files and on the command line.
+    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ramp => "ramp",
+            Self::FirstOrder => "first-order",
+            Self::Instant => "instant",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "ramp" => Some(Self::Ramp),
+            "first-order" | "first_order" => Some(Self::FirstOrder),
+            "instant" => Some(Self::Instant),
+            _ => None,
+        }
+    }
+}
+
+/// Spool position law on one phase of the run: smooth in time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpoolPhase {
+    /// Ports closed.
+    Closed,
+    /// `x_v = x`.
+    Constant(f64),
+    /// `x_v = x0 + rate·(t − t0)`.
+    Linear { t0: f64, x0: f64, rate: f64 },
+    /// `x_v = target + (x0 − target)·exp(−(t − t0)/tau)`.
+    Relax { t0: f64, x0: f64, target: f64, tau: f64 },
+}
+
+impl SpoolPhase {
+    /// Signed spool position at `t`, m.
+    #[inline]
+    pub fn position(&self, t: f64) -> f64 {
+        match *self {
+            Self::Closed => 0.0,
+            Self::Constant(x) => x,
+            Self::Linear { t0, x0, rate } => x0 + rate * (t - t0),
+            Self::Relax { t0, x0, target, tau } => target + (x0 - target) * (-(t - t0) / tau).exp(),
+        }
+    }
+}
+
+/// One interval of the run with its spool law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub phase: SpoolPhase,
+}
+
+/// Fraction of the opening below which a first-order spool counts as closed.
+pub const FIRST_ORDER_CLOSED_FRACTION: f64 = 1e-3;
+
+/// Split `[0, t_end]` into phases of a pulse command `t_on → t_off` with signed amplitude
+/// `amplitude` (m; negative retracts). Zero-length phases are dropped.
+pub fn pulse_segments(
+    model: ResponseModel,
+    response_time: f64,
+    amplitude: f64,
+    t_on: f64,
+    t_off: f64,
+    t_end: f64,
+) -> Vec<Segment> {
+    let mut out = Vec::with_capacity(6);
+    let mut push = |a: f64, b: f64, phase| {
+        let (a, b) = (a.min(t_end), b.min(t_end));
+        if b > a {
+            out.push(Segment { t_start: a, t_end: b, phase });
+        }
+    };
+    push(0.0, t_on, SpoolPhase::Closed);
+    let instant = response_time <= 0.0 || model == ResponseModel::Instant;
+    if instant {
+        push(t_on, t_off, SpoolPhase::Constant(amplitude));
+        push(t_off, t_end, SpoolPhase::Closed);
+    } else if model == ResponseModel::Ramp {
+        let rate = amplitude / response_time;
+        let t_full = t_on + response_time;
+        let x_off = if t_off >= t_full { amplitude } else { rate * (t_off - t_on) };
+        if t_off >= t_full {
+            push(t_on, t_full, SpoolPhase::Linear { t0: t_on, x0: 0.0, rate });
+            push(t_full, t_off, SpoolPhase::Constant(amplitude));
+        } else {
+            push(t_on, t_off, SpoolPhase::Linear { t0: t_on, x0: 0.0, rate });
+        }
+        let t_closed = t_off + x_off / rate;
+        push(t_off, t_closed, SpoolPhase::Linear { t0: t_off, x0: x_off, rate: -rate });
+        push(t_closed, t_end, SpoolPhase::Closed);
+    } else {
+        let tau = response_time / 3.0;
+        push(t_on, t_off, SpoolPhase::Relax { t0: t_on, x0: 0.0, target: amplitude, tau });
+        let x_off = amplitude * (1.0 - (-(t_off - t_on) / tau).exp());
+        let ratio = x_off.abs() / (FIRST_ORDER_CLOSED_FRACTION * amplitude.abs());
+        let t_closed = if ratio > 1.0 { t_off + tau * ratio.ln() } else { t_off };
+        push(t_off, t_closed, SpoolPhase::Relax { t0: t_off, x0: x_off, target: 0.0, tau });
+        push(t_closed, t_end, SpoolPhase::Closed);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn orifice_matches_square_root_law_far_from_zero() {
+        let k = 2e-7;
+        let (q, dq) = orifice(k, 4e6, 1e6);
+        assert_relative_eq!(q, k * 2000.0, max_relative = 1e-7);
+        assert_relative_eq!(dq, k * 0.5 / 2000.0, max_relative = 1e-6);
+        let (qn, _) = orifice(k, -4e6, 1e6);
+        assert_relative_eq!(qn, -q);
+    }
+
+    #[test]
+    fn orifice_slope_against_finite_difference() {
+        for &dp in &[-3e6, -1e3, 0.0, 50.0, 2e3, 7e6] {
+            let (_, dq) = orifice(1.0, dp, 1e6);
+            let h = 1e-3 * (dp.abs() + 1e3);
+            let fd = (orifice(1.0, dp + h, 1e6).0 - orifice(1.0, dp - h, 1e6).0) / (2.0 * h);
+            assert_relative_eq!(dq, fd, max_relative = 1e-5);
+        }
+    }
+
+    #[test]
+    fn series_throttle_combines_like_resistances() {
+        // equal orifices in series: k/sqrt(2)
+        assert_relative_eq!(series(2.0, Some(2.0)), 2.0 / 2f64.sqrt());
+        assert_eq!(series(2.0, None), 2.0);
+        assert_eq!(series(0.0, Some(1.0)), 0.0);
+    }
+
+    fn spool_at(segs: &[Segment], t: f64) -> f64 {
+        segs.iter()
+            .find(|s| t >= s.t_start && t <= s.t_end)
+            .map(|s| s.phase.position(t))
+            .unwrap_or(0.0)
+    }
+
+    #[test]
+    fn ramp_phases_cover_the_run_and_close_on_time() {
+        let segs = pulse_segments(ResponseModel::Ramp, 0.02, 3e-4, 0.01, 0.21, 0.61);
+        assert_eq!(segs.len(), 5);
+        assert_relative_eq!(spool_at(&segs, 0.02), 1.5e-4, max_relative = 1e-12);
+        assert_relative_eq!(spool_at(&segs, 0.1), 3e-4);
+        assert_relative_eq!(spool_at(&segs, 0.22), 1.5e-4, max_relative = 1e-12);
+        assert_relative_eq!(segs[3].t_end, 0.23, max_relative = 1e-12);
+        for w in segs.windows(2) {
+            assert_eq!(w[0].t_end, w[1].t_start);
+        }
+    }
+
+    #[test]
+    fn short_pulse_ramp_closes_from_partial_opening() {
+        let segs = pulse_segments(ResponseModel::Ramp, 0.05, -2e-4, 0.0, 0.01, 0.5);
+        // reached 1/5 of the opening, closes in 10 ms
+        assert_relative_eq!(spool_at(&segs, 0.01), -0.4e-4, max_relative = 1e-12);
+        assert_relative_eq!(segs[1].t_end, 0.02, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn first_order_reaches_95_percent_in_response_time_and_closes() {
+        let segs = pulse_segments(ResponseModel::FirstOrder, 0.03, 1e-3, 0.0, 0.2, 0.6);
+        assert_relative_eq!(spool_at(&segs, 0.03), 1e-3 * (1.0 - (-3.0f64).exp()), max_relative = 1e-12);
+        let closing = segs[1];
+        assert_relative_eq!(closing.phase.position(closing.t_end), 1e-6, max_relative = 1e-3);
+        assert_eq!(segs.last().unwrap().phase, SpoolPhase::Closed);
+    }
+}

@@ -1,0 +1,236 @@
+//! One simulation of the pulse scenario (SPEC §2): build the spool phases, integrate the
+//! actuator phase by phase with TR-BDF2 (restarting at every command edge and ramp end), watch
+//! for the stroke ends, and take the braking metrics from the dense output.
+//!
+//! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
+//! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to [`MAX_EXTENSION_S`].
+
+use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
+use crate::model::actuator::{Actuator, State, N, P1, P2, V, X};
+use crate::model::valve::{pulse_segments, Segment};
+use crate::problem::{InputError, Problem};
+use crate::solver::{self, Control, Settings, Stats, Status, Step};
+
+/// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
+pub const SETTLE_S: f64 = 0.1;
+/// Extension chunk, s.
+pub const EXTENSION_S: f64 = 0.4;
+/// Largest run extension beyond the nominal end, s.
+pub const MAX_EXTENSION_S: f64 = 20.0;
+/// Absolute tolerances at rtol = 1e-6: x, v, p1, p2, z. They scale with rtol, so `rtol` is the
+/// one accuracy knob. SPEC §1 quotes 1e-9 m, 1e-9 m/s, 1 Pa, 1e-12 m as known to work; these
+/// are looser where it costs steps and buys nothing measurable: 1e-6 m/s is 0.1 % of v_stop,
+/// 1e-9 m of bristle deflection is 0.1 N of friction (Fc = 60 N), 10 Pa is 1e-6 of the braking
+/// peak. Against a run at rtol 1e-9 they move braking time and peak pressure of the Fig. 4 case
+/// by < 0.07 % and < 0.001 % (see tests/kernel.rs), at a fifth of the steps; the tail of lightly
+/// damped bristle oscillation after the stop (273 Hz, ζ ≈ 0.02) is what the tighter values
+/// would resolve.
+pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 10.0, 10.0, 1e-9];
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("the rod reached the {end} end of the stroke at t = {time_s:.4} s (x = {position_m:.4} m); use a shorter pulse, a smaller opening or a start position farther from that end")]
+    EndOfStroke { time_s: f64, position_m: f64, end: &'static str },
+    #[error("the integrator failed at t = {time_s:.6} s: {reason}")]
+    Solver { time_s: f64, reason: &'static str },
+    #[error(transparent)]
+    Input(#[from] InputError),
+}
+
+impl SimError {
+    /// True when the run failed physically (end of stroke) rather than numerically.
+    pub fn is_physical(&self) -> bool {
+        matches!(self, Self::EndOfStroke { .. })
+    }
+}
+
+/// What to keep of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Options {
+    /// Keep every accepted step (dense output) for traces and plots.
+    pub keep_steps: bool,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    pub metrics: Metrics,
+    pub warnings: Vec<Warning>,
+    pub stats: Stats,
+    /// Time the run ended, s.
+    pub end_time_s: f64,
+    /// Accepted steps (empty unless [`Options::keep_steps`]).
+    pub steps: Vec<Step<N>>,
+    /// Spool phases of the run.
+    pub segments: Vec<Segment>,
+    pub actuator: Actuator,
+}
+
+/// One row of a time-series trace (SPEC §4 columns).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TraceRow {
+    pub time_s: f64,
+    pub spool_position_m: f64,
+    pub position_m: f64,
+    pub velocity_m_s: f64,
+    pub p1_pa: f64,
+    pub p2_pa: f64,
+    pub friction_n: f64,
+}
+
+/// Trace column names, in order.
+pub const TRACE_COLUMNS: [&str; 7] =
+    ["time_s", "spool_position_m", "position_m", "velocity_m_s", "p1_pa", "p2_pa", "friction_n"];
+
+/// Integrator settings for a problem.
+pub fn solver_settings(problem: &Problem) -> Settings<N> {
+    let rtol = problem.params.rtol;
+    let scale = rtol / 1e-6;
+    Settings { rtol, atol: ATOL_AT_1E6.map(|a| a * scale), ..Settings::default() }
+}
+
+/// Simulate the problem's pulse scenario.
+pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
+    problem.validate()?;
+    let p = &problem.params;
+    let actuator = problem.actuator();
+    let settings = solver_settings(problem);
+    let stroke = p.stroke;
+    let mut y = State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0);
+    let mut recorder = Recorder::new(
+        MetricsConfig {
+            t_on: p.pulse_on,
+            t_off: p.pulse_off,
+            stop_speed_m_s: p.stop_speed,
+            permissible_pressure_pa: p.permissible_pressure,
+        },
+        &y,
+    );
+    let mut stats = Stats::default();
+    let mut steps = Vec::new();
+    let mut t = 0.0;
+    let mut h = settings.initial_step;
+    let mut horizon = problem.end_time();
+    let nominal_end = horizon;
+    let mut stroke_hit: Option<SimError> = None;
+    let segments = loop {
+        let segments = pulse_segments(
+            problem.response_model,
+            p.response_time,
+            problem.spool_amplitude(),
+            p.pulse_on,
+            p.pulse_off,
+            horizon,
+        );
+        for seg in segments.iter() {
+            if seg.t_end <= t {
+                continue;
+            }
+            let sys = actuator.on(seg.phase);
+            // Restart small at each phase change: the flow laws change abruptly there.
+            let h0 = h.min(1e-5).max(settings.initial_step);
+            let out = solver::integrate(&sys, t.max(seg.t_start), y, seg.t_end, h0, &settings, &mut stats, |s| {
+                if let Some(err) = stroke_exit(s, stroke) {
+                    stroke_hit = Some(err);
+                    return Control::Stop;
+                }
+                recorder.observe(s);
+                if options.keep_steps {
+                    steps.push(*s);
+                }
+                Control::Continue
+            });
+            t = out.t;
+            y = out.y;
+            h = out.next_step;
+            match out.status {
+                Status::Finished => {}
+                Status::Stopped { .. } => {
+                    return Err(stroke_hit.take().unwrap_or(SimError::Solver {
+                        time_s: t,
+                        reason: "stopped",
+                    }))
+                }
+                Status::StepSizeTooSmall { t } => {
+                    return Err(SimError::Solver { time_s: t, reason: "step size too small" })
+                }
+                Status::TooManySteps { t } => {
+                    return Err(SimError::Solver { time_s: t, reason: "too many steps" })
+                }
+                Status::NonFinite { t } => {
+                    return Err(SimError::Solver { time_s: t, reason: "non-finite right-hand side" })
+                }
+            }
+        }
+        let still_moving = recorder.last_moving().is_some_and(|tm| tm > horizon - SETTLE_S);
+        if !still_moving || horizon >= nominal_end + MAX_EXTENSION_S {
+            break segments;
+        }
+        horizon += EXTENSION_S;
+    };
+    let (metrics, warnings) = recorder.finish(horizon);
+    Ok(Simulation { metrics, warnings, stats, end_time_s: t, steps, segments, actuator })
+}
+
+/// The stroke-end event: the first time within the step where x leaves [0, L].
+fn stroke_exit(s: &Step<N>, stroke: f64) -> Option<SimError> {
+    let x = s.y1[X];
+    if (0.0..=stroke).contains(&x) {
+        return None;
+    }
+    let (level, end) = if x < 0.0 { (0.0, "retracted") } else { (stroke, "extended") };
+    let (c, n) = s.component(X).crossings(level);
+    let time_s = if n > 0 { c[0] } else { s.t1 };
+    Some(SimError::EndOfStroke { time_s, position_m: level, end })
+}
+
+impl Simulation {
+    /// Spool position at `t` (signed, m).
+    pub fn spool_position(&self, t: f64) -> f64 {
+        self.segments
+            .iter()
+            .find(|s| t >= s.t_start && t < s.t_end)
+            .map_or(0.0, |s| s.phase.position(t))
+    }
+
+    /// State at `t` from the kept steps (None when steps were not kept or `t` is outside).
+    pub fn state_at(&self, t: f64) -> Option<State> {
+        let k = self.steps.partition_point(|s| s.t1 < t);
+        self.steps.get(k).filter(|s| s.t0 <= t).map(|s| s.interpolate(t))
+    }
+
+    /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
+    pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
+        let Some(last) = self.steps.last() else { return Vec::new() };
+        let t_end = last.t1;
+        let n = (t_end / dt).floor() as usize;
+        let mut rows = Vec::with_capacity(n + 2);
+        let mut k = 0;
+        for i in 0..=n + 1 {
+            let t = if i <= n { i as f64 * dt } else { t_end };
+            if i == n + 1 && (t - n as f64 * dt).abs() < 1e-12 {
+                break;
+            }
+            while k + 1 < self.steps.len() && self.steps[k].t1 < t {
+                k += 1;
+            }
+            let s = &self.steps[k];
+            let y = if t <= s.t0 { s.y0 } else { s.interpolate(t) };
+            rows.push(self.row(t, &y));
+        }
+        rows
+    }
+
+    fn row(&self, t: f64, y: &State) -> TraceRow {
+        TraceRow {
+            time_s: t,
+            spool_position_m: self.spool_position(t),
+            position_m: y[X],
+            velocity_m_s: y[V],
+            p1_pa: y[P1],
+            p2_pa: y[P2],
+            friction_n: self.actuator.friction_force(y),
+        }
+    }
+}

@@ -1,0 +1,230 @@
+//! Stiff ODE integration, independent of hydraulics.
+//!
+//! An [`OdeSystem`] of fixed dimension `N` supplies `y' = f(t, y)` and its analytic Jacobian
+//! `∂f/∂y`. [`integrate`] advances it from `t0` to `t1` with the TR-BDF2 method of Bank et al.
+//! (1985) in the form of Hosea & Shampine, "Analysis and implementation of TR-BDF2", Appl. Numer.
+//! Math. 20 (1996) — the method of MATLAB's `ode23tb`: a trapezoidal stage to `t + γh` followed by
+//! a BDF2 stage to `t + h`, `γ = 2 − √2`, both with the same iteration matrix `I − d·h·J`,
+//! `d = γ/2`. It is L-stable and second order; the embedded third-order estimate (weights
+//! `(1−w)/3, (3w+1)/3, d/3`, `w = √2/4`) is filtered through `(I − d·h·J)⁻¹` as Shampine
+//! recommends for stiff problems, so stiff components do not inflate the error.
+//!
+//! Every accepted step is handed to an observer as a [`Step`] (both end points and their
+//! derivatives), which is also the dense output: [`Step::interpolate`] is the cubic Hermite
+//! interpolant, continuous with continuous first derivative across steps. The observer can stop the
+//! integration (event location is done by the caller on the dense output: see [`Cubic`]).
+//!
+//! The integrator knows nothing of the model and performs no I/O. Discontinuities of `f` in time
+//! must be handled by the caller by integrating piecewise between them (restarting), which is what
+//! the simulation driver does at every command edge and spool-ramp end.
+
+mod cubic;
+mod trbdf2;
+
+pub use cubic::Cubic;
+pub use trbdf2::{integrate, Outcome};
+
+use nalgebra::{SMatrix, SVector};
+
+/// A first-order system `y' = f(t, y)` of dimension `N` with an analytic Jacobian.
+pub trait OdeSystem<const N: usize> {
+    /// Right-hand side `f(t, y)`.
+    fn rhs(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Jacobian `∂f/∂y` at `(t, y)`.
+    fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+}
+
+/// Integrator settings. Every field has a documented default; call [`Settings::validate`] before
+/// use when the values come from a user.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings<const N: usize> {
+    /// Relative tolerance. Default `1e-6`.
+    pub rtol: f64,
+    /// Absolute tolerance per state component, in the component's unit. Default `1e-9` each.
+    pub atol: [f64; N],
+    /// First step size after a (re)start, s. Default `1e-6`.
+    pub initial_step: f64,
+    /// Largest step size, s. Default `f64::INFINITY`.
+    pub max_step: f64,
+    /// Smallest step size relative to `|t|` before the run is declared failed. Default `1e-12`.
+    pub min_step_relative: f64,
+    /// Largest number of accepted plus rejected steps in one call. Default `2_000_000`.
+    pub max_steps: usize,
+    /// Largest number of Newton iterations per stage. Default `5`.
+    pub newton_max_iterations: usize,
+    /// Newton convergence threshold, in units of the error tolerance. Default `0.03`.
+    pub newton_tolerance: f64,
+    /// Safety factor of the step-size controller. Default `0.9`.
+    pub safety: f64,
+    /// Largest step growth per step. Default `4`.
+    pub max_growth: f64,
+}
+
+impl<const N: usize> Default for Settings<N> {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: [1e-9; N],
+            initial_step: 1e-6,
+            max_step: f64::INFINITY,
+            min_step_relative: 1e-12,
+            max_steps: 2_000_000,
+            newton_max_iterations: 5,
+            newton_tolerance: 0.03,
+            safety: 0.9,
+            max_growth: 4.0,
+        }
+    }
+}
+
+/// Why a set of settings is unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    #[error("solver setting {name} = {value} is out of range ({range})")]
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        range: &'static str,
+    },
+}
+
+impl<const N: usize> Settings<N> {
+    /// Check every field against its allowed range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let check = |name, value: f64, ok: bool, range| {
+            if ok {
+                Ok(())
+            } else {
+                Err(SettingsError::OutOfRange { name, value, range })
+            }
+        };
+        check("rtol", self.rtol, self.rtol > 1e-14 && self.rtol < 0.1, "1e-14 < rtol < 0.1")?;
+        for &a in &self.atol {
+            check("atol", a, a > 0.0 && a.is_finite(), "atol > 0")?;
+        }
+        check(
+            "initial_step",
+            self.initial_step,
+            self.initial_step > 0.0 && self.initial_step.is_finite(),
+            "> 0",
+        )?;
+        check("max_step", self.max_step, self.max_step > 0.0, "> 0")?;
+        check(
+            "min_step_relative",
+            self.min_step_relative,
+            self.min_step_relative > 0.0 && self.min_step_relative < 1e-3,
+            "0 < value < 1e-3",
+        )?;
+        check("max_steps", self.max_steps as f64, self.max_steps > 0, ">= 1")?;
+        check(
+            "newton_max_iterations",
+            self.newton_max_iterations as f64,
+            (1..=50).contains(&self.newton_max_iterations),
+            "1..=50",
+        )?;
+        check(
+            "newton_tolerance",
+            self.newton_tolerance,
+            self.newton_tolerance > 0.0 && self.newton_tolerance <= 1.0,
+            "0 < value <= 1",
+        )?;
+        check("safety", self.safety, self.safety > 0.1 && self.safety <= 1.0, "0.1 < value <= 1")?;
+        check("max_growth", self.max_growth, self.max_growth > 1.0 && self.max_growth <= 20.0, "1 < value <= 20")
+    }
+}
+
+/// Work counters, accumulated over every call that shares them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Steps rejected by the error test or by a Newton failure.
+    pub rejected_steps: usize,
+    /// Evaluations of the right-hand side.
+    pub rhs_evaluations: usize,
+    /// Evaluations of the Jacobian.
+    pub jacobian_evaluations: usize,
+    /// LU factorisations of the iteration matrix.
+    pub lu_decompositions: usize,
+    /// Newton iterations that failed to converge (each causes a rejected step).
+    pub newton_failures: usize,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Self) {
+        self.steps += o.steps;
+        self.rejected_steps += o.rejected_steps;
+        self.rhs_evaluations += o.rhs_evaluations;
+        self.jacobian_evaluations += o.jacobian_evaluations;
+        self.lu_decompositions += o.lu_decompositions;
+        self.newton_failures += o.newton_failures;
+    }
+}
+
+/// One accepted step: the dense output between `t0` and `t1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step<const N: usize> {
+    pub t0: f64,
+    pub y0: SVector<f64, N>,
+    pub f0: SVector<f64, N>,
+    pub t1: f64,
+    pub y1: SVector<f64, N>,
+    pub f1: SVector<f64, N>,
+}
+
+impl<const N: usize> Step<N> {
+    /// The cubic Hermite interpolant of component `i` over this step.
+    pub fn component(&self, i: usize) -> Cubic {
+        Cubic::hermite(
+            self.t0, self.t1, self.y0[i], self.y1[i], self.f0[i], self.f1[i],
+        )
+    }
+
+    /// Cheap bounds `(lo, hi)` on component `i` of the interpolant over the step: the Hermite
+    /// value basis is a convex combination of the end values and each slope basis function is at
+    /// most 4/27 in magnitude. Used to skip exact extremum searches that cannot matter.
+    #[inline]
+    pub fn bounds(&self, i: usize) -> (f64, f64) {
+        let slack = 4.0 / 27.0 * (self.t1 - self.t0) * (self.f0[i].abs() + self.f1[i].abs());
+        (self.y0[i].min(self.y1[i]) - slack, self.y0[i].max(self.y1[i]) + slack)
+    }
+
+    /// The full state at time `t` (`t0 ≤ t ≤ t1`; outside it extrapolates).
+    pub fn interpolate(&self, t: f64) -> SVector<f64, N> {
+        let h = self.t1 - self.t0;
+        if h <= 0.0 {
+            return self.y1;
+        }
+        let s = (t - self.t0) / h;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        self.y0 * h00 + self.f0 * (h10 * h) + self.y1 * h01 + self.f1 * (h11 * h)
+    }
+}
+
+/// What the observer wants after a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
+}
+
+/// How an integration call ended. Not an error type: failure is a status the caller maps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Status {
+    /// Reached the requested end time.
+    Finished,
+    /// The observer asked to stop after the step ending at `t`.
+    Stopped { t: f64 },
+    /// The step size fell below the minimum at time `t` (error test or Newton failure).
+    StepSizeTooSmall { t: f64 },
+    /// `max_steps` reached at time `t`.
+    TooManySteps { t: f64 },
+    /// The right-hand side returned a non-finite value at time `t` that step-size reduction
+    /// could not cure.
+    NonFinite { t: f64 },
+}

@@ -1,0 +1,354 @@
+//! The TR-BDF2 step, its Newton iterations, error control and step-size selection.
+//!
+//! With `d = 1 − √2/2`, `γ = 2d`, `w = √2/4` a step from `(t, y, f)` of size `h` solves
+//!
+//! ```text
+//! y_γ = y + d·h·(f + f(t + γh, y_γ))                       (trapezoidal rule to t + γh)
+//! y₁  = y + w·h·(f + f_γ) + d·h·f(t + h, y₁)               (BDF2 through y, y_γ, y₁)
+//! ```
+//!
+//! by simplified Newton with the matrix `M = I − d·h·J(t, y)`, factored once per attempt. The
+//! stage derivatives are recovered from the stage equations (`f_γ = (y_γ − y)/(d·h) − f`), so a
+//! converged step costs two evaluations of `f`. The local error estimate is
+//! `M⁻¹ · h·(e₁ f + e₂ f_γ + e₃ f₁)` with the weights of Hosea & Shampine (1996).
+
+use super::{Control, OdeSystem, Settings, Stats, Status, Step};
+use nalgebra::{SMatrix, SVector};
+
+const D: f64 = 1.0 - std::f64::consts::SQRT_2 / 2.0;
+const GAMMA: f64 = 2.0 * D;
+const W: f64 = std::f64::consts::SQRT_2 / 4.0;
+const E1: f64 = (1.0 - W) / 3.0 - W;
+const E2: f64 = (3.0 * W + 1.0) / 3.0 - W;
+const E3: f64 = D / 3.0 - D;
+
+/// Inverse of a small dense matrix by Gauss–Jordan elimination with partial pivoting, on plain
+/// row-major arrays so that the fixed-size loops unroll. With two to four solves per
+/// factorisation, a matrix-vector product (independent multiply-adds) is cheaper than serial
+/// triangular substitutions. `None` when the matrix is singular or not finite.
+fn invert<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
+    let mut a = [[0.0; N]; N];
+    let mut inv = [[0.0; N]; N];
+    for i in 0..N {
+        for j in 0..N {
+            a[i][j] = m[(i, j)];
+        }
+        inv[i][i] = 1.0;
+    }
+    for k in 0..N {
+        let mut p = k;
+        let mut best = a[k][k].abs();
+        for i in k + 1..N {
+            if a[i][k].abs() > best {
+                best = a[i][k].abs();
+                p = i;
+            }
+        }
+        if best == 0.0 || !best.is_finite() {
+            return None;
+        }
+        a.swap(k, p);
+        inv.swap(k, p);
+        let d = 1.0 / a[k][k];
+        for j in 0..N {
+            a[k][j] *= d;
+            inv[k][j] *= d;
+        }
+        let (ak, ik) = (a[k], inv[k]);
+        for i in 0..N {
+            let l = a[i][k];
+            // Iteration matrices of physical models are sparse: skip zero multipliers.
+            if i != k && l != 0.0 {
+                for j in 0..N {
+                    a[i][j] -= l * ak[j];
+                    inv[i][j] -= l * ik[j];
+                }
+            }
+        }
+    }
+    Some(SMatrix::<f64, N, N>::from_fn(|i, j| inv[i][j]))
+}
+
+/// Weighted root-mean-square norm; `inv_scale` holds `1/(atol + rtol·|y|)`.
+#[inline]
+fn wrms<const N: usize>(e: &SVector<f64, N>, inv_scale: &SVector<f64, N>) -> f64 {
+    (e.component_mul(inv_scale).norm_squared() / N as f64).sqrt()
+}
+
+/// `1/(atol + rtol·max(|a|, |b|))` per component.
+fn inv_scale_of<const N: usize>(
+    settings: &Settings<N>,
+    a: &SVector<f64, N>,
+    b: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    SVector::<f64, N>::from_fn(|i, _| 1.0 / (settings.atol[i] + settings.rtol * a[i].abs().max(b[i].abs())))
+}
+
+/// Where an integration call ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome<const N: usize> {
+    pub status: Status,
+    /// Time reached.
+    pub t: f64,
+    /// State at `t`.
+    pub y: SVector<f64, N>,
+    /// Step size proposed for a continuation.
+    pub next_step: f64,
+}
+
+enum Newton<const N: usize> {
+    Converged(SVector<f64, N>),
+    Failed,
+}
+
+/// Simplified Newton for `z − base − d·h·f(tz, z) = 0`, starting from `z`.
+#[allow(clippy::too_many_arguments)]
+fn newton<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    minv: &SMatrix<f64, N, N>,
+    tz: f64,
+    mut z: SVector<f64, N>,
+    base: &SVector<f64, N>,
+    dh: f64,
+    scale: &SVector<f64, N>,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    eta: &mut f64,
+) -> Newton<N> {
+    let mut previous = f64::INFINITY;
+    // Convergence-rate estimate carried over from the previous solve (Hairer & Wanner's
+    // Radau5 heuristic): a small first correction ends the iteration when the recent rate
+    // says the next one would be negligible.
+    for k in 0..settings.newton_max_iterations {
+        let fz = sys.rhs(tz, &z);
+        stats.rhs_evaluations += 1;
+        let delta = minv * (base + fz * dh - z);
+        z += delta;
+        let norm = wrms(&delta, scale);
+        if !norm.is_finite() {
+            return Newton::Failed;
+        }
+        if k > 0 {
+            let theta = norm / previous;
+            if theta >= 0.9 {
+                return Newton::Failed;
+            }
+            *eta = theta / (1.0 - theta);
+        }
+        if norm * *eta <= settings.newton_tolerance || norm <= 1e-3 * settings.newton_tolerance {
+            return Newton::Converged(z);
+        }
+        previous = norm;
+    }
+    Newton::Failed
+}
+
+/// Integrate `sys` from `(t0, y0)` to `t_end`, handing every accepted step to `observer`.
+///
+/// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
+/// restart). `stats` is accumulated, not reset.
+pub fn integrate<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t_end: f64,
+    h0: f64,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    mut observer: impl FnMut(&Step<N>) -> Control,
+) -> Outcome<N> {
+    let mut t = t0;
+    let mut y = y0;
+    let mut f = sys.rhs(t, &y);
+    stats.rhs_evaluations += 1;
+    let mut h = h0.min(settings.max_step).max(0.0);
+    let mut attempts = 0usize;
+    let mut last_rejected = false;
+    let span = t_end - t0;
+    let h_min = settings.min_step_relative * t0.abs().max(t_end.abs()).max(1e-3);
+    let finished = |t: f64| t_end - t <= 1e-14 * span.abs().max(1e-300);
+
+    if !f.iter().all(|v| v.is_finite()) {
+        return Outcome { status: Status::NonFinite { t }, t, y, next_step: h };
+    }
+    let mut jac_fresh = false;
+    let mut eta = 1.0f64;
+    let mut jac = SMatrix::<f64, N, N>::zeros();
+
+    while !finished(t) {
+        if attempts >= settings.max_steps {
+            return Outcome { status: Status::TooManySteps { t }, t, y, next_step: h };
+        }
+        attempts += 1;
+        // Do not leave a sliver at the end of the interval.
+        let remaining = t_end - t;
+        if h >= remaining || h * 1.05 >= remaining {
+            h = remaining;
+        }
+        if h < h_min {
+            return Outcome { status: Status::StepSizeTooSmall { t }, t, y, next_step: h };
+        }
+        if !jac_fresh {
+            jac = sys.jacobian(t, &y);
+            stats.jacobian_evaluations += 1;
+            jac_fresh = true;
+        }
+        let dh = D * h;
+        eta = eta.max(1e-6).sqrt();
+        let m = SMatrix::<f64, N, N>::identity() - jac * dh;
+        stats.lu_decompositions += 1;
+        let Some(minv) = invert(&m) else {
+            stats.rejected_steps += 1;
+            h *= 0.25;
+            continue;
+        };
+        let scale0 = inv_scale_of(settings, &y, &y);
+
+        // Stage 1: trapezoidal rule to t + γh.
+        let tg = t + GAMMA * h;
+        let base_g = y + f * dh;
+        let yg = match newton(sys, &minv, tg, y + f * (GAMMA * h), &base_g, dh, &scale0, settings, stats, &mut eta) {
+            Newton::Converged(z) => z,
+            Newton::Failed => {
+                stats.newton_failures += 1;
+                stats.rejected_steps += 1;
+                h *= 0.25;
+                last_rejected = true;
+                continue;
+            }
+        };
+        let fg = (yg - base_g) / dh;
+
+        // Stage 2: BDF2 to t + h.
+        let t1 = t + h;
+        let base_1 = y + (f + fg) * (W * h);
+        let predictor = y + (f * (1.0 - 0.5 / GAMMA) + fg * (0.5 / GAMMA)) * h;
+        let y1 = match newton(sys, &minv, t1, predictor, &base_1, dh, &scale0, settings, stats, &mut eta) {
+            Newton::Converged(z) => z,
+            Newton::Failed => {
+                stats.newton_failures += 1;
+                stats.rejected_steps += 1;
+                h *= 0.25;
+                last_rejected = true;
+                continue;
+            }
+        };
+        let f1 = (y1 - base_1) / dh;
+
+        // Error estimate, filtered through M⁻¹ for stiff components.
+        let est = minv * ((f * E1 + fg * E2 + f1 * E3) * h);
+        let err = wrms(&est, &inv_scale_of(settings, &y, &y1));
+
+        if err.is_finite() && err <= 1.0 {
+            let step = Step { t0: t, y0: y, f0: f, t1, y1, f1 };
+            stats.steps += 1;
+            t = if t_end - t1 <= 1e-14 * span.abs() { t_end } else { t1 };
+            y = y1;
+            f = f1;
+            jac_fresh = false;
+            let mut fac = settings.safety / err.max(1e-10).cbrt();
+            fac = fac.min(settings.max_growth);
+            if last_rejected {
+                fac = fac.min(1.0);
+            }
+            h = (h * fac.max(0.2)).min(settings.max_step);
+            last_rejected = false;
+            if observer(&step) == Control::Stop {
+                return Outcome { status: Status::Stopped { t }, t, y, next_step: h };
+            }
+        } else {
+            stats.rejected_steps += 1;
+            last_rejected = true;
+            let fac = if err.is_finite() {
+                (settings.safety / err.cbrt()).clamp(0.1, 0.9)
+            } else {
+                0.1
+            };
+            h *= fac;
+        }
+    }
+    Outcome { status: Status::Finished, t, y, next_step: h }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Matrix2, Vector2};
+
+    /// Linear test problem y' = A y with a stiff and a slow mode; exact solution known.
+    struct Linear;
+    impl OdeSystem<2> for Linear {
+        fn rhs(&self, _t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+            Vector2::new(-1e6 * (y[0] - y[1]), -y[1])
+        }
+        fn jacobian(&self, _t: f64, _y: &Vector2<f64>) -> Matrix2<f64> {
+            Matrix2::new(-1e6, 1e6, 0.0, -1.0)
+        }
+    }
+
+    #[test]
+    fn stiff_linear_problem_matches_exact_solution() {
+        let settings = Settings { rtol: 1e-8, atol: [1e-12; 2], ..Settings::default() };
+        let mut stats = Stats::default();
+        let out = integrate(&Linear, 0.0, Vector2::new(0.0, 1.0), 2.0, 1e-8, &settings, &mut stats, |_| {
+            Control::Continue
+        });
+        assert_eq!(out.status, Status::Finished);
+        assert_relative_eq!(out.t, 2.0);
+        // y1 = e^{-t}; y0 follows it after a 1e-6 s boundary layer: y0 = e^{-t}·1e6/(1e6-1) - c e^{-1e6 t}
+        let e = (-2.0f64).exp();
+        // Error per step is controlled, so the global error is the per-step tolerance times the
+        // number of steps (~300 here).
+        assert_relative_eq!(out.y[1], e, max_relative = 1e-5);
+        assert_relative_eq!(out.y[0], e * 1e6 / (1e6 - 1.0), max_relative = 1e-5);
+        // L-stability: the stiff mode must not force tiny steps once it has decayed.
+        assert!(stats.steps < 2000, "{stats:?}");
+    }
+
+    #[test]
+    fn dense_output_is_accurate_between_steps() {
+        let settings = Settings { rtol: 1e-8, atol: [1e-12; 2], ..Settings::default() };
+        let mut stats = Stats::default();
+        let mut worst: f64 = 0.0;
+        integrate(&Linear, 0.0, Vector2::new(1.0, 1.0), 1.0, 1e-6, &settings, &mut stats, |s| {
+            let tm = 0.5 * (s.t0 + s.t1);
+            worst = worst.max((s.interpolate(tm)[1] - (-tm).exp()).abs());
+            Control::Continue
+        });
+        assert!(worst < 2e-6, "dense-output error {worst}");
+    }
+
+    #[test]
+    fn observer_can_stop() {
+        let settings = Settings::<2>::default();
+        let mut stats = Stats::default();
+        let out = integrate(&Linear, 0.0, Vector2::new(1.0, 1.0), 1.0, 1e-6, &settings, &mut stats, |s| {
+            if s.t1 > 0.3 {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        });
+        assert!(matches!(out.status, Status::Stopped { t } if t > 0.3 && t < 1.0));
+    }
+
+    #[test]
+    fn second_order_convergence() {
+        // Halving the tolerance-driven step should reduce the global error ~ rtol^(2/3)..rtol.
+        let run = |rtol: f64| {
+            let settings = Settings { rtol, atol: [rtol * 1e-3; 2], ..Settings::default() };
+            let mut stats = Stats::default();
+            let out = integrate(&Linear, 0.0, Vector2::new(1.0, 1.0), 1.0, 1e-6, &settings, &mut stats, |_| {
+                Control::Continue
+            });
+            ((out.y[1] - (-1.0f64).exp()).abs(), stats.steps)
+        };
+        let (e1, n1) = run(1e-5);
+        let (e2, n2) = run(1e-8);
+        assert!(e2 < e1 / 50.0, "errors {e1} {e2}");
+        // second order: steps grow like tol^(-1/3): 1000^(1/3) = 10
+        let ratio = n2 as f64 / n1 as f64;
+        assert!(ratio > 4.0 && ratio < 20.0, "step ratio {ratio}");
+    }
+}
