@@ -8,10 +8,12 @@
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 
+pub mod cli;
 pub mod metrics;
 pub mod model;
 pub mod params;
 pub mod problem;
+pub mod report;
 pub mod simulate;
 pub mod solver;
 pub mod units;

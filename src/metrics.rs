@@ -139,7 +139,8 @@ impl Recorder {
         self.x_last = s.y1[X];
         let t_off = self.cfg.t_off;
         let braking = s.t0 >= t_off;
-        let peak_candidate = b1.1.max(b2.1) > self.peak_run || (braking && b1.1.max(b2.1) > self.peak.0);
+        let peak_candidate =
+            b1.1.max(b2.1) > self.peak_run || (braking && b1.1.max(b2.1) > self.peak.0);
         if peak_candidate {
             let (m1, m2) = (s.component(P1).max(), s.component(P2).max());
             self.peak_run = self.peak_run.max(m1.0).max(m2.0);
@@ -157,7 +158,9 @@ impl Recorder {
             if s.t0 <= self.window_start && self.x_window_start.is_none() {
                 self.x_window_start = Some(x.eval(self.window_start));
             }
-            let (lo, hi) = s.component(V).range_within(self.window_start.max(s.t0), t_off.min(s.t1));
+            let (lo, hi) = s
+                .component(V)
+                .range_within(self.window_start.max(s.t0), t_off.min(s.t1));
             self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
             if s.t1 >= t_off {
                 self.x_off = Some(x.eval(t_off));
@@ -168,7 +171,10 @@ impl Recorder {
         }
         // Braking phase (steps never straddle the falling edge: the driver restarts there).
         if b1.0.min(b2.0) < self.min_after {
-            self.min_after = self.min_after.min(s.component(P1).min().0).min(s.component(P2).min().0);
+            self.min_after = self
+                .min_after
+                .min(s.component(P1).min().0)
+                .min(s.component(P2).min().0);
         }
 
         let vs = self.cfg.stop_speed_m_s;
@@ -180,7 +186,10 @@ impl Recorder {
             } else {
                 let (a, na) = v.crossings(vs);
                 let (b, nb) = v.crossings(-vs);
-                let last = a[..na].iter().chain(&b[..nb]).fold(f64::NEG_INFINITY, |m, &t| m.max(t));
+                let last = a[..na]
+                    .iter()
+                    .chain(&b[..nb])
+                    .fold(f64::NEG_INFINITY, |m, &t| m.max(t));
                 if last.is_finite() {
                     self.last_moving = Some(last);
                 }
@@ -227,9 +236,15 @@ impl Recorder {
         if variation > STEADY_VARIATION_LIMIT || width < STEADY_WINDOW_S * (1.0 - 1e-9) {
             warnings.push(Warning::PulseTooShort { variation });
         }
-        let min_after = if self.min_after.is_finite() { self.min_after } else { 0.0 };
+        let min_after = if self.min_after.is_finite() {
+            self.min_after
+        } else {
+            0.0
+        };
         if min_after < CAVITATION_PRESSURE_PA {
-            warnings.push(Warning::Cavitation { min_pressure_pa: min_after });
+            warnings.push(Warning::Cavitation {
+                min_pressure_pa: min_after,
+            });
         }
         if self.last_moving.is_some_and(|t| t >= t_end) {
             warnings.push(Warning::NotStopped { end_time_s: t_end });
@@ -237,7 +252,11 @@ impl Recorder {
         let metrics = Metrics {
             steady_speed_m_s: steady,
             braking_time_s: braking,
-            peak_pressure_pa: if self.peak.0.is_finite() { self.peak.0 } else { 0.0 },
+            peak_pressure_pa: if self.peak.0.is_finite() {
+                self.peak.0
+            } else {
+                0.0
+            },
             min_pressure_pa: min_after,
             stopping_distance_m: self.x_last - self.x_off.unwrap_or(self.x_last),
             speed_fluctuations: self.fluctuations,

@@ -125,7 +125,12 @@ pub fn unit_suffix(unit: &str) -> String {
 }
 
 const fn b(min: f64, max: f64, min_inclusive: bool, max_inclusive: bool) -> Bounds {
-    Bounds { min, max, min_inclusive, max_inclusive }
+    Bounds {
+        min,
+        max,
+        min_inclusive,
+        max_inclusive,
+    }
 }
 /// `(min, max]`
 const fn oc(min: f64, max: f64) -> Bounds {
@@ -172,40 +177,231 @@ macro_rules! opt {
 
 /// All numeric parameters.
 pub static PARAMS: &[ParamSpec] = &[
-    num!(pump_pressure, Pressure, 6.3e6, oc(0.0, 1e8), "supply pressure ps (gauge)"),
-    num!(tank_pressure, Pressure, 0.0, cc(0.0, 1e7), "tank (return) pressure pr (gauge)"),
-    num!(spool_diameter, Length, 0.016, oc(0.0, 0.2), "spool diameter d: port area is pi*d*|xv|"),
-    num!(piston_diameter, Length, 0.040, oc(0.0, 2.0), "piston diameter D"),
-    num!(rod_diameter, Length, 0.025, b(0.0, 2.0, true, false), "rod diameter dr (< D)"),
-    opt!(area_a, Area, oc(0.0, 10.0), "cap-end area S1, overrides pi*D^2/4"),
-    opt!(area_b, Area, oc(0.0, 10.0), "rod-end area S2, overrides pi*(D^2-dr^2)/4"),
+    num!(
+        pump_pressure,
+        Pressure,
+        6.3e6,
+        oc(0.0, 1e8),
+        "supply pressure ps (gauge)"
+    ),
+    num!(
+        tank_pressure,
+        Pressure,
+        0.0,
+        cc(0.0, 1e7),
+        "tank (return) pressure pr (gauge)"
+    ),
+    num!(
+        spool_diameter,
+        Length,
+        0.016,
+        oc(0.0, 0.2),
+        "spool diameter d: port area is pi*d*|xv|"
+    ),
+    num!(
+        piston_diameter,
+        Length,
+        0.040,
+        oc(0.0, 2.0),
+        "piston diameter D"
+    ),
+    num!(
+        rod_diameter,
+        Length,
+        0.025,
+        b(0.0, 2.0, true, false),
+        "rod diameter dr (< D)"
+    ),
+    opt!(
+        area_a,
+        Area,
+        oc(0.0, 10.0),
+        "cap-end area S1, overrides pi*D^2/4"
+    ),
+    opt!(
+        area_b,
+        Area,
+        oc(0.0, 10.0),
+        "rod-end area S2, overrides pi*(D^2-dr^2)/4"
+    ),
     num!(stroke, Length, 0.8, oc(0.0, 50.0), "stroke L"),
-    num!(flow_coefficient, Dimensionless, 0.62, oc(0.0, 1.0), "orifice flow coefficient Cd"),
-    num!(bulk_modulus, BulkModulus, 1.74e9, oc(1e6, 1e11), "bulk modulus of the liquid E"),
-    num!(density, Density, 880.0, oc(100.0, 3000.0), "density of the liquid rho"),
-    num!(coulomb_friction, Force, 60.0, oc(0.0, 1e7), "Coulomb friction Fc (> 0)"),
-    num!(stiction_friction, Force, 500.0, oc(0.0, 1e7), "stiction friction Fs (>= Fc)"),
-    num!(stribeck_velocity, Velocity, 0.025, oc(0.0, 10.0), "Stribeck velocity vs"),
-    num!(stribeck_exponent, Dimensionless, 1.0, cc(1.0, 10.0), "Stribeck exponent n (>= 1 keeps g smooth at v = 0)"),
-    num!(bristle_stiffness, Stiffness, 1e8, oc(0.0, 1e12), "LuGre bristle stiffness sigma0"),
-    num!(bristle_damping, Damping, 1000.0, cc(0.0, 1e8), "LuGre bristle damping sigma1"),
-    num!(viscous_friction, Damping, 1395.0, cc(0.0, 1e8), "viscous friction sigma2"),
-    num!(dead_volume_a, Volume, 0.0, cc(0.0, 1.0), "chamber 1 volume at x = 0"),
-    num!(dead_volume_b, Volume, 0.0, cc(0.0, 1.0), "chamber 2 volume at x = L"),
-    opt!(initial_position, Length, oc(0.0, 50.0), "rod position at t = 0 (default: mid-stroke L/2)"),
-    num!(mass, Mass, 37.0, oc(0.0, 1e6), "moving mass m (piston, rod and load)"),
-    num!(load_force, Force, 0.0, cc(-1e8, 1e8), "external force F opposing extension"),
-    num!(opening, Length, 0.32e-3, oc(0.0, 0.05), "spool opening xv (displacement when switched)"),
-    num!(response_time, Time, 0.0, cc(0.0, 10.0), "spool response time t_sp (0: instantaneous)"),
-    opt!(throttle_a, Area, oc(0.0, 1.0), "throttle area in line A (valve - chamber 1); absent = none"),
-    opt!(throttle_b, Area, oc(0.0, 1.0), "throttle area in line B (valve - chamber 2); absent = none"),
-    num!(transition_pressure, Pressure, 1e3, oc(0.0, 1e6), "orifice-law transition pressure dp_t"),
-    num!(stop_speed, Velocity, 1e-3, oc(0.0, 10.0), "speed below which the rod counts as stopped v_stop"),
-    num!(pulse_on, Time, 0.010, cc(0.0, 1000.0), "rising edge of the pulse command t_on"),
-    num!(pulse_off, Time, 0.210, oc(0.0, 1000.0), "falling edge of the pulse command t_off"),
-    opt!(end_time, Time, oc(0.0, 2000.0), "end of the run (default t_off + 0.4 s, extended until the rod stops)"),
-    opt!(permissible_pressure, Pressure, oc(0.0, 1e9), "permissible pressure for time_over_limit_s"),
-    num!(rtol, Dimensionless, 1e-6, cc(1e-12, 1e-2), "relative tolerance of the integrator"),
+    num!(
+        flow_coefficient,
+        Dimensionless,
+        0.62,
+        oc(0.0, 1.0),
+        "orifice flow coefficient Cd"
+    ),
+    num!(
+        bulk_modulus,
+        BulkModulus,
+        1.74e9,
+        oc(1e6, 1e11),
+        "bulk modulus of the liquid E"
+    ),
+    num!(
+        density,
+        Density,
+        880.0,
+        oc(100.0, 3000.0),
+        "density of the liquid rho"
+    ),
+    num!(
+        coulomb_friction,
+        Force,
+        60.0,
+        oc(0.0, 1e7),
+        "Coulomb friction Fc (> 0)"
+    ),
+    num!(
+        stiction_friction,
+        Force,
+        500.0,
+        oc(0.0, 1e7),
+        "stiction friction Fs (>= Fc)"
+    ),
+    num!(
+        stribeck_velocity,
+        Velocity,
+        0.025,
+        oc(0.0, 10.0),
+        "Stribeck velocity vs"
+    ),
+    num!(
+        stribeck_exponent,
+        Dimensionless,
+        1.0,
+        cc(1.0, 10.0),
+        "Stribeck exponent n (>= 1 keeps g smooth at v = 0)"
+    ),
+    num!(
+        bristle_stiffness,
+        Stiffness,
+        1e8,
+        oc(0.0, 1e12),
+        "LuGre bristle stiffness sigma0"
+    ),
+    num!(
+        bristle_damping,
+        Damping,
+        1000.0,
+        cc(0.0, 1e8),
+        "LuGre bristle damping sigma1"
+    ),
+    num!(
+        viscous_friction,
+        Damping,
+        1395.0,
+        cc(0.0, 1e8),
+        "viscous friction sigma2"
+    ),
+    num!(
+        dead_volume_a,
+        Volume,
+        0.0,
+        cc(0.0, 1.0),
+        "chamber 1 volume at x = 0"
+    ),
+    num!(
+        dead_volume_b,
+        Volume,
+        0.0,
+        cc(0.0, 1.0),
+        "chamber 2 volume at x = L"
+    ),
+    opt!(
+        initial_position,
+        Length,
+        oc(0.0, 50.0),
+        "rod position at t = 0 (default: mid-stroke L/2)"
+    ),
+    num!(
+        mass,
+        Mass,
+        37.0,
+        oc(0.0, 1e6),
+        "moving mass m (piston, rod and load)"
+    ),
+    num!(
+        load_force,
+        Force,
+        0.0,
+        cc(-1e8, 1e8),
+        "external force F opposing extension"
+    ),
+    num!(
+        opening,
+        Length,
+        0.32e-3,
+        oc(0.0, 0.05),
+        "spool opening xv (displacement when switched)"
+    ),
+    num!(
+        response_time,
+        Time,
+        0.0,
+        cc(0.0, 10.0),
+        "spool response time t_sp (0: instantaneous)"
+    ),
+    opt!(
+        throttle_a,
+        Area,
+        oc(0.0, 1.0),
+        "throttle area in line A (valve - chamber 1); absent = none"
+    ),
+    opt!(
+        throttle_b,
+        Area,
+        oc(0.0, 1.0),
+        "throttle area in line B (valve - chamber 2); absent = none"
+    ),
+    num!(
+        transition_pressure,
+        Pressure,
+        1e3,
+        oc(0.0, 1e6),
+        "orifice-law transition pressure dp_t"
+    ),
+    num!(
+        stop_speed,
+        Velocity,
+        1e-3,
+        oc(0.0, 10.0),
+        "speed below which the rod counts as stopped v_stop"
+    ),
+    num!(
+        pulse_on,
+        Time,
+        0.010,
+        cc(0.0, 1000.0),
+        "rising edge of the pulse command t_on"
+    ),
+    num!(
+        pulse_off,
+        Time,
+        0.210,
+        oc(0.0, 1000.0),
+        "falling edge of the pulse command t_off"
+    ),
+    opt!(
+        end_time,
+        Time,
+        oc(0.0, 2000.0),
+        "end of the run (default t_off + 0.4 s, extended until the rod stops)"
+    ),
+    opt!(
+        permissible_pressure,
+        Pressure,
+        oc(0.0, 1e9),
+        "permissible pressure for time_over_limit_s"
+    ),
+    num!(
+        rtol,
+        Dimensionless,
+        1e-6,
+        cc(1e-12, 1e-2),
+        "relative tolerance of the integrator"
+    ),
 ];
 
 /// The definition of `name`, if it is a parameter.
@@ -231,7 +427,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
     for (i, ca) in a.chars().enumerate() {
         let mut cur = vec![i + 1; b.len() + 1];
         for (j, cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
+            cur[j + 1] = (prev[j] + usize::from(ca != *cb))
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
         }
         prev = cur;
     }
@@ -295,7 +493,11 @@ mod tests {
         assert_eq!(p.bulk_modulus, 1.74e9);
         for s in PARAMS {
             if let Some(v) = s.get(&p) {
-                assert!(s.bounds.contains(v), "{} default {v} outside its range", s.name);
+                assert!(
+                    s.bounds.contains(v),
+                    "{} default {v} outside its range",
+                    s.name
+                );
             } else {
                 assert!(s.optional, "{} has no default", s.name);
             }
@@ -305,7 +507,11 @@ mod tests {
     #[test]
     fn names_are_unique_and_setters_hit_their_own_field() {
         for (i, s) in PARAMS.iter().enumerate() {
-            assert!(PARAMS[i + 1..].iter().all(|o| o.name != s.name), "duplicate {}", s.name);
+            assert!(
+                PARAMS[i + 1..].iter().all(|o| o.name != s.name),
+                "duplicate {}",
+                s.name
+            );
             let mut p = Params::default();
             let before: Vec<_> = PARAMS.iter().map(|o| o.get(&p)).collect();
             s.set_unchecked(&mut p, Some(0.123456));

@@ -23,16 +23,38 @@ pub const PAPER_TOML: &str = include_str!("../problems/paper.toml");
 /// Bad input, with the field it concerns.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum InputError {
-    #[error("{at}{field}: {source}")]
-    Unit { at: String, field: String, source: UnitError },
+    #[error("{at}{field}: {cause}")]
+    Unit {
+        at: String,
+        field: String,
+        cause: UnitError,
+    },
     #[error("{at}{field} = {value} is out of range: allowed {range}")]
-    OutOfRange { at: String, field: String, value: String, range: String },
+    OutOfRange {
+        at: String,
+        field: String,
+        value: String,
+        range: String,
+    },
     #[error("{at}unknown parameter '{name}'{hint}")]
-    UnknownParameter { at: String, name: String, hint: String },
+    UnknownParameter {
+        at: String,
+        name: String,
+        hint: String,
+    },
     #[error("{at}{field}: '{value}' is not one of {allowed}")]
-    BadChoice { at: String, field: String, value: String, allowed: String },
+    BadChoice {
+        at: String,
+        field: String,
+        value: String,
+        allowed: String,
+    },
     #[error("{at}{field}: {message}")]
-    BadValue { at: String, field: String, message: String },
+    BadValue {
+        at: String,
+        field: String,
+        message: String,
+    },
     #[error("{fields}: {message}")]
     Inconsistent { fields: String, message: String },
     #[error("problem file{at}: {message}")]
@@ -97,7 +119,11 @@ impl Default for Problem {
 }
 
 fn line_of(src: &str, offset: usize) -> usize {
-    src[..offset.min(src.len())].bytes().filter(|&c| c == b'\n').count() + 1
+    src[..offset.min(src.len())]
+        .bytes()
+        .filter(|&c| c == b'\n')
+        .count()
+        + 1
 }
 
 /// Text form of a TOML scalar for the sweep/optimize tables.
@@ -163,10 +189,12 @@ impl Problem {
                         _ => unreachable!(),
                     };
                     let s = p.spec_at(key, &at)?;
-                    let x = check_bare_si(x, s.dim, &x.to_string()).map_err(|source| InputError::Unit {
-                        at: at.clone(),
-                        field: key.clone(),
-                        source,
+                    let x = check_bare_si(x, s.dim, &x.to_string()).map_err(|cause| {
+                        InputError::Unit {
+                            at: at.clone(),
+                            field: key.clone(),
+                            cause,
+                        }
                     })?;
                     p.set_value_at(s, Some(x), &at)?;
                 }
@@ -176,7 +204,8 @@ impl Problem {
                     return Err(InputError::BadValue {
                         at,
                         field: key.clone(),
-                        message: "must be a number (SI) or a quantity string such as \"6.3 MPa\"".into(),
+                        message: "must be a number (SI) or a quantity string such as \"6.3 MPa\""
+                            .into(),
                     });
                 }
             }
@@ -206,21 +235,23 @@ impl Problem {
         let text = text.trim();
         match name {
             "response_model" => {
-                self.response_model = ResponseModel::from_name(text).ok_or_else(|| InputError::BadChoice {
-                    at: at.into(),
-                    field: name.into(),
-                    value: text.into(),
-                    allowed: ResponseModel::NAMES.join(" | "),
-                })?;
+                self.response_model =
+                    ResponseModel::from_name(text).ok_or_else(|| InputError::BadChoice {
+                        at: at.into(),
+                        field: name.into(),
+                        value: text.into(),
+                        allowed: ResponseModel::NAMES.join(" | "),
+                    })?;
                 return Ok(());
             }
             "direction" => {
-                self.direction = Direction::from_name(text).ok_or_else(|| InputError::BadChoice {
-                    at: at.into(),
-                    field: name.into(),
-                    value: text.into(),
-                    allowed: Direction::NAMES.join(" | "),
-                })?;
+                self.direction =
+                    Direction::from_name(text).ok_or_else(|| InputError::BadChoice {
+                        at: at.into(),
+                        field: name.into(),
+                        value: text.into(),
+                        allowed: Direction::NAMES.join(" | "),
+                    })?;
                 return Ok(());
             }
             _ => {}
@@ -236,10 +267,10 @@ impl Problem {
             }
             return self.set_value_at(s, None, at);
         }
-        let v = parse_quantity(text, s.dim).map_err(|source| InputError::Unit {
+        let v = parse_quantity(text, s.dim).map_err(|cause| InputError::Unit {
             at: at.into(),
             field: name.into(),
-            source,
+            cause,
         })?;
         self.set_value_at(s, Some(v), at)
     }
@@ -250,7 +281,12 @@ impl Problem {
         self.set_value_at(s, value, "")
     }
 
-    fn set_value_at(&mut self, s: &ParamSpec, value: Option<f64>, at: &str) -> Result<(), InputError> {
+    fn set_value_at(
+        &mut self,
+        s: &ParamSpec,
+        value: Option<f64>,
+        at: &str,
+    ) -> Result<(), InputError> {
         if let Some(v) = value {
             if !s.bounds.contains(v) {
                 return Err(InputError::OutOfRange {
@@ -279,18 +315,22 @@ impl Problem {
     /// Cap-end area S1, m².
     pub fn area_a(&self) -> f64 {
         let p = &self.params;
-        p.area_a.unwrap_or(PI * p.piston_diameter * p.piston_diameter / 4.0)
+        p.area_a
+            .unwrap_or(PI * p.piston_diameter * p.piston_diameter / 4.0)
     }
 
     /// Rod-end area S2, m².
     pub fn area_b(&self) -> f64 {
         let p = &self.params;
-        p.area_b.unwrap_or(PI * (p.piston_diameter.powi(2) - p.rod_diameter.powi(2)) / 4.0)
+        p.area_b
+            .unwrap_or(PI * (p.piston_diameter.powi(2) - p.rod_diameter.powi(2)) / 4.0)
     }
 
     /// Rod position at t = 0, m.
     pub fn initial_position(&self) -> f64 {
-        self.params.initial_position.unwrap_or(0.5 * self.params.stroke)
+        self.params
+            .initial_position
+            .unwrap_or(0.5 * self.params.stroke)
     }
 
     /// End of the nominal run, s.
@@ -323,7 +363,10 @@ impl Problem {
             if ok {
                 Ok(())
             } else {
-                Err(InputError::Inconsistent { fields: fields.into(), message })
+                Err(InputError::Inconsistent {
+                    fields: fields.into(),
+                    message,
+                })
             }
         };
         if p.area_b.is_none() {
@@ -351,7 +394,10 @@ impl Problem {
         rel(
             x0 > 0.0 && x0 < p.stroke,
             "initial_position, stroke",
-            format!("the start position must lie inside the stroke (0, {} m)", p.stroke),
+            format!(
+                "the start position must lie inside the stroke (0, {} m)",
+                p.stroke
+            ),
         )?;
         rel(
             p.pulse_on < p.pulse_off,
@@ -414,7 +460,11 @@ fn unknown(name: &str, at: &str) -> InputError {
         Some(c) => format!(" (did you mean '{c}'?)"),
         None => " (see `advisor params` for the list)".into(),
     };
-    InputError::UnknownParameter { at: at.into(), name: name.into(), hint }
+    InputError::UnknownParameter {
+        at: at.into(),
+        name: name.into(),
+        hint,
+    }
 }
 
 #[cfg(test)]
@@ -429,7 +479,11 @@ mod tests {
 
     #[test]
     fn units_and_si_numbers_are_read() {
-        let p = Problem::from_toml("mass = \"47kg\"\nopening = 0.00042\npump_pressure = \"63 bar\"\n", "t").unwrap();
+        let p = Problem::from_toml(
+            "mass = \"47kg\"\nopening = 0.00042\npump_pressure = \"63 bar\"\n",
+            "t",
+        )
+        .unwrap();
         assert_eq!(p.params.mass, 47.0);
         assert_eq!(p.params.opening, 0.00042);
         assert!((p.params.pump_pressure - 6.3e6).abs() < 1e-6);
@@ -437,23 +491,43 @@ mod tests {
 
     #[test]
     fn unknown_key_names_key_and_line() {
-        let e = Problem::from_toml("mass = 37\n\nmas = 3\n", "f.toml").unwrap_err().to_string();
-        assert!(e.contains("'mas'") && e.contains("line 3") && e.contains("did you mean 'mass'"), "{e}");
+        let e = Problem::from_toml("mass = 37\n\nmas = 3\n", "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("'mas'") && e.contains("line 3") && e.contains("did you mean 'mass'"),
+            "{e}"
+        );
     }
 
     #[test]
     fn bad_values_name_field_and_range() {
-        let e = Problem::from_toml("mass = -3\n", "f").unwrap_err().to_string();
-        assert!(e.contains("mass") && e.contains("out of range") && e.contains("kg"), "{e}");
-        let e = Problem::from_toml("rod_diameter = \"45mm\"\n", "f").unwrap_err().to_string();
+        let e = Problem::from_toml("mass = -3\n", "f")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("mass") && e.contains("out of range") && e.contains("kg"),
+            "{e}"
+        );
+        let e = Problem::from_toml("rod_diameter = \"45mm\"\n", "f")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("rod_diameter") && e.contains("narrower"), "{e}");
-        let e = Problem::from_toml("pump_pressure = 6.3\n", "f").unwrap_err().to_string();
+        let e = Problem::from_toml("pump_pressure = 6.3\n", "f")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean 6.3MPa"), "{e}");
-        let e = Problem::from_toml("mass = \"3 parsec\"\n", "f").unwrap_err().to_string();
+        let e = Problem::from_toml("mass = \"3 parsec\"\n", "f")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("mass") && e.contains("parsec"), "{e}");
-        let e = Problem::from_toml("mass = = 3\n", "f").unwrap_err().to_string();
+        let e = Problem::from_toml("mass = = 3\n", "f")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 1"), "{e}");
-        let e = Problem::from_toml("direction = \"up\"\n", "f").unwrap_err().to_string();
+        let e = Problem::from_toml("direction = \"up\"\n", "f")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("extend | retract"), "{e}");
     }
 

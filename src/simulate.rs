@@ -31,7 +31,11 @@ pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 10.0, 10.0, 1e-9];
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     #[error("the rod reached the {end} end of the stroke at t = {time_s:.4} s (x = {position_m:.4} m); use a shorter pulse, a smaller opening or a start position farther from that end")]
-    EndOfStroke { time_s: f64, position_m: f64, end: &'static str },
+    EndOfStroke {
+        time_s: f64,
+        position_m: f64,
+        end: &'static str,
+    },
     #[error("the integrator failed at t = {time_s:.6} s: {reason}")]
     Solver { time_s: f64, reason: &'static str },
     #[error(transparent)]
@@ -80,14 +84,25 @@ pub struct TraceRow {
 }
 
 /// Trace column names, in order.
-pub const TRACE_COLUMNS: [&str; 7] =
-    ["time_s", "spool_position_m", "position_m", "velocity_m_s", "p1_pa", "p2_pa", "friction_n"];
+pub const TRACE_COLUMNS: [&str; 7] = [
+    "time_s",
+    "spool_position_m",
+    "position_m",
+    "velocity_m_s",
+    "p1_pa",
+    "p2_pa",
+    "friction_n",
+];
 
 /// Integrator settings for a problem.
 pub fn solver_settings(problem: &Problem) -> Settings<N> {
     let rtol = problem.params.rtol;
     let scale = rtol / 1e-6;
-    Settings { rtol, atol: ATOL_AT_1E6.map(|a| a * scale), ..Settings::default() }
+    Settings {
+        rtol,
+        atol: ATOL_AT_1E6.map(|a| a * scale),
+        ..Settings::default()
+    }
 }
 
 /// Simulate the problem's pulse scenario.
@@ -130,17 +145,26 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             let sys = actuator.on(seg.phase);
             // Restart small at each phase change: the flow laws change abruptly there.
             let h0 = h.min(1e-5).max(settings.initial_step);
-            let out = solver::integrate(&sys, t.max(seg.t_start), y, seg.t_end, h0, &settings, &mut stats, |s| {
-                if let Some(err) = stroke_exit(s, stroke) {
-                    stroke_hit = Some(err);
-                    return Control::Stop;
-                }
-                recorder.observe(s);
-                if options.keep_steps {
-                    steps.push(*s);
-                }
-                Control::Continue
-            });
+            let out = solver::integrate(
+                &sys,
+                t.max(seg.t_start),
+                y,
+                seg.t_end,
+                h0,
+                &settings,
+                &mut stats,
+                |s| {
+                    if let Some(err) = stroke_exit(s, stroke) {
+                        stroke_hit = Some(err);
+                        return Control::Stop;
+                    }
+                    recorder.observe(s);
+                    if options.keep_steps {
+                        steps.push(*s);
+                    }
+                    Control::Continue
+                },
+            );
             t = out.t;
             y = out.y;
             h = out.next_step;
@@ -153,24 +177,43 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
                     }))
                 }
                 Status::StepSizeTooSmall { t } => {
-                    return Err(SimError::Solver { time_s: t, reason: "step size too small" })
+                    return Err(SimError::Solver {
+                        time_s: t,
+                        reason: "step size too small",
+                    })
                 }
                 Status::TooManySteps { t } => {
-                    return Err(SimError::Solver { time_s: t, reason: "too many steps" })
+                    return Err(SimError::Solver {
+                        time_s: t,
+                        reason: "too many steps",
+                    })
                 }
                 Status::NonFinite { t } => {
-                    return Err(SimError::Solver { time_s: t, reason: "non-finite right-hand side" })
+                    return Err(SimError::Solver {
+                        time_s: t,
+                        reason: "non-finite right-hand side",
+                    })
                 }
             }
         }
-        let still_moving = recorder.last_moving().is_some_and(|tm| tm > horizon - SETTLE_S);
+        let still_moving = recorder
+            .last_moving()
+            .is_some_and(|tm| tm > horizon - SETTLE_S);
         if !still_moving || horizon >= nominal_end + MAX_EXTENSION_S {
             break segments;
         }
         horizon += EXTENSION_S;
     };
     let (metrics, warnings) = recorder.finish(horizon);
-    Ok(Simulation { metrics, warnings, stats, end_time_s: t, steps, segments, actuator })
+    Ok(Simulation {
+        metrics,
+        warnings,
+        stats,
+        end_time_s: t,
+        steps,
+        segments,
+        actuator,
+    })
 }
 
 /// The stroke-end event: the first time within the step where x leaves [0, L].
@@ -179,10 +222,18 @@ fn stroke_exit(s: &Step<N>, stroke: f64) -> Option<SimError> {
     if (0.0..=stroke).contains(&x) {
         return None;
     }
-    let (level, end) = if x < 0.0 { (0.0, "retracted") } else { (stroke, "extended") };
+    let (level, end) = if x < 0.0 {
+        (0.0, "retracted")
+    } else {
+        (stroke, "extended")
+    };
     let (c, n) = s.component(X).crossings(level);
     let time_s = if n > 0 { c[0] } else { s.t1 };
-    Some(SimError::EndOfStroke { time_s, position_m: level, end })
+    Some(SimError::EndOfStroke {
+        time_s,
+        position_m: level,
+        end,
+    })
 }
 
 impl Simulation {
@@ -197,12 +248,17 @@ impl Simulation {
     /// State at `t` from the kept steps (None when steps were not kept or `t` is outside).
     pub fn state_at(&self, t: f64) -> Option<State> {
         let k = self.steps.partition_point(|s| s.t1 < t);
-        self.steps.get(k).filter(|s| s.t0 <= t).map(|s| s.interpolate(t))
+        self.steps
+            .get(k)
+            .filter(|s| s.t0 <= t)
+            .map(|s| s.interpolate(t))
     }
 
     /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
     pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
-        let Some(last) = self.steps.last() else { return Vec::new() };
+        let Some(last) = self.steps.last() else {
+            return Vec::new();
+        };
         let t_end = last.t1;
         let n = (t_end / dt).floor() as usize;
         let mut rows = Vec::with_capacity(n + 2);

@@ -85,11 +85,21 @@ impl Actuator {
         if xv > 0.0 {
             let (qa, da) = orifice(ka, self.supply_pa - p1, t2);
             let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
-            Flows { q1: qa, dq1_dp1: -da, q2: -qb, dq2_dp2: -db }
+            Flows {
+                q1: qa,
+                dq1_dp1: -da,
+                q2: -qb,
+                dq2_dp2: -db,
+            }
         } else {
             let (qb, db) = orifice(kb, self.supply_pa - p2, t2);
             let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
-            Flows { q1: -qa, dq1_dp1: -da, q2: qb, dq2_dp2: -db }
+            Flows {
+                q1: -qa,
+                dq1_dp1: -da,
+                q2: qb,
+                dq2_dp2: -db,
+            }
         }
     }
 
@@ -148,7 +158,10 @@ impl Actuator {
 
     /// The system to integrate over one spool phase.
     pub fn on(&self, phase: SpoolPhase) -> PhaseSystem<'_> {
-        PhaseSystem { actuator: self, phase }
+        PhaseSystem {
+            actuator: self,
+            phase,
+        }
     }
 }
 

@@ -49,11 +49,19 @@ impl LuGre {
     pub fn stribeck(&self, v: f64) -> (f64, f64) {
         let u = v.abs() / self.stribeck_velocity_m_s;
         let n = self.stribeck_exponent;
-        let (un, dun_du) = if n == 1.0 { (u, 1.0) } else { (u.powf(n), n * u.powf(n - 1.0)) };
+        let (un, dun_du) = if n == 1.0 {
+            (u, 1.0)
+        } else {
+            (u.powf(n), n * u.powf(n - 1.0))
+        };
         // Beyond 40 the Stribeck term is below 1e-17 of (Fs − Fc): skip the exponential.
         let e = if un < 40.0 { (-un).exp() } else { 0.0 };
-        let dg = -(self.stiction_n - self.coulomb_n) * e * dun_du * v.signum() / self.stribeck_velocity_m_s;
-        (self.coulomb_n + (self.stiction_n - self.coulomb_n) * e, if v == 0.0 { 0.0 } else { dg })
+        let dg = -(self.stiction_n - self.coulomb_n) * e * dun_du * v.signum()
+            / self.stribeck_velocity_m_s;
+        (
+            self.coulomb_n + (self.stiction_n - self.coulomb_n) * e,
+            if v == 0.0 { 0.0 } else { dg },
+        )
     }
 
     /// `(dz/dt, Fr)`.
@@ -117,7 +125,11 @@ mod tests {
         let f = paper();
         assert_relative_eq!(f.stribeck(0.0).0, 500.0);
         assert_relative_eq!(f.stribeck(10.0).0, 60.0, max_relative = 1e-12);
-        assert_relative_eq!(f.stribeck(-0.025).0, 60.0 + 440.0 / std::f64::consts::E, max_relative = 1e-12);
+        assert_relative_eq!(
+            f.stribeck(-0.025).0,
+            60.0 + 440.0 / std::f64::consts::E,
+            max_relative = 1e-12
+        );
     }
 
     #[test]
@@ -140,8 +152,14 @@ mod tests {
                 let (hv, hz) = (1e-7, 1e-13);
                 let dv = |v| f.eval(v, z);
                 let dzf = |z| f.eval(v, z);
-                let fd_v = ((dv(v + hv).0 - dv(v - hv).0) / (2.0 * hv), (dv(v + hv).1 - dv(v - hv).1) / (2.0 * hv));
-                let fd_z = ((dzf(z + hz).0 - dzf(z - hz).0) / (2.0 * hz), (dzf(z + hz).1 - dzf(z - hz).1) / (2.0 * hz));
+                let fd_v = (
+                    (dv(v + hv).0 - dv(v - hv).0) / (2.0 * hv),
+                    (dv(v + hv).1 - dv(v - hv).1) / (2.0 * hv),
+                );
+                let fd_z = (
+                    (dzf(z + hz).0 - dzf(z - hz).0) / (2.0 * hz),
+                    (dzf(z + hz).1 - dzf(z - hz).1) / (2.0 * hz),
+                );
                 assert_relative_eq!(p.ddz_dv, fd_v.0, max_relative = 1e-5);
                 assert_relative_eq!(p.dforce_dv, fd_v.1, max_relative = 1e-5);
                 assert_relative_eq!(p.ddz_dz, fd_z.0, max_relative = 1e-5);

@@ -87,7 +87,12 @@ pub enum SpoolPhase {
     /// `x_v = x0 + rate·(t − t0)`.
     Linear { t0: f64, x0: f64, rate: f64 },
     /// `x_v = target + (x0 − target)·exp(−(t − t0)/tau)`.
-    Relax { t0: f64, x0: f64, target: f64, tau: f64 },
+    Relax {
+        t0: f64,
+        x0: f64,
+        target: f64,
+        tau: f64,
+    },
 }
 
 impl SpoolPhase {
@@ -98,7 +103,12 @@ impl SpoolPhase {
             Self::Closed => 0.0,
             Self::Constant(x) => x,
             Self::Linear { t0, x0, rate } => x0 + rate * (t - t0),
-            Self::Relax { t0, x0, target, tau } => target + (x0 - target) * (-(t - t0) / tau).exp(),
+            Self::Relax {
+                t0,
+                x0,
+                target,
+                tau,
+            } => target + (x0 - target) * (-(t - t0) / tau).exp(),
         }
     }
 }
@@ -128,7 +138,11 @@ pub fn pulse_segments(
     let mut push = |a: f64, b: f64, phase| {
         let (a, b) = (a.min(t_end), b.min(t_end));
         if b > a {
-            out.push(Segment { t_start: a, t_end: b, phase });
+            out.push(Segment {
+                t_start: a,
+                t_end: b,
+                phase,
+            });
         }
     };
     push(0.0, t_on, SpoolPhase::Closed);
@@ -139,23 +153,73 @@ pub fn pulse_segments(
     } else if model == ResponseModel::Ramp {
         let rate = amplitude / response_time;
         let t_full = t_on + response_time;
-        let x_off = if t_off >= t_full { amplitude } else { rate * (t_off - t_on) };
+        let x_off = if t_off >= t_full {
+            amplitude
+        } else {
+            rate * (t_off - t_on)
+        };
         if t_off >= t_full {
-            push(t_on, t_full, SpoolPhase::Linear { t0: t_on, x0: 0.0, rate });
+            push(
+                t_on,
+                t_full,
+                SpoolPhase::Linear {
+                    t0: t_on,
+                    x0: 0.0,
+                    rate,
+                },
+            );
             push(t_full, t_off, SpoolPhase::Constant(amplitude));
         } else {
-            push(t_on, t_off, SpoolPhase::Linear { t0: t_on, x0: 0.0, rate });
+            push(
+                t_on,
+                t_off,
+                SpoolPhase::Linear {
+                    t0: t_on,
+                    x0: 0.0,
+                    rate,
+                },
+            );
         }
         let t_closed = t_off + x_off / rate;
-        push(t_off, t_closed, SpoolPhase::Linear { t0: t_off, x0: x_off, rate: -rate });
+        push(
+            t_off,
+            t_closed,
+            SpoolPhase::Linear {
+                t0: t_off,
+                x0: x_off,
+                rate: -rate,
+            },
+        );
         push(t_closed, t_end, SpoolPhase::Closed);
     } else {
         let tau = response_time / 3.0;
-        push(t_on, t_off, SpoolPhase::Relax { t0: t_on, x0: 0.0, target: amplitude, tau });
+        push(
+            t_on,
+            t_off,
+            SpoolPhase::Relax {
+                t0: t_on,
+                x0: 0.0,
+                target: amplitude,
+                tau,
+            },
+        );
         let x_off = amplitude * (1.0 - (-(t_off - t_on) / tau).exp());
         let ratio = x_off.abs() / (FIRST_ORDER_CLOSED_FRACTION * amplitude.abs());
-        let t_closed = if ratio > 1.0 { t_off + tau * ratio.ln() } else { t_off };
-        push(t_off, t_closed, SpoolPhase::Relax { t0: t_off, x0: x_off, target: 0.0, tau });
+        let t_closed = if ratio > 1.0 {
+            t_off + tau * ratio.ln()
+        } else {
+            t_off
+        };
+        push(
+            t_off,
+            t_closed,
+            SpoolPhase::Relax {
+                t0: t_off,
+                x0: x_off,
+                target: 0.0,
+                tau,
+            },
+        );
         push(t_closed, t_end, SpoolPhase::Closed);
     }
     out
@@ -225,9 +289,17 @@ mod tests {
     #[test]
     fn first_order_reaches_95_percent_in_response_time_and_closes() {
         let segs = pulse_segments(ResponseModel::FirstOrder, 0.03, 1e-3, 0.0, 0.2, 0.6);
-        assert_relative_eq!(spool_at(&segs, 0.03), 1e-3 * (1.0 - (-3.0f64).exp()), max_relative = 1e-12);
+        assert_relative_eq!(
+            spool_at(&segs, 0.03),
+            1e-3 * (1.0 - (-3.0f64).exp()),
+            max_relative = 1e-12
+        );
         let closing = segs[1];
-        assert_relative_eq!(closing.phase.position(closing.t_end), 1e-6, max_relative = 1e-3);
+        assert_relative_eq!(
+            closing.phase.position(closing.t_end),
+            1e-6,
+            max_relative = 1e-3
+        );
         assert_eq!(segs.last().unwrap().phase, SpoolPhase::Closed);
     }
 }

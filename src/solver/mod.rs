@@ -98,7 +98,12 @@ impl<const N: usize> Settings<N> {
                 Err(SettingsError::OutOfRange { name, value, range })
             }
         };
-        check("rtol", self.rtol, self.rtol > 1e-14 && self.rtol < 0.1, "1e-14 < rtol < 0.1")?;
+        check(
+            "rtol",
+            self.rtol,
+            self.rtol > 1e-14 && self.rtol < 0.1,
+            "1e-14 < rtol < 0.1",
+        )?;
         for &a in &self.atol {
             check("atol", a, a > 0.0 && a.is_finite(), "atol > 0")?;
         }
@@ -115,7 +120,12 @@ impl<const N: usize> Settings<N> {
             self.min_step_relative > 0.0 && self.min_step_relative < 1e-3,
             "0 < value < 1e-3",
         )?;
-        check("max_steps", self.max_steps as f64, self.max_steps > 0, ">= 1")?;
+        check(
+            "max_steps",
+            self.max_steps as f64,
+            self.max_steps > 0,
+            ">= 1",
+        )?;
         check(
             "newton_max_iterations",
             self.newton_max_iterations as f64,
@@ -128,8 +138,18 @@ impl<const N: usize> Settings<N> {
             self.newton_tolerance > 0.0 && self.newton_tolerance <= 1.0,
             "0 < value <= 1",
         )?;
-        check("safety", self.safety, self.safety > 0.1 && self.safety <= 1.0, "0.1 < value <= 1")?;
-        check("max_growth", self.max_growth, self.max_growth > 1.0 && self.max_growth <= 20.0, "1 < value <= 20")
+        check(
+            "safety",
+            self.safety,
+            self.safety > 0.1 && self.safety <= 1.0,
+            "0.1 < value <= 1",
+        )?;
+        check(
+            "max_growth",
+            self.max_growth,
+            self.max_growth > 1.0 && self.max_growth <= 20.0,
+            "1 < value <= 20",
+        )
     }
 }
 
@@ -186,7 +206,10 @@ impl<const N: usize> Step<N> {
     #[inline]
     pub fn bounds(&self, i: usize) -> (f64, f64) {
         let slack = 4.0 / 27.0 * (self.t1 - self.t0) * (self.f0[i].abs() + self.f1[i].abs());
-        (self.y0[i].min(self.y1[i]) - slack, self.y0[i].max(self.y1[i]) + slack)
+        (
+            self.y0[i].min(self.y1[i]) - slack,
+            self.y0[i].max(self.y1[i]) + slack,
+        )
     }
 
     /// The full state at time `t` (`t0 ≤ t ≤ t1`; outside it extrapolates).

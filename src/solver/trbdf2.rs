@@ -81,7 +81,9 @@ fn inv_scale_of<const N: usize>(
     a: &SVector<f64, N>,
     b: &SVector<f64, N>,
 ) -> SVector<f64, N> {
-    SVector::<f64, N>::from_fn(|i, _| 1.0 / (settings.atol[i] + settings.rtol * a[i].abs().max(b[i].abs())))
+    SVector::<f64, N>::from_fn(|i, _| {
+        1.0 / (settings.atol[i] + settings.rtol * a[i].abs().max(b[i].abs()))
+    })
 }
 
 /// Where an integration call ended.
@@ -169,7 +171,12 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     let finished = |t: f64| t_end - t <= 1e-14 * span.abs().max(1e-300);
 
     if !f.iter().all(|v| v.is_finite()) {
-        return Outcome { status: Status::NonFinite { t }, t, y, next_step: h };
+        return Outcome {
+            status: Status::NonFinite { t },
+            t,
+            y,
+            next_step: h,
+        };
     }
     let mut jac_fresh = false;
     let mut eta = 1.0f64;
@@ -177,7 +184,12 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
 
     while !finished(t) {
         if attempts >= settings.max_steps {
-            return Outcome { status: Status::TooManySteps { t }, t, y, next_step: h };
+            return Outcome {
+                status: Status::TooManySteps { t },
+                t,
+                y,
+                next_step: h,
+            };
         }
         attempts += 1;
         // Do not leave a sliver at the end of the interval.
@@ -186,7 +198,12 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h = remaining;
         }
         if h < h_min {
-            return Outcome { status: Status::StepSizeTooSmall { t }, t, y, next_step: h };
+            return Outcome {
+                status: Status::StepSizeTooSmall { t },
+                t,
+                y,
+                next_step: h,
+            };
         }
         if !jac_fresh {
             jac = sys.jacobian(t, &y);
@@ -207,7 +224,18 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         // Stage 1: trapezoidal rule to t + γh.
         let tg = t + GAMMA * h;
         let base_g = y + f * dh;
-        let yg = match newton(sys, &minv, tg, y + f * (GAMMA * h), &base_g, dh, &scale0, settings, stats, &mut eta) {
+        let yg = match newton(
+            sys,
+            &minv,
+            tg,
+            y + f * (GAMMA * h),
+            &base_g,
+            dh,
+            &scale0,
+            settings,
+            stats,
+            &mut eta,
+        ) {
             Newton::Converged(z) => z,
             Newton::Failed => {
                 stats.newton_failures += 1;
@@ -223,7 +251,9 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         let t1 = t + h;
         let base_1 = y + (f + fg) * (W * h);
         let predictor = y + (f * (1.0 - 0.5 / GAMMA) + fg * (0.5 / GAMMA)) * h;
-        let y1 = match newton(sys, &minv, t1, predictor, &base_1, dh, &scale0, settings, stats, &mut eta) {
+        let y1 = match newton(
+            sys, &minv, t1, predictor, &base_1, dh, &scale0, settings, stats, &mut eta,
+        ) {
             Newton::Converged(z) => z,
             Newton::Failed => {
                 stats.newton_failures += 1;
@@ -240,9 +270,20 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         let err = wrms(&est, &inv_scale_of(settings, &y, &y1));
 
         if err.is_finite() && err <= 1.0 {
-            let step = Step { t0: t, y0: y, f0: f, t1, y1, f1 };
+            let step = Step {
+                t0: t,
+                y0: y,
+                f0: f,
+                t1,
+                y1,
+                f1,
+            };
             stats.steps += 1;
-            t = if t_end - t1 <= 1e-14 * span.abs() { t_end } else { t1 };
+            t = if t_end - t1 <= 1e-14 * span.abs() {
+                t_end
+            } else {
+                t1
+            };
             y = y1;
             f = f1;
             jac_fresh = false;
@@ -254,7 +295,12 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h = (h * fac.max(0.2)).min(settings.max_step);
             last_rejected = false;
             if observer(&step) == Control::Stop {
-                return Outcome { status: Status::Stopped { t }, t, y, next_step: h };
+                return Outcome {
+                    status: Status::Stopped { t },
+                    t,
+                    y,
+                    next_step: h,
+                };
             }
         } else {
             stats.rejected_steps += 1;
@@ -267,7 +313,12 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h *= fac;
         }
     }
-    Outcome { status: Status::Finished, t, y, next_step: h }
+    Outcome {
+        status: Status::Finished,
+        t,
+        y,
+        next_step: h,
+    }
 }
 
 #[cfg(test)]
@@ -289,11 +340,22 @@ mod tests {
 
     #[test]
     fn stiff_linear_problem_matches_exact_solution() {
-        let settings = Settings { rtol: 1e-8, atol: [1e-12; 2], ..Settings::default() };
+        let settings = Settings {
+            rtol: 1e-8,
+            atol: [1e-12; 2],
+            ..Settings::default()
+        };
         let mut stats = Stats::default();
-        let out = integrate(&Linear, 0.0, Vector2::new(0.0, 1.0), 2.0, 1e-8, &settings, &mut stats, |_| {
-            Control::Continue
-        });
+        let out = integrate(
+            &Linear,
+            0.0,
+            Vector2::new(0.0, 1.0),
+            2.0,
+            1e-8,
+            &settings,
+            &mut stats,
+            |_| Control::Continue,
+        );
         assert_eq!(out.status, Status::Finished);
         assert_relative_eq!(out.t, 2.0);
         // y1 = e^{-t}; y0 follows it after a 1e-6 s boundary layer: y0 = e^{-t}·1e6/(1e6-1) - c e^{-1e6 t}
@@ -308,14 +370,27 @@ mod tests {
 
     #[test]
     fn dense_output_is_accurate_between_steps() {
-        let settings = Settings { rtol: 1e-8, atol: [1e-12; 2], ..Settings::default() };
+        let settings = Settings {
+            rtol: 1e-8,
+            atol: [1e-12; 2],
+            ..Settings::default()
+        };
         let mut stats = Stats::default();
         let mut worst: f64 = 0.0;
-        integrate(&Linear, 0.0, Vector2::new(1.0, 1.0), 1.0, 1e-6, &settings, &mut stats, |s| {
-            let tm = 0.5 * (s.t0 + s.t1);
-            worst = worst.max((s.interpolate(tm)[1] - (-tm).exp()).abs());
-            Control::Continue
-        });
+        integrate(
+            &Linear,
+            0.0,
+            Vector2::new(1.0, 1.0),
+            1.0,
+            1e-6,
+            &settings,
+            &mut stats,
+            |s| {
+                let tm = 0.5 * (s.t0 + s.t1);
+                worst = worst.max((s.interpolate(tm)[1] - (-tm).exp()).abs());
+                Control::Continue
+            },
+        );
         assert!(worst < 2e-6, "dense-output error {worst}");
     }
 
@@ -323,13 +398,22 @@ mod tests {
     fn observer_can_stop() {
         let settings = Settings::<2>::default();
         let mut stats = Stats::default();
-        let out = integrate(&Linear, 0.0, Vector2::new(1.0, 1.0), 1.0, 1e-6, &settings, &mut stats, |s| {
-            if s.t1 > 0.3 {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        });
+        let out = integrate(
+            &Linear,
+            0.0,
+            Vector2::new(1.0, 1.0),
+            1.0,
+            1e-6,
+            &settings,
+            &mut stats,
+            |s| {
+                if s.t1 > 0.3 {
+                    Control::Stop
+                } else {
+                    Control::Continue
+                }
+            },
+        );
         assert!(matches!(out.status, Status::Stopped { t } if t > 0.3 && t < 1.0));
     }
 
@@ -337,11 +421,22 @@ mod tests {
     fn second_order_convergence() {
         // Halving the tolerance-driven step should reduce the global error ~ rtol^(2/3)..rtol.
         let run = |rtol: f64| {
-            let settings = Settings { rtol, atol: [rtol * 1e-3; 2], ..Settings::default() };
+            let settings = Settings {
+                rtol,
+                atol: [rtol * 1e-3; 2],
+                ..Settings::default()
+            };
             let mut stats = Stats::default();
-            let out = integrate(&Linear, 0.0, Vector2::new(1.0, 1.0), 1.0, 1e-6, &settings, &mut stats, |_| {
-                Control::Continue
-            });
+            let out = integrate(
+                &Linear,
+                0.0,
+                Vector2::new(1.0, 1.0),
+                1.0,
+                1e-6,
+                &settings,
+                &mut stats,
+                |_| Control::Continue,
+            );
             ((out.y[1] - (-1.0f64).exp()).abs(), stats.steps)
         };
         let (e1, n1) = run(1e-5);

@@ -1,0 +1,170 @@
+//! Text and JSON renderings of results for people and scripts.
+
+use crate::metrics::Metrics;
+use crate::params::PARAMS;
+use crate::problem::Problem;
+use crate::simulate::Simulation;
+use crate::units::{format_quantity, Dim};
+use serde_json::{json, Value};
+use std::fmt::Write;
+
+/// `advisor params`: every parameter with unit, default and range.
+pub fn params_table() -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<22} {:<10} {:<14} {:<34} meaning",
+        "name", "unit", "default", "allowed"
+    );
+    for p in PARAMS {
+        let default = p
+            .default
+            .map_or("none".to_string(), |v| format_quantity(v, p.dim));
+        let _ = writeln!(
+            s,
+            "{:<22} {:<10} {:<14} {:<34} {}",
+            p.name,
+            p.dim.si_unit(),
+            default,
+            p.bounds.describe(p.dim),
+            p.doc
+        );
+    }
+    let _ = writeln!(
+        s,
+        "{:<22} {:<10} {:<14} {:<34} spool response law",
+        "response_model", "", "ramp", "ramp | first-order | instant"
+    );
+    let _ = writeln!(
+        s,
+        "{:<22} {:<10} {:<14} {:<34} direction of motion",
+        "direction", "", "extend", "extend | retract"
+    );
+    s
+}
+
+/// The design inputs of a problem as JSON (SI keys carrying the unit).
+pub fn design_json(p: &Problem) -> Value {
+    let q = &p.params;
+    json!({
+        "mass_kg": q.mass,
+        "opening_m": q.opening,
+        "response_time_s": q.response_time,
+        "response_model": p.response_model.name(),
+        "throttle_a_m2": q.throttle_a,
+        "throttle_b_m2": q.throttle_b,
+        "pulse_on_s": q.pulse_on,
+        "pulse_off_s": q.pulse_off,
+        "direction": p.direction.name(),
+        "pump_pressure_pa": q.pump_pressure,
+    })
+}
+
+/// Metrics as JSON.
+pub fn metrics_json(m: &Metrics) -> Value {
+    serde_json::to_value(m).unwrap_or(Value::Null)
+}
+
+/// `simulate --format json`.
+pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
+    json!({
+        "inputs": design_json(p),
+        "metrics": metrics_json(&sim.metrics),
+        "warnings": sim.warnings,
+        "solver": {
+            "method": "TR-BDF2",
+            "rtol": p.params.rtol,
+            "steps": sim.stats.steps,
+            "rejected_steps": sim.stats.rejected_steps,
+            "rhs_evaluations": sim.stats.rhs_evaluations,
+            "jacobian_evaluations": sim.stats.jacobian_evaluations,
+            "lu_decompositions": sim.stats.lu_decompositions,
+            "newton_failures": sim.stats.newton_failures,
+            "wall_time_s": wall_time_s,
+        },
+        "end_time_s": sim.end_time_s,
+    })
+}
+
+/// One `label  value` line.
+fn line(s: &mut String, label: &str, value: String) {
+    let _ = writeln!(s, "  {label:<22} {value}");
+}
+
+/// Describe the scenario in one line.
+pub fn scenario_line(p: &Problem) -> String {
+    let q = &p.params;
+    let throttle = |t: Option<f64>| t.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
+    format!(
+        "m = {}, opening = {}, t_sp = {} ({}), throttles A/B = {}/{}, {} , pulse {} → {}",
+        format_quantity(q.mass, Dim::Mass),
+        format_quantity(q.opening, Dim::Length),
+        format_quantity(q.response_time, Dim::Time),
+        p.response_model.name(),
+        throttle(q.throttle_a),
+        throttle(q.throttle_b),
+        p.direction.name(),
+        format_quantity(q.pulse_on, Dim::Time),
+        format_quantity(q.pulse_off, Dim::Time),
+    )
+}
+
+/// Metrics table lines.
+pub fn metrics_table(s: &mut String, m: &Metrics) {
+    line(s, "steady speed", format!("{:.4} m/s", m.steady_speed_m_s));
+    line(s, "braking time", format!("{:.4} s", m.braking_time_s));
+    line(
+        s,
+        "peak pressure",
+        format!(
+            "{:.3} MPa (chamber {}, t = {:.4} s)",
+            m.peak_pressure_pa / 1e6,
+            m.peak_chamber,
+            m.peak_time_s
+        ),
+    );
+    line(
+        s,
+        "min pressure",
+        format!("{:.3} MPa", m.min_pressure_pa / 1e6),
+    );
+    line(
+        s,
+        "stopping distance",
+        format!("{:.3} mm", m.stopping_distance_m * 1e3),
+    );
+    line(s, "speed fluctuations", m.speed_fluctuations.to_string());
+    line(
+        s,
+        "peak over whole run",
+        format!("{:.3} MPa", m.peak_pressure_run_pa / 1e6),
+    );
+    if let Some(t) = m.time_over_limit_s {
+        line(s, "time over p_perm", format!("{:.4} s", t));
+    }
+}
+
+/// `simulate` table.
+pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "advisor simulate: {}", scenario_line(p));
+    metrics_table(&mut s, &sim.metrics);
+    if !sim.warnings.is_empty() {
+        let _ = writeln!(s, "warnings:");
+        for w in &sim.warnings {
+            let _ = writeln!(s, "  - {w}");
+        }
+    }
+    let st = &sim.stats;
+    let _ = writeln!(
+        s,
+        "solver: TR-BDF2, rtol {:e}: {} steps ({} rejected), {} rhs and {} Jacobian evaluations, {:.2} ms",
+        p.params.rtol,
+        st.steps,
+        st.rejected_steps,
+        st.rhs_evaluations,
+        st.jacobian_evaluations,
+        wall_time_s * 1e3
+    );
+    s
+}

@@ -1,0 +1,45 @@
+//! `advisor simulate`.
+
+use super::output::{simulation_json, simulation_table};
+use super::{CliError, Format, SimulateArgs};
+use crate::problem::InputError;
+use crate::report::time_history_svg;
+use crate::simulate::{simulate, Options};
+use crate::units::{parse_quantity, Dim};
+
+pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
+    let problem = args.scenario.problem()?;
+    let dt = parse_quantity(&args.trace_step, Dim::Time).map_err(|cause| InputError::Unit {
+        at: String::new(),
+        field: "--trace-step".into(),
+        cause,
+    })?;
+    if !(dt > 0.0 && dt <= 0.1) {
+        return Err(CliError::Usage(format!(
+            "--trace-step {}: must be in (0, 100 ms]",
+            args.trace_step
+        )));
+    }
+    let keep = args.trace.is_some() || args.plot.is_some();
+    let start = std::time::Instant::now();
+    let sim = simulate(&problem, &Options { keep_steps: keep })?;
+    let wall = start.elapsed().as_secs_f64();
+    if keep {
+        let rows = sim.trace(dt);
+        if let Some(path) = &args.trace {
+            let mut w = csv::Writer::from_path(path).map_err(|e| CliError::io(path, e))?;
+            for r in &rows {
+                w.serialize(r).map_err(|e| CliError::io(path, e))?;
+            }
+            w.flush().map_err(|e| CliError::io(path, e))?;
+        }
+        if let Some(path) = &args.plot {
+            let svg = time_history_svg(&problem, &sim, &rows).map_err(|e| CliError::io(path, e))?;
+            std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
+        }
+    }
+    Ok(match args.format {
+        Format::Table => simulation_table(&problem, &sim, wall),
+        Format::Json => format!("{:#}\n", simulation_json(&problem, &sim, wall)),
+    })
+}

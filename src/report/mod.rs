@@ -1,0 +1,73 @@
+//! Plots and reports for people: SVG charts ([`plot`]) and the time-history figure in the
+//! style of the paper's Fig. 4.
+
+pub mod plot;
+
+use crate::problem::Problem;
+use crate::simulate::{Simulation, TraceRow};
+use plot::{panels_svg, Marker, Panel, PlotError, Series};
+
+fn series(label: &str, rows: &[TraceRow], f: impl Fn(&TraceRow) -> f64) -> Series {
+    Series {
+        label: label.into(),
+        x: rows.iter().map(|r| r.time_s).collect(),
+        y: rows.iter().map(f).collect(),
+        dashed: false,
+        markers: false,
+    }
+}
+
+/// Fig. 4 style: (a) spool position and rod velocity, (b) spool position and both chamber
+/// pressures, with the falling edge and the end of braking marked.
+pub fn time_history_svg(
+    problem: &Problem,
+    sim: &Simulation,
+    rows: &[TraceRow],
+) -> Result<String, PlotError> {
+    let t_off = problem.params.pulse_off;
+    let mut markers = vec![Marker {
+        x: t_off,
+        label: "valve closes (falling edge)".into(),
+    }];
+    if sim.metrics.braking_time_s > 0.0 {
+        markers.push(Marker {
+            x: t_off + sim.metrics.braking_time_s,
+            label: format!("rod stopped (t_b = {:.3} s)", sim.metrics.braking_time_s),
+        });
+    }
+    let mut spool = series("spool position x_v", rows, |r| r.spool_position_m * 1e3);
+    spool.dashed = true;
+    let a = Panel {
+        title: format!(
+            "(a) spool position and rod velocity — m = {} kg, x_v = {:.2} mm, t_sp = {:.0} ms",
+            problem.params.mass,
+            problem.params.opening * 1e3,
+            problem.params.response_time * 1e3
+        ),
+        x_label: "time (s)".into(),
+        y_label: "rod velocity v (m/s)".into(),
+        series: vec![series("rod velocity v", rows, |r| r.velocity_m_s)],
+        right: Some(("spool position x_v (mm)".into(), vec![spool.clone()])),
+        markers: markers.clone(),
+        hlines: vec![],
+        log_x: false,
+    };
+    let b = Panel {
+        title: format!(
+            "(b) chamber pressures — peak {:.2} MPa in chamber {}",
+            sim.metrics.peak_pressure_pa / 1e6,
+            sim.metrics.peak_chamber
+        ),
+        x_label: "time (s)".into(),
+        y_label: "pressure (MPa)".into(),
+        series: vec![
+            series("p1 cap end", rows, |r| r.p1_pa / 1e6),
+            series("p2 rod end", rows, |r| r.p2_pa / 1e6),
+        ],
+        right: Some(("spool position x_v (mm)".into(), vec![spool])),
+        markers,
+        hlines: vec![],
+        log_x: false,
+    };
+    panels_svg(&[a, b], 1000, 380)
+}
