@@ -96,7 +96,7 @@ pub fn scenario_line(p: &Problem) -> String {
     let q = &p.params;
     let throttle = |t: Option<f64>| t.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
     format!(
-        "m = {}, opening = {}, t_sp = {} ({}), throttles A/B = {}/{}, {} , pulse {} → {}",
+        "m = {}, opening = {}, t_sp = {} ({}), throttles A/B = {}/{}, {}, pulse {} → {}",
         format_quantity(q.mass, Dim::Mass),
         format_quantity(q.opening, Dim::Length),
         format_quantity(q.response_time, Dim::Time),

@@ -52,7 +52,7 @@ pub struct Settings<const N: usize> {
     pub max_steps: usize,
     /// Largest number of Newton iterations per stage. Default `5`.
     pub newton_max_iterations: usize,
-    /// Newton convergence threshold, in units of the error tolerance. Default `0.03`.
+    /// Newton convergence threshold, in units of the error tolerance. Default `0.1`.
     pub newton_tolerance: f64,
     /// Safety factor of the step-size controller. Default `0.9`.
     pub safety: f64,
@@ -70,7 +70,7 @@ impl<const N: usize> Default for Settings<N> {
             min_step_relative: 1e-12,
             max_steps: 2_000_000,
             newton_max_iterations: 5,
-            newton_tolerance: 0.03,
+            newton_tolerance: 0.1,
             safety: 0.9,
             max_growth: 4.0,
         }
