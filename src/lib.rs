@@ -17,3 +17,4 @@ pub mod report;
 pub mod simulate;
 pub mod solver;
 pub mod units;
+pub mod optimize;

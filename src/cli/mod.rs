@@ -6,6 +6,7 @@
 //! (end of stroke); 2 invalid input or usage.
 
 pub mod output;
+mod optimize_cmd;
 mod simulate_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};
@@ -26,6 +27,8 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one design: metrics, time history, plots.
     Simulate(SimulateArgs),
+    /// Find the fastest-braking design under a pressure limit.
+    Optimize(OptimizeArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
 }
@@ -88,6 +91,42 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+}
+
+/// What `optimize` optimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ObjectiveArg {
+    /// Minimise braking time subject to peak <= pmax and speed >= required.
+    BrakingTime,
+    /// Maximise steady speed subject to peak <= pmax and braking time <= tmax.
+    Speed,
+}
+
+#[derive(Debug, Args)]
+pub struct OptimizeArgs {
+    /// Peak-pressure limit, with unit, e.g. 20.63MPa.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub pmax: String,
+    /// Required steady speed, e.g. 1m/s (default: the baseline's highest speed under pmax).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub speed: Option<String>,
+    /// What to optimise.
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime)]
+    pub objective: ObjectiveArg,
+    /// Braking-time limit for --objective speed (default: the baseline's braking time).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub tmax: Option<String>,
+    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
+    #[arg(long, value_name = "NAME,NAME...")]
+    pub free: Option<String>,
+    /// Seed of the space-filling sample (same seed, same answer bit for bit).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
 }
 
 /// Everything that can end a command unsuccessfully.
@@ -199,6 +238,7 @@ fn flag_context(e: InputError, name: &str) -> CliError {
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),
+        Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
     }
 }

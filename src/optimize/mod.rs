@@ -1,0 +1,217 @@
+//! `optimize`: the fastest-braking design under a pressure limit (SPEC §3).
+//!
+//! Design variables (each optional, `--free`): spool opening, spool response time, throttle areas
+//! in lines A and B. Problems:
+//!
+//! * braking time: minimise `t_b(d)` subject to `peak(d) ≤ pmax` and `v(d) ≥ v_req`, where
+//!   without an explicit speed `v_req` is the highest steady speed of the baseline (t_sp = 0, no
+//!   throttles, opening found by bisection: [`baseline`]) — the paper's own reading of Fig. 6;
+//! * speed: maximise `v(d)` subject to `peak(d) ≤ pmax` and `t_b(d) ≤ tmax`.
+//!
+//! A design whose run leaves the stroke is infeasible, not an error. Braking time jumps where one
+//! oscillation swing drops below v_stop, so the search is global first (a scrambled space-filling
+//! sample evaluated in parallel) and local second (a constrained generalised pattern search,
+//! polling in parallel, step halving on failure). Constraints are handled by feasibility rules
+//! (Deb 2000): a feasible design beats an infeasible one, two infeasible designs compare by their
+//! normalised violation, two feasible ones by the objective — no penalty weights. Evaluations
+//! are cached on the exact design, and the sample is drawn from a seeded generator, so a run is
+//! reproducible bit for bit whatever the thread count.
+
+mod search;
+
+pub use search::{optimize, FrontierPoint, Objective, Observer, OptimizeResult, Settings};
+
+use crate::metrics::Metrics;
+use crate::problem::Problem;
+use crate::simulate::{simulate, Options, SimError};
+
+/// A design variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Var {
+    Opening,
+    ResponseTime,
+    ThrottleA,
+    ThrottleB,
+}
+
+impl Var {
+    pub const ALL: [Var; 4] = [Var::Opening, Var::ResponseTime, Var::ThrottleA, Var::ThrottleB];
+
+    /// Parameter name (as in `--free` and problem files).
+    pub fn name(self) -> &'static str {
+        match self {
+            Var::Opening => "opening",
+            Var::ResponseTime => "response_time",
+            Var::ThrottleA => "throttle_a",
+            Var::ThrottleB => "throttle_b",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Var> {
+        Var::ALL.into_iter().find(|v| v.name() == s)
+    }
+
+    /// Default bounds, SI (issue 5): opening 0.05–1 mm, response time 0–50 ms, throttles 1–200 mm².
+    pub fn default_bounds(self) -> (f64, f64) {
+        match self {
+            Var::Opening => (0.05e-3, 1.0e-3),
+            Var::ResponseTime => (0.0, 0.050),
+            Var::ThrottleA | Var::ThrottleB => (1e-6, 200e-6),
+        }
+    }
+
+    /// Throttle areas are searched on a log scale (their effect is multiplicative).
+    fn log_scale(self) -> bool {
+        matches!(self, Var::ThrottleA | Var::ThrottleB)
+    }
+}
+
+/// The searched box: free variables with bounds, in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignSpace {
+    pub vars: Vec<(Var, f64, f64)>,
+}
+
+impl DesignSpace {
+    /// Map a point of the unit cube to SI values.
+    pub fn decode(&self, u: &[f64]) -> Vec<f64> {
+        self.vars
+            .iter()
+            .zip(u)
+            .map(|(&(v, lo, hi), &t)| {
+                let t = t.clamp(0.0, 1.0);
+                if v.log_scale() {
+                    (lo.ln() + t * (hi.ln() - lo.ln())).exp()
+                } else {
+                    lo + t * (hi - lo)
+                }
+            })
+            .collect()
+    }
+
+    /// Map SI values into the unit cube.
+    pub fn encode(&self, x: &[f64]) -> Vec<f64> {
+        self.vars
+            .iter()
+            .zip(x)
+            .map(|(&(v, lo, hi), &x)| {
+                let t = if v.log_scale() {
+                    (x.ln() - lo.ln()) / (hi.ln() - lo.ln())
+                } else {
+                    (x - lo) / (hi - lo)
+                };
+                if t.is_finite() {
+                    t.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+}
+
+/// A concrete design (SPEC §4 JSON `design`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Design {
+    pub opening_m: f64,
+    pub response_time_s: f64,
+    pub throttle_a_m2: Option<f64>,
+    pub throttle_b_m2: Option<f64>,
+}
+
+impl Design {
+    /// The problem's own design.
+    pub fn of(p: &Problem) -> Self {
+        Self {
+            opening_m: p.params.opening,
+            response_time_s: p.params.response_time,
+            throttle_a_m2: p.params.throttle_a,
+            throttle_b_m2: p.params.throttle_b,
+        }
+    }
+
+    /// Apply to a copy of the problem.
+    pub fn apply(&self, base: &Problem) -> Problem {
+        let mut p = base.clone();
+        p.params.opening = self.opening_m;
+        p.params.response_time = self.response_time_s;
+        p.params.throttle_a = self.throttle_a_m2;
+        p.params.throttle_b = self.throttle_b_m2;
+        p
+    }
+
+    /// Bit-exact cache key.
+    fn key(&self) -> [u64; 4] {
+        let o = |x: Option<f64>| x.map_or(u64::MAX, f64::to_bits);
+        [self.opening_m.to_bits(), self.response_time_s.to_bits(), o(self.throttle_a_m2), o(self.throttle_b_m2)]
+    }
+}
+
+/// A simulated design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub design: Design,
+    /// `None` when the run failed (end of stroke, solver failure): infeasible.
+    pub metrics: Option<Metrics>,
+    pub failure: Option<String>,
+}
+
+/// Simulate one design on the base problem.
+pub fn evaluate(base: &Problem, d: &Design) -> Evaluation {
+    match simulate(&d.apply(base), &Options::default()) {
+        Ok(sim) => Evaluation { design: *d, metrics: Some(sim.metrics), failure: None },
+        Err(e) => Evaluation { design: *d, metrics: None, failure: Some(e.to_string()) },
+    }
+}
+
+/// The baseline: response time 0, no throttles, the largest opening whose braking peak stays
+/// within `pmax` (bisection on the opening: the peak grows with it, paper Fig. 6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baseline {
+    pub evaluation: Evaluation,
+    /// Simulations used.
+    pub evaluations: usize,
+}
+
+/// Why there is no baseline.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BaselineOutcome {
+    Found(Baseline),
+    /// Even the smallest opening exceeds the limit (or fails): the closest evaluated design.
+    Infeasible(Evaluation),
+}
+
+fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
+    e.metrics.is_some_and(|m| m.peak_pressure_pa <= pmax)
+}
+
+/// Find the baseline design for a pressure limit.
+pub fn baseline(base: &Problem, pmax_pa: f64, opening_bounds: (f64, f64)) -> Result<BaselineOutcome, SimError> {
+    let (lo, hi) = opening_bounds;
+    let design = |o: f64| Design { opening_m: o, response_time_s: 0.0, throttle_a_m2: None, throttle_b_m2: None };
+    let mut count = 0;
+    let mut eval = |o: f64| {
+        count += 1;
+        evaluate(base, &design(o))
+    };
+    let low = eval(lo);
+    if !peak_ok(&low, pmax_pa) {
+        return Ok(BaselineOutcome::Infeasible(low));
+    }
+    let high = eval(hi);
+    if peak_ok(&high, pmax_pa) {
+        return Ok(BaselineOutcome::Found(Baseline { evaluation: high, evaluations: count }));
+    }
+    let (mut a, mut b, mut best) = (lo, hi, low);
+    while (b - a) > 1e-6 * hi {
+        let m = 0.5 * (a + b);
+        let e = eval(m);
+        if peak_ok(&e, pmax_pa) {
+            a = m;
+            best = e;
+        } else {
+            b = m;
+        }
+    }
+    Ok(BaselineOutcome::Found(Baseline { evaluation: best, evaluations: count }))
+}
