@@ -11,10 +11,10 @@
 pub mod cli;
 pub mod metrics;
 pub mod model;
+pub mod optimize;
 pub mod params;
 pub mod problem;
 pub mod report;
 pub mod simulate;
 pub mod solver;
 pub mod units;
-pub mod optimize;

@@ -5,8 +5,8 @@
 //! Exit status (SPEC §4): 0 success; 1 no design meets the limits or the run failed physically
 //! (end of stroke); 2 invalid input or usage.
 
-pub mod output;
 mod optimize_cmd;
+pub mod output;
 mod simulate_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};

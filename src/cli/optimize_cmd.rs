@@ -2,7 +2,9 @@
 
 use super::output::{metrics_json, metrics_table, scenario_line};
 use super::{CliError, Format, ObjectiveArg, OptimizeArgs};
-use crate::optimize::{optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var};
+use crate::optimize::{
+    optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
+};
 use crate::problem::{InputError, Problem};
 use crate::units::{format_quantity, parse_list, parse_quantity, Dim};
 use serde_json::json;
@@ -10,8 +12,13 @@ use std::fmt::Write;
 use std::io::IsTerminal;
 
 fn quantity(text: &str, dim: Dim, flag: &str) -> Result<f64, CliError> {
-    parse_quantity(text, dim)
-        .map_err(|cause| CliError::Input(InputError::Unit { at: String::new(), field: flag.into(), cause }))
+    parse_quantity(text, dim).map_err(|cause| {
+        CliError::Input(InputError::Unit {
+            at: String::new(),
+            field: flag.into(),
+            cause,
+        })
+    })
 }
 
 fn var_dim(v: Var) -> Dim {
@@ -26,7 +33,11 @@ fn var_dim(v: Var) -> Dim {
 /// (`opening = "0.05mm,1mm"`).
 fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, CliError> {
     let names: Vec<String> = match &args.free {
-        Some(list) => list.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
+        Some(list) => list
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect(),
         None => Var::ALL.iter().map(|v| v.name().to_string()).collect(),
     };
     let mut vars = Vec::new();
@@ -47,12 +58,17 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
                 cause,
             })?;
             let [a, z] = b[..] else {
-                return Err(CliError::Usage(format!("optimize.{}: expected \"MIN,MAX\"", v.name())));
+                return Err(CliError::Usage(format!(
+                    "optimize.{}: expected \"MIN,MAX\"",
+                    v.name()
+                )));
             };
             (lo, hi) = (a, z);
         }
         let spec = crate::params::spec(v.name()).expect("design variables are parameters");
-        if !(lo < hi && spec.bounds.contains(lo) && spec.bounds.contains(hi)) || (v == Var::ResponseTime && lo < 0.0) {
+        if !(lo < hi && spec.bounds.contains(lo) && spec.bounds.contains(hi))
+            || (v == Var::ResponseTime && lo < 0.0)
+        {
             return Err(CliError::Usage(format!(
                 "optimize.{}: bounds {}..{} must be increasing and within {}",
                 v.name(),
@@ -64,7 +80,9 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
         vars.push((v, lo, hi));
     }
     if vars.is_empty() {
-        return Err(CliError::Usage("--free: name at least one design variable".into()));
+        return Err(CliError::Usage(
+            "--free: name at least one design variable".into(),
+        ));
     }
     for (k, _) in &problem.optimize {
         if Var::from_name(k).is_none() {
@@ -95,8 +113,16 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let mut s = Settings::new(pmax);
     s.space = design_space(args, &problem)?;
     s.seed = args.seed;
-    s.speed_m_s = args.speed.as_deref().map(|t| quantity(t, Dim::Velocity, "--speed")).transpose()?;
-    s.tmax_s = args.tmax.as_deref().map(|t| quantity(t, Dim::Time, "--tmax")).transpose()?;
+    s.speed_m_s = args
+        .speed
+        .as_deref()
+        .map(|t| quantity(t, Dim::Velocity, "--speed"))
+        .transpose()?;
+    s.tmax_s = args
+        .tmax
+        .as_deref()
+        .map(|t| quantity(t, Dim::Time, "--tmax"))
+        .transpose()?;
     s.objective = match args.objective {
         ObjectiveArg::BrakingTime => Objective::BrakingTime,
         ObjectiveArg::Speed => Objective::Speed,
@@ -184,10 +210,22 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
     let none = || "none".to_string();
     let area = |x: Option<f64>| x.map_or_else(none, |a| format_quantity(a, Dim::Area));
     let rows: [(&str, Box<dyn Fn(&Design) -> String>); 4] = [
-        ("opening", Box::new(|d: &Design| format_quantity(d.opening_m, Dim::Length))),
-        ("response time", Box::new(|d: &Design| format_quantity(d.response_time_s, Dim::Time))),
-        ("throttle A", Box::new(move |d: &Design| area(d.throttle_a_m2))),
-        ("throttle B", Box::new(move |d: &Design| area(d.throttle_b_m2))),
+        (
+            "opening",
+            Box::new(|d: &Design| format_quantity(d.opening_m, Dim::Length)),
+        ),
+        (
+            "response time",
+            Box::new(|d: &Design| format_quantity(d.response_time_s, Dim::Time)),
+        ),
+        (
+            "throttle A",
+            Box::new(move |d: &Design| area(d.throttle_a_m2)),
+        ),
+        (
+            "throttle B",
+            Box::new(move |d: &Design| area(d.throttle_b_m2)),
+        ),
     ];
     for (label, f) in rows.iter() {
         let _ = writeln!(s, "  {label:<22} {:<18} {}", b.map_or("-".into(), f), f(d));
@@ -196,7 +234,12 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
 
 fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "advisor optimize: pmax {}, {}", format_quantity(st.pmax_pa, Dim::Pressure), scenario_line(p));
+    let _ = writeln!(
+        s,
+        "advisor optimize: pmax {}, {}",
+        format_quantity(st.pmax_pa, Dim::Pressure),
+        scenario_line(p)
+    );
     match st.objective {
         Objective::BrakingTime => {
             let _ = writeln!(
@@ -204,7 +247,11 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
                 "goal: least braking time with peak <= {} and steady speed >= {:.4} m/s{}",
                 format_quantity(st.pmax_pa, Dim::Pressure),
                 r.required_speed_m_s,
-                if st.speed_m_s.is_none() { " (the baseline's highest speed under pmax)" } else { "" }
+                if st.speed_m_s.is_none() {
+                    " (the baseline's highest speed under pmax)"
+                } else {
+                    ""
+                }
             );
         }
         Objective::Speed => {
@@ -216,17 +263,51 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             );
         }
     }
-    let _ = writeln!(s, "\n  {:<22} {:<18} {}", "", "baseline", if r.feasible { "recommended" } else { "closest (infeasible)" });
-    design_rows(&mut s, r.baseline.as_ref().map(|e| &e.design), &r.best.design);
+    let _ = writeln!(
+        s,
+        "\n  {:<22} {:<18} {}",
+        "",
+        "baseline",
+        if r.feasible {
+            "recommended"
+        } else {
+            "closest (infeasible)"
+        }
+    );
+    design_rows(
+        &mut s,
+        r.baseline.as_ref().map(|e| &e.design),
+        &r.best.design,
+    );
     let bm = r.baseline.as_ref().and_then(|e| e.metrics);
     match r.best.metrics {
         Some(m) => {
             let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
             let rows: [(&str, Option<f64>, f64, &dyn Fn(f64) -> String); 4] = [
-                ("steady speed", bm.map(|b| b.steady_speed_m_s), m.steady_speed_m_s, &|v| format!("{v:.4} m/s")),
-                ("braking time", bm.map(|b| b.braking_time_s), m.braking_time_s, &|v| format!("{v:.4} s")),
-                ("peak pressure", bm.map(|b| b.peak_pressure_pa), m.peak_pressure_pa, &|v| format!("{:.3} MPa", v / 1e6)),
-                ("stopping distance", bm.map(|b| b.stopping_distance_m), m.stopping_distance_m, &|v| format!("{:.3} mm", v * 1e3)),
+                (
+                    "steady speed",
+                    bm.map(|b| b.steady_speed_m_s),
+                    m.steady_speed_m_s,
+                    &|v| format!("{v:.4} m/s"),
+                ),
+                (
+                    "braking time",
+                    bm.map(|b| b.braking_time_s),
+                    m.braking_time_s,
+                    &|v| format!("{v:.4} s"),
+                ),
+                (
+                    "peak pressure",
+                    bm.map(|b| b.peak_pressure_pa),
+                    m.peak_pressure_pa,
+                    &|v| format!("{:.3} MPa", v / 1e6),
+                ),
+                (
+                    "stopping distance",
+                    bm.map(|b| b.stopping_distance_m),
+                    m.stopping_distance_m,
+                    &|v| format!("{:.3} mm", v * 1e3),
+                ),
             ];
             for (label, b, v, f) in rows {
                 let _ = writeln!(s, "  {label:<22} {:<18} {}", metric(b, f), f(v));
@@ -245,16 +326,29 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             metrics_table(&mut s, &m);
         }
         None => {
-            let _ = writeln!(s, "  the closest design failed: {}", r.best.failure.clone().unwrap_or_default());
+            let _ = writeln!(
+                s,
+                "  the closest design failed: {}",
+                r.best.failure.clone().unwrap_or_default()
+            );
         }
     }
     if st.objective == Objective::BrakingTime && r.feasible {
-        let _ = writeln!(s, "\nfrontier (least braking time among the evaluated designs at each required speed):");
-        let _ = writeln!(s, "  {:<16} {:<14} {:<12} {:<12} {:<12} {}", "speed >= m/s", "braking s", "peak MPa", "opening", "t_sp", "throttles A/B");
+        let _ = writeln!(
+            s,
+            "\nfrontier (least braking time among the evaluated designs at each required speed):"
+        );
+        let _ = writeln!(
+            s,
+            "  {:<16} {:<14} {:<12} {:<12} {:<12} {}",
+            "speed >= m/s", "braking s", "peak MPa", "opening", "t_sp", "throttles A/B"
+        );
         for f in &r.frontier {
             match (f.braking_time_s, f.design) {
                 (Some(t), Some(d)) => {
-                    let area = |x: Option<f64>| x.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
+                    let area = |x: Option<f64>| {
+                        x.map_or("none".to_string(), |a| format_quantity(a, Dim::Area))
+                    };
                     let _ = writeln!(
                         s,
                         "  {:<16.4} {:<14.4} {:<12.3} {:<12} {:<12} {}/{}",
@@ -273,6 +367,10 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             }
         }
     }
-    let _ = writeln!(s, "\n{} simulations in {:.2} s (seed {})", r.evaluations, wall, st.seed);
+    let _ = writeln!(
+        s,
+        "\n{} simulations in {:.2} s (seed {})",
+        r.evaluations, wall, st.seed
+    );
     s
 }

@@ -35,7 +35,12 @@ pub enum Var {
 }
 
 impl Var {
-    pub const ALL: [Var; 4] = [Var::Opening, Var::ResponseTime, Var::ThrottleA, Var::ThrottleB];
+    pub const ALL: [Var; 4] = [
+        Var::Opening,
+        Var::ResponseTime,
+        Var::ThrottleA,
+        Var::ThrottleB,
+    ];
 
     /// Parameter name (as in `--free` and problem files).
     pub fn name(self) -> &'static str {
@@ -143,7 +148,12 @@ impl Design {
     /// Bit-exact cache key.
     fn key(&self) -> [u64; 4] {
         let o = |x: Option<f64>| x.map_or(u64::MAX, f64::to_bits);
-        [self.opening_m.to_bits(), self.response_time_s.to_bits(), o(self.throttle_a_m2), o(self.throttle_b_m2)]
+        [
+            self.opening_m.to_bits(),
+            self.response_time_s.to_bits(),
+            o(self.throttle_a_m2),
+            o(self.throttle_b_m2),
+        ]
     }
 }
 
@@ -159,8 +169,16 @@ pub struct Evaluation {
 /// Simulate one design on the base problem.
 pub fn evaluate(base: &Problem, d: &Design) -> Evaluation {
     match simulate(&d.apply(base), &Options::default()) {
-        Ok(sim) => Evaluation { design: *d, metrics: Some(sim.metrics), failure: None },
-        Err(e) => Evaluation { design: *d, metrics: None, failure: Some(e.to_string()) },
+        Ok(sim) => Evaluation {
+            design: *d,
+            metrics: Some(sim.metrics),
+            failure: None,
+        },
+        Err(e) => Evaluation {
+            design: *d,
+            metrics: None,
+            failure: Some(e.to_string()),
+        },
     }
 }
 
@@ -186,9 +204,18 @@ fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
 }
 
 /// Find the baseline design for a pressure limit.
-pub fn baseline(base: &Problem, pmax_pa: f64, opening_bounds: (f64, f64)) -> Result<BaselineOutcome, SimError> {
+pub fn baseline(
+    base: &Problem,
+    pmax_pa: f64,
+    opening_bounds: (f64, f64),
+) -> Result<BaselineOutcome, SimError> {
     let (lo, hi) = opening_bounds;
-    let design = |o: f64| Design { opening_m: o, response_time_s: 0.0, throttle_a_m2: None, throttle_b_m2: None };
+    let design = |o: f64| Design {
+        opening_m: o,
+        response_time_s: 0.0,
+        throttle_a_m2: None,
+        throttle_b_m2: None,
+    };
     let mut count = 0;
     let mut eval = |o: f64| {
         count += 1;
@@ -200,7 +227,10 @@ pub fn baseline(base: &Problem, pmax_pa: f64, opening_bounds: (f64, f64)) -> Res
     }
     let high = eval(hi);
     if peak_ok(&high, pmax_pa) {
-        return Ok(BaselineOutcome::Found(Baseline { evaluation: high, evaluations: count }));
+        return Ok(BaselineOutcome::Found(Baseline {
+            evaluation: high,
+            evaluations: count,
+        }));
     }
     let (mut a, mut b, mut best) = (lo, hi, low);
     while (b - a) > 1e-6 * hi {
@@ -213,5 +243,8 @@ pub fn baseline(base: &Problem, pmax_pa: f64, opening_bounds: (f64, f64)) -> Res
             b = m;
         }
     }
-    Ok(BaselineOutcome::Found(Baseline { evaluation: best, evaluations: count }))
+    Ok(BaselineOutcome::Found(Baseline {
+        evaluation: best,
+        evaluations: count,
+    }))
 }

@@ -49,7 +49,12 @@ impl Settings {
             speed_m_s: None,
             tmax_s: None,
             objective: Objective::BrakingTime,
-            space: DesignSpace { vars: Var::ALL.iter().map(|&v| (v, v.default_bounds().0, v.default_bounds().1)).collect() },
+            space: DesignSpace {
+                vars: Var::ALL
+                    .iter()
+                    .map(|&v| (v, v.default_bounds().0, v.default_bounds().1))
+                    .collect(),
+            },
             seed: 1,
             samples_per_var: 48,
             local_starts: 3,
@@ -122,7 +127,10 @@ impl<O: Observer> Evaluator<'_, O> {
             self.cache.insert(k, e);
         }
         self.observer.progress(self.phase, self.cache.len());
-        designs.iter().map(|d| self.cache[&d.key()].clone()).collect()
+        designs
+            .iter()
+            .map(|d| self.cache[&d.key()].clone())
+            .collect()
     }
 
     fn all(&self) -> impl Iterator<Item = &Evaluation> {
@@ -159,7 +167,10 @@ impl Problem2 {
     fn score(&self, e: &Evaluation) -> Score {
         let Some(m) = &e.metrics else {
             // A failed run (end of stroke) is infeasible with a large fixed violation.
-            return Score { violation: 10.0, objective: f64::INFINITY };
+            return Score {
+                violation: 10.0,
+                objective: f64::INFINITY,
+            };
         };
         self.score_metrics(m)
     }
@@ -222,7 +233,11 @@ fn design_of(space: &DesignSpace, fixed: &Design, u: &[f64]) -> Design {
 }
 
 /// Run the whole optimisation.
-pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> Result<OptimizeResult, SimError> {
+pub fn optimize<O: Observer>(
+    base: &Problem,
+    s: &Settings,
+    observer: &mut O,
+) -> Result<OptimizeResult, SimError> {
     base.validate()?;
     let opening_bounds = s
         .space
@@ -232,7 +247,13 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
         .map_or(Var::Opening.default_bounds(), |v| (v.1, v.2));
     observer.progress("baseline", 0);
     let base_out = baseline(base, s.pmax_pa, opening_bounds)?;
-    let mut ev = Evaluator { base, cache: HashMap::new(), order: Vec::new(), observer, phase: "global" };
+    let mut ev = Evaluator {
+        base,
+        cache: HashMap::new(),
+        order: Vec::new(),
+        observer,
+        phase: "global",
+    };
     let (baseline_eval, mut evaluations) = match &base_out {
         BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
         BaselineOutcome::Infeasible(_) => (None, 0),
@@ -245,7 +266,9 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
         if needs_baseline {
             // No baseline opening keeps the limit, so there is no required speed (or braking
             // time) to design for: report the closest baseline design and its violation.
-            let violation = closest.metrics.map_or(10.0, |m| (m.peak_pressure_pa / s.pmax_pa - 1.0).max(0.0));
+            let violation = closest
+                .metrics
+                .map_or(10.0, |m| (m.peak_pressure_pa / s.pmax_pa - 1.0).max(0.0));
             return Ok(OptimizeResult {
                 feasible: false,
                 required_speed_m_s: 0.0,
@@ -259,9 +282,20 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
         }
     }
     let base_metrics = baseline_eval.as_ref().and_then(|e| e.metrics);
-    let v_req = s.speed_m_s.or(base_metrics.map(|m| m.steady_speed_m_s.abs())).unwrap_or(0.0);
-    let tmax = s.tmax_s.or(base_metrics.map(|m| m.braking_time_s)).unwrap_or(f64::INFINITY);
-    let prob = Problem2 { objective: s.objective, pmax: s.pmax_pa, v_req: v_req.max(1e-9), tmax };
+    let v_req = s
+        .speed_m_s
+        .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
+        .unwrap_or(0.0);
+    let tmax = s
+        .tmax_s
+        .or(base_metrics.map(|m| m.braking_time_s))
+        .unwrap_or(f64::INFINITY);
+    let prob = Problem2 {
+        objective: s.objective,
+        pmax: s.pmax_pa,
+        v_req: v_req.max(1e-9),
+        tmax,
+    };
 
     // The fixed part of every design: the problem's own values for variables that are not free.
     let mut fixed = Design::of(base);
@@ -278,8 +312,13 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
     let mut rng = SplitMix(s.seed);
     let subspaces: Vec<DesignSpace> = {
         let mut v = vec![s.space.clone()];
-        let no_throttles: Vec<_> =
-            s.space.vars.iter().copied().filter(|x| !matches!(x.0, Var::ThrottleA | Var::ThrottleB)).collect();
+        let no_throttles: Vec<_> = s
+            .space
+            .vars
+            .iter()
+            .copied()
+            .filter(|x| !matches!(x.0, Var::ThrottleA | Var::ThrottleB))
+            .collect();
         if no_throttles.len() < dim && !no_throttles.is_empty() {
             v.push(DesignSpace { vars: no_throttles });
         }
@@ -312,7 +351,10 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
         }
         f
     };
-    let designs: Vec<Design> = candidates.iter().map(|(si, u)| design_of(&subspaces[*si], &fixed_for(*si), u)).collect();
+    let designs: Vec<Design> = candidates
+        .iter()
+        .map(|(si, u)| design_of(&subspaces[*si], &fixed_for(*si), u))
+        .collect();
     let evals = ev.batch(&designs);
     let mut ranked: Vec<usize> = (0..evals.len()).collect();
     ranked.sort_by(|&a, &b| {
@@ -382,7 +424,9 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
             let pick = ev
                 .all()
                 .filter_map(|e| e.metrics.map(|m| (e, m)))
-                .filter(|(_, m)| m.peak_pressure_pa <= s.pmax_pa && m.steady_speed_m_s.abs() >= level)
+                .filter(|(_, m)| {
+                    m.peak_pressure_pa <= s.pmax_pa && m.steady_speed_m_s.abs() >= level
+                })
                 .min_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s));
             FrontierPoint {
                 required_speed_m_s: level,
@@ -396,13 +440,19 @@ pub fn optimize<O: Observer>(base: &Problem, s: &Settings, observer: &mut O) -> 
 
     let feasible = best_score.violation == 0.0;
     let best = match (&base_out, feasible) {
-        (BaselineOutcome::Infeasible(closest), false) if best_score.violation >= 10.0 => closest.clone(),
+        (BaselineOutcome::Infeasible(closest), false) if best_score.violation >= 10.0 => {
+            closest.clone()
+        }
         _ => best,
     };
     Ok(OptimizeResult {
         feasible,
         required_speed_m_s: v_req,
-        tmax_s: if s.objective == Objective::Speed { Some(tmax) } else { None },
+        tmax_s: if s.objective == Objective::Speed {
+            Some(tmax)
+        } else {
+            None
+        },
         violation: best_score.violation,
         best,
         baseline: baseline_eval,

@@ -1,0 +1,165 @@
+//! The optimizer against brute force, its reproducibility, and the `optimize` CLI contract.
+
+use advisor::optimize::{evaluate, optimize, Design, DesignSpace, Settings, Var};
+use advisor::problem::Problem;
+use assert_cmd::Command;
+
+fn p47() -> Problem {
+    let mut p = Problem::default();
+    p.set_text("mass", "47kg").unwrap();
+    p
+}
+
+#[test]
+fn baseline_reproduces_the_papers_reading_of_fig6() {
+    // Paper: at 20.63 MPa and 47 kg the speed must stay under 1.015 m/s.
+    let r = optimize(
+        &p47(),
+        &Settings {
+            samples_per_var: 4,
+            local_starts: 1,
+            ..Settings::new(20.63e6)
+        },
+        &mut (),
+    )
+    .unwrap();
+    let b = r.baseline.unwrap().metrics.unwrap();
+    assert!(
+        (b.steady_speed_m_s - 1.015).abs() < 0.005,
+        "{}",
+        b.steady_speed_m_s
+    );
+    assert!(b.peak_pressure_pa <= 20.63e6 && b.peak_pressure_pa > 20.5e6);
+    assert!((r.required_speed_m_s - b.steady_speed_m_s).abs() < 1e-12);
+}
+
+#[test]
+fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
+    // Reduced problem: opening and response time free, no throttles, speed >= 0.79 m/s.
+    let base = p47();
+    let pmax = 20.63e6;
+    let space = DesignSpace {
+        vars: vec![
+            (Var::Opening, 0.3e-3, 0.5e-3),
+            (Var::ResponseTime, 0.0, 0.05),
+        ],
+    };
+    let s = Settings {
+        speed_m_s: Some(0.79),
+        space: space.clone(),
+        ..Settings::new(pmax)
+    };
+    let r = optimize(&base, &s, &mut ()).unwrap();
+    assert!(r.feasible);
+    let best = r.best.metrics.unwrap();
+    assert!(best.peak_pressure_pa <= pmax && best.steady_speed_m_s >= 0.79);
+    // Brute force: 21 x 51 grid over the same box.
+    let mut brute = f64::INFINITY;
+    for i in 0..21 {
+        for j in 0..51 {
+            let d = Design {
+                opening_m: 0.3e-3 + 0.2e-3 * i as f64 / 20.0,
+                response_time_s: 0.05 * j as f64 / 50.0,
+                throttle_a_m2: None,
+                throttle_b_m2: None,
+            };
+            if let Some(m) = evaluate(&base, &d).metrics {
+                if m.peak_pressure_pa <= pmax && m.steady_speed_m_s >= 0.79 {
+                    brute = brute.min(m.braking_time_s);
+                }
+            }
+        }
+    }
+    assert!(
+        best.braking_time_s <= 1.01 * brute,
+        "optimizer {} vs brute force {}",
+        best.braking_time_s,
+        brute
+    );
+    // And it does what the paper says tuning t_sp buys: much less than the baseline.
+    let b = r.baseline.unwrap().metrics.unwrap();
+    assert!(best.braking_time_s < 0.7 * b.braking_time_s);
+}
+
+fn run_json(args: &[&str], threads: &str) -> (i32, serde_json::Value) {
+    let out = Command::cargo_bin("advisor")
+        .unwrap()
+        .env("RAYON_NUM_THREADS", threads)
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap(),
+        serde_json::from_slice(&out.stdout).unwrap_or_default(),
+    )
+}
+
+#[test]
+fn default_command_json_contract_and_reproducibility() {
+    let args = [
+        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--format", "json",
+    ];
+    let (code, v) = run_json(&args, "2");
+    assert_eq!(code, 0);
+    assert_eq!(v["feasible"], true);
+    for k in [
+        "opening_m",
+        "response_time_s",
+        "throttle_a_m2",
+        "throttle_b_m2",
+    ] {
+        assert!(v["design"].get(k).is_some(), "design.{k}");
+        assert!(
+            v["baseline"]["design"].get(k).is_some(),
+            "baseline.design.{k}"
+        );
+    }
+    for k in ["braking_time_s", "peak_pressure_pa", "steady_speed_m_s"] {
+        assert!(
+            v["metrics"][k].is_number() && v["baseline"]["metrics"][k].is_number(),
+            "{k}"
+        );
+    }
+    assert!(v["required_speed_m_s"].as_f64().unwrap() > 1.0);
+    assert!(v["evaluations"].as_u64().unwrap() > 50);
+    assert!(v["metrics"]["peak_pressure_pa"].as_f64().unwrap() <= 20.63e6);
+    assert!(v["frontier"].as_array().unwrap().len() >= 5);
+    // Same seed, one thread or two: the same design bit for bit.
+    let (_, w) = run_json(&args, "1");
+    assert_eq!(v["design"], w["design"]);
+    assert_eq!(v["metrics"], w["metrics"]);
+}
+
+#[test]
+fn infeasible_limit_exits_1_with_the_closest_design() {
+    let out = Command::cargo_bin("advisor")
+        .unwrap()
+        .args(["optimize", "--pmax", "1MPa", "--mass", "47"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no design meets the limits") && err.contains("violates"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("closest"));
+}
+
+#[test]
+fn bare_pmax_and_bad_free_exit_2() {
+    let out = Command::cargo_bin("advisor")
+        .unwrap()
+        .args(["optimize", "--pmax", "20.63", "--mass", "47"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("did you mean 20.63MPa?"));
+    let out = Command::cargo_bin("advisor")
+        .unwrap()
+        .args(["optimize", "--pmax", "20MPa", "--free", "opening,spring"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("spring"));
+}
