@@ -1,6 +1,6 @@
 //! `advisor optimize`: flags → optimizer settings, progress on stderr, table or JSON.
 
-use super::output::{metrics_json, metrics_table, scenario_line};
+use super::output::{metrics_json, metrics_table};
 use super::{CliError, Format, ObjectiveArg, OptimizeArgs};
 use crate::optimize::{
     optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
