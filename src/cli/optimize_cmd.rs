@@ -236,9 +236,12 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "advisor optimize: pmax {}, {}",
+        "advisor optimize: pmax {}, m = {}, pulse {} -> {}, {} spool",
         format_quantity(st.pmax_pa, Dim::Pressure),
-        scenario_line(p)
+        format_quantity(p.params.mass, Dim::Mass),
+        format_quantity(p.params.pulse_on, Dim::Time),
+        format_quantity(p.params.pulse_off, Dim::Time),
+        p.response_model.name()
     );
     match st.objective {
         Objective::BrakingTime => {
