@@ -69,6 +69,17 @@ fn invert<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> 
     Some(SMatrix::<f64, N, N>::from_fn(|i, j| inv[i][j]))
 }
 
+/// Cube root for the step-size controller (positive, finite input): a bit-level first guess
+/// refined by two Newton steps, ~1e-7 relative — the controller needs a few digits, and the
+/// library `cbrt` is a visible share of a 5-state step.
+#[inline]
+fn cbrt_fast(x: f64) -> f64 {
+    let mut y = f64::from_bits(x.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
+    y = (2.0 * y + x / (y * y)) / 3.0;
+    y = (2.0 * y + x / (y * y)) / 3.0;
+    (2.0 * y + x / (y * y)) / 3.0
+}
+
 /// Weighted root-mean-square norm; `inv_scale` holds `1/(atol + rtol·|y|)`.
 #[inline]
 fn wrms<const N: usize>(e: &SVector<f64, N>, inv_scale: &SVector<f64, N>) -> f64 {
@@ -287,7 +298,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             y = y1;
             f = f1;
             jac_fresh = false;
-            let mut fac = settings.safety / err.max(1e-10).cbrt();
+            let mut fac = settings.safety / cbrt_fast(err.max(1e-10));
             fac = fac.min(settings.max_growth);
             if last_rejected {
                 fac = fac.min(1.0);
@@ -306,7 +317,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             stats.rejected_steps += 1;
             last_rejected = true;
             let fac = if err.is_finite() {
-                (settings.safety / err.cbrt()).clamp(0.1, 0.9)
+                (settings.safety / cbrt_fast(err.max(1e-10))).clamp(0.1, 0.9)
             } else {
                 0.1
             };
@@ -415,6 +426,13 @@ mod tests {
             },
         );
         assert!(matches!(out.status, Status::Stopped { t } if t > 0.3 && t < 1.0));
+    }
+
+    #[test]
+    fn fast_cube_root() {
+        for &x in &[1e-10, 1e-3, 0.5, 1.0, 7.0, 1e6] {
+            assert_relative_eq!(cbrt_fast(x), f64::cbrt(x), max_relative = 1e-9);
+        }
     }
 
     #[test]
