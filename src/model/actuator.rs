@@ -181,4 +181,110 @@ impl OdeSystem<N> for PhaseSystem<'_> {
     fn jacobian(&self, t: f64, y: &State) -> SMatrix<f64, N, N> {
         self.actuator.jacobian_at(self.phase.position(t), y)
     }
+
+    fn shifted_inverse(&self, jac: &SMatrix<f64, N, N>, c: f64) -> Option<SMatrix<f64, N, N>> {
+        structured_inverse(jac, c)
+            .or_else(|| crate::solver::dense_inverse(&(SMatrix::<f64, N, N>::identity() - jac * c)))
+    }
+}
+
+/// Nonzeros the closed-form elimination allows (row, column).
+const PATTERN: [(usize, usize); 13] = [
+    (X, V),
+    (V, V),
+    (V, P1),
+    (V, P2),
+    (V, Z),
+    (P1, X),
+    (P1, V),
+    (P1, P1),
+    (P2, X),
+    (P2, V),
+    (P2, P2),
+    (Z, V),
+    (Z, Z),
+];
+
+/// True when every entry of `j` outside [`PATTERN`] is zero (a model extension that couples
+/// more states falls back to the dense inverse automatically).
+fn has_actuator_pattern(j: &SMatrix<f64, N, N>) -> bool {
+    (0..N).all(|r| (0..N).all(|k| j[(r, k)] == 0.0 || PATTERN.contains(&(r, k))))
+}
+
+/// `(I − c·J)⁻¹` by closed-form elimination on the actuator's sparsity: x, p1, p2 and z depend
+/// on v alone through their own rows (`x = b_x + c·v`, `p_i = α_i + β_i·v`, `z = α_z + β_z·v`),
+/// which leaves one scalar equation for v. The diagonals `1 − c·J_ii` of the pressure and
+/// bristle rows are ≥ 1 (those J_ii ≤ 0: outflow and bristle relaxation only dissipate), so
+/// the only division that can fail is the final one; then the dense inverse is used.
+fn structured_inverse(j: &SMatrix<f64, N, N>, c: f64) -> Option<SMatrix<f64, N, N>> {
+    // The pattern this relies on (the rest of J is zero by construction in `jacobian_at`).
+    let a = |r: usize, k: usize| -c * j[(r, k)];
+    let d = |r: usize| 1.0 - c * j[(r, r)];
+    let (d1, d2, d3, d4) = (d(V), d(P1), d(P2), d(Z));
+    let (cx, a20, a21, a30, a31, a41) = (
+        c * j[(X, V)],
+        a(P1, X),
+        a(P1, V),
+        a(P2, X),
+        a(P2, V),
+        a(Z, V),
+    );
+    let (a12, a13, a14) = (a(V, P1), a(V, P2), a(V, Z));
+    let (r2, r3, r4) = (1.0 / d2, 1.0 / d3, 1.0 / d4);
+    let b2 = -(a20 * cx + a21) * r2;
+    let b3 = -(a30 * cx + a31) * r3;
+    let b4 = -a41 * r4;
+    let den = d1 + a12 * b2 + a13 * b3 + a14 * b4;
+    let scale = d1.abs() + (a12 * b2).abs() + (a13 * b3).abs() + (a14 * b4).abs();
+    if !(den.abs() > 1e-10 * scale) || !den.is_finite() || !has_actuator_pattern(j) {
+        return None;
+    }
+    let rden = 1.0 / den;
+    let mut inv = SMatrix::<f64, N, N>::zeros();
+    for k in 0..N {
+        // Solve for the unit right-hand side e_k.
+        let e = |i: usize| if i == k { 1.0 } else { 0.0 };
+        let bx = e(X);
+        let al2 = (e(P1) - a20 * bx) * r2;
+        let al3 = (e(P2) - a30 * bx) * r3;
+        let al4 = e(Z) * r4;
+        let v = (e(V) - a12 * al2 - a13 * al3 - a14 * al4) * rden;
+        inv[(X, k)] = bx + cx * v;
+        inv[(V, k)] = v;
+        inv[(P1, k)] = al2 + b2 * v;
+        inv[(P2, k)] = al3 + b3 * v;
+        inv[(Z, k)] = al4 + b4 * v;
+    }
+    Some(inv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Problem;
+
+    #[test]
+    fn structured_inverse_equals_the_dense_one() {
+        let mut p = Problem::default();
+        p.set_text("throttle_a", "10mm2").unwrap();
+        let a = p.actuator();
+        for (k, &(xv, v)) in [(3.2e-4, 0.8), (0.0, -0.02), (-2e-4, 1e-4), (3.2e-4, 0.0)]
+            .iter()
+            .enumerate()
+        {
+            let y = State::new(0.3 + 0.05 * k as f64, v, 3e6, -2e6 + 1e6 * k as f64, 4e-7);
+            let j = a.jacobian_at(xv, &y);
+            for &c in &[1e-9, 1e-6, 1e-4, 1e-2] {
+                let s = structured_inverse(&j, c).expect("pattern holds");
+                let d = crate::solver::dense_inverse(&(SMatrix::<f64, N, N>::identity() - j * c))
+                    .unwrap();
+                let err = (s - d).abs().max() / d.abs().max();
+                assert!(err < 1e-9, "case {k}, c = {c}: relative difference {err}");
+            }
+        }
+        // A coupling outside the pattern must fall back to the dense inverse.
+        let mut j = a.jacobian_at(3.2e-4, &State::new(0.4, 0.5, 1e6, 1e6, 0.0));
+        j[(P1, P2)] = 1.0;
+        assert!(structured_inverse(&j, 1e-5).is_none());
+    }
 }

@@ -19,9 +19,11 @@
 //! the simulation driver does at every command edge and spool-ramp end.
 
 mod cubic;
+mod linalg;
 mod trbdf2;
 
 pub use cubic::Cubic;
+pub use linalg::dense_inverse;
 pub use trbdf2::{integrate, Outcome};
 
 use nalgebra::{SMatrix, SVector};
@@ -32,6 +34,13 @@ pub trait OdeSystem<const N: usize> {
     fn rhs(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
     /// Jacobian `∂f/∂y` at `(t, y)`.
     fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+
+    /// `(I − c·J)⁻¹`, the inverse of the Newton iteration matrix, `None` if singular. The
+    /// default inverts the dense matrix; a system that knows the sparsity of its Jacobian may
+    /// eliminate in closed form instead (it is the integrator's largest cost per step).
+    fn shifted_inverse(&self, jac: &SMatrix<f64, N, N>, c: f64) -> Option<SMatrix<f64, N, N>> {
+        dense_inverse(&(SMatrix::<f64, N, N>::identity() - jac * c))
+    }
 }
 
 /// Integrator settings. Every field has a documented default; call [`Settings::validate`] before

@@ -22,53 +22,6 @@ const E1: f64 = (1.0 - W) / 3.0 - W;
 const E2: f64 = (3.0 * W + 1.0) / 3.0 - W;
 const E3: f64 = D / 3.0 - D;
 
-/// Inverse of a small dense matrix by Gauss–Jordan elimination with partial pivoting, on plain
-/// row-major arrays so that the fixed-size loops unroll. With two to four solves per
-/// factorisation, a matrix-vector product (independent multiply-adds) is cheaper than serial
-/// triangular substitutions. `None` when the matrix is singular or not finite.
-fn invert<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
-    let mut a = [[0.0; N]; N];
-    let mut inv = [[0.0; N]; N];
-    for i in 0..N {
-        for j in 0..N {
-            a[i][j] = m[(i, j)];
-        }
-        inv[i][i] = 1.0;
-    }
-    for k in 0..N {
-        let mut p = k;
-        let mut best = a[k][k].abs();
-        for i in k + 1..N {
-            if a[i][k].abs() > best {
-                best = a[i][k].abs();
-                p = i;
-            }
-        }
-        if best == 0.0 || !best.is_finite() {
-            return None;
-        }
-        a.swap(k, p);
-        inv.swap(k, p);
-        let d = 1.0 / a[k][k];
-        for j in 0..N {
-            a[k][j] *= d;
-            inv[k][j] *= d;
-        }
-        let (ak, ik) = (a[k], inv[k]);
-        for i in 0..N {
-            let l = a[i][k];
-            // Iteration matrices of physical models are sparse: skip zero multipliers.
-            if i != k && l != 0.0 {
-                for j in 0..N {
-                    a[i][j] -= l * ak[j];
-                    inv[i][j] -= l * ik[j];
-                }
-            }
-        }
-    }
-    Some(SMatrix::<f64, N, N>::from_fn(|i, j| inv[i][j]))
-}
-
 /// Cube root for the step-size controller (positive, finite input): a bit-level first guess
 /// refined by two Newton steps, ~1e-7 relative — the controller needs a few digits, and the
 /// library `cbrt` is a visible share of a 5-state step.
@@ -223,9 +176,8 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         }
         let dh = D * h;
         eta = eta.max(1e-6).sqrt();
-        let m = SMatrix::<f64, N, N>::identity() - jac * dh;
         stats.lu_decompositions += 1;
-        let Some(minv) = invert(&m) else {
+        let Some(minv) = sys.shifted_inverse(&jac, dh) else {
             stats.rejected_steps += 1;
             h *= 0.25;
             continue;
