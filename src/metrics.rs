@@ -30,6 +30,8 @@ pub struct MetricsConfig {
     pub t_off: f64,
     pub stop_speed_m_s: f64,
     pub permissible_pressure_pa: Option<f64>,
+    /// Cavitation floor (the pressure states may go below it, the pressures do not), Pa.
+    pub pressure_floor_pa: Option<f64>,
 }
 
 /// The metrics of one run.
@@ -236,12 +238,16 @@ impl Recorder {
         if variation > STEADY_VARIATION_LIMIT || width < STEADY_WINDOW_S * (1.0 - 1e-9) {
             warnings.push(Warning::PulseTooShort { variation });
         }
-        let min_after = if self.min_after.is_finite() {
+        let mut min_after = if self.min_after.is_finite() {
             self.min_after
         } else {
             0.0
         };
-        if min_after < CAVITATION_PRESSURE_PA {
+        // The pressure states may go below a cavitation floor; the pressures do not.
+        if let Some(floor) = cfg.pressure_floor_pa {
+            min_after = min_after.max(floor);
+        }
+        if min_after < CAVITATION_PRESSURE_PA && cfg.pressure_floor_pa.is_none() {
             warnings.push(Warning::Cavitation {
                 min_pressure_pa: min_after,
             });

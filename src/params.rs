@@ -43,6 +43,17 @@ pub struct Params {
     pub end_time: Option<f64>,
     pub permissible_pressure: Option<f64>,
     pub rtol: f64,
+    pub vapour_pressure: f64,
+    pub air_fraction: f64,
+    pub polytropic_index: f64,
+    pub end_stop_stiffness: Option<f64>,
+    pub end_stop_damping: f64,
+    pub cushion_length: Option<f64>,
+    pub cushion_area: f64,
+    pub piston_leakage: f64,
+    pub valve_leakage: f64,
+    pub relief_pressure: Option<f64>,
+    pub relief_gain: f64,
 }
 
 /// Allowed interval of a parameter.
@@ -402,6 +413,80 @@ pub static PARAMS: &[ParamSpec] = &[
         cc(1e-12, 1e-2),
         "relative tolerance of the integrator"
     ),
+    num!(
+        vapour_pressure,
+        Pressure,
+        -0.1e6,
+        cc(-0.101325e6, 1e6),
+        "cavitation floor (gauge) for cavitation = clamp | vapour"
+    ),
+    num!(
+        air_fraction,
+        Dimensionless,
+        0.0,
+        cc(0.0, 0.5),
+        "entrained-air volume fraction at atmospheric pressure (0: constant E)"
+    ),
+    num!(
+        polytropic_index,
+        Dimensionless,
+        1.4,
+        cc(1.0, 2.0),
+        "polytropic index of the entrained air"
+    ),
+    opt!(
+        end_stop_stiffness,
+        Stiffness,
+        oc(0.0, 1e13),
+        "end-stop contact stiffness at x = 0 and x = L (absent: reaching an end is an error)"
+    ),
+    num!(
+        end_stop_damping,
+        Damping,
+        0.0,
+        cc(0.0, 1e9),
+        "end-stop contact damping"
+    ),
+    opt!(
+        cushion_length,
+        Length,
+        oc(0.0, 1.0),
+        "end cushion: the outlet throttles over this last part of the stroke"
+    ),
+    num!(
+        cushion_area,
+        Area,
+        1e-6,
+        oc(0.0, 1e-2),
+        "cushion throttle area when fully engaged"
+    ),
+    num!(
+        piston_leakage,
+        Leakage,
+        0.0,
+        cc(0.0, 1e-6),
+        "laminar internal leakage across the piston, q = k*(p1 - p2)"
+    ),
+    num!(
+        valve_leakage,
+        Leakage,
+        0.0,
+        cc(0.0, 1e-6),
+        "laminar valve leakage P->A, A->T, P->B, B->T"
+    ),
+    opt!(
+        relief_pressure,
+        Pressure,
+        oc(0.0, 1e9),
+        "cracking pressure of the cross-port relief valves A->B and B->A (absent: none)"
+    ),
+    num!(
+        relief_gain,
+        FlowGain,
+        3e-10,
+        oc(0.0, 1e-6),
+        "flow gain of the relief valves above cracking, m3/(s*Pa)"
+    ),
 ];
 
 /// The definition of `name`, if it is a parameter.
@@ -473,6 +558,17 @@ impl Default for Params {
             end_time: None,
             permissible_pressure: None,
             rtol: 0.0,
+            vapour_pressure: 0.0,
+            air_fraction: 0.0,
+            polytropic_index: 0.0,
+            end_stop_stiffness: None,
+            end_stop_damping: 0.0,
+            cushion_length: None,
+            cushion_area: 0.0,
+            piston_leakage: 0.0,
+            valve_leakage: 0.0,
+            relief_pressure: None,
+            relief_gain: 0.0,
         };
         // The table is the single source of defaults.
         for s in PARAMS {

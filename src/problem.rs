@@ -10,7 +10,10 @@
 
 use crate::model::actuator::Actuator;
 use crate::model::cylinder::Cylinder;
+use crate::model::end_stop::{Cushion, EndStops};
 use crate::model::friction::LuGre;
+use crate::model::liquid::{Air, Cavitation, Liquid};
+use crate::model::valve::Relief;
 use crate::model::valve::ResponseModel;
 use crate::params::{closest, spec, ParamSpec, Params, PARAMS};
 use crate::units::{check_bare_si, format_quantity, parse_quantity, UnitError};
@@ -88,8 +91,74 @@ impl Direction {
     }
 }
 
+/// Cavitation model choice (the floor is `vapour_pressure`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CavitationModel {
+    /// The paper's ideal liquid (any pressure).
+    None,
+    /// Pressure held at the floor while the chamber expands (Hopsan).
+    Clamp,
+    /// Mass-conserving vapour/air void at the floor.
+    Vapour,
+}
+
+impl CavitationModel {
+    pub const NAMES: [&'static str; 3] = ["none", "clamp", "vapour"];
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "none" => Some(Self::None),
+            "clamp" => Some(Self::Clamp),
+            "vapour" | "vapor" => Some(Self::Vapour),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Clamp => "clamp",
+            Self::Vapour => "vapour",
+        }
+    }
+}
+
+/// A named set of physics options (issue 7): `paper` reproduces the paper's figures,
+/// `realistic` adds what a real oil and a real cylinder do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Physics {
+    /// Ideal liquid, constant bulk modulus, no end stops (the paper's model).
+    Paper,
+    /// Vapour cavitation at −0.1 MPa gauge, 0.5 % entrained air, end stops.
+    Realistic,
+}
+
+impl Physics {
+    pub const NAMES: [&'static str; 2] = ["paper", "realistic"];
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "paper" => Some(Self::Paper),
+            "realistic" => Some(Self::Realistic),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Realistic => "realistic",
+        }
+    }
+}
+
+/// End-stop stiffness of the realistic preset, N/m (a steel stop: E·A/l ≈ 2e11·1e-3/0.2).
+pub const REALISTIC_STOP_STIFFNESS: f64 = 1e9;
+/// End-stop damping of the realistic preset, N·s/m (about half of critical at 37 kg).
+pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
+/// Air fraction of the realistic preset.
+pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
+
 /// Keys that are not numeric parameters.
-const CHOICE_KEYS: [&str; 2] = ["response_model", "direction"];
+const CHOICE_KEYS: [&str; 4] = ["response_model", "direction", "cavitation", "physics"];
 /// Tables a problem file may carry for other commands.
 pub const TABLE_KEYS: [&str; 2] = ["sweep", "optimize"];
 
@@ -99,6 +168,9 @@ pub struct Problem {
     pub params: Params,
     pub response_model: ResponseModel,
     pub direction: Direction,
+    pub cavitation: CavitationModel,
+    /// The last preset applied (options set afterwards refine it).
+    pub physics: Physics,
     /// `[sweep]` table of a problem file: parameter name → list text (validated by the sweep).
     pub sweep: Vec<(String, String)>,
     /// `[optimize]` table: key → value text (validated by the optimizer).
@@ -112,6 +184,8 @@ impl Default for Problem {
             params: Params::default(),
             response_model: ResponseModel::Ramp,
             direction: Direction::Extend,
+            cavitation: CavitationModel::None,
+            physics: Physics::Paper,
             sweep: Vec::new(),
             optimize: Vec::new(),
         }
@@ -153,7 +227,10 @@ impl Problem {
                 message: e.message().to_string(),
             })?;
         let mut p = Problem::default();
-        for (key, value) in &table {
+        // A preset first, so that the file's own keys refine it whatever their order.
+        let physics_first = table.iter().filter(|(k, _)| k.as_str() == "physics");
+        let rest = table.iter().filter(|(k, _)| k.as_str() != "physics");
+        for (key, value) in physics_first.chain(rest) {
             let at = format!("{origin} line {}: ", line_of(src, value.span().start));
             let v = value.get_ref();
             if TABLE_KEYS.contains(&key.as_str()) {
@@ -244,6 +321,26 @@ impl Problem {
                     })?;
                 return Ok(());
             }
+            "cavitation" => {
+                self.cavitation =
+                    CavitationModel::from_name(text).ok_or_else(|| InputError::BadChoice {
+                        at: at.into(),
+                        field: name.into(),
+                        value: text.into(),
+                        allowed: CavitationModel::NAMES.join(" | "),
+                    })?;
+                return Ok(());
+            }
+            "physics" => {
+                let preset = Physics::from_name(text).ok_or_else(|| InputError::BadChoice {
+                    at: at.into(),
+                    field: name.into(),
+                    value: text.into(),
+                    allowed: Physics::NAMES.join(" | "),
+                })?;
+                self.apply_physics(preset);
+                return Ok(());
+            }
             "direction" => {
                 self.direction =
                     Direction::from_name(text).ok_or_else(|| InputError::BadChoice {
@@ -273,6 +370,58 @@ impl Problem {
             cause,
         })?;
         self.set_value_at(s, Some(v), at)
+    }
+
+    /// Apply a physics preset: `paper` restores the ideal liquid without end stops, `realistic`
+    /// sets vapour cavitation at −0.1 MPa, 0.5 % air and end stops. Other parameters are kept.
+    pub fn apply_physics(&mut self, preset: Physics) {
+        let p = &mut self.params;
+        match preset {
+            Physics::Paper => {
+                self.cavitation = CavitationModel::None;
+                p.air_fraction = 0.0;
+                p.end_stop_stiffness = None;
+                p.end_stop_damping = 0.0;
+            }
+            Physics::Realistic => {
+                self.cavitation = CavitationModel::Vapour;
+                p.vapour_pressure = -0.1e6;
+                p.air_fraction = REALISTIC_AIR_FRACTION;
+                p.end_stop_stiffness = Some(REALISTIC_STOP_STIFFNESS);
+                p.end_stop_damping = REALISTIC_STOP_DAMPING;
+            }
+        }
+        self.physics = preset;
+    }
+
+    /// Short description of the physics in force, for every output.
+    pub fn physics_summary(&self) -> String {
+        let p = &self.params;
+        let mut parts = vec![format!("cavitation {}", self.cavitation.name())];
+        if self.cavitation != CavitationModel::None {
+            parts.push(format!("floor {:.3} MPa", p.vapour_pressure / 1e6));
+        }
+        if p.air_fraction > 0.0 {
+            parts.push(format!("{:.2} % air", p.air_fraction * 100.0));
+        }
+        parts.push(if p.end_stop_stiffness.is_some() {
+            "end stops".into()
+        } else {
+            "no end stops".to_string()
+        });
+        if p.cushion_length.is_some() {
+            parts.push("cushions".into());
+        }
+        if p.piston_leakage > 0.0 || p.valve_leakage > 0.0 {
+            parts.push("leakage".into());
+        }
+        if p.relief_pressure.is_some() {
+            parts.push(format!(
+                "relief valves at {:.2} MPa",
+                p.relief_pressure.unwrap_or(0.0) / 1e6
+            ));
+        }
+        format!("{} ({})", self.physics.name(), parts.join(", "))
     }
 
     /// Set a parameter to an SI value (checked against its range).
@@ -434,11 +583,40 @@ impl Problem {
                 sigma1: p.bristle_damping,
                 sigma2: p.viscous_friction,
             },
+            liquid: Liquid {
+                bulk_modulus_pa: p.bulk_modulus,
+                cavitation: match self.cavitation {
+                    CavitationModel::None => Cavitation::None,
+                    CavitationModel::Clamp => Cavitation::Clamp {
+                        floor_pa: p.vapour_pressure,
+                    },
+                    CavitationModel::Vapour => Cavitation::Vapour {
+                        floor_pa: p.vapour_pressure,
+                    },
+                },
+                air: (p.air_fraction > 0.0).then_some(Air {
+                    fraction: p.air_fraction,
+                    polytropic_index: p.polytropic_index,
+                }),
+            },
             mass_kg: p.mass,
             load_n: p.load_force,
             supply_pa: p.pump_pressure,
             tank_pa: p.tank_pressure,
-            bulk_modulus_pa: p.bulk_modulus,
+            end_stops: p.end_stop_stiffness.map(|k| EndStops {
+                stiffness_n_m: k,
+                damping_n_s_m: p.end_stop_damping,
+            }),
+            cushion: p.cushion_length.map(|l| Cushion {
+                length_m: l,
+                gain: p.flow_coefficient * p.cushion_area * root,
+            }),
+            piston_leakage: p.piston_leakage,
+            valve_leakage: p.valve_leakage,
+            relief: p.relief_pressure.map(|c| Relief {
+                cracking_pa: c,
+                gain: p.relief_gain,
+            }),
             transition_pa2: p.transition_pressure * p.transition_pressure,
             valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
             throttle_a_gain: gain(p.throttle_a),

@@ -17,6 +17,9 @@ pub const SETTLE_S: f64 = 0.1;
 pub const EXTENSION_S: f64 = 0.4;
 /// Largest run extension beyond the nominal end, s.
 pub const MAX_EXTENSION_S: f64 = 20.0;
+/// Penetration into an end stop, as a fraction of the stroke, beyond which the stop counts as
+/// having given way (the run fails as without stops).
+pub const END_STOP_GIVE: f64 = 0.01;
 /// Absolute tolerances at rtol = 1e-6: x, v, p1, p2, z. They scale with rtol, so `rtol` is the
 /// one accuracy knob. SPEC §1 quotes 1e-9 m, 1e-9 m/s, 1 Pa, 1e-12 m as known to work; these
 /// are looser where it costs steps and buys nothing measurable: 1e-6 m/s is 0.1 % of v_stop,
@@ -112,6 +115,11 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
     let actuator = problem.actuator();
     let settings = solver_settings(problem);
     let stroke = p.stroke;
+    // With end stops the rod may press into them; only a stop that gives way is an error.
+    let (lo_limit, hi_limit) = match actuator.end_stops {
+        None => (0.0, stroke),
+        Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
+    };
     let mut y = State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0);
     let mut recorder = Recorder::new(
         MetricsConfig {
@@ -119,6 +127,8 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             t_off: p.pulse_off,
             stop_speed_m_s: p.stop_speed,
             permissible_pressure_pa: p.permissible_pressure,
+            pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
+                .then_some(p.vapour_pressure),
         },
         &y,
     );
@@ -154,7 +164,7 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
                 &settings,
                 &mut stats,
                 |s| {
-                    if let Some(err) = stroke_exit(s, stroke) {
+                    if let Some(err) = stroke_exit(s, lo_limit, hi_limit) {
                         stroke_hit = Some(err);
                         return Control::Stop;
                     }
@@ -216,16 +226,17 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
     })
 }
 
-/// The stroke-end event: the first time within the step where x leaves [0, L].
-fn stroke_exit(s: &Step<N>, stroke: f64) -> Option<SimError> {
+/// The stroke-end event: the first time within the step where x leaves `[lo, hi]` (the stroke
+/// `[0, L]`, widened by the allowed stop penetration when end stops are modelled).
+fn stroke_exit(s: &Step<N>, lo: f64, hi: f64) -> Option<SimError> {
     let x = s.y1[X];
-    if (0.0..=stroke).contains(&x) {
+    if (lo..=hi).contains(&x) {
         return None;
     }
-    let (level, end) = if x < 0.0 {
-        (0.0, "retracted")
+    let (level, end) = if x < lo {
+        (lo, "retracted")
     } else {
-        (stroke, "extended")
+        (hi, "extended")
     };
     let (c, n) = s.component(X).crossings(level);
     let time_s = if n > 0 { c[0] } else { s.t1 };
@@ -284,8 +295,8 @@ impl Simulation {
             spool_position_m: self.spool_position(t),
             position_m: y[X],
             velocity_m_s: y[V],
-            p1_pa: y[P1],
-            p2_pa: y[P2],
+            p1_pa: self.actuator.liquid.pressure(y[P1]),
+            p2_pa: self.actuator.liquid.pressure(y[P2]),
             friction_n: self.actuator.friction_force(y),
         }
     }

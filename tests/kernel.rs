@@ -310,9 +310,9 @@ fn volumes(a: &Actuator, x: f64) -> (f64, f64) {
 fn check_fluid_balance(p: &Problem) {
     let sim = run(p);
     let a = sim.actuator;
-    let e = a.bulk_modulus_pa;
+    let e = a.liquid.bulk_modulus_pa;
     let [m1, m2] = integrate_dense(&sim, |t, y| {
-        let fl = a.flows(sim.spool_position(t), y[P1], y[P2]);
+        let fl = a.flows(sim.spool_position(t), y[P1], y[P2], y[X]);
         [fl.q1 * (y[P1] / e).exp(), fl.q2 * (y[P2] / e).exp()]
     });
     let first = sim.steps.first().unwrap();
@@ -374,10 +374,10 @@ fn fluid_volume_balance_retract_ramp_throttle_dead_volume() {
 fn check_energy(p: &Problem) {
     let sim = run(p);
     let a = sim.actuator;
-    let e = a.bulk_modulus_pa;
+    let e = a.liquid.bulk_modulus_pa;
     let (s1, s2) = (a.cylinder.area_a_m2, a.cylinder.area_b_m2);
     let [w_hyd, w_comp, w_fric, w_load] = integrate_dense(&sim, |t, y| {
-        let fl = a.flows(sim.spool_position(t), y[P1], y[P2]);
+        let fl = a.flows(sim.spool_position(t), y[P1], y[P2], y[X]);
         let v = y[V];
         [
             y[P1] * fl.q1 + y[P2] * fl.q2,

@@ -15,22 +15,24 @@
 //! valve port `Cd·π·d·|x_v|·√(2/ρ)` with the line throttles (see [`super::valve`]).
 
 use super::cylinder::Cylinder;
+use super::end_stop::{Cushion, EndStops};
 use super::friction::LuGre;
-use super::valve::{orifice, series, SpoolPhase};
+use super::liquid::{Liquid, Regime};
+use super::valve::{orifice, Relief, SpoolPhase};
 use crate::solver::OdeSystem;
 use nalgebra::{SMatrix, SVector};
 
 /// State dimension.
 pub const N: usize = 5;
-/// State vector `[x, v, p1, p2, z]`.
+/// State vector `[x, v, ψ1, ψ2, z]` (ψ is the chamber pressure above any cavitation floor).
 pub type State = SVector<f64, N>;
 /// Index of the rod position, m.
 pub const X: usize = 0;
 /// Index of the rod velocity, m/s.
 pub const V: usize = 1;
-/// Index of the cap-end pressure, Pa.
+/// Index of the cap-end pressure state, Pa.
 pub const P1: usize = 2;
-/// Index of the rod-end pressure, Pa.
+/// Index of the rod-end pressure state, Pa.
 pub const P2: usize = 3;
 /// Index of the bristle deflection, m.
 pub const Z: usize = 4;
@@ -40,6 +42,8 @@ pub const Z: usize = 4;
 pub struct Actuator {
     pub cylinder: Cylinder,
     pub friction: LuGre,
+    /// Liquid: bulk modulus, entrained air, cavitation.
+    pub liquid: Liquid,
     /// Moving mass, kg.
     pub mass_kg: f64,
     /// External load F opposing extension, N.
@@ -48,8 +52,6 @@ pub struct Actuator {
     pub supply_pa: f64,
     /// Tank pressure pr, Pa.
     pub tank_pa: f64,
-    /// Bulk modulus E, Pa.
-    pub bulk_modulus_pa: f64,
     /// Square of the orifice transition pressure, Pa².
     pub transition_pa2: f64,
     /// Valve flow gain per metre of spool opening: `Cd·π·d·√(2/ρ)`.
@@ -58,9 +60,19 @@ pub struct Actuator {
     pub throttle_a_gain: Option<f64>,
     /// Flow gain of the line-B throttle.
     pub throttle_b_gain: Option<f64>,
+    /// End-stop contact (None: reaching an end is an error).
+    pub end_stops: Option<EndStops>,
+    /// End cushions at both ends.
+    pub cushion: Option<Cushion>,
+    /// Laminar piston leakage coefficient, m³/(s·Pa).
+    pub piston_leakage: f64,
+    /// Laminar valve leakage coefficient per path, m³/(s·Pa).
+    pub valve_leakage: f64,
+    /// Cross-port relief valves.
+    pub relief: Option<Relief>,
 }
 
-/// Chamber flows and their pressure derivatives.
+/// Chamber flows and their derivatives.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Flows {
     /// Net flow into chamber 1, m³/s.
@@ -68,84 +80,201 @@ pub struct Flows {
     /// Net flow into chamber 2, m³/s.
     pub q2: f64,
     pub dq1_dp1: f64,
+    pub dq1_dp2: f64,
+    pub dq2_dp1: f64,
     pub dq2_dp2: f64,
+    pub dq1_dx: f64,
+    pub dq2_dx: f64,
+}
+
+/// Inverse square of a throttle gain (0: no throttle).
+#[inline]
+fn inv2(k: Option<f64>) -> f64 {
+    k.map_or(0.0, |k| 1.0 / (k * k))
 }
 
 impl Actuator {
-    /// Flows into the chambers at spool position `xv` (signed, m).
+    /// Flow gain of one line and its derivative with respect to x: valve port, throttle and
+    /// (on the outlet side) cushion in series. `d` is the distance to the cushioned end and
+    /// `dd_dx` its derivative.
     #[inline]
-    pub fn flows(&self, xv: f64, p1: f64, p2: f64) -> Flows {
-        if xv == 0.0 {
-            return Flows::default();
+    fn line_gain(
+        &self,
+        kv: f64,
+        throttle: Option<f64>,
+        outlet_end: Option<(f64, f64)>,
+    ) -> (f64, f64) {
+        let mut i = 1.0 / (kv * kv) + inv2(throttle);
+        let mut di_dx = 0.0;
+        if let (Some(c), Some((d, dd_dx))) = (self.cushion, outlet_end) {
+            let (w, dw) = c.inverse_square_gain(d);
+            i += w;
+            di_dx = dw * dd_dx;
         }
-        let kv = self.valve_gain_per_m * xv.abs();
-        let ka = series(kv, self.throttle_a_gain);
-        let kb = series(kv, self.throttle_b_gain);
+        let k = 1.0 / i.sqrt();
+        (k, -0.5 * k * k * k * di_dx)
+    }
+
+    /// Flows into the chambers at spool position `xv` (signed, m), pressures `p1`, `p2` and
+    /// rod position `x`.
+    #[inline]
+    pub fn flows(&self, xv: f64, p1: f64, p2: f64, x: f64) -> Flows {
+        let mut f = Flows::default();
         let t2 = self.transition_pa2;
-        if xv > 0.0 {
-            let (qa, da) = orifice(ka, self.supply_pa - p1, t2);
-            let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
-            Flows {
-                q1: qa,
-                dq1_dp1: -da,
-                q2: -qb,
-                dq2_dp2: -db,
+        let stroke = self.cylinder.stroke_m;
+        if xv != 0.0 {
+            let kv = self.valve_gain_per_m * xv.abs();
+            if xv > 0.0 {
+                let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
+                let (kb, dkb) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
+                let (qa, da) = orifice(ka, self.supply_pa - p1, t2);
+                let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
+                f.q1 = qa;
+                f.dq1_dp1 = -da;
+                f.q2 = -qb;
+                f.dq2_dp2 = -db;
+                f.dq2_dx = -qb / kb * dkb;
+            } else {
+                let (kb, _) = self.line_gain(kv, self.throttle_b_gain, None);
+                let (ka, dka) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
+                let (qb, db) = orifice(kb, self.supply_pa - p2, t2);
+                let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
+                f.q1 = -qa;
+                f.dq1_dp1 = -da;
+                f.q2 = qb;
+                f.dq2_dp2 = -db;
+                f.dq1_dx = -qa / ka * dka;
             }
+        }
+        if self.valve_leakage > 0.0 {
+            let k = self.valve_leakage;
+            f.q1 += k * (self.supply_pa - p1) - k * (p1 - self.tank_pa);
+            f.q2 += k * (self.supply_pa - p2) - k * (p2 - self.tank_pa);
+            f.dq1_dp1 -= 2.0 * k;
+            f.dq2_dp2 -= 2.0 * k;
+        }
+        let mut cross = |q: f64, dq: f64| {
+            f.q1 -= q;
+            f.q2 += q;
+            f.dq1_dp1 -= dq;
+            f.dq1_dp2 += dq;
+            f.dq2_dp1 += dq;
+            f.dq2_dp2 -= dq;
+        };
+        if self.piston_leakage > 0.0 {
+            cross(self.piston_leakage * (p1 - p2), self.piston_leakage);
+        }
+        if let Some(r) = self.relief {
+            let (q, dq) = r.flow(p1, p2);
+            cross(q, dq);
+        }
+        f
+    }
+
+    /// Chamber pressures `(p1, p2)` of a state, Pa.
+    #[inline]
+    pub fn pressures(&self, y: &State) -> (f64, f64) {
+        (self.liquid.pressure(y[P1]), self.liquid.pressure(y[P2]))
+    }
+
+    /// End-stop force on the rod and its partials.
+    #[inline]
+    fn stop_force(&self, x: f64, v: f64) -> (f64, f64, f64) {
+        self.end_stops
+            .map_or((0.0, 0.0, 0.0), |s| s.force(x, v, self.cylinder.stroke_m))
+    }
+
+    /// Rate of a chamber state: `E(p)/V·(q·g ± S·v)`, clipped at 0 from below while clamped.
+    #[inline]
+    fn chamber_rate(&self, r: &Regime, q: f64, vol: f64, piston_flow: f64) -> (f64, f64, f64) {
+        let (e, de) = self.liquid.modulus(r.p);
+        let w = q * r.g - piston_flow;
+        let rate = e / vol * w;
+        if r.clamped && rate < 0.0 {
+            (0.0, e, de)
         } else {
-            let (qb, db) = orifice(kb, self.supply_pa - p2, t2);
-            let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
-            Flows {
-                q1: -qa,
-                dq1_dp1: -da,
-                q2: qb,
-                dq2_dp2: -db,
-            }
+            (rate, e, de)
         }
     }
 
     /// Right-hand side at spool position `xv`.
     #[inline]
     pub fn rhs_at(&self, xv: f64, y: &State) -> State {
-        let (x, v, p1, p2, z) = (y[X], y[V], y[P1], y[P2], y[Z]);
+        let (x, v, z) = (y[X], y[V], y[Z]);
         let c = &self.cylinder;
-        let fl = self.flows(xv, p1, p2);
+        let (r1, r2) = (self.liquid.regime(y[P1]), self.liquid.regime(y[P2]));
+        let fl = self.flows(xv, r1.p, r2.p, x);
         let (dz, fr) = self.friction.eval(v, z);
         let (v1, _) = c.volume_a(x);
         let (v2, _) = c.volume_b(x);
-        let e = self.bulk_modulus_pa;
+        let (fs, _, _) = self.stop_force(x, v);
         State::new(
             v,
-            (p1 * c.area_a_m2 - p2 * c.area_b_m2 - self.load_n - fr) / self.mass_kg,
-            e / v1 * (fl.q1 - c.area_a_m2 * v),
-            e / v2 * (fl.q2 + c.area_b_m2 * v),
+            (r1.p * c.area_a_m2 - r2.p * c.area_b_m2 - self.load_n - fr + fs) / self.mass_kg,
+            self.chamber_rate(&r1, fl.q1, v1, c.area_a_m2 * v).0,
+            self.chamber_rate(&r2, fl.q2, v2, -c.area_b_m2 * v).0,
             dz,
         )
     }
 
     /// Jacobian `∂f/∂y` at spool position `xv`.
     pub fn jacobian_at(&self, xv: f64, y: &State) -> SMatrix<f64, N, N> {
-        let (x, v, p1, p2, z) = (y[X], y[V], y[P1], y[P2], y[Z]);
+        let (x, v, z) = (y[X], y[V], y[Z]);
         let c = &self.cylinder;
-        let fl = self.flows(xv, p1, p2);
+        let (r1, r2) = (self.liquid.regime(y[P1]), self.liquid.regime(y[P2]));
+        let fl = self.flows(xv, r1.p, r2.p, x);
         let fr = self.friction.eval_with_partials(v, z);
         let (v1, dv1) = c.volume_a(x);
         let (v2, dv2) = c.volume_b(x);
-        let e = self.bulk_modulus_pa;
+        let (_, dfs_dx, dfs_dv) = self.stop_force(x, v);
         let m = self.mass_kg;
-        let r1 = fl.q1 - c.area_a_m2 * v;
-        let r2 = fl.q2 + c.area_b_m2 * v;
         let mut j = SMatrix::<f64, N, N>::zeros();
         j[(X, V)] = 1.0;
-        j[(V, V)] = -fr.dforce_dv / m;
-        j[(V, P1)] = c.area_a_m2 / m;
-        j[(V, P2)] = -c.area_b_m2 / m;
+        j[(V, X)] = dfs_dx / m;
+        j[(V, V)] = (dfs_dv - fr.dforce_dv) / m;
+        j[(V, P1)] = c.area_a_m2 * r1.dp_dpsi / m;
+        j[(V, P2)] = -c.area_b_m2 * r2.dp_dpsi / m;
         j[(V, Z)] = -fr.dforce_dz / m;
-        j[(P1, X)] = -e * dv1 / (v1 * v1) * r1;
-        j[(P1, V)] = -e / v1 * c.area_a_m2;
-        j[(P1, P1)] = e / v1 * fl.dq1_dp1;
-        j[(P2, X)] = -e * dv2 / (v2 * v2) * r2;
-        j[(P2, V)] = e / v2 * c.area_b_m2;
-        j[(P2, P2)] = e / v2 * fl.dq2_dp2;
+        // Chamber rows: rate = E(p)/V·(q·g − V'), V' = ±S·v.
+        let rows = [
+            (
+                P1,
+                &r1,
+                &r2,
+                fl.q1,
+                fl.dq1_dp1,
+                fl.dq1_dp2,
+                fl.dq1_dx,
+                v1,
+                dv1,
+                c.area_a_m2,
+            ),
+            (
+                P2,
+                &r2,
+                &r1,
+                fl.q2,
+                fl.dq2_dp2,
+                fl.dq2_dp1,
+                fl.dq2_dx,
+                v2,
+                dv2,
+                -c.area_b_m2,
+            ),
+        ];
+        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, s) in rows {
+            let (rate, e, de) = self.chamber_rate(own, q, vol, s * v);
+            if own.clamped && rate == 0.0 {
+                continue;
+            }
+            let w = q * own.g - s * v;
+            let other_col = if row == P1 { P2 } else { P1 };
+            j[(row, X)] = -e * dvol / (vol * vol) * w + e / vol * dq_dx * own.g;
+            j[(row, V)] = -e / vol * s;
+            j[(row, row)] = de * own.dp_dpsi / vol * w
+                + e / vol * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
+            j[(row, other_col)] = e / vol * own.g * dq_other * other.dp_dpsi;
+        }
         j[(Z, V)] = fr.ddz_dv;
         j[(Z, Z)] = fr.ddz_dz;
         j

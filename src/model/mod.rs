@@ -6,5 +6,7 @@
 
 pub mod actuator;
 pub mod cylinder;
+pub mod end_stop;
 pub mod friction;
+pub mod liquid;
 pub mod valve;

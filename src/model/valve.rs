@@ -303,3 +303,27 @@ mod tests {
         assert_eq!(segs.last().unwrap().phase, SpoolPhase::Closed);
     }
 }
+
+/// Cross-port relief valves A→B and B→A (issue 7): above the cracking pressure difference each
+/// passes `q = k_r·(Δp − p_c)`, from the higher to the lower chamber.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Relief {
+    pub cracking_pa: f64,
+    /// Flow gain above cracking, m³/(s·Pa).
+    pub gain: f64,
+}
+
+impl Relief {
+    /// `(flow from chamber 1 to chamber 2, d/dp1)`; d/dp2 is the negative of d/dp1.
+    #[inline]
+    pub fn flow(&self, p1: f64, p2: f64) -> (f64, f64) {
+        let dp = p1 - p2;
+        if dp > self.cracking_pa {
+            (self.gain * (dp - self.cracking_pa), self.gain)
+        } else if dp < -self.cracking_pa {
+            (self.gain * (dp + self.cracking_pa), self.gain)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! End stops and end cushions (issue 7).
+//!
+//! Contact at the stroke ends is a spring–damper acting only in compression (so it cannot pull
+//! the rod back: no sticking, no chattering from tensile damper force):
+//!
+//! ```text
+//! δ = −x (x < 0)  or  x − L (x > L),   F_stop = ∓ max(0, k·δ + c·δ')
+//! ```
+//!
+//! A cushion throttles the outlet of the chamber being emptied over the last `ℓ` of the stroke:
+//! its orifice (area `A_c`, gain `k_c`) is in series with the valve path, weighted smoothly as
+//! `1/k² = 1/k_v² + 1/k_t² + w(d)/k_c²` with `w = (1 − d/ℓ)²` for the distance to the end
+//! `d < ℓ`, else 0 (continuous with continuous slope at `d = ℓ`).
+
+/// Contact parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndStops {
+    pub stiffness_n_m: f64,
+    pub damping_n_s_m: f64,
+}
+
+impl EndStops {
+    /// `(force on the rod, dF/dx, dF/dv)` at position `x` of a stroke `stroke`.
+    #[inline]
+    pub fn force(&self, x: f64, v: f64, stroke: f64) -> (f64, f64, f64) {
+        let (k, c) = (self.stiffness_n_m, self.damping_n_s_m);
+        if x < 0.0 {
+            let f = k * (-x) + c * (-v);
+            if f > 0.0 {
+                return (f, -k, -c);
+            }
+        } else if x > stroke {
+            let f = k * (x - stroke) + c * v;
+            if f > 0.0 {
+                return (-f, -k, -c);
+            }
+        }
+        (0.0, 0.0, 0.0)
+    }
+}
+
+/// End cushion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cushion {
+    pub length_m: f64,
+    /// Flow gain of the engaged cushion orifice `Cd·A_c·√(2/ρ)`.
+    pub gain: f64,
+}
+
+impl Cushion {
+    /// `(w/k_c², d(w/k_c²)/dd)` for distance `d` to the end.
+    #[inline]
+    pub fn inverse_square_gain(&self, d: f64) -> (f64, f64) {
+        if d >= self.length_m {
+            return (0.0, 0.0);
+        }
+        let d = d.max(0.0);
+        let u = 1.0 - d / self.length_m;
+        let ikc2 = 1.0 / (self.gain * self.gain);
+        (u * u * ikc2, -2.0 * u / self.length_m * ikc2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stops_push_only() {
+        let s = EndStops {
+            stiffness_n_m: 1e9,
+            damping_n_s_m: 1e5,
+        };
+        assert_eq!(s.force(0.4, 1.0, 0.8), (0.0, 0.0, 0.0));
+        let (f, _, _) = s.force(-1e-6, -0.1, 0.8);
+        assert!((f - (1e3 + 1e4)).abs() < 1e-6);
+        // leaving the stop fast: the damper would pull, the contact force is 0 instead
+        assert_eq!(s.force(-1e-6, 1.0, 0.8).0, 0.0);
+        assert!(s.force(0.8 + 1e-6, 0.1, 0.8).0 < 0.0);
+    }
+
+    #[test]
+    fn cushion_weight_is_smooth() {
+        let c = Cushion {
+            length_m: 0.02,
+            gain: 1e-7,
+        };
+        assert_eq!(c.inverse_square_gain(0.03), (0.0, 0.0));
+        let (w0, _) = c.inverse_square_gain(0.0);
+        assert!((w0 - 1e14).abs() < 1.0);
+        let (w, dw) = c.inverse_square_gain(0.02 - 1e-9);
+        assert!(w < 1e-6 * w0 && dw.abs() < 1e-4 * w0);
+    }
+}
