@@ -16,4 +16,5 @@ pub mod problem;
 pub mod report;
 pub mod simulate;
 pub mod solver;
+pub mod study;
 pub mod units;

@@ -89,7 +89,7 @@ impl Direction {
 }
 
 /// Keys that are not numeric parameters.
-const CHOICE_KEYS: [&str; 2] = ["response_model", "direction"];
+pub const CHOICE_KEYS: [&str; 2] = ["response_model", "direction"];
 /// Tables a problem file may carry for other commands.
 pub const TABLE_KEYS: [&str; 2] = ["sweep", "optimize"];
 
@@ -455,7 +455,8 @@ impl Problem {
     }
 }
 
-fn unknown(name: &str, at: &str) -> InputError {
+/// The error for an unknown parameter name, with a "did you mean" hint.
+pub(crate) fn unknown(name: &str, at: &str) -> InputError {
     let hint = match closest(name, &CHOICE_KEYS) {
         Some(c) => format!(" (did you mean '{c}'?)"),
         None => " (see `advisor params` for the list)".into(),

@@ -1,0 +1,449 @@
+//! Parameter studies (sweeps): a cartesian [`Grid`] over named parameters, evaluated in
+//! parallel with rayon, one [`Row`] of metrics per point delivered **in grid order** to a
+//! [`RowSink`] as the points finish.
+//!
+//! * Point order is fixed: the last axis varies fastest, whatever the thread count.
+//! * Memory stays flat: points are evaluated in chunks of [`chunk_size`] (2 × threads × 8); a
+//!   chunk's rows are handed to the sink in order and dropped before the next chunk starts. No
+//!   trajectory is ever kept ([`Options::default`] keeps no steps).
+//! * A point that fails (end of stroke, solver failure, inconsistent parameters) becomes a row
+//!   whose result is an error message; the study goes on.
+//!
+//! No I/O and no printing here: the CLI (`advisor sweep`) formats the rows and draws the
+//! progress bar through [`Progress`].
+
+use crate::metrics::Metrics;
+use crate::params::spec;
+use crate::problem::{unknown, InputError, Problem, CHOICE_KEYS};
+use crate::simulate::{simulate, Options};
+use crate::units::parse_list;
+use rayon::prelude::*;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// Largest number of points a grid may have.
+pub const MAX_POINTS: usize = 100_000_000;
+
+/// The metric columns of a sweep row, in order (SPEC §4). The names are the serde keys of
+/// [`Metrics`]; [`metric_values`] looks the values up by these names, so a renamed field
+/// fails the unit test instead of silently producing an empty column.
+pub const METRIC_COLUMNS: [&str; 8] = [
+    "steady_speed_m_s",
+    "braking_time_s",
+    "peak_pressure_pa",
+    "min_pressure_pa",
+    "stopping_distance_m",
+    "speed_fluctuations",
+    "peak_chamber",
+    "time_over_limit_s",
+];
+
+/// The values of [`METRIC_COLUMNS`] for `m` (`Null` for an absent value).
+pub fn metric_values(m: &Metrics) -> Vec<serde_json::Value> {
+    let v = serde_json::to_value(m).unwrap_or(serde_json::Value::Null);
+    METRIC_COLUMNS
+        .iter()
+        .map(|k| v.get(k).cloned().unwrap_or(serde_json::Value::Null))
+        .collect()
+}
+
+/// The values an axis takes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    /// A numeric parameter, SI.
+    Numbers(Vec<f64>),
+    /// A choice (`response_model`, `direction`).
+    Choices(Vec<String>),
+}
+
+/// One value of a varied input.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum InputValue {
+    Number(f64),
+    Choice(String),
+}
+
+impl std::fmt::Display for InputValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Number(x) => write!(f, "{x}"),
+            Self::Choice(s) => f.write_str(s),
+        }
+    }
+}
+
+/// One named axis of a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Parameter name (`mass`, `opening`, …) or choice key.
+    pub name: String,
+    pub values: Values,
+}
+
+impl Axis {
+    /// A numeric axis; the values are checked against the parameter's range.
+    pub fn numbers(name: &str, values: Vec<f64>) -> Result<Self, InputError> {
+        let mut probe = Problem::default();
+        for &v in &values {
+            probe.set_value(name, Some(v))?;
+        }
+        Self::non_empty(Self {
+            name: name.into(),
+            values: Values::Numbers(values),
+        })
+    }
+
+    /// Parse a list (`0.12,0.22mm`, `0ms..50ms:11`, or `ramp,first-order` for a choice) for
+    /// parameter `name`. `field` names the source in messages (`--mass`, `sweep.mass`).
+    pub fn parse(name: &str, text: &str, field: &str) -> Result<Self, InputError> {
+        if CHOICE_KEYS.contains(&name) {
+            let items: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
+            let mut probe = Problem::default();
+            for it in &items {
+                probe.set_text(name, it)?;
+            }
+            return Self::non_empty(Self {
+                name: name.into(),
+                values: Values::Choices(items),
+            });
+        }
+        let s = spec(name).ok_or_else(|| unknown(name, ""))?;
+        let values = parse_list(text, s.dim).map_err(|cause| InputError::Unit {
+            at: String::new(),
+            field: field.into(),
+            cause,
+        })?;
+        Self::numbers(name, values)
+    }
+
+    fn non_empty(self) -> Result<Self, InputError> {
+        if self.len() == 0 {
+            return Err(InputError::BadValue {
+                at: String::new(),
+                field: self.name,
+                message: "the list is empty".into(),
+            });
+        }
+        Ok(self)
+    }
+
+    pub fn len(&self) -> usize {
+        match &self.values {
+            Values::Numbers(v) => v.len(),
+            Values::Choices(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Column / JSON key: `mass_kg`, `opening_m`, … (from the parameter table), or the
+    /// choice key itself.
+    pub fn column(&self) -> String {
+        spec(&self.name).map_or_else(|| self.name.clone(), |s| s.column())
+    }
+
+    fn value(&self, k: usize) -> InputValue {
+        match &self.values {
+            Values::Numbers(v) => InputValue::Number(v[k]),
+            Values::Choices(v) => InputValue::Choice(v[k].clone()),
+        }
+    }
+
+    fn apply(&self, p: &mut Problem, k: usize) -> Result<(), InputError> {
+        match &self.values {
+            Values::Numbers(v) => p.set_value(&self.name, Some(v[k])),
+            Values::Choices(v) => p.set_text(&self.name, &v[k]),
+        }
+    }
+}
+
+/// A cartesian grid of named axes. Zero axes is one point (the base problem).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Grid {
+    axes: Vec<Axis>,
+    len: usize,
+}
+
+impl Grid {
+    /// A grid over `axes` (in this order; the last varies fastest). Names must be distinct.
+    pub fn new(axes: Vec<Axis>) -> Result<Self, InputError> {
+        let mut len: usize = 1;
+        for (i, a) in axes.iter().enumerate() {
+            if axes[..i].iter().any(|b| b.name == a.name) {
+                return Err(InputError::BadValue {
+                    at: String::new(),
+                    field: a.name.clone(),
+                    message: "is swept twice".into(),
+                });
+            }
+            len = len
+                .checked_mul(a.len())
+                .filter(|&n| n <= MAX_POINTS)
+                .ok_or_else(|| InputError::BadValue {
+                    at: String::new(),
+                    field: "sweep".into(),
+                    message: format!("more than {MAX_POINTS} points"),
+                })?;
+        }
+        Ok(Self { axes, len })
+    }
+
+    /// Parse `(name, list text)` pairs, e.g. a problem file's `[sweep]` table. `origin`
+    /// prefixes the field in messages (`sweep.` for a table, `--set ` for flags).
+    pub fn parse(entries: &[(String, String)], origin: &str) -> Result<Self, InputError> {
+        let axes = entries
+            .iter()
+            .map(|(k, v)| Axis::parse(k, v, &format!("{origin}{k}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::new(axes)
+    }
+
+    pub fn axes(&self) -> &[Axis] {
+        &self.axes
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.len.max(1)
+    }
+
+    /// Never: a grid has at least one point.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Input columns, one per axis.
+    pub fn columns(&self) -> Vec<String> {
+        self.axes.iter().map(Axis::column).collect()
+    }
+
+    /// Index into each axis of point `point` (last axis fastest).
+    pub fn indices(&self, point: usize) -> Vec<usize> {
+        let mut rest = point;
+        let mut idx = vec![0; self.axes.len()];
+        for (slot, a) in idx.iter_mut().zip(&self.axes).rev() {
+            *slot = rest % a.len();
+            rest /= a.len();
+        }
+        idx
+    }
+
+    /// The varied inputs of point `point`.
+    pub fn inputs(&self, point: usize) -> Vec<InputValue> {
+        self.axes
+            .iter()
+            .zip(self.indices(point))
+            .map(|(a, k)| a.value(k))
+            .collect()
+    }
+
+    /// The base problem with point `point`'s values applied and validated.
+    pub fn problem_at(&self, base: &Problem, point: usize) -> Result<Problem, InputError> {
+        let mut p = base.clone();
+        for (a, k) in self.axes.iter().zip(self.indices(point)) {
+            a.apply(&mut p, k)?;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+}
+
+/// The metrics and warnings of a point that ran.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointResult {
+    pub metrics: Metrics,
+    pub warnings: Vec<String>,
+}
+
+/// One row of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Point index in grid order.
+    pub point: usize,
+    /// Values of the varied inputs, one per axis.
+    pub inputs: Vec<InputValue>,
+    /// Metrics, or why the point failed.
+    pub result: Result<PointResult, String>,
+}
+
+/// Evaluate one point.
+pub fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
+    let result = match grid.problem_at(base, point) {
+        Err(e) => Err(e.to_string()),
+        // A kernel panic would be a bug, but it must not take a long study down with it.
+        Ok(p) => match catch_unwind(AssertUnwindSafe(|| simulate(&p, &Options::default()))) {
+            Ok(Ok(sim)) => Ok(PointResult {
+                metrics: sim.metrics,
+                warnings: sim.warnings.iter().map(|w| w.to_string()).collect(),
+            }),
+            Ok(Err(e)) => Err(e.to_string()),
+            Err(_) => Err("internal error: the simulation panicked".into()),
+        },
+    };
+    Row {
+        point,
+        inputs: grid.inputs(point),
+        result,
+    }
+}
+
+/// Observer of a running study (e.g. a progress bar).
+pub trait Progress {
+    /// `done` of `total` points have been delivered to the sink.
+    fn on_point(&mut self, done: usize, total: usize);
+}
+
+/// No progress reporting.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn on_point(&mut self, _done: usize, _total: usize) {}
+}
+
+/// Receiver of the rows, in grid order.
+pub trait RowSink {
+    type Error;
+    fn row(&mut self, row: Row) -> Result<(), Self::Error>;
+    /// Called after each chunk of rows (a writer flushes here).
+    fn end_chunk(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// Collect every row (for tests and small studies; a large study should stream).
+impl RowSink for Vec<Row> {
+    type Error = std::convert::Infallible;
+    fn row(&mut self, row: Row) -> Result<(), Self::Error> {
+        self.push(row);
+        Ok(())
+    }
+}
+
+/// Points evaluated together before their rows go to the sink: 2 × threads × 8.
+pub fn chunk_size() -> usize {
+    2 * rayon::current_num_threads().max(1) * 8
+}
+
+/// Outcome of a study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Summary {
+    pub points: usize,
+    pub failed: usize,
+}
+
+/// Evaluate every point of `grid` on top of `base` in parallel (rayon's current pool) and
+/// hand the rows to `sink` in grid order. Stops early only when the sink fails.
+pub fn run<S: RowSink>(
+    base: &Problem,
+    grid: &Grid,
+    progress: &mut dyn Progress,
+    sink: &mut S,
+) -> Result<Summary, S::Error> {
+    let total = grid.len();
+    let chunk = chunk_size();
+    let mut summary = Summary {
+        points: 0,
+        failed: 0,
+    };
+    let mut start = 0;
+    while start < total {
+        let end = (start + chunk).min(total);
+        let rows: Vec<Row> = (start..end)
+            .into_par_iter()
+            .map(|i| evaluate(base, grid, i))
+            .collect();
+        for row in rows {
+            summary.points += 1;
+            summary.failed += usize::from(row.result.is_err());
+            sink.row(row)?;
+            progress.on_point(summary.points, total);
+        }
+        sink.end_chunk()?;
+        start = end;
+    }
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metric_columns_are_metrics_fields() {
+        let p = Problem::default();
+        let sim = simulate(&p, &Options::default()).unwrap();
+        let v = serde_json::to_value(sim.metrics).unwrap();
+        for k in METRIC_COLUMNS {
+            assert!(v.get(k).is_some(), "{k} is not a field of Metrics");
+        }
+        let vals = metric_values(&sim.metrics);
+        assert_eq!(vals[1].as_f64(), Some(sim.metrics.braking_time_s));
+        assert!(vals[7].is_null());
+    }
+
+    #[test]
+    fn order_is_last_axis_fastest() {
+        let g = Grid::parse(
+            &[
+                ("mass".into(), "17,27,37kg".into()),
+                ("opening".into(), "0.12,0.22mm".into()),
+            ],
+            "sweep.",
+        )
+        .unwrap();
+        assert_eq!(g.len(), 6);
+        assert_eq!(g.columns(), ["mass_kg", "opening_m"]);
+        assert_eq!(g.indices(0), [0, 0]);
+        assert_eq!(g.indices(1), [0, 1]);
+        assert_eq!(g.indices(2), [1, 0]);
+        assert_eq!(g.indices(5), [2, 1]);
+        assert_eq!(g.inputs(3)[0], InputValue::Number(27.0));
+        let p = g.problem_at(&Problem::default(), 5).unwrap();
+        assert_eq!(p.params.mass, 37.0);
+        assert!((p.params.opening - 0.22e-3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn empty_grid_is_one_point() {
+        let g = Grid::new(vec![]).unwrap();
+        assert_eq!(g.len(), 1);
+        assert!(g.inputs(0).is_empty());
+    }
+
+    #[test]
+    fn bad_input_is_named() {
+        let e = Grid::parse(&[("mas".into(), "1,2".into())], "--set ")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'mas'") && e.contains("mass"), "{e}");
+        let e = Grid::parse(&[("mass".into(), "1,2parsec".into())], "--set ")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--set mass") && e.contains("parsec"), "{e}");
+        let e = Grid::parse(&[("mass".into(), "-1,2".into())], "--set ")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mass") && e.contains("out of range"), "{e}");
+        let e = Grid::parse(&[("direction".into(), "extend,up".into())], "--set ")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("up"), "{e}");
+        let g = Grid::parse(&[("mass".into(), "1..2:20000".into())], "").unwrap();
+        let mut other = g.axes()[0].clone();
+        other.name = "load_force".into();
+        let e = Grid::new(vec![g.axes()[0].clone(), other]).unwrap_err();
+        assert!(e.to_string().contains("more than"), "{e}");
+        let e = Grid::new(vec![g.axes()[0].clone(), g.axes()[0].clone()]).unwrap_err();
+        assert!(e.to_string().contains("twice"), "{e}");
+    }
+
+    #[test]
+    fn choice_axes_apply() {
+        let g = Grid::parse(&[("response_model".into(), "ramp,first-order".into())], "").unwrap();
+        let p = g.problem_at(&Problem::default(), 1).unwrap();
+        assert_eq!(p.response_model.name(), "first-order");
+        assert_eq!(g.columns(), ["response_model"]);
+    }
+}
