@@ -7,6 +7,7 @@
 
 pub mod output;
 mod simulate_cmd;
+pub mod sweep_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};
 use crate::simulate::SimError;
@@ -26,6 +27,8 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one design: metrics, time history, plots.
     Simulate(SimulateArgs),
+    /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
+    Sweep(sweep_cmd::SweepArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
 }
@@ -199,6 +202,7 @@ fn flag_context(e: InputError, name: &str) -> CliError {
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),
+        Command::Sweep(args) => sweep_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
     }
 }

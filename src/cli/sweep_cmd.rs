@@ -1,0 +1,271 @@
+//! `advisor sweep`: the cartesian grid over list flags (or the problem file's `[sweep]`
+//! table), evaluated by [`crate::study`], written row by row as CSV or JSON lines to stdout or
+//! `--out FILE`, with an indicatif progress bar on stderr when stderr is a terminal.
+
+use super::{split_assignment, CliError, ScenarioArgs};
+use crate::problem::Problem;
+use crate::study::{self, Grid, Progress, Row, RowSink, METRIC_COLUMNS};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+/// Output format of `sweep`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SweepFormat {
+    /// CSV with a header: varied inputs, metric columns, warnings (joined by "; "), error.
+    Csv,
+    /// JSON lines: one object per point and line, same keys as the CSV columns; `warnings` is
+    /// an array, `error` a string or null, absent metrics null.
+    Json,
+}
+
+/// `advisor sweep` flags: the scenario flags of `simulate` (one parsing path), except that
+/// `--mass`, `--opening`, `--response-time` and `--set` take lists and define the grid.
+#[derive(Debug, Args)]
+#[command(
+    mut_arg("mass", |a| a.value_name("LIST").help("Masses to sweep, e.g. 17,27,37kg or 17kg..57kg:5")),
+    mut_arg("opening", |a| a.value_name("LIST").help("Spool openings to sweep, e.g. 0.12,0.22,0.32mm")),
+    mut_arg("response_time", |a| a.value_name("LIST").help("Spool response times to sweep, e.g. 0ms..50ms:11")),
+    mut_arg("set", |a| a.value_name("NAME=LIST").help(
+        "Sweep any parameter (or response_model, direction), NAME=LIST, e.g. pump_pressure=2.5MPa..12.5MPa:5; repeatable. \
+         Without any list flag the problem file's [sweep] table defines the grid (axes in alphabetical order)")),
+)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Output format. Rows are in grid order (last axis fastest) whatever the thread count.
+    #[arg(long, value_enum, default_value_t = SweepFormat::Csv)]
+    pub format: SweepFormat,
+    /// Write the rows to this file instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+impl SweepArgs {
+    /// The base problem (every flag but the lists) and the grid.
+    pub fn study(&self) -> Result<(Problem, Grid), CliError> {
+        let sc = &self.scenario;
+        let base = ScenarioArgs {
+            mass: None,
+            opening: None,
+            response_time: None,
+            set: Vec::new(),
+            ..sc.clone()
+        }
+        .problem()?;
+        let mut entries: Vec<(String, String, String)> = Vec::new();
+        for (name, flag, value) in [
+            ("mass", "--mass", &sc.mass),
+            ("opening", "--opening", &sc.opening),
+            ("response_time", "--response-time", &sc.response_time),
+        ] {
+            if let Some(v) = value {
+                entries.push((name.into(), flag.into(), v.clone()));
+            }
+        }
+        for a in &sc.set {
+            let (k, v) = split_assignment(a)?;
+            entries.push((k.into(), format!("--set {k}"), v.into()));
+        }
+        if entries.is_empty() {
+            entries = base
+                .sweep
+                .iter()
+                .map(|(k, v)| (k.clone(), format!("[sweep] {k}"), v.clone()))
+                .collect();
+        }
+        let axes = entries
+            .iter()
+            .map(|(k, field, v)| study::Axis::parse(k, v, field))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((base, Grid::new(axes)?))
+    }
+}
+
+/// Writes rows as CSV or JSON lines.
+struct Writer<W: Write> {
+    out: W,
+    format: SweepFormat,
+    columns: Vec<String>,
+    header_done: bool,
+}
+
+impl<W: Write> Writer<W> {
+    fn header(&mut self) -> std::io::Result<()> {
+        if self.format == SweepFormat::Csv && !self.header_done {
+            let mut cols: Vec<&str> = self.columns.iter().map(String::as_str).collect();
+            cols.extend(METRIC_COLUMNS);
+            cols.extend(["warnings", "error"]);
+            csv_line(&mut self.out, cols.into_iter().map(str::to_string))?;
+        }
+        self.header_done = true;
+        Ok(())
+    }
+}
+
+fn csv_line(out: &mut impl Write, fields: impl Iterator<Item = String>) -> std::io::Result<()> {
+    let mut line = String::new();
+    for (i, f) in fields.enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        if f.contains([',', '"', '\n', '\r']) {
+            line.push('"');
+            line.push_str(&f.replace('"', "\"\""));
+            line.push('"');
+        } else {
+            line.push_str(&f);
+        }
+    }
+    line.push('\n');
+    out.write_all(line.as_bytes())
+}
+
+fn value_text(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::Null => String::new(),
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The JSON object of one row, keys in column order.
+pub fn row_json(columns: &[String], row: &Row) -> String {
+    let mut parts: Vec<(String, serde_json::Value)> = columns
+        .iter()
+        .zip(&row.inputs)
+        .map(|(c, v)| (c.clone(), serde_json::to_value(v).unwrap_or_default()))
+        .collect();
+    let (metrics, warnings, error) = match &row.result {
+        Ok(r) => (
+            study::metric_values(&r.metrics),
+            serde_json::to_value(&r.warnings).unwrap_or_default(),
+            serde_json::Value::Null,
+        ),
+        Err(e) => (
+            vec![serde_json::Value::Null; METRIC_COLUMNS.len()],
+            serde_json::Value::Array(vec![]),
+            serde_json::Value::String(e.clone()),
+        ),
+    };
+    parts.extend(METRIC_COLUMNS.iter().map(|k| k.to_string()).zip(metrics));
+    parts.push(("warnings".into(), warnings));
+    parts.push(("error".into(), error));
+    let body: Vec<String> = parts
+        .iter()
+        .map(|(k, v)| format!("{}:{}", serde_json::Value::from(k.as_str()), v))
+        .collect();
+    format!("{{{}}}", body.join(","))
+}
+
+impl<W: Write> RowSink for Writer<W> {
+    type Error = std::io::Error;
+
+    fn row(&mut self, row: Row) -> std::io::Result<()> {
+        self.header()?;
+        match self.format {
+            SweepFormat::Json => {
+                let line = row_json(&self.columns, &row);
+                writeln!(self.out, "{line}")
+            }
+            SweepFormat::Csv => {
+                let inputs = row.inputs.iter().map(|v| v.to_string());
+                let rest: Vec<String> = match &row.result {
+                    Ok(r) => study::metric_values(&r.metrics)
+                        .iter()
+                        .map(value_text)
+                        .chain([r.warnings.join("; "), String::new()])
+                        .collect(),
+                    Err(e) => std::iter::repeat_n(String::new(), METRIC_COLUMNS.len() + 1)
+                        .chain([e.clone()])
+                        .collect(),
+                };
+                csv_line(&mut self.out, inputs.chain(rest))
+            }
+        }
+    }
+
+    fn end_chunk(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// An indicatif bar on stderr, hidden unless stderr is a terminal.
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn on_point(&mut self, done: usize, _total: usize) {
+        self.0.set_position(done as u64);
+    }
+}
+
+fn progress_bar(total: usize) -> Bar {
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(total as u64), target);
+    if let Ok(style) = ProgressStyle::with_template(
+        "sweep {bar:40} {pos}/{len} points, {elapsed} elapsed, ETA {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    Bar(bar)
+}
+
+pub fn run(args: &SweepArgs) -> Result<String, CliError> {
+    let (base, grid) = args.study()?;
+    let mut bar = progress_bar(grid.len());
+    let columns = grid.columns();
+    let (result, path) = match &args.out {
+        Some(path) => {
+            let file = std::fs::File::create(path).map_err(|e| CliError::io(path, e))?;
+            let mut w = Writer {
+                out: std::io::BufWriter::new(file),
+                format: args.format,
+                columns,
+                header_done: false,
+            };
+            let r = study::run(&base, &grid, &mut bar, &mut w).and_then(|s| {
+                w.header()?;
+                w.out.flush()?;
+                Ok(s)
+            });
+            (r, path.display().to_string())
+        }
+        None => {
+            let mut w = Writer {
+                out: std::io::stdout().lock(),
+                format: args.format,
+                columns,
+                header_done: false,
+            };
+            let r = study::run(&base, &grid, &mut bar, &mut w).and_then(|s| {
+                w.header()?;
+                w.out.flush()?;
+                Ok(s)
+            });
+            (r, "stdout".to_string())
+        }
+    };
+    bar.0.finish_and_clear();
+    match result {
+        Ok(summary) => {
+            if summary.failed > 0 {
+                eprintln!(
+                    "advisor sweep: {} of {} points failed (see the error column)",
+                    summary.failed, summary.points
+                );
+            }
+            Ok(String::new())
+        }
+        // `advisor sweep | head`: the reader went away; not an error.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(String::new()),
+        Err(e) => Err(CliError::Io {
+            path,
+            message: e.to_string(),
+        }),
+    }
+}
