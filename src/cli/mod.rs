@@ -6,6 +6,7 @@
 //! (end of stroke); 2 invalid input or usage.
 
 pub mod output;
+pub mod plot_sweep_cmd;
 mod simulate_cmd;
 pub mod sweep_cmd;
 
@@ -29,6 +30,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
     Sweep(sweep_cmd::SweepArgs),
+    /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
+    PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
 }
@@ -203,6 +206,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),
         Command::Sweep(args) => sweep_cmd::run(&args),
+        Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
     }
 }

@@ -2,6 +2,7 @@
 //! style of the paper's Fig. 4.
 
 pub mod plot;
+pub mod sweep;
 
 use crate::problem::Problem;
 use crate::simulate::{Simulation, TraceRow};

@@ -1,0 +1,73 @@
+//! `advisor plot-sweep`: draw the CSV of `advisor sweep` as SVG — line plots (one curve per
+//! value of `--group`, one panel per `--y` column) or a heat map with the value in each cell
+//! (`--heatmap Z`, optional `--contour Q`).
+
+use super::CliError;
+use crate::problem::InputError;
+use crate::report::sweep::{column_dim, heatmap, lines_svg, Table};
+use crate::units::parse_quantity;
+use clap::Args;
+use std::path::PathBuf;
+
+/// `advisor plot-sweep` flags.
+#[derive(Debug, Args)]
+pub struct PlotSweepArgs {
+    /// CSV written by `advisor sweep`.
+    #[arg(long, value_name = "FILE.csv")]
+    pub data: PathBuf,
+    /// Column on the x axis (heat map: the cell columns), e.g. steady_speed_m_s.
+    #[arg(long, value_name = "COL")]
+    pub x: String,
+    /// Column(s) on the y axis, one panel each (heat map: one column, the cell rows).
+    #[arg(long, value_name = "COL[,COL]", value_delimiter = ',')]
+    pub y: Vec<String>,
+    /// One curve per distinct value of this column, e.g. mass_kg.
+    #[arg(long, value_name = "COL")]
+    pub group: Option<String>,
+    /// Draw a heat map of this column over x and y, its value printed in each cell.
+    #[arg(long, value_name = "COL")]
+    pub heatmap: Option<String>,
+    /// Heat map only: draw the iso-line at this value, e.g. 20.63MPa or 0.183s.
+    #[arg(long, value_name = "Q", requires = "heatmap")]
+    pub contour: Option<String>,
+    /// Title of the figure.
+    #[arg(long, default_value = "")]
+    pub title: String,
+    /// SVG file to write.
+    #[arg(long, value_name = "FILE.svg")]
+    pub out: PathBuf,
+}
+
+pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
+    let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
+    let usage = |e: String| CliError::Usage(format!("{}: {e}", args.data.display()));
+    if args.y.is_empty() {
+        return Err(CliError::Usage("--y: give at least one column".into()));
+    }
+    let svg = match &args.heatmap {
+        Some(z) => {
+            let [y] = &args.y[..] else {
+                return Err(CliError::Usage(
+                    "--heatmap takes exactly one --y column".into(),
+                ));
+            };
+            let level = args
+                .contour
+                .as_deref()
+                .map(|q| {
+                    parse_quantity(q, column_dim(z)).map_err(|cause| InputError::Unit {
+                        at: String::new(),
+                        field: "--contour".into(),
+                        cause,
+                    })
+                })
+                .transpose()?;
+            heatmap(&table, &args.title, &args.x, y, z, level).map_err(usage)?
+        }
+        None => lines_svg(&table, &args.title, &args.x, &args.y, args.group.as_deref())
+            .map_err(usage)?,
+    };
+    std::fs::write(&args.out, svg).map_err(|e| CliError::io(&args.out, e))?;
+    Ok(String::new())
+}
