@@ -54,5 +54,5 @@ a plot-sweep --data $R/fig13.csv --x response_time_s --y braking_time_s --group 
   --title "Fig. 13 (x_v = 0.12 mm, m = 57 kg)" --out $R/fig13.svg
 a sweep --problem $P/fig14.toml --out $R/fig14.csv
 a plot-sweep --data $R/fig14.csv --x response_time_s --y braking_time_s --group area_b_m2 \
-  --title "Fig. 14 (S1 = 1256.6 mm² fixed; S2 = 2513/1257/838/628/503 mm² is S1/S2 = 0.5/1/1.5/2/2.5)" --out $R/fig14.svg
+  --title "Fig. 14 (S1 = 1257 mm² fixed; S1/S2 = 0.5 … 2.5 is S2 = 2513 … 503 mm²)" --out $R/fig14.svg
 echo "results/ regenerated"
