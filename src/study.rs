@@ -117,7 +117,7 @@ impl Axis {
     }
 
     fn non_empty(self) -> Result<Self, InputError> {
-        if self.len() == 0 {
+        if self.is_empty() {
             return Err(InputError::BadValue {
                 at: String::new(),
                 field: self.name,

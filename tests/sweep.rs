@@ -243,7 +243,8 @@ fn figs5_to_7_trends_grow_with_mass_and_opening() {
     // 5 masses (slow axis) × 5 openings (fast axis) at t_sp = 0.
     let rows = study_of("figs5-7.toml");
     assert_eq!(rows.len(), 25);
-    let metrics: [(&str, fn(&study::PointResult) -> f64); 2] = [
+    type Metric = fn(&study::PointResult) -> f64;
+    let metrics: [(&str, Metric); 2] = [
         ("braking time", |r| r.metrics.braking_time_s),
         ("peak pressure", |r| r.metrics.peak_pressure_pa),
     ];

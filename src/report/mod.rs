@@ -1,5 +1,5 @@
-//! Plots and reports for people: SVG charts ([`plot`]) and the time-history figure in the
-//! style of the paper's Fig. 4.
+//! Plots and reports for people: SVG charts ([`plot`]), plots of sweep results ([`sweep`]) and
+//! the time-history figure in the style of the paper's Fig. 4.
 
 pub mod plot;
 pub mod sweep;
