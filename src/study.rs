@@ -107,7 +107,15 @@ impl Axis {
                 values: Values::Choices(items),
             });
         }
-        let s = spec(name).ok_or_else(|| unknown(name, ""))?;
+        let s = spec(name).ok_or_else(|| {
+            // A flag names itself in the message; a table entry names its file and table.
+            let at = if field.starts_with("--") {
+                String::new()
+            } else {
+                format!("{field}: ")
+            };
+            unknown(name, &at)
+        })?;
         let values = parse_list(text, s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),
             field: field.into(),

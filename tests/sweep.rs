@@ -198,6 +198,17 @@ fn out_file_and_bad_input() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("mass").and(predicate::str::contains("out of range")));
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[sweep]\nmas = \"17,27kg\"\n").unwrap();
+    advisor()
+        .args(["sweep", "--problem"])
+        .arg(&bad)
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("bad.toml [sweep] mas")
+                .and(predicate::str::contains("did you mean 'mass'")),
+        );
     advisor()
         .args(["sweep", "--set", "mass"])
         .assert()

@@ -72,7 +72,13 @@ impl SweepArgs {
             entries = base
                 .sweep
                 .iter()
-                .map(|(k, v)| (k.clone(), format!("[sweep] {k}"), v.clone()))
+                .map(|(k, v)| {
+                    let file = sc
+                        .problem
+                        .as_ref()
+                        .map_or("paper.toml".into(), |p| p.display().to_string());
+                    (k.clone(), format!("{file} [sweep] {k}"), v.clone())
+                })
                 .collect();
         }
         let axes = entries
