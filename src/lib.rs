@@ -11,6 +11,7 @@
 pub mod cli;
 pub mod metrics;
 pub mod model;
+pub mod optimize;
 pub mod params;
 pub mod problem;
 pub mod report;

@@ -5,6 +5,7 @@
 //! Exit status (SPEC §4): 0 success; 1 no design meets the limits or the run failed physically
 //! (end of stroke); 2 invalid input or usage.
 
+mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
 mod simulate_cmd;
@@ -32,6 +33,8 @@ pub enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
+    /// Find the fastest-braking design under a pressure limit.
+    Optimize(OptimizeArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
 }
@@ -94,6 +97,42 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+}
+
+/// What `optimize` optimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ObjectiveArg {
+    /// Minimise braking time subject to peak <= pmax and speed >= required.
+    BrakingTime,
+    /// Maximise steady speed subject to peak <= pmax and braking time <= tmax.
+    Speed,
+}
+
+#[derive(Debug, Args)]
+pub struct OptimizeArgs {
+    /// Peak-pressure limit, with unit, e.g. 20.63MPa.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub pmax: String,
+    /// Required steady speed, e.g. 1m/s (default: the baseline's highest speed under pmax).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub speed: Option<String>,
+    /// What to optimise.
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime)]
+    pub objective: ObjectiveArg,
+    /// Braking-time limit for --objective speed (default: the baseline's braking time).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub tmax: Option<String>,
+    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
+    #[arg(long, value_name = "NAME,NAME...")]
+    pub free: Option<String>,
+    /// Seed of the space-filling sample (same seed, same answer bit for bit).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
 }
 
 /// Everything that can end a command unsuccessfully.
@@ -207,6 +246,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Simulate(args) => simulate_cmd::run(&args),
         Command::Sweep(args) => sweep_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
+        Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
     }
 }
