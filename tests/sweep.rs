@@ -310,3 +310,68 @@ fn library_rows_match_thread_pools() {
     };
     assert_eq!(collect(1), collect(3));
 }
+
+#[test]
+fn plot_sweep_draws_lines_and_heat_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("grid.csv");
+    advisor()
+        .args([
+            "sweep",
+            "--mass",
+            "17,57kg",
+            "--opening",
+            "0.12,0.32mm",
+            "--out",
+        ])
+        .arg(&data)
+        .assert()
+        .success();
+    let lines = dir.path().join("lines.svg");
+    advisor()
+        .args(["plot-sweep", "--data"])
+        .arg(&data)
+        .args([
+            "--x",
+            "steady_speed_m_s",
+            "--y",
+            "braking_time_s,peak_pressure_pa",
+            "--group",
+            "mass_kg",
+            "--out",
+        ])
+        .arg(&lines)
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(&lines).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("m = 57 kg"));
+    let heat = dir.path().join("heat.svg");
+    advisor()
+        .args(["plot-sweep", "--data"])
+        .arg(&data)
+        .args([
+            "--x",
+            "steady_speed_m_s",
+            "--y",
+            "mass_kg",
+            "--heatmap",
+            "peak_pressure_pa",
+            "--contour",
+            "10MPa",
+            "--out",
+        ])
+        .arg(&heat)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(&heat)
+        .unwrap()
+        .contains("p_max = 10.00"));
+    advisor()
+        .args(["plot-sweep", "--data"])
+        .arg(&data)
+        .args(["--x", "speed", "--y", "braking_time_s", "--out"])
+        .arg(dir.path().join("x.svg"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("no column 'speed'"));
+}
