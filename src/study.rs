@@ -49,8 +49,8 @@ pub fn metric_values(m: &Metrics) -> Vec<serde_json::Value> {
 /// The values an axis takes.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
-    /// A numeric parameter, SI.
-    Numbers(Vec<f64>),
+    /// A numeric parameter, SI; `None` is an optional parameter left absent (`none`).
+    Numbers(Vec<Option<f64>>),
     /// A choice (`response_model`, `direction`).
     Choices(Vec<String>),
 }
@@ -61,6 +61,8 @@ pub enum Values {
 pub enum InputValue {
     Number(f64),
     Choice(String),
+    /// An optional parameter left absent (`none`): JSON null, `none` in CSV.
+    Absent,
 }
 
 impl std::fmt::Display for InputValue {
@@ -68,6 +70,7 @@ impl std::fmt::Display for InputValue {
         match self {
             Self::Number(x) => write!(f, "{x}"),
             Self::Choice(s) => f.write_str(s),
+            Self::Absent => f.write_str("none"),
         }
     }
 }
@@ -83,9 +86,14 @@ pub struct Axis {
 impl Axis {
     /// A numeric axis; the values are checked against the parameter's range.
     pub fn numbers(name: &str, values: Vec<f64>) -> Result<Self, InputError> {
+        Self::optional_numbers(name, values.into_iter().map(Some).collect())
+    }
+
+    /// A numeric axis whose `None` values leave an optional parameter absent.
+    pub fn optional_numbers(name: &str, values: Vec<Option<f64>>) -> Result<Self, InputError> {
         let mut probe = Problem::default();
         for &v in &values {
-            probe.set_value(name, Some(v))?;
+            probe.set_value(name, v)?;
         }
         Self::non_empty(Self {
             name: name.into(),
@@ -95,6 +103,8 @@ impl Axis {
 
     /// Parse a list (`0.12,0.22mm`, `0ms..50ms:11`, or `ramp,first-order` for a choice) for
     /// parameter `name`. `field` names the source in messages (`--mass`, `sweep.mass`).
+    /// An optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the
+    /// last element then applies back to the nearest `none`.
     pub fn parse(name: &str, text: &str, field: &str) -> Result<Self, InputError> {
         if CHOICE_KEYS.contains(&name) {
             let items: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
@@ -116,12 +126,35 @@ impl Axis {
             };
             unknown(name, &at)
         })?;
-        let values = parse_list(text, s.dim).map_err(|cause| InputError::Unit {
+        let unit_error = |cause| InputError::Unit {
             at: String::new(),
             field: field.into(),
             cause,
-        })?;
-        Self::numbers(name, values)
+        };
+        let is_none = |e: &str| e.trim().eq_ignore_ascii_case("none");
+        if !(s.optional && text.split(',').any(is_none)) {
+            return Self::numbers(name, parse_list(text, s.dim).map_err(unit_error)?);
+        }
+        let mut values = Vec::new();
+        let mut run: Vec<&str> = Vec::new();
+        let flush = |run: &mut Vec<&str>, values: &mut Vec<Option<f64>>| {
+            if !run.is_empty() {
+                let part = parse_list(&run.join(","), s.dim).map_err(unit_error)?;
+                values.extend(part.into_iter().map(Some));
+                run.clear();
+            }
+            Ok::<(), InputError>(())
+        };
+        for e in text.split(',') {
+            if is_none(e) {
+                flush(&mut run, &mut values)?;
+                values.push(None);
+            } else {
+                run.push(e);
+            }
+        }
+        flush(&mut run, &mut values)?;
+        Self::optional_numbers(name, values)
     }
 
     fn non_empty(self) -> Result<Self, InputError> {
@@ -154,14 +187,14 @@ impl Axis {
 
     fn value(&self, k: usize) -> InputValue {
         match &self.values {
-            Values::Numbers(v) => InputValue::Number(v[k]),
+            Values::Numbers(v) => v[k].map_or(InputValue::Absent, InputValue::Number),
             Values::Choices(v) => InputValue::Choice(v[k].clone()),
         }
     }
 
     fn apply(&self, p: &mut Problem, k: usize) -> Result<(), InputError> {
         match &self.values {
-            Values::Numbers(v) => p.set_value(&self.name, Some(v[k])),
+            Values::Numbers(v) => p.set_value(&self.name, v[k]),
             Values::Choices(v) => p.set_text(&self.name, &v[k]),
         }
     }
@@ -445,6 +478,25 @@ mod tests {
         assert!(e.to_string().contains("more than"), "{e}");
         let e = Grid::new(vec![g.axes()[0].clone(), g.axes()[0].clone()]).unwrap_err();
         assert!(e.to_string().contains("twice"), "{e}");
+    }
+
+    #[test]
+    fn optional_parameters_take_none() {
+        let g = Grid::parse(&[("throttle_b".into(), "none,5,10mm2".into())], "").unwrap();
+        assert_eq!(g.len(), 3);
+        assert_eq!(g.inputs(0)[0], InputValue::Absent);
+        assert_eq!(g.inputs(0)[0].to_string(), "none");
+        assert_eq!(serde_json::to_string(&g.inputs(0)[0]).unwrap(), "null");
+        let p = g.problem_at(&Problem::default(), 2).unwrap();
+        assert!((p.params.throttle_b.unwrap() - 10e-6).abs() < 1e-15);
+        assert_eq!(
+            g.problem_at(&Problem::default(), 0)
+                .unwrap()
+                .params
+                .throttle_b,
+            None
+        );
+        assert!(Grid::parse(&[("mass".into(), "none,17kg".into())], "").is_err());
     }
 
     #[test]

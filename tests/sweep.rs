@@ -45,7 +45,7 @@ fn study_of(file: &str) -> Vec<Row> {
 fn num(v: &study::InputValue) -> f64 {
     match v {
         study::InputValue::Number(x) => *x,
-        study::InputValue::Choice(_) => panic!("numeric axis expected"),
+        other => panic!("numeric axis expected, got {other:?}"),
     }
 }
 
