@@ -28,7 +28,8 @@ pub enum SweepFormat {
     mut_arg("opening", |a| a.value_name("LIST").help("Spool openings to sweep, e.g. 0.12,0.22,0.32mm")),
     mut_arg("response_time", |a| a.value_name("LIST").help("Spool response times to sweep, e.g. 0ms..50ms:11")),
     mut_arg("set", |a| a.value_name("NAME=LIST").help(
-        "Sweep any parameter (or response_model, direction), NAME=LIST, e.g. pump_pressure=2.5MPa..12.5MPa:5; repeatable. \
+        "Sweep any parameter (or response_model, direction), NAME=LIST, e.g. pump_pressure=2.5MPa..12.5MPa:5 \
+         or throttle_b=none,5,10mm2 (optional parameters take none); repeatable. \
          Without any list flag the problem file's [sweep] table defines the grid (axes in alphabetical order)")),
 )]
 pub struct SweepArgs {
