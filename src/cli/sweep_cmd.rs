@@ -30,7 +30,7 @@ pub enum SweepFormat {
     mut_arg("set", |a| a.value_name("NAME=LIST").help(
         "Sweep any parameter (or response_model, direction), NAME=LIST, e.g. pump_pressure=2.5MPa..12.5MPa:5 \
          or throttle_b=none,5,10mm2 (optional parameters take none); repeatable. \
-         Without any list flag the problem file's [sweep] table defines the grid (axes in alphabetical order)")),
+         Without any list flag the problem file's [sweep] table defines the grid (axes in alphabetical order); list flags replace that table")),
 )]
 pub struct SweepArgs {
     #[command(flatten)]
