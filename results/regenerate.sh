@@ -16,7 +16,8 @@ R=results
 P=problems
 
 # Fig. 4: time history at 37 kg, 0.32 mm, t_sp = 0.
-a simulate --problem $P/fig4.toml --plot $R/fig4.svg --trace $R/fig4.csv --trace-step 0.2ms --format json > $R/fig4.json
+a simulate --problem $P/fig4.toml --plot $R/fig4.svg --trace $R/fig4.csv --trace-step 0.2ms > /dev/null
+a sweep --problem $P/fig4.toml --out $R/fig4-metrics.csv   # no [sweep] table: one row, the base problem
 
 # Figs. 5-7: 5 masses x 5 openings.
 a sweep --problem $P/figs5-7.toml --out $R/figs5-7.csv
