@@ -17,4 +17,5 @@ pub mod problem;
 pub mod report;
 pub mod simulate;
 pub mod solver;
+pub mod study;
 pub mod units;

@@ -158,7 +158,7 @@ pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
 pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
 
 /// Keys that are not numeric parameters.
-const CHOICE_KEYS: [&str; 4] = ["response_model", "direction", "cavitation", "physics"];
+pub const CHOICE_KEYS: [&str; 4] = ["response_model", "direction", "cavitation", "physics"];
 /// Tables a problem file may carry for other commands.
 pub const TABLE_KEYS: [&str; 2] = ["sweep", "optimize"];
 
@@ -633,7 +633,8 @@ impl Problem {
     }
 }
 
-fn unknown(name: &str, at: &str) -> InputError {
+/// The error for an unknown parameter name, with a "did you mean" hint.
+pub(crate) fn unknown(name: &str, at: &str) -> InputError {
     let hint = match closest(name, &CHOICE_KEYS) {
         Some(c) => format!(" (did you mean '{c}'?)"),
         None => " (see `advisor params` for the list)".into(),

@@ -7,7 +7,9 @@
 
 mod optimize_cmd;
 pub mod output;
+pub mod plot_sweep_cmd;
 mod simulate_cmd;
+pub mod sweep_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};
 use crate::simulate::SimError;
@@ -27,6 +29,10 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one design: metrics, time history, plots.
     Simulate(SimulateArgs),
+    /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
+    Sweep(sweep_cmd::SweepArgs),
+    /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
+    PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
     Optimize(OptimizeArgs),
     /// List every parameter with its unit, default and allowed range.
@@ -238,6 +244,8 @@ fn flag_context(e: InputError, name: &str) -> CliError {
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),
+        Command::Sweep(args) => sweep_cmd::run(&args),
+        Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
     }
