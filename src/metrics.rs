@@ -32,6 +32,8 @@ pub struct MetricsConfig {
     pub permissible_pressure_pa: Option<f64>,
     /// Cavitation floor (the pressure states may go below it, the pressures do not), Pa.
     pub pressure_floor_pa: Option<f64>,
+    /// Stroke L, m (contact with an end is recorded).
+    pub stroke_m: f64,
 }
 
 /// The metrics of one run.
@@ -53,6 +55,10 @@ pub struct Metrics {
     pub steady_speed_variation: f64,
     /// Time above the permissible pressure (null when none was given), s.
     pub time_over_limit_s: Option<f64>,
+    /// First time the rod touched an end stop (only possible with end stops modelled), s.
+    pub end_contact_time_s: Option<f64>,
+    /// Smallest distance between the rod and either end of the stroke over the run, m.
+    pub stroke_margin_m: f64,
 }
 
 /// Something the user should know about a run that did not fail.
@@ -64,6 +70,13 @@ pub enum Warning {
     Cavitation { min_pressure_pa: f64 },
     /// The rod had not come to rest by the end of the run.
     NotStopped { end_time_s: f64 },
+    /// The rod ran into an end stop: the braking is the stop's, not the valve's.
+    EndContact { time_s: f64 },
+    /// Paper physics went below the vapour pressure; the same run with realistic physics.
+    RealisticPeak {
+        ideal_peak_pa: f64,
+        realistic_peak_pa: Option<f64>,
+    },
 }
 
 impl std::fmt::Display for Warning {
@@ -78,6 +91,20 @@ impl std::fmt::Display for Warning {
                 f,
                 "pressure falls to {:.2} MPa, below -0.1 MPa: a real liquid would cavitate there and the ideal-liquid model is outside its validity",
                 min_pressure_pa / 1e6
+            ),
+            Self::RealisticPeak { ideal_peak_pa, realistic_peak_pa: Some(r) } => write!(
+                f,
+                "with realistic physics (vapour cavitation at -0.1 MPa, 0.5 % air, end stops) the braking peak is {:.2} MPa instead of {:.2} MPa ({:+.1} %): design against that with --physics realistic",
+                r / 1e6,
+                ideal_peak_pa / 1e6,
+                100.0 * (r - ideal_peak_pa) / ideal_peak_pa
+            ),
+            Self::RealisticPeak { realistic_peak_pa: None, .. } => {
+                write!(f, "the same run with realistic physics failed; check it with --physics realistic")
+            }
+            Self::EndContact { time_s } => write!(
+                f,
+                "the rod hit an end stop at t = {time_s:.4} s: the braking metrics describe the impact, not the valve"
             ),
             Self::NotStopped { end_time_s } => {
                 write!(f, "the rod had not stopped by t = {end_time_s:.3} s (|v| > v_stop near the end)")
@@ -108,6 +135,8 @@ pub struct Recorder {
     fluctuations: u32,
     time_over: f64,
     x_last: f64,
+    contact: Option<f64>,
+    x_range: (f64, f64),
 }
 
 impl Recorder {
@@ -126,6 +155,8 @@ impl Recorder {
             fluctuations: 0,
             time_over: 0.0,
             x_last: y0[X],
+            contact: None,
+            x_range: (y0[X], y0[X]),
         }
     }
 
@@ -139,6 +170,20 @@ impl Recorder {
     pub fn observe(&mut self, s: &Step<N>) {
         let (b1, b2) = (s.bounds(P1), s.bounds(P2));
         self.x_last = s.y1[X];
+        let bx = s.bounds(X);
+        if bx.0 < self.x_range.0 || bx.1 > self.x_range.1 {
+            let x = s.component(X);
+            self.x_range = (self.x_range.0.min(x.min().0), self.x_range.1.max(x.max().0));
+        }
+        if self.contact.is_none() && (s.y1[X] < 0.0 || s.y1[X] > self.cfg.stroke_m) {
+            let level = if s.y1[X] < 0.0 {
+                0.0
+            } else {
+                self.cfg.stroke_m
+            };
+            let (c, n) = s.component(X).crossings(level);
+            self.contact = Some(if n > 0 { c[0] } else { s.t1 });
+        }
         let t_off = self.cfg.t_off;
         let braking = s.t0 >= t_off;
         let peak_candidate =
@@ -252,6 +297,9 @@ impl Recorder {
                 min_pressure_pa: min_after,
             });
         }
+        if let Some(t) = self.contact {
+            warnings.push(Warning::EndContact { time_s: t });
+        }
         if self.last_moving.is_some_and(|t| t >= t_end) {
             warnings.push(Warning::NotStopped { end_time_s: t_end });
         }
@@ -271,6 +319,8 @@ impl Recorder {
             peak_pressure_run_pa: self.peak_run,
             steady_speed_variation: variation,
             time_over_limit_s: cfg.permissible_pressure_pa.map(|_| self.time_over),
+            end_contact_time_s: self.contact,
+            stroke_margin_m: self.x_range.0.min(cfg.stroke_m - self.x_range.1),
         };
         (metrics, warnings)
     }

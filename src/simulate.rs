@@ -127,6 +127,7 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             t_off: p.pulse_off,
             stop_speed_m_s: p.stop_speed,
             permissible_pressure_pa: p.permissible_pressure,
+            stroke_m: p.stroke,
             pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
                 .then_some(p.vapour_pressure),
         },
@@ -300,4 +301,24 @@ impl Simulation {
             friction_n: self.actuator.friction_force(y),
         }
     }
+}
+
+/// When a run with the paper's ideal liquid goes below the vapour pressure, run the same
+/// problem with realistic physics and say how much the braking peak differs (issue 7).
+pub fn realistic_comparison(problem: &Problem, sim: &Simulation) -> Option<Warning> {
+    use crate::problem::{CavitationModel, Physics};
+    if problem.cavitation != CavitationModel::None
+        || sim.metrics.min_pressure_pa >= problem.params.vapour_pressure
+    {
+        return None;
+    }
+    let mut real = problem.clone();
+    real.apply_physics(Physics::Realistic);
+    let realistic_peak_pa = simulate(&real, &Options::default())
+        .ok()
+        .map(|s| s.metrics.peak_pressure_pa);
+    Some(Warning::RealisticPeak {
+        ideal_peak_pa: sim.metrics.peak_pressure_pa,
+        realistic_peak_pa,
+    })
 }

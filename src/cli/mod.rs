@@ -76,6 +76,10 @@ pub struct ScenarioArgs {
     /// Direction of motion.
     #[arg(long, value_parser = ["extend", "retract"])]
     pub direction: Option<String>,
+    /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
+    /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
+    #[arg(long, value_parser = ["paper", "realistic"])]
+    pub physics: Option<String>,
     /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
@@ -122,6 +126,9 @@ pub struct OptimizeArgs {
     /// Braking-time limit for --objective speed (default: the baseline's braking time).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub tmax: Option<String>,
+    /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub stroke_margin: Option<String>,
     /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
     #[arg(long, value_name = "NAME,NAME...")]
     pub free: Option<String>,
@@ -192,6 +199,7 @@ impl ScenarioArgs {
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
         };
         let flags = [
+            ("physics", &self.physics),
             ("mass", &self.mass),
             ("opening", &self.opening),
             ("response_time", &self.response_time),

@@ -118,6 +118,11 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         .as_deref()
         .map(|t| quantity(t, Dim::Velocity, "--speed"))
         .transpose()?;
+    s.stroke_margin_m = args
+        .stroke_margin
+        .as_deref()
+        .map(|t| quantity(t, Dim::Length, "--stroke-margin"))
+        .transpose()?;
     s.tmax_s = args
         .tmax
         .as_deref()
@@ -182,6 +187,7 @@ fn result_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> serd
     };
     json!({
         "feasible": r.feasible,
+        "physics": super::output::physics_json(p),
         "objective": match s.objective { Objective::BrakingTime => "braking-time", Objective::Speed => "speed" },
         "pmax_pa": s.pmax_pa,
         "mass_kg": p.params.mass,
@@ -243,6 +249,7 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
         format_quantity(p.params.pulse_off, Dim::Time),
         p.response_model.name()
     );
+    let _ = writeln!(s, "physics: {}", p.physics_summary());
     match st.objective {
         Objective::BrakingTime => {
             let _ = writeln!(

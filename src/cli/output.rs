@@ -60,6 +60,23 @@ pub fn design_json(p: &Problem) -> Value {
     })
 }
 
+/// The physics in force, named in every output.
+pub fn physics_json(p: &Problem) -> Value {
+    let q = &p.params;
+    json!({
+        "preset": p.physics.name(),
+        "summary": p.physics_summary(),
+        "cavitation": p.cavitation.name(),
+        "vapour_pressure_pa": q.vapour_pressure,
+        "air_fraction": q.air_fraction,
+        "end_stop_stiffness_n_m": q.end_stop_stiffness,
+        "cushion_length_m": q.cushion_length,
+        "piston_leakage": q.piston_leakage,
+        "valve_leakage": q.valve_leakage,
+        "relief_pressure_pa": q.relief_pressure,
+    })
+}
+
 /// Metrics as JSON.
 pub fn metrics_json(m: &Metrics) -> Value {
     serde_json::to_value(m).unwrap_or(Value::Null)
@@ -69,6 +86,7 @@ pub fn metrics_json(m: &Metrics) -> Value {
 pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
     json!({
         "inputs": design_json(p),
+        "physics": physics_json(p),
         "metrics": metrics_json(&sim.metrics),
         "warnings": sim.warnings,
         "solver": {
@@ -148,6 +166,7 @@ pub fn metrics_table(s: &mut String, m: &Metrics) {
 pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "advisor simulate: {}", scenario_line(p));
+    let _ = writeln!(s, "physics: {}", p.physics_summary());
     metrics_table(&mut s, &sim.metrics);
     if !sim.warnings.is_empty() {
         let _ = writeln!(s, "warnings:");

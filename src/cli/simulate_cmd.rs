@@ -22,7 +22,9 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     }
     let keep = args.trace.is_some() || args.plot.is_some();
     let start = std::time::Instant::now();
-    let sim = simulate(&problem, &Options { keep_steps: keep })?;
+    let mut sim = simulate(&problem, &Options { keep_steps: keep })?;
+    sim.warnings
+        .extend(crate::simulate::realistic_comparison(&problem, &sim));
     let wall = start.elapsed().as_secs_f64();
     if keep {
         let rows = sim.trace(dt);

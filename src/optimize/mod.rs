@@ -200,7 +200,8 @@ pub enum BaselineOutcome {
 }
 
 fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
-    e.metrics.is_some_and(|m| m.peak_pressure_pa <= pmax)
+    e.metrics
+        .is_some_and(|m| m.peak_pressure_pa <= pmax && m.end_contact_time_s.is_none())
 }
 
 /// Find the baseline design for a pressure limit.

@@ -27,6 +27,8 @@ pub struct Settings {
     /// Braking-time limit for the speed objective, s [baseline's braking time].
     pub tmax_s: Option<f64>,
     pub objective: Objective,
+    /// Smallest distance the rod may come to either end of the stroke, m [2 % of the stroke].
+    pub stroke_margin_m: Option<f64>,
     /// Free variables with bounds [all four, default bounds].
     pub space: DesignSpace,
     /// Seed of the space-filling sample [1].
@@ -48,6 +50,7 @@ impl Settings {
             pmax_pa,
             speed_m_s: None,
             tmax_s: None,
+            stroke_margin_m: None,
             objective: Objective::BrakingTime,
             space: DesignSpace {
                 vars: Var::ALL
@@ -156,27 +159,32 @@ impl Score {
     }
 }
 
-struct Problem2 {
+/// The constrained problem being solved.
+#[derive(Debug, Clone, Copy)]
+struct Constraints {
     objective: Objective,
     pmax: f64,
     v_req: f64,
     tmax: f64,
+    stroke_margin: f64,
 }
 
-impl Problem2 {
+impl Constraints {
     fn score(&self, e: &Evaluation) -> Score {
-        let Some(m) = &e.metrics else {
-            // A failed run (end of stroke) is infeasible with a large fixed violation.
-            return Score {
+        // A failed run (end of stroke), or one that ends on an end stop (the stop brakes, not
+        // the valve), is infeasible with a large fixed violation.
+        match e.metrics.filter(|m| m.end_contact_time_s.is_none()) {
+            Some(m) => self.score_metrics(&m),
+            None => Score {
                 violation: 10.0,
                 objective: f64::INFINITY,
-            };
-        };
-        self.score_metrics(m)
+            },
+        }
     }
 
     fn score_metrics(&self, m: &Metrics) -> Score {
-        let peak = (m.peak_pressure_pa / self.pmax - 1.0).max(0.0);
+        let peak = (m.peak_pressure_pa / self.pmax - 1.0).max(0.0)
+            + (1.0 - m.stroke_margin_m / self.stroke_margin).max(0.0);
         match self.objective {
             Objective::BrakingTime => Score {
                 violation: peak + (1.0 - m.steady_speed_m_s.abs() / self.v_req).max(0.0),
@@ -290,11 +298,15 @@ pub fn optimize<O: Observer>(
         .tmax_s
         .or(base_metrics.map(|m| m.braking_time_s))
         .unwrap_or(f64::INFINITY);
-    let prob = Problem2 {
+    let prob = Constraints {
         objective: s.objective,
         pmax: s.pmax_pa,
         v_req: v_req.max(1e-9),
         tmax,
+        stroke_margin: s
+            .stroke_margin_m
+            .unwrap_or(0.02 * base.params.stroke)
+            .max(1e-9),
     };
 
     // The fixed part of every design: the problem's own values for variables that are not free.
@@ -421,12 +433,15 @@ pub fn optimize<O: Observer>(
         .iter()
         .map(|&frac| {
             let level = frac * v_req;
+            let at_level = Constraints {
+                objective: Objective::BrakingTime,
+                v_req: level.max(1e-9),
+                ..prob
+            };
             let pick = ev
                 .all()
+                .filter(|e| at_level.score(e).violation == 0.0)
                 .filter_map(|e| e.metrics.map(|m| (e, m)))
-                .filter(|(_, m)| {
-                    m.peak_pressure_pa <= s.pmax_pa && m.steady_speed_m_s.abs() >= level
-                })
                 .min_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s));
             FrontierPoint {
                 required_speed_m_s: level,
