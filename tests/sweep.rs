@@ -89,7 +89,16 @@ fn a_sweep_row_equals_simulate() {
     ] {
         assert_eq!(row[k], sim["metrics"][k], "{k}");
     }
-    assert_eq!(row["warnings"], sim["warnings"]);
+    // `simulate` adds one warning a sweep does not compute (the realistic-physics re-run when the
+    // ideal liquid goes below the vapour pressure); the run's own warnings are the same.
+    let own: Vec<_> = sim["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| !w.as_str().unwrap().starts_with("with realistic physics"))
+        .cloned()
+        .collect();
+    assert_eq!(row["warnings"], serde_json::Value::Array(own));
     assert!(row["error"].is_null());
 }
 
