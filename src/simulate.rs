@@ -266,6 +266,32 @@ impl Simulation {
             .map(|s| s.interpolate(t))
     }
 
+    /// `∫ f(t, y(t)) dt` over the kept steps: 5-point Gauss–Legendre per step on the Hermite
+    /// interpolant (steps never straddle a spool phase boundary, so the integrand is smooth
+    /// within each step unless `f` itself has kinks). Used for balances and validation.
+    pub fn integrate<const K: usize>(&self, f: impl Fn(f64, &State) -> [f64; K]) -> [f64; K] {
+        /// Nodes and weights on [0, 1].
+        const GL5: [(f64, f64); 5] = [
+            (0.046_910_077_030_668_0, 0.118_463_442_528_094_5),
+            (0.230_765_344_947_158_5, 0.239_314_335_249_683_2),
+            (0.5, 0.284_444_444_444_444_4),
+            (0.769_234_655_052_841_5, 0.239_314_335_249_683_2),
+            (0.953_089_922_969_332_0, 0.118_463_442_528_094_5),
+        ];
+        let mut acc = [0.0; K];
+        for s in &self.steps {
+            let h = s.t1 - s.t0;
+            for &(u, w) in &GL5 {
+                let t = s.t0 + u * h;
+                let vals = f(t, &s.interpolate(t));
+                for k in 0..K {
+                    acc[k] += w * h * vals[k];
+                }
+            }
+        }
+        acc
+    }
+
     /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
     pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
         let Some(last) = self.steps.last() else {

@@ -258,39 +258,6 @@ fn fig4_braking_time_and_peak() {
     );
 }
 
-// ---------------------------------------------------------------------------------------------
-// Quadrature over the dense output
-// ---------------------------------------------------------------------------------------------
-
-/// 5-point Gauss–Legendre on [0, 1]: nodes and weights.
-const GL5: [(f64, f64); 5] = [
-    (0.046_910_077_030_668_0, 0.118_463_442_528_094_5),
-    (0.230_765_344_947_158_5, 0.239_314_335_249_683_2),
-    (0.5, 0.284_444_444_444_444_4),
-    (0.769_234_655_052_841_5, 0.239_314_335_249_683_2),
-    (0.953_089_922_969_332_0, 0.118_463_442_528_094_5),
-];
-
-/// `∫ f(t, y(t)) dt` over the run, 5-point Gauss–Legendre per step on the Hermite interpolant.
-/// Steps never straddle a spool phase boundary, so the integrand is smooth within each step.
-fn integrate_dense<const K: usize>(
-    sim: &Simulation,
-    f: impl Fn(f64, &State) -> [f64; K],
-) -> [f64; K] {
-    let mut acc = [0.0; K];
-    for s in &sim.steps {
-        let h = s.t1 - s.t0;
-        for &(u, w) in &GL5 {
-            let t = s.t0 + u * h;
-            let vals = f(t, &s.interpolate(t));
-            for k in 0..K {
-                acc[k] += w * h * vals[k];
-            }
-        }
-    }
-    acc
-}
-
 fn volumes(a: &Actuator, x: f64) -> (f64, f64) {
     let c = &a.cylinder;
     (
@@ -311,7 +278,7 @@ fn check_fluid_balance(p: &Problem) {
     let sim = run(p);
     let a = sim.actuator;
     let e = a.liquid.bulk_modulus_pa;
-    let [m1, m2] = integrate_dense(&sim, |t, y| {
+    let [m1, m2] = sim.integrate(|t, y| {
         let fl = a.flows(sim.spool_position(t), y[P1], y[P2], y[X]);
         [fl.q1 * (y[P1] / e).exp(), fl.q2 * (y[P2] / e).exp()]
     });
@@ -376,7 +343,7 @@ fn check_energy(p: &Problem) {
     let a = sim.actuator;
     let e = a.liquid.bulk_modulus_pa;
     let (s1, s2) = (a.cylinder.area_a_m2, a.cylinder.area_b_m2);
-    let [w_hyd, w_comp, w_fric, w_load] = integrate_dense(&sim, |t, y| {
+    let [w_hyd, w_comp, w_fric, w_load] = sim.integrate(|t, y| {
         let fl = a.flows(sim.spool_position(t), y[P1], y[P2], y[X]);
         let v = y[V];
         [
