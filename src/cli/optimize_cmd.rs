@@ -26,6 +26,7 @@ fn var_dim(v: Var) -> Dim {
         Var::Opening => Dim::Length,
         Var::ResponseTime => Dim::Time,
         Var::ThrottleA | Var::ThrottleB => Dim::Area,
+        Var::ReliefPressure => Dim::Pressure,
     }
 }
 
@@ -38,13 +39,16 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
             .map(|s| s.trim().to_string())
             .filter(|s| !s.is_empty())
             .collect(),
-        None => Var::ALL.iter().map(|v| v.name().to_string()).collect(),
+        None => Var::DEFAULT_FREE
+            .iter()
+            .map(|v| v.name().to_string())
+            .collect(),
     };
     let mut vars = Vec::new();
     for n in &names {
         let v = Var::from_name(n).ok_or_else(|| {
             CliError::Usage(format!(
-                "--free {n}: not a design variable (choose from opening, response_time, throttle_a, throttle_b)"
+                "--free {n}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)"
             ))
         })?;
         if vars.iter().any(|(w, _, _)| *w == v) {

@@ -32,10 +32,21 @@ pub enum Var {
     ResponseTime,
     ThrottleA,
     ThrottleB,
+    /// Cracking pressure of the cross-port relief valves (issue 7); free only on request.
+    ReliefPressure,
 }
 
 impl Var {
-    pub const ALL: [Var; 4] = [
+    /// Every variable `--free` accepts.
+    pub const ALL: [Var; 5] = [
+        Var::Opening,
+        Var::ResponseTime,
+        Var::ThrottleA,
+        Var::ThrottleB,
+        Var::ReliefPressure,
+    ];
+    /// Free by default (issue 5).
+    pub const DEFAULT_FREE: [Var; 4] = [
         Var::Opening,
         Var::ResponseTime,
         Var::ThrottleA,
@@ -49,6 +60,7 @@ impl Var {
             Var::ResponseTime => "response_time",
             Var::ThrottleA => "throttle_a",
             Var::ThrottleB => "throttle_b",
+            Var::ReliefPressure => "relief_pressure",
         }
     }
 
@@ -56,12 +68,14 @@ impl Var {
         Var::ALL.into_iter().find(|v| v.name() == s)
     }
 
-    /// Default bounds, SI (issue 5): opening 0.05–1 mm, response time 0–50 ms, throttles 1–200 mm².
+    /// Default bounds, SI (issue 5): opening 0.05–1 mm, response time 0–50 ms, throttles
+    /// 1–200 mm²; relief cracking pressure 1–40 MPa.
     pub fn default_bounds(self) -> (f64, f64) {
         match self {
             Var::Opening => (0.05e-3, 1.0e-3),
             Var::ResponseTime => (0.0, 0.050),
             Var::ThrottleA | Var::ThrottleB => (1e-6, 200e-6),
+            Var::ReliefPressure => (1e6, 40e6),
         }
     }
 
@@ -122,6 +136,8 @@ pub struct Design {
     pub response_time_s: f64,
     pub throttle_a_m2: Option<f64>,
     pub throttle_b_m2: Option<f64>,
+    /// Relief-valve cracking pressure (null: no relief valves).
+    pub relief_pressure_pa: Option<f64>,
 }
 
 impl Design {
@@ -132,6 +148,7 @@ impl Design {
             response_time_s: p.params.response_time,
             throttle_a_m2: p.params.throttle_a,
             throttle_b_m2: p.params.throttle_b,
+            relief_pressure_pa: p.params.relief_pressure,
         }
     }
 
@@ -142,17 +159,19 @@ impl Design {
         p.params.response_time = self.response_time_s;
         p.params.throttle_a = self.throttle_a_m2;
         p.params.throttle_b = self.throttle_b_m2;
+        p.params.relief_pressure = self.relief_pressure_pa;
         p
     }
 
     /// Bit-exact cache key.
-    fn key(&self) -> [u64; 4] {
+    fn key(&self) -> [u64; 5] {
         let o = |x: Option<f64>| x.map_or(u64::MAX, f64::to_bits);
         [
             self.opening_m.to_bits(),
             self.response_time_s.to_bits(),
             o(self.throttle_a_m2),
             o(self.throttle_b_m2),
+            o(self.relief_pressure_pa),
         ]
     }
 }
@@ -216,6 +235,7 @@ pub fn baseline(
         response_time_s: 0.0,
         throttle_a_m2: None,
         throttle_b_m2: None,
+        relief_pressure_pa: None,
     };
     let mut count = 0;
     let mut eval = |o: f64| {

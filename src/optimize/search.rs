@@ -53,7 +53,7 @@ impl Settings {
             stroke_margin_m: None,
             objective: Objective::BrakingTime,
             space: DesignSpace {
-                vars: Var::ALL
+                vars: Var::DEFAULT_FREE
                     .iter()
                     .map(|&v| (v, v.default_bounds().0, v.default_bounds().1))
                     .collect(),
@@ -106,8 +106,8 @@ pub struct OptimizeResult {
 /// Cached parallel evaluator.
 struct Evaluator<'a, O: Observer> {
     base: &'a Problem,
-    cache: HashMap<[u64; 4], Evaluation>,
-    order: Vec<[u64; 4]>,
+    cache: HashMap<[u64; 5], Evaluation>,
+    order: Vec<[u64; 5]>,
     observer: &'a mut O,
     phase: &'static str,
 }
@@ -235,6 +235,7 @@ fn design_of(space: &DesignSpace, fixed: &Design, u: &[f64]) -> Design {
             Var::ResponseTime => d.response_time_s = x,
             Var::ThrottleA => d.throttle_a_m2 = Some(x),
             Var::ThrottleB => d.throttle_b_m2 = Some(x),
+            Var::ReliefPressure => d.relief_pressure_pa = Some(x),
         }
     }
     d
