@@ -18,3 +18,4 @@ pub mod report;
 pub mod simulate;
 pub mod solver;
 pub mod units;
+pub mod validate;

@@ -5,9 +5,11 @@
 //! Exit status (SPEC §4): 0 success; 1 no design meets the limits or the run failed physically
 //! (end of stroke); 2 invalid input or usage.
 
+mod calibrate_cmd;
 mod optimize_cmd;
 pub mod output;
 mod simulate_cmd;
+mod validate_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};
 use crate::simulate::SimError;
@@ -31,6 +33,10 @@ pub enum Command {
     Optimize(OptimizeArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
+    /// Compare the model with a measured time series (RMSE, RRMSE, rating per signal).
+    Validate(validate_cmd::ValidateArgs),
+    /// Fit uncertain parameters to a measured time series (bounded least squares).
+    Calibrate(calibrate_cmd::CalibrateArgs),
 }
 
 /// Output format of `simulate`.
@@ -240,5 +246,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Simulate(args) => simulate_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
+        Command::Validate(args) => validate_cmd::run(&args),
+        Command::Calibrate(args) => calibrate_cmd::run(&args),
     }
 }

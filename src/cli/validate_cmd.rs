@@ -1,0 +1,178 @@
+//! `advisor validate`: simulate the scenario of the `simulate` flags, compare it with a
+//! measured series (RMSE, RRMSE and the paper's rating per signal, eqs. 13–14, see
+//! [`crate::validate`]) and optionally plot measurement against model.
+
+use super::output::{design_json, scenario_line};
+use super::{CliError, Format, ScenarioArgs};
+use crate::report::plot::{panels_svg, Panel, Series};
+use crate::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
+use clap::Args;
+use serde_json::{json, Map, Value};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Measured series (CSV): time_s and any of spool_position_m, position_m, velocity_m_s, p1_pa, p2_pa, friction_n.
+    #[arg(long, value_name = "FILE.csv")]
+    pub measured: PathBuf,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Write an SVG overlaying measurement (markers) and model (line), one panel per signal.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Read and check a measured file; errors name the file (exit 2).
+pub(super) fn read_measured(path: &Path) -> Result<Measured, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+    parse_measured(&text).map_err(|e| CliError::io(path, e))
+}
+
+pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
+    let problem = args.scenario.problem()?;
+    let measured = read_measured(&args.measured)?;
+    let v = validate(&problem, &measured)?;
+    if let Some(path) = &args.plot {
+        let svg = overlay_svg(&measured, &v).map_err(|e| CliError::io(path, e))?;
+        std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
+    }
+    Ok(match args.format {
+        Format::Json => {
+            let out = json!({
+                "signals": signals_json(&v.signals),
+                "problem": design_json(&problem),
+                "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
+                "rrmse_definition": RRMSE_NOTE,
+            });
+            format!("{out:#}\n")
+        }
+        Format::Table => {
+            let mut s = String::new();
+            let _ = writeln!(s, "validate: {}", scenario_line(&problem));
+            let _ = writeln!(
+                s,
+                "measured: {} ({} rows)",
+                args.measured.display(),
+                measured.time_s.len()
+            );
+            signals_table(&mut s, &v.signals);
+            let _ = writeln!(s, "{RRMSE_NOTE}");
+            s
+        }
+    })
+}
+
+/// How RRMSE is computed, for the output.
+pub(super) const RRMSE_NOTE: &str = "RRMSE = 100·RMSE / mean(|measured|) (paper eq. 14 with |·|: velocity changes sign); rating < 10 % excellent, < 20 % good, < 30 % fair, else poor";
+
+/// `{column: {rmse, rrmse_percent, rating, samples, …}}`.
+pub(super) fn signals_json(fits: &[SignalFit]) -> Value {
+    let mut m = Map::new();
+    for f in fits {
+        m.insert(
+            f.signal.column().into(),
+            serde_json::to_value(f).unwrap_or(Value::Null),
+        );
+    }
+    Value::Object(m)
+}
+
+fn unit(s: Signal) -> &'static str {
+    match s {
+        Signal::SpoolPosition | Signal::Position => "m",
+        Signal::Velocity => "m/s",
+        Signal::P1 | Signal::P2 => "Pa",
+        Signal::Friction => "N",
+    }
+}
+
+/// Table of the fit figures.
+pub(super) fn signals_table(s: &mut String, fits: &[SignalFit]) {
+    let _ = writeln!(
+        s,
+        "  {:<18} {:>8} {:>16} {:>10}  rating",
+        "signal", "samples", "RMSE", "RRMSE %"
+    );
+    for f in fits {
+        let rr = f
+            .rrmse_percent
+            .map_or("—".to_string(), |r| format!("{r:.4}"));
+        let rating = f.rating.map_or("—", |r| r.name());
+        let _ = writeln!(
+            s,
+            "  {:<18} {:>8} {:>16} {:>10}  {}{}",
+            f.signal.column(),
+            f.samples,
+            format!("{:.4e} {}", f.rmse, unit(f.signal)),
+            rr,
+            rating,
+            f.note.as_ref().map_or(String::new(), |n| format!("  ({n})")),
+        );
+    }
+}
+
+/// One panel per measured signal: measurement as markers (thinned to ≤ 200 points), model as
+/// a line over the measured span.
+fn overlay_svg(
+    measured: &Measured,
+    v: &Validation,
+) -> Result<String, crate::report::plot::PlotError> {
+    let t0 = measured.time_s[0];
+    let t1 = measured.last_time();
+    let dt = ((t1 - t0) / 2000.0).max(1e-6);
+    let rows: Vec<_> = v
+        .model
+        .sim
+        .trace(dt)
+        .into_iter()
+        .filter(|r| r.time_s >= t0 - dt && r.time_s <= t1 + dt)
+        .collect();
+    let panels: Vec<Panel> = measured
+        .channels
+        .iter()
+        .zip(&v.signals)
+        .map(|(ch, f)| {
+            let stride = ch.value.len().div_ceil(200).max(1);
+            let rr = f
+                .rrmse_percent
+                .map_or("RRMSE —".to_string(), |r| format!("RRMSE {r:.2} %"));
+            Panel {
+                title: format!(
+                    "{} — RMSE {:.3e} {}, {}, {}",
+                    ch.signal.column(),
+                    f.rmse,
+                    unit(ch.signal),
+                    rr,
+                    f.rating.map_or("unrated", |r| r.name())
+                ),
+                x_label: "time (s)".into(),
+                y_label: format!("{} ({})", ch.signal.column(), unit(ch.signal)),
+                series: vec![
+                    Series {
+                        label: "model".into(),
+                        x: rows.iter().map(|r| r.time_s).collect(),
+                        y: rows.iter().map(|r| ch.signal.of(r)).collect(),
+                        dashed: false,
+                        markers: false,
+                    },
+                    Series {
+                        label: "measured".into(),
+                        x: ch.time_s.iter().step_by(stride).copied().collect(),
+                        y: ch.value.iter().step_by(stride).copied().collect(),
+                        dashed: true,
+                        markers: true,
+                    },
+                ],
+                right: None,
+                markers: vec![],
+                hlines: vec![],
+                log_x: false,
+            }
+        })
+        .collect();
+    panels_svg(&panels, 1000, 300)
+}

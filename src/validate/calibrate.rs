@@ -1,0 +1,426 @@
+//! Calibration: fit uncertain numeric parameters (dead volumes, friction parameters, bulk
+//! modulus, … any numeric parameter of [`crate::params`]) to a measured series by weighted least
+//! squares within bounds.
+//!
+//! **Residuals.** For signal s with n_s samples and measured RMS `R_s = √(Σ y²/n_s)`:
+//! `r_i = (Y_model,i − Y_exp,i) / (R_s · √n_s)`, so the cost `½‖r‖² = ½ Σ_s (RMSE_s / R_s)²`
+//! weighs every signal equally whatever its unit and sample count (R_s is floored at the
+//! signal's resolution, [`super::Signal::floor`]).
+//!
+//! **Method.** Levenberg–Marquardt with Marquardt's diagonal scaling,
+//! `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, forward-difference Jacobian (columns computed in parallel
+//! with rayon, step `1e-3 · max(|θ|, 0.01·(hi − lo))`, taken backwards at the upper bound),
+//! and projection of every trial point onto the bounds. A parameter sitting on a bound whose
+//! gradient points outwards is held there for that iteration (projected LM with an active
+//! set), so the step is not wasted against the bound. A trial whose simulation fails (e.g. the
+//! rod reaches the end of the stroke) counts as a rejected step. Stops when the relative cost
+//! decrease or the scaled step falls below 1e-10, or after `max_iterations`.
+//!
+//! **Uncertainty.** Standard error of each parameter from the Jacobian at the optimum:
+//! `cov = s²·(JᵀJ)⁻¹`, `s² = ‖r‖² / (N − p)` (N residuals, p parameters); `None` when JᵀJ is
+//! singular or N ≤ p. It is the local, linearised figure, meaningful when residuals are
+//! noise-like; on noise-free synthetic data it only reflects integration error.
+//!
+//! **Default bounds.** The parameter's allowed range ([`crate::params`]) intersected with
+//! `[θ₀/10, 10·θ₀]` around the start value θ₀ (`[10·θ₀, θ₀/10]` when θ₀ < 0). A dead volume
+//! starting at 0 gets `[0, S·L]` (the swept volume of its chamber); any other parameter starting
+//! at 0 needs explicit bounds.
+
+use super::{compare, model_at, Measured, ModelSeries, SignalFit};
+use crate::params::spec;
+use crate::problem::{InputError, Problem};
+use crate::simulate::SimError;
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Parameters that do not shape the time history and cannot be fitted.
+pub const NOT_FITTABLE: [&str; 4] = ["rtol", "end_time", "permissible_pressure", "stop_speed"];
+
+/// One parameter to fit and its bounds (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeParam {
+    pub name: &'static str,
+    pub start: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Settings of the fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    pub max_iterations: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self { max_iterations: 40 }
+    }
+}
+
+/// Default bounds of `name` for the problem's start value (rules in the module header).
+pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), InputError> {
+    let s = fittable(name)?;
+    let start = start_value(problem, s.name)?;
+    let (lo, hi) = if start > 0.0 {
+        (start / 10.0, start * 10.0)
+    } else if start < 0.0 {
+        (start * 10.0, start / 10.0)
+    } else {
+        match name {
+            "dead_volume_a" => (0.0, problem.area_a() * problem.params.stroke),
+            "dead_volume_b" => (0.0, problem.area_b() * problem.params.stroke),
+            _ => {
+                return Err(InputError::BadValue {
+                    at: String::new(),
+                    field: name.into(),
+                    message: format!(
+                        "starts at 0, so no default bounds can be scaled from it: give --bounds {name}=LO..HI"
+                    ),
+                })
+            }
+        }
+    };
+    Ok(clip_to_range(s, lo, hi))
+}
+
+fn fittable(name: &str) -> Result<&'static crate::params::ParamSpec, InputError> {
+    let s = spec(name).ok_or_else(|| InputError::UnknownParameter {
+        at: String::new(),
+        name: name.into(),
+        hint: crate::params::closest(name, &[])
+            .map(|c| format!(" (did you mean {c}?)"))
+            .unwrap_or_default(),
+    })?;
+    if NOT_FITTABLE.contains(&name) {
+        return Err(InputError::BadValue {
+            at: String::new(),
+            field: name.into(),
+            message: "does not shape the time history and cannot be fitted".into(),
+        });
+    }
+    Ok(s)
+}
+
+fn start_value(problem: &Problem, name: &str) -> Result<f64, InputError> {
+    problem.get(name).ok_or_else(|| InputError::BadValue {
+        at: String::new(),
+        field: name.into(),
+        message: "is absent (none) in this problem: give it a start value with --set".into(),
+    })
+}
+
+/// Clip `[lo, hi]` to the allowed range, stepping just inside an open end.
+fn clip_to_range(s: &crate::params::ParamSpec, lo: f64, hi: f64) -> (f64, f64) {
+    let b = s.bounds;
+    let inside = |v: f64, toward: f64| {
+        if b.contains(v) {
+            v
+        } else {
+            let mut w = v;
+            for _ in 0..64 {
+                w = w + (toward - w) * 1e-9 + (toward - w).signum() * f64::MIN_POSITIVE;
+                if b.contains(w) {
+                    break;
+                }
+            }
+            w
+        }
+    };
+    let lo = lo.max(b.min);
+    let hi = hi.min(b.max);
+    (inside(lo, hi), inside(hi, lo))
+}
+
+/// The free parameters: `names` with default bounds, replaced by `bounds` where given.
+pub fn free_params(
+    problem: &Problem,
+    names: &[String],
+    bounds: &[(String, f64, f64)],
+) -> Result<Vec<FreeParam>, InputError> {
+    let mut out: Vec<FreeParam> = Vec::new();
+    for name in names {
+        let s = fittable(name)?;
+        if out.iter().any(|f| f.name == s.name) {
+            return Err(InputError::BadValue {
+                at: String::new(),
+                field: "--free".into(),
+                message: format!("{name} is listed twice"),
+            });
+        }
+        let start = start_value(problem, s.name)?;
+        let (lo, hi) = match bounds.iter().find(|(n, _, _)| n == name) {
+            Some(&(_, lo, hi)) => {
+                for v in [lo, hi] {
+                    if !s.bounds.contains(v) {
+                        return Err(InputError::OutOfRange {
+                            at: String::new(),
+                            field: format!("--bounds {name}"),
+                            value: crate::units::format_quantity(v, s.dim),
+                            range: s.bounds.describe(s.dim),
+                        });
+                    }
+                }
+                if lo >= hi {
+                    return Err(InputError::BadValue {
+                        at: String::new(),
+                        field: format!("--bounds {name}"),
+                        message: "LO must be below HI".into(),
+                    });
+                }
+                (lo, hi)
+            }
+            None => default_bounds(problem, name)?,
+        };
+        out.push(FreeParam {
+            name: s.name,
+            start: start.clamp(lo, hi),
+            lo,
+            hi,
+        });
+    }
+    for (n, _, _) in bounds {
+        if !names.contains(n) {
+            return Err(InputError::BadValue {
+                at: String::new(),
+                field: format!("--bounds {n}"),
+                message: "is not among the --free parameters".into(),
+            });
+        }
+    }
+    if out.is_empty() {
+        return Err(InputError::BadValue {
+            at: String::new(),
+            field: "--free".into(),
+            message: "name at least one parameter to fit".into(),
+        });
+    }
+    Ok(out)
+}
+
+/// Result of a calibration.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    pub free: Vec<FreeParam>,
+    /// Fitted values, in the order of `free`, SI.
+    pub values: Vec<f64>,
+    /// Standard errors, SI (`None`: not identifiable here).
+    pub uncertainty: Vec<Option<f64>>,
+    pub before: Vec<SignalFit>,
+    pub after: Vec<SignalFit>,
+    /// Cost ½‖r‖² at the start and at the optimum.
+    pub cost_before: f64,
+    pub cost_after: f64,
+    pub iterations: usize,
+    /// Simulations run.
+    pub evaluations: usize,
+    pub converged: bool,
+    /// Parameters held on a bound at the optimum.
+    pub at_bound: Vec<&'static str>,
+    /// The problem with the fitted values.
+    pub problem: Problem,
+    /// The fitted model at the measured times.
+    pub model: ModelSeries,
+}
+
+struct Fit<'a> {
+    base: &'a Problem,
+    measured: &'a Measured,
+    free: &'a [FreeParam],
+    weights: Vec<f64>,
+    evaluations: AtomicUsize,
+}
+
+impl Fit<'_> {
+    fn problem_at(&self, theta: &[f64]) -> Result<Problem, SimError> {
+        let mut p = self.base.clone();
+        for (f, &v) in self.free.iter().zip(theta) {
+            p.set_value(f.name, Some(v))?;
+        }
+        Ok(p)
+    }
+
+    fn residuals(&self, theta: &[f64]) -> Result<(Vec<f64>, ModelSeries), SimError> {
+        let p = self.problem_at(theta)?;
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let model = model_at(&p, self.measured)?;
+        let mut r = Vec::new();
+        for ((ch, m), w) in self.measured.channels.iter().zip(&model.values).zip(&self.weights) {
+            r.extend(ch.value.iter().zip(m).map(|(e, m)| (m - e) * w));
+        }
+        Ok((r, model))
+    }
+
+    fn jacobian(&self, theta: &[f64], r: &[f64]) -> Result<DMatrix<f64>, SimError> {
+        let cols: Vec<Result<Vec<f64>, SimError>> = (0..self.free.len())
+            .into_par_iter()
+            .map(|j| {
+                let f = &self.free[j];
+                let h = 1e-3 * theta[j].abs().max(0.01 * (f.hi - f.lo));
+                let forward = theta[j] + h <= f.hi;
+                let mut t = theta.to_vec();
+                t[j] = if forward { theta[j] + h } else { theta[j] - h };
+                let step = t[j] - theta[j];
+                let (rp, _) = self.residuals(&t)?;
+                Ok(rp.iter().zip(r).map(|(a, b)| (a - b) / step).collect())
+            })
+            .collect();
+        let mut j = DMatrix::zeros(r.len(), self.free.len());
+        for (k, c) in cols.into_iter().enumerate() {
+            j.set_column(k, &DVector::from_vec(c?));
+        }
+        Ok(j)
+    }
+}
+
+fn cost(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|v| v * v).sum::<f64>()
+}
+
+/// Fit `free` to `measured`, starting from the problem's values (clamped into the bounds).
+pub fn calibrate(
+    problem: &Problem,
+    measured: &Measured,
+    free: &[FreeParam],
+    settings: &Settings,
+) -> Result<Calibration, SimError> {
+    let weights = measured
+        .channels
+        .iter()
+        .map(|ch| {
+            let n = ch.value.len().max(1) as f64;
+            let rms = (ch.value.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
+            1.0 / (rms.max(ch.signal.floor()) * n.sqrt())
+        })
+        .collect();
+    let fit = Fit {
+        base: problem,
+        measured,
+        free,
+        weights,
+        evaluations: AtomicUsize::new(0),
+    };
+    let p = free.len();
+    let mut theta: Vec<f64> = free.iter().map(|f| f.start).collect();
+    let (mut r, start_model) = fit.residuals(&theta)?;
+    let before = compare(measured, &start_model);
+    let cost_before = cost(&r);
+    let mut c = cost_before;
+    let mut model = start_model;
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    let mut converged = false;
+    let mut jac: Option<DMatrix<f64>> = None;
+    while iterations < settings.max_iterations && !converged {
+        iterations += 1;
+        let j = fit.jacobian(&theta, &r)?;
+        let rv = DVector::from_column_slice(&r);
+        let g = j.tr_mul(&rv);
+        let a = j.tr_mul(&j);
+        // Active set: on a bound with the descent direction (−g) pointing out of the box.
+        let active: Vec<bool> = (0..p)
+            .map(|k| {
+                (theta[k] <= free[k].lo && g[k] > 0.0) || (theta[k] >= free[k].hi && g[k] < 0.0)
+            })
+            .collect();
+        let idx: Vec<usize> = (0..p).filter(|&k| !active[k]).collect();
+        jac = Some(j);
+        if idx.is_empty() {
+            converged = true;
+            break;
+        }
+        let mut accepted = false;
+        while lambda < 1e12 {
+            let m = idx.len();
+            let mut sys = DMatrix::zeros(m, m);
+            let mut rhs = DVector::zeros(m);
+            for (u, &ku) in idx.iter().enumerate() {
+                rhs[u] = -g[ku];
+                for (w, &kw) in idx.iter().enumerate() {
+                    sys[(u, w)] = a[(ku, kw)];
+                }
+                let d = a[(ku, ku)].max(1e-30);
+                sys[(u, u)] += lambda * d;
+            }
+            let Some(delta) = sys.clone().cholesky().map(|ch| ch.solve(&rhs)) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = theta.clone();
+            for (u, &k) in idx.iter().enumerate() {
+                trial[k] = (theta[k] + delta[u]).clamp(free[k].lo, free[k].hi);
+            }
+            let moved = (0..p)
+                .map(|k| (trial[k] - theta[k]).abs() / (free[k].hi - free[k].lo))
+                .fold(0.0, f64::max);
+            if moved < 1e-10 {
+                converged = true;
+                break;
+            }
+            match fit.residuals(&trial) {
+                Ok((rt, mt)) if cost(&rt) < c => {
+                    let ct = cost(&rt);
+                    if c - ct <= 1e-10 * c || ct < 1e-30 {
+                        converged = true;
+                    }
+                    theta = trial;
+                    r = rt;
+                    c = ct;
+                    model = mt;
+                    lambda = (lambda / 3.0).max(1e-9);
+                    accepted = true;
+                    break;
+                }
+                _ => lambda *= 4.0,
+            }
+        }
+        if !accepted && !converged {
+            // λ ran away: no downhill step exists at this resolution.
+            converged = true;
+        }
+        if accepted {
+            jac = None;
+        }
+    }
+    let j = match jac {
+        Some(j) => j,
+        None => fit.jacobian(&theta, &r)?,
+    };
+    let n = r.len();
+    let uncertainty = if n > p {
+        let s2 = 2.0 * c / (n - p) as f64;
+        match j.tr_mul(&j).try_inverse() {
+            Some(inv) => (0..p)
+                .map(|k| {
+                    let v = inv[(k, k)] * s2;
+                    (v.is_finite() && v >= 0.0).then(|| v.sqrt())
+                })
+                .collect(),
+            None => vec![None; p],
+        }
+    } else {
+        vec![None; p]
+    };
+    let at_bound = free
+        .iter()
+        .zip(&theta)
+        .filter(|(f, &v)| v <= f.lo || v >= f.hi)
+        .map(|(f, _)| f.name)
+        .collect();
+    let fitted = fit.problem_at(&theta)?;
+    Ok(Calibration {
+        free: free.to_vec(),
+        values: theta,
+        uncertainty,
+        after: compare(measured, &model),
+        before,
+        cost_before,
+        cost_after: c,
+        iterations,
+        evaluations: fit.evaluations.load(Ordering::Relaxed),
+        converged,
+        at_bound,
+        problem: fitted,
+        model,
+    })
+}

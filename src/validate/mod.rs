@@ -1,0 +1,217 @@
+//! Validation of the model against a measured time series (paper §4, SPEC §3
+//! "validate / calibrate"), and calibration of uncertain parameters ([`calibrate`]).
+//!
+//! The scenario is simulated once with dense output kept; the model is evaluated at the
+//! measured instants by the integrator's own interpolant ([`Simulation::state_at`]), so the
+//! measured time base need not match the solver's. Per measured signal (paper eqs. 13–14):
+//!
+//! ```text
+//! RMSE  = √( Σᵢ (Y_exp,i − Y_model,i)² / n )                         (13)
+//! RRMSE = 100 · RMSE / ( Σᵢ |Y_exp,i| / n )    [%]                    (14)
+//! ```
+//!
+//! The paper divides by the plain mean of the measured values; we divide by the mean of
+//! their **absolute** values, because velocity, friction and spool position change sign and
+//! their plain mean can be ~0 however good the fit. When the mean |measured| is at or below the
+//! signal's resolution floor ([`Signal::floor`]) RRMSE is not defined and reported as `None`
+//! with a note. Rating bands (paper §4, after its ref. [32]): RRMSE < 10 % excellent, < 20 %
+//! good, < 30 % fair, else poor.
+//!
+//! If the measured file runs past the simulated run, the run is repeated with `end_time` set to
+//! the last measured time. No I/O here: the measured text is parsed by [`measured`].
+
+pub mod calibrate;
+pub mod measured;
+
+use crate::model::actuator::State;
+use crate::problem::{InputError, Problem};
+use crate::simulate::{simulate, Options, SimError, Simulation, TraceRow};
+pub use measured::{parse_measured, Channel, Measured, MeasuredError, Signal};
+
+/// The paper's accuracy rating of an RRMSE value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Rating {
+    Excellent,
+    Good,
+    Fair,
+    Poor,
+}
+
+impl Rating {
+    /// Band of `rrmse_percent` (< 10 excellent, < 20 good, < 30 fair, else poor).
+    pub fn of(rrmse_percent: f64) -> Self {
+        match rrmse_percent {
+            r if r < 10.0 => Self::Excellent,
+            r if r < 20.0 => Self::Good,
+            r if r < 30.0 => Self::Fair,
+            _ => Self::Poor,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Excellent => "excellent",
+            Self::Good => "good",
+            Self::Fair => "fair",
+            Self::Poor => "poor",
+        }
+    }
+}
+
+/// Goodness of fit of one signal.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SignalFit {
+    #[serde(skip)]
+    pub signal: Signal,
+    /// Eq. 13, SI unit of the signal.
+    pub rmse: f64,
+    /// Eq. 14 with mean |measured|, %; `None` when that mean is ~0.
+    pub rrmse_percent: Option<f64>,
+    pub rating: Option<Rating>,
+    pub samples: usize,
+    /// Mean |measured|, the RRMSE denominator.
+    pub mean_abs_measured: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+/// The model sampled at the measured instants: one vector per measured channel, same order.
+#[derive(Debug, Clone)]
+pub struct ModelSeries {
+    pub values: Vec<Vec<f64>>,
+    pub sim: Simulation,
+}
+
+/// Simulate `problem` and evaluate the model at every measured sample time.
+pub fn model_at(problem: &Problem, measured: &Measured) -> Result<ModelSeries, SimError> {
+    let opts = Options { keep_steps: true };
+    let mut sim = simulate(problem, &opts)?;
+    let t_last = measured.last_time();
+    if t_last > sim.end_time_s + time_slack(sim.end_time_s) {
+        let mut longer = problem.clone();
+        longer.set_value("end_time", Some(t_last))?;
+        sim = simulate(&longer, &opts)?;
+    }
+    let end = sim.end_time_s;
+    let mut values = Vec::with_capacity(measured.channels.len());
+    for ch in &measured.channels {
+        let mut v = Vec::with_capacity(ch.time_s.len());
+        for &t in &ch.time_s {
+            let te = if t > end && t <= end + time_slack(end) {
+                end
+            } else {
+                t
+            };
+            let y: State = sim.state_at(te).ok_or_else(|| {
+                SimError::Input(InputError::BadValue {
+                    at: String::new(),
+                    field: "time_s".into(),
+                    message: format!("{t} s lies outside the simulated run (0 … {end} s)"),
+                })
+            })?;
+            v.push(ch.signal.of(&row(&sim, te, &y)));
+        }
+        values.push(v);
+    }
+    Ok(ModelSeries { values, sim })
+}
+
+fn time_slack(t: f64) -> f64 {
+    1e-9 * (1.0 + t.abs())
+}
+
+fn row(sim: &Simulation, t: f64, y: &State) -> TraceRow {
+    use crate::model::actuator::{P1, P2, V, X};
+    TraceRow {
+        time_s: t,
+        spool_position_m: sim.spool_position(t),
+        position_m: y[X],
+        velocity_m_s: y[V],
+        p1_pa: y[P1],
+        p2_pa: y[P2],
+        friction_n: sim.actuator.friction_force(y),
+    }
+}
+
+/// RMSE, RRMSE and rating of one signal (eqs. 13–14).
+pub fn fit_signal(signal: Signal, measured: &[f64], model: &[f64]) -> SignalFit {
+    let n = measured.len().min(model.len());
+    let nf = n.max(1) as f64;
+    let sse: f64 = measured
+        .iter()
+        .zip(model)
+        .map(|(e, m)| (e - m) * (e - m))
+        .sum();
+    let rmse = (sse / nf).sqrt();
+    let mean_abs = measured.iter().map(|e| e.abs()).sum::<f64>() / nf;
+    let (rrmse_percent, note) = if mean_abs > signal.floor() {
+        (Some(100.0 * rmse / mean_abs), None)
+    } else {
+        (
+            None,
+            Some(format!(
+                "mean |measured| {mean_abs:.3e} is ~0 (≤ {:.0e}): RRMSE undefined",
+                signal.floor()
+            )),
+        )
+    };
+    SignalFit {
+        signal,
+        rmse,
+        rrmse_percent,
+        rating: rrmse_percent.map(Rating::of),
+        samples: n,
+        mean_abs_measured: mean_abs,
+        note,
+    }
+}
+
+/// Goodness of fit of every measured signal against the model series.
+pub fn compare(measured: &Measured, model: &ModelSeries) -> Vec<SignalFit> {
+    measured
+        .channels
+        .iter()
+        .zip(&model.values)
+        .map(|(ch, m)| fit_signal(ch.signal, &ch.value, m))
+        .collect()
+}
+
+/// A validation: the fit figures and the model series they came from.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    pub signals: Vec<SignalFit>,
+    pub model: ModelSeries,
+}
+
+/// Simulate `problem` and compare it with `measured`.
+pub fn validate(problem: &Problem, measured: &Measured) -> Result<Validation, SimError> {
+    let model = model_at(problem, measured)?;
+    Ok(Validation {
+        signals: compare(measured, &model),
+        model,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rating_bands() {
+        assert_eq!(Rating::of(0.19), Rating::Excellent);
+        assert_eq!(Rating::of(17.49), Rating::Good);
+        assert_eq!(Rating::of(20.0), Rating::Fair);
+        assert_eq!(Rating::of(30.0), Rating::Poor);
+    }
+
+    #[test]
+    fn rmse_uses_mean_of_absolute_values() {
+        let f = fit_signal(Signal::Velocity, &[1.0, -1.0], &[1.1, -0.9]);
+        assert!((f.rmse - 0.1).abs() < 1e-12);
+        assert!((f.rrmse_percent.unwrap() - 10.0).abs() < 1e-9);
+        assert_eq!(f.rating, Some(Rating::Good));
+        let z = fit_signal(Signal::Velocity, &[0.0, 0.0], &[0.1, 0.0]);
+        assert!(z.rrmse_percent.is_none() && z.note.is_some());
+    }
+}
