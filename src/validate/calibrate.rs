@@ -9,7 +9,7 @@
 //!
 //! **Method.** Levenberg–Marquardt with Marquardt's diagonal scaling,
 //! `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, forward-difference Jacobian (columns computed in parallel
-//! with rayon, step `1e-3 · max(|θ|, 0.01·(hi − lo))`, taken backwards at the upper bound),
+//! with rayon, step `FD_STEP · max(|θ|, 0.01·(hi − lo))` with [`FD_STEP`] = 1e-2, taken backwards at the upper bound),
 //! and projection of every trial point onto the bounds. A parameter sitting on a bound whose
 //! gradient points outwards is held there for that iteration (projected LM with an active
 //! set), so the step is not wasted against the bound. A trial whose simulation fails (e.g. the
@@ -33,6 +33,12 @@ use crate::simulate::SimError;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Relative forward-difference step of the Jacobian. The adaptive integrator makes the
+/// residuals noisy at the rtol level (the step sequence changes with the parameter); at 1e-3 that
+/// noise spoilt the Jacobian (40 iterations crawling along the dead-volume valley), 1e-2 to 3e-2
+/// converge in 8–10 iterations to 0.02 % (tests/validate.rs).
+pub const FD_STEP: f64 = 1e-2;
 
 /// Parameters that do not shape the time history and cannot be fitted.
 pub const NOT_FITTABLE: [&str; 4] = ["rtol", "end_time", "permissible_pressure", "stop_speed"];
@@ -256,7 +262,7 @@ impl Fit<'_> {
             .into_par_iter()
             .map(|j| {
                 let f = &self.free[j];
-                let h = 1e-3 * theta[j].abs().max(0.01 * (f.hi - f.lo));
+                let h = FD_STEP * theta[j].abs().max(0.01 * (f.hi - f.lo));
                 let forward = theta[j] + h <= f.hi;
                 let mut t = theta.to_vec();
                 t[j] = if forward { theta[j] + h } else { theta[j] - h };
