@@ -42,7 +42,11 @@ const SIGNALS: [&str; 6] = [
 #[test]
 fn validate_on_own_trace_is_exact_and_has_the_keys() {
     let dir = tempfile::tempdir().unwrap();
-    let t = trace(dir.path(), "t.csv", &["--mass", "47kg", "--opening", "0.42mm"]);
+    let t = trace(
+        dir.path(),
+        "t.csv",
+        &["--mass", "47kg", "--opening", "0.42mm"],
+    );
     let svg = dir.path().join("v.svg");
     let v = json_of(&[
         "validate",
@@ -87,11 +91,26 @@ fn validate_interpolates_a_coarse_time_base_and_rates_a_mismatch() {
     std::fs::write(&sub, out).unwrap();
     let m = sub.to_str().unwrap();
     let v = json_of(&["validate", "--measured", m, "--format", "json"]);
-    assert!(v["signals"]["velocity_m_s"]["rrmse_percent"].as_f64().unwrap() < 1e-3);
+    assert!(
+        v["signals"]["velocity_m_s"]["rrmse_percent"]
+            .as_f64()
+            .unwrap()
+            < 1e-3
+    );
     assert!(v["signals"].get("position_m").is_none());
     // A heavier mass than measured: a worse, but finite, rating.
-    let v = json_of(&["validate", "--measured", m, "--mass", "57kg", "--format", "json"]);
-    let rr = v["signals"]["velocity_m_s"]["rrmse_percent"].as_f64().unwrap();
+    let v = json_of(&[
+        "validate",
+        "--measured",
+        m,
+        "--mass",
+        "57kg",
+        "--format",
+        "json",
+    ]);
+    let rr = v["signals"]["velocity_m_s"]["rrmse_percent"]
+        .as_f64()
+        .unwrap();
     assert!(rr > 1.0, "{rr}");
 }
 
@@ -118,7 +137,7 @@ fn calibrate_recovers_dead_volumes() {
     assert!((b / 1e-5 - 1.0).abs() < 0.02, "dead_volume_b {b}");
     for k in ["dead_volume_a", "dead_volume_b"] {
         let u = v["uncertainty"][k].as_f64().unwrap();
-        assert!(u.is_finite() && u >= 0.0 && u < 1e-6, "{k} ± {u}");
+        assert!((0.0..1e-6).contains(&u), "{k} ± {u}");
     }
     for s in SIGNALS {
         assert!(v["before"][s]["rmse"].is_number(), "before.{s}");
@@ -163,14 +182,22 @@ fn malformed_measured_files_exit_2_naming_the_problem() {
     let d = dir.path();
     let cases = [
         ("empty.csv", "", "empty"),
-        ("notime.csv", "t,position_m\n0,0.4\n0.1,0.41\n", "no time_s column"),
+        (
+            "notime.csv",
+            "t,position_m\n0,0.4\n0.1,0.41\n",
+            "no time_s column",
+        ),
         (
             "unsorted.csv",
             "time_s,position_m\n0,0.4\n0.2,0.41\n0.1,0.42\n",
             "row 4",
         ),
         ("dup.csv", "time_s,position_m\n0,0.4\n0,0.41\n", "row 3"),
-        ("nan.csv", "time_s,position_m\n0,0.4\n0.1,NaN\n", "row 3, column position_m"),
+        (
+            "nan.csv",
+            "time_s,position_m\n0,0.4\n0.1,NaN\n",
+            "row 3, column position_m",
+        ),
         ("text.csv", "time_s,p1_pa\n0,1e5\n0.1,abc\n", "column p1_pa"),
         ("unknown.csv", "time_s,speed\n0,1\n0.1,1\n", "'speed'"),
         ("short.csv", "time_s,position_m\n0,0.4\n", "at least 2"),
@@ -179,7 +206,13 @@ fn malformed_measured_files_exit_2_naming_the_problem() {
         let p = write(d, name, text);
         for cmd in [
             vec!["validate", "--measured", p.as_str()],
-            vec!["calibrate", "--measured", p.as_str(), "--free", "bulk_modulus"],
+            vec![
+                "calibrate",
+                "--measured",
+                p.as_str(),
+                "--free",
+                "bulk_modulus",
+            ],
         ] {
             advisor()
                 .args(&cmd)
@@ -203,7 +236,12 @@ fn calibrate_rejects_bad_free_and_bounds() {
         (vec!["--free", "rtol"], "cannot be fitted"),
         (vec!["--free", "load_force"], "--bounds load_force"),
         (
-            vec!["--free", "bulk_modulus", "--bounds", "bulk_modulus=2GPa..1GPa"],
+            vec![
+                "--free",
+                "bulk_modulus",
+                "--bounds",
+                "bulk_modulus=2GPa..1GPa",
+            ],
             "LO must be below HI",
         ),
         (

@@ -77,7 +77,9 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
         .collect::<Result<Vec<_>, _>>()?;
     let free = free_params(&problem, &names, &bounds)?;
     if args.max_iterations == 0 {
-        return Err(CliError::Usage("--max-iterations must be at least 1".into()));
+        return Err(CliError::Usage(
+            "--max-iterations must be at least 1".into(),
+        ));
     }
     let measured = read_measured(&args.measured)?;
     let settings = Settings {

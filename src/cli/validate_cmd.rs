@@ -110,7 +110,9 @@ pub(super) fn signals_table(s: &mut String, fits: &[SignalFit]) {
             format!("{:.4e} {}", f.rmse, unit(f.signal)),
             rr,
             rating,
-            f.note.as_ref().map_or(String::new(), |n| format!("  ({n})")),
+            f.note
+                .as_ref()
+                .map_or(String::new(), |n| format!("  ({n})")),
         );
     }
 }

@@ -251,7 +251,13 @@ impl Fit<'_> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         let model = model_at(&p, self.measured)?;
         let mut r = Vec::new();
-        for ((ch, m), w) in self.measured.channels.iter().zip(&model.values).zip(&self.weights) {
+        for ((ch, m), w) in self
+            .measured
+            .channels
+            .iter()
+            .zip(&model.values)
+            .zip(&self.weights)
+        {
             r.extend(ch.value.iter().zip(m).map(|(e, m)| (m - e) * w));
         }
         Ok((r, model))

@@ -102,7 +102,10 @@ impl Measured {
 /// What is wrong with a measured file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeasuredError {
-    #[error("the file is empty: expected a CSV header with time_s and at least one of {}", signal_list())]
+    #[error(
+        "the file is empty: expected a CSV header with time_s and at least one of {}",
+        signal_list()
+    )]
     Empty,
     #[error("CSV: {0}")]
     Csv(String),
@@ -112,7 +115,10 @@ pub enum MeasuredError {
     UnknownColumns { names: String },
     #[error("column {name} appears twice")]
     DuplicateColumn { name: String },
-    #[error("no signal column besides time_s: add at least one of {}", signal_list())]
+    #[error(
+        "no signal column besides time_s: add at least one of {}",
+        signal_list()
+    )]
     NoSignal,
     #[error("row {row}: expected {expected} fields as in the header, found {found}")]
     FieldCount {
@@ -131,7 +137,11 @@ pub enum MeasuredError {
     #[error("row {row}, column time_s: {time} s is negative (the run starts at 0)")]
     NegativeTime { row: usize, time: f64 },
     #[error("row {row}, column time_s: {time} s is not after the previous row's {previous} s (time must increase strictly)")]
-    Unsorted { row: usize, time: f64, previous: f64 },
+    Unsorted {
+        row: usize,
+        time: f64,
+        previous: f64,
+    },
     #[error("only {rows} data row(s): at least 2 are needed")]
     TooFewRows { rows: usize },
     #[error("no samples: every signal cell is empty")]
