@@ -186,9 +186,11 @@ pub fn parse_measured(text: &str) -> Result<Measured, MeasuredError> {
         }
     }
     let Some(time_col) = time_col else {
-        return Err(MeasuredError::NoTime {
-            found: header.join(", "),
-        });
+        let mut found = header.join(", ");
+        if found.contains(';') || found.contains('\t') {
+            found.push_str("; columns must be separated by commas");
+        }
+        return Err(MeasuredError::NoTime { found });
     };
     if !unknown.is_empty() {
         return Err(MeasuredError::UnknownColumns {
