@@ -17,5 +17,6 @@ pub mod problem;
 pub mod report;
 pub mod simulate;
 pub mod solver;
+pub mod study;
 pub mod units;
 pub mod validate;
