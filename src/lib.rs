@@ -19,3 +19,4 @@ pub mod simulate;
 pub mod solver;
 pub mod study;
 pub mod units;
+pub mod validate;
