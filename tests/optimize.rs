@@ -62,6 +62,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
                 response_time_s: 0.05 * j as f64 / 50.0,
                 throttle_a_m2: None,
                 throttle_b_m2: None,
+                relief_pressure_pa: None,
             };
             if let Some(m) = evaluate(&base, &d).metrics {
                 if m.peak_pressure_pa <= pmax && m.steady_speed_m_s >= 0.79 {
