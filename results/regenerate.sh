@@ -56,4 +56,18 @@ a plot-sweep --data $R/fig13.csv --x response_time_s --y braking_time_s --group 
 a sweep --problem $P/fig14.toml --out $R/fig14.csv
 a plot-sweep --data $R/fig14.csv --x response_time_s --y braking_time_s --group area_b_m2 \
   --title "Fig. 14 (S1 = 1257 mm² fixed; S1/S2 = 0.5 … 2.5 is S2 = 2513 … 503 mm²)" --out $R/fig14.svg
+# Beyond the ideal liquid (issue 7): Fig. 4 under each physics, and the headline optimisation.
+for ph in paper realistic; do
+  a simulate --problem $P/fig4.toml --physics $ph --plot $R/physics-fig4-$ph.svg --trace $R/physics-fig4-$ph.csv \
+    --trace-step 0.2ms --format json > $R/physics-fig4-$ph.json
+  a optimize --pmax 20.63MPa --mass 47 --physics $ph --format json > $R/physics-optimize-$ph.json
+done
+a simulate --problem $P/fig4.toml --set cavitation=clamp --set vapour_pressure=0MPa --format json > $R/physics-fig4-clamp0.json
+a simulate --problem $P/fig4.toml --set cavitation=vapour --format json > $R/physics-fig4-vapour.json
+a sweep --problem $P/fig4.toml --set physics=paper,realistic --mass 17,27,37,47,57 --opening 0.12,0.22,0.32,0.42,0.52mm \
+  --out $R/physics-grid.csv
+a plot-sweep --data $R/physics-grid.csv --x steady_speed_m_s --y peak_pressure_pa --group physics,mass_kg \
+  --title "Peak pressure, paper vs realistic physics (one curve per physics and mass)" --out $R/physics-grid.svg 2>/dev/null \
+  || a plot-sweep --data $R/physics-grid.csv --x steady_speed_m_s --y peak_pressure_pa --group mass_kg \
+  --title "Peak pressure, both physics" --out $R/physics-grid.svg
 echo "results/ regenerated"

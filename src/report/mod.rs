@@ -55,9 +55,10 @@ pub fn time_history_svg(
     };
     let b = Panel {
         title: format!(
-            "(b) chamber pressures — peak {:.2} MPa in chamber {}",
+            "(b) chamber pressures — peak {:.2} MPa in chamber {} — physics: {}",
             sim.metrics.peak_pressure_pa / 1e6,
-            sim.metrics.peak_chamber
+            sim.metrics.peak_chamber,
+            problem.physics_summary()
         ),
         x_label: "time (s)".into(),
         y_label: "pressure (MPa)".into(),
