@@ -282,3 +282,33 @@ fn every_output_names_the_physics_and_paper_runs_warn_with_the_realistic_peak() 
         .unwrap();
     assert!(String::from_utf8_lossy(&table.stdout).contains("physics: realistic"));
 }
+
+/// Work–energy consistency with cavitation, air and end stops: the kinetic energy the rod
+/// gains equals the work of the actual chamber pressures (not the states below the floor), the
+/// load, friction and the stops.
+#[test]
+fn realistic_physics_is_energy_consistent() {
+    let mut p = Problem::default();
+    p.apply_physics(Physics::Realistic);
+    p.set_text("load_force", "300N").unwrap();
+    let sim = run(&p);
+    let a = sim.actuator;
+    let (s1, s2) = (a.cylinder.area_a_m2, a.cylinder.area_b_m2);
+    let [work, scale] = sim.integrate(|_, y| {
+        let (p1, p2) = a.pressures(y);
+        let fr = a.friction_force(y);
+        let force = p1 * s1 - p2 * s2 - a.load_n - fr;
+        [force * y[V], (force * y[V]).abs()]
+    });
+    let (first, last) = (sim.steps.first().unwrap(), sim.steps.last().unwrap());
+    let dke = 0.5 * a.mass_kg * (last.y1[V].powi(2) - first.y0[V].powi(2));
+    assert!(
+        (work - dke).abs() < 1e-4 * scale,
+        "work {work} J, ΔKE {dke} J, scale {scale} J"
+    );
+    // With the floor the pressures the force sees never go below it.
+    assert!(sim
+        .steps
+        .iter()
+        .all(|s| a.pressures(&s.y1).0 >= -0.1e6 && a.pressures(&s.y1).1 >= -0.1e6));
+}
