@@ -545,6 +545,22 @@ fn read_piece(text: &str, dim: Dim) -> Result<Piece<'_>, UnitError> {
     })
 }
 
+/// `value · factor`, rounded to 15 significant digits so that `0.52 mm` is the double nearest
+/// to 0.00052 (as if typed in SI), not `0.52·0.001 = 0.0005200000000000001`: sweep columns and
+/// JSON then show the values the user wrote.
+fn apply_factor(value: f64, factor: f64) -> f64 {
+    round15(value * factor)
+}
+
+/// Round to 15 significant decimal digits (identity for non-finite values).
+fn round15(v: f64) -> f64 {
+    if v.is_finite() && v != 0.0 {
+        format!("{v:.14e}").parse().unwrap_or(v)
+    } else {
+        v
+    }
+}
+
 /// Converts a piece to SI. `factor` is the piece's own unit factor if it has
 /// a unit, else the inherited one; `None` means bare.
 fn piece_to_si(
@@ -559,7 +575,7 @@ fn piece_to_si(
             Ok(p.value)
         }
         Some(f) => {
-            let v = p.value * f;
+            let v = apply_factor(p.value, f);
             if v.is_finite() {
                 Ok(v)
             } else {
@@ -774,6 +790,12 @@ pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>, UnitError> {
                 let a = piece_to_si(start, fs, text, dim)?;
                 let b = piece_to_si(end, fe, text, dim)?;
                 let n = *count;
+                // With one unit on both ends, step in that unit and convert each value, so that
+                // `0.12mm..0.52mm:5` gives 0.22 mm as 0.22/1000, not 0.12e-3 + 1e-4.
+                let typed = match (fs, fe) {
+                    (Some(x), Some(y)) if x == y => Some((start.value, end.value, x)),
+                    _ => None,
+                };
                 if n == 1 {
                     let tol = 1e-12 * a.abs().max(b.abs());
                     if (a - b).abs() > tol {
@@ -786,10 +808,12 @@ pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>, UnitError> {
                 } else {
                     let steps = (n - 1) as f64;
                     for i in 0..n {
-                        let v = if i == n - 1 {
-                            b
-                        } else {
-                            a + (b - a) * (i as f64 / steps)
+                        let v = match typed {
+                            _ if i == n - 1 => b,
+                            Some((ta, tb, f)) => {
+                                apply_factor(ta + (tb - ta) * (i as f64 / steps), f)
+                            }
+                            None => round15(a + (b - a) * (i as f64 / steps)),
                         };
                         out.push(v);
                     }

@@ -155,7 +155,7 @@ fn a_failed_point_is_a_row_and_the_sweep_goes_on() {
         stdout_of(advisor().args(["sweep", "--opening", "0.12,0.52mm", "--pulse", "10ms,500ms"]));
     let failed = csv.lines().nth(2).unwrap();
     assert!(
-        failed.starts_with("0.0005200000000000001,,,,,,,,,,\"the rod reached"),
+        failed.starts_with("0.00052,,,,,,,,,,\"the rod reached"),
         "{failed}"
     );
 }
