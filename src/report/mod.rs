@@ -1,6 +1,11 @@
 //! Plots and reports for people: SVG charts ([`plot`]), plots of sweep results ([`sweep`]) and
-//! the time-history figure in the style of the paper's Fig. 4.
+//! the time-history figure in the style of the paper's Fig. 4; the design report ([`design`],
+//! rendered by [`html`] and [`markdown`]) and the control-program settings ([`control`]).
 
+pub mod control;
+pub mod design;
+pub mod html;
+pub mod markdown;
 pub mod plot;
 pub mod sweep;
 

@@ -1,0 +1,747 @@
+//! The design report (issue 6, item 1): one builder, [`build`], turns an optimizer result into a
+//! [`Report`] — sections of paragraphs, lists, tables and SVG figures — that two renderers draw:
+//! [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG files).
+//!
+//! Every number is a simulation of the full model (no surrogate). The studies behind the figures
+//! (response-time curves, the opening × mass table, the sensitivity runs) go through
+//! [`crate::study`], so they run in parallel and in a fixed order. No I/O here.
+
+use super::control::{self, Cell, ControlTable};
+use super::plot::{bar_chart_svg, heatmap_svg, panels_svg, Grid as HeatGrid, Marker, Panel};
+use super::plot::{PlotError, Series};
+use super::time_history_svg;
+use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
+use crate::model::actuator::X;
+use crate::optimize::{Design, OptimizeResult};
+use crate::params::{spec, PARAMS};
+use crate::problem::{Direction, InputError, Problem};
+use crate::simulate::{simulate, Options, SimError};
+use crate::study::{self, Axis, Grid, NoProgress, Row};
+use crate::units::{format_quantity, Dim};
+
+/// Why a report could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error("no design to report: {0}")]
+    NoDesign(String),
+}
+
+/// Section headings, in order (the tests look for each).
+pub const SECTIONS: [&str; 9] = [
+    "Problem, limits and assumptions",
+    "Baseline versus recommended design",
+    "Time histories",
+    "Speed and braking-time frontier",
+    "Braking time against spool response time",
+    "Peak pressure and braking time over speed and mass",
+    "Sensitivity",
+    "Control-program settings: switch-off lead",
+    "Warnings",
+];
+
+/// A table: header and rows of formatted cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+/// An SVG figure; `name` is the file stem the Markdown renderer uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub name: String,
+    pub caption: String,
+    pub svg: String,
+}
+
+/// A piece of a section.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Block {
+    Text(String),
+    List(Vec<String>),
+    Table(Table),
+    Figure(Figure),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub heading: String,
+    pub blocks: Vec<Block>,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    pub title: String,
+    pub sections: Vec<Section>,
+    /// The control-program table shown in its section (also written by `--control`).
+    pub control: ControlTable,
+}
+
+/// What the report is about.
+#[derive(Debug, Clone, Copy)]
+pub struct ReportInput<'a> {
+    pub problem: &'a Problem,
+    pub pmax_pa: f64,
+    pub result: &'a OptimizeResult,
+    /// False when the design was given, not optimised (`--no-optimize`).
+    pub optimized: bool,
+}
+
+/// Factors around the recommended opening and the design mass for the map and control table.
+pub const GRID_FACTORS: [f64; 5] = [0.6, 0.8, 1.0, 1.2, 1.4];
+/// Relative change of the sensitivity study.
+pub const SENSITIVITY_STEP: f64 = 0.10;
+/// Absolute change of a sensitivity parameter whose value is 0 (dead volumes), SI.
+pub const ZERO_VOLUME_STEP_M3: f64 = 1e-5;
+/// The ranges the paper studied (§5): masses, openings, response times.
+pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
+pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
+pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
+
+/// The model's assumptions (README, "The model, its assumptions and limits").
+pub const ASSUMPTIONS: [&str; 7] = [
+    "lumped model of SPEC §1 (paper eqs. 1–12): zero-overlap 4/3 valve with port area π·d·|x_v|, orifice law regularised below the transition pressure, optional throttles in lines A and B in series with the valve",
+    "compressible liquid with constant bulk modulus; chamber volumes = dead volume + piston area × stroke share",
+    "LuGre friction (Coulomb, stiction, Stribeck, bristle stiffness and damping, viscous)",
+    "constant supply pressure (pressure-compensated pump); no leakage, no overflow, no heat exchange",
+    "no wave propagation in the lines; ideal valve, flow forces ignored",
+    "ideal liquid: pressures may go below −0.1 MPa gauge, where a real oil cavitates (the report warns when they do)",
+    "braking time ends at the last instant |v| > v_stop; the stopping distance is measured from the falling edge of the command",
+];
+
+// ---------------------------------------------------------------------------
+// formatting (the same as the `optimize` table)
+
+pub fn fmt_time(s: f64) -> String {
+    format!("{s:.4} s")
+}
+pub fn fmt_pressure(pa: f64) -> String {
+    format!("{:.3} MPa", pa / 1e6)
+}
+pub fn fmt_speed(v: f64) -> String {
+    format!("{v:.4} m/s")
+}
+pub fn fmt_distance(m: f64) -> String {
+    format!("{:.3} mm", m * 1e3)
+}
+fn fmt_area(a: Option<f64>) -> String {
+    a.map_or("none".into(), |a| format_quantity(a, Dim::Area))
+}
+fn dash() -> String {
+    "–".into()
+}
+
+fn design_values(d: &Design) -> [String; 4] {
+    [
+        format_quantity(d.opening_m, Dim::Length),
+        format_quantity(d.response_time_s, Dim::Time),
+        fmt_area(d.throttle_a_m2),
+        fmt_area(d.throttle_b_m2),
+    ]
+}
+
+fn section(heading: &str, blocks: Vec<Block>) -> Section {
+    Section {
+        heading: heading.into(),
+        blocks,
+    }
+}
+
+fn figure(name: &str, caption: String, svg: String) -> Block {
+    Block::Figure(Figure {
+        name: name.into(),
+        caption,
+        svg,
+    })
+}
+
+fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
+    Block::Table(Table {
+        header: header.iter().map(|s| s.to_string()).collect(),
+        rows,
+    })
+}
+
+/// Run a grid on `base`, rows in grid order.
+fn run_grid(base: &Problem, axes: Vec<Axis>) -> Result<Vec<Row>, InputError> {
+    let grid = Grid::new(axes)?;
+    let mut rows: Vec<Row> = Vec::new();
+    let Ok(_) = study::run(base, &grid, &mut NoProgress, &mut rows);
+    Ok(rows)
+}
+
+fn row_metrics(r: &Row) -> Option<Metrics> {
+    r.result.as_ref().ok().map(|p| p.metrics)
+}
+
+/// `value × factors`, keeping the values inside the parameter's range.
+fn around(name: &str, value: f64) -> Vec<f64> {
+    let ok = |v: &f64| spec(name).is_some_and(|s| s.bounds.contains(*v));
+    GRID_FACTORS.iter().map(|f| value * f).filter(ok).collect()
+}
+
+/// Build the report.
+pub fn build(input: ReportInput) -> Result<Report, ReportError> {
+    let ReportInput {
+        problem,
+        pmax_pa,
+        result: r,
+        optimized,
+    } = input;
+    let best = r.best.metrics.ok_or_else(|| {
+        ReportError::NoDesign(r.best.failure.clone().unwrap_or_else(|| "the run failed".into()))
+    })?;
+    let design = r.best.design;
+    let rec = design.apply(problem);
+    let base_eval = r
+        .baseline
+        .as_ref()
+        .and_then(|e| e.metrics.map(|m| (e.design, m)));
+    let label = if !optimized {
+        "given design"
+    } else if r.feasible {
+        "recommended"
+    } else {
+        "closest (infeasible)"
+    };
+
+    let mut sections = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
+    if !r.feasible {
+        warnings.push(format!(
+            "the {label} design does not meet the limits (peak ≤ {}, steady speed ≥ {})",
+            fmt_pressure(pmax_pa),
+            fmt_speed(r.required_speed_m_s)
+        ));
+    }
+
+    // 1. problem
+    let q = &problem.params;
+    let mut rows = vec![
+        vec!["pressure limit pmax".into(), fmt_pressure(pmax_pa), "peak pressure allowed during braking".into()],
+        vec!["required steady speed".into(), fmt_speed(r.required_speed_m_s), if optimized { "the baseline's highest speed under pmax unless --speed was given".into() } else { "the baseline's highest speed under pmax".into() }],
+        vec!["pulse".into(), format!("{} → {}", format_quantity(q.pulse_on, Dim::Time), format_quantity(q.pulse_off, Dim::Time)), "rising and falling edge of the valve command".into()],
+        vec!["direction".into(), problem.direction.name().into(), "direction of motion".into()],
+        vec!["response model".into(), problem.response_model.name().into(), "spool response law".into()],
+    ];
+    for p in PARAMS {
+        if let Some(v) = p.get(&problem.params) {
+            rows.push(vec![p.name.into(), format_quantity(v, p.dim), p.doc.into()]);
+        }
+    }
+    sections.push(section(
+        SECTIONS[0],
+        vec![
+            Block::Text(format!(
+                "Braking of a hydraulic cylinder driven by a 4/3 spool valve with a pulse command: {} design for the least braking time with peak pressure ≤ {} and steady speed ≥ {}. Every figure below is a simulation of the full model (no surrogate).",
+                if optimized { "the optimizer searched the" } else { "the report checks a given" },
+                fmt_pressure(pmax_pa),
+                fmt_speed(r.required_speed_m_s)
+            )),
+            table(&["quantity", "value", "meaning"], rows),
+            Block::Text("Assumptions and limits of the model:".into()),
+            Block::List(ASSUMPTIONS.iter().map(|s| s.to_string()).collect()),
+        ],
+    ));
+
+    // 2. baseline vs recommended
+    let names = ["opening", "response time", "throttle A", "throttle B"];
+    let bd = base_eval.map(|(d, _)| design_values(&d));
+    let rd = design_values(&design);
+    let mut rows: Vec<Vec<String>> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            vec![
+                n.to_string(),
+                bd.as_ref().map_or_else(dash, |b| b[i].clone()),
+                rd[i].clone(),
+            ]
+        })
+        .collect();
+    let bm = base_eval.map(|(_, m)| m);
+    let metric_rows: [(&str, fn(&Metrics) -> String); 6] = [
+        ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
+        ("braking time", |m| fmt_time(m.braking_time_s)),
+        ("peak pressure", |m| fmt_pressure(m.peak_pressure_pa)),
+        ("min pressure", |m| fmt_pressure(m.min_pressure_pa)),
+        ("stopping distance", |m| fmt_distance(m.stopping_distance_m)),
+        ("speed fluctuations", |m| m.speed_fluctuations.to_string()),
+    ];
+    for (n, f) in metric_rows {
+        rows.push(vec![n.into(), bm.as_ref().map_or_else(dash, f), f(&best)]);
+    }
+    rows.push(vec![
+        "peak-pressure margin".into(),
+        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.peak_pressure_pa)),
+        fmt_pressure(pmax_pa - best.peak_pressure_pa),
+    ]);
+    let mut blocks = vec![table(&["", "baseline", label], rows)];
+    if let Some(b) = bm {
+        blocks.push(Block::Text(format!(
+            "Braking time {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax.",
+            fmt_time(b.braking_time_s),
+            fmt_time(best.braking_time_s),
+            100.0 * (best.braking_time_s - b.braking_time_s) / b.braking_time_s
+        )));
+    } else {
+        blocks.push(Block::Text(
+            "No baseline: even the smallest opening exceeds pmax at t_sp = 0 without throttles."
+                .into(),
+        ));
+    }
+    sections.push(section(SECTIONS[1], blocks));
+
+    // 3. time histories (Fig. 4 style)
+    let mut blocks = Vec::new();
+    let mut runs: Vec<(&str, Problem)> = Vec::new();
+    if let Some((d, _)) = base_eval {
+        runs.push(("baseline", d.apply(problem)));
+    }
+    runs.push((label, rec.clone()));
+    let mut rec_rest = None;
+    for (i, (name, p)) in runs.iter().enumerate() {
+        let sim = simulate(p, &Options { keep_steps: true })?;
+        let rows = sim.trace(1e-4);
+        let svg = time_history_svg(p, &sim, &rows)?;
+        blocks.push(figure(
+            &format!("time-history-{}", if i + 1 == runs.len() { "recommended" } else { "baseline" }),
+            format!("Time history of the {name} design (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked."),
+            svg,
+        ));
+        for w in &sim.warnings {
+            warnings.push(format!("{name} design: {w}"));
+        }
+        let x_off = sim.state_at(q.pulse_off).map(|y| y[X]);
+        if let Some(x_off) = x_off {
+            let rest = x_off + sim.metrics.stopping_distance_m;
+            if i + 1 == runs.len() {
+                rec_rest = Some(rest);
+            }
+            let to_end = match p.direction {
+                Direction::Extend => q.stroke - rest,
+                Direction::Retract => rest,
+            };
+            let msg = format!(
+                "stroke margin of the {name} design: the rod stops at x = {} (stroke {}), {} before the {} end",
+                fmt_distance(rest),
+                fmt_distance(q.stroke),
+                fmt_distance(to_end),
+                if p.direction == Direction::Extend { "extended" } else { "retracted" }
+            );
+            warnings.push(if to_end < 0.05 * q.stroke {
+                format!("{msg} — less than 5 % of the stroke: a longer pulse or a larger opening reaches the end stop")
+            } else {
+                msg
+            });
+        }
+    }
+    if rec_rest.is_none() {
+        warnings.push("stroke margin: not available (no dense output)".into());
+    }
+    sections.push(section(SECTIONS[2], blocks));
+
+    // 4. frontier
+    let pts: Vec<_> = r
+        .frontier
+        .iter()
+        .filter_map(|f| f.braking_time_s.map(|t| (f.required_speed_m_s, t, f)))
+        .collect();
+    let mut blocks = Vec::new();
+    if pts.is_empty() {
+        blocks.push(Block::Text(if optimized {
+            "No frontier: the optimizer found no feasible design at any of the required speeds (or the objective was speed).".into()
+        } else {
+            "Not computed: the design was given (--no-optimize), so there was no search.".into()
+        }));
+    } else {
+        let mut series = vec![Series {
+            label: "least braking time found (tuned design)".into(),
+            x: pts.iter().map(|p| p.0).collect(),
+            y: pts.iter().map(|p| p.1).collect(),
+            dashed: false,
+            markers: true,
+        }];
+        if let Some(b) = bm {
+            series.push(Series {
+                label: format!("baseline ({})", fmt_time(b.braking_time_s)),
+                x: vec![b.steady_speed_m_s.abs()],
+                y: vec![b.braking_time_s],
+                dashed: false,
+                markers: true,
+            });
+        }
+        let panel = Panel {
+            title: "Speed ↔ braking-time frontier (peak ≤ pmax)".into(),
+            x_label: "required steady speed (m/s)".into(),
+            y_label: "braking time (s)".into(),
+            series,
+            right: None,
+            markers: vec![Marker {
+                x: r.required_speed_m_s,
+                label: format!("required {}", fmt_speed(r.required_speed_m_s)),
+            }],
+            hlines: vec![],
+            log_x: false,
+        };
+        blocks.push(figure(
+            "frontier",
+            "The least braking time the search found for each required steady speed, all with peak ≤ pmax.".into(),
+            panels_svg(&[panel], 1000, 420)?,
+        ));
+        blocks.push(table(
+            &["speed ≥", "braking time", "peak pressure", "opening", "response time", "throttle A", "throttle B"],
+            pts.iter()
+                .map(|(v, t, f)| {
+                    let d = f.design.map(|d| design_values(&d));
+                    let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
+                    vec![
+                        fmt_speed(*v),
+                        fmt_time(*t),
+                        f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
+                        dv(0),
+                        dv(1),
+                        dv(2),
+                        dv(3),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    sections.push(section(SECTIONS[3], blocks));
+
+    // 5. braking time against response time (Fig. 8 style)
+    let tsp: Vec<f64> = (0..=25).map(|i| i as f64 * 0.002).collect();
+    let masses: Vec<f64> = [0.8, 1.0, 1.2]
+        .iter()
+        .map(|f| q.mass * f)
+        .filter(|m| spec("mass").is_some_and(|s| s.bounds.contains(*m)))
+        .collect();
+    let rows = run_grid(
+        &rec,
+        vec![
+            Axis::numbers("mass", masses.clone())?,
+            Axis::numbers("response_time", tsp.clone())?,
+        ],
+    )?;
+    let mut series: Vec<Series> = masses
+        .iter()
+        .enumerate()
+        .map(|(k, m)| Series {
+            label: format!("m = {}", format_quantity(*m, Dim::Mass)),
+            x: tsp.iter().map(|t| t * 1e3).collect(),
+            y: rows[k * tsp.len()..(k + 1) * tsp.len()]
+                .iter()
+                .map(|r| row_metrics(r).map_or(f64::NAN, |m| m.braking_time_s))
+                .collect(),
+            dashed: (m - q.mass).abs() > 1e-12,
+            markers: false,
+        })
+        .collect();
+    series.push(Series {
+        label: format!(
+            "{label}: t_sp = {}, t_b = {}",
+            format_quantity(design.response_time_s, Dim::Time),
+            fmt_time(best.braking_time_s)
+        ),
+        x: vec![design.response_time_s * 1e3],
+        y: vec![best.braking_time_s],
+        dashed: false,
+        markers: true,
+    });
+    let panel = Panel {
+        title: format!(
+            "Braking time vs spool response time at opening {} (steady speed {})",
+            format_quantity(design.opening_m, Dim::Length),
+            fmt_speed(best.steady_speed_m_s)
+        ),
+        x_label: "spool response time t_sp (ms)".into(),
+        y_label: "braking time (s)".into(),
+        series,
+        right: None,
+        markers: vec![Marker {
+            x: design.response_time_s * 1e3,
+            label: format!("chosen t_sp = {}", format_quantity(design.response_time_s, Dim::Time)),
+        }],
+        hlines: vec![],
+        log_x: false,
+    };
+    sections.push(section(
+        SECTIONS[4],
+        vec![figure(
+            "response-time",
+            "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
+            panels_svg(&[panel], 1000, 440)?,
+        )],
+    ));
+
+    // 6 and 8 share one study: openings × masses (each mass also ±10 %)
+    let openings = around("opening", design.opening_m);
+    let grid_masses = around("mass", q.mass);
+    let cells = control::study(&rec, &openings, &grid_masses)?;
+    let no = openings.len();
+    let speeds: Vec<f64> = (0..no)
+        .map(|io| {
+            let nominal = cells
+                .iter()
+                .skip(io)
+                .step_by(no)
+                .find_map(|c| c.nominal().map(|m| m.steady_speed_m_s.abs()));
+            nominal.unwrap_or(f64::NAN)
+        })
+        .collect();
+    let z = |f: fn(&Metrics) -> f64| -> Vec<Vec<f64>> {
+        grid_masses
+            .iter()
+            .enumerate()
+            .map(|(im, _)| {
+                (0..no)
+                    .map(|io| cells[im * no + io].nominal().map_or(f64::NAN, f))
+                    .collect()
+            })
+            .collect()
+    };
+    let x_label = format!(
+        "steady speed (m/s) — openings {} … {}",
+        format_quantity(openings.first().copied().unwrap_or(f64::NAN), Dim::Length),
+        format_quantity(openings.last().copied().unwrap_or(f64::NAN), Dim::Length)
+    );
+    let peak_map = HeatGrid {
+        title: format!(
+            "Peak pressure (MPa), t_sp = {}, pmax contour",
+            format_quantity(design.response_time_s, Dim::Time)
+        ),
+        x_label: x_label.clone(),
+        y_label: "moving mass (kg)".into(),
+        value_label: "peak pressure (MPa)".into(),
+        x: speeds.clone(),
+        y: grid_masses.clone(),
+        z: z(|m| m.peak_pressure_pa / 1e6),
+        value_format: |v| format!("{v:.2}"),
+        contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
+    };
+    let (tb_level, tb_label) = match bm {
+        Some(b) => (b.braking_time_s, format!("baseline t_b {:.3} s", b.braking_time_s)),
+        None => (best.braking_time_s, format!("t_b {:.3} s", best.braking_time_s)),
+    };
+    let tb_map = HeatGrid {
+        title: format!(
+            "Braking time (s), t_sp = {}",
+            format_quantity(design.response_time_s, Dim::Time)
+        ),
+        x_label,
+        y_label: "moving mass (kg)".into(),
+        value_label: "braking time (s)".into(),
+        x: speeds,
+        y: grid_masses.clone(),
+        z: z(|m| m.braking_time_s),
+        value_format: |v| format!("{v:.3}"),
+        contour: Some((tb_level, tb_label)),
+    };
+    let cavitating = cells
+        .iter()
+        .filter(|c| c.nominal().is_some_and(|m| m.min_pressure_pa < CAVITATION_PRESSURE_PA))
+        .count();
+    let failed: Vec<&Cell> = cells.iter().filter(|c| c.nominal().is_none()).collect();
+    sections.push(section(
+        SECTIONS[5],
+        vec![
+            Block::Text(format!(
+                "The {label} design (t_sp and throttles fixed) at {} openings around {} × {} masses around {} (paper Figs. 6–7 read as maps). Each column is one opening; its speed is that opening's steady speed at the design mass. Cells above the pmax contour exceed the limit; on the braking-time map the line is the {}.",
+                openings.len(),
+                format_quantity(design.opening_m, Dim::Length),
+                grid_masses.len(),
+                format_quantity(q.mass, Dim::Mass),
+                if bm.is_some() { "baseline's braking time (cells below it brake faster than the baseline)" } else { "recommended braking time" }
+            )),
+            figure("map-peak-pressure", "Peak pressure over steady speed × mass, with the pmax contour.".into(), heatmap_svg(&peak_map, 900, 520)?),
+            figure("map-braking-time", "Braking time over steady speed × mass.".into(), heatmap_svg(&tb_map, 900, 520)?),
+        ],
+    ));
+    if cavitating > 0 {
+        warnings.push(format!(
+            "cavitation: {cavitating} of {} cells of the speed × mass map fall below {} during braking (ideal-liquid model outside its validity there)",
+            cells.len(),
+            fmt_pressure(CAVITATION_PRESSURE_PA)
+        ));
+    }
+    for c in &failed {
+        warnings.push(format!(
+            "map cell opening {}, mass {} failed: {}",
+            format_quantity(c.opening_m, Dim::Length),
+            format_quantity(c.mass_kg, Dim::Mass),
+            c.failure.clone().unwrap_or_default()
+        ));
+    }
+
+    // 7. sensitivity
+    sections.push(sensitivity(&rec, &best)?);
+
+    // 8. control table
+    let control = ControlTable::from_cells(&rec, &cells);
+    let rows = control
+        .rows
+        .iter()
+        .map(|c| {
+            vec![
+                format_quantity(c.opening_m, Dim::Length),
+                c.steady_speed_m_s.map_or_else(dash, |v| fmt_speed(v.abs())),
+                format_quantity(c.mass_kg, Dim::Mass),
+                c.switch_off_lead_m.map_or_else(dash, fmt_distance),
+                c.lead_mass_minus_10_m.map_or_else(dash, fmt_distance),
+                c.lead_mass_plus_10_m.map_or_else(dash, fmt_distance),
+                c.lead_spread_m.map_or_else(dash, fmt_distance),
+                c.braking_time_s.map_or_else(dash, fmt_time),
+            ]
+        })
+        .collect();
+    sections.push(section(
+        SECTIONS[7],
+        vec![
+            Block::Text(format!(
+                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. `--control FILE.csv|json` writes this table.",
+                format_quantity(design.response_time_s, Dim::Time)
+            )),
+            table(
+                &["opening", "steady speed", "mass", "switch-off lead", "lead at −10 % mass", "lead at +10 % mass", "spread", "braking time"],
+                rows,
+            ),
+        ],
+    ));
+
+    // 9. warnings
+    if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
+        warnings.push(format!(
+            "cavitation: none for the {label} design (min pressure {} ≥ −0.1 MPa)",
+            fmt_pressure(best.min_pressure_pa)
+        ));
+    }
+    let out = |v: f64, (lo, hi): (f64, f64)| v < lo - 1e-12 || v > hi + 1e-12;
+    let mut extra = Vec::new();
+    if out(q.mass, PAPER_MASS_KG) {
+        extra.push(format!("mass {}", format_quantity(q.mass, Dim::Mass)));
+    }
+    if out(design.opening_m, PAPER_OPENING_M) {
+        extra.push(format!("opening {}", format_quantity(design.opening_m, Dim::Length)));
+    }
+    if out(design.response_time_s, PAPER_RESPONSE_TIME_S) {
+        extra.push(format!("response time {}", format_quantity(design.response_time_s, Dim::Time)));
+    }
+    if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
+        extra.push("throttles (the paper studied none)".into());
+    }
+    warnings.push(if extra.is_empty() {
+        "extrapolation: none — no surrogate model is used (every value is simulated), and the design lies within the paper's studied range (17–57 kg, openings 0.12–0.52 mm, t_sp 0–50 ms)".into()
+    } else {
+        format!(
+            "extrapolation: no surrogate model is used (every value is simulated), but the model is used outside the paper's studied range (17–57 kg, openings 0.12–0.52 mm, t_sp 0–50 ms): {}",
+            extra.join(", ")
+        )
+    });
+    sections.push(section(SECTIONS[8], vec![Block::List(warnings)]));
+
+    Ok(Report {
+        title: format!(
+            "Braking design report — m = {}, pmax = {}",
+            format_quantity(q.mass, Dim::Mass),
+            fmt_pressure(pmax_pa)
+        ),
+        sections,
+        control,
+    })
+}
+
+/// Parameters of the sensitivity study: (name, label).
+pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
+    ("mass", "mass"),
+    ("bulk_modulus", "bulk modulus"),
+    ("coulomb_friction", "Coulomb friction"),
+    ("stiction_friction", "stiction friction"),
+    ("viscous_friction", "viscous friction"),
+    ("pump_pressure", "pump pressure"),
+    ("dead_volume_a", "dead volume A"),
+    ("dead_volume_b", "dead volume B"),
+];
+
+fn sensitivity(rec: &Problem, best: &Metrics) -> Result<Section, ReportError> {
+    let mut labels = Vec::new();
+    let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
+    let mut rows = Vec::new();
+    let mut zero_note = false;
+    for (name, label) in SENSITIVITY_PARAMS {
+        let Some(s) = spec(name) else { continue };
+        let Some(v) = s.get(&rec.params) else { continue };
+        // A zero value cannot change by ±10 %: only a small absolute increase.
+        let values: Vec<Option<f64>> = if v == 0.0 {
+            zero_note = true;
+            vec![None, Some(ZERO_VOLUME_STEP_M3)]
+        } else {
+            vec![Some(v * (1.0 - SENSITIVITY_STEP)), Some(v * (1.0 + SENSITIVITY_STEP))]
+        };
+        let given: Vec<f64> = values.iter().flatten().copied().collect();
+        let runs = run_grid(rec, vec![Axis::numbers(name, given)?])?;
+        let mut it = runs.iter();
+        let res: Vec<Option<Metrics>> = values
+            .iter()
+            .map(|x| x.and_then(|_| it.next().and_then(row_metrics)))
+            .collect();
+        let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
+        let tb = |m: &Metrics| m.braking_time_s;
+        let pk = |m: &Metrics| m.peak_pressure_pa;
+        tb_lo.push(d(0, tb) * 1e3);
+        tb_hi.push(d(1, tb) * 1e3);
+        pk_lo.push(d(0, pk) / 1e6);
+        pk_hi.push(d(1, pk) / 1e6);
+        let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
+        labels.push(if v == 0.0 {
+            format!("{label} (0 → +{})", format_quantity(ZERO_VOLUME_STEP_M3, s.dim))
+        } else {
+            format!("{label} ±10 %")
+        });
+        let fm = |k: usize, f: fn(&Metrics) -> String| res[k].as_ref().map_or_else(dash, f);
+        rows.push(vec![
+            label.to_string(),
+            format_quantity(v, s.dim),
+            fmtv(values[0]),
+            fmtv(values[1]),
+            fm(0, |m| fmt_time(m.braking_time_s)),
+            fm(1, |m| fmt_time(m.braking_time_s)),
+            fm(0, |m| fmt_pressure(m.peak_pressure_pa)),
+            fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
+        ]);
+    }
+    let mut blocks = vec![Block::Text(format!(
+        "The recommended design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
+        fmt_time(best.braking_time_s),
+        fmt_pressure(best.peak_pressure_pa),
+        if zero_note {
+            format!(" Parameters whose value is 0 (dead volumes) cannot change by a percentage: they are raised by {} instead, and have no low value.", format_quantity(ZERO_VOLUME_STEP_M3, Dim::Volume))
+        } else {
+            String::new()
+        }
+    ))];
+    if !labels.is_empty() {
+        blocks.push(figure(
+            "sensitivity-braking-time",
+            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg("Sensitivity of the braking time", &labels, &tb_lo, &tb_hi, "change in braking time (ms)")?,
+        ));
+        blocks.push(figure(
+            "sensitivity-peak-pressure",
+            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg("Sensitivity of the peak pressure", &labels, &pk_lo, &pk_hi, "change in peak pressure (MPa)")?,
+        ));
+    }
+    blocks.push(table(
+        &["parameter", "nominal", "low", "high", "braking time (low)", "braking time (high)", "peak (low)", "peak (high)"],
+        rows,
+    ));
+    Ok(section(SECTIONS[6], blocks))
+}
