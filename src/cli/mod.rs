@@ -7,6 +7,7 @@
 
 mod optimize_cmd;
 pub mod output;
+mod report_cmd;
 pub mod plot_sweep_cmd;
 mod simulate_cmd;
 pub mod sweep_cmd;
@@ -35,6 +36,8 @@ pub enum Command {
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
     Optimize(OptimizeArgs),
+    /// Optimise (or take the given design with --no-optimize) and write a design report: HTML + Markdown with SVG figures.
+    Report(report_cmd::ReportArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
 }
@@ -131,6 +134,12 @@ pub struct OptimizeArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// Write a design report into DIR: index.html (self-contained), report.md and its SVG figures.
+    #[arg(long, value_name = "DIR", visible_alias = "out")]
+    pub report: Option<PathBuf>,
+    /// Write the control-program settings (switch-off lead over speeds x masses) as CSV or JSON (by extension).
+    #[arg(long, value_name = "FILE")]
+    pub control: Option<PathBuf>,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
 }
@@ -146,6 +155,8 @@ pub enum CliError {
     Sim(#[from] SimError),
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    #[error(transparent)]
+    Report(#[from] crate::report::design::ReportError),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -158,6 +169,11 @@ impl CliError {
             Self::Input(_) | Self::Usage(_) | Self::Io { .. } => 2,
             Self::Sim(SimError::Input(_)) => 2,
             Self::Sim(_) | Self::Infeasible(_) => 1,
+            Self::Report(e) => match e {
+                crate::report::design::ReportError::Input(_) => 2,
+                crate::report::design::ReportError::Sim(SimError::Input(_)) => 2,
+                _ => 1,
+            },
         }
     }
 
@@ -247,6 +263,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Sweep(args) => sweep_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
+        Command::Report(args) => report_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
     }
 }

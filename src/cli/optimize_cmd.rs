@@ -104,14 +104,15 @@ impl Observer for Progress {
     }
 }
 
-pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
-    let problem = args.scenario.problem()?;
+/// The optimizer settings the flags describe.
+pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Settings, CliError> {
+    super::report_cmd::control_format(args)?;
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     if pmax <= 0.0 {
         return Err(CliError::Usage("--pmax must be positive".into()));
     }
     let mut s = Settings::new(pmax);
-    s.space = design_space(args, &problem)?;
+    s.space = design_space(args, problem)?;
     s.seed = args.seed;
     s.speed_m_s = args
         .speed
@@ -127,6 +128,12 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         ObjectiveArg::BrakingTime => Objective::BrakingTime,
         ObjectiveArg::Speed => Objective::Speed,
     };
+    Ok(s)
+}
+
+pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
+    let problem = args.scenario.problem()?;
+    let s = settings(args, &problem)?;
     let mut progress = Progress(std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.set_message("baseline");
@@ -138,9 +145,22 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     if let Some(bar) = &progress.0 {
         bar.finish_and_clear();
     }
+    super::report_cmd::write_outputs(args, &problem, s.pmax_pa, &r, true)?;
+    finish(args, &problem, &s, &r, wall)
+}
+
+/// Print the result (table or JSON); exit 1 when it is infeasible.
+pub(super) fn finish(
+    args: &OptimizeArgs,
+    problem: &Problem,
+    s: &Settings,
+    r: &OptimizeResult,
+    wall: f64,
+) -> Result<String, CliError> {
+    let pmax = s.pmax_pa;
     let text = match args.format {
-        Format::Json => format!("{:#}\n", result_json(&problem, &s, &r, wall)),
-        Format::Table => result_table(&problem, &s, &r, wall),
+        Format::Json => format!("{:#}\n", result_json(problem, s, r, wall)),
+        Format::Table => result_table(problem, s, r, wall),
     };
     if r.feasible {
         Ok(text)

@@ -187,6 +187,23 @@ fn around(name: &str, value: f64) -> Vec<f64> {
     GRID_FACTORS.iter().map(|f| value * f).filter(ok).collect()
 }
 
+/// Openings and masses of the speed × mass map and the control table: [`GRID_FACTORS`] around
+/// the design's opening and mass (inside the parameter ranges).
+pub fn control_grid(rec: &Problem) -> (Vec<f64>, Vec<f64>) {
+    (
+        around("opening", rec.params.opening),
+        around("mass", rec.params.mass),
+    )
+}
+
+/// The control-program table of `design` alone (what `--control` writes without a report).
+pub fn control_table(problem: &Problem, design: &Design) -> Result<ControlTable, ReportError> {
+    let rec = design.apply(problem);
+    let (openings, masses) = control_grid(&rec);
+    let cells = control::study(&rec, &openings, &masses)?;
+    Ok(ControlTable::from_cells(&rec, &cells))
+}
+
 /// Build the report.
 pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     let ReportInput {
@@ -483,8 +500,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     ));
 
     // 6 and 8 share one study: openings × masses (each mass also ±10 %)
-    let openings = around("opening", design.opening_m);
-    let grid_masses = around("mass", q.mass);
+    let (openings, grid_masses) = control_grid(&rec);
     let cells = control::study(&rec, &openings, &grid_masses)?;
     let no = openings.len();
     let speeds: Vec<f64> = (0..no)
