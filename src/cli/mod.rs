@@ -7,8 +7,8 @@
 
 mod optimize_cmd;
 pub mod output;
-mod report_cmd;
 pub mod plot_sweep_cmd;
+mod report_cmd;
 mod simulate_cmd;
 pub mod sweep_cmd;
 

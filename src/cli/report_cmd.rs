@@ -130,16 +130,9 @@ fn given_design(problem: &Problem, s: &optimize::Settings) -> Result<OptimizeRes
         BaselineOutcome::Found(b) => (Some(b.evaluation), b.evaluations),
         BaselineOutcome::Infeasible(_) => (None, 1),
     };
-    let base_speed = baseline
-        .as_ref()
-        .and_then(|e| e.metrics)
-        .map(|m| m.steady_speed_m_s.abs());
     let own_speed = best.metrics.map(|m| m.steady_speed_m_s.abs());
-    let required = s
-        .speed_m_s
-        .or(base_speed)
-        .or(own_speed)
-        .unwrap_or(0.0);
+    // A given design is checked against pmax and, only when --speed is given, a speed.
+    let required = s.speed_m_s.or(own_speed).unwrap_or(0.0);
     let violation = best.metrics.map_or(f64::INFINITY, |m| {
         let over = ((m.peak_pressure_pa - s.pmax_pa) / s.pmax_pa).max(0.0);
         let slow = if required > 0.0 {

@@ -49,7 +49,11 @@ pub fn study(base: &Problem, openings: &[f64], masses: &[f64]) -> Result<Vec<Cel
     let mut rows: Vec<Row> = Vec::new();
     let Ok(_) = study::run(base, &grid, &mut NoProgress, &mut rows);
     let no = openings.len();
-    let metrics = |k: usize| rows.get(k).and_then(|r| r.result.as_ref().ok()).map(|p| p.metrics);
+    let metrics = |k: usize| {
+        rows.get(k)
+            .and_then(|r| r.result.as_ref().ok())
+            .map(|p| p.metrics)
+    };
     let mut cells = Vec::with_capacity(masses.len() * no);
     for (im, &m) in masses.iter().enumerate() {
         for (io, &o) in openings.iter().enumerate() {

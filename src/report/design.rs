@@ -213,7 +213,12 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         optimized,
     } = input;
     let best = r.best.metrics.ok_or_else(|| {
-        ReportError::NoDesign(r.best.failure.clone().unwrap_or_else(|| "the run failed".into()))
+        ReportError::NoDesign(
+            r.best
+                .failure
+                .clone()
+                .unwrap_or_else(|| "the run failed".into()),
+        )
     })?;
     let design = r.best.design;
     let rec = design.apply(problem);
@@ -242,13 +247,45 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     // 1. problem
     let q = &problem.params;
     let mut rows = vec![
-        vec!["pressure limit pmax".into(), fmt_pressure(pmax_pa), "peak pressure allowed during braking".into()],
-        vec!["required steady speed".into(), fmt_speed(r.required_speed_m_s), if optimized { "the baseline's highest speed under pmax unless --speed was given".into() } else { "the baseline's highest speed under pmax".into() }],
-        vec!["pulse".into(), format!("{} → {}", format_quantity(q.pulse_on, Dim::Time), format_quantity(q.pulse_off, Dim::Time)), "rising and falling edge of the valve command".into()],
-        vec!["direction".into(), problem.direction.name().into(), "direction of motion".into()],
-        vec!["response model".into(), problem.response_model.name().into(), "spool response law".into()],
+        vec![
+            "pressure limit pmax".into(),
+            fmt_pressure(pmax_pa),
+            "peak pressure allowed during braking".into(),
+        ],
+        vec![
+            "required steady speed".into(),
+            fmt_speed(r.required_speed_m_s),
+            if optimized {
+                "the baseline's highest speed under pmax unless --speed was given".into()
+            } else {
+                "the given design's own speed unless --speed was given".into()
+            },
+        ],
+        vec![
+            "pulse".into(),
+            format!(
+                "{} → {}",
+                format_quantity(q.pulse_on, Dim::Time),
+                format_quantity(q.pulse_off, Dim::Time)
+            ),
+            "rising and falling edge of the valve command".into(),
+        ],
+        vec![
+            "direction".into(),
+            problem.direction.name().into(),
+            "direction of motion".into(),
+        ],
+        vec![
+            "response model".into(),
+            problem.response_model.name().into(),
+            "spool response law".into(),
+        ],
     ];
     for p in PARAMS {
+        // The design variables are in the next section (they are the optimizer's output).
+        if crate::optimize::Var::from_name(p.name).is_some() && optimized {
+            continue;
+        }
         if let Some(v) = p.get(&problem.params) {
             rows.push(vec![p.name.into(), format_quantity(v, p.dim), p.doc.into()]);
         }
@@ -414,7 +451,15 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             panels_svg(&[panel], 1000, 420)?,
         ));
         blocks.push(table(
-            &["speed ≥", "braking time", "peak pressure", "opening", "response time", "throttle A", "throttle B"],
+            &[
+                "speed ≥",
+                "braking time",
+                "peak pressure",
+                "opening",
+                "response time",
+                "throttle A",
+                "throttle B",
+            ],
             pts.iter()
                 .map(|(v, t, f)| {
                     let d = f.design.map(|d| design_values(&d));
@@ -485,7 +530,10 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         right: None,
         markers: vec![Marker {
             x: design.response_time_s * 1e3,
-            label: format!("chosen t_sp = {}", format_quantity(design.response_time_s, Dim::Time)),
+            label: format!(
+                "chosen t_sp = {}",
+                format_quantity(design.response_time_s, Dim::Time)
+            ),
         }],
         hlines: vec![],
         log_x: false,
@@ -502,100 +550,33 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     // 6 and 8 share one study: openings × masses (each mass also ±10 %)
     let (openings, grid_masses) = control_grid(&rec);
     let cells = control::study(&rec, &openings, &grid_masses)?;
-    let no = openings.len();
-    let speeds: Vec<f64> = (0..no)
-        .map(|io| {
-            let nominal = cells
-                .iter()
-                .skip(io)
-                .step_by(no)
-                .find_map(|c| c.nominal().map(|m| m.steady_speed_m_s.abs()));
-            nominal.unwrap_or(f64::NAN)
-        })
-        .collect();
-    let z = |f: fn(&Metrics) -> f64| -> Vec<Vec<f64>> {
-        grid_masses
-            .iter()
-            .enumerate()
-            .map(|(im, _)| {
-                (0..no)
-                    .map(|io| cells[im * no + io].nominal().map_or(f64::NAN, f))
-                    .collect()
-            })
-            .collect()
-    };
-    let x_label = format!(
-        "steady speed (m/s) — openings {} … {}",
-        format_quantity(openings.first().copied().unwrap_or(f64::NAN), Dim::Length),
-        format_quantity(openings.last().copied().unwrap_or(f64::NAN), Dim::Length)
-    );
-    let peak_map = HeatGrid {
-        title: format!(
-            "Peak pressure (MPa), t_sp = {}, pmax contour",
-            format_quantity(design.response_time_s, Dim::Time)
-        ),
-        x_label: x_label.clone(),
-        y_label: "moving mass (kg)".into(),
-        value_label: "peak pressure (MPa)".into(),
-        x: speeds.clone(),
-        y: grid_masses.clone(),
-        z: z(|m| m.peak_pressure_pa / 1e6),
-        value_format: |v| format!("{v:.2}"),
-        contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
-    };
-    let (tb_level, tb_label) = match bm {
-        Some(b) => (b.braking_time_s, format!("baseline t_b {:.3} s", b.braking_time_s)),
-        None => (best.braking_time_s, format!("t_b {:.3} s", best.braking_time_s)),
-    };
-    let tb_map = HeatGrid {
-        title: format!(
-            "Braking time (s), t_sp = {}",
-            format_quantity(design.response_time_s, Dim::Time)
-        ),
-        x_label,
-        y_label: "moving mass (kg)".into(),
-        value_label: "braking time (s)".into(),
-        x: speeds,
-        y: grid_masses.clone(),
-        z: z(|m| m.braking_time_s),
-        value_format: |v| format!("{v:.3}"),
-        contour: Some((tb_level, tb_label)),
-    };
-    let cavitating = cells
-        .iter()
-        .filter(|c| c.nominal().is_some_and(|m| m.min_pressure_pa < CAVITATION_PRESSURE_PA))
-        .count();
-    let failed: Vec<&Cell> = cells.iter().filter(|c| c.nominal().is_none()).collect();
-    sections.push(section(
-        SECTIONS[5],
-        vec![
-            Block::Text(format!(
-                "The {label} design (t_sp and throttles fixed) at {} openings around {} × {} masses around {} (paper Figs. 6–7 read as maps). Each column is one opening; its speed is that opening's steady speed at the design mass. Cells above the pmax contour exceed the limit; on the braking-time map the line is the {}.",
-                openings.len(),
-                format_quantity(design.opening_m, Dim::Length),
-                grid_masses.len(),
-                format_quantity(q.mass, Dim::Mass),
-                if bm.is_some() { "baseline's braking time (cells below it brake faster than the baseline)" } else { "recommended braking time" }
-            )),
-            figure("map-peak-pressure", "Peak pressure over steady speed × mass, with the pmax contour.".into(), heatmap_svg(&peak_map, 900, 520)?),
-            figure("map-braking-time", "Braking time over steady speed × mass.".into(), heatmap_svg(&tb_map, 900, 520)?),
-        ],
-    ));
-    if cavitating > 0 {
-        warnings.push(format!(
-            "cavitation: {cavitating} of {} cells of the speed × mass map fall below {} during braking (ideal-liquid model outside its validity there)",
-            cells.len(),
-            fmt_pressure(CAVITATION_PRESSURE_PA)
-        ));
+    let mut blocks = vec![Block::Text(format!(
+        "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
+        openings.len(),
+        format_quantity(design.opening_m, Dim::Length),
+        grid_masses.len(),
+        format_quantity(q.mass, Dim::Mass),
+        if bm.is_some() { "baseline's braking time (cells on the fast side brake faster than the baseline)" } else { "recommended braking time" }
+    ))];
+    let tb_level = bm.map_or(best.braking_time_s, |b| b.braking_time_s);
+    let mut maps = vec![(label, "recommended", design, cells.clone())];
+    if let Some((d, _)) = base_eval {
+        let bp = d.apply(problem);
+        let (bo, bmass) = control_grid(&bp);
+        maps.push(("baseline", "baseline", d, control::study(&bp, &bo, &bmass)?));
     }
-    for c in &failed {
-        warnings.push(format!(
-            "map cell opening {}, mass {} failed: {}",
-            format_quantity(c.opening_m, Dim::Length),
-            format_quantity(c.mass_kg, Dim::Mass),
-            c.failure.clone().unwrap_or_default()
-        ));
+    for (name, file, d, cells) in &maps {
+        blocks.extend(map_figures(
+            name,
+            file,
+            d,
+            cells,
+            pmax_pa,
+            tb_level,
+            &mut warnings,
+        )?);
     }
+    sections.push(section(SECTIONS[5], blocks));
 
     // 7. sensitivity
     sections.push(sensitivity(&rec, &best)?);
@@ -645,10 +626,16 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         extra.push(format!("mass {}", format_quantity(q.mass, Dim::Mass)));
     }
     if out(design.opening_m, PAPER_OPENING_M) {
-        extra.push(format!("opening {}", format_quantity(design.opening_m, Dim::Length)));
+        extra.push(format!(
+            "opening {}",
+            format_quantity(design.opening_m, Dim::Length)
+        ));
     }
     if out(design.response_time_s, PAPER_RESPONSE_TIME_S) {
-        extra.push(format!("response time {}", format_quantity(design.response_time_s, Dim::Time)));
+        extra.push(format!(
+            "response time {}",
+            format_quantity(design.response_time_s, Dim::Time)
+        ));
     }
     if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
         extra.push("throttles (the paper studied none)".into());
@@ -674,6 +661,122 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     })
 }
 
+/// The peak-pressure and braking-time maps of one design's opening × mass cells.
+fn map_figures(
+    name: &str,
+    file: &str,
+    design: &Design,
+    cells: &[Cell],
+    pmax_pa: f64,
+    tb_level: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Block>, ReportError> {
+    let mut openings: Vec<f64> = Vec::new();
+    let mut masses: Vec<f64> = Vec::new();
+    for c in cells {
+        if !openings.contains(&c.opening_m) {
+            openings.push(c.opening_m);
+        }
+        if !masses.contains(&c.mass_kg) {
+            masses.push(c.mass_kg);
+        }
+    }
+    let no = openings.len().max(1);
+    let speeds: Vec<f64> = (0..no)
+        .map(|io| {
+            cells
+                .iter()
+                .skip(io)
+                .step_by(no)
+                .find_map(|c| c.nominal().map(|m| m.steady_speed_m_s.abs()))
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
+    let z = |f: fn(&Metrics) -> f64| -> Vec<Vec<f64>> {
+        cells
+            .chunks(no)
+            .map(|row| {
+                row.iter()
+                    .map(|c| c.nominal().map_or(f64::NAN, f))
+                    .collect()
+            })
+            .collect()
+    };
+    let x_label = format!(
+        "steady speed (m/s) — openings {} … {}",
+        format_quantity(openings.first().copied().unwrap_or(f64::NAN), Dim::Length),
+        format_quantity(openings.last().copied().unwrap_or(f64::NAN), Dim::Length)
+    );
+    let tsp = format_quantity(design.response_time_s, Dim::Time);
+    let peaks = z(|m| m.peak_pressure_pa / 1e6);
+    let peak_max = peaks
+        .iter()
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, |a, &b| a.max(b));
+    let peak_map = HeatGrid {
+        title: format!("{name} design (t_sp = {tsp}): peak pressure (MPa)"),
+        x_label: x_label.clone(),
+        y_label: "moving mass (kg)".into(),
+        value_label: "peak pressure (MPa)".into(),
+        x: speeds.clone(),
+        y: masses.clone(),
+        z: peaks,
+        value_format: |v| format!("{v:.2}"),
+        contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
+    };
+    let tb_map = HeatGrid {
+        title: format!("{name} design (t_sp = {tsp}): braking time (s)"),
+        x_label,
+        y_label: "moving mass (kg)".into(),
+        value_label: "braking time (s)".into(),
+        x: speeds,
+        y: masses,
+        z: z(|m| m.braking_time_s),
+        value_format: |v| format!("{v:.3}"),
+        contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
+    };
+    let contour_note = if peak_max < pmax_pa / 1e6 {
+        format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
+    } else {
+        String::new()
+    };
+    let cavitating = cells
+        .iter()
+        .filter(|c| {
+            c.nominal()
+                .is_some_and(|m| m.min_pressure_pa < CAVITATION_PRESSURE_PA)
+        })
+        .count();
+    if cavitating > 0 {
+        warnings.push(format!(
+            "cavitation: {cavitating} of {} cells of the {name} speed × mass map fall below {} during braking (ideal-liquid model outside its validity there)",
+            cells.len(),
+            fmt_pressure(CAVITATION_PRESSURE_PA)
+        ));
+    }
+    for c in cells.iter().filter(|c| c.nominal().is_none()) {
+        warnings.push(format!(
+            "{name} map cell opening {}, mass {} failed: {}",
+            format_quantity(c.opening_m, Dim::Length),
+            format_quantity(c.mass_kg, Dim::Mass),
+            c.failure.clone().unwrap_or_default()
+        ));
+    }
+    Ok(vec![
+        figure(
+            &format!("map-peak-pressure-{file}"),
+            format!("Peak pressure of the {name} design over steady speed × mass, with the pmax contour.{contour_note}"),
+            heatmap_svg(&peak_map, 900, 520)?,
+        ),
+        figure(
+            &format!("map-braking-time-{file}"),
+            format!("Braking time of the {name} design over steady speed × mass; the line is t_b = {tb_level:.3} s."),
+            heatmap_svg(&tb_map, 900, 520)?,
+        ),
+    ])
+}
+
 /// Parameters of the sensitivity study: (name, label).
 pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
     ("mass", "mass"),
@@ -693,13 +796,18 @@ fn sensitivity(rec: &Problem, best: &Metrics) -> Result<Section, ReportError> {
     let mut zero_note = false;
     for (name, label) in SENSITIVITY_PARAMS {
         let Some(s) = spec(name) else { continue };
-        let Some(v) = s.get(&rec.params) else { continue };
+        let Some(v) = s.get(&rec.params) else {
+            continue;
+        };
         // A zero value cannot change by ±10 %: only a small absolute increase.
         let values: Vec<Option<f64>> = if v == 0.0 {
             zero_note = true;
             vec![None, Some(ZERO_VOLUME_STEP_M3)]
         } else {
-            vec![Some(v * (1.0 - SENSITIVITY_STEP)), Some(v * (1.0 + SENSITIVITY_STEP))]
+            vec![
+                Some(v * (1.0 - SENSITIVITY_STEP)),
+                Some(v * (1.0 + SENSITIVITY_STEP)),
+            ]
         };
         let given: Vec<f64> = values.iter().flatten().copied().collect();
         let runs = run_grid(rec, vec![Axis::numbers(name, given)?])?;
@@ -717,7 +825,10 @@ fn sensitivity(rec: &Problem, best: &Metrics) -> Result<Section, ReportError> {
         pk_hi.push(d(1, pk) / 1e6);
         let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
         labels.push(if v == 0.0 {
-            format!("{label} (0 → +{})", format_quantity(ZERO_VOLUME_STEP_M3, s.dim))
+            format!(
+                "{label} (0 → +{})",
+                format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
+            )
         } else {
             format!("{label} ±10 %")
         });
@@ -747,16 +858,37 @@ fn sensitivity(rec: &Problem, best: &Metrics) -> Result<Section, ReportError> {
         blocks.push(figure(
             "sensitivity-braking-time",
             "Change of the braking time for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg("Sensitivity of the braking time", &labels, &tb_lo, &tb_hi, "change in braking time (ms)")?,
+            bar_chart_svg(
+                "Sensitivity of the braking time",
+                &labels,
+                &tb_lo,
+                &tb_hi,
+                "change in braking time (ms)",
+            )?,
         ));
         blocks.push(figure(
             "sensitivity-peak-pressure",
             "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg("Sensitivity of the peak pressure", &labels, &pk_lo, &pk_hi, "change in peak pressure (MPa)")?,
+            bar_chart_svg(
+                "Sensitivity of the peak pressure",
+                &labels,
+                &pk_lo,
+                &pk_hi,
+                "change in peak pressure (MPa)",
+            )?,
         ));
     }
     blocks.push(table(
-        &["parameter", "nominal", "low", "high", "braking time (low)", "braking time (high)", "peak (low)", "peak (high)"],
+        &[
+            "parameter",
+            "nominal",
+            "low",
+            "high",
+            "braking time (low)",
+            "braking time (high)",
+            "peak (low)",
+            "peak (high)",
+        ],
         rows,
     ));
     Ok(section(SECTIONS[6], blocks))

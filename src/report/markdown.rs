@@ -33,7 +33,11 @@ pub fn to_markdown(report: &Report) -> Markdown {
                     let row = |cells: &[String]| {
                         format!(
                             "| {} |\n",
-                            cells.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | ")
+                            cells
+                                .iter()
+                                .map(|c| cell(c))
+                                .collect::<Vec<_>>()
+                                .join(" | ")
                         )
                     };
                     s.push_str(&row(&t.header));

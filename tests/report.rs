@@ -1,0 +1,226 @@
+//! The design report and the control-program settings (issue 6, items 1, 2, 5): every section is
+//! there, its numbers are the optimizer's, the HTML is self-contained, and the switch-off lead of
+//! the recommended design is `simulate`'s stopping distance.
+
+use advisor::optimize::Design;
+use advisor::problem::Problem;
+use advisor::report::control::CONTROL_COLUMNS;
+use advisor::report::design::SECTIONS;
+use advisor::simulate::{simulate, Options};
+use advisor::units::{format_quantity, Dim};
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::Path;
+
+fn advisor() -> Command {
+    Command::cargo_bin("advisor").unwrap()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn design_of(v: &Value) -> Design {
+    let area = |k: &str| v[k].as_f64();
+    Design {
+        opening_m: v["opening_m"].as_f64().unwrap(),
+        response_time_s: v["response_time_s"].as_f64().unwrap(),
+        throttle_a_m2: area("throttle_a_m2"),
+        throttle_b_m2: area("throttle_b_m2"),
+    }
+}
+
+/// The numbers the report must show, formatted as it formats them.
+fn expected_numbers(json: &Value) -> Vec<String> {
+    let mut out = Vec::new();
+    for key in ["design", "baseline"] {
+        let (d, m) = if key == "design" {
+            (&json["design"], &json["metrics"])
+        } else {
+            (&json["baseline"]["design"], &json["baseline"]["metrics"])
+        };
+        out.push(format!("{:.4} s", m["braking_time_s"].as_f64().unwrap()));
+        out.push(format!(
+            "{:.3} MPa",
+            m["peak_pressure_pa"].as_f64().unwrap() / 1e6
+        ));
+        out.push(format!(
+            "{:.4} m/s",
+            m["steady_speed_m_s"].as_f64().unwrap()
+        ));
+        out.push(format_quantity(
+            d["opening_m"].as_f64().unwrap(),
+            Dim::Length,
+        ));
+        out.push(format_quantity(
+            d["response_time_s"].as_f64().unwrap(),
+            Dim::Time,
+        ));
+    }
+    out
+}
+
+#[test]
+fn report_has_every_section_and_the_optimizers_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    let control = dir.path().join("control.csv");
+    let run = advisor()
+        .args([
+            "report", "--pmax", "20.63MPa", "--mass", "47kg", "--format", "json",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--control")
+        .arg(&control)
+        .assert()
+        .success();
+    let json: Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    assert_eq!(json["feasible"], true);
+    let html = read(&out.join("index.html"));
+    let md = read(&out.join("report.md"));
+
+    for (i, h) in SECTIONS.iter().enumerate() {
+        assert!(
+            md.contains(&format!("## {}. {h}\n", i + 1)),
+            "report.md lacks '{h}'"
+        );
+        assert!(
+            html.contains(&format!("<h2>{}. {h}</h2>", i + 1)),
+            "index.html lacks '{h}'"
+        );
+    }
+    for n in expected_numbers(&json) {
+        assert!(md.contains(&n), "report.md lacks {n}");
+        assert!(html.contains(&n), "index.html lacks {n}");
+    }
+    // required speed and pmax as given
+    let req = format!("{:.4} m/s", json["required_speed_m_s"].as_f64().unwrap());
+    assert!(md.contains(&req) && html.contains(&req), "{req}");
+    assert!(md.contains("20.630 MPa"));
+
+    // every figure linked from the Markdown exists beside it and is an SVG
+    let mut figures = 0;
+    for part in md.split("](").skip(1) {
+        let name = part.split(')').next().unwrap();
+        assert!(name.ends_with(".svg") && !name.contains('/'), "{name}");
+        assert!(read(&out.join(name)).contains("<svg"), "{name}");
+        figures += 1;
+    }
+    assert!(figures >= 9, "{figures} figures");
+    assert_eq!(html.matches("<svg").count(), figures);
+
+    // self-contained: no network or file references, no scripts
+    assert!(!html.contains("http"), "index.html refers to a URL");
+    assert!(!html.contains("src="), "index.html loads a file");
+    assert!(!html.contains("<script") && !html.contains("url(") && !html.contains("@import"));
+    for part in html.split("href=\"").skip(1) {
+        assert!(
+            part.starts_with('#'),
+            "link to a file: {}",
+            &part[..40.min(part.len())]
+        );
+    }
+
+    // the control table: columns, and the lead of the recommended design = simulate's
+    let csv = read(&control);
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), CONTROL_COLUMNS.join(","));
+    let design = design_of(&json["design"]);
+    let mut p = Problem::default();
+    p.set_text("mass", "47kg").unwrap();
+    let sim = simulate(&design.apply(&p), &Options::default()).unwrap();
+    let col = |name: &str| CONTROL_COLUMNS.iter().position(|c| *c == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    assert_eq!(rows.len(), 25);
+    let row = rows
+        .iter()
+        .find(|r| {
+            r[col("opening_m")].parse::<f64>().unwrap() == design.opening_m
+                && r[col("mass_kg")].parse::<f64>().unwrap() == 47.0
+        })
+        .expect("a row for the recommended design at the design mass");
+    let sd: f64 = row[col("stopping_distance_m")].parse().unwrap();
+    let lead: f64 = row[col("switch_off_lead_m")].parse().unwrap();
+    let sim_sd = sim.metrics.stopping_distance_m;
+    assert!(
+        (sd - sim_sd).abs() <= 1e-12 * sim_sd.abs(),
+        "{sd} vs {sim_sd}"
+    );
+    assert_eq!(lead, sd.abs());
+    let lo: f64 = row[col("lead_mass_minus_10_m")].parse().unwrap();
+    let hi: f64 = row[col("lead_mass_plus_10_m")].parse().unwrap();
+    let spread: f64 = row[col("lead_spread_m")].parse().unwrap();
+    assert!(
+        lo < lead && lead < hi,
+        "heavier rods stop later: {lo} {lead} {hi}"
+    );
+    assert!((spread - (hi - lo)).abs() < 1e-12);
+    // ... and the report shows it
+    let shown = format!("{:.3} mm", lead * 1e3);
+    assert!(md.contains(&shown) && html.contains(&shown), "{shown}");
+}
+
+#[test]
+fn optimize_writes_report_and_json_control_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let control = dir.path().join("lead.json");
+    advisor()
+        .args([
+            "optimize",
+            "--pmax",
+            "20.63MPa",
+            "--mass",
+            "47kg",
+            "--free",
+            "opening,response_time",
+        ])
+        .arg("--report")
+        .arg(dir.path().join("r"))
+        .arg("--control")
+        .arg(&control)
+        .assert()
+        .success();
+    assert!(dir.path().join("r/index.html").exists());
+    let v: Value = serde_json::from_str(&read(&control)).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 25);
+    for k in CONTROL_COLUMNS {
+        assert!(rows[0].get(k).is_some(), "{k}");
+    }
+    assert!(v["design"]["opening_m"].as_f64().is_some());
+}
+
+#[test]
+fn given_design_is_reported_without_search() {
+    let dir = tempfile::tempdir().unwrap();
+    advisor()
+        .args([
+            "report",
+            "--no-optimize",
+            "--pmax",
+            "20.63MPa",
+            "--mass",
+            "47kg",
+        ])
+        .args(["--opening", "0.32mm", "--response-time", "20ms"])
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success();
+    let md = read(&dir.path().join("report.md"));
+    assert!(md.contains("given design"));
+    assert!(md.contains("0.32 mm") && md.contains("20 ms"));
+    assert!(md.contains("Not computed"));
+}
+
+#[test]
+fn bad_control_file_name_is_usage_error() {
+    advisor()
+        .args(["optimize", "--pmax", "20.63MPa", "--control", "lead.txt"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains(".csv or .json"));
+}
