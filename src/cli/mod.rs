@@ -156,7 +156,7 @@ pub enum CliError {
     #[error("{path}: {message}")]
     Io { path: String, message: String },
     #[error(transparent)]
-    Report(#[from] crate::report::design::ReportError),
+    Report(Box<crate::report::design::ReportError>),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -169,7 +169,7 @@ impl CliError {
             Self::Input(_) | Self::Usage(_) | Self::Io { .. } => 2,
             Self::Sim(SimError::Input(_)) => 2,
             Self::Sim(_) | Self::Infeasible(_) => 1,
-            Self::Report(e) => match e {
+            Self::Report(e) => match e.as_ref() {
                 crate::report::design::ReportError::Input(_) => 2,
                 crate::report::design::ReportError::Sim(SimError::Input(_)) => 2,
                 _ => 1,

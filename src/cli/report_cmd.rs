@@ -13,6 +13,12 @@ use crate::report::{html, markdown};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
+impl From<design::ReportError> for CliError {
+    fn from(e: design::ReportError) -> Self {
+        Self::Report(Box::new(e))
+    }
+}
+
 /// Output directory of `advisor report` without `--out`.
 pub const DEFAULT_DIR: &str = "report";
 

@@ -736,6 +736,25 @@ fn map_figures(
         value_format: |v| format!("{v:.3}"),
         contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
     };
+    let tbs: Vec<f64> = tb_map
+        .z
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let (tb_min, tb_max) = tbs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let tb_note = if tb_max < tb_level {
+        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
+    } else if tb_min > tb_level {
+        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
+    } else {
+        format!("the line is t_b = {tb_level:.3} s.")
+    };
     let contour_note = if peak_max < pmax_pa / 1e6 {
         format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
     } else {
@@ -771,7 +790,7 @@ fn map_figures(
         ),
         figure(
             &format!("map-braking-time-{file}"),
-            format!("Braking time of the {name} design over steady speed × mass; the line is t_b = {tb_level:.3} s."),
+            format!("Braking time of the {name} design over steady speed × mass; {tb_note}"),
             heatmap_svg(&tb_map, 900, 520)?,
         ),
     ])
