@@ -224,3 +224,23 @@ fn bad_control_file_name_is_usage_error() {
         .code(2)
         .stderr(predicates::str::contains(".csv or .json"));
 }
+
+#[test]
+fn report_bad_input_exits_2_without_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    advisor()
+        .args(["report", "--pmax", "20.63"])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("MPa"));
+    advisor()
+        .args(["report", "--pmax", "20.63MPa", "--mass", "-3kg"])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2);
+    assert!(!out.exists());
+}

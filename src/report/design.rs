@@ -579,7 +579,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     sections.push(section(SECTIONS[5], blocks));
 
     // 7. sensitivity
-    sections.push(sensitivity(&rec, &best)?);
+    sections.push(sensitivity(&rec, &best, label)?);
 
     // 8. control table
     let control = ControlTable::from_cells(&rec, &cells);
@@ -808,7 +808,7 @@ pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
     ("dead_volume_b", "dead volume B"),
 ];
 
-fn sensitivity(rec: &Problem, best: &Metrics) -> Result<Section, ReportError> {
+fn sensitivity(rec: &Problem, best: &Metrics, label: &str) -> Result<Section, ReportError> {
     let mut labels = Vec::new();
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
     let mut rows = Vec::new();
@@ -864,7 +864,7 @@ fn sensitivity(rec: &Problem, best: &Metrics) -> Result<Section, ReportError> {
         ]);
     }
     let mut blocks = vec![Block::Text(format!(
-        "The recommended design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
+        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
         fmt_time(best.braking_time_s),
         fmt_pressure(best.peak_pressure_pa),
         if zero_note {
