@@ -27,6 +27,7 @@ fn design_of(v: &Value) -> Design {
         response_time_s: v["response_time_s"].as_f64().unwrap(),
         throttle_a_m2: area("throttle_a_m2"),
         throttle_b_m2: area("throttle_b_m2"),
+        relief_pressure_pa: v["relief_pressure_pa"].as_f64(),
     }
 }
 
