@@ -15,6 +15,7 @@ pub mod optimize;
 pub mod params;
 pub mod problem;
 pub mod report;
+pub mod surrogate;
 pub mod simulate;
 pub mod solver;
 pub mod study;

@@ -1,0 +1,128 @@
+//! Linear least squares with linear inequality constraints, as a convex QP solved by Clarabel
+//! (Goulart & Chen, "Clarabel: an interior-point solver for conic programs with quadratic
+//! objectives", 2024).
+//!
+//!     minimise ‖A c − y‖²  subject to  G c ≥ 0
+//!
+//! is passed as `½ cᵀ (AᵀA) c − (Aᵀy)ᵀ c`, `−G c + s = 0`, `s ∈ ℝ₊`. Without constraints the
+//! minimiser is that of the normal equations; it is computed by SVD (same minimiser, full
+//! precision, and rank deficiency is detected). A constraint is reported active when its
+//! multiplier exceeds 1e-6 of the largest one or its slack is below 1e-9 (relative).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// Solution of the constrained least-squares problem.
+#[derive(Debug, Clone)]
+pub struct LsSolution {
+    pub coef: Vec<f64>,
+    /// One flag per row of G.
+    pub active: Vec<bool>,
+}
+
+/// Why a least-squares solve failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LsError {
+    #[error("the design matrix has rank {rank} < {cols} coefficients (too few distinct points)")]
+    RankDeficient { rank: usize, cols: usize },
+    #[error("the QP solver stopped with status {0}")]
+    Solver(String),
+}
+
+/// Minimise ‖A c − y‖² subject to `G c ≥ 0` (rows of `g`; empty = unconstrained).
+pub fn solve(a: &DMatrix<f64>, y: &[f64], g: &[Vec<f64>]) -> Result<LsSolution, LsError> {
+    let cols = a.ncols();
+    let svd = a.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    let tol = smax * 1e-12 * (a.nrows().max(cols) as f64);
+    let rank = svd.singular_values.iter().filter(|s| **s > tol).count();
+    if rank < cols {
+        return Err(LsError::RankDeficient { rank, cols });
+    }
+    let yv = DVector::from_column_slice(y);
+    let free = svd
+        .solve(&yv, tol)
+        .map_err(|e| LsError::Solver(e.to_string()))?;
+    if g.is_empty() {
+        return Ok(LsSolution {
+            coef: free.iter().copied().collect(),
+            active: vec![],
+        });
+    }
+    // Scale the response so that the QP is O(1); constraints are homogeneous, so unaffected.
+    let ys = y.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+    let ata = a.transpose() * a;
+    let aty = a.transpose() * &yv / ys;
+    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
+    for j in 0..cols {
+        for i in 0..=j {
+            pi.push(i);
+            pj.push(j);
+            pv.push(ata[(i, j)]);
+        }
+    }
+    let p = CscMatrix::new_from_triplets(cols, cols, pi, pj, pv);
+    let q: Vec<f64> = aty.iter().map(|v| -v).collect();
+    let (mut gi, mut gj, mut gv) = (vec![], vec![], vec![]);
+    for (r, row) in g.iter().enumerate() {
+        let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+        for (c, v) in row.iter().enumerate() {
+            if *v != 0.0 {
+                gi.push(r);
+                gj.push(c);
+                gv.push(-v / norm);
+            }
+        }
+    }
+    let m = g.len();
+    let acl = CscMatrix::new_from_triplets(m, cols, gi, gj, gv);
+    let b = vec![0.0; m];
+    let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(m)];
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 400,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        tol_feas: 1e-11,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&p, &q, &acl, &b, &cones, settings)
+        .map_err(|e| LsError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    if !matches!(
+        sol.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
+        return Err(LsError::Solver(format!("{:?}", sol.status)));
+    }
+    let zmax = sol.z.iter().fold(0.0f64, |a, b| a.max(*b));
+    let coef: Vec<f64> = sol.x.iter().map(|v| v * ys).collect();
+    let cnorm = coef.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    let active = (0..m)
+        .map(|i| sol.z[i] > 1e-6 * zmax.max(1e-12) || sol.s[i] * ys < 1e-9 * cnorm)
+        .collect();
+    Ok(LsSolution { coef, active })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constrained_line_through_decreasing_data() {
+        // y decreases with x; with slope >= 0 imposed the best fit is the constant mean.
+        let xs = [-1.0, 0.0, 1.0];
+        let a = DMatrix::from_fn(3, 2, |i, j| if j == 0 { 1.0 } else { xs[i] });
+        let y = [3.0, 2.0, 1.0];
+        let s = solve(&a, &y, &[vec![0.0, 1.0]]).unwrap();
+        assert!((s.coef[0] - 2.0).abs() < 1e-7, "{:?}", s.coef);
+        assert!(s.coef[1].abs() < 1e-7);
+        assert_eq!(s.active, vec![true]);
+        let f = solve(&a, &y, &[]).unwrap();
+        assert!((f.coef[1] + 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,137 @@
+//! Quality of a fit: R², RMSE and RRMSE (paper eqs. 13–14) with the paper's rating bands, and
+//! the maximum absolute error — on cross-validated predictions, so that they say how well the
+//! model predicts points it was not fitted on.
+//!
+//! * `RMSE = √(Σ (y_i − ŷ_i)² / n)` (eq. 13)
+//! * `RRMSE = 100 · RMSE / mean(|y|)` in % (eq. 14; the paper divides by the mean of the
+//!   measured values, here their absolute values so that a response crossing zero cannot make
+//!   the mean vanish)
+//! * rating (paper §4, after its ref. [32]): < 10 % excellent, < 20 % good, < 30 % fair, else poor
+//! * `R² = 1 − Σ (y − ŷ)² / Σ (y − ȳ)²` of the in-sample fit.
+
+use serde::{Deserialize, Serialize};
+
+/// The paper's rating band of an RRMSE.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Rating {
+    Excellent,
+    Good,
+    Fair,
+    Poor,
+}
+
+impl Rating {
+    /// Band of an RRMSE in %.
+    pub fn of(rrmse_pct: f64) -> Self {
+        if rrmse_pct < 10.0 {
+            Self::Excellent
+        } else if rrmse_pct < 20.0 {
+            Self::Good
+        } else if rrmse_pct < 30.0 {
+            Self::Fair
+        } else {
+            Self::Poor
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Excellent => "excellent",
+            Self::Good => "good",
+            Self::Fair => "fair",
+            Self::Poor => "poor",
+        }
+    }
+}
+
+/// Root mean square of the differences (eq. 13).
+pub fn rmse(y: &[f64], yhat: &[f64]) -> f64 {
+    let n = y.len().max(1) as f64;
+    (y.iter()
+        .zip(yhat)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        / n)
+        .sqrt()
+}
+
+/// RRMSE in % (eq. 14, with mean |y|).
+pub fn rrmse_pct(y: &[f64], yhat: &[f64]) -> f64 {
+    let mean_abs = y.iter().map(|v| v.abs()).sum::<f64>() / y.len().max(1) as f64;
+    100.0 * rmse(y, yhat) / mean_abs
+}
+
+/// Coefficient of determination.
+pub fn r_squared(y: &[f64], yhat: &[f64]) -> f64 {
+    let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
+    let ss_tot: f64 = y.iter().map(|v| (v - mean) * (v - mean)).sum();
+    let ss_res: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b) * (a - b)).sum();
+    if ss_tot > 0.0 {
+        1.0 - ss_res / ss_tot
+    } else if ss_res == 0.0 {
+        1.0
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+/// Quality figures of one fitted model (stored in the model file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Quality {
+    /// Number of data points fitted.
+    pub n: usize,
+    /// R² of the in-sample fit.
+    pub r2: f64,
+    /// In-sample RMSE (response units).
+    pub rmse: f64,
+    /// How the cross-validated figures were obtained: "leave-one-out" or "k-fold (k = 10)".
+    pub cv: String,
+    /// Cross-validated RMSE (response units).
+    pub cv_rmse: f64,
+    /// Cross-validated RRMSE in % (eq. 14).
+    pub cv_rrmse_pct: f64,
+    /// Rating band of `cv_rrmse_pct`.
+    pub rating: Rating,
+    /// Largest cross-validated absolute error (response units).
+    pub cv_max_abs_error: f64,
+}
+
+impl Quality {
+    /// Figures from the data `y`, in-sample predictions `fit` and cross-validated predictions `cv`.
+    pub fn new(y: &[f64], fit: &[f64], cv: &[f64], method: String) -> Self {
+        let cv_rrmse_pct = rrmse_pct(y, cv);
+        Self {
+            n: y.len(),
+            r2: r_squared(y, fit),
+            rmse: rmse(y, fit),
+            cv: method,
+            cv_rmse: rmse(y, cv),
+            cv_rrmse_pct,
+            rating: Rating::of(cv_rrmse_pct),
+            cv_max_abs_error: y
+                .iter()
+                .zip(cv)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_and_figures() {
+        assert_eq!(Rating::of(0.19), Rating::Excellent);
+        assert_eq!(Rating::of(17.49), Rating::Good);
+        assert_eq!(Rating::of(20.0), Rating::Fair);
+        assert_eq!(Rating::of(30.0), Rating::Poor);
+        let y = [1.0, 2.0, 3.0];
+        let yh = [1.0, 2.0, 4.0];
+        assert!((rmse(&y, &yh) - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert!((rrmse_pct(&y, &yh) - 100.0 * (1.0f64 / 3.0).sqrt() / 2.0).abs() < 1e-12);
+        assert!((r_squared(&y, &yh) - 0.5).abs() < 1e-15);
+    }
+}
