@@ -5,6 +5,7 @@
 //! Exit status (SPEC §4): 0 success; 1 no design meets the limits or the run failed physically
 //! (end of stroke); 2 invalid input or usage.
 
+pub mod fit_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
@@ -37,6 +38,10 @@ pub enum Command {
     Optimize(OptimizeArgs),
     /// List every parameter with its unit, default and allowed range.
     Params,
+    /// Fit surrogate models (polynomial / RBF response surfaces) to a sweep CSV.
+    Fit(fit_cmd::FitArgs),
+    /// Evaluate surrogate models, or answer an inverse question on them.
+    Predict(fit_cmd::PredictArgs),
 }
 
 /// Output format of `simulate`.
@@ -248,5 +253,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
+        Command::Fit(args) => fit_cmd::run_fit(&args),
+        Command::Predict(args) => fit_cmd::run_predict(&args),
     }
 }

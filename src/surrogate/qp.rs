@@ -7,7 +7,8 @@
 //! is passed as `½ cᵀ (AᵀA) c − (Aᵀy)ᵀ c`, `−G c + s = 0`, `s ∈ ℝ₊`. Without constraints the
 //! minimiser is that of the normal equations; it is computed by SVD (same minimiser, full
 //! precision, and rank deficiency is detected). A constraint is reported active when its
-//! multiplier exceeds 1e-6 of the largest one or its slack is below 1e-9 (relative).
+//! multiplier exceeds 1e-6 of the largest linear-term coefficient or its slack is below 1e-8 of
+//! the largest coefficient (both in the problem scaled by max |y|).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -99,12 +100,14 @@ pub fn solve(a: &DMatrix<f64>, y: &[f64], g: &[Vec<f64>]) -> Result<LsSolution, 
     ) {
         return Err(LsError::Solver(format!("{:?}", sol.status)));
     }
-    let zmax = sol.z.iter().fold(0.0f64, |a, b| a.max(*b));
-    let coef: Vec<f64> = sol.x.iter().map(|v| v * ys).collect();
-    let cnorm = coef.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    // Active: multiplier significant against the objective's gradient scale, or slack at zero
+    // against the size of the (scaled) coefficients.
+    let qmax = q.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let xmax = sol.x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
     let active = (0..m)
-        .map(|i| sol.z[i] > 1e-6 * zmax.max(1e-12) || sol.s[i] * ys < 1e-9 * cnorm)
+        .map(|i| sol.z[i] > 1e-6 * qmax || sol.s[i] < 1e-8 * xmax)
         .collect();
+    let coef: Vec<f64> = sol.x.iter().map(|v| v * ys).collect();
     Ok(LsSolution { coef, active })
 }
 

@@ -1,0 +1,353 @@
+//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`crate::surrogate`]).
+//!
+//! `fit` reads a sweep CSV, fits one model per `--response` and writes them all into one model
+//! file (`{"format": "advisor-surrogate/1", "models": [...]}`), printing each model's quality.
+//! `predict` evaluates every model of a file at `--at`, or answers an inverse question
+//! (`--solve-for COL --max|--min --subject-to RESP<=Q`) by bracketing on the surrogate.
+
+use super::{CliError, Format};
+use crate::problem::InputError;
+use crate::report::sweep::{column_dim, Table};
+use crate::surrogate::{
+    self, plot, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
+};
+use crate::units::parse_quantity;
+use clap::{Args, ValueEnum};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// `--family`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FamilyArg {
+    Auto,
+    Poly,
+    Rbf,
+}
+
+/// `advisor fit` flags.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// CSV written by `advisor sweep` (rows with an `error` are skipped).
+    #[arg(long, value_name = "FILE.csv")]
+    pub data: PathBuf,
+    /// Response column(s), one model each, e.g. peak_pressure_pa,braking_time_s.
+    #[arg(long, value_name = "COL[,COL]", value_delimiter = ',', required = true)]
+    pub response: Vec<String>,
+    /// Input columns, e.g. steady_speed_m_s,mass_kg.
+    #[arg(long, value_name = "COL,...", value_delimiter = ',', required = true)]
+    pub inputs: Vec<String>,
+    /// Model file to write (all responses in one file).
+    #[arg(long, value_name = "MODEL.json")]
+    pub out: PathBuf,
+    /// Model family; auto chooses by cross-validation.
+    #[arg(long, value_enum, default_value_t = FamilyArg::Auto)]
+    pub family: FamilyArg,
+    /// Polynomial total degree 1-4 (implies --family poly); default: chosen by cross-validation.
+    #[arg(long, value_name = "N")]
+    pub degree: Option<usize>,
+    /// Fit in log variables: ln y against ln x (a power-law surface).
+    #[arg(long)]
+    pub log: bool,
+    /// Constrain the fit to be non-decreasing in these inputs over the data box.
+    #[arg(long, value_name = "COL,...", value_delimiter = ',')]
+    pub monotone: Vec<String>,
+    /// Constrain the fit to be >= 0 over the data box.
+    #[arg(long)]
+    pub positive: bool,
+    /// Use only rows where COL equals VALUE, e.g. mass_kg=57; repeatable.
+    #[arg(long, value_name = "COL=VALUE")]
+    pub filter: Vec<String>,
+    /// SVG of the fit: 1 input, curve and data; 2 inputs, heat map of the surface (and
+    /// STEM-slices.svg with curves and data). Several responses: STEM-RESPONSE.svg each.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Heat-map plot only: draw the iso-line at this value, e.g. 20.63MPa.
+    #[arg(long, value_name = "Q", requires = "plot")]
+    pub contour: Option<String>,
+}
+
+/// `advisor predict` flags.
+#[derive(Debug, Args)]
+pub struct PredictArgs {
+    /// Model file written by `advisor fit`; repeatable (the models are pooled).
+    #[arg(long, value_name = "MODEL.json", required = true)]
+    pub model: Vec<PathBuf>,
+    /// Input values, e.g. mass_kg=47,steady_speed_m_s=1.0 (units allowed: mass_kg=47kg).
+    #[arg(long, value_name = "COL=VALUE,...", allow_hyphen_values = true)]
+    pub at: Option<String>,
+    /// Inverse question: the input to solve for (the others are fixed by --at).
+    #[arg(long, value_name = "COL", requires = "subject_to")]
+    pub solve_for: Option<String>,
+    /// With --solve-for: the largest value meeting the limits (default).
+    #[arg(long, conflicts_with = "min")]
+    pub max: bool,
+    /// With --solve-for: the smallest value meeting the limits.
+    #[arg(long)]
+    pub min: bool,
+    /// Limits on responses, e.g. peak_pressure_pa<=20.63MPa,braking_time_s<=0.1s.
+    #[arg(long, value_name = "RESP<=Q,...", requires = "solve_for")]
+    pub subject_to: Option<String>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Json)]
+    pub format: Format,
+}
+
+fn usage(e: SurrogateError) -> CliError {
+    match e {
+        SurrogateError::Infeasible(m) => CliError::Infeasible(m),
+        other => CliError::Usage(other.to_string()),
+    }
+}
+
+fn quantity(text: &str, column: &str, field: &str) -> Result<f64, CliError> {
+    parse_quantity(text, column_dim(column)).map_err(|cause| {
+        CliError::Input(InputError::Unit {
+            at: String::new(),
+            field: field.into(),
+            cause,
+        })
+    })
+}
+
+/// `COL=VALUE[,COL=VALUE...]` with units from the column suffix.
+fn assignments(text: &str, flag: &str) -> Result<BTreeMap<String, f64>, CliError> {
+    let mut out = BTreeMap::new();
+    for part in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (k, v) = part
+            .split_once('=')
+            .map(|(k, v)| (k.trim(), v.trim()))
+            .filter(|(k, v)| !k.is_empty() && !v.is_empty())
+            .ok_or_else(|| {
+                CliError::Usage(format!(
+                    "{flag} '{part}': expected COL=VALUE, e.g. {flag} mass_kg=47"
+                ))
+            })?;
+        let value = quantity(v, k, &format!("{flag} {k}"))?;
+        if out.insert(k.to_string(), value).is_some() {
+            return Err(CliError::Usage(format!("{flag}: '{k}' given twice")));
+        }
+    }
+    Ok(out)
+}
+
+/// `RESP<=Q[,RESP>=Q...]`.
+fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|part| {
+            let (resp, cmp, val) = if let Some((a, b)) = part.split_once("<=") {
+                (a, Cmp::Le, b)
+            } else if let Some((a, b)) = part.split_once(">=") {
+                (a, Cmp::Ge, b)
+            } else {
+                return Err(CliError::Usage(format!(
+                    "--subject-to '{part}': expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa"
+                )));
+            };
+            let resp = resp.trim();
+            Ok(Limit {
+                response: resp.into(),
+                cmp,
+                value: quantity(val.trim(), resp, &format!("--subject-to {resp}"))?,
+            })
+        })
+        .collect()
+}
+
+fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let stem = path.file_stem().map_or("fit".into(), |s| s.to_string_lossy());
+    path.with_file_name(format!("{stem}-{suffix}.svg"))
+}
+
+fn write(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| CliError::io(path, e))
+}
+
+pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
+    let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
+    let filters: Vec<(String, f64)> = args
+        .filter
+        .iter()
+        .map(|f| assignments(f, "--filter"))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    let opts = FitOptions {
+        family: match (args.family, args.degree) {
+            (FamilyArg::Rbf, _) => Family::Rbf,
+            (_, Some(_)) | (FamilyArg::Poly, None) => Family::Poly,
+            (FamilyArg::Auto, None) => Family::Auto,
+        },
+        degree: args.degree,
+        log: args.log,
+        monotone: args.monotone.clone(),
+        positive: args.positive,
+    };
+    let level = args
+        .contour
+        .as_deref()
+        .map(|q| quantity(q, &args.response[0], "--contour"))
+        .transpose()?;
+    let mut models = Vec::new();
+    let mut out = String::new();
+    let in_data = |e: SurrogateError| CliError::Usage(format!("{}: {e}", args.data.display()));
+    for response in &args.response {
+        let data = Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
+        let model = surrogate::fit(&data, &opts).map_err(in_data)?;
+        out.push_str(&report(&model));
+        if let Some(p) = &args.plot {
+            let p = if args.response.len() > 1 {
+                with_suffix(p, response)
+            } else {
+                p.clone()
+            };
+            let draw = |e: crate::report::plot::PlotError| CliError::io(&p, e);
+            match model.inputs.len() {
+                1 => write(&p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
+                2 => {
+                    write(&p, &plot::surface_svg(&model, 15, level).map_err(draw)?)?;
+                    let s = with_suffix(&p, "slices");
+                    write(&s, &plot::slices_svg(&model, &data).map_err(draw)?)?;
+                }
+                n => {
+                    return Err(CliError::Usage(format!(
+                        "--plot draws fits of 1 or 2 inputs, not {n}"
+                    )))
+                }
+            }
+        }
+        models.push(model);
+    }
+    let file = ModelFile::new(&args.data.display().to_string(), models);
+    write(&args.out, &file.to_json())?;
+    Ok(out)
+}
+
+/// Quality report of one model for people.
+fn report(m: &Model) -> String {
+    let mut s = format!("{}\n", m.summary());
+    for c in &m.constraints {
+        s.push_str(&format!(
+            "  constraint {}{}: active at {} of {} grid points{}\n",
+            match c.kind {
+                surrogate::ConstraintKind::NonDecreasing => "non-decreasing",
+                surrogate::ConstraintKind::Positive => "f >= 0",
+            },
+            c.input.as_deref().map_or(String::new(), |i| format!(" in {i}")),
+            c.active,
+            c.grid_points,
+            c.note.as_deref().map_or(String::new(), |n| format!(" ({n})"))
+        ));
+    }
+    if m.selection.len() > 1 {
+        s.push_str("  candidates (CV RRMSE): ");
+        let parts: Vec<String> = m
+            .selection
+            .iter()
+            .map(|c| format!("{} {:.2} %", c.model, c.cv_rrmse_pct))
+            .collect();
+        s.push_str(&parts.join(", "));
+        s.push('\n');
+    }
+    if !m.skipped_rows.is_empty() {
+        s.push_str(&format!(
+            "  skipped {} failed sweep row(s): {:?}\n",
+            m.skipped_rows.len(),
+            m.skipped_rows
+        ));
+    }
+    s
+}
+
+pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
+    let mut models = Vec::new();
+    for path in &args.model {
+        let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+        let f = ModelFile::from_json(&text).map_err(|e| CliError::io(path, e))?;
+        models.extend(f.models);
+    }
+    let at = match &args.at {
+        Some(a) => assignments(a, "--at")?,
+        None => BTreeMap::new(),
+    };
+    let json = match (&args.solve_for, &args.subject_to) {
+        (Some(var), Some(lim)) => {
+            let limits = limits(lim)?;
+            let ans = surrogate::solve_inverse(&models, var, !args.min, &limits, &at)
+                .map_err(usage)?;
+            serde_json::json!({
+                "solve_for": var,
+                "goal": if args.min { "min" } else { "max" },
+                "subject_to": limits.iter().map(Limit::describe).collect::<Vec<_>>(),
+                "at": at,
+                "solution": { var.as_str(): ans.value },
+                "binding": ans.binding,
+                "prediction": ans.prediction,
+                "extrapolation": ans.warnings,
+            })
+        }
+        _ => {
+            if at.is_empty() {
+                return Err(CliError::Usage(
+                    "--at: give the input values, e.g. --at mass_kg=47,steady_speed_m_s=1.0"
+                        .into(),
+                ));
+            }
+            for k in at.keys() {
+                if !models.iter().any(|m| m.input_index(k).is_some()) {
+                    return Err(CliError::Usage(format!(
+                        "--at: '{k}' is not an input of any model (inputs: {})",
+                        models
+                            .iter()
+                            .flat_map(Model::input_names)
+                            .collect::<std::collections::BTreeSet<_>>()
+                            .into_iter()
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )));
+                }
+            }
+            let mut prediction = BTreeMap::new();
+            let mut warnings: Vec<String> = Vec::new();
+            for m in &models {
+                let (x, w) = m.point(&at).map_err(usage)?;
+                prediction.insert(m.response.name.clone(), m.predict(&x));
+                for w in w {
+                    if !warnings.contains(&w) {
+                        warnings.push(w);
+                    }
+                }
+            }
+            serde_json::json!({ "at": at, "prediction": prediction, "extrapolation": warnings })
+        }
+    };
+    Ok(match args.format {
+        Format::Json => format!("{}\n", serde_json::to_string_pretty(&json).expect("json")),
+        Format::Table => table(&json),
+    })
+}
+
+fn table(j: &serde_json::Value) -> String {
+    let mut s = String::new();
+    for key in ["at", "solution", "prediction"] {
+        if let Some(obj) = j.get(key).and_then(|v| v.as_object()) {
+            for (k, v) in obj {
+                s.push_str(&format!("{key:<11} {k:<24} {v}\n"));
+            }
+        }
+    }
+    if let Some(b) = j.get("binding") {
+        s.push_str(&format!(
+            "{:<11} {}\n",
+            "binding",
+            b.as_str().unwrap_or("none (the box edge)")
+        ));
+    }
+    for w in j["extrapolation"].as_array().into_iter().flatten() {
+        s.push_str(&format!("warning: {}\n", w.as_str().unwrap_or_default()));
+    }
+    s
+}
