@@ -156,7 +156,9 @@ fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
 }
 
 fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
-    let stem = path.file_stem().map_or("fit".into(), |s| s.to_string_lossy());
+    let stem = path
+        .file_stem()
+        .map_or("fit".into(), |s| s.to_string_lossy());
     path.with_file_name(format!("{stem}-{suffix}.svg"))
 }
 
@@ -195,7 +197,8 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
     let mut out = String::new();
     let in_data = |e: SurrogateError| CliError::Usage(format!("{}: {e}", args.data.display()));
     for response in &args.response {
-        let data = Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
+        let data =
+            Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
         let model = surrogate::fit(&data, &opts).map_err(in_data)?;
         out.push_str(&report(&model));
         if let Some(p) = &args.plot {
@@ -236,10 +239,14 @@ fn report(m: &Model) -> String {
                 surrogate::ConstraintKind::NonDecreasing => "non-decreasing",
                 surrogate::ConstraintKind::Positive => "f >= 0",
             },
-            c.input.as_deref().map_or(String::new(), |i| format!(" in {i}")),
+            c.input
+                .as_deref()
+                .map_or(String::new(), |i| format!(" in {i}")),
             c.active,
             c.grid_points,
-            c.note.as_deref().map_or(String::new(), |n| format!(" ({n})"))
+            c.note
+                .as_deref()
+                .map_or(String::new(), |n| format!(" ({n})"))
         ));
     }
     if m.selection.len() > 1 {
@@ -276,8 +283,8 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
     let json = match (&args.solve_for, &args.subject_to) {
         (Some(var), Some(lim)) => {
             let limits = limits(lim)?;
-            let ans = surrogate::solve_inverse(&models, var, !args.min, &limits, &at)
-                .map_err(usage)?;
+            let ans =
+                surrogate::solve_inverse(&models, var, !args.min, &limits, &at).map_err(usage)?;
             serde_json::json!({
                 "solve_for": var,
                 "goal": if args.min { "min" } else { "max" },
@@ -292,8 +299,7 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
         _ => {
             if at.is_empty() {
                 return Err(CliError::Usage(
-                    "--at: give the input values, e.g. --at mass_kg=47,steady_speed_m_s=1.0"
-                        .into(),
+                    "--at: give the input values, e.g. --at mass_kg=47,steady_speed_m_s=1.0".into(),
                 ));
             }
             for k in at.keys() {

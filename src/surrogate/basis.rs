@@ -164,7 +164,11 @@ mod tests {
     fn term_counts() {
         for dim in 1..=3 {
             for d in 0..=4 {
-                assert_eq!(exponents(dim, d).len(), n_terms(dim, d), "dim {dim} deg {d}");
+                assert_eq!(
+                    exponents(dim, d).len(),
+                    n_terms(dim, d),
+                    "dim {dim} deg {d}"
+                );
             }
         }
         assert_eq!(exponents(2, 1), vec![vec![0, 0], vec![1, 0], vec![0, 1]]);

@@ -405,9 +405,8 @@ impl ModelFile {
 impl Model {
     fn check(&self) -> Result<(), SurrogateError> {
         let d = self.inputs.len();
-        let bad = |w: &str| {
-            SurrogateError::Invalid(format!("model of '{}': {w}", self.response.name))
-        };
+        let bad =
+            |w: &str| SurrogateError::Invalid(format!("model of '{}': {w}", self.response.name));
         match &self.surface {
             Surface::Poly {
                 terms,
@@ -442,18 +441,31 @@ impl Model {
 
     /// Prediction at `x` (one value per input, in order).
     pub fn predict(&self, x: &[f64]) -> f64 {
-        let u: Vec<f64> = self.inputs.iter().zip(x).map(|(i, &v)| i.to_unit(v)).collect();
+        let u: Vec<f64> = self
+            .inputs
+            .iter()
+            .zip(x)
+            .map(|(i, &v)| i.to_unit(v))
+            .collect();
         self.response.transform.invert(self.surface.eval(&u))
     }
 
     /// ∂f/∂u_j of the fitted function in scaled variables (sign = sign of ∂y/∂x_j).
     pub fn scaled_derivative(&self, x: &[f64], j: usize) -> f64 {
-        let u: Vec<f64> = self.inputs.iter().zip(x).map(|(i, &v)| i.to_unit(v)).collect();
+        let u: Vec<f64> = self
+            .inputs
+            .iter()
+            .zip(x)
+            .map(|(i, &v)| i.to_unit(v))
+            .collect();
         self.surface.deriv(&u, j)
     }
 
     /// Values of the inputs from `at` (by name), and a warning per input outside the box.
-    pub fn point(&self, at: &BTreeMap<String, f64>) -> Result<(Vec<f64>, Vec<String>), SurrogateError> {
+    pub fn point(
+        &self,
+        at: &BTreeMap<String, f64>,
+    ) -> Result<(Vec<f64>, Vec<String>), SurrogateError> {
         let mut x = Vec::new();
         let mut warnings = Vec::new();
         for i in &self.inputs {
@@ -715,11 +727,7 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
             what: best.0.name(),
             cause,
         })?;
-    let fitted: Vec<f64> = prep
-        .u
-        .iter()
-        .map(|u| tf.invert(surface.eval(u)))
-        .collect();
+    let fitted: Vec<f64> = prep.u.iter().map(|u| tf.invert(surface.eval(u))).collect();
     let quality = Quality::new(&data.y, &fitted, &best.1, method);
     let selection = tried
         .iter()
@@ -1009,10 +1017,12 @@ pub fn solve_inverse(
             "--at: '{var}' is the input solved for; do not fix it"
         )));
     }
-    let (lo, hi) = used.iter().fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), m| {
-        let i = &m.inputs[m.input_index(var).expect("checked")];
-        (a.max(i.min), b.min(i.max))
-    });
+    let (lo, hi) = used
+        .iter()
+        .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), m| {
+            let i = &m.inputs[m.input_index(var).expect("checked")];
+            (a.max(i.min), b.min(i.max))
+        });
     if !(hi >= lo) {
         return Err(SurrogateError::Infeasible(format!(
             "the models' boxes of '{var}' do not overlap"

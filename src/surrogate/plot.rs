@@ -84,27 +84,23 @@ pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     let dx = display(&model.inputs[0].name);
     let dg = display(&model.inputs[1].name);
     let dy = display(&model.response.name);
-    let (levels, idx) = categories(&data.x.iter().map(|r| r[1]).collect::<Vec<_>>());
-    let mut series = Vec::new();
-    for (k, &g) in levels.iter().enumerate() {
-        let (cx, cy) = curve(model, 0, &[0.0, g]);
-        series.push(Series {
-            label: format!("fit, {}", dg.legend(g)),
-            x: cx.iter().map(|v| v * dx.scale).collect(),
-            y: cy.iter().map(|v| v * dy.scale).collect(),
-            dashed: false,
-            markers: false,
-        });
-        let (xs, ys): (Vec<f64>, Vec<f64>) = data
-            .x
-            .iter()
-            .zip(&data.y)
-            .zip(&idx)
-            .filter(|(_, i)| **i == Some(k))
-            .map(|((r, y), _)| (r[0] * dx.scale, y * dy.scale))
-            .unzip();
-        series.push(data_series(&format!("data, {}", dg.legend(g)), &xs, &ys));
-    }
+    let (levels, _) = categories(&data.x.iter().map(|r| r[1]).collect::<Vec<_>>());
+    let mut series: Vec<Series> = levels
+        .iter()
+        .map(|&g| {
+            let (cx, cy) = curve(model, 0, &[0.0, g]);
+            Series {
+                label: format!("fit, {}", dg.legend(g)),
+                x: cx.iter().map(|v| v * dx.scale).collect(),
+                y: cy.iter().map(|v| v * dy.scale).collect(),
+                dashed: false,
+                markers: false,
+            }
+        })
+        .collect();
+    let xs: Vec<f64> = data.x.iter().map(|r| r[0] * dx.scale).collect();
+    let ys: Vec<f64> = data.y.iter().map(|v| v * dy.scale).collect();
+    series.push(data_series("data (sweep)", &xs, &ys));
     let panel = Panel {
         title: title(model),
         x_label: dx.axis(),
@@ -122,7 +118,11 @@ pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
 /// (values printed in the cells), with the optional contour `level` (SI).
 pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<String, PlotError> {
     let (a, b) = (&model.inputs[0], &model.inputs[1]);
-    let (dx, dy, dz) = (display(&a.name), display(&b.name), display(&model.response.name));
+    let (dx, dy, dz) = (
+        display(&a.name),
+        display(&b.name),
+        display(&model.response.name),
+    );
     let axis = |i: &super::Input| -> Vec<f64> {
         (0..cells)
             .map(|k| i.min + (i.max - i.min) * k as f64 / (cells - 1).max(1) as f64)

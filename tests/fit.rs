@@ -1,0 +1,450 @@
+//! `advisor fit` / `advisor predict` and the surrogate library: exact recovery of polynomials,
+//! honest cross-validated error, shape constraints between the grid points, JSON round trip,
+//! and the CLI contract on bad input (exit 2, message naming the column or row).
+
+use advisor::report::sweep::Table;
+use advisor::surrogate::{self, Dataset, Family, FitOptions, ModelFile, Surface};
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::Path;
+
+fn advisor() -> Command {
+    Command::cargo_bin("advisor").expect("binary built")
+}
+
+/// Deterministic uniform numbers in [0, 1) (xorshift64*).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn dataset(inputs: &[&str], x: Vec<Vec<f64>>, y: Vec<f64>) -> Dataset {
+    Dataset {
+        inputs: inputs.iter().map(|s| s.to_string()).collect(),
+        response: "y_s".into(),
+        x,
+        y,
+        skipped: vec![],
+    }
+}
+
+fn poly(degree: usize) -> FitOptions {
+    FitOptions {
+        family: Family::Poly,
+        degree: Some(degree),
+        ..FitOptions::default()
+    }
+}
+
+#[test]
+fn exact_polynomial_is_recovered_exactly() {
+    // y = Σ c_k u^e_k in the scaled variables, on a 7 x 6 grid spanning the box.
+    let terms = surrogate::basis::exponents(2, 3);
+    let c: Vec<f64> = (0..terms.len())
+        .map(|k| 0.5 + k as f64 * 0.37 - 1.1 * (k % 3) as f64)
+        .collect();
+    let (a, b) = ((17.0, 57.0), (0.3, 1.2));
+    let (mut x, mut y) = (vec![], vec![]);
+    for i in 0..7 {
+        for j in 0..6 {
+            let (u, v) = (-1.0 + 2.0 * i as f64 / 6.0, -1.0 + 2.0 * j as f64 / 5.0);
+            x.push(vec![
+                a.0 + (u + 1.0) / 2.0 * (a.1 - a.0),
+                b.0 + (v + 1.0) / 2.0 * (b.1 - b.0),
+            ]);
+            let row = surrogate::basis::poly_row(&terms, &[u, v]);
+            y.push(row.iter().zip(&c).map(|(p, q)| p * q).sum());
+        }
+    }
+    let d = dataset(&["mass_kg", "steady_speed_m_s"], x, y);
+    let m = surrogate::fit(&d, &poly(3)).unwrap();
+    let Surface::Poly {
+        coefficients,
+        terms: t,
+        ..
+    } = &m.surface
+    else {
+        panic!("poly expected")
+    };
+    assert_eq!(t, &terms);
+    for (got, want) in coefficients.iter().zip(&c) {
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+    }
+    assert!(m.quality.cv_rmse < 1e-9 && (m.quality.r2 - 1.0).abs() < 1e-12);
+    // auto selection: no candidate beats the exact cubic by more than round-off
+    let auto = surrogate::fit(&d, &FitOptions::default()).unwrap();
+    assert!(auto.quality.cv_rmse < 1e-8, "{}", auto.summary());
+    assert_eq!(m.inputs[0].unit, "kg");
+    assert_eq!(m.inputs[1].unit, "m/s");
+}
+
+fn smooth(a: f64, b: f64) -> f64 {
+    0.05 + 0.002 * a * b.sqrt() + 0.01 * (2.0 * b).sin() + 1e-5 * a * a
+}
+
+#[test]
+fn cross_validated_error_is_honest() {
+    let mut rng = Rng(7);
+    let mut sample = |n: usize, rng: &mut Rng| {
+        let mut x = vec![
+            vec![17.0, 0.3],
+            vec![57.0, 1.2],
+            vec![17.0, 1.2],
+            vec![57.0, 0.3],
+        ];
+        while x.len() < n {
+            x.push(vec![17.0 + 40.0 * rng.next(), 0.3 + 0.9 * rng.next()]);
+        }
+        let y = x
+            .iter()
+            .map(|p| smooth(p[0], p[1]) * (1.0 + 0.01 * (rng.next() - 0.5)))
+            .collect::<Vec<_>>();
+        (x, y)
+    };
+    let (x, y) = sample(60, &mut rng);
+    let (hx, hy) = sample(44, &mut rng);
+    for family in [Family::Auto, Family::Poly, Family::Rbf] {
+        let d = dataset(&["mass_kg", "steady_speed_m_s"], x.clone(), y.clone());
+        let opts = FitOptions {
+            family,
+            ..FitOptions::default()
+        };
+        let m = surrogate::fit(&d, &opts).unwrap();
+        let pred: Vec<f64> = hx.iter().map(|p| m.predict(p)).collect();
+        let held = surrogate::quality::rmse(&hy, &pred);
+        assert!(
+            held <= 2.0 * m.quality.cv_rmse,
+            "{family:?}: held-out RMSE {held:e} vs CV RMSE {:e} ({})",
+            m.quality.cv_rmse,
+            m.summary()
+        );
+        assert!(held >= 0.25 * m.quality.cv_rmse, "CV too pessimistic?");
+    }
+}
+
+#[test]
+fn fig8_curve_held_out_points_within_the_cv_band() {
+    // Fig. 8 (57 kg): fit every other point of the sweep, predict the others.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/fig8a.csv");
+    let t = Table::from_csv(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let all = Dataset::from_table(
+        &t,
+        &["response_time_s".into()],
+        "braking_time_s",
+        &[("mass_kg".into(), 57.0)],
+    )
+    .unwrap();
+    assert_eq!(all.y.len(), 26);
+    let pick = |even: bool| {
+        let idx: Vec<usize> = (0..26).filter(|i| (i % 2 == 0) == even).collect();
+        let mut d = all.clone();
+        d.x = idx.iter().map(|&i| all.x[i].clone()).collect();
+        d.y = idx.iter().map(|&i| all.y[i]).collect();
+        d
+    };
+    let (train, test) = (pick(true), pick(false));
+    let m = surrogate::fit(&train, &FitOptions::default()).unwrap();
+    let pred: Vec<f64> = test.x.iter().map(|p| m.predict(p)).collect();
+    let held = surrogate::quality::rmse(&test.y, &pred);
+    assert!(
+        held <= 2.0 * m.quality.cv_rmse,
+        "held-out {held:e} vs CV {:e}: {}",
+        m.quality.cv_rmse,
+        m.summary()
+    );
+    // the sharp minimum needs the interpolant: the full fit picks RBF
+    let full = surrogate::fit(&all, &FitOptions::default()).unwrap();
+    assert!(
+        matches!(full.surface, Surface::Rbf { .. }),
+        "{}",
+        full.summary()
+    );
+    assert!(full.quality.cv_rrmse_pct < 10.0, "{}", full.summary());
+}
+
+#[test]
+fn shape_constraints_hold_between_grid_points() {
+    // Data that decreases in a over part of the box; the fit must not.
+    let mut rng = Rng(11);
+    let (mut x, mut y) = (vec![], vec![]);
+    for _ in 0..80 {
+        let (a, b) = (rng.next(), 2.0 * rng.next());
+        x.push(vec![a, b]);
+        y.push((4.0 * a).sin() + 0.3 * b - 0.2);
+    }
+    x.push(vec![0.0, 0.0]);
+    y.push(-0.2);
+    x.push(vec![1.0, 2.0]);
+    y.push((4.0f64).sin() + 0.4);
+    let d = dataset(&["a_m", "b_m"], x, y);
+    for degree in [2, 3, 4] {
+        let opts = FitOptions {
+            monotone: vec!["a_m".into(), "b_m".into()],
+            positive: true,
+            ..poly(degree)
+        };
+        let m = surrogate::fit(&d, &opts).unwrap();
+        assert!(m.constraints[0].active > 0, "the a-constraint must bite");
+        let scale = m.quality.rmse.max(1.0);
+        let mut r = Rng(99);
+        for _ in 0..5000 {
+            let p = [r.next(), 2.0 * r.next()];
+            for j in 0..2 {
+                let g = m.scaled_derivative(&p, j);
+                assert!(
+                    g >= -1e-3 * scale,
+                    "degree {degree}: ∂f/∂x{j} = {g} at {p:?}"
+                );
+            }
+            assert!(m.predict(&p) >= -1e-3 * scale);
+        }
+    }
+}
+
+#[test]
+fn json_round_trip_is_bit_exact() {
+    let mut rng = Rng(3);
+    let x: Vec<Vec<f64>> = (0..40)
+        .map(|_| vec![17.0 + 40.0 * rng.next(), 0.3 + 0.9 * rng.next()])
+        .collect();
+    let y: Vec<f64> = x.iter().map(|p| smooth(p[0], p[1])).collect();
+    let d = dataset(&["mass_kg", "steady_speed_m_s"], x, y);
+    for family in [Family::Poly, Family::Rbf] {
+        let m = surrogate::fit(
+            &d,
+            &FitOptions {
+                family,
+                log: family == Family::Poly,
+                ..FitOptions::default()
+            },
+        )
+        .unwrap();
+        let file = ModelFile::new("test", vec![m.clone()]);
+        let back = ModelFile::from_json(&file.to_json()).unwrap();
+        assert_eq!(back, file);
+        for _ in 0..200 {
+            let p = [10.0 + 60.0 * rng.next(), 0.2 + rng.next()];
+            assert_eq!(
+                m.predict(&p).to_bits(),
+                back.models[0].predict(&p).to_bits()
+            );
+        }
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+const FIGS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/results/figs5-7.csv");
+
+#[test]
+fn cli_fit_predict_and_inverse() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json").display().to_string();
+    let svg = dir.path().join("m.svg").display().to_string();
+    advisor()
+        .args([
+            "fit",
+            "--data",
+            FIGS,
+            "--response",
+            "peak_pressure_pa,braking_time_s",
+        ])
+        .args([
+            "--inputs",
+            "steady_speed_m_s,mass_kg",
+            "--out",
+            &model,
+            "--plot",
+            &svg,
+        ])
+        .args([
+            "--monotone",
+            "steady_speed_m_s,mass_kg",
+            "--contour",
+            "20.63MPa",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("RRMSE").and(predicate::str::contains("excellent")));
+    for f in ["m-peak_pressure_pa.svg", "m-braking_time_s-slices.svg"] {
+        assert!(std::fs::read_to_string(dir.path().join(f))
+            .unwrap()
+            .starts_with("<svg"));
+    }
+    let file = ModelFile::from_json(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(file.models.len(), 2);
+    // predictions from the CLI are the library's, bit for bit
+    let out = advisor()
+        .args([
+            "predict",
+            "--model",
+            &model,
+            "--at",
+            "mass_kg=47kg,steady_speed_m_s=1.015",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let lib = file.models[0].predict(&[1.015, 47.0]);
+    assert_eq!(
+        j["prediction"]["peak_pressure_pa"]
+            .as_f64()
+            .unwrap()
+            .to_bits(),
+        lib.to_bits()
+    );
+    assert!((lib / 20.63e6 - 1.0).abs() < 0.02, "{lib}");
+    assert_eq!(j["extrapolation"].as_array().unwrap().len(), 0);
+    // outside the box: a warning
+    let out = advisor()
+        .args([
+            "predict",
+            "--model",
+            &model,
+            "--at",
+            "mass_kg=80,steady_speed_m_s=1",
+        ])
+        .output()
+        .unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["extrapolation"][0].as_str().unwrap().contains("mass_kg"));
+    // inverse: highest speed at 47 kg with peak <= 20.63 MPa (paper: 1.015 m/s)
+    let out = advisor()
+        .args([
+            "predict",
+            "--model",
+            &model,
+            "--solve-for",
+            "steady_speed_m_s",
+            "--max",
+        ])
+        .args([
+            "--subject-to",
+            "peak_pressure_pa<=20.63MPa",
+            "--at",
+            "mass_kg=47",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = j["solution"]["steady_speed_m_s"].as_f64().unwrap();
+    assert!((v - 1.015).abs() < 0.02, "{v}");
+    // an impossible limit is a result, exit 1
+    advisor()
+        .args(["predict", "--model", &model, "--solve-for", "mass_kg"])
+        .args([
+            "--subject-to",
+            "braking_time_s<=1ms",
+            "--at",
+            "steady_speed_m_s=1",
+        ])
+        .assert()
+        .code(1);
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_culprit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.json").display().to_string();
+    let fit = |data: &str, resp: &str, inputs: &str, extra: &[&str]| {
+        let mut c = advisor();
+        c.args([
+            "fit",
+            "--data",
+            data,
+            "--response",
+            resp,
+            "--inputs",
+            inputs,
+            "--out",
+            &out,
+        ]);
+        c.args(extra);
+        c.assert().code(2)
+    };
+    fit(FIGS, "peak_pressure_pa", "steady_speed_m_s,mas_kg", &[])
+        .stderr(predicate::str::contains("'mas_kg'").and(predicate::str::contains("mass_kg")));
+    fit(FIGS, "peak_pressure_pa", "mass_kg", &["--degree", "7"])
+        .stderr(predicate::str::contains("--degree 7"));
+    let small = write(
+        dir.path(),
+        "small.csv",
+        "mass_kg,steady_speed_m_s,peak_pressure_pa\n17,0.3,4e6\n27,0.5,6e6\n37,0.8,9e6\n47,1.0,13e6\n57,1.2,20e6\n",
+    );
+    fit(
+        &small,
+        "peak_pressure_pa",
+        "mass_kg,steady_speed_m_s",
+        &["--degree", "2"],
+    )
+    .stderr(
+        predicate::str::contains("too few points").and(predicate::str::contains("6 coefficients")),
+    );
+    let nan = write(
+        dir.path(),
+        "nan.csv",
+        "mass_kg,peak_pressure_pa\n17,4e6\n27,NaN\n37,9e6\n47,13e6\n",
+    );
+    fit(&nan, "peak_pressure_pa", "mass_kg", &[]).stderr(
+        predicate::str::contains("row 2").and(predicate::str::contains("'peak_pressure_pa'")),
+    );
+    let bad = write(
+        dir.path(),
+        "bad.csv",
+        "mass_kg,peak_pressure_pa\n17,4e6\n27\n37,9e6\n",
+    );
+    fit(&bad, "peak_pressure_pa", "mass_kg", &[]).stderr(predicate::str::contains("line: 3"));
+    fit(
+        FIGS,
+        "peak_pressure_pa",
+        "mass_kg,opening_m",
+        &["--log", "--monotone", "speed"],
+    )
+    .stderr(predicate::str::contains("'speed'"));
+    // predict: unknown input, malformed --at, missing model file
+    let model = dir.path().join("ok.json").display().to_string();
+    advisor()
+        .args(["fit", "--data", FIGS, "--response", "braking_time_s"])
+        .args([
+            "--inputs",
+            "mass_kg",
+            "--out",
+            &model,
+            "--filter",
+            "opening_m=0.32mm",
+        ])
+        .assert()
+        .success();
+    for at in ["mass=47", "mass_kg", "mass_kg=47lb"] {
+        advisor()
+            .args(["predict", "--model", &model, "--at", at])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("mass"));
+    }
+    advisor()
+        .args([
+            "predict",
+            "--model",
+            "/nonexistent/m.json",
+            "--at",
+            "mass_kg=47",
+        ])
+        .assert()
+        .code(2);
+}
