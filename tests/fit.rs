@@ -90,7 +90,7 @@ fn smooth(a: f64, b: f64) -> f64 {
 #[test]
 fn cross_validated_error_is_honest() {
     let mut rng = Rng(7);
-    let mut sample = |n: usize, rng: &mut Rng| {
+    let sample = |n: usize, rng: &mut Rng| {
         let mut x = vec![
             vec![17.0, 0.3],
             vec![57.0, 1.2],

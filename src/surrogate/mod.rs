@@ -9,9 +9,12 @@
 //! derivative of the basis) and positivity (f ≥ 0). The RBF model solves the (optionally
 //! smoothed) interpolation system
 //!
-//!     [Φ + λI  P] [w]   [y]
-//!     [Pᵀ      0] [a] = [0],    Φ_jk = ‖u_j − u_k‖³,  P = [1 u]
+//! ```text
+//! [Φ + λI  P] [w]   [y]
+//! [Pᵀ      0] [a] = [0],    Φ_jk = ‖u_j − u_k‖³,  P = [1 u]
+//! ```
 //!
+//! RBFs are dense (O(n³) per fit), so the family is offered up to 1000 points only.
 //! Family, degree and smoothing λ are chosen by cross-validation (leave-one-out for n ≤ 200,
 //! else 10-fold with folds i mod 10), unless given; the chosen candidate's cross-validated
 //! figures are its reported quality ([`quality`], paper eqs. 13–14). With `log`, every input and
@@ -542,6 +545,9 @@ impl Spec {
     }
 }
 
+/// Largest data set the (dense, O(n³)) RBF fit accepts.
+pub const RBF_MAX_POINTS: usize = 1000;
+
 /// Smoothing values λ tried for the RBF family.
 const RBF_SMOOTHING: [f64; 5] = [0.0, 1e-5, 1e-4, 1e-3, 1e-2];
 
@@ -635,6 +641,16 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
         constraints.push((ConstraintKind::Positive, None));
     }
     let shaped = !constraints.is_empty();
+    if shaped && dim > 8 {
+        return Err(SurrogateError::Invalid(format!(
+            "--monotone/--positive: the constraint grid supports up to 8 inputs, not {dim}"
+        )));
+    }
+    if opts.family == Family::Rbf && n > RBF_MAX_POINTS {
+        return Err(SurrogateError::Invalid(format!(
+            "--family rbf: {n} points is more than the dense interpolant handles ({RBF_MAX_POINTS}); use --family poly or thin the data with --filter"
+        )));
+    }
     if shaped && opts.family == Family::Rbf {
         return Err(SurrogateError::Invalid(
             "--monotone/--positive constrain polynomial fits: use --family poly or auto".into(),
@@ -663,7 +679,7 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
         (Family::Rbf, None) => RBF_SMOOTHING.iter().map(|&l| Spec::Rbf(l)).collect(),
         (Family::Auto, None) => {
             let mut c: Vec<Spec> = (1..=4).map(Spec::Poly).collect();
-            if !shaped {
+            if !shaped && n <= RBF_MAX_POINTS {
                 c.extend(RBF_SMOOTHING.iter().map(|&l| Spec::Rbf(l)));
             }
             c

@@ -2,7 +2,9 @@
 //! (Goulart & Chen, "Clarabel: an interior-point solver for conic programs with quadratic
 //! objectives", 2024).
 //!
-//!     minimise ‖A c − y‖²  subject to  G c ≥ 0
+//! ```text
+//! minimise ‖A c − y‖²  subject to  G c ≥ 0
+//! ```
 //!
 //! is passed as `½ cᵀ (AᵀA) c − (Aᵀy)ᵀ c`, `−G c + s = 0`, `s ∈ ℝ₊`. Without constraints the
 //! minimiser is that of the normal equations; it is computed by SVD (same minimiser, full
