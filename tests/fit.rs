@@ -190,18 +190,24 @@ fn shape_constraints_hold_between_grid_points() {
         };
         let m = surrogate::fit(&d, &opts).unwrap();
         assert!(m.constraints[0].active > 0, "the a-constraint must bite");
-        let scale = m.quality.rmse.max(1.0);
+        // Imposed at grid points only: between them the derivative may dip by O(h²) (h = grid
+        // step in scaled units); measured worst dip ~3e-4 of the largest slope. Tolerance 1e-3.
         let mut r = Rng(99);
-        for _ in 0..5000 {
-            let p = [r.next(), 2.0 * r.next()];
+        let pts: Vec<[f64; 2]> = (0..5000).map(|_| [r.next(), 2.0 * r.next()]).collect();
+        let slope = pts
+            .iter()
+            .flat_map(|p| (0..2).map(|j| m.scaled_derivative(p, j).abs()))
+            .fold(0.0f64, f64::max);
+        let scale = m.quality.rmse.max(1.0);
+        for p in &pts {
             for j in 0..2 {
-                let g = m.scaled_derivative(&p, j);
+                let g = m.scaled_derivative(p, j);
                 assert!(
-                    g >= -1e-3 * scale,
-                    "degree {degree}: ∂f/∂x{j} = {g} at {p:?}"
+                    g >= -1e-3 * slope,
+                    "degree {degree}: ∂f/∂x{j} = {g} at {p:?} (largest slope {slope})"
                 );
             }
-            assert!(m.predict(&p) >= -1e-3 * scale);
+            assert!(m.predict(p) >= -1e-6 * scale);
         }
     }
 }

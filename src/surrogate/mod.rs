@@ -6,7 +6,10 @@
 //! linear tail, in linear or log variables, on inputs scaled to [-1, 1] over the data box.
 //! Polynomial coefficients minimise ‖A c − y‖² ([`qp`]), optionally subject to shape constraints
 //! imposed at a grid of points in the box: non-decreasing in named inputs (∂f/∂u_i ≥ 0, analytic
-//! derivative of the basis) and positivity (f ≥ 0). The RBF model solves the (optionally
+//! derivative of the basis) and positivity (f ≥ 0). The grid has m points per input
+//! (m = ⌊2000^{1/d}⌋ clamped to 3…41: 41 in 1-D, 41×41 in 2-D, 12³ in 3-D); between grid points
+//! a constrained quantity can dip below zero by O(h²) (h = 2/(m−1)) — in the tests at most
+//! ~3e-4 of the largest slope. The RBF model solves the (optionally
 //! smoothed) interpolation system
 //!
 //! ```text
@@ -562,6 +565,7 @@ struct Prepared {
 }
 
 /// Fit one response. The options' family/degree fix the candidates; the rest are chosen by CV.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
 pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
     let dim = data.inputs.len();
     let n = data.y.len();
@@ -822,6 +826,7 @@ fn cross_validate(p: &Prepared, spec: Spec, folds: &[Vec<usize>]) -> Result<Vec<
 
 /// Fit `spec` on the rows `train`; returns the surface and the active flags of the constraint
 /// rows (grid-major per constraint).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
 fn fit_spec(p: &Prepared, spec: Spec, train: &[usize]) -> Result<(Surface, Vec<bool>), String> {
     let dim = p.u.first().map_or(0, Vec::len);
     match spec {
@@ -991,6 +996,7 @@ pub struct InverseAnswer {
 /// the models of the limited responses) such that every limit holds, the other inputs fixed by
 /// `at`. Scan of 401 points, then 100 bisections between the last feasible and the first
 /// infeasible point.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
 pub fn solve_inverse(
     models: &[Model],
     var: &str,
@@ -1186,7 +1192,7 @@ mod tests {
             cmp: Cmp::Le,
             value: 50.0,
         }];
-        let r = solve_inverse(&[m.clone()], "a_kg", true, &lim, &at).unwrap();
+        let r = solve_inverse(std::slice::from_ref(&m), "a_kg", true, &lim, &at).unwrap();
         assert!((r.value - 2.5).abs() < 1e-9, "{r:?}");
         assert!(r.binding.is_some());
         let lim = [Limit {
