@@ -56,9 +56,9 @@ a sweep --problem $P/fig14.toml --out $R/fig14.csv
 a plot-sweep --data $R/fig14.csv --x response_time_s --y braking_time_s --group area_b_m2 \
   --title "Fig. 14 (S1 = 1257 mm² fixed; S1/S2 = 0.5 … 2.5 is S2 = 2513 … 503 mm²)" --out $R/fig14.svg
 # Surrogate fits of Figs. 6-8 (advisor fit): quality printed, models and plots written.
-a fit --data $R/figs5-7.csv --response peak_pressure_pa --inputs steady_speed_m_s,mass_kg \
+a fit --data $R/figs5-7.csv --response peak_pressure_pa --inputs steady_speed_m_s,mass_kg --log \
   --monotone steady_speed_m_s,mass_kg --positive --out $R/fig6-fit.json --plot $R/fig6-fit.svg --contour 20.63MPa
-a fit --data $R/figs5-7.csv --response braking_time_s --inputs steady_speed_m_s,mass_kg \
+a fit --data $R/figs5-7.csv --response braking_time_s --inputs steady_speed_m_s,mass_kg --log \
   --monotone steady_speed_m_s,mass_kg --positive --out $R/fig7-fit.json --plot $R/fig7-fit.svg --contour 0.183s
 a fit --data $R/fig8a.csv --filter mass_kg=57 --response braking_time_s --inputs response_time_s \
   --out $R/fig8-fit.json --plot $R/fig8-fit.svg
