@@ -504,13 +504,23 @@ impl Model {
         self.inputs.iter().map(|i| i.name.clone()).collect()
     }
 
+    /// The model in words, e.g. "poly degree 2" or "log-log poly degree 2".
+    pub fn describe(&self) -> String {
+        let log = if self.response.transform == Transform::Log {
+            "log-log "
+        } else {
+            ""
+        };
+        format!("{log}{}", self.surface.describe())
+    }
+
     /// One-line summary: response, model, quality.
     pub fn summary(&self) -> String {
         let q = &self.quality;
         format!(
             "{}: {} in {} ({} points): R² = {:.5}, CV ({}) RRMSE = {:.2} % ({}), CV RMSE = {:.4e}, CV max |error| = {:.4e} {}",
             self.response.name,
-            self.surface.describe(),
+            self.describe(),
             self.input_names().join(", "),
             q.n,
             q.r2,

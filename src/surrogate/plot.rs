@@ -31,7 +31,7 @@ fn title(model: &Model) -> String {
     format!(
         "{} — {}, CV RRMSE {:.2} % ({}), R² {:.4}",
         display(&model.response.name).label,
-        model.surface.describe(),
+        model.describe(),
         q.cv_rrmse_pct,
         q.rating.name(),
         q.r2
