@@ -70,4 +70,13 @@ a plot-sweep --data $R/physics-grid.csv --x steady_speed_m_s --y peak_pressure_p
   --title "Peak pressure, paper vs realistic physics (one curve per physics and mass)" --out $R/physics-grid.svg 2>/dev/null \
   || a plot-sweep --data $R/physics-grid.csv --x steady_speed_m_s --y peak_pressure_pa --group mass_kg \
   --title "Peak pressure, both physics" --out $R/physics-grid.svg
+# Surrogate fits of Figs. 6-8 (advisor fit): quality printed, models and plots written.
+a fit --data $R/figs5-7.csv --response peak_pressure_pa --inputs steady_speed_m_s,mass_kg --log \
+  --monotone steady_speed_m_s,mass_kg --positive --out $R/fig6-fit.json --plot $R/fig6-fit.svg --contour 20.63MPa
+a fit --data $R/figs5-7.csv --response braking_time_s --inputs steady_speed_m_s,mass_kg --log \
+  --monotone steady_speed_m_s,mass_kg --positive --out $R/fig7-fit.json --plot $R/fig7-fit.svg --contour 0.183s
+a fit --data $R/fig8a.csv --filter mass_kg=57 --response braking_time_s --inputs response_time_s \
+  --out $R/fig8-fit.json --plot $R/fig8-fit.svg
+a fit --data $R/fig8a.csv --response braking_time_s --inputs response_time_s,mass_kg \
+  --out $R/fig8-fit-2d.json --plot $R/fig8-fit-2d.svg
 echo "results/ regenerated"

@@ -18,5 +18,6 @@ pub mod report;
 pub mod simulate;
 pub mod solver;
 pub mod study;
+pub mod surrogate;
 pub mod units;
 pub mod validate;

@@ -6,6 +6,7 @@
 //! (end of stroke); 2 invalid input or usage.
 
 mod calibrate_cmd;
+pub mod fit_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
@@ -46,6 +47,10 @@ pub enum Command {
     Validate(validate_cmd::ValidateArgs),
     /// Fit uncertain parameters to a measured time series (bounded least squares).
     Calibrate(calibrate_cmd::CalibrateArgs),
+    /// Fit surrogate models (polynomial / RBF response surfaces) to a sweep CSV.
+    Fit(fit_cmd::FitArgs),
+    /// Evaluate surrogate models, or answer an inverse question on them.
+    Predict(fit_cmd::PredictArgs),
 }
 
 /// Output format of `simulate`.
@@ -281,5 +286,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Params => Ok(output::params_table()),
         Command::Validate(args) => validate_cmd::run(&args),
         Command::Calibrate(args) => calibrate_cmd::run(&args),
+        Command::Fit(args) => fit_cmd::run_fit(&args),
+        Command::Predict(args) => fit_cmd::run_predict(&args),
     }
 }
