@@ -8,6 +8,7 @@
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 
+pub mod accuracy;
 pub mod cli;
 pub mod metrics;
 pub mod model;

@@ -316,7 +316,9 @@ impl Simulation {
         rows
     }
 
-    fn row(&self, t: f64, y: &State) -> TraceRow {
+    /// The trace row of state `y` at time `t` (actual pressures, not the states below a
+    /// cavitation floor).
+    pub fn row(&self, t: f64, y: &State) -> TraceRow {
         TraceRow {
             time_s: t,
             spool_position_m: self.spool_position(t),

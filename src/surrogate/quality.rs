@@ -11,56 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The paper's rating band of an RRMSE.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Rating {
-    Excellent,
-    Good,
-    Fair,
-    Poor,
-}
-
-impl Rating {
-    /// Band of an RRMSE in %.
-    pub fn of(rrmse_pct: f64) -> Self {
-        if rrmse_pct < 10.0 {
-            Self::Excellent
-        } else if rrmse_pct < 20.0 {
-            Self::Good
-        } else if rrmse_pct < 30.0 {
-            Self::Fair
-        } else {
-            Self::Poor
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Excellent => "excellent",
-            Self::Good => "good",
-            Self::Fair => "fair",
-            Self::Poor => "poor",
-        }
-    }
-}
-
-/// Root mean square of the differences (eq. 13).
-pub fn rmse(y: &[f64], yhat: &[f64]) -> f64 {
-    let n = y.len().max(1) as f64;
-    (y.iter()
-        .zip(yhat)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        / n)
-        .sqrt()
-}
-
-/// RRMSE in % (eq. 14, with mean |y|).
-pub fn rrmse_pct(y: &[f64], yhat: &[f64]) -> f64 {
-    let mean_abs = y.iter().map(|v| v.abs()).sum::<f64>() / y.len().max(1) as f64;
-    100.0 * rmse(y, yhat) / mean_abs
-}
+pub use crate::accuracy::{rmse, rrmse_pct, Rating};
 
 /// Coefficient of determination.
 pub fn r_squared(y: &[f64], yhat: &[f64]) -> f64 {

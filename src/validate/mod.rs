@@ -25,39 +25,10 @@ pub mod measured;
 
 use crate::model::actuator::State;
 use crate::problem::{InputError, Problem};
-use crate::simulate::{simulate, Options, SimError, Simulation, TraceRow};
+use crate::simulate::{simulate, Options, SimError, Simulation};
 pub use measured::{parse_measured, Channel, Measured, MeasuredError, Signal};
 
-/// The paper's accuracy rating of an RRMSE value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Rating {
-    Excellent,
-    Good,
-    Fair,
-    Poor,
-}
-
-impl Rating {
-    /// Band of `rrmse_percent` (< 10 excellent, < 20 good, < 30 fair, else poor).
-    pub fn of(rrmse_percent: f64) -> Self {
-        match rrmse_percent {
-            r if r < 10.0 => Self::Excellent,
-            r if r < 20.0 => Self::Good,
-            r if r < 30.0 => Self::Fair,
-            _ => Self::Poor,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Excellent => "excellent",
-            Self::Good => "good",
-            Self::Fair => "fair",
-            Self::Poor => "poor",
-        }
-    }
-}
+pub use crate::accuracy::Rating;
 
 /// Goodness of fit of one signal.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -118,7 +89,7 @@ pub fn model_at(problem: &Problem, measured: &Measured) -> Result<ModelSeries, S
                     message: format!("{t} s lies outside the simulated run (0 … {end} s)"),
                 })
             })?;
-            v.push(ch.signal.of(&row(&sim, te, &y)));
+            v.push(ch.signal.of(&sim.row(te, &y)));
         }
         values.push(v);
     }
@@ -129,30 +100,11 @@ fn time_slack(t: f64) -> f64 {
     1e-9 * (1.0 + t.abs())
 }
 
-fn row(sim: &Simulation, t: f64, y: &State) -> TraceRow {
-    use crate::model::actuator::{P1, P2, V, X};
-    TraceRow {
-        time_s: t,
-        spool_position_m: sim.spool_position(t),
-        position_m: y[X],
-        velocity_m_s: y[V],
-        p1_pa: y[P1],
-        p2_pa: y[P2],
-        friction_n: sim.actuator.friction_force(y),
-    }
-}
-
 /// RMSE, RRMSE and rating of one signal (eqs. 13–14).
 pub fn fit_signal(signal: Signal, measured: &[f64], model: &[f64]) -> SignalFit {
     let n = measured.len().min(model.len());
-    let nf = n.max(1) as f64;
-    let sse: f64 = measured
-        .iter()
-        .zip(model)
-        .map(|(e, m)| (e - m) * (e - m))
-        .sum();
-    let rmse = (sse / nf).sqrt();
-    let mean_abs = measured.iter().map(|e| e.abs()).sum::<f64>() / nf;
+    let rmse = crate::accuracy::rmse(&measured[..n], &model[..n]);
+    let mean_abs = crate::accuracy::mean_abs(&measured[..n]);
     let (rrmse_percent, note) = if mean_abs > signal.floor() {
         (Some(100.0 * rmse / mean_abs), None)
     } else {
@@ -204,14 +156,6 @@ pub fn validate(problem: &Problem, measured: &Measured) -> Result<Validation, Si
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn rating_bands() {
-        assert_eq!(Rating::of(0.19), Rating::Excellent);
-        assert_eq!(Rating::of(17.49), Rating::Good);
-        assert_eq!(Rating::of(20.0), Rating::Fair);
-        assert_eq!(Rating::of(30.0), Rating::Poor);
-    }
 
     #[test]
     fn rmse_uses_mean_of_absolute_values() {
