@@ -33,9 +33,10 @@ pub enum ReportError {
 }
 
 /// Section headings, in order (the tests look for each).
-pub const SECTIONS: [&str; 9] = [
+pub const SECTIONS: [&str; 10] = [
     "Problem, limits and assumptions",
     "Baseline versus recommended design",
+    "The design under paper and realistic physics",
     "Time histories",
     "Speed and braking-time frontier",
     "Braking time against spool response time",
@@ -115,6 +116,45 @@ pub const ASSUMPTIONS: [&str; 7] = [
     "ideal liquid: pressures may go below −0.1 MPa gauge, where a real oil cavitates (the report warns when they do)",
     "braking time ends at the last instant |v| > v_stop; the stopping distance is measured from the falling edge of the command",
 ];
+
+/// The design simulated with the paper's ideal liquid and with realistic physics (vapour
+/// cavitation, entrained air, end stops), whichever the problem uses, with the pmax margin.
+fn physics_section(
+    problem: &Problem,
+    design: &Design,
+    pmax_pa: f64,
+) -> Result<Section, ReportError> {
+    use crate::problem::Physics;
+    let mut rows = Vec::new();
+    for preset in [Physics::Paper, Physics::Realistic] {
+        let mut p = design.apply(problem);
+        p.apply_physics(preset);
+        let cells = match simulate(&p, &Options::default()) {
+            Ok(sim) => {
+                let m = sim.metrics;
+                vec![
+                    p.physics_summary(),
+                    fmt_pressure(m.peak_pressure_pa),
+                    fmt_pressure(pmax_pa - m.peak_pressure_pa),
+                    fmt_time(m.braking_time_s),
+                    fmt_pressure(m.min_pressure_pa),
+                ]
+            }
+            Err(e) => vec![p.physics_summary(), e.to_string(), dash(), dash(), dash()],
+        };
+        rows.push(cells);
+    }
+    Ok(section(
+        SECTIONS[2],
+        vec![
+            Block::Text(format!(
+                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.",
+                problem.physics.name()
+            )),
+            table(&["physics", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
+        ],
+    ))
+}
 
 // ---------------------------------------------------------------------------
 // formatting (the same as the `optimize` table)
@@ -353,6 +393,9 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     }
     sections.push(section(SECTIONS[1], blocks));
 
+    // 2b. the same design under both physics (issue 7): the pressure limit's margin in each
+    sections.push(physics_section(problem, &design, pmax_pa)?);
+
     // 3. time histories (Fig. 4 style)
     let mut blocks = Vec::new();
     let mut runs: Vec<(&str, Problem)> = Vec::new();
@@ -400,7 +443,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     if rec_rest.is_none() {
         warnings.push("stroke margin: not available (no dense output)".into());
     }
-    sections.push(section(SECTIONS[2], blocks));
+    sections.push(section(SECTIONS[3], blocks));
 
     // 4. frontier
     let pts: Vec<_> = r
@@ -477,7 +520,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 .collect(),
         ));
     }
-    sections.push(section(SECTIONS[3], blocks));
+    sections.push(section(SECTIONS[4], blocks));
 
     // 5. braking time against response time (Fig. 8 style)
     let tsp: Vec<f64> = (0..=25).map(|i| i as f64 * 0.002).collect();
@@ -539,7 +582,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         log_x: false,
     };
     sections.push(section(
-        SECTIONS[4],
+        SECTIONS[5],
         vec![figure(
             "response-time",
             "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
@@ -576,7 +619,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             &mut warnings,
         )?);
     }
-    sections.push(section(SECTIONS[5], blocks));
+    sections.push(section(SECTIONS[6], blocks));
 
     // 7. sensitivity
     sections.push(sensitivity(&rec, &best, label)?);
@@ -600,7 +643,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         })
         .collect();
     sections.push(section(
-        SECTIONS[7],
+        SECTIONS[8],
         vec![
             Block::Text(format!(
                 "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. `--control FILE.csv|json` writes this table.",
@@ -648,7 +691,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             extra.join(", ")
         )
     });
-    sections.push(section(SECTIONS[8], vec![Block::List(warnings)]));
+    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
 
     Ok(Report {
         title: format!(
@@ -910,5 +953,5 @@ fn sensitivity(rec: &Problem, best: &Metrics, label: &str) -> Result<Section, Re
         ],
         rows,
     ));
-    Ok(section(SECTIONS[6], blocks))
+    Ok(section(SECTIONS[7], blocks))
 }
