@@ -269,3 +269,15 @@ fn params_lists_every_name_of_the_spec() {
         assert!(text.contains(name), "{name}");
     }
 }
+
+#[test]
+fn time_over_a_permissible_pressure() {
+    let v = json_of(&["simulate", "--format", "json", "--p-perm", "10MPa"]);
+    let t = v["metrics"]["time_over_limit_s"].as_f64().unwrap();
+    // The Fig. 4 peaks above 10 MPa are the first few swings of p2 (13.05 MPa peak): a few ms.
+    assert!(t > 1e-3 && t < 0.02, "{t}");
+    let none = json_of(&["simulate", "--format", "json", "--p-perm", "14MPa"]);
+    assert_eq!(none["metrics"]["time_over_limit_s"].as_f64(), Some(0.0));
+    let absent = json_of(&["simulate", "--format", "json"]);
+    assert!(absent["metrics"]["time_over_limit_s"].is_null());
+}

@@ -90,6 +90,9 @@ pub struct ScenarioArgs {
     /// Direction of motion.
     #[arg(long, value_parser = ["extend", "retract"])]
     pub direction: Option<String>,
+    /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
+    #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
+    pub p_perm: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
     #[arg(long, value_parser = ["paper", "realistic"])]
@@ -227,6 +230,7 @@ impl ScenarioArgs {
         };
         let flags = [
             ("physics", &self.physics),
+            ("permissible_pressure", &self.p_perm),
             ("mass", &self.mass),
             ("opening", &self.opening),
             ("response_time", &self.response_time),
