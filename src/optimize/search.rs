@@ -101,6 +101,11 @@ pub struct OptimizeResult {
     pub frontier: Vec<FrontierPoint>,
     /// Simulations run (cache hits not counted).
     pub evaluations: usize,
+    /// Best feasible objective so far, in evaluation order: `(simulations run, objective)`,
+    /// one entry each time the feasible incumbent improves (the objective as minimised:
+    /// braking time, or −speed for the speed objective). Counts include the baseline bisection,
+    /// as `evaluations` does. For benchmarks (issue 5 verification).
+    pub trace: Vec<(usize, f64)>,
 }
 
 /// Cached parallel evaluator.
@@ -287,6 +292,7 @@ pub fn optimize<O: Observer>(
                 baseline: None,
                 frontier: Vec::new(),
                 evaluations: 1,
+                trace: Vec::new(),
             });
         }
     }
@@ -425,6 +431,22 @@ pub fn optimize<O: Observer>(
             best = cur;
         }
     }
+    let trace = {
+        // The baseline bisection first (one entry for its result), then the cache in order.
+        let mut t: Vec<(usize, f64)> = Vec::new();
+        let mut push = |n: usize, sc: Score| {
+            if sc.violation == 0.0 && t.last().is_none_or(|l| sc.objective < l.1) {
+                t.push((n, sc.objective));
+            }
+        };
+        if let Some(b) = &baseline_eval {
+            push(evaluations, prob.score(b));
+        }
+        for (i, e) in ev.all().enumerate() {
+            push(evaluations + i + 1, prob.score(e));
+        }
+        t
+    };
     evaluations += ev.cache.len();
     let best_score = prob.score(&best);
 
@@ -474,5 +496,6 @@ pub fn optimize<O: Observer>(
         baseline: baseline_eval,
         frontier,
         evaluations,
+        trace,
     })
 }
