@@ -42,6 +42,8 @@ const BAND: f64 = 1.01;
 /// Penalty weight of Nelder–Mead, s per unit of normalised violation.
 const MU: f64 = 10.0;
 const GRID: (usize, usize) = (41, 101);
+/// Starts of the peers: COBYLA's rhobeg and Nelder–Mead's simplex edge, in the unit box.
+const STEPS: [f64; 5] = [0.02, 0.05, 0.1, 0.2, 0.3];
 
 struct Reduced {
     base: Problem,
@@ -216,10 +218,11 @@ impl Observer for Clock {
     }
 }
 
-fn ours(r: &Reduced, target: f64, seed: u64) -> Row {
+fn ours(r: &Reduced, target: f64, seed: u64, samples_per_var: usize) -> Row {
     let s = Settings {
         space: r.space.clone(),
         seed,
+        samples_per_var,
         ..Settings::new(PMAX)
     };
     let mut clock = Clock {
@@ -241,7 +244,11 @@ fn ours(r: &Reduced, target: f64, seed: u64) -> Row {
     });
     let best = res.trace.last().map_or(f64::INFINITY, |t| t.1);
     Row {
-        method: "ours (LHS + pattern search)".into(),
+        method: if samples_per_var == Settings::new(PMAX).samples_per_var {
+            "ours (default settings)".into()
+        } else {
+            format!("ours (samples_per_var {samples_per_var})")
+        },
         start: format!("seed {seed}"),
         to_band: hit,
         sims: res.evaluations,
@@ -373,19 +380,55 @@ fn main() {
     );
     println!("rayon threads: {}\n", rayon::current_num_threads());
     let mut rows = Vec::new();
-    for seed in [1, 2, 3] {
-        rows.push(ours(&r, target, seed));
+    for spv in [48, 8] {
+        for seed in 1..=5 {
+            rows.push(ours(&r, target, seed, spv));
+        }
     }
-    for rho in [0.05, 0.1, 0.2] {
+    for rho in STEPS {
         rows.push(cobyla_run(&r, target, rho));
     }
-    for h in [0.05, 0.1, 0.2] {
+    for h in STEPS {
         rows.push(nelder_mead_run(&r, target, h));
     }
     println!("| method | start | sims to 1 % band | wall to band | sims total | wall total | best feasible t_b | stalled? |");
     println!("|---|---|---|---|---|---|---|---|");
     for row in &rows {
         println!("{}", fmt_row(row));
+    }
+    println!("\nsummary (runs reaching the band; simulations to the band: median, worst):\n");
+    println!("| method | runs in band | median sims | worst sims | median wall to band |");
+    println!("|---|---|---|---|---|");
+    let mut methods: Vec<&str> = rows.iter().map(|r| r.method.as_str()).collect();
+    methods.dedup();
+    for m in methods {
+        let of: Vec<&Row> = rows.iter().filter(|r| r.method == m).collect();
+        let mut hits: Vec<(usize, Duration)> = of.iter().filter_map(|r| r.to_band).collect();
+        hits.sort();
+        let worst = if hits.len() < of.len() {
+            "never".to_string()
+        } else {
+            hits.last().unwrap().0.to_string()
+        };
+        let (med, wall) = if hits.is_empty() {
+            ("never".to_string(), "-".to_string())
+        } else {
+            // Median over all runs, a run that never reaches the band counting as infinite.
+            let k = of.len() / 2;
+            match hits.get(k) {
+                Some(h) => {
+                    let mut w: Vec<Duration> = hits.iter().map(|h| h.1).collect();
+                    w.sort();
+                    (h.0.to_string(), format!("{:.3} s", w[k].as_secs_f64()))
+                }
+                None => ("never".to_string(), "-".to_string()),
+            }
+        };
+        println!(
+            "| {m} | {}/{} | {med} | {worst} | {wall} |",
+            hits.len(),
+            of.len()
+        );
     }
     println!("\ntotal {:.1} s", t0.elapsed().as_secs_f64());
 }
