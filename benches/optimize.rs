@@ -8,7 +8,8 @@
 //!
 //! * brute force: 41 × 101 grid over the box → T* (computed once at the start, in parallel);
 //! * ours: `advisor::optimize::optimize` with default settings on the reduced space, seeds 1–3;
-//!   simulations to the band from `OptimizeResult::trace`, wall time from the observer;
+//!   simulations to the band and wall time from `Observer::evaluated` (every simulation in
+//!   evaluation order, after its batch finished);
 //! * COBYLA (`cobyla` crate): objective t_b, constraints 1 − peak/pmax ≥ 0, v/v_req − 1 ≥ 0,
 //!   margin/margin_req − 1 ≥ 0, variables scaled to [0, 1]², started at the baseline
 //!   (opening at the baseline, t_sp = 0), rhobeg 0.05 / 0.1 / 0.2, xtol 1e-3;
@@ -205,16 +206,16 @@ impl<'a> Tracker<'a> {
     }
 }
 
+/// Records every simulation of our search with the time its batch finished.
 struct Clock {
     start: Instant,
-    marks: Vec<(usize, Duration)>,
+    evals: Vec<(usize, Evaluation, Duration)>,
 }
 
 impl Observer for Clock {
-    fn progress(&mut self, phase: &str, done: usize) {
-        if phase != "baseline" {
-            self.marks.push((done, self.start.elapsed()));
-        }
+    fn progress(&mut self, _: &str, _: usize) {}
+    fn evaluated(&mut self, n: usize, e: &Evaluation) {
+        self.evals.push((n, e.clone(), self.start.elapsed()));
     }
 }
 
@@ -227,22 +228,19 @@ fn ours(r: &Reduced, target: f64, seed: u64, samples_per_var: usize) -> Row {
     };
     let mut clock = Clock {
         start: Instant::now(),
-        marks: Vec::new(),
+        evals: Vec::new(),
     };
     let res = optimize(&r.base, &s, &mut clock).unwrap();
     let wall = clock.start.elapsed();
     assert!((res.required_speed_m_s - r.v_req).abs() < 1e-12);
-    let hit = res.trace.iter().find(|t| t.1 <= target).map(|&(n, _)| {
-        // The batch containing simulation n (counted after the baseline's) finished at:
-        let after = n.saturating_sub(r.baseline_evals);
-        let t = clock
-            .marks
-            .iter()
-            .find(|m| m.0 >= after)
-            .map_or(wall, |m| m.1);
-        (n, t)
-    });
-    let best = res.trace.last().map_or(f64::INFINITY, |t| t.1);
+    // First simulation at which the best feasible value so far is within the band.
+    let hit = clock
+        .evals
+        .iter()
+        .find(|(_, e, _)| r.feasible_tb(e).is_some_and(|t| t <= target))
+        .map(|(n, _, t)| (*n, *t));
+    assert!(res.feasible);
+    let best = res.best.metrics.unwrap().braking_time_s;
     Row {
         method: if samples_per_var == Settings::new(PMAX).samples_per_var {
             "ours (default settings)".into()

@@ -71,6 +71,10 @@ impl Settings {
 pub trait Observer {
     /// `done` simulations so far in phase `phase`.
     fn progress(&mut self, phase: &str, done: usize);
+    /// Each new simulation of the search (cache misses), in evaluation order, after its batch
+    /// finished; `n` counts the simulations so far including the baseline bisection's, as
+    /// [`OptimizeResult::evaluations`] does. For benchmarks (issue 5 verification). [ignored]
+    fn evaluated(&mut self, _n: usize, _e: &Evaluation) {}
 }
 
 impl Observer for () {
@@ -101,11 +105,6 @@ pub struct OptimizeResult {
     pub frontier: Vec<FrontierPoint>,
     /// Simulations run (cache hits not counted).
     pub evaluations: usize,
-    /// Best feasible objective so far, in evaluation order: `(simulations run, objective)`,
-    /// one entry each time the feasible incumbent improves (the objective as minimised:
-    /// braking time, or −speed for the speed objective). Counts include the baseline bisection,
-    /// as `evaluations` does. For benchmarks (issue 5 verification).
-    pub trace: Vec<(usize, f64)>,
 }
 
 /// Cached parallel evaluator.
@@ -115,6 +114,8 @@ struct Evaluator<'a, O: Observer> {
     order: Vec<[u64; 5]>,
     observer: &'a mut O,
     phase: &'static str,
+    /// Simulations before the first batch (the baseline bisection's).
+    offset: usize,
 }
 
 impl<O: Observer> Evaluator<'_, O> {
@@ -132,6 +133,7 @@ impl<O: Observer> Evaluator<'_, O> {
         for e in done {
             let k = e.design.key();
             self.order.push(k);
+            self.observer.evaluated(self.offset + self.order.len(), &e);
             self.cache.insert(k, e);
         }
         self.observer.progress(self.phase, self.cache.len());
@@ -261,16 +263,17 @@ pub fn optimize<O: Observer>(
         .map_or(Var::Opening.default_bounds(), |v| (v.1, v.2));
     observer.progress("baseline", 0);
     let base_out = baseline(base, s.pmax_pa, opening_bounds)?;
+    let (baseline_eval, mut evaluations) = match &base_out {
+        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
+        BaselineOutcome::Infeasible(_) => (None, 0),
+    };
     let mut ev = Evaluator {
         base,
         cache: HashMap::new(),
         order: Vec::new(),
         observer,
         phase: "global",
-    };
-    let (baseline_eval, mut evaluations) = match &base_out {
-        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
-        BaselineOutcome::Infeasible(_) => (None, 0),
+        offset: evaluations,
     };
     if let BaselineOutcome::Infeasible(closest) = &base_out {
         let needs_baseline = match s.objective {
@@ -292,7 +295,6 @@ pub fn optimize<O: Observer>(
                 baseline: None,
                 frontier: Vec::new(),
                 evaluations: 1,
-                trace: Vec::new(),
             });
         }
     }
@@ -431,22 +433,6 @@ pub fn optimize<O: Observer>(
             best = cur;
         }
     }
-    let trace = {
-        // The baseline bisection first (one entry for its result), then the cache in order.
-        let mut t: Vec<(usize, f64)> = Vec::new();
-        let mut push = |n: usize, sc: Score| {
-            if sc.violation == 0.0 && t.last().is_none_or(|l| sc.objective < l.1) {
-                t.push((n, sc.objective));
-            }
-        };
-        if let Some(b) = &baseline_eval {
-            push(evaluations, prob.score(b));
-        }
-        for (i, e) in ev.all().enumerate() {
-            push(evaluations + i + 1, prob.score(e));
-        }
-        t
-    };
     evaluations += ev.cache.len();
     let best_score = prob.score(&best);
 
@@ -496,6 +482,5 @@ pub fn optimize<O: Observer>(
         baseline: baseline_eval,
         frontier,
         evaluations,
-        trace,
     })
 }
