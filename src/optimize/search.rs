@@ -71,6 +71,10 @@ impl Settings {
 pub trait Observer {
     /// `done` simulations so far in phase `phase`.
     fn progress(&mut self, phase: &str, done: usize);
+    /// Each new simulation of the search (cache misses), in evaluation order, after its batch
+    /// finished; `n` counts the simulations so far including the baseline bisection's, as
+    /// [`OptimizeResult::evaluations`] does. For benchmarks (issue 5 verification). [ignored]
+    fn evaluated(&mut self, _n: usize, _e: &Evaluation) {}
 }
 
 impl Observer for () {
@@ -110,6 +114,8 @@ struct Evaluator<'a, O: Observer> {
     order: Vec<[u64; 5]>,
     observer: &'a mut O,
     phase: &'static str,
+    /// Simulations before the first batch (the baseline bisection's).
+    offset: usize,
 }
 
 impl<O: Observer> Evaluator<'_, O> {
@@ -127,6 +133,7 @@ impl<O: Observer> Evaluator<'_, O> {
         for e in done {
             let k = e.design.key();
             self.order.push(k);
+            self.observer.evaluated(self.offset + self.order.len(), &e);
             self.cache.insert(k, e);
         }
         self.observer.progress(self.phase, self.cache.len());
@@ -256,16 +263,17 @@ pub fn optimize<O: Observer>(
         .map_or(Var::Opening.default_bounds(), |v| (v.1, v.2));
     observer.progress("baseline", 0);
     let base_out = baseline(base, s.pmax_pa, opening_bounds)?;
+    let (baseline_eval, mut evaluations) = match &base_out {
+        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
+        BaselineOutcome::Infeasible(_) => (None, 0),
+    };
     let mut ev = Evaluator {
         base,
         cache: HashMap::new(),
         order: Vec::new(),
         observer,
         phase: "global",
-    };
-    let (baseline_eval, mut evaluations) = match &base_out {
-        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
-        BaselineOutcome::Infeasible(_) => (None, 0),
+        offset: evaluations,
     };
     if let BaselineOutcome::Infeasible(closest) = &base_out {
         let needs_baseline = match s.objective {
