@@ -45,13 +45,7 @@ fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
     };
     let (name, range) = split_assignment(text).map_err(|_| usage())?;
     let (lo, hi) = range.split_once("..").ok_or_else(usage)?;
-    let s = spec(name).ok_or_else(|| InputError::UnknownParameter {
-        at: String::new(),
-        name: name.into(),
-        hint: crate::params::closest(name, &[])
-            .map(|c| format!(" (did you mean {c}?)"))
-            .unwrap_or_default(),
-    })?;
+    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
     let q = |t: &str| {
         parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),

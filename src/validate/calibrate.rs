@@ -91,13 +91,7 @@ pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), Input
 }
 
 fn fittable(name: &str) -> Result<&'static crate::params::ParamSpec, InputError> {
-    let s = spec(name).ok_or_else(|| InputError::UnknownParameter {
-        at: String::new(),
-        name: name.into(),
-        hint: crate::params::closest(name, &[])
-            .map(|c| format!(" (did you mean {c}?)"))
-            .unwrap_or_default(),
-    })?;
+    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
     if NOT_FITTABLE.contains(&name) {
         return Err(InputError::BadValue {
             at: String::new(),
