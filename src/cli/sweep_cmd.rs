@@ -222,6 +222,27 @@ fn progress_bar(total: usize) -> Bar {
     Bar(bar)
 }
 
+/// Run the study into `out`, header first (even for an empty grid), flushed at the end.
+fn stream<W: Write>(
+    out: W,
+    format: SweepFormat,
+    columns: Vec<String>,
+    base: &Problem,
+    grid: &Grid,
+    bar: &mut Bar,
+) -> std::io::Result<study::Summary> {
+    let mut w = Writer {
+        out,
+        format,
+        columns,
+        header_done: false,
+    };
+    let summary = study::run(base, grid, bar, &mut w)?;
+    w.header()?;
+    w.out.flush()?;
+    Ok(summary)
+}
+
 pub fn run(args: &SweepArgs) -> Result<String, CliError> {
     let (base, grid) = args.study()?;
     let mut bar = progress_bar(grid.len());
@@ -229,33 +250,23 @@ pub fn run(args: &SweepArgs) -> Result<String, CliError> {
     let (result, path) = match &args.out {
         Some(path) => {
             let file = std::fs::File::create(path).map_err(|e| CliError::io(path, e))?;
-            let mut w = Writer {
-                out: std::io::BufWriter::new(file),
-                format: args.format,
-                columns,
-                header_done: false,
-            };
-            let r = study::run(&base, &grid, &mut bar, &mut w).and_then(|s| {
-                w.header()?;
-                w.out.flush()?;
-                Ok(s)
-            });
-            (r, path.display().to_string())
+            let out = std::io::BufWriter::new(file);
+            (
+                stream(out, args.format, columns, &base, &grid, &mut bar),
+                path.display().to_string(),
+            )
         }
-        None => {
-            let mut w = Writer {
-                out: std::io::stdout().lock(),
-                format: args.format,
+        None => (
+            stream(
+                std::io::stdout().lock(),
+                args.format,
                 columns,
-                header_done: false,
-            };
-            let r = study::run(&base, &grid, &mut bar, &mut w).and_then(|s| {
-                w.header()?;
-                w.out.flush()?;
-                Ok(s)
-            });
-            (r, "stdout".to_string())
-        }
+                &base,
+                &grid,
+                &mut bar,
+            ),
+            "stdout".to_string(),
+        ),
     };
     bar.0.finish_and_clear();
     match result {
