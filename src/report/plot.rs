@@ -98,6 +98,28 @@ pub struct Panel {
     pub log_x: bool,
 }
 
+impl Panel {
+    /// A panel with left-axis series only: no right axis, markers, reference lines or log axis
+    /// (set those fields with struct-update syntax where needed).
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+        series: Vec<Series>,
+    ) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series,
+            right: None,
+            markers: vec![],
+            hlines: vec![],
+            log_x: false,
+        }
+    }
+}
+
 /// Data of a heat map. `z[iy][ix]` is the value at (`x[ix]`, `y[iy]`); NaN is
 /// "missing" (grey cell, printed as "–"). The x and y values label the cell
 /// columns/rows and need not be uniform (cells are equal-sized categories);

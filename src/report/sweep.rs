@@ -209,20 +209,16 @@ pub fn line_panels(
         } else {
             String::new()
         };
-        panels.push(Panel {
-            title: format!(
+        panels.push(Panel::new(
+            format!(
                 "{letter}{title}{}{}",
                 if title.is_empty() { "" } else { ": " },
                 dy.label
             ),
-            x_label: dx.axis(),
-            y_label: dy.axis(),
+            dx.axis(),
+            dy.axis(),
             series,
-            right: None,
-            markers: vec![],
-            hlines: vec![],
-            log_x: false,
-        });
+        ));
     }
     Ok(panels)
 }

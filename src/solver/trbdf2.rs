@@ -109,6 +109,15 @@ fn newton<const N: usize, S: OdeSystem<N>>(
     Newton::Failed
 }
 
+/// Bookkeeping of a Newton failure: the step is rejected and retried four times smaller (the
+/// Jacobian at the step start stays valid).
+fn newton_failed(stats: &mut Stats, h: &mut f64, last_rejected: &mut bool) {
+    stats.newton_failures += 1;
+    stats.rejected_steps += 1;
+    *h *= 0.25;
+    *last_rejected = true;
+}
+
 /// Integrate `sys` from `(t0, y0)` to `t_end`, handing every accepted step to `observer`.
 ///
 /// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
@@ -201,10 +210,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         ) {
             Newton::Converged(z) => z,
             Newton::Failed => {
-                stats.newton_failures += 1;
-                stats.rejected_steps += 1;
-                h *= 0.25;
-                last_rejected = true;
+                newton_failed(stats, &mut h, &mut last_rejected);
                 continue;
             }
         };
@@ -219,10 +225,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         ) {
             Newton::Converged(z) => z,
             Newton::Failed => {
-                stats.newton_failures += 1;
-                stats.rejected_steps += 1;
-                h *= 0.25;
-                last_rejected = true;
+                newton_failed(stats, &mut h, &mut last_rejected);
                 continue;
             }
         };

@@ -65,16 +65,12 @@ pub fn curve_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     };
     let xs: Vec<f64> = data.x.iter().map(|r| r[0] * dx.scale).collect();
     let ys: Vec<f64> = data.y.iter().map(|v| v * dy.scale).collect();
-    let panel = Panel {
-        title: title(model),
-        x_label: dx.axis(),
-        y_label: dy.axis(),
-        series: vec![fitted, data_series("data", &xs, &ys)],
-        right: None,
-        markers: vec![],
-        hlines: vec![],
-        log_x: false,
-    };
+    let panel = Panel::new(
+        title(model),
+        dx.axis(),
+        dy.axis(),
+        vec![fitted, data_series("data", &xs, &ys)],
+    );
     panels_svg(&[panel], 900, 460)
 }
 
@@ -101,16 +97,7 @@ pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     let xs: Vec<f64> = data.x.iter().map(|r| r[0] * dx.scale).collect();
     let ys: Vec<f64> = data.y.iter().map(|v| v * dy.scale).collect();
     series.push(data_series("data (sweep)", &xs, &ys));
-    let panel = Panel {
-        title: title(model),
-        x_label: dx.axis(),
-        y_label: dy.axis(),
-        series,
-        right: None,
-        markers: vec![],
-        hlines: vec![],
-        log_x: false,
-    };
+    let panel = Panel::new(title(model), dx.axis(), dy.axis(), series);
     panels_svg(&[panel], 1000, 560)
 }
 
