@@ -1,23 +1,11 @@
 //! The real binary: JSON contract of SPEC §4, files written, and every error path's exit
 //! status and message.
 
-use assert_cmd::Command;
+mod common;
+use common::*;
+
 use predicates::prelude::*;
 use std::io::Write;
-
-fn advisor() -> Command {
-    Command::cargo_bin("advisor").expect("binary built")
-}
-
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let out = advisor().args(args).output().expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
 
 #[test]
 fn simulate_json_has_the_spec_keys() {

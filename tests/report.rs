@@ -2,19 +2,17 @@
 //! there, its numbers are the optimizer's, the HTML is self-contained, and the switch-off lead of
 //! the recommended design is `simulate`'s stopping distance.
 
+mod common;
+use common::*;
+
 use advisor::optimize::Design;
 use advisor::problem::Problem;
 use advisor::report::control::CONTROL_COLUMNS;
 use advisor::report::design::SECTIONS;
 use advisor::simulate::{simulate, Options};
 use advisor::units::{format_quantity, Dim};
-use assert_cmd::Command;
 use serde_json::Value;
 use std::path::Path;
-
-fn advisor() -> Command {
-    Command::cargo_bin("advisor").unwrap()
-}
 
 fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))

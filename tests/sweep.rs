@@ -1,15 +1,14 @@
 //! `advisor sweep` and the study runner: agreement with `simulate`, row order under any thread
 //! count, failure rows, and the paper's qualitative findings (Figs. 5–8) on our model.
 
+mod common;
+use common::*;
+
 use advisor::problem::Problem;
 use advisor::study::{self, Grid, NoProgress, Row};
 use assert_cmd::Command;
 use predicates::prelude::*;
 use std::path::Path;
-
-fn advisor() -> Command {
-    Command::cargo_bin("advisor").expect("binary built")
-}
 
 fn stdout_of(cmd: &mut Command) -> String {
     let out = cmd.output().expect("runs");

@@ -2,23 +2,11 @@
 //! `simulate --trace` validates with RRMSE ≈ 0, calibration recovers known dead volumes and
 //! bulk modulus, malformed measured files exit 2 naming the problem, and the JSON keys.
 
-use assert_cmd::Command;
+mod common;
+use common::*;
+
 use predicates::prelude::*;
 use std::path::{Path, PathBuf};
-
-fn advisor() -> Command {
-    Command::cargo_bin("advisor").expect("binary built")
-}
-
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let out = advisor().args(args).output().expect("runs");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
 
 /// Write a trace with `simulate --trace` and the extra flags.
 fn trace(dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
