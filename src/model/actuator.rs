@@ -104,6 +104,10 @@ impl Actuator {
         throttle: Option<f64>,
         outlet_end: Option<(f64, f64)>,
     ) -> (f64, f64) {
+        // The paper's case (no throttle, no cushion) is the hot path: no series combination.
+        if throttle.is_none() && (self.cushion.is_none() || outlet_end.is_none()) {
+            return (kv, 0.0);
+        }
         let mut i = 1.0 / (kv * kv) + inv2(throttle);
         let mut di_dx = 0.0;
         if let (Some(c), Some((d, dd_dx))) = (self.cushion, outlet_end) {
