@@ -18,6 +18,7 @@
 //! reproducible bit for bit whatever the thread count.
 
 mod search;
+mod trust;
 
 pub use search::{optimize, FrontierPoint, Objective, Observer, OptimizeResult, Settings};
 
@@ -163,6 +164,28 @@ impl Design {
         p
     }
 
+    /// The value of a design variable (`None`: a throttle or relief valve that is absent).
+    pub fn get(&self, var: Var) -> Option<f64> {
+        match var {
+            Var::Opening => Some(self.opening_m),
+            Var::ResponseTime => Some(self.response_time_s),
+            Var::ThrottleA => self.throttle_a_m2,
+            Var::ThrottleB => self.throttle_b_m2,
+            Var::ReliefPressure => self.relief_pressure_pa,
+        }
+    }
+
+    /// Set a design variable.
+    pub fn set(&mut self, var: Var, x: f64) {
+        match var {
+            Var::Opening => self.opening_m = x,
+            Var::ResponseTime => self.response_time_s = x,
+            Var::ThrottleA => self.throttle_a_m2 = Some(x),
+            Var::ThrottleB => self.throttle_b_m2 = Some(x),
+            Var::ReliefPressure => self.relief_pressure_pa = Some(x),
+        }
+    }
+
     /// Bit-exact cache key.
     fn key(&self) -> [u64; 5] {
         let o = |x: Option<f64>| x.map_or(u64::MAX, f64::to_bits);
@@ -208,6 +231,8 @@ pub struct Baseline {
     pub evaluation: Evaluation,
     /// Simulations used.
     pub evaluations: usize,
+    /// Every simulation of the search, in order (the optimizer's models reuse them).
+    pub trail: Vec<Evaluation>,
 }
 
 /// Why there is no baseline.
@@ -237,10 +262,11 @@ pub fn baseline(
         throttle_b_m2: None,
         relief_pressure_pa: None,
     };
-    let mut count = 0;
+    let mut trail = Vec::new();
     let mut eval = |o: f64| {
-        count += 1;
-        evaluate(base, &design(o))
+        let e = evaluate(base, &design(o));
+        trail.push(e.clone());
+        e
     };
     let low = eval(lo);
     if !peak_ok(&low, pmax_pa) {
@@ -250,7 +276,8 @@ pub fn baseline(
     if peak_ok(&high, pmax_pa) {
         return Ok(BaselineOutcome::Found(Baseline {
             evaluation: high,
-            evaluations: count,
+            evaluations: trail.len(),
+            trail,
         }));
     }
     let (mut a, mut b, mut best) = (lo, hi, low);
@@ -266,6 +293,7 @@ pub fn baseline(
     }
     Ok(BaselineOutcome::Found(Baseline {
         evaluation: best,
-        evaluations: count,
+        evaluations: trail.len(),
+        trail,
     }))
 }

@@ -1,7 +1,7 @@
 //! The search: a cached, parallel evaluator, the global space-filling phase and the constrained
 //! pattern search, plus the speed ↔ braking-time frontier.
 
-use super::{baseline, evaluate, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
+use super::{baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
 use crate::metrics::Metrics;
 use crate::problem::Problem;
 use crate::simulate::SimError;
@@ -37,8 +37,12 @@ pub struct Settings {
     pub samples_per_var: usize,
     /// Starting points of the local phase [3].
     pub local_starts: usize,
-    /// Smallest pattern step in the unit cube [1e-3].
+    /// First trust-region radius of the local phase, in the unit cube (∞-norm) [0.2].
+    pub initial_radius: f64,
+    /// The local phase stops when its radius falls below this, in the unit cube [1e-3].
     pub min_step: f64,
+    /// Iterations of one local search at most [200].
+    pub max_local_iterations: usize,
     /// Required speeds of the frontier, as fractions of the required speed [0.5 … 1.0].
     pub frontier_fractions: Vec<f64>,
 }
@@ -61,7 +65,9 @@ impl Settings {
             seed: 1,
             samples_per_var: 48,
             local_starts: 3,
+            initial_radius: 0.2,
             min_step: 1e-3,
+            max_local_iterations: 200,
             frontier_fractions: vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
         }
     }
@@ -114,7 +120,7 @@ struct Evaluator<'a, O: Observer> {
     order: Vec<[u64; 5]>,
     observer: &'a mut O,
     phase: &'static str,
-    /// Simulations before the first batch (the baseline bisection's).
+    /// Simulations counted before the first batch and not in the cache.
     offset: usize,
 }
 
@@ -189,19 +195,37 @@ impl Constraints {
         }
     }
 
-    fn score_metrics(&self, m: &Metrics) -> Score {
-        let peak = (m.peak_pressure_pa / self.pmax - 1.0).max(0.0)
-            + (1.0 - m.stroke_margin_m / self.stroke_margin).max(0.0);
+    /// Objective and constraint values `g_k ≤ 0` (each normalised by its limit): peak pressure,
+    /// stroke margin, and steady speed (braking-time objective) or braking time (speed objective).
+    fn values(&self, m: &Metrics) -> (f64, [f64; 3]) {
+        let peak = m.peak_pressure_pa / self.pmax - 1.0;
+        let margin = 1.0 - m.stroke_margin_m / self.stroke_margin;
         match self.objective {
-            Objective::BrakingTime => Score {
-                violation: peak + (1.0 - m.steady_speed_m_s.abs() / self.v_req).max(0.0),
-                objective: m.braking_time_s,
-            },
-            Objective::Speed => Score {
-                violation: peak + (m.braking_time_s / self.tmax - 1.0).max(0.0),
-                objective: -m.steady_speed_m_s.abs(),
-            },
+            Objective::BrakingTime => (
+                m.braking_time_s,
+                [peak, margin, 1.0 - m.steady_speed_m_s.abs() / self.v_req],
+            ),
+            Objective::Speed => (
+                -m.steady_speed_m_s.abs(),
+                [peak, margin, m.braking_time_s / self.tmax - 1.0],
+            ),
         }
+    }
+
+    fn score_metrics(&self, m: &Metrics) -> Score {
+        let (objective, g) = self.values(m);
+        Score {
+            violation: g.iter().map(|v| v.max(0.0)).sum(),
+            objective,
+        }
+    }
+
+    /// Objective and constraint values of a run the local models may use: one that succeeded
+    /// without end contact.
+    fn model_values(&self, e: &Evaluation) -> Option<(f64, [f64; 3])> {
+        e.metrics
+            .filter(|m| m.end_contact_time_s.is_none())
+            .map(|m| self.values(&m))
     }
 }
 
@@ -237,15 +261,140 @@ fn latin_hypercube(n: usize, dim: usize, rng: &mut SplitMix) -> Vec<Vec<f64>> {
 fn design_of(space: &DesignSpace, fixed: &Design, u: &[f64]) -> Design {
     let mut d = *fixed;
     for (&(var, _, _), x) in space.vars.iter().zip(space.decode(u)) {
-        match var {
-            Var::Opening => d.opening_m = x,
-            Var::ResponseTime => d.response_time_s = x,
-            Var::ThrottleA => d.throttle_a_m2 = Some(x),
-            Var::ThrottleB => d.throttle_b_m2 = Some(x),
-            Var::ReliefPressure => d.relief_pressure_pa = Some(x),
-        }
+        d.set(var, x);
     }
     d
+}
+
+/// Unit-cube coordinates of an evaluated design in a (sub)space whose other variables are
+/// `fixed`'s; `None` when the design lies outside it (a fixed value differs, or a free throttle
+/// is absent).
+fn coords_of(space: &DesignSpace, fixed: &Design, d: &Design) -> Option<Vec<f64>> {
+    let (mut probe, mut reference) = (*d, *fixed);
+    let mut x = Vec::with_capacity(space.vars.len());
+    for &(var, _, _) in &space.vars {
+        x.push(d.get(var)?);
+        // Free variables take part in the comparison with a common value.
+        probe.set(var, 0.0);
+        reference.set(var, 0.0);
+    }
+    (probe.key() == reference.key()).then(|| space.encode(&x))
+}
+
+/// One local search: a model-based trust region ([`super::trust`]) in one (sub)space.
+struct Local<'a> {
+    prob: &'a Constraints,
+    space: &'a DesignSpace,
+    fixed: Design,
+    settings: &'a Settings,
+}
+
+impl Local<'_> {
+    /// From `u` (evaluated as `cur`) until the radius falls below `min_step`: each iteration fits
+    /// the models to the evaluated designs within 2Δ, takes the QP step and keeps it when the
+    /// simulated design is better by the feasibility rules (Δ doubles when the step reached the
+    /// bound, up to 0.5), else halves Δ. A coordinate no evaluated design in the window spans
+    /// by Δ/2 first gets a point at ±Δ along it (all such points in one parallel batch).
+    fn search<O: Observer>(
+        &self,
+        ev: &mut Evaluator<O>,
+        mut u: Vec<f64>,
+        mut cur: Evaluation,
+    ) -> Evaluation {
+        let s = self.settings;
+        let dim = u.len();
+        // min/max, not clamp: settings from a library caller must not panic.
+        let mut delta = s.initial_radius.min(0.5).max(s.min_step);
+        let mut iterations = 0;
+        while delta >= s.min_step && iterations < s.max_local_iterations {
+            iterations += 1;
+            let Some((f_c, g_c)) = self.prob.model_values(&cur) else {
+                // A failed centre has no values to anchor the models to.
+                break;
+            };
+            let window: Vec<(Vec<f64>, Option<(f64, [f64; 3])>)> = ev
+                .all()
+                .filter_map(|e| {
+                    let p = coords_of(self.space, &self.fixed, &e.design)?;
+                    let near = p.iter().zip(&u).all(|(a, b)| (a - b).abs() <= 2.0 * delta);
+                    near.then(|| (p, self.prob.model_values(e)))
+                })
+                .collect();
+            let poised: Vec<Vec<f64>> = (0..dim)
+                .filter(|&j| {
+                    window
+                        .iter()
+                        .all(|(p, _)| (p[j] - u[j]).abs() < 0.5 * delta)
+                })
+                .map(|j| {
+                    let mut p = u.clone();
+                    p[j] = if u[j] + delta <= 1.0 {
+                        u[j] + delta
+                    } else {
+                        (u[j] - delta).max(0.0)
+                    };
+                    p
+                })
+                .collect();
+            if !poised.is_empty() {
+                let designs: Vec<Design> = poised
+                    .iter()
+                    .map(|p| design_of(self.space, &self.fixed, p))
+                    .collect();
+                for (p, e) in poised.iter().zip(ev.batch(&designs)) {
+                    if self.prob.score(&e).better(&self.prob.score(&cur)) {
+                        u = p.clone();
+                        cur = e;
+                    }
+                }
+                continue;
+            }
+            let usable: Vec<(&[f64], f64, [f64; 3])> = window
+                .iter()
+                .filter_map(|(p, v)| v.map(|(f, g)| (p.as_slice(), f, g)))
+                .collect();
+            let obj: Vec<(&[f64], f64)> = usable.iter().map(|(p, f, _)| (*p, *f)).collect();
+            let models = trust::fit(&obj, &u, f_c, delta, true).and_then(|m_f| {
+                let cons = (0..3)
+                    .map(|k| {
+                        let g: Vec<(&[f64], f64)> =
+                            usable.iter().map(|(p, _, g)| (*p, g[k])).collect();
+                        trust::fit(&g, &u, g_c[k], delta, false)
+                    })
+                    .collect::<Option<Vec<_>>>()?;
+                Some((m_f, cons))
+            });
+            let step = models.and_then(|(m_f, cons)| trust::step(&m_f, &cons, &u, delta));
+
+            let Some(step) = step else {
+                delta *= 0.5;
+                continue;
+            };
+            let len = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let trial: Vec<f64> = u
+                .iter()
+                .zip(&step)
+                .map(|(a, b)| (a + b).clamp(0.0, 1.0))
+                .collect();
+            let te = if len < 0.5 * s.min_step {
+                None
+            } else {
+                let d = design_of(self.space, &self.fixed, &trial);
+                Some(ev.batch(&[d]).remove(0))
+            };
+            match te {
+                Some(e) if self.prob.score(&e).better(&self.prob.score(&cur)) => {
+                    u = trial;
+                    cur = e;
+                    if len >= 0.5 * delta {
+                        delta = (2.0 * delta).min(0.5);
+                    }
+                }
+                _ => delta *= 0.5,
+            }
+        }
+        cur
+    }
 }
 
 /// Run the whole optimisation.
@@ -273,8 +422,17 @@ pub fn optimize<O: Observer>(
         order: Vec::new(),
         observer,
         phase: "global",
-        offset: evaluations,
+        offset: 0,
     };
+    // The bisection's runs are designs like any other: the local models reuse them.
+    if let BaselineOutcome::Found(b) = &base_out {
+        for e in &b.trail {
+            if ev.cache.insert(e.design.key(), e.clone()).is_none() {
+                ev.order.push(e.design.key());
+            }
+        }
+        ev.offset = evaluations - ev.order.len();
+    }
     if let BaselineOutcome::Infeasible(closest) = &base_out {
         let needs_baseline = match s.objective {
             Objective::BrakingTime => s.speed_m_s.is_none(),
@@ -345,13 +503,52 @@ pub fn optimize<O: Observer>(
         }
         v
     };
+    let fixed_for = |si: usize| {
+        let mut f = fixed;
+        if si > 0 {
+            f.throttle_a_m2 = None;
+            f.throttle_b_m2 = None;
+        }
+        f
+    };
+    let local = |si: usize| Local {
+        prob: &prob,
+        space: &subspaces[si],
+        fixed: fixed_for(si),
+        settings: s,
+    };
+    let mut best: Option<Evaluation> = None;
+    let keep = |best: &mut Option<Evaluation>, e: Evaluation| {
+        if best
+            .as_ref()
+            .is_none_or(|b| prob.score(&e).better(&prob.score(b)))
+        {
+            *best = Some(e);
+        }
+    };
+
+    // Warm start: the baseline is feasible and sits on the active limits (peak at pmax, speed at
+    // v_req), so refining it first gives a good design in a few simulations; the global phase
+    // then guards against a better basin elsewhere. It is refined in the space without
+    // throttles (the last one), when the baseline lies in it.
+    ev.phase = "local";
+    let warm = subspaces.len() - 1;
+    if let Some(b) = &baseline_eval {
+        if let Some(u0) = coords_of(&subspaces[warm], &fixed_for(warm), &b.design) {
+            let e = local(warm).search(&mut ev, u0, b.clone());
+            keep(&mut best, e);
+        }
+    }
+
+    // Global phase: a Latin hypercube per space, plus the baseline's corner of the throttle box.
+    ev.phase = "global";
     let mut candidates: Vec<(usize, Vec<f64>)> = Vec::new();
     for (si, sub) in subspaces.iter().enumerate() {
-        let n = (s.samples_per_var * sub.vars.len()).max(8);
+        let n = (s.samples_per_var * sub.vars.len()).max(2 * sub.vars.len() + 1);
         for u in latin_hypercube(n, sub.vars.len(), &mut rng) {
             candidates.push((si, u));
         }
-        if let Some(b) = &baseline_eval {
+        if let (Some(b), true) = (&baseline_eval, si != warm) {
             let x: Vec<f64> = sub
                 .vars
                 .iter()
@@ -364,14 +561,6 @@ pub fn optimize<O: Observer>(
             candidates.push((si, sub.encode(&x)));
         }
     }
-    let fixed_for = |si: usize| {
-        let mut f = fixed;
-        if si > 0 {
-            f.throttle_a_m2 = None;
-            f.throttle_b_m2 = None;
-        }
-        f
-    };
     let designs: Vec<Design> = candidates
         .iter()
         .map(|(si, u)| design_of(&subspaces[*si], &fixed_for(*si), u))
@@ -389,51 +578,17 @@ pub fn optimize<O: Observer>(
         }
     });
 
-    // Local phase: constrained generalised pattern search from the best distinct starts.
+    keep(&mut best, evals[ranked[0]].clone());
+
+    // Local phase: the same trust region from the best starts of the sample.
     ev.phase = "local";
-    let mut best = evals[ranked[0]].clone();
     for &start in ranked.iter().take(s.local_starts) {
         let (si, ref u0) = candidates[start];
-        let sub = &subspaces[si];
-        let f = fixed_for(si);
-        let mut u = u0.clone();
-        let mut cur = evals[start].clone();
-        let mut step = 0.1;
-        while step >= s.min_step {
-            let mut polls = Vec::new();
-            for j in 0..sub.vars.len() {
-                for sign in [1.0, -1.0] {
-                    let mut p = u.clone();
-                    p[j] = (p[j] + sign * step).clamp(0.0, 1.0);
-                    if p[j] != u[j] {
-                        polls.push(p);
-                    }
-                }
-            }
-            let pd: Vec<Design> = polls.iter().map(|p| design_of(sub, &f, p)).collect();
-            let pe = ev.batch(&pd);
-            let mut improved = None;
-            let mut cs = prob.score(&cur);
-            for (k, e) in pe.iter().enumerate() {
-                let sc = prob.score(e);
-                if sc.better(&cs) {
-                    cs = sc;
-                    improved = Some(k);
-                }
-            }
-            match improved {
-                Some(k) => {
-                    u = polls[k].clone();
-                    cur = pe[k].clone();
-                }
-                None => step *= 0.5,
-            }
-        }
-        if prob.score(&cur).better(&prob.score(&best)) {
-            best = cur;
-        }
+        let e = local(si).search(&mut ev, u0.clone(), evals[start].clone());
+        keep(&mut best, e);
     }
-    evaluations += ev.cache.len();
+    let best = best.unwrap_or_else(|| evals[ranked[0]].clone());
+    evaluations = ev.offset + ev.cache.len();
     let best_score = prob.score(&best);
 
     // Frontier from every evaluated design: least braking time at each required speed.

@@ -11,6 +11,9 @@
 //! precision, and rank deficiency is detected). A constraint is reported active when its
 //! multiplier exceeds 1e-6 of the largest linear-term coefficient or its slack is below 1e-8 of
 //! the largest coefficient (both in the problem scaled by max |y|).
+//!
+//! [`quadratic_program`] is the general convex QP `min ½ xᵀPx + qᵀx, A x ≤ b` behind it, also used
+//! by the optimizer's trust-region step (`optimize::trust`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -59,49 +62,16 @@ pub fn solve(a: &DMatrix<f64>, y: &[f64], g: &[Vec<f64>]) -> Result<LsSolution, 
     let ys = y.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     let ata = a.transpose() * a;
     let aty = a.transpose() * &yv / ys;
-    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
-    for j in 0..cols {
-        for i in 0..=j {
-            pi.push(i);
-            pj.push(j);
-            pv.push(ata[(i, j)]);
-        }
-    }
-    let p = CscMatrix::new_from_triplets(cols, cols, pi, pj, pv);
     let q: Vec<f64> = aty.iter().map(|v| -v).collect();
-    let (mut gi, mut gj, mut gv) = (vec![], vec![], vec![]);
-    for (r, row) in g.iter().enumerate() {
-        let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
-        for (c, v) in row.iter().enumerate() {
-            if *v != 0.0 {
-                gi.push(r);
-                gj.push(c);
-                gv.push(-v / norm);
-            }
-        }
-    }
+    let rows: Vec<Vec<f64>> = g
+        .iter()
+        .map(|row| {
+            let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+            row.iter().map(|v| -v / norm).collect()
+        })
+        .collect();
     let m = g.len();
-    let acl = CscMatrix::new_from_triplets(m, cols, gi, gj, gv);
-    let b = vec![0.0; m];
-    let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(m)];
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 400,
-        tol_gap_abs: 1e-11,
-        tol_gap_rel: 1e-11,
-        tol_feas: 1e-11,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &acl, &b, &cones, settings)
-        .map_err(|e| LsError::Solver(format!("{e:?}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if !matches!(
-        sol.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return Err(LsError::Solver(format!("{:?}", sol.status)));
-    }
+    let sol = quadratic_program(&ata, &q, &rows, &vec![0.0; m])?;
     // Active: multiplier significant against the objective's gradient scale, or slack at zero
     // against the size of the (scaled) coefficients.
     let qmax = q.iter().fold(1.0f64, |m, v| m.max(v.abs()));
@@ -111,6 +81,75 @@ pub fn solve(a: &DMatrix<f64>, y: &[f64], g: &[Vec<f64>]) -> Result<LsSolution, 
         .collect();
     let coef: Vec<f64> = sol.x.iter().map(|v| v * ys).collect();
     Ok(LsSolution { coef, active })
+}
+
+/// Primal–dual solution of a convex QP.
+#[derive(Debug, Clone)]
+pub struct QpSolution {
+    pub x: Vec<f64>,
+    /// Multipliers of the rows of `A x ≤ b` (≥ 0).
+    pub z: Vec<f64>,
+    /// Slacks `b − A x` (≥ 0).
+    pub s: Vec<f64>,
+}
+
+/// Minimise `½ xᵀ P x + qᵀ x` subject to `A x ≤ b` (rows of `a`), `P` symmetric positive
+/// semidefinite (only its upper triangle is read). Solved or almost solved, else an error
+/// naming Clarabel's status.
+pub fn quadratic_program(
+    p: &DMatrix<f64>,
+    q: &[f64],
+    a: &[Vec<f64>],
+    b: &[f64],
+) -> Result<QpSolution, LsError> {
+    let n = q.len();
+    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
+    for j in 0..n {
+        for i in 0..=j {
+            if p[(i, j)] != 0.0 {
+                pi.push(i);
+                pj.push(j);
+                pv.push(p[(i, j)]);
+            }
+        }
+    }
+    let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+    let (mut ai, mut aj, mut av) = (vec![], vec![], vec![]);
+    for (r, row) in a.iter().enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            if *v != 0.0 {
+                ai.push(r);
+                aj.push(c);
+                av.push(*v);
+            }
+        }
+    }
+    let m = a.len();
+    let am = CscMatrix::new_from_triplets(m, n, ai, aj, av);
+    let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(m)];
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 400,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        tol_feas: 1e-11,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&pm, q, &am, b, &cones, settings)
+        .map_err(|e| LsError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    if !matches!(
+        sol.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
+        return Err(LsError::Solver(format!("{:?}", sol.status)));
+    }
+    Ok(QpSolution {
+        x: sol.x.clone(),
+        z: sol.z.clone(),
+        s: sol.s.clone(),
+    })
 }
 
 #[cfg(test)]
