@@ -172,6 +172,9 @@ impl Score {
     }
 }
 
+/// Objective and the constraint values `g_k` (feasible when all are ≤ 0).
+type Values = (f64, [f64; 3]);
+
 /// The constrained problem being solved.
 #[derive(Debug, Clone, Copy)]
 struct Constraints {
@@ -197,7 +200,7 @@ impl Constraints {
 
     /// Objective and constraint values `g_k ≤ 0` (each normalised by its limit): peak pressure,
     /// stroke margin, and steady speed (braking-time objective) or braking time (speed objective).
-    fn values(&self, m: &Metrics) -> (f64, [f64; 3]) {
+    fn values(&self, m: &Metrics) -> Values {
         let peak = m.peak_pressure_pa / self.pmax - 1.0;
         let margin = 1.0 - m.stroke_margin_m / self.stroke_margin;
         match self.objective {
@@ -222,7 +225,7 @@ impl Constraints {
 
     /// Objective and constraint values of a run the local models may use: one that succeeded
     /// without end contact.
-    fn model_values(&self, e: &Evaluation) -> Option<(f64, [f64; 3])> {
+    fn model_values(&self, e: &Evaluation) -> Option<Values> {
         e.metrics
             .filter(|m| m.end_contact_time_s.is_none())
             .map(|m| self.values(&m))
@@ -312,7 +315,7 @@ impl Local<'_> {
                 // A failed centre has no values to anchor the models to.
                 break;
             };
-            let window: Vec<(Vec<f64>, Option<(f64, [f64; 3])>)> = ev
+            let window: Vec<(Vec<f64>, Option<Values>)> = ev
                 .all()
                 .filter_map(|e| {
                     let p = coords_of(self.space, &self.fixed, &e.design)?;
