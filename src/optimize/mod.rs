@@ -9,12 +9,22 @@
 //! * speed: maximise `v(d)` subject to `peak(d) ≤ pmax` and `t_b(d) ≤ tmax`.
 //!
 //! A design whose run leaves the stroke is infeasible, not an error. Braking time jumps where one
-//! oscillation swing drops below v_stop, so the search is global first (a scrambled space-filling
-//! sample evaluated in parallel) and local second (a constrained generalised pattern search,
-//! polling in parallel, step halving on failure). Constraints are handled by feasibility rules
-//! (Deb 2000): a feasible design beats an infeasible one, two infeasible designs compare by their
-//! normalised violation, two feasible ones by the objective — no penalty weights. Evaluations
-//! are cached on the exact design, and the sample is drawn from a seeded generator, so a run is
+//! oscillation swing drops below v_stop, so a local method alone gets stuck. The search runs:
+//!
+//! 1. the baseline bisection (its runs are kept: they are designs like any other);
+//! 2. a warm start: the local phase from the baseline, which is feasible and sits on the active
+//!    limits (peak at pmax, speed at v_req), so a few steps give a good design;
+//! 3. the global phase: a seeded Latin hypercube per space (with throttles over their box, and
+//!    without throttles), evaluated in parallel, to find other basins;
+//! 4. the local phase again from the best `local_starts` sample points.
+//!
+//! The local phase is a model-based trust region (module `trust`): a quadratic model of the
+//! objective and linear models of the constraints, least-squares fitted to the evaluated designs
+//! near the centre, and the step from an elastic QP solved by Clarabel. Constraints are handled as
+//! constraints: in the QP, and in the acceptance of a step by feasibility rules (Deb 2000): a
+//! feasible design beats an infeasible one, two infeasible designs compare by their normalised
+//! violation, two feasible ones by the objective — no penalty weights. Evaluations are cached
+//! on the exact design, and the sample is drawn from a seeded generator, so a run is
 //! reproducible bit for bit whatever the thread count.
 
 mod search;

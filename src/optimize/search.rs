@@ -1,5 +1,6 @@
-//! The search: a cached, parallel evaluator, the global space-filling phase and the constrained
-//! pattern search, plus the speed ↔ braking-time frontier.
+//! The search: a cached, parallel evaluator, the warm start from the baseline, the global
+//! space-filling phase, the model-based trust-region local phase ([`super::trust`]), and the
+//! speed ↔ braking-time frontier.
 
 use super::{baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
 use crate::metrics::Metrics;
@@ -33,9 +34,9 @@ pub struct Settings {
     pub space: DesignSpace,
     /// Seed of the space-filling sample [1].
     pub seed: u64,
-    /// Points of the global sample per free variable [48].
+    /// Points of the global sample per free variable, per space [48] (at least 2·dim + 1).
     pub samples_per_var: usize,
-    /// Starting points of the local phase [3].
+    /// Starting points of the local phase taken from the sample, besides the baseline [3].
     pub local_starts: usize,
     /// First trust-region radius of the local phase, in the unit cube (∞-norm) [0.2].
     pub initial_radius: f64,
