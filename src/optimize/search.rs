@@ -116,7 +116,8 @@ pub struct OptimizeResult {
 
 /// Cached parallel evaluator.
 struct Evaluator<'a, O: Observer> {
-    base: &'a Problem,
+    /// One design → one evaluation (the simulation; a closed form in the unit tests).
+    simulate: &'a (dyn Fn(&Design) -> Evaluation + Sync),
     cache: HashMap<[u64; 5], Evaluation>,
     order: Vec<[u64; 5]>,
     observer: &'a mut O,
@@ -135,8 +136,8 @@ impl<O: Observer> Evaluator<'_, O> {
                 todo.push(*d);
             }
         }
-        let base = self.base;
-        let done: Vec<Evaluation> = todo.par_iter().map(|d| evaluate(base, d)).collect();
+        let simulate = self.simulate;
+        let done: Vec<Evaluation> = todo.par_iter().map(simulate).collect();
         for e in done {
             let k = e.design.key();
             self.order.push(k);
@@ -420,8 +421,9 @@ pub fn optimize<O: Observer>(
         BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
         BaselineOutcome::Infeasible(_) => (None, 0),
     };
+    let simulate = |d: &Design| evaluate(base, d);
     let mut ev = Evaluator {
-        base,
+        simulate: &simulate,
         cache: HashMap::new(),
         order: Vec::new(),
         observer,
@@ -642,4 +644,105 @@ pub fn optimize<O: Observer>(
         frontier,
         evaluations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed-form stand-in for the simulation: steady speed 2500 s⁻¹ × opening, braking time
+    /// `0.05 + 40 (t_sp − 0.03)² + 100 (opening − 0.3 mm)`, peak 5 MPa. With v_req = 1 m/s the
+    /// optimum is on the speed limit: opening 0.4 mm, t_sp 30 ms, t_b = 0.06 s; in the box below
+    /// that is u* = (0.5, 0.6).
+    fn closed_form(d: &Design) -> Evaluation {
+        let m = Metrics {
+            steady_speed_m_s: 2500.0 * d.opening_m,
+            braking_time_s: 0.05
+                + 40.0 * (d.response_time_s - 0.03).powi(2)
+                + 100.0 * (d.opening_m - 0.3e-3),
+            peak_pressure_pa: 5e6,
+            min_pressure_pa: 0.0,
+            stopping_distance_m: 0.0,
+            speed_fluctuations: 0,
+            peak_chamber: 2,
+            peak_time_s: 0.0,
+            peak_pressure_run_pa: 5e6,
+            steady_speed_variation: 0.0,
+            time_over_limit_s: None,
+            end_contact_time_s: None,
+            stroke_margin_m: 0.1,
+        };
+        Evaluation {
+            design: *d,
+            metrics: Some(m),
+            failure: None,
+        }
+    }
+
+    /// Run one local search from `u0`; the result's design and the simulations used.
+    fn local_from(u0: [f64; 2]) -> (Design, usize) {
+        let space = DesignSpace {
+            vars: vec![
+                (Var::Opening, 0.2e-3, 0.6e-3),
+                (Var::ResponseTime, 0.0, 0.05),
+            ],
+        };
+        let prob = Constraints {
+            objective: Objective::BrakingTime,
+            pmax: 20e6,
+            v_req: 1.0,
+            tmax: f64::INFINITY,
+            stroke_margin: 0.01,
+        };
+        let fixed = Design {
+            opening_m: 0.4e-3,
+            response_time_s: 0.0,
+            throttle_a_m2: None,
+            throttle_b_m2: None,
+            relief_pressure_pa: None,
+        };
+        let settings = Settings::new(20e6);
+        let mut observer = ();
+        let mut ev = Evaluator {
+            simulate: &closed_form,
+            cache: HashMap::new(),
+            order: Vec::new(),
+            observer: &mut observer,
+            phase: "local",
+            offset: 0,
+        };
+        let local = Local {
+            prob: &prob,
+            space: &space,
+            fixed,
+            settings: &settings,
+        };
+        let start = ev.batch(&[design_of(&space, &fixed, &u0)]).remove(0);
+        let best = local.search(&mut ev, u0.to_vec(), start);
+        (best.design, ev.cache.len())
+    }
+
+    #[test]
+    fn trust_region_finds_the_optimum_on_the_active_limit_from_either_side() {
+        // From a feasible start (1.4 m/s) and from an infeasible one (0.6 m/s, t_sp 45 ms).
+        for u0 in [[0.9, 0.1], [0.1, 0.9]] {
+            let (d, sims) = local_from(u0);
+            assert!(
+                (d.opening_m - 0.4e-3).abs() < 1e-7,
+                "from {u0:?}: opening {} mm",
+                d.opening_m * 1e3
+            );
+            // The search stops at a radius of 1e-3 of the box: 0.05 ms of t_sp.
+            assert!(
+                (d.response_time_s - 0.03).abs() < 1e-4,
+                "from {u0:?}: t_sp {} ms",
+                d.response_time_s * 1e3
+            );
+            // Feasible, on the limit, within the back-off of the QP (1e-5 of v_req).
+            let v = 2500.0 * d.opening_m;
+            assert!((1.0..1.0 + 2e-5).contains(&v), "from {u0:?}: v {v}");
+            // Measured 26 and 29 (the start included).
+            assert!(sims <= 35, "from {u0:?}: {sims} simulations");
+        }
+    }
 }
