@@ -164,3 +164,68 @@ fn bare_pmax_and_bad_free_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("spring"));
 }
+
+#[test]
+fn out_of_range_requirements_exit_2_naming_the_flag_and_the_range() {
+    for (flag, value, range) in [
+        ("--pmax", "0MPa", "> 0 Pa"),
+        ("--speed", "-1m/s", "> 0 m/s"),
+        ("--tmax", "0s", "> 0 s"),
+        ("--stroke-margin", "-1mm", ">= 0 m"),
+    ] {
+        let mut args = vec!["optimize", "--mass", "47"];
+        if flag != "--pmax" {
+            args.extend(["--pmax", "20MPa"]);
+        }
+        args.extend([flag, value]);
+        let out = Command::cargo_bin("advisor")
+            .unwrap()
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(flag) && err.contains(range), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn settings_validate_rejects_what_the_search_cannot_use() {
+    let ok = Settings::new(20e6);
+    assert!(ok.validate().is_ok());
+    let bad = [
+        Settings {
+            initial_radius: 0.0,
+            ..ok.clone()
+        },
+        Settings {
+            min_step: 0.3,
+            ..ok.clone()
+        },
+        Settings {
+            samples_per_var: 0,
+            ..ok.clone()
+        },
+        Settings {
+            frontier_fractions: vec![0.5, 1.5],
+            ..ok.clone()
+        },
+        Settings {
+            space: DesignSpace {
+                vars: vec![(Var::ThrottleA, 0.0, 1e-4)],
+            },
+            ..ok.clone()
+        },
+    ];
+    for s in bad {
+        let e = s.validate().expect_err("out of range");
+        assert!(e.to_string().contains("out of range"), "{e}");
+    }
+    // optimize() refuses them too, as an input error (exit 2 in the CLI), before simulating.
+    let s = Settings {
+        initial_radius: f64::NAN,
+        ..ok
+    };
+    let err = optimize(&Problem::default(), &s, &mut ()).unwrap_err();
+    assert!(matches!(err, advisor::simulate::SimError::Input(_)), "{err}");
+}

@@ -112,9 +112,6 @@ impl Observer for Progress {
 pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Settings, CliError> {
     super::report_cmd::control_format(args)?;
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
-    if pmax <= 0.0 {
-        return Err(CliError::Usage("--pmax must be positive".into()));
-    }
     let mut s = Settings::new(pmax);
     s.space = design_space(args, problem)?;
     s.seed = args.seed;
@@ -137,6 +134,7 @@ pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Setting
         ObjectiveArg::BrakingTime => Objective::BrakingTime,
         ObjectiveArg::Speed => Objective::Speed,
     };
+    s.validate()?;
     Ok(s)
 }
 

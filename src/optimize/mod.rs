@@ -91,7 +91,7 @@ impl Var {
     }
 
     /// Throttle areas are searched on a log scale (their effect is multiplicative).
-    fn log_scale(self) -> bool {
+    pub(crate) fn log_scale(self) -> bool {
         matches!(self, Var::ThrottleA | Var::ThrottleB)
     }
 }

@@ -4,8 +4,9 @@
 
 use super::{baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
 use crate::metrics::Metrics;
-use crate::problem::Problem;
+use crate::problem::{InputError, Problem};
 use crate::simulate::SimError;
+use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -71,6 +72,87 @@ impl Settings {
             max_local_iterations: 200,
             frontier_fractions: vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
         }
+    }
+}
+
+impl Settings {
+    /// Check every field against its allowed range; [`optimize`] calls it first. The error names
+    /// the field by its flag where the CLI sets it (`--pmax`), else as `Settings::field`.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let check = |field: &str, value: String, ok: bool, range: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(InputError::OutOfRange {
+                    at: String::new(),
+                    field: field.into(),
+                    value,
+                    range: range.into(),
+                })
+            }
+        };
+        let q = format_quantity;
+        let pos = |x: f64| x > 0.0 && x.is_finite();
+        check(
+            "--pmax",
+            q(self.pmax_pa, Dim::Pressure),
+            pos(self.pmax_pa),
+            "> 0 Pa",
+        )?;
+        if let Some(v) = self.speed_m_s {
+            check("--speed", q(v, Dim::Velocity), pos(v), "> 0 m/s")?;
+        }
+        if let Some(t) = self.tmax_s {
+            check("--tmax", q(t, Dim::Time), pos(t), "> 0 s")?;
+        }
+        if let Some(m) = self.stroke_margin_m {
+            let ok = m >= 0.0 && m.is_finite();
+            check("--stroke-margin", q(m, Dim::Length), ok, ">= 0 m")?;
+        }
+        let n = self.space.vars.len();
+        check(
+            "--free",
+            n.to_string(),
+            n > 0,
+            "at least one design variable",
+        )?;
+        for &(v, lo, hi) in &self.space.vars {
+            let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi;
+            let ok = ok && (lo > 0.0 || !v.log_scale());
+            let range = "0 <= min < max (min > 0 for a throttle area)";
+            check(
+                &format!("bounds of {}", v.name()),
+                format!("{lo}..{hi}"),
+                ok,
+                range,
+            )?;
+        }
+        let count = |name, n: usize| check(name, n.to_string(), n >= 1, ">= 1");
+        count("Settings::samples_per_var", self.samples_per_var)?;
+        count("Settings::max_local_iterations", self.max_local_iterations)?;
+        let r = self.initial_radius;
+        check(
+            "Settings::initial_radius",
+            r.to_string(),
+            r > 0.0 && r <= 0.5,
+            "0 < value <= 0.5",
+        )?;
+        let m = self.min_step;
+        check(
+            "Settings::min_step",
+            m.to_string(),
+            m > 0.0 && m <= r,
+            "0 < value <= initial_radius",
+        )?;
+        for &f in &self.frontier_fractions {
+            check(
+                "Settings::frontier_fractions",
+                f.to_string(),
+                f > 0.0 && f <= 1.0,
+                "0 < value <= 1",
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -308,8 +390,7 @@ impl Local<'_> {
     ) -> Evaluation {
         let s = self.settings;
         let dim = u.len();
-        // min/max, not clamp: settings from a library caller must not panic.
-        let mut delta = s.initial_radius.min(0.5).max(s.min_step);
+        let mut delta = s.initial_radius;
         let mut iterations = 0;
         while delta >= s.min_step && iterations < s.max_local_iterations {
             iterations += 1;
@@ -409,6 +490,7 @@ pub fn optimize<O: Observer>(
     observer: &mut O,
 ) -> Result<OptimizeResult, SimError> {
     base.validate()?;
+    s.validate()?;
     let opening_bounds = s
         .space
         .vars
