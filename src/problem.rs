@@ -30,7 +30,9 @@ pub enum InputError {
     Unit {
         at: String,
         field: String,
-        cause: UnitError,
+        /// Boxed: it is the largest variant, and every `Result` carrying an `InputError` pays
+        /// for it.
+        cause: Box<UnitError>,
     },
     #[error("{at}{field} = {value} is out of range: allowed {range}")]
     OutOfRange {
@@ -270,7 +272,7 @@ impl Problem {
                         InputError::Unit {
                             at: at.clone(),
                             field: key.clone(),
-                            cause,
+                            cause: Box::new(cause),
                         }
                     })?;
                     p.set_value_at(s, Some(x), &at)?;
@@ -367,7 +369,7 @@ impl Problem {
         let v = parse_quantity(text, s.dim).map_err(|cause| InputError::Unit {
             at: at.into(),
             field: name.into(),
-            cause,
+            cause: Box::new(cause),
         })?;
         self.set_value_at(s, Some(v), at)
     }

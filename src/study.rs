@@ -129,7 +129,7 @@ impl Axis {
         let unit_error = |cause| InputError::Unit {
             at: String::new(),
             field: field.into(),
-            cause,
+            cause: Box::new(cause),
         };
         let is_none = |e: &str| e.trim().eq_ignore_ascii_case("none");
         if !(s.optional && text.split(',').any(is_none)) {

@@ -227,5 +227,8 @@ fn settings_validate_rejects_what_the_search_cannot_use() {
         ..ok
     };
     let err = optimize(&Problem::default(), &s, &mut ()).unwrap_err();
-    assert!(matches!(err, advisor::simulate::SimError::Input(_)), "{err}");
+    assert!(
+        matches!(err, advisor::simulate::SimError::Input(_)),
+        "{err}"
+    );
 }

@@ -50,7 +50,7 @@ fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
         parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),
             field: format!("--bounds {name}"),
-            cause,
+            cause: Box::new(cause),
         })
     };
     Ok((name.to_string(), q(lo)?, q(hi)?))

@@ -104,7 +104,7 @@ fn quantity(text: &str, column: &str, field: &str) -> Result<f64, CliError> {
         CliError::Input(InputError::Unit {
             at: String::new(),
             field: field.into(),
-            cause,
+            cause: Box::new(cause),
         })
     })
 }

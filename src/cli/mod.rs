@@ -248,7 +248,7 @@ impl ScenarioArgs {
             let edges = parse_list(pulse, Dim::Time).map_err(|cause| InputError::Unit {
                 at: String::new(),
                 field: "--pulse".into(),
-                cause,
+                cause: Box::new(cause),
             })?;
             let [on, off] = edges[..] else {
                 return Err(CliError::Usage(format!(

@@ -16,7 +16,7 @@ fn quantity(text: &str, dim: Dim, flag: &str) -> Result<f64, CliError> {
         CliError::Input(InputError::Unit {
             at: String::new(),
             field: flag.into(),
-            cause,
+            cause: Box::new(cause),
         })
     })
 }
@@ -59,7 +59,7 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
             let b = parse_list(text, var_dim(v)).map_err(|cause| InputError::Unit {
                 at: String::new(),
                 field: format!("optimize.{}", v.name()),
-                cause,
+                cause: Box::new(cause),
             })?;
             let [a, z] = b[..] else {
                 return Err(CliError::Usage(format!(

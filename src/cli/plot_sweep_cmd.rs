@@ -59,7 +59,7 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
                     parse_quantity(q, column_dim(z)).map_err(|cause| InputError::Unit {
                         at: String::new(),
                         field: "--contour".into(),
-                        cause,
+                        cause: Box::new(cause),
                     })
                 })
                 .transpose()?;

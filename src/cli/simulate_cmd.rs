@@ -12,7 +12,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let dt = parse_quantity(&args.trace_step, Dim::Time).map_err(|cause| InputError::Unit {
         at: String::new(),
         field: "--trace-step".into(),
-        cause,
+        cause: Box::new(cause),
     })?;
     if !(dt > 0.0 && dt <= 0.1) {
         return Err(CliError::Usage(format!(
