@@ -1,7 +1,8 @@
 //! Optimizer verification (issue 5, item 5): simulations and wall time to reach within 1 % of a
 //! brute-force optimum, for our optimizer and two plain peers on the same kernel.
 //!
-//! Reduced problem: m = 47 kg, pmax = 20.63 MPa, free opening 0.3–0.5 mm and response time
+//! Reduced problem (and a second one, 57 kg at 15 MPa with the opening in 0.2–0.4 mm, as a check
+//! on a problem the settings were not chosen on): m = 47 kg, pmax = 20.63 MPa, free opening 0.3–0.5 mm and response time
 //! 0–50 ms, no throttles, required speed = the baseline's (t_sp = 0, largest opening under pmax,
 //! ≈ 1.015 m/s). Feasible: the run succeeds without end contact, peak ≤ pmax, steady speed ≥
 //! v_req and stroke margin ≥ 2 % of the stroke — the optimizer's own definition.
@@ -28,7 +29,9 @@
 #[path = "../tests/peers/mod.rs"]
 mod peers;
 
-use peers::{cobyla_run, nelder_mead_run, ours, Reduced, Row, BAND, GRID, STEPS};
+use peers::{
+    cobyla_run, nelder_mead_run, ours, Reduced, Row, BAND, GRID, OPENING, PMAX, SECOND, STEPS,
+};
 use std::time::{Duration, Instant};
 
 fn fmt_row(r: &Row) -> String {
@@ -51,12 +54,21 @@ fn fmt_row(r: &Row) -> String {
 
 fn main() {
     // `cargo bench` passes `--bench`; nothing to parse.
+    study("47kg", PMAX, OPENING);
+    study(SECOND.0, SECOND.1, SECOND.2);
+}
+
+/// The table and the summary for one reduced problem.
+fn study(mass: &str, pmax: f64, opening: (f64, f64)) {
     let t0 = Instant::now();
-    let r = Reduced::new();
+    let r = Reduced::new(mass, pmax, opening);
     let (t_star, d_star) = r.brute_force();
     let target = BAND * t_star;
     println!(
-        "reduced problem: m 47 kg, pmax 20.63 MPa, opening 0.3-0.5 mm, t_sp 0-50 ms, no throttles"
+        "\nreduced problem: m {mass}, pmax {:.2} MPa, opening {:.2}-{:.2} mm, t_sp 0-50 ms, no throttles",
+        pmax / 1e6,
+        opening.0 * 1e3,
+        opening.1 * 1e3
     );
     println!(
         "baseline: opening {:.4} mm, v_req {:.4} m/s, t_b {:.4} s ({} simulations)",
@@ -128,5 +140,5 @@ fn main() {
             of.len()
         );
     }
-    println!("\ntotal {:.1} s", t0.elapsed().as_secs_f64());
+    println!("\n{mass}: {:.1} s", t0.elapsed().as_secs_f64());
 }

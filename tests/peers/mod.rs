@@ -21,9 +21,14 @@ use std::cell::RefCell;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
+/// The reduced problem of issue 5: pmax, mass, opening box.
 pub const PMAX: f64 = 20.63e6;
+pub const MASS: &str = "47kg";
 pub const OPENING: (f64, f64) = (0.3e-3, 0.5e-3);
 pub const RESPONSE: (f64, f64) = (0.0, 0.05);
+/// A second reduced problem, not the one the default settings were chosen on: heavier, lower
+/// limit (mass, pmax, opening box).
+pub const SECOND: (&str, f64, (f64, f64)) = ("57kg", 15e6, (0.2e-3, 0.4e-3));
 pub const BUDGET: usize = 2000;
 pub const BAND: f64 = 1.01;
 /// Penalty weight of Nelder–Mead, s per unit of normalised violation.
@@ -34,6 +39,7 @@ pub const STEPS: [f64; 5] = [0.02, 0.05, 0.1, 0.2, 0.3];
 
 pub struct Reduced {
     pub base: Problem,
+    pub pmax: f64,
     pub space: DesignSpace,
     pub v_req: f64,
     pub margin: f64,
@@ -42,17 +48,25 @@ pub struct Reduced {
     pub baseline_tb: f64,
 }
 
+impl Default for Reduced {
+    fn default() -> Self {
+        Self::new(MASS, PMAX, OPENING)
+    }
+}
+
 impl Reduced {
-    pub fn new() -> Self {
+    /// The reduced problem for a mass, a pressure limit and an opening box (response time
+    /// 0–50 ms).
+    pub fn new(mass: &str, pmax: f64, opening: (f64, f64)) -> Self {
         let mut base = Problem::default();
-        base.set_text("mass", "47kg").unwrap();
+        base.set_text("mass", mass).unwrap();
         let space = DesignSpace {
             vars: vec![
-                (Var::Opening, OPENING.0, OPENING.1),
+                (Var::Opening, opening.0, opening.1),
                 (Var::ResponseTime, RESPONSE.0, RESPONSE.1),
             ],
         };
-        let b = match baseline(&base, PMAX, OPENING).unwrap() {
+        let b = match baseline(&base, pmax, opening).unwrap() {
             BaselineOutcome::Found(b) => b,
             BaselineOutcome::Infeasible(_) => panic!("no baseline"),
         };
@@ -61,6 +75,7 @@ impl Reduced {
         let margin = 0.02 * base.params.stroke;
         Self {
             base,
+            pmax,
             space,
             v_req: m.steady_speed_m_s.abs(),
             margin,
@@ -86,7 +101,7 @@ impl Reduced {
         match e.metrics.filter(|m| m.end_contact_time_s.is_none()) {
             None => 10.0,
             Some(m) => {
-                (m.peak_pressure_pa / PMAX - 1.0).max(0.0)
+                (m.peak_pressure_pa / self.pmax - 1.0).max(0.0)
                     + (1.0 - m.stroke_margin_m / self.margin).max(0.0)
                     + (1.0 - m.steady_speed_m_s.abs() / self.v_req).max(0.0)
             }
@@ -211,7 +226,7 @@ impl Observer for Clock {
 /// Ours with default settings, or with another first trust-region radius (the counterpart of the
 /// peers' first step).
 pub fn ours(r: &Reduced, target: f64, seed: u64, radius: Option<f64>) -> Row {
-    let defaults = Settings::new(PMAX);
+    let defaults = Settings::new(r.pmax);
     let s = Settings {
         space: r.space.clone(),
         seed,
@@ -267,7 +282,8 @@ pub fn cobyla_run(r: &Reduced, target: f64, rhobeg: f64) -> Row {
     };
     let c_peak = |u: &[f64], _: &mut ()| {
         let e = tr.eval(u);
-        e.metrics.map_or(-1.0, |m| 1.0 - m.peak_pressure_pa / PMAX)
+        e.metrics
+            .map_or(-1.0, |m| 1.0 - m.peak_pressure_pa / r.pmax)
     };
     let c_speed = |u: &[f64], _: &mut ()| {
         let e = tr.eval(u);
