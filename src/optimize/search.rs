@@ -451,7 +451,6 @@ impl Local<'_> {
                 Some((m_f, cons))
             });
             let step = models.and_then(|(m_f, cons)| trust::step(&m_f, &cons, &u, delta));
-
             let Some(step) = step else {
                 delta *= 0.5;
                 continue;
