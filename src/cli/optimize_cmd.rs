@@ -237,7 +237,8 @@ fn result_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> serd
 fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
     let none = || "none".to_string();
     let area = |x: Option<f64>| x.map_or_else(none, |a| format_quantity(a, Dim::Area));
-    let rows: [(&str, Box<dyn Fn(&Design) -> String>); 4] = [
+    type Row<'a> = (&'a str, Box<dyn Fn(&Design) -> String + 'a>);
+    let rows: [Row; 4] = [
         (
             "opening",
             Box::new(|d: &Design| format_quantity(d.opening_m, Dim::Length)),
@@ -315,7 +316,8 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
     match r.best.metrics {
         Some(m) => {
             let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
-            let rows: [(&str, Option<f64>, f64, &dyn Fn(f64) -> String); 4] = [
+            type Row<'a> = (&'a str, Option<f64>, f64, &'a dyn Fn(f64) -> String);
+            let rows: [Row; 4] = [
                 (
                     "steady speed",
                     bm.map(|b| b.steady_speed_m_s),
@@ -372,8 +374,8 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
         );
         let _ = writeln!(
             s,
-            "  {:<16} {:<14} {:<12} {:<12} {:<12} {}",
-            "speed >= m/s", "braking s", "peak MPa", "opening", "t_sp", "throttles A/B"
+            "  {:<16} {:<14} {:<12} {:<12} {:<12} throttles A/B",
+            "speed >= m/s", "braking s", "peak MPa", "opening", "t_sp"
         );
         for f in &r.frontier {
             match (f.braking_time_s, f.design) {

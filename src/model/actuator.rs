@@ -369,7 +369,10 @@ fn structured_inverse(j: &SMatrix<f64, N, N>, c: f64) -> Option<SMatrix<f64, N, 
     let b4 = -a41 * r4;
     let den = d1 + a12 * b2 + a13 * b3 + a14 * b4;
     let scale = d1.abs() + (a12 * b2).abs() + (a13 * b3).abs() + (a14 * b4).abs();
-    if !(den.abs() > 1e-10 * scale) || !den.is_finite() || !has_actuator_pattern(j) {
+    // Written as a negated `>` so that a NaN denominator also takes the fallback.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let singular = !(den.abs() > 1e-10 * scale);
+    if singular || !den.is_finite() || !has_actuator_pattern(j) {
         return None;
     }
     let rden = 1.0 / den;

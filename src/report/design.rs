@@ -361,7 +361,8 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         })
         .collect();
     let bm = base_eval.map(|(_, m)| m);
-    let metric_rows: [(&str, fn(&Metrics) -> String); 6] = [
+    type MetricRow = (&'static str, fn(&Metrics) -> String);
+    let metric_rows: [MetricRow; 6] = [
         ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
         ("braking time", |m| fmt_time(m.braking_time_s)),
         ("peak pressure", |m| fmt_pressure(m.peak_pressure_pa)),

@@ -18,9 +18,9 @@ pub fn dense_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f
     for k in 0..N {
         let mut p = k;
         let mut best = a[k][k].abs();
-        for i in k + 1..N {
-            if a[i][k].abs() > best {
-                best = a[i][k].abs();
+        for (i, row) in a.iter().enumerate().skip(k + 1) {
+            if row[k].abs() > best {
+                best = row[k].abs();
                 p = i;
             }
         }

@@ -122,6 +122,7 @@ fn newton_failed(stats: &mut Stats, h: &mut f64, last_rejected: &mut bool) {
 ///
 /// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
 /// restart). `stats` is accumulated, not reset.
+#[allow(clippy::too_many_arguments)] // each is a distinct input of one integration call
 pub fn integrate<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t0: f64,
