@@ -193,33 +193,40 @@ fn out_of_range_requirements_exit_2_naming_the_flag_and_the_range() {
 fn settings_validate_rejects_what_the_search_cannot_use() {
     let ok = Settings::new(20e6);
     assert!(ok.validate().is_ok());
-    let bad = [
-        Settings {
-            initial_radius: 0.0,
-            ..ok.clone()
-        },
-        Settings {
-            min_step: 0.3,
-            ..ok.clone()
-        },
-        Settings {
-            samples_per_var: 0,
-            ..ok.clone()
-        },
-        Settings {
-            frontier_fractions: vec![0.5, 1.5],
-            ..ok.clone()
-        },
-        Settings {
-            space: DesignSpace {
-                vars: vec![(Var::ThrottleA, 0.0, 1e-4)],
-            },
-            ..ok.clone()
-        },
+    let with = |f: &dyn Fn(&mut Settings)| {
+        let mut s = ok.clone();
+        f(&mut s);
+        s
+    };
+    let bad: [(Settings, &str); 9] = [
+        (with(&|s| s.initial_radius = 0.0), "initial_radius"),
+        (with(&|s| s.initial_radius = 0.6), "initial_radius"),
+        (with(&|s| s.min_step = 0.3), "min_step"),
+        (with(&|s| s.min_step = 0.0), "min_step"),
+        (with(&|s| s.samples_per_var = 0), "samples_per_var"),
+        (
+            with(&|s| s.max_local_iterations = 0),
+            "max_local_iterations",
+        ),
+        (
+            with(&|s| s.frontier_fractions = vec![0.5, 1.5]),
+            "frontier_fractions",
+        ),
+        (
+            with(&|s| s.space.vars = vec![(Var::ThrottleA, 0.0, 1e-4)]),
+            "bounds of throttle_a",
+        ),
+        (
+            with(&|s| s.space.vars = vec![(Var::Opening, 1e-4, f64::INFINITY)]),
+            "bounds of opening",
+        ),
     ];
-    for s in bad {
-        let e = s.validate().expect_err("out of range");
-        assert!(e.to_string().contains("out of range"), "{e}");
+    for (s, field) in bad {
+        let e = s.validate().expect_err(field).to_string();
+        assert!(
+            e.contains(field) && e.contains("out of range"),
+            "{field}: {e}"
+        );
     }
     // optimize() refuses them too, as an input error (exit 2 in the CLI), before simulating.
     let s = Settings {
@@ -231,4 +238,72 @@ fn settings_validate_rejects_what_the_search_cannot_use() {
         matches!(err, advisor::simulate::SimError::Input(_)),
         "{err}"
     );
+}
+
+#[test]
+fn the_answer_and_the_frontier_stay_in_the_searched_box() {
+    // The bisection runs (t_sp = 0, opening varied) are reused by the search; they must not
+    // come back as the answer or on the frontier when they lie outside the box.
+    let base = p47();
+    let boxed = Settings {
+        space: DesignSpace {
+            vars: vec![
+                (Var::Opening, 0.3e-3, 0.4e-3),
+                (Var::ResponseTime, 0.045, 0.05),
+            ],
+        },
+        ..Settings::new(20.63e6)
+    };
+    let fixed_opening = Settings {
+        space: DesignSpace {
+            vars: vec![(Var::ResponseTime, 0.0, 0.05)],
+        },
+        ..Settings::new(20.63e6)
+    };
+    for (s, name) in [(boxed, "t_sp 45-50 ms"), (fixed_opening, "opening fixed")] {
+        let r = optimize(&base, &s, &mut ()).unwrap();
+        let inside = |d: &Design| {
+            let opening_ok = match s.space.vars.iter().find(|v| v.0 == Var::Opening) {
+                Some(&(_, lo, hi)) => (lo..=hi).contains(&d.opening_m),
+                None => d.opening_m == base.params.opening,
+            };
+            let t = s
+                .space
+                .vars
+                .iter()
+                .find(|v| v.0 == Var::ResponseTime)
+                .unwrap();
+            opening_ok && (t.1..=t.2).contains(&d.response_time_s)
+        };
+        assert!(inside(&r.best.design), "{name}: {:?}", r.best.design);
+        for f in &r.frontier {
+            if let Some(d) = &f.design {
+                assert!(inside(d), "{name}: frontier {d:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn without_a_baseline_the_count_still_includes_its_one_run() {
+    // At 1 MPa even the smallest opening exceeds the limit: the bisection stops after one run.
+    // With an explicit speed the search goes on, and that run is counted (and numbered) too.
+    struct Count(Vec<usize>);
+    impl advisor::optimize::Observer for Count {
+        fn progress(&mut self, _: &str, _: usize) {}
+        fn evaluated(&mut self, n: usize, _: &advisor::optimize::Evaluation) {
+            self.0.push(n);
+        }
+    }
+    let s = Settings {
+        speed_m_s: Some(0.1),
+        samples_per_var: 4,
+        ..Settings::new(1e6)
+    };
+    let mut seen = Count(Vec::new());
+    let r = optimize(&p47(), &s, &mut seen).unwrap();
+    assert!(r.baseline.is_none());
+    assert_eq!(seen.0.first(), Some(&2));
+    assert_eq!(seen.0.last(), Some(&r.evaluations));
+    assert_eq!(r.evaluations, seen.0.len() + 1);
 }

@@ -13,9 +13,12 @@
 //!
 //! 1. the baseline bisection (its runs are kept: they are designs like any other);
 //! 2. a warm start: the local phase from the baseline, which is feasible and sits on the active
-//!    limits (peak at pmax, speed at v_req), so a few steps give a good design;
+//!    limits (peak at pmax, speed at v_req), so a few steps give a good design. It runs when the
+//!    baseline lies in the searched box (not, e.g., with t_sp bounded away from 0 or with the
+//!    opening fixed);
 //! 3. the global phase: a seeded Latin hypercube per space (with throttles over their box, and
-//!    without throttles), evaluated in parallel, to find other basins;
+//!    without throttles), evaluated in parallel, to find other basins, plus the baseline's
+//!    corner of each space the warm start did not begin in;
 //! 4. the local phase again from the best `local_starts` sample points.
 //!
 //! The local phase is a model-based trust region (module `trust`): a quadratic model of the

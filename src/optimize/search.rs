@@ -35,7 +35,8 @@ pub struct Settings {
     pub space: DesignSpace,
     /// Seed of the space-filling sample [1].
     pub seed: u64,
-    /// Points of the global sample per free variable, per space [48] (at least 2·dim + 1).
+    /// Points of the global sample per free variable, per space [48] (at least 2·dim + 1;
+    /// 1..=10000).
     pub samples_per_var: usize,
     /// Starting points of the local phase taken from the sample, besides the baseline [3].
     pub local_starts: usize,
@@ -128,7 +129,10 @@ impl Settings {
             )?;
         }
         let count = |name, n: usize| check(name, n.to_string(), n >= 1, ">= 1");
-        count("Settings::samples_per_var", self.samples_per_var)?;
+        let n = self.samples_per_var;
+        // The cap keeps `n · dim` and the sample's memory sane (5·10⁴ runs at most).
+        let ok = (1..=10_000).contains(&n);
+        check("Settings::samples_per_var", n.to_string(), ok, "1..=10000")?;
         count("Settings::max_local_iterations", self.max_local_iterations)?;
         let r = self.initial_radius;
         check(
@@ -354,13 +358,20 @@ fn design_of(space: &DesignSpace, fixed: &Design, u: &[f64]) -> Design {
 }
 
 /// Unit-cube coordinates of an evaluated design in a (sub)space whose other variables are
-/// `fixed`'s; `None` when the design lies outside it (a fixed value differs, or a free throttle
-/// is absent).
+/// `fixed`'s; `None` when the design lies outside it: a fixed value differs, a free throttle is
+/// absent, or a free value is outside its bounds (the bisection's runs, at t_sp = 0, are not in
+/// a box whose response time starts above 0).
 fn coords_of(space: &DesignSpace, fixed: &Design, d: &Design) -> Option<Vec<f64>> {
     let (mut probe, mut reference) = (*d, *fixed);
     let mut x = Vec::with_capacity(space.vars.len());
-    for &(var, _, _) in &space.vars {
-        x.push(d.get(var)?);
+    for &(var, lo, hi) in &space.vars {
+        let v = d.get(var)?;
+        // Decoding from the unit cube may round by an ulp or so.
+        let tol = 1e-9 * (hi - lo);
+        if !(lo - tol..=hi + tol).contains(&v) {
+            return None;
+        }
+        x.push(v);
         // Free variables take part in the comparison with a common value.
         probe.set(var, 0.0);
         reference.set(var, 0.0);
@@ -379,8 +390,8 @@ struct Local<'a> {
 impl Local<'_> {
     /// From `u` (evaluated as `cur`) until the radius falls below `min_step`: each iteration fits
     /// the models to the evaluated designs within 2Δ, takes the QP step and keeps it when the
-    /// simulated design is better by the feasibility rules (Δ doubles when the step reached the
-    /// bound, up to 0.5), else halves Δ. A coordinate no evaluated design in the window spans
+    /// simulated design is better by the feasibility rules (Δ doubles, up to 0.5, when the step
+    /// used at least half of it), else halves Δ. A coordinate no evaluated design in the window spans
     /// by Δ/2 first gets a point at ±Δ along it (all such points in one parallel batch).
     fn search<O: Observer>(
         &self,
@@ -408,8 +419,10 @@ impl Local<'_> {
                 .collect();
             let poised: Vec<Vec<f64>> = (0..dim)
                 .filter(|&j| {
+                    // Only runs the models can use count (a failed run spans nothing).
                     window
                         .iter()
+                        .filter(|(_, v)| v.is_some())
                         .all(|(p, _)| (p[j] - u[j]).abs() < 0.5 * delta)
                 })
                 .map(|j| {
@@ -498,9 +511,10 @@ pub fn optimize<O: Observer>(
         .map_or(Var::Opening.default_bounds(), |v| (v.1, v.2));
     observer.progress("baseline", 0);
     let base_out = baseline(base, s.pmax_pa, opening_bounds)?;
-    let (baseline_eval, mut evaluations) = match &base_out {
-        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), b.evaluations),
-        BaselineOutcome::Infeasible(_) => (None, 0),
+    let (baseline_eval, trail, mut evaluations) = match &base_out {
+        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), &b.trail[..], b.evaluations),
+        // The one run at the smallest opening.
+        BaselineOutcome::Infeasible(c) => (None, std::slice::from_ref(c), 1),
     };
     let simulate = |d: &Design| evaluate(base, d);
     let mut ev = Evaluator {
@@ -511,15 +525,14 @@ pub fn optimize<O: Observer>(
         phase: "global",
         offset: 0,
     };
-    // The bisection's runs are designs like any other: the local models reuse them.
-    if let BaselineOutcome::Found(b) = &base_out {
-        for e in &b.trail {
-            if ev.cache.insert(e.design.key(), e.clone()).is_none() {
-                ev.order.push(e.design.key());
-            }
+    // The bisection's runs are designs like any other: the local models reuse them (those that
+    // lie in a searched space, see `coords_of`).
+    for e in trail {
+        if ev.cache.insert(e.design.key(), e.clone()).is_none() {
+            ev.order.push(e.design.key());
         }
-        ev.offset = evaluations - ev.order.len();
     }
+    ev.offset = evaluations - ev.order.len();
     if let BaselineOutcome::Infeasible(closest) = &base_out {
         let needs_baseline = match s.objective {
             Objective::BrakingTime => s.speed_m_s.is_none(),
@@ -620,8 +633,10 @@ pub fn optimize<O: Observer>(
     // throttles (the last one), when the baseline lies in it.
     ev.phase = "local";
     let warm = subspaces.len() - 1;
+    let mut warm_ran = false;
     if let Some(b) = &baseline_eval {
         if let Some(u0) = coords_of(&subspaces[warm], &fixed_for(warm), &b.design) {
+            warm_ran = true;
             let e = local(warm).search(&mut ev, u0, b.clone());
             keep(&mut best, e);
         }
@@ -635,7 +650,8 @@ pub fn optimize<O: Observer>(
         for u in latin_hypercube(n, sub.vars.len(), &mut rng) {
             candidates.push((si, u));
         }
-        if let (Some(b), true) = (&baseline_eval, si != warm) {
+        // The baseline's corner of each space (where the warm start did not already begin).
+        if let (Some(b), true) = (&baseline_eval, si != warm || !warm_ran) {
             let x: Vec<f64> = sub
                 .vars
                 .iter()
@@ -678,7 +694,11 @@ pub fn optimize<O: Observer>(
     evaluations = ev.offset + ev.cache.len();
     let best_score = prob.score(&best);
 
-    // Frontier from every evaluated design: least braking time at each required speed.
+    // Frontier from every evaluated design of the searched spaces (not the bisection's runs
+    // outside them): least braking time at each required speed.
+    let in_space = |d: &Design| {
+        (0..subspaces.len()).any(|si| coords_of(&subspaces[si], &fixed_for(si), d).is_some())
+    };
     let frontier = s
         .frontier_fractions
         .iter()
@@ -691,6 +711,7 @@ pub fn optimize<O: Observer>(
             };
             let pick = ev
                 .all()
+                .filter(|e| in_space(&e.design))
                 .filter(|e| at_level.score(e).violation == 0.0)
                 .filter_map(|e| e.metrics.map(|m| (e, m)))
                 .min_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s));

@@ -49,8 +49,8 @@ pub(super) struct LocalModel {
     pub hess: DMatrix<f64>,
 }
 
-/// Fit a local model through `(center, value)` to `samples` (points and values; the centre itself
-/// may be among them and contributes nothing). Coordinates are scaled by `radius`; directions the
+/// Fit a local model through `(center, value)` to `samples` (points and values; a sample exactly
+/// at the centre is skipped, one within rounding of it stays as a near-zero row). Coordinates are scaled by `radius`; directions the
 /// points do not span get a zero slope (minimum-norm least squares). A full quadratic needs
 /// 1.5 times as many points as it has terms and points that determine every term; otherwise (or
 /// with `quadratic == false`) the model is linear. `None` with fewer points than dimensions.
@@ -275,8 +275,12 @@ mod tests {
         };
         let s = step(&obj, &[g], &c, 0.1).unwrap();
         assert!((s[1] - 0.1).abs() < 1e-6, "{s:?}");
-        // Negative curvature in x is dropped, x has no slope: the step in x stays (near) zero
-        // instead of running away on an unbounded model.
-        assert!(s[0].abs() <= 0.1 + 1e-9);
+        // The negative curvature in x is dropped and x has no slope, so the step in x is zero: a
+        // non-convex P would make the "solution" arbitrary (Clarabel may call it solved).
+        assert!(s[0].abs() < 1e-6, "{s:?}");
+        let h = DMatrix::from_diagonal(&DVector::from_vec(vec![-4.0, 1.0]));
+        let hp = positive_part(&h);
+        let want = DMatrix::from_diagonal(&DVector::from_vec(vec![0.0, 1.0]));
+        assert!((hp - want).abs().max() < 1e-12);
     }
 }

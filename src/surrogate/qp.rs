@@ -93,9 +93,10 @@ pub struct QpSolution {
     pub s: Vec<f64>,
 }
 
-/// Minimise `½ xᵀ P x + qᵀ x` subject to `A x ≤ b` (rows of `a`), `P` symmetric positive
-/// semidefinite (only its upper triangle is read). Solved or almost solved, else an error
-/// naming Clarabel's status.
+/// Minimise `½ xᵀ P x + qᵀ x` subject to `A x ≤ b` (rows of `a`). `P` must be symmetric
+/// positive semidefinite: only its upper triangle is read, and convexity is the caller's to
+/// ensure (Clarabel may report a non-convex problem as solved). Solved or almost solved, else an
+/// error naming Clarabel's status; mismatched dimensions are an error too.
 pub fn quadratic_program(
     p: &DMatrix<f64>,
     q: &[f64],
@@ -103,6 +104,15 @@ pub fn quadratic_program(
     b: &[f64],
 ) -> Result<QpSolution, LsError> {
     let n = q.len();
+    if p.nrows() != n || p.ncols() != n || a.len() != b.len() || a.iter().any(|r| r.len() != n) {
+        return Err(LsError::Solver(format!(
+            "dimensions: P {}x{}, q {n}, A {} rows, b {}",
+            p.nrows(),
+            p.ncols(),
+            a.len(),
+            b.len()
+        )));
+    }
     let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
     for j in 0..n {
         for i in 0..=j {
