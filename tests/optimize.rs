@@ -307,3 +307,26 @@ fn without_a_baseline_the_count_still_includes_its_one_run() {
     assert_eq!(seen.0.last(), Some(&r.evaluations));
     assert_eq!(r.evaluations, seen.0.len() + 1);
 }
+
+#[test]
+fn the_table_shows_the_relief_setting_when_it_is_designed() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["optimize", "--pmax", "20.63MPa", "--mass", "47"];
+        args.extend(extra);
+        let out = Command::cargo_bin("advisor")
+            .unwrap()
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let with = run(&["--free", "opening,response_time,relief_pressure"]);
+    let row = with
+        .lines()
+        .find(|l| l.trim_start().starts_with("relief valves"))
+        .unwrap_or_else(|| panic!("no relief row:\n{with}"));
+    // Baseline without relief valves, the recommendation with a cracking pressure.
+    assert!(row.contains("none") && row.contains("MPa"), "{row}");
+    assert!(!run(&[]).contains("relief valves"));
+}

@@ -5,8 +5,8 @@
 //! peers stall from the smallest first step, and ours reaches the band from every first radius.
 //! Measured (`cargo bench --bench optimize`, the bisection's 21 simulations included):
 //!
-//! * 47 kg, 20.63 MPa: ours 26 (seeds 1–5), COBYLA 31–38 in 3 of 5 starts, Nelder–Mead 44–83 in
-//!   3 of 5; ours with first radius 0.02–0.3: 26–61;
+//! * 47 kg, 20.63 MPa: ours 27 (seeds 1–5), COBYLA 31–38 in 3 of 5 starts, Nelder–Mead 44–83 in
+//!   3 of 5; ours with first radius 0.02–0.3: 27–61;
 //! * 57 kg, 15 MPa: ours 27, COBYLA 33–38 in 3 of 5, Nelder–Mead 36–54 in 4 of 5; ours with first
 //!   radius 0.02–0.3: 27–121.
 
@@ -16,7 +16,7 @@ use peers::{
     cobyla_run, nelder_mead_run, ours, Reduced, Row, BAND, MASS, OPENING, PMAX, SECOND, STEPS,
 };
 
-/// Pinned simulations to the band for the default settings (measured 26 and 27).
+/// Pinned simulations to the band for the default settings (measured 27 on both problems).
 const MAX_SIMS_TO_BAND: usize = 30;
 
 fn fastest(rows: &[Row]) -> Option<usize> {

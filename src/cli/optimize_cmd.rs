@@ -256,7 +256,16 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
             Box::new(move |d: &Design| area(d.throttle_b_m2)),
         ),
     ];
-    for (label, f) in rows.iter() {
+    let relief = |d: &Design| {
+        d.relief_pressure_pa
+            .map_or_else(none, |p| format_quantity(p, Dim::Pressure))
+    };
+    // The relief row only when a relief valve is part of either design (issue 7).
+    let with_relief =
+        d.relief_pressure_pa.is_some() || b.is_some_and(|b| b.relief_pressure_pa.is_some());
+    let relief_row: Row = ("relief valves", Box::new(relief));
+    let shown = rows.iter().chain(with_relief.then_some(&relief_row));
+    for (label, f) in shown {
         let _ = writeln!(s, "  {label:<22} {:<18} {}", b.map_or("-".into(), f), f(d));
     }
 }

@@ -469,10 +469,16 @@ impl Local<'_> {
                 continue;
             };
             let len = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            // The interior-point QP stops 1e-10 or so short of an active bound; snap to it, so
+            // that a design at its bound is exactly there (t_sp = 0, not 4e-13 s).
             let trial: Vec<f64> = u
                 .iter()
                 .zip(&step)
-                .map(|(a, b)| (a + b).clamp(0.0, 1.0))
+                .map(|(a, b)| match (a + b).clamp(0.0, 1.0) {
+                    x if x < 1e-8 => 0.0,
+                    x if x > 1.0 - 1e-8 => 1.0,
+                    x => x,
+                })
                 .collect();
             let te = if len < 0.5 * s.min_step {
                 None
