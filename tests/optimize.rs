@@ -263,17 +263,12 @@ fn the_answer_and_the_frontier_stay_in_the_searched_box() {
     for (s, name) in [(boxed, "t_sp 45-50 ms"), (fixed_opening, "opening fixed")] {
         let r = optimize(&base, &s, &mut ()).unwrap();
         let inside = |d: &Design| {
-            let opening_ok = match s.space.vars.iter().find(|v| v.0 == Var::Opening) {
-                Some(&(_, lo, hi)) => (lo..=hi).contains(&d.opening_m),
+            let opening_ok = match s.space.bounds(Var::Opening) {
+                Some((lo, hi)) => (lo..=hi).contains(&d.opening_m),
                 None => d.opening_m == base.params.opening,
             };
-            let t = s
-                .space
-                .vars
-                .iter()
-                .find(|v| v.0 == Var::ResponseTime)
-                .unwrap();
-            opening_ok && (t.1..=t.2).contains(&d.response_time_s)
+            let (lo, hi) = s.space.bounds(Var::ResponseTime).unwrap();
+            opening_ok && (lo..=hi).contains(&d.response_time_s)
         };
         assert!(inside(&r.best.design), "{name}: {:?}", r.best.design);
         for f in &r.frontier {

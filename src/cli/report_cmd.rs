@@ -5,7 +5,7 @@
 
 use super::optimize_cmd;
 use super::{CliError, OptimizeArgs};
-use crate::optimize::{self, BaselineOutcome, Design, OptimizeResult, Var};
+use crate::optimize::{self, BaselineOutcome, Design, OptimizeResult};
 use crate::problem::Problem;
 use crate::report::control::ControlTable;
 use crate::report::design::{self, ReportInput};
@@ -126,12 +126,7 @@ pub(super) fn write_outputs(
 fn given_design(problem: &Problem, s: &optimize::Settings) -> Result<OptimizeResult, CliError> {
     let design = Design::of(problem);
     let best = optimize::evaluate(problem, &design);
-    let bounds = s
-        .space
-        .vars
-        .iter()
-        .find(|v| v.0 == Var::Opening)
-        .map_or(Var::Opening.default_bounds(), |v| (v.1, v.2));
+    let bounds = s.space.opening_bounds();
     let (baseline, evaluations) = match optimize::baseline(problem, s.pmax_pa, bounds)? {
         BaselineOutcome::Found(b) => (Some(b.evaluation), b.evaluations),
         BaselineOutcome::Infeasible(_) => (None, 1),

@@ -106,6 +106,18 @@ pub struct DesignSpace {
 }
 
 impl DesignSpace {
+    /// Bounds of `var` when it is free.
+    pub fn bounds(&self, var: Var) -> Option<(f64, f64)> {
+        self.vars.iter().find(|v| v.0 == var).map(|v| (v.1, v.2))
+    }
+
+    /// The opening range the baseline bisection searches: the free opening's bounds, else the
+    /// default ones.
+    pub fn opening_bounds(&self) -> (f64, f64) {
+        self.bounds(Var::Opening)
+            .unwrap_or(Var::Opening.default_bounds())
+    }
+
     /// Map a point of the unit cube to SI values.
     pub fn decode(&self, u: &[f64]) -> Vec<f64> {
         self.vars

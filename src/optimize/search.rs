@@ -509,14 +509,8 @@ pub fn optimize<O: Observer>(
 ) -> Result<OptimizeResult, SimError> {
     base.validate()?;
     s.validate()?;
-    let opening_bounds = s
-        .space
-        .vars
-        .iter()
-        .find(|v| v.0 == Var::Opening)
-        .map_or(Var::Opening.default_bounds(), |v| (v.1, v.2));
     observer.progress("baseline", 0);
-    let base_out = baseline(base, s.pmax_pa, opening_bounds)?;
+    let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
     let (baseline_eval, trail, mut evaluations) = match &base_out {
         BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), &b.trail[..], b.evaluations),
         // The one run at the smallest opening.
@@ -582,15 +576,9 @@ pub fn optimize<O: Observer>(
             .max(1e-9),
     };
 
-    // The fixed part of every design: the problem's own values for variables that are not free.
-    let mut fixed = Design::of(base);
-    if let Some(b) = &baseline_eval {
-        if !s.space.vars.iter().any(|v| v.0 == Var::Opening) {
-            fixed.opening_m = base.params.opening;
-        } else {
-            fixed.opening_m = b.design.opening_m;
-        }
-    }
+    // The fixed part of every design: the problem's own values for variables that are not free
+    // (a free variable's value here is never read: `design_of` sets it, `coords_of` ignores it).
+    let fixed = Design::of(base);
     // Global phase: Latin hypercube, plus the baseline itself (throttles free are searched both
     // present, over their box, and absent, in a sub-space without them).
     let dim = s.space.vars.len();
