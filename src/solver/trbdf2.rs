@@ -305,24 +305,32 @@ mod tests {
         }
     }
 
-    #[test]
-    fn stiff_linear_problem_matches_exact_solution() {
-        let settings = Settings {
+    /// Integrate [`Linear`] from `(0, y0)` to `t_end` with first step `h0`.
+    fn run_linear(
+        y0: [f64; 2],
+        t_end: f64,
+        h0: f64,
+        settings: &Settings<2>,
+        observer: impl FnMut(&Step<2>) -> Control,
+    ) -> (Outcome<2>, Stats) {
+        let mut stats = Stats::default();
+        let y0 = Vector2::new(y0[0], y0[1]);
+        let out = integrate(&Linear, 0.0, y0, t_end, h0, settings, &mut stats, observer);
+        (out, stats)
+    }
+
+    /// Tolerances tight enough to compare with the exact solution.
+    fn tight() -> Settings<2> {
+        Settings {
             rtol: 1e-8,
             atol: [1e-12; 2],
             ..Settings::default()
-        };
-        let mut stats = Stats::default();
-        let out = integrate(
-            &Linear,
-            0.0,
-            Vector2::new(0.0, 1.0),
-            2.0,
-            1e-8,
-            &settings,
-            &mut stats,
-            |_| Control::Continue,
-        );
+        }
+    }
+
+    #[test]
+    fn stiff_linear_problem_matches_exact_solution() {
+        let (out, stats) = run_linear([0.0, 1.0], 2.0, 1e-8, &tight(), |_| Control::Continue);
         assert_eq!(out.status, Status::Finished);
         assert_relative_eq!(out.t, 2.0);
         // y1 = e^{-t}; y0 follows it after a 1e-6 s boundary layer: y0 = e^{-t}·1e6/(1e6-1) - c e^{-1e6 t}
@@ -337,50 +345,24 @@ mod tests {
 
     #[test]
     fn dense_output_is_accurate_between_steps() {
-        let settings = Settings {
-            rtol: 1e-8,
-            atol: [1e-12; 2],
-            ..Settings::default()
-        };
-        let mut stats = Stats::default();
         let mut worst: f64 = 0.0;
-        integrate(
-            &Linear,
-            0.0,
-            Vector2::new(1.0, 1.0),
-            1.0,
-            1e-6,
-            &settings,
-            &mut stats,
-            |s| {
-                let tm = 0.5 * (s.t0 + s.t1);
-                worst = worst.max((s.interpolate(tm)[1] - (-tm).exp()).abs());
-                Control::Continue
-            },
-        );
+        run_linear([1.0, 1.0], 1.0, 1e-6, &tight(), |s| {
+            let tm = 0.5 * (s.t0 + s.t1);
+            worst = worst.max((s.interpolate(tm)[1] - (-tm).exp()).abs());
+            Control::Continue
+        });
         assert!(worst < 2e-6, "dense-output error {worst}");
     }
 
     #[test]
     fn observer_can_stop() {
-        let settings = Settings::<2>::default();
-        let mut stats = Stats::default();
-        let out = integrate(
-            &Linear,
-            0.0,
-            Vector2::new(1.0, 1.0),
-            1.0,
-            1e-6,
-            &settings,
-            &mut stats,
-            |s| {
-                if s.t1 > 0.3 {
-                    Control::Stop
-                } else {
-                    Control::Continue
-                }
-            },
-        );
+        let (out, _) = run_linear([1.0, 1.0], 1.0, 1e-6, &Settings::default(), |s| {
+            if s.t1 > 0.3 {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        });
         assert!(matches!(out.status, Status::Stopped { t } if t > 0.3 && t < 1.0));
     }
 
@@ -400,17 +382,7 @@ mod tests {
                 atol: [rtol * 1e-3; 2],
                 ..Settings::default()
             };
-            let mut stats = Stats::default();
-            let out = integrate(
-                &Linear,
-                0.0,
-                Vector2::new(1.0, 1.0),
-                1.0,
-                1e-6,
-                &settings,
-                &mut stats,
-                |_| Control::Continue,
-            );
+            let (out, stats) = run_linear([1.0, 1.0], 1.0, 1e-6, &settings, |_| Control::Continue);
             ((out.y[1] - (-1.0f64).exp()).abs(), stats.steps)
         };
         let (e1, n1) = run(1e-5);
