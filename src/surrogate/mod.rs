@@ -272,42 +272,36 @@ pub enum Surface {
 
 impl Surface {
     fn eval(&self, u: &[f64]) -> f64 {
-        match self {
-            Self::Poly {
-                terms,
-                coefficients,
-                ..
-            } => basis::poly_row(terms, u)
-                .iter()
-                .zip(coefficients)
-                .map(|(a, b)| a * b)
-                .sum(),
-            Self::Rbf {
-                centers,
-                weights,
-                tail,
-                ..
-            } => basis::rbf_eval(centers, weights, tail, u),
-        }
+        self.value_or_slope(u, None)
     }
 
     fn deriv(&self, u: &[f64], j: usize) -> f64 {
+        self.value_or_slope(u, Some(j))
+    }
+
+    /// The surface at `u` (`None`) or its slope along `u_j` (`Some(j)`).
+    fn value_or_slope(&self, u: &[f64], j: Option<usize>) -> f64 {
         match self {
             Self::Poly {
                 terms,
                 coefficients,
                 ..
-            } => basis::poly_row_deriv(terms, u, j)
-                .iter()
-                .zip(coefficients)
-                .map(|(a, b)| a * b)
-                .sum(),
+            } => {
+                let row = match j {
+                    None => basis::poly_row(terms, u),
+                    Some(j) => basis::poly_row_deriv(terms, u, j),
+                };
+                row.iter().zip(coefficients).map(|(a, b)| a * b).sum()
+            }
             Self::Rbf {
                 centers,
                 weights,
                 tail,
                 ..
-            } => basis::rbf_deriv(centers, weights, tail, u, j),
+            } => match j {
+                None => basis::rbf_eval(centers, weights, tail, u),
+                Some(j) => basis::rbf_deriv(centers, weights, tail, u, j),
+            },
         }
     }
 

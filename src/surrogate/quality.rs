@@ -73,16 +73,12 @@ impl Quality {
 mod tests {
     use super::*;
 
+    // RMSE, RRMSE and the rating bands are `crate::accuracy`'s and tested there.
     #[test]
-    fn bands_and_figures() {
-        assert_eq!(Rating::of(0.19), Rating::Excellent);
-        assert_eq!(Rating::of(17.49), Rating::Good);
-        assert_eq!(Rating::of(20.0), Rating::Fair);
-        assert_eq!(Rating::of(30.0), Rating::Poor);
+    fn r_squared_of_a_known_fit() {
+        // Σ(y − ȳ)² = 2, Σ(y − ŷ)² = 1.
         let y = [1.0, 2.0, 3.0];
         let yh = [1.0, 2.0, 4.0];
-        assert!((rmse(&y, &yh) - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
-        assert!((rrmse_pct(&y, &yh) - 100.0 * (1.0f64 / 3.0).sqrt() / 2.0).abs() < 1e-12);
         assert!((r_squared(&y, &yh) - 0.5).abs() < 1e-15);
     }
 }
