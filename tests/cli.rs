@@ -10,14 +10,7 @@ use std::io::Write;
 #[test]
 fn simulate_json_has_the_spec_keys() {
     let v = json_of(&["simulate", "--format", "json"]);
-    for k in [
-        "steady_speed_m_s",
-        "braking_time_s",
-        "peak_pressure_pa",
-        "min_pressure_pa",
-        "stopping_distance_m",
-        "speed_fluctuations",
-    ] {
+    for k in SPEC_METRIC_KEYS {
         assert!(v["metrics"][k].is_number(), "metrics.{k} missing: {v}");
     }
     assert!(v["warnings"].is_array());

@@ -77,15 +77,7 @@ fn a_sweep_row_equals_simulate() {
         "json",
     ])))
     .unwrap();
-    for k in [
-        "steady_speed_m_s",
-        "braking_time_s",
-        "peak_pressure_pa",
-        "min_pressure_pa",
-        "stopping_distance_m",
-        "speed_fluctuations",
-        "peak_chamber",
-    ] {
+    for k in SPEC_METRIC_KEYS {
         assert_eq!(row[k], sim["metrics"][k], "{k}");
     }
     // `simulate` adds one warning a sweep does not compute (the realistic-physics re-run when the

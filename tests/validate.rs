@@ -5,6 +5,7 @@
 mod common;
 use common::*;
 
+use advisor::simulate::TRACE_COLUMNS;
 use predicates::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -18,14 +19,8 @@ fn trace(dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
     path
 }
 
-const SIGNALS: [&str; 6] = [
-    "spool_position_m",
-    "position_m",
-    "velocity_m_s",
-    "p1_pa",
-    "p2_pa",
-    "friction_n",
-];
+/// The trace's signals: every column after time.
+const SIGNALS: &[&str] = TRACE_COLUMNS.split_first().unwrap().1;
 
 #[test]
 fn validate_on_own_trace_is_exact_and_has_the_keys() {
