@@ -1679,6 +1679,13 @@ fn tornado_inner(
 mod tests {
     use super::*;
 
+    /// Every needle occurs in the SVG text.
+    fn assert_has(svg: &str, needles: &[&str]) {
+        for needle in needles {
+            assert!(svg.contains(needle), "missing {needle}");
+        }
+    }
+
     fn s(label: &str, x: Vec<f64>, y: Vec<f64>) -> Series {
         Series {
             label: label.into(),
@@ -1813,23 +1820,24 @@ mod tests {
         let svg = panels_svg(&braking_panels(), 900, 380).unwrap();
         assert!(svg.contains("<svg"));
         assert!(count_text(&svg) > 20);
-        for needle in [
-            "time (s)",
-            "pressure (MPa)",
-            "velocity (m/s)",
-            "position (mm)",
-            "cap side",
-            "rod side",
-            "velocity",
-            "position (right axis)",
-            "valve closes",
-            "peak",
-            "pmax 20.63 MPa",
-            "Cylinder pressures",
-            "Piston motion",
-        ] {
-            assert!(svg.contains(needle), "missing {needle}");
-        }
+        assert_has(
+            &svg,
+            &[
+                "time (s)",
+                "pressure (MPa)",
+                "velocity (m/s)",
+                "position (mm)",
+                "cap side",
+                "rod side",
+                "velocity",
+                "position (right axis)",
+                "valve closes",
+                "peak",
+                "pmax 20.63 MPa",
+                "Cylinder pressures",
+                "Piston motion",
+            ],
+        );
         std::fs::write("/tmp/plot-panels.svg", &svg).unwrap();
     }
 
@@ -1864,9 +1872,7 @@ mod tests {
             },
         ];
         let svg = panels_svg(&[p], 800, 350).unwrap();
-        for needle in ["frequency (Hz)", "gain (-)", "gain", "corner"] {
-            assert!(svg.contains(needle), "missing {needle}");
-        }
+        assert_has(&svg, &["frequency (Hz)", "gain (-)", "gain", "corner"]);
         assert!(
             !svg.contains("neg x ignored"),
             "all-invalid series must be skipped"
@@ -1963,16 +1969,17 @@ mod tests {
         let g = grid();
         let svg = heatmap_svg(&g, 900, 560).unwrap();
         assert!(svg.contains("<svg"));
-        for needle in [
-            "orifice diameter (mm)",
-            "piston speed (m/s)",
-            "peak pressure (MPa)",
-            "pmax",
-            "Peak pressure vs orifice and speed",
-            "–",
-        ] {
-            assert!(svg.contains(needle), "missing {needle}");
-        }
+        assert_has(
+            &svg,
+            &[
+                "orifice diameter (mm)",
+                "piston speed (m/s)",
+                "peak pressure (MPa)",
+                "pmax",
+                "Peak pressure vs orifice and speed",
+                "–",
+            ],
+        );
         for row in &g.z {
             for &v in row {
                 if v.is_finite() {
@@ -2080,17 +2087,18 @@ mod tests {
         for l in &labels {
             assert!(svg.contains(l.as_str()));
         }
-        for needle in [
-            "change of peak pressure (MPa)",
-            "Sensitivity of peak pressure",
-            "low value of parameter",
-            "high value of parameter",
-            "-3.2",
-            "4.1",
-            "(0.8)",
-        ] {
-            assert!(svg.contains(needle), "missing {needle}");
-        }
+        assert_has(
+            &svg,
+            &[
+                "change of peak pressure (MPa)",
+                "Sensitivity of peak pressure",
+                "low value of parameter",
+                "high value of parameter",
+                "-3.2",
+                "4.1",
+                "(0.8)",
+            ],
+        );
         std::fs::write("/tmp/plot-tornado.svg", &svg).unwrap();
         assert!(matches!(
             bar_chart_svg("t", &labels, &low[..2], &high, "x"),
