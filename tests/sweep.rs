@@ -328,50 +328,49 @@ fn plot_sweep_draws_lines_and_heat_maps() {
         .assert()
         .success();
     let lines = dir.path().join("lines.svg");
-    advisor()
-        .args(["plot-sweep", "--data"])
-        .arg(&data)
-        .args([
-            "--x",
-            "steady_speed_m_s",
-            "--y",
-            "braking_time_s,peak_pressure_pa",
-            "--group",
-            "mass_kg",
-            "--out",
-        ])
-        .arg(&lines)
-        .assert()
-        .success();
+    let flags = [
+        "--x",
+        "steady_speed_m_s",
+        "--y",
+        "braking_time_s,peak_pressure_pa",
+        "--group",
+        "mass_kg",
+    ];
+    plot_sweep(&data, &flags, &lines).success();
     let svg = std::fs::read_to_string(&lines).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("m = 57 kg"));
     let heat = dir.path().join("heat.svg");
-    advisor()
-        .args(["plot-sweep", "--data"])
-        .arg(&data)
-        .args([
-            "--x",
-            "steady_speed_m_s",
-            "--y",
-            "mass_kg",
-            "--heatmap",
-            "peak_pressure_pa",
-            "--contour",
-            "10MPa",
-            "--out",
-        ])
-        .arg(&heat)
-        .assert()
-        .success();
+    let flags = [
+        "--x",
+        "steady_speed_m_s",
+        "--y",
+        "mass_kg",
+        "--heatmap",
+        "peak_pressure_pa",
+        "--contour",
+        "10MPa",
+    ];
+    plot_sweep(&data, &flags, &heat).success();
     assert!(std::fs::read_to_string(&heat)
         .unwrap()
         .contains("p_max = 10.00"));
-    advisor()
-        .args(["plot-sweep", "--data"])
-        .arg(&data)
-        .args(["--x", "speed", "--y", "braking_time_s", "--out"])
-        .arg(dir.path().join("x.svg"))
-        .assert()
+    let flags = ["--x", "speed", "--y", "braking_time_s"];
+    plot_sweep(&data, &flags, &dir.path().join("x.svg"))
         .code(2)
         .stderr(predicate::str::contains("no column 'speed'"));
+}
+
+/// `advisor plot-sweep --data DATA FLAGS --out OUT`, run.
+fn plot_sweep(
+    data: &std::path::Path,
+    flags: &[&str],
+    out: &std::path::Path,
+) -> assert_cmd::assert::Assert {
+    advisor()
+        .args(["plot-sweep", "--data"])
+        .arg(data)
+        .args(flags)
+        .arg("--out")
+        .arg(out)
+        .assert()
 }
