@@ -325,3 +325,40 @@ fn the_table_shows_the_relief_setting_when_it_is_designed() {
     assert!(row.contains("none") && row.contains("MPa"), "{row}");
     assert!(!run(&[]).contains("relief valves"));
 }
+
+#[test]
+fn speed_objective_with_bounds_from_the_problem_file() {
+    // Issue 5 items 1 and 2: bounds from the `[optimize]` table, `--objective speed --tmax`.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("p.toml");
+    std::fs::write(
+        &file,
+        "mass = \"47 kg\"\n\n[optimize]\nopening = \"0.3mm,0.4mm\"\nresponse_time = \"10ms,40ms\"\n",
+    )
+    .unwrap();
+    let out = Command::cargo_bin("advisor")
+        .unwrap()
+        .args(["optimize", "--problem"])
+        .arg(&file)
+        .args(["--pmax", "20.63MPa", "--free", "opening,response_time"])
+        .args(["--objective", "speed", "--tmax", "0.1s", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["objective"], "speed");
+    assert_eq!(v["tmax_s"], 0.1);
+    assert_eq!(v["feasible"], true);
+    let (d, m) = (&v["design"], &v["metrics"]);
+    let t_sp = d["response_time_s"].as_f64().unwrap();
+    assert!((0.01..=0.04).contains(&t_sp), "{t_sp}");
+    // The steady speed grows with the opening, and the limits leave room at the top of the box
+    // (braking ~0.07 s, peak ~2.6 MPa): the fastest design is at the upper bound.
+    assert_eq!(d["opening_m"].as_f64().unwrap(), 0.4e-3);
+    assert!(m["braking_time_s"].as_f64().unwrap() <= 0.1);
+    assert!(m["peak_pressure_pa"].as_f64().unwrap() <= 20.63e6);
+}
