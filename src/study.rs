@@ -9,8 +9,15 @@
 //! * A point that fails (end of stroke, solver failure, inconsistent parameters) becomes a row
 //!   whose result is an error message; the study goes on.
 //!
-//! No I/O and no printing here: the CLI (`advisor sweep`) formats the rows and draws the
-//! progress bar through [`Progress`].
+//! * A study can run one shard of its rows ([`run_shard`], [`shard::Shard`]: the rows `≡ I mod
+//!   N`), for a cluster's job array; [`merge::merge`] puts the parts back together.
+//!
+//! No printing here: [`rows`] gives the rows their bytes (CSV, JSON lines) for any `Write`, the
+//! CLI (`advisor sweep`) chooses where they go and draws the progress bar through [`Progress`].
+
+pub mod merge;
+pub mod rows;
+pub mod shard;
 
 use crate::metrics::Metrics;
 use crate::params::spec;
@@ -18,6 +25,7 @@ use crate::problem::{unknown, InputError, Problem, CHOICE_KEYS};
 use crate::simulate::{simulate, Options};
 use crate::units::parse_list;
 use rayon::prelude::*;
+use shard::Shard;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Largest number of points a grid may have.
@@ -301,7 +309,7 @@ pub struct PointResult {
 /// One row of a study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
-    /// Point index in grid order.
+    /// Global point index in grid order (also in a shard's run).
     pub point: usize,
     /// Values of the varied inputs, one per axis.
     pub inputs: Vec<InputValue>,
@@ -382,7 +390,20 @@ pub fn run<S: RowSink>(
     progress: &mut dyn Progress,
     sink: &mut S,
 ) -> Result<Summary, S::Error> {
-    let total = grid.len();
+    run_shard(base, grid, Shard::WHOLE, progress, sink)
+}
+
+/// [`run`] for the points of one shard only (global index `≡ shard.index() mod
+/// shard.count()`), in grid order; each [`Row::point`] is the global index. Progress and the
+/// summary count the shard's points.
+pub fn run_shard<S: RowSink>(
+    base: &Problem,
+    grid: &Grid,
+    shard: Shard,
+    progress: &mut dyn Progress,
+    sink: &mut S,
+) -> Result<Summary, S::Error> {
+    let total = shard.len(grid.len());
     let chunk = chunk_size();
     let mut summary = Summary {
         points: 0,
@@ -393,7 +414,7 @@ pub fn run<S: RowSink>(
         let end = (start + chunk).min(total);
         let rows: Vec<Row> = (start..end)
             .into_par_iter()
-            .map(|i| evaluate(base, grid, i))
+            .map(|k| evaluate(base, grid, shard.point(k)))
             .collect();
         for row in rows {
             summary.points += 1;

@@ -7,6 +7,7 @@
 
 mod calibrate_cmd;
 pub mod fit_cmd;
+mod merge_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
@@ -35,6 +36,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
     Sweep(sweep_cmd::SweepArgs),
+    /// Merge the part files of a sharded sweep (sweep --shard I/N) into the unsharded sweep's bytes, checked.
+    Merge(merge_cmd::MergeArgs),
     /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
@@ -178,6 +181,8 @@ pub enum CliError {
     Io { path: String, message: String },
     #[error(transparent)]
     Report(Box<crate::report::design::ReportError>),
+    #[error(transparent)]
+    Merge(#[from] crate::study::merge::MergeError),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -190,6 +195,7 @@ impl CliError {
             Self::Input(_) | Self::Usage(_) | Self::Io { .. } => 2,
             Self::Sim(SimError::Input(_)) => 2,
             Self::Sim(_) | Self::Infeasible(_) => 1,
+            Self::Merge(e) => e.exit_code(),
             Self::Report(e) => match e.as_ref() {
                 crate::report::design::ReportError::Input(_) => 2,
                 crate::report::design::ReportError::Sim(SimError::Input(_)) => 2,
@@ -284,6 +290,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),
         Command::Sweep(args) => sweep_cmd::run(&args),
+        Command::Merge(args) => merge_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Report(args) => report_cmd::run(&args),

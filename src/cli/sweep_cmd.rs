@@ -1,10 +1,13 @@
 //! `advisor sweep`: the cartesian grid over list flags (or the problem file's `[sweep]`
 //! table), evaluated by [`crate::study`], written row by row as CSV or JSON lines to stdout or
 //! `--out FILE`, with an indicatif progress bar on stderr when stderr is a terminal.
+//! `--shard I/N` runs one shard as a part file ([`crate::study::shard`]).
 
 use super::{split_assignment, CliError, ScenarioArgs};
 use crate::problem::Problem;
-use crate::study::{self, Grid, Progress, Row, RowSink, METRIC_COLUMNS};
+use crate::study::rows::{RowFormat, RowWriter};
+use crate::study::shard::{PartHeader, Shard};
+use crate::study::{self, Grid, Progress};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
@@ -41,6 +44,25 @@ pub struct SweepArgs {
     /// Write the rows to this file instead of stdout.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Run only shard I of N (0-based): the rows whose global index is I mod N, written as a
+    /// part file for `advisor merge` (a header line with the sweep's id, a `row` column/key).
+    /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+}
+
+/// `--shard I/N`, named in the message (clap adds the flag; exit 2).
+fn parse_shard(text: &str) -> Result<Shard, String> {
+    Shard::parse(text).map_err(|e| e.to_string())
+}
+
+impl From<SweepFormat> for RowFormat {
+    fn from(f: SweepFormat) -> Self {
+        match f {
+            SweepFormat::Csv => Self::Csv,
+            SweepFormat::Json => Self::Json,
+        }
+    }
 }
 
 impl SweepArgs {
@@ -90,114 +112,6 @@ impl SweepArgs {
     }
 }
 
-/// Writes rows as CSV or JSON lines.
-struct Writer<W: Write> {
-    out: W,
-    format: SweepFormat,
-    columns: Vec<String>,
-    header_done: bool,
-}
-
-impl<W: Write> Writer<W> {
-    fn header(&mut self) -> std::io::Result<()> {
-        if self.format == SweepFormat::Csv && !self.header_done {
-            let mut cols: Vec<&str> = self.columns.iter().map(String::as_str).collect();
-            cols.extend(METRIC_COLUMNS);
-            cols.extend(["warnings", "error"]);
-            csv_line(&mut self.out, cols.into_iter().map(str::to_string))?;
-        }
-        self.header_done = true;
-        Ok(())
-    }
-}
-
-fn csv_line(out: &mut impl Write, fields: impl Iterator<Item = String>) -> std::io::Result<()> {
-    let mut line = String::new();
-    for (i, f) in fields.enumerate() {
-        if i > 0 {
-            line.push(',');
-        }
-        if f.contains([',', '"', '\n', '\r']) {
-            line.push('"');
-            line.push_str(&f.replace('"', "\"\""));
-            line.push('"');
-        } else {
-            line.push_str(&f);
-        }
-    }
-    line.push('\n');
-    out.write_all(line.as_bytes())
-}
-
-fn value_text(v: &serde_json::Value) -> String {
-    match v {
-        serde_json::Value::Null => String::new(),
-        serde_json::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
-/// The JSON object of one row, keys in column order.
-pub fn row_json(columns: &[String], row: &Row) -> String {
-    let mut parts: Vec<(String, serde_json::Value)> = columns
-        .iter()
-        .zip(&row.inputs)
-        .map(|(c, v)| (c.clone(), serde_json::to_value(v).unwrap_or_default()))
-        .collect();
-    let (metrics, warnings, error) = match &row.result {
-        Ok(r) => (
-            study::metric_values(&r.metrics),
-            serde_json::to_value(&r.warnings).unwrap_or_default(),
-            serde_json::Value::Null,
-        ),
-        Err(e) => (
-            vec![serde_json::Value::Null; METRIC_COLUMNS.len()],
-            serde_json::Value::Array(vec![]),
-            serde_json::Value::String(e.clone()),
-        ),
-    };
-    parts.extend(METRIC_COLUMNS.iter().map(|k| k.to_string()).zip(metrics));
-    parts.push(("warnings".into(), warnings));
-    parts.push(("error".into(), error));
-    let body: Vec<String> = parts
-        .iter()
-        .map(|(k, v)| format!("{}:{}", serde_json::Value::from(k.as_str()), v))
-        .collect();
-    format!("{{{}}}", body.join(","))
-}
-
-impl<W: Write> RowSink for Writer<W> {
-    type Error = std::io::Error;
-
-    fn row(&mut self, row: Row) -> std::io::Result<()> {
-        self.header()?;
-        match self.format {
-            SweepFormat::Json => {
-                let line = row_json(&self.columns, &row);
-                writeln!(self.out, "{line}")
-            }
-            SweepFormat::Csv => {
-                let inputs = row.inputs.iter().map(|v| v.to_string());
-                let rest: Vec<String> = match &row.result {
-                    Ok(r) => study::metric_values(&r.metrics)
-                        .iter()
-                        .map(value_text)
-                        .chain([r.warnings.join("; "), String::new()])
-                        .collect(),
-                    Err(e) => std::iter::repeat_n(String::new(), METRIC_COLUMNS.len() + 1)
-                        .chain([e.clone()])
-                        .collect(),
-                };
-                csv_line(&mut self.out, inputs.chain(rest))
-            }
-        }
-    }
-
-    fn end_chunk(&mut self) -> std::io::Result<()> {
-        self.out.flush()
-    }
-}
-
 /// An indicatif bar on stderr, hidden unless stderr is a terminal.
 struct Bar(ProgressBar);
 
@@ -222,49 +136,44 @@ fn progress_bar(total: usize) -> Bar {
     Bar(bar)
 }
 
-/// Run the study into `out`, header first (even for an empty grid), flushed at the end.
+/// Run the study (or its shard) into `out`, header first (even for an empty grid), flushed at
+/// the end.
 fn stream<W: Write>(
     out: W,
-    format: SweepFormat,
-    columns: Vec<String>,
+    args: &SweepArgs,
     base: &Problem,
     grid: &Grid,
     bar: &mut Bar,
 ) -> std::io::Result<study::Summary> {
-    let mut w = Writer {
-        out,
-        format,
-        columns,
-        header_done: false,
+    let format = args.format.into();
+    let columns = grid.columns();
+    let (mut w, shard) = match args.shard {
+        Some(shard) => {
+            let part = PartHeader::sweep(base, grid, format, shard);
+            (RowWriter::part(out, columns, part), shard)
+        }
+        None => (RowWriter::new(out, format, columns), Shard::WHOLE),
     };
-    let summary = study::run(base, grid, bar, &mut w)?;
-    w.header()?;
-    w.out.flush()?;
+    let summary = study::run_shard(base, grid, shard, bar, &mut w)?;
+    w.finish()?;
     Ok(summary)
 }
 
 pub fn run(args: &SweepArgs) -> Result<String, CliError> {
     let (base, grid) = args.study()?;
-    let mut bar = progress_bar(grid.len());
-    let columns = grid.columns();
+    let shard = args.shard.unwrap_or(Shard::WHOLE);
+    let mut bar = progress_bar(shard.len(grid.len()));
     let (result, path) = match &args.out {
         Some(path) => {
             let file = std::fs::File::create(path).map_err(|e| CliError::io(path, e))?;
             let out = std::io::BufWriter::new(file);
             (
-                stream(out, args.format, columns, &base, &grid, &mut bar),
+                stream(out, args, &base, &grid, &mut bar),
                 path.display().to_string(),
             )
         }
         None => (
-            stream(
-                std::io::stdout().lock(),
-                args.format,
-                columns,
-                &base,
-                &grid,
-                &mut bar,
-            ),
+            stream(std::io::stdout().lock(), args, &base, &grid, &mut bar),
             "stdout".to_string(),
         ),
     };
