@@ -47,7 +47,7 @@ pub struct SweepArgs {
     /// Run only shard I of N (0-based): the rows whose global index is I mod N, written as a
     /// part file for `advisor merge` (a header line with the sweep's id, a `row` column/key).
     /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
     pub shard: Option<Shard>,
 }
 
