@@ -1,0 +1,21 @@
+#!/bin/bash
+# Merge the parts of deploy/slurm/sweep.sbatch into the unsharded sweep's bytes, after the
+# array (afterany: it runs even when a task failed, and then names the missing shards):
+#
+#   sbatch --dependency=afterany:$jid deploy/slurm/merge.sbatch all.csv
+#
+# Argument: the merged file. Environment: ADVISOR, PARTS as for sweep.sbatch.
+# Exit 1 (shards missing or cut short: the log names them, run them again with SHARDS=N),
+# 2 (parts of different sweeps, a shard twice).
+#SBATCH --job-name=advisor-merge
+#SBATCH --cpus-per-task=1
+#SBATCH --output=advisor-merge-%j.log
+set -euo pipefail
+
+ADVISOR=${ADVISOR:-advisor}
+PARTS=${PARTS:-parts}
+out=${1:?usage: sbatch --dependency=afterany:JOBID $0 MERGED_FILE}
+timer=()
+[[ -x /usr/bin/time ]] && timer=(/usr/bin/time -v)
+"${timer[@]}" "$ADVISOR" merge "$PARTS"/part-*.part --out "$out"
+echo "advisor-merge: $(ls "$PARTS"/part-*.part | wc -l) parts -> $out"
