@@ -29,14 +29,24 @@ die() { say "FAIL: $*"; exit 1; }
 
 # 1. Packages.
 missing=()
-for cmd in munged:munge mungekey:munge slurmctld:slurmctld slurmd:slurmd sbatch:slurm-client /usr/bin/time:time; do
-    command -v "${cmd%%:*}" >/dev/null || missing+=("${cmd##*:}")
+for cmd in munged mungekey slurmctld slurmd sbatch /usr/bin/time; do
+    command -v "$cmd" >/dev/null || missing+=("$cmd")
 done
 if ((${#missing[@]})); then
     say "installing slurm-wlm munge time (missing: ${missing[*]})"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get install -y --no-install-recommends slurm-wlm munge time >/dev/null ||
-        { apt-get update >/dev/null && apt-get install -y --no-install-recommends slurm-wlm munge time >/dev/null; }
+    # The packages' scripts would start system daemons (munge, slurmctld, slurmd) where an init
+    # system lets them; this test starts its own, so deny that for the install if nothing does.
+    policy=""
+    if [[ ! -e /usr/sbin/policy-rc.d ]]; then
+        policy=/usr/sbin/policy-rc.d
+        printf '#!/bin/sh\nexit 101\n' >"$policy" && chmod +x "$policy"
+    fi
+    install() { apt-get install -y --no-install-recommends slurm-wlm munge time 2>&1 >/dev/null | grep -v '^debconf: delaying' >&2 || true; command -v slurmctld >/dev/null && command -v munged >/dev/null && [[ -x /usr/bin/time ]]; }
+    (
+        trap '[[ -z $policy ]] || rm -f "$policy"' EXIT
+        install || { apt-get update >/dev/null && install; }
+    )
 fi
 say "$(slurmctld -V), $(munged -V | awk '{print $1}')"
 
