@@ -54,6 +54,23 @@ fn write_parts(dir: &Path, format: &str) -> Vec<PathBuf> {
         .collect()
 }
 
+/// `advisor merge PARTS EXTRA` must fail with `code`, print nothing on stdout and name every
+/// one of `needles` on stderr.
+fn merge_fails(parts: &[PathBuf], extra: &[&std::ffi::OsStr], code: i32, needles: &[&str]) {
+    let out = advisor()
+        .arg("merge")
+        .args(parts)
+        .args(extra)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{stderr}");
+    assert!(out.stdout.is_empty());
+    for n in needles {
+        assert!(stderr.contains(n), "'{n}' not in: {stderr}");
+    }
+}
+
 #[test]
 fn four_shards_merge_to_the_unsharded_bytes() {
     for format in ["csv", "json"] {
@@ -132,31 +149,22 @@ fn a_missing_shard_exits_1_and_is_named() {
     let mut parts = write_parts(dir.path(), "csv");
     parts.remove(2);
     let merged = dir.path().join("merged.csv");
-    advisor()
-        .arg("merge")
-        .args(&parts)
-        .arg("--out")
-        .arg(&merged)
-        .assert()
-        .code(1)
-        .stderr(
-            predicate::str::contains("1 of 4 shards missing")
-                .and(predicate::str::contains("shard 2 ")),
-        );
+    let out = [std::ffi::OsStr::new("--out"), merged.as_os_str()];
+    merge_fails(&parts, &out, 1, &["1 of 4 shards missing", "shard 2 "]);
     assert!(!merged.exists(), "no merged file from an incomplete set");
     // A part cut short (the task killed while writing) names its shard and first missing row.
-    let mut parts = write_parts(dir.path(), "csv");
+    let parts = write_parts(dir.path(), "csv");
     let text = std::fs::read(&parts[0]).unwrap();
     std::fs::write(&parts[0], &text[..text.len() - 10]).unwrap(); // into row 8, its 3rd
-    advisor()
-        .arg("merge")
-        .args(&parts)
-        .assert()
-        .code(1)
-        .stdout("")
-        .stderr(predicate::str::contains(
+    merge_fails(
+        &parts,
+        &[],
+        1,
+        &[
             "shard 0/4) has 2 of its 3 rows, missing from row 8",
-        ));
+            "cut off",
+        ],
+    );
 }
 
 #[test]
@@ -171,19 +179,11 @@ fn a_foreign_part_exits_2() {
         "2",
     );
     parts[3] = foreign;
-    advisor().arg("merge").args(&parts).assert().code(2).stderr(
-        predicate::str::contains("2 different studies")
-            .and(predicate::str::contains("foreign.csv")),
-    );
+    merge_fails(&parts, &[], 2, &["2 different studies", "foreign.csv"]);
     // The unsharded sweep is not a part.
     let all = dir.path().join("all.csv");
     sweep(&[], &all, "2");
-    advisor()
-        .args(["merge"])
-        .arg(&all)
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains("all.csv is not a part file"));
+    merge_fails(&[all], &[], 2, &["all.csv is not a part file"]);
 }
 
 #[test]
@@ -193,9 +193,11 @@ fn a_doubled_part_is_refused() {
     let copy = dir.path().join("copy-of-1.json");
     std::fs::copy(&parts[1], &copy).unwrap();
     parts.push(copy);
-    advisor().arg("merge").args(&parts).assert().code(2).stderr(
-        predicate::str::contains("shard 1/4 is given twice")
-            .and(predicate::str::contains("copy-of-1.json")),
+    merge_fails(
+        &parts,
+        &[],
+        2,
+        &["shard 1/4 is given twice", "copy-of-1.json"],
     );
     // A row doubled inside a part.
     parts.pop();
@@ -203,12 +205,7 @@ fn a_doubled_part_is_refused() {
     let last = text.lines().last().unwrap().to_string();
     text += &format!("{last}\n");
     std::fs::write(&parts[1], text).unwrap();
-    advisor()
-        .arg("merge")
-        .args(&parts)
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains("row 5 is doubled"));
+    merge_fails(&parts, &[], 2, &["row 5 is doubled"]);
 }
 
 #[test]
@@ -228,9 +225,5 @@ fn bad_shards_exit_2_naming_the_flag() {
             .stdout("")
             .stderr(predicate::str::contains("--shard").and(predicate::str::contains(why)));
     }
-    advisor()
-        .arg("merge")
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains("PARTS"));
+    merge_fails(&[], &[], 2, &["PARTS"]);
 }

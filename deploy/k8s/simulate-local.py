@@ -36,6 +36,7 @@ except ImportError:
     sys.exit("simulate-local: needs PyYAML (apt-get install python3-yaml)")
 
 REPO = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target")) / "release"
 
 
 def say(msg):
@@ -119,7 +120,7 @@ class Pod:
     def run(self, extra_env, log):
         command = [self.local(c) for c in self.container["command"] + self.container.get("args", [])]
         env = dict(os.environ)
-        env["PATH"] = f"{REPO / 'target' / 'release'}:{env['PATH']}"
+        env["PATH"] = f"{BIN}:{env['PATH']}"
         env.update(self.env())
         env.update(extra_env)
         with open(log, "w") as out:
@@ -164,7 +165,7 @@ def main():
         flags = shlex.split(env["SWEEP_FLAGS"])
         data = Path(env["DATA"])
         whole = root / "unsharded.csv"
-        subprocess.run([REPO / "target" / "release" / "advisor", "sweep", *flags, "--out", whole], check=True)
+        subprocess.run([BIN / "advisor", "sweep", *flags, "--out", whole], check=True)
         merged = (data / "all.csv").read_bytes()
         if merged != whole.read_bytes():
             fail(f"{data / 'all.csv'} differs from the unsharded sweep")

@@ -53,7 +53,7 @@ say "$(slurmctld -V), $(munged -V | awk '{print $1}')"
 # 2. The binary.
 say "building advisor (release)"
 (cd "$repo" && cargo build --release --locked --quiet)
-advisor="$repo/target/release/advisor"
+advisor="${CARGO_TARGET_DIR:-$repo/target}/release/advisor"
 
 work=$(mktemp -d /tmp/advisor-slurm.XXXXXX)
 pids=()
