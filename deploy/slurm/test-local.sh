@@ -184,12 +184,29 @@ grep -h '^#advisor-part' parts/part-*.part | sed 's/^/    /'
 cmp merged.csv "$work/unsharded.csv" || die "merged.csv differs from the unsharded sweep"
 say "merged.csv == unsharded sweep, byte for byte ($(wc -c <merged.csv) bytes, $(wc -l <merged.csv) lines, sha256 $(sha256sum <merged.csv | cut -c1-16))"
 
-# 9. Throughput through Slurm: the array's span from the first task's start to the last one's end.
+# 9. Recovery, as the README says: a lost part is named by the merge (exit 1, no merged file),
+#    run again on its own with SHARDS=N, and the merge then gives the same bytes.
+say "recovery: part-2 lost"
+mv parts/part-2.part lost-part-2
+rm merged.csv
+code=0
+mj=$(sbatch --parsable --wait "$repo/deploy/slurm/merge.sbatch" merged.csv) || code=$?
+say "  merge without part-2: exit $code: $(grep -h '^error' "advisor-merge-$mj.log")"
+[[ $code == 1 && ! -e merged.csv ]] || die "the merge without part-2 gave exit $code (want 1, no merged.csv)"
+grep -q 'shard 2 ' "advisor-merge-$mj.log" || die "the merge did not name shard 2"
+say "\$ SHARDS=$shards sbatch --array=2 deploy/slurm/sweep.sbatch ${sweep_flags[*]}"
+SHARDS=$shards sbatch --parsable --wait --array=2 "$repo/deploy/slurm/sweep.sbatch" "${sweep_flags[@]}" >/dev/null ||
+    die "shard 2 did not run again"
+sbatch --parsable --wait "$repo/deploy/slurm/merge.sbatch" merged.csv >/dev/null || die "the second merge failed"
+cmp merged.csv "$work/unsharded.csv" || die "merged.csv after the recovery differs from the unsharded sweep"
+say "  shard 2 run again, merged.csv == unsharded sweep again"
+
+# 10. Throughput through Slurm: the array's span from the first task's start to the last one's end.
 span=$(awk '/^advisor-sweep: shard .* start / { s = $NF; if (min == "" || s < min) min = s }
             /^advisor-sweep: shard .* done /  { e = $(NF - 2); if (e > max) max = e }
-            END { printf "%.2f", max - min }' advisor-sweep-*.log)
+            END { printf "%.2f", max - min }' advisor-sweep-${jid}_*.log)
 say "slurm: $shards tasks x 1 CPU on $cpus CPUs, array span ${span} s: $(awk -v p=$points -v t="$span" -v c="$cpus" 'BEGIN { printf "%.0f", p / t / c }') points/s/core"
-for log in advisor-sweep-*.log; do
+for log in advisor-sweep-${jid}_*.log; do
     say "  $(grep -o 'shard [0-9]*/[0-9]*' "$log" | head -1): wall $(awk -F': ' '/Elapsed \(wall clock\)/ { print $2 }' "$log"), max RSS $(rss "$log") kB"
 done
 ok=1
