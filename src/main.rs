@@ -7,7 +7,16 @@ use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // Help and version go to stdout as clap prints them; usage errors are cut where they
+        // echo an overlong argument.
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            eprint!("{}", advisor::units::shorten_words(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
     match run(cli) {
         Ok(text) => {
             let mut out = std::io::stdout().lock();
@@ -17,7 +26,8 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             let code = e.exit_code();
-            eprintln!("error: {:#}", anyhow::Error::new(e));
+            let message = format!("{:#}", anyhow::Error::new(e));
+            eprintln!("error: {}", advisor::units::shorten_words(&message));
             ExitCode::from(code)
         }
     }

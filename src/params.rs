@@ -3,8 +3,30 @@
 //! Problem-file keys, `--set NAME=VALUE`, sweep columns (`<name>_<si unit>`), JSON keys and
 //! report labels all come from [`PARAMS`]. Defaults are the paper's Table 1 with the values
 //! SPEC §1 fixes where the paper is silent (no dead volumes, mid-stroke start, no throttles).
+//!
+//! # Messages about values
+//!
+//! * **Out of range** (exit 2): the value and the allowed range in one unit, the unit the larger
+//!   end reads best in, the value with as many digits as it takes to differ from the end it
+//!   violates: `pump_pressure: 100.0000001 MPa is out of range, allowed (0, 100 MPa]`.
+//! * **Unit hints** for a bare number (a number without unit is SI): when it is out of range,
+//!   or a bare pressure below 1000 (SPEC §4), or far outside the paper's range, the hint is the
+//!   same number with another common unit of the dimension ([`crate::units::hint_units`]) that
+//!   lands inside the allowed range and within [`FAR_FACTOR`] of the paper's range, the one
+//!   nearest the parameter's reference magnitude (its default, else [`ParamSpec::typical`]) in
+//!   decades: `--opening 0.32` → `did you mean 0.32mm?`, `--response-time 20` → `20ms`,
+//!   `--throttle-b 20` → `20mm2`, `transition_pressure=500` → `500Pa` (not `500MPa`, out of
+//!   range), `pump_pressure=63` → `63bar`. No unit fits → no hint. A list of bare numbers gets
+//!   one unit for the whole list (`0.12,0.22,0.32mm`).
+//! * **Notes** (stderr, exit status unchanged): a value more than [`FAR_FACTOR`] outside the
+//!   range the paper studies ([`ParamSpec::paper_range`]: mass 17–57 kg, opening 0.12–0.52 mm,
+//!   response time 0–50 ms, pump pressure 2.5–12.5 MPa) earns a [`ParamNote`], with a unit hint
+//!   when it came bare: `--mass 47g`, `--opening 0.032` (32 mm: `did you mean 0.032mm?`).
 
-use crate::units::{format_quantity, Dim};
+use crate::units::{
+    display_unit, format_distinct, format_exact_in, format_quantity, hint_number, hint_units, Dim,
+    DisplayUnit,
+};
 
 /// Every numeric parameter of a problem, SI. Optional ones are `None` when absent.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,15 +94,110 @@ impl Bounds {
             && (v < self.max || (self.max_inclusive && v == self.max))
     }
 
-    /// `(0 kg, 1e+06 kg]` style text in the parameter's unit.
+    /// `(0, 100 MPa]`: the interval in the unit [`format_quantity`] picks for its larger end.
     pub fn describe(&self, dim: Dim) -> String {
+        self.describe_in(self.unit(dim))
+    }
+
+    /// The unit of the larger end, in which [`Bounds::describe`] writes the interval.
+    pub fn unit(&self, dim: Dim) -> DisplayUnit {
+        display_unit(self.min.abs().max(self.max.abs()), dim)
+    }
+
+    /// `(0, 100 MPa]`: both ends exact in one unit, written once at the end; a zero end is a
+    /// plain `0`.
+    pub fn describe_in(&self, unit: DisplayUnit) -> String {
+        let end = |v: f64| {
+            let t = format_exact_in(v, unit);
+            match t.split_once(' ') {
+                Some((num, _)) => num.to_string(),
+                None => t,
+            }
+        };
+        let sym = if unit.0.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", unit.0)
+        };
         format!(
-            "{}{}, {}{}",
+            "{}{}, {}{sym}{}",
             if self.min_inclusive { "[" } else { "(" },
-            format_quantity(self.min, dim),
-            format_quantity(self.max, dim),
+            end(self.min),
+            end(self.max),
             if self.max_inclusive { "]" } else { ")" }
         )
+    }
+
+    /// The end of the interval that `v` (outside it) violates: the nearer one.
+    fn violated_end(&self, v: f64) -> f64 {
+        if v <= self.min || (v - self.min).abs() <= (v - self.max).abs() {
+            self.min
+        } else {
+            self.max
+        }
+    }
+}
+
+/// How far outside the paper's range a value must lie to earn a note: one decade beyond either
+/// end. Within it a value is a design variation the paper's trends still describe; beyond it
+/// the value is more likely a slip of unit (a factor 1000) than a design.
+pub const FAR_FACTOR: f64 = 10.0;
+
+/// A remark about an accepted value that the user should see (stderr), not an error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamNote {
+    /// The value is more than [`FAR_FACTOR`] outside the range the paper studies: its figures
+    /// and the trends fitted to them do not describe it. `hint` is set when the value came as a
+    /// bare number (SI) and another unit would land in the range (`0.032mm`).
+    FarOutsidePaperRange {
+        name: &'static str,
+        /// SI
+        value: f64,
+        /// SI, `lo ≤ hi`
+        range: (f64, f64),
+        dim: Dim,
+        hint: Option<String>,
+    },
+}
+
+impl ParamNote {
+    /// The parameter the note is about.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::FarOutsidePaperRange { name, .. } => name,
+        }
+    }
+}
+
+impl std::fmt::Display for ParamNote {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::FarOutsidePaperRange {
+                name,
+                value,
+                range: (lo, hi),
+                dim,
+                hint,
+            } => {
+                let unit = display_unit(lo.abs().max(hi.abs()), *dim);
+                let num = |v: f64| {
+                    let t = format_exact_in(v, unit);
+                    t.split(' ').next().unwrap_or("").to_string()
+                };
+                write!(
+                    f,
+                    "{name} = {} is far outside the range the paper studies ({}–{} {}): its figures do not cover it",
+                    format_quantity(*value, *dim),
+                    num(*lo),
+                    num(*hi),
+                    unit.0
+                )?;
+                match hint {
+                    Some(h) => write!(f, "; a bare number is SI: did you mean {h}?"),
+                    None => Ok(()),
+                }
+            }
+        }
     }
 }
 
@@ -97,6 +214,12 @@ pub struct ParamSpec {
     pub optional: bool,
     /// Meaning, for help texts and reports.
     pub doc: &'static str,
+    /// The range the paper studies (SI, `lo ≤ hi`), where it has one: values far outside it get
+    /// a [`ParamNote`], and unit hints must land inside its [`FAR_FACTOR`] band.
+    pub paper_range: Option<(f64, f64)>,
+    /// A typical magnitude (SI) for a parameter whose default is absent or zero: the reference
+    /// unit hints aim at and range messages take their unit from.
+    pub typical: Option<f64>,
     get: fn(&Params) -> Option<f64>,
     set: fn(&mut Params, Option<f64>),
 }
@@ -109,6 +232,91 @@ impl ParamSpec {
     /// Store a value without range checks (see `Problem::set_value` for the checked path).
     pub fn set_unchecked(&self, p: &mut Params, v: Option<f64>) {
         (self.set)(p, v)
+    }
+
+    /// The magnitude unit hints aim at and messages take their unit from: the default when it
+    /// is set and not zero, else [`ParamSpec::typical`].
+    pub fn reference(&self) -> Option<f64> {
+        self.default
+            .filter(|d| *d != 0.0)
+            .or(self.typical)
+            .map(f64::abs)
+    }
+
+    /// The unit range messages use: the one the larger end of the allowed range reads best in
+    /// (MPa for the pump pressure, mm for the opening, s for the response time).
+    pub fn unit(&self) -> DisplayUnit {
+        self.bounds.unit(self.dim)
+    }
+
+    /// The allowed range in one unit: `(0, 100 MPa]`.
+    pub fn range_text(&self) -> String {
+        self.bounds.describe_in(self.unit())
+    }
+
+    /// `v` (outside the allowed range) in the parameter's unit with enough digits to differ
+    /// from the end it violates: `100.0000001 MPa` against `(0, 100 MPa]`.
+    pub fn violation_text(&self, v: f64) -> String {
+        format_distinct(v, self.bounds.violated_end(v), self.unit())
+    }
+
+    /// Whether `v` lies within [`FAR_FACTOR`] of the paper's range (always, without one).
+    pub fn plausible(&self, v: f64) -> bool {
+        match self.paper_range {
+            Some((lo, hi)) => v >= lo / FAR_FACTOR && v <= hi * FAR_FACTOR,
+            None => true,
+        }
+    }
+
+    /// The hint for a bare number `number` (SI, typed as `typed`) that is out of range or
+    /// implausible: the same number with the common unit of this dimension that lands inside the
+    /// allowed range and the paper's band ([`ParamSpec::plausible`]), nearest the reference
+    /// magnitude (in decades). `0.32` for the opening gives `0.32mm`, `500` for the transition
+    /// pressure `500Pa` (not `500MPa`, out of range). `None` when no unit does.
+    pub fn unit_hint(&self, number: f64, typed: &str) -> Option<String> {
+        self.hint_unit(&[number])
+            .map(|sym| format!("{}{sym}", hint_number(typed, number)))
+    }
+
+    /// The unit that, written after a list of bare numbers, puts every one inside the allowed
+    /// range and the paper's band, nearest the reference on average (see
+    /// [`ParamSpec::unit_hint`]); `0.12,0.22,0.32` for the opening gives `mm`.
+    pub fn hint_unit(&self, numbers: &[f64]) -> Option<&'static str> {
+        let reference = self.reference()?;
+        if numbers.is_empty() || numbers.iter().any(|x| *x == 0.0 || !x.is_finite()) {
+            return None;
+        }
+        let decades = |factor: f64| {
+            numbers
+                .iter()
+                .map(|x| (x.abs() * factor / reference).log10().abs())
+                .sum::<f64>()
+        };
+        hint_units(self.dim)
+            .filter(|&(_, factor)| {
+                numbers.iter().all(|x| {
+                    let v = crate::units::round15(x * factor);
+                    self.bounds.contains(v) && self.plausible(v)
+                })
+            })
+            .min_by(|a, b| decades(a.1).total_cmp(&decades(b.1)))
+            .map(|(sym, _)| sym)
+    }
+
+    /// The note `v` earns, if any: far outside the paper's range. `bare` is the number as typed
+    /// when it came without a unit (for the hint).
+    pub fn note(&self, v: f64, bare: Option<(f64, &str)>) -> Option<ParamNote> {
+        let range = self.paper_range?;
+        if self.plausible(v) {
+            return None;
+        }
+        Some(ParamNote::FarOutsidePaperRange {
+            name: self.name,
+            value: v,
+            range,
+            dim: self.dim,
+            hint: bare.and_then(|(x, typed)| self.unit_hint(x, typed)),
+        })
     }
 
     /// Column / JSON key carrying the SI unit, e.g. `mass_kg`, `opening_m`.
@@ -152,8 +360,19 @@ const fn cc(min: f64, max: f64) -> Bounds {
     b(min, max, true, true)
 }
 
+/// `Some(x)` for a given optional macro argument, `None` without.
+macro_rules! none_or {
+    () => {
+        None
+    };
+    ($x:expr) => {
+        Some($x)
+    };
+}
+
 macro_rules! num {
-    ($f:ident, $dim:ident, $def:expr, $bounds:expr, $doc:expr) => {
+    ($f:ident, $dim:ident, $def:expr, $bounds:expr, $doc:expr
+     $(, paper = $paper:expr)? $(, typical = $typical:expr)?) => {
         ParamSpec {
             name: stringify!($f),
             dim: Dim::$dim,
@@ -161,6 +380,8 @@ macro_rules! num {
             bounds: $bounds,
             optional: false,
             doc: $doc,
+            paper_range: none_or!($($paper)?),
+            typical: none_or!($($typical)?),
             get: |p| Some(p.$f),
             set: |p, v| {
                 if let Some(v) = v {
@@ -172,7 +393,7 @@ macro_rules! num {
 }
 
 macro_rules! opt {
-    ($f:ident, $dim:ident, $bounds:expr, $doc:expr) => {
+    ($f:ident, $dim:ident, $bounds:expr, $doc:expr, typical = $typical:expr) => {
         ParamSpec {
             name: stringify!($f),
             dim: Dim::$dim,
@@ -180,6 +401,8 @@ macro_rules! opt {
             bounds: $bounds,
             optional: true,
             doc: $doc,
+            paper_range: None,
+            typical: Some($typical),
             get: |p| p.$f,
             set: |p, v| p.$f = v,
         }
@@ -193,14 +416,16 @@ pub static PARAMS: &[ParamSpec] = &[
         Pressure,
         6.3e6,
         oc(0.0, 1e8),
-        "supply pressure ps (gauge)"
+        "supply pressure ps (gauge)",
+        paper = (2.5e6, 12.5e6)
     ),
     num!(
         tank_pressure,
         Pressure,
         0.0,
         cc(0.0, 1e7),
-        "tank (return) pressure pr (gauge)"
+        "tank (return) pressure pr (gauge)",
+        typical = 0.3e6
     ),
     num!(
         spool_diameter,
@@ -227,13 +452,15 @@ pub static PARAMS: &[ParamSpec] = &[
         area_a,
         Area,
         oc(0.0, 10.0),
-        "cap-end area S1, overrides pi*D^2/4"
+        "cap-end area S1, overrides pi*D^2/4",
+        typical = 1.257e-3
     ),
     opt!(
         area_b,
         Area,
         oc(0.0, 10.0),
-        "rod-end area S2, overrides pi*(D^2-dr^2)/4"
+        "rod-end area S2, overrides pi*(D^2-dr^2)/4",
+        typical = 7.65e-4
     ),
     num!(stroke, Length, 0.8, oc(0.0, 50.0), "stroke L"),
     num!(
@@ -311,60 +538,70 @@ pub static PARAMS: &[ParamSpec] = &[
         Volume,
         0.0,
         cc(0.0, 1.0),
-        "chamber 1 volume at x = 0"
+        "chamber 1 volume at x = 0",
+        typical = 5e-5
     ),
     num!(
         dead_volume_b,
         Volume,
         0.0,
         cc(0.0, 1.0),
-        "chamber 2 volume at x = L"
+        "chamber 2 volume at x = L",
+        typical = 5e-5
     ),
     opt!(
         initial_position,
         Length,
         oc(0.0, 50.0),
-        "rod position at t = 0 (default: mid-stroke L/2)"
+        "rod position at t = 0 (default: mid-stroke L/2)",
+        typical = 0.4
     ),
     num!(
         mass,
         Mass,
         37.0,
         oc(0.0, 1e6),
-        "moving mass m (piston, rod and load)"
+        "moving mass m (piston, rod and load)",
+        paper = (17.0, 57.0)
     ),
     num!(
         load_force,
         Force,
         0.0,
         cc(-1e8, 1e8),
-        "external force F opposing extension"
+        "external force F opposing extension",
+        typical = 1e3
     ),
     num!(
         opening,
         Length,
         0.32e-3,
         oc(0.0, 0.05),
-        "spool opening xv (displacement when switched)"
+        "spool opening xv (displacement when switched)",
+        paper = (0.12e-3, 0.52e-3)
     ),
     num!(
         response_time,
         Time,
         0.0,
         cc(0.0, 10.0),
-        "spool response time t_sp (0: instantaneous)"
+        "spool response time t_sp (0: instantaneous)",
+        paper = (0.0, 0.05),
+        typical = 0.02
     ),
     opt!(
         throttle_a,
         Area,
         oc(0.0, 1.0),
-        "throttle area in line A (valve - chamber 1); absent = none"
+        "throttle area in line A (valve - chamber 1); absent = none",
+        typical = 16e-6
     ),
     opt!(
         throttle_b,
         Area,
         oc(0.0, 1.0),
-        "throttle area in line B (valve - chamber 2); absent = none"
+        "throttle area in line B (valve - chamber 2); absent = none",
+        typical = 16e-6
     ),
     num!(
         transition_pressure,
@@ -398,13 +635,15 @@ pub static PARAMS: &[ParamSpec] = &[
         end_time,
         Time,
         oc(0.0, 2000.0),
-        "end of the run (default t_off + 0.4 s, extended until the rod stops)"
+        "end of the run (default t_off + 0.4 s, extended until the rod stops)",
+        typical = 1.0
     ),
     opt!(
         permissible_pressure,
         Pressure,
         oc(0.0, 1e9),
-        "permissible pressure for time_over_limit_s"
+        "permissible pressure for time_over_limit_s",
+        typical = 20.63e6
     ),
     num!(
         rtol,
@@ -425,7 +664,8 @@ pub static PARAMS: &[ParamSpec] = &[
         Dimensionless,
         0.0,
         cc(0.0, 0.5),
-        "entrained-air volume fraction at atmospheric pressure (0: constant E)"
+        "entrained-air volume fraction at atmospheric pressure (0: constant E)",
+        typical = 0.005
     ),
     num!(
         polytropic_index,
@@ -438,20 +678,23 @@ pub static PARAMS: &[ParamSpec] = &[
         end_stop_stiffness,
         Stiffness,
         oc(0.0, 1e13),
-        "end-stop contact stiffness at x = 0 and x = L (absent: reaching an end is an error)"
+        "end-stop contact stiffness at x = 0 and x = L (absent: reaching an end is an error)",
+        typical = 1e9
     ),
     num!(
         end_stop_damping,
         Damping,
         0.0,
         cc(0.0, 1e9),
-        "end-stop contact damping"
+        "end-stop contact damping",
+        typical = 1e5
     ),
     opt!(
         cushion_length,
         Length,
         oc(0.0, 1.0),
-        "end cushion: the outlet throttles over this last part of the stroke"
+        "end cushion: the outlet throttles over this last part of the stroke",
+        typical = 0.02
     ),
     num!(
         cushion_area,
@@ -465,20 +708,23 @@ pub static PARAMS: &[ParamSpec] = &[
         Leakage,
         0.0,
         cc(0.0, 1e-6),
-        "laminar internal leakage across the piston, q = k*(p1 - p2)"
+        "laminar internal leakage across the piston, q = k*(p1 - p2)",
+        typical = 1e-12
     ),
     num!(
         valve_leakage,
         Leakage,
         0.0,
         cc(0.0, 1e-6),
-        "laminar valve leakage P->A, A->T, P->B, B->T"
+        "laminar valve leakage P->A, A->T, P->B, B->T",
+        typical = 1e-12
     ),
     opt!(
         relief_pressure,
         Pressure,
         oc(0.0, 1e9),
-        "cracking pressure of the cross-port relief valves A->B and B->A (absent: none)"
+        "cracking pressure of the cross-port relief valves A->B and B->A (absent: none)",
+        typical = 20e6
     ),
     num!(
         relief_gain,
@@ -619,6 +865,94 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn every_parameter_has_a_reference_for_hints() {
+        for s in PARAMS {
+            let r = s.reference();
+            assert!(r.is_some_and(|r| r > 0.0), "{} has no reference", s.name);
+            assert!(
+                s.bounds.contains(r.unwrap_or(0.0)) || s.name == "vapour_pressure",
+                "{}",
+                s.name
+            );
+        }
+    }
+
+    #[test]
+    fn unit_hints_land_in_range_near_the_reference() {
+        let hint = |name: &str, x: f64, typed: &str| spec(name).and_then(|s| s.unit_hint(x, typed));
+        assert_eq!(hint("opening", 0.32, "0.32").as_deref(), Some("0.32mm"));
+        assert_eq!(hint("opening", 0.032, "0.032").as_deref(), Some("0.032mm"));
+        assert_eq!(hint("response_time", 20.0, "20").as_deref(), Some("20ms"));
+        assert_eq!(hint("throttle_b", 20.0, "20").as_deref(), Some("20mm2"));
+        assert_eq!(
+            hint("transition_pressure", 500.0, "500").as_deref(),
+            Some("500Pa")
+        );
+        assert_eq!(hint("pump_pressure", 6.3, "6.3").as_deref(), Some("6.3MPa"));
+        assert_eq!(hint("pump_pressure", 63.0, "63").as_deref(), Some("63bar"));
+        assert_eq!(hint("mass", 47000.0, "47000").as_deref(), Some("47000g"));
+        // Nothing lands in range (or in the paper's band): no hint.
+        assert_eq!(hint("load_force", 1e12, "1e12"), None);
+        assert_eq!(hint("mass", 0.0, "0"), None);
+        assert_eq!(hint("pump_pressure", 1e-9, "1e-9"), None);
+        // An overlong number is shortened in the hint.
+        let long = format!("0.{}32", "0".repeat(40));
+        let h = hint("transition_pressure", long.parse().unwrap(), &long).unwrap();
+        assert!(h.len() < 20, "{h}");
+        // The list form: one unit for all.
+        let opening = spec("opening").unwrap();
+        assert_eq!(opening.hint_unit(&[0.12, 0.22, 0.32]), Some("mm"));
+        assert_eq!(opening.hint_unit(&[0.12, 120.0]), None);
+    }
+
+    #[test]
+    fn out_of_range_text_differs_from_the_bound() {
+        let pump = spec("pump_pressure").unwrap();
+        assert_eq!(pump.range_text(), "(0, 100 MPa]");
+        assert_eq!(pump.violation_text(100.0000001e6), "100.0000001 MPa");
+        assert_eq!(pump.violation_text(2e8), "200 MPa");
+        let mass = spec("mass").unwrap();
+        assert_eq!(mass.range_text(), "(0, 1e6 kg]");
+        assert_eq!(mass.violation_text(0.0), "0 kg");
+        assert_eq!(mass.violation_text(-1e-9), "-1e-9 kg");
+        assert_eq!(
+            spec("vapour_pressure").unwrap().range_text(),
+            "[-0.101325, 1 MPa]"
+        );
+        assert_eq!(spec("response_time").unwrap().range_text(), "[0, 10 s]");
+        assert_eq!(spec("flow_coefficient").unwrap().range_text(), "(0, 1]");
+        // Any value just outside any bound reads differently from that bound.
+        for s in PARAMS {
+            for end in [s.bounds.min, s.bounds.max] {
+                for v in [end * (1.0 + 1e-12) + 1e-300, end * (1.0 - 1e-12) - 1e-300] {
+                    if !s.bounds.contains(v) && v != end {
+                        let bound = crate::units::format_exact_in(end, s.unit());
+                        assert_ne!(s.violation_text(v), bound, "{} at {v}", s.name);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn notes_only_far_outside_the_paper() {
+        let mass = spec("mass").unwrap();
+        assert_eq!(mass.note(37.0, None), None);
+        assert_eq!(mass.note(170.0, None), None);
+        assert_eq!(mass.note(1.8, None), None);
+        let n = mass.note(0.047, None).expect("47 g is far below 17 kg");
+        assert_eq!(
+            n.to_string(),
+            "mass = 47 g is far outside the range the paper studies (17–57 kg): its figures do not cover it"
+        );
+        let opening = spec("opening").unwrap();
+        let n = opening.note(0.032, Some((0.032, "0.032"))).unwrap();
+        assert!(n.to_string().ends_with("did you mean 0.032mm?"), "{n}");
+        // Without a paper range: never.
+        assert_eq!(spec("stroke").unwrap().note(40.0, None), None);
     }
 
     #[test]

@@ -15,9 +15,11 @@ use crate::model::friction::LuGre;
 use crate::model::liquid::{Air, Cavitation, Liquid};
 use crate::model::valve::Relief;
 use crate::model::valve::ResponseModel;
-use crate::params::{closest, spec, ParamSpec, Params, PARAMS};
-use crate::units::{check_bare_si, format_quantity, parse_quantity, UnitError};
-use std::collections::BTreeMap;
+use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS};
+use crate::units::{
+    bare_number, check_bare_si, format_quantity, parse_list, parse_quantity, quote, shorten,
+    UnitError,
+};
 use std::f64::consts::PI;
 
 /// The embedded default problem file (identical to `problems/paper.toml`).
@@ -34,27 +36,30 @@ pub enum InputError {
         /// for it.
         cause: Box<UnitError>,
     },
-    #[error("{at}{field} = {value} is out of range: allowed {range}")]
+    /// `value` and `range` are formatted ([`ParamSpec::violation_text`],
+    /// [`ParamSpec::range_text`]); `hint` is empty or `; did you mean 0.32mm?`.
+    #[error("{at}{}: {value} is out of range, allowed {range}{hint}", shorten(.field))]
     OutOfRange {
         at: String,
         field: String,
         value: String,
         range: String,
+        hint: String,
     },
-    #[error("{at}unknown parameter '{name}'{hint}")]
+    #[error("{at}unknown parameter '{}'{hint}", shorten(.name))]
     UnknownParameter {
         at: String,
         name: String,
         hint: String,
     },
-    #[error("{at}{field}: '{value}' is not one of {allowed}")]
+    #[error("{at}{}: {} is not one of {allowed}", shorten(.field), quote(.value))]
     BadChoice {
         at: String,
         field: String,
         value: String,
         allowed: String,
     },
-    #[error("{at}{field}: {message}")]
+    #[error("{at}{}: {message}", shorten(.field))]
     BadValue {
         at: String,
         field: String,
@@ -62,8 +67,74 @@ pub enum InputError {
     },
     #[error("{fields}: {message}")]
     Inconsistent { fields: String, message: String },
-    #[error("problem file{at}: {message}")]
+    /// A syntax error: `at` is `f.toml line 3: `.
+    #[error("{at}{message}")]
     Toml { at: String, message: String },
+}
+
+impl InputError {
+    /// The field (parameter, flag or key) the error is about, as named in the message.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::Unit { field, .. }
+            | Self::OutOfRange { field, .. }
+            | Self::BadChoice { field, .. }
+            | Self::BadValue { field, .. } => field,
+            Self::UnknownParameter { name, .. } => name,
+            Self::Inconsistent { fields, .. } => fields,
+            Self::Toml { .. } => "",
+        }
+    }
+
+    /// The same error about `field` instead (a flag such as `--opening` for the parameter
+    /// `opening`); errors about several fields, unknown names and whole files keep theirs.
+    pub fn for_field(self, field: &str) -> Self {
+        let field = field.to_string();
+        match self {
+            Self::Unit { at, cause, .. } => Self::Unit { at, field, cause },
+            Self::OutOfRange {
+                at,
+                value,
+                range,
+                hint,
+                ..
+            } => Self::OutOfRange {
+                at,
+                field,
+                value,
+                range,
+                hint,
+            },
+            Self::BadChoice {
+                at, value, allowed, ..
+            } => Self::BadChoice {
+                at,
+                field,
+                value,
+                allowed,
+            },
+            Self::BadValue { at, message, .. } => Self::BadValue { at, field, message },
+            other => other,
+        }
+    }
+}
+
+/// The out-of-range error for parameter `s` at value `v` (SI), named `field`; `hint` is a unit
+/// hint (`0.32mm`) for a bare number.
+pub fn out_of_range(
+    s: &ParamSpec,
+    v: f64,
+    at: &str,
+    field: &str,
+    hint: Option<String>,
+) -> InputError {
+    InputError::OutOfRange {
+        at: at.into(),
+        field: field.into(),
+        value: s.violation_text(v),
+        range: s.range_text(),
+        hint: hint.map_or(String::new(), |h| format!("; did you mean {h}?")),
+    }
 }
 
 /// Direction of the commanded motion.
@@ -177,6 +248,9 @@ pub struct Problem {
     pub sweep: Vec<(String, String)>,
     /// `[optimize]` table: key → value text (validated by the optimizer).
     pub optimize: Vec<(String, String)>,
+    /// Remarks about the values set ([`ParamNote`]), at most one per parameter, kept in step
+    /// with the values: setting a parameter again replaces its note.
+    notes: Vec<ParamNote>,
 }
 
 impl Default for Problem {
@@ -190,6 +264,7 @@ impl Default for Problem {
             physics: Physics::Paper,
             sweep: Vec::new(),
             optimize: Vec::new(),
+            notes: Vec::new(),
         }
     }
 }
@@ -202,176 +277,359 @@ fn line_of(src: &str, offset: usize) -> usize {
         + 1
 }
 
-/// Text form of a TOML scalar for the sweep/optimize tables.
-fn scalar_text(v: &toml::Value) -> Option<String> {
+/// The names a choice key takes (`response_model` → `ramp | first-order | instant`).
+fn choice_names(name: &str) -> Option<&'static [&'static str]> {
+    match name {
+        "response_model" => Some(&ResponseModel::NAMES),
+        "cavitation" => Some(&CavitationModel::NAMES),
+        "physics" => Some(&Physics::NAMES),
+        "direction" => Some(&Direction::NAMES),
+        _ => None,
+    }
+}
+
+/// What a TOML item is, in a person's words: `an integer (3)`, `a boolean (true)`, `a table`.
+fn toml_kind(item: &toml_edit::Item) -> String {
+    use toml_edit::{Item, Value};
+    match item {
+        Item::None => "nothing".into(),
+        Item::Table(_) => "a table".into(),
+        Item::ArrayOfTables(_) => "an array of tables".into(),
+        Item::Value(v) => match v {
+            Value::String(s) => format!("a string ({})", quote(s.value())),
+            Value::Integer(i) => format!("an integer ({})", i.value()),
+            Value::Float(f) => format!("a number ({})", f.value()),
+            Value::Boolean(b) => format!("a boolean ({})", b.value()),
+            Value::Datetime(d) => format!("a date-time ({})", d.value()),
+            Value::Array(_) => "an array".into(),
+            Value::InlineTable(_) => "an inline table".into(),
+        },
+    }
+}
+
+/// A TOML number as the user wrote it (for hints and list text), falling back to Rust's form.
+fn number_text(src: &str, v: &toml_edit::Value) -> String {
+    let raw = v.span().and_then(|sp| src.get(sp)).map(str::trim);
     match v {
-        toml::Value::String(s) => Some(s.clone()),
-        toml::Value::Integer(i) => Some(i.to_string()),
-        toml::Value::Float(f) => Some(f.to_string()),
-        toml::Value::Boolean(b) => Some(b.to_string()),
-        toml::Value::Array(items) => {
-            let parts: Option<Vec<String>> = items.iter().map(scalar_text).collect();
+        toml_edit::Value::Integer(i) => i.value().to_string(),
+        toml_edit::Value::Float(f) => raw
+            .filter(|r| r.parse::<f64>().is_ok())
+            .map_or_else(|| format!("{:e}", f.value()), str::to_string),
+        _ => raw.unwrap_or("").to_string(),
+    }
+}
+
+/// Text of a `[sweep]` / `[optimize]` entry: a string, a number, or an array of them joined
+/// by commas (`[17, 27, "37 kg"]` → `17,27,37 kg`).
+fn entry_text(src: &str, v: &toml_edit::Value) -> Option<String> {
+    use toml_edit::Value;
+    match v {
+        Value::String(s) => Some(s.value().clone()),
+        Value::Integer(_) | Value::Float(_) => Some(number_text(src, v)),
+        Value::Array(items) => {
+            let parts: Option<Vec<String>> = items
+                .iter()
+                .map(|it| match it {
+                    Value::Array(_) => None,
+                    other => entry_text(src, other),
+                })
+                .collect();
             parts.map(|p| p.join(","))
         }
         _ => None,
     }
 }
 
+/// `a.b.c` for a dotted key or a chain of one-key tables under `key`.
+fn dotted_path(key: &str, item: &toml_edit::Item) -> String {
+    let mut path = key.to_string();
+    let mut cur = item;
+    while let Some(t) = cur.as_table_like() {
+        let mut it = t.iter();
+        match (it.next(), it.next()) {
+            (Some((k, next)), None) => {
+                path.push('.');
+                path.push_str(k);
+                cur = next;
+            }
+            _ => break,
+        }
+    }
+    path
+}
+
+/// A syntax error of the TOML reader in the user's words, with the line and, when the line
+/// has one, the key (`mass = = 3` → `line 1: mass: …`).
+fn toml_syntax_error(src: &str, origin: &str, e: &toml_edit::TomlError) -> InputError {
+    let start = e.span().map(|sp| sp.start);
+    let line_text = start.map(|at| {
+        let begin = src[..at.min(src.len())].rfind('\n').map_or(0, |i| i + 1);
+        let end = src[begin..].find('\n').map_or(src.len(), |i| begin + i);
+        &src[begin..end]
+    });
+    let key = line_text
+        .and_then(|l| l.split_once('='))
+        .map(|(k, _)| k.trim().trim_matches('"'))
+        .filter(|k| !k.is_empty() && !k.starts_with('['));
+    let raw = e.message().trim().replace('\n', "; ");
+    let message = if raw.contains("number too large") {
+        "the integer is too large for TOML (64 bits, at most 9223372036854775807): write it as \
+         a float (1e23) or a quantity string (\"1e23 N/m\")"
+            .to_string()
+    } else if raw.contains("invalid floating-point number") {
+        format!("{raw} (a TOML float looks like 0.32, 1e-6 or 6.3e6 and is at most 1.8e308)")
+    } else {
+        raw
+    };
+    InputError::Toml {
+        at: match start {
+            Some(at) => format!("{origin} line {}: ", line_of(src, at)),
+            None => format!("{origin}: "),
+        },
+        message: match key {
+            Some(k) => format!("{}: {message}", shorten(k)),
+            None => message,
+        },
+    }
+}
+
+/// The values a list gives a parameter or a choice (a sweep axis, a `[sweep]` entry).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    /// A numeric parameter, SI; `None` is an optional parameter left absent (`none`).
+    Numbers(Vec<Option<f64>>),
+    /// A choice (`response_model`, `direction`, …).
+    Choices(Vec<String>),
+}
+
+/// A unit error about parameter `s`, named `field`. A bare pressure's hint is recomputed for
+/// the parameter, so that it suggests a value inside its range (or none).
+fn unit_error(s: &ParamSpec, cause: UnitError, at: &str, field: &str) -> InputError {
+    let cause = match cause {
+        UnitError::BarePressure { text, dim, .. } => {
+            let hint = bare_number(&text).and_then(|(x, typed)| s.unit_hint(x, typed));
+            UnitError::BarePressure { text, dim, hint }
+        }
+        other => other,
+    };
+    InputError::Unit {
+        at: at.into(),
+        field: field.into(),
+        cause: Box::new(cause),
+    }
+}
+
+/// A known key whose TOML value has the wrong type: what is expected, and what was given.
+fn wrong_type(name: &str, item: &toml_edit::Item, at: &str) -> InputError {
+    let got = toml_kind(item);
+    let message = match (choice_names(name), spec(name)) {
+        (Some(names), _) => format!("expected a string, one of {}; got {got}", names.join(" | ")),
+        (None, Some(s)) => {
+            let example = format_quantity(s.reference().unwrap_or(1.0), s.dim);
+            let lists = if matches!(item, toml_edit::Item::Value(toml_edit::Value::Array(_))) {
+                " (lists belong in the [sweep] table)"
+            } else {
+                ""
+            };
+            format!(
+                "expected one value, a quantity string such as \"{example}\" or a plain SI \
+                 number; got {got}{lists}"
+            )
+        }
+        (None, None) => format!("unexpected {got}"),
+    };
+    InputError::BadValue {
+        at: at.into(),
+        field: name.into(),
+        message,
+    }
+}
+
 impl Problem {
     /// Read a problem file on top of the default problem. `origin` names the file in messages.
+    ///
+    /// Every error names the key and its line: a syntax error, an unknown key or table, a value
+    /// of the wrong type (a number, string, boolean, date, array or table where another is
+    /// expected: the message says what is expected and what was given), a value out of range,
+    /// and a bad entry of the `[sweep]` or `[optimize]` table.
     pub fn from_toml(src: &str, origin: &str) -> Result<Self, InputError> {
-        let table: BTreeMap<String, toml::Spanned<toml::Value>> =
-            toml::from_str(src).map_err(|e| InputError::Toml {
-                at: match e.span() {
-                    Some(sp) => format!(" {origin} line {}", line_of(src, sp.start)),
-                    None => format!(" {origin}"),
-                },
-                message: e.message().to_string(),
-            })?;
+        let origin = shorten(origin);
+        let doc =
+            toml_edit::ImDocument::parse(src).map_err(|e| toml_syntax_error(src, &origin, &e))?;
+        let root = doc.as_table();
+        let at_of = |key: &toml_edit::Key, item: &toml_edit::Item| {
+            let offset = key.span().or_else(|| item.span()).map_or(0, |sp| sp.start);
+            format!("{origin} line {}: ", line_of(src, offset))
+        };
         let mut p = Problem::default();
         // A preset first, so that the file's own keys refine it whatever their order.
-        let physics_first = table.iter().filter(|(k, _)| k.as_str() == "physics");
-        let rest = table.iter().filter(|(k, _)| k.as_str() != "physics");
-        for (key, value) in physics_first.chain(rest) {
-            let at = format!("{origin} line {}: ", line_of(src, value.span().start));
-            let v = value.get_ref();
-            if TABLE_KEYS.contains(&key.as_str()) {
-                let toml::Value::Table(t) = v else {
-                    return Err(InputError::BadValue {
-                        at,
-                        field: key.clone(),
-                        message: "must be a table ([sweep])".into(),
-                    });
-                };
-                let mut entries = Vec::new();
-                for (k, item) in t {
-                    let text = scalar_text(item).ok_or_else(|| InputError::BadValue {
-                        at: at.clone(),
-                        field: format!("{key}.{k}"),
-                        message: "must be a number, a string or an array of them".into(),
-                    })?;
-                    entries.push((k.clone(), text));
-                }
-                if key == "sweep" {
-                    p.sweep = entries;
-                } else {
-                    p.optimize = entries;
-                }
+        let mut keys: Vec<&str> = root.iter().map(|(k, _)| k).collect();
+        keys.sort_by_key(|k| *k != "physics");
+        for name in keys {
+            let Some((key, item)) = root.get_key_value(name) else {
+                continue;
+            };
+            let at = at_of(key, item);
+            if TABLE_KEYS.contains(&name) {
+                p.read_table(src, name, item, &at, &at_of)?;
                 continue;
             }
-            match v {
-                toml::Value::String(s) => p.set_text_at(key, s, &at)?,
-                toml::Value::Integer(_) | toml::Value::Float(_) => {
-                    let x = match v {
-                        toml::Value::Integer(i) => *i as f64,
-                        toml::Value::Float(f) => *f,
-                        _ => unreachable!(),
-                    };
-                    let s = p.spec_at(key, &at)?;
-                    let x = check_bare_si(x, s.dim, &x.to_string()).map_err(|cause| {
-                        InputError::Unit {
-                            at: at.clone(),
-                            field: key.clone(),
-                            cause: Box::new(cause),
-                        }
-                    })?;
-                    p.set_value_at(s, Some(x), &at)?;
-                }
-                _ => {
-                    // Tables or booleans under a parameter key.
-                    p.spec_or_choice_at(key, &at)?;
+            let known = spec(name).is_some() || CHOICE_KEYS.contains(&name);
+            let value = match item {
+                toml_edit::Item::Value(v) if known => v,
+                toml_edit::Item::Table(t) if !known && !t.is_dotted() => {
                     return Err(InputError::BadValue {
                         at,
-                        field: key.clone(),
-                        message: "must be a number (SI) or a quantity string such as \"6.3 MPa\""
+                        field: format!("[{name}]"),
+                        message: "unknown table (a problem file has one key per parameter and \
+                                  the tables [sweep] and [optimize])"
                             .into(),
-                    });
+                    })
                 }
+                toml_edit::Item::ArrayOfTables(_) if !known => {
+                    return Err(InputError::BadValue {
+                        at,
+                        field: format!("[[{name}]]"),
+                        message: "unknown array of tables (a problem file has one key per \
+                                  parameter and the tables [sweep] and [optimize])"
+                            .into(),
+                    })
+                }
+                _ if !known => return Err(unknown(&dotted_path(name, item), &at)),
+                other => return Err(wrong_type(name, other, &at)),
+            };
+            match value {
+                toml_edit::Value::String(s) => p.set_text_at(name, s.value(), &at, name)?,
+                toml_edit::Value::Integer(_) | toml_edit::Value::Float(_)
+                    if spec(name).is_some() =>
+                {
+                    let x = match value {
+                        toml_edit::Value::Integer(i) => *i.value() as f64,
+                        toml_edit::Value::Float(f) => *f.value(),
+                        _ => f64::NAN,
+                    };
+                    p.set_number_at(name, x, &number_text(src, value), &at)?;
+                }
+                _ => return Err(wrong_type(name, item, &at)),
             }
         }
         p.validate()?;
         Ok(p)
     }
 
+    /// A `[sweep]` or `[optimize]` table: every entry is a parameter (or, for `[sweep]`, a
+    /// choice) with a list that reads in its unit and lies in its range, checked here so that
+    /// the message names the entry's line; the text is kept for the sweep / the optimizer.
+    fn read_table(
+        &mut self,
+        src: &str,
+        name: &str,
+        item: &toml_edit::Item,
+        at: &str,
+        at_of: &dyn Fn(&toml_edit::Key, &toml_edit::Item) -> String,
+    ) -> Result<(), InputError> {
+        let Some(table) = item.as_table_like() else {
+            return Err(InputError::BadValue {
+                at: at.into(),
+                field: name.into(),
+                message: format!(
+                    "expected a table ([{name}] followed by NAME = LIST lines), got {}",
+                    toml_kind(item)
+                ),
+            });
+        };
+        let mut entries = Vec::new();
+        for (k, _) in table.iter() {
+            let Some((key, entry)) = table.get_key_value(k) else {
+                continue;
+            };
+            let at = at_of(key, entry);
+            let field = format!("{name}.{k}");
+            let text = entry
+                .as_value()
+                .and_then(|v| entry_text(src, v))
+                .ok_or_else(|| InputError::BadValue {
+                    at: at.clone(),
+                    field: field.clone(),
+                    message: format!(
+                        "expected a list: a string (\"17kg..57kg:5\"), a number or an array of \
+                         them, got {}",
+                        toml_kind(entry)
+                    ),
+                })?;
+            let known = spec(k).is_some() || (name == "sweep" && CHOICE_KEYS.contains(&k));
+            if !known {
+                return Err(unknown(k, &format!("{at}[{name}] ")));
+            }
+            Self::parse_values(k, &text, &field, &at)?;
+            entries.push((k.to_string(), text));
+        }
+        if name == "sweep" {
+            self.sweep = entries;
+        } else {
+            self.optimize = entries;
+        }
+        Ok(())
+    }
+
     fn spec_at(&self, name: &str, at: &str) -> Result<&'static ParamSpec, InputError> {
         spec(name).ok_or_else(|| unknown(name, at))
     }
 
-    fn spec_or_choice_at(&self, name: &str, at: &str) -> Result<(), InputError> {
-        if CHOICE_KEYS.contains(&name) {
-            Ok(())
-        } else {
-            self.spec_at(name, at).map(|_| ())
-        }
-    }
-
     /// Set a parameter from text: a quantity with unit, `none` for an optional one, or a choice.
     pub fn set_text(&mut self, name: &str, text: &str) -> Result<(), InputError> {
-        self.set_text_at(name, text, "")
+        self.set_text_at(name, text, "", name)
     }
 
-    fn set_text_at(&mut self, name: &str, text: &str, at: &str) -> Result<(), InputError> {
+    /// [`Problem::set_text`] with the place (`f.toml line 3: `) and the field name for messages
+    /// (`--opening` for a flag).
+    fn set_text_at(
+        &mut self,
+        name: &str,
+        text: &str,
+        at: &str,
+        field: &str,
+    ) -> Result<(), InputError> {
         let text = text.trim();
-        match name {
-            "response_model" => {
-                self.response_model =
-                    ResponseModel::from_name(text).ok_or_else(|| InputError::BadChoice {
-                        at: at.into(),
-                        field: name.into(),
-                        value: text.into(),
-                        allowed: ResponseModel::NAMES.join(" | "),
-                    })?;
-                return Ok(());
+        if let Some(names) = choice_names(name) {
+            let bad = || InputError::BadChoice {
+                at: at.into(),
+                field: field.into(),
+                value: text.into(),
+                allowed: names.join(" | "),
+            };
+            match name {
+                "response_model" => {
+                    self.response_model = ResponseModel::from_name(text).ok_or_else(bad)?
+                }
+                "cavitation" => {
+                    self.cavitation = CavitationModel::from_name(text).ok_or_else(bad)?
+                }
+                "physics" => self.apply_physics(Physics::from_name(text).ok_or_else(bad)?),
+                _ => self.direction = Direction::from_name(text).ok_or_else(bad)?,
             }
-            "cavitation" => {
-                self.cavitation =
-                    CavitationModel::from_name(text).ok_or_else(|| InputError::BadChoice {
-                        at: at.into(),
-                        field: name.into(),
-                        value: text.into(),
-                        allowed: CavitationModel::NAMES.join(" | "),
-                    })?;
-                return Ok(());
-            }
-            "physics" => {
-                let preset = Physics::from_name(text).ok_or_else(|| InputError::BadChoice {
-                    at: at.into(),
-                    field: name.into(),
-                    value: text.into(),
-                    allowed: Physics::NAMES.join(" | "),
-                })?;
-                self.apply_physics(preset);
-                return Ok(());
-            }
-            "direction" => {
-                self.direction =
-                    Direction::from_name(text).ok_or_else(|| InputError::BadChoice {
-                        at: at.into(),
-                        field: name.into(),
-                        value: text.into(),
-                        allowed: Direction::NAMES.join(" | "),
-                    })?;
-                return Ok(());
-            }
-            _ => {}
+            return Ok(());
         }
         let s = self.spec_at(name, at)?;
         if text.eq_ignore_ascii_case("none") {
-            if !s.optional {
-                return Err(InputError::BadValue {
-                    at: at.into(),
-                    field: name.into(),
-                    message: "cannot be none: it needs a value".into(),
-                });
-            }
-            return self.set_value_at(s, None, at);
+            return self.set_checked(s, None, at, field, None);
         }
-        let v = parse_quantity(text, s.dim).map_err(|cause| InputError::Unit {
-            at: at.into(),
-            field: name.into(),
-            cause: Box::new(cause),
-        })?;
-        self.set_value_at(s, Some(v), at)
+        let bare = bare_number(text);
+        let v = parse_quantity(text, s.dim).map_err(|cause| unit_error(s, cause, at, field))?;
+        self.set_checked(s, Some(v), at, field, bare)
+    }
+
+    /// A plain TOML number for parameter `name` (SI; `typed` as written, for hints).
+    fn set_number_at(
+        &mut self,
+        name: &str,
+        x: f64,
+        typed: &str,
+        at: &str,
+    ) -> Result<(), InputError> {
+        let s = self.spec_at(name, at)?;
+        let x = check_bare_si(x, s.dim, typed).map_err(|cause| unit_error(s, cause, at, name))?;
+        self.set_checked(s, Some(x), at, name, Some((x, typed)))
     }
 
     /// Apply a physics preset: `paper` restores the ideal liquid without end stops, `realistic`
@@ -429,33 +687,120 @@ impl Problem {
     /// Set a parameter to an SI value (checked against its range).
     pub fn set_value(&mut self, name: &str, value: Option<f64>) -> Result<(), InputError> {
         let s = self.spec_at(name, "")?;
-        self.set_value_at(s, value, "")
+        self.set_checked(s, value, "", name, None)
     }
 
-    fn set_value_at(
+    /// Set `s` after the range check. `bare` is the number as typed when the value came
+    /// without a unit: an out-of-range error then carries a unit hint, and so does the note of
+    /// an implausible value.
+    fn set_checked(
         &mut self,
-        s: &ParamSpec,
+        s: &'static ParamSpec,
         value: Option<f64>,
         at: &str,
+        field: &str,
+        bare: Option<(f64, &str)>,
     ) -> Result<(), InputError> {
         if let Some(v) = value {
             if !s.bounds.contains(v) {
-                return Err(InputError::OutOfRange {
-                    at: at.into(),
-                    field: s.name.into(),
-                    value: format_quantity(v, s.dim),
-                    range: s.bounds.describe(s.dim),
-                });
+                let hint = bare.and_then(|(x, typed)| s.unit_hint(x, typed));
+                return Err(out_of_range(s, v, at, field, hint));
             }
         } else if !s.optional {
             return Err(InputError::BadValue {
                 at: at.into(),
-                field: s.name.into(),
+                field: field.into(),
                 message: "cannot be none: it needs a value".into(),
             });
         }
         s.set_unchecked(&mut self.params, value);
+        self.notes.retain(|n| n.name() != s.name);
+        if let Some(note) = value.and_then(|v| s.note(v, bare)) {
+            self.notes.push(note);
+        }
         Ok(())
+    }
+
+    /// Remarks about the values set (far outside the paper's range, …), for the user to see.
+    /// They follow the values: a parameter set again loses its old note.
+    pub fn notes(&self) -> &[ParamNote] {
+        &self.notes
+    }
+
+    /// Read a list for parameter or choice `name` (a sweep axis, a `[sweep]` entry):
+    /// `0.12,0.22,0.32mm`, `0ms..50ms:11`, `ramp,first-order`; an optional parameter also takes
+    /// `none` elements (`none,5,10mm2`, where a unit on the last element applies back to the
+    /// nearest `none`). Every value is checked against the parameter's range. `field` names the
+    /// list in messages (`--mass`, `sweep.mass`), `at` its place (`f.toml line 9: `).
+    pub fn parse_values(
+        name: &str,
+        text: &str,
+        field: &str,
+        at: &str,
+    ) -> Result<Values, InputError> {
+        let mut probe = Problem::default();
+        if CHOICE_KEYS.contains(&name) {
+            let items: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
+            for it in &items {
+                probe.set_text_at(name, it, at, field)?;
+            }
+            return Ok(Values::Choices(items));
+        }
+        let s = spec(name).ok_or_else(|| unknown(name, at))?;
+        // A list of bare numbers only (`0.12,0.22,0.32`) gets a hint for the whole list.
+        let bare: Option<Vec<f64>> = text
+            .split(',')
+            .map(|e| bare_number(e).map(|(x, _)| x))
+            .collect();
+        let list_hint = || {
+            let numbers = bare.as_deref()?;
+            let sym = s.hint_unit(numbers)?;
+            Some(format!("{}{sym}", shorten(text.trim())))
+        };
+        let read = |part: &str| {
+            parse_list(part, s.dim).map_err(|cause| match cause {
+                UnitError::BarePressure { text: t, dim, .. } if bare.is_some() => {
+                    InputError::Unit {
+                        at: at.into(),
+                        field: field.into(),
+                        cause: Box::new(UnitError::BarePressure {
+                            text: t,
+                            dim,
+                            hint: list_hint(),
+                        }),
+                    }
+                }
+                cause => unit_error(s, cause, at, field),
+            })
+        };
+        let is_none = |e: &str| e.trim().eq_ignore_ascii_case("none");
+        let mut values: Vec<Option<f64>> = Vec::new();
+        if s.optional && text.split(',').any(is_none) {
+            let mut run: Vec<&str> = Vec::new();
+            for e in text.split(',') {
+                if is_none(e) {
+                    if !run.is_empty() {
+                        values.extend(read(&run.join(","))?.into_iter().map(Some));
+                        run.clear();
+                    }
+                    values.push(None);
+                } else {
+                    run.push(e);
+                }
+            }
+            if !run.is_empty() {
+                values.extend(read(&run.join(","))?.into_iter().map(Some));
+            }
+        } else {
+            values.extend(read(text)?.into_iter().map(Some));
+        }
+        for &v in &values {
+            if let Some(x) = v.filter(|x| !s.bounds.contains(*x)) {
+                return Err(out_of_range(s, x, at, field, list_hint()));
+            }
+            probe.set_checked(s, v, at, field, None)?;
+        }
+        Ok(Values::Numbers(values))
     }
 
     /// Value of a numeric parameter (SI), `None` when absent or unknown.
@@ -495,12 +840,7 @@ impl Problem {
         for s in PARAMS {
             if let Some(v) = s.get(p) {
                 if !s.bounds.contains(v) {
-                    return Err(InputError::OutOfRange {
-                        at: String::new(),
-                        field: s.name.into(),
-                        value: format_quantity(v, s.dim),
-                        range: s.bounds.describe(s.dim),
-                    });
+                    return Err(out_of_range(s, v, "", s.name, None));
                 }
             } else if !s.optional {
                 return Err(InputError::BadValue {

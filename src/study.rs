@@ -20,10 +20,9 @@ pub mod rows;
 pub mod shard;
 
 use crate::metrics::Metrics;
-use crate::params::spec;
-use crate::problem::{unknown, InputError, Problem, CHOICE_KEYS};
+use crate::params::{spec, ParamNote};
+use crate::problem::{InputError, Problem, CHOICE_KEYS};
 use crate::simulate::{simulate, Options};
-use crate::units::parse_list;
 use rayon::prelude::*;
 use shard::Shard;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -55,12 +54,15 @@ pub fn metric_values(m: &Metrics) -> Vec<serde_json::Value> {
 }
 
 /// The values an axis takes.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Values {
-    /// A numeric parameter, SI; `None` is an optional parameter left absent (`none`).
-    Numbers(Vec<Option<f64>>),
-    /// A choice (`response_model`, `direction`).
-    Choices(Vec<String>),
+pub use crate::problem::Values;
+
+/// How many decades `x` lies outside the paper's range of `s` (0 inside, or without one).
+fn far(s: &crate::params::ParamSpec, x: f64) -> f64 {
+    match s.paper_range {
+        Some((_, hi)) if x > hi => (x / hi).log10(),
+        Some((lo, _)) if x < lo && x > 0.0 => (lo / x).log10(),
+        _ => 0.0,
+    }
 }
 
 /// One value of a varied input.
@@ -110,59 +112,32 @@ impl Axis {
     }
 
     /// Parse a list (`0.12,0.22mm`, `0ms..50ms:11`, or `ramp,first-order` for a choice) for
-    /// parameter `name`. `field` names the source in messages (`--mass`, `sweep.mass`).
-    /// An optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the
-    /// last element then applies back to the nearest `none`.
+    /// parameter `name` ([`Problem::parse_values`]). `field` names the source in messages
+    /// (`--mass`, `sweep.mass`).
     pub fn parse(name: &str, text: &str, field: &str) -> Result<Self, InputError> {
-        if CHOICE_KEYS.contains(&name) {
-            let items: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
-            let mut probe = Problem::default();
-            for it in &items {
-                probe.set_text(name, it)?;
-            }
-            return Self::non_empty(Self {
-                name: name.into(),
-                values: Values::Choices(items),
-            });
-        }
-        let s = spec(name).ok_or_else(|| {
-            // A flag names itself in the message; a table entry names its file and table.
-            let at = if field.starts_with("--") {
-                String::new()
-            } else {
-                format!("{field}: ")
-            };
-            unknown(name, &at)
-        })?;
-        let unit_error = |cause| InputError::Unit {
-            at: String::new(),
-            field: field.into(),
-            cause: Box::new(cause),
+        // A flag names itself in the message; a table entry names its file and table.
+        let at = if field.starts_with("--") || spec(name).is_some() || CHOICE_KEYS.contains(&name) {
+            String::new()
+        } else {
+            format!("{field}: ")
         };
-        let is_none = |e: &str| e.trim().eq_ignore_ascii_case("none");
-        if !(s.optional && text.split(',').any(is_none)) {
-            return Self::numbers(name, parse_list(text, s.dim).map_err(unit_error)?);
-        }
-        let mut values = Vec::new();
-        let mut run: Vec<&str> = Vec::new();
-        let flush = |run: &mut Vec<&str>, values: &mut Vec<Option<f64>>| {
-            if !run.is_empty() {
-                let part = parse_list(&run.join(","), s.dim).map_err(unit_error)?;
-                values.extend(part.into_iter().map(Some));
-                run.clear();
-            }
-            Ok::<(), InputError>(())
+        Self::non_empty(Self {
+            name: name.into(),
+            values: Problem::parse_values(name, text, field, &at)?,
+        })
+    }
+
+    /// The note the axis's values earn (the one farthest outside the paper's range), if any.
+    pub fn note(&self) -> Option<ParamNote> {
+        let s = spec(&self.name)?;
+        let Values::Numbers(v) = &self.values else {
+            return None;
         };
-        for e in text.split(',') {
-            if is_none(e) {
-                flush(&mut run, &mut values)?;
-                values.push(None);
-            } else {
-                run.push(e);
-            }
-        }
-        flush(&mut run, &mut values)?;
-        Self::optional_numbers(name, values)
+        v.iter()
+            .flatten()
+            .filter_map(|&x| s.note(x, None).map(|n| (n, x)))
+            .max_by(|a, b| far(s, a.1).total_cmp(&far(s, b.1)))
+            .map(|(n, _)| n)
     }
 
     fn non_empty(self) -> Result<Self, InputError> {

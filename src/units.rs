@@ -225,19 +225,19 @@ fn range_example(dim: Dim) -> String {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum UnitError {
     /// Nothing (or only whitespace) was given.
-    #[error("{text:?}: empty, expected {}", expected_phrase(*.dim))]
+    #[error("{}: empty, expected {}", quote(.text), expected_phrase(*.dim))]
     Empty { text: String, dim: Dim },
 
     /// The text does not start with a number.
-    #[error("{text:?}: not a number (expected {}, e.g. 2{})", expected_phrase(*.dim), .dim.example_unit())]
+    #[error("{}: not a number (expected {}, e.g. 2{})", quote(.text), expected_phrase(*.dim), .dim.example_unit())]
     NotANumber { text: String, dim: Dim },
 
     /// NaN, an infinity, or a value that overflows once converted to SI.
-    #[error("{text:?}: not a finite number (expected {})", expected_phrase(*.dim))]
+    #[error("{}: not a finite number (expected {})", quote(.text), expected_phrase(*.dim))]
     NotFinite { text: String, dim: Dim },
 
     /// The unit is not known at all.
-    #[error("{text:?}: unknown {} unit {unit:?} ({help})", .dim.name())]
+    #[error("{}: unknown {} unit {} ({help})", quote(.text), .dim.name(), quote(.unit))]
     UnknownUnit {
         text: String,
         unit: String,
@@ -247,36 +247,36 @@ pub enum UnitError {
     },
 
     /// The unit is known but belongs to another dimension.
-    #[error("{text:?}: expected {}, got {} unit", expected_phrase(*.expected), with_article(.got.name()))]
+    #[error("{}: expected {}, got {} unit", quote(.text), expected_phrase(*.expected), with_article(.got.name()))]
     WrongDimension {
         text: String,
         expected: Dim,
         got: Dim,
     },
 
-    /// A bare pressure below 1000 Pa (and not zero).
-    #[error("{text:?}: a bare {} is read as Pa; did you mean {}?", .dim.name(), bare_hint(.number, *.dim))]
+    /// A bare pressure below 1000 Pa (and not zero). `hint` is the same number with a unit
+    /// (`20.63MPa`), or `None` when no unit gives an acceptable value.
+    #[error("{}: a bare {} is read as Pa; {}", quote(.text), .dim.name(), bare_advice(.hint.as_deref()))]
     BarePressure {
         text: String,
-        /// The number as typed, used for the hint.
-        number: String,
         dim: Dim,
+        hint: Option<String>,
     },
 
     /// A list or range was given where a single value is expected.
-    #[error("{text:?}: expected a single value ({}), not a list or range{}", expected_phrase(*.dim), if .text.contains(',') { "; write decimals with '.'" } else { "" })]
+    #[error("{}: expected a single value ({}), not a list or range{}", quote(.text), expected_phrase(*.dim), if .text.contains(',') { "; write decimals with '.'" } else { "" })]
     NotSingle { text: String, dim: Dim },
 
     /// A list has an empty element (`1,,2` or a trailing comma).
-    #[error("{text:?}: empty element in list (expected a list of {} values)", .dim.name())]
+    #[error("{}: empty element in list (expected a list of {} values)", quote(.text), .dim.name())]
     EmptyElement { text: String, dim: Dim },
 
     /// Malformed range.
-    #[error("{text:?}: a range needs START..END:COUNT (expected {} range, e.g. {})", with_article(.dim.name()), range_example(*.dim))]
+    #[error("{}: a range needs START..END:COUNT (expected {} range, e.g. {})", quote(.text), with_article(.dim.name()), range_example(*.dim))]
     RangeSyntax { text: String, dim: Dim },
 
     /// COUNT is not a whole number in `1..=MAX_COUNT`.
-    #[error("{text:?}: range COUNT {count:?} must be a whole number from 1 to {max} (in {} range)", with_article(.dim.name()))]
+    #[error("{}: range COUNT {} must be a whole number from 1 to {max} (in {} range)", quote(.text), quote(.count), with_article(.dim.name()))]
     RangeCount {
         text: String,
         count: String,
@@ -285,19 +285,87 @@ pub enum UnitError {
     },
 
     /// COUNT = 1 but START != END.
-    #[error("{text:?}: a range with COUNT 1 needs START equal to END (in {} range)", with_article(.dim.name()))]
+    #[error("{}: a range with COUNT 1 needs START equal to END (in {} range)", quote(.text), with_article(.dim.name()))]
     RangeSingle { text: String, dim: Dim },
 
     /// The list expands to more than `MAX_COUNT` values.
-    #[error("{text:?}: the list has more than {max} values (expected a list of {} values)", .dim.name())]
+    #[error("{}: the list has more than {max} values (expected a list of {} values)", quote(.text), .dim.name())]
     ListTooLong { text: String, max: usize, dim: Dim },
 }
 
-fn bare_hint(number: &str, dim: Dim) -> String {
+/// `did you mean 20.63MPa?`, or a plain request for a unit when no hint fits.
+fn bare_advice(hint: Option<&str>) -> String {
+    match hint {
+        Some(h) => format!("did you mean {h}?"),
+        None => "write the number with its unit".into(),
+    }
+}
+
+/// The hint for a bare pressure-like number when nothing is known of the parameter it is for:
+/// MPa for a pressure, GPa or MPa for a bulk modulus.
+fn generic_bare_hint(number: &str, dim: Dim) -> String {
     match dim {
         Dim::BulkModulus => format!("{number}GPa or {number}MPa"),
         _ => format!("{number}MPa"),
     }
+}
+
+/// Characters of user input an error message quotes; longer input is cut (see [`quote`]).
+pub const ECHO_CHARS: usize = 60;
+
+/// User input as an error message quotes it: in double quotes (escaped like Rust's `{:?}`),
+/// cut after [`ECHO_CHARS`] characters with `…` and the full length, so that a 10 000-character
+/// argument does not flood the terminal: `"aaaa…" (10000 characters)`.
+/// Every message that echoes input goes through this (or [`shorten`]).
+pub fn quote(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= ECHO_CHARS {
+        format!("{text:?}")
+    } else {
+        let head: String = text.chars().take(ECHO_CHARS).collect();
+        format!("{head:?}… ({n} characters)")
+    }
+}
+
+/// User input shown without quotes (a name, a path), cut like [`quote`]:
+/// `aaaa… (10000 characters)`.
+pub fn shorten(text: &str) -> std::borrow::Cow<'_, str> {
+    let n = text.chars().count();
+    if n <= ECHO_CHARS {
+        std::borrow::Cow::Borrowed(text)
+    } else {
+        let head: String = text.chars().take(ECHO_CHARS).collect();
+        std::borrow::Cow::Owned(format!("{head}… ({n} characters)"))
+    }
+}
+
+/// Longest word [`shorten_words`] leaves whole: long enough for any real path.
+pub const WORD_CHARS: usize = 240;
+
+/// A whole message with every overlong word (a run of more than [`WORD_CHARS`] non-blank
+/// characters: an argument echoed by the argument parser, or input some message forgot to
+/// [`quote`]) cut to [`ECHO_CHARS`] like [`shorten`]. The binary passes every error through it.
+pub fn shorten_words(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(4096));
+    let mut word = String::new();
+    let flush = |word: &mut String, out: &mut String| {
+        if word.chars().count() > WORD_CHARS {
+            out.push_str(&shorten(word));
+        } else {
+            out.push_str(word);
+        }
+        word.clear();
+    };
+    for c in message.chars() {
+        if c.is_whitespace() {
+            flush(&mut word, &mut out);
+            out.push(c);
+        } else {
+            word.push(c);
+        }
+    }
+    flush(&mut word, &mut out);
+    out
 }
 
 /// The most values a range, or a whole list, may expand to.
@@ -313,6 +381,8 @@ struct Unit {
     factor: f64,
     /// Shown in the "use ..." help of an unknown-unit error.
     listed: bool,
+    /// Offered in "did you mean" hints for bare numbers (the common units only).
+    hint: bool,
 }
 
 const fn u(sym: &'static str, fam: Dim, factor: f64, listed: bool) -> Unit {
@@ -321,6 +391,18 @@ const fn u(sym: &'static str, fam: Dim, factor: f64, listed: bool) -> Unit {
         fam,
         factor,
         listed,
+        hint: listed,
+    }
+}
+
+/// A unit written and understood but never suggested (`mbar`, `psi`, `min`, …).
+const fn rare(sym: &'static str, fam: Dim, factor: f64) -> Unit {
+    Unit {
+        sym,
+        fam,
+        factor,
+        listed: true,
+        hint: false,
     }
 }
 
@@ -334,42 +416,42 @@ const UNITS: &[Unit] = &[
 
     u("m", Dim::Length, 1.0, true),
     u("mm", Dim::Length, 1e-3, true),
-    u("cm", Dim::Length, 1e-2, true),
+    rare("cm", Dim::Length, 1e-2),
     u("um", Dim::Length, 1e-6, true),
 
     u("m2", Dim::Area, 1.0, true),
-    u("cm2", Dim::Area, 1e-4, true),
+    rare("cm2", Dim::Area, 1e-4),
     u("mm2", Dim::Area, 1e-6, true),
 
     u("m3", Dim::Volume, 1.0, true),
-    u("cm3", Dim::Volume, 1e-6, true),
+    rare("cm3", Dim::Volume, 1e-6),
     u("mm3", Dim::Volume, 1e-9, true),
     u("l", Dim::Volume, 1e-3, true),
-    u("L", Dim::Volume, 1e-3, true),
+    rare("L", Dim::Volume, 1e-3),
     u("ml", Dim::Volume, 1e-6, true),
     u("mL", Dim::Volume, 1e-6, false),
-    u("cc", Dim::Volume, 1e-6, true),
+    rare("cc", Dim::Volume, 1e-6),
 
     u("s", Dim::Time, 1.0, true),
     u("ms", Dim::Time, 1e-3, true),
-    u("us", Dim::Time, 1e-6, true),
-    u("min", Dim::Time, 60.0, true),
+    rare("us", Dim::Time, 1e-6),
+    rare("min", Dim::Time, 60.0),
 
     u("Pa", Dim::Pressure, 1.0, true),
     u("kPa", Dim::Pressure, 1e3, true),
     u("MPa", Dim::Pressure, 1e6, true),
     u("GPa", Dim::Pressure, 1e9, true),
     u("bar", Dim::Pressure, 1e5, true),
-    u("mbar", Dim::Pressure, 1e2, true),
-    u("psi", Dim::Pressure, PSI, true),
-    u("atm", Dim::Pressure, 101_325.0, true),
+    rare("mbar", Dim::Pressure, 1e2),
+    rare("psi", Dim::Pressure, PSI),
+    rare("atm", Dim::Pressure, 101_325.0),
 
     u("N", Dim::Force, 1.0, true),
     u("kN", Dim::Force, 1e3, true),
 
     u("m/s", Dim::Velocity, 1.0, true),
     u("mm/s", Dim::Velocity, 1e-3, true),
-    u("cm/s", Dim::Velocity, 1e-2, true),
+    rare("cm/s", Dim::Velocity, 1e-2),
 
     u("kg/m3", Dim::Density, 1.0, true),
     u("g/cm3", Dim::Density, 1e3, true),
@@ -380,12 +462,12 @@ const UNITS: &[Unit] = &[
     u("MN/m", Dim::Stiffness, 1e6, true),
 
     u("N*s/m", Dim::Damping, 1.0, true),
-    u("Ns/m", Dim::Damping, 1.0, true),
+    rare("Ns/m", Dim::Damping, 1.0),
     u("N*s/mm", Dim::Damping, 1e3, true),
     u("Ns/mm", Dim::Damping, 1e3, false),
 
     u("m3/(s*Pa)", Dim::Leakage, 1.0, true),
-    u("m3/s/Pa", Dim::Leakage, 1.0, true),
+    rare("m3/s/Pa", Dim::Leakage, 1.0),
     u("l/min/bar", Dim::Leakage, L_MIN_BAR, true),
     u("L/min/bar", Dim::Leakage, L_MIN_BAR, false),
 ];
@@ -553,7 +635,7 @@ fn apply_factor(value: f64, factor: f64) -> f64 {
 }
 
 /// Round to 15 significant decimal digits (identity for non-finite values).
-fn round15(v: f64) -> f64 {
+pub fn round15(v: f64) -> f64 {
     if v.is_finite() && v != 0.0 {
         format!("{v:.14e}").parse().unwrap_or(v)
     } else {
@@ -606,11 +688,48 @@ fn check_bare(value: f64, dim: Dim, text: &str, number: &str) -> Result<f64, Uni
     if dim.is_pressure_like() && value != 0.0 && value.abs() < 1000.0 {
         return Err(UnitError::BarePressure {
             text: text.to_string(),
-            number: number.to_string(),
             dim,
+            hint: Some(generic_bare_hint(&hint_number(number, value), dim)),
         });
     }
     Ok(value)
+}
+
+/// The number of a hint as the user typed it, or in short scientific form when the typed form
+/// is overlong (`0.000…01` with hundreds of zeros).
+pub fn hint_number(typed: &str, value: f64) -> String {
+    const LONGEST: usize = 24;
+    if typed.len() <= LONGEST {
+        typed.to_string()
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// The number of `text` when it is one bare number (no unit, no list), with the number as
+/// typed: `bare_number("0.32") == Some((0.32, "0.32"))`, `bare_number("0.32mm") == None`.
+/// A bare number is SI; the parameter layer uses this to offer a unit hint.
+pub fn bare_number(text: &str) -> Option<(f64, &str)> {
+    let t = text.trim();
+    let (number, rest) = split_number(t);
+    if number.is_empty() || !rest.is_empty() {
+        return None;
+    }
+    number
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .map(|v| (v, number))
+}
+
+/// The units a hint may suggest for `dim` (the common ones of its unit table), with their SI
+/// factors.
+pub fn hint_units(dim: Dim) -> impl Iterator<Item = (&'static str, f64)> {
+    let fam = dim.family();
+    UNITS
+        .iter()
+        .filter(move |u| u.fam == fam && u.hint)
+        .map(|u| (u.sym, u.factor))
 }
 
 /// Applies the rules for a number that came without a unit (it is SI):
@@ -830,7 +949,8 @@ pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>, UnitError> {
 fn display_units(dim: Dim) -> &'static [(&'static str, f64, f64)] {
     match dim {
         Dim::Dimensionless => &[("", 1.0, 0.0)],
-        Dim::Mass => &[("t", 1e3, 1e3), ("kg", 1.0, 0.1), ("g", 1e-3, 0.0)],
+        // No tonnes: actuator loads read best in kg (`1e6 kg`, not `1000 t`).
+        Dim::Mass => &[("kg", 1.0, 0.1), ("g", 1e-3, 0.0)],
         Dim::Length => &[("m", 1.0, 1.0), ("mm", 1e-3, 1e-5), ("um", 1e-6, 0.0)],
         Dim::Area => &[("m2", 1.0, 1e-2), ("mm2", 1e-6, 0.0)],
         Dim::Volume => &[
@@ -855,24 +975,33 @@ fn display_units(dim: Dim) -> &'static [(&'static str, f64, f64)] {
     }
 }
 
-/// Rounds to 4 significant digits (non-finite values pass through).
-fn round4(x: f64) -> f64 {
-    format!("{x:.3e}").parse().unwrap_or(x)
+/// Significant digits of [`format_quantity`].
+const DISPLAY_DIGITS: usize = 4;
+
+/// Most significant digits any formatter here shows (all a double holds).
+const MAX_DIGITS: usize = 17;
+
+/// Rounds to `sig` significant digits (non-finite values pass through).
+fn round_sig(x: f64, sig: usize) -> f64 {
+    let decimals = sig.clamp(1, MAX_DIGITS) - 1;
+    format!("{x:.decimals$e}").parse().unwrap_or(x)
 }
 
-/// Formats a finite number with 4 significant digits, without trailing
-/// zeros; scientific notation outside 1e-3 ..< 1e6.
-fn format_number(x: f64) -> String {
+/// Formats a finite number with `sig` significant digits, without trailing zeros; scientific
+/// notation outside 1e-3 ..< 1e6.
+fn format_number(x: f64, sig: usize) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
-    let sci = format!("{x:.3e}");
+    let sig = sig.clamp(1, MAX_DIGITS);
+    let decimals = sig - 1;
+    let sci = format!("{x:.decimals$e}");
     let (mantissa, exp) = match sci.split_once('e') {
         Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
         None => (sci.as_str(), 0),
     };
     if (-3..6).contains(&exp) {
-        let decimals = usize::try_from(3 - exp).unwrap_or(0);
+        let decimals = usize::try_from(decimals as i32 - exp).unwrap_or(0);
         trim_zeros(&format!("{x:.decimals$}")).to_string()
     } else {
         format!("{}e{exp}", trim_zeros(mantissa))
@@ -887,36 +1016,85 @@ fn trim_zeros(s: &str) -> &str {
     }
 }
 
+/// A display unit: symbol (ASCII, parses back) and SI factor.
+pub type DisplayUnit = (&'static str, f64);
+
+/// The unit [`format_quantity`] shows a value of magnitude `magnitude_si` in: `2.063e7` Pa →
+/// MPa, `3.2e-4` m → mm; the SI unit for zero and non-finite magnitudes.
+pub fn display_unit(magnitude_si: f64, dim: Dim) -> DisplayUnit {
+    let units = display_units(dim);
+    let mag = round_sig(magnitude_si.abs(), DISPLAY_DIGITS);
+    if mag == 0.0 || !mag.is_finite() {
+        return (dim.si_unit(), 1.0);
+    }
+    units
+        .iter()
+        .find(|(_, _, from)| mag >= from * (1.0 - 1e-12))
+        .or(units.last())
+        .map_or((dim.si_unit(), 1.0), |&(sym, factor, _)| (sym, factor))
+}
+
+/// `value_si` in `unit` with `sig` significant digits: `"100.0000001 MPa"`. Parses back with
+/// [`parse_quantity`].
+pub fn format_in(value_si: f64, unit: DisplayUnit, sig: usize) -> String {
+    let (sym, factor) = unit;
+    let num = if value_si == 0.0 {
+        "0".to_string()
+    } else {
+        format_number(round_sig(value_si / factor, sig), sig)
+    };
+    if sym.is_empty() {
+        num
+    } else {
+        format!("{num} {sym}")
+    }
+}
+
+/// `value_si` in `unit` with as few digits as show it exactly (to the 15 digits the unit parser
+/// keeps): a range bound such as `-0.101325 MPa`, never rounded to a value that would pass
+/// or fail differently.
+pub fn format_exact_in(value_si: f64, unit: DisplayUnit) -> String {
+    let target = round15(value_si / unit.1);
+    (1..=15)
+        .map(|sig| format_in(value_si, unit, sig))
+        .find(|t| {
+            let num = t.split(' ').next().unwrap_or("");
+            num.parse::<f64>().is_ok_and(|x| round15(x) == target)
+        })
+        .unwrap_or_else(|| format_in(value_si, unit, MAX_DIGITS))
+}
+
+/// `value_si` in `unit` with enough digits to differ from `other_si` shown by
+/// [`format_exact_in`] (4 at least): the value in an out-of-range message next to the bound it
+/// violates (`100.0000001 MPa`, not `100 MPa`). Equal values show equal text.
+pub fn format_distinct(value_si: f64, other_si: f64, unit: DisplayUnit) -> String {
+    let other = format_exact_in(other_si, unit);
+    (DISPLAY_DIGITS..=MAX_DIGITS)
+        .map(|sig| format_in(value_si, unit, sig))
+        .find(|t| *t != other)
+        .unwrap_or_else(|| format_in(value_si, unit, MAX_DIGITS))
+}
+
 /// Human form of an SI value with a well-chosen unit and 4 significant
 /// digits: `2.063e7` Pa → `"20.63 MPa"`, `3.2e-4` m → `"0.32 mm"`,
 /// `0.01` s → `"10 ms"`, `1.6e-5` m² → `"16 mm2"`, `0` → `"0 Pa"`.
 /// Units are ASCII; the result parses back with [`parse_quantity`].
 /// Dimensionless values have no unit (`"0.5"`).
 pub fn format_quantity(value_si: f64, dim: Dim) -> String {
-    let join = |num: String, unit: &str| {
-        if unit.is_empty() {
+    if value_si == 0.0 || !value_si.is_finite() {
+        let num = if value_si == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{value_si}")
+        };
+        let unit = dim.si_unit();
+        return if unit.is_empty() {
             num
         } else {
             format!("{num} {unit}")
-        }
-    };
-    if value_si == 0.0 {
-        return join("0".to_string(), dim.si_unit());
+        };
     }
-    if !value_si.is_finite() {
-        return join(format!("{value_si}"), dim.si_unit());
-    }
-    let r = round4(value_si);
-    let units = display_units(dim);
-    let mag = r.abs();
-    let chosen = units
-        .iter()
-        .find(|(_, _, from)| mag >= from * (1.0 - 1e-12))
-        .or(units.last());
-    match chosen {
-        Some((sym, factor, _)) => join(format_number(round4(r / factor)), sym),
-        None => join(format_number(r), dim.si_unit()),
-    }
+    format_in(value_si, display_unit(value_si, dim), DISPLAY_DIGITS)
 }
 
 #[cfg(test)]
@@ -1394,6 +1572,57 @@ mod tests {
         );
         assert_eq!(format_quantity(850.0, Dim::Density), "850 kg/m3");
         assert_eq!(format_quantity(f64::NAN, Dim::Length), "NaN m");
+    }
+
+    #[test]
+    fn echoed_input_is_cut() {
+        assert_eq!(quote("abc"), "\"abc\"");
+        let long = "x".repeat(10_000);
+        let q = quote(&long);
+        assert!(q.ends_with("… (10000 characters)") && q.len() < 90, "{q}");
+        assert_eq!(shorten("abc"), "abc");
+        assert!(shorten(&long).len() < 90);
+        let e = parse_quantity(&format!("{long}mm"), Dim::Length).unwrap_err();
+        assert!(e.to_string().len() < 200, "{e}");
+        let msg = format!("invalid value '{long}' for '--format'");
+        let cut = shorten_words(&msg);
+        assert!(cut.len() < 120 && cut.ends_with("for '--format'"), "{cut}");
+        // Paths and ordinary words stay whole.
+        let path = format!("/tmp/{}/f.csv", "d".repeat(100));
+        assert_eq!(shorten_words(&path), path);
+    }
+
+    #[test]
+    fn exact_and_distinct_formats() {
+        let mpa = ("MPa", 1e6);
+        assert_eq!(format_exact_in(1e8, mpa), "100 MPa");
+        assert_eq!(format_exact_in(-101_325.0, mpa), "-0.101325 MPa");
+        assert_eq!(format_distinct(100.0000001e6, 1e8, mpa), "100.0000001 MPa");
+        assert_eq!(format_distinct(1e8, 1e8, mpa), "100 MPa");
+        assert_eq!(format_distinct(2e8, 1e8, mpa), "200 MPa");
+        assert_eq!(format_in(0.0, mpa, 4), "0 MPa");
+        assert_eq!(display_unit(3.2e-4, Dim::Length), ("mm", 1e-3));
+        assert_eq!(display_unit(0.0, Dim::Pressure), ("Pa", 1.0));
+        assert_eq!(format_quantity(47_000.0, Dim::Mass), "47000 kg");
+    }
+
+    #[test]
+    fn bare_numbers_and_hint_units() {
+        assert_eq!(bare_number(" 0.32 "), Some((0.32, "0.32")));
+        assert_eq!(bare_number("0.32mm"), None);
+        assert_eq!(bare_number("1,2"), None);
+        assert_eq!(bare_number("nan"), None);
+        assert_eq!(bare_number("1e999"), None);
+        let p: Vec<&str> = hint_units(Dim::Pressure).map(|u| u.0).collect();
+        assert_eq!(p, ["Pa", "kPa", "MPa", "GPa", "bar"]);
+        assert!(hint_units(Dim::BulkModulus).any(|u| u.0 == "GPa"));
+        for dim in Dim::ALL {
+            assert!(hint_units(dim).count() >= 1, "{dim}");
+        }
+        // Without a parameter, the bare pressure hint is MPa (SPEC §4).
+        assert!(err("20.63", Dim::Pressure)
+            .to_string()
+            .ends_with("did you mean 20.63MPa?"));
     }
 
     #[test]

@@ -206,7 +206,7 @@ fn out_file_and_bad_input() {
         .assert()
         .code(2)
         .stderr(
-            predicate::str::contains("bad.toml [sweep] mas")
+            predicate::str::contains("bad.toml line 2: [sweep] unknown parameter 'mas'")
                 .and(predicate::str::contains("did you mean 'mass'")),
         );
     advisor()

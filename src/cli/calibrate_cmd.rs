@@ -21,31 +21,36 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub measured: PathBuf,
     /// Parameters to fit, e.g. dead_volume_a,dead_volume_b (any numeric parameter, see `advisor params`).
-    #[arg(long, value_name = "NAME,NAME...")]
+    #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: String,
     /// Bounds of a free parameter, NAME=LO..HI with units, e.g. bulk_modulus=1000MPa..2000MPa; repeatable.
     /// Default: its allowed range within x0.1..x10 of the start value ([0, swept volume] for a dead volume starting at 0).
-    #[arg(long = "bounds", value_name = "NAME=LO..HI")]
+    #[arg(
+        long = "bounds",
+        value_name = "NAME=LO..HI",
+        allow_hyphen_values = true
+    )]
     pub bounds: Vec<String>,
     /// Largest number of Levenberg–Marquardt iterations.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, allow_hyphen_values = true)]
     pub max_iterations: usize,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
 }
 
 fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
     let usage = || {
         CliError::Usage(format!(
-            "--bounds '{text}': expected NAME=LO..HI, e.g. --bounds dead_volume_a=0..50cm3"
+            "--bounds {}: expected NAME=LO..HI, e.g. --bounds dead_volume_a=0..50cm3",
+            crate::units::quote(text)
         ))
     };
     let (name, range) = split_assignment(text).map_err(|_| usage())?;
     let (lo, hi) = range.split_once("..").ok_or_else(usage)?;
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, "--bounds: "))?;
     let q = |t: &str| {
         parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),

@@ -31,38 +31,55 @@ pub struct FitArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub data: PathBuf,
     /// Response column(s), one model each, e.g. peak_pressure_pa,braking_time_s.
-    #[arg(long, value_name = "COL[,COL]", value_delimiter = ',', required = true)]
+    #[arg(
+        long,
+        value_name = "COL[,COL]",
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
     pub response: Vec<String>,
     /// Input columns, e.g. steady_speed_m_s,mass_kg.
-    #[arg(long, value_name = "COL,...", value_delimiter = ',', required = true)]
+    #[arg(
+        long,
+        value_name = "COL,...",
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
     pub inputs: Vec<String>,
     /// Model file to write (all responses in one file).
     #[arg(long, value_name = "MODEL.json")]
     pub out: PathBuf,
     /// Model family; auto chooses by cross-validation.
-    #[arg(long, value_enum, default_value_t = FamilyArg::Auto)]
+    #[arg(long, value_enum, default_value_t = FamilyArg::Auto, allow_hyphen_values = true)]
     pub family: FamilyArg,
     /// Polynomial total degree 1-4 (implies --family poly); default: chosen by cross-validation.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub degree: Option<usize>,
     /// Fit in log variables: ln y against ln x (a power-law surface).
     #[arg(long)]
     pub log: bool,
     /// Constrain the fit to be non-decreasing in these inputs over the data box.
-    #[arg(long, value_name = "COL,...", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "COL,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub monotone: Vec<String>,
     /// Constrain the fit to be >= 0 over the data box.
     #[arg(long)]
     pub positive: bool,
     /// Use only rows where COL equals VALUE, e.g. mass_kg=57; repeatable.
-    #[arg(long, value_name = "COL=VALUE")]
+    #[arg(long, value_name = "COL=VALUE", allow_hyphen_values = true)]
     pub filter: Vec<String>,
     /// SVG of the fit: 1 input, curve and data; 2 inputs, heat map of the surface (and
     /// STEM-slices.svg with curves and data). Several responses: STEM-RESPONSE.svg each.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
     /// Heat-map plot only: draw the iso-line at this value, e.g. 20.63MPa.
-    #[arg(long, value_name = "Q", requires = "plot")]
+    #[arg(long, value_name = "Q", requires = "plot", allow_hyphen_values = true)]
     pub contour: Option<String>,
 }
 
@@ -76,7 +93,12 @@ pub struct PredictArgs {
     #[arg(long, value_name = "COL=VALUE,...", allow_hyphen_values = true)]
     pub at: Option<String>,
     /// Inverse question: the input to solve for (the others are fixed by --at).
-    #[arg(long, value_name = "COL", requires = "subject_to")]
+    #[arg(
+        long,
+        value_name = "COL",
+        requires = "subject_to",
+        allow_hyphen_values = true
+    )]
     pub solve_for: Option<String>,
     /// With --solve-for: the largest value meeting the limits (default).
     #[arg(long, conflicts_with = "min")]
@@ -85,10 +107,15 @@ pub struct PredictArgs {
     #[arg(long)]
     pub min: bool,
     /// Limits on responses, e.g. peak_pressure_pa<=20.63MPa,braking_time_s<=0.1s.
-    #[arg(long, value_name = "RESP<=Q,...", requires = "solve_for")]
+    #[arg(
+        long,
+        value_name = "RESP<=Q,...",
+        requires = "solve_for",
+        allow_hyphen_values = true
+    )]
     pub subject_to: Option<String>,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Json)]
+    #[arg(long, value_enum, default_value_t = Format::Json, allow_hyphen_values = true)]
     pub format: Format,
 }
 
@@ -119,12 +146,16 @@ fn assignments(text: &str, flag: &str) -> Result<BTreeMap<String, f64>, CliError
             .filter(|(k, v)| !k.is_empty() && !v.is_empty())
             .ok_or_else(|| {
                 CliError::Usage(format!(
-                    "{flag} '{part}': expected COL=VALUE, e.g. {flag} mass_kg=47"
+                    "{flag} {}: expected COL=VALUE, e.g. {flag} mass_kg=47",
+                    crate::units::quote(part)
                 ))
             })?;
         let value = quantity(v, k, &format!("{flag} {k}"))?;
         if out.insert(k.to_string(), value).is_some() {
-            return Err(CliError::Usage(format!("{flag}: '{k}' given twice")));
+            return Err(CliError::Usage(format!(
+                "{flag}: {} given twice",
+                crate::units::quote(k)
+            )));
         }
     }
     Ok(out)
@@ -142,7 +173,8 @@ fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
                 (a, Cmp::Ge, b)
             } else {
                 return Err(CliError::Usage(format!(
-                    "--subject-to '{part}': expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa"
+                    "--subject-to {}: expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa",
+                    crate::units::quote(part)
                 )));
             };
             let resp = resp.trim();

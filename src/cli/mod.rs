@@ -18,7 +18,7 @@ mod validate_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};
 use crate::simulate::SimError;
-use crate::units::{parse_list, Dim};
+use crate::units::{parse_list, quote, shorten, Dim};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -79,7 +79,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub response_time: Option<String>,
     /// Spool response law.
-    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"])]
+    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"], allow_hyphen_values = true)]
     pub response_model: Option<String>,
     /// Throttle area in line A (valve - cap end), e.g. 10mm2, or none.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -88,20 +88,20 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub throttle_b: Option<String>,
     /// Pulse command edges T_ON,T_OFF, e.g. 10ms,210ms.
-    #[arg(long, value_name = "T_ON,T_OFF")]
+    #[arg(long, value_name = "T_ON,T_OFF", allow_hyphen_values = true)]
     pub pulse: Option<String>,
     /// Direction of motion.
-    #[arg(long, value_parser = ["extend", "retract"])]
+    #[arg(long, value_parser = ["extend", "retract"], allow_hyphen_values = true)]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
     pub p_perm: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
-    #[arg(long, value_parser = ["paper", "realistic"])]
+    #[arg(long, value_parser = ["paper", "realistic"], allow_hyphen_values = true)]
     pub physics: Option<String>,
     /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
 }
 
@@ -113,13 +113,18 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
     /// Sampling interval of --trace and --plot, e.g. 0.1ms.
-    #[arg(long, value_name = "Q", default_value = "0.1ms")]
+    #[arg(
+        long,
+        value_name = "Q",
+        default_value = "0.1ms",
+        allow_hyphen_values = true
+    )]
     pub trace_step: String,
     /// Write the time history as an SVG plot in the style of the paper's Fig. 4.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
 }
 
@@ -141,7 +146,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub speed: Option<String>,
     /// What to optimise.
-    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime)]
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime, allow_hyphen_values = true)]
     pub objective: ObjectiveArg,
     /// Braking-time limit for --objective speed (default: the baseline's braking time).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -150,13 +155,13 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
     /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
-    #[arg(long, value_name = "NAME,NAME...")]
+    #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
     /// Write a design report into DIR: index.html (self-contained), report.md and its SVG figures.
     #[arg(long, value_name = "DIR", visible_alias = "out")]
@@ -177,7 +182,7 @@ pub enum CliError {
     Usage(String),
     #[error(transparent)]
     Sim(#[from] SimError),
-    #[error("{path}: {message}")]
+    #[error("{}: {message}", shorten(.path))]
     Io { path: String, message: String },
     #[error(transparent)]
     Report(Box<crate::report::design::ReportError>),
@@ -219,7 +224,8 @@ pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
         .filter(|(k, _)| !k.is_empty())
         .ok_or_else(|| {
             CliError::Usage(format!(
-                "--set '{text}': expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa"
+                "--set {}: expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa",
+                quote(text)
             ))
         })
 }
@@ -234,20 +240,21 @@ impl ScenarioArgs {
             }
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
         };
+        // (parameter, the flag as the user types it): errors name the flag.
         let flags = [
-            ("physics", &self.physics),
-            ("permissible_pressure", &self.p_perm),
-            ("mass", &self.mass),
-            ("opening", &self.opening),
-            ("response_time", &self.response_time),
-            ("response_model", &self.response_model),
-            ("throttle_a", &self.throttle_a),
-            ("throttle_b", &self.throttle_b),
-            ("direction", &self.direction),
+            ("physics", "--physics", &self.physics),
+            ("permissible_pressure", "--p-perm", &self.p_perm),
+            ("mass", "--mass", &self.mass),
+            ("opening", "--opening", &self.opening),
+            ("response_time", "--response-time", &self.response_time),
+            ("response_model", "--response-model", &self.response_model),
+            ("throttle_a", "--throttle-a", &self.throttle_a),
+            ("throttle_b", "--throttle-b", &self.throttle_b),
+            ("direction", "--direction", &self.direction),
         ];
-        for (name, value) in flags {
+        for (name, flag, value) in flags {
             if let Some(v) = value {
-                p.set_text(name, v).map_err(|e| flag_context(e, name))?;
+                p.set_text(name, v).map_err(|e| e.for_field(flag))?;
             }
         }
         if let Some(pulse) = &self.pulse {
@@ -258,31 +265,26 @@ impl ScenarioArgs {
             })?;
             let [on, off] = edges[..] else {
                 return Err(CliError::Usage(format!(
-                    "--pulse '{pulse}': expected T_ON,T_OFF, e.g. 10ms,210ms"
+                    "--pulse {}: expected T_ON,T_OFF, e.g. 10ms,210ms",
+                    quote(pulse)
                 )));
             };
-            p.set_value("pulse_on", Some(on))?;
-            p.set_value("pulse_off", Some(off))?;
+            for (name, edge, v) in [("pulse_on", "T_ON", on), ("pulse_off", "T_OFF", off)] {
+                p.set_value(name, Some(v))
+                    .map_err(|e| e.for_field(&format!("--pulse {edge}")))?;
+            }
         }
         for a in &self.set {
             let (k, v) = split_assignment(a)?;
-            p.set_text(k, v)?;
+            p.set_text(k, v)
+                .map_err(|e| e.for_field(&format!("--set {k}")))?;
         }
         p.validate()?;
+        for note in p.notes() {
+            eprintln!("note: {note}");
+        }
         Ok(p)
     }
-}
-
-fn flag_context(e: InputError, name: &str) -> CliError {
-    let flag = format!("--{}", name.replace('_', "-"));
-    CliError::Input(match e {
-        InputError::Unit { cause, .. } => InputError::Unit {
-            at: String::new(),
-            field: flag,
-            cause,
-        },
-        other => other,
-    })
 }
 
 /// Run a parsed command line; the returned text goes to stdout.

@@ -48,7 +48,8 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
     for n in &names {
         let v = Var::from_name(n).ok_or_else(|| {
             CliError::Usage(format!(
-                "--free {n}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)"
+                "--free {}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)",
+                crate::units::quote(n)
             ))
         })?;
         if vars.iter().any(|(w, _, _)| *w == v) {

@@ -16,19 +16,29 @@ pub struct PlotSweepArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub data: PathBuf,
     /// Column on the x axis (heat map: the cell columns), e.g. steady_speed_m_s.
-    #[arg(long, value_name = "COL")]
+    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
     pub x: String,
     /// Column(s) on the y axis, one panel each (heat map: one column, the cell rows).
-    #[arg(long, value_name = "COL[,COL]", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "COL[,COL]",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub y: Vec<String>,
     /// One curve per distinct value of this column, e.g. mass_kg.
-    #[arg(long, value_name = "COL")]
+    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
     pub group: Option<String>,
     /// Draw a heat map of this column over x and y, its value printed in each cell.
-    #[arg(long, value_name = "COL")]
+    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
     pub heatmap: Option<String>,
     /// Heat map only: draw the iso-line at this value, e.g. 20.63MPa or 0.183s.
-    #[arg(long, value_name = "Q", requires = "heatmap")]
+    #[arg(
+        long,
+        value_name = "Q",
+        requires = "heatmap",
+        allow_hyphen_values = true
+    )]
     pub contour: Option<String>,
     /// Title of the figure.
     #[arg(long, default_value = "")]

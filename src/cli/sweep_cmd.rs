@@ -39,7 +39,7 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format. Rows are in grid order (last axis fastest) whatever the thread count.
-    #[arg(long, value_enum, default_value_t = SweepFormat::Csv)]
+    #[arg(long, value_enum, default_value_t = SweepFormat::Csv, allow_hyphen_values = true)]
     pub format: SweepFormat,
     /// Write the rows to this file instead of stdout.
     #[arg(long, value_name = "FILE")]
@@ -108,6 +108,9 @@ impl SweepArgs {
             .iter()
             .map(|(k, field, v)| study::Axis::parse(k, v, field))
             .collect::<Result<Vec<_>, _>>()?;
+        for note in axes.iter().filter_map(study::Axis::note) {
+            eprintln!("note: {note}");
+        }
         Ok((base, Grid::new(axes)?))
     }
 }

@@ -19,7 +19,7 @@ pub struct ValidateArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
     /// Write an SVG overlaying measurement (markers) and model (line), one panel per signal.
     #[arg(long, value_name = "FILE.svg")]

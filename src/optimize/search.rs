@@ -89,6 +89,7 @@ impl Settings {
                     field: field.into(),
                     value,
                     range: range.into(),
+                    hint: String::new(),
                 })
             }
         };

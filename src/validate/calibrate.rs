@@ -66,7 +66,7 @@ impl Default for Settings {
 
 /// Default bounds of `name` for the problem's start value (rules in the module header).
 pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), InputError> {
-    let s = fittable(name)?;
+    let s = fittable(name, "")?;
     let start = start_value(problem, s.name)?;
     let (lo, hi) = if start > 0.0 {
         (start / 10.0, start * 10.0)
@@ -90,8 +90,9 @@ pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), Input
     Ok(clip_to_range(s, lo, hi))
 }
 
-fn fittable(name: &str) -> Result<&'static crate::params::ParamSpec, InputError> {
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+/// `at` prefixes the message of an unknown name (`--free: `).
+fn fittable(name: &str, at: &str) -> Result<&'static crate::params::ParamSpec, InputError> {
+    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, at))?;
     if NOT_FITTABLE.contains(&name) {
         return Err(InputError::BadValue {
             at: String::new(),
@@ -140,7 +141,7 @@ pub fn free_params(
 ) -> Result<Vec<FreeParam>, InputError> {
     let mut out: Vec<FreeParam> = Vec::new();
     for name in names {
-        let s = fittable(name)?;
+        let s = fittable(name, "--free: ")?;
         if out.iter().any(|f| f.name == s.name) {
             return Err(InputError::BadValue {
                 at: String::new(),
@@ -153,12 +154,13 @@ pub fn free_params(
             Some(&(_, lo, hi)) => {
                 for v in [lo, hi] {
                     if !s.bounds.contains(v) {
-                        return Err(InputError::OutOfRange {
-                            at: String::new(),
-                            field: format!("--bounds {name}"),
-                            value: crate::units::format_quantity(v, s.dim),
-                            range: s.bounds.describe(s.dim),
-                        });
+                        return Err(crate::problem::out_of_range(
+                            s,
+                            v,
+                            "",
+                            &format!("--bounds {name}"),
+                            None,
+                        ));
                     }
                 }
                 if lo >= hi {
