@@ -20,7 +20,8 @@
 //!   one unit for the whole list (`0.12,0.22,0.32mm`).
 //! * **Notes** (stderr, exit status unchanged): a value more than [`FAR_FACTOR`] outside the
 //!   range the paper studies ([`ParamSpec::paper_range`]: mass 17–57 kg, opening 0.12–0.52 mm,
-//!   response time 0–50 ms, pump pressure 2.5–12.5 MPa) earns a [`ParamNote`], with a unit hint
+//!   response time 0–50 ms, pump pressure 2.5–12.5 MPa, pulse edges 0–10 ms and 210–310 ms)
+//!   earns a [`ParamNote`], with a unit hint
 //!   when it came bare: `--mass 47g`, `--opening 0.032` (32 mm: `did you mean 0.032mm?`).
 
 use crate::units::{
@@ -622,14 +623,16 @@ pub static PARAMS: &[ParamSpec] = &[
         Time,
         0.010,
         cc(0.0, 1000.0),
-        "rising edge of the pulse command t_on"
+        "rising edge of the pulse command t_on",
+        paper = (0.0, 0.01)
     ),
     num!(
         pulse_off,
         Time,
         0.210,
         oc(0.0, 1000.0),
-        "falling edge of the pulse command t_off"
+        "falling edge of the pulse command t_off",
+        paper = (0.21, 0.31)
     ),
     opt!(
         end_time,

@@ -340,16 +340,32 @@ fn entry_text(src: &str, v: &toml_edit::Value) -> Option<String> {
     }
 }
 
-/// `a.b.c` for a dotted key or a chain of one-key tables under `key`.
+/// `a.b.c` for a dotted key or a table header `[a.b]`, each part written as in TOML (quoted
+/// unless bare: `"".a`).
 fn dotted_path(key: &str, item: &toml_edit::Item) -> String {
-    let mut path = key.to_string();
+    let part = |k: &str| {
+        let bare = !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if bare {
+            k.to_string()
+        } else {
+            toml::Value::String(k.to_string()).to_string()
+        }
+    };
+    let mut path = part(key);
     let mut cur = item;
-    while let Some(t) = cur.as_table_like() {
+    // Only tables the file did not open itself (`a` of `[a.b]` or of `a.b = 1`) are part of
+    // the key; `[foo]`'s own keys are not.
+    while let toml_edit::Item::Table(t) = cur {
+        if !(t.is_implicit() || t.is_dotted()) {
+            break;
+        }
         let mut it = t.iter();
         match (it.next(), it.next()) {
             (Some((k, next)), None) => {
                 path.push('.');
-                path.push_str(k);
+                path.push_str(&part(k));
                 cur = next;
             }
             _ => break,
@@ -480,7 +496,7 @@ impl Problem {
                 toml_edit::Item::Table(t) if !known && !t.is_dotted() => {
                     return Err(InputError::BadValue {
                         at,
-                        field: format!("[{name}]"),
+                        field: format!("[{}]", dotted_path(name, item)),
                         message: "unknown table (a problem file has one key per parameter and \
                                   the tables [sweep] and [optimize])"
                             .into(),
@@ -513,7 +529,24 @@ impl Problem {
                 _ => return Err(wrong_type(name, item, &at)),
             }
         }
-        p.validate()?;
+        p.validate().map_err(|e| match e {
+            // A relation between keys: name the lines of those the file sets.
+            InputError::Inconsistent { fields, message } => {
+                let lines: Vec<String> = fields
+                    .split(", ")
+                    .filter_map(|f| root.get_key_value(f))
+                    .map(|(k, item)| at_of(k, item))
+                    .map(|at| at.trim_end_matches(": ").to_string())
+                    .collect();
+                let fields = if lines.is_empty() {
+                    fields
+                } else {
+                    format!("{}: {fields}", lines.join(", "))
+                };
+                InputError::Inconsistent { fields, message }
+            }
+            other => other,
+        })?;
         Ok(p)
     }
 

@@ -195,94 +195,12 @@ fn pulse_with_a_leading_hyphen_names_the_flag_and_the_range() {
     );
 }
 
-/// Options of `advisor CMD --help`: (flag, value name) for each one that takes a value.
-fn value_flags(cmd: &str) -> Vec<(String, String)> {
-    let o = run(&[cmd, "--help"]);
-    assert!(o.status.success());
-    let text = String::from_utf8_lossy(&o.stdout).into_owned();
-    let mut out = Vec::new();
-    for line in text.lines() {
-        let t = line.trim_start();
-        let Some(rest) = t.strip_prefix("--").or_else(|| {
-            // `-h, --help` style
-            t.split_once(", --").map(|(_, r)| r)
-        }) else {
-            continue;
-        };
-        let mut words = rest.split_whitespace();
-        let (Some(flag), Some(value)) = (words.next(), words.next()) else {
-            continue;
-        };
-        if let Some(v) = value.strip_prefix('<').and_then(|v| v.strip_suffix('>')) {
-            out.push((format!("--{flag}"), v.to_string()));
-        }
-    }
-    out
-}
-
-/// Arguments that make `cmd` otherwise valid (required flags with real files).
-fn required(cmd: &str, dir: &std::path::Path) -> Vec<String> {
-    let root = env!("CARGO_MANIFEST_DIR");
-    let measured = format!("{root}/results/fig4.csv");
-    let sweep = format!("{root}/results/figs5-7.csv");
-    let model = format!("{root}/results/fig6-fit.json");
-    let out = |n: &str| dir.join(n).display().to_string();
-    let v: Vec<String> = match cmd {
-        "optimize" | "report" => vec!["--pmax".into(), "20.63MPa".into()],
-        "validate" => vec!["--measured".into(), measured],
-        "calibrate" => vec![
-            "--measured".into(),
-            measured,
-            "--free".into(),
-            "mass".into(),
-        ],
-        "fit" => vec![
-            "--data".into(),
-            sweep,
-            "--response".into(),
-            "peak_pressure_pa".into(),
-            "--inputs".into(),
-            "mass_kg,steady_speed_m_s".into(),
-            "--out".into(),
-            out("m.json"),
-        ],
-        "predict" => vec!["--model".into(), model],
-        "plot-sweep" => vec![
-            "--data".into(),
-            sweep,
-            "--x".into(),
-            "mass_kg".into(),
-            "--y".into(),
-            "peak_pressure_pa".into(),
-            "--out".into(),
-            out("p.svg"),
-        ],
-        _ => vec![],
-    };
-    v
-}
-
-/// Value names of flags that take a path or free text: a leading hyphen there would more
-/// likely be a forgotten value than input (`--trace --plot x.svg`).
-fn takes_a_path_or_text(value: &str) -> bool {
-    value.contains("FILE") || value.contains("DIR") || value.contains(".json") || value == "TITLE"
-}
-
 #[test]
 fn every_value_flag_takes_a_leading_hyphen_and_errors_name_it() {
     let dir = tempfile::tempdir().unwrap();
+    fixtures(dir.path());
     let mut checked = 0;
-    for cmd in [
-        "simulate",
-        "sweep",
-        "optimize",
-        "report",
-        "validate",
-        "calibrate",
-        "fit",
-        "predict",
-        "plot-sweep",
-    ] {
+    for cmd in COMMANDS {
         let flags = value_flags(cmd);
         assert!(!flags.is_empty(), "{cmd}: no flags parsed from --help");
         for (flag, value) in flags {
@@ -311,7 +229,11 @@ fn every_value_flag_takes_a_leading_hyphen_and_errors_name_it() {
             args.push(flag.clone());
             args.push("-5 furlong".into());
             let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-            let o = run(&refs);
+            let o = advisor()
+                .current_dir(dir.path())
+                .args(&refs)
+                .output()
+                .expect("runs");
             let err = stderr(&o);
             assert_eq!(o.status.code(), Some(2), "{refs:?}: {err}");
             assert!(

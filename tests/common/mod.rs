@@ -30,3 +30,114 @@ pub fn json_of(args: &[&str]) -> serde_json::Value {
     );
     serde_json::from_slice(&out.stdout).expect("valid JSON")
 }
+
+/// The commands whose flags the CLI tests walk (all but `merge` and `params`).
+pub const COMMANDS: [&str; 9] = [
+    "simulate",
+    "sweep",
+    "optimize",
+    "report",
+    "validate",
+    "calibrate",
+    "fit",
+    "predict",
+    "plot-sweep",
+];
+
+/// Options of `advisor CMD --help`: (flag, value name) for each one that takes a value.
+pub fn value_flags(cmd: &str) -> Vec<(String, String)> {
+    let o = advisor().args([cmd, "--help"]).output().expect("runs");
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let t = line.trim_start();
+        let Some(rest) = t.strip_prefix("--").or_else(|| {
+            // `-h, --help` style
+            t.split_once(", --").map(|(_, r)| r)
+        }) else {
+            continue;
+        };
+        let mut words = rest.split_whitespace();
+        let (Some(flag), Some(value)) = (words.next(), words.next()) else {
+            continue;
+        };
+        if let Some(v) = value.strip_prefix('<').and_then(|v| v.strip_suffix('>')) {
+            out.push((format!("--{flag}"), v.to_string()));
+        }
+    }
+    out
+}
+
+/// The input files the CLI walks use, copied into `dir` (never the repository's own: a
+/// generated command line may name one as its output): (measured series, sweep CSV, model
+/// file, problem file).
+pub const FIXTURES: [&str; 4] = [
+    "results/fig4.csv",
+    "results/figs5-7.csv",
+    "results/fig6-fit.json",
+    "problems/fig4.toml",
+];
+
+/// Copy [`FIXTURES`] into `dir`; their paths there, in that order.
+pub fn fixtures(dir: &std::path::Path) -> Vec<String> {
+    FIXTURES
+        .iter()
+        .map(|f| {
+            let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f);
+            let dst = dir.join(src.file_name().expect("file name"));
+            std::fs::copy(&src, &dst).expect("fixture copied");
+            dst.display().to_string()
+        })
+        .collect()
+}
+
+/// Arguments that make `cmd` otherwise valid (required flags, with the fixtures in `dir`:
+/// call [`fixtures`] first). Run such commands with `dir` as the working directory, so that
+/// default outputs (`report/`) land there too.
+pub fn required(cmd: &str, dir: &std::path::Path) -> Vec<String> {
+    let at = |f: &str| {
+        let name = std::path::Path::new(f).file_name().expect("file name");
+        dir.join(name).display().to_string()
+    };
+    let (measured, sweep, model) = (at(FIXTURES[0]), at(FIXTURES[1]), at(FIXTURES[2]));
+    let out = |n: &str| dir.join(n).display().to_string();
+    match cmd {
+        "optimize" | "report" => vec!["--pmax".into(), "20.63MPa".into()],
+        "validate" => vec!["--measured".into(), measured],
+        "calibrate" => vec![
+            "--measured".into(),
+            measured,
+            "--free".into(),
+            "mass".into(),
+        ],
+        "fit" => vec![
+            "--data".into(),
+            sweep,
+            "--response".into(),
+            "peak_pressure_pa".into(),
+            "--inputs".into(),
+            "mass_kg,steady_speed_m_s".into(),
+            "--out".into(),
+            out("m.json"),
+        ],
+        "predict" => vec!["--model".into(), model],
+        "plot-sweep" => vec![
+            "--data".into(),
+            sweep,
+            "--x".into(),
+            "mass_kg".into(),
+            "--y".into(),
+            "peak_pressure_pa".into(),
+            "--out".into(),
+            out("p.svg"),
+        ],
+        _ => vec![],
+    }
+}
+
+/// Value names of flags that take a path or free text: a leading hyphen there would more
+/// likely be a forgotten value than input (`--trace --plot x.svg`).
+pub fn takes_a_path_or_text(value: &str) -> bool {
+    value.contains("FILE") || value.contains("DIR") || value.contains(".json") || value == "TITLE"
+}
