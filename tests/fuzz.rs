@@ -242,24 +242,25 @@ fn toml_value() -> impl Strategy<Value = String> {
 
 /// `name = "v unit"` with `v` inside the parameter's allowed range (log-uniform between its
 /// ends, or near its reference): a line the loader should accept on its own.
+/// A parameter and an SI value inside its allowed range (near its reference), with its
+/// unit: an assignment the readers should accept on its own.
+fn good_value() -> impl Strategy<Value = (&'static str, f64, &'static str)> {
+    (prop::sample::select(PARAMS.to_vec()), 0.0f64..1.0).prop_map(|(s, u)| {
+        let b = s.bounds;
+        let r = s.reference().unwrap_or(1.0);
+        let (lo, hi) = (b.min.max(r / 3.0), b.max.min(r * 3.0));
+        (s.name, lo + (hi - lo) * u, s.dim.si_unit())
+    })
+}
+
 fn good_line() -> impl Strategy<Value = String> {
-    (
-        prop::sample::select(PARAMS.to_vec()),
-        0.0f64..1.0,
-        prop::bool::ANY,
-    )
-        .prop_map(|(s, u, quoted)| {
-            let b = s.bounds;
-            let r = s.reference().unwrap_or(1.0);
-            let (lo, hi) = (b.min.max(r / 3.0), b.max.min(r * 3.0));
-            let v = lo + (hi - lo) * u;
-            let unit = s.dim.si_unit();
-            if quoted || unit.is_empty() {
-                format!("{} = \"{v:e} {unit}\"", s.name)
-            } else {
-                format!("{} = {v:e}", s.name)
-            }
-        })
+    (good_value(), prop::bool::ANY).prop_map(|((name, v, unit), quoted)| {
+        if quoted || unit.is_empty() {
+            format!("{name} = \"{v:e} {unit}\"")
+        } else {
+            format!("{name} = {v:e}")
+        }
+    })
 }
 
 fn toml_line() -> impl Strategy<Value = String> {
@@ -439,15 +440,7 @@ fn toml_loader(long: bool, cases: u32) {
     );
 }
 
-const TRACE_COLUMNS: [&str; 7] = [
-    "time_s",
-    "spool_position_m",
-    "position_m",
-    "velocity_m_s",
-    "p1_pa",
-    "p2_pa",
-    "friction_n",
-];
+use advisor::simulate::TRACE_COLUMNS;
 
 fn junk_cell() -> impl Strategy<Value = String> {
     prop_oneof![
@@ -743,9 +736,11 @@ fn flag_value(value: String, dir: String) -> BoxedStrategy<String> {
             ]);
             prop::sample::select(paths).boxed()
         }
-        "NAME=VALUE" | "NAME=LIST" => (param_name(), quantity_text())
-            .prop_map(|(k, v)| format!("{k}={v}"))
-            .boxed(),
+        "NAME=VALUE" | "NAME=LIST" => prop_oneof![
+            (param_name(), quantity_text()).prop_map(|(k, v)| format!("{k}={v}")),
+            good_value().prop_map(|(k, v, u)| format!("{k}={v:e}{u}")),
+        ]
+        .boxed(),
         "NAME=LO..HI" => (param_name(), quantity(), quantity())
             .prop_map(|(k, a, b)| format!("{k}={a}..{b}"))
             .boxed(),
@@ -863,14 +858,28 @@ fn command_line_runs(long: bool, cases: u32) {
             accepted();
         }
         if code == Some(2) {
-            let named = err.contains("--")
-                || err.contains("line ")
-                || err.contains("column")
-                || err.contains("/")
-                || err.contains("unrecognized subcommand")
-                || args
-                    .iter()
-                    .any(|a| a.len() > 2 && err.contains(a.split('=').next().unwrap_or("")));
+            // The field: a flag given, a parameter of --set, a file given (with a line for a
+            // problem file), a column or a row; or clap's own usage message, which names it.
+            let given = |a: &String| {
+                let name = a.split('=').next().unwrap_or("");
+                (a.starts_with("--") && err.contains(a.as_str()))
+                    || (name.len() > 1 && !name.starts_with('-') && err.contains(name))
+            };
+            let names_a_flag = err
+                .match_indices("--")
+                .any(|(i, _)| err[i + 2..].starts_with(|c: char| c.is_ascii_lowercase()));
+            let named = names_a_flag
+                || args.iter().skip(1).any(given)
+                || [
+                    "line ",
+                    "column",
+                    "row ",
+                    "required arguments",
+                    "unrecognized subcommand",
+                    "unexpected argument",
+                ]
+                .iter()
+                .any(|w| err.contains(w));
             ensure(named, || format!("{args:?}: exit 2 names no field: {err}"))?;
             ensure(err.len() < 4000, || {
                 format!("{args:?}: {} bytes of error", err.len())
