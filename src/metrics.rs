@@ -20,6 +20,9 @@ use crate::solver::Step;
 pub const STEADY_WINDOW_S: f64 = 0.020;
 /// Relative variation of v in the window above which the pulse counts as too short.
 pub const STEADY_VARIATION_LIMIT: f64 = 0.02;
+/// Relative distance of a swing's peak |v| from v_stop within which the braking time counts
+/// as ill-conditioned (issue 11): 0.5 %.
+pub const STOP_SPEED_MARGIN: f64 = 0.005;
 /// Gauge pressure below which a real liquid would cavitate, Pa.
 pub const CAVITATION_PRESSURE_PA: f64 = -0.1e6;
 
@@ -41,6 +44,10 @@ pub struct MetricsConfig {
 pub struct Metrics {
     pub steady_speed_m_s: f64,
     pub braking_time_s: f64,
+    /// The other candidate braking time when the metric is ill-conditioned: a velocity swing
+    /// after the falling edge peaks within [`STOP_SPEED_MARGIN`] of v_stop, so a tiny change of
+    /// any input moves the braking time by a swing (`null` otherwise), s.
+    pub braking_time_alternative_s: Option<f64>,
     pub peak_pressure_pa: f64,
     pub min_pressure_pa: f64,
     pub stopping_distance_m: f64,
@@ -72,6 +79,16 @@ pub enum Warning {
     NotStopped { end_time_s: f64 },
     /// The rod ran into an end stop: the braking is the stop's, not the valve's.
     EndContact { time_s: f64 },
+    /// A swing after the falling edge peaks within [`STOP_SPEED_MARGIN`] of v_stop: the braking
+    /// time jumps by a swing for a tiny change of any input.
+    BrakingTimeIllConditioned {
+        braking_time_s: f64,
+        /// The braking time if the swing fell on the other side of v_stop, s.
+        alternative_s: f64,
+        /// Peak |v| of the swing, m/s.
+        swing_peak_m_s: f64,
+        stop_speed_m_s: f64,
+    },
     /// Paper physics went below the vapour pressure; the same run with realistic physics.
     RealisticPeak {
         ideal_peak_pa: f64,
@@ -106,6 +123,29 @@ impl std::fmt::Display for Warning {
                 f,
                 "the rod hit an end stop at t = {time_s:.4} s: the braking metrics describe the impact, not the valve"
             ),
+            Self::BrakingTimeIllConditioned {
+                braking_time_s,
+                alternative_s,
+                swing_peak_m_s,
+                stop_speed_m_s,
+            } => {
+                let off = swing_peak_m_s / stop_speed_m_s - 1.0;
+                // A swing just above v_stop drops out with a little more stop speed or
+                // damping; one just below joins with a little less.
+                let (more_less, damping) = if off > 0.0 {
+                    ("more", "more")
+                } else {
+                    ("less", "less")
+                };
+                write!(
+                    f,
+                    "braking time {braking_time_s:.4} s is ill-conditioned: a swing at {:.4} mm/s is within {:.2} % of the stop speed ({:.4} mm/s): {:.2} % {more_less} stop speed or a little {damping} damping gives {alternative_s:.4} s",
+                    swing_peak_m_s * 1e3,
+                    100.0 * off.abs(),
+                    stop_speed_m_s * 1e3,
+                    100.0 * off.abs().max(1e-4) * 1.01,
+                )
+            }
             Self::NotStopped { end_time_s } => {
                 write!(f, "the rod had not stopped by t = {end_time_s:.3} s (|v| > v_stop near the end)")
             }
@@ -130,7 +170,7 @@ pub struct Recorder {
     peak: (f64, f64, u8),
     peak_run: f64,
     min_after: f64,
-    last_moving: Option<f64>,
+    lobes: Lobes,
     sign: i8,
     fluctuations: u32,
     time_over: f64,
@@ -150,7 +190,7 @@ impl Recorder {
             peak: (f64::NEG_INFINITY, cfg.t_off, 2),
             peak_run: y0[P1].max(y0[P2]),
             min_after: f64::INFINITY,
-            last_moving: None,
+            lobes: Lobes::default(),
             sign: 0,
             fluctuations: 0,
             time_over: 0.0,
@@ -162,7 +202,7 @@ impl Recorder {
 
     /// The last instant after the falling edge with `|v| > v_stop`, if any yet.
     pub fn last_moving(&self) -> Option<f64> {
-        self.last_moving
+        self.lobes.last_moving
     }
 
     /// Take one accepted step into account. Exact cubic extrema and crossings are computed only
@@ -226,23 +266,16 @@ impl Recorder {
 
         let vs = self.cfg.stop_speed_m_s;
         let bv = s.bounds(V);
-        if bv.1 > vs || bv.0 < -vs {
+        let near = vs * (1.0 - STOP_SPEED_MARGIN);
+        if bv.1 > near || bv.0 < -near {
             let v = s.component(V);
-            if s.y1[V].abs() > vs {
-                self.last_moving = Some(s.t1);
-            } else {
-                let (a, na) = v.crossings(vs);
-                let (b, nb) = v.crossings(-vs);
-                let last = a[..na]
-                    .iter()
-                    .chain(&b[..nb])
-                    .fold(f64::NEG_INFINITY, |m, &t| m.max(t));
-                if last.is_finite() {
-                    self.last_moving = Some(last);
-                }
-            }
-            let (turns, n) = v.turning_values();
-            for &val in &turns[..n] {
+            let (ext, ne) = v.extrema();
+            let ext = &ext[..ne];
+            self.lobes.observe(&v, ext, bv, vs, near);
+            let turns = std::iter::once(s.y0[V])
+                .chain(ext.iter().map(|e| e.1))
+                .chain(std::iter::once(s.y1[V]));
+            for val in turns {
                 let now = if val > vs {
                     1
                 } else if val < -vs {
@@ -278,7 +311,8 @@ impl Recorder {
         } else {
             f64::INFINITY
         };
-        let braking = self.last_moving.map_or(0.0, |t| t - cfg.t_off);
+        let braking = self.lobes.last_moving.map_or(0.0, |t| t - cfg.t_off);
+        let ill = self.lobes.ill_conditioned(cfg.stop_speed_m_s, cfg.t_off);
         let mut warnings = Vec::new();
         if variation > STEADY_VARIATION_LIMIT || width < STEADY_WINDOW_S * (1.0 - 1e-9) {
             warnings.push(Warning::PulseTooShort { variation });
@@ -300,12 +334,21 @@ impl Recorder {
         if let Some(t) = self.contact {
             warnings.push(Warning::EndContact { time_s: t });
         }
-        if self.last_moving.is_some_and(|t| t >= t_end) {
+        if self.lobes.last_moving.is_some_and(|t| t >= t_end) {
             warnings.push(Warning::NotStopped { end_time_s: t_end });
+        }
+        if let Some(w) = ill {
+            warnings.push(Warning::BrakingTimeIllConditioned {
+                braking_time_s: braking,
+                alternative_s: w.alternative_s,
+                swing_peak_m_s: w.swing_peak_m_s,
+                stop_speed_m_s: cfg.stop_speed_m_s,
+            });
         }
         let metrics = Metrics {
             steady_speed_m_s: steady,
             braking_time_s: braking,
+            braking_time_alternative_s: ill.map(|w| w.alternative_s),
             peak_pressure_pa: if self.peak.0.is_finite() {
                 self.peak.0
             } else {
@@ -323,6 +366,128 @@ impl Recorder {
             stroke_margin_m: self.x_range.0.min(cfg.stroke_m - self.x_range.1),
         };
         (metrics, warnings)
+    }
+}
+
+/// The lobes of |v| above v_stop after the falling edge, tracked step by step: the braking time
+/// is the end of the last one, and a lobe (or a swing below) whose peak is within
+/// [`STOP_SPEED_MARGIN`] of v_stop makes it ill-conditioned.
+#[derive(Debug, Clone, Copy, Default)]
+struct Lobes {
+    /// |v| > v_stop at the end of the last step seen.
+    above: bool,
+    /// The last instant with |v| > v_stop.
+    last_moving: Option<f64>,
+    /// Peak |v| of the current or last lobe.
+    peak: f64,
+    /// End of the lobe before the current or last one.
+    previous_end: Option<f64>,
+    /// The latest swing below v_stop but within the margin after the last lobe: (time, peak).
+    near_below: Option<(f64, f64)>,
+    /// Any lobe seen yet.
+    any: bool,
+}
+
+/// An ill-conditioned braking time: the other candidate and the swing that decides.
+#[derive(Debug, Clone, Copy)]
+struct IllConditioned {
+    alternative_s: f64,
+    swing_peak_m_s: f64,
+}
+
+impl Lobes {
+    fn start_lobe(&mut self, t: f64) {
+        self.previous_end = self.last_moving.filter(|_| self.any);
+        self.any = true;
+        self.above = true;
+        self.peak = 0.0;
+        self.near_below = None;
+        self.last_moving = Some(t);
+    }
+
+    fn end_lobe(&mut self, t: f64) {
+        self.above = false;
+        self.last_moving = Some(t);
+    }
+
+    /// Take the velocity cubic of one braking step into account, with its interior extrema
+    /// `ext` and cheap bounds `bounds` (`near` = v_stop·(1 − margin)).
+    fn observe(
+        &mut self,
+        v: &crate::solver::Cubic,
+        ext: &[(f64, f64)],
+        bounds: (f64, f64),
+        vs: f64,
+        near: f64,
+    ) {
+        let (t0, t1) = (v.t0(), v.t1());
+        if (bounds.0 > vs || bounds.1 < -vs) && self.above {
+            // Above v_stop on one side throughout: the lobe goes on (most braking steps).
+            let ends = v.eval(t0).abs().max(v.eval(t1).abs());
+            self.peak = ext.iter().fold(self.peak.max(ends), |m, e| m.max(e.1.abs()));
+            self.last_moving = Some(t1);
+            return;
+        }
+        // Cut the step where |v| crosses v_stop; between cuts the side is constant.
+        let mut cuts = [0.0; 8];
+        cuts[0] = t0;
+        let mut n = 1;
+        for level in [vs, -vs] {
+            if level <= bounds.0 || level >= bounds.1 {
+                continue;
+            }
+            let (c, m) = v.crossings(level);
+            for &t in &c[..m] {
+                cuts[n] = t;
+                n += 1;
+            }
+        }
+        cuts[n] = t1;
+        n += 1;
+        cuts[1..n - 1].sort_by(f64::total_cmp);
+        for k in 0..n - 1 {
+            let (a, b) = (cuts[k], cuts[k + 1]);
+            if b <= a && n > 2 {
+                continue;
+            }
+            let above = v.eval(0.5 * (a + b)).abs() > vs;
+            if above && !self.above {
+                self.start_lobe(a);
+            } else if !above && self.above {
+                self.end_lobe(a);
+            }
+            if above {
+                self.peak = self.peak.max(v.eval(a).abs()).max(v.eval(b).abs());
+                self.last_moving = Some(b);
+            }
+            for &(te, ve) in ext {
+                if te >= a && te <= b {
+                    let m = ve.abs();
+                    if above {
+                        self.peak = self.peak.max(m);
+                    } else if m >= near && m <= vs {
+                        self.near_below = Some((te, m));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The alternative braking time when the decision hangs on one swing near v_stop: a swing
+    /// below v_stop after the last lobe (it would extend the braking to its peak), or a last
+    /// lobe that only just exceeds v_stop (without it the braking ends with the lobe before).
+    fn ill_conditioned(&self, vs: f64, t_off: f64) -> Option<IllConditioned> {
+        let below = self.near_below;
+        let above = (self.any && !self.above && self.peak <= vs * (1.0 + STOP_SPEED_MARGIN))
+            .then(|| (self.previous_end.unwrap_or(t_off), self.peak));
+        let pick = match (below, above) {
+            (Some(b), Some(a)) => Some(if (vs - b.1) <= (a.1 - vs) { b } else { a }),
+            (b, a) => b.or(a),
+        };
+        pick.map(|(t, m)| IllConditioned {
+            alternative_s: t - t_off,
+            swing_peak_m_s: m,
+        })
     }
 }
 

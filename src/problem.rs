@@ -16,6 +16,7 @@ use crate::model::liquid::{Air, Cavitation, Liquid};
 use crate::model::valve::Relief;
 use crate::model::valve::ResponseModel;
 use crate::params::{closest, spec, ParamSpec, Params, PARAMS};
+use crate::solver::Method;
 use crate::units::{check_bare_si, format_quantity, parse_quantity, UnitError};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -160,7 +161,13 @@ pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
 pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
 
 /// Keys that are not numeric parameters.
-pub const CHOICE_KEYS: [&str; 4] = ["response_model", "direction", "cavitation", "physics"];
+pub const CHOICE_KEYS: [&str; 5] = [
+    "response_model",
+    "direction",
+    "cavitation",
+    "physics",
+    "method",
+];
 /// Tables a problem file may carry for other commands.
 pub const TABLE_KEYS: [&str; 2] = ["sweep", "optimize"];
 
@@ -173,6 +180,8 @@ pub struct Problem {
     pub cavitation: CavitationModel,
     /// The last preset applied (options set afterwards refine it).
     pub physics: Physics,
+    /// Integration method (`rodas4`, default, or `trbdf2`); `rtol` sets its accuracy.
+    pub method: Method,
     /// `[sweep]` table of a problem file: parameter name → list text (validated by the sweep).
     pub sweep: Vec<(String, String)>,
     /// `[optimize]` table: key → value text (validated by the optimizer).
@@ -188,6 +197,7 @@ impl Default for Problem {
             direction: Direction::Extend,
             cavitation: CavitationModel::None,
             physics: Physics::Paper,
+            method: Method::default(),
             sweep: Vec::new(),
             optimize: Vec::new(),
         }
@@ -341,6 +351,15 @@ impl Problem {
                     allowed: Physics::NAMES.join(" | "),
                 })?;
                 self.apply_physics(preset);
+                return Ok(());
+            }
+            "method" => {
+                self.method = Method::from_name(text).ok_or_else(|| InputError::BadChoice {
+                    at: at.into(),
+                    field: name.into(),
+                    value: text.into(),
+                    allowed: Method::NAMES.join(" | "),
+                })?;
                 return Ok(());
             }
             "direction" => {

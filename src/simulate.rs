@@ -1,5 +1,5 @@
 //! One simulation of the pulse scenario (SPEC §2): build the spool phases, integrate the
-//! actuator phase by phase with TR-BDF2 (restarting at every command edge and ramp end), watch
+//! actuator phase by phase with the problem's method (RODAS4 by default; restarting at every command edge and ramp end), watch
 //! for the stroke ends, and take the braking metrics from the dense output.
 //!
 //! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
@@ -23,12 +23,17 @@ pub const END_STOP_GIVE: f64 = 0.01;
 /// Absolute tolerances at rtol = 1e-6: x, v, p1, p2, z. They scale with rtol, so `rtol` is the
 /// one accuracy knob. SPEC §1 quotes 1e-9 m, 1e-9 m/s, 1 Pa, 1e-12 m as known to work; these
 /// are looser where it costs steps and buys nothing measurable: 1e-6 m/s is 0.1 % of v_stop,
-/// 1e-9 m of bristle deflection is 0.1 N of friction (Fc = 60 N), 10 Pa is 1e-6 of the braking
-/// peak. Against a run at rtol 1e-9 they move braking time and peak pressure of the Fig. 4 case
-/// by < 0.07 % and < 0.001 % (see tests/kernel.rs), at a fifth of the steps; the tail of lightly
-/// damped bristle oscillation after the stop (273 Hz, ζ ≈ 0.02) is what the tighter values
-/// would resolve.
-pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 10.0, 10.0, 1e-9];
+/// 1e-9 m of bristle deflection is 0.1 N of friction (Fc = 60 N), 3 Pa is 3e-5 of the
+/// cavitation margin of 0.1 MPa that the minimum pressure is compared with. With RODAS4 at
+/// rtol 1e-6 they give, on 300 designs drawn from the paper's box against rtol 1e-10 (paper /
+/// realistic physics): braking time within 7.7e-4 / 8.3e-4 (99th percentile 4.2e-4 / 2.9e-4),
+/// peak pressure within 3.4e-6, steady speed within 1.4e-7, stopping distance within 1.6e-4,
+/// minimum pressure within 7.6e-5 of max(|p_min|, 0.1 MPa) (`tests/convergence.rs`).
+/// Measured trade-offs on the Fig. 4 case (992 steps with 10 Pa, 1046 with 3 Pa): 10 Pa for
+/// the pressures misses the minimum by 1.2e-4 of 0.1 MPa on one design in 120; 3e-9 m for z
+/// saves 12 % of the steps but lets the worst braking-time error reach 1.4e-3; rtol 1e-5
+/// halves the steps but misjudges swings next to v_stop (braking-time errors of 6 %).
+pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 3.0, 3.0, 1e-9];
 
 /// Why a run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -102,9 +107,24 @@ pub fn solver_settings(problem: &Problem) -> Settings<N> {
     let rtol = problem.params.rtol;
     let scale = rtol / 1e-6;
     Settings {
+        method: problem.method,
         rtol,
         atol: ATOL_AT_1E6.map(|a| a * scale),
         ..Settings::default()
+    }
+}
+
+/// What the metrics recorder needs to know of a problem's scenario.
+pub fn metrics_config(problem: &Problem) -> MetricsConfig {
+    let p = &problem.params;
+    MetricsConfig {
+        t_on: p.pulse_on,
+        t_off: p.pulse_off,
+        stop_speed_m_s: p.stop_speed,
+        permissible_pressure_pa: p.permissible_pressure,
+        stroke_m: p.stroke,
+        pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
+            .then_some(p.vapour_pressure),
     }
 }
 
@@ -114,6 +134,16 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
     let p = &problem.params;
     let actuator = problem.actuator();
     let settings = solver_settings(problem);
+    // The problem's ranges imply the solver's; checked again here because the settings are
+    // what the integrator relies on.
+    settings.validate().map_err(|e| match e {
+        solver::SettingsError::OutOfRange { name, value, range } => InputError::OutOfRange {
+            at: String::new(),
+            field: name.into(),
+            value: value.to_string(),
+            range: range.into(),
+        },
+    })?;
     let stroke = p.stroke;
     // With end stops the rod may press into them; only a stop that gives way is an error.
     let (lo_limit, hi_limit) = match actuator.end_stops {
@@ -121,18 +151,7 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
         Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
     };
     let mut y = State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0);
-    let mut recorder = Recorder::new(
-        MetricsConfig {
-            t_on: p.pulse_on,
-            t_off: p.pulse_off,
-            stop_speed_m_s: p.stop_speed,
-            permissible_pressure_pa: p.permissible_pressure,
-            stroke_m: p.stroke,
-            pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
-                .then_some(p.vapour_pressure),
-        },
-        &y,
-    );
+    let mut recorder = Recorder::new(metrics_config(problem), &y);
     let mut stats = Stats::default();
     let mut steps = Vec::new();
     let mut t = 0.0;

@@ -26,7 +26,7 @@ pub const MAX_POINTS: usize = 100_000_000;
 /// The metric columns of a sweep row, in order (SPEC §4). The names are the serde keys of
 /// [`Metrics`]; [`metric_values`] looks the values up by these names, so a renamed field
 /// fails the unit test instead of silently producing an empty column.
-pub const METRIC_COLUMNS: [&str; 8] = [
+pub const METRIC_COLUMNS: [&str; 9] = [
     "steady_speed_m_s",
     "braking_time_s",
     "peak_pressure_pa",
@@ -35,6 +35,8 @@ pub const METRIC_COLUMNS: [&str; 8] = [
     "speed_fluctuations",
     "peak_chamber",
     "time_over_limit_s",
+    // Last, so that the columns before keep their positions.
+    "braking_time_alternative_s",
 ];
 
 /// The values of [`METRIC_COLUMNS`] for `m` (`Null` for an absent value).
@@ -422,6 +424,7 @@ mod tests {
         let vals = metric_values(&sim.metrics);
         assert_eq!(vals[1].as_f64(), Some(sim.metrics.braking_time_s));
         assert!(vals[7].is_null());
+        assert!(vals[8].is_null(), "the Fig. 4 braking time is well-conditioned");
     }
 
     #[test]

@@ -6,6 +6,7 @@
 
 use advisor::metrics::Warning;
 use advisor::model::actuator::{Actuator, State, P1, P2, V, X, Z};
+use advisor::model::valve::SpoolPhase;
 use advisor::problem::{Direction, Problem};
 use advisor::simulate::{simulate, Options, SimError, Simulation};
 use proptest::prelude::*;
@@ -514,6 +515,81 @@ fn jacobian_near_orifice_transition_and_low_speed() {
     }
 }
 
+/// `∂f/∂t` of a spool phase against central differences in time (forward differences at the
+/// start of an opening ramp, where the spool sits at the centre and the derivative is
+/// one-sided).
+fn time_derivative_check(a: &Actuator, phase: SpoolPhase, t: f64, y: State) {
+    use advisor::solver::OdeSystem;
+    let sys = a.on(phase);
+    let exact = sys.time_derivative(t, &y);
+    let h = 1e-7;
+    let one_sided = phase.position(t) == 0.0;
+    let fd = if one_sided {
+        (sys.rhs(t + h, &y) - sys.rhs(t, &y)) / h
+    } else {
+        (sys.rhs(t + h, &y) - sys.rhs(t - h, &y)) / (2.0 * h)
+    };
+    for r in 0..5 {
+        let scale = exact[r].abs().max(fd[r].abs());
+        let tol = if one_sided { 1e-4 } else { 1e-6 } * scale + 1e-9 * sys.rhs(t, &y)[r].abs() / h;
+        assert!(
+            (exact[r] - fd[r]).abs() <= tol,
+            "row {r}: ∂f/∂t = {} vs FD {} at {phase:?}, t = {t}, y = {:?}",
+            exact[r],
+            fd[r],
+            y.as_slice()
+        );
+    }
+}
+
+#[test]
+fn time_derivative_matches_finite_differences() {
+    let cushioned = with(&[
+        ("throttle_a", "10mm2"),
+        ("throttle_b", "5mm2"),
+        ("cushion_length", "30mm"),
+        ("piston_leakage", "1e-12"),
+    ]);
+    let realistic = with(&[("physics", "realistic")]);
+    let problems = [fig4(), cushioned, realistic];
+    let phases = [
+        // opening and closing ramps, both directions, and a first-order spool
+        SpoolPhase::Linear { t0: 0.01, x0: 0.0, rate: 0.016 },
+        SpoolPhase::Linear { t0: 0.21, x0: 3.2e-4, rate: -0.016 },
+        SpoolPhase::Linear { t0: 0.01, x0: 0.0, rate: -0.016 },
+        SpoolPhase::Relax { t0: 0.21, x0: 3.2e-4, target: 0.0, tau: 0.007 },
+    ];
+    let states = [
+        State::new(0.4, 0.79, 3e6, 1.6e6, 6e-7),
+        State::new(0.775, -0.2, -5e4, 8e6, -3e-7),
+        State::new(0.02, 0.05, 6.25e6, 2e3, 1e-7),
+        State::new(0.3, 1e-4, -2e5, 4e6, 0.0),
+    ];
+    for p in &problems {
+        let a = p.actuator();
+        for phase in phases {
+            let t0 = match phase {
+                SpoolPhase::Linear { t0, .. } | SpoolPhase::Relax { t0, .. } => t0,
+                _ => unreachable!(),
+            };
+            for y in states {
+                for dt in [0.0, 0.004, 0.012] {
+                    time_derivative_check(&a, phase, t0 + dt, y);
+                }
+            }
+        }
+    }
+    // A resting spool: no time dependence, and the check must be able to fail.
+    let a = fig4().actuator();
+    use advisor::solver::OdeSystem;
+    assert_eq!(
+        a.on(SpoolPhase::Constant(3.2e-4)).time_derivative(0.1, &states[0]),
+        State::zeros()
+    );
+    let d = a.rhs_dxv(3.2e-4, 1.0, &states[0]);
+    assert!(d[P1] > 0.0 && d[P2] < 0.0, "{d:?}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // 6. Insensitivity to the orifice regularisation and to the tolerance
 // ---------------------------------------------------------------------------------------------
@@ -614,8 +690,19 @@ fn rk4_fig4(a: &Actuator, opening: f64, h: f64) -> (State, State, f64) {
 }
 
 #[test]
+fn rodas4_agrees_with_fixed_step_rk4() {
+    agrees_with_fixed_step_rk4("rodas4");
+}
+
+#[test]
 fn tr_bdf2_agrees_with_fixed_step_rk4() {
-    let p = fig4();
+    agrees_with_fixed_step_rk4("trbdf2");
+}
+
+/// The tolerances below were measured with TR-BDF2, the less accurate of the two methods;
+/// RODAS4 is well inside them (at rtol 1e-6 its braking peak is within 1e-7 of RK4's).
+fn agrees_with_fixed_step_rk4(method: &str) {
+    let p = with(&[("method", method)]);
     let sim = run(&p);
     let a = sim.actuator;
     // The stiffest mode is the LuGre bristle: λ ≈ σ0·|v|/g = 1e8·0.8/60 ≈ 1.3e6 1/s at the Fig. 4
@@ -673,7 +760,7 @@ fn tr_bdf2_agrees_with_fixed_step_rk4() {
 
     // Convergence: at rtol = 1e-9 TR-BDF2 must close in on RK4. Measured: at 0.3 s x 2.3e-9 m,
     // v 4.8e-6 m/s, p1 2.7 Pa, p2 −6.4 Pa, z −2.5e-10 m (100× smaller than at 1e-6).
-    let mut tight = fig4();
+    let mut tight = p.clone();
     tight.set_value("rtol", Some(1e-9)).unwrap();
     let tight = run(&tight);
     let t200 = tight.state_at(0.2).unwrap() - y200;
@@ -776,28 +863,43 @@ fn retract_moves_backwards() {
 
 #[test]
 fn solver_statistics_fig4() {
-    let sim = simulate(&fig4(), &Options::default()).unwrap();
-    let s = sim.stats;
-    eprintln!("stats {s:?}");
-    // Pinned at the current kernel: steps 1843, rejected 173, rhs 6229, jacobians 1843 (one per
-    // accepted step: the Jacobian is refreshed after each acceptance and reused on rejection).
-    // ±15 %: a change of step control or tolerances shows here.
-    let steps = 1843.0;
-    assert!(
-        (s.steps as f64 - steps).abs() <= 0.15 * steps,
-        "steps {} outside 1843 ± 15 %: {s:?}",
-        s.steps
-    );
-    assert!(
-        s.jacobian_evaluations <= s.steps + s.rejected_steps,
-        "{s:?}"
-    );
-    assert!(s.rejected_steps as f64 <= 0.15 * s.steps as f64, "{s:?}");
-    // A converged TR-BDF2 step costs at least two rhs evaluations.
-    assert!(
-        s.rhs_evaluations >= 2 * s.steps && s.rhs_evaluations <= 6 * (s.steps + s.rejected_steps),
-        "{s:?}"
-    );
-    // SPEC §1: a dedicated kernel must beat diffsol's TR-BDF2 (≈ 11800 steps) severalfold.
-    assert!(s.steps < 11800 / 3, "{s:?}");
+    // Pinned at the current kernel, ±15 %: a change of step control or tolerances shows here.
+    //   RODAS4 (default): steps 1046, rejected 185, rhs 7204, Jacobians 1046.
+    //   TR-BDF2: steps 2113, rejected 159, rhs 6440, Jacobians 2113.
+    // Both refresh the Jacobian after each acceptance and reuse it on rejection.
+    for (method, steps) in [("rodas4", 1046.0), ("trbdf2", 2113.0)] {
+        let sim = simulate(&with(&[("method", method)]), &Options::default()).unwrap();
+        let s = sim.stats;
+        eprintln!("{method}: stats {s:?}");
+        assert!(
+            (s.steps as f64 - steps).abs() <= 0.15 * steps,
+            "{method}: steps {} outside {steps} ± 15 %: {s:?}",
+            s.steps
+        );
+        assert!(
+            s.jacobian_evaluations <= s.steps + s.rejected_steps,
+            "{s:?}"
+        );
+        assert!(s.rejected_steps as f64 <= 0.25 * s.steps as f64, "{s:?}");
+        // SPEC §1: a dedicated kernel must beat diffsol's TR-BDF2 (≈ 11800 steps) severalfold.
+        assert!(s.steps < 11800 / 3, "{s:?}");
+        if method == "rodas4" {
+            // No Newton iteration: five stages per attempt and one evaluation at each accepted
+            // point (the next step's first stage), plus one at each of the 3 phase starts.
+            assert_eq!(
+                s.rhs_evaluations,
+                6 * s.steps + 5 * s.rejected_steps + sim.segments.len(),
+                "{s:?}"
+            );
+            assert_eq!(s.jacobian_evaluations, s.steps, "{s:?}");
+            assert_eq!(s.newton_failures, 0);
+        } else {
+            // A converged TR-BDF2 step costs at least two rhs evaluations.
+            assert!(
+                s.rhs_evaluations >= 2 * s.steps
+                    && s.rhs_evaluations <= 6 * (s.steps + s.rejected_steps),
+                "{s:?}"
+            );
+        }
+    }
 }

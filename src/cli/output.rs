@@ -40,6 +40,14 @@ pub fn params_table() -> String {
         "{:<22} {:<10} {:<14} {:<34} direction of motion",
         "direction", "", "extend", "extend | retract"
     );
+    let _ = writeln!(
+        s,
+        "{:<22} {:<10} {:<14} {:<34} integration method (rtol sets its accuracy)",
+        "method",
+        "",
+        crate::solver::Method::default().name(),
+        crate::solver::Method::NAMES.join(" | ")
+    );
     s
 }
 
@@ -90,7 +98,7 @@ pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value
         "metrics": metrics_json(&sim.metrics),
         "warnings": sim.warnings,
         "solver": {
-            "method": "TR-BDF2",
+            "method": p.method.label(),
             "rtol": p.params.rtol,
             "steps": sim.stats.steps,
             "rejected_steps": sim.stats.rejected_steps,
@@ -177,7 +185,8 @@ pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Stri
     let st = &sim.stats;
     let _ = writeln!(
         s,
-        "solver: TR-BDF2, rtol {:e}: {} steps ({} rejected), {} rhs and {} Jacobian evaluations, {:.2} ms",
+        "solver: {}, rtol {:e}: {} steps ({} rejected), {} rhs and {} Jacobian evaluations, {:.2} ms",
+        p.method.label(),
         p.params.rtol,
         st.steps,
         st.rejected_steps,

@@ -221,6 +221,57 @@ impl Actuator {
         )
     }
 
+    /// `∂f/∂x_v`, the sensitivity of the right-hand side to the spool position at `xv`; `side`
+    /// (±1, see [`SpoolPhase::side`]) names the ports that open when `xv = 0`, where the
+    /// derivative is one-sided. Only the chamber rows depend on the spool: with `q = k·φ(Δp)`
+    /// and the line gain `k(k_v)` of the port `k_v = K·|x_v|` in series with throttle and
+    /// cushion, `∂q/∂x_v = φ·(k/k_v)³·K·sign(x_v)`.
+    pub fn rhs_dxv(&self, xv: f64, side: f64, y: &State) -> State {
+        let s = if xv != 0.0 { xv.signum() } else { side };
+        let mut d = State::zeros();
+        if s == 0.0 {
+            return d;
+        }
+        let x = y[X];
+        let c = &self.cylinder;
+        let (r1, r2) = (self.liquid.regime(y[P1]), self.liquid.regime(y[P2]));
+        let t2 = self.transition_pa2;
+        let kv = self.valve_gain_per_m * xv.abs();
+        let dk_dxv = |k: f64| {
+            let ratio = if kv > 0.0 { k / kv } else { 1.0 };
+            ratio * ratio * ratio * self.valve_gain_per_m * s
+        };
+        let stroke = c.stroke_m;
+        let (dq1, dq2) = if s > 0.0 {
+            let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
+            let (kb, _) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
+            (
+                orifice(1.0, self.supply_pa - r1.p, t2).0 * dk_dxv(ka),
+                -orifice(1.0, r2.p - self.tank_pa, t2).0 * dk_dxv(kb),
+            )
+        } else {
+            let (kb, _) = self.line_gain(kv, self.throttle_b_gain, None);
+            let (ka, _) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
+            (
+                -orifice(1.0, r1.p - self.tank_pa, t2).0 * dk_dxv(ka),
+                orifice(1.0, self.supply_pa - r2.p, t2).0 * dk_dxv(kb),
+            )
+        };
+        let fl = self.flows(xv, r1.p, r2.p, x);
+        let (v1, _) = c.volume_a(x);
+        let (v2, _) = c.volume_b(x);
+        for (row, r, q, dq, vol, piston_flow) in [
+            (P1, &r1, fl.q1, dq1, v1, c.area_a_m2 * y[V]),
+            (P2, &r2, fl.q2, dq2, v2, -c.area_b_m2 * y[V]),
+        ] {
+            let (rate, e, _) = self.chamber_rate(r, q, vol, piston_flow);
+            if !(r.clamped && rate == 0.0) {
+                d[row] = e / vol * r.g * dq;
+            }
+        }
+        d
+    }
+
     /// Jacobian `∂f/∂y` at spool position `xv`.
     pub fn jacobian_at(&self, xv: f64, y: &State) -> SMatrix<f64, N, N> {
         let (x, v, z) = (y[X], y[V], y[Z]);
@@ -313,6 +364,17 @@ impl OdeSystem<N> for PhaseSystem<'_> {
 
     fn jacobian(&self, t: f64, y: &State) -> SMatrix<f64, N, N> {
         self.actuator.jacobian_at(self.phase.position(t), y)
+    }
+
+    /// `∂f/∂t = ∂f/∂x_v · dx_v/dt`: exact, and zero (no work) while the spool rests.
+    fn time_derivative(&self, t: f64, y: &State) -> State {
+        let rate = self.phase.velocity(t);
+        if rate == 0.0 {
+            return State::zeros();
+        }
+        self.actuator
+            .rhs_dxv(self.phase.position(t), self.phase.side(), y)
+            * rate
     }
 
     fn shifted_inverse(&self, jac: &SMatrix<f64, N, N>, c: f64) -> Option<SMatrix<f64, N, N>> {

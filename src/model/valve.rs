@@ -96,6 +96,34 @@ pub enum SpoolPhase {
 }
 
 impl SpoolPhase {
+    /// Spool velocity `dx_v/dt` at `t`, m/s.
+    #[inline]
+    pub fn velocity(&self, t: f64) -> f64 {
+        match *self {
+            Self::Closed | Self::Constant(_) => 0.0,
+            Self::Linear { rate, .. } => rate,
+            Self::Relax {
+                t0,
+                x0,
+                target,
+                tau,
+            } => -(x0 - target) / tau * (-(t - t0) / tau).exp(),
+        }
+    }
+
+    /// The side the spool is on during the phase (+1: supply to chamber 1, −1: to chamber 2,
+    /// 0: closed throughout). A phase never crosses the centre, so this also says which ports a
+    /// spool at the centre (the start of an opening ramp) is about to open.
+    pub fn side(&self) -> f64 {
+        let sign = |x: f64| if x == 0.0 { 0.0 } else { x.signum() };
+        match *self {
+            Self::Closed => 0.0,
+            Self::Constant(x) => sign(x),
+            Self::Linear { x0, rate, .. } => sign(if x0 != 0.0 { x0 } else { rate }),
+            Self::Relax { x0, target, .. } => sign(if target != 0.0 { target } else { x0 }),
+        }
+    }
+
     /// Signed spool position at `t`, m.
     #[inline]
     pub fn position(&self, t: f64) -> f64 {

@@ -756,6 +756,7 @@ mod tests {
             braking_time_s: 0.05
                 + 40.0 * (d.response_time_s - 0.03).powi(2)
                 + 100.0 * (d.opening_m - 0.3e-3),
+            braking_time_alternative_s: None,
             peak_pressure_pa: 5e6,
             min_pressure_pa: 0.0,
             stopping_distance_m: 0.0,

@@ -131,15 +131,15 @@ impl Cubic {
         best
     }
 
-    /// Values at the interval ends and at the interior extrema, in time order. Between two
-    /// consecutive values the cubic is monotone.
-    pub fn turning_values(&self) -> ([f64; 4], usize) {
-        let (pts, n) = self.monotone_pieces();
-        let mut v = [0.0; 4];
+    /// Interior extrema `(time, value)` in time order (at most two): the stationary points of
+    /// `p` strictly inside the interval.
+    pub fn extrema(&self) -> ([(f64, f64); 2], usize) {
+        let (st, n) = self.stationary_s();
+        let mut out = [(0.0, 0.0); 2];
         for k in 0..n {
-            v[k] = self.at_s(pts[k]);
+            out[k] = (self.t_of(st[k]), self.at_s(st[k]));
         }
-        (v, n)
+        (out, n)
     }
 
     /// All times in `[t0, t1]` where `p(t) = level`, ascending (at most three).
@@ -200,29 +200,6 @@ impl Cubic {
         }
         (lo, hi)
     }
-
-    /// Total time within the interval where `p(t) > level`.
-    pub fn time_above(&self, level: f64) -> f64 {
-        let (cr, m) = self.crossings(level);
-        let mut edges = [0.0; 5];
-        edges[0] = self.t0;
-        edges[1..1 + m].copy_from_slice(&cr[..m]);
-        edges[1 + m] = self.t1();
-        let mut total = 0.0;
-        for k in 0..m + 1 {
-            let (a, b) = (edges[k], edges[k + 1]);
-            if b > a && self.eval(0.5 * (a + b)) > level {
-                total += b - a;
-            }
-        }
-        total
-    }
-
-    /// Integral over the interval.
-    pub fn integral(&self) -> f64 {
-        let c = &self.c;
-        self.h * (c[0] + c[1] / 2.0 + c[2] / 3.0 + c[3] / 4.0)
-    }
 }
 
 #[cfg(test)]
@@ -261,19 +238,19 @@ mod tests {
         // max on [0,4] is p(4) = 6, min is p(0) = -6; interior local max at 2 - 1/sqrt(3)
         assert_relative_eq!(c.max().0, 6.0, epsilon = 1e-12);
         assert_relative_eq!(c.min().0, -6.0, epsilon = 1e-12);
-        let (v, n) = c.turning_values();
-        assert_eq!(n, 4);
-        let s = 1.0 / 3f64.sqrt();
-        let t = 2.0 - s;
-        assert_relative_eq!(v[1], (t - 1.0) * (t - 2.0) * (t - 3.0), epsilon = 1e-12);
     }
 
     #[test]
-    fn time_above_and_integral() {
-        let c = sample();
-        // p > 0 on (1,2) and (3,4)
-        assert_relative_eq!(c.time_above(0.0), 2.0, epsilon = 1e-12);
-        // ∫0^4 (t-1)(t-2)(t-3) dt = [t^4/4 - 2t^3 + 11t^2/2 - 6t]_0^4 = 64 - 128 + 88 - 24 = 0
-        assert_relative_eq!(c.integral(), 0.0, epsilon = 1e-12);
+    fn interior_extrema_with_times() {
+        // p' = 3t² − 12t + 11 = 0 at t = 2 ∓ 1/√3: a maximum then a minimum.
+        let (e, n) = sample().extrema();
+        assert_eq!(n, 2);
+        let r = 1.0 / 3f64.sqrt();
+        let p = |t: f64| (t - 1.0) * (t - 2.0) * (t - 3.0);
+        for (k, t) in [2.0 - r, 2.0 + r].into_iter().enumerate() {
+            assert_relative_eq!(e[k].0, t, epsilon = 1e-12);
+            assert_relative_eq!(e[k].1, p(t), epsilon = 1e-12);
+        }
+        assert!(e[0].1 > 0.0 && e[1].1 < 0.0);
     }
 }

@@ -1,13 +1,18 @@
 //! Stiff ODE integration, independent of hydraulics.
 //!
-//! An [`OdeSystem`] of fixed dimension `N` supplies `y' = f(t, y)` and its analytic Jacobian
-//! `∂f/∂y`. [`integrate`] advances it from `t0` to `t1` with the TR-BDF2 method of Bank et al.
-//! (1985) in the form of Hosea & Shampine, "Analysis and implementation of TR-BDF2", Appl. Numer.
-//! Math. 20 (1996) — the method of MATLAB's `ode23tb`: a trapezoidal stage to `t + γh` followed by
-//! a BDF2 stage to `t + h`, `γ = 2 − √2`, both with the same iteration matrix `I − d·h·J`,
-//! `d = γ/2`. It is L-stable and second order; the embedded third-order estimate (weights
-//! `(1−w)/3, (3w+1)/3, d/3`, `w = √2/4`) is filtered through `(I − d·h·J)⁻¹` as Shampine
-//! recommends for stiff problems, so stiff components do not inflate the error.
+//! An [`OdeSystem`] of fixed dimension `N` supplies `y' = f(t, y)`, its analytic Jacobian
+//! `∂f/∂y` and its time derivative `∂f/∂t`. [`integrate`] advances it from `t0` to `t1` with
+//! one of two L-stable one-step methods ([`Method`]):
+//!
+//! * RODAS4 (default; [`rodas`]): the 6-stage, order-4(3), stiffly accurate Rosenbrock method of
+//!   Hairer & Wanner, "Solving Ordinary Differential Equations II" (1996), §IV.7. Linearly
+//!   implicit: one Jacobian and one inverse of `I − γh·J` per step, no Newton iteration.
+//! * TR-BDF2 ([`trbdf2`]): the method of Bank et al. (1985) in the form of Hosea & Shampine,
+//!   "Analysis and implementation of TR-BDF2", Appl. Numer. Math. 20 (1996) — the method of
+//!   MATLAB's `ode23tb`: a trapezoidal stage to `t + γh` followed by a BDF2 stage to `t + h`,
+//!   `γ = 2 − √2`, both with the same iteration matrix `I − d·h·J`, `d = γ/2`, solved by
+//!   simplified Newton. Second order; the embedded third-order estimate is filtered through
+//!   `(I − d·h·J)⁻¹` as Shampine recommends for stiff problems.
 //!
 //! Every accepted step is handed to an observer as a [`Step`] (both end points and their
 //! derivatives), which is also the dense output: [`Step::interpolate`] is the cubic Hermite
@@ -18,13 +23,73 @@
 //! must be handled by the caller by integrating piecewise between them (restarting), which is what
 //! the simulation driver does at every command edge and spool-ramp end.
 
+mod control;
 mod cubic;
 mod linalg;
-mod trbdf2;
+pub mod rodas;
+pub mod trbdf2;
 
+pub use control::Outcome;
 pub use cubic::Cubic;
 pub use linalg::dense_inverse;
-pub use trbdf2::{integrate, Outcome};
+
+/// The integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// RODAS4, order 4 (default).
+    #[default]
+    Rodas4,
+    /// TR-BDF2, order 2.
+    TrBdf2,
+}
+
+impl Method {
+    /// Names as written in problem files and `--set method=...`.
+    pub const NAMES: [&'static str; 2] = ["rodas4", "trbdf2"];
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rodas4 => "rodas4",
+            Self::TrBdf2 => "trbdf2",
+        }
+    }
+    /// The name people read (`RODAS4`, `TR-BDF2`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Rodas4 => "RODAS4",
+            Self::TrBdf2 => "TR-BDF2",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "rodas4" | "rodas" => Some(Self::Rodas4),
+            "trbdf2" | "tr-bdf2" => Some(Self::TrBdf2),
+            _ => None,
+        }
+    }
+}
+
+/// Integrate `sys` from `(t0, y0)` to `t_end` with `settings.method`, handing every accepted
+/// step to `observer`.
+///
+/// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
+/// restart). `stats` is accumulated, not reset.
+#[allow(clippy::too_many_arguments)] // each is a distinct input of one integration call
+pub fn integrate<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t_end: f64,
+    h0: f64,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    observer: impl FnMut(&Step<N>) -> Control,
+) -> Outcome<N> {
+    match settings.method {
+        Method::Rodas4 => rodas::integrate(sys, t0, y0, t_end, h0, settings, stats, observer),
+        Method::TrBdf2 => trbdf2::integrate(sys, t0, y0, t_end, h0, settings, stats, observer),
+    }
+}
 
 use nalgebra::{SMatrix, SVector};
 
@@ -34,6 +99,14 @@ pub trait OdeSystem<const N: usize> {
     fn rhs(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
     /// Jacobian `∂f/∂y` at `(t, y)`.
     fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+
+    /// `∂f/∂t` at `(t, y)`, needed by Rosenbrock methods for a non-autonomous `f`. The default
+    /// is a forward difference with the step `√ε·max(|t|, 1e-5)` of Hairer's `rodas.f` (one
+    /// evaluation of `f`); a system that knows its time dependence should supply it exactly.
+    fn time_derivative(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        let dt = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+        (self.rhs(t + dt, y) - self.rhs(t, y)) / dt
+    }
 
     /// `(I − c·J)⁻¹`, the inverse of the Newton iteration matrix, `None` if singular. The
     /// default inverts the dense matrix; a system that knows the sparsity of its Jacobian may
@@ -47,6 +120,8 @@ pub trait OdeSystem<const N: usize> {
 /// use when the values come from a user.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings<const N: usize> {
+    /// Integration method. Default [`Method::Rodas4`].
+    pub method: Method,
     /// Relative tolerance. Default `1e-6`.
     pub rtol: f64,
     /// Absolute tolerance per state component, in the component's unit. Default `1e-9` each.
@@ -59,9 +134,9 @@ pub struct Settings<const N: usize> {
     pub min_step_relative: f64,
     /// Largest number of accepted plus rejected steps in one call. Default `2_000_000`.
     pub max_steps: usize,
-    /// Largest number of Newton iterations per stage. Default `5`.
+    /// Largest number of Newton iterations per stage (TR-BDF2). Default `5`.
     pub newton_max_iterations: usize,
-    /// Newton convergence threshold, in units of the error tolerance. Default `0.1`.
+    /// Newton convergence threshold (TR-BDF2), in units of the error tolerance. Default `0.1`.
     pub newton_tolerance: f64,
     /// Safety factor of the step-size controller. Default `0.9`.
     pub safety: f64,
@@ -72,6 +147,7 @@ pub struct Settings<const N: usize> {
 impl<const N: usize> Default for Settings<N> {
     fn default() -> Self {
         Self {
+            method: Method::default(),
             rtol: 1e-6,
             atol: [1e-9; N],
             initial_step: 1e-6,

@@ -12,6 +12,7 @@
 //! converged step costs two evaluations of `f`. The local error estimate is
 //! `M⁻¹ · h·(e₁ f + e₂ f_γ + e₃ f₁)` with the weights of Hosea & Shampine (1996).
 
+use super::control::{inv_scale_of, wrms, Outcome};
 use super::{Control, OdeSystem, Settings, Stats, Status, Step};
 use nalgebra::{SMatrix, SVector};
 
@@ -31,35 +32,6 @@ fn cbrt_fast(x: f64) -> f64 {
     y = (2.0 * y + x / (y * y)) / 3.0;
     y = (2.0 * y + x / (y * y)) / 3.0;
     (2.0 * y + x / (y * y)) / 3.0
-}
-
-/// Weighted root-mean-square norm; `inv_scale` holds `1/(atol + rtol·|y|)`.
-#[inline]
-fn wrms<const N: usize>(e: &SVector<f64, N>, inv_scale: &SVector<f64, N>) -> f64 {
-    (e.component_mul(inv_scale).norm_squared() / N as f64).sqrt()
-}
-
-/// `1/(atol + rtol·max(|a|, |b|))` per component.
-fn inv_scale_of<const N: usize>(
-    settings: &Settings<N>,
-    a: &SVector<f64, N>,
-    b: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    SVector::<f64, N>::from_fn(|i, _| {
-        1.0 / (settings.atol[i] + settings.rtol * a[i].abs().max(b[i].abs()))
-    })
-}
-
-/// Where an integration call ended.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outcome<const N: usize> {
-    pub status: Status,
-    /// Time reached.
-    pub t: f64,
-    /// State at `t`.
-    pub y: SVector<f64, N>,
-    /// Step size proposed for a continuation.
-    pub next_step: f64,
 }
 
 enum Newton<const N: usize> {
