@@ -22,9 +22,8 @@ mod box_designs;
 
 use advisor::metrics::{Metrics, Recorder};
 use advisor::model::actuator::{State, N};
-use advisor::model::valve::pulse_segments;
 use advisor::problem::{Physics, Problem};
-use advisor::simulate::{metrics_config, simulate, solver_settings, Options};
+use advisor::simulate::{metrics_config, segments, simulate, solver_settings, Options};
 use advisor::solver::{Method, Step};
 use box_designs::{designs, errors, quantile, Design, REFERENCE_RTOL, SEED};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -44,18 +43,10 @@ const SPEC_ATOL: [f64; N] = [1e-9, 1e-9, 1.0, 1.0, 1e-12];
 
 /// [`diffsol_bdf`] with other absolute tolerances.
 fn diffsol_bdf_with(problem: &Problem, atol: [f64; N]) -> Option<(Metrics, usize)> {
-    let p = &problem.params;
     let actuator = problem.actuator();
     let settings = solver_settings(problem);
     let horizon = problem.end_time();
-    let segments = pulse_segments(
-        problem.response_model,
-        p.response_time,
-        problem.spool_amplitude(),
-        p.pulse_on,
-        p.pulse_off,
-        horizon,
-    );
+    let segments = segments(problem, horizon);
     let mut y = State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0);
     let mut recorder = Recorder::new(metrics_config(problem), &y);
     let mut steps = 0;

@@ -114,6 +114,19 @@ pub fn solver_settings(problem: &Problem) -> Settings<N> {
     }
 }
 
+/// The spool phases of a problem's pulse scenario up to `horizon`.
+pub fn segments(problem: &Problem, horizon: f64) -> Vec<Segment> {
+    let p = &problem.params;
+    pulse_segments(
+        problem.response_model,
+        p.response_time,
+        problem.spool_amplitude(),
+        p.pulse_on,
+        p.pulse_off,
+        horizon,
+    )
+}
+
 /// What the metrics recorder needs to know of a problem's scenario.
 pub fn metrics_config(problem: &Problem) -> MetricsConfig {
     let p = &problem.params;
@@ -160,14 +173,7 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
     let nominal_end = horizon;
     let mut stroke_hit: Option<SimError> = None;
     let segments = loop {
-        let segments = pulse_segments(
-            problem.response_model,
-            p.response_time,
-            problem.spool_amplitude(),
-            p.pulse_on,
-            p.pulse_off,
-            horizon,
-        );
+        let segments = segments(problem, horizon);
         for seg in segments.iter() {
             if seg.t_end <= t {
                 continue;

@@ -1,7 +1,7 @@
 //! What both integrators share: the weighted error norm, the error scale and the outcome of a
 //! call.
 
-use super::{Settings, Status};
+use super::{OdeSystem, Settings, Stats, Status};
 use nalgebra::SVector;
 
 /// Weighted root-mean-square norm; `inv_scale` holds `1/(atol + rtol·|y|)`.
@@ -31,4 +31,86 @@ pub struct Outcome<const N: usize> {
     pub y: SVector<f64, N>,
     /// Step size proposed for a continuation.
     pub next_step: f64,
+}
+
+impl<const N: usize> Outcome<N> {
+    pub(super) fn new(status: Status, t: f64, y: SVector<f64, N>, next_step: f64) -> Self {
+        Self {
+            status,
+            t,
+            y,
+            next_step,
+        }
+    }
+}
+
+/// The bookkeeping of one integration call: the interval, the attempt budget and the smallest
+/// step.
+pub(super) struct Interval {
+    t_end: f64,
+    span: f64,
+    h_min: f64,
+    attempts: usize,
+    max_steps: usize,
+}
+
+impl Interval {
+    pub(super) fn new<const N: usize>(t0: f64, t_end: f64, settings: &Settings<N>) -> Self {
+        Self {
+            t_end,
+            span: t_end - t0,
+            h_min: settings.min_step_relative * t0.abs().max(t_end.abs()).max(1e-3),
+            attempts: 0,
+            max_steps: settings.max_steps,
+        }
+    }
+
+    /// `t` has reached the end (to round-off).
+    pub(super) fn finished(&self, t: f64) -> bool {
+        self.t_end - t <= 1e-14 * self.span.abs().max(1e-300)
+    }
+
+    /// Before an attempt from `t`: stretch `h` to the end rather than leave a sliver, and say
+    /// why the call must end, if it must.
+    pub(super) fn attempt(&mut self, t: f64, h: &mut f64) -> Option<Status> {
+        if self.attempts >= self.max_steps {
+            return Some(Status::TooManySteps { t });
+        }
+        self.attempts += 1;
+        let remaining = self.t_end - t;
+        if *h * 1.05 >= remaining {
+            *h = remaining;
+        }
+        (*h < self.h_min).then_some(Status::StepSizeTooSmall { t })
+    }
+
+    /// The time reached by an accepted step ending at `t1` (the end itself when within
+    /// round-off of it).
+    pub(super) fn reached(&self, t1: f64) -> f64 {
+        if self.t_end - t1 <= 1e-14 * self.span.abs() {
+            self.t_end
+        } else {
+            t1
+        }
+    }
+}
+
+/// The start of a call: `f(t0, y0)` and the first step size, or the outcome when `f` is not
+/// finite there.
+pub(super) fn start<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t0: f64,
+    y0: &SVector<f64, N>,
+    h0: f64,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+) -> Result<(SVector<f64, N>, f64), Outcome<N>> {
+    let f = sys.rhs(t0, y0);
+    stats.rhs_evaluations += 1;
+    let h = h0.min(settings.max_step).max(0.0);
+    if f.iter().all(|v| v.is_finite()) {
+        Ok((f, h))
+    } else {
+        Err(Outcome::new(Status::NonFinite { t: t0 }, t0, *y0, h))
+    }
 }

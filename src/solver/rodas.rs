@@ -22,7 +22,7 @@
 //! Step size: `h_new = h·min(6, max(0.2, 0.9/err^{1/4}))`, with Gustafsson's predictive
 //! controller after accepted steps, as `rodas.f` does.
 
-use super::control::{inv_scale_of, wrms, Outcome};
+use super::control::{inv_scale_of, start, wrms, Interval, Outcome};
 use super::{Control, OdeSystem, Settings, Stats, Status, Step};
 use nalgebra::SVector;
 
@@ -83,40 +83,20 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     stats: &mut Stats,
     mut observer: impl FnMut(&Step<N>) -> Control,
 ) -> Outcome<N> {
-    let mut t = t0;
-    let mut y = y0;
-    let mut f = sys.rhs(t, &y);
-    stats.rhs_evaluations += 1;
-    let mut h = h0.min(settings.max_step).max(0.0);
-    let mut attempts = 0usize;
-    let mut last_rejected = false;
-    let span = t_end - t0;
-    let h_min = settings.min_step_relative * t0.abs().max(t_end.abs()).max(1e-3);
-    let finished = |t: f64| t_end - t <= 1e-14 * span.abs().max(1e-300);
-    let stop = |status, t, y, h| Outcome {
-        status,
-        t,
-        y,
-        next_step: h,
+    let (mut f, mut h) = match start(sys, t0, &y0, h0, settings, stats) {
+        Ok(first) => first,
+        Err(outcome) => return outcome,
     };
-    if !f.iter().all(|v| v.is_finite()) {
-        return stop(Status::NonFinite { t }, t, y, h);
-    }
+    let (mut t, mut y) = (t0, y0);
+    let mut last_rejected = false;
+    let mut interval = Interval::new(t0, t_end, settings);
     // Gustafsson's controller: the previous accepted step and its error.
     let mut previous: Option<(f64, f64)> = None;
     let mut fresh = None;
 
-    while !finished(t) {
-        if attempts >= settings.max_steps {
-            return stop(Status::TooManySteps { t }, t, y, h);
-        }
-        attempts += 1;
-        let remaining = t_end - t;
-        if h * 1.05 >= remaining {
-            h = remaining;
-        }
-        if h < h_min {
-            return stop(Status::StepSizeTooSmall { t }, t, y, h);
+    while !interval.finished(t) {
+        if let Some(status) = interval.attempt(t, &mut h) {
+            return Outcome::new(status, t, y, h);
         }
         // Jacobian and f_t at the step start, kept across rejections.
         let (jac, ft) = *fresh.get_or_insert_with(|| {
@@ -178,11 +158,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             f1,
         };
         stats.steps += 1;
-        t = if t_end - t1 <= 1e-14 * span.abs() {
-            t_end
-        } else {
-            t1
-        };
+        t = interval.reached(t1);
         y = y1;
         f = f1;
         fresh = None;
@@ -200,10 +176,10 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         h = (h * fac).min(settings.max_step);
         last_rejected = false;
         if observer(&step) == Control::Stop {
-            return stop(Status::Stopped { t }, t, y, h);
+            return Outcome::new(Status::Stopped { t }, t, y, h);
         }
     }
-    stop(Status::Finished, t, y, h)
+    Outcome::new(Status::Finished, t, y, h)
 }
 
 #[cfg(test)]
@@ -223,10 +199,19 @@ mod tests {
         }
     }
 
-    /// `y' = −2t·y²`, `y(0) = 1`: nonlinear and non-autonomous, exact `1/(1 + t²)`. With
-    /// `exact_ft` false the time derivative is left to the default finite difference.
+    /// How [`Decay`] provides `∂f/∂t`.
+    #[derive(Clone, Copy, PartialEq)]
+    enum Ft {
+        Exact,
+        /// The trait's finite-difference default.
+        Default,
+        /// Left out, as an autonomous-only implementation would.
+        Zero,
+    }
+
+    /// `y' = −2t·y²`, `y(0) = 1`: nonlinear and non-autonomous, exact `1/(1 + t²)`.
     struct Decay {
-        exact_ft: bool,
+        ft: Ft,
     }
     impl OdeSystem<1> for Decay {
         fn rhs(&self, t: f64, y: &Vector1<f64>) -> Vector1<f64> {
@@ -236,13 +221,26 @@ mod tests {
             Matrix1::new(-4.0 * t * y[0])
         }
         fn time_derivative(&self, t: f64, y: &Vector1<f64>) -> Vector1<f64> {
-            if self.exact_ft {
-                Vector1::new(-2.0 * y[0] * y[0])
-            } else {
-                let dt = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
-                (self.rhs(t + dt, y) - self.rhs(t, y)) / dt
+            match self.ft {
+                Ft::Exact => Vector1::new(-2.0 * y[0] * y[0]),
+                Ft::Default => {
+                    let dt = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+                    (self.rhs(t + dt, y) - self.rhs(t, y)) / dt
+                }
+                Ft::Zero => Vector1::zeros(),
             }
         }
+    }
+
+    /// Error at t = 2 of [`Decay`] integrated with `n` fixed steps.
+    fn decay_error(n: usize, ft: Ft) -> f64 {
+        let h = 2.0 / n as f64;
+        let mut stats = Stats::default();
+        let out = integrate(&Decay { ft }, 0.0, Vector1::new(1.0), 2.0, h, &fixed(h), &mut stats, |_| {
+            Control::Continue
+        });
+        assert_eq!(out.status, Status::Finished);
+        (out.y[0] - 0.2).abs()
     }
 
     /// Stiff linear problem with a slow mode (as for TR-BDF2): `y0 → y1 = e^{−t}`.
@@ -302,50 +300,24 @@ mod tests {
 
     #[test]
     fn fourth_order_on_a_nonlinear_non_autonomous_problem() {
-        let err = |n: usize, exact_ft: bool| {
-            let h = 2.0 / n as f64;
-            let mut stats = Stats::default();
-            let sys = Decay { exact_ft };
-            let out = integrate(&sys, 0.0, Vector1::new(1.0), 2.0, h, &fixed(h), &mut stats, |_| {
-                Control::Continue
-            });
-            assert_eq!(out.status, Status::Finished);
-            (out.y[0] - 0.2).abs()
-        };
-        let (e1, e2, e3) = (err(20, true), err(40, true), err(80, true));
+        let (e1, e2, e3) = (
+            decay_error(20, Ft::Exact),
+            decay_error(40, Ft::Exact),
+            decay_error(80, Ft::Exact),
+        );
         eprintln!("1/(1+t²): errors {e1:e} {e2:e} {e3:e}");
         for p in [order(e1, e2), order(e2, e3)] {
             assert!((3.7..4.6).contains(&p), "observed order {p}");
         }
         // The finite-difference default for ∂f/∂t gives the same answer to its own accuracy.
-        assert!((err(40, false) - e2).abs() < 1e-3 * e2.max(1e-12) + 1e-9);
+        assert!((decay_error(40, Ft::Default) - e2).abs() < 1e-3 * e2.max(1e-12) + 1e-9);
     }
 
     #[test]
     fn time_derivative_matters_for_the_order() {
         // Dropping ∂f/∂t (an autonomous-only implementation) breaks the order conditions: the
         // error then falls only linearly with h. Guards the γ_i·h·f_t terms.
-        struct NoFt;
-        impl OdeSystem<1> for NoFt {
-            fn rhs(&self, t: f64, y: &Vector1<f64>) -> Vector1<f64> {
-                Vector1::new(-2.0 * t * y[0] * y[0])
-            }
-            fn jacobian(&self, t: f64, y: &Vector1<f64>) -> Matrix1<f64> {
-                Matrix1::new(-4.0 * t * y[0])
-            }
-            fn time_derivative(&self, _t: f64, _y: &Vector1<f64>) -> Vector1<f64> {
-                Vector1::zeros()
-            }
-        }
-        let err = |n: usize| {
-            let h = 2.0 / n as f64;
-            let mut stats = Stats::default();
-            let out = integrate(&NoFt, 0.0, Vector1::new(1.0), 2.0, h, &fixed(h), &mut stats, |_| {
-                Control::Continue
-            });
-            (out.y[0] - 0.2).abs()
-        };
-        let p = order(err(40), err(80));
+        let p = order(decay_error(40, Ft::Zero), decay_error(80, Ft::Zero));
         assert!(p < 3.0, "order without f_t {p}");
     }
 

@@ -12,7 +12,7 @@
 //! converged step costs two evaluations of `f`. The local error estimate is
 //! `M⁻¹ · h·(e₁ f + e₂ f_γ + e₃ f₁)` with the weights of Hosea & Shampine (1996).
 
-use super::control::{inv_scale_of, wrms, Outcome};
+use super::control::{inv_scale_of, start, wrms, Interval, Outcome};
 use super::{Control, OdeSystem, Settings, Stats, Status, Step};
 use nalgebra::{SMatrix, SVector};
 
@@ -105,51 +105,20 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     stats: &mut Stats,
     mut observer: impl FnMut(&Step<N>) -> Control,
 ) -> Outcome<N> {
-    let mut t = t0;
-    let mut y = y0;
-    let mut f = sys.rhs(t, &y);
-    stats.rhs_evaluations += 1;
-    let mut h = h0.min(settings.max_step).max(0.0);
-    let mut attempts = 0usize;
+    let (mut f, mut h) = match start(sys, t0, &y0, h0, settings, stats) {
+        Ok(first) => first,
+        Err(outcome) => return outcome,
+    };
+    let (mut t, mut y) = (t0, y0);
     let mut last_rejected = false;
-    let span = t_end - t0;
-    let h_min = settings.min_step_relative * t0.abs().max(t_end.abs()).max(1e-3);
-    let finished = |t: f64| t_end - t <= 1e-14 * span.abs().max(1e-300);
-
-    if !f.iter().all(|v| v.is_finite()) {
-        return Outcome {
-            status: Status::NonFinite { t },
-            t,
-            y,
-            next_step: h,
-        };
-    }
+    let mut interval = Interval::new(t0, t_end, settings);
     let mut jac_fresh = false;
     let mut eta = 1.0f64;
     let mut jac = SMatrix::<f64, N, N>::zeros();
 
-    while !finished(t) {
-        if attempts >= settings.max_steps {
-            return Outcome {
-                status: Status::TooManySteps { t },
-                t,
-                y,
-                next_step: h,
-            };
-        }
-        attempts += 1;
-        // Do not leave a sliver at the end of the interval.
-        let remaining = t_end - t;
-        if h >= remaining || h * 1.05 >= remaining {
-            h = remaining;
-        }
-        if h < h_min {
-            return Outcome {
-                status: Status::StepSizeTooSmall { t },
-                t,
-                y,
-                next_step: h,
-            };
+    while !interval.finished(t) {
+        if let Some(status) = interval.attempt(t, &mut h) {
+            return Outcome::new(status, t, y, h);
         }
         if !jac_fresh {
             jac = sys.jacobian(t, &y);
@@ -218,11 +187,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
                 f1,
             };
             stats.steps += 1;
-            t = if t_end - t1 <= 1e-14 * span.abs() {
-                t_end
-            } else {
-                t1
-            };
+            t = interval.reached(t1);
             y = y1;
             f = f1;
             jac_fresh = false;
@@ -234,12 +199,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h = (h * fac.max(0.2)).min(settings.max_step);
             last_rejected = false;
             if observer(&step) == Control::Stop {
-                return Outcome {
-                    status: Status::Stopped { t },
-                    t,
-                    y,
-                    next_step: h,
-                };
+                return Outcome::new(Status::Stopped { t }, t, y, h);
             }
         } else {
             stats.rejected_steps += 1;
@@ -252,12 +212,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h *= fac;
         }
     }
-    Outcome {
-        status: Status::Finished,
-        t,
-        y,
-        next_step: h,
-    }
+    Outcome::new(Status::Finished, t, y, h)
 }
 
 #[cfg(test)]
