@@ -630,12 +630,13 @@ fn compare_metrics(what: &str, base: &Simulation, other: &Simulation, limit: f64
 }
 
 /// SPEC §1: < 0.1 % change. Measured relative differences against the default (Δp_t = 1 kPa,
-/// rtol = 1e-6), steady speed / braking time / peak / min pressure:
-///   Δp_t = 100 Pa: 2.6e-8 / 9.9e-7 / 5.8e-8 / 1.5e-7
-///   Δp_t = 10 kPa: 2.6e-6 / 1.1e-6 / 2.5e-6 / 9.5e-6
-///   rtol = 1e-8:   7.0e-9 / 6.0e-4 / 3.8e-6 / 2.5e-5   (1843 → 8555 steps)
+/// RODAS4 at rtol = 1e-6), steady speed / braking time / peak / min pressure:
+///   Δp_t = 100 Pa: 2.5e-8 / 1.6e-5 / 5.8e-8 / 1.5e-7
+///   Δp_t = 10 kPa: 2.6e-6 / 9.8e-6 / 2.5e-6 / 9.5e-6
+///   rtol = 1e-8:   1.1e-9 / 5.0e-6 / 2.3e-8 / 1.0e-7   (1046 → 3479 steps)
 /// The braking time is the sensitive one: it is the last crossing of |v| = 1 mm/s in a lightly
-/// damped oscillation, so it moves with the phase error of the braking transient.
+/// damped oscillation, so it moves with the phase error of the braking transient (with TR-BDF2
+/// at rtol 1e-6 the rtol-1e-8 difference was 6.0e-4).
 #[test]
 fn insensitive_to_transition_pressure_and_rtol() {
     let base = run(&fig4());
