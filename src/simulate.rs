@@ -9,7 +9,7 @@ use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, N, P1, P2, V, X};
 use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{InputError, Problem};
-use crate::solver::{self, Control, Settings, Stats, Status, Step};
+use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
 pub const SETTLE_S: f64 = 0.1;
@@ -86,6 +86,22 @@ pub struct TraceRow {
     pub friction_n: f64,
 }
 
+impl TraceRow {
+    /// The row of state `y` at time `t` with the spool at `spool_position_m`: actual pressures,
+    /// not the states below a cavitation floor.
+    pub fn of(actuator: &Actuator, t: f64, spool_position_m: f64, y: &State) -> Self {
+        Self {
+            time_s: t,
+            spool_position_m,
+            position_m: y[X],
+            velocity_m_s: y[V],
+            p1_pa: actuator.liquid.pressure(y[P1]),
+            p2_pa: actuator.liquid.pressure(y[P2]),
+            friction_n: actuator.friction_force(y),
+        }
+    }
+}
+
 /// Trace column names, in order.
 pub const TRACE_COLUMNS: [&str; 7] = [
     "time_s",
@@ -108,38 +124,40 @@ pub fn solver_settings(problem: &Problem) -> Settings<N> {
     }
 }
 
+/// The state at t = 0: the rod at its start position, at rest, both chambers at tank pressure
+/// (gauge 0), bristles relaxed.
+pub fn initial_state(problem: &Problem) -> State {
+    State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0)
+}
+
+/// What the metrics recorder needs to know of the problem's pulse scenario.
+pub fn metrics_config(problem: &Problem) -> MetricsConfig {
+    let p = &problem.params;
+    MetricsConfig {
+        t_on: p.pulse_on,
+        t_off: p.pulse_off,
+        stop_speed_m_s: p.stop_speed,
+        permissible_pressure_pa: p.permissible_pressure,
+        stroke_m: p.stroke,
+        pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
+            .then_some(p.vapour_pressure),
+    }
+}
+
 /// Simulate the problem's pulse scenario.
 pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
     problem.validate()?;
     let p = &problem.params;
     let actuator = problem.actuator();
     let settings = solver_settings(problem);
-    let stroke = p.stroke;
-    // With end stops the rod may press into them; only a stop that gives way is an error.
-    let (lo_limit, hi_limit) = match actuator.end_stops {
-        None => (0.0, stroke),
-        Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
-    };
-    let mut y = State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0);
-    let mut recorder = Recorder::new(
-        MetricsConfig {
-            t_on: p.pulse_on,
-            t_off: p.pulse_off,
-            stop_speed_m_s: p.stop_speed,
-            permissible_pressure_pa: p.permissible_pressure,
-            stroke_m: p.stroke,
-            pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
-                .then_some(p.vapour_pressure),
-        },
-        &y,
-    );
+    let mut y = initial_state(problem);
+    let mut recorder = Recorder::new(metrics_config(problem), &y);
     let mut stats = Stats::default();
     let mut steps = Vec::new();
     let mut t = 0.0;
     let mut h = settings.initial_step;
     let mut horizon = problem.end_time();
     let nominal_end = horizon;
-    let mut stroke_hit: Option<SimError> = None;
     let segments = loop {
         let segments = pulse_segments(
             problem.response_model,
@@ -153,59 +171,26 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             if seg.t_end <= t {
                 continue;
             }
-            let sys = actuator.on(seg.phase);
             // Restart small at each phase change: the flow laws change abruptly there.
             let h0 = h.min(1e-5).max(settings.initial_step);
-            let out = solver::integrate(
-                &sys,
+            let out = integrate_phase(
+                &actuator,
+                seg,
                 t.max(seg.t_start),
                 y,
-                seg.t_end,
                 h0,
                 &settings,
                 &mut stats,
                 |s| {
-                    if let Some(err) = stroke_exit(s, lo_limit, hi_limit) {
-                        stroke_hit = Some(err);
-                        return Control::Stop;
-                    }
                     recorder.observe(s);
                     if options.keep_steps {
                         steps.push(*s);
                     }
-                    Control::Continue
                 },
-            );
+            )?;
             t = out.t;
             y = out.y;
             h = out.next_step;
-            match out.status {
-                Status::Finished => {}
-                Status::Stopped { .. } => {
-                    return Err(stroke_hit.take().unwrap_or(SimError::Solver {
-                        time_s: t,
-                        reason: "stopped",
-                    }))
-                }
-                Status::StepSizeTooSmall { t } => {
-                    return Err(SimError::Solver {
-                        time_s: t,
-                        reason: "step size too small",
-                    })
-                }
-                Status::TooManySteps { t } => {
-                    return Err(SimError::Solver {
-                        time_s: t,
-                        reason: "too many steps",
-                    })
-                }
-                Status::NonFinite { t } => {
-                    return Err(SimError::Solver {
-                        time_s: t,
-                        reason: "non-finite right-hand side",
-                    })
-                }
-            }
         }
         let still_moving = recorder
             .last_moving()
@@ -225,6 +210,73 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
         segments,
         actuator,
     })
+}
+
+/// Integrate the actuator over one spool phase `seg` from `(t, y)` to `seg.t_end` with first
+/// step `h0`, handing every accepted step to `observe`; an error when the rod leaves the stroke
+/// (widened by the allowed stop penetration when end stops are modelled) or the integrator fails.
+/// The pulse run and co-simulation stepping ([`crate::cosim`]) both advance through here.
+#[allow(clippy::too_many_arguments)] // the integrator's own arguments, plus the phase
+pub fn integrate_phase(
+    actuator: &Actuator,
+    seg: &Segment,
+    t: f64,
+    y: State,
+    h0: f64,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    mut observe: impl FnMut(&Step<N>),
+) -> Result<Outcome<N>, SimError> {
+    let stroke = actuator.cylinder.stroke_m;
+    // With end stops the rod may press into them; only a stop that gives way is an error.
+    let (lo, hi) = match actuator.end_stops {
+        None => (0.0, stroke),
+        Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
+    };
+    let mut stroke_hit: Option<SimError> = None;
+    let out = solver::integrate(
+        &actuator.on(seg.phase),
+        t,
+        y,
+        seg.t_end,
+        h0,
+        settings,
+        stats,
+        |s| {
+            if let Some(err) = stroke_exit(s, lo, hi) {
+                stroke_hit = Some(err);
+                return Control::Stop;
+            }
+            observe(s);
+            Control::Continue
+        },
+    );
+    let t = out.t;
+    let failed = |reason| {
+        Err(SimError::Solver {
+            time_s: t,
+            reason,
+        })
+    };
+    match out.status {
+        Status::Finished => Ok(out),
+        Status::Stopped { .. } => match stroke_hit {
+            Some(err) => Err(err),
+            None => failed("stopped"),
+        },
+        Status::StepSizeTooSmall { t } => Err(SimError::Solver {
+            time_s: t,
+            reason: "step size too small",
+        }),
+        Status::TooManySteps { t } => Err(SimError::Solver {
+            time_s: t,
+            reason: "too many steps",
+        }),
+        Status::NonFinite { t } => Err(SimError::Solver {
+            time_s: t,
+            reason: "non-finite right-hand side",
+        }),
+    }
 }
 
 /// The stroke-end event: the first time within the step where x leaves `[lo, hi]` (the stroke
@@ -319,15 +371,7 @@ impl Simulation {
     /// The trace row of state `y` at time `t` (actual pressures, not the states below a
     /// cavitation floor).
     pub fn row(&self, t: f64, y: &State) -> TraceRow {
-        TraceRow {
-            time_s: t,
-            spool_position_m: self.spool_position(t),
-            position_m: y[X],
-            velocity_m_s: y[V],
-            p1_pa: self.actuator.liquid.pressure(y[P1]),
-            p2_pa: self.actuator.liquid.pressure(y[P2]),
-            friction_n: self.actuator.friction_force(y),
-        }
+        TraceRow::of(&self.actuator, t, self.spool_position(t), y)
     }
 }
 

@@ -124,8 +124,115 @@ pub struct Segment {
 /// Fraction of the opening below which a first-order spool counts as closed.
 pub const FIRST_ORDER_CLOSED_FRACTION: f64 = 1e-3;
 
+/// Phase ends closer than this (relative to the time) to a step end or start are moved onto it.
+pub const SLIVER_RELATIVE: f64 = 1e-11;
+
+/// The law the spool holds once it has reached a constant position.
+fn hold(x: f64) -> SpoolPhase {
+    if x == 0.0 {
+        SpoolPhase::Closed
+    } else {
+        SpoolPhase::Constant(x)
+    }
+}
+
+/// How the spool moves over `[t0, t1]` from position `x0` while its command holds the signed
+/// target `target` (m): the phases on which `x_v(t)` is smooth are appended to `out`, split
+/// where the spool reaches its target, passes through zero (the flow paths change there) or,
+/// first-order, counts as closed; returns the position at `t1`. A ramp moves at
+/// `opening / t_sp` (covering the full opening in `t_sp`), a first-order spool relaxes with
+/// `t_sp / 3`. The pulse scenario and co-simulation ([`crate::cosim`]) both build their phases
+/// from this one function, command interval by command interval.
+#[allow(clippy::too_many_arguments)] // the spool law and the interval, all scalars
+pub fn follow(
+    model: ResponseModel,
+    response_time: f64,
+    opening: f64,
+    x0: f64,
+    target: f64,
+    t0: f64,
+    t1: f64,
+    out: &mut Vec<Segment>,
+) -> f64 {
+    let mut push = |a: f64, b: f64, phase| {
+        if b > a {
+            out.push(Segment {
+                t_start: a,
+                t_end: b,
+                phase,
+            });
+        }
+    };
+    if t1 <= t0 {
+        return x0;
+    }
+    if response_time <= 0.0 || model == ResponseModel::Instant {
+        push(t0, t1, hold(target));
+        return target;
+    }
+    // A phase end this close to t1 lands on it: a sliver phase would be shorter than the
+    // integrator's smallest step.
+    let tiny = SLIVER_RELATIVE * t0.abs().max(t1.abs()).max(1e-3);
+    let (mut t, mut x) = (t0, x0);
+    let crosses_zero = |x: f64| x != 0.0 && target != 0.0 && x.signum() != target.signum();
+    loop {
+        if x == target {
+            push(t, t1, hold(target));
+            return target;
+        }
+        // Where this smooth piece ends (t_stop) and the position there.
+        let (phase, t_stop, x_stop) = match model {
+            ResponseModel::Ramp => {
+                let stop = if crosses_zero(x) { 0.0 } else { target };
+                let phase = SpoolPhase::Linear {
+                    t0: t,
+                    x0: x,
+                    rate: (target - x).signum() * opening / response_time,
+                };
+                // The fraction of the opening first: a full swing takes exactly t_sp.
+                (phase, t + response_time * ((stop - x).abs() / opening), stop)
+            }
+            _ => {
+                let tau = response_time / 3.0;
+                let closed = FIRST_ORDER_CLOSED_FRACTION * opening;
+                if target == 0.0 && x.abs() <= closed {
+                    x = 0.0;
+                    continue;
+                }
+                let phase = SpoolPhase::Relax {
+                    t0: t,
+                    x0: x,
+                    target,
+                    tau,
+                };
+                let t_stop = if target == 0.0 {
+                    t + tau * (x.abs() / closed).ln()
+                } else if crosses_zero(x) {
+                    t + tau * ((x - target) / -target).ln()
+                } else {
+                    f64::INFINITY
+                };
+                (phase, t_stop, 0.0)
+            }
+        };
+        if t_stop > t1 + tiny {
+            push(t, t1, phase);
+            return phase.position(t1);
+        }
+        if t_stop >= t1 - tiny {
+            push(t, t1, phase);
+            return x_stop;
+        }
+        if t_stop > t + tiny {
+            push(t, t_stop, phase);
+        }
+        (t, x) = (t_stop.max(t), x_stop);
+    }
+}
+
 /// Split `[0, t_end]` into phases of a pulse command `t_on → t_off` with signed amplitude
-/// `amplitude` (m; negative retracts). Zero-length phases are dropped.
+/// `amplitude` (m; negative retracts): the command is 0, then `amplitude`, then 0 again, and the
+/// spool [`follow`]s it. Zero-length phases are dropped.
 pub fn pulse_segments(
     model: ResponseModel,
     response_time: f64,
@@ -135,93 +242,11 @@ pub fn pulse_segments(
     t_end: f64,
 ) -> Vec<Segment> {
     let mut out = Vec::with_capacity(6);
-    let mut push = |a: f64, b: f64, phase| {
-        let (a, b) = (a.min(t_end), b.min(t_end));
-        if b > a {
-            out.push(Segment {
-                t_start: a,
-                t_end: b,
-                phase,
-            });
-        }
-    };
-    push(0.0, t_on, SpoolPhase::Closed);
-    let instant = response_time <= 0.0 || model == ResponseModel::Instant;
-    if instant {
-        push(t_on, t_off, SpoolPhase::Constant(amplitude));
-        push(t_off, t_end, SpoolPhase::Closed);
-    } else if model == ResponseModel::Ramp {
-        let rate = amplitude / response_time;
-        let t_full = t_on + response_time;
-        let x_off = if t_off >= t_full {
-            amplitude
-        } else {
-            rate * (t_off - t_on)
-        };
-        if t_off >= t_full {
-            push(
-                t_on,
-                t_full,
-                SpoolPhase::Linear {
-                    t0: t_on,
-                    x0: 0.0,
-                    rate,
-                },
-            );
-            push(t_full, t_off, SpoolPhase::Constant(amplitude));
-        } else {
-            push(
-                t_on,
-                t_off,
-                SpoolPhase::Linear {
-                    t0: t_on,
-                    x0: 0.0,
-                    rate,
-                },
-            );
-        }
-        let t_closed = t_off + x_off / rate;
-        push(
-            t_off,
-            t_closed,
-            SpoolPhase::Linear {
-                t0: t_off,
-                x0: x_off,
-                rate: -rate,
-            },
-        );
-        push(t_closed, t_end, SpoolPhase::Closed);
-    } else {
-        let tau = response_time / 3.0;
-        push(
-            t_on,
-            t_off,
-            SpoolPhase::Relax {
-                t0: t_on,
-                x0: 0.0,
-                target: amplitude,
-                tau,
-            },
-        );
-        let x_off = amplitude * (1.0 - (-(t_off - t_on) / tau).exp());
-        let ratio = x_off.abs() / (FIRST_ORDER_CLOSED_FRACTION * amplitude.abs());
-        let t_closed = if ratio > 1.0 {
-            t_off + tau * ratio.ln()
-        } else {
-            t_off
-        };
-        push(
-            t_off,
-            t_closed,
-            SpoolPhase::Relax {
-                t0: t_off,
-                x0: x_off,
-                target: 0.0,
-                tau,
-            },
-        );
-        push(t_closed, t_end, SpoolPhase::Closed);
-    }
+    let opening = amplitude.abs();
+    let (t_on, t_off) = (t_on.min(t_end), t_off.min(t_end));
+    let x = follow(model, response_time, opening, 0.0, 0.0, 0.0, t_on, &mut out);
+    let x = follow(model, response_time, opening, x, amplitude, t_on, t_off, &mut out);
+    follow(model, response_time, opening, x, 0.0, t_off, t_end, &mut out);
     out
 }
 
