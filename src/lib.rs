@@ -10,6 +10,7 @@
 
 pub mod accuracy;
 pub mod cli;
+pub mod contract;
 pub mod cosim;
 pub mod metrics;
 pub mod model;

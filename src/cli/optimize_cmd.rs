@@ -1,13 +1,13 @@
 //! `advisor optimize`: flags → optimizer settings, progress on stderr, table or JSON.
 
-use super::output::{metrics_json, metrics_table};
+use super::output::metrics_table;
+use crate::contract::optimize_json;
 use super::{CliError, Format, ObjectiveArg, OptimizeArgs};
 use crate::optimize::{
     optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
 };
 use crate::problem::{InputError, Problem};
 use crate::units::{format_quantity, parse_list, parse_quantity, Dim};
-use serde_json::json;
 use std::fmt::Write;
 use std::io::IsTerminal;
 
@@ -166,7 +166,7 @@ pub(super) fn finish(
 ) -> Result<String, CliError> {
     let pmax = s.pmax_pa;
     let text = match args.format {
-        Format::Json => format!("{:#}\n", result_json(problem, s, r, wall)),
+        Format::Json => format!("{:#}\n", optimize_json(problem, s, r, wall)),
         Format::Table => result_table(problem, s, r, wall),
     };
     if r.feasible {
@@ -188,50 +188,6 @@ pub(super) fn finish(
             r.violation * 100.0
         )))
     }
-}
-
-fn design_json(d: &Design) -> serde_json::Value {
-    serde_json::to_value(d).unwrap_or_default()
-}
-
-fn result_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> serde_json::Value {
-    let m = r.best.metrics;
-    let b = r.baseline.as_ref();
-    let bm = b.and_then(|e| e.metrics);
-    let improvement = match (m, bm) {
-        (Some(m), Some(bm)) => json!({
-            "braking_time_s": bm.braking_time_s - m.braking_time_s,
-            "braking_time_percent": 100.0 * (bm.braking_time_s - m.braking_time_s) / bm.braking_time_s,
-            "steady_speed_m_s": m.steady_speed_m_s.abs() - bm.steady_speed_m_s.abs(),
-            "peak_pressure_pa": bm.peak_pressure_pa - m.peak_pressure_pa,
-        }),
-        _ => serde_json::Value::Null,
-    };
-    json!({
-        "feasible": r.feasible,
-        "physics": super::output::physics_json(p),
-        "objective": match s.objective { Objective::BrakingTime => "braking-time", Objective::Speed => "speed" },
-        "pmax_pa": s.pmax_pa,
-        "mass_kg": p.params.mass,
-        "required_speed_m_s": r.required_speed_m_s,
-        "tmax_s": r.tmax_s,
-        "free": s.space.vars.iter().map(|v| v.0.name()).collect::<Vec<_>>(),
-        "design": design_json(&r.best.design),
-        "metrics": m.map(|m| metrics_json(&m)),
-        "failure": r.best.failure,
-        "violation": r.violation,
-        "margins": m.map(|m| json!({
-            "peak_pressure_pa": s.pmax_pa - m.peak_pressure_pa,
-            "steady_speed_m_s": m.steady_speed_m_s.abs() - r.required_speed_m_s,
-            "braking_time_s": r.tmax_s.map(|t| t - m.braking_time_s),
-        })),
-        "baseline": b.map(|e| json!({"design": design_json(&e.design), "metrics": e.metrics.map(|m| metrics_json(&m))})),
-        "improvement": improvement,
-        "frontier": r.frontier,
-        "evaluations": r.evaluations,
-        "seed": s.seed,
-        "wall_time_s": wall,
-    })
 }
 
 fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {

@@ -5,7 +5,7 @@ use crate::params::PARAMS;
 use crate::problem::Problem;
 use crate::simulate::Simulation;
 use crate::units::{format_quantity, Dim};
-use serde_json::{json, Value};
+pub use crate::contract::{design_json, metrics_json, physics_json, simulation_json};
 use std::fmt::Write;
 
 /// `advisor params`: every parameter with unit, default and range.
@@ -41,67 +41,6 @@ pub fn params_table() -> String {
         "direction", "", "extend", "extend | retract"
     );
     s
-}
-
-/// The design inputs of a problem as JSON (SI keys carrying the unit).
-pub fn design_json(p: &Problem) -> Value {
-    let q = &p.params;
-    json!({
-        "mass_kg": q.mass,
-        "opening_m": q.opening,
-        "response_time_s": q.response_time,
-        "response_model": p.response_model.name(),
-        "throttle_a_m2": q.throttle_a,
-        "throttle_b_m2": q.throttle_b,
-        "pulse_on_s": q.pulse_on,
-        "pulse_off_s": q.pulse_off,
-        "direction": p.direction.name(),
-        "pump_pressure_pa": q.pump_pressure,
-    })
-}
-
-/// The physics in force, named in every output.
-pub fn physics_json(p: &Problem) -> Value {
-    let q = &p.params;
-    json!({
-        "preset": p.physics.name(),
-        "summary": p.physics_summary(),
-        "cavitation": p.cavitation.name(),
-        "vapour_pressure_pa": q.vapour_pressure,
-        "air_fraction": q.air_fraction,
-        "end_stop_stiffness_n_m": q.end_stop_stiffness,
-        "cushion_length_m": q.cushion_length,
-        "piston_leakage": q.piston_leakage,
-        "valve_leakage": q.valve_leakage,
-        "relief_pressure_pa": q.relief_pressure,
-    })
-}
-
-/// Metrics as JSON.
-pub fn metrics_json(m: &Metrics) -> Value {
-    serde_json::to_value(m).unwrap_or(Value::Null)
-}
-
-/// `simulate --format json`.
-pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
-    json!({
-        "inputs": design_json(p),
-        "physics": physics_json(p),
-        "metrics": metrics_json(&sim.metrics),
-        "warnings": sim.warnings,
-        "solver": {
-            "method": "TR-BDF2",
-            "rtol": p.params.rtol,
-            "steps": sim.stats.steps,
-            "rejected_steps": sim.stats.rejected_steps,
-            "rhs_evaluations": sim.stats.rhs_evaluations,
-            "jacobian_evaluations": sim.stats.jacobian_evaluations,
-            "lu_decompositions": sim.stats.lu_decompositions,
-            "newton_failures": sim.stats.newton_failures,
-            "wall_time_s": wall_time_s,
-        },
-        "end_time_s": sim.end_time_s,
-    })
 }
 
 /// One `label  value` line.
