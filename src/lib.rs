@@ -12,6 +12,7 @@ pub mod accuracy;
 pub mod cli;
 pub mod contract;
 pub mod cosim;
+pub mod fmu;
 pub mod metrics;
 pub mod model;
 pub mod optimize;

@@ -293,6 +293,28 @@ impl Problem {
         Ok(p)
     }
 
+    /// The problem as a problem file that [`Problem::from_toml`] reads back to an equal problem
+    /// (the `[sweep]` and `[optimize]` tables aside): every parameter as an SI quantity string
+    /// with its unit in shortest round-trip form, `none` for an absent one, and the choices.
+    pub fn to_toml(&self) -> String {
+        let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+        let mut out = format!(
+            "physics = {}\nresponse_model = {}\ndirection = {}\ncavitation = {}\n",
+            quote(self.physics.name()),
+            quote(self.response_model.name()),
+            quote(self.direction.name()),
+            quote(self.cavitation.name()),
+        );
+        for s in PARAMS {
+            let text = match s.get(&self.params) {
+                None => "none".to_string(),
+                Some(v) => format!("{v:e} {}", s.dim.si_unit()).trim_end().to_string(),
+            };
+            out.push_str(&format!("{} = {}\n", s.name, quote(&text)));
+        }
+        out
+    }
+
     fn spec_at(&self, name: &str, at: &str) -> Result<&'static ParamSpec, InputError> {
         spec(name).ok_or_else(|| unknown(name, at))
     }
@@ -720,6 +742,30 @@ mod tests {
         p.set_text("throttle_a", "none").unwrap();
         assert_eq!(p.params.throttle_a, None);
         assert!(p.set_text("mass", "none").is_err());
+    }
+
+    #[test]
+    fn to_toml_reads_back_to_the_same_problem() {
+        let mut cases = vec![Problem::default()];
+        let mut p = Problem::default();
+        p.set_text("physics", "realistic").unwrap();
+        for (k, v) in [
+            ("mass", "47kg"),
+            ("opening", "0.4198mm"),
+            ("throttle_b", "12.5mm2"),
+            ("transition_pressure", "100Pa"),
+            ("response_model", "first-order"),
+            ("direction", "retract"),
+            ("relief_gain", "0.3l/min/bar"),
+            ("initial_position", "0.6m"),
+        ] {
+            p.set_text(k, v).unwrap();
+        }
+        cases.push(p);
+        for p in cases {
+            let text = p.to_toml();
+            assert_eq!(Problem::from_toml(&text, "round trip").unwrap(), p, "{text}");
+        }
     }
 
     #[test]
