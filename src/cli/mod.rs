@@ -7,6 +7,7 @@
 
 mod calibrate_cmd;
 pub mod fit_cmd;
+pub mod fmu_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
@@ -49,6 +50,8 @@ pub enum Command {
     Calibrate(calibrate_cmd::CalibrateArgs),
     /// Fit surrogate models (polynomial / RBF response surfaces) to a sweep CSV.
     Fit(fit_cmd::FitArgs),
+    /// Write the actuator as an FMI 3.0 Co-Simulation FMU (Simulink, OpenModelica, Dymola, Hopsan, FMPy).
+    Fmu(fmu_cmd::FmuArgs),
     /// Evaluate surrogate models, or answer an inverse question on them.
     Predict(fit_cmd::PredictArgs),
 }
@@ -292,5 +295,6 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Calibrate(args) => calibrate_cmd::run(&args),
         Command::Fit(args) => fit_cmd::run_fit(&args),
         Command::Predict(args) => fit_cmd::run_predict(&args),
+        Command::Fmu(args) => fmu_cmd::run(&args),
     }
 }
