@@ -1,0 +1,68 @@
+"""Type stubs of the advisor package (docstrings in advisor/__init__.py)."""
+
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from ._core import SimulationError as SimulationError
+
+__version__: str
+METRIC_COLUMNS: Tuple[str, ...]
+Value = Union[float, int, str, None]
+
+class InfeasibleError(RuntimeError):
+    result: Dict[str, Any]
+    def __init__(self, message: str, result: Dict[str, Any]) -> None: ...
+
+class Trace:
+    COLUMNS: Tuple[str, ...]
+    time_s: np.ndarray
+    spool_position_m: np.ndarray
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    p1_pa: np.ndarray
+    p2_pa: np.ndarray
+    friction_n: np.ndarray
+    def __init__(self, columns: Mapping[str, np.ndarray]) -> None: ...
+    def __getitem__(self, name: str) -> np.ndarray: ...
+    def __len__(self) -> int: ...
+    def keys(self) -> Tuple[str, ...]: ...
+    def to_frame(self) -> Any: ...
+
+class Result:
+    json: Dict[str, Any]
+    metrics: Dict[str, Any]
+    warnings: List[str]
+    solver: Dict[str, Any]
+    trace: Optional[Trace]
+    def __init__(self, obj: Dict[str, Any], trace: Optional[Trace]) -> None: ...
+
+def simulate(
+    problem: Optional[str] = ...,
+    *,
+    pulse: Optional[Tuple[Value, Value]] = ...,
+    trace_step: Optional[float] = ...,
+    **params: Value,
+) -> Result: ...
+def sweep(
+    axes: Mapping[str, Union[str, Iterable[Value]]],
+    problem: Optional[str] = ...,
+    *,
+    pulse: Optional[Tuple[Value, Value]] = ...,
+    **params: Value,
+) -> Dict[str, Any]: ...
+def optimize(
+    pmax: Value,
+    problem: Optional[str] = ...,
+    *,
+    speed: Value = ...,
+    objective: str = ...,
+    tmax: Value = ...,
+    stroke_margin: Value = ...,
+    free: Optional[Sequence[str]] = ...,
+    bounds: Optional[Mapping[str, Tuple[Value, Value]]] = ...,
+    seed: int = ...,
+    pulse: Optional[Tuple[Value, Value]] = ...,
+    **params: Value,
+) -> Dict[str, Any]: ...
+def parameters() -> List[Dict[str, Any]]: ...
