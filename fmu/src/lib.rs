@@ -457,6 +457,51 @@ pub unsafe extern "C" fn fmi3DoStep(
     }
 }
 
+/// `values[k] = get(vrs[k])` for every value reference: the body of the typed getters.
+unsafe fn get_all<T>(
+    instance: *mut c_void,
+    (vrs, n_vr, values, n_values): (*const Vr, usize, *mut T, usize),
+    what: &str,
+    get: fn(&Instance, Vr) -> Result<T, String>,
+) -> Fmi3Status {
+    unsafe {
+        with(instance, |i| {
+            let Some((vrs, _)) = slices(vrs, n_vr, values as *const T, n_values) else {
+                return i.fail(&format!("{what}: value references and values differ in number"));
+            };
+            for (k, &vr) in vrs.iter().enumerate() {
+                match get(i, vr) {
+                    Ok(v) => *values.add(k) = v,
+                    Err(e) => return i.fail(&e),
+                }
+            }
+            OK
+        })
+    }
+}
+
+/// `set(vrs[k], values[k])` for every value reference: the body of the typed setters.
+unsafe fn set_all<T: Copy>(
+    instance: *mut c_void,
+    (vrs, n_vr, values, n_values): (*const Vr, usize, *const T, usize),
+    what: &str,
+    set: fn(&mut Instance, Vr, T) -> Result<(), String>,
+) -> Fmi3Status {
+    unsafe {
+        with(instance, |i| {
+            let Some((vrs, values)) = slices(vrs, n_vr, values, n_values) else {
+                return i.fail(&format!("{what}: value references and values differ in number"));
+            };
+            for (&vr, &v) in vrs.iter().zip(values) {
+                if let Err(e) = set(i, vr, v) {
+                    return i.fail(&e);
+                }
+            }
+            OK
+        })
+    }
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFloat64(
     instance: *mut c_void,
@@ -465,20 +510,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut f64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe {
-        with(instance, |i| {
-            let Some((vrs, _)) = slices(vrs, n_vr, values as *const f64, n_values) else {
-                return i.fail("fmi3GetFloat64: value references and values differ in number");
-            };
-            for (k, &vr) in vrs.iter().enumerate() {
-                match i.get_f64(vr) {
-                    Ok(v) => *values.add(k) = v,
-                    Err(e) => return i.fail(&e),
-                }
-            }
-            OK
-        })
-    }
+    unsafe { get_all(instance, (vrs, n_vr, values, n_values), "fmi3GetFloat64", Instance::get_f64) }
 }
 
 #[no_mangle]
@@ -489,21 +521,10 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const f64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe {
-        with(instance, |i| {
-            let Some((vrs, values)) = slices(vrs, n_vr, values, n_values) else {
-                return i.fail("fmi3SetFloat64: value references and values differ in number");
-            };
-            for (&vr, &v) in vrs.iter().zip(values) {
-                if let Err(e) = i.set_f64(vr, v) {
-                    return i.fail(&e);
-                }
-            }
-            OK
-        })
-    }
+    unsafe { set_all(instance, (vrs, n_vr, values, n_values), "fmi3SetFloat64", Instance::set_f64) }
 }
 
+/// Enumerations are read and written as Int64 (FMI 3.0).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetInt64(
     instance: *mut c_void,
@@ -512,20 +533,7 @@ pub unsafe extern "C" fn fmi3GetInt64(
     values: *mut i64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe {
-        with(instance, |i| {
-            let Some((vrs, _)) = slices(vrs, n_vr, values as *const i64, n_values) else {
-                return i.fail("fmi3GetInt64: value references and values differ in number");
-            };
-            for (k, &vr) in vrs.iter().enumerate() {
-                match i.get_i64(vr) {
-                    Ok(v) => *values.add(k) = v,
-                    Err(e) => return i.fail(&e),
-                }
-            }
-            OK
-        })
-    }
+    unsafe { get_all(instance, (vrs, n_vr, values, n_values), "fmi3GetInt64", Instance::get_i64) }
 }
 
 #[no_mangle]
@@ -536,99 +544,50 @@ pub unsafe extern "C" fn fmi3SetInt64(
     values: *const i64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe {
-        with(instance, |i| {
-            let Some((vrs, values)) = slices(vrs, n_vr, values, n_values) else {
-                return i.fail("fmi3SetInt64: value references and values differ in number");
-            };
-            for (&vr, &v) in vrs.iter().zip(values) {
-                if let Err(e) = i.set_i64(vr, v) {
-                    return i.fail(&e);
-                }
-            }
-            OK
-        })
-    }
+    unsafe { set_all(instance, (vrs, n_vr, values, n_values), "fmi3SetInt64", Instance::set_i64) }
 }
 
 /// Getters and setters of the types this FMU has no variables of: fine for zero value
-/// references, an error naming the type otherwise.
+/// references, an error naming the function otherwise.
 macro_rules! no_variables_of_type {
-    ($($get:ident, $set:ident, $t:ty;)*) => {$(
+    ($($name:ident($($arg:ident: $t:ty),*);)*) => {$(
         #[no_mangle]
-        pub unsafe extern "C" fn $get(
-            instance: *mut c_void, _vrs: *const Vr, n_vr: usize, _values: *mut $t, _n: usize,
+        pub unsafe extern "C" fn $name(
+            instance: *mut c_void, _vrs: *const Vr, n_vr: usize, $($arg: $t),*
         ) -> Fmi3Status {
+            $(let _ = $arg;)*
             unsafe { with(instance, |i| if n_vr == 0 { OK } else {
-                i.fail(concat!(stringify!($get), ": the FMU has no variables of this type"))
-            }) }
-        }
-        #[no_mangle]
-        pub unsafe extern "C" fn $set(
-            instance: *mut c_void, _vrs: *const Vr, n_vr: usize, _values: *const $t, _n: usize,
-        ) -> Fmi3Status {
-            unsafe { with(instance, |i| if n_vr == 0 { OK } else {
-                i.fail(concat!(stringify!($set), ": the FMU has no variables of this type"))
+                i.fail(concat!(stringify!($name), ": the FMU has no variables of this type"))
             }) }
         }
     )*};
 }
 
 no_variables_of_type! {
-    fmi3GetFloat32, fmi3SetFloat32, f32;
-    fmi3GetInt8, fmi3SetInt8, i8;
-    fmi3GetUInt8, fmi3SetUInt8, u8;
-    fmi3GetInt16, fmi3SetInt16, i16;
-    fmi3GetUInt16, fmi3SetUInt16, u16;
-    fmi3GetInt32, fmi3SetInt32, i32;
-    fmi3GetUInt32, fmi3SetUInt32, u32;
-    fmi3GetUInt64, fmi3SetUInt64, u64;
-    fmi3GetBoolean, fmi3SetBoolean, bool;
-    fmi3GetString, fmi3SetString, *const c_char;
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetBinary(
-    instance: *mut c_void,
-    _vrs: *const Vr,
-    n_vr: usize,
-    _sizes: *mut usize,
-    _values: *mut *const u8,
-    _n: usize,
-) -> Fmi3Status {
-    unsafe { with(instance, |i| if n_vr == 0 { OK } else { i.fail("no Binary variables") }) }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetBinary(
-    instance: *mut c_void,
-    _vrs: *const Vr,
-    n_vr: usize,
-    _sizes: *const usize,
-    _values: *const *const u8,
-    _n: usize,
-) -> Fmi3Status {
-    unsafe { with(instance, |i| if n_vr == 0 { OK } else { i.fail("no Binary variables") }) }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetClock(
-    instance: *mut c_void,
-    _vrs: *const Vr,
-    n_vr: usize,
-    _values: *mut bool,
-) -> Fmi3Status {
-    unsafe { with(instance, |i| if n_vr == 0 { OK } else { i.fail("no clocks") }) }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetClock(
-    instance: *mut c_void,
-    _vrs: *const Vr,
-    n_vr: usize,
-    _values: *const bool,
-) -> Fmi3Status {
-    unsafe { with(instance, |i| if n_vr == 0 { OK } else { i.fail("no clocks") }) }
+    fmi3GetFloat32(values: *mut f32, n: usize);
+    fmi3SetFloat32(values: *const f32, n: usize);
+    fmi3GetInt8(values: *mut i8, n: usize);
+    fmi3SetInt8(values: *const i8, n: usize);
+    fmi3GetUInt8(values: *mut u8, n: usize);
+    fmi3SetUInt8(values: *const u8, n: usize);
+    fmi3GetInt16(values: *mut i16, n: usize);
+    fmi3SetInt16(values: *const i16, n: usize);
+    fmi3GetUInt16(values: *mut u16, n: usize);
+    fmi3SetUInt16(values: *const u16, n: usize);
+    fmi3GetInt32(values: *mut i32, n: usize);
+    fmi3SetInt32(values: *const i32, n: usize);
+    fmi3GetUInt32(values: *mut u32, n: usize);
+    fmi3SetUInt32(values: *const u32, n: usize);
+    fmi3GetUInt64(values: *mut u64, n: usize);
+    fmi3SetUInt64(values: *const u64, n: usize);
+    fmi3GetBoolean(values: *mut bool, n: usize);
+    fmi3SetBoolean(values: *const bool, n: usize);
+    fmi3GetString(values: *mut *const c_char, n: usize);
+    fmi3SetString(values: *const *const c_char, n: usize);
+    fmi3GetBinary(sizes: *mut usize, values: *mut *const u8, n: usize);
+    fmi3SetBinary(sizes: *const usize, values: *const *const u8, n: usize);
+    fmi3GetClock(values: *mut bool);
+    fmi3SetClock(values: *const bool);
 }
 
 #[no_mangle]
