@@ -16,6 +16,7 @@ use crate::model::liquid::{Air, Cavitation, Liquid};
 use crate::model::valve::Relief;
 use crate::model::valve::ResponseModel;
 use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS};
+use crate::solver::Method;
 use crate::units::{
     bare_number, check_bare_si, format_quantity, parse_list, parse_quantity, quote, shorten,
     UnitError,
@@ -231,7 +232,13 @@ pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
 pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
 
 /// Keys that are not numeric parameters.
-pub const CHOICE_KEYS: [&str; 4] = ["response_model", "direction", "cavitation", "physics"];
+pub const CHOICE_KEYS: [&str; 5] = [
+    "response_model",
+    "direction",
+    "cavitation",
+    "physics",
+    "method",
+];
 /// Tables a problem file may carry for other commands.
 pub const TABLE_KEYS: [&str; 2] = ["sweep", "optimize"];
 
@@ -244,6 +251,8 @@ pub struct Problem {
     pub cavitation: CavitationModel,
     /// The last preset applied (options set afterwards refine it).
     pub physics: Physics,
+    /// Integration method (`rodas4`, default, or `trbdf2`); `rtol` sets its accuracy.
+    pub method: Method,
     /// `[sweep]` table of a problem file: parameter name → list text (validated by the sweep).
     pub sweep: Vec<(String, String)>,
     /// `[optimize]` table: key → value text (validated by the optimizer).
@@ -262,6 +271,7 @@ impl Default for Problem {
             direction: Direction::Extend,
             cavitation: CavitationModel::None,
             physics: Physics::Paper,
+            method: Method::default(),
             sweep: Vec::new(),
             optimize: Vec::new(),
             notes: Vec::new(),
@@ -284,6 +294,7 @@ fn choice_names(name: &str) -> Option<&'static [&'static str]> {
         "cavitation" => Some(&CavitationModel::NAMES),
         "physics" => Some(&Physics::NAMES),
         "direction" => Some(&Direction::NAMES),
+        "method" => Some(&Method::NAMES),
         _ => None,
     }
 }
@@ -605,6 +616,28 @@ impl Problem {
         Ok(())
     }
 
+    /// The problem as a problem file that [`Problem::from_toml`] reads back to an equal problem
+    /// (the `[sweep]` and `[optimize]` tables aside): every parameter as an SI quantity string
+    /// with its unit in shortest round-trip form, `none` for an absent one, and the choices.
+    pub fn to_toml(&self) -> String {
+        let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+        let mut out = format!(
+            "physics = {}\nresponse_model = {}\ndirection = {}\ncavitation = {}\n",
+            quote(self.physics.name()),
+            quote(self.response_model.name()),
+            quote(self.direction.name()),
+            quote(self.cavitation.name()),
+        );
+        for s in PARAMS {
+            let text = match s.get(&self.params) {
+                None => "none".to_string(),
+                Some(v) => format!("{v:e} {}", s.dim.si_unit()).trim_end().to_string(),
+            };
+            out.push_str(&format!("{} = {}\n", s.name, quote(&text)));
+        }
+        out
+    }
+
     fn spec_at(&self, name: &str, at: &str) -> Result<&'static ParamSpec, InputError> {
         spec(name).ok_or_else(|| unknown(name, at))
     }
@@ -639,6 +672,7 @@ impl Problem {
                     self.cavitation = CavitationModel::from_name(text).ok_or_else(bad)?
                 }
                 "physics" => self.apply_physics(Physics::from_name(text).ok_or_else(bad)?),
+                "method" => self.method = Method::from_name(text).ok_or_else(bad)?,
                 _ => self.direction = Direction::from_name(text).ok_or_else(bad)?,
             }
             return Ok(());
@@ -1093,6 +1127,30 @@ mod tests {
         p.set_text("throttle_a", "none").unwrap();
         assert_eq!(p.params.throttle_a, None);
         assert!(p.set_text("mass", "none").is_err());
+    }
+
+    #[test]
+    fn to_toml_reads_back_to_the_same_problem() {
+        let mut cases = vec![Problem::default()];
+        let mut p = Problem::default();
+        p.set_text("physics", "realistic").unwrap();
+        for (k, v) in [
+            ("mass", "47kg"),
+            ("opening", "0.4198mm"),
+            ("throttle_b", "12.5mm2"),
+            ("transition_pressure", "100Pa"),
+            ("response_model", "first-order"),
+            ("direction", "retract"),
+            ("relief_gain", "0.3l/min/bar"),
+            ("initial_position", "0.6m"),
+        ] {
+            p.set_text(k, v).unwrap();
+        }
+        cases.push(p);
+        for p in cases {
+            let text = p.to_toml();
+            assert_eq!(Problem::from_toml(&text, "round trip").unwrap(), p, "{text}");
+        }
     }
 
     #[test]

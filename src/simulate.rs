@@ -1,5 +1,5 @@
 //! One simulation of the pulse scenario (SPEC §2): build the spool phases, integrate the
-//! actuator phase by phase with TR-BDF2 (restarting at every command edge and ramp end), watch
+//! actuator phase by phase with the problem's method (RODAS4 by default; restarting at every command edge and ramp end), watch
 //! for the stroke ends, and take the braking metrics from the dense output.
 //!
 //! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
@@ -9,7 +9,7 @@ use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, N, P1, P2, V, X};
 use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{InputError, Problem};
-use crate::solver::{self, Control, Settings, Stats, Status, Step};
+use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
 pub const SETTLE_S: f64 = 0.1;
@@ -23,12 +23,17 @@ pub const END_STOP_GIVE: f64 = 0.01;
 /// Absolute tolerances at rtol = 1e-6: x, v, p1, p2, z. They scale with rtol, so `rtol` is the
 /// one accuracy knob. SPEC §1 quotes 1e-9 m, 1e-9 m/s, 1 Pa, 1e-12 m as known to work; these
 /// are looser where it costs steps and buys nothing measurable: 1e-6 m/s is 0.1 % of v_stop,
-/// 1e-9 m of bristle deflection is 0.1 N of friction (Fc = 60 N), 10 Pa is 1e-6 of the braking
-/// peak. Against a run at rtol 1e-9 they move braking time and peak pressure of the Fig. 4 case
-/// by < 0.07 % and < 0.001 % (see tests/kernel.rs), at a fifth of the steps; the tail of lightly
-/// damped bristle oscillation after the stop (273 Hz, ζ ≈ 0.02) is what the tighter values
-/// would resolve.
-pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 10.0, 10.0, 1e-9];
+/// 1e-9 m of bristle deflection is 0.1 N of friction (Fc = 60 N), 3 Pa is 3e-5 of the
+/// cavitation margin of 0.1 MPa that the minimum pressure is compared with. With RODAS4 at
+/// rtol 1e-6 they give, on 300 designs drawn from the paper's box against rtol 1e-10 (paper /
+/// realistic physics): braking time within 7.7e-4 / 8.3e-4 (99th percentile 4.2e-4 / 2.9e-4),
+/// peak pressure within 3.4e-6, steady speed within 1.4e-7, stopping distance within 1.6e-4,
+/// minimum pressure within 7.6e-5 of max(|p_min|, 0.1 MPa) (`tests/convergence.rs`).
+/// Measured trade-offs on the Fig. 4 case (992 steps with 10 Pa, 1046 with 3 Pa): 10 Pa for
+/// the pressures misses the minimum by 1.2e-4 of 0.1 MPa on one design in 120; 3e-9 m for z
+/// saves 12 % of the steps but lets the worst braking-time error reach 1.4e-3; rtol 1e-5
+/// halves the steps but misjudges swings next to v_stop (braking-time errors of 6 %).
+pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 3.0, 3.0, 1e-9];
 
 /// Why a run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -86,6 +91,22 @@ pub struct TraceRow {
     pub friction_n: f64,
 }
 
+impl TraceRow {
+    /// The row of state `y` at time `t` with the spool at `spool_position_m`: actual pressures,
+    /// not the states below a cavitation floor.
+    pub fn of(actuator: &Actuator, t: f64, spool_position_m: f64, y: &State) -> Self {
+        Self {
+            time_s: t,
+            spool_position_m,
+            position_m: y[X],
+            velocity_m_s: y[V],
+            p1_pa: actuator.liquid.pressure(y[P1]),
+            p2_pa: actuator.liquid.pressure(y[P2]),
+            friction_n: actuator.friction_force(y),
+        }
+    }
+}
+
 /// Trace column names, in order.
 pub const TRACE_COLUMNS: [&str; 7] = [
     "time_s",
@@ -102,110 +123,96 @@ pub fn solver_settings(problem: &Problem) -> Settings<N> {
     let rtol = problem.params.rtol;
     let scale = rtol / 1e-6;
     Settings {
+        method: problem.method,
         rtol,
         atol: ATOL_AT_1E6.map(|a| a * scale),
         ..Settings::default()
     }
 }
 
+/// The spool phases of a problem's pulse scenario up to `horizon`.
+pub fn segments(problem: &Problem, horizon: f64) -> Vec<Segment> {
+    let p = &problem.params;
+    pulse_segments(
+        problem.response_model,
+        p.response_time,
+        problem.spool_amplitude(),
+        p.pulse_on,
+        p.pulse_off,
+        horizon,
+    )
+}
+
+/// The state at t = 0: the rod at its start position, at rest, both chambers at tank pressure
+/// (gauge 0), bristles relaxed.
+pub fn initial_state(problem: &Problem) -> State {
+    State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0)
+}
+
+/// What the metrics recorder needs to know of the problem's pulse scenario.
+pub fn metrics_config(problem: &Problem) -> MetricsConfig {
+    let p = &problem.params;
+    MetricsConfig {
+        t_on: p.pulse_on,
+        t_off: p.pulse_off,
+        stop_speed_m_s: p.stop_speed,
+        permissible_pressure_pa: p.permissible_pressure,
+        stroke_m: p.stroke,
+        pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
+            .then_some(p.vapour_pressure),
+    }
+}
+
 /// Simulate the problem's pulse scenario.
 pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
     problem.validate()?;
-    let p = &problem.params;
     let actuator = problem.actuator();
     let settings = solver_settings(problem);
-    let stroke = p.stroke;
-    // With end stops the rod may press into them; only a stop that gives way is an error.
-    let (lo_limit, hi_limit) = match actuator.end_stops {
-        None => (0.0, stroke),
-        Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
-    };
-    let mut y = State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0);
-    let mut recorder = Recorder::new(
-        MetricsConfig {
-            t_on: p.pulse_on,
-            t_off: p.pulse_off,
-            stop_speed_m_s: p.stop_speed,
-            permissible_pressure_pa: p.permissible_pressure,
-            stroke_m: p.stroke,
-            pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
-                .then_some(p.vapour_pressure),
+    // The problem's ranges imply the solver's; checked again here because the settings are
+    // what the integrator relies on.
+    settings.validate().map_err(|e| match e {
+        solver::SettingsError::OutOfRange { name, value, range } => InputError::OutOfRange {
+            at: String::new(),
+            field: name.into(),
+            value: value.to_string(),
+            range: range.into(),
+            hint: String::new(),
         },
-        &y,
-    );
+    })?;
+    let mut y = initial_state(problem);
+    let mut recorder = Recorder::new(metrics_config(problem), &y);
     let mut stats = Stats::default();
     let mut steps = Vec::new();
     let mut t = 0.0;
     let mut h = settings.initial_step;
     let mut horizon = problem.end_time();
     let nominal_end = horizon;
-    let mut stroke_hit: Option<SimError> = None;
     let segments = loop {
-        let segments = pulse_segments(
-            problem.response_model,
-            p.response_time,
-            problem.spool_amplitude(),
-            p.pulse_on,
-            p.pulse_off,
-            horizon,
-        );
+        let segments = segments(problem, horizon);
         for seg in segments.iter() {
             if seg.t_end <= t {
                 continue;
             }
-            let sys = actuator.on(seg.phase);
             // Restart small at each phase change: the flow laws change abruptly there.
             let h0 = h.min(1e-5).max(settings.initial_step);
-            let out = solver::integrate(
-                &sys,
+            let out = integrate_phase(
+                &actuator,
+                seg,
                 t.max(seg.t_start),
                 y,
-                seg.t_end,
                 h0,
                 &settings,
                 &mut stats,
                 |s| {
-                    if let Some(err) = stroke_exit(s, lo_limit, hi_limit) {
-                        stroke_hit = Some(err);
-                        return Control::Stop;
-                    }
                     recorder.observe(s);
                     if options.keep_steps {
                         steps.push(*s);
                     }
-                    Control::Continue
                 },
-            );
+            )?;
             t = out.t;
             y = out.y;
             h = out.next_step;
-            match out.status {
-                Status::Finished => {}
-                Status::Stopped { .. } => {
-                    return Err(stroke_hit.take().unwrap_or(SimError::Solver {
-                        time_s: t,
-                        reason: "stopped",
-                    }))
-                }
-                Status::StepSizeTooSmall { t } => {
-                    return Err(SimError::Solver {
-                        time_s: t,
-                        reason: "step size too small",
-                    })
-                }
-                Status::TooManySteps { t } => {
-                    return Err(SimError::Solver {
-                        time_s: t,
-                        reason: "too many steps",
-                    })
-                }
-                Status::NonFinite { t } => {
-                    return Err(SimError::Solver {
-                        time_s: t,
-                        reason: "non-finite right-hand side",
-                    })
-                }
-            }
         }
         let still_moving = recorder
             .last_moving()
@@ -225,6 +232,73 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
         segments,
         actuator,
     })
+}
+
+/// Integrate the actuator over one spool phase `seg` from `(t, y)` to `seg.t_end` with first
+/// step `h0`, handing every accepted step to `observe`; an error when the rod leaves the stroke
+/// (widened by the allowed stop penetration when end stops are modelled) or the integrator fails.
+/// The pulse run and co-simulation stepping ([`crate::cosim`]) both advance through here.
+#[allow(clippy::too_many_arguments)] // the integrator's own arguments, plus the phase
+pub fn integrate_phase(
+    actuator: &Actuator,
+    seg: &Segment,
+    t: f64,
+    y: State,
+    h0: f64,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    mut observe: impl FnMut(&Step<N>),
+) -> Result<Outcome<N>, SimError> {
+    let stroke = actuator.cylinder.stroke_m;
+    // With end stops the rod may press into them; only a stop that gives way is an error.
+    let (lo, hi) = match actuator.end_stops {
+        None => (0.0, stroke),
+        Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
+    };
+    let mut stroke_hit: Option<SimError> = None;
+    let out = solver::integrate(
+        &actuator.on(seg.phase),
+        t,
+        y,
+        seg.t_end,
+        h0,
+        settings,
+        stats,
+        |s| {
+            if let Some(err) = stroke_exit(s, lo, hi) {
+                stroke_hit = Some(err);
+                return Control::Stop;
+            }
+            observe(s);
+            Control::Continue
+        },
+    );
+    let t = out.t;
+    let failed = |reason| {
+        Err(SimError::Solver {
+            time_s: t,
+            reason,
+        })
+    };
+    match out.status {
+        Status::Finished => Ok(out),
+        Status::Stopped { .. } => match stroke_hit {
+            Some(err) => Err(err),
+            None => failed("stopped"),
+        },
+        Status::StepSizeTooSmall { t } => Err(SimError::Solver {
+            time_s: t,
+            reason: "step size too small",
+        }),
+        Status::TooManySteps { t } => Err(SimError::Solver {
+            time_s: t,
+            reason: "too many steps",
+        }),
+        Status::NonFinite { t } => Err(SimError::Solver {
+            time_s: t,
+            reason: "non-finite right-hand side",
+        }),
+    }
 }
 
 /// The stroke-end event: the first time within the step where x leaves `[lo, hi]` (the stroke
@@ -319,15 +393,7 @@ impl Simulation {
     /// The trace row of state `y` at time `t` (actual pressures, not the states below a
     /// cavitation floor).
     pub fn row(&self, t: f64, y: &State) -> TraceRow {
-        TraceRow {
-            time_s: t,
-            spool_position_m: self.spool_position(t),
-            position_m: y[X],
-            velocity_m_s: y[V],
-            p1_pa: self.actuator.liquid.pressure(y[P1]),
-            p2_pa: self.actuator.liquid.pressure(y[P2]),
-            friction_n: self.actuator.friction_force(y),
-        }
+        TraceRow::of(&self.actuator, t, self.spool_position(t), y)
     }
 }
 
