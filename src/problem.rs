@@ -480,9 +480,10 @@ impl Problem {
     /// expected: the message says what is expected and what was given), a value out of range,
     /// and a bad entry of the `[sweep]` or `[optimize]` table.
     pub fn from_toml(src: &str, origin: &str) -> Result<Self, InputError> {
-        let origin = shorten(origin);
+        // The origin (a path) is not cut: a real path may be long; absurd ones are the binary's
+        // catch-all's job (`units::shorten_words`).
         let doc =
-            toml_edit::ImDocument::parse(src).map_err(|e| toml_syntax_error(src, &origin, &e))?;
+            toml_edit::ImDocument::parse(src).map_err(|e| toml_syntax_error(src, origin, &e))?;
         let root = doc.as_table();
         let at_of = |key: &toml_edit::Key, item: &toml_edit::Item| {
             let offset = key.span().or_else(|| item.span()).map_or(0, |sp| sp.start);

@@ -19,7 +19,7 @@ mod validate_cmd;
 
 use crate::problem::{InputError, Problem, PAPER_TOML};
 use crate::simulate::SimError;
-use crate::units::{parse_list, quote, shorten, Dim};
+use crate::units::{parse_list, quote, Dim};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -185,7 +185,8 @@ pub enum CliError {
     Usage(String),
     #[error(transparent)]
     Sim(#[from] SimError),
-    #[error("{}: {message}", shorten(.path))]
+    /// The path in full (a real path can be long; the binary's catch-all cuts absurd ones).
+    #[error("{path}: {message}")]
     Io { path: String, message: String },
     #[error(transparent)]
     Report(Box<crate::report::design::ReportError>),
