@@ -8,10 +8,11 @@
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 
-pub mod accuracy;
+pub mod calibrate;
 pub mod cli;
 pub mod metrics;
 pub mod model;
+pub mod numerics;
 pub mod optimize;
 pub mod params;
 pub mod problem;

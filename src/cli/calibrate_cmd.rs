@@ -1,5 +1,5 @@
 //! `advisor calibrate`: fit uncertain parameters of the scenario to a measured series by
-//! bounded, weighted least squares (Levenberg–Marquardt, see [`crate::validate::calibrate`])
+//! bounded, weighted least squares (Levenberg–Marquardt, see [`crate::calibrate`])
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
@@ -9,7 +9,7 @@ use super::{split_assignment, CliError, Format, ScenarioArgs};
 use crate::params::spec;
 use crate::problem::InputError;
 use crate::units::{format_quantity, parse_quantity};
-use crate::validate::calibrate::{calibrate, free_params, Settings};
+use crate::calibrate::{calibrate, free_params, Settings};
 use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;

@@ -7,9 +7,10 @@
 
 use super::{CliError, Format};
 use crate::problem::InputError;
+use crate::report::surrogate as plot;
 use crate::report::sweep::{column_dim, Table};
 use crate::surrogate::{
-    self, plot, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
+    self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };
 use crate::units::parse_quantity;
 use clap::{Args, ValueEnum};

@@ -1,5 +1,5 @@
 //! The local phase's step: local models fitted to the evaluated designs, and a trust-region
-//! subproblem solved as a convex QP (Clarabel, through [`crate::surrogate::qp`]).
+//! subproblem solved as a convex QP (Clarabel, through [`crate::numerics::qp`]).
 //!
 //! Around the current centre `c` (unit-cube coordinates) and for a radius Δ, every evaluated
 //! design with `‖u − c‖∞ ≤ 2Δ` is used to fit, by least squares through the centre's own value,
@@ -30,7 +30,7 @@
 //! 2009), ch. 10–11 (model-based trust-region methods); Fletcher, *Practical Methods of
 //! Optimization* (1987), §12.4 (Sℓ₁QP).
 
-use crate::surrogate::qp::quadratic_program;
+use crate::numerics::qp::quadratic_program;
 use nalgebra::{DMatrix, DVector};
 
 /// Penalty weight of the elastic variables, per unit of normalised violation.

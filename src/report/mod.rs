@@ -7,6 +7,7 @@ pub mod design;
 pub mod html;
 pub mod markdown;
 pub mod plot;
+pub mod surrogate;
 pub mod sweep;
 
 use crate::problem::Problem;

@@ -4,7 +4,7 @@
 //!
 //! Families ([`basis`]): polynomials of total degree 1–4 and cubic radial basis functions with a
 //! linear tail, in linear or log variables, on inputs scaled to [-1, 1] over the data box.
-//! Polynomial coefficients minimise ‖A c − y‖² ([`qp`]), optionally subject to shape constraints
+//! Polynomial coefficients minimise ‖A c − y‖² ([`crate::numerics::qp`]), optionally subject to shape constraints
 //! imposed at a grid of points in the box: non-decreasing in named inputs (∂f/∂u_i ≥ 0, analytic
 //! derivative of the basis) and positivity (f ≥ 0). The grid has m points per input
 //! (m = ⌊2000^{1/d}⌋ clamped to 3…41: 41 in 1-D, 41×41 in 2-D, 12³ in 3-D); between grid points
@@ -30,11 +30,10 @@
 //! No I/O: the CLI (`advisor fit`, `advisor predict`) reads and writes the files.
 
 pub mod basis;
-pub mod plot;
-pub mod qp;
 pub mod quality;
 
 use crate::report::sweep::{column_dim, Table};
+use crate::numerics::qp;
 use basis::{exponents, n_terms, Scale, Transform};
 use nalgebra::{DMatrix, DVector};
 use quality::Quality;

@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::accuracy::{rmse, rrmse_pct, Rating};
+pub use crate::numerics::accuracy::{rmse, rrmse_pct, Rating};
 
 /// Coefficient of determination.
 pub fn r_squared(y: &[f64], yhat: &[f64]) -> f64 {
@@ -73,7 +73,7 @@ impl Quality {
 mod tests {
     use super::*;
 
-    // RMSE, RRMSE and the rating bands are `crate::accuracy`'s and tested there.
+    // RMSE, RRMSE and the rating bands are `crate::numerics::accuracy`'s and tested there.
     #[test]
     fn r_squared_of_a_known_fit() {
         // Σ(y − ȳ)² = 2, Σ(y − ŷ)² = 1.

@@ -1,5 +1,6 @@
 //! Validation of the model against a measured time series (paper §4, SPEC §3
-//! "validate / calibrate"), and calibration of uncertain parameters ([`calibrate`]).
+//! "validate / calibrate"); calibration of uncertain parameters against the same figures is
+//! [`crate::calibrate`].
 //!
 //! The scenario is simulated once with dense output kept; the model is evaluated at the
 //! measured instants by the integrator's own interpolant ([`Simulation::state_at`]), so the
@@ -20,7 +21,6 @@
 //! If the measured file runs past the simulated run, the run is repeated with `end_time` set to
 //! the last measured time. No I/O here: the measured text is parsed by [`measured`].
 
-pub mod calibrate;
 pub mod measured;
 
 use crate::model::actuator::State;
@@ -28,7 +28,7 @@ use crate::problem::{InputError, Problem};
 use crate::simulate::{simulate, Options, SimError, Simulation};
 pub use measured::{parse_measured, Channel, Measured, MeasuredError, Signal};
 
-pub use crate::accuracy::Rating;
+pub use crate::numerics::accuracy::Rating;
 
 /// Goodness of fit of one signal.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -103,8 +103,8 @@ fn time_slack(t: f64) -> f64 {
 /// RMSE, RRMSE and rating of one signal (eqs. 13–14).
 pub fn fit_signal(signal: Signal, measured: &[f64], model: &[f64]) -> SignalFit {
     let n = measured.len().min(model.len());
-    let rmse = crate::accuracy::rmse(&measured[..n], &model[..n]);
-    let mean_abs = crate::accuracy::mean_abs(&measured[..n]);
+    let rmse = crate::numerics::accuracy::rmse(&measured[..n], &model[..n]);
+    let mean_abs = crate::numerics::accuracy::mean_abs(&measured[..n]);
     let (rrmse_percent, note) = if mean_abs > signal.floor() {
         (Some(100.0 * rmse / mean_abs), None)
     } else {

@@ -5,7 +5,7 @@
 //! **Residuals.** For signal s with n_s samples and measured RMS `R_s = √(Σ y²/n_s)`:
 //! `r_i = (Y_model,i − Y_exp,i) / (R_s · √n_s)`, so the cost `½‖r‖² = ½ Σ_s (RMSE_s / R_s)²`
 //! weighs every signal equally whatever its unit and sample count (R_s is floored at the
-//! signal's resolution, [`super::Signal::floor`]).
+//! signal's resolution, [`crate::validate::Signal::floor`]).
 //!
 //! **Method.** Levenberg–Marquardt with Marquardt's diagonal scaling,
 //! `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, forward-difference Jacobian (columns computed in parallel
@@ -26,10 +26,10 @@
 //! starting at 0 gets `[0, S·L]` (the swept volume of its chamber); any other parameter starting
 //! at 0 needs explicit bounds.
 
-use super::{compare, model_at, Measured, ModelSeries, SignalFit};
 use crate::params::spec;
 use crate::problem::{InputError, Problem};
 use crate::simulate::SimError;
+use crate::validate::{compare, model_at, Measured, ModelSeries, SignalFit};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};

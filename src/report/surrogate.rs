@@ -1,11 +1,11 @@
 //! Pictures of a fitted surrogate: for one input the fitted curve with the data points; for two
 //! inputs a heat map of the fitted surface on a regular grid over the box (optional contour),
 //! and slices — the fitted curve against the first input at each distinct value of the second,
-//! with the data points on them. Built on [`crate::report::plot`]; SVG text out, no I/O.
+//! with the data points on them. Built on [`super::plot`]; SVG text out, no I/O.
 
-use super::{Dataset, Model};
 use crate::report::plot::{heatmap_svg, panels_svg, Grid, Panel, PlotError, Series};
 use crate::report::sweep::{categories, display};
+use crate::surrogate::{Dataset, Input, Model};
 
 /// Points of a dense curve over the box.
 const CURVE_POINTS: usize = 301;
@@ -110,7 +110,7 @@ pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<St
         display(&b.name),
         display(&model.response.name),
     );
-    let axis = |i: &super::Input| -> Vec<f64> {
+    let axis = |i: &Input| -> Vec<f64> {
         (0..cells)
             .map(|k| i.min + (i.max - i.min) * k as f64 / (cells - 1).max(1) as f64)
             .collect()
