@@ -2,7 +2,7 @@
 //! honest cross-validated error, shape constraints between the grid points, JSON round trip,
 //! and the CLI contract on bad input (exit 2, message naming the column or row).
 
-use advisor::report::sweep::Table;
+use advisor::numerics::table::Table;
 use advisor::surrogate::{self, Dataset, Family, FitOptions, ModelFile, Surface};
 use assert_cmd::Command;
 use predicates::prelude::*;

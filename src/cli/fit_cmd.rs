@@ -8,7 +8,7 @@
 use super::{CliError, Format};
 use crate::problem::InputError;
 use crate::report::surrogate as plot;
-use crate::report::sweep::{column_dim, Table};
+use crate::numerics::table::{column_dim, Table};
 use crate::surrogate::{
     self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };

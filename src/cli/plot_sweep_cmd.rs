@@ -4,7 +4,8 @@
 
 use super::CliError;
 use crate::problem::InputError;
-use crate::report::sweep::{column_dim, heatmap, lines_svg, Table};
+use crate::numerics::table::{column_dim, Table};
+use crate::report::sweep::{heatmap, lines_svg, SweepPlotError};
 use crate::units::parse_quantity;
 use clap::Args;
 use std::path::PathBuf;
@@ -41,7 +42,7 @@ pub struct PlotSweepArgs {
 pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
     let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
-    let usage = |e: String| CliError::Usage(format!("{}: {e}", args.data.display()));
+    let usage = |e: SweepPlotError| CliError::Usage(format!("{}: {e}", args.data.display()));
     if args.y.is_empty() {
         return Err(CliError::Usage("--y: give at least one column".into()));
     }

@@ -1,54 +1,18 @@
-//! Plots of sweep results (the CSV of `advisor sweep`): line plots with one curve per value of
-//! a grouping column, and heat maps with the value printed in each cell. Text in, SVG out; no
-//! I/O. Columns are shown in readable units (MPa, mm, ms) chosen from their SI suffix.
+//! Plots of sweep results (the CSV of `advisor sweep`, read as a [`Table`]): line plots with one
+//! curve per value of a grouping column, and heat maps with the value printed in each cell. Text
+//! in, SVG out; no I/O. Columns are shown in readable units (MPa, mm, ms) chosen from their SI
+//! suffix.
 
 use super::plot::{fmt_num, heatmap_svg, panels_svg, Grid, Panel, PlotError, Series};
-use crate::units::Dim;
+use crate::numerics::table::{Table, TableError};
 
-/// A sweep CSV held as text cells.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    pub columns: Vec<String>,
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// Parse CSV text with a header.
-    pub fn from_csv(text: &str) -> Result<Self, String> {
-        let mut r = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_reader(text.as_bytes());
-        let columns = r
-            .headers()
-            .map_err(|e| e.to_string())?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let rows = r
-            .records()
-            .map(|rec| {
-                rec.map(|r| r.iter().map(str::to_string).collect())
-                    .map_err(|e| e.to_string())
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Self { columns, rows })
-    }
-
-    /// Index of column `name`, or an error listing the columns.
-    pub fn column(&self, name: &str) -> Result<usize, String> {
-        self.columns
-            .iter()
-            .position(|c| c == name)
-            .ok_or_else(|| format!("no column '{name}' (columns: {})", self.columns.join(", ")))
-    }
-
-    /// Numeric value of cell (`row`, `col`); NaN when empty or not a number (failed points).
-    pub fn value(&self, row: usize, col: usize) -> f64 {
-        self.rows[row]
-            .get(col)
-            .and_then(|s| s.trim().parse().ok())
-            .unwrap_or(f64::NAN)
-    }
+/// Why a sweep plot could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepPlotError {
+    #[error(transparent)]
+    Table(#[from] TableError),
+    #[error(transparent)]
+    Plot(#[from] PlotError),
 }
 
 /// How a column is shown: axis label, legend symbol, unit and the factor from SI.
@@ -137,22 +101,6 @@ pub fn display(column: &str) -> Display {
     }
 }
 
-/// The dimension of a column's SI values, from its suffix (for quantities given on the
-/// command line, e.g. a contour level).
-pub fn column_dim(column: &str) -> Dim {
-    [
-        ("_pa", Dim::Pressure),
-        ("_m2", Dim::Area),
-        ("_m_s", Dim::Velocity),
-        ("_m", Dim::Length),
-        ("_s", Dim::Time),
-        ("_kg", Dim::Mass),
-    ]
-    .iter()
-    .find(|(s, _)| column.ends_with(s))
-    .map_or(Dim::Dimensionless, |(_, d)| *d)
-}
-
 /// One line-plot panel per `ys` column: `y` against `x`, one curve per distinct value of
 /// `group` (in order of appearance), points sorted by x; failed points are left out.
 pub fn line_panels(
@@ -161,7 +109,7 @@ pub fn line_panels(
     x: &str,
     ys: &[String],
     group: Option<&str>,
-) -> Result<Vec<Panel>, String> {
+) -> Result<Vec<Panel>, TableError> {
     let ix = t.column(x)?;
     let ig = group.map(|g| t.column(g)).transpose()?;
     let dx = display(x);
@@ -230,9 +178,9 @@ pub fn lines_svg(
     x: &str,
     ys: &[String],
     group: Option<&str>,
-) -> Result<String, String> {
+) -> Result<String, SweepPlotError> {
     let panels = line_panels(t, title, x, ys, group)?;
-    panels_svg(&panels, 900, 420).map_err(|e: PlotError| e.to_string())
+    Ok(panels_svg(&panels, 900, 420)?)
 }
 
 /// Distinct values of `v` after merging those within a relative 1e-4 of each other (a steady
@@ -273,7 +221,7 @@ pub fn heatmap(
     y: &str,
     z: &str,
     contour: Option<f64>,
-) -> Result<String, String> {
+) -> Result<String, SweepPlotError> {
     let (ix, iy, iz) = (t.column(x)?, t.column(y)?, t.column(z)?);
     let col = |i: usize| (0..t.rows.len()).map(|r| t.value(r, i)).collect::<Vec<_>>();
     let (xs, xi) = categories(&col(ix));
@@ -304,7 +252,7 @@ pub fn heatmap(
             (level, format!("{} = {}", dz.symbol, value_format(level)))
         }),
     };
-    heatmap_svg(&g, 900, 560).map_err(|e| e.to_string())
+    Ok(heatmap_svg(&g, 900, 560)?)
 }
 
 #[cfg(test)]
@@ -346,7 +294,7 @@ mod tests {
         )
         .unwrap();
         assert!(svg.contains("0.120") && svg.starts_with("<svg"));
-        assert!(t.column("nope").unwrap_err().contains("mass_kg"));
+        assert!(t.column("nope").unwrap_err().to_string().contains("mass_kg"));
         assert_eq!(display("opening_m").legend(0.00012), "x_v = 0.12 mm");
     }
 }

@@ -32,7 +32,7 @@
 pub mod basis;
 pub mod quality;
 
-use crate::report::sweep::{column_dim, Table};
+use crate::numerics::table::{column_dim, Table};
 use crate::numerics::qp;
 use basis::{exponents, n_terms, Scale, Transform};
 use nalgebra::{DMatrix, DVector};

@@ -1,0 +1,91 @@
+//! Tables of rows held as text cells: the CSV a sweep writes, read back for plots and fits.
+//!
+//! A column's name carries its SI unit as a suffix (`mass_kg`, `opening_m`, `peak_pressure_pa`,
+//! the convention of [`crate::params::ParamSpec::column`]); [`column_dim`] reads the dimension
+//! back from it, so that a quantity given for a column (a contour level, a filter value) can be
+//! parsed with its unit.
+
+use crate::units::Dim;
+
+/// Why a table could not be read or a column not found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    /// The text is not CSV with a header (the CSV reader's message).
+    #[error("{message}")]
+    Csv { message: String },
+    #[error("no column '{column}' (columns: {available})")]
+    UnknownColumn { column: String, available: String },
+}
+
+impl TableError {
+    fn csv(e: csv::Error) -> Self {
+        Self::Csv {
+            message: e.to_string(),
+        }
+    }
+}
+
+/// A table of rows held as text cells, e.g. a sweep CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Parse CSV text with a header.
+    pub fn from_csv(text: &str) -> Result<Self, TableError> {
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_reader(text.as_bytes());
+        let columns = r
+            .headers()
+            .map_err(TableError::csv)?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let rows = r
+            .records()
+            .map(|rec| {
+                rec.map(|r| r.iter().map(str::to_string).collect())
+                    .map_err(TableError::csv)
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { columns, rows })
+    }
+
+    /// Index of column `name`, or an error listing the columns.
+    pub fn column(&self, name: &str) -> Result<usize, TableError> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| TableError::UnknownColumn {
+                column: name.into(),
+                available: self.columns.join(", "),
+            })
+    }
+
+    /// Numeric value of cell (`row`, `col`); NaN when empty or not a number (failed points).
+    pub fn value(&self, row: usize, col: usize) -> f64 {
+        self.rows[row]
+            .get(col)
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(f64::NAN)
+    }
+}
+
+/// The dimension of a column's SI values, from its suffix (for quantities given for a column,
+/// e.g. a contour level); dimensionless without a known suffix.
+pub fn column_dim(column: &str) -> Dim {
+    [
+        ("_pa", Dim::Pressure),
+        ("_m2", Dim::Area),
+        ("_m_s", Dim::Velocity),
+        ("_m", Dim::Length),
+        ("_s", Dim::Time),
+        ("_kg", Dim::Mass),
+    ]
+    .iter()
+    .find(|(s, _)| column.ends_with(s))
+    .map_or(Dim::Dimensionless, |(_, d)| *d)
+}
