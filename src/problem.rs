@@ -3,18 +3,13 @@
 //! `--set NAME=VALUE` overrides.
 //!
 //! Everything a user types is checked here, once, against the ranges of [`crate::params`]; the
-//! kernel downstream assumes a valid problem. Problem files are flat TOML: one key per parameter
+//! kernel downstream assumes a valid problem (the model builds its physical constants from it:
+//! `model::actuator::Actuator::of`). This layer knows no model type: the choices it validates
+//! ([`ResponseModel`], [`CavitationModel`], [`Direction`], [`Physics`]) are its own. Problem files are flat TOML: one key per parameter
 //! (`mass = "37 kg"`, or an SI number `mass = 37`), the choices `response_model` and
 //! `direction`, and optional tables (`[sweep]`) used by other commands. An unknown key is an error
 //! naming the key and its line.
 
-use crate::model::actuator::Actuator;
-use crate::model::cylinder::Cylinder;
-use crate::model::end_stop::{Cushion, EndStops};
-use crate::model::friction::LuGre;
-use crate::model::liquid::{Air, Cavitation, Liquid};
-use crate::model::valve::Relief;
-use crate::model::valve::ResponseModel;
 use crate::params::{closest, spec, ParamSpec, Params, PARAMS};
 use crate::units::{check_bare_si, format_quantity, parse_quantity, UnitError};
 use std::collections::BTreeMap;
@@ -88,6 +83,40 @@ impl Direction {
         match s {
             "extend" => Some(Self::Extend),
             "retract" => Some(Self::Retract),
+            _ => None,
+        }
+    }
+}
+
+/// How the spool follows its command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResponseModel {
+    /// Constant spool speed, full opening reached in `t_sp`.
+    Ramp,
+    /// First-order lag with time constant `t_sp/3`.
+    FirstOrder,
+    /// Instantaneous switching whatever `t_sp`.
+    Instant,
+}
+
+impl ResponseModel {
+    /// All names, as written in problem files and on the command line.
+    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ramp => "ramp",
+            Self::FirstOrder => "first-order",
+            Self::Instant => "instant",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "ramp" => Some(Self::Ramp),
+            "first-order" | "first_order" => Some(Self::FirstOrder),
+            "instant" => Some(Self::Instant),
             _ => None,
         }
     }
@@ -561,69 +590,6 @@ impl Problem {
             "the run must end after the falling edge".into(),
         )?;
         Ok(())
-    }
-
-    /// Physical constants for the kernel.
-    pub fn actuator(&self) -> Actuator {
-        let p = &self.params;
-        let root = (2.0 / p.density).sqrt();
-        let gain = |area: Option<f64>| area.map(|a| p.flow_coefficient * a * root);
-        Actuator {
-            cylinder: Cylinder {
-                area_a_m2: self.area_a(),
-                area_b_m2: self.area_b(),
-                stroke_m: p.stroke,
-                dead_volume_a_m3: p.dead_volume_a,
-                dead_volume_b_m3: p.dead_volume_b,
-            },
-            friction: LuGre {
-                coulomb_n: p.coulomb_friction,
-                stiction_n: p.stiction_friction,
-                stribeck_velocity_m_s: p.stribeck_velocity,
-                stribeck_exponent: p.stribeck_exponent,
-                sigma0: p.bristle_stiffness,
-                sigma1: p.bristle_damping,
-                sigma2: p.viscous_friction,
-            },
-            liquid: Liquid {
-                bulk_modulus_pa: p.bulk_modulus,
-                cavitation: match self.cavitation {
-                    CavitationModel::None => Cavitation::None,
-                    CavitationModel::Clamp => Cavitation::Clamp {
-                        floor_pa: p.vapour_pressure,
-                    },
-                    CavitationModel::Vapour => Cavitation::Vapour {
-                        floor_pa: p.vapour_pressure,
-                    },
-                },
-                air: (p.air_fraction > 0.0).then_some(Air {
-                    fraction: p.air_fraction,
-                    polytropic_index: p.polytropic_index,
-                }),
-            },
-            mass_kg: p.mass,
-            load_n: p.load_force,
-            supply_pa: p.pump_pressure,
-            tank_pa: p.tank_pressure,
-            end_stops: p.end_stop_stiffness.map(|k| EndStops {
-                stiffness_n_m: k,
-                damping_n_s_m: p.end_stop_damping,
-            }),
-            cushion: p.cushion_length.map(|l| Cushion {
-                length_m: l,
-                gain: p.flow_coefficient * p.cushion_area * root,
-            }),
-            piston_leakage: p.piston_leakage,
-            valve_leakage: p.valve_leakage,
-            relief: p.relief_pressure.map(|c| Relief {
-                cracking_pa: c,
-                gain: p.relief_gain,
-            }),
-            transition_pa2: p.transition_pressure * p.transition_pressure,
-            valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
-            throttle_a_gain: gain(p.throttle_a),
-            throttle_b_gain: gain(p.throttle_b),
-        }
     }
 
     /// Signed spool amplitude, m.

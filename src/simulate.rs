@@ -112,7 +112,7 @@ pub fn solver_settings(problem: &Problem) -> Settings<N> {
 pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
     problem.validate()?;
     let p = &problem.params;
-    let actuator = problem.actuator();
+    let actuator = Actuator::of(problem);
     let settings = solver_settings(problem);
     let stroke = p.stroke;
     // With end stops the rod may press into them; only a stop that gives way is an error.

@@ -438,15 +438,14 @@ fn jacobian_check_of(
 
 fn jac_problems() -> Vec<Actuator> {
     vec![
-        fig4().actuator(),
-        with(&[
+        Actuator::of(&fig4()),
+        Actuator::of(&with(&[
             ("throttle_a", "10mm2"),
             ("throttle_b", "5mm2"),
             ("dead_volume_a", "3cm3"),
             ("tank_pressure", "0.3MPa"),
             ("stribeck_exponent", "2"),
-        ])
-        .actuator(),
+        ])),
     ]
 }
 
@@ -474,7 +473,7 @@ proptest! {
 fn jacobian_check_detects_small_errors() {
     // The comparison must be able to fail: a 1e-3 relative error in any nonzero entry (or a
     // dropped x-dependence of the chamber stiffness) is caught.
-    let a = fig4().actuator();
+    let a = Actuator::of(&fig4());
     let y = State::new(0.3, 0.5, 2e6, 1e6, 3e-7);
     let xv = 3e-4;
     let j = a.jacobian_at(xv, &y);
@@ -499,7 +498,7 @@ fn jacobian_check_detects_small_errors() {
 #[test]
 fn jacobian_near_orifice_transition_and_low_speed() {
     // Deterministic corners: Δp across an open port within a few Δp_t of zero, slow sliding.
-    let a = fig4().actuator();
+    let a = Actuator::of(&fig4());
     for &(p1, p2) in &[
         (6.3e6 - 300.0, 200.0),
         (6.3e6 + 50.0, -800.0),

@@ -2,7 +2,7 @@
 //! valves and the physics presets, against references and conservation laws.
 
 use advisor::metrics::Warning;
-use advisor::model::actuator::{State, P1, P2, V, X, Z};
+use advisor::model::actuator::{Actuator, State, P1, P2, V, X, Z};
 use advisor::problem::{Physics, Problem};
 use advisor::simulate::{simulate, Options, SimError, Simulation};
 use assert_cmd::Command;
@@ -212,7 +212,7 @@ fn extended_jacobian_matches_finite_differences() {
     p.set_text("air_fraction", "0.01").unwrap();
     p.set_text("end_stop_stiffness", "1e9 N/m").unwrap();
     p.set_text("end_stop_damping", "1e5 N*s/m").unwrap();
-    let a = p.actuator();
+    let a = Actuator::of(&p);
     let states = [
         (3.2e-4, State::new(0.78, 0.6, 2e6, 9e6, 3e-7)), // cushion engaged (outlet B), relief open
         (-3.2e-4, State::new(0.02, -0.4, -3e6, 4e6, -2e-7)), // retract into the cap-end cushion, void in 1

@@ -18,8 +18,11 @@ use super::cylinder::Cylinder;
 use super::end_stop::{Cushion, EndStops};
 use super::friction::LuGre;
 use super::liquid::{Liquid, Regime};
+use super::liquid::{Air, Cavitation};
 use super::valve::{orifice, Relief, SpoolPhase};
+use crate::problem::{CavitationModel, Problem};
 use crate::solver::OdeSystem;
+use std::f64::consts::PI;
 use nalgebra::{SMatrix, SVector};
 
 /// State dimension.
@@ -94,6 +97,71 @@ fn inv2(k: Option<f64>) -> f64 {
 }
 
 impl Actuator {
+    /// The physical constants of a validated problem (gains `Cd·A·√(2/ρ)` of every orifice,
+    /// chamber geometry, friction, liquid): the one place where the model reads the parameter
+    /// table.
+    pub fn of(problem: &Problem) -> Self {
+        let p = &problem.params;
+        let root = (2.0 / p.density).sqrt();
+        let gain = |area: Option<f64>| area.map(|a| p.flow_coefficient * a * root);
+        Actuator {
+            cylinder: Cylinder {
+                area_a_m2: problem.area_a(),
+                area_b_m2: problem.area_b(),
+                stroke_m: p.stroke,
+                dead_volume_a_m3: p.dead_volume_a,
+                dead_volume_b_m3: p.dead_volume_b,
+            },
+            friction: LuGre {
+                coulomb_n: p.coulomb_friction,
+                stiction_n: p.stiction_friction,
+                stribeck_velocity_m_s: p.stribeck_velocity,
+                stribeck_exponent: p.stribeck_exponent,
+                sigma0: p.bristle_stiffness,
+                sigma1: p.bristle_damping,
+                sigma2: p.viscous_friction,
+            },
+            liquid: Liquid {
+                bulk_modulus_pa: p.bulk_modulus,
+                cavitation: match problem.cavitation {
+                    CavitationModel::None => Cavitation::None,
+                    CavitationModel::Clamp => Cavitation::Clamp {
+                        floor_pa: p.vapour_pressure,
+                    },
+                    CavitationModel::Vapour => Cavitation::Vapour {
+                        floor_pa: p.vapour_pressure,
+                    },
+                },
+                air: (p.air_fraction > 0.0).then_some(Air {
+                    fraction: p.air_fraction,
+                    polytropic_index: p.polytropic_index,
+                }),
+            },
+            mass_kg: p.mass,
+            load_n: p.load_force,
+            supply_pa: p.pump_pressure,
+            tank_pa: p.tank_pressure,
+            end_stops: p.end_stop_stiffness.map(|k| EndStops {
+                stiffness_n_m: k,
+                damping_n_s_m: p.end_stop_damping,
+            }),
+            cushion: p.cushion_length.map(|l| Cushion {
+                length_m: l,
+                gain: p.flow_coefficient * p.cushion_area * root,
+            }),
+            piston_leakage: p.piston_leakage,
+            valve_leakage: p.valve_leakage,
+            relief: p.relief_pressure.map(|c| Relief {
+                cracking_pa: c,
+                gain: p.relief_gain,
+            }),
+            transition_pa2: p.transition_pressure * p.transition_pressure,
+            valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
+            throttle_a_gain: gain(p.throttle_a),
+            throttle_b_gain: gain(p.throttle_b),
+        }
+    }
+
     /// Flow gain of one line and its derivative with respect to x: valve port, throttle and
     /// (on the outlet side) cushion in series. `d` is the distance to the cushioned end and
     /// `dd_dx` its derivative.
@@ -397,13 +465,12 @@ fn structured_inverse(j: &SMatrix<f64, N, N>, c: f64) -> Option<SMatrix<f64, N, 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Problem;
 
     #[test]
     fn structured_inverse_equals_the_dense_one() {
         let mut p = Problem::default();
         p.set_text("throttle_a", "10mm2").unwrap();
-        let a = p.actuator();
+        let a = Actuator::of(&p);
         for (k, &(xv, v)) in [(3.2e-4, 0.8), (0.0, -0.02), (-2e-4, 1e-4), (3.2e-4, 0.0)]
             .iter()
             .enumerate()

@@ -20,6 +20,8 @@
 //! ODE state: the run is split into [`SpoolPhase`]s on which `x_v(t)` is smooth, and the
 //! integrator restarts at each phase boundary.
 
+use crate::problem::ResponseModel;
+
 /// `(q, dq/dΔp)` of the regularised orifice law.
 #[inline]
 pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
@@ -39,40 +41,6 @@ pub fn series(kv: f64, kt: Option<f64>) -> f64 {
             } else {
                 kv * kt / (kv * kv + kt * kt).sqrt()
             }
-        }
-    }
-}
-
-/// How the spool follows its command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ResponseModel {
-    /// Constant spool speed, full opening reached in `t_sp`.
-    Ramp,
-    /// First-order lag with time constant `t_sp/3`.
-    FirstOrder,
-    /// Instantaneous switching whatever `t_sp`.
-    Instant,
-}
-
-impl ResponseModel {
-    /// All names, as written in problem files and on the command line.
-    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Ramp => "ramp",
-            Self::FirstOrder => "first-order",
-            Self::Instant => "instant",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "ramp" => Some(Self::Ramp),
-            "first-order" | "first_order" => Some(Self::FirstOrder),
-            "instant" => Some(Self::Instant),
-            _ => None,
         }
     }
 }
