@@ -5,7 +5,8 @@
 
 use super::output::{design_json, scenario_line};
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
-use super::{split_assignment, CliError, Format, ScenarioArgs};
+use super::args::{split_assignment, Format, ScenarioArgs};
+use super::error::CliError;
 use crate::params::spec;
 use crate::problem::InputError;
 use crate::units::{format_quantity, parse_quantity};

@@ -5,7 +5,8 @@
 //! `predict` evaluates every model of a file at `--at`, or answers an inverse question
 //! (`--solve-for COL --max|--min --subject-to RESP<=Q`) by bracketing on the surrogate.
 
-use super::{CliError, Format};
+use super::args::Format;
+use super::error::CliError;
 use crate::problem::InputError;
 use crate::report::surrogate as plot;
 use crate::numerics::table::{column_dim, Table};

@@ -1,7 +1,9 @@
 //! `advisor optimize`: flags → optimizer settings, progress on stderr, table or JSON.
 
 use super::output::{metrics_json, metrics_table};
-use super::{CliError, Format, ObjectiveArg, OptimizeArgs};
+use super::args::{Format, ObjectiveArg, OptimizeArgs};
+use super::error::CliError;
+use super::report_files;
 use crate::optimize::{
     optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
 };
@@ -110,7 +112,7 @@ impl Observer for Progress {
 
 /// The optimizer settings the flags describe.
 pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Settings, CliError> {
-    super::report_cmd::control_format(args)?;
+    report_files::control_format(args)?;
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     let mut s = Settings::new(pmax);
     s.space = design_space(args, problem)?;
@@ -152,7 +154,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     if let Some(bar) = &progress.0 {
         bar.finish_and_clear();
     }
-    super::report_cmd::write_outputs(args, &problem, s.pmax_pa, &r, true)?;
+    report_files::write_outputs(args, None, &problem, s.pmax_pa, &r, true)?;
     finish(args, &problem, &s, &r, wall)
 }
 

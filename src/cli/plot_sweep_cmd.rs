@@ -2,7 +2,7 @@
 //! value of `--group`, one panel per `--y` column) or a heat map with the value in each cell
 //! (`--heatmap Z`, optional `--contour Q`).
 
-use super::CliError;
+use super::error::CliError;
 use crate::problem::InputError;
 use crate::numerics::table::{column_dim, Table};
 use crate::report::sweep::{heatmap, lines_svg, SweepPlotError};

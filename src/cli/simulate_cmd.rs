@@ -1,7 +1,8 @@
 //! `advisor simulate`.
 
 use super::output::{simulation_json, simulation_table};
-use super::{CliError, Format, SimulateArgs};
+use super::args::{Format, SimulateArgs};
+use super::error::CliError;
 use crate::problem::InputError;
 use crate::report::time_history_svg;
 use crate::simulate::{simulate, Options};

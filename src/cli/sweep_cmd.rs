@@ -2,7 +2,8 @@
 //! table), evaluated by [`crate::study`], written row by row as CSV or JSON lines to stdout or
 //! `--out FILE`, with an indicatif progress bar on stderr when stderr is a terminal.
 
-use super::{split_assignment, CliError, ScenarioArgs};
+use super::args::{split_assignment, ScenarioArgs};
+use super::error::CliError;
 use crate::problem::Problem;
 use crate::study::{self, Grid, Progress, Row, RowSink, METRIC_COLUMNS};
 use clap::{Args, ValueEnum};

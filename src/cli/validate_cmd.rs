@@ -3,7 +3,8 @@
 //! [`crate::validate`]) and optionally plot measurement against model.
 
 use super::output::{design_json, scenario_line};
-use super::{CliError, Format, ScenarioArgs};
+use super::args::{Format, ScenarioArgs};
+use super::error::CliError;
 use crate::report::plot::{panels_svg, Panel, Series};
 use crate::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
 use clap::Args;
