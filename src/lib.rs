@@ -9,7 +9,6 @@
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 
 pub mod calibrate;
-pub mod cli;
 pub mod metrics;
 pub mod model;
 pub mod numerics;

@@ -1,8 +1,12 @@
 //! `advisor` binary: parse the command line, run the library, map errors to exit codes
-//! (0 success, 1 infeasible or physical failure, 2 invalid input). Nothing else lives here.
+//! (0 success, 1 infeasible or physical failure, 2 invalid input). The command line itself
+//! (clap definitions, formatting for people, progress bars) is the binary's own module [`cli`]:
+//! the library knows no flag, prints nothing and does not depend on clap or indicatif.
 
-use advisor::cli::{run, Cli};
+mod cli;
+
 use clap::Parser;
+use cli::{run, Cli};
 use std::io::Write;
 use std::process::ExitCode;
 

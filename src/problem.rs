@@ -602,7 +602,7 @@ impl Problem {
 }
 
 /// The error for an unknown parameter name, with a "did you mean" hint.
-pub(crate) fn unknown(name: &str, at: &str) -> InputError {
+pub fn unknown(name: &str, at: &str) -> InputError {
     let hint = match closest(name, &CHOICE_KEYS) {
         Some(c) => format!(" (did you mean '{c}'?)"),
         None => " (see `advisor params` for the list)".into(),

@@ -2,8 +2,8 @@
 //! `sweep`; the limits of `optimize` and `report`) and their mapping to a validated [`Problem`].
 
 use super::error::CliError;
-use crate::problem::{InputError, Problem, PAPER_TOML};
-use crate::units::{parse_list, Dim};
+use advisor::problem::{InputError, Problem, PAPER_TOML};
+use advisor::units::{parse_list, Dim};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 

@@ -1,5 +1,5 @@
 //! `advisor calibrate`: fit uncertain parameters of the scenario to a measured series by
-//! bounded, weighted least squares (Levenberg–Marquardt, see [`crate::calibrate`])
+//! bounded, weighted least squares (Levenberg–Marquardt, see [`advisor::calibrate`])
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
@@ -7,10 +7,10 @@ use super::output::{design_json, scenario_line};
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
 use super::args::{split_assignment, Format, ScenarioArgs};
 use super::error::CliError;
-use crate::params::spec;
-use crate::problem::InputError;
-use crate::units::{format_quantity, parse_quantity};
-use crate::calibrate::{calibrate, free_params, Settings};
+use advisor::params::spec;
+use advisor::problem::InputError;
+use advisor::units::{format_quantity, parse_quantity};
+use advisor::calibrate::{calibrate, free_params, Settings};
 use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;
@@ -46,7 +46,7 @@ fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
     };
     let (name, range) = split_assignment(text).map_err(|_| usage())?;
     let (lo, hi) = range.split_once("..").ok_or_else(usage)?;
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+    let s = spec(name).ok_or_else(|| advisor::problem::unknown(name, ""))?;
     let q = |t: &str| {
         parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),

@@ -1,8 +1,8 @@
 //! The errors that end a command, and their exit status (SPEC §4): 0 success; 1 no design meets
 //! the limits or the run failed physically (end of stroke); 2 invalid input or usage.
 
-use crate::problem::InputError;
-use crate::simulate::SimError;
+use advisor::problem::InputError;
+use advisor::simulate::SimError;
 
 /// Everything that can end a command unsuccessfully.
 #[derive(Debug, thiserror::Error)]
@@ -16,7 +16,7 @@ pub enum CliError {
     #[error("{path}: {message}")]
     Io { path: String, message: String },
     #[error(transparent)]
-    Report(Box<crate::report::design::ReportError>),
+    Report(Box<advisor::report::design::ReportError>),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -30,8 +30,8 @@ impl CliError {
             Self::Sim(SimError::Input(_)) => 2,
             Self::Sim(_) | Self::Infeasible(_) => 1,
             Self::Report(e) => match e.as_ref() {
-                crate::report::design::ReportError::Input(_) => 2,
-                crate::report::design::ReportError::Sim(SimError::Input(_)) => 2,
+                advisor::report::design::ReportError::Input(_) => 2,
+                advisor::report::design::ReportError::Sim(SimError::Input(_)) => 2,
                 _ => 1,
             },
         }
@@ -45,8 +45,8 @@ impl CliError {
     }
 }
 
-impl From<crate::report::design::ReportError> for CliError {
-    fn from(e: crate::report::design::ReportError) -> Self {
+impl From<advisor::report::design::ReportError> for CliError {
+    fn from(e: advisor::report::design::ReportError) -> Self {
         Self::Report(Box::new(e))
     }
 }

@@ -1,4 +1,4 @@
-//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`crate::surrogate`]).
+//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`advisor::surrogate`]).
 //!
 //! `fit` reads a sweep CSV, fits one model per `--response` and writes them all into one model
 //! file (`{"format": "advisor-surrogate/1", "models": [...]}`), printing each model's quality.
@@ -7,13 +7,13 @@
 
 use super::args::Format;
 use super::error::CliError;
-use crate::problem::InputError;
-use crate::report::surrogate as plot;
-use crate::numerics::table::{column_dim, Table};
-use crate::surrogate::{
+use advisor::problem::InputError;
+use advisor::report::surrogate as plot;
+use advisor::numerics::table::{column_dim, Table};
+use advisor::surrogate::{
     self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };
-use crate::units::parse_quantity;
+use advisor::units::parse_quantity;
 use clap::{Args, ValueEnum};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -209,7 +209,7 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             } else {
                 p.clone()
             };
-            let draw = |e: crate::report::plot::PlotError| CliError::io(&p, e);
+            let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
             match model.inputs.len() {
                 1 => write(&p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
                 2 => {

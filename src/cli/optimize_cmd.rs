@@ -4,11 +4,11 @@ use super::output::{metrics_json, metrics_table};
 use super::args::{Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
 use super::report_files;
-use crate::optimize::{
+use advisor::optimize::{
     optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
 };
-use crate::problem::{InputError, Problem};
-use crate::units::{format_quantity, parse_list, parse_quantity, Dim};
+use advisor::problem::{InputError, Problem};
+use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use serde_json::json;
 use std::fmt::Write;
 use std::io::IsTerminal;
@@ -71,7 +71,7 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
             };
             (lo, hi) = (a, z);
         }
-        let spec = crate::params::spec(v.name()).expect("design variables are parameters");
+        let spec = advisor::params::spec(v.name()).expect("design variables are parameters");
         if !(lo < hi && spec.bounds.contains(lo) && spec.bounds.contains(hi))
             || (v == Var::ResponseTime && lo < 0.0)
         {

@@ -1,10 +1,10 @@
 //! Text and JSON renderings of results for people and scripts.
 
-use crate::metrics::Metrics;
-use crate::params::PARAMS;
-use crate::problem::Problem;
-use crate::simulate::Simulation;
-use crate::units::{format_quantity, Dim};
+use advisor::metrics::Metrics;
+use advisor::params::PARAMS;
+use advisor::problem::Problem;
+use advisor::simulate::Simulation;
+use advisor::units::{format_quantity, Dim};
 use serde_json::{json, Value};
 use std::fmt::Write;
 

@@ -3,10 +3,10 @@
 //! (`--heatmap Z`, optional `--contour Q`).
 
 use super::error::CliError;
-use crate::problem::InputError;
-use crate::numerics::table::{column_dim, Table};
-use crate::report::sweep::{heatmap, lines_svg, SweepPlotError};
-use crate::units::parse_quantity;
+use advisor::problem::InputError;
+use advisor::numerics::table::{column_dim, Table};
+use advisor::report::sweep::{heatmap, lines_svg, SweepPlotError};
+use advisor::units::parse_quantity;
 use clap::Args;
 use std::path::PathBuf;
 

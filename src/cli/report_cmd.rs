@@ -5,8 +5,8 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::{optimize_cmd, report_files};
-use crate::optimize::{self, BaselineOutcome, Design, OptimizeResult};
-use crate::problem::Problem;
+use advisor::optimize::{self, BaselineOutcome, Design, OptimizeResult};
+use advisor::problem::Problem;
 use clap::Args;
 use std::path::PathBuf;
 

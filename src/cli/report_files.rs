@@ -1,15 +1,15 @@
-//! The report's files: the design report ([`crate::report::design`]) written as `index.html`
+//! The report's files: the design report ([`advisor::report::design`]) written as `index.html`
 //! (self-contained), `report.md` and its SVG figures, and the control-program table as CSV or
 //! JSON — for `advisor report` and for `advisor optimize --report DIR --control FILE`. All file
 //! writing of the report lives here.
 
 use super::args::OptimizeArgs;
 use super::error::CliError;
-use crate::optimize::OptimizeResult;
-use crate::problem::Problem;
-use crate::report::control::ControlTable;
-use crate::report::design::{self, ReportInput};
-use crate::report::{html, markdown};
+use advisor::optimize::OptimizeResult;
+use advisor::problem::Problem;
+use advisor::report::control::ControlTable;
+use advisor::report::design::{self, ReportInput};
+use advisor::report::{html, markdown};
 use std::path::Path;
 
 /// Format of the `--control` file, from its extension.

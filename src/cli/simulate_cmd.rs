@@ -3,10 +3,10 @@
 use super::output::{simulation_json, simulation_table};
 use super::args::{Format, SimulateArgs};
 use super::error::CliError;
-use crate::problem::InputError;
-use crate::report::time_history_svg;
-use crate::simulate::{simulate, Options};
-use crate::units::{parse_quantity, Dim};
+use advisor::problem::InputError;
+use advisor::report::time_history_svg;
+use advisor::simulate::{simulate, Options};
+use advisor::units::{parse_quantity, Dim};
 
 pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let problem = args.scenario.problem()?;
@@ -25,7 +25,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let start = std::time::Instant::now();
     let mut sim = simulate(&problem, &Options { keep_steps: keep })?;
     sim.warnings
-        .extend(crate::simulate::realistic_comparison(&problem, &sim));
+        .extend(advisor::simulate::realistic_comparison(&problem, &sim));
     let wall = start.elapsed().as_secs_f64();
     if keep {
         let rows = sim.trace(dt);

@@ -1,11 +1,11 @@
 //! `advisor sweep`: the cartesian grid over list flags (or the problem file's `[sweep]`
-//! table), evaluated by [`crate::study`], written row by row as CSV or JSON lines to stdout or
+//! table), evaluated by [`advisor::study`], written row by row as CSV or JSON lines to stdout or
 //! `--out FILE`, with an indicatif progress bar on stderr when stderr is a terminal.
 
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
-use crate::problem::Problem;
-use crate::study::{self, Grid, Progress, Row, RowSink, METRIC_COLUMNS};
+use advisor::problem::Problem;
+use advisor::study::{self, Grid, Progress, Row, RowSink, METRIC_COLUMNS};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};

@@ -1,12 +1,12 @@
 //! `advisor validate`: simulate the scenario of the `simulate` flags, compare it with a
 //! measured series (RMSE, RRMSE and the paper's rating per signal, eqs. 13–14, see
-//! [`crate::validate`]) and optionally plot measurement against model.
+//! [`advisor::validate`]) and optionally plot measurement against model.
 
 use super::output::{design_json, scenario_line};
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
-use crate::report::plot::{panels_svg, Panel, Series};
-use crate::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
+use advisor::report::plot::{panels_svg, Panel, Series};
+use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
 use clap::Args;
 use serde_json::{json, Map, Value};
 use std::fmt::Write;
@@ -123,7 +123,7 @@ pub(super) fn signals_table(s: &mut String, fits: &[SignalFit]) {
 fn overlay_svg(
     measured: &Measured,
     v: &Validation,
-) -> Result<String, crate::report::plot::PlotError> {
+) -> Result<String, advisor::report::plot::PlotError> {
     let t0 = measured.time_s[0];
     let t1 = measured.last_time();
     let dt = ((t1 - t0) / 2000.0).max(1e-6);
