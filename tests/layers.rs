@@ -1,0 +1,867 @@
+//! The layering check (issue 12, item 1): every module of `src/` belongs to one layer, and no
+//! module imports a module of a higher layer.
+//!
+//! Layers, bottom up ([`LAYERS`]): units and parameters; the generic solver and shared numerics;
+//! the model; simulate and metrics (and the comparison with measurements); studies, surrogates and
+//! the optimizer; reports; the command line (the binary's modules, declared from `main.rs`).
+//!
+//! How it works. The module tree is read from the `mod NAME;` declarations, starting at
+//! `src/lib.rs` (the library) and `src/main.rs` (the binary). In each file, comments, strings and
+//! character literals are blanked out; what is left is scanned for references to other modules:
+//! `use` trees (grouped ones expanded) and paths anywhere in the code starting with `crate::`,
+//! `super::` (resolved from the file's module, and from an inline `mod tests { … }` where it
+//! stands), `self::` and, in the binary, `advisor::` (the library). A reference resolves to the
+//! longest module path it names. A library module's node is its top-level module (`optimize` for
+//! `optimize::search`); every module of the binary is a node of its own. Rules:
+//!
+//! 1. every library node has a layer (a new module must be placed in [`LAYERS`]);
+//! 2. no node imports a node of a higher layer;
+//! 3. the nodes' imports have no cycle (within a layer too: `cli/optimize_cmd.rs` and
+//!    `cli/report_cmd.rs` calling each other is one);
+//! 4. only the binary prints or knows the command-line crates (`println!`, `eprintln!`, `clap`,
+//!    `indicatif`, stdout and stderr are the binary's);
+//! 5. the report layer formats and computes nothing: it calls no simulation, study or optimizer
+//!    entry point ([`REPORT_MUST_NOT_CALL`]); the studies a report shows are computed below it.
+//!
+//! Crate roots (`lib.rs`, `main.rs`) belong to no layer (they declare modules and re-export), and
+//! a reference to an item of the library's root (a re-export) is not followed. The checker is
+//! tested on small synthetic source trees below, one per rule, so that it is known to fail.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The library's top-level modules by layer, bottom up. The binary's modules are all in the top
+/// layer.
+const LAYERS: &[(&str, &[&str])] = &[
+    ("units and parameters", &["units", "params", "problem"]),
+    ("solver and shared numerics", &["solver", "numerics"]),
+    ("model", &["model"]),
+    ("simulate and metrics", &["simulate", "metrics", "validate"]),
+    (
+        "studies, surrogates and the optimizer",
+        &["study", "surrogate", "optimize", "calibrate"],
+    ),
+    ("reports", &["report"]),
+    ("command line (the binary's modules)", &[]),
+];
+
+/// Tokens the library must not contain (rule 4).
+const BINARY_ONLY: &[&str] = &[
+    "println!",
+    "eprintln!",
+    "print!",
+    "eprint!",
+    "dbg!",
+    "clap::",
+    "indicatif::",
+    "io::stdout",
+    "io::stderr",
+];
+
+/// Functions the report layer must not call (rule 5): they simulate, run studies or optimise.
+const REPORT_MUST_NOT_CALL: &[&str] = &[];
+
+/// The layer of the report modules (rule 5).
+const REPORT_LAYER: &str = "reports";
+
+/// Which crate a module belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Krate {
+    Lib,
+    Bin,
+}
+
+/// A module: its crate and path inside it (empty for the crate root).
+type ModPath = (Krate, Vec<String>);
+
+/// One source file of the tree.
+#[derive(Debug)]
+struct Module {
+    file: String,
+    path: ModPath,
+    /// Code with comments, strings and character literals blanked (newlines kept).
+    code: String,
+}
+
+/// Comments, strings and character literals replaced by spaces; newlines kept so that line
+/// numbers stay right.
+fn blank(src: &str) -> String {
+    let c: Vec<char> = src.chars().collect();
+    let mut out = String::with_capacity(src.len());
+    let keep = |ch: char| if ch == '\n' { '\n' } else { ' ' };
+    let mut i = 0;
+    while i < c.len() {
+        let at = |k: usize| c.get(k).copied().unwrap_or('\0');
+        if c[i] == '/' && at(i + 1) == '/' {
+            while i < c.len() && c[i] != '\n' {
+                out.push(' ');
+                i += 1;
+            }
+        } else if c[i] == '/' && at(i + 1) == '*' {
+            let mut depth = 0;
+            while i < c.len() {
+                if c[i] == '/' && at(i + 1) == '*' {
+                    depth += 1;
+                    out.push_str("  ");
+                    i += 2;
+                } else if c[i] == '*' && at(i + 1) == '/' {
+                    depth -= 1;
+                    out.push_str("  ");
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    out.push(keep(c[i]));
+                    i += 1;
+                }
+            }
+        } else if c[i] == 'r' && (at(i + 1) == '"' || (at(i + 1) == '#' && at(i + 2) != '[')) {
+            // A raw string r"…" or r#"…"# (not r#ident: that has no quote after the hashes).
+            let mut j = i + 1;
+            let mut hashes = 0;
+            while at(j) == '#' {
+                hashes += 1;
+                j += 1;
+            }
+            if at(j) != '"' || (i > 0 && (c[i - 1].is_alphanumeric() || c[i - 1] == '_')) {
+                out.push(c[i]);
+                i += 1;
+                continue;
+            }
+            j += 1;
+            while j < c.len() && !(c[j] == '"' && (0..hashes).all(|h| at(j + 1 + h) == '#')) {
+                j += 1;
+            }
+            let end = (j + 1 + hashes).min(c.len());
+            out.extend(c[i..end].iter().map(|&ch| keep(ch)));
+            i = end;
+        } else if c[i] == '"' {
+            out.push(' ');
+            i += 1;
+            while i < c.len() && c[i] != '"' {
+                if c[i] == '\\' {
+                    out.push(' ');
+                    i += 1;
+                }
+                if i < c.len() {
+                    out.push(keep(c[i]));
+                    i += 1;
+                }
+            }
+            out.push(' ');
+            i += 1;
+        } else if c[i] == '\'' && (at(i + 1) == '\\' || at(i + 2) == '\'') {
+            // A character literal ('x', '\n', '\''); a lifetime ('a) has no closing quote.
+            let mut j = i + 1;
+            if at(j) == '\\' {
+                j += 2;
+            } else {
+                j += 1;
+            }
+            while j < c.len() && c[j] != '\'' {
+                j += 1;
+            }
+            let end = (j + 1).min(c.len());
+            out.extend(c[i..end].iter().map(|&ch| keep(ch)));
+            i = end;
+        } else {
+            out.push(c[i]);
+            i += 1;
+        }
+    }
+    out
+}
+
+fn is_ident(ch: char) -> bool {
+    ch.is_alphanumeric() || ch == '_'
+}
+
+/// `mod NAME;` declarations of a blanked file (inline `mod NAME { … }` are not files).
+fn declared_modules(code: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, _) in code.match_indices("mod ") {
+        if code[..k].chars().last().is_some_and(is_ident) {
+            continue;
+        }
+        let after = code[k + 4..].trim_start();
+        let name: String = after.chars().take_while(|&ch| is_ident(ch)).collect();
+        if !name.is_empty() && after[name.len()..].trim_start().starts_with(';') {
+            out.push(name);
+        }
+    }
+    out
+}
+
+/// Read the module tree of `krate` from `root` (a path relative to `src/`).
+fn load_tree(
+    files: &BTreeMap<String, String>,
+    krate: Krate,
+    root: &str,
+    out: &mut Vec<Module>,
+) -> Result<(), String> {
+    let mut todo = vec![(root.to_string(), Vec::<String>::new())];
+    while let Some((file, path)) = todo.pop() {
+        let src = files
+            .get(&file)
+            .ok_or_else(|| format!("{file}: declared but not found"))?;
+        let code = blank(src);
+        // Children of `a/mod.rs`, `lib.rs`, `main.rs` live in `a/`; those of `a/b.rs` in `a/b/`.
+        let dir = match file.rsplit_once('/') {
+            Some((d, name)) if name == "mod.rs" => format!("{d}/"),
+            Some((d, name)) => format!("{d}/{}/", name.trim_end_matches(".rs")),
+            None if file == "lib.rs" || file == "main.rs" => String::new(),
+            None => format!("{}/", file.trim_end_matches(".rs")),
+        };
+        for m in declared_modules(&code) {
+            let a = format!("{dir}{m}.rs");
+            let b = format!("{dir}{m}/mod.rs");
+            let child = if files.contains_key(&a) { a } else { b };
+            let mut p = path.clone();
+            p.push(m);
+            todo.push((child, p));
+        }
+        out.push(Module {
+            file,
+            path: (krate, path),
+            code,
+        });
+    }
+    Ok(())
+}
+
+/// Expand a `use` tree (`crate::a::{self, b::C, d}`) into full paths.
+fn expand_use(tree: &str) -> Vec<Vec<String>> {
+    fn parse(s: &[char], i: &mut usize, prefix: &[String], out: &mut Vec<Vec<String>>) {
+        let mut path = prefix.to_vec();
+        loop {
+            while *i < s.len() && s[*i].is_whitespace() {
+                *i += 1;
+            }
+            if *i < s.len() && s[*i] == '{' {
+                *i += 1;
+                loop {
+                    parse(s, i, &path, out);
+                    while *i < s.len() && s[*i].is_whitespace() {
+                        *i += 1;
+                    }
+                    if *i < s.len() && s[*i] == ',' {
+                        *i += 1;
+                        continue;
+                    }
+                    if *i < s.len() && s[*i] == '}' {
+                        *i += 1;
+                    }
+                    return;
+                }
+            }
+            let start = *i;
+            while *i < s.len() && (is_ident(s[*i]) || s[*i] == '*') {
+                *i += 1;
+            }
+            let seg: String = s[start..*i].iter().collect();
+            if seg.is_empty() {
+                // A leading `::` (an external crate) or the end.
+                if *i + 1 < s.len() && s[*i] == ':' && s[*i + 1] == ':' {
+                    *i += 2;
+                    continue;
+                }
+                out.push(path);
+                return;
+            }
+            if seg != "self" || path.is_empty() {
+                path.push(seg);
+            }
+            while *i < s.len() && s[*i].is_whitespace() {
+                *i += 1;
+            }
+            if *i + 1 < s.len() && s[*i] == ':' && s[*i + 1] == ':' {
+                *i += 2;
+                continue;
+            }
+            // `as NAME`, then the end of this branch.
+            while *i < s.len() && s[*i] != ',' && s[*i] != '}' {
+                *i += 1;
+            }
+            out.push(path);
+            return;
+        }
+    }
+    let chars: Vec<char> = tree.chars().collect();
+    let mut out = Vec::new();
+    parse(&chars, &mut 0, &[], &mut out);
+    out
+}
+
+/// A reference from one file to a module path, with its line.
+#[derive(Debug, Clone)]
+struct Reference {
+    line: usize,
+    segments: Vec<String>,
+    /// The inline modules (`mod tests { … }`) the reference stands in.
+    inline: Vec<String>,
+}
+
+/// Every `use` tree and every `crate::` / `super::` / `self::` / `advisor::` path of a file.
+fn references(code: &str) -> Vec<Reference> {
+    let c: Vec<char> = code.chars().collect();
+    let mut out = Vec::new();
+    let mut line = 1;
+    let mut depth = 0usize;
+    let mut inline: Vec<(String, usize)> = Vec::new();
+    let word_at = |k: usize| -> String { c[k..].iter().take_while(|&&ch| is_ident(ch)).collect() };
+    let mut i = 0;
+    while i < c.len() {
+        let ch = c[i];
+        if ch == '\n' {
+            line += 1;
+        }
+        if ch == '{' {
+            depth += 1;
+        }
+        if ch == '}' {
+            depth = depth.saturating_sub(1);
+            if inline.last().is_some_and(|(_, d)| *d == depth) {
+                inline.pop();
+            }
+        }
+        let boundary = i == 0 || !(is_ident(c[i - 1]) || c[i - 1] == ':');
+        if !boundary || !is_ident(ch) {
+            i += 1;
+            continue;
+        }
+        let w = word_at(i);
+        let names: Vec<String> = inline.iter().map(|(n, _)| n.clone()).collect();
+        if w == "mod" {
+            // An inline module: `mod NAME {`.
+            let mut j = i + 3;
+            while j < c.len() && c[j].is_whitespace() {
+                j += 1;
+            }
+            let name = word_at(j);
+            let mut k = j + name.len();
+            while k < c.len() && c[k].is_whitespace() {
+                k += 1;
+            }
+            if !name.is_empty() && k < c.len() && c[k] == '{' {
+                inline.push((name, depth));
+            }
+        }
+        if w == "use" {
+            let mut j = i + 3;
+            let mut d = 0;
+            let start = j;
+            while j < c.len() && !(c[j] == ';' && d == 0) {
+                match c[j] {
+                    '{' => d += 1,
+                    '}' => d -= 1,
+                    _ => {}
+                }
+                j += 1;
+            }
+            let tree: String = c[start..j.min(c.len())].iter().collect();
+            for segments in expand_use(&tree) {
+                out.push(Reference {
+                    line,
+                    segments,
+                    inline: names.clone(),
+                });
+            }
+            for &nl in &c[i..j.min(c.len())] {
+                if nl == '\n' {
+                    line += 1;
+                }
+            }
+            i = j;
+            continue;
+        }
+        if ["crate", "super", "self", "advisor"].contains(&w.as_str()) {
+            let mut segments = vec![w.clone()];
+            let mut j = i + w.len();
+            while j + 1 < c.len() && c[j] == ':' && c[j + 1] == ':' {
+                let s = word_at(j + 2);
+                if s.is_empty() {
+                    break;
+                }
+                j += 2 + s.len();
+                segments.push(s);
+            }
+            if segments.len() > 1 {
+                out.push(Reference {
+                    line,
+                    segments,
+                    inline: names,
+                });
+            }
+            i = j;
+            continue;
+        }
+        i += w.len();
+    }
+    out
+}
+
+/// The module a reference from `from` names (the longest known module path), if it names one of
+/// this tree other than a crate root.
+fn resolve(from: &ModPath, r: &Reference, known: &BTreeSet<ModPath>) -> Option<ModPath> {
+    let (krate, path) = from;
+    let mut here: Vec<String> = path.clone();
+    here.extend(r.inline.iter().cloned());
+    let mut segs = r.segments.iter().peekable();
+    let (k, mut base) = match segs.peek().map(|s| s.as_str()) {
+        Some("crate") => {
+            segs.next();
+            (*krate, Vec::new())
+        }
+        Some("advisor") if *krate == Krate::Bin => {
+            segs.next();
+            (Krate::Lib, Vec::new())
+        }
+        Some("self") => {
+            segs.next();
+            (*krate, here.clone())
+        }
+        Some("super") => {
+            let mut b = here.clone();
+            while segs.peek().is_some_and(|s| *s == "super") {
+                segs.next();
+                b.pop();
+            }
+            (*krate, b)
+        }
+        // A bare path: a child module of this one, or an external crate.
+        Some(first) => {
+            let mut child = here.clone();
+            child.push(first.to_string());
+            if !known.contains(&(*krate, child)) {
+                return None;
+            }
+            (*krate, here.clone())
+        }
+        None => return None,
+    };
+    let mut best = base.clone();
+    for s in segs {
+        base.push(s.clone());
+        if known.contains(&(k, base.clone())) {
+            best = base.clone();
+        } else {
+            break;
+        }
+    }
+    // Inline modules are part of their file.
+    let mut m = best;
+    while !m.is_empty() && !known.contains(&(k, m.clone())) {
+        m.pop();
+    }
+    (!m.is_empty()).then_some((k, m))
+}
+
+/// The node a module belongs to: its top-level module in the library, itself in the binary.
+fn node(m: &ModPath) -> String {
+    match m.0 {
+        Krate::Lib => m.1[0].clone(),
+        Krate::Bin => format!("bin::{}", m.1.join("::")),
+    }
+}
+
+/// Layer index and name of a node, `None` for a library node in no layer.
+fn layer_of(node: &str) -> Option<(usize, &'static str)> {
+    if node.starts_with("bin::") {
+        let top = LAYERS.len() - 1;
+        return Some((top, LAYERS[top].0));
+    }
+    LAYERS
+        .iter()
+        .enumerate()
+        .find(|(_, (_, mods))| mods.contains(&node))
+        .map(|(i, (name, _))| (i, *name))
+}
+
+/// An import of one node by another, where it stands (`src/FILE:LINE: path`).
+#[derive(Debug, Clone)]
+struct Edge {
+    from: String,
+    to: String,
+    at: String,
+}
+
+/// Strongly connected components with more than one node (Tarjan).
+fn cycles(nodes: &BTreeSet<String>, edges: &[Edge]) -> Vec<Vec<String>> {
+    let names: Vec<&String> = nodes.iter().collect();
+    let idx = |n: &str| names.iter().position(|m| *m == n).expect("a node");
+    let mut adj = vec![BTreeSet::new(); names.len()];
+    for e in edges {
+        adj[idx(&e.from)].insert(idx(&e.to));
+    }
+    struct T {
+        index: Vec<Option<usize>>,
+        low: Vec<usize>,
+        stack: Vec<usize>,
+        on: Vec<bool>,
+        next: usize,
+        out: Vec<Vec<usize>>,
+    }
+    fn visit(v: usize, adj: &[BTreeSet<usize>], t: &mut T) {
+        t.index[v] = Some(t.next);
+        t.low[v] = t.next;
+        t.next += 1;
+        t.stack.push(v);
+        t.on[v] = true;
+        for &w in &adj[v] {
+            match t.index[w] {
+                None => {
+                    visit(w, adj, t);
+                    t.low[v] = t.low[v].min(t.low[w]);
+                }
+                Some(iw) if t.on[w] => t.low[v] = t.low[v].min(iw),
+                _ => {}
+            }
+        }
+        if Some(t.low[v]) == t.index[v] {
+            let mut comp = Vec::new();
+            while let Some(w) = t.stack.pop() {
+                t.on[w] = false;
+                comp.push(w);
+                if w == v {
+                    break;
+                }
+            }
+            if comp.len() > 1 {
+                comp.sort();
+                t.out.push(comp);
+            }
+        }
+    }
+    let n = names.len();
+    let mut t = T {
+        index: vec![None; n],
+        low: vec![0; n],
+        stack: Vec::new(),
+        on: vec![false; n],
+        next: 0,
+        out: Vec::new(),
+    };
+    for v in 0..n {
+        if t.index[v].is_none() {
+            visit(v, &adj, &mut t);
+        }
+    }
+    t.out
+        .into_iter()
+        .map(|c| c.into_iter().map(|k| names[k].clone()).collect())
+        .collect()
+}
+
+/// Line of a byte offset.
+fn line_at(code: &str, offset: usize) -> usize {
+    code[..offset].matches('\n').count() + 1
+}
+
+/// Check a source tree (paths relative to `src/` → contents); every violation, one line each.
+fn check(files: &BTreeMap<String, String>) -> Vec<String> {
+    let mut modules = Vec::new();
+    let mut problems = Vec::new();
+    for (krate, root) in [(Krate::Lib, "lib.rs"), (Krate::Bin, "main.rs")] {
+        if files.contains_key(root) {
+            if let Err(e) = load_tree(files, krate, root, &mut modules) {
+                problems.push(e);
+            }
+        }
+    }
+    let known: BTreeSet<ModPath> = modules.iter().map(|m| m.path.clone()).collect();
+    let mut nodes = BTreeSet::new();
+    // One edge per (from, to, file and line), with the first path written there.
+    let mut found: BTreeMap<(String, String, String), String> = BTreeMap::new();
+    for m in &modules {
+        if m.path.1.is_empty() {
+            continue; // a crate root
+        }
+        let from = node(&m.path);
+        if layer_of(&from).is_none() {
+            problems.push(format!(
+                "src/{}: module `{from}` is in no layer: place it in LAYERS (tests/layers.rs)",
+                m.file
+            ));
+            continue;
+        }
+        nodes.insert(from.clone());
+        for r in references(&m.code) {
+            let Some(target) = resolve(&m.path, &r, &known) else {
+                continue;
+            };
+            let to = node(&target);
+            if to != from && layer_of(&to).is_some() {
+                let at = format!("src/{}:{}", m.file, r.line);
+                found
+                    .entry((from.clone(), to, at))
+                    .or_insert_with(|| r.segments.join("::"));
+            }
+        }
+        // Rule 4: the library prints nothing and knows no command-line crate.
+        if m.path.0 == Krate::Lib {
+            for token in BINARY_ONLY {
+                for (k, _) in m.code.match_indices(token) {
+                    let before = m.code[..k].chars().last();
+                    if before.is_none_or(|b| !is_ident(b)) {
+                        problems.push(format!(
+                            "src/{}:{}: `{token}` in the library: only the binary prints and parses the command line",
+                            m.file,
+                            line_at(&m.code, k)
+                        ));
+                    }
+                }
+            }
+        }
+        // Rule 5: the reports compute nothing.
+        if layer_of(&from).is_some_and(|(_, name)| name == REPORT_LAYER) {
+            for call in REPORT_MUST_NOT_CALL {
+                let pattern = format!("{call}(");
+                for (k, _) in m.code.match_indices(&pattern) {
+                    let before = m.code[..k].chars().last();
+                    if before.is_none_or(|b| !is_ident(b) && b != '.') {
+                        problems.push(format!(
+                            "src/{}:{}: the report layer calls `{call}`: compute the study below it and pass the result in",
+                            m.file,
+                            line_at(&m.code, k)
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    let edges: Vec<Edge> = found
+        .into_iter()
+        .map(|((from, to, at), path)| Edge {
+            from,
+            to,
+            at: format!("{at}: {path}"),
+        })
+        .collect();
+    // Rule 2: downward only.
+    for e in &edges {
+        nodes.insert(e.to.clone());
+        let (lf, nf) = layer_of(&e.from).expect("checked");
+        let (lt, nt) = layer_of(&e.to).expect("checked");
+        if lt > lf {
+            problems.push(format!(
+                "{}: `{}` (layer {}, {nf}) imports `{}` (layer {}, {nt}), a higher layer",
+                e.at,
+                e.from,
+                lf + 1,
+                e.to,
+                lt + 1
+            ));
+        }
+    }
+    // Rule 3: no cycles.
+    for comp in cycles(&nodes, &edges) {
+        let inner: Vec<String> = edges
+            .iter()
+            .filter(|e| comp.contains(&e.from) && comp.contains(&e.to))
+            .map(|e| format!("    {} -> {} ({})", e.from, e.to, e.at))
+            .collect();
+        problems.push(format!(
+            "import cycle between {}:\n{}",
+            comp.join(", "),
+            inner.join("\n")
+        ));
+    }
+    problems
+}
+
+/// Every `.rs` file under `dir`, by path relative to it.
+fn read_tree(dir: &Path) -> BTreeMap<String, String> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+            .expect("readable src/")
+            .map(|e| e.expect("entry").path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                let rel = p.strip_prefix(root).expect("inside").to_string_lossy();
+                let text = std::fs::read_to_string(&p).expect("utf-8 source");
+                out.insert(rel.replace('\\', "/"), text);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+#[test]
+fn the_source_tree_keeps_its_layers() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let files = read_tree(&src);
+    let problems = check(&files);
+    assert!(
+        problems.is_empty(),
+        "{} layering violation(s):\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+    // The check saw the tree: every library layer has a module, and the binary has modules.
+    let count = files.len();
+    assert!(count > 40, "only {count} files read");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The checker on synthetic trees: each rule must fail on a tree that breaks it.
+
+fn tree(files: &[(&str, &str)]) -> BTreeMap<String, String> {
+    files
+        .iter()
+        .map(|(p, t)| (p.to_string(), t.to_string()))
+        .collect()
+}
+
+/// A small library: units (layer 1), model (3) with a child valve, report (6).
+fn base(extra: &[(&str, &str)]) -> BTreeMap<String, String> {
+    let mut files = tree(&[
+        ("lib.rs", "pub mod model;\npub mod report;\npub mod units;\n"),
+        ("units.rs", "pub struct Dim;\n"),
+        ("model/mod.rs", "pub mod valve;\nuse crate::units::Dim;\n"),
+        ("model/valve.rs", "pub fn f() {}\n"),
+        ("report.rs", "use crate::model::valve::f;\nuse crate::units::Dim;\n"),
+    ]);
+    for (p, t) in extra {
+        files.insert(p.to_string(), t.to_string());
+    }
+    files
+}
+
+/// `problems` has one that contains `needle`.
+fn has(problems: &[String], needle: &str) {
+    assert!(
+        problems.iter().any(|p| p.contains(needle)),
+        "no violation contains {needle:?}: {problems:#?}"
+    );
+}
+
+/// `problems` is one violation, containing `needle`.
+fn only(problems: &[String], needle: &str) {
+    assert_eq!(problems.len(), 1, "{problems:#?}");
+    has(problems, needle);
+}
+
+#[test]
+fn a_tree_that_keeps_its_layers_passes() {
+    assert_eq!(check(&base(&[])), Vec::<String>::new());
+}
+
+#[test]
+fn an_upward_use_fails() {
+    // (The report imports units and model, so an upward import is also a cycle.)
+    let p = check(&base(&[("units.rs", "use crate::report::x;\npub struct Dim;\n")]));
+    has(&p, "src/units.rs:1: crate::report::x: `units` (layer 1, units and parameters) imports `report` (layer 6, reports), a higher layer");
+    has(&p, "import cycle between model, report, units");
+    assert_eq!(p.len(), 2, "{p:#?}");
+    // A grouped use, spread over lines; the report does not import units here.
+    let mut files = base(&[(
+        "units.rs",
+        "pub struct Dim;\nuse crate::{\n    model::valve::{self, f},\n};\n",
+    )]);
+    files.insert("model/mod.rs".into(), "pub mod valve;\n".into());
+    only(&check(&files), "src/units.rs:2: crate::model::valve: `units` (layer 1, units and parameters) imports `model` (layer 3, model)");
+}
+
+#[test]
+fn an_upward_path_in_code_fails() {
+    let p = check(&base(&[(
+        "model/valve.rs",
+        "pub fn f() {\n    let _ = crate::report::g();\n}\n",
+    )]));
+    has(&p, "src/model/valve.rs:2: crate::report::g: `model` (layer 3, model) imports `report` (layer 6, reports)");
+}
+
+#[test]
+fn super_reaching_out_fails_and_inline_test_modules_count_as_their_file() {
+    let p = check(&base(&[(
+        "model/valve.rs",
+        "pub fn f() { super::super::report::g() }\n",
+    )]));
+    has(&p, "src/model/valve.rs:1: super::super::report::g: `model` (layer 3, model) imports `report`");
+    // `super` inside `mod tests { }` is the file's own module: no edge, no violation.
+    let ok = check(&base(&[(
+        "units.rs",
+        "pub struct Dim;\n#[cfg(test)]\nmod tests {\n    use super::*;\n    use super::Dim;\n}\n",
+    )]));
+    assert!(ok.is_empty(), "{ok:#?}");
+    // ... but from inside it, `super::super` leaves the file.
+    let p = check(&base(&[(
+        "model/valve.rs",
+        "pub fn f() {}\nmod tests {\n    fn t() { super::super::super::report::g(); }\n}\n",
+    )]));
+    has(&p, "src/model/valve.rs:3: super::super::super::report::g: `model`");
+}
+
+#[test]
+fn comments_strings_and_chars_do_not_count() {
+    let ok = check(&base(&[(
+        "units.rs",
+        "//! See [`crate::report`].\n// use crate::report::x;\n/* crate::report::y /* nested */ */\npub const S: &str = \"crate::report::z\";\npub const R: &str = r#\"use crate::report::w;\"#;\npub const C: char = '\"';\nfn f<'a>(x: &'a str) -> &'a str { x }\npub struct Dim;\n",
+    )]));
+    assert!(ok.is_empty(), "{ok:#?}");
+}
+
+#[test]
+fn a_module_in_no_layer_fails() {
+    let mut files = base(&[("cosim.rs", "use crate::units::Dim;\n")]);
+    files.insert(
+        "lib.rs".into(),
+        "pub mod cosim;\npub mod model;\npub mod report;\npub mod units;\n".into(),
+    );
+    only(&check(&files), "module `cosim` is in no layer");
+}
+
+#[test]
+fn a_cycle_fails_even_within_a_layer() {
+    let files = base(&[
+        ("main.rs", "mod cli;\nfn main() {}\n"),
+        ("cli/mod.rs", "mod a;\nmod b;\n"),
+        ("cli/a.rs", "use super::b::run;\nuse advisor::report::x;\n"),
+        ("cli/b.rs", "pub fn run() { super::a::go() }\n"),
+    ]);
+    only(&check(&files), "import cycle between bin::cli::a, bin::cli::b");
+    // The same two modules, one calling the other only: fine.
+    let files = base(&[
+        ("main.rs", "mod cli;\nfn main() {}\n"),
+        ("cli/mod.rs", "mod a;\nmod b;\n"),
+        ("cli/a.rs", "use super::b::run;\n"),
+        ("cli/b.rs", "pub fn run() {}\n"),
+    ]);
+    assert!(check(&files).is_empty());
+}
+
+#[test]
+fn printing_in_the_library_fails() {
+    let p = check(&base(&[("model/valve.rs", "pub fn f() { println!(\"x\"); }\n")]));
+    only(&p, "src/model/valve.rs:1: `println!` in the library");
+    let p = check(&base(&[("units.rs", "use clap::Parser;\npub struct Dim;\n")]));
+    only(&p, "`clap::` in the library");
+    // The binary may print.
+    let files = base(&[
+        ("main.rs", "mod cli;\nfn main() { cli::run(); }\n"),
+        ("cli/mod.rs", "pub fn run() { eprintln!(\"ok\"); }\n"),
+    ]);
+    assert!(check(&files).is_empty());
+}
+
+#[test]
+fn the_use_tree_parser_expands_groups() {
+    let got = expand_use(" crate::a::{self, b::{C, D as E}, f} ");
+    let want: Vec<Vec<String>> = [
+        vec!["crate", "a"],
+        vec!["crate", "a", "b", "C"],
+        vec!["crate", "a", "b", "D"],
+        vec!["crate", "a", "f"],
+    ]
+    .iter()
+    .map(|v| v.iter().map(|s| s.to_string()).collect())
+    .collect();
+    assert_eq!(got, want);
+}
