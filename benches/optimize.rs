@@ -10,7 +10,7 @@
 //! * brute force: 41 × 101 grid over the box → T* (computed once at the start, in parallel);
 //! * ours: `advisor::optimize::optimize` on the reduced space, with default settings for seeds
 //!   1–5, and with the first trust-region radius set to each of the peers' first steps (seed 1);
-//!   simulations to the band and wall time from `Observer::evaluated` (every simulation in
+//!   simulations to the band and wall time from `Observer::finished` (every simulation in
 //!   evaluation order, after its batch finished). The bisection's own runs are reused by our
 //!   models, and counted once, as for the peers;
 //! * COBYLA (`cobyla` crate): objective t_b, constraints 1 − peak/pmax ≥ 0, v/v_req − 1 ≥ 0,

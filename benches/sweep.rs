@@ -3,7 +3,7 @@
 //! (issue 3): ≤ 50 ms wall on 2 cores.
 
 use advisor::problem::Problem;
-use advisor::study::{self, Grid, NoProgress, Row};
+use advisor::study::{self, Grid, Row};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn grid_25(c: &mut Criterion) {
@@ -18,7 +18,7 @@ fn grid_25(c: &mut Criterion) {
             let s = study::run(
                 std::hint::black_box(&base),
                 &grid,
-                &mut NoProgress,
+                &mut (),
                 &mut rows,
             )
             .expect("collects");

@@ -15,6 +15,7 @@ pub mod numerics;
 pub mod optimize;
 pub mod params;
 pub mod problem;
+pub mod progress;
 pub mod report;
 pub mod simulate;
 pub mod solver;

@@ -10,11 +10,12 @@
 //!   whose result is an error message; the study goes on.
 //!
 //! No I/O and no printing here: the CLI (`advisor sweep`) formats the rows and draws the
-//! progress bar through [`Progress`].
+//! progress bar through an [`Observer`].
 
 use crate::metrics::Metrics;
 use crate::params::spec;
 use crate::problem::{unknown, InputError, Problem, CHOICE_KEYS};
+use crate::progress::{Observer, Phase};
 use crate::simulate::{simulate, Options};
 use crate::units::parse_list;
 use rayon::prelude::*;
@@ -330,19 +331,6 @@ pub fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
     }
 }
 
-/// Observer of a running study (e.g. a progress bar).
-pub trait Progress {
-    /// `done` of `total` points have been delivered to the sink.
-    fn on_point(&mut self, done: usize, total: usize);
-}
-
-/// No progress reporting.
-pub struct NoProgress;
-
-impl Progress for NoProgress {
-    fn on_point(&mut self, _done: usize, _total: usize) {}
-}
-
 /// Receiver of the rows, in grid order.
 pub trait RowSink {
     type Error;
@@ -375,11 +363,13 @@ pub struct Summary {
 }
 
 /// Evaluate every point of `grid` on top of `base` in parallel (rayon's current pool) and
-/// hand the rows to `sink` in grid order. Stops early only when the sink fails.
+/// hand the rows to `sink` in grid order. The observer sees each row before the sink and the
+/// count of rows delivered after it ([`Phase::Sweep`], of the grid's points). Stops early only
+/// when the sink fails.
 pub fn run<S: RowSink>(
     base: &Problem,
     grid: &Grid,
-    progress: &mut dyn Progress,
+    observer: &mut dyn Observer<Row>,
     sink: &mut S,
 ) -> Result<Summary, S::Error> {
     let total = grid.len();
@@ -398,8 +388,9 @@ pub fn run<S: RowSink>(
         for row in rows {
             summary.points += 1;
             summary.failed += usize::from(row.result.is_err());
+            observer.finished(summary.points, &row);
             sink.row(row)?;
-            progress.on_point(summary.points, total);
+            observer.progress(Phase::Sweep, summary.points, Some(total));
         }
         sink.end_chunk()?;
         start = end;

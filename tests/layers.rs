@@ -39,7 +39,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("simulate and metrics", &["simulate", "metrics", "validate"]),
     (
         "studies, surrogates and the optimizer",
-        &["study", "surrogate", "optimize", "calibrate"],
+        &["progress", "study", "surrogate", "optimize", "calibrate"],
     ),
     ("reports", &["report"]),
     ("command line (the binary's modules)", &[]),

@@ -2,6 +2,7 @@
 
 use advisor::optimize::{evaluate, optimize, Design, DesignSpace, Settings, Var};
 use advisor::problem::Problem;
+use advisor::progress::{Observer, Phase};
 use assert_cmd::Command;
 
 fn p47() -> Problem {
@@ -284,9 +285,9 @@ fn without_a_baseline_the_count_still_includes_its_one_run() {
     // At 1 MPa even the smallest opening exceeds the limit: the bisection stops after one run.
     // With an explicit speed the search goes on, and that run is counted (and numbered) too.
     struct Count(Vec<usize>);
-    impl advisor::optimize::Observer for Count {
-        fn progress(&mut self, _: &str, _: usize) {}
-        fn evaluated(&mut self, n: usize, _: &advisor::optimize::Evaluation) {
+    impl Observer<advisor::optimize::Evaluation> for Count {
+        fn progress(&mut self, _: Phase, _: usize, _: Option<usize>) {}
+        fn finished(&mut self, n: usize, _: &advisor::optimize::Evaluation) {
             self.0.push(n);
         }
     }

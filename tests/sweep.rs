@@ -5,7 +5,7 @@ mod common;
 use common::*;
 
 use advisor::problem::Problem;
-use advisor::study::{self, Grid, NoProgress, Row};
+use advisor::study::{self, Grid, Row};
 use assert_cmd::Command;
 use predicates::prelude::*;
 use std::path::Path;
@@ -35,7 +35,7 @@ fn study_of(file: &str) -> Vec<Row> {
     let base = Problem::from_toml(&src, file).expect("valid problem");
     let grid = Grid::parse(&base.sweep, "sweep.").expect("valid [sweep]");
     let mut rows: Vec<Row> = Vec::new();
-    let summary = study::run(&base, &grid, &mut NoProgress, &mut rows).expect("collects");
+    let summary = study::run(&base, &grid, &mut (), &mut rows).expect("collects");
     assert_eq!(summary.points, grid.len());
     assert_eq!(summary.failed, 0, "{file}: failed points");
     rows
@@ -304,7 +304,7 @@ fn library_rows_match_thread_pools() {
             .unwrap();
         pool.install(|| {
             let mut rows: Vec<Row> = Vec::new();
-            study::run(&base, &grid, &mut NoProgress, &mut rows).unwrap();
+            study::run(&base, &grid, &mut (), &mut rows).unwrap();
             rows
         })
     };

@@ -5,8 +5,9 @@ use super::args::{Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
 use super::report_files;
 use advisor::optimize::{
-    optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
+    optimize, Design, DesignSpace, Evaluation, Objective, OptimizeResult, Settings, Var,
 };
+use advisor::progress::{Observer, Phase};
 use advisor::problem::{InputError, Problem};
 use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use serde_json::json;
@@ -101,8 +102,8 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
 /// Spinner on stderr when it is a terminal; silent otherwise.
 struct Progress(Option<indicatif::ProgressBar>);
 
-impl Observer for Progress {
-    fn progress(&mut self, phase: &str, done: usize) {
+impl Observer<Evaluation> for Progress {
+    fn progress(&mut self, phase: Phase, done: usize, _total: Option<usize>) {
         if let Some(bar) = &self.0 {
             bar.set_message(format!("{phase}: {done} simulations"));
             bar.tick();

@@ -5,7 +5,8 @@
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
 use advisor::problem::Problem;
-use advisor::study::{self, Grid, Progress, Row, RowSink, METRIC_COLUMNS};
+use advisor::progress::{Observer, Phase};
+use advisor::study::{self, Grid, Row, RowSink, METRIC_COLUMNS};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
@@ -202,8 +203,8 @@ impl<W: Write> RowSink for Writer<W> {
 /// An indicatif bar on stderr, hidden unless stderr is a terminal.
 struct Bar(ProgressBar);
 
-impl Progress for Bar {
-    fn on_point(&mut self, done: usize, _total: usize) {
+impl Observer<Row> for Bar {
+    fn progress(&mut self, _phase: Phase, done: usize, _total: Option<usize>) {
         self.0.set_position(done as u64);
     }
 }

@@ -33,7 +33,7 @@
 mod search;
 mod trust;
 
-pub use search::{optimize, FrontierPoint, Objective, Observer, OptimizeResult, Settings};
+pub use search::{optimize, FrontierPoint, Objective, OptimizeResult, Settings};
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;

@@ -5,6 +5,7 @@
 use super::{baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
+use crate::progress::{Observer, Phase};
 use crate::simulate::SimError;
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
@@ -160,20 +161,6 @@ impl Settings {
     }
 }
 
-/// Progress reporting (drawn by the CLI).
-pub trait Observer {
-    /// `done` simulations so far in phase `phase`.
-    fn progress(&mut self, phase: &str, done: usize);
-    /// Each new simulation of the search (cache misses), in evaluation order, after its batch
-    /// finished; `n` counts the simulations so far including the baseline bisection's, as
-    /// [`OptimizeResult::evaluations`] does. For benchmarks (issue 5 verification). [ignored]
-    fn evaluated(&mut self, _n: usize, _e: &Evaluation) {}
-}
-
-impl Observer for () {
-    fn progress(&mut self, _: &str, _: usize) {}
-}
-
 /// One frontier point: the least braking time found at a required speed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FrontierPoint {
@@ -201,18 +188,18 @@ pub struct OptimizeResult {
 }
 
 /// Cached parallel evaluator.
-struct Evaluator<'a, O: Observer> {
+struct Evaluator<'a, O: Observer<Evaluation>> {
     /// One design → one evaluation (the simulation; a closed form in the unit tests).
     simulate: &'a (dyn Fn(&Design) -> Evaluation + Sync),
     cache: HashMap<[u64; 5], Evaluation>,
     order: Vec<[u64; 5]>,
     observer: &'a mut O,
-    phase: &'static str,
+    phase: Phase,
     /// Simulations counted before the first batch and not in the cache.
     offset: usize,
 }
 
-impl<O: Observer> Evaluator<'_, O> {
+impl<O: Observer<Evaluation>> Evaluator<'_, O> {
     /// Evaluate a batch (in parallel; results in input order).
     fn batch(&mut self, designs: &[Design]) -> Vec<Evaluation> {
         let mut todo: Vec<Design> = Vec::new();
@@ -227,10 +214,10 @@ impl<O: Observer> Evaluator<'_, O> {
         for e in done {
             let k = e.design.key();
             self.order.push(k);
-            self.observer.evaluated(self.offset + self.order.len(), &e);
+            self.observer.finished(self.offset + self.order.len(), &e);
             self.cache.insert(k, e);
         }
-        self.observer.progress(self.phase, self.cache.len());
+        self.observer.progress(self.phase, self.cache.len(), None);
         designs
             .iter()
             .map(|d| self.cache[&d.key()].clone())
@@ -393,7 +380,7 @@ impl Local<'_> {
     /// simulated design is better by the feasibility rules (Δ doubles, up to 0.5, when the step
     /// used at least half of it), else halves Δ. A coordinate no evaluated design in the window spans
     /// by Δ/2 first gets a point at ±Δ along it (all such points in one parallel batch).
-    fn search<O: Observer>(
+    fn search<O: Observer<Evaluation>>(
         &self,
         ev: &mut Evaluator<O>,
         mut u: Vec<f64>,
@@ -501,15 +488,19 @@ impl Local<'_> {
     }
 }
 
-/// Run the whole optimisation.
-pub fn optimize<O: Observer>(
+/// Run the whole optimisation. The observer sees the phases ([`Phase::Baseline`],
+/// [`Phase::Local`], [`Phase::Global`]) with the simulations so far, and each new simulation of
+/// the search (cache misses) in evaluation order after its batch finished, numbered after the
+/// baseline bisection's as [`OptimizeResult::evaluations`] counts them (for the benchmarks of
+/// issue 5).
+pub fn optimize<O: Observer<Evaluation>>(
     base: &Problem,
     s: &Settings,
     observer: &mut O,
 ) -> Result<OptimizeResult, SimError> {
     base.validate()?;
     s.validate()?;
-    observer.progress("baseline", 0);
+    observer.progress(Phase::Baseline, 0, None);
     let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
     let (baseline_eval, trail, mut evaluations) = match &base_out {
         BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), &b.trail[..], b.evaluations),
@@ -522,7 +513,7 @@ pub fn optimize<O: Observer>(
         cache: HashMap::new(),
         order: Vec::new(),
         observer,
-        phase: "global",
+        phase: Phase::Global,
         offset: 0,
     };
     // The bisection's runs are designs like any other: the local models reuse them (those that
@@ -625,7 +616,7 @@ pub fn optimize<O: Observer>(
     // v_req), so refining it first gives a good design in a few simulations; the global phase
     // then guards against a better basin elsewhere. It is refined in the space without
     // throttles (the last one), when the baseline lies in it.
-    ev.phase = "local";
+    ev.phase = Phase::Local;
     let warm = subspaces.len() - 1;
     let mut warm_ran = false;
     if let Some(b) = &baseline_eval {
@@ -637,7 +628,7 @@ pub fn optimize<O: Observer>(
     }
 
     // Global phase: a Latin hypercube per space, plus the baseline's corner of the throttle box.
-    ev.phase = "global";
+    ev.phase = Phase::Global;
     let mut candidates: Vec<(usize, Vec<f64>)> = Vec::new();
     for (si, sub) in subspaces.iter().enumerate() {
         let n = (s.samples_per_var * sub.vars.len()).max(2 * sub.vars.len() + 1);
@@ -678,7 +669,7 @@ pub fn optimize<O: Observer>(
     keep(&mut best, evals[ranked[0]].clone());
 
     // Local phase: the same trust region from the best starts of the sample.
-    ev.phase = "local";
+    ev.phase = Phase::Local;
     for &start in ranked.iter().take(s.local_starts) {
         let (si, ref u0) = candidates[start];
         let e = local(si).search(&mut ev, u0.clone(), evals[start].clone());
@@ -804,7 +795,7 @@ mod tests {
             cache: HashMap::new(),
             order: Vec::new(),
             observer: &mut observer,
-            phase: "local",
+            phase: Phase::Local,
             offset: 0,
         };
         let local = Local {

@@ -11,7 +11,7 @@
 use crate::metrics::Metrics;
 use crate::optimize::Design;
 use crate::problem::{InputError, Problem};
-use crate::study::{self, Axis, Grid, NoProgress, Row};
+use crate::study::{self, Axis, Grid, Row};
 use serde_json::json;
 
 /// Mass factors simulated for each mass of the table: −10 %, nominal, +10 %.
@@ -47,7 +47,7 @@ pub fn study(base: &Problem, openings: &[f64], masses: &[f64]) -> Result<Vec<Cel
         Axis::numbers("opening", openings.to_vec())?,
     ])?;
     let mut rows: Vec<Row> = Vec::new();
-    let Ok(_) = study::run(base, &grid, &mut NoProgress, &mut rows);
+    let Ok(_) = study::run(base, &grid, &mut (), &mut rows);
     let no = openings.len();
     let metrics = |k: usize| {
         rows.get(k)

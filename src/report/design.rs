@@ -16,7 +16,7 @@ use crate::optimize::{Design, OptimizeResult};
 use crate::params::{spec, PARAMS};
 use crate::problem::{Direction, InputError, Problem};
 use crate::simulate::{simulate, Options, SimError};
-use crate::study::{self, Axis, Grid, NoProgress, Row};
+use crate::study::{self, Axis, Grid, Row};
 use crate::units::{format_quantity, Dim};
 
 /// Why a report could not be built.
@@ -213,7 +213,7 @@ fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
 fn run_grid(base: &Problem, axes: Vec<Axis>) -> Result<Vec<Row>, InputError> {
     let grid = Grid::new(axes)?;
     let mut rows: Vec<Row> = Vec::new();
-    let Ok(_) = study::run(base, &grid, &mut NoProgress, &mut rows);
+    let Ok(_) = study::run(base, &grid, &mut (), &mut rows);
     Ok(rows)
 }
 

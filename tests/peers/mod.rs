@@ -10,9 +10,9 @@
 #![allow(dead_code)] // the bench and the test each use their own subset
 
 use advisor::optimize::{
-    baseline, evaluate, optimize, BaselineOutcome, Design, DesignSpace, Evaluation, Observer,
-    Settings, Var,
+    baseline, evaluate, optimize, BaselineOutcome, Design, DesignSpace, Evaluation, Settings, Var,
 };
+use advisor::progress::{Observer, Phase};
 use advisor::problem::Problem;
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::neldermead::NelderMead;
@@ -216,9 +216,9 @@ pub struct Clock {
     evals: Vec<(usize, Evaluation, Duration)>,
 }
 
-impl Observer for Clock {
-    fn progress(&mut self, _: &str, _: usize) {}
-    fn evaluated(&mut self, n: usize, e: &Evaluation) {
+impl Observer<Evaluation> for Clock {
+    fn progress(&mut self, _: Phase, _: usize, _: Option<usize>) {}
+    fn finished(&mut self, n: usize, e: &Evaluation) {
         self.evals.push((n, e.clone(), self.start.elapsed()));
     }
 }
