@@ -7,16 +7,16 @@
 //!   chunk's rows are handed to the sink in order and dropped before the next chunk starts. No
 //!   trajectory is ever kept ([`Options::default`] keeps no steps).
 //! * A point that fails (end of stroke, solver failure, inconsistent parameters) becomes a row
-//!   whose result is an error message; the study goes on.
+//!   whose result is the [`PointError`]; the study goes on.
 //!
 //! No I/O and no printing here: the CLI (`advisor sweep`) formats the rows and draws the
 //! progress bar through an [`Observer`].
 
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, Warning};
 use crate::params::spec;
 use crate::problem::{unknown, InputError, Problem, CHOICE_KEYS};
 use crate::progress::{Observer, Phase};
-use crate::simulate::{simulate, Options};
+use crate::simulate::{simulate, Options, SimError};
 use crate::units::parse_list;
 use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -296,7 +296,21 @@ impl Grid {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointResult {
     pub metrics: Metrics,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
+}
+
+/// Why a point of a study has no metrics.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PointError {
+    /// The point's parameters are out of range or inconsistent (a rod wider than the piston).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The run failed (end of stroke, solver failure).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The simulation panicked: a bug, but it must not take a long study down with it.
+    #[error("internal error: the simulation panicked")]
+    Panicked,
 }
 
 /// One row of a study.
@@ -307,21 +321,27 @@ pub struct Row {
     /// Values of the varied inputs, one per axis.
     pub inputs: Vec<InputValue>,
     /// Metrics, or why the point failed.
-    pub result: Result<PointResult, String>,
+    pub result: Result<PointResult, PointError>,
+}
+
+impl Row {
+    /// The metrics of a point that ran.
+    pub fn metrics(&self) -> Option<Metrics> {
+        self.result.as_ref().ok().map(|p| p.metrics)
+    }
 }
 
 /// Evaluate one point.
 pub fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
     let result = match grid.problem_at(base, point) {
-        Err(e) => Err(e.to_string()),
-        // A kernel panic would be a bug, but it must not take a long study down with it.
+        Err(e) => Err(PointError::Input(e)),
         Ok(p) => match catch_unwind(AssertUnwindSafe(|| simulate(&p, &Options::default()))) {
             Ok(Ok(sim)) => Ok(PointResult {
                 metrics: sim.metrics,
-                warnings: sim.warnings.iter().map(|w| w.to_string()).collect(),
+                warnings: sim.warnings,
             }),
-            Ok(Err(e)) => Err(e.to_string()),
-            Err(_) => Err("internal error: the simulation panicked".into()),
+            Ok(Err(e)) => Err(PointError::Sim(e)),
+            Err(_) => Err(PointError::Panicked),
         },
     };
     Row {

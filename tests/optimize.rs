@@ -24,7 +24,7 @@ fn baseline_reproduces_the_papers_reading_of_fig6() {
         &mut (),
     )
     .unwrap();
-    let b = r.baseline.unwrap().metrics.unwrap();
+    let b = r.baseline.unwrap().metrics().unwrap();
     assert!(
         (b.steady_speed_m_s - 1.015).abs() < 0.005,
         "{}",
@@ -52,7 +52,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
     };
     let r = optimize(&base, &s, &mut ()).unwrap();
     assert!(r.feasible);
-    let best = r.best.metrics.unwrap();
+    let best = r.best.metrics().unwrap();
     assert!(best.peak_pressure_pa <= pmax && best.steady_speed_m_s >= 0.79);
     // Brute force: 21 x 51 grid over the same box.
     let mut brute = f64::INFINITY;
@@ -65,7 +65,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
                 throttle_b_m2: None,
                 relief_pressure_pa: None,
             };
-            if let Some(m) = evaluate(&base, &d).metrics {
+            if let Some(m) = evaluate(&base, &d).metrics() {
                 if m.peak_pressure_pa <= pmax && m.steady_speed_m_s >= 0.79 {
                     brute = brute.min(m.braking_time_s);
                 }
@@ -79,7 +79,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
         brute
     );
     // And it does what the paper says tuning t_sp buys: much less than the baseline.
-    let b = r.baseline.unwrap().metrics.unwrap();
+    let b = r.baseline.unwrap().metrics().unwrap();
     assert!(best.braking_time_s < 0.7 * b.braking_time_s);
 }
 

@@ -198,9 +198,9 @@ fn design_json(d: &Design) -> serde_json::Value {
 }
 
 fn result_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> serde_json::Value {
-    let m = r.best.metrics;
+    let m = r.best.metrics();
     let b = r.baseline.as_ref();
-    let bm = b.and_then(|e| e.metrics);
+    let bm = b.and_then(Evaluation::metrics);
     let improvement = match (m, bm) {
         (Some(m), Some(bm)) => json!({
             "braking_time_s": bm.braking_time_s - m.braking_time_s,
@@ -221,14 +221,14 @@ fn result_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> serd
         "free": s.space.vars.iter().map(|v| v.0.name()).collect::<Vec<_>>(),
         "design": design_json(&r.best.design),
         "metrics": m.map(|m| metrics_json(&m)),
-        "failure": r.best.failure,
+        "failure": r.best.failure().map(ToString::to_string),
         "violation": r.violation,
         "margins": m.map(|m| json!({
             "peak_pressure_pa": s.pmax_pa - m.peak_pressure_pa,
             "steady_speed_m_s": m.steady_speed_m_s.abs() - r.required_speed_m_s,
             "braking_time_s": r.tmax_s.map(|t| t - m.braking_time_s),
         })),
-        "baseline": b.map(|e| json!({"design": design_json(&e.design), "metrics": e.metrics.map(|m| metrics_json(&m))})),
+        "baseline": b.map(|e| json!({"design": design_json(&e.design), "metrics": e.metrics().map(|m| metrics_json(&m))})),
         "improvement": improvement,
         "frontier": r.frontier,
         "evaluations": r.evaluations,
@@ -324,8 +324,8 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
         r.baseline.as_ref().map(|e| &e.design),
         &r.best.design,
     );
-    let bm = r.baseline.as_ref().and_then(|e| e.metrics);
-    match r.best.metrics {
+    let bm = r.baseline.as_ref().and_then(Evaluation::metrics);
+    match r.best.metrics() {
         Some(m) => {
             let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
             type Row<'a> = (&'a str, Option<f64>, f64, &'a dyn Fn(f64) -> String);
@@ -375,7 +375,7 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             let _ = writeln!(
                 s,
                 "  the closest design failed: {}",
-                r.best.failure.clone().unwrap_or_default()
+                r.best.failure().map(ToString::to_string).unwrap_or_default()
             );
         }
     }

@@ -5,8 +5,7 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::{optimize_cmd, report_files};
-use advisor::optimize::{self, BaselineOutcome, Design, OptimizeResult};
-use advisor::problem::Problem;
+use advisor::optimize;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -23,39 +22,6 @@ pub struct ReportArgs {
     pub optimize: OptimizeArgs,
 }
 
-/// The problem's own design as a result (no search): compared with the baseline.
-fn given_design(problem: &Problem, s: &optimize::Settings) -> Result<OptimizeResult, CliError> {
-    let design = Design::of(problem);
-    let best = optimize::evaluate(problem, &design);
-    let bounds = s.space.opening_bounds();
-    let (baseline, evaluations) = match optimize::baseline(problem, s.pmax_pa, bounds)? {
-        BaselineOutcome::Found(b) => (Some(b.evaluation), b.evaluations),
-        BaselineOutcome::Infeasible(_) => (None, 1),
-    };
-    let own_speed = best.metrics.map(|m| m.steady_speed_m_s.abs());
-    // A given design is checked against pmax and, only when --speed is given, a speed.
-    let required = s.speed_m_s.or(own_speed).unwrap_or(0.0);
-    let violation = best.metrics.map_or(f64::INFINITY, |m| {
-        let over = ((m.peak_pressure_pa - s.pmax_pa) / s.pmax_pa).max(0.0);
-        let slow = if required > 0.0 {
-            ((required - m.steady_speed_m_s.abs()) / required).max(0.0)
-        } else {
-            0.0
-        };
-        over + slow
-    });
-    Ok(OptimizeResult {
-        feasible: violation == 0.0,
-        required_speed_m_s: required,
-        tmax_s: None,
-        best,
-        violation,
-        baseline,
-        frontier: Vec::new(),
-        evaluations: evaluations + 1,
-    })
-}
-
 /// `advisor report`.
 pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let o = &args.optimize;
@@ -63,7 +29,7 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let s = optimize_cmd::settings(o, &problem)?;
     let start = std::time::Instant::now();
     let r = if args.no_optimize {
-        given_design(&problem, &s)?
+        optimize::given_design(&problem, &s)?
     } else {
         optimize::optimize(&problem, &s, &mut ())?
     };

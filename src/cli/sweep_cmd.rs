@@ -5,6 +5,7 @@
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
 use advisor::problem::Problem;
+use advisor::metrics::Warning;
 use advisor::progress::{Observer, Phase};
 use advisor::study::{self, Grid, Row, RowSink, METRIC_COLUMNS};
 use clap::{Args, ValueEnum};
@@ -139,6 +140,11 @@ fn value_text(v: &serde_json::Value) -> String {
     }
 }
 
+/// The warnings of a row as sentences.
+fn sentences(warnings: &[Warning]) -> Vec<String> {
+    warnings.iter().map(ToString::to_string).collect()
+}
+
 /// The JSON object of one row, keys in column order.
 pub fn row_json(columns: &[String], row: &Row) -> String {
     let mut parts: Vec<(String, serde_json::Value)> = columns
@@ -149,13 +155,13 @@ pub fn row_json(columns: &[String], row: &Row) -> String {
     let (metrics, warnings, error) = match &row.result {
         Ok(r) => (
             study::metric_values(&r.metrics),
-            serde_json::to_value(&r.warnings).unwrap_or_default(),
+            serde_json::Value::from(sentences(&r.warnings)),
             serde_json::Value::Null,
         ),
         Err(e) => (
             vec![serde_json::Value::Null; METRIC_COLUMNS.len()],
             serde_json::Value::Array(vec![]),
-            serde_json::Value::String(e.clone()),
+            serde_json::Value::String(e.to_string()),
         ),
     };
     parts.extend(METRIC_COLUMNS.iter().map(|k| k.to_string()).zip(metrics));
@@ -184,10 +190,10 @@ impl<W: Write> RowSink for Writer<W> {
                     Ok(r) => study::metric_values(&r.metrics)
                         .iter()
                         .map(value_text)
-                        .chain([r.warnings.join("; "), String::new()])
+                        .chain([sentences(&r.warnings).join("; "), String::new()])
                         .collect(),
                     Err(e) => std::iter::repeat_n(String::new(), METRIC_COLUMNS.len() + 1)
-                        .chain([e.clone()])
+                        .chain([e.to_string()])
                         .collect(),
                 };
                 csv_line(&mut self.out, inputs.chain(rest))

@@ -33,7 +33,7 @@
 mod search;
 mod trust;
 
-pub use search::{optimize, FrontierPoint, Objective, OptimizeResult, Settings};
+pub use search::{given_design, optimize, FrontierPoint, Objective, OptimizeResult, Settings};
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;
@@ -228,24 +228,74 @@ impl Design {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
     pub design: Design,
-    /// `None` when the run failed (end of stroke, solver failure): infeasible.
-    pub metrics: Option<Metrics>,
-    pub failure: Option<String>,
+    /// The run's metrics, or why it failed (end of stroke, solver failure): then the design is
+    /// infeasible.
+    pub run: Result<Metrics, SimError>,
+}
+
+impl Evaluation {
+    /// The metrics of a run that succeeded.
+    pub fn metrics(&self) -> Option<Metrics> {
+        self.run.as_ref().ok().copied()
+    }
+
+    /// Why the run failed, if it did.
+    pub fn failure(&self) -> Option<&SimError> {
+        self.run.as_ref().err()
+    }
 }
 
 /// Simulate one design on the base problem.
 pub fn evaluate(base: &Problem, d: &Design) -> Evaluation {
-    match simulate(&d.apply(base), &Options::default()) {
-        Ok(sim) => Evaluation {
-            design: *d,
-            metrics: Some(sim.metrics),
-            failure: None,
-        },
-        Err(e) => Evaluation {
-            design: *d,
-            metrics: None,
-            failure: Some(e.to_string()),
-        },
+    Evaluation {
+        design: *d,
+        run: simulate(&d.apply(base), &Options::default()).map(|sim| sim.metrics),
+    }
+}
+
+/// The normalised violation of a design whose run failed (end of stroke, solver failure) or
+/// ended on an end stop (the stop brakes, not the valve): larger than a run that succeeded
+/// plausibly has (1000 % over a limit), so that the feasibility rules rank it after every such
+/// run, and finite, so that two failed runs compare equal.
+pub const FAILED_RUN_VIOLATION: f64 = 10.0;
+
+/// The limits a design must meet. Each gives a normalised constraint value `g ≤ 0` (a fraction
+/// of its limit: `g = 0.05` is 5 % beyond it): peak pressure `peak/pmax − 1`, stroke margin
+/// `1 − margin/margin_req`, steady speed `1 − |v|/v_req`, braking time `t_b/tmax − 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Peak-pressure limit, Pa.
+    pub pmax_pa: f64,
+    /// Smallest distance to either end of the stroke, m (`None`: not limited).
+    pub stroke_margin_m: Option<f64>,
+    /// Required steady speed, m/s (`None`: not limited).
+    pub min_speed_m_s: Option<f64>,
+    /// Braking-time limit, s (`None`: not limited).
+    pub max_braking_time_s: Option<f64>,
+}
+
+impl Limits {
+    /// The constraint values `g_k` of the limits that are set, in the order peak pressure,
+    /// stroke margin, steady speed, braking time.
+    pub fn values(&self, m: &Metrics) -> Vec<f64> {
+        let mut g = vec![m.peak_pressure_pa / self.pmax_pa - 1.0];
+        g.extend(self.stroke_margin_m.map(|r| 1.0 - m.stroke_margin_m / r));
+        g.extend(self.min_speed_m_s.map(|v| 1.0 - m.steady_speed_m_s.abs() / v));
+        g.extend(self.max_braking_time_s.map(|t| m.braking_time_s / t - 1.0));
+        g
+    }
+
+    /// The normalised violation `Σ max(g_k, 0)` of a run that succeeded without end contact.
+    pub fn violation_of(&self, m: &Metrics) -> f64 {
+        self.values(m).iter().map(|g| g.max(0.0)).sum()
+    }
+
+    /// The normalised violation of an evaluated design: 0 when it meets every limit,
+    /// [`FAILED_RUN_VIOLATION`] when its run failed or ended on an end stop.
+    pub fn violation(&self, e: &Evaluation) -> f64 {
+        e.metrics()
+            .filter(|m| m.end_contact_time_s.is_none())
+            .map_or(FAILED_RUN_VIOLATION, |m| self.violation_of(&m))
     }
 }
 
@@ -269,7 +319,7 @@ pub enum BaselineOutcome {
 }
 
 fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
-    e.metrics
+    e.metrics()
         .is_some_and(|m| m.peak_pressure_pa <= pmax && m.end_contact_time_s.is_none())
 }
 

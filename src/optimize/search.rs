@@ -2,7 +2,10 @@
 //! space-filling phase, the model-based trust-region local phase ([`super::trust`]), and the
 //! speed ↔ braking-time frontier.
 
-use super::{baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
+use super::{
+    baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
+    FAILED_RUN_VIOLATION,
+};
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
@@ -250,58 +253,60 @@ impl Score {
 /// Objective and the constraint values `g_k` (feasible when all are ≤ 0).
 type Values = (f64, [f64; 3]);
 
-/// The constrained problem being solved.
+/// The constrained problem being solved: the objective and three limits (peak pressure, stroke
+/// margin, and steady speed for the braking-time objective or braking time for the speed one).
 #[derive(Debug, Clone, Copy)]
 struct Constraints {
     objective: Objective,
-    pmax: f64,
-    v_req: f64,
-    tmax: f64,
-    stroke_margin: f64,
+    limits: Limits,
 }
 
 impl Constraints {
+    fn new(objective: Objective, pmax: f64, v_req: f64, tmax: f64, stroke_margin: f64) -> Self {
+        let (min_speed_m_s, max_braking_time_s) = match objective {
+            Objective::BrakingTime => (Some(v_req), None),
+            Objective::Speed => (None, Some(tmax)),
+        };
+        Self {
+            objective,
+            limits: Limits {
+                pmax_pa: pmax,
+                stroke_margin_m: Some(stroke_margin),
+                min_speed_m_s,
+                max_braking_time_s,
+            },
+        }
+    }
+
     fn score(&self, e: &Evaluation) -> Score {
-        // A failed run (end of stroke), or one that ends on an end stop (the stop brakes, not
-        // the valve), is infeasible with a large fixed violation.
-        match e.metrics.filter(|m| m.end_contact_time_s.is_none()) {
-            Some(m) => self.score_metrics(&m),
+        // A failed run (end of stroke), or one that ends on an end stop, is infeasible with a
+        // large fixed violation.
+        match self.model_values(e) {
+            Some((objective, _)) => Score {
+                violation: self.limits.violation(e),
+                objective,
+            },
             None => Score {
-                violation: 10.0,
+                violation: FAILED_RUN_VIOLATION,
                 objective: f64::INFINITY,
             },
         }
     }
 
-    /// Objective and constraint values `g_k ≤ 0` (each normalised by its limit): peak pressure,
-    /// stroke margin, and steady speed (braking-time objective) or braking time (speed objective).
+    /// Objective and the three constraint values `g_k ≤ 0` ([`Limits::values`]).
     fn values(&self, m: &Metrics) -> Values {
-        let peak = m.peak_pressure_pa / self.pmax - 1.0;
-        let margin = 1.0 - m.stroke_margin_m / self.stroke_margin;
-        match self.objective {
-            Objective::BrakingTime => (
-                m.braking_time_s,
-                [peak, margin, 1.0 - m.steady_speed_m_s.abs() / self.v_req],
-            ),
-            Objective::Speed => (
-                -m.steady_speed_m_s.abs(),
-                [peak, margin, m.braking_time_s / self.tmax - 1.0],
-            ),
-        }
-    }
-
-    fn score_metrics(&self, m: &Metrics) -> Score {
-        let (objective, g) = self.values(m);
-        Score {
-            violation: g.iter().map(|v| v.max(0.0)).sum(),
-            objective,
-        }
+        let objective = match self.objective {
+            Objective::BrakingTime => m.braking_time_s,
+            Objective::Speed => -m.steady_speed_m_s.abs(),
+        };
+        let g = self.limits.values(m);
+        (objective, [g[0], g[1], g[2]])
     }
 
     /// Objective and constraint values of a run the local models may use: one that succeeded
     /// without end contact.
     fn model_values(&self, e: &Evaluation) -> Option<Values> {
-        e.metrics
+        e.metrics()
             .filter(|m| m.end_contact_time_s.is_none())
             .map(|m| self.values(&m))
     }
@@ -532,9 +537,13 @@ pub fn optimize<O: Observer<Evaluation>>(
         if needs_baseline {
             // No baseline opening keeps the limit, so there is no required speed (or braking
             // time) to design for: report the closest baseline design and its violation.
-            let violation = closest
-                .metrics
-                .map_or(10.0, |m| (m.peak_pressure_pa / s.pmax_pa - 1.0).max(0.0));
+            let violation = Limits {
+                pmax_pa: s.pmax_pa,
+                stroke_margin_m: None,
+                min_speed_m_s: None,
+                max_braking_time_s: None,
+            }
+            .violation(closest);
             return Ok(OptimizeResult {
                 feasible: false,
                 required_speed_m_s: 0.0,
@@ -547,7 +556,7 @@ pub fn optimize<O: Observer<Evaluation>>(
             });
         }
     }
-    let base_metrics = baseline_eval.as_ref().and_then(|e| e.metrics);
+    let base_metrics = baseline_eval.as_ref().and_then(Evaluation::metrics);
     let v_req = s
         .speed_m_s
         .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
@@ -556,16 +565,11 @@ pub fn optimize<O: Observer<Evaluation>>(
         .tmax_s
         .or(base_metrics.map(|m| m.braking_time_s))
         .unwrap_or(f64::INFINITY);
-    let prob = Constraints {
-        objective: s.objective,
-        pmax: s.pmax_pa,
-        v_req: v_req.max(1e-9),
-        tmax,
-        stroke_margin: s
-            .stroke_margin_m
-            .unwrap_or(0.02 * base.params.stroke)
-            .max(1e-9),
-    };
+    let stroke_margin = s
+        .stroke_margin_m
+        .unwrap_or(0.02 * base.params.stroke)
+        .max(1e-9);
+    let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
 
     // The fixed part of every design: the problem's own values for variables that are not free
     // (a free variable's value here is never read: `design_of` sets it, `coords_of` ignores it).
@@ -689,16 +693,18 @@ pub fn optimize<O: Observer<Evaluation>>(
         .iter()
         .map(|&frac| {
             let level = frac * v_req;
-            let at_level = Constraints {
-                objective: Objective::BrakingTime,
-                v_req: level.max(1e-9),
-                ..prob
-            };
+            let at_level = Constraints::new(
+                Objective::BrakingTime,
+                s.pmax_pa,
+                level.max(1e-9),
+                f64::INFINITY,
+                stroke_margin,
+            );
             let pick = ev
                 .all()
                 .filter(|e| in_space(&e.design))
                 .filter(|e| at_level.score(e).violation == 0.0)
-                .filter_map(|e| e.metrics.map(|m| (e, m)))
+                .filter_map(|e| e.metrics().map(|m| (e, m)))
                 .min_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s));
             FrontierPoint {
                 required_speed_m_s: level,
@@ -712,7 +718,9 @@ pub fn optimize<O: Observer<Evaluation>>(
 
     let feasible = best_score.violation == 0.0;
     let best = match (&base_out, feasible) {
-        (BaselineOutcome::Infeasible(closest), false) if best_score.violation >= 10.0 => {
+        (BaselineOutcome::Infeasible(closest), false)
+            if best_score.violation >= FAILED_RUN_VIOLATION =>
+        {
             closest.clone()
         }
         _ => best,
@@ -730,6 +738,37 @@ pub fn optimize<O: Observer<Evaluation>>(
         baseline: baseline_eval,
         frontier,
         evaluations,
+    })
+}
+
+/// The problem's own design as a result, without a search: simulated and compared with the
+/// baseline. It is checked against pmax and, only when `s.speed_m_s` is given, a speed (its own
+/// speed is the required one otherwise); the stroke margin is not a limit here.
+pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, SimError> {
+    let best = evaluate(base, &Design::of(base));
+    let bounds = s.space.opening_bounds();
+    let (baseline, evaluations) = match baseline(base, s.pmax_pa, bounds)? {
+        BaselineOutcome::Found(b) => (Some(b.evaluation), b.evaluations),
+        BaselineOutcome::Infeasible(_) => (None, 1),
+    };
+    let own_speed = best.metrics().map(|m| m.steady_speed_m_s.abs());
+    let required = s.speed_m_s.or(own_speed).unwrap_or(0.0);
+    let limits = Limits {
+        pmax_pa: s.pmax_pa,
+        stroke_margin_m: None,
+        min_speed_m_s: (required > 0.0).then_some(required),
+        max_braking_time_s: None,
+    };
+    let violation = limits.violation(&best);
+    Ok(OptimizeResult {
+        feasible: violation == 0.0,
+        required_speed_m_s: required,
+        tmax_s: None,
+        best,
+        violation,
+        baseline,
+        frontier: Vec::new(),
+        evaluations: evaluations + 1,
     })
 }
 
@@ -761,8 +800,7 @@ mod tests {
         };
         Evaluation {
             design: *d,
-            metrics: Some(m),
-            failure: None,
+            run: Ok(m),
         }
     }
 
@@ -774,13 +812,7 @@ mod tests {
                 (Var::ResponseTime, 0.0, 0.05),
             ],
         };
-        let prob = Constraints {
-            objective: Objective::BrakingTime,
-            pmax: 20e6,
-            v_req: 1.0,
-            tmax: f64::INFINITY,
-            stroke_margin: 0.01,
-        };
+        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01);
         let fixed = Design {
             opening_m: 0.4e-3,
             response_time_s: 0.0,

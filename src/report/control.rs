@@ -11,7 +11,7 @@
 use crate::metrics::Metrics;
 use crate::optimize::Design;
 use crate::problem::{InputError, Problem};
-use crate::study::{self, Axis, Grid, Row};
+use crate::study::{self, Axis, Grid, PointError, Row};
 use serde_json::json;
 
 /// Mass factors simulated for each mass of the table: −10 %, nominal, +10 %.
@@ -25,7 +25,7 @@ pub struct Cell {
     /// Metrics at mass × [`MASS_FACTORS`].
     pub runs: [Option<Metrics>; 3],
     /// Why the nominal run failed, if it did.
-    pub failure: Option<String>,
+    pub failure: Option<PointError>,
 }
 
 impl Cell {
@@ -49,11 +49,7 @@ pub fn study(base: &Problem, openings: &[f64], masses: &[f64]) -> Result<Vec<Cel
     let mut rows: Vec<Row> = Vec::new();
     let Ok(_) = study::run(base, &grid, &mut (), &mut rows);
     let no = openings.len();
-    let metrics = |k: usize| {
-        rows.get(k)
-            .and_then(|r| r.result.as_ref().ok())
-            .map(|p| p.metrics)
-    };
+    let metrics = |k: usize| rows.get(k).and_then(Row::metrics);
     let mut cells = Vec::with_capacity(masses.len() * no);
     for (im, &m) in masses.iter().enumerate() {
         for (io, &o) in openings.iter().enumerate() {

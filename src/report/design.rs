@@ -29,7 +29,7 @@ pub enum ReportError {
     #[error(transparent)]
     Input(#[from] InputError),
     #[error("no design to report: {0}")]
-    NoDesign(String),
+    NoDesign(SimError),
 }
 
 /// Section headings, in order (the tests look for each).
@@ -217,10 +217,6 @@ fn run_grid(base: &Problem, axes: Vec<Axis>) -> Result<Vec<Row>, InputError> {
     Ok(rows)
 }
 
-fn row_metrics(r: &Row) -> Option<Metrics> {
-    r.result.as_ref().ok().map(|p| p.metrics)
-}
-
 /// `value × factors`, keeping the values inside the parameter's range.
 fn around(name: &str, value: f64) -> Vec<f64> {
     let ok = |v: &f64| spec(name).is_some_and(|s| s.bounds.contains(*v));
@@ -252,20 +248,16 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         result: r,
         optimized,
     } = input;
-    let best = r.best.metrics.ok_or_else(|| {
-        ReportError::NoDesign(
-            r.best
-                .failure
-                .clone()
-                .unwrap_or_else(|| "the run failed".into()),
-        )
-    })?;
+    let best = match &r.best.run {
+        Ok(m) => *m,
+        Err(e) => return Err(ReportError::NoDesign(e.clone())),
+    };
     let design = r.best.design;
     let rec = design.apply(problem);
     let base_eval = r
         .baseline
         .as_ref()
-        .and_then(|e| e.metrics.map(|m| (e.design, m)));
+        .and_then(|e| e.metrics().map(|m| (e.design, m)));
     let label = if !optimized {
         "given design"
     } else if r.feasible {
@@ -545,7 +537,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             x: tsp.iter().map(|t| t * 1e3).collect(),
             y: rows[k * tsp.len()..(k + 1) * tsp.len()]
                 .iter()
-                .map(|r| row_metrics(r).map_or(f64::NAN, |m| m.braking_time_s))
+                .map(|r| r.metrics().map_or(f64::NAN, |m| m.braking_time_s))
                 .collect(),
             dashed: (m - q.mass).abs() > 1e-12,
             markers: false,
@@ -823,7 +815,7 @@ fn map_figures(
             "{name} map cell opening {}, mass {} failed: {}",
             format_quantity(c.opening_m, Dim::Length),
             format_quantity(c.mass_kg, Dim::Mass),
-            c.failure.clone().unwrap_or_default()
+            c.failure.as_ref().map_or(String::new(), ToString::to_string)
         ));
     }
     Ok(vec![
@@ -877,7 +869,7 @@ fn sensitivity(rec: &Problem, best: &Metrics, label: &str) -> Result<Section, Re
         let mut it = runs.iter();
         let res: Vec<Option<Metrics>> = values
             .iter()
-            .map(|x| x.and_then(|_| it.next().and_then(row_metrics)))
+            .map(|x| x.and_then(|_| it.next().and_then(Row::metrics)))
             .collect();
         let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
         let tb = |m: &Metrics| m.braking_time_s;

@@ -10,7 +10,8 @@
 #![allow(dead_code)] // the bench and the test each use their own subset
 
 use advisor::optimize::{
-    baseline, evaluate, optimize, BaselineOutcome, Design, DesignSpace, Evaluation, Settings, Var,
+    baseline, evaluate, optimize, BaselineOutcome, Design, DesignSpace, Evaluation, Limits,
+    Settings, Var,
 };
 use advisor::progress::{Observer, Phase};
 use advisor::problem::Problem;
@@ -70,7 +71,7 @@ impl Reduced {
             BaselineOutcome::Found(b) => b,
             BaselineOutcome::Infeasible(_) => panic!("no baseline"),
         };
-        let m = b.evaluation.metrics.unwrap();
+        let m = b.evaluation.metrics().unwrap();
         let u0 = space.encode(&[b.evaluation.design.opening_m, 0.0]);
         let margin = 0.02 * base.params.stroke;
         Self {
@@ -96,20 +97,20 @@ impl Reduced {
         }
     }
 
-    /// Normalised violation (the optimizer's definition); 10 for a failed run.
+    /// Normalised violation, the optimizer's own ([`Limits::violation`]: peak, stroke margin
+    /// and speed; `FAILED_RUN_VIOLATION` for a failed run).
     pub fn violation(&self, e: &Evaluation) -> f64 {
-        match e.metrics.filter(|m| m.end_contact_time_s.is_none()) {
-            None => 10.0,
-            Some(m) => {
-                (m.peak_pressure_pa / self.pmax - 1.0).max(0.0)
-                    + (1.0 - m.stroke_margin_m / self.margin).max(0.0)
-                    + (1.0 - m.steady_speed_m_s.abs() / self.v_req).max(0.0)
-            }
+        Limits {
+            pmax_pa: self.pmax,
+            stroke_margin_m: Some(self.margin),
+            min_speed_m_s: Some(self.v_req),
+            max_braking_time_s: None,
         }
+        .violation(e)
     }
 
     pub fn feasible_tb(&self, e: &Evaluation) -> Option<f64> {
-        (self.violation(e) == 0.0).then(|| e.metrics.unwrap().braking_time_s)
+        (self.violation(e) == 0.0).then(|| e.metrics().unwrap().braking_time_s)
     }
 
     /// Brute force over the grid: (T*, its design).
@@ -252,7 +253,7 @@ pub fn ours(r: &Reduced, target: f64, seed: u64, radius: Option<f64>) -> Row {
         .find(|(_, e, _)| r.feasible_tb(e).is_some_and(|t| t <= target))
         .map(|(n, _, t)| (*n, *t));
     assert!(res.feasible);
-    let best = res.best.metrics.unwrap().braking_time_s;
+    let best = res.best.metrics().unwrap().braking_time_s;
     Row {
         method: match radius {
             None => "ours (default settings)".into(),
@@ -278,21 +279,21 @@ pub fn cobyla_run(r: &Reduced, target: f64, rhobeg: f64) -> Row {
     let tr = Tracker::new(r, target);
     let obj = |u: &[f64], _: &mut ()| {
         let e = tr.eval(u);
-        e.metrics.map_or(1.0, |m| m.braking_time_s)
+        e.metrics().map_or(1.0, |m| m.braking_time_s)
     };
     let c_peak = |u: &[f64], _: &mut ()| {
         let e = tr.eval(u);
-        e.metrics
+        e.metrics()
             .map_or(-1.0, |m| 1.0 - m.peak_pressure_pa / r.pmax)
     };
     let c_speed = |u: &[f64], _: &mut ()| {
         let e = tr.eval(u);
-        e.metrics
+        e.metrics()
             .map_or(-1.0, |m| m.steady_speed_m_s.abs() / r.v_req - 1.0)
     };
     let c_margin = |u: &[f64], _: &mut ()| {
         let e = tr.eval(u);
-        e.metrics
+        e.metrics()
             .filter(|m| m.end_contact_time_s.is_none())
             .map_or(-1.0, |m| m.stroke_margin_m / r.margin - 1.0)
     };
@@ -326,7 +327,7 @@ impl CostFunction for Penalised<'_> {
             return Err(argmin::core::Error::msg("budget"));
         }
         let e = self.tr.eval(u);
-        let tb = e.metrics.map_or(1.0, |m| m.braking_time_s);
+        let tb = e.metrics().map_or(1.0, |m| m.braking_time_s);
         Ok(tb + MU * self.tr.r.violation(&e))
     }
 }
