@@ -26,9 +26,10 @@
 //! starting at 0 gets `[0, S·L]` (the swept volume of its chamber); any other parameter starting
 //! at 0 needs explicit bounds.
 
-use crate::params::spec;
+use crate::params::{spec, ParamSpec};
 use crate::problem::{InputError, Problem};
 use crate::simulate::SimError;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::validate::{compare, model_at, Measured, ModelSeries, SignalFit};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
@@ -64,8 +65,68 @@ impl Default for Settings {
     }
 }
 
+/// Why the free parameters of a calibration are not usable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetupError {
+    /// Not a parameter at all.
+    Unknown(InputError),
+    /// A parameter that does not shape the time history (`NOT_FITTABLE`).
+    NotFittable { name: String },
+    /// An optional parameter that is absent: there is no start value.
+    Absent { name: String },
+    /// A start value of 0 gives no default bounds to scale.
+    ZeroStart { name: String },
+    ListedTwice { name: String },
+    NoneFree,
+    BoundOutOfRange {
+        name: String,
+        value: String,
+        range: String,
+    },
+    BoundsNotIncreasing { name: String },
+    /// Bounds given for a parameter that is not free.
+    BoundsNotFree { name: String },
+}
+
+impl Describe for SetupError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let free = s.spell(Setting::Name("free"));
+        let bounds = s.spell(Setting::Name("bounds"));
+        match self {
+            Self::Unknown(e) => e.to_string(),
+            Self::NotFittable { name } => {
+                format!("{name}: does not shape the time history and cannot be fitted")
+            }
+            Self::Absent { name } => format!(
+                "{name}: is absent (none) in this problem: give it a start value with {}",
+                s.spell(Setting::AnyParameter)
+            ),
+            Self::ZeroStart { name } => format!(
+                "{name}: starts at 0, so no default bounds can be scaled from it: give {bounds} {name}=LO..HI"
+            ),
+            Self::ListedTwice { name } => format!("{free}: {name} is listed twice"),
+            Self::NoneFree => format!("{free}: name at least one parameter to fit"),
+            Self::BoundOutOfRange { name, value, range } => {
+                format!("{bounds} {name} = {value} is out of range: allowed {range}")
+            }
+            Self::BoundsNotIncreasing { name } => format!("{bounds} {name}: LO must be below HI"),
+            Self::BoundsNotFree { name } => {
+                format!("{bounds} {name}: is not among the {free} parameters")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for SetupError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+impl std::error::Error for SetupError {}
+
 /// Default bounds of `name` for the problem's start value (rules in the module header).
-pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), InputError> {
+pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), SetupError> {
     let s = fittable(name)?;
     let start = start_value(problem, s.name)?;
     let (lo, hi) = if start > 0.0 {
@@ -76,42 +137,28 @@ pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), Input
         match name {
             "dead_volume_a" => (0.0, problem.area_a() * problem.params.stroke),
             "dead_volume_b" => (0.0, problem.area_b() * problem.params.stroke),
-            _ => {
-                return Err(InputError::BadValue {
-                    at: String::new(),
-                    field: name.into(),
-                    message: format!(
-                        "starts at 0, so no default bounds can be scaled from it: give --bounds {name}=LO..HI"
-                    ),
-                })
-            }
+            _ => return Err(SetupError::ZeroStart { name: name.into() }),
         }
     };
     Ok(clip_to_range(s, lo, hi))
 }
 
-fn fittable(name: &str) -> Result<&'static crate::params::ParamSpec, InputError> {
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+fn fittable(name: &str) -> Result<&'static ParamSpec, SetupError> {
+    let s = spec(name).ok_or_else(|| SetupError::Unknown(crate::problem::unknown(name, "")))?;
     if NOT_FITTABLE.contains(&name) {
-        return Err(InputError::BadValue {
-            at: String::new(),
-            field: name.into(),
-            message: "does not shape the time history and cannot be fitted".into(),
-        });
+        return Err(SetupError::NotFittable { name: name.into() });
     }
     Ok(s)
 }
 
-fn start_value(problem: &Problem, name: &str) -> Result<f64, InputError> {
-    problem.get(name).ok_or_else(|| InputError::BadValue {
-        at: String::new(),
-        field: name.into(),
-        message: "is absent (none) in this problem: give it a start value with --set".into(),
-    })
+fn start_value(problem: &Problem, name: &str) -> Result<f64, SetupError> {
+    problem
+        .get(name)
+        .ok_or_else(|| SetupError::Absent { name: name.into() })
 }
 
 /// Clip `[lo, hi]` to the allowed range, stepping just inside an open end.
-fn clip_to_range(s: &crate::params::ParamSpec, lo: f64, hi: f64) -> (f64, f64) {
+fn clip_to_range(s: &ParamSpec, lo: f64, hi: f64) -> (f64, f64) {
     let b = s.bounds;
     let inside = |v: f64, toward: f64| {
         if b.contains(v) {
@@ -137,36 +184,27 @@ pub fn free_params(
     problem: &Problem,
     names: &[String],
     bounds: &[(String, f64, f64)],
-) -> Result<Vec<FreeParam>, InputError> {
+) -> Result<Vec<FreeParam>, SetupError> {
     let mut out: Vec<FreeParam> = Vec::new();
     for name in names {
         let s = fittable(name)?;
         if out.iter().any(|f| f.name == s.name) {
-            return Err(InputError::BadValue {
-                at: String::new(),
-                field: "--free".into(),
-                message: format!("{name} is listed twice"),
-            });
+            return Err(SetupError::ListedTwice { name: name.clone() });
         }
         let start = start_value(problem, s.name)?;
         let (lo, hi) = match bounds.iter().find(|(n, _, _)| n == name) {
             Some(&(_, lo, hi)) => {
                 for v in [lo, hi] {
                     if !s.bounds.contains(v) {
-                        return Err(InputError::OutOfRange {
-                            at: String::new(),
-                            field: format!("--bounds {name}"),
+                        return Err(SetupError::BoundOutOfRange {
+                            name: name.clone(),
                             value: crate::units::format_quantity(v, s.dim),
                             range: s.bounds.describe(s.dim),
                         });
                     }
                 }
                 if lo >= hi {
-                    return Err(InputError::BadValue {
-                        at: String::new(),
-                        field: format!("--bounds {name}"),
-                        message: "LO must be below HI".into(),
-                    });
+                    return Err(SetupError::BoundsNotIncreasing { name: name.clone() });
                 }
                 (lo, hi)
             }
@@ -181,19 +219,11 @@ pub fn free_params(
     }
     for (n, _, _) in bounds {
         if !names.contains(n) {
-            return Err(InputError::BadValue {
-                at: String::new(),
-                field: format!("--bounds {n}"),
-                message: "is not among the --free parameters".into(),
-            });
+            return Err(SetupError::BoundsNotFree { name: n.clone() });
         }
     }
     if out.is_empty() {
-        return Err(InputError::BadValue {
-            at: String::new(),
-            field: "--free".into(),
-            message: "name at least one parameter to fit".into(),
-        });
+        return Err(SetupError::NoneFree);
     }
     Ok(out)
 }

@@ -19,6 +19,7 @@ pub mod progress;
 pub mod report;
 pub mod simulate;
 pub mod solver;
+pub mod spelling;
 pub mod study;
 pub mod surrogate;
 pub mod units;

@@ -14,14 +14,17 @@
 //! ([`crate::solver::Cubic`]), so nothing is missed between step points. No trajectory is kept.
 
 use crate::model::actuator::{State, N, P1, P2, V, X};
+use crate::params::VAPOUR_PRESSURE_PA;
+use crate::problem::REALISTIC_AIR_FRACTION;
 use crate::solver::Step;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
 
 /// Length of the steady-speed window before the falling edge, s.
 pub const STEADY_WINDOW_S: f64 = 0.020;
 /// Relative variation of v in the window above which the pulse counts as too short.
 pub const STEADY_VARIATION_LIMIT: f64 = 0.02;
-/// Gauge pressure below which a real liquid would cavitate, Pa.
-pub const CAVITATION_PRESSURE_PA: f64 = -0.1e6;
+/// Gauge pressure below which a real liquid would cavitate, Pa: the oil's vapour pressure.
+pub const CAVITATION_PRESSURE_PA: f64 = VAPOUR_PRESSURE_PA;
 
 /// What the recorder needs to know about the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,8 +64,10 @@ pub struct Metrics {
     pub stroke_margin_m: f64,
 }
 
-/// Something the user should know about a run that did not fail.
-#[derive(Debug, Clone, PartialEq)]
+/// Something the user should know about a run that did not fail. Serialised with its kind and
+/// numbers (`{"kind": "cavitation", "min_pressure_pa": -6.7e6}`); worded by [`Describe`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Warning {
     /// v varied by more than 2 % in the steady window.
     PulseTooShort { variation: f64 },
@@ -79,43 +84,45 @@ pub enum Warning {
     },
 }
 
-impl std::fmt::Display for Warning {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl Describe for Warning {
+    fn describe(&self, spelling: &dyn Spelling) -> String {
+        let realistic = spelling.spell(Setting::Value("physics", "realistic"));
         match self {
-            Self::PulseTooShort { variation } => write!(
-                f,
-                "pulse too short for a steady speed: v varies by {:.1} % in the 20 ms before the falling edge (limit 2 %)",
-                variation * 100.0
+            Self::PulseTooShort { variation } => format!(
+                "pulse too short for a steady speed: v varies by {:.1} % in the {:.0} ms before the falling edge (limit {:.0} %)",
+                variation * 100.0,
+                STEADY_WINDOW_S * 1e3,
+                STEADY_VARIATION_LIMIT * 100.0
             ),
-            Self::Cavitation { min_pressure_pa } => write!(
-                f,
-                "pressure falls to {:.2} MPa, below -0.1 MPa: a real liquid would cavitate there and the ideal-liquid model is outside its validity",
-                min_pressure_pa / 1e6
+            Self::Cavitation { min_pressure_pa } => format!(
+                "pressure falls to {:.2} MPa, below {:.1} MPa: a real liquid would cavitate there and the ideal-liquid model is outside its validity",
+                min_pressure_pa / 1e6,
+                CAVITATION_PRESSURE_PA / 1e6
             ),
-            Self::RealisticPeak { ideal_peak_pa, realistic_peak_pa: Some(r) } => write!(
-                f,
-                "with realistic physics (vapour cavitation at -0.1 MPa, 0.5 % air, end stops) the braking peak is {:.2} MPa instead of {:.2} MPa ({:+.1} %): design against that with --physics realistic",
+            Self::RealisticPeak { ideal_peak_pa, realistic_peak_pa: Some(r) } => format!(
+                "with realistic physics (vapour cavitation at {:.1} MPa, {:.1} % air, end stops) the braking peak is {:.2} MPa instead of {:.2} MPa ({:+.1} %): design against that with {realistic}",
+                VAPOUR_PRESSURE_PA / 1e6,
+                REALISTIC_AIR_FRACTION * 100.0,
                 r / 1e6,
                 ideal_peak_pa / 1e6,
                 100.0 * (r - ideal_peak_pa) / ideal_peak_pa
             ),
             Self::RealisticPeak { realistic_peak_pa: None, .. } => {
-                write!(f, "the same run with realistic physics failed; check it with --physics realistic")
+                format!("the same run with realistic physics failed; check it with {realistic}")
             }
-            Self::EndContact { time_s } => write!(
-                f,
+            Self::EndContact { time_s } => format!(
                 "the rod hit an end stop at t = {time_s:.4} s: the braking metrics describe the impact, not the valve"
             ),
             Self::NotStopped { end_time_s } => {
-                write!(f, "the rod had not stopped by t = {end_time_s:.3} s (|v| > v_stop near the end)")
+                format!("the rod had not stopped by t = {end_time_s:.3} s (|v| > v_stop near the end)")
             }
         }
     }
 }
 
-impl serde::Serialize for Warning {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(&self.to_string())
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
     }
 }
 

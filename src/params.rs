@@ -6,6 +6,11 @@
 
 use crate::units::{format_quantity, Dim};
 
+/// Gauge pressure at which mineral oil cavitates (vapour and dissolved air come out of
+/// solution), Pa: the default cavitation floor, the realistic preset's, and the level below
+/// which a run with the paper's ideal liquid is outside its validity.
+pub const VAPOUR_PRESSURE_PA: f64 = -0.1e6;
+
 /// Every numeric parameter of a problem, SI. Optional ones are `None` when absent.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -416,7 +421,7 @@ pub static PARAMS: &[ParamSpec] = &[
     num!(
         vapour_pressure,
         Pressure,
-        -0.1e6,
+        VAPOUR_PRESSURE_PA,
         cc(-0.101325e6, 1e6),
         "cavitation floor (gauge) for cavitation = clamp | vapour"
     ),

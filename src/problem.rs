@@ -10,7 +10,7 @@
 //! `direction`, and optional tables (`[sweep]`) used by other commands. An unknown key is an error
 //! naming the key and its line.
 
-use crate::params::{closest, spec, ParamSpec, Params, PARAMS};
+use crate::params::{closest, spec, ParamSpec, Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::units::{check_bare_si, format_quantity, parse_quantity, UnitError};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -416,7 +416,7 @@ impl Problem {
             }
             Physics::Realistic => {
                 self.cavitation = CavitationModel::Vapour;
-                p.vapour_pressure = -0.1e6;
+                p.vapour_pressure = VAPOUR_PRESSURE_PA;
                 p.air_fraction = REALISTIC_AIR_FRACTION;
                 p.end_stop_stiffness = Some(REALISTIC_STOP_STIFFNESS);
                 p.end_stop_damping = REALISTIC_STOP_DAMPING;

@@ -76,6 +76,25 @@ impl std::fmt::Display for InputValue {
     }
 }
 
+/// Where the values of an axis were given, for messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin<'a> {
+    /// By a setting that names the parameter itself (as the front end calls it, e.g.
+    /// `--set mass`): an unknown name needs no location.
+    Setting(&'a str),
+    /// By an entry of a table, e.g. `problems/figs5-7.toml [sweep] mass`: messages locate it.
+    Table(&'a str),
+}
+
+impl Origin<'_> {
+    /// The text that names the source in messages.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::Setting(f) | Self::Table(f) => f,
+        }
+    }
+}
+
 /// One named axis of a grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
@@ -103,10 +122,11 @@ impl Axis {
     }
 
     /// Parse a list (`0.12,0.22mm`, `0ms..50ms:11`, or `ramp,first-order` for a choice) for
-    /// parameter `name`. `field` names the source in messages (`--mass`, `sweep.mass`).
-    /// An optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the
-    /// last element then applies back to the nearest `none`.
-    pub fn parse(name: &str, text: &str, field: &str) -> Result<Self, InputError> {
+    /// parameter `name`, given at `origin` (named in messages). An optional parameter also takes
+    /// `none` elements (`none,5,10mm2`); a unit written on the last element then applies back to
+    /// the nearest `none`.
+    pub fn parse(name: &str, text: &str, origin: Origin) -> Result<Self, InputError> {
+        let field = origin.field();
         if CHOICE_KEYS.contains(&name) {
             let items: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
             let mut probe = Problem::default();
@@ -119,11 +139,10 @@ impl Axis {
             });
         }
         let s = spec(name).ok_or_else(|| {
-            // A flag names itself in the message; a table entry names its file and table.
-            let at = if field.starts_with("--") {
-                String::new()
-            } else {
-                format!("{field}: ")
+            // A setting names itself in the message; a table entry names its file and table.
+            let at = match origin {
+                Origin::Setting(_) => String::new(),
+                Origin::Table(field) => format!("{field}: "),
             };
             unknown(name, &at)
         })?;
@@ -232,12 +251,12 @@ impl Grid {
         Ok(Self { axes, len })
     }
 
-    /// Parse `(name, list text)` pairs, e.g. a problem file's `[sweep]` table. `origin`
-    /// prefixes the field in messages (`sweep.` for a table, `--set ` for flags).
-    pub fn parse(entries: &[(String, String)], origin: &str) -> Result<Self, InputError> {
+    /// Parse `(name, list text)` pairs, e.g. a problem file's `[sweep]` table. `table`
+    /// prefixes the name in messages (`sweep.`).
+    pub fn parse(entries: &[(String, String)], table: &str) -> Result<Self, InputError> {
         let axes = entries
             .iter()
-            .map(|(k, v)| Axis::parse(k, v, &format!("{origin}{k}")))
+            .map(|(k, v)| Axis::parse(k, v, Origin::Table(&format!("{table}{k}"))))
             .collect::<Result<Vec<_>, _>>()?;
         Self::new(axes)
     }

@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 /// The library's top-level modules by layer, bottom up. The binary's modules are all in the top
 /// layer.
 const LAYERS: &[(&str, &[&str])] = &[
-    ("units and parameters", &["units", "params", "problem"]),
+    ("units and parameters", &["units", "params", "problem", "spelling"]),
     ("solver and shared numerics", &["solver", "numerics"]),
     ("model", &["model"]),
     ("simulate and metrics", &["simulate", "metrics", "validate"]),

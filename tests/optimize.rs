@@ -236,7 +236,7 @@ fn settings_validate_rejects_what_the_search_cannot_use() {
     };
     let err = optimize(&Problem::default(), &s, &mut ()).unwrap_err();
     assert!(
-        matches!(err, advisor::simulate::SimError::Input(_)),
+        matches!(err, advisor::optimize::OptimizeError::Settings(_)) && err.is_input(),
         "{err}"
     );
 }

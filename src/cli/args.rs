@@ -2,6 +2,7 @@
 //! `sweep`; the limits of `optimize` and `report`) and their mapping to a validated [`Problem`].
 
 use super::error::CliError;
+use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{InputError, Problem, PAPER_TOML};
 use advisor::units::{parse_list, Dim};
 use clap::{Args, ValueEnum};
@@ -141,20 +142,21 @@ impl ScenarioArgs {
             }
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
         };
-        let flags = [
-            ("physics", &self.physics),
-            ("permissible_pressure", &self.p_perm),
-            ("mass", &self.mass),
-            ("opening", &self.opening),
-            ("response_time", &self.response_time),
-            ("response_model", &self.response_model),
-            ("throttle_a", &self.throttle_a),
-            ("throttle_b", &self.throttle_b),
-            ("direction", &self.direction),
+        // In the order of SCENARIO_FLAGS (the preset first: the other flags refine it).
+        let values = [
+            &self.physics,
+            &self.p_perm,
+            &self.mass,
+            &self.opening,
+            &self.response_time,
+            &self.response_model,
+            &self.throttle_a,
+            &self.throttle_b,
+            &self.direction,
         ];
-        for (name, value) in flags {
+        for (&(name, flag), value) in SCENARIO_FLAGS.iter().zip(values) {
             if let Some(v) = value {
-                p.set_text(name, v).map_err(|e| flag_context(e, name))?;
+                p.set_text(name, v).map_err(|e| flag_context(e, flag))?;
             }
         }
         if let Some(pulse) = &self.pulse {
@@ -180,12 +182,12 @@ impl ScenarioArgs {
     }
 }
 
-fn flag_context(e: InputError, name: &str) -> CliError {
-    let flag = format!("--{}", name.replace('_', "-"));
+/// A unit error of a scenario flag names the flag.
+fn flag_context(e: InputError, flag: &str) -> CliError {
     CliError::Input(match e {
         InputError::Unit { cause, .. } => InputError::Unit {
             at: String::new(),
-            field: flag,
+            field: flag.into(),
             cause,
         },
         other => other,

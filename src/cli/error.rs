@@ -1,14 +1,24 @@
 //! The errors that end a command, and their exit status (SPEC §4): 0 success; 1 no design meets
 //! the limits or the run failed physically (end of stroke); 2 invalid input or usage.
 
+use super::spelling::FLAGS;
+use advisor::calibrate::SetupError;
+use advisor::optimize::{OptimizeError, SettingsError};
 use advisor::problem::InputError;
 use advisor::simulate::SimError;
+use advisor::spelling::Describe;
 
-/// Everything that can end a command unsuccessfully.
+/// Everything that can end a command unsuccessfully. The library's messages that point to a
+/// setting are worded with the flags ([`FLAGS`]).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     #[error(transparent)]
     Input(#[from] InputError),
+    // Worded here, so not a `#[source]`: the message would be printed twice by the chain.
+    #[error("{}", .0.describe(&FLAGS))]
+    Optimize(OptimizeError),
+    #[error("{}", .0.describe(&FLAGS))]
+    Calibrate(SetupError),
     #[error("{0}")]
     Usage(String),
     #[error(transparent)]
@@ -26,7 +36,14 @@ impl CliError {
     /// Exit status for this error (SPEC §4).
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Input(_) | Self::Usage(_) | Self::Io { .. } => 2,
+            Self::Input(_) | Self::Usage(_) | Self::Io { .. } | Self::Calibrate(_) => 2,
+            Self::Optimize(e) => {
+                if e.is_input() {
+                    2
+                } else {
+                    1
+                }
+            }
             Self::Sim(SimError::Input(_)) => 2,
             Self::Sim(_) | Self::Infeasible(_) => 1,
             Self::Report(e) => match e.as_ref() {
@@ -42,6 +59,24 @@ impl CliError {
             path: path.display().to_string(),
             message: e.to_string(),
         }
+    }
+}
+
+impl From<OptimizeError> for CliError {
+    fn from(e: OptimizeError) -> Self {
+        Self::Optimize(e)
+    }
+}
+
+impl From<SetupError> for CliError {
+    fn from(e: SetupError) -> Self {
+        Self::Calibrate(e)
+    }
+}
+
+impl From<SettingsError> for CliError {
+    fn from(e: SettingsError) -> Self {
+        Self::Optimize(OptimizeError::Settings(e))
     }
 }
 

@@ -7,6 +7,8 @@
 
 use super::args::Format;
 use super::error::CliError;
+use super::spelling::FLAGS;
+use advisor::spelling::Describe;
 use advisor::problem::InputError;
 use advisor::report::surrogate as plot;
 use advisor::numerics::table::{column_dim, Table};
@@ -95,9 +97,10 @@ pub struct PredictArgs {
 }
 
 fn usage(e: SurrogateError) -> CliError {
-    match e {
-        SurrogateError::Infeasible(m) => CliError::Infeasible(m),
-        other => CliError::Usage(other.to_string()),
+    if e.is_infeasible() {
+        CliError::Infeasible(e.describe(&FLAGS))
+    } else {
+        CliError::Usage(e.describe(&FLAGS))
     }
 }
 
@@ -197,7 +200,9 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         .transpose()?;
     let mut models = Vec::new();
     let mut out = String::new();
-    let in_data = |e: SurrogateError| CliError::Usage(format!("{}: {e}", args.data.display()));
+    let in_data = |e: SurrogateError| {
+        CliError::Usage(format!("{}: {}", args.data.display(), e.describe(&FLAGS)))
+    };
     for response in &args.response {
         let data =
             Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
@@ -295,7 +300,7 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                 "solution": { var.as_str(): ans.value },
                 "binding": ans.binding,
                 "prediction": ans.prediction,
-                "extrapolation": ans.warnings,
+                "extrapolation": ans.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
             })
         }
         _ => {
@@ -320,10 +325,11 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
             }
             let mut prediction = BTreeMap::new();
             let mut warnings: Vec<String> = Vec::new();
+            // Each extrapolation once, in the models' order.
             for m in &models {
                 let (x, w) = m.point(&at).map_err(usage)?;
                 prediction.insert(m.response.name.clone(), m.predict(&x));
-                for w in w {
+                for w in w.iter().map(ToString::to_string) {
                     if !warnings.contains(&w) {
                         warnings.push(w);
                     }

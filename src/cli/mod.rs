@@ -16,6 +16,7 @@ pub mod plot_sweep_cmd;
 mod report_cmd;
 mod report_files;
 mod simulate_cmd;
+mod spelling;
 pub mod sweep_cmd;
 mod validate_cmd;
 

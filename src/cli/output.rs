@@ -1,9 +1,11 @@
 //! Text and JSON renderings of results for people and scripts.
 
-use advisor::metrics::Metrics;
+use super::spelling::FLAGS;
+use advisor::metrics::{Metrics, Warning};
 use advisor::params::PARAMS;
 use advisor::problem::Problem;
 use advisor::simulate::Simulation;
+use advisor::spelling::Describe;
 use advisor::units::{format_quantity, Dim};
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -77,6 +79,24 @@ pub fn physics_json(p: &Problem) -> Value {
     })
 }
 
+/// Warnings as the sentences SPEC §4 fixes for `warnings`.
+pub fn sentences(warnings: &[Warning]) -> Vec<String> {
+    warnings.iter().map(|w| w.describe(&FLAGS)).collect()
+}
+
+/// The typed form of warnings, beside their sentences: `[{"kind": ..., <its numbers>,
+/// "message": ...}]`.
+pub fn diagnostics(warnings: &[Warning]) -> Value {
+    let items = warnings.iter().map(|w| {
+        let mut v = serde_json::to_value(w).unwrap_or(Value::Null);
+        if let Value::Object(fields) = &mut v {
+            fields.insert("message".into(), w.describe(&FLAGS).into());
+        }
+        v
+    });
+    Value::Array(items.collect())
+}
+
 /// Metrics as JSON.
 pub fn metrics_json(m: &Metrics) -> Value {
     serde_json::to_value(m).unwrap_or(Value::Null)
@@ -88,7 +108,8 @@ pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value
         "inputs": design_json(p),
         "physics": physics_json(p),
         "metrics": metrics_json(&sim.metrics),
-        "warnings": sim.warnings,
+        "warnings": sentences(&sim.warnings),
+        "diagnostics": diagnostics(&sim.warnings),
         "solver": {
             "method": "TR-BDF2",
             "rtol": p.params.rtol,
@@ -170,7 +191,7 @@ pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Stri
     metrics_table(&mut s, &sim.metrics);
     if !sim.warnings.is_empty() {
         let _ = writeln!(s, "warnings:");
-        for w in &sim.warnings {
+        for w in sentences(&sim.warnings) {
             let _ = writeln!(s, "  - {w}");
         }
     }

@@ -5,6 +5,7 @@
 
 use super::args::OptimizeArgs;
 use super::error::CliError;
+use super::spelling::FLAGS;
 use advisor::optimize::OptimizeResult;
 use advisor::problem::Problem;
 use advisor::report::control::ControlTable;
@@ -61,6 +62,7 @@ pub(super) fn write_outputs(
                 pmax_pa,
                 result: r,
                 optimized,
+                spelling: &FLAGS,
             })?;
             std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
             write(&dir.join("index.html"), &html::to_html(&report))?;

@@ -5,9 +5,11 @@
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
 use advisor::problem::Problem;
-use advisor::metrics::Warning;
+use super::output::{diagnostics, sentences};
 use advisor::progress::{Observer, Phase};
-use advisor::study::{self, Grid, Row, RowSink, METRIC_COLUMNS};
+use super::spelling::FLAGS;
+use advisor::spelling::{Setting, Spelling};
+use advisor::study::{self, Grid, Origin, Row, RowSink, METRIC_COLUMNS};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
@@ -19,7 +21,8 @@ pub enum SweepFormat {
     /// CSV with a header: varied inputs, metric columns, warnings (joined by "; "), error.
     Csv,
     /// JSON lines: one object per point and line, same keys as the CSV columns; `warnings` is
-    /// an array, `error` a string or null, absent metrics null.
+    /// an array of sentences and `diagnostics` their typed form, `error` a string or null,
+    /// absent metrics null.
     Json,
 }
 
@@ -58,19 +61,21 @@ impl SweepArgs {
             ..sc.clone()
         }
         .problem()?;
-        let mut entries: Vec<(String, String, String)> = Vec::new();
-        for (name, flag, value) in [
-            ("mass", "--mass", &sc.mass),
-            ("opening", "--opening", &sc.opening),
-            ("response_time", "--response-time", &sc.response_time),
+        // (name, field in messages, list text, a table entry?)
+        let mut entries: Vec<(String, String, String, bool)> = Vec::new();
+        for (name, value) in [
+            ("mass", &sc.mass),
+            ("opening", &sc.opening),
+            ("response_time", &sc.response_time),
         ] {
             if let Some(v) = value {
-                entries.push((name.into(), flag.into(), v.clone()));
+                let flag = FLAGS.spell(Setting::Name(name));
+                entries.push((name.into(), flag, v.clone(), false));
             }
         }
         for a in &sc.set {
             let (k, v) = split_assignment(a)?;
-            entries.push((k.into(), format!("--set {k}"), v.into()));
+            entries.push((k.into(), format!("--set {k}"), v.into(), false));
         }
         if entries.is_empty() {
             entries = base
@@ -81,13 +86,20 @@ impl SweepArgs {
                         .problem
                         .as_ref()
                         .map_or("paper.toml".into(), |p| p.display().to_string());
-                    (k.clone(), format!("{file} [sweep] {k}"), v.clone())
+                    (k.clone(), format!("{file} [sweep] {k}"), v.clone(), true)
                 })
                 .collect();
         }
         let axes = entries
             .iter()
-            .map(|(k, field, v)| study::Axis::parse(k, v, field))
+            .map(|(k, field, v, table)| {
+                let origin = if *table {
+                    Origin::Table(field)
+                } else {
+                    Origin::Setting(field)
+                };
+                study::Axis::parse(k, v, origin)
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Ok((base, Grid::new(axes)?))
     }
@@ -140,11 +152,6 @@ fn value_text(v: &serde_json::Value) -> String {
     }
 }
 
-/// The warnings of a row as sentences.
-fn sentences(warnings: &[Warning]) -> Vec<String> {
-    warnings.iter().map(ToString::to_string).collect()
-}
-
 /// The JSON object of one row, keys in column order.
 pub fn row_json(columns: &[String], row: &Row) -> String {
     let mut parts: Vec<(String, serde_json::Value)> = columns
@@ -152,20 +159,23 @@ pub fn row_json(columns: &[String], row: &Row) -> String {
         .zip(&row.inputs)
         .map(|(c, v)| (c.clone(), serde_json::to_value(v).unwrap_or_default()))
         .collect();
-    let (metrics, warnings, error) = match &row.result {
+    let (metrics, warnings, typed, error) = match &row.result {
         Ok(r) => (
             study::metric_values(&r.metrics),
             serde_json::Value::from(sentences(&r.warnings)),
+            diagnostics(&r.warnings),
             serde_json::Value::Null,
         ),
         Err(e) => (
             vec![serde_json::Value::Null; METRIC_COLUMNS.len()],
+            serde_json::Value::Array(vec![]),
             serde_json::Value::Array(vec![]),
             serde_json::Value::String(e.to_string()),
         ),
     };
     parts.extend(METRIC_COLUMNS.iter().map(|k| k.to_string()).zip(metrics));
     parts.push(("warnings".into(), warnings));
+    parts.push(("diagnostics".into(), typed));
     parts.push(("error".into(), error));
     let body: Vec<String> = parts
         .iter()

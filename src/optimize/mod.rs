@@ -33,7 +33,10 @@
 mod search;
 mod trust;
 
-pub use search::{given_design, optimize, FrontierPoint, Objective, OptimizeResult, Settings};
+pub use search::{
+    given_design, optimize, FrontierPoint, Objective, OptimizeError, OptimizeResult, Settings,
+    SettingsError, SettingsField,
+};
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;

@@ -9,6 +9,7 @@ use super::{
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
+use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::simulate::SimError;
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
@@ -80,81 +81,170 @@ impl Settings {
     }
 }
 
+/// A field of [`Settings`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SettingsField {
+    Pmax,
+    Speed,
+    Tmax,
+    StrokeMargin,
+    /// The free variables (`space.vars`).
+    Free,
+    /// The bounds of one free variable.
+    Bounds(Var),
+    SamplesPerVar,
+    MaxLocalIterations,
+    InitialRadius,
+    MinStep,
+    FrontierFractions,
+}
+
+impl SettingsField {
+    /// The field as a message names it: the limits and the free variables by the setting a
+    /// user gives (`pmax`, `free`), the search's own tuning as `Settings::field`.
+    fn describe(self, s: &dyn Spelling) -> String {
+        let setting = |name| s.spell(Setting::Name(name));
+        match self {
+            Self::Pmax => setting("pmax"),
+            Self::Speed => setting("speed"),
+            Self::Tmax => setting("tmax"),
+            Self::StrokeMargin => setting("stroke_margin"),
+            Self::Free => setting("free"),
+            Self::Bounds(v) => format!("bounds of {}", v.name()),
+            Self::SamplesPerVar => "Settings::samples_per_var".into(),
+            Self::MaxLocalIterations => "Settings::max_local_iterations".into(),
+            Self::InitialRadius => "Settings::initial_radius".into(),
+            Self::MinStep => "Settings::min_step".into(),
+            Self::FrontierFractions => "Settings::frontier_fractions".into(),
+        }
+    }
+}
+
+/// A field of [`Settings`] outside its allowed range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettingsError {
+    pub field: SettingsField,
+    /// The value, formatted with its unit.
+    pub value: String,
+    /// The allowed range, in words.
+    pub range: &'static str,
+}
+
+impl Describe for SettingsError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        format!(
+            "{} = {} is out of range: allowed {}",
+            self.field.describe(s),
+            self.value,
+            self.range
+        )
+    }
+}
+
+impl std::fmt::Display for SettingsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+impl std::error::Error for SettingsError {}
+
+/// Why an optimisation could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptimizeError {
+    /// The base problem is invalid.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// A setting is outside its range.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+}
+
+impl OptimizeError {
+    /// True when the input is at fault (a bad problem or setting), not a run.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            Self::Input(_) | Self::Settings(_) | Self::Sim(SimError::Input(_))
+        )
+    }
+}
+
+impl Describe for OptimizeError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        match self {
+            Self::Settings(e) => e.describe(s),
+            other => other.to_string(),
+        }
+    }
+}
+
 impl Settings {
-    /// Check every field against its allowed range; [`optimize`] calls it first. The error names
-    /// the field by its flag where the CLI sets it (`--pmax`), else as `Settings::field`.
-    pub fn validate(&self) -> Result<(), InputError> {
-        let check = |field: &str, value: String, ok: bool, range: &str| {
+    /// Check every field against its allowed range; [`optimize`] calls it first.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let check = |field: SettingsField, value: String, ok: bool, range: &'static str| {
             if ok {
                 Ok(())
             } else {
-                Err(InputError::OutOfRange {
-                    at: String::new(),
-                    field: field.into(),
+                Err(SettingsError {
+                    field,
                     value,
-                    range: range.into(),
+                    range,
                 })
             }
         };
+        use SettingsField as F;
         let q = format_quantity;
         let pos = |x: f64| x > 0.0 && x.is_finite();
         check(
-            "--pmax",
+            F::Pmax,
             q(self.pmax_pa, Dim::Pressure),
             pos(self.pmax_pa),
             "> 0 Pa",
         )?;
         if let Some(v) = self.speed_m_s {
-            check("--speed", q(v, Dim::Velocity), pos(v), "> 0 m/s")?;
+            check(F::Speed, q(v, Dim::Velocity), pos(v), "> 0 m/s")?;
         }
         if let Some(t) = self.tmax_s {
-            check("--tmax", q(t, Dim::Time), pos(t), "> 0 s")?;
+            check(F::Tmax, q(t, Dim::Time), pos(t), "> 0 s")?;
         }
         if let Some(m) = self.stroke_margin_m {
             let ok = m >= 0.0 && m.is_finite();
-            check("--stroke-margin", q(m, Dim::Length), ok, ">= 0 m")?;
+            check(F::StrokeMargin, q(m, Dim::Length), ok, ">= 0 m")?;
         }
         let n = self.space.vars.len();
-        check(
-            "--free",
-            n.to_string(),
-            n > 0,
-            "at least one design variable",
-        )?;
+        check(F::Free, n.to_string(), n > 0, "at least one design variable")?;
         for &(v, lo, hi) in &self.space.vars {
             let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi;
             let ok = ok && (lo > 0.0 || !v.log_scale());
             let range = "0 <= min < max (min > 0 for a throttle area)";
-            check(
-                &format!("bounds of {}", v.name()),
-                format!("{lo}..{hi}"),
-                ok,
-                range,
-            )?;
+            check(F::Bounds(v), format!("{lo}..{hi}"), ok, range)?;
         }
-        let count = |name, n: usize| check(name, n.to_string(), n >= 1, ">= 1");
+        let count = |field, n: usize| check(field, n.to_string(), n >= 1, ">= 1");
         let n = self.samples_per_var;
         // The cap keeps `n · dim` and the sample's memory sane (5·10⁴ runs at most).
         let ok = (1..=10_000).contains(&n);
-        check("Settings::samples_per_var", n.to_string(), ok, "1..=10000")?;
-        count("Settings::max_local_iterations", self.max_local_iterations)?;
+        check(F::SamplesPerVar, n.to_string(), ok, "1..=10000")?;
+        count(F::MaxLocalIterations, self.max_local_iterations)?;
         let r = self.initial_radius;
         check(
-            "Settings::initial_radius",
+            F::InitialRadius,
             r.to_string(),
             r > 0.0 && r <= 0.5,
             "0 < value <= 0.5",
         )?;
         let m = self.min_step;
         check(
-            "Settings::min_step",
+            F::MinStep,
             m.to_string(),
             m > 0.0 && m <= r,
             "0 < value <= initial_radius",
         )?;
         for &f in &self.frontier_fractions {
             check(
-                "Settings::frontier_fractions",
+                F::FrontierFractions,
                 f.to_string(),
                 f > 0.0 && f <= 1.0,
                 "0 < value <= 1",
@@ -502,7 +592,7 @@ pub fn optimize<O: Observer<Evaluation>>(
     base: &Problem,
     s: &Settings,
     observer: &mut O,
-) -> Result<OptimizeResult, SimError> {
+) -> Result<OptimizeResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
     observer.progress(Phase::Baseline, 0, None);
@@ -744,7 +834,9 @@ pub fn optimize<O: Observer<Evaluation>>(
 /// The problem's own design as a result, without a search: simulated and compared with the
 /// baseline. It is checked against pmax and, only when `s.speed_m_s` is given, a speed (its own
 /// speed is the required one otherwise); the stroke margin is not a limit here.
-pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, SimError> {
+pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, OptimizeError> {
+    base.validate()?;
+    s.validate()?;
     let best = evaluate(base, &Design::of(base));
     let bounds = s.space.opening_bounds();
     let (baseline, evaluations) = match baseline(base, s.pmax_pa, bounds)? {

@@ -17,6 +17,7 @@ use crate::params::{spec, PARAMS};
 use crate::problem::{Direction, InputError, Problem};
 use crate::simulate::{simulate, Options, SimError};
 use crate::study::{self, Axis, Grid, Row};
+use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 
 /// Why a report could not be built.
@@ -86,13 +87,16 @@ pub struct Report {
 }
 
 /// What the report is about.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct ReportInput<'a> {
     pub problem: &'a Problem,
     pub pmax_pa: f64,
     pub result: &'a OptimizeResult,
-    /// False when the design was given, not optimised (`--no-optimize`).
+    /// False when the design was given, not optimised (`no_optimize`).
     pub optimized: bool,
+    /// How the report names the settings it points to (the command line's flags, or
+    /// [`crate::spelling::Plain`]).
+    pub spelling: &'a dyn Spelling,
 }
 
 /// Factors around the recommended opening and the design mass for the map and control table.
@@ -247,7 +251,9 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         pmax_pa,
         result: r,
         optimized,
+        spelling,
     } = input;
+    let setting = |name| spelling.spell(Setting::Name(name));
     let best = match &r.best.run {
         Ok(m) => *m,
         Err(e) => return Err(ReportError::NoDesign(e.clone())),
@@ -288,9 +294,15 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             "required steady speed".into(),
             fmt_speed(r.required_speed_m_s),
             if optimized {
-                "the baseline's highest speed under pmax unless --speed was given".into()
+                format!(
+                    "the baseline's highest speed under pmax unless {} was given",
+                    setting("speed")
+                )
             } else {
-                "the given design's own speed unless --speed was given".into()
+                format!(
+                    "the given design's own speed unless {} was given",
+                    setting("speed")
+                )
             },
         ],
         vec![
@@ -407,7 +419,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             svg,
         ));
         for w in &sim.warnings {
-            warnings.push(format!("{name} design: {w}"));
+            warnings.push(format!("{name} design: {}", w.describe(spelling)));
         }
         let x_off = sim.state_at(q.pulse_off).map(|y| y[X]);
         if let Some(x_off) = x_off {
@@ -449,7 +461,10 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         blocks.push(Block::Text(if optimized {
             "No frontier: the optimizer found no feasible design at any of the required speeds (or the objective was speed).".into()
         } else {
-            "Not computed: the design was given (--no-optimize), so there was no search.".into()
+            format!(
+                "Not computed: the design was given ({}), so there was no search.",
+                setting("no_optimize")
+            )
         }));
     } else {
         let mut series = vec![Series {
@@ -639,8 +654,9 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         SECTIONS[8],
         vec![
             Block::Text(format!(
-                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. `--control FILE.csv|json` writes this table.",
-                format_quantity(design.response_time_s, Dim::Time)
+                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. `{}` writes this table.",
+                format_quantity(design.response_time_s, Dim::Time),
+                spelling.spell(Setting::Value("control", "FILE.csv|json"))
             )),
             table(
                 &["opening", "steady speed", "mass", "switch-off lead", "lead at −10 % mass", "lead at +10 % mass", "spread", "braking time"],

@@ -34,6 +34,7 @@ pub mod quality;
 
 use crate::numerics::table::{column_dim, Table};
 use crate::numerics::qp;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
 use basis::{exponents, n_terms, Scale, Transform};
 use nalgebra::{DMatrix, DVector};
 use quality::Quality;
@@ -43,44 +44,270 @@ use std::collections::BTreeMap;
 /// Identifies the file format of a model file.
 pub const FORMAT: &str = "advisor-surrogate/1";
 
-/// Errors of fitting and evaluating surrogates; each names the column, row or flag at fault.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// Errors of fitting and evaluating surrogates; each names the column, row or setting at fault.
+#[derive(Debug, Clone, PartialEq)]
 pub enum SurrogateError {
-    #[error("no column '{column}' (columns: {available})")]
-    UnknownColumn { column: String, available: String },
-    #[error("row {row} (line {line}), column '{column}': '{text}' is not a finite number")]
+    UnknownColumn {
+        column: String,
+        available: String,
+    },
     BadValue {
         row: usize,
         line: usize,
         column: String,
         text: String,
     },
-    #[error("column '{column}': --log needs positive values, row {row} has {value}")]
+    /// A log fit of a column with a value ≤ 0.
     NonPositive {
         column: String,
         row: usize,
         value: f64,
     },
-    #[error("input '{column}' is constant ({value}) over the data: drop it from --inputs")]
-    Constant { column: String, value: f64 },
-    #[error("too few points: {what} has {terms} coefficients and needs at least {need} data points (cross-validation leaves some out), the data has {n}")]
+    /// An input that does not vary over the data.
+    Constant {
+        column: String,
+        value: f64,
+    },
     TooFewPoints {
         what: String,
         terms: usize,
         need: usize,
         n: usize,
     },
-    #[error("{0}")]
-    Invalid(String),
-    #[error("fit of '{response}' ({what}) failed: {cause}")]
+    NoInputs,
+    /// An input given twice, or also the response.
+    RepeatedInput {
+        column: String,
+    },
+    /// No row matches the filters (the first filter's column).
+    NoRowMatches {
+        column: String,
+    },
+    NoData {
+        response: String,
+    },
+    DegreeOutOfRange {
+        degree: usize,
+    },
+    DegreeWithRbf,
+    /// A monotone constraint on a column that is not an input.
+    MonotoneNotInput {
+        column: String,
+        inputs: String,
+    },
+    /// Shape constraints on more inputs than the grid supports.
+    TooManyShapedInputs {
+        dim: usize,
+    },
+    RbfTooManyPoints {
+        n: usize,
+    },
+    ShapedRbf,
     Numerical {
         response: String,
         what: String,
         cause: String,
     },
-    /// An inverse question has no answer inside the box.
-    #[error("{0}")]
-    Infeasible(String),
+    NotAModelFile {
+        cause: String,
+    },
+    WrongFormat {
+        found: String,
+    },
+    /// A model whose parts do not fit together.
+    Malformed {
+        response: String,
+        what: &'static str,
+    },
+    NoLimits,
+    NoModelOf {
+        response: String,
+        available: String,
+    },
+    NotAnInput {
+        var: String,
+        response: String,
+        inputs: String,
+    },
+    /// The input solved for is also fixed.
+    SolvedForIsFixed {
+        var: String,
+    },
+    MissingInput {
+        input: String,
+        response: String,
+        inputs: String,
+    },
+    /// A value ≤ 0 for an input of a log model.
+    NonPositiveAt {
+        input: String,
+        value: f64,
+    },
+    /// An inverse question has no answer inside the box: the models' boxes do not overlap.
+    BoxesDisjoint {
+        var: String,
+    },
+    /// An inverse question has no answer inside the box: no value meets the limits.
+    NoSolution {
+        var: String,
+        lo: f64,
+        hi: f64,
+        limits: String,
+    },
+}
+
+impl SurrogateError {
+    /// True when the question has no answer (a result, not bad input).
+    pub fn is_infeasible(&self) -> bool {
+        matches!(self, Self::BoxesDisjoint { .. } | Self::NoSolution { .. })
+    }
+}
+
+impl Describe for SurrogateError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let name = |n| s.spell(Setting::Name(n));
+        let value = |n, v: &str| s.spell(Setting::Value(n, v));
+        match self {
+            Self::UnknownColumn { column, available } => {
+                format!("no column '{column}' (columns: {available})")
+            }
+            Self::BadValue {
+                row,
+                line,
+                column,
+                text,
+            } => format!(
+                "row {row} (line {line}), column '{column}': '{text}' is not a finite number"
+            ),
+            Self::NonPositive { column, row, value } => format!(
+                "column '{column}': {} needs positive values, row {row} has {value}",
+                name("log")
+            ),
+            Self::Constant { column, value } => format!(
+                "input '{column}' is constant ({value}) over the data: drop it from {}",
+                name("inputs")
+            ),
+            Self::TooFewPoints { what, terms, need, n } => format!(
+                "too few points: {what} has {terms} coefficients and needs at least {need} data points (cross-validation leaves some out), the data has {n}"
+            ),
+            Self::NoInputs => format!("{}: give at least one column", name("inputs")),
+            Self::RepeatedInput { column } => format!(
+                "{}: column '{column}' is given twice (or is also the response)",
+                name("inputs")
+            ),
+            Self::NoRowMatches { column } => format!(
+                "{}: no row matches (first filter on '{column}')",
+                name("filter")
+            ),
+            Self::NoData { response } => format!("no data rows for '{response}'"),
+            Self::DegreeOutOfRange { degree } => {
+                format!("{}: must be 1 to 4", value("degree", &degree.to_string()))
+            }
+            Self::DegreeWithRbf => format!(
+                "{} applies to {}, not rbf",
+                name("degree"),
+                value("family", "poly")
+            ),
+            Self::MonotoneNotInput { column, inputs } => format!(
+                "{}: '{column}' is not one of {} ({inputs})",
+                name("monotone"),
+                name("inputs")
+            ),
+            Self::TooManyShapedInputs { dim } => format!(
+                "{}/{}: the constraint grid supports up to 8 inputs, not {dim}",
+                name("monotone"),
+                name("positive")
+            ),
+            Self::RbfTooManyPoints { n } => format!(
+                "{}: {n} points is more than the dense interpolant handles ({RBF_MAX_POINTS}); use {} or thin the data with {}",
+                value("family", "rbf"),
+                value("family", "poly"),
+                name("filter")
+            ),
+            Self::ShapedRbf => format!(
+                "{}/{} constrain polynomial fits: use {} or auto",
+                name("monotone"),
+                name("positive"),
+                value("family", "poly")
+            ),
+            Self::Numerical {
+                response,
+                what,
+                cause,
+            } => format!("fit of '{response}' ({what}) failed: {cause}"),
+            Self::NotAModelFile { cause } => format!("not a model file: {cause}"),
+            Self::WrongFormat { found } => format!("format '{found}', expected '{FORMAT}'"),
+            Self::Malformed { response, what } => format!("model of '{response}': {what}"),
+            Self::NoLimits => format!(
+                "{}: give at least one limit, e.g. peak_pressure_pa<=20.63MPa",
+                name("subject_to")
+            ),
+            Self::NoModelOf {
+                response,
+                available,
+            } => format!(
+                "{}: no model of '{response}' in the model file (responses: {available})",
+                name("subject_to")
+            ),
+            Self::NotAnInput {
+                var,
+                response,
+                inputs,
+            } => format!(
+                "{}: '{var}' is not an input of the model of '{response}' (inputs: {inputs})",
+                name("solve_for")
+            ),
+            Self::SolvedForIsFixed { var } => format!(
+                "{}: '{var}' is the input solved for; do not fix it",
+                name("at")
+            ),
+            Self::MissingInput {
+                input,
+                response,
+                inputs,
+            } => format!(
+                "{}: no value for input '{input}' of the model of '{response}' (inputs: {inputs})",
+                name("at")
+            ),
+            Self::NonPositiveAt { input, value: v } => format!(
+                "{}: the model is in log variables and needs a positive value",
+                value("at", &format!("{input}={v}"))
+            ),
+            Self::BoxesDisjoint { var } => format!("the models' boxes of '{var}' do not overlap"),
+            Self::NoSolution { var, lo, hi, limits } => {
+                format!("no value of '{var}' in [{lo}, {hi}] meets {limits} at the given point")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for SurrogateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+impl std::error::Error for SurrogateError {}
+
+/// A point outside the box a model was fitted on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Extrapolation {
+    pub input: String,
+    pub value: f64,
+    pub min: f64,
+    pub max: f64,
+    pub unit: String,
+    pub response: String,
+}
+
+impl std::fmt::Display for Extrapolation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} = {} is outside the fitted box [{}, {}] {}: extrapolation, the model of '{}' may be far off",
+            self.input, self.value, self.min, self.max, self.unit, self.response
+        )
+    }
 }
 
 /// Which family to fit.
@@ -146,15 +373,11 @@ impl Dataset {
             })
         };
         if inputs.is_empty() {
-            return Err(SurrogateError::Invalid(
-                "--inputs: give at least one column".into(),
-            ));
+            return Err(SurrogateError::NoInputs);
         }
         for (i, a) in inputs.iter().enumerate() {
             if inputs[..i].contains(a) || a == response {
-                return Err(SurrogateError::Invalid(format!(
-                    "--inputs: column '{a}' is given twice (or is also the response)"
-                )));
+                return Err(SurrogateError::RepeatedInput { column: a.clone() });
             }
         }
         let ix: Vec<usize> = inputs.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
@@ -200,9 +423,9 @@ impl Dataset {
         }
         if let Some(&(_, _, name)) = filt.first() {
             if x.is_empty() {
-                return Err(SurrogateError::Invalid(format!(
-                    "--filter: no row matches (first filter on '{name}')"
-                )));
+                return Err(SurrogateError::NoRowMatches {
+                    column: name.into(),
+                });
             }
         }
         Ok(Self {
@@ -383,12 +606,11 @@ impl ModelFile {
     /// Parse and check a model file.
     pub fn from_json(text: &str) -> Result<Self, SurrogateError> {
         let f: Self = serde_json::from_str(text)
-            .map_err(|e| SurrogateError::Invalid(format!("not a model file: {e}")))?;
+            .map_err(|e| SurrogateError::NotAModelFile {
+                cause: e.to_string(),
+            })?;
         if f.format != FORMAT {
-            return Err(SurrogateError::Invalid(format!(
-                "format '{}', expected '{FORMAT}'",
-                f.format
-            )));
+            return Err(SurrogateError::WrongFormat { found: f.format });
         }
         for m in &f.models {
             m.check()?;
@@ -405,7 +627,10 @@ impl Model {
     fn check(&self) -> Result<(), SurrogateError> {
         let d = self.inputs.len();
         let bad =
-            |w: &str| SurrogateError::Invalid(format!("model of '{}': {w}", self.response.name));
+            |what: &'static str| SurrogateError::Malformed {
+                response: self.response.name.clone(),
+                what,
+            };
         match &self.surface {
             Surface::Poly {
                 terms,
@@ -464,29 +689,32 @@ impl Model {
     pub fn point(
         &self,
         at: &BTreeMap<String, f64>,
-    ) -> Result<(Vec<f64>, Vec<String>), SurrogateError> {
+    ) -> Result<(Vec<f64>, Vec<Extrapolation>), SurrogateError> {
         let mut x = Vec::new();
         let mut warnings = Vec::new();
         for i in &self.inputs {
             let v = *at.get(&i.name).ok_or_else(|| {
-                SurrogateError::Invalid(format!(
-                    "--at: no value for input '{}' of the model of '{}' (inputs: {})",
-                    i.name,
-                    self.response.name,
-                    self.input_names().join(", ")
-                ))
+                SurrogateError::MissingInput {
+                    input: i.name.clone(),
+                    response: self.response.name.clone(),
+                    inputs: self.input_names().join(", "),
+                }
             })?;
             if !v.is_finite() || (i.transform == Transform::Log && v <= 0.0) {
-                return Err(SurrogateError::Invalid(format!(
-                    "--at {}={v}: the model is in log variables and needs a positive value",
-                    i.name
-                )));
+                return Err(SurrogateError::NonPositiveAt {
+                    input: i.name.clone(),
+                    value: v,
+                });
             }
             if v < i.min || v > i.max {
-                warnings.push(format!(
-                    "{} = {v} is outside the fitted box [{}, {}] {}: extrapolation, the model of '{}' may be far off",
-                    i.name, i.min, i.max, i.unit, self.response.name
-                ));
+                warnings.push(Extrapolation {
+                    input: i.name.clone(),
+                    value: v,
+                    min: i.min,
+                    max: i.max,
+                    unit: i.unit.clone(),
+                    response: self.response.name.clone(),
+                });
             }
             x.push(v);
         }
@@ -574,14 +802,10 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
     let n = data.y.len();
     if let Some(d) = opts.degree {
         if !(1..=4).contains(&d) {
-            return Err(SurrogateError::Invalid(format!(
-                "--degree {d}: must be 1 to 4"
-            )));
+            return Err(SurrogateError::DegreeOutOfRange { degree: d });
         }
         if opts.family == Family::Rbf {
-            return Err(SurrogateError::Invalid(
-                "--degree applies to --family poly, not rbf".into(),
-            ));
+            return Err(SurrogateError::DegreeWithRbf);
         }
     }
     let tf = if opts.log {
@@ -637,10 +861,10 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
     let mut constraints = Vec::new();
     for m in &opts.monotone {
         let j = data.inputs.iter().position(|c| c == m).ok_or_else(|| {
-            SurrogateError::Invalid(format!(
-                "--monotone: '{m}' is not one of --inputs ({})",
-                data.inputs.join(", ")
-            ))
+            SurrogateError::MonotoneNotInput {
+                column: m.clone(),
+                inputs: data.inputs.join(", "),
+            }
         })?;
         constraints.push((ConstraintKind::NonDecreasing, Some(j)));
     }
@@ -649,19 +873,13 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
     }
     let shaped = !constraints.is_empty();
     if shaped && dim > 8 {
-        return Err(SurrogateError::Invalid(format!(
-            "--monotone/--positive: the constraint grid supports up to 8 inputs, not {dim}"
-        )));
+        return Err(SurrogateError::TooManyShapedInputs { dim });
     }
     if opts.family == Family::Rbf && n > RBF_MAX_POINTS {
-        return Err(SurrogateError::Invalid(format!(
-            "--family rbf: {n} points is more than the dense interpolant handles ({RBF_MAX_POINTS}); use --family poly or thin the data with --filter"
-        )));
+        return Err(SurrogateError::RbfTooManyPoints { n });
     }
     if shaped && opts.family == Family::Rbf {
-        return Err(SurrogateError::Invalid(
-            "--monotone/--positive constrain polynomial fits: use --family poly or auto".into(),
-        ));
+        return Err(SurrogateError::ShapedRbf);
     }
     let u: Vec<Vec<f64>> = data
         .x
@@ -740,7 +958,9 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
         .min_by(|a, b| score(&a.1).total_cmp(&score(&b.1)))
         .ok_or_else(|| {
             first_err.clone().unwrap_or_else(|| {
-                SurrogateError::Invalid(format!("no data rows for '{}'", data.response))
+                SurrogateError::NoData {
+                    response: data.response.clone(),
+                }
             })
         })?;
     let all: Vec<usize> = (0..n).collect();
@@ -992,7 +1212,7 @@ pub struct InverseAnswer {
     pub binding: Option<String>,
     /// Predictions of every model at the answer.
     pub prediction: BTreeMap<String, f64>,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Extrapolation>,
 }
 
 /// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
@@ -1008,9 +1228,7 @@ pub fn solve_inverse(
     at: &BTreeMap<String, f64>,
 ) -> Result<InverseAnswer, SurrogateError> {
     if limits.is_empty() {
-        return Err(SurrogateError::Invalid(
-            "--subject-to: give at least one limit, e.g. peak_pressure_pa<=20.63MPa".into(),
-        ));
+        return Err(SurrogateError::NoLimits);
     }
     let mut used: Vec<&Model> = Vec::new();
     for l in limits {
@@ -1018,29 +1236,26 @@ pub fn solve_inverse(
             .iter()
             .find(|m| m.response.name == l.response)
             .ok_or_else(|| {
-                SurrogateError::Invalid(format!(
-                    "--subject-to: no model of '{}' in the model file (responses: {})",
-                    l.response,
-                    models
+                SurrogateError::NoModelOf {
+                    response: l.response.clone(),
+                    available: models
                         .iter()
                         .map(|m| m.response.name.as_str())
                         .collect::<Vec<_>>()
-                        .join(", ")
-                ))
+                        .join(", "),
+                }
             })?;
         if m.input_index(var).is_none() {
-            return Err(SurrogateError::Invalid(format!(
-                "--solve-for: '{var}' is not an input of the model of '{}' (inputs: {})",
-                m.response.name,
-                m.input_names().join(", ")
-            )));
+            return Err(SurrogateError::NotAnInput {
+                var: var.into(),
+                response: m.response.name.clone(),
+                inputs: m.input_names().join(", "),
+            });
         }
         used.push(m);
     }
     if at.contains_key(var) {
-        return Err(SurrogateError::Invalid(format!(
-            "--at: '{var}' is the input solved for; do not fix it"
-        )));
+        return Err(SurrogateError::SolvedForIsFixed { var: var.into() });
     }
     let (lo, hi) = used
         .iter()
@@ -1049,12 +1264,12 @@ pub fn solve_inverse(
             (a.max(i.min), b.min(i.max))
         });
     if !(hi >= lo) {
-        return Err(SurrogateError::Infeasible(format!(
-            "the models' boxes of '{var}' do not overlap"
-        )));
+        return Err(SurrogateError::BoxesDisjoint { var: var.into() });
     }
     let mut warnings = Vec::new();
-    let eval = |v: f64, warn: Option<&mut Vec<String>>| -> Result<Vec<f64>, SurrogateError> {
+    let eval = |v: f64,
+                warn: Option<&mut Vec<Extrapolation>>|
+     -> Result<Vec<f64>, SurrogateError> {
         let mut pt = at.clone();
         pt.insert(var.into(), v);
         let mut out = Vec::new();
@@ -1095,14 +1310,16 @@ pub fn solve_inverse(
         }
     }
     let k = found.ok_or_else(|| {
-        SurrogateError::Infeasible(format!(
-            "no value of '{var}' in [{lo}, {hi}] meets {} at the given point",
-            limits
+        SurrogateError::NoSolution {
+            var: var.into(),
+            lo,
+            hi,
+            limits: limits
                 .iter()
                 .map(Limit::describe)
                 .collect::<Vec<_>>()
-                .join(" and ")
-        ))
+                .join(" and "),
+        }
     })?;
     let (value, binding) = if k == 0 {
         (xs[0], None)

@@ -1,0 +1,79 @@
+//! How messages name the settings they point to.
+//!
+//! A message that tells the user what to change ("drop it from the inputs", "design against that
+//! with realistic physics", "give bounds for it") names a setting, and how a setting is written
+//! depends on the front end: a problem-file key or a field of a settings struct for a program
+//! that embeds the library (`physics = realistic`), a flag on the command line
+//! (`--physics realistic`). So the library never writes a flag: its messages refer to settings by
+//! their library names ([`Setting`]) and are worded through a [`Spelling`] ([`Describe`]); their
+//! `Display` uses [`Plain`], and the binary supplies its own spelling with the flags.
+
+/// A setting a message refers to, by the library's name for it: a problem parameter or choice
+/// (`mass`, `physics`) or an option of a library call (optimize's `pmax`, fit's `inputs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting<'a> {
+    /// The setting itself: `pmax`, `inputs`, `bounds`.
+    Name(&'a str),
+    /// The setting with a value: `family` = `poly`, `physics` = `realistic`.
+    Value(&'a str, &'a str),
+    /// The means of giving any problem parameter a value.
+    AnyParameter,
+}
+
+/// How a front end writes settings.
+pub trait Spelling {
+    fn spell(&self, setting: Setting<'_>) -> String;
+}
+
+/// The library's own spelling: problem-file keys and option names (`pmax`, `family = poly`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Plain;
+
+impl Spelling for Plain {
+    fn spell(&self, setting: Setting<'_>) -> String {
+        match setting {
+            Setting::Name(name) => name.to_string(),
+            Setting::Value(name, value) => format!("{name} = {value}"),
+            Setting::AnyParameter => "a problem-file key (or Problem::set_text)".to_string(),
+        }
+    }
+}
+
+/// A message worded for a front end. `Display` of the library's messages is
+/// `describe(&Plain)`.
+pub trait Describe {
+    fn describe(&self, spelling: &dyn Spelling) -> String;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A front end that spells settings as flags, as the binary does.
+    struct Flags;
+    impl Spelling for Flags {
+        fn spell(&self, setting: Setting<'_>) -> String {
+            match setting {
+                Setting::Name(n) => format!("--{n}"),
+                Setting::Value(n, v) => format!("--{n} {v}"),
+                Setting::AnyParameter => "--set".into(),
+            }
+        }
+    }
+
+    #[test]
+    fn a_message_reads_in_either_spelling() {
+        struct Hint;
+        impl Describe for Hint {
+            fn describe(&self, s: &dyn Spelling) -> String {
+                format!(
+                    "use {} or {}",
+                    s.spell(Setting::Value("family", "poly")),
+                    s.spell(Setting::Name("filter"))
+                )
+            }
+        }
+        assert_eq!(Hint.describe(&Plain), "use family = poly or filter");
+        assert_eq!(Hint.describe(&Flags), "use --family poly or --filter");
+    }
+}
