@@ -31,6 +31,42 @@ fn simulate_json_has_the_spec_keys() {
 }
 
 #[test]
+fn diagnostics_are_the_warnings_typed() {
+    // Beside the sentences of `warnings` (SPEC §4), each warning as {kind, its numbers, message}.
+    let check = |v: &serde_json::Value| {
+        let words = v["warnings"].as_array().expect("warnings");
+        let typed = v["diagnostics"].as_array().expect("diagnostics");
+        assert_eq!(words.len(), typed.len(), "{v}");
+        for (w, d) in words.iter().zip(typed) {
+            assert_eq!(&d["message"], w, "{v}");
+            assert!(d["kind"].is_string(), "{v}");
+        }
+        typed.clone()
+    };
+    let sim = json_of(&["simulate", "--format", "json"]);
+    let d = check(&sim);
+    let cav = d.iter().find(|d| d["kind"] == "cavitation").expect("cavitation");
+    assert_eq!(cav["min_pressure_pa"], sim["metrics"]["min_pressure_pa"]);
+    let peak = d.iter().find(|d| d["kind"] == "realistic_peak").expect("realistic_peak");
+    assert_eq!(peak["ideal_peak_pa"], sim["metrics"]["peak_pressure_pa"]);
+    assert!(peak["realistic_peak_pa"].as_f64().unwrap() > 13e6);
+    // The library's words name no flag; the binary's name its own.
+    assert!(peak["message"].as_str().unwrap().ends_with("with --physics realistic"));
+    let out = advisor()
+        .args(["sweep", "--mass", "17,57kg", "--format", "json"])
+        .output()
+        .unwrap();
+    let rows: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert!(!check(r).is_empty(), "{r}");
+    }
+}
+
+#[test]
 fn flags_change_the_scenario() {
     let v = json_of(&[
         "simulate",

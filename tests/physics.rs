@@ -283,6 +283,22 @@ fn every_output_names_the_physics_and_paper_runs_warn_with_the_realistic_peak() 
     assert!(String::from_utf8_lossy(&table.stdout).contains("physics: realistic"));
 }
 
+#[test]
+fn the_librarys_warnings_name_settings_not_flags() {
+    // The realistic-peak warning of the Fig. 4 case, as an embedder sees it.
+    let p = Problem::default();
+    let sim = run(&p);
+    let w = advisor::simulate::realistic_comparison(&p, &sim).expect("below the vapour pressure");
+    assert!(matches!(w, Warning::RealisticPeak { realistic_peak_pa: Some(_), .. }));
+    let text = w.to_string();
+    assert!(text.ends_with("design against that with physics = realistic"), "{text}");
+    assert!(!text.contains("--"), "{text}");
+    // Its numbers are named, and so are the preset's.
+    assert!(text.contains("vapour cavitation at -0.1 MPa, 0.5 % air"), "{text}");
+    let all = sim.warnings.iter().map(ToString::to_string);
+    assert!(all.into_iter().all(|t| !t.contains("--")));
+}
+
 /// Work–energy consistency with cavitation, air and end stops: the kinetic energy the rod
 /// gains equals the work of the actual chamber pressures (not the states below the floor), the
 /// load, friction and the stops.
