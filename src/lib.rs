@@ -8,6 +8,7 @@
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 
+pub mod analysis;
 pub mod calibrate;
 pub mod metrics;
 pub mod model;

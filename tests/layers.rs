@@ -39,7 +39,14 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("simulate and metrics", &["simulate", "metrics", "validate"]),
     (
         "studies, surrogates and the optimizer",
-        &["progress", "study", "surrogate", "optimize", "calibrate"],
+        &[
+            "progress",
+            "study",
+            "surrogate",
+            "optimize",
+            "calibrate",
+            "analysis",
+        ],
     ),
     ("reports", &["report"]),
     ("command line (the binary's modules)", &[]),
@@ -59,7 +66,21 @@ const BINARY_ONLY: &[&str] = &[
 ];
 
 /// Functions the report layer must not call (rule 5): they simulate, run studies or optimise.
-const REPORT_MUST_NOT_CALL: &[&str] = &[];
+const REPORT_MUST_NOT_CALL: &[&str] = &[
+    "simulate",
+    "realistic_comparison",
+    "study::run",
+    "control::study",
+    "optimize",
+    "baseline",
+    "evaluate",
+    "given_design",
+    "analyse",
+    "control_table",
+    "calibrate",
+    "model_at",
+    "solve_inverse",
+];
 
 /// The layer of the report modules (rule 5).
 const REPORT_LAYER: &str = "reports";
@@ -571,6 +592,7 @@ fn check(files: &BTreeMap<String, String>) -> Vec<String> {
     }
     let known: BTreeSet<ModPath> = modules.iter().map(|m| m.path.clone()).collect();
     let mut nodes = BTreeSet::new();
+    let mut unplaced = BTreeSet::new();
     // One edge per (from, to, file and line), with the first path written there.
     let mut found: BTreeMap<(String, String, String), String> = BTreeMap::new();
     for m in &modules {
@@ -579,10 +601,12 @@ fn check(files: &BTreeMap<String, String>) -> Vec<String> {
         }
         let from = node(&m.path);
         if layer_of(&from).is_none() {
-            problems.push(format!(
-                "src/{}: module `{from}` is in no layer: place it in LAYERS (tests/layers.rs)",
-                m.file
-            ));
+            if unplaced.insert(from.clone()) {
+                problems.push(format!(
+                    "src/{}: module `{from}` is in no layer: place it in LAYERS (tests/layers.rs)",
+                    m.file
+                ));
+            }
             continue;
         }
         nodes.insert(from.clone());
@@ -848,6 +872,30 @@ fn printing_in_the_library_fails() {
         ("main.rs", "mod cli;\nfn main() { cli::run(); }\n"),
         ("cli/mod.rs", "pub fn run() { eprintln!(\"ok\"); }\n"),
     ]);
+    assert!(check(&files).is_empty());
+}
+
+#[test]
+fn a_report_that_simulates_fails() {
+    let mut files = base(&[(
+        "report.rs",
+        "use crate::model::valve::f;\nfn figure(p: &P) { let s = crate::simulate::simulate(p, &o); }\n",
+    )]);
+    files.insert(
+        "lib.rs".into(),
+        "pub mod model;\npub mod report;\npub mod simulate;\npub mod units;\n".into(),
+    );
+    files.insert("simulate.rs".into(), "pub fn simulate() {}\n".into());
+    only(
+        &check(&files),
+        "src/report.rs:2: the report layer calls `simulate`",
+    );
+    // A method of the same name is not the entry point; formatting is fine.
+    let mut files = base(&[(
+        "report.rs",
+        "fn f(s: &S) -> String { s.simulate(); format!(\"{}\", s.trace()) }\n",
+    )]);
+    files.insert("lib.rs".into(), "pub mod model;\npub mod report;\npub mod units;\n".into());
     assert!(check(&files).is_empty());
 }
 

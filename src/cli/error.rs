@@ -2,9 +2,11 @@
 //! the limits or the run failed physically (end of stroke); 2 invalid input or usage.
 
 use super::spelling::FLAGS;
+use advisor::analysis::AnalysisError;
 use advisor::calibrate::SetupError;
 use advisor::optimize::{OptimizeError, SettingsError};
 use advisor::problem::InputError;
+use advisor::report::plot::PlotError;
 use advisor::simulate::SimError;
 use advisor::spelling::Describe;
 
@@ -26,7 +28,9 @@ pub enum CliError {
     #[error("{path}: {message}")]
     Io { path: String, message: String },
     #[error(transparent)]
-    Report(Box<advisor::report::design::ReportError>),
+    Analysis(#[from] AnalysisError),
+    #[error(transparent)]
+    Report(#[from] PlotError),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -46,11 +50,14 @@ impl CliError {
             }
             Self::Sim(SimError::Input(_)) => 2,
             Self::Sim(_) | Self::Infeasible(_) => 1,
-            Self::Report(e) => match e.as_ref() {
-                advisor::report::design::ReportError::Input(_) => 2,
-                advisor::report::design::ReportError::Sim(SimError::Input(_)) => 2,
-                _ => 1,
-            },
+            Self::Analysis(e) => {
+                if e.is_input() {
+                    2
+                } else {
+                    1
+                }
+            }
+            Self::Report(_) => 1,
         }
     }
 
@@ -80,8 +87,3 @@ impl From<SettingsError> for CliError {
     }
 }
 
-impl From<advisor::report::design::ReportError> for CliError {
-    fn from(e: advisor::report::design::ReportError) -> Self {
-        Self::Report(Box::new(e))
-    }
-}

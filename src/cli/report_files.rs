@@ -1,4 +1,5 @@
-//! The report's files: the design report ([`advisor::report::design`]) written as `index.html`
+//! The report's files: the studies of the design ([`advisor::analysis`]) formatted as the design
+//! report ([`advisor::report::design`]) and written as `index.html`
 //! (self-contained), `report.md` and its SVG figures, and the control-program table as CSV or
 //! JSON — for `advisor report` and for `advisor optimize --report DIR --control FILE`. All file
 //! writing of the report lives here.
@@ -8,8 +9,9 @@ use super::error::CliError;
 use super::spelling::FLAGS;
 use advisor::optimize::OptimizeResult;
 use advisor::problem::Problem;
-use advisor::report::control::ControlTable;
+use advisor::analysis::{self, control::ControlTable};
 use advisor::report::design::{self, ReportInput};
+use advisor::report::control;
 use advisor::report::{html, markdown};
 use std::path::Path;
 
@@ -57,12 +59,14 @@ pub(super) fn write_outputs(
     let dir = args.report.as_deref().or(default_dir);
     let control: Option<ControlTable> = match dir {
         Some(dir) => {
+            let analysis = analysis::analyse(problem, r)?;
             let report = design::build(ReportInput {
                 problem,
                 pmax_pa,
                 result: r,
                 optimized,
                 spelling: &FLAGS,
+                analysis: &analysis,
             })?;
             std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
             write(&dir.join("index.html"), &html::to_html(&report))?;
@@ -79,13 +83,13 @@ pub(super) fn write_outputs(
             );
             Some(report.control)
         }
-        None if format.is_some() => Some(design::control_table(problem, &r.best.design)?),
+        None if format.is_some() => Some(analysis::control_table(problem, &r.best.design)?),
         None => None,
     };
     if let (Some(path), Some(format), Some(table)) = (&args.control, format, control) {
         let text = match format {
-            ControlFormat::Csv => table.to_csv(),
-            ControlFormat::Json => format!("{:#}\n", table.to_json()),
+            ControlFormat::Csv => control::to_csv(&table),
+            ControlFormat::Json => format!("{:#}\n", control::to_json(&table)),
         };
         write(path, &text)?;
         eprintln!("control-program settings written to {}", path.display());

@@ -1,91 +1,10 @@
-//! Control-program settings (issue 6, item 2): the switch-off lead of a design — how far before
-//! a target position the valve must be switched off so that the rod stops on target. It is the
-//! stopping distance measured from the falling edge of the command (it includes the travel while
-//! the spool closes), so it depends on the speed (opening) and the moving mass.
-//!
-//! [`study`] simulates a table of openings × masses, each mass also at −10 % and +10 % (the
-//! spread a PLC program must tolerate when the load is not known exactly), in parallel through
-//! [`crate::study`]. [`ControlTable`] is that table as rows for a control program, written as CSV
-//! ([`ControlTable::to_csv`]) or JSON ([`ControlTable::to_json`]); the CLI writes the file.
+//! The control-program settings ([`crate::analysis::control`]) as files for a control program:
+//! CSV with a header ([`CONTROL_COLUMNS`]) or JSON with the design and what the lead means.
 
-use crate::metrics::Metrics;
-use crate::optimize::Design;
-use crate::problem::{InputError, Problem};
-use crate::study::{self, Axis, Grid, PointError, Row};
+use crate::analysis::control::ControlTable;
 use serde_json::json;
 
-/// Mass factors simulated for each mass of the table: −10 %, nominal, +10 %.
-pub const MASS_FACTORS: [f64; 3] = [0.9, 1.0, 1.1];
-
-/// One (opening, mass) cell: the runs at the three mass factors (`None` when a run failed).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Cell {
-    pub opening_m: f64,
-    pub mass_kg: f64,
-    /// Metrics at mass × [`MASS_FACTORS`].
-    pub runs: [Option<Metrics>; 3],
-    /// Why the nominal run failed, if it did.
-    pub failure: Option<PointError>,
-}
-
-impl Cell {
-    /// The run at the nominal mass.
-    pub fn nominal(&self) -> Option<&Metrics> {
-        self.runs[1].as_ref()
-    }
-}
-
-/// Simulate `base` (the design already applied) over `openings` × `masses`; cells in
-/// mass-major order (`cells[i_mass * openings.len() + i_opening]`).
-pub fn study(base: &Problem, openings: &[f64], masses: &[f64]) -> Result<Vec<Cell>, InputError> {
-    let mass_values: Vec<f64> = masses
-        .iter()
-        .flat_map(|m| MASS_FACTORS.iter().map(move |f| m * f))
-        .collect();
-    let grid = Grid::new(vec![
-        Axis::numbers("mass", mass_values)?,
-        Axis::numbers("opening", openings.to_vec())?,
-    ])?;
-    let mut rows: Vec<Row> = Vec::new();
-    let Ok(_) = study::run(base, &grid, &mut (), &mut rows);
-    let no = openings.len();
-    let metrics = |k: usize| rows.get(k).and_then(Row::metrics);
-    let mut cells = Vec::with_capacity(masses.len() * no);
-    for (im, &m) in masses.iter().enumerate() {
-        for (io, &o) in openings.iter().enumerate() {
-            let at = |j: usize| (3 * im + j) * no + io;
-            cells.push(Cell {
-                opening_m: o,
-                mass_kg: m,
-                runs: [metrics(at(0)), metrics(at(1)), metrics(at(2))],
-                failure: rows
-                    .get(at(1))
-                    .and_then(|r| r.result.as_ref().err().cloned()),
-            });
-        }
-    }
-    Ok(cells)
-}
-
-/// One row of the control table (SI; `None` where the run failed).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct ControlRow {
-    pub opening_m: f64,
-    pub steady_speed_m_s: Option<f64>,
-    pub mass_kg: f64,
-    /// Switch the valve off this far before the target (|stopping distance|).
-    pub switch_off_lead_m: Option<f64>,
-    /// Lead at mass −10 % and +10 %.
-    pub lead_mass_minus_10_m: Option<f64>,
-    pub lead_mass_plus_10_m: Option<f64>,
-    /// max − min of the three leads.
-    pub lead_spread_m: Option<f64>,
-    /// Signed stopping distance (x at rest − x at the falling edge) at the nominal mass.
-    pub stopping_distance_m: Option<f64>,
-    pub braking_time_s: Option<f64>,
-}
-
-/// CSV columns of [`ControlTable::to_csv`], in order.
+/// CSV columns of [`to_csv`], in order.
 pub const CONTROL_COLUMNS: [&str; 9] = [
     "opening_m",
     "steady_speed_m_s",
@@ -98,79 +17,36 @@ pub const CONTROL_COLUMNS: [&str; 9] = [
     "braking_time_s",
 ];
 
-/// The switch-off leads of one design.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControlTable {
-    pub design: Design,
-    pub response_model: String,
-    pub direction: String,
-    pub rows: Vec<ControlRow>,
+/// CSV with the header [`CONTROL_COLUMNS`]; an empty field where a run failed.
+pub fn to_csv(table: &ControlTable) -> String {
+    let mut s = CONTROL_COLUMNS.join(",");
+    s.push('\n');
+    let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
+    for r in &table.rows {
+        let fields = [
+            format!("{}", r.opening_m),
+            f(r.steady_speed_m_s),
+            format!("{}", r.mass_kg),
+            f(r.switch_off_lead_m),
+            f(r.lead_mass_minus_10_m),
+            f(r.lead_mass_plus_10_m),
+            f(r.lead_spread_m),
+            f(r.stopping_distance_m),
+            f(r.braking_time_s),
+        ];
+        s.push_str(&fields.join(","));
+        s.push('\n');
+    }
+    s
 }
 
-impl ControlTable {
-    /// Rows from the cells of [`study`].
-    pub fn from_cells(problem: &Problem, cells: &[Cell]) -> Self {
-        let rows = cells
-            .iter()
-            .map(|c| {
-                let lead = |j: usize| c.runs[j].map(|m| m.stopping_distance_m.abs());
-                let leads: Vec<f64> = (0..3).filter_map(lead).collect();
-                let spread = (leads.len() == 3).then(|| {
-                    leads.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-                        - leads.iter().cloned().fold(f64::INFINITY, f64::min)
-                });
-                ControlRow {
-                    opening_m: c.opening_m,
-                    steady_speed_m_s: c.nominal().map(|m| m.steady_speed_m_s),
-                    mass_kg: c.mass_kg,
-                    switch_off_lead_m: lead(1),
-                    lead_mass_minus_10_m: lead(0),
-                    lead_mass_plus_10_m: lead(2),
-                    lead_spread_m: spread,
-                    stopping_distance_m: c.nominal().map(|m| m.stopping_distance_m),
-                    braking_time_s: c.nominal().map(|m| m.braking_time_s),
-                }
-            })
-            .collect();
-        Self {
-            design: Design::of(problem),
-            response_model: problem.response_model.name().into(),
-            direction: problem.direction.name().into(),
-            rows,
-        }
-    }
-
-    /// CSV with the header [`CONTROL_COLUMNS`]; an empty field where a run failed.
-    pub fn to_csv(&self) -> String {
-        let mut s = CONTROL_COLUMNS.join(",");
-        s.push('\n');
-        let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
-        for r in &self.rows {
-            let fields = [
-                format!("{}", r.opening_m),
-                f(r.steady_speed_m_s),
-                format!("{}", r.mass_kg),
-                f(r.switch_off_lead_m),
-                f(r.lead_mass_minus_10_m),
-                f(r.lead_mass_plus_10_m),
-                f(r.lead_spread_m),
-                f(r.stopping_distance_m),
-                f(r.braking_time_s),
-            ];
-            s.push_str(&fields.join(","));
-            s.push('\n');
-        }
-        s
-    }
-
-    /// JSON: the design, what the lead means, and the rows.
-    pub fn to_json(&self) -> serde_json::Value {
-        json!({
-            "design": self.design,
-            "response_model": self.response_model,
-            "direction": self.direction,
-            "meaning": "switch the valve off switch_off_lead_m before the target position; the rod then stops on target (lead = |stopping distance from the falling edge|); lead_mass_minus_10_m / lead_mass_plus_10_m: the same at mass -10 % / +10 %",
-            "rows": self.rows,
-        })
-    }
+/// JSON: the design, what the lead means, and the rows.
+pub fn to_json(table: &ControlTable) -> serde_json::Value {
+    json!({
+        "design": table.design,
+        "response_model": table.response_model,
+        "direction": table.direction,
+        "meaning": "switch the valve off switch_off_lead_m before the target position; the rod then stops on target (lead = |stopping distance from the falling edge|); lead_mass_minus_10_m / lead_mass_plus_10_m: the same at mass -10 % / +10 %",
+        "rows": table.rows,
+    })
 }

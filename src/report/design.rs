@@ -1,37 +1,23 @@
-//! The design report (issue 6, item 1): one builder, [`build`], turns an optimizer result into a
-//! [`Report`] — sections of paragraphs, lists, tables and SVG figures — that two renderers draw:
-//! [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG files).
-//!
-//! Every number is a simulation of the full model (no surrogate). The studies behind the figures
-//! (response-time curves, the opening × mass table, the sensitivity runs) go through
-//! [`crate::study`], so they run in parallel and in a fixed order. No I/O here.
+//! The design report (issue 6, item 1): one builder, [`build`], turns an optimizer result and the
+//! studies of its design ([`crate::analysis::DesignAnalysis`], simulated below this layer) into
+//! a [`Report`] — sections of paragraphs, lists, tables and SVG figures — that two renderers
+//! draw: [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG
+//! files). The builder formats; it simulates nothing. No I/O here.
 
-use super::control::{self, Cell, ControlTable};
 use super::plot::{bar_chart_svg, heatmap_svg, panels_svg, Grid as HeatGrid, Marker, Panel};
 use super::plot::{PlotError, Series};
 use super::time_history_svg;
+use crate::analysis::control::{Cell, ControlTable};
+use crate::analysis::{DesignAnalysis, PhysicsRun, SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
-use crate::model::actuator::X;
 use crate::optimize::{Design, OptimizeResult};
 use crate::params::{spec, PARAMS};
-use crate::problem::{Direction, InputError, Problem};
-use crate::simulate::{simulate, Options, SimError};
-use crate::study::{self, Axis, Grid, Row};
+use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 
-/// Why a report could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum ReportError {
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-    #[error(transparent)]
-    Sim(#[from] SimError),
-    #[error(transparent)]
-    Input(#[from] InputError),
-    #[error("no design to report: {0}")]
-    NoDesign(SimError),
-}
+/// Why a report could not be built: a figure could not be drawn.
+pub type ReportError = PlotError;
 
 /// Section headings, in order (the tests look for each).
 pub const SECTIONS: [&str; 10] = [
@@ -97,14 +83,10 @@ pub struct ReportInput<'a> {
     /// How the report names the settings it points to (the command line's flags, or
     /// [`crate::spelling::Plain`]).
     pub spelling: &'a dyn Spelling,
+    /// The studies of `result`'s design ([`crate::analysis::analyse`]).
+    pub analysis: &'a DesignAnalysis,
 }
 
-/// Factors around the recommended opening and the design mass for the map and control table.
-pub const GRID_FACTORS: [f64; 5] = [0.6, 0.8, 1.0, 1.2, 1.4];
-/// Relative change of the sensitivity study.
-pub const SENSITIVITY_STEP: f64 = 0.10;
-/// Absolute change of a sensitivity parameter whose value is 0 (dead volumes), SI.
-pub const ZERO_VOLUME_STEP_M3: f64 = 1e-5;
 /// The ranges the paper studied (§5): masses, openings, response times.
 pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
 pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
@@ -123,32 +105,21 @@ pub const ASSUMPTIONS: [&str; 7] = [
 
 /// The design simulated with the paper's ideal liquid and with realistic physics (vapour
 /// cavitation, entrained air, end stops), whichever the problem uses, with the pmax margin.
-fn physics_section(
-    problem: &Problem,
-    design: &Design,
-    pmax_pa: f64,
-) -> Result<Section, ReportError> {
-    use crate::problem::Physics;
-    let mut rows = Vec::new();
-    for preset in [Physics::Paper, Physics::Realistic] {
-        let mut p = design.apply(problem);
-        p.apply_physics(preset);
-        let cells = match simulate(&p, &Options::default()) {
-            Ok(sim) => {
-                let m = sim.metrics;
-                vec![
-                    p.physics_summary(),
-                    fmt_pressure(m.peak_pressure_pa),
-                    fmt_pressure(pmax_pa - m.peak_pressure_pa),
-                    fmt_time(m.braking_time_s),
-                    fmt_pressure(m.min_pressure_pa),
-                ]
-            }
-            Err(e) => vec![p.physics_summary(), e.to_string(), dash(), dash(), dash()],
-        };
-        rows.push(cells);
-    }
-    Ok(section(
+fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Section {
+    let rows = runs
+        .iter()
+        .map(|r| match &r.run {
+            Ok(m) => vec![
+                r.problem.physics_summary(),
+                fmt_pressure(m.peak_pressure_pa),
+                fmt_pressure(pmax_pa - m.peak_pressure_pa),
+                fmt_time(m.braking_time_s),
+                fmt_pressure(m.min_pressure_pa),
+            ],
+            Err(e) => vec![r.problem.physics_summary(), e.to_string(), dash(), dash(), dash()],
+        })
+        .collect();
+    section(
         SECTIONS[2],
         vec![
             Block::Text(format!(
@@ -157,7 +128,7 @@ fn physics_section(
             )),
             table(&["physics", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
         ],
-    ))
+    )
 }
 
 // ---------------------------------------------------------------------------
@@ -213,37 +184,6 @@ fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
     })
 }
 
-/// Run a grid on `base`, rows in grid order.
-fn run_grid(base: &Problem, axes: Vec<Axis>) -> Result<Vec<Row>, InputError> {
-    let grid = Grid::new(axes)?;
-    let mut rows: Vec<Row> = Vec::new();
-    let Ok(_) = study::run(base, &grid, &mut (), &mut rows);
-    Ok(rows)
-}
-
-/// `value × factors`, keeping the values inside the parameter's range.
-fn around(name: &str, value: f64) -> Vec<f64> {
-    let ok = |v: &f64| spec(name).is_some_and(|s| s.bounds.contains(*v));
-    GRID_FACTORS.iter().map(|f| value * f).filter(ok).collect()
-}
-
-/// Openings and masses of the speed × mass map and the control table: [`GRID_FACTORS`] around
-/// the design's opening and mass (inside the parameter ranges).
-pub fn control_grid(rec: &Problem) -> (Vec<f64>, Vec<f64>) {
-    (
-        around("opening", rec.params.opening),
-        around("mass", rec.params.mass),
-    )
-}
-
-/// The control-program table of `design` alone (what `--control` writes without a report).
-pub fn control_table(problem: &Problem, design: &Design) -> Result<ControlTable, ReportError> {
-    let rec = design.apply(problem);
-    let (openings, masses) = control_grid(&rec);
-    let cells = control::study(&rec, &openings, &masses)?;
-    Ok(ControlTable::from_cells(&rec, &cells))
-}
-
 /// Build the report.
 pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     let ReportInput {
@@ -252,18 +192,12 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         result: r,
         optimized,
         spelling,
+        analysis: a,
     } = input;
     let setting = |name| spelling.spell(Setting::Name(name));
-    let best = match &r.best.run {
-        Ok(m) => *m,
-        Err(e) => return Err(ReportError::NoDesign(e.clone())),
-    };
-    let design = r.best.design;
-    let rec = design.apply(problem);
-    let base_eval = r
-        .baseline
-        .as_ref()
-        .and_then(|e| e.metrics().map(|m| (e.design, m)));
+    let best = a.metrics;
+    let design = a.design;
+    let base_eval = a.baseline;
     let label = if !optimized {
         "given design"
     } else if r.feasible {
@@ -399,32 +333,28 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     sections.push(section(SECTIONS[1], blocks));
 
     // 2b. the same design under both physics (issue 7): the pressure limit's margin in each
-    sections.push(physics_section(problem, &design, pmax_pa)?);
+    sections.push(physics_section(problem, &a.physics, pmax_pa));
 
     // 3. time histories (Fig. 4 style)
     let mut blocks = Vec::new();
-    let mut runs: Vec<(&str, Problem)> = Vec::new();
-    if let Some((d, _)) = base_eval {
-        runs.push(("baseline", d.apply(problem)));
-    }
-    runs.push((label, rec.clone()));
+    let names: Vec<&str> = match base_eval {
+        Some(_) => vec!["baseline", label],
+        None => vec![label],
+    };
     let mut rec_rest = None;
-    for (i, (name, p)) in runs.iter().enumerate() {
-        let sim = simulate(p, &Options { keep_steps: true })?;
-        let rows = sim.trace(1e-4);
-        let svg = time_history_svg(p, &sim, &rows)?;
+    for (i, (name, h)) in names.iter().zip(&a.histories).enumerate() {
+        let (p, sim) = (&h.problem, &h.sim);
+        let svg = time_history_svg(p, sim, &h.trace)?;
         blocks.push(figure(
-            &format!("time-history-{}", if i + 1 == runs.len() { "recommended" } else { "baseline" }),
+            &format!("time-history-{}", if i + 1 == names.len() { "recommended" } else { "baseline" }),
             format!("Time history of the {name} design (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked."),
             svg,
         ));
         for w in &sim.warnings {
             warnings.push(format!("{name} design: {}", w.describe(spelling)));
         }
-        let x_off = sim.state_at(q.pulse_off).map(|y| y[X]);
-        if let Some(x_off) = x_off {
-            let rest = x_off + sim.metrics.stopping_distance_m;
-            if i + 1 == runs.len() {
+        if let Some(rest) = h.rest_position_m {
+            if i + 1 == names.len() {
                 rec_rest = Some(rest);
             }
             let to_end = match p.direction {
@@ -531,28 +461,17 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     sections.push(section(SECTIONS[4], blocks));
 
     // 5. braking time against response time (Fig. 8 style)
-    let tsp: Vec<f64> = (0..=25).map(|i| i as f64 * 0.002).collect();
-    let masses: Vec<f64> = [0.8, 1.0, 1.2]
+    let rt = &a.response_time;
+    let mut series: Vec<Series> = rt
+        .masses_kg
         .iter()
-        .map(|f| q.mass * f)
-        .filter(|m| spec("mass").is_some_and(|s| s.bounds.contains(*m)))
-        .collect();
-    let rows = run_grid(
-        &rec,
-        vec![
-            Axis::numbers("mass", masses.clone())?,
-            Axis::numbers("response_time", tsp.clone())?,
-        ],
-    )?;
-    let mut series: Vec<Series> = masses
-        .iter()
-        .enumerate()
-        .map(|(k, m)| Series {
+        .zip(&rt.metrics)
+        .map(|(m, runs)| Series {
             label: format!("m = {}", format_quantity(*m, Dim::Mass)),
-            x: tsp.iter().map(|t| t * 1e3).collect(),
-            y: rows[k * tsp.len()..(k + 1) * tsp.len()]
+            x: rt.response_times_s.iter().map(|t| t * 1e3).collect(),
+            y: runs
                 .iter()
-                .map(|r| r.metrics().map_or(f64::NAN, |m| m.braking_time_s))
+                .map(|r| r.map_or(f64::NAN, |m| m.braking_time_s))
                 .collect(),
             dashed: (m - q.mass).abs() > 1e-12,
             markers: false,
@@ -599,8 +518,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     ));
 
     // 6 and 8 share one study: openings × masses (each mass also ±10 %)
-    let (openings, grid_masses) = control_grid(&rec);
-    let cells = control::study(&rec, &openings, &grid_masses)?;
+    let (openings, grid_masses) = (&a.openings_m, &a.masses_kg);
     let mut blocks = vec![Block::Text(format!(
         "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
         openings.len(),
@@ -610,18 +528,16 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         if bm.is_some() { "baseline's braking time (cells on the fast side brake faster than the baseline)" } else { "recommended braking time" }
     ))];
     let tb_level = bm.map_or(best.braking_time_s, |b| b.braking_time_s);
-    let mut maps = vec![(label, "recommended", design, cells.clone())];
-    if let Some((d, _)) = base_eval {
-        let bp = d.apply(problem);
-        let (bo, bmass) = control_grid(&bp);
-        maps.push(("baseline", "baseline", d, control::study(&bp, &bo, &bmass)?));
-    }
-    for (name, file, d, cells) in &maps {
+    for (map, (name, file)) in a
+        .maps
+        .iter()
+        .zip([(label, "recommended"), ("baseline", "baseline")])
+    {
         blocks.extend(map_figures(
             name,
             file,
-            d,
-            cells,
+            &map.design,
+            &map.cells,
             pmax_pa,
             tb_level,
             &mut warnings,
@@ -630,10 +546,10 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     sections.push(section(SECTIONS[6], blocks));
 
     // 7. sensitivity
-    sections.push(sensitivity(&rec, &best, label)?);
+    sections.push(sensitivity(&a.sensitivity, &best, label)?);
 
     // 8. control table
-    let control = ControlTable::from_cells(&rec, &cells);
+    let control = a.control.clone();
     let rows = control
         .rows
         .iter()
@@ -848,45 +764,15 @@ fn map_figures(
     ])
 }
 
-/// Parameters of the sensitivity study: (name, label).
-pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
-    ("mass", "mass"),
-    ("bulk_modulus", "bulk modulus"),
-    ("coulomb_friction", "Coulomb friction"),
-    ("stiction_friction", "stiction friction"),
-    ("viscous_friction", "viscous friction"),
-    ("pump_pressure", "pump pressure"),
-    ("dead_volume_a", "dead volume A"),
-    ("dead_volume_b", "dead volume B"),
-];
-
-fn sensitivity(rec: &Problem, best: &Metrics, label: &str) -> Result<Section, ReportError> {
+fn sensitivity(runs: &[SensitivityRun], best: &Metrics, label: &str) -> Result<Section, ReportError> {
     let mut labels = Vec::new();
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
     let mut rows = Vec::new();
     let mut zero_note = false;
-    for (name, label) in SENSITIVITY_PARAMS {
-        let Some(s) = spec(name) else { continue };
-        let Some(v) = s.get(&rec.params) else {
-            continue;
-        };
-        // A zero value cannot change by ±10 %: only a small absolute increase.
-        let values: Vec<Option<f64>> = if v == 0.0 {
-            zero_note = true;
-            vec![None, Some(ZERO_VOLUME_STEP_M3)]
-        } else {
-            vec![
-                Some(v * (1.0 - SENSITIVITY_STEP)),
-                Some(v * (1.0 + SENSITIVITY_STEP)),
-            ]
-        };
-        let given: Vec<f64> = values.iter().flatten().copied().collect();
-        let runs = run_grid(rec, vec![Axis::numbers(name, given)?])?;
-        let mut it = runs.iter();
-        let res: Vec<Option<Metrics>> = values
-            .iter()
-            .map(|x| x.and_then(|_| it.next().and_then(Row::metrics)))
-            .collect();
+    for run in runs {
+        let Some(s) = spec(run.name) else { continue };
+        let (v, values, res) = (run.nominal, run.values, run.runs);
+        zero_note |= v == 0.0;
         let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
         let tb = |m: &Metrics| m.braking_time_s;
         let pk = |m: &Metrics| m.peak_pressure_pa;
@@ -897,15 +783,16 @@ fn sensitivity(rec: &Problem, best: &Metrics, label: &str) -> Result<Section, Re
         let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
         labels.push(if v == 0.0 {
             format!(
-                "{label} (0 → +{})",
+                "{} (0 → +{})",
+                run.label,
                 format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
             )
         } else {
-            format!("{label} ±10 %")
+            format!("{} ±10 %", run.label)
         });
         let fm = |k: usize, f: fn(&Metrics) -> String| res[k].as_ref().map_or_else(dash, f);
         rows.push(vec![
-            label.to_string(),
+            run.label.to_string(),
             format_quantity(v, s.dim),
             fmtv(values[0]),
             fmtv(values[1]),

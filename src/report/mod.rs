@@ -1,6 +1,8 @@
-//! Plots and reports for people: SVG charts ([`plot`]), plots of sweep results ([`sweep`]) and
-//! the time-history figure in the style of the paper's Fig. 4; the design report ([`design`],
-//! rendered by [`html`] and [`markdown`]) and the control-program settings ([`control`]).
+//! Plots and reports for people: SVG charts ([`plot`]), plots of sweep results ([`sweep`]) and of
+//! surrogate fits ([`surrogate`]), the time-history figure in the style of the paper's Fig. 4; the
+//! design report ([`design`], rendered by [`html`] and [`markdown`]) and the control-program
+//! settings as files ([`control`]). This layer formats what the layers below computed: it runs
+//! no simulation, study or search (`tests/layers.rs` checks it).
 
 pub mod control;
 pub mod design;
