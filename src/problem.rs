@@ -188,6 +188,10 @@ pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
 /// Air fraction of the realistic preset.
 pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
 
+/// How long the nominal run goes on after the falling edge without an `end_time`, s (SPEC §2:
+/// `t_off + 0.4 s`, extended while the rod still moves).
+pub const RUN_AFTER_FALLING_EDGE_S: f64 = 0.4;
+
 /// Keys that are not numeric parameters.
 pub const CHOICE_KEYS: [&str; 4] = ["response_model", "direction", "cavitation", "physics"];
 /// Tables a problem file may carry for other commands.
@@ -515,7 +519,9 @@ impl Problem {
 
     /// End of the nominal run, s.
     pub fn end_time(&self) -> f64 {
-        self.params.end_time.unwrap_or(self.params.pulse_off + 0.4)
+        self.params
+            .end_time
+            .unwrap_or(self.params.pulse_off + RUN_AFTER_FALLING_EDGE_S)
     }
 
     /// Check every parameter's range and the relations between them.

@@ -19,7 +19,7 @@ use super::end_stop::{Cushion, EndStops};
 use super::friction::LuGre;
 use super::liquid::{Liquid, Regime};
 use super::liquid::{Air, Cavitation};
-use super::valve::{orifice, Relief, SpoolPhase};
+use super::valve::{inverse_square, orifice, series_gain, Relief, SpoolPhase};
 use crate::problem::{CavitationModel, Problem};
 use crate::solver::OdeSystem;
 use std::f64::consts::PI;
@@ -88,12 +88,6 @@ pub struct Flows {
     pub dq2_dp2: f64,
     pub dq1_dx: f64,
     pub dq2_dx: f64,
-}
-
-/// Inverse square of a throttle gain (0: no throttle).
-#[inline]
-fn inv2(k: Option<f64>) -> f64 {
-    k.map_or(0.0, |k| 1.0 / (k * k))
 }
 
 impl Actuator {
@@ -176,14 +170,14 @@ impl Actuator {
         if throttle.is_none() && (self.cushion.is_none() || outlet_end.is_none()) {
             return (kv, 0.0);
         }
-        let mut i = 1.0 / (kv * kv) + inv2(throttle);
+        let mut i = inverse_square(Some(kv)) + inverse_square(throttle);
         let mut di_dx = 0.0;
         if let (Some(c), Some((d, dd_dx))) = (self.cushion, outlet_end) {
             let (w, dw) = c.inverse_square_gain(d);
             i += w;
             di_dx = dw * dd_dx;
         }
-        let k = 1.0 / i.sqrt();
+        let k = series_gain(i);
         (k, -0.5 * k * k * k * di_dx)
     }
 

@@ -30,19 +30,19 @@ pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
     (k * dp / r, k * (0.5 * dp * dp + dp_t2) / (s * r))
 }
 
-/// Flow gain of two orifices in series (`kt = None`: no throttle).
+/// `1/k²` of an orifice of flow gain `k` (`None`: no orifice, 0). Orifices in series with no
+/// volume between them pass the same flow, so their pressure drops `q²/k²` add: the pair's
+/// `1/k²` is the sum of theirs.
 #[inline]
-pub fn series(kv: f64, kt: Option<f64>) -> f64 {
-    match kt {
-        None => kv,
-        Some(kt) => {
-            if kv == 0.0 {
-                0.0
-            } else {
-                kv * kt / (kv * kv + kt * kt).sqrt()
-            }
-        }
-    }
+pub fn inverse_square(k: Option<f64>) -> f64 {
+    k.map_or(0.0, |k| 1.0 / (k * k))
+}
+
+/// Flow gain of orifices in series from the sum of their `1/k²` ([`inverse_square`]):
+/// `k = 1/√Σ`.
+#[inline]
+pub fn series_gain(inverse_square_sum: f64) -> f64 {
+    1.0 / inverse_square_sum.sqrt()
 }
 
 /// Spool position law on one phase of the run: smooth in time.
@@ -220,6 +220,7 @@ mod tests {
 
     #[test]
     fn series_throttle_combines_like_resistances() {
+        let series = |kv: f64, kt| series_gain(inverse_square(Some(kv)) + inverse_square(kt));
         // equal orifices in series: k/sqrt(2)
         assert_relative_eq!(series(2.0, Some(2.0)), 2.0 / 2f64.sqrt());
         assert_eq!(series(2.0, None), 2.0);

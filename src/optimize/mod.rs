@@ -256,6 +256,10 @@ pub fn evaluate(base: &Problem, d: &Design) -> Evaluation {
     }
 }
 
+/// The stroke margin a design must keep when none is given, as a fraction of the stroke: the rod
+/// comes no closer than this to either end during the run.
+pub const DEFAULT_STROKE_MARGIN_FRACTION: f64 = 0.02;
+
 /// The normalised violation of a design whose run failed (end of stroke, solver failure) or
 /// ended on an end stop (the stop brakes, not the valve): larger than a run that succeeded
 /// plausibly has (1000 % over a limit), so that the feasibility rules rank it after every such
@@ -326,6 +330,9 @@ fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
         .is_some_and(|m| m.peak_pressure_pa <= pmax && m.end_contact_time_s.is_none())
 }
 
+/// The baseline bisection stops when the opening is known to this fraction of its upper bound.
+pub const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
+
 /// Find the baseline design for a pressure limit.
 pub fn baseline(
     base: &Problem,
@@ -359,7 +366,7 @@ pub fn baseline(
         }));
     }
     let (mut a, mut b, mut best) = (lo, hi, low);
-    while (b - a) > 1e-6 * hi {
+    while (b - a) > BASELINE_OPENING_TOLERANCE * hi {
         let m = 0.5 * (a + b);
         let e = eval(m);
         if peak_ok(&e, pmax_pa) {

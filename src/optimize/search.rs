@@ -4,7 +4,7 @@
 
 use super::{
     baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
-    FAILED_RUN_VIOLATION,
+    DEFAULT_STROKE_MARGIN_FRACTION, FAILED_RUN_VIOLATION,
 };
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
@@ -34,7 +34,8 @@ pub struct Settings {
     /// Braking-time limit for the speed objective, s [baseline's braking time].
     pub tmax_s: Option<f64>,
     pub objective: Objective,
-    /// Smallest distance the rod may come to either end of the stroke, m [2 % of the stroke].
+    /// Smallest distance the rod may come to either end of the stroke, m
+    /// [[`DEFAULT_STROKE_MARGIN_FRACTION`] of the stroke].
     pub stroke_margin_m: Option<f64>,
     /// Free variables with bounds [all four, default bounds].
     pub space: DesignSpace,
@@ -657,7 +658,7 @@ pub fn optimize<O: Observer<Evaluation>>(
         .unwrap_or(f64::INFINITY);
     let stroke_margin = s
         .stroke_margin_m
-        .unwrap_or(0.02 * base.params.stroke)
+        .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke)
         .max(1e-9);
     let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
 

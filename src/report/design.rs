@@ -11,7 +11,7 @@ use crate::analysis::control::{Cell, ControlTable};
 use crate::analysis::{DesignAnalysis, PhysicsRun, SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::{Design, OptimizeResult};
-use crate::params::{spec, PARAMS};
+use crate::params::{spec, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
@@ -92,14 +92,48 @@ pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
 pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
 pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
 
+/// The report warns when the rod comes to rest closer than this fraction of the stroke to an end.
+pub const STROKE_WARNING_FRACTION: f64 = 0.05;
+
+/// A pressure in MPa with one decimal and a typographic minus (`−0.1 MPa`), for prose.
+fn prose_mpa(pa: f64) -> String {
+    format!("{:.1} MPa", pa / 1e6).replace('-', "−")
+}
+
+/// The paper's studied range (§5), in words.
+fn paper_range() -> String {
+    format!(
+        "{:.0}–{:.0} kg, openings {:.2}–{:.2} mm, t_sp {:.0}–{:.0} ms",
+        PAPER_MASS_KG.0,
+        PAPER_MASS_KG.1,
+        PAPER_OPENING_M.0 * 1e3,
+        PAPER_OPENING_M.1 * 1e3,
+        PAPER_RESPONSE_TIME_S.0 * 1e3,
+        PAPER_RESPONSE_TIME_S.1 * 1e3
+    )
+}
+
 /// The model's assumptions (README, "The model, its assumptions and limits").
-pub const ASSUMPTIONS: [&str; 7] = [
+fn assumptions() -> Vec<String> {
+    let mut out: Vec<String> = ASSUMPTIONS.iter().map(|s| s.to_string()).collect();
+    out.insert(
+        5,
+        format!(
+            "ideal liquid: pressures may go below {} gauge, where a real oil cavitates (the report warns when they do)",
+            prose_mpa(VAPOUR_PRESSURE_PA)
+        ),
+    );
+    out
+}
+
+/// The model's assumptions but the ideal liquid's ([`assumptions`] words that one with the
+/// vapour pressure).
+const ASSUMPTIONS: [&str; 6] = [
     "lumped model of SPEC §1 (paper eqs. 1–12): zero-overlap 4/3 valve with port area π·d·|x_v|, orifice law regularised below the transition pressure, optional throttles in lines A and B in series with the valve",
     "compressible liquid with constant bulk modulus; chamber volumes = dead volume + piston area × stroke share",
     "LuGre friction (Coulomb, stiction, Stribeck, bristle stiffness and damping, viscous)",
     "constant supply pressure (pressure-compensated pump); no leakage, no overflow, no heat exchange",
     "no wave propagation in the lines; ideal valve, flow forces ignored",
-    "ideal liquid: pressures may go below −0.1 MPa gauge, where a real oil cavitates (the report warns when they do)",
     "braking time ends at the last instant |v| > v_stop; the stopping distance is measured from the falling edge of the command",
 ];
 
@@ -279,7 +313,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             )),
             table(&["quantity", "value", "meaning"], rows),
             Block::Text("Assumptions and limits of the model:".into()),
-            Block::List(ASSUMPTIONS.iter().map(|s| s.to_string()).collect()),
+            Block::List(assumptions()),
         ],
     ));
 
@@ -368,8 +402,11 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 fmt_distance(to_end),
                 if p.direction == Direction::Extend { "extended" } else { "retracted" }
             );
-            warnings.push(if to_end < 0.05 * q.stroke {
-                format!("{msg} — less than 5 % of the stroke: a longer pulse or a larger opening reaches the end stop")
+            warnings.push(if to_end < STROKE_WARNING_FRACTION * q.stroke {
+                format!(
+                    "{msg} — less than {:.0} % of the stroke: a longer pulse or a larger opening reaches the end stop",
+                    STROKE_WARNING_FRACTION * 100.0
+                )
             } else {
                 msg
             });
@@ -584,8 +621,9 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     // 9. warnings
     if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
         warnings.push(format!(
-            "cavitation: none for the {label} design (min pressure {} ≥ −0.1 MPa)",
-            fmt_pressure(best.min_pressure_pa)
+            "cavitation: none for the {label} design (min pressure {} ≥ {})",
+            fmt_pressure(best.min_pressure_pa),
+            prose_mpa(CAVITATION_PRESSURE_PA)
         ));
     }
     let out = |v: f64, (lo, hi): (f64, f64)| v < lo - 1e-12 || v > hi + 1e-12;
@@ -609,10 +647,11 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         extra.push("throttles (the paper studied none)".into());
     }
     warnings.push(if extra.is_empty() {
-        "extrapolation: none — no surrogate model is used (every value is simulated), and the design lies within the paper's studied range (17–57 kg, openings 0.12–0.52 mm, t_sp 0–50 ms)".into()
+        format!("extrapolation: none — no surrogate model is used (every value is simulated), and the design lies within the paper's studied range ({})", paper_range())
     } else {
         format!(
-            "extrapolation: no surrogate model is used (every value is simulated), but the model is used outside the paper's studied range (17–57 kg, openings 0.12–0.52 mm, t_sp 0–50 ms): {}",
+            "extrapolation: no surrogate model is used (every value is simulated), but the model is used outside the paper's studied range ({}): {}",
+            paper_range(),
             extra.join(", ")
         )
     });

@@ -11,7 +11,7 @@
 
 use advisor::optimize::{
     baseline, evaluate, optimize, BaselineOutcome, Design, DesignSpace, Evaluation, Limits,
-    Settings, Var,
+    Settings, Var, DEFAULT_STROKE_MARGIN_FRACTION,
 };
 use advisor::progress::{Observer, Phase};
 use advisor::problem::Problem;
@@ -73,7 +73,7 @@ impl Reduced {
         };
         let m = b.evaluation.metrics().unwrap();
         let u0 = space.encode(&[b.evaluation.design.opening_m, 0.0]);
-        let margin = 0.02 * base.params.stroke;
+        let margin = DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke;
         Self {
             base,
             pmax,
