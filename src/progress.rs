@@ -40,7 +40,7 @@ pub trait Observer<T: ?Sized> {
     fn progress(&mut self, phase: Phase, done: usize, total: Option<usize>);
 
     /// Each finished unit of work, in the computation's order; `n` numbers them from 1 (the
-    /// optimizer counts its baseline's simulations first, see `optimize::optimize`). [ignored]
+    /// optimizer counts its baseline's simulations first, see `optimize::optimize`). Ignored unless implemented.
     fn finished(&mut self, _n: usize, _item: &T) {}
 }
 

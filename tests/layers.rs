@@ -229,7 +229,7 @@ fn load_tree(
         let code = blank(src);
         // Children of `a/mod.rs`, `lib.rs`, `main.rs` live in `a/`; those of `a/b.rs` in `a/b/`.
         let dir = match file.rsplit_once('/') {
-            Some((d, name)) if name == "mod.rs" => format!("{d}/"),
+            Some((d, "mod.rs")) => format!("{d}/"),
             Some((d, name)) => format!("{d}/{}/", name.trim_end_matches(".rs")),
             None if file == "lib.rs" || file == "main.rs" => String::new(),
             None => format!("{}/", file.trim_end_matches(".rs")),

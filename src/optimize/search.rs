@@ -39,18 +39,18 @@ pub struct Settings {
     pub stroke_margin_m: Option<f64>,
     /// Free variables with bounds [all four, default bounds].
     pub space: DesignSpace,
-    /// Seed of the space-filling sample [1].
+    /// Seed of the space-filling sample \[1\].
     pub seed: u64,
-    /// Points of the global sample per free variable, per space [48] (at least 2·dim + 1;
+    /// Points of the global sample per free variable, per space \[48\] (at least 2·dim + 1;
     /// 1..=10000).
     pub samples_per_var: usize,
-    /// Starting points of the local phase taken from the sample, besides the baseline [3].
+    /// Starting points of the local phase taken from the sample, besides the baseline \[3\].
     pub local_starts: usize,
     /// First trust-region radius of the local phase, in the unit cube (∞-norm) [0.2].
     pub initial_radius: f64,
     /// The local phase stops when its radius falls below this, in the unit cube [1e-3].
     pub min_step: f64,
-    /// Iterations of one local search at most [200].
+    /// Iterations of one local search at most \[200\].
     pub max_local_iterations: usize,
     /// Required speeds of the frontier, as fractions of the required speed [0.5 … 1.0].
     pub frontier_fractions: Vec<f64>,

@@ -6,7 +6,7 @@
 //! * `RRMSE = 100 · RMSE / mean(|y|)` in % (eq. 14; the paper divides by the mean of the
 //!   measured values, here their absolute values so that a response crossing zero cannot make
 //!   the mean vanish)
-//! * rating (paper §4, after its ref. [32]): < 10 % excellent, < 20 % good, < 30 % fair, else poor
+//! * rating (paper §4, after its ref. \[32\]): < 10 % excellent, < 20 % good, < 30 % fair, else poor
 //! * `R² = 1 − Σ (y − ŷ)² / Σ (y − ȳ)²` of the in-sample fit.
 
 use serde::{Deserialize, Serialize};

@@ -15,7 +15,7 @@
 //! their **absolute** values, because velocity, friction and spool position change sign and
 //! their plain mean can be ~0 however good the fit. When the mean |measured| is at or below the
 //! signal's resolution floor ([`Signal::floor`]) RRMSE is not defined and reported as `None`
-//! with a note. Rating bands (paper §4, after its ref. [32]): RRMSE < 10 % excellent, < 20 %
+//! with a note. Rating bands (paper §4, after its ref. \[32\]): RRMSE < 10 % excellent, < 20 %
 //! good, < 30 % fair, else poor.
 //!
 //! If the measured file runs past the simulated run, the run is repeated with `end_time` set to
