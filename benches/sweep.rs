@@ -15,13 +15,8 @@ fn grid_25(c: &mut Criterion) {
     c.bench_function("sweep_figs5-7_25_points", |b| {
         b.iter(|| {
             let mut rows: Vec<Row> = Vec::with_capacity(25);
-            let s = study::run(
-                std::hint::black_box(&base),
-                &grid,
-                &mut (),
-                &mut rows,
-            )
-            .expect("collects");
+            let s = study::run(std::hint::black_box(&base), &grid, &mut (), &mut rows)
+                .expect("collects");
             assert_eq!(s.failed, 0);
             rows
         })

@@ -71,21 +71,33 @@ pub enum SetupError {
     /// Not a parameter at all.
     Unknown(InputError),
     /// A parameter that does not shape the time history (`NOT_FITTABLE`).
-    NotFittable { name: String },
+    NotFittable {
+        name: String,
+    },
     /// An optional parameter that is absent: there is no start value.
-    Absent { name: String },
+    Absent {
+        name: String,
+    },
     /// A start value of 0 gives no default bounds to scale.
-    ZeroStart { name: String },
-    ListedTwice { name: String },
+    ZeroStart {
+        name: String,
+    },
+    ListedTwice {
+        name: String,
+    },
     NoneFree,
     BoundOutOfRange {
         name: String,
         value: String,
         range: String,
     },
-    BoundsNotIncreasing { name: String },
+    BoundsNotIncreasing {
+        name: String,
+    },
     /// Bounds given for a parameter that is not free.
-    BoundsNotFree { name: String },
+    BoundsNotFree {
+        name: String,
+    },
 }
 
 impl Describe for SetupError {

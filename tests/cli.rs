@@ -45,13 +45,22 @@ fn diagnostics_are_the_warnings_typed() {
     };
     let sim = json_of(&["simulate", "--format", "json"]);
     let d = check(&sim);
-    let cav = d.iter().find(|d| d["kind"] == "cavitation").expect("cavitation");
+    let cav = d
+        .iter()
+        .find(|d| d["kind"] == "cavitation")
+        .expect("cavitation");
     assert_eq!(cav["min_pressure_pa"], sim["metrics"]["min_pressure_pa"]);
-    let peak = d.iter().find(|d| d["kind"] == "realistic_peak").expect("realistic_peak");
+    let peak = d
+        .iter()
+        .find(|d| d["kind"] == "realistic_peak")
+        .expect("realistic_peak");
     assert_eq!(peak["ideal_peak_pa"], sim["metrics"]["peak_pressure_pa"]);
     assert!(peak["realistic_peak_pa"].as_f64().unwrap() > 13e6);
     // The library's words name no flag; the binary's name its own.
-    assert!(peak["message"].as_str().unwrap().ends_with("with --physics realistic"));
+    assert!(peak["message"]
+        .as_str()
+        .unwrap()
+        .ends_with("with --physics realistic"));
     let out = advisor()
         .args(["sweep", "--mass", "17,57kg", "--format", "json"])
         .output()

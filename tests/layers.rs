@@ -33,7 +33,10 @@ use std::path::{Path, PathBuf};
 /// The library's top-level modules by layer, bottom up. The binary's modules are all in the top
 /// layer.
 const LAYERS: &[(&str, &[&str])] = &[
-    ("units and parameters", &["units", "params", "problem", "spelling"]),
+    (
+        "units and parameters",
+        &["units", "params", "problem", "spelling"],
+    ),
     ("solver and shared numerics", &["solver", "numerics"]),
     ("model", &["model"]),
     ("simulate and metrics", &["simulate", "metrics", "validate"]),
@@ -746,11 +749,17 @@ fn tree(files: &[(&str, &str)]) -> BTreeMap<String, String> {
 /// A small library: units (layer 1), model (3) with a child valve, report (6).
 fn base(extra: &[(&str, &str)]) -> BTreeMap<String, String> {
     let mut files = tree(&[
-        ("lib.rs", "pub mod model;\npub mod report;\npub mod units;\n"),
+        (
+            "lib.rs",
+            "pub mod model;\npub mod report;\npub mod units;\n",
+        ),
         ("units.rs", "pub struct Dim;\n"),
         ("model/mod.rs", "pub mod valve;\nuse crate::units::Dim;\n"),
         ("model/valve.rs", "pub fn f() {}\n"),
-        ("report.rs", "use crate::model::valve::f;\nuse crate::units::Dim;\n"),
+        (
+            "report.rs",
+            "use crate::model::valve::f;\nuse crate::units::Dim;\n",
+        ),
     ]);
     for (p, t) in extra {
         files.insert(p.to_string(), t.to_string());
@@ -780,7 +789,10 @@ fn a_tree_that_keeps_its_layers_passes() {
 #[test]
 fn an_upward_use_fails() {
     // (The report imports units and model, so an upward import is also a cycle.)
-    let p = check(&base(&[("units.rs", "use crate::report::x;\npub struct Dim;\n")]));
+    let p = check(&base(&[(
+        "units.rs",
+        "use crate::report::x;\npub struct Dim;\n",
+    )]));
     has(&p, "src/units.rs:1: crate::report::x: `units` (layer 1, units and parameters) imports `report` (layer 6, reports), a higher layer");
     has(&p, "import cycle between model, report, units");
     assert_eq!(p.len(), 2, "{p:#?}");
@@ -808,7 +820,10 @@ fn super_reaching_out_fails_and_inline_test_modules_count_as_their_file() {
         "model/valve.rs",
         "pub fn f() { super::super::report::g() }\n",
     )]));
-    has(&p, "src/model/valve.rs:1: super::super::report::g: `model` (layer 3, model) imports `report`");
+    has(
+        &p,
+        "src/model/valve.rs:1: super::super::report::g: `model` (layer 3, model) imports `report`",
+    );
     // `super` inside `mod tests { }` is the file's own module: no edge, no violation.
     let ok = check(&base(&[(
         "units.rs",
@@ -820,7 +835,10 @@ fn super_reaching_out_fails_and_inline_test_modules_count_as_their_file() {
         "model/valve.rs",
         "pub fn f() {}\nmod tests {\n    fn t() { super::super::super::report::g(); }\n}\n",
     )]));
-    has(&p, "src/model/valve.rs:3: super::super::super::report::g: `model`");
+    has(
+        &p,
+        "src/model/valve.rs:3: super::super::super::report::g: `model`",
+    );
 }
 
 #[test]
@@ -850,7 +868,10 @@ fn a_cycle_fails_even_within_a_layer() {
         ("cli/a.rs", "use super::b::run;\nuse advisor::report::x;\n"),
         ("cli/b.rs", "pub fn run() { super::a::go() }\n"),
     ]);
-    only(&check(&files), "import cycle between bin::cli::a, bin::cli::b");
+    only(
+        &check(&files),
+        "import cycle between bin::cli::a, bin::cli::b",
+    );
     // The same two modules, one calling the other only: fine.
     let files = base(&[
         ("main.rs", "mod cli;\nfn main() {}\n"),
@@ -863,9 +884,15 @@ fn a_cycle_fails_even_within_a_layer() {
 
 #[test]
 fn printing_in_the_library_fails() {
-    let p = check(&base(&[("model/valve.rs", "pub fn f() { println!(\"x\"); }\n")]));
+    let p = check(&base(&[(
+        "model/valve.rs",
+        "pub fn f() { println!(\"x\"); }\n",
+    )]));
     only(&p, "src/model/valve.rs:1: `println!` in the library");
-    let p = check(&base(&[("units.rs", "use clap::Parser;\npub struct Dim;\n")]));
+    let p = check(&base(&[(
+        "units.rs",
+        "use clap::Parser;\npub struct Dim;\n",
+    )]));
     only(&p, "`clap::` in the library");
     // The binary may print.
     let files = base(&[
@@ -895,7 +922,10 @@ fn a_report_that_simulates_fails() {
         "report.rs",
         "fn f(s: &S) -> String { s.simulate(); format!(\"{}\", s.trace()) }\n",
     )]);
-    files.insert("lib.rs".into(), "pub mod model;\npub mod report;\npub mod units;\n".into());
+    files.insert(
+        "lib.rs".into(),
+        "pub mod model;\npub mod report;\npub mod units;\n".into(),
+    );
     assert!(check(&files).is_empty());
 }
 

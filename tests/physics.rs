@@ -289,12 +289,24 @@ fn the_librarys_warnings_name_settings_not_flags() {
     let p = Problem::default();
     let sim = run(&p);
     let w = advisor::simulate::realistic_comparison(&p, &sim).expect("below the vapour pressure");
-    assert!(matches!(w, Warning::RealisticPeak { realistic_peak_pa: Some(_), .. }));
+    assert!(matches!(
+        w,
+        Warning::RealisticPeak {
+            realistic_peak_pa: Some(_),
+            ..
+        }
+    ));
     let text = w.to_string();
-    assert!(text.ends_with("design against that with physics = realistic"), "{text}");
+    assert!(
+        text.ends_with("design against that with physics = realistic"),
+        "{text}"
+    );
     assert!(!text.contains("--"), "{text}");
     // Its numbers are named, and so are the preset's.
-    assert!(text.contains("vapour cavitation at -0.1 MPa, 0.5 % air"), "{text}");
+    assert!(
+        text.contains("vapour cavitation at -0.1 MPa, 0.5 % air"),
+        "{text}"
+    );
     let all = sim.warnings.iter().map(ToString::to_string);
     assert!(all.into_iter().all(|t| !t.contains("--")));
 }

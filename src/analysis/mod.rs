@@ -262,7 +262,10 @@ fn sensitivity(rec: &Problem) -> Result<Vec<SensitivityRun>, InputError> {
 }
 
 /// Simulate everything the report of `result` on `problem` shows.
-pub fn analyse(problem: &Problem, result: &OptimizeResult) -> Result<DesignAnalysis, AnalysisError> {
+pub fn analyse(
+    problem: &Problem,
+    result: &OptimizeResult,
+) -> Result<DesignAnalysis, AnalysisError> {
     let metrics = match &result.best.run {
         Ok(m) => *m,
         Err(e) => return Err(AnalysisError::NoDesign(e.clone())),

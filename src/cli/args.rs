@@ -193,4 +193,3 @@ fn flag_context(e: InputError, flag: &str) -> CliError {
         other => other,
     })
 }
-

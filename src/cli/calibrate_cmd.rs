@@ -3,14 +3,14 @@
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
-use super::output::{design_json, scenario_line};
-use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
 use super::args::{split_assignment, Format, ScenarioArgs};
 use super::error::CliError;
+use super::output::{design_json, scenario_line};
+use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
+use advisor::calibrate::{calibrate, free_params, Settings};
 use advisor::params::spec;
 use advisor::problem::InputError;
 use advisor::units::{format_quantity, parse_quantity};
-use advisor::calibrate::{calibrate, free_params, Settings};
 use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;

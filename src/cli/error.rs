@@ -86,4 +86,3 @@ impl From<SettingsError> for CliError {
         Self::Optimize(OptimizeError::Settings(e))
     }
 }
-

@@ -8,10 +8,10 @@
 use super::args::Format;
 use super::error::CliError;
 use super::spelling::FLAGS;
-use advisor::spelling::Describe;
+use advisor::numerics::table::{column_dim, Table};
 use advisor::problem::InputError;
 use advisor::report::surrogate as plot;
-use advisor::numerics::table::{column_dim, Table};
+use advisor::spelling::Describe;
 use advisor::surrogate::{
     self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };

@@ -1,14 +1,14 @@
 //! `advisor optimize`: flags → optimizer settings, progress on stderr, table or JSON.
 
-use super::output::{metrics_json, metrics_table};
 use super::args::{Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
+use super::output::{metrics_json, metrics_table};
 use super::report_files;
 use advisor::optimize::{
     optimize, Design, DesignSpace, Evaluation, Objective, OptimizeResult, Settings, Var,
 };
-use advisor::progress::{Observer, Phase};
 use advisor::problem::{InputError, Problem};
+use advisor::progress::{Observer, Phase};
 use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use serde_json::json;
 use std::fmt::Write;
@@ -375,7 +375,10 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             let _ = writeln!(
                 s,
                 "  the closest design failed: {}",
-                r.best.failure().map(ToString::to_string).unwrap_or_default()
+                r.best
+                    .failure()
+                    .map(ToString::to_string)
+                    .unwrap_or_default()
             );
         }
     }

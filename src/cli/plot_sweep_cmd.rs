@@ -3,8 +3,8 @@
 //! (`--heatmap Z`, optional `--contour Q`).
 
 use super::error::CliError;
-use advisor::problem::InputError;
 use advisor::numerics::table::{column_dim, Table};
+use advisor::problem::InputError;
 use advisor::report::sweep::{heatmap, lines_svg, SweepPlotError};
 use advisor::units::parse_quantity;
 use clap::Args;

@@ -7,11 +7,11 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::spelling::FLAGS;
+use advisor::analysis::{self, control::ControlTable};
 use advisor::optimize::OptimizeResult;
 use advisor::problem::Problem;
-use advisor::analysis::{self, control::ControlTable};
-use advisor::report::design::{self, ReportInput};
 use advisor::report::control;
+use advisor::report::design::{self, ReportInput};
 use advisor::report::{html, markdown};
 use std::path::Path;
 

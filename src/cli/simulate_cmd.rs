@@ -1,8 +1,8 @@
 //! `advisor simulate`.
 
-use super::output::{simulation_json, simulation_table};
 use super::args::{Format, SimulateArgs};
 use super::error::CliError;
+use super::output::{simulation_json, simulation_table};
 use advisor::problem::InputError;
 use advisor::report::time_history_svg;
 use advisor::simulate::{simulate, Options};

@@ -75,9 +75,15 @@ mod tests {
         assert_eq!(s(Setting::Name("pmax")), "--pmax");
         assert_eq!(s(Setting::Name("stroke_margin")), "--stroke-margin");
         assert_eq!(s(Setting::Name("permissible_pressure")), "--p-perm");
-        assert_eq!(s(Setting::Value("physics", "realistic")), "--physics realistic");
+        assert_eq!(
+            s(Setting::Value("physics", "realistic")),
+            "--physics realistic"
+        );
         assert_eq!(s(Setting::Value("family", "poly")), "--family poly");
-        assert_eq!(s(Setting::Value("bulk_modulus", "2GPa")), "--set bulk_modulus=2GPa");
+        assert_eq!(
+            s(Setting::Value("bulk_modulus", "2GPa")),
+            "--set bulk_modulus=2GPa"
+        );
         assert_eq!(s(Setting::Name("cavitation")), "--set cavitation");
         assert_eq!(s(Setting::AnyParameter), "--set");
     }

@@ -4,10 +4,10 @@
 
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
-use advisor::problem::Problem;
 use super::output::{diagnostics, sentences};
-use advisor::progress::{Observer, Phase};
 use super::spelling::FLAGS;
+use advisor::problem::Problem;
+use advisor::progress::{Observer, Phase};
 use advisor::spelling::{Setting, Spelling};
 use advisor::study::{self, Grid, Origin, Row, RowSink, METRIC_COLUMNS};
 use clap::{Args, ValueEnum};

@@ -2,9 +2,9 @@
 //! measured series (RMSE, RRMSE and the paper's rating per signal, eqs. 13–14, see
 //! [`advisor::validate`]) and optionally plot measurement against model.
 
-use super::output::{design_json, scenario_line};
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
+use super::output::{design_json, scenario_line};
 use advisor::report::plot::{panels_svg, Panel, Series};
 use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
 use clap::Args;

@@ -17,13 +17,13 @@
 use super::cylinder::Cylinder;
 use super::end_stop::{Cushion, EndStops};
 use super::friction::LuGre;
-use super::liquid::{Liquid, Regime};
 use super::liquid::{Air, Cavitation};
+use super::liquid::{Liquid, Regime};
 use super::valve::{inverse_square, orifice, series_gain, Relief, SpoolPhase};
 use crate::problem::{CavitationModel, Problem};
 use crate::solver::OdeSystem;
-use std::f64::consts::PI;
 use nalgebra::{SMatrix, SVector};
+use std::f64::consts::PI;
 
 /// State dimension.
 pub const N: usize = 5;

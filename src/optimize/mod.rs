@@ -287,7 +287,10 @@ impl Limits {
     pub fn values(&self, m: &Metrics) -> Vec<f64> {
         let mut g = vec![m.peak_pressure_pa / self.pmax_pa - 1.0];
         g.extend(self.stroke_margin_m.map(|r| 1.0 - m.stroke_margin_m / r));
-        g.extend(self.min_speed_m_s.map(|v| 1.0 - m.steady_speed_m_s.abs() / v));
+        g.extend(
+            self.min_speed_m_s
+                .map(|v| 1.0 - m.steady_speed_m_s.abs() / v),
+        );
         g.extend(self.max_braking_time_s.map(|t| m.braking_time_s / t - 1.0));
         g
     }

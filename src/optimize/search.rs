@@ -9,8 +9,8 @@ use super::{
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
-use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::simulate::SimError;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -216,7 +216,12 @@ impl Settings {
             check(F::StrokeMargin, q(m, Dim::Length), ok, ">= 0 m")?;
         }
         let n = self.space.vars.len();
-        check(F::Free, n.to_string(), n > 0, "at least one design variable")?;
+        check(
+            F::Free,
+            n.to_string(),
+            n > 0,
+            "at least one design variable",
+        )?;
         for &(v, lo, hi) in &self.space.vars {
             let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi;
             let ok = ok && (lo > 0.0 || !v.log_scale());

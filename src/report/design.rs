@@ -150,7 +150,13 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
                 fmt_time(m.braking_time_s),
                 fmt_pressure(m.min_pressure_pa),
             ],
-            Err(e) => vec![r.problem.physics_summary(), e.to_string(), dash(), dash(), dash()],
+            Err(e) => vec![
+                r.problem.physics_summary(),
+                e.to_string(),
+                dash(),
+                dash(),
+                dash(),
+            ],
         })
         .collect();
     section(
@@ -786,7 +792,9 @@ fn map_figures(
             "{name} map cell opening {}, mass {} failed: {}",
             format_quantity(c.opening_m, Dim::Length),
             format_quantity(c.mass_kg, Dim::Mass),
-            c.failure.as_ref().map_or(String::new(), ToString::to_string)
+            c.failure
+                .as_ref()
+                .map_or(String::new(), ToString::to_string)
         ));
     }
     Ok(vec![
@@ -803,7 +811,11 @@ fn map_figures(
     ])
 }
 
-fn sensitivity(runs: &[SensitivityRun], best: &Metrics, label: &str) -> Result<Section, ReportError> {
+fn sensitivity(
+    runs: &[SensitivityRun],
+    best: &Metrics,
+    label: &str,
+) -> Result<Section, ReportError> {
     let mut labels = Vec::new();
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
     let mut rows = Vec::new();

@@ -294,7 +294,11 @@ mod tests {
         )
         .unwrap();
         assert!(svg.contains("0.120") && svg.starts_with("<svg"));
-        assert!(t.column("nope").unwrap_err().to_string().contains("mass_kg"));
+        assert!(t
+            .column("nope")
+            .unwrap_err()
+            .to_string()
+            .contains("mass_kg"));
         assert_eq!(display("opening_m").legend(0.00012), "x_v = 0.12 mm");
     }
 }

@@ -32,8 +32,8 @@
 pub mod basis;
 pub mod quality;
 
-use crate::numerics::table::{column_dim, Table};
 use crate::numerics::qp;
+use crate::numerics::table::{column_dim, Table};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use basis::{exponents, n_terms, Scale, Transform};
 use nalgebra::{DMatrix, DVector};
@@ -605,10 +605,9 @@ impl ModelFile {
 
     /// Parse and check a model file.
     pub fn from_json(text: &str) -> Result<Self, SurrogateError> {
-        let f: Self = serde_json::from_str(text)
-            .map_err(|e| SurrogateError::NotAModelFile {
-                cause: e.to_string(),
-            })?;
+        let f: Self = serde_json::from_str(text).map_err(|e| SurrogateError::NotAModelFile {
+            cause: e.to_string(),
+        })?;
         if f.format != FORMAT {
             return Err(SurrogateError::WrongFormat { found: f.format });
         }
@@ -626,11 +625,10 @@ impl ModelFile {
 impl Model {
     fn check(&self) -> Result<(), SurrogateError> {
         let d = self.inputs.len();
-        let bad =
-            |what: &'static str| SurrogateError::Malformed {
-                response: self.response.name.clone(),
-                what,
-            };
+        let bad = |what: &'static str| SurrogateError::Malformed {
+            response: self.response.name.clone(),
+            what,
+        };
         match &self.surface {
             Surface::Poly {
                 terms,
@@ -693,13 +691,13 @@ impl Model {
         let mut x = Vec::new();
         let mut warnings = Vec::new();
         for i in &self.inputs {
-            let v = *at.get(&i.name).ok_or_else(|| {
-                SurrogateError::MissingInput {
+            let v = *at
+                .get(&i.name)
+                .ok_or_else(|| SurrogateError::MissingInput {
                     input: i.name.clone(),
                     response: self.response.name.clone(),
                     inputs: self.input_names().join(", "),
-                }
-            })?;
+                })?;
             if !v.is_finite() || (i.transform == Transform::Log && v <= 0.0) {
                 return Err(SurrogateError::NonPositiveAt {
                     input: i.name.clone(),
@@ -957,10 +955,8 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
         .iter()
         .min_by(|a, b| score(&a.1).total_cmp(&score(&b.1)))
         .ok_or_else(|| {
-            first_err.clone().unwrap_or_else(|| {
-                SurrogateError::NoData {
-                    response: data.response.clone(),
-                }
+            first_err.clone().unwrap_or_else(|| SurrogateError::NoData {
+                response: data.response.clone(),
             })
         })?;
     let all: Vec<usize> = (0..n).collect();
@@ -1235,15 +1231,13 @@ pub fn solve_inverse(
         let m = models
             .iter()
             .find(|m| m.response.name == l.response)
-            .ok_or_else(|| {
-                SurrogateError::NoModelOf {
-                    response: l.response.clone(),
-                    available: models
-                        .iter()
-                        .map(|m| m.response.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                }
+            .ok_or_else(|| SurrogateError::NoModelOf {
+                response: l.response.clone(),
+                available: models
+                    .iter()
+                    .map(|m| m.response.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })?;
         if m.input_index(var).is_none() {
             return Err(SurrogateError::NotAnInput {
@@ -1267,27 +1261,26 @@ pub fn solve_inverse(
         return Err(SurrogateError::BoxesDisjoint { var: var.into() });
     }
     let mut warnings = Vec::new();
-    let eval = |v: f64,
-                warn: Option<&mut Vec<Extrapolation>>|
-     -> Result<Vec<f64>, SurrogateError> {
-        let mut pt = at.clone();
-        pt.insert(var.into(), v);
-        let mut out = Vec::new();
-        let mut ws = Vec::new();
-        for m in &used {
-            let (x, w) = m.point(&pt)?;
-            ws.extend(w);
-            out.push(m.predict(&x));
-        }
-        if let Some(dst) = warn {
-            for w in ws {
-                if !dst.contains(&w) {
-                    dst.push(w);
+    let eval =
+        |v: f64, warn: Option<&mut Vec<Extrapolation>>| -> Result<Vec<f64>, SurrogateError> {
+            let mut pt = at.clone();
+            pt.insert(var.into(), v);
+            let mut out = Vec::new();
+            let mut ws = Vec::new();
+            for m in &used {
+                let (x, w) = m.point(&pt)?;
+                ws.extend(w);
+                out.push(m.predict(&x));
+            }
+            if let Some(dst) = warn {
+                for w in ws {
+                    if !dst.contains(&w) {
+                        dst.push(w);
+                    }
                 }
             }
-        }
-        Ok(out)
-    };
+            Ok(out)
+        };
     let first_violated = |vals: &[f64]| limits.iter().zip(vals).position(|(l, &v)| !l.holds(v));
     let steps = 400;
     let xs: Vec<f64> = (0..=steps)
@@ -1309,17 +1302,15 @@ pub fn solve_inverse(
             break;
         }
     }
-    let k = found.ok_or_else(|| {
-        SurrogateError::NoSolution {
-            var: var.into(),
-            lo,
-            hi,
-            limits: limits
-                .iter()
-                .map(Limit::describe)
-                .collect::<Vec<_>>()
-                .join(" and "),
-        }
+    let k = found.ok_or_else(|| SurrogateError::NoSolution {
+        var: var.into(),
+        lo,
+        hi,
+        limits: limits
+            .iter()
+            .map(Limit::describe)
+            .collect::<Vec<_>>()
+            .join(" and "),
     })?;
     let (value, binding) = if k == 0 {
         (xs[0], None)

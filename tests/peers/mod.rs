@@ -13,8 +13,8 @@ use advisor::optimize::{
     baseline, evaluate, optimize, BaselineOutcome, Design, DesignSpace, Evaluation, Limits,
     Settings, Var, DEFAULT_STROKE_MARGIN_FRACTION,
 };
-use advisor::progress::{Observer, Phase};
 use advisor::problem::Problem;
+use advisor::progress::{Observer, Phase};
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
