@@ -45,6 +45,28 @@ pub trait Describe {
     fn describe(&self, spelling: &dyn Spelling) -> String;
 }
 
+/// Messages as sentences in `spelling`.
+pub fn sentences<T: Describe>(items: &[T], spelling: &dyn Spelling) -> Vec<String> {
+    items.iter().map(|w| w.describe(spelling)).collect()
+}
+
+/// The typed form of messages beside their sentences, as JSON outputs carry it next to
+/// `warnings`: `[{"kind": ..., <its numbers>, "message": ...}]` (the item serialised with its
+/// tag, and its sentence in `spelling`).
+pub fn diagnostics<T: Describe + serde::Serialize>(
+    items: &[T],
+    spelling: &dyn Spelling,
+) -> serde_json::Value {
+    let typed = items.iter().map(|w| {
+        let mut v = serde_json::to_value(w).unwrap_or(serde_json::Value::Null);
+        if let serde_json::Value::Object(fields) = &mut v {
+            fields.insert("message".into(), w.describe(spelling).into());
+        }
+        v
+    });
+    serde_json::Value::Array(typed.collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

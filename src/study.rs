@@ -9,8 +9,16 @@
 //! * A point that fails (end of stroke, solver failure, inconsistent parameters) becomes a row
 //!   whose result is the [`PointError`]; the study goes on.
 //!
-//! No I/O and no printing here: the CLI (`advisor sweep`) formats the rows and draws the
-//! progress bar through an [`Observer`].
+//! * A study can run one shard of its rows ([`run_shard`], [`shard::Shard`]: the rows `≡ I mod
+//!   N`), for a cluster's job array; [`merge::merge`] puts the parts back together.
+//!
+//! No printing here: [`rows`] gives the rows their bytes (CSV, JSON lines) for any `Write`, the
+//! CLI (`advisor sweep`) chooses where they go and draws the progress bar through an
+//! [`Observer`].
+
+pub mod merge;
+pub mod rows;
+pub mod shard;
 
 use crate::metrics::{Metrics, Warning};
 use crate::params::spec;
@@ -19,6 +27,7 @@ use crate::progress::{Observer, Phase};
 use crate::simulate::{simulate, Options, SimError};
 use crate::units::parse_list;
 use rayon::prelude::*;
+use shard::Shard;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Largest number of points a grid may have.
@@ -335,7 +344,7 @@ pub enum PointError {
 /// One row of a study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
-    /// Point index in grid order.
+    /// Global point index in grid order (also in a shard's run).
     pub point: usize,
     /// Values of the varied inputs, one per axis.
     pub inputs: Vec<InputValue>,
@@ -411,7 +420,20 @@ pub fn run<S: RowSink>(
     observer: &mut dyn Observer<Row>,
     sink: &mut S,
 ) -> Result<Summary, S::Error> {
-    let total = grid.len();
+    run_shard(base, grid, Shard::WHOLE, observer, sink)
+}
+
+/// [`run`] for the points of one shard only (global index `≡ shard.index() mod
+/// shard.count()`), in grid order; each [`Row::point`] is the global index. Progress and the
+/// summary count the shard's points.
+pub fn run_shard<S: RowSink>(
+    base: &Problem,
+    grid: &Grid,
+    shard: Shard,
+    observer: &mut dyn Observer<Row>,
+    sink: &mut S,
+) -> Result<Summary, S::Error> {
+    let total = shard.len(grid.len());
     let chunk = chunk_size();
     let mut summary = Summary {
         points: 0,
@@ -422,7 +444,7 @@ pub fn run<S: RowSink>(
         let end = (start + chunk).min(total);
         let rows: Vec<Row> = (start..end)
             .into_par_iter()
-            .map(|i| evaluate(base, grid, i))
+            .map(|k| evaluate(base, grid, shard.point(k)))
             .collect();
         for row in rows {
             summary.points += 1;

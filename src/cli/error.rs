@@ -31,6 +31,8 @@ pub enum CliError {
     Analysis(#[from] AnalysisError),
     #[error(transparent)]
     Report(#[from] PlotError),
+    #[error(transparent)]
+    Merge(#[from] advisor::study::merge::MergeError),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -58,6 +60,7 @@ impl CliError {
                 }
             }
             Self::Report(_) => 1,
+            Self::Merge(e) => e.exit_code(),
         }
     }
 

@@ -10,6 +10,7 @@ mod args;
 mod calibrate_cmd;
 mod error;
 pub mod fit_cmd;
+mod merge_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
@@ -38,6 +39,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
     Sweep(sweep_cmd::SweepArgs),
+    /// Merge the part files of a sharded sweep (sweep --shard I/N) into the unsharded sweep's bytes, checked.
+    Merge(merge_cmd::MergeArgs),
     /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
@@ -61,6 +64,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),
         Command::Sweep(args) => sweep_cmd::run(&args),
+        Command::Merge(args) => merge_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Report(args) => report_cmd::run(&args),
