@@ -1,8 +1,9 @@
 //! The layering check (issue 12, item 1): every module of `src/` belongs to one layer, and no
 //! module imports a module of a higher layer.
 //!
-//! Layers, bottom up ([`LAYERS`]): units and parameters; the generic solver and shared numerics;
-//! the model; simulate and metrics (and the comparison with measurements); studies, surrogates and
+//! Layers, bottom up ([`LAYERS`]): units and parameters, with the generic solver (it imports
+//! nothing of the crate, and a problem names its integration method); shared numerics; the
+//! model; simulate and metrics (and the comparison with measurements); studies, surrogates and
 //! the optimizer; reports; the command line (the binary's modules, declared from `main.rs`).
 //!
 //! How it works. The module tree is read from the `mod NAME;` declarations, starting at
@@ -33,11 +34,13 @@ use std::path::{Path, PathBuf};
 /// The library's top-level modules by layer, bottom up. The binary's modules are all in the top
 /// layer.
 const LAYERS: &[(&str, &[&str])] = &[
+    // The generic solver imports nothing of the crate; it is this low because a problem names
+    // its integration method (`solver::Method`).
     (
-        "units and parameters",
-        &["units", "params", "problem", "spelling"],
+        "units, parameters and the generic solver",
+        &["units", "params", "problem", "spelling", "solver"],
     ),
-    ("solver and shared numerics", &["solver", "numerics"]),
+    ("shared numerics", &["numerics"]),
     ("model", &["model"]),
     ("simulate and metrics", &["simulate", "metrics", "validate"]),
     (
@@ -577,6 +580,34 @@ fn cycles(nodes: &BTreeSet<String>, edges: &[Edge]) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// Byte ranges of the `#[cfg(test)]` modules of a blanked file (unit tests may print).
+fn test_modules(code: &str) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for (k, _) in code.match_indices("#[cfg(test)]") {
+        let rest = &code[k..];
+        let Some(m) = rest.find("mod ") else { continue };
+        let Some(open) = rest[m..].find('{') else {
+            continue;
+        };
+        let start = k + m + open;
+        let mut depth = 0usize;
+        for (i, ch) in code[start..].char_indices() {
+            match ch {
+                '{' => depth += 1,
+                '}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        out.push((k, start + i));
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
 /// Line of a byte offset.
 fn line_at(code: &str, offset: usize) -> usize {
     code[..offset].matches('\n').count() + 1
@@ -625,12 +656,15 @@ fn check(files: &BTreeMap<String, String>) -> Vec<String> {
                     .or_insert_with(|| r.segments.join("::"));
             }
         }
-        // Rule 4: the library prints nothing and knows no command-line crate.
+        // Rule 4: the library prints nothing and knows no command-line crate (its unit tests
+        // may print).
         if m.path.0 == Krate::Lib {
+            let tests = test_modules(&m.code);
             for token in BINARY_ONLY {
                 for (k, _) in m.code.match_indices(token) {
                     let before = m.code[..k].chars().last();
-                    if before.is_none_or(|b| !is_ident(b)) {
+                    let in_test = tests.iter().any(|&(a, b)| (a..b).contains(&k));
+                    if before.is_none_or(|b| !is_ident(b)) && !in_test {
                         problems.push(format!(
                             "src/{}:{}: `{token}` in the library: only the binary prints and parses the command line",
                             m.file,
@@ -793,7 +827,7 @@ fn an_upward_use_fails() {
         "units.rs",
         "use crate::report::x;\npub struct Dim;\n",
     )]));
-    has(&p, "src/units.rs:1: crate::report::x: `units` (layer 1, units and parameters) imports `report` (layer 6, reports), a higher layer");
+    has(&p, "src/units.rs:1: crate::report::x: `units` (layer 1, units, parameters and the generic solver) imports `report` (layer 6, reports), a higher layer");
     has(&p, "import cycle between model, report, units");
     assert_eq!(p.len(), 2, "{p:#?}");
     // A grouped use, spread over lines; the report does not import units here.
@@ -802,7 +836,7 @@ fn an_upward_use_fails() {
         "pub struct Dim;\nuse crate::{\n    model::valve::{self, f},\n};\n",
     )]);
     files.insert("model/mod.rs".into(), "pub mod valve;\n".into());
-    only(&check(&files), "src/units.rs:2: crate::model::valve: `units` (layer 1, units and parameters) imports `model` (layer 3, model)");
+    only(&check(&files), "src/units.rs:2: crate::model::valve: `units` (layer 1, units, parameters and the generic solver) imports `model` (layer 3, model)");
 }
 
 #[test]
@@ -894,6 +928,12 @@ fn printing_in_the_library_fails() {
         "use clap::Parser;\npub struct Dim;\n",
     )]));
     only(&p, "`clap::` in the library");
+    // A unit test may print; code after it may not.
+    let p = check(&base(&[(
+        "model/valve.rs",
+        "pub fn f() {}\n#[cfg(test)]\nmod tests {\n    fn t() { if true { eprintln!(\"e\"); } }\n}\nfn g() { print!(\"x\"); }\n",
+    )]));
+    only(&p, "src/model/valve.rs:6: `print!` in the library");
     // The binary may print.
     let files = base(&[
         ("main.rs", "mod cli;\nfn main() { cli::run(); }\n"),
