@@ -10,6 +10,9 @@
 
 pub mod analysis;
 pub mod calibrate;
+pub mod contract;
+pub mod cosim;
+pub mod fmu;
 pub mod metrics;
 pub mod model;
 pub mod numerics;

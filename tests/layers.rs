@@ -42,7 +42,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("shared numerics", &["numerics"]),
     ("model", &["model"]),
-    ("simulate and metrics", &["simulate", "metrics", "validate"]),
+    ("simulate and metrics", &["simulate", "metrics", "cosim", "validate"]),
     (
         "studies, surrogates and the optimizer",
         &[
@@ -54,7 +54,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "analysis",
         ],
     ),
-    ("reports", &["report"]),
+    ("reports", &["report", "contract", "fmu"]),
     ("command line (the binary's modules)", &[]),
 ];
 

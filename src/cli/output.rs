@@ -1,13 +1,14 @@
 //! Text and JSON renderings of results for people and scripts.
 
 use super::spelling::FLAGS;
+pub use advisor::contract::design_json;
 use advisor::metrics::Metrics;
 use advisor::params::PARAMS;
 use advisor::problem::Problem;
 use advisor::simulate::Simulation;
-use advisor::spelling::{diagnostics, sentences};
+use advisor::spelling::sentences;
 use advisor::units::{format_quantity, Dim};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::fmt::Write;
 
 /// `advisor params`: every parameter with unit, default and range.
@@ -53,66 +54,9 @@ pub fn params_table() -> String {
     s
 }
 
-/// The design inputs of a problem as JSON (SI keys carrying the unit).
-pub fn design_json(p: &Problem) -> Value {
-    let q = &p.params;
-    json!({
-        "mass_kg": q.mass,
-        "opening_m": q.opening,
-        "response_time_s": q.response_time,
-        "response_model": p.response_model.name(),
-        "throttle_a_m2": q.throttle_a,
-        "throttle_b_m2": q.throttle_b,
-        "pulse_on_s": q.pulse_on,
-        "pulse_off_s": q.pulse_off,
-        "direction": p.direction.name(),
-        "pump_pressure_pa": q.pump_pressure,
-    })
-}
-
-/// The physics in force, named in every output.
-pub fn physics_json(p: &Problem) -> Value {
-    let q = &p.params;
-    json!({
-        "preset": p.physics.name(),
-        "summary": p.physics_summary(),
-        "cavitation": p.cavitation.name(),
-        "vapour_pressure_pa": q.vapour_pressure,
-        "air_fraction": q.air_fraction,
-        "end_stop_stiffness_n_m": q.end_stop_stiffness,
-        "cushion_length_m": q.cushion_length,
-        "piston_leakage": q.piston_leakage,
-        "valve_leakage": q.valve_leakage,
-        "relief_pressure_pa": q.relief_pressure,
-    })
-}
-
-/// Metrics as JSON.
-pub fn metrics_json(m: &Metrics) -> Value {
-    serde_json::to_value(m).unwrap_or(Value::Null)
-}
-
-/// `simulate --format json`.
+/// `simulate --format json`, with the warnings spelled as flags.
 pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
-    json!({
-        "inputs": design_json(p),
-        "physics": physics_json(p),
-        "metrics": metrics_json(&sim.metrics),
-        "warnings": sentences(&sim.warnings, &FLAGS),
-        "diagnostics": diagnostics(&sim.warnings, &FLAGS),
-        "solver": {
-            "method": p.method.label(),
-            "rtol": p.params.rtol,
-            "steps": sim.stats.steps,
-            "rejected_steps": sim.stats.rejected_steps,
-            "rhs_evaluations": sim.stats.rhs_evaluations,
-            "jacobian_evaluations": sim.stats.jacobian_evaluations,
-            "lu_decompositions": sim.stats.lu_decompositions,
-            "newton_failures": sim.stats.newton_failures,
-            "wall_time_s": wall_time_s,
-        },
-        "end_time_s": sim.end_time_s,
-    })
+    advisor::contract::simulation_json(p, sim, wall_time_s, &FLAGS)
 }
 
 /// One `label  value` line.
