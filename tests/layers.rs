@@ -886,12 +886,12 @@ fn comments_strings_and_chars_do_not_count() {
 
 #[test]
 fn a_module_in_no_layer_fails() {
-    let mut files = base(&[("cosim.rs", "use crate::units::Dim;\n")]);
+    let mut files = base(&[("gearbox.rs", "use crate::units::Dim;\n")]);
     files.insert(
         "lib.rs".into(),
-        "pub mod cosim;\npub mod model;\npub mod report;\npub mod units;\n".into(),
+        "pub mod gearbox;\npub mod model;\npub mod report;\npub mod units;\n".into(),
     );
-    only(&check(&files), "module `cosim` is in no layer");
+    only(&check(&files), "module `gearbox` is in no layer");
 }
 
 #[test]
