@@ -21,7 +21,7 @@
 mod box_designs;
 
 use advisor::metrics::{Metrics, Recorder};
-use advisor::model::actuator::{State, N};
+use advisor::model::actuator::{Actuator, State, N};
 use advisor::problem::{Physics, Problem};
 use advisor::simulate::{metrics_config, segments, simulate, solver_settings, Options};
 use advisor::solver::{Method, Step};
@@ -43,7 +43,7 @@ const SPEC_ATOL: [f64; N] = [1e-9, 1e-9, 1.0, 1.0, 1e-12];
 
 /// [`diffsol_bdf`] with other absolute tolerances.
 fn diffsol_bdf_with(problem: &Problem, atol: [f64; N]) -> Option<(Metrics, usize)> {
-    let actuator = problem.actuator();
+    let actuator = Actuator::of(problem);
     let settings = solver_settings(problem);
     let horizon = problem.end_time();
     let segments = segments(problem, horizon);
@@ -68,7 +68,10 @@ fn diffsol_bdf_with(problem: &Problem, atol: [f64; N]) -> Option<(Metrics, usize
                     out.copy_from_slice((j * State::from_column_slice(v)).as_slice());
                 },
             )
-            .init(move |_p: &[f64], _t: f64, out: &mut [f64]| out.copy_from_slice(y0.as_slice()), N)
+            .init(
+                move |_p: &[f64], _t: f64, out: &mut [f64]| out.copy_from_slice(y0.as_slice()),
+                N,
+            )
             .build()
             .ok()?;
         let mut built = built;

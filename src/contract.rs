@@ -4,9 +4,10 @@
 //! keys that carry the unit, `null` for an absent throttle, warnings as sentences.
 
 use crate::metrics::Metrics;
-use crate::optimize::{Design, Objective, OptimizeResult, Settings};
+use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, Settings};
 use crate::problem::Problem;
 use crate::simulate::Simulation;
+use crate::spelling::{diagnostics, sentences, Spelling};
 use serde_json::{json, Value};
 
 /// The design inputs of a problem as JSON (SI keys carrying the unit).
@@ -48,13 +49,20 @@ pub fn metrics_json(m: &Metrics) -> Value {
     serde_json::to_value(m).unwrap_or(Value::Null)
 }
 
-/// `simulate --format json`.
-pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
+/// `simulate --format json`; warnings worded in `spelling` (the binary's flags, or
+/// [`Plain`](crate::spelling::Plain) for an embedder), with their typed `diagnostics` beside them.
+pub fn simulation_json(
+    p: &Problem,
+    sim: &Simulation,
+    wall_time_s: f64,
+    spelling: &dyn Spelling,
+) -> Value {
     json!({
         "inputs": design_json(p),
         "physics": physics_json(p),
         "metrics": metrics_json(&sim.metrics),
-        "warnings": sim.warnings,
+        "warnings": sentences(&sim.warnings, spelling),
+        "diagnostics": diagnostics(&sim.warnings, spelling),
         "solver": {
             "method": p.method.label(),
             "rtol": p.params.rtol,
@@ -77,9 +85,9 @@ fn optimized_design_json(d: &Design) -> Value {
 /// `optimize --format json` (SPEC §4): feasibility, the required speed, the recommended design
 /// and its metrics, the baseline, margins, the frontier and the evaluation count.
 pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> Value {
-    let m = r.best.metrics;
+    let m = r.best.metrics();
     let b = r.baseline.as_ref();
-    let bm = b.and_then(|e| e.metrics);
+    let bm = b.and_then(Evaluation::metrics);
     let improvement = match (m, bm) {
         (Some(m), Some(bm)) => json!({
             "braking_time_s": bm.braking_time_s - m.braking_time_s,
@@ -100,14 +108,14 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -
         "free": s.space.vars.iter().map(|v| v.0.name()).collect::<Vec<_>>(),
         "design": optimized_design_json(&r.best.design),
         "metrics": m.map(|m| metrics_json(&m)),
-        "failure": r.best.failure,
+        "failure": r.best.failure().map(ToString::to_string),
         "violation": r.violation,
         "margins": m.map(|m| json!({
             "peak_pressure_pa": s.pmax_pa - m.peak_pressure_pa,
             "steady_speed_m_s": m.steady_speed_m_s.abs() - r.required_speed_m_s,
             "braking_time_s": r.tmax_s.map(|t| t - m.braking_time_s),
         })),
-        "baseline": b.map(|e| json!({"design": optimized_design_json(&e.design), "metrics": e.metrics.map(|m| metrics_json(&m))})),
+        "baseline": b.map(|e| json!({"design": optimized_design_json(&e.design), "metrics": e.metrics().map(|m| metrics_json(&m))})),
         "improvement": improvement,
         "frontier": r.frontier,
         "evaluations": r.evaluations,

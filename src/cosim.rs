@@ -22,7 +22,8 @@
 //! the command edges, the stepper therefore reproduces `simulate` bit for bit (tested below).
 
 use crate::model::actuator::{Actuator, State, N};
-use crate::model::valve::{follow, ResponseModel, Segment, SpoolPhase};
+use crate::model::valve::{follow, Segment, SpoolPhase};
+use crate::problem::ResponseModel;
 use crate::problem::{InputError, Problem};
 use crate::simulate::{initial_state, integrate_phase, solver_settings, SimError, TraceRow};
 use crate::solver::{Settings, Stats, Step};
@@ -97,7 +98,7 @@ impl Stepper {
         }
         let settings = solver_settings(problem);
         let mut s = Self {
-            actuator: problem.actuator(),
+            actuator: Actuator::of(problem),
             load_force_n: 0.0,
             h: settings.initial_step,
             settings,
@@ -120,7 +121,7 @@ impl Stepper {
     pub fn retune(&mut self, problem: &Problem) -> Result<(), SimError> {
         problem.validate()?;
         let p = &problem.params;
-        self.actuator = problem.actuator();
+        self.actuator = Actuator::of(problem);
         self.load_force_n = p.load_force;
         self.settings = solver_settings(problem);
         self.model = problem.response_model;
@@ -378,7 +379,7 @@ mod tests {
         // Valve closed, no leakage, ideal liquid: dp/dt = −E/V·dV/dt, so V·exp(p/E) is constant
         // in each chamber while the force compresses chamber 1 and the rod settles.
         let p = Problem::default();
-        let a = p.actuator();
+        let a = Actuator::of(&p);
         let e = p.params.bulk_modulus;
         let mut s = Stepper::new(&p, 0.0).unwrap();
         let invariant = |y: &State| {

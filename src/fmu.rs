@@ -29,7 +29,7 @@
 //! crate version and the problem file, so an instance refuses resources that do not belong to
 //! its description.
 
-use crate::model::valve::ResponseModel;
+use crate::problem::ResponseModel;
 use crate::params::{ParamSpec, PARAMS};
 use crate::problem::{CavitationModel, Direction, InputError, Problem};
 use crate::simulate::{TraceRow, TRACE_COLUMNS};

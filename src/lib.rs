@@ -8,19 +8,22 @@
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 
-pub mod accuracy;
-pub mod cli;
+pub mod analysis;
+pub mod calibrate;
 pub mod contract;
 pub mod cosim;
 pub mod fmu;
 pub mod metrics;
 pub mod model;
+pub mod numerics;
 pub mod optimize;
 pub mod params;
 pub mod problem;
+pub mod progress;
 pub mod report;
 pub mod simulate;
 pub mod solver;
+pub mod spelling;
 pub mod study;
 pub mod surrogate;
 pub mod units;

@@ -3,19 +3,14 @@
 //! `--set NAME=VALUE` overrides.
 //!
 //! Everything a user types is checked here, once, against the ranges of [`crate::params`]; the
-//! kernel downstream assumes a valid problem. Problem files are flat TOML: one key per parameter
+//! kernel downstream assumes a valid problem (the model builds its physical constants from it:
+//! `model::actuator::Actuator::of`). This layer knows no model type: the choices it validates
+//! ([`ResponseModel`], [`CavitationModel`], [`Direction`], [`Physics`]) are its own. Problem files are flat TOML: one key per parameter
 //! (`mass = "37 kg"`, or an SI number `mass = 37`), the choices `response_model` and
 //! `direction`, and optional tables (`[sweep]`) used by other commands. An unknown key is an error
 //! naming the key and its line.
 
-use crate::model::actuator::Actuator;
-use crate::model::cylinder::Cylinder;
-use crate::model::end_stop::{Cushion, EndStops};
-use crate::model::friction::LuGre;
-use crate::model::liquid::{Air, Cavitation, Liquid};
-use crate::model::valve::Relief;
-use crate::model::valve::ResponseModel;
-use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS};
+use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::solver::Method;
 use crate::units::{
     bare_number, check_bare_si, format_quantity, parse_list, parse_quantity, quote, shorten,
@@ -165,6 +160,40 @@ impl Direction {
     }
 }
 
+/// How the spool follows its command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResponseModel {
+    /// Constant spool speed, full opening reached in `t_sp`.
+    Ramp,
+    /// First-order lag with time constant `t_sp/3`.
+    FirstOrder,
+    /// Instantaneous switching whatever `t_sp`.
+    Instant,
+}
+
+impl ResponseModel {
+    /// All names, as written in problem files and on the command line.
+    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ramp => "ramp",
+            Self::FirstOrder => "first-order",
+            Self::Instant => "instant",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "ramp" => Some(Self::Ramp),
+            "first-order" | "first_order" => Some(Self::FirstOrder),
+            "instant" => Some(Self::Instant),
+            _ => None,
+        }
+    }
+}
+
 /// Cavitation model choice (the floor is `vapour_pressure`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -230,6 +259,10 @@ pub const REALISTIC_STOP_STIFFNESS: f64 = 1e9;
 pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
 /// Air fraction of the realistic preset.
 pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
+
+/// How long the nominal run goes on after the falling edge without an `end_time`, s (SPEC §2:
+/// `t_off + 0.4 s`, extended while the rod still moves).
+pub const RUN_AFTER_FALLING_EDGE_S: f64 = 0.4;
 
 /// Keys that are not numeric parameters.
 pub const CHOICE_KEYS: [&str; 5] = [
@@ -713,7 +746,7 @@ impl Problem {
             }
             Physics::Realistic => {
                 self.cavitation = CavitationModel::Vapour;
-                p.vapour_pressure = -0.1e6;
+                p.vapour_pressure = VAPOUR_PRESSURE_PA;
                 p.air_fraction = REALISTIC_AIR_FRACTION;
                 p.end_stop_stiffness = Some(REALISTIC_STOP_STIFFNESS);
                 p.end_stop_damping = REALISTIC_STOP_DAMPING;
@@ -899,7 +932,9 @@ impl Problem {
 
     /// End of the nominal run, s.
     pub fn end_time(&self) -> f64 {
-        self.params.end_time.unwrap_or(self.params.pulse_off + 0.4)
+        self.params
+            .end_time
+            .unwrap_or(self.params.pulse_off + RUN_AFTER_FALLING_EDGE_S)
     }
 
     /// Check every parameter's range and the relations between them.
@@ -971,69 +1006,6 @@ impl Problem {
         Ok(())
     }
 
-    /// Physical constants for the kernel.
-    pub fn actuator(&self) -> Actuator {
-        let p = &self.params;
-        let root = (2.0 / p.density).sqrt();
-        let gain = |area: Option<f64>| area.map(|a| p.flow_coefficient * a * root);
-        Actuator {
-            cylinder: Cylinder {
-                area_a_m2: self.area_a(),
-                area_b_m2: self.area_b(),
-                stroke_m: p.stroke,
-                dead_volume_a_m3: p.dead_volume_a,
-                dead_volume_b_m3: p.dead_volume_b,
-            },
-            friction: LuGre {
-                coulomb_n: p.coulomb_friction,
-                stiction_n: p.stiction_friction,
-                stribeck_velocity_m_s: p.stribeck_velocity,
-                stribeck_exponent: p.stribeck_exponent,
-                sigma0: p.bristle_stiffness,
-                sigma1: p.bristle_damping,
-                sigma2: p.viscous_friction,
-            },
-            liquid: Liquid {
-                bulk_modulus_pa: p.bulk_modulus,
-                cavitation: match self.cavitation {
-                    CavitationModel::None => Cavitation::None,
-                    CavitationModel::Clamp => Cavitation::Clamp {
-                        floor_pa: p.vapour_pressure,
-                    },
-                    CavitationModel::Vapour => Cavitation::Vapour {
-                        floor_pa: p.vapour_pressure,
-                    },
-                },
-                air: (p.air_fraction > 0.0).then_some(Air {
-                    fraction: p.air_fraction,
-                    polytropic_index: p.polytropic_index,
-                }),
-            },
-            mass_kg: p.mass,
-            load_n: p.load_force,
-            supply_pa: p.pump_pressure,
-            tank_pa: p.tank_pressure,
-            end_stops: p.end_stop_stiffness.map(|k| EndStops {
-                stiffness_n_m: k,
-                damping_n_s_m: p.end_stop_damping,
-            }),
-            cushion: p.cushion_length.map(|l| Cushion {
-                length_m: l,
-                gain: p.flow_coefficient * p.cushion_area * root,
-            }),
-            piston_leakage: p.piston_leakage,
-            valve_leakage: p.valve_leakage,
-            relief: p.relief_pressure.map(|c| Relief {
-                cracking_pa: c,
-                gain: p.relief_gain,
-            }),
-            transition_pa2: p.transition_pressure * p.transition_pressure,
-            valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
-            throttle_a_gain: gain(p.throttle_a),
-            throttle_b_gain: gain(p.throttle_b),
-        }
-    }
-
     /// Signed spool amplitude, m.
     pub fn spool_amplitude(&self) -> f64 {
         match self.direction {
@@ -1044,7 +1016,7 @@ impl Problem {
 }
 
 /// The error for an unknown parameter name, with a "did you mean" hint.
-pub(crate) fn unknown(name: &str, at: &str) -> InputError {
+pub fn unknown(name: &str, at: &str) -> InputError {
     let hint = match closest(name, &CHOICE_KEYS) {
         Some(c) => format!(" (did you mean '{c}'?)"),
         None => " (see `advisor params` for the list)".into(),

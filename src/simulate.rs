@@ -166,7 +166,7 @@ pub fn metrics_config(problem: &Problem) -> MetricsConfig {
 /// Simulate the problem's pulse scenario.
 pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
     problem.validate()?;
-    let actuator = problem.actuator();
+    let actuator = Actuator::of(problem);
     let settings = solver_settings(problem);
     // The problem's ranges imply the solver's; checked again here because the settings are
     // what the integrator relies on.

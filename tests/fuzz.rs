@@ -6,7 +6,7 @@
 //! | unit hints | `Problem::set_text`, `Problem::parse_values` | a hint, typed back, is accepted and earns no note; an error names the parameter |
 //! | TOML loader | `Problem::from_toml` | no panic; an error names the file and the line, and a key of the file unless the line has none |
 //! | measured CSV | `validate::measured::parse_measured` (+ `validate` on short files) | no panic; an error names a row, a column or what the file lacks |
-//! | sweep CSV | `report::sweep::Table::from_csv`, `surrogate::Dataset::from_table`, `fit`, `lines_svg`, `heatmap` | no panic; a data error names the column or the row |
+//! | sweep CSV | `numerics::table::Table::from_csv`, `surrogate::Dataset::from_table`, `fit`, `lines_svg`, `heatmap` | no panic; a data error names the column or the row |
 //! | model file | `surrogate::ModelFile::from_json` on mutated real model files, then `point`/`predict` | no panic |
 //! | command line | the real binary, arguments drawn from each command's `--help` flags | exit 0, 1 or 2 only, no panic, no hang; exit 2 names a flag, key, column or file |
 //!
@@ -590,7 +590,8 @@ fn sweep_csv(long: bool, cases: u32) {
         long,
         strategy,
         |(text, inputs, response, z, contour)| {
-            use advisor::report::sweep::{heatmap, lines_svg, Table};
+            use advisor::numerics::table::Table;
+            use advisor::report::sweep::{heatmap, lines_svg};
             use advisor::surrogate::{fit, Dataset, FitOptions};
             let Ok(table) = Table::from_csv(&text) else {
                 return Ok(());

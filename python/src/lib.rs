@@ -11,12 +11,13 @@
 //! physically (end of stroke) or numerically raises `SimulationError`.
 
 use advisor::contract::{optimize_json, simulation_json};
-use advisor::optimize::{optimize as run_optimize, DesignSpace, Objective, Settings, Var};
+use advisor::optimize::{optimize as run_optimize, DesignSpace, Objective, OptimizeError, Settings, Var};
 use advisor::params::spec;
 use advisor::problem::{InputError, Problem, CHOICE_KEYS};
 use advisor::simulate::{realistic_comparison, simulate as run_simulate, Options, SimError};
-use advisor::study::{self, Axis, Grid, InputValue, NoProgress, Values, METRIC_COLUMNS};
+use advisor::study::{self, Axis, Grid, InputValue, Origin, Values, METRIC_COLUMNS};
 use advisor::units::{check_bare_si, format_quantity, parse_quantity, Dim};
+use advisor::spelling::{sentences, Plain};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -47,6 +48,13 @@ fn sim_error(e: SimError) -> PyErr {
     match e {
         SimError::Input(i) => value_error(i),
         other => SimulationError::new_err(other.to_string()),
+    }
+}
+
+fn optimize_error(e: OptimizeError) -> PyErr {
+    match e {
+        OptimizeError::Sim(e) => sim_error(e),
+        other => value_error(other),
     }
 }
 
@@ -133,7 +141,7 @@ fn simulate<'py>(
         Ok::<_, SimError>((sim, start.elapsed().as_secs_f64()))
     })
     .map_err(sim_error)?;
-    let json = simulation_json(&p, &sim, wall).to_string();
+    let json = simulation_json(&p, &sim, wall, &Plain).to_string();
     let trace = match trace_step {
         None => None,
         Some(dt) => {
@@ -159,7 +167,7 @@ fn simulate<'py>(
 /// of values (numbers, quantity strings, `None`, or names for a choice).
 fn axis(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Axis> {
     if let Ok(text) = v.extract::<String>() {
-        return Axis::parse(name, &text, name).map_err(value_error);
+        return Axis::parse(name, &text, Origin::Setting(name)).map_err(value_error);
     }
     let items: Vec<Bound<'_, PyAny>> = v
         .try_iter()
@@ -171,7 +179,7 @@ fn axis(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Axis> {
             .map(|i| i.extract::<String>())
             .collect::<PyResult<_>>()
             .map_err(|_| value_error(format!("{name}: expected names")))?;
-        return Axis::parse(name, &names.join(","), name).map_err(value_error);
+        return Axis::parse(name, &names.join(","), Origin::Setting(name)).map_err(value_error);
     }
     let s = spec(name).ok_or_else(|| value_error(Problem::default().set_value(name, None).unwrap_err()))?;
     let mut values = Vec::with_capacity(items.len());
@@ -206,7 +214,7 @@ fn sweep<'py>(
     let grid = Grid::new(list).map_err(value_error)?;
     let mut rows: Vec<study::Row> = Vec::with_capacity(grid.len());
     // Parallel (rayon) and without the GIL: other Python threads run meanwhile.
-    py.detach(|| study::run(&base, &grid, &mut NoProgress, &mut rows))
+    py.detach(|| study::run(&base, &grid, &mut (), &mut rows))
         .unwrap_or_else(|never| match never {});
     let out = PyDict::new(py);
     for (k, a) in grid.axes().iter().enumerate() {
@@ -238,10 +246,10 @@ fn sweep<'py>(
             .collect();
         out.set_item(*name, v.into_pyarray(py))?;
     }
-    let errors: Vec<Option<String>> = rows.iter().map(|r| r.result.as_ref().err().cloned()).collect();
+    let errors: Vec<Option<String>> = rows.iter().map(|r| r.result.as_ref().err().map(ToString::to_string)).collect();
     let warnings: Vec<Vec<String>> = rows
         .iter()
-        .map(|r| r.result.as_ref().map(|p| p.warnings.clone()).unwrap_or_default())
+        .map(|r| r.result.as_ref().map(|p| sentences(&p.warnings, &Plain)).unwrap_or_default())
         .collect();
     out.set_item("error", errors)?;
     out.set_item("warnings", warnings)?;
@@ -321,7 +329,7 @@ fn optimize<'py>(
             let start = std::time::Instant::now();
             run_optimize(&p, &s, &mut ()).map(|r| (r, start.elapsed().as_secs_f64()))
         })
-        .map_err(sim_error)?;
+        .map_err(optimize_error)?;
     let message = if r.feasible {
         String::new()
     } else {

@@ -152,7 +152,11 @@ def test_simulate_is_the_cli_bit_for_bit(keywords, flags):
     assert code == 0
     r = advisor.simulate(trace_step=None, **keywords)
     assert r.metrics == cli["metrics"]
-    assert r.warnings == cli["warnings"]
+    # The same warnings, typed; their sentences name settings as each door spells them
+    # (`--physics realistic` on the command line, `physics = realistic` here).
+    typed = lambda ds: [{k: v for k, v in d.items() if k != "message"} for d in ds]
+    assert typed(r.json["diagnostics"]) == typed(cli["diagnostics"])
+    assert len(r.warnings) == len(cli["warnings"])
     for k in ("steps", "rhs_evaluations", "jacobian_evaluations"):
         assert r.solver[k] == cli["solver"][k]
     assert r.json["inputs"] == cli["inputs"] and r.json["physics"] == cli["physics"]

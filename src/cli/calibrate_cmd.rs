@@ -1,15 +1,16 @@
 //! `advisor calibrate`: fit uncertain parameters of the scenario to a measured series by
-//! bounded, weighted least squares (Levenberg–Marquardt, see [`crate::validate::calibrate`])
+//! bounded, weighted least squares (Levenberg–Marquardt, see [`advisor::calibrate`])
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
+use super::args::{split_assignment, Format, ScenarioArgs};
+use super::error::CliError;
 use super::output::{design_json, scenario_line};
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
-use super::{split_assignment, CliError, Format, ScenarioArgs};
-use crate::params::spec;
-use crate::problem::InputError;
-use crate::units::{format_quantity, parse_quantity};
-use crate::validate::calibrate::{calibrate, free_params, Settings};
+use advisor::calibrate::{calibrate, free_params, Settings};
+use advisor::params::spec;
+use advisor::problem::InputError;
+use advisor::units::{format_quantity, parse_quantity};
 use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;
@@ -45,12 +46,12 @@ fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
     let usage = || {
         CliError::Usage(format!(
             "--bounds {}: expected NAME=LO..HI, e.g. --bounds dead_volume_a=0..50cm3",
-            crate::units::quote(text)
+            advisor::units::quote(text)
         ))
     };
     let (name, range) = split_assignment(text).map_err(|_| usage())?;
     let (lo, hi) = range.split_once("..").ok_or_else(usage)?;
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, "--bounds: "))?;
+    let s = spec(name).ok_or_else(|| advisor::problem::unknown(name, "--bounds: "))?;
     let q = |t: &str| {
         parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),

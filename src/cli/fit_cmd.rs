@@ -1,17 +1,21 @@
-//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`crate::surrogate`]).
+//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`advisor::surrogate`]).
 //!
 //! `fit` reads a sweep CSV, fits one model per `--response` and writes them all into one model
 //! file (`{"format": "advisor-surrogate/1", "models": [...]}`), printing each model's quality.
 //! `predict` evaluates every model of a file at `--at`, or answers an inverse question
 //! (`--solve-for COL --max|--min --subject-to RESP<=Q`) by bracketing on the surrogate.
 
-use super::{CliError, Format};
-use crate::problem::InputError;
-use crate::report::sweep::{column_dim, Table};
-use crate::surrogate::{
-    self, plot, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
+use super::args::Format;
+use super::error::CliError;
+use super::spelling::FLAGS;
+use advisor::numerics::table::{column_dim, Table};
+use advisor::problem::InputError;
+use advisor::report::surrogate as plot;
+use advisor::spelling::Describe;
+use advisor::surrogate::{
+    self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };
-use crate::units::parse_quantity;
+use advisor::units::parse_quantity;
 use clap::{Args, ValueEnum};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -120,9 +124,10 @@ pub struct PredictArgs {
 }
 
 fn usage(e: SurrogateError) -> CliError {
-    match e {
-        SurrogateError::Infeasible(m) => CliError::Infeasible(m),
-        other => CliError::Usage(other.to_string()),
+    if e.is_infeasible() {
+        CliError::Infeasible(e.describe(&FLAGS))
+    } else {
+        CliError::Usage(e.describe(&FLAGS))
     }
 }
 
@@ -147,14 +152,14 @@ fn assignments(text: &str, flag: &str) -> Result<BTreeMap<String, f64>, CliError
             .ok_or_else(|| {
                 CliError::Usage(format!(
                     "{flag} {}: expected COL=VALUE, e.g. {flag} mass_kg=47",
-                    crate::units::quote(part)
+                    advisor::units::quote(part)
                 ))
             })?;
         let value = quantity(v, k, &format!("{flag} {k}"))?;
         if out.insert(k.to_string(), value).is_some() {
             return Err(CliError::Usage(format!(
                 "{flag}: {} given twice",
-                crate::units::quote(k)
+                advisor::units::quote(k)
             )));
         }
     }
@@ -174,7 +179,7 @@ fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
             } else {
                 return Err(CliError::Usage(format!(
                     "--subject-to {}: expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa",
-                    crate::units::quote(part)
+                    advisor::units::quote(part)
                 )));
             };
             let resp = resp.trim();
@@ -227,7 +232,9 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         .transpose()?;
     let mut models = Vec::new();
     let mut out = String::new();
-    let in_data = |e: SurrogateError| CliError::Usage(format!("{}: {e}", args.data.display()));
+    let in_data = |e: SurrogateError| {
+        CliError::Usage(format!("{}: {}", args.data.display(), e.describe(&FLAGS)))
+    };
     for response in &args.response {
         let data =
             Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
@@ -239,7 +246,7 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             } else {
                 p.clone()
             };
-            let draw = |e: crate::report::plot::PlotError| CliError::io(&p, e);
+            let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
             match model.inputs.len() {
                 1 => write(&p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
                 2 => {
@@ -325,7 +332,7 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                 "solution": { var.as_str(): ans.value },
                 "binding": ans.binding,
                 "prediction": ans.prediction,
-                "extrapolation": ans.warnings,
+                "extrapolation": ans.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
             })
         }
         _ => {
@@ -350,10 +357,11 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
             }
             let mut prediction = BTreeMap::new();
             let mut warnings: Vec<String> = Vec::new();
+            // Each extrapolation once, in the models' order.
             for m in &models {
                 let (x, w) = m.point(&at).map_err(usage)?;
                 prediction.insert(m.response.name.clone(), m.predict(&x));
-                for w in w {
+                for w in w.iter().map(ToString::to_string) {
                     if !warnings.contains(&w) {
                         warnings.push(w);
                     }

@@ -1,11 +1,11 @@
 //! `advisor merge PARTS... [--out FILE]`: the part files of a sharded sweep
 //! (`advisor sweep --shard I/N`) back into the unsharded sweep's bytes, checked by
-//! [`crate::study::merge::merge`]: parts of different sweeps or doubled exit 2, missing shards
+//! [`advisor::study::merge::merge`]: parts of different sweeps or doubled exit 2, missing shards
 //! or rows exit 1, naming them.
 
-use super::CliError;
-use crate::study::merge::{self, Concat, MergeSink, PartSource};
-use crate::study::shard::PartHeader;
+use super::error::CliError;
+use advisor::study::merge::{self, Concat, MergeSink, PartSource};
+use advisor::study::shard::PartHeader;
 use clap::Args;
 use std::fs::File;
 use std::io::BufWriter;

@@ -1,11 +1,14 @@
 //! Text and JSON renderings of results for people and scripts.
 
-use crate::metrics::Metrics;
-use crate::params::PARAMS;
-use crate::problem::Problem;
-use crate::simulate::Simulation;
-use crate::units::{format_quantity, Dim};
-pub use crate::contract::{design_json, metrics_json, physics_json, simulation_json};
+use super::spelling::FLAGS;
+pub use advisor::contract::design_json;
+use advisor::metrics::Metrics;
+use advisor::params::PARAMS;
+use advisor::problem::Problem;
+use advisor::simulate::Simulation;
+use advisor::spelling::sentences;
+use advisor::units::{format_quantity, Dim};
+use serde_json::Value;
 use std::fmt::Write;
 
 /// `advisor params`: every parameter with unit, default and range.
@@ -45,10 +48,15 @@ pub fn params_table() -> String {
         "{:<22} {:<10} {:<14} {:<34} integration method (rtol sets its accuracy)",
         "method",
         "",
-        crate::solver::Method::default().name(),
-        crate::solver::Method::NAMES.join(" | ")
+        advisor::solver::Method::default().name(),
+        advisor::solver::Method::NAMES.join(" | ")
     );
     s
+}
+
+/// `simulate --format json`, with the warnings spelled as flags.
+pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
+    advisor::contract::simulation_json(p, sim, wall_time_s, &FLAGS)
 }
 
 /// One `label  value` line.
@@ -117,7 +125,7 @@ pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Stri
     metrics_table(&mut s, &sim.metrics);
     if !sim.warnings.is_empty() {
         let _ = writeln!(s, "warnings:");
-        for w in &sim.warnings {
+        for w in sentences(&sim.warnings, &FLAGS) {
             let _ = writeln!(s, "  - {w}");
         }
     }

@@ -20,6 +20,8 @@
 //! ODE state: the run is split into [`SpoolPhase`]s on which `x_v(t)` is smooth, and the
 //! integrator restarts at each phase boundary.
 
+use crate::problem::ResponseModel;
+
 /// `(q, dq/dΔp)` of the regularised orifice law.
 #[inline]
 pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
@@ -28,53 +30,19 @@ pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
     (k * dp / r, k * (0.5 * dp * dp + dp_t2) / (s * r))
 }
 
-/// Flow gain of two orifices in series (`kt = None`: no throttle).
+/// `1/k²` of an orifice of flow gain `k` (`None`: no orifice, 0). Orifices in series with no
+/// volume between them pass the same flow, so their pressure drops `q²/k²` add: the pair's
+/// `1/k²` is the sum of theirs.
 #[inline]
-pub fn series(kv: f64, kt: Option<f64>) -> f64 {
-    match kt {
-        None => kv,
-        Some(kt) => {
-            if kv == 0.0 {
-                0.0
-            } else {
-                kv * kt / (kv * kv + kt * kt).sqrt()
-            }
-        }
-    }
+pub fn inverse_square(k: Option<f64>) -> f64 {
+    k.map_or(0.0, |k| 1.0 / (k * k))
 }
 
-/// How the spool follows its command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ResponseModel {
-    /// Constant spool speed, full opening reached in `t_sp`.
-    Ramp,
-    /// First-order lag with time constant `t_sp/3`.
-    FirstOrder,
-    /// Instantaneous switching whatever `t_sp`.
-    Instant,
-}
-
-impl ResponseModel {
-    /// All names, as written in problem files and on the command line.
-    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Ramp => "ramp",
-            Self::FirstOrder => "first-order",
-            Self::Instant => "instant",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "ramp" => Some(Self::Ramp),
-            "first-order" | "first_order" => Some(Self::FirstOrder),
-            "instant" => Some(Self::Instant),
-            _ => None,
-        }
-    }
+/// Flow gain of orifices in series from the sum of their `1/k²` ([`inverse_square`]):
+/// `k = 1/√Σ`.
+#[inline]
+pub fn series_gain(inverse_square_sum: f64) -> f64 {
+    1.0 / inverse_square_sum.sqrt()
 }
 
 /// Spool position law on one phase of the run: smooth in time.
@@ -305,6 +273,7 @@ mod tests {
 
     #[test]
     fn series_throttle_combines_like_resistances() {
+        let series = |kv: f64, kt| series_gain(inverse_square(Some(kv)) + inverse_square(kt));
         // equal orifices in series: k/sqrt(2)
         assert_relative_eq!(series(2.0, Some(2.0)), 2.0 / 2f64.sqrt());
         assert_eq!(series(2.0, None), 2.0);

@@ -2,10 +2,15 @@
 //! space-filling phase, the model-based trust-region local phase ([`super::trust`]), and the
 //! speed ↔ braking-time frontier.
 
-use super::{baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Var};
+use super::{
+    baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
+    DEFAULT_STROKE_MARGIN_FRACTION, FAILED_RUN_VIOLATION,
+};
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
+use crate::progress::{Observer, Phase};
 use crate::simulate::SimError;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -29,22 +34,23 @@ pub struct Settings {
     /// Braking-time limit for the speed objective, s [baseline's braking time].
     pub tmax_s: Option<f64>,
     pub objective: Objective,
-    /// Smallest distance the rod may come to either end of the stroke, m [2 % of the stroke].
+    /// Smallest distance the rod may come to either end of the stroke, m
+    /// [[`DEFAULT_STROKE_MARGIN_FRACTION`] of the stroke].
     pub stroke_margin_m: Option<f64>,
     /// Free variables with bounds [all four, default bounds].
     pub space: DesignSpace,
-    /// Seed of the space-filling sample [1].
+    /// Seed of the space-filling sample \[1\].
     pub seed: u64,
-    /// Points of the global sample per free variable, per space [48] (at least 2·dim + 1;
+    /// Points of the global sample per free variable, per space \[48\] (at least 2·dim + 1;
     /// 1..=10000).
     pub samples_per_var: usize,
-    /// Starting points of the local phase taken from the sample, besides the baseline [3].
+    /// Starting points of the local phase taken from the sample, besides the baseline \[3\].
     pub local_starts: usize,
     /// First trust-region radius of the local phase, in the unit cube (∞-norm) [0.2].
     pub initial_radius: f64,
     /// The local phase stops when its radius falls below this, in the unit cube [1e-3].
     pub min_step: f64,
-    /// Iterations of one local search at most [200].
+    /// Iterations of one local search at most \[200\].
     pub max_local_iterations: usize,
     /// Required speeds of the frontier, as fractions of the required speed [0.5 … 1.0].
     pub frontier_fractions: Vec<f64>,
@@ -76,44 +82,142 @@ impl Settings {
     }
 }
 
+/// A field of [`Settings`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SettingsField {
+    Pmax,
+    Speed,
+    Tmax,
+    StrokeMargin,
+    /// The free variables (`space.vars`).
+    Free,
+    /// The bounds of one free variable.
+    Bounds(Var),
+    SamplesPerVar,
+    MaxLocalIterations,
+    InitialRadius,
+    MinStep,
+    FrontierFractions,
+}
+
+impl SettingsField {
+    /// The field as a message names it: the limits and the free variables by the setting a
+    /// user gives (`pmax`, `free`), the search's own tuning as `Settings::field`.
+    fn describe(self, s: &dyn Spelling) -> String {
+        let setting = |name| s.spell(Setting::Name(name));
+        match self {
+            Self::Pmax => setting("pmax"),
+            Self::Speed => setting("speed"),
+            Self::Tmax => setting("tmax"),
+            Self::StrokeMargin => setting("stroke_margin"),
+            Self::Free => setting("free"),
+            Self::Bounds(v) => format!("bounds of {}", v.name()),
+            Self::SamplesPerVar => "Settings::samples_per_var".into(),
+            Self::MaxLocalIterations => "Settings::max_local_iterations".into(),
+            Self::InitialRadius => "Settings::initial_radius".into(),
+            Self::MinStep => "Settings::min_step".into(),
+            Self::FrontierFractions => "Settings::frontier_fractions".into(),
+        }
+    }
+}
+
+/// A field of [`Settings`] outside its allowed range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettingsError {
+    pub field: SettingsField,
+    /// The value, formatted with its unit.
+    pub value: String,
+    /// The allowed range, in words.
+    pub range: &'static str,
+}
+
+impl Describe for SettingsError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        format!(
+            "{} = {} is out of range: allowed {}",
+            self.field.describe(s),
+            self.value,
+            self.range
+        )
+    }
+}
+
+impl std::fmt::Display for SettingsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+impl std::error::Error for SettingsError {}
+
+/// Why an optimisation could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptimizeError {
+    /// The base problem is invalid.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// A setting is outside its range.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+}
+
+impl OptimizeError {
+    /// True when the input is at fault (a bad problem or setting), not a run.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            Self::Input(_) | Self::Settings(_) | Self::Sim(SimError::Input(_))
+        )
+    }
+}
+
+impl Describe for OptimizeError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        match self {
+            Self::Settings(e) => e.describe(s),
+            other => other.to_string(),
+        }
+    }
+}
+
 impl Settings {
-    /// Check every field against its allowed range; [`optimize`] calls it first. The error names
-    /// the field by its flag where the CLI sets it (`--pmax`), else as `Settings::field`.
-    pub fn validate(&self) -> Result<(), InputError> {
-        let check = |field: &str, value: String, ok: bool, range: &str| {
+    /// Check every field against its allowed range; [`optimize`] calls it first.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let check = |field: SettingsField, value: String, ok: bool, range: &'static str| {
             if ok {
                 Ok(())
             } else {
-                Err(InputError::OutOfRange {
-                    at: String::new(),
-                    field: field.into(),
+                Err(SettingsError {
+                    field,
                     value,
-                    range: range.into(),
-                    hint: String::new(),
+                    range,
                 })
             }
         };
+        use SettingsField as F;
         let q = format_quantity;
         let pos = |x: f64| x > 0.0 && x.is_finite();
         check(
-            "--pmax",
+            F::Pmax,
             q(self.pmax_pa, Dim::Pressure),
             pos(self.pmax_pa),
             "> 0 Pa",
         )?;
         if let Some(v) = self.speed_m_s {
-            check("--speed", q(v, Dim::Velocity), pos(v), "> 0 m/s")?;
+            check(F::Speed, q(v, Dim::Velocity), pos(v), "> 0 m/s")?;
         }
         if let Some(t) = self.tmax_s {
-            check("--tmax", q(t, Dim::Time), pos(t), "> 0 s")?;
+            check(F::Tmax, q(t, Dim::Time), pos(t), "> 0 s")?;
         }
         if let Some(m) = self.stroke_margin_m {
             let ok = m >= 0.0 && m.is_finite();
-            check("--stroke-margin", q(m, Dim::Length), ok, ">= 0 m")?;
+            check(F::StrokeMargin, q(m, Dim::Length), ok, ">= 0 m")?;
         }
         let n = self.space.vars.len();
         check(
-            "--free",
+            F::Free,
             n.to_string(),
             n > 0,
             "at least one design variable",
@@ -122,36 +226,31 @@ impl Settings {
             let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi;
             let ok = ok && (lo > 0.0 || !v.log_scale());
             let range = "0 <= min < max (min > 0 for a throttle area)";
-            check(
-                &format!("bounds of {}", v.name()),
-                format!("{lo}..{hi}"),
-                ok,
-                range,
-            )?;
+            check(F::Bounds(v), format!("{lo}..{hi}"), ok, range)?;
         }
-        let count = |name, n: usize| check(name, n.to_string(), n >= 1, ">= 1");
+        let count = |field, n: usize| check(field, n.to_string(), n >= 1, ">= 1");
         let n = self.samples_per_var;
         // The cap keeps `n · dim` and the sample's memory sane (5·10⁴ runs at most).
         let ok = (1..=10_000).contains(&n);
-        check("Settings::samples_per_var", n.to_string(), ok, "1..=10000")?;
-        count("Settings::max_local_iterations", self.max_local_iterations)?;
+        check(F::SamplesPerVar, n.to_string(), ok, "1..=10000")?;
+        count(F::MaxLocalIterations, self.max_local_iterations)?;
         let r = self.initial_radius;
         check(
-            "Settings::initial_radius",
+            F::InitialRadius,
             r.to_string(),
             r > 0.0 && r <= 0.5,
             "0 < value <= 0.5",
         )?;
         let m = self.min_step;
         check(
-            "Settings::min_step",
+            F::MinStep,
             m.to_string(),
             m > 0.0 && m <= r,
             "0 < value <= initial_radius",
         )?;
         for &f in &self.frontier_fractions {
             check(
-                "Settings::frontier_fractions",
+                F::FrontierFractions,
                 f.to_string(),
                 f > 0.0 && f <= 1.0,
                 "0 < value <= 1",
@@ -159,20 +258,6 @@ impl Settings {
         }
         Ok(())
     }
-}
-
-/// Progress reporting (drawn by the CLI).
-pub trait Observer {
-    /// `done` simulations so far in phase `phase`.
-    fn progress(&mut self, phase: &str, done: usize);
-    /// Each new simulation of the search (cache misses), in evaluation order, after its batch
-    /// finished; `n` counts the simulations so far including the baseline bisection's, as
-    /// [`OptimizeResult::evaluations`] does. For benchmarks (issue 5 verification). [ignored]
-    fn evaluated(&mut self, _n: usize, _e: &Evaluation) {}
-}
-
-impl Observer for () {
-    fn progress(&mut self, _: &str, _: usize) {}
 }
 
 /// One frontier point: the least braking time found at a required speed.
@@ -202,18 +287,18 @@ pub struct OptimizeResult {
 }
 
 /// Cached parallel evaluator.
-struct Evaluator<'a, O: Observer> {
+struct Evaluator<'a, O: Observer<Evaluation>> {
     /// One design → one evaluation (the simulation; a closed form in the unit tests).
     simulate: &'a (dyn Fn(&Design) -> Evaluation + Sync),
     cache: HashMap<[u64; 5], Evaluation>,
     order: Vec<[u64; 5]>,
     observer: &'a mut O,
-    phase: &'static str,
+    phase: Phase,
     /// Simulations counted before the first batch and not in the cache.
     offset: usize,
 }
 
-impl<O: Observer> Evaluator<'_, O> {
+impl<O: Observer<Evaluation>> Evaluator<'_, O> {
     /// Evaluate a batch (in parallel; results in input order).
     fn batch(&mut self, designs: &[Design]) -> Vec<Evaluation> {
         let mut todo: Vec<Design> = Vec::new();
@@ -228,10 +313,10 @@ impl<O: Observer> Evaluator<'_, O> {
         for e in done {
             let k = e.design.key();
             self.order.push(k);
-            self.observer.evaluated(self.offset + self.order.len(), &e);
+            self.observer.finished(self.offset + self.order.len(), &e);
             self.cache.insert(k, e);
         }
-        self.observer.progress(self.phase, self.cache.len());
+        self.observer.progress(self.phase, self.cache.len(), None);
         designs
             .iter()
             .map(|d| self.cache[&d.key()].clone())
@@ -264,58 +349,60 @@ impl Score {
 /// Objective and the constraint values `g_k` (feasible when all are ≤ 0).
 type Values = (f64, [f64; 3]);
 
-/// The constrained problem being solved.
+/// The constrained problem being solved: the objective and three limits (peak pressure, stroke
+/// margin, and steady speed for the braking-time objective or braking time for the speed one).
 #[derive(Debug, Clone, Copy)]
 struct Constraints {
     objective: Objective,
-    pmax: f64,
-    v_req: f64,
-    tmax: f64,
-    stroke_margin: f64,
+    limits: Limits,
 }
 
 impl Constraints {
+    fn new(objective: Objective, pmax: f64, v_req: f64, tmax: f64, stroke_margin: f64) -> Self {
+        let (min_speed_m_s, max_braking_time_s) = match objective {
+            Objective::BrakingTime => (Some(v_req), None),
+            Objective::Speed => (None, Some(tmax)),
+        };
+        Self {
+            objective,
+            limits: Limits {
+                pmax_pa: pmax,
+                stroke_margin_m: Some(stroke_margin),
+                min_speed_m_s,
+                max_braking_time_s,
+            },
+        }
+    }
+
     fn score(&self, e: &Evaluation) -> Score {
-        // A failed run (end of stroke), or one that ends on an end stop (the stop brakes, not
-        // the valve), is infeasible with a large fixed violation.
-        match e.metrics.filter(|m| m.end_contact_time_s.is_none()) {
-            Some(m) => self.score_metrics(&m),
+        // A failed run (end of stroke), or one that ends on an end stop, is infeasible with a
+        // large fixed violation.
+        match self.model_values(e) {
+            Some((objective, _)) => Score {
+                violation: self.limits.violation(e),
+                objective,
+            },
             None => Score {
-                violation: 10.0,
+                violation: FAILED_RUN_VIOLATION,
                 objective: f64::INFINITY,
             },
         }
     }
 
-    /// Objective and constraint values `g_k ≤ 0` (each normalised by its limit): peak pressure,
-    /// stroke margin, and steady speed (braking-time objective) or braking time (speed objective).
+    /// Objective and the three constraint values `g_k ≤ 0` ([`Limits::values`]).
     fn values(&self, m: &Metrics) -> Values {
-        let peak = m.peak_pressure_pa / self.pmax - 1.0;
-        let margin = 1.0 - m.stroke_margin_m / self.stroke_margin;
-        match self.objective {
-            Objective::BrakingTime => (
-                m.braking_time_s,
-                [peak, margin, 1.0 - m.steady_speed_m_s.abs() / self.v_req],
-            ),
-            Objective::Speed => (
-                -m.steady_speed_m_s.abs(),
-                [peak, margin, m.braking_time_s / self.tmax - 1.0],
-            ),
-        }
-    }
-
-    fn score_metrics(&self, m: &Metrics) -> Score {
-        let (objective, g) = self.values(m);
-        Score {
-            violation: g.iter().map(|v| v.max(0.0)).sum(),
-            objective,
-        }
+        let objective = match self.objective {
+            Objective::BrakingTime => m.braking_time_s,
+            Objective::Speed => -m.steady_speed_m_s.abs(),
+        };
+        let g = self.limits.values(m);
+        (objective, [g[0], g[1], g[2]])
     }
 
     /// Objective and constraint values of a run the local models may use: one that succeeded
     /// without end contact.
     fn model_values(&self, e: &Evaluation) -> Option<Values> {
-        e.metrics
+        e.metrics()
             .filter(|m| m.end_contact_time_s.is_none())
             .map(|m| self.values(&m))
     }
@@ -394,7 +481,7 @@ impl Local<'_> {
     /// simulated design is better by the feasibility rules (Δ doubles, up to 0.5, when the step
     /// used at least half of it), else halves Δ. A coordinate no evaluated design in the window spans
     /// by Δ/2 first gets a point at ±Δ along it (all such points in one parallel batch).
-    fn search<O: Observer>(
+    fn search<O: Observer<Evaluation>>(
         &self,
         ev: &mut Evaluator<O>,
         mut u: Vec<f64>,
@@ -502,15 +589,19 @@ impl Local<'_> {
     }
 }
 
-/// Run the whole optimisation.
-pub fn optimize<O: Observer>(
+/// Run the whole optimisation. The observer sees the phases ([`Phase::Baseline`],
+/// [`Phase::Local`], [`Phase::Global`]) with the simulations so far, and each new simulation of
+/// the search (cache misses) in evaluation order after its batch finished, numbered after the
+/// baseline bisection's as [`OptimizeResult::evaluations`] counts them (for the benchmarks of
+/// issue 5).
+pub fn optimize<O: Observer<Evaluation>>(
     base: &Problem,
     s: &Settings,
     observer: &mut O,
-) -> Result<OptimizeResult, SimError> {
+) -> Result<OptimizeResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
-    observer.progress("baseline", 0);
+    observer.progress(Phase::Baseline, 0, None);
     let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
     let (baseline_eval, trail, mut evaluations) = match &base_out {
         BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), &b.trail[..], b.evaluations),
@@ -523,7 +614,7 @@ pub fn optimize<O: Observer>(
         cache: HashMap::new(),
         order: Vec::new(),
         observer,
-        phase: "global",
+        phase: Phase::Global,
         offset: 0,
     };
     // The bisection's runs are designs like any other: the local models reuse them (those that
@@ -542,9 +633,13 @@ pub fn optimize<O: Observer>(
         if needs_baseline {
             // No baseline opening keeps the limit, so there is no required speed (or braking
             // time) to design for: report the closest baseline design and its violation.
-            let violation = closest
-                .metrics
-                .map_or(10.0, |m| (m.peak_pressure_pa / s.pmax_pa - 1.0).max(0.0));
+            let violation = Limits {
+                pmax_pa: s.pmax_pa,
+                stroke_margin_m: None,
+                min_speed_m_s: None,
+                max_braking_time_s: None,
+            }
+            .violation(closest);
             return Ok(OptimizeResult {
                 feasible: false,
                 required_speed_m_s: 0.0,
@@ -557,7 +652,7 @@ pub fn optimize<O: Observer>(
             });
         }
     }
-    let base_metrics = baseline_eval.as_ref().and_then(|e| e.metrics);
+    let base_metrics = baseline_eval.as_ref().and_then(Evaluation::metrics);
     let v_req = s
         .speed_m_s
         .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
@@ -566,16 +661,11 @@ pub fn optimize<O: Observer>(
         .tmax_s
         .or(base_metrics.map(|m| m.braking_time_s))
         .unwrap_or(f64::INFINITY);
-    let prob = Constraints {
-        objective: s.objective,
-        pmax: s.pmax_pa,
-        v_req: v_req.max(1e-9),
-        tmax,
-        stroke_margin: s
-            .stroke_margin_m
-            .unwrap_or(0.02 * base.params.stroke)
-            .max(1e-9),
-    };
+    let stroke_margin = s
+        .stroke_margin_m
+        .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke)
+        .max(1e-9);
+    let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
 
     // The fixed part of every design: the problem's own values for variables that are not free
     // (a free variable's value here is never read: `design_of` sets it, `coords_of` ignores it).
@@ -626,7 +716,7 @@ pub fn optimize<O: Observer>(
     // v_req), so refining it first gives a good design in a few simulations; the global phase
     // then guards against a better basin elsewhere. It is refined in the space without
     // throttles (the last one), when the baseline lies in it.
-    ev.phase = "local";
+    ev.phase = Phase::Local;
     let warm = subspaces.len() - 1;
     let mut warm_ran = false;
     if let Some(b) = &baseline_eval {
@@ -638,7 +728,7 @@ pub fn optimize<O: Observer>(
     }
 
     // Global phase: a Latin hypercube per space, plus the baseline's corner of the throttle box.
-    ev.phase = "global";
+    ev.phase = Phase::Global;
     let mut candidates: Vec<(usize, Vec<f64>)> = Vec::new();
     for (si, sub) in subspaces.iter().enumerate() {
         let n = (s.samples_per_var * sub.vars.len()).max(2 * sub.vars.len() + 1);
@@ -679,7 +769,7 @@ pub fn optimize<O: Observer>(
     keep(&mut best, evals[ranked[0]].clone());
 
     // Local phase: the same trust region from the best starts of the sample.
-    ev.phase = "local";
+    ev.phase = Phase::Local;
     for &start in ranked.iter().take(s.local_starts) {
         let (si, ref u0) = candidates[start];
         let e = local(si).search(&mut ev, u0.clone(), evals[start].clone());
@@ -699,16 +789,18 @@ pub fn optimize<O: Observer>(
         .iter()
         .map(|&frac| {
             let level = frac * v_req;
-            let at_level = Constraints {
-                objective: Objective::BrakingTime,
-                v_req: level.max(1e-9),
-                ..prob
-            };
+            let at_level = Constraints::new(
+                Objective::BrakingTime,
+                s.pmax_pa,
+                level.max(1e-9),
+                f64::INFINITY,
+                stroke_margin,
+            );
             let pick = ev
                 .all()
                 .filter(|e| in_space(&e.design))
                 .filter(|e| at_level.score(e).violation == 0.0)
-                .filter_map(|e| e.metrics.map(|m| (e, m)))
+                .filter_map(|e| e.metrics().map(|m| (e, m)))
                 .min_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s));
             FrontierPoint {
                 required_speed_m_s: level,
@@ -722,7 +814,9 @@ pub fn optimize<O: Observer>(
 
     let feasible = best_score.violation == 0.0;
     let best = match (&base_out, feasible) {
-        (BaselineOutcome::Infeasible(closest), false) if best_score.violation >= 10.0 => {
+        (BaselineOutcome::Infeasible(closest), false)
+            if best_score.violation >= FAILED_RUN_VIOLATION =>
+        {
             closest.clone()
         }
         _ => best,
@@ -740,6 +834,39 @@ pub fn optimize<O: Observer>(
         baseline: baseline_eval,
         frontier,
         evaluations,
+    })
+}
+
+/// The problem's own design as a result, without a search: simulated and compared with the
+/// baseline. It is checked against pmax and, only when `s.speed_m_s` is given, a speed (its own
+/// speed is the required one otherwise); the stroke margin is not a limit here.
+pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, OptimizeError> {
+    base.validate()?;
+    s.validate()?;
+    let best = evaluate(base, &Design::of(base));
+    let bounds = s.space.opening_bounds();
+    let (baseline, evaluations) = match baseline(base, s.pmax_pa, bounds)? {
+        BaselineOutcome::Found(b) => (Some(b.evaluation), b.evaluations),
+        BaselineOutcome::Infeasible(_) => (None, 1),
+    };
+    let own_speed = best.metrics().map(|m| m.steady_speed_m_s.abs());
+    let required = s.speed_m_s.or(own_speed).unwrap_or(0.0);
+    let limits = Limits {
+        pmax_pa: s.pmax_pa,
+        stroke_margin_m: None,
+        min_speed_m_s: (required > 0.0).then_some(required),
+        max_braking_time_s: None,
+    };
+    let violation = limits.violation(&best);
+    Ok(OptimizeResult {
+        feasible: violation == 0.0,
+        required_speed_m_s: required,
+        tmax_s: None,
+        best,
+        violation,
+        baseline,
+        frontier: Vec::new(),
+        evaluations: evaluations + 1,
     })
 }
 
@@ -772,8 +899,7 @@ mod tests {
         };
         Evaluation {
             design: *d,
-            metrics: Some(m),
-            failure: None,
+            run: Ok(m),
         }
     }
 
@@ -785,13 +911,7 @@ mod tests {
                 (Var::ResponseTime, 0.0, 0.05),
             ],
         };
-        let prob = Constraints {
-            objective: Objective::BrakingTime,
-            pmax: 20e6,
-            v_req: 1.0,
-            tmax: f64::INFINITY,
-            stroke_margin: 0.01,
-        };
+        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01);
         let fixed = Design {
             opening_m: 0.4e-3,
             response_time_s: 0.0,
@@ -806,7 +926,7 @@ mod tests {
             cache: HashMap::new(),
             order: Vec::new(),
             observer: &mut observer,
-            phase: "local",
+            phase: Phase::Local,
             offset: 0,
         };
         let local = Local {

@@ -4,8 +4,11 @@
 //! * CSV: a header (varied inputs, [`METRIC_COLUMNS`], `warnings` joined by "; ", `error`),
 //!   fields quoted only when they hold `,`, `"`, CR or LF (RFC 4180 doubling of `"`); an absent
 //!   value is an empty cell, an absent optional input `none`.
-//! * JSON lines: one object per point and line, keys in column order; `warnings` an array,
-//!   `error` a string or null, absent metrics null.
+//! * JSON lines: one object per point and line, keys in column order; `warnings` an array of
+//!   sentences and `diagnostics` their typed form, `error` a string or null, absent metrics
+//!   null.
+//!
+//! The warnings' sentences name settings in the writer's [`Spelling`] (the binary's flags).
 //!
 //! One formatter for both the unsharded sweep and the shards: a part's record is the unsharded
 //! line with its global index put in front ([`super::shard::tag`]), so that `advisor merge`
@@ -13,6 +16,7 @@
 
 use super::shard::{self, PartHeader};
 use super::{metric_values, Row, RowSink, METRIC_COLUMNS};
+use crate::spelling::{diagnostics, sentences, Spelling};
 use std::io::Write;
 
 /// How rows are written.
@@ -79,26 +83,29 @@ pub fn header_line(format: RowFormat, columns: &[String]) -> Option<String> {
 }
 
 /// The JSON object of one row, keys in column order (no newline).
-pub fn row_json(columns: &[String], row: &Row) -> String {
+pub fn row_json(columns: &[String], row: &Row, spelling: &dyn Spelling) -> String {
     let mut parts: Vec<(String, serde_json::Value)> = columns
         .iter()
         .zip(&row.inputs)
         .map(|(c, v)| (c.clone(), serde_json::to_value(v).unwrap_or_default()))
         .collect();
-    let (metrics, warnings, error) = match &row.result {
+    let (metrics, warnings, typed, error) = match &row.result {
         Ok(r) => (
             metric_values(&r.metrics),
-            serde_json::to_value(&r.warnings).unwrap_or_default(),
+            serde_json::Value::from(sentences(&r.warnings, spelling)),
+            diagnostics(&r.warnings, spelling),
             serde_json::Value::Null,
         ),
         Err(e) => (
             vec![serde_json::Value::Null; METRIC_COLUMNS.len()],
             serde_json::Value::Array(vec![]),
-            serde_json::Value::String(e.clone()),
+            serde_json::Value::Array(vec![]),
+            serde_json::Value::String(e.to_string()),
         ),
     };
     parts.extend(METRIC_COLUMNS.iter().map(|k| k.to_string()).zip(metrics));
     parts.push(("warnings".into(), warnings));
+    parts.push(("diagnostics".into(), typed));
     parts.push(("error".into(), error));
     let body: Vec<String> = parts
         .iter()
@@ -108,19 +115,24 @@ pub fn row_json(columns: &[String], row: &Row) -> String {
 }
 
 /// One row as its line, `\n` included.
-pub fn row_line(format: RowFormat, columns: &[String], row: &Row) -> String {
+pub fn row_line(
+    format: RowFormat,
+    columns: &[String],
+    row: &Row,
+    spelling: &dyn Spelling,
+) -> String {
     match format {
-        RowFormat::Json => row_json(columns, row) + "\n",
+        RowFormat::Json => row_json(columns, row, spelling) + "\n",
         RowFormat::Csv => {
             let inputs = row.inputs.iter().map(|v| v.to_string());
             let rest: Vec<String> = match &row.result {
                 Ok(r) => metric_values(&r.metrics)
                     .iter()
                     .map(value_text)
-                    .chain([r.warnings.join("; "), String::new()])
+                    .chain([sentences(&r.warnings, spelling).join("; "), String::new()])
                     .collect(),
                 Err(e) => std::iter::repeat_n(String::new(), METRIC_COLUMNS.len() + 1)
-                    .chain([e.clone()])
+                    .chain([e.to_string()])
                     .collect(),
             };
             csv_line(inputs.chain(rest))
@@ -131,34 +143,47 @@ pub fn row_line(format: RowFormat, columns: &[String], row: &Row) -> String {
 /// Streams rows to `out`: the header before the first row (or at [`RowWriter::finish`] for a
 /// study without rows), a flush after each chunk. A part (one shard of a sweep) starts with its
 /// [`PartHeader`] line and carries each row's global index.
-pub struct RowWriter<W: Write> {
+pub struct RowWriter<'s, W: Write> {
     out: W,
     format: RowFormat,
     columns: Vec<String>,
     part: Option<PartHeader>,
     started: bool,
+    spelling: &'s dyn Spelling,
 }
 
-impl<W: Write> RowWriter<W> {
+impl<'s, W: Write> RowWriter<'s, W> {
     /// The unsharded sweep's bytes.
-    pub fn new(out: W, format: RowFormat, columns: Vec<String>) -> Self {
+    pub fn new(
+        out: W,
+        format: RowFormat,
+        columns: Vec<String>,
+        spelling: &'s dyn Spelling,
+    ) -> Self {
         Self {
             out,
             format,
             columns,
             part: None,
             started: false,
+            spelling,
         }
     }
 
     /// One shard's part file, described by `part` (its format is the part's).
-    pub fn part(out: W, columns: Vec<String>, part: PartHeader) -> Self {
+    pub fn part(
+        out: W,
+        columns: Vec<String>,
+        part: PartHeader,
+        spelling: &'s dyn Spelling,
+    ) -> Self {
         Self {
             out,
             format: part.format,
             columns,
             part: Some(part),
             started: false,
+            spelling,
         }
     }
 
@@ -188,12 +213,12 @@ impl<W: Write> RowWriter<W> {
     }
 }
 
-impl<W: Write> RowSink for RowWriter<W> {
+impl<W: Write> RowSink for RowWriter<'_, W> {
     type Error = std::io::Error;
 
     fn row(&mut self, row: Row) -> std::io::Result<()> {
         self.start()?;
-        let line = row_line(self.format, &self.columns, &row);
+        let line = row_line(self.format, &self.columns, &row, self.spelling);
         match self.part {
             Some(_) => self
                 .out

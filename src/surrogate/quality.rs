@@ -6,12 +6,12 @@
 //! * `RRMSE = 100 · RMSE / mean(|y|)` in % (eq. 14; the paper divides by the mean of the
 //!   measured values, here their absolute values so that a response crossing zero cannot make
 //!   the mean vanish)
-//! * rating (paper §4, after its ref. [32]): < 10 % excellent, < 20 % good, < 30 % fair, else poor
+//! * rating (paper §4, after its ref. \[32\]): < 10 % excellent, < 20 % good, < 30 % fair, else poor
 //! * `R² = 1 − Σ (y − ŷ)² / Σ (y − ȳ)²` of the in-sample fit.
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::accuracy::{rmse, rrmse_pct, Rating};
+pub use crate::numerics::accuracy::{rmse, rrmse_pct, Rating};
 
 /// Coefficient of determination.
 pub fn r_squared(y: &[f64], yhat: &[f64]) -> f64 {
@@ -73,7 +73,7 @@ impl Quality {
 mod tests {
     use super::*;
 
-    // RMSE, RRMSE and the rating bands are `crate::accuracy`'s and tested there.
+    // RMSE, RRMSE and the rating bands are `crate::numerics::accuracy`'s and tested there.
     #[test]
     fn r_squared_of_a_known_fit() {
         // Σ(y − ȳ)² = 2, Σ(y − ŷ)² = 1.

@@ -5,7 +5,7 @@
 //! **Residuals.** For signal s with n_s samples and measured RMS `R_s = √(Σ y²/n_s)`:
 //! `r_i = (Y_model,i − Y_exp,i) / (R_s · √n_s)`, so the cost `½‖r‖² = ½ Σ_s (RMSE_s / R_s)²`
 //! weighs every signal equally whatever its unit and sample count (R_s is floored at the
-//! signal's resolution, [`super::Signal::floor`]).
+//! signal's resolution, [`crate::validate::Signal::floor`]).
 //!
 //! **Method.** Levenberg–Marquardt with Marquardt's diagonal scaling,
 //! `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, forward-difference Jacobian (columns computed in parallel
@@ -26,10 +26,11 @@
 //! starting at 0 gets `[0, S·L]` (the swept volume of its chamber); any other parameter starting
 //! at 0 needs explicit bounds.
 
-use super::{compare, model_at, Measured, ModelSeries, SignalFit};
-use crate::params::spec;
+use crate::params::{spec, ParamSpec};
 use crate::problem::{InputError, Problem};
 use crate::simulate::SimError;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
+use crate::validate::{compare, model_at, Measured, ModelSeries, SignalFit};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -64,9 +65,81 @@ impl Default for Settings {
     }
 }
 
+/// Why the free parameters of a calibration are not usable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetupError {
+    /// Not a parameter at all (a name in the free list).
+    Unknown(InputError),
+    /// A parameter that does not shape the time history (`NOT_FITTABLE`).
+    NotFittable {
+        name: String,
+    },
+    /// An optional parameter that is absent: there is no start value.
+    Absent {
+        name: String,
+    },
+    /// A start value of 0 gives no default bounds to scale.
+    ZeroStart {
+        name: String,
+    },
+    ListedTwice {
+        name: String,
+    },
+    NoneFree,
+    BoundOutOfRange {
+        name: String,
+        value: String,
+        range: String,
+    },
+    BoundsNotIncreasing {
+        name: String,
+    },
+    /// Bounds given for a parameter that is not free.
+    BoundsNotFree {
+        name: String,
+    },
+}
+
+impl Describe for SetupError {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let free = s.spell(Setting::Name("free"));
+        let bounds = s.spell(Setting::Name("bounds"));
+        match self {
+            Self::Unknown(e) => format!("{free}: {e}"),
+            Self::NotFittable { name } => {
+                format!("{name}: does not shape the time history and cannot be fitted")
+            }
+            Self::Absent { name } => format!(
+                "{name}: is absent (none) in this problem: give it a start value with {}",
+                s.spell(Setting::AnyParameter)
+            ),
+            Self::ZeroStart { name } => format!(
+                "{name}: starts at 0, so no default bounds can be scaled from it: give {bounds} {name}=LO..HI"
+            ),
+            Self::ListedTwice { name } => format!("{free}: {name} is listed twice"),
+            Self::NoneFree => format!("{free}: name at least one parameter to fit"),
+            Self::BoundOutOfRange { name, value, range } => {
+                format!("{bounds} {name} = {value} is out of range: allowed {range}")
+            }
+            Self::BoundsNotIncreasing { name } => format!("{bounds} {name}: LO must be below HI"),
+            Self::BoundsNotFree { name } => {
+                format!("{bounds} {name}: is not among the {free} parameters")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for SetupError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+impl std::error::Error for SetupError {}
+
 /// Default bounds of `name` for the problem's start value (rules in the module header).
-pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), InputError> {
-    let s = fittable(name, "")?;
+pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), SetupError> {
+    let s = fittable(name)?;
     let start = start_value(problem, s.name)?;
     let (lo, hi) = if start > 0.0 {
         (start / 10.0, start * 10.0)
@@ -76,43 +149,28 @@ pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), Input
         match name {
             "dead_volume_a" => (0.0, problem.area_a() * problem.params.stroke),
             "dead_volume_b" => (0.0, problem.area_b() * problem.params.stroke),
-            _ => {
-                return Err(InputError::BadValue {
-                    at: String::new(),
-                    field: name.into(),
-                    message: format!(
-                        "starts at 0, so no default bounds can be scaled from it: give --bounds {name}=LO..HI"
-                    ),
-                })
-            }
+            _ => return Err(SetupError::ZeroStart { name: name.into() }),
         }
     };
     Ok(clip_to_range(s, lo, hi))
 }
 
-/// `at` prefixes the message of an unknown name (`--free: `).
-fn fittable(name: &str, at: &str) -> Result<&'static crate::params::ParamSpec, InputError> {
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, at))?;
+fn fittable(name: &str) -> Result<&'static ParamSpec, SetupError> {
+    let s = spec(name).ok_or_else(|| SetupError::Unknown(crate::problem::unknown(name, "")))?;
     if NOT_FITTABLE.contains(&name) {
-        return Err(InputError::BadValue {
-            at: String::new(),
-            field: name.into(),
-            message: "does not shape the time history and cannot be fitted".into(),
-        });
+        return Err(SetupError::NotFittable { name: name.into() });
     }
     Ok(s)
 }
 
-fn start_value(problem: &Problem, name: &str) -> Result<f64, InputError> {
-    problem.get(name).ok_or_else(|| InputError::BadValue {
-        at: String::new(),
-        field: name.into(),
-        message: "is absent (none) in this problem: give it a start value with --set".into(),
-    })
+fn start_value(problem: &Problem, name: &str) -> Result<f64, SetupError> {
+    problem
+        .get(name)
+        .ok_or_else(|| SetupError::Absent { name: name.into() })
 }
 
 /// Clip `[lo, hi]` to the allowed range, stepping just inside an open end.
-fn clip_to_range(s: &crate::params::ParamSpec, lo: f64, hi: f64) -> (f64, f64) {
+fn clip_to_range(s: &ParamSpec, lo: f64, hi: f64) -> (f64, f64) {
     let b = s.bounds;
     let inside = |v: f64, toward: f64| {
         if b.contains(v) {
@@ -138,37 +196,27 @@ pub fn free_params(
     problem: &Problem,
     names: &[String],
     bounds: &[(String, f64, f64)],
-) -> Result<Vec<FreeParam>, InputError> {
+) -> Result<Vec<FreeParam>, SetupError> {
     let mut out: Vec<FreeParam> = Vec::new();
     for name in names {
-        let s = fittable(name, "--free: ")?;
+        let s = fittable(name)?;
         if out.iter().any(|f| f.name == s.name) {
-            return Err(InputError::BadValue {
-                at: String::new(),
-                field: "--free".into(),
-                message: format!("{name} is listed twice"),
-            });
+            return Err(SetupError::ListedTwice { name: name.clone() });
         }
         let start = start_value(problem, s.name)?;
         let (lo, hi) = match bounds.iter().find(|(n, _, _)| n == name) {
             Some(&(_, lo, hi)) => {
                 for v in [lo, hi] {
                     if !s.bounds.contains(v) {
-                        return Err(crate::problem::out_of_range(
-                            s,
-                            v,
-                            "",
-                            &format!("--bounds {name}"),
-                            None,
-                        ));
+                        return Err(SetupError::BoundOutOfRange {
+                            name: name.clone(),
+                            value: s.violation_text(v),
+                            range: s.range_text(),
+                        });
                     }
                 }
                 if lo >= hi {
-                    return Err(InputError::BadValue {
-                        at: String::new(),
-                        field: format!("--bounds {name}"),
-                        message: "LO must be below HI".into(),
-                    });
+                    return Err(SetupError::BoundsNotIncreasing { name: name.clone() });
                 }
                 (lo, hi)
             }
@@ -183,19 +231,11 @@ pub fn free_params(
     }
     for (n, _, _) in bounds {
         if !names.contains(n) {
-            return Err(InputError::BadValue {
-                at: String::new(),
-                field: format!("--bounds {n}"),
-                message: "is not among the --free parameters".into(),
-            });
+            return Err(SetupError::BoundsNotFree { name: n.clone() });
         }
     }
     if out.is_empty() {
-        return Err(InputError::BadValue {
-            at: String::new(),
-            field: "--free".into(),
-            message: "name at least one parameter to fit".into(),
-        });
+        return Err(SetupError::NoneFree);
     }
     Ok(out)
 }
