@@ -51,13 +51,15 @@ pub fn metrics_json(m: &Metrics) -> Value {
 
 /// `simulate --format json`; warnings worded in `spelling` (the binary's flags, or
 /// [`Plain`](crate::spelling::Plain) for an embedder), with their typed `diagnostics` beside them.
+/// The same inputs give the same bytes: the wall time (`solver.wall_time_s`) is there only when
+/// given (`--timing`).
 pub fn simulation_json(
     p: &Problem,
     sim: &Simulation,
-    wall_time_s: f64,
+    wall_time_s: Option<f64>,
     spelling: &dyn Spelling,
 ) -> Value {
-    json!({
+    let mut v = json!({
         "inputs": design_json(p),
         "physics": physics_json(p),
         "metrics": metrics_json(&sim.metrics),
@@ -72,10 +74,13 @@ pub fn simulation_json(
             "jacobian_evaluations": sim.stats.jacobian_evaluations,
             "lu_decompositions": sim.stats.lu_decompositions,
             "newton_failures": sim.stats.newton_failures,
-            "wall_time_s": wall_time_s,
         },
         "end_time_s": sim.end_time_s,
-    })
+    });
+    if let (Some(t), Some(solver)) = (wall_time_s, v.get_mut("solver")) {
+        solver["wall_time_s"] = json!(t);
+    }
+    v
 }
 
 fn optimized_design_json(d: &Design) -> Value {
@@ -83,8 +88,9 @@ fn optimized_design_json(d: &Design) -> Value {
 }
 
 /// `optimize --format json` (SPEC §4): feasibility, the required speed, the recommended design
-/// and its metrics, the baseline, margins, the frontier and the evaluation count.
-pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> Value {
+/// and its metrics, the baseline, margins, the frontier and the evaluation count; the wall time
+/// (`wall_time_s`) only when given (`--timing`), so that the same inputs give the same bytes.
+pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option<f64>) -> Value {
     let m = r.best.metrics();
     let b = r.baseline.as_ref();
     let bm = b.and_then(Evaluation::metrics);
@@ -97,7 +103,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -
         }),
         _ => Value::Null,
     };
-    json!({
+    let mut v = json!({
         "feasible": r.feasible,
         "physics": physics_json(p),
         "objective": match s.objective { Objective::BrakingTime => "braking-time", Objective::Speed => "speed" },
@@ -120,7 +126,10 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -
         "frontier": r.frontier,
         "evaluations": r.evaluations,
         "seed": s.seed,
-        "wall_time_s": wall,
-    })
+    });
+    if let Some(t) = wall {
+        v["wall_time_s"] = json!(t);
+    }
+    v
 }
 

@@ -5,34 +5,34 @@
 
 mod cli;
 
+use clap::error::ContextKind;
 use clap::Parser;
-use cli::{run, Cli};
-use std::io::Write;
+use cli::{finish, run, Cli};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        // Help and version go to stdout as clap prints them; usage errors are cut where they
-        // echo an overlong argument.
+        // Help and version go to stdout as clap prints them.
         Err(e) if !e.use_stderr() => e.exit(),
         Err(e) => {
-            eprint!("{}", advisor::units::shorten_words(&e.render().to_string()));
+            // clap's own rendering (with usage) on stderr, cut where it echoes an overlong
+            // argument; under `--format json` its first line as the JSON error on stdout.
+            let rendered = advisor::units::shorten_words(&e.render().to_string());
+            eprint!("{rendered}");
+            let args: Vec<String> = std::env::args_os()
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect();
+            if cli::json_requested(&args) {
+                let first = rendered.lines().next().unwrap_or_default();
+                let field = e
+                    .get(ContextKind::InvalidArg)
+                    .and_then(|a| a.to_string().split_whitespace().next().map(String::from));
+                cli::print_error_json(first.trim_start_matches("error: "), field.as_deref(), 2);
+            }
             return ExitCode::from(2);
         }
     };
-    match run(cli) {
-        Ok(text) => {
-            let mut out = std::io::stdout().lock();
-            // A closed pipe (e.g. `| head`) is not an error worth a message.
-            let _ = out.write_all(text.as_bytes());
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            let code = e.exit_code();
-            let message = format!("{:#}", anyhow::Error::new(e));
-            eprintln!("error: {}", advisor::units::shorten_words(&message));
-            ExitCode::from(code)
-        }
-    }
+    let json = cli.json_output();
+    finish(run(cli), json)
 }

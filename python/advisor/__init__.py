@@ -126,19 +126,22 @@ def _params(pulse: Optional[Tuple[Value, Value]], params: Mapping[str, Value]) -
 
 
 def simulate(problem: Optional[str] = None, *, pulse: Optional[Tuple[Value, Value]] = None,
-             trace_step: Optional[float] = 1e-4, **params: Value) -> Result:
+             trace_step: Optional[float] = 1e-4, timing: bool = False,
+             **params: Value) -> Result:
     """Simulate one design: the pulse scenario of SPEC §2 and its braking metrics.
 
     ``problem`` is a problem file (TOML, as ``advisor simulate --problem``); without it the
     paper's problem is used. Keywords set any parameter (``mass=47``, ``opening="0.42mm"``,
     ``response_time=0.03``, ``physics="realistic"``, ``response_model="first-order"``,
     ``throttle_a="10mm2"``, ``direction="retract"``…); ``pulse=(t_on, t_off)``. The trace is
-    sampled every ``trace_step`` seconds (None: no trace).
+    sampled every ``trace_step`` seconds (None: no trace). ``timing=True`` adds the wall time
+    (``solver["wall_time_s"]``), as ``advisor simulate --timing``; without it the same call
+    gives the same result, bit for bit.
 
     Raises ``ValueError`` naming the parameter for bad input, :class:`SimulationError` when
     the rod reaches an end of the stroke or the integrator fails.
     """
-    text, columns = _core.simulate(_params(pulse, params), problem, trace_step)
+    text, columns = _core.simulate(_params(pulse, params), problem, trace_step, timing)
     return Result(json.loads(text), Trace(columns) if columns is not None else None)
 
 
@@ -163,7 +166,7 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, speed: Value = None,
              objective: str = "braking-time", tmax: Value = None, stroke_margin: Value = None,
              free: Optional[Sequence[str]] = None,
              bounds: Optional[Mapping[str, Tuple[Value, Value]]] = None, seed: int = 1,
-             pulse: Optional[Tuple[Value, Value]] = None, **params: Value) -> Dict[str, Any]:
+             timing: bool = False, pulse: Optional[Tuple[Value, Value]] = None, **params: Value) -> Dict[str, Any]:
     """Find the fastest-braking design under a peak-pressure limit (``advisor optimize``).
 
     ``pmax`` in Pa or as text (``"20.63MPa"``); ``speed`` the required steady speed (default:
@@ -171,7 +174,8 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, speed: Value = None,
     (then ``tmax`` limits the braking time); ``free`` the design variables (default
     ``opening, response_time, throttle_a, throttle_b``) with optional ``bounds={"opening":
     ("0.3mm", "0.5mm")}``; ``seed`` of the space-filling sample. Keywords set the problem's
-    parameters (``mass=47``, ``physics="realistic"``…).
+    parameters (``mass=47``, ``physics="realistic"``…). ``timing=True`` adds ``wall_time_s``
+    (``advisor optimize --timing``).
 
     Returns the SPEC §4 object as a dict (``feasible``, ``required_speed_m_s``, ``design``,
     ``metrics``, ``baseline``, ``frontier``, ``evaluations``, …), the same as ``advisor
@@ -180,7 +184,8 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, speed: Value = None,
     """
     text, feasible, message = _core.optimize(
         pmax, _params(pulse, params), problem, speed, objective, tmax, stroke_margin,
-        None if free is None else list(free), None if bounds is None else dict(bounds), seed)
+        None if free is None else list(free), None if bounds is None else dict(bounds), seed,
+        timing)
     result = json.loads(text)
     if not feasible:
         raise InfeasibleError(message, result)

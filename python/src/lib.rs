@@ -120,12 +120,13 @@ fn problem(path: Option<&str>, params: &Bound<'_, PyDict>) -> PyResult<Problem> 
 /// `(json, trace)`: the `simulate --format json` object and, when `trace_step` is given, the
 /// trace columns sampled at that step.
 #[pyfunction]
-#[pyo3(signature = (params, problem_file=None, trace_step=None))]
+#[pyo3(signature = (params, problem_file=None, trace_step=None, timing=false))]
 fn simulate<'py>(
     py: Python<'py>,
     params: &Bound<'py, PyDict>,
     problem_file: Option<&str>,
     trace_step: Option<f64>,
+    timing: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
     let p = problem(problem_file, params)?;
     if let Some(dt) = trace_step {
@@ -141,7 +142,9 @@ fn simulate<'py>(
         Ok::<_, SimError>((sim, start.elapsed().as_secs_f64()))
     })
     .map_err(sim_error)?;
-    let json = simulation_json(&p, &sim, wall, &Plain).to_string();
+    // As the command line: the wall time only when asked, so that the same call gives the
+    // same JSON.
+    let json = simulation_json(&p, &sim, timing.then_some(wall), &Plain).to_string();
     let trace = match trace_step {
         None => None,
         Some(dt) => {
@@ -259,7 +262,7 @@ fn sweep<'py>(
 /// `(json, feasible, message)`: the `optimize --format json` object, whether a design meets the
 /// limits, and when not, why (the CLI's exit-1 message).
 #[pyfunction]
-#[pyo3(signature = (pmax, params, problem_file=None, speed=None, objective="braking-time", tmax=None, stroke_margin=None, free=None, bounds=None, seed=1))]
+#[pyo3(signature = (pmax, params, problem_file=None, speed=None, objective="braking-time", tmax=None, stroke_margin=None, free=None, bounds=None, seed=1, timing=false))]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,
@@ -273,6 +276,7 @@ fn optimize<'py>(
     free: Option<Vec<String>>,
     bounds: Option<&Bound<'py, PyDict>>,
     seed: u64,
+    timing: bool,
 ) -> PyResult<(String, bool, String)> {
     let p = problem(problem_file, params)?;
     let mut s = Settings::new(quantity("pmax", Dim::Pressure, pmax)?);
@@ -339,7 +343,11 @@ fn optimize<'py>(
             r.violation * 100.0
         )
     };
-    Ok((optimize_json(&p, &s, &r, wall).to_string(), r.feasible, message))
+    Ok((
+        optimize_json(&p, &s, &r, timing.then_some(wall)).to_string(),
+        r.feasible,
+        message,
+    ))
 }
 
 /// Every parameter: `(name, SI unit, default or None, allowed range, meaning)`, as `advisor

@@ -166,9 +166,16 @@ def test_optimize_is_the_cli_bit_for_bit():
     code, cli = cli_json("optimize", "--pmax", "20.63MPa", "--mass", "47")
     assert code == 0
     r = advisor.optimize(pmax=20.63e6, mass=47)
-    for obj in (cli, r):
-        obj.pop("wall_time_s")
+    # No wall time unless asked: the same call gives the same object (--timing adds it).
+    assert "wall_time_s" not in r and "wall_time_s" not in cli
     assert r == cli
+    assert "wall_time_s" in advisor.optimize(pmax=20.63e6, mass=47, timing=True)
+
+
+def test_simulate_is_reproducible_and_times_only_when_asked():
+    a, b = advisor.simulate(trace_step=None), advisor.simulate(trace_step=None)
+    assert a.json == b.json and "wall_time_s" not in a.solver
+    assert advisor.simulate(trace_step=None, timing=True).solver["wall_time_s"] > 0
 
 
 def test_the_notebook_example_runs(tmp_path):

@@ -78,6 +78,10 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
+    /// Report the wall-clock time (JSON: solver.wall_time_s). Off by default, so that the same
+    /// run prints the same bytes.
+    #[arg(long)]
+    pub timing: bool,
 }
 
 /// What `optimize` optimises.
@@ -118,6 +122,10 @@ pub struct OptimizeArgs {
     /// Write a design report into DIR: index.html (self-contained), report.md and its SVG figures.
     #[arg(long, value_name = "DIR", visible_alias = "out")]
     pub report: Option<PathBuf>,
+    /// Report the wall-clock time (JSON: wall_time_s). Off by default, so that the same run
+    /// prints the same bytes.
+    #[arg(long)]
+    pub timing: bool,
     /// Write the control-program settings (switch-off lead over speeds x masses) as CSV or JSON (by extension).
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
@@ -143,7 +151,7 @@ impl ScenarioArgs {
     pub fn problem(&self) -> Result<Problem, CliError> {
         let mut p = match &self.problem {
             Some(path) => {
-                let src = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+                let src = super::files::read_input("--problem", path)?;
                 Problem::from_toml(&src, &path.display().to_string())?
             }
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,

@@ -38,6 +38,11 @@ pub enum CliError {
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
+    /// A result that exits 1 (no design meets the limits) with its output: `output` goes to
+    /// stdout as a success's would (under `--format json` it is the JSON answer, so no error
+    /// object follows), `message` to stderr.
+    #[error("{message}")]
+    Unmet { output: String, message: String },
 }
 
 impl CliError {
@@ -53,7 +58,7 @@ impl CliError {
                 }
             }
             Self::Sim(SimError::Input(_)) => 2,
-            Self::Sim(_) | Self::Infeasible(_) => 1,
+            Self::Sim(_) | Self::Infeasible(_) | Self::Unmet { .. } => 1,
             Self::Analysis(e) => {
                 if e.is_input() {
                     2
@@ -63,6 +68,24 @@ impl CliError {
             }
             Self::Report(_) => 1,
             Self::Merge(e) => e.exit_code(),
+        }
+    }
+
+    /// The setting the error is about, as the user wrote it (`--opening`, `--set mass`, a
+    /// problem-file key), if it names one: the `field` of the JSON error object.
+    pub fn field(&self, message: &str) -> Option<String> {
+        let input = match self {
+            Self::Input(e) | Self::Sim(SimError::Input(e)) => Some(e.field()),
+            Self::Optimize(e) => match e.as_ref() {
+                OptimizeError::Input(e) | OptimizeError::Sim(SimError::Input(e)) => Some(e.field()),
+                _ => None,
+            },
+            _ => None,
+        };
+        match input {
+            Some(f) if !f.is_empty() => Some(f.to_string()),
+            // Messages about a flag start with it (`--pulse "x": …`, `--free: …`).
+            _ => leading_flag(message),
         }
     }
 
@@ -96,4 +119,21 @@ impl From<SettingsError> for CliError {
     fn from(e: SettingsError) -> Self {
         Self::Optimize(Box::new(OptimizeError::Settings(e)))
     }
+}
+
+/// The flag a message starts with (`--trace-step 0s: …` → `--trace-step`).
+pub fn leading_flag(message: &str) -> Option<String> {
+    let word = message.split_whitespace().next()?;
+    let flag = word.trim_end_matches([':', ',']);
+    (flag.starts_with("--") && flag.len() > 2).then(|| flag.to_string())
+}
+
+/// The JSON object an error is under `--format json`, printed on stdout (stderr has the
+/// message too): `{"error": {"message", "field", "exit_code"}}`, `field` null when the error
+/// names none.
+pub fn error_json(message: &str, field: Option<&str>, exit_code: u8) -> String {
+    let v = serde_json::json!({
+        "error": {"message": message, "field": field, "exit_code": exit_code}
+    });
+    format!("{v:#}\n")
 }

@@ -7,6 +7,7 @@
 
 use super::args::Format;
 use super::error::CliError;
+use super::files;
 use super::spelling::FLAGS;
 use advisor::numerics::table::{column_dim, Table};
 use advisor::problem::InputError;
@@ -199,12 +200,13 @@ fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
     path.with_file_name(format!("{stem}-{suffix}.svg"))
 }
 
-fn write(path: &Path, text: &str) -> Result<(), CliError> {
-    std::fs::write(path, text).map_err(|e| CliError::io(path, e))
+fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
+    files::write_file(flag, path, text)
 }
 
 pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
-    let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
+    files::check_output("--out", &args.out, &[("--data", &args.data)])?;
+    let text = files::read_input("--data", &args.data)?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
     let filters: Vec<(String, f64)> = args
         .filter
@@ -248,11 +250,19 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             };
             let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
             match model.inputs.len() {
-                1 => write(&p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
+                1 => write("--plot", &p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
                 2 => {
-                    write(&p, &plot::surface_svg(&model, 15, level).map_err(draw)?)?;
+                    write(
+                        "--plot",
+                        &p,
+                        &plot::surface_svg(&model, 15, level).map_err(draw)?,
+                    )?;
                     let s = with_suffix(&p, "slices");
-                    write(&s, &plot::slices_svg(&model, &data).map_err(draw)?)?;
+                    write(
+                        "--plot",
+                        &s,
+                        &plot::slices_svg(&model, &data).map_err(draw)?,
+                    )?;
                 }
                 n => {
                     return Err(CliError::Usage(format!(
@@ -264,7 +274,7 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         models.push(model);
     }
     let file = ModelFile::new(&args.data.display().to_string(), models);
-    write(&args.out, &file.to_json())?;
+    write("--out", &args.out, &file.to_json())?;
     Ok(out)
 }
 
@@ -311,7 +321,7 @@ fn report(m: &Model) -> String {
 pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
     let mut models = Vec::new();
     for path in &args.model {
-        let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+        let text = files::read_input("--model", path)?;
         let f = ModelFile::from_json(&text).map_err(|e| CliError::io(path, e))?;
         models.extend(f.models);
     }

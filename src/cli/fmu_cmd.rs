@@ -4,6 +4,7 @@
 
 use super::args::ScenarioArgs;
 use super::error::CliError;
+use super::files;
 use advisor::fmu::{built_library_name, host_platform, output_names, package, MODEL_IDENTIFIER};
 use advisor::params::PARAMS;
 use advisor::units::{format_quantity, Dim};
@@ -70,7 +71,7 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
         advisor::fmu::FmuError::Input(i) => CliError::Input(i),
         other => CliError::io(&args.out, other),
     })?;
-    std::fs::write(&args.out, &bytes).map_err(|e| CliError::io(&args.out, e))?;
+    files::write_file("--out", &args.out, &bytes)?;
     let p = &problem.params;
     Ok(format!(
         "wrote {}: FMI 3.0 Co-Simulation FMU '{MODEL_IDENTIFIER}' for {platform} ({} kB)\n  \

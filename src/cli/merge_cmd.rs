@@ -4,12 +4,10 @@
 //! or rows exit 1, naming them.
 
 use super::error::CliError;
-use advisor::study::merge::{self, Concat, MergeSink, PartSource};
-use advisor::study::shard::PartHeader;
+use super::files;
+use advisor::study::merge::{self, Concat, PartSource};
 use clap::Args;
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
@@ -26,45 +24,16 @@ pub fn run(args: &MergeArgs) -> Result<String, CliError> {
     let parts: Vec<&dyn PartSource> = args.parts.iter().map(|p| p as &dyn PartSource).collect();
     match &args.out {
         Some(path) => {
-            let mut sink = ToFile { path, out: None };
-            let result = merge::merge(&parts, &mut sink);
-            if result.is_err() && sink.out.is_some() {
-                // A merged file must be whole: remove what a failed write left.
-                let _ = std::fs::remove_file(path);
+            for part in &args.parts {
+                files::note_input("PARTS", part);
             }
-            result?;
+            // Created before the merge reads anything: a part given as --out is refused first.
+            let mut sink = Concat(files::AtomicFile::create("--out", path)?);
+            // A failed merge drops the temporary file: the destination stays as it was.
+            merge::merge(&parts, &mut sink)?;
+            sink.0.commit()?;
         }
         None => merge::merge(&parts, &mut Concat(std::io::stdout().lock()))?,
     }
     Ok(String::new())
-}
-
-/// The merged sweep into a file created only once the checks have passed ([`MergeSink::begin`]).
-struct ToFile<'a> {
-    path: &'a Path,
-    out: Option<Concat<BufWriter<File>>>,
-}
-
-impl ToFile<'_> {
-    fn out(&mut self) -> std::io::Result<&mut Concat<BufWriter<File>>> {
-        self.out
-            .as_mut()
-            .ok_or_else(|| std::io::Error::other("no output file"))
-    }
-}
-
-impl MergeSink for ToFile<'_> {
-    fn begin(&mut self, study: &PartHeader, header: Option<&[u8]>) -> std::io::Result<()> {
-        let file = File::create(self.path)
-            .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", self.path.display())))?;
-        self.out
-            .insert(Concat(BufWriter::new(file)))
-            .begin(study, header)
-    }
-    fn record(&mut self, g: usize, line: &[u8]) -> std::io::Result<()> {
-        self.out()?.record(g, line)
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        self.out()?.finish()
-    }
 }

@@ -9,9 +9,10 @@
 mod args;
 mod calibrate_cmd;
 mod error;
+mod files;
 pub mod fit_cmd;
-mod merge_cmd;
 pub mod fmu_cmd;
+mod merge_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
@@ -63,6 +64,69 @@ pub enum Command {
 }
 
 /// Run a parsed command line; the returned text goes to stdout.
+impl Cli {
+    /// Whether the command prints JSON (`--format json`): an error is then also a JSON object on
+    /// stdout ([`error::error_json`]).
+    pub fn json_output(&self) -> bool {
+        match &self.command {
+            Command::Simulate(a) => a.format == args::Format::Json,
+            Command::Optimize(a) => a.format == args::Format::Json,
+            Command::Validate(a) => a.format == args::Format::Json,
+            Command::Calibrate(a) => a.format == args::Format::Json,
+            Command::Predict(a) => a.format == args::Format::Json,
+            Command::Sweep(a) => a.format == sweep_cmd::SweepFormat::Json,
+            _ => false,
+        }
+    }
+}
+
+/// [`Cli::json_output`] for a command line clap refused: whether it asks for `--format json`.
+pub fn json_requested(args: &[String]) -> bool {
+    args.windows(2)
+        .any(|w| w[0] == "--format" && w[1] == "json")
+        || args.iter().any(|a| a == "--format=json")
+}
+
+/// End the run: print the command's output, or its error on stderr (and as JSON on stdout when
+/// `json`), and give the exit status. A failed write to stdout is an error (exit 2) with a
+/// message; a closed pipe (`| head`) is not.
+pub fn finish(result: Result<String, CliError>, json: bool) -> std::process::ExitCode {
+    use std::process::ExitCode;
+    match result {
+        Ok(text) => match files::write_stdout(&text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(&e.to_string(), None, e.exit_code(), false),
+        },
+        Err(CliError::Unmet { output, message }) => match files::write_stdout(&output) {
+            Ok(()) => fail(&message, None, 1, false),
+            Err(e) => fail(&e.to_string(), None, e.exit_code(), false),
+        },
+        Err(e) => {
+            let code = e.exit_code();
+            let field = e.field(&e.to_string());
+            // The whole chain of causes, `message: cause: cause`.
+            let message = format!("{:#}", anyhow::Error::new(e));
+            fail(&message, field, code, json)
+        }
+    }
+}
+
+/// Report an error `message` about `field`: on stderr, and as JSON on stdout when `json`.
+pub fn fail(message: &str, field: Option<String>, code: u8, json: bool) -> std::process::ExitCode {
+    let message = advisor::units::shorten_words(message);
+    eprintln!("error: {message}");
+    if json {
+        print_error_json(&message, field.as_deref(), code);
+    }
+    std::process::ExitCode::from(code)
+}
+
+/// The JSON error object ([`error::error_json`]) on stdout; a failure to write it is ignored
+/// (the message is on stderr already).
+pub fn print_error_json(message: &str, field: Option<&str>, code: u8) {
+    let _ = files::write_stdout(&error::error_json(message, field, code));
+}
+
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Simulate(args) => simulate_cmd::run(&args),

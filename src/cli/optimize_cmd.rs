@@ -3,8 +3,8 @@
 use super::args::{Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
 use super::output::metrics_table;
-use advisor::contract::optimize_json;
 use super::report_files;
+use advisor::contract::optimize_json;
 use advisor::optimize::{
     optimize, Design, DesignSpace, Evaluation, Objective, OptimizeResult, Settings, Var,
 };
@@ -152,7 +152,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     }));
     let start = std::time::Instant::now();
     let r = optimize(&problem, &s, &mut progress)?;
-    let wall = start.elapsed().as_secs_f64();
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if let Some(bar) = &progress.0 {
         bar.finish_and_clear();
     }
@@ -166,7 +166,7 @@ pub(super) fn finish(
     problem: &Problem,
     s: &Settings,
     r: &OptimizeResult,
-    wall: f64,
+    wall: Option<f64>,
 ) -> Result<String, CliError> {
     let pmax = s.pmax_pa;
     let text = match args.format {
@@ -177,7 +177,6 @@ pub(super) fn finish(
         Ok(text)
     } else {
         // Exit 1 is a result: print it, then say why.
-        print!("{text}");
         let why = if r.baseline.is_none() {
             format!(
                 "even the baseline at the smallest opening ({}, t_sp = 0, no throttles) exceeds pmax, so there is no speed to design for; give --speed to search anyway",
@@ -186,11 +185,14 @@ pub(super) fn finish(
         } else {
             "the closest design found is shown above".to_string()
         };
-        Err(CliError::Infeasible(format!(
-            "no design meets the limits (pmax {}): the closest design violates them by {:.1} % ({why})",
-            format_quantity(pmax, Dim::Pressure),
-            r.violation * 100.0
-        )))
+        Err(CliError::Unmet {
+            output: text,
+            message: format!(
+                "no design meets the limits (pmax {}): the closest design violates them by {:.1} % ({why})",
+                format_quantity(pmax, Dim::Pressure),
+                r.violation * 100.0
+            ),
+        })
     }
 }
 
@@ -230,7 +232,7 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
     }
 }
 
-fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> String {
+fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: Option<f64>) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -375,8 +377,10 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
     }
     let _ = writeln!(
         s,
-        "\n{} simulations in {:.2} s (seed {})",
-        r.evaluations, wall, st.seed
+        "\n{} simulations{} (seed {})",
+        r.evaluations,
+        wall.map_or(String::new(), |t| format!(" in {t:.2} s")),
+        st.seed
     );
     s
 }

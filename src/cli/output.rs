@@ -55,7 +55,7 @@ pub fn params_table() -> String {
 }
 
 /// `simulate --format json`, with the warnings spelled as flags.
-pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
+pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> Value {
     advisor::contract::simulation_json(p, sim, wall_time_s, &FLAGS)
 }
 
@@ -118,7 +118,8 @@ pub fn metrics_table(s: &mut String, m: &Metrics) {
 }
 
 /// `simulate` table.
-pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> String {
+/// `simulate` table; the wall time only with `--timing` (`wall_time_s`).
+pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "advisor simulate: {}", scenario_line(p));
     let _ = writeln!(s, "physics: {}", p.physics_summary());
@@ -132,14 +133,14 @@ pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Stri
     let st = &sim.stats;
     let _ = writeln!(
         s,
-        "solver: {}, rtol {:e}: {} steps ({} rejected), {} rhs and {} Jacobian evaluations, {:.2} ms",
+        "solver: {}, rtol {:e}: {} steps ({} rejected), {} rhs and {} Jacobian evaluations{}",
         p.method.label(),
         p.params.rtol,
         st.steps,
         st.rejected_steps,
         st.rhs_evaluations,
         st.jacobian_evaluations,
-        wall_time_s * 1e3
+        wall_time_s.map_or(String::new(), |t| format!(", {:.2} ms", t * 1e3))
     );
     s
 }

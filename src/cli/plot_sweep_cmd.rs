@@ -3,6 +3,7 @@
 //! (`--heatmap Z`, optional `--contour Q`).
 
 use super::error::CliError;
+use super::files;
 use advisor::numerics::table::{column_dim, Table};
 use advisor::problem::InputError;
 use advisor::report::sweep::{heatmap, lines_svg, SweepPlotError};
@@ -50,7 +51,8 @@ pub struct PlotSweepArgs {
 }
 
 pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
-    let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
+    files::check_output("--out", &args.out, &[("--data", &args.data)])?;
+    let text = files::read_input("--data", &args.data)?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
     let usage = |e: SweepPlotError| CliError::Usage(format!("{}: {e}", args.data.display()));
     if args.y.is_empty() {
@@ -79,6 +81,6 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
         None => lines_svg(&table, &args.title, &args.x, &args.y, args.group.as_deref())
             .map_err(usage)?,
     };
-    std::fs::write(&args.out, svg).map_err(|e| CliError::io(&args.out, e))?;
+    files::write_file("--out", &args.out, svg)?;
     Ok(String::new())
 }

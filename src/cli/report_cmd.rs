@@ -33,7 +33,7 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     } else {
         optimize::optimize(&problem, &s, &mut ())?
     };
-    let wall = start.elapsed().as_secs_f64();
+    let wall = o.timing.then(|| start.elapsed().as_secs_f64());
     let dir = PathBuf::from(DEFAULT_DIR);
     report_files::write_outputs(o, Some(&dir), &problem, s.pmax_pa, &r, !args.no_optimize)?;
     optimize_cmd::finish(o, &problem, &s, &r, wall)

@@ -41,8 +41,8 @@ pub fn control_format(args: &OptimizeArgs) -> Result<Option<ControlFormat>, CliE
     }
 }
 
-fn write(path: &Path, text: &str) -> Result<(), CliError> {
-    std::fs::write(path, text).map_err(|e| CliError::io(path, e))
+fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
+    super::files::write_file(flag, path, text)
 }
 
 /// Write the report directory and/or the control file if the flags ask for them
@@ -69,11 +69,11 @@ pub(super) fn write_outputs(
                 analysis: &analysis,
             })?;
             std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-            write(&dir.join("index.html"), &html::to_html(&report))?;
+            write("--report", &dir.join("index.html"), &html::to_html(&report))?;
             let md = markdown::to_markdown(&report);
-            write(&dir.join("report.md"), &md.text)?;
+            write("--report", &dir.join("report.md"), &md.text)?;
             for (name, svg) in &md.files {
-                write(&dir.join(name), svg)?;
+                write("--report", &dir.join(name), svg)?;
             }
             eprintln!(
                 "report written to {} and {} ({} figures)",
@@ -91,7 +91,7 @@ pub(super) fn write_outputs(
             ControlFormat::Csv => control::to_csv(&table),
             ControlFormat::Json => format!("{:#}\n", control::to_json(&table)),
         };
-        write(path, &text)?;
+        write("--control", path, &text)?;
         eprintln!("control-program settings written to {}", path.display());
     }
     Ok(())

@@ -2,6 +2,7 @@
 
 use super::args::{Format, SimulateArgs};
 use super::error::CliError;
+use super::files;
 use super::output::{simulation_json, simulation_table};
 use advisor::problem::InputError;
 use advisor::report::time_history_svg;
@@ -26,19 +27,21 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let mut sim = simulate(&problem, &Options { keep_steps: keep })?;
     sim.warnings
         .extend(advisor::simulate::realistic_comparison(&problem, &sim));
-    let wall = start.elapsed().as_secs_f64();
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if keep {
         let rows = sim.trace(dt);
         if let Some(path) = &args.trace {
-            let mut w = csv::Writer::from_path(path).map_err(|e| CliError::io(path, e))?;
+            let mut w = csv::Writer::from_writer(files::AtomicFile::create("--trace", path)?);
             for r in &rows {
                 w.serialize(r).map_err(|e| CliError::io(path, e))?;
             }
-            w.flush().map_err(|e| CliError::io(path, e))?;
+            w.into_inner()
+                .map_err(|e| CliError::io(path, e.error()))?
+                .commit()?;
         }
         if let Some(path) = &args.plot {
             let svg = time_history_svg(&problem, &sim, &rows).map_err(|e| CliError::io(path, e))?;
-            std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
+            files::write_file("--plot", path, svg)?;
         }
     }
     Ok(match args.format {

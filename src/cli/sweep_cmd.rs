@@ -5,6 +5,7 @@
 
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
+use super::files;
 use super::spelling::FLAGS;
 use advisor::problem::Problem;
 use advisor::progress::{Observer, Phase};
@@ -176,40 +177,38 @@ fn stream<W: Write>(
     Ok(summary)
 }
 
+/// The note on failed points (stderr); nothing for stdout.
+fn report_failures(summary: &study::Summary) -> String {
+    if summary.failed > 0 {
+        eprintln!(
+            "advisor sweep: {} of {} points failed (see the error column)",
+            summary.failed, summary.points
+        );
+    }
+    String::new()
+}
+
 pub fn run(args: &SweepArgs) -> Result<String, CliError> {
     let (base, grid) = args.study()?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let mut bar = progress_bar(shard.len(grid.len()));
-    let (result, path) = match &args.out {
+    let result = match &args.out {
         Some(path) => {
-            let file = std::fs::File::create(path).map_err(|e| CliError::io(path, e))?;
-            let out = std::io::BufWriter::new(file);
-            (
-                stream(out, args, &base, &grid, &mut bar),
-                path.display().to_string(),
-            )
+            let mut file = files::AtomicFile::create("--out", path)?;
+            // Only a complete sweep replaces the file: an interrupted or failed one leaves the
+            // old file (the temporary one is removed when `file` drops).
+            match stream(&mut file, args, &base, &grid, &mut bar) {
+                Ok(summary) => file.commit().map(|()| summary),
+                Err(e) => Err(CliError::io(path, e)),
+            }
         }
-        None => (
-            stream(std::io::stdout().lock(), args, &base, &grid, &mut bar),
-            "stdout".to_string(),
-        ),
+        None => match stream(std::io::stdout().lock(), args, &base, &grid, &mut bar) {
+            Ok(summary) => Ok(summary),
+            // `advisor sweep | head`: the reader went away; not an error.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(String::new()),
+            Err(e) => Err(CliError::io(std::path::Path::new("stdout"), e)),
+        },
     };
     bar.0.finish_and_clear();
-    match result {
-        Ok(summary) => {
-            if summary.failed > 0 {
-                eprintln!(
-                    "advisor sweep: {} of {} points failed (see the error column)",
-                    summary.failed, summary.points
-                );
-            }
-            Ok(String::new())
-        }
-        // `advisor sweep | head`: the reader went away; not an error.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(String::new()),
-        Err(e) => Err(CliError::Io {
-            path,
-            message: e.to_string(),
-        }),
-    }
+    Ok(report_failures(&result?))
 }

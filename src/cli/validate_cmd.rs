@@ -4,6 +4,7 @@
 
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
+use super::files;
 use super::output::{design_json, scenario_line};
 use advisor::report::plot::{panels_svg, Panel, Series};
 use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
@@ -29,17 +30,20 @@ pub struct ValidateArgs {
 
 /// Read and check a measured file; errors name the file (exit 2).
 pub(super) fn read_measured(path: &Path) -> Result<Measured, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+    let text = files::read_input("--measured", path)?;
     parse_measured(&text).map_err(|e| CliError::io(path, e))
 }
 
 pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
+    if let Some(path) = &args.plot {
+        files::check_output("--plot", path, &[("--measured", &args.measured)])?;
+    }
     let problem = args.scenario.problem()?;
     let measured = read_measured(&args.measured)?;
     let v = validate(&problem, &measured)?;
     if let Some(path) = &args.plot {
         let svg = overlay_svg(&measured, &v).map_err(|e| CliError::io(path, e))?;
-        std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
+        files::write_file("--plot", path, svg)?;
     }
     Ok(match args.format {
         Format::Json => {
