@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 /// The fixtures every test here needs, in a fresh folder: a measured trace, a sweep CSV, a
-/// fitted model and a problem file.
+/// fitted model, a problem file and the part file of a one-shard sweep.
 struct Fixture {
     dir: tempfile::TempDir,
 }
@@ -52,6 +52,18 @@ impl Fixture {
             .assert()
             .success();
         std::fs::write(f.path("p.toml"), advisor::problem::PAPER_TOML).unwrap();
+        advisor()
+            .args([
+                "sweep",
+                "--mass",
+                "27,37",
+                "--shard",
+                "0/1",
+                "--out",
+                f.s("s.part"),
+            ])
+            .assert()
+            .success();
         f
     }
 
@@ -68,6 +80,43 @@ impl Fixture {
                 .to_string()
                 .into_boxed_str(),
         )
+    }
+
+    /// A run of every command that prints to stdout, in its default or JSON format (`json`);
+    /// the fixtures as `{name}` ([`Fixture::args`]).
+    fn printing_commands(&self, json: bool) -> Vec<Vec<&'static str>> {
+        let fmt = if json { "--format json" } else { "" };
+        // predict prints JSON by default.
+        let predict_fmt = if json { "" } else { "--format table" };
+        let mut lines = vec![
+            format!("simulate {fmt}"),
+            format!("sweep --mass 27,37 --opening 0.22,0.32mm {fmt}"),
+            format!("validate --measured {{t.csv}} {fmt}"),
+            format!("calibrate --measured {{t.csv}} --free bulk_modulus {fmt}"),
+            format!("predict --model {{m.json}} --at mass_kg=37,opening_m=0.3e-3 {predict_fmt}"),
+            format!("optimize --pmax 20.63MPa --mass 47 --free opening,response_time {fmt}"),
+        ];
+        if !json {
+            // Commands with text output only.
+            lines.push("params".into());
+            lines.push(
+                "fit --data {data.csv} --response peak_pressure_pa --inputs mass_kg,opening_m --out {m2.json}"
+                    .into(),
+            );
+        }
+        lines.iter().map(|line| self.args(line)).collect()
+    }
+
+    /// A command line split at blanks, each `{name}` replaced by the fixture's file `name`.
+    fn args(&self, line: &str) -> Vec<&'static str> {
+        line.split_whitespace()
+            .map(
+                |w| match w.strip_prefix('{').and_then(|w| w.strip_suffix('}')) {
+                    Some(name) => self.s(name),
+                    None => Box::leak(w.to_string().into_boxed_str()) as &'static str,
+                },
+            )
+            .collect()
     }
 
     fn files(&self) -> Vec<String> {
@@ -98,95 +147,53 @@ fn an_output_equal_to_an_input_is_refused() {
         f.s(""),
         f.dir.path().file_name().unwrap().to_str().unwrap()
     );
-    let cases: Vec<(Vec<&str>, &str, &str, &str)> = vec![
+    let fit = "fit --data {data.csv} --response peak_pressure_pa --inputs mass_kg,opening_m";
+    let cases = [
         (
-            vec![
-                "fit",
-                "--data",
-                f.s("data.csv"),
-                "--response",
-                "peak_pressure_pa",
-                "--inputs",
-                "mass_kg,opening_m",
-                "--out",
-                f.s("data.csv"),
-            ],
+            format!("{fit} --out {{data.csv}}"),
             "--out",
             "--data",
             "data.csv",
         ),
         (
-            vec![
-                "fit",
-                "--data",
-                f.s("data.csv"),
-                "--response",
-                "peak_pressure_pa",
-                "--inputs",
-                "mass_kg,opening_m",
-                "--out",
-                Box::leak(aliased.into_boxed_str()),
-            ],
+            format!("{fit} --out {aliased}"),
             "--out",
             "--data",
             "data.csv",
         ),
         (
-            vec![
-                "sweep",
-                "--problem",
-                f.s("p.toml"),
-                "--mass",
-                "27,37",
-                "--out",
-                f.s("p.toml"),
-            ],
+            "sweep --problem {p.toml} --mass 27,37 --out {p.toml}".into(),
             "--out",
             "--problem",
             "p.toml",
         ),
         (
-            vec![
-                "validate",
-                "--measured",
-                f.s("t.csv"),
-                "--plot",
-                f.s("t.csv"),
-            ],
+            "validate --measured {t.csv} --plot {t.csv}".into(),
             "--plot",
             "--measured",
             "t.csv",
         ),
         (
-            vec![
-                "simulate",
-                "--problem",
-                f.s("p.toml"),
-                "--trace",
-                f.s("p.toml"),
-            ],
+            "simulate --problem {p.toml} --trace {p.toml}".into(),
             "--trace",
             "--problem",
             "p.toml",
         ),
         (
-            vec![
-                "plot-sweep",
-                "--data",
-                f.s("data.csv"),
-                "--x",
-                "mass_kg",
-                "--y",
-                "peak_pressure_pa",
-                "--out",
-                f.s("data.csv"),
-            ],
+            "plot-sweep --data {data.csv} --x mass_kg --y peak_pressure_pa --out {data.csv}".into(),
             "--out",
             "--data",
             "data.csv",
         ),
+        (
+            "merge {s.part} --out {s.part}".into(),
+            "--out",
+            "PARTS",
+            "s.part",
+        ),
     ];
-    for (args, out_flag, in_flag, name) in cases {
+    for (line, out_flag, in_flag, name) in cases {
+        let args = f.args(&line);
         let before = std::fs::read(f.path(name)).unwrap();
         let o = run(&args);
         let e = stderr(&o);
@@ -201,25 +208,6 @@ fn an_output_equal_to_an_input_is_refused() {
             "{args:?} changed {name}"
         );
     }
-    // A part of a merge given as its output.
-    let part = f.path("s.part");
-    advisor()
-        .args([
-            "sweep",
-            "--mass",
-            "27,37",
-            "--shard",
-            "0/1",
-            "--out",
-            f.s("s.part"),
-        ])
-        .assert()
-        .success();
-    let before = std::fs::read(&part).unwrap();
-    let o = run(&["merge", f.s("s.part"), "--out", f.s("s.part")]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("PARTS"), "{}", stderr(&o));
-    assert_eq!(std::fs::read(&part).unwrap(), before);
     // Nothing was left behind: no temporary files.
     assert!(
         f.files().iter().all(|n| !n.ends_with(".tmp")),
@@ -233,59 +221,28 @@ fn an_output_equal_to_an_input_is_refused() {
 #[test]
 fn input_files_are_read_with_a_size_limit_that_names_the_file() {
     let f = Fixture::new();
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["simulate", "--problem", "/dev/zero"], "--problem"),
-        (vec!["validate", "--measured", "/dev/zero"], "--measured"),
+    let cases = [
+        ("simulate --problem /dev/zero", "--problem"),
+        ("validate --measured /dev/zero", "--measured"),
         (
-            vec![
-                "calibrate",
-                "--measured",
-                "/dev/zero",
-                "--free",
-                "bulk_modulus",
-            ],
+            "calibrate --measured /dev/zero --free bulk_modulus",
             "--measured",
         ),
         (
-            vec![
-                "predict",
-                "--model",
-                "/dev/zero",
-                "--at",
-                "mass_kg=37,opening_m=0.3e-3",
-            ],
+            "predict --model /dev/zero --at mass_kg=37,opening_m=0.3e-3",
             "--model",
         ),
         (
-            vec![
-                "fit",
-                "--data",
-                "/dev/zero",
-                "--response",
-                "peak_pressure_pa",
-                "--inputs",
-                "mass_kg",
-                "--out",
-                f.s("z.json"),
-            ],
+            "fit --data /dev/zero --response peak_pressure_pa --inputs mass_kg --out {z.json}",
             "--data",
         ),
         (
-            vec![
-                "plot-sweep",
-                "--data",
-                "/dev/zero",
-                "--x",
-                "mass_kg",
-                "--y",
-                "peak_pressure_pa",
-                "--out",
-                f.s("z.svg"),
-            ],
+            "plot-sweep --data /dev/zero --x mass_kg --y peak_pressure_pa --out {z.svg}",
             "--data",
         ),
     ];
-    for (args, flag) in cases {
+    for (line, flag) in cases {
+        let args = f.args(line);
         let t = std::time::Instant::now();
         let o = run(&args);
         let e = stderr(&o);
@@ -381,74 +338,9 @@ fn a_failed_write_to_stdout_is_an_error_for_every_command() {
         return;
     }
     let f = Fixture::new();
-    let m = f.s("m.json");
-    let t = f.s("t.csv");
-    let cases: Vec<Vec<&str>> = vec![
-        vec!["simulate"],
-        vec!["simulate", "--format", "json"],
-        vec!["params"],
-        vec!["sweep", "--mass", "27,37"],
-        vec!["sweep", "--mass", "27,37", "--format", "json"],
-        vec!["validate", "--measured", t],
-        vec!["validate", "--measured", t, "--format", "json"],
-        vec!["calibrate", "--measured", t, "--free", "bulk_modulus"],
-        vec![
-            "calibrate",
-            "--measured",
-            t,
-            "--free",
-            "bulk_modulus",
-            "--format",
-            "json",
-        ],
-        vec![
-            "predict",
-            "--model",
-            m,
-            "--at",
-            "mass_kg=37,opening_m=0.3e-3",
-        ],
-        vec![
-            "predict",
-            "--model",
-            m,
-            "--at",
-            "mass_kg=37,opening_m=0.3e-3",
-            "--format",
-            "table",
-        ],
-        vec![
-            "fit",
-            "--data",
-            f.s("data.csv"),
-            "--response",
-            "peak_pressure_pa",
-            "--inputs",
-            "mass_kg,opening_m",
-            "--out",
-            f.s("m2.json"),
-        ],
-        vec![
-            "optimize", "--pmax", "20.63MPa", "--mass", "47", "--free", "opening",
-        ],
-        vec![
-            "optimize", "--pmax", "20.63MPa", "--mass", "47", "--free", "opening", "--format",
-            "json",
-        ],
-        vec!["merge", f.s("s.part")],
-    ];
-    advisor()
-        .args([
-            "sweep",
-            "--mass",
-            "27,37",
-            "--shard",
-            "0/1",
-            "--out",
-            f.s("s.part"),
-        ])
-        .assert()
-        .success();
+    let mut cases = f.printing_commands(false);
+    cases.extend(f.printing_commands(true));
+    cases.push(vec!["merge", f.s("s.part")]);
     for args in cases {
         let o = to_full(&args);
         let e = stderr(&o);
@@ -465,49 +357,14 @@ fn a_failed_write_to_stdout_is_an_error_for_every_command() {
 #[test]
 fn json_is_byte_reproducible_and_times_only_with_timing() {
     let f = Fixture::new();
-    let m = f.s("m.json");
-    let t = f.s("t.csv");
-    let cases: Vec<Vec<&str>> = vec![
-        vec!["simulate", "--format", "json"],
-        vec!["simulate", "--physics", "realistic", "--format", "json"],
-        vec![
-            "sweep",
-            "--mass",
-            "27,37",
-            "--opening",
-            "0.22,0.32mm",
-            "--format",
-            "json",
-        ],
-        vec!["validate", "--measured", t, "--format", "json"],
-        vec![
-            "calibrate",
-            "--measured",
-            t,
-            "--free",
-            "bulk_modulus",
-            "--format",
-            "json",
-        ],
-        vec![
-            "predict",
-            "--model",
-            m,
-            "--at",
-            "mass_kg=37,opening_m=0.3e-3",
-        ],
-        vec![
-            "optimize",
-            "--pmax",
-            "20.63MPa",
-            "--mass",
-            "47",
-            "--free",
-            "opening,response_time",
-            "--format",
-            "json",
-        ],
-    ];
+    let mut cases = f.printing_commands(true);
+    cases.push(vec![
+        "simulate",
+        "--physics",
+        "realistic",
+        "--format",
+        "json",
+    ]);
     for args in cases {
         let a = run(&args);
         let b = run(&args);
