@@ -30,13 +30,21 @@
 //! on the exact design, and the sample is drawn from a seeded generator, so a run is
 //! reproducible bit for bit whatever the thread count.
 
+mod constraints;
+mod evaluator;
+mod global;
+mod local;
+mod observe;
 mod search;
+mod state;
+mod subspace;
 mod trust;
 
 pub use search::{
-    given_design, optimize, FrontierPoint, Objective, OptimizeError, OptimizeResult, Settings,
-    SettingsError, SettingsField,
+    given_design, optimize, FrontierPoint, Objective, OptimizeError, OptimizeResult, PhaseRun,
+    Settings, SettingsError, SettingsField,
 };
+pub use state::SearchState;
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;

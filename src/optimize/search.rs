@@ -1,19 +1,25 @@
-//! The search: a cached, parallel evaluator, the warm start from the baseline, the global
-//! space-filling phase, the model-based trust-region local phase ([`super::trust`]), and the
-//! speed ↔ braking-time frontier.
+//! The search: settings, the answer, and the pipeline of [`optimize`]: baseline, requirements,
+//! warm start, global sample, local phase (each phase an argmin solver run by its `Executor`
+//! over the cached evaluator, observed by [`super::observe::Forward`]), frontier.
 
+use super::constraints::Constraints;
+use super::evaluator::{Evaluator, SIMULATIONS};
+use super::global::{candidates, Candidate, Sample};
+use super::local::TrustRegion;
+use super::observe::{forwarding, Forward};
+use super::state::SearchState;
+use super::subspace::Subspace;
 use super::{
-    baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
+    baseline, evaluate, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
     DEFAULT_STROKE_MARGIN_FRACTION, FAILED_RUN_VIOLATION,
 };
-use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
 use crate::simulate::SimError;
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
-use rayon::prelude::*;
-use std::collections::HashMap;
+use argmin::core::observers::ObserverMode;
+use argmin::core::{Executor, Solver, State, TerminationStatus};
 
 /// What to optimise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -161,6 +167,9 @@ pub enum OptimizeError {
     Settings(#[from] SettingsError),
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// A phase's solver failed (argmin's error, as text).
+    #[error("optimizer: {0}")]
+    Solver(String),
 }
 
 impl OptimizeError {
@@ -284,521 +293,185 @@ pub struct OptimizeResult {
     pub frontier: Vec<FrontierPoint>,
     /// Simulations run (cache hits not counted).
     pub evaluations: usize,
+    /// The search's solver runs in order (warm start, global sample, local starts), with
+    /// argmin's termination status; empty when nothing was searched.
+    pub phases: Vec<PhaseRun>,
 }
 
-/// Cached parallel evaluator.
-struct Evaluator<'a, O: Observer<Evaluation>> {
-    /// One design → one evaluation (the simulation; a closed form in the unit tests).
-    simulate: &'a (dyn Fn(&Design) -> Evaluation + Sync),
-    cache: HashMap<[u64; 5], Evaluation>,
-    order: Vec<[u64; 5]>,
-    observer: &'a mut O,
-    phase: Phase,
-    /// Simulations counted before the first batch and not in the cache.
-    offset: usize,
+/// One run of a phase's argmin solver: what argmin's state says at its end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseRun {
+    pub phase: Phase,
+    /// The solver's name (argmin's `Solver::name`).
+    pub solver: String,
+    /// Iterations run.
+    pub iterations: u64,
+    /// Simulations this run ran (cache misses).
+    pub simulations: u64,
+    /// Why it stopped (argmin's termination status).
+    pub termination: TerminationStatus,
+    /// The phase's best design.
+    pub best: Option<Design>,
 }
 
-impl<O: Observer<Evaluation>> Evaluator<'_, O> {
-    /// Evaluate a batch (in parallel; results in input order).
-    fn batch(&mut self, designs: &[Design]) -> Vec<Evaluation> {
-        let mut todo: Vec<Design> = Vec::new();
-        for d in designs {
-            let k = d.key();
-            if !self.cache.contains_key(&k) && !todo.iter().any(|t| t.key() == k) {
-                todo.push(*d);
-            }
-        }
-        let simulate = self.simulate;
-        let done: Vec<Evaluation> = todo.par_iter().map(simulate).collect();
-        for e in done {
-            let k = e.design.key();
-            self.order.push(k);
-            self.observer.finished(self.offset + self.order.len(), &e);
-            self.cache.insert(k, e);
-        }
-        self.observer.progress(self.phase, self.cache.len(), None);
-        designs
-            .iter()
-            .map(|d| self.cache[&d.key()].clone())
-            .collect()
-    }
-
-    fn all(&self) -> impl Iterator<Item = &Evaluation> {
-        self.order.iter().map(|k| &self.cache[k])
-    }
+/// What the search is asked for, once the baseline is known: the required speed, the
+/// braking-time limit and the stroke margin, and the constrained problem they make.
+struct Requirements {
+    v_req: f64,
+    tmax: f64,
+    stroke_margin: f64,
+    prob: Constraints,
 }
 
-/// Constraint and objective of one evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Score {
-    violation: f64,
-    objective: f64,
-}
-
-impl Score {
-    /// Feasibility rules: lower violation first, then lower objective.
-    fn better(&self, o: &Score) -> bool {
-        if self.violation > 0.0 || o.violation > 0.0 {
-            self.violation < o.violation
-        } else {
-            self.objective < o.objective
-        }
-    }
-}
-
-/// Objective and the constraint values `g_k` (feasible when all are ≤ 0).
-type Values = (f64, [f64; 3]);
-
-/// The constrained problem being solved: the objective and three limits (peak pressure, stroke
-/// margin, and steady speed for the braking-time objective or braking time for the speed one).
-#[derive(Debug, Clone, Copy)]
-struct Constraints {
-    objective: Objective,
-    limits: Limits,
-}
-
-impl Constraints {
-    fn new(objective: Objective, pmax: f64, v_req: f64, tmax: f64, stroke_margin: f64) -> Self {
-        let (min_speed_m_s, max_braking_time_s) = match objective {
-            Objective::BrakingTime => (Some(v_req), None),
-            Objective::Speed => (None, Some(tmax)),
-        };
+impl Requirements {
+    /// The settings' limits, the baseline's speed and braking time where none is given.
+    fn of(base: &Problem, s: &Settings, baseline: Option<&Evaluation>) -> Self {
+        let base_metrics = baseline.and_then(Evaluation::metrics);
+        let v_req = s
+            .speed_m_s
+            .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
+            .unwrap_or(0.0);
+        let tmax = s
+            .tmax_s
+            .or(base_metrics.map(|m| m.braking_time_s))
+            .unwrap_or(f64::INFINITY);
+        let stroke_margin = s
+            .stroke_margin_m
+            .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke)
+            .max(1e-9);
+        let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
         Self {
-            objective,
-            limits: Limits {
-                pmax_pa: pmax,
-                stroke_margin_m: Some(stroke_margin),
-                min_speed_m_s,
-                max_braking_time_s,
-            },
+            v_req,
+            tmax,
+            stroke_margin,
+            prob,
         }
-    }
-
-    fn score(&self, e: &Evaluation) -> Score {
-        // A failed run (end of stroke), or one that ends on an end stop, is infeasible with a
-        // large fixed violation.
-        match self.model_values(e) {
-            Some((objective, _)) => Score {
-                violation: self.limits.violation(e),
-                objective,
-            },
-            None => Score {
-                violation: FAILED_RUN_VIOLATION,
-                objective: f64::INFINITY,
-            },
-        }
-    }
-
-    /// Objective and the three constraint values `g_k ≤ 0` ([`Limits::values`]).
-    fn values(&self, m: &Metrics) -> Values {
-        let objective = match self.objective {
-            Objective::BrakingTime => m.braking_time_s,
-            Objective::Speed => -m.steady_speed_m_s.abs(),
-        };
-        let g = self.limits.values(m);
-        (objective, [g[0], g[1], g[2]])
-    }
-
-    /// Objective and constraint values of a run the local models may use: one that succeeded
-    /// without end contact.
-    fn model_values(&self, e: &Evaluation) -> Option<Values> {
-        e.metrics()
-            .filter(|m| m.end_contact_time_s.is_none())
-            .map(|m| self.values(&m))
     }
 }
 
-/// SplitMix64: a small seeded generator for the sample (reproducible, no dependency).
-struct SplitMix(u64);
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-/// Latin hypercube sample of `n` points in `dim` dimensions.
-fn latin_hypercube(n: usize, dim: usize, rng: &mut SplitMix) -> Vec<Vec<f64>> {
-    let mut pts = vec![vec![0.0; dim]; n];
-    for j in 0..dim {
-        let mut perm: Vec<usize> = (0..n).collect();
-        for i in (1..n).rev() {
-            let k = (rng.next_f64() * (i + 1) as f64) as usize;
-            perm.swap(i, k.min(i));
-        }
-        for (i, p) in pts.iter_mut().enumerate() {
-            p[j] = (perm[i] as f64 + rng.next_f64()) / n as f64;
-        }
-    }
-    pts
-}
-
-fn design_of(space: &DesignSpace, fixed: &Design, u: &[f64]) -> Design {
-    let mut d = *fixed;
-    for (&(var, _, _), x) in space.vars.iter().zip(space.decode(u)) {
-        d.set(var, x);
-    }
-    d
-}
-
-/// Unit-cube coordinates of an evaluated design in a (sub)space whose other variables are
-/// `fixed`'s; `None` when the design lies outside it: a fixed value differs, a free throttle is
-/// absent, or a free value is outside its bounds (the bisection's runs, at t_sp = 0, are not in
-/// a box whose response time starts above 0).
-fn coords_of(space: &DesignSpace, fixed: &Design, d: &Design) -> Option<Vec<f64>> {
-    let (mut probe, mut reference) = (*d, *fixed);
-    let mut x = Vec::with_capacity(space.vars.len());
-    for &(var, lo, hi) in &space.vars {
-        let v = d.get(var)?;
-        // Decoding from the unit cube may round by an ulp or so.
-        let tol = 1e-9 * (hi - lo);
-        if !(lo - tol..=hi + tol).contains(&v) {
-            return None;
-        }
-        x.push(v);
-        // Free variables take part in the comparison with a common value.
-        probe.set(var, 0.0);
-        reference.set(var, 0.0);
-    }
-    (probe.key() == reference.key()).then(|| space.encode(&x))
-}
-
-/// One local search: a model-based trust region ([`super::trust`]) in one (sub)space.
-struct Local<'a> {
+/// The search's phases over one evaluator: each runs an argmin solver through its `Executor`,
+/// observed by a [`Forward`].
+struct Search<'a> {
+    ev: &'a Evaluator<'a>,
     prob: &'a Constraints,
-    space: &'a DesignSpace,
-    fixed: Design,
+    subspaces: &'a [Subspace],
     settings: &'a Settings,
+    forward: Forward,
+    /// The best design so far by the feasibility rules.
+    best: Option<Evaluation>,
+    runs: Vec<PhaseRun>,
 }
 
-impl Local<'_> {
-    /// From `u` (evaluated as `cur`) until the radius falls below `min_step`: each iteration fits
-    /// the models to the evaluated designs within 2Δ, takes the QP step and keeps it when the
-    /// simulated design is better by the feasibility rules (Δ doubles, up to 0.5, when the step
-    /// used at least half of it), else halves Δ. A coordinate no evaluated design in the window spans
-    /// by Δ/2 first gets a point at ±Δ along it (all such points in one parallel batch).
-    fn search<O: Observer<Evaluation>>(
-        &self,
-        ev: &mut Evaluator<O>,
-        mut u: Vec<f64>,
-        mut cur: Evaluation,
-    ) -> Evaluation {
-        let s = self.settings;
-        let dim = u.len();
-        let mut delta = s.initial_radius;
-        let mut iterations = 0;
-        while delta >= s.min_step && iterations < s.max_local_iterations {
-            iterations += 1;
-            let Some((f_c, g_c)) = self.prob.model_values(&cur) else {
-                // A failed centre has no values to anchor the models to.
-                break;
-            };
-            let window: Vec<(Vec<f64>, Option<Values>)> = ev
-                .all()
-                .filter_map(|e| {
-                    let p = coords_of(self.space, &self.fixed, &e.design)?;
-                    let near = p.iter().zip(&u).all(|(a, b)| (a - b).abs() <= 2.0 * delta);
-                    near.then(|| (p, self.prob.model_values(e)))
-                })
-                .collect();
-            let poised: Vec<Vec<f64>> = (0..dim)
-                .filter(|&j| {
-                    // Only runs the models can use count (a failed run spans nothing).
-                    window
-                        .iter()
-                        .filter(|(_, v)| v.is_some())
-                        .all(|(p, _)| (p[j] - u[j]).abs() < 0.5 * delta)
-                })
-                .map(|j| {
-                    let mut p = u.clone();
-                    p[j] = if u[j] + delta <= 1.0 {
-                        u[j] + delta
-                    } else {
-                        (u[j] - delta).max(0.0)
-                    };
-                    p
-                })
-                .collect();
-            if !poised.is_empty() {
-                let designs: Vec<Design> = poised
-                    .iter()
-                    .map(|p| design_of(self.space, &self.fixed, p))
-                    .collect();
-                for (p, e) in poised.iter().zip(ev.batch(&designs)) {
-                    if self.prob.score(&e).better(&self.prob.score(&cur)) {
-                        u = p.clone();
-                        cur = e;
-                    }
-                }
-                continue;
-            }
-            let usable: Vec<(&[f64], f64, [f64; 3])> = window
-                .iter()
-                .filter_map(|(p, v)| v.map(|(f, g)| (p.as_slice(), f, g)))
-                .collect();
-            let obj: Vec<(&[f64], f64)> = usable.iter().map(|(p, f, _)| (*p, *f)).collect();
-            let models = trust::fit(&obj, &u, f_c, delta, true).and_then(|m_f| {
-                let cons = (0..3)
-                    .map(|k| {
-                        let g: Vec<(&[f64], f64)> =
-                            usable.iter().map(|(p, _, g)| (*p, g[k])).collect();
-                        trust::fit(&g, &u, g_c[k], delta, false)
-                    })
-                    .collect::<Option<Vec<_>>>()?;
-                Some((m_f, cons))
-            });
-            let step = models.and_then(|(m_f, cons)| trust::step(&m_f, &cons, &u, delta));
-            let Some(step) = step else {
-                delta *= 0.5;
-                continue;
-            };
-            let len = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            // The interior-point QP stops 1e-10 or so short of an active bound; snap to it, so
-            // that a design at its bound is exactly there (t_sp = 0, not 4e-13 s).
-            let trial: Vec<f64> = u
-                .iter()
-                .zip(&step)
-                .map(|(a, b)| match (a + b).clamp(0.0, 1.0) {
-                    x if x < 1e-8 => 0.0,
-                    x if x > 1.0 - 1e-8 => 1.0,
-                    x => x,
-                })
-                .collect();
-            let te = if len < 0.5 * s.min_step {
-                None
-            } else {
-                let d = design_of(self.space, &self.fixed, &trial);
-                Some(ev.batch(&[d]).remove(0))
-            };
-            match te {
-                Some(e) if self.prob.score(&e).better(&self.prob.score(&cur)) => {
-                    u = trial;
-                    cur = e;
-                    if len >= 0.5 * delta {
-                        delta = (2.0 * delta).min(0.5);
-                    }
-                }
-                _ => delta *= 0.5,
-            }
+impl Search<'_> {
+    /// Run `solver` from `state`, record the run, and keep its best design.
+    fn run<S>(&mut self, phase: Phase, solver: S, state: SearchState) -> Result<S, OptimizeError>
+    where
+        S: for<'e> Solver<&'e Evaluator<'e>, SearchState>,
+    {
+        let res = Executor::new(self.ev, solver)
+            .configure(|_| state)
+            .add_observer(self.forward.phase(phase), ObserverMode::Always)
+            .run()
+            .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+        let st = res.state();
+        self.runs.push(PhaseRun {
+            phase,
+            solver: res.solver().name().to_string(),
+            iterations: st.get_iter(),
+            simulations: st.get_func_counts().get(SIMULATIONS).copied().unwrap_or(0),
+            termination: st.get_termination_status().clone(),
+            best: st.centre.as_ref().map(|e| e.design),
+        });
+        if let Some(e) = &st.centre {
+            self.keep(e);
         }
-        cur
+        Ok(res.solver)
     }
-}
 
-/// Run the whole optimisation. The observer sees the phases ([`Phase::Baseline`],
-/// [`Phase::Local`], [`Phase::Global`]) with the simulations so far, and each new simulation of
-/// the search (cache misses) in evaluation order after its batch finished, numbered after the
-/// baseline bisection's as [`OptimizeResult::evaluations`] counts them (for the benchmarks of
-/// issue 5).
-pub fn optimize<O: Observer<Evaluation>>(
-    base: &Problem,
-    s: &Settings,
-    observer: &mut O,
-) -> Result<OptimizeResult, OptimizeError> {
-    base.validate()?;
-    s.validate()?;
-    observer.progress(Phase::Baseline, 0, None);
-    let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
-    let (baseline_eval, trail, mut evaluations) = match &base_out {
-        BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), &b.trail[..], b.evaluations),
-        // The one run at the smallest opening.
-        BaselineOutcome::Infeasible(c) => (None, std::slice::from_ref(c), 1),
-    };
-    let simulate = |d: &Design| evaluate(base, d);
-    let mut ev = Evaluator {
-        simulate: &simulate,
-        cache: HashMap::new(),
-        order: Vec::new(),
-        observer,
-        phase: Phase::Global,
-        offset: 0,
-    };
-    // The bisection's runs are designs like any other: the local models reuse them (those that
-    // lie in a searched space, see `coords_of`).
-    for e in trail {
-        if ev.cache.insert(e.design.key(), e.clone()).is_none() {
-            ev.order.push(e.design.key());
-        }
-    }
-    ev.offset = evaluations - ev.order.len();
-    if let BaselineOutcome::Infeasible(closest) = &base_out {
-        let needs_baseline = match s.objective {
-            Objective::BrakingTime => s.speed_m_s.is_none(),
-            Objective::Speed => s.tmax_s.is_none(),
-        };
-        if needs_baseline {
-            // No baseline opening keeps the limit, so there is no required speed (or braking
-            // time) to design for: report the closest baseline design and its violation.
-            let violation = Limits {
-                pmax_pa: s.pmax_pa,
-                stroke_margin_m: None,
-                min_speed_m_s: None,
-                max_braking_time_s: None,
-            }
-            .violation(closest);
-            return Ok(OptimizeResult {
-                feasible: false,
-                required_speed_m_s: 0.0,
-                tmax_s: None,
-                best: closest.clone(),
-                violation,
-                baseline: None,
-                frontier: Vec::new(),
-                evaluations: 1,
-            });
-        }
-    }
-    let base_metrics = baseline_eval.as_ref().and_then(Evaluation::metrics);
-    let v_req = s
-        .speed_m_s
-        .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
-        .unwrap_or(0.0);
-    let tmax = s
-        .tmax_s
-        .or(base_metrics.map(|m| m.braking_time_s))
-        .unwrap_or(f64::INFINITY);
-    let stroke_margin = s
-        .stroke_margin_m
-        .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke)
-        .max(1e-9);
-    let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
-
-    // The fixed part of every design: the problem's own values for variables that are not free
-    // (a free variable's value here is never read: `design_of` sets it, `coords_of` ignores it).
-    let fixed = Design::of(base);
-    // Global phase: Latin hypercube, plus the baseline itself (throttles free are searched both
-    // present, over their box, and absent, in a sub-space without them).
-    let dim = s.space.vars.len();
-    let mut rng = SplitMix(s.seed);
-    let subspaces: Vec<DesignSpace> = {
-        let mut v = vec![s.space.clone()];
-        let no_throttles: Vec<_> = s
-            .space
-            .vars
-            .iter()
-            .copied()
-            .filter(|x| !matches!(x.0, Var::ThrottleA | Var::ThrottleB))
-            .collect();
-        if no_throttles.len() < dim && !no_throttles.is_empty() {
-            v.push(DesignSpace { vars: no_throttles });
-        }
-        v
-    };
-    let fixed_for = |si: usize| {
-        let mut f = fixed;
-        if si > 0 {
-            f.throttle_a_m2 = None;
-            f.throttle_b_m2 = None;
-        }
-        f
-    };
-    let local = |si: usize| Local {
-        prob: &prob,
-        space: &subspaces[si],
-        fixed: fixed_for(si),
-        settings: s,
-    };
-    let mut best: Option<Evaluation> = None;
-    let keep = |best: &mut Option<Evaluation>, e: Evaluation| {
-        if best
+    fn keep(&mut self, e: &Evaluation) {
+        let better = self
+            .best
             .as_ref()
-            .is_none_or(|b| prob.score(&e).better(&prob.score(b)))
-        {
-            *best = Some(e);
-        }
-    };
-
-    // Warm start: the baseline is feasible and sits on the active limits (peak at pmax, speed at
-    // v_req), so refining it first gives a good design in a few simulations; the global phase
-    // then guards against a better basin elsewhere. It is refined in the space without
-    // throttles (the last one), when the baseline lies in it.
-    ev.phase = Phase::Local;
-    let warm = subspaces.len() - 1;
-    let mut warm_ran = false;
-    if let Some(b) = &baseline_eval {
-        if let Some(u0) = coords_of(&subspaces[warm], &fixed_for(warm), &b.design) {
-            warm_ran = true;
-            let e = local(warm).search(&mut ev, u0, b.clone());
-            keep(&mut best, e);
+            .is_none_or(|b| self.prob.score(e).better(&self.prob.score(b)));
+        if better {
+            self.best = Some(e.clone());
         }
     }
 
-    // Global phase: a Latin hypercube per space, plus the baseline's corner of the throttle box.
-    ev.phase = Phase::Global;
-    let mut candidates: Vec<(usize, Vec<f64>)> = Vec::new();
-    for (si, sub) in subspaces.iter().enumerate() {
-        let n = (s.samples_per_var * sub.vars.len()).max(2 * sub.vars.len() + 1);
-        for u in latin_hypercube(n, sub.vars.len(), &mut rng) {
-            candidates.push((si, u));
-        }
-        // The baseline's corner of each space (where the warm start did not already begin).
-        if let (Some(b), true) = (&baseline_eval, si != warm || !warm_ran) {
-            let x: Vec<f64> = sub
-                .vars
-                .iter()
-                .map(|&(var, lo, _)| match var {
-                    Var::Opening => b.design.opening_m,
-                    Var::ResponseTime => 0.0,
-                    _ => lo,
-                })
-                .collect();
-            candidates.push((si, sub.encode(&x)));
-        }
+    /// The local phase from `u0` (evaluated as `start`) in subspace `si`.
+    fn local(&mut self, si: usize, u0: Vec<f64>, start: Evaluation) -> Result<(), OptimizeError> {
+        let s = self.settings;
+        let solver = TrustRegion::new(self.prob, &self.subspaces[si], s.min_step);
+        let score = self.prob.score(&start);
+        let state = SearchState::new()
+            .centre(u0, start, score)
+            .radius(s.initial_radius)
+            .max_iters(s.max_local_iterations as u64);
+        self.run(Phase::Local, solver, state).map(drop)
     }
-    let designs: Vec<Design> = candidates
+
+    /// Warm start: the baseline is feasible and sits on the active limits (peak at pmax, speed
+    /// at v_req), so refining it first gives a good design in a few simulations; the global
+    /// phase then guards against a better basin elsewhere. It is refined in the space without
+    /// throttles (the last one), when the baseline lies in it. The subspace it ran in.
+    fn warm_start(&mut self, baseline: Option<&Evaluation>) -> Result<Option<usize>, OptimizeError> {
+        let warm = self.subspaces.len() - 1;
+        let Some(b) = baseline else { return Ok(None) };
+        let Some(u0) = self.subspaces[warm].coords(&b.design) else {
+            return Ok(None);
+        };
+        self.local(warm, u0, b.clone())?;
+        Ok(Some(warm))
+    }
+
+    /// The global sample, then the local phase from its best `local_starts` points.
+    fn global_then_local(
+        &mut self,
+        baseline: Option<&Evaluation>,
+        warm: Option<usize>,
+    ) -> Result<(), OptimizeError> {
+        let s = self.settings;
+        let candidates = candidates(self.subspaces, s.seed, s.samples_per_var, baseline, warm);
+        let sample = Sample::new(self.prob, self.subspaces, candidates);
+        let sample = self.run(Phase::Global, sample, SearchState::new())?;
+        let starts: Vec<(Candidate, Evaluation)> = sample
+            .ranked()
+            .take(s.local_starts)
+            .map(|(c, e)| (c.clone(), e.clone()))
+            .collect();
+        for ((si, u0), e) in starts {
+            self.local(si, u0, e)?;
+        }
+        Ok(())
+    }
+}
+
+/// The frontier from every evaluated design of the searched subspaces (not the bisection's runs
+/// outside them): the least braking time at each required speed `fraction · v_req`.
+fn frontier(
+    ev: &Evaluator<'_>,
+    subspaces: &[Subspace],
+    s: &Settings,
+    req: &Requirements,
+) -> Vec<FrontierPoint> {
+    let all = ev.all();
+    let in_space: Vec<&Evaluation> = all
         .iter()
-        .map(|(si, u)| design_of(&subspaces[*si], &fixed_for(*si), u))
+        .filter(|e| subspaces.iter().any(|sub| sub.coords(&e.design).is_some()))
         .collect();
-    let evals = ev.batch(&designs);
-    let mut ranked: Vec<usize> = (0..evals.len()).collect();
-    ranked.sort_by(|&a, &b| {
-        let (sa, sb) = (prob.score(&evals[a]), prob.score(&evals[b]));
-        if sa.better(&sb) {
-            std::cmp::Ordering::Less
-        } else if sb.better(&sa) {
-            std::cmp::Ordering::Greater
-        } else {
-            a.cmp(&b)
-        }
-    });
-
-    keep(&mut best, evals[ranked[0]].clone());
-
-    // Local phase: the same trust region from the best starts of the sample.
-    ev.phase = Phase::Local;
-    for &start in ranked.iter().take(s.local_starts) {
-        let (si, ref u0) = candidates[start];
-        let e = local(si).search(&mut ev, u0.clone(), evals[start].clone());
-        keep(&mut best, e);
-    }
-    let best = best.unwrap_or_else(|| evals[ranked[0]].clone());
-    evaluations = ev.offset + ev.cache.len();
-    let best_score = prob.score(&best);
-
-    // Frontier from every evaluated design of the searched spaces (not the bisection's runs
-    // outside them): least braking time at each required speed.
-    let in_space = |d: &Design| {
-        (0..subspaces.len()).any(|si| coords_of(&subspaces[si], &fixed_for(si), d).is_some())
-    };
-    let frontier = s
-        .frontier_fractions
+    s.frontier_fractions
         .iter()
         .map(|&frac| {
-            let level = frac * v_req;
+            let level = frac * req.v_req;
             let at_level = Constraints::new(
                 Objective::BrakingTime,
                 s.pmax_pa,
                 level.max(1e-9),
                 f64::INFINITY,
-                stroke_margin,
+                req.stroke_margin,
             );
-            let pick = ev
-                .all()
-                .filter(|e| in_space(&e.design))
+            let pick = in_space
+                .iter()
                 .filter(|e| at_level.score(e).violation == 0.0)
                 .filter_map(|e| e.metrics().map(|m| (e, m)))
                 .min_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s));
@@ -810,8 +483,93 @@ pub fn optimize<O: Observer<Evaluation>>(
                 steady_speed_m_s: pick.map(|p| p.1.steady_speed_m_s),
             }
         })
-        .collect();
+        .collect()
+}
 
+/// Without a baseline opening that keeps the limit, and without an explicit speed (or braking
+/// time) to design for, there is nothing to search: the closest baseline design and its
+/// violation.
+fn without_requirement(s: &Settings, base_out: &BaselineOutcome) -> Option<OptimizeResult> {
+    let BaselineOutcome::Infeasible(closest) = base_out else {
+        return None;
+    };
+    let needs_baseline = match s.objective {
+        Objective::BrakingTime => s.speed_m_s.is_none(),
+        Objective::Speed => s.tmax_s.is_none(),
+    };
+    if !needs_baseline {
+        return None;
+    }
+    let violation = Limits {
+        pmax_pa: s.pmax_pa,
+        stroke_margin_m: None,
+        min_speed_m_s: None,
+        max_braking_time_s: None,
+    }
+    .violation(closest);
+    Some(OptimizeResult {
+        feasible: false,
+        required_speed_m_s: 0.0,
+        tmax_s: None,
+        best: closest.clone(),
+        violation,
+        baseline: None,
+        frontier: Vec::new(),
+        evaluations: 1,
+        phases: Vec::new(),
+    })
+}
+
+/// Run the whole optimisation, as a pipeline of named steps: check the inputs, the baseline
+/// bisection, the requirements it sets, the warm start from it, the global sample and the local
+/// phase from its best points (each phase an argmin solver), the frontier.
+///
+/// The observer sees the phases ([`Phase::Baseline`], [`Phase::Local`], [`Phase::Global`]) with
+/// the simulations so far, and each new simulation of the search (cache misses) in evaluation
+/// order after its batch finished, numbered after the baseline bisection's as
+/// [`OptimizeResult::evaluations`] counts them (for the benchmarks of issue 5). It is told from
+/// a scoped thread ([`super::observe`]), hence `Send`.
+pub fn optimize<O: Observer<Evaluation> + Send>(
+    base: &Problem,
+    s: &Settings,
+    observer: &mut O,
+) -> Result<OptimizeResult, OptimizeError> {
+    base.validate()?;
+    s.validate()?;
+    observer.progress(Phase::Baseline, 0, None);
+    let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
+    if let Some(r) = without_requirement(s, &base_out) {
+        return Ok(r);
+    }
+    let (baseline_eval, trail, counted) = match &base_out {
+        BaselineOutcome::Found(b) => (Some(&b.evaluation), &b.trail[..], b.evaluations),
+        // The one run at the smallest opening.
+        BaselineOutcome::Infeasible(c) => (None, std::slice::from_ref(c), 1),
+    };
+    let req = Requirements::of(base, s, baseline_eval);
+    let subspaces = Subspace::of(&s.space, Design::of(base));
+    let simulate = |d: &Design| evaluate(base, d);
+    // The bisection's runs are designs like any other: the local models reuse them (those that
+    // lie in a searched subspace, see `Subspace::coords`).
+    let ev = Evaluator::new(&simulate, trail, counted);
+    let (best, phases) = forwarding(observer, Phase::Local, |forward| {
+        let mut search = Search {
+            ev: &ev,
+            prob: &req.prob,
+            subspaces: &subspaces,
+            settings: s,
+            forward,
+            best: None,
+            runs: Vec::new(),
+        };
+        let warm = search.warm_start(baseline_eval)?;
+        search.global_then_local(baseline_eval, warm)?;
+        Ok::<_, OptimizeError>((search.best, search.runs))
+    })?;
+    // The global phase always evaluates its sample.
+    let best = best.ok_or_else(|| OptimizeError::Solver("the search evaluated nothing".into()))?;
+    let frontier = frontier(&ev, &subspaces, s, &req);
+    let best_score = req.prob.score(&best);
     let feasible = best_score.violation == 0.0;
     let best = match (&base_out, feasible) {
         (BaselineOutcome::Infeasible(closest), false)
@@ -823,17 +581,14 @@ pub fn optimize<O: Observer<Evaluation>>(
     };
     Ok(OptimizeResult {
         feasible,
-        required_speed_m_s: v_req,
-        tmax_s: if s.objective == Objective::Speed {
-            Some(tmax)
-        } else {
-            None
-        },
+        required_speed_m_s: req.v_req,
+        tmax_s: (s.objective == Objective::Speed).then_some(req.tmax),
         violation: best_score.violation,
         best,
-        baseline: baseline_eval,
+        baseline: baseline_eval.cloned(),
         frontier,
-        evaluations,
+        evaluations: ev.simulations(),
+        phases,
     })
 }
 
@@ -867,100 +622,6 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
         baseline,
         frontier: Vec::new(),
         evaluations: evaluations + 1,
+        phases: Vec::new(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A closed-form stand-in for the simulation: steady speed 2500 s⁻¹ × opening, braking time
-    /// `0.05 + 40 (t_sp − 0.03)² + 100 (opening − 0.3 mm)`, peak 5 MPa. With v_req = 1 m/s the
-    /// optimum is on the speed limit: opening 0.4 mm, t_sp 30 ms, t_b = 0.06 s; in the box below
-    /// that is u* = (0.5, 0.6).
-    fn closed_form(d: &Design) -> Evaluation {
-        let m = Metrics {
-            steady_speed_m_s: 2500.0 * d.opening_m,
-            braking_time_s: 0.05
-                + 40.0 * (d.response_time_s - 0.03).powi(2)
-                + 100.0 * (d.opening_m - 0.3e-3),
-            braking_time_alternative_s: None,
-            peak_pressure_pa: 5e6,
-            min_pressure_pa: 0.0,
-            stopping_distance_m: 0.0,
-            speed_fluctuations: 0,
-            peak_chamber: 2,
-            peak_time_s: 0.0,
-            peak_pressure_run_pa: 5e6,
-            steady_speed_variation: 0.0,
-            time_over_limit_s: None,
-            end_contact_time_s: None,
-            stroke_margin_m: 0.1,
-        };
-        Evaluation {
-            design: *d,
-            run: Ok(m),
-        }
-    }
-
-    /// Run one local search from `u0`; the result's design and the simulations used.
-    fn local_from(u0: [f64; 2]) -> (Design, usize) {
-        let space = DesignSpace {
-            vars: vec![
-                (Var::Opening, 0.2e-3, 0.6e-3),
-                (Var::ResponseTime, 0.0, 0.05),
-            ],
-        };
-        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01);
-        let fixed = Design {
-            opening_m: 0.4e-3,
-            response_time_s: 0.0,
-            throttle_a_m2: None,
-            throttle_b_m2: None,
-            relief_pressure_pa: None,
-        };
-        let settings = Settings::new(20e6);
-        let mut observer = ();
-        let mut ev = Evaluator {
-            simulate: &closed_form,
-            cache: HashMap::new(),
-            order: Vec::new(),
-            observer: &mut observer,
-            phase: Phase::Local,
-            offset: 0,
-        };
-        let local = Local {
-            prob: &prob,
-            space: &space,
-            fixed,
-            settings: &settings,
-        };
-        let start = ev.batch(&[design_of(&space, &fixed, &u0)]).remove(0);
-        let best = local.search(&mut ev, u0.to_vec(), start);
-        (best.design, ev.cache.len())
-    }
-
-    #[test]
-    fn trust_region_finds_the_optimum_on_the_active_limit_from_either_side() {
-        // From a feasible start (1.4 m/s) and from an infeasible one (0.6 m/s, t_sp 45 ms).
-        for u0 in [[0.9, 0.1], [0.1, 0.9]] {
-            let (d, sims) = local_from(u0);
-            assert!(
-                (d.opening_m - 0.4e-3).abs() < 1e-7,
-                "from {u0:?}: opening {} mm",
-                d.opening_m * 1e3
-            );
-            // The search stops at a radius of 1e-3 of the box: 0.05 ms of t_sp.
-            assert!(
-                (d.response_time_s - 0.03).abs() < 1e-4,
-                "from {u0:?}: t_sp {} ms",
-                d.response_time_s * 1e3
-            );
-            // Feasible, on the limit, within the back-off of the QP (1e-5 of v_req).
-            let v = 2500.0 * d.opening_m;
-            assert!((1.0..1.0 + 2e-5).contains(&v), "from {u0:?}: v {v}");
-            // Measured 26 and 29 (the start included).
-            assert!(sims <= 35, "from {u0:?}: {sims} simulations");
-        }
-    }
 }

@@ -1,0 +1,90 @@
+//! The constrained problem the search solves, and how two evaluated designs compare.
+//!
+//! Objective `f` (braking time, or −|steady speed|) and three normalised limits `g_k ≤ 0`
+//! ([`Limits::values`]): peak pressure, stroke margin, and steady speed for the braking-time
+//! objective or braking time for the speed one. Designs compare by feasibility rules (Deb 2000):
+//! lower violation `Σ max(g_k, 0)` first, then lower objective — no penalty weights. A run that
+//! failed or ended on an end stop is infeasible with [`FAILED_RUN_VIOLATION`].
+
+use super::{Evaluation, Limits, Objective, FAILED_RUN_VIOLATION};
+use crate::metrics::Metrics;
+
+/// Constraint and objective of one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Score {
+    pub(super) violation: f64,
+    pub(super) objective: f64,
+}
+
+impl Score {
+    /// Feasibility rules: lower violation first, then lower objective.
+    pub(super) fn better(&self, o: &Score) -> bool {
+        if self.violation > 0.0 || o.violation > 0.0 {
+            self.violation < o.violation
+        } else {
+            self.objective < o.objective
+        }
+    }
+}
+
+/// Objective and the constraint values `g_k` (feasible when all are ≤ 0).
+pub(super) type Values = (f64, [f64; 3]);
+
+/// The constrained problem being solved: the objective and three limits (peak pressure, stroke
+/// margin, and steady speed for the braking-time objective or braking time for the speed one).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Constraints {
+    objective: Objective,
+    limits: Limits,
+}
+
+impl Constraints {
+    pub(super) fn new(objective: Objective, pmax: f64, v_req: f64, tmax: f64, stroke_margin: f64) -> Self {
+        let (min_speed_m_s, max_braking_time_s) = match objective {
+            Objective::BrakingTime => (Some(v_req), None),
+            Objective::Speed => (None, Some(tmax)),
+        };
+        Self {
+            objective,
+            limits: Limits {
+                pmax_pa: pmax,
+                stroke_margin_m: Some(stroke_margin),
+                min_speed_m_s,
+                max_braking_time_s,
+            },
+        }
+    }
+
+    pub(super) fn score(&self, e: &Evaluation) -> Score {
+        // A failed run (end of stroke), or one that ends on an end stop, is infeasible with a
+        // large fixed violation.
+        match self.model_values(e) {
+            Some((objective, _)) => Score {
+                violation: self.limits.violation(e),
+                objective,
+            },
+            None => Score {
+                violation: FAILED_RUN_VIOLATION,
+                objective: f64::INFINITY,
+            },
+        }
+    }
+
+    /// Objective and the three constraint values `g_k ≤ 0` ([`Limits::values`]).
+    pub(super) fn values(&self, m: &Metrics) -> Values {
+        let objective = match self.objective {
+            Objective::BrakingTime => m.braking_time_s,
+            Objective::Speed => -m.steady_speed_m_s.abs(),
+        };
+        let g = self.limits.values(m);
+        (objective, [g[0], g[1], g[2]])
+    }
+
+    /// Objective and constraint values of a run the local models may use: one that succeeded
+    /// without end contact.
+    pub(super) fn model_values(&self, e: &Evaluation) -> Option<Values> {
+        e.metrics()
+            .filter(|m| m.end_contact_time_s.is_none())
+            .map(|m| self.values(&m))
+    }
+}

@@ -1,0 +1,161 @@
+//! The global phase as an argmin [`Solver`]: a seeded Latin hypercube per searched subspace
+//! (plus the baseline's corner of each subspace the warm start did not begin in), evaluated in
+//! one parallel batch and ranked by the feasibility rules, to find basins the warm start missed.
+//! One iteration; the state's centre is the best sample point, and the ranking
+//! ([`Sample::ranked`]) gives the local phase its starts.
+//!
+//! Reference: McKay, Beckman & Conover, *Technometrics* 21 (1979) 239–245 (Latin hypercube).
+
+use super::constraints::Constraints;
+use super::evaluator::{evaluate_batch, Evaluator};
+use super::state::SearchState;
+use super::subspace::Subspace;
+use super::{Evaluation, Var};
+use argmin::core::{Error, Problem, Solver, TerminationReason, TerminationStatus, KV};
+
+/// Why the global phase stops: it is one pass.
+pub(super) const SAMPLE_EVALUATED: &str = "sample evaluated";
+
+/// SplitMix64: a small seeded generator for the sample (reproducible, no dependency).
+struct SplitMix(u64);
+impl SplitMix {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Latin hypercube sample of `n` points in `dim` dimensions.
+fn latin_hypercube(n: usize, dim: usize, rng: &mut SplitMix) -> Vec<Vec<f64>> {
+    let mut pts = vec![vec![0.0; dim]; n];
+    for j in 0..dim {
+        let mut perm: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            let k = (rng.next_f64() * (i + 1) as f64) as usize;
+            perm.swap(i, k.min(i));
+        }
+        for (i, p) in pts.iter_mut().enumerate() {
+            p[j] = (perm[i] as f64 + rng.next_f64()) / n as f64;
+        }
+    }
+    pts
+}
+
+/// A point of the sample: its subspace (index) and unit-cube coordinates.
+pub(super) type Candidate = (usize, Vec<f64>);
+
+/// The sample: `max(samples_per_var · dim, 2·dim + 1)` Latin-hypercube points per subspace, from
+/// one generator seeded with `seed`, and the baseline's corner (its opening, t_sp = 0, throttles
+/// and relief at their lower bounds) of every subspace but `warm` (where the warm start began
+/// from the baseline itself; `None` when it did not run).
+pub(super) fn candidates(
+    subspaces: &[Subspace],
+    seed: u64,
+    samples_per_var: usize,
+    baseline: Option<&Evaluation>,
+    warm: Option<usize>,
+) -> Vec<Candidate> {
+    let mut rng = SplitMix(seed);
+    let mut out = Vec::new();
+    for (si, sub) in subspaces.iter().enumerate() {
+        let dim = sub.dim();
+        let n = (samples_per_var * dim).max(2 * dim + 1);
+        out.extend(latin_hypercube(n, dim, &mut rng).into_iter().map(|u| (si, u)));
+        if let (Some(b), true) = (baseline, warm != Some(si)) {
+            let x: Vec<f64> = sub
+                .space
+                .vars
+                .iter()
+                .map(|&(var, lo, _)| match var {
+                    Var::Opening => b.design.opening_m,
+                    Var::ResponseTime => 0.0,
+                    _ => lo,
+                })
+                .collect();
+            out.push((si, sub.space.encode(&x)));
+        }
+    }
+    out
+}
+
+/// The global phase: evaluate the candidates, rank them.
+pub(super) struct Sample<'a> {
+    prob: &'a Constraints,
+    subspaces: &'a [Subspace],
+    candidates: Vec<Candidate>,
+    evaluations: Vec<Evaluation>,
+    ranked: Vec<usize>,
+    evaluated: bool,
+}
+
+impl<'a> Sample<'a> {
+    pub fn new(prob: &'a Constraints, subspaces: &'a [Subspace], candidates: Vec<Candidate>) -> Self {
+        Self {
+            prob,
+            subspaces,
+            candidates,
+            evaluations: Vec::new(),
+            ranked: Vec::new(),
+            evaluated: false,
+        }
+    }
+
+    /// The evaluated candidates, best first by the feasibility rules (ties in sample order).
+    pub fn ranked(&self) -> impl Iterator<Item = (&Candidate, &Evaluation)> {
+        self.ranked
+            .iter()
+            .map(|&k| (&self.candidates[k], &self.evaluations[k]))
+    }
+}
+
+impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Sample<'_> {
+    fn name(&self) -> &str {
+        "Latin hypercube sample"
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut Problem<&'e Evaluator<'e>>,
+        mut state: SearchState,
+    ) -> Result<(SearchState, Option<KV>), Error> {
+        let designs: Vec<_> = self
+            .candidates
+            .iter()
+            .map(|(si, u)| self.subspaces[*si].design(u))
+            .collect();
+        let batch = evaluate_batch(problem, &designs)?;
+        self.evaluations = batch.evaluations;
+        let scores: Vec<_> = self.evaluations.iter().map(|e| self.prob.score(e)).collect();
+        let mut ranked: Vec<usize> = (0..scores.len()).collect();
+        ranked.sort_by(|&a, &b| {
+            if scores[a].better(&scores[b]) {
+                std::cmp::Ordering::Less
+            } else if scores[b].better(&scores[a]) {
+                std::cmp::Ordering::Greater
+            } else {
+                a.cmp(&b)
+            }
+        });
+        self.ranked = ranked;
+        if let Some(&k) = self.ranked.first() {
+            let e = self.evaluations[k].clone();
+            state.accept(self.candidates[k].1.clone(), e, scores[k]);
+        }
+        state.trace = batch.fresh;
+        state.simulations = batch.simulations;
+        self.evaluated = true;
+        Ok((state, None))
+    }
+
+    fn terminate(&mut self, _state: &SearchState) -> TerminationStatus {
+        if !self.evaluated {
+            TerminationStatus::NotTerminated
+        } else {
+            TerminationStatus::Terminated(TerminationReason::SolverExit(SAMPLE_EVALUATED.into()))
+        }
+    }
+}
