@@ -68,7 +68,7 @@ impl Default for Settings {
 /// Why the free parameters of a calibration are not usable.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SetupError {
-    /// Not a parameter at all.
+    /// Not a parameter at all (a name in the free list).
     Unknown(InputError),
     /// A parameter that does not shape the time history (`NOT_FITTABLE`).
     NotFittable {
@@ -105,7 +105,7 @@ impl Describe for SetupError {
         let free = s.spell(Setting::Name("free"));
         let bounds = s.spell(Setting::Name("bounds"));
         match self {
-            Self::Unknown(e) => e.to_string(),
+            Self::Unknown(e) => format!("{free}: {e}"),
             Self::NotFittable { name } => {
                 format!("{name}: does not shape the time history and cannot be fitted")
             }
@@ -210,8 +210,8 @@ pub fn free_params(
                     if !s.bounds.contains(v) {
                         return Err(SetupError::BoundOutOfRange {
                             name: name.clone(),
-                            value: crate::units::format_quantity(v, s.dim),
-                            range: s.bounds.describe(s.dim),
+                            value: s.violation_text(v),
+                            range: s.range_text(),
                         });
                     }
                 }

@@ -161,6 +161,7 @@ impl Choice {
                 field: self.name().into(),
                 value: value.to_string(),
                 range: format!("1..={} ({})", items.len(), items.join(", ")),
+                hint: String::new(),
             })?;
         p.set_text(self.name(), item)
     }

@@ -176,6 +176,7 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             field: name.into(),
             value: value.to_string(),
             range: range.into(),
+            hint: String::new(),
         },
     })?;
     let mut y = initial_state(problem);

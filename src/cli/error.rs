@@ -17,18 +17,20 @@ pub enum CliError {
     #[error(transparent)]
     Input(#[from] InputError),
     // Worded here, so not a `#[source]`: the message would be printed twice by the chain.
+    // Boxed, like `Analysis`: the large variants would make every `Result` of the binary large.
     #[error("{}", .0.describe(&FLAGS))]
-    Optimize(OptimizeError),
+    Optimize(Box<OptimizeError>),
     #[error("{}", .0.describe(&FLAGS))]
     Calibrate(SetupError),
     #[error("{0}")]
     Usage(String),
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The path in full (a real path can be long; the binary's catch-all cuts absurd ones).
     #[error("{path}: {message}")]
     Io { path: String, message: String },
     #[error(transparent)]
-    Analysis(#[from] AnalysisError),
+    Analysis(Box<AnalysisError>),
     #[error(transparent)]
     Report(#[from] PlotError),
     #[error(transparent)]
@@ -74,7 +76,13 @@ impl CliError {
 
 impl From<OptimizeError> for CliError {
     fn from(e: OptimizeError) -> Self {
-        Self::Optimize(e)
+        Self::Optimize(Box::new(e))
+    }
+}
+
+impl From<AnalysisError> for CliError {
+    fn from(e: AnalysisError) -> Self {
+        Self::Analysis(Box::new(e))
     }
 }
 
@@ -86,6 +94,6 @@ impl From<SetupError> for CliError {
 
 impl From<SettingsError> for CliError {
     fn from(e: SettingsError) -> Self {
-        Self::Optimize(OptimizeError::Settings(e))
+        Self::Optimize(Box::new(OptimizeError::Settings(e)))
     }
 }

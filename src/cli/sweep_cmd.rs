@@ -44,7 +44,7 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format. Rows are in grid order (last axis fastest) whatever the thread count.
-    #[arg(long, value_enum, default_value_t = SweepFormat::Csv)]
+    #[arg(long, value_enum, default_value_t = SweepFormat::Csv, allow_hyphen_values = true)]
     pub format: SweepFormat,
     /// Write the rows to this file instead of stdout.
     #[arg(long, value_name = "FILE")]
@@ -122,6 +122,9 @@ impl SweepArgs {
                 study::Axis::parse(k, v, origin)
             })
             .collect::<Result<Vec<_>, _>>()?;
+        for note in axes.iter().filter_map(study::Axis::note) {
+            eprintln!("note: {note}");
+        }
         Ok((base, Grid::new(axes)?))
     }
 }
