@@ -528,7 +528,7 @@ fn without_requirement(s: &Settings, base_out: &BaselineOutcome) -> Option<Optim
 /// the simulations so far, and each new simulation of the search (cache misses) in evaluation
 /// order after its batch finished, numbered after the baseline bisection's as
 /// [`OptimizeResult::evaluations`] counts them (for the benchmarks of issue 5). It is told from
-/// a scoped thread ([`super::observe`]), hence `Send`.
+/// a scoped thread (module `observe`), hence `Send`.
 pub fn optimize<O: Observer<Evaluation> + Send>(
     base: &Problem,
     s: &Settings,
