@@ -32,6 +32,7 @@
 pub mod basis;
 pub mod quality;
 
+use crate::numerics::bisect::{bisect, Bisection};
 use crate::numerics::qp;
 use crate::numerics::table::{column_dim, Table};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
@@ -1199,6 +1200,10 @@ impl Limit {
     }
 }
 
+/// Halvings of the inverse questions' bracket at most (the bracket is 1/400 of the box; 2⁻¹⁰⁰ of
+/// it is below any double's resolution, so the bisection ends on floating point first).
+pub const INVERSE_BISECTIONS: u64 = 100;
+
 /// Answer of an inverse question.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InverseAnswer {
@@ -1213,8 +1218,8 @@ pub struct InverseAnswer {
 
 /// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
 /// the models of the limited responses) such that every limit holds, the other inputs fixed by
-/// `at`. Scan of 401 points, then 100 bisections between the last feasible and the first
-/// infeasible point.
+/// `at`. Scan of 401 points, then [`INVERSE_BISECTIONS`] bisections between the last feasible
+/// and the first infeasible point ([`crate::numerics::bisect`]).
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
 pub fn solve_inverse(
     models: &[Model],
@@ -1315,22 +1320,24 @@ pub fn solve_inverse(
     let (value, binding) = if k == 0 {
         (xs[0], None)
     } else {
-        let (mut good, mut bad) = (xs[k], xs[k - 1]);
-        let mut which = first_violated(&eval(bad, None)?).expect("infeasible");
-        for _ in 0..100 {
-            let mid = 0.5 * (good + bad);
-            if mid == good || mid == bad {
-                break;
-            }
-            match first_violated(&eval(mid, None)?) {
-                None => good = mid,
-                Some(w) => {
-                    bad = mid;
-                    which = w;
-                }
-            }
-        }
-        (good, Some(limits[which].describe()))
+        // The bracketing driver: argmin's executor halving [xs[k − 1], xs[k]] on the verdict
+        // "every limit holds", keeping the first violated limit of the latest failing point.
+        let which = first_violated(&eval(xs[k - 1], None)?);
+        let test = |x: f64| {
+            let w = first_violated(&eval(x, None)?);
+            Ok::<_, argmin::core::Error>((w.is_none(), w))
+        };
+        let start = Bisection::new(xs[k], xs[k - 1]).failing_with(which);
+        let (b, _) = bisect(test, start, 0.0, INVERSE_BISECTIONS).map_err(|e| {
+            e.downcast::<SurrogateError>()
+                .unwrap_or_else(|e| SurrogateError::Numerical {
+                    response: limits[0].response.clone(),
+                    what: "inverse bisection".into(),
+                    cause: e.to_string(),
+                })
+        })?;
+        let which = b.fail_found.flatten().unwrap_or(0);
+        (b.pass(), Some(limits[which].describe()))
     };
     let mut pt = at.clone();
     pt.insert(var.into(), value);
