@@ -11,7 +11,7 @@ use crate::analysis::control::{Cell, ControlTable};
 use crate::analysis::{DesignAnalysis, PhysicsRun, SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::{Design, OptimizeResult};
-use crate::params::{spec, PARAMS, VAPOUR_PRESSURE_PA};
+use crate::params::{spec, Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
@@ -224,7 +224,33 @@ fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
     })
 }
 
-/// Build the report.
+/// What every section builder needs: the input and what is derived from it once.
+struct Ctx<'a> {
+    problem: &'a Problem,
+    pmax_pa: f64,
+    r: &'a OptimizeResult,
+    optimized: bool,
+    spelling: &'a dyn Spelling,
+    a: &'a DesignAnalysis,
+    /// The problem's parameters.
+    q: &'a Params,
+    /// The reported design and its metrics.
+    design: Design,
+    best: Metrics,
+    /// The baseline's metrics, when there is a baseline.
+    bm: Option<Metrics>,
+    /// What the design is called: "recommended", "given design" or "closest (infeasible)".
+    label: &'static str,
+}
+
+impl Ctx<'_> {
+    /// The spelling of setting `name` (a flag, or a plain name).
+    fn setting(&self, name: &'static str) -> String {
+        self.spelling.spell(Setting::Name(name))
+    }
+}
+
+/// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
 pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     let ReportInput {
         problem,
@@ -234,10 +260,6 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         spelling,
         analysis: a,
     } = input;
-    let setting = |name| spelling.spell(Setting::Name(name));
-    let best = a.metrics;
-    let design = a.design;
-    let base_eval = a.baseline;
     let label = if !optimized {
         "given design"
     } else if r.feasible {
@@ -245,8 +267,19 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     } else {
         "closest (infeasible)"
     };
-
-    let mut sections = Vec::new();
+    let c = Ctx {
+        problem,
+        pmax_pa,
+        r,
+        optimized,
+        spelling,
+        a,
+        q: &problem.params,
+        design: a.design,
+        best: a.metrics,
+        bm: a.baseline.map(|(_, m)| m),
+        label,
+    };
     let mut warnings: Vec<String> = Vec::new();
     if !r.feasible {
         warnings.push(format!(
@@ -255,8 +288,43 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             fmt_speed(r.required_speed_m_s)
         ));
     }
+    let mut sections = vec![
+        problem_section(&c),
+        comparison_section(&c),
+        // the same design under both physics (issue 7): the pressure limit's margin in each
+        physics_section(problem, &a.physics, pmax_pa),
+        time_history_section(&c, &mut warnings)?,
+        frontier_section(&c)?,
+        response_time_section(&c)?,
+        maps_section(&c, &mut warnings)?,
+        sensitivity(&a.sensitivity, &c.best, label)?,
+        control_section(&c),
+    ];
+    closing_warnings(&c, &mut warnings);
+    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
+    let q = c.q;
+    Ok(Report {
+        title: format!(
+            "Braking design report — m = {}, pmax = {}",
+            format_quantity(q.mass, Dim::Mass),
+            fmt_pressure(pmax_pa)
+        ),
+        sections,
+        control: a.control.clone(),
+    })
+}
 
-    // 1. problem
+/// Section 1: The problem: limits, pulse, direction, response model and the parameters (the design
+/// variables only when the design was given).
+fn problem_section(c: &Ctx) -> Section {
+    let Ctx {
+        problem,
+        pmax_pa,
+        r,
+        optimized,
+        ..
+    } = *c;
+    let setting = |name| c.setting(name);
     let q = &problem.params;
     let mut rows = vec![
         vec![
@@ -308,7 +376,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             rows.push(vec![p.name.into(), format_quantity(v, p.dim), p.doc.into()]);
         }
     }
-    sections.push(section(
+    section(
         SECTIONS[0],
         vec![
             Block::Text(format!(
@@ -321,9 +389,18 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             Block::Text("Assumptions and limits of the model:".into()),
             Block::List(assumptions()),
         ],
-    ));
+    )
+}
 
-    // 2. baseline vs recommended
+/// Section 2: Baseline against the reported design: design values, metrics, margin.
+fn comparison_section(c: &Ctx) -> Section {
+    let Ctx {
+        pmax_pa,
+        best,
+        label,
+        ..
+    } = *c;
+    let (base_eval, design) = (c.a.baseline, c.design);
     let names = ["opening", "response time", "throttle A", "throttle B"];
     let bd = base_eval.map(|(d, _)| design_values(&d));
     let rd = design_values(&design);
@@ -370,12 +447,20 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 .into(),
         ));
     }
-    sections.push(section(SECTIONS[1], blocks));
+    section(SECTIONS[1], blocks)
+}
 
-    // 2b. the same design under both physics (issue 7): the pressure limit's margin in each
-    sections.push(physics_section(problem, &a.physics, pmax_pa));
-
-    // 3. time histories (Fig. 4 style)
+/// Section 3: Time histories (Fig. 4 style) of the baseline and the design, with their simulation
+/// warnings and stroke margins.
+fn time_history_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        label,
+        spelling,
+        a,
+        ..
+    } = *c;
+    let base_eval = a.baseline;
     let mut blocks = Vec::new();
     let names: Vec<&str> = match base_eval {
         Some(_) => vec!["baseline", label],
@@ -421,9 +506,15 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     if rec_rest.is_none() {
         warnings.push("stroke margin: not available (no dense output)".into());
     }
-    sections.push(section(SECTIONS[3], blocks));
+    Ok(section(SECTIONS[3], blocks))
+}
 
-    // 4. frontier
+/// Section 4: The speed ↔ braking-time frontier of the search.
+fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        r, optimized, bm, ..
+    } = *c;
+    let setting = |name| c.setting(name);
     let pts: Vec<_> = r
         .frontier
         .iter()
@@ -501,9 +592,20 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 .collect(),
         ));
     }
-    sections.push(section(SECTIONS[4], blocks));
+    Ok(section(SECTIONS[4], blocks))
+}
 
-    // 5. braking time against response time (Fig. 8 style)
+/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
+/// ±20 %.
+fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
     let rt = &a.response_time;
     let mut series: Vec<Series> = rt
         .masses_kg
@@ -551,16 +653,28 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         hlines: vec![],
         log_x: false,
     };
-    sections.push(section(
+    Ok(section(
         SECTIONS[5],
         vec![figure(
             "response-time",
             "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
             panels_svg(&[panel], 1000, 440)?,
         )],
-    ));
+    ))
+}
 
-    // 6 and 8 share one study: openings × masses (each mass also ±10 %)
+/// Section 6: The peak-pressure and braking-time maps over speed × mass (Figs. 6–7 read as maps).
+fn maps_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        bm,
+        label,
+        pmax_pa,
+        ..
+    } = *c;
     let (openings, grid_masses) = (&a.openings_m, &a.masses_kg);
     let mut blocks = vec![Block::Text(format!(
         "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
@@ -583,15 +697,20 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             &map.cells,
             pmax_pa,
             tb_level,
-            &mut warnings,
+            warnings,
         )?);
     }
-    sections.push(section(SECTIONS[6], blocks));
+    Ok(section(SECTIONS[6], blocks))
+}
 
-    // 7. sensitivity
-    sections.push(sensitivity(&a.sensitivity, &best, label)?);
-
-    // 8. control table
+/// Section 8: The control-program table: switch-off lead against speed and mass.
+fn control_section(c: &Ctx) -> Section {
+    let Ctx {
+        a,
+        design,
+        spelling,
+        ..
+    } = *c;
     let control = a.control.clone();
     let rows = control
         .rows
@@ -609,7 +728,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             ]
         })
         .collect();
-    sections.push(section(
+    section(
         SECTIONS[8],
         vec![
             Block::Text(format!(
@@ -622,9 +741,19 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 rows,
             ),
         ],
-    ));
+    )
+}
 
-    // 9. warnings
+/// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
+/// range.
+fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
+    let Ctx {
+        q,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
     if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
         warnings.push(format!(
             "cavitation: none for the {label} design (min pressure {} ≥ {})",
@@ -661,17 +790,6 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             extra.join(", ")
         )
     });
-    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
-
-    Ok(Report {
-        title: format!(
-            "Braking design report — m = {}, pmax = {}",
-            format_quantity(q.mass, Dim::Mass),
-            fmt_pressure(pmax_pa)
-        ),
-        sections,
-        control,
-    })
 }
 
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.
