@@ -10,6 +10,7 @@
 //! `direction`, and optional tables (`[sweep]`) used by other commands. An unknown key is an error
 //! naming the key and its line.
 
+use crate::spelling::names;
 use crate::params::{closest, spec, ParamSpec, Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::solver::Method;
 use crate::units::{check_bare_si, format_quantity, parse_quantity, UnitError};
@@ -72,22 +73,7 @@ pub enum Direction {
     Retract,
 }
 
-impl Direction {
-    pub const NAMES: [&'static str; 2] = ["extend", "retract"];
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Extend => "extend",
-            Self::Retract => "retract",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "extend" => Some(Self::Extend),
-            "retract" => Some(Self::Retract),
-            _ => None,
-        }
-    }
-}
+names!(Direction; Extend => "extend", Retract => "retract");
 
 /// How the spool follows its command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -101,27 +87,7 @@ pub enum ResponseModel {
     Instant,
 }
 
-impl ResponseModel {
-    /// All names, as written in problem files and on the command line.
-    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Ramp => "ramp",
-            Self::FirstOrder => "first-order",
-            Self::Instant => "instant",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "ramp" => Some(Self::Ramp),
-            "first-order" | "first_order" => Some(Self::FirstOrder),
-            "instant" => Some(Self::Instant),
-            _ => None,
-        }
-    }
-}
+names!(ResponseModel; Ramp => "ramp", FirstOrder => "first-order" | "first_order", Instant => "instant");
 
 /// Cavitation model choice (the floor is `vapour_pressure`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -135,24 +101,7 @@ pub enum CavitationModel {
     Vapour,
 }
 
-impl CavitationModel {
-    pub const NAMES: [&'static str; 3] = ["none", "clamp", "vapour"];
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "none" => Some(Self::None),
-            "clamp" => Some(Self::Clamp),
-            "vapour" | "vapor" => Some(Self::Vapour),
-            _ => None,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Clamp => "clamp",
-            Self::Vapour => "vapour",
-        }
-    }
-}
+names!(CavitationModel; None => "none", Clamp => "clamp", Vapour => "vapour" | "vapor");
 
 /// A named set of physics options (issue 7): `paper` reproduces the paper's figures,
 /// `realistic` adds what a real oil and a real cylinder do.
@@ -165,22 +114,7 @@ pub enum Physics {
     Realistic,
 }
 
-impl Physics {
-    pub const NAMES: [&'static str; 2] = ["paper", "realistic"];
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "paper" => Some(Self::Paper),
-            "realistic" => Some(Self::Realistic),
-            _ => None,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Realistic => "realistic",
-        }
-    }
-}
+names!(Physics; Paper => "paper", Realistic => "realistic");
 
 /// End-stop stiffness of the realistic preset, N/m (a steel stop: E·A/l ≈ 2e11·1e-3/0.2).
 pub const REALISTIC_STOP_STIFFNESS: f64 = 1e9;

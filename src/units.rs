@@ -855,6 +855,47 @@ fn display_units(dim: Dim) -> &'static [(&'static str, f64, f64)] {
     }
 }
 
+impl Dim {
+    /// The one unit tables and plots show this dimension in, and the factor from SI to it
+    /// (`value × factor`): MPa, mm, mm², s, kg, m/s; other dimensions in their SI unit.
+    pub fn display_unit(self) -> (&'static str, f64) {
+        match self {
+            Dim::Pressure | Dim::BulkModulus => ("MPa", 1e-6),
+            Dim::Area => ("mm²", 1e6),
+            Dim::Length => ("mm", 1e3),
+            other => (other.si_unit(), 1.0),
+        }
+    }
+}
+
+/// A value in its dimension's [`Dim::display_unit`] with a fixed number of decimals, as result
+/// tables show it (the `optimize` table, the design report): times and speeds with 4 decimals
+/// (`0.0684 s`, `1.0148 m/s`), pressures and lengths with 3 (`20.630 MPa`, `18.663 mm`).
+///
+/// ```
+/// use advisor::units::{format_fixed, Dim};
+/// assert_eq!(format_fixed(20.63e6, Dim::Pressure), "20.630 MPa");
+/// assert_eq!(format_fixed(0.018663, Dim::Length), "18.663 mm");
+/// assert_eq!(format_fixed(0.0684, Dim::Time), "0.0684 s");
+/// ```
+pub fn format_fixed(value_si: f64, dim: Dim) -> String {
+    let (unit, factor) = dim.display_unit();
+    let decimals = match dim {
+        Dim::Time | Dim::Velocity => 4,
+        _ => 3,
+    };
+    let v = match dim {
+        // the report's and the optimize table's arithmetic: Pa / 1e6
+        Dim::Pressure | Dim::BulkModulus => value_si / 1e6,
+        _ => value_si * factor,
+    };
+    if unit.is_empty() {
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.decimals$} {unit}")
+    }
+}
+
 /// Rounds to 4 significant digits (non-finite values pass through).
 fn round4(x: f64) -> f64 {
     format!("{x:.3e}").parse().unwrap_or(x)
@@ -863,6 +904,21 @@ fn round4(x: f64) -> f64 {
 /// Formats a finite number with 4 significant digits, without trailing
 /// zeros; scientific notation outside 1e-3 ..< 1e6.
 fn format_number(x: f64) -> String {
+    format_significant(x, 6)
+}
+
+/// The crate's number formatter: 4 significant digits without trailing zeros, in scientific
+/// notation (`2.5e6`) when the decimal exponent (after rounding) is below −3 or at least
+/// `sci_from`. Non-finite values print as Rust does (`NaN`, `inf`).
+///
+/// ```
+/// use advisor::units::format_significant;
+/// assert_eq!(format_significant(20.63, 6), "20.63");
+/// assert_eq!(format_significant(0.30000000000000004, 6), "0.3");
+/// assert_eq!(format_significant(2.5e6, 6), "2.5e6");
+/// assert_eq!(format_significant(2.5e6, 7), "2500000");
+/// ```
+pub fn format_significant(x: f64, sci_from: i32) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
@@ -871,7 +927,7 @@ fn format_number(x: f64) -> String {
         Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
         None => (sci.as_str(), 0),
     };
-    if (-3..6).contains(&exp) {
+    if (-3..sci_from).contains(&exp) {
         let decimals = usize::try_from(3 - exp).unwrap_or(0);
         trim_zeros(&format!("{x:.decimals$}")).to_string()
     } else {

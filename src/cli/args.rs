@@ -5,6 +5,8 @@ use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{InputError, Problem, PAPER_TOML};
 use advisor::units::{parse_list, Dim};
+use advisor::problem::{Direction, Physics, ResponseModel};
+use clap::builder::PossibleValuesParser;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -31,7 +33,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub response_time: Option<String>,
     /// Spool response law.
-    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"])]
+    #[arg(long, value_name = "MODEL", value_parser = PossibleValuesParser::new(ResponseModel::NAMES))]
     pub response_model: Option<String>,
     /// Throttle area in line A (valve - cap end), e.g. 10mm2, or none.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -43,14 +45,14 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "T_ON,T_OFF")]
     pub pulse: Option<String>,
     /// Direction of motion.
-    #[arg(long, value_parser = ["extend", "retract"])]
+    #[arg(long, value_parser = PossibleValuesParser::new(Direction::NAMES))]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
     pub p_perm: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
-    #[arg(long, value_parser = ["paper", "realistic"])]
+    #[arg(long, value_parser = PossibleValuesParser::new(Physics::NAMES))]
     pub physics: Option<String>,
     /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
     #[arg(long = "set", value_name = "NAME=VALUE")]

@@ -74,18 +74,27 @@ impl Table {
     }
 }
 
+/// Column-name suffixes and the dimension of the SI values they mark, tried in this order
+/// (`_m_s` before `_m` and `_s`).
+pub const COLUMN_SUFFIXES: [(&str, Dim); 6] = [
+    ("_pa", Dim::Pressure),
+    ("_m2", Dim::Area),
+    ("_m_s", Dim::Velocity),
+    ("_m", Dim::Length),
+    ("_s", Dim::Time),
+    ("_kg", Dim::Mass),
+];
+
+/// The unit suffix of a column and its dimension (`peak_pressure_pa` → `("_pa", Pressure)`).
+pub fn column_suffix(column: &str) -> Option<(&'static str, Dim)> {
+    COLUMN_SUFFIXES
+        .iter()
+        .find(|(s, _)| column.ends_with(s))
+        .copied()
+}
+
 /// The dimension of a column's SI values, from its suffix (for quantities given for a column,
 /// e.g. a contour level); dimensionless without a known suffix.
 pub fn column_dim(column: &str) -> Dim {
-    [
-        ("_pa", Dim::Pressure),
-        ("_m2", Dim::Area),
-        ("_m_s", Dim::Velocity),
-        ("_m", Dim::Length),
-        ("_s", Dim::Time),
-        ("_kg", Dim::Mass),
-    ]
-    .iter()
-    .find(|(s, _)| column.ends_with(s))
-    .map_or(Dim::Dimensionless, |(_, d)| *d)
+    column_suffix(column).map_or(Dim::Dimensionless, |(_, d)| d)
 }

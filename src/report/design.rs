@@ -14,7 +14,7 @@ use crate::optimize::{Design, OptimizeResult};
 use crate::params::{spec, Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
-use crate::units::{format_quantity, Dim};
+use crate::units::{format_fixed, format_quantity, Dim};
 
 /// Why a report could not be built: a figure could not be drawn.
 pub type ReportError = PlotError;
@@ -175,16 +175,16 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
 // formatting (the same as the `optimize` table)
 
 pub fn fmt_time(s: f64) -> String {
-    format!("{s:.4} s")
+    format_fixed(s, Dim::Time)
 }
 pub fn fmt_pressure(pa: f64) -> String {
-    format!("{:.3} MPa", pa / 1e6)
+    format_fixed(pa, Dim::Pressure)
 }
 pub fn fmt_speed(v: f64) -> String {
-    format!("{v:.4} m/s")
+    format_fixed(v, Dim::Velocity)
 }
 pub fn fmt_distance(m: f64) -> String {
-    format!("{:.3} mm", m * 1e3)
+    format_fixed(m, Dim::Length)
 }
 fn fmt_area(a: Option<f64>) -> String {
     a.map_or("none".into(), |a| format_quantity(a, Dim::Area))

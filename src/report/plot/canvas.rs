@@ -11,6 +11,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::PlotError;
+use crate::units::format_significant;
 
 /// The drawing area of one SVG document (or of a part of it).
 pub(super) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -92,36 +93,17 @@ pub(super) fn svg_document(
     Ok(buf)
 }
 
-/// Compact number for tick labels: up to 4 significant digits, no trailing
-/// zeros, scientific notation for very large or small magnitudes.
+/// Compact number for tick labels: [`crate::units::format_significant`] (4 significant digits,
+/// no trailing zeros) with scientific notation from 1e5, "0" for magnitudes below 1e-12 (and
+/// −0), "–" for non-finite values.
 pub fn fmt_num(v: f64) -> String {
     if !v.is_finite() {
         return "–".into();
     }
-    let a = v.abs();
-    if a < 1e-12 {
+    if v.abs() < 1e-12 {
         return "0".into();
     }
-    if !(1e-3..1e5).contains(&a) {
-        let s = format!("{v:.3e}");
-        // trim mantissa zeros: 2.500e6 -> 2.5e6
-        if let Some((m, e)) = s.split_once('e') {
-            let m = if m.contains('.') {
-                m.trim_end_matches('0').trim_end_matches('.')
-            } else {
-                m
-            };
-            return format!("{m}e{e}");
-        }
-        return s;
-    }
-    let digits = (3 - a.log10().floor() as i32).clamp(0, 8) as usize;
-    let s = format!("{v:.digits$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
+    let s = format_significant(v, 5);
     if s == "-0" {
         "0".into()
     } else {
