@@ -628,7 +628,15 @@ pub fn check_bare_si(value: f64, dim: Dim, text_for_hint: &str) -> Result<f64, U
 
 /// Reads one quantity (number with optional unit) and returns it in SI.
 ///
-/// `parse_quantity("0.32mm", Dim::Length) == Ok(3.2e-4)`.
+/// ```
+/// use advisor::units::{parse_quantity, Dim};
+/// let opening = parse_quantity("0.32mm", Dim::Length)?;
+/// assert!((opening - 3.2e-4).abs() < 1e-15);
+/// let pmax = parse_quantity("20.63MPa", Dim::Pressure)?;
+/// assert!((pmax - 20.63e6).abs() < 1e-6);
+/// assert!(parse_quantity("3kg", Dim::Length).is_err()); // a mass is not a length
+/// # Ok::<(), advisor::units::UnitError>(())
+/// ```
 ///
 /// # Errors
 /// Any [`UnitError`] about a single value: empty text, not a number, not
@@ -948,6 +956,12 @@ fn trim_zeros(s: &str) -> &str {
 /// `0.01` s → `"10 ms"`, `1.6e-5` m² → `"16 mm2"`, `0` → `"0 Pa"`.
 /// Units are ASCII; the result parses back with [`parse_quantity`].
 /// Dimensionless values have no unit (`"0.5"`).
+///
+/// ```
+/// use advisor::units::{format_quantity, Dim};
+/// assert_eq!(format_quantity(2.063e7, Dim::Pressure), "20.63 MPa");
+/// assert_eq!(format_quantity(0.01, Dim::Time), "10 ms");
+/// ```
 pub fn format_quantity(value_si: f64, dim: Dim) -> String {
     let join = |num: String, unit: &str| {
         if unit.is_empty() {
