@@ -230,24 +230,23 @@ impl Model {
 
     /// Prediction at `x` (one value per input, in order).
     pub fn predict(&self, x: &[f64]) -> f64 {
-        let u: Vec<f64> = self
-            .inputs
+        self.response
+            .transform
+            .invert(self.surface.eval(&self.scaled(x)))
+    }
+
+    /// `x` in the scaled variables of the surface.
+    fn scaled(&self, x: &[f64]) -> Vec<f64> {
+        self.inputs
             .iter()
             .zip(x)
             .map(|(i, &v)| i.to_unit(v))
-            .collect();
-        self.response.transform.invert(self.surface.eval(&u))
+            .collect()
     }
 
     /// ∂f/∂u_j of the fitted function in scaled variables (sign = sign of ∂y/∂x_j).
     pub fn scaled_derivative(&self, x: &[f64], j: usize) -> f64 {
-        let u: Vec<f64> = self
-            .inputs
-            .iter()
-            .zip(x)
-            .map(|(i, &v)| i.to_unit(v))
-            .collect();
-        self.surface.deriv(&u, j)
+        self.surface.deriv(&self.scaled(x), j)
     }
 
     /// Values of the inputs from `at` (by name), and a warning per input outside the box.

@@ -103,7 +103,7 @@ pub fn fmt_num(v: f64) -> String {
     if v.abs() < 1e-12 {
         return "0".into();
     }
-    let s = format_significant(v, 5);
+    let s = format_significant(v, 4, 5);
     if s == "-0" {
         "0".into()
     } else {
