@@ -321,7 +321,7 @@ fn line_of(src: &str, offset: usize) -> usize {
 }
 
 /// The names a choice key takes (`response_model` → `ramp | first-order | instant`).
-fn choice_names(name: &str) -> Option<&'static [&'static str]> {
+pub fn choice_names(name: &str) -> Option<&'static [&'static str]> {
     match name {
         "response_model" => Some(&ResponseModel::NAMES),
         "cavitation" => Some(&CavitationModel::NAMES),

@@ -368,6 +368,9 @@ impl Simulation {
 
     /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
     pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
+        /// Grid times of a trace are whole picoseconds (a trace step is far coarser); dividing
+        /// the rounded count gives the nearest double to the decimal time.
+        const TICKS_PER_S: f64 = 1e12;
         let Some(last) = self.steps.last() else {
             return Vec::new();
         };
@@ -376,7 +379,12 @@ impl Simulation {
         let mut rows = Vec::with_capacity(n + 2);
         let mut k = 0;
         for i in 0..=n + 1 {
-            let t = if i <= n { i as f64 * dt } else { t_end };
+            // On the grid, rounded to whole ticks: 0.344, not 0.34400000000000003.
+            let t = if i <= n {
+                (i as f64 * dt * TICKS_PER_S).round() / TICKS_PER_S
+            } else {
+                t_end
+            };
             if i == n + 1 && (t - n as f64 * dt).abs() < 1e-12 {
                 break;
             }

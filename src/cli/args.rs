@@ -110,7 +110,8 @@ pub struct OptimizeArgs {
     /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
-    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
+    /// Free design variables: opening,response_time,throttle_a,throttle_b (the default) and
+    /// relief_pressure (the cracking pressure of the cross-port relief valves).
     #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).
