@@ -83,3 +83,131 @@ fn free_help_lists_every_design_variable() {
         assert!(help.contains(v), "{v} missing from optimize --help");
     }
 }
+
+/// `predict --format table` in the columns' units; a hand-edited or damaged model file, a
+/// header with a column twice and data of absurd magnitude are refused (exit 2), not answered
+/// with nulls.
+#[test]
+fn surrogate_files_are_checked_and_predictions_have_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let (data, model) = (p("d.csv"), p("m.json"));
+    stdout(&[
+        "sweep",
+        "--mass",
+        "27,37,47",
+        "--opening",
+        "0.22,0.32,0.42mm",
+        "--out",
+        &data,
+    ]);
+    let fit = |data: &str, out: &str| {
+        advisor()
+            .args(["fit", "--data", data, "--response", "peak_pressure_pa"])
+            .args(["--inputs", "mass_kg,opening_m", "--out", out])
+            .output()
+            .unwrap()
+    };
+    assert!(fit(&data, &model).status.success());
+    let at = ["--at", "mass_kg=37,opening_m=0.3mm"];
+    let table = stdout(
+        &[
+            &["predict", "--model", &model, "--format", "table"],
+            &at[..],
+        ]
+        .concat(),
+    );
+    assert!(
+        table.contains("37 kg") && table.contains("0.3 mm"),
+        "{table}"
+    );
+    let line = table
+        .lines()
+        .find(|l| l.contains("peak_pressure_pa"))
+        .unwrap();
+    assert!(line.ends_with(" MPa") && line.len() < 60, "{line}");
+
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit, &str); 4] = [
+        (
+            "scale",
+            |m| {
+                m["models"][0]["inputs"][0]["scale"]["hi"] =
+                    m["models"][0]["inputs"][0]["scale"]["lo"].clone()
+            },
+            "scale",
+        ),
+        (
+            "input",
+            |m| m["models"][0]["inputs"][1] = m["models"][0]["inputs"][0].clone(),
+            "listed twice",
+        ),
+        (
+            "model",
+            |m| {
+                let first = m["models"][0].clone();
+                m["models"].as_array_mut().unwrap().push(first);
+            },
+            "two models",
+        ),
+        (
+            "huge",
+            |m| {
+                for c in m["models"][0]["surface"]["coefficients"]
+                    .as_array_mut()
+                    .unwrap()
+                {
+                    *c = serde_json::json!(1.7e308);
+                }
+            },
+            "no finite value",
+        ),
+    ];
+    for (name, edit, needle) in edits {
+        let mut m = good.clone();
+        edit(&mut m);
+        let path = p(&format!("{name}.json"));
+        std::fs::write(&path, m.to_string()).unwrap();
+        let o = advisor()
+            .args(["predict", "--model", &path])
+            // A corner of the box: there the huge coefficients' sum overflows.
+            .args(["--at", "mass_kg=47,opening_m=0.42mm"])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains(needle) && e.contains(&path), "{name}: {e}");
+    }
+
+    // A column twice in the header; values of 1e200.
+    let text = std::fs::read_to_string(&data).unwrap();
+    let (header, rows) = text.split_once('\n').unwrap();
+    let twice = header.replacen("opening_m", "mass_kg", 1);
+    std::fs::write(p("twice.csv"), format!("{twice}\n{rows}")).unwrap();
+    let o = fit(&p("twice.csv"), &p("t.json"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'mass_kg' appears twice"));
+    let col = header
+        .split(',')
+        .position(|c| c == "peak_pressure_pa")
+        .unwrap();
+    let huge: Vec<String> = rows
+        .lines()
+        .map(|r| {
+            let mut cells: Vec<String> = r.split(',').map(String::from).collect();
+            cells[col] = format!("{:e}", cells[col].parse::<f64>().unwrap() * 1e200);
+            cells.join(",")
+        })
+        .collect();
+    std::fs::write(p("huge.csv"), format!("{header}\n{}\n", huge.join("\n"))).unwrap();
+    let o = fit(&p("huge.csv"), &p("h.json"));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!dir.path().join("h.json").exists());
+}

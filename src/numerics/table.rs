@@ -15,6 +15,13 @@ pub enum TableError {
     Csv { message: String },
     #[error("no column '{column}' (columns: {available})")]
     UnknownColumn { column: String, available: String },
+    /// A header names a column twice: which one a name means would be a guess.
+    #[error("column '{column}' appears twice in the header (columns {first} and {second})")]
+    DuplicateColumn {
+        column: String,
+        first: usize,
+        second: usize,
+    },
 }
 
 impl TableError {
@@ -38,12 +45,21 @@ impl Table {
         let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(text.as_bytes());
-        let columns = r
+        let columns: Vec<String> = r
             .headers()
             .map_err(TableError::csv)?
             .iter()
             .map(str::to_string)
             .collect();
+        for (j, c) in columns.iter().enumerate() {
+            if let Some(i) = columns[..j].iter().position(|o| o == c) {
+                return Err(TableError::DuplicateColumn {
+                    column: c.clone(),
+                    first: i + 1,
+                    second: j + 1,
+                });
+            }
+        }
         let rows = r
             .records()
             .map(|rec| {

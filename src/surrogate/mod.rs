@@ -611,10 +611,23 @@ impl ModelFile {
         if f.format != FORMAT {
             return Err(SurrogateError::WrongFormat { found: f.format });
         }
-        for m in &f.models {
-            m.check()?;
-        }
+        f.check()?;
         Ok(f)
+    }
+
+    /// Every model well formed and finite ([`Model`]'s checks), one model per response: what
+    /// [`ModelFile::from_json`] requires of a file, and `fit` of what it writes.
+    pub fn check(&self) -> Result<(), SurrogateError> {
+        for (i, m) in self.models.iter().enumerate() {
+            m.check()?;
+            if self.models[..i].iter().any(|o| o.response.name == m.response.name) {
+                return Err(SurrogateError::Malformed {
+                    response: m.response.name.clone(),
+                    what: "the file holds two models of this response",
+                });
+            }
+        }
+        Ok(())
     }
 
     pub fn to_json(&self) -> String {
@@ -629,6 +642,39 @@ impl Model {
             response: self.response.name.clone(),
             what,
         };
+        // What a hand edit can break beyond the shapes: the scaling of each input, names given
+        // twice, numbers that are not finite.
+        for (j, input) in self.inputs.iter().enumerate() {
+            if self.inputs[..j].iter().any(|o| o.name == input.name) {
+                return Err(bad("an input is listed twice"));
+            }
+            let s = &input.scale;
+            if !(s.lo.is_finite() && s.hi.is_finite() && s.lo < s.hi) {
+                return Err(bad("an input's scale needs finite lo < hi"));
+            }
+            if !(input.min.is_finite() && input.max.is_finite() && input.min <= input.max) {
+                return Err(bad("an input's box needs finite min <= max"));
+            }
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let numbers_ok = match &self.surface {
+            Surface::Poly { coefficients, .. } => finite(coefficients),
+            Surface::Rbf {
+                centers,
+                weights,
+                tail,
+                ..
+            } => finite(weights) && finite(tail) && centers.iter().all(|c| finite(c)),
+        };
+        if !numbers_ok {
+            return Err(bad("a coefficient is not a finite number"));
+        }
+        // The errors in response units overflow only for absurd data (1e200); R² and the
+        // relative error may be infinite for a constant response and are not checked.
+        let q = &self.quality;
+        if !finite(&[q.rmse, q.cv_rmse]) {
+            return Err(bad("its errors (RMSE) are not finite numbers"));
+        }
         match &self.surface {
             Surface::Poly {
                 terms,
