@@ -92,15 +92,7 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let (data, model) = (p("d.csv"), p("m.json"));
-    stdout(&[
-        "sweep",
-        "--mass",
-        "27,37,47",
-        "--opening",
-        "0.22,0.32,0.42mm",
-        "--out",
-        &data,
-    ]);
+    stdout(&[&["sweep"], &SMALL_GRID[..], &["--out", &data]].concat());
     let fit = |data: &str, out: &str| {
         advisor()
             .args(["fit", "--data", data, "--response", "peak_pressure_pa"])
