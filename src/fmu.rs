@@ -317,6 +317,24 @@ pub fn model_description(problem: &Problem) -> String {
         x,
         r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true" canSerializeFMUState="false" canBeInstantiatedOnlyOncePerProcess="false" hasEventMode="false" providesIntermediateUpdate="false"/>"#
     );
+    unit_definitions(&mut x);
+    type_definitions(&mut x);
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0" stopTime="{}" tolerance="{}" stepSize="{}"/>"#,
+        num(problem.end_time()),
+        num(p.rtol),
+        num(DEFAULT_STEP_S)
+    );
+    model_variables(&mut x, problem);
+    model_structure(&mut x);
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}
+
+/// `<UnitDefinitions>`: every unit the variables use, with its SI base exponents and the
+/// display units an importer may offer.
+fn unit_definitions(x: &mut String) {
     let _ = writeln!(x, "  <UnitDefinitions>");
     for u in units_used() {
         let (kg, m, s) = base_unit(u);
@@ -333,6 +351,10 @@ pub fn model_description(problem: &Problem) -> String {
         let _ = writeln!(x, "</Unit>");
     }
     let _ = writeln!(x, "  </UnitDefinitions>");
+}
+
+/// `<TypeDefinitions>`: one enumeration type per choice parameter.
+fn type_definitions(x: &mut String) {
     let _ = writeln!(x, "  <TypeDefinitions>");
     for c in Choice::ALL {
         let _ = write!(x, r#"    <EnumerationType name="{}">"#, c.type_name());
@@ -342,13 +364,11 @@ pub fn model_description(problem: &Problem) -> String {
         let _ = writeln!(x, "</EnumerationType>");
     }
     let _ = writeln!(x, "  </TypeDefinitions>");
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0" stopTime="{}" tolerance="{}" stepSize="{}"/>"#,
-        num(problem.end_time()),
-        num(p.rtol),
-        num(DEFAULT_STEP_S)
-    );
+}
+
+/// `<ModelVariables>`: time, the two inputs, the outputs, every numeric parameter (tunable or
+/// fixed, with its allowed range) and the choices.
+fn model_variables(x: &mut String, problem: &Problem) {
     let _ = writeln!(x, "  <ModelVariables>");
     let _ = writeln!(
         x,
@@ -413,6 +433,10 @@ pub fn model_description(problem: &Problem) -> String {
         );
     }
     let _ = writeln!(x, "  </ModelVariables>");
+}
+
+/// `<ModelStructure>`: the outputs, all initial unknowns.
+fn model_structure(x: &mut String) {
     let _ = writeln!(x, "  <ModelStructure>");
     for k in 0..output_names().len() {
         let _ = writeln!(x, r#"    <Output valueReference="{}"/>"#, VR_OUTPUTS + k as u32);
@@ -425,8 +449,6 @@ pub fn model_description(problem: &Problem) -> String {
         );
     }
     let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
-    x
 }
 
 /// The problem's pulse as a time table of `spool_command` (CSV `time,spool_command`, a step

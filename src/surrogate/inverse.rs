@@ -70,28 +70,7 @@ pub fn solve_inverse(
     if limits.is_empty() {
         return Err(SurrogateError::NoLimits);
     }
-    let mut used: Vec<&Model> = Vec::new();
-    for l in limits {
-        let m = models
-            .iter()
-            .find(|m| m.response.name == l.response)
-            .ok_or_else(|| SurrogateError::NoModelOf {
-                response: l.response.clone(),
-                available: models
-                    .iter()
-                    .map(|m| m.response.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
-        if m.input_index(var).is_none() {
-            return Err(SurrogateError::NotAnInput {
-                var: var.into(),
-                response: m.response.name.clone(),
-                inputs: m.input_names().join(", "),
-            });
-        }
-        used.push(m);
-    }
+    let used = limited_models(models, var, limits)?;
     if at.contains_key(var) {
         return Err(SurrogateError::SolvedForIsFixed { var: var.into() });
     }
@@ -197,6 +176,37 @@ pub fn solve_inverse(
         prediction,
         warnings,
     })
+}
+
+/// The model of each limited response, in the order of `limits`; each must have input `var`.
+fn limited_models<'m>(
+    models: &'m [Model],
+    var: &str,
+    limits: &[Limit],
+) -> Result<Vec<&'m Model>, SurrogateError> {
+    let mut used: Vec<&Model> = Vec::new();
+    for l in limits {
+        let m = models
+            .iter()
+            .find(|m| m.response.name == l.response)
+            .ok_or_else(|| SurrogateError::NoModelOf {
+                response: l.response.clone(),
+                available: models
+                    .iter()
+                    .map(|m| m.response.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        if m.input_index(var).is_none() {
+            return Err(SurrogateError::NotAnInput {
+                var: var.into(),
+                response: m.response.name.clone(),
+                inputs: m.input_names().join(", "),
+            });
+        }
+        used.push(m);
+    }
+    Ok(used)
 }
 
 #[cfg(test)]
