@@ -21,7 +21,10 @@ pub fn design_json(p: &Problem) -> Value {
         "throttle_a_m2": q.throttle_a,
         "throttle_b_m2": q.throttle_b,
         "pulse_on_s": q.pulse_on,
-        "pulse_off_s": q.pulse_off,
+        // A position-triggered falling edge has no time given in advance.
+        "pulse_off_s": q.switch_off_position.is_none().then_some(q.pulse_off),
+        "switch_off_position_m": q.switch_off_position,
+        "initial_position_m": p.initial_position(),
         "direction": p.direction.name(),
         "pump_pressure_pa": q.pump_pressure,
     })

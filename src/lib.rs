@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod calibrate;
 pub mod contract;
+pub mod control;
 pub mod cosim;
 pub mod fmu;
 pub mod metrics;

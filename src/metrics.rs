@@ -9,6 +9,10 @@
 //! | `stopping_distance_m` | x at rest − x at the falling edge |
 //! | `speed_fluctuations` | sign changes of v during braking, with hysteresis ±v_stop |
 //! | `time_over_limit_s` | time max(p1, p2) exceeds the permissible pressure, from the falling edge on |
+//! | `switch_off_time_s` | time of the falling edge (`pulse_off`, or where a position trigger fired) |
+//! | `final_position_m` | x at rest (the end of the run), from the cap end |
+//! | `cycle_time_s` | from the rising edge to the stop: `t_off − t_on + braking_time` |
+//! | `switch_off_speed_m_s` | v at the falling edge (what a control rule measures) |
 //!
 //! Extrema and crossings are exact for the cubic Hermite interpolant of each step
 //! ([`crate::solver::Cubic`]), so nothing is missed between step points. No trajectory is kept.
@@ -69,6 +73,14 @@ pub struct Metrics {
     pub end_contact_time_s: Option<f64>,
     /// Smallest distance between the rod and either end of the stroke over the run, m.
     pub stroke_margin_m: f64,
+    /// Time of the falling edge of the command, s.
+    pub switch_off_time_s: f64,
+    /// Rod position at rest, from the cap end, m.
+    pub final_position_m: f64,
+    /// From the rising edge of the command to the stop (the last instant |v| > v_stop), s.
+    pub cycle_time_s: f64,
+    /// Rod speed at the falling edge (signed), m/s.
+    pub switch_off_speed_m_s: f64,
 }
 
 /// Something the user should know about a run that did not fail. Serialised with its kind and
@@ -172,6 +184,7 @@ pub struct Recorder {
     window_start: f64,
     x_window_start: Option<f64>,
     x_off: Option<f64>,
+    v_off: f64,
     v_window: (f64, f64),
     peak: (f64, f64, u8),
     peak_run: f64,
@@ -192,6 +205,7 @@ impl Recorder {
             window_start: (cfg.t_off - STEADY_WINDOW_S).max(cfg.t_on),
             x_window_start: None,
             x_off: None,
+            v_off: 0.0,
             v_window: (f64::INFINITY, f64::NEG_INFINITY),
             peak: (f64::NEG_INFINITY, cfg.t_off, 2),
             peak_run: y0[P1].max(y0[P2]),
@@ -257,6 +271,7 @@ impl Recorder {
             self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
             if s.t1 >= t_off {
                 self.x_off = Some(x.eval(t_off));
+                self.v_off = s.component(V).eval(t_off);
             }
         }
         if !braking {
@@ -370,6 +385,10 @@ impl Recorder {
             time_over_limit_s: cfg.permissible_pressure_pa.map(|_| self.time_over),
             end_contact_time_s: self.contact,
             stroke_margin_m: self.x_range.0.min(cfg.stroke_m - self.x_range.1),
+            switch_off_time_s: cfg.t_off,
+            final_position_m: self.x_last,
+            cycle_time_s: cfg.t_off - cfg.t_on + braking,
+            switch_off_speed_m_s: self.v_off,
         };
         (metrics, warnings)
     }

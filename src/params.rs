@@ -45,6 +45,7 @@ pub struct Params {
     pub stop_speed: f64,
     pub pulse_on: f64,
     pub pulse_off: f64,
+    pub switch_off_position: Option<f64>,
     pub end_time: Option<f64>,
     pub permissible_pressure: Option<f64>,
     pub rtol: f64,
@@ -400,6 +401,12 @@ pub static PARAMS: &[ParamSpec] = &[
         "falling edge of the pulse command t_off"
     ),
     opt!(
+        switch_off_position,
+        Length,
+        oc(0.0, 50.0),
+        "rod position (from the cap end, like initial_position) at which the command is switched off; replaces pulse_off"
+    ),
+    opt!(
         end_time,
         Time,
         oc(0.0, 2000.0),
@@ -560,6 +567,7 @@ impl Default for Params {
             stop_speed: 0.0,
             pulse_on: 0.0,
             pulse_off: 0.0,
+            switch_off_position: None,
             end_time: None,
             permissible_pressure: None,
             rtol: 0.0,

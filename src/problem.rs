@@ -63,7 +63,7 @@ pub enum InputError {
 }
 
 /// Direction of the commanded motion.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Direction {
     /// `x_v > 0`: supply to chamber 1, the rod extends.
@@ -332,6 +332,18 @@ impl Problem {
                 }
             }
         }
+        // Two triggers for one falling edge: the file must say which it means.
+        let given = |k: &str| {
+            table
+                .get(k)
+                .is_some_and(|v| !matches!(v.get_ref(), toml::Value::String(s) if s.trim().eq_ignore_ascii_case("none")))
+        };
+        if given("pulse_off") && given("switch_off_position") {
+            return Err(InputError::Inconsistent {
+                fields: format!("{origin}: pulse_off, switch_off_position"),
+                message: "give either the time of the falling edge (pulse_off) or the position that triggers it (switch_off_position), not both".into(),
+            });
+        }
         p.validate()?;
         Ok(p)
     }
@@ -349,6 +361,10 @@ impl Problem {
             quote(self.cavitation.name()),
         );
         for s in PARAMS {
+            // A position-triggered falling edge replaces the time-triggered one.
+            if s.name == "pulse_off" && self.params.switch_off_position.is_some() {
+                continue;
+            }
             let text = match s.get(&self.params) {
                 None => "none".to_string(),
                 Some(v) => format!("{v:e} {}", s.dim.si_unit()).trim_end().to_string(),
@@ -631,11 +647,38 @@ impl Problem {
             "pulse_on, pulse_off",
             "the rising edge must come before the falling edge".into(),
         )?;
-        rel(
-            self.end_time() > p.pulse_off,
-            "end_time, pulse_off",
-            "the run must end after the falling edge".into(),
-        )?;
+        match p.switch_off_position {
+            None => rel(
+                self.end_time() > p.pulse_off,
+                "end_time, pulse_off",
+                "the run must end after the falling edge".into(),
+            )?,
+            Some(xs) => {
+                let ahead = match self.direction {
+                    Direction::Extend => xs > x0,
+                    Direction::Retract => xs < x0,
+                };
+                rel(
+                    xs < p.stroke,
+                    "switch_off_position, stroke",
+                    format!(
+                        "the switch-off position {} must lie inside the stroke (0, {})",
+                        format_quantity(xs, crate::units::Dim::Length),
+                        format_quantity(p.stroke, crate::units::Dim::Length)
+                    ),
+                )?;
+                rel(
+                    ahead,
+                    "switch_off_position, initial_position, direction",
+                    format!(
+                        "the switch-off position {} lies behind the start {} for {}: the rod would never reach it",
+                        format_quantity(xs, crate::units::Dim::Length),
+                        format_quantity(x0, crate::units::Dim::Length),
+                        self.direction.name()
+                    ),
+                )?;
+            }
+        }
         Ok(())
     }
 

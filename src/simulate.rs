@@ -4,11 +4,28 @@
 //!
 //! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
 //! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to [`MAX_EXTENSION_S`].
+//!
+//! **Position-triggered switch-off** (issue 14). With `switch_off_position` (or a
+//! [`SwitchOffRule`]) the falling edge is not at `pulse_off` but at the first instant `t_off`
+//! where the event function
+//!
+//! ```text
+//! g(t) = s·(x_target − x(t)) − lead(|v(t)|),   s = +1 extending, −1 retracting
+//! ```
+//!
+//! reaches 0 (`lead ≡ 0` and `x_target = switch_off_position` for a plain position trigger).
+//! The on-phase is integrated with the command held on; in the step where `g` changes sign the
+//! root is located on the step's dense output (the exact cubic crossing for a plain position,
+//! Illinois regula falsi otherwise), that step is discarded and re-integrated from its start to
+//! `t_off` exactly, and from there the run is the time-triggered run with `pulse_off = t_off`:
+//! the same phases, restart and metrics. The on-phase waits at most [`MAX_TRAVEL_S`]; a rod that
+//! never gets there is a [`SimError::SwitchOffNotReached`] naming the position it reached.
 
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, N, P1, P2, V, X};
 use crate::model::valve::{pulse_segments, Segment};
-use crate::problem::{InputError, Problem};
+use crate::problem::{Direction, InputError, Problem};
+use std::borrow::Cow;
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
@@ -17,6 +34,8 @@ pub const SETTLE_S: f64 = 0.1;
 pub const EXTENSION_S: f64 = 0.4;
 /// Largest run extension beyond the nominal end, s.
 pub const MAX_EXTENSION_S: f64 = 20.0;
+/// Longest time the command stays on waiting for a position-triggered switch-off, s.
+pub const MAX_TRAVEL_S: f64 = 20.0;
 /// Penetration into an end stop, as a fraction of the stroke, beyond which the stop counts as
 /// having given way (the run fails as without stops).
 pub const END_STOP_GIVE: f64 = 0.01;
@@ -44,6 +63,15 @@ pub enum SimError {
         position_m: f64,
         end: &'static str,
     },
+    #[error("the rod never reached the switch-off position x = {position_m:.4} m: {why}; it got to x = {reached_m:.4} m by t = {time_s:.3} s")]
+    SwitchOffNotReached {
+        /// Where the command should have been switched off (for a rule: the target), m.
+        position_m: f64,
+        /// The farthest position reached in the direction of motion, m.
+        reached_m: f64,
+        time_s: f64,
+        why: &'static str,
+    },
     #[error("the integrator failed at t = {time_s:.6} s: {reason}")]
     Solver { time_s: f64, reason: &'static str },
     #[error(transparent)]
@@ -53,9 +81,252 @@ pub enum SimError {
 impl SimError {
     /// True when the run failed physically (end of stroke) rather than numerically.
     pub fn is_physical(&self) -> bool {
-        matches!(self, Self::EndOfStroke { .. })
+        matches!(
+            self,
+            Self::EndOfStroke { .. } | Self::SwitchOffNotReached { .. }
+        )
     }
 }
+
+/// A switch-off rule of a control program (issue 14): switch the command off when the distance
+/// still to go to `target_m` falls to `lead(|v|)`, the lead read by linear interpolation from a
+/// monotone table of speeds (constant beyond its ends). Built by `control` and read from rule
+/// files; checked once by [`SwitchOffRule::new`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SwitchOffRule {
+    /// Target position, measured like `initial_position` from the cap end, m.
+    pub target_m: f64,
+    /// Table speeds |v|, strictly increasing, m/s.
+    pub speeds_m_s: Vec<f64>,
+    /// Switch-off leads at those speeds, non-decreasing and ≥ 0, m.
+    pub leads_m: Vec<f64>,
+}
+
+impl SwitchOffRule {
+    /// A checked rule: `field` names the table in messages (e.g. `rule.table`).
+    pub fn new(
+        target_m: f64,
+        speeds_m_s: Vec<f64>,
+        leads_m: Vec<f64>,
+        field: &str,
+    ) -> Result<Self, InputError> {
+        let bad = |message: String| InputError::BadValue {
+            at: String::new(),
+            field: field.into(),
+            message,
+        };
+        if speeds_m_s.is_empty() || speeds_m_s.len() != leads_m.len() {
+            return Err(bad(format!(
+                "needs at least one point and as many speeds as leads ({} speeds, {} leads)",
+                speeds_m_s.len(),
+                leads_m.len()
+            )));
+        }
+        if !target_m.is_finite() {
+            return Err(bad("the target must be a finite position".into()));
+        }
+        if let Some(w) = speeds_m_s
+            .windows(2)
+            .find(|w| !(w[1] > w[0]) || !w[0].is_finite() || !w[1].is_finite())
+        {
+            return Err(bad(format!(
+                "speeds must increase strictly (m/s): {} then {}",
+                w[0], w[1]
+            )));
+        }
+        if let Some(&v) = speeds_m_s.iter().find(|v| !(**v >= 0.0 && v.is_finite())) {
+            return Err(bad(format!("speed {v} m/s: speeds are magnitudes, >= 0")));
+        }
+        if let Some(&l) = leads_m.iter().find(|l| !(**l >= 0.0 && l.is_finite())) {
+            return Err(bad(format!("lead {l} m: leads must be >= 0")));
+        }
+        if let Some(w) = leads_m.windows(2).find(|w| w[1] < w[0]) {
+            return Err(bad(format!(
+                "the table is not monotone: the lead falls from {} mm to {} mm as the speed rises",
+                w[0] * 1e3,
+                w[1] * 1e3
+            )));
+        }
+        Ok(Self {
+            target_m,
+            speeds_m_s,
+            leads_m,
+        })
+    }
+
+    /// The lead at speed `|v|`, m: linear between table points, constant beyond the ends.
+    pub fn lead(&self, speed_m_s: f64) -> f64 {
+        crate::numerics::interpolate_clamped(&self.speeds_m_s, &self.leads_m, speed_m_s.abs())
+    }
+}
+
+/// The falling edge's trigger: `s·(target − x) − lead(|v|) ≤ 0`.
+#[derive(Debug, Clone, Copy)]
+struct Trigger<'a> {
+    target_m: f64,
+    /// +1 extending, −1 retracting.
+    sense: f64,
+    rule: Option<&'a SwitchOffRule>,
+}
+
+impl Trigger<'_> {
+    fn g(&self, y: &State) -> f64 {
+        let lead = self.rule.map_or(0.0, |r| r.lead(y[V]));
+        self.sense * (self.target_m - y[X]) - lead
+    }
+
+    /// The first time in the step where `g` reaches 0, if it does by the step's end.
+    fn locate(&self, s: &Step<N>) -> Option<f64> {
+        if self.g(&s.y1) > 0.0 {
+            return None;
+        }
+        if self.rule.is_none() {
+            let (c, n) = s.component(X).crossings(self.target_m);
+            return Some(if n > 0 { c[0] } else { s.t1 });
+        }
+        // Illinois regula falsi on the dense output: g is continuous (the table is).
+        let (mut a, mut b) = (s.t0, s.t1);
+        let (mut ga, mut gb) = (self.g(&s.y0), self.g(&s.y1));
+        if ga <= 0.0 {
+            return Some(a);
+        }
+        let mut side = 0;
+        for _ in 0..60 {
+            let c = (a * gb - b * ga) / (gb - ga);
+            let c = if c > a && c < b { c } else { 0.5 * (a + b) };
+            let gc = self.g(&s.interpolate(c));
+            if gc > 0.0 {
+                (a, ga) = (c, gc);
+                if side == -1 {
+                    gb *= 0.5;
+                }
+                side = -1;
+            } else {
+                (b, gb) = (c, gc);
+                if side == 1 {
+                    ga *= 0.5;
+                }
+                side = 1;
+            }
+            if b - a <= 1e-12 * b.abs().max(1e-3) {
+                break;
+            }
+        }
+        Some(b)
+    }
+}
+
+/// The on-phase of a position-triggered run: where it ended and its steps.
+struct OnPhase {
+    t_off: f64,
+    y_off: State,
+    next_step: f64,
+    steps: Vec<Step<N>>,
+}
+
+/// Integrate with the command on until the trigger fires (module docs).
+fn switch_on(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &Settings<N>,
+    trigger: &Trigger,
+    stats: &mut Stats,
+) -> Result<OnPhase, SimError> {
+    let p = &problem.params;
+    let horizon = p.pulse_on + MAX_TRAVEL_S;
+    let segs = pulse_segments(
+        problem.response_model,
+        p.response_time,
+        problem.spool_amplitude(),
+        p.pulse_on,
+        horizon,
+        horizon,
+    );
+    let mut y = initial_state(problem);
+    if trigger.g(&y) <= 0.0 {
+        return Err(InputError::Inconsistent {
+            fields: "rule, initial_position".into(),
+            message: format!(
+                "the rule switches off before the rod moves: the lead at rest ({:.3} mm) is at least the distance to the target ({:.3} mm)",
+                trigger.rule.map_or(0.0, |r| r.lead(0.0)) * 1e3,
+                trigger.sense * (trigger.target_m - y[X]) * 1e3
+            ),
+        }
+        .into());
+    }
+    let (mut t, mut h) = (0.0, settings.initial_step);
+    let mut steps = Vec::new();
+    let mut farthest = y[X];
+    let not_reached = |reached_m: f64, time_s: f64, why| SimError::SwitchOffNotReached {
+        position_m: trigger.target_m,
+        reached_m,
+        time_s,
+        why,
+    };
+    for seg in &segs {
+        let h0 = h.min(1e-5).max(settings.initial_step);
+        let mut hit: Option<(Step<N>, f64)> = None;
+        let out = integrate_phase_until(actuator, seg, t, y, h0, settings, stats, |s| {
+            if let Some(te) = trigger.locate(s) {
+                hit = Some((*s, te));
+                return Control::Stop;
+            }
+            let far = s.component(X);
+            farthest = if trigger.sense > 0.0 {
+                farthest.max(far.max().0)
+            } else {
+                farthest.min(far.min().0)
+            };
+            steps.push(*s);
+            Control::Continue
+        })
+        .map_err(|e| match e {
+            SimError::EndOfStroke { time_s, .. } => {
+                not_reached(farthest, time_s, "the rod ran back to the end of the stroke")
+            }
+            other => other,
+        })?;
+        if let Some((s, te)) = hit {
+            // Discard the step that crossed and integrate from its start to the event exactly.
+            let part = Segment {
+                t_start: s.t0,
+                t_end: te,
+                phase: seg.phase,
+            };
+            let mut y_off = s.y0;
+            let mut next_step = out.next_step;
+            if te > s.t0 {
+                let end = integrate_phase(
+                    actuator,
+                    &part,
+                    s.t0,
+                    s.y0,
+                    te - s.t0,
+                    settings,
+                    stats,
+                    |s| steps.push(*s),
+                )?;
+                y_off = end.y;
+                next_step = end.next_step;
+            }
+            return Ok(OnPhase {
+                t_off: te,
+                y_off,
+                next_step,
+                steps,
+            });
+        }
+        t = out.t;
+        y = out.y;
+        h = out.next_step;
+    }
+    Err(not_reached(
+        farthest,
+        horizon,
+        "the command stayed on for the longest allowed travel time",
+    ))
+}
+
 
 /// What to keep of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -163,8 +434,19 @@ pub fn metrics_config(problem: &Problem) -> MetricsConfig {
     }
 }
 
-/// Simulate the problem's pulse scenario.
+/// Simulate the problem's pulse scenario (switched off at `pulse_off`, or where the rod reaches
+/// `switch_off_position`).
 pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
+    simulate_with(problem, options, None)
+}
+
+/// Simulate the problem's scenario with the falling edge set by a switch-off `rule` (the
+/// problem's `switch_off_position` and `pulse_off` are then not used); [`simulate`] without.
+pub fn simulate_with(
+    problem: &Problem,
+    options: &Options,
+    rule: Option<&SwitchOffRule>,
+) -> Result<Simulation, SimError> {
     problem.validate()?;
     let actuator = Actuator::of(problem);
     let settings = solver_settings(problem);
@@ -178,12 +460,51 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             range: range.into(),
         },
     })?;
+    let sense = match problem.direction {
+        Direction::Extend => 1.0,
+        Direction::Retract => -1.0,
+    };
+    let trigger = match (rule, problem.params.switch_off_position) {
+        (Some(r), _) => Some(Trigger {
+            target_m: r.target_m,
+            sense,
+            rule: Some(r),
+        }),
+        (None, Some(x)) => Some(Trigger {
+            target_m: x,
+            sense,
+            rule: None,
+        }),
+        (None, None) => None,
+    };
     let mut y = initial_state(problem);
-    let mut recorder = Recorder::new(metrics_config(problem), &y);
     let mut stats = Stats::default();
-    let mut steps = Vec::new();
     let mut t = 0.0;
     let mut h = settings.initial_step;
+    let mut on_steps = Vec::new();
+    // A triggered run goes on as the time-triggered run with the falling edge where it fired.
+    let problem: Cow<Problem> = match trigger {
+        None => Cow::Borrowed(problem),
+        Some(trigger) => {
+            let on = switch_on(problem, &actuator, &settings, &trigger, &mut stats)?;
+            (t, y, h, on_steps) = (on.t_off, on.y_off, on.next_step, on.steps);
+            let mut timed = problem.clone();
+            timed.params.pulse_off = on.t_off;
+            timed.params.switch_off_position = None;
+            timed.params.end_time = timed.params.end_time.filter(|&e| e > on.t_off);
+            Cow::Owned(timed)
+        }
+    };
+    let problem = problem.as_ref();
+    let mut recorder = Recorder::new(metrics_config(problem), &initial_state(problem));
+    for s in &on_steps {
+        recorder.observe(s);
+    }
+    let mut steps = if options.keep_steps {
+        on_steps
+    } else {
+        Vec::new()
+    };
     let mut horizon = problem.end_time();
     let nominal_end = horizon;
     let segments = loop {
@@ -248,6 +569,25 @@ pub fn integrate_phase(
     stats: &mut Stats,
     mut observe: impl FnMut(&Step<N>),
 ) -> Result<Outcome<N>, SimError> {
+    integrate_phase_until(actuator, seg, t, y, h0, settings, stats, |s| {
+        observe(s);
+        Control::Continue
+    })
+}
+
+/// [`integrate_phase`] with an observer that may stop the integration (an event): the outcome
+/// then has [`Status::Stopped`].
+#[allow(clippy::too_many_arguments)] // as integrate_phase
+fn integrate_phase_until(
+    actuator: &Actuator,
+    seg: &Segment,
+    t: f64,
+    y: State,
+    h0: f64,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    mut observe: impl FnMut(&Step<N>) -> Control,
+) -> Result<Outcome<N>, SimError> {
     let stroke = actuator.cylinder.stroke_m;
     // With end stops the rod may press into them; only a stop that gives way is an error.
     let (lo, hi) = match actuator.end_stops {
@@ -268,22 +608,14 @@ pub fn integrate_phase(
                 stroke_hit = Some(err);
                 return Control::Stop;
             }
-            observe(s);
-            Control::Continue
+            observe(s)
         },
     );
-    let t = out.t;
-    let failed = |reason| {
-        Err(SimError::Solver {
-            time_s: t,
-            reason,
-        })
-    };
     match out.status {
         Status::Finished => Ok(out),
         Status::Stopped { .. } => match stroke_hit {
             Some(err) => Err(err),
-            None => failed("stopped"),
+            None => Ok(out),
         },
         Status::StepSizeTooSmall { t } => Err(SimError::Solver {
             time_s: t,

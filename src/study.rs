@@ -36,7 +36,7 @@ pub const MAX_POINTS: usize = 100_000_000;
 /// The metric columns of a sweep row, in order (SPEC §4). The names are the serde keys of
 /// [`Metrics`]; [`metric_values`] looks the values up by these names, so a renamed field
 /// fails the unit test instead of silently producing an empty column.
-pub const METRIC_COLUMNS: [&str; 9] = [
+pub const METRIC_COLUMNS: [&str; 12] = [
     "steady_speed_m_s",
     "braking_time_s",
     "peak_pressure_pa",
@@ -45,8 +45,11 @@ pub const METRIC_COLUMNS: [&str; 9] = [
     "speed_fluctuations",
     "peak_chamber",
     "time_over_limit_s",
-    // Last, so that the columns before keep their positions.
+    // Added later, at the end, so that the columns before keep their positions.
     "braking_time_alternative_s",
+    "switch_off_time_s",
+    "final_position_m",
+    "cycle_time_s",
 ];
 
 /// The values of [`METRIC_COLUMNS`] for `m` (`Null` for an absent value).

@@ -52,6 +52,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "optimize",
             "calibrate",
             "analysis",
+            "control",
         ],
     ),
     ("reports", &["report", "contract", "fmu"]),

@@ -42,6 +42,10 @@ pub struct ScenarioArgs {
     /// Pulse command edges T_ON,T_OFF, e.g. 10ms,210ms.
     #[arg(long, value_name = "T_ON,T_OFF")]
     pub pulse: Option<String>,
+    /// Switch the command off when the rod reaches this position (from the cap end, like
+    /// initial_position), e.g. 600mm, instead of at T_OFF; not together with --pulse T_ON,T_OFF.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub switch_off_at: Option<String>,
     /// Direction of motion.
     #[arg(long, value_parser = ["extend", "retract"])]
     pub direction: Option<String>,
@@ -73,6 +77,13 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// Run the design of a rule file (`control --out FILE.json`) under its switch-off rule; the
+    /// file's design, start and target apply first, the flags on top.
+    #[arg(long, value_name = "FILE.json")]
+    pub rule: Option<PathBuf>,
+    /// Target of the rule's move (with --rule), e.g. 550mm.
+    #[arg(long, value_name = "Q", requires = "rule", allow_hyphen_values = true)]
+    pub target: Option<String>,
 }
 
 /// What `optimize` optimises.
@@ -135,13 +146,22 @@ pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
 impl ScenarioArgs {
     /// The problem these flags describe: file (or default), then the flags, then `--set`.
     pub fn problem(&self) -> Result<Problem, CliError> {
-        let mut p = match &self.problem {
+        self.apply(self.base()?)
+    }
+
+    /// The problem file's problem (or the default one).
+    pub fn base(&self) -> Result<Problem, CliError> {
+        Ok(match &self.problem {
             Some(path) => {
                 let src = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
                 Problem::from_toml(&src, &path.display().to_string())?
             }
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
-        };
+        })
+    }
+
+    /// `p` with the flags, then `--set`, applied.
+    pub fn apply(&self, mut p: Problem) -> Result<Problem, CliError> {
         // In the order of SCENARIO_FLAGS (the preset first: the other flags refine it).
         let values = [
             &self.physics,
@@ -153,12 +173,14 @@ impl ScenarioArgs {
             &self.throttle_a,
             &self.throttle_b,
             &self.direction,
+            &self.switch_off_at,
         ];
         for (&(name, flag), value) in SCENARIO_FLAGS.iter().zip(values) {
             if let Some(v) = value {
                 p.set_text(name, v).map_err(|e| flag_context(e, flag))?;
             }
         }
+        self.check_one_trigger(&p)?;
         if let Some(pulse) = &self.pulse {
             let edges = parse_list(pulse, Dim::Time).map_err(|cause| InputError::Unit {
                 at: String::new(),
@@ -179,6 +201,40 @@ impl ScenarioArgs {
         }
         p.validate()?;
         Ok(p)
+    }
+}
+
+impl ScenarioArgs {
+    /// The falling edge has one trigger: a time (`--pulse`, `--set pulse_off`) or a position
+    /// (`--switch-off-at`, `--set switch_off_position`, a problem file's `switch_off_position`).
+    fn check_one_trigger(&self, file: &Problem) -> Result<(), CliError> {
+        let set = |name: &str| {
+            self.set.iter().any(|a| {
+                split_assignment(a).is_ok_and(|(k, v)| k == name && !v.eq_ignore_ascii_case("none"))
+            })
+        };
+        let time = if self.pulse.is_some() {
+            Some("--pulse")
+        } else if set("pulse_off") {
+            Some("--set pulse_off")
+        } else {
+            None
+        };
+        let position = if self.switch_off_at.is_some() {
+            Some("--switch-off-at")
+        } else if set("switch_off_position") {
+            Some("--set switch_off_position")
+        } else if file.params.switch_off_position.is_some() && time.is_some() {
+            Some("the problem file's switch_off_position")
+        } else {
+            None
+        };
+        match (time, position) {
+            (Some(t), Some(x)) => Err(CliError::Usage(format!(
+                "{t} and {x} both set the falling edge of the command: give a time or a position, not both"
+            ))),
+            _ => Ok(()),
+        }
     }
 }
 

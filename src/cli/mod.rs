@@ -8,6 +8,7 @@
 
 mod args;
 mod calibrate_cmd;
+mod control_cmd;
 mod error;
 pub mod fit_cmd;
 mod merge_cmd;
@@ -46,6 +47,8 @@ pub enum Command {
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
     Optimize(OptimizeArgs),
+    /// Design valve settings and a switch-off rule (speed -> lead) that stop the rod on a target for every load of an envelope, in the least cycle time; Structured Text for the PLC.
+    Control(control_cmd::ControlArgs),
     /// Optimise (or take the given design with --no-optimize) and write a design report: HTML + Markdown with SVG figures.
     Report(report_cmd::ReportArgs),
     /// List every parameter with its unit, default and allowed range.
@@ -70,6 +73,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Merge(args) => merge_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
+        Command::Control(args) => control_cmd::run(&args),
         Command::Report(args) => report_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
         Command::Validate(args) => validate_cmd::run(&args),

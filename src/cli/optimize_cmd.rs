@@ -36,7 +36,12 @@ fn var_dim(v: Var) -> Dim {
 /// Free variables from `--free` and bounds from the problem's `[optimize]` table
 /// (`opening = "0.05mm,1mm"`).
 fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, CliError> {
-    let names: Vec<String> = match &args.free {
+    design_space_of(args.free.as_deref(), problem)
+}
+
+/// [`design_space`] from the text of `--free` (shared with `control`).
+pub(super) fn design_space_of(free: Option<&str>, problem: &Problem) -> Result<DesignSpace, CliError> {
+    let names: Vec<String> = match free {
         Some(list) => list
             .split(',')
             .map(|s| s.trim().to_string())

@@ -78,7 +78,10 @@ pub fn scenario_line(p: &Problem) -> String {
         throttle(q.throttle_b),
         p.direction.name(),
         format_quantity(q.pulse_on, Dim::Time),
-        format_quantity(q.pulse_off, Dim::Time),
+        q.switch_off_position.map_or_else(
+            || format_quantity(q.pulse_off, Dim::Time),
+            |x| format!("at x = {}", format_quantity(x, Dim::Length))
+        ),
     )
 }
 
@@ -107,6 +110,13 @@ pub fn metrics_table(s: &mut String, m: &Metrics) {
         format!("{:.3} mm", m.stopping_distance_m * 1e3),
     );
     line(s, "speed fluctuations", m.speed_fluctuations.to_string());
+    line(s, "switch-off time", format!("{:.4} s", m.switch_off_time_s));
+    line(
+        s,
+        "final position",
+        format!("{:.3} mm", m.final_position_m * 1e3),
+    );
+    line(s, "cycle time", format!("{:.4} s", m.cycle_time_s));
     line(
         s,
         "peak over whole run",

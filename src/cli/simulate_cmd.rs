@@ -3,13 +3,152 @@
 use super::args::{Format, SimulateArgs};
 use super::error::CliError;
 use super::output::{simulation_json, simulation_table};
-use advisor::problem::InputError;
+use advisor::control::rule_file::RuleFile;
+use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::time_history_svg;
-use advisor::simulate::{simulate, Options};
-use advisor::units::{parse_quantity, Dim};
+use advisor::simulate::{simulate_with, Options, Simulation, SwitchOffRule};
+use advisor::units::{format_quantity, parse_quantity, Dim};
+
+/// A run under a rule file: the rule, the file, the target and the direction.
+struct RuleRun {
+    rule: SwitchOffRule,
+    file: RuleFile,
+    target_m: f64,
+}
+
+/// The problem and the rule of `simulate --rule`: the file's design and move first, the flags
+/// on top, `--target` last.
+fn rule_problem(args: &SimulateArgs, path: &std::path::Path) -> Result<(Problem, RuleRun), CliError> {
+    if args.scenario.pulse.is_some() || args.scenario.switch_off_at.is_some() {
+        return Err(CliError::Usage(
+            "--rule sets the switch-off: drop --pulse and --switch-off-at".into(),
+        ));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+    let file = RuleFile::parse(&text, &path.display().to_string())?;
+    let base = args.scenario.base()?;
+    let direction = match &args.scenario.direction {
+        Some(d) => Direction::from_name(d).ok_or_else(|| {
+            CliError::Usage(format!("--direction {d}: not a direction (extend, retract)"))
+        })?,
+        None => {
+            if file.target_m > file.from_m {
+                Direction::Extend
+            } else {
+                Direction::Retract
+            }
+        }
+    };
+    let (with_rule, file_target) = file.apply(&base, direction)?;
+    let problem = args.scenario.apply(with_rule)?;
+    let target_m = match &args.target {
+        Some(t) => parse_quantity(t, Dim::Length).map_err(|cause| InputError::Unit {
+            at: String::new(),
+            field: "--target".into(),
+            cause: Box::new(cause),
+        })?,
+        None => file_target,
+    };
+    let x0 = problem.initial_position();
+    let stroke = problem.params.stroke;
+    let ahead = match direction {
+        Direction::Extend => target_m > x0,
+        Direction::Retract => target_m < x0,
+    };
+    if !(target_m > 0.0 && target_m < stroke) || !ahead {
+        return Err(CliError::Input(InputError::BadValue {
+            at: String::new(),
+            field: "--target".into(),
+            message: format!(
+                "{} must lie inside the stroke (0, {}) and ahead of the start {} for {}",
+                format_quantity(target_m, Dim::Length),
+                format_quantity(stroke, Dim::Length),
+                format_quantity(x0, Dim::Length),
+                direction.name()
+            ),
+        }));
+    }
+    let mut rule = file.rule(direction)?;
+    rule.target_m = target_m;
+    Ok((
+        problem,
+        RuleRun {
+            rule,
+            file,
+            target_m,
+        },
+    ))
+}
+
+/// What a run under a rule says about it: error, tolerance, and whether it is inside what the
+/// rule was proven for.
+fn rule_json(p: &Problem, sim: &Simulation, r: &RuleRun) -> serde_json::Value {
+    let m = &sim.metrics;
+    let error = m.final_position_m - r.target_m;
+    let speed = m.switch_off_speed_m_s.abs();
+    let (vlo, vhi) = (
+        r.rule.speeds_m_s.first().copied().unwrap_or(0.0),
+        r.rule.speeds_m_s.last().copied().unwrap_or(0.0),
+    );
+    let inside_mass = r.file.inside(p.params.mass, p.direction);
+    // Table speeds within the resolution of the table's own ends.
+    let tol_v = advisor::control::SPEED_RESOLUTION_M_S;
+    let inside_speed = speed >= vlo - tol_v && speed <= vhi + tol_v;
+    serde_json::json!({
+        "target_m": r.target_m,
+        "error_m": error,
+        "tolerance_m": r.file.tolerance_m,
+        "within_tolerance": error.abs() <= r.file.tolerance_m,
+        "pmax_pa": r.file.pmax_pa,
+        "within_pmax": m.peak_pressure_pa <= r.file.pmax_pa,
+        "lead_m": r.rule.lead(speed),
+        "switch_off_speed_m_s": speed,
+        "inside_envelope": inside_mass && inside_speed,
+        "envelope": r.file.envelope,
+        "table_speeds_m_s": [vlo, vhi],
+    })
+}
+
+/// Sentences on a run under a rule.
+fn rule_lines(v: &serde_json::Value) -> Vec<String> {
+    let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    let mut out = vec![format!(
+        "rule: target {:.3} mm, final error {:+.4} mm ({} the ±{:.3} mm tolerance), lead {:.3} mm at {:.4} m/s",
+        f("target_m") * 1e3,
+        f("error_m") * 1e3,
+        if v["within_tolerance"] == true { "within" } else { "OUTSIDE" },
+        f("tolerance_m") * 1e3,
+        f("lead_m") * 1e3,
+        f("switch_off_speed_m_s"),
+    )];
+    if v["inside_envelope"] != true {
+        let e = &v["envelope"];
+        out.push(format!(
+            "rule: this run is outside the envelope the rule was proven for ({:.1} kg .. {:.1} kg, {}; table speeds {:.4} .. {:.4} m/s): check the result, do not rely on the tolerance",
+            e["mass_min_kg"].as_f64().unwrap_or(f64::NAN),
+            e["mass_max_kg"].as_f64().unwrap_or(f64::NAN),
+            e["directions"],
+            v["table_speeds_m_s"][0].as_f64().unwrap_or(f64::NAN),
+            v["table_speeds_m_s"][1].as_f64().unwrap_or(f64::NAN),
+        ));
+    }
+    if v["within_pmax"] != true {
+        out.push(format!(
+            "rule: the braking peak exceeds the rule's pmax {:.2} MPa",
+            f("pmax_pa") / 1e6
+        ));
+    }
+    out
+}
 
 pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
-    let problem = args.scenario.problem()?;
+    let (problem, rule) = match &args.rule {
+        Some(path) => {
+            let (p, r) = rule_problem(args, path)?;
+            (p, Some(r))
+        }
+        None => (args.scenario.problem()?, None),
+    };
     let dt = parse_quantity(&args.trace_step, Dim::Time).map_err(|cause| InputError::Unit {
         at: String::new(),
         field: "--trace-step".into(),
@@ -23,7 +162,11 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     }
     let keep = args.trace.is_some() || args.plot.is_some();
     let start = std::time::Instant::now();
-    let mut sim = simulate(&problem, &Options { keep_steps: keep })?;
+    let mut sim = simulate_with(
+        &problem,
+        &Options { keep_steps: keep },
+        rule.as_ref().map(|r| &r.rule),
+    )?;
     sim.warnings
         .extend(advisor::simulate::realistic_comparison(&problem, &sim));
     let wall = start.elapsed().as_secs_f64();
@@ -41,8 +184,22 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
             std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
         }
     }
+    let verdict = rule.as_ref().map(|r| rule_json(&problem, &sim, r));
     Ok(match args.format {
-        Format::Table => simulation_table(&problem, &sim, wall),
-        Format::Json => format!("{:#}\n", simulation_json(&problem, &sim, wall)),
+        Format::Table => {
+            let mut t = simulation_table(&problem, &sim, wall);
+            for line in verdict.iter().flat_map(rule_lines) {
+                t.push_str(&line);
+                t.push('\n');
+            }
+            t
+        }
+        Format::Json => {
+            let mut v = simulation_json(&problem, &sim, wall);
+            if let Some(r) = verdict {
+                v["rule"] = r;
+            }
+            format!("{v:#}\n")
+        }
     })
 }

@@ -8,7 +8,7 @@ use advisor::problem::CHOICE_KEYS;
 use advisor::spelling::{Setting, Spelling};
 
 /// Problem parameters and choices with a flag of their own (the scenario flags), and the flag.
-pub const SCENARIO_FLAGS: [(&str, &str); 9] = [
+pub const SCENARIO_FLAGS: [(&str, &str); 10] = [
     ("physics", "--physics"),
     ("permissible_pressure", "--p-perm"),
     ("mass", "--mass"),
@@ -18,6 +18,7 @@ pub const SCENARIO_FLAGS: [(&str, &str); 9] = [
     ("throttle_a", "--throttle-a"),
     ("throttle_b", "--throttle-b"),
     ("direction", "--direction"),
+    ("switch_off_position", "--switch-off-at"),
 ];
 
 /// The flag of a scenario parameter, if it has one.

@@ -1,0 +1,386 @@
+//! `advisor control`: valve settings and a switch-off rule that land the rod on a target for
+//! every load of an envelope (issue 14); table or JSON, the rule file (`--out` JSON or CSV) and
+//! the Structured Text block (`--out-st`).
+
+use super::args::{Format, ScenarioArgs};
+use super::error::CliError;
+use super::optimize_cmd::design_space_of;
+use advisor::control::rule_file::RuleFile;
+use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
+use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
+use advisor::problem::{Direction, InputError, Problem};
+use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
+use clap::Args;
+use serde_json::{json, Value};
+use std::fmt::Write;
+use std::path::PathBuf;
+
+/// Masses of the design envelope when `--mass` is a range without a count.
+pub const DEFAULT_MASS_POINTS: usize = 3;
+/// Design evaluations of the search by default.
+pub const DEFAULT_MAX_EVALUATIONS: usize = 120;
+
+#[derive(Debug, Args)]
+pub struct ControlArgs {
+    /// Start of the move, from the cap end, e.g. 100mm.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub from: String,
+    /// Target of the move, e.g. 600mm.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub target: String,
+    /// Peak-pressure limit at every envelope point, e.g. 20.63MPa.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub pmax: String,
+    /// Positioning tolerance: final position within +/- this of the target.
+    #[arg(long, value_name = "Q", default_value = "0.5mm", allow_hyphen_values = true)]
+    pub tolerance: String,
+    /// Smallest distance the rod may come to either stroke end (default 2 % of the stroke).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub stroke_margin: Option<String>,
+    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
+    #[arg(long, value_name = "NAME,NAME...")]
+    pub free: Option<String>,
+    /// Masses of the envelope when --mass is a range without :COUNT.
+    #[arg(long, default_value_t = DEFAULT_MASS_POINTS)]
+    pub mass_points: usize,
+    /// Design evaluations of the search at most (each simulates every envelope point).
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
+    pub max_evaluations: usize,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Write the design, the rule tables and the per-point results: FILE.json (read back by
+    /// `simulate --rule`) or FILE.csv.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Write the rule as an IEC 61131-3 Structured Text FUNCTION_BLOCK.
+    #[arg(long, value_name = "FILE.st")]
+    pub out_st: Option<PathBuf>,
+    /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
+    /// simulate.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+}
+
+fn quantity(text: &str, dim: Dim, flag: &str) -> Result<f64, CliError> {
+    parse_quantity(text, dim).map_err(|cause| {
+        CliError::Input(InputError::Unit {
+            at: String::new(),
+            field: flag.into(),
+            cause: Box::new(cause),
+        })
+    })
+}
+
+/// `--mass`: a list, or a range with or without `:COUNT`.
+fn masses(text: &str, points: usize) -> Result<Vec<f64>, CliError> {
+    let text = text.trim();
+    let full = if text.contains("..") && !text.contains(':') {
+        format!("{text}:{}", points.max(2))
+    } else {
+        text.to_string()
+    };
+    let mut m = parse_list(&full, Dim::Mass).map_err(|cause| InputError::Unit {
+        at: String::new(),
+        field: "--mass".into(),
+        cause: Box::new(cause),
+    })?;
+    m.sort_by(f64::total_cmp);
+    m.dedup();
+    Ok(m)
+}
+
+fn directions(text: &str) -> Result<Vec<Direction>, CliError> {
+    let mut out = Vec::new();
+    for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let d = Direction::from_name(name).ok_or_else(|| {
+            CliError::Usage(format!(
+                "--direction {name}: not a direction (extend, retract)"
+            ))
+        })?;
+        if !out.contains(&d) {
+            out.push(d);
+        }
+    }
+    Ok(out)
+}
+
+/// The flags' problem and control specification.
+fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
+    if args.scenario.pulse.is_some() || args.scenario.switch_off_at.is_some() {
+        return Err(CliError::Usage(
+            "control sets the switch-off itself: drop --pulse and --switch-off-at".into(),
+        ));
+    }
+    // --mass and --direction name the envelope here, not one scenario.
+    let mut scenario = args.scenario.clone();
+    scenario.mass = None;
+    scenario.direction = None;
+    let problem = scenario.problem()?;
+    let from_m = quantity(&args.from, Dim::Length, "--from")?;
+    let target_m = quantity(&args.target, Dim::Length, "--target")?;
+    let masses_kg = match &args.scenario.mass {
+        Some(m) => masses(m, args.mass_points)?,
+        None => vec![problem.params.mass],
+    };
+    let forward = if target_m >= from_m {
+        Direction::Extend
+    } else {
+        Direction::Retract
+    };
+    let directions = match &args.scenario.direction {
+        Some(d) => directions(d)?,
+        None => vec![forward],
+    };
+    let stroke_margin_m = match &args.stroke_margin {
+        Some(t) => quantity(t, Dim::Length, "--stroke-margin")?,
+        None => DEFAULT_STROKE_MARGIN_FRACTION * problem.params.stroke,
+    };
+    let spec = ControlSpec {
+        from_m,
+        target_m,
+        pmax_pa: quantity(&args.pmax, Dim::Pressure, "--pmax")?,
+        masses_kg,
+        directions,
+        tolerance_m: quantity(&args.tolerance, Dim::Length, "--tolerance")?,
+        stroke_margin_m,
+        space: design_space_of(args.free.as_deref(), &problem)?,
+        rule: RuleKind::SpeedTable,
+        max_evaluations: args.max_evaluations.max(1),
+    };
+    spec.validate(&problem).map_err(flagged)?;
+    Ok((problem, spec))
+}
+
+/// A specification error names its flag.
+fn flagged(e: InputError) -> CliError {
+    CliError::Input(match e {
+        InputError::BadValue { at, field, message } => InputError::BadValue {
+            at,
+            field: format!("--{field}"),
+            message,
+        },
+        other => other,
+    })
+}
+
+pub fn run(args: &ControlArgs) -> Result<String, CliError> {
+    let (problem, spec) = spec(args)?;
+    let r = control::control(&problem, &spec).map_err(|e| match e {
+        control::ControlError::Input(i) => flagged(i),
+        other => CliError::Infeasible(other.to_string()),
+    })?;
+    let file = RuleFile::of(&spec, &r);
+    if let Some(path) = &args.out {
+        let text = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            csv_text(&spec, &r).map_err(|e| CliError::io(path, e))?
+        } else {
+            format!("{:#}\n", result_json(&spec, &r, &file))
+        };
+        std::fs::write(path, text).map_err(|e| CliError::io(path, e))?;
+    }
+    if let Some(path) = &args.out_st {
+        std::fs::write(path, st::structured_text(&file)).map_err(|e| CliError::io(path, e))?;
+    }
+    let text = match args.format {
+        Format::Json => format!("{:#}\n", result_json(&spec, &r, &file)),
+        Format::Table => table(&problem, &spec, &r),
+    };
+    if r.feasible {
+        Ok(text)
+    } else {
+        print!("{text}");
+        Err(CliError::Infeasible(format!(
+            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above",
+            format_quantity(spec.tolerance_m, Dim::Length),
+            format_quantity(spec.pmax_pa, Dim::Pressure)
+        )))
+    }
+}
+
+/// The JSON of `control`: the rule file's keys, then the results.
+pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
+    let mut v = serde_json::to_value(file).unwrap_or(Value::Null);
+    let checks: Vec<Value> = r
+        .checks
+        .iter()
+        .map(|c| {
+            json!({
+                "mass_kg": c.point.mass_kg,
+                "direction": c.point.direction,
+                "design_point": c.design_point,
+                "switch_off_speed_m_s": c.metrics.switch_off_speed_m_s.abs(),
+                "switch_off_time_s": c.metrics.switch_off_time_s,
+                "final_position_m": c.metrics.final_position_m,
+                "error_m": c.error_m,
+                "cycle_time_s": c.metrics.cycle_time_s,
+                "peak_pressure_pa": c.metrics.peak_pressure_pa,
+                "stroke_margin_m": c.metrics.stroke_margin_m,
+            })
+        })
+        .collect();
+    let worst = r.worst_error_m();
+    v["results"] = json!({
+        "feasible": r.feasible,
+        "worst_cycle_time_s": r.worst_cycle_time_s(),
+        "worst_error_m": worst,
+        "tolerance_margin_m": spec.tolerance_m - worst,
+        "constant_lead_enough": r.constant_lead_enough,
+        "evaluations": r.evaluations,
+        "points": checks,
+        "failures": r.check_failures.iter().map(|(p, e)| json!({
+            "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
+        })).collect::<Vec<_>>(),
+    });
+    v
+}
+
+/// The CSV of `--out FILE.csv`: one row per design value, table point and checked point.
+fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "kind",
+        "direction",
+        "mass_kg",
+        "speed_m_s",
+        "lead_m",
+        "final_position_m",
+        "error_m",
+        "cycle_time_s",
+        "peak_pressure_pa",
+        "name",
+        "value",
+    ])?;
+    let d = &r.best.design;
+    let opt = |x: Option<f64>| x.map_or("none".to_string(), |x| x.to_string());
+    for (name, value) in [
+        ("opening_m", d.opening_m.to_string()),
+        ("response_time_s", d.response_time_s.to_string()),
+        ("throttle_a_m2", opt(d.throttle_a_m2)),
+        ("throttle_b_m2", opt(d.throttle_b_m2)),
+        ("from_m", spec.from_m.to_string()),
+        ("target_m", spec.target_m.to_string()),
+        ("tolerance_m", spec.tolerance_m.to_string()),
+    ] {
+        w.write_record(["design", "", "", "", "", "", "", "", "", name, &value])?;
+    }
+    for (dir, rule) in &r.best.rules {
+        for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
+            w.write_record([
+                "rule",
+                dir.name(),
+                "",
+                &v.to_string(),
+                &l.to_string(),
+                "",
+                "",
+                "",
+                "",
+                "",
+                "",
+            ])?;
+        }
+    }
+    for c in &r.checks {
+        let rule = r.best.rule(c.point.direction);
+        let speed = c.metrics.switch_off_speed_m_s.abs();
+        w.write_record([
+            "point",
+            c.point.direction.name(),
+            &c.point.mass_kg.to_string(),
+            &speed.to_string(),
+            &rule.map_or(String::new(), |r| r.lead(speed).to_string()),
+            &c.metrics.final_position_m.to_string(),
+            &c.error_m.to_string(),
+            &c.metrics.cycle_time_s.to_string(),
+            &c.metrics.peak_pressure_pa.to_string(),
+            "",
+            "",
+        ])?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// The table for people.
+fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
+    let mut s = String::new();
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    let (lo, hi) = spec.mass_range();
+    let _ = writeln!(
+        s,
+        "advisor control: move {} -> {}, tolerance ±{}, pmax {}, masses {} .. {} ({} points), {}",
+        len(spec.from_m),
+        len(spec.target_m),
+        len(spec.tolerance_m),
+        format_quantity(spec.pmax_pa, Dim::Pressure),
+        format_quantity(lo, Dim::Mass),
+        format_quantity(hi, Dim::Mass),
+        spec.masses_kg.len(),
+        spec.directions
+            .iter()
+            .map(|d| d.name())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    );
+    let _ = writeln!(s, "physics: {}", p.physics_summary());
+    let d = &r.best.design;
+    let area = |x: Option<f64>| x.map_or("none".into(), |a| format_quantity(a, Dim::Area));
+    let _ = writeln!(s, "design:");
+    let _ = writeln!(s, "  opening                {}", len(d.opening_m));
+    let _ = writeln!(
+        s,
+        "  response time          {}",
+        format_quantity(d.response_time_s, Dim::Time)
+    );
+    let _ = writeln!(s, "  throttle A / B         {} / {}", area(d.throttle_a_m2), area(d.throttle_b_m2));
+    for (dir, rule) in &r.best.rules {
+        let _ = writeln!(
+            s,
+            "switch-off rule, {} (switch off when the distance to go <= lead at the measured speed):",
+            dir.name()
+        );
+        let _ = writeln!(s, "  {:>12}  {:>10}", "speed m/s", "lead mm");
+        for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
+            let _ = writeln!(s, "  {v:>12.4}  {:>10.3}", l * 1e3);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "a constant lead per direction {} enough",
+        if r.constant_lead_enough { "would be" } else { "would not be" }
+    );
+    let _ = writeln!(s, "checked under the rule (* = a mass between the design points):");
+    let _ = writeln!(
+        s,
+        "  {:<8} {:>8} {:>10} {:>10} {:>11} {:>10} {:>10}",
+        "dir", "mass kg", "speed m/s", "final mm", "error mm", "cycle s", "peak MPa"
+    );
+    for c in &r.checks {
+        let _ = writeln!(
+            s,
+            "  {:<8} {:>7.1}{} {:>10.4} {:>10.3} {:>+11.4} {:>10.4} {:>10.3}",
+            c.point.direction.name(),
+            c.point.mass_kg,
+            if c.design_point { " " } else { "*" },
+            c.metrics.switch_off_speed_m_s.abs(),
+            c.metrics.final_position_m * 1e3,
+            c.error_m * 1e3,
+            c.metrics.cycle_time_s,
+            c.metrics.peak_pressure_pa / 1e6
+        );
+    }
+    for (pt, e) in &r.check_failures {
+        let _ = writeln!(s, "  {} {:.1} kg failed: {e}", pt.direction.name(), pt.mass_kg);
+    }
+    let worst = r.worst_error_m();
+    let _ = writeln!(
+        s,
+        "worst cycle time {:.4} s; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations",
+        r.worst_cycle_time_s(),
+        worst * 1e3,
+        (spec.tolerance_m - worst) * 1e3,
+        r.evaluations
+    );
+    s
+}

@@ -1,0 +1,211 @@
+//! The rule file of `control --out FILE.json`, read back by `simulate --rule FILE.json`: the
+//! design, the move (start, target, tolerance), the envelope it was proven for and one switch-off
+//! table per direction. SI values in keys that carry the unit; a table entry with another key
+//! (`leads_mm`) is an error, and so are leads or speeds no actuator of the stroke could have
+//! (a file written in mm, not m).
+
+use super::{ControlResult, ControlSpec};
+use crate::optimize::Design;
+use crate::problem::{Direction, InputError, Problem};
+use crate::simulate::SwitchOffRule;
+use serde::{Deserialize, Serialize};
+
+/// Version of the file layout.
+pub const RULE_FILE_VERSION: u32 = 1;
+/// Largest speed a table may name, m/s (far above any valve-controlled cylinder).
+pub const MAX_TABLE_SPEED_M_S: f64 = 20.0;
+
+/// The design of a rule file (the optimizer's `design` keys).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileDesign {
+    pub opening_m: f64,
+    pub response_time_s: f64,
+    pub throttle_a_m2: Option<f64>,
+    pub throttle_b_m2: Option<f64>,
+    #[serde(default)]
+    pub relief_pressure_pa: Option<f64>,
+}
+
+/// One direction's table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileRule {
+    pub direction: Direction,
+    pub target_m: f64,
+    pub speeds_m_s: Vec<f64>,
+    pub leads_m: Vec<f64>,
+}
+
+/// The envelope the rule was proven for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileEnvelope {
+    pub mass_min_kg: f64,
+    pub mass_max_kg: f64,
+    pub directions: Vec<Direction>,
+}
+
+/// A rule file (the keys `simulate --rule` reads; the results beside them are for people and
+/// scripts and are ignored on reading).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RuleFile {
+    pub advisor_rule_version: u32,
+    pub design: FileDesign,
+    pub from_m: f64,
+    pub target_m: f64,
+    pub tolerance_m: f64,
+    pub pmax_pa: f64,
+    pub envelope: FileEnvelope,
+    pub rules: Vec<FileRule>,
+}
+
+fn bad(field: &str, message: String) -> InputError {
+    InputError::BadValue {
+        at: String::new(),
+        field: field.into(),
+        message,
+    }
+}
+
+impl RuleFile {
+    /// The rule file of a `control` answer.
+    pub fn of(spec: &ControlSpec, r: &ControlResult) -> Self {
+        let d = &r.best.design;
+        let (lo, hi) = spec.mass_range();
+        Self {
+            advisor_rule_version: RULE_FILE_VERSION,
+            design: FileDesign {
+                opening_m: d.opening_m,
+                response_time_s: d.response_time_s,
+                throttle_a_m2: d.throttle_a_m2,
+                throttle_b_m2: d.throttle_b_m2,
+                relief_pressure_pa: d.relief_pressure_pa,
+            },
+            from_m: spec.from_m,
+            target_m: spec.target_m,
+            tolerance_m: spec.tolerance_m,
+            pmax_pa: spec.pmax_pa,
+            envelope: FileEnvelope {
+                mass_min_kg: lo,
+                mass_max_kg: hi,
+                directions: spec.directions.clone(),
+            },
+            rules: r
+                .best
+                .rules
+                .iter()
+                .map(|(direction, rule)| FileRule {
+                    direction: *direction,
+                    target_m: rule.target_m,
+                    speeds_m_s: rule.speeds_m_s.clone(),
+                    leads_m: rule.leads_m.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Read and check a rule file; `origin` names it in messages.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, InputError> {
+        let f: RuleFile = serde_json::from_str(text).map_err(|e| {
+            bad(
+                origin,
+                format!("not a rule file of `advisor control --out`: {e}"),
+            )
+        })?;
+        if f.advisor_rule_version != RULE_FILE_VERSION {
+            return Err(bad(
+                &format!("{origin}: advisor_rule_version"),
+                format!(
+                    "{} is not a version this advisor reads ({RULE_FILE_VERSION})",
+                    f.advisor_rule_version
+                ),
+            ));
+        }
+        for (i, r) in f.rules.iter().enumerate() {
+            f.table(i, r)?;
+        }
+        if f.rules.is_empty() {
+            return Err(bad(&format!("{origin}: rules"), "has no table".into()));
+        }
+        if !(f.tolerance_m > 0.0 && f.tolerance_m < 1.0) {
+            return Err(bad(
+                &format!("{origin}: tolerance_m"),
+                format!("{} m must be in (0, 1) m", f.tolerance_m),
+            ));
+        }
+        Ok(f)
+    }
+
+    fn table(&self, i: usize, r: &FileRule) -> Result<SwitchOffRule, InputError> {
+        let field = format!("rules[{i}] ({})", r.direction.name());
+        if let Some(v) = r.speeds_m_s.iter().find(|v| v.abs() > MAX_TABLE_SPEED_M_S) {
+            return Err(bad(
+                &field,
+                format!("speed {v} m/s is beyond {MAX_TABLE_SPEED_M_S} m/s: are the speeds in m/s?"),
+            ));
+        }
+        if let Some(l) = r.leads_m.iter().find(|l| l.abs() >= 1.0) {
+            return Err(bad(
+                &field,
+                format!("lead {l} m is longer than any stroke it could serve: are the leads in m?"),
+            ));
+        }
+        SwitchOffRule::new(r.target_m, r.speeds_m_s.clone(), r.leads_m.clone(), &field)
+    }
+
+    /// The table for `direction`.
+    pub fn rule(&self, direction: Direction) -> Result<SwitchOffRule, InputError> {
+        let (i, r) = self
+            .rules
+            .iter()
+            .enumerate()
+            .find(|(_, r)| r.direction == direction)
+            .ok_or_else(|| {
+                bad(
+                    "direction",
+                    format!("the rule file has no table for {}", direction.name()),
+                )
+            })?;
+        self.table(i, r)
+    }
+
+    /// The design it carries.
+    pub fn design(&self) -> Design {
+        Design {
+            opening_m: self.design.opening_m,
+            response_time_s: self.design.response_time_s,
+            throttle_a_m2: self.design.throttle_a_m2,
+            throttle_b_m2: self.design.throttle_b_m2,
+            relief_pressure_pa: self.design.relief_pressure_pa,
+        }
+    }
+
+    /// Apply the design and the move in `direction` (start position, direction) to `base`;
+    /// the target of that move.
+    pub fn apply(&self, base: &Problem, direction: Direction) -> Result<(Problem, f64), InputError> {
+        let mut p = self.design().apply(base);
+        let forward = if self.target_m > self.from_m {
+            Direction::Extend
+        } else {
+            Direction::Retract
+        };
+        let (start, target) = if direction == forward {
+            (self.from_m, self.target_m)
+        } else {
+            (self.target_m, self.from_m)
+        };
+        p.direction = direction;
+        p.set_value("initial_position", Some(start))?;
+        p.params.switch_off_position = None;
+        Ok((p, target))
+    }
+
+    /// Whether a run of `mass_kg` in `direction` lies inside the proven envelope.
+    pub fn inside(&self, mass_kg: f64, direction: Direction) -> bool {
+        let e = &self.envelope;
+        mass_kg >= e.mass_min_kg * (1.0 - 1e-9)
+            && mass_kg <= e.mass_max_kg * (1.0 + 1e-9)
+            && e.directions.contains(&direction)
+    }
+}

@@ -1,0 +1,284 @@
+//! Control programs (issue 14): the position-triggered switch-off of the kernel, the switch-off
+//! rule, and `advisor control` / `simulate --rule` through the real binary.
+
+mod common;
+use common::*;
+
+use advisor::model::actuator::{V, X};
+use advisor::problem::Problem;
+use advisor::simulate::{simulate, simulate_with, Options, SimError, Simulation, SwitchOffRule};
+
+const KEEP: Options = Options { keep_steps: true };
+
+fn with(pairs: &[(&str, &str)]) -> Problem {
+    let mut p = Problem::default();
+    for (k, v) in pairs {
+        p.set_text(k, v).unwrap_or_else(|e| panic!("{k} = {v}: {e}"));
+    }
+    p.validate().expect("valid problem");
+    p
+}
+
+/// The time-triggered run of `p` with the falling edge at `t_off`.
+fn timed(p: &Problem, t_off: f64) -> Simulation {
+    let mut q = p.clone();
+    q.params.switch_off_position = None;
+    q.params.pulse_off = t_off;
+    simulate(&q, &KEEP).expect("time-triggered run")
+}
+
+/// Largest difference of x (m) and v (m/s) between two runs, sampled every 0.5 ms.
+fn trajectory_gap(a: &Simulation, b: &Simulation) -> (f64, f64) {
+    let end = a.end_time_s.min(b.end_time_s);
+    let (mut dx, mut dv) = (0.0f64, 0.0f64);
+    let mut t = 0.0;
+    while t < end {
+        let (ya, yb) = (a.state_at(t).unwrap(), b.state_at(t).unwrap());
+        dx = dx.max((ya[X] - yb[X]).abs());
+        dv = dv.max((ya[V] - yb[V]).abs());
+        t += 5e-4;
+    }
+    (dx, dv)
+}
+
+#[test]
+fn position_event_equals_a_time_triggered_run_started_at_the_event_time() {
+    // Extend and retract, an instantaneous and a ramped spool (the event then falls after the
+    // ramp), and a first-order spool.
+    for (pairs, target) in [
+        (vec![("initial_position", "100mm")], 0.6),
+        (
+            vec![("initial_position", "100mm"), ("response_time", "20ms")],
+            0.6,
+        ),
+        (
+            vec![
+                ("initial_position", "700mm"),
+                ("direction", "retract"),
+                ("mass", "57kg"),
+            ],
+            0.25,
+        ),
+        (
+            vec![
+                ("initial_position", "100mm"),
+                ("response_time", "30ms"),
+                ("response_model", "first-order"),
+                ("opening", "0.5mm"),
+            ],
+            0.5,
+        ),
+    ] {
+        let mut p = with(&pairs);
+        p.params.switch_off_position = Some(target);
+        let event = simulate(&p, &KEEP).expect("position-triggered run");
+        let m = &event.metrics;
+        // The falling edge is where the rod reached the position (on the integrator's solution).
+        let y_off = event.state_at(m.switch_off_time_s).unwrap();
+        assert!(
+            (y_off[X] - target).abs() < 1e-9,
+            "{pairs:?}: x(t_off) = {} m, target {target} m",
+            y_off[X]
+        );
+        let time = timed(&p, m.switch_off_time_s);
+        let n = &time.metrics;
+        let (dx, dv) = trajectory_gap(&event, &time);
+        // Solver tolerance: rtol 1e-6 with atol 1e-8 m, 1e-6 m/s; the two runs step alike
+        // except for the last step before the edge.
+        assert!(dx < 1e-6, "{pairs:?}: trajectories differ by {dx} m");
+        assert!(dv < 1e-4, "{pairs:?}: speeds differ by {dv} m/s");
+        assert_eq!(m.switch_off_time_s, n.switch_off_time_s);
+        assert!((m.final_position_m - n.final_position_m).abs() < 1e-6, "{pairs:?}");
+        assert!(
+            (m.peak_pressure_pa - n.peak_pressure_pa).abs() < 1e-4 * n.peak_pressure_pa,
+            "{pairs:?}: peaks {} vs {}",
+            m.peak_pressure_pa,
+            n.peak_pressure_pa
+        );
+        assert!((m.steady_speed_m_s - n.steady_speed_m_s).abs() < 1e-5, "{pairs:?}");
+        assert!((m.cycle_time_s - n.cycle_time_s).abs() < 2e-3, "{pairs:?}");
+        // The new metrics by their definitions.
+        assert!(
+            (m.cycle_time_s - (m.switch_off_time_s - p.params.pulse_on + m.braking_time_s)).abs()
+                < 1e-12
+        );
+        assert!(
+            (m.final_position_m - (target + m.stopping_distance_m)).abs() < 1e-9,
+            "{pairs:?}"
+        );
+    }
+}
+
+#[test]
+fn time_triggered_metrics_name_the_pulse() {
+    let sim = simulate(&Problem::default(), &Options::default()).unwrap();
+    let m = sim.metrics;
+    assert_eq!(m.switch_off_time_s, 0.21);
+    assert!((m.cycle_time_s - (0.2 + m.braking_time_s)).abs() < 1e-12);
+    // Mid-stroke start, extend: the rod ends beyond 400 mm by its travel.
+    assert!(m.final_position_m > 0.4 + 0.1 && m.final_position_m < 0.8);
+}
+
+#[test]
+fn a_switch_off_position_never_reached_is_a_physical_failure_naming_the_position() {
+    // A load far above what the pump can push (6.3 MPa × S1 = 7.9 kN) drives the rod back.
+    let mut p = with(&[("initial_position", "100mm"), ("load_force", "20kN")]);
+    p.params.switch_off_position = Some(0.6);
+    let e = simulate(&p, &Options::default()).unwrap_err();
+    assert!(e.is_physical(), "{e}");
+    let SimError::SwitchOffNotReached {
+        position_m,
+        reached_m,
+        ..
+    } = e
+    else {
+        panic!("{e}")
+    };
+    assert_eq!(position_m, 0.6);
+    assert!((reached_m - 0.1).abs() < 1e-3, "reached {reached_m}");
+}
+
+#[test]
+fn a_rule_switches_off_early_by_its_lead_at_the_measured_speed() {
+    let p = with(&[("initial_position", "100mm")]);
+    let speed = 0.7919; // the steady speed of the default design
+    // A lead of 5 mm at the steady speed, from a table whose lead grows with speed.
+    let rule = SwitchOffRule::new(0.6, vec![0.5, 1.0], vec![3.0e-3, 5.0e-3], "rule")
+        .unwrap();
+    let lead = rule.lead(speed);
+    assert!((lead - (3e-3 + 4e-3 * (speed - 0.5))).abs() < 1e-12);
+    let sim = simulate_with(&p, &KEEP, Some(&rule)).unwrap();
+    let y = sim.state_at(sim.metrics.switch_off_time_s).unwrap();
+    let v = y[V];
+    assert!(
+        (y[X] - (0.6 - rule.lead(v))).abs() < 1e-8,
+        "switched off at x = {}, v = {v}: expected 0.6 m - lead {}",
+        y[X],
+        rule.lead(v)
+    );
+    // Same as the plain position trigger at that position.
+    let mut q = p.clone();
+    q.params.switch_off_position = Some(y[X]);
+    let plain = simulate(&q, &Options::default()).unwrap();
+    assert!((plain.metrics.final_position_m - sim.metrics.final_position_m).abs() < 1e-6);
+}
+
+#[test]
+fn a_rule_table_must_be_monotone_and_in_range() {
+    let bad = [
+        (vec![0.5, 1.0], vec![5e-3, 4e-3], "not monotone"),
+        (vec![1.0, 0.5], vec![4e-3, 5e-3], "increase strictly"),
+        (vec![0.5], vec![-1e-3], ">= 0"),
+        (vec![0.5, 1.0], vec![1e-3], "as many"),
+    ];
+    for (speeds, leads, why) in bad {
+        let e = SwitchOffRule::new(0.6, speeds, leads, "rule.table").unwrap_err();
+        assert!(e.to_string().contains(why), "{e}");
+        assert!(e.to_string().contains("rule.table"), "{e}");
+    }
+}
+
+#[test]
+fn cli_switch_off_at_reports_the_new_metrics_in_every_format() {
+    let v = json_of(&[
+        "simulate",
+        "--switch-off-at",
+        "600mm",
+        "--set",
+        "initial_position=100mm",
+        "--format",
+        "json",
+    ]);
+    let m = &v["metrics"];
+    for k in ["switch_off_time_s", "final_position_m", "cycle_time_s"] {
+        assert!(m[k].is_number(), "{k}: {v}");
+    }
+    assert!((m["final_position_m"].as_f64().unwrap() - 0.6).abs() < 1e-3);
+    assert_eq!(v["inputs"]["switch_off_position_m"], 0.6);
+    assert!(v["inputs"]["pulse_off_s"].is_null());
+    let out = advisor()
+        .args(["simulate", "--switch-off-at", "600mm", "--set", "initial_position=100mm"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for label in ["switch-off time", "final position", "cycle time", "at x = 600 mm"] {
+        assert!(text.contains(label), "{label}: {text}");
+    }
+    // Sweeps carry the columns.
+    let out = advisor()
+        .args([
+            "sweep",
+            "--mass",
+            "17,57kg",
+            "--set",
+            "initial_position=100mm",
+            "--set",
+            "switch_off_position=600mm",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = String::from_utf8_lossy(&out.stdout);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let col = |k: &str| header.iter().position(|h| *h == k).unwrap_or_else(|| panic!("{k}"));
+    let x: f64 = row[col("final_position_m")].parse().unwrap();
+    assert!((x - 0.6).abs() < 1e-3, "{x}");
+    let _ = row[col("cycle_time_s")].parse::<f64>().unwrap();
+    let _ = row[col("switch_off_time_s")].parse::<f64>().unwrap();
+}
+
+#[test]
+fn cli_bad_switch_off_input_exits_2_naming_the_flag() {
+    for (args, needle) in [
+        (
+            vec!["simulate", "--switch-off-at", "600mm", "--pulse", "10ms,200ms"],
+            "--pulse and --switch-off-at",
+        ),
+        (
+            vec!["simulate", "--switch-off-at", "600mm", "--set", "pulse_off=0.3"],
+            "--set pulse_off and --switch-off-at",
+        ),
+        (vec!["simulate", "--switch-off-at", "50mm"], "switch_off_position"),
+        (vec!["simulate", "--switch-off-at", "900mm"], "switch_off_position"),
+        (vec!["simulate", "--switch-off-at", "6kg"], "--switch-off-at"),
+    ] {
+        advisor()
+            .args(&args)
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(needle));
+    }
+    // Never reached: a physical failure (exit 1) naming the position reached.
+    advisor()
+        .args([
+            "simulate",
+            "--switch-off-at",
+            "600mm",
+            "--set",
+            "initial_position=100mm",
+            "--set",
+            "load_force=20kN",
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicates::str::contains("never reached the switch-off position"))
+        .stderr(predicates::str::contains("it got to x = 0.1"));
+}
+
+#[test]
+fn a_problem_file_with_both_triggers_is_rejected() {
+    let e = Problem::from_toml(
+        "pulse_off = \"300 ms\"\nswitch_off_position = \"600 mm\"\ninitial_position = \"100 mm\"\n",
+        "f.toml",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("pulse_off, switch_off_position"), "{e}");
+    let ok = Problem::from_toml(
+        "switch_off_position = \"600 mm\"\ninitial_position = \"100 mm\"\n",
+        "f.toml",
+    )
+    .unwrap();
+    // Written back without the unused pulse_off, it reads back equal.
+    assert_eq!(Problem::from_toml(&ok.to_toml(), "again").unwrap(), ok);
+}
