@@ -282,3 +282,182 @@ fn a_problem_file_with_both_triggers_is_rejected() {
     // Written back without the unused pulse_off, it reads back equal.
     assert_eq!(Problem::from_toml(&ok.to_toml(), "again").unwrap(), ok);
 }
+
+// ---------------------------------------------------------------------------------------------
+// advisor control, its files and simulate --rule
+// ---------------------------------------------------------------------------------------------
+
+const CONTROL: [&str; 9] = [
+    "control",
+    "--from",
+    "100mm",
+    "--target",
+    "600mm",
+    "--pmax",
+    "20.63MPa",
+    "--mass",
+    "17kg..57kg",
+];
+
+/// Run the issue's `control` case once, writing its files into a temporary directory.
+fn control_case() -> (tempfile::TempDir, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rule.json");
+    let st = dir.path().join("rule.st");
+    let csv = dir.path().join("rule.csv");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    let (o, s) = (out.to_str().unwrap(), st.to_str().unwrap());
+    args.extend(["--out", o, "--out-st", s, "--format", "json"]);
+    let v = json_of(&args);
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--out", csv.to_str().unwrap()]);
+    advisor().args(&args).assert().success();
+    (dir, v)
+}
+
+fn rule_run(dir: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let rule = dir.join("rule.json");
+    let mut args = vec!["simulate", "--rule", rule.to_str().unwrap(), "--format", "json"];
+    args.extend(extra);
+    json_of(&args)
+}
+
+#[test]
+fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
+    let (dir, v) = control_case();
+    let res = &v["results"];
+    assert_eq!(res["feasible"], true, "{v:#}");
+    let tol = v["tolerance_m"].as_f64().unwrap();
+    assert_eq!(tol, 0.5e-3);
+    let pmax = 20.63e6;
+    // The issue's check: five masses across the envelope, each simulated under the rule file.
+    for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
+        let r = rule_run(dir.path(), &["--mass", mass]);
+        let m = &r["metrics"];
+        let x = m["final_position_m"].as_f64().unwrap();
+        assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
+        assert!(m["peak_pressure_pa"].as_f64().unwrap() <= pmax, "{mass}: {m}");
+        assert_eq!(r["rule"]["inside_envelope"], true, "{mass}: {r:#}");
+        assert_eq!(r["rule"]["within_tolerance"], true, "{mass}");
+        assert_eq!(r["inputs"]["initial_position_m"], 0.1);
+    }
+    // The control answer's own figures are those runs.
+    let worst = res["worst_error_m"].as_f64().unwrap();
+    assert!(worst <= tol && worst > 0.0);
+    assert!((res["tolerance_margin_m"].as_f64().unwrap() - (tol - worst)).abs() < 1e-15);
+    assert!(res["worst_cycle_time_s"].as_f64().unwrap() > 0.5 / 1.3);
+    assert_eq!(res["points"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn loads_outside_the_envelope_are_reported_as_outside_it() {
+    let (dir, _) = control_case();
+    for mass in ["12kg", "70kg"] {
+        let r = rule_run(dir.path(), &["--mass", mass]);
+        assert_eq!(r["rule"]["inside_envelope"], false, "{mass}: {r:#}");
+        let rule = dir.path().join("rule.json");
+        advisor()
+            .args(["simulate", "--rule", rule.to_str().unwrap(), "--mass", mass])
+            .assert()
+            .success()
+            .stdout(predicates::str::contains("outside the envelope the rule was proven for"));
+    }
+    // A load inside is not.
+    let r = rule_run(dir.path(), &["--mass", "40kg", "--target", "550mm"]);
+    assert_eq!(r["rule"]["inside_envelope"], true);
+    assert_eq!(r["rule"]["target_m"], 0.55);
+}
+
+#[test]
+fn control_writes_structured_text_and_csv_with_the_rule() {
+    let (dir, v) = control_case();
+    let st = std::fs::read_to_string(dir.path().join("rule.st")).unwrap();
+    for needle in [
+        "FUNCTION_BLOCK FB_AdvisorStopOnTarget",
+        "VAR_INPUT",
+        "Position_mm : REAL",
+        "Speed_mm_s : REAL",
+        "Target_mm : REAL",
+        "Start : BOOL",
+        "Valve : INT",
+        "EXT_SPEED_MM_S : ARRAY[1..",
+        "EXT_LEAD_MM : ARRAY[1..",
+        "END_FUNCTION_BLOCK",
+    ] {
+        assert!(st.contains(needle), "{needle} missing:\n{st}");
+    }
+    // The table's lead is in the block, in mm.
+    let lead_mm = v["rules"][0]["leads_m"][0].as_f64().unwrap() * 1e3;
+    assert!(st.contains(&format!("{lead_mm:.4}")), "{lead_mm}\n{st}");
+    // Every IF/FOR is closed.
+    for (open, close) in [("IF ", "END_IF;"), ("FOR ", "END_FOR;")] {
+        let opens = st
+            .lines()
+            .filter(|l| l.trim_start().starts_with(open))
+            .count();
+        assert_eq!(opens, st.matches(close).count(), "{open}\n{st}");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("rule.csv")).unwrap();
+    assert!(csv.starts_with("kind,direction,mass_kg,speed_m_s,lead_m,"));
+    for kind in ["design,", "rule,extend,", "point,extend,17,"] {
+        assert!(csv.contains(kind), "{kind}\n{csv}");
+    }
+}
+
+#[test]
+fn control_bad_input_exits_2_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = |from: &str, target: &str, extra: &[&str]| {
+        let mut a = vec![
+            "control", "--from", from, "--target", target, "--pmax", "20.63MPa", "--mass",
+            "17kg..57kg",
+        ];
+        a.extend(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for (args, needle) in [
+        (with("100mm", "900mm", &[]), "--target"),
+        (with("100mm", "600mm", &["--direction", "retract"]), "behind the start"),
+        (with("100mm", "600mm", &["--tolerance", "0mm"]), "--tolerance"),
+        (with("100mm", "600mm", &["--tolerance", "-1mm"]), "--tolerance"),
+        (with("-5mm", "600mm", &[]), "--from"),
+        (with("100mm", "600kg", &[]), "--target"),
+    ] {
+        advisor()
+            .args(&args)
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(needle));
+    }
+    // Rule files: a table that is not monotone, a key with another unit, leads in mm.
+    let good = r#"{"advisor_rule_version": 1,
+        "design": {"opening_m": 0.0003, "response_time_s": 0.0, "throttle_a_m2": null, "throttle_b_m2": null},
+        "from_m": 0.1, "target_m": 0.6, "tolerance_m": 0.0005, "pmax_pa": 2.063e7,
+        "envelope": {"mass_min_kg": 17, "mass_max_kg": 57, "directions": ["extend"]},
+        "rules": [{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}]}"#;
+    for (text, needle) in [
+        (good.replace("[0.001, 0.002]", "[0.002, 0.001]"), "not monotone"),
+        (good.replace("\"leads_m\"", "\"leads_mm\""), "leads_mm"),
+        (good.replace("[0.001, 0.002]", "[1.0, 2.0]"), "in m?"),
+        (good.replace("[0.7, 0.8]", "[700, 800]"), "in m/s?"),
+    ] {
+        let path = dir.path().join("bad.json");
+        std::fs::write(&path, text).unwrap();
+        advisor()
+            .args(["simulate", "--rule", path.to_str().unwrap()])
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(needle));
+    }
+    let path = dir.path().join("good.json");
+    std::fs::write(&path, good).unwrap();
+    advisor()
+        .args(["simulate", "--rule", path.to_str().unwrap(), "--target", "900mm"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--target"));
+    advisor()
+        .args(["simulate", "--rule", path.to_str().unwrap()])
+        .assert()
+        .success();
+}

@@ -18,7 +18,8 @@
 //!    the monotone table whose largest error `max |f(v_k) − L_k|` is least. A point's positioning
 //!    error under the rule is `s·(L_k − f(v_k))`.
 //! 3. **Merit.** Objective: the worst cycle time (rising edge to the stop) over the envelope.
-//!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`, `|error|/tolerance − 1`,
+//!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`, `|error|/(0.9·tolerance) − 1`
+//!    ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the masses between the design points),
 //!    `1 − margin/margin_required` at every point; a run that fails (end of stroke, target
 //!    never reached) violates by [`crate::optimize::FAILED_RUN_VIOLATION`].
 //!
@@ -49,6 +50,9 @@ pub const LEAD_SETTLE_FRACTION: f64 = 0.01;
 pub const LEAD_ITERATIONS: usize = 8;
 /// Rounds of table refinement at in-between masses at most.
 pub const MAX_REFINEMENTS: usize = 3;
+/// The search lands the design points within this fraction of the tolerance, so that the
+/// rule's own re-simulation (and the masses between them) keep a margin to it.
+pub const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
 /// Default positioning tolerance, m (±0.5 mm).
 pub const DEFAULT_TOLERANCE_M: f64 = 0.5e-3;
 
@@ -418,7 +422,7 @@ fn assess(
         let m = &l.metrics;
         let g = [
             m.peak_pressure_pa / spec.pmax_pa - 1.0,
-            error_m.abs() / spec.tolerance_m - 1.0,
+            error_m.abs() / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
             1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
         ];
         violation += g.iter().map(|g| g.max(0.0)).sum::<f64>();
