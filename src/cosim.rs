@@ -84,6 +84,7 @@ fn out_of_range(field: &str, value: f64, range: &str) -> SimError {
         field: field.into(),
         value: value.to_string(),
         range: range.into(),
+        hint: String::new(),
     })
 }
 

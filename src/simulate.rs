@@ -458,6 +458,7 @@ pub fn simulate_with(
             field: name.into(),
             value: value.to_string(),
             range: range.into(),
+            hint: String::new(),
         },
     })?;
     let sense = match problem.direction {

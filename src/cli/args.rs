@@ -4,7 +4,7 @@
 use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{InputError, Problem, PAPER_TOML};
-use advisor::units::{parse_list, Dim};
+use advisor::units::{parse_list, quote, Dim};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -31,7 +31,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub response_time: Option<String>,
     /// Spool response law.
-    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"])]
+    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"], allow_hyphen_values = true)]
     pub response_model: Option<String>,
     /// Throttle area in line A (valve - cap end), e.g. 10mm2, or none.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -40,24 +40,24 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub throttle_b: Option<String>,
     /// Pulse command edges T_ON,T_OFF, e.g. 10ms,210ms.
-    #[arg(long, value_name = "T_ON,T_OFF")]
+    #[arg(long, value_name = "T_ON,T_OFF", allow_hyphen_values = true)]
     pub pulse: Option<String>,
     /// Switch the command off when the rod reaches this position (from the cap end, like
     /// initial_position), e.g. 600mm, instead of at T_OFF; not together with --pulse T_ON,T_OFF.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub switch_off_at: Option<String>,
     /// Direction of motion.
-    #[arg(long, value_parser = ["extend", "retract"])]
+    #[arg(long, value_parser = ["extend", "retract"], allow_hyphen_values = true)]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
     pub p_perm: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
-    #[arg(long, value_parser = ["paper", "realistic"])]
+    #[arg(long, value_parser = ["paper", "realistic"], allow_hyphen_values = true)]
     pub physics: Option<String>,
     /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
 }
 
@@ -69,13 +69,18 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
     /// Sampling interval of --trace and --plot, e.g. 0.1ms.
-    #[arg(long, value_name = "Q", default_value = "0.1ms")]
+    #[arg(
+        long,
+        value_name = "Q",
+        default_value = "0.1ms",
+        allow_hyphen_values = true
+    )]
     pub trace_step: String,
     /// Write the time history as an SVG plot in the style of the paper's Fig. 4.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
     /// Run the design of a rule file (`control --out FILE.json`) under its switch-off rule; the
     /// file's design, start and target apply first, the flags on top.
@@ -84,6 +89,10 @@ pub struct SimulateArgs {
     /// Target of the rule's move (with --rule), e.g. 550mm.
     #[arg(long, value_name = "Q", requires = "rule", allow_hyphen_values = true)]
     pub target: Option<String>,
+    /// Report the wall-clock time (JSON: solver.wall_time_s). Off by default, so that the same
+    /// run prints the same bytes.
+    #[arg(long)]
+    pub timing: bool,
 }
 
 /// What `optimize` optimises.
@@ -104,7 +113,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub speed: Option<String>,
     /// What to optimise.
-    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime)]
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime, allow_hyphen_values = true)]
     pub objective: ObjectiveArg,
     /// Braking-time limit for --objective speed (default: the baseline's braking time).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -113,17 +122,21 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
     /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
-    #[arg(long, value_name = "NAME,NAME...")]
+    #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
     /// Write a design report into DIR: index.html (self-contained), report.md and its SVG figures.
     #[arg(long, value_name = "DIR", visible_alias = "out")]
     pub report: Option<PathBuf>,
+    /// Report the wall-clock time (JSON: wall_time_s). Off by default, so that the same run
+    /// prints the same bytes.
+    #[arg(long)]
+    pub timing: bool,
     /// Write the control-program settings (switch-off lead over speeds x masses) as CSV or JSON (by extension).
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
@@ -138,7 +151,8 @@ pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
         .filter(|(k, _)| !k.is_empty())
         .ok_or_else(|| {
             CliError::Usage(format!(
-                "--set '{text}': expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa"
+                "--set {}: expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa",
+                quote(text)
             ))
         })
 }
@@ -153,7 +167,7 @@ impl ScenarioArgs {
     pub fn base(&self) -> Result<Problem, CliError> {
         Ok(match &self.problem {
             Some(path) => {
-                let src = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+                let src = super::files::read_input("--problem", path)?;
                 Problem::from_toml(&src, &path.display().to_string())?
             }
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
@@ -177,7 +191,7 @@ impl ScenarioArgs {
         ];
         for (&(name, flag), value) in SCENARIO_FLAGS.iter().zip(values) {
             if let Some(v) = value {
-                p.set_text(name, v).map_err(|e| flag_context(e, flag))?;
+                p.set_text(name, v).map_err(|e| e.for_field(flag))?;
             }
         }
         self.check_one_trigger(&p)?;
@@ -189,17 +203,24 @@ impl ScenarioArgs {
             })?;
             let [on, off] = edges[..] else {
                 return Err(CliError::Usage(format!(
-                    "--pulse '{pulse}': expected T_ON,T_OFF, e.g. 10ms,210ms"
+                    "--pulse {}: expected T_ON,T_OFF, e.g. 10ms,210ms",
+                    quote(pulse)
                 )));
             };
-            p.set_value("pulse_on", Some(on))?;
-            p.set_value("pulse_off", Some(off))?;
+            for (name, edge, v) in [("pulse_on", "T_ON", on), ("pulse_off", "T_OFF", off)] {
+                p.set_value(name, Some(v))
+                    .map_err(|e| e.for_field(&format!("--pulse {edge}")))?;
+            }
         }
         for a in &self.set {
             let (k, v) = split_assignment(a)?;
-            p.set_text(k, v)?;
+            p.set_text(k, v)
+                .map_err(|e| e.for_field(&format!("--set {k}")))?;
         }
         p.validate()?;
+        for note in p.notes() {
+            eprintln!("note: {note}");
+        }
         Ok(p)
     }
 }
@@ -238,14 +259,3 @@ impl ScenarioArgs {
     }
 }
 
-/// A unit error of a scenario flag names the flag.
-fn flag_context(e: InputError, flag: &str) -> CliError {
-    CliError::Input(match e {
-        InputError::Unit { cause, .. } => InputError::Unit {
-            at: String::new(),
-            field: flag.into(),
-            cause,
-        },
-        other => other,
-    })
-}
