@@ -14,7 +14,9 @@
 //! gradient points outwards is held there for that iteration (projected LM with an active
 //! set), so the step is not wasted against the bound. A trial whose simulation fails (e.g. the
 //! rod reaches the end of the stroke) counts as a rejected step. Stops when the relative cost
-//! decrease or the scaled step falls below 1e-10, or after `max_iterations`.
+//! decrease or the scaled step falls below 1e-10, or after `max_iterations`. The method is an
+//! argmin `Solver` run by argmin's `Executor` over an `IterState` (θ, residuals, cost); the
+//! termination reason is argmin's ([`Calibration::termination`]).
 //!
 //! **Uncertainty.** Standard error of each parameter from the Jacobian at the optimum:
 //! `cov = s²·(JᵀJ)⁻¹`, `s² = ‖r‖² / (N − p)` (N residuals, p parameters); `None` when JᵀJ is
@@ -31,6 +33,10 @@ use crate::problem::{InputError, Problem};
 use crate::simulate::SimError;
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::validate::{compare, model_at, Measured, ModelSeries, SignalFit};
+use argmin::core::{
+    Error as ArgminError, Executor, IterState, Problem as ArgminProblem, Solver, State,
+    TerminationReason, TerminationStatus, KV,
+};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -257,6 +263,9 @@ pub struct Calibration {
     /// Simulations run.
     pub evaluations: usize,
     pub converged: bool,
+    /// Why the fit stopped (argmin's termination status: `SolverConverged` when `converged`,
+    /// `MaxItersReached` after `max_iterations`).
+    pub termination: TerminationStatus,
     /// Parameters held on a bound at the optimum.
     pub at_bound: Vec<&'static str>,
     /// The problem with the fitted values.
@@ -325,6 +334,134 @@ fn cost(r: &[f64]) -> f64 {
     0.5 * r.iter().map(|v| v * v).sum::<f64>()
 }
 
+/// argmin's state of the fit: parameters θ, residuals r and cost ½‖r‖².
+type FitState = IterState<Vec<f64>, (), (), (), Vec<f64>, f64>;
+
+/// The first damping λ of Levenberg–Marquardt.
+const LAMBDA_START: f64 = 1e-3;
+/// λ at which no downhill step is taken to exist at this resolution.
+const LAMBDA_MAX: f64 = 1e12;
+/// The fit has converged when a step decreases the cost by less than this fraction, or moves no
+/// parameter by more than this fraction of its bounds' span.
+const TOLERANCE: f64 = 1e-10;
+
+/// Levenberg–Marquardt with Marquardt's scaling and an active set on the bounds, as an argmin
+/// [`Solver`] (module header). One iteration: the Jacobian at θ, then λ raised until a trial
+/// lowers the cost (λ ÷ 3 after it) or runs away.
+struct LevenbergMarquardt<'a> {
+    free: &'a [FreeParam],
+    lambda: f64,
+    converged: bool,
+    /// The model at θ (the fitted series when the fit ends).
+    model: ModelSeries,
+    /// The Jacobian at θ, when no step has moved θ since it was computed.
+    jac: Option<DMatrix<f64>>,
+}
+
+impl LevenbergMarquardt<'_> {
+    /// The damped step on the parameters `idx` (not held on a bound), `None` when the system
+    /// is not positive definite.
+    fn step(&self, a: &DMatrix<f64>, g: &DVector<f64>, idx: &[usize]) -> Option<DVector<f64>> {
+        let m = idx.len();
+        let mut sys = DMatrix::zeros(m, m);
+        let mut rhs = DVector::zeros(m);
+        for (u, &ku) in idx.iter().enumerate() {
+            rhs[u] = -g[ku];
+            for (w, &kw) in idx.iter().enumerate() {
+                sys[(u, w)] = a[(ku, kw)];
+            }
+            let d = a[(ku, ku)].max(1e-30);
+            sys[(u, u)] += self.lambda * d;
+        }
+        sys.cholesky().map(|ch| ch.solve(&rhs))
+    }
+}
+
+impl<'f> Solver<&'f Fit<'f>, FitState> for LevenbergMarquardt<'_> {
+    fn name(&self) -> &str {
+        "Levenberg-Marquardt"
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut ArgminProblem<&'f Fit<'f>>,
+        mut state: FitState,
+    ) -> Result<(FitState, Option<KV>), ArgminError> {
+        let free = self.free;
+        let p = free.len();
+        let (Some(theta), Some(r)) = (state.take_param(), state.take_residuals()) else {
+            return Err(ArgminError::msg("the fit starts without parameters"));
+        };
+        let c = state.get_cost();
+        let j = problem.problem("jacobian", |fit| Ok(fit.jacobian(&theta, &r)))??;
+        let g = j.tr_mul(&DVector::from_column_slice(&r));
+        let a = j.tr_mul(&j);
+        self.jac = Some(j);
+        // Active set: on a bound with the descent direction (−g) pointing out of the box.
+        let idx: Vec<usize> = (0..p)
+            .filter(|&k| {
+                let out = (theta[k] <= free[k].lo && g[k] > 0.0)
+                    || (theta[k] >= free[k].hi && g[k] < 0.0);
+                !out
+            })
+            .collect();
+        let keep = |state: FitState, theta, r| Ok((state.param(theta).residuals(r), None));
+        if idx.is_empty() {
+            self.converged = true;
+            return keep(state, theta, r);
+        }
+        while self.lambda < LAMBDA_MAX {
+            let Some(delta) = self.step(&a, &g, &idx) else {
+                self.lambda *= 10.0;
+                continue;
+            };
+            let mut trial = theta.clone();
+            for (u, &k) in idx.iter().enumerate() {
+                trial[k] = (theta[k] + delta[u]).clamp(free[k].lo, free[k].hi);
+            }
+            let moved = (0..p)
+                .map(|k| (trial[k] - theta[k]).abs() / (free[k].hi - free[k].lo))
+                .fold(0.0, f64::max);
+            if moved < TOLERANCE {
+                self.converged = true;
+                return keep(state, theta, r);
+            }
+            // A trial whose simulation fails counts as a rejected step.
+            match problem.problem("residuals", |fit| Ok(fit.residuals(&trial)))? {
+                Ok((rt, mt)) if cost(&rt) < c => {
+                    let ct = cost(&rt);
+                    self.converged = c - ct <= TOLERANCE * c || ct < 1e-30;
+                    self.model = mt;
+                    self.jac = None;
+                    self.lambda = (self.lambda / 3.0).max(1e-9);
+                    return Ok((state.param(trial).residuals(rt).cost(ct), None));
+                }
+                _ => self.lambda *= 4.0,
+            }
+        }
+        // λ ran away: no downhill step exists at this resolution.
+        self.converged = true;
+        keep(state, theta, r)
+    }
+
+    fn terminate(&mut self, _state: &FitState) -> TerminationStatus {
+        if self.converged {
+            TerminationStatus::Terminated(TerminationReason::SolverConverged)
+        } else {
+            TerminationStatus::NotTerminated
+        }
+    }
+}
+
+/// A simulation error raised inside argmin's executor, back as itself. The solver raises no
+/// other error of its own but a start without parameters, which `calibrate` rules out.
+fn sim_error(e: ArgminError) -> SimError {
+    e.downcast::<SimError>().unwrap_or(SimError::Solver {
+        time_s: 0.0,
+        reason: "the calibration's solver failed",
+    })
+}
+
 /// Fit `free` to `measured`, starting from the problem's values (clamped into the bounds).
 pub fn calibrate(
     problem: &Problem,
@@ -349,87 +486,36 @@ pub fn calibrate(
         evaluations: AtomicUsize::new(0),
     };
     let p = free.len();
-    let mut theta: Vec<f64> = free.iter().map(|f| f.start).collect();
-    let (mut r, start_model) = fit.residuals(&theta)?;
+    let theta0: Vec<f64> = free.iter().map(|f| f.start).collect();
+    let (r0, start_model) = fit.residuals(&theta0)?;
     let before = compare(measured, &start_model);
-    let cost_before = cost(&r);
-    let mut c = cost_before;
-    let mut model = start_model;
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    let mut converged = false;
-    let mut jac: Option<DMatrix<f64>> = None;
-    while iterations < settings.max_iterations && !converged {
-        iterations += 1;
-        let j = fit.jacobian(&theta, &r)?;
-        let rv = DVector::from_column_slice(&r);
-        let g = j.tr_mul(&rv);
-        let a = j.tr_mul(&j);
-        // Active set: on a bound with the descent direction (−g) pointing out of the box.
-        let active: Vec<bool> = (0..p)
-            .map(|k| {
-                (theta[k] <= free[k].lo && g[k] > 0.0) || (theta[k] >= free[k].hi && g[k] < 0.0)
-            })
-            .collect();
-        let idx: Vec<usize> = (0..p).filter(|&k| !active[k]).collect();
-        jac = Some(j);
-        if idx.is_empty() {
-            converged = true;
-            break;
-        }
-        let mut accepted = false;
-        while lambda < 1e12 {
-            let m = idx.len();
-            let mut sys = DMatrix::zeros(m, m);
-            let mut rhs = DVector::zeros(m);
-            for (u, &ku) in idx.iter().enumerate() {
-                rhs[u] = -g[ku];
-                for (w, &kw) in idx.iter().enumerate() {
-                    sys[(u, w)] = a[(ku, kw)];
-                }
-                let d = a[(ku, ku)].max(1e-30);
-                sys[(u, u)] += lambda * d;
-            }
-            let Some(delta) = sys.clone().cholesky().map(|ch| ch.solve(&rhs)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let mut trial = theta.clone();
-            for (u, &k) in idx.iter().enumerate() {
-                trial[k] = (theta[k] + delta[u]).clamp(free[k].lo, free[k].hi);
-            }
-            let moved = (0..p)
-                .map(|k| (trial[k] - theta[k]).abs() / (free[k].hi - free[k].lo))
-                .fold(0.0, f64::max);
-            if moved < 1e-10 {
-                converged = true;
-                break;
-            }
-            match fit.residuals(&trial) {
-                Ok((rt, mt)) if cost(&rt) < c => {
-                    let ct = cost(&rt);
-                    if c - ct <= 1e-10 * c || ct < 1e-30 {
-                        converged = true;
-                    }
-                    theta = trial;
-                    r = rt;
-                    c = ct;
-                    model = mt;
-                    lambda = (lambda / 3.0).max(1e-9);
-                    accepted = true;
-                    break;
-                }
-                _ => lambda *= 4.0,
-            }
-        }
-        if !accepted && !converged {
-            // λ ran away: no downhill step exists at this resolution.
-            converged = true;
-        }
-        if accepted {
-            jac = None;
-        }
-    }
+    let cost_before = cost(&r0);
+    let solver = LevenbergMarquardt {
+        free,
+        lambda: LAMBDA_START,
+        converged: false,
+        model: start_model,
+        jac: None,
+    };
+    let res = Executor::new(&fit, solver)
+        .configure(|s| {
+            s.param(theta0)
+                .residuals(r0)
+                .cost(cost_before)
+                .max_iters(settings.max_iterations as u64)
+        })
+        .run()
+        .map_err(sim_error)?;
+    let state = res.state();
+    let (Some(theta), Some(r)) = (state.get_param().cloned(), state.get_residuals().cloned())
+    else {
+        return Err(sim_error(ArgminError::msg("the fit ended without parameters")));
+    };
+    let c = state.get_cost();
+    let iterations = state.get_iter() as usize;
+    let termination = state.get_termination_status().clone();
+    let converged = termination == TerminationStatus::Terminated(TerminationReason::SolverConverged);
+    let LevenbergMarquardt { model, jac, .. } = res.solver;
     let j = match jac {
         Some(j) => j,
         None => fit.jacobian(&theta, &r)?,
@@ -467,6 +553,7 @@ pub fn calibrate(
         iterations,
         evaluations: fit.evaluations.load(Ordering::Relaxed),
         converged,
+        termination,
         at_bound,
         problem: fitted,
         model,

@@ -442,11 +442,22 @@ pub fn pulse_command_csv(problem: &Problem) -> String {
         (p.pulse_off, 0.0),
         (problem.end_time(), 0.0),
     ];
-    let mut s = String::from("time,spool_command\n");
-    for (t, v) in rows {
-        let _ = writeln!(s, "{},{}", num(t), v);
+    #[derive(serde::Serialize)]
+    struct Row {
+        time: String,
+        spool_command: String,
     }
-    s
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    for (t, v) in rows {
+        // Writing to memory cannot fail.
+        let _ = w.serialize(Row {
+            time: num(t),
+            spool_command: format!("{v}"),
+        });
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
 /// FMI 3.0 platform tuple of the machine this library was built for (`x86_64-linux`, …) and the

@@ -7,6 +7,27 @@
 //!
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
 //! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
+//!
+//! # Front door
+//!
+//! The types most embedders need are re-exported here: a [`Problem`] (the paper's actuator by
+//! default, changed with [`Problem::set_text`] or a problem file, [`Problem::from_toml`]),
+//! [`simulate()`] with its [`SimulateOptions`] giving a [`Simulation`] and its [`Metrics`], and
+//! [`optimize()`] with its [`OptimizeSettings`] (the optimizer's; the solver's and calibration's
+//! settings stay in [`solver`] and [`calibrate`]). One design, simulated:
+//!
+//! ```
+//! use advisor::{simulate, Problem, SimulateOptions};
+//! let mut problem = Problem::default(); // the paper's actuator, Table 1
+//! problem.set_text("opening", "0.42mm")?;
+//! let run = simulate(&problem, &SimulateOptions::default())?;
+//! assert!(run.metrics.braking_time_s > 0.0 && run.metrics.peak_pressure_pa > 1e6);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! More in `examples/`: `simulate.rs` (one design's metrics), `sweep.rs` (a parameter study),
+//! `optimize.rs` (the fastest-braking design under a pressure limit); run one with
+//! `cargo run --release --example simulate`.
 
 pub mod analysis;
 pub mod calibrate;
@@ -29,3 +50,8 @@ pub mod study;
 pub mod surrogate;
 pub mod units;
 pub mod validate;
+
+pub use metrics::Metrics;
+pub use optimize::{optimize, OptimizeResult, Settings as OptimizeSettings};
+pub use problem::Problem;
+pub use simulate::{simulate, Options as SimulateOptions, SimError, Simulation};

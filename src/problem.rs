@@ -11,6 +11,7 @@
 //! naming the key and its line.
 
 use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS, VAPOUR_PRESSURE_PA};
+use crate::spelling::names;
 use crate::solver::Method;
 use crate::units::{
     bare_number, check_bare_si, format_quantity, parse_list, parse_quantity, quote, shorten,
@@ -143,22 +144,7 @@ pub enum Direction {
     Retract,
 }
 
-impl Direction {
-    pub const NAMES: [&'static str; 2] = ["extend", "retract"];
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Extend => "extend",
-            Self::Retract => "retract",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "extend" => Some(Self::Extend),
-            "retract" => Some(Self::Retract),
-            _ => None,
-        }
-    }
-}
+names!(Direction; Extend => "extend", Retract => "retract");
 
 /// How the spool follows its command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -172,27 +158,7 @@ pub enum ResponseModel {
     Instant,
 }
 
-impl ResponseModel {
-    /// All names, as written in problem files and on the command line.
-    pub const NAMES: [&'static str; 3] = ["ramp", "first-order", "instant"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Ramp => "ramp",
-            Self::FirstOrder => "first-order",
-            Self::Instant => "instant",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "ramp" => Some(Self::Ramp),
-            "first-order" | "first_order" => Some(Self::FirstOrder),
-            "instant" => Some(Self::Instant),
-            _ => None,
-        }
-    }
-}
+names!(ResponseModel; Ramp => "ramp", FirstOrder => "first-order" | "first_order", Instant => "instant");
 
 /// Cavitation model choice (the floor is `vapour_pressure`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -206,24 +172,7 @@ pub enum CavitationModel {
     Vapour,
 }
 
-impl CavitationModel {
-    pub const NAMES: [&'static str; 3] = ["none", "clamp", "vapour"];
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "none" => Some(Self::None),
-            "clamp" => Some(Self::Clamp),
-            "vapour" | "vapor" => Some(Self::Vapour),
-            _ => None,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Clamp => "clamp",
-            Self::Vapour => "vapour",
-        }
-    }
-}
+names!(CavitationModel; None => "none", Clamp => "clamp", Vapour => "vapour" | "vapor");
 
 /// A named set of physics options (issue 7): `paper` reproduces the paper's figures,
 /// `realistic` adds what a real oil and a real cylinder do.
@@ -236,22 +185,7 @@ pub enum Physics {
     Realistic,
 }
 
-impl Physics {
-    pub const NAMES: [&'static str; 2] = ["paper", "realistic"];
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "paper" => Some(Self::Paper),
-            "realistic" => Some(Self::Realistic),
-            _ => None,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Realistic => "realistic",
-        }
-    }
-}
+names!(Physics; Paper => "paper", Realistic => "realistic");
 
 /// End-stop stiffness of the realistic preset, N/m (a steel stop: E·A/l ≈ 2e11·1e-3/0.2).
 pub const REALISTIC_STOP_STIFFNESS: f64 = 1e9;
@@ -321,7 +255,7 @@ fn line_of(src: &str, offset: usize) -> usize {
 }
 
 /// The names a choice key takes (`response_model` → `ramp | first-order | instant`).
-fn choice_names(name: &str) -> Option<&'static [&'static str]> {
+pub fn choice_names(name: &str) -> Option<&'static [&'static str]> {
     match name {
         "response_model" => Some(&ResponseModel::NAMES),
         "cavitation" => Some(&CavitationModel::NAMES),

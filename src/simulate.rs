@@ -127,7 +127,7 @@ impl SwitchOffRule {
         }
         if let Some(w) = speeds_m_s
             .windows(2)
-            .find(|w| !(w[1] > w[0]) || !w[0].is_finite() || !w[1].is_finite())
+            .find(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) || !w[0].is_finite() || !w[1].is_finite())
         {
             return Err(bad(format!(
                 "speeds must increase strictly (m/s): {} then {}",
@@ -700,6 +700,9 @@ impl Simulation {
 
     /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
     pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
+        /// Grid times of a trace are whole picoseconds (a trace step is far coarser); dividing
+        /// the rounded count gives the nearest double to the decimal time.
+        const TICKS_PER_S: f64 = 1e12;
         let Some(last) = self.steps.last() else {
             return Vec::new();
         };
@@ -708,7 +711,12 @@ impl Simulation {
         let mut rows = Vec::with_capacity(n + 2);
         let mut k = 0;
         for i in 0..=n + 1 {
-            let t = if i <= n { i as f64 * dt } else { t_end };
+            // On the grid, rounded to whole ticks: 0.344, not 0.34400000000000003.
+            let t = if i <= n {
+                (i as f64 * dt * TICKS_PER_S).round() / TICKS_PER_S
+            } else {
+                t_end
+            };
             if i == n + 1 && (t - n as f64 * dt).abs() < 1e-12 {
                 break;
             }

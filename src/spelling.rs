@@ -8,6 +8,38 @@
 //! their library names ([`Setting`]) and are worded through a [`Spelling`] ([`Describe`]); their
 //! `Display` uses [`Plain`], and the binary supplies its own spelling with the flags.
 
+/// The names of a C-like enum, from one list: `NAMES` (every name, in declaration order),
+/// `name()` and `from_name()` (which also takes the aliases after `|`; with `fold = f`, the
+/// text is first mapped by `str::f`, e.g. `to_ascii_lowercase`). The command line's choices
+/// come from `NAMES` too, so a name is written once. `name()` is an exhaustive match: a new
+/// variant without a name does not compile.
+macro_rules! names {
+    ($ty:ident $(, fold = $fold:ident)?; $($var:ident => $name:literal $(| $alias:literal)*),+ $(,)?) => {
+        impl $ty {
+            /// Every name, in declaration order, as written in problem files and on the command
+            /// line.
+            pub const NAMES: [&'static str; [$($name),+].len()] = [$($name),+];
+
+            /// The name of `self`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Self::$var => $name,)+
+                }
+            }
+
+            /// The value named `s` (a name of [`Self::NAMES`] or an alias).
+            pub fn from_name(s: &str) -> Option<Self> {
+                $(let folded = s.$fold(); let s = folded.as_str();)?
+                match s {
+                    $($name $(| $alias)* => Some(Self::$var),)+
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+pub(crate) use names;
+
 /// A setting a message refers to, by the library's name for it: a problem parameter or choice
 /// (`mass`, `physics`) or an option of a library call (optimize's `pmax`, fit's `inputs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

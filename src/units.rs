@@ -747,7 +747,15 @@ pub fn check_bare_si(value: f64, dim: Dim, text_for_hint: &str) -> Result<f64, U
 
 /// Reads one quantity (number with optional unit) and returns it in SI.
 ///
-/// `parse_quantity("0.32mm", Dim::Length) == Ok(3.2e-4)`.
+/// ```
+/// use advisor::units::{parse_quantity, Dim};
+/// let opening = parse_quantity("0.32mm", Dim::Length)?;
+/// assert!((opening - 3.2e-4).abs() < 1e-15);
+/// let pmax = parse_quantity("20.63MPa", Dim::Pressure)?;
+/// assert!((pmax - 20.63e6).abs() < 1e-6);
+/// assert!(parse_quantity("3kg", Dim::Length).is_err()); // a mass is not a length
+/// # Ok::<(), advisor::units::UnitError>(())
+/// ```
 ///
 /// # Errors
 /// Any [`UnitError`] about a single value: empty text, not a number, not
@@ -975,6 +983,47 @@ fn display_units(dim: Dim) -> &'static [(&'static str, f64, f64)] {
     }
 }
 
+impl Dim {
+    /// The one unit tables and plots show this dimension in, and the factor from SI to it
+    /// (`value × factor`): MPa, mm, mm², s, kg, m/s; other dimensions in their SI unit.
+    pub fn display_unit(self) -> (&'static str, f64) {
+        match self {
+            Dim::Pressure | Dim::BulkModulus => ("MPa", 1e-6),
+            Dim::Area => ("mm²", 1e6),
+            Dim::Length => ("mm", 1e3),
+            other => (other.si_unit(), 1.0),
+        }
+    }
+}
+
+/// A value in its dimension's [`Dim::display_unit`] with a fixed number of decimals, as result
+/// tables show it (the `optimize` table, the design report): times and speeds with 4 decimals
+/// (`0.0684 s`, `1.0148 m/s`), pressures and lengths with 3 (`20.630 MPa`, `18.663 mm`).
+///
+/// ```
+/// use advisor::units::{format_fixed, Dim};
+/// assert_eq!(format_fixed(20.63e6, Dim::Pressure), "20.630 MPa");
+/// assert_eq!(format_fixed(0.018663, Dim::Length), "18.663 mm");
+/// assert_eq!(format_fixed(0.0684, Dim::Time), "0.0684 s");
+/// ```
+pub fn format_fixed(value_si: f64, dim: Dim) -> String {
+    let (unit, factor) = dim.display_unit();
+    let decimals = match dim {
+        Dim::Time | Dim::Velocity => 4,
+        _ => 3,
+    };
+    let v = match dim {
+        // the report's and the optimize table's arithmetic: Pa / 1e6
+        Dim::Pressure | Dim::BulkModulus => value_si / 1e6,
+        _ => value_si * factor,
+    };
+    if unit.is_empty() {
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.decimals$} {unit}")
+    }
+}
+
 /// Significant digits of [`format_quantity`].
 const DISPLAY_DIGITS: usize = 4;
 
@@ -990,6 +1039,22 @@ fn round_sig(x: f64, sig: usize) -> f64 {
 /// Formats a finite number with `sig` significant digits, without trailing zeros; scientific
 /// notation outside 1e-3 ..< 1e6.
 fn format_number(x: f64, sig: usize) -> String {
+    format_significant(x, sig, 6)
+}
+
+/// The crate's number formatter: `sig` significant digits (1 to 17) without trailing zeros, in
+/// scientific notation (`2.5e6`) when the decimal exponent (after rounding) is below −3 or at
+/// least `sci_from`. Non-finite values print as Rust does (`NaN`, `inf`). [`format_quantity`]
+/// uses it with 4 digits, the plots' tick labels with 4 digits and scientific from 1e5.
+///
+/// ```
+/// use advisor::units::format_significant;
+/// assert_eq!(format_significant(20.63, 4, 6), "20.63");
+/// assert_eq!(format_significant(0.30000000000000004, 4, 6), "0.3");
+/// assert_eq!(format_significant(2.5e6, 4, 6), "2.5e6");
+/// assert_eq!(format_significant(2.5e6, 4, 7), "2500000");
+/// ```
+pub fn format_significant(x: f64, sig: usize, sci_from: i32) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
@@ -1000,7 +1065,7 @@ fn format_number(x: f64, sig: usize) -> String {
         Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
         None => (sci.as_str(), 0),
     };
-    if (-3..6).contains(&exp) {
+    if (-3..sci_from).contains(&exp) {
         let decimals = usize::try_from(decimals as i32 - exp).unwrap_or(0);
         trim_zeros(&format!("{x:.decimals$}")).to_string()
     } else {
@@ -1080,6 +1145,12 @@ pub fn format_distinct(value_si: f64, other_si: f64, unit: DisplayUnit) -> Strin
 /// `0.01` s → `"10 ms"`, `1.6e-5` m² → `"16 mm2"`, `0` → `"0 Pa"`.
 /// Units are ASCII; the result parses back with [`parse_quantity`].
 /// Dimensionless values have no unit (`"0.5"`).
+///
+/// ```
+/// use advisor::units::{format_quantity, Dim};
+/// assert_eq!(format_quantity(2.063e7, Dim::Pressure), "20.63 MPa");
+/// assert_eq!(format_quantity(0.01, Dim::Time), "10 ms");
+/// ```
 pub fn format_quantity(value_si: f64, dim: Dim) -> String {
     if value_si == 0.0 || !value_si.is_finite() {
         let num = if value_si == 0.0 {

@@ -26,15 +26,9 @@ impl Fixture {
             .assert()
             .success();
         advisor()
-            .args([
-                "sweep",
-                "--mass",
-                "27,37,47",
-                "--opening",
-                "0.22,0.32,0.42mm",
-                "--out",
-                f.s("data.csv"),
-            ])
+            .arg("sweep")
+            .args(SMALL_GRID)
+            .args(["--out", f.s("data.csv")])
             .assert()
             .success();
         advisor()

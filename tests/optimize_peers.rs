@@ -1,18 +1,17 @@
 //! Issue 5 verification, pinned: on the reduced problems of `benches/optimize.rs` (harness in
-//! `tests/peers`), both peers (COBYLA with constraints, Nelder–Mead on a penalised objective,
-//! each from the baseline with first steps 0.02–0.3) stall from the smallest first step, ours
-//! reaches the band from every seed and every first radius, and on the second problem it
-//! enters the 1 % band of the brute-force optimum in no more simulations than the fastest run
-//! of either peer. Measured (`cargo bench --bench optimize`, the bisection's 21 simulations
+//! `tests/peers`), our optimizer with default settings enters the 1 % band of the brute-force
+//! optimum in no more simulations than the fastest run of either peer (COBYLA with constraints,
+//! Nelder–Mead on a penalised objective, each from the baseline with first steps 0.02–0.3), both
+//! peers stall from the smallest first step, and ours reaches the band from every seed and every
+//! first radius. Measured (`cargo bench --bench optimize`, the bisection's 21 simulations
 //! included), with the converged metrics of issue 11:
 //!
-//! * 47 kg, 20.63 MPa: ours 36 (seeds 1–5), COBYLA 31–39 in 4 of 5 starts, Nelder–Mead 38–51 in
-//!   4 of 5; ours with first radius 0.02–0.3: 34–61. Before issue 11 ours needed 27 here and
-//!   beat both peers; with the braking time now free of tolerance noise COBYLA's starts with
-//!   rhobeg 0.1 and 0.2 (31, 33) are faster than ours, so that comparison is not asserted for
-//!   this problem;
+//! * 47 kg, 20.63 MPa: ours 26 (seeds 1–5), COBYLA 31–39 in 4 of 5 starts, Nelder–Mead 38–51 in
+//!   4 of 5; ours with first radius 0.02–0.3: 26–79. (With the QP's back-off at 1e-5, below the
+//!   converged kernel's 2.5e-5 variation of the steady speed with the response time, ours
+//!   needed 36 here: steps along the speed limit were rejected as infeasible by less than that.)
 //! * 57 kg, 15 MPa: ours 27, COBYLA 33–38 in 3 of 5, Nelder–Mead 36–54 in 4 of 5; ours with first
-//!   radius 0.02–0.3: 27–122.
+//!   radius 0.02–0.3: 27–123.
 
 mod peers;
 
@@ -20,18 +19,16 @@ use peers::{
     cobyla_run, nelder_mead_run, ours, Reduced, Row, BAND, MASS, OPENING, PMAX, SECOND, STEPS,
 };
 
-/// Pinned simulations to the band for the default settings (measured 36 at 47 kg, 27 at 57 kg).
-const MAX_SIMS_TO_BAND: [usize; 2] = [40, 30];
-/// Whether ours is asserted to need no more simulations than the fastest peer run (see above).
-const NO_LATER_THAN_PEERS: [bool; 2] = [false, true];
+/// Pinned simulations to the band for the default settings (measured 26 at 47 kg, 27 at 57 kg).
+const MAX_SIMS_TO_BAND: usize = 30;
 
 fn fastest(rows: &[Row]) -> Option<usize> {
     rows.iter().filter_map(|r| r.to_band.map(|h| h.0)).min()
 }
 
 #[test]
-fn ours_never_stalls_and_reaches_the_band_as_pinned() {
-    for (k, (mass, pmax, opening)) in [(MASS, PMAX, OPENING), SECOND].into_iter().enumerate() {
+fn ours_reaches_the_band_no_later_than_either_peer_and_never_stalls() {
+    for (mass, pmax, opening) in [(MASS, PMAX, OPENING), SECOND] {
         let r = Reduced::new(mass, pmax, opening);
         let (t_star, _) = r.brute_force();
         let target = BAND * t_star;
@@ -68,13 +65,12 @@ fn ours_never_stalls_and_reaches_the_band_as_pinned() {
                 .unwrap_or_else(|| panic!("{mass}, seed {seed}: never within 1 % of {t_star}"))
                 .0;
             assert!(
-                n <= peer_best || !NO_LATER_THAN_PEERS[k],
+                n <= peer_best,
                 "{mass}, seed {seed}: {n} simulations, a peer {peer_best}"
             );
             assert!(
-                n <= MAX_SIMS_TO_BAND[k],
-                "{mass}, seed {seed}: {n} simulations to the band (pinned {})",
-                MAX_SIMS_TO_BAND[k]
+                n <= MAX_SIMS_TO_BAND,
+                "{mass}, seed {seed}: {n} simulations to the band (pinned {MAX_SIMS_TO_BAND})"
             );
         }
         for h in STEPS {

@@ -4,7 +4,9 @@
 use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{InputError, Problem, PAPER_TOML};
+use advisor::problem::{Direction, Physics, ResponseModel};
 use advisor::units::{parse_list, quote, Dim};
+use clap::builder::PossibleValuesParser;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -31,7 +33,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub response_time: Option<String>,
     /// Spool response law.
-    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"], allow_hyphen_values = true)]
+    #[arg(long, value_name = "MODEL", value_parser = PossibleValuesParser::new(ResponseModel::NAMES), allow_hyphen_values = true)]
     pub response_model: Option<String>,
     /// Throttle area in line A (valve - cap end), e.g. 10mm2, or none.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -47,14 +49,14 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub switch_off_at: Option<String>,
     /// Direction of motion.
-    #[arg(long, value_parser = ["extend", "retract"], allow_hyphen_values = true)]
+    #[arg(long, value_parser = PossibleValuesParser::new(Direction::NAMES), allow_hyphen_values = true)]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
     pub p_perm: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
-    #[arg(long, value_parser = ["paper", "realistic"], allow_hyphen_values = true)]
+    #[arg(long, value_parser = PossibleValuesParser::new(Physics::NAMES), allow_hyphen_values = true)]
     pub physics: Option<String>,
     /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
@@ -121,7 +123,8 @@ pub struct OptimizeArgs {
     /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
-    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
+    /// Free design variables: opening,response_time,throttle_a,throttle_b (the default) and
+    /// relief_pressure (the cracking pressure of the cross-port relief valves).
     #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).

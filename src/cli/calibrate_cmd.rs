@@ -5,7 +5,8 @@
 
 use super::args::{split_assignment, Format, ScenarioArgs};
 use super::error::CliError;
-use super::output::{design_json, scenario_line};
+use super::output::{design_json, header};
+use advisor::contract::physics_json;
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
 use advisor::calibrate::{calibrate, free_params, Settings};
 use advisor::params::spec;
@@ -112,6 +113,7 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
                 "evaluations": c.evaluations,
                 "converged": c.converged,
                 "problem": design_json(&c.problem),
+                "physics": physics_json(&c.problem),
                 "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
                 "rrmse_definition": RRMSE_NOTE,
             });
@@ -119,7 +121,7 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
         }
         Format::Table => {
             let mut s = String::new();
-            let _ = writeln!(s, "calibrate: {}", scenario_line(&problem));
+            header(&mut s, "calibrate", &problem);
             let _ = writeln!(
                 s,
                 "measured: {} ({} rows); {} iterations, {} simulations{}",

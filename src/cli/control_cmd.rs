@@ -4,12 +4,13 @@
 
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
+use super::files;
 use super::optimize_cmd::design_space_of;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
 use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use advisor::problem::{Direction, InputError, Problem};
-use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
+use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
 use clap::Args;
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -105,22 +106,53 @@ fn directions(text: &str) -> Result<Vec<Direction>, CliError> {
     Ok(out)
 }
 
+/// The flags that state a move over a load envelope, shared by `control` and
+/// `optimize --objective cycle-time` (the same problem with another rule).
+pub(super) struct MoveFlags<'a> {
+    pub from: &'a str,
+    pub target: &'a str,
+    pub pmax: &'a str,
+    pub tolerance: &'a str,
+    pub stroke_margin: Option<&'a str>,
+    pub free: Option<&'a str>,
+    pub mass_points: usize,
+    pub max_evaluations: usize,
+    pub scenario: &'a ScenarioArgs,
+    pub rule: RuleKind,
+}
+
 /// The flags' problem and control specification.
 fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
-    if args.scenario.pulse.is_some() || args.scenario.switch_off_at.is_some() {
+    move_spec(&MoveFlags {
+        from: &args.from,
+        target: &args.target,
+        pmax: &args.pmax,
+        tolerance: &args.tolerance,
+        stroke_margin: args.stroke_margin.as_deref(),
+        free: args.free.as_deref(),
+        mass_points: args.mass_points,
+        max_evaluations: args.max_evaluations,
+        scenario: &args.scenario,
+        rule: RuleKind::SpeedTable,
+    })
+}
+
+/// The problem and control specification of a move's flags.
+pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliError> {
+    if f.scenario.pulse.is_some() || f.scenario.switch_off_at.is_some() {
         return Err(CliError::Usage(
-            "control sets the switch-off itself: drop --pulse and --switch-off-at".into(),
+            "the switch-off is what is designed here: drop --pulse and --switch-off-at".into(),
         ));
     }
     // --mass and --direction name the envelope here, not one scenario.
-    let mut scenario = args.scenario.clone();
+    let mut scenario = f.scenario.clone();
     scenario.mass = None;
     scenario.direction = None;
     let problem = scenario.problem()?;
-    let from_m = quantity(&args.from, Dim::Length, "--from")?;
-    let target_m = quantity(&args.target, Dim::Length, "--target")?;
-    let masses_kg = match &args.scenario.mass {
-        Some(m) => masses(m, args.mass_points)?,
+    let from_m = quantity(f.from, Dim::Length, "--from")?;
+    let target_m = quantity(f.target, Dim::Length, "--target")?;
+    let masses_kg = match &f.scenario.mass {
+        Some(m) => masses(m, f.mass_points)?,
         None => vec![problem.params.mass],
     };
     let forward = if target_m >= from_m {
@@ -128,28 +160,48 @@ fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
     } else {
         Direction::Retract
     };
-    let directions = match &args.scenario.direction {
+    let directions = match &f.scenario.direction {
         Some(d) => directions(d)?,
         None => vec![forward],
     };
-    let stroke_margin_m = match &args.stroke_margin {
+    let stroke_margin_m = match f.stroke_margin {
         Some(t) => quantity(t, Dim::Length, "--stroke-margin")?,
         None => DEFAULT_STROKE_MARGIN_FRACTION * problem.params.stroke,
     };
     let spec = ControlSpec {
         from_m,
         target_m,
-        pmax_pa: quantity(&args.pmax, Dim::Pressure, "--pmax")?,
+        pmax_pa: quantity(f.pmax, Dim::Pressure, "--pmax")?,
         masses_kg,
         directions,
-        tolerance_m: quantity(&args.tolerance, Dim::Length, "--tolerance")?,
+        tolerance_m: quantity(f.tolerance, Dim::Length, "--tolerance")?,
         stroke_margin_m,
-        space: design_space_of(args.free.as_deref(), &problem)?,
-        rule: RuleKind::SpeedTable,
-        max_evaluations: args.max_evaluations.max(1),
+        space: design_space_of(f.free, &problem)?,
+        rule: f.rule,
+        max_evaluations: f.max_evaluations.max(1),
     };
     spec.validate(&problem).map_err(flagged)?;
     Ok((problem, spec))
+}
+
+/// Run the search of `spec`; a specification error names its flag, no design is exit 1.
+pub(super) fn solve(problem: &Problem, spec: &ControlSpec) -> Result<ControlResult, CliError> {
+    control::control(problem, spec).map_err(|e| match e {
+        control::ControlError::Input(i) => flagged(i),
+        other => CliError::Infeasible(other.to_string()),
+    })
+}
+
+/// The exit-1 answer of a search that landed no design within the limits: its text on stdout.
+pub(super) fn unmet(spec: &ControlSpec, output: String) -> CliError {
+    CliError::Unmet {
+        output,
+        message: format!(
+            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above",
+            format_quantity(spec.tolerance_m, Dim::Length),
+            format_quantity(spec.pmax_pa, Dim::Pressure)
+        ),
+    }
 }
 
 /// A specification error names its flag.
@@ -166,10 +218,7 @@ fn flagged(e: InputError) -> CliError {
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     let (problem, spec) = spec(args)?;
-    let r = control::control(&problem, &spec).map_err(|e| match e {
-        control::ControlError::Input(i) => flagged(i),
-        other => CliError::Infeasible(other.to_string()),
-    })?;
+    let r = solve(&problem, &spec)?;
     let file = RuleFile::of(&spec, &r);
     if let Some(path) = &args.out {
         let text = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
@@ -177,10 +226,10 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
         } else {
             format!("{:#}\n", result_json(&spec, &r, &file))
         };
-        std::fs::write(path, text).map_err(|e| CliError::io(path, e))?;
+        files::write_file("--out", path, text)?;
     }
     if let Some(path) = &args.out_st {
-        std::fs::write(path, st::structured_text(&file)).map_err(|e| CliError::io(path, e))?;
+        files::write_file("--out-st", path, st::structured_text(&file))?;
     }
     let text = match args.format {
         Format::Json => format!("{:#}\n", result_json(&spec, &r, &file)),
@@ -189,12 +238,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     if r.feasible {
         Ok(text)
     } else {
-        print!("{text}");
-        Err(CliError::Infeasible(format!(
-            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above",
-            format_quantity(spec.tolerance_m, Dim::Length),
-            format_quantity(spec.pmax_pa, Dim::Pressure)
-        )))
+        Err(unmet(&spec, text))
     }
 }
 
@@ -304,12 +348,35 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
 
 /// The table for people.
 fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
+    let mut s = table_head("advisor control", p, spec, r);
+    for (dir, rule) in &r.best.rules {
+        let _ = writeln!(
+            s,
+            "switch-off rule, {} (switch off when the distance to go <= lead at the measured speed):",
+            dir.name()
+        );
+        let _ = writeln!(s, "  {:>12}  {:>10}", "speed m/s", "lead mm");
+        for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
+            let _ = writeln!(s, "  {v:>12.4}  {:>10.3}", l * 1e3);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "a constant lead per direction {} enough",
+        if r.constant_lead_enough { "would be" } else { "would not be" }
+    );
+    table_checks(&mut s, spec, r);
+    s
+}
+
+/// The first lines of a move's table: the move, the physics and the design.
+pub(super) fn table_head(title: &str, p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
     let mut s = String::new();
     let len = |x: f64| format_quantity(x, Dim::Length);
     let (lo, hi) = spec.mass_range();
     let _ = writeln!(
         s,
-        "advisor control: move {} -> {}, tolerance ±{}, pmax {}, masses {} .. {} ({} points), {}",
+        "{title}: move {} -> {}, tolerance ±{}, pmax {}, masses {} .. {} ({} points), {}",
         len(spec.from_m),
         len(spec.target_m),
         len(spec.tolerance_m),
@@ -334,22 +401,11 @@ fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
         format_quantity(d.response_time_s, Dim::Time)
     );
     let _ = writeln!(s, "  throttle A / B         {} / {}", area(d.throttle_a_m2), area(d.throttle_b_m2));
-    for (dir, rule) in &r.best.rules {
-        let _ = writeln!(
-            s,
-            "switch-off rule, {} (switch off when the distance to go <= lead at the measured speed):",
-            dir.name()
-        );
-        let _ = writeln!(s, "  {:>12}  {:>10}", "speed m/s", "lead mm");
-        for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
-            let _ = writeln!(s, "  {v:>12.4}  {:>10.3}", l * 1e3);
-        }
-    }
-    let _ = writeln!(
-        s,
-        "a constant lead per direction {} enough",
-        if r.constant_lead_enough { "would be" } else { "would not be" }
-    );
+    s
+}
+
+/// The last lines of a move's table: every point simulated under the rule, and the summary.
+pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
     let _ = writeln!(s, "checked under the rule (* = a mass between the design points):");
     let _ = writeln!(
         s,
@@ -376,11 +432,10 @@ fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
     let worst = r.worst_error_m();
     let _ = writeln!(
         s,
-        "worst cycle time {:.4} s; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations",
-        r.worst_cycle_time_s(),
+        "worst cycle time {}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations",
+        format_fixed(r.worst_cycle_time_s(), Dim::Time),
         worst * 1e3,
         (spec.tolerance_m - worst) * 1e3,
         r.evaluations
     );
-    s
 }

@@ -274,6 +274,15 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         models.push(model);
     }
     let file = ModelFile::new(&args.data.display().to_string(), models);
+    // Data of absurd magnitude (1e200) can give coefficients that are not finite: no such file
+    // is written (predict could not read it back).
+    file.check().map_err(|e| {
+        CliError::Usage(format!(
+            "{}: the fit is not usable: {} (are the values of a sensible magnitude?)",
+            args.data.display(),
+            e.describe(&FLAGS)
+        ))
+    })?;
     write("--out", &args.out, &file.to_json())?;
     Ok(out)
 }
@@ -370,7 +379,21 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
             // Each extrapolation once, in the models' order.
             for m in &models {
                 let (x, w) = m.point(&at).map_err(usage)?;
-                prediction.insert(m.response.name.clone(), m.predict(&x));
+                let y = m.predict(&x);
+                if !y.is_finite() {
+                    // A hand-edited or damaged model (huge coefficients): no number to give.
+                    return Err(CliError::Usage(format!(
+                        "{}: the model of '{}' gives no finite value at this point (the model file \
+                         is damaged: fit it again)",
+                        args.model
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        m.response.name
+                    )));
+                }
+                prediction.insert(m.response.name.clone(), y);
                 for w in w.iter().map(ToString::to_string) {
                     if !warnings.contains(&w) {
                         warnings.push(w);
@@ -391,7 +414,12 @@ fn table(j: &serde_json::Value) -> String {
     for key in ["at", "solution", "prediction"] {
         if let Some(obj) = j.get(key).and_then(|v| v.as_object()) {
             for (k, v) in obj {
-                s.push_str(&format!("{key:<11} {k:<24} {v}\n"));
+                // A number in the unit its column names (`peak_pressure_pa` in MPa), not 17 digits.
+                let shown = v.as_f64().map_or_else(
+                    || v.to_string(),
+                    |x| advisor::units::format_quantity(x, column_dim(k)),
+                );
+                s.push_str(&format!("{key:<11} {k:<24} {shown}\n"));
             }
         }
     }

@@ -4,7 +4,7 @@ use super::spelling::FLAGS;
 pub use advisor::contract::design_json;
 use advisor::metrics::Metrics;
 use advisor::params::PARAMS;
-use advisor::problem::Problem;
+use advisor::problem::{choice_names, Problem, CHOICE_KEYS};
 use advisor::simulate::Simulation;
 use advisor::spelling::sentences;
 use advisor::units::{format_quantity, Dim};
@@ -33,24 +33,26 @@ pub fn params_table() -> String {
             p.doc
         );
     }
-    let _ = writeln!(
-        s,
-        "{:<22} {:<10} {:<14} {:<34} spool response law",
-        "response_model", "", "ramp", "ramp | first-order | instant"
-    );
-    let _ = writeln!(
-        s,
-        "{:<22} {:<10} {:<14} {:<34} direction of motion",
-        "direction", "", "extend", "extend | retract"
-    );
-    let _ = writeln!(
-        s,
-        "{:<22} {:<10} {:<14} {:<34} integration method (rtol sets its accuracy)",
-        "method",
-        "",
-        advisor::solver::Method::default().name(),
-        advisor::solver::Method::NAMES.join(" | ")
-    );
+    // The choices (every key of CHOICE_KEYS), with the default problem's value.
+    let d = Problem::default();
+    for key in CHOICE_KEYS {
+        let (default, meaning) = match key {
+            "response_model" => (d.response_model.name(), "spool response law"),
+            "direction" => (d.direction.name(), "direction of motion"),
+            "cavitation" => (
+                d.cavitation.name(),
+                "cavitation model below vapour_pressure (clamp: pressure floor; vapour: vapour fraction)",
+            ),
+            "physics" => (
+                d.physics.name(),
+                "preset applied first: realistic = vapour cavitation, entrained air, end stops",
+            ),
+            "method" => (d.method.name(), "integration method (rtol sets its accuracy)"),
+            _ => ("", ""),
+        };
+        let names = choice_names(key).map_or(String::new(), |n| n.join(" | "));
+        let _ = writeln!(s, "{key:<22} {:<10} {default:<14} {names:<34} {meaning}", "");
+    }
     s
 }
 
@@ -83,6 +85,40 @@ pub fn scenario_line(p: &Problem) -> String {
             |x| format!("at x = {}", format_quantity(x, Dim::Length))
         ),
     )
+}
+
+/// The header of a run's table: `COMMAND: scenario`, the physics, and every parameter the
+/// scenario line does not show that differs from the paper's problem (set by `--set`, a
+/// problem file or the preset), so that the table says what was run.
+pub fn header(s: &mut String, command: &str, p: &Problem) {
+    let _ = writeln!(s, "{command}: {}", scenario_line(p));
+    let _ = writeln!(s, "physics: {}", p.physics_summary());
+    // Shown by the scenario line (or the physics line) already.
+    const SHOWN: [&str; 8] = [
+        "mass",
+        "opening",
+        "response_time",
+        "throttle_a",
+        "throttle_b",
+        "pulse_on",
+        "pulse_off",
+        "vapour_pressure",
+    ];
+    let paper = Problem::default();
+    let changed: Vec<String> = PARAMS
+        .iter()
+        .filter(|spec| !SHOWN.contains(&spec.name))
+        .filter(|spec| spec.get(&p.params) != spec.get(&paper.params))
+        .map(|spec| {
+            let v = spec
+                .get(&p.params)
+                .map_or("none".into(), |v| format_quantity(v, spec.dim));
+            format!("{} = {v}", spec.name)
+        })
+        .collect();
+    if !changed.is_empty() {
+        let _ = writeln!(s, "changed from the paper's problem: {}", changed.join(", "));
+    }
 }
 
 /// Metrics table lines.
@@ -131,8 +167,7 @@ pub fn metrics_table(s: &mut String, m: &Metrics) {
 /// `simulate` table; the wall time only with `--timing` (`wall_time_s`).
 pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "advisor simulate: {}", scenario_line(p));
-    let _ = writeln!(s, "physics: {}", p.physics_summary());
+    header(&mut s, "advisor simulate", p);
     metrics_table(&mut s, &sim.metrics);
     if !sim.warnings.is_empty() {
         let _ = writeln!(s, "warnings:");

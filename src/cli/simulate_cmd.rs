@@ -25,7 +25,7 @@ fn rule_problem(args: &SimulateArgs, path: &std::path::Path) -> Result<(Problem,
             "--rule sets the switch-off: drop --pulse and --switch-off-at".into(),
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+    let text = files::read_input("--rule", path)?;
     let file = RuleFile::parse(&text, &path.display().to_string())?;
     let base = args.scenario.base()?;
     let direction = match &args.scenario.direction {
@@ -56,7 +56,7 @@ fn rule_problem(args: &SimulateArgs, path: &std::path::Path) -> Result<(Problem,
         Direction::Extend => target_m > x0,
         Direction::Retract => target_m < x0,
     };
-    if !(target_m > 0.0 && target_m < stroke) || !ahead {
+    if !(target_m > 0.0 && target_m < stroke && ahead) {
         return Err(CliError::Input(InputError::BadValue {
             at: String::new(),
             field: "--target".into(),

@@ -5,7 +5,8 @@
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
 use super::files;
-use super::output::{design_json, scenario_line};
+use super::output::{design_json, header};
+use advisor::contract::physics_json;
 use advisor::report::plot::{panels_svg, Panel, Series};
 use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
 use clap::Args;
@@ -50,6 +51,7 @@ pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
             let out = json!({
                 "signals": signals_json(&v.signals),
                 "problem": design_json(&problem),
+                "physics": physics_json(&problem),
                 "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
                 "rrmse_definition": RRMSE_NOTE,
             });
@@ -57,7 +59,7 @@ pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
         }
         Format::Table => {
             let mut s = String::new();
-            let _ = writeln!(s, "validate: {}", scenario_line(&problem));
+            header(&mut s, "validate", &problem);
             let _ = writeln!(
                 s,
                 "measured: {} ({} rows)",

@@ -15,6 +15,13 @@ pub enum TableError {
     Csv { message: String },
     #[error("no column '{column}' (columns: {available})")]
     UnknownColumn { column: String, available: String },
+    /// A header names a column twice: which one a name means would be a guess.
+    #[error("column '{column}' appears twice in the header (columns {first} and {second})")]
+    DuplicateColumn {
+        column: String,
+        first: usize,
+        second: usize,
+    },
 }
 
 impl TableError {
@@ -38,12 +45,21 @@ impl Table {
         let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(text.as_bytes());
-        let columns = r
+        let columns: Vec<String> = r
             .headers()
             .map_err(TableError::csv)?
             .iter()
             .map(str::to_string)
             .collect();
+        for (j, c) in columns.iter().enumerate() {
+            if let Some(i) = columns[..j].iter().position(|o| o == c) {
+                return Err(TableError::DuplicateColumn {
+                    column: c.clone(),
+                    first: i + 1,
+                    second: j + 1,
+                });
+            }
+        }
         let rows = r
             .records()
             .map(|rec| {
@@ -74,18 +90,27 @@ impl Table {
     }
 }
 
+/// Column-name suffixes and the dimension of the SI values they mark, tried in this order
+/// (`_m_s` before `_m` and `_s`).
+pub const COLUMN_SUFFIXES: [(&str, Dim); 6] = [
+    ("_pa", Dim::Pressure),
+    ("_m2", Dim::Area),
+    ("_m_s", Dim::Velocity),
+    ("_m", Dim::Length),
+    ("_s", Dim::Time),
+    ("_kg", Dim::Mass),
+];
+
+/// The unit suffix of a column and its dimension (`peak_pressure_pa` → `("_pa", Pressure)`).
+pub fn column_suffix(column: &str) -> Option<(&'static str, Dim)> {
+    COLUMN_SUFFIXES
+        .iter()
+        .find(|(s, _)| column.ends_with(s))
+        .copied()
+}
+
 /// The dimension of a column's SI values, from its suffix (for quantities given for a column,
 /// e.g. a contour level); dimensionless without a known suffix.
 pub fn column_dim(column: &str) -> Dim {
-    [
-        ("_pa", Dim::Pressure),
-        ("_m2", Dim::Area),
-        ("_m_s", Dim::Velocity),
-        ("_m", Dim::Length),
-        ("_s", Dim::Time),
-        ("_kg", Dim::Mass),
-    ]
-    .iter()
-    .find(|(s, _)| column.ends_with(s))
-    .map_or(Dim::Dimensionless, |(_, d)| *d)
+    column_suffix(column).map_or(Dim::Dimensionless, |(_, d)| d)
 }

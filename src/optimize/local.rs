@@ -283,9 +283,12 @@ mod tests {
                 "from {u0:?}: t_sp {} ms",
                 d.response_time_s * 1e3
             );
-            // Feasible, on the limit, within the back-off of the QP (1e-5 of v_req).
+            // Feasible, on the limit, within twice the back-off of the QP.
             let v = 2500.0 * d.opening_m;
-            assert!((1.0..1.0 + 2e-5).contains(&v), "from {u0:?}: v {v}");
+            assert!(
+                (1.0..1.0 + 2.0 * trust::BACKOFF).contains(&v),
+                "from {u0:?}: v {v}"
+            );
             // Measured 26 and 29 (the start included).
             assert!(sims <= 35, "from {u0:?}: {sims} simulations");
             // It stopped on the radius, argmin's count of simulations matches the evaluator's

@@ -48,7 +48,9 @@ pub use state::SearchState;
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;
+use crate::numerics::bisect::{bisect, Bisection};
 use crate::simulate::{simulate, Options, SimError};
+use std::cell::RefCell;
 
 /// A design variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -344,12 +346,14 @@ fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
 /// The baseline bisection stops when the opening is known to this fraction of its upper bound.
 pub const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
 
-/// Find the baseline design for a pressure limit.
+/// Find the baseline design for a pressure limit: the smallest and the largest opening, then a
+/// bisection between them ([`crate::numerics::bisect`], argmin's executor) until the opening is
+/// known to [`BASELINE_OPENING_TOLERANCE`] of its upper bound.
 pub fn baseline(
     base: &Problem,
     pmax_pa: f64,
     opening_bounds: (f64, f64),
-) -> Result<BaselineOutcome, SimError> {
+) -> Result<BaselineOutcome, OptimizeError> {
     let (lo, hi) = opening_bounds;
     let design = |o: f64| Design {
         opening_m: o,
@@ -358,11 +362,18 @@ pub fn baseline(
         throttle_b_m2: None,
         relief_pressure_pa: None,
     };
-    let mut trail = Vec::new();
-    let mut eval = |o: f64| {
+    let trail = RefCell::new(Vec::new());
+    let eval = |o: f64| {
         let e = evaluate(base, &design(o));
-        trail.push(e.clone());
+        trail.borrow_mut().push(e.clone());
         e
+    };
+    let found = |evaluation: Evaluation, trail: Vec<Evaluation>| {
+        Ok(BaselineOutcome::Found(Baseline {
+            evaluation,
+            evaluations: trail.len(),
+            trail,
+        }))
     };
     let low = eval(lo);
     if !peak_ok(&low, pmax_pa) {
@@ -370,26 +381,14 @@ pub fn baseline(
     }
     let high = eval(hi);
     if peak_ok(&high, pmax_pa) {
-        return Ok(BaselineOutcome::Found(Baseline {
-            evaluation: high,
-            evaluations: trail.len(),
-            trail,
-        }));
+        return found(high, trail.into_inner());
     }
-    let (mut a, mut b, mut best) = (lo, hi, low);
-    while (b - a) > BASELINE_OPENING_TOLERANCE * hi {
-        let m = 0.5 * (a + b);
-        let e = eval(m);
-        if peak_ok(&e, pmax_pa) {
-            a = m;
-            best = e;
-        } else {
-            b = m;
-        }
-    }
-    Ok(BaselineOutcome::Found(Baseline {
-        evaluation: best,
-        evaluations: trail.len(),
-        trail,
-    }))
+    let test = |o: f64| {
+        let e = eval(o);
+        Ok((peak_ok(&e, pmax_pa), e))
+    };
+    let tolerance = BASELINE_OPENING_TOLERANCE * hi;
+    let (b, _) = bisect(test, Bisection::new(lo, hi), tolerance, u64::MAX)
+        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    found(b.pass_found.unwrap_or(low), trail.into_inner())
 }

@@ -18,7 +18,7 @@
 //! subject to  g_k(c) + a_kᵀs + β ≤ t_k,  t_k ≥ 0,  |s_j| ≤ Δ,  0 ≤ c_j + s_j ≤ 1
 //! ```
 //!
-//! with a small back-off β = 1e-5 so that a step aimed at an active limit lands inside it.
+//! with a small back-off β = 1e-4 so that a step aimed at an active limit lands inside it.
 //! `H₊` is `H` with its negative eigenvalues set to zero: the QP must be convex, and along a
 //! direction of negative curvature the model is then linear, so a slope there carries the step to
 //! the trust-region bound, where the minimiser of the true model lies too. The objective is normalised by `|f(c)|`, so ρ weighs a unit of
@@ -35,11 +35,14 @@ use nalgebra::{DMatrix, DVector};
 
 /// Penalty weight of the elastic variables, per unit of normalised violation.
 const RHO: f64 = 100.0;
-/// The step aims this far inside each linearised constraint (normalised units, 10 ppm of the
+/// The step aims this far inside each linearised constraint (normalised units, 100 ppm of the
 /// limit): a step aimed exactly at an active limit lands on either side of it by the model's and
-/// the integration's error (the steady speed varies by ~5e-8 with the response time alone), and
-/// a design violating by 1e-8 loses to every feasible one.
-const BACKOFF: f64 = 1e-5;
+/// the integration's error, and a design violating by 1e-8 loses to every feasible one. With the
+/// converged kernel of issue 11 the steady speed at a fixed opening varies with the response time
+/// alone by up to 2.5e-5 of v_req (47 kg, 20.63 MPa: 2.54e-5 at t_sp = 20 ms); at 1e-5 half the
+/// steps along the speed limit were rejected as infeasible by less than that, and the warm start
+/// needed 15 simulations to the 1 % band instead of 5 (tests/optimize_peers.rs).
+pub(super) const BACKOFF: f64 = 1e-4;
 
 /// A local model `m(c + s) = value + gradᵀs + ½ sᵀ hess s`.
 #[derive(Debug, Clone, PartialEq)]

@@ -17,27 +17,59 @@ pub const CONTROL_COLUMNS: [&str; 9] = [
     "braking_time_s",
 ];
 
+/// A number as Rust prints it (shortest text that reads back, `47` not `47.0`), empty when
+/// absent: the cells of the control CSV.
+fn cell<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&v.map_or(String::new(), |v| format!("{v}")))
+}
+
+/// One row of the control CSV, in the order of [`CONTROL_COLUMNS`] (the field names).
+#[derive(serde::Serialize)]
+struct CsvRow {
+    #[serde(serialize_with = "cell")]
+    opening_m: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    steady_speed_m_s: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    mass_kg: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    switch_off_lead_m: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    lead_mass_minus_10_m: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    lead_mass_plus_10_m: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    lead_spread_m: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    stopping_distance_m: Option<f64>,
+    #[serde(serialize_with = "cell")]
+    braking_time_s: Option<f64>,
+}
+
 /// CSV with the header [`CONTROL_COLUMNS`]; an empty field where a run failed.
 pub fn to_csv(table: &ControlTable) -> String {
-    let mut s = CONTROL_COLUMNS.join(",");
-    s.push('\n');
-    let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
-    for r in &table.rows {
-        let fields = [
-            format!("{}", r.opening_m),
-            f(r.steady_speed_m_s),
-            format!("{}", r.mass_kg),
-            f(r.switch_off_lead_m),
-            f(r.lead_mass_minus_10_m),
-            f(r.lead_mass_plus_10_m),
-            f(r.lead_spread_m),
-            f(r.stopping_distance_m),
-            f(r.braking_time_s),
-        ];
-        s.push_str(&fields.join(","));
-        s.push('\n');
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    if table.rows.is_empty() {
+        // serde writes the header with the first row; a table without rows still has one
+        let _ = w.write_record(CONTROL_COLUMNS);
     }
-    s
+    for r in &table.rows {
+        // Writing to memory cannot fail.
+        let _ = w.serialize(CsvRow {
+            opening_m: Some(r.opening_m),
+            steady_speed_m_s: r.steady_speed_m_s,
+            mass_kg: Some(r.mass_kg),
+            switch_off_lead_m: r.switch_off_lead_m,
+            lead_mass_minus_10_m: r.lead_mass_minus_10_m,
+            lead_mass_plus_10_m: r.lead_mass_plus_10_m,
+            lead_spread_m: r.lead_spread_m,
+            stopping_distance_m: r.stopping_distance_m,
+            braking_time_s: r.braking_time_s,
+        });
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
 /// JSON: the design, what the lead means, and the rows.

@@ -4,7 +4,7 @@
 //! suffix.
 
 use super::plot::{fmt_num, heatmap_svg, panels_svg, Grid, Panel, PlotError, Series};
-use crate::numerics::table::{Table, TableError};
+use crate::numerics::table::{column_suffix, Table, TableError};
 
 /// Why a sweep plot could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -77,21 +77,14 @@ pub fn display(column: &str) -> Display {
             scale,
         };
     }
-    let (unit, scale, stem) = [
-        ("_pa", "MPa", 1e-6),
-        ("_m2", "mm²", 1e6),
-        ("_m_s", "m/s", 1.0),
-        ("_m", "mm", 1e3),
-        ("_s", "s", 1.0),
-        ("_kg", "kg", 1.0),
-    ]
-    .iter()
-    .find_map(|(suf, unit, scale)| {
-        column
-            .strip_suffix(suf)
-            .map(|stem| (*unit, *scale, stem.to_string()))
-    })
-    .unwrap_or(("", 1.0, column.to_string()));
+    let (unit, scale, stem) = column_suffix(column)
+        .and_then(|(suffix, dim)| {
+            let (unit, scale) = dim.display_unit();
+            column
+                .strip_suffix(suffix)
+                .map(|stem| (unit, scale, stem.to_string()))
+        })
+        .unwrap_or(("", 1.0, column.to_string()));
     let label = stem.replace('_', " ");
     Display {
         symbol: label.clone(),

@@ -16,7 +16,7 @@
 
 use super::shard::{self, PartHeader};
 use super::{metric_values, Row, RowSink, METRIC_COLUMNS};
-use crate::spelling::{diagnostics, sentences, Spelling};
+use crate::spelling::{diagnostics, names, sentences, Spelling};
 use std::io::Write;
 
 /// How rows are written.
@@ -28,42 +28,21 @@ pub enum RowFormat {
     Json,
 }
 
-impl RowFormat {
-    pub const NAMES: [&'static str; 2] = ["csv", "json"];
+names!(RowFormat; Csv => "csv", Json => "json");
 
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Csv => "csv",
-            Self::Json => "json",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "csv" => Some(Self::Csv),
-            "json" => Some(Self::Json),
-            _ => None,
-        }
-    }
-}
-
-/// One CSV line (with its `\n`) of `fields`.
+/// One CSV line (with its `\n`) of `fields`, by [`csv::Writer`]: a field is quoted only when
+/// it holds `,`, `"`, CR or LF, a `"` doubled (RFC 4180).
 fn csv_line(fields: impl Iterator<Item = String>) -> String {
-    let mut line = String::new();
-    for (i, f) in fields.enumerate() {
-        if i > 0 {
-            line.push(',');
-        }
-        if f.contains([',', '"', '\n', '\r']) {
-            line.push('"');
-            line.push_str(&f.replace('"', "\"\""));
-            line.push('"');
-        } else {
-            line.push_str(&f);
-        }
-    }
-    line.push('\n');
-    line
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // Writing to memory cannot fail, and the fields are UTF-8 (they are `String`s).
+    let bytes = w
+        .write_record(fields.collect::<Vec<_>>())
+        .ok()
+        .and_then(|()| w.into_inner().ok())
+        .unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
 }
 
 fn value_text(v: &serde_json::Value) -> String {

@@ -132,6 +132,12 @@ pub enum MeasuredError {
         column: String,
         text: String,
     },
+    #[error("row {row}, column {column}: {text} is beyond any measurement (the magnitude of a value in SI units is at most {MAX_MEASURED_SI:e})")]
+    Implausible {
+        row: usize,
+        column: String,
+        text: String,
+    },
     #[error("row {row}, column time_s: a time is needed in every row")]
     MissingTime { row: usize },
     #[error("row {row}, column time_s: {time} s is negative (the run starts at 0)")]
@@ -263,15 +269,28 @@ pub fn parse_measured(text: &str) -> Result<Measured, MeasuredError> {
     Ok(out)
 }
 
+/// Largest magnitude of a measured value in SI units (1 TPa, 10⁹ km, 10¹² s): far beyond any
+/// real signal, and small enough that the errors computed from it (squares, sums) stay finite.
+pub const MAX_MEASURED_SI: f64 = 1e12;
+
 fn number(text: &str, row: usize, column: &str) -> Result<f64, MeasuredError> {
-    text.parse::<f64>()
+    let v = text
+        .parse::<f64>()
         .ok()
         .filter(|v| v.is_finite())
         .ok_or_else(|| MeasuredError::NotANumber {
             row,
             column: column.into(),
             text: text.into(),
-        })
+        })?;
+    if v.abs() > MAX_MEASURED_SI {
+        return Err(MeasuredError::Implausible {
+            row,
+            column: column.into(),
+            text: crate::units::shorten(text).into_owned(),
+        });
+    }
+    Ok(v)
 }
 
 #[cfg(test)]

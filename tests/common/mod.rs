@@ -141,3 +141,7 @@ pub fn required(cmd: &str, dir: &std::path::Path) -> Vec<String> {
 pub fn takes_a_path_or_text(value: &str) -> bool {
     value.contains("FILE") || value.contains("DIR") || value.contains(".json") || value == "TITLE"
 }
+
+/// The flags of a small 3 × 3 sweep over mass and opening (the paper's masses around 37 kg and
+/// openings around 0.32 mm): data for `fit`, `predict` and `plot-sweep` tests.
+pub const SMALL_GRID: [&str; 4] = ["--mass", "27,37,47", "--opening", "0.22,0.32,0.42mm"];

@@ -4,17 +4,21 @@
 //! draw: [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG
 //! files). The builder formats; it simulates nothing. No I/O here.
 
-use super::plot::{bar_chart_svg, heatmap_svg, panels_svg, Grid as HeatGrid, Marker, Panel};
+use super::plot::{panels_svg, Marker, Panel};
 use super::plot::{PlotError, Series};
 use super::time_history_svg;
-use crate::analysis::control::{Cell, ControlTable};
-use crate::analysis::{DesignAnalysis, PhysicsRun, SensitivityRun, ZERO_VOLUME_STEP_M3};
+use crate::analysis::control::ControlTable;
+use crate::analysis::{DesignAnalysis, PhysicsRun};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::{Design, OptimizeResult};
-use crate::params::{spec, PARAMS, VAPOUR_PRESSURE_PA};
+use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
-use crate::units::{format_quantity, Dim};
+use crate::units::{format_fixed, format_quantity, Dim};
+
+mod studies;
+
+use studies::{map_figures, sensitivity};
 
 /// Why a report could not be built: a figure could not be drawn.
 pub type ReportError = PlotError;
@@ -175,16 +179,16 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
 // formatting (the same as the `optimize` table)
 
 pub fn fmt_time(s: f64) -> String {
-    format!("{s:.4} s")
+    format_fixed(s, Dim::Time)
 }
 pub fn fmt_pressure(pa: f64) -> String {
-    format!("{:.3} MPa", pa / 1e6)
+    format_fixed(pa, Dim::Pressure)
 }
 pub fn fmt_speed(v: f64) -> String {
-    format!("{v:.4} m/s")
+    format_fixed(v, Dim::Velocity)
 }
 pub fn fmt_distance(m: f64) -> String {
-    format!("{:.3} mm", m * 1e3)
+    format_fixed(m, Dim::Length)
 }
 fn fmt_area(a: Option<f64>) -> String {
     a.map_or("none".into(), |a| format_quantity(a, Dim::Area))
@@ -224,7 +228,33 @@ fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
     })
 }
 
-/// Build the report.
+/// What every section builder needs: the input and what is derived from it once.
+struct Ctx<'a> {
+    problem: &'a Problem,
+    pmax_pa: f64,
+    r: &'a OptimizeResult,
+    optimized: bool,
+    spelling: &'a dyn Spelling,
+    a: &'a DesignAnalysis,
+    /// The problem's parameters.
+    q: &'a Params,
+    /// The reported design and its metrics.
+    design: Design,
+    best: Metrics,
+    /// The baseline's metrics, when there is a baseline.
+    bm: Option<Metrics>,
+    /// What the design is called: "recommended", "given design" or "closest (infeasible)".
+    label: &'static str,
+}
+
+impl Ctx<'_> {
+    /// The spelling of setting `name` (a flag, or a plain name).
+    fn setting(&self, name: &'static str) -> String {
+        self.spelling.spell(Setting::Name(name))
+    }
+}
+
+/// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
 pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     let ReportInput {
         problem,
@@ -234,10 +264,6 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         spelling,
         analysis: a,
     } = input;
-    let setting = |name| spelling.spell(Setting::Name(name));
-    let best = a.metrics;
-    let design = a.design;
-    let base_eval = a.baseline;
     let label = if !optimized {
         "given design"
     } else if r.feasible {
@@ -245,8 +271,19 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     } else {
         "closest (infeasible)"
     };
-
-    let mut sections = Vec::new();
+    let c = Ctx {
+        problem,
+        pmax_pa,
+        r,
+        optimized,
+        spelling,
+        a,
+        q: &problem.params,
+        design: a.design,
+        best: a.metrics,
+        bm: a.baseline.map(|(_, m)| m),
+        label,
+    };
     let mut warnings: Vec<String> = Vec::new();
     if !r.feasible {
         warnings.push(format!(
@@ -255,8 +292,43 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             fmt_speed(r.required_speed_m_s)
         ));
     }
+    let mut sections = vec![
+        problem_section(&c),
+        comparison_section(&c),
+        // the same design under both physics (issue 7): the pressure limit's margin in each
+        physics_section(problem, &a.physics, pmax_pa),
+        time_history_section(&c, &mut warnings)?,
+        frontier_section(&c)?,
+        response_time_section(&c)?,
+        maps_section(&c, &mut warnings)?,
+        sensitivity(&a.sensitivity, &c.best, label)?,
+        control_section(&c),
+    ];
+    closing_warnings(&c, &mut warnings);
+    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
+    let q = c.q;
+    Ok(Report {
+        title: format!(
+            "Braking design report — m = {}, pmax = {}",
+            format_quantity(q.mass, Dim::Mass),
+            fmt_pressure(pmax_pa)
+        ),
+        sections,
+        control: a.control.clone(),
+    })
+}
 
-    // 1. problem
+/// Section 1: The problem: limits, pulse, direction, response model and the parameters (the design
+/// variables only when the design was given).
+fn problem_section(c: &Ctx) -> Section {
+    let Ctx {
+        problem,
+        pmax_pa,
+        r,
+        optimized,
+        ..
+    } = *c;
+    let setting = |name| c.setting(name);
     let q = &problem.params;
     let mut rows = vec![
         vec![
@@ -308,7 +380,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             rows.push(vec![p.name.into(), format_quantity(v, p.dim), p.doc.into()]);
         }
     }
-    sections.push(section(
+    section(
         SECTIONS[0],
         vec![
             Block::Text(format!(
@@ -321,9 +393,18 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             Block::Text("Assumptions and limits of the model:".into()),
             Block::List(assumptions()),
         ],
-    ));
+    )
+}
 
-    // 2. baseline vs recommended
+/// Section 2: Baseline against the reported design: design values, metrics, margin.
+fn comparison_section(c: &Ctx) -> Section {
+    let Ctx {
+        pmax_pa,
+        best,
+        label,
+        ..
+    } = *c;
+    let (base_eval, design) = (c.a.baseline, c.design);
     let names = ["opening", "response time", "throttle A", "throttle B"];
     let bd = base_eval.map(|(d, _)| design_values(&d));
     let rd = design_values(&design);
@@ -370,12 +451,20 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 .into(),
         ));
     }
-    sections.push(section(SECTIONS[1], blocks));
+    section(SECTIONS[1], blocks)
+}
 
-    // 2b. the same design under both physics (issue 7): the pressure limit's margin in each
-    sections.push(physics_section(problem, &a.physics, pmax_pa));
-
-    // 3. time histories (Fig. 4 style)
+/// Section 3: Time histories (Fig. 4 style) of the baseline and the design, with their simulation
+/// warnings and stroke margins.
+fn time_history_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        label,
+        spelling,
+        a,
+        ..
+    } = *c;
+    let base_eval = a.baseline;
     let mut blocks = Vec::new();
     let names: Vec<&str> = match base_eval {
         Some(_) => vec!["baseline", label],
@@ -421,9 +510,15 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     if rec_rest.is_none() {
         warnings.push("stroke margin: not available (no dense output)".into());
     }
-    sections.push(section(SECTIONS[3], blocks));
+    Ok(section(SECTIONS[3], blocks))
+}
 
-    // 4. frontier
+/// Section 4: The speed ↔ braking-time frontier of the search.
+fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        r, optimized, bm, ..
+    } = *c;
+    let setting = |name| c.setting(name);
     let pts: Vec<_> = r
         .frontier
         .iter()
@@ -501,9 +596,20 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 .collect(),
         ));
     }
-    sections.push(section(SECTIONS[4], blocks));
+    Ok(section(SECTIONS[4], blocks))
+}
 
-    // 5. braking time against response time (Fig. 8 style)
+/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
+/// ±20 %.
+fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
     let rt = &a.response_time;
     let mut series: Vec<Series> = rt
         .masses_kg
@@ -551,16 +657,28 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         hlines: vec![],
         log_x: false,
     };
-    sections.push(section(
+    Ok(section(
         SECTIONS[5],
         vec![figure(
             "response-time",
             "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
             panels_svg(&[panel], 1000, 440)?,
         )],
-    ));
+    ))
+}
 
-    // 6 and 8 share one study: openings × masses (each mass also ±10 %)
+/// Section 6: The peak-pressure and braking-time maps over speed × mass (Figs. 6–7 read as maps).
+fn maps_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        bm,
+        label,
+        pmax_pa,
+        ..
+    } = *c;
     let (openings, grid_masses) = (&a.openings_m, &a.masses_kg);
     let mut blocks = vec![Block::Text(format!(
         "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
@@ -583,15 +701,20 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             &map.cells,
             pmax_pa,
             tb_level,
-            &mut warnings,
+            warnings,
         )?);
     }
-    sections.push(section(SECTIONS[6], blocks));
+    Ok(section(SECTIONS[6], blocks))
+}
 
-    // 7. sensitivity
-    sections.push(sensitivity(&a.sensitivity, &best, label)?);
-
-    // 8. control table
+/// Section 8: The control-program table: switch-off lead against speed and mass.
+fn control_section(c: &Ctx) -> Section {
+    let Ctx {
+        a,
+        design,
+        spelling,
+        ..
+    } = *c;
     let control = a.control.clone();
     let rows = control
         .rows
@@ -609,7 +732,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             ]
         })
         .collect();
-    sections.push(section(
+    section(
         SECTIONS[8],
         vec![
             Block::Text(format!(
@@ -622,9 +745,19 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
                 rows,
             ),
         ],
-    ));
+    )
+}
 
-    // 9. warnings
+/// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
+/// range.
+fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
+    let Ctx {
+        q,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
     if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
         warnings.push(format!(
             "cavitation: none for the {label} design (min pressure {} ≥ {})",
@@ -661,244 +794,4 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
             extra.join(", ")
         )
     });
-    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
-
-    Ok(Report {
-        title: format!(
-            "Braking design report — m = {}, pmax = {}",
-            format_quantity(q.mass, Dim::Mass),
-            fmt_pressure(pmax_pa)
-        ),
-        sections,
-        control,
-    })
-}
-
-/// The peak-pressure and braking-time maps of one design's opening × mass cells.
-fn map_figures(
-    name: &str,
-    file: &str,
-    design: &Design,
-    cells: &[Cell],
-    pmax_pa: f64,
-    tb_level: f64,
-    warnings: &mut Vec<String>,
-) -> Result<Vec<Block>, ReportError> {
-    let mut openings: Vec<f64> = Vec::new();
-    let mut masses: Vec<f64> = Vec::new();
-    for c in cells {
-        if !openings.contains(&c.opening_m) {
-            openings.push(c.opening_m);
-        }
-        if !masses.contains(&c.mass_kg) {
-            masses.push(c.mass_kg);
-        }
-    }
-    let no = openings.len().max(1);
-    let speeds: Vec<f64> = (0..no)
-        .map(|io| {
-            cells
-                .iter()
-                .skip(io)
-                .step_by(no)
-                .find_map(|c| c.nominal().map(|m| m.steady_speed_m_s.abs()))
-                .unwrap_or(f64::NAN)
-        })
-        .collect();
-    let z = |f: fn(&Metrics) -> f64| -> Vec<Vec<f64>> {
-        cells
-            .chunks(no)
-            .map(|row| {
-                row.iter()
-                    .map(|c| c.nominal().map_or(f64::NAN, f))
-                    .collect()
-            })
-            .collect()
-    };
-    let x_label = format!(
-        "steady speed (m/s) — openings {} … {}",
-        format_quantity(openings.first().copied().unwrap_or(f64::NAN), Dim::Length),
-        format_quantity(openings.last().copied().unwrap_or(f64::NAN), Dim::Length)
-    );
-    let tsp = format_quantity(design.response_time_s, Dim::Time);
-    let peaks = z(|m| m.peak_pressure_pa / 1e6);
-    let peak_max = peaks
-        .iter()
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold(f64::NAN, |a, &b| a.max(b));
-    let peak_map = HeatGrid {
-        title: format!("{name} design (t_sp = {tsp}): peak pressure (MPa)"),
-        x_label: x_label.clone(),
-        y_label: "moving mass (kg)".into(),
-        value_label: "peak pressure (MPa)".into(),
-        x: speeds.clone(),
-        y: masses.clone(),
-        z: peaks,
-        value_format: |v| format!("{v:.2}"),
-        contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
-    };
-    let tb_map = HeatGrid {
-        title: format!("{name} design (t_sp = {tsp}): braking time (s)"),
-        x_label,
-        y_label: "moving mass (kg)".into(),
-        value_label: "braking time (s)".into(),
-        x: speeds,
-        y: masses,
-        z: z(|m| m.braking_time_s),
-        value_format: |v| format!("{v:.3}"),
-        contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
-    };
-    let tbs: Vec<f64> = tb_map
-        .z
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    let (tb_min, tb_max) = tbs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let tb_note = if tb_max < tb_level {
-        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
-    } else if tb_min > tb_level {
-        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
-    } else {
-        format!("the line is t_b = {tb_level:.3} s.")
-    };
-    let contour_note = if peak_max < pmax_pa / 1e6 {
-        format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
-    } else {
-        String::new()
-    };
-    let cavitating = cells
-        .iter()
-        .filter(|c| {
-            c.nominal()
-                .is_some_and(|m| m.min_pressure_pa < CAVITATION_PRESSURE_PA)
-        })
-        .count();
-    if cavitating > 0 {
-        warnings.push(format!(
-            "cavitation: {cavitating} of {} cells of the {name} speed × mass map fall below {} during braking (ideal-liquid model outside its validity there)",
-            cells.len(),
-            fmt_pressure(CAVITATION_PRESSURE_PA)
-        ));
-    }
-    for c in cells.iter().filter(|c| c.nominal().is_none()) {
-        warnings.push(format!(
-            "{name} map cell opening {}, mass {} failed: {}",
-            format_quantity(c.opening_m, Dim::Length),
-            format_quantity(c.mass_kg, Dim::Mass),
-            c.failure
-                .as_ref()
-                .map_or(String::new(), ToString::to_string)
-        ));
-    }
-    Ok(vec![
-        figure(
-            &format!("map-peak-pressure-{file}"),
-            format!("Peak pressure of the {name} design over steady speed × mass, with the pmax contour.{contour_note}"),
-            heatmap_svg(&peak_map, 900, 520)?,
-        ),
-        figure(
-            &format!("map-braking-time-{file}"),
-            format!("Braking time of the {name} design over steady speed × mass; {tb_note}"),
-            heatmap_svg(&tb_map, 900, 520)?,
-        ),
-    ])
-}
-
-fn sensitivity(
-    runs: &[SensitivityRun],
-    best: &Metrics,
-    label: &str,
-) -> Result<Section, ReportError> {
-    let mut labels = Vec::new();
-    let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
-    let mut rows = Vec::new();
-    let mut zero_note = false;
-    for run in runs {
-        let Some(s) = spec(run.name) else { continue };
-        let (v, values, res) = (run.nominal, run.values, run.runs);
-        zero_note |= v == 0.0;
-        let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
-        let tb = |m: &Metrics| m.braking_time_s;
-        let pk = |m: &Metrics| m.peak_pressure_pa;
-        tb_lo.push(d(0, tb) * 1e3);
-        tb_hi.push(d(1, tb) * 1e3);
-        pk_lo.push(d(0, pk) / 1e6);
-        pk_hi.push(d(1, pk) / 1e6);
-        let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
-        labels.push(if v == 0.0 {
-            format!(
-                "{} (0 → +{})",
-                run.label,
-                format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
-            )
-        } else {
-            format!("{} ±10 %", run.label)
-        });
-        let fm = |k: usize, f: fn(&Metrics) -> String| res[k].as_ref().map_or_else(dash, f);
-        rows.push(vec![
-            run.label.to_string(),
-            format_quantity(v, s.dim),
-            fmtv(values[0]),
-            fmtv(values[1]),
-            fm(0, |m| fmt_time(m.braking_time_s)),
-            fm(1, |m| fmt_time(m.braking_time_s)),
-            fm(0, |m| fmt_pressure(m.peak_pressure_pa)),
-            fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
-        ]);
-    }
-    let mut blocks = vec![Block::Text(format!(
-        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
-        fmt_time(best.braking_time_s),
-        fmt_pressure(best.peak_pressure_pa),
-        if zero_note {
-            format!(" Parameters whose value is 0 (dead volumes) cannot change by a percentage: they are raised by {} instead, and have no low value.", format_quantity(ZERO_VOLUME_STEP_M3, Dim::Volume))
-        } else {
-            String::new()
-        }
-    ))];
-    if !labels.is_empty() {
-        blocks.push(figure(
-            "sensitivity-braking-time",
-            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the braking time",
-                &labels,
-                &tb_lo,
-                &tb_hi,
-                "change in braking time (ms)",
-            )?,
-        ));
-        blocks.push(figure(
-            "sensitivity-peak-pressure",
-            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the peak pressure",
-                &labels,
-                &pk_lo,
-                &pk_hi,
-                "change in peak pressure (MPa)",
-            )?,
-        ));
-    }
-    blocks.push(table(
-        &[
-            "parameter",
-            "nominal",
-            "low",
-            "high",
-            "braking time (low)",
-            "braking time (high)",
-            "peak (low)",
-            "peak (high)",
-        ],
-        rows,
-    ));
-    Ok(section(SECTIONS[7], blocks))
 }

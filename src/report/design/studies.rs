@@ -1,0 +1,270 @@
+//! The report's figures of the studies around the design: the peak-pressure and braking-time
+//! maps over speed × mass (paper Figs. 6–7 read as maps, with the pmax and braking-time
+//! contours) and the sensitivity tornado charts with their table.
+
+use super::SECTIONS;
+use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
+use crate::analysis::control::Cell;
+use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
+use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
+use crate::optimize::Design;
+use crate::params::spec;
+use crate::report::plot::{bar_chart_svg, heatmap_svg, Grid as HeatGrid};
+use crate::units::{format_quantity, Dim};
+
+/// The peak-pressure and braking-time maps of one design's opening × mass cells.
+pub(super) fn map_figures(
+    name: &str,
+    file: &str,
+    design: &Design,
+    cells: &[Cell],
+    pmax_pa: f64,
+    tb_level: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Block>, ReportError> {
+    let Axes {
+        openings,
+        masses,
+        speeds,
+    } = axes(cells);
+    let no = openings.len().max(1);
+    let z = |f: fn(&Metrics) -> f64| -> Vec<Vec<f64>> {
+        cells
+            .chunks(no)
+            .map(|row| {
+                row.iter()
+                    .map(|c| c.nominal().map_or(f64::NAN, f))
+                    .collect()
+            })
+            .collect()
+    };
+    let x_label = format!(
+        "steady speed (m/s) — openings {} … {}",
+        format_quantity(openings.first().copied().unwrap_or(f64::NAN), Dim::Length),
+        format_quantity(openings.last().copied().unwrap_or(f64::NAN), Dim::Length)
+    );
+    let tsp = format_quantity(design.response_time_s, Dim::Time);
+    let peaks = z(|m| m.peak_pressure_pa / 1e6);
+    let peak_max = peaks
+        .iter()
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, |a, &b| a.max(b));
+    let peak_map = HeatGrid {
+        title: format!("{name} design (t_sp = {tsp}): peak pressure (MPa)"),
+        x_label: x_label.clone(),
+        y_label: "moving mass (kg)".into(),
+        value_label: "peak pressure (MPa)".into(),
+        x: speeds.clone(),
+        y: masses.clone(),
+        z: peaks,
+        value_format: |v| format!("{v:.2}"),
+        contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
+    };
+    let tb_map = HeatGrid {
+        title: format!("{name} design (t_sp = {tsp}): braking time (s)"),
+        x_label,
+        y_label: "moving mass (kg)".into(),
+        value_label: "braking time (s)".into(),
+        x: speeds,
+        y: masses,
+        z: z(|m| m.braking_time_s),
+        value_format: |v| format!("{v:.3}"),
+        contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
+    };
+    let tbs: Vec<f64> = tb_map
+        .z
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let (tb_min, tb_max) = tbs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let tb_note = if tb_max < tb_level {
+        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
+    } else if tb_min > tb_level {
+        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
+    } else {
+        format!("the line is t_b = {tb_level:.3} s.")
+    };
+    let contour_note = if peak_max < pmax_pa / 1e6 {
+        format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
+    } else {
+        String::new()
+    };
+    map_warnings(name, cells, warnings);
+    Ok(vec![
+        figure(
+            &format!("map-peak-pressure-{file}"),
+            format!("Peak pressure of the {name} design over steady speed × mass, with the pmax contour.{contour_note}"),
+            heatmap_svg(&peak_map, 900, 520)?,
+        ),
+        figure(
+            &format!("map-braking-time-{file}"),
+            format!("Braking time of the {name} design over steady speed × mass; {tb_note}"),
+            heatmap_svg(&tb_map, 900, 520)?,
+        ),
+    ])
+}
+
+/// The axes of a map: openings (columns) and masses (rows) in order of appearance, and each
+/// opening's steady speed at the first mass where it ran.
+struct Axes {
+    openings: Vec<f64>,
+    masses: Vec<f64>,
+    speeds: Vec<f64>,
+}
+
+fn axes(cells: &[Cell]) -> Axes {
+    let mut openings: Vec<f64> = Vec::new();
+    let mut masses: Vec<f64> = Vec::new();
+    for c in cells {
+        if !openings.contains(&c.opening_m) {
+            openings.push(c.opening_m);
+        }
+        if !masses.contains(&c.mass_kg) {
+            masses.push(c.mass_kg);
+        }
+    }
+    let no = openings.len().max(1);
+    let speeds: Vec<f64> = (0..no)
+        .map(|io| {
+            cells
+                .iter()
+                .skip(io)
+                .step_by(no)
+                .find_map(|c| c.nominal().map(|m| m.steady_speed_m_s.abs()))
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
+    Axes {
+        openings,
+        masses,
+        speeds,
+    }
+}
+
+/// Warnings of a map: cavitating cells and failed runs.
+fn map_warnings(name: &str, cells: &[Cell], warnings: &mut Vec<String>) {
+    let cavitating = cells
+        .iter()
+        .filter(|c| {
+            c.nominal()
+                .is_some_and(|m| m.min_pressure_pa < CAVITATION_PRESSURE_PA)
+        })
+        .count();
+    if cavitating > 0 {
+        warnings.push(format!(
+            "cavitation: {cavitating} of {} cells of the {name} speed × mass map fall below {} during braking (ideal-liquid model outside its validity there)",
+            cells.len(),
+            fmt_pressure(CAVITATION_PRESSURE_PA)
+        ));
+    }
+    for c in cells.iter().filter(|c| c.nominal().is_none()) {
+        warnings.push(format!(
+            "{name} map cell opening {}, mass {} failed: {}",
+            format_quantity(c.opening_m, Dim::Length),
+            format_quantity(c.mass_kg, Dim::Mass),
+            c.failure
+                .as_ref()
+                .map_or(String::new(), ToString::to_string)
+        ));
+    }
+}
+
+/// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
+pub(super) fn sensitivity(
+    runs: &[SensitivityRun],
+    best: &Metrics,
+    label: &str,
+) -> Result<Section, ReportError> {
+    let mut labels = Vec::new();
+    let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
+    let mut rows = Vec::new();
+    let mut zero_note = false;
+    for run in runs {
+        let Some(s) = spec(run.name) else { continue };
+        let (v, values, res) = (run.nominal, run.values, run.runs);
+        zero_note |= v == 0.0;
+        let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
+        let tb = |m: &Metrics| m.braking_time_s;
+        let pk = |m: &Metrics| m.peak_pressure_pa;
+        tb_lo.push(d(0, tb) * 1e3);
+        tb_hi.push(d(1, tb) * 1e3);
+        pk_lo.push(d(0, pk) / 1e6);
+        pk_hi.push(d(1, pk) / 1e6);
+        let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
+        labels.push(if v == 0.0 {
+            format!(
+                "{} (0 → +{})",
+                run.label,
+                format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
+            )
+        } else {
+            format!("{} ±10 %", run.label)
+        });
+        let fm = |k: usize, f: fn(&Metrics) -> String| res[k].as_ref().map_or_else(dash, f);
+        rows.push(vec![
+            run.label.to_string(),
+            format_quantity(v, s.dim),
+            fmtv(values[0]),
+            fmtv(values[1]),
+            fm(0, |m| fmt_time(m.braking_time_s)),
+            fm(1, |m| fmt_time(m.braking_time_s)),
+            fm(0, |m| fmt_pressure(m.peak_pressure_pa)),
+            fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
+        ]);
+    }
+    let mut blocks = vec![Block::Text(format!(
+        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
+        fmt_time(best.braking_time_s),
+        fmt_pressure(best.peak_pressure_pa),
+        if zero_note {
+            format!(" Parameters whose value is 0 (dead volumes) cannot change by a percentage: they are raised by {} instead, and have no low value.", format_quantity(ZERO_VOLUME_STEP_M3, Dim::Volume))
+        } else {
+            String::new()
+        }
+    ))];
+    if !labels.is_empty() {
+        blocks.push(figure(
+            "sensitivity-braking-time",
+            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg(
+                "Sensitivity of the braking time",
+                &labels,
+                &tb_lo,
+                &tb_hi,
+                "change in braking time (ms)",
+            )?,
+        ));
+        blocks.push(figure(
+            "sensitivity-peak-pressure",
+            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg(
+                "Sensitivity of the peak pressure",
+                &labels,
+                &pk_lo,
+                &pk_hi,
+                "change in peak pressure (MPa)",
+            )?,
+        ));
+    }
+    blocks.push(table(
+        &[
+            "parameter",
+            "nominal",
+            "low",
+            "high",
+            "braking time (low)",
+            "braking time (high)",
+            "peak (low)",
+            "peak (high)",
+        ],
+        rows,
+    ));
+    Ok(section(SECTIONS[7], blocks))
+}

@@ -1,0 +1,301 @@
+//! The canvas every figure draws on: the shared style (font, palette, greys, text sizes), text
+//! placement and its estimated width, the SVG document with its white background, the guard
+//! that turns a panic inside plotters into [`PlotError::Draw`], size checks, axis ranges with
+//! margins (and the ranges plotters cannot tick), "nice" tick values and the tick-label number
+//! format.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::PlotError;
+use crate::units::format_significant;
+
+/// The drawing area of one SVG document (or of a part of it).
+pub(super) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+pub(super) const FONT: &str = "sans-serif";
+pub(super) const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),  // blue
+    RGBColor(214, 39, 40),   // red
+    RGBColor(44, 160, 44),   // green
+    RGBColor(255, 127, 14),  // orange
+    RGBColor(148, 103, 189), // purple
+    RGBColor(140, 86, 75),   // brown
+    RGBColor(227, 119, 194), // pink
+    RGBColor(23, 190, 207),  // cyan
+];
+pub(super) const GREY_REF: RGBColor = RGBColor(110, 110, 110);
+pub(super) const GRID_LIGHT: RGBColor = RGBColor(238, 238, 238);
+pub(super) const GRID_BOLD: RGBColor = RGBColor(212, 212, 212);
+pub(super) const MISSING: RGBColor = RGBColor(205, 205, 205);
+pub(super) const TEXT: RGBColor = RGBColor(30, 30, 30);
+/// Axis lines, frames and tick marks.
+pub(super) const AXIS: RGBColor = RGBColor(80, 80, 80);
+
+pub(super) const TITLE_SIZE: f64 = 20.0;
+pub(super) const DESC_SIZE: f64 = 16.0;
+pub(super) const LABEL_SIZE: f64 = 14.0;
+
+/// Rough pixel width of `text` drawn with plotters font size `size`
+/// (the SVG backend writes font-size = size / 1.24; sans-serif averages ~0.55 em).
+pub(super) fn text_w(text: &str, size: f64) -> i32 {
+    (text.chars().count() as f64 * size / 1.24 * 0.56).ceil() as i32
+}
+
+/// A plotters error as ours.
+pub(super) fn de<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError::Draw(format!("{e:?}"))
+}
+
+/// Run `f`, reporting a panic inside plotters as [`PlotError::Draw`].
+pub(super) fn guarded<T>(f: impl FnOnce() -> Result<T, PlotError>) -> Result<T, PlotError> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "panic in plotting library".into());
+            Err(PlotError::Draw(msg))
+        }
+    }
+}
+
+pub(super) fn check_size(w: u32, h: u32, min_w: u32, min_h: u32) -> Result<(), PlotError> {
+    if w < min_w || h < min_h {
+        return Err(PlotError::Invalid(format!(
+            "size {w}x{h} too small (at least {min_w}x{min_h})"
+        )));
+    }
+    if w > 20_000 || h > 200_000 {
+        return Err(PlotError::Invalid(format!("size {w}x{h} too large")));
+    }
+    Ok(())
+}
+
+/// An SVG document of `width` x `height` pixels on a white background, drawn by `draw`.
+pub(super) fn svg_document(
+    width: u32,
+    height: u32,
+    draw: impl FnOnce(&Area) -> Result<(), PlotError>,
+) -> Result<String, PlotError> {
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(de)?;
+        draw(&root)?;
+        root.present().map_err(de)?;
+    }
+    Ok(buf)
+}
+
+/// Compact number for tick labels: [`crate::units::format_significant`] (4 significant digits,
+/// no trailing zeros) with scientific notation from 1e5, "0" for magnitudes below 1e-12 (and
+/// −0), "–" for non-finite values.
+pub fn fmt_num(v: f64) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    if v.abs() < 1e-12 {
+        return "0".into();
+    }
+    let s = format_significant(v, 4, 5);
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// Whether plotters can compute ticks for this axis range (it loops forever on
+/// ranges that underflow, e.g. spans near 1e-320, so stay well inside f64).
+fn range_ok((lo, hi): (f64, f64), log: bool) -> bool {
+    let span = hi - lo;
+    if log {
+        lo > 0.0 && lo.log10() > -250.0 && hi.log10() < 250.0 && hi > lo
+    } else {
+        lo.abs().max(hi.abs()) < 1e250 && span > 1e-250 && span > 1e-10 * lo.abs().max(hi.abs())
+    }
+}
+
+/// The range `r` when plotters can tick it; else [`PlotError::Invalid`] naming `what`.
+pub(super) fn checked(r: (f64, f64), log: bool, what: &str) -> Result<(f64, f64), PlotError> {
+    if range_ok(r, log) {
+        Ok(r)
+    } else {
+        Err(PlotError::Invalid(format!(
+            "{what}: data range {:e} .. {:e} cannot be plotted",
+            r.0, r.1
+        )))
+    }
+}
+
+/// Range of finite values with a relative margin; never of zero width.
+pub(super) fn padded_range(
+    vals: impl Iterator<Item = f64>,
+    margin: f64,
+    log: bool,
+) -> Option<(f64, f64)> {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for v in vals {
+        if !v.is_finite() || (log && v <= 0.0) {
+            continue;
+        }
+        let v = if log { v.log10() } else { v };
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return None;
+    }
+    let span = hi - lo;
+    let (lo, hi) = if !span.is_finite() {
+        return None;
+    } else if span <= 1e-9 * lo.abs().max(hi.abs()) {
+        let pad = if log {
+            0.5
+        } else if lo.abs() > 0.0 {
+            lo.abs() * 0.1
+        } else {
+            1.0
+        };
+        (lo - pad, hi + pad)
+    } else {
+        (lo - span * margin, hi + span * margin)
+    };
+    if log {
+        Some((10f64.powf(lo), 10f64.powf(hi)))
+    } else if lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() {
+        Some((lo, hi))
+    } else {
+        None
+    }
+}
+
+/// "Nice" tick values covering [lo, hi].
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // written so that NaN is rejected
+pub(super) fn nice_ticks(lo: f64, hi: f64, max_n: usize) -> Vec<f64> {
+    let span = hi - lo;
+    if !(span > 0.0) || !span.is_finite() {
+        return vec![];
+    }
+    let raw = span / max_n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| span / s <= max_n as f64)
+        .unwrap_or(10.0 * mag);
+    if !(step > 0.0) || !step.is_finite() {
+        return vec![];
+    }
+    let mut out = Vec::new();
+    let mut v = (lo / step).ceil() * step;
+    while v <= hi + step * 1e-9 && out.len() < 100 {
+        out.push(if v.abs() < step * 1e-9 { 0.0 } else { v });
+        v += step;
+    }
+    out
+}
+
+/// Text `s` anchored at `at` (area coordinates).
+pub(super) fn txt(
+    area: &Area,
+    s: &str,
+    at: (i32, i32),
+    size: f64,
+    c: RGBColor,
+    h: HPos,
+    v: VPos,
+) -> Result<(), PlotError> {
+    let style = (FONT, size).into_font().color(&c).pos(Pos::new(h, v));
+    area.draw(&Text::new(s.to_string(), at, style)).map_err(de)
+}
+
+/// Text `s` turned by 270° (reading upwards), centred at `at`.
+pub(super) fn txt_rot(
+    area: &Area,
+    s: &str,
+    at: (i32, i32),
+    size: f64,
+    c: RGBColor,
+) -> Result<(), PlotError> {
+    let style = (FONT, size)
+        .into_font()
+        .transform(FontTransform::Rotate270)
+        .color(&c)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    area.draw(&Text::new(s.to_string(), at, style)).map_err(de)
+}
+
+/// A figure's title, centred at the top (`y` pixels down); nothing when it is empty.
+pub(super) fn title(area: &Area, title: &str, y: i32) -> Result<(), PlotError> {
+    if title.is_empty() {
+        return Ok(());
+    }
+    let (w, _) = area.dim_in_pixel();
+    txt(
+        area,
+        title,
+        (w as i32 / 2, y),
+        TITLE_SIZE,
+        TEXT,
+        HPos::Center,
+        VPos::Top,
+    )
+}
+
+/// A tick label below a horizontal axis at pixel `x` (tick mark `bottom`..`bottom + 5`).
+pub(super) fn x_tick(area: &Area, label: &str, x: i32, bottom: i32) -> Result<(), PlotError> {
+    area.draw(&PathElement::new(vec![(x, bottom), (x, bottom + 5)], AXIS))
+        .map_err(de)?;
+    txt(
+        area,
+        label,
+        (x, bottom + 8),
+        LABEL_SIZE,
+        TEXT,
+        HPos::Center,
+        VPos::Top,
+    )
+}
+
+/// The label of a horizontal axis, centred between `left` and `right`, 24 px above the bottom.
+pub(super) fn x_desc(area: &Area, label: &str, left: i32, right: i32) -> Result<(), PlotError> {
+    let (_, h) = area.dim_in_pixel();
+    txt(
+        area,
+        label,
+        ((left + right) / 2, h as i32 - 24),
+        DESC_SIZE,
+        TEXT,
+        HPos::Center,
+        VPos::Center,
+    )
+}
+
+/// Convert an absolute backend coordinate to one relative to `area`.
+pub(super) fn area_rel(area: &Area, (x, y): (i32, i32)) -> (i32, i32) {
+    let (xr, yr) = area.get_pixel_range();
+    (x - xr.start, y - yr.start)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn number_format() {
+        assert_eq!(fmt_num(0.30000000000000004), "0.3");
+        assert_eq!(fmt_num(20.63), "20.63");
+        assert_eq!(fmt_num(2.5e6), "2.5e6");
+        assert_eq!(fmt_num(-0.0), "0");
+        assert_eq!(fmt_num(1234.5678), "1235");
+        assert_eq!(fmt_num(f64::NAN), "–");
+    }
+}

@@ -1,0 +1,378 @@
+//! Tornado charts of sensitivities: one row per parameter, a blue bar from 0 to the change at
+//! the parameter's low value and a red one to the change at its high value, on an axis
+//! symmetric around 0, with the values printed at the bar ends.
+
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, VPos};
+
+use super::canvas::{
+    self, check_size, de, fmt_num, guarded, nice_ticks, text_w, txt, x_desc, x_tick, Area, AXIS,
+    GRID_BOLD, LABEL_SIZE, PALETTE, TEXT,
+};
+use super::PlotError;
+
+/// Colour of the bars at the parameters' low values.
+const C_LOW: RGBColor = PALETTE[0];
+/// Colour of the bars at the parameters' high values.
+const C_HIGH: RGBColor = PALETTE[1];
+/// Font size of the values at the bar ends.
+const VALUE_SIZE: f64 = LABEL_SIZE - 1.0;
+
+/// Horizontal tornado chart, 900 px wide and 110 + 34 px per bar high. See [`bar_chart_svg_sized`].
+pub fn bar_chart_svg(
+    title: &str,
+    labels: &[String],
+    low: &[f64],
+    high: &[f64],
+    x_label: &str,
+) -> Result<String, PlotError> {
+    let h = 120u32.saturating_add(34u32.saturating_mul(labels.len().min(5000) as u32));
+    bar_chart_svg_sized(title, labels, low, high, x_label, 900, h)
+}
+
+/// Horizontal tornado chart: one row per label (first label at the top), a bar
+/// from 0 to `low[i]` (blue, "low value of parameter") and from 0 to `high[i]`
+/// (red, "high value of parameter"); the values are changes relative to a
+/// baseline, so the axis is symmetric around 0. When both have the same sign the
+/// smaller one is drawn narrower on top. Values are printed at the bar ends;
+/// NaN values are drawn as nothing and printed "–".
+pub fn bar_chart_svg_sized(
+    title: &str,
+    labels: &[String],
+    low: &[f64],
+    high: &[f64],
+    x_label: &str,
+    width: u32,
+    height: u32,
+) -> Result<String, PlotError> {
+    if labels.len() != low.len() || labels.len() != high.len() {
+        return Err(PlotError::Invalid(format!(
+            "bar chart '{title}': {} labels, {} low values, {} high values",
+            labels.len(),
+            low.len(),
+            high.len()
+        )));
+    }
+    if labels.is_empty() {
+        return Err(PlotError::Empty(format!("bar chart '{title}'")));
+    }
+    let m = low
+        .iter()
+        .chain(high)
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    if !low.iter().chain(high).any(|v| v.is_finite()) {
+        return Err(PlotError::Empty(format!(
+            "bar chart '{title}' (no finite value)"
+        )));
+    }
+    check_size(width, height, 300, 150)?;
+    let m = if m > 0.0 && m.is_finite() { m } else { 1.0 };
+    guarded(|| {
+        let layout = Layout::new(title, labels, low, high, (width, height), m)?;
+        canvas::svg_document(width, height, |root| {
+            canvas::title(root, title, 12)?;
+            layout.draw_legend(root)?;
+            layout.draw_x_axis(root, x_label)?;
+            for (i, label) in labels.iter().enumerate() {
+                layout.draw_row(root, i, label, low[i], high[i])?;
+            }
+            // zero line on top
+            let x0 = layout.xpix(0.0);
+            root.draw(&PathElement::new(
+                vec![(x0, layout.top), (x0, layout.bottom)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(de)
+        })
+    })
+}
+
+/// Where everything of a tornado chart goes, in pixels.
+struct Layout {
+    /// The plot area: `left`..`right` x `top`..`bottom`.
+    left: i32,
+    right: i32,
+    top: i32,
+    bottom: i32,
+    /// The value axis: −`m` at `ax0`, +`m` at `ax1` (room for the value labels outside).
+    ax0: i32,
+    ax1: i32,
+    m: f64,
+    row_h: f64,
+    bar_h: f64,
+}
+
+impl Layout {
+    fn new(
+        title: &str,
+        labels: &[String],
+        low: &[f64],
+        high: &[f64],
+        (width, height): (u32, u32),
+        m: f64,
+    ) -> Result<Self, PlotError> {
+        let (w, h) = (width as i32, height as i32);
+        let label_w = labels
+            .iter()
+            .map(|s| text_w(s, LABEL_SIZE))
+            .max()
+            .unwrap_or(0)
+            .min(w * 2 / 5);
+        let top = if title.is_empty() { 15 } else { 45 } + 28; // + legend row
+        let bottom = h - 62;
+        let left = 15 + label_w + 10;
+        let right = w - 20;
+        if right - left < 100 || bottom - top < 20 {
+            return Err(PlotError::Invalid(format!(
+                "bar chart size {width}x{height} too small for the labels"
+            )));
+        }
+        // value-label room on each side
+        let vals_w = low
+            .iter()
+            .zip(high)
+            .map(|(a, b)| {
+                text_w(&fmt_num(*a), VALUE_SIZE)
+                    + text_w(&format!("({})", fmt_num(*b)), VALUE_SIZE)
+                    + 12
+            })
+            .max()
+            .unwrap_or(40)
+            .min((right - left) / 4);
+        let row_h = (bottom - top) as f64 / labels.len() as f64;
+        Ok(Self {
+            left,
+            right,
+            top,
+            bottom,
+            ax0: left + vals_w,
+            ax1: right - vals_w,
+            m,
+            row_h,
+            bar_h: (row_h * 0.62).min(30.0),
+        })
+    }
+
+    /// The pixel x of value `v`.
+    fn xpix(&self, v: f64) -> i32 {
+        let (ax0, ax1) = (self.ax0, self.ax1);
+        ((ax0 + ax1) as f64 / 2.0 + v / self.m * (ax1 - ax0) as f64 / 2.0).round() as i32
+    }
+
+    /// The legend row above the plot: a swatch and a label for each colour.
+    fn draw_legend(&self, root: &Area) -> Result<(), PlotError> {
+        let ly = self.top - 16;
+        let l1 = "low value of parameter";
+        let l2 = "high value of parameter";
+        let total = 14 + 6 + text_w(l1, LABEL_SIZE) + 24 + 14 + 6 + text_w(l2, LABEL_SIZE);
+        let mut lx = (self.left + self.right) / 2 - total / 2;
+        for (label, c) in [(l1, C_LOW), (l2, C_HIGH)] {
+            root.draw(&Rectangle::new(
+                [(lx, ly - 6), (lx + 14, ly + 6)],
+                c.filled(),
+            ))
+            .map_err(de)?;
+            txt(
+                root,
+                label,
+                (lx + 20, ly),
+                LABEL_SIZE,
+                TEXT,
+                HPos::Left,
+                VPos::Center,
+            )?;
+            lx += 14 + 6 + text_w(label, LABEL_SIZE) + 24;
+        }
+        Ok(())
+    }
+
+    /// Vertical grid lines at nice ticks of the visible range, their labels, the frame and the
+    /// axis label.
+    fn draw_x_axis(&self, root: &Area, x_label: &str) -> Result<(), PlotError> {
+        let (left, right, top, bottom) = (self.left, self.right, self.top, self.bottom);
+        let vis = self.m * (right - left) as f64 / (self.ax1 - self.ax0) as f64; // visible half-range
+        for t in nice_ticks(-vis, vis, 8) {
+            let x = self.xpix(t);
+            if x < left || x > right {
+                continue;
+            }
+            root.draw(&PathElement::new(vec![(x, top), (x, bottom)], GRID_BOLD))
+                .map_err(de)?;
+            x_tick(root, &fmt_num(t), x, bottom)?;
+        }
+        root.draw(&Rectangle::new(
+            [(left, top), (right, bottom)],
+            AXIS.stroke_width(1),
+        ))
+        .map_err(de)?;
+        x_desc(root, x_label, left, right)
+    }
+
+    /// Row `i`: the parameter's label, its two bars (the larger below, the smaller on top and
+    /// narrower when both are on the same side), and their values.
+    fn draw_row(
+        &self,
+        root: &Area,
+        i: usize,
+        label: &str,
+        a: f64,
+        b: f64,
+    ) -> Result<(), PlotError> {
+        let yc = self.top as f64 + (i as f64 + 0.5) * self.row_h;
+        let yc_i = yc.round() as i32;
+        txt(
+            root,
+            label,
+            (self.left - 8, yc_i),
+            LABEL_SIZE,
+            TEXT,
+            HPos::Right,
+            VPos::Center,
+        )?;
+        let same_side = a.is_finite() && b.is_finite() && a.signum() == b.signum();
+        // order: larger magnitude first (full height), smaller on top (narrower when same side)
+        let (big, small) = if a.abs() >= b.abs() || !b.is_finite() {
+            ((a, C_LOW), (b, C_HIGH))
+        } else {
+            ((b, C_HIGH), (a, C_LOW))
+        };
+        self.bar(root, yc, big.0, 1.0, big.1)?;
+        self.bar(
+            root,
+            yc,
+            small.0,
+            if same_side { 0.55 } else { 1.0 },
+            small.1,
+        )?;
+        let end = |v: f64| {
+            if v < 0.0 {
+                self.xpix(v) - 4
+            } else {
+                self.xpix(v) + 4
+            }
+        };
+        if same_side {
+            let wb = value(root, big.0, (end(big.0), yc_i), big.1, false)?;
+            let x2 = if big.0 < 0.0 {
+                end(big.0) - wb - 5
+            } else {
+                end(big.0) + wb + 5
+            };
+            value(root, small.0, (x2, yc_i), small.1, true)?;
+            return Ok(());
+        }
+        for (v, c, other) in [(a, C_LOW, b), (b, C_HIGH, a)] {
+            if v.is_finite() {
+                value(root, v, (end(v), yc_i), c, false)?;
+            } else {
+                // missing value: "–" on the side opposite the other bar
+                let left_of_zero = other >= 0.0 || !other.is_finite();
+                let (x, anchor) = if left_of_zero {
+                    (self.xpix(0.0) - 4, HPos::Right)
+                } else {
+                    (self.xpix(0.0) + 4, HPos::Left)
+                };
+                txt(root, "–", (x, yc_i), VALUE_SIZE, c, anchor, VPos::Center)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A bar from 0 to `v` centred on `yc`, `frac` of the full bar height; nothing for NaN.
+    fn bar(&self, root: &Area, yc: f64, v: f64, frac: f64, c: RGBColor) -> Result<(), PlotError> {
+        if !v.is_finite() {
+            return Ok(());
+        }
+        let (x0, x1) = (
+            self.xpix(0.0).min(self.xpix(v)),
+            self.xpix(0.0).max(self.xpix(v)),
+        );
+        let hh = self.bar_h * frac / 2.0;
+        root.draw(&Rectangle::new(
+            [
+                (x0, (yc - hh).round() as i32),
+                (x1.max(x0 + 1), (yc + hh).round() as i32),
+            ],
+            c.filled(),
+        ))
+        .map_err(de)
+    }
+}
+
+/// The value `v` at `at` (in parentheses when `paren`), away from the zero line; returns its
+/// width.
+fn value(root: &Area, v: f64, at: (i32, i32), c: RGBColor, paren: bool) -> Result<i32, PlotError> {
+    let s = if paren {
+        format!("({})", fmt_num(v))
+    } else {
+        fmt_num(v)
+    };
+    let anchor = if v < 0.0 { HPos::Right } else { HPos::Left };
+    txt(root, &s, at, VALUE_SIZE, c, anchor, VPos::Center)?;
+    Ok(text_w(&s, VALUE_SIZE))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixtures::assert_has;
+    use super::*;
+
+    #[test]
+    fn tornado() {
+        let labels: Vec<String> = [
+            "orifice diameter",
+            "bulk modulus",
+            "moving mass",
+            "supply pressure",
+            "seal friction",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let low = [-3.2, -1.5, 0.8, -0.4, f64::NAN];
+        let high = [4.1, 1.2, 2.3, 0.5, 0.1];
+        let svg = bar_chart_svg(
+            "Sensitivity of peak pressure",
+            &labels,
+            &low,
+            &high,
+            "change of peak pressure (MPa)",
+        )
+        .unwrap();
+        assert!(svg.contains("<svg"));
+        for l in &labels {
+            assert!(svg.contains(l.as_str()));
+        }
+        assert_has(
+            &svg,
+            &[
+                "change of peak pressure (MPa)",
+                "Sensitivity of peak pressure",
+                "low value of parameter",
+                "high value of parameter",
+                "-3.2",
+                "4.1",
+                "(0.8)",
+            ],
+        );
+        std::fs::write("/tmp/plot-tornado.svg", &svg).unwrap();
+        assert!(matches!(
+            bar_chart_svg("t", &labels, &low[..2], &high, "x"),
+            Err(PlotError::Invalid(_))
+        ));
+        assert!(matches!(
+            bar_chart_svg("t", &[], &[], &[], "x"),
+            Err(PlotError::Empty(_))
+        ));
+        let nan = [f64::NAN; 5];
+        assert!(matches!(
+            bar_chart_svg("t", &labels, &nan, &nan, "x"),
+            Err(PlotError::Empty(_))
+        ));
+        let zero = [0.0; 5];
+        assert!(bar_chart_svg("t", &labels, &zero, &zero, "x").is_ok());
+        let inf = [f64::INFINITY, 1.0, 2.0, 3.0, 4.0];
+        assert!(bar_chart_svg("", &labels, &inf, &zero, "").is_ok());
+    }
+}

@@ -1,0 +1,237 @@
+//! Inverse questions: the largest or smallest value of one input within the box such that the
+//! predicted responses meet limits, the other inputs fixed — by a scan of 401 points and
+//! bisection on the first violated limit.
+
+use std::collections::BTreeMap;
+
+use super::{Extrapolation, Model, SurrogateError};
+use crate::numerics::bisect::{bisect, Bisection};
+
+/// Comparison of a limit on a response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cmp {
+    Le,
+    Ge,
+}
+
+/// A limit `response <= value` or `response >= value`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    pub response: String,
+    pub cmp: Cmp,
+    pub value: f64,
+}
+
+impl Limit {
+    fn holds(&self, v: f64) -> bool {
+        match self.cmp {
+            Cmp::Le => v <= self.value,
+            Cmp::Ge => v >= self.value,
+        }
+    }
+
+    pub fn describe(&self) -> String {
+        let op = match self.cmp {
+            Cmp::Le => "<=",
+            Cmp::Ge => ">=",
+        };
+        format!("{} {op} {}", self.response, self.value)
+    }
+}
+
+/// Halvings of the inverse questions' bracket at most (the bracket is 1/400 of the box; 2⁻¹⁰⁰ of
+/// it is below any double's resolution, so the bisection ends on floating point first).
+pub const INVERSE_BISECTIONS: u64 = 100;
+
+/// Answer of an inverse question.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InverseAnswer {
+    /// The value of the solved-for input.
+    pub value: f64,
+    /// The limit that stops it, or `None` when the box edge does.
+    pub binding: Option<String>,
+    /// Predictions of every model at the answer.
+    pub prediction: BTreeMap<String, f64>,
+    pub warnings: Vec<Extrapolation>,
+}
+
+/// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
+/// the models of the limited responses) such that every limit holds, the other inputs fixed by
+/// `at`. Scan of 401 points, then [`INVERSE_BISECTIONS`] bisections between the last feasible
+/// and the first infeasible point ([`crate::numerics::bisect`]).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
+pub fn solve_inverse(
+    models: &[Model],
+    var: &str,
+    maximise: bool,
+    limits: &[Limit],
+    at: &BTreeMap<String, f64>,
+) -> Result<InverseAnswer, SurrogateError> {
+    if limits.is_empty() {
+        return Err(SurrogateError::NoLimits);
+    }
+    let mut used: Vec<&Model> = Vec::new();
+    for l in limits {
+        let m = models
+            .iter()
+            .find(|m| m.response.name == l.response)
+            .ok_or_else(|| SurrogateError::NoModelOf {
+                response: l.response.clone(),
+                available: models
+                    .iter()
+                    .map(|m| m.response.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        if m.input_index(var).is_none() {
+            return Err(SurrogateError::NotAnInput {
+                var: var.into(),
+                response: m.response.name.clone(),
+                inputs: m.input_names().join(", "),
+            });
+        }
+        used.push(m);
+    }
+    if at.contains_key(var) {
+        return Err(SurrogateError::SolvedForIsFixed { var: var.into() });
+    }
+    let (lo, hi) = used
+        .iter()
+        .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), m| {
+            let i = &m.inputs[m.input_index(var).expect("checked")];
+            (a.max(i.min), b.min(i.max))
+        });
+    if !(hi >= lo) {
+        return Err(SurrogateError::BoxesDisjoint { var: var.into() });
+    }
+    let mut warnings = Vec::new();
+    let eval =
+        |v: f64, warn: Option<&mut Vec<Extrapolation>>| -> Result<Vec<f64>, SurrogateError> {
+            let mut pt = at.clone();
+            pt.insert(var.into(), v);
+            let mut out = Vec::new();
+            let mut ws = Vec::new();
+            for m in &used {
+                let (x, w) = m.point(&pt)?;
+                ws.extend(w);
+                out.push(m.predict(&x));
+            }
+            if let Some(dst) = warn {
+                for w in ws {
+                    if !dst.contains(&w) {
+                        dst.push(w);
+                    }
+                }
+            }
+            Ok(out)
+        };
+    let first_violated = |vals: &[f64]| limits.iter().zip(vals).position(|(l, &v)| !l.holds(v));
+    let steps = 400;
+    let xs: Vec<f64> = (0..=steps)
+        .map(|k| {
+            let t = k as f64 / steps as f64;
+            if maximise {
+                hi - t * (hi - lo)
+            } else {
+                lo + t * (hi - lo)
+            }
+        })
+        .collect();
+    // scan from the preferred end: the first feasible point bounds the answer
+    let mut found = None;
+    for (k, &x) in xs.iter().enumerate() {
+        let vals = eval(x, if k == 0 { Some(&mut warnings) } else { None })?;
+        if first_violated(&vals).is_none() {
+            found = Some(k);
+            break;
+        }
+    }
+    let k = found.ok_or_else(|| SurrogateError::NoSolution {
+        var: var.into(),
+        lo,
+        hi,
+        limits: limits
+            .iter()
+            .map(Limit::describe)
+            .collect::<Vec<_>>()
+            .join(" and "),
+    })?;
+    let (value, binding) = if k == 0 {
+        (xs[0], None)
+    } else {
+        // The bracketing driver: argmin's executor halving [xs[k − 1], xs[k]] on the verdict
+        // "every limit holds", keeping the first violated limit of the latest failing point.
+        let which = first_violated(&eval(xs[k - 1], None)?);
+        let test = |x: f64| {
+            let w = first_violated(&eval(x, None)?);
+            Ok::<_, argmin::core::Error>((w.is_none(), w))
+        };
+        let start = Bisection::new(xs[k], xs[k - 1]).failing_with(which);
+        let (b, _) = bisect(test, start, 0.0, INVERSE_BISECTIONS).map_err(|e| {
+            e.downcast::<SurrogateError>()
+                .unwrap_or_else(|e| SurrogateError::Numerical {
+                    response: limits[0].response.clone(),
+                    what: "inverse bisection".into(),
+                    cause: e.to_string(),
+                })
+        })?;
+        let which = b.fail_found.flatten().unwrap_or(0);
+        (b.pass(), Some(limits[which].describe()))
+    };
+    let mut pt = at.clone();
+    pt.insert(var.into(), value);
+    let mut prediction = BTreeMap::new();
+    for m in models {
+        if let Ok((x, w)) = m.point(&pt) {
+            prediction.insert(m.response.name.clone(), m.predict(&x));
+            for w in w {
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+        }
+    }
+    Ok(InverseAnswer {
+        value,
+        binding,
+        prediction,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_data as data;
+    use super::super::{fit, Family, FitOptions};
+    use super::*;
+
+    #[test]
+    fn inverse_finds_the_boundary() {
+        let d = data(|a, b| a * b);
+        let m = fit(
+            &d,
+            &FitOptions {
+                family: Family::Poly,
+                degree: Some(2),
+                ..FitOptions::default()
+            },
+        )
+        .unwrap();
+        let at = BTreeMap::from([("b_m_s".to_string(), 20.0)]);
+        let lim = [Limit {
+            response: "y_s".into(),
+            cmp: Cmp::Le,
+            value: 50.0,
+        }];
+        let r = solve_inverse(std::slice::from_ref(&m), "a_kg", true, &lim, &at).unwrap();
+        assert!((r.value - 2.5).abs() < 1e-9, "{r:?}");
+        assert!(r.binding.is_some());
+        let lim = [Limit {
+            response: "y_s".into(),
+            cmp: Cmp::Le,
+            value: 1e6,
+        }];
+        let r = solve_inverse(&[m], "a_kg", true, &lim, &at).unwrap();
+        assert_eq!((r.value, r.binding), (6.0, None));
+    }
+}

@@ -1,0 +1,205 @@
+//! What the tables and files say (issue 15, "Messages"), through the real binary: `params`
+//! lists every choice, `validate` and `calibrate` name the physics, the header echoes the
+//! parameters changed from the paper's problem, `--free` lists every design variable, trace
+//! times are the grid's decimal times.
+
+mod common;
+use common::*;
+
+fn stdout(args: &[&str]) -> String {
+    let o = advisor().args(args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+#[test]
+fn params_lists_every_choice_with_its_names() {
+    let text = stdout(&["params"]);
+    for (key, names) in [
+        ("physics", "paper | realistic"),
+        ("cavitation", "none | clamp | vapour"),
+        ("response_model", "ramp | first-order | instant"),
+        ("direction", "extend | retract"),
+        ("method", "rodas4 | trbdf2"),
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{key} ")))
+            .unwrap_or_else(|| panic!("no {key} in params:\n{text}"));
+        assert!(line.contains(names), "{line}");
+    }
+}
+
+#[test]
+fn the_header_echoes_what_was_changed_and_validate_names_the_physics() {
+    let text = stdout(&[
+        "simulate",
+        "--set",
+        "pump_pressure=10MPa",
+        "--set",
+        "cavitation=clamp",
+    ]);
+    let head: Vec<&str> = text.lines().take(3).collect();
+    assert!(
+        head[1].starts_with("physics: paper (cavitation clamp"),
+        "{head:?}"
+    );
+    assert!(head[2].contains("pump_pressure = 10 MPa"), "{head:?}");
+    // The paper's problem changes nothing.
+    assert!(!stdout(&["simulate"]).contains("changed from"));
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.csv");
+    let t = t.to_str().unwrap();
+    stdout(&["simulate", "--trace", t, "--trace-step", "1ms"]);
+    let table = stdout(&["validate", "--measured", t, "--physics", "realistic"]);
+    assert!(
+        table.lines().any(|l| l.starts_with("physics: realistic")),
+        "{table}"
+    );
+    let v = json_of(&["validate", "--measured", t, "--format", "json"]);
+    assert_eq!(v["physics"]["preset"], "paper", "{}", v["physics"]);
+    // Trace times are the grid's: 0.344, not 0.34400000000000003.
+    let csv = std::fs::read_to_string(t).unwrap();
+    for line in csv.lines().skip(1).take(400) {
+        let time = line.split(',').next().unwrap();
+        assert!(time.len() <= 6, "{time}");
+    }
+}
+
+#[test]
+fn free_help_lists_every_design_variable() {
+    let help = stdout(&["optimize", "--help"]);
+    for v in [
+        "opening",
+        "response_time",
+        "throttle_a",
+        "throttle_b",
+        "relief_pressure",
+    ] {
+        assert!(help.contains(v), "{v} missing from optimize --help");
+    }
+}
+
+/// `predict --format table` in the columns' units; a hand-edited or damaged model file, a
+/// header with a column twice and data of absurd magnitude are refused (exit 2), not answered
+/// with nulls.
+#[test]
+fn surrogate_files_are_checked_and_predictions_have_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let (data, model) = (p("d.csv"), p("m.json"));
+    stdout(&[&["sweep"], &SMALL_GRID[..], &["--out", &data]].concat());
+    let fit = |data: &str, out: &str| {
+        advisor()
+            .args(["fit", "--data", data, "--response", "peak_pressure_pa"])
+            .args(["--inputs", "mass_kg,opening_m", "--out", out])
+            .output()
+            .unwrap()
+    };
+    assert!(fit(&data, &model).status.success());
+    let at = ["--at", "mass_kg=37,opening_m=0.3mm"];
+    let table = stdout(
+        &[
+            &["predict", "--model", &model, "--format", "table"],
+            &at[..],
+        ]
+        .concat(),
+    );
+    assert!(
+        table.contains("37 kg") && table.contains("0.3 mm"),
+        "{table}"
+    );
+    let line = table
+        .lines()
+        .find(|l| l.contains("peak_pressure_pa"))
+        .unwrap();
+    assert!(line.ends_with(" MPa") && line.len() < 60, "{line}");
+
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit, &str); 4] = [
+        (
+            "scale",
+            |m| {
+                m["models"][0]["inputs"][0]["scale"]["hi"] =
+                    m["models"][0]["inputs"][0]["scale"]["lo"].clone()
+            },
+            "scale",
+        ),
+        (
+            "input",
+            |m| m["models"][0]["inputs"][1] = m["models"][0]["inputs"][0].clone(),
+            "listed twice",
+        ),
+        (
+            "model",
+            |m| {
+                let first = m["models"][0].clone();
+                m["models"].as_array_mut().unwrap().push(first);
+            },
+            "two models",
+        ),
+        (
+            "huge",
+            |m| {
+                for c in m["models"][0]["surface"]["coefficients"]
+                    .as_array_mut()
+                    .unwrap()
+                {
+                    *c = serde_json::json!(1.7e308);
+                }
+            },
+            "no finite value",
+        ),
+    ];
+    for (name, edit, needle) in edits {
+        let mut m = good.clone();
+        edit(&mut m);
+        let path = p(&format!("{name}.json"));
+        std::fs::write(&path, m.to_string()).unwrap();
+        let o = advisor()
+            .args(["predict", "--model", &path])
+            // A corner of the box: there the huge coefficients' sum overflows.
+            .args(["--at", "mass_kg=47,opening_m=0.42mm"])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains(needle) && e.contains(&path), "{name}: {e}");
+    }
+
+    // A column twice in the header; values of 1e200.
+    let text = std::fs::read_to_string(&data).unwrap();
+    let (header, rows) = text.split_once('\n').unwrap();
+    let twice = header.replacen("opening_m", "mass_kg", 1);
+    std::fs::write(p("twice.csv"), format!("{twice}\n{rows}")).unwrap();
+    let o = fit(&p("twice.csv"), &p("t.json"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'mass_kg' appears twice"));
+    let col = header
+        .split(',')
+        .position(|c| c == "peak_pressure_pa")
+        .unwrap();
+    let huge: Vec<String> = rows
+        .lines()
+        .map(|r| {
+            let mut cells: Vec<String> = r.split(',').map(String::from).collect();
+            cells[col] = format!("{:e}", cells[col].parse::<f64>().unwrap() * 1e200);
+            cells.join(",")
+        })
+        .collect();
+    std::fs::write(p("huge.csv"), format!("{header}\n{}\n", huge.join("\n"))).unwrap();
+    let o = fit(&p("huge.csv"), &p("h.json"));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!dir.path().join("h.json").exists());
+}
