@@ -8,6 +8,7 @@
 
 mod args;
 mod calibrate_cmd;
+mod control_cmd;
 mod error;
 mod files;
 pub mod fit_cmd;
@@ -52,6 +53,8 @@ pub enum Command {
     /// Find the fastest-braking design under a pressure limit.
     #[command(after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,throttle_b --format json")]
     Optimize(OptimizeArgs),
+    /// Design valve settings and a switch-off rule (speed -> lead) that stop the rod on a target for every load of an envelope, in the least cycle time; Structured Text for the PLC.
+    Control(control_cmd::ControlArgs),
     /// Optimise (or take the given design with --no-optimize) and write a design report: HTML + Markdown with SVG figures.
     #[command(after_help = "Examples:\n  advisor report --pmax 20.63MPa --mass 47kg --out report")]
     Report(report_cmd::ReportArgs),
@@ -82,6 +85,7 @@ impl Cli {
         match &self.command {
             Command::Simulate(a) => a.format == args::Format::Json,
             Command::Optimize(a) => a.format == args::Format::Json,
+            Command::Control(a) => a.format == args::Format::Json,
             Command::Validate(a) => a.format == args::Format::Json,
             Command::Calibrate(a) => a.format == args::Format::Json,
             Command::Predict(a) => a.format == args::Format::Json,
@@ -146,6 +150,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Merge(args) => merge_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
         Command::Optimize(args) => optimize_cmd::run(&args),
+        Command::Control(args) => control_cmd::run(&args),
         Command::Report(args) => report_cmd::run(&args),
         Command::Params => Ok(output::params_table()),
         Command::Validate(args) => validate_cmd::run(&args),
