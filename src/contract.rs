@@ -4,10 +4,11 @@
 //! keys that carry the unit, `null` for an absent throttle, warnings as sentences.
 
 use crate::metrics::Metrics;
-use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, Settings};
+use crate::optimize::envelope::Point;
+use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, RobustResult, Settings};
 use crate::problem::Problem;
 use crate::simulate::Simulation;
-use crate::spelling::{diagnostics, sentences, Spelling};
+use crate::spelling::{diagnostics, sentences, Describe, Spelling};
 use serde_json::{json, Value};
 
 /// The design inputs of a problem as JSON (SI keys carrying the unit).
@@ -124,3 +125,107 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -
     })
 }
 
+
+/// A scenario of an envelope as JSON: `{mass_kg, direction, parameters {NAME: value}, physics}`.
+fn point_json(p: &Point) -> Value {
+    let params: serde_json::Map<String, Value> = p
+        .parameters
+        .iter()
+        .map(|(k, v)| (k.clone(), json!(v)))
+        .collect();
+    json!({
+        "mass_kg": p.mass_kg,
+        "direction": p.direction.name(),
+        "parameters": params,
+        "physics": p.physics.name(),
+    })
+}
+
+/// `optimize --format json` over an operating envelope (issue 13): every key of
+/// [`optimize_json`] (its `metrics` and `baseline` the worst case over the envelope's design
+/// points; for one scenario, that scenario's run), and `envelope`, `realistic`, `robustness`,
+/// `reliability` (only with samples), `warnings` (sentences in `spelling`, their typed form in
+/// `diagnostics`), `active_limits` and `violations`. `optimized`: false for a given design.
+pub fn robust_json(
+    p: &Problem,
+    s: &Settings,
+    rr: &RobustResult,
+    wall: f64,
+    optimized: bool,
+    spelling: &dyn Spelling,
+) -> Value {
+    let mut v = optimize_json(p, s, &rr.result, wall);
+    let env = &rr.envelope;
+    let uncertain: serde_json::Map<String, Value> = env
+        .uncertain
+        .iter()
+        .map(|u| (u.name.clone(), json!([u.lo, u.hi])))
+        .collect();
+    let points: Vec<Value> = env
+        .points
+        .iter()
+        .zip(&rr.points)
+        .map(|(pt, e)| {
+            let mut j = point_json(pt);
+            j["role"] = json!(pt.role);
+            j["metrics"] = e.metrics().map_or(Value::Null, |m| metrics_json(&m));
+            j["failure"] = json!(e.failure().map(ToString::to_string));
+            j
+        })
+        .collect();
+    let worst = match &rr.worst {
+        Some(w) => json!({
+            "braking_time_s": w.braking_time_s,
+            "peak_pressure_pa": w.peak_pressure_pa,
+            "at": point_json(&env.points[w.braking_time_at]),
+            "peak_at": point_json(&env.points[w.peak_pressure_at]),
+        }),
+        None => {
+            let m = rr.result.best.metrics();
+            json!({
+                "braking_time_s": m.map(|m| m.braking_time_s),
+                "peak_pressure_pa": m.map(|m| m.peak_pressure_pa),
+                "at": env.points.first().map(point_json),
+                "peak_at": env.points.first().map(point_json),
+            })
+        }
+    };
+    let masses: Vec<f64> = rr.coverage.masses_kg.clone();
+    let (lo, hi) = env.masses.range();
+    let extra = json!({
+        "given": !optimized,
+        "envelope": {
+            "masses_kg": masses,
+            "mass_range_kg": [lo, hi],
+            "masses": env.masses,
+            "directions": env.directions.iter().map(|d| d.name()).collect::<Vec<_>>(),
+            "uncertain": uncertain,
+            "points": points,
+            "worst": worst,
+            "coverage": rr.coverage,
+        },
+        "realistic": rr.realistic.as_ref().map(|r| json!({
+            "metrics": r.evaluation.metrics().map(|m| metrics_json(&m)),
+            "failure": r.evaluation.failure().map(ToString::to_string),
+            "at": point_json(&r.at),
+            "waived": r.waived,
+        })),
+        "robustness": rr.robustness,
+        "warnings": sentences(&rr.warnings, spelling),
+        "diagnostics": diagnostics(&rr.warnings, spelling),
+        "active_limits": rr.active_limits,
+        "violations": rr.violations.iter().map(|pv| {
+            let mut j = serde_json::to_value(&pv.violation).unwrap_or(Value::Null);
+            j["message"] = json!(pv.violation.describe(spelling));
+            j["at"] = json!(pv.at);
+            j
+        }).collect::<Vec<_>>(),
+    });
+    if let (Value::Object(o), Value::Object(e)) = (&mut v, extra) {
+        o.extend(e);
+        if let Some(rel) = &rr.reliability {
+            o.insert("reliability".into(), serde_json::to_value(rel).unwrap_or(Value::Null));
+        }
+    }
+    v
+}

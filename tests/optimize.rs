@@ -142,7 +142,7 @@ fn infeasible_limit_exits_1_with_the_closest_design() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("no design meets the limits") && err.contains("violates"),
+        err.contains("no design meets the limits") && err.contains("exceeds --pmax 1 MPa"),
         "{err}"
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("closest"));

@@ -21,7 +21,8 @@ pub struct ScenarioArgs {
     /// Problem file (TOML); default: the paper's problem (problems/paper.toml).
     #[arg(long, value_name = "FILE")]
     pub problem: Option<PathBuf>,
-    /// Moving mass, e.g. 47kg.
+    /// Moving mass, e.g. 47kg (optimize and report: a list 17,37,57kg, or an interval
+    /// 17kg..57kg the design must hold over).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub mass: Option<String>,
     /// Spool opening, e.g. 0.32mm.
@@ -42,8 +43,9 @@ pub struct ScenarioArgs {
     /// Pulse command edges T_ON,T_OFF, e.g. 10ms,210ms.
     #[arg(long, value_name = "T_ON,T_OFF")]
     pub pulse: Option<String>,
-    /// Direction of motion.
-    #[arg(long, value_parser = ["extend", "retract"])]
+    /// Direction of motion: extend or retract (optimize and report: a list, extend,retract, the
+    /// directions the design must hold in).
+    #[arg(long, value_name = "DIR")]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
@@ -101,9 +103,29 @@ pub struct OptimizeArgs {
     /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
-    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
+    /// Free design variables (default: opening,response_time,throttle_a,throttle_b less those
+    /// given a value by --opening, --response-time, --throttle-a, --throttle-b; a given value of a
+    /// variable named here is its start point).
     #[arg(long, value_name = "NAME,NAME...")]
     pub free: Option<String>,
+    /// Search box of free variables, e.g. opening=0.1mm..0.5mm,response_time=10ms..40ms.
+    #[arg(long, value_name = "NAME=MIN..MAX,...", allow_hyphen_values = true)]
+    pub bounds: Option<String>,
+    /// Cracking pressure of cross-port relief valves (fixed unless relief_pressure is in --free).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub relief_pressure: Option<String>,
+    /// Uncertain parameters: the design must hold at every corner of the box, e.g.
+    /// bulk_modulus=±15%,coulomb_friction=±30% or pump_pressure=±0.3MPa (+- for ±).
+    #[arg(long, value_name = "NAME=±X,...", allow_hyphen_values = true)]
+    pub uncertain: Vec<String>,
+    /// Monte Carlo check of the recommended design: N samples uniform over the masses,
+    /// directions and uncertainty box (seeded by --seed).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub samples: usize,
+    /// Do not reject a design whose peak with realistic physics (cavitating oil, air, end stops)
+    /// exceeds pmax (under --physics paper it is checked by default).
+    #[arg(long)]
+    pub allow_cavitation: bool,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

@@ -3,12 +3,18 @@
 use super::args::{Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
 use super::output::metrics_table;
-use advisor::contract::optimize_json;
 use super::report_files;
+use super::spelling::FLAGS;
+use advisor::contract::robust_json;
+use advisor::metrics::Metrics;
+use advisor::optimize::envelope::Role;
+use advisor::optimize::robust::PointViolation;
 use advisor::optimize::{
-    optimize, Design, DesignSpace, Evaluation, Objective, OptimizeResult, Settings, Var,
+    optimize_envelope, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
+    RobustResult, RobustSettings, Settings, Uncertain, Var,
 };
-use advisor::problem::{InputError, Problem};
+use advisor::problem::{Direction, InputError, Problem};
+use advisor::spelling::Describe;
 use advisor::progress::{Observer, Phase};
 use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use std::fmt::Write;
@@ -24,18 +30,59 @@ fn quantity(text: &str, dim: Dim, flag: &str) -> Result<f64, CliError> {
     })
 }
 
-fn var_dim(v: Var) -> Dim {
-    match v {
-        Var::Opening => Dim::Length,
-        Var::ResponseTime => Dim::Time,
-        Var::ThrottleA | Var::ThrottleB => Dim::Area,
-        Var::ReliefPressure => Dim::Pressure,
-    }
+/// The design variables a flag gave a value to (`--opening`, `--response-time`, `--throttle-a`,
+/// `--throttle-b`, `--relief-pressure`, or `--set NAME=…`).
+fn given_vars(args: &OptimizeArgs) -> Vec<Var> {
+    let sc = &args.scenario;
+    let flags = [
+        (Var::Opening, sc.opening.is_some()),
+        (Var::ResponseTime, sc.response_time.is_some()),
+        (Var::ThrottleA, sc.throttle_a.is_some()),
+        (Var::ThrottleB, sc.throttle_b.is_some()),
+        (Var::ReliefPressure, args.relief_pressure.is_some()),
+    ];
+    let set = |v: Var| {
+        sc.set
+            .iter()
+            .any(|a| a.split_once('=').is_some_and(|(k, _)| k.trim() == v.name()))
+    };
+    flags
+        .into_iter()
+        .filter(|&(v, given)| given || set(v))
+        .map(|(v, _)| v)
+        .collect()
 }
 
-/// Free variables from `--free` and bounds from the problem's `[optimize]` table
-/// (`opening = "0.05mm,1mm"`).
-fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, CliError> {
+/// `NAME=MIN..MAX` bounds of `--bounds` (or of the problem's `[optimize]` table, `MIN,MAX`).
+fn parse_bounds(text: &str, v: Var, flag: &str) -> Result<(f64, f64), CliError> {
+    let (a, b) = text
+        .split_once("..")
+        .or_else(|| text.split_once(','))
+        .ok_or_else(|| {
+            CliError::Usage(format!(
+                "{flag} {}={text}: expected MIN..MAX, e.g. {}=0.1mm..0.5mm",
+                v.name(),
+                Var::Opening.name()
+            ))
+        })?;
+    // A unit written only on the last end applies to both (SPEC §4 lists).
+    let b = parse_list(&format!("{},{}", a.trim(), b.trim()), v.dim()).map_err(|cause| {
+        InputError::Unit {
+            at: String::new(),
+            field: format!("{flag} {}", v.name()),
+            cause: Box::new(cause),
+        }
+    })?;
+    Ok((b[0], b[1]))
+}
+
+/// Free variables, their bounds and start points: `--free` (default: all four but those given a
+/// value), bounds from the problem's `[optimize]` table then `--bounds`.
+fn design_space(
+    args: &OptimizeArgs,
+    problem: &Problem,
+) -> Result<(DesignSpace, Vec<Design>), CliError> {
+    let given = given_vars(args);
     let names: Vec<String> = match &args.free {
         Some(list) => list
             .split(',')
@@ -44,9 +91,37 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
             .collect(),
         None => Var::DEFAULT_FREE
             .iter()
+            .filter(|v| !given.contains(v))
             .map(|v| v.name().to_string())
             .collect(),
     };
+    let mut box_of: Vec<(Var, String, &str)> = Vec::new();
+    for (k, text) in &problem.optimize {
+        let v = Var::from_name(k).ok_or_else(|| {
+            CliError::Usage(format!(
+                "[optimize] {k}: unknown key (bounds of opening, response_time, throttle_a, throttle_b, relief_pressure)"
+            ))
+        })?;
+        box_of.push((v, text.clone(), "[optimize]"));
+    }
+    for item in args.bounds.iter().flat_map(|b| b.split(',')) {
+        let item = item.trim();
+        if item.is_empty() {
+            continue;
+        }
+        let (k, text) = item.split_once('=').ok_or_else(|| {
+            CliError::Usage(format!(
+                "--bounds '{item}': expected NAME=MIN..MAX, e.g. opening=0.1mm..0.5mm"
+            ))
+        })?;
+        let v = Var::from_name(k.trim()).ok_or_else(|| {
+            CliError::Usage(format!(
+                "--bounds {k}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)"
+            ))
+        })?;
+        box_of.retain(|b| b.0 != v);
+        box_of.push((v, text.trim().to_string(), "--bounds"));
+    }
     let mut vars = Vec::new();
     for n in &names {
         let v = Var::from_name(n).ok_or_else(|| {
@@ -58,53 +133,101 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
             continue;
         }
         let (mut lo, mut hi) = v.default_bounds();
-        if let Some((_, text)) = problem.optimize.iter().find(|(k, _)| k == v.name()) {
-            let b = parse_list(text, var_dim(v)).map_err(|cause| InputError::Unit {
-                at: String::new(),
-                field: format!("optimize.{}", v.name()),
-                cause: Box::new(cause),
-            })?;
-            let [a, z] = b[..] else {
-                return Err(CliError::Usage(format!(
-                    "optimize.{}: expected \"MIN,MAX\"",
-                    v.name()
-                )));
-            };
-            (lo, hi) = (a, z);
+        if let Some((_, text, flag)) = box_of.iter().find(|b| b.0 == v) {
+            (lo, hi) = parse_bounds(text, v, flag)?;
         }
+        let flag = box_of
+            .iter()
+            .find(|b| b.0 == v)
+            .map_or("bounds", |b| b.2);
         let spec = advisor::params::spec(v.name()).expect("design variables are parameters");
+        let positive = v.log_scale();
         if !(lo < hi && spec.bounds.contains(lo) && spec.bounds.contains(hi))
             || (v == Var::ResponseTime && lo < 0.0)
+            || (positive && lo <= 0.0)
         {
             return Err(CliError::Usage(format!(
-                "optimize.{}: bounds {}..{} must be increasing and within {}",
+                "{flag} {}={}..{}: the bounds must be increasing and within {}{}",
                 v.name(),
                 format_quantity(lo, spec.dim),
                 format_quantity(hi, spec.dim),
-                spec.bounds.describe(spec.dim)
+                spec.bounds.describe(spec.dim),
+                if positive { " (and above 0)" } else { "" }
             )));
         }
         vars.push((v, lo, hi));
     }
-    if vars.is_empty() {
-        return Err(CliError::Usage(
-            "--free: name at least one design variable".into(),
-        ));
-    }
-    for (k, _) in &problem.optimize {
-        if Var::from_name(k).is_none() {
-            return Err(CliError::Usage(format!("[optimize] {k}: unknown key (bounds of opening, response_time, throttle_a, throttle_b)")));
+    for (v, _, flag) in &box_of {
+        if *flag == "--bounds" && !vars.iter().any(|w| w.0 == *v) {
+            let why = if given.contains(v) {
+                "it is fixed by the value given for it; add it to --free to search it from there"
+            } else {
+                "it is not in --free"
+            };
+            return Err(CliError::Usage(format!(
+                "--bounds {}: not a free variable ({why})",
+                v.name()
+            )));
         }
     }
-    Ok(DesignSpace { vars })
+    if vars.is_empty() {
+        return Err(CliError::Usage(if given.is_empty() {
+            "--free: name at least one design variable".into()
+        } else {
+            "every design variable is fixed by a value given for it: nothing to optimise (use `advisor report --no-optimize` for the given design, or name the variables to search in --free)".into()
+        }));
+    }
+    // A given value of a free variable is a start point, and must lie in its box.
+    let mut starts = Vec::new();
+    let own = Design::of(problem);
+    if given.iter().any(|v| vars.iter().any(|w| w.0 == *v)) {
+        for &(v, lo, hi) in &vars {
+            if let Some(x) = own.get(v).filter(|_| given.contains(&v)) {
+                if !(lo..=hi).contains(&x) {
+                    return Err(CliError::Usage(format!(
+                        "{}: the given start {} is outside the search box {}..{} (see --bounds)",
+                        v.name(),
+                        format_quantity(x, v.dim()),
+                        format_quantity(lo, v.dim()),
+                        format_quantity(hi, v.dim())
+                    )));
+                }
+            }
+        }
+        starts.push(own);
+    }
+    Ok((DesignSpace { vars }, starts))
 }
 
-/// Spinner on stderr when it is a terminal; silent otherwise.
-struct Progress(Option<indicatif::ProgressBar>);
+/// Progress on stderr when it is a terminal, shown once the run has taken a second.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    start: std::time::Instant,
+    terminal: bool,
+}
+
+impl Progress {
+    fn new() -> Self {
+        Self {
+            bar: None,
+            start: std::time::Instant::now(),
+            terminal: std::io::stderr().is_terminal(),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
 
 impl Observer<Evaluation> for Progress {
     fn progress(&mut self, phase: Phase, done: usize, _total: Option<usize>) {
-        if let Some(bar) = &self.0 {
+        if self.bar.is_none() && self.terminal && self.start.elapsed().as_secs_f64() > 1.0 {
+            self.bar = Some(indicatif::ProgressBar::new_spinner());
+        }
+        if let Some(bar) = &self.bar {
             bar.set_message(format!("{phase}: {done} simulations"));
             bar.tick();
         }
@@ -116,7 +239,7 @@ pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Setting
     report_files::control_format(args)?;
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     let mut s = Settings::new(pmax);
-    s.space = design_space(args, problem)?;
+    (s.space, s.starts) = design_space(args, problem)?;
     s.seed = args.seed;
     s.speed_m_s = args
         .speed
@@ -141,56 +264,212 @@ pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Setting
     Ok(s)
 }
 
-pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
-    let problem = args.scenario.problem()?;
-    let s = settings(args, &problem)?;
-    let mut progress = Progress(std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new_spinner();
-        bar.set_message("baseline");
-        bar
-    }));
-    let start = std::time::Instant::now();
-    let r = optimize(&problem, &s, &mut progress)?;
-    let wall = start.elapsed().as_secs_f64();
-    if let Some(bar) = &progress.0 {
-        bar.finish_and_clear();
+/// The masses of `--mass`: an interval `17kg..57kg` (no count), else a list or counted range.
+fn masses(text: &str) -> Result<Masses, CliError> {
+    let unit_error = |cause| {
+        CliError::Input(InputError::Unit {
+            at: String::new(),
+            field: "--mass".into(),
+            cause: Box::new(cause),
+        })
+    };
+    match text.split_once("..") {
+        Some((a, b)) if !text.contains(':') && !text.contains(',') => {
+            let v = parse_list(&format!("{},{}", a.trim(), b.trim()), Dim::Mass)
+                .map_err(unit_error)?;
+            Ok(Masses::Interval {
+                lo_kg: v[0],
+                hi_kg: v[1],
+            })
+        }
+        _ => Ok(Masses::List {
+            masses_kg: parse_list(text, Dim::Mass).map_err(unit_error)?,
+        }),
     }
-    report_files::write_outputs(args, None, &problem, s.pmax_pa, &r, true)?;
-    finish(args, &problem, &s, &r, wall)
 }
 
-/// Print the result (table or JSON); exit 1 when it is infeasible.
+/// The problem, envelope and settings the flags describe (shared by `optimize` and `report`).
+pub(super) struct Study {
+    pub problem: Problem,
+    pub envelope: Envelope,
+    pub settings: Settings,
+    pub robust: RobustSettings,
+}
+
+pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
+    // The envelope's masses and directions are read here; the rest of the scenario as usual.
+    let mut scenario = args.scenario.clone();
+    let mass_text = scenario.mass.take();
+    let dir_text = scenario.direction.take();
+    let mut problem = scenario.problem()?;
+    if let Some(r) = &args.relief_pressure {
+        problem
+            .set_text("relief_pressure", r)
+            .map_err(|e| match e {
+                InputError::Unit { cause, .. } => CliError::Input(InputError::Unit {
+                    at: String::new(),
+                    field: "--relief-pressure".into(),
+                    cause,
+                }),
+                other => CliError::Input(other),
+            })?;
+    }
+    let masses = match &mass_text {
+        Some(t) => masses(t)?,
+        None => Masses::List {
+            masses_kg: vec![problem.params.mass],
+        },
+    };
+    let mut directions = Vec::new();
+    if let Some(t) = &dir_text {
+        for d in t.split(',').map(str::trim) {
+            directions.push(Direction::from_name(d).ok_or_else(|| {
+                CliError::Usage(format!(
+                    "--direction {d}: not a direction (extend, retract, or a list extend,retract)"
+                ))
+            })?);
+        }
+    } else {
+        directions.push(problem.direction);
+    }
+    // The problem carries the heaviest mass and the first direction (a single-mass run: its
+    // own), so that every output of one scenario is unchanged.
+    let (_, heaviest) = masses.range();
+    problem.set_value("mass", Some(heaviest)).map_err(|e| match e {
+        InputError::OutOfRange { value, range, .. } => CliError::Input(InputError::OutOfRange {
+            at: String::new(),
+            field: "--mass".into(),
+            value,
+            range,
+        }),
+        other => CliError::Input(other),
+    })?;
+    problem.direction = directions[0];
+    problem.validate()?;
+    let uncertain = args
+        .uncertain
+        .iter()
+        .flat_map(|u| u.split(','))
+        .map(str::trim)
+        .filter(|u| !u.is_empty())
+        .map(|u| Uncertain::parse(u, &problem))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| uncertain_context(e))?;
+    let envelope = Envelope::new(&problem, masses, &directions, uncertain).map_err(|e| match e {
+        InputError::OutOfRange { value, range, .. } => CliError::Input(InputError::OutOfRange {
+            at: String::new(),
+            field: "--mass".into(),
+            value,
+            range,
+        }),
+        InputError::BadValue { field, message, .. } if field == "mass" => {
+            CliError::Usage(format!("--mass: {message}"))
+        }
+        other => CliError::Input(other),
+    })?;
+    let settings = settings(args, &problem)?;
+    if !(1..=100_000).contains(&args.samples) && args.samples != 0 {
+        return Err(CliError::Usage(format!(
+            "--samples {}: allowed 1..=100000",
+            args.samples
+        )));
+    }
+    let robust = RobustSettings {
+        realistic_check: !args.allow_cavitation,
+        samples: args.samples,
+        ..RobustSettings::default()
+    };
+    Ok(Study {
+        problem,
+        envelope,
+        settings,
+        robust,
+    })
+}
+
+/// An `--uncertain` error names the flag.
+fn uncertain_context(e: InputError) -> CliError {
+    CliError::Usage(format!("--uncertain {e}"))
+}
+
+pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
+    let st = study(args)?;
+    let mut progress = Progress::new();
+    let start = std::time::Instant::now();
+    let r = optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut progress)?;
+    let wall = start.elapsed().as_secs_f64();
+    progress.finish();
+    report_files::write_outputs(args, None, &st.problem, st.settings.pmax_pa, &r.result, true)?;
+    finish(args, &st, &r, wall, true)
+}
+
+/// Print the result (table or JSON); exit 1 when it is infeasible. `optimized`: false for a
+/// given design (`report --no-optimize`).
 pub(super) fn finish(
     args: &OptimizeArgs,
-    problem: &Problem,
-    s: &Settings,
-    r: &OptimizeResult,
+    st: &Study,
+    r: &RobustResult,
     wall: f64,
+    optimized: bool,
 ) -> Result<String, CliError> {
-    let pmax = s.pmax_pa;
+    let (problem, s) = (&st.problem, &st.settings);
     let text = match args.format {
-        Format::Json => format!("{:#}\n", optimize_json(problem, s, r, wall)),
-        Format::Table => result_table(problem, s, r, wall),
+        Format::Json => format!("{:#}\n", robust_json(problem, s, r, wall, optimized, &FLAGS)),
+        Format::Table => result_table(st, r, wall, optimized),
     };
-    if r.feasible {
+    if r.result.feasible {
         Ok(text)
     } else {
         // Exit 1 is a result: print it, then say why.
         print!("{text}");
-        let why = if r.baseline.is_none() {
-            format!(
-                "even the baseline at the smallest opening ({}, t_sp = 0, no throttles) exceeds pmax, so there is no speed to design for; give --speed to search anyway",
-                format_quantity(r.best.design.opening_m, Dim::Length)
-            )
-        } else {
-            "the closest design found is shown above".to_string()
-        };
-        Err(CliError::Infeasible(format!(
-            "no design meets the limits (pmax {}): the closest design violates them by {:.1} % ({why})",
-            format_quantity(pmax, Dim::Pressure),
-            r.violation * 100.0
-        )))
+        Err(CliError::Infeasible(failure_message(st, r, optimized)))
     }
+}
+
+/// Why no design meets the limits: each violated limit with its amount, or why the baseline
+/// bisection failed and what to pass.
+fn failure_message(st: &Study, r: &RobustResult, optimized: bool) -> String {
+    let list = |v: &[PointViolation]| {
+        v.iter()
+            .map(|p| match &p.at {
+                Some(at) if !at.is_empty() => format!("{} (at {at})", p.violation.describe(&FLAGS)),
+                _ => p.violation.describe(&FLAGS),
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let needs_baseline = match st.settings.objective {
+        Objective::BrakingTime => st.settings.speed_m_s.is_none(),
+        Objective::Speed => st.settings.tmax_s.is_none(),
+    };
+    if r.result.baseline.is_none() && needs_baseline && optimized {
+        let flag = match st.settings.objective {
+            Objective::BrakingTime => "--speed",
+            Objective::Speed => "--tmax",
+        };
+        return format!(
+            "no design meets the limits: there is no baseline: the bisection on the opening (instant spool, no throttles) found no opening that meets the limits, even the smallest, {}: {}; so there is no baseline {} to design for: pass {flag} to set the requirement yourself (e.g. {flag} {})",
+            format_quantity(r.result.best.design.opening_m, Dim::Length),
+            list(&r.violations),
+            if flag == "--speed" { "speed" } else { "braking time" },
+            if flag == "--speed" { "0.5m/s" } else { "0.1s" }
+        );
+    }
+    let what = if optimized {
+        "no design meets the limits: the closest design found (shown above)"
+    } else {
+        "the given design does not meet the limits"
+    };
+    format!("{what}: {}", list(&r.violations))
+}
+
+/// Metrics as the tables show them: speeds and distances as magnitudes (the direction is named
+/// in the header).
+fn magnitudes(m: &Metrics) -> Metrics {
+    let mut m = *m;
+    m.steady_speed_m_s = m.steady_speed_m_s.abs();
+    m.stopping_distance_m = m.stopping_distance_m.abs();
+    m
 }
 
 fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
@@ -229,59 +508,99 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
     }
 }
 
-fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> String {
+fn result_table(st: &Study, rr: &RobustResult, wall: f64, optimized: bool) -> String {
+    let (p, stt, r) = (&st.problem, &st.settings, &rr.result);
+    let env = &st.envelope;
+    let single = env.len() == 1;
     let mut s = String::new();
+    let mass = if single {
+        format!("m = {}", format_quantity(p.params.mass, Dim::Mass))
+    } else {
+        match &env.masses {
+            Masses::Interval { lo_kg, hi_kg } => format!(
+                "m = {}..{}",
+                format_quantity(*lo_kg, Dim::Mass),
+                format_quantity(*hi_kg, Dim::Mass)
+            ),
+            Masses::List { masses_kg } => format!(
+                "m = {}",
+                masses_kg
+                    .iter()
+                    .map(|m| format_quantity(*m, Dim::Mass))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    };
+    let dirs: Vec<&str> = env.directions.iter().map(|d| d.name()).collect();
+    let named_dir = dirs != ["extend"];
     let _ = writeln!(
         s,
-        "advisor optimize: pmax {}, m = {}, pulse {} -> {}, {} spool",
-        format_quantity(st.pmax_pa, Dim::Pressure),
-        format_quantity(p.params.mass, Dim::Mass),
+        "advisor {}: pmax {}, {mass}{}, pulse {} -> {}, {} spool",
+        if optimized { "optimize" } else { "report (given design)" },
+        format_quantity(stt.pmax_pa, Dim::Pressure),
+        if named_dir { format!(", {}", dirs.join(" + ")) } else { String::new() },
         format_quantity(p.params.pulse_on, Dim::Time),
         format_quantity(p.params.pulse_off, Dim::Time),
         p.response_model.name()
     );
     let _ = writeln!(s, "physics: {}", p.physics_summary());
-    match st.objective {
+    if !single {
+        let _ = writeln!(s, "envelope: {}", coverage_line(env, rr));
+    }
+    let worst = if single { "" } else { "worst-case " };
+    let speed_dir = if named_dir {
+        format!(" ({})", env.speed_direction().name())
+    } else {
+        String::new()
+    };
+    let has_baseline = r.baseline.is_some();
+    match stt.objective {
         Objective::BrakingTime => {
+            let speed = if r.required_speed_m_s > 0.0 || has_baseline || stt.speed_m_s.is_some() {
+                format!(
+                    "steady speed{speed_dir} >= {:.4} m/s{}",
+                    r.required_speed_m_s,
+                    if stt.speed_m_s.is_some() {
+                        ""
+                    } else if optimized {
+                        " (the baseline's highest speed under pmax and the stroke margin)"
+                    } else {
+                        " (the given design's own speed)"
+                    }
+                )
+            } else {
+                "a steady speed: none (no baseline, see below)".into()
+            };
             let _ = writeln!(
                 s,
-                "goal: least braking time with peak <= {} and steady speed >= {:.4} m/s{}",
-                format_quantity(st.pmax_pa, Dim::Pressure),
-                r.required_speed_m_s,
-                if st.speed_m_s.is_none() {
-                    " (the baseline's highest speed under pmax)"
-                } else {
-                    ""
-                }
+                "goal: least {worst}braking time with {worst}peak <= {} and {speed}",
+                format_quantity(stt.pmax_pa, Dim::Pressure),
             );
         }
         Objective::Speed => {
             let _ = writeln!(
                 s,
-                "goal: highest steady speed with peak <= {} and braking time <= {:.4} s",
-                format_quantity(st.pmax_pa, Dim::Pressure),
+                "goal: highest steady speed{speed_dir} with {worst}peak <= {} and {worst}braking time <= {:.4} s",
+                format_quantity(stt.pmax_pa, Dim::Pressure),
                 r.tmax_s.unwrap_or(f64::NAN)
             );
         }
     }
-    let _ = writeln!(
-        s,
-        "\n  {:<22} {:<18} {}",
-        "",
-        "baseline",
-        if r.feasible {
-            "recommended"
-        } else {
-            "closest (infeasible)"
-        }
-    );
+    let answer = match (optimized, r.feasible) {
+        (true, true) => "recommended",
+        (true, false) => "closest (infeasible)",
+        (false, true) => "given",
+        (false, false) => "given (infeasible)",
+    };
+    let _ = writeln!(s, "\n  {:<22} {:<18} {answer}", "", "baseline");
     design_rows(
         &mut s,
         r.baseline.as_ref().map(|e| &e.design),
         &r.best.design,
     );
-    let bm = r.baseline.as_ref().and_then(Evaluation::metrics);
-    match r.best.metrics() {
+    let bm = r.baseline.as_ref().and_then(Evaluation::metrics).map(|m| magnitudes(&m));
+    match r.best.metrics().map(|m| magnitudes(&m)) {
         Some(m) => {
             let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
             type Row<'a> = (&'a str, Option<f64>, f64, &'a dyn Fn(f64) -> String);
@@ -315,16 +634,34 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
                 let _ = writeln!(s, "  {label:<22} {:<18} {}", metric(b, f), f(v));
             }
             if let Some(b) = bm {
+                // Like with like: the change of braking time is read at equal speed only when
+                // the speeds match (a given design may run at another one).
+                let same_speed = optimized
+                    || (b.steady_speed_m_s - m.steady_speed_m_s).abs()
+                        <= 0.01 * b.steady_speed_m_s.max(1e-9);
                 let _ = writeln!(
                     s,
-                    "\n  braking time {:.4} s -> {:.4} s ({:+.1} %), peak-pressure margin {:.2} MPa",
+                    "\n  braking time {:.4} s -> {:.4} s ({:+.1} %{}), peak-pressure margin {:.2} MPa",
                     b.braking_time_s,
                     m.braking_time_s,
                     100.0 * (m.braking_time_s - b.braking_time_s) / b.braking_time_s,
-                    (st.pmax_pa - m.peak_pressure_pa) / 1e6
+                    if same_speed {
+                        String::new()
+                    } else {
+                        format!(
+                            ", at {:.4} m/s against the baseline's {:.4} m/s: not the same speed",
+                            m.steady_speed_m_s, b.steady_speed_m_s
+                        )
+                    },
+                    (stt.pmax_pa - m.peak_pressure_pa) / 1e6
                 );
             }
-            let _ = writeln!(s, "\nrecommended design in detail:");
+            let _ = writeln!(
+                s,
+                "\n{} design in detail{}:",
+                if optimized { "recommended" } else { "given" },
+                if single { "" } else { " (worst case over the envelope)" }
+            );
             metrics_table(&mut s, &m);
         }
         None => {
@@ -338,10 +675,51 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             );
         }
     }
-    if st.objective == Objective::BrakingTime && r.feasible {
+    if let Some(w) = &rr.worst {
         let _ = writeln!(
             s,
-            "\nfrontier (least braking time among the evaluated designs at each required speed):"
+            "\nworst case: braking time {:.4} s at {}; peak {} at {}",
+            w.braking_time_s,
+            rr.envelope.points[w.braking_time_at].label(&rr.envelope),
+            format_quantity(w.peak_pressure_pa, Dim::Pressure),
+            rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
+        );
+        envelope_table(&mut s, rr);
+    }
+    if let Some(rb) = &rr.robustness {
+        let _ = writeln!(
+            s,
+            "\nfragility (±1 % of each free variable, ±0.5 ms of the response time{}): braking time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), worst peak {}{}",
+            if single { "" } else { ", over the envelope" },
+            rb.braking_time_s,
+            rb.worst_braking_time_s,
+            rb.braking_time_spread_s,
+            100.0 * rb.braking_time_spread_s / rb.braking_time_s,
+            format_quantity(rb.worst_peak_pressure_pa, Dim::Pressure),
+            if rb.candidates > 1 {
+                format!("; the least fragile of {} designs within 1 % of the best", rb.candidates)
+            } else {
+                String::new()
+            }
+        );
+    }
+    if let Some(rel) = &rr.reliability {
+        let _ = writeln!(
+            s,
+            "reliability ({} Monte Carlo samples, seed {}): P(peak > pmax) = {:.4} (95 % interval {:.4}..{:.4}), braking time median {:.4} s, 95th percentile {:.4} s",
+            rel.samples,
+            rel.seed,
+            rel.exceedance_probability,
+            rel.exceedance_ci95[0],
+            rel.exceedance_ci95[1],
+            rel.braking_time_p50_s,
+            rel.braking_time_p95_s
+        );
+    }
+    if stt.objective == Objective::BrakingTime && r.feasible && optimized && !r.frontier.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nfrontier (least {worst}braking time among the evaluated designs at each required speed{speed_dir}):"
         );
         let _ = writeln!(
             s,
@@ -372,10 +750,117 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             }
         }
     }
+    if !rr.warnings.is_empty() {
+        let _ = writeln!(s, "\nwarnings:");
+        for w in &rr.warnings {
+            let _ = writeln!(s, "  - {}", w.describe(&FLAGS));
+        }
+    }
     let _ = writeln!(
         s,
         "\n{} simulations in {:.2} s (seed {})",
-        r.evaluations, wall, st.seed
+        r.evaluations, wall, stt.seed
     );
     s
+}
+
+/// How the envelope was covered, in one line.
+fn coverage_line(env: &Envelope, rr: &RobustResult) -> String {
+    let c = &rr.coverage;
+    let masses: Vec<String> = c.masses_kg.iter().map(|m| format!("{m:.4}").trim_end_matches('0').trim_end_matches('.').to_string()).collect();
+    let mut s = format!(
+        "{} x {} direction(s) x {} parameter set(s): checked at {} kg",
+        match &env.masses {
+            Masses::Interval { lo_kg, hi_kg } => format!(
+                "masses {}..{}",
+                format_quantity(*lo_kg, Dim::Mass),
+                format_quantity(*hi_kg, Dim::Mass)
+            ),
+            Masses::List { masses_kg } => format!("{} mass(es)", masses_kg.len()),
+        },
+        env.directions.len(),
+        if env.uncertain.is_empty() {
+            1
+        } else {
+            1 + (1usize << env.uncertain.len())
+        },
+        masses.join(", ")
+    );
+    if !c.scanned_masses_kg.is_empty() {
+        let _ = write!(
+            s,
+            " and scanned at {} masses between them",
+            c.scanned_masses_kg.len()
+        );
+    }
+    if !env.uncertain.is_empty() {
+        let u: Vec<String> = env
+            .uncertain
+            .iter()
+            .map(|u| {
+                format!(
+                    "{} {}..{}",
+                    u.name,
+                    format_quantity(u.lo, u.dim()),
+                    format_quantity(u.hi, u.dim())
+                )
+            })
+            .collect();
+        let _ = write!(s, "; uncertain {} (nominal and every corner)", u.join(", "));
+    }
+    let _ = write!(
+        s,
+        "; {} points verified ({} real-oil checks), the search ran on the {} that bind, in {} round(s)",
+        c.checked_points,
+        rr.envelope
+            .points
+            .iter()
+            .filter(|p| p.role == Role::PeakCheck)
+            .count(),
+        c.searched_points,
+        c.rounds
+    );
+    s
+}
+
+/// The recommended design at each design point of the envelope (braking time and peak), the
+/// worst marked.
+fn envelope_table(s: &mut String, rr: &RobustResult) {
+    let Some(w) = &rr.worst else { return };
+    let _ = writeln!(
+        s,
+        "  {:<58} {:<12} {:<12} {}",
+        "point", "braking s", "peak MPa", "speed m/s"
+    );
+    for (i, (p, e)) in rr.envelope.points.iter().zip(&rr.points).enumerate() {
+        if p.role != Role::Design {
+            continue;
+        }
+        let mark = match (i == w.braking_time_at, i == w.peak_pressure_at) {
+            (true, true) => "  <- worst braking time and peak",
+            (true, false) => "  <- worst braking time",
+            (false, true) => "  <- worst peak",
+            _ => "",
+        };
+        match e.metrics() {
+            Some(m) => {
+                let _ = writeln!(
+                    s,
+                    "  {:<58} {:<12.4} {:<12.3} {:.4}{mark}",
+                    p.label(&rr.envelope),
+                    m.braking_time_s,
+                    m.peak_pressure_pa / 1e6,
+                    m.steady_speed_m_s.abs()
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  {:<58} failed: {}",
+                    p.label(&rr.envelope),
+                    e.failure().map(ToString::to_string).unwrap_or_default()
+                );
+            }
+        }
+    }
 }

@@ -5,7 +5,7 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::{optimize_cmd, report_files};
-use advisor::optimize;
+use advisor::optimize::{optimize_envelope, RobustSettings};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -25,16 +25,27 @@ pub struct ReportArgs {
 /// `advisor report`.
 pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let o = &args.optimize;
-    let problem = args.optimize.scenario.problem()?;
-    let s = optimize_cmd::settings(o, &problem)?;
+    let mut st = optimize_cmd::study(o)?;
     let start = std::time::Instant::now();
     let r = if args.no_optimize {
-        optimize::given_design(&problem, &s)?
+        // The given design: every variable fixed at its value, checked over the envelope.
+        st.robust = RobustSettings {
+            given: true,
+            ..st.robust.clone()
+        };
+        optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
     } else {
-        optimize::optimize(&problem, &s, &mut ())?
+        optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
     };
     let wall = start.elapsed().as_secs_f64();
     let dir = PathBuf::from(DEFAULT_DIR);
-    report_files::write_outputs(o, Some(&dir), &problem, s.pmax_pa, &r, !args.no_optimize)?;
-    optimize_cmd::finish(o, &problem, &s, &r, wall)
+    report_files::write_outputs(
+        o,
+        Some(&dir),
+        &st.problem,
+        st.settings.pmax_pa,
+        &r.result,
+        !args.no_optimize,
+    )?;
+    optimize_cmd::finish(o, &st, &r, wall, !args.no_optimize)
 }

@@ -30,17 +30,26 @@
 //! on the exact design, and the sample is drawn from a seeded generator, so a run is
 //! reproducible bit for bit whatever the thread count.
 
+pub mod envelope;
+pub mod robust;
 mod search;
 mod trust;
+mod verdict;
+
+pub use envelope::{Envelope, Masses, Uncertain};
+pub use robust::{optimize_envelope, RobustResult, RobustSettings};
+
+pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
-    given_design, optimize, FrontierPoint, Objective, OptimizeError, OptimizeResult, Settings,
+    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError, OptimizeResult, Settings,
     SettingsError, SettingsField,
 };
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;
 use crate::simulate::{simulate, Options, SimError};
+use crate::units::Dim;
 
 /// A design variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -96,8 +105,18 @@ impl Var {
         }
     }
 
+    /// The dimension of the variable's values.
+    pub fn dim(self) -> Dim {
+        match self {
+            Var::Opening => Dim::Length,
+            Var::ResponseTime => Dim::Time,
+            Var::ThrottleA | Var::ThrottleB => Dim::Area,
+            Var::ReliefPressure => Dim::Pressure,
+        }
+    }
+
     /// Throttle areas are searched on a log scale (their effect is multiplicative).
-    pub(crate) fn log_scale(self) -> bool {
+    pub fn log_scale(self) -> bool {
         matches!(self, Var::ThrottleA | Var::ThrottleB)
     }
 }
@@ -328,20 +347,51 @@ pub enum BaselineOutcome {
     Infeasible(Evaluation),
 }
 
-fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
-    e.metrics()
-        .is_some_and(|m| m.peak_pressure_pa <= pmax && m.end_contact_time_s.is_none())
+/// The baseline's own limits: the peak within pmax, the run clear of the stroke ends by the
+/// required margin (a design that would need more stroke than there is sets no speed: a looser
+/// pmax must never make the baseline, and with it the whole problem, infeasible).
+fn baseline_ok(e: &Evaluation, pmax: f64, stroke_margin_m: f64) -> bool {
+    e.metrics().is_some_and(|m| {
+        m.peak_pressure_pa <= pmax
+            && m.end_contact_time_s.is_none()
+            && m.stroke_margin_m >= stroke_margin_m
+    })
 }
 
 /// The baseline bisection stops when the opening is known to this fraction of its upper bound.
 pub const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
 
-/// Find the baseline design for a pressure limit.
+/// The stroke margin required when none is given: [`DEFAULT_STROKE_MARGIN_FRACTION`] of the
+/// problem's stroke, m.
+pub fn default_stroke_margin(base: &Problem) -> f64 {
+    DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke
+}
+
+/// Find the baseline design for a pressure limit, keeping the default stroke margin
+/// ([`baseline_with`] on the plain simulation).
 pub fn baseline(
     base: &Problem,
     pmax_pa: f64,
     opening_bounds: (f64, f64),
 ) -> Result<BaselineOutcome, SimError> {
+    let simulate = |d: &Design| evaluate(base, d);
+    Ok(baseline_with(
+        &simulate,
+        pmax_pa,
+        default_stroke_margin(base),
+        opening_bounds,
+    ))
+}
+
+/// The baseline through any evaluation of a design (one scenario, or the worst case over an
+/// operating envelope): the largest opening in `opening_bounds` whose peak stays within `pmax`
+/// and whose run keeps `stroke_margin_m` from either end (both get tighter as the opening grows).
+pub fn baseline_with(
+    simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
+    pmax_pa: f64,
+    stroke_margin_m: f64,
+    opening_bounds: (f64, f64),
+) -> BaselineOutcome {
     let (lo, hi) = opening_bounds;
     let design = |o: f64| Design {
         opening_m: o,
@@ -350,23 +400,24 @@ pub fn baseline(
         throttle_b_m2: None,
         relief_pressure_pa: None,
     };
+    let peak_ok = |e: &Evaluation, pmax: f64| baseline_ok(e, pmax, stroke_margin_m);
     let mut trail = Vec::new();
     let mut eval = |o: f64| {
-        let e = evaluate(base, &design(o));
+        let e = simulate(&design(o));
         trail.push(e.clone());
         e
     };
     let low = eval(lo);
     if !peak_ok(&low, pmax_pa) {
-        return Ok(BaselineOutcome::Infeasible(low));
+        return BaselineOutcome::Infeasible(low);
     }
     let high = eval(hi);
     if peak_ok(&high, pmax_pa) {
-        return Ok(BaselineOutcome::Found(Baseline {
+        return BaselineOutcome::Found(Baseline {
             evaluation: high,
             evaluations: trail.len(),
             trail,
-        }));
+        });
     }
     let (mut a, mut b, mut best) = (lo, hi, low);
     while (b - a) > BASELINE_OPENING_TOLERANCE * hi {
@@ -379,9 +430,9 @@ pub fn baseline(
             b = m;
         }
     }
-    Ok(BaselineOutcome::Found(Baseline {
+    BaselineOutcome::Found(Baseline {
         evaluation: best,
         evaluations: trail.len(),
         trail,
-    }))
+    })
 }

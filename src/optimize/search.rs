@@ -3,8 +3,8 @@
 //! speed ↔ braking-time frontier.
 
 use super::{
-    baseline, evaluate, trust, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
-    DEFAULT_STROKE_MARGIN_FRACTION, FAILED_RUN_VIOLATION,
+    baseline, baseline_with, default_stroke_margin, evaluate, trust, BaselineOutcome, Design,
+    DesignSpace, Evaluation, Limits, Var, FAILED_RUN_VIOLATION,
 };
 use crate::metrics::Metrics;
 use crate::problem::{InputError, Problem};
@@ -54,6 +54,9 @@ pub struct Settings {
     pub max_local_iterations: usize,
     /// Required speeds of the frontier, as fractions of the required speed [0.5 … 1.0].
     pub frontier_fractions: Vec<f64>,
+    /// Designs the user gave as start points (a value given for a free variable) [none]: they
+    /// join the global sample, so the local phase starts from them when they rank among the best.
+    pub starts: Vec<Design>,
 }
 
 impl Settings {
@@ -78,6 +81,7 @@ impl Settings {
             min_step: 1e-3,
             max_local_iterations: 200,
             frontier_fractions: vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+            starts: Vec::new(),
         }
     }
 }
@@ -284,6 +288,9 @@ pub struct OptimizeResult {
     pub frontier: Vec<FrontierPoint>,
     /// Simulations run (cache hits not counted).
     pub evaluations: usize,
+    /// The limits `best` was judged against (pmax, the stroke margin, and the required speed or
+    /// the braking-time limit): the violated and the active ones are read off them.
+    pub limits: Limits,
 }
 
 /// Cached parallel evaluator.
@@ -409,9 +416,10 @@ impl Constraints {
 }
 
 /// SplitMix64: a small seeded generator for the sample (reproducible, no dependency).
-struct SplitMix(u64);
+pub(super) struct SplitMix(pub(super) u64);
 impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
+    /// The next number, uniform in [0, 1).
+    pub(super) fn next_f64(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -599,18 +607,34 @@ pub fn optimize<O: Observer<Evaluation>>(
     s: &Settings,
     observer: &mut O,
 ) -> Result<OptimizeResult, OptimizeError> {
+    let simulate = |d: &Design| evaluate(base, d);
+    optimize_with(base, s, &simulate, observer)
+}
+
+/// [`optimize`] through any evaluation of a design: `simulate` maps a design to its evaluation
+/// (one scenario of `base`, or the worst case over an operating envelope, see
+/// [`super::envelope`]); the baseline and the search see nothing else.
+pub fn optimize_with<O: Observer<Evaluation>>(
+    base: &Problem,
+    s: &Settings,
+    simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
+    observer: &mut O,
+) -> Result<OptimizeResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
+    let stroke_margin = s
+        .stroke_margin_m
+        .unwrap_or(default_stroke_margin(base))
+        .max(1e-9);
     observer.progress(Phase::Baseline, 0, None);
-    let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
+    let base_out = baseline_with(simulate, s.pmax_pa, stroke_margin, s.space.opening_bounds());
     let (baseline_eval, trail, mut evaluations) = match &base_out {
         BaselineOutcome::Found(b) => (Some(b.evaluation.clone()), &b.trail[..], b.evaluations),
         // The one run at the smallest opening.
         BaselineOutcome::Infeasible(c) => (None, std::slice::from_ref(c), 1),
     };
-    let simulate = |d: &Design| evaluate(base, d);
     let mut ev = Evaluator {
-        simulate: &simulate,
+        simulate,
         cache: HashMap::new(),
         order: Vec::new(),
         observer,
@@ -633,14 +657,15 @@ pub fn optimize<O: Observer<Evaluation>>(
         if needs_baseline {
             // No baseline opening keeps the limit, so there is no required speed (or braking
             // time) to design for: report the closest baseline design and its violation.
-            let violation = Limits {
+            let limits = Limits {
                 pmax_pa: s.pmax_pa,
-                stroke_margin_m: None,
+                stroke_margin_m: Some(stroke_margin),
                 min_speed_m_s: None,
                 max_braking_time_s: None,
-            }
-            .violation(closest);
+            };
+            let violation = limits.violation(closest);
             return Ok(OptimizeResult {
+                limits,
                 feasible: false,
                 required_speed_m_s: 0.0,
                 tmax_s: None,
@@ -661,10 +686,6 @@ pub fn optimize<O: Observer<Evaluation>>(
         .tmax_s
         .or(base_metrics.map(|m| m.braking_time_s))
         .unwrap_or(f64::INFINITY);
-    let stroke_margin = s
-        .stroke_margin_m
-        .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke)
-        .max(1e-9);
     let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
 
     // The fixed part of every design: the problem's own values for variables that are not free
@@ -689,9 +710,13 @@ pub fn optimize<O: Observer<Evaluation>>(
         v
     };
     let fixed_for = |si: usize| {
+        // The sub-space without throttles drops the free ones; a throttle the user fixed stays.
         let mut f = fixed;
-        if si > 0 {
+        let free = |v: Var| s.space.bounds(v).is_some();
+        if si > 0 && free(Var::ThrottleA) {
             f.throttle_a_m2 = None;
+        }
+        if si > 0 && free(Var::ThrottleB) {
             f.throttle_b_m2 = None;
         }
         f
@@ -747,6 +772,14 @@ pub fn optimize<O: Observer<Evaluation>>(
                 })
                 .collect();
             candidates.push((si, sub.encode(&x)));
+        }
+    }
+    // The user's start points, in the first space that holds them.
+    for d in &s.starts {
+        if let Some((si, u)) = (0..subspaces.len())
+            .find_map(|si| coords_of(&subspaces[si], &fixed_for(si), d).map(|u| (si, u)))
+        {
+            candidates.push((si, u));
         }
     }
     let designs: Vec<Design> = candidates
@@ -834,6 +867,7 @@ pub fn optimize<O: Observer<Evaluation>>(
         baseline: baseline_eval,
         frontier,
         evaluations,
+        limits: prob.limits,
     })
 }
 
@@ -857,6 +891,7 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
         min_speed_m_s: (required > 0.0).then_some(required),
         max_braking_time_s: None,
     };
+    let limits_used = limits;
     let violation = limits.violation(&best);
     Ok(OptimizeResult {
         feasible: violation == 0.0,
@@ -867,6 +902,7 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
         baseline,
         frontier: Vec::new(),
         evaluations: evaluations + 1,
+        limits: limits_used,
     })
 }
 

@@ -1,0 +1,590 @@
+//! The operating envelope (issue 13): the scenarios a design must hold in — the moving masses
+//! the machine carries, the directions it moves, and the corners of a box of uncertain
+//! parameters — and the evaluation of one design over them.
+//!
+//! A design is evaluated at every [`Point`] (in parallel, rayon) and the points fold into one
+//! worst-case [`Evaluation`] ([`worst_case`]): the longest braking time, the highest peak, the
+//! slowest steady speed (of the speed-defining direction, see [`Envelope::speed_direction`]), the
+//! smallest stroke margin. The optimizer sees only that evaluation (its interface is
+//! "design → Evaluation"), so minimising it minimises the worst case and meeting its limits
+//! meets them at every point. An envelope of one point evaluates to that point's own run, bit
+//! for bit: a single-mass, nominal problem is unchanged.
+//!
+//! Points: every mass × direction × parameter set, where the parameter sets are the nominal one
+//! and the `2^k` corners of the box of `k` uncertain parameters. A mass interval is checked at
+//! its ends and [`INTERVAL_INTERIOR_MASSES`] interior masses, evenly spaced; the search adds the
+//! masses where it finds the worst case (`Envelope::with_mass`).
+//!
+//! The envelope is a public type so that any study over the same design space (the optimizer,
+//! `advisor control`) checks designs over the same scenarios: build it with [`Envelope::new`]
+//! from a validated problem, masses, directions and uncertainty.
+
+use super::{evaluate, Design, Evaluation};
+use crate::metrics::Metrics;
+use crate::params::spec;
+use crate::problem::{Direction, InputError, Physics, Problem};
+use crate::units::{format_quantity, Dim};
+use rayon::prelude::*;
+
+/// Interior masses checked in a mass interval besides its ends.
+pub const INTERVAL_INTERIOR_MASSES: usize = 3;
+
+/// At most this many uncertain parameters (`2^k` corners).
+pub const MAX_UNCERTAIN: usize = 8;
+
+/// The masses of an envelope.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Masses {
+    /// Exactly these masses, kg.
+    List { masses_kg: Vec<f64> },
+    /// Every mass in `[lo, hi]`, kg.
+    Interval { lo_kg: f64, hi_kg: f64 },
+}
+
+impl Masses {
+    /// The masses checked: the list, or the interval's ends and interior masses.
+    pub fn check_points(&self) -> Vec<f64> {
+        match self {
+            Self::List { masses_kg } => masses_kg.clone(),
+            Self::Interval { lo_kg, hi_kg } if lo_kg == hi_kg => vec![*lo_kg],
+            Self::Interval { lo_kg, hi_kg } => {
+                let n = INTERVAL_INTERIOR_MASSES + 1;
+                (0..=n)
+                    .map(|i| lo_kg + (hi_kg - lo_kg) * i as f64 / n as f64)
+                    .collect()
+            }
+        }
+    }
+
+    /// Smallest and largest mass, kg.
+    pub fn range(&self) -> (f64, f64) {
+        match self {
+            Self::List { masses_kg } => masses_kg
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &m| {
+                    (a.min(m), b.max(m))
+                }),
+            Self::Interval { lo_kg, hi_kg } => (*lo_kg, *hi_kg),
+        }
+    }
+}
+
+/// One uncertain parameter: its nominal value and the box `[lo, hi]` it may lie in (SI).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Uncertain {
+    pub name: String,
+    pub nominal: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Uncertain {
+    /// Parse `NAME=±15%` (relative to the problem's value) or `NAME=±0.3MPa` (absolute, in the
+    /// parameter's unit); `+-` is accepted for `±`. The box must stay within the parameter's
+    /// allowed range.
+    pub fn parse(text: &str, base: &Problem) -> Result<Self, InputError> {
+        let bad = |field: &str, message: String| InputError::BadValue {
+            at: String::new(),
+            field: field.to_string(),
+            message,
+        };
+        let (name, amount) = text
+            .split_once('=')
+            .map(|(a, b)| (a.trim(), b.trim()))
+            .ok_or_else(|| {
+                bad(
+                    "uncertain",
+                    format!("'{text}': expected NAME=±AMOUNT, e.g. bulk_modulus=±15%"),
+                )
+            })?;
+        let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+        let nominal = s.get(&base.params).ok_or_else(|| {
+            bad(
+                name,
+                "has no value in the problem, so it has no nominal to vary about".into(),
+            )
+        })?;
+        let amount = amount
+            .strip_prefix('±')
+            .or_else(|| amount.strip_prefix("+-"))
+            .ok_or_else(|| {
+                bad(
+                    name,
+                    format!("'{amount}': expected ±AMOUNT (or +-AMOUNT), e.g. ±15% or ±0.3MPa"),
+                )
+            })?
+            .trim();
+        let delta = match amount.strip_suffix('%') {
+            Some(pct) => {
+                let f: f64 = pct.trim().parse().map_err(|_| {
+                    bad(name, format!("'{amount}': not a percentage"))
+                })?;
+                f / 100.0 * nominal.abs()
+            }
+            None => crate::units::parse_quantity(amount, s.dim).map_err(|cause| {
+                InputError::Unit {
+                    at: String::new(),
+                    field: name.to_string(),
+                    cause: Box::new(cause),
+                }
+            })?,
+        };
+        if !(delta.is_finite() && delta > 0.0) {
+            return Err(bad(name, format!("±{amount}: the amount must be > 0")));
+        }
+        let (lo, hi) = (nominal - delta, nominal + delta);
+        for v in [lo, hi] {
+            if !s.bounds.contains(v) {
+                return Err(InputError::OutOfRange {
+                    at: String::new(),
+                    field: format!("uncertain {name}"),
+                    value: format!(
+                        "{}..{}",
+                        format_quantity(lo, s.dim),
+                        format_quantity(hi, s.dim)
+                    ),
+                    range: s.bounds.describe(s.dim),
+                });
+            }
+        }
+        Ok(Self {
+            name: name.to_string(),
+            nominal,
+            lo,
+            hi,
+        })
+    }
+
+    /// The parameter's dimension.
+    pub fn dim(&self) -> Dim {
+        spec(&self.name).map_or(Dim::Length, |s| s.dim)
+    }
+}
+
+/// What a point checks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// The design is optimised here: every limit and the objective.
+    Design,
+    /// The peak only: the same scenario with realistic physics (the real-oil check).
+    PeakCheck,
+}
+
+/// One scenario of the envelope.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Point {
+    pub mass_kg: f64,
+    pub direction: Direction,
+    /// The uncertain parameters' values here (empty: nominal, no uncertainty given).
+    pub parameters: Vec<(String, f64)>,
+    /// Which corner: `None` nominal, `Some(bits)` the corner whose parameter `i` is at its high
+    /// end when bit `i` is set.
+    pub corner: Option<u32>,
+    pub physics: Physics,
+    pub role: Role,
+}
+
+impl Point {
+    /// A short label: `57 kg retract, bulk_modulus -15 %, coulomb_friction +30 %`.
+    pub fn label(&self, env: &Envelope) -> String {
+        let mut s = format!(
+            "{} {}",
+            format_quantity(self.mass_kg, Dim::Mass),
+            self.direction.name()
+        );
+        for (u, (_, v)) in env.uncertain.iter().zip(&self.parameters) {
+            let rel = if u.nominal != 0.0 {
+                format!("{:+.0} %", 100.0 * (v - u.nominal) / u.nominal.abs())
+            } else {
+                format_quantity(*v, u.dim())
+            };
+            s.push_str(&format!(", {} {rel}", u.name));
+        }
+        if self.physics == Physics::Realistic {
+            s.push_str(", realistic physics");
+        }
+        s
+    }
+}
+
+/// The operating envelope of a design: see the module docs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    pub masses: Masses,
+    pub directions: Vec<Direction>,
+    pub uncertain: Vec<Uncertain>,
+    /// Every scenario, in the order mass × direction × parameter set.
+    pub points: Vec<Point>,
+    /// Each point's problem (validated when the envelope was built).
+    problems: Vec<Problem>,
+}
+
+impl Envelope {
+    /// The envelope of `base` (which carries every other parameter) over `masses`,
+    /// `directions` (not empty; duplicates dropped) and the uncertain parameters. Errors name the
+    /// mass or the parameter value out of its allowed range.
+    pub fn new(
+        base: &Problem,
+        masses: Masses,
+        directions: &[Direction],
+        uncertain: Vec<Uncertain>,
+    ) -> Result<Self, InputError> {
+        let mut dirs: Vec<Direction> = Vec::new();
+        for d in directions {
+            if !dirs.contains(d) {
+                dirs.push(*d);
+            }
+        }
+        if dirs.is_empty() {
+            dirs.push(base.direction);
+        }
+        if let Masses::List { masses_kg } = &masses {
+            if masses_kg.is_empty() {
+                return Err(InputError::BadValue {
+                    at: String::new(),
+                    field: "mass".into(),
+                    message: "name at least one mass".into(),
+                });
+            }
+        }
+        if let Masses::Interval { lo_kg, hi_kg } = masses {
+            if !(lo_kg <= hi_kg) {
+                return Err(InputError::BadValue {
+                    at: String::new(),
+                    field: "mass".into(),
+                    message: format!(
+                        "interval {}..{} is empty: write the smaller mass first",
+                        format_quantity(lo_kg, Dim::Mass),
+                        format_quantity(hi_kg, Dim::Mass)
+                    ),
+                });
+            }
+        }
+        if uncertain.len() > MAX_UNCERTAIN {
+            return Err(InputError::BadValue {
+                at: String::new(),
+                field: "uncertain".into(),
+                message: format!(
+                    "{} parameters: at most {MAX_UNCERTAIN} ({} corners)",
+                    uncertain.len(),
+                    1u32 << MAX_UNCERTAIN
+                ),
+            });
+        }
+        let mut env = Self {
+            masses,
+            directions: dirs,
+            uncertain,
+            points: Vec::new(),
+            problems: Vec::new(),
+        };
+        let masses = env.masses.check_points();
+        for m in masses {
+            env.add_mass(base, m)?;
+        }
+        Ok(env)
+    }
+
+    /// One scenario only: the problem as it is (a single-mass, nominal run).
+    pub fn single(base: &Problem) -> Self {
+        Self {
+            masses: Masses::List {
+                masses_kg: vec![base.params.mass],
+            },
+            directions: vec![base.direction],
+            uncertain: Vec::new(),
+            points: vec![Point {
+                mass_kg: base.params.mass,
+                direction: base.direction,
+                parameters: Vec::new(),
+                corner: None,
+                physics: base.physics,
+                role: Role::Design,
+            }],
+            problems: vec![base.clone()],
+        }
+    }
+
+    /// The parameter sets: nominal, then every corner.
+    fn parameter_sets(&self) -> Vec<(Option<u32>, Vec<(String, f64)>)> {
+        let k = self.uncertain.len();
+        let nominal: Vec<(String, f64)> = self
+            .uncertain
+            .iter()
+            .map(|u| (u.name.clone(), u.nominal))
+            .collect();
+        let mut sets = vec![(None, nominal)];
+        if k > 0 {
+            for bits in 0..(1u32 << k) {
+                let values = self
+                    .uncertain
+                    .iter()
+                    .enumerate()
+                    .map(|(i, u)| {
+                        let high = bits & (1 << i) != 0;
+                        (u.name.clone(), if high { u.hi } else { u.lo })
+                    })
+                    .collect();
+                sets.push((Some(bits), values));
+            }
+        }
+        sets
+    }
+
+    /// The problem of a scenario: `base` at the point's mass, direction, parameters and physics.
+    pub fn scenario(base: &Problem, p: &Point) -> Result<Problem, InputError> {
+        let mut q = base.clone();
+        if p.physics != q.physics {
+            q.apply_physics(p.physics);
+        }
+        q.set_value("mass", Some(p.mass_kg))?;
+        q.direction = p.direction;
+        for (name, v) in &p.parameters {
+            q.set_value(name, Some(*v))?;
+        }
+        q.validate()?;
+        Ok(q)
+    }
+
+    /// Add one point (its problem checked).
+    pub fn push(&mut self, base: &Problem, p: Point) -> Result<(), InputError> {
+        if self.points.contains(&p) {
+            return Ok(());
+        }
+        self.problems.push(Self::scenario(base, &p)?);
+        self.points.push(p);
+        Ok(())
+    }
+
+    /// Add a mass at every direction and parameter set (no-op for a mass already in).
+    pub fn add_mass(&mut self, base: &Problem, mass_kg: f64) -> Result<(), InputError> {
+        for &direction in &self.directions.clone() {
+            for (corner, parameters) in self.parameter_sets() {
+                self.push(
+                    base,
+                    Point {
+                        mass_kg,
+                        direction,
+                        parameters,
+                        corner,
+                        physics: base.physics,
+                        role: Role::Design,
+                    },
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The same envelope with every design point also checked for its peak under realistic
+    /// physics (the real-oil check of a paper-physics design).
+    pub fn with_realistic_check(&self, base: &Problem) -> Result<Self, InputError> {
+        let mut env = self.clone();
+        for p in self.points.iter().filter(|p| p.role == Role::Design) {
+            env.push(
+                base,
+                Point {
+                    physics: Physics::Realistic,
+                    role: Role::PeakCheck,
+                    ..p.clone()
+                },
+            )?;
+        }
+        Ok(env)
+    }
+
+    /// A sub-envelope of the points `keep` (indices into `points`).
+    pub fn subset(&self, keep: &[usize]) -> Self {
+        let mut env = self.clone();
+        env.points = keep.iter().map(|&i| self.points[i].clone()).collect();
+        env.problems = keep.iter().map(|&i| self.problems[i].clone()).collect();
+        env
+    }
+
+    /// The direction whose steady speed is the required one: extend when it is in the envelope
+    /// ("the extension speed"), else the first one.
+    pub fn speed_direction(&self) -> Direction {
+        if self.directions.contains(&Direction::Extend) {
+            Direction::Extend
+        } else {
+            self.directions[0]
+        }
+    }
+
+    /// The problem of point `i`.
+    pub fn problem(&self, i: usize) -> &Problem {
+        &self.problems[i]
+    }
+
+    /// A design at every point, in parallel, in the order of `points`.
+    pub fn evaluate_points(&self, d: &Design) -> Vec<Evaluation> {
+        self.problems.par_iter().map(|p| evaluate(p, d)).collect()
+    }
+
+    /// A design's worst case over the envelope ([`worst_case`]).
+    pub fn evaluate(&self, d: &Design) -> Evaluation {
+        worst_case(self, d, &self.evaluate_points(d))
+    }
+
+    /// Number of scenarios.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True for an envelope without points (never built by [`Envelope::new`]).
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// The worst case of a design's evaluations at the points of `env` (in its order): a failed run
+/// anywhere fails the design (the first failure); else the metrics of the point with the
+/// longest braking time, with the peak the highest, the minimum pressure the lowest, the steady
+/// speed the slowest of the speed-defining direction's points (a magnitude), stopping distance
+/// the longest (a magnitude), stroke margin the smallest and the first end contact. Peak-check
+/// points count for the peak only. One point: its evaluation unchanged.
+pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluation {
+    if evals.len() == 1 {
+        return evals[0].clone();
+    }
+    if let Some(failed) = evals.iter().find(|e| e.run.is_err()) {
+        return Evaluation {
+            design: *d,
+            run: failed.run.clone(),
+        };
+    }
+    let all: Vec<(&Point, Metrics)> = env
+        .points
+        .iter()
+        .zip(evals)
+        .filter_map(|(p, e)| e.metrics().map(|m| (p, m)))
+        .collect();
+    let design_pts: Vec<&(&Point, Metrics)> =
+        all.iter().filter(|(p, _)| p.role == Role::Design).collect();
+    let Some(worst_bt) = design_pts
+        .iter()
+        .max_by(|a, b| a.1.braking_time_s.total_cmp(&b.1.braking_time_s))
+    else {
+        return evals[0].clone();
+    };
+    let mut m = worst_bt.1;
+    if let Some((_, peak)) = all
+        .iter()
+        .max_by(|a, b| a.1.peak_pressure_pa.total_cmp(&b.1.peak_pressure_pa))
+    {
+        m.peak_pressure_pa = peak.peak_pressure_pa;
+        m.peak_chamber = peak.peak_chamber;
+        m.peak_time_s = peak.peak_time_s;
+    }
+    let fold = |f: &dyn Fn(&Metrics) -> f64, min: bool| {
+        design_pts.iter().map(|(_, m)| f(m)).fold(
+            if min { f64::INFINITY } else { f64::NEG_INFINITY },
+            |a, b| if min { a.min(b) } else { a.max(b) },
+        )
+    };
+    let dir = env.speed_direction();
+    m.steady_speed_m_s = design_pts
+        .iter()
+        .filter(|(p, _)| p.direction == dir)
+        .map(|(_, m)| m.steady_speed_m_s.abs())
+        .fold(f64::INFINITY, f64::min);
+    m.peak_pressure_run_pa = all
+        .iter()
+        .map(|(_, m)| m.peak_pressure_run_pa)
+        .fold(f64::NEG_INFINITY, f64::max);
+    m.min_pressure_pa = fold(&|m| m.min_pressure_pa, true);
+    m.stopping_distance_m = fold(&|m| m.stopping_distance_m.abs(), false);
+    m.stroke_margin_m = fold(&|m| m.stroke_margin_m, true);
+    m.steady_speed_variation = fold(&|m| m.steady_speed_variation, false);
+    m.speed_fluctuations = design_pts
+        .iter()
+        .map(|(_, m)| m.speed_fluctuations)
+        .max()
+        .unwrap_or(0);
+    m.end_contact_time_s = design_pts.iter().find_map(|(_, m)| m.end_contact_time_s);
+    Evaluation {
+        design: *d,
+        run: Ok(m),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_interval_is_checked_at_its_ends_and_three_interior_masses() {
+        let m = Masses::Interval {
+            lo_kg: 17.0,
+            hi_kg: 57.0,
+        };
+        assert_eq!(m.check_points(), vec![17.0, 27.0, 37.0, 47.0, 57.0]);
+    }
+
+    #[test]
+    fn uncertainty_parses_relative_and_absolute_amounts_and_checks_the_range() {
+        let p = Problem::default();
+        let u = Uncertain::parse("bulk_modulus=±15%", &p).unwrap();
+        let b = p.params.bulk_modulus;
+        assert!((u.lo - 0.85 * b).abs() < 1e-6 * b && (u.hi - 1.15 * b).abs() < 1e-6 * b);
+        let u = Uncertain::parse("pump_pressure=+-0.3MPa", &p).unwrap();
+        assert!((u.hi - u.lo - 0.6e6).abs() < 1e-3);
+        assert!(Uncertain::parse("bulk_modulus=15%", &p).is_err());
+        assert!(Uncertain::parse("nonsense=±15%", &p).is_err());
+        // Friction cannot go below 0: ±150 % leaves its range.
+        let e = Uncertain::parse("coulomb_friction=±150%", &p).unwrap_err();
+        assert!(e.to_string().contains("coulomb_friction"), "{e}");
+    }
+
+    #[test]
+    fn points_span_masses_directions_and_corners_and_one_point_is_the_run_itself() {
+        let p = Problem::default();
+        let u = vec![
+            Uncertain::parse("bulk_modulus=±15%", &p).unwrap(),
+            Uncertain::parse("coulomb_friction=±30%", &p).unwrap(),
+        ];
+        let env = Envelope::new(
+            &p,
+            Masses::List {
+                masses_kg: vec![17.0, 57.0],
+            },
+            &[Direction::Extend, Direction::Retract],
+            u,
+        )
+        .unwrap();
+        // 2 masses x 2 directions x (nominal + 4 corners).
+        assert_eq!(env.len(), 20);
+        assert_eq!(env.problem(19).direction, Direction::Retract);
+        assert_eq!(env.problem(19).params.mass, 57.0);
+        let d = Design::of(&p);
+        let single = Envelope::single(&p);
+        assert_eq!(single.evaluate(&d), evaluate(&p, &d));
+    }
+
+    #[test]
+    fn the_worst_case_takes_each_metric_from_its_worst_point() {
+        let p = Problem::default();
+        let env = Envelope::new(
+            &p,
+            Masses::List {
+                masses_kg: vec![17.0, 57.0],
+            },
+            &[Direction::Extend, Direction::Retract],
+            Vec::new(),
+        )
+        .unwrap();
+        let d = Design::of(&p);
+        let each = env.evaluate_points(&d);
+        let w = worst_case(&env, &d, &each).metrics().unwrap();
+        let ms: Vec<Metrics> = each.iter().map(|e| e.metrics().unwrap()).collect();
+        let max = |f: fn(&Metrics) -> f64| ms.iter().map(f).fold(f64::MIN, f64::max);
+        assert_eq!(w.braking_time_s, max(|m| m.braking_time_s));
+        assert_eq!(w.peak_pressure_pa, max(|m| m.peak_pressure_pa));
+        // The slowest extension (points 0 and 2 extend).
+        let v = ms[0].steady_speed_m_s.abs().min(ms[2].steady_speed_m_s.abs());
+        assert_eq!(w.steady_speed_m_s, v);
+        assert!(w.stroke_margin_m <= ms.iter().map(|m| m.stroke_margin_m).fold(f64::MAX, f64::min));
+    }
+}

@@ -1,0 +1,384 @@
+//! The verdict on a design against its [`Limits`]: which limits it violates and by how much
+//! (named one by one, so that a failure message says *what* is unmet, not a sum of normalised
+//! violations), and which limits are active at an answer (within [`ACTIVE_TOLERANCE`] of their
+//! value, or a free variable at a bound of its box): the ones the answer would move with.
+//!
+//! Each limit is the normalised constraint `g ≤ 0` of [`Limits::values`]: `peak/pmax − 1`,
+//! `1 − margin/margin_req`, `1 − |v|/v_req`, `t_b/tmax − 1`.
+
+use super::{DesignSpace, Evaluation, Limits, Var};
+use crate::metrics::Metrics;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
+use crate::units::{format_quantity, Dim};
+
+/// A limit counts as active when its constraint value is within this fraction of the limit
+/// (`g > −0.5 %`), a bound when the variable is within this fraction of its box's width.
+pub const ACTIVE_TOLERANCE: f64 = 0.005;
+
+/// One unmet limit, with the amounts (SI).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "limit", rename_all = "snake_case")]
+pub enum Violation {
+    /// The braking peak exceeds pmax.
+    Pmax { peak_pressure_pa: f64, pmax_pa: f64 },
+    /// The peak of the same design with realistic physics (cavitating oil, air, end stops)
+    /// exceeds pmax.
+    RealisticPeak { peak_pressure_pa: f64, pmax_pa: f64 },
+    /// The rod comes closer to a stroke end than the margin allows.
+    StrokeMargin { stroke_margin_m: f64, required_m: f64 },
+    /// The steady speed (magnitude) is below the required one.
+    Speed {
+        steady_speed_m_s: f64,
+        required_m_s: f64,
+    },
+    /// The braking time exceeds its limit.
+    BrakingTime { braking_time_s: f64, tmax_s: f64 },
+    /// The rod ran into an end stop (the stop brakes, not the valve).
+    EndContact { time_s: f64 },
+    /// The run failed (the rod left the stroke, the solver gave up).
+    RunFailed { reason: String },
+}
+
+impl Describe for Violation {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let p = |x: f64| format_quantity(x, Dim::Pressure);
+        let pct = |a: f64, b: f64| 100.0 * (a - b).abs() / b;
+        match self {
+            Self::Pmax {
+                peak_pressure_pa: a,
+                pmax_pa: b,
+            } => format!(
+                "peak pressure {} exceeds {} {} by {:.1} %",
+                p(*a),
+                s.spell(Setting::Name("pmax")),
+                p(*b),
+                pct(*a, *b)
+            ),
+            Self::RealisticPeak {
+                peak_pressure_pa: a,
+                pmax_pa: b,
+            } => format!(
+                "with realistic physics (cavitating oil, air, end stops) the peak pressure {} exceeds {} {} by {:.1} % ({} waives this check)",
+                p(*a),
+                s.spell(Setting::Name("pmax")),
+                p(*b),
+                pct(*a, *b),
+                s.spell(Setting::Name("allow_cavitation"))
+            ),
+            Self::StrokeMargin {
+                stroke_margin_m: a,
+                required_m: b,
+            } => format!(
+                "the rod comes within {} of a stroke end, less than the {} {} (short by {:.1} %)",
+                format_quantity(*a, Dim::Length),
+                s.spell(Setting::Name("stroke_margin")),
+                format_quantity(*b, Dim::Length),
+                pct(*a, *b)
+            ),
+            Self::Speed {
+                steady_speed_m_s: a,
+                required_m_s: b,
+            } => format!(
+                "steady speed {a:.4} m/s is below the required {} {b:.4} m/s by {:.1} %",
+                s.spell(Setting::Name("speed")),
+                pct(*a, *b)
+            ),
+            Self::BrakingTime {
+                braking_time_s: a,
+                tmax_s: b,
+            } => format!(
+                "braking time {a:.4} s exceeds {} {b:.4} s by {:.1} %",
+                s.spell(Setting::Name("tmax")),
+                pct(*a, *b)
+            ),
+            Self::EndContact { time_s } => format!(
+                "the rod hits a stroke end at t = {time_s:.4} s: the end stop brakes it, not the valve"
+            ),
+            Self::RunFailed { reason } => format!("the run failed: {reason}"),
+        }
+    }
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+/// A limit the answer sits on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "limit", rename_all = "snake_case")]
+pub enum ActiveLimit {
+    Pmax { peak_pressure_pa: f64, pmax_pa: f64 },
+    StrokeMargin { stroke_margin_m: f64, required_m: f64 },
+    Speed { steady_speed_m_s: f64, required_m_s: f64 },
+    BrakingTime { braking_time_s: f64, tmax_s: f64 },
+    /// A free design variable at a bound of the searched box (SI value).
+    Bound {
+        variable: &'static str,
+        side: BoundSide,
+        value: f64,
+    },
+}
+
+/// Which bound of a box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundSide {
+    Min,
+    Max,
+}
+
+impl Describe for ActiveLimit {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let p = |x: f64| format_quantity(x, Dim::Pressure);
+        match self {
+            Self::Pmax {
+                peak_pressure_pa: a,
+                pmax_pa: b,
+            } => format!(
+                "{} (peak {} of {})",
+                s.spell(Setting::Name("pmax")),
+                p(*a),
+                p(*b)
+            ),
+            Self::StrokeMargin {
+                stroke_margin_m: a,
+                required_m: b,
+            } => format!(
+                "{} (the rod comes within {} of a stroke end; required {})",
+                s.spell(Setting::Name("stroke_margin")),
+                format_quantity(*a, Dim::Length),
+                format_quantity(*b, Dim::Length)
+            ),
+            Self::Speed {
+                steady_speed_m_s: a,
+                required_m_s: b,
+            } => format!(
+                "{} (steady speed {a:.4} m/s of {b:.4} m/s)",
+                s.spell(Setting::Name("speed"))
+            ),
+            Self::BrakingTime {
+                braking_time_s: a,
+                tmax_s: b,
+            } => format!(
+                "{} (braking time {a:.4} s of {b:.4} s)",
+                s.spell(Setting::Name("tmax"))
+            ),
+            Self::Bound {
+                variable,
+                side,
+                value,
+            } => format!(
+                "{} of {variable} ({} at its {})",
+                s.spell(Setting::Name("bounds")),
+                format_quantity(*value, var_dim_of(variable)),
+                match side {
+                    BoundSide::Min => "lower bound",
+                    BoundSide::Max => "upper bound",
+                }
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for ActiveLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe(&Plain))
+    }
+}
+
+fn var_dim_of(name: &str) -> Dim {
+    Var::from_name(name).map_or(Dim::Length, Var::dim)
+}
+
+impl Limits {
+    /// Every limit `e` violates, with its amount (empty when it meets them all). A failed run,
+    /// or one that ends on an end stop, is named as such.
+    pub fn violations(&self, e: &Evaluation) -> Vec<Violation> {
+        let m = match &e.run {
+            Err(err) => {
+                return vec![Violation::RunFailed {
+                    reason: err.to_string(),
+                }]
+            }
+            Ok(m) => m,
+        };
+        let mut v = Vec::new();
+        if let Some(t) = m.end_contact_time_s {
+            v.push(Violation::EndContact { time_s: t });
+        }
+        if m.peak_pressure_pa > self.pmax_pa {
+            v.push(Violation::Pmax {
+                peak_pressure_pa: m.peak_pressure_pa,
+                pmax_pa: self.pmax_pa,
+            });
+        }
+        if let Some(r) = self.stroke_margin_m.filter(|&r| m.stroke_margin_m < r) {
+            v.push(Violation::StrokeMargin {
+                stroke_margin_m: m.stroke_margin_m,
+                required_m: r,
+            });
+        }
+        let speed = m.steady_speed_m_s.abs();
+        if let Some(r) = self.min_speed_m_s.filter(|&r| speed < r) {
+            v.push(Violation::Speed {
+                steady_speed_m_s: speed,
+                required_m_s: r,
+            });
+        }
+        if let Some(t) = self.max_braking_time_s.filter(|&t| m.braking_time_s > t) {
+            v.push(Violation::BrakingTime {
+                braking_time_s: m.braking_time_s,
+                tmax_s: t,
+            });
+        }
+        v
+    }
+
+    /// The limits `m` sits on (within [`ACTIVE_TOLERANCE`]), and the free variables of `space`
+    /// at a bound.
+    pub fn active(&self, m: &Metrics, design: &super::Design, space: &DesignSpace) -> Vec<ActiveLimit> {
+        let near = |g: f64| g > -ACTIVE_TOLERANCE;
+        let mut a = Vec::new();
+        if near(m.peak_pressure_pa / self.pmax_pa - 1.0) {
+            a.push(ActiveLimit::Pmax {
+                peak_pressure_pa: m.peak_pressure_pa,
+                pmax_pa: self.pmax_pa,
+            });
+        }
+        if let Some(r) = self.stroke_margin_m.filter(|&r| near(1.0 - m.stroke_margin_m / r)) {
+            a.push(ActiveLimit::StrokeMargin {
+                stroke_margin_m: m.stroke_margin_m,
+                required_m: r,
+            });
+        }
+        let speed = m.steady_speed_m_s.abs();
+        if let Some(r) = self.min_speed_m_s.filter(|&r| near(1.0 - speed / r)) {
+            a.push(ActiveLimit::Speed {
+                steady_speed_m_s: speed,
+                required_m_s: r,
+            });
+        }
+        if let Some(t) = self
+            .max_braking_time_s
+            .filter(|&t| t.is_finite() && near(m.braking_time_s / t - 1.0))
+        {
+            a.push(ActiveLimit::BrakingTime {
+                braking_time_s: m.braking_time_s,
+                tmax_s: t,
+            });
+        }
+        for &(var, lo, hi) in &space.vars {
+            let Some(x) = design.get(var) else { continue };
+            let tol = ACTIVE_TOLERANCE * (hi - lo);
+            let side = if x <= lo + tol {
+                BoundSide::Min
+            } else if x >= hi - tol {
+                BoundSide::Max
+            } else {
+                continue;
+            };
+            a.push(ActiveLimit::Bound {
+                variable: var.name(),
+                side,
+                value: x,
+            });
+        }
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::Design;
+
+    fn metrics(peak: f64, margin: f64, speed: f64, tb: f64) -> Metrics {
+        Metrics {
+            steady_speed_m_s: speed,
+            braking_time_s: tb,
+            braking_time_alternative_s: None,
+            peak_pressure_pa: peak,
+            min_pressure_pa: 0.0,
+            stopping_distance_m: 0.0,
+            speed_fluctuations: 0,
+            peak_chamber: 2,
+            peak_time_s: 0.0,
+            peak_pressure_run_pa: peak,
+            steady_speed_variation: 0.0,
+            time_over_limit_s: None,
+            end_contact_time_s: None,
+            stroke_margin_m: margin,
+        }
+    }
+
+    const LIMITS: Limits = Limits {
+        pmax_pa: 20e6,
+        stroke_margin_m: Some(0.016),
+        min_speed_m_s: Some(1.0),
+        max_braking_time_s: None,
+    };
+
+    fn design() -> Design {
+        Design {
+            opening_m: 0.5e-3,
+            response_time_s: 0.02,
+            throttle_a_m2: None,
+            throttle_b_m2: None,
+            relief_pressure_pa: None,
+        }
+    }
+
+    #[test]
+    fn each_violated_limit_is_named_with_its_amount() {
+        // A retracting run (negative speed) under the required magnitude, peak 10 % over.
+        let e = Evaluation {
+            design: design(),
+            run: Ok(metrics(22e6, 0.02, -0.9, 0.1)),
+        };
+        let v = LIMITS.violations(&e);
+        assert_eq!(
+            v,
+            vec![
+                Violation::Pmax {
+                    peak_pressure_pa: 22e6,
+                    pmax_pa: 20e6
+                },
+                Violation::Speed {
+                    steady_speed_m_s: 0.9,
+                    required_m_s: 1.0
+                }
+            ]
+        );
+        assert!(v[0].to_string().contains("by 10.0 %"), "{}", v[0]);
+        assert!(v[1].to_string().contains("by 10.0 %"), "{}", v[1]);
+        let ok = Evaluation {
+            design: design(),
+            run: Ok(metrics(19e6, 0.02, 1.1, 0.1)),
+        };
+        assert!(LIMITS.violations(&ok).is_empty());
+    }
+
+    #[test]
+    fn active_limits_are_the_ones_within_half_a_percent_and_the_bounds() {
+        let space = DesignSpace {
+            vars: vec![(Var::Opening, 0.1e-3, 0.5e-3), (Var::ResponseTime, 0.0, 0.05)],
+        };
+        // Peak 0.4 % under pmax (active), margin 25 % clear, speed 0.3 % over (active).
+        let a = LIMITS.active(&metrics(19.92e6, 0.02, 1.003, 0.1), &design(), &space);
+        let names: Vec<String> = a
+            .iter()
+            .map(|x| serde_json::to_value(x).unwrap()["limit"].as_str().unwrap().to_string())
+            .collect();
+        assert_eq!(names, ["pmax", "speed", "bound"]);
+        assert_eq!(
+            a[2],
+            ActiveLimit::Bound {
+                variable: "opening",
+                side: BoundSide::Max,
+                value: 0.5e-3
+            }
+        );
+    }
+}
