@@ -126,7 +126,8 @@ fn design_space(
     for n in &names {
         let v = Var::from_name(n).ok_or_else(|| {
             CliError::Usage(format!(
-                "--free {n}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)"
+                "--free {}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)",
+                advisor::units::quote(n)
             ))
         })?;
         if vars.iter().any(|(w, _, _)| *w == v) {
@@ -305,14 +306,7 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
     if let Some(r) = &args.relief_pressure {
         problem
             .set_text("relief_pressure", r)
-            .map_err(|e| match e {
-                InputError::Unit { cause, .. } => CliError::Input(InputError::Unit {
-                    at: String::new(),
-                    field: "--relief-pressure".into(),
-                    cause,
-                }),
-                other => CliError::Input(other),
-            })?;
+            .map_err(|e| CliError::Input(e.for_field("--relief-pressure")))?;
     }
     let masses = match &mass_text {
         Some(t) => masses(t)?,
@@ -335,15 +329,9 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
     // The problem carries the heaviest mass and the first direction (a single-mass run: its
     // own), so that every output of one scenario is unchanged.
     let (_, heaviest) = masses.range();
-    problem.set_value("mass", Some(heaviest)).map_err(|e| match e {
-        InputError::OutOfRange { value, range, .. } => CliError::Input(InputError::OutOfRange {
-            at: String::new(),
-            field: "--mass".into(),
-            value,
-            range,
-        }),
-        other => CliError::Input(other),
-    })?;
+    problem
+        .set_value("mass", Some(heaviest))
+        .map_err(|e| CliError::Input(e.for_field("--mass")))?;
     problem.direction = directions[0];
     problem.validate()?;
     let uncertain = args
@@ -356,14 +344,11 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| uncertain_context(e))?;
     let envelope = Envelope::new(&problem, masses, &directions, uncertain).map_err(|e| match e {
-        InputError::OutOfRange { value, range, .. } => CliError::Input(InputError::OutOfRange {
-            at: String::new(),
-            field: "--mass".into(),
-            value,
-            range,
-        }),
         InputError::BadValue { field, message, .. } if field == "mass" => {
             CliError::Usage(format!("--mass: {message}"))
+        }
+        InputError::OutOfRange { ref field, .. } if field == "mass" => {
+            CliError::Input(e.for_field("--mass"))
         }
         other => CliError::Input(other),
     })?;
@@ -397,7 +382,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let mut progress = Progress::new();
     let start = std::time::Instant::now();
     let r = optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut progress)?;
-    let wall = start.elapsed().as_secs_f64();
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     progress.finish();
     report_files::write_outputs(args, None, &st.problem, st.settings.pmax_pa, &r.result, true)?;
     finish(args, &st, &r, wall, true)
@@ -409,7 +394,7 @@ pub(super) fn finish(
     args: &OptimizeArgs,
     st: &Study,
     r: &RobustResult,
-    wall: f64,
+    wall: Option<f64>,
     optimized: bool,
 ) -> Result<String, CliError> {
     let (problem, s) = (&st.problem, &st.settings);
@@ -421,8 +406,10 @@ pub(super) fn finish(
         Ok(text)
     } else {
         // Exit 1 is a result: print it, then say why.
-        print!("{text}");
-        Err(CliError::Infeasible(failure_message(st, r, optimized)))
+        Err(CliError::Unmet {
+            output: text,
+            message: failure_message(st, r, optimized),
+        })
     }
 }
 
@@ -508,7 +495,7 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
     }
 }
 
-fn result_table(st: &Study, rr: &RobustResult, wall: f64, optimized: bool) -> String {
+fn result_table(st: &Study, rr: &RobustResult, wall: Option<f64>, optimized: bool) -> String {
     let (p, stt, r) = (&st.problem, &st.settings, &rr.result);
     let env = &st.envelope;
     let single = env.len() == 1;
@@ -758,8 +745,10 @@ fn result_table(st: &Study, rr: &RobustResult, wall: f64, optimized: bool) -> St
     }
     let _ = writeln!(
         s,
-        "\n{} simulations in {:.2} s (seed {})",
-        r.evaluations, wall, stt.seed
+        "\n{} simulations{} (seed {})",
+        r.evaluations,
+        wall.map_or(String::new(), |t| format!(" in {t:.2} s")),
+        stt.seed
     );
     s
 }

@@ -37,7 +37,7 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     } else {
         optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
     };
-    let wall = start.elapsed().as_secs_f64();
+    let wall = o.timing.then(|| start.elapsed().as_secs_f64());
     let dir = PathBuf::from(DEFAULT_DIR);
     report_files::write_outputs(
         o,

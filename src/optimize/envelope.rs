@@ -145,6 +145,7 @@ impl Uncertain {
                         format_quantity(hi, s.dim)
                     ),
                     range: s.bounds.describe(s.dim),
+                    hint: String::new(),
                 });
             }
         }
