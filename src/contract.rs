@@ -134,7 +134,6 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option
     v
 }
 
-
 /// A scenario of an envelope as JSON: `{mass_kg, direction, parameters {NAME: value}, physics}`.
 fn point_json(p: &Point) -> Value {
     let params: serde_json::Map<String, Value> = p
@@ -233,7 +232,10 @@ pub fn robust_json(
     if let (Value::Object(o), Value::Object(e)) = (&mut v, extra) {
         o.extend(e);
         if let Some(rel) = &rr.reliability {
-            o.insert("reliability".into(), serde_json::to_value(rel).unwrap_or(Value::Null));
+            o.insert(
+                "reliability".into(),
+                serde_json::to_value(rel).unwrap_or(Value::Null),
+            );
         }
     }
     v

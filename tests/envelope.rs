@@ -30,13 +30,22 @@ fn looser_limits_never_turn_feasible_into_infeasible() {
     let mut speeds = Vec::new();
     for pmax in ["20.63MPa", "100MPa", "200MPa", "1GPa"] {
         let (code, v, err) = json(&[
-            "optimize", "--pmax", pmax, "--mass", "47", "--free", "opening,response_time",
+            "optimize",
+            "--pmax",
+            pmax,
+            "--mass",
+            "47",
+            "--free",
+            "opening,response_time",
             "--allow-cavitation",
         ]);
         assert_eq!(code, 0, "pmax {pmax}: {err}");
         assert_eq!(v["feasible"], true, "pmax {pmax}");
         let margin = v["metrics"]["stroke_margin_m"].as_f64().unwrap();
-        assert!(margin >= 0.02 * 0.8 * (1.0 - 1e-9), "pmax {pmax}: margin {margin}");
+        assert!(
+            margin >= 0.02 * 0.8 * (1.0 - 1e-9),
+            "pmax {pmax}: margin {margin}"
+        );
         speeds.push(v["required_speed_m_s"].as_f64().unwrap());
     }
     // A looser limit never asks for less speed.
@@ -48,32 +57,61 @@ fn an_infeasible_answer_names_each_violated_limit_with_its_amount() {
     // The opening is fixed at the problem's 0.32 mm: too slow for the baseline's speed at
     // 15 MPa; the peak is well within the limit, so the message must blame the speed only.
     let (code, out, err) = run(&[
-        "optimize", "--pmax", "15MPa", "--mass", "30", "--free", "response_time",
+        "optimize",
+        "--pmax",
+        "15MPa",
+        "--mass",
+        "30",
+        "--free",
+        "response_time",
     ]);
     assert_eq!(code, 1, "{out}{err}");
-    assert!(err.contains("steady speed") && err.contains("below the required --speed"), "{err}");
+    assert!(
+        err.contains("steady speed") && err.contains("below the required --speed"),
+        "{err}"
+    );
     assert!(!err.contains("exceeds --pmax"), "{err}");
     // A run that reaches the end of the stroke is named as such, not as "1000 %".
     let (code, _, err) = run(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--set", "valve_leakage=1e-7",
-        "--free", "opening,response_time",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--set",
+        "valve_leakage=1e-7",
+        "--free",
+        "opening,response_time",
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(!err.contains("1000"), "{err}");
-    assert!(err.contains("stroke") || err.contains("run failed"), "{err}");
+    assert!(
+        err.contains("stroke") || err.contains("run failed"),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_failed_baseline_says_why_and_what_to_pass() {
     let (code, out, err) = run(&["optimize", "--pmax", "3MPa", "--mass", "47"]);
     assert_eq!(code, 1, "{out}{err}");
-    assert!(err.contains("there is no baseline") && err.contains("--speed"), "{err}");
+    assert!(
+        err.contains("there is no baseline") && err.contains("--speed"),
+        "{err}"
+    );
     assert!(err.contains("exceeds --pmax 3 MPa"), "{err}");
     // The goal line does not pretend a requirement of 0 m/s.
     assert!(!out.contains(">= 0.0000 m/s"), "{out}");
     // With a speed given the search runs and finds the slow-closing design the issue names.
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "3MPa", "--mass", "47", "--speed", "1m/s", "--free",
+        "optimize",
+        "--pmax",
+        "3MPa",
+        "--mass",
+        "47",
+        "--speed",
+        "1m/s",
+        "--free",
         "opening,response_time",
     ]);
     assert_eq!(code, 0, "{err}");
@@ -83,7 +121,14 @@ fn a_failed_baseline_says_why_and_what_to_pass() {
 #[test]
 fn retract_shows_magnitudes_with_the_direction_named() {
     let (code, out, err) = run(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--direction", "retract", "--free",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--direction",
+        "retract",
+        "--free",
         "opening,response_time",
     ]);
     assert_eq!(code, 0, "{err}");
@@ -103,12 +148,25 @@ fn report_no_optimize_labels_the_given_design() {
     let dir = std::env::temp_dir().join(format!("advisor-env-report-{}", std::process::id()));
     let d = dir.to_str().unwrap();
     let (code, out, err) = run(&[
-        "report", "--no-optimize", "--pmax", "20.63MPa", "--mass", "47", "--opening", "0.3mm",
-        "--response-time", "30ms", "--out", d,
+        "report",
+        "--no-optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--opening",
+        "0.3mm",
+        "--response-time",
+        "30ms",
+        "--out",
+        d,
     ]);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(code, 0, "{err}");
-    assert!(!out.contains("advisor optimize") && !out.contains("recommended"), "{out}");
+    assert!(
+        !out.contains("advisor optimize") && !out.contains("recommended"),
+        "{out}"
+    );
     assert!(out.contains("given"), "{out}");
     // Unlike speeds are said to be unlike.
     assert!(out.contains("not the same speed"), "{out}");
@@ -117,28 +175,58 @@ fn report_no_optimize_labels_the_given_design() {
 #[test]
 fn a_value_given_for_a_design_variable_fixes_it_unless_it_is_free() {
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--throttle-b", "20mm2", "--opening",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--throttle-b",
+        "20mm2",
+        "--opening",
         "0.3mm",
     ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(v["design"]["throttle_b_m2"].as_f64(), Some(20e-6));
     assert_eq!(v["design"]["opening_m"].as_f64(), Some(0.3e-3));
-    let free: Vec<&str> = v["free"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
+    let free: Vec<&str> = v["free"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
     assert_eq!(free, ["response_time", "throttle_a"]);
     // Named in --free, the value is the start point: the opening moves.
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--opening", "0.3mm", "--free",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--opening",
+        "0.3mm",
+        "--free",
         "opening,response_time",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(v["design"]["opening_m"].as_f64().unwrap() > 0.35e-3, "{}", v["design"]);
+    assert!(
+        v["design"]["opening_m"].as_f64().unwrap() > 0.35e-3,
+        "{}",
+        v["design"]
+    );
 }
 
 #[test]
 fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--free", "opening,response_time",
-        "--bounds", "opening=0.1mm..0.5mm,response_time=10ms..20ms",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--free",
+        "opening,response_time",
+        "--bounds",
+        "opening=0.1mm..0.5mm,response_time=10ms..20ms",
     ]);
     assert_eq!(code, 0, "{err}");
     let t = v["design"]["response_time_s"].as_f64().unwrap();
@@ -146,7 +234,9 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
     // The answer sits on the response time's upper bound: an active limit.
     let active = v["active_limits"].as_array().unwrap();
     assert!(
-        active.iter().any(|a| a["limit"] == "bound" && a["variable"] == "response_time"),
+        active
+            .iter()
+            .any(|a| a["limit"] == "bound" && a["variable"] == "response_time"),
         "{active:?}"
     );
     for bad in [
@@ -159,8 +249,15 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
         "opening",
     ] {
         let (code, _, err) = run(&[
-            "optimize", "--pmax", "20.63MPa", "--mass", "47", "--free",
-            "opening,response_time,throttle_a", "--bounds", bad,
+            "optimize",
+            "--pmax",
+            "20.63MPa",
+            "--mass",
+            "47",
+            "--free",
+            "opening,response_time,throttle_a",
+            "--bounds",
+            bad,
         ]);
         assert_eq!(code, 2, "{bad}: {err}");
         assert!(err.contains("--bounds"), "{bad}: {err}");
@@ -171,38 +268,108 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
 fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
     // The speed optimum under the ideal liquid cavitates: checked with real oil, its peak must
     // stay within pmax (the issue's 0.899 mm design peaked at 38.6 MPa).
-    let (code, v, err) = json(&["optimize", "--pmax", "20.63MPa", "--mass", "47", "--objective", "speed"]);
+    let (code, v, err) = json(&[
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--objective",
+        "speed",
+    ]);
     assert_eq!(code, 0, "{err}");
-    let real = v["realistic"]["metrics"]["peak_pressure_pa"].as_f64().unwrap();
+    let real = v["realistic"]["metrics"]["peak_pressure_pa"]
+        .as_f64()
+        .unwrap();
     assert!(real <= 20.63e6, "realistic peak {real}");
-    let words: Vec<&str> = v["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
-    assert!(words.iter().any(|w| w.contains("realistic physics")), "{words:?}");
+    let words: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        words.iter().any(|w| w.contains("realistic physics")),
+        "{words:?}"
+    );
     assert!(words.iter().any(|w| w.contains("cavitates")), "{words:?}");
-    assert!(words.iter().any(|w| w.contains("outside the paper's studied range")), "{words:?}");
-    assert_eq!(v["warnings"].as_array().unwrap().len(), v["diagnostics"].as_array().unwrap().len());
+    assert!(
+        words
+            .iter()
+            .any(|w| w.contains("outside the paper's studied range")),
+        "{words:?}"
+    );
+    assert_eq!(
+        v["warnings"].as_array().unwrap().len(),
+        v["diagnostics"].as_array().unwrap().len()
+    );
     // Waived: the answer is the ideal liquid's, and the output says the check was waived.
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--objective", "speed", "--allow-cavitation",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--objective",
+        "speed",
+        "--allow-cavitation",
     ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(v["realistic"]["waived"], true);
-    assert!(v["realistic"]["metrics"]["peak_pressure_pa"].as_f64().unwrap() > 20.63e6);
-    let words: Vec<&str> = v["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
-    assert!(words.iter().any(|w| w.contains("--allow-cavitation")), "{words:?}");
+    assert!(
+        v["realistic"]["metrics"]["peak_pressure_pa"]
+            .as_f64()
+            .unwrap()
+            > 20.63e6
+    );
+    let words: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        words.iter().any(|w| w.contains("--allow-cavitation")),
+        "{words:?}"
+    );
 }
 
 #[test]
 fn single_mass_runs_keep_their_keys_and_gain_the_new_ones() {
-    let (code, v, err) = json(&["optimize", "--pmax", "20.63MPa", "--mass", "47", "--free", "opening,response_time"]);
+    let (code, v, err) = json(&[
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--free",
+        "opening,response_time",
+    ]);
     assert_eq!(code, 0, "{err}");
     for k in [
-        "feasible", "required_speed_m_s", "design", "metrics", "baseline", "evaluations",
-        "envelope", "realistic", "robustness", "warnings", "active_limits",
+        "feasible",
+        "required_speed_m_s",
+        "design",
+        "metrics",
+        "baseline",
+        "evaluations",
+        "envelope",
+        "realistic",
+        "robustness",
+        "warnings",
+        "active_limits",
     ] {
         assert!(v.get(k).is_some(), "{k} missing");
     }
-    assert!(v.get("reliability").is_none(), "reliability only with --samples");
-    for k in ["braking_time_spread_s", "worst_braking_time_s", "worst_peak_pressure_pa"] {
+    assert!(
+        v.get("reliability").is_none(),
+        "reliability only with --samples"
+    );
+    for k in [
+        "braking_time_spread_s",
+        "worst_braking_time_s",
+        "worst_peak_pressure_pa",
+    ] {
         assert!(v["robustness"][k].is_number(), "robustness.{k}");
     }
     let m = v["metrics"]["braking_time_s"].as_f64().unwrap();
@@ -213,14 +380,31 @@ fn single_mass_runs_keep_their_keys_and_gain_the_new_ones() {
 #[test]
 fn the_envelope_holds_at_every_point_and_its_json_says_where_the_worst_is() {
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "17kg..57kg", "--direction", "extend,retract",
-        "--free", "opening,response_time", "--bounds", "opening=0.3mm..0.5mm",
-        "--uncertain", "bulk_modulus=±15%", "--samples", "40",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "17kg..57kg",
+        "--direction",
+        "extend,retract",
+        "--free",
+        "opening,response_time",
+        "--bounds",
+        "opening=0.3mm..0.5mm",
+        "--uncertain",
+        "bulk_modulus=±15%",
+        "--samples",
+        "40",
     ]);
     assert_eq!(code, 0, "{err}");
     let e = &v["envelope"];
     assert_eq!(e["directions"], serde_json::json!(["extend", "retract"]));
-    let masses: Vec<f64> = e["masses_kg"].as_array().unwrap().iter().map(|m| m.as_f64().unwrap()).collect();
+    let masses: Vec<f64> = e["masses_kg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_f64().unwrap())
+        .collect();
     for m in [17.0, 27.0, 37.0, 47.0, 57.0] {
         assert!(masses.contains(&m), "{masses:?}");
     }
@@ -244,7 +428,9 @@ fn the_envelope_holds_at_every_point_and_its_json_says_where_the_worst_is() {
     assert_eq!(rel["samples"], 40);
     let ci = rel["exceedance_ci95"].as_array().unwrap();
     assert!(ci[0].as_f64().unwrap() <= rel["exceedance_probability"].as_f64().unwrap());
-    assert!(rel["braking_time_p50_s"].as_f64().unwrap() <= rel["braking_time_p95_s"].as_f64().unwrap());
+    assert!(
+        rel["braking_time_p50_s"].as_f64().unwrap() <= rel["braking_time_p95_s"].as_f64().unwrap()
+    );
 }
 
 #[test]
@@ -260,6 +446,9 @@ fn bad_envelope_flags_exit_2_naming_the_flag() {
         let (code, _, err) = run(&["optimize", "--pmax", "20.63MPa", flag, value]);
         assert_eq!(code, 2, "{flag} {value}: {err}");
         let name = flag.trim_start_matches("--");
-        assert!(err.contains(name) || err.contains(flag), "{flag} {value}: {err}");
+        assert!(
+            err.contains(name) || err.contains(flag),
+            "{flag} {value}: {err}"
+        );
     }
 }

@@ -10,12 +10,12 @@ use advisor::metrics::Metrics;
 use advisor::optimize::envelope::Role;
 use advisor::optimize::robust::PointViolation;
 use advisor::optimize::{
-    optimize_envelope, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
-    RobustResult, RobustSettings, Settings, Uncertain, Var,
+    optimize_envelope, Design, DesignSpace, Envelope, Evaluation, Masses, Objective, RobustResult,
+    RobustSettings, Settings, Uncertain, Var,
 };
 use advisor::problem::{Direction, InputError, Problem};
-use advisor::spelling::Describe;
 use advisor::progress::{Observer, Phase};
+use advisor::spelling::Describe;
 use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use std::fmt::Write;
 use std::io::IsTerminal;
@@ -137,10 +137,7 @@ fn design_space(
         if let Some((_, text, flag)) = box_of.iter().find(|b| b.0 == v) {
             (lo, hi) = parse_bounds(text, v, flag)?;
         }
-        let flag = box_of
-            .iter()
-            .find(|b| b.0 == v)
-            .map_or("bounds", |b| b.2);
+        let flag = box_of.iter().find(|b| b.0 == v).map_or("bounds", |b| b.2);
         let spec = advisor::params::spec(v.name()).expect("design variables are parameters");
         let positive = v.log_scale();
         if !(lo < hi && spec.bounds.contains(lo) && spec.bounds.contains(hi))
@@ -276,8 +273,8 @@ fn masses(text: &str) -> Result<Masses, CliError> {
     };
     match text.split_once("..") {
         Some((a, b)) if !text.contains(':') && !text.contains(',') => {
-            let v = parse_list(&format!("{},{}", a.trim(), b.trim()), Dim::Mass)
-                .map_err(unit_error)?;
+            let v =
+                parse_list(&format!("{},{}", a.trim(), b.trim()), Dim::Mass).map_err(unit_error)?;
             Ok(Masses::Interval {
                 lo_kg: v[0],
                 hi_kg: v[1],
@@ -343,15 +340,16 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
         .map(|u| Uncertain::parse(u, &problem))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| uncertain_context(e))?;
-    let envelope = Envelope::new(&problem, masses, &directions, uncertain).map_err(|e| match e {
-        InputError::BadValue { field, message, .. } if field == "mass" => {
-            CliError::Usage(format!("--mass: {message}"))
-        }
-        InputError::OutOfRange { ref field, .. } if field == "mass" => {
-            CliError::Input(e.for_field("--mass"))
-        }
-        other => CliError::Input(other),
-    })?;
+    let envelope =
+        Envelope::new(&problem, masses, &directions, uncertain).map_err(|e| match e {
+            InputError::BadValue { field, message, .. } if field == "mass" => {
+                CliError::Usage(format!("--mass: {message}"))
+            }
+            InputError::OutOfRange { ref field, .. } if field == "mass" => {
+                CliError::Input(e.for_field("--mass"))
+            }
+            other => CliError::Input(other),
+        })?;
     let settings = settings(args, &problem)?;
     if !(1..=100_000).contains(&args.samples) && args.samples != 0 {
         return Err(CliError::Usage(format!(
@@ -381,10 +379,23 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let st = study(args)?;
     let mut progress = Progress::new();
     let start = std::time::Instant::now();
-    let r = optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut progress)?;
+    let r = optimize_envelope(
+        &st.problem,
+        &st.settings,
+        &st.envelope,
+        &st.robust,
+        &mut progress,
+    )?;
     let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     progress.finish();
-    report_files::write_outputs(args, None, &st.problem, st.settings.pmax_pa, &r.result, true)?;
+    report_files::write_outputs(
+        args,
+        None,
+        &st.problem,
+        st.settings.pmax_pa,
+        &r.result,
+        true,
+    )?;
     finish(args, &st, &r, wall, true)
 }
 
@@ -399,7 +410,10 @@ pub(super) fn finish(
 ) -> Result<String, CliError> {
     let (problem, s) = (&st.problem, &st.settings);
     let text = match args.format {
-        Format::Json => format!("{:#}\n", robust_json(problem, s, r, wall, optimized, &FLAGS)),
+        Format::Json => format!(
+            "{:#}\n",
+            robust_json(problem, s, r, wall, optimized, &FLAGS)
+        ),
         Format::Table => result_table(st, r, wall, optimized),
     };
     if r.result.feasible {
@@ -524,9 +538,17 @@ fn result_table(st: &Study, rr: &RobustResult, wall: Option<f64>, optimized: boo
     let _ = writeln!(
         s,
         "advisor {}: pmax {}, {mass}{}, pulse {} -> {}, {} spool",
-        if optimized { "optimize" } else { "report (given design)" },
+        if optimized {
+            "optimize"
+        } else {
+            "report (given design)"
+        },
         format_quantity(stt.pmax_pa, Dim::Pressure),
-        if named_dir { format!(", {}", dirs.join(" + ")) } else { String::new() },
+        if named_dir {
+            format!(", {}", dirs.join(" + "))
+        } else {
+            String::new()
+        },
         format_quantity(p.params.pulse_on, Dim::Time),
         format_quantity(p.params.pulse_off, Dim::Time),
         p.response_model.name()
@@ -586,7 +608,11 @@ fn result_table(st: &Study, rr: &RobustResult, wall: Option<f64>, optimized: boo
         r.baseline.as_ref().map(|e| &e.design),
         &r.best.design,
     );
-    let bm = r.baseline.as_ref().and_then(Evaluation::metrics).map(|m| magnitudes(&m));
+    let bm = r
+        .baseline
+        .as_ref()
+        .and_then(Evaluation::metrics)
+        .map(|m| magnitudes(&m));
     match r.best.metrics().map(|m| magnitudes(&m)) {
         Some(m) => {
             let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
@@ -647,7 +673,11 @@ fn result_table(st: &Study, rr: &RobustResult, wall: Option<f64>, optimized: boo
                 s,
                 "\n{} design in detail{}:",
                 if optimized { "recommended" } else { "given" },
-                if single { "" } else { " (worst case over the envelope)" }
+                if single {
+                    ""
+                } else {
+                    " (worst case over the envelope)"
+                }
             );
             metrics_table(&mut s, &m);
         }
@@ -703,7 +733,8 @@ fn result_table(st: &Study, rr: &RobustResult, wall: Option<f64>, optimized: boo
             rel.braking_time_p95_s
         );
     }
-    if stt.objective == Objective::BrakingTime && r.feasible && optimized && !r.frontier.is_empty() {
+    if stt.objective == Objective::BrakingTime && r.feasible && optimized && !r.frontier.is_empty()
+    {
         let _ = writeln!(
             s,
             "\nfrontier (least {worst}braking time among the evaluated designs at each required speed{speed_dir}):"
@@ -756,7 +787,16 @@ fn result_table(st: &Study, rr: &RobustResult, wall: Option<f64>, optimized: boo
 /// How the envelope was covered, in one line.
 fn coverage_line(env: &Envelope, rr: &RobustResult) -> String {
     let c = &rr.coverage;
-    let masses: Vec<String> = c.masses_kg.iter().map(|m| format!("{m:.4}").trim_end_matches('0').trim_end_matches('.').to_string()).collect();
+    let masses: Vec<String> = c
+        .masses_kg
+        .iter()
+        .map(|m| {
+            format!("{m:.4}")
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string()
+        })
+        .collect();
     let mut s = format!(
         "{} x {} direction(s) x {} parameter set(s): checked at {} kg",
         match &env.masses {

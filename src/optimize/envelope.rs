@@ -117,18 +117,19 @@ impl Uncertain {
             .trim();
         let delta = match amount.strip_suffix('%') {
             Some(pct) => {
-                let f: f64 = pct.trim().parse().map_err(|_| {
-                    bad(name, format!("'{amount}': not a percentage"))
-                })?;
+                let f: f64 = pct
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(name, format!("'{amount}': not a percentage")))?;
                 f / 100.0 * nominal.abs()
             }
-            None => crate::units::parse_quantity(amount, s.dim).map_err(|cause| {
-                InputError::Unit {
+            None => {
+                crate::units::parse_quantity(amount, s.dim).map_err(|cause| InputError::Unit {
                     at: String::new(),
                     field: name.to_string(),
                     cause: Box::new(cause),
-                }
-            })?,
+                })?
+            }
         };
         if !(delta.is_finite() && delta > 0.0) {
             return Err(bad(name, format!("±{amount}: the amount must be > 0")));
@@ -481,7 +482,11 @@ pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluatio
     }
     let fold = |f: &dyn Fn(&Metrics) -> f64, min: bool| {
         design_pts.iter().map(|(_, m)| f(m)).fold(
-            if min { f64::INFINITY } else { f64::NEG_INFINITY },
+            if min {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            },
             |a, b| if min { a.min(b) } else { a.max(b) },
         )
     };
@@ -584,8 +589,17 @@ mod tests {
         assert_eq!(w.braking_time_s, max(|m| m.braking_time_s));
         assert_eq!(w.peak_pressure_pa, max(|m| m.peak_pressure_pa));
         // The slowest extension (points 0 and 2 extend).
-        let v = ms[0].steady_speed_m_s.abs().min(ms[2].steady_speed_m_s.abs());
+        let v = ms[0]
+            .steady_speed_m_s
+            .abs()
+            .min(ms[2].steady_speed_m_s.abs());
         assert_eq!(w.steady_speed_m_s, v);
-        assert!(w.stroke_margin_m <= ms.iter().map(|m| m.stroke_margin_m).fold(f64::MAX, f64::min));
+        assert!(
+            w.stroke_margin_m
+                <= ms
+                    .iter()
+                    .map(|m| m.stroke_margin_m)
+                    .fold(f64::MAX, f64::min)
+        );
     }
 }

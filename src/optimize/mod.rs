@@ -21,6 +21,13 @@
 //!    corner of each space the warm start did not begin in;
 //! 4. the local phase again from the best `local_starts` sample points.
 //!
+//! The search sees one evaluation per design ("design → [`Evaluation`]", [`optimize_with`]).
+//! Over an operating envelope (masses × directions × uncertainty corners, module [`envelope`])
+//! that evaluation is the worst case over the envelope's points, and [`robust`] runs the search
+//! by outer approximation on the points that bind, checks the answer with real oil, and measures
+//! its fragility and reliability ([`optimize_envelope`]). Module `verdict` names the violated
+//! and the active limits.
+//!
 //! The local phase is a model-based trust region (module `trust`): a quadratic model of the
 //! objective and linear models of the constraints, least-squares fitted to the evaluated designs
 //! near the centre, and the step from an elastic QP solved by Clarabel. Constraints are handled as
@@ -42,8 +49,8 @@ pub use robust::{optimize_envelope, RobustResult, RobustSettings};
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
-    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError, OptimizeResult, Settings,
-    SettingsError, SettingsField,
+    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError, OptimizeResult,
+    Settings, SettingsError, SettingsField,
 };
 
 use crate::metrics::Metrics;

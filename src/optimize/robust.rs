@@ -480,7 +480,14 @@ fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Ro
         for sign in [-1.0, 1.0] {
             let mut n = d;
             let v = x + sign * step;
-            n.set(var, if var == Var::ResponseTime { v.max(0.0) } else { v.max(lo.min(x) * 0.5) });
+            n.set(
+                var,
+                if var == Var::ResponseTime {
+                    v.max(0.0)
+                } else {
+                    v.max(lo.min(x) * 0.5)
+                },
+            );
             neighbours.push(n);
         }
     }
@@ -700,7 +707,10 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
         last = Some((r, all, seen));
         if grew && rounds < rs.max_rounds {
             // Warm start from the last answer; a small fresh sample guards the basin.
-            round_settings.starts = vec![last.as_ref().map(|l| l.0.best.design).unwrap_or(Design::of(base))];
+            round_settings.starts = vec![last
+                .as_ref()
+                .map(|l| l.0.best.design)
+                .unwrap_or(Design::of(base))];
             round_settings.samples_per_var = 4;
             round_settings.local_starts = 2;
             continue;
@@ -724,7 +734,9 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
                                 && check_env.points[i].direction == dir
                         })
                         .max_by(|&a, &b| {
-                            let t = |i: usize| all[i].metrics().map_or(f64::INFINITY, |m| m.braking_time_s);
+                            let t = |i: usize| {
+                                all[i].metrics().map_or(f64::INFINITY, |m| m.braking_time_s)
+                            };
                             t(a).total_cmp(&t(b))
                         });
                     if let Some(w) = worst {
@@ -808,7 +820,10 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
             };
             let ok = r.limits.violation(e) == 0.0 && e.metrics().is_some_and(near);
             let distinct = cands.iter().all(|c| {
-                let (u, v) = (s.space.encode(&vals(&c.design, s)), s.space.encode(&vals(&e.design, s)));
+                let (u, v) = (
+                    s.space.encode(&vals(&c.design, s)),
+                    s.space.encode(&vals(&e.design, s)),
+                );
                 u.iter().zip(&v).any(|(a, b)| (a - b).abs() > 0.02)
             });
             if ok && distinct {
@@ -820,8 +835,14 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
             .iter()
             .filter_map(|c| robustness_of(&sub_active, s, c).map(|rb| (c.clone(), rb)))
             .collect();
-        sims += scored.iter().map(|(_, rb)| rb.neighbours * sub_active.len()).sum::<usize>();
-        scored.sort_by(|a, b| a.1.braking_time_spread_s.total_cmp(&b.1.braking_time_spread_s));
+        sims += scored
+            .iter()
+            .map(|(_, rb)| rb.neighbours * sub_active.len())
+            .sum::<usize>();
+        scored.sort_by(|a, b| {
+            a.1.braking_time_spread_s
+                .total_cmp(&b.1.braking_time_spread_s)
+        });
         if let Some((pick, _)) = scored.first() {
             if pick.design != r.best.design {
                 let all2 = check_env.evaluate_points(&pick.design);
@@ -844,7 +865,22 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
             rb.candidates = n_cands;
             rb
         });
-        sims += robustness.as_ref().map_or(0, |rb| rb.neighbours * denv.len());
+        sims += robustness
+            .as_ref()
+            .map_or(0, |rb| rb.neighbours * denv.len());
+    }
+
+    // The frontier's designs were judged on the searched points: re-judge them on every one.
+    if design_env.len() > 1 {
+        for f in &mut r.frontier {
+            let Some(d) = f.design else { continue };
+            let each = check_env.evaluate_points(&d);
+            sims += check_env.len();
+            let w = design_worst(&check_env, &d, &each).metrics();
+            f.braking_time_s = w.map(|m| m.braking_time_s);
+            f.peak_pressure_pa = w.map(|m| m.peak_pressure_pa);
+            f.steady_speed_m_s = w.map(|m| m.steady_speed_m_s);
+        }
     }
 
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
@@ -867,7 +903,10 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
                     .copied()
                     .filter(|&i| all[i].metrics().is_some())
                     .max_by(|&a, &b| {
-                        let (x, y) = (all[a].metrics().map(|m| f(&m)), all[b].metrics().map(|m| f(&m)));
+                        let (x, y) = (
+                            all[a].metrics().map(|m| f(&m)),
+                            all[b].metrics().map(|m| f(&m)),
+                        );
                         x.unwrap_or(f64::MIN).total_cmp(&y.unwrap_or(f64::MIN))
                     })
             };
@@ -876,10 +915,11 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
                 Violation::StrokeMargin { .. } => pick(&|m| -m.stroke_margin_m),
                 Violation::Speed { .. } => pick(&|m| -m.steady_speed_m_s.abs()),
                 Violation::BrakingTime { .. } => pick(&|m| m.braking_time_s),
-                Violation::EndContact { .. } => design_idx
-                    .iter()
-                    .copied()
-                    .find(|&i| all[i].metrics().is_some_and(|m| m.end_contact_time_s.is_some())),
+                Violation::EndContact { .. } => design_idx.iter().copied().find(|&i| {
+                    all[i]
+                        .metrics()
+                        .is_some_and(|m| m.end_contact_time_s.is_some())
+                }),
                 _ => design_idx.iter().copied().find(|&i| all[i].run.is_err()),
             };
             i.map(label).unwrap_or_default()
@@ -892,7 +932,11 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
             .filter(|&i| check_env.points[i].role == Role::PeakCheck)
             .collect();
         let worst_check = checks.iter().copied().max_by(|&a, &b| {
-            let p = |i: usize| all[i].metrics().map_or(f64::INFINITY, |m| m.peak_pressure_pa);
+            let p = |i: usize| {
+                all[i]
+                    .metrics()
+                    .map_or(f64::INFINITY, |m| m.peak_pressure_pa)
+            };
             p(a).total_cmp(&p(b))
         });
         match worst_check {
@@ -907,7 +951,11 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
                     .iter()
                     .copied()
                     .max_by(|&a, &b| {
-                        let p = |i: usize| all[i].metrics().map_or(f64::INFINITY, |m| m.peak_pressure_pa);
+                        let p = |i: usize| {
+                            all[i]
+                                .metrics()
+                                .map_or(f64::INFINITY, |m| m.peak_pressure_pa)
+                        };
                         p(a).total_cmp(&p(b))
                     })
                     .unwrap_or(0);
@@ -942,7 +990,10 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
                     None => Violation::RunFailed {
                         reason: format!(
                             "with realistic physics: {}",
-                            rc.evaluation.failure().map(ToString::to_string).unwrap_or_default()
+                            rc.evaluation
+                                .failure()
+                                .map(ToString::to_string)
+                                .unwrap_or_default()
                         ),
                     },
                 },
@@ -976,7 +1027,14 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
     });
 
     let reliability = (rs.samples > 0).then(|| {
-        let rel = reliability_of(base, &design_env, &best_design, s.pmax_pa, rs.samples, s.seed);
+        let rel = reliability_of(
+            base,
+            &design_env,
+            &best_design,
+            s.pmax_pa,
+            rs.samples,
+            s.seed,
+        );
         sims += rel.samples;
         rel
     });
@@ -989,7 +1047,11 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
                 .iter()
                 .copied()
                 .min_by(|&a, &b| {
-                    let v = |i: usize| all[i].metrics().map_or(f64::INFINITY, |m| m.min_pressure_pa);
+                    let v = |i: usize| {
+                        all[i]
+                            .metrics()
+                            .map_or(f64::INFINITY, |m| m.min_pressure_pa)
+                    };
                     v(a).total_cmp(&v(b))
                 })
                 .unwrap_or(0);
@@ -1004,7 +1066,10 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
             warnings.push(Advice::CavitationAllowed);
         }
         warnings.push(Advice::RealisticPeak {
-            peak_pressure_pa: rc.evaluation.metrics().map_or(f64::NAN, |m| m.peak_pressure_pa),
+            peak_pressure_pa: rc
+                .evaluation
+                .metrics()
+                .map_or(f64::NAN, |m| m.peak_pressure_pa),
             braking_time_s: rc.evaluation.metrics().map(|m| m.braking_time_s),
             pmax_pa: s.pmax_pa,
             at: rc.at.label(&check_env),
@@ -1014,11 +1079,20 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
     let d = &r.best.design;
     let ranges: [(&'static str, Option<f64>, (f64, f64)); 2] = [
         ("opening", Some(d.opening_m), PAPER_OPENING_M),
-        ("response_time", Some(d.response_time_s), PAPER_RESPONSE_TIME_S),
+        (
+            "response_time",
+            Some(d.response_time_s),
+            PAPER_RESPONSE_TIME_S,
+        ),
     ];
     for (name, v, (lo, hi)) in ranges {
         if let Some(v) = v.filter(|v| *v < lo * (1.0 - 1e-9) || *v > hi * (1.0 + 1e-9)) {
-            warnings.push(Advice::Extrapolation { name, value: v, lo, hi });
+            warnings.push(Advice::Extrapolation {
+                name,
+                value: v,
+                lo,
+                hi,
+            });
         }
     }
     let (mlo, mhi) = design_env.masses.range();
@@ -1094,9 +1168,12 @@ mod tests {
     fn wilson_interval_matches_hand_values() {
         // 0 of 100: [0, 3.70 %]; 5 of 100: [2.15 %, 11.2 %] (z = 1.96).
         let [a, b] = wilson95(0, 100);
-        assert!(a == 0.0 && (b - 0.0370).abs() < 1e-4, "{b}");
+        assert!(a.abs() < 1e-9 && (b - 0.0370).abs() < 1e-4, "{a} {b}");
         let [a, b] = wilson95(5, 100);
-        assert!((a - 0.0215).abs() < 1e-4 && (b - 0.1118).abs() < 1e-4, "{a} {b}");
+        assert!(
+            (a - 0.0215).abs() < 1e-4 && (b - 0.1118).abs() < 1e-4,
+            "{a} {b}"
+        );
     }
 
     #[test]

@@ -25,7 +25,10 @@ pub enum Violation {
     /// exceeds pmax.
     RealisticPeak { peak_pressure_pa: f64, pmax_pa: f64 },
     /// The rod comes closer to a stroke end than the margin allows.
-    StrokeMargin { stroke_margin_m: f64, required_m: f64 },
+    StrokeMargin {
+        stroke_margin_m: f64,
+        required_m: f64,
+    },
     /// The steady speed (magnitude) is below the required one.
     Speed {
         steady_speed_m_s: f64,
@@ -109,10 +112,22 @@ impl std::fmt::Display for Violation {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "limit", rename_all = "snake_case")]
 pub enum ActiveLimit {
-    Pmax { peak_pressure_pa: f64, pmax_pa: f64 },
-    StrokeMargin { stroke_margin_m: f64, required_m: f64 },
-    Speed { steady_speed_m_s: f64, required_m_s: f64 },
-    BrakingTime { braking_time_s: f64, tmax_s: f64 },
+    Pmax {
+        peak_pressure_pa: f64,
+        pmax_pa: f64,
+    },
+    StrokeMargin {
+        stroke_margin_m: f64,
+        required_m: f64,
+    },
+    Speed {
+        steady_speed_m_s: f64,
+        required_m_s: f64,
+    },
+    BrakingTime {
+        braking_time_s: f64,
+        tmax_s: f64,
+    },
     /// A free design variable at a bound of the searched box (SI value).
     Bound {
         variable: &'static str,
@@ -238,7 +253,12 @@ impl Limits {
 
     /// The limits `m` sits on (within [`ACTIVE_TOLERANCE`]), and the free variables of `space`
     /// at a bound.
-    pub fn active(&self, m: &Metrics, design: &super::Design, space: &DesignSpace) -> Vec<ActiveLimit> {
+    pub fn active(
+        &self,
+        m: &Metrics,
+        design: &super::Design,
+        space: &DesignSpace,
+    ) -> Vec<ActiveLimit> {
         let near = |g: f64| g > -ACTIVE_TOLERANCE;
         let mut a = Vec::new();
         if near(m.peak_pressure_pa / self.pmax_pa - 1.0) {
@@ -247,7 +267,10 @@ impl Limits {
                 pmax_pa: self.pmax_pa,
             });
         }
-        if let Some(r) = self.stroke_margin_m.filter(|&r| near(1.0 - m.stroke_margin_m / r)) {
+        if let Some(r) = self
+            .stroke_margin_m
+            .filter(|&r| near(1.0 - m.stroke_margin_m / r))
+        {
             a.push(ActiveLimit::StrokeMargin {
                 stroke_margin_m: m.stroke_margin_m,
                 required_m: r,
@@ -363,13 +386,21 @@ mod tests {
     #[test]
     fn active_limits_are_the_ones_within_half_a_percent_and_the_bounds() {
         let space = DesignSpace {
-            vars: vec![(Var::Opening, 0.1e-3, 0.5e-3), (Var::ResponseTime, 0.0, 0.05)],
+            vars: vec![
+                (Var::Opening, 0.1e-3, 0.5e-3),
+                (Var::ResponseTime, 0.0, 0.05),
+            ],
         };
         // Peak 0.4 % under pmax (active), margin 25 % clear, speed 0.3 % over (active).
         let a = LIMITS.active(&metrics(19.92e6, 0.02, 1.003, 0.1), &design(), &space);
         let names: Vec<String> = a
             .iter()
-            .map(|x| serde_json::to_value(x).unwrap()["limit"].as_str().unwrap().to_string())
+            .map(|x| {
+                serde_json::to_value(x).unwrap()["limit"]
+                    .as_str()
+                    .unwrap()
+                    .to_string()
+            })
             .collect();
         assert_eq!(names, ["pmax", "speed", "bound"]);
         assert_eq!(
