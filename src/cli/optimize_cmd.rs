@@ -339,7 +339,7 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
         .filter(|u| !u.is_empty())
         .map(|u| Uncertain::parse(u, &problem))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| uncertain_context(e))?;
+        .map_err(uncertain_context)?;
     let envelope =
         Envelope::new(&problem, masses, &directions, uncertain).map_err(|e| match e {
             InputError::BadValue { field, message, .. } if field == "mass" => {

@@ -252,7 +252,7 @@ impl Envelope {
             }
         }
         if let Masses::Interval { lo_kg, hi_kg } = masses {
-            if !(lo_kg <= hi_kg) {
+            if lo_kg > hi_kg || lo_kg.is_nan() || hi_kg.is_nan() {
                 return Err(InputError::BadValue {
                     at: String::new(),
                     field: "mass".into(),
