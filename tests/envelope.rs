@@ -139,7 +139,12 @@ fn retract_shows_magnitudes_with_the_direction_named() {
         .collect();
     assert!(!speed_lines.is_empty());
     for l in speed_lines {
-        assert!(!l.contains(" -"), "a negative magnitude: {l}");
+        // A minus before a digit (the list bullets "  - " are not numbers).
+        let negative = l
+            .as_bytes()
+            .windows(2)
+            .any(|w| w[0] == b'-' && w[1].is_ascii_digit());
+        assert!(!negative, "a negative magnitude: {l}");
     }
 }
 
@@ -184,6 +189,9 @@ fn a_value_given_for_a_design_variable_fixes_it_unless_it_is_free() {
         "20mm2",
         "--opening",
         "0.3mm",
+        // The baseline's speed needs a larger opening than the one fixed here.
+        "--speed",
+        "0.7m/s",
     ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(v["design"]["throttle_b_m2"].as_f64(), Some(20e-6));
@@ -226,24 +234,26 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
         "--free",
         "opening,response_time",
         "--bounds",
-        "opening=0.1mm..0.5mm,response_time=10ms..20ms",
+        "opening=0.1mm..0.3mm,response_time=10ms..20ms",
     ]);
     assert_eq!(code, 0, "{err}");
     let t = v["design"]["response_time_s"].as_f64().unwrap();
     assert!((0.010..=0.020).contains(&t), "{t}");
-    // The answer sits on the response time's upper bound: an active limit.
+    // The baseline's opening is the box's largest (its peak is within pmax), so the answer
+    // needs it for the speed: it sits on the opening's upper bound, an active limit.
+    assert_eq!(v["design"]["opening_m"].as_f64(), Some(0.3e-3));
     let active = v["active_limits"].as_array().unwrap();
     assert!(
         active
             .iter()
-            .any(|a| a["limit"] == "bound" && a["variable"] == "response_time"),
+            .any(|a| a["limit"] == "bound" && a["variable"] == "opening" && a["side"] == "max"),
         "{active:?}"
     );
     for bad in [
         "opening=0.5mm..0.1mm",
         "opening=0.1mm..0.1mm",
         "response_time=-5ms..20ms",
-        "opening=0.1mm..50mm",
+        "opening=0.1mm..60mm",
         "throttle_a=0..10mm2",
         "nonsense=1..2",
         "opening",

@@ -4,7 +4,9 @@
 use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{InputError, Problem, PAPER_TOML};
+use advisor::problem::{Physics, ResponseModel};
 use advisor::units::{parse_list, quote, Dim};
+use clap::builder::PossibleValuesParser;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -32,7 +34,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub response_time: Option<String>,
     /// Spool response law.
-    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"], allow_hyphen_values = true)]
+    #[arg(long, value_name = "MODEL", value_parser = PossibleValuesParser::new(ResponseModel::NAMES), allow_hyphen_values = true)]
     pub response_model: Option<String>,
     /// Throttle area in line A (valve - cap end), e.g. 10mm2, or none.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -52,7 +54,7 @@ pub struct ScenarioArgs {
     pub p_perm: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
-    #[arg(long, value_parser = ["paper", "realistic"], allow_hyphen_values = true)]
+    #[arg(long, value_parser = PossibleValuesParser::new(Physics::NAMES), allow_hyphen_values = true)]
     pub physics: Option<String>,
     /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
@@ -112,9 +114,10 @@ pub struct OptimizeArgs {
     /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
-    /// Free design variables (default: opening,response_time,throttle_a,throttle_b less those
-    /// given a value by --opening, --response-time, --throttle-a, --throttle-b; a given value of a
-    /// variable named here is its start point).
+    /// Free design variables: opening,response_time,throttle_a,throttle_b (the default, less those
+    /// given a value by --opening, --response-time, --throttle-a, --throttle-b) and
+    /// relief_pressure (the cracking pressure of the cross-port relief valves); a given value of a
+    /// variable named here is its start point.
     #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Search box of free variables, e.g. opening=0.1mm..0.5mm,response_time=10ms..40ms.
@@ -129,7 +132,7 @@ pub struct OptimizeArgs {
     pub uncertain: Vec<String>,
     /// Monte Carlo check of the recommended design: N samples uniform over the masses,
     /// directions and uncertainty box (seeded by --seed).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, allow_hyphen_values = true)]
     pub samples: usize,
     /// Do not reject a design whose peak with realistic physics (cavitating oil, air, end stops)
     /// exceeds pmax (under --physics paper it is checked by default).

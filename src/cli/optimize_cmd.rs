@@ -858,8 +858,8 @@ fn envelope_table(s: &mut String, rr: &RobustResult) {
     let Some(w) = &rr.worst else { return };
     let _ = writeln!(
         s,
-        "  {:<58} {:<12} {:<12} {}",
-        "point", "braking s", "peak MPa", "speed m/s"
+        "  {:<58} {:<12} {:<12} speed m/s",
+        "point", "braking s", "peak MPa"
     );
     for (i, (p, e)) in rr.envelope.points.iter().zip(&rr.points).enumerate() {
         if p.role != Role::Design {

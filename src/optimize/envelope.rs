@@ -223,6 +223,10 @@ pub struct Envelope {
     problems: Vec<Problem>,
 }
 
+/// One parameter set of the uncertainty box: its corner (bit i set: parameter i at its upper
+/// end; `None` for the nominal point) and the parameter values by name.
+type ParameterSet = (Option<u32>, Vec<(String, f64)>);
+
 impl Envelope {
     /// The envelope of `base` (which carries every other parameter) over `masses`,
     /// `directions` (not empty; duplicates dropped) and the uncertain parameters. Errors name the
@@ -310,7 +314,7 @@ impl Envelope {
     }
 
     /// The parameter sets: nominal, then every corner.
-    fn parameter_sets(&self) -> Vec<(Option<u32>, Vec<(String, f64)>)> {
+    fn parameter_sets(&self) -> Vec<ParameterSet> {
         let k = self.uncertain.len();
         let nominal: Vec<(String, f64)> = self
             .uncertain

@@ -21,13 +21,6 @@
 //!    corner of each space the warm start did not begin in;
 //! 4. the local phase again from the best `local_starts` sample points.
 //!
-//! The search sees one evaluation per design ("design → [`Evaluation`]", [`optimize_with`]).
-//! Over an operating envelope (masses × directions × uncertainty corners, module [`envelope`])
-//! that evaluation is the worst case over the envelope's points, and [`robust`] runs the search
-//! by outer approximation on the points that bind, checks the answer with real oil, and measures
-//! its fragility and reliability ([`optimize_envelope`]). Module `verdict` names the violated
-//! and the active limits.
-//!
 //! The local phase is a model-based trust region (module `trust`): a quadratic model of the
 //! objective and linear models of the constraints, least-squares fitted to the evaluated designs
 //! near the centre, and the step from an elastic QP solved by Clarabel. Constraints are handled as
@@ -36,27 +29,43 @@
 //! violation, two feasible ones by the objective — no penalty weights. Evaluations are cached
 //! on the exact design, and the sample is drawn from a seeded generator, so a run is
 //! reproducible bit for bit whatever the thread count.
+//!
+//! The search sees one evaluation per design ("design → [`Evaluation`]", [`optimize_with`]).
+//! Over an operating envelope (masses × directions × uncertainty corners, module [`envelope`])
+//! that evaluation is the worst case over the envelope's points, and [`robust`] runs the search
+//! by outer approximation on the points that bind, checks the answer with real oil, and measures
+//! its fragility and reliability ([`optimize_envelope`]). Module `verdict` names the violated
+//! and the active limits.
 
+mod constraints;
 pub mod envelope;
+mod evaluator;
+mod global;
+mod local;
+mod observe;
 pub mod robust;
 mod search;
+mod state;
+mod subspace;
 mod trust;
 mod verdict;
 
 pub use envelope::{Envelope, Masses, Uncertain};
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
-
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
-    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError, OptimizeResult,
-    Settings, SettingsError, SettingsField,
+    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError,
+    OptimizeResult, PhaseRun, Settings, SettingsError, SettingsField,
 };
+pub use state::SearchState;
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;
+use crate::numerics::bisect::{bisect, Bisection};
 use crate::simulate::{simulate, Options, SimError};
 use crate::units::Dim;
+use std::cell::RefCell;
 
 /// A design variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -380,25 +389,29 @@ pub fn baseline(
     base: &Problem,
     pmax_pa: f64,
     opening_bounds: (f64, f64),
-) -> Result<BaselineOutcome, SimError> {
+) -> Result<BaselineOutcome, OptimizeError> {
     let simulate = |d: &Design| evaluate(base, d);
-    Ok(baseline_with(
+    baseline_with(
         &simulate,
         pmax_pa,
         default_stroke_margin(base),
         opening_bounds,
-    ))
+    )
 }
 
 /// The baseline through any evaluation of a design (one scenario, or the worst case over an
 /// operating envelope): the largest opening in `opening_bounds` whose peak stays within `pmax`
-/// and whose run keeps `stroke_margin_m` from either end (both get tighter as the opening grows).
+/// and whose run keeps `stroke_margin_m` from either end (both get tighter as the opening
+/// grows). The smallest and the largest opening, then a bisection between them
+/// ([`crate::numerics::bisect`], argmin's executor) until the opening is known to
+/// [`BASELINE_OPENING_TOLERANCE`] of its upper bound.
 pub fn baseline_with(
     simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
     pmax_pa: f64,
     stroke_margin_m: f64,
     opening_bounds: (f64, f64),
-) -> BaselineOutcome {
+) -> Result<BaselineOutcome, OptimizeError> {
+    let peak_ok = |e: &Evaluation, pmax: f64| baseline_ok(e, pmax, stroke_margin_m);
     let (lo, hi) = opening_bounds;
     let design = |o: f64| Design {
         opening_m: o,
@@ -407,39 +420,33 @@ pub fn baseline_with(
         throttle_b_m2: None,
         relief_pressure_pa: None,
     };
-    let peak_ok = |e: &Evaluation, pmax: f64| baseline_ok(e, pmax, stroke_margin_m);
-    let mut trail = Vec::new();
-    let mut eval = |o: f64| {
+    let trail = RefCell::new(Vec::new());
+    let eval = |o: f64| {
         let e = simulate(&design(o));
-        trail.push(e.clone());
+        trail.borrow_mut().push(e.clone());
         e
+    };
+    let found = |evaluation: Evaluation, trail: Vec<Evaluation>| {
+        Ok(BaselineOutcome::Found(Baseline {
+            evaluation,
+            evaluations: trail.len(),
+            trail,
+        }))
     };
     let low = eval(lo);
     if !peak_ok(&low, pmax_pa) {
-        return BaselineOutcome::Infeasible(low);
+        return Ok(BaselineOutcome::Infeasible(low));
     }
     let high = eval(hi);
     if peak_ok(&high, pmax_pa) {
-        return BaselineOutcome::Found(Baseline {
-            evaluation: high,
-            evaluations: trail.len(),
-            trail,
-        });
+        return found(high, trail.into_inner());
     }
-    let (mut a, mut b, mut best) = (lo, hi, low);
-    while (b - a) > BASELINE_OPENING_TOLERANCE * hi {
-        let m = 0.5 * (a + b);
-        let e = eval(m);
-        if peak_ok(&e, pmax_pa) {
-            a = m;
-            best = e;
-        } else {
-            b = m;
-        }
-    }
-    BaselineOutcome::Found(Baseline {
-        evaluation: best,
-        evaluations: trail.len(),
-        trail,
-    })
+    let test = |o: f64| {
+        let e = eval(o);
+        Ok((peak_ok(&e, pmax_pa), e))
+    };
+    let tolerance = BASELINE_OPENING_TOLERANCE * hi;
+    let (b, _) = bisect(test, Bisection::new(lo, hi), tolerance, u64::MAX)
+        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    found(b.pass_found.unwrap_or(low), trail.into_inner())
 }

@@ -28,7 +28,7 @@
 //!   exceeds pmax with its Wilson 95 % interval, and the braking-time median and 95th percentile.
 
 use super::envelope::{worst_case, Envelope, Masses, Point, Role};
-use super::search::SplitMix;
+use super::global::SplitMix;
 use super::{
     baseline_with, default_stroke_margin, optimize_with, ActiveLimit, BaselineOutcome, Design,
     Evaluation, Limits, Objective, OptimizeError, OptimizeResult, Settings, Var, Violation,
@@ -287,7 +287,7 @@ struct Collect<'a, O> {
     seen: Vec<Evaluation>,
 }
 
-impl<O: Observer<Evaluation>> Observer<Evaluation> for Collect<'_, O> {
+impl<O: Observer<Evaluation> + Send> Observer<Evaluation> for Collect<'_, O> {
     fn progress(&mut self, phase: Phase, done: usize, total: Option<usize>) {
         self.inner.progress(phase, self.offset + done, total);
     }
@@ -430,23 +430,23 @@ fn envelope_baseline(
     s: &Settings,
     stroke_margin: f64,
     observer: &mut dyn FnMut(usize),
-) -> (BaselineOutcome, usize) {
+) -> Result<(BaselineOutcome, usize), OptimizeError> {
     let mut active = initial_points(env);
     let mut sims = 0;
     loop {
         let sub = env.subset(&active);
         let f = |d: &Design| sub.evaluate(d);
-        let out = baseline_with(&f, s.pmax_pa, stroke_margin, s.space.opening_bounds());
+        let out = baseline_with(&f, s.pmax_pa, stroke_margin, s.space.opening_bounds())?;
         sims += match &out {
             BaselineOutcome::Found(b) => b.evaluations * sub.len(),
             BaselineOutcome::Infeasible(_) => 2 * sub.len(),
         };
         observer(sims);
         let BaselineOutcome::Found(b) = &out else {
-            return (out, sims);
+            return Ok((out, sims));
         };
         if env.len() == sub.len() {
-            return (out, sims);
+            return Ok((out, sims));
         }
         let all = env.evaluate_points(&b.evaluation.design);
         sims += env.len();
@@ -460,7 +460,7 @@ fn envelope_baseline(
         if !add_new(&mut active, &new) {
             let mut b = b.clone();
             b.evaluation = worst_case(env, &b.evaluation.design, &all);
-            return (BaselineOutcome::Found(b), sims);
+            return Ok((BaselineOutcome::Found(b), sims));
         }
     }
 }
@@ -549,7 +549,7 @@ fn reliability_of(
     n: usize,
     seed: u64,
 ) -> Reliability {
-    let mut rng = SplitMix(seed ^ 0x5EED_0F_CA_8E_u64);
+    let mut rng = SplitMix(seed ^ 0x005E_ED0F_CA8E_u64);
     let (lo, hi) = env.masses.range();
     let points: Vec<Point> = (0..n)
         .map(|_| {
@@ -605,7 +605,7 @@ fn reliability_of(
 
 /// The optimisation over `env` (its design points): see the module docs. The observer sees
 /// every round's progress.
-pub fn optimize_envelope<O: Observer<Evaluation>>(
+pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     base: &Problem,
     s: &Settings,
     env: &Envelope,
@@ -630,7 +630,7 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
     observer.progress(Phase::Baseline, 0, None);
     let (base_out, mut sims) = envelope_baseline(&design_env, s, stroke_margin, &mut |n| {
         observer.progress(Phase::Baseline, n, None)
-    });
+    })?;
     let base_metrics = match &base_out {
         BaselineOutcome::Found(b) => b.evaluation.metrics(),
         BaselineOutcome::Infeasible(_) => None,
@@ -677,6 +677,7 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
             baseline: None,
             frontier: Vec::new(),
             evaluations: sims,
+            phases: Vec::new(),
             limits,
         };
         last = Some((r, all, Vec::new()));
