@@ -4,7 +4,7 @@
 use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{InputError, Problem, PAPER_TOML};
-use advisor::problem::{Direction, Physics, ResponseModel};
+use advisor::problem::{Physics, ResponseModel};
 use advisor::units::{parse_list, quote, Dim};
 use clap::builder::PossibleValuesParser;
 use clap::{Args, ValueEnum};
@@ -23,7 +23,8 @@ pub struct ScenarioArgs {
     /// Problem file (TOML); default: the paper's problem (problems/paper.toml).
     #[arg(long, value_name = "FILE")]
     pub problem: Option<PathBuf>,
-    /// Moving mass, e.g. 47kg.
+    /// Moving mass, e.g. 47kg (optimize and report: a list 17,37,57kg, or an interval
+    /// 17kg..57kg the design must hold over).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub mass: Option<String>,
     /// Spool opening, e.g. 0.32mm.
@@ -48,8 +49,9 @@ pub struct ScenarioArgs {
     /// initial_position), e.g. 600mm, instead of at T_OFF; not together with --pulse T_ON,T_OFF.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub switch_off_at: Option<String>,
-    /// Direction of motion.
-    #[arg(long, value_parser = PossibleValuesParser::new(Direction::NAMES), allow_hyphen_values = true)]
+    /// Direction of motion: extend or retract (optimize and report: a list, extend,retract, the
+    /// directions the design must hold in).
+    #[arg(long, value_name = "DIR", allow_hyphen_values = true)]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
@@ -123,10 +125,30 @@ pub struct OptimizeArgs {
     /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
-    /// Free design variables: opening,response_time,throttle_a,throttle_b (the default) and
-    /// relief_pressure (the cracking pressure of the cross-port relief valves).
+    /// Free design variables: opening,response_time,throttle_a,throttle_b (the default, less those
+    /// given a value by --opening, --response-time, --throttle-a, --throttle-b) and
+    /// relief_pressure (the cracking pressure of the cross-port relief valves); a given value of a
+    /// variable named here is its start point.
     #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
+    /// Search box of free variables, e.g. opening=0.1mm..0.5mm,response_time=10ms..40ms.
+    #[arg(long, value_name = "NAME=MIN..MAX,...", allow_hyphen_values = true)]
+    pub bounds: Option<String>,
+    /// Cracking pressure of cross-port relief valves (fixed unless relief_pressure is in --free).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub relief_pressure: Option<String>,
+    /// Uncertain parameters: the design must hold at every corner of the box, e.g.
+    /// bulk_modulus=±15%,coulomb_friction=±30% or pump_pressure=±0.3MPa (+- for ±).
+    #[arg(long, value_name = "NAME=±X,...", allow_hyphen_values = true)]
+    pub uncertain: Vec<String>,
+    /// Monte Carlo check of the recommended design: N samples uniform over the masses,
+    /// directions and uncertainty box (seeded by --seed).
+    #[arg(long, value_name = "N", default_value_t = 0, allow_hyphen_values = true)]
+    pub samples: usize,
+    /// Do not reject a design whose peak with realistic physics (cavitating oil, air, end stops)
+    /// exceeds pmax (under --physics paper it is checked by default).
+    #[arg(long)]
+    pub allow_cavitation: bool,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).
     #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,

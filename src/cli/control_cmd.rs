@@ -176,7 +176,7 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         directions,
         tolerance_m: quantity(f.tolerance, Dim::Length, "--tolerance")?,
         stroke_margin_m,
-        space: design_space_of(f.free, &problem)?,
+        space: design_space_of(f.free, None, &[], &problem)?.0,
         rule: f.rule,
         max_evaluations: f.max_evaluations.max(1),
     };

@@ -51,7 +51,7 @@ pub enum Command {
     #[command(after_help = "Examples:\n  advisor plot-sweep --data sweep.csv --x opening_m --y peak_pressure_pa --group mass_kg --out peak.svg")]
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
-    #[command(after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,throttle_b --format json")]
+    #[command(after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,response_time,throttle_b --format json")]
     Optimize(OptimizeArgs),
     /// Design valve settings and a switch-off rule (speed -> lead) that stop the rod on a target for every load of an envelope, in the least cycle time; Structured Text for the PLC.
     Control(control_cmd::ControlArgs),

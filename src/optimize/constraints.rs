@@ -35,7 +35,8 @@ pub(super) type Values = (f64, [f64; 3]);
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Constraints {
     objective: Objective,
-    limits: Limits,
+    /// The limits the designs are judged against.
+    pub limits: Limits,
 }
 
 impl Constraints {

@@ -17,9 +17,10 @@ use argmin::core::{Error, Problem, Solver, TerminationReason, TerminationStatus,
 pub(super) const SAMPLE_EVALUATED: &str = "sample evaluated";
 
 /// SplitMix64: a small seeded generator for the sample (reproducible, no dependency).
-struct SplitMix(u64);
+pub(super) struct SplitMix(pub(super) u64);
 impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
+    /// The next number, uniform in [0, 1).
+    pub(super) fn next_f64(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -29,20 +29,34 @@
 //! violation, two feasible ones by the objective — no penalty weights. Evaluations are cached
 //! on the exact design, and the sample is drawn from a seeded generator, so a run is
 //! reproducible bit for bit whatever the thread count.
+//!
+//! The search sees one evaluation per design ("design → [`Evaluation`]", [`optimize_with`]).
+//! Over an operating envelope (masses × directions × uncertainty corners, module [`envelope`])
+//! that evaluation is the worst case over the envelope's points, and [`robust`] runs the search
+//! by outer approximation on the points that bind, checks the answer with real oil, and measures
+//! its fragility and reliability ([`optimize_envelope`]). Module `verdict` names the violated
+//! and the active limits.
 
 mod constraints;
+pub mod envelope;
 mod evaluator;
 mod global;
 mod local;
 mod observe;
+pub mod robust;
 mod search;
 mod state;
 mod subspace;
 mod trust;
+mod verdict;
+
+pub use envelope::{Envelope, Masses, Uncertain};
+pub use robust::{optimize_envelope, RobustResult, RobustSettings};
+pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
-    given_design, optimize, FrontierPoint, Objective, OptimizeError, OptimizeResult, PhaseRun,
-    Settings, SettingsError, SettingsField,
+    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError,
+    OptimizeResult, PhaseRun, Settings, SettingsError, SettingsField,
 };
 pub use state::SearchState;
 
@@ -50,6 +64,7 @@ use crate::metrics::Metrics;
 use crate::problem::Problem;
 use crate::numerics::bisect::{bisect, Bisection};
 use crate::simulate::{simulate, Options, SimError};
+use crate::units::Dim;
 use std::cell::RefCell;
 
 /// A design variable.
@@ -106,8 +121,18 @@ impl Var {
         }
     }
 
+    /// The dimension of the variable's values.
+    pub fn dim(self) -> Dim {
+        match self {
+            Var::Opening => Dim::Length,
+            Var::ResponseTime => Dim::Time,
+            Var::ThrottleA | Var::ThrottleB => Dim::Area,
+            Var::ReliefPressure => Dim::Pressure,
+        }
+    }
+
     /// Throttle areas are searched on a log scale (their effect is multiplicative).
-    pub(crate) fn log_scale(self) -> bool {
+    pub fn log_scale(self) -> bool {
         matches!(self, Var::ThrottleA | Var::ThrottleB)
     }
 }
@@ -338,22 +363,55 @@ pub enum BaselineOutcome {
     Infeasible(Evaluation),
 }
 
-fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
-    e.metrics()
-        .is_some_and(|m| m.peak_pressure_pa <= pmax && m.end_contact_time_s.is_none())
+/// The baseline's own limits: the peak within pmax, the run clear of the stroke ends by the
+/// required margin (a design that would need more stroke than there is sets no speed: a looser
+/// pmax must never make the baseline, and with it the whole problem, infeasible).
+fn baseline_ok(e: &Evaluation, pmax: f64, stroke_margin_m: f64) -> bool {
+    e.metrics().is_some_and(|m| {
+        m.peak_pressure_pa <= pmax
+            && m.end_contact_time_s.is_none()
+            && m.stroke_margin_m >= stroke_margin_m
+    })
 }
 
 /// The baseline bisection stops when the opening is known to this fraction of its upper bound.
 pub const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
 
-/// Find the baseline design for a pressure limit: the smallest and the largest opening, then a
-/// bisection between them ([`crate::numerics::bisect`], argmin's executor) until the opening is
-/// known to [`BASELINE_OPENING_TOLERANCE`] of its upper bound.
+/// The stroke margin required when none is given: [`DEFAULT_STROKE_MARGIN_FRACTION`] of the
+/// problem's stroke, m.
+pub fn default_stroke_margin(base: &Problem) -> f64 {
+    DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke
+}
+
+/// Find the baseline design for a pressure limit, keeping the default stroke margin
+/// ([`baseline_with`] on the plain simulation).
 pub fn baseline(
     base: &Problem,
     pmax_pa: f64,
     opening_bounds: (f64, f64),
 ) -> Result<BaselineOutcome, OptimizeError> {
+    let simulate = |d: &Design| evaluate(base, d);
+    baseline_with(
+        &simulate,
+        pmax_pa,
+        default_stroke_margin(base),
+        opening_bounds,
+    )
+}
+
+/// The baseline through any evaluation of a design (one scenario, or the worst case over an
+/// operating envelope): the largest opening in `opening_bounds` whose peak stays within `pmax`
+/// and whose run keeps `stroke_margin_m` from either end (both get tighter as the opening
+/// grows). The smallest and the largest opening, then a bisection between them
+/// ([`crate::numerics::bisect`], argmin's executor) until the opening is known to
+/// [`BASELINE_OPENING_TOLERANCE`] of its upper bound.
+pub fn baseline_with(
+    simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
+    pmax_pa: f64,
+    stroke_margin_m: f64,
+    opening_bounds: (f64, f64),
+) -> Result<BaselineOutcome, OptimizeError> {
+    let peak_ok = |e: &Evaluation, pmax: f64| baseline_ok(e, pmax, stroke_margin_m);
     let (lo, hi) = opening_bounds;
     let design = |o: f64| Design {
         opening_m: o,
@@ -364,7 +422,7 @@ pub fn baseline(
     };
     let trail = RefCell::new(Vec::new());
     let eval = |o: f64| {
-        let e = evaluate(base, &design(o));
+        let e = simulate(&design(o));
         trail.borrow_mut().push(e.clone());
         e
     };

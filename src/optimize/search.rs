@@ -10,8 +10,8 @@ use super::observe::{forwarding, Forward};
 use super::state::SearchState;
 use super::subspace::Subspace;
 use super::{
-    baseline, evaluate, BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var,
-    DEFAULT_STROKE_MARGIN_FRACTION, FAILED_RUN_VIOLATION,
+    baseline, baseline_with, default_stroke_margin, evaluate, BaselineOutcome, Design,
+    DesignSpace, Evaluation, Limits, Var, FAILED_RUN_VIOLATION,
 };
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
@@ -41,7 +41,7 @@ pub struct Settings {
     pub tmax_s: Option<f64>,
     pub objective: Objective,
     /// Smallest distance the rod may come to either end of the stroke, m
-    /// [[`DEFAULT_STROKE_MARGIN_FRACTION`] of the stroke].
+    /// [[`super::DEFAULT_STROKE_MARGIN_FRACTION`] of the stroke].
     pub stroke_margin_m: Option<f64>,
     /// Free variables with bounds [all four, default bounds].
     pub space: DesignSpace,
@@ -60,6 +60,9 @@ pub struct Settings {
     pub max_local_iterations: usize,
     /// Required speeds of the frontier, as fractions of the required speed [0.5 … 1.0].
     pub frontier_fractions: Vec<f64>,
+    /// Designs the user gave as start points (a value given for a free variable) \[none\]: they
+    /// join the global sample, so the local phase starts from them when they rank among the best.
+    pub starts: Vec<Design>,
 }
 
 impl Settings {
@@ -84,6 +87,7 @@ impl Settings {
             min_step: 1e-3,
             max_local_iterations: 200,
             frontier_fractions: vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
+            starts: Vec::new(),
         }
     }
 }
@@ -296,6 +300,9 @@ pub struct OptimizeResult {
     /// The search's solver runs in order (warm start, global sample, local starts), with
     /// argmin's termination status; empty when nothing was searched.
     pub phases: Vec<PhaseRun>,
+    /// The limits `best` was judged against (pmax, the stroke margin, and the required speed or
+    /// the braking-time limit): the violated and the active ones are read off them.
+    pub limits: Limits,
 }
 
 /// One run of a phase's argmin solver: what argmin's state says at its end.
@@ -335,10 +342,7 @@ impl Requirements {
             .tmax_s
             .or(base_metrics.map(|m| m.braking_time_s))
             .unwrap_or(f64::INFINITY);
-        let stroke_margin = s
-            .stroke_margin_m
-            .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke)
-            .max(1e-9);
+        let stroke_margin = stroke_margin_of(base, s);
         let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
         Self {
             v_req,
@@ -347,6 +351,13 @@ impl Requirements {
             prob,
         }
     }
+}
+
+/// The stroke margin required: the settings' or the default one, m.
+fn stroke_margin_of(base: &Problem, s: &Settings) -> f64 {
+    s.stroke_margin_m
+        .unwrap_or(default_stroke_margin(base))
+        .max(1e-9)
 }
 
 /// The search's phases over one evaluator: each runs an argmin solver through its `Executor`,
@@ -431,7 +442,13 @@ impl Search<'_> {
         warm: Option<usize>,
     ) -> Result<(), OptimizeError> {
         let s = self.settings;
-        let candidates = candidates(self.subspaces, s.seed, s.samples_per_var, baseline, warm);
+        let mut candidates =
+            candidates(self.subspaces, s.seed, s.samples_per_var, baseline, warm);
+        // The user's start points, in the first space that holds them.
+        candidates.extend(s.starts.iter().filter_map(|d| {
+            (0..self.subspaces.len())
+                .find_map(|si| self.subspaces[si].coords(d).map(|u| (si, u)))
+        }));
         let sample = Sample::new(self.prob, self.subspaces, candidates);
         let sample = self.run(Phase::Global, sample, SearchState::new())?;
         let starts: Vec<(Candidate, Evaluation)> = sample
@@ -489,7 +506,11 @@ fn frontier(
 /// Without a baseline opening that keeps the limit, and without an explicit speed (or braking
 /// time) to design for, there is nothing to search: the closest baseline design and its
 /// violation.
-fn without_requirement(s: &Settings, base_out: &BaselineOutcome) -> Option<OptimizeResult> {
+fn without_requirement(
+    s: &Settings,
+    stroke_margin: f64,
+    base_out: &BaselineOutcome,
+) -> Option<OptimizeResult> {
     let BaselineOutcome::Infeasible(closest) = base_out else {
         return None;
     };
@@ -500,14 +521,15 @@ fn without_requirement(s: &Settings, base_out: &BaselineOutcome) -> Option<Optim
     if !needs_baseline {
         return None;
     }
-    let violation = Limits {
+    let limits = Limits {
         pmax_pa: s.pmax_pa,
-        stroke_margin_m: None,
+        stroke_margin_m: Some(stroke_margin),
         min_speed_m_s: None,
         max_braking_time_s: None,
-    }
-    .violation(closest);
+    };
+    let violation = limits.violation(closest);
     Some(OptimizeResult {
+        limits,
         feasible: false,
         required_speed_m_s: 0.0,
         tmax_s: None,
@@ -534,11 +556,25 @@ pub fn optimize<O: Observer<Evaluation> + Send>(
     s: &Settings,
     observer: &mut O,
 ) -> Result<OptimizeResult, OptimizeError> {
+    let simulate = |d: &Design| evaluate(base, d);
+    optimize_with(base, s, &simulate, observer)
+}
+
+/// [`optimize`] through any evaluation of a design: `simulate` maps a design to its evaluation
+/// (one scenario of `base`, or the worst case over an operating envelope, see
+/// [`super::envelope`]); the baseline and the search see nothing else.
+pub fn optimize_with<O: Observer<Evaluation> + Send>(
+    base: &Problem,
+    s: &Settings,
+    simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
+    observer: &mut O,
+) -> Result<OptimizeResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
     observer.progress(Phase::Baseline, 0, None);
-    let base_out = baseline(base, s.pmax_pa, s.space.opening_bounds())?;
-    if let Some(r) = without_requirement(s, &base_out) {
+    let stroke_margin = stroke_margin_of(base, s);
+    let base_out = baseline_with(simulate, s.pmax_pa, stroke_margin, s.space.opening_bounds())?;
+    if let Some(r) = without_requirement(s, stroke_margin, &base_out) {
         return Ok(r);
     }
     let (baseline_eval, trail, counted) = match &base_out {
@@ -548,10 +584,9 @@ pub fn optimize<O: Observer<Evaluation> + Send>(
     };
     let req = Requirements::of(base, s, baseline_eval);
     let subspaces = Subspace::of(&s.space, Design::of(base));
-    let simulate = |d: &Design| evaluate(base, d);
     // The bisection's runs are designs like any other: the local models reuse them (those that
     // lie in a searched subspace, see `Subspace::coords`).
-    let ev = Evaluator::new(&simulate, trail, counted);
+    let ev = Evaluator::new(simulate, trail, counted);
     let (best, phases) = forwarding(observer, Phase::Local, |forward| {
         let mut search = Search {
             ev: &ev,
@@ -589,6 +624,7 @@ pub fn optimize<O: Observer<Evaluation> + Send>(
         frontier,
         evaluations: ev.simulations(),
         phases,
+        limits: req.prob.limits,
     })
 }
 
@@ -614,6 +650,7 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
     };
     let violation = limits.violation(&best);
     Ok(OptimizeResult {
+        limits,
         feasible: violation == 0.0,
         required_speed_m_s: required,
         tmax_s: None,

@@ -19,7 +19,7 @@ pub(super) struct Subspace {
 impl Subspace {
     /// The subspaces searched for the free variables `space` around the problem's own design
     /// `fixed`: the space itself and, when throttles are free along with another variable, the
-    /// space without throttles.
+    /// space without the free throttles (a throttle the user fixed stays).
     pub fn of(space: &DesignSpace, fixed: Design) -> Vec<Subspace> {
         let mut v = vec![Subspace {
             space: space.clone(),
@@ -35,8 +35,8 @@ impl Subspace {
             v.push(Subspace {
                 space: DesignSpace { vars: no_throttles },
                 fixed: Design {
-                    throttle_a_m2: None,
-                    throttle_b_m2: None,
+                    throttle_a_m2: fixed.throttle_a_m2.filter(|_| space.bounds(Var::ThrottleA).is_none()),
+                    throttle_b_m2: fixed.throttle_b_m2.filter(|_| space.bounds(Var::ThrottleB).is_none()),
                     ..fixed
                 },
             });
