@@ -227,3 +227,122 @@ fn bad_shards_exit_2_naming_the_flag() {
     }
     merge_fails(&[], &[], 2, &["PARTS"]);
 }
+
+/// The Monte Carlo check of issue 13 sharded (issue 17): a small robust problem, 30 samples.
+const MONTE_CARLO: [&str; 8] = [
+    "optimize",
+    "--pmax",
+    "20.63MPa",
+    "--mass",
+    "47kg",
+    "--uncertain",
+    "bulk_modulus=±10%",
+    "--samples",
+];
+const SAMPLES: &str = "30";
+
+/// `advisor optimize MONTE_CARLO --shard I/4 --part DIR/mc-I.part` for every shard.
+fn monte_carlo_parts(dir: &Path) -> Vec<PathBuf> {
+    (0..4)
+        .map(|i| {
+            let path = dir.join(format!("mc-{i}.part"));
+            let threads = if i % 2 == 0 { "1" } else { "2" };
+            let run = advisor()
+                .args(MONTE_CARLO)
+                .arg(SAMPLES)
+                .args(["--shard", &format!("{i}/4"), "--part"])
+                .arg(&path)
+                .env("RAYON_NUM_THREADS", threads)
+                .output()
+                .unwrap();
+            assert!(
+                run.status.success(),
+                "{}",
+                String::from_utf8_lossy(&run.stderr)
+            );
+            assert!(run.stdout.is_empty(), "the part goes to --part only");
+            path
+        })
+        .collect()
+}
+
+#[test]
+fn monte_carlo_shards_merge_to_the_unsharded_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = advisor()
+        .args(MONTE_CARLO)
+        .args([SAMPLES, "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        whole.status.success(),
+        "{}",
+        String::from_utf8_lossy(&whole.stderr)
+    );
+    let whole: serde_json::Value = serde_json::from_slice(&whole.stdout).unwrap();
+    let expected = &whole["reliability"];
+    assert_eq!(expected["samples"], 30, "{whole:#}");
+
+    let parts = monte_carlo_parts(dir.path());
+    let head = std::fs::read_to_string(&parts[2]).unwrap();
+    let mut lines = head.lines();
+    let first = lines.next().unwrap();
+    assert!(
+        first.starts_with("#advisor-part v1 kind=samples id=")
+            && first.contains(" shard=2/4 points=30 ")
+            && first.ends_with(" seed=1"),
+        "{first}"
+    );
+    assert_eq!(
+        lines.next(),
+        Some("row,exceeds_pmax,peak_pressure_pa,braking_time_s")
+    );
+    // Samples 2, 6, …, 26: 7 of the 30.
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 7);
+    assert!(rows[1].starts_with("6,"), "{}", rows[1]);
+
+    let out = dir.path().join("reliability.json");
+    advisor()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let merged: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    // The same numbers, bit for bit (serde_json's float_roundtrip).
+    assert_eq!(&merged["reliability"], expected, "{merged:#} vs {whole:#}");
+
+    // A lost shard is named (exit 1); a sweep's part among them is refused (exit 2).
+    merge_fails(&parts[..3], &[], 1, &["shard", "3"]);
+    let sweep_parts = write_parts(dir.path(), "csv");
+    let mixed = [
+        parts[0].clone(),
+        parts[1].clone(),
+        parts[2].clone(),
+        sweep_parts[3].clone(),
+    ];
+    merge_fails(&mixed, &[], 2, &["different studies"]);
+}
+
+#[test]
+fn shard_of_optimize_needs_samples_and_bounds_its_count() {
+    advisor()
+        .args(["optimize", "--pmax", "20.63MPa", "--shard", "0/4"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--shard needs --samples"));
+    advisor()
+        .args(["optimize", "--pmax", "20.63MPa", "--samples", "200000"])
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("--samples 200000").and(predicate::str::contains("--shard")),
+        );
+    advisor()
+        .args(["optimize", "--pmax", "20.63MPa", "--part", "x.part"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--part"));
+}

@@ -1,5 +1,6 @@
 #!/bin/bash
-# Merge the parts of deploy/slurm/sweep.sbatch into the unsharded sweep's bytes, after the
+# Merge the parts of deploy/slurm/sweep.sbatch into the unsharded sweep's bytes (or, for
+# COMMAND=optimize, into the Monte Carlo statistics {"reliability": ...}), after the
 # array (afterany: it runs even when a task failed, and then names the missing shards):
 #
 #   sbatch --dependency=afterany:$jid deploy/slurm/merge.sbatch all.csv

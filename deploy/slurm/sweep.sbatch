@@ -1,8 +1,13 @@
 #!/bin/bash
-# One shard of an `advisor sweep` per task of a Slurm job array.
+# One shard of an `advisor sweep` per task of a Slurm job array (or, with COMMAND=optimize, one
+# shard of the Monte Carlo samples of `advisor optimize --samples N`).
 #
 #   jid=$(sbatch --parsable deploy/slurm/sweep.sbatch --problem problems/figs5-7.toml)
 #   sbatch --dependency=afterany:$jid deploy/slurm/merge.sbatch all.csv
+#
+#   jid=$(COMMAND=optimize sbatch --parsable deploy/slurm/sweep.sbatch --pmax 20.63MPa \
+#         --mass 17kg..57kg --uncertain bulk_modulus=±15% --samples 1000000)
+#   sbatch --dependency=afterany:$jid deploy/slurm/merge.sbatch reliability.json
 #
 # Everything after the script name is passed to `advisor sweep` (the grid, the problem,
 # --format). Task I of an array of N writes shard I/N (0-based: --array=0-(N-1), so that
@@ -14,6 +19,7 @@
 #   PARTS    directory for the part files (default: parts, relative to the submit directory)
 #   SHARDS   the sweep's shard count N, needed only to run some shards again:
 #            SHARDS=4 sbatch --array=1,3 deploy/slurm/sweep.sbatch <same flags>
+#   COMMAND  sweep (default) or optimize (each task runs the same search, then its samples)
 #
 # Threads per task: --cpus-per-task (rayon uses exactly that many). The part is written under
 # a temporary name and renamed when complete, so a killed task leaves no part and the merge
@@ -26,6 +32,12 @@ set -euo pipefail
 
 ADVISOR=${ADVISOR:-advisor}
 PARTS=${PARTS:-parts}
+COMMAND=${COMMAND:-sweep}
+case $COMMAND in
+    sweep) out_flag=--out ;;
+    optimize) out_flag=--part ;;
+    *) echo "advisor-sweep: COMMAND must be sweep or optimize, not $COMMAND" >&2; exit 2 ;;
+esac
 : "${SLURM_ARRAY_TASK_ID:?run this script as a job array: sbatch --array=0-3 $0 ...}"
 task=$SLURM_ARRAY_TASK_ID
 if [[ -n ${SHARDS:-} ]]; then
@@ -48,6 +60,6 @@ echo "advisor-sweep: shard $task/$count on $(hostname), $RAYON_NUM_THREADS threa
 # GNU time, where there is one, logs the task's wall time and max RSS.
 timer=()
 [[ -x /usr/bin/time ]] && timer=(/usr/bin/time -v)
-"${timer[@]}" "$ADVISOR" sweep "$@" --shard "$task/$count" --out "$tmp"
+"${timer[@]}" "$ADVISOR" "$COMMAND" "$@" --shard "$task/$count" "$out_flag" "$tmp"
 mv -f "$tmp" "$part"
 echo "advisor-sweep: shard $task/$count done $(date +%s.%N) -> $part"

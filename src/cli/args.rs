@@ -131,6 +131,14 @@ pub struct OptimizeArgs {
     /// directions and uncertainty box (seeded by --seed).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub samples: usize,
+    /// With --samples: simulate only shard I of N of the samples (0-based, global index I mod
+    /// N) and write them as a part file for `advisor merge`, which computes the statistics.
+    /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "I/N", value_parser = super::sweep_cmd::parse_shard, allow_hyphen_values = true)]
+    pub shard: Option<advisor::study::shard::Shard>,
+    /// With --shard: write the part to this file instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    pub part: Option<PathBuf>,
     /// Do not reject a design whose peak with realistic physics (cavitating oil, air, end stops)
     /// exceeds pmax (under --physics paper it is checked by default).
     #[arg(long)]

@@ -2,12 +2,14 @@
 
 use super::args::{Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
+use super::files;
 use super::output::metrics_table;
 use super::report_files;
 use super::spelling::FLAGS;
 use advisor::contract::robust_json;
 use advisor::metrics::Metrics;
 use advisor::optimize::envelope::Role;
+use advisor::optimize::montecarlo::{samples_part, MAX_SAMPLES, MAX_SHARDED_SAMPLES};
 use advisor::optimize::robust::PointViolation;
 use advisor::optimize::{
     optimize_envelope, Design, DesignSpace, Envelope, Evaluation, Masses, Objective, RobustResult,
@@ -16,6 +18,7 @@ use advisor::optimize::{
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::progress::{Observer, Phase};
 use advisor::spelling::Describe;
+use advisor::study::shard::Shard;
 use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use std::fmt::Write;
 use std::io::IsTerminal;
@@ -351,15 +354,36 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
             other => CliError::Input(other),
         })?;
     let settings = settings(args, &problem)?;
-    if !(1..=100_000).contains(&args.samples) && args.samples != 0 {
+    let most = if args.shard.is_some() {
+        MAX_SHARDED_SAMPLES
+    } else {
+        MAX_SAMPLES
+    };
+    if args.samples > most {
         return Err(CliError::Usage(format!(
-            "--samples {}: allowed 1..=100000",
-            args.samples
+            "--samples {}: allowed 0..={most}{}",
+            args.samples,
+            if args.shard.is_some() {
+                ""
+            } else {
+                " (more with --shard I/N on a cluster)"
+            }
         )));
+    }
+    if args.shard.is_some() && args.samples == 0 {
+        return Err(CliError::Usage(
+            "--shard needs --samples N: it shards the Monte Carlo samples (shard a sweep with advisor sweep --shard)".into(),
+        ));
+    }
+    if args.part.is_some() && args.shard.is_none() {
+        return Err(CliError::Usage(
+            "--part FILE is where --shard I/N writes its samples: give --shard too".into(),
+        ));
     }
     let robust = RobustSettings {
         realistic_check: !args.allow_cavitation,
         samples: args.samples,
+        sample_shard: args.shard,
         ..RobustSettings::default()
     };
     Ok(Study {
@@ -388,6 +412,9 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     )?;
     let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     progress.finish();
+    if let Some(shard) = args.shard {
+        return write_samples_part(args, &st, &r, shard);
+    }
     report_files::write_outputs(
         args,
         None,
@@ -397,6 +424,43 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         true,
     )?;
     finish(args, &st, &r, wall, true)
+}
+
+/// `--samples N --shard I/K`: the shard's samples of the recommended design as a part file
+/// (`--part FILE` or stdout) for `advisor merge`. The search runs in every shard (it is
+/// deterministic: the same flags give every shard the same design, and the part's id covers
+/// it); an infeasible search writes no part and exits 1 like the unsharded run.
+fn write_samples_part(
+    args: &OptimizeArgs,
+    st: &Study,
+    r: &RobustResult,
+    shard: Shard,
+) -> Result<String, CliError> {
+    if !r.result.feasible {
+        return finish(args, st, r, None, true);
+    }
+    let definition = format!(
+        "{}\n{:?}\n{:?}\n{:?}\n{:?}",
+        st.problem.to_toml(),
+        st.settings,
+        st.envelope,
+        st.robust.realistic_check,
+        r.result.best.design
+    );
+    let part = samples_part(&definition, (args.samples, args.seed), shard, &r.samples);
+    match &args.part {
+        Some(path) => {
+            files::write_file("--part", path, &part)?;
+            eprintln!(
+                "shard {shard}: {} of {} samples written to {}",
+                r.samples.len(),
+                args.samples,
+                path.display()
+            );
+            Ok(String::new())
+        }
+        None => Ok(part),
+    }
 }
 
 /// Print the result (table or JSON); exit 1 when it is infeasible. `optimized`: false for a

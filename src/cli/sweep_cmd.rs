@@ -58,7 +58,7 @@ pub struct SweepArgs {
 }
 
 /// `--shard I/N`, named in the message (clap adds the flag; exit 2).
-fn parse_shard(text: &str) -> Result<Shard, String> {
+pub(super) fn parse_shard(text: &str) -> Result<Shard, String> {
     Shard::parse(text).map_err(|e| e.to_string())
 }
 

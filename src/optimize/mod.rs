@@ -38,6 +38,7 @@
 //! reproducible bit for bit whatever the thread count.
 
 pub mod envelope;
+pub mod montecarlo;
 pub mod robust;
 mod search;
 mod trust;

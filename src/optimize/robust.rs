@@ -28,7 +28,7 @@
 //!   exceeds pmax with its Wilson 95 % interval, and the braking-time median and 95th percentile.
 
 use super::envelope::{worst_case, Envelope, Masses, Point, Role};
-use super::search::SplitMix;
+use super::montecarlo::{reliability_from, run_samples, SampleOutcome};
 use super::{
     baseline_with, default_stroke_margin, optimize_with, ActiveLimit, BaselineOutcome, Design,
     Evaluation, Limits, Objective, OptimizeError, OptimizeResult, Settings, Var, Violation,
@@ -37,6 +37,7 @@ use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::problem::{Physics, Problem};
 use crate::progress::{Observer, Phase};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
+use crate::study::shard::Shard;
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 
@@ -63,8 +64,12 @@ pub struct RobustSettings {
     /// Check the peak with realistic physics at every design point (under paper physics)
     /// [true]; false waives it (`allow_cavitation`), and the answer says so.
     pub realistic_check: bool,
-    /// Monte Carlo samples of the recommended design \[0: none\] (at most 100 000).
+    /// Monte Carlo samples of the recommended design \[0: none\] (at most
+    /// [`MAX_SAMPLES`](super::montecarlo::MAX_SAMPLES) in one run).
     pub samples: usize,
+    /// Simulate only this shard's samples \[None: all\]: the statistics are then left to the
+    /// merge of the shards' parts ([`super::montecarlo`]); `reliability` is `None`.
+    pub sample_shard: Option<Shard>,
     /// Search rounds of the outer approximation at most \[4\].
     pub max_rounds: usize,
     /// Designs near the best compared by fragility, the best included \[3\].
@@ -79,6 +84,7 @@ impl Default for RobustSettings {
         Self {
             realistic_check: true,
             samples: 0,
+            sample_shard: None,
             max_rounds: 4,
             fragility_candidates: 3,
             given: false,
@@ -274,6 +280,9 @@ pub struct RobustResult {
     pub realistic: Option<Realistic>,
     pub robustness: Option<Robustness>,
     pub reliability: Option<Reliability>,
+    /// The Monte Carlo samples' outcomes with their global indices (only the shard's with
+    /// [`RobustSettings::sample_shard`]; empty without samples).
+    pub samples: Vec<(usize, SampleOutcome)>,
     pub warnings: Vec<Advice>,
     pub active_limits: Vec<ActiveLimit>,
     /// Every unmet limit (empty when feasible).
@@ -530,7 +539,7 @@ pub fn wilson95(k: usize, n: usize) -> [f64; 2] {
 }
 
 /// The `q` quantile (0..1) of sorted values, linear interpolation.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+pub(super) fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
@@ -538,69 +547,6 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     let (i, f) = (x.floor() as usize, x - x.floor());
     let j = (i + 1).min(sorted.len() - 1);
     sorted[i] + f * (sorted[j] - sorted[i])
-}
-
-/// Monte Carlo of `d`: masses, directions and uncertain parameters uniform in the envelope.
-fn reliability_of(
-    base: &Problem,
-    env: &Envelope,
-    d: &Design,
-    pmax: f64,
-    n: usize,
-    seed: u64,
-) -> Reliability {
-    let mut rng = SplitMix(seed ^ 0x5EED_0F_CA_8E_u64);
-    let (lo, hi) = env.masses.range();
-    let points: Vec<Point> = (0..n)
-        .map(|_| {
-            let mass_kg = match &env.masses {
-                Masses::List { masses_kg } => {
-                    masses_kg[((rng.next_f64() * masses_kg.len() as f64) as usize)
-                        .min(masses_kg.len() - 1)]
-                }
-                Masses::Interval { .. } => lo + rng.next_f64() * (hi - lo),
-            };
-            let k = env.directions.len();
-            let direction = env.directions[((rng.next_f64() * k as f64) as usize).min(k - 1)];
-            let parameters = env
-                .uncertain
-                .iter()
-                .map(|u| (u.name.clone(), u.lo + rng.next_f64() * (u.hi - u.lo)))
-                .collect();
-            Point {
-                mass_kg,
-                direction,
-                parameters,
-                corner: None,
-                physics: base.physics,
-                role: Role::Design,
-            }
-        })
-        .collect();
-    let runs: Vec<Option<Metrics>> = points
-        .par_iter()
-        .map(|p| {
-            Envelope::scenario(base, p)
-                .ok()
-                .and_then(|q| super::evaluate(&q, d).metrics())
-        })
-        .collect();
-    let failed = runs.iter().filter(|r| r.is_none()).count();
-    let over = runs
-        .iter()
-        .filter(|r| r.is_none_or(|m| m.peak_pressure_pa > pmax))
-        .count();
-    let mut bt: Vec<f64> = runs.iter().flatten().map(|m| m.braking_time_s).collect();
-    bt.sort_by(f64::total_cmp);
-    Reliability {
-        samples: n,
-        exceedance_probability: over as f64 / n.max(1) as f64,
-        exceedance_ci95: wilson95(over, n),
-        braking_time_p50_s: quantile(&bt, 0.5),
-        braking_time_p95_s: quantile(&bt, 0.95),
-        failed,
-        seed,
-    }
 }
 
 /// The optimisation over `env` (its design points): see the module docs. The observer sees
@@ -1026,18 +972,22 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
         }
     });
 
-    let reliability = (rs.samples > 0).then(|| {
-        let rel = reliability_of(
+    // The Monte Carlo check: every sample, or a shard's (then the statistics are the merge's).
+    let samples = if rs.samples > 0 {
+        run_samples(
             base,
             &design_env,
             &best_design,
             s.pmax_pa,
-            rs.samples,
-            s.seed,
-        );
-        sims += rel.samples;
-        rel
-    });
+            (rs.samples, s.seed),
+            rs.sample_shard,
+        )
+    } else {
+        Vec::new()
+    };
+    sims += samples.len();
+    let reliability = (rs.samples > 0 && rs.sample_shard.is_none())
+        .then(|| reliability_from(samples.iter().map(|(_, o)| o), s.seed));
 
     // Warnings.
     let mut warnings = Vec::new();
@@ -1145,6 +1095,7 @@ pub fn optimize_envelope<O: Observer<Evaluation>>(
         realistic,
         robustness,
         reliability,
+        samples,
         warnings,
         active_limits,
         violations,

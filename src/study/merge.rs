@@ -467,6 +467,7 @@ mod tests {
                     points,
                     format: RowFormat::Csv,
                     version: "0.1.0".into(),
+                    seed: None,
                 };
                 let mut text = header.line() + &tag_header("x,note\n");
                 for k in 0..shard.len(points) {

@@ -209,6 +209,9 @@ pub struct PartHeader {
     pub format: RowFormat,
     /// Version of the advisor that wrote it (also inside `id`; here for messages).
     pub version: String,
+    /// A Monte Carlo study's seed (also inside `id`; here so that the merge can report it),
+    /// written as a last `seed=` word; `None` for a sweep.
+    pub seed: Option<u64>,
 }
 
 impl PartHeader {
@@ -221,13 +224,15 @@ impl PartHeader {
             points: grid.len(),
             format,
             version: env!("CARGO_PKG_VERSION").into(),
+            seed: None,
         }
     }
 
     /// The line, `\n` included.
     pub fn line(&self) -> String {
+        let seed = self.seed.map(|s| format!(" seed={s}")).unwrap_or_default();
         format!(
-            "{PART_MAGIC} {PART_LAYOUT} kind={} id={:016x} shard={} points={} format={} version={}\n",
+            "{PART_MAGIC} {PART_LAYOUT} kind={} id={:016x} shard={} points={} format={} version={}{seed}\n",
             self.kind,
             self.id,
             self.shard,
@@ -277,6 +282,10 @@ impl PartHeader {
             points: points.parse().map_err(|_| bad("points", points))?,
             format: RowFormat::from_name(format).ok_or_else(|| bad("format", format))?,
             version: get("version")?.into(),
+            seed: match get("seed") {
+                Ok(v) => Some(v.parse().map_err(|_| bad("seed", v))?),
+                Err(_) => None,
+            },
         })
     }
 
@@ -448,6 +457,7 @@ mod tests {
             points: 10_000,
             format: RowFormat::Csv,
             version: "0.1.0".into(),
+            seed: None,
         };
         let line = h.line();
         assert_eq!(
