@@ -25,6 +25,11 @@ pub struct ReportArgs {
 /// `advisor report`.
 pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let o = &args.optimize;
+    if o.shard.is_some() {
+        return Err(CliError::Usage(
+            "--shard runs one shard of optimize's Monte Carlo samples; a report needs them all: run `advisor optimize --samples N --shard I/K` per shard and `advisor merge` for the statistics".into(),
+        ));
+    }
     let mut st = optimize_cmd::study(o)?;
     let start = std::time::Instant::now();
     let r = if args.no_optimize {
