@@ -43,6 +43,7 @@ mod evaluator;
 mod global;
 mod local;
 mod observe;
+pub mod montecarlo;
 pub mod robust;
 mod search;
 mod state;
