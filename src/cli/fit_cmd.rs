@@ -83,9 +83,16 @@ pub struct FitArgs {
     /// STEM-slices.svg with curves and data). Several responses: STEM-RESPONSE.svg each.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
-    /// Heat-map plot only: draw the iso-line at this value, e.g. 20.63MPa.
-    #[arg(long, value_name = "Q", requires = "plot", allow_hyphen_values = true)]
-    pub contour: Option<String>,
+    /// Heat-map plot of a 2-input fit only: draw the iso-line at this value, e.g. 20.63MPa;
+    /// one value per --response when there are several (20.63MPa,0.183s).
+    #[arg(
+        long,
+        value_name = "Q[,Q]",
+        value_delimiter = ',',
+        requires = "plot",
+        allow_hyphen_values = true
+    )]
+    pub contour: Vec<String>,
 }
 
 /// `advisor predict` flags.
@@ -140,6 +147,35 @@ fn quantity(text: &str, column: &str, field: &str) -> Result<f64, CliError> {
             cause: Box::new(cause),
         })
     })
+}
+
+/// The `--contour` levels (SI), one per response: refused when no heat map is drawn (a fit of
+/// other than 2 inputs) or when several responses do not get one level each, rather than
+/// drawing a level on a plot it does not belong to or dropping it silently.
+fn contour_levels(args: &FitArgs) -> Result<Vec<f64>, CliError> {
+    if args.contour.is_empty() {
+        return Ok(Vec::new());
+    }
+    if args.inputs.len() != 2 {
+        return Err(CliError::Usage(format!(
+            "--contour: the iso-line is drawn on the heat map of a fit of 2 inputs; this fit has {} ({})",
+            args.inputs.len(),
+            args.inputs.join(", ")
+        )));
+    }
+    if args.contour.len() != args.response.len() {
+        return Err(CliError::Usage(format!(
+            "--contour: give one level per --response ({} given for {}: {}), e.g. --contour 20.63MPa,0.183s",
+            args.contour.len(),
+            args.response.len(),
+            args.response.join(", ")
+        )));
+    }
+    args.contour
+        .iter()
+        .zip(&args.response)
+        .map(|(q, r)| quantity(q, r, "--contour"))
+        .collect()
 }
 
 /// `COL=VALUE[,COL=VALUE...]` with units from the column suffix.
@@ -227,17 +263,13 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         monotone: args.monotone.clone(),
         positive: args.positive,
     };
-    let level = args
-        .contour
-        .as_deref()
-        .map(|q| quantity(q, &args.response[0], "--contour"))
-        .transpose()?;
+    let levels = contour_levels(args)?;
     let mut models = Vec::new();
     let mut out = String::new();
     let in_data = |e: SurrogateError| {
         CliError::Usage(format!("{}: {}", args.data.display(), e.describe(&FLAGS)))
     };
-    for response in &args.response {
+    for (k, response) in args.response.iter().enumerate() {
         let data =
             Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
         let model = surrogate::fit(&data, &opts).map_err(in_data)?;
@@ -250,12 +282,12 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             };
             let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
             match model.inputs.len() {
-                1 => write("--plot", &p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
+                1 => write("--plot", &p, &plot::curve_svg(&model, &data, &filters).map_err(draw)?)?,
                 2 => {
                     write(
                         "--plot",
                         &p,
-                        &plot::surface_svg(&model, 15, level).map_err(draw)?,
+                        &plot::surface_svg(&model, 15, levels.get(k).copied()).map_err(draw)?,
                     )?;
                     let s = with_suffix(&p, "slices");
                     write(

@@ -9,6 +9,7 @@ use super::output::{design_json, header};
 use advisor::contract::physics_json;
 use advisor::report::plot::{panels_svg, Panel, Series};
 use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
+use advisor::units::{format_quantity, Dim};
 use clap::Args;
 use serde_json::{json, Map, Value};
 use std::fmt::Write;
@@ -97,6 +98,16 @@ fn unit(s: Signal) -> &'static str {
     }
 }
 
+/// The dimension of a signal, for showing it in its display unit (MPa, mm).
+fn dim(s: Signal) -> Dim {
+    match s {
+        Signal::SpoolPosition | Signal::Position => Dim::Length,
+        Signal::Velocity => Dim::Velocity,
+        Signal::P1 | Signal::P2 => Dim::Pressure,
+        Signal::Friction => Dim::Force,
+    }
+}
+
 /// Table of the fit figures.
 pub(super) fn signals_table(s: &mut String, fits: &[SignalFit]) {
     let _ = writeln!(
@@ -146,32 +157,33 @@ fn overlay_svg(
         .zip(&v.signals)
         .map(|(ch, f)| {
             let stride = ch.value.len().div_ceil(200).max(1);
+            // plotted in the display unit (MPa, mm), not SI with e-notation ticks
+            let (shown, scale) = dim(ch.signal).display_unit();
             let rr = f
                 .rrmse_percent
                 .map_or("RRMSE —".to_string(), |r| format!("RRMSE {r:.2} %"));
             Panel {
                 title: format!(
-                    "{} — RMSE {:.3e} {}, {}, {}",
+                    "{} — RMSE {}, {}, {}",
                     ch.signal.column(),
-                    f.rmse,
-                    unit(ch.signal),
+                    format_quantity(f.rmse, dim(ch.signal)),
                     rr,
                     f.rating.map_or("unrated", |r| r.name())
                 ),
                 x_label: "time (s)".into(),
-                y_label: format!("{} ({})", ch.signal.column(), unit(ch.signal)),
+                y_label: format!("{} ({shown})", ch.signal.column()),
                 series: vec![
                     Series {
                         label: "model".into(),
                         x: rows.iter().map(|r| r.time_s).collect(),
-                        y: rows.iter().map(|r| ch.signal.of(r)).collect(),
+                        y: rows.iter().map(|r| ch.signal.of(r) * scale).collect(),
                         dashed: false,
                         markers: false,
                     },
                     Series {
                         label: "measured".into(),
                         x: ch.time_s.iter().step_by(stride).copied().collect(),
-                        y: ch.value.iter().step_by(stride).copied().collect(),
+                        y: ch.value.iter().step_by(stride).map(|v| v * scale).collect(),
                         dashed: true,
                         markers: true,
                     },

@@ -51,8 +51,13 @@ fn curve(model: &Model, j: usize, base: &[f64]) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
-/// One input: the fitted curve and the data.
-pub fn curve_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
+/// One input: the fitted curve and the data; the title names the `filters` (column, SI value)
+/// the data was selected with, e.g. "at m = 57 kg".
+pub fn curve_svg(
+    model: &Model,
+    data: &Dataset,
+    filters: &[(String, f64)],
+) -> Result<String, PlotError> {
     let dx = display(&model.inputs[0].name);
     let dy = display(&model.response.name);
     let (cx, cy) = curve(model, 0, &[0.0]);
@@ -65,8 +70,14 @@ pub fn curve_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     };
     let xs: Vec<f64> = data.x.iter().map(|r| r[0] * dx.scale).collect();
     let ys: Vec<f64> = data.y.iter().map(|v| v * dy.scale).collect();
+    let at: Vec<String> = filters.iter().map(|(c, v)| display(c).legend(*v)).collect();
+    let title = if at.is_empty() {
+        title(model)
+    } else {
+        format!("{} — at {}", title(model), at.join(", "))
+    };
     let panel = Panel::new(
-        title(model),
+        title,
         dx.axis(),
         dy.axis(),
         vec![fitted, data_series("data", &xs, &ys)],
@@ -75,28 +86,33 @@ pub fn curve_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
 }
 
 /// Two inputs: slices of the fitted surface (curves against input 0, one per distinct value of
-/// input 1 in the data) with the data points.
+/// input 1 in the data), each with its data points as dots in the slice's colour (one series:
+/// the curve, then every point as a piece of its own, which the plot draws as a dot).
 pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     let dx = display(&model.inputs[0].name);
     let dg = display(&model.inputs[1].name);
     let dy = display(&model.response.name);
-    let (levels, _) = categories(&data.x.iter().map(|r| r[1]).collect::<Vec<_>>());
-    let mut series: Vec<Series> = levels
+    let (levels, slice_of) = categories(&data.x.iter().map(|r| r[1]).collect::<Vec<_>>());
+    let series: Vec<Series> = levels
         .iter()
-        .map(|&g| {
+        .enumerate()
+        .map(|(k, &g)| {
             let (cx, cy) = curve(model, 0, &[0.0, g]);
+            let mut x: Vec<f64> = cx.iter().map(|v| v * dx.scale).collect();
+            let mut y: Vec<f64> = cy.iter().map(|v| v * dy.scale).collect();
+            for (r, _) in slice_of.iter().enumerate().filter(|(_, s)| **s == Some(k)) {
+                x.extend([f64::NAN, data.x[r][0] * dx.scale]);
+                y.extend([f64::NAN, data.y[r] * dy.scale]);
+            }
             Series {
-                label: format!("fit, {}", dg.legend(g)),
-                x: cx.iter().map(|v| v * dx.scale).collect(),
-                y: cy.iter().map(|v| v * dy.scale).collect(),
+                label: format!("{}: fit, dots data", dg.legend(g)),
+                x,
+                y,
                 dashed: false,
                 markers: false,
             }
         })
         .collect();
-    let xs: Vec<f64> = data.x.iter().map(|r| r[0] * dx.scale).collect();
-    let ys: Vec<f64> = data.y.iter().map(|v| v * dy.scale).collect();
-    series.push(data_series("data (sweep)", &xs, &ys));
     let panel = Panel::new(title(model), dx.axis(), dy.axis(), series);
     panels_svg(&[panel], 1000, 560)
 }
@@ -142,6 +158,8 @@ pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<St
             let l = c * dz.scale;
             (l, format!("{} = {}", dz.symbol, value_format(l)))
         }),
+        // a regular grid over the box: round ticks, not the sampled values
+        continuous: true,
     };
     heatmap_svg(&g, 1000, 700)
 }

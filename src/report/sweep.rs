@@ -244,6 +244,7 @@ pub fn heatmap(
             let level = c * dz.scale;
             (level, format!("{} = {}", dz.symbol, value_format(level)))
         }),
+        continuous: false,
     };
     Ok(heatmap_svg(&g, 900, 560)?)
 }

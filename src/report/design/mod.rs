@@ -13,7 +13,7 @@ use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::{Design, OptimizeResult};
 use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem};
-use crate::spelling::{Describe, Setting, Spelling};
+use crate::spelling::{Describe, Spelling};
 use crate::units::{format_fixed, format_quantity, Dim};
 
 mod studies;
@@ -167,12 +167,45 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
         SECTIONS[2],
         vec![
             Block::Text(format!(
-                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.",
-                problem.physics.name()
+                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.{}",
+                problem.physics.name(),
+                physics_differences(runs)
             )),
             table(&["physics", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
         ],
     )
+}
+
+/// The braking time and peak of every other physics against the first run's, in words (empty
+/// when fewer than two runs succeeded).
+fn physics_differences(runs: &[PhysicsRun]) -> String {
+    let ok: Vec<(&'static str, &Metrics)> = runs
+        .iter()
+        .filter_map(|r| r.run.as_ref().ok().map(|m| (r.problem.physics.name(), m)))
+        .collect();
+    let Some((&(base_name, base), others)) = ok.split_first() else {
+        return String::new();
+    };
+    let pct = |v: f64, of: f64| format!("{:+.0} %", (v / of - 1.0) * 100.0).replace('-', "−");
+    others
+        .iter()
+        .map(|(name, m)| {
+            let slower = if m.braking_time_s > base.braking_time_s {
+                "longer, as expected: entrained air makes the liquid softer, so the braking oscillation is slower, and a chamber held at the vapour pressure no longer helps to brake the rod"
+            } else {
+                "not longer here"
+            };
+            format!(
+                " Under {name} physics the design brakes in {} instead of {} under {base_name} physics ({}; the braking time is {slower}), with a peak of {} instead of {} ({}). The limits are checked under the problem's own physics; a design meant for real oil should keep its margin under both.",
+                fmt_time(m.braking_time_s),
+                fmt_time(base.braking_time_s),
+                pct(m.braking_time_s, base.braking_time_s),
+                fmt_pressure(m.peak_pressure_pa),
+                fmt_pressure(base.peak_pressure_pa),
+                pct(m.peak_pressure_pa, base.peak_pressure_pa),
+            )
+        })
+        .collect()
 }
 
 // ---------------------------------------------------------------------------
@@ -245,13 +278,6 @@ struct Ctx<'a> {
     bm: Option<Metrics>,
     /// What the design is called: "recommended", "given design" or "closest (infeasible)".
     label: &'static str,
-}
-
-impl Ctx<'_> {
-    /// The spelling of setting `name` (a flag, or a plain name).
-    fn setting(&self, name: &'static str) -> String {
-        self.spelling.spell(Setting::Name(name))
-    }
 }
 
 /// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
@@ -328,7 +354,6 @@ fn problem_section(c: &Ctx) -> Section {
         optimized,
         ..
     } = *c;
-    let setting = |name| c.setting(name);
     let q = &problem.params;
     let mut rows = vec![
         vec![
@@ -340,15 +365,9 @@ fn problem_section(c: &Ctx) -> Section {
             "required steady speed".into(),
             fmt_speed(r.required_speed_m_s),
             if optimized {
-                format!(
-                    "the baseline's highest speed under pmax unless {} was given",
-                    setting("speed")
-                )
+                "the baseline's highest speed under pmax, unless a required speed was given".into()
             } else {
-                format!(
-                    "the given design's own speed unless {} was given",
-                    setting("speed")
-                )
+                "the given design's own speed, unless a required speed was given".into()
             },
         ],
         vec![
@@ -518,7 +537,6 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
     let Ctx {
         r, optimized, bm, ..
     } = *c;
-    let setting = |name| c.setting(name);
     let pts: Vec<_> = r
         .frontier
         .iter()
@@ -529,28 +547,16 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
         blocks.push(Block::Text(if optimized {
             "No frontier: the optimizer found no feasible design at any of the required speeds (or the objective was speed).".into()
         } else {
-            format!(
-                "Not computed: the design was given ({}), so there was no search.",
-                setting("no_optimize")
-            )
+            "Not computed: the design was given, so there was no search.".into()
         }));
     } else {
-        let mut series = vec![Series {
+        let series = vec![Series {
             label: "least braking time found (tuned design)".into(),
             x: pts.iter().map(|p| p.0).collect(),
             y: pts.iter().map(|p| p.1).collect(),
             dashed: false,
             markers: true,
         }];
-        if let Some(b) = bm {
-            series.push(Series {
-                label: format!("baseline ({})", fmt_time(b.braking_time_s)),
-                x: vec![b.steady_speed_m_s.abs()],
-                y: vec![b.braking_time_s],
-                dashed: false,
-                markers: true,
-            });
-        }
         let panel = Panel {
             title: "Speed ↔ braking-time frontier (peak ≤ pmax)".into(),
             x_label: "required steady speed (m/s)".into(),
@@ -564,9 +570,18 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             hlines: vec![],
             log_x: false,
         };
+        // the baseline is stated, not drawn: far above the frontier, it would squeeze the
+        // curve into the bottom of an otherwise empty plot
+        let baseline = bm.map_or_else(String::new, |b| {
+            format!(
+                " The baseline brakes in {} at its steady speed of {} (not drawn, so that the axis fits the frontier).",
+                fmt_time(b.braking_time_s),
+                fmt_speed(b.steady_speed_m_s.abs())
+            )
+        });
         blocks.push(figure(
             "frontier",
-            "The least braking time the search found for each required steady speed, all with peak ≤ pmax.".into(),
+            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax.{baseline}"),
             panels_svg(&[panel], 1000, 420)?,
         ));
         blocks.push(table(
@@ -615,15 +630,27 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
         .masses_kg
         .iter()
         .zip(&rt.metrics)
-        .map(|(m, runs)| Series {
-            label: format!("m = {}", format_quantity(*m, Dim::Mass)),
-            x: rt.response_times_s.iter().map(|t| t * 1e3).collect(),
-            y: runs
+        .map(|(m, runs)| {
+            let mut pts: Vec<(f64, f64)> = rt
+                .response_times_s
                 .iter()
-                .map(|r| r.map_or(f64::NAN, |m| m.braking_time_s))
-                .collect(),
-            dashed: (m - q.mass).abs() > 1e-12,
-            markers: false,
+                .zip(runs)
+                .map(|(t, r)| (t * 1e3, r.map_or(f64::NAN, |m| m.braking_time_s)))
+                .collect();
+            let design_mass = (m - q.mass).abs() <= 1e-12;
+            if design_mass {
+                // the chosen design is a run of this curve too: on a stretch where t_b jumps by
+                // an oscillation period between samples, the curve passes through it
+                pts.push((design.response_time_s * 1e3, best.braking_time_s));
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            Series {
+                label: format!("m = {}", format_quantity(*m, Dim::Mass)),
+                x: pts.iter().map(|p| p.0).collect(),
+                y: pts.iter().map(|p| p.1).collect(),
+                dashed: !design_mass,
+                markers: false,
+            }
         })
         .collect();
     series.push(Series {
@@ -709,12 +736,7 @@ fn maps_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportEr
 
 /// Section 8: The control-program table: switch-off lead against speed and mass.
 fn control_section(c: &Ctx) -> Section {
-    let Ctx {
-        a,
-        design,
-        spelling,
-        ..
-    } = *c;
+    let Ctx { a, design, .. } = *c;
     let control = a.control.clone();
     let rows = control
         .rows
@@ -736,9 +758,8 @@ fn control_section(c: &Ctx) -> Section {
         SECTIONS[8],
         vec![
             Block::Text(format!(
-                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. `{}` writes this table.",
+                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. The same table can be written as a CSV or JSON file for the control program.",
                 format_quantity(design.response_time_s, Dim::Time),
-                spelling.spell(Setting::Value("control", "FILE.csv|json"))
             )),
             table(
                 &["opening", "steady speed", "mass", "switch-off lead", "lead at −10 % mass", "lead at +10 % mass", "spread", "braking time"],
@@ -753,6 +774,7 @@ fn control_section(c: &Ctx) -> Section {
 fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
     let Ctx {
         q,
+        a,
         design,
         best,
         label,
@@ -784,6 +806,33 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
     }
     if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
         extra.push("throttles (the paper studied none)".into());
+    }
+    // the studies around the design simulate beyond it: the maps' masses and openings and the
+    // response-time curves' masses
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        })
+    };
+    let cells = || a.maps.iter().flat_map(|m| &m.cells);
+    let masses = span(&mut cells().map(|c| c.mass_kg).chain(a.response_time.masses_kg.iter().copied()));
+    let openings = span(&mut cells().map(|c| c.opening_m));
+    let beyond = |(lo, hi): (f64, f64), paper: (f64, f64), dim: Dim| -> Vec<String> {
+        [(lo, lo < paper.0 - 1e-12), (hi, hi > paper.1 + 1e-12)]
+            .iter()
+            .filter(|(v, out)| *out && v.is_finite())
+            .map(|(v, _)| format_quantity(*v, dim))
+            .collect()
+    };
+    let studies: Vec<String> = beyond(masses, PAPER_MASS_KG, Dim::Mass)
+        .into_iter()
+        .chain(beyond(openings, PAPER_OPENING_M, Dim::Length))
+        .collect();
+    if !studies.is_empty() {
+        extra.push(format!(
+            "the maps and response-time curves around the design reach {}",
+            studies.join(", ")
+        ));
     }
     warnings.push(if extra.is_empty() {
         format!("extrapolation: none — no surrogate model is used (every value is simulated), and the design lies within the paper's studied range ({})", paper_range())

@@ -60,6 +60,7 @@ pub(super) fn map_figures(
         z: peaks,
         value_format: |v| format!("{v:.2}"),
         contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
+        continuous: false,
     };
     let tb_map = HeatGrid {
         title: format!("{name} design (t_sp = {tsp}): braking time (s)"),
@@ -71,6 +72,7 @@ pub(super) fn map_figures(
         z: z(|m| m.braking_time_s),
         value_format: |v| format!("{v:.3}"),
         contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
+        continuous: false,
     };
     let tbs: Vec<f64> = tb_map
         .z

@@ -233,7 +233,28 @@ pub(super) fn txt_rot(
     area.draw(&Text::new(s.to_string(), at, style)).map_err(de)
 }
 
-/// A figure's title, centred at the top (`y` pixels down); nothing when it is empty.
+/// Smallest font size a long title is shrunk to.
+const MIN_TITLE_SIZE: f64 = 10.0;
+
+/// Font size of `title` on an area `width` pixels wide: [`TITLE_SIZE`], or smaller so that a
+/// long title fits with 10 px to spare on each side (down to [`MIN_TITLE_SIZE`]).
+pub(super) fn title_size(title: &str, width: u32) -> f64 {
+    let avail = (width as f64 - 20.0).max(1.0);
+    let full = text_w(title, TITLE_SIZE) as f64;
+    if full <= avail {
+        TITLE_SIZE
+    } else {
+        // text_w rounds up: step down until the estimate fits
+        let mut size = (TITLE_SIZE * avail / full).max(MIN_TITLE_SIZE);
+        while size > MIN_TITLE_SIZE && text_w(title, size) as f64 > avail {
+            size -= 0.25;
+        }
+        size.max(MIN_TITLE_SIZE)
+    }
+}
+
+/// A figure's title, centred at the top (`y` pixels down), shrunk to fit the width
+/// ([`title_size`]); nothing when it is empty.
 pub(super) fn title(area: &Area, title: &str, y: i32) -> Result<(), PlotError> {
     if title.is_empty() {
         return Ok(());
@@ -243,7 +264,7 @@ pub(super) fn title(area: &Area, title: &str, y: i32) -> Result<(), PlotError> {
         area,
         title,
         (w as i32 / 2, y),
-        TITLE_SIZE,
+        title_size(title, w),
         TEXT,
         HPos::Center,
         VPos::Top,
@@ -288,6 +309,17 @@ pub(super) fn area_rel(area: &Area, (x, y): (i32, i32)) -> (i32, i32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_titles_are_shrunk_to_fit() {
+        // the realistic panel (b) title of `simulate --plot`, cut at both edges at 20 px
+        let t = "(b) chamber pressures — peak 14.38 MPa in chamber 2 — physics: realistic (cavitation vapour, floor -0.100 MPa, 0.50 % air, end stops)";
+        let size = title_size(t, 1000);
+        assert!(size < TITLE_SIZE && size >= MIN_TITLE_SIZE);
+        assert!(text_w(t, size) <= 980, "{} px", text_w(t, size));
+        assert_eq!(title_size("Fig. 6", 1000), TITLE_SIZE);
+        assert_eq!(title_size(&"x".repeat(2000), 300), MIN_TITLE_SIZE);
+    }
 
     #[test]
     fn number_format() {

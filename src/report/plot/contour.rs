@@ -76,13 +76,12 @@ fn square(c: [f64; 4], (i, j): (f64, f64), level: f64, out: &mut Vec<Segment>) {
     }
 }
 
-/// The iso-line z = `level` of `z` on the heat map laid out by `layout`, with `label` on it.
-pub(super) fn draw(
+/// The iso-line z = `level` of `z` on the heat map laid out by `layout` (red on a white halo).
+pub(super) fn draw_line(
     root: &Area,
     layout: &Layout,
     z: &[Vec<f64>],
     level: f64,
-    label: &str,
 ) -> Result<(), PlotError> {
     let segs = contour_segments(z, level);
     let line = |(a, b): &Segment| vec![layout.pt(a.0, a.1), layout.pt(b.0, b.1)];
@@ -94,6 +93,19 @@ pub(super) fn draw(
         root.draw(&PathElement::new(line(s), CONTOUR.stroke_width(3)))
             .map_err(de)?;
     }
+    Ok(())
+}
+
+/// The iso-line's `label` in a box on the segment that hides the fewest cell values (nothing
+/// when the line does not cross the map).
+pub(super) fn draw_label(
+    root: &Area,
+    layout: &Layout,
+    z: &[Vec<f64>],
+    level: f64,
+    label: &str,
+) -> Result<(), PlotError> {
+    let segs = contour_segments(z, level);
     if segs.is_empty() || label.is_empty() {
         return Ok(());
     }

@@ -131,6 +131,7 @@ pub(super) fn grid() -> Grid {
         z,
         value_format: |v| format!("{:.1}", v / 1e6),
         contour: Some((20.63e6, "pmax".into())),
+        continuous: false,
     }
 }
 

@@ -6,7 +6,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::canvas::{
-    self, check_size, de, fmt_num, guarded, padded_range, text_w, txt, txt_rot, x_desc, x_tick,
+    self, check_size, de, fmt_num, guarded, nice_ticks, padded_range, text_w, txt, txt_rot, x_desc, x_tick,
     Area, AXIS, DESC_SIZE, LABEL_SIZE, MISSING, TEXT,
 };
 use super::contour;
@@ -30,6 +30,9 @@ pub struct Grid {
     pub value_format: fn(f64) -> String,
     /// Draw the iso-line z = level (linear interpolation between cell centres) and label it.
     pub contour: Option<(f64, String)>,
+    /// The x and y values sample a continuous, evenly spaced axis (a fitted surface): the axes
+    /// get ticks at round values between the cell centres instead of one label per cell.
+    pub continuous: bool,
 }
 
 /// Viridis colour map, t in [0, 1].
@@ -108,8 +111,14 @@ pub fn heatmap_svg(grid: &Grid, width: u32, height: u32) -> Result<String, PlotE
             canvas::title(root, &grid.title, 12)?;
             layout.draw_cells(root, grid)?;
             layout.draw_axes(root, grid)?;
+            // the values are written over the iso-line (on a patch of their cell's colour), so
+            // that the line never makes the numbers near the limit unreadable
             if let Some((level, label)) = &layout.contour {
-                contour::draw(root, &layout, &grid.z, *level, label)?;
+                contour::draw_line(root, &layout, &grid.z, *level)?;
+                layout.draw_values(root, grid)?;
+                contour::draw_label(root, &layout, &grid.z, *level, label)?;
+            } else {
+                layout.draw_values(root, grid)?;
             }
             layout.draw_colour_bar(root, grid)
         })
@@ -130,13 +139,15 @@ pub(super) struct Layout {
     pub(super) cell_font: f64,
     /// Left edge of the colour bar.
     cb_x0: i32,
+    /// Width of the widest label right of the colour bar (ticks, contour level).
+    cb_label_w: i32,
     /// Range of the finite values, `None` when there is none.
     zr: Option<(f64, f64)>,
     /// Colour-bar ticks: value and label.
     ticks: Vec<(f64, String)>,
-    /// Tick labels of the x and y axes.
-    xl: Vec<String>,
-    yl: Vec<String>,
+    /// Ticks of the x and y axes: index coordinate (cell `i` is centred at `i`) and label.
+    xt: Vec<(f64, String)>,
+    yt: Vec<(f64, String)>,
     /// The finite contour level and its label.
     contour: Option<(f64, String)>,
 }
@@ -147,16 +158,15 @@ impl Layout {
         let fmt = grid.value_format;
         let zr = padded_range(grid.z.iter().flatten().copied(), 0.0, false);
         let (zmin, zmax) = zr.unwrap_or((0.0, 1.0));
-        let xl: Vec<String> = grid.x.iter().map(|&v| fmt_num(v)).collect();
-        let yl: Vec<String> = grid.y.iter().map(|&v| fmt_num(v)).collect();
+        let xt = axis_ticks(&grid.x, grid.continuous);
+        let yt = axis_ticks(&grid.y, grid.continuous);
         let (w, h) = (width as i32, height as i32);
 
-        // colour-bar tick labels
-        let nticks = 5;
+        // colour-bar ticks at round values inside the value range
         let ticks: Vec<(f64, String)> = if zr.is_some() {
-            (0..nticks)
-                .map(|k| zmin + (zmax - zmin) * k as f64 / (nticks - 1) as f64)
-                .map(|v| (v, fmt(v)))
+            colour_bar_ticks(zmin, zmax)
+                .into_iter()
+                .map(|v| (v, fmt_num(v)))
                 .collect()
         } else {
             Vec::new()
@@ -166,16 +176,23 @@ impl Layout {
             .as_ref()
             .filter(|c| c.0.is_finite())
             .map(|(l, s)| (*l, s.clone()));
+        // a contour level outside the values is not marked on the bar, so its label takes no
+        // room there (the bar's own label stays next to the tick labels)
         let cb_label_w = ticks
             .iter()
             .map(|t| text_w(&t.1, LABEL_SIZE))
-            .chain(contour.iter().map(|c| text_w(&c.1, LABEL_SIZE)))
+            .chain(
+                contour
+                    .iter()
+                    .filter(|c| zr.is_some_and(|(lo, hi)| c.0 >= lo && c.0 <= hi))
+                    .map(|c| text_w(&c.1, LABEL_SIZE)),
+            )
             .max()
             .unwrap_or(0);
 
         let top = if grid.title.is_empty() { 15 } else { 45 };
         let bottom = h - 62;
-        let y_tick_w = yl.iter().map(|s| text_w(s, LABEL_SIZE)).max().unwrap_or(0);
+        let y_tick_w = yt.iter().map(|t| text_w(&t.1, LABEL_SIZE)).max().unwrap_or(0);
         let left = 15 + 22 + y_tick_w + 10;
         let cb_x0 = w - (15 + 22 + cb_label_w + 10 + 18);
         let right = cb_x0 - 22;
@@ -212,10 +229,11 @@ impl Layout {
             ch,
             cell_font,
             cb_x0,
+            cb_label_w,
             zr,
             ticks,
-            xl,
-            yl,
+            xt,
+            yt,
             contour,
         })
     }
@@ -241,33 +259,36 @@ impl Layout {
         (v - zmin) / (zmax - zmin)
     }
 
-    /// The cells (colour, white border, value) and the frame around them.
-    fn draw_cells(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    /// Pixel corners of cell (`i`, `j`): (x0, y0) top left, (x1, y1) bottom right.
+    fn cell_box(&self, i: usize, j: usize) -> (i32, i32, i32, i32) {
         let (left, bottom, cw, ch) = (self.left as f64, self.bottom as f64, self.cw, self.ch);
+        (
+            (left + i as f64 * cw).round() as i32,
+            (bottom - (j + 1) as f64 * ch).round() as i32,
+            (left + (i + 1) as f64 * cw).round() as i32,
+            (bottom - j as f64 * ch).round() as i32,
+        )
+    }
+
+    /// Fill colour of a cell of value `v`.
+    fn fill(&self, v: f64) -> RGBColor {
+        if v.is_finite() {
+            viridis(self.norm(v))
+        } else {
+            MISSING
+        }
+    }
+
+    /// The cells (colour, white border) and the frame around them.
+    fn draw_cells(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
             for (i, &v) in row.iter().enumerate() {
-                let x0 = (left + i as f64 * cw).round() as i32;
-                let x1 = (left + (i + 1) as f64 * cw).round() as i32;
-                let y1 = (bottom - j as f64 * ch).round() as i32;
-                let y0 = (bottom - (j + 1) as f64 * ch).round() as i32;
-                let (fill, label) = if v.is_finite() {
-                    (viridis(self.norm(v)), (grid.value_format)(v))
-                } else {
-                    (MISSING, "–".to_string())
-                };
+                let (x0, y0, x1, y1) = self.cell_box(i, j);
+                let fill = self.fill(v);
                 root.draw(&Rectangle::new([(x0, y0), (x1, y1)], fill.filled()))
                     .map_err(de)?;
                 root.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.stroke_width(1)))
                     .map_err(de)?;
-                txt(
-                    root,
-                    &label,
-                    ((x0 + x1) / 2, (y0 + y1) / 2),
-                    self.cell_font,
-                    text_on(fill),
-                    HPos::Center,
-                    VPos::Center,
-                )?;
             }
         }
         root.draw(&Rectangle::new(
@@ -277,23 +298,61 @@ impl Layout {
         .map_err(de)
     }
 
+    /// The value of every cell at its centre, on a patch of the cell's colour just large
+    /// enough for the text (so a line drawn before stays visible around it).
+    fn draw_values(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+        for (j, row) in grid.z.iter().enumerate() {
+            for (i, &v) in row.iter().enumerate() {
+                let (x0, y0, x1, y1) = self.cell_box(i, j);
+                let fill = self.fill(v);
+                let label = if v.is_finite() {
+                    (grid.value_format)(v)
+                } else {
+                    "–".to_string()
+                };
+                let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
+                let (hw, hh) = (
+                    text_w(&label, self.cell_font) / 2 + 2,
+                    (self.cell_font * 0.5).ceil() as i32,
+                );
+                root.draw(&Rectangle::new(
+                    [(cx - hw, cy - hh), (cx + hw, cy + hh)],
+                    fill.filled(),
+                ))
+                .map_err(de)?;
+                txt(
+                    root,
+                    &label,
+                    (cx, cy),
+                    self.cell_font,
+                    text_on(fill),
+                    HPos::Center,
+                    VPos::Center,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
     /// Tick labels at the cell centres (thinned when they would overlap) and the axis labels.
     fn draw_axes(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
         let (left, bottom) = (self.left, self.bottom);
+        // thinned so that neighbouring labels do not overlap
         let xw = self
-            .xl
+            .xt
             .iter()
-            .map(|s| text_w(s, LABEL_SIZE))
+            .map(|t| text_w(&t.1, LABEL_SIZE))
             .max()
             .unwrap_or(1)
             + 8;
-        let xstep = ((xw as f64 / self.cw).ceil() as usize).max(1);
-        for (i, s) in self.xl.iter().enumerate().step_by(xstep) {
-            x_tick(root, s, self.px(i as f64).round() as i32, bottom)?;
+        let gap = |t: &[(f64, String)]| t.get(1).map_or(1.0, |b| (b.0 - t[0].0).abs());
+        let xstep = ((xw as f64 / (self.cw * gap(&self.xt))).ceil() as usize).max(1);
+        for (i, s) in self.xt.iter().step_by(xstep) {
+            x_tick(root, s, self.px(*i).round() as i32, bottom)?;
         }
-        let ystep = ((18.0 / self.ch).ceil() as usize).max(1);
-        for (j, s) in self.yl.iter().enumerate().step_by(ystep) {
-            let y = self.py(j as f64).round() as i32;
+        let ystep = ((18.0 / (self.ch * gap(&self.yt))).ceil() as usize).max(1);
+        for (j, s) in self.yt.iter().step_by(ystep) {
+            let y = self.py(*j).round() as i32;
             root.draw(&PathElement::new(vec![(left - 5, y), (left, y)], AXIS))
                 .map_err(de)?;
             txt(
@@ -371,14 +430,59 @@ impl Layout {
                 VPos::Top,
             )?;
         }
-        let (w, _) = root.dim_in_pixel();
         txt_rot(
             root,
             &grid.value_label,
-            (w as i32 - 15 - 16, (self.top + self.bottom) / 2),
+            (
+                cb_x1 + 7 + self.cb_label_w + 8,
+                (self.top + self.bottom) / 2,
+            ),
             DESC_SIZE,
             TEXT,
         )
+    }
+}
+
+/// Most ticks on a continuous heat-map axis.
+const AXIS_TICKS: usize = 8;
+
+/// Ticks of a heat-map axis with cell values `v`, as (index coordinate, label): one per cell
+/// (the category's value), or for a `continuous` axis of evenly spaced values round values
+/// placed by linear interpolation between the cell centres.
+fn axis_ticks(v: &[f64], continuous: bool) -> Vec<(f64, String)> {
+    let per_cell = || v.iter().enumerate().map(|(i, &x)| (i as f64, fmt_num(x))).collect();
+    let (Some(&first), Some(&last)) = (v.first(), v.last()) else {
+        return Vec::new();
+    };
+    let span = last - first;
+    if !continuous || v.len() < 2 || !span.is_finite() || span == 0.0 {
+        return per_cell();
+    }
+    let cells = (v.len() - 1) as f64;
+    // the cells reach half a cell beyond the first and last centres
+    let half = span / cells / 2.0;
+    let (lo, hi) = if span > 0.0 {
+        (first - half, last + half)
+    } else {
+        (last + half, first - half)
+    };
+    nice_ticks(lo, hi, AXIS_TICKS)
+        .into_iter()
+        .map(|t| ((t - first) / span * cells, fmt_num(t)))
+        .collect()
+}
+
+/// Most ticks on a colour bar.
+const COLOUR_BAR_TICKS: usize = 6;
+
+/// Round tick values (1, 2, 2.5 or 5 × 10ⁿ apart) inside [`zmin`, `zmax`]; when fewer than two
+/// round values fall inside (a very narrow range), the two ends.
+pub(super) fn colour_bar_ticks(zmin: f64, zmax: f64) -> Vec<f64> {
+    let ticks = nice_ticks(zmin, zmax, COLOUR_BAR_TICKS);
+    if ticks.len() >= 2 {
+        ticks
+    } else {
+        vec![zmin, zmax]
     }
 }
 
@@ -470,6 +574,84 @@ mod tests {
             ..grid()
         };
         let _ = heatmap_svg(&g, 300, 200);
+    }
+
+    /// `v` is a whole multiple of a 1, 2, 2.5 or 5 × 10ⁿ step of at least `span / 10`.
+    fn is_round(v: f64, step: f64) -> bool {
+        let mant = step / 10f64.powf(step.log10().floor());
+        [1.0, 2.0, 2.5, 5.0, 10.0].iter().any(|m| (mant - m).abs() < 1e-9)
+            && ((v / step) - (v / step).round()).abs() < 1e-9
+    }
+
+    #[test]
+    fn colour_bar_ticks_are_round() {
+        // the Fig. 6 range: 4.09 … 31.09 MPa gave 4.09, 10.84, 17.59, …
+        let t = colour_bar_ticks(4.09, 31.09);
+        assert_eq!(t, [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]);
+        for (lo, hi) in [(0.041, 0.221), (4.09, 31.09), (-3.0, 17.0), (1234.0, 1299.0)] {
+            let t = colour_bar_ticks(lo, hi);
+            assert!(t.len() >= 2, "{lo}..{hi}: {t:?}");
+            let step = t[1] - t[0];
+            for v in &t {
+                assert!(*v >= lo && *v <= hi, "{v} outside {lo}..{hi}");
+                assert!(is_round(*v, step), "{v} (step {step}) is not round");
+            }
+        }
+        let labels: Vec<String> = colour_bar_ticks(0.041, 0.221).iter().map(|&v| fmt_num(v)).collect();
+        assert_eq!(labels, ["0.05", "0.1", "0.15", "0.2"]);
+        // too narrow for two round values: the ends
+        assert_eq!(colour_bar_ticks(1.0001, 1.0002), [1.0001, 1.0002]);
+    }
+
+    #[test]
+    fn continuous_axes_tick_round_values() {
+        // the fit surface's mass axis: 15 points over 17 … 57 kg (54.14 kg was a label)
+        let masses: Vec<f64> = (0..15).map(|k| 17.0 + 40.0 * k as f64 / 14.0).collect();
+        let t = axis_ticks(&masses, true);
+        let labels: Vec<&str> = t.iter().map(|t| t.1.as_str()).collect();
+        assert_eq!(labels, ["20", "30", "40", "50"]);
+        // 20 kg lies (20 − 17) / (40 / 14) = 1.05 cells from the first centre
+        assert!((t[0].0 - 1.05).abs() < 1e-12);
+        // categories keep one label per cell
+        let t = axis_ticks(&masses, false);
+        assert_eq!(t.len(), 15);
+        assert_eq!(t[13].1, "54.14");
+        // the SVG carries the round labels and none of the grid values
+        let g = Grid {
+            x: masses.clone(),
+            y: masses.clone(),
+            z: vec![vec![1.0; 15]; 15],
+            continuous: true,
+            ..grid()
+        };
+        let svg = heatmap_svg(&g, 1000, 700).unwrap();
+        assert!(svg.contains("\n50\n") && !svg.contains("54.14"));
+    }
+
+    #[test]
+    fn values_are_written_over_the_contour() {
+        let svg = heatmap_svg(&grid(), 900, 560).unwrap();
+        let last_line = svg.rfind("stroke=\"#E61414\" stroke-width=\"3\"").unwrap();
+        for row in &grid().z {
+            for v in row.iter().filter(|v| v.is_finite()) {
+                let s = format!(">\n{}\n<", (grid().value_format)(*v));
+                let at = svg.find(&s).unwrap_or_else(|| panic!("no value {s}"));
+                assert!(at > last_line, "value {s} drawn under the contour");
+            }
+        }
+    }
+
+    #[test]
+    fn colour_bar_label_sits_next_to_its_labels() {
+        // a contour level outside the values (no mark on the bar) takes no room: the bar's
+        // label is right of the tick labels, not where a long contour label would end
+        let mut g = grid();
+        g.contour = Some((1e9, "a very long contour label that is not drawn".into()));
+        let l = Layout::new(&g, 900, 560).unwrap();
+        let widest_tick = l.ticks.iter().map(|t| text_w(&t.1, LABEL_SIZE)).max().unwrap();
+        assert_eq!(l.cb_label_w, widest_tick);
+        let svg = heatmap_svg(&g, 900, 560).unwrap();
+        assert!(!svg.contains("a very long contour label"));
     }
 
     #[test]

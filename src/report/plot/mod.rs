@@ -150,6 +150,7 @@ mod tests {
                     .map(|_| (0..nx).map(|_| val(rnd())).collect())
                     .collect(),
                 contour: Some((val(rnd()), "c".into())),
+                continuous: rnd() % 2 == 0,
                 ..grid()
             };
             let _ = heatmap_svg(&g, 250 + (rnd() % 900) as u32, 200 + (rnd() % 400) as u32);

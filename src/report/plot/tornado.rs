@@ -34,7 +34,7 @@ pub fn bar_chart_svg(
 /// from 0 to `low[i]` (blue, "low value of parameter") and from 0 to `high[i]`
 /// (red, "high value of parameter"); the values are changes relative to a
 /// baseline, so the axis is symmetric around 0. When both have the same sign the
-/// smaller one is drawn narrower on top. Values are printed at the bar ends;
+/// two are drawn at half height, low above high. Values are printed at the bar ends;
 /// NaN values are drawn as nothing and printed "–".
 pub fn bar_chart_svg_sized(
     title: &str,
@@ -131,12 +131,8 @@ impl Layout {
         // value-label room on each side
         let vals_w = low
             .iter()
-            .zip(high)
-            .map(|(a, b)| {
-                text_w(&fmt_num(*a), VALUE_SIZE)
-                    + text_w(&format!("({})", fmt_num(*b)), VALUE_SIZE)
-                    + 12
-            })
+            .chain(high)
+            .map(|v| text_w(&fmt_num(*v), VALUE_SIZE) + 12)
             .max()
             .unwrap_or(40)
             .min((right - left) / 4);
@@ -209,8 +205,8 @@ impl Layout {
         x_desc(root, x_label, left, right)
     }
 
-    /// Row `i`: the parameter's label, its two bars (the larger below, the smaller on top and
-    /// narrower when both are on the same side), and their values.
+    /// Row `i`: the parameter's label, its two bars (full height on opposite sides of zero,
+    /// half height one above the other when on the same side), and their values.
     fn draw_row(
         &self,
         root: &Area,
@@ -231,20 +227,24 @@ impl Layout {
             VPos::Center,
         )?;
         let same_side = a.is_finite() && b.is_finite() && a.signum() == b.signum();
-        // order: larger magnitude first (full height), smaller on top (narrower when same side)
-        let (big, small) = if a.abs() >= b.abs() || !b.is_finite() {
-            ((a, C_LOW), (b, C_HIGH))
-        } else {
-            ((b, C_HIGH), (a, C_LOW))
-        };
-        self.bar(root, yc, big.0, 1.0, big.1)?;
-        self.bar(
-            root,
-            yc,
-            small.0,
-            if same_side { 0.55 } else { 1.0 },
-            small.1,
-        )?;
+        if same_side {
+            // both changes on one side of zero: two half-height bars one above the other (low
+            // value above), each with its value, so neither hides the other
+            let hh = self.bar_h / 2.0;
+            for (v, c, y0, y1) in [(a, C_LOW, yc - hh, yc - 1.0), (b, C_HIGH, yc + 1.0, yc + hh)] {
+                self.bar(root, (y0, y1), v, c)?;
+                let x = if v < 0.0 {
+                    self.xpix(v) - 4
+                } else {
+                    self.xpix(v) + 4
+                };
+                value(root, v, (x, ((y0 + y1) / 2.0).round() as i32), c)?;
+            }
+            return Ok(());
+        }
+        let full = (yc - self.bar_h / 2.0, yc + self.bar_h / 2.0);
+        self.bar(root, full, a, C_LOW)?;
+        self.bar(root, full, b, C_HIGH)?;
         let end = |v: f64| {
             if v < 0.0 {
                 self.xpix(v) - 4
@@ -252,19 +252,9 @@ impl Layout {
                 self.xpix(v) + 4
             }
         };
-        if same_side {
-            let wb = value(root, big.0, (end(big.0), yc_i), big.1, false)?;
-            let x2 = if big.0 < 0.0 {
-                end(big.0) - wb - 5
-            } else {
-                end(big.0) + wb + 5
-            };
-            value(root, small.0, (x2, yc_i), small.1, true)?;
-            return Ok(());
-        }
         for (v, c, other) in [(a, C_LOW, b), (b, C_HIGH, a)] {
             if v.is_finite() {
-                value(root, v, (end(v), yc_i), c, false)?;
+                value(root, v, (end(v), yc_i), c)?;
             } else {
                 // missing value: "–" on the side opposite the other bar
                 let left_of_zero = other >= 0.0 || !other.is_finite();
@@ -279,8 +269,8 @@ impl Layout {
         Ok(())
     }
 
-    /// A bar from 0 to `v` centred on `yc`, `frac` of the full bar height; nothing for NaN.
-    fn bar(&self, root: &Area, yc: f64, v: f64, frac: f64, c: RGBColor) -> Result<(), PlotError> {
+    /// A bar from 0 to `v` between pixel rows `y0` and `y1`; nothing for NaN.
+    fn bar(&self, root: &Area, (y0, y1): (f64, f64), v: f64, c: RGBColor) -> Result<(), PlotError> {
         if !v.is_finite() {
             return Ok(());
         }
@@ -288,29 +278,18 @@ impl Layout {
             self.xpix(0.0).min(self.xpix(v)),
             self.xpix(0.0).max(self.xpix(v)),
         );
-        let hh = self.bar_h * frac / 2.0;
         root.draw(&Rectangle::new(
-            [
-                (x0, (yc - hh).round() as i32),
-                (x1.max(x0 + 1), (yc + hh).round() as i32),
-            ],
+            [(x0, y0.round() as i32), (x1.max(x0 + 1), y1.round() as i32)],
             c.filled(),
         ))
         .map_err(de)
     }
 }
 
-/// The value `v` at `at` (in parentheses when `paren`), away from the zero line; returns its
-/// width.
-fn value(root: &Area, v: f64, at: (i32, i32), c: RGBColor, paren: bool) -> Result<i32, PlotError> {
-    let s = if paren {
-        format!("({})", fmt_num(v))
-    } else {
-        fmt_num(v)
-    };
+/// The value `v` at `at`, away from the zero line.
+fn value(root: &Area, v: f64, at: (i32, i32), c: RGBColor) -> Result<(), PlotError> {
     let anchor = if v < 0.0 { HPos::Right } else { HPos::Left };
-    txt(root, &s, at, VALUE_SIZE, c, anchor, VPos::Center)?;
-    Ok(text_w(&s, VALUE_SIZE))
+    txt(root, &fmt_num(v), at, VALUE_SIZE, c, anchor, VPos::Center)
 }
 
 #[cfg(test)]
@@ -353,7 +332,7 @@ mod tests {
                 "high value of parameter",
                 "-3.2",
                 "4.1",
-                "(0.8)",
+                "0.8",
             ],
         );
         std::fs::write("/tmp/plot-tornado.svg", &svg).unwrap();
@@ -374,5 +353,45 @@ mod tests {
         assert!(bar_chart_svg("t", &labels, &zero, &zero, "x").is_ok());
         let inf = [f64::INFINITY, 1.0, 2.0, 3.0, 4.0];
         assert!(bar_chart_svg("", &labels, &inf, &zero, "").is_ok());
+    }
+
+    /// The bars (filled in the low or high colour) of a tornado SVG as (x0, y0, x1, y1).
+    fn bars(svg: &str) -> Vec<(f64, f64, f64, f64)> {
+        let colours = [C_LOW, C_HIGH].map(|c| format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2));
+        let attr = |r: &str, name: &str| -> f64 {
+            let at = r.find(&format!(" {name}=\"")).expect("attribute") + name.len() + 3;
+            r[at..].split('"').next().unwrap().parse().unwrap()
+        };
+        svg.split("<rect")
+            .skip(1)
+            .map(|r| r.split('>').next().unwrap())
+            .filter(|r| colours.iter().any(|c| r.contains(c.as_str())))
+            .map(|r| {
+                let (x, y) = (attr(r, "x"), attr(r, "y"));
+                (x, y, x + attr(r, "width"), y + attr(r, "height"))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bars_never_overlap() {
+        // the report's case: bulk modulus and stiction ±10 % both lengthen the braking time
+        let labels: Vec<String> = ["mass ±10 %", "bulk modulus ±10 %", "stiction friction ±10 %"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let low = [-4.4, 3.35, 2.56];
+        let high = [6.0, -1.5, 2.98];
+        let svg = bar_chart_svg("t", &labels, &low, &high, "ms").unwrap();
+        let b = bars(&svg);
+        // the legend's two swatches and six bars
+        assert_eq!(b.len(), 8, "{b:?}");
+        for (i, p) in b.iter().enumerate() {
+            for q in &b[i + 1..] {
+                let overlap = p.0 < q.2 && q.0 < p.2 && p.1 < q.3 && q.1 < p.3;
+                assert!(!overlap, "bars {p:?} and {q:?} overlap");
+            }
+        }
+        assert_has(&svg, &["2.56", "2.98", "-4.4", "6"]);
     }
 }
