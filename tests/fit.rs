@@ -252,6 +252,80 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 const FIGS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/results/figs5-7.csv");
 
 #[test]
+fn fit_contour_is_drawn_or_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json").display().to_string();
+    let svg = dir.path().join("m.svg").display().to_string();
+    let fit = |extra: &[&str]| {
+        advisor()
+            .args(["fit", "--data", FIGS, "--out", &model, "--plot", &svg])
+            .args(extra)
+            .assert()
+    };
+    // one level for two responses: which plot it belongs to would be a guess
+    fit(&[
+        "--response",
+        "peak_pressure_pa,braking_time_s",
+        "--inputs",
+        "steady_speed_m_s,mass_kg",
+        "--contour",
+        "20.63MPa",
+    ])
+    .code(2)
+    .stderr(predicate::str::contains("--contour: give one level per --response"));
+    // a 1-input fit has no heat map to draw it on
+    fit(&[
+        "--response",
+        "braking_time_s",
+        "--inputs",
+        "steady_speed_m_s",
+        "--filter",
+        "mass_kg=47",
+        "--contour",
+        "0.183s",
+    ])
+    .code(2)
+    .stderr(predicate::str::contains("heat map of a fit of 2 inputs"));
+    // the 1-input plot names the filtered mass
+    fit(&[
+        "--response",
+        "braking_time_s",
+        "--inputs",
+        "steady_speed_m_s",
+        "--filter",
+        "mass_kg=47",
+    ])
+    .success();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("at m = 47 kg"), "no filter in the title");
+}
+
+#[test]
+fn fit_slices_draw_each_slice_data_in_its_colour() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json").display().to_string();
+    let svg = dir.path().join("m.svg").display().to_string();
+    advisor()
+        .args(["fit", "--data", FIGS, "--out", &model, "--plot", &svg])
+        .args(["--response", "peak_pressure_pa", "--inputs", "steady_speed_m_s,mass_kg"])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(dir.path().join("m-slices.svg")).unwrap();
+    let fill = |c: &str| c.split("fill=\"").nth(1).map(|f| f[..7].to_string());
+    let dots: Vec<String> = text.split("<circle").skip(1).filter_map(fill).collect();
+    // 5 masses × 5 openings, each dot in its mass's curve colour: 5 colours, 5 dots each
+    assert_eq!(dots.len(), 25, "{dots:?}");
+    let mut colours = dots.clone();
+    colours.sort();
+    colours.dedup();
+    assert_eq!(colours.len(), 5, "{colours:?}");
+    for c in &colours {
+        assert_eq!(dots.iter().filter(|d| *d == c).count(), 5);
+        assert!(text.contains(&format!("stroke=\"{c}\"")), "no curve in {c}");
+    }
+}
+
+#[test]
 fn cli_fit_predict_and_inverse() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.json").display().to_string();
@@ -276,7 +350,7 @@ fn cli_fit_predict_and_inverse() {
             "--monotone",
             "steady_speed_m_s,mass_kg",
             "--contour",
-            "20.63MPa",
+            "20.63MPa,0.183s",
         ])
         .assert()
         .success()
@@ -286,6 +360,10 @@ fn cli_fit_predict_and_inverse() {
             .unwrap()
             .starts_with("<svg"));
     }
+    // each response's heat map carries its own level: none is dropped silently
+    let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
+    assert!(read("m-peak_pressure_pa.svg").contains("p_max = 20.6"));
+    assert!(read("m-braking_time_s.svg").contains("t_b = 0.183"));
     let file = ModelFile::from_json(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert_eq!(file.models.len(), 2);
     // predictions from the CLI are the library's, bit for bit

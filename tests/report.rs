@@ -160,6 +160,62 @@ fn report_has_every_section_and_the_optimizers_numbers() {
     // ... and the report shows it
     let shown = format!("{:.3} mm", lead * 1e3);
     assert!(md.contains(&shown) && html.contains(&shown), "{shown}");
+    figures_read_right(&out, &md);
+}
+
+/// The pixel points of the SVG elements `tag` (`circle`, `polyline`) in colour `attr="#RRGGBB"`.
+fn elements<'a>(svg: &'a str, tag: &str, attr: &str) -> Vec<&'a str> {
+    svg.split(&format!("<{tag}"))
+        .skip(1)
+        .map(|e| e.split('>').next().unwrap())
+        .filter(|e| e.contains(attr))
+        .collect()
+}
+
+fn attr_f(e: &str, name: &str) -> f64 {
+    let at = e.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+    e[at..].split('"').next().unwrap().parse().unwrap()
+}
+
+/// Issue 15's report figures and prose: the chosen point on its own curve, tornado bars apart,
+/// the baseline stated beside the frontier, the other physics discussed, the studies' reach
+/// beyond the paper named, no command-line flags in the prose.
+fn figures_read_right(out: &Path, md: &str) {
+    // Fig. 8 style: the design mass's curve (second colour) passes through the chosen point
+    // (the fourth series, a dot)
+    let rt = read(&out.join("response-time.svg"));
+    let dot = elements(&rt, "circle", "fill=\"#FF7F0E\"");
+    assert_eq!(dot.len(), 1, "one chosen point");
+    let at = format!("{},{} ", attr_f(dot[0], "cx"), attr_f(dot[0], "cy"));
+    assert!(
+        elements(&rt, "polyline", "stroke=\"#D62728\"").iter().any(|l| l.contains(&at)),
+        "the chosen point {at}is not on the design mass's curve"
+    );
+    // tornado bars (low and high colours) never overlap
+    for f in ["sensitivity-braking-time.svg", "sensitivity-peak-pressure.svg"] {
+        let svg = read(&out.join(f));
+        let bars: Vec<[f64; 4]> = ["#1F77B4", "#D62728"]
+            .iter()
+            .flat_map(|c| elements(&svg, "rect", &format!("fill=\"{c}\"")))
+            .map(|r| {
+                let (x, y) = (attr_f(r, "x"), attr_f(r, "y"));
+                [x, y, x + attr_f(r, "width"), y + attr_f(r, "height")]
+            })
+            .collect();
+        for (i, p) in bars.iter().enumerate() {
+            for q in &bars[i + 1..] {
+                let overlap = p[0] < q[2] && q[0] < p[2] && p[1] < q[3] && q[1] < p[3];
+                assert!(!overlap, "{f}: bars {p:?} and {q:?} overlap");
+            }
+        }
+    }
+    assert!(md.contains("The baseline brakes in"), "frontier caption");
+    assert!(md.contains("Under realistic physics the design brakes in"));
+    // the maps reach 1.4 x 47 kg = 65.8 kg, beyond the paper's 57 kg
+    assert!(!md.contains("extrapolation: none"));
+    assert!(md.contains("the maps and response-time curves around the design reach 65.8 kg"));
+    let prose = md.split("## 10.").next().unwrap();
+    assert!(!prose.contains("--") && !prose.contains('`'), "command-line words in the prose");
 }
 
 #[test]

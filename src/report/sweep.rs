@@ -13,6 +13,116 @@ pub enum SweepPlotError {
     Table(#[from] TableError),
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// A cell of a plotted column that is not a finite number, in a row the sweep did not mark
+    /// failed (an `error` cell); 1-based data row and file line.
+    #[error("row {row} (line {line}), column '{column}': '{text}' is not a finite number")]
+    BadValue {
+        row: usize,
+        line: usize,
+        column: String,
+        text: String,
+    },
+    /// A grouping column with numbers in some rows and text in others (`27kg` beside `17`).
+    #[error("row {row} (line {line}), column '{column}': '{text}' is not a number like the column's other values (write SI numbers, as sweep does)")]
+    MixedGroup {
+        row: usize,
+        line: usize,
+        column: String,
+        text: String,
+    },
+    /// Rows of one curve share an x value: the sweep varies another column, and one line
+    /// through them would zig-zag.
+    #[error("--x {x}: rows {first} and {second} of one curve have the same x ({value}); the sweep varies more than x: give --group with the column that varies ({candidates})")]
+    RepeatedX {
+        x: String,
+        value: String,
+        first: usize,
+        second: usize,
+        candidates: String,
+    },
+}
+
+/// Whether row `r` is a failed sweep point (a non-empty `error` cell): its empty values are
+/// left out of plots.
+fn failed(t: &Table, r: usize) -> bool {
+    t.column("error")
+        .ok()
+        .and_then(|e| t.rows[r].get(e))
+        .is_some_and(|s| !s.trim().is_empty())
+}
+
+/// The value of cell (`r`, `c`): `None` for a failed row's non-number, an error for any other.
+fn cell(t: &Table, r: usize, c: usize) -> Result<Option<f64>, SweepPlotError> {
+    let v = t.value(r, c);
+    if v.is_finite() {
+        Ok(Some(v))
+    } else if failed(t, r) {
+        Ok(None)
+    } else {
+        Err(SweepPlotError::BadValue {
+            row: r + 1,
+            line: r + 2,
+            column: t.columns[c].clone(),
+            text: t.rows[r].get(c).cloned().unwrap_or_default(),
+        })
+    }
+}
+
+/// The group key of every row: the cell's text for a text column (`physics`); for a column of
+/// numbers, the number (so `17` and `17.0` are one group), every cell being one.
+fn group_keys(t: &Table, g: usize) -> Result<Vec<String>, SweepPlotError> {
+    let numeric = (0..t.rows.len()).any(|r| t.value(r, g).is_finite());
+    (0..t.rows.len())
+        .map(|r| {
+            let text = t.rows[r].get(g).cloned().unwrap_or_default();
+            if !numeric {
+                return Ok(text);
+            }
+            let v = t.value(r, g);
+            if v.is_finite() {
+                Ok(format!("{v:e}"))
+            } else {
+                Err(SweepPlotError::MixedGroup {
+                    row: r + 1,
+                    line: r + 2,
+                    column: t.columns[g].clone(),
+                    text,
+                })
+            }
+        })
+        .collect()
+}
+
+/// Refuses a curve whose points (data row, x) share an x value (within the solver noise
+/// [`categories`] merges), naming the columns that vary between those rows.
+fn check_distinct_x(t: &Table, x: &str, pts: &[(usize, f64)]) -> Result<(), SweepPlotError> {
+    let xs: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let (_, cat) = categories(&xs);
+    for (k, c) in cat.iter().enumerate() {
+        if let Some(j) = cat[..k].iter().position(|d| d == c) {
+            let (ra, rb) = (pts[j].0, pts[k].0);
+            let candidates: Vec<&str> = t
+                .columns
+                .iter()
+                .enumerate()
+                .filter(|(i, name)| {
+                    name.as_str() != x
+                        && name.as_str() != "error"
+                        && t.rows[ra].get(*i) != t.rows[rb].get(*i)
+                        && t.value(ra, *i).is_finite()
+                })
+                .map(|(_, n)| n.as_str())
+                .collect();
+            return Err(SweepPlotError::RepeatedX {
+                x: x.into(),
+                value: fmt_num(pts[j].1),
+                first: ra + 1,
+                second: rb + 1,
+                candidates: candidates.join(", "),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// How a column is shown: axis label, legend symbol, unit and the factor from SI.
@@ -95,56 +205,61 @@ pub fn display(column: &str) -> Display {
 }
 
 /// One line-plot panel per `ys` column: `y` against `x`, one curve per distinct value of
-/// `group` (in order of appearance), points sorted by x; failed points are left out.
+/// `group` (in order of appearance), points sorted by x. Failed points (rows with an `error`
+/// cell) are left out; any other cell that is not a number is an error naming its row and
+/// column, and so are a grouping column mixing numbers and text and a curve whose rows share an
+/// x value (a sweep of more than x drawn without `group`).
 pub fn line_panels(
     t: &Table,
     title: &str,
     x: &str,
     ys: &[String],
     group: Option<&str>,
-) -> Result<Vec<Panel>, TableError> {
+) -> Result<Vec<Panel>, SweepPlotError> {
     let ix = t.column(x)?;
     let ig = group.map(|g| t.column(g)).transpose()?;
+    let keys = match ig {
+        Some(g) => group_keys(t, g)?,
+        None => vec![String::new(); t.rows.len()],
+    };
     let dx = display(x);
     let dg = group.map(display);
     let mut panels = Vec::new();
     for (k, y) in ys.iter().enumerate() {
         let iy = t.column(y)?;
         let dy = display(y);
-        let mut groups: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-        for r in 0..t.rows.len() {
-            let key = ig.map_or(String::new(), |g| t.rows[r][g].clone());
-            let (xv, yv) = (t.value(r, ix) * dx.scale, t.value(r, iy) * dy.scale);
-            let pts = match groups.iter_mut().find(|g| g.0 == key) {
-                Some(g) => &mut g.1,
+        // per group: its first row's cell text (the legend) and its points (row, x, y)
+        let mut groups: Vec<(String, String, Vec<(usize, f64, f64)>)> = Vec::new();
+        for (r, key) in keys.iter().enumerate() {
+            let pts = match groups.iter_mut().find(|g| &g.0 == key) {
+                Some(g) => &mut g.2,
                 None => {
-                    groups.push((key, Vec::new()));
-                    &mut groups.last_mut().expect("just pushed").1
+                    let text = ig.and_then(|g| t.rows[r].get(g)).cloned().unwrap_or_default();
+                    groups.push((key.clone(), text, Vec::new()));
+                    &mut groups.last_mut().expect("just pushed").2
                 }
             };
-            if xv.is_finite() && yv.is_finite() {
-                pts.push((xv, yv));
+            if let (Some(xv), Some(yv)) = (cell(t, r, ix)?, cell(t, r, iy)?) {
+                pts.push((r, xv * dx.scale, yv * dy.scale));
             }
         }
-        let series = groups
-            .into_iter()
-            .filter(|g| !g.1.is_empty())
-            .map(|(key, mut pts)| {
-                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let label = match (&dg, key.parse::<f64>()) {
-                    (Some(d), Ok(v)) => d.legend(v),
-                    (Some(d), Err(_)) => format!("{} = {key}", d.symbol),
-                    (None, _) => dy.label.clone(),
-                };
-                Series {
-                    label,
-                    x: pts.iter().map(|p| p.0).collect(),
-                    y: pts.iter().map(|p| p.1).collect(),
-                    dashed: false,
-                    markers: true,
-                }
-            })
-            .collect();
+        let mut series = Vec::new();
+        for (_, text, mut pts) in groups.into_iter().filter(|g| !g.2.is_empty()) {
+            check_distinct_x(t, x, &pts.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>())?;
+            pts.sort_by(|a, b| a.1.total_cmp(&b.1));
+            let label = match (&dg, text.trim().parse::<f64>()) {
+                (Some(d), Ok(v)) => d.legend(v),
+                (Some(d), Err(_)) => format!("{} = {text}", d.symbol),
+                (None, _) => dy.label.clone(),
+            };
+            series.push(Series {
+                label,
+                x: pts.iter().map(|p| p.1).collect(),
+                y: pts.iter().map(|p| p.2).collect(),
+                dashed: false,
+                markers: true,
+            });
+        }
         let letter = if ys.len() > 1 {
             format!("({}) ", (b'a' + k as u8) as char)
         } else {
@@ -262,6 +377,50 @@ mod tests {
         let (c, i) = categories(&[0.31137, 0.55749, 0.311370001, f64::NAN]);
         assert_eq!(c.len(), 2);
         assert_eq!(i, [Some(0), Some(1), Some(0), None]);
+    }
+
+    fn panels_of(csv: &str, group: Option<&str>) -> Result<Vec<Panel>, SweepPlotError> {
+        let t = Table::from_csv(csv).unwrap();
+        line_panels(&t, "", "steady_speed_m_s", &["braking_time_s".into()], group)
+    }
+
+    #[test]
+    fn bad_cells_are_refused_with_row_and_column() {
+        let head = "mass_kg,steady_speed_m_s,braking_time_s,error\n";
+        // a unit in a group cell is not a new group
+        let e = panels_of(&format!("{head}17,0.3,0.04,\n27kg,0.3,0.06,\n"), Some("mass_kg"));
+        let msg = e.unwrap_err().to_string();
+        assert!(msg.contains("row 2 (line 3)") && msg.contains("'mass_kg'") && msg.contains("27kg"), "{msg}");
+        // text, NaN or empty in a plotted column of a row that did not fail
+        for bad in ["abc", "NaN", ""] {
+            let e = panels_of(&format!("{head}17,0.3,0.04,\n17,0.5,{bad},\n"), Some("mass_kg"));
+            let msg = e.unwrap_err().to_string();
+            assert!(msg.contains("row 2") && msg.contains("'braking_time_s'"), "{bad}: {msg}");
+        }
+        // ... but a failed row's empty cells are left out
+        let p = panels_of(&format!("{head}17,0.3,0.04,\n17,0.5,,\"end of stroke\"\n"), Some("mass_kg")).unwrap();
+        assert_eq!(p[0].series[0].x.len(), 1);
+        // a text column groups by its text
+        let p = panels_of(
+            "physics,steady_speed_m_s,braking_time_s\npaper,0.3,0.04\nrealistic,0.3,0.05\n",
+            Some("physics"),
+        )
+        .unwrap();
+        assert_eq!(p[0].series[1].label, "physics = realistic");
+        // 17 and 17.0 are one group
+        let p = panels_of(&format!("{head}17,0.3,0.04,\n17.0,0.5,0.05,\n"), Some("mass_kg")).unwrap();
+        assert_eq!(p[0].series.len(), 1);
+    }
+
+    #[test]
+    fn a_2d_sweep_without_group_is_refused() {
+        let csv = "mass_kg,opening_m,steady_speed_m_s,braking_time_s\n\
+            17,0.00012,0.31137,0.04\n17,0.00022,0.55749,0.05\n\
+            57,0.00012,0.311370001,0.12\n57,0.00022,0.5575,0.16\n";
+        let msg = panels_of(csv, None).unwrap_err().to_string();
+        assert!(msg.contains("rows 1 and 3") && msg.contains("--group") && msg.contains("mass_kg"), "{msg}");
+        assert!(!msg.contains("opening_m"), "the opening is the same in rows 1 and 3: {msg}");
+        assert_eq!(panels_of(csv, Some("mass_kg")).unwrap()[0].series.len(), 2);
     }
 
     #[test]

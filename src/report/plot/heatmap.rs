@@ -599,8 +599,8 @@ mod tests {
         }
         let labels: Vec<String> = colour_bar_ticks(0.041, 0.221).iter().map(|&v| fmt_num(v)).collect();
         assert_eq!(labels, ["0.05", "0.1", "0.15", "0.2"]);
-        // too narrow for two round values: the ends
-        assert_eq!(colour_bar_ticks(1.0001, 1.0002), [1.0001, 1.0002]);
+        // no span (nice_ticks gives nothing): the ends
+        assert_eq!(colour_bar_ticks(2.0, 2.0), [2.0, 2.0]);
     }
 
     #[test]
@@ -631,7 +631,13 @@ mod tests {
     #[test]
     fn values_are_written_over_the_contour() {
         let svg = heatmap_svg(&grid(), 900, 560).unwrap();
-        let last_line = svg.rfind("stroke=\"#E61414\" stroke-width=\"3\"").unwrap();
+        // the contour's segments, then its mark on the colour bar (the last one)
+        let red: Vec<usize> = svg
+            .match_indices("stroke=\"#E61414\" stroke-width=\"3\"")
+            .map(|m| m.0)
+            .collect();
+        assert!(red.len() >= 3, "contour segments and the bar mark");
+        let last_line = red[red.len() - 2];
         for row in &grid().z {
             for v in row.iter().filter(|v| v.is_finite()) {
                 let s = format!(">\n{}\n<", (grid().value_format)(*v));
