@@ -67,9 +67,7 @@ a simulate --problem $P/fig4.toml --set cavitation=vapour --format json > $R/phy
 a sweep --problem $P/fig4.toml --set physics=paper,realistic --mass 17,27,37,47,57 --opening 0.12,0.22,0.32,0.42,0.52mm \
   --out $R/physics-grid.csv
 a plot-sweep --data $R/physics-grid.csv --x steady_speed_m_s --y peak_pressure_pa --group physics,mass_kg \
-  --title "Peak pressure, paper vs realistic physics (one curve per physics and mass)" --out $R/physics-grid.svg 2>/dev/null \
-  || a plot-sweep --data $R/physics-grid.csv --x steady_speed_m_s --y peak_pressure_pa --group mass_kg \
-  --title "Peak pressure, both physics" --out $R/physics-grid.svg
+  --title "Peak pressure (one panel per physics, one curve per mass)" --out $R/physics-grid.svg
 # Surrogate fits of Figs. 6-8 (advisor fit): quality printed, models and plots written.
 a fit --data $R/figs5-7.csv --response peak_pressure_pa --inputs steady_speed_m_s,mass_kg --log \
   --monotone steady_speed_m_s,mass_kg --positive --out $R/fig6-fit.json --plot $R/fig6-fit.svg --contour 20.63MPa

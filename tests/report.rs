@@ -184,12 +184,16 @@ fn figures_read_right(out: &Path, md: &str) {
     // Fig. 8 style: the design mass's curve (second colour) passes through the chosen point
     // (the fourth series, a dot)
     let rt = read(&out.join("response-time.svg"));
-    let dot = elements(&rt, "circle", "fill=\"#FF7F0E\"");
-    assert_eq!(dot.len(), 1, "one chosen point");
-    let at = format!("{},{} ", attr_f(dot[0], "cx"), attr_f(dot[0], "cy"));
+    // (the point and its legend entry)
+    let dots = elements(&rt, "circle", "fill=\"#FF7F0E\"");
+    assert_eq!(dots.len(), 2, "the chosen point and its legend entry");
+    let curve = elements(&rt, "polyline", "stroke=\"#D62728\"");
     assert!(
-        elements(&rt, "polyline", "stroke=\"#D62728\"").iter().any(|l| l.contains(&at)),
-        "the chosen point {at}is not on the design mass's curve"
+        dots.iter().any(|d| {
+            let at = format!("{},{} ", attr_f(d, "cx"), attr_f(d, "cy"));
+            curve.iter().any(|l| l.contains(&at))
+        }),
+        "the chosen point is not on the design mass's curve"
     );
     // tornado bars (low and high colours) never overlap
     for f in ["sensitivity-braking-time.svg", "sensitivity-peak-pressure.svg"] {
@@ -214,8 +218,11 @@ fn figures_read_right(out: &Path, md: &str) {
     // the maps reach 1.4 x 47 kg = 65.8 kg, beyond the paper's 57 kg
     assert!(!md.contains("extrapolation: none"));
     assert!(md.contains("the maps and response-time curves around the design reach 65.8 kg"));
+    // (table rule lines are |---|)
     let prose = md.split("## 10.").next().unwrap();
-    assert!(!prose.contains("--") && !prose.contains('`'), "command-line words in the prose");
+    for line in prose.lines().filter(|l| !l.starts_with("|---")) {
+        assert!(!line.contains("--") && !line.contains('`'), "command-line words: {line}");
+    }
 }
 
 #[test]

@@ -28,8 +28,9 @@ pub struct PlotSweepArgs {
         allow_hyphen_values = true
     )]
     pub y: Vec<String>,
-    /// One curve per distinct value of this column, e.g. mass_kg.
-    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
+    /// One curve per distinct value of this column, e.g. mass_kg; OUTER,INNER (physics,mass_kg)
+    /// draws one panel per OUTER value with one curve per INNER value.
+    #[arg(long, value_name = "COL[,COL]", allow_hyphen_values = true)]
     pub group: Option<String>,
     /// Draw a heat map of this column over x and y, its value printed in each cell.
     #[arg(long, value_name = "COL", allow_hyphen_values = true)]

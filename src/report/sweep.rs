@@ -205,10 +205,13 @@ pub fn display(column: &str) -> Display {
 }
 
 /// One line-plot panel per `ys` column: `y` against `x`, one curve per distinct value of
-/// `group` (in order of appearance), points sorted by x. Failed points (rows with an `error`
-/// cell) are left out; any other cell that is not a number is an error naming its row and
-/// column, and so are a grouping column mixing numbers and text and a curve whose rows share an
-/// x value (a sweep of more than x drawn without `group`).
+/// `group` (in order of appearance), points sorted by x. `group` may name two columns,
+/// `OUTER,INNER` (e.g. `physics,mass_kg`): then each `ys` column gets one panel per value of
+/// OUTER, with one curve per value of INNER (the same colour for the same INNER value in every
+/// panel). Failed points (rows with an `error` cell) are left out; any other cell that is not
+/// a number is an error naming its row and column, and so are a grouping column mixing numbers
+/// and text and a curve whose rows share an x value (a sweep of more than x drawn without
+/// `group`).
 pub fn line_panels(
     t: &Table,
     title: &str,
@@ -217,66 +220,107 @@ pub fn line_panels(
     group: Option<&str>,
 ) -> Result<Vec<Panel>, SweepPlotError> {
     let ix = t.column(x)?;
-    let ig = group.map(|g| t.column(g)).transpose()?;
-    let keys = match ig {
-        Some(g) => group_keys(t, g)?,
-        None => vec![String::new(); t.rows.len()],
+    let names: Vec<&str> = group.map_or(Vec::new(), |g| g.split(',').map(str::trim).collect());
+    let (outer, inner) = match names[..] {
+        [] => (None, None),
+        [g] => (None, Some(g)),
+        [o, g] => (Some(o), Some(g)),
+        _ => {
+            return Err(TableError::UnknownColumn {
+                column: group.unwrap_or_default().into(),
+                available: "one column, or two as OUTER,INNER".into(),
+            }
+            .into())
+        }
     };
+    let keyed = |name: Option<&str>| -> Result<(Option<usize>, Vec<String>), SweepPlotError> {
+        match name {
+            Some(n) => {
+                let c = t.column(n)?;
+                Ok((Some(c), group_keys(t, c)?))
+            }
+            None => Ok((None, vec![String::new(); t.rows.len()])),
+        }
+    };
+    let (io, outer_keys) = keyed(outer)?;
+    let (ig, keys) = keyed(inner)?;
     let dx = display(x);
-    let dg = group.map(display);
+    let dg = inner.map(display);
+    // the OUTER values in order of appearance, each with its first row's cell text
+    let mut outers: Vec<(String, String)> = Vec::new();
+    for (r, k) in outer_keys.iter().enumerate() {
+        if !outers.iter().any(|o| &o.0 == k) {
+            let text = io.and_then(|c| t.rows[r].get(c)).cloned().unwrap_or_default();
+            outers.push((k.clone(), text));
+        }
+    }
+    let n_panels = ys.len() * outers.len();
     let mut panels = Vec::new();
-    for (k, y) in ys.iter().enumerate() {
+    for y in ys {
         let iy = t.column(y)?;
         let dy = display(y);
-        // per group: its first row's cell text (the legend) and its points (row, x, y)
-        let mut groups: Vec<(String, String, Vec<(usize, f64, f64)>)> = Vec::new();
-        for (r, key) in keys.iter().enumerate() {
-            let pts = match groups.iter_mut().find(|g| &g.0 == key) {
-                Some(g) => &mut g.2,
-                None => {
-                    let text = ig.and_then(|g| t.rows[r].get(g)).cloned().unwrap_or_default();
-                    groups.push((key.clone(), text, Vec::new()));
-                    &mut groups.last_mut().expect("just pushed").2
+        for (okey, otext) in &outers {
+            // per group: its first row's cell text (the legend) and its points (row, x, y)
+            let mut groups: Vec<(String, String, Vec<(usize, f64, f64)>)> = Vec::new();
+            for (r, key) in keys.iter().enumerate() {
+                if &outer_keys[r] != okey {
+                    continue;
                 }
-            };
-            if let (Some(xv), Some(yv)) = (cell(t, r, ix)?, cell(t, r, iy)?) {
-                pts.push((r, xv * dx.scale, yv * dy.scale));
+                let pts = match groups.iter_mut().find(|g| &g.0 == key) {
+                    Some(g) => &mut g.2,
+                    None => {
+                        let text = ig.and_then(|g| t.rows[r].get(g)).cloned().unwrap_or_default();
+                        groups.push((key.clone(), text, Vec::new()));
+                        &mut groups.last_mut().expect("just pushed").2
+                    }
+                };
+                if let (Some(xv), Some(yv)) = (cell(t, r, ix)?, cell(t, r, iy)?) {
+                    pts.push((r, xv * dx.scale, yv * dy.scale));
+                }
             }
-        }
-        let mut series = Vec::new();
-        for (_, text, mut pts) in groups.into_iter().filter(|g| !g.2.is_empty()) {
-            check_distinct_x(t, x, &pts.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>())?;
-            pts.sort_by(|a, b| a.1.total_cmp(&b.1));
-            let label = match (&dg, text.trim().parse::<f64>()) {
-                (Some(d), Ok(v)) => d.legend(v),
-                (Some(d), Err(_)) => format!("{} = {text}", d.symbol),
-                (None, _) => dy.label.clone(),
+            let mut series = Vec::new();
+            for (_, text, mut pts) in groups.into_iter().filter(|g| !g.2.is_empty()) {
+                check_distinct_x(t, x, &pts.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>())?;
+                pts.sort_by(|a, b| a.1.total_cmp(&b.1));
+                series.push(Series {
+                    label: group_label(dg.as_ref(), &text, &dy),
+                    x: pts.iter().map(|p| p.1).collect(),
+                    y: pts.iter().map(|p| p.2).collect(),
+                    dashed: false,
+                    markers: true,
+                });
+            }
+            let letter = if n_panels > 1 {
+                format!("({}) ", (b'a' + (panels.len() % 26) as u8) as char)
+            } else {
+                String::new()
             };
-            series.push(Series {
-                label,
-                x: pts.iter().map(|p| p.1).collect(),
-                y: pts.iter().map(|p| p.2).collect(),
-                dashed: false,
-                markers: true,
+            let of_outer = outer.map_or(String::new(), |o| {
+                format!(", {}", group_label(Some(&display(o)), otext, &dy))
             });
+            panels.push(Panel::new(
+                format!(
+                    "{letter}{title}{}{}{of_outer}",
+                    if title.is_empty() { "" } else { ": " },
+                    dy.label
+                ),
+                dx.axis(),
+                dy.axis(),
+                series,
+            ));
         }
-        let letter = if ys.len() > 1 {
-            format!("({}) ", (b'a' + k as u8) as char)
-        } else {
-            String::new()
-        };
-        panels.push(Panel::new(
-            format!(
-                "{letter}{title}{}{}",
-                if title.is_empty() { "" } else { ": " },
-                dy.label
-            ),
-            dx.axis(),
-            dy.axis(),
-            series,
-        ));
     }
     Ok(panels)
+}
+
+/// The legend of a curve whose grouping cell reads `text`: `m = 17 kg`, `physics = paper`, or
+/// the y column's label without a group.
+fn group_label(dg: Option<&Display>, text: &str, dy: &Display) -> String {
+    match (dg, text.trim().parse::<f64>()) {
+        (Some(d), Ok(v)) => d.legend(v),
+        (Some(d), Err(_)) => format!("{} = {text}", d.symbol),
+        (None, _) => dy.label.clone(),
+    }
 }
 
 /// Line plots as SVG.
@@ -410,6 +454,24 @@ mod tests {
         // 17 and 17.0 are one group
         let p = panels_of(&format!("{head}17,0.3,0.04,\n17.0,0.5,0.05,\n"), Some("mass_kg")).unwrap();
         assert_eq!(p[0].series.len(), 1);
+    }
+
+    #[test]
+    fn two_group_columns_give_a_panel_per_outer_value() {
+        let csv = "physics,mass_kg,steady_speed_m_s,braking_time_s\n\
+            paper,17,0.3,0.04\nrealistic,17,0.3,0.05\npaper,57,0.3,0.12\nrealistic,57,0.3,0.13\n\
+            paper,17,0.5,0.05\nrealistic,17,0.5,0.06\npaper,57,0.5,0.16\nrealistic,57,0.5,0.17\n";
+        let p = panels_of(csv, Some("physics,mass_kg")).unwrap();
+        assert_eq!(p.len(), 2);
+        assert!(p[0].title.ends_with("physics = paper") && p[1].title.ends_with("physics = realistic"));
+        for panel in &p {
+            let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
+            assert_eq!(labels, ["m = 17 kg", "m = 57 kg"]);
+            assert!(panel.series.iter().all(|s| s.x == [0.3, 0.5]));
+        }
+        assert_eq!(p[1].series[1].y, [0.13, 0.17]);
+        // one group column alone leaves two points per x: refused
+        assert!(panels_of(csv, Some("mass_kg")).is_err());
     }
 
     #[test]
