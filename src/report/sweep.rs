@@ -260,8 +260,7 @@ pub fn line_panels(
         let iy = t.column(y)?;
         let dy = display(y);
         for (okey, otext) in &outers {
-            // per group: its first row's cell text (the legend) and its points (row, x, y)
-            let mut groups: Vec<(String, String, Vec<(usize, f64, f64)>)> = Vec::new();
+            let mut groups: Vec<Curve> = Vec::new();
             for (r, key) in keys.iter().enumerate() {
                 if &outer_keys[r] != okey {
                     continue;
@@ -312,6 +311,10 @@ pub fn line_panels(
     }
     Ok(panels)
 }
+
+/// A curve being collected: its group key, its first row's grouping cell (the legend) and its
+/// points (data row, x, y).
+type Curve = (String, String, Vec<(usize, f64, f64)>);
 
 /// The legend of a curve whose grouping cell reads `text`: `m = 17 kg`, `physics = paper`, or
 /// the y column's label without a group.

@@ -315,7 +315,7 @@ mod tests {
         // the realistic panel (b) title of `simulate --plot`, cut at both edges at 20 px
         let t = "(b) chamber pressures — peak 14.38 MPa in chamber 2 — physics: realistic (cavitation vapour, floor -0.100 MPa, 0.50 % air, end stops)";
         let size = title_size(t, 1000);
-        assert!(size < TITLE_SIZE && size >= MIN_TITLE_SIZE);
+        assert!((MIN_TITLE_SIZE..TITLE_SIZE).contains(&size));
         assert!(text_w(t, size) <= 980, "{} px", text_w(t, size));
         assert_eq!(title_size("Fig. 6", 1000), TITLE_SIZE);
         assert_eq!(title_size(&"x".repeat(2000), 300), MIN_TITLE_SIZE);
