@@ -274,28 +274,19 @@ fn fit_contour_is_drawn_or_refused() {
     .code(2)
     .stderr(predicate::str::contains("--contour: give one level per --response"));
     // a 1-input fit has no heat map to draw it on
-    fit(&[
+    let one = [
         "--response",
         "braking_time_s",
         "--inputs",
         "steady_speed_m_s",
         "--filter",
         "mass_kg=47",
-        "--contour",
-        "0.183s",
-    ])
-    .code(2)
-    .stderr(predicate::str::contains("heat map of a fit of 2 inputs"));
+    ];
+    fit(&[&one[..], &["--contour", "0.183s"]].concat())
+        .code(2)
+        .stderr(predicate::str::contains("heat map of a fit of 2 inputs"));
     // the 1-input plot names the filtered mass
-    fit(&[
-        "--response",
-        "braking_time_s",
-        "--inputs",
-        "steady_speed_m_s",
-        "--filter",
-        "mass_kg=47",
-    ])
-    .success();
+    fit(&one).success();
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("at m = 47 kg"), "no filter in the title");
 }
