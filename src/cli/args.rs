@@ -44,6 +44,10 @@ pub struct ScenarioArgs {
     /// Pulse command edges T_ON,T_OFF, e.g. 10ms,210ms.
     #[arg(long, value_name = "T_ON,T_OFF", allow_hyphen_values = true)]
     pub pulse: Option<String>,
+    /// Switch the command off when the rod reaches this position (from the cap end, like
+    /// initial_position), e.g. 600mm, instead of at T_OFF; not together with --pulse T_ON,T_OFF.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub switch_off_at: Option<String>,
     /// Direction of motion.
     #[arg(long, value_parser = PossibleValuesParser::new(Direction::NAMES), allow_hyphen_values = true)]
     pub direction: Option<String>,
@@ -80,6 +84,13 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
+    /// Run the design of a rule file (`control --out FILE.json`) under its switch-off rule; the
+    /// file's design, start and target apply first, the flags on top.
+    #[arg(long, value_name = "FILE.json")]
+    pub rule: Option<PathBuf>,
+    /// Target of the rule's move (with --rule), e.g. 550mm.
+    #[arg(long, value_name = "Q", requires = "rule", allow_hyphen_values = true)]
+    pub target: Option<String>,
     /// Report the wall-clock time (JSON: solver.wall_time_s). Off by default, so that the same
     /// run prints the same bytes.
     #[arg(long)]
@@ -152,13 +163,22 @@ pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
 impl ScenarioArgs {
     /// The problem these flags describe: file (or default), then the flags, then `--set`.
     pub fn problem(&self) -> Result<Problem, CliError> {
-        let mut p = match &self.problem {
+        self.apply(self.base()?)
+    }
+
+    /// The problem file's problem (or the default one).
+    pub fn base(&self) -> Result<Problem, CliError> {
+        Ok(match &self.problem {
             Some(path) => {
                 let src = super::files::read_input("--problem", path)?;
                 Problem::from_toml(&src, &path.display().to_string())?
             }
             None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
-        };
+        })
+    }
+
+    /// `p` with the flags, then `--set`, applied.
+    pub fn apply(&self, mut p: Problem) -> Result<Problem, CliError> {
         // In the order of SCENARIO_FLAGS (the preset first: the other flags refine it).
         let values = [
             &self.physics,
@@ -170,12 +190,14 @@ impl ScenarioArgs {
             &self.throttle_a,
             &self.throttle_b,
             &self.direction,
+            &self.switch_off_at,
         ];
         for (&(name, flag), value) in SCENARIO_FLAGS.iter().zip(values) {
             if let Some(v) = value {
                 p.set_text(name, v).map_err(|e| e.for_field(flag))?;
             }
         }
+        self.check_one_trigger(&p)?;
         if let Some(pulse) = &self.pulse {
             let edges = parse_list(pulse, Dim::Time).map_err(|cause| InputError::Unit {
                 at: String::new(),
@@ -205,3 +227,38 @@ impl ScenarioArgs {
         Ok(p)
     }
 }
+
+impl ScenarioArgs {
+    /// The falling edge has one trigger: a time (`--pulse`, `--set pulse_off`) or a position
+    /// (`--switch-off-at`, `--set switch_off_position`, a problem file's `switch_off_position`).
+    fn check_one_trigger(&self, file: &Problem) -> Result<(), CliError> {
+        let set = |name: &str| {
+            self.set.iter().any(|a| {
+                split_assignment(a).is_ok_and(|(k, v)| k == name && !v.eq_ignore_ascii_case("none"))
+            })
+        };
+        let time = if self.pulse.is_some() {
+            Some("--pulse")
+        } else if set("pulse_off") {
+            Some("--set pulse_off")
+        } else {
+            None
+        };
+        let position = if self.switch_off_at.is_some() {
+            Some("--switch-off-at")
+        } else if set("switch_off_position") {
+            Some("--set switch_off_position")
+        } else if file.params.switch_off_position.is_some() && time.is_some() {
+            Some("the problem file's switch_off_position")
+        } else {
+            None
+        };
+        match (time, position) {
+            (Some(t), Some(x)) => Err(CliError::Usage(format!(
+                "{t} and {x} both set the falling edge of the command: give a time or a position, not both"
+            ))),
+            _ => Ok(()),
+        }
+    }
+}
+
