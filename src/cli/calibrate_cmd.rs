@@ -11,7 +11,7 @@ use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE
 use advisor::calibrate::{calibrate, free_params, Settings};
 use advisor::params::spec;
 use advisor::problem::InputError;
-use advisor::units::{format_quantity, parse_quantity};
+use advisor::units::{display_unit, format_in, format_significant, parse_quantity};
 use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;
@@ -141,8 +141,10 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
                 "parameter", "start", "fitted", "std. error"
             );
             for ((f, v), u) in c.free.iter().zip(&c.values).zip(&c.uncertainty) {
+                // One unit per row, the fitted value's (not m3 beside ml and mm3).
                 let dim = spec(f.name).map(|s| s.dim);
-                let fq = |x: f64| dim.map_or(format!("{x:e}"), |d| format_quantity(x, d));
+                let unit = dim.map(|d| display_unit(*v, d));
+                let fq = |x: f64| unit.map_or(format_significant(x, 4, 4), |u| format_in(x, u, 4));
                 let _ = writeln!(
                     s,
                     "  {:<22} {:>16} {:>16} {:>16}   {} .. {}{}",

@@ -89,15 +89,6 @@ pub(super) fn signals_json(fits: &[SignalFit]) -> Value {
     Value::Object(m)
 }
 
-fn unit(s: Signal) -> &'static str {
-    match s {
-        Signal::SpoolPosition | Signal::Position => "m",
-        Signal::Velocity => "m/s",
-        Signal::P1 | Signal::P2 => "Pa",
-        Signal::Friction => "N",
-    }
-}
-
 /// The dimension of a signal, for showing it in its display unit (MPa, mm).
 fn dim(s: Signal) -> Dim {
     match s {
@@ -125,7 +116,7 @@ pub(super) fn signals_table(s: &mut String, fits: &[SignalFit]) {
             "  {:<18} {:>8} {:>16} {:>10}  {}{}",
             f.signal.column(),
             f.samples,
-            format!("{:.4e} {}", f.rmse, unit(f.signal)),
+            format_quantity(f.rmse, dim(f.signal)),
             rr,
             rating,
             f.note

@@ -333,6 +333,10 @@ mod tests {
             time_over_limit_s: None,
             end_contact_time_s: None,
             stroke_margin_m: margin,
+            switch_off_time_s: 0.21,
+            final_position_m: 0.4,
+            cycle_time_s: 0.2,
+            switch_off_speed_m_s: speed,
         }
     }
 
