@@ -461,3 +461,148 @@ fn control_bad_input_exits_2_naming_the_flag() {
         .assert()
         .success();
 }
+
+/// `optimize --objective cycle-time` on the move (item 4): `control`'s flags.
+fn cycle_time_args(format: &'static str) -> Vec<&'static str> {
+    let mut args = vec!["optimize", "--objective", "cycle-time"];
+    args.extend(&CONTROL[1..]);
+    args.extend(["--format", format]);
+    args
+}
+
+#[test]
+fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() {
+    let v = json_of(&cycle_time_args("json"));
+    assert_eq!(v["objective"], "cycle-time");
+    let res = &v["results"];
+    assert_eq!(res["feasible"], true, "{v:#}");
+    // One lead, and the rule is that lead alone (one table point).
+    let leads = v["constant_leads"].as_array().unwrap();
+    assert_eq!(leads.len(), 1);
+    assert_eq!(leads[0]["direction"], "extend");
+    let lead = leads[0]["lead_m"].as_f64().unwrap();
+    assert_eq!(v["rules"][0]["leads_m"].as_array().unwrap().len(), 1);
+    assert_eq!(v["rules"][0]["leads_m"][0].as_f64().unwrap(), lead);
+    assert!(lead > 0.0 && lead < 0.5, "{lead}");
+    // By hand: the design, started at 100 mm and switched off at 600 mm - lead, with plain
+    // `simulate --switch-off-at` (no rule file), at five loads across the envelope.
+    let d = &v["design"];
+    let area = |k: &str| d[k].as_f64().map_or("none".to_string(), |a| format!("{a}m2"));
+    let (tol, pmax) = (0.5e-3, 20.63e6);
+    let mut worst = 0.0f64;
+    for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
+        let (opening, response) = (
+            format!("{}m", d["opening_m"].as_f64().unwrap()),
+            format!("{}s", d["response_time_s"].as_f64().unwrap()),
+        );
+        let (ta, tb, off) = (area("throttle_a_m2"), area("throttle_b_m2"), format!("{}m", 0.6 - lead));
+        let r = json_of(&[
+            "simulate", "--mass", mass, "--opening", &opening, "--response-time", &response,
+            "--throttle-a", &ta, "--throttle-b", &tb, "--set", "initial_position=100mm",
+            "--switch-off-at", &off, "--format", "json",
+        ]);
+        let m = &r["metrics"];
+        let x = m["final_position_m"].as_f64().unwrap();
+        assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
+        assert!(m["peak_pressure_pa"].as_f64().unwrap() <= pmax, "{mass}");
+        worst = worst.max(m["cycle_time_s"].as_f64().unwrap());
+    }
+    // The answer's worst cycle time is that of those runs (the ends of the envelope are among
+    // them and set it), to the solver's tolerance: the answer's runs locate the switch-off by
+    // the rule's event (distance to go = lead), these by the position event (measured 1.4e-6).
+    let answer = res["worst_cycle_time_s"].as_f64().unwrap();
+    assert!((answer - worst).abs() <= 1e-5 * worst, "{answer} vs {worst}");
+    // The comparison hint is a command line that runs.
+    let cmd = v["compare"]["command"].as_str().unwrap();
+    assert!(cmd.starts_with("advisor control --from 100mm --target 600mm"), "{cmd}");
+    let mut words: Vec<&str> = cmd.split_whitespace().skip(1).collect();
+    words.extend(["--format", "json"]);
+    let c = json_of(&words);
+    assert!(c["results"]["worst_cycle_time_s"].as_f64().unwrap() > 0.0);
+    // The table says the same.
+    advisor()
+        .args(cycle_time_args("table"))
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("one constant lead per direction"))
+        .stdout(predicates::str::contains(format!("extend   {:.3} mm", lead * 1e3)))
+        .stdout(predicates::str::contains("compare: `advisor control"));
+}
+
+#[test]
+fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
+    for (args, needle) in [
+        (vec!["optimize", "--pmax", "20.63MPa", "--from", "100mm"], "--from"),
+        (vec!["optimize", "--pmax", "20.63MPa", "--tolerance", "1mm"], "--tolerance"),
+        (
+            vec!["optimize", "--objective", "cycle-time", "--pmax", "20.63MPa", "--target", "600mm"],
+            "--from and --target",
+        ),
+        (
+            vec![
+                "optimize", "--objective", "cycle-time", "--pmax", "20.63MPa", "--from", "100mm",
+                "--target", "600mm", "--speed", "1m/s",
+            ],
+            "--speed",
+        ),
+        (
+            vec![
+                "optimize", "--objective", "cycle-time", "--pmax", "20.63MPa", "--from", "100mm",
+                "--target", "900mm",
+            ],
+            "--target",
+        ),
+        (vec!["report", "--objective", "cycle-time", "--pmax", "20.63MPa"], "cycle-time"),
+        // A list of directions is an envelope's: one run takes one.
+        (vec!["simulate", "--direction", "extend,retract"], "--direction"),
+        (vec!["simulate", "--direction", "up"], "not a direction"),
+    ] {
+        advisor()
+            .args(&args)
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(needle));
+    }
+}
+
+#[test]
+fn control_report_has_every_section_and_figure() {
+    use advisor::report::design::control_program::PROGRAM_SECTIONS;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--direction", "extend,retract", "--report", out.to_str().unwrap()]);
+    advisor().args(&args).assert().success();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for (i, heading) in PROGRAM_SECTIONS.iter().enumerate() {
+        assert!(md.contains(&format!("## {}. {heading}", i + 1)), "{heading}\n{md}");
+        assert!(html.contains(heading), "{heading}");
+    }
+    let svg = |name: &str| {
+        let s = std::fs::read_to_string(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(s.contains("<svg") && s.trim_end().ends_with("</svg>"), "{name}");
+        assert!(md.contains(&format!("]({name})")), "{name} not linked");
+        s
+    };
+    // The lightest and heaviest load in both directions, with the tolerance band.
+    let landing = svg("landing.svg");
+    for label in ["17 kg, extend", "57 kg, extend", "17 kg, retract", "57 kg, retract", "+0.5 mm"] {
+        assert!(landing.contains(label), "{label}");
+    }
+    assert!(svg("rule.svg").contains("envelope points, retract"));
+    let error = svg("error-across-loads.svg");
+    assert!(error.contains("lightest load") && error.contains("heaviest load"));
+    assert!(svg("cycle-time-tolerance.svg").contains("tolerance asked"));
+    // The error table goes beyond the envelope on both sides; the tolerance table has the
+    // tolerance asked and three more.
+    assert!(md.contains("| outside |") && md.contains("| inside |"));
+    let tolerance_rows = md
+        .lines()
+        .skip_while(|l| !l.contains("| tolerance | worst cycle time"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .count();
+    assert_eq!(tolerance_rows, 4, "{md}");
+    assert!(md.contains("| 0.500 mm |"));
+}

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 
 /// The commands in the order their examples build on each other.
-const ORDER: [&str; 12] = [
+const ORDER: [&str; 13] = [
     "params",
     "simulate",
     "sweep",
@@ -17,6 +17,7 @@ const ORDER: [&str; 12] = [
     "fit",
     "predict",
     "optimize",
+    "control",
     "report",
     "fmu",
 ];

@@ -48,8 +48,9 @@ pub struct ScenarioArgs {
     /// initial_position), e.g. 600mm, instead of at T_OFF; not together with --pulse T_ON,T_OFF.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub switch_off_at: Option<String>,
-    /// Direction of motion.
-    #[arg(long, value_parser = PossibleValuesParser::new(Direction::NAMES), allow_hyphen_values = true)]
+    /// Direction of motion: extend or retract (`control` and `optimize --objective cycle-time`
+    /// take both, extend,retract: the move and the return move).
+    #[arg(long, value_parser = direction_names, allow_hyphen_values = true)]
     pub direction: Option<String>,
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
@@ -104,6 +105,10 @@ pub enum ObjectiveArg {
     BrakingTime,
     /// Maximise steady speed subject to peak <= pmax and braking time <= tmax.
     Speed,
+    /// Minimise the worst cycle time of the move --from -> --target over the --mass envelope,
+    /// switching off at one constant lead per direction (`advisor control` designs a speed ->
+    /// lead table for the same problem).
+    CycleTime,
 }
 
 #[derive(Debug, Args)]
@@ -143,8 +148,42 @@ pub struct OptimizeArgs {
     /// Write the control-program settings (switch-off lead over speeds x masses) as CSV or JSON (by extension).
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
+    /// Start of the move of --objective cycle-time, from the cap end, e.g. 100mm.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub from: Option<String>,
+    /// Target of the move of --objective cycle-time, e.g. 600mm.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Positioning tolerance of --objective cycle-time (default 0.5mm).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub tolerance: Option<String>,
+    /// Masses of the --objective cycle-time envelope when --mass is a range without :COUNT
+    /// (default 3).
+    #[arg(long, allow_hyphen_values = true)]
+    pub mass_points: Option<usize>,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
+}
+
+/// `--direction`: a direction's name, or a comma-separated list of them (an envelope's
+/// directions); a list where one direction is expected is refused where it is read.
+fn direction_names(text: &str) -> Result<String, String> {
+    for name in text.split(',').map(str::trim) {
+        if !Direction::NAMES.contains(&name) {
+            return Err(format!(
+                "{} is not a direction (possible values: {})",
+                quote(name),
+                Direction::NAMES.join(", ")
+            ));
+        }
+    }
+    Ok(text.to_string())
+}
+
+/// The first flag of `given` (flag, whether it was given) that was given: the one a "not with
+/// this option" error names.
+pub fn first_given<'a>(given: &[(&'a str, bool)]) -> Option<&'a str> {
+    given.iter().find(|(_, g)| *g).map(|(f, _)| *f)
 }
 
 /// Split `NAME=VALUE`.

@@ -4,7 +4,9 @@
 
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
-use super::files;
+use super::{files, report_files};
+use advisor::control::program::program_study;
+use advisor::report::design::control_program::{build_program, ProgramInput};
 use super::optimize_cmd::design_space_of;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
@@ -39,13 +41,13 @@ pub struct ControlArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub stroke_margin: Option<String>,
     /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
-    #[arg(long, value_name = "NAME,NAME...")]
+    #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Masses of the envelope when --mass is a range without :COUNT.
-    #[arg(long, default_value_t = DEFAULT_MASS_POINTS)]
+    #[arg(long, default_value_t = DEFAULT_MASS_POINTS, allow_hyphen_values = true)]
     pub mass_points: usize,
     /// Design evaluations of the search at most (each simulates every envelope point).
-    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS, allow_hyphen_values = true)]
     pub max_evaluations: usize,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
@@ -57,6 +59,12 @@ pub struct ControlArgs {
     /// Write the rule as an IEC 61131-3 Structured Text FUNCTION_BLOCK.
     #[arg(long, value_name = "FILE.st")]
     pub out_st: Option<PathBuf>,
+    /// Write the control-program report into DIR: index.html, report.md and its SVG figures
+    /// (landing of the lightest and heaviest load, the rule, the error across the loads, the
+    /// cycle time against the tolerance; the last one runs the search again at 3 more
+    /// tolerances).
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
     /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
     /// simulate.
     #[command(flatten)]
@@ -230,6 +238,16 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     }
     if let Some(path) = &args.out_st {
         files::write_file("--out-st", path, st::structured_text(&file))?;
+    }
+    if let Some(dir) = &args.report {
+        let study = program_study(&problem, &spec, &r);
+        let report = build_program(ProgramInput {
+            problem: &problem,
+            spec: &spec,
+            result: &r,
+            study: &study,
+        })?;
+        report_files::write_report(dir, &report)?;
     }
     let text = match args.format {
         Format::Json => format!("{:#}\n", result_json(&spec, &r, &file)),

@@ -9,6 +9,7 @@
 mod args;
 mod calibrate_cmd;
 mod control_cmd;
+mod cycle_time_cmd;
 mod error;
 mod files;
 pub mod fit_cmd;
@@ -50,10 +51,12 @@ pub enum Command {
     /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
     #[command(after_help = "Examples:\n  advisor plot-sweep --data sweep.csv --x opening_m --y peak_pressure_pa --group mass_kg --out peak.svg")]
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
-    /// Find the fastest-braking design under a pressure limit.
+    /// Find the fastest-braking design under a pressure limit (or, with --objective cycle-time, the
+    /// least cycle time of a move with one constant switch-off lead).
     #[command(after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,throttle_b --format json")]
     Optimize(OptimizeArgs),
     /// Design valve settings and a switch-off rule (speed -> lead) that stop the rod on a target for every load of an envelope, in the least cycle time; Structured Text for the PLC.
+    #[command(after_help = "Examples:\n  advisor control --from 100mm --target 600mm --pmax 20.63MPa --mass 17kg..57kg --out rule.json --out-st rule.st\n  advisor simulate --rule rule.json --mass 40kg")]
     Control(control_cmd::ControlArgs),
     /// Optimise (or take the given design with --no-optimize) and write a design report: HTML + Markdown with SVG figures.
     #[command(after_help = "Examples:\n  advisor report --pmax 20.63MPa --mass 47kg --out report")]
@@ -149,6 +152,9 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Sweep(args) => sweep_cmd::run(&args),
         Command::Merge(args) => merge_cmd::run(&args),
         Command::PlotSweep(args) => plot_sweep_cmd::run(&args),
+        Command::Optimize(args) if args.objective == args::ObjectiveArg::CycleTime => {
+            cycle_time_cmd::run(&args)
+        }
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Control(args) => control_cmd::run(&args),
         Command::Report(args) => report_cmd::run(&args),

@@ -1,6 +1,6 @@
 //! `advisor optimize`: flags → optimizer settings, progress on stderr, table or JSON.
 
-use super::args::{Format, ObjectiveArg, OptimizeArgs};
+use super::args::{first_given, Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
 use super::output::metrics_table;
 use super::report_files;
@@ -117,8 +117,27 @@ impl Observer<Evaluation> for Progress {
     }
 }
 
+/// The flags only cycle-time reads, refused with the other objectives.
+fn check_move_flags(args: &OptimizeArgs) -> Result<(), CliError> {
+    if args.objective == ObjectiveArg::CycleTime {
+        return Ok(());
+    }
+    match first_given(&[
+        ("--from", args.from.is_some()),
+        ("--target", args.target.is_some()),
+        ("--tolerance", args.tolerance.is_some()),
+        ("--mass-points", args.mass_points.is_some()),
+    ]) {
+        Some(flag) => Err(CliError::Usage(format!(
+            "{flag} states a move: it is read by --objective cycle-time only"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// The optimizer settings the flags describe.
 pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Settings, CliError> {
+    check_move_flags(args)?;
     report_files::control_format(args)?;
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     let mut s = Settings::new(pmax);
@@ -142,11 +161,18 @@ pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Setting
     s.objective = match args.objective {
         ObjectiveArg::BrakingTime => Objective::BrakingTime,
         ObjectiveArg::Speed => Objective::Speed,
+        // `optimize` runs it before settings are made; `report` reports one design.
+        ObjectiveArg::CycleTime => {
+            return Err(CliError::Usage(
+                "--objective cycle-time is a move over a load envelope: run `advisor optimize --objective cycle-time` (or `advisor control --report DIR` for its report)".into(),
+            ))
+        }
     };
     s.validate()?;
     Ok(s)
 }
 
+/// `advisor optimize` but `--objective cycle-time` (`cycle_time_cmd`, dispatched by the caller).
 pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let problem = args.scenario.problem()?;
     let s = settings(args, &problem)?;

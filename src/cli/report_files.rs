@@ -45,6 +45,24 @@ fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
     super::files::write_file(flag, path, text)
 }
 
+/// Write `report` into `dir` (`--report DIR`): index.html, report.md and its SVG figures.
+pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
+    write("--report", &dir.join("index.html"), &html::to_html(report))?;
+    let md = markdown::to_markdown(report);
+    write("--report", &dir.join("report.md"), &md.text)?;
+    for (name, svg) in &md.files {
+        write("--report", &dir.join(name), svg)?;
+    }
+    eprintln!(
+        "report written to {} and {} ({} figures)",
+        dir.join("index.html").display(),
+        dir.join("report.md").display(),
+        md.files.len()
+    );
+    Ok(())
+}
+
 /// Write the report directory and/or the control file if the flags ask for them
 /// (`default_dir` is used when no `--report` was given, for `advisor report`).
 pub(super) fn write_outputs(
@@ -68,19 +86,7 @@ pub(super) fn write_outputs(
                 spelling: &FLAGS,
                 analysis: &analysis,
             })?;
-            std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-            write("--report", &dir.join("index.html"), &html::to_html(&report))?;
-            let md = markdown::to_markdown(&report);
-            write("--report", &dir.join("report.md"), &md.text)?;
-            for (name, svg) in &md.files {
-                write("--report", &dir.join(name), svg)?;
-            }
-            eprintln!(
-                "report written to {} and {} ({} figures)",
-                dir.join("index.html").display(),
-                dir.join("report.md").display(),
-                md.files.len()
-            );
+            write_report(dir, &report)?;
             Some(report.control)
         }
         None if format.is_some() => Some(analysis::control_table(problem, &r.best.design)?),

@@ -30,6 +30,7 @@
 //! at the envelope points and at the masses between them; where an in-between mass lands
 //! outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at most).
 
+pub mod program;
 pub mod rule_file;
 pub mod search;
 pub mod st;

@@ -16,6 +16,7 @@ use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_fixed, format_quantity, Dim};
 
+pub mod control_program;
 mod studies;
 
 use studies::{map_figures, sensitivity};

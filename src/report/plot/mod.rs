@@ -41,9 +41,10 @@
 //! Files by concept: `canvas` (style, text, ranges and ticks shared by all figures),
 //! `panels` (line panels and their axes), `legend` (where a panel's legend goes and how it
 //! is drawn), `heatmap` (cells, axes and colour bar), `contour` (the iso-line on a heat
-//! map), `tornado` (the sensitivity bar chart).
+//! map), `tornado` (the sensitivity bar chart), `control` (the control-program report's figures).
 
 mod canvas;
+pub mod control;
 mod contour;
 mod heatmap;
 mod legend;

@@ -1,0 +1,197 @@
+//! The studies of a control program's report (issue 14, item 5), simulated here so that the
+//! report layer only draws them:
+//!
+//! * **Landing**: position and speed against time near the target for the lightest and the
+//!   heaviest load of each direction, under the rule ([`crate::simulate::simulate_with`]),
+//!   sampled every [`TRACE_STEP_S`] from [`WINDOW_BEFORE_S`] before the falling edge to the stop.
+//! * **Error across the loads**: the final position − target under the rule at
+//!   [`LOAD_SCAN_POINTS`] masses across the envelope's range (and as far again as
+//!   [`LOAD_SCAN_OVERHANG`] of it beyond each end, where the rule was not proven).
+//! * **Cycle time against the tolerance**: the whole `control` search again at the tolerance
+//!   asked times each of [`TOLERANCE_FACTORS`]: the worst cycle time each search reaches (NaN
+//!   where no design lands within it), and the best one known at each tolerance: a design that
+//!   lands within a tighter tolerance lands within a looser one too, at the same cycle time, so
+//!   the best known is the running minimum over the tighter ones. The search is local (compass
+//!   search from the baseline): where the two differ, the search at that tolerance stopped in a
+//!   slower design than one found at a tighter tolerance.
+
+use super::{control, point_problem, ControlResult, ControlSpec, Point};
+use crate::problem::{Direction, Problem};
+use crate::simulate::{simulate_with, Options};
+use rayon::prelude::*;
+
+/// Sampling interval of the landing traces, s.
+pub const TRACE_STEP_S: f64 = 5e-4;
+/// The landing traces start this long before the falling edge, s.
+pub const WINDOW_BEFORE_S: f64 = 0.05;
+/// Masses of the error scan.
+pub const LOAD_SCAN_POINTS: usize = 13;
+/// The error scan reaches this fraction of the envelope's mass range beyond each end.
+pub const LOAD_SCAN_OVERHANG: f64 = 0.25;
+/// Tolerances of the cycle-time study, as multiples of the one asked.
+pub const TOLERANCE_FACTORS: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
+
+/// Position and speed near the target of one load under the rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Landing {
+    pub point: Point,
+    pub time_s: Vec<f64>,
+    pub position_m: Vec<f64>,
+    /// |v|, m/s.
+    pub speed_m_s: Vec<f64>,
+    pub switch_off_time_s: f64,
+    /// Rising edge plus the cycle time: where the rod stopped, s.
+    pub stop_time_s: f64,
+}
+
+/// Final position − target under the rule across the loads, one direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadScan {
+    pub direction: Direction,
+    pub mass_kg: Vec<f64>,
+    /// m; NaN where the run failed.
+    pub error_m: Vec<f64>,
+}
+
+/// The worst cycle time `control` reaches at each tolerance (ascending).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ToleranceScan {
+    pub tolerance_m: Vec<f64>,
+    /// The search at this tolerance, s; NaN where no design lands every point within it.
+    pub searched_s: Vec<f64>,
+    /// The best known at this tolerance (module docs), s; NaN where none is.
+    pub best_known_s: Vec<f64>,
+}
+
+/// Everything the control-program report shows besides the `control` answer itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProgramStudy {
+    pub landings: Vec<Landing>,
+    pub scans: Vec<LoadScan>,
+    pub tolerance: ToleranceScan,
+}
+
+/// The lightest and the heaviest load of each direction under the rule.
+fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landing> {
+    let (lo, hi) = spec.mass_range();
+    let points: Vec<Point> = spec
+        .directions
+        .iter()
+        .flat_map(|&direction| {
+            let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
+            masses.into_iter().map(move |mass_kg| Point {
+                mass_kg,
+                direction,
+            })
+        })
+        .collect();
+    points
+        .par_iter()
+        .filter_map(|pt| {
+            let rule = r.best.rule(pt.direction)?;
+            let p = point_problem(base, spec, &r.best.design, pt);
+            let sim = simulate_with(&p, &Options { keep_steps: true }, Some(rule)).ok()?;
+            let m = &sim.metrics;
+            let from = m.switch_off_time_s - WINDOW_BEFORE_S;
+            let stop = p.params.pulse_on + m.cycle_time_s;
+            let rows: Vec<_> = sim
+                .trace(TRACE_STEP_S)
+                .into_iter()
+                .filter(|row| row.time_s >= from && row.time_s <= stop + WINDOW_BEFORE_S)
+                .collect();
+            Some(Landing {
+                point: *pt,
+                time_s: rows.iter().map(|r| r.time_s).collect(),
+                position_m: rows.iter().map(|r| r.position_m).collect(),
+                speed_m_s: rows.iter().map(|r| r.velocity_m_s.abs()).collect(),
+                switch_off_time_s: m.switch_off_time_s,
+                stop_time_s: stop,
+            })
+        })
+        .collect()
+}
+
+/// The error scan of each direction (module docs).
+fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan> {
+    let (lo, hi) = spec.mass_range();
+    let over = LOAD_SCAN_OVERHANG * (hi - lo).max(0.2 * hi);
+    let (a, b) = ((lo - over).max(0.5 * lo), hi + over);
+    let n = LOAD_SCAN_POINTS;
+    let masses: Vec<f64> = (0..n)
+        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .collect();
+    spec.directions
+        .iter()
+        .filter_map(|&direction| {
+            let rule = r.best.rule(direction)?;
+            let (_, target) = spec.move_of(direction);
+            let error_m = masses
+                .par_iter()
+                .map(|&mass_kg| {
+                    let pt = Point {
+                        mass_kg,
+                        direction,
+                    };
+                    let p = point_problem(base, spec, &r.best.design, &pt);
+                    simulate_with(&p, &Options::default(), Some(rule))
+                        .map_or(f64::NAN, |s| s.metrics.final_position_m - target)
+                })
+                .collect();
+            Some(LoadScan {
+                direction,
+                mass_kg: masses.clone(),
+                error_m,
+            })
+        })
+        .collect()
+}
+
+/// The cycle-time study (module docs); the tolerance asked reuses `r`.
+fn tolerance_scan(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> ToleranceScan {
+    let tolerance_m: Vec<f64> = TOLERANCE_FACTORS
+        .iter()
+        .map(|f| f * spec.tolerance_m)
+        .collect();
+    let searched_s: Vec<f64> = TOLERANCE_FACTORS
+        .iter()
+        .zip(&tolerance_m)
+        .map(|(&f, &tol)| {
+            let answer = if f == 1.0 {
+                Some(r.clone())
+            } else {
+                let mut s = spec.clone();
+                s.tolerance_m = tol;
+                control(base, &s).ok()
+            };
+            answer
+                .filter(|a| a.feasible)
+                .map_or(f64::NAN, |a| a.worst_cycle_time_s())
+        })
+        .collect();
+    let mut best = f64::INFINITY;
+    let best_known_s = searched_s
+        .iter()
+        .map(|&c| {
+            best = best.min(if c.is_nan() { f64::INFINITY } else { c });
+            if best.is_finite() {
+                best
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    ToleranceScan {
+        tolerance_m,
+        searched_s,
+        best_known_s,
+    }
+}
+
+/// The studies of the report of `r`, the answer of `control` for `spec`.
+pub fn program_study(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> ProgramStudy {
+    ProgramStudy {
+        landings: landings(base, spec, r),
+        scans: scans(base, spec, r),
+        tolerance: tolerance_scan(base, spec, r),
+    }
+}

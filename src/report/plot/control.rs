@@ -1,0 +1,229 @@
+//! The figures of the control-program report (issue 14, item 5), drawn as line panels
+//! ([`panels_svg`]) from studies computed below the report layer
+//! ([`crate::control::program`]): the landing of the lightest and heaviest load, the rule with
+//! the envelope points on it, the positioning error across the loads and the cycle time
+//! against the tolerance. Values in display units: mm, m/s, kg, s.
+
+use super::{panels_svg, Marker, Panel, PlotError, Series};
+use crate::control::program::{Landing, LoadScan, ToleranceScan};
+use crate::problem::Direction;
+use crate::simulate::SwitchOffRule;
+
+/// Width of the figures, px.
+const WIDTH: u32 = 900;
+/// Height of one panel, px.
+const PANEL_HEIGHT: u32 = 320;
+/// mm per m.
+const MM: f64 = 1e3;
+/// The settling panel shows the landing from where the rod comes this close to the target, mm.
+const SETTLING_WINDOW_MM: f64 = 2.0;
+
+fn line(label: String, x: Vec<f64>, y: Vec<f64>) -> Series {
+    Series {
+        label,
+        x,
+        y,
+        dashed: false,
+        markers: false,
+    }
+}
+
+/// Points drawn unconnected: a NaN between every two breaks the line into single points, which
+/// the panels draw as dots.
+fn dots(label: String, pts: &[(f64, f64)]) -> Series {
+    let mut x = Vec::with_capacity(2 * pts.len());
+    let mut y = Vec::with_capacity(2 * pts.len());
+    for &(a, b) in pts {
+        x.extend([a, f64::NAN]);
+        y.extend([b, f64::NAN]);
+    }
+    line(label, x, y)
+}
+
+/// The target and the tolerance band as horizontal lines, mm.
+fn band(target_mm: f64, tolerance_mm: f64) -> Vec<Marker> {
+    vec![
+        Marker {
+            x: target_mm + tolerance_mm,
+            label: format!("+{tolerance_mm} mm"),
+        },
+        Marker {
+            x: target_mm - tolerance_mm,
+            label: format!("-{tolerance_mm} mm"),
+        },
+    ]
+}
+
+fn load_label(l: &Landing) -> String {
+    format!("{} kg, {}", l.point.mass_kg, l.point.direction.name())
+}
+
+/// (a) position and (b) the settling within `SETTLING_WINDOW_MM` of the target against time,
+/// (c) speed, one line per load; the falling edges marked, the tolerance band around the
+/// target.
+pub fn landing_svg(
+    landings: &[Landing],
+    target_of: impl Fn(Direction) -> f64,
+    tolerance_m: f64,
+) -> Result<String, PlotError> {
+    let position = landings
+        .iter()
+        .map(|l| {
+            let target = target_of(l.point.direction);
+            // Distance to the target, so that both directions share one axis.
+            let to_go = l.position_m.iter().map(|x| (x - target) * MM).collect();
+            line(load_label(l), l.time_s.clone(), to_go)
+        })
+        .collect();
+    // From the first sample within the window on: the settling, at a scale that shows the band.
+    let settling = landings
+        .iter()
+        .map(|l| {
+            let target = target_of(l.point.direction);
+            let first = l
+                .position_m
+                .iter()
+                .position(|x| ((x - target) * MM).abs() <= SETTLING_WINDOW_MM)
+                .unwrap_or(l.position_m.len());
+            let to_go = l.position_m[first..].iter().map(|x| (x - target) * MM).collect();
+            line(load_label(l), l.time_s[first..].to_vec(), to_go)
+        })
+        .collect();
+    let speed = landings
+        .iter()
+        .map(|l| line(load_label(l), l.time_s.clone(), l.speed_m_s.clone()))
+        .collect();
+    let markers: Vec<Marker> = landings
+        .iter()
+        .map(|l| Marker {
+            x: l.switch_off_time_s,
+            label: format!("off, {} kg", l.point.mass_kg),
+        })
+        .collect();
+    let a = Panel {
+        markers: markers.clone(),
+        hlines: band(0.0, tolerance_m * MM),
+        ..Panel::new(
+            "(a) position near the target",
+            "time (s)",
+            "position - target (mm)",
+            position,
+        )
+    };
+    let b = Panel {
+        hlines: band(0.0, tolerance_m * MM),
+        ..Panel::new(
+            format!("(b) settling, within {SETTLING_WINDOW_MM} mm of the target"),
+            "time (s)",
+            "position - target (mm)",
+            settling,
+        )
+    };
+    let c = Panel {
+        markers,
+        ..Panel::new("(c) speed", "time (s)", "speed |v| (m/s)", speed)
+    };
+    panels_svg(&[a, b, c], WIDTH, PANEL_HEIGHT)
+}
+
+/// The rule of each direction (lead against speed, the table's points joined as the controller
+/// interpolates them) with the envelope points (speed at the falling edge, lead that lands
+/// them) as dots.
+pub fn rule_svg(
+    rules: &[(Direction, SwitchOffRule)],
+    points: &[(Direction, f64, f64)],
+) -> Result<String, PlotError> {
+    let mut series = Vec::new();
+    for (d, rule) in rules {
+        let mut s = line(
+            format!("rule, {}", d.name()),
+            rule.speeds_m_s.clone(),
+            rule.leads_m.iter().map(|l| l * MM).collect(),
+        );
+        s.markers = true;
+        series.push(s);
+        let pts: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.0 == *d)
+            .map(|p| (p.1, p.2 * MM))
+            .collect();
+        series.push(dots(format!("envelope points, {}", d.name()), &pts));
+    }
+    let panel = Panel::new(
+        "switch-off lead against the speed measured at switch-off",
+        "speed at switch-off (m/s)",
+        "lead (mm)",
+        series,
+    );
+    panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
+}
+
+/// Final position − target across the loads, the envelope's ends marked, the tolerance band.
+pub fn error_across_loads_svg(
+    scans: &[LoadScan],
+    envelope_kg: (f64, f64),
+    tolerance_m: f64,
+) -> Result<String, PlotError> {
+    let series = scans
+        .iter()
+        .map(|s| {
+            let mut l = line(
+                s.direction.name().to_string(),
+                s.mass_kg.clone(),
+                s.error_m.iter().map(|e| e * MM).collect(),
+            );
+            l.markers = true;
+            l
+        })
+        .collect();
+    let panel = Panel {
+        markers: vec![
+            Marker {
+                x: envelope_kg.0,
+                label: "lightest load".into(),
+            },
+            Marker {
+                x: envelope_kg.1,
+                label: "heaviest load".into(),
+            },
+        ],
+        hlines: band(0.0, tolerance_m * MM),
+        ..Panel::new(
+            "positioning error under the rule across the loads",
+            "mass (kg)",
+            "final position - target (mm)",
+            series,
+        )
+    };
+    panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
+}
+
+/// The worst cycle time against the tolerance, searched and best known, the one asked marked.
+pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, PlotError> {
+    let tol: Vec<f64> = scan.tolerance_m.iter().map(|t| t * MM).collect();
+    let mut searched = line(
+        "the search at this tolerance".into(),
+        tol.clone(),
+        scan.searched_s.clone(),
+    );
+    searched.markers = true;
+    let mut best = line(
+        "best known (this or a tighter tolerance)".into(),
+        tol,
+        scan.best_known_s.clone(),
+    );
+    best.dashed = true;
+    let panel = Panel {
+        markers: vec![Marker {
+            x: asked_m * MM,
+            label: "tolerance asked".into(),
+        }],
+        ..Panel::new(
+            "worst cycle time over the envelope against the positioning tolerance",
+            "tolerance (mm)",
+            "worst cycle time (s)",
+            vec![searched, best],
+        )
+    };
+    panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
+}
