@@ -153,7 +153,7 @@ pub struct OptimizeArgs {
     /// With --samples: simulate only shard I of N of the samples (0-based, global index I mod
     /// N) and write them as a part file for `advisor merge`, which computes the statistics.
     /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "I/N", value_parser = super::sweep_cmd::parse_shard, allow_hyphen_values = true)]
+    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
     pub shard: Option<advisor::study::shard::Shard>,
     /// With --shard: write the part to this file instead of stdout.
     #[arg(long, value_name = "FILE")]
@@ -214,6 +214,11 @@ fn direction_names(text: &str) -> Result<String, String> {
 /// this option" error names.
 pub fn first_given<'a>(given: &[(&'a str, bool)]) -> Option<&'a str> {
     given.iter().find(|(_, g)| *g).map(|(f, _)| *f)
+}
+
+/// `--shard I/N` (sweep, optimize), named in the message (clap adds the flag; exit 2).
+pub(super) fn parse_shard(text: &str) -> Result<advisor::study::shard::Shard, String> {
+    advisor::study::shard::Shard::parse(text).map_err(|e| e.to_string())
 }
 
 /// Split `NAME=VALUE`.

@@ -53,14 +53,10 @@ pub struct SweepArgs {
     /// Run only shard I of N (0-based): the rows whose global index is I mod N, written as a
     /// part file for `advisor merge` (a header line with the sweep's id, a `row` column/key).
     /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
+    #[arg(long, value_name = "I/N", value_parser = super::args::parse_shard, allow_hyphen_values = true)]
     pub shard: Option<Shard>,
 }
 
-/// `--shard I/N`, named in the message (clap adds the flag; exit 2).
-pub(super) fn parse_shard(text: &str) -> Result<Shard, String> {
-    Shard::parse(text).map_err(|e| e.to_string())
-}
 
 impl From<SweepFormat> for RowFormat {
     fn from(f: SweepFormat) -> Self {
