@@ -243,3 +243,102 @@ fn report_bad_input_exits_2_without_writing() {
         .code(2);
     assert!(!out.exists());
 }
+
+/// Issue 13, item 8: `report` takes the envelope flags and shows the envelope (both directions
+/// across the mass range, the worst point marked), the uncertainty corners, the fragility, the
+/// real-oil check and, sampled, the Monte Carlo histograms — the optimizer's numbers.
+#[test]
+fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    let run = advisor()
+        .args([
+            "report",
+            "--pmax",
+            "20.63MPa",
+            "--mass",
+            "17kg..57kg",
+            "--direction",
+            "extend,retract",
+            "--uncertain",
+            "bulk_modulus=±15%",
+            "--samples",
+            "20",
+            "--free",
+            "opening,response_time",
+            "--format",
+            "json",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let json: Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    let md = read(&out.join("report.md"));
+    let html = read(&out.join("index.html"));
+    let section = md
+        .split("## 10. Operating envelope, uncertainty and fragility\n")
+        .nth(1)
+        .expect("the envelope section")
+        .split("\n## ")
+        .next()
+        .unwrap()
+        .to_string();
+    // The envelope figure: both directions, the worst point marked, pmax drawn.
+    let svg = read(&out.join("envelope.svg"));
+    for needle in [
+        "extend, nominal parameters",
+        "retract, worst over the uncertainty box",
+        "realistic physics",
+        "worst braking time: ",
+        "worst peak: ",
+        "pmax 20.63 MPa",
+    ] {
+        assert!(svg.contains(needle), "envelope.svg lacks {needle}");
+    }
+    let worst_bt = json["envelope"]["worst"]["braking_time_s"].as_f64().unwrap();
+    let worst_at = &json["envelope"]["worst"]["at"];
+    let mass = worst_at["mass_kg"].as_f64().unwrap();
+    let worst_label = format!(
+        "worst braking time: {} {}",
+        format_quantity(mass, Dim::Mass),
+        worst_at["direction"].as_str().unwrap()
+    );
+    assert!(svg.contains(&worst_label), "{worst_label}");
+    assert!(section.contains("(envelope.svg)"));
+    // The corners: nominal and both ends of the box, the worst one the envelope's worst.
+    for row in ["| nominal |", "| bulk_modulus -15 % |", "| bulk_modulus +15 % |"] {
+        assert!(section.contains(row), "corners table lacks {row}");
+    }
+    assert!(section.contains(&format!("{worst_bt:.4} s")), "{worst_bt}");
+    // Fragility, real-oil check and Monte Carlo, with the JSON's numbers.
+    let rob = &json["robustness"];
+    let spread = rob["braking_time_spread_s"].as_f64().unwrap();
+    assert!(section.contains(&format!("{spread:.4} s")), "{spread}");
+    let real_peak = json["realistic"]["metrics"]["peak_pressure_pa"].as_f64().unwrap();
+    assert!(section.contains("Real-oil check"));
+    assert!(section.contains(&format!("{:.3} MPa", real_peak / 1e6)), "{real_peak}");
+    let rel = &json["reliability"];
+    assert_eq!(rel["samples"], 20);
+    let p95 = rel["braking_time_p95_s"].as_f64().unwrap();
+    assert!(section.contains(&format!("{p95:.4} s")), "{p95}");
+    let mc = read(&out.join("monte-carlo.svg"));
+    assert!(mc.contains("20 samples") && mc.contains("pmax") && mc.contains("median"));
+    assert!(html.contains("<h2>10. Operating envelope, uncertainty and fragility</h2>"));
+    assert!(html.contains("P(peak &gt; pmax)") || html.contains("P(peak > pmax)"));
+
+    // Without --samples and --uncertain the section says what adds them.
+    let out2 = dir.path().join("rep2");
+    advisor()
+        .args(["report", "--pmax", "20.63MPa", "--mass", "47kg"])
+        .args(["--free", "opening,response_time"])
+        .arg("--out")
+        .arg(&out2)
+        .assert()
+        .success();
+    let md2 = read(&out2.join("report.md"));
+    assert!(md2.contains("--uncertain NAME=±X%") && md2.contains("--samples N adds one"));
+    assert!(!out2.join("monte-carlo.svg").exists());
+    assert!(!out2.join("envelope.svg").exists());
+    assert!(md2.contains("--mass 17kg..57kg") && md2.contains("--direction extend,retract"));
+}

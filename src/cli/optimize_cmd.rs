@@ -393,7 +393,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         None,
         &st.problem,
         st.settings.pmax_pa,
-        &r.result,
+        &r,
         true,
     )?;
     finish(args, &st, &r, wall, true)

@@ -44,7 +44,7 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
         Some(&dir),
         &st.problem,
         st.settings.pmax_pa,
-        &r.result,
+        &r,
         !args.no_optimize,
     )?;
     optimize_cmd::finish(o, &st, &r, wall, !args.no_optimize)

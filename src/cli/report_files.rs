@@ -8,7 +8,7 @@ use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::spelling::FLAGS;
 use advisor::analysis::{self, control::ControlTable};
-use advisor::optimize::OptimizeResult;
+use advisor::optimize::RobustResult;
 use advisor::problem::Problem;
 use advisor::report::control;
 use advisor::report::design::{self, ReportInput};
@@ -52,9 +52,10 @@ pub(super) fn write_outputs(
     default_dir: Option<&Path>,
     problem: &Problem,
     pmax_pa: f64,
-    r: &OptimizeResult,
+    rr: &RobustResult,
     optimized: bool,
 ) -> Result<(), CliError> {
+    let r = &rr.result;
     let format = control_format(args)?;
     let dir = args.report.as_deref().or(default_dir);
     let control: Option<ControlTable> = match dir {
@@ -67,6 +68,7 @@ pub(super) fn write_outputs(
                 optimized,
                 spelling: &FLAGS,
                 analysis: &analysis,
+                robust: rr,
             })?;
             std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
             write("--report", &dir.join("index.html"), &html::to_html(&report))?;

@@ -4,12 +4,13 @@
 //! validation against measurements and by the surrogates' cross-validation, tables of rows
 //! held as text ([`table`]: a sweep CSV read back for plots and fits), and bisection on a
 //! pass/fail test as an argmin solver ([`bisect`]: the optimizer's baseline, the surrogates'
-//! inverse questions).
+//! inverse questions), and histograms of a sample ([`histogram`]: the Monte Carlo check's).
 //!
 //! This layer sits beside the generic ODE solver, above units and parameters and below the
 //! model: nothing here imports a model, a simulation or a report.
 
 pub mod accuracy;
 pub mod bisect;
+pub mod histogram;
 pub mod qp;
 pub mod table;

@@ -196,13 +196,9 @@ impl Point {
             format_quantity(self.mass_kg, Dim::Mass),
             self.direction.name()
         );
-        for (u, (_, v)) in env.uncertain.iter().zip(&self.parameters) {
-            let rel = if u.nominal != 0.0 {
-                format!("{:+.0} %", 100.0 * (v - u.nominal) / u.nominal.abs())
-            } else {
-                format_quantity(*v, u.dim())
-            };
-            s.push_str(&format!(", {} {rel}", u.name));
+        if !self.parameters.is_empty() {
+            s.push_str(", ");
+            s.push_str(&env.parameters_label(&self.parameters));
         }
         if self.physics == Physics::Realistic {
             s.push_str(", realistic physics");
@@ -225,7 +221,7 @@ pub struct Envelope {
 
 /// One parameter set of the uncertainty box: its corner (bit i set: parameter i at its upper
 /// end; `None` for the nominal point) and the parameter values by name.
-type ParameterSet = (Option<u32>, Vec<(String, f64)>);
+pub type ParameterSet = (Option<u32>, Vec<(String, f64)>);
 
 impl Envelope {
     /// The envelope of `base` (which carries every other parameter) over `masses`,
@@ -432,6 +428,24 @@ impl Envelope {
     /// A design's worst case over the envelope ([`worst_case`]).
     pub fn evaluate(&self, d: &Design) -> Evaluation {
         worst_case(self, d, &self.evaluate_points(d))
+    }
+
+    /// The uncertain parameters' values as offsets from their nominal values:
+    /// `bulk_modulus -15 %, coulomb_friction +30 %` (absolute for a nominal of 0).
+    pub fn parameters_label(&self, parameters: &[(String, f64)]) -> String {
+        self.uncertain
+            .iter()
+            .zip(parameters)
+            .map(|(u, (_, v))| {
+                let rel = if u.nominal != 0.0 {
+                    format!("{:+.0} %", 100.0 * (v - u.nominal) / u.nominal.abs())
+                } else {
+                    format_quantity(*v, u.dim())
+                };
+                format!("{} {rel}", u.name)
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// Number of scenarios.

@@ -47,11 +47,13 @@ pub mod robust;
 mod search;
 mod state;
 mod subspace;
+mod summary;
 mod trust;
 mod verdict;
 
 pub use envelope::{Envelope, Masses, Uncertain};
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
+pub use summary::{CornerCase, MassCurve};
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{

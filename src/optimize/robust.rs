@@ -28,6 +28,7 @@
 //!   exceeds pmax with its Wilson 95 % interval, and the braking-time median and 95th percentile.
 
 use super::envelope::{worst_case, Envelope, Masses, Point, Role};
+use crate::numerics::histogram::Histogram;
 use super::global::SplitMix;
 use super::{
     baseline_with, default_stroke_margin, optimize_with, ActiveLimit, BaselineOutcome, Design,
@@ -147,6 +148,12 @@ pub struct Reliability {
     /// Samples whose run failed (counted as exceedances).
     pub failed: usize,
     pub seed: u64,
+    /// Histogram of the samples' braking times, s (for the report; failed runs are not in it).
+    #[serde(skip)]
+    pub braking_time_histogram: Histogram,
+    /// Histogram of the samples' peak pressures, Pa.
+    #[serde(skip)]
+    pub peak_pressure_histogram: Histogram,
 }
 
 /// What the user should know about the answer (the `warnings` of the output).
@@ -591,6 +598,7 @@ fn reliability_of(
         .filter(|r| r.is_none_or(|m| m.peak_pressure_pa > pmax))
         .count();
     let mut bt: Vec<f64> = runs.iter().flatten().map(|m| m.braking_time_s).collect();
+    let peaks: Vec<f64> = runs.iter().flatten().map(|m| m.peak_pressure_pa).collect();
     bt.sort_by(f64::total_cmp);
     Reliability {
         samples: n,
@@ -600,6 +608,8 @@ fn reliability_of(
         braking_time_p95_s: quantile(&bt, 0.95),
         failed,
         seed,
+        braking_time_histogram: Histogram::of(&bt),
+        peak_pressure_histogram: Histogram::of(&peaks),
     }
 }
 

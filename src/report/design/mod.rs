@@ -10,21 +10,23 @@ use super::time_history_svg;
 use crate::analysis::control::ControlTable;
 use crate::analysis::{DesignAnalysis, PhysicsRun};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
-use crate::optimize::{Design, OptimizeResult};
+use crate::optimize::{Design, OptimizeResult, RobustResult};
 use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem};
 use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_fixed, format_quantity, Dim};
 
+mod envelope;
 mod studies;
 
+use envelope::envelope_section;
 use studies::{map_figures, sensitivity};
 
 /// Why a report could not be built: a figure could not be drawn.
 pub type ReportError = PlotError;
 
 /// Section headings, in order (the tests look for each).
-pub const SECTIONS: [&str; 10] = [
+pub const SECTIONS: [&str; 11] = [
     "Problem, limits and assumptions",
     "Baseline versus recommended design",
     "The design under paper and realistic physics",
@@ -34,6 +36,7 @@ pub const SECTIONS: [&str; 10] = [
     "Peak pressure and braking time over speed and mass",
     "Sensitivity",
     "Control-program settings: switch-off lead",
+    "Operating envelope, uncertainty and fragility",
     "Warnings",
 ];
 
@@ -89,12 +92,13 @@ pub struct ReportInput<'a> {
     pub spelling: &'a dyn Spelling,
     /// The studies of `result`'s design ([`crate::analysis::analyse`]).
     pub analysis: &'a DesignAnalysis,
+    /// The optimizer's answer over the operating envelope (`result` is its `result`): the
+    /// envelope section's figures and tables.
+    pub robust: &'a RobustResult,
 }
 
 /// The ranges the paper studied (§5): masses, openings, response times.
-pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
-pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
-pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
+pub use crate::optimize::robust::{PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
 
 /// The report warns when the rod comes to rest closer than this fraction of the stroke to an end.
 pub const STROKE_WARNING_FRACTION: f64 = 0.05;
@@ -263,6 +267,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         optimized,
         spelling,
         analysis: a,
+        robust,
     } = input;
     let label = if !optimized {
         "given design"
@@ -303,9 +308,11 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         maps_section(&c, &mut warnings)?,
         sensitivity(&a.sensitivity, &c.best, label)?,
         control_section(&c),
+        envelope_section(robust, problem.physics, pmax_pa, spelling)?,
     ];
     closing_warnings(&c, &mut warnings);
-    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
+    warnings.extend(robust.warnings.iter().map(|w| w.describe(spelling)));
+    sections.push(section(SECTIONS[10], vec![Block::List(warnings)]));
     let q = c.q;
     Ok(Report {
         title: format!(

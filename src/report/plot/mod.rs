@@ -1,6 +1,6 @@
 //! SVG plots for the advisor report.
 //!
-//! This module draws three kinds of figures and returns each as an SVG
+//! This module draws these kinds of figures and returns each as an SVG
 //! document in a `String` (it never touches the file system):
 //!
 //! * [`panels_svg`]: one or more line-plot panels stacked vertically (e.g.
@@ -12,6 +12,8 @@
 //!   value printed in each cell, a colour bar, and optionally the iso-line of
 //!   one value (e.g. the pressure limit).
 //! * [`bar_chart_svg`]: a horizontal tornado chart of sensitivities.
+//! * [`envelope_svg`] and [`histogram_svg`]: line panels of a design across the mass range of
+//!   its operating envelope, and step histograms of Monte Carlo samples.
 //!
 //! Conventions:
 //! * Values are plotted as given: the caller converts to display units and
@@ -41,10 +43,12 @@
 //! Files by concept: `canvas` (style, text, ranges and ticks shared by all figures),
 //! `panels` (line panels and their axes), `legend` (where a panel's legend goes and how it
 //! is drawn), `heatmap` (cells, axes and colour bar), `contour` (the iso-line on a heat
-//! map), `tornado` (the sensitivity bar chart).
+//! map), `tornado` (the sensitivity bar chart), `envelope` (the operating envelope across the
+//! mass range and the Monte Carlo histograms, as line panels).
 
 mod canvas;
 mod contour;
+mod envelope;
 mod heatmap;
 mod legend;
 mod panels;
@@ -54,6 +58,7 @@ mod tornado;
 mod fixtures;
 
 pub use canvas::fmt_num;
+pub use envelope::{envelope_svg, histogram_svg, EnvelopeFigure, HistogramPanel, WorstMark};
 pub use heatmap::{heatmap_svg, Grid};
 pub use panels::{panels_svg, Marker, Panel, Series};
 pub use tornado::{bar_chart_svg, bar_chart_svg_sized};
