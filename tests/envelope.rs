@@ -462,3 +462,31 @@ fn bad_envelope_flags_exit_2_naming_the_flag() {
         );
     }
 }
+
+#[test]
+fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_much() {
+    // The given 0.9 mm design, closing in 15 ms: with cavitating oil its peak (35 MPa) is far
+    // over pmax, so it is not feasible, and the failure names that limit with its amount.
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, err) = run(&[
+        "report",
+        "--no-optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--opening",
+        "0.9mm",
+        "--response-time",
+        "15ms",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        err.contains("with realistic physics") && err.contains("exceeds --pmax 20.63 MPa by"),
+        "{err}"
+    );
+    assert!(err.contains("--allow-cavitation"), "{err}");
+    assert!(out.contains("not feasible"), "{out}");
+}
