@@ -375,8 +375,11 @@ fn uncertain_context(e: InputError) -> CliError {
     CliError::Usage(format!("--uncertain {e}"))
 }
 
-pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
-    let st = study(args)?;
+/// Run the optimisation of `st` with the progress bar on stderr; the wall time with `--timing`.
+pub(super) fn run_study(
+    args: &OptimizeArgs,
+    st: &Study,
+) -> Result<(RobustResult, Option<f64>), CliError> {
     let mut progress = Progress::new();
     let start = std::time::Instant::now();
     let r = optimize_envelope(
@@ -385,9 +388,15 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         &st.envelope,
         &st.robust,
         &mut progress,
-    )?;
-    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
+    );
     progress.finish();
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
+    Ok((r?, wall))
+}
+
+pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
+    let st = study(args)?;
+    let (r, wall) = run_study(args, &st)?;
     report_files::write_outputs(
         args,
         None,

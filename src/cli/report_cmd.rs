@@ -5,7 +5,7 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::{optimize_cmd, report_files};
-use advisor::optimize::{optimize_envelope, RobustSettings};
+use advisor::optimize::RobustSettings;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -26,18 +26,14 @@ pub struct ReportArgs {
 pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let o = &args.optimize;
     let mut st = optimize_cmd::study(o)?;
-    let start = std::time::Instant::now();
-    let r = if args.no_optimize {
+    if args.no_optimize {
         // The given design: every variable fixed at its value, checked over the envelope.
         st.robust = RobustSettings {
             given: true,
             ..st.robust.clone()
         };
-        optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
-    } else {
-        optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
-    };
-    let wall = o.timing.then(|| start.elapsed().as_secs_f64());
+    }
+    let (r, wall) = optimize_cmd::run_study(o, &st)?;
     let dir = PathBuf::from(DEFAULT_DIR);
     report_files::write_outputs(
         o,
