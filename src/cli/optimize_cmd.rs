@@ -439,9 +439,11 @@ fn uncertain_context(e: InputError) -> CliError {
     CliError::Usage(format!("--uncertain {e}"))
 }
 
-/// `advisor optimize` but `--objective cycle-time` (`cycle_time_cmd`, dispatched by the caller).
-pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
-    let st = study(args)?;
+/// Run the optimisation of `st` with the progress bar on stderr; the wall time with `--timing`.
+pub(super) fn run_study(
+    args: &OptimizeArgs,
+    st: &Study,
+) -> Result<(RobustResult, Option<f64>), CliError> {
     let mut progress = Progress::new();
     let start = std::time::Instant::now();
     let r = optimize_envelope(
@@ -450,9 +452,16 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         &st.envelope,
         &st.robust,
         &mut progress,
-    )?;
-    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
+    );
     progress.finish();
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
+    Ok((r?, wall))
+}
+
+/// `advisor optimize` but `--objective cycle-time` (`cycle_time_cmd`, dispatched by the caller).
+pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
+    let st = study(args)?;
+    let (r, wall) = run_study(args, &st)?;
     if let Some(shard) = args.shard {
         return write_samples_part(args, &st, &r, shard);
     }
@@ -461,7 +470,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         None,
         &st.problem,
         st.settings.pmax_pa,
-        &r.result,
+        &r,
         true,
     )?;
     finish(args, &st, &r, wall, true)

@@ -5,7 +5,7 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::{optimize_cmd, report_files};
-use advisor::optimize::{optimize_envelope, RobustSettings};
+use advisor::optimize::RobustSettings;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -31,25 +31,21 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
         ));
     }
     let mut st = optimize_cmd::study(o)?;
-    let start = std::time::Instant::now();
-    let r = if args.no_optimize {
+    if args.no_optimize {
         // The given design: every variable fixed at its value, checked over the envelope.
         st.robust = RobustSettings {
             given: true,
             ..st.robust.clone()
         };
-        optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
-    } else {
-        optimize_envelope(&st.problem, &st.settings, &st.envelope, &st.robust, &mut ())?
-    };
-    let wall = o.timing.then(|| start.elapsed().as_secs_f64());
+    }
+    let (r, wall) = optimize_cmd::run_study(o, &st)?;
     let dir = PathBuf::from(DEFAULT_DIR);
     report_files::write_outputs(
         o,
         Some(&dir),
         &st.problem,
         st.settings.pmax_pa,
-        &r.result,
+        &r,
         !args.no_optimize,
     )?;
     optimize_cmd::finish(o, &st, &r, wall, !args.no_optimize)

@@ -4,14 +4,16 @@
 //! validation against measurements and by the surrogates' cross-validation, tables of rows
 //! held as text ([`table`]: a sweep CSV read back for plots and fits), bisection on a
 //! pass/fail test as an argmin solver ([`bisect`]: the optimizer's baseline, the surrogates'
-//! inverse questions), and piecewise-linear interpolation in a table ([`interpolate_clamped`],
-//! the control rule's lead against speed).
+//! inverse questions), piecewise-linear interpolation in a table ([`interpolate_clamped`],
+//! the control rule's lead against speed), and histograms of a sample ([`histogram`]: the Monte
+//! Carlo check's).
 //!
 //! This layer sits beside the generic ODE solver, above units and parameters and below the
 //! model: nothing here imports a model, a simulation or a report.
 
 pub mod accuracy;
 pub mod bisect;
+pub mod histogram;
 pub mod qp;
 pub mod table;
 

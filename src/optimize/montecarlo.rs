@@ -29,6 +29,7 @@ use super::robust::{quantile, wilson95, Reliability};
 use super::global::SplitMix;
 use super::Design;
 use crate::metrics::Metrics;
+use crate::numerics::histogram::Histogram;
 use crate::problem::Problem;
 use crate::study::merge::MergeSink;
 use crate::study::rows::RowFormat;
@@ -170,13 +171,16 @@ pub fn reliability_from<'a>(
     seed: u64,
 ) -> Reliability {
     let (mut n, mut over, mut failed) = (0, 0, 0);
-    let mut bt = Vec::new();
+    let (mut bt, mut peaks) = (Vec::new(), Vec::new());
     for o in outcomes {
         n += 1;
         over += usize::from(o.exceeds_pmax);
-        match o.braking_time_s {
-            Some(t) => bt.push(t),
-            None => failed += 1,
+        match (o.braking_time_s, o.peak_pressure_pa) {
+            (Some(t), Some(p)) => {
+                bt.push(t);
+                peaks.push(p);
+            }
+            _ => failed += 1,
         }
     }
     bt.sort_by(f64::total_cmp);
@@ -188,6 +192,8 @@ pub fn reliability_from<'a>(
         braking_time_p95_s: quantile(&bt, 0.95),
         failed,
         seed,
+        braking_time_histogram: Histogram::of(&bt),
+        peak_pressure_histogram: Histogram::of(&peaks),
     }
 }
 

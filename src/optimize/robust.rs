@@ -29,6 +29,7 @@
 
 use super::envelope::{worst_case, Envelope, Masses, Point, Role};
 use super::montecarlo::{reliability_from, run_samples, SampleOutcome};
+use crate::numerics::histogram::Histogram;
 use super::{
     baseline_with, default_stroke_margin, optimize_with, ActiveLimit, BaselineOutcome, Design,
     Evaluation, Limits, Objective, OptimizeError, OptimizeResult, Settings, Var, Violation,
@@ -153,6 +154,12 @@ pub struct Reliability {
     /// Samples whose run failed (counted as exceedances).
     pub failed: usize,
     pub seed: u64,
+    /// Histogram of the samples' braking times, s (for the report; failed runs are not in it).
+    #[serde(skip)]
+    pub braking_time_histogram: Histogram,
+    /// Histogram of the samples' peak pressures, Pa.
+    #[serde(skip)]
+    pub peak_pressure_histogram: Histogram,
 }
 
 /// What the user should know about the answer (the `warnings` of the output).
