@@ -6,7 +6,7 @@
 //! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to [`MAX_EXTENSION_S`].
 
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
-use crate::model::actuator::{Actuator, State, N, P1, P2, V, X};
+use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
@@ -233,10 +233,19 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
     })
 }
 
+/// Largest number of switch events (end-stop contact, landing on a `clamp` floor) per spool
+/// phase before the switches are left to the state again: a rod that chatters on a stop must
+/// not restart the integrator without end.
+pub const MAX_SWITCH_EVENTS: usize = 10_000;
+
 /// Integrate the actuator over one spool phase `seg` from `(t, y)` to `seg.t_end` with first
 /// step `h0`, handing every accepted step to `observe`; an error when the rod leaves the stroke
 /// (widened by the allowed stop penetration when end stops are modelled) or the integrator fails.
 /// The pulse run and co-simulation stepping ([`crate::cosim`]) both advance through here.
+///
+/// The model's switches (end-stop contact, `clamp` floor) are held between events: a step that
+/// crosses one is cut at the crossing (on its dense output), and the integration restarts there
+/// on the other side, as at a command edge (see [`crate::model::actuator::Switches`]).
 #[allow(clippy::too_many_arguments)] // the integrator's own arguments, plus the phase
 pub fn integrate_phase(
     actuator: &Actuator,
@@ -254,49 +263,65 @@ pub fn integrate_phase(
         None => (0.0, stroke),
         Some(_) => (-END_STOP_GIVE * stroke, (1.0 + END_STOP_GIVE) * stroke),
     };
-    let mut stroke_hit: Option<SimError> = None;
-    let out = solver::integrate(
-        &actuator.on(seg.phase),
-        t,
-        y,
-        seg.t_end,
-        h0,
-        settings,
-        stats,
-        |s| {
-            if let Some(err) = stroke_exit(s, lo, hi) {
-                stroke_hit = Some(err);
-                return Control::Stop;
-            }
-            observe(s);
-            Control::Continue
-        },
-    );
-    let t = out.t;
-    let failed = |reason| {
-        Err(SimError::Solver {
-            time_s: t,
-            reason,
-        })
-    };
-    match out.status {
-        Status::Finished => Ok(out),
-        Status::Stopped { .. } => match stroke_hit {
-            Some(err) => Err(err),
-            None => failed("stopped"),
-        },
-        Status::StepSizeTooSmall { t } => Err(SimError::Solver {
-            time_s: t,
-            reason: "step size too small",
-        }),
-        Status::TooManySteps { t } => Err(SimError::Solver {
-            time_s: t,
-            reason: "too many steps",
-        }),
-        Status::NonFinite { t } => Err(SimError::Solver {
-            time_s: t,
-            reason: "non-finite right-hand side",
-        }),
+    let (mut t, mut y, mut h) = (t, y, h0);
+    let mut switches = actuator.switches_of(&y);
+    let mut events = 0;
+    loop {
+        let mut stroke_hit: Option<SimError> = None;
+        let mut event = None;
+        let out = solver::integrate(
+            &actuator.on_held(seg.phase, switches),
+            t,
+            y,
+            seg.t_end,
+            h,
+            settings,
+            stats,
+            |s| {
+                let next = actuator.next_switch(&switches, s);
+                let s = match next {
+                    Some((te, ..)) => s.until(te),
+                    None => *s,
+                };
+                if let Some(err) = stroke_exit(&s, lo, hi) {
+                    stroke_hit = Some(err);
+                    return Control::Stop;
+                }
+                if s.t1 > s.t0 {
+                    observe(&s);
+                }
+                match next {
+                    Some((_, after, (i, level))) => {
+                        let mut y1 = s.y1;
+                        y1[i] = level;
+                        event = Some((s.t1, y1, after));
+                        Control::Stop
+                    }
+                    None => Control::Continue,
+                }
+            },
+        );
+        let failed = |time_s, reason| Err(SimError::Solver { time_s, reason });
+        match out.status {
+            Status::Finished => return Ok(out),
+            Status::Stopped { .. } => match (stroke_hit, event) {
+                (Some(err), _) => return Err(err),
+                (None, Some((te, ye, after))) => {
+                    (t, y) = (te, ye);
+                    h = out.next_step.min(settings.initial_step);
+                    events += 1;
+                    switches = if events < MAX_SWITCH_EVENTS {
+                        after
+                    } else {
+                        Switches::AUTO
+                    };
+                }
+                (None, None) => return failed(out.t, "stopped"),
+            },
+            Status::StepSizeTooSmall { t } => return failed(t, "step size too small"),
+            Status::TooManySteps { t } => return failed(t, "too many steps"),
+            Status::NonFinite { t } => return failed(t, "non-finite right-hand side"),
+        }
     }
 }
 

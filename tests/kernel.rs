@@ -403,11 +403,21 @@ fn jacobian_check_of(
     y: State,
     j: &nalgebra::SMatrix<f64, 5, 5>,
 ) -> Result<(), TestCaseError> {
-    // Steps: x 1e-7 m (V changes by 1e-5 relative at the smallest volume); v: small against |v|
-    // (|v| kink at 0, Stribeck scale vs = 25 mm/s); p: 1e-7 relative plus 0.05 Pa (orifice
-    // transition scale Δp_t = 1 kPa); z: the rhs is affine in z, any step works.
+    jacobian_check_with_x_step(a, xv, y, j, 1e-7)
+}
+
+fn jacobian_check_with_x_step(
+    a: &Actuator,
+    xv: f64,
+    y: State,
+    j: &nalgebra::SMatrix<f64, 5, 5>,
+    hx: f64,
+) -> Result<(), TestCaseError> {
+    // Steps: x `hx` (1e-7 m: V changes by 1e-5 relative at the smallest volume); v: small
+    // against |v| (|v| kink at 0, Stribeck scale vs = 25 mm/s); p: 1e-7 relative plus 0.05 Pa
+    // (orifice transition scale Δp_t = 1 kPa); z: the rhs is affine in z, any step works.
     let h = [
-        1e-7,
+        hx,
         (1e-6 * y[V].abs().max(0.01)).min(0.1 * y[V].abs()),
         1e-7 * y[P1].abs() + 0.05,
         1e-7 * y[P2].abs() + 0.05,
@@ -510,6 +520,29 @@ fn jacobian_near_orifice_transition_and_low_speed() {
         for &xv in &[-3e-4, 3e-4] {
             for &v in &[3e-6, -2e-5, 0.02, -0.3] {
                 jacobian_check(&a, xv, State::new(0.3, v, p1, p2, 2e-7)).unwrap();
+            }
+        }
+    }
+}
+
+#[test]
+fn jacobian_on_the_bend_of_the_volume_floor() {
+    // A chamber without dead volume whose volume is on the smooth floor's bend (0 < V < 2·floor):
+    // the piston flow V'·v then depends on x through V'' (a dropped term there made the
+    // integrator crawl through every run into an end). x steps a thousandth of the bend.
+    let p = fig4();
+    let a = p.actuator();
+    let floor = advisor::model::cylinder::MIN_VOLUME_M3;
+    let (sa, sb, l) = (p.area_a(), p.area_b(), p.params.stroke);
+    for (x, hx) in [
+        (0.7 * floor / sa, 1e-3 * floor / sa),
+        (l - 0.4 * floor / sb, 1e-3 * floor / sb),
+        (l - 1.9 * floor / sb, 1e-3 * floor / sb),
+    ] {
+        for &v in &[1.2, -0.4] {
+            for &xv in &[-3e-4, 3e-4] {
+                let y = State::new(x, v, 2e6, 1.5e6, 3e-7);
+                jacobian_check_with_x_step(&a, xv, y, &a.jacobian_at(xv, &y), hx).unwrap();
             }
         }
     }

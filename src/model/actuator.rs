@@ -15,11 +15,11 @@
 //! valve port `Cd·π·d·|x_v|·√(2/ρ)` with the line throttles (see [`super::valve`]).
 
 use super::cylinder::Cylinder;
-use super::end_stop::{Cushion, EndStops};
+use super::end_stop::{Contact, Cushion, EndStops};
 use super::friction::LuGre;
-use super::liquid::{Liquid, Regime};
+use super::liquid::{Cavitation, Floor, Liquid, Regime};
 use super::valve::{orifice, Relief, SpoolPhase};
-use crate::solver::OdeSystem;
+use crate::solver::{OdeSystem, Step};
 use nalgebra::{SMatrix, SVector};
 
 /// State dimension.
@@ -36,6 +36,28 @@ pub const P1: usize = 2;
 pub const P2: usize = 3;
 /// Index of the bristle deflection, m.
 pub const Z: usize = 4;
+
+/// The sides of the model's state-dependent switches that the right-hand side takes: end-stop
+/// contact and, under `clamp` cavitation, each chamber's floor. [`Switches::AUTO`] decides them
+/// from the state, as the model equations read. Across either switch the right-hand side
+/// jumps (the damper force `c·δ'` at contact, the clamped pressure rate at landing on the
+/// floor), which an error-controlled integrator can only pass with steps near round-off; the
+/// simulation driver therefore holds them (see [`Actuator::switches_of`]) and restarts at the
+/// crossing that [`Actuator::next_switch`] locates on the dense output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Switches {
+    pub contact: Contact,
+    /// Chambers 1 and 2.
+    pub floor: [Floor; 2],
+}
+
+impl Switches {
+    /// Every switch decided by the state.
+    pub const AUTO: Self = Self {
+        contact: Contact::Auto,
+        floor: [Floor::Auto; 2],
+    };
+}
 
 /// Physical constants of one actuator, SI, derived once from a validated problem.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -183,9 +205,87 @@ impl Actuator {
 
     /// End-stop force on the rod and its partials.
     #[inline]
-    fn stop_force(&self, x: f64, v: f64) -> (f64, f64, f64) {
-        self.end_stops
-            .map_or((0.0, 0.0, 0.0), |s| s.force(x, v, self.cylinder.stroke_m))
+    fn stop_force(&self, contact: Contact, x: f64, v: f64) -> (f64, f64, f64) {
+        self.end_stops.map_or((0.0, 0.0, 0.0), |s| {
+            s.force_in(contact, x, v, self.cylinder.stroke_m)
+        })
+    }
+
+    /// The chamber regimes of a state on the given sides of the floor.
+    #[inline]
+    fn regimes(&self, sw: &Switches, y: &State) -> (Regime, Regime) {
+        (
+            self.liquid.regime_on(sw.floor[0], y[P1]),
+            self.liquid.regime_on(sw.floor[1], y[P2]),
+        )
+    }
+
+    /// The switches a state is on (at a switch exactly, the side it is heading for is not
+    /// known from the state alone: contact by the velocity, the floor as clamped).
+    pub fn switches_of(&self, y: &State) -> Switches {
+        let mut sw = Switches::AUTO;
+        if self.end_stops.is_some() {
+            sw.contact = Contact::of(y[X], y[V], self.cylinder.stroke_m);
+        }
+        if let Cavitation::Clamp { floor_pa } = self.liquid.cavitation {
+            for (k, i) in [P1, P2].into_iter().enumerate() {
+                sw.floor[k] = if y[i] <= floor_pa {
+                    Floor::Clamped
+                } else {
+                    Floor::Free
+                };
+            }
+        }
+        sw
+    }
+
+    /// The first crossing of a held switch within the step `s` (integrated with `sw`): its
+    /// time, the switches after it and the state component set exactly onto the switch
+    /// `(index, value)`. `None` when no held switch is crossed.
+    pub fn next_switch(&self, sw: &Switches, s: &Step<N>) -> Option<(f64, Switches, (usize, f64))> {
+        let mut best: Option<(f64, Switches, (usize, f64))> = None;
+        let mut consider = |i: usize, level: f64, rising: bool, after: Switches| {
+            // Cheap bounds first: most steps are nowhere near a switch.
+            let (lo, hi) = s.bounds(i);
+            if level < lo || level > hi {
+                return;
+            }
+            if let Some(t) = s.component(i).first_crossing(level, rising) {
+                if best.is_none_or(|b| t < b.0) {
+                    best = Some((t, after, (i, level)));
+                }
+            }
+        };
+        if self.end_stops.is_some() {
+            let l = self.cylinder.stroke_m;
+            let with = |contact| Switches { contact, ..*sw };
+            match sw.contact {
+                Contact::Free => {
+                    consider(X, 0.0, false, with(Contact::Retracted));
+                    consider(X, l, true, with(Contact::Extended));
+                }
+                Contact::Retracted => consider(X, 0.0, true, with(Contact::Free)),
+                Contact::Extended => consider(X, l, false, with(Contact::Free)),
+                Contact::Auto => {}
+            }
+        }
+        if let Cavitation::Clamp { floor_pa } = self.liquid.cavitation {
+            for (k, i) in [P1, P2].into_iter().enumerate() {
+                let mut after = *sw;
+                match sw.floor[k] {
+                    Floor::Free => {
+                        after.floor[k] = Floor::Clamped;
+                        consider(i, floor_pa, false, after);
+                    }
+                    Floor::Clamped => {
+                        after.floor[k] = Floor::Free;
+                        consider(i, floor_pa, true, after);
+                    }
+                    Floor::Auto => {}
+                }
+            }
+        }
+        best
     }
 
     /// Rate of a chamber state: `E(p)/V·(q·g ± S·v)`, clipped at 0 from below while clamped.
@@ -204,19 +304,25 @@ impl Actuator {
     /// Right-hand side at spool position `xv`.
     #[inline]
     pub fn rhs_at(&self, xv: f64, y: &State) -> State {
+        self.rhs_on(&Switches::AUTO, xv, y)
+    }
+
+    /// Right-hand side at spool position `xv` on the switches `sw`.
+    #[inline]
+    pub fn rhs_on(&self, sw: &Switches, xv: f64, y: &State) -> State {
         let (x, v, z) = (y[X], y[V], y[Z]);
         let c = &self.cylinder;
-        let (r1, r2) = (self.liquid.regime(y[P1]), self.liquid.regime(y[P2]));
+        let (r1, r2) = self.regimes(sw, y);
         let fl = self.flows(xv, r1.p, r2.p, x);
         let (dz, fr) = self.friction.eval(v, z);
-        let (v1, _) = c.volume_a(x);
-        let (v2, _) = c.volume_b(x);
-        let (fs, _, _) = self.stop_force(x, v);
+        let (v1, dv1, _) = c.volume_a(x);
+        let (v2, dv2, _) = c.volume_b(x);
+        let (fs, _, _) = self.stop_force(sw.contact, x, v);
         State::new(
             v,
             (r1.p * c.area_a_m2 - r2.p * c.area_b_m2 - self.load_n - fr + fs) / self.mass_kg,
-            self.chamber_rate(&r1, fl.q1, v1, c.area_a_m2 * v).0,
-            self.chamber_rate(&r2, fl.q2, v2, -c.area_b_m2 * v).0,
+            self.chamber_rate(&r1, fl.q1, v1, dv1 * v).0,
+            self.chamber_rate(&r2, fl.q2, v2, dv2 * v).0,
             dz,
         )
     }
@@ -227,6 +333,11 @@ impl Actuator {
     /// and the line gain `k(k_v)` of the port `k_v = K·|x_v|` in series with throttle and
     /// cushion, `∂q/∂x_v = φ·(k/k_v)³·K·sign(x_v)`.
     pub fn rhs_dxv(&self, xv: f64, side: f64, y: &State) -> State {
+        self.rhs_dxv_on(&Switches::AUTO, xv, side, y)
+    }
+
+    /// [`Actuator::rhs_dxv`] on the switches `sw`.
+    pub fn rhs_dxv_on(&self, sw: &Switches, xv: f64, side: f64, y: &State) -> State {
         let s = if xv != 0.0 { xv.signum() } else { side };
         let mut d = State::zeros();
         if s == 0.0 {
@@ -234,7 +345,7 @@ impl Actuator {
         }
         let x = y[X];
         let c = &self.cylinder;
-        let (r1, r2) = (self.liquid.regime(y[P1]), self.liquid.regime(y[P2]));
+        let (r1, r2) = self.regimes(sw, y);
         let t2 = self.transition_pa2;
         let kv = self.valve_gain_per_m * xv.abs();
         let dk_dxv = |k: f64| {
@@ -258,11 +369,11 @@ impl Actuator {
             )
         };
         let fl = self.flows(xv, r1.p, r2.p, x);
-        let (v1, _) = c.volume_a(x);
-        let (v2, _) = c.volume_b(x);
+        let (v1, dv1, _) = c.volume_a(x);
+        let (v2, dv2, _) = c.volume_b(x);
         for (row, r, q, dq, vol, piston_flow) in [
-            (P1, &r1, fl.q1, dq1, v1, c.area_a_m2 * y[V]),
-            (P2, &r2, fl.q2, dq2, v2, -c.area_b_m2 * y[V]),
+            (P1, &r1, fl.q1, dq1, v1, dv1 * y[V]),
+            (P2, &r2, fl.q2, dq2, v2, dv2 * y[V]),
         ] {
             let (rate, e, _) = self.chamber_rate(r, q, vol, piston_flow);
             if !(r.clamped && rate == 0.0) {
@@ -274,14 +385,19 @@ impl Actuator {
 
     /// Jacobian `∂f/∂y` at spool position `xv`.
     pub fn jacobian_at(&self, xv: f64, y: &State) -> SMatrix<f64, N, N> {
+        self.jacobian_on(&Switches::AUTO, xv, y)
+    }
+
+    /// Jacobian `∂f/∂y` at spool position `xv` on the switches `sw`.
+    pub fn jacobian_on(&self, sw: &Switches, xv: f64, y: &State) -> SMatrix<f64, N, N> {
         let (x, v, z) = (y[X], y[V], y[Z]);
         let c = &self.cylinder;
-        let (r1, r2) = (self.liquid.regime(y[P1]), self.liquid.regime(y[P2]));
+        let (r1, r2) = self.regimes(sw, y);
         let fl = self.flows(xv, r1.p, r2.p, x);
         let fr = self.friction.eval_with_partials(v, z);
-        let (v1, dv1) = c.volume_a(x);
-        let (v2, dv2) = c.volume_b(x);
-        let (_, dfs_dx, dfs_dv) = self.stop_force(x, v);
+        let (v1, dv1, d2v1) = c.volume_a(x);
+        let (v2, dv2, d2v2) = c.volume_b(x);
+        let (_, dfs_dx, dfs_dv) = self.stop_force(sw.contact, x, v);
         let m = self.mass_kg;
         let mut j = SMatrix::<f64, N, N>::zeros();
         j[(X, V)] = 1.0;
@@ -290,42 +406,27 @@ impl Actuator {
         j[(V, P1)] = c.area_a_m2 * r1.dp_dpsi / m;
         j[(V, P2)] = -c.area_b_m2 * r2.dp_dpsi / m;
         j[(V, Z)] = -fr.dforce_dz / m;
-        // Chamber rows: rate = E(p)/V·(q·g − V'), V' = ±S·v.
+        // Chamber rows: rate = E(p)/V·(q·g − V'), V' = V_x·v (±S, or 0 where the volume is
+        // floored: the volume and its rate of change must agree, or a floored chamber would
+        // see a piston flow into a volume that does not change).
         let rows = [
             (
-                P1,
-                &r1,
-                &r2,
-                fl.q1,
-                fl.dq1_dp1,
-                fl.dq1_dp2,
-                fl.dq1_dx,
-                v1,
-                dv1,
-                c.area_a_m2,
+                P1, &r1, &r2, fl.q1, fl.dq1_dp1, fl.dq1_dp2, fl.dq1_dx, v1, dv1, d2v1,
             ),
             (
-                P2,
-                &r2,
-                &r1,
-                fl.q2,
-                fl.dq2_dp2,
-                fl.dq2_dp1,
-                fl.dq2_dx,
-                v2,
-                dv2,
-                -c.area_b_m2,
+                P2, &r2, &r1, fl.q2, fl.dq2_dp2, fl.dq2_dp1, fl.dq2_dx, v2, dv2, d2v2,
             ),
         ];
-        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, s) in rows {
-            let (rate, e, de) = self.chamber_rate(own, q, vol, s * v);
+        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, d2vol) in rows {
+            let (rate, e, de) = self.chamber_rate(own, q, vol, dvol * v);
             if own.clamped && rate == 0.0 {
                 continue;
             }
-            let w = q * own.g - s * v;
+            let w = q * own.g - dvol * v;
             let other_col = if row == P1 { P2 } else { P1 };
-            j[(row, X)] = -e * dvol / (vol * vol) * w + e / vol * dq_dx * own.g;
-            j[(row, V)] = -e / vol * s;
+            j[(row, X)] =
+                -e * dvol / (vol * vol) * w + e / vol * (dq_dx * own.g - d2vol * v);
+            j[(row, V)] = -e / vol * dvol;
             j[(row, row)] = de * own.dp_dpsi / vol * w
                 + e / vol * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
             j[(row, other_col)] = e / vol * own.g * dq_other * other.dp_dpsi;
@@ -340,30 +441,40 @@ impl Actuator {
         self.friction.eval(y[V], y[Z]).1
     }
 
-    /// The system to integrate over one spool phase.
+    /// The system to integrate over one spool phase, switches decided by the state.
     pub fn on(&self, phase: SpoolPhase) -> PhaseSystem<'_> {
+        self.on_held(phase, Switches::AUTO)
+    }
+
+    /// The system to integrate over one spool phase with the switches held at `switches`.
+    pub fn on_held(&self, phase: SpoolPhase, switches: Switches) -> PhaseSystem<'_> {
         PhaseSystem {
             actuator: self,
             phase,
+            switches,
         }
     }
 }
 
-/// The actuator with the spool law of one phase: an [`OdeSystem`] smooth in time.
+/// The actuator with the spool law of one phase and its switches held: an [`OdeSystem`]
+/// smooth in time (and without jumps in the state while the switches are held).
 #[derive(Debug, Clone, Copy)]
 pub struct PhaseSystem<'a> {
     pub actuator: &'a Actuator,
     pub phase: SpoolPhase,
+    pub switches: Switches,
 }
 
 impl OdeSystem<N> for PhaseSystem<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &State) -> State {
-        self.actuator.rhs_at(self.phase.position(t), y)
+        self.actuator
+            .rhs_on(&self.switches, self.phase.position(t), y)
     }
 
     fn jacobian(&self, t: f64, y: &State) -> SMatrix<f64, N, N> {
-        self.actuator.jacobian_at(self.phase.position(t), y)
+        self.actuator
+            .jacobian_on(&self.switches, self.phase.position(t), y)
     }
 
     /// `∂f/∂t = ∂f/∂x_v · dx_v/dt`: exact, and zero (no work) while the spool rests.
@@ -373,7 +484,7 @@ impl OdeSystem<N> for PhaseSystem<'_> {
             return State::zeros();
         }
         self.actuator
-            .rhs_dxv(self.phase.position(t), self.phase.side(), y)
+            .rhs_dxv_on(&self.switches, self.phase.position(t), self.phase.side(), y)
             * rate
     }
 

@@ -7,6 +7,10 @@
 //! δ = −x (x < 0)  or  x − L (x > L),   F_stop = ∓ max(0, k·δ + c·δ')
 //! ```
 //!
+//! The damper term makes the force jump from 0 to `c·|δ'|` at the instant of contact; the
+//! simulation driver therefore holds the contact state ([`Contact`]) fixed between events and
+//! restarts the integrator where `x` crosses 0 or `L`, as at a command edge.
+//!
 //! A cushion throttles the outlet of the chamber being emptied over the last `ℓ` of the stroke:
 //! its orifice (area `A_c`, gain `k_c`) is in series with the valve path, weighted smoothly as
 //! `1/k² = 1/k_v² + 1/k_t² + w(d)/k_c²` with `w = (1 − d/ℓ)²` for the distance to the end
@@ -19,21 +23,66 @@ pub struct EndStops {
     pub damping_n_s_m: f64,
 }
 
+/// Which stop the rod is taken to touch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Contact {
+    /// Decided by the position: `x < 0` the retracted stop, `x > L` the extended one.
+    #[default]
+    Auto,
+    /// Neither, wherever `x` is.
+    Free,
+    /// The stop at `x = 0`, wherever `x` is (the spring–damper law extended across `x = 0`).
+    Retracted,
+    /// The stop at `x = L`, likewise.
+    Extended,
+}
+
+impl Contact {
+    /// The contact a rod at `(x, v)` is in: by position, and at an end exactly by the direction
+    /// it moves.
+    pub fn of(x: f64, v: f64, stroke: f64) -> Self {
+        if x < 0.0 || (x == 0.0 && v < 0.0) {
+            Self::Retracted
+        } else if x > stroke || (x == stroke && v > 0.0) {
+            Self::Extended
+        } else {
+            Self::Free
+        }
+    }
+}
+
 impl EndStops {
-    /// `(force on the rod, dF/dx, dF/dv)` at position `x` of a stroke `stroke`.
+    /// `(force on the rod, dF/dx, dF/dv)` at position `x` of a stroke `stroke`, position
+    /// deciding the contact.
     #[inline]
     pub fn force(&self, x: f64, v: f64, stroke: f64) -> (f64, f64, f64) {
+        self.force_in(Contact::Auto, x, v, stroke)
+    }
+
+    /// The same with the contact given.
+    #[inline]
+    pub fn force_in(&self, contact: Contact, x: f64, v: f64, stroke: f64) -> (f64, f64, f64) {
         let (k, c) = (self.stiffness_n_m, self.damping_n_s_m);
-        if x < 0.0 {
-            let f = k * (-x) + c * (-v);
-            if f > 0.0 {
-                return (f, -k, -c);
+        let contact = match contact {
+            Contact::Auto if x < 0.0 => Contact::Retracted,
+            Contact::Auto if x > stroke => Contact::Extended,
+            Contact::Auto => Contact::Free,
+            held => held,
+        };
+        match contact {
+            Contact::Retracted => {
+                let f = k * (-x) + c * (-v);
+                if f > 0.0 {
+                    return (f, -k, -c);
+                }
             }
-        } else if x > stroke {
-            let f = k * (x - stroke) + c * v;
-            if f > 0.0 {
-                return (-f, -k, -c);
+            Contact::Extended => {
+                let f = k * (x - stroke) + c * v;
+                if f > 0.0 {
+                    return (-f, -k, -c);
+                }
             }
+            Contact::Free | Contact::Auto => {}
         }
         (0.0, 0.0, 0.0)
     }

@@ -54,8 +54,12 @@ impl LuGre {
         } else {
             (u.powf(n), n * u.powf(n - 1.0))
         };
-        // Beyond 40 the Stribeck term is below 1e-17 of (Fs − Fc): skip the exponential.
-        let e = if un < 40.0 { (-un).exp() } else { 0.0 };
+        // Beyond 40 the Stribeck term is below 1e-17 of (Fs − Fc): skip the exponential (and
+        // its slope, where u^(n−1) may have overflowed).
+        if un >= 40.0 {
+            return (self.coulomb_n, 0.0);
+        }
+        let e = (-un).exp();
         let dg = -(self.stiction_n - self.coulomb_n) * e * dun_du * v.signum()
             / self.stribeck_velocity_m_s;
         (

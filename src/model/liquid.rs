@@ -13,6 +13,11 @@
 //!   `ψ' = E/V·(q·e^{(p_f − ψ)/E} − V')`, which equals the liquid law at `ψ = p_f`. The void
 //!   must be refilled (ψ back to `p_f`) before the pressure rises.
 //!
+//! Under `clamp` the rate of a falling pressure jumps to 0 where it lands on the floor; the
+//! simulation driver holds the side of the floor ([`Floor`]) fixed between events and restarts
+//! the integrator where ψ crosses `p_f`. The `vapour` law is continuous there (only its slope
+//! changes) and needs no event.
+//!
 //! Entrained air (isothermal-liquid formula as in Simscape, polytropic air): with absolute
 //! pressure `P = p + p_atm`, `r = (p_atm/P)^{1/n}` and air fraction `α` at atmospheric pressure,
 //!
@@ -26,6 +31,9 @@
 pub const ATMOSPHERIC_PA: f64 = 101_325.0;
 /// Smallest absolute pressure used in the air law, Pa.
 const MIN_ABSOLUTE_PA: f64 = 1e3;
+/// Largest exponent `(p_f − ψ)/E` of the vapour flow weight: a liquid fraction of `e^-600`
+/// (1e-261) is none, and `e^600` leaves room below `f64::MAX` for the products it enters.
+const MAX_VOID_EXPONENT: f64 = 600.0;
 
 /// What happens below the cavitation floor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +55,19 @@ impl Cavitation {
             Self::Vapour { .. } => "vapour",
         }
     }
+}
+
+/// Which side of the `clamp` floor a chamber is taken to be on (other cavitation models
+/// ignore it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Floor {
+    /// Decided by the state: clamped at `ψ ≤ p_f`.
+    #[default]
+    Auto,
+    /// Liquid: `p = ψ` wherever ψ is.
+    Free,
+    /// Held at the floor: `p = p_f`, rate clipped at 0 from below, wherever ψ is.
+    Clamped,
 }
 
 /// Entrained air.
@@ -86,6 +107,12 @@ impl Liquid {
     /// The regime at state ψ.
     #[inline]
     pub fn regime(&self, psi: f64) -> Regime {
+        self.regime_on(Floor::Auto, psi)
+    }
+
+    /// The regime at state ψ on the given side of a `clamp` floor.
+    #[inline]
+    pub fn regime_on(&self, side: Floor, psi: f64) -> Regime {
         match self.cavitation {
             Cavitation::None => Regime {
                 p: psi,
@@ -94,22 +121,39 @@ impl Liquid {
                 dg_dpsi: 0.0,
                 clamped: false,
             },
-            Cavitation::Clamp { floor_pa } if psi <= floor_pa => Regime {
-                p: floor_pa,
-                dp_dpsi: 0.0,
-                g: 1.0,
-                dg_dpsi: 0.0,
-                clamped: true,
-            },
-            Cavitation::Vapour { floor_pa } if psi < floor_pa => {
-                let e = self.modulus(floor_pa).0;
-                let g = ((floor_pa - psi) / e).exp();
+            Cavitation::Clamp { floor_pa }
+                if side == Floor::Clamped || (side == Floor::Auto && psi <= floor_pa) =>
+            {
                 Regime {
                     p: floor_pa,
                     dp_dpsi: 0.0,
-                    g,
-                    dg_dpsi: -g / e,
-                    clamped: false,
+                    g: 1.0,
+                    dg_dpsi: 0.0,
+                    clamped: true,
+                }
+            }
+            Cavitation::Vapour { floor_pa } if psi < floor_pa => {
+                let e = self.modulus(floor_pa).0;
+                let u = (floor_pa - psi) / e;
+                // Beyond a liquid fraction of e^-MAX_VOID_EXPONENT the chamber holds no liquid
+                // to speak of: saturate rather than overflow to inf.
+                if u < MAX_VOID_EXPONENT {
+                    let g = u.exp();
+                    Regime {
+                        p: floor_pa,
+                        dp_dpsi: 0.0,
+                        g,
+                        dg_dpsi: -g / e,
+                        clamped: false,
+                    }
+                } else {
+                    Regime {
+                        p: floor_pa,
+                        dp_dpsi: 0.0,
+                        g: MAX_VOID_EXPONENT.exp(),
+                        dg_dpsi: 0.0,
+                        clamped: false,
+                    }
                 }
             }
             _ => Regime {
@@ -135,7 +179,7 @@ impl Liquid {
     pub fn void_volume(&self, psi: f64, v: f64) -> f64 {
         match self.cavitation {
             Cavitation::Vapour { floor_pa } if psi < floor_pa => {
-                v * (1.0 - ((psi - floor_pa) / self.modulus(floor_pa).0).exp())
+                -v * ((psi - floor_pa) / self.modulus(floor_pa).0).exp_m1()
             }
             _ => 0.0,
         }

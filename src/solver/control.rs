@@ -49,7 +49,7 @@ impl<const N: usize> Outcome<N> {
 pub(super) struct Interval {
     t_end: f64,
     span: f64,
-    h_min: f64,
+    min_step_relative: f64,
     attempts: usize,
     max_steps: usize,
 }
@@ -59,7 +59,7 @@ impl Interval {
         Self {
             t_end,
             span: t_end - t0,
-            h_min: settings.min_step_relative * t0.abs().max(t_end.abs()).max(1e-3),
+            min_step_relative: settings.min_step_relative,
             attempts: 0,
             max_steps: settings.max_steps,
         }
@@ -72,6 +72,12 @@ impl Interval {
 
     /// Before an attempt from `t`: stretch `h` to the end rather than leave a sliver, and say
     /// why the call must end, if it must.
+    ///
+    /// The smallest step is relative to the current `|t|`, not to the interval: a fast transient
+    /// right after a restart at `t = 0` (a tiny chamber filling through a leak in picoseconds)
+    /// may need steps far below `1e-12·t_end`, which `t` itself resolves; at large `|t|` the
+    /// floor keeps `t + h` distinct from `t` with digits to spare. At `t = 0` only `h > 0` is
+    /// required (each rejection shrinks `h` at least fivefold, so that ends too).
     pub(super) fn attempt(&mut self, t: f64, h: &mut f64) -> Option<Status> {
         if self.attempts >= self.max_steps {
             return Some(Status::TooManySteps { t });
@@ -81,7 +87,9 @@ impl Interval {
         if *h * 1.05 >= remaining {
             *h = remaining;
         }
-        (*h < self.h_min).then_some(Status::StepSizeTooSmall { t })
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN step is too small as well
+        let too_small = !(*h > self.min_step_relative * t.abs());
+        too_small.then_some(Status::StepSizeTooSmall { t })
     }
 
     /// The time reached by an accepted step ending at `t1` (the end itself when within

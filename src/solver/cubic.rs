@@ -164,6 +164,23 @@ impl Cubic {
         (out, m)
     }
 
+    /// The first time in `[t0, t1]` where `p` passes `level` upwards (`rising`) or downwards:
+    /// on the first monotone piece that starts on the near side of the level, or on it, and
+    /// ends strictly beyond. A start on the level that moves away to the near side is no
+    /// crossing (an event located at a step's end is not found again at the next one's start).
+    pub fn first_crossing(&self, level: f64, rising: bool) -> Option<f64> {
+        let (pts, n) = self.monotone_pieces();
+        let sign = if rising { 1.0 } else { -1.0 };
+        for k in 0..n - 1 {
+            let (sa, sb) = (pts[k], pts[k + 1]);
+            let (fa, fb) = (self.at_s(sa) - level, self.at_s(sb) - level);
+            if fa * sign <= 0.0 && fb * sign > 0.0 {
+                return Some(self.t_of(self.bisect(sa, sb, fa, level)));
+            }
+        }
+        None
+    }
+
     /// Root of `p − level` on a monotone piece `[sa, sb]` where it changes sign.
     fn bisect(&self, mut sa: f64, mut sb: f64, fa: f64, level: f64) -> f64 {
         if fa == 0.0 {

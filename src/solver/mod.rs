@@ -130,7 +130,9 @@ pub struct Settings<const N: usize> {
     pub initial_step: f64,
     /// Largest step size, s. Default `f64::INFINITY`.
     pub max_step: f64,
-    /// Smallest step size relative to `|t|` before the run is declared failed. Default `1e-12`.
+    /// Smallest step size relative to the current `|t|` before the run is declared failed
+    /// (`h > 0` at `t = 0`). Default `1e-14`: some 45 units of round-off of `t`, so `t + h`
+    /// keeps a few digits of `h`.
     pub min_step_relative: f64,
     /// Largest number of accepted plus rejected steps in one call. Default `2_000_000`.
     pub max_steps: usize,
@@ -152,7 +154,7 @@ impl<const N: usize> Default for Settings<N> {
             atol: [1e-9; N],
             initial_step: 1e-6,
             max_step: f64::INFINITY,
-            min_step_relative: 1e-12,
+            min_step_relative: 1e-14,
             max_steps: 2_000_000,
             newton_max_iterations: 5,
             newton_tolerance: 0.1,
@@ -202,8 +204,8 @@ impl<const N: usize> Settings<N> {
         check(
             "min_step_relative",
             self.min_step_relative,
-            self.min_step_relative > 0.0 && self.min_step_relative < 1e-3,
-            "0 < value < 1e-3",
+            self.min_step_relative >= 1e-15 && self.min_step_relative < 1e-3,
+            "1e-15 <= value < 1e-3",
         )?;
         check(
             "max_steps",
@@ -295,6 +297,27 @@ impl<const N: usize> Step<N> {
             self.y0[i].min(self.y1[i]) - slack,
             self.y0[i].max(self.y1[i]) + slack,
         )
+    }
+
+    /// The step cut at `t` (`t0 ≤ t ≤ t1`): the same cubic on `[t0, t]`, since a cubic is fixed by
+    /// its values and slopes at two points. Used to end a stretch at an event inside a step.
+    pub fn until(&self, t: f64) -> Self {
+        let h = self.t1 - self.t0;
+        if h <= 0.0 || t >= self.t1 {
+            return *self;
+        }
+        let s = ((t - self.t0) / h).max(0.0);
+        let s2 = s * s;
+        // Derivatives of the Hermite basis with respect to t.
+        let d00 = (6.0 * s2 - 6.0 * s) / h;
+        let d10 = 3.0 * s2 - 4.0 * s + 1.0;
+        let d11 = 3.0 * s2 - 2.0 * s;
+        Self {
+            t1: t.max(self.t0),
+            y1: self.interpolate(t.max(self.t0)),
+            f1: self.y0 * d00 + self.f0 * d10 - self.y1 * d00 + self.f1 * d11,
+            ..*self
+        }
     }
 
     /// The full state at time `t` (`t0 ≤ t ≤ t1`; outside it extrapolates).
