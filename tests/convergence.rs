@@ -120,9 +120,16 @@ fn swing_next_to_the_stop_speed_is_flagged_with_both_candidates() {
             .braking_time_alternative_s
             .unwrap_or_else(|| panic!("rtol {rtol}: not flagged: {:?}", sim.warnings));
         // Converged: 0.0394 s, and 0.0428 s had the swing (one period of the ~290 rad/s
-        // pressure–mass oscillation later) counted.
-        assert!((m.braking_time_s - 0.0394).abs() < 2e-4, "{}", m.braking_time_s);
-        assert!((alt - 0.0428).abs() < 3e-4, "{alt}");
+        // pressure–mass oscillation later) counted. At rtol 1e-6 the swing's peak is within the
+        // velocity tolerance (1e-6 m/s) of v_stop, so which candidate is the braking time is
+        // not decided there: both are reported.
+        let (first, second) = if rtol == 1e-10 {
+            (m.braking_time_s, alt)
+        } else {
+            (m.braking_time_s.min(alt), m.braking_time_s.max(alt))
+        };
+        assert!((first - 0.0394).abs() < 2e-4, "{}", m.braking_time_s);
+        assert!((second - 0.0428).abs() < 3e-4, "{alt}");
         let w = sim
             .warnings
             .iter()
@@ -135,7 +142,8 @@ fn swing_next_to_the_stop_speed_is_flagged_with_both_candidates() {
             .expect("the warning");
         let (text, peak) = w;
         assert!(
-            (peak / p.params.stop_speed - 1.0).abs() <= STOP_SPEED_MARGIN && peak < 1e-3,
+            (peak / p.params.stop_speed - 1.0).abs() <= STOP_SPEED_MARGIN
+                && (peak < 1e-3 || rtol > 1e-10),
             "{peak}"
         );
         for needle in [
@@ -164,7 +172,10 @@ fn flag_reaches_every_output_format() {
     let alt = json["metrics"]["braking_time_alternative_s"]
         .as_f64()
         .expect("a number");
-    assert!((alt - 0.0428).abs() < 3e-4, "{alt}");
+    let braking = json["metrics"]["braking_time_s"].as_f64().unwrap();
+    // Both candidates, in either order at the default rtol (see above).
+    let (lo, hi) = (braking.min(alt), braking.max(alt));
+    assert!((lo - 0.0394).abs() < 2e-4 && (hi - 0.0428).abs() < 3e-4, "{braking} {alt}");
     let warnings = json["warnings"].as_array().unwrap();
     assert!(
         warnings.iter().any(|w| {
@@ -179,7 +190,10 @@ fn flag_reaches_every_output_format() {
     // Table.
     let out = common::advisor().args(&args).output().unwrap();
     let table = String::from_utf8_lossy(&out.stdout);
-    assert!(table.contains("stop speed") && table.contains("0.0428 s"), "{table}");
+    assert!(
+        table.contains("stop speed") && table.contains("0.0428 s") && table.contains("0.0394 s"),
+        "{table}"
+    );
     // Sweep rows: the column and the warning.
     let out = common::advisor()
         .args([
@@ -204,7 +218,7 @@ fn flag_reaches_every_output_format() {
     let mut reader = csv::Reader::from_reader(csv.as_bytes());
     let recs: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
     assert_eq!(recs.len(), 2, "{rows:?}");
-    assert!((recs[0][col].parse::<f64>().unwrap() - 0.0428).abs() < 3e-4);
+    assert!((recs[0][col].parse::<f64>().unwrap() - alt).abs() < 1e-9);
     assert!(recs[0][header.len() - 2].contains("stop speed"));
     assert_eq!(&recs[1][col], "", "{rows:?}");
 }

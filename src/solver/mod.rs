@@ -14,10 +14,12 @@
 //!   simplified Newton. Second order; the embedded third-order estimate is filtered through
 //!   `(I − d·h·J)⁻¹` as Shampine recommends for stiff problems.
 //!
-//! Every accepted step is handed to an observer as a [`Step`] (both end points and their
-//! derivatives), which is also the dense output: [`Step::interpolate`] is the cubic Hermite
-//! interpolant, continuous with continuous first derivative across steps. The observer can stop the
-//! integration (event location is done by the caller on the dense output: see [`Cubic`]).
+//! Every accepted step is handed to an observer as a [`Step`] (both end points and the end slopes
+//! of the method's cubic dense output), which is also the dense output: [`Step::interpolate`]
+//! is that cubic in Hermite form, continuous across steps (TR-BDF2's slopes are the stage
+//! derivatives, so its cubic is also continuous in slope; RODAS4's are those of its own
+//! continuous extension). The observer can stop the integration (event location is done by the
+//! caller on the dense output: see [`Cubic`]).
 //!
 //! The integrator knows nothing of the model and performs no I/O. Discontinuities of `f` in time
 //! must be handled by the caller by integrating piecewise between them (restarting), which is what
@@ -268,14 +270,17 @@ impl std::ops::AddAssign for Stats {
     }
 }
 
-/// One accepted step: the dense output between `t0` and `t1`.
+/// One accepted step: the dense output between `t0` and `t1`, a cubic given by its end values
+/// and end slopes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step<const N: usize> {
     pub t0: f64,
     pub y0: SVector<f64, N>,
+    /// Slope of the dense output at `t0`.
     pub f0: SVector<f64, N>,
     pub t1: f64,
     pub y1: SVector<f64, N>,
+    /// Slope of the dense output at `t1`.
     pub f1: SVector<f64, N>,
 }
 

@@ -15,8 +15,12 @@
 //! method stiffly accurate.) No Newton iteration: the cost of a step is one Jacobian, one
 //! `f_t`, one inverse of `I − γh·J` through [`OdeSystem::shifted_inverse`] (`W⁻¹ = γh·(I −
 //! γh·J)⁻¹`) and five evaluations of `f` plus one at the accepted point, which is also the
-//! first stage of the next step and the end slope of the dense output (cubic Hermite, as for
-//! TR-BDF2: third order, like the method's own interpolant, and continuous in its derivative).
+//! first stage of the next step. The dense output is the method's own continuous extension
+//! (`rodas.f`'s `CONTRO`), `y(t + θh) = (1−θ)·y + θ·(y₁ + (1−θ)·(k₁ + θ·k₂))` with `k₁`, `k₂`
+//! fixed combinations of the stage increments: third order, and bounded in stiff components,
+//! where a Hermite cubic through `f(y₁)` is not (a stiff component a few tolerances off its
+//! slow manifold has a huge `f`, and the cubic would swing by `h·f`). It is a cubic, handed
+//! on as a [`Step`] in Hermite form by its end slopes (not `f` itself, so not `C¹` across steps).
 //! The method needs the exact Jacobian for its order; the caller provides it analytically.
 //!
 //! Step size: `h_new = h·min(6, max(0.2, 0.9/err^{1/4}))`, with Gustafsson's predictive
@@ -59,6 +63,18 @@ const C62: f64 = -7.981_132_988_064_893;
 const C63: f64 = -31.521_594_328_743_71;
 const C64: f64 = 16.319_305_431_231_36;
 const C65: f64 = -6.058_818_238_834_054;
+// The continuous extension of `rodas.f` (its D2j, D3j): stage combinations of order 3 that
+// stay bounded in stiff components, unlike a Hermite cubic through f(y₁).
+const H21: f64 = 10.126_235_083_445_86;
+const H22: f64 = -7.487_995_877_610_167;
+const H23: f64 = -34.800_918_615_557_47;
+const H24: f64 = -7.992_771_707_568_823;
+const H25: f64 = 1.025_137_723_295_662;
+const H31: f64 = -0.676_280_339_280_125_3;
+const H32: f64 = 6.087_714_651_680_015;
+const H33: f64 = 16.430_843_208_924_78;
+const H34: f64 = 24.767_225_114_183_86;
+const H35: f64 = -6.594_389_125_716_872;
 
 /// Smallest and largest step-size ratio after a step (`rodas.f`: 0.2 and 6).
 const SHRINK_LIMIT: f64 = 0.2;
@@ -149,13 +165,18 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             };
             continue;
         };
+        // Dense output y(t + θh) = (1−θ)·y + θ·(y₁ + (1−θ)·(k₁ + θ·k₂)): a cubic, handed on in
+        // Hermite form by its end slopes.
+        let k1 = u1 * H21 + u2 * H22 + u3 * H23 + u4 * H24 + u5 * H25;
+        let k2 = u1 * H31 + u2 * H32 + u3 * H33 + u4 * H34 + u5 * H35;
+        let dy = y1 - y;
         let step = Step {
             t0: t,
             y0: y,
-            f0: f,
+            f0: (dy + k1) * rh,
             t1,
             y1,
-            f1,
+            f1: (dy - k1 - k2) * rh,
         };
         stats.steps += 1;
         t = interval.reached(t1);
@@ -345,6 +366,67 @@ mod tests {
         assert!((out.y[0] - e * 1e6 / (1e6 - 1.0)).abs() < 1e-7 * e);
         // L-stable: once the 1e-6 s boundary layer has decayed the steps follow the slow mode.
         assert!(stats.steps < 300, "{stats:?}");
+    }
+
+    /// `y' = λ·(y − cos t) − sin t`, λ = −1e9: the solution `cos t` is the slow manifold of a
+    /// very stiff mode.
+    struct StiffTracking;
+    const LAMBDA: f64 = -1e9;
+    impl OdeSystem<1> for StiffTracking {
+        fn rhs(&self, t: f64, y: &Vector1<f64>) -> Vector1<f64> {
+            Vector1::new(LAMBDA * (y[0] - t.cos()) - t.sin())
+        }
+        fn jacobian(&self, _t: f64, _y: &Vector1<f64>) -> Matrix1<f64> {
+            Matrix1::new(LAMBDA)
+        }
+        fn time_derivative(&self, t: f64, _y: &Vector1<f64>) -> Vector1<f64> {
+            Vector1::new(-LAMBDA * -t.sin() - t.cos())
+        }
+    }
+
+    #[test]
+    fn dense_output_is_bounded_where_f_is_huge() {
+        // A start 1e-3 off the manifold (as at a restart after an event): |f(y₀)| = 1e6, and a
+        // Hermite cubic through it would swing by ~h·f/7 over the first step. The method's own
+        // continuous extension stays within the range of the step's end values, give or take
+        // the offset.
+        let offset = 1e-3;
+        let settings = Settings {
+            rtol: 1e-6,
+            atol: [1e-9],
+            ..Settings::default()
+        };
+        let mut stats = Stats::default();
+        let (mut outside, mut hermite_outside): (f64, f64) = (0.0, 0.0);
+        let out = integrate(
+            &StiffTracking,
+            0.0,
+            Vector1::new(1.0 + offset),
+            0.1,
+            1e-4,
+            &settings,
+            &mut stats,
+            |s| {
+                let (lo, hi) = (s.y0[0].min(s.y1[0]), s.y0[0].max(s.y1[0]));
+                let beyond = |v: f64| (lo - v).max(v - hi).max(0.0);
+                let through_f = Step {
+                    f0: StiffTracking.rhs(s.t0, &s.y0),
+                    f1: StiffTracking.rhs(s.t1, &s.y1),
+                    ..*s
+                };
+                for k in 1..20 {
+                    let t = s.t0 + (s.t1 - s.t0) * k as f64 / 20.0;
+                    outside = outside.max(beyond(s.interpolate(t)[0]));
+                    hermite_outside = hermite_outside.max(beyond(through_f.interpolate(t)[0]));
+                }
+                Control::Continue
+            },
+        );
+        assert_eq!(out.status, Status::Finished);
+        assert!((out.y[0] - 0.1f64.cos()).abs() < 1e-8, "{}", out.y[0]);
+        assert!(outside <= offset, "dense output leaves the step's range by {outside:e}");
+        // What this guards against.
+        assert!(hermite_outside > 100.0 * offset, "{hermite_outside:e}");
     }
 
     #[test]
