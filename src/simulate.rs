@@ -278,7 +278,7 @@ pub fn integrate_phase(
             settings,
             stats,
             |s| {
-                let next = actuator.next_switch(&switches, s);
+                let next = actuator.next_switch(&switches, s, &settings.atol);
                 let s = match next {
                     Some((te, ..)) => s.until(te),
                     None => *s,

@@ -532,12 +532,12 @@ fn jacobian_on_the_bend_of_the_volume_floor() {
     // integrator crawl through every run into an end). x steps a thousandth of the bend.
     let p = fig4();
     let a = p.actuator();
-    let floor = advisor::model::cylinder::MIN_VOLUME_M3;
     let (sa, sb, l) = (p.area_a(), p.area_b(), p.params.stroke);
+    let (fa, fb) = (a.cylinder.min_volume(sa), a.cylinder.min_volume(sb));
     for (x, hx) in [
-        (0.7 * floor / sa, 1e-3 * floor / sa),
-        (l - 0.4 * floor / sb, 1e-3 * floor / sb),
-        (l - 1.9 * floor / sb, 1e-3 * floor / sb),
+        (0.7 * fa / sa, 1e-3 * fa / sa),
+        (l - 0.4 * fb / sb, 1e-3 * fb / sb),
+        (l - 1.9 * fb / sb, 1e-3 * fb / sb),
     ] {
         for &v in &[1.2, -0.4] {
             for &xv in &[-3e-4, 3e-4] {

@@ -242,7 +242,18 @@ impl Actuator {
     /// The first crossing of a held switch within the step `s` (integrated with `sw`): its
     /// time, the switches after it and the state component set exactly onto the switch
     /// `(index, value)`. `None` when no held switch is crossed.
-    pub fn next_switch(&self, sw: &Switches, s: &Step<N>) -> Option<(f64, Switches, (usize, f64))> {
+    ///
+    /// A switch is entered where its component crosses the level (`x` = 0 or `L`, ψ = `p_f`)
+    /// and left only `band[i]` beyond it on the way back (`band` is the integrator's absolute
+    /// tolerance): a hysteresis below the solution's own accuracy, so that a state grazing
+    /// the level (a pressure resting on the floor with a rate near zero) cannot switch back and
+    /// forth without the integration advancing.
+    pub fn next_switch(
+        &self,
+        sw: &Switches,
+        s: &Step<N>,
+        band: &[f64; N],
+    ) -> Option<(f64, Switches, (usize, f64))> {
         let mut best: Option<(f64, Switches, (usize, f64))> = None;
         let mut consider = |i: usize, level: f64, rising: bool, after: Switches| {
             // Cheap bounds first: most steps are nowhere near a switch.
@@ -264,8 +275,8 @@ impl Actuator {
                     consider(X, 0.0, false, with(Contact::Retracted));
                     consider(X, l, true, with(Contact::Extended));
                 }
-                Contact::Retracted => consider(X, 0.0, true, with(Contact::Free)),
-                Contact::Extended => consider(X, l, false, with(Contact::Free)),
+                Contact::Retracted => consider(X, band[X], true, with(Contact::Free)),
+                Contact::Extended => consider(X, l - band[X], false, with(Contact::Free)),
                 Contact::Auto => {}
             }
         }
@@ -279,7 +290,7 @@ impl Actuator {
                     }
                     Floor::Clamped => {
                         after.floor[k] = Floor::Free;
-                        consider(i, floor_pa, true, after);
+                        consider(i, floor_pa + band[i], true, after);
                     }
                     Floor::Auto => {}
                 }

@@ -6,10 +6,13 @@
 //! V2 = V2_dead + S2·(L − x),      dp2/dt = E/V2 · (q2 + S2·v)
 //! ```
 //!
-//! `q1`, `q2` are net flows into the chambers. Volumes are floored at [`MIN_VOLUME_M3`] so the
-//! right-hand side stays finite where the rod presses into an end stop (or a trial stage
-//! overshoots an end) with no dead volume. The floor is smooth: with `V` the geometric volume
-//! and `m` the floor,
+//! `q1`, `q2` are net flows into the chambers. Volumes are floored so the right-hand side stays
+//! finite where the rod presses into an end stop (or a trial stage overshoots an end) with no
+//! dead volume. The floor `m` of a chamber is [`MIN_VOLUME_FRACTION`] of its swept volume `S·L`,
+//! at least [`MIN_VOLUME_M3`]: a numerical guard far below any real dead volume, but one the
+//! integrator can resolve (the bend below is `2m/S` of stroke wide, which must not shrink below
+//! the position tolerance of a long stroke, nor the fluid spring `E·S²/m` at the end stiffen
+//! without bound on a large piston). The floor is smooth: with `V` the geometric volume,
 //!
 //! ```text
 //! V_eff = V                  (V ≥ 2m)
@@ -21,8 +24,10 @@
 //! `V_eff' = dV_eff/dx·v`, so the chamber's volume and its rate of change agree everywhere and
 //! the rate has no jump where the floor begins.
 
-/// Smallest chamber volume used in the pressure law, m³ (1 mm³).
+/// Smallest chamber volume floor, m³ (1 mm³).
 pub const MIN_VOLUME_M3: f64 = 1e-9;
+/// The volume floor of a chamber as a fraction of its swept volume `S·L` (1 ppm).
+pub const MIN_VOLUME_FRACTION: f64 = 1e-6;
 
 /// Cylinder geometry, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,26 +44,31 @@ pub struct Cylinder {
     pub dead_volume_b_m3: f64,
 }
 
-/// `(V_eff, dV_eff/dV, d²V_eff/dV²)` of the smooth floor.
+/// `(V_eff, dV_eff/dV, d²V_eff/dV²)` of the smooth floor `m`.
 #[inline]
-fn floored(v: f64) -> (f64, f64, f64) {
-    const M: f64 = MIN_VOLUME_M3;
-    if v >= 2.0 * M {
+fn floored(v: f64, m: f64) -> (f64, f64, f64) {
+    if v >= 2.0 * m {
         (v, 1.0, 0.0)
     } else if v > 0.0 {
-        (M + v * v / (4.0 * M), v / (2.0 * M), 1.0 / (2.0 * M))
+        (m + v * v / (4.0 * m), v / (2.0 * m), 1.0 / (2.0 * m))
     } else {
-        (M, 0.0, 0.0)
+        (m, 0.0, 0.0)
     }
 }
 
 impl Cylinder {
+    /// The volume floor of a chamber of area `area`, m³.
+    #[inline]
+    pub fn min_volume(&self, area: f64) -> f64 {
+        (MIN_VOLUME_FRACTION * area * self.stroke_m).max(MIN_VOLUME_M3)
+    }
+
     /// `(V1, dV1/dx, d²V1/dx²)` with the floor applied (the curvature is non-zero only on the
     /// floor's bend, where the Jacobian needs it).
     #[inline]
     pub fn volume_a(&self, x: f64) -> (f64, f64, f64) {
         let a = self.area_a_m2;
-        let (v, dv, d2v) = floored(self.dead_volume_a_m3 + a * x);
+        let (v, dv, d2v) = floored(self.dead_volume_a_m3 + a * x, self.min_volume(a));
         (v, dv * a, d2v * a * a)
     }
 
@@ -66,7 +76,10 @@ impl Cylinder {
     #[inline]
     pub fn volume_b(&self, x: f64) -> (f64, f64, f64) {
         let a = self.area_b_m2;
-        let (v, dv, d2v) = floored(self.dead_volume_b_m3 + a * (self.stroke_m - x));
+        let (v, dv, d2v) = floored(
+            self.dead_volume_b_m3 + a * (self.stroke_m - x),
+            self.min_volume(a),
+        );
         (v, -dv * a, d2v * a * a)
     }
 }
@@ -87,6 +100,15 @@ mod tests {
         assert_eq!(c.volume_a(0.25), (2.5e-4, 1e-3, 0.0));
         assert_eq!(c.volume_b(0.25), (1.25e-4, -5e-4, 0.0));
         assert_eq!(c.volume_a(-1e-3), (MIN_VOLUME_M3, 0.0, 0.0));
+        // The floor is a ppm of the swept volume where that is more than 1 mm³.
+        assert_eq!(c.min_volume(1e-3), MIN_VOLUME_M3);
+        let big = Cylinder {
+            area_a_m2: 1.5,
+            stroke_m: 4.0,
+            ..c
+        };
+        assert_eq!(big.min_volume(1.5), 6e-6);
+        assert_eq!(big.volume_a(-1e-3), (6e-6, 0.0, 0.0));
         // Value and slope continuous at both joints (x = 0 and V = 2·floor), the slope
         // matching the difference quotient in between.
         for x0 in [0.0, 2.0 * MIN_VOLUME_M3 / 1e-3] {
