@@ -3,7 +3,7 @@
 //! (issue 3): ≤ 50 ms wall on 2 cores.
 
 use advisor::problem::Problem;
-use advisor::study::{self, Grid, NoProgress, Row};
+use advisor::study::{self, Grid, Row};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn grid_25(c: &mut Criterion) {
@@ -15,13 +15,8 @@ fn grid_25(c: &mut Criterion) {
     c.bench_function("sweep_figs5-7_25_points", |b| {
         b.iter(|| {
             let mut rows: Vec<Row> = Vec::with_capacity(25);
-            let s = study::run(
-                std::hint::black_box(&base),
-                &grid,
-                &mut NoProgress,
-                &mut rows,
-            )
-            .expect("collects");
+            let s = study::run(std::hint::black_box(&base), &grid, &mut (), &mut rows)
+                .expect("collects");
             assert_eq!(s.failed, 0);
             rows
         })

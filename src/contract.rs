@@ -4,9 +4,10 @@
 //! keys that carry the unit, `null` for an absent throttle, warnings as sentences.
 
 use crate::metrics::Metrics;
-use crate::optimize::{Design, Objective, OptimizeResult, Settings};
+use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, Settings};
 use crate::problem::Problem;
 use crate::simulate::Simulation;
+use crate::spelling::{diagnostics, sentences, Spelling};
 use serde_json::{json, Value};
 
 /// The design inputs of a problem as JSON (SI keys carrying the unit).
@@ -48,13 +49,22 @@ pub fn metrics_json(m: &Metrics) -> Value {
     serde_json::to_value(m).unwrap_or(Value::Null)
 }
 
-/// `simulate --format json`.
-pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value {
-    json!({
+/// `simulate --format json`; warnings worded in `spelling` (the binary's flags, or
+/// [`Plain`](crate::spelling::Plain) for an embedder), with their typed `diagnostics` beside them.
+/// The same inputs give the same bytes: the wall time (`solver.wall_time_s`) is there only when
+/// given (`--timing`).
+pub fn simulation_json(
+    p: &Problem,
+    sim: &Simulation,
+    wall_time_s: Option<f64>,
+    spelling: &dyn Spelling,
+) -> Value {
+    let mut v = json!({
         "inputs": design_json(p),
         "physics": physics_json(p),
         "metrics": metrics_json(&sim.metrics),
-        "warnings": sim.warnings,
+        "warnings": sentences(&sim.warnings, spelling),
+        "diagnostics": diagnostics(&sim.warnings, spelling),
         "solver": {
             "method": p.method.label(),
             "rtol": p.params.rtol,
@@ -64,10 +74,13 @@ pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: f64) -> Value
             "jacobian_evaluations": sim.stats.jacobian_evaluations,
             "lu_decompositions": sim.stats.lu_decompositions,
             "newton_failures": sim.stats.newton_failures,
-            "wall_time_s": wall_time_s,
         },
         "end_time_s": sim.end_time_s,
-    })
+    });
+    if let (Some(t), Some(solver)) = (wall_time_s, v.get_mut("solver")) {
+        solver["wall_time_s"] = json!(t);
+    }
+    v
 }
 
 fn optimized_design_json(d: &Design) -> Value {
@@ -75,11 +88,12 @@ fn optimized_design_json(d: &Design) -> Value {
 }
 
 /// `optimize --format json` (SPEC §4): feasibility, the required speed, the recommended design
-/// and its metrics, the baseline, margins, the frontier and the evaluation count.
-pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -> Value {
-    let m = r.best.metrics;
+/// and its metrics, the baseline, margins, the frontier and the evaluation count; the wall time
+/// (`wall_time_s`) only when given (`--timing`), so that the same inputs give the same bytes.
+pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option<f64>) -> Value {
+    let m = r.best.metrics();
     let b = r.baseline.as_ref();
-    let bm = b.and_then(|e| e.metrics);
+    let bm = b.and_then(Evaluation::metrics);
     let improvement = match (m, bm) {
         (Some(m), Some(bm)) => json!({
             "braking_time_s": bm.braking_time_s - m.braking_time_s,
@@ -89,7 +103,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -
         }),
         _ => Value::Null,
     };
-    json!({
+    let mut v = json!({
         "feasible": r.feasible,
         "physics": physics_json(p),
         "objective": match s.objective { Objective::BrakingTime => "braking-time", Objective::Speed => "speed" },
@@ -100,19 +114,22 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: f64) -
         "free": s.space.vars.iter().map(|v| v.0.name()).collect::<Vec<_>>(),
         "design": optimized_design_json(&r.best.design),
         "metrics": m.map(|m| metrics_json(&m)),
-        "failure": r.best.failure,
+        "failure": r.best.failure().map(ToString::to_string),
         "violation": r.violation,
         "margins": m.map(|m| json!({
             "peak_pressure_pa": s.pmax_pa - m.peak_pressure_pa,
             "steady_speed_m_s": m.steady_speed_m_s.abs() - r.required_speed_m_s,
             "braking_time_s": r.tmax_s.map(|t| t - m.braking_time_s),
         })),
-        "baseline": b.map(|e| json!({"design": optimized_design_json(&e.design), "metrics": e.metrics.map(|m| metrics_json(&m))})),
+        "baseline": b.map(|e| json!({"design": optimized_design_json(&e.design), "metrics": e.metrics().map(|m| metrics_json(&m))})),
         "improvement": improvement,
         "frontier": r.frontier,
         "evaluations": r.evaluations,
         "seed": s.seed,
-        "wall_time_s": wall,
-    })
+    });
+    if let Some(t) = wall {
+        v["wall_time_s"] = json!(t);
+    }
+    v
 }
 

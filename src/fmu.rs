@@ -29,7 +29,7 @@
 //! crate version and the problem file, so an instance refuses resources that do not belong to
 //! its description.
 
-use crate::model::valve::ResponseModel;
+use crate::problem::ResponseModel;
 use crate::params::{ParamSpec, PARAMS};
 use crate::problem::{CavitationModel, Direction, InputError, Problem};
 use crate::simulate::{TraceRow, TRACE_COLUMNS};
@@ -161,6 +161,7 @@ impl Choice {
                 field: self.name().into(),
                 value: value.to_string(),
                 range: format!("1..={} ({})", items.len(), items.join(", ")),
+                hint: String::new(),
             })?;
         p.set_text(self.name(), item)
     }
@@ -441,11 +442,22 @@ pub fn pulse_command_csv(problem: &Problem) -> String {
         (p.pulse_off, 0.0),
         (problem.end_time(), 0.0),
     ];
-    let mut s = String::from("time,spool_command\n");
-    for (t, v) in rows {
-        let _ = writeln!(s, "{},{}", num(t), v);
+    #[derive(serde::Serialize)]
+    struct Row {
+        time: String,
+        spool_command: String,
     }
-    s
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    for (t, v) in rows {
+        // Writing to memory cannot fail.
+        let _ = w.serialize(Row {
+            time: num(t),
+            spool_command: format!("{v}"),
+        });
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
 /// FMI 3.0 platform tuple of the machine this library was built for (`x86_64-linux`, …) and the

@@ -166,7 +166,7 @@ pub fn metrics_config(problem: &Problem) -> MetricsConfig {
 /// Simulate the problem's pulse scenario.
 pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimError> {
     problem.validate()?;
-    let actuator = problem.actuator();
+    let actuator = Actuator::of(problem);
     let settings = solver_settings(problem);
     // The problem's ranges imply the solver's; checked again here because the settings are
     // what the integrator relies on.
@@ -176,6 +176,7 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
             field: name.into(),
             value: value.to_string(),
             range: range.into(),
+            hint: String::new(),
         },
     })?;
     let mut y = initial_state(problem);
@@ -392,6 +393,9 @@ impl Simulation {
 
     /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
     pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
+        /// Grid times of a trace are whole picoseconds (a trace step is far coarser); dividing
+        /// the rounded count gives the nearest double to the decimal time.
+        const TICKS_PER_S: f64 = 1e12;
         let Some(last) = self.steps.last() else {
             return Vec::new();
         };
@@ -400,7 +404,12 @@ impl Simulation {
         let mut rows = Vec::with_capacity(n + 2);
         let mut k = 0;
         for i in 0..=n + 1 {
-            let t = if i <= n { i as f64 * dt } else { t_end };
+            // On the grid, rounded to whole ticks: 0.344, not 0.34400000000000003.
+            let t = if i <= n {
+                (i as f64 * dt * TICKS_PER_S).round() / TICKS_PER_S
+            } else {
+                t_end
+            };
             if i == n + 1 && (t - n as f64 * dt).abs() < 1e-12 {
                 break;
             }

@@ -7,23 +7,24 @@
 //!   chunk's rows are handed to the sink in order and dropped before the next chunk starts. No
 //!   trajectory is ever kept ([`Options::default`] keeps no steps).
 //! * A point that fails (end of stroke, solver failure, inconsistent parameters) becomes a row
-//!   whose result is an error message; the study goes on.
+//!   whose result is the [`PointError`]; the study goes on.
 //!
 //! * A study can run one shard of its rows ([`run_shard`], [`shard::Shard`]: the rows `≡ I mod
 //!   N`), for a cluster's job array; [`merge::merge`] puts the parts back together.
 //!
 //! No printing here: [`rows`] gives the rows their bytes (CSV, JSON lines) for any `Write`, the
-//! CLI (`advisor sweep`) chooses where they go and draws the progress bar through [`Progress`].
+//! CLI (`advisor sweep`) chooses where they go and draws the progress bar through an
+//! [`Observer`].
 
 pub mod merge;
 pub mod rows;
 pub mod shard;
 
-use crate::metrics::Metrics;
-use crate::params::spec;
-use crate::problem::{unknown, InputError, Problem, CHOICE_KEYS};
-use crate::simulate::{simulate, Options};
-use crate::units::parse_list;
+use crate::metrics::{Metrics, Warning};
+use crate::params::{spec, ParamNote};
+use crate::problem::{InputError, Problem, CHOICE_KEYS};
+use crate::progress::{Observer, Phase};
+use crate::simulate::{simulate, Options, SimError};
 use rayon::prelude::*;
 use shard::Shard;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -57,12 +58,15 @@ pub fn metric_values(m: &Metrics) -> Vec<serde_json::Value> {
 }
 
 /// The values an axis takes.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Values {
-    /// A numeric parameter, SI; `None` is an optional parameter left absent (`none`).
-    Numbers(Vec<Option<f64>>),
-    /// A choice (`response_model`, `direction`).
-    Choices(Vec<String>),
+pub use crate::problem::Values;
+
+/// How many decades `x` lies outside the paper's range of `s` (0 inside, or without one).
+fn far(s: &crate::params::ParamSpec, x: f64) -> f64 {
+    match s.paper_range {
+        Some((_, hi)) if x > hi => (x / hi).log10(),
+        Some((lo, _)) if x < lo && x > 0.0 => (lo / x).log10(),
+        _ => 0.0,
+    }
 }
 
 /// One value of a varied input.
@@ -81,6 +85,25 @@ impl std::fmt::Display for InputValue {
             Self::Number(x) => write!(f, "{x}"),
             Self::Choice(s) => f.write_str(s),
             Self::Absent => f.write_str("none"),
+        }
+    }
+}
+
+/// Where the values of an axis were given, for messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin<'a> {
+    /// By a setting that names the parameter itself (as the front end calls it, e.g.
+    /// `--set mass`): an unknown name needs no location.
+    Setting(&'a str),
+    /// By an entry of a table, e.g. `problems/figs5-7.toml [sweep] mass`: messages locate it.
+    Table(&'a str),
+}
+
+impl Origin<'_> {
+    /// The text that names the source in messages.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::Setting(f) | Self::Table(f) => f,
         }
     }
 }
@@ -112,59 +135,36 @@ impl Axis {
     }
 
     /// Parse a list (`0.12,0.22mm`, `0ms..50ms:11`, or `ramp,first-order` for a choice) for
-    /// parameter `name`. `field` names the source in messages (`--mass`, `sweep.mass`).
-    /// An optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the
-    /// last element then applies back to the nearest `none`.
-    pub fn parse(name: &str, text: &str, field: &str) -> Result<Self, InputError> {
-        if CHOICE_KEYS.contains(&name) {
-            let items: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
-            let mut probe = Problem::default();
-            for it in &items {
-                probe.set_text(name, it)?;
+    /// parameter `name`, given at `origin` (named in messages) ([`Problem::parse_values`]). An
+    /// optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the last
+    /// element then applies back to the nearest `none`.
+    pub fn parse(name: &str, text: &str, origin: Origin) -> Result<Self, InputError> {
+        let field = origin.field();
+        // A setting names itself in the message, and so does a known name (the field is its
+        // location); an unknown name in a table is prefixed with its file and table.
+        let at = match origin {
+            Origin::Table(f) if spec(name).is_none() && !CHOICE_KEYS.contains(&name) => {
+                format!("{f}: ")
             }
-            return Self::non_empty(Self {
-                name: name.into(),
-                values: Values::Choices(items),
-            });
-        }
-        let s = spec(name).ok_or_else(|| {
-            // A flag names itself in the message; a table entry names its file and table.
-            let at = if field.starts_with("--") {
-                String::new()
-            } else {
-                format!("{field}: ")
-            };
-            unknown(name, &at)
-        })?;
-        let unit_error = |cause| InputError::Unit {
-            at: String::new(),
-            field: field.into(),
-            cause: Box::new(cause),
+            _ => String::new(),
         };
-        let is_none = |e: &str| e.trim().eq_ignore_ascii_case("none");
-        if !(s.optional && text.split(',').any(is_none)) {
-            return Self::numbers(name, parse_list(text, s.dim).map_err(unit_error)?);
-        }
-        let mut values = Vec::new();
-        let mut run: Vec<&str> = Vec::new();
-        let flush = |run: &mut Vec<&str>, values: &mut Vec<Option<f64>>| {
-            if !run.is_empty() {
-                let part = parse_list(&run.join(","), s.dim).map_err(unit_error)?;
-                values.extend(part.into_iter().map(Some));
-                run.clear();
-            }
-            Ok::<(), InputError>(())
+        Self::non_empty(Self {
+            name: name.into(),
+            values: Problem::parse_values(name, text, field, &at)?,
+        })
+    }
+
+    /// The note the axis's values earn (the one farthest outside the paper's range), if any.
+    pub fn note(&self) -> Option<ParamNote> {
+        let s = spec(&self.name)?;
+        let Values::Numbers(v) = &self.values else {
+            return None;
         };
-        for e in text.split(',') {
-            if is_none(e) {
-                flush(&mut run, &mut values)?;
-                values.push(None);
-            } else {
-                run.push(e);
-            }
-        }
-        flush(&mut run, &mut values)?;
-        Self::optional_numbers(name, values)
+        v.iter()
+            .flatten()
+            .filter_map(|&x| s.note(x, None).map(|n| (n, x)))
+            .max_by(|a, b| far(s, a.1).total_cmp(&far(s, b.1)))
+            .map(|(n, _)| n)
     }
 
     fn non_empty(self) -> Result<Self, InputError> {
@@ -241,12 +241,12 @@ impl Grid {
         Ok(Self { axes, len })
     }
 
-    /// Parse `(name, list text)` pairs, e.g. a problem file's `[sweep]` table. `origin`
-    /// prefixes the field in messages (`sweep.` for a table, `--set ` for flags).
-    pub fn parse(entries: &[(String, String)], origin: &str) -> Result<Self, InputError> {
+    /// Parse `(name, list text)` pairs, e.g. a problem file's `[sweep]` table. `table`
+    /// prefixes the name in messages (`sweep.`).
+    pub fn parse(entries: &[(String, String)], table: &str) -> Result<Self, InputError> {
         let axes = entries
             .iter()
-            .map(|(k, v)| Axis::parse(k, v, &format!("{origin}{k}")))
+            .map(|(k, v)| Axis::parse(k, v, Origin::Table(&format!("{table}{k}"))))
             .collect::<Result<Vec<_>, _>>()?;
         Self::new(axes)
     }
@@ -305,7 +305,21 @@ impl Grid {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointResult {
     pub metrics: Metrics,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
+}
+
+/// Why a point of a study has no metrics.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PointError {
+    /// The point's parameters are out of range or inconsistent (a rod wider than the piston).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The run failed (end of stroke, solver failure).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The simulation panicked: a bug, but it must not take a long study down with it.
+    #[error("internal error: the simulation panicked")]
+    Panicked,
 }
 
 /// One row of a study.
@@ -316,21 +330,27 @@ pub struct Row {
     /// Values of the varied inputs, one per axis.
     pub inputs: Vec<InputValue>,
     /// Metrics, or why the point failed.
-    pub result: Result<PointResult, String>,
+    pub result: Result<PointResult, PointError>,
+}
+
+impl Row {
+    /// The metrics of a point that ran.
+    pub fn metrics(&self) -> Option<Metrics> {
+        self.result.as_ref().ok().map(|p| p.metrics)
+    }
 }
 
 /// Evaluate one point.
 pub fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
     let result = match grid.problem_at(base, point) {
-        Err(e) => Err(e.to_string()),
-        // A kernel panic would be a bug, but it must not take a long study down with it.
+        Err(e) => Err(PointError::Input(e)),
         Ok(p) => match catch_unwind(AssertUnwindSafe(|| simulate(&p, &Options::default()))) {
             Ok(Ok(sim)) => Ok(PointResult {
                 metrics: sim.metrics,
-                warnings: sim.warnings.iter().map(|w| w.to_string()).collect(),
+                warnings: sim.warnings,
             }),
-            Ok(Err(e)) => Err(e.to_string()),
-            Err(_) => Err("internal error: the simulation panicked".into()),
+            Ok(Err(e)) => Err(PointError::Sim(e)),
+            Err(_) => Err(PointError::Panicked),
         },
     };
     Row {
@@ -338,19 +358,6 @@ pub fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
         inputs: grid.inputs(point),
         result,
     }
-}
-
-/// Observer of a running study (e.g. a progress bar).
-pub trait Progress {
-    /// `done` of `total` points have been delivered to the sink.
-    fn on_point(&mut self, done: usize, total: usize);
-}
-
-/// No progress reporting.
-pub struct NoProgress;
-
-impl Progress for NoProgress {
-    fn on_point(&mut self, _done: usize, _total: usize) {}
 }
 
 /// Receiver of the rows, in grid order.
@@ -385,14 +392,16 @@ pub struct Summary {
 }
 
 /// Evaluate every point of `grid` on top of `base` in parallel (rayon's current pool) and
-/// hand the rows to `sink` in grid order. Stops early only when the sink fails.
+/// hand the rows to `sink` in grid order. The observer sees each row before the sink and the
+/// count of rows delivered after it ([`Phase::Sweep`], of the grid's points). Stops early only
+/// when the sink fails.
 pub fn run<S: RowSink>(
     base: &Problem,
     grid: &Grid,
-    progress: &mut dyn Progress,
+    observer: &mut dyn Observer<Row>,
     sink: &mut S,
 ) -> Result<Summary, S::Error> {
-    run_shard(base, grid, Shard::WHOLE, progress, sink)
+    run_shard(base, grid, Shard::WHOLE, observer, sink)
 }
 
 /// [`run`] for the points of one shard only (global index `≡ shard.index() mod
@@ -402,7 +411,7 @@ pub fn run_shard<S: RowSink>(
     base: &Problem,
     grid: &Grid,
     shard: Shard,
-    progress: &mut dyn Progress,
+    observer: &mut dyn Observer<Row>,
     sink: &mut S,
 ) -> Result<Summary, S::Error> {
     let total = shard.len(grid.len());
@@ -421,8 +430,9 @@ pub fn run_shard<S: RowSink>(
         for row in rows {
             summary.points += 1;
             summary.failed += usize::from(row.result.is_err());
+            observer.finished(summary.points, &row);
             sink.row(row)?;
-            progress.on_point(summary.points, total);
+            observer.progress(Phase::Sweep, summary.points, Some(total));
         }
         sink.end_chunk()?;
         start = end;

@@ -449,15 +449,14 @@ fn jacobian_check_with_x_step(
 
 fn jac_problems() -> Vec<Actuator> {
     vec![
-        fig4().actuator(),
-        with(&[
+        Actuator::of(&fig4()),
+        Actuator::of(&with(&[
             ("throttle_a", "10mm2"),
             ("throttle_b", "5mm2"),
             ("dead_volume_a", "3cm3"),
             ("tank_pressure", "0.3MPa"),
             ("stribeck_exponent", "2"),
-        ])
-        .actuator(),
+        ])),
     ]
 }
 
@@ -485,7 +484,7 @@ proptest! {
 fn jacobian_check_detects_small_errors() {
     // The comparison must be able to fail: a 1e-3 relative error in any nonzero entry (or a
     // dropped x-dependence of the chamber stiffness) is caught.
-    let a = fig4().actuator();
+    let a = Actuator::of(&fig4());
     let y = State::new(0.3, 0.5, 2e6, 1e6, 3e-7);
     let xv = 3e-4;
     let j = a.jacobian_at(xv, &y);
@@ -510,7 +509,7 @@ fn jacobian_check_detects_small_errors() {
 #[test]
 fn jacobian_near_orifice_transition_and_low_speed() {
     // Deterministic corners: Δp across an open port within a few Δp_t of zero, slow sliding.
-    let a = fig4().actuator();
+    let a = Actuator::of(&fig4());
     for &(p1, p2) in &[
         (6.3e6 - 300.0, 200.0),
         (6.3e6 + 50.0, -800.0),
@@ -599,7 +598,7 @@ fn time_derivative_matches_finite_differences() {
         State::new(0.3, 1e-4, -2e5, 4e6, 0.0),
     ];
     for p in &problems {
-        let a = p.actuator();
+        let a = Actuator::of(p);
         for phase in phases {
             let t0 = match phase {
                 SpoolPhase::Linear { t0, .. } | SpoolPhase::Relax { t0, .. } => t0,
@@ -613,7 +612,7 @@ fn time_derivative_matches_finite_differences() {
         }
     }
     // A resting spool: no time dependence, and the check must be able to fail.
-    let a = fig4().actuator();
+    let a = Actuator::of(&fig4());
     use advisor::solver::OdeSystem;
     assert_eq!(
         a.on(SpoolPhase::Constant(3.2e-4)).time_derivative(0.1, &states[0]),

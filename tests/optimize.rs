@@ -2,6 +2,7 @@
 
 use advisor::optimize::{evaluate, optimize, Design, DesignSpace, Settings, Var};
 use advisor::problem::Problem;
+use advisor::progress::{Observer, Phase};
 use assert_cmd::Command;
 
 fn p47() -> Problem {
@@ -23,7 +24,7 @@ fn baseline_reproduces_the_papers_reading_of_fig6() {
         &mut (),
     )
     .unwrap();
-    let b = r.baseline.unwrap().metrics.unwrap();
+    let b = r.baseline.unwrap().metrics().unwrap();
     assert!(
         (b.steady_speed_m_s - 1.015).abs() < 0.005,
         "{}",
@@ -51,7 +52,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
     };
     let r = optimize(&base, &s, &mut ()).unwrap();
     assert!(r.feasible);
-    let best = r.best.metrics.unwrap();
+    let best = r.best.metrics().unwrap();
     assert!(best.peak_pressure_pa <= pmax && best.steady_speed_m_s >= 0.79);
     // Brute force: 21 x 51 grid over the same box.
     let mut brute = f64::INFINITY;
@@ -64,7 +65,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
                 throttle_b_m2: None,
                 relief_pressure_pa: None,
             };
-            if let Some(m) = evaluate(&base, &d).metrics {
+            if let Some(m) = evaluate(&base, &d).metrics() {
                 if m.peak_pressure_pa <= pmax && m.steady_speed_m_s >= 0.79 {
                     brute = brute.min(m.braking_time_s);
                 }
@@ -78,7 +79,7 @@ fn optimizer_is_no_worse_than_brute_force_on_a_reduced_problem() {
         brute
     );
     // And it does what the paper says tuning t_sp buys: much less than the baseline.
-    let b = r.baseline.unwrap().metrics.unwrap();
+    let b = r.baseline.unwrap().metrics().unwrap();
     assert!(best.braking_time_s < 0.7 * b.braking_time_s);
 }
 
@@ -235,7 +236,7 @@ fn settings_validate_rejects_what_the_search_cannot_use() {
     };
     let err = optimize(&Problem::default(), &s, &mut ()).unwrap_err();
     assert!(
-        matches!(err, advisor::simulate::SimError::Input(_)),
+        matches!(err, advisor::optimize::OptimizeError::Settings(_)) && err.is_input(),
         "{err}"
     );
 }
@@ -284,9 +285,9 @@ fn without_a_baseline_the_count_still_includes_its_one_run() {
     // At 1 MPa even the smallest opening exceeds the limit: the bisection stops after one run.
     // With an explicit speed the search goes on, and that run is counted (and numbered) too.
     struct Count(Vec<usize>);
-    impl advisor::optimize::Observer for Count {
-        fn progress(&mut self, _: &str, _: usize) {}
-        fn evaluated(&mut self, n: usize, _: &advisor::optimize::Evaluation) {
+    impl Observer<advisor::optimize::Evaluation> for Count {
+        fn progress(&mut self, _: Phase, _: usize, _: Option<usize>) {}
+        fn finished(&mut self, n: usize, _: &advisor::optimize::Evaluation) {
             self.0.push(n);
         }
     }

@@ -2,7 +2,7 @@
 //! valves and the physics presets, against references and conservation laws.
 
 use advisor::metrics::Warning;
-use advisor::model::actuator::{State, P1, P2, V, X, Z};
+use advisor::model::actuator::{Actuator, State, P1, P2, V, X, Z};
 use advisor::problem::{Physics, Problem};
 use advisor::simulate::{simulate, Options, SimError, Simulation};
 use assert_cmd::Command;
@@ -212,7 +212,7 @@ fn extended_jacobian_matches_finite_differences() {
     p.set_text("air_fraction", "0.01").unwrap();
     p.set_text("end_stop_stiffness", "1e9 N/m").unwrap();
     p.set_text("end_stop_damping", "1e5 N*s/m").unwrap();
-    let a = p.actuator();
+    let a = Actuator::of(&p);
     let states = [
         (3.2e-4, State::new(0.78, 0.6, 2e6, 9e6, 3e-7)), // cushion engaged (outlet B), relief open
         (-3.2e-4, State::new(0.02, -0.4, -3e6, 4e6, -2e-7)), // retract into the cap-end cushion, void in 1
@@ -281,6 +281,34 @@ fn every_output_names_the_physics_and_paper_runs_warn_with_the_realistic_peak() 
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&table.stdout).contains("physics: realistic"));
+}
+
+#[test]
+fn the_librarys_warnings_name_settings_not_flags() {
+    // The realistic-peak warning of the Fig. 4 case, as an embedder sees it.
+    let p = Problem::default();
+    let sim = run(&p);
+    let w = advisor::simulate::realistic_comparison(&p, &sim).expect("below the vapour pressure");
+    assert!(matches!(
+        w,
+        Warning::RealisticPeak {
+            realistic_peak_pa: Some(_),
+            ..
+        }
+    ));
+    let text = w.to_string();
+    assert!(
+        text.ends_with("design against that with physics = realistic"),
+        "{text}"
+    );
+    assert!(!text.contains("--"), "{text}");
+    // Its numbers are named, and so are the preset's.
+    assert!(
+        text.contains("vapour cavitation at -0.1 MPa, 0.5 % air"),
+        "{text}"
+    );
+    let all = sim.warnings.iter().map(ToString::to_string);
+    assert!(all.into_iter().all(|t| !t.contains("--")));
 }
 
 /// Work–energy consistency with cavitation, air and end stops: the kinetic energy the rod

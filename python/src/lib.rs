@@ -11,12 +11,13 @@
 //! physically (end of stroke) or numerically raises `SimulationError`.
 
 use advisor::contract::{optimize_json, simulation_json};
-use advisor::optimize::{optimize as run_optimize, DesignSpace, Objective, Settings, Var};
+use advisor::optimize::{optimize as run_optimize, DesignSpace, Objective, OptimizeError, Settings, Var};
 use advisor::params::spec;
 use advisor::problem::{InputError, Problem, CHOICE_KEYS};
 use advisor::simulate::{realistic_comparison, simulate as run_simulate, Options, SimError};
-use advisor::study::{self, Axis, Grid, InputValue, NoProgress, Values, METRIC_COLUMNS};
+use advisor::study::{self, Axis, Grid, InputValue, Origin, Values, METRIC_COLUMNS};
 use advisor::units::{check_bare_si, format_quantity, parse_quantity, Dim};
+use advisor::spelling::{sentences, Plain};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -47,6 +48,13 @@ fn sim_error(e: SimError) -> PyErr {
     match e {
         SimError::Input(i) => value_error(i),
         other => SimulationError::new_err(other.to_string()),
+    }
+}
+
+fn optimize_error(e: OptimizeError) -> PyErr {
+    match e {
+        OptimizeError::Sim(e) => sim_error(e),
+        other => value_error(other),
     }
 }
 
@@ -112,12 +120,13 @@ fn problem(path: Option<&str>, params: &Bound<'_, PyDict>) -> PyResult<Problem> 
 /// `(json, trace)`: the `simulate --format json` object and, when `trace_step` is given, the
 /// trace columns sampled at that step.
 #[pyfunction]
-#[pyo3(signature = (params, problem_file=None, trace_step=None))]
+#[pyo3(signature = (params, problem_file=None, trace_step=None, timing=false))]
 fn simulate<'py>(
     py: Python<'py>,
     params: &Bound<'py, PyDict>,
     problem_file: Option<&str>,
     trace_step: Option<f64>,
+    timing: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
     let p = problem(problem_file, params)?;
     if let Some(dt) = trace_step {
@@ -133,7 +142,9 @@ fn simulate<'py>(
         Ok::<_, SimError>((sim, start.elapsed().as_secs_f64()))
     })
     .map_err(sim_error)?;
-    let json = simulation_json(&p, &sim, wall).to_string();
+    // As the command line: the wall time only when asked, so that the same call gives the
+    // same JSON.
+    let json = simulation_json(&p, &sim, timing.then_some(wall), &Plain).to_string();
     let trace = match trace_step {
         None => None,
         Some(dt) => {
@@ -159,7 +170,7 @@ fn simulate<'py>(
 /// of values (numbers, quantity strings, `None`, or names for a choice).
 fn axis(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Axis> {
     if let Ok(text) = v.extract::<String>() {
-        return Axis::parse(name, &text, name).map_err(value_error);
+        return Axis::parse(name, &text, Origin::Setting(name)).map_err(value_error);
     }
     let items: Vec<Bound<'_, PyAny>> = v
         .try_iter()
@@ -171,7 +182,7 @@ fn axis(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Axis> {
             .map(|i| i.extract::<String>())
             .collect::<PyResult<_>>()
             .map_err(|_| value_error(format!("{name}: expected names")))?;
-        return Axis::parse(name, &names.join(","), name).map_err(value_error);
+        return Axis::parse(name, &names.join(","), Origin::Setting(name)).map_err(value_error);
     }
     let s = spec(name).ok_or_else(|| value_error(Problem::default().set_value(name, None).unwrap_err()))?;
     let mut values = Vec::with_capacity(items.len());
@@ -206,7 +217,7 @@ fn sweep<'py>(
     let grid = Grid::new(list).map_err(value_error)?;
     let mut rows: Vec<study::Row> = Vec::with_capacity(grid.len());
     // Parallel (rayon) and without the GIL: other Python threads run meanwhile.
-    py.detach(|| study::run(&base, &grid, &mut NoProgress, &mut rows))
+    py.detach(|| study::run(&base, &grid, &mut (), &mut rows))
         .unwrap_or_else(|never| match never {});
     let out = PyDict::new(py);
     for (k, a) in grid.axes().iter().enumerate() {
@@ -238,10 +249,10 @@ fn sweep<'py>(
             .collect();
         out.set_item(*name, v.into_pyarray(py))?;
     }
-    let errors: Vec<Option<String>> = rows.iter().map(|r| r.result.as_ref().err().cloned()).collect();
+    let errors: Vec<Option<String>> = rows.iter().map(|r| r.result.as_ref().err().map(ToString::to_string)).collect();
     let warnings: Vec<Vec<String>> = rows
         .iter()
-        .map(|r| r.result.as_ref().map(|p| p.warnings.clone()).unwrap_or_default())
+        .map(|r| r.result.as_ref().map(|p| sentences(&p.warnings, &Plain)).unwrap_or_default())
         .collect();
     out.set_item("error", errors)?;
     out.set_item("warnings", warnings)?;
@@ -251,7 +262,7 @@ fn sweep<'py>(
 /// `(json, feasible, message)`: the `optimize --format json` object, whether a design meets the
 /// limits, and when not, why (the CLI's exit-1 message).
 #[pyfunction]
-#[pyo3(signature = (pmax, params, problem_file=None, speed=None, objective="braking-time", tmax=None, stroke_margin=None, free=None, bounds=None, seed=1))]
+#[pyo3(signature = (pmax, params, problem_file=None, speed=None, objective="braking-time", tmax=None, stroke_margin=None, free=None, bounds=None, seed=1, timing=false))]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,
@@ -265,6 +276,7 @@ fn optimize<'py>(
     free: Option<Vec<String>>,
     bounds: Option<&Bound<'py, PyDict>>,
     seed: u64,
+    timing: bool,
 ) -> PyResult<(String, bool, String)> {
     let p = problem(problem_file, params)?;
     let mut s = Settings::new(quantity("pmax", Dim::Pressure, pmax)?);
@@ -321,7 +333,7 @@ fn optimize<'py>(
             let start = std::time::Instant::now();
             run_optimize(&p, &s, &mut ()).map(|r| (r, start.elapsed().as_secs_f64()))
         })
-        .map_err(sim_error)?;
+        .map_err(optimize_error)?;
     let message = if r.feasible {
         String::new()
     } else {
@@ -331,7 +343,11 @@ fn optimize<'py>(
             r.violation * 100.0
         )
     };
-    Ok((optimize_json(&p, &s, &r, wall).to_string(), r.feasible, message))
+    Ok((
+        optimize_json(&p, &s, &r, timing.then_some(wall)).to_string(),
+        r.feasible,
+        message,
+    ))
 }
 
 /// Every parameter: `(name, SI unit, default or None, allowed range, meaning)`, as `advisor

@@ -152,7 +152,11 @@ def test_simulate_is_the_cli_bit_for_bit(keywords, flags):
     assert code == 0
     r = advisor.simulate(trace_step=None, **keywords)
     assert r.metrics == cli["metrics"]
-    assert r.warnings == cli["warnings"]
+    # The same warnings, typed; their sentences name settings as each door spells them
+    # (`--physics realistic` on the command line, `physics = realistic` here).
+    typed = lambda ds: [{k: v for k, v in d.items() if k != "message"} for d in ds]
+    assert typed(r.json["diagnostics"]) == typed(cli["diagnostics"])
+    assert len(r.warnings) == len(cli["warnings"])
     for k in ("steps", "rhs_evaluations", "jacobian_evaluations"):
         assert r.solver[k] == cli["solver"][k]
     assert r.json["inputs"] == cli["inputs"] and r.json["physics"] == cli["physics"]
@@ -162,9 +166,16 @@ def test_optimize_is_the_cli_bit_for_bit():
     code, cli = cli_json("optimize", "--pmax", "20.63MPa", "--mass", "47")
     assert code == 0
     r = advisor.optimize(pmax=20.63e6, mass=47)
-    for obj in (cli, r):
-        obj.pop("wall_time_s")
+    # No wall time unless asked: the same call gives the same object (--timing adds it).
+    assert "wall_time_s" not in r and "wall_time_s" not in cli
     assert r == cli
+    assert "wall_time_s" in advisor.optimize(pmax=20.63e6, mass=47, timing=True)
+
+
+def test_simulate_is_reproducible_and_times_only_when_asked():
+    a, b = advisor.simulate(trace_step=None), advisor.simulate(trace_step=None)
+    assert a.json == b.json and "wall_time_s" not in a.solver
+    assert advisor.simulate(trace_step=None, timing=True).solver["wall_time_s"] > 0
 
 
 def test_the_notebook_example_runs(tmp_path):

@@ -1,15 +1,17 @@
 //! `advisor calibrate`: fit uncertain parameters of the scenario to a measured series by
-//! bounded, weighted least squares (Levenberg–Marquardt, see [`crate::validate::calibrate`])
+//! bounded, weighted least squares (Levenberg–Marquardt, see [`advisor::calibrate`])
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
-use super::output::{design_json, scenario_line};
+use super::args::{split_assignment, Format, ScenarioArgs};
+use super::error::CliError;
+use super::output::{design_json, header};
+use advisor::contract::physics_json;
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
-use super::{split_assignment, CliError, Format, ScenarioArgs};
-use crate::params::spec;
-use crate::problem::InputError;
-use crate::units::{format_quantity, parse_quantity};
-use crate::validate::calibrate::{calibrate, free_params, Settings};
+use advisor::calibrate::{calibrate, free_params, Settings};
+use advisor::params::spec;
+use advisor::problem::InputError;
+use advisor::units::{format_quantity, parse_quantity};
 use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;
@@ -21,31 +23,36 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub measured: PathBuf,
     /// Parameters to fit, e.g. dead_volume_a,dead_volume_b (any numeric parameter, see `advisor params`).
-    #[arg(long, value_name = "NAME,NAME...")]
+    #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: String,
     /// Bounds of a free parameter, NAME=LO..HI with units, e.g. bulk_modulus=1000MPa..2000MPa; repeatable.
     /// Default: its allowed range within x0.1..x10 of the start value ([0, swept volume] for a dead volume starting at 0).
-    #[arg(long = "bounds", value_name = "NAME=LO..HI")]
+    #[arg(
+        long = "bounds",
+        value_name = "NAME=LO..HI",
+        allow_hyphen_values = true
+    )]
     pub bounds: Vec<String>,
     /// Largest number of Levenberg–Marquardt iterations.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, allow_hyphen_values = true)]
     pub max_iterations: usize,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
 }
 
 fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
     let usage = || {
         CliError::Usage(format!(
-            "--bounds '{text}': expected NAME=LO..HI, e.g. --bounds dead_volume_a=0..50cm3"
+            "--bounds {}: expected NAME=LO..HI, e.g. --bounds dead_volume_a=0..50cm3",
+            advisor::units::quote(text)
         ))
     };
     let (name, range) = split_assignment(text).map_err(|_| usage())?;
     let (lo, hi) = range.split_once("..").ok_or_else(usage)?;
-    let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+    let s = spec(name).ok_or_else(|| advisor::problem::unknown(name, "--bounds: "))?;
     let q = |t: &str| {
         parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
             at: String::new(),
@@ -106,6 +113,7 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
                 "evaluations": c.evaluations,
                 "converged": c.converged,
                 "problem": design_json(&c.problem),
+                "physics": physics_json(&c.problem),
                 "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
                 "rrmse_definition": RRMSE_NOTE,
             });
@@ -113,7 +121,7 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
         }
         Format::Table => {
             let mut s = String::new();
-            let _ = writeln!(s, "calibrate: {}", scenario_line(&problem));
+            header(&mut s, "calibrate", &problem);
             let _ = writeln!(
                 s,
                 "measured: {} ({} rows); {} iterations, {} simulations{}",

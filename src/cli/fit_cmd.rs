@@ -1,17 +1,22 @@
-//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`crate::surrogate`]).
+//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`advisor::surrogate`]).
 //!
 //! `fit` reads a sweep CSV, fits one model per `--response` and writes them all into one model
 //! file (`{"format": "advisor-surrogate/1", "models": [...]}`), printing each model's quality.
 //! `predict` evaluates every model of a file at `--at`, or answers an inverse question
 //! (`--solve-for COL --max|--min --subject-to RESP<=Q`) by bracketing on the surrogate.
 
-use super::{CliError, Format};
-use crate::problem::InputError;
-use crate::report::sweep::{column_dim, Table};
-use crate::surrogate::{
-    self, plot, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
+use super::args::Format;
+use super::error::CliError;
+use super::files;
+use super::spelling::FLAGS;
+use advisor::numerics::table::{column_dim, Table};
+use advisor::problem::InputError;
+use advisor::report::surrogate as plot;
+use advisor::spelling::Describe;
+use advisor::surrogate::{
+    self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };
-use crate::units::parse_quantity;
+use advisor::units::parse_quantity;
 use clap::{Args, ValueEnum};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -31,38 +36,55 @@ pub struct FitArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub data: PathBuf,
     /// Response column(s), one model each, e.g. peak_pressure_pa,braking_time_s.
-    #[arg(long, value_name = "COL[,COL]", value_delimiter = ',', required = true)]
+    #[arg(
+        long,
+        value_name = "COL[,COL]",
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
     pub response: Vec<String>,
     /// Input columns, e.g. steady_speed_m_s,mass_kg.
-    #[arg(long, value_name = "COL,...", value_delimiter = ',', required = true)]
+    #[arg(
+        long,
+        value_name = "COL,...",
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
     pub inputs: Vec<String>,
     /// Model file to write (all responses in one file).
     #[arg(long, value_name = "MODEL.json")]
     pub out: PathBuf,
     /// Model family; auto chooses by cross-validation.
-    #[arg(long, value_enum, default_value_t = FamilyArg::Auto)]
+    #[arg(long, value_enum, default_value_t = FamilyArg::Auto, allow_hyphen_values = true)]
     pub family: FamilyArg,
     /// Polynomial total degree 1-4 (implies --family poly); default: chosen by cross-validation.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub degree: Option<usize>,
     /// Fit in log variables: ln y against ln x (a power-law surface).
     #[arg(long)]
     pub log: bool,
     /// Constrain the fit to be non-decreasing in these inputs over the data box.
-    #[arg(long, value_name = "COL,...", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "COL,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub monotone: Vec<String>,
     /// Constrain the fit to be >= 0 over the data box.
     #[arg(long)]
     pub positive: bool,
     /// Use only rows where COL equals VALUE, e.g. mass_kg=57; repeatable.
-    #[arg(long, value_name = "COL=VALUE")]
+    #[arg(long, value_name = "COL=VALUE", allow_hyphen_values = true)]
     pub filter: Vec<String>,
     /// SVG of the fit: 1 input, curve and data; 2 inputs, heat map of the surface (and
     /// STEM-slices.svg with curves and data). Several responses: STEM-RESPONSE.svg each.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
     /// Heat-map plot only: draw the iso-line at this value, e.g. 20.63MPa.
-    #[arg(long, value_name = "Q", requires = "plot")]
+    #[arg(long, value_name = "Q", requires = "plot", allow_hyphen_values = true)]
     pub contour: Option<String>,
 }
 
@@ -76,7 +98,12 @@ pub struct PredictArgs {
     #[arg(long, value_name = "COL=VALUE,...", allow_hyphen_values = true)]
     pub at: Option<String>,
     /// Inverse question: the input to solve for (the others are fixed by --at).
-    #[arg(long, value_name = "COL", requires = "subject_to")]
+    #[arg(
+        long,
+        value_name = "COL",
+        requires = "subject_to",
+        allow_hyphen_values = true
+    )]
     pub solve_for: Option<String>,
     /// With --solve-for: the largest value meeting the limits (default).
     #[arg(long, conflicts_with = "min")]
@@ -85,17 +112,23 @@ pub struct PredictArgs {
     #[arg(long)]
     pub min: bool,
     /// Limits on responses, e.g. peak_pressure_pa<=20.63MPa,braking_time_s<=0.1s.
-    #[arg(long, value_name = "RESP<=Q,...", requires = "solve_for")]
+    #[arg(
+        long,
+        value_name = "RESP<=Q,...",
+        requires = "solve_for",
+        allow_hyphen_values = true
+    )]
     pub subject_to: Option<String>,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Json)]
+    #[arg(long, value_enum, default_value_t = Format::Json, allow_hyphen_values = true)]
     pub format: Format,
 }
 
 fn usage(e: SurrogateError) -> CliError {
-    match e {
-        SurrogateError::Infeasible(m) => CliError::Infeasible(m),
-        other => CliError::Usage(other.to_string()),
+    if e.is_infeasible() {
+        CliError::Infeasible(e.describe(&FLAGS))
+    } else {
+        CliError::Usage(e.describe(&FLAGS))
     }
 }
 
@@ -119,12 +152,16 @@ fn assignments(text: &str, flag: &str) -> Result<BTreeMap<String, f64>, CliError
             .filter(|(k, v)| !k.is_empty() && !v.is_empty())
             .ok_or_else(|| {
                 CliError::Usage(format!(
-                    "{flag} '{part}': expected COL=VALUE, e.g. {flag} mass_kg=47"
+                    "{flag} {}: expected COL=VALUE, e.g. {flag} mass_kg=47",
+                    advisor::units::quote(part)
                 ))
             })?;
         let value = quantity(v, k, &format!("{flag} {k}"))?;
         if out.insert(k.to_string(), value).is_some() {
-            return Err(CliError::Usage(format!("{flag}: '{k}' given twice")));
+            return Err(CliError::Usage(format!(
+                "{flag}: {} given twice",
+                advisor::units::quote(k)
+            )));
         }
     }
     Ok(out)
@@ -142,7 +179,8 @@ fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
                 (a, Cmp::Ge, b)
             } else {
                 return Err(CliError::Usage(format!(
-                    "--subject-to '{part}': expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa"
+                    "--subject-to {}: expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa",
+                    advisor::units::quote(part)
                 )));
             };
             let resp = resp.trim();
@@ -162,12 +200,13 @@ fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
     path.with_file_name(format!("{stem}-{suffix}.svg"))
 }
 
-fn write(path: &Path, text: &str) -> Result<(), CliError> {
-    std::fs::write(path, text).map_err(|e| CliError::io(path, e))
+fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
+    files::write_file(flag, path, text)
 }
 
 pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
-    let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
+    files::check_output("--out", &args.out, &[("--data", &args.data)])?;
+    let text = files::read_input("--data", &args.data)?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
     let filters: Vec<(String, f64)> = args
         .filter
@@ -195,7 +234,9 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         .transpose()?;
     let mut models = Vec::new();
     let mut out = String::new();
-    let in_data = |e: SurrogateError| CliError::Usage(format!("{}: {e}", args.data.display()));
+    let in_data = |e: SurrogateError| {
+        CliError::Usage(format!("{}: {}", args.data.display(), e.describe(&FLAGS)))
+    };
     for response in &args.response {
         let data =
             Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
@@ -207,13 +248,21 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             } else {
                 p.clone()
             };
-            let draw = |e: crate::report::plot::PlotError| CliError::io(&p, e);
+            let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
             match model.inputs.len() {
-                1 => write(&p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
+                1 => write("--plot", &p, &plot::curve_svg(&model, &data).map_err(draw)?)?,
                 2 => {
-                    write(&p, &plot::surface_svg(&model, 15, level).map_err(draw)?)?;
+                    write(
+                        "--plot",
+                        &p,
+                        &plot::surface_svg(&model, 15, level).map_err(draw)?,
+                    )?;
                     let s = with_suffix(&p, "slices");
-                    write(&s, &plot::slices_svg(&model, &data).map_err(draw)?)?;
+                    write(
+                        "--plot",
+                        &s,
+                        &plot::slices_svg(&model, &data).map_err(draw)?,
+                    )?;
                 }
                 n => {
                     return Err(CliError::Usage(format!(
@@ -225,7 +274,16 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
         models.push(model);
     }
     let file = ModelFile::new(&args.data.display().to_string(), models);
-    write(&args.out, &file.to_json())?;
+    // Data of absurd magnitude (1e200) can give coefficients that are not finite: no such file
+    // is written (predict could not read it back).
+    file.check().map_err(|e| {
+        CliError::Usage(format!(
+            "{}: the fit is not usable: {} (are the values of a sensible magnitude?)",
+            args.data.display(),
+            e.describe(&FLAGS)
+        ))
+    })?;
+    write("--out", &args.out, &file.to_json())?;
     Ok(out)
 }
 
@@ -272,7 +330,7 @@ fn report(m: &Model) -> String {
 pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
     let mut models = Vec::new();
     for path in &args.model {
-        let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+        let text = files::read_input("--model", path)?;
         let f = ModelFile::from_json(&text).map_err(|e| CliError::io(path, e))?;
         models.extend(f.models);
     }
@@ -293,7 +351,7 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                 "solution": { var.as_str(): ans.value },
                 "binding": ans.binding,
                 "prediction": ans.prediction,
-                "extrapolation": ans.warnings,
+                "extrapolation": ans.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
             })
         }
         _ => {
@@ -318,10 +376,25 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
             }
             let mut prediction = BTreeMap::new();
             let mut warnings: Vec<String> = Vec::new();
+            // Each extrapolation once, in the models' order.
             for m in &models {
                 let (x, w) = m.point(&at).map_err(usage)?;
-                prediction.insert(m.response.name.clone(), m.predict(&x));
-                for w in w {
+                let y = m.predict(&x);
+                if !y.is_finite() {
+                    // A hand-edited or damaged model (huge coefficients): no number to give.
+                    return Err(CliError::Usage(format!(
+                        "{}: the model of '{}' gives no finite value at this point (the model file \
+                         is damaged: fit it again)",
+                        args.model
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        m.response.name
+                    )));
+                }
+                prediction.insert(m.response.name.clone(), y);
+                for w in w.iter().map(ToString::to_string) {
                     if !warnings.contains(&w) {
                         warnings.push(w);
                     }
@@ -341,7 +414,12 @@ fn table(j: &serde_json::Value) -> String {
     for key in ["at", "solution", "prediction"] {
         if let Some(obj) = j.get(key).and_then(|v| v.as_object()) {
             for (k, v) in obj {
-                s.push_str(&format!("{key:<11} {k:<24} {v}\n"));
+                // A number in the unit its column names (`peak_pressure_pa` in MPa), not 17 digits.
+                let shown = v.as_f64().map_or_else(
+                    || v.to_string(),
+                    |x| advisor::units::format_quantity(x, column_dim(k)),
+                );
+                s.push_str(&format!("{key:<11} {k:<24} {shown}\n"));
             }
         }
     }

@@ -2,10 +2,12 @@
 //! `advisor-fmu` workspace member (built by `fmu/build.sh`); this command finds it, generates
 //! `modelDescription.xml` and the resources from the problem, and packs the archive.
 
-use super::{CliError, ScenarioArgs};
-use crate::fmu::{built_library_name, host_platform, output_names, package, MODEL_IDENTIFIER};
-use crate::params::PARAMS;
-use crate::units::{format_quantity, Dim};
+use super::args::ScenarioArgs;
+use super::error::CliError;
+use super::files;
+use advisor::fmu::{built_library_name, host_platform, output_names, package, MODEL_IDENTIFIER};
+use advisor::params::PARAMS;
+use advisor::units::{format_quantity, Dim};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -66,10 +68,10 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
     }
     let (platform, ext) = host_platform();
     let bytes = package(&problem, &library, &platform, ext).map_err(|e| match e {
-        crate::fmu::FmuError::Input(i) => CliError::Input(i),
+        advisor::fmu::FmuError::Input(i) => CliError::Input(i),
         other => CliError::io(&args.out, other),
     })?;
-    std::fs::write(&args.out, &bytes).map_err(|e| CliError::io(&args.out, e))?;
+    files::write_file("--out", &args.out, &bytes)?;
     let p = &problem.params;
     Ok(format!(
         "wrote {}: FMI 3.0 Co-Simulation FMU '{MODEL_IDENTIFIER}' for {platform} ({} kB)\n  \
@@ -86,7 +88,7 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
         format_quantity(p.response_time, Dim::Time),
         problem.physics_summary(),
         problem.end_time(),
-        format_quantity(crate::fmu::DEFAULT_STEP_S, Dim::Time),
+        format_quantity(advisor::fmu::DEFAULT_STEP_S, Dim::Time),
         format_quantity(p.pulse_on, Dim::Time),
         format_quantity(p.pulse_off, Dim::Time),
     ))

@@ -1,27 +1,31 @@
-//! Command-line interface: clap definitions, the mapping from flags to a [`Problem`], and the
-//! dispatch of each command. Formatting for people lives in [`output`]; nothing below `cli`
+//! Command-line interface: the clap command tree and the dispatch of each command. The flags
+//! shared by several commands and their mapping to a `Problem` are in `args`, the errors and
+//! their exit codes in `error`, formatting for people in [`output`]; nothing below `cli`
 //! prints.
 //!
 //! Exit status (SPEC §4): 0 success; 1 no design meets the limits or the run failed physically
 //! (end of stroke); 2 invalid input or usage.
 
+mod args;
 mod calibrate_cmd;
+mod error;
+mod files;
 pub mod fit_cmd;
-mod merge_cmd;
 pub mod fmu_cmd;
+mod merge_cmd;
 mod optimize_cmd;
 pub mod output;
 pub mod plot_sweep_cmd;
 mod report_cmd;
+mod report_files;
 mod simulate_cmd;
+mod spelling;
 pub mod sweep_cmd;
 mod validate_cmd;
 
-use crate::problem::{InputError, Problem, PAPER_TOML};
-use crate::simulate::SimError;
-use crate::units::{parse_list, Dim};
-use clap::{Args, Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use args::{OptimizeArgs, SimulateArgs};
+use clap::{Parser, Subcommand};
+use error::CliError;
 
 /// Design advisor for hydraulic actuators with discrete control.
 #[derive(Debug, Parser)]
@@ -34,258 +38,104 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Simulate one design: metrics, time history, plots.
+    #[command(after_help = "Examples:\n  advisor simulate --mass 47kg --opening 0.42mm --response-time 20ms\n  advisor simulate --physics realistic --trace run.csv --plot run.svg --format json")]
     Simulate(SimulateArgs),
     /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
+    #[command(after_help = "Examples:\n  advisor sweep --mass 17,37,57kg --opening 0.12mm..0.52mm:5 --out sweep.csv\n  advisor sweep --set response_time=0ms..50ms:6 --format json")]
     Sweep(sweep_cmd::SweepArgs),
     /// Merge the part files of a sharded sweep (sweep --shard I/N) into the unsharded sweep's bytes, checked.
+    #[command(after_help = "Examples:\n  advisor sweep --mass 17kg..57kg:9 --shard 0/2 --out p0.part\n  advisor sweep --mass 17kg..57kg:9 --shard 1/2 --out p1.part\n  advisor merge p0.part p1.part --out merged.csv")]
     Merge(merge_cmd::MergeArgs),
     /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
+    #[command(after_help = "Examples:\n  advisor plot-sweep --data sweep.csv --x opening_m --y peak_pressure_pa --group mass_kg --out peak.svg")]
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit.
+    #[command(after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,throttle_b --format json")]
     Optimize(OptimizeArgs),
     /// Optimise (or take the given design with --no-optimize) and write a design report: HTML + Markdown with SVG figures.
+    #[command(after_help = "Examples:\n  advisor report --pmax 20.63MPa --mass 47kg --out report")]
     Report(report_cmd::ReportArgs),
     /// List every parameter with its unit, default and allowed range.
+    #[command(after_help = "Examples:\n  advisor params")]
     Params,
     /// Compare the model with a measured time series (RMSE, RRMSE, rating per signal).
+    #[command(after_help = "Examples:\n  advisor simulate --trace run.csv\n  advisor validate --measured run.csv --mass 40kg --plot overlay.svg")]
     Validate(validate_cmd::ValidateArgs),
     /// Fit uncertain parameters to a measured time series (bounded least squares).
+    #[command(after_help = "Examples:\n  advisor calibrate --measured run.csv --free dead_volume_a,dead_volume_b\n  advisor calibrate --measured run.csv --free bulk_modulus --bounds bulk_modulus=1000MPa..2000MPa")]
     Calibrate(calibrate_cmd::CalibrateArgs),
     /// Fit surrogate models (polynomial / RBF response surfaces) to a sweep CSV.
+    #[command(after_help = "Examples:\n  advisor fit --data sweep.csv --response peak_pressure_pa --inputs mass_kg,opening_m --out model.json")]
     Fit(fit_cmd::FitArgs),
     /// Write the actuator as an FMI 3.0 Co-Simulation FMU (Simulink, OpenModelica, Dymola, Hopsan, FMPy).
+    #[command(after_help = "Examples:\n  advisor fmu --out actuator.fmu --mass 47kg")]
     Fmu(fmu_cmd::FmuArgs),
     /// Evaluate surrogate models, or answer an inverse question on them.
+    #[command(after_help = "Examples:\n  advisor predict --model model.json --at mass_kg=47,opening_m=0.42mm")]
     Predict(fit_cmd::PredictArgs),
 }
 
-/// Output format of `simulate`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    Table,
-    Json,
-}
-
-/// Flags that define a scenario (shared by simulate, validate, calibrate).
-#[derive(Debug, Clone, Args)]
-pub struct ScenarioArgs {
-    /// Problem file (TOML); default: the paper's problem (problems/paper.toml).
-    #[arg(long, value_name = "FILE")]
-    pub problem: Option<PathBuf>,
-    /// Moving mass, e.g. 47kg.
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub mass: Option<String>,
-    /// Spool opening, e.g. 0.32mm.
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub opening: Option<String>,
-    /// Spool response time, e.g. 20ms.
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub response_time: Option<String>,
-    /// Spool response law.
-    #[arg(long, value_name = "MODEL", value_parser = ["ramp", "first-order", "instant"])]
-    pub response_model: Option<String>,
-    /// Throttle area in line A (valve - cap end), e.g. 10mm2, or none.
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub throttle_a: Option<String>,
-    /// Throttle area in line B (valve - rod end), e.g. 10mm2, or none.
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub throttle_b: Option<String>,
-    /// Pulse command edges T_ON,T_OFF, e.g. 10ms,210ms.
-    #[arg(long, value_name = "T_ON,T_OFF")]
-    pub pulse: Option<String>,
-    /// Direction of motion.
-    #[arg(long, value_parser = ["extend", "retract"])]
-    pub direction: Option<String>,
-    /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
-    #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
-    pub p_perm: Option<String>,
-    /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
-    /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
-    #[arg(long, value_parser = ["paper", "realistic"])]
-    pub physics: Option<String>,
-    /// Any parameter, NAME=VALUE (see `advisor params`); repeatable.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-}
-
-#[derive(Debug, Args)]
-pub struct SimulateArgs {
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
-    /// Write the time history as CSV (time_s, spool_position_m, position_m, velocity_m_s, p1_pa, p2_pa, friction_n).
-    #[arg(long, value_name = "FILE.csv")]
-    pub trace: Option<PathBuf>,
-    /// Sampling interval of --trace and --plot, e.g. 0.1ms.
-    #[arg(long, value_name = "Q", default_value = "0.1ms")]
-    pub trace_step: String,
-    /// Write the time history as an SVG plot in the style of the paper's Fig. 4.
-    #[arg(long, value_name = "FILE.svg")]
-    pub plot: Option<PathBuf>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
-}
-
-/// What `optimize` optimises.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ObjectiveArg {
-    /// Minimise braking time subject to peak <= pmax and speed >= required.
-    BrakingTime,
-    /// Maximise steady speed subject to peak <= pmax and braking time <= tmax.
-    Speed,
-}
-
-#[derive(Debug, Args)]
-pub struct OptimizeArgs {
-    /// Peak-pressure limit, with unit, e.g. 20.63MPa.
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub pmax: String,
-    /// Required steady speed, e.g. 1m/s (default: the baseline's highest speed under pmax).
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub speed: Option<String>,
-    /// What to optimise.
-    #[arg(long, value_enum, default_value_t = ObjectiveArg::BrakingTime)]
-    pub objective: ObjectiveArg,
-    /// Braking-time limit for --objective speed (default: the baseline's braking time).
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub tmax: Option<String>,
-    /// Smallest distance the rod may come to either stroke end during the run (default 2 % of the stroke).
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
-    pub stroke_margin: Option<String>,
-    /// Free design variables (default all): opening,response_time,throttle_a,throttle_b.
-    #[arg(long, value_name = "NAME,NAME...")]
-    pub free: Option<String>,
-    /// Seed of the space-filling sample (same seed, same answer bit for bit).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
-    /// Write a design report into DIR: index.html (self-contained), report.md and its SVG figures.
-    #[arg(long, value_name = "DIR", visible_alias = "out")]
-    pub report: Option<PathBuf>,
-    /// Write the control-program settings (switch-off lead over speeds x masses) as CSV or JSON (by extension).
-    #[arg(long, value_name = "FILE")]
-    pub control: Option<PathBuf>,
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
-}
-
-/// Everything that can end a command unsuccessfully.
-#[derive(Debug, thiserror::Error)]
-pub enum CliError {
-    #[error(transparent)]
-    Input(#[from] InputError),
-    #[error("{0}")]
-    Usage(String),
-    #[error(transparent)]
-    Sim(#[from] SimError),
-    #[error("{path}: {message}")]
-    Io { path: String, message: String },
-    #[error(transparent)]
-    Report(Box<crate::report::design::ReportError>),
-    #[error(transparent)]
-    Merge(#[from] crate::study::merge::MergeError),
-    /// A result, not a crash: no design meets the limits.
-    #[error("{0}")]
-    Infeasible(String),
-}
-
-impl CliError {
-    /// Exit status for this error (SPEC §4).
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            Self::Input(_) | Self::Usage(_) | Self::Io { .. } => 2,
-            Self::Sim(SimError::Input(_)) => 2,
-            Self::Sim(_) | Self::Infeasible(_) => 1,
-            Self::Merge(e) => e.exit_code(),
-            Self::Report(e) => match e.as_ref() {
-                crate::report::design::ReportError::Input(_) => 2,
-                crate::report::design::ReportError::Sim(SimError::Input(_)) => 2,
-                _ => 1,
-            },
-        }
-    }
-
-    pub fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
-        Self::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
+impl Cli {
+    /// Whether the command prints JSON (`--format json`): an error is then also a JSON object on
+    /// stdout ([`error::error_json`]).
+    pub fn json_output(&self) -> bool {
+        match &self.command {
+            Command::Simulate(a) => a.format == args::Format::Json,
+            Command::Optimize(a) => a.format == args::Format::Json,
+            Command::Validate(a) => a.format == args::Format::Json,
+            Command::Calibrate(a) => a.format == args::Format::Json,
+            Command::Predict(a) => a.format == args::Format::Json,
+            Command::Sweep(a) => a.format == sweep_cmd::SweepFormat::Json,
+            _ => false,
         }
     }
 }
 
-/// Split `NAME=VALUE`.
-pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
-    text.split_once('=')
-        .map(|(k, v)| (k.trim(), v.trim()))
-        .filter(|(k, _)| !k.is_empty())
-        .ok_or_else(|| {
-            CliError::Usage(format!(
-                "--set '{text}': expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa"
-            ))
-        })
+/// [`Cli::json_output`] for a command line clap refused: whether it asks for `--format json`.
+pub fn json_requested(args: &[String]) -> bool {
+    args.windows(2)
+        .any(|w| w[0] == "--format" && w[1] == "json")
+        || args.iter().any(|a| a == "--format=json")
 }
 
-impl ScenarioArgs {
-    /// The problem these flags describe: file (or default), then the flags, then `--set`.
-    pub fn problem(&self) -> Result<Problem, CliError> {
-        let mut p = match &self.problem {
-            Some(path) => {
-                let src = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
-                Problem::from_toml(&src, &path.display().to_string())?
-            }
-            None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
-        };
-        let flags = [
-            ("physics", &self.physics),
-            ("permissible_pressure", &self.p_perm),
-            ("mass", &self.mass),
-            ("opening", &self.opening),
-            ("response_time", &self.response_time),
-            ("response_model", &self.response_model),
-            ("throttle_a", &self.throttle_a),
-            ("throttle_b", &self.throttle_b),
-            ("direction", &self.direction),
-        ];
-        for (name, value) in flags {
-            if let Some(v) = value {
-                p.set_text(name, v).map_err(|e| flag_context(e, name))?;
-            }
-        }
-        if let Some(pulse) = &self.pulse {
-            let edges = parse_list(pulse, Dim::Time).map_err(|cause| InputError::Unit {
-                at: String::new(),
-                field: "--pulse".into(),
-                cause: Box::new(cause),
-            })?;
-            let [on, off] = edges[..] else {
-                return Err(CliError::Usage(format!(
-                    "--pulse '{pulse}': expected T_ON,T_OFF, e.g. 10ms,210ms"
-                )));
-            };
-            p.set_value("pulse_on", Some(on))?;
-            p.set_value("pulse_off", Some(off))?;
-        }
-        for a in &self.set {
-            let (k, v) = split_assignment(a)?;
-            p.set_text(k, v)?;
-        }
-        p.validate()?;
-        Ok(p)
-    }
-}
-
-fn flag_context(e: InputError, name: &str) -> CliError {
-    let flag = format!("--{}", name.replace('_', "-"));
-    CliError::Input(match e {
-        InputError::Unit { cause, .. } => InputError::Unit {
-            at: String::new(),
-            field: flag,
-            cause,
+/// End the run: print the command's output, or its error on stderr (and as JSON on stdout when
+/// `json`), and give the exit status. A failed write to stdout is an error (exit 2) with a
+/// message; a closed pipe (`| head`) is not.
+pub fn finish(result: Result<String, CliError>, json: bool) -> std::process::ExitCode {
+    use std::process::ExitCode;
+    match result {
+        Ok(text) => match files::write_stdout(&text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(&e.to_string(), None, e.exit_code(), false),
         },
-        other => other,
-    })
+        Err(CliError::Unmet { output, message }) => match files::write_stdout(&output) {
+            Ok(()) => fail(&message, None, 1, false),
+            Err(e) => fail(&e.to_string(), None, e.exit_code(), false),
+        },
+        Err(e) => {
+            let code = e.exit_code();
+            let field = e.field(&e.to_string());
+            // The whole chain of causes, `message: cause: cause`.
+            let message = format!("{:#}", anyhow::Error::new(e));
+            fail(&message, field, code, json)
+        }
+    }
+}
+
+/// Report an error `message` about `field`: on stderr, and as JSON on stdout when `json`.
+pub fn fail(message: &str, field: Option<String>, code: u8, json: bool) -> std::process::ExitCode {
+    let message = advisor::units::shorten_words(message);
+    eprintln!("error: {message}");
+    if json {
+        print_error_json(&message, field.as_deref(), code);
+    }
+    std::process::ExitCode::from(code)
+}
+
+/// The JSON error object ([`error::error_json`]) on stdout; a failure to write it is ignored
+/// (the message is on stderr already).
+pub fn print_error_json(message: &str, field: Option<&str>, code: u8) {
+    let _ = files::write_stdout(&error::error_json(message, field, code));
 }
 
 /// Run a parsed command line; the returned text goes to stdout.

@@ -1,13 +1,16 @@
 //! `advisor optimize`: flags → optimizer settings, progress on stderr, table or JSON.
 
+use super::args::{Format, ObjectiveArg, OptimizeArgs};
+use super::error::CliError;
 use super::output::metrics_table;
-use crate::contract::optimize_json;
-use super::{CliError, Format, ObjectiveArg, OptimizeArgs};
-use crate::optimize::{
-    optimize, Design, DesignSpace, Objective, Observer, OptimizeResult, Settings, Var,
+use super::report_files;
+use advisor::contract::optimize_json;
+use advisor::optimize::{
+    optimize, Design, DesignSpace, Evaluation, Objective, OptimizeResult, Settings, Var,
 };
-use crate::problem::{InputError, Problem};
-use crate::units::{format_quantity, parse_list, parse_quantity, Dim};
+use advisor::problem::{InputError, Problem};
+use advisor::progress::{Observer, Phase};
+use advisor::units::{format_quantity, parse_list, parse_quantity, Dim};
 use std::fmt::Write;
 use std::io::IsTerminal;
 
@@ -48,7 +51,8 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
     for n in &names {
         let v = Var::from_name(n).ok_or_else(|| {
             CliError::Usage(format!(
-                "--free {n}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)"
+                "--free {}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)",
+                advisor::units::quote(n)
             ))
         })?;
         if vars.iter().any(|(w, _, _)| *w == v) {
@@ -69,7 +73,7 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
             };
             (lo, hi) = (a, z);
         }
-        let spec = crate::params::spec(v.name()).expect("design variables are parameters");
+        let spec = advisor::params::spec(v.name()).expect("design variables are parameters");
         if !(lo < hi && spec.bounds.contains(lo) && spec.bounds.contains(hi))
             || (v == Var::ResponseTime && lo < 0.0)
         {
@@ -99,8 +103,8 @@ fn design_space(args: &OptimizeArgs, problem: &Problem) -> Result<DesignSpace, C
 /// Spinner on stderr when it is a terminal; silent otherwise.
 struct Progress(Option<indicatif::ProgressBar>);
 
-impl Observer for Progress {
-    fn progress(&mut self, phase: &str, done: usize) {
+impl Observer<Evaluation> for Progress {
+    fn progress(&mut self, phase: Phase, done: usize, _total: Option<usize>) {
         if let Some(bar) = &self.0 {
             bar.set_message(format!("{phase}: {done} simulations"));
             bar.tick();
@@ -110,7 +114,7 @@ impl Observer for Progress {
 
 /// The optimizer settings the flags describe.
 pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Settings, CliError> {
-    super::report_cmd::control_format(args)?;
+    report_files::control_format(args)?;
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     let mut s = Settings::new(pmax);
     s.space = design_space(args, problem)?;
@@ -148,11 +152,11 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     }));
     let start = std::time::Instant::now();
     let r = optimize(&problem, &s, &mut progress)?;
-    let wall = start.elapsed().as_secs_f64();
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if let Some(bar) = &progress.0 {
         bar.finish_and_clear();
     }
-    super::report_cmd::write_outputs(args, &problem, s.pmax_pa, &r, true)?;
+    report_files::write_outputs(args, None, &problem, s.pmax_pa, &r, true)?;
     finish(args, &problem, &s, &r, wall)
 }
 
@@ -162,7 +166,7 @@ pub(super) fn finish(
     problem: &Problem,
     s: &Settings,
     r: &OptimizeResult,
-    wall: f64,
+    wall: Option<f64>,
 ) -> Result<String, CliError> {
     let pmax = s.pmax_pa;
     let text = match args.format {
@@ -173,7 +177,6 @@ pub(super) fn finish(
         Ok(text)
     } else {
         // Exit 1 is a result: print it, then say why.
-        print!("{text}");
         let why = if r.baseline.is_none() {
             format!(
                 "even the baseline at the smallest opening ({}, t_sp = 0, no throttles) exceeds pmax, so there is no speed to design for; give --speed to search anyway",
@@ -182,11 +185,14 @@ pub(super) fn finish(
         } else {
             "the closest design found is shown above".to_string()
         };
-        Err(CliError::Infeasible(format!(
-            "no design meets the limits (pmax {}): the closest design violates them by {:.1} % ({why})",
-            format_quantity(pmax, Dim::Pressure),
-            r.violation * 100.0
-        )))
+        Err(CliError::Unmet {
+            output: text,
+            message: format!(
+                "no design meets the limits (pmax {}): the closest design violates them by {:.1} % ({why})",
+                format_quantity(pmax, Dim::Pressure),
+                r.violation * 100.0
+            ),
+        })
     }
 }
 
@@ -226,7 +232,7 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
     }
 }
 
-fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> String {
+fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: Option<f64>) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -277,8 +283,8 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
         r.baseline.as_ref().map(|e| &e.design),
         &r.best.design,
     );
-    let bm = r.baseline.as_ref().and_then(|e| e.metrics);
-    match r.best.metrics {
+    let bm = r.baseline.as_ref().and_then(Evaluation::metrics);
+    match r.best.metrics() {
         Some(m) => {
             let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
             type Row<'a> = (&'a str, Option<f64>, f64, &'a dyn Fn(f64) -> String);
@@ -328,7 +334,10 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
             let _ = writeln!(
                 s,
                 "  the closest design failed: {}",
-                r.best.failure.clone().unwrap_or_default()
+                r.best
+                    .failure()
+                    .map(ToString::to_string)
+                    .unwrap_or_default()
             );
         }
     }
@@ -368,8 +377,10 @@ fn result_table(p: &Problem, st: &Settings, r: &OptimizeResult, wall: f64) -> St
     }
     let _ = writeln!(
         s,
-        "\n{} simulations in {:.2} s (seed {})",
-        r.evaluations, wall, st.seed
+        "\n{} simulations{} (seed {})",
+        r.evaluations,
+        wall.map_or(String::new(), |t| format!(" in {t:.2} s")),
+        st.seed
     );
     s
 }

@@ -2,10 +2,12 @@
 //! value of `--group`, one panel per `--y` column) or a heat map with the value in each cell
 //! (`--heatmap Z`, optional `--contour Q`).
 
-use super::CliError;
-use crate::problem::InputError;
-use crate::report::sweep::{column_dim, heatmap, lines_svg, Table};
-use crate::units::parse_quantity;
+use super::error::CliError;
+use super::files;
+use advisor::numerics::table::{column_dim, Table};
+use advisor::problem::InputError;
+use advisor::report::sweep::{heatmap, lines_svg, SweepPlotError};
+use advisor::units::parse_quantity;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -16,19 +18,29 @@ pub struct PlotSweepArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub data: PathBuf,
     /// Column on the x axis (heat map: the cell columns), e.g. steady_speed_m_s.
-    #[arg(long, value_name = "COL")]
+    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
     pub x: String,
     /// Column(s) on the y axis, one panel each (heat map: one column, the cell rows).
-    #[arg(long, value_name = "COL[,COL]", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "COL[,COL]",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
     pub y: Vec<String>,
     /// One curve per distinct value of this column, e.g. mass_kg.
-    #[arg(long, value_name = "COL")]
+    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
     pub group: Option<String>,
     /// Draw a heat map of this column over x and y, its value printed in each cell.
-    #[arg(long, value_name = "COL")]
+    #[arg(long, value_name = "COL", allow_hyphen_values = true)]
     pub heatmap: Option<String>,
     /// Heat map only: draw the iso-line at this value, e.g. 20.63MPa or 0.183s.
-    #[arg(long, value_name = "Q", requires = "heatmap")]
+    #[arg(
+        long,
+        value_name = "Q",
+        requires = "heatmap",
+        allow_hyphen_values = true
+    )]
     pub contour: Option<String>,
     /// Title of the figure.
     #[arg(long, default_value = "")]
@@ -39,9 +51,10 @@ pub struct PlotSweepArgs {
 }
 
 pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
-    let text = std::fs::read_to_string(&args.data).map_err(|e| CliError::io(&args.data, e))?;
+    files::check_output("--out", &args.out, &[("--data", &args.data)])?;
+    let text = files::read_input("--data", &args.data)?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
-    let usage = |e: String| CliError::Usage(format!("{}: {e}", args.data.display()));
+    let usage = |e: SweepPlotError| CliError::Usage(format!("{}: {e}", args.data.display()));
     if args.y.is_empty() {
         return Err(CliError::Usage("--y: give at least one column".into()));
     }
@@ -68,6 +81,6 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
         None => lines_svg(&table, &args.title, &args.x, &args.y, args.group.as_deref())
             .map_err(usage)?,
     };
-    std::fs::write(&args.out, svg).map_err(|e| CliError::io(&args.out, e))?;
+    files::write_file("--out", &args.out, svg)?;
     Ok(String::new())
 }

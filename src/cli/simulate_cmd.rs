@@ -1,11 +1,13 @@
 //! `advisor simulate`.
 
+use super::args::{Format, SimulateArgs};
+use super::error::CliError;
+use super::files;
 use super::output::{simulation_json, simulation_table};
-use super::{CliError, Format, SimulateArgs};
-use crate::problem::InputError;
-use crate::report::time_history_svg;
-use crate::simulate::{simulate, Options};
-use crate::units::{parse_quantity, Dim};
+use advisor::problem::InputError;
+use advisor::report::time_history_svg;
+use advisor::simulate::{simulate, Options};
+use advisor::units::{parse_quantity, Dim};
 
 pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let problem = args.scenario.problem()?;
@@ -24,20 +26,22 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let start = std::time::Instant::now();
     let mut sim = simulate(&problem, &Options { keep_steps: keep })?;
     sim.warnings
-        .extend(crate::simulate::realistic_comparison(&problem, &sim));
-    let wall = start.elapsed().as_secs_f64();
+        .extend(advisor::simulate::realistic_comparison(&problem, &sim));
+    let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if keep {
         let rows = sim.trace(dt);
         if let Some(path) = &args.trace {
-            let mut w = csv::Writer::from_path(path).map_err(|e| CliError::io(path, e))?;
+            let mut w = csv::Writer::from_writer(files::AtomicFile::create("--trace", path)?);
             for r in &rows {
                 w.serialize(r).map_err(|e| CliError::io(path, e))?;
             }
-            w.flush().map_err(|e| CliError::io(path, e))?;
+            w.into_inner()
+                .map_err(|e| CliError::io(path, e.error()))?
+                .commit()?;
         }
         if let Some(path) = &args.plot {
             let svg = time_history_svg(&problem, &sim, &rows).map_err(|e| CliError::io(path, e))?;
-            std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
+            files::write_file("--plot", path, svg)?;
         }
     }
     Ok(match args.format {

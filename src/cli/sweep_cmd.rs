@@ -1,13 +1,18 @@
 //! `advisor sweep`: the cartesian grid over list flags (or the problem file's `[sweep]`
-//! table), evaluated by [`crate::study`], written row by row as CSV or JSON lines to stdout or
+//! table), evaluated by [`advisor::study`], written row by row as CSV or JSON lines to stdout or
 //! `--out FILE`, with an indicatif progress bar on stderr when stderr is a terminal.
-//! `--shard I/N` runs one shard as a part file ([`crate::study::shard`]).
+//! `--shard I/N` runs one shard as a part file ([`advisor::study::shard`]).
 
-use super::{split_assignment, CliError, ScenarioArgs};
-use crate::problem::Problem;
-use crate::study::rows::{RowFormat, RowWriter};
-use crate::study::shard::{PartHeader, Shard};
-use crate::study::{self, Grid, Progress};
+use super::args::{split_assignment, ScenarioArgs};
+use super::error::CliError;
+use super::files;
+use super::spelling::FLAGS;
+use advisor::problem::Problem;
+use advisor::progress::{Observer, Phase};
+use advisor::spelling::{Setting, Spelling};
+use advisor::study::rows::{RowFormat, RowWriter};
+use advisor::study::shard::{PartHeader, Shard};
+use advisor::study::{self, Grid, Origin, Row};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
@@ -19,7 +24,8 @@ pub enum SweepFormat {
     /// CSV with a header: varied inputs, metric columns, warnings (joined by "; "), error.
     Csv,
     /// JSON lines: one object per point and line, same keys as the CSV columns; `warnings` is
-    /// an array, `error` a string or null, absent metrics null.
+    /// an array of sentences and `diagnostics` their typed form, `error` a string or null,
+    /// absent metrics null.
     Json,
 }
 
@@ -39,7 +45,7 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format. Rows are in grid order (last axis fastest) whatever the thread count.
-    #[arg(long, value_enum, default_value_t = SweepFormat::Csv)]
+    #[arg(long, value_enum, default_value_t = SweepFormat::Csv, allow_hyphen_values = true)]
     pub format: SweepFormat,
     /// Write the rows to this file instead of stdout.
     #[arg(long, value_name = "FILE")]
@@ -77,19 +83,21 @@ impl SweepArgs {
             ..sc.clone()
         }
         .problem()?;
-        let mut entries: Vec<(String, String, String)> = Vec::new();
-        for (name, flag, value) in [
-            ("mass", "--mass", &sc.mass),
-            ("opening", "--opening", &sc.opening),
-            ("response_time", "--response-time", &sc.response_time),
+        // (name, field in messages, list text, a table entry?)
+        let mut entries: Vec<(String, String, String, bool)> = Vec::new();
+        for (name, value) in [
+            ("mass", &sc.mass),
+            ("opening", &sc.opening),
+            ("response_time", &sc.response_time),
         ] {
             if let Some(v) = value {
-                entries.push((name.into(), flag.into(), v.clone()));
+                let flag = FLAGS.spell(Setting::Name(name));
+                entries.push((name.into(), flag, v.clone(), false));
             }
         }
         for a in &sc.set {
             let (k, v) = split_assignment(a)?;
-            entries.push((k.into(), format!("--set {k}"), v.into()));
+            entries.push((k.into(), format!("--set {k}"), v.into(), false));
         }
         if entries.is_empty() {
             entries = base
@@ -100,14 +108,24 @@ impl SweepArgs {
                         .problem
                         .as_ref()
                         .map_or("paper.toml".into(), |p| p.display().to_string());
-                    (k.clone(), format!("{file} [sweep] {k}"), v.clone())
+                    (k.clone(), format!("{file} [sweep] {k}"), v.clone(), true)
                 })
                 .collect();
         }
         let axes = entries
             .iter()
-            .map(|(k, field, v)| study::Axis::parse(k, v, field))
+            .map(|(k, field, v, table)| {
+                let origin = if *table {
+                    Origin::Table(field)
+                } else {
+                    Origin::Setting(field)
+                };
+                study::Axis::parse(k, v, origin)
+            })
             .collect::<Result<Vec<_>, _>>()?;
+        for note in axes.iter().filter_map(study::Axis::note) {
+            eprintln!("note: {note}");
+        }
         Ok((base, Grid::new(axes)?))
     }
 }
@@ -115,8 +133,8 @@ impl SweepArgs {
 /// An indicatif bar on stderr, hidden unless stderr is a terminal.
 struct Bar(ProgressBar);
 
-impl Progress for Bar {
-    fn on_point(&mut self, done: usize, _total: usize) {
+impl Observer<Row> for Bar {
+    fn progress(&mut self, _phase: Phase, done: usize, _total: Option<usize>) {
         self.0.set_position(done as u64);
     }
 }
@@ -150,49 +168,47 @@ fn stream<W: Write>(
     let (mut w, shard) = match args.shard {
         Some(shard) => {
             let part = PartHeader::sweep(base, grid, format, shard);
-            (RowWriter::part(out, columns, part), shard)
+            (RowWriter::part(out, columns, part, &FLAGS), shard)
         }
-        None => (RowWriter::new(out, format, columns), Shard::WHOLE),
+        None => (RowWriter::new(out, format, columns, &FLAGS), Shard::WHOLE),
     };
     let summary = study::run_shard(base, grid, shard, bar, &mut w)?;
     w.finish()?;
     Ok(summary)
 }
 
+/// The note on failed points (stderr); nothing for stdout.
+fn report_failures(summary: &study::Summary) -> String {
+    if summary.failed > 0 {
+        eprintln!(
+            "advisor sweep: {} of {} points failed (see the error column)",
+            summary.failed, summary.points
+        );
+    }
+    String::new()
+}
+
 pub fn run(args: &SweepArgs) -> Result<String, CliError> {
     let (base, grid) = args.study()?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let mut bar = progress_bar(shard.len(grid.len()));
-    let (result, path) = match &args.out {
+    let result = match &args.out {
         Some(path) => {
-            let file = std::fs::File::create(path).map_err(|e| CliError::io(path, e))?;
-            let out = std::io::BufWriter::new(file);
-            (
-                stream(out, args, &base, &grid, &mut bar),
-                path.display().to_string(),
-            )
+            let mut file = files::AtomicFile::create("--out", path)?;
+            // Only a complete sweep replaces the file: an interrupted or failed one leaves the
+            // old file (the temporary one is removed when `file` drops).
+            match stream(&mut file, args, &base, &grid, &mut bar) {
+                Ok(summary) => file.commit().map(|()| summary),
+                Err(e) => Err(CliError::io(path, e)),
+            }
         }
-        None => (
-            stream(std::io::stdout().lock(), args, &base, &grid, &mut bar),
-            "stdout".to_string(),
-        ),
+        None => match stream(std::io::stdout().lock(), args, &base, &grid, &mut bar) {
+            Ok(summary) => Ok(summary),
+            // `advisor sweep | head`: the reader went away; not an error.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(String::new()),
+            Err(e) => Err(CliError::io(std::path::Path::new("stdout"), e)),
+        },
     };
     bar.0.finish_and_clear();
-    match result {
-        Ok(summary) => {
-            if summary.failed > 0 {
-                eprintln!(
-                    "advisor sweep: {} of {} points failed (see the error column)",
-                    summary.failed, summary.points
-                );
-            }
-            Ok(String::new())
-        }
-        // `advisor sweep | head`: the reader went away; not an error.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(String::new()),
-        Err(e) => Err(CliError::Io {
-            path,
-            message: e.to_string(),
-        }),
-    }
+    Ok(report_failures(&result?))
 }

@@ -1,11 +1,14 @@
 //! `advisor validate`: simulate the scenario of the `simulate` flags, compare it with a
 //! measured series (RMSE, RRMSE and the paper's rating per signal, eqs. 13–14, see
-//! [`crate::validate`]) and optionally plot measurement against model.
+//! [`advisor::validate`]) and optionally plot measurement against model.
 
-use super::output::{design_json, scenario_line};
-use super::{CliError, Format, ScenarioArgs};
-use crate::report::plot::{panels_svg, Panel, Series};
-use crate::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
+use super::args::{Format, ScenarioArgs};
+use super::error::CliError;
+use super::files;
+use super::output::{design_json, header};
+use advisor::contract::physics_json;
+use advisor::report::plot::{panels_svg, Panel, Series};
+use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
 use clap::Args;
 use serde_json::{json, Map, Value};
 use std::fmt::Write;
@@ -19,7 +22,7 @@ pub struct ValidateArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
     /// Write an SVG overlaying measurement (markers) and model (line), one panel per signal.
     #[arg(long, value_name = "FILE.svg")]
@@ -28,23 +31,27 @@ pub struct ValidateArgs {
 
 /// Read and check a measured file; errors name the file (exit 2).
 pub(super) fn read_measured(path: &Path) -> Result<Measured, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, e))?;
+    let text = files::read_input("--measured", path)?;
     parse_measured(&text).map_err(|e| CliError::io(path, e))
 }
 
 pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
+    if let Some(path) = &args.plot {
+        files::check_output("--plot", path, &[("--measured", &args.measured)])?;
+    }
     let problem = args.scenario.problem()?;
     let measured = read_measured(&args.measured)?;
     let v = validate(&problem, &measured)?;
     if let Some(path) = &args.plot {
         let svg = overlay_svg(&measured, &v).map_err(|e| CliError::io(path, e))?;
-        std::fs::write(path, svg).map_err(|e| CliError::io(path, e))?;
+        files::write_file("--plot", path, svg)?;
     }
     Ok(match args.format {
         Format::Json => {
             let out = json!({
                 "signals": signals_json(&v.signals),
                 "problem": design_json(&problem),
+                "physics": physics_json(&problem),
                 "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
                 "rrmse_definition": RRMSE_NOTE,
             });
@@ -52,7 +59,7 @@ pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
         }
         Format::Table => {
             let mut s = String::new();
-            let _ = writeln!(s, "validate: {}", scenario_line(&problem));
+            header(&mut s, "validate", &problem);
             let _ = writeln!(
                 s,
                 "measured: {} ({} rows)",
@@ -122,7 +129,7 @@ pub(super) fn signals_table(s: &mut String, fits: &[SignalFit]) {
 fn overlay_svg(
     measured: &Measured,
     v: &Validation,
-) -> Result<String, crate::report::plot::PlotError> {
+) -> Result<String, advisor::report::plot::PlotError> {
     let t0 = measured.time_s[0];
     let t1 = measured.last_time();
     let dt = ((t1 - t0) / 2000.0).max(1e-6);

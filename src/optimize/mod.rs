@@ -30,14 +30,27 @@
 //! on the exact design, and the sample is drawn from a seeded generator, so a run is
 //! reproducible bit for bit whatever the thread count.
 
+mod constraints;
+mod evaluator;
+mod global;
+mod local;
+mod observe;
 mod search;
+mod state;
+mod subspace;
 mod trust;
 
-pub use search::{optimize, FrontierPoint, Objective, Observer, OptimizeResult, Settings};
+pub use search::{
+    given_design, optimize, FrontierPoint, Objective, OptimizeError, OptimizeResult, PhaseRun,
+    Settings, SettingsError, SettingsField,
+};
+pub use state::SearchState;
 
 use crate::metrics::Metrics;
 use crate::problem::Problem;
+use crate::numerics::bisect::{bisect, Bisection};
 use crate::simulate::{simulate, Options, SimError};
+use std::cell::RefCell;
 
 /// A design variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -228,24 +241,81 @@ impl Design {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
     pub design: Design,
-    /// `None` when the run failed (end of stroke, solver failure): infeasible.
-    pub metrics: Option<Metrics>,
-    pub failure: Option<String>,
+    /// The run's metrics, or why it failed (end of stroke, solver failure): then the design is
+    /// infeasible.
+    pub run: Result<Metrics, SimError>,
+}
+
+impl Evaluation {
+    /// The metrics of a run that succeeded.
+    pub fn metrics(&self) -> Option<Metrics> {
+        self.run.as_ref().ok().copied()
+    }
+
+    /// Why the run failed, if it did.
+    pub fn failure(&self) -> Option<&SimError> {
+        self.run.as_ref().err()
+    }
 }
 
 /// Simulate one design on the base problem.
 pub fn evaluate(base: &Problem, d: &Design) -> Evaluation {
-    match simulate(&d.apply(base), &Options::default()) {
-        Ok(sim) => Evaluation {
-            design: *d,
-            metrics: Some(sim.metrics),
-            failure: None,
-        },
-        Err(e) => Evaluation {
-            design: *d,
-            metrics: None,
-            failure: Some(e.to_string()),
-        },
+    Evaluation {
+        design: *d,
+        run: simulate(&d.apply(base), &Options::default()).map(|sim| sim.metrics),
+    }
+}
+
+/// The stroke margin a design must keep when none is given, as a fraction of the stroke: the rod
+/// comes no closer than this to either end during the run.
+pub const DEFAULT_STROKE_MARGIN_FRACTION: f64 = 0.02;
+
+/// The normalised violation of a design whose run failed (end of stroke, solver failure) or
+/// ended on an end stop (the stop brakes, not the valve): larger than a run that succeeded
+/// plausibly has (1000 % over a limit), so that the feasibility rules rank it after every such
+/// run, and finite, so that two failed runs compare equal.
+pub const FAILED_RUN_VIOLATION: f64 = 10.0;
+
+/// The limits a design must meet. Each gives a normalised constraint value `g ≤ 0` (a fraction
+/// of its limit: `g = 0.05` is 5 % beyond it): peak pressure `peak/pmax − 1`, stroke margin
+/// `1 − margin/margin_req`, steady speed `1 − |v|/v_req`, braking time `t_b/tmax − 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Peak-pressure limit, Pa.
+    pub pmax_pa: f64,
+    /// Smallest distance to either end of the stroke, m (`None`: not limited).
+    pub stroke_margin_m: Option<f64>,
+    /// Required steady speed, m/s (`None`: not limited).
+    pub min_speed_m_s: Option<f64>,
+    /// Braking-time limit, s (`None`: not limited).
+    pub max_braking_time_s: Option<f64>,
+}
+
+impl Limits {
+    /// The constraint values `g_k` of the limits that are set, in the order peak pressure,
+    /// stroke margin, steady speed, braking time.
+    pub fn values(&self, m: &Metrics) -> Vec<f64> {
+        let mut g = vec![m.peak_pressure_pa / self.pmax_pa - 1.0];
+        g.extend(self.stroke_margin_m.map(|r| 1.0 - m.stroke_margin_m / r));
+        g.extend(
+            self.min_speed_m_s
+                .map(|v| 1.0 - m.steady_speed_m_s.abs() / v),
+        );
+        g.extend(self.max_braking_time_s.map(|t| m.braking_time_s / t - 1.0));
+        g
+    }
+
+    /// The normalised violation `Σ max(g_k, 0)` of a run that succeeded without end contact.
+    pub fn violation_of(&self, m: &Metrics) -> f64 {
+        self.values(m).iter().map(|g| g.max(0.0)).sum()
+    }
+
+    /// The normalised violation of an evaluated design: 0 when it meets every limit,
+    /// [`FAILED_RUN_VIOLATION`] when its run failed or ended on an end stop.
+    pub fn violation(&self, e: &Evaluation) -> f64 {
+        e.metrics()
+            .filter(|m| m.end_contact_time_s.is_none())
+            .map_or(FAILED_RUN_VIOLATION, |m| self.violation_of(&m))
     }
 }
 
@@ -269,16 +339,21 @@ pub enum BaselineOutcome {
 }
 
 fn peak_ok(e: &Evaluation, pmax: f64) -> bool {
-    e.metrics
+    e.metrics()
         .is_some_and(|m| m.peak_pressure_pa <= pmax && m.end_contact_time_s.is_none())
 }
 
-/// Find the baseline design for a pressure limit.
+/// The baseline bisection stops when the opening is known to this fraction of its upper bound.
+pub const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
+
+/// Find the baseline design for a pressure limit: the smallest and the largest opening, then a
+/// bisection between them ([`crate::numerics::bisect`], argmin's executor) until the opening is
+/// known to [`BASELINE_OPENING_TOLERANCE`] of its upper bound.
 pub fn baseline(
     base: &Problem,
     pmax_pa: f64,
     opening_bounds: (f64, f64),
-) -> Result<BaselineOutcome, SimError> {
+) -> Result<BaselineOutcome, OptimizeError> {
     let (lo, hi) = opening_bounds;
     let design = |o: f64| Design {
         opening_m: o,
@@ -287,11 +362,18 @@ pub fn baseline(
         throttle_b_m2: None,
         relief_pressure_pa: None,
     };
-    let mut trail = Vec::new();
-    let mut eval = |o: f64| {
+    let trail = RefCell::new(Vec::new());
+    let eval = |o: f64| {
         let e = evaluate(base, &design(o));
-        trail.push(e.clone());
+        trail.borrow_mut().push(e.clone());
         e
+    };
+    let found = |evaluation: Evaluation, trail: Vec<Evaluation>| {
+        Ok(BaselineOutcome::Found(Baseline {
+            evaluation,
+            evaluations: trail.len(),
+            trail,
+        }))
     };
     let low = eval(lo);
     if !peak_ok(&low, pmax_pa) {
@@ -299,26 +381,14 @@ pub fn baseline(
     }
     let high = eval(hi);
     if peak_ok(&high, pmax_pa) {
-        return Ok(BaselineOutcome::Found(Baseline {
-            evaluation: high,
-            evaluations: trail.len(),
-            trail,
-        }));
+        return found(high, trail.into_inner());
     }
-    let (mut a, mut b, mut best) = (lo, hi, low);
-    while (b - a) > 1e-6 * hi {
-        let m = 0.5 * (a + b);
-        let e = eval(m);
-        if peak_ok(&e, pmax_pa) {
-            a = m;
-            best = e;
-        } else {
-            b = m;
-        }
-    }
-    Ok(BaselineOutcome::Found(Baseline {
-        evaluation: best,
-        evaluations: trail.len(),
-        trail,
-    }))
+    let test = |o: f64| {
+        let e = eval(o);
+        Ok((peak_ok(&e, pmax_pa), e))
+    };
+    let tolerance = BASELINE_OPENING_TOLERANCE * hi;
+    let (b, _) = bisect(test, Bisection::new(lo, hi), tolerance, u64::MAX)
+        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    found(b.pass_found.unwrap_or(low), trail.into_inner())
 }

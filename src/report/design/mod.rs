@@ -1,0 +1,797 @@
+//! The design report (issue 6, item 1): one builder, [`build`], turns an optimizer result and the
+//! studies of its design ([`crate::analysis::DesignAnalysis`], simulated below this layer) into
+//! a [`Report`] — sections of paragraphs, lists, tables and SVG figures — that two renderers
+//! draw: [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG
+//! files). The builder formats; it simulates nothing. No I/O here.
+
+use super::plot::{panels_svg, Marker, Panel};
+use super::plot::{PlotError, Series};
+use super::time_history_svg;
+use crate::analysis::control::ControlTable;
+use crate::analysis::{DesignAnalysis, PhysicsRun};
+use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
+use crate::optimize::{Design, OptimizeResult};
+use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
+use crate::problem::{Direction, Problem};
+use crate::spelling::{Describe, Setting, Spelling};
+use crate::units::{format_fixed, format_quantity, Dim};
+
+mod studies;
+
+use studies::{map_figures, sensitivity};
+
+/// Why a report could not be built: a figure could not be drawn.
+pub type ReportError = PlotError;
+
+/// Section headings, in order (the tests look for each).
+pub const SECTIONS: [&str; 10] = [
+    "Problem, limits and assumptions",
+    "Baseline versus recommended design",
+    "The design under paper and realistic physics",
+    "Time histories",
+    "Speed and braking-time frontier",
+    "Braking time against spool response time",
+    "Peak pressure and braking time over speed and mass",
+    "Sensitivity",
+    "Control-program settings: switch-off lead",
+    "Warnings",
+];
+
+/// A table: header and rows of formatted cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+/// An SVG figure; `name` is the file stem the Markdown renderer uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub name: String,
+    pub caption: String,
+    pub svg: String,
+}
+
+/// A piece of a section.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Block {
+    Text(String),
+    List(Vec<String>),
+    Table(Table),
+    Figure(Figure),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub heading: String,
+    pub blocks: Vec<Block>,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    pub title: String,
+    pub sections: Vec<Section>,
+    /// The control-program table shown in its section (also written by `--control`).
+    pub control: ControlTable,
+}
+
+/// What the report is about.
+#[derive(Clone, Copy)]
+pub struct ReportInput<'a> {
+    pub problem: &'a Problem,
+    pub pmax_pa: f64,
+    pub result: &'a OptimizeResult,
+    /// False when the design was given, not optimised (`no_optimize`).
+    pub optimized: bool,
+    /// How the report names the settings it points to (the command line's flags, or
+    /// [`crate::spelling::Plain`]).
+    pub spelling: &'a dyn Spelling,
+    /// The studies of `result`'s design ([`crate::analysis::analyse`]).
+    pub analysis: &'a DesignAnalysis,
+}
+
+/// The ranges the paper studied (§5): masses, openings, response times.
+pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
+pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
+pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
+
+/// The report warns when the rod comes to rest closer than this fraction of the stroke to an end.
+pub const STROKE_WARNING_FRACTION: f64 = 0.05;
+
+/// A pressure in MPa with one decimal and a typographic minus (`−0.1 MPa`), for prose.
+fn prose_mpa(pa: f64) -> String {
+    format!("{:.1} MPa", pa / 1e6).replace('-', "−")
+}
+
+/// The paper's studied range (§5), in words.
+fn paper_range() -> String {
+    format!(
+        "{:.0}–{:.0} kg, openings {:.2}–{:.2} mm, t_sp {:.0}–{:.0} ms",
+        PAPER_MASS_KG.0,
+        PAPER_MASS_KG.1,
+        PAPER_OPENING_M.0 * 1e3,
+        PAPER_OPENING_M.1 * 1e3,
+        PAPER_RESPONSE_TIME_S.0 * 1e3,
+        PAPER_RESPONSE_TIME_S.1 * 1e3
+    )
+}
+
+/// The model's assumptions (README, "The model, its assumptions and limits").
+fn assumptions() -> Vec<String> {
+    let mut out: Vec<String> = ASSUMPTIONS.iter().map(|s| s.to_string()).collect();
+    out.insert(
+        5,
+        format!(
+            "ideal liquid: pressures may go below {} gauge, where a real oil cavitates (the report warns when they do)",
+            prose_mpa(VAPOUR_PRESSURE_PA)
+        ),
+    );
+    out
+}
+
+/// The model's assumptions but the ideal liquid's ([`assumptions`] words that one with the
+/// vapour pressure).
+const ASSUMPTIONS: [&str; 6] = [
+    "lumped model of SPEC §1 (paper eqs. 1–12): zero-overlap 4/3 valve with port area π·d·|x_v|, orifice law regularised below the transition pressure, optional throttles in lines A and B in series with the valve",
+    "compressible liquid with constant bulk modulus; chamber volumes = dead volume + piston area × stroke share",
+    "LuGre friction (Coulomb, stiction, Stribeck, bristle stiffness and damping, viscous)",
+    "constant supply pressure (pressure-compensated pump); no leakage, no overflow, no heat exchange",
+    "no wave propagation in the lines; ideal valve, flow forces ignored",
+    "braking time ends at the last instant |v| > v_stop; the stopping distance is measured from the falling edge of the command",
+];
+
+/// The design simulated with the paper's ideal liquid and with realistic physics (vapour
+/// cavitation, entrained air, end stops), whichever the problem uses, with the pmax margin.
+fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Section {
+    let rows = runs
+        .iter()
+        .map(|r| match &r.run {
+            Ok(m) => vec![
+                r.problem.physics_summary(),
+                fmt_pressure(m.peak_pressure_pa),
+                fmt_pressure(pmax_pa - m.peak_pressure_pa),
+                fmt_time(m.braking_time_s),
+                fmt_pressure(m.min_pressure_pa),
+            ],
+            Err(e) => vec![
+                r.problem.physics_summary(),
+                e.to_string(),
+                dash(),
+                dash(),
+                dash(),
+            ],
+        })
+        .collect();
+    section(
+        SECTIONS[2],
+        vec![
+            Block::Text(format!(
+                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.",
+                problem.physics.name()
+            )),
+            table(&["physics", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
+        ],
+    )
+}
+
+// ---------------------------------------------------------------------------
+// formatting (the same as the `optimize` table)
+
+pub fn fmt_time(s: f64) -> String {
+    format_fixed(s, Dim::Time)
+}
+pub fn fmt_pressure(pa: f64) -> String {
+    format_fixed(pa, Dim::Pressure)
+}
+pub fn fmt_speed(v: f64) -> String {
+    format_fixed(v, Dim::Velocity)
+}
+pub fn fmt_distance(m: f64) -> String {
+    format_fixed(m, Dim::Length)
+}
+fn fmt_area(a: Option<f64>) -> String {
+    a.map_or("none".into(), |a| format_quantity(a, Dim::Area))
+}
+fn dash() -> String {
+    "–".into()
+}
+
+fn design_values(d: &Design) -> [String; 4] {
+    [
+        format_quantity(d.opening_m, Dim::Length),
+        format_quantity(d.response_time_s, Dim::Time),
+        fmt_area(d.throttle_a_m2),
+        fmt_area(d.throttle_b_m2),
+    ]
+}
+
+fn section(heading: &str, blocks: Vec<Block>) -> Section {
+    Section {
+        heading: heading.into(),
+        blocks,
+    }
+}
+
+fn figure(name: &str, caption: String, svg: String) -> Block {
+    Block::Figure(Figure {
+        name: name.into(),
+        caption,
+        svg,
+    })
+}
+
+fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
+    Block::Table(Table {
+        header: header.iter().map(|s| s.to_string()).collect(),
+        rows,
+    })
+}
+
+/// What every section builder needs: the input and what is derived from it once.
+struct Ctx<'a> {
+    problem: &'a Problem,
+    pmax_pa: f64,
+    r: &'a OptimizeResult,
+    optimized: bool,
+    spelling: &'a dyn Spelling,
+    a: &'a DesignAnalysis,
+    /// The problem's parameters.
+    q: &'a Params,
+    /// The reported design and its metrics.
+    design: Design,
+    best: Metrics,
+    /// The baseline's metrics, when there is a baseline.
+    bm: Option<Metrics>,
+    /// What the design is called: "recommended", "given design" or "closest (infeasible)".
+    label: &'static str,
+}
+
+impl Ctx<'_> {
+    /// The spelling of setting `name` (a flag, or a plain name).
+    fn setting(&self, name: &'static str) -> String {
+        self.spelling.spell(Setting::Name(name))
+    }
+}
+
+/// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
+pub fn build(input: ReportInput) -> Result<Report, ReportError> {
+    let ReportInput {
+        problem,
+        pmax_pa,
+        result: r,
+        optimized,
+        spelling,
+        analysis: a,
+    } = input;
+    let label = if !optimized {
+        "given design"
+    } else if r.feasible {
+        "recommended"
+    } else {
+        "closest (infeasible)"
+    };
+    let c = Ctx {
+        problem,
+        pmax_pa,
+        r,
+        optimized,
+        spelling,
+        a,
+        q: &problem.params,
+        design: a.design,
+        best: a.metrics,
+        bm: a.baseline.map(|(_, m)| m),
+        label,
+    };
+    let mut warnings: Vec<String> = Vec::new();
+    if !r.feasible {
+        warnings.push(format!(
+            "the {label} design does not meet the limits (peak ≤ {}, steady speed ≥ {})",
+            fmt_pressure(pmax_pa),
+            fmt_speed(r.required_speed_m_s)
+        ));
+    }
+    let mut sections = vec![
+        problem_section(&c),
+        comparison_section(&c),
+        // the same design under both physics (issue 7): the pressure limit's margin in each
+        physics_section(problem, &a.physics, pmax_pa),
+        time_history_section(&c, &mut warnings)?,
+        frontier_section(&c)?,
+        response_time_section(&c)?,
+        maps_section(&c, &mut warnings)?,
+        sensitivity(&a.sensitivity, &c.best, label)?,
+        control_section(&c),
+    ];
+    closing_warnings(&c, &mut warnings);
+    sections.push(section(SECTIONS[9], vec![Block::List(warnings)]));
+    let q = c.q;
+    Ok(Report {
+        title: format!(
+            "Braking design report — m = {}, pmax = {}",
+            format_quantity(q.mass, Dim::Mass),
+            fmt_pressure(pmax_pa)
+        ),
+        sections,
+        control: a.control.clone(),
+    })
+}
+
+/// Section 1: The problem: limits, pulse, direction, response model and the parameters (the design
+/// variables only when the design was given).
+fn problem_section(c: &Ctx) -> Section {
+    let Ctx {
+        problem,
+        pmax_pa,
+        r,
+        optimized,
+        ..
+    } = *c;
+    let setting = |name| c.setting(name);
+    let q = &problem.params;
+    let mut rows = vec![
+        vec![
+            "pressure limit pmax".into(),
+            fmt_pressure(pmax_pa),
+            "peak pressure allowed during braking".into(),
+        ],
+        vec![
+            "required steady speed".into(),
+            fmt_speed(r.required_speed_m_s),
+            if optimized {
+                format!(
+                    "the baseline's highest speed under pmax unless {} was given",
+                    setting("speed")
+                )
+            } else {
+                format!(
+                    "the given design's own speed unless {} was given",
+                    setting("speed")
+                )
+            },
+        ],
+        vec![
+            "pulse".into(),
+            format!(
+                "{} → {}",
+                format_quantity(q.pulse_on, Dim::Time),
+                format_quantity(q.pulse_off, Dim::Time)
+            ),
+            "rising and falling edge of the valve command".into(),
+        ],
+        vec![
+            "direction".into(),
+            problem.direction.name().into(),
+            "direction of motion".into(),
+        ],
+        vec![
+            "response model".into(),
+            problem.response_model.name().into(),
+            "spool response law".into(),
+        ],
+    ];
+    for p in PARAMS {
+        // The design variables are in the next section (they are the optimizer's output).
+        if crate::optimize::Var::from_name(p.name).is_some() && optimized {
+            continue;
+        }
+        if let Some(v) = p.get(&problem.params) {
+            rows.push(vec![p.name.into(), format_quantity(v, p.dim), p.doc.into()]);
+        }
+    }
+    section(
+        SECTIONS[0],
+        vec![
+            Block::Text(format!(
+                "Braking of a hydraulic cylinder driven by a 4/3 spool valve with a pulse command: {} design for the least braking time with peak pressure ≤ {} and steady speed ≥ {}. Every figure below is a simulation of the full model (no surrogate).",
+                if optimized { "the optimizer searched the" } else { "the report checks a given" },
+                fmt_pressure(pmax_pa),
+                fmt_speed(r.required_speed_m_s)
+            )),
+            table(&["quantity", "value", "meaning"], rows),
+            Block::Text("Assumptions and limits of the model:".into()),
+            Block::List(assumptions()),
+        ],
+    )
+}
+
+/// Section 2: Baseline against the reported design: design values, metrics, margin.
+fn comparison_section(c: &Ctx) -> Section {
+    let Ctx {
+        pmax_pa,
+        best,
+        label,
+        ..
+    } = *c;
+    let (base_eval, design) = (c.a.baseline, c.design);
+    let names = ["opening", "response time", "throttle A", "throttle B"];
+    let bd = base_eval.map(|(d, _)| design_values(&d));
+    let rd = design_values(&design);
+    let mut rows: Vec<Vec<String>> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            vec![
+                n.to_string(),
+                bd.as_ref().map_or_else(dash, |b| b[i].clone()),
+                rd[i].clone(),
+            ]
+        })
+        .collect();
+    let bm = base_eval.map(|(_, m)| m);
+    type MetricRow = (&'static str, fn(&Metrics) -> String);
+    let metric_rows: [MetricRow; 6] = [
+        ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
+        ("braking time", |m| fmt_time(m.braking_time_s)),
+        ("peak pressure", |m| fmt_pressure(m.peak_pressure_pa)),
+        ("min pressure", |m| fmt_pressure(m.min_pressure_pa)),
+        ("stopping distance", |m| fmt_distance(m.stopping_distance_m)),
+        ("speed fluctuations", |m| m.speed_fluctuations.to_string()),
+    ];
+    for (n, f) in metric_rows {
+        rows.push(vec![n.into(), bm.as_ref().map_or_else(dash, f), f(&best)]);
+    }
+    rows.push(vec![
+        "peak-pressure margin".into(),
+        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.peak_pressure_pa)),
+        fmt_pressure(pmax_pa - best.peak_pressure_pa),
+    ]);
+    let mut blocks = vec![table(&["", "baseline", label], rows)];
+    if let Some(b) = bm {
+        blocks.push(Block::Text(format!(
+            "Braking time {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax.",
+            fmt_time(b.braking_time_s),
+            fmt_time(best.braking_time_s),
+            100.0 * (best.braking_time_s - b.braking_time_s) / b.braking_time_s
+        )));
+    } else {
+        blocks.push(Block::Text(
+            "No baseline: even the smallest opening exceeds pmax at t_sp = 0 without throttles."
+                .into(),
+        ));
+    }
+    section(SECTIONS[1], blocks)
+}
+
+/// Section 3: Time histories (Fig. 4 style) of the baseline and the design, with their simulation
+/// warnings and stroke margins.
+fn time_history_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        label,
+        spelling,
+        a,
+        ..
+    } = *c;
+    let base_eval = a.baseline;
+    let mut blocks = Vec::new();
+    let names: Vec<&str> = match base_eval {
+        Some(_) => vec!["baseline", label],
+        None => vec![label],
+    };
+    let mut rec_rest = None;
+    for (i, (name, h)) in names.iter().zip(&a.histories).enumerate() {
+        let (p, sim) = (&h.problem, &h.sim);
+        let svg = time_history_svg(p, sim, &h.trace)?;
+        blocks.push(figure(
+            &format!("time-history-{}", if i + 1 == names.len() { "recommended" } else { "baseline" }),
+            format!("Time history of the {name} design (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked."),
+            svg,
+        ));
+        for w in &sim.warnings {
+            warnings.push(format!("{name} design: {}", w.describe(spelling)));
+        }
+        if let Some(rest) = h.rest_position_m {
+            if i + 1 == names.len() {
+                rec_rest = Some(rest);
+            }
+            let to_end = match p.direction {
+                Direction::Extend => q.stroke - rest,
+                Direction::Retract => rest,
+            };
+            let msg = format!(
+                "stroke margin of the {name} design: the rod stops at x = {} (stroke {}), {} before the {} end",
+                fmt_distance(rest),
+                fmt_distance(q.stroke),
+                fmt_distance(to_end),
+                if p.direction == Direction::Extend { "extended" } else { "retracted" }
+            );
+            warnings.push(if to_end < STROKE_WARNING_FRACTION * q.stroke {
+                format!(
+                    "{msg} — less than {:.0} % of the stroke: a longer pulse or a larger opening reaches the end stop",
+                    STROKE_WARNING_FRACTION * 100.0
+                )
+            } else {
+                msg
+            });
+        }
+    }
+    if rec_rest.is_none() {
+        warnings.push("stroke margin: not available (no dense output)".into());
+    }
+    Ok(section(SECTIONS[3], blocks))
+}
+
+/// Section 4: The speed ↔ braking-time frontier of the search.
+fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        r, optimized, bm, ..
+    } = *c;
+    let setting = |name| c.setting(name);
+    let pts: Vec<_> = r
+        .frontier
+        .iter()
+        .filter_map(|f| f.braking_time_s.map(|t| (f.required_speed_m_s, t, f)))
+        .collect();
+    let mut blocks = Vec::new();
+    if pts.is_empty() {
+        blocks.push(Block::Text(if optimized {
+            "No frontier: the optimizer found no feasible design at any of the required speeds (or the objective was speed).".into()
+        } else {
+            format!(
+                "Not computed: the design was given ({}), so there was no search.",
+                setting("no_optimize")
+            )
+        }));
+    } else {
+        let mut series = vec![Series {
+            label: "least braking time found (tuned design)".into(),
+            x: pts.iter().map(|p| p.0).collect(),
+            y: pts.iter().map(|p| p.1).collect(),
+            dashed: false,
+            markers: true,
+        }];
+        if let Some(b) = bm {
+            series.push(Series {
+                label: format!("baseline ({})", fmt_time(b.braking_time_s)),
+                x: vec![b.steady_speed_m_s.abs()],
+                y: vec![b.braking_time_s],
+                dashed: false,
+                markers: true,
+            });
+        }
+        let panel = Panel {
+            title: "Speed ↔ braking-time frontier (peak ≤ pmax)".into(),
+            x_label: "required steady speed (m/s)".into(),
+            y_label: "braking time (s)".into(),
+            series,
+            right: None,
+            markers: vec![Marker {
+                x: r.required_speed_m_s,
+                label: format!("required {}", fmt_speed(r.required_speed_m_s)),
+            }],
+            hlines: vec![],
+            log_x: false,
+        };
+        blocks.push(figure(
+            "frontier",
+            "The least braking time the search found for each required steady speed, all with peak ≤ pmax.".into(),
+            panels_svg(&[panel], 1000, 420)?,
+        ));
+        blocks.push(table(
+            &[
+                "speed ≥",
+                "braking time",
+                "peak pressure",
+                "opening",
+                "response time",
+                "throttle A",
+                "throttle B",
+            ],
+            pts.iter()
+                .map(|(v, t, f)| {
+                    let d = f.design.map(|d| design_values(&d));
+                    let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
+                    vec![
+                        fmt_speed(*v),
+                        fmt_time(*t),
+                        f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
+                        dv(0),
+                        dv(1),
+                        dv(2),
+                        dv(3),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    Ok(section(SECTIONS[4], blocks))
+}
+
+/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
+/// ±20 %.
+fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
+    let rt = &a.response_time;
+    let mut series: Vec<Series> = rt
+        .masses_kg
+        .iter()
+        .zip(&rt.metrics)
+        .map(|(m, runs)| Series {
+            label: format!("m = {}", format_quantity(*m, Dim::Mass)),
+            x: rt.response_times_s.iter().map(|t| t * 1e3).collect(),
+            y: runs
+                .iter()
+                .map(|r| r.map_or(f64::NAN, |m| m.braking_time_s))
+                .collect(),
+            dashed: (m - q.mass).abs() > 1e-12,
+            markers: false,
+        })
+        .collect();
+    series.push(Series {
+        label: format!(
+            "{label}: t_sp = {}, t_b = {}",
+            format_quantity(design.response_time_s, Dim::Time),
+            fmt_time(best.braking_time_s)
+        ),
+        x: vec![design.response_time_s * 1e3],
+        y: vec![best.braking_time_s],
+        dashed: false,
+        markers: true,
+    });
+    let panel = Panel {
+        title: format!(
+            "Braking time vs spool response time at opening {} (steady speed {})",
+            format_quantity(design.opening_m, Dim::Length),
+            fmt_speed(best.steady_speed_m_s)
+        ),
+        x_label: "spool response time t_sp (ms)".into(),
+        y_label: "braking time (s)".into(),
+        series,
+        right: None,
+        markers: vec![Marker {
+            x: design.response_time_s * 1e3,
+            label: format!(
+                "chosen t_sp = {}",
+                format_quantity(design.response_time_s, Dim::Time)
+            ),
+        }],
+        hlines: vec![],
+        log_x: false,
+    };
+    Ok(section(
+        SECTIONS[5],
+        vec![figure(
+            "response-time",
+            "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
+            panels_svg(&[panel], 1000, 440)?,
+        )],
+    ))
+}
+
+/// Section 6: The peak-pressure and braking-time maps over speed × mass (Figs. 6–7 read as maps).
+fn maps_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        bm,
+        label,
+        pmax_pa,
+        ..
+    } = *c;
+    let (openings, grid_masses) = (&a.openings_m, &a.masses_kg);
+    let mut blocks = vec![Block::Text(format!(
+        "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
+        openings.len(),
+        format_quantity(design.opening_m, Dim::Length),
+        grid_masses.len(),
+        format_quantity(q.mass, Dim::Mass),
+        if bm.is_some() { "baseline's braking time (cells on the fast side brake faster than the baseline)" } else { "recommended braking time" }
+    ))];
+    let tb_level = bm.map_or(best.braking_time_s, |b| b.braking_time_s);
+    for (map, (name, file)) in a
+        .maps
+        .iter()
+        .zip([(label, "recommended"), ("baseline", "baseline")])
+    {
+        blocks.extend(map_figures(
+            name,
+            file,
+            &map.design,
+            &map.cells,
+            pmax_pa,
+            tb_level,
+            warnings,
+        )?);
+    }
+    Ok(section(SECTIONS[6], blocks))
+}
+
+/// Section 8: The control-program table: switch-off lead against speed and mass.
+fn control_section(c: &Ctx) -> Section {
+    let Ctx {
+        a,
+        design,
+        spelling,
+        ..
+    } = *c;
+    let control = a.control.clone();
+    let rows = control
+        .rows
+        .iter()
+        .map(|c| {
+            vec![
+                format_quantity(c.opening_m, Dim::Length),
+                c.steady_speed_m_s.map_or_else(dash, |v| fmt_speed(v.abs())),
+                format_quantity(c.mass_kg, Dim::Mass),
+                c.switch_off_lead_m.map_or_else(dash, fmt_distance),
+                c.lead_mass_minus_10_m.map_or_else(dash, fmt_distance),
+                c.lead_mass_plus_10_m.map_or_else(dash, fmt_distance),
+                c.lead_spread_m.map_or_else(dash, fmt_distance),
+                c.braking_time_s.map_or_else(dash, fmt_time),
+            ]
+        })
+        .collect();
+    section(
+        SECTIONS[8],
+        vec![
+            Block::Text(format!(
+                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. `{}` writes this table.",
+                format_quantity(design.response_time_s, Dim::Time),
+                spelling.spell(Setting::Value("control", "FILE.csv|json"))
+            )),
+            table(
+                &["opening", "steady speed", "mass", "switch-off lead", "lead at −10 % mass", "lead at +10 % mass", "spread", "braking time"],
+                rows,
+            ),
+        ],
+    )
+}
+
+/// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
+/// range.
+fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
+    let Ctx {
+        q,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
+    if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
+        warnings.push(format!(
+            "cavitation: none for the {label} design (min pressure {} ≥ {})",
+            fmt_pressure(best.min_pressure_pa),
+            prose_mpa(CAVITATION_PRESSURE_PA)
+        ));
+    }
+    let out = |v: f64, (lo, hi): (f64, f64)| v < lo - 1e-12 || v > hi + 1e-12;
+    let mut extra = Vec::new();
+    if out(q.mass, PAPER_MASS_KG) {
+        extra.push(format!("mass {}", format_quantity(q.mass, Dim::Mass)));
+    }
+    if out(design.opening_m, PAPER_OPENING_M) {
+        extra.push(format!(
+            "opening {}",
+            format_quantity(design.opening_m, Dim::Length)
+        ));
+    }
+    if out(design.response_time_s, PAPER_RESPONSE_TIME_S) {
+        extra.push(format!(
+            "response time {}",
+            format_quantity(design.response_time_s, Dim::Time)
+        ));
+    }
+    if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
+        extra.push("throttles (the paper studied none)".into());
+    }
+    warnings.push(if extra.is_empty() {
+        format!("extrapolation: none — no surrogate model is used (every value is simulated), and the design lies within the paper's studied range ({})", paper_range())
+    } else {
+        format!(
+            "extrapolation: no surrogate model is used (every value is simulated), but the model is used outside the paper's studied range ({}): {}",
+            paper_range(),
+            extra.join(", ")
+        )
+    });
+}
