@@ -61,8 +61,9 @@ pub struct Metrics {
     pub peak_time_s: f64,
     /// Maximum of p1, p2 over the whole run, Pa.
     pub peak_pressure_run_pa: f64,
-    /// `(max − min)/|mean|` of v in the steady window.
-    pub steady_speed_variation: f64,
+    /// `(max − min)/|mean|` of v in the steady window (null when the mean is 0: the rod does
+    /// not move before the falling edge).
+    pub steady_speed_variation: Option<f64>,
     /// Time above the permissible pressure (null when none was given), s.
     pub time_over_limit_s: Option<f64>,
     /// First time the rod touched an end stop (only possible with end stops modelled), s.
@@ -76,8 +77,9 @@ pub struct Metrics {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Warning {
-    /// v varied by more than 2 % in the steady window.
-    PulseTooShort { variation: f64 },
+    /// v varied by more than 2 % in the steady window (`None`: the rod had no mean speed
+    /// there, so it did not reach one).
+    PulseTooShort { variation: Option<f64> },
     /// Pressure fell below the cavitation limit.
     Cavitation { min_pressure_pa: f64 },
     /// The rod had not come to rest by the end of the run.
@@ -105,11 +107,15 @@ impl Describe for Warning {
     fn describe(&self, spelling: &dyn Spelling) -> String {
         let realistic = spelling.spell(Setting::Value("physics", "realistic"));
         match self {
-            Self::PulseTooShort { variation } => format!(
+            Self::PulseTooShort { variation: Some(variation) } => format!(
                 "pulse too short for a steady speed: v varies by {:.1} % in the {:.0} ms before the falling edge (limit {:.0} %)",
                 variation * 100.0,
                 STEADY_WINDOW_S * 1e3,
                 STEADY_VARIATION_LIMIT * 100.0
+            ),
+            Self::PulseTooShort { variation: None } => format!(
+                "no steady speed: the rod does not move in the {:.0} ms before the falling edge",
+                STEADY_WINDOW_S * 1e3
             ),
             Self::Cavitation { min_pressure_pa } => format!(
                 "pressure falls to {:.2} MPa, below {:.1} MPa: a real liquid would cavitate there and the ideal-liquid model is outside its validity",
@@ -312,15 +318,15 @@ impl Recorder {
             (Some(a), Some(b)) if width > 0.0 => (b - a) / width,
             _ => 0.0,
         };
-        let variation = if steady != 0.0 {
-            (self.v_window.1 - self.v_window.0) / steady.abs()
-        } else {
-            f64::INFINITY
-        };
+        // A relative variation that overflows (a mean speed of 1e-300 m/s) is no mean speed.
+        let variation = Some((self.v_window.1 - self.v_window.0) / steady.abs())
+            .filter(|v| v.is_finite() && steady != 0.0);
         let braking = self.lobes.last_moving.map_or(0.0, |t| t - cfg.t_off);
         let ill = self.lobes.ill_conditioned(cfg.stop_speed_m_s, cfg.t_off);
         let mut warnings = Vec::new();
-        if variation > STEADY_VARIATION_LIMIT || width < STEADY_WINDOW_S * (1.0 - 1e-9) {
+        if variation.is_none_or(|v| v > STEADY_VARIATION_LIMIT)
+            || width < STEADY_WINDOW_S * (1.0 - 1e-9)
+        {
             warnings.push(Warning::PulseTooShort { variation });
         }
         let mut min_after = if self.min_after.is_finite() {
@@ -328,10 +334,16 @@ impl Recorder {
         } else {
             0.0
         };
-        // The pressure states may go below a cavitation floor; the pressures do not.
-        if let Some(floor) = cfg.pressure_floor_pa {
-            min_after = min_after.max(floor);
+        // The pressure states may go below a cavitation floor; the pressures do not
+        // (p = max(ψ, p_f) under either model, so the floor bounds each extremum alike).
+        let floor = cfg.pressure_floor_pa.unwrap_or(f64::NEG_INFINITY);
+        min_after = min_after.max(floor);
+        let peak = if self.peak.0.is_finite() {
+            self.peak.0
+        } else {
+            0.0
         }
+        .max(floor);
         if min_after < CAVITATION_PRESSURE_PA && cfg.pressure_floor_pa.is_none() {
             warnings.push(Warning::Cavitation {
                 min_pressure_pa: min_after,
@@ -355,17 +367,13 @@ impl Recorder {
             steady_speed_m_s: steady,
             braking_time_s: braking,
             braking_time_alternative_s: ill.map(|w| w.alternative_s),
-            peak_pressure_pa: if self.peak.0.is_finite() {
-                self.peak.0
-            } else {
-                0.0
-            },
+            peak_pressure_pa: peak,
             min_pressure_pa: min_after,
             stopping_distance_m: self.x_last - self.x_off.unwrap_or(self.x_last),
             speed_fluctuations: self.fluctuations,
             peak_chamber: self.peak.2,
             peak_time_s: self.peak.1,
-            peak_pressure_run_pa: self.peak_run,
+            peak_pressure_run_pa: self.peak_run.max(floor),
             steady_speed_variation: variation,
             time_over_limit_s: cfg.permissible_pressure_pa.map(|_| self.time_over),
             end_contact_time_s: self.contact,

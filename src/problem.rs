@@ -914,6 +914,15 @@ impl Problem {
             "the tank pressure must be below the pump pressure".into(),
         )?;
         rel(
+            self.cavitation == CavitationModel::None || p.vapour_pressure < p.pump_pressure,
+            "vapour_pressure, pump_pressure",
+            format!(
+                "the cavitation floor ({}) must be below the pump pressure ({})",
+                format_quantity(p.vapour_pressure, crate::units::Dim::Pressure),
+                format_quantity(p.pump_pressure, crate::units::Dim::Pressure)
+            ),
+        )?;
+        rel(
             p.stiction_friction >= p.coulomb_friction,
             "stiction_friction, coulomb_friction",
             "stiction friction must be at least the Coulomb friction".into(),

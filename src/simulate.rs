@@ -44,7 +44,9 @@ pub enum SimError {
         position_m: f64,
         end: &'static str,
     },
-    #[error("the integrator failed at t = {time_s:.6} s: {reason}")]
+    /// A numerical failure of the integrator on valid input: a defect of the solver, not a
+    /// property of the design (rare: tests/full_range.rs measures how rare).
+    #[error("the solver failed at t = {time_s:.6} s ({reason}): a numerical failure, not a result for this design; try a tighter tolerance (rtol = 1e-8) or the other method (method = trbdf2, or rodas4)")]
     Solver { time_s: f64, reason: &'static str },
     #[error(transparent)]
     Input(#[from] InputError),
@@ -54,6 +56,11 @@ impl SimError {
     /// True when the run failed physically (end of stroke) rather than numerically.
     pub fn is_physical(&self) -> bool {
         matches!(self, Self::EndOfStroke { .. })
+    }
+
+    /// True when the integrator failed numerically.
+    pub fn is_solver(&self) -> bool {
+        matches!(self, Self::Solver { .. })
     }
 }
 

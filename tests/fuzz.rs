@@ -8,7 +8,7 @@
 //! | measured CSV | `validate::measured::parse_measured` (+ `validate` on short files) | no panic; an error names a row, a column or what the file lacks |
 //! | sweep CSV | `numerics::table::Table::from_csv`, `surrogate::Dataset::from_table`, `fit`, `lines_svg`, `heatmap` | no panic; a data error names the column or the row |
 //! | model file | `surrogate::ModelFile::from_json` on mutated real model files, then `point`/`predict` | no panic |
-//! | command line | the real binary, arguments drawn from each command's `--help` flags | exit 0, 1 or 2 only, no panic, no hang; exit 2 names a flag, key, column or file |
+//! | command line | the real binary, arguments drawn from each command's `--help` flags | exit 0, 1 or 2 only (3 for a solver failure that says so), no panic, no hang; exit 2 names a flag, key, column or file |
 //!
 //! `cargo test --test fuzz` runs a few hundred cases per target (deterministic seed, a few
 //! seconds); `cargo test --test fuzz -- --ignored` runs 10 000 per target (random seed, printed;
@@ -849,7 +849,10 @@ fn command_line_runs(long: bool, cases: u32) {
                 t.elapsed().as_secs_f64()
             )
         })?;
-        ensure(matches!(code, Some(0..=2)), || {
+        // Exit 3 is a solver failure on valid input: rare (tests/full_range.rs), and then it
+        // must say so.
+        let solver = code == Some(3) && err.contains("the solver failed");
+        ensure(matches!(code, Some(0..=2)) || solver, || {
             format!("{args:?}: exit {code:?}: {err}")
         })?;
         ensure(!err.contains("panicked"), || {

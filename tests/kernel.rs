@@ -530,7 +530,7 @@ fn jacobian_on_the_bend_of_the_volume_floor() {
     // the piston flow V'·v then depends on x through V'' (a dropped term there made the
     // integrator crawl through every run into an end). x steps a thousandth of the bend.
     let p = fig4();
-    let a = p.actuator();
+    let a = Actuator::of(&p);
     let (sa, sb, l) = (p.area_a(), p.area_b(), p.params.stroke);
     let (fa, fb) = (a.cylinder.min_volume(sa), a.cylinder.min_volume(sb));
     for (x, hx) in [

@@ -1,5 +1,6 @@
 //! The errors that end a command, and their exit status (SPEC §4): 0 success; 1 no design meets
-//! the limits or the run failed physically (end of stroke); 2 invalid input or usage.
+//! the limits or the run failed physically (end of stroke); 2 invalid input or usage; 3 the
+//! solver failed numerically on valid input (a defect, not a result: issue 15).
 
 use super::spelling::FLAGS;
 use advisor::analysis::AnalysisError;
@@ -9,6 +10,9 @@ use advisor::problem::InputError;
 use advisor::report::plot::PlotError;
 use advisor::simulate::SimError;
 use advisor::spelling::Describe;
+
+/// Exit status of a numerical solver failure.
+pub const SOLVER_FAILURE_EXIT: u8 = 3;
 
 /// Everything that can end a command unsuccessfully. The library's messages that point to a
 /// setting are worded with the flags ([`FLAGS`]).
@@ -48,6 +52,9 @@ pub enum CliError {
 impl CliError {
     /// Exit status for this error (SPEC §4).
     pub fn exit_code(&self) -> u8 {
+        if self.sim_error().is_some_and(SimError::is_solver) {
+            return SOLVER_FAILURE_EXIT;
+        }
         match self {
             Self::Input(_) | Self::Usage(_) | Self::Io { .. } | Self::Calibrate(_) => 2,
             Self::Optimize(e) => {
@@ -86,6 +93,22 @@ impl CliError {
             Some(f) if !f.is_empty() => Some(f.to_string()),
             // Messages about a flag start with it (`--pulse "x": …`, `--free: …`).
             _ => leading_flag(message),
+        }
+    }
+
+    /// The simulation error behind this one, if any.
+    fn sim_error(&self) -> Option<&SimError> {
+        match self {
+            Self::Sim(e) => Some(e),
+            Self::Optimize(e) => match e.as_ref() {
+                OptimizeError::Sim(e) => Some(e),
+                _ => None,
+            },
+            Self::Analysis(e) => match e.as_ref() {
+                AnalysisError::Sim(e) | AnalysisError::NoDesign(e) => Some(e),
+                AnalysisError::Input(_) => None,
+            },
+            _ => None,
         }
     }
 

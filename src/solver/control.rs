@@ -52,6 +52,9 @@ pub(super) struct Interval {
     min_step_relative: f64,
     attempts: usize,
     max_steps: usize,
+    /// The last attempt was rejected for a value that is not finite (NaN or inf in a stage or
+    /// its error): when the step size then runs out, the cause is the right-hand side.
+    non_finite: bool,
 }
 
 impl Interval {
@@ -62,6 +65,7 @@ impl Interval {
             min_step_relative: settings.min_step_relative,
             attempts: 0,
             max_steps: settings.max_steps,
+            non_finite: false,
         }
     }
 
@@ -89,12 +93,22 @@ impl Interval {
         }
         #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN step is too small as well
         let too_small = !(*h > self.min_step_relative * t.abs());
-        too_small.then_some(Status::StepSizeTooSmall { t })
+        too_small.then_some(if self.non_finite {
+            Status::NonFinite { t }
+        } else {
+            Status::StepSizeTooSmall { t }
+        })
+    }
+
+    /// A rejected attempt, and whether what rejected it was finite.
+    pub(super) fn rejected(&mut self, finite: bool) {
+        self.non_finite = !finite;
     }
 
     /// The time reached by an accepted step ending at `t1` (the end itself when within
     /// round-off of it).
-    pub(super) fn reached(&self, t1: f64) -> f64 {
+    pub(super) fn reached(&mut self, t1: f64) -> f64 {
+        self.non_finite = false;
         if self.t_end - t1 <= 1e-14 * self.span.abs() {
             self.t_end
         } else {
@@ -120,5 +134,48 @@ pub(super) fn start<const N: usize, S: OdeSystem<N>>(
         Ok((f, h))
     } else {
         Err(Outcome::new(Status::NonFinite { t: t0 }, t0, *y0, h))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{integrate, Control, Method};
+    use super::*;
+    use nalgebra::{Matrix1, Vector1};
+
+    /// `y' = −y` until `t = 0.5`, NaN from then on (a model that breaks down mid-run).
+    struct BreaksAtHalf;
+    impl OdeSystem<1> for BreaksAtHalf {
+        fn rhs(&self, t: f64, y: &Vector1<f64>) -> Vector1<f64> {
+            Vector1::new(if t < 0.5 { -y[0] } else { f64::NAN })
+        }
+        fn jacobian(&self, _t: f64, _y: &Vector1<f64>) -> Matrix1<f64> {
+            Matrix1::new(-1.0)
+        }
+    }
+
+    #[test]
+    fn a_nan_during_the_run_is_reported_as_non_finite() {
+        for method in [Method::Rodas4, Method::TrBdf2] {
+            let settings = Settings {
+                method,
+                ..Settings::default()
+            };
+            let mut stats = Stats::default();
+            let out = integrate(
+                &BreaksAtHalf,
+                0.0,
+                Vector1::new(1.0),
+                1.0,
+                1e-3,
+                &settings,
+                &mut stats,
+                |_| Control::Continue,
+            );
+            match out.status {
+                Status::NonFinite { t } => assert!((0.4..0.5).contains(&t), "{method:?}: {t}"),
+                other => panic!("{method:?}: {other:?}"),
+            }
+        }
     }
 }

@@ -158,6 +158,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         let Some(f1) = f1 else {
             stats.rejected_steps += 1;
             last_rejected = true;
+            interval.rejected(err.is_finite() && err > 1.0);
             h *= if err.is_finite() && err > 1.0 {
                 (settings.safety / root4(err)).clamp(SHRINK_LIMIT, 1.0)
             } else {

@@ -36,7 +36,8 @@ fn cbrt_fast(x: f64) -> f64 {
 
 enum Newton<const N: usize> {
     Converged(SVector<f64, N>),
-    Failed,
+    /// Diverged, too slow, or (`finite: false`) a correction that is not finite.
+    Failed { finite: bool },
 }
 
 /// Simplified Newton for `z − base − d·h·f(tz, z) = 0`, starting from `z`.
@@ -64,12 +65,12 @@ fn newton<const N: usize, S: OdeSystem<N>>(
         z += delta;
         let norm = wrms(&delta, scale);
         if !norm.is_finite() {
-            return Newton::Failed;
+            return Newton::Failed { finite: false };
         }
         if k > 0 {
             let theta = norm / previous;
             if theta >= 0.9 {
-                return Newton::Failed;
+                return Newton::Failed { finite: true };
             }
             *eta = theta / (1.0 - theta);
         }
@@ -78,7 +79,7 @@ fn newton<const N: usize, S: OdeSystem<N>>(
         }
         previous = norm;
     }
-    Newton::Failed
+    Newton::Failed { finite: true }
 }
 
 /// Bookkeeping of a Newton failure: the step is rejected and retried four times smaller (the
@@ -151,8 +152,9 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             &mut eta,
         ) {
             Newton::Converged(z) => z,
-            Newton::Failed => {
+            Newton::Failed { finite } => {
                 newton_failed(stats, &mut h, &mut last_rejected);
+                interval.rejected(finite);
                 continue;
             }
         };
@@ -166,8 +168,9 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             sys, &minv, t1, predictor, &base_1, dh, &scale0, settings, stats, &mut eta,
         ) {
             Newton::Converged(z) => z,
-            Newton::Failed => {
+            Newton::Failed { finite } => {
                 newton_failed(stats, &mut h, &mut last_rejected);
+                interval.rejected(finite);
                 continue;
             }
         };
@@ -204,6 +207,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
         } else {
             stats.rejected_steps += 1;
             last_rejected = true;
+            interval.rejected(err.is_finite());
             let fac = if err.is_finite() {
                 (settings.safety / cbrt_fast(err.max(1e-10))).clamp(0.1, 0.9)
             } else {
