@@ -19,6 +19,9 @@
 //! [`FULL_DRAWS`] is
 //! `cargo test --release --test full_range -- --ignored --nocapture`.
 
+// `!(a >= b)` on purpose: a NaN metric must count as a violation.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use advisor::metrics::Metrics;
 use advisor::params::{ParamSpec, PARAMS};
 use advisor::problem::Problem;
@@ -308,10 +311,12 @@ fn invariant_violations(m: &Metrics) -> Vec<String> {
     bad
 }
 
+/// One method's runs: (draw, class, wall time).
+type Runs = Vec<(usize, Class, f64)>;
+
 /// The outcome of the draws `0..n` with both methods.
 struct Measurement {
-    /// Per method: (draw, class, wall time).
-    runs: Vec<(Method, Vec<(usize, Class, f64)>)>,
+    runs: Vec<(Method, Runs)>,
     draws: Vec<Draw>,
 }
 
@@ -320,7 +325,7 @@ fn measure(n: usize) -> Measurement {
     let runs = [Method::Rodas4, Method::TrBdf2]
         .into_iter()
         .map(|m| {
-            let r: Vec<(usize, Class, f64)> = draws
+            let r: Runs = draws
                 .par_iter()
                 .map(|d| {
                     let (c, t) = classify(d, m);
