@@ -14,10 +14,12 @@
 //!   simplified Newton. Second order; the embedded third-order estimate is filtered through
 //!   `(I − d·h·J)⁻¹` as Shampine recommends for stiff problems.
 //!
-//! Every accepted step is handed to an observer as a [`Step`] (both end points and their
-//! derivatives), which is also the dense output: [`Step::interpolate`] is the cubic Hermite
-//! interpolant, continuous with continuous first derivative across steps. The observer can stop the
-//! integration (event location is done by the caller on the dense output: see [`Cubic`]).
+//! Every accepted step is handed to an observer as a [`Step`] (both end points and the end slopes
+//! of the method's cubic dense output), which is also the dense output: [`Step::interpolate`]
+//! is that cubic in Hermite form, continuous across steps (TR-BDF2's slopes are the stage
+//! derivatives, so its cubic is also continuous in slope; RODAS4's are those of its own
+//! continuous extension). The observer can stop the integration (event location is done by the
+//! caller on the dense output: see [`Cubic`]).
 //!
 //! The integrator knows nothing of the model and performs no I/O. Discontinuities of `f` in time
 //! must be handled by the caller by integrating piecewise between them (restarting), which is what
@@ -130,7 +132,9 @@ pub struct Settings<const N: usize> {
     pub initial_step: f64,
     /// Largest step size, s. Default `f64::INFINITY`.
     pub max_step: f64,
-    /// Smallest step size relative to `|t|` before the run is declared failed. Default `1e-12`.
+    /// Smallest step size relative to the current `|t|` before the run is declared failed
+    /// (`h > 0` at `t = 0`). Default `1e-14`: some 45 units of round-off of `t`, so `t + h`
+    /// keeps a few digits of `h`.
     pub min_step_relative: f64,
     /// Largest number of accepted plus rejected steps in one call. Default `2_000_000`.
     pub max_steps: usize,
@@ -152,7 +156,7 @@ impl<const N: usize> Default for Settings<N> {
             atol: [1e-9; N],
             initial_step: 1e-6,
             max_step: f64::INFINITY,
-            min_step_relative: 1e-12,
+            min_step_relative: 1e-14,
             max_steps: 2_000_000,
             newton_max_iterations: 5,
             newton_tolerance: 0.1,
@@ -202,8 +206,8 @@ impl<const N: usize> Settings<N> {
         check(
             "min_step_relative",
             self.min_step_relative,
-            self.min_step_relative > 0.0 && self.min_step_relative < 1e-3,
-            "0 < value < 1e-3",
+            self.min_step_relative >= 1e-15 && self.min_step_relative < 1e-3,
+            "1e-15 <= value < 1e-3",
         )?;
         check(
             "max_steps",
@@ -266,14 +270,17 @@ impl std::ops::AddAssign for Stats {
     }
 }
 
-/// One accepted step: the dense output between `t0` and `t1`.
+/// One accepted step: the dense output between `t0` and `t1`, a cubic given by its end values
+/// and end slopes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step<const N: usize> {
     pub t0: f64,
     pub y0: SVector<f64, N>,
+    /// Slope of the dense output at `t0`.
     pub f0: SVector<f64, N>,
     pub t1: f64,
     pub y1: SVector<f64, N>,
+    /// Slope of the dense output at `t1`.
     pub f1: SVector<f64, N>,
 }
 
@@ -295,6 +302,27 @@ impl<const N: usize> Step<N> {
             self.y0[i].min(self.y1[i]) - slack,
             self.y0[i].max(self.y1[i]) + slack,
         )
+    }
+
+    /// The step cut at `t` (`t0 ≤ t ≤ t1`): the same cubic on `[t0, t]`, since a cubic is fixed by
+    /// its values and slopes at two points. Used to end a stretch at an event inside a step.
+    pub fn until(&self, t: f64) -> Self {
+        let h = self.t1 - self.t0;
+        if h <= 0.0 || t >= self.t1 {
+            return *self;
+        }
+        let s = ((t - self.t0) / h).max(0.0);
+        let s2 = s * s;
+        // Derivatives of the Hermite basis with respect to t.
+        let d00 = (6.0 * s2 - 6.0 * s) / h;
+        let d10 = 3.0 * s2 - 4.0 * s + 1.0;
+        let d11 = 3.0 * s2 - 2.0 * s;
+        Self {
+            t1: t.max(self.t0),
+            y1: self.interpolate(t.max(self.t0)),
+            f1: self.y0 * d00 + self.f0 * d10 - self.y1 * d00 + self.f1 * d11,
+            ..*self
+        }
     }
 
     /// The full state at time `t` (`t0 ≤ t ≤ t1`; outside it extrapolates).
