@@ -165,9 +165,11 @@ fn draw(index: usize) -> Draw {
         "pulse_off",
         "end_time",
     ];
+    // The switch-off position is the alternative to `pulse_off` (giving both is an input error):
+    // it is left out of the draw, which is the time-triggered run's (tests/control.rs covers it).
     let order = PARAMS
         .iter()
-        .filter(|s| !DEPENDENT.contains(&s.name))
+        .filter(|s| !DEPENDENT.contains(&s.name) && s.name != "switch_off_position")
         .chain(DEPENDENT.iter().map(|n| advisor::params::spec(n).unwrap()));
     for s in order {
         // Every draw consumes the generator alike, so a draw's values do not depend on which
@@ -244,7 +246,11 @@ fn classify(d: &Draw, method: Method) -> (Class, f64) {
         Ok(p) => match catch_unwind(AssertUnwindSafe(|| simulate(&p, &Options::default()))) {
             Err(_) => Class::Panic,
             Ok(Ok(sim)) => Class::Success(Box::new(sim.metrics)),
-            Ok(Err(SimError::EndOfStroke { .. })) => Class::EndOfStroke,
+            // Physical outcomes, not failures: the rod ran into an end, or never got to the
+            // switch-off position it was given.
+            Ok(Err(SimError::EndOfStroke { .. } | SimError::SwitchOffNotReached { .. })) => {
+                Class::EndOfStroke
+            }
             Ok(Err(SimError::Input(e))) => Class::Input(e.to_string()),
             Ok(Err(e @ SimError::Solver { .. })) => Class::Solver(reason_of(&e), e.to_string()),
         },

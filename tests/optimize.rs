@@ -31,7 +31,12 @@ fn baseline_reproduces_the_papers_reading_of_fig6() {
         b.steady_speed_m_s
     );
     assert!(b.peak_pressure_pa <= 20.63e6 && b.peak_pressure_pa > 20.5e6);
-    assert!((r.required_speed_m_s - b.steady_speed_m_s).abs() < 1e-12);
+    // The requirement is the baseline's speed less its slack (optimize::BASELINE_SPEED_SLACK).
+    assert_eq!(
+        r.required_speed_m_s,
+        advisor::optimize::baseline_speed_requirement(b.steady_speed_m_s)
+    );
+    assert!(r.required_speed_m_s < b.steady_speed_m_s);
 }
 
 #[test]

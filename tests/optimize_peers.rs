@@ -19,11 +19,8 @@ use peers::{
     cobyla_run, nelder_mead_run, ours, Reduced, Row, BAND, MASS, OPENING, PMAX, SECOND, STEPS,
 };
 
-/// Pinned simulations to the band for the default settings (measured 26 at 47 kg, 27 at 57 kg
-/// on issue 11's kernel; 31 at 57 kg, seed 1, after issue 15's kernel changes moved braking
-/// times by up to 4e-4 relative — within issue 11's accuracy — and the search's path with them,
-/// still no later than the fastest peer).
-const MAX_SIMS_TO_BAND: usize = 31;
+/// Pinned simulations to the band for the default settings (measured 26 at 47 kg, 27 at 57 kg).
+const MAX_SIMS_TO_BAND: usize = 30;
 
 fn fastest(rows: &[Row]) -> Option<usize> {
     rows.iter().filter_map(|r| r.to_band.map(|h| h.0)).min()

@@ -35,5 +35,5 @@ print(",".join(str(x) for x in [v["inputs"]["mass_kg"], r["switch_off_speed_m_s"
 done
 a plot-sweep --data $R/loads.csv --x mass_kg --y error_m,landing_lead_m,cycle_time_s,peak_pressure_pa \
   --title "Rule of control (17-57 kg envelope) simulated across loads" --out $R/loads.svg
-a plot-sweep --data $R/loads.csv --x switch_off_speed_m_s --y landing_lead_m,lead_m --group inside_envelope \
+a plot-sweep --data $R/loads.csv --x switch_off_speed_m_s --y landing_lead_m,lead_m --group inside_envelope,mass_kg \
   --title "Switch-off lead against speed: the rule and the lead each load needs" --out $R/rule.svg

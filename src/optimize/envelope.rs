@@ -521,7 +521,11 @@ pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluatio
     m.min_pressure_pa = fold(&|m| m.min_pressure_pa, true);
     m.stopping_distance_m = fold(&|m| m.stopping_distance_m.abs(), false);
     m.stroke_margin_m = fold(&|m| m.stroke_margin_m, true);
-    m.steady_speed_variation = fold(&|m| m.steady_speed_variation, false);
+    // The worst point's variation; no steady speed at any point (None) is the worst of all.
+    m.steady_speed_variation = design_pts
+        .iter()
+        .map(|(_, m)| m.steady_speed_variation)
+        .try_fold(f64::NEG_INFINITY, |a, v| v.map(|v| a.max(v)));
     m.speed_fluctuations = design_pts
         .iter()
         .map(|(_, m)| m.speed_fluctuations)

@@ -42,8 +42,8 @@ pub mod envelope;
 mod evaluator;
 mod global;
 mod local;
-mod observe;
 pub mod montecarlo;
+mod observe;
 pub mod robust;
 mod search;
 mod state;
@@ -58,14 +58,14 @@ pub use summary::{CornerCase, MassCurve};
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
-    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError,
-    OptimizeResult, PhaseRun, Settings, SettingsError, SettingsField,
+    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError, OptimizeResult,
+    PhaseRun, Settings, SettingsError, SettingsField,
 };
 pub use state::SearchState;
 
 use crate::metrics::Metrics;
-use crate::problem::Problem;
 use crate::numerics::bisect::{bisect, Bisection};
+use crate::problem::Problem;
 use crate::simulate::{simulate, Options, SimError};
 use crate::units::Dim;
 use std::cell::RefCell;
@@ -303,6 +303,18 @@ pub const DEFAULT_STROKE_MARGIN_FRACTION: f64 = 0.02;
 /// plausibly has (1000 % over a limit), so that the feasibility rules rank it after every such
 /// run, and finite, so that two failed runs compare equal.
 pub const FAILED_RUN_VIOLATION: f64 = 10.0;
+
+/// Relative slack of a steady-speed requirement taken from the baseline: a design with the
+/// baseline's opening has the baseline's steady speed to within ~1e-7 relative (integration
+/// noise: the speed is read before the falling edge, which the response time does not touch;
+/// issue 11 bounds its error at 1e-4), so requiring the baseline's speed exactly would refuse
+/// such a design by a few parts in 10⁸.
+pub const BASELINE_SPEED_SLACK: f64 = 1e-6;
+
+/// The steady speed a design must reach when the requirement is the baseline's `speed_m_s`.
+pub fn baseline_speed_requirement(speed_m_s: f64) -> f64 {
+    speed_m_s * (1.0 - BASELINE_SPEED_SLACK)
+}
 
 /// The limits a design must meet. Each gives a normalised constraint value `g ≤ 0` (a fraction
 /// of its limit: `g = 0.05` is 5 % beyond it): peak pressure `peak/pmax − 1`, stroke margin

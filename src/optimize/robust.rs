@@ -29,12 +29,13 @@
 
 use super::envelope::{worst_case, Envelope, Masses, Point, Role};
 use super::montecarlo::{reliability_from, run_samples, SampleOutcome};
-use crate::numerics::histogram::Histogram;
 use super::{
-    baseline_with, default_stroke_margin, optimize_with, ActiveLimit, BaselineOutcome, Design,
-    Evaluation, Limits, Objective, OptimizeError, OptimizeResult, Settings, Var, Violation,
+    baseline_speed_requirement, baseline_with, default_stroke_margin, optimize_with, ActiveLimit,
+    BaselineOutcome, Design, Evaluation, Limits, Objective, OptimizeError, OptimizeResult,
+    Settings, Var, Violation,
 };
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
+use crate::numerics::histogram::Histogram;
 use crate::problem::{Physics, Problem};
 use crate::progress::{Observer, Phase};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
@@ -593,7 +594,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         Objective::BrakingTime => {
             round_settings.speed_m_s = s
                 .speed_m_s
-                .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
+                .or(base_metrics.map(|m| baseline_speed_requirement(m.steady_speed_m_s.abs())))
         }
         Objective::Speed => {
             round_settings.tmax_s = s.tmax_s.or(base_metrics.map(|m| m.braking_time_s))

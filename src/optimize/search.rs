@@ -10,8 +10,8 @@ use super::observe::{forwarding, Forward};
 use super::state::SearchState;
 use super::subspace::Subspace;
 use super::{
-    baseline, baseline_with, default_stroke_margin, evaluate, BaselineOutcome, Design,
-    DesignSpace, Evaluation, Limits, Var, FAILED_RUN_VIOLATION,
+    baseline, baseline_speed_requirement, baseline_with, default_stroke_margin, evaluate,
+    BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var, FAILED_RUN_VIOLATION,
 };
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
@@ -336,7 +336,7 @@ impl Requirements {
         let base_metrics = baseline.and_then(Evaluation::metrics);
         let v_req = s
             .speed_m_s
-            .or(base_metrics.map(|m| m.steady_speed_m_s.abs()))
+            .or(base_metrics.map(|m| baseline_speed_requirement(m.steady_speed_m_s.abs())))
             .unwrap_or(0.0);
         let tmax = s
             .tmax_s
@@ -425,7 +425,10 @@ impl Search<'_> {
     /// at v_req), so refining it first gives a good design in a few simulations; the global
     /// phase then guards against a better basin elsewhere. It is refined in the space without
     /// throttles (the last one), when the baseline lies in it. The subspace it ran in.
-    fn warm_start(&mut self, baseline: Option<&Evaluation>) -> Result<Option<usize>, OptimizeError> {
+    fn warm_start(
+        &mut self,
+        baseline: Option<&Evaluation>,
+    ) -> Result<Option<usize>, OptimizeError> {
         let warm = self.subspaces.len() - 1;
         let Some(b) = baseline else { return Ok(None) };
         let Some(u0) = self.subspaces[warm].coords(&b.design) else {
@@ -442,12 +445,10 @@ impl Search<'_> {
         warm: Option<usize>,
     ) -> Result<(), OptimizeError> {
         let s = self.settings;
-        let mut candidates =
-            candidates(self.subspaces, s.seed, s.samples_per_var, baseline, warm);
+        let mut candidates = candidates(self.subspaces, s.seed, s.samples_per_var, baseline, warm);
         // The user's start points, in the first space that holds them.
         candidates.extend(s.starts.iter().filter_map(|d| {
-            (0..self.subspaces.len())
-                .find_map(|si| self.subspaces[si].coords(d).map(|u| (si, u)))
+            (0..self.subspaces.len()).find_map(|si| self.subspaces[si].coords(d).map(|u| (si, u)))
         }));
         let sample = Sample::new(self.prob, self.subspaces, candidates);
         let sample = self.run(Phase::Global, sample, SearchState::new())?;

@@ -329,7 +329,7 @@ mod tests {
             peak_chamber: 2,
             peak_time_s: 0.0,
             peak_pressure_run_pa: peak,
-            steady_speed_variation: 0.0,
+            steady_speed_variation: Some(0.0),
             time_over_limit_s: None,
             end_contact_time_s: None,
             stroke_margin_m: margin,

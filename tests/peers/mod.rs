@@ -78,7 +78,8 @@ impl Reduced {
             base,
             pmax,
             space,
-            v_req: m.steady_speed_m_s.abs(),
+            // The requirement exactly as the optimizer takes it from the baseline.
+            v_req: advisor::optimize::baseline_speed_requirement(m.steady_speed_m_s.abs()),
             margin,
             u0,
             baseline_evals: b.evaluations,
