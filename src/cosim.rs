@@ -1,6 +1,6 @@
 //! Co-simulation stepping: the actuator advanced from one communication point to the next with
 //! its inputs held over each step, as an FMI Co-Simulation importer (Simulink, OpenModelica,
-//! FMPy, …) drives it. The `advisor-fmu` cdylib wraps exactly this; [`crate::simulate`] runs the
+//! FMPy, …) drives it. The `advisor-fmu` cdylib wraps exactly this; [`crate::simulate()`] runs the
 //! precomputed pulse instead.
 //!
 //! Inputs, constant over a communication step `[t_k, t_{k+1}]` (zero-order hold):
@@ -14,7 +14,7 @@
 //!   (positive opposes extension, paper eq. 9).
 //!
 //! Within a step the spool law is split where it is not smooth (ramp end, zero crossing,
-//! first-order closing) and the integrator restarts there, as in [`crate::simulate`]: the same
+//! first-order closing) and the integrator restarts there, as in [`crate::simulate()`]: the same
 //! [`crate::simulate::integrate_phase`], the same solver settings
 //! ([`crate::simulate::solver_settings`]), the same stroke-end checks. A step whose inputs and
 //! spool law continue those of the previous one carries the integrator's step size over; any

@@ -6,7 +6,7 @@
 //! discrete control") and answers design questions on top of it.
 //!
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
-//! [`units`]) → [`simulate`] (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
+//! [`units`]) → [`simulate`](mod@simulate) (kernel: [`model`] + [`solver`] + [`metrics`]) → outputs.
 //!
 //! # Front door
 //!

@@ -57,7 +57,7 @@ pub struct InverseAnswer {
 
 /// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
 /// the models of the limited responses) such that every limit holds, the other inputs fixed by
-/// `at`. Scan of 401 points, then [`INVERSE_BISECTIONS`] bisections between the last feasible
+/// `at`. Scan of 401 points, then `INVERSE_BISECTIONS` bisections between the last feasible
 /// and the first infeasible point ([`crate::numerics::bisect`]).
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
 pub fn solve_inverse(

@@ -153,7 +153,7 @@ pub fn display_unit(magnitude_si: f64, dim: Dim) -> DisplayUnit {
 }
 
 /// `value_si` in `unit` with `sig` significant digits: `"100.0000001 MPa"`. Parses back with
-/// [`parse_quantity`].
+/// [`parse_quantity`](super::parse_quantity).
 pub fn format_in(value_si: f64, unit: DisplayUnit, sig: usize) -> String {
     let (sym, factor) = unit;
     let num = if value_si == 0.0 {
@@ -196,7 +196,7 @@ pub fn format_distinct(value_si: f64, other_si: f64, unit: DisplayUnit) -> Strin
 /// Human form of an SI value with a well-chosen unit and 4 significant
 /// digits: `2.063e7` Pa → `"20.63 MPa"`, `3.2e-4` m → `"0.32 mm"`,
 /// `0.01` s → `"10 ms"`, `1.6e-5` m² → `"16 mm2"`, `0` → `"0 Pa"`.
-/// Units are ASCII; the result parses back with [`parse_quantity`].
+/// Units are ASCII; the result parses back with [`parse_quantity`](super::parse_quantity).
 /// Dimensionless values have no unit (`"0.5"`).
 ///
 /// ```
