@@ -17,7 +17,8 @@ use std::sync::mpsc::{channel, Sender};
 /// What an observer is told.
 enum Event {
     Progress(Phase, usize),
-    Finished(usize, Evaluation),
+    /// Boxed: an evaluation is large, and most events are progress.
+    Finished(usize, Box<Evaluation>),
 }
 
 /// The argmin observer of one phase.
@@ -47,7 +48,7 @@ impl Forward {
 impl Observe<SearchState> for Forward {
     fn observe_iter(&mut self, state: &SearchState, _kv: &KV) -> Result<(), Error> {
         for (n, e) in &state.trace {
-            let _ = self.tx.send(Event::Finished(*n, e.clone()));
+            let _ = self.tx.send(Event::Finished(*n, Box::new(e.clone())));
         }
         self.progress(state.simulations);
         Ok(())
