@@ -10,8 +10,11 @@
 //! parameter. Errors: bad input raises `ValueError` naming the parameter; a run that fails
 //! physically (end of stroke) or numerically raises `SimulationError`.
 
-use advisor::contract::{optimize_json, simulation_json};
-use advisor::optimize::{optimize as run_optimize, DesignSpace, Objective, OptimizeError, Settings, Var};
+use advisor::contract::{robust_json, simulation_json};
+use advisor::optimize::{
+    optimize_envelope, DesignSpace, Envelope, Masses, Objective, OptimizeError, RobustSettings,
+    Settings, Var,
+};
 use advisor::params::spec;
 use advisor::problem::{InputError, Problem, CHOICE_KEYS};
 use advisor::simulate::{realistic_comparison, simulate as run_simulate, Options, SimError};
@@ -328,12 +331,27 @@ fn optimize<'py>(
     }
     s.space = DesignSpace { vars };
     s.validate().map_err(value_error)?;
-    let (r, wall) = py
+    // The command line's search: over the envelope of the problem's own mass and direction,
+    // with the real-oil check and the fragility choice (issue 13), so that both doors give the
+    // same answer.
+    let env = Envelope::new(
+        &p,
+        Masses::List {
+            masses_kg: vec![p.params.mass],
+        },
+        &[p.direction],
+        Vec::new(),
+    )
+    .map_err(value_error)?;
+    let robust = RobustSettings::default();
+    let (rr, wall) = py
         .detach(|| {
             let start = std::time::Instant::now();
-            run_optimize(&p, &s, &mut ()).map(|r| (r, start.elapsed().as_secs_f64()))
+            optimize_envelope(&p, &s, &env, &robust, &mut ())
+                .map(|r| (r, start.elapsed().as_secs_f64()))
         })
         .map_err(optimize_error)?;
+    let r = &rr.result;
     let message = if r.feasible {
         String::new()
     } else {
@@ -344,7 +362,7 @@ fn optimize<'py>(
         )
     };
     Ok((
-        optimize_json(&p, &s, &r, timing.then_some(wall)).to_string(),
+        robust_json(&p, &s, &rr, timing.then_some(wall), true, &Plain).to_string(),
         r.feasible,
         message,
     ))

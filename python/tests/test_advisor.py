@@ -168,6 +168,11 @@ def test_optimize_is_the_cli_bit_for_bit():
     r = advisor.optimize(pmax=20.63e6, mass=47)
     # No wall time unless asked: the same call gives the same object (--timing adds it).
     assert "wall_time_s" not in r and "wall_time_s" not in cli
+    # Bit for bit but for the warnings' sentences, which name settings as each door spells
+    # them; their typed form is the same.
+    typed = lambda ds: [{k: v for k, v in d.items() if k != "message"} for d in ds]
+    assert typed(r.pop("diagnostics")) == typed(cli.pop("diagnostics"))
+    assert len(r.pop("warnings")) == len(cli.pop("warnings"))
     assert r == cli
     assert "wall_time_s" in advisor.optimize(pmax=20.63e6, mass=47, timing=True)
 
