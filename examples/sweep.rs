@@ -19,10 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("mass_kg  response_time_ms  braking_time_s  peak_pressure_mpa");
     for (row, idx) in rows.iter().zip(0..) {
         let at = grid.indices(idx);
-        let (mass, t_sp) = (
-            [17.0, 37.0, 57.0][at[0]],
-            [0.0, 20.0, 50.0][at[1]],
-        );
+        let (mass, t_sp) = ([17.0, 37.0, 57.0][at[0]], [0.0, 20.0, 50.0][at[1]]);
         match row.metrics() {
             Some(m) => println!(
                 "{mass:>7}  {t_sp:>16}  {:>14.4}  {:>17.3}",

@@ -509,12 +509,15 @@ pub fn calibrate(
     let state = res.state();
     let (Some(theta), Some(r)) = (state.get_param().cloned(), state.get_residuals().cloned())
     else {
-        return Err(sim_error(ArgminError::msg("the fit ended without parameters")));
+        return Err(sim_error(ArgminError::msg(
+            "the fit ended without parameters",
+        )));
     };
     let c = state.get_cost();
     let iterations = state.get_iter() as usize;
     let termination = state.get_termination_status().clone();
-    let converged = termination == TerminationStatus::Terminated(TerminationReason::SolverConverged);
+    let converged =
+        termination == TerminationStatus::Terminated(TerminationReason::SolverConverged);
     let LevenbergMarquardt { model, jac, .. } = res.solver;
     let j = match jac {
         Some(j) => j,

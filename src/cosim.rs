@@ -437,7 +437,10 @@ mod tests {
         assert!(at[69].abs() < 1e-12, "{}", at[69]);
         assert!((at[79] + 0.5 * a).abs() < 1e-12, "{}", at[79]);
         assert!((at[99] + a).abs() < 1e-15);
-        assert_eq!(straddling, 0, "an integrator step straddles the zero crossing");
+        assert_eq!(
+            straddling, 0,
+            "an integrator step straddles the zero crossing"
+        );
     }
 
     #[test]

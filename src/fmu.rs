@@ -29,8 +29,8 @@
 //! crate version and the problem file, so an instance refuses resources that do not belong to
 //! its description.
 
-use crate::problem::ResponseModel;
 use crate::params::{ParamSpec, PARAMS};
+use crate::problem::ResponseModel;
 use crate::problem::{CavitationModel, Direction, InputError, Problem};
 use crate::simulate::{TraceRow, TRACE_COLUMNS};
 use std::fmt::Write as _;
@@ -147,7 +147,10 @@ impl Choice {
             Self::Direction => p.direction.name(),
             Self::Cavitation => p.cavitation.name(),
         };
-        self.items().iter().position(|n| *n == name).map_or(0, |i| i as i64 + 1)
+        self.items()
+            .iter()
+            .position(|n| *n == name)
+            .map_or(0, |i| i as i64 + 1)
     }
 
     /// Set the problem's choice from an enumeration value.
@@ -346,7 +349,11 @@ fn unit_definitions(x: &mut String) {
         }
         let _ = write!(x, r#"    <Unit name="{}"><BaseUnit{base}/>"#, escape(u));
         for (name, factor) in display_units(u) {
-            let _ = write!(x, r#"<DisplayUnit name="{name}" factor="{}"/>"#, num(*factor));
+            let _ = write!(
+                x,
+                r#"<DisplayUnit name="{name}" factor="{}"/>"#,
+                num(*factor)
+            );
         }
         let _ = writeln!(x, "</Unit>");
     }
@@ -439,7 +446,11 @@ fn model_variables(x: &mut String, problem: &Problem) {
 fn model_structure(x: &mut String) {
     let _ = writeln!(x, "  <ModelStructure>");
     for k in 0..output_names().len() {
-        let _ = writeln!(x, r#"    <Output valueReference="{}"/>"#, VR_OUTPUTS + k as u32);
+        let _ = writeln!(
+            x,
+            r#"    <Output valueReference="{}"/>"#,
+            VR_OUTPUTS + k as u32
+        );
     }
     for k in 0..output_names().len() {
         let _ = writeln!(
@@ -583,7 +594,14 @@ mod tests {
             names.push(name);
         }
         assert_eq!(names.len(), 3 + 6 + PARAMS.len() + 3);
-        for out in ["position_m", "velocity_m_s", "p1_pa", "p2_pa", "spool_position_m", "friction_n"] {
+        for out in [
+            "position_m",
+            "velocity_m_s",
+            "p1_pa",
+            "p2_pa",
+            "spool_position_m",
+            "friction_n",
+        ] {
             assert!(names.iter().any(|n| n == out), "{out}");
         }
     }
@@ -606,13 +624,19 @@ mod tests {
         Choice::ResponseModel.set(&mut q, 2).unwrap();
         assert_eq!(q.response_model, ResponseModel::FirstOrder);
         let e = Choice::Cavitation.set(&mut q, 4).unwrap_err().to_string();
-        assert!(e.contains("cavitation") && e.contains("none, clamp, vapour"), "{e}");
+        assert!(
+            e.contains("cavitation") && e.contains("none, clamp, vapour"),
+            "{e}"
+        );
         // 0 clears an optional parameter, and is refused for a required one.
         let s = crate::params::spec("throttle_a").unwrap();
         Variable::set_param(s, &mut q, 0.0).unwrap();
         assert_eq!(q.params.throttle_a, None);
         let m = crate::params::spec("mass").unwrap();
-        assert!(Variable::set_param(m, &mut q, 0.0).unwrap_err().to_string().contains("mass"));
+        assert!(Variable::set_param(m, &mut q, 0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("mass"));
     }
 
     #[test]
@@ -626,13 +650,24 @@ mod tests {
             z.by_name(name).unwrap().read_to_end(&mut s).unwrap();
             s
         };
-        assert_eq!(read("binaries/x86_64-linux/advisor_fmu.so"), b"\x7fELF not really");
+        assert_eq!(
+            read("binaries/x86_64-linux/advisor_fmu.so"),
+            b"\x7fELF not really"
+        );
         let xml = String::from_utf8(read("modelDescription.xml")).unwrap();
         let toml = String::from_utf8(read("resources/problem.toml")).unwrap();
-        let token = xml.split("instantiationToken=\"").nth(1).unwrap().split('"').next().unwrap();
+        let token = xml
+            .split("instantiationToken=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
         assert_eq!(load_resources(&toml, token).unwrap(), p);
         let other = instantiation_token(&Problem::default().to_toml());
-        assert!(load_resources(&toml, &other).unwrap_err().contains("do not belong"));
+        assert!(load_resources(&toml, &other)
+            .unwrap_err()
+            .contains("do not belong"));
         let csv = String::from_utf8(read("resources/pulse-command.csv")).unwrap();
         assert_eq!(csv.lines().nth(4), Some("2.1e-1,1"));
     }

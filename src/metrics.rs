@@ -457,7 +457,9 @@ impl Lobes {
         if (bounds.0 > vs || bounds.1 < -vs) && self.above {
             // Above v_stop on one side throughout: the lobe goes on (most braking steps).
             let ends = v.eval(t0).abs().max(v.eval(t1).abs());
-            self.peak = ext.iter().fold(self.peak.max(ends), |m, e| m.max(e.1.abs()));
+            self.peak = ext
+                .iter()
+                .fold(self.peak.max(ends), |m, e| m.max(e.1.abs()));
             self.last_moving = Some(t1);
             return;
         }

@@ -11,8 +11,8 @@
 //! naming the key and its line.
 
 use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS, VAPOUR_PRESSURE_PA};
-use crate::spelling::names;
 use crate::solver::Method;
+use crate::spelling::names;
 use crate::units::{
     bare_number, check_bare_si, format_quantity, parse_list, parse_quantity, quote, shorten,
     UnitError,
@@ -1110,7 +1110,11 @@ mod tests {
         cases.push(p);
         for p in cases {
             let text = p.to_toml();
-            assert_eq!(Problem::from_toml(&text, "round trip").unwrap(), p, "{text}");
+            assert_eq!(
+                Problem::from_toml(&text, "round trip").unwrap(),
+                p,
+                "{text}"
+            );
         }
     }
 

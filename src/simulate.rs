@@ -25,8 +25,8 @@ use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{Direction, InputError, Problem};
-use std::borrow::Cow;
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
+use std::borrow::Cow;
 
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
 pub const SETTLE_S: f64 = 0.1;
@@ -132,10 +132,11 @@ impl SwitchOffRule {
         if !target_m.is_finite() {
             return Err(bad("the target must be a finite position".into()));
         }
-        if let Some(w) = speeds_m_s
-            .windows(2)
-            .find(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) || !w[0].is_finite() || !w[1].is_finite())
-        {
+        if let Some(w) = speeds_m_s.windows(2).find(|w| {
+            w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)
+                || !w[0].is_finite()
+                || !w[1].is_finite()
+        }) {
             return Err(bad(format!(
                 "speeds must increase strictly (m/s): {} then {}",
                 w[0], w[1]
@@ -288,9 +289,11 @@ fn switch_on(
             Control::Continue
         })
         .map_err(|e| match e {
-            SimError::EndOfStroke { time_s, .. } => {
-                not_reached(farthest, time_s, "the rod ran back to the end of the stroke")
-            }
+            SimError::EndOfStroke { time_s, .. } => not_reached(
+                farthest,
+                time_s,
+                "the rod ran back to the end of the stroke",
+            ),
             other => other,
         })?;
         if let Some((s, te)) = hit {
@@ -333,7 +336,6 @@ fn switch_on(
         "the command stayed on for the longest allowed travel time",
     ))
 }
-
 
 /// What to keep of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

@@ -458,7 +458,10 @@ mod tests {
         let vals = metric_values(&sim.metrics);
         assert_eq!(vals[1].as_f64(), Some(sim.metrics.braking_time_s));
         assert!(vals[7].is_null());
-        assert!(vals[8].is_null(), "the Fig. 4 braking time is well-conditioned");
+        assert!(
+            vals[8].is_null(),
+            "the Fig. 4 braking time is well-conditioned"
+        );
     }
 
     #[test]

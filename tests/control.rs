@@ -13,7 +13,8 @@ const KEEP: Options = Options { keep_steps: true };
 fn with(pairs: &[(&str, &str)]) -> Problem {
     let mut p = Problem::default();
     for (k, v) in pairs {
-        p.set_text(k, v).unwrap_or_else(|e| panic!("{k} = {v}: {e}"));
+        p.set_text(k, v)
+            .unwrap_or_else(|e| panic!("{k} = {v}: {e}"));
     }
     p.validate().expect("valid problem");
     p
@@ -88,14 +89,20 @@ fn position_event_equals_a_time_triggered_run_started_at_the_event_time() {
         assert!(dx < 1e-6, "{pairs:?}: trajectories differ by {dx} m");
         assert!(dv < 1e-4, "{pairs:?}: speeds differ by {dv} m/s");
         assert_eq!(m.switch_off_time_s, n.switch_off_time_s);
-        assert!((m.final_position_m - n.final_position_m).abs() < 1e-6, "{pairs:?}");
+        assert!(
+            (m.final_position_m - n.final_position_m).abs() < 1e-6,
+            "{pairs:?}"
+        );
         assert!(
             (m.peak_pressure_pa - n.peak_pressure_pa).abs() < 1e-4 * n.peak_pressure_pa,
             "{pairs:?}: peaks {} vs {}",
             m.peak_pressure_pa,
             n.peak_pressure_pa
         );
-        assert!((m.steady_speed_m_s - n.steady_speed_m_s).abs() < 1e-5, "{pairs:?}");
+        assert!(
+            (m.steady_speed_m_s - n.steady_speed_m_s).abs() < 1e-5,
+            "{pairs:?}"
+        );
         assert!((m.cycle_time_s - n.cycle_time_s).abs() < 2e-3, "{pairs:?}");
         // The new metrics by their definitions.
         assert!(
@@ -142,9 +149,8 @@ fn a_switch_off_position_never_reached_is_a_physical_failure_naming_the_position
 fn a_rule_switches_off_early_by_its_lead_at_the_measured_speed() {
     let p = with(&[("initial_position", "100mm")]);
     let speed = 0.7919; // the steady speed of the default design
-    // A lead of 5 mm at the steady speed, from a table whose lead grows with speed.
-    let rule = SwitchOffRule::new(0.6, vec![0.5, 1.0], vec![3.0e-3, 5.0e-3], "rule")
-        .unwrap();
+                        // A lead of 5 mm at the steady speed, from a table whose lead grows with speed.
+    let rule = SwitchOffRule::new(0.6, vec![0.5, 1.0], vec![3.0e-3, 5.0e-3], "rule").unwrap();
     let lead = rule.lead(speed);
     assert!((lead - (3e-3 + 4e-3 * (speed - 0.5))).abs() < 1e-12);
     let sim = simulate_with(&p, &KEEP, Some(&rule)).unwrap();
@@ -197,11 +203,22 @@ fn cli_switch_off_at_reports_the_new_metrics_in_every_format() {
     assert_eq!(v["inputs"]["switch_off_position_m"], 0.6);
     assert!(v["inputs"]["pulse_off_s"].is_null());
     let out = advisor()
-        .args(["simulate", "--switch-off-at", "600mm", "--set", "initial_position=100mm"])
+        .args([
+            "simulate",
+            "--switch-off-at",
+            "600mm",
+            "--set",
+            "initial_position=100mm",
+        ])
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    for label in ["switch-off time", "final position", "cycle time", "at x = 600 mm"] {
+    for label in [
+        "switch-off time",
+        "final position",
+        "cycle time",
+        "at x = 600 mm",
+    ] {
         assert!(text.contains(label), "{label}: {text}");
     }
     // Sweeps carry the columns.
@@ -217,11 +234,20 @@ fn cli_switch_off_at_reports_the_new_metrics_in_every_format() {
         ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let csv = String::from_utf8_lossy(&out.stdout);
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
-    let col = |k: &str| header.iter().position(|h| *h == k).unwrap_or_else(|| panic!("{k}"));
+    let col = |k: &str| {
+        header
+            .iter()
+            .position(|h| *h == k)
+            .unwrap_or_else(|| panic!("{k}"))
+    };
     let x: f64 = row[col("final_position_m")].parse().unwrap();
     assert!((x - 0.6).abs() < 1e-3, "{x}");
     let _ = row[col("cycle_time_s")].parse::<f64>().unwrap();
@@ -232,16 +258,37 @@ fn cli_switch_off_at_reports_the_new_metrics_in_every_format() {
 fn cli_bad_switch_off_input_exits_2_naming_the_flag() {
     for (args, needle) in [
         (
-            vec!["simulate", "--switch-off-at", "600mm", "--pulse", "10ms,200ms"],
+            vec![
+                "simulate",
+                "--switch-off-at",
+                "600mm",
+                "--pulse",
+                "10ms,200ms",
+            ],
             "--pulse and --switch-off-at",
         ),
         (
-            vec!["simulate", "--switch-off-at", "600mm", "--set", "pulse_off=0.3"],
+            vec![
+                "simulate",
+                "--switch-off-at",
+                "600mm",
+                "--set",
+                "pulse_off=0.3",
+            ],
             "--set pulse_off and --switch-off-at",
         ),
-        (vec!["simulate", "--switch-off-at", "50mm"], "switch_off_position"),
-        (vec!["simulate", "--switch-off-at", "900mm"], "switch_off_position"),
-        (vec!["simulate", "--switch-off-at", "6kg"], "--switch-off-at"),
+        (
+            vec!["simulate", "--switch-off-at", "50mm"],
+            "switch_off_position",
+        ),
+        (
+            vec!["simulate", "--switch-off-at", "900mm"],
+            "switch_off_position",
+        ),
+        (
+            vec!["simulate", "--switch-off-at", "6kg"],
+            "--switch-off-at",
+        ),
     ] {
         advisor()
             .args(&args)
@@ -262,7 +309,9 @@ fn cli_bad_switch_off_input_exits_2_naming_the_flag() {
         ])
         .assert()
         .code(1)
-        .stderr(predicates::str::contains("never reached the switch-off position"))
+        .stderr(predicates::str::contains(
+            "never reached the switch-off position",
+        ))
         .stderr(predicates::str::contains("it got to x = 0.1"));
 }
 
@@ -273,7 +322,10 @@ fn a_problem_file_with_both_triggers_is_rejected() {
         "f.toml",
     )
     .unwrap_err();
-    assert!(e.to_string().contains("pulse_off, switch_off_position"), "{e}");
+    assert!(
+        e.to_string().contains("pulse_off, switch_off_position"),
+        "{e}"
+    );
     let ok = Problem::from_toml(
         "switch_off_position = \"600 mm\"\ninitial_position = \"100 mm\"\n",
         "f.toml",
@@ -317,7 +369,13 @@ fn control_case() -> (tempfile::TempDir, serde_json::Value) {
 
 fn rule_run(dir: &std::path::Path, extra: &[&str]) -> serde_json::Value {
     let rule = dir.join("rule.json");
-    let mut args = vec!["simulate", "--rule", rule.to_str().unwrap(), "--format", "json"];
+    let mut args = vec![
+        "simulate",
+        "--rule",
+        rule.to_str().unwrap(),
+        "--format",
+        "json",
+    ];
     args.extend(extra);
     json_of(&args)
 }
@@ -336,7 +394,10 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
         let m = &r["metrics"];
         let x = m["final_position_m"].as_f64().unwrap();
         assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
-        assert!(m["peak_pressure_pa"].as_f64().unwrap() <= pmax, "{mass}: {m}");
+        assert!(
+            m["peak_pressure_pa"].as_f64().unwrap() <= pmax,
+            "{mass}: {m}"
+        );
         assert_eq!(r["rule"]["inside_envelope"], true, "{mass}: {r:#}");
         assert_eq!(r["rule"]["within_tolerance"], true, "{mass}");
         assert_eq!(r["inputs"]["initial_position_m"], 0.1);
@@ -360,7 +421,9 @@ fn loads_outside_the_envelope_are_reported_as_outside_it() {
             .args(["simulate", "--rule", rule.to_str().unwrap(), "--mass", mass])
             .assert()
             .success()
-            .stdout(predicates::str::contains("outside the envelope the rule was proven for"));
+            .stdout(predicates::str::contains(
+                "outside the envelope the rule was proven for",
+            ));
     }
     // A load inside is not.
     let r = rule_run(dir.path(), &["--mass", "40kg", "--target", "550mm"]);
@@ -409,7 +472,14 @@ fn control_bad_input_exits_2_naming_the_flag() {
     let dir = tempfile::tempdir().unwrap();
     let with = |from: &str, target: &str, extra: &[&str]| {
         let mut a = vec![
-            "control", "--from", from, "--target", target, "--pmax", "20.63MPa", "--mass",
+            "control",
+            "--from",
+            from,
+            "--target",
+            target,
+            "--pmax",
+            "20.63MPa",
+            "--mass",
             "17kg..57kg",
         ];
         a.extend(extra);
@@ -417,9 +487,18 @@ fn control_bad_input_exits_2_naming_the_flag() {
     };
     for (args, needle) in [
         (with("100mm", "900mm", &[]), "--target"),
-        (with("100mm", "600mm", &["--direction", "retract"]), "behind the start"),
-        (with("100mm", "600mm", &["--tolerance", "0mm"]), "--tolerance"),
-        (with("100mm", "600mm", &["--tolerance", "-1mm"]), "--tolerance"),
+        (
+            with("100mm", "600mm", &["--direction", "retract"]),
+            "behind the start",
+        ),
+        (
+            with("100mm", "600mm", &["--tolerance", "0mm"]),
+            "--tolerance",
+        ),
+        (
+            with("100mm", "600mm", &["--tolerance", "-1mm"]),
+            "--tolerance",
+        ),
         (with("-5mm", "600mm", &[]), "--from"),
         (with("100mm", "600kg", &[]), "--target"),
     ] {
@@ -436,7 +515,10 @@ fn control_bad_input_exits_2_naming_the_flag() {
         "envelope": {"mass_min_kg": 17, "mass_max_kg": 57, "directions": ["extend"]},
         "rules": [{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}]}"#;
     for (text, needle) in [
-        (good.replace("[0.001, 0.002]", "[0.002, 0.001]"), "not monotone"),
+        (
+            good.replace("[0.001, 0.002]", "[0.002, 0.001]"),
+            "not monotone",
+        ),
         (good.replace("\"leads_m\"", "\"leads_mm\""), "leads_mm"),
         (good.replace("[0.001, 0.002]", "[1.0, 2.0]"), "in m?"),
         (good.replace("[0.7, 0.8]", "[700, 800]"), "in m/s?"),
@@ -452,7 +534,13 @@ fn control_bad_input_exits_2_naming_the_flag() {
     let path = dir.path().join("good.json");
     std::fs::write(&path, good).unwrap();
     advisor()
-        .args(["simulate", "--rule", path.to_str().unwrap(), "--target", "900mm"])
+        .args([
+            "simulate",
+            "--rule",
+            path.to_str().unwrap(),
+            "--target",
+            "900mm",
+        ])
         .assert()
         .code(2)
         .stderr(predicates::str::contains("--target"));
@@ -487,7 +575,10 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
     // By hand: the design, started at 100 mm and switched off at 600 mm - lead, with plain
     // `simulate --switch-off-at` (no rule file), at five loads across the envelope.
     let d = &v["design"];
-    let area = |k: &str| d[k].as_f64().map_or("none".to_string(), |a| format!("{a}m2"));
+    let area = |k: &str| {
+        d[k].as_f64()
+            .map_or("none".to_string(), |a| format!("{a}m2"))
+    };
     let (tol, pmax) = (0.5e-3, 20.63e6);
     let mut worst = 0.0f64;
     for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
@@ -495,11 +586,29 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
             format!("{}m", d["opening_m"].as_f64().unwrap()),
             format!("{}s", d["response_time_s"].as_f64().unwrap()),
         );
-        let (ta, tb, off) = (area("throttle_a_m2"), area("throttle_b_m2"), format!("{}m", 0.6 - lead));
+        let (ta, tb, off) = (
+            area("throttle_a_m2"),
+            area("throttle_b_m2"),
+            format!("{}m", 0.6 - lead),
+        );
         let r = json_of(&[
-            "simulate", "--mass", mass, "--opening", &opening, "--response-time", &response,
-            "--throttle-a", &ta, "--throttle-b", &tb, "--set", "initial_position=100mm",
-            "--switch-off-at", &off, "--format", "json",
+            "simulate",
+            "--mass",
+            mass,
+            "--opening",
+            &opening,
+            "--response-time",
+            &response,
+            "--throttle-a",
+            &ta,
+            "--throttle-b",
+            &tb,
+            "--set",
+            "initial_position=100mm",
+            "--switch-off-at",
+            &off,
+            "--format",
+            "json",
         ]);
         let m = &r["metrics"];
         let x = m["final_position_m"].as_f64().unwrap();
@@ -511,10 +620,16 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
     // them and set it), to the solver's tolerance: the answer's runs locate the switch-off by
     // the rule's event (distance to go = lead), these by the position event (measured 1.4e-6).
     let answer = res["worst_cycle_time_s"].as_f64().unwrap();
-    assert!((answer - worst).abs() <= 1e-5 * worst, "{answer} vs {worst}");
+    assert!(
+        (answer - worst).abs() <= 1e-5 * worst,
+        "{answer} vs {worst}"
+    );
     // The comparison hint is a command line that runs.
     let cmd = v["compare"]["command"].as_str().unwrap();
-    assert!(cmd.starts_with("advisor control --from 100mm --target 600mm"), "{cmd}");
+    assert!(
+        cmd.starts_with("advisor control --from 100mm --target 600mm"),
+        "{cmd}"
+    );
     let mut words: Vec<&str> = cmd.split_whitespace().skip(1).collect();
     words.extend(["--format", "json"]);
     let c = json_of(&words);
@@ -525,36 +640,75 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
         .assert()
         .success()
         .stdout(predicates::str::contains("one constant lead per direction"))
-        .stdout(predicates::str::contains(format!("extend   {:.3} mm", lead * 1e3)))
+        .stdout(predicates::str::contains(format!(
+            "extend   {:.3} mm",
+            lead * 1e3
+        )))
         .stdout(predicates::str::contains("compare: `advisor control"));
 }
 
 #[test]
 fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
     for (args, needle) in [
-        (vec!["optimize", "--pmax", "20.63MPa", "--from", "100mm"], "--from"),
-        (vec!["optimize", "--pmax", "20.63MPa", "--tolerance", "1mm"], "--tolerance"),
         (
-            vec!["optimize", "--objective", "cycle-time", "--pmax", "20.63MPa", "--target", "600mm"],
+            vec!["optimize", "--pmax", "20.63MPa", "--from", "100mm"],
+            "--from",
+        ),
+        (
+            vec!["optimize", "--pmax", "20.63MPa", "--tolerance", "1mm"],
+            "--tolerance",
+        ),
+        (
+            vec![
+                "optimize",
+                "--objective",
+                "cycle-time",
+                "--pmax",
+                "20.63MPa",
+                "--target",
+                "600mm",
+            ],
             "--from and --target",
         ),
         (
             vec![
-                "optimize", "--objective", "cycle-time", "--pmax", "20.63MPa", "--from", "100mm",
-                "--target", "600mm", "--speed", "1m/s",
+                "optimize",
+                "--objective",
+                "cycle-time",
+                "--pmax",
+                "20.63MPa",
+                "--from",
+                "100mm",
+                "--target",
+                "600mm",
+                "--speed",
+                "1m/s",
             ],
             "--speed",
         ),
         (
             vec![
-                "optimize", "--objective", "cycle-time", "--pmax", "20.63MPa", "--from", "100mm",
-                "--target", "900mm",
+                "optimize",
+                "--objective",
+                "cycle-time",
+                "--pmax",
+                "20.63MPa",
+                "--from",
+                "100mm",
+                "--target",
+                "900mm",
             ],
             "--target",
         ),
-        (vec!["report", "--objective", "cycle-time", "--pmax", "20.63MPa"], "cycle-time"),
+        (
+            vec!["report", "--objective", "cycle-time", "--pmax", "20.63MPa"],
+            "cycle-time",
+        ),
         // A list of directions is an envelope's: one run takes one.
-        (vec!["simulate", "--direction", "extend,retract"], "--direction"),
+        (
+            vec!["simulate", "--direction", "extend,retract"],
+            "--direction",
+        ),
         (vec!["simulate", "--direction", "up"], "not a direction"),
     ] {
         advisor()
@@ -571,23 +725,40 @@ fn control_report_has_every_section_and_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let mut args: Vec<&str> = CONTROL.to_vec();
-    args.extend(["--direction", "extend,retract", "--report", out.to_str().unwrap()]);
+    args.extend([
+        "--direction",
+        "extend,retract",
+        "--report",
+        out.to_str().unwrap(),
+    ]);
     advisor().args(&args).assert().success();
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     for (i, heading) in PROGRAM_SECTIONS.iter().enumerate() {
-        assert!(md.contains(&format!("## {}. {heading}", i + 1)), "{heading}\n{md}");
+        assert!(
+            md.contains(&format!("## {}. {heading}", i + 1)),
+            "{heading}\n{md}"
+        );
         assert!(html.contains(heading), "{heading}");
     }
     let svg = |name: &str| {
         let s = std::fs::read_to_string(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(s.contains("<svg") && s.trim_end().ends_with("</svg>"), "{name}");
+        assert!(
+            s.contains("<svg") && s.trim_end().ends_with("</svg>"),
+            "{name}"
+        );
         assert!(md.contains(&format!("]({name})")), "{name} not linked");
         s
     };
     // The lightest and heaviest load in both directions, with the tolerance band.
     let landing = svg("landing.svg");
-    for label in ["17 kg, extend", "57 kg, extend", "17 kg, retract", "57 kg, retract", "+0.5 mm"] {
+    for label in [
+        "17 kg, extend",
+        "57 kg, extend",
+        "17 kg, retract",
+        "57 kg, retract",
+        "+0.5 mm",
+    ] {
         assert!(landing.contains(label), "{label}");
     }
     assert!(svg("rule.svg").contains("envelope points, retract"));

@@ -48,12 +48,24 @@ fn check(physics: Physics) {
             m.braking_time_alternative_s,
             r.braking_time_s
         );
-        assert!(e.braking_time < 1e-2, "{what}: error {:.2e}", e.braking_time);
+        assert!(
+            e.braking_time < 1e-2,
+            "{what}: error {:.2e}",
+            e.braking_time
+        );
         if e.braking_time > 1e-3 {
             over.push(what.clone());
         }
-        assert!(e.peak_pressure < 1e-4, "{what}: peak {:.2e}", e.peak_pressure);
-        assert!(e.steady_speed < 1e-4, "{what}: speed {:.2e}", e.steady_speed);
+        assert!(
+            e.peak_pressure < 1e-4,
+            "{what}: peak {:.2e}",
+            e.peak_pressure
+        );
+        assert!(
+            e.steady_speed < 1e-4,
+            "{what}: speed {:.2e}",
+            e.steady_speed
+        );
         assert!(
             e.stopping_distance < 1e-3,
             "{what}: distance {:.2e}",
@@ -175,7 +187,10 @@ fn flag_reaches_every_output_format() {
     let braking = json["metrics"]["braking_time_s"].as_f64().unwrap();
     // Both candidates, in either order at the default rtol (see above).
     let (lo, hi) = (braking.min(alt), braking.max(alt));
-    assert!((lo - 0.0394).abs() < 2e-4 && (hi - 0.0428).abs() < 3e-4, "{braking} {alt}");
+    assert!(
+        (lo - 0.0394).abs() < 2e-4 && (hi - 0.0428).abs() < 3e-4,
+        "{braking} {alt}"
+    );
     let warnings = json["warnings"].as_array().unwrap();
     assert!(
         warnings.iter().any(|w| {

@@ -25,7 +25,12 @@ fn check(case: Case) {
         let m = evaluate(r.envelope.problem(i), &r.result.best.design)
             .metrics()
             .unwrap();
-        assert!(m.peak_pressure_pa <= PMAX, "{}: {p:?} peak {}", case.name, m.peak_pressure_pa);
+        assert!(
+            m.peak_pressure_pa <= PMAX,
+            "{}: {p:?} peak {}",
+            case.name,
+            m.peak_pressure_pa
+        );
         assert!(m.end_contact_time_s.is_none());
     }
 }

@@ -373,8 +373,16 @@ fn json_is_byte_reproducible_and_times_only_with_timing() {
     let v = json_of(&["simulate", "--format", "json", "--timing"]);
     assert!(v["solver"]["wall_time_s"].as_f64().unwrap() > 0.0);
     let v = json_of(&[
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--free", "opening,response_time",
-        "--format", "json", "--timing",
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--free",
+        "opening,response_time",
+        "--format",
+        "json",
+        "--timing",
     ]);
     assert!(v["wall_time_s"].as_f64().unwrap() > 0.0);
     // The table has the time only with --timing too.

@@ -272,7 +272,9 @@ fn fit_contour_is_drawn_or_refused() {
         "20.63MPa",
     ])
     .code(2)
-    .stderr(predicate::str::contains("--contour: give one level per --response"));
+    .stderr(predicate::str::contains(
+        "--contour: give one level per --response",
+    ));
     // a 1-input fit has no heat map to draw it on
     let one = [
         "--response",
@@ -298,7 +300,12 @@ fn fit_slices_draw_each_slice_data_in_its_colour() {
     let svg = dir.path().join("m.svg").display().to_string();
     advisor()
         .args(["fit", "--data", FIGS, "--out", &model, "--plot", &svg])
-        .args(["--response", "peak_pressure_pa", "--inputs", "steady_speed_m_s,mass_kg"])
+        .args([
+            "--response",
+            "peak_pressure_pa",
+            "--inputs",
+            "steady_speed_m_s,mass_kg",
+        ])
         .assert()
         .success();
     let text = std::fs::read_to_string(dir.path().join("m-slices.svg")).unwrap();

@@ -18,12 +18,21 @@ fn writes_an_fmu_with_start_values_from_the_flags() {
     std::fs::write(&lib, b"\x7fELF ... fmi3DoStep ...").unwrap();
     let out = dir.path().join("a.fmu");
     let assert = advisor()
-        .args(["fmu", "--out", out.to_str().unwrap(), "--library", lib.to_str().unwrap()])
+        .args([
+            "fmu",
+            "--out",
+            out.to_str().unwrap(),
+            "--library",
+            lib.to_str().unwrap(),
+        ])
         .args(["--mass", "47kg", "--set", "response_time=30ms"])
         .assert()
         .success();
     let text = String::from_utf8(assert.get_output().stdout.clone()).unwrap();
-    assert!(text.contains("FMI 3.0 Co-Simulation") && text.contains("m = 47 kg"), "{text}");
+    assert!(
+        text.contains("FMI 3.0 Co-Simulation") && text.contains("m = 47 kg"),
+        "{text}"
+    );
     let mut z = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
     let mut xml = String::new();
     z.by_name("modelDescription.xml")
@@ -33,7 +42,9 @@ fn writes_an_fmu_with_start_values_from_the_flags() {
     assert!(xml.contains(r#"name="mass" valueReference="121" causality="parameter" variability="fixed" start="4.7e1""#));
     assert!(xml.contains(r#"name="response_time" valueReference="124" causality="parameter" variability="tunable" start="3e-2""#));
     let (platform, ext) = advisor::fmu::host_platform();
-    assert!(z.by_name(&format!("binaries/{platform}/advisor_fmu.{ext}")).is_ok());
+    assert!(z
+        .by_name(&format!("binaries/{platform}/advisor_fmu.{ext}"))
+        .is_ok());
     assert!(z.by_name("resources/problem.toml").is_ok());
 }
 
@@ -43,19 +54,40 @@ fn a_missing_or_wrong_library_is_a_usage_error() {
     let out = dir.path().join("a.fmu");
     let missing = dir.path().join("nothing.so");
     advisor()
-        .args(["fmu", "--out", out.to_str().unwrap(), "--library", missing.to_str().unwrap()])
+        .args([
+            "fmu",
+            "--out",
+            out.to_str().unwrap(),
+            "--library",
+            missing.to_str().unwrap(),
+        ])
         .assert()
         .code(2)
         .stderr(predicates::str::contains("nothing.so"));
     let wrong = dir.path().join("wrong.so");
     std::fs::write(&wrong, b"not a library").unwrap();
     advisor()
-        .args(["fmu", "--out", out.to_str().unwrap(), "--library", wrong.to_str().unwrap()])
+        .args([
+            "fmu",
+            "--out",
+            out.to_str().unwrap(),
+            "--library",
+            wrong.to_str().unwrap(),
+        ])
         .assert()
         .code(2)
-        .stderr(predicates::str::contains("not the advisor-fmu shared library"));
+        .stderr(predicates::str::contains(
+            "not the advisor-fmu shared library",
+        ));
     advisor()
-        .args(["fmu", "--out", out.to_str().unwrap(), "--mass", "-3kg", "--library"])
+        .args([
+            "fmu",
+            "--out",
+            out.to_str().unwrap(),
+            "--mass",
+            "-3kg",
+            "--library",
+        ])
         .arg(wrong.to_str().unwrap())
         .assert()
         .code(2)

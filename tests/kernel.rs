@@ -586,10 +586,27 @@ fn time_derivative_matches_finite_differences() {
     let problems = [fig4(), cushioned, realistic];
     let phases = [
         // opening and closing ramps, both directions, and a first-order spool
-        SpoolPhase::Linear { t0: 0.01, x0: 0.0, rate: 0.016 },
-        SpoolPhase::Linear { t0: 0.21, x0: 3.2e-4, rate: -0.016 },
-        SpoolPhase::Linear { t0: 0.01, x0: 0.0, rate: -0.016 },
-        SpoolPhase::Relax { t0: 0.21, x0: 3.2e-4, target: 0.0, tau: 0.007 },
+        SpoolPhase::Linear {
+            t0: 0.01,
+            x0: 0.0,
+            rate: 0.016,
+        },
+        SpoolPhase::Linear {
+            t0: 0.21,
+            x0: 3.2e-4,
+            rate: -0.016,
+        },
+        SpoolPhase::Linear {
+            t0: 0.01,
+            x0: 0.0,
+            rate: -0.016,
+        },
+        SpoolPhase::Relax {
+            t0: 0.21,
+            x0: 3.2e-4,
+            target: 0.0,
+            tau: 0.007,
+        },
     ];
     let states = [
         State::new(0.4, 0.79, 3e6, 1.6e6, 6e-7),
@@ -615,7 +632,8 @@ fn time_derivative_matches_finite_differences() {
     let a = Actuator::of(&fig4());
     use advisor::solver::OdeSystem;
     assert_eq!(
-        a.on(SpoolPhase::Constant(3.2e-4)).time_derivative(0.1, &states[0]),
+        a.on(SpoolPhase::Constant(3.2e-4))
+            .time_derivative(0.1, &states[0]),
         State::zeros()
     );
     let d = a.rhs_dxv(3.2e-4, 1.0, &states[0]);

@@ -42,7 +42,10 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("shared numerics", &["numerics"]),
     ("model", &["model"]),
-    ("simulate and metrics", &["simulate", "metrics", "cosim", "validate"]),
+    (
+        "simulate and metrics",
+        &["simulate", "metrics", "cosim", "validate"],
+    ),
     (
         "studies, surrogates and the optimizer",
         &[

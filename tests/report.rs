@@ -196,7 +196,10 @@ fn figures_read_right(out: &Path, md: &str) {
         "the chosen point is not on the design mass's curve"
     );
     // tornado bars (low and high colours) never overlap
-    for f in ["sensitivity-braking-time.svg", "sensitivity-peak-pressure.svg"] {
+    for f in [
+        "sensitivity-braking-time.svg",
+        "sensitivity-peak-pressure.svg",
+    ] {
         let svg = read(&out.join(f));
         let bars: Vec<[f64; 4]> = ["#1F77B4", "#D62728"]
             .iter()
@@ -221,7 +224,10 @@ fn figures_read_right(out: &Path, md: &str) {
     // (table rule lines are |---|)
     let prose = md.split("## 10.").next().unwrap();
     for line in prose.lines().filter(|l| !l.starts_with("|---")) {
-        assert!(!line.contains("--") && !line.contains('`'), "command-line words: {line}");
+        assert!(
+            !line.contains("--") && !line.contains('`'),
+            "command-line words: {line}"
+        );
     }
 }
 
@@ -359,7 +365,9 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
     ] {
         assert!(svg.contains(needle), "envelope.svg lacks {needle}");
     }
-    let worst_bt = json["envelope"]["worst"]["braking_time_s"].as_f64().unwrap();
+    let worst_bt = json["envelope"]["worst"]["braking_time_s"]
+        .as_f64()
+        .unwrap();
     let worst_at = &json["envelope"]["worst"]["at"];
     let mass = worst_at["mass_kg"].as_f64().unwrap();
     let worst_label = format!(
@@ -370,7 +378,11 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
     assert!(svg.contains(&worst_label), "{worst_label}");
     assert!(section.contains("(envelope.svg)"));
     // The corners: nominal and both ends of the box, the worst one the envelope's worst.
-    for row in ["| nominal |", "| bulk_modulus -15 % |", "| bulk_modulus +15 % |"] {
+    for row in [
+        "| nominal |",
+        "| bulk_modulus -15 % |",
+        "| bulk_modulus +15 % |",
+    ] {
         assert!(section.contains(row), "corners table lacks {row}");
     }
     assert!(section.contains(&format!("{worst_bt:.4} s")), "{worst_bt}");
@@ -378,9 +390,14 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
     let rob = &json["robustness"];
     let spread = rob["braking_time_spread_s"].as_f64().unwrap();
     assert!(section.contains(&format!("{spread:.4} s")), "{spread}");
-    let real_peak = json["realistic"]["metrics"]["peak_pressure_pa"].as_f64().unwrap();
+    let real_peak = json["realistic"]["metrics"]["peak_pressure_pa"]
+        .as_f64()
+        .unwrap();
     assert!(section.contains("Real-oil check"));
-    assert!(section.contains(&format!("{:.3} MPa", real_peak / 1e6)), "{real_peak}");
+    assert!(
+        section.contains(&format!("{:.3} MPa", real_peak / 1e6)),
+        "{real_peak}"
+    );
     let rel = &json["reliability"];
     assert_eq!(rel["samples"], 20);
     let p95 = rel["braking_time_p95_s"].as_f64().unwrap();

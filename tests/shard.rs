@@ -341,7 +341,15 @@ fn shard_of_optimize_needs_samples_and_bounds_its_count() {
             predicate::str::contains("--samples 200000").and(predicate::str::contains("--shard")),
         );
     advisor()
-        .args(["report", "--pmax", "20.63MPa", "--samples", "8", "--shard", "0/2"])
+        .args([
+            "report",
+            "--pmax",
+            "20.63MPa",
+            "--samples",
+            "8",
+            "--shard",
+            "0/2",
+        ])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("--shard"));

@@ -13,7 +13,10 @@ fn metrics_of(args: &[&str]) -> serde_json::Value {
     all.extend_from_slice(args);
     let v = json_of(&all);
     let m = v["metrics"].clone();
-    let num = |k: &str| m[k].as_f64().unwrap_or_else(|| panic!("{args:?}: {k} in {m}"));
+    let num = |k: &str| {
+        m[k].as_f64()
+            .unwrap_or_else(|| panic!("{args:?}: {k} in {m}"))
+    };
     assert!(
         num("peak_pressure_pa") >= num("min_pressure_pa"),
         "{args:?}: peak below min: {m}"
@@ -101,7 +104,12 @@ fn a_cavitation_floor_above_the_pump_pressure_is_refused() {
     for cavitation in ["clamp", "vapour"] {
         let out = advisor()
             .args(["simulate", "--set", &format!("cavitation={cavitation}")])
-            .args(["--set", "vapour_pressure=1MPa", "--set", "pump_pressure=0.8MPa"])
+            .args([
+                "--set",
+                "vapour_pressure=1MPa",
+                "--set",
+                "pump_pressure=0.8MPa",
+            ])
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -129,6 +137,12 @@ fn a_rod_that_does_not_move_has_no_steady_speed_rather_than_an_infinite_variatio
     assert!(out.status.success(), "{text}");
     assert!(!text.contains("inf %"), "{text}");
     assert!(text.contains("no steady speed"), "{text}");
-    let v = json_of(&["simulate", "--set", "throttle_a=1e-26m2", "--format", "json"]);
+    let v = json_of(&[
+        "simulate",
+        "--set",
+        "throttle_a=1e-26m2",
+        "--format",
+        "json",
+    ]);
     assert!(v["metrics"]["steady_speed_variation"].is_null(), "{v}");
 }

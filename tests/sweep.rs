@@ -365,15 +365,34 @@ fn plot_sweep_refuses_bad_cells_and_an_ungrouped_2d_sweep() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("p.svg");
     let data = dir.path().join("d.csv");
-    let flags = ["--x", "steady_speed_m_s", "--y", "peak_pressure_pa", "--group", "mass_kg"];
-    std::fs::write(&data, "mass_kg,steady_speed_m_s,peak_pressure_pa\n17,0.3,1e7\n27kg,0.4,2e7\n").unwrap();
+    let flags = [
+        "--x",
+        "steady_speed_m_s",
+        "--y",
+        "peak_pressure_pa",
+        "--group",
+        "mass_kg",
+    ];
+    std::fs::write(
+        &data,
+        "mass_kg,steady_speed_m_s,peak_pressure_pa\n17,0.3,1e7\n27kg,0.4,2e7\n",
+    )
+    .unwrap();
     plot_sweep(&data, &flags, &out)
         .code(2)
-        .stderr(predicate::str::contains("row 2 (line 3), column 'mass_kg': '27kg'"));
-    std::fs::write(&data, "mass_kg,steady_speed_m_s,peak_pressure_pa\n17,0.3,1e7\n17,0.4,abc\n").unwrap();
+        .stderr(predicate::str::contains(
+            "row 2 (line 3), column 'mass_kg': '27kg'",
+        ));
+    std::fs::write(
+        &data,
+        "mass_kg,steady_speed_m_s,peak_pressure_pa\n17,0.3,1e7\n17,0.4,abc\n",
+    )
+    .unwrap();
     plot_sweep(&data, &flags, &out)
         .code(2)
-        .stderr(predicate::str::contains("row 2 (line 3), column 'peak_pressure_pa': 'abc'"));
+        .stderr(predicate::str::contains(
+            "row 2 (line 3), column 'peak_pressure_pa': 'abc'",
+        ));
     assert!(!out.exists(), "no figure from a refused file");
     // Figs. 5-7 (5 masses x 5 openings) against speed without --group: one zig-zag line
     let figs = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/figs5-7.csv");

@@ -56,7 +56,12 @@ fn validate_on_own_trace_is_exact_and_has_the_keys() {
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.contains("velocity_m_s"));
     // pressures in MPa and lengths in mm, not SI with e-notation ticks
-    for label in ["p1_pa (MPa)", "p2_pa (MPa)", "position_m (mm)", "spool_position_m (mm)"] {
+    for label in [
+        "p1_pa (MPa)",
+        "p2_pa (MPa)",
+        "position_m (mm)",
+        "spool_position_m (mm)",
+    ] {
         assert!(text.contains(label), "no axis {label}");
     }
     assert!(!text.contains("(Pa)") && !text.contains("e6\n") && !text.contains("e-4\n"));

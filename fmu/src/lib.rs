@@ -140,7 +140,9 @@ impl Instance {
     fn get_i64(&self, vr: Vr) -> Result<i64, String> {
         match Variable::of(vr) {
             Some(Variable::Choice(c)) => Ok(c.value(&self.now.problem)),
-            _ => Err(format!("value reference {vr} is not an Enumeration variable")),
+            _ => Err(format!(
+                "value reference {vr} is not an Enumeration variable"
+            )),
         }
     }
 
@@ -148,17 +150,26 @@ impl Instance {
         match Variable::of(vr) {
             Some(Variable::Choice(c)) => {
                 if self.now.mode == Mode::Step {
-                    return Err(format!("{} is fixed: set it before initialisation ends", c.name()));
+                    return Err(format!(
+                        "{} is fixed: set it before initialisation ends",
+                        c.name()
+                    ));
                 }
-                c.set(&mut self.now.problem, value).map_err(|e| e.to_string())
+                c.set(&mut self.now.problem, value)
+                    .map_err(|e| e.to_string())
             }
-            _ => Err(format!("value reference {vr} is not an Enumeration variable")),
+            _ => Err(format!(
+                "value reference {vr} is not an Enumeration variable"
+            )),
         }
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<f64, String> {
         if self.now.mode != Mode::Step {
-            return Err(format!("fmi3DoStep in mode {:?}: not in step mode", self.now.mode));
+            return Err(format!(
+                "fmi3DoStep in mode {:?}: not in step mode",
+                self.now.mode
+            ));
         }
         let problem = &self.now.problem;
         let stepper = self
@@ -467,7 +478,9 @@ unsafe fn get_all<T>(
     unsafe {
         with(instance, |i| {
             let Some((vrs, _)) = slices(vrs, n_vr, values as *const T, n_values) else {
-                return i.fail(&format!("{what}: value references and values differ in number"));
+                return i.fail(&format!(
+                    "{what}: value references and values differ in number"
+                ));
             };
             for (k, &vr) in vrs.iter().enumerate() {
                 match get(i, vr) {
@@ -490,7 +503,9 @@ unsafe fn set_all<T: Copy>(
     unsafe {
         with(instance, |i| {
             let Some((vrs, values)) = slices(vrs, n_vr, values, n_values) else {
-                return i.fail(&format!("{what}: value references and values differ in number"));
+                return i.fail(&format!(
+                    "{what}: value references and values differ in number"
+                ));
             };
             for (&vr, &v) in vrs.iter().zip(values) {
                 if let Err(e) = set(i, vr, v) {
@@ -510,7 +525,14 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut f64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe { get_all(instance, (vrs, n_vr, values, n_values), "fmi3GetFloat64", Instance::get_f64) }
+    unsafe {
+        get_all(
+            instance,
+            (vrs, n_vr, values, n_values),
+            "fmi3GetFloat64",
+            Instance::get_f64,
+        )
+    }
 }
 
 #[no_mangle]
@@ -521,7 +543,14 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const f64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe { set_all(instance, (vrs, n_vr, values, n_values), "fmi3SetFloat64", Instance::set_f64) }
+    unsafe {
+        set_all(
+            instance,
+            (vrs, n_vr, values, n_values),
+            "fmi3SetFloat64",
+            Instance::set_f64,
+        )
+    }
 }
 
 /// Enumerations are read and written as Int64 (FMI 3.0).
@@ -533,7 +562,14 @@ pub unsafe extern "C" fn fmi3GetInt64(
     values: *mut i64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe { get_all(instance, (vrs, n_vr, values, n_values), "fmi3GetInt64", Instance::get_i64) }
+    unsafe {
+        get_all(
+            instance,
+            (vrs, n_vr, values, n_values),
+            "fmi3GetInt64",
+            Instance::get_i64,
+        )
+    }
 }
 
 #[no_mangle]
@@ -544,7 +580,14 @@ pub unsafe extern "C" fn fmi3SetInt64(
     values: *const i64,
     n_values: usize,
 ) -> Fmi3Status {
-    unsafe { set_all(instance, (vrs, n_vr, values, n_values), "fmi3SetInt64", Instance::set_i64) }
+    unsafe {
+        set_all(
+            instance,
+            (vrs, n_vr, values, n_values),
+            "fmi3SetInt64",
+            Instance::set_i64,
+        )
+    }
 }
 
 /// Getters and setters of the types this FMU has no variables of: fine for zero value
@@ -754,7 +797,10 @@ mod tests {
         assert_eq!(set(&f, mass_vr, 47.0), OK);
         assert_eq!(set(&f, mass_vr, -1.0), ERROR, "out of range is refused");
         unsafe {
-            assert_eq!(fmi3EnterInitializationMode(f.0, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!(
+                fmi3EnterInitializationMode(f.0, false, 0.0, 0.0, false, 0.0),
+                OK
+            );
             assert_eq!(fmi3ExitInitializationMode(f.0), OK);
         }
         let mut reference = p.clone();
@@ -768,7 +814,14 @@ mod tests {
             let (mut a, mut b, mut c, mut last) = (true, true, true, 0.0);
             let status = unsafe { fmi3DoStep(f.0, t, dt, true, &mut a, &mut b, &mut c, &mut last) };
             assert_eq!(status, OK, "step {k}");
-            s.advance(Input { spool_command: u, external_force_n: 0.0 }, t + dt).unwrap();
+            s.advance(
+                Input {
+                    spool_command: u,
+                    external_force_n: 0.0,
+                },
+                t + dt,
+            )
+            .unwrap();
         }
         let row = s.outputs();
         assert_eq!(get(&f, VR_OUTPUTS + 1), row.position_m);

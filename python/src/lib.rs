@@ -18,9 +18,9 @@ use advisor::optimize::{
 use advisor::params::spec;
 use advisor::problem::{InputError, Problem, CHOICE_KEYS};
 use advisor::simulate::{realistic_comparison, simulate as run_simulate, Options, SimError};
+use advisor::spelling::{sentences, Plain};
 use advisor::study::{self, Axis, Grid, InputValue, Origin, Values, METRIC_COLUMNS};
 use advisor::units::{check_bare_si, format_quantity, parse_quantity, Dim};
-use advisor::spelling::{sentences, Plain};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -69,14 +69,18 @@ fn quantity(name: &str, dim: Dim, v: &Bound<'_, PyAny>) -> PyResult<f64> {
         cause: Box::new(cause),
     };
     if v.is_instance_of::<PyBool>() {
-        return Err(value_error(format!("{name}: expected a number or a quantity string, got a bool")));
+        return Err(value_error(format!(
+            "{name}: expected a number or a quantity string, got a bool"
+        )));
     }
     if let Ok(s) = v.extract::<String>() {
         return parse_quantity(&s, dim).map_err(|c| value_error(unit_error(c)));
     }
-    let x: f64 = v
-        .extract()
-        .map_err(|_| value_error(format!("{name}: expected a number (SI) or a quantity string such as \"47 kg\"")))?;
+    let x: f64 = v.extract().map_err(|_| {
+        value_error(format!(
+            "{name}: expected a number (SI) or a quantity string such as \"47 kg\""
+        ))
+    })?;
     check_bare_si(x, dim, &x.to_string()).map_err(|c| value_error(unit_error(c)))
 }
 
@@ -134,17 +138,20 @@ fn simulate<'py>(
     let p = problem(problem_file, params)?;
     if let Some(dt) = trace_step {
         if !(dt > 0.0 && dt <= 0.1) {
-            return Err(value_error(format!("trace_step = {dt}: must be in (0, 0.1] s")));
+            return Err(value_error(format!(
+                "trace_step = {dt}: must be in (0, 0.1] s"
+            )));
         }
     }
     let keep = trace_step.is_some();
-    let (sim, wall) = py.detach(|| {
-        let start = std::time::Instant::now();
-        let mut sim = run_simulate(&p, &Options { keep_steps: keep })?;
-        sim.warnings.extend(realistic_comparison(&p, &sim));
-        Ok::<_, SimError>((sim, start.elapsed().as_secs_f64()))
-    })
-    .map_err(sim_error)?;
+    let (sim, wall) = py
+        .detach(|| {
+            let start = std::time::Instant::now();
+            let mut sim = run_simulate(&p, &Options { keep_steps: keep })?;
+            sim.warnings.extend(realistic_comparison(&p, &sim));
+            Ok::<_, SimError>((sim, start.elapsed().as_secs_f64()))
+        })
+        .map_err(sim_error)?;
     // As the command line: the wall time only when asked, so that the same call gives the
     // same JSON.
     let json = simulation_json(&p, &sim, timing.then_some(wall), &Plain).to_string();
@@ -187,14 +194,19 @@ fn axis(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Axis> {
             .map_err(|_| value_error(format!("{name}: expected names")))?;
         return Axis::parse(name, &names.join(","), Origin::Setting(name)).map_err(value_error);
     }
-    let s = spec(name).ok_or_else(|| value_error(Problem::default().set_value(name, None).unwrap_err()))?;
+    let s = spec(name)
+        .ok_or_else(|| value_error(Problem::default().set_value(name, None).unwrap_err()))?;
     let mut values = Vec::with_capacity(items.len());
     for item in &items {
         let none = item.is_none()
             || item
                 .extract::<String>()
                 .is_ok_and(|t| t.trim().eq_ignore_ascii_case("none"));
-        values.push(if none { None } else { Some(quantity(name, s.dim, item)?) });
+        values.push(if none {
+            None
+        } else {
+            Some(quantity(name, s.dim, item)?)
+        });
     }
     Axis::optional_numbers(name, values).map_err(value_error)
 }
@@ -246,16 +258,26 @@ fn sweep<'py>(
         let v: Vec<f64> = rows
             .iter()
             .map(|r| match &r.result {
-                Ok(pr) => study::metric_values(&pr.metrics)[j].as_f64().unwrap_or(f64::NAN),
+                Ok(pr) => study::metric_values(&pr.metrics)[j]
+                    .as_f64()
+                    .unwrap_or(f64::NAN),
                 Err(_) => f64::NAN,
             })
             .collect();
         out.set_item(*name, v.into_pyarray(py))?;
     }
-    let errors: Vec<Option<String>> = rows.iter().map(|r| r.result.as_ref().err().map(ToString::to_string)).collect();
+    let errors: Vec<Option<String>> = rows
+        .iter()
+        .map(|r| r.result.as_ref().err().map(ToString::to_string))
+        .collect();
     let warnings: Vec<Vec<String>> = rows
         .iter()
-        .map(|r| r.result.as_ref().map(|p| sentences(&p.warnings, &Plain)).unwrap_or_default())
+        .map(|r| {
+            r.result
+                .as_ref()
+                .map(|p| sentences(&p.warnings, &Plain))
+                .unwrap_or_default()
+        })
         .collect();
     out.set_item("error", errors)?;
     out.set_item("warnings", warnings)?;
@@ -284,7 +306,9 @@ fn optimize<'py>(
     let p = problem(problem_file, params)?;
     let mut s = Settings::new(quantity("pmax", Dim::Pressure, pmax)?);
     let opt = |name: &str, dim, v: Option<&Bound<'py, PyAny>>| {
-        v.filter(|v| !v.is_none()).map(|v| quantity(name, dim, v)).transpose()
+        v.filter(|v| !v.is_none())
+            .map(|v| quantity(name, dim, v))
+            .transpose()
     };
     s.speed_m_s = opt("speed", Dim::Velocity, speed)?;
     s.tmax_s = opt("tmax", Dim::Time, tmax)?;
@@ -299,7 +323,8 @@ fn optimize<'py>(
             )))
         }
     };
-    let names: Vec<String> = free.unwrap_or_else(|| Var::DEFAULT_FREE.iter().map(|v| v.name().into()).collect());
+    let names: Vec<String> =
+        free.unwrap_or_else(|| Var::DEFAULT_FREE.iter().map(|v| v.name().into()).collect());
     let mut vars = Vec::new();
     for n in &names {
         let v = Var::from_name(n).ok_or_else(|| {

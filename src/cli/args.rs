@@ -148,7 +148,12 @@ pub struct OptimizeArgs {
     pub uncertain: Vec<String>,
     /// Monte Carlo check of the recommended design: N samples uniform over the masses,
     /// directions and uncertainty box (seeded by --seed).
-    #[arg(long, value_name = "N", default_value_t = 0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0,
+        allow_hyphen_values = true
+    )]
     pub samples: usize,
     /// With --samples: simulate only shard I of N of the samples (0-based, global index I mod
     /// N) and write them as a part file for `advisor merge`, which computes the statistics.
@@ -335,4 +340,3 @@ impl ScenarioArgs {
         }
     }
 }
-

@@ -6,9 +6,9 @@
 use super::args::{split_assignment, Format, ScenarioArgs};
 use super::error::CliError;
 use super::output::{design_json, header};
-use advisor::contract::physics_json;
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
 use advisor::calibrate::{calibrate, free_params, Settings};
+use advisor::contract::physics_json;
 use advisor::params::spec;
 use advisor::problem::InputError;
 use advisor::units::{display_unit, format_in, format_significant, parse_quantity};

@@ -4,14 +4,14 @@
 
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
+use super::optimize_cmd::design_space_of;
 use super::{files, report_files};
 use advisor::control::program::program_study;
-use advisor::report::design::control_program::{build_program, ProgramInput};
-use super::optimize_cmd::design_space_of;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
 use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use advisor::problem::{Direction, InputError, Problem};
+use advisor::report::design::control_program::{build_program, ProgramInput};
 use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
 use clap::Args;
 use serde_json::{json, Value};
@@ -35,7 +35,12 @@ pub struct ControlArgs {
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub pmax: String,
     /// Positioning tolerance: final position within +/- this of the target.
-    #[arg(long, value_name = "Q", default_value = "0.5mm", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "Q",
+        default_value = "0.5mm",
+        allow_hyphen_values = true
+    )]
     pub tolerance: String,
     /// Smallest distance the rod may come to either stroke end (default 2 % of the stroke).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
@@ -229,7 +234,10 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     let r = solve(&problem, &spec)?;
     let file = RuleFile::of(&spec, &r);
     if let Some(path) = &args.out {
-        let text = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        let text = if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+        {
             csv_text(&spec, &r).map_err(|e| CliError::io(path, e))?
         } else {
             format!("{:#}\n", result_json(&spec, &r, &file))
@@ -381,14 +389,23 @@ fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
     let _ = writeln!(
         s,
         "a constant lead per direction {} enough",
-        if r.constant_lead_enough { "would be" } else { "would not be" }
+        if r.constant_lead_enough {
+            "would be"
+        } else {
+            "would not be"
+        }
     );
     table_checks(&mut s, spec, r);
     s
 }
 
 /// The first lines of a move's table: the move, the physics and the design.
-pub(super) fn table_head(title: &str, p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
+pub(super) fn table_head(
+    title: &str,
+    p: &Problem,
+    spec: &ControlSpec,
+    r: &ControlResult,
+) -> String {
     let mut s = String::new();
     let len = |x: f64| format_quantity(x, Dim::Length);
     let (lo, hi) = spec.mass_range();
@@ -418,13 +435,21 @@ pub(super) fn table_head(title: &str, p: &Problem, spec: &ControlSpec, r: &Contr
         "  response time          {}",
         format_quantity(d.response_time_s, Dim::Time)
     );
-    let _ = writeln!(s, "  throttle A / B         {} / {}", area(d.throttle_a_m2), area(d.throttle_b_m2));
+    let _ = writeln!(
+        s,
+        "  throttle A / B         {} / {}",
+        area(d.throttle_a_m2),
+        area(d.throttle_b_m2)
+    );
     s
 }
 
 /// The last lines of a move's table: every point simulated under the rule, and the summary.
 pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
-    let _ = writeln!(s, "checked under the rule (* = a mass between the design points):");
+    let _ = writeln!(
+        s,
+        "checked under the rule (* = a mass between the design points):"
+    );
     let _ = writeln!(
         s,
         "  {:<8} {:>8} {:>10} {:>10} {:>11} {:>10} {:>10}",
@@ -445,7 +470,12 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
         );
     }
     for (pt, e) in &r.check_failures {
-        let _ = writeln!(s, "  {} {:.1} kg failed: {e}", pt.direction.name(), pt.mass_kg);
+        let _ = writeln!(
+            s,
+            "  {} {:.1} kg failed: {e}",
+            pt.direction.name(),
+            pt.mass_kg
+        );
     }
     let worst = r.worst_error_m();
     let _ = writeln!(

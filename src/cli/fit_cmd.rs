@@ -282,7 +282,11 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             };
             let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
             match model.inputs.len() {
-                1 => write("--plot", &p, &plot::curve_svg(&model, &data, &filters).map_err(draw)?)?,
+                1 => write(
+                    "--plot",
+                    &p,
+                    &plot::curve_svg(&model, &data, &filters).map_err(draw)?,
+                )?,
                 2 => {
                     write(
                         "--plot",

@@ -40,23 +40,35 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Simulate one design: metrics, time history, plots.
-    #[command(after_help = "Examples:\n  advisor simulate --mass 47kg --opening 0.42mm --response-time 20ms\n  advisor simulate --physics realistic --trace run.csv --plot run.svg --format json")]
+    #[command(
+        after_help = "Examples:\n  advisor simulate --mass 47kg --opening 0.42mm --response-time 20ms\n  advisor simulate --physics realistic --trace run.csv --plot run.svg --format json"
+    )]
     Simulate(SimulateArgs),
     /// Sweep a cartesian grid of parameters: one row of metrics per point (CSV or JSON lines).
-    #[command(after_help = "Examples:\n  advisor sweep --mass 17,37,57kg --opening 0.12mm..0.52mm:5 --out sweep.csv\n  advisor sweep --set response_time=0ms..50ms:6 --format json")]
+    #[command(
+        after_help = "Examples:\n  advisor sweep --mass 17,37,57kg --opening 0.12mm..0.52mm:5 --out sweep.csv\n  advisor sweep --set response_time=0ms..50ms:6 --format json"
+    )]
     Sweep(sweep_cmd::SweepArgs),
     /// Merge the part files of a sharded sweep (sweep --shard I/N) into the unsharded sweep's bytes, checked.
-    #[command(after_help = "Examples:\n  advisor sweep --mass 17kg..57kg:9 --shard 0/2 --out p0.part\n  advisor sweep --mass 17kg..57kg:9 --shard 1/2 --out p1.part\n  advisor merge p0.part p1.part --out merged.csv")]
+    #[command(
+        after_help = "Examples:\n  advisor sweep --mass 17kg..57kg:9 --shard 0/2 --out p0.part\n  advisor sweep --mass 17kg..57kg:9 --shard 1/2 --out p1.part\n  advisor merge p0.part p1.part --out merged.csv"
+    )]
     Merge(merge_cmd::MergeArgs),
     /// Draw a sweep CSV as SVG: line plots (one curve per group) or a heat map with values in the cells.
-    #[command(after_help = "Examples:\n  advisor plot-sweep --data sweep.csv --x opening_m --y peak_pressure_pa --group mass_kg --out peak.svg")]
+    #[command(
+        after_help = "Examples:\n  advisor plot-sweep --data sweep.csv --x opening_m --y peak_pressure_pa --group mass_kg --out peak.svg"
+    )]
     PlotSweep(plot_sweep_cmd::PlotSweepArgs),
     /// Find the fastest-braking design under a pressure limit (or, with --objective cycle-time, the
     /// least cycle time of a move with one constant switch-off lead).
-    #[command(after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,response_time,throttle_b --format json")]
+    #[command(
+        after_help = "Examples:\n  advisor optimize --pmax 20.63MPa --mass 47kg\n  advisor optimize --pmax 20.63MPa --mass 47kg --free opening,response_time,throttle_b --format json"
+    )]
     Optimize(OptimizeArgs),
     /// Design valve settings and a switch-off rule (speed -> lead) that stop the rod on a target for every load of an envelope, in the least cycle time; Structured Text for the PLC.
-    #[command(after_help = "Examples:\n  advisor control --from 100mm --target 600mm --pmax 20.63MPa --mass 17kg..57kg --out rule.json --out-st rule.st\n  advisor simulate --rule rule.json --mass 40kg")]
+    #[command(
+        after_help = "Examples:\n  advisor control --from 100mm --target 600mm --pmax 20.63MPa --mass 17kg..57kg --out rule.json --out-st rule.st\n  advisor simulate --rule rule.json --mass 40kg"
+    )]
     Control(control_cmd::ControlArgs),
     /// Optimise (or take the given design with --no-optimize) and write a design report: HTML + Markdown with SVG figures.
     #[command(after_help = "Examples:\n  advisor report --pmax 20.63MPa --mass 47kg --out report")]
@@ -65,19 +77,27 @@ pub enum Command {
     #[command(after_help = "Examples:\n  advisor params")]
     Params,
     /// Compare the model with a measured time series (RMSE, RRMSE, rating per signal).
-    #[command(after_help = "Examples:\n  advisor simulate --trace run.csv\n  advisor validate --measured run.csv --mass 40kg --plot overlay.svg")]
+    #[command(
+        after_help = "Examples:\n  advisor simulate --trace run.csv\n  advisor validate --measured run.csv --mass 40kg --plot overlay.svg"
+    )]
     Validate(validate_cmd::ValidateArgs),
     /// Fit uncertain parameters to a measured time series (bounded least squares).
-    #[command(after_help = "Examples:\n  advisor calibrate --measured run.csv --free dead_volume_a,dead_volume_b\n  advisor calibrate --measured run.csv --free bulk_modulus --bounds bulk_modulus=1000MPa..2000MPa")]
+    #[command(
+        after_help = "Examples:\n  advisor calibrate --measured run.csv --free dead_volume_a,dead_volume_b\n  advisor calibrate --measured run.csv --free bulk_modulus --bounds bulk_modulus=1000MPa..2000MPa"
+    )]
     Calibrate(calibrate_cmd::CalibrateArgs),
     /// Fit surrogate models (polynomial / RBF response surfaces) to a sweep CSV.
-    #[command(after_help = "Examples:\n  advisor fit --data sweep.csv --response peak_pressure_pa --inputs mass_kg,opening_m --out model.json")]
+    #[command(
+        after_help = "Examples:\n  advisor fit --data sweep.csv --response peak_pressure_pa --inputs mass_kg,opening_m --out model.json"
+    )]
     Fit(fit_cmd::FitArgs),
     /// Write the actuator as an FMI 3.0 Co-Simulation FMU (Simulink, OpenModelica, Dymola, Hopsan, FMPy).
     #[command(after_help = "Examples:\n  advisor fmu --out actuator.fmu --mass 47kg")]
     Fmu(fmu_cmd::FmuArgs),
     /// Evaluate surrogate models, or answer an inverse question on them.
-    #[command(after_help = "Examples:\n  advisor predict --model model.json --at mass_kg=47,opening_m=0.42mm")]
+    #[command(
+        after_help = "Examples:\n  advisor predict --model model.json --at mass_kg=47,opening_m=0.42mm"
+    )]
     Predict(fit_cmd::PredictArgs),
 }
 

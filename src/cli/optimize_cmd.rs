@@ -465,14 +465,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     if let Some(shard) = args.shard {
         return write_samples_part(args, &st, &r, shard);
     }
-    report_files::write_outputs(
-        args,
-        None,
-        &st.problem,
-        st.settings.pmax_pa,
-        &r,
-        true,
-    )?;
+    report_files::write_outputs(args, None, &st.problem, st.settings.pmax_pa, &r, true)?;
     finish(args, &st, &r, wall, true)
 }
 

@@ -51,7 +51,11 @@ pub fn params_table() -> String {
             _ => ("", ""),
         };
         let names = choice_names(key).map_or(String::new(), |n| n.join(" | "));
-        let _ = writeln!(s, "{key:<22} {:<10} {default:<14} {names:<34} {meaning}", "");
+        let _ = writeln!(
+            s,
+            "{key:<22} {:<10} {default:<14} {names:<34} {meaning}",
+            ""
+        );
     }
     s
 }
@@ -117,7 +121,11 @@ pub fn header(s: &mut String, command: &str, p: &Problem) {
         })
         .collect();
     if !changed.is_empty() {
-        let _ = writeln!(s, "changed from the paper's problem: {}", changed.join(", "));
+        let _ = writeln!(
+            s,
+            "changed from the paper's problem: {}",
+            changed.join(", ")
+        );
     }
 }
 
@@ -146,7 +154,11 @@ pub fn metrics_table(s: &mut String, m: &Metrics) {
         format!("{:.3} mm", m.stopping_distance_m * 1e3),
     );
     line(s, "speed fluctuations", m.speed_fluctuations.to_string());
-    line(s, "switch-off time", format!("{:.4} s", m.switch_off_time_s));
+    line(
+        s,
+        "switch-off time",
+        format!("{:.4} s", m.switch_off_time_s),
+    );
     line(
         s,
         "final position",

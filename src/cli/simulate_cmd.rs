@@ -19,7 +19,10 @@ struct RuleRun {
 
 /// The problem and the rule of `simulate --rule`: the file's design and move first, the flags
 /// on top, `--target` last.
-fn rule_problem(args: &SimulateArgs, path: &std::path::Path) -> Result<(Problem, RuleRun), CliError> {
+fn rule_problem(
+    args: &SimulateArgs,
+    path: &std::path::Path,
+) -> Result<(Problem, RuleRun), CliError> {
     if args.scenario.pulse.is_some() || args.scenario.switch_off_at.is_some() {
         return Err(CliError::Usage(
             "--rule sets the switch-off: drop --pulse and --switch-off-at".into(),
@@ -30,7 +33,9 @@ fn rule_problem(args: &SimulateArgs, path: &std::path::Path) -> Result<(Problem,
     let base = args.scenario.base()?;
     let direction = match &args.scenario.direction {
         Some(d) => Direction::from_name(d).ok_or_else(|| {
-            CliError::Usage(format!("--direction {d}: not a direction (extend, retract)"))
+            CliError::Usage(format!(
+                "--direction {d}: not a direction (extend, retract)"
+            ))
         })?,
         None => {
             if file.target_m > file.from_m {

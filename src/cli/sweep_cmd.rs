@@ -57,7 +57,6 @@ pub struct SweepArgs {
     pub shard: Option<Shard>,
 }
 
-
 impl From<SweepFormat> for RowFormat {
     fn from(f: SweepFormat) -> Self {
         match f {

@@ -120,7 +120,10 @@ impl ControlSpec {
         }
         let forward = self.forward();
         if self.target_m == self.from_m {
-            return Err(bad("target", "the target equals the start: nothing to move".into()));
+            return Err(bad(
+                "target",
+                "the target equals the start: nothing to move".into(),
+            ));
         }
         if !self.directions.contains(&forward) {
             return Err(bad(
@@ -159,7 +162,8 @@ impl ControlSpec {
         if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
             return Err(bad("pmax", "must be > 0".into()));
         }
-        if self.masses_kg.is_empty() || self.masses_kg.iter().any(|m| !(*m > 0.0 && m.is_finite())) {
+        if self.masses_kg.is_empty() || self.masses_kg.iter().any(|m| !(*m > 0.0 && m.is_finite()))
+        {
             return Err(bad("mass", "needs at least one mass > 0".into()));
         }
         if self.directions.is_empty() {
@@ -189,7 +193,11 @@ impl ControlSpec {
     /// Lightest and heaviest mass of the envelope, kg.
     pub fn mass_range(&self) -> (f64, f64) {
         let lo = self.masses_kg.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = self.masses_kg.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let hi = self
+            .masses_kg
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         (lo, hi)
     }
 }
@@ -216,10 +224,9 @@ pub fn envelope(spec: &ControlSpec) -> Vec<Point> {
     spec.directions
         .iter()
         .flat_map(|&direction| {
-            spec.masses_kg.iter().map(move |&mass_kg| Point {
-                mass_kg,
-                direction,
-            })
+            spec.masses_kg
+                .iter()
+                .map(move |&mass_kg| Point { mass_kg, direction })
         })
         .collect()
 }
@@ -353,7 +360,10 @@ impl Evaluated {
 
     /// Largest |error| over the envelope, m.
     pub fn worst_error_m(&self) -> f64 {
-        self.points.iter().map(|p| p.error_m.abs()).fold(0.0, f64::max)
+        self.points
+            .iter()
+            .map(|p| p.error_m.abs())
+            .fold(0.0, f64::max)
     }
 
     /// The rule of `direction`.
@@ -431,13 +441,20 @@ fn assess(
             violation += FAILED_RUN_VIOLATION;
         }
         worst = worst.max(m.cycle_time_s);
-        results.push(PointResult { landing: l, error_m });
+        results.push(PointResult {
+            landing: l,
+            error_m,
+        });
     }
     Evaluated {
         design: *design,
         rules,
         points: results,
-        worst_cycle_time_s: if failure.is_some() { f64::INFINITY } else { worst },
+        worst_cycle_time_s: if failure.is_some() {
+            f64::INFINITY
+        } else {
+            worst
+        },
         failure,
         violation,
     }
@@ -486,7 +503,10 @@ pub struct ControlResult {
 impl ControlResult {
     /// Largest |error| over the checks, m.
     pub fn worst_error_m(&self) -> f64 {
-        self.checks.iter().map(|c| c.error_m.abs()).fold(0.0, f64::max)
+        self.checks
+            .iter()
+            .map(|c| c.error_m.abs())
+            .fold(0.0, f64::max)
     }
 
     /// Worst cycle time over the checks, s.
@@ -507,7 +527,11 @@ pub fn between(masses: &[f64]) -> Vec<f64> {
 
 /// Check `best`'s rules at the envelope and in between; refine the tables where an in-between
 /// mass lands outside the tolerance (module docs).
-pub fn verify(base: &Problem, spec: &ControlSpec, best: &mut Evaluated) -> (Vec<Check>, Vec<(Point, SimError)>) {
+pub fn verify(
+    base: &Problem,
+    spec: &ControlSpec,
+    best: &mut Evaluated,
+) -> (Vec<Check>, Vec<(Point, SimError)>) {
     let mids = between(&spec.masses_kg);
     let mut extra: Vec<Landing> = Vec::new();
     for round in 0..=MAX_REFINEMENTS {
@@ -527,7 +551,11 @@ pub fn verify(base: &Problem, spec: &ControlSpec, best: &mut Evaluated) -> (Vec<
             .par_iter()
             .map(|&(pt, design_point)| {
                 let rule = best.rule(pt.direction).expect("a rule per direction");
-                (pt, design_point, check_point(base, spec, &best.design, rule, &pt))
+                (
+                    pt,
+                    design_point,
+                    check_point(base, spec, &best.design, rule, &pt),
+                )
             })
             .collect();
         let mut checks = Vec::new();
@@ -605,9 +633,9 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     spec.validate(base)?;
     let (mut best, evaluations) = search::run(base, spec)?;
     let (checks, check_failures) = verify(base, spec, &mut best);
-    let within = checks.iter().all(|c| {
-        c.error_m.abs() <= spec.tolerance_m && c.metrics.peak_pressure_pa <= spec.pmax_pa
-    });
+    let within = checks
+        .iter()
+        .all(|c| c.error_m.abs() <= spec.tolerance_m && c.metrics.peak_pressure_pa <= spec.pmax_pa);
     let constant_lead_enough = constant_lead_enough(spec, &best);
     let feasible = best.feasible() && within && check_failures.is_empty();
     Ok(ControlResult {
@@ -669,12 +697,24 @@ mod tests {
         spec.validate(&base).unwrap();
         let mut s = spec.clone();
         s.directions = vec![Direction::Retract];
-        assert!(s.validate(&base).unwrap_err().to_string().contains("behind the start"));
+        assert!(s
+            .validate(&base)
+            .unwrap_err()
+            .to_string()
+            .contains("behind the start"));
         s = spec.clone();
         s.target_m = 0.9;
-        assert!(s.validate(&base).unwrap_err().to_string().contains("outside the stroke"));
+        assert!(s
+            .validate(&base)
+            .unwrap_err()
+            .to_string()
+            .contains("outside the stroke"));
         s = spec;
         s.tolerance_m = 0.0;
-        assert!(s.validate(&base).unwrap_err().to_string().starts_with("tolerance"));
+        assert!(s
+            .validate(&base)
+            .unwrap_err()
+            .to_string()
+            .starts_with("tolerance"));
     }
 }

@@ -79,10 +79,9 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
         .iter()
         .flat_map(|&direction| {
             let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
-            masses.into_iter().map(move |mass_kg| Point {
-                mass_kg,
-                direction,
-            })
+            masses
+                .into_iter()
+                .map(move |mass_kg| Point { mass_kg, direction })
         })
         .collect();
     points
@@ -128,10 +127,7 @@ fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan>
             let error_m = masses
                 .par_iter()
                 .map(|&mass_kg| {
-                    let pt = Point {
-                        mass_kg,
-                        direction,
-                    };
+                    let pt = Point { mass_kg, direction };
                     let p = point_problem(base, spec, &r.best.design, &pt);
                     simulate_with(&p, &Options::default(), Some(rule))
                         .map_or(f64::NAN, |s| s.metrics.final_position_m - target)

@@ -142,7 +142,9 @@ impl RuleFile {
         if let Some(v) = r.speeds_m_s.iter().find(|v| v.abs() > MAX_TABLE_SPEED_M_S) {
             return Err(bad(
                 &field,
-                format!("speed {v} m/s is beyond {MAX_TABLE_SPEED_M_S} m/s: are the speeds in m/s?"),
+                format!(
+                    "speed {v} m/s is beyond {MAX_TABLE_SPEED_M_S} m/s: are the speeds in m/s?"
+                ),
             ));
         }
         if let Some(l) = r.leads_m.iter().find(|l| l.abs() >= 1.0) {
@@ -183,7 +185,11 @@ impl RuleFile {
 
     /// Apply the design and the move in `direction` (start position, direction) to `base`;
     /// the target of that move.
-    pub fn apply(&self, base: &Problem, direction: Direction) -> Result<(Problem, f64), InputError> {
+    pub fn apply(
+        &self,
+        base: &Problem,
+        direction: Direction,
+    ) -> Result<(Problem, f64), InputError> {
         let mut p = self.design().apply(base);
         let forward = if self.target_m > self.from_m {
             Direction::Extend

@@ -496,8 +496,7 @@ impl Actuator {
             }
             let w = q * own.g - dvol * v;
             let other_col = if row == P1 { P2 } else { P1 };
-            j[(row, X)] =
-                -e * dvol / (vol * vol) * w + e / vol * (dq_dx * own.g - d2vol * v);
+            j[(row, X)] = -e * dvol / (vol * vol) * w + e / vol * (dq_dx * own.g - d2vol * v);
             j[(row, V)] = -e / vol * dvol;
             j[(row, row)] = de * own.dp_dpsi / vol * w
                 + e / vol * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);

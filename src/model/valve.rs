@@ -186,7 +186,11 @@ pub fn follow(
                     rate: (target - x).signum() * opening / response_time,
                 };
                 // The fraction of the opening first: a full swing takes exactly t_sp.
-                (phase, t + response_time * ((stop - x).abs() / opening), stop)
+                (
+                    phase,
+                    t + response_time * ((stop - x).abs() / opening),
+                    stop,
+                )
             }
             _ => {
                 let tau = response_time / 3.0;
@@ -241,8 +245,26 @@ pub fn pulse_segments(
     let opening = amplitude.abs();
     let (t_on, t_off) = (t_on.min(t_end), t_off.min(t_end));
     let x = follow(model, response_time, opening, 0.0, 0.0, 0.0, t_on, &mut out);
-    let x = follow(model, response_time, opening, x, amplitude, t_on, t_off, &mut out);
-    follow(model, response_time, opening, x, 0.0, t_off, t_end, &mut out);
+    let x = follow(
+        model,
+        response_time,
+        opening,
+        x,
+        amplitude,
+        t_on,
+        t_off,
+        &mut out,
+    );
+    follow(
+        model,
+        response_time,
+        opening,
+        x,
+        0.0,
+        t_off,
+        t_end,
+        &mut out,
+    );
     out
 }
 

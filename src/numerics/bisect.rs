@@ -15,7 +15,9 @@
 //! verdict (a limit holds or not, the first violated limit changes along the way), and the
 //! answer must be a point that passes.
 
-use argmin::core::{Error, IterState, Problem, Solver, State, TerminationReason, TerminationStatus, KV};
+use argmin::core::{
+    Error, IterState, Problem, Solver, State, TerminationReason, TerminationStatus, KV,
+};
 
 /// argmin's state of a bisection: the passing end (parameter) and the bracket's width (cost).
 pub type BisectState = IterState<f64, (), (), (), (), f64>;

@@ -40,7 +40,13 @@ pub(super) struct Constraints {
 }
 
 impl Constraints {
-    pub(super) fn new(objective: Objective, pmax: f64, v_req: f64, tmax: f64, stroke_margin: f64) -> Self {
+    pub(super) fn new(
+        objective: Objective,
+        pmax: f64,
+        v_req: f64,
+        tmax: f64,
+        stroke_margin: f64,
+    ) -> Self {
         let (min_speed_m_s, max_braking_time_s) = match objective {
             Objective::BrakingTime => (Some(v_req), None),
             Objective::Speed => (None, Some(tmax)),

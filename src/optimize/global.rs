@@ -65,7 +65,11 @@ pub(super) fn candidates(
     for (si, sub) in subspaces.iter().enumerate() {
         let dim = sub.dim();
         let n = (samples_per_var * dim).max(2 * dim + 1);
-        out.extend(latin_hypercube(n, dim, &mut rng).into_iter().map(|u| (si, u)));
+        out.extend(
+            latin_hypercube(n, dim, &mut rng)
+                .into_iter()
+                .map(|u| (si, u)),
+        );
         if let (Some(b), true) = (baseline, warm != Some(si)) {
             let x: Vec<f64> = sub
                 .space
@@ -94,7 +98,11 @@ pub(super) struct Sample<'a> {
 }
 
 impl<'a> Sample<'a> {
-    pub fn new(prob: &'a Constraints, subspaces: &'a [Subspace], candidates: Vec<Candidate>) -> Self {
+    pub fn new(
+        prob: &'a Constraints,
+        subspaces: &'a [Subspace],
+        candidates: Vec<Candidate>,
+    ) -> Self {
         Self {
             prob,
             subspaces,
@@ -130,7 +138,11 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Sample<'_> {
             .collect();
         let batch = evaluate_batch(problem, &designs)?;
         self.evaluations = batch.evaluations;
-        let scores: Vec<_> = self.evaluations.iter().map(|e| self.prob.score(e)).collect();
+        let scores: Vec<_> = self
+            .evaluations
+            .iter()
+            .map(|e| self.prob.score(e))
+            .collect();
         let mut ranked: Vec<usize> = (0..scores.len()).collect();
         ranked.sort_by(|&a, &b| {
             if scores[a].better(&scores[b]) {

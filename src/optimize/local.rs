@@ -182,7 +182,10 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for TrustRegion<'_> {
 
     fn terminate(&mut self, state: &SearchState) -> TerminationStatus {
         // A failed centre has no values to anchor the models to.
-        let usable = state.centre.as_ref().and_then(|e| self.prob.model_values(e));
+        let usable = state
+            .centre
+            .as_ref()
+            .and_then(|e| self.prob.model_values(e));
         if usable.is_none() {
             TerminationStatus::Terminated(unusable())
         } else if state.radius < self.min_step {
@@ -260,11 +263,19 @@ mod tests {
         let start = ev.batch(&[sub.design(&u0)]).evaluations.remove(0);
         let score = prob.score(&start);
         let res = Executor::new(&ev, TrustRegion::new(&prob, &sub, 1e-3))
-            .configure(|s| s.centre(u0.to_vec(), start, score).radius(0.2).max_iters(200))
+            .configure(|s| {
+                s.centre(u0.to_vec(), start, score)
+                    .radius(0.2)
+                    .max_iters(200)
+            })
             .run()
             .unwrap();
         let state = res.state().clone();
-        (state.centre.as_ref().unwrap().design, ev.simulations(), state)
+        (
+            state.centre.as_ref().unwrap().design,
+            ev.simulations(),
+            state,
+        )
     }
 
     #[test]

@@ -25,8 +25,8 @@
 //! run, bit for bit. Its memory is one braking time per sample (8 MB per million).
 
 use super::envelope::{Envelope, Masses, Point, Role};
-use super::robust::{quantile, wilson95, Reliability};
 use super::global::SplitMix;
+use super::robust::{quantile, wilson95, Reliability};
 use super::Design;
 use crate::metrics::Metrics;
 use crate::numerics::histogram::Histogram;

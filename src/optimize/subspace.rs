@@ -35,8 +35,12 @@ impl Subspace {
             v.push(Subspace {
                 space: DesignSpace { vars: no_throttles },
                 fixed: Design {
-                    throttle_a_m2: fixed.throttle_a_m2.filter(|_| space.bounds(Var::ThrottleA).is_none()),
-                    throttle_b_m2: fixed.throttle_b_m2.filter(|_| space.bounds(Var::ThrottleB).is_none()),
+                    throttle_a_m2: fixed
+                        .throttle_a_m2
+                        .filter(|_| space.bounds(Var::ThrottleA).is_none()),
+                    throttle_b_m2: fixed
+                        .throttle_b_m2
+                        .filter(|_| space.bounds(Var::ThrottleB).is_none()),
                     ..fixed
                 },
             });

@@ -250,7 +250,10 @@ pub fn line_panels(
     let mut outers: Vec<(String, String)> = Vec::new();
     for (r, k) in outer_keys.iter().enumerate() {
         if !outers.iter().any(|o| &o.0 == k) {
-            let text = io.and_then(|c| t.rows[r].get(c)).cloned().unwrap_or_default();
+            let text = io
+                .and_then(|c| t.rows[r].get(c))
+                .cloned()
+                .unwrap_or_default();
             outers.push((k.clone(), text));
         }
     }
@@ -268,7 +271,10 @@ pub fn line_panels(
                 let pts = match groups.iter_mut().find(|g| &g.0 == key) {
                     Some(g) => &mut g.2,
                     None => {
-                        let text = ig.and_then(|g| t.rows[r].get(g)).cloned().unwrap_or_default();
+                        let text = ig
+                            .and_then(|g| t.rows[r].get(g))
+                            .cloned()
+                            .unwrap_or_default();
                         groups.push((key.clone(), text, Vec::new()));
                         &mut groups.last_mut().expect("just pushed").2
                     }
@@ -428,24 +434,46 @@ mod tests {
 
     fn panels_of(csv: &str, group: Option<&str>) -> Result<Vec<Panel>, SweepPlotError> {
         let t = Table::from_csv(csv).unwrap();
-        line_panels(&t, "", "steady_speed_m_s", &["braking_time_s".into()], group)
+        line_panels(
+            &t,
+            "",
+            "steady_speed_m_s",
+            &["braking_time_s".into()],
+            group,
+        )
     }
 
     #[test]
     fn bad_cells_are_refused_with_row_and_column() {
         let head = "mass_kg,steady_speed_m_s,braking_time_s,error\n";
         // a unit in a group cell is not a new group
-        let e = panels_of(&format!("{head}17,0.3,0.04,\n27kg,0.3,0.06,\n"), Some("mass_kg"));
+        let e = panels_of(
+            &format!("{head}17,0.3,0.04,\n27kg,0.3,0.06,\n"),
+            Some("mass_kg"),
+        );
         let msg = e.unwrap_err().to_string();
-        assert!(msg.contains("row 2 (line 3)") && msg.contains("'mass_kg'") && msg.contains("27kg"), "{msg}");
+        assert!(
+            msg.contains("row 2 (line 3)") && msg.contains("'mass_kg'") && msg.contains("27kg"),
+            "{msg}"
+        );
         // text, NaN or empty in a plotted column of a row that did not fail
         for bad in ["abc", "NaN", ""] {
-            let e = panels_of(&format!("{head}17,0.3,0.04,\n17,0.5,{bad},\n"), Some("mass_kg"));
+            let e = panels_of(
+                &format!("{head}17,0.3,0.04,\n17,0.5,{bad},\n"),
+                Some("mass_kg"),
+            );
             let msg = e.unwrap_err().to_string();
-            assert!(msg.contains("row 2") && msg.contains("'braking_time_s'"), "{bad}: {msg}");
+            assert!(
+                msg.contains("row 2") && msg.contains("'braking_time_s'"),
+                "{bad}: {msg}"
+            );
         }
         // ... but a failed row's empty cells are left out
-        let p = panels_of(&format!("{head}17,0.3,0.04,\n17,0.5,,\"end of stroke\"\n"), Some("mass_kg")).unwrap();
+        let p = panels_of(
+            &format!("{head}17,0.3,0.04,\n17,0.5,,\"end of stroke\"\n"),
+            Some("mass_kg"),
+        )
+        .unwrap();
         assert_eq!(p[0].series[0].x.len(), 1);
         // a text column groups by its text
         let p = panels_of(
@@ -455,7 +483,11 @@ mod tests {
         .unwrap();
         assert_eq!(p[0].series[1].label, "physics = realistic");
         // 17 and 17.0 are one group
-        let p = panels_of(&format!("{head}17,0.3,0.04,\n17.0,0.5,0.05,\n"), Some("mass_kg")).unwrap();
+        let p = panels_of(
+            &format!("{head}17,0.3,0.04,\n17.0,0.5,0.05,\n"),
+            Some("mass_kg"),
+        )
+        .unwrap();
         assert_eq!(p[0].series.len(), 1);
     }
 
@@ -466,7 +498,9 @@ mod tests {
             paper,17,0.5,0.05\nrealistic,17,0.5,0.06\npaper,57,0.5,0.16\nrealistic,57,0.5,0.17\n";
         let p = panels_of(csv, Some("physics,mass_kg")).unwrap();
         assert_eq!(p.len(), 2);
-        assert!(p[0].title.ends_with("physics = paper") && p[1].title.ends_with("physics = realistic"));
+        assert!(
+            p[0].title.ends_with("physics = paper") && p[1].title.ends_with("physics = realistic")
+        );
         for panel in &p {
             let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
             assert_eq!(labels, ["m = 17 kg", "m = 57 kg"]);
@@ -483,8 +517,14 @@ mod tests {
             17,0.00012,0.31137,0.04\n17,0.00022,0.55749,0.05\n\
             57,0.00012,0.311370001,0.12\n57,0.00022,0.5575,0.16\n";
         let msg = panels_of(csv, None).unwrap_err().to_string();
-        assert!(msg.contains("rows 1 and 3") && msg.contains("--group") && msg.contains("mass_kg"), "{msg}");
-        assert!(!msg.contains("opening_m"), "the opening is the same in rows 1 and 3: {msg}");
+        assert!(
+            msg.contains("rows 1 and 3") && msg.contains("--group") && msg.contains("mass_kg"),
+            "{msg}"
+        );
+        assert!(
+            !msg.contains("opening_m"),
+            "the opening is the same in rows 1 and 3: {msg}"
+        );
         assert_eq!(panels_of(csv, Some("mass_kg")).unwrap()[0].series.len(), 2);
     }
 

@@ -258,9 +258,16 @@ mod tests {
     fn decay_error(n: usize, ft: Ft) -> f64 {
         let h = 2.0 / n as f64;
         let mut stats = Stats::default();
-        let out = integrate(&Decay { ft }, 0.0, Vector1::new(1.0), 2.0, h, &fixed(h), &mut stats, |_| {
-            Control::Continue
-        });
+        let out = integrate(
+            &Decay { ft },
+            0.0,
+            Vector1::new(1.0),
+            2.0,
+            h,
+            &fixed(h),
+            &mut stats,
+            |_| Control::Continue,
+        );
         assert_eq!(out.status, Status::Finished);
         (out.y[0] - 0.2).abs()
     }
@@ -425,7 +432,10 @@ mod tests {
         );
         assert_eq!(out.status, Status::Finished);
         assert!((out.y[0] - 0.1f64.cos()).abs() < 1e-8, "{}", out.y[0]);
-        assert!(outside <= offset, "dense output leaves the step's range by {outside:e}");
+        assert!(
+            outside <= offset,
+            "dense output leaves the step's range by {outside:e}"
+        );
         // What this guards against.
         assert!(hermite_outside > 100.0 * offset, "{hermite_outside:e}");
     }

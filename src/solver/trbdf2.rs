@@ -37,7 +37,9 @@ fn cbrt_fast(x: f64) -> f64 {
 enum Newton<const N: usize> {
     Converged(SVector<f64, N>),
     /// Diverged, too slow, or (`finite: false`) a correction that is not finite.
-    Failed { finite: bool },
+    Failed {
+        finite: bool,
+    },
 }
 
 /// Simplified Newton for `z − base − d·h·f(tz, z) = 0`, starting from `z`.

@@ -187,7 +187,10 @@ impl ModelFile {
     pub fn check(&self) -> Result<(), SurrogateError> {
         for (i, m) in self.models.iter().enumerate() {
             m.check()?;
-            if self.models[..i].iter().any(|o| o.response.name == m.response.name) {
+            if self.models[..i]
+                .iter()
+                .any(|o| o.response.name == m.response.name)
+            {
                 return Err(SurrogateError::Malformed {
                     response: m.response.name.clone(),
                     what: "the file holds two models of this response",

@@ -31,7 +31,8 @@ impl Design {
         let mut p = Problem::default();
         p.apply_physics(physics);
         p.set_value("mass", Some(self.mass_kg)).expect("in range");
-        p.set_value("opening", Some(self.opening_m)).expect("in range");
+        p.set_value("opening", Some(self.opening_m))
+            .expect("in range");
         p.set_value("response_time", Some(self.response_time_s))
             .expect("in range");
         if let Some(r) = rtol {
@@ -110,7 +111,9 @@ pub fn errors(run: &Metrics, reference: &Metrics) -> Errors {
 
 /// The metrics of a design, `None` when the run failed.
 pub fn metrics(problem: &Problem) -> Option<Metrics> {
-    simulate(problem, &Options::default()).ok().map(|s| s.metrics)
+    simulate(problem, &Options::default())
+        .ok()
+        .map(|s| s.metrics)
 }
 
 /// The `q`-quantile (0 ≤ q ≤ 1) of `values`, nearest rank.

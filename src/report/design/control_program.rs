@@ -4,15 +4,13 @@
 //! the design report's renderers draw ([`crate::report::html`], [`crate::report::markdown`]).
 //! It formats; it simulates nothing.
 
-use super::{figure, fmt_distance, fmt_pressure, fmt_speed, fmt_time, section, table, Block};
 use super::{design_values, Report, ReportError, Section};
+use super::{figure, fmt_distance, fmt_pressure, fmt_speed, fmt_time, section, table, Block};
 use crate::analysis::control::ControlTable;
 use crate::control::program::ProgramStudy;
 use crate::control::{ControlResult, ControlSpec};
 use crate::problem::Problem;
-use crate::report::plot::control::{
-    cycle_time_svg, error_across_loads_svg, landing_svg, rule_svg,
-};
+use crate::report::plot::control::{cycle_time_svg, error_across_loads_svg, landing_svg, rule_svg};
 use crate::units::{format_quantity, Dim};
 
 /// Section headings, in order (the tests look for each).
@@ -95,7 +93,13 @@ fn rule_section(i: &ProgramInput) -> Result<Section, ReportError> {
         .best
         .points
         .iter()
-        .map(|p| (p.landing.point.direction, p.landing.speed_m_s, p.landing.lead_m))
+        .map(|p| {
+            (
+                p.landing.point.direction,
+                p.landing.speed_m_s,
+                p.landing.lead_m,
+            )
+        })
         .collect();
     blocks.push(figure(
         "rule",
@@ -160,7 +164,13 @@ fn cycle_section(i: &ProgramInput) -> Result<Section, ReportError> {
         .iter()
         .zip(t.searched_s.iter().zip(&t.best_known_s))
         .map(|(tol, (c, b))| {
-            let time = |c: f64| if c.is_finite() { fmt_time(c) } else { "no design".into() };
+            let time = |c: f64| {
+                if c.is_finite() {
+                    fmt_time(c)
+                } else {
+                    "no design".into()
+                }
+            };
             vec![fmt_distance(*tol), time(*c), time(*b)]
         })
         .collect();
@@ -186,7 +196,12 @@ fn points_section(i: &ProgramInput) -> Section {
             vec![
                 c.point.direction.name().to_string(),
                 format_quantity(c.point.mass_kg, Dim::Mass),
-                if c.design_point { "design point" } else { "in between" }.to_string(),
+                if c.design_point {
+                    "design point"
+                } else {
+                    "in between"
+                }
+                .to_string(),
                 fmt_speed(c.metrics.switch_off_speed_m_s.abs()),
                 fmt_distance(c.error_m),
                 fmt_time(c.metrics.cycle_time_s),
@@ -197,7 +212,15 @@ fn points_section(i: &ProgramInput) -> Section {
     section(
         PROGRAM_SECTIONS[5],
         vec![table(
-            &["direction", "mass", "point", "speed at switch-off", "error", "cycle time", "peak pressure"],
+            &[
+                "direction",
+                "mass",
+                "point",
+                "speed at switch-off",
+                "error",
+                "cycle time",
+                "peak pressure",
+            ],
             rows,
         )],
     )

@@ -4,8 +4,8 @@
 //! `samples`, the Monte Carlo check and its histograms. Everything is read off the optimizer's
 //! [`RobustResult`] (computed below this layer); this file only formats.
 
-use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
 use super::SECTIONS;
+use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
 use crate::optimize::{MassCurve, RobustResult};
 use crate::problem::Physics;
 use crate::report::plot::{
@@ -37,7 +37,11 @@ fn curve_label(c: &MassCurve, problem_physics: Physics) -> String {
 }
 
 /// The envelope figure: each direction's curves, the worst braking time and peak marked.
-fn envelope_figure(rr: &RobustResult, physics: Physics, pmax_pa: f64) -> Result<Block, ReportError> {
+fn envelope_figure(
+    rr: &RobustResult,
+    physics: Physics,
+    pmax_pa: f64,
+) -> Result<Block, ReportError> {
     let curves = rr.mass_curves();
     let series = |c: &MassCurve, y: Vec<f64>| Series {
         label: curve_label(c, physics),
@@ -147,10 +151,22 @@ fn corners_blocks(rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Block> {
             let found = c.braking_time_s.is_finite();
             vec![
                 set,
-                if found { fmt_time(c.braking_time_s) } else { dash() },
+                if found {
+                    fmt_time(c.braking_time_s)
+                } else {
+                    dash()
+                },
                 if found { at(c.braking_time_at) } else { dash() },
-                if found { fmt_pressure(c.peak_pressure_pa) } else { dash() },
-                if found { at(c.peak_pressure_at) } else { dash() },
+                if found {
+                    fmt_pressure(c.peak_pressure_pa)
+                } else {
+                    dash()
+                },
+                if found {
+                    at(c.peak_pressure_at)
+                } else {
+                    dash()
+                },
                 c.realistic_peak_pa.map_or_else(dash, fmt_pressure),
                 c.failed.to_string(),
             ]
@@ -161,7 +177,13 @@ fn corners_blocks(rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Block> {
         .iter()
         .map(|u| {
             let f = |x| format_quantity(x, u.dim());
-            format!("{} {}..{} (nominal {})", u.name, f(u.lo), f(u.hi), f(u.nominal))
+            format!(
+                "{} {}..{} (nominal {})",
+                u.name,
+                f(u.lo),
+                f(u.hi),
+                f(u.nominal)
+            )
         })
         .collect();
     vec![
@@ -308,7 +330,9 @@ fn reliability_blocks(
         },
     ];
     if r.braking_time_histogram.counts.is_empty() {
-        blocks.push(Block::Text("No histogram: every sample's run failed.".into()));
+        blocks.push(Block::Text(
+            "No histogram: every sample's run failed.".into(),
+        ));
     } else {
         blocks.push(figure(
             "monte-carlo",

@@ -823,7 +823,11 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
         })
     };
     let cells = || a.maps.iter().flat_map(|m| &m.cells);
-    let masses = span(&mut cells().map(|c| c.mass_kg).chain(a.response_time.masses_kg.iter().copied()));
+    let masses = span(
+        &mut cells()
+            .map(|c| c.mass_kg)
+            .chain(a.response_time.masses_kg.iter().copied()),
+    );
     let openings = span(&mut cells().map(|c| c.opening_m));
     let beyond = |(lo, hi): (f64, f64), paper: (f64, f64), dim: Dim| -> Vec<String> {
         [(lo, lo < paper.0 - 1e-12), (hi, hi > paper.1 + 1e-12)]

@@ -85,7 +85,10 @@ pub fn landing_svg(
                 .iter()
                 .position(|x| ((x - target) * MM).abs() <= SETTLING_WINDOW_MM)
                 .unwrap_or(l.position_m.len());
-            let to_go = l.position_m[first..].iter().map(|x| (x - target) * MM).collect();
+            let to_go = l.position_m[first..]
+                .iter()
+                .map(|x| (x - target) * MM)
+                .collect();
             line(load_label(l), l.time_s[first..].to_vec(), to_go)
         })
         .collect();

@@ -6,8 +6,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::canvas::{
-    self, check_size, de, fmt_num, guarded, nice_ticks, padded_range, text_w, txt, txt_rot, x_desc, x_tick,
-    Area, AXIS, DESC_SIZE, LABEL_SIZE, MISSING, TEXT,
+    self, check_size, de, fmt_num, guarded, nice_ticks, padded_range, text_w, txt, txt_rot, x_desc,
+    x_tick, Area, AXIS, DESC_SIZE, LABEL_SIZE, MISSING, TEXT,
 };
 use super::contour;
 use super::PlotError;
@@ -192,7 +192,11 @@ impl Layout {
 
         let top = if grid.title.is_empty() { 15 } else { 45 };
         let bottom = h - 62;
-        let y_tick_w = yt.iter().map(|t| text_w(&t.1, LABEL_SIZE)).max().unwrap_or(0);
+        let y_tick_w = yt
+            .iter()
+            .map(|t| text_w(&t.1, LABEL_SIZE))
+            .max()
+            .unwrap_or(0);
         let left = 15 + 22 + y_tick_w + 10;
         let cb_x0 = w - (15 + 22 + cb_label_w + 10 + 18);
         let right = cb_x0 - 22;
@@ -450,7 +454,12 @@ const AXIS_TICKS: usize = 8;
 /// (the category's value), or for a `continuous` axis of evenly spaced values round values
 /// placed by linear interpolation between the cell centres.
 fn axis_ticks(v: &[f64], continuous: bool) -> Vec<(f64, String)> {
-    let per_cell = || v.iter().enumerate().map(|(i, &x)| (i as f64, fmt_num(x))).collect();
+    let per_cell = || {
+        v.iter()
+            .enumerate()
+            .map(|(i, &x)| (i as f64, fmt_num(x)))
+            .collect()
+    };
     let (Some(&first), Some(&last)) = (v.first(), v.last()) else {
         return Vec::new();
     };
@@ -579,7 +588,9 @@ mod tests {
     /// `v` is a whole multiple of a 1, 2, 2.5 or 5 × 10ⁿ step of at least `span / 10`.
     fn is_round(v: f64, step: f64) -> bool {
         let mant = step / 10f64.powf(step.log10().floor());
-        [1.0, 2.0, 2.5, 5.0, 10.0].iter().any(|m| (mant - m).abs() < 1e-9)
+        [1.0, 2.0, 2.5, 5.0, 10.0]
+            .iter()
+            .any(|m| (mant - m).abs() < 1e-9)
             && ((v / step) - (v / step).round()).abs() < 1e-9
     }
 
@@ -588,7 +599,12 @@ mod tests {
         // the Fig. 6 range: 4.09 … 31.09 MPa gave 4.09, 10.84, 17.59, …
         let t = colour_bar_ticks(4.09, 31.09);
         assert_eq!(t, [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]);
-        for (lo, hi) in [(0.041, 0.221), (4.09, 31.09), (-3.0, 17.0), (1234.0, 1299.0)] {
+        for (lo, hi) in [
+            (0.041, 0.221),
+            (4.09, 31.09),
+            (-3.0, 17.0),
+            (1234.0, 1299.0),
+        ] {
             let t = colour_bar_ticks(lo, hi);
             assert!(t.len() >= 2, "{lo}..{hi}: {t:?}");
             let step = t[1] - t[0];
@@ -597,7 +613,10 @@ mod tests {
                 assert!(is_round(*v, step), "{v} (step {step}) is not round");
             }
         }
-        let labels: Vec<String> = colour_bar_ticks(0.041, 0.221).iter().map(|&v| fmt_num(v)).collect();
+        let labels: Vec<String> = colour_bar_ticks(0.041, 0.221)
+            .iter()
+            .map(|&v| fmt_num(v))
+            .collect();
         assert_eq!(labels, ["0.05", "0.1", "0.15", "0.2"]);
         // no span (nice_ticks gives nothing): the ends
         assert_eq!(colour_bar_ticks(2.0, 2.0), [2.0, 2.0]);
@@ -654,7 +673,12 @@ mod tests {
         let mut g = grid();
         g.contour = Some((1e9, "a very long contour label that is not drawn".into()));
         let l = Layout::new(&g, 900, 560).unwrap();
-        let widest_tick = l.ticks.iter().map(|t| text_w(&t.1, LABEL_SIZE)).max().unwrap();
+        let widest_tick = l
+            .ticks
+            .iter()
+            .map(|t| text_w(&t.1, LABEL_SIZE))
+            .max()
+            .unwrap();
         assert_eq!(l.cb_label_w, widest_tick);
         let svg = heatmap_svg(&g, 900, 560).unwrap();
         assert!(!svg.contains("a very long contour label"));

@@ -48,8 +48,8 @@
 //! line panels).
 
 mod canvas;
-pub mod control;
 mod contour;
+pub mod control;
 mod envelope;
 mod heatmap;
 mod legend;

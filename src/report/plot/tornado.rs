@@ -231,7 +231,10 @@ impl Layout {
             // both changes on one side of zero: two half-height bars one above the other (low
             // value above), each with its value, so neither hides the other
             let hh = self.bar_h / 2.0;
-            for (v, c, y0, y1) in [(a, C_LOW, yc - hh, yc - 1.0), (b, C_HIGH, yc + 1.0, yc + hh)] {
+            for (v, c, y0, y1) in [
+                (a, C_LOW, yc - hh, yc - 1.0),
+                (b, C_HIGH, yc + 1.0, yc + hh),
+            ] {
                 self.bar(root, (y0, y1), v, c)?;
                 let x = if v < 0.0 {
                     self.xpix(v) - 4
@@ -357,7 +360,8 @@ mod tests {
 
     /// The bars (filled in the low or high colour) of a tornado SVG as (x0, y0, x1, y1).
     fn bars(svg: &str) -> Vec<(f64, f64, f64, f64)> {
-        let colours = [C_LOW, C_HIGH].map(|c| format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2));
+        let colours =
+            [C_LOW, C_HIGH].map(|c| format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2));
         let attr = |r: &str, name: &str| -> f64 {
             let at = r.find(&format!(" {name}=\"")).expect("attribute") + name.len() + 3;
             r[at..].split('"').next().unwrap().parse().unwrap()
@@ -376,10 +380,14 @@ mod tests {
     #[test]
     fn bars_never_overlap() {
         // the report's case: bulk modulus and stiction ±10 % both lengthen the braking time
-        let labels: Vec<String> = ["mass ±10 %", "bulk modulus ±10 %", "stiction friction ±10 %"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let labels: Vec<String> = [
+            "mass ±10 %",
+            "bulk modulus ±10 %",
+            "stiction friction ±10 %",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         let low = [-4.4, 3.35, 2.56];
         let high = [6.0, -1.5, 2.98];
         let svg = bar_chart_svg("t", &labels, &low, &high, "ms").unwrap();
