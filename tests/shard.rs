@@ -23,21 +23,27 @@ const GRID: [&str; 6] = [
 
 /// `advisor sweep GRID EXTRA --out OUT`, required to succeed; the file's bytes.
 fn sweep(extra: &[&str], out: &Path, threads: &str) -> Vec<u8> {
-    let run = advisor()
-        .arg("sweep")
-        .args(GRID)
-        .args(extra)
-        .arg("--out")
-        .arg(out)
-        .env("RAYON_NUM_THREADS", threads)
-        .output()
-        .unwrap();
+    succeeds(
+        advisor()
+            .arg("sweep")
+            .args(GRID)
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .env("RAYON_NUM_THREADS", threads),
+    );
+    std::fs::read(out).unwrap()
+}
+
+/// Run `cmd`, required to succeed (its stderr in the failure message); its output.
+fn succeeds(cmd: &mut assert_cmd::Command) -> std::process::Output {
+    let run = cmd.output().unwrap();
     assert!(
         run.status.success(),
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    std::fs::read(out).unwrap()
+    run
 }
 
 /// The 4 parts of the grid's sweep in `format`, written into `dir`.
@@ -247,18 +253,13 @@ fn monte_carlo_parts(dir: &Path) -> Vec<PathBuf> {
         .map(|i| {
             let path = dir.join(format!("mc-{i}.part"));
             let threads = if i % 2 == 0 { "1" } else { "2" };
-            let run = advisor()
-                .args(MONTE_CARLO)
-                .arg(SAMPLES)
-                .args(["--shard", &format!("{i}/4"), "--part"])
-                .arg(&path)
-                .env("RAYON_NUM_THREADS", threads)
-                .output()
-                .unwrap();
-            assert!(
-                run.status.success(),
-                "{}",
-                String::from_utf8_lossy(&run.stderr)
+            let run = succeeds(
+                advisor()
+                    .args(MONTE_CARLO)
+                    .arg(SAMPLES)
+                    .args(["--shard", &format!("{i}/4"), "--part"])
+                    .arg(&path)
+                    .env("RAYON_NUM_THREADS", threads),
             );
             assert!(run.stdout.is_empty(), "the part goes to --part only");
             path
@@ -269,15 +270,10 @@ fn monte_carlo_parts(dir: &Path) -> Vec<PathBuf> {
 #[test]
 fn monte_carlo_shards_merge_to_the_unsharded_statistics() {
     let dir = tempfile::tempdir().unwrap();
-    let whole = advisor()
-        .args(MONTE_CARLO)
-        .args([SAMPLES, "--format", "json"])
-        .output()
-        .unwrap();
-    assert!(
-        whole.status.success(),
-        "{}",
-        String::from_utf8_lossy(&whole.stderr)
+    let whole = succeeds(
+        advisor()
+            .args(MONTE_CARLO)
+            .args([SAMPLES, "--format", "json"]),
     );
     let whole: serde_json::Value = serde_json::from_slice(&whole.stdout).unwrap();
     let expected = &whole["reliability"];
