@@ -297,6 +297,7 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
         "tolerance_margin_m": spec.tolerance_m - worst,
         "constant_lead_enough": r.constant_lead_enough,
         "evaluations": r.evaluations,
+        "simulations": r.simulations,
         "points": checks,
         "failures": r.check_failures.iter().map(|(p, e)| json!({
             "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
@@ -480,10 +481,11 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
     let worst = r.worst_error_m();
     let _ = writeln!(
         s,
-        "worst cycle time {}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations",
+        "worst cycle time {}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
         format_fixed(r.worst_cycle_time_s(), Dim::Time),
         worst * 1e3,
         (spec.tolerance_m - worst) * 1e3,
-        r.evaluations
+        r.evaluations,
+        r.simulations
     );
 }

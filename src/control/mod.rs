@@ -41,6 +41,7 @@ use crate::problem::{Direction, InputError, Problem};
 use crate::simulate::{simulate, simulate_with, Options, SimError, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Switch-off speeds closer than this share one table point, m/s (a speed measurement on a
 /// PLC resolves a few mm/s at best).
@@ -254,14 +255,20 @@ pub struct Landing {
 }
 
 /// Find the landing lead of `p` (a [`point_problem`]) on `target_m` by the fixed point of the
-/// module docs.
-pub fn land(p: &Problem, target_m: f64, tolerance_m: f64) -> Result<Landing, SimError> {
+/// module docs; every simulation run is counted in `runs`.
+pub fn land(
+    p: &Problem,
+    target_m: f64,
+    tolerance_m: f64,
+    runs: &AtomicUsize,
+) -> Result<Landing, SimError> {
     let s = sense(p.direction);
     let mut lead = 0.0;
     let mut q = p.clone();
     let mut last: Option<Metrics> = None;
     for _ in 0..LEAD_ITERATIONS {
         q.params.switch_off_position = Some(target_m - s * lead);
+        runs.fetch_add(1, Ordering::Relaxed);
         let m = simulate(&q, &Options::default())?.metrics;
         let error = m.final_position_m - target_m;
         last = Some(m);
@@ -351,6 +358,8 @@ pub struct Evaluated {
     pub worst_cycle_time_s: f64,
     /// Normalised violation of the limits (0: feasible).
     pub violation: f64,
+    /// Simulations run to evaluate it.
+    pub simulations: usize,
 }
 
 impl Evaluated {
@@ -375,15 +384,16 @@ impl Evaluated {
 /// Land every envelope point of `design`, fit the rules, and measure objective and limits.
 pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
     let points = envelope(spec);
+    let count = AtomicUsize::new(0);
     let runs: Vec<Result<Landing, SimError>> = points
         .par_iter()
         .map(|pt| {
             let p = point_problem(base, spec, design, pt);
             let (_, target) = spec.move_of(pt.direction);
-            land(&p, target, spec.tolerance_m)
+            land(&p, target, spec.tolerance_m, &count)
         })
         .collect();
-    assess(spec, design, &points, runs)
+    assess(spec, design, &points, runs, count.into_inner())
 }
 
 /// Fit the rules to the landings and score them (steps 2 and 3 of the module docs).
@@ -392,6 +402,7 @@ fn assess(
     design: &Design,
     points: &[Point],
     runs: Vec<Result<Landing, SimError>>,
+    simulations: usize,
 ) -> Evaluated {
     let mut landings = Vec::new();
     let mut failure = None;
@@ -457,6 +468,7 @@ fn assess(
         },
         failure,
         violation,
+        simulations,
     }
 }
 
@@ -496,6 +508,8 @@ pub struct ControlResult {
     pub constant_lead_enough: bool,
     /// Design evaluations of the search.
     pub evaluations: usize,
+    /// Simulations run: the search's and the checks' (with the refinements' landings).
+    pub simulations: usize,
     /// Peak and tolerance met at every check, and the search's design feasible.
     pub feasible: bool,
 }
@@ -531,8 +545,9 @@ pub fn verify(
     base: &Problem,
     spec: &ControlSpec,
     best: &mut Evaluated,
-) -> (Vec<Check>, Vec<(Point, SimError)>) {
+) -> (Vec<Check>, Vec<(Point, SimError)>, usize) {
     let mids = between(&spec.masses_kg);
+    let count = AtomicUsize::new(0);
     let mut extra: Vec<Landing> = Vec::new();
     for round in 0..=MAX_REFINEMENTS {
         let mut at: Vec<(Point, bool)> = envelope(spec).into_iter().map(|p| (p, true)).collect();
@@ -551,6 +566,7 @@ pub fn verify(
             .par_iter()
             .map(|&(pt, design_point)| {
                 let rule = best.rule(pt.direction).expect("a rule per direction");
+                count.fetch_add(1, Ordering::Relaxed);
                 (
                     pt,
                     design_point,
@@ -580,13 +596,13 @@ pub fn verify(
             }
         }
         if outside.is_empty() || round == MAX_REFINEMENTS || spec.rule == RuleKind::ConstantLead {
-            return (checks, failures);
+            return (checks, failures, count.load(Ordering::Relaxed));
         }
         // Their own landings become table points.
         for pt in outside {
             let p = point_problem(base, spec, &best.design, &pt);
             let (_, target) = spec.move_of(pt.direction);
-            if let Ok(l) = land(&p, target, spec.tolerance_m) {
+            if let Ok(l) = land(&p, target, spec.tolerance_m, &count) {
                 extra.push(l);
             }
         }
@@ -597,7 +613,8 @@ pub fn verify(
             points.push(l.point);
             runs.push(Ok(l.clone()));
         }
-        *best = assess(spec, &best.design, &points, runs);
+        let searched = best.simulations;
+        *best = assess(spec, &best.design, &points, runs, searched);
     }
     unreachable!("the loop returns in its last round")
 }
@@ -631,8 +648,8 @@ pub enum ControlError {
 pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
     base.validate()?;
     spec.validate(base)?;
-    let (mut best, evaluations) = search::run(base, spec)?;
-    let (checks, check_failures) = verify(base, spec, &mut best);
+    let (mut best, evaluations, searched) = search::run(base, spec)?;
+    let (checks, check_failures, checked) = verify(base, spec, &mut best);
     let within = checks
         .iter()
         .all(|c| c.error_m.abs() <= spec.tolerance_m && c.metrics.peak_pressure_pa <= spec.pmax_pa);
@@ -644,6 +661,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         check_failures,
         constant_lead_enough,
         evaluations,
+        simulations: searched + checked,
         feasible,
     })
 }

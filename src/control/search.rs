@@ -197,8 +197,9 @@ fn baseline_start(base: &Problem, spec: &ControlSpec) -> Option<Cube> {
     Some(spec.space.encode(&x))
 }
 
-/// Search the design; the best evaluated design and the number of designs evaluated.
-pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize), ControlError> {
+/// Search the design; the best evaluated design, the number of designs evaluated and the
+/// simulations they took.
+pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize, usize), ControlError> {
     let merit = Merit {
         base,
         spec,
@@ -235,8 +236,8 @@ pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize), Con
     finish(merit, &best)
 }
 
-/// The evaluated design at `u` and the evaluation count.
-fn finish(merit: Merit, u: &Cube) -> Result<(Evaluated, usize), ControlError> {
+/// The evaluated design at `u`, the evaluation count and the simulations.
+fn finish(merit: Merit, u: &Cube) -> Result<(Evaluated, usize, usize), ControlError> {
     merit
         .cost(&u.to_vec())
         .map_err(|e| ControlError::Search(e.to_string()))?;
@@ -246,9 +247,10 @@ fn finish(merit: Merit, u: &Cube) -> Result<(Evaluated, usize), ControlError> {
         .cache
         .into_inner()
         .map_err(|_| ControlError::Search("evaluation cache poisoned".into()))?;
+    let simulations = cache.values().map(|e| e.simulations).sum();
     let e = cache
         .get(&key)
         .cloned()
         .ok_or_else(|| ControlError::Search("best design not evaluated".into()))?;
-    Ok((e, n))
+    Ok((e, n, simulations))
 }

@@ -61,12 +61,13 @@ fn design_section(i: &ProgramInput) -> Section {
                 vec![vec![opening, response, ta, tb]],
             ),
             table(
-                &["worst cycle time", "worst positioning error", "margin to the tolerance", "design evaluations"],
+                &["worst cycle time", "worst positioning error", "margin to the tolerance", "design evaluations", "simulations"],
                 vec![vec![
                     fmt_time(r.worst_cycle_time_s()),
                     fmt_distance(r.worst_error_m()),
                     fmt_distance(s.tolerance_m - r.worst_error_m()),
                     r.evaluations.to_string(),
+                    r.simulations.to_string(),
                 ]],
             ),
         ],
