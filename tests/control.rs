@@ -411,6 +411,33 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
 }
 
 #[test]
+fn a_looser_tolerance_never_gives_a_slower_answer() {
+    // Every design that lands within 0.25 mm lands within 0.5 mm and 1 mm at the same cycle
+    // time, so the optimum can only get faster as the tolerance grows. The compass search from
+    // the baseline alone found 0.570 s at 0.25 mm but 0.621 s at 0.5 mm on this problem (it
+    // stalled on the oblique tolerance edge of the feasible wedge); the multi-start search
+    // finds 0.559 / 0.511 / 0.489 s. Two free variables keep it to a few seconds.
+    let mut worst = Vec::new();
+    for tol in ["0.25mm", "0.5mm", "1mm"] {
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend([
+            "--free",
+            "opening,response_time",
+            "--tolerance",
+            tol,
+            "--format",
+            "json",
+        ]);
+        let v = json_of(&args);
+        assert_eq!(v["results"]["feasible"], true, "{tol}: {v:#}");
+        worst.push((tol, v["results"]["worst_cycle_time_s"].as_f64().unwrap()));
+    }
+    for w in worst.windows(2) {
+        assert!(w[1].1 <= w[0].1, "slower at a looser tolerance: {worst:?}");
+    }
+}
+
+#[test]
 fn loads_outside_the_envelope_are_reported_as_outside_it() {
     let (dir, _) = control_case();
     for mass in ["12kg", "70kg"] {

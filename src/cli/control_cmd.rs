@@ -21,7 +21,7 @@ use std::path::PathBuf;
 /// Masses of the design envelope when `--mass` is a range without a count.
 pub const DEFAULT_MASS_POINTS: usize = 3;
 /// Design evaluations of the search by default.
-pub const DEFAULT_MAX_EVALUATIONS: usize = 120;
+pub const DEFAULT_MAX_EVALUATIONS: usize = 600;
 
 #[derive(Debug, Args)]
 pub struct ControlArgs {

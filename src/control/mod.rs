@@ -21,11 +21,17 @@
 //!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`, `|error|/(0.9·tolerance) − 1`
 //!    ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the masses between the design points),
 //!    `1 − margin/margin_required` at every point; a run that fails (end of stroke, target
-//!    never reached) violates by [`crate::optimize::FAILED_RUN_VIOLATION`].
+//!    never reached) violates by [`crate::optimize::FAILED_RUN_VIOLATION`]. The rule itself is
+//!    then simulated at every design point and its peak and final error must meet pmax and the
+//!    tolerance too: it switches off up to the tolerance away from the landing run, and the
+//!    fastest designs lie on the pressure limit, where that moves the peak (by 0.13 % in one
+//!    case we saw, enough to fail the check).
 //!
-//! The design search ([`search`]) is an argmin `Solver` (compass search with feasibility
-//! rules) over the optimizer's design space and bounds ([`crate::optimize::DesignSpace`]),
-//! started from the optimizer's baseline ([`crate::optimize::baseline`]) at the heaviest load.
+//! The design search ([`search`]) is a multi-start compass search with feasibility rules (each
+//! local search an argmin `Solver`) over the optimizer's design space and bounds
+//! ([`crate::optimize::DesignSpace`]), started from the pressure edge (the optimizer's
+//! baseline bisection, [`crate::optimize::baseline_with`], at several response times), the
+//! centre and a Latin hypercube.
 //! The answer is then checked by simulating the rule itself ([`crate::simulate::simulate_with`])
 //! at the envelope points and at the masses between them; where an in-between mass lands
 //! outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at most).
@@ -393,7 +399,32 @@ pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluate
             land(&p, target, spec.tolerance_m, &count)
         })
         .collect();
-    assess(spec, design, &points, runs, count.into_inner())
+    let mut e = assess(spec, design, &points, runs, count.load(Ordering::Relaxed));
+    if e.failure.is_none() {
+        let rule_runs: Vec<Result<Metrics, SimError>> = e
+            .points
+            .par_iter()
+            .map(|r| {
+                let at = r.landing.point;
+                let rule = e.rule(at.direction).expect("a rule per landed direction");
+                count.fetch_add(1, Ordering::Relaxed);
+                check_point(base, spec, design, rule, &at)
+            })
+            .collect();
+        for (r, run) in e.points.iter().zip(rule_runs) {
+            e.violation += match run {
+                Ok(m) => {
+                    let (_, target) = spec.move_of(r.landing.point.direction);
+                    let error = (m.final_position_m - target).abs();
+                    (m.peak_pressure_pa / spec.pmax_pa - 1.0).max(0.0)
+                        + (error / spec.tolerance_m - 1.0).max(0.0)
+                }
+                Err(_) => FAILED_RUN_VIOLATION,
+            };
+        }
+        e.simulations = count.into_inner();
+    }
+    e
 }
 
 /// Fit the rules to the landings and score them (steps 2 and 3 of the module docs).

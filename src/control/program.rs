@@ -11,9 +11,10 @@
 //!   asked times each of [`TOLERANCE_FACTORS`]: the worst cycle time each search reaches (NaN
 //!   where no design lands within it), and the best one known at each tolerance: a design that
 //!   lands within a tighter tolerance lands within a looser one too, at the same cycle time, so
-//!   the best known is the running minimum over the tighter ones. The search is local (compass
-//!   search from the baseline): where the two differ, the search at that tolerance stopped in a
-//!   slower design than one found at a tighter tolerance.
+//!   the best known is the running minimum over the tighter ones. The search is a multi-start
+//!   compass search, global enough that the two agree in the studies we ran, but not proven
+//!   global: where they differ, the search at that tolerance stopped in a slower design than
+//!   one found at a tighter tolerance.
 
 use super::{control, point_problem, ControlResult, ControlSpec, Point};
 use crate::problem::{Direction, Problem};

@@ -1,27 +1,46 @@
-//! The design search of `control`: compass search (Kolda, Lewis & Torczon 2003, "Optimization
-//! by direct search", §3) on the unit cube of the optimizer's design space, as an argmin
-//! [`Solver`] run by argmin's [`Executor`].
+//! The design search of `control`: a multi-start compass search (Kolda, Lewis & Torczon 2003,
+//! "Optimization by direct search", SIAM Review 45, §3) on the unit cube of the optimizer's
+//! design space, each local search an argmin [`Solver`] run by argmin's [`Executor`].
 //!
 //! The cost of a point is a feasibility-rules merit (Deb 2000) folded into one number: a
 //! feasible design costs its worst cycle time (seconds, far below [`INFEASIBLE_OFFSET`]), an
 //! infeasible one `INFEASIBLE_OFFSET + violation`, so every feasible design beats every
 //! infeasible one and infeasible ones compare by their violation. Compass search only compares
 //! costs, so the fold changes nothing but the bookkeeping. Each iteration polls the `2·dim`
-//! points `x ± Δ·e_i` (clamped to the cube), moves to the best one that improves, else halves
-//! `Δ`; it stops when `Δ` falls below [`MIN_STEP`] or the evaluation budget is spent.
+//! points `x ± Δ·e_i` (clamped to the cube) and moves to the best one that improves. When none
+//! does, it polls the `2·dim·(dim − 1)` diagonals `x ± Δ·e_i ± Δ·e_j` before it halves `Δ`
+//! (the extra directions `H_k` of a generating set search, Kolda et al. §3.4): the feasible
+//! designs form a thin wedge between the pressure limit (too short a response time for the
+//! opening) and the tolerance (too long), and both edges are oblique to the axes, so from a
+//! point on an edge every coordinate step either leaves the wedge or is slower, while a
+//! diagonal one runs along the edge. It stops when `Δ` falls below [`MIN_STEP`] or its
+//! evaluation budget is spent.
 //!
-//! The search starts from the better of the optimizer's baseline at the heaviest load in the
-//! forward direction (response time 0, no throttles, the largest opening within pmax: the
-//! fastest design that is safe without tuning) and the centre of the cube.
+//! The compass search is local, so it runs from several starts. The candidates are the
+//! pressure edge (for [`EDGE_STARTS`] response times across their bounds, the largest opening
+//! whose peak stays within pmax at the heaviest load in the forward direction, throttles open:
+//! the fastest designs that are safe for that response time; at response time 0 this is the
+//! optimizer's baseline), the centre of the cube and a seeded Latin hypercube of
+//! [`SAMPLES_PER_VAR`] points per free variable (McKay, Beckman & Conover 1979), all evaluated
+//! in one parallel batch. The wedge is too thin for the sample alone to land in it often; the
+//! edge starts lie on its pressure side by construction. The
+//! [`LOCAL_STARTS`] best by the merit start compass searches (in parallel, each with its share
+//! of the budget). The best answer is then searched again from the full first step
+//! ([`RESTARTS`] at most, while that improves it), which reopens a step that halved early.
+//! Everything is deterministic: the same inputs give the same design.
 
 use super::{evaluate, ControlError, ControlSpec, Evaluated, Point};
-use crate::optimize::{baseline, BaselineOutcome, Design, Var};
+use crate::optimize::{
+    self as optimize, baseline_with, seeded_latin_hypercube, BaselineOutcome, Design, Var,
+};
 use crate::problem::Problem;
 use argmin::core::{
     CostFunction, Error, Executor, IterState, Problem as ArgminProblem, Solver, State,
     TerminationReason, TerminationStatus, KV,
 };
+use rayon::prelude::*;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// Added to the violation of an infeasible design (module docs), s.
@@ -30,6 +49,16 @@ pub const INFEASIBLE_OFFSET: f64 = 1e3;
 pub const INITIAL_STEP: f64 = 0.25;
 /// The search stops when the poll step falls below this, in the unit cube.
 pub const MIN_STEP: f64 = 1e-3;
+/// Latin-hypercube candidates per free variable.
+pub const SAMPLES_PER_VAR: usize = 8;
+/// Compass searches started from the best candidates.
+pub const LOCAL_STARTS: usize = 3;
+/// Searches again from the best answer, at most.
+pub const RESTARTS: usize = 2;
+/// Response times of the pressure-edge starts.
+pub const EDGE_STARTS: usize = 8;
+/// Seed of the Latin hypercube (any fixed number: the search is reproducible).
+pub const SAMPLE_SEED: u64 = 14;
 
 type Cube = Vec<f64>;
 type CubeState = IterState<Cube, (), (), (), (), f64>;
@@ -81,6 +110,16 @@ impl CostFunction for Merit<'_> {
     }
 }
 
+/// The local searches share one merit (and its cache).
+impl CostFunction for &Merit<'_> {
+    type Param = Cube;
+    type Output = f64;
+
+    fn cost(&self, u: &Cube) -> Result<f64, Error> {
+        (**self).cost(u)
+    }
+}
+
 /// Compass search on the unit cube (module docs).
 #[derive(Debug, Clone)]
 pub struct CompassSearch {
@@ -100,6 +139,66 @@ impl CompassSearch {
             used: 0,
         }
     }
+
+    /// Poll `x + Δ·d` (clamped to the cube) for every direction `d`: the best point that
+    /// improves on `c`, if one does.
+    fn poll<O: CostFunction<Param = Cube, Output = f64>>(
+        &mut self,
+        problem: &mut ArgminProblem<O>,
+        x: &Cube,
+        c: f64,
+        directions: &[Cube],
+    ) -> Result<Option<(Cube, f64)>, Error> {
+        let mut best: Option<(Cube, f64)> = None;
+        for d in directions {
+            if self.used >= self.budget {
+                break;
+            }
+            let y: Cube = x
+                .iter()
+                .zip(d)
+                .map(|(xi, di)| (xi + self.step * di).clamp(0.0, 1.0))
+                .collect();
+            if y == *x {
+                continue;
+            }
+            let cy = problem.cost(&y)?;
+            self.used += 1;
+            if cy < c && best.as_ref().is_none_or(|b| cy < b.1) {
+                best = Some((y, cy));
+            }
+        }
+        Ok(best)
+    }
+}
+
+/// `±e_i`, `i = 1..dim`.
+fn coordinate_directions(dim: usize) -> Vec<Cube> {
+    (0..dim)
+        .flat_map(|i| {
+            [1.0, -1.0].map(|s| {
+                let mut d = vec![0.0; dim];
+                d[i] = s;
+                d
+            })
+        })
+        .collect()
+}
+
+/// `±e_i ± e_j`, `i < j`.
+fn diagonal_directions(dim: usize) -> Vec<Cube> {
+    let mut out = Vec::new();
+    for i in 0..dim {
+        for j in i + 1..dim {
+            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let mut d = vec![0.0; dim];
+                d[i] = si;
+                d[j] = sj;
+                out.push(d);
+            }
+        }
+    }
+    out
 }
 
 impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for CompassSearch {
@@ -129,23 +228,9 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
             .take_param()
             .ok_or_else(|| Error::msg("no current point"))?;
         let c = state.get_cost();
-        let mut best: Option<(Cube, f64)> = None;
-        'poll: for i in 0..x.len() {
-            for sign in [1.0, -1.0] {
-                if self.used >= self.budget {
-                    break 'poll;
-                }
-                let mut y = x.clone();
-                y[i] = (y[i] + sign * self.step).clamp(0.0, 1.0);
-                if y[i] == x[i] {
-                    continue;
-                }
-                let cy = problem.cost(&y)?;
-                self.used += 1;
-                if cy < c && best.as_ref().is_none_or(|b| cy < b.1) {
-                    best = Some((y, cy));
-                }
-            }
+        let mut best = self.poll(problem, &x, c, &coordinate_directions(x.len()))?;
+        if best.is_none() {
+            best = self.poll(problem, &x, c, &diagonal_directions(x.len()))?;
         }
         let kv = argmin::kv!("step" => self.step;);
         Ok(match best {
@@ -170,35 +255,58 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
     }
 }
 
-/// The start: the optimizer's baseline at the heaviest load in the forward direction, in the
-/// cube (its response time and throttles at their lower bounds when free: throttles are then
-/// as open as the box allows).
-fn baseline_start(base: &Problem, spec: &ControlSpec) -> Option<Cube> {
+/// The pressure edge of the design space: for each response time of a ladder of
+/// [`EDGE_STARTS`] across its bounds (or the problem's response time when it is not free),
+/// the largest opening whose peak stays within pmax at the heaviest load in the forward
+/// direction (the optimizer's baseline bisection, [`baseline_with`]), throttles open (at their
+/// upper bounds). The first is the optimizer's baseline itself. The simulations they took.
+fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
     let heaviest = Point {
         mass_kg: spec.mass_range().1,
         direction: spec.forward(),
     };
     let mut p = super::point_problem(base, spec, &Design::of(base), &heaviest);
     p.params.switch_off_position = Some(spec.target_m);
-    let opening = match baseline(&p, spec.pmax_pa, spec.space.opening_bounds()).ok()? {
-        BaselineOutcome::Found(b) => b.evaluation.design.opening_m,
-        BaselineOutcome::Infeasible(e) => e.design.opening_m,
+    let rt_bounds = spec.space.bounds(Var::ResponseTime);
+    let ladder: Vec<f64> = match rt_bounds {
+        Some((lo, hi)) => (0..EDGE_STARTS)
+            .map(|i| lo + (hi - lo) * i as f64 / EDGE_STARTS as f64)
+            .collect(),
+        None => vec![p.params.response_time],
     };
-    let x: Vec<f64> = spec
-        .space
-        .vars
-        .iter()
-        .map(|&(var, lo, hi)| match var {
-            Var::Opening => opening,
-            Var::ThrottleA | Var::ThrottleB => hi,
-            _ => lo,
+    let runs = AtomicUsize::new(0);
+    let starts = ladder
+        .par_iter()
+        .filter_map(|&rt| {
+            let simulate = |d: &Design| {
+                runs.fetch_add(1, Ordering::Relaxed);
+                optimize::evaluate(&p, &Design { response_time_s: rt, ..*d })
+            };
+            let margin = spec.stroke_margin_m;
+            let found = baseline_with(&simulate, spec.pmax_pa, margin, spec.space.opening_bounds());
+            let opening = match found.ok()? {
+                BaselineOutcome::Found(b) => b.evaluation.design.opening_m,
+                BaselineOutcome::Infeasible(e) => e.design.opening_m,
+            };
+            let x: Vec<f64> = spec
+                .space
+                .vars
+                .iter()
+                .map(|&(var, lo, hi)| match var {
+                    Var::Opening => opening,
+                    Var::ResponseTime => rt,
+                    Var::ThrottleA | Var::ThrottleB => hi,
+                    _ => lo,
+                })
+                .collect();
+            Some(spec.space.encode(&x))
         })
         .collect();
-    Some(spec.space.encode(&x))
+    (starts, runs.into_inner())
 }
 
-/// Search the design; the best evaluated design, the number of designs evaluated and the
-/// simulations they took.
+/// Search the design (module docs); the best evaluated design, the number of designs
+/// evaluated and the simulations they took.
 pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize, usize), ControlError> {
     let merit = Merit {
         base,
@@ -206,48 +314,85 @@ pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize, usiz
         cache: Mutex::new(HashMap::new()),
     };
     let dim = spec.space.vars.len();
-    let centre = vec![0.5; dim];
-    let start = match baseline_start(base, spec) {
-        Some(b) => {
-            let (cb, cc) = (merit.cost(&b), merit.cost(&centre));
-            match (cb, cc) {
-                (Ok(a), Ok(c)) if c < a => centre,
-                _ => b,
+    let (mut candidates, edge_runs) = edge_starts(base, spec);
+    candidates.push(vec![0.5; dim]);
+    if dim > 0 {
+        candidates.extend(seeded_latin_hypercube(
+            SAMPLES_PER_VAR * dim,
+            dim,
+            SAMPLE_SEED,
+        ));
+    }
+    let costs: Vec<f64> = candidates
+        .par_iter()
+        .map(|u| (&merit).cost(u))
+        .collect::<Result<_, _>>()
+        .map_err(search_error)?;
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    // Stable: ties keep the candidates' order (pressure edge, centre, sample).
+    order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
+    let mut best = (candidates[order[0]].clone(), costs[order[0]]);
+    if dim > 0 {
+        let share = spec.max_evaluations.saturating_sub(merit.evaluations()) / LOCAL_STARTS;
+        let answers: Vec<(Cube, f64)> = order
+            .iter()
+            .take(LOCAL_STARTS)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|&&k| local(&merit, candidates[k].clone(), share.max(1)))
+            .collect::<Result<_, _>>()?;
+        for a in answers {
+            if a.1 < best.1 {
+                best = a;
             }
         }
-        None => centre,
-    };
-    let best = if dim == 0 {
-        start
-    } else {
-        let used = merit.evaluations();
-        let solver = CompassSearch::new(spec.max_evaluations.saturating_sub(used).max(1));
-        let result = Executor::new(merit, solver)
-            .configure(|s| s.param(start).max_iters(10_000))
-            .run()
-            .map_err(|e| ControlError::Search(e.to_string()))?;
-        let merit = result
-            .problem
-            .problem
-            .ok_or_else(|| ControlError::Search("the problem was not returned".into()))?;
-        let best = result.state.get_best_param().cloned().unwrap_or_default();
-        return finish(merit, &best);
-    };
-    finish(merit, &best)
+        for _ in 0..RESTARTS {
+            let left = spec.max_evaluations.saturating_sub(merit.evaluations());
+            if left == 0 {
+                break;
+            }
+            let again = local(&merit, best.0.clone(), left)?;
+            if again.1 >= best.1 {
+                break;
+            }
+            best = again;
+        }
+    }
+    finish(merit, &best.0, edge_runs)
+}
+
+fn search_error(e: Error) -> ControlError {
+    ControlError::Search(e.to_string())
+}
+
+/// One compass search from `start` with `budget` polls: its best point and cost.
+fn local(merit: &Merit, start: Cube, budget: usize) -> Result<(Cube, f64), ControlError> {
+    let result = Executor::new(merit, CompassSearch::new(budget))
+        .configure(|s| s.param(start).max_iters(10_000))
+        .run()
+        .map_err(search_error)?;
+    let state = result.state;
+    let best = state
+        .get_best_param()
+        .cloned()
+        .ok_or_else(|| ControlError::Search("the compass search kept no point".into()))?;
+    Ok((best, state.get_best_cost()))
 }
 
 /// The evaluated design at `u`, the evaluation count and the simulations.
-fn finish(merit: Merit, u: &Cube) -> Result<(Evaluated, usize, usize), ControlError> {
-    merit
-        .cost(&u.to_vec())
-        .map_err(|e| ControlError::Search(e.to_string()))?;
+fn finish(
+    merit: Merit,
+    u: &Cube,
+    other_runs: usize,
+) -> Result<(Evaluated, usize, usize), ControlError> {
+    merit.cost(&u.to_vec()).map_err(search_error)?;
     let n = merit.evaluations();
     let key: Vec<u64> = u.iter().map(|x| x.to_bits()).collect();
     let cache = merit
         .cache
         .into_inner()
         .map_err(|_| ControlError::Search("evaluation cache poisoned".into()))?;
-    let simulations = cache.values().map(|e| e.simulations).sum();
+    let simulations = other_runs + cache.values().map(|e| e.simulations).sum::<usize>();
     let e = cache
         .get(&key)
         .cloned()

@@ -46,6 +46,12 @@ fn latin_hypercube(n: usize, dim: usize, rng: &mut SplitMix) -> Vec<Vec<f64>> {
     pts
 }
 
+/// A Latin hypercube of `n` points in the `dim`-dimensional unit cube from its own generator
+/// seeded with `seed` (reproducible): the starts of `control`'s search.
+pub(crate) fn seeded_latin_hypercube(n: usize, dim: usize, seed: u64) -> Vec<Vec<f64>> {
+    latin_hypercube(n, dim, &mut SplitMix(seed))
+}
+
 /// A point of the sample: its subspace (index) and unit-cube coordinates.
 pub(super) type Candidate = (usize, Vec<f64>);
 

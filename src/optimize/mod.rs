@@ -53,6 +53,7 @@ mod trust;
 mod verdict;
 
 pub use envelope::{Envelope, Masses, Uncertain};
+pub(crate) use global::seeded_latin_hypercube;
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
 pub use summary::{CornerCase, MassCurve};
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};

@@ -180,7 +180,7 @@ fn cycle_section(i: &ProgramInput) -> Result<Section, ReportError> {
         vec![
             figure(
                 "cycle-time-tolerance",
-                "The worst cycle time the search reaches at tighter and looser tolerances than the one asked (the whole search again at each), and the best known at each: a design that lands within a tighter tolerance lands within a looser one at the same cycle time. The search is local; where the two differ, it stopped in a slower design than one found at a tighter tolerance.".into(),
+                "The worst cycle time the search reaches at tighter and looser tolerances than the one asked (the whole search again at each), and the best known at each: a design that lands within a tighter tolerance lands within a looser one at the same cycle time. The search is multi-start but not proven global; where the two differ, it stopped in a slower design than one found at a tighter tolerance.".into(),
                 cycle_time_svg(t, i.spec.tolerance_m)?,
             ),
             table(&["tolerance", "worst cycle time, searched", "best known"], rows),
