@@ -280,7 +280,13 @@ fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
         .filter_map(|&rt| {
             let simulate = |d: &Design| {
                 runs.fetch_add(1, Ordering::Relaxed);
-                optimize::evaluate(&p, &Design { response_time_s: rt, ..*d })
+                optimize::evaluate(
+                    &p,
+                    &Design {
+                        response_time_s: rt,
+                        ..*d
+                    },
+                )
             };
             let margin = spec.stroke_margin_m;
             let found = baseline_with(&simulate, spec.pmax_pa, margin, spec.space.opening_bounds());
@@ -325,7 +331,7 @@ pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize, usiz
     }
     let costs: Vec<f64> = candidates
         .par_iter()
-        .map(|u| (&merit).cost(u))
+        .map(|u| merit.cost(u))
         .collect::<Result<_, _>>()
         .map_err(search_error)?;
     let mut order: Vec<usize> = (0..candidates.len()).collect();
