@@ -411,12 +411,52 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
 }
 
 #[test]
+fn control_answer_passes_the_real_oil_check_unless_waived() {
+    // Issue 14 item 2: "peak <= pmax (and the realistic check, as in optimize)". Before the
+    // check, the answer's peak with realistic physics was 30.4 MPa at 57 kg (pmax 20.63 MPa).
+    let (dir, v) = control_case();
+    let pmax = 20.63e6;
+    let res = &v["results"];
+    assert!(
+        res["realistic_check"].as_str().unwrap().starts_with("on: "),
+        "{res:#}"
+    );
+    for p in res["points"].as_array().unwrap() {
+        let real = p["realistic_peak_pressure_pa"].as_f64().unwrap();
+        assert!(real <= pmax, "{p}");
+    }
+    for mass in ["17kg", "57kg"] {
+        let r = rule_run(dir.path(), &["--mass", mass, "--physics", "realistic"]);
+        let peak = r["metrics"]["peak_pressure_pa"].as_f64().unwrap();
+        assert!(peak <= pmax, "{mass}: realistic peak {peak} Pa");
+    }
+    // Waived, the output says so and no realistic peak is reported.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend([
+        "--free",
+        "opening,response_time",
+        "--allow-cavitation",
+        "--format",
+        "json",
+    ]);
+    let v = json_of(&args);
+    let res = &v["results"];
+    assert!(res["realistic_check"].as_str().unwrap().starts_with("waived"));
+    assert!(res["points"][0]["realistic_peak_pressure_pa"].is_null());
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--free", "opening,response_time", "--allow-cavitation"]);
+    let out = advisor().args(&args).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("real-oil check: waived (--allow-cavitation)"));
+}
+
+#[test]
 fn a_looser_tolerance_never_gives_a_slower_answer() {
     // Every design that lands within 0.25 mm lands within 0.5 mm and 1 mm at the same cycle
     // time, so the optimum can only get faster as the tolerance grows. The compass search from
     // the baseline alone found 0.570 s at 0.25 mm but 0.621 s at 0.5 mm on this problem (it
-    // stalled on the oblique tolerance edge of the feasible wedge); the multi-start search
-    // finds 0.559 / 0.511 / 0.489 s. Two free variables keep it to a few seconds.
+    // stalled on the oblique tolerance edge of the feasible wedge; no real-oil check then); the
+    // multi-start search finds 0.626 / 0.568 / 0.489 s with the check. Two free variables keep
+    // it to a few seconds.
     let mut worst = Vec::new();
     for tol in ["0.25mm", "0.5mm", "1mm"] {
         let mut args: Vec<&str> = CONTROL.to_vec();

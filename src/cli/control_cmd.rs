@@ -54,6 +54,11 @@ pub struct ControlArgs {
     /// Design evaluations of the search at most (each simulates every envelope point).
     #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS, allow_hyphen_values = true)]
     pub max_evaluations: usize,
+    /// Do not reject a design whose peak under the rule with realistic physics (cavitating oil,
+    /// air, end stops) exceeds pmax (under --physics paper it is checked by default, as in
+    /// optimize).
+    #[arg(long)]
+    pub allow_cavitation: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -130,6 +135,7 @@ pub(super) struct MoveFlags<'a> {
     pub free: Option<&'a str>,
     pub mass_points: usize,
     pub max_evaluations: usize,
+    pub allow_cavitation: bool,
     pub scenario: &'a ScenarioArgs,
     pub rule: RuleKind,
 }
@@ -145,6 +151,7 @@ fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
         free: args.free.as_deref(),
         mass_points: args.mass_points,
         max_evaluations: args.max_evaluations,
+        allow_cavitation: args.allow_cavitation,
         scenario: &args.scenario,
         rule: RuleKind::SpeedTable,
     })
@@ -192,6 +199,7 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         space: design_space_of(f.free, None, &[], &problem)?.0,
         rule: f.rule,
         max_evaluations: f.max_evaluations.max(1),
+        realistic_check: !f.allow_cavitation,
     };
     spec.validate(&problem).map_err(flagged)?;
     Ok((problem, spec))
@@ -285,6 +293,7 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
                 "error_m": c.error_m,
                 "cycle_time_s": c.metrics.cycle_time_s,
                 "peak_pressure_pa": c.metrics.peak_pressure_pa,
+                "realistic_peak_pressure_pa": c.realistic_peak_pa,
                 "stroke_margin_m": c.metrics.stroke_margin_m,
             })
         })
@@ -296,6 +305,7 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
         "worst_error_m": worst,
         "tolerance_margin_m": spec.tolerance_m - worst,
         "constant_lead_enough": r.constant_lead_enough,
+        "realistic_check": real_check_text(spec, r),
         "evaluations": r.evaluations,
         "simulations": r.simulations,
         "points": checks,
@@ -445,6 +455,28 @@ pub(super) fn table_head(
     s
 }
 
+/// What the real-oil check did: on (and whether every realistic peak met pmax), waived, or
+/// not applicable (the physics is realistic already).
+fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
+    let pmax = format_quantity(spec.pmax_pa, Dim::Pressure);
+    if !spec.realistic_check {
+        return "waived (--allow-cavitation): realistic-physics peaks not checked".into();
+    }
+    let peaks: Vec<f64> = r.checks.iter().filter_map(|c| c.realistic_peak_pa).collect();
+    if peaks.is_empty() && r.checks.iter().all(|c| c.real_failure.is_none()) {
+        return "not needed (the physics is realistic already)".into();
+    }
+    let worst = peaks.iter().copied().fold(0.0, f64::max);
+    let failed = r.checks.iter().any(|c| c.real_failure.is_some());
+    format!(
+        "on: highest peak with realistic physics (cavitating oil, air, end stops) {} {} pmax {}{}",
+        format_quantity(worst, Dim::Pressure),
+        if worst <= spec.pmax_pa { "<=" } else { ">" },
+        pmax,
+        if failed { "; a realistic run failed" } else { "" }
+    )
+}
+
 /// The last lines of a move's table: every point simulated under the rule, and the summary.
 pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
     let _ = writeln!(
@@ -453,13 +485,18 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
     );
     let _ = writeln!(
         s,
-        "  {:<8} {:>8} {:>10} {:>10} {:>11} {:>10} {:>10}",
-        "dir", "mass kg", "speed m/s", "final mm", "error mm", "cycle s", "peak MPa"
+        "  {:<8} {:>8} {:>10} {:>10} {:>11} {:>10} {:>10} {:>10}",
+        "dir", "mass kg", "speed m/s", "final mm", "error mm", "cycle s", "peak MPa", "real MPa"
     );
     for c in &r.checks {
+        let real = match (&c.realistic_peak_pa, &c.real_failure) {
+            (Some(p), _) => format!("{:.3}", p / 1e6),
+            (None, Some(_)) => "failed".into(),
+            (None, None) => "-".into(),
+        };
         let _ = writeln!(
             s,
-            "  {:<8} {:>7.1}{} {:>10.4} {:>10.3} {:>+11.4} {:>10.4} {:>10.3}",
+            "  {:<8} {:>7.1}{} {:>10.4} {:>10.3} {:>+11.4} {:>10.4} {:>10.3} {:>10}",
             c.point.direction.name(),
             c.point.mass_kg,
             if c.design_point { " " } else { "*" },
@@ -467,9 +504,11 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
             c.metrics.final_position_m * 1e3,
             c.error_m * 1e3,
             c.metrics.cycle_time_s,
-            c.metrics.peak_pressure_pa / 1e6
+            c.metrics.peak_pressure_pa / 1e6,
+            real
         );
     }
+    let _ = writeln!(s, "real-oil check: {}", real_check_text(spec, r));
     for (pt, e) in &r.check_failures {
         let _ = writeln!(
             s,

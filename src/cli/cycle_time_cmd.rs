@@ -47,6 +47,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         free: args.free.as_deref(),
         mass_points: args.mass_points.unwrap_or(DEFAULT_MASS_POINTS),
         max_evaluations: DEFAULT_MAX_EVALUATIONS,
+        allow_cavitation: args.allow_cavitation,
         scenario: &args.scenario,
         rule: RuleKind::ConstantLead,
     })?;

@@ -25,7 +25,9 @@
 //!    then simulated at every design point and its peak and final error must meet pmax and the
 //!    tolerance too: it switches off up to the tolerance away from the landing run, and the
 //!    fastest designs lie on the pressure limit, where that moves the peak (by 0.13 % in one
-//!    case we saw, enough to fail the check).
+//!    case we saw, enough to fail the check). Under paper physics the rule is also simulated
+//!    with realistic physics (the optimizer's real-oil check, [`ControlSpec::realistic_check`]):
+//!    its peak must meet pmax as well.
 //!
 //! The design search ([`search`]) is a multi-start compass search with feasibility rules (each
 //! local search an argmin `Solver`) over the optimizer's design space and bounds
@@ -43,7 +45,7 @@ pub mod st;
 
 use crate::metrics::Metrics;
 use crate::optimize::{Design, DesignSpace, FAILED_RUN_VIOLATION};
-use crate::problem::{Direction, InputError, Problem};
+use crate::problem::{Direction, InputError, Physics, Problem};
 use crate::simulate::{simulate, simulate_with, Options, SimError, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
@@ -98,6 +100,9 @@ pub struct ControlSpec {
     pub rule: RuleKind,
     /// Design evaluations of the search at most.
     pub max_evaluations: usize,
+    /// Under paper physics, the rule's peak with realistic physics (cavitating oil, air, end
+    /// stops) must stay within pmax too at every point, as in `optimize` (its real-oil check).
+    pub realistic_check: bool,
 }
 
 fn bad(field: &str, message: String) -> InputError {
@@ -401,17 +406,20 @@ pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluate
         .collect();
     let mut e = assess(spec, design, &points, runs, count.load(Ordering::Relaxed));
     if e.failure.is_none() {
-        let rule_runs: Vec<Result<Metrics, SimError>> = e
+        let rule_runs: Vec<(Result<Metrics, SimError>, Option<RealPeak>)> = e
             .points
             .par_iter()
             .map(|r| {
                 let at = r.landing.point;
                 let rule = e.rule(at.direction).expect("a rule per landed direction");
-                count.fetch_add(1, Ordering::Relaxed);
-                check_point(base, spec, design, rule, &at)
+                count.fetch_add(1 + usize::from(real_check(base, spec)), Ordering::Relaxed);
+                (
+                    check_point(base, spec, design, rule, &at),
+                    real_peak(base, spec, design, rule, &at),
+                )
             })
             .collect();
-        for (r, run) in e.points.iter().zip(rule_runs) {
+        for (r, (run, real)) in e.points.iter().zip(rule_runs) {
             e.violation += match run {
                 Ok(m) => {
                     let (_, target) = spec.move_of(r.landing.point.direction);
@@ -420,6 +428,11 @@ pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluate
                         + (error / spec.tolerance_m - 1.0).max(0.0)
                 }
                 Err(_) => FAILED_RUN_VIOLATION,
+            };
+            e.violation += match real {
+                Some(Ok(peak)) => (peak / spec.pmax_pa - 1.0).max(0.0),
+                Some(Err(_)) => FAILED_RUN_VIOLATION,
+                None => 0.0,
             };
         }
         e.simulations = count.into_inner();
@@ -512,6 +525,37 @@ pub struct Check {
     pub metrics: Metrics,
     /// Final position − target, m.
     pub error_m: f64,
+    /// Peak pressure of the same run with realistic physics, Pa (the real-oil check; `None`
+    /// when it is off or the run failed: see `real_failure`).
+    pub realistic_peak_pa: Option<f64>,
+    /// Why the realistic run failed, if it did.
+    #[serde(skip)]
+    pub real_failure: Option<SimError>,
+}
+
+/// The peak of a realistic-physics run and why it could not be had.
+pub type RealPeak = Result<f64, SimError>;
+
+/// Whether the real-oil check applies: asked for, and the problem's physics is the paper's.
+pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
+    spec.realistic_check && base.physics == Physics::Paper
+}
+
+/// The peak of `design` under `rule` at `at` with realistic physics, when the check applies.
+pub fn real_peak(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    rule: &SwitchOffRule,
+    at: &Point,
+) -> Option<RealPeak> {
+    real_check(base, spec).then(|| {
+        let mut p = point_problem(base, spec, design, at);
+        p.apply_physics(Physics::Realistic);
+        Ok(simulate_with(&p, &Options::default(), Some(rule))?
+            .metrics
+            .peak_pressure_pa)
+    })
 }
 
 /// Simulate `design` under `rule` at one point of the move in `rule`'s direction.
@@ -593,22 +637,29 @@ pub fn verify(
                 )
             }));
         }
-        let runs: Vec<(Point, bool, Result<Metrics, SimError>)> = at
+        type Run = (Point, bool, Result<Metrics, SimError>, Option<RealPeak>);
+        let runs: Vec<Run> = at
             .par_iter()
             .map(|&(pt, design_point)| {
                 let rule = best.rule(pt.direction).expect("a rule per direction");
-                count.fetch_add(1, Ordering::Relaxed);
+                count.fetch_add(1 + usize::from(real_check(base, spec)), Ordering::Relaxed);
                 (
                     pt,
                     design_point,
                     check_point(base, spec, &best.design, rule, &pt),
+                    real_peak(base, spec, &best.design, rule, &pt),
                 )
             })
             .collect();
         let mut checks = Vec::new();
         let mut failures = Vec::new();
         let mut outside = Vec::new();
-        for (pt, design_point, r) in runs {
+        for (pt, design_point, r, real) in runs {
+            let (realistic_peak_pa, real_failure) = match real {
+                Some(Ok(p)) => (Some(p), None),
+                Some(Err(e)) => (None, Some(e)),
+                None => (None, None),
+            };
             match r {
                 Ok(m) => {
                     let (_, target) = spec.move_of(pt.direction);
@@ -621,6 +672,8 @@ pub fn verify(
                         design_point,
                         metrics: m,
                         error_m,
+                        realistic_peak_pa,
+                        real_failure,
                     });
                 }
                 Err(e) => failures.push((pt, e)),
@@ -681,9 +734,12 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     spec.validate(base)?;
     let (mut best, evaluations, searched) = search::run(base, spec)?;
     let (checks, check_failures, checked) = verify(base, spec, &mut best);
-    let within = checks
-        .iter()
-        .all(|c| c.error_m.abs() <= spec.tolerance_m && c.metrics.peak_pressure_pa <= spec.pmax_pa);
+    let real = real_check(base, spec);
+    let within = checks.iter().all(|c| {
+        c.error_m.abs() <= spec.tolerance_m
+            && c.metrics.peak_pressure_pa <= spec.pmax_pa
+            && (!real || c.realistic_peak_pa.is_some_and(|p| p <= spec.pmax_pa))
+    });
     let constant_lead_enough = constant_lead_enough(spec, &best);
     let feasible = best.feasible() && within && check_failures.is_empty();
     Ok(ControlResult {
@@ -737,6 +793,7 @@ mod tests {
             space: DesignSpace { vars: vec![] },
             rule: RuleKind::SpeedTable,
             max_evaluations: 10,
+            realistic_check: true,
         };
         assert_eq!(spec.move_of(Direction::Extend), (0.1, 0.6));
         assert_eq!(spec.move_of(Direction::Retract), (0.6, 0.1));

@@ -258,8 +258,9 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
 /// The pressure edge of the design space: for each response time of a ladder of
 /// [`EDGE_STARTS`] across its bounds (or the problem's response time when it is not free),
 /// the largest opening whose peak stays within pmax at the heaviest load in the forward
-/// direction (the optimizer's baseline bisection, [`baseline_with`]), throttles open (at their
-/// upper bounds). The first is the optimizer's baseline itself. The simulations they took.
+/// direction (the optimizer's baseline bisection, [`baseline_with`]; with the real-oil check,
+/// the higher of the paper and the realistic peak), throttles open (at their upper bounds).
+/// The first is the optimizer's baseline itself. The simulations they took.
 fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
     let heaviest = Point {
         mass_kg: spec.mass_range().1,
@@ -267,6 +268,9 @@ fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
     };
     let mut p = super::point_problem(base, spec, &Design::of(base), &heaviest);
     p.params.switch_off_position = Some(spec.target_m);
+    let real = super::real_check(base, spec);
+    let mut p_real = p.clone();
+    p_real.apply_physics(crate::problem::Physics::Realistic);
     let rt_bounds = spec.space.bounds(Var::ResponseTime);
     let ladder: Vec<f64> = match rt_bounds {
         Some((lo, hi)) => (0..EDGE_STARTS)
@@ -279,14 +283,27 @@ fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
         .par_iter()
         .filter_map(|&rt| {
             let simulate = |d: &Design| {
+                let d = Design {
+                    response_time_s: rt,
+                    ..*d
+                };
                 runs.fetch_add(1, Ordering::Relaxed);
-                optimize::evaluate(
-                    &p,
-                    &Design {
-                        response_time_s: rt,
-                        ..*d
-                    },
-                )
+                let paper = optimize::evaluate(&p, &d);
+                if !real {
+                    return paper;
+                }
+                // With the real-oil check the edge is where the higher of the two peaks meets
+                // pmax.
+                runs.fetch_add(1, Ordering::Relaxed);
+                let realistic = optimize::evaluate(&p_real, &d);
+                let peak = |e: &optimize::Evaluation| {
+                    e.metrics().map_or(f64::INFINITY, |m| m.peak_pressure_pa)
+                };
+                if peak(&realistic) > peak(&paper) {
+                    realistic
+                } else {
+                    paper
+                }
             };
             let margin = spec.stroke_margin_m;
             let found = baseline_with(&simulate, spec.pmax_pa, margin, spec.space.opening_bounds());
