@@ -412,8 +412,9 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
 
 #[test]
 fn control_answer_passes_the_real_oil_check_unless_waived() {
-    // Issue 14 item 2: "peak <= pmax (and the realistic check, as in optimize)". Before the
-    // check, the answer's peak with realistic physics was 30.4 MPa at 57 kg (pmax 20.63 MPa).
+    // Issue 14 item 2: "peak <= pmax (and the realistic check, as in optimize)". Without the
+    // check the multi-start search's answer (opening 0.98 mm) has a peak of 30.4 MPa at 57 kg
+    // with realistic physics (pmax 20.63 MPa).
     let (dir, v) = control_case();
     let pmax = 20.63e6;
     let res = &v["results"];
@@ -441,12 +442,16 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
     ]);
     let v = json_of(&args);
     let res = &v["results"];
-    assert!(res["realistic_check"].as_str().unwrap().starts_with("waived"));
+    assert!(res["realistic_check"]
+        .as_str()
+        .unwrap()
+        .starts_with("waived"));
     assert!(res["points"][0]["realistic_peak_pressure_pa"].is_null());
     let mut args: Vec<&str> = CONTROL.to_vec();
     args.extend(["--free", "opening,response_time", "--allow-cavitation"]);
     let out = advisor().args(&args).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stdout).contains("real-oil check: waived (--allow-cavitation)"));
+    assert!(String::from_utf8_lossy(&out.stdout)
+        .contains("real-oil check: waived (--allow-cavitation)"));
 }
 
 #[test]
@@ -592,11 +597,13 @@ fn control_bad_input_exits_2_naming_the_flag() {
     ] {
         let path = dir.path().join("bad.json");
         std::fs::write(&path, text).unwrap();
+        let flag = format!("--rule {}", path.display());
         advisor()
             .args(["simulate", "--rule", path.to_str().unwrap()])
             .assert()
             .code(2)
-            .stderr(predicates::str::contains(needle));
+            .stderr(predicates::str::contains(needle))
+            .stderr(predicates::str::contains(flag));
     }
     let path = dir.path().join("good.json");
     std::fs::write(&path, good).unwrap();

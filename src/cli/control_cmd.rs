@@ -329,6 +329,7 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
         "error_m",
         "cycle_time_s",
         "peak_pressure_pa",
+        "realistic_peak_pressure_pa",
         "name",
         "value",
     ])?;
@@ -343,7 +344,7 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
         ("target_m", spec.target_m.to_string()),
         ("tolerance_m", spec.tolerance_m.to_string()),
     ] {
-        w.write_record(["design", "", "", "", "", "", "", "", "", name, &value])?;
+        w.write_record(["design", "", "", "", "", "", "", "", "", "", name, &value])?;
     }
     for (dir, rule) in &r.best.rules {
         for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
@@ -353,6 +354,7 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
                 "",
                 &v.to_string(),
                 &l.to_string(),
+                "",
                 "",
                 "",
                 "",
@@ -375,6 +377,7 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
             &c.error_m.to_string(),
             &c.metrics.cycle_time_s.to_string(),
             &c.metrics.peak_pressure_pa.to_string(),
+            &c.realistic_peak_pa.map_or(String::new(), |p| p.to_string()),
             "",
             "",
         ])?;
@@ -462,7 +465,11 @@ fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
     if !spec.realistic_check {
         return "waived (--allow-cavitation): realistic-physics peaks not checked".into();
     }
-    let peaks: Vec<f64> = r.checks.iter().filter_map(|c| c.realistic_peak_pa).collect();
+    let peaks: Vec<f64> = r
+        .checks
+        .iter()
+        .filter_map(|c| c.realistic_peak_pa)
+        .collect();
     if peaks.is_empty() && r.checks.iter().all(|c| c.real_failure.is_none()) {
         return "not needed (the physics is realistic already)".into();
     }
@@ -473,7 +480,11 @@ fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
         format_quantity(worst, Dim::Pressure),
         if worst <= spec.pmax_pa { "<=" } else { ">" },
         pmax,
-        if failed { "; a realistic run failed" } else { "" }
+        if failed {
+            "; a realistic run failed"
+        } else {
+            ""
+        }
     )
 }
 

@@ -29,7 +29,8 @@ fn rule_problem(
         ));
     }
     let text = files::read_input("--rule", path)?;
-    let file = RuleFile::parse(&text, &path.display().to_string())?;
+    // Every message on the file names the flag and the file.
+    let file = RuleFile::parse(&text, &format!("--rule {}", path.display()))?;
     let base = args.scenario.base()?;
     let direction = match &args.scenario.direction {
         Some(d) => Direction::from_name(d).ok_or_else(|| {

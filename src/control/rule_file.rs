@@ -123,7 +123,14 @@ impl RuleFile {
             ));
         }
         for (i, r) in f.rules.iter().enumerate() {
-            f.table(i, r)?;
+            f.table(i, r).map_err(|e| match e {
+                InputError::BadValue { at, field, message } => InputError::BadValue {
+                    at,
+                    field: format!("{origin}: {field}"),
+                    message,
+                },
+                other => other,
+            })?;
         }
         if f.rules.is_empty() {
             return Err(bad(&format!("{origin}: rules"), "has no table".into()));

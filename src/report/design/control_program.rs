@@ -50,8 +50,10 @@ fn design_section(i: &ProgramInput) -> Section {
                 s.masses_kg.len(),
                 s.directions.iter().map(|d| d.name()).collect::<Vec<_>>().join(" and "),
                 i.problem.physics_summary(),
-                if r.feasible {
-                    "Every checked point lands within the tolerance under pmax."
+                if r.feasible && s.realistic_check {
+                    "Every checked point lands within the tolerance under pmax, with realistic physics (cavitating oil, air, end stops) too."
+                } else if r.feasible {
+                    "Every checked point lands within the tolerance under pmax (the realistic-physics check waived)."
                 } else {
                     "No design met every limit: the closest one is shown."
                 }
@@ -207,6 +209,8 @@ fn points_section(i: &ProgramInput) -> Section {
                 fmt_distance(c.error_m),
                 fmt_time(c.metrics.cycle_time_s),
                 fmt_pressure(c.metrics.peak_pressure_pa),
+                c.realistic_peak_pa
+                    .map_or_else(|| "not checked".into(), fmt_pressure),
             ]
         })
         .collect();
@@ -221,6 +225,7 @@ fn points_section(i: &ProgramInput) -> Section {
                 "error",
                 "cycle time",
                 "peak pressure",
+                "peak, realistic physics",
             ],
             rows,
         )],
