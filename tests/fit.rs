@@ -287,6 +287,28 @@ fn fit_contour_is_drawn_or_refused() {
     fit(&[&one[..], &["--contour", "0.183s"]].concat())
         .code(2)
         .stderr(predicate::str::contains("heat map of a fit of 2 inputs"));
+    // a level the fitted surface never reaches draws no iso-line: the run says so (stderr and
+    // the figure's title) instead of leaving the reader looking for it
+    let two = [
+        "--response",
+        "peak_pressure_pa",
+        "--inputs",
+        "steady_speed_m_s,mass_kg",
+    ];
+    fit(&[&two[..], &["--contour", "95MPa"]].concat())
+        .success()
+        .stderr(predicate::str::contains(
+            "note: --contour 95 MPa: outside the fitted peak_pressure_pa over the data box",
+        ));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("no iso-line: p_max = 95"),
+        "the title does not name the missing level"
+    );
+    // a level inside it draws one, with no note
+    fit(&[&two[..], &["--contour", "20.63MPa"]].concat())
+        .success()
+        .stderr(predicate::str::contains("no iso-line").not());
     // the 1-input plot names the filtered mass
     fit(&one).success();
     let text = std::fs::read_to_string(&svg).unwrap();
@@ -461,8 +483,10 @@ fn bad_input_exits_2_naming_the_culprit() {
     };
     fit(FIGS, "peak_pressure_pa", "steady_speed_m_s,mas_kg", &[])
         .stderr(predicate::str::contains("'mas_kg'").and(predicate::str::contains("mass_kg")));
-    fit(FIGS, "peak_pressure_pa", "mass_kg", &["--degree", "7"])
-        .stderr(predicate::str::contains("--degree 7"));
+    fit(FIGS, "peak_pressure_pa", "mass_kg", &["--degree", "7"]).stderr(
+        predicate::str::contains("invalid value '7' for '--degree <N>'")
+            .and(predicate::str::contains("1..=4")),
+    );
     let small = write(
         dir.path(),
         "small.csv",

@@ -203,3 +203,75 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
     );
     assert!(!dir.path().join("h.json").exists());
 }
+
+#[test]
+fn counts_out_of_range_name_the_flag_and_the_range() {
+    for (args, flag, range) in [
+        (
+            &["optimize", "--pmax", "20MPa", "--samples", "-5"][..],
+            "--samples",
+            "0..=100000000",
+        ),
+        (
+            &["optimize", "--pmax", "20MPa", "--seed", "-1"][..],
+            "--seed",
+            "0..=18446744073709551615",
+        ),
+        (
+            &[
+                "control",
+                "--from",
+                "100mm",
+                "--target",
+                "600mm",
+                "--pmax",
+                "20MPa",
+                "--mass",
+                "17kg..57kg",
+                "--mass-points",
+                "1",
+            ][..],
+            "--mass-points",
+            "2..=1000",
+        ),
+        (
+            &[
+                "calibrate",
+                "--measured",
+                "m.csv",
+                "--free",
+                "dead_volume_a",
+                "--max-iterations",
+                "0",
+            ][..],
+            "--max-iterations",
+            "1..=10000",
+        ),
+        (
+            &[
+                "fit",
+                "--data",
+                "d.csv",
+                "--inputs",
+                "a",
+                "--response",
+                "b",
+                "--out",
+                "m.json",
+                "--degree",
+                "5",
+            ][..],
+            "--degree",
+            "1..=4",
+        ),
+    ] {
+        let o = advisor().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("expected a whole number in {range}")),
+            "{args:?}: {err}"
+        );
+    }
+}

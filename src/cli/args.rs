@@ -3,6 +3,7 @@
 
 use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
+use advisor::optimize::montecarlo::MAX_SHARDED_SAMPLES;
 use advisor::problem::{Direction, InputError, Problem, PAPER_TOML};
 use advisor::problem::{Physics, ResponseModel};
 use advisor::units::{parse_list, quote, Dim};
@@ -152,6 +153,7 @@ pub struct OptimizeArgs {
         long,
         value_name = "N",
         default_value_t = 0,
+        value_parser = count::<0, { MAX_SHARDED_SAMPLES as u64 }>,
         allow_hyphen_values = true
     )]
     pub samples: usize,
@@ -168,7 +170,7 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub allow_cavitation: bool,
     /// Seed of the space-filling sample (same seed, same answer bit for bit).
-    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1, value_parser = parse_seed, allow_hyphen_values = true)]
     pub seed: u64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
@@ -194,7 +196,7 @@ pub struct OptimizeArgs {
     pub tolerance: Option<String>,
     /// Masses of the --objective cycle-time envelope when --mass is a range without :COUNT
     /// (default 3).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_parser = count::<2, MAX_MASS_POINTS>, allow_hyphen_values = true)]
     pub mass_points: Option<usize>,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -219,6 +221,29 @@ fn direction_names(text: &str) -> Result<String, String> {
 /// this option" error names.
 pub fn first_given<'a>(given: &[(&'a str, bool)]) -> Option<&'a str> {
     given.iter().find(|(_, g)| *g).map(|(f, _)| *f)
+}
+
+/// Most masses of an envelope given as a range without `:COUNT` (`--mass-points`).
+pub const MAX_MASS_POINTS: u64 = 1000;
+
+/// A whole number in `lo..=hi`, or a message with the range (clap adds the flag; exit 2).
+/// clap's own `usize` parser says only "invalid digit found in string" for `-5`.
+fn whole(text: &str, lo: u64, hi: u64) -> Result<u64, String> {
+    match text.trim().parse::<u64>() {
+        Ok(n) if (lo..=hi).contains(&n) => Ok(n),
+        _ => Err(format!("expected a whole number in {lo}..={hi}")),
+    }
+}
+
+/// A count flag (`--samples`, `--mass-points`, ...) in `LO..=HI`.
+pub(super) fn count<const LO: u64, const HI: u64>(text: &str) -> Result<usize, String> {
+    // usize is 64 bits on every target the crate builds for (an FMU's linux64 among them).
+    whole(text, LO, HI).map(|n| n as usize)
+}
+
+/// `--seed`: any 64-bit whole number.
+pub(super) fn parse_seed(text: &str) -> Result<u64, String> {
+    whole(text, 0, u64::MAX)
 }
 
 /// `--shard I/N` (sweep, optimize), named in the message (clap adds the flag; exit 2).

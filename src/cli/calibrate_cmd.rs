@@ -3,7 +3,7 @@
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
-use super::args::{split_assignment, Format, ScenarioArgs};
+use super::args::{count, split_assignment, Format, ScenarioArgs};
 use super::error::CliError;
 use super::output::{design_json, header};
 use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
@@ -16,6 +16,9 @@ use clap::Args;
 use serde_json::{json, Map};
 use std::fmt::Write;
 use std::path::PathBuf;
+
+/// Levenberg–Marquardt iterations at most (`--max-iterations`).
+const MAX_ITERATIONS: u64 = 10_000;
 
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
@@ -34,7 +37,7 @@ pub struct CalibrateArgs {
     )]
     pub bounds: Vec<String>,
     /// Largest number of Levenberg–Marquardt iterations.
-    #[arg(long, default_value_t = 40, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 40, value_parser = count::<1, MAX_ITERATIONS>, allow_hyphen_values = true)]
     pub max_iterations: usize,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -77,11 +80,6 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
         .map(|b| parse_bounds(b))
         .collect::<Result<Vec<_>, _>>()?;
     let free = free_params(&problem, &names, &bounds)?;
-    if args.max_iterations == 0 {
-        return Err(CliError::Usage(
-            "--max-iterations must be at least 1".into(),
-        ));
-    }
     let measured = read_measured(&args.measured)?;
     let settings = Settings {
         max_iterations: args.max_iterations,

@@ -2,7 +2,7 @@
 //! every load of an envelope (issue 14); table or JSON, the rule file (`--out` JSON or CSV) and
 //! the Structured Text block (`--out-st`).
 
-use super::args::{Format, ScenarioArgs};
+use super::args::{count, Format, ScenarioArgs, MAX_MASS_POINTS};
 use super::error::CliError;
 use super::optimize_cmd::design_space_of;
 use super::{files, report_files};
@@ -22,6 +22,8 @@ use std::path::PathBuf;
 pub const DEFAULT_MASS_POINTS: usize = 3;
 /// Design evaluations of the search by default.
 pub const DEFAULT_MAX_EVALUATIONS: usize = 120;
+/// Design evaluations of the search at most (`--max-evaluations`).
+pub const MAX_EVALUATIONS: u64 = 100_000;
 
 #[derive(Debug, Args)]
 pub struct ControlArgs {
@@ -49,10 +51,10 @@ pub struct ControlArgs {
     #[arg(long, value_name = "NAME,NAME...", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Masses of the envelope when --mass is a range without :COUNT.
-    #[arg(long, default_value_t = DEFAULT_MASS_POINTS, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DEFAULT_MASS_POINTS, value_parser = count::<2, MAX_MASS_POINTS>, allow_hyphen_values = true)]
     pub mass_points: usize,
     /// Design evaluations of the search at most (each simulates every envelope point).
-    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS, value_parser = count::<1, MAX_EVALUATIONS>, allow_hyphen_values = true)]
     pub max_evaluations: usize,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]

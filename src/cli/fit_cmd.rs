@@ -5,7 +5,7 @@
 //! `predict` evaluates every model of a file at `--at`, or answers an inverse question
 //! (`--solve-for COL --max|--min --subject-to RESP<=Q`) by bracketing on the surrogate.
 
-use super::args::Format;
+use super::args::{count, Format};
 use super::error::CliError;
 use super::files;
 use super::spelling::FLAGS;
@@ -16,7 +16,10 @@ use advisor::spelling::Describe;
 use advisor::surrogate::{
     self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };
-use advisor::units::parse_quantity;
+use advisor::units::{format_quantity, parse_quantity};
+
+/// Cells per side of the fitted-surface heat map (`--plot` of a 2-input fit).
+const SURFACE_CELLS: usize = 15;
 use clap::{Args, ValueEnum};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -60,7 +63,7 @@ pub struct FitArgs {
     #[arg(long, value_enum, default_value_t = FamilyArg::Auto, allow_hyphen_values = true)]
     pub family: FamilyArg,
     /// Polynomial total degree 1-4 (implies --family poly); default: chosen by cross-validation.
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", value_parser = count::<1, 4>, allow_hyphen_values = true)]
     pub degree: Option<usize>,
     /// Fit in log variables: ln y against ln x (a power-law surface).
     #[arg(long)]
@@ -288,11 +291,24 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
                     &plot::curve_svg(&model, &data, &filters).map_err(draw)?,
                 )?,
                 2 => {
+                    let level = levels.get(k).copied();
                     write(
                         "--plot",
                         &p,
-                        &plot::surface_svg(&model, 15, levels.get(k).copied()).map_err(draw)?,
+                        &plot::surface_svg(&model, SURFACE_CELLS, level).map_err(draw)?,
                     )?;
+                    if let Some((lo, hi)) =
+                        level.and_then(|l| plot::contour_outside(&model, SURFACE_CELLS, l))
+                    {
+                        let d = column_dim(response);
+                        eprintln!(
+                            "note: --contour {}: outside the fitted {response} over the data box ({} to {}), so {} has no iso-line",
+                            format_quantity(level.unwrap_or_default(), d),
+                            format_quantity(lo, d),
+                            format_quantity(hi, d),
+                            p.display()
+                        );
+                    }
                     let s = with_suffix(&p, "slices");
                     write(
                         "--plot",
@@ -451,10 +467,9 @@ fn table(j: &serde_json::Value) -> String {
         if let Some(obj) = j.get(key).and_then(|v| v.as_object()) {
             for (k, v) in obj {
                 // A number in the unit its column names (`peak_pressure_pa` in MPa), not 17 digits.
-                let shown = v.as_f64().map_or_else(
-                    || v.to_string(),
-                    |x| advisor::units::format_quantity(x, column_dim(k)),
-                );
+                let shown = v
+                    .as_f64()
+                    .map_or_else(|| v.to_string(), |x| format_quantity(x, column_dim(k)));
                 s.push_str(&format!("{key:<11} {k:<24} {shown}\n"));
             }
         }

@@ -117,8 +117,38 @@ pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     panels_svg(&[panel], 1000, 560)
 }
 
+/// The fitted surface on `cells` × `cells` points spanning the box: both axes and the
+/// predictions (SI), one row per value of the second input.
+fn surface_grid(model: &Model, cells: usize) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    let axis = |i: &Input| -> Vec<f64> {
+        (0..cells)
+            .map(|k| i.min + (i.max - i.min) * k as f64 / (cells - 1).max(1) as f64)
+            .collect()
+    };
+    let (xs, ys) = (axis(&model.inputs[0]), axis(&model.inputs[1]));
+    let z = ys
+        .iter()
+        .map(|&y| xs.iter().map(|&x| model.predict(&[x, y])).collect())
+        .collect();
+    (xs, ys, z)
+}
+
+/// The range `(min, max)` (SI) of the surface [`surface_svg`] draws on `cells` × `cells`
+/// points, when the contour `level` lies outside it, so that no iso-line can be drawn.
+pub fn contour_outside(model: &Model, cells: usize, level: f64) -> Option<(f64, f64)> {
+    let (_, _, z) = surface_grid(model, cells);
+    let (lo, hi) = z
+        .iter()
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    (!(lo..=hi).contains(&level)).then_some((lo, hi))
+}
+
 /// Two inputs: heat map of the fitted surface on `cells` × `cells` points spanning the box
-/// (values printed in the cells), with the optional contour `level` (SI).
+/// (values printed in the cells), with the optional contour `level` (SI); a level outside the
+/// surface's range is named in the title, as no iso-line shows it.
 pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<String, PlotError> {
     let (a, b) = (&model.inputs[0], &model.inputs[1]);
     let (dx, dy, dz) = (
@@ -126,27 +156,26 @@ pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<St
         display(&b.name),
         display(&model.response.name),
     );
-    let axis = |i: &Input| -> Vec<f64> {
-        (0..cells)
-            .map(|k| i.min + (i.max - i.min) * k as f64 / (cells - 1).max(1) as f64)
-            .collect()
-    };
-    let (xs, ys) = (axis(a), axis(b));
-    let z = ys
-        .iter()
-        .map(|&y| {
-            xs.iter()
-                .map(|&x| model.predict(&[x, y]) * dz.scale)
-                .collect()
-        })
+    let (xs, ys, z) = surface_grid(model, cells);
+    let z: Vec<Vec<f64>> = z
+        .into_iter()
+        .map(|row| row.into_iter().map(|v| v * dz.scale).collect())
         .collect();
     let value_format: fn(f64) -> String = if dz.unit == "MPa" {
         |v| format!("{v:.1}")
     } else {
         |v| format!("{v:.3}")
     };
+    let outside = level.filter(|&l| contour_outside(model, cells, l).is_some());
     let g = Grid {
-        title: format!("fitted surface: {}", title(model)),
+        title: match outside {
+            None => format!("fitted surface: {}", title(model)),
+            Some(l) => format!(
+                "fitted surface: {} (no iso-line: {} is outside it)",
+                title(model),
+                dz.legend(l)
+            ),
+        },
         x_label: dx.axis(),
         y_label: dy.axis(),
         value_label: dz.axis(),
