@@ -456,10 +456,8 @@ impl<'f> Solver<&'f Fit<'f>, FitState> for LevenbergMarquardt<'_> {
 /// A simulation error raised inside argmin's executor, back as itself. The solver raises no
 /// other error of its own but a start without parameters, which `calibrate` rules out.
 fn sim_error(e: ArgminError) -> SimError {
-    e.downcast::<SimError>().unwrap_or(SimError::Solver {
-        time_s: 0.0,
-        reason: "the calibration's solver failed",
-    })
+    e.downcast::<SimError>()
+        .unwrap_or(SimError::solver(0.0, "the calibration's solver failed"))
 }
 
 /// Fit `free` to `measured`, starting from the problem's values (clamped into the bounds).

@@ -23,6 +23,7 @@
 
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
+use crate::model::end_stop::Contact;
 use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{Direction, InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
@@ -74,13 +75,55 @@ pub enum SimError {
     },
     /// A numerical failure of the integrator on valid input: a defect of the solver, not a
     /// property of the design (rare: tests/full_range.rs measures how rare).
-    #[error("the solver failed at t = {time_s:.6} s ({reason}): a numerical failure, not a result for this design; try a tighter tolerance (rtol = 1e-8) or the other method (method = trbdf2, or rodas4)")]
-    Solver { time_s: f64, reason: &'static str },
+    #[error("the solver failed at t = {time_s:.6} s ({reason}): a numerical failure, not a result for this design; try a tighter tolerance (rtol = 1e-8) or the other method (method = trbdf2, or rodas4){}", stop_advice(*on_stop_damping_ratio, *stop_damping_n_s_m))]
+    Solver {
+        time_s: f64,
+        reason: &'static str,
+        /// The damping ratio `c/(2·√(k·m))` of the end stop the rod was pressed on when the
+        /// integrator failed, when below [`LIGHT_STOP_DAMPING_RATIO`]: an almost undamped stiff
+        /// contact rings at `√(k/m)` and the integrator must follow every cycle.
+        on_stop_damping_ratio: Option<f64>,
+        /// The stop damping that gives [`SUGGESTED_STOP_DAMPING_RATIO`], N·s/m (with the above).
+        stop_damping_n_s_m: f64,
+    },
     #[error(transparent)]
     Input(#[from] InputError),
 }
 
+/// Below this damping ratio an end stop the solver failed on is named in the message: its
+/// contact rings for many cycles (measured: a 3e12 N/m stop on 47 kg, undamped, exhausts the
+/// step budget at rtol 1e-6; 1e4 N·s/m, ratio 4e-4, runs in 25 000 steps).
+pub const LIGHT_STOP_DAMPING_RATIO: f64 = 1e-3;
+
+/// The damping ratio the message suggests for such a stop (1 % of critical).
+pub const SUGGESTED_STOP_DAMPING_RATIO: f64 = 0.01;
+
+/// The advice of a solver failure on an almost undamped end stop (empty otherwise).
+fn stop_advice(ratio: Option<f64>, suggested_n_s_m: f64) -> String {
+    ratio.map_or_else(String::new, |r| {
+        let how = if r > 0.0 {
+            format!("damping ratio {r:.1e}")
+        } else {
+            "undamped".into()
+        };
+        format!(
+            ", or damp the end stop the rod rings on ({how}): end_stop_damping = {} N*s/m is 1 % of critical",
+            crate::units::format_significant(suggested_n_s_m, 2, 4)
+        )
+    })
+}
+
 impl SimError {
+    /// A solver failure at `time_s` with no end stop to blame.
+    pub fn solver(time_s: f64, reason: &'static str) -> Self {
+        Self::Solver {
+            time_s,
+            reason,
+            on_stop_damping_ratio: None,
+            stop_damping_n_s_m: 0.0,
+        }
+    }
+
     /// True when the run failed physically (end of stroke) rather than numerically.
     pub fn is_physical(&self) -> bool {
         matches!(
@@ -654,7 +697,7 @@ fn integrate_phase_until(
                 }
             },
         );
-        let failed = |time_s, reason| Err(SimError::Solver { time_s, reason });
+        let failed = |time_s, reason| Err(solver_failure(actuator, &switches, time_s, reason));
         match out.status {
             Status::Finished => return Ok(out),
             Status::Stopped { .. } => match (stroke_hit, event) {
@@ -676,6 +719,30 @@ fn integrate_phase_until(
             Status::TooManySteps { t } => return failed(t, "too many steps"),
             Status::NonFinite { t } => return failed(t, "non-finite right-hand side"),
         }
+    }
+}
+
+/// A solver failure at `time_s` on the switches `sw`, naming the end stop the rod was on when
+/// that stop is almost undamped.
+fn solver_failure(
+    actuator: &Actuator,
+    sw: &Switches,
+    time_s: f64,
+    reason: &'static str,
+) -> SimError {
+    let on_stop = matches!(sw.contact, Contact::Retracted | Contact::Extended);
+    match actuator.end_stops {
+        Some(s) if on_stop => {
+            let critical = 2.0 * (s.stiffness_n_m * actuator.mass_kg).sqrt();
+            let ratio = s.damping_n_s_m / critical;
+            SimError::Solver {
+                time_s,
+                reason,
+                on_stop_damping_ratio: (ratio < LIGHT_STOP_DAMPING_RATIO).then_some(ratio),
+                stop_damping_n_s_m: SUGGESTED_STOP_DAMPING_RATIO * critical,
+            }
+        }
+        _ => SimError::solver(time_s, reason),
     }
 }
 

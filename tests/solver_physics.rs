@@ -84,6 +84,25 @@ fn a_solver_failure_says_so_with_its_own_exit_status() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["error"]["exit_code"], 3, "{v}");
     metrics_of(&[&stiff[..], &["--set", "rtol=1e-8"]].concat());
+    // The rod was on the undamped stop when it failed: the message names the stop and a
+    // damping of 1 % of critical, 2·√(k·m)/100 for the paper's mass, and that damping runs.
+    assert!(
+        err.contains("damp the end stop the rod rings on (undamped)"),
+        "{err}"
+    );
+    let mass_kg = json_of(&["simulate", "--format", "json"])["inputs"]["mass_kg"]
+        .as_f64()
+        .unwrap();
+    let suggested = err
+        .split("end_stop_damping = ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .expect("a suggested damping");
+    let c: f64 = suggested.parse().unwrap();
+    let expect = 0.02 * (3e12 * mass_kg).sqrt();
+    assert!((c - expect).abs() <= 0.05 * expect, "{c} vs {expect}");
+    let damping = format!("end_stop_damping={suggested}");
+    metrics_of(&[&stiff[..], &["--set", &damping]].concat());
 }
 
 #[test]
