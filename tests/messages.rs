@@ -122,7 +122,7 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
     let good: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     type Edit = fn(&mut serde_json::Value);
-    let edits: [(&str, Edit, &str); 4] = [
+    let edits: [(&str, Edit, &str); 5] = [
         (
             "scale",
             |m| {
@@ -154,7 +154,20 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
                     *c = serde_json::json!(1.7e308);
                 }
             },
-            "no finite value",
+            "gives inf at this point",
+        ),
+        (
+            "absurd",
+            |m| {
+                // Finite, but no fit to measurable data predicts 1e300 Pa.
+                for c in m["models"][0]["surface"]["coefficients"]
+                    .as_array_mut()
+                    .unwrap()
+                {
+                    *c = serde_json::json!(1e300);
+                }
+            },
+            "beyond any measurable value",
         ),
     ];
     for (name, edit, needle) in edits {

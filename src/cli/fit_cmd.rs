@@ -17,6 +17,7 @@ use advisor::surrogate::{
     self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
 };
 use advisor::units::{format_quantity, parse_quantity};
+use advisor::validate::measured::MAX_MEASURED_SI;
 
 /// Cells per side of the fitted-surface heat map (`--plot` of a 2-input fit).
 const SURFACE_CELLS: usize = 15;
@@ -432,11 +433,12 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
             for m in &models {
                 let (x, w) = m.point(&at).map_err(usage)?;
                 let y = m.predict(&x);
-                if !y.is_finite() {
-                    // A hand-edited or damaged model (huge coefficients): no number to give.
+                if !(y.is_finite() && y.abs() <= MAX_MEASURED_SI) {
+                    // A hand-edited or damaged model (huge coefficients): no number to give, as
+                    // nothing fitted to measurable data predicts beyond what can be measured.
                     return Err(CliError::Usage(format!(
-                        "{}: the model of '{}' gives no finite value at this point (the model file \
-                         is damaged: fit it again)",
+                        "{}: the model of '{}' gives {y:e} at this point, beyond any measurable \
+                         value (at most {MAX_MEASURED_SI:e} in SI units): the model file is damaged, fit it again",
                         args.model
                             .iter()
                             .map(|p| p.display().to_string())
