@@ -25,9 +25,23 @@ fn array(values: &[f64]) -> String {
     )
 }
 
-/// The Structured Text of `file`'s rules.
+/// The Structured Text of `file`'s rules: the header comment, the declarations, the tables, the
+/// start of a move and the cyclic switch-off.
 pub fn structured_text(file: &RuleFile) -> String {
     let mut s = String::new();
+    header(&mut s, file);
+    let _ = writeln!(s, "FUNCTION_BLOCK {BLOCK_NAME}");
+    s.push_str(DECLARATIONS);
+    let has = |d: Direction| file.rules.iter().any(|r| r.direction == d);
+    tables(&mut s, file);
+    start_of_move(&mut s, has(Direction::Extend), has(Direction::Retract));
+    switch_off(&mut s, has(Direction::Extend), has(Direction::Retract));
+    let _ = writeln!(s, "END_FUNCTION_BLOCK");
+    s
+}
+
+/// The comment above the block: the design, the move and the envelope the rule is proven for.
+fn header(s: &mut String, file: &RuleFile) {
     let d = &file.design;
     let opt = |a: Option<f64>| a.map_or("none".to_string(), |a| format!("{:.3} mm2", a * 1e6));
     let _ = writeln!(
@@ -58,64 +72,45 @@ pub fn structured_text(file: &RuleFile) -> String {
             .collect::<Vec<_>>()
             .join(" and ")
     );
-    let _ = writeln!(
-        s,
-        "   Lead = distance before the target at which the valve is switched off, read from the"
-    );
-    let _ = writeln!(
-        s,
-        "   table by linear interpolation in the measured speed (constant beyond its ends). *)"
-    );
-    let _ = writeln!(s, "FUNCTION_BLOCK {BLOCK_NAME}");
-    let _ = writeln!(s, "VAR_INPUT");
-    let _ = writeln!(
-        s,
-        "    Start : BOOL;            (* rising edge: start a move to Target_mm *)"
-    );
-    let _ = writeln!(
-        s,
-        "    Position_mm : REAL;      (* rod position from the cap end, mm *)"
-    );
-    let _ = writeln!(
-        s,
-        "    Speed_mm_s : REAL;       (* rod speed, mm/s (sign ignored) *)"
-    );
-    let _ = writeln!(
-        s,
-        "    Target_mm : REAL;        (* target position from the cap end, mm *)"
-    );
-    let _ = writeln!(s, "    CycleTime_ms : REAL;     (* task cycle time, ms: half a cycle of travel is added to the lead *)");
-    let _ = writeln!(s, "END_VAR");
-    let _ = writeln!(s, "VAR_OUTPUT");
-    let _ = writeln!(s, "    Valve : INT;             (* valve command: 1 extend (P->A, B->T), -1 retract (P->B, A->T), 0 centre (all ports closed) *)");
-    let _ = writeln!(s, "    Busy : BOOL;             (* a move is under way *)");
-    let _ = writeln!(
-        s,
-        "    Error : BOOL;            (* no table for the direction of the requested move *)"
-    );
-    let _ = writeln!(s, "    Lead_mm : REAL;          (* lead in force, mm *)");
-    let _ = writeln!(s, "END_VAR");
-    let _ = writeln!(s, "VAR");
-    let _ = writeln!(s, "    StartPrev : BOOL;");
-    let _ = writeln!(s, "    Extending : BOOL;");
-    let _ = writeln!(
-        s,
-        "    ToGo_mm : REAL;          (* distance still to go, mm *)"
-    );
-    let _ = writeln!(s, "    v : REAL;                (* |speed|, mm/s *)");
-    let _ = writeln!(s, "    i : INT;");
-    let _ = writeln!(s, "END_VAR");
+    s.push_str(HEADER_LEAD);
+}
+
+/// How the header explains the lead.
+const HEADER_LEAD: &str =
+    "   Lead = distance before the target at which the valve is switched off, read from the
+   table by linear interpolation in the measured speed (constant beyond its ends). *)
+";
+
+/// The block's inputs, outputs and local variables.
+const DECLARATIONS: &str = "VAR_INPUT
+    Start : BOOL;            (* rising edge: start a move to Target_mm *)
+    Position_mm : REAL;      (* rod position from the cap end, mm *)
+    Speed_mm_s : REAL;       (* rod speed, mm/s (sign ignored) *)
+    Target_mm : REAL;        (* target position from the cap end, mm *)
+    CycleTime_ms : REAL;     (* task cycle time, ms: half a cycle of travel is added to the lead *)
+END_VAR
+VAR_OUTPUT
+    Valve : INT;             (* valve command: 1 extend (P->A, B->T), -1 retract (P->B, A->T), 0 centre (all ports closed) *)
+    Busy : BOOL;             (* a move is under way *)
+    Error : BOOL;            (* no table for the direction of the requested move *)
+    Lead_mm : REAL;          (* lead in force, mm *)
+END_VAR
+VAR
+    StartPrev : BOOL;
+    Extending : BOOL;
+    ToGo_mm : REAL;          (* distance still to go, mm *)
+    v : REAL;                (* |speed|, mm/s *)
+    i : INT;
+END_VAR
+";
+
+/// The constant tables, speed (mm/s) to lead (mm), of each direction that has a rule.
+fn tables(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "VAR CONSTANT");
-    let tables: Vec<(Direction, &str)> = [(Direction::Extend, "EXT"), (Direction::Retract, "RET")]
-        .into_iter()
-        .filter(|(d, _)| file.rules.iter().any(|r| r.direction == *d))
-        .collect();
-    for &(dir, tag) in &tables {
-        let r = file
-            .rules
-            .iter()
-            .find(|r| r.direction == dir)
-            .expect("filtered");
+    for (dir, tag) in [(Direction::Extend, "EXT"), (Direction::Retract, "RET")] {
+        let Some(r) = file.rules.iter().find(|r| r.direction == dir) else {
+            continue;
+        };
         let _ = writeln!(
             s,
             "    (* {} table: speed (mm/s) -> lead (mm) *)",
@@ -127,73 +122,79 @@ pub fn structured_text(file: &RuleFile) -> String {
     }
     let _ = writeln!(s, "END_VAR");
     let _ = writeln!(s);
+}
+
+/// A rising edge of Start begins a move; a direction without a table is an error.
+fn start_of_move(s: &mut String, extend: bool, retract: bool) {
     let _ = writeln!(
         s,
         "(* A rising edge of Start begins a move towards Target_mm. *)"
     );
     let _ = writeln!(s, "IF Start AND NOT StartPrev AND NOT Busy THEN");
     let _ = writeln!(s, "    Extending := Target_mm > Position_mm;");
-    let has = |d| tables.iter().any(|t| t.0 == d);
-    let _ = writeln!(
-        s,
-        "    Error := {};",
-        match (has(Direction::Extend), has(Direction::Retract)) {
-            (true, true) => "FALSE".to_string(),
-            (true, false) => "NOT Extending".to_string(),
-            (false, true) => "Extending".to_string(),
-            (false, false) => "TRUE".to_string(),
-        }
-    );
+    let error = match (extend, retract) {
+        (true, true) => "FALSE",
+        (true, false) => "NOT Extending",
+        (false, true) => "Extending",
+        (false, false) => "TRUE",
+    };
+    let _ = writeln!(s, "    Error := {error};");
     let _ = writeln!(s, "    Busy := NOT Error;");
     let _ = writeln!(s, "END_IF;");
     let _ = writeln!(s, "StartPrev := Start;");
     let _ = writeln!(s);
+}
+
+/// The lead at the measured speed from table `tag`: linear between its points.
+fn lookup(s: &mut String, tag: &str, indent: &str) {
+    let _ = writeln!(
+        s,
+        "{indent}(* lead at v: linear between table points, the end values beyond *)"
+    );
+    let _ = writeln!(s, "{indent}Lead_mm := {tag}_LEAD_MM[1];");
+    let _ = writeln!(s, "{indent}FOR i := 1 TO {tag}_N - 1 DO");
+    let _ = writeln!(s, "{indent}    IF v >= {tag}_SPEED_MM_S[i + 1] THEN");
+    let _ = writeln!(s, "{indent}        Lead_mm := {tag}_LEAD_MM[i + 1];");
+    let _ = writeln!(s, "{indent}    ELSIF v > {tag}_SPEED_MM_S[i] THEN");
+    let _ = writeln!(
+        s,
+        "{indent}        Lead_mm := {tag}_LEAD_MM[i] + ({tag}_LEAD_MM[i + 1] - {tag}_LEAD_MM[i])"
+    );
+    let _ = writeln!(s, "{indent}            * (v - {tag}_SPEED_MM_S[i]) / ({tag}_SPEED_MM_S[i + 1] - {tag}_SPEED_MM_S[i]);");
+    let _ = writeln!(s, "{indent}    END_IF;");
+    let _ = writeln!(s, "{indent}END_FOR;");
+}
+
+/// The cyclic part: the distance to go, the lead of the move's direction, and the switch-off
+/// half a cycle early.
+fn switch_off(s: &mut String, extend: bool, retract: bool) {
     let _ = writeln!(s, "IF Busy THEN");
     let _ = writeln!(s, "    v := ABS(Speed_mm_s);");
-    let lookup = |s: &mut String, tag: &str, indent: &str| {
-        let _ = writeln!(
-            s,
-            "{indent}(* lead at v: linear between table points, the end values beyond *)"
-        );
-        let _ = writeln!(s, "{indent}Lead_mm := {tag}_LEAD_MM[1];");
-        let _ = writeln!(s, "{indent}FOR i := 1 TO {tag}_N - 1 DO");
-        let _ = writeln!(s, "{indent}    IF v >= {tag}_SPEED_MM_S[i + 1] THEN");
-        let _ = writeln!(s, "{indent}        Lead_mm := {tag}_LEAD_MM[i + 1];");
-        let _ = writeln!(s, "{indent}    ELSIF v > {tag}_SPEED_MM_S[i] THEN");
-        let _ = writeln!(s, "{indent}        Lead_mm := {tag}_LEAD_MM[i] + ({tag}_LEAD_MM[i + 1] - {tag}_LEAD_MM[i])");
-        let _ = writeln!(s, "{indent}            * (v - {tag}_SPEED_MM_S[i]) / ({tag}_SPEED_MM_S[i + 1] - {tag}_SPEED_MM_S[i]);");
-        let _ = writeln!(s, "{indent}    END_IF;");
-        let _ = writeln!(s, "{indent}END_FOR;");
-    };
     let _ = writeln!(s, "    IF Extending THEN");
     let _ = writeln!(s, "        ToGo_mm := Target_mm - Position_mm;");
-    if has(Direction::Extend) {
-        lookup(&mut s, "EXT", "        ");
+    if extend {
+        lookup(s, "EXT", "        ");
     }
     let _ = writeln!(s, "    ELSE");
     let _ = writeln!(s, "        ToGo_mm := Position_mm - Target_mm;");
-    if has(Direction::Retract) {
-        lookup(&mut s, "RET", "        ");
+    if retract {
+        lookup(s, "RET", "        ");
     }
-    let _ = writeln!(s, "    END_IF;");
-    let _ = writeln!(
-        s,
-        "    (* switch off half a cycle early: the crossing is seen up to one cycle late *)"
-    );
-    let _ = writeln!(
-        s,
-        "    IF ToGo_mm <= Lead_mm + v * CycleTime_ms * 0.0005 THEN"
-    );
-    let _ = writeln!(s, "        Valve := 0;");
-    let _ = writeln!(s, "        Busy := FALSE;");
-    let _ = writeln!(s, "    ELSIF Extending THEN");
-    let _ = writeln!(s, "        Valve := 1;");
-    let _ = writeln!(s, "    ELSE");
-    let _ = writeln!(s, "        Valve := -1;");
-    let _ = writeln!(s, "    END_IF;");
-    let _ = writeln!(s, "ELSE");
-    let _ = writeln!(s, "    Valve := 0;");
-    let _ = writeln!(s, "END_IF;");
-    let _ = writeln!(s, "END_FUNCTION_BLOCK");
-    s
+    s.push_str(SWITCH_OFF);
 }
+
+/// The switch-off test and the valve command, closing the cyclic part.
+const SWITCH_OFF: &str = "    END_IF;
+    (* switch off half a cycle early: the crossing is seen up to one cycle late *)
+    IF ToGo_mm <= Lead_mm + v * CycleTime_ms * 0.0005 THEN
+        Valve := 0;
+        Busy := FALSE;
+    ELSIF Extending THEN
+        Valve := 1;
+    ELSE
+        Valve := -1;
+    END_IF;
+ELSE
+    Valve := 0;
+END_IF;
+";

@@ -1,0 +1,165 @@
+//! Fragility (step 4 of [`super`]): braking time and peak over the envelope at ±1 % of each
+//! free variable (±0.5 ms of the response time); among the designs found near the best, the one
+//! with the smallest spread is recommended.
+
+use super::points::{design_points, design_worst, offenders};
+use super::{Ctx, Robustness};
+use super::{FRAGILITY_RESPONSE_TIME_STEP_S, FRAGILITY_STEP, NEAR_BEST_FRACTION};
+use crate::metrics::Metrics;
+use crate::optimize::envelope::Envelope;
+use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, Settings, Var};
+use rayon::prelude::*;
+
+/// Encoded (unit-box) distance in some variable above which two designs are distinct
+/// candidates.
+const DISTINCT_CANDIDATE: f64 = 0.02;
+
+/// The fragility of `d` over `env`'s points: ±step of each free variable.
+fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Robustness> {
+    let m0 = center.metrics()?;
+    let d = center.design;
+    let mut neighbours = Vec::new();
+    for &(var, lo, _) in &s.space.vars {
+        let Some(x) = d.get(var) else { continue };
+        let step = if var == Var::ResponseTime {
+            FRAGILITY_RESPONSE_TIME_STEP_S
+        } else {
+            FRAGILITY_STEP * x
+        };
+        for sign in [-1.0, 1.0] {
+            let mut n = d;
+            let v = x + sign * step;
+            n.set(
+                var,
+                if var == Var::ResponseTime {
+                    v.max(0.0)
+                } else {
+                    v.max(lo.min(x) * 0.5)
+                },
+            );
+            neighbours.push(n);
+        }
+    }
+    let evals: Vec<Evaluation> = neighbours.par_iter().map(|n| env.evaluate(n)).collect();
+    let mut lo = m0.braking_time_s;
+    let mut hi = m0.braking_time_s;
+    let mut peak = m0.peak_pressure_pa;
+    for e in &evals {
+        match e.metrics() {
+            Some(m) => {
+                lo = lo.min(m.braking_time_s);
+                hi = hi.max(m.braking_time_s);
+                peak = peak.max(m.peak_pressure_pa);
+            }
+            None => hi = f64::INFINITY,
+        }
+    }
+    Some(Robustness {
+        braking_time_s: m0.braking_time_s,
+        braking_time_spread_s: hi - lo,
+        worst_braking_time_s: hi,
+        worst_peak_pressure_pa: peak,
+        neighbours: evals.len(),
+        candidates: 1,
+    })
+}
+
+/// The designs the search found near the best (within [`NEAR_BEST_FRACTION`] by the
+/// objective, feasible and distinct), the best first, at most
+/// [`super::RobustSettings::fragility_candidates`]; `active` holds the points searched on.
+fn candidates(
+    ctx: &Ctx,
+    active: &Envelope,
+    r: &OptimizeResult,
+    seen: &[Evaluation],
+) -> Vec<Evaluation> {
+    let s = ctx.s;
+    let best_bt = r.best.metrics().map_or(f64::INFINITY, |m| m.braking_time_s);
+    let best_speed = r.best.metrics().map_or(0.0, |m| m.steady_speed_m_s.abs());
+    let mut cands: Vec<Evaluation> = vec![active.evaluate(&r.best.design)];
+    for e in seen {
+        if cands.len() >= ctx.rs.fragility_candidates {
+            break;
+        }
+        // Near the best by the objective: braking time, or speed for the speed objective.
+        let near = |m: Metrics| match s.objective {
+            Objective::BrakingTime => m.braking_time_s <= best_bt * (1.0 + NEAR_BEST_FRACTION),
+            Objective::Speed => m.steady_speed_m_s.abs() >= best_speed * (1.0 - NEAR_BEST_FRACTION),
+        };
+        let ok = r.limits.violation(e) == 0.0 && e.metrics().is_some_and(near);
+        let distinct = cands.iter().all(|c| {
+            let (u, v) = (
+                s.space.encode(&vals(&c.design, s)),
+                s.space.encode(&vals(&e.design, s)),
+            );
+            u.iter()
+                .zip(&v)
+                .any(|(a, b)| (a - b).abs() > DISTINCT_CANDIDATE)
+        });
+        if ok && distinct {
+            cands.push(e.clone());
+        }
+    }
+    cands
+}
+
+/// Step 4: the least fragile of the candidates (on the `active` points of `check`) replaces
+/// `r`'s best when it meets every limit at every checked point (`all` then its evaluations);
+/// returns the recommended design's fragility over every design point.
+pub(super) fn least_fragile(
+    ctx: &mut Ctx,
+    check: &Envelope,
+    active: &[usize],
+    r: &mut OptimizeResult,
+    all: &mut Vec<Evaluation>,
+    seen: &[Evaluation],
+) -> Option<Robustness> {
+    let s = ctx.s;
+    let sub_active = check.subset(active);
+    let cands = candidates(ctx, &sub_active, r, seen);
+    let n_cands = cands.len();
+    let mut scored: Vec<(Evaluation, Robustness)> = cands
+        .iter()
+        .filter_map(|c| robustness_of(&sub_active, s, c).map(|rb| (c.clone(), rb)))
+        .collect();
+    ctx.sims += scored
+        .iter()
+        .map(|(_, rb)| rb.neighbours * sub_active.len())
+        .sum::<usize>();
+    scored.sort_by(|a, b| {
+        a.1.braking_time_spread_s
+            .total_cmp(&b.1.braking_time_spread_s)
+    });
+    if let Some((pick, _)) = scored.first() {
+        if pick.design != r.best.design {
+            let all2 = check.evaluate_points(&pick.design);
+            ctx.sims += check.len();
+            let w = design_worst(check, &pick.design, &all2);
+            let real_ok = offenders(check, &all2, &r.limits, f64::INFINITY).is_empty();
+            if real_ok && r.limits.violation(&w) == 0.0 {
+                r.best = w;
+                *all = all2;
+            }
+        }
+    }
+    // The recommended design's fragility over every point.
+    let denv = check.subset(&design_points(check));
+    let center = design_worst(check, &r.best.design, all);
+    let robustness = robustness_of(&denv, s, &center).map(|mut rb| {
+        rb.candidates = n_cands;
+        rb
+    });
+    ctx.sims += robustness
+        .as_ref()
+        .map_or(0, |rb| rb.neighbours * denv.len());
+    robustness
+}
+
+/// The values of the free variables of `s` in `d` (an absent throttle at its lower bound).
+fn vals(d: &Design, s: &Settings) -> Vec<f64> {
+    s.space
+        .vars
+        .iter()
+        .map(|&(v, lo, _)| d.get(v).unwrap_or(lo))
+        .collect()
+}

@@ -1,0 +1,304 @@
+//! Recommendations safe to build (issue 13): the optimisation over an operating [`Envelope`],
+//! checked with real oil, with its fragility and (optionally) its reliability measured.
+//!
+//! The search drivers optimise one evaluation per design; here that evaluation is the worst case
+//! over a set of envelope points ([`crate::optimize::envelope::worst_case`]), and the set grows by outer
+//! approximation (the cutting-plane method of semi-infinite programming, Blankenship & Falk
+//! 1976): search on the *active* points, verify the answer at every point, add the points where
+//! it is worst or violates a limit, search again (warm-started from the last answer) until the
+//! verification finds nothing new. So the answer meets every limit at every point while the
+//! search simulates only the few points that bind (typically the heaviest mass in each
+//! direction at one or two corners of the uncertainty box). A mass interval is then scanned
+//! between its check points at the worst parameter set of each direction, and a mass worse
+//! than the check points joins the envelope (another round).
+//!
+//! * Baseline (instant spool, no throttles, opening by bisection): the same outer approximation,
+//!   so that the worst envelope peak is at pmax and every point keeps the stroke margin; its
+//!   slowest extension speed is the required speed, its worst braking time the speed
+//!   objective's limit.
+//! * Real oil: under paper physics every design point has a peak check with realistic physics
+//!   (cavitating oil, entrained air, end stops); a design whose realistic peak exceeds pmax is
+//!   infeasible unless the check is waived ([`RobustSettings::realistic_check`]).
+//! * Fragility ([`Robustness`]): braking time and peak over the envelope at ±1 % of each free
+//!   variable (±0.5 ms of the response time). Among the designs found within
+//!   [`NEAR_BEST_FRACTION`] of the best worst-case braking time, the one with the smallest spread
+//!   is recommended.
+//! * Reliability ([`Reliability`], with samples): a Monte Carlo check of the recommended design,
+//!   uniform over the masses, directions and uncertainty box; the probability that the peak
+//!   exceeds pmax with its Wilson 95 % interval, and the braking-time median and 95th percentile.
+//!
+//! The method, step by step ([`optimize_envelope`]), one submodule a concept: `points` (the
+//! envelope's points, the worst case over them and the points that break a limit: the outer
+//! approximation's cuts), `search` (the baseline and the search rounds, with the scan of a mass
+//! interval), `fragility`, `verdict` (the violated limits where they are worst, the real-oil
+//! check, the worst case), `advice` (the warnings), `result` (the answer's types) and `stats`
+//! (the Monte Carlo statistics' interval and quantiles).
+
+mod advice;
+mod fragility;
+mod points;
+mod result;
+mod search;
+mod stats;
+mod verdict;
+
+pub use advice::Advice;
+pub use result::{
+    Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
+};
+pub(super) use stats::quantile;
+pub use stats::wilson95;
+
+use crate::optimize::envelope::Envelope;
+use crate::optimize::montecarlo::{reliability_from, run_samples};
+use crate::optimize::{
+    baseline_speed_requirement, default_stroke_margin, BaselineOutcome, Evaluation, Objective,
+    OptimizeError, Settings,
+};
+use crate::problem::{Physics, Problem};
+use crate::progress::Observer;
+use crate::study::shard::Shard;
+
+/// The ranges the paper studied (§5): masses, openings, response times. A design or mass outside
+/// them is an extrapolation of the model's validation.
+pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
+pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
+pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
+
+/// Designs within this fraction of the best worst-case braking time compete on fragility.
+pub const NEAR_BEST_FRACTION: f64 = 0.01;
+/// Relative step of a free design variable in the fragility check.
+pub const FRAGILITY_STEP: f64 = 0.01;
+/// Step of the response time in the fragility check, s.
+pub const FRAGILITY_RESPONSE_TIME_STEP_S: f64 = 0.5e-3;
+/// A braking-time spread above this fraction of the braking time is a fragile answer.
+pub const FRAGILE_SPREAD_FRACTION: f64 = 0.05;
+/// Masses scanned per direction between an interval's ends after the search.
+pub const INTERVAL_SCAN_MASSES: usize = 9;
+
+/// Settings of [`optimize_envelope`] beyond the optimizer's. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustSettings {
+    /// Check the peak with realistic physics at every design point (under paper physics)
+    /// [true]; false waives it (`allow_cavitation`), and the answer says so.
+    pub realistic_check: bool,
+    /// Monte Carlo samples of the recommended design \[0: none\] (at most
+    /// [`MAX_SAMPLES`](crate::optimize::montecarlo::MAX_SAMPLES) in one run).
+    pub samples: usize,
+    /// Simulate only this shard's samples \[None: all\]: the statistics are then left to the
+    /// merge of the shards' parts ([`crate::optimize::montecarlo`]); `reliability` is `None`.
+    pub sample_shard: Option<Shard>,
+    /// Search rounds of the outer approximation at most \[4\].
+    pub max_rounds: usize,
+    /// Designs near the best compared by fragility, the best included \[3\].
+    pub fragility_candidates: usize,
+    /// No search: judge the problem's own design over the envelope (`report --no-optimize`)
+    /// [false]. Its limits are pmax and, only when a speed is given, that speed.
+    pub given: bool,
+}
+
+impl Default for RobustSettings {
+    fn default() -> Self {
+        Self {
+            realistic_check: true,
+            samples: 0,
+            sample_shard: None,
+            max_rounds: 4,
+            fragility_candidates: 3,
+            given: false,
+        }
+    }
+}
+
+/// What every step reads: the problem and the settings; and the simulations run so far.
+struct Ctx<'a> {
+    base: &'a Problem,
+    s: &'a Settings,
+    rs: &'a RobustSettings,
+    /// The stroke margin the baseline keeps, m.
+    stroke_margin_m: f64,
+    sims: usize,
+}
+
+/// The envelope as the search grows it: its design points, and the points checked (the design
+/// points and, with the real-oil check, their realistic twins).
+struct Envelopes {
+    design: Envelope,
+    check: Envelope,
+    realistic_check: bool,
+}
+
+impl Envelopes {
+    fn new(base: &Problem, env: &Envelope, realistic_check: bool) -> Result<Self, OptimizeError> {
+        let design = env.clone();
+        let check = Self::checked(base, &design, realistic_check)?;
+        Ok(Self {
+            design,
+            check,
+            realistic_check,
+        })
+    }
+
+    fn checked(
+        base: &Problem,
+        design: &Envelope,
+        realistic_check: bool,
+    ) -> Result<Envelope, OptimizeError> {
+        Ok(if realistic_check {
+            design.with_realistic_check(base)?
+        } else {
+            design.clone()
+        })
+    }
+
+    /// A mass joins the design points (and its real-oil twins the checks).
+    fn add_mass(&mut self, base: &Problem, mass_kg: f64) -> Result<(), OptimizeError> {
+        self.design.add_mass(base, mass_kg)?;
+        self.check = Self::checked(base, &self.design, self.realistic_check)?;
+        Ok(())
+    }
+}
+
+/// The optimisation over `env` (its design points): see the module docs. The observer sees
+/// every round's progress.
+pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
+    base: &Problem,
+    s: &Settings,
+    env: &Envelope,
+    rs: &RobustSettings,
+    observer: &mut O,
+) -> Result<RobustResult, OptimizeError> {
+    base.validate()?;
+    s.validate()?;
+    let mut ctx = Ctx {
+        base,
+        s,
+        rs,
+        stroke_margin_m: s
+            .stroke_margin_m
+            .unwrap_or(default_stroke_margin(base))
+            .max(1e-9),
+        sims: 0,
+    };
+    let realistic_check = rs.realistic_check && base.physics == Physics::Paper;
+    let mut envs = Envelopes::new(base, env, realistic_check)?;
+
+    // 1. The baseline over the whole envelope; it sets the limit the search keeps.
+    let baseline = search::envelope_baseline(&mut ctx, &envs.design, observer)?;
+    let round_settings = round_settings(s, &baseline);
+    // 2. and 3. Rounds of search on the active points, verified on all of them, and the scan of
+    // a mass interval.
+    let search::Searched {
+        last:
+            search::Round {
+                result: mut r,
+                points: mut all,
+                seen,
+            },
+        active,
+        rounds,
+        scanned_masses_kg,
+    } = search::search(&mut ctx, &mut envs, round_settings, observer)?;
+    // 4. Fragility: among the designs within 1 % of the best, the least fragile.
+    let robustness = if r.feasible && !rs.given {
+        fragility::least_fragile(&mut ctx, &envs.check, &active, &mut r, &mut all, &seen)
+    } else {
+        None
+    };
+    verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
+    // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
+    let best_design = r.best.design;
+    r.best = points::design_worst(&envs.check, &best_design, &all);
+    if let BaselineOutcome::Found(b) = &baseline {
+        r.baseline = Some(b.evaluation.clone());
+    }
+    let mut violations = verdict::located_violations(&envs, &r, &all);
+    let realistic = verdict::realistic_at_worst(&mut ctx, &envs.check, &all, &best_design)?;
+    violations.extend(
+        realistic
+            .as_ref()
+            .and_then(|rc| verdict::realistic_violation(rc, s.pmax_pa, &envs.check)),
+    );
+    r.feasible = violations.is_empty() && r.feasible;
+    if !r.feasible && r.violation == 0.0 {
+        r.violation = violations.len() as f64 * 1e-3;
+    }
+    let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
+    // The Monte Carlo check: every sample, or a shard's (then the statistics are the merge's).
+    let samples = if rs.samples > 0 {
+        run_samples(
+            base,
+            &envs.design,
+            &best_design,
+            s.pmax_pa,
+            (rs.samples, s.seed),
+            rs.sample_shard,
+        )
+    } else {
+        Vec::new()
+    };
+    ctx.sims += samples.len();
+    let reliability = (rs.samples > 0 && rs.sample_shard.is_none())
+        .then(|| reliability_from(samples.iter().map(|(_, o)| o), s.seed));
+    let active_limits = match r.best.metrics() {
+        Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &s.space),
+        _ => Vec::new(),
+    };
+    let warnings = advice::warnings(
+        &ctx,
+        &envs,
+        &r.best,
+        &all,
+        realistic.as_ref(),
+        robustness.as_ref(),
+        &active_limits,
+    );
+    r.evaluations = ctx.sims;
+    let coverage = Coverage {
+        searched_points: active.len(),
+        checked_points: envs.check.len(),
+        masses_kg: {
+            let mut v: Vec<f64> = envs.design.points.iter().map(|p| p.mass_kg).collect();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            v
+        },
+        scanned_masses_kg,
+        rounds,
+    };
+    Ok(RobustResult {
+        result: r,
+        envelope: envs.check,
+        points: all,
+        worst,
+        coverage,
+        realistic,
+        robustness,
+        reliability,
+        samples,
+        warnings,
+        active_limits,
+        violations,
+    })
+}
+
+/// The search's settings: the baseline's speed is the required speed of the braking-time
+/// objective, its braking time the speed objective's limit (unless given).
+fn round_settings(s: &Settings, baseline: &BaselineOutcome) -> Settings {
+    let base_metrics = match baseline {
+        BaselineOutcome::Found(b) => b.evaluation.metrics(),
+        BaselineOutcome::Infeasible(_) => None,
+    };
+    let mut round_settings = s.clone();
+    match s.objective {
+        Objective::BrakingTime => {
+            round_settings.speed_m_s = s
+                .speed_m_s
+                .or(base_metrics.map(|m| baseline_speed_requirement(m.steady_speed_m_s.abs())))
+        }
+        Objective::Speed => {
+            round_settings.tmax_s = s.tmax_s.or(base_metrics.map(|m| m.braking_time_s))
+        }
+    }
+    round_settings
+}

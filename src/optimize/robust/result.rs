@@ -1,0 +1,109 @@
+//! The answer over an envelope and its parts: the worst case and where it is, how the envelope
+//! was covered, the real-oil check, fragility and reliability, the violated limits.
+
+use super::Advice;
+use crate::numerics::histogram::Histogram;
+use crate::optimize::envelope::{Envelope, Point};
+use crate::optimize::montecarlo::SampleOutcome;
+use crate::optimize::{ActiveLimit, Evaluation, OptimizeResult, Violation};
+
+/// The worst case over the envelope and where it is.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Worst {
+    pub braking_time_s: f64,
+    pub peak_pressure_pa: f64,
+    /// Index into the envelope's points of the longest braking time.
+    pub braking_time_at: usize,
+    /// Index of the highest (design-point) peak.
+    pub peak_pressure_at: usize,
+}
+
+/// How the envelope was covered.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Coverage {
+    /// Points the last search round simulated every design at.
+    pub searched_points: usize,
+    /// Points the answer was verified at (design points and real-oil checks).
+    pub checked_points: usize,
+    /// Masses checked, kg.
+    pub masses_kg: Vec<f64>,
+    /// Masses scanned per direction at the worst parameter set (intervals only), kg.
+    pub scanned_masses_kg: Vec<f64>,
+    pub rounds: usize,
+}
+
+/// The real-oil check: the design with realistic physics at its worst point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Realistic {
+    pub evaluation: Evaluation,
+    pub at: Point,
+    /// The check does not decide feasibility (`allow_cavitation`).
+    pub waived: bool,
+}
+
+/// Fragility of the recommended design (issue 13, item 4).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Robustness {
+    /// Worst-case braking time of the design itself, s.
+    pub braking_time_s: f64,
+    /// Max − min of the worst-case braking time over the design and its neighbours, s.
+    pub braking_time_spread_s: f64,
+    pub worst_braking_time_s: f64,
+    pub worst_peak_pressure_pa: f64,
+    /// Neighbours simulated (±step of each free variable).
+    pub neighbours: usize,
+    /// Designs within 1 % of the best compared (the recommended one has the smallest spread).
+    pub candidates: usize,
+}
+
+/// Monte Carlo check of the recommended design.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Reliability {
+    pub samples: usize,
+    pub exceedance_probability: f64,
+    /// Wilson score interval, 95 %.
+    pub exceedance_ci95: [f64; 2],
+    pub braking_time_p50_s: f64,
+    pub braking_time_p95_s: f64,
+    /// Samples whose run failed (counted as exceedances).
+    pub failed: usize,
+    pub seed: u64,
+    /// Histogram of the samples' braking times, s (for the report; failed runs are not in it).
+    #[serde(skip)]
+    pub braking_time_histogram: Histogram,
+    /// Histogram of the samples' peak pressures, Pa.
+    #[serde(skip)]
+    pub peak_pressure_histogram: Histogram,
+}
+
+/// A violated limit and the point where it is worst.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PointViolation {
+    pub violation: Violation,
+    /// Label of the point (`None` for a single-point envelope).
+    pub at: Option<String>,
+}
+
+/// The answer over an envelope.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustResult {
+    /// The optimizer's answer, with `best` and `baseline` their worst cases over the envelope's
+    /// design points (for one point: that point's run) and the evaluations of every round.
+    pub result: OptimizeResult,
+    /// Every point checked (design points, then real-oil checks).
+    pub envelope: Envelope,
+    /// The recommended design at each point of `envelope`.
+    pub points: Vec<Evaluation>,
+    pub worst: Option<Worst>,
+    pub coverage: Coverage,
+    pub realistic: Option<Realistic>,
+    pub robustness: Option<Robustness>,
+    pub reliability: Option<Reliability>,
+    /// The Monte Carlo samples' outcomes with their global indices (only the shard's with
+    /// [`super::RobustSettings::sample_shard`]; empty without samples).
+    pub samples: Vec<(usize, SampleOutcome)>,
+    pub warnings: Vec<Advice>,
+    pub active_limits: Vec<ActiveLimit>,
+    /// Every unmet limit (empty when feasible).
+    pub violations: Vec<PointViolation>,
+}

@@ -1,0 +1,161 @@
+//! The verdict over the envelope (step 5 of [`super`]): the frontier re-judged on every point,
+//! each violated limit with the point where it is worst, the real-oil check at its worst point,
+//! and the worst case of the answer.
+
+use super::points::{design_points, design_worst, worst_at};
+use super::{Ctx, Envelopes, PointViolation, Realistic, Worst};
+use crate::metrics::Metrics;
+use crate::optimize::envelope::{Envelope, Point, Role};
+use crate::optimize::{Design, Evaluation, OptimizeError, OptimizeResult, Violation};
+use crate::problem::Physics;
+
+/// The frontier's designs were judged on the searched points: re-judge them on every one.
+pub(super) fn rejudge_frontier(ctx: &mut Ctx, envs: &Envelopes, r: &mut OptimizeResult) {
+    if envs.design.len() <= 1 {
+        return;
+    }
+    let check = &envs.check;
+    for f in &mut r.frontier {
+        let Some(d) = f.design else { continue };
+        let each = check.evaluate_points(&d);
+        ctx.sims += check.len();
+        let w = design_worst(check, &d, &each).metrics();
+        f.braking_time_s = w.map(|m| m.braking_time_s);
+        f.peak_pressure_pa = w.map(|m| m.peak_pressure_pa);
+        f.steady_speed_m_s = w.map(|m| m.steady_speed_m_s);
+    }
+}
+
+/// Every limit `r.best` breaks, with the label of the design point where it is worst (`None`
+/// for a single-point envelope); `all` is the design at every checked point.
+pub(super) fn located_violations(
+    envs: &Envelopes,
+    r: &OptimizeResult,
+    all: &[Evaluation],
+) -> Vec<PointViolation> {
+    let single = envs.design.len() == 1;
+    let check = &envs.check;
+    let design_idx = design_points(check);
+    r.limits
+        .violations(&r.best)
+        .into_iter()
+        .map(|v| {
+            let at = (!single).then(|| {
+                worst_point_of(&v, &design_idx, all)
+                    .map(|i| check.points[i].label(check))
+                    .unwrap_or_default()
+            });
+            PointViolation { violation: v, at }
+        })
+        .collect()
+}
+
+/// The design point (of `design_idx`) where violation `v` is worst.
+fn worst_point_of(v: &Violation, design_idx: &[usize], all: &[Evaluation]) -> Option<usize> {
+    let pick = |f: &dyn Fn(&Metrics) -> f64| {
+        design_idx
+            .iter()
+            .copied()
+            .filter(|&i| all[i].metrics().is_some())
+            .max_by(|&a, &b| {
+                let (x, y) = (
+                    all[a].metrics().map(|m| f(&m)),
+                    all[b].metrics().map(|m| f(&m)),
+                );
+                x.unwrap_or(f64::MIN).total_cmp(&y.unwrap_or(f64::MIN))
+            })
+    };
+    match v {
+        Violation::Pmax { .. } => pick(&|m| m.peak_pressure_pa),
+        Violation::StrokeMargin { .. } => pick(&|m| -m.stroke_margin_m),
+        Violation::Speed { .. } => pick(&|m| -m.steady_speed_m_s.abs()),
+        Violation::BrakingTime { .. } => pick(&|m| m.braking_time_s),
+        Violation::EndContact { .. } => design_idx.iter().copied().find(|&i| {
+            all[i]
+                .metrics()
+                .is_some_and(|m| m.end_contact_time_s.is_some())
+        }),
+        _ => design_idx.iter().copied().find(|&i| all[i].run.is_err()),
+    }
+}
+
+/// The real-oil check at its worst point (the highest realistic peak); when it is waived under
+/// paper physics, still simulated at the worst design point, to say what it would be.
+pub(super) fn realistic_at_worst(
+    ctx: &mut Ctx,
+    check: &Envelope,
+    all: &[Evaluation],
+    best_design: &Design,
+) -> Result<Option<Realistic>, OptimizeError> {
+    let checks = (0..check.len()).filter(|&i| check.points[i].role == Role::PeakCheck);
+    Ok(match worst_at(checks, all, |m| m.peak_pressure_pa) {
+        Some(i) => Some(Realistic {
+            evaluation: all[i].clone(),
+            at: check.points[i].clone(),
+            waived: false,
+        }),
+        None if ctx.base.physics == Physics::Paper => {
+            let i = worst_at(design_points(check), all, |m| m.peak_pressure_pa).unwrap_or(0);
+            let at = Point {
+                physics: Physics::Realistic,
+                role: Role::PeakCheck,
+                ..check.points[i].clone()
+            };
+            let q = Envelope::scenario(ctx.base, &at)?;
+            ctx.sims += 1;
+            Some(Realistic {
+                evaluation: crate::optimize::evaluate(&q, best_design),
+                at,
+                waived: true,
+            })
+        }
+        None => None,
+    })
+}
+
+/// The real-oil check's violation, unless it is waived: a peak over `pmax_pa`, an end-stop
+/// contact or a failed run.
+pub(super) fn realistic_violation(
+    rc: &Realistic,
+    pmax_pa: f64,
+    check: &Envelope,
+) -> Option<PointViolation> {
+    let over = rc
+        .evaluation
+        .metrics()
+        .is_none_or(|m| m.peak_pressure_pa > pmax_pa || m.end_contact_time_s.is_some());
+    if !over || rc.waived {
+        return None;
+    }
+    Some(PointViolation {
+        violation: match rc.evaluation.metrics() {
+            Some(m) => Violation::RealisticPeak {
+                peak_pressure_pa: m.peak_pressure_pa,
+                pmax_pa,
+            },
+            None => Violation::RunFailed {
+                reason: format!(
+                    "with realistic physics: {}",
+                    rc.evaluation
+                        .failure()
+                        .map(ToString::to_string)
+                        .unwrap_or_default()
+                ),
+            },
+        },
+        at: Some(rc.at.label(check)),
+    })
+}
+
+/// The longest braking time and the highest peak over the design points, and where they are.
+pub(super) fn worst_of(check: &Envelope, all: &[Evaluation]) -> Worst {
+    let design_idx = design_points(check);
+    let arg = |f: fn(&Metrics) -> f64| worst_at(design_idx.iter().copied(), all, f).unwrap_or(0);
+    let (bi, pi) = (arg(|m| m.braking_time_s), arg(|m| m.peak_pressure_pa));
+    Worst {
+        braking_time_s: all[bi].metrics().map_or(f64::NAN, |m| m.braking_time_s),
+        peak_pressure_pa: all[pi].metrics().map_or(f64::NAN, |m| m.peak_pressure_pa),
+        braking_time_at: bi,
+        peak_pressure_at: pi,
+    }
+}
