@@ -12,8 +12,8 @@
 
 use advisor::contract::{robust_json, simulation_json};
 use advisor::optimize::{
-    optimize_envelope, DesignSpace, Envelope, Masses, Objective, OptimizeError, RobustSettings,
-    Settings, Var,
+    optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Masses, Objective,
+    OptimizeError, RobustSettings, Settings, Var,
 };
 use advisor::params::spec;
 use advisor::problem::{InputError, Problem, CHOICE_KEYS};
@@ -284,6 +284,48 @@ fn sweep<'py>(
     Ok(out)
 }
 
+/// The searched box from `free` (names; default: the four of the command line) and `bounds`
+/// (name → `(low, high)`, each a number in SI or a quantity string; bounds of a variable not
+/// free are not used), built by the library's constructor the command line uses too.
+fn design_space(
+    p: &Problem,
+    free: Option<Vec<String>>,
+    bounds: Option<&Bound<'_, PyDict>>,
+) -> PyResult<DesignSpace> {
+    let bounds_of = |v: Var| -> PyResult<Option<(f64, f64)>> {
+        let n = v.name();
+        let Some(b) = bounds.map(|b| b.get_item(n)).transpose()?.flatten() else {
+            return Ok(None);
+        };
+        let (a, z): (Bound<'_, PyAny>, Bound<'_, PyAny>) = b
+            .extract()
+            .map_err(|_| value_error(format!("bounds[{n}]: expected (low, high)")))?;
+        Ok(Some((quantity(n, v.dim(), &a)?, quantity(n, v.dim(), &z)?)))
+    };
+    // No variable is given a value here: every named one is free, and none starts a search.
+    let (space, _) = DesignSpace::from_names(free.as_deref(), bounds_of, &[], &[], &Design::of(p))
+        .map_err(|e| match e {
+            DesignSpaceError::Read(e) => e,
+            DesignSpaceError::UnknownVar { name } => value_error(format!(
+                "free: '{name}' is not a design variable (opening, response_time, throttle_a, throttle_b, relief_pressure)"
+            )),
+            DesignSpaceError::Bounds { var, lo, hi } => {
+                let (n, dim) = (var.name(), var.dim());
+                let range = spec(n).map_or(String::new(), |sp| sp.bounds.describe(dim));
+                value_error(format!(
+                    "bounds[{n}]: {}..{} must be increasing and within {range}",
+                    format_quantity(lo, dim),
+                    format_quantity(hi, dim),
+                ))
+            }
+            DesignSpaceError::NoFree { .. } => {
+                value_error("free: name at least one design variable")
+            }
+            other => value_error(other),
+        })?;
+    Ok(space)
+}
+
 /// `(json, feasible, message)`: the `optimize --format json` object, whether a design meets the
 /// limits, and when not, why (the CLI's exit-1 message).
 #[pyfunction]
@@ -323,38 +365,7 @@ fn optimize<'py>(
             )))
         }
     };
-    let names: Vec<String> =
-        free.unwrap_or_else(|| Var::DEFAULT_FREE.iter().map(|v| v.name().into()).collect());
-    let mut vars = Vec::new();
-    for n in &names {
-        let v = Var::from_name(n).ok_or_else(|| {
-            value_error(format!("free: '{n}' is not a design variable (opening, response_time, throttle_a, throttle_b, relief_pressure)"))
-        })?;
-        let (mut lo, mut hi) = v.default_bounds();
-        if let Some(b) = bounds.map(|b| b.get_item(n)).transpose()?.flatten() {
-            let (a, z): (Bound<'_, PyAny>, Bound<'_, PyAny>) = b
-                .extract()
-                .map_err(|_| value_error(format!("bounds[{n}]: expected (low, high)")))?;
-            let dim = spec(n).map_or(Dim::Dimensionless, |s| s.dim);
-            (lo, hi) = (quantity(n, dim, &a)?, quantity(n, dim, &z)?);
-            let sp = spec(n).expect("design variables are parameters");
-            if !(lo < hi && sp.bounds.contains(lo) && sp.bounds.contains(hi)) {
-                return Err(value_error(format!(
-                    "bounds[{n}]: {}..{} must be increasing and within {}",
-                    format_quantity(lo, dim),
-                    format_quantity(hi, dim),
-                    sp.bounds.describe(dim)
-                )));
-            }
-        }
-        if !vars.iter().any(|(w, _, _)| *w == v) {
-            vars.push((v, lo, hi));
-        }
-    }
-    if vars.is_empty() {
-        return Err(value_error("free: name at least one design variable"));
-    }
-    s.space = DesignSpace { vars };
+    s.space = design_space(&p, free, bounds)?;
     s.validate().map_err(value_error)?;
     // The command line's search: over the envelope of the problem's own mass and direction,
     // with the real-oil check and the fragility choice (issue 13), so that both doors give the

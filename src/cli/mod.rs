@@ -16,6 +16,7 @@ pub mod fit_cmd;
 pub mod fmu_cmd;
 mod merge_cmd;
 mod optimize_cmd;
+mod optimize_table;
 pub mod output;
 pub mod plot_sweep_cmd;
 mod report_cmd;

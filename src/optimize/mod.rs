@@ -46,6 +46,7 @@ pub mod montecarlo;
 mod observe;
 pub mod robust;
 mod search;
+mod space;
 mod state;
 mod subspace;
 mod summary;
@@ -54,6 +55,7 @@ mod verdict;
 
 pub use envelope::{Envelope, Masses, Uncertain};
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
+pub use space::{DesignSpace, DesignSpaceError};
 pub use summary::{CornerCase, MassCurve};
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
@@ -137,62 +139,6 @@ impl Var {
     /// Throttle areas are searched on a log scale (their effect is multiplicative).
     pub fn log_scale(self) -> bool {
         matches!(self, Var::ThrottleA | Var::ThrottleB)
-    }
-}
-
-/// The searched box: free variables with bounds, in SI.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DesignSpace {
-    pub vars: Vec<(Var, f64, f64)>,
-}
-
-impl DesignSpace {
-    /// Bounds of `var` when it is free.
-    pub fn bounds(&self, var: Var) -> Option<(f64, f64)> {
-        self.vars.iter().find(|v| v.0 == var).map(|v| (v.1, v.2))
-    }
-
-    /// The opening range the baseline bisection searches: the free opening's bounds, else the
-    /// default ones.
-    pub fn opening_bounds(&self) -> (f64, f64) {
-        self.bounds(Var::Opening)
-            .unwrap_or(Var::Opening.default_bounds())
-    }
-
-    /// Map a point of the unit cube to SI values.
-    pub fn decode(&self, u: &[f64]) -> Vec<f64> {
-        self.vars
-            .iter()
-            .zip(u)
-            .map(|(&(v, lo, hi), &t)| {
-                let t = t.clamp(0.0, 1.0);
-                if v.log_scale() {
-                    (lo.ln() + t * (hi.ln() - lo.ln())).exp()
-                } else {
-                    lo + t * (hi - lo)
-                }
-            })
-            .collect()
-    }
-
-    /// Map SI values into the unit cube.
-    pub fn encode(&self, x: &[f64]) -> Vec<f64> {
-        self.vars
-            .iter()
-            .zip(x)
-            .map(|(&(v, lo, hi), &x)| {
-                let t = if v.log_scale() {
-                    (x.ln() - lo.ln()) / (hi.ln() - lo.ln())
-                } else {
-                    (x - lo) / (hi - lo)
-                };
-                if t.is_finite() {
-                    t.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                }
-            })
-            .collect()
     }
 }
 

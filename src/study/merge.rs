@@ -182,6 +182,7 @@ pub trait MergeSink {
 }
 
 /// The unsharded study's bytes, written to `W`.
+#[derive(Debug)]
 pub struct Concat<W: Write>(pub W);
 
 impl<W: Write> MergeSink for Concat<W> {
@@ -221,6 +222,11 @@ struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     fn open(source: &'a dyn PartSource) -> Result<Self, MergeError> {
+        Self::open_header(source)?.with_columns()
+    }
+
+    /// Open the part and read its first line, the part header.
+    fn open_header(source: &'a dyn PartSource) -> Result<Self, MergeError> {
         let name = source.name();
         let io = |e| MergeError::Io {
             part: name.clone(),
@@ -238,7 +244,7 @@ impl<'a> Reader<'a> {
         }
         let text = std::str::from_utf8(&first).map_err(|_| not_part("not UTF-8 text".into()))?;
         let header = PartHeader::parse(text).map_err(not_part)?;
-        let mut r = Self {
+        Ok(Self {
             name: name.clone(),
             header,
             input,
@@ -246,21 +252,27 @@ impl<'a> Reader<'a> {
             raw: Vec::new(),
             line: Vec::new(),
             records: 0,
-        };
-        if r.header.format == RowFormat::Csv {
-            let prefix = format!("{ROW_COLUMN},");
-            match r.read_record().map_err(io)? {
-                true if r.raw.starts_with(prefix.as_bytes()) => {
-                    r.columns = Some(r.raw[prefix.len()..].to_vec());
-                }
-                _ => {
-                    return Err(not_part(format!(
-                        "its second line is not a CSV header starting with '{ROW_COLUMN},'"
-                    )))
-                }
-            }
+        })
+    }
+
+    /// For CSV, read the second line, the study's column header behind `row,`.
+    fn with_columns(mut self) -> Result<Self, MergeError> {
+        if self.header.format != RowFormat::Csv {
+            return Ok(self);
         }
-        Ok(r)
+        let prefix = format!("{ROW_COLUMN},");
+        let whole = self.read_record().map_err(|e| MergeError::Io {
+            part: self.name.clone(),
+            source: e,
+        })?;
+        if whole && self.raw.starts_with(prefix.as_bytes()) {
+            self.columns = Some(self.raw[prefix.len()..].to_vec());
+            return Ok(self);
+        }
+        Err(MergeError::NotAPart {
+            part: self.name.clone(),
+            reason: format!("its second line is not a CSV header starting with '{ROW_COLUMN},'"),
+        })
     }
 
     /// Read one complete record into `raw`: a line, or for CSV as many lines as it takes to
@@ -362,10 +374,60 @@ impl<'a> Reader<'a> {
 /// Merge the parts of one sharded study into `sink` in global order, after checking that they
 /// are the complete set of one study (see the module header for what is refused). Memory: one
 /// buffered reader and record per part.
-pub fn merge<S: MergeSink>(parts: &[&dyn PartSource], sink: &mut S) -> Result<(), MergeError> {
+pub fn merge<S: MergeSink + ?Sized>(
+    parts: &[&dyn PartSource],
+    sink: &mut S,
+) -> Result<(), MergeError> {
+    let first = parts.first().map(|p| Reader::open_header(*p));
+    merge_from(parts, first, sink)
+}
+
+/// What [`merge_by_kind`] delivered the records to.
+#[derive(Debug)]
+pub enum Merged<B> {
+    /// The study's bytes, to the destination made for them.
+    Bytes(B),
+    /// The statistics sink of the parts' kind: its index in the sinks given.
+    Statistics(usize),
+}
+
+/// Merge the parts into the sink their kind calls for: the kind of the first part's header
+/// ([`PartHeader::kind`]) chooses among `statistics` (kind, sink); any other kind, or a first
+/// file that is not a part (the merge then says why), gets the study's bytes, written to the
+/// destination `bytes` makes. It is made after the first part's header is read and before any
+/// record is: a destination that is refused (an output that is an input) is refused first, and
+/// nothing is written to it unless the merge succeeds up to its last record.
+pub fn merge_by_kind<B: MergeSink, E: From<MergeError>>(
+    parts: &[&dyn PartSource],
+    statistics: &mut [(&str, &mut dyn MergeSink)],
+    bytes: impl FnOnce() -> Result<B, E>,
+) -> Result<Merged<B>, E> {
+    let first = parts.first().map(|p| Reader::open_header(*p));
+    let kind = first
+        .as_ref()
+        .and_then(|r| r.as_ref().ok())
+        .map(|r| r.header.kind.as_str());
+    if let Some(i) = kind.and_then(|k| statistics.iter().position(|(name, _)| *name == k)) {
+        merge_from(parts, first, &mut *statistics[i].1)?;
+        return Ok(Merged::Statistics(i));
+    }
+    let mut sink = bytes()?;
+    merge_from(parts, first, &mut sink)?;
+    Ok(Merged::Bytes(sink))
+}
+
+/// [`merge`] with the first part's header already read (`None`: no parts).
+fn merge_from<'a, S: MergeSink + ?Sized>(
+    parts: &[&'a dyn PartSource],
+    first: Option<Result<Reader<'a>, MergeError>>,
+    sink: &mut S,
+) -> Result<(), MergeError> {
     // Pass 0: the headers.
     let mut readers: Vec<Reader> = Vec::with_capacity(parts.len());
-    for p in parts {
+    if let Some(first) = first {
+        readers.push(first?.with_columns()?);
+    }
+    for p in parts.iter().skip(1) {
         readers.push(Reader::open(*p)?);
     }
     let first = readers.first().ok_or(MergeError::NoParts)?.header.clone();
@@ -495,6 +557,53 @@ mod tests {
         let mut out = Concat(Vec::new());
         merge(&refs, &mut out)?;
         Ok(String::from_utf8(out.0).unwrap())
+    }
+
+    /// Counts the records it is given.
+    #[derive(Default)]
+    struct Count(usize);
+
+    impl MergeSink for Count {
+        fn begin(&mut self, _study: &PartHeader, _header: Option<&[u8]>) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn record(&mut self, _g: usize, _line: &[u8]) -> std::io::Result<()> {
+            self.0 += 1;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn merge_by_kind_gives_a_statistics_kind_its_sink_and_any_other_the_bytes() {
+        let parts = csv_parts(10, 3, 7);
+        let refs: Vec<&dyn PartSource> = parts.iter().map(|p| p as &dyn PartSource).collect();
+        let no_bytes = || -> Result<Concat<Vec<u8>>, MergeError> { panic!("no bytes wanted") };
+        let mut count = Count::default();
+        let merged = merge_by_kind(&refs, &mut [(SWEEP_KIND, &mut count)], no_bytes).unwrap();
+        assert!(matches!(merged, Merged::Statistics(0)), "{merged:?}");
+        assert_eq!(count.0, 10);
+        // Another kind's sink is not used: the parts' bytes are, the same as `merge` gives.
+        let mut unused = Count::default();
+        let bytes = || Ok::<_, MergeError>(Concat(Vec::new()));
+        let merged = merge_by_kind(&refs, &mut [("samples", &mut unused)], bytes).unwrap();
+        let Merged::Bytes(out) = merged else {
+            panic!("{merged:?}")
+        };
+        assert_eq!(String::from_utf8(out.0).unwrap(), unsharded(10));
+        assert_eq!(unused.0, 0);
+        // A first file that is not a part: the bytes' destination is made, then the merge
+        // says why.
+        let bad = MemoryPart {
+            name: "notes.txt".into(),
+            bytes: b"hello\n".to_vec(),
+        };
+        let mut made = false;
+        let bytes = || {
+            made = true;
+            Ok::<_, MergeError>(Concat(Vec::new()))
+        };
+        let err = merge_by_kind(&[&bad], &mut [], bytes).unwrap_err();
+        assert!(made && matches!(err, MergeError::NotAPart { .. }), "{err}");
     }
 
     #[test]

@@ -1,0 +1,546 @@
+//! The table `advisor optimize` and `advisor report` print: the heading (the problem, its
+//! physics, how the envelope was covered, the goal), the baseline beside the answer, the worst
+//! case over the envelope point by point, fragility and reliability, the frontier, the warnings
+//! and the simulation count.
+
+use super::output::metrics_table;
+use super::spelling::FLAGS;
+use advisor::metrics::Metrics;
+use advisor::optimize::envelope::Role;
+use advisor::optimize::{
+    Design, Envelope, Evaluation, Masses, Objective, OptimizeResult, RobustResult, Settings,
+};
+use advisor::problem::Problem;
+use advisor::spelling::Describe;
+use advisor::units::{format_quantity, Dim};
+use std::fmt::Write;
+
+/// What the sections share: the study, the answer, and how the envelope is named.
+struct Table<'a> {
+    p: &'a Problem,
+    stt: &'a Settings,
+    env: &'a Envelope,
+    rr: &'a RobustResult,
+    r: &'a OptimizeResult,
+    /// False for a given design (`report --no-optimize`).
+    optimized: bool,
+    /// The envelope is one point.
+    single: bool,
+    /// `"worst-case "` over an envelope, empty at one point.
+    worst: &'static str,
+    /// The envelope's directions are named (not extend only).
+    named_dir: bool,
+    /// The direction of the speed requirement, `" (extend)"`, when directions are named.
+    speed_dir: String,
+}
+
+/// The result as a table, the simulation count last (with the wall time when measured).
+/// `optimized`: false for a given design (`report --no-optimize`).
+pub(super) fn result_table(
+    p: &Problem,
+    stt: &Settings,
+    env: &Envelope,
+    rr: &RobustResult,
+    wall: Option<f64>,
+    optimized: bool,
+) -> String {
+    let single = env.len() == 1;
+    let named_dir = env.directions.iter().map(|d| d.name()).collect::<Vec<_>>() != ["extend"];
+    let t = Table {
+        p,
+        stt,
+        env,
+        rr,
+        r: &rr.result,
+        optimized,
+        single,
+        worst: if single { "" } else { "worst-case " },
+        named_dir,
+        speed_dir: if named_dir {
+            format!(" ({})", env.speed_direction().name())
+        } else {
+            String::new()
+        },
+    };
+    let mut s = String::new();
+    t.heading(&mut s);
+    t.goal(&mut s);
+    t.comparison(&mut s);
+    t.worst_case(&mut s);
+    t.fragility(&mut s);
+    t.reliability(&mut s);
+    t.frontier(&mut s);
+    t.warnings(&mut s);
+    let _ = writeln!(
+        s,
+        "\n{} simulations{} (seed {})",
+        t.r.evaluations,
+        wall.map_or(String::new(), |t| format!(" in {t:.2} s")),
+        stt.seed
+    );
+    s
+}
+
+impl Table<'_> {
+    /// The command, the masses and directions, the pulse and the spool; the physics; the
+    /// envelope's coverage.
+    fn heading(&self, s: &mut String) {
+        let (p, env) = (self.p, self.env);
+        let mass = if self.single {
+            format!("m = {}", format_quantity(p.params.mass, Dim::Mass))
+        } else {
+            match &env.masses {
+                Masses::Interval { lo_kg, hi_kg } => format!(
+                    "m = {}..{}",
+                    format_quantity(*lo_kg, Dim::Mass),
+                    format_quantity(*hi_kg, Dim::Mass)
+                ),
+                Masses::List { masses_kg } => format!(
+                    "m = {}",
+                    masses_kg
+                        .iter()
+                        .map(|m| format_quantity(*m, Dim::Mass))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }
+        };
+        let dirs: Vec<&str> = env.directions.iter().map(|d| d.name()).collect();
+        let _ = writeln!(
+            s,
+            "advisor {}: pmax {}, {mass}{}, pulse {} -> {}, {} spool",
+            if self.optimized {
+                "optimize"
+            } else {
+                "report (given design)"
+            },
+            format_quantity(self.stt.pmax_pa, Dim::Pressure),
+            if self.named_dir {
+                format!(", {}", dirs.join(" + "))
+            } else {
+                String::new()
+            },
+            format_quantity(p.params.pulse_on, Dim::Time),
+            format_quantity(p.params.pulse_off, Dim::Time),
+            p.response_model.name()
+        );
+        let _ = writeln!(s, "physics: {}", p.physics_summary());
+        if !self.single {
+            let _ = writeln!(s, "envelope: {}", coverage_line(env, self.rr));
+        }
+    }
+
+    /// The objective and the limits, with where the required speed comes from.
+    fn goal(&self, s: &mut String) {
+        let (stt, r, worst, speed_dir) = (self.stt, self.r, self.worst, &self.speed_dir);
+        match stt.objective {
+            Objective::BrakingTime => {
+                let speed = if r.required_speed_m_s > 0.0
+                    || r.baseline.is_some()
+                    || stt.speed_m_s.is_some()
+                {
+                    format!(
+                        "steady speed{speed_dir} >= {:.4} m/s{}",
+                        r.required_speed_m_s,
+                        if stt.speed_m_s.is_some() {
+                            ""
+                        } else if self.optimized {
+                            " (the baseline's highest speed under pmax and the stroke margin)"
+                        } else {
+                            " (the given design's own speed)"
+                        }
+                    )
+                } else {
+                    "a steady speed: none (no baseline, see below)".into()
+                };
+                let _ = writeln!(
+                    s,
+                    "goal: least {worst}braking time with {worst}peak <= {} and {speed}",
+                    format_quantity(stt.pmax_pa, Dim::Pressure),
+                );
+            }
+            Objective::Speed => {
+                let _ = writeln!(
+                    s,
+                    "goal: highest steady speed{speed_dir} with {worst}peak <= {} and {worst}braking time <= {:.4} s",
+                    format_quantity(stt.pmax_pa, Dim::Pressure),
+                    r.tmax_s.unwrap_or(f64::NAN)
+                );
+            }
+        }
+    }
+
+    /// The baseline beside the answer: the designs, the metrics, the change, and the answer's
+    /// metrics in detail (or why its run failed).
+    fn comparison(&self, s: &mut String) {
+        let r = self.r;
+        let answer = match (self.optimized, r.feasible) {
+            (true, true) => "recommended",
+            (true, false) => "closest (infeasible)",
+            (false, true) => "given",
+            (false, false) => "given (infeasible)",
+        };
+        let _ = writeln!(s, "\n  {:<22} {:<18} {answer}", "", "baseline");
+        design_rows(s, r.baseline.as_ref().map(|e| &e.design), &r.best.design);
+        let bm = r
+            .baseline
+            .as_ref()
+            .and_then(Evaluation::metrics)
+            .map(|m| magnitudes(&m));
+        let Some(m) = r.best.metrics().map(|m| magnitudes(&m)) else {
+            let _ = writeln!(
+                s,
+                "  the closest design failed: {}",
+                r.best
+                    .failure()
+                    .map(ToString::to_string)
+                    .unwrap_or_default()
+            );
+            return;
+        };
+        metric_rows(s, bm.as_ref(), &m);
+        if let Some(b) = bm {
+            self.change(s, &b, &m);
+        }
+        let _ = writeln!(
+            s,
+            "\n{} design in detail{}:",
+            if self.optimized {
+                "recommended"
+            } else {
+                "given"
+            },
+            if self.single {
+                ""
+            } else {
+                " (worst case over the envelope)"
+            }
+        );
+        metrics_table(s, &m);
+    }
+
+    /// The change of braking time from the baseline `b` to the answer `m`, and the peak's
+    /// margin.
+    fn change(&self, s: &mut String, b: &Metrics, m: &Metrics) {
+        // Like with like: the change of braking time is read at equal speed only when the
+        // speeds match (a given design may run at another one).
+        let same_speed = self.optimized
+            || (b.steady_speed_m_s - m.steady_speed_m_s).abs()
+                <= 0.01 * b.steady_speed_m_s.max(1e-9);
+        let _ = writeln!(
+            s,
+            "\n  braking time {:.4} s -> {:.4} s ({:+.1} %{}), peak-pressure margin {:.2} MPa",
+            b.braking_time_s,
+            m.braking_time_s,
+            100.0 * (m.braking_time_s - b.braking_time_s) / b.braking_time_s,
+            if same_speed {
+                String::new()
+            } else {
+                format!(
+                    ", at {:.4} m/s against the baseline's {:.4} m/s: not the same speed",
+                    m.steady_speed_m_s, b.steady_speed_m_s
+                )
+            },
+            (self.stt.pmax_pa - m.peak_pressure_pa) / 1e6
+        );
+    }
+
+    /// The worst case over the envelope and the answer at each of its design points.
+    fn worst_case(&self, s: &mut String) {
+        let rr = self.rr;
+        let Some(w) = &rr.worst else { return };
+        let _ = writeln!(
+            s,
+            "\nworst case: braking time {:.4} s at {}; peak {} at {}",
+            w.braking_time_s,
+            rr.envelope.points[w.braking_time_at].label(&rr.envelope),
+            format_quantity(w.peak_pressure_pa, Dim::Pressure),
+            rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
+        );
+        envelope_table(s, rr);
+    }
+
+    fn fragility(&self, s: &mut String) {
+        let Some(rb) = &self.rr.robustness else {
+            return;
+        };
+        let _ = writeln!(
+            s,
+            "\nfragility (±1 % of each free variable, ±0.5 ms of the response time{}): braking time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), worst peak {}{}",
+            if self.single { "" } else { ", over the envelope" },
+            rb.braking_time_s,
+            rb.worst_braking_time_s,
+            rb.braking_time_spread_s,
+            100.0 * rb.braking_time_spread_s / rb.braking_time_s,
+            format_quantity(rb.worst_peak_pressure_pa, Dim::Pressure),
+            if rb.candidates > 1 {
+                format!("; the least fragile of {} designs within 1 % of the best", rb.candidates)
+            } else {
+                String::new()
+            }
+        );
+    }
+
+    fn reliability(&self, s: &mut String) {
+        let Some(rel) = &self.rr.reliability else {
+            return;
+        };
+        let _ = writeln!(
+            s,
+            "reliability ({} Monte Carlo samples, seed {}): P(peak > pmax) = {:.4} (95 % interval {:.4}..{:.4}), braking time median {:.4} s, 95th percentile {:.4} s",
+            rel.samples,
+            rel.seed,
+            rel.exceedance_probability,
+            rel.exceedance_ci95[0],
+            rel.exceedance_ci95[1],
+            rel.braking_time_p50_s,
+            rel.braking_time_p95_s
+        );
+    }
+
+    /// The least braking time at each required speed (a feasible optimised braking-time answer).
+    fn frontier(&self, s: &mut String) {
+        let r = self.r;
+        if !(self.stt.objective == Objective::BrakingTime
+            && r.feasible
+            && self.optimized
+            && !r.frontier.is_empty())
+        {
+            return;
+        }
+        let _ = writeln!(
+            s,
+            "\nfrontier (least {}braking time among the evaluated designs at each required speed{}):",
+            self.worst, self.speed_dir
+        );
+        let _ = writeln!(
+            s,
+            "  {:<16} {:<14} {:<12} {:<12} {:<12} throttles A/B",
+            "speed >= m/s", "braking s", "peak MPa", "opening", "t_sp"
+        );
+        for f in &r.frontier {
+            match (f.braking_time_s, f.design) {
+                (Some(t), Some(d)) => {
+                    let area = |x: Option<f64>| {
+                        x.map_or("none".to_string(), |a| format_quantity(a, Dim::Area))
+                    };
+                    let _ = writeln!(
+                        s,
+                        "  {:<16.4} {:<14.4} {:<12.3} {:<12} {:<12} {}/{}",
+                        f.required_speed_m_s,
+                        t,
+                        f.peak_pressure_pa.unwrap_or(f64::NAN) / 1e6,
+                        format_quantity(d.opening_m, Dim::Length),
+                        format_quantity(d.response_time_s, Dim::Time),
+                        area(d.throttle_a_m2),
+                        area(d.throttle_b_m2)
+                    );
+                }
+                _ => {
+                    let _ = writeln!(s, "  {:<16.4} none found", f.required_speed_m_s);
+                }
+            }
+        }
+    }
+
+    fn warnings(&self, s: &mut String) {
+        if self.rr.warnings.is_empty() {
+            return;
+        }
+        let _ = writeln!(s, "\nwarnings:");
+        for w in &self.rr.warnings {
+            let _ = writeln!(s, "  - {}", w.describe(&FLAGS));
+        }
+    }
+}
+
+/// The metric rows, the baseline's `b` (when there is one) beside the answer's `m`.
+fn metric_rows(s: &mut String, b: Option<&Metrics>, m: &Metrics) {
+    let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
+    type Row<'a> = (&'a str, Option<f64>, f64, &'a dyn Fn(f64) -> String);
+    let rows: [Row; 4] = [
+        (
+            "steady speed",
+            b.map(|b| b.steady_speed_m_s),
+            m.steady_speed_m_s,
+            &|v| format!("{v:.4} m/s"),
+        ),
+        (
+            "braking time",
+            b.map(|b| b.braking_time_s),
+            m.braking_time_s,
+            &|v| format!("{v:.4} s"),
+        ),
+        (
+            "peak pressure",
+            b.map(|b| b.peak_pressure_pa),
+            m.peak_pressure_pa,
+            &|v| format!("{:.3} MPa", v / 1e6),
+        ),
+        (
+            "stopping distance",
+            b.map(|b| b.stopping_distance_m),
+            m.stopping_distance_m,
+            &|v| format!("{:.3} mm", v * 1e3),
+        ),
+    ];
+    for (label, b, v, f) in rows {
+        let _ = writeln!(s, "  {label:<22} {:<18} {}", metric(b, f), f(v));
+    }
+}
+
+/// Metrics as the tables show them: speeds and distances as magnitudes (the direction is named
+/// in the header).
+fn magnitudes(m: &Metrics) -> Metrics {
+    let mut m = *m;
+    m.steady_speed_m_s = m.steady_speed_m_s.abs();
+    m.stopping_distance_m = m.stopping_distance_m.abs();
+    m
+}
+
+/// The design rows, the baseline's `b` (when there is one) beside `d`.
+fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
+    let none = || "none".to_string();
+    let area = |x: Option<f64>| x.map_or_else(none, |a| format_quantity(a, Dim::Area));
+    type Row<'a> = (&'a str, Box<dyn Fn(&Design) -> String + 'a>);
+    let rows: [Row; 4] = [
+        (
+            "opening",
+            Box::new(|d: &Design| format_quantity(d.opening_m, Dim::Length)),
+        ),
+        (
+            "response time",
+            Box::new(|d: &Design| format_quantity(d.response_time_s, Dim::Time)),
+        ),
+        (
+            "throttle A",
+            Box::new(move |d: &Design| area(d.throttle_a_m2)),
+        ),
+        (
+            "throttle B",
+            Box::new(move |d: &Design| area(d.throttle_b_m2)),
+        ),
+    ];
+    let relief = |d: &Design| {
+        d.relief_pressure_pa
+            .map_or_else(none, |p| format_quantity(p, Dim::Pressure))
+    };
+    // The relief row only when a relief valve is part of either design (issue 7).
+    let with_relief =
+        d.relief_pressure_pa.is_some() || b.is_some_and(|b| b.relief_pressure_pa.is_some());
+    let relief_row: Row = ("relief valves", Box::new(relief));
+    let shown = rows.iter().chain(with_relief.then_some(&relief_row));
+    for (label, f) in shown {
+        let _ = writeln!(s, "  {label:<22} {:<18} {}", b.map_or("-".into(), f), f(d));
+    }
+}
+
+/// How the envelope was covered, in one line.
+fn coverage_line(env: &Envelope, rr: &RobustResult) -> String {
+    let c = &rr.coverage;
+    let masses: Vec<String> = c
+        .masses_kg
+        .iter()
+        .map(|m| {
+            format!("{m:.4}")
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string()
+        })
+        .collect();
+    let mut s = format!(
+        "{} x {} direction(s) x {} parameter set(s): checked at {} kg",
+        match &env.masses {
+            Masses::Interval { lo_kg, hi_kg } => format!(
+                "masses {}..{}",
+                format_quantity(*lo_kg, Dim::Mass),
+                format_quantity(*hi_kg, Dim::Mass)
+            ),
+            Masses::List { masses_kg } => format!("{} mass(es)", masses_kg.len()),
+        },
+        env.directions.len(),
+        if env.uncertain.is_empty() {
+            1
+        } else {
+            1 + (1usize << env.uncertain.len())
+        },
+        masses.join(", ")
+    );
+    if !c.scanned_masses_kg.is_empty() {
+        let _ = write!(
+            s,
+            " and scanned at {} masses between them",
+            c.scanned_masses_kg.len()
+        );
+    }
+    if !env.uncertain.is_empty() {
+        let u: Vec<String> = env
+            .uncertain
+            .iter()
+            .map(|u| {
+                format!(
+                    "{} {}..{}",
+                    u.name,
+                    format_quantity(u.lo, u.dim()),
+                    format_quantity(u.hi, u.dim())
+                )
+            })
+            .collect();
+        let _ = write!(s, "; uncertain {} (nominal and every corner)", u.join(", "));
+    }
+    let _ = write!(
+        s,
+        "; {} points verified ({} real-oil checks), the search ran on the {} that bind, in {} round(s)",
+        c.checked_points,
+        rr.envelope
+            .points
+            .iter()
+            .filter(|p| p.role == Role::PeakCheck)
+            .count(),
+        c.searched_points,
+        c.rounds
+    );
+    s
+}
+
+/// The recommended design at each design point of the envelope (braking time and peak), the
+/// worst marked.
+fn envelope_table(s: &mut String, rr: &RobustResult) {
+    let Some(w) = &rr.worst else { return };
+    let _ = writeln!(
+        s,
+        "  {:<58} {:<12} {:<12} speed m/s",
+        "point", "braking s", "peak MPa"
+    );
+    for (i, (p, e)) in rr.envelope.points.iter().zip(&rr.points).enumerate() {
+        if p.role != Role::Design {
+            continue;
+        }
+        let mark = match (i == w.braking_time_at, i == w.peak_pressure_at) {
+            (true, true) => "  <- worst braking time and peak",
+            (true, false) => "  <- worst braking time",
+            (false, true) => "  <- worst peak",
+            _ => "",
+        };
+        match e.metrics() {
+            Some(m) => {
+                let _ = writeln!(
+                    s,
+                    "  {:<58} {:<12.4} {:<12.3} {:.4}{mark}",
+                    p.label(&rr.envelope),
+                    m.braking_time_s,
+                    m.peak_pressure_pa / 1e6,
+                    m.steady_speed_m_s.abs()
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  {:<58} failed: {}",
+                    p.label(&rr.envelope),
+                    e.failure().map(ToString::to_string).unwrap_or_default()
+                );
+            }
+        }
+    }
+}
