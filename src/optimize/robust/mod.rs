@@ -50,10 +50,10 @@ pub(super) use stats::quantile;
 pub use stats::wilson95;
 
 use crate::optimize::envelope::Envelope;
-use crate::optimize::montecarlo::{reliability_from, run_samples};
+use crate::optimize::montecarlo::{reliability_from, run_samples, SampleOutcome};
 use crate::optimize::{
-    baseline_speed_requirement, default_stroke_margin, BaselineOutcome, Evaluation, Objective,
-    OptimizeError, Settings,
+    baseline_speed_requirement, default_stroke_margin, BaselineOutcome, Design, Evaluation,
+    Objective, OptimizeError, Settings,
 };
 use crate::problem::{Physics, Problem};
 use crate::progress::Observer;
@@ -212,34 +212,11 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     if let BaselineOutcome::Found(b) = &baseline {
         r.baseline = Some(b.evaluation.clone());
     }
-    let mut violations = verdict::located_violations(&envs, &r, &all);
-    let realistic = verdict::realistic_at_worst(&mut ctx, &envs.check, &all, &best_design)?;
-    violations.extend(
-        realistic
-            .as_ref()
-            .and_then(|rc| verdict::realistic_violation(rc, s.pmax_pa, &envs.check)),
-    );
-    r.feasible = violations.is_empty() && r.feasible;
-    if !r.feasible && r.violation == 0.0 {
-        r.violation = violations.len() as f64 * 1e-3;
-    }
+    let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
-    // The Monte Carlo check: every sample, or a shard's (then the statistics are the merge's).
-    let samples = if rs.samples > 0 {
-        run_samples(
-            base,
-            &envs.design,
-            &best_design,
-            s.pmax_pa,
-            (rs.samples, s.seed),
-            rs.sample_shard,
-        )
-    } else {
-        Vec::new()
-    };
-    ctx.sims += samples.len();
-    let reliability = (rs.samples > 0 && rs.sample_shard.is_none())
-        .then(|| reliability_from(samples.iter().map(|(_, o)| o), s.seed));
+    // 6. The Monte Carlo check of the recommended design (with samples).
+    let (samples, reliability) = monte_carlo(&mut ctx, &envs.design, &best_design);
+    // 7. What the user should know: the limits the answer sits on, the warnings.
     let active_limits = match r.best.metrics() {
         Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &s.space),
         _ => Vec::new(),
@@ -254,18 +231,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         &active_limits,
     );
     r.evaluations = ctx.sims;
-    let coverage = Coverage {
-        searched_points: active.len(),
-        checked_points: envs.check.len(),
-        masses_kg: {
-            let mut v: Vec<f64> = envs.design.points.iter().map(|p| p.mass_kg).collect();
-            v.sort_by(f64::total_cmp);
-            v.dedup();
-            v
-        },
-        scanned_masses_kg,
-        rounds,
-    };
+    let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
         result: r,
         envelope: envs.check,
@@ -280,6 +246,53 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         active_limits,
         violations,
     })
+}
+
+/// The Monte Carlo check of `design` over the envelope's design points: every sample, or a
+/// shard's (then the statistics are left to the merge of the shards' parts).
+fn monte_carlo(
+    ctx: &mut Ctx,
+    env: &Envelope,
+    design: &Design,
+) -> (Vec<(usize, SampleOutcome)>, Option<Reliability>) {
+    let (s, rs) = (ctx.s, ctx.rs);
+    if rs.samples == 0 {
+        return (Vec::new(), None);
+    }
+    let samples = run_samples(
+        ctx.base,
+        env,
+        design,
+        s.pmax_pa,
+        (rs.samples, s.seed),
+        rs.sample_shard,
+    );
+    ctx.sims += samples.len();
+    let reliability = rs
+        .sample_shard
+        .is_none()
+        .then(|| reliability_from(samples.iter().map(|(_, o)| o), s.seed));
+    (samples, reliability)
+}
+
+/// How the envelope was covered: the points searched on and checked, the masses checked and
+/// scanned, the rounds.
+fn coverage(
+    envs: &Envelopes,
+    searched_points: usize,
+    rounds: usize,
+    scanned_masses_kg: Vec<f64>,
+) -> Coverage {
+    let mut masses_kg: Vec<f64> = envs.design.points.iter().map(|p| p.mass_kg).collect();
+    masses_kg.sort_by(f64::total_cmp);
+    masses_kg.dedup();
+    Coverage {
+        searched_points,
+        checked_points: envs.check.len(),
+        masses_kg,
+        scanned_masses_kg,
+        rounds,
+    }
 }
 
 /// The search's settings: the baseline's speed is the required speed of the braking-time

@@ -26,9 +26,37 @@ pub(super) fn rejudge_frontier(ctx: &mut Ctx, envs: &Envelopes, r: &mut Optimize
     }
 }
 
+/// The violation given per unmet limit to an answer the search found feasible and the verdict
+/// does not (an infeasible answer keeps the search's own, larger, violation).
+const VERDICT_VIOLATION: f64 = 1e-3;
+
+/// The verdict on `r.best` (`all`: `best_design` at every checked point): the violated limits
+/// where they are worst, and the real-oil check, its violation among them unless waived; `r`
+/// turns infeasible when any is found.
+pub(super) fn verdict(
+    ctx: &mut Ctx,
+    envs: &Envelopes,
+    r: &mut OptimizeResult,
+    all: &[Evaluation],
+    best_design: &Design,
+) -> Result<(Vec<PointViolation>, Option<Realistic>), OptimizeError> {
+    let mut violations = located_violations(envs, r, all);
+    let realistic = realistic_at_worst(ctx, &envs.check, all, best_design)?;
+    violations.extend(
+        realistic
+            .as_ref()
+            .and_then(|rc| realistic_violation(rc, ctx.s.pmax_pa, &envs.check)),
+    );
+    r.feasible = violations.is_empty() && r.feasible;
+    if !r.feasible && r.violation == 0.0 {
+        r.violation = violations.len() as f64 * VERDICT_VIOLATION;
+    }
+    Ok((violations, realistic))
+}
+
 /// Every limit `r.best` breaks, with the label of the design point where it is worst (`None`
 /// for a single-point envelope); `all` is the design at every checked point.
-pub(super) fn located_violations(
+fn located_violations(
     envs: &Envelopes,
     r: &OptimizeResult,
     all: &[Evaluation],
@@ -81,7 +109,7 @@ fn worst_point_of(v: &Violation, design_idx: &[usize], all: &[Evaluation]) -> Op
 
 /// The real-oil check at its worst point (the highest realistic peak); when it is waived under
 /// paper physics, still simulated at the worst design point, to say what it would be.
-pub(super) fn realistic_at_worst(
+fn realistic_at_worst(
     ctx: &mut Ctx,
     check: &Envelope,
     all: &[Evaluation],
@@ -115,11 +143,7 @@ pub(super) fn realistic_at_worst(
 
 /// The real-oil check's violation, unless it is waived: a peak over `pmax_pa`, an end-stop
 /// contact or a failed run.
-pub(super) fn realistic_violation(
-    rc: &Realistic,
-    pmax_pa: f64,
-    check: &Envelope,
-) -> Option<PointViolation> {
+fn realistic_violation(rc: &Realistic, pmax_pa: f64, check: &Envelope) -> Option<PointViolation> {
     let over = rc
         .evaluation
         .metrics()
