@@ -455,6 +455,62 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
 }
 
 #[test]
+fn control_holds_at_every_corner_of_the_uncertainty_box() {
+    // Issue 14 item 2: `[--uncertain ...]`, the envelope of optimize. The pump pressure moves
+    // the steady speed, so the rule needs a table of more than one speed, and every point is
+    // checked at the nominal pressure and at both ends.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rule.json");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend([
+        "--uncertain",
+        "pump_pressure=±5%",
+        "--free",
+        "opening,response_time",
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let v = json_of(&args);
+    let res = &v["results"];
+    assert_eq!(res["feasible"], true, "{v:#}");
+    let points = res["points"].as_array().unwrap();
+    // (3 design masses + 2 between) × (nominal + 2 corners).
+    assert_eq!(points.len(), 15);
+    let mut pressures: Vec<f64> = points
+        .iter()
+        .map(|p| p["parameters"]["pump_pressure"].as_f64().unwrap())
+        .collect();
+    pressures.sort_by(f64::total_cmp);
+    pressures.dedup();
+    assert_eq!(pressures.len(), 3, "{pressures:?}");
+    assert!((pressures[0] - 0.95 * 6.3e6).abs() < 1.0 && (pressures[2] - 1.05 * 6.3e6).abs() < 1.0);
+    for p in points {
+        assert!(p["error_m"].as_f64().unwrap().abs() <= 0.5e-3, "{p}");
+    }
+    assert!(
+        v["rules"][0]["speeds_m_s"].as_array().unwrap().len() > 1,
+        "{v:#}"
+    );
+    // The low-pressure corner re-simulated by hand under the rule file.
+    let r = rule_run(
+        dir.path(),
+        &["--mass", "57kg", "--set", "pump_pressure=5.985MPa"],
+    );
+    let x = r["metrics"]["final_position_m"].as_f64().unwrap();
+    assert!((x - 0.6).abs() <= 0.5e-3, "{x}");
+    // A bad box names the flag.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--uncertain", "pump_pressure=5%"]);
+    advisor()
+        .args(&args)
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--uncertain"));
+}
+
+#[test]
 fn a_looser_tolerance_never_gives_a_slower_answer() {
     // Every design that lands within 0.25 mm lands within 0.5 mm and 1 mm at the same cycle
     // time, so the optimum can only get faster as the tolerance grows. The compass search from

@@ -9,7 +9,7 @@ use super::{files, report_files};
 use advisor::control::program::program_study;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
-use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
+use advisor::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::design::control_program::{build_program, ProgramInput};
 use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
@@ -61,6 +61,11 @@ pub struct ControlArgs {
     /// optimize).
     #[arg(long)]
     pub allow_cavitation: bool,
+    /// Uncertain parameters: the rule must land every load within the tolerance at every corner
+    /// of the box too, e.g. pump_pressure=±5% or bulk_modulus=±15%,coulomb_friction=±30%
+    /// (+- for ±), as in optimize.
+    #[arg(long, value_name = "NAME=±X,...", allow_hyphen_values = true)]
+    pub uncertain: Vec<String>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -138,6 +143,7 @@ pub(super) struct MoveFlags<'a> {
     pub mass_points: usize,
     pub max_evaluations: usize,
     pub allow_cavitation: bool,
+    pub uncertain: &'a [String],
     pub scenario: &'a ScenarioArgs,
     pub rule: RuleKind,
 }
@@ -154,6 +160,7 @@ fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
         mass_points: args.mass_points,
         max_evaluations: args.max_evaluations,
         allow_cavitation: args.allow_cavitation,
+        uncertain: &args.uncertain,
         scenario: &args.scenario,
         rule: RuleKind::SpeedTable,
     })
@@ -202,6 +209,15 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         rule: f.rule,
         max_evaluations: f.max_evaluations.max(1),
         realistic_check: !f.allow_cavitation,
+        uncertain: f
+            .uncertain
+            .iter()
+            .flat_map(|u| u.split(','))
+            .map(str::trim)
+            .filter(|u| !u.is_empty())
+            .map(|u| Uncertain::parse(u, &problem))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| CliError::Usage(format!("--uncertain {e}")))?,
     };
     spec.validate(&problem).map_err(flagged)?;
     Ok((problem, spec))
@@ -288,6 +304,10 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
             json!({
                 "mass_kg": c.point.mass_kg,
                 "direction": c.point.direction,
+                "parameters": control::corner_values(spec, c.point.corner)
+                    .into_iter()
+                    .map(|(k, v)| (k, json!(v)))
+                    .collect::<serde_json::Map<String, Value>>(),
                 "design_point": c.design_point,
                 "switch_off_speed_m_s": c.metrics.switch_off_speed_m_s.abs(),
                 "switch_off_time_s": c.metrics.switch_off_time_s,
@@ -442,6 +462,21 @@ pub(super) fn table_head(
             .join(" + ")
     );
     let _ = writeln!(s, "physics: {}", p.physics_summary());
+    if !spec.uncertain.is_empty() {
+        let boxes: Vec<String> = spec
+            .uncertain
+            .iter()
+            .map(|u| {
+                let q = |x: f64| format_quantity(x, u.dim());
+                format!("{} {} .. {}", u.name, q(u.lo), q(u.hi))
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "uncertain: {} (every point at the nominal values and at every corner)",
+            boxes.join(", ")
+        );
+    }
     let d = &r.best.design;
     let area = |x: Option<f64>| x.map_or("none".into(), |a| format_quantity(a, Dim::Area));
     let _ = writeln!(s, "design:");
@@ -458,6 +493,20 @@ pub(super) fn table_head(
         area(d.throttle_b_m2)
     );
     s
+}
+
+/// Which parameter set a point is at: `nominal`, or each uncertain parameter's end
+/// (`pump_pressure 6.615 MPa`).
+fn corner_label(spec: &ControlSpec, corner: Option<u32>) -> String {
+    if corner.is_none() {
+        return "nominal".into();
+    }
+    control::corner_values(spec, corner)
+        .iter()
+        .zip(&spec.uncertain)
+        .map(|((name, v), u)| format!("{name} {}", format_quantity(*v, u.dim())))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// What the real-oil check did: on (and whether every realistic peak met pmax), waived, or
@@ -520,6 +569,10 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
             c.metrics.peak_pressure_pa / 1e6,
             real
         );
+        if !spec.uncertain.is_empty() {
+            s.pop();
+            let _ = writeln!(s, "  {}", corner_label(spec, c.point.corner));
+        }
     }
     let _ = writeln!(s, "real-oil check: {}", real_check_text(spec, r));
     for (pt, e) in &r.check_failures {

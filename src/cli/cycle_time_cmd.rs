@@ -48,6 +48,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         mass_points: args.mass_points.unwrap_or(DEFAULT_MASS_POINTS),
         max_evaluations: DEFAULT_MAX_EVALUATIONS,
         allow_cavitation: args.allow_cavitation,
+        uncertain: &args.uncertain,
         scenario: &args.scenario,
         rule: RuleKind::ConstantLead,
     })?;

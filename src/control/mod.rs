@@ -44,7 +44,7 @@ pub mod search;
 pub mod st;
 
 use crate::metrics::Metrics;
-use crate::optimize::{Design, DesignSpace, FAILED_RUN_VIOLATION};
+use crate::optimize::{Design, DesignSpace, Uncertain, FAILED_RUN_VIOLATION};
 use crate::problem::{Direction, InputError, Physics, Problem};
 use crate::simulate::{simulate, simulate_with, Options, SimError, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
@@ -103,6 +103,9 @@ pub struct ControlSpec {
     /// Under paper physics, the rule's peak with realistic physics (cavitating oil, air, end
     /// stops) must stay within pmax too at every point, as in `optimize` (its real-oil check).
     pub realistic_check: bool,
+    /// Uncertain parameters (`optimize --uncertain`): every point is also checked at every
+    /// corner of their box, as in the optimizer's envelope.
+    pub uncertain: Vec<Uncertain>,
 }
 
 fn bad(field: &str, message: String) -> InputError {
@@ -222,25 +225,75 @@ pub fn sense(d: Direction) -> f64 {
     }
 }
 
-/// One point of the envelope: a load and a direction.
+/// One point of the envelope: a load, a direction and a parameter set.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Point {
     pub mass_kg: f64,
     pub direction: Direction,
+    /// The corner of the uncertainty box (bit `i` set: parameter `i` at its upper end), `None`
+    /// for the nominal parameters (the optimizer's `Point::corner`).
+    pub corner: Option<u32>,
 }
 
-/// The envelope's points: every mass in every direction. The one place that says what the
-/// envelope is, so that it can become the optimizer's envelope (masses × directions ×
-/// uncertainty) without touching the rest.
-pub fn envelope(spec: &ControlSpec) -> Vec<Point> {
-    spec.directions
+impl Point {
+    /// A nominal point.
+    pub fn nominal(mass_kg: f64, direction: Direction) -> Self {
+        Self {
+            mass_kg,
+            direction,
+            corner: None,
+        }
+    }
+}
+
+/// The parameter sets of the envelope: the nominal one, then every corner of the uncertainty
+/// box.
+pub fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
+    let k = spec.uncertain.len() as u32;
+    let corners = if k == 0 { 0 } else { 1u32 << k };
+    std::iter::once(None)
+        .chain((0..corners).map(Some))
+        .collect()
+}
+
+/// The uncertain parameters' values at `corner` (nominal values for `None`).
+pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f64)> {
+    spec.uncertain
         .iter()
-        .flat_map(|&direction| {
-            spec.masses_kg
-                .iter()
-                .map(move |&mass_kg| Point { mass_kg, direction })
+        .enumerate()
+        .map(|(i, u)| {
+            let v = match corner {
+                None => u.nominal,
+                Some(bits) if bits & (1 << i) != 0 => u.hi,
+                Some(_) => u.lo,
+            };
+            (u.name.clone(), v)
         })
         .collect()
+}
+
+/// The envelope's points: every mass in every direction at every parameter set. The one place
+/// that says what the envelope is (the optimizer's masses × directions × uncertainty).
+pub fn envelope(spec: &ControlSpec) -> Vec<Point> {
+    at_masses(spec, &spec.masses_kg)
+}
+
+/// `masses` in every direction at every parameter set.
+pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<Point> {
+    let sets = parameter_sets(spec);
+    let mut out = Vec::new();
+    for &direction in &spec.directions {
+        for &mass_kg in masses {
+            for &corner in &sets {
+                out.push(Point {
+                    mass_kg,
+                    direction,
+                    corner,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// The problem of one envelope point for a design: the move's start, direction and mass.
@@ -251,6 +304,10 @@ pub fn point_problem(base: &Problem, spec: &ControlSpec, design: &Design, at: &P
     p.params.initial_position = Some(start);
     p.direction = at.direction;
     p.params.switch_off_position = None;
+    for (name, v) in corner_values(spec, at.corner) {
+        // Uncertain::parse checked the name and that the box lies within the allowed range.
+        let _ = p.set_value(&name, Some(v));
+    }
     p
 }
 
@@ -290,10 +347,7 @@ pub fn land(
     }
     let metrics = last.expect("LEAD_ITERATIONS > 0");
     Ok(Landing {
-        point: Point {
-            mass_kg: p.params.mass,
-            direction: p.direction,
-        },
+        point: Point::nominal(p.params.mass, p.direction),
         speed_m_s: metrics.switch_off_speed_m_s.abs(),
         // The run-out of the run kept (from its falling edge to rest): the lead that lands it.
         lead_m: s * metrics.stopping_distance_m,
@@ -401,7 +455,7 @@ pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluate
         .map(|pt| {
             let p = point_problem(base, spec, design, pt);
             let (_, target) = spec.move_of(pt.direction);
-            land(&p, target, spec.tolerance_m, &count)
+            land(&p, target, spec.tolerance_m, &count).map(|l| Landing { point: *pt, ..l })
         })
         .collect();
     let mut e = assess(spec, design, &points, runs, count.load(Ordering::Relaxed));
@@ -626,17 +680,7 @@ pub fn verify(
     let mut extra: Vec<Landing> = Vec::new();
     for round in 0..=MAX_REFINEMENTS {
         let mut at: Vec<(Point, bool)> = envelope(spec).into_iter().map(|p| (p, true)).collect();
-        for &d in &spec.directions {
-            at.extend(mids.iter().map(|&m| {
-                (
-                    Point {
-                        mass_kg: m,
-                        direction: d,
-                    },
-                    false,
-                )
-            }));
-        }
+        at.extend(at_masses(spec, &mids).into_iter().map(|p| (p, false)));
         type Run = (Point, bool, Result<Metrics, SimError>, Option<RealPeak>);
         let runs: Vec<Run> = at
             .par_iter()
@@ -687,7 +731,7 @@ pub fn verify(
             let p = point_problem(base, spec, &best.design, &pt);
             let (_, target) = spec.move_of(pt.direction);
             if let Ok(l) = land(&p, target, spec.tolerance_m, &count) {
-                extra.push(l);
+                extra.push(Landing { point: pt, ..l });
             }
         }
         let mut runs: Vec<Result<Landing, SimError>> =
@@ -794,6 +838,7 @@ mod tests {
             rule: RuleKind::SpeedTable,
             max_evaluations: 10,
             realistic_check: true,
+            uncertain: vec![],
         };
         assert_eq!(spec.move_of(Direction::Extend), (0.1, 0.6));
         assert_eq!(spec.move_of(Direction::Retract), (0.6, 0.1));

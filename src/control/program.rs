@@ -82,7 +82,7 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
             let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
             masses
                 .into_iter()
-                .map(move |mass_kg| Point { mass_kg, direction })
+                .map(move |mass_kg| Point::nominal(mass_kg, direction))
         })
         .collect();
     points
@@ -128,7 +128,7 @@ fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan>
             let error_m = masses
                 .par_iter()
                 .map(|&mass_kg| {
-                    let pt = Point { mass_kg, direction };
+                    let pt = Point::nominal(mass_kg, direction);
                     let p = point_problem(base, spec, &r.best.design, &pt);
                     simulate_with(&p, &Options::default(), Some(rule))
                         .map_or(f64::NAN, |s| s.metrics.final_position_m - target)
