@@ -135,10 +135,14 @@ pub(super) fn search<O: Observer<Evaluation> + Send>(
                 let masses = scan_masses(lo, hi);
                 scanned_masses_kg = masses.clone();
                 if let Some(m) = first_worse_mass(ctx, envs, round, &masses) {
-                    grow(ctx, envs, &mut active, &round.result, m)?;
+                    let all = grow(ctx, envs, &mut active, &round.result, m)?;
                     if rounds < max_rounds {
                         continue;
                     }
+                    // No round left to answer the new mass: the answer stands judged on the
+                    // grown envelope (its points line up with it, and the verdict sees the
+                    // mass where it fails).
+                    round.points = all;
                 }
             }
         }
@@ -279,19 +283,20 @@ fn first_worse_mass(ctx: &mut Ctx, envs: &Envelopes, round: &Round, masses: &[f6
 }
 
 /// The mass `m` joins the envelope; the active set restarts from the worst points of `r`'s
-/// design on the grown envelope (the indices shift).
+/// design on the grown envelope (the indices shift). Returns that design's evaluations at
+/// every point of the grown envelope.
 fn grow(
     ctx: &mut Ctx,
     envs: &mut Envelopes,
     active: &mut Vec<usize>,
     r: &OptimizeResult,
     m: f64,
-) -> Result<(), OptimizeError> {
+) -> Result<Vec<Evaluation>, OptimizeError> {
     envs.add_mass(ctx.base, m)?;
     let all = envs.check.evaluate_points(&r.best.design);
     ctx.sims += envs.check.len();
     *active = initial_points(&envs.check);
     let off = offenders(&envs.check, &all, &r.limits, 0.0);
     add_new(active, &with_twins(&envs.check, &off));
-    Ok(())
+    Ok(all)
 }
