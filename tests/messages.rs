@@ -119,8 +119,44 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
         .unwrap();
     assert!(line.ends_with(" MPa") && line.len() < 60, "{line}");
 
+    damaged_model_files_are_refused(&model, &p);
+
+    // A column twice in the header; values of 1e200.
+    let text = std::fs::read_to_string(&data).unwrap();
+    let (header, rows) = text.split_once('\n').unwrap();
+    let twice = header.replacen("opening_m", "mass_kg", 1);
+    std::fs::write(p("twice.csv"), format!("{twice}\n{rows}")).unwrap();
+    let o = fit(&p("twice.csv"), &p("t.json"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'mass_kg' appears twice"));
+    let col = header
+        .split(',')
+        .position(|c| c == "peak_pressure_pa")
+        .unwrap();
+    let huge: Vec<String> = rows
+        .lines()
+        .map(|r| {
+            let mut cells: Vec<String> = r.split(',').map(String::from).collect();
+            cells[col] = format!("{:e}", cells[col].parse::<f64>().unwrap() * 1e200);
+            cells.join(",")
+        })
+        .collect();
+    std::fs::write(p("huge.csv"), format!("{header}\n{}\n", huge.join("\n"))).unwrap();
+    let o = fit(&p("huge.csv"), &p("h.json"));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!dir.path().join("h.json").exists());
+}
+
+/// Each hand edit of the fitted `model` that breaks it is refused by `predict` (exit 2),
+/// naming the file and what is wrong; `p` names a file in the test's folder.
+fn damaged_model_files_are_refused(model: &str, p: &dyn Fn(&str) -> String) {
     let good: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(model).unwrap()).unwrap();
     type Edit = fn(&mut serde_json::Value);
     let edits: [(&str, Edit, &str); 5] = [
         (
@@ -185,36 +221,6 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
         assert_eq!(o.status.code(), Some(2), "{name}: {e}");
         assert!(e.contains(needle) && e.contains(&path), "{name}: {e}");
     }
-
-    // A column twice in the header; values of 1e200.
-    let text = std::fs::read_to_string(&data).unwrap();
-    let (header, rows) = text.split_once('\n').unwrap();
-    let twice = header.replacen("opening_m", "mass_kg", 1);
-    std::fs::write(p("twice.csv"), format!("{twice}\n{rows}")).unwrap();
-    let o = fit(&p("twice.csv"), &p("t.json"));
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("'mass_kg' appears twice"));
-    let col = header
-        .split(',')
-        .position(|c| c == "peak_pressure_pa")
-        .unwrap();
-    let huge: Vec<String> = rows
-        .lines()
-        .map(|r| {
-            let mut cells: Vec<String> = r.split(',').map(String::from).collect();
-            cells[col] = format!("{:e}", cells[col].parse::<f64>().unwrap() * 1e200);
-            cells.join(",")
-        })
-        .collect();
-    std::fs::write(p("huge.csv"), format!("{header}\n{}\n", huge.join("\n"))).unwrap();
-    let o = fit(&p("huge.csv"), &p("h.json"));
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(!dir.path().join("h.json").exists());
 }
 
 #[test]
