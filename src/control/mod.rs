@@ -21,11 +21,19 @@
 //!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`, `|error|/(0.9·tolerance) − 1`
 //!    ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the masses between the design points),
 //!    `1 − margin/margin_required` at every point; a run that fails (end of stroke, target
-//!    never reached) violates by [`crate::optimize::FAILED_RUN_VIOLATION`].
+//!    never reached) violates by [`crate::optimize::FAILED_RUN_VIOLATION`]. The rule itself is
+//!    then simulated at every design point and its peak and final error must meet pmax and the
+//!    tolerance too: it switches off up to the tolerance away from the landing run, and the
+//!    fastest designs lie on the pressure limit, where that moves the peak (by 0.13 % in one
+//!    case we saw, enough to fail the check). Under paper physics the rule is also simulated
+//!    with realistic physics (the optimizer's real-oil check, [`ControlSpec::realistic_check`]):
+//!    its peak must meet pmax as well.
 //!
-//! The design search ([`search`]) is an argmin `Solver` (compass search with feasibility
-//! rules) over the optimizer's design space and bounds ([`crate::optimize::DesignSpace`]),
-//! started from the optimizer's baseline ([`crate::optimize::baseline`]) at the heaviest load.
+//! The design search ([`search`]) is a multi-start compass search with feasibility rules (each
+//! local search an argmin `Solver`) over the optimizer's design space and bounds
+//! ([`crate::optimize::DesignSpace`]), started from the pressure edge (the optimizer's
+//! baseline bisection, [`crate::optimize::baseline_with`], at several response times), the
+//! centre and a Latin hypercube.
 //! The answer is then checked by simulating the rule itself ([`crate::simulate::simulate_with`])
 //! at the envelope points and at the masses between them; where an in-between mass lands
 //! outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at most).
@@ -37,10 +45,11 @@ pub mod st;
 
 use crate::metrics::Metrics;
 use crate::optimize::{Design, DesignSpace, FAILED_RUN_VIOLATION};
-use crate::problem::{Direction, InputError, Problem};
+use crate::problem::{Direction, InputError, Physics, Problem};
 use crate::simulate::{simulate, simulate_with, Options, SimError, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Switch-off speeds closer than this share one table point, m/s (a speed measurement on a
 /// PLC resolves a few mm/s at best).
@@ -91,6 +100,9 @@ pub struct ControlSpec {
     pub rule: RuleKind,
     /// Design evaluations of the search at most.
     pub max_evaluations: usize,
+    /// Under paper physics, the rule's peak with realistic physics (cavitating oil, air, end
+    /// stops) must stay within pmax too at every point, as in `optimize` (its real-oil check).
+    pub realistic_check: bool,
 }
 
 fn bad(field: &str, message: String) -> InputError {
@@ -254,14 +266,20 @@ pub struct Landing {
 }
 
 /// Find the landing lead of `p` (a [`point_problem`]) on `target_m` by the fixed point of the
-/// module docs.
-pub fn land(p: &Problem, target_m: f64, tolerance_m: f64) -> Result<Landing, SimError> {
+/// module docs; every simulation run is counted in `runs`.
+pub fn land(
+    p: &Problem,
+    target_m: f64,
+    tolerance_m: f64,
+    runs: &AtomicUsize,
+) -> Result<Landing, SimError> {
     let s = sense(p.direction);
     let mut lead = 0.0;
     let mut q = p.clone();
     let mut last: Option<Metrics> = None;
     for _ in 0..LEAD_ITERATIONS {
         q.params.switch_off_position = Some(target_m - s * lead);
+        runs.fetch_add(1, Ordering::Relaxed);
         let m = simulate(&q, &Options::default())?.metrics;
         let error = m.final_position_m - target_m;
         last = Some(m);
@@ -351,6 +369,8 @@ pub struct Evaluated {
     pub worst_cycle_time_s: f64,
     /// Normalised violation of the limits (0: feasible).
     pub violation: f64,
+    /// Simulations run to evaluate it.
+    pub simulations: usize,
 }
 
 impl Evaluated {
@@ -375,15 +395,49 @@ impl Evaluated {
 /// Land every envelope point of `design`, fit the rules, and measure objective and limits.
 pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
     let points = envelope(spec);
+    let count = AtomicUsize::new(0);
     let runs: Vec<Result<Landing, SimError>> = points
         .par_iter()
         .map(|pt| {
             let p = point_problem(base, spec, design, pt);
             let (_, target) = spec.move_of(pt.direction);
-            land(&p, target, spec.tolerance_m)
+            land(&p, target, spec.tolerance_m, &count)
         })
         .collect();
-    assess(spec, design, &points, runs)
+    let mut e = assess(spec, design, &points, runs, count.load(Ordering::Relaxed));
+    if e.failure.is_none() {
+        let rule_runs: Vec<(Result<Metrics, SimError>, Option<RealPeak>)> = e
+            .points
+            .par_iter()
+            .map(|r| {
+                let at = r.landing.point;
+                let rule = e.rule(at.direction).expect("a rule per landed direction");
+                count.fetch_add(1 + usize::from(real_check(base, spec)), Ordering::Relaxed);
+                (
+                    check_point(base, spec, design, rule, &at),
+                    real_peak(base, spec, design, rule, &at),
+                )
+            })
+            .collect();
+        for (r, (run, real)) in e.points.iter().zip(rule_runs) {
+            e.violation += match run {
+                Ok(m) => {
+                    let (_, target) = spec.move_of(r.landing.point.direction);
+                    let error = (m.final_position_m - target).abs();
+                    (m.peak_pressure_pa / spec.pmax_pa - 1.0).max(0.0)
+                        + (error / spec.tolerance_m - 1.0).max(0.0)
+                }
+                Err(_) => FAILED_RUN_VIOLATION,
+            };
+            e.violation += match real {
+                Some(Ok(peak)) => (peak / spec.pmax_pa - 1.0).max(0.0),
+                Some(Err(_)) => FAILED_RUN_VIOLATION,
+                None => 0.0,
+            };
+        }
+        e.simulations = count.into_inner();
+    }
+    e
 }
 
 /// Fit the rules to the landings and score them (steps 2 and 3 of the module docs).
@@ -392,6 +446,7 @@ fn assess(
     design: &Design,
     points: &[Point],
     runs: Vec<Result<Landing, SimError>>,
+    simulations: usize,
 ) -> Evaluated {
     let mut landings = Vec::new();
     let mut failure = None;
@@ -457,6 +512,7 @@ fn assess(
         },
         failure,
         violation,
+        simulations,
     }
 }
 
@@ -469,6 +525,37 @@ pub struct Check {
     pub metrics: Metrics,
     /// Final position − target, m.
     pub error_m: f64,
+    /// Peak pressure of the same run with realistic physics, Pa (the real-oil check; `None`
+    /// when it is off or the run failed: see `real_failure`).
+    pub realistic_peak_pa: Option<f64>,
+    /// Why the realistic run failed, if it did.
+    #[serde(skip)]
+    pub real_failure: Option<SimError>,
+}
+
+/// The peak of a realistic-physics run and why it could not be had.
+pub type RealPeak = Result<f64, SimError>;
+
+/// Whether the real-oil check applies: asked for, and the problem's physics is the paper's.
+pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
+    spec.realistic_check && base.physics == Physics::Paper
+}
+
+/// The peak of `design` under `rule` at `at` with realistic physics, when the check applies.
+pub fn real_peak(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    rule: &SwitchOffRule,
+    at: &Point,
+) -> Option<RealPeak> {
+    real_check(base, spec).then(|| {
+        let mut p = point_problem(base, spec, design, at);
+        p.apply_physics(Physics::Realistic);
+        Ok(simulate_with(&p, &Options::default(), Some(rule))?
+            .metrics
+            .peak_pressure_pa)
+    })
 }
 
 /// Simulate `design` under `rule` at one point of the move in `rule`'s direction.
@@ -496,6 +583,8 @@ pub struct ControlResult {
     pub constant_lead_enough: bool,
     /// Design evaluations of the search.
     pub evaluations: usize,
+    /// Simulations run: the search's and the checks' (with the refinements' landings).
+    pub simulations: usize,
     /// Peak and tolerance met at every check, and the search's design feasible.
     pub feasible: bool,
 }
@@ -531,8 +620,9 @@ pub fn verify(
     base: &Problem,
     spec: &ControlSpec,
     best: &mut Evaluated,
-) -> (Vec<Check>, Vec<(Point, SimError)>) {
+) -> (Vec<Check>, Vec<(Point, SimError)>, usize) {
     let mids = between(&spec.masses_kg);
+    let count = AtomicUsize::new(0);
     let mut extra: Vec<Landing> = Vec::new();
     for round in 0..=MAX_REFINEMENTS {
         let mut at: Vec<(Point, bool)> = envelope(spec).into_iter().map(|p| (p, true)).collect();
@@ -547,21 +637,29 @@ pub fn verify(
                 )
             }));
         }
-        let runs: Vec<(Point, bool, Result<Metrics, SimError>)> = at
+        type Run = (Point, bool, Result<Metrics, SimError>, Option<RealPeak>);
+        let runs: Vec<Run> = at
             .par_iter()
             .map(|&(pt, design_point)| {
                 let rule = best.rule(pt.direction).expect("a rule per direction");
+                count.fetch_add(1 + usize::from(real_check(base, spec)), Ordering::Relaxed);
                 (
                     pt,
                     design_point,
                     check_point(base, spec, &best.design, rule, &pt),
+                    real_peak(base, spec, &best.design, rule, &pt),
                 )
             })
             .collect();
         let mut checks = Vec::new();
         let mut failures = Vec::new();
         let mut outside = Vec::new();
-        for (pt, design_point, r) in runs {
+        for (pt, design_point, r, real) in runs {
+            let (realistic_peak_pa, real_failure) = match real {
+                Some(Ok(p)) => (Some(p), None),
+                Some(Err(e)) => (None, Some(e)),
+                None => (None, None),
+            };
             match r {
                 Ok(m) => {
                     let (_, target) = spec.move_of(pt.direction);
@@ -574,19 +672,21 @@ pub fn verify(
                         design_point,
                         metrics: m,
                         error_m,
+                        realistic_peak_pa,
+                        real_failure,
                     });
                 }
                 Err(e) => failures.push((pt, e)),
             }
         }
         if outside.is_empty() || round == MAX_REFINEMENTS || spec.rule == RuleKind::ConstantLead {
-            return (checks, failures);
+            return (checks, failures, count.load(Ordering::Relaxed));
         }
         // Their own landings become table points.
         for pt in outside {
             let p = point_problem(base, spec, &best.design, &pt);
             let (_, target) = spec.move_of(pt.direction);
-            if let Ok(l) = land(&p, target, spec.tolerance_m) {
+            if let Ok(l) = land(&p, target, spec.tolerance_m, &count) {
                 extra.push(l);
             }
         }
@@ -597,7 +697,8 @@ pub fn verify(
             points.push(l.point);
             runs.push(Ok(l.clone()));
         }
-        *best = assess(spec, &best.design, &points, runs);
+        let searched = best.simulations;
+        *best = assess(spec, &best.design, &points, runs, searched);
     }
     unreachable!("the loop returns in its last round")
 }
@@ -631,11 +732,14 @@ pub enum ControlError {
 pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
     base.validate()?;
     spec.validate(base)?;
-    let (mut best, evaluations) = search::run(base, spec)?;
-    let (checks, check_failures) = verify(base, spec, &mut best);
-    let within = checks
-        .iter()
-        .all(|c| c.error_m.abs() <= spec.tolerance_m && c.metrics.peak_pressure_pa <= spec.pmax_pa);
+    let (mut best, evaluations, searched) = search::run(base, spec)?;
+    let (checks, check_failures, checked) = verify(base, spec, &mut best);
+    let real = real_check(base, spec);
+    let within = checks.iter().all(|c| {
+        c.error_m.abs() <= spec.tolerance_m
+            && c.metrics.peak_pressure_pa <= spec.pmax_pa
+            && (!real || c.realistic_peak_pa.is_some_and(|p| p <= spec.pmax_pa))
+    });
     let constant_lead_enough = constant_lead_enough(spec, &best);
     let feasible = best.feasible() && within && check_failures.is_empty();
     Ok(ControlResult {
@@ -644,6 +748,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         check_failures,
         constant_lead_enough,
         evaluations,
+        simulations: searched + checked,
         feasible,
     })
 }
@@ -688,6 +793,7 @@ mod tests {
             space: DesignSpace { vars: vec![] },
             rule: RuleKind::SpeedTable,
             max_evaluations: 10,
+            realistic_check: true,
         };
         assert_eq!(spec.move_of(Direction::Extend), (0.1, 0.6));
         assert_eq!(spec.move_of(Direction::Retract), (0.6, 0.1));

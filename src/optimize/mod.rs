@@ -54,6 +54,7 @@ mod trust;
 mod verdict;
 
 pub use envelope::{Envelope, Masses, Uncertain};
+pub(crate) use global::seeded_latin_hypercube;
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
 pub use space::{DesignSpace, DesignSpaceError};
 pub use summary::{CornerCase, MassCurve};

@@ -50,8 +50,10 @@ fn design_section(i: &ProgramInput) -> Section {
                 s.masses_kg.len(),
                 s.directions.iter().map(|d| d.name()).collect::<Vec<_>>().join(" and "),
                 i.problem.physics_summary(),
-                if r.feasible {
-                    "Every checked point lands within the tolerance under pmax."
+                if r.feasible && s.realistic_check {
+                    "Every checked point lands within the tolerance under pmax, with realistic physics (cavitating oil, air, end stops) too."
+                } else if r.feasible {
+                    "Every checked point lands within the tolerance under pmax (the realistic-physics check waived)."
                 } else {
                     "No design met every limit: the closest one is shown."
                 }
@@ -61,12 +63,13 @@ fn design_section(i: &ProgramInput) -> Section {
                 vec![vec![opening, response, ta, tb]],
             ),
             table(
-                &["worst cycle time", "worst positioning error", "margin to the tolerance", "design evaluations"],
+                &["worst cycle time", "worst positioning error", "margin to the tolerance", "design evaluations", "simulations"],
                 vec![vec![
                     fmt_time(r.worst_cycle_time_s()),
                     fmt_distance(r.worst_error_m()),
                     fmt_distance(s.tolerance_m - r.worst_error_m()),
                     r.evaluations.to_string(),
+                    r.simulations.to_string(),
                 ]],
             ),
         ],
@@ -179,7 +182,7 @@ fn cycle_section(i: &ProgramInput) -> Result<Section, ReportError> {
         vec![
             figure(
                 "cycle-time-tolerance",
-                "The worst cycle time the search reaches at tighter and looser tolerances than the one asked (the whole search again at each), and the best known at each: a design that lands within a tighter tolerance lands within a looser one at the same cycle time. The search is local; where the two differ, it stopped in a slower design than one found at a tighter tolerance.".into(),
+                "The worst cycle time the search reaches at tighter and looser tolerances than the one asked (the whole search again at each), and the best known at each: a design that lands within a tighter tolerance lands within a looser one at the same cycle time. The search is multi-start but not proven global; where the two differ, it stopped in a slower design than one found at a tighter tolerance.".into(),
                 cycle_time_svg(t, i.spec.tolerance_m)?,
             ),
             table(&["tolerance", "worst cycle time, searched", "best known"], rows),
@@ -206,6 +209,8 @@ fn points_section(i: &ProgramInput) -> Section {
                 fmt_distance(c.error_m),
                 fmt_time(c.metrics.cycle_time_s),
                 fmt_pressure(c.metrics.peak_pressure_pa),
+                c.realistic_peak_pa
+                    .map_or_else(|| "not checked".into(), fmt_pressure),
             ]
         })
         .collect();
@@ -220,6 +225,7 @@ fn points_section(i: &ProgramInput) -> Section {
                 "error",
                 "cycle time",
                 "peak pressure",
+                "peak, realistic physics",
             ],
             rows,
         )],
