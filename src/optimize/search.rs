@@ -641,6 +641,18 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
         BaselineOutcome::Found(b) => (Some(b.evaluation), b.evaluations),
         BaselineOutcome::Infeasible(_) => (None, 1),
     };
+    Ok(judge_given(s, best, baseline, evaluations + 1))
+}
+
+/// The result of a given design `best` without a search: checked against pmax and, only when
+/// `s.speed_m_s` is given, a speed (the design's own speed is the required one otherwise); the
+/// stroke margin is not a limit here. `evaluations` counts the simulations it took.
+pub(crate) fn judge_given(
+    s: &Settings,
+    best: Evaluation,
+    baseline: Option<Evaluation>,
+    evaluations: usize,
+) -> OptimizeResult {
     let own_speed = best.metrics().map(|m| m.steady_speed_m_s.abs());
     let required = s.speed_m_s.or(own_speed).unwrap_or(0.0);
     let limits = Limits {
@@ -650,7 +662,7 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
         max_braking_time_s: None,
     };
     let violation = limits.violation(&best);
-    Ok(OptimizeResult {
+    OptimizeResult {
         limits,
         feasible: violation == 0.0,
         required_speed_m_s: required,
@@ -659,7 +671,7 @@ pub fn given_design(base: &Problem, s: &Settings) -> Result<OptimizeResult, Opti
         violation,
         baseline,
         frontier: Vec::new(),
-        evaluations: evaluations + 1,
+        evaluations,
         phases: Vec::new(),
-    })
+    }
 }

@@ -167,27 +167,7 @@ fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
     let all = check.evaluate_points(&d);
     ctx.sims += check.len();
     let best = design_worst(check, &d, &all);
-    let own = best.metrics().map(|m| m.steady_speed_m_s.abs());
-    let required = s.speed_m_s.or(own).unwrap_or(0.0);
-    let limits = Limits {
-        pmax_pa: s.pmax_pa,
-        stroke_margin_m: None,
-        min_speed_m_s: (required > 0.0).then_some(required),
-        max_braking_time_s: None,
-    };
-    let violation = limits.violation(&best);
-    let result = OptimizeResult {
-        feasible: violation == 0.0,
-        required_speed_m_s: required,
-        tmax_s: None,
-        best,
-        violation,
-        baseline: None,
-        frontier: Vec::new(),
-        evaluations: ctx.sims,
-        phases: Vec::new(),
-        limits,
-    };
+    let result = crate::optimize::search::judge_given(s, best, None, ctx.sims);
     Round {
         result,
         points: all,
