@@ -500,6 +500,27 @@ fn control_holds_at_every_corner_of_the_uncertainty_box() {
     );
     let x = r["metrics"]["final_position_m"].as_f64().unwrap();
     assert!((x - 0.6).abs() <= 0.5e-3, "{x}");
+    // The rule file records the box: a pressure inside it is inside the envelope, one outside
+    // it is reported as outside, naming the box.
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let b = &file["envelope"]["uncertain"]["pump_pressure"];
+    assert!((b[0].as_f64().unwrap() - 5.985e6).abs() < 1.0, "{file:#}");
+    assert!((b[1].as_f64().unwrap() - 6.615e6).abs() < 1.0, "{file:#}");
+    assert_eq!(r["rule"]["inside_envelope"], true, "{r:#}");
+    let outside = ["--mass", "57kg", "--set", "pump_pressure=5.5MPa"];
+    let r = rule_run(dir.path(), &outside);
+    assert_eq!(r["rule"]["inside_envelope"], false, "{r:#}");
+    let rule = dir.path().join("rule.json");
+    let mut args = vec!["simulate", "--rule", rule.to_str().unwrap()];
+    args.extend(outside);
+    let o = advisor().args(&args).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("outside the envelope")
+            && text.contains("pump_pressure 5.985 MPa .. 6.615 MPa"),
+        "{text}"
+    );
     // A bad box names the flag.
     let mut args: Vec<&str> = CONTROL.to_vec();
     args.extend(["--uncertain", "pump_pressure=5%"]);

@@ -97,7 +97,7 @@ fn rule_json(p: &Problem, sim: &Simulation, r: &RuleRun) -> serde_json::Value {
         r.rule.speeds_m_s.first().copied().unwrap_or(0.0),
         r.rule.speeds_m_s.last().copied().unwrap_or(0.0),
     );
-    let inside_mass = r.file.inside(p.params.mass, p.direction);
+    let inside_file = r.file.inside(p);
     // Table speeds within the resolution of the table's own ends.
     let tol_v = advisor::control::SPEED_RESOLUTION_M_S;
     let inside_speed = speed >= vlo - tol_v && speed <= vhi + tol_v;
@@ -110,10 +110,24 @@ fn rule_json(p: &Problem, sim: &Simulation, r: &RuleRun) -> serde_json::Value {
         "within_pmax": m.peak_pressure_pa <= r.file.pmax_pa,
         "lead_m": r.rule.lead(speed),
         "switch_off_speed_m_s": speed,
-        "inside_envelope": inside_mass && inside_speed,
+        "inside_envelope": inside_file && inside_speed,
         "envelope": r.file.envelope,
         "table_speeds_m_s": [vlo, vhi],
     })
+}
+
+/// `, NAME lo .. hi` for each parameter of a rule file's uncertainty box (empty without one).
+fn uncertainty_box(b: &serde_json::Value) -> String {
+    let Some(b) = b.as_object() else {
+        return String::new();
+    };
+    b.iter()
+        .map(|(name, ends)| {
+            let dim = advisor::params::spec(name).map_or(Dim::Dimensionless, |s| s.dim);
+            let end = |i: usize| format_quantity(ends[i].as_f64().unwrap_or(f64::NAN), dim);
+            format!(", {name} {} .. {}", end(0), end(1))
+        })
+        .collect()
 }
 
 /// Sentences on a run under a rule.
@@ -131,10 +145,11 @@ fn rule_lines(v: &serde_json::Value) -> Vec<String> {
     if v["inside_envelope"] != true {
         let e = &v["envelope"];
         out.push(format!(
-            "rule: this run is outside the envelope the rule was proven for ({:.1} kg .. {:.1} kg, {}; table speeds {:.4} .. {:.4} m/s): check the result, do not rely on the tolerance",
+            "rule: this run is outside the envelope the rule was proven for ({:.1} kg .. {:.1} kg, {}{}; table speeds {:.4} .. {:.4} m/s): check the result, do not rely on the tolerance",
             e["mass_min_kg"].as_f64().unwrap_or(f64::NAN),
             e["mass_max_kg"].as_f64().unwrap_or(f64::NAN),
             e["directions"],
+            uncertainty_box(&e["uncertain"]),
             v["table_speeds_m_s"][0].as_f64().unwrap_or(f64::NAN),
             v["table_speeds_m_s"][1].as_f64().unwrap_or(f64::NAN),
         ));

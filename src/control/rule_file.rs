@@ -9,11 +9,15 @@ use crate::optimize::Design;
 use crate::problem::{Direction, InputError, Problem};
 use crate::simulate::SwitchOffRule;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Version of the file layout.
 pub const RULE_FILE_VERSION: u32 = 1;
 /// Largest speed a table may name, m/s (far above any valve-controlled cylinder).
 pub const MAX_TABLE_SPEED_M_S: f64 = 20.0;
+/// Relative rounding allowed at the ends of the envelope's ranges (masses, the uncertainty box)
+/// when judging whether a run lies inside them.
+const INSIDE_SLACK: f64 = 1e-9;
 
 /// The design of a rule file (the optimizer's `design` keys).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -44,6 +48,10 @@ pub struct FileEnvelope {
     pub mass_min_kg: f64,
     pub mass_max_kg: f64,
     pub directions: Vec<Direction>,
+    /// The uncertainty box the rule was proven over (`control --uncertain`): parameter name →
+    /// `[lo, hi]`, SI. Absent (and not written) without one.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub uncertain: BTreeMap<String, [f64; 2]>,
 }
 
 /// A rule file (the keys `simulate --rule` reads; the results beside them are for people and
@@ -90,6 +98,11 @@ impl RuleFile {
                 mass_min_kg: lo,
                 mass_max_kg: hi,
                 directions: spec.directions.clone(),
+                uncertain: spec
+                    .uncertain
+                    .iter()
+                    .map(|u| (u.name.clone(), [u.lo, u.hi]))
+                    .collect(),
             },
             rules: r
                 .best
@@ -214,11 +227,18 @@ impl RuleFile {
         Ok((p, target))
     }
 
-    /// Whether a run of `mass_kg` in `direction` lies inside the proven envelope.
-    pub fn inside(&self, mass_kg: f64, direction: Direction) -> bool {
+    /// Whether a run of problem `p` lies inside the proven envelope: its mass, direction and
+    /// the values of the uncertain parameters (within the box, to rounding).
+    pub fn inside(&self, p: &Problem) -> bool {
         let e = &self.envelope;
-        mass_kg >= e.mass_min_kg * (1.0 - 1e-9)
-            && mass_kg <= e.mass_max_kg * (1.0 + 1e-9)
-            && e.directions.contains(&direction)
+        let within = |v: f64, lo: f64, hi: f64| {
+            let slack = INSIDE_SLACK * lo.abs().max(hi.abs());
+            v >= lo - slack && v <= hi + slack
+        };
+        within(p.params.mass, e.mass_min_kg, e.mass_max_kg)
+            && e.directions.contains(&p.direction)
+            && e.uncertain
+                .iter()
+                .all(|(name, [lo, hi])| p.get(name).is_some_and(|v| within(v, *lo, *hi)))
     }
 }
