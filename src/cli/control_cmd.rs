@@ -4,12 +4,12 @@
 
 use super::args::{count, Format, ScenarioArgs, MAX_MASS_POINTS};
 use super::error::CliError;
-use super::optimize_cmd::design_space_of;
+use super::optimize_cmd::{design_space_of, uncertain_box};
 use super::{files, report_files};
 use advisor::control::program::program_study;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
-use advisor::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
+use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::design::control_program::{build_program, ProgramInput};
 use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
@@ -209,15 +209,7 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         rule: f.rule,
         max_evaluations: f.max_evaluations.max(1),
         realistic_check: !f.allow_cavitation,
-        uncertain: f
-            .uncertain
-            .iter()
-            .flat_map(|u| u.split(','))
-            .map(str::trim)
-            .filter(|u| !u.is_empty())
-            .map(|u| Uncertain::parse(u, &problem))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| CliError::Usage(format!("--uncertain {e}")))?,
+        uncertain: uncertain_box(f.uncertain, &problem)?,
     };
     spec.validate(&problem).map_err(flagged)?;
     Ok((problem, spec))

@@ -340,15 +340,7 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
         .map_err(|e| CliError::Input(e.for_field("--mass")))?;
     problem.direction = directions[0];
     problem.validate()?;
-    let uncertain = args
-        .uncertain
-        .iter()
-        .flat_map(|u| u.split(','))
-        .map(str::trim)
-        .filter(|u| !u.is_empty())
-        .map(|u| Uncertain::parse(u, &problem))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(uncertain_context)?;
+    let uncertain = uncertain_box(&args.uncertain, &problem)?;
     let envelope =
         Envelope::new(&problem, masses, &directions, uncertain).map_err(|e| match e {
             InputError::BadValue { field, message, .. } if field == "mass" => {
@@ -401,6 +393,22 @@ pub(super) fn study(args: &OptimizeArgs) -> Result<Study, CliError> {
 }
 
 /// An `--uncertain` error names the flag.
+/// The `--uncertain` box (repeatable, comma-separated `NAME=±X` items) around `problem`'s
+/// values; `optimize` and `control` read it alike.
+pub(super) fn uncertain_box(
+    texts: &[String],
+    problem: &Problem,
+) -> Result<Vec<Uncertain>, CliError> {
+    texts
+        .iter()
+        .flat_map(|u| u.split(','))
+        .map(str::trim)
+        .filter(|u| !u.is_empty())
+        .map(|u| Uncertain::parse(u, problem))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(uncertain_context)
+}
+
 fn uncertain_context(e: InputError) -> CliError {
     CliError::Usage(format!("--uncertain {e}"))
 }
