@@ -529,6 +529,16 @@ fn control_holds_at_every_corner_of_the_uncertainty_box() {
         .assert()
         .code(2)
         .stderr(predicates::str::contains("--uncertain"));
+    // A box beyond the parameter's range names the flag and the parameter once.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--uncertain", "pump_pressure=±500%"]);
+    advisor()
+        .args(&args)
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains(
+            "error: --uncertain pump_pressure: -25.2 MPa..37.8 MPa is out of range",
+        ));
 }
 
 #[test]

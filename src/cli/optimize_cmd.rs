@@ -409,8 +409,19 @@ pub(super) fn uncertain_box(
         .map_err(uncertain_context)
 }
 
+/// An `--uncertain` error about the flag: the library names the field `uncertain` or
+/// `uncertain NAME` (or the parameter), the message names `--uncertain` once.
 fn uncertain_context(e: InputError) -> CliError {
-    CliError::Usage(format!("--uncertain {e}"))
+    let flag = match e.field().strip_prefix("uncertain") {
+        Some(rest) => format!("--uncertain{rest}"),
+        None => format!("--uncertain {}", e.field()),
+    };
+    match e {
+        InputError::UnknownParameter { .. } | InputError::Inconsistent { .. } => {
+            CliError::Usage(format!("--uncertain {e}"))
+        }
+        e => CliError::Input(e.for_field(&flag)),
+    }
 }
 
 /// Run the optimisation of `st` with the progress bar on stderr; the wall time with `--timing`.
