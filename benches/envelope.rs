@@ -2,7 +2,7 @@
 //! (`--pmax 20.63MPa --mass 17kg..57kg --direction extend,retract
 //! --uncertain bulk_modulus=±15%,coulomb_friction=±30%`, all four design variables free, the
 //! real-oil check on), and ours against brute force on the cases of `tests/envelope_brute`.
-//! Run: `cargo bench --bench envelope`.
+//! Run: `cargo bench -p advisor-bench --bench envelope`.
 
 #[path = "../tests/brute/mod.rs"]
 mod brute;

@@ -15,7 +15,7 @@
 //!    of 15 rounds.
 //! 3. criterion: the Fig. 4 case and 57 kg / 0.52 mm with the default settings.
 //!
-//! Run on one core: `taskset -c 0 cargo bench --bench kernel`.
+//! Run on one core: `taskset -c 0 cargo bench -p advisor-bench --bench kernel`.
 
 #[path = "../tests/box_designs/mod.rs"]
 mod box_designs;

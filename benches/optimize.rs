@@ -24,9 +24,8 @@
 //! Every method pays the baseline bisection (the peers need it for their start point and v_req),
 //! so its simulations are included in every count. Peers run serially; ours evaluates its
 //! batches on rayon's pool, so its wall time benefits from the cores, its counts do not.
-//! Budget 2000 simulations per run. Run: `cargo bench --bench optimize`.
+//! Budget 2000 simulations per run. Run: `cargo bench -p advisor-bench --bench optimize`.
 
-#[path = "../tests/peers/mod.rs"]
 mod peers;
 
 use peers::{

@@ -5,10 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked -p advisor
-venv=target/venv-python
+target=${CARGO_TARGET_DIR:-target}
+venv=$target/venv-python
 rm -rf "$venv"
 python3 -m venv "$venv"
 "$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest pandas
 # From the repository root, so that python/advisor (the sources) does not shadow the installed
 # package.
-ADVISOR_BIN=target/release/advisor "$venv/bin/pytest" -q python/tests
+ADVISOR_BIN=$target/release/advisor "$venv/bin/pytest" -q python/tests

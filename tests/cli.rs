@@ -1,7 +1,7 @@
 //! The real binary: JSON contract of SPEC §4, files written, and every error path's exit
 //! status and message.
 
-mod common;
+use crate::common;
 use common::*;
 
 use predicates::prelude::*;

@@ -1,7 +1,7 @@
 //! Control programs (issue 14): the position-triggered switch-off of the kernel, the switch-off
 //! rule, and `advisor control` / `simulate --rule` through the real binary.
 
-mod common;
+use crate::common;
 use common::*;
 
 use advisor::model::actuator::{V, X};

@@ -2,7 +2,7 @@
 //! (item 5), the real-oil check and the warnings (item 3), the operating envelope and its JSON
 //! contract (items 1, 7).
 
-mod common;
+use crate::common;
 use common::*;
 
 /// Run `advisor ARGS`: exit code, stdout as JSON (when `--format json`), stderr.

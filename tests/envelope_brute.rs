@@ -1,6 +1,6 @@
 //! The envelope optimizer against brute force (issue 13): see `brute/mod.rs`.
 
-mod brute;
+use crate::brute;
 use advisor::optimize::envelope::Role;
 use advisor::optimize::evaluate;
 use brute::*;

@@ -4,7 +4,7 @@
 //! the same bytes run to run (wall times only with `--timing`), and errors under `--format json`
 //! are a JSON object on stdout too.
 
-mod common;
+use crate::common;
 use common::*;
 
 use std::path::{Path, PathBuf};

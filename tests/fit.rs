@@ -169,6 +169,18 @@ fn fig8_curve_held_out_points_within_the_cv_band() {
 
 #[test]
 fn shape_constraints_hold_between_grid_points() {
+    shape_constraints_hold_at_degrees(&[4]);
+}
+
+/// The lower degrees too (each fit solves a constrained QP per cross-validation fold: 12 s a
+/// degree in the test build).
+#[test]
+#[ignore = "long: cargo test --test all -- --ignored"]
+fn shape_constraints_hold_between_grid_points_at_degrees_2_and_3() {
+    shape_constraints_hold_at_degrees(&[2, 3]);
+}
+
+fn shape_constraints_hold_at_degrees(degrees: &[usize]) {
     // Data that decreases in a over part of the box; the fit must not.
     let mut rng = Rng(11);
     let (mut x, mut y) = (vec![], vec![]);
@@ -182,7 +194,7 @@ fn shape_constraints_hold_between_grid_points() {
     x.push(vec![1.0, 2.0]);
     y.push((4.0f64).sin() + 0.4);
     let d = dataset(&["a_m", "b_m"], x, y);
-    for degree in [2, 3, 4] {
+    for &degree in degrees {
         let opts = FitOptions {
             monotone: vec!["a_m".into(), "b_m".into()],
             positive: true,

@@ -17,7 +17,7 @@
 //!
 //! The default run checks the first [`FAST_DRAWS`] draws; the full measurement of
 //! [`FULL_DRAWS`] is
-//! `cargo test --release --test full_range -- --ignored --nocapture`.
+//! `cargo test --release --test all full_measurement -- --ignored --nocapture`.
 
 // `!(a >= b)` on purpose: a NaN metric must count as a violation.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -471,7 +471,7 @@ fn draws_over_the_whole_range_rarely_fail_and_obey_the_invariants() {
 }
 
 #[test]
-#[ignore = "the full measurement: cargo test --release --test full_range -- --ignored --nocapture"]
+#[ignore = "the full measurement: cargo test --release --test all full_measurement -- --ignored --nocapture"]
 fn full_measurement() {
     check(FULL_DRAWS);
 }

@@ -10,12 +10,12 @@
 //! | model file | `surrogate::ModelFile::from_json` on mutated real model files, then `point`/`predict` | no panic |
 //! | command line | the real binary, arguments drawn from each command's `--help` flags | exit 0, 1 or 2 only (3 for a solver failure that says so), no panic, no hang; exit 2 names a flag, key, column or file |
 //!
-//! `cargo test --test fuzz` runs a few hundred cases per target (deterministic seed, a few
-//! seconds); `cargo test --test fuzz -- --ignored` runs 10 000 per target (random seed, printed;
+//! `cargo test --test all fuzz::` runs a few hundred cases per target (deterministic seed, a few
+//! seconds); `cargo test --test all fuzz_long -- --ignored` runs 10 000 per target (random seed, printed;
 //! `FUZZ_SEED=N` repeats a run, `FUZZ_CASES=N` changes the count). A failure prints the
 //! smallest failing input proptest found.
 
-mod common;
+use crate::common;
 use common::*;
 
 use advisor::params::PARAMS;
@@ -932,7 +932,7 @@ fn fuzz_command_line() {
 }
 
 #[test]
-#[ignore = "long: 10 000 cases per target (cargo test --test fuzz -- --ignored)"]
+#[ignore = "long: 10 000 cases per target (cargo test --test all fuzz_long -- --ignored)"]
 fn fuzz_long_library_readers() {
     unit_parser(true, LONG);
     unit_hints(true, LONG);
@@ -943,7 +943,7 @@ fn fuzz_long_library_readers() {
 }
 
 #[test]
-#[ignore = "long: 10 000 command lines through the binary (cargo test --test fuzz -- --ignored)"]
+#[ignore = "long: 10 000 command lines through the binary (cargo test --test all fuzz_long -- --ignored)"]
 fn fuzz_long_command_line() {
     command_line_runs(true, LONG);
 }

@@ -2,7 +2,7 @@
 //! folder, in the order of the commands, so that the files one example writes are there for
 //! the next: `simulate` writes run.csv for `validate`, `sweep` sweep.csv for `fit`, …).
 
-mod common;
+use crate::common;
 use common::*;
 
 /// The commands in the order their examples build on each other.

@@ -3,7 +3,7 @@
 //! outside the paper's range, overlong input cut in every echo, hyphen values and flag names,
 //! and problem-file errors that name the key and the line for every TOML shape.
 
-mod common;
+use crate::common;
 use common::*;
 
 use std::io::Write;

@@ -3,7 +3,7 @@
 //! parameters changed from the paper's problem, `--free` lists every design variable, trace
 //! times are the grid's decimal times.
 
-mod common;
+use crate::common;
 use common::*;
 
 fn stdout(args: &[&str]) -> String {

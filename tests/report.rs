@@ -2,7 +2,7 @@
 //! there, its numbers are the optimizer's, the HTML is self-contained, and the switch-off lead of
 //! the recommended design is `simulate`'s stopping distance.
 
-mod common;
+use crate::common;
 use common::*;
 
 use advisor::optimize::Design;

@@ -3,7 +3,7 @@
 //! exits 1 naming it; a part of another sweep exits 2; a doubled part and bad `--shard` values
 //! are refused with exit 2.
 
-mod common;
+use crate::common;
 use common::*;
 
 use predicates::prelude::*;

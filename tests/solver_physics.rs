@@ -4,7 +4,7 @@
 //! measured in tests/full_range.rs; a NaN during a run is `Status::NonFinite` (solver unit test
 //! in src/solver/control.rs).
 
-mod common;
+use crate::common;
 use common::*;
 
 /// The metrics of a successful `simulate --format json` run with `args`.

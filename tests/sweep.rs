@@ -1,7 +1,7 @@
 //! `advisor sweep` and the study runner: agreement with `simulate`, row order under any thread
 //! count, failure rows, and the paper's qualitative findings (Figs. 5–8) on our model.
 
-mod common;
+use crate::common;
 use common::*;
 
 use advisor::problem::Problem;

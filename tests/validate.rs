@@ -2,7 +2,7 @@
 //! `simulate --trace` validates with RRMSE ≈ 0, calibration recovers known dead volumes and
 //! bulk modulus, malformed measured files exit 2 naming the problem, and the JSON keys.
 
-mod common;
+use crate::common;
 use common::*;
 
 use advisor::simulate::TRACE_COLUMNS;

@@ -1,5 +1,5 @@
 //! `advisor fmu`: the problem as an FMI 3.0 Co-Simulation FMU. The shared library inside is the
-//! `advisor-fmu` workspace member (built by `fmu/build.sh`); this command finds it, generates
+//! `advisor-fmu` workspace member (built with the binary by `cargo build --release`); this command finds it, generates
 //! `modelDescription.xml` and the resources from the problem, and packs the archive.
 
 use super::args::ScenarioArgs;
@@ -19,7 +19,7 @@ pub struct FmuArgs {
     /// Where to write the FMU, e.g. actuator.fmu.
     #[arg(long, value_name = "FILE.fmu")]
     pub out: PathBuf,
-    /// The FMU's shared library (built by fmu/build.sh); default: $ADVISOR_FMU_LIBRARY, else
+    /// The FMU's shared library (built by `cargo build --release`); default: $ADVISOR_FMU_LIBRARY, else
     /// libadvisor_fmu.so next to this executable.
     #[arg(long, value_name = "FILE")]
     pub library: Option<PathBuf>,
@@ -46,9 +46,10 @@ fn locate(args: &FmuArgs) -> Result<PathBuf, CliError> {
         Some(path) if explicit => Ok(path.clone()),
         _ => candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
             CliError::Usage(format!(
-                "the FMU's shared library {} was not found next to this executable: build it with \
-                 `fmu/build.sh` (or `cargo build --release -p advisor-fmu`) and copy it beside the \
-                 advisor executable, or give --library FILE or {LIBRARY_ENV}=FILE",
+                "the FMU's shared library {} was not found next to this executable: `cargo build \
+                 --release` builds it beside target/release/advisor (an installed advisor needs it \
+                 copied beside it: fmu/build.sh --install DIR), or give --library FILE or \
+                 {LIBRARY_ENV}=FILE",
                 built_library_name()
             ))
         }),

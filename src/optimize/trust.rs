@@ -41,7 +41,7 @@ const RHO: f64 = 100.0;
 /// converged kernel of issue 11 the steady speed at a fixed opening varies with the response time
 /// alone by up to 2.5e-5 of v_req (47 kg, 20.63 MPa: 2.54e-5 at t_sp = 20 ms); at 1e-5 half the
 /// steps along the speed limit were rejected as infeasible by less than that, and the warm start
-/// needed 15 simulations to the 1 % band instead of 5 (tests/optimize_peers.rs).
+/// needed 15 simulations to the 1 % band instead of 5 (benches/optimize_peers.rs).
 pub(super) const BACKOFF: f64 = 1e-4;
 
 /// A local model `m(c + s) = value + gradᵀs + ½ sᵀ hess s`.

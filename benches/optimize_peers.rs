@@ -1,9 +1,9 @@
 //! Issue 5 verification, pinned: on the reduced problems of `benches/optimize.rs` (harness in
-//! `tests/peers`), our optimizer with default settings enters the 1 % band of the brute-force
+//! `benches/peers`), our optimizer with default settings enters the 1 % band of the brute-force
 //! optimum in no more simulations than the fastest run of either peer (COBYLA with constraints,
 //! Nelder–Mead on a penalised objective, each from the baseline with first steps 0.02–0.3), both
 //! peers stall from the smallest first step, and ours reaches the band from every seed and every
-//! first radius. Measured (`cargo bench --bench optimize`, the bisection's 21 simulations
+//! first radius. Measured (`cargo bench -p advisor-bench --bench optimize`, the bisection's 21 simulations
 //! included), with the converged metrics of issue 11:
 //!
 //! * 47 kg, 20.63 MPa: ours 26 (seeds 1–5), COBYLA 31–39 in 4 of 5 starts, Nelder–Mead 38–51 in

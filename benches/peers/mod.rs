@@ -1,5 +1,5 @@
 //! The optimizer-verification harness of issue 5, shared by `benches/optimize.rs` (the table)
-//! and `tests/optimize_peers.rs` (the pinned criterion): the reduced problem, its brute-force
+//! and `benches/optimize_peers.rs` (the pinned criterion): the reduced problem, its brute-force
 //! optimum, our optimizer and two plain peers on the same kernel, each counted by the simulation
 //! at which its best feasible design first enters the 1 % band.
 //!

@@ -1,0 +1,30 @@
+//! The integration tests, one binary: every file of `tests/` is a module of this crate (a test
+//! binary per file linked the whole library once per file). Run one file's tests with a filter,
+//! `cargo test --test all kernel::`, and the long runs with `cargo test --test all -- --ignored`.
+
+mod box_designs;
+mod brute;
+mod common;
+
+mod cli;
+mod control;
+mod convergence;
+mod envelope;
+mod envelope_brute;
+mod files;
+mod fit;
+mod fmu;
+mod full_range;
+mod fuzz;
+mod help;
+mod input;
+mod kernel;
+mod layers;
+mod messages;
+mod optimize;
+mod physics;
+mod report;
+mod shard;
+mod solver_physics;
+mod sweep;
+mod validate;
