@@ -3,12 +3,14 @@
 //! Python package, anything embedding the library) hands out the same contract: SI values in
 //! keys that carry the unit, `null` for an absent throttle, warnings as sentences.
 
+use crate::calibrate::Calibration;
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Point;
 use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, RobustResult, Settings};
 use crate::problem::Problem;
 use crate::simulate::Simulation;
 use crate::spelling::{diagnostics, sentences, Describe, Spelling};
+use crate::validate::SignalFit;
 use serde_json::{json, Value};
 
 /// The design inputs of a problem as JSON (SI keys carrying the unit).
@@ -242,4 +244,63 @@ pub fn robust_json(
         }
     }
     v
+}
+
+/// How RRMSE is computed, stated beside every validation and calibration.
+pub const RRMSE_NOTE: &str = "RRMSE = 100·RMSE / mean(|measured|) (paper eq. 14 with |·|: velocity changes sign); rating < 10 % excellent, < 20 % good, < 30 % fair, else poor";
+
+/// `{column: {rmse, rrmse_percent, rating, samples, …}}` of a comparison with measurements.
+pub fn signals_json(fits: &[SignalFit]) -> Value {
+    let mut m = serde_json::Map::new();
+    for f in fits {
+        m.insert(
+            f.signal.column().into(),
+            serde_json::to_value(f).unwrap_or(Value::Null),
+        );
+    }
+    Value::Object(m)
+}
+
+/// The JSON of `validate`: the fit of each signal, the scenario and the measured file.
+pub fn validation_json(p: &Problem, fits: &[SignalFit], measured_file: &str, rows: usize) -> Value {
+    json!({
+        "signals": signals_json(fits),
+        "problem": design_json(p),
+        "physics": physics_json(p),
+        "measured": {"file": measured_file, "rows": rows},
+        "rrmse_definition": RRMSE_NOTE,
+    })
+}
+
+/// The JSON of `calibrate`: the fitted values with their standard errors, start values and
+/// bounds, the fit before and after, and the fitted scenario.
+pub fn calibration_json(c: &Calibration, measured_file: &str, rows: usize) -> Value {
+    let mut params = serde_json::Map::new();
+    let mut unc = serde_json::Map::new();
+    let mut start = serde_json::Map::new();
+    let mut bnds = serde_json::Map::new();
+    for ((f, v), u) in c.free.iter().zip(&c.values).zip(&c.uncertainty) {
+        params.insert(f.name.into(), json!(v));
+        unc.insert(f.name.into(), json!(u));
+        start.insert(f.name.into(), json!(f.start));
+        bnds.insert(f.name.into(), json!([f.lo, f.hi]));
+    }
+    json!({
+        "parameters": params,
+        "uncertainty": unc,
+        "start": start,
+        "bounds": bnds,
+        "at_bound": c.at_bound,
+        "before": signals_json(&c.before),
+        "after": signals_json(&c.after),
+        "cost_before": c.cost_before,
+        "cost_after": c.cost_after,
+        "iterations": c.iterations,
+        "evaluations": c.evaluations,
+        "converged": c.converged,
+        "problem": design_json(&c.problem),
+        "physics": physics_json(&c.problem),
+        "measured": {"file": measured_file, "rows": rows},
+        "rrmse_definition": RRMSE_NOTE,
+    })
 }

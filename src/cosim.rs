@@ -24,7 +24,7 @@
 use crate::model::actuator::{Actuator, State, N};
 use crate::model::valve::{follow, Segment, SpoolPhase};
 use crate::problem::ResponseModel;
-use crate::problem::{InputError, Problem};
+use crate::problem::{Field, InputError, Problem};
 use crate::simulate::{initial_state, integrate_phase, solver_settings, SimError, TraceRow};
 use crate::solver::{Settings, Stats, Step};
 
@@ -79,13 +79,11 @@ fn same_law(a: SpoolPhase, b: SpoolPhase) -> bool {
 }
 
 fn out_of_range(field: &str, value: f64, range: &str) -> SimError {
-    SimError::Input(InputError::OutOfRange {
-        at: String::new(),
-        field: field.into(),
-        value: value.to_string(),
-        range: range.into(),
-        hint: String::new(),
-    })
+    SimError::Input(InputError::out_of_range(
+        Field::option(field),
+        value.to_string(),
+        range,
+    ))
 }
 
 impl Stepper {

@@ -31,7 +31,7 @@
 
 use crate::params::{ParamSpec, PARAMS};
 use crate::problem::ResponseModel;
-use crate::problem::{CavitationModel, Direction, InputError, Problem};
+use crate::problem::{CavitationModel, Direction, Field, InputError, Problem};
 use crate::simulate::{TraceRow, TRACE_COLUMNS};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -159,12 +159,12 @@ impl Choice {
         let item = usize::try_from(value - 1)
             .ok()
             .and_then(|i| items.get(i))
-            .ok_or_else(|| InputError::OutOfRange {
-                at: String::new(),
-                field: self.name().into(),
-                value: value.to_string(),
-                range: format!("1..={} ({})", items.len(), items.join(", ")),
-                hint: String::new(),
+            .ok_or_else(|| {
+                InputError::out_of_range(
+                    Field::param(self.name()),
+                    value.to_string(),
+                    format!("1..={} ({})", items.len(), items.join(", ")),
+                )
             })?;
         p.set_text(self.name(), item)
     }

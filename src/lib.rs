@@ -43,6 +43,7 @@ pub mod params;
 pub mod problem;
 pub mod progress;
 pub mod report;
+pub mod request;
 pub mod simulate;
 pub mod solver;
 pub mod spelling;

@@ -25,7 +25,7 @@ use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::end_stop::Contact;
 use crate::model::valve::{pulse_segments, Segment};
-use crate::problem::{Direction, InputError, Problem};
+use crate::problem::{Direction, Field, InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 use std::borrow::Cow;
 
@@ -160,11 +160,7 @@ impl SwitchOffRule {
         leads_m: Vec<f64>,
         field: &str,
     ) -> Result<Self, InputError> {
-        let bad = |message: String| InputError::BadValue {
-            at: String::new(),
-            field: field.into(),
-            message,
-        };
+        let bad = |message: String| InputError::bad(Field::key(field), message);
         if speeds_m_s.is_empty() || speeds_m_s.len() != leads_m.len() {
             return Err(bad(format!(
                 "needs at least one point and as many speeds as leads ({} speeds, {} leads)",
@@ -296,7 +292,8 @@ fn switch_on(
     let mut y = initial_state(problem);
     if trigger.g(&y) <= 0.0 {
         return Err(InputError::Inconsistent {
-            fields: "rule, initial_position".into(),
+            at: Default::default(),
+            fields: vec![Field::option("rule"), Field::param("initial_position")],
             message: format!(
                 "the rule switches off before the rod moves: the lead at rest ({:.3} mm) is at least the distance to the target ({:.3} mm)",
                 trigger.rule.map_or(0.0, |r| r.lead(0.0)) * 1e3,
@@ -505,13 +502,9 @@ pub fn simulate_with(
     // The problem's ranges imply the solver's; checked again here because the settings are
     // what the integrator relies on.
     settings.validate().map_err(|e| match e {
-        solver::SettingsError::OutOfRange { name, value, range } => InputError::OutOfRange {
-            at: String::new(),
-            field: name.into(),
-            value: value.to_string(),
-            range: range.into(),
-            hint: String::new(),
-        },
+        solver::SettingsError::OutOfRange { name, value, range } => {
+            InputError::out_of_range(Field::param(name), value.to_string(), range)
+        }
     })?;
     let sense = match problem.direction {
         Direction::Extend => 1.0,

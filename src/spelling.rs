@@ -50,11 +50,81 @@ pub enum Setting<'a> {
     Value(&'a str, &'a str),
     /// The means of giving any problem parameter a value.
     AnyParameter,
+    /// Where the list of every parameter is.
+    ParamList,
+}
+
+/// A setting a message or an input error is about, by the library's name for it (the door
+/// spells it: [`Spelling::field`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Field {
+    /// No one setting (a syntax error, a whole file).
+    None,
+    /// A problem parameter or choice: `mass`, `physics`, `bulk_modulus`.
+    Param(String),
+    /// An option of a request that is not a problem parameter: `pmax`, `speed`, `free`,
+    /// `samples`, `tolerance`.
+    Option(String),
+    /// One item of an option: (`bounds`, `opening`), (`uncertain`, `bulk_modulus`), (`pulse`,
+    /// `T_ON`).
+    Item(String, String),
+    /// A key of a file as the file writes it: `[optimize] opening`, `rules[0].target_m`.
+    Key(String),
+    /// Several settings that disagree with each other.
+    Several(Vec<Field>),
+}
+
+impl Field {
+    /// A problem parameter or choice.
+    pub fn param(name: &str) -> Self {
+        Self::Param(name.into())
+    }
+
+    /// A request option.
+    pub fn option(name: &str) -> Self {
+        Self::Option(name.into())
+    }
+
+    /// One item of an option.
+    pub fn item(option: &str, item: &str) -> Self {
+        Self::Item(option.into(), item.into())
+    }
+
+    /// A key of a file.
+    pub fn key(key: impl Into<String>) -> Self {
+        Self::Key(key.into())
+    }
+
+    /// The library's name of the setting (the option of an item), `None` for a file key or no
+    /// setting.
+    pub fn name(&self) -> Option<&str> {
+        match self {
+            Self::Param(n) | Self::Option(n) | Self::Item(n, _) => Some(n),
+            Self::Key(_) | Self::None | Self::Several(_) => None,
+        }
+    }
+
+    /// The field as `spelling` writes it.
+    pub fn spell(&self, spelling: &dyn Spelling) -> String {
+        spelling.field(self)
+    }
 }
 
 /// How a front end writes settings.
 pub trait Spelling {
     fn spell(&self, setting: Setting<'_>) -> String;
+
+    /// How the front end names a field of an input error: a parameter or option as
+    /// [`Setting::Name`], an item after its option (`--bounds opening`), a file key as written.
+    fn field(&self, field: &Field) -> String {
+        match field {
+            Field::None => String::new(),
+            Field::Param(n) | Field::Option(n) => self.spell(Setting::Name(n)),
+            Field::Item(o, i) => format!("{} {i}", self.spell(Setting::Name(o))),
+            Field::Key(k) => k.clone(),
+            Field::Several(v) => v.iter().map(|f| self.field(f)).collect::<Vec<_>>().join(", "),
+        }
+    }
 }
 
 /// The library's own spelling: problem-file keys and option names (`pmax`, `family = poly`).
@@ -67,6 +137,7 @@ impl Spelling for Plain {
             Setting::Name(name) => name.to_string(),
             Setting::Value(name, value) => format!("{name} = {value}"),
             Setting::AnyParameter => "a problem-file key (or Problem::set_text)".to_string(),
+            Setting::ParamList => "advisor::params::PARAMS".to_string(),
         }
     }
 }
@@ -111,6 +182,7 @@ mod tests {
                 Setting::Name(n) => format!("--{n}"),
                 Setting::Value(n, v) => format!("--{n} {v}"),
                 Setting::AnyParameter => "--set".into(),
+                Setting::ParamList => "`advisor params`".into(),
             }
         }
     }

@@ -22,7 +22,7 @@ pub mod shard;
 
 use crate::metrics::{Metrics, Warning};
 use crate::params::{spec, ParamNote};
-use crate::problem::{InputError, Problem, CHOICE_KEYS};
+use crate::problem::{Field, InputError, Location, Problem};
 use crate::progress::{Observer, Phase};
 use crate::simulate::{simulate, Options, SimError};
 use rayon::prelude::*;
@@ -95,20 +95,12 @@ impl std::fmt::Display for InputValue {
 /// Where the values of an axis were given, for messages.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Origin<'a> {
-    /// By a setting that names the parameter itself (as the front end calls it, e.g.
-    /// `--set mass`): an unknown name needs no location.
-    Setting(&'a str),
-    /// By an entry of a table, e.g. `problems/figs5-7.toml [sweep] mass`: messages locate it.
-    Table(&'a str),
-}
-
-impl Origin<'_> {
-    /// The text that names the source in messages.
-    pub fn field(&self) -> &str {
-        match self {
-            Self::Setting(f) | Self::Table(f) => f,
-        }
-    }
+    /// Through the door (a flag, `--set NAME`, a keyword): the parameter names itself, spelled
+    /// by the door.
+    Given,
+    /// By an entry of table `table` of problem file `file` (`[sweep] mass` of
+    /// `problems/figs5-7.toml`): messages locate it.
+    Table { file: &'a str, table: &'a str },
 }
 
 /// One named axis of a grid.
@@ -141,19 +133,30 @@ impl Axis {
     /// parameter `name`, given at `origin` (named in messages) ([`Problem::parse_values`]). An
     /// optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the last
     /// element then applies back to the nearest `none`.
-    pub fn parse(name: &str, text: &str, origin: Origin) -> Result<Self, InputError> {
-        let field = origin.field();
-        // A setting names itself in the message, and so does a known name (the field is its
-        // location); an unknown name in a table is prefixed with its file and table.
-        let at = match origin {
-            Origin::Table(f) if spec(name).is_none() && !CHOICE_KEYS.contains(&name) => {
-                format!("{f}: ")
+    pub fn parse(name: &str, text: &str, origin: &Origin) -> Result<Self, InputError> {
+        let (field, at) = match origin {
+            Origin::Given => (Field::param(name), Location::Given),
+            Origin::Table { file, table } => {
+                (Field::key(format!("[{table}] {name}")), Location::file(file))
             }
-            _ => String::new(),
         };
+        let values = Problem::parse_values(name, text, &field, &at).map_err(|e| match e {
+            InputError::UnknownParameter {
+                at, name, closest, ..
+            } => InputError::UnknownParameter {
+                at,
+                within: match origin {
+                    Origin::Given => Field::None,
+                    Origin::Table { table, .. } => Field::key(format!("[{table}]")),
+                },
+                name,
+                closest,
+            },
+            other => other,
+        })?;
         Self::non_empty(Self {
             name: name.into(),
-            values: Problem::parse_values(name, text, field, &at)?,
+            values,
         })
     }
 
@@ -172,11 +175,7 @@ impl Axis {
 
     fn non_empty(self) -> Result<Self, InputError> {
         if self.is_empty() {
-            return Err(InputError::BadValue {
-                at: String::new(),
-                field: self.name,
-                message: "the list is empty".into(),
-            });
+            return Err(InputError::bad(Field::Param(self.name), "the list is empty"));
         }
         Ok(self)
     }
@@ -226,30 +225,27 @@ impl Grid {
         let mut len: usize = 1;
         for (i, a) in axes.iter().enumerate() {
             if axes[..i].iter().any(|b| b.name == a.name) {
-                return Err(InputError::BadValue {
-                    at: String::new(),
-                    field: a.name.clone(),
-                    message: "is swept twice".into(),
-                });
+                return Err(InputError::bad(Field::param(&a.name), "is swept twice"));
             }
             len = len
                 .checked_mul(a.len())
                 .filter(|&n| n <= MAX_POINTS)
-                .ok_or_else(|| InputError::BadValue {
-                    at: String::new(),
-                    field: "sweep".into(),
-                    message: format!("more than {MAX_POINTS} points"),
+                .ok_or_else(|| {
+                    InputError::bad(
+                        Field::option("sweep"),
+                        format!("more than {MAX_POINTS} points"),
+                    )
                 })?;
         }
         Ok(Self { axes, len })
     }
 
-    /// Parse `(name, list text)` pairs, e.g. a problem file's `[sweep]` table. `table`
-    /// prefixes the name in messages (`sweep.`).
-    pub fn parse(entries: &[(String, String)], table: &str) -> Result<Self, InputError> {
+    /// Parse `(name, list text)` pairs given at `origin` (e.g. a problem file's `[sweep]`
+    /// table).
+    pub fn parse(entries: &[(String, String)], origin: &Origin) -> Result<Self, InputError> {
         let axes = entries
             .iter()
-            .map(|(k, v)| Axis::parse(k, v, Origin::Table(&format!("{table}{k}"))))
+            .map(|(k, v)| Axis::parse(k, v, origin))
             .collect::<Result<Vec<_>, _>>()?;
         Self::new(axes)
     }
@@ -471,7 +467,10 @@ mod tests {
                 ("mass".into(), "17,27,37kg".into()),
                 ("opening".into(), "0.12,0.22mm".into()),
             ],
-            "sweep.",
+            &Origin::Table {
+                file: "f.toml",
+                table: "sweep",
+            },
         )
         .unwrap();
         assert_eq!(g.len(), 6);
@@ -495,23 +494,23 @@ mod tests {
 
     #[test]
     fn bad_input_is_named() {
-        let e = Grid::parse(&[("mas".into(), "1,2".into())], "--set ")
+        let e = Grid::parse(&[("mas".into(), "1,2".into())], &Origin::Given)
             .unwrap_err()
             .to_string();
         assert!(e.contains("'mas'") && e.contains("mass"), "{e}");
-        let e = Grid::parse(&[("mass".into(), "1,2parsec".into())], "--set ")
+        let e = Grid::parse(&[("mass".into(), "1,2parsec".into())], &Origin::Given)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("--set mass") && e.contains("parsec"), "{e}");
-        let e = Grid::parse(&[("mass".into(), "-1,2".into())], "--set ")
+        assert!(e.starts_with("mass: ") && e.contains("parsec"), "{e}");
+        let e = Grid::parse(&[("mass".into(), "-1,2".into())], &Origin::Given)
             .unwrap_err()
             .to_string();
         assert!(e.contains("mass") && e.contains("out of range"), "{e}");
-        let e = Grid::parse(&[("direction".into(), "extend,up".into())], "--set ")
+        let e = Grid::parse(&[("direction".into(), "extend,up".into())], &Origin::Given)
             .unwrap_err()
             .to_string();
         assert!(e.contains("up"), "{e}");
-        let g = Grid::parse(&[("mass".into(), "1..2:20000".into())], "").unwrap();
+        let g = Grid::parse(&[("mass".into(), "1..2:20000".into())], &Origin::Given).unwrap();
         let mut other = g.axes()[0].clone();
         other.name = "load_force".into();
         let e = Grid::new(vec![g.axes()[0].clone(), other]).unwrap_err();
@@ -522,7 +521,7 @@ mod tests {
 
     #[test]
     fn optional_parameters_take_none() {
-        let g = Grid::parse(&[("throttle_b".into(), "none,5,10mm2".into())], "").unwrap();
+        let g = Grid::parse(&[("throttle_b".into(), "none,5,10mm2".into())], &Origin::Given).unwrap();
         assert_eq!(g.len(), 3);
         assert_eq!(g.inputs(0)[0], InputValue::Absent);
         assert_eq!(g.inputs(0)[0].to_string(), "none");
@@ -536,12 +535,12 @@ mod tests {
                 .throttle_b,
             None
         );
-        assert!(Grid::parse(&[("mass".into(), "none,17kg".into())], "").is_err());
+        assert!(Grid::parse(&[("mass".into(), "none,17kg".into())], &Origin::Given).is_err());
     }
 
     #[test]
     fn choice_axes_apply() {
-        let g = Grid::parse(&[("response_model".into(), "ramp,first-order".into())], "").unwrap();
+        let g = Grid::parse(&[("response_model".into(), "ramp,first-order".into())], &Origin::Given).unwrap();
         let p = g.problem_at(&Problem::default(), 1).unwrap();
         assert_eq!(p.response_model.name(), "first-order");
         assert_eq!(g.columns(), ["response_model"]);

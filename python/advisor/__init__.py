@@ -29,6 +29,8 @@ __all__ = [
     "simulate",
     "sweep",
     "optimize",
+    "report",
+    "calibrate",
     "parameters",
     "Result",
     "Trace",
@@ -117,16 +119,23 @@ class Result:
                 f"{len(self.warnings)} warnings)")
 
 
-def _params(pulse: Optional[Tuple[Value, Value]], params: Mapping[str, Value]) -> Dict[str, Value]:
-    out = dict(params)
-    if pulse is not None:
-        on, off = pulse
-        out["pulse_on"], out["pulse_off"] = on, off
+def _options(given: Mapping[str, Any], params: Mapping[str, Value]) -> Dict[str, Any]:
+    """The keywords of a call as the request's settings: the options given (``None``: the
+    library's default) and the problem's parameters (``None``: absent)."""
+    out = {k: v for k, v in given.items() if v is not None}
+    out.update(params)
     return out
 
 
+def _answer(text: str, status: int, message: str) -> Dict[str, Any]:
+    result = json.loads(text)
+    if status == 1:
+        raise InfeasibleError(message, result)
+    return result
+
+
 def simulate(problem: Optional[str] = None, *, pulse: Optional[Tuple[Value, Value]] = None,
-             trace_step: Optional[float] = 1e-4, timing: bool = False,
+             trace_step: Optional[Value] = 1e-4, timing: bool = False,
              **params: Value) -> Result:
     """Simulate one design: the pulse scenario of SPEC §2 and its braking metrics.
 
@@ -141,7 +150,8 @@ def simulate(problem: Optional[str] = None, *, pulse: Optional[Tuple[Value, Valu
     Raises ``ValueError`` naming the parameter for bad input, :class:`SimulationError` when
     the rod reaches an end of the stroke or the integrator fails.
     """
-    text, columns = _core.simulate(_params(pulse, params), problem, trace_step, timing)
+    kw = _options({"pulse": pulse, "trace_step": trace_step}, params)
+    text, columns = _core.simulate(problem, kw, timing)
     return Result(json.loads(text), Trace(columns) if columns is not None else None)
 
 
@@ -152,44 +162,73 @@ def sweep(axes: Mapping[str, Union[str, Iterable[Value]]], problem: Optional[str
     ``axes`` maps a parameter name to its values: a list (``[17, 27, 37]``,
     ``["0.12mm", "0.32mm"]``, ``[None, 5e-6]`` for an optional one, ``["ramp",
     "first-order"]`` for a choice) or the command line's list text (``"0ms..50ms:11"``). The
-    last axis varies fastest. Keywords fix other parameters for every point.
+    last axis varies fastest. Keywords fix other parameters for every point (a parameter both
+    swept and fixed is refused).
 
     Returns columns, one entry per point: the varied inputs under their SI names
     (``mass_kg``, ``opening_m``, … as numpy arrays; choices as lists of str), the metric
     columns of :data:`METRIC_COLUMNS` (numpy float arrays, NaN where a point failed), ``error``
     (None, or why the point failed) and ``warnings`` (a list per point).
     """
-    return _core.sweep(list(axes.items()), _params(pulse, params), problem)
+    return _core.sweep(problem, axes, _options({"pulse": pulse}, params))
 
 
-def optimize(pmax: Value, problem: Optional[str] = None, *, speed: Value = None,
-             objective: str = "braking-time", tmax: Value = None, stroke_margin: Value = None,
-             free: Optional[Sequence[str]] = None,
-             bounds: Optional[Mapping[str, Tuple[Value, Value]]] = None, seed: int = 1,
-             timing: bool = False, pulse: Optional[Tuple[Value, Value]] = None, **params: Value) -> Dict[str, Any]:
+def optimize(pmax: Value, problem: Optional[str] = None, *, mass: Any = None,
+             direction: Any = None, uncertain: Any = None, speed: Value = None,
+             objective: Optional[str] = None, tmax: Value = None, stroke_margin: Value = None,
+             free: Any = None, bounds: Optional[Mapping[str, Any]] = None,
+             samples: Optional[int] = None, seed: Optional[int] = None,
+             allow_cavitation: bool = False, timing: bool = False,
+             pulse: Optional[Tuple[Value, Value]] = None, **params: Value) -> Dict[str, Any]:
     """Find the fastest-braking design under a peak-pressure limit (``advisor optimize``).
 
-    ``pmax`` in Pa or as text (``"20.63MPa"``); ``speed`` the required steady speed (default:
-    the baseline's highest speed under pmax); ``objective`` ``"braking-time"`` or ``"speed"``
-    (then ``tmax`` limits the braking time); ``free`` the design variables (default
-    ``opening, response_time, throttle_a, throttle_b``) with optional ``bounds={"opening":
-    ("0.3mm", "0.5mm")}``; ``seed`` of the space-filling sample. Keywords set the problem's
-    parameters (``mass=47``, ``physics="realistic"``…). ``timing=True`` adds ``wall_time_s``
-    (``advisor optimize --timing``).
+    ``pmax`` in Pa or as text (``"20.63MPa"``). The envelope the design must hold over:
+    ``mass`` one mass, a list (``[17, 37, 57]``, ``"17,37,57kg"``) or an interval
+    (``"17kg..57kg"``); ``direction`` ``"extend"``, ``"retract"`` or both
+    (``"extend,retract"``, ``["extend", "retract"]``); ``uncertain`` the box of uncertain
+    parameters (``{"bulk_modulus": "±15%", "coulomb_friction": "±30%"}`` or
+    ``"bulk_modulus=±15%"``). ``speed`` the required steady speed (default: the baseline's
+    highest speed under pmax); ``objective`` ``"braking-time"`` (default) or ``"speed"`` (then
+    ``tmax`` limits the braking time); ``free`` the design variables (default ``opening,
+    response_time, throttle_a, throttle_b``, less those given a value by a keyword) with
+    optional ``bounds={"opening": ("0.3mm", "0.5mm")}``; ``samples`` a Monte Carlo check of the
+    answer (default 0); ``seed`` of the space-filling sample and the draws (default 1);
+    ``allow_cavitation=True`` waives the real-oil check. Keywords set the problem's parameters
+    (``physics="realistic"``, ``opening="0.4mm"``…). ``timing=True`` adds ``wall_time_s``.
 
-    Returns the SPEC §4 object as a dict (``feasible``, ``required_speed_m_s``, ``design``,
-    ``metrics``, ``baseline``, ``frontier``, ``evaluations``, …), the same as ``advisor
-    optimize --format json``. Raises :class:`InfeasibleError` (with ``.result``) when no design
-    meets the limits, ``ValueError`` for bad input.
+    Returns the ``advisor optimize --format json`` object as a dict, the same bytes. Raises
+    :class:`InfeasibleError` (with ``.result``) when no design meets the limits, ``ValueError``
+    for bad input (with the command line's message, the setting named as the keyword).
     """
-    text, feasible, message = _core.optimize(
-        pmax, _params(pulse, params), problem, speed, objective, tmax, stroke_margin,
-        None if free is None else list(free), None if bounds is None else dict(bounds), seed,
-        timing)
-    result = json.loads(text)
-    if not feasible:
-        raise InfeasibleError(message, result)
-    return result
+    kw = _options(dict(pmax=pmax, mass=mass, direction=direction, uncertain=uncertain,
+                       speed=speed, objective=objective, tmax=tmax, stroke_margin=stroke_margin,
+                       free=free, bounds=bounds, samples=samples, seed=seed, pulse=pulse,
+                       allow_cavitation=allow_cavitation or None), params)
+    return _answer(*_core.optimize(problem, kw, timing))
+
+
+def report(pmax: Value, out: str, problem: Optional[str] = None, *, no_optimize: bool = False,
+           timing: bool = False, **options: Any) -> Dict[str, Any]:
+    """Optimise as :func:`optimize` (the same keywords) and write the design report into the
+    folder ``out`` (``index.html``, ``report.md`` and its SVG figures), as ``advisor report``;
+    ``no_optimize=True`` reports the problem's own design. Returns the optimize object."""
+    kw = _options({"pmax": pmax}, options)
+    return _answer(*_core.report(problem, out, kw, no_optimize, timing))
+
+
+def calibrate(measured: str, free: Any, problem: Optional[str] = None, *,
+              bounds: Optional[Mapping[str, Any]] = None, max_iterations: Optional[int] = None,
+              **params: Value) -> Dict[str, Any]:
+    """Fit parameters of the scenario to a measured series (``advisor calibrate``).
+
+    ``measured`` is the CSV file (``time_s`` and any of the trace columns); ``free`` the
+    parameters to fit (``"dead_volume_a,dead_volume_b"`` or a list), with optional
+    ``bounds={"dead_volume_a": "0..50cm3"}``; keywords set the scenario's parameters (the start
+    values). Returns the ``advisor calibrate --format json`` object: the fitted values, their
+    standard errors, the fit before and after.
+    """
+    kw = _options(dict(free=free, bounds=bounds, max_iterations=max_iterations), params)
+    return json.loads(_core.calibrate(problem, measured, kw))
 
 
 def parameters() -> List[Dict[str, Any]]:

@@ -41,7 +41,8 @@ def simulate(
     problem: Optional[str] = ...,
     *,
     pulse: Optional[Tuple[Value, Value]] = ...,
-    trace_step: Optional[float] = ...,
+    trace_step: Optional[Value] = ...,
+    timing: bool = ...,
     **params: Value,
 ) -> Result: ...
 def sweep(
@@ -55,14 +56,38 @@ def optimize(
     pmax: Value,
     problem: Optional[str] = ...,
     *,
+    mass: Union[Value, Sequence[Value]] = ...,
+    direction: Union[str, Sequence[str], None] = ...,
+    uncertain: Union[str, Mapping[str, str], Sequence[str], None] = ...,
     speed: Value = ...,
-    objective: str = ...,
+    objective: Optional[str] = ...,
     tmax: Value = ...,
     stroke_margin: Value = ...,
-    free: Optional[Sequence[str]] = ...,
-    bounds: Optional[Mapping[str, Tuple[Value, Value]]] = ...,
-    seed: int = ...,
+    free: Union[str, Sequence[str], None] = ...,
+    bounds: Optional[Mapping[str, Union[str, Tuple[Value, Value]]]] = ...,
+    samples: Optional[int] = ...,
+    seed: Optional[int] = ...,
+    allow_cavitation: bool = ...,
+    timing: bool = ...,
     pulse: Optional[Tuple[Value, Value]] = ...,
+    **params: Value,
+) -> Dict[str, Any]: ...
+def report(
+    pmax: Value,
+    out: str,
+    problem: Optional[str] = ...,
+    *,
+    no_optimize: bool = ...,
+    timing: bool = ...,
+    **options: Any,
+) -> Dict[str, Any]: ...
+def calibrate(
+    measured: str,
+    free: Union[str, Sequence[str]],
+    problem: Optional[str] = ...,
+    *,
+    bounds: Optional[Mapping[str, str]] = ...,
+    max_iterations: Optional[int] = ...,
     **params: Value,
 ) -> Dict[str, Any]: ...
 def parameters() -> List[Dict[str, Any]]: ...

@@ -1,31 +1,28 @@
-//! `advisor._core`: the library's doors for Python (the package `advisor` in `python/advisor/`
-//! wraps these in documented functions). Each call builds a [`Problem`] from the embedded
-//! default or a problem file plus keyword parameters, runs the library with the GIL released,
-//! and returns the SPEC §4 objects as the JSON text of [`advisor::contract`] (the same bytes the
-//! CLI prints, so the contract is one piece of code) plus numpy columns.
+//! `advisor._core`: the library's requests for Python (the package `advisor` in `python/advisor/`
+//! wraps these in documented functions). A call turns its keyword arguments into the request's
+//! [`Input`] (a Python value as the JSON value it is: a number SI, a string a quantity with its
+//! unit or a name, a list, a dict, `None` for an optional setting left at its default or an
+//! optional parameter left absent), asks the library's request the command line asks too, with
+//! the GIL released, and returns the answer's JSON text: the same bytes the CLI prints.
 //!
-//! Values: a Python number is SI (with the CLI's rule that a bare pressure below 1000 Pa is
-//! refused with a hint), a string is a quantity with its unit as on the command line
-//! (`"47 kg"`, `"0.32mm"`, `"20.63MPa"`) or a choice, `None` is `none` for an optional
-//! parameter. Errors: bad input raises `ValueError` naming the parameter; a run that fails
-//! physically (end of stroke) or numerically raises `SimulationError`.
+//! Errors: bad input raises `ValueError` with the library's message, its setting spelled as the
+//! keyword (`pmax: ...`); a run that fails physically or numerically `SimulationError`. An
+//! answer with no design that meets the limits comes back with its status, and the package
+//! raises `InfeasibleError` carrying it.
 
-use advisor::contract::{robust_json, simulation_json};
-use advisor::optimize::{
-    optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Masses, Objective,
-    OptimizeError, RobustSettings, Settings, Var,
-};
-use advisor::params::spec;
-use advisor::problem::{InputError, Problem, CHOICE_KEYS};
-use advisor::simulate::{realistic_comparison, simulate as run_simulate, Options, SimError};
-use advisor::spelling::{sentences, Plain};
+use advisor::problem::{Field, InputError};
+use advisor::request::calibrate::CalibrateRequest;
+use advisor::request::optimize::OptimizeRequest;
+use advisor::request::scenario::{self, Source};
+use advisor::request::simulate::SimulateRequest;
+use advisor::request::{ExitStatus, Input, ReportRequest, RequestError, Value};
+use advisor::spelling::{sentences, Describe, Plain, Setting, Spelling};
 use advisor::study::{self, Axis, Grid, InputValue, Origin, Values, METRIC_COLUMNS};
-use advisor::units::{check_bare_si, format_quantity, parse_quantity, Dim};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 create_exception!(
     _core,
@@ -34,202 +31,203 @@ create_exception!(
     "The run failed physically (the rod reached an end of the stroke) or numerically."
 );
 
-fn value_error(e: impl std::fmt::Display) -> PyErr {
-    // Core messages name the CLI's flags (`--pmax`); a Python caller knows them as keywords.
-    let text = e.to_string();
-    let text = match text.strip_prefix("--") {
-        Some(rest) => {
-            let (flag, tail) = rest.split_at(rest.find([' ', ':']).unwrap_or(rest.len()));
-            format!("{}{tail}", flag.replace('-', "_"))
+/// How Python names settings: as the keyword.
+struct Keywords;
+
+impl Spelling for Keywords {
+    fn spell(&self, setting: Setting<'_>) -> String {
+        match setting {
+            Setting::Name(n) => n.to_string(),
+            Setting::Value(n, v) => format!("{n}=\"{v}\""),
+            Setting::AnyParameter => "a keyword argument".into(),
+            Setting::ParamList => "advisor.parameters()".into(),
         }
-        None => text,
+    }
+
+    fn field(&self, field: &Field) -> String {
+        match field {
+            Field::Item(o, i) => format!("{o}[{i:?}]"),
+            other => Plain.field(other),
+        }
+    }
+}
+
+fn input_error(e: InputError) -> PyErr {
+    PyValueError::new_err(e.describe(&Keywords))
+}
+
+fn request_error(e: RequestError) -> PyErr {
+    match e.status() {
+        ExitStatus::Input => PyValueError::new_err(e.describe(&Keywords)),
+        _ => SimulationError::new_err(e.describe(&Keywords)),
+    }
+}
+
+/// A Python value as the JSON value of setting `name`.
+fn value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if v.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = v.cast::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if v.is_instance_of::<PyInt>() {
+        // A whole number beyond 64 bits is kept as its digits: the reader then says which
+        // range the setting allows.
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(Value::from(i));
+        }
+        if let Ok(u) = v.extract::<u64>() {
+            return Ok(Value::from(u));
+        }
+        return Ok(Value::String(v.str()?.to_string()));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        let x: f64 = v.extract()?;
+        return Ok(serde_json::Number::from_f64(x)
+            .map_or_else(|| Value::String(x.to_string()), Value::Number));
+    }
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(Value::String(s.to_string_lossy().into_owned()));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut map = serde_json::Map::new();
+        for (k, item) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                input_error(InputError::bad(
+                    Field::option(name),
+                    "a dict's keys must be names (strings)",
+                ))
+            })?;
+            map.insert(key, value(name, &item)?);
+        }
+        return Ok(Value::Object(map));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Value> = v
+            .try_iter()?
+            .map(|i| value(name, &i?))
+            .collect::<PyResult<_>>()?;
+        return Ok(Value::Array(items));
+    }
+    // numpy scalars and other numbers: their float value.
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(serde_json::Number::from_f64(x)
+            .map_or_else(|| Value::String(x.to_string()), Value::Number));
+    }
+    Err(input_error(InputError::bad(
+        Field::option(name),
+        format!(
+            "expected a number, a string, a list or a dict, got {}",
+            v.get_type().name()?
+        ),
+    )))
+}
+
+/// The keyword arguments as a request's input, in order.
+fn input(kwargs: &Bound<'_, PyDict>) -> PyResult<Input> {
+    let mut input = Input::new();
+    for (k, v) in kwargs.iter() {
+        let name: String = k.extract()?;
+        let v = value(&name, &v)?;
+        input.push(&name, v);
+    }
+    Ok(input)
+}
+
+/// The problem source: a problem file's text (read with the command line's size limit), or the
+/// embedded default.
+fn source(problem: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
+    let Some(p) = problem.filter(|p| !p.is_none()) else {
+        return Ok(Source::Default);
     };
-    PyValueError::new_err(text)
-}
-
-fn sim_error(e: SimError) -> PyErr {
-    match e {
-        SimError::Input(i) => value_error(i),
-        other => SimulationError::new_err(other.to_string()),
-    }
-}
-
-fn optimize_error(e: OptimizeError) -> PyErr {
-    match e {
-        OptimizeError::Sim(e) => sim_error(e),
-        other => value_error(other),
-    }
-}
-
-/// A Python value as an SI quantity of dimension `dim` for `name`: number (SI) or text.
-fn quantity(name: &str, dim: Dim, v: &Bound<'_, PyAny>) -> PyResult<f64> {
-    let unit_error = |cause| InputError::Unit {
-        at: String::new(),
-        field: name.into(),
-        cause: Box::new(cause),
-    };
-    if v.is_instance_of::<PyBool>() {
-        return Err(value_error(format!(
-            "{name}: expected a number or a quantity string, got a bool"
-        )));
-    }
-    if let Ok(s) = v.extract::<String>() {
-        return parse_quantity(&s, dim).map_err(|c| value_error(unit_error(c)));
-    }
-    let x: f64 = v.extract().map_err(|_| {
-        value_error(format!(
-            "{name}: expected a number (SI) or a quantity string such as \"47 kg\""
+    let path: std::path::PathBuf = p.extract().map_err(|_| {
+        input_error(InputError::bad(
+            Field::option("problem"),
+            format!(
+                "expected the path of a problem file (a string or a path), got {}",
+                p.get_type().name().map_or("?".into(), |n| n.to_string())
+            ),
         ))
     })?;
-    check_bare_si(x, dim, &x.to_string()).map_err(|c| value_error(unit_error(c)))
+    let text = read_text(&path)
+        .map_err(|e| input_error(InputError::bad(Field::option("problem"), e.to_string())))?;
+    Ok(Source::Toml {
+        text,
+        origin: path.display().to_string(),
+    })
 }
 
-/// Set parameter `name` of `p` from a Python value.
-fn set_param(p: &mut Problem, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
-    if v.is_none() {
-        return p.set_text(name, "none").map_err(value_error);
-    }
-    if let Ok(s) = v.extract::<String>() {
-        return p.set_text(name, &s).map_err(value_error);
-    }
-    if CHOICE_KEYS.contains(&name) {
-        return Err(value_error(format!("{name}: expected a name (string)")));
-    }
-    let s = spec(name).ok_or_else(|| value_error(p.set_value(name, None).unwrap_err()))?;
-    let x = quantity(name, s.dim, v)?;
-    p.set_value(name, Some(x)).map_err(value_error)
+/// A file's text (to be replaced by the library's bounded reader).
+fn read_text(path: &std::path::Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The problem: a problem file (or the embedded default), then the keyword parameters in order.
-fn problem(path: Option<&str>, params: &Bound<'_, PyDict>) -> PyResult<Problem> {
-    let mut p = match path {
-        Some(path) => {
-            let src = std::fs::read_to_string(path)
-                .map_err(|e| value_error(format!("problem file {path}: {e}")))?;
-            Problem::from_toml(&src, path).map_err(value_error)?
-        }
-        None => Problem::default(),
-    };
-    // A preset first, as in a problem file, so that the other keywords refine it.
-    if let Some(preset) = params.get_item("physics")? {
-        set_param(&mut p, "physics", &preset)?;
-    }
-    for (k, v) in params.iter() {
-        let name: String = k.extract()?;
-        if name != "physics" {
-            set_param(&mut p, &name, &v)?;
-        }
-    }
-    p.validate().map_err(value_error)?;
-    Ok(p)
-}
-
-/// `(json, trace)`: the `simulate --format json` object and, when `trace_step` is given, the
-/// trace columns sampled at that step.
+/// `(json, trace)`: the `simulate --format json` object and, with `trace_step`, the trace
+/// columns sampled at that step.
 #[pyfunction]
-#[pyo3(signature = (params, problem_file=None, trace_step=None, timing=false))]
+#[pyo3(signature = (problem, kwargs, timing=false))]
 fn simulate<'py>(
     py: Python<'py>,
-    params: &Bound<'py, PyDict>,
-    problem_file: Option<&str>,
-    trace_step: Option<f64>,
+    problem: Option<&Bound<'py, PyAny>>,
+    kwargs: &Bound<'py, PyDict>,
     timing: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
-    let p = problem(problem_file, params)?;
-    if let Some(dt) = trace_step {
-        if !(dt > 0.0 && dt <= 0.1) {
-            return Err(value_error(format!(
-                "trace_step = {dt}: must be in (0, 0.1] s"
-            )));
-        }
+    let req = SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+    let answer = py.detach(|| req.run()).map_err(request_error)?;
+    let json = answer.json(timing).to_string();
+    if req.trace_step_s.is_none() {
+        return Ok((json, None));
     }
-    let keep = trace_step.is_some();
-    let (sim, wall) = py
-        .detach(|| {
-            let start = std::time::Instant::now();
-            let mut sim = run_simulate(&p, &Options { keep_steps: keep })?;
-            sim.warnings.extend(realistic_comparison(&p, &sim));
-            Ok::<_, SimError>((sim, start.elapsed().as_secs_f64()))
-        })
-        .map_err(sim_error)?;
-    // As the command line: the wall time only when asked, so that the same call gives the
-    // same JSON.
-    let json = simulation_json(&p, &sim, timing.then_some(wall), &Plain).to_string();
-    let trace = match trace_step {
-        None => None,
-        Some(dt) => {
-            let rows = sim.trace(dt);
-            let cols = PyDict::new(py);
-            let col = |f: fn(&advisor::simulate::TraceRow) -> f64| {
-                rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
-            };
-            cols.set_item("time_s", col(|r| r.time_s))?;
-            cols.set_item("spool_position_m", col(|r| r.spool_position_m))?;
-            cols.set_item("position_m", col(|r| r.position_m))?;
-            cols.set_item("velocity_m_s", col(|r| r.velocity_m_s))?;
-            cols.set_item("p1_pa", col(|r| r.p1_pa))?;
-            cols.set_item("p2_pa", col(|r| r.p2_pa))?;
-            cols.set_item("friction_n", col(|r| r.friction_n))?;
-            Some(cols)
-        }
+    let rows = answer.trace();
+    let cols = PyDict::new(py);
+    let col = |f: fn(&advisor::simulate::TraceRow) -> f64| {
+        rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
     };
-    Ok((json, trace))
-}
-
-/// One axis of a sweep from a Python value: a list text (`"0.12mm..0.52mm:5"`) or a sequence
-/// of values (numbers, quantity strings, `None`, or names for a choice).
-fn axis(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Axis> {
-    if let Ok(text) = v.extract::<String>() {
-        return Axis::parse(name, &text, Origin::Setting(name)).map_err(value_error);
-    }
-    let items: Vec<Bound<'_, PyAny>> = v
-        .try_iter()
-        .map_err(|_| value_error(format!("{name}: expected a list of values or a list text")))?
-        .collect::<PyResult<_>>()?;
-    if CHOICE_KEYS.contains(&name) {
-        let names: Vec<String> = items
-            .iter()
-            .map(|i| i.extract::<String>())
-            .collect::<PyResult<_>>()
-            .map_err(|_| value_error(format!("{name}: expected names")))?;
-        return Axis::parse(name, &names.join(","), Origin::Setting(name)).map_err(value_error);
-    }
-    let s = spec(name)
-        .ok_or_else(|| value_error(Problem::default().set_value(name, None).unwrap_err()))?;
-    let mut values = Vec::with_capacity(items.len());
-    for item in &items {
-        let none = item.is_none()
-            || item
-                .extract::<String>()
-                .is_ok_and(|t| t.trim().eq_ignore_ascii_case("none"));
-        values.push(if none {
-            None
-        } else {
-            Some(quantity(name, s.dim, item)?)
-        });
-    }
-    Axis::optional_numbers(name, values).map_err(value_error)
+    cols.set_item("time_s", col(|r| r.time_s))?;
+    cols.set_item("spool_position_m", col(|r| r.spool_position_m))?;
+    cols.set_item("position_m", col(|r| r.position_m))?;
+    cols.set_item("velocity_m_s", col(|r| r.velocity_m_s))?;
+    cols.set_item("p1_pa", col(|r| r.p1_pa))?;
+    cols.set_item("p2_pa", col(|r| r.p2_pa))?;
+    cols.set_item("friction_n", col(|r| r.friction_n))?;
+    Ok((json, Some(cols)))
 }
 
 /// Columns of a sweep over the cartesian grid of `axes` (name → values, in order; the last
 /// varies fastest), every point on top of the problem: the varied inputs by their SI column
 /// name (`mass_kg`, …), the metric columns (NaN where a point failed), `error` (None or the
-/// reason) and `warnings`.
+/// reason) and `warnings`. A parameter both swept and fixed by a keyword is refused.
 #[pyfunction]
-#[pyo3(signature = (axes, params, problem_file=None))]
+#[pyo3(signature = (problem, axes, kwargs))]
 fn sweep<'py>(
     py: Python<'py>,
-    axes: &Bound<'py, PyList>,
-    params: &Bound<'py, PyDict>,
-    problem_file: Option<&str>,
+    problem: Option<&Bound<'py, PyAny>>,
+    axes: &Bound<'py, PyAny>,
+    kwargs: &Bound<'py, PyDict>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let base = problem(problem_file, params)?;
+    let axes = axes.cast::<PyDict>().map_err(|_| {
+        input_error(InputError::bad(
+            Field::option("axes"),
+            "expected a dict of parameter name to values, e.g. {\"mass\": [17, 27, 37]}",
+        ))
+    })?;
     let mut list = Vec::new();
-    for item in axes.iter() {
-        let (name, values): (String, Bound<'_, PyAny>) = item.extract()?;
-        list.push(axis(&name, &values)?);
+    for (k, v) in axes.iter() {
+        let name: String = k.extract().map_err(|_| {
+            input_error(InputError::bad(Field::option("axes"), "names must be strings"))
+        })?;
+        if kwargs.contains(&name)? {
+            return Err(input_error(InputError::Conflict {
+                first: Field::item("axes", &name),
+                second: Field::param(&name),
+                why: "both set it: sweep it or fix it, not both".into(),
+            }));
+        }
+        list.push(axis(&name, &value(&name, &v)?).map_err(input_error)?);
     }
-    let grid = Grid::new(list).map_err(value_error)?;
+    let base = scenario::problem(&source(problem)?, input(kwargs)?, &[]).map_err(input_error)?;
+    let grid = Grid::new(list).map_err(input_error)?;
     let mut rows: Vec<study::Row> = Vec::with_capacity(grid.len());
     // Parallel (rayon) and without the GIL: other Python threads run meanwhile.
     py.detach(|| study::run(&base, &grid, &mut (), &mut rows))
@@ -284,124 +282,117 @@ fn sweep<'py>(
     Ok(out)
 }
 
-/// The searched box from `free` (names; default: the four of the command line) and `bounds`
-/// (name → `(low, high)`, each a number in SI or a quantity string; bounds of a variable not
-/// free are not used), built by the library's constructor the command line uses too.
-fn design_space(
-    p: &Problem,
-    free: Option<Vec<String>>,
-    bounds: Option<&Bound<'_, PyDict>>,
-) -> PyResult<DesignSpace> {
-    let bounds_of = |v: Var| -> PyResult<Option<(f64, f64)>> {
-        let n = v.name();
-        let Some(b) = bounds.map(|b| b.get_item(n)).transpose()?.flatten() else {
-            return Ok(None);
-        };
-        let (a, z): (Bound<'_, PyAny>, Bound<'_, PyAny>) = b
-            .extract()
-            .map_err(|_| value_error(format!("bounds[{n}]: expected (low, high)")))?;
-        Ok(Some((quantity(n, v.dim(), &a)?, quantity(n, v.dim(), &z)?)))
-    };
-    // No variable is given a value here: every named one is free, and none starts a search.
-    let (space, _) = DesignSpace::from_names(free.as_deref(), bounds_of, &[], &[], &Design::of(p))
-        .map_err(|e| match e {
-            DesignSpaceError::Read(e) => e,
-            DesignSpaceError::UnknownVar { name } => value_error(format!(
-                "free: '{name}' is not a design variable (opening, response_time, throttle_a, throttle_b, relief_pressure)"
+/// One axis of a sweep: a list text (`"0.12mm..0.52mm:5"`) or a list of values (numbers,
+/// quantity strings, `None`, or names for a choice).
+fn axis(name: &str, v: &Value) -> Result<Axis, InputError> {
+    let item = |i: &Value| -> Result<String, InputError> {
+        match i {
+            Value::Null => Ok("none".into()),
+            Value::String(s) => Ok(s.clone()),
+            Value::Number(n) => Ok(n.to_string()),
+            other => Err(InputError::bad(
+                Field::param(name),
+                format!(
+                    "expected numbers, quantity strings or names, got {}",
+                    advisor::request::input::kind(other)
+                ),
             )),
-            DesignSpaceError::Bounds { var, lo, hi } => {
-                let (n, dim) = (var.name(), var.dim());
-                let range = spec(n).map_or(String::new(), |sp| sp.bounds.describe(dim));
-                value_error(format!(
-                    "bounds[{n}]: {}..{} must be increasing and within {range}",
-                    format_quantity(lo, dim),
-                    format_quantity(hi, dim),
-                ))
-            }
-            DesignSpaceError::NoFree { .. } => {
-                value_error("free: name at least one design variable")
-            }
-            other => value_error(other),
-        })?;
-    Ok(space)
-}
-
-/// `(json, feasible, message)`: the `optimize --format json` object, whether a design meets the
-/// limits, and when not, why (the CLI's exit-1 message).
-#[pyfunction]
-#[pyo3(signature = (pmax, params, problem_file=None, speed=None, objective="braking-time", tmax=None, stroke_margin=None, free=None, bounds=None, seed=1, timing=false))]
-#[allow(clippy::too_many_arguments)]
-fn optimize<'py>(
-    py: Python<'py>,
-    pmax: &Bound<'py, PyAny>,
-    params: &Bound<'py, PyDict>,
-    problem_file: Option<&str>,
-    speed: Option<&Bound<'py, PyAny>>,
-    objective: &str,
-    tmax: Option<&Bound<'py, PyAny>>,
-    stroke_margin: Option<&Bound<'py, PyAny>>,
-    free: Option<Vec<String>>,
-    bounds: Option<&Bound<'py, PyDict>>,
-    seed: u64,
-    timing: bool,
-) -> PyResult<(String, bool, String)> {
-    let p = problem(problem_file, params)?;
-    let mut s = Settings::new(quantity("pmax", Dim::Pressure, pmax)?);
-    let opt = |name: &str, dim, v: Option<&Bound<'py, PyAny>>| {
-        v.filter(|v| !v.is_none())
-            .map(|v| quantity(name, dim, v))
-            .transpose()
-    };
-    s.speed_m_s = opt("speed", Dim::Velocity, speed)?;
-    s.tmax_s = opt("tmax", Dim::Time, tmax)?;
-    s.stroke_margin_m = opt("stroke_margin", Dim::Length, stroke_margin)?;
-    s.seed = seed;
-    s.objective = match objective {
-        "braking-time" | "braking_time" => Objective::BrakingTime,
-        "speed" => Objective::Speed,
-        other => {
-            return Err(value_error(format!(
-                "objective: '{other}' is not one of braking-time | speed"
-            )))
         }
     };
-    s.space = design_space(&p, free, bounds)?;
-    s.validate().map_err(value_error)?;
-    // The command line's search: over the envelope of the problem's own mass and direction,
-    // with the real-oil check and the fragility choice (issue 13), so that both doors give the
-    // same answer.
-    let env = Envelope::new(
-        &p,
-        Masses::List {
-            masses_kg: vec![p.params.mass],
-        },
-        &[p.direction],
-        Vec::new(),
-    )
-    .map_err(value_error)?;
-    let robust = RobustSettings::default();
-    let (rr, wall) = py
-        .detach(|| {
-            let start = std::time::Instant::now();
-            optimize_envelope(&p, &s, &env, &robust, &mut ())
-                .map(|r| (r, start.elapsed().as_secs_f64()))
-        })
-        .map_err(optimize_error)?;
-    let r = &rr.result;
-    let message = if r.feasible {
-        String::new()
-    } else {
-        format!(
-            "no design meets the limits (pmax {}): the closest design violates them by {:.1} %",
-            format_quantity(s.pmax_pa, Dim::Pressure),
-            r.violation * 100.0
-        )
+    let text = match v {
+        Value::Array(items) => items
+            .iter()
+            .map(item)
+            .collect::<Result<Vec<_>, _>>()?
+            .join(","),
+        other => item(other)?,
     };
-    Ok((
-        robust_json(&p, &s, &rr, timing.then_some(wall), true, &Plain).to_string(),
-        r.feasible,
-        message,
+    Axis::parse(name, &text, &Origin::Given)
+}
+
+/// `(json, status, message)` of an optimize request: the `optimize --format json` object, the
+/// exit status the command line would have (1: no design meets the limits) and why.
+#[pyfunction]
+#[pyo3(signature = (problem, kwargs, timing=false))]
+fn optimize(
+    py: Python<'_>,
+    problem: Option<&Bound<'_, PyAny>>,
+    kwargs: &Bound<'_, PyDict>,
+    timing: bool,
+) -> PyResult<(String, u8, String)> {
+    let req = OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+    let answer = py.detach(|| req.run(&mut ())).map_err(request_error)?;
+    Ok(answered(
+        answer.json(timing),
+        answer.failure_message(&Keywords),
     ))
+}
+
+/// The JSON text, status and message of an answer.
+fn answered(json: serde_json::Value, failure: Option<String>) -> (String, u8, String) {
+    match failure {
+        None => (json.to_string(), ExitStatus::Success.code(), String::new()),
+        Some(m) => (json.to_string(), ExitStatus::Unmet.code(), m),
+    }
+}
+
+/// `(json, status, message)` of a report request; the report's files are written into `out`
+/// (created if need be).
+#[pyfunction]
+#[pyo3(signature = (problem, out, kwargs, no_optimize=false, timing=false))]
+fn report(
+    py: Python<'_>,
+    problem: Option<&Bound<'_, PyAny>>,
+    out: std::path::PathBuf,
+    kwargs: &Bound<'_, PyDict>,
+    no_optimize: bool,
+    timing: bool,
+) -> PyResult<(String, u8, String)> {
+    let req = ReportRequest {
+        optimize: OptimizeRequest::from_input(&source(problem)?, input(kwargs)?)
+            .map_err(input_error)?,
+        no_optimize,
+    };
+    let answer = py
+        .detach(|| req.run(&mut (), &Keywords))
+        .map_err(request_error)?;
+    let io = |e: std::io::Error| {
+        input_error(InputError::bad(
+            Field::option("out"),
+            format!("{}: {e}", out.display()),
+        ))
+    };
+    std::fs::create_dir_all(&out).map_err(io)?;
+    for (name, text) in answer.files() {
+        std::fs::write(out.join(name), text).map_err(io)?;
+    }
+    Ok(answered(
+        answer.answer.json(timing),
+        answer.answer.failure_message(&Keywords),
+    ))
+}
+
+/// The JSON of a calibrate request against the measured series in file `measured`.
+#[pyfunction]
+#[pyo3(signature = (problem, measured, kwargs))]
+fn calibrate(
+    py: Python<'_>,
+    problem: Option<&Bound<'_, PyAny>>,
+    measured: std::path::PathBuf,
+    kwargs: &Bound<'_, PyDict>,
+) -> PyResult<String> {
+    let text = read_text(&measured).map_err(|e| {
+        input_error(InputError::bad(Field::option("measured"), e.to_string()))
+    })?;
+    let req = CalibrateRequest::from_input(
+        &source(problem)?,
+        input(kwargs)?,
+        &text,
+        &measured.display().to_string(),
+    )
+    .map_err(input_error)?;
+    let answer = py.detach(|| req.run()).map_err(request_error)?;
+    Ok(answer.json().to_string())
 }
 
 /// Every parameter: `(name, SI unit, default or None, allowed range, meaning)`, as `advisor
@@ -427,6 +418,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("METRIC_COLUMNS", METRIC_COLUMNS.to_vec())?;

@@ -3,10 +3,11 @@
 
 use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
-use advisor::optimize::montecarlo::MAX_SHARDED_SAMPLES;
-use advisor::problem::{Direction, InputError, Problem, PAPER_TOML};
+use advisor::problem::{Direction, Field, InputError, Problem};
 use advisor::problem::{Physics, ResponseModel};
-use advisor::units::{parse_list, quote, Dim};
+use advisor::request::scenario::{self, Source};
+use advisor::request::Input;
+use advisor::units::quote;
 use clap::builder::PossibleValuesParser;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -148,20 +149,14 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "NAME=±X,...", allow_hyphen_values = true)]
     pub uncertain: Vec<String>,
     /// Monte Carlo check of the recommended design: N samples uniform over the masses,
-    /// directions and uncertainty box (seeded by --seed).
-    #[arg(
-        long,
-        value_name = "N",
-        default_value_t = 0,
-        value_parser = count::<0, { MAX_SHARDED_SAMPLES as u64 }>,
-        allow_hyphen_values = true
-    )]
-    pub samples: usize,
+    /// directions and uncertainty box (seeded by --seed) [default: 0].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub samples: Option<String>,
     /// With --samples: simulate only shard I of N of the samples (0-based, global index I mod
     /// N) and write them as a part file for `advisor merge`, which computes the statistics.
     /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
-    pub shard: Option<advisor::study::shard::Shard>,
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
+    pub shard: Option<String>,
     /// With --shard: write the part to this file instead of stdout.
     #[arg(long, value_name = "FILE")]
     pub part: Option<PathBuf>,
@@ -169,9 +164,9 @@ pub struct OptimizeArgs {
     /// exceeds pmax (under --physics paper it is checked by default).
     #[arg(long)]
     pub allow_cavitation: bool,
-    /// Seed of the space-filling sample (same seed, same answer bit for bit).
-    #[arg(long, default_value_t = 1, value_parser = parse_seed, allow_hyphen_values = true)]
-    pub seed: u64,
+    /// Seed of the space-filling sample (same seed, same answer bit for bit) [default: 1].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub seed: Option<String>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
@@ -241,49 +236,45 @@ pub(super) fn count<const LO: u64, const HI: u64>(text: &str) -> Result<usize, S
     whole(text, LO, HI).map(|n| n as usize)
 }
 
-/// `--seed`: any 64-bit whole number.
-pub(super) fn parse_seed(text: &str) -> Result<u64, String> {
-    whole(text, 0, u64::MAX)
-}
-
-/// `--shard I/N` (sweep, optimize), named in the message (clap adds the flag; exit 2).
+/// `--shard I/N` of `sweep`, named in the message (clap adds the flag; exit 2).
 pub(super) fn parse_shard(text: &str) -> Result<advisor::study::shard::Shard, String> {
     advisor::study::shard::Shard::parse(text).map_err(|e| e.to_string())
 }
 
-/// Split `NAME=VALUE`.
+/// Split `NAME=VALUE` (of `--set`).
 pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
     text.split_once('=')
         .map(|(k, v)| (k.trim(), v.trim()))
         .filter(|(k, _)| !k.is_empty())
         .ok_or_else(|| {
-            CliError::Usage(format!(
-                "--set {}: expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa",
-                quote(text)
-            ))
+            InputError::bad(
+                Field::option("set"),
+                format!(
+                    "{}: expected NAME=VALUE, e.g. --set bulk_modulus=1500MPa",
+                    quote(text)
+                ),
+            )
+            .into()
         })
 }
 
 impl ScenarioArgs {
-    /// The problem these flags describe: file (or default), then the flags, then `--set`.
-    pub fn problem(&self) -> Result<Problem, CliError> {
-        self.apply(self.base()?)
-    }
-
-    /// The problem file's problem (or the default one).
-    pub fn base(&self) -> Result<Problem, CliError> {
+    /// Where the problem comes from: `--problem FILE` (read with the input size limit), or the
+    /// embedded default.
+    pub fn source(&self) -> Result<Source, CliError> {
         Ok(match &self.problem {
-            Some(path) => {
-                let src = super::files::read_input("--problem", path)?;
-                Problem::from_toml(&src, &path.display().to_string())?
-            }
-            None => Problem::from_toml(PAPER_TOML, "paper.toml")?,
+            Some(path) => Source::Toml {
+                text: super::files::read_input("--problem", path)?,
+                origin: path.display().to_string(),
+            },
+            None => Source::Default,
         })
     }
 
-    /// `p` with the flags, then `--set`, applied.
-    pub fn apply(&self, mut p: Problem) -> Result<Problem, CliError> {
-        // In the order of SCENARIO_FLAGS (the preset first: the other flags refine it).
+    /// The scenario's parameters as a request's input: each flag by the parameter it sets (in
+    /// the order of [`SCENARIO_FLAGS`]), `--pulse`, then every `--set NAME=VALUE` in order.
+    pub fn input(&self) -> Result<Input, CliError> {
+        let mut input = Input::new();
         let values = [
             &self.physics,
             &self.p_perm,
@@ -296,72 +287,33 @@ impl ScenarioArgs {
             &self.direction,
             &self.switch_off_at,
         ];
-        for (&(name, flag), value) in SCENARIO_FLAGS.iter().zip(values) {
+        for (&(name, _), value) in SCENARIO_FLAGS.iter().zip(values) {
             if let Some(v) = value {
-                p.set_text(name, v).map_err(|e| e.for_field(flag))?;
+                input.push(name, v.as_str());
             }
         }
-        self.check_one_trigger(&p)?;
-        if let Some(pulse) = &self.pulse {
-            let edges = parse_list(pulse, Dim::Time).map_err(|cause| InputError::Unit {
-                at: String::new(),
-                field: "--pulse".into(),
-                cause: Box::new(cause),
-            })?;
-            let [on, off] = edges[..] else {
-                return Err(CliError::Usage(format!(
-                    "--pulse {}: expected T_ON,T_OFF, e.g. 10ms,210ms",
-                    quote(pulse)
-                )));
-            };
-            for (name, edge, v) in [("pulse_on", "T_ON", on), ("pulse_off", "T_OFF", off)] {
-                p.set_value(name, Some(v))
-                    .map_err(|e| e.for_field(&format!("--pulse {edge}")))?;
-            }
+        if let Some(p) = &self.pulse {
+            input.push("pulse", p.as_str());
         }
         for a in &self.set {
             let (k, v) = split_assignment(a)?;
-            p.set_text(k, v)
-                .map_err(|e| e.for_field(&format!("--set {k}")))?;
+            input.push(k, v);
         }
-        p.validate()?;
-        for note in p.notes() {
-            eprintln!("note: {note}");
-        }
+        Ok(input)
+    }
+
+    /// The problem these flags describe: file (or default), then the flags, then `--set`; its
+    /// notes (a value far outside the paper's range) on stderr.
+    pub fn problem(&self) -> Result<Problem, CliError> {
+        let p = scenario::problem(&self.source()?, self.input()?, &[])?;
+        print_notes(&p);
         Ok(p)
     }
 }
 
-impl ScenarioArgs {
-    /// The falling edge has one trigger: a time (`--pulse`, `--set pulse_off`) or a position
-    /// (`--switch-off-at`, `--set switch_off_position`, a problem file's `switch_off_position`).
-    fn check_one_trigger(&self, file: &Problem) -> Result<(), CliError> {
-        let set = |name: &str| {
-            self.set.iter().any(|a| {
-                split_assignment(a).is_ok_and(|(k, v)| k == name && !v.eq_ignore_ascii_case("none"))
-            })
-        };
-        let time = if self.pulse.is_some() {
-            Some("--pulse")
-        } else if set("pulse_off") {
-            Some("--set pulse_off")
-        } else {
-            None
-        };
-        let position = if self.switch_off_at.is_some() {
-            Some("--switch-off-at")
-        } else if set("switch_off_position") {
-            Some("--set switch_off_position")
-        } else if file.params.switch_off_position.is_some() && time.is_some() {
-            Some("the problem file's switch_off_position")
-        } else {
-            None
-        };
-        match (time, position) {
-            (Some(t), Some(x)) => Err(CliError::Usage(format!(
-                "{t} and {x} both set the falling edge of the command: give a time or a position, not both"
-            ))),
-            _ => Ok(()),
-        }
+/// A problem's notes on stderr, once each.
+pub fn print_notes(p: &Problem) {
+    for note in p.notes() {
+        eprintln!("note: {note}");
     }
 }

@@ -3,22 +3,18 @@
 //! and report the fitted values, their standard errors and the validation figures before and
 //! after.
 
-use super::args::{count, split_assignment, Format, ScenarioArgs};
+use super::args::{count, print_notes, Format, ScenarioArgs};
 use super::error::CliError;
-use super::output::{design_json, header};
-use super::validate_cmd::{read_measured, signals_json, signals_table, RRMSE_NOTE};
-use advisor::calibrate::{calibrate, free_params, Settings};
-use advisor::contract::physics_json;
+use super::files;
+use super::output::header;
+use super::validate_cmd::signals_table;
+use advisor::contract::RRMSE_NOTE;
 use advisor::params::spec;
-use advisor::problem::InputError;
-use advisor::units::{display_unit, format_in, format_significant, parse_quantity};
+use advisor::request::calibrate::{CalibrateRequest, MAX_ITERATIONS};
+use advisor::units::{display_unit, format_in, format_significant};
 use clap::Args;
-use serde_json::{json, Map};
 use std::fmt::Write;
 use std::path::PathBuf;
-
-/// Levenberg–Marquardt iterations at most (`--max-iterations`).
-const MAX_ITERATIONS: u64 = 10_000;
 
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
@@ -46,85 +42,29 @@ pub struct CalibrateArgs {
     pub format: Format,
 }
 
-fn parse_bounds(text: &str) -> Result<(String, f64, f64), CliError> {
-    let usage = || {
-        CliError::Usage(format!(
-            "--bounds {}: expected NAME=LO..HI, e.g. --bounds dead_volume_a=0..50cm3",
-            advisor::units::quote(text)
-        ))
-    };
-    let (name, range) = split_assignment(text).map_err(|_| usage())?;
-    let (lo, hi) = range.split_once("..").ok_or_else(usage)?;
-    let s = spec(name).ok_or_else(|| advisor::problem::unknown(name, "--bounds: "))?;
-    let q = |t: &str| {
-        parse_quantity(t.trim(), s.dim).map_err(|cause| InputError::Unit {
-            at: String::new(),
-            field: format!("--bounds {name}"),
-            cause: Box::new(cause),
-        })
-    };
-    Ok((name.to_string(), q(lo)?, q(hi)?))
-}
-
 pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
-    let problem = args.scenario.problem()?;
-    let names: Vec<String> = args
-        .free
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .collect();
-    let bounds = args
-        .bounds
-        .iter()
-        .map(|b| parse_bounds(b))
-        .collect::<Result<Vec<_>, _>>()?;
-    let free = free_params(&problem, &names, &bounds)?;
-    let measured = read_measured(&args.measured)?;
-    let settings = Settings {
-        max_iterations: args.max_iterations,
-    };
-    let c = calibrate(&problem, &measured, &free, &settings)?;
+    let mut input = args.scenario.input()?;
+    input.push("free", args.free.as_str());
+    for b in &args.bounds {
+        input.push("bounds", b.as_str());
+    }
+    input.push("max_iterations", args.max_iterations as u64);
+    let measured = files::read_input("--measured", &args.measured)?;
+    let origin = args.measured.display().to_string();
+    let req = CalibrateRequest::from_input(&args.scenario.source()?, input, &measured, &origin)?;
+    print_notes(&req.problem);
+    let answer = req.run()?;
+    let (problem, c) = (&req.problem, &answer.calibration);
     Ok(match args.format {
-        Format::Json => {
-            let mut params = Map::new();
-            let mut unc = Map::new();
-            let mut start = Map::new();
-            let mut bnds = Map::new();
-            for ((f, v), u) in c.free.iter().zip(&c.values).zip(&c.uncertainty) {
-                params.insert(f.name.into(), json!(v));
-                unc.insert(f.name.into(), json!(u));
-                start.insert(f.name.into(), json!(f.start));
-                bnds.insert(f.name.into(), json!([f.lo, f.hi]));
-            }
-            let out = json!({
-                "parameters": params,
-                "uncertainty": unc,
-                "start": start,
-                "bounds": bnds,
-                "at_bound": c.at_bound,
-                "before": signals_json(&c.before),
-                "after": signals_json(&c.after),
-                "cost_before": c.cost_before,
-                "cost_after": c.cost_after,
-                "iterations": c.iterations,
-                "evaluations": c.evaluations,
-                "converged": c.converged,
-                "problem": design_json(&c.problem),
-                "physics": physics_json(&c.problem),
-                "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
-                "rrmse_definition": RRMSE_NOTE,
-            });
-            format!("{out:#}\n")
-        }
+        Format::Json => format!("{:#}\n", answer.json()),
         Format::Table => {
             let mut s = String::new();
-            header(&mut s, "calibrate", &problem);
+            header(&mut s, "calibrate", problem);
             let _ = writeln!(
                 s,
                 "measured: {} ({} rows); {} iterations, {} simulations{}",
                 args.measured.display(),
-                measured.time_s.len(),
+                answer.measured_rows,
                 c.iterations,
                 c.evaluations,
                 if c.converged {

@@ -4,13 +4,15 @@
 
 use super::args::{count, Format, ScenarioArgs, MAX_MASS_POINTS};
 use super::error::CliError;
-use super::optimize_cmd::{design_space_of, uncertain_box};
+use advisor::optimize::Uncertain;
+use advisor::request::input::split_assignments;
+use advisor::request::optimize::design_space;
 use super::{files, report_files};
 use advisor::control::program::program_study;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
 use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
-use advisor::problem::{Direction, InputError, Problem};
+use advisor::problem::{Direction, Field, InputError, Problem};
 use advisor::report::design::control_program::{build_program, ProgramInput};
 use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
 use clap::Args;
@@ -88,14 +90,9 @@ pub struct ControlArgs {
     pub scenario: ScenarioArgs,
 }
 
-fn quantity(text: &str, dim: Dim, flag: &str) -> Result<f64, CliError> {
-    parse_quantity(text, dim).map_err(|cause| {
-        CliError::Input(InputError::Unit {
-            at: String::new(),
-            field: flag.into(),
-            cause: Box::new(cause),
-        })
-    })
+fn quantity(text: &str, dim: Dim, name: &str) -> Result<f64, CliError> {
+    parse_quantity(text, dim)
+        .map_err(|cause| InputError::unit(Field::option(name), cause).into())
 }
 
 /// `--mass`: a list, or a range with or without `:COUNT`.
@@ -106,11 +103,8 @@ fn masses(text: &str, points: usize) -> Result<Vec<f64>, CliError> {
     } else {
         text.to_string()
     };
-    let mut m = parse_list(&full, Dim::Mass).map_err(|cause| InputError::Unit {
-        at: String::new(),
-        field: "--mass".into(),
-        cause: Box::new(cause),
-    })?;
+    let mut m = parse_list(&full, Dim::Mass)
+        .map_err(|cause| InputError::unit(Field::param("mass"), cause))?;
     m.sort_by(f64::total_cmp);
     m.dedup();
     Ok(m)
@@ -120,9 +114,7 @@ fn directions(text: &str) -> Result<Vec<Direction>, CliError> {
     let mut out = Vec::new();
     for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let d = Direction::from_name(name).ok_or_else(|| {
-            CliError::Usage(format!(
-                "--direction {name}: not a direction (extend, retract)"
-            ))
+            InputError::bad_choice(Field::param("direction"), name, "extend, retract")
         })?;
         if !out.contains(&d) {
             out.push(d);
@@ -169,17 +161,19 @@ fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
 /// The problem and control specification of a move's flags.
 pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliError> {
     if f.scenario.pulse.is_some() || f.scenario.switch_off_at.is_some() {
-        return Err(CliError::Usage(
-            "the switch-off is what is designed here: drop --pulse and --switch-off-at".into(),
-        ));
+        return Err(InputError::bad(
+            Field::option("pulse"),
+            "the switch-off is what is designed here: drop --pulse and --switch-off-at",
+        )
+        .into());
     }
     // --mass and --direction name the envelope here, not one scenario.
     let mut scenario = f.scenario.clone();
     scenario.mass = None;
     scenario.direction = None;
     let problem = scenario.problem()?;
-    let from_m = quantity(f.from, Dim::Length, "--from")?;
-    let target_m = quantity(f.target, Dim::Length, "--target")?;
+    let from_m = quantity(f.from, Dim::Length, "from")?;
+    let target_m = quantity(f.target, Dim::Length, "target")?;
     let masses_kg = match &f.scenario.mass {
         Some(m) => masses(m, f.mass_points)?,
         None => vec![problem.params.mass],
@@ -194,32 +188,49 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         None => vec![forward],
     };
     let stroke_margin_m = match f.stroke_margin {
-        Some(t) => quantity(t, Dim::Length, "--stroke-margin")?,
+        Some(t) => quantity(t, Dim::Length, "stroke_margin")?,
         None => DEFAULT_STROKE_MARGIN_FRACTION * problem.params.stroke,
     };
     let spec = ControlSpec {
         from_m,
         target_m,
-        pmax_pa: quantity(f.pmax, Dim::Pressure, "--pmax")?,
+        pmax_pa: quantity(f.pmax, Dim::Pressure, "pmax")?,
         masses_kg,
         directions,
-        tolerance_m: quantity(f.tolerance, Dim::Length, "--tolerance")?,
+        tolerance_m: quantity(f.tolerance, Dim::Length, "tolerance")?,
         stroke_margin_m,
-        space: design_space_of(f.free, None, &[], &problem)?.0,
+        space: design_space(
+            f.free
+                .map(|t| t.split(',').map(|s| s.trim().to_string()).collect::<Vec<_>>())
+                .as_deref(),
+            &[],
+            &[],
+            &problem,
+            "paper.toml",
+        )?
+        .0,
         rule: f.rule,
         max_evaluations: f.max_evaluations.max(1),
         realistic_check: !f.allow_cavitation,
-        uncertain: uncertain_box(f.uncertain, &problem)?,
+        uncertain: f
+            .uncertain
+            .iter()
+            .flat_map(|u| split_assignments(u))
+            .map(|u| Uncertain::parse(&u, &problem))
+            .collect::<Result<Vec<_>, _>>()?,
     };
-    spec.validate(&problem).map_err(flagged)?;
+    spec.validate(&problem)?;
     Ok((problem, spec))
 }
 
 /// Run the search of `spec`; a specification error names its flag, no design is exit 1.
 pub(super) fn solve(problem: &Problem, spec: &ControlSpec) -> Result<ControlResult, CliError> {
     control::control(problem, spec).map_err(|e| match e {
-        control::ControlError::Input(i) => flagged(i),
-        other => CliError::Infeasible(other.to_string()),
+        control::ControlError::Input(i) => i.into(),
+        other => CliError::Unmet {
+            output: String::new(),
+            message: other.to_string(),
+        },
     })
 }
 
@@ -233,18 +244,6 @@ pub(super) fn unmet(spec: &ControlSpec, output: String) -> CliError {
             format_quantity(spec.pmax_pa, Dim::Pressure)
         ),
     }
-}
-
-/// A specification error names its flag.
-fn flagged(e: InputError) -> CliError {
-    CliError::Input(match e {
-        InputError::BadValue { at, field, message } => InputError::BadValue {
-            at,
-            field: format!("--{field}"),
-            message,
-        },
-        other => other,
-    })
 }
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {

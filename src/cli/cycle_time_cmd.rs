@@ -22,9 +22,10 @@ fn refuse_other_flags(args: &OptimizeArgs) -> Result<(), CliError> {
         ("--report", args.report.is_some()),
         ("--control", args.control.is_some()),
     ]) {
-        Some(flag) => Err(CliError::Usage(format!(
-            "{flag} is not used by --objective cycle-time (the move and the envelope are: --from, --target, --tolerance, --mass; `advisor control --report DIR` reports a control program)"
-        ))),
+        Some(flag) => Err(CliError::flag(
+            flag,
+            "is not used by --objective cycle-time (the move and the envelope are: --from, --target, --tolerance, --mass; `advisor control --report DIR` reports a control program)",
+        )),
         None => Ok(()),
     }
 }
@@ -33,8 +34,9 @@ fn refuse_other_flags(args: &OptimizeArgs) -> Result<(), CliError> {
 pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     refuse_other_flags(args)?;
     let (Some(from), Some(target)) = (&args.from, &args.target) else {
-        return Err(CliError::Usage(
-            "--objective cycle-time needs the move: --from and --target, e.g. --from 100mm --target 600mm".into(),
+        return Err(CliError::flag(
+            "--objective",
+            "cycle-time needs the move: --from and --target, e.g. --from 100mm --target 600mm",
         ));
     };
     let default_tolerance = format_quantity(DEFAULT_TOLERANCE_M, Dim::Length);

@@ -96,12 +96,15 @@ pub fn check_output(flag: &str, path: &Path, inputs: &[(&str, &Path)]) -> Result
         .map(|&(f, p)| (f.to_string(), p.to_path_buf()));
     for (in_flag, in_path) in read.into_iter().chain(named) {
         if same_file(path, &in_path) {
-            return Err(CliError::Usage(format!(
-                "{flag} {} is the same file as {in_flag} {}: refusing to overwrite an input \
-                 (write to another file)",
-                path.display(),
-                in_path.display()
-            )));
+            return Err(CliError::flag(
+                flag,
+                format!(
+                    "{} is the same file as {in_flag} {}: refusing to overwrite an input \
+                     (write to another file)",
+                    path.display(),
+                    in_path.display()
+                ),
+            ));
         }
     }
     Ok(())
@@ -122,7 +125,7 @@ impl AtomicFile {
         check_output(flag, path, &[])?;
         let io = |e: std::io::Error| CliError::io(path, e);
         let name = path.file_name().ok_or_else(|| {
-            CliError::Usage(format!("{flag} {}: not a file name", path.display()))
+            CliError::flag(flag, format!("{}: not a file name", path.display()))
         })?;
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),

@@ -10,7 +10,7 @@ use super::error::CliError;
 use super::files;
 use super::spelling::FLAGS;
 use advisor::numerics::table::{column_dim, Table};
-use advisor::problem::InputError;
+use advisor::problem::{Field, InputError};
 use advisor::report::surrogate as plot;
 use advisor::spelling::Describe;
 use advisor::surrogate::{
@@ -136,20 +136,15 @@ pub struct PredictArgs {
 }
 
 fn usage(e: SurrogateError) -> CliError {
-    if e.is_infeasible() {
-        CliError::Infeasible(e.describe(&FLAGS))
-    } else {
-        CliError::Usage(e.describe(&FLAGS))
+    CliError::Surrogate {
+        context: String::new(),
+        error: e,
     }
 }
 
-fn quantity(text: &str, column: &str, field: &str) -> Result<f64, CliError> {
+fn quantity(text: &str, column: &str, field: Field) -> Result<f64, CliError> {
     parse_quantity(text, column_dim(column)).map_err(|cause| {
-        CliError::Input(InputError::Unit {
-            at: String::new(),
-            field: field.into(),
-            cause: Box::new(cause),
-        })
+        CliError::from(InputError::unit(field, cause))
     })
 }
 
@@ -161,24 +156,30 @@ fn contour_levels(args: &FitArgs) -> Result<Vec<f64>, CliError> {
         return Ok(Vec::new());
     }
     if args.inputs.len() != 2 {
-        return Err(CliError::Usage(format!(
-            "--contour: the iso-line is drawn on the heat map of a fit of 2 inputs; this fit has {} ({})",
-            args.inputs.len(),
-            args.inputs.join(", ")
-        )));
+        return Err(CliError::flag(
+            "--contour",
+            format!(
+                "the iso-line is drawn on the heat map of a fit of 2 inputs; this fit has {} ({})",
+                args.inputs.len(),
+                args.inputs.join(", ")
+            ),
+        ));
     }
     if args.contour.len() != args.response.len() {
-        return Err(CliError::Usage(format!(
-            "--contour: give one level per --response ({} given for {}: {}), e.g. --contour 20.63MPa,0.183s",
-            args.contour.len(),
-            args.response.len(),
-            args.response.join(", ")
-        )));
+        return Err(CliError::flag(
+            "--contour",
+            format!(
+                "give one level per --response ({} given for {}: {}), e.g. --contour 20.63MPa,0.183s",
+                args.contour.len(),
+                args.response.len(),
+                args.response.join(", ")
+            ),
+        ));
     }
     args.contour
         .iter()
         .zip(&args.response)
-        .map(|(q, r)| quantity(q, r, "--contour"))
+        .map(|(q, r)| quantity(q, r, Field::option("contour")))
         .collect()
 }
 
@@ -191,17 +192,20 @@ fn assignments(text: &str, flag: &str) -> Result<BTreeMap<String, f64>, CliError
             .map(|(k, v)| (k.trim(), v.trim()))
             .filter(|(k, v)| !k.is_empty() && !v.is_empty())
             .ok_or_else(|| {
-                CliError::Usage(format!(
-                    "{flag} {}: expected COL=VALUE, e.g. {flag} mass_kg=47",
-                    advisor::units::quote(part)
-                ))
+                CliError::flag(
+                    flag,
+                    format!(
+                        "{}: expected COL=VALUE, e.g. {flag} mass_kg=47",
+                        advisor::units::quote(part)
+                    ),
+                )
             })?;
-        let value = quantity(v, k, &format!("{flag} {k}"))?;
+        let value = quantity(v, k, Field::item(flag.trim_start_matches("--"), k))?;
         if out.insert(k.to_string(), value).is_some() {
-            return Err(CliError::Usage(format!(
-                "{flag}: {} given twice",
-                advisor::units::quote(k)
-            )));
+            return Err(CliError::flag(
+                flag,
+                format!("{} given twice", advisor::units::quote(k)),
+            ));
         }
     }
     Ok(out)
@@ -218,16 +222,19 @@ fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
             } else if let Some((a, b)) = part.split_once(">=") {
                 (a, Cmp::Ge, b)
             } else {
-                return Err(CliError::Usage(format!(
-                    "--subject-to {}: expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa",
-                    advisor::units::quote(part)
-                )));
+                return Err(CliError::flag(
+                    "--subject-to",
+                    format!(
+                        "{}: expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa",
+                        advisor::units::quote(part)
+                    ),
+                ));
             };
             let resp = resp.trim();
             Ok(Limit {
                 response: resp.into(),
                 cmp,
-                value: quantity(val.trim(), resp, &format!("--subject-to {resp}"))?,
+                value: quantity(val.trim(), resp, Field::item("subject_to", resp))?,
             })
         })
         .collect()
@@ -270,8 +277,9 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
     let levels = contour_levels(args)?;
     let mut models = Vec::new();
     let mut out = String::new();
-    let in_data = |e: SurrogateError| {
-        CliError::Usage(format!("{}: {}", args.data.display(), e.describe(&FLAGS)))
+    let in_data = |e: SurrogateError| CliError::Surrogate {
+        context: format!("{}: ", args.data.display()),
+        error: e,
     };
     for (k, response) in args.response.iter().enumerate() {
         let data =
@@ -318,9 +326,10 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
                     )?;
                 }
                 n => {
-                    return Err(CliError::Usage(format!(
-                        "--plot draws fits of 1 or 2 inputs, not {n}"
-                    )))
+                    return Err(CliError::flag(
+                        "--plot",
+                        format!("draws fits of 1 or 2 inputs, not {n}"),
+                    ))
                 }
             }
         }
@@ -330,11 +339,14 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
     // Data of absurd magnitude (1e200) can give coefficients that are not finite: no such file
     // is written (predict could not read it back).
     file.check().map_err(|e| {
-        CliError::Usage(format!(
-            "{}: the fit is not usable: {} (are the values of a sensible magnitude?)",
-            args.data.display(),
-            e.describe(&FLAGS)
-        ))
+        CliError::flag(
+            "--data",
+            format!(
+                "{}: the fit is not usable: {} (are the values of a sensible magnitude?)",
+                args.data.display(),
+                e.describe(&FLAGS)
+            ),
+        )
     })?;
     write("--out", &args.out, &file.to_json())?;
     Ok(out)
@@ -409,14 +421,15 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
         }
         _ => {
             if at.is_empty() {
-                return Err(CliError::Usage(
-                    "--at: give the input values, e.g. --at mass_kg=47,steady_speed_m_s=1.0".into(),
+                return Err(CliError::flag(
+                    "--at",
+                    "give the input values, e.g. --at mass_kg=47,steady_speed_m_s=1.0",
                 ));
             }
             for k in at.keys() {
                 if !models.iter().any(|m| m.input_index(k).is_some()) {
-                    return Err(CliError::Usage(format!(
-                        "--at: '{k}' is not an input of any model (inputs: {})",
+                    return Err(CliError::flag("--at", format!(
+                        "'{k}' is not an input of any model (inputs: {})",
                         models
                             .iter()
                             .flat_map(Model::input_names)
@@ -436,7 +449,7 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                 if !(y.is_finite() && y.abs() <= MAX_MEASURED_SI) {
                     // A hand-edited or damaged model (huge coefficients): no number to give, as
                     // nothing fitted to measurable data predicts beyond what can be measured.
-                    return Err(CliError::Usage(format!(
+                    return Err(CliError::flag("--model", format!(
                         "{}: the model of '{}' gives {y:e} at this point, beyond any measurable \
                          value (at most {MAX_MEASURED_SI:e} in SI units): the model file is damaged, fit it again",
                         args.model

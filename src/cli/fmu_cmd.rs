@@ -45,7 +45,7 @@ fn locate(args: &FmuArgs) -> Result<PathBuf, CliError> {
     match candidates.first() {
         Some(path) if explicit => Ok(path.clone()),
         _ => candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
-            CliError::Usage(format!(
+            CliError::flag("--library", format!(
                 "the FMU's shared library {} was not found next to this executable: `cargo build \
                  --release` builds it beside target/release/advisor (an installed advisor needs it \
                  copied beside it: fmu/build.sh --install DIR), or give --library FILE or \
@@ -62,14 +62,17 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
     let library = std::fs::read(&lib_path).map_err(|e| CliError::io(&lib_path, e))?;
     // A cheap guard against packing the wrong file: the FMI entry points must be in it.
     if !library.windows(10).any(|w| w == b"fmi3DoStep") {
-        return Err(CliError::Usage(format!(
-            "{}: not the advisor-fmu shared library (no fmi3DoStep symbol)",
-            lib_path.display()
-        )));
+        return Err(CliError::flag(
+            "--library",
+            format!(
+                "{}: not the advisor-fmu shared library (no fmi3DoStep symbol)",
+                lib_path.display()
+            ),
+        ));
     }
     let (platform, ext) = host_platform();
     let bytes = package(&problem, &library, &platform, ext).map_err(|e| match e {
-        advisor::fmu::FmuError::Input(i) => CliError::Input(i),
+        advisor::fmu::FmuError::Input(i) => CliError::from(i),
         other => CliError::io(&args.out, other),
     })?;
     files::write_file("--out", &args.out, &bytes)?;

@@ -142,7 +142,7 @@ pub fn finish(result: Result<String, CliError>, json: bool) -> std::process::Exi
         },
         Err(e) => {
             let code = e.exit_code();
-            let field = e.field(&e.to_string());
+            let field = e.field();
             // The whole chain of causes, `message: cause: cause`.
             let message = format!("{:#}", anyhow::Error::new(e));
             fail(&message, field, code, json)

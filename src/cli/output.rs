@@ -1,7 +1,6 @@
 //! Text and JSON renderings of results for people and scripts.
 
 use super::spelling::FLAGS;
-pub use advisor::contract::design_json;
 use advisor::metrics::Metrics;
 use advisor::params::PARAMS;
 use advisor::problem::{choice_names, Problem, CHOICE_KEYS};
@@ -62,7 +61,7 @@ pub fn params_table() -> String {
 
 /// `simulate --format json`, with the warnings spelled as flags.
 pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> Value {
-    advisor::contract::simulation_json(p, sim, wall_time_s, &FLAGS)
+    advisor::contract::simulation_json(p, sim, wall_time_s, &advisor::spelling::Plain)
 }
 
 /// One `label  value` line.

@@ -5,7 +5,7 @@
 use super::error::CliError;
 use super::files;
 use advisor::numerics::table::{column_dim, Table};
-use advisor::problem::InputError;
+use advisor::problem::{Field, InputError};
 use advisor::report::sweep::{heatmap, lines_svg, SweepPlotError};
 use advisor::units::parse_quantity;
 use clap::Args;
@@ -55,26 +55,21 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
     files::check_output("--out", &args.out, &[("--data", &args.data)])?;
     let text = files::read_input("--data", &args.data)?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
-    let usage = |e: SweepPlotError| CliError::Usage(format!("{}: {e}", args.data.display()));
+    let usage = |e: SweepPlotError| CliError::flag("--data", format!("{}: {e}", args.data.display()));
     if args.y.is_empty() {
-        return Err(CliError::Usage("--y: give at least one column".into()));
+        return Err(CliError::flag("--y", "give at least one column"));
     }
     let svg = match &args.heatmap {
         Some(z) => {
             let [y] = &args.y[..] else {
-                return Err(CliError::Usage(
-                    "--heatmap takes exactly one --y column".into(),
-                ));
+                return Err(CliError::flag("--heatmap", "takes exactly one --y column"));
             };
             let level = args
                 .contour
                 .as_deref()
                 .map(|q| {
-                    parse_quantity(q, column_dim(z)).map_err(|cause| InputError::Unit {
-                        at: String::new(),
-                        field: "--contour".into(),
-                        cause: Box::new(cause),
-                    })
+                    parse_quantity(q, column_dim(z))
+                        .map_err(|cause| InputError::unit(Field::option("contour"), cause))
                 })
                 .transpose()?;
             heatmap(&table, &args.title, &args.x, y, z, level).map_err(usage)?

@@ -4,8 +4,10 @@
 
 use super::args::OptimizeArgs;
 use super::error::CliError;
-use super::{optimize_cmd, report_files};
-use advisor::optimize::RobustSettings;
+use super::optimize_cmd::{self, Progress};
+use super::report_files;
+use super::spelling::FLAGS;
+use advisor::request::ReportRequest;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -25,28 +27,19 @@ pub struct ReportArgs {
 /// `advisor report`.
 pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let o = &args.optimize;
-    if o.shard.is_some() {
-        return Err(CliError::Usage(
-            "--shard runs one shard of optimize's Monte Carlo samples; a report needs them all: run `advisor optimize --samples N --shard I/K` per shard and `advisor merge` for the statistics".into(),
-        ));
-    }
-    let mut st = optimize_cmd::study(o)?;
-    if args.no_optimize {
-        // The given design: every variable fixed at its value, checked over the envelope.
-        st.robust = RobustSettings {
-            given: true,
-            ..st.robust.clone()
-        };
-    }
-    let (r, wall) = optimize_cmd::run_study(o, &st)?;
-    let dir = PathBuf::from(DEFAULT_DIR);
-    report_files::write_outputs(
-        o,
-        Some(&dir),
-        &st.problem,
-        st.settings.pmax_pa,
-        &r,
-        !args.no_optimize,
-    )?;
-    optimize_cmd::finish(o, &st, &r, wall, !args.no_optimize)
+    let req = ReportRequest {
+        optimize: optimize_cmd::request(o)?,
+        no_optimize: args.no_optimize,
+    };
+    let mut progress = Progress::new();
+    let answer = req.run(&mut progress, &FLAGS);
+    progress.finish();
+    let answer = answer?;
+    let dir = o
+        .report
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_DIR));
+    report_files::write_report(&dir, &answer.report)?;
+    report_files::write_control(o, &answer.report.control)?;
+    optimize_cmd::finish(o, &answer.answer)
 }

@@ -7,12 +7,11 @@
 use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::spelling::FLAGS;
-use advisor::analysis::{self, control::ControlTable};
-use advisor::optimize::RobustResult;
-use advisor::problem::Problem;
+use advisor::analysis::control::ControlTable;
+use advisor::problem::{Field, InputError};
 use advisor::report::control;
-use advisor::report::design::{self, ReportInput};
-use advisor::report::{html, markdown};
+use advisor::report::design;
+use advisor::request::OptimizeAnswer;
 use std::path::Path;
 
 /// Format of the `--control` file, from its extension.
@@ -34,10 +33,11 @@ pub fn control_format(args: &OptimizeArgs) -> Result<Option<ControlFormat>, CliE
     match ext.as_deref() {
         Some("csv") => Ok(Some(ControlFormat::Csv)),
         Some("json") => Ok(Some(ControlFormat::Json)),
-        _ => Err(CliError::Usage(format!(
-            "--control {}: the file name must end in .csv or .json",
-            path.display()
-        ))),
+        _ => Err(InputError::bad(
+            Field::option("control"),
+            format!("{}: the file name must end in .csv or .json", path.display()),
+        )
+        .into()),
     }
 }
 
@@ -48,59 +48,42 @@ fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
 /// Write `report` into `dir` (`--report DIR`): index.html, report.md and its SVG figures.
 pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-    write("--report", &dir.join("index.html"), &html::to_html(report))?;
-    let md = markdown::to_markdown(report);
-    write("--report", &dir.join("report.md"), &md.text)?;
-    for (name, svg) in &md.files {
-        write("--report", &dir.join(name), svg)?;
+    let files = advisor::request::report::files(report);
+    for (name, text) in &files {
+        write("--report", &dir.join(name), text)?;
     }
     eprintln!(
         "report written to {} and {} ({} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
-        md.files.len()
+        files.len() - 2
     );
     Ok(())
 }
 
-/// Write the report directory and/or the control file if the flags ask for them
-/// (`default_dir` is used when no `--report` was given, for `advisor report`).
-pub(super) fn write_outputs(
-    args: &OptimizeArgs,
-    default_dir: Option<&Path>,
-    problem: &Problem,
-    pmax_pa: f64,
-    rr: &RobustResult,
-    optimized: bool,
-) -> Result<(), CliError> {
-    let r = &rr.result;
-    let format = control_format(args)?;
-    let dir = args.report.as_deref().or(default_dir);
-    let control: Option<ControlTable> = match dir {
-        Some(dir) => {
-            let analysis = analysis::analyse(problem, r)?;
-            let report = design::build(ReportInput {
-                problem,
-                pmax_pa,
-                result: r,
-                optimized,
-                spelling: &FLAGS,
-                analysis: &analysis,
-                robust: rr,
-            })?;
-            write_report(dir, &report)?;
-            Some(report.control)
-        }
-        None if format.is_some() => Some(analysis::control_table(problem, &r.best.design)?),
-        None => None,
+/// Write the control file `--control FILE` of `table` if the flags ask for it.
+pub(super) fn write_control(args: &OptimizeArgs, table: &ControlTable) -> Result<(), CliError> {
+    let (Some(path), Some(format)) = (&args.control, control_format(args)?) else {
+        return Ok(());
     };
-    if let (Some(path), Some(format), Some(table)) = (&args.control, format, control) {
-        let text = match format {
-            ControlFormat::Csv => control::to_csv(&table),
-            ControlFormat::Json => format!("{:#}\n", control::to_json(&table)),
-        };
-        write("--control", path, &text)?;
-        eprintln!("control-program settings written to {}", path.display());
+    let text = match format {
+        ControlFormat::Csv => control::to_csv(table),
+        ControlFormat::Json => format!("{:#}\n", control::to_json(table)),
+    };
+    write("--control", path, &text)?;
+    eprintln!("control-program settings written to {}", path.display());
+    Ok(())
+}
+
+/// Write the report directory (`--report DIR`) and/or the control file (`--control FILE`) of
+/// an optimize answer if the flags ask for them.
+pub(super) fn write_outputs(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<(), CliError> {
+    if let Some(dir) = &args.report {
+        let report = advisor::request::report::report_of(answer, &FLAGS)?;
+        write_report(dir, &report)?;
+        write_control(args, &report.control)?;
+    } else if args.control.is_some() {
+        write_control(args, &advisor::request::report::control_table(answer)?)?;
     }
     Ok(())
 }

@@ -1,11 +1,13 @@
 //! `advisor simulate`.
 
-use super::args::{Format, SimulateArgs};
+use super::args::{print_notes, Format, SimulateArgs};
 use super::error::CliError;
 use super::files;
 use super::output::{simulation_json, simulation_table};
 use advisor::control::rule_file::RuleFile;
-use advisor::problem::{Direction, InputError, Problem};
+use advisor::problem::{Direction, Field, InputError, Problem};
+use advisor::request::scenario;
+use advisor::request::simulate::MAX_TRACE_STEP_S;
 use advisor::report::time_history_svg;
 use advisor::simulate::{simulate_with, Options, Simulation, SwitchOffRule};
 use advisor::units::{format_quantity, parse_quantity, Dim};
@@ -24,19 +26,18 @@ fn rule_problem(
     path: &std::path::Path,
 ) -> Result<(Problem, RuleRun), CliError> {
     if args.scenario.pulse.is_some() || args.scenario.switch_off_at.is_some() {
-        return Err(CliError::Usage(
-            "--rule sets the switch-off: drop --pulse and --switch-off-at".into(),
+        return Err(CliError::flag(
+            "--rule",
+            "sets the switch-off: drop --pulse and --switch-off-at",
         ));
     }
     let text = files::read_input("--rule", path)?;
     // Every message on the file names the flag and the file.
     let file = RuleFile::parse(&text, &format!("--rule {}", path.display()))?;
-    let base = args.scenario.base()?;
+    let base = args.scenario.source()?.problem()?;
     let direction = match &args.scenario.direction {
         Some(d) => Direction::from_name(d).ok_or_else(|| {
-            CliError::Usage(format!(
-                "--direction {d}: not a direction (extend, retract)"
-            ))
+            InputError::bad_choice(Field::param("direction"), d, "extend, retract")
         })?,
         None => {
             if file.target_m > file.from_m {
@@ -47,13 +48,11 @@ fn rule_problem(
         }
     };
     let (with_rule, file_target) = file.apply(&base, direction)?;
-    let problem = args.scenario.apply(with_rule)?;
+    let problem = scenario::apply(with_rule, args.scenario.input()?, &[])?;
+    print_notes(&problem);
     let target_m = match &args.target {
-        Some(t) => parse_quantity(t, Dim::Length).map_err(|cause| InputError::Unit {
-            at: String::new(),
-            field: "--target".into(),
-            cause: Box::new(cause),
-        })?,
+        Some(t) => parse_quantity(t, Dim::Length)
+            .map_err(|cause| InputError::unit(Field::option("target"), cause))?,
         None => file_target,
     };
     let x0 = problem.initial_position();
@@ -63,17 +62,17 @@ fn rule_problem(
         Direction::Retract => target_m < x0,
     };
     if !(target_m > 0.0 && target_m < stroke && ahead) {
-        return Err(CliError::Input(InputError::BadValue {
-            at: String::new(),
-            field: "--target".into(),
-            message: format!(
+        return Err(InputError::bad(
+            Field::option("target"),
+            format!(
                 "{} must lie inside the stroke (0, {}) and ahead of the start {} for {}",
                 format_quantity(target_m, Dim::Length),
                 format_quantity(stroke, Dim::Length),
                 format_quantity(x0, Dim::Length),
                 direction.name()
             ),
-        }));
+        )
+        .into());
     }
     let mut rule = file.rule(direction)?;
     rule.target_m = target_m;
@@ -171,16 +170,15 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
         }
         None => (args.scenario.problem()?, None),
     };
-    let dt = parse_quantity(&args.trace_step, Dim::Time).map_err(|cause| InputError::Unit {
-        at: String::new(),
-        field: "--trace-step".into(),
-        cause: Box::new(cause),
-    })?;
-    if !(dt > 0.0 && dt <= 0.1) {
-        return Err(CliError::Usage(format!(
-            "--trace-step {}: must be in (0, 100 ms]",
-            args.trace_step
-        )));
+    let dt = parse_quantity(&args.trace_step, Dim::Time)
+        .map_err(|cause| InputError::unit(Field::option("trace_step"), cause))?;
+    if !(dt > 0.0 && dt <= MAX_TRACE_STEP_S) {
+        return Err(InputError::out_of_range(
+            Field::option("trace_step"),
+            format_quantity(dt, Dim::Time),
+            "(0, 100 ms]",
+        )
+        .into());
     }
     let keep = args.trace.is_some() || args.plot.is_some();
     let start = std::time::Instant::now();

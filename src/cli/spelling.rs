@@ -62,6 +62,7 @@ impl Spelling for Flags {
                 Given::Set => format!("--set {name}={value}"),
             },
             Setting::AnyParameter => "--set".into(),
+            Setting::ParamList => "`advisor params`".into(),
         }
     }
 }

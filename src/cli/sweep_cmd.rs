@@ -6,10 +6,9 @@
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
 use super::files;
-use super::spelling::FLAGS;
+use advisor::spelling::Plain;
 use advisor::problem::Problem;
 use advisor::progress::{Observer, Phase};
-use advisor::spelling::{Setting, Spelling};
 use advisor::study::rows::{RowFormat, RowWriter};
 use advisor::study::shard::{PartHeader, Shard};
 use advisor::study::{self, Grid, Origin, Row};
@@ -78,45 +77,37 @@ impl SweepArgs {
             ..sc.clone()
         }
         .problem()?;
-        // (name, field in messages, list text, a table entry?)
-        let mut entries: Vec<(String, String, String, bool)> = Vec::new();
+        // The lists of the flags, else the problem file's [sweep] table.
+        let mut entries: Vec<(String, String)> = Vec::new();
         for (name, value) in [
             ("mass", &sc.mass),
             ("opening", &sc.opening),
             ("response_time", &sc.response_time),
         ] {
             if let Some(v) = value {
-                let flag = FLAGS.spell(Setting::Name(name));
-                entries.push((name.into(), flag, v.clone(), false));
+                entries.push((name.into(), v.clone()));
             }
         }
         for a in &sc.set {
             let (k, v) = split_assignment(a)?;
-            entries.push((k.into(), format!("--set {k}"), v.into(), false));
+            entries.push((k.into(), v.into()));
         }
-        if entries.is_empty() {
-            entries = base
-                .sweep
-                .iter()
-                .map(|(k, v)| {
-                    let file = sc
-                        .problem
-                        .as_ref()
-                        .map_or("paper.toml".into(), |p| p.display().to_string());
-                    (k.clone(), format!("{file} [sweep] {k}"), v.clone(), true)
-                })
-                .collect();
-        }
+        let file = sc
+            .problem
+            .as_ref()
+            .map_or("paper.toml".into(), |p| p.display().to_string());
+        let origin = if entries.is_empty() {
+            entries = base.sweep.clone();
+            Origin::Table {
+                file: &file,
+                table: "sweep",
+            }
+        } else {
+            Origin::Given
+        };
         let axes = entries
             .iter()
-            .map(|(k, field, v, table)| {
-                let origin = if *table {
-                    Origin::Table(field)
-                } else {
-                    Origin::Setting(field)
-                };
-                study::Axis::parse(k, v, origin)
-            })
+            .map(|(k, v)| study::Axis::parse(k, v, &origin))
             .collect::<Result<Vec<_>, _>>()?;
         for note in axes.iter().filter_map(study::Axis::note) {
             eprintln!("note: {note}");
@@ -163,9 +154,9 @@ fn stream<W: Write>(
     let (mut w, shard) = match args.shard {
         Some(shard) => {
             let part = PartHeader::sweep(base, grid, format, shard);
-            (RowWriter::part(out, columns, part, &FLAGS), shard)
+            (RowWriter::part(out, columns, part, &Plain), shard)
         }
-        None => (RowWriter::new(out, format, columns, &FLAGS), Shard::WHOLE),
+        None => (RowWriter::new(out, format, columns, &Plain), Shard::WHOLE),
     };
     let summary = study::run_shard(base, grid, shard, bar, &mut w)?;
     w.finish()?;

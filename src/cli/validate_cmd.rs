@@ -5,13 +5,12 @@
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
 use super::files;
-use super::output::{design_json, header};
-use advisor::contract::physics_json;
+use super::output::header;
+use advisor::contract::{validation_json, RRMSE_NOTE};
 use advisor::report::plot::{panels_svg, Panel, Series};
 use advisor::units::{format_quantity, Dim};
 use advisor::validate::{parse_measured, validate, Measured, Signal, SignalFit, Validation};
 use clap::Args;
-use serde_json::{json, Map, Value};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -48,16 +47,15 @@ pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
         files::write_file("--plot", path, svg)?;
     }
     Ok(match args.format {
-        Format::Json => {
-            let out = json!({
-                "signals": signals_json(&v.signals),
-                "problem": design_json(&problem),
-                "physics": physics_json(&problem),
-                "measured": {"file": args.measured.display().to_string(), "rows": measured.time_s.len()},
-                "rrmse_definition": RRMSE_NOTE,
-            });
-            format!("{out:#}\n")
-        }
+        Format::Json => format!(
+            "{:#}\n",
+            validation_json(
+                &problem,
+                &v.signals,
+                &args.measured.display().to_string(),
+                measured.time_s.len()
+            )
+        ),
         Format::Table => {
             let mut s = String::new();
             header(&mut s, "validate", &problem);
@@ -72,21 +70,6 @@ pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
             s
         }
     })
-}
-
-/// How RRMSE is computed, for the output.
-pub(super) const RRMSE_NOTE: &str = "RRMSE = 100·RMSE / mean(|measured|) (paper eq. 14 with |·|: velocity changes sign); rating < 10 % excellent, < 20 % good, < 30 % fair, else poor";
-
-/// `{column: {rmse, rrmse_percent, rating, samples, …}}`.
-pub(super) fn signals_json(fits: &[SignalFit]) -> Value {
-    let mut m = Map::new();
-    for f in fits {
-        m.insert(
-            f.signal.column().into(),
-            serde_json::to_value(f).unwrap_or(Value::Null),
-        );
-    }
-    Value::Object(m)
 }
 
 /// The dimension of a signal, for showing it in its display unit (MPa, mm).

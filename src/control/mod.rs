@@ -45,7 +45,7 @@ pub mod st;
 
 use crate::metrics::Metrics;
 use crate::optimize::{Design, DesignSpace, Uncertain, FAILED_RUN_VIOLATION};
-use crate::problem::{Direction, InputError, Physics, Problem};
+use crate::problem::{Direction, Field, InputError, Physics, Problem};
 use crate::simulate::{simulate, simulate_with, Options, SimError, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
@@ -109,11 +109,7 @@ pub struct ControlSpec {
 }
 
 fn bad(field: &str, message: String) -> InputError {
-    InputError::BadValue {
-        at: String::new(),
-        field: field.into(),
-        message,
-    }
+    InputError::bad(Field::option(field), message)
 }
 
 impl ControlSpec {

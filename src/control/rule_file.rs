@@ -6,7 +6,7 @@
 
 use super::{ControlResult, ControlSpec};
 use crate::optimize::Design;
-use crate::problem::{Direction, InputError, Problem};
+use crate::problem::{Direction, Field, InputError, Problem};
 use crate::simulate::SwitchOffRule;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -69,11 +69,12 @@ pub struct RuleFile {
 }
 
 fn bad(field: &str, message: String) -> InputError {
-    InputError::BadValue {
-        at: String::new(),
-        field: field.into(),
-        message,
-    }
+    InputError::bad(Field::key(field), message)
+}
+
+/// An error about key `field` of rule file `origin`.
+fn bad_key(origin: &str, field: &str, message: String) -> InputError {
+    bad(field, message).in_file(origin, None)
 }
 
 impl RuleFile {
@@ -127,8 +128,9 @@ impl RuleFile {
             )
         })?;
         if f.advisor_rule_version != RULE_FILE_VERSION {
-            return Err(bad(
-                &format!("{origin}: advisor_rule_version"),
+            return Err(bad_key(
+                origin,
+                "advisor_rule_version",
                 format!(
                     "{} is not a version this advisor reads ({RULE_FILE_VERSION})",
                     f.advisor_rule_version
@@ -137,20 +139,17 @@ impl RuleFile {
         }
         for (i, r) in f.rules.iter().enumerate() {
             f.table(i, r).map_err(|e| match e {
-                InputError::BadValue { at, field, message } => InputError::BadValue {
-                    at,
-                    field: format!("{origin}: {field}"),
-                    message,
-                },
+                e @ InputError::BadValue { .. } => e.in_file(origin, None),
                 other => other,
             })?;
         }
         if f.rules.is_empty() {
-            return Err(bad(&format!("{origin}: rules"), "has no table".into()));
+            return Err(bad_key(origin, "rules", "has no table".into()));
         }
         if !(f.tolerance_m > 0.0 && f.tolerance_m < 1.0) {
-            return Err(bad(
-                &format!("{origin}: tolerance_m"),
+            return Err(bad_key(
+                origin,
+                "tolerance_m",
                 format!("{} m must be in (0, 1) m", f.tolerance_m),
             ));
         }

@@ -22,7 +22,7 @@
 use super::{evaluate, Design, Evaluation};
 use crate::metrics::Metrics;
 use crate::params::spec;
-use crate::problem::{Direction, InputError, Physics, Problem};
+use crate::problem::{Direction, Field, InputError, Physics, Problem};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 
@@ -84,24 +84,23 @@ impl Uncertain {
     /// parameter's unit); `+-` is accepted for `±`. The box must stay within the parameter's
     /// allowed range.
     pub fn parse(text: &str, base: &Problem) -> Result<Self, InputError> {
-        let bad = |field: &str, message: String| InputError::BadValue {
-            at: String::new(),
-            field: field.to_string(),
-            message,
-        };
+        let bad = |field: Field, message: String| InputError::bad(field, message);
         let (name, amount) = text
             .split_once('=')
             .map(|(a, b)| (a.trim(), b.trim()))
             .ok_or_else(|| {
                 bad(
-                    "uncertain",
+                    Field::option("uncertain"),
                     format!("'{text}': expected NAME=±AMOUNT, e.g. bulk_modulus=±15%"),
                 )
             })?;
-        let s = spec(name).ok_or_else(|| crate::problem::unknown(name, ""))?;
+        let item = Field::item("uncertain", name);
+        let s = spec(name).ok_or_else(|| {
+            crate::problem::unknown(name, &Default::default(), Field::option("uncertain"))
+        })?;
         let nominal = s.get(&base.params).ok_or_else(|| {
             bad(
-                name,
+                item.clone(),
                 "has no value in the problem, so it has no nominal to vary about".into(),
             )
         })?;
@@ -110,7 +109,7 @@ impl Uncertain {
             .or_else(|| amount.strip_prefix("+-"))
             .ok_or_else(|| {
                 bad(
-                    name,
+                    item.clone(),
                     format!("'{amount}': expected ±AMOUNT (or +-AMOUNT), e.g. ±15% or ±0.3MPa"),
                 )
             })?
@@ -120,34 +119,29 @@ impl Uncertain {
                 let f: f64 = pct
                     .trim()
                     .parse()
-                    .map_err(|_| bad(name, format!("'{amount}': not a percentage")))?;
+                    .map_err(|_| bad(item.clone(), format!("'{amount}': not a percentage")))?;
                 f / 100.0 * nominal.abs()
             }
             None => {
-                crate::units::parse_quantity(amount, s.dim).map_err(|cause| InputError::Unit {
-                    at: String::new(),
-                    field: name.to_string(),
-                    cause: Box::new(cause),
-                })?
+                crate::units::parse_quantity(amount, s.dim)
+                    .map_err(|cause| InputError::unit(item.clone(), cause))?
             }
         };
         if !(delta.is_finite() && delta > 0.0) {
-            return Err(bad(name, format!("±{amount}: the amount must be > 0")));
+            return Err(bad(item, format!("±{amount}: the amount must be > 0")));
         }
         let (lo, hi) = (nominal - delta, nominal + delta);
         for v in [lo, hi] {
             if !s.bounds.contains(v) {
-                return Err(InputError::OutOfRange {
-                    at: String::new(),
-                    field: format!("uncertain {name}"),
-                    value: format!(
+                return Err(InputError::out_of_range(
+                    item,
+                    format!(
                         "{}..{}",
                         format_quantity(lo, s.dim),
                         format_quantity(hi, s.dim)
                     ),
-                    range: s.bounds.describe(s.dim),
-                    hint: String::new(),
-                });
+                    s.bounds.describe(s.dim),
+                ));
             }
         }
         Ok(Self {
@@ -244,36 +238,33 @@ impl Envelope {
         }
         if let Masses::List { masses_kg } = &masses {
             if masses_kg.is_empty() {
-                return Err(InputError::BadValue {
-                    at: String::new(),
-                    field: "mass".into(),
-                    message: "name at least one mass".into(),
-                });
+                return Err(InputError::bad(
+                    Field::param("mass"),
+                    "name at least one mass",
+                ));
             }
         }
         if let Masses::Interval { lo_kg, hi_kg } = masses {
             if lo_kg > hi_kg || lo_kg.is_nan() || hi_kg.is_nan() {
-                return Err(InputError::BadValue {
-                    at: String::new(),
-                    field: "mass".into(),
-                    message: format!(
+                return Err(InputError::bad(
+                    Field::param("mass"),
+                    format!(
                         "interval {}..{} is empty: write the smaller mass first",
                         format_quantity(lo_kg, Dim::Mass),
                         format_quantity(hi_kg, Dim::Mass)
                     ),
-                });
+                ));
             }
         }
         if uncertain.len() > MAX_UNCERTAIN {
-            return Err(InputError::BadValue {
-                at: String::new(),
-                field: "uncertain".into(),
-                message: format!(
+            return Err(InputError::bad(
+                Field::option("uncertain"),
+                format!(
                     "{} parameters: at most {MAX_UNCERTAIN} ({} corners)",
                     uncertain.len(),
                     1u32 << MAX_UNCERTAIN
                 ),
-            });
+            ));
         }
         let mut env = Self {
             masses,

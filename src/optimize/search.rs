@@ -113,7 +113,7 @@ pub enum SettingsField {
 impl SettingsField {
     /// The field as a message names it: the limits and the free variables by the setting a
     /// user gives (`pmax`, `free`), the search's own tuning as `Settings::field`.
-    fn describe(self, s: &dyn Spelling) -> String {
+    pub fn describe(self, s: &dyn Spelling) -> String {
         let setting = |name| s.spell(Setting::Name(name));
         match self {
             Self::Pmax => setting("pmax"),

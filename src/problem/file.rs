@@ -2,7 +2,7 @@
 //! its key and line (a syntax error, an unknown key or table, a value of the wrong type, a value
 //! out of range, a bad `[sweep]` or `[optimize]` entry), and a problem written back as one.
 
-use super::{choice_names, unknown, InputError, Problem, CHOICE_KEYS, TABLE_KEYS};
+use super::{choice_names, unknown, Field, InputError, Location, Problem, CHOICE_KEYS, TABLE_KEYS};
 
 use crate::params::{spec, PARAMS};
 use crate::units::{format_quantity, quote, shorten};
@@ -125,9 +125,9 @@ fn toml_syntax_error(src: &str, origin: &str, e: &toml_edit::TomlError) -> Input
         raw
     };
     InputError::Toml {
-        at: match start {
-            Some(at) => format!("{origin} line {}: ", line_of(src, at)),
-            None => format!("{origin}: "),
+        at: Location::File {
+            origin: origin.into(),
+            line: start.map(|at| line_of(src, at)),
         },
         message: match key {
             Some(k) => format!("{}: {message}", shorten(k)),
@@ -137,7 +137,7 @@ fn toml_syntax_error(src: &str, origin: &str, e: &toml_edit::TomlError) -> Input
 }
 
 /// A known key whose TOML value has the wrong type: what is expected, and what was given.
-fn wrong_type(name: &str, item: &toml_edit::Item, at: &str) -> InputError {
+fn wrong_type(name: &str, item: &toml_edit::Item, at: &Location) -> InputError {
     let got = toml_kind(item);
     let message = match (choice_names(name), spec(name)) {
         (Some(names), _) => format!("expected a string, one of {}; got {got}", names.join(" | ")),
@@ -156,8 +156,8 @@ fn wrong_type(name: &str, item: &toml_edit::Item, at: &str) -> InputError {
         (None, None) => format!("unexpected {got}"),
     };
     InputError::BadValue {
-        at: at.into(),
-        field: name.into(),
+        at: at.clone(),
+        field: Field::param(name),
         message,
     }
 }
@@ -177,7 +177,7 @@ impl Problem {
         let root = doc.as_table();
         let at_of = |key: &toml_edit::Key, item: &toml_edit::Item| {
             let offset = key.span().or_else(|| item.span()).map_or(0, |sp| sp.start);
-            format!("{origin} line {}: ", line_of(src, offset))
+            Location::line(origin, line_of(src, offset))
         };
         let mut p = Problem::default();
         // A preset first, so that the file's own keys refine it whatever their order.
@@ -198,7 +198,7 @@ impl Problem {
                 toml_edit::Item::Table(t) if !known && !t.is_dotted() => {
                     return Err(InputError::BadValue {
                         at,
-                        field: format!("[{}]", dotted_path(name, item)),
+                        field: Field::key(format!("[{}]", dotted_path(name, item))),
                         message: "unknown table (a problem file has one key per parameter and \
                                   the tables [sweep] and [optimize])"
                             .into(),
@@ -207,17 +207,19 @@ impl Problem {
                 toml_edit::Item::ArrayOfTables(_) if !known => {
                     return Err(InputError::BadValue {
                         at,
-                        field: format!("[[{name}]]"),
+                        field: Field::key(format!("[[{name}]]")),
                         message: "unknown array of tables (a problem file has one key per \
                                   parameter and the tables [sweep] and [optimize])"
                             .into(),
                     })
                 }
-                _ if !known => return Err(unknown(&dotted_path(name, item), &at)),
+                _ if !known => return Err(unknown(&dotted_path(name, item), &at, Field::None)),
                 other => return Err(wrong_type(name, other, &at)),
             };
             match value {
-                toml_edit::Value::String(s) => p.set_text_at(name, s.value(), &at, name)?,
+                toml_edit::Value::String(s) => {
+                    p.set_text_at(name, s.value(), &at, &Field::param(name))?
+                }
                 toml_edit::Value::Integer(_) | toml_edit::Value::Float(_)
                     if spec(name).is_some() =>
                 {
@@ -241,25 +243,36 @@ impl Problem {
         };
         if given("pulse_off") && given("switch_off_position") {
             return Err(InputError::Inconsistent {
-                fields: format!("{origin}: pulse_off, switch_off_position"),
+                at: Location::file(origin),
+                fields: vec![Field::param("pulse_off"), Field::param("switch_off_position")],
                 message: "give either the time of the falling edge (pulse_off) or the position that triggers it (switch_off_position), not both".into(),
             });
         }
         p.validate().map_err(|e| match e {
             // A relation between keys: name the lines of those the file sets.
-            InputError::Inconsistent { fields, message } => {
-                let lines: Vec<String> = fields
-                    .split(", ")
-                    .filter_map(|f| root.get_key_value(f))
-                    .map(|(k, item)| at_of(k, item))
-                    .map(|at| at.trim_end_matches(": ").to_string())
+            InputError::Inconsistent {
+                fields, message, ..
+            } => {
+                let fields = fields
+                    .into_iter()
+                    .map(|f| {
+                        let line = f.name().and_then(|n| root.get_key_value(n)).and_then(
+                            |(k, item)| match at_of(k, item) {
+                                Location::File { line, .. } => line,
+                                Location::Given => None,
+                            },
+                        );
+                        match (f.name(), line) {
+                            (Some(n), Some(l)) => Field::key(format!("{n} (line {l})")),
+                            _ => f,
+                        }
+                    })
                     .collect();
-                let fields = if lines.is_empty() {
-                    fields
-                } else {
-                    format!("{}: {fields}", lines.join(", "))
-                };
-                InputError::Inconsistent { fields, message }
+                InputError::Inconsistent {
+                    at: Location::file(origin),
+                    fields,
+                    message,
+                }
             }
             other => other,
         })?;
@@ -274,13 +287,13 @@ impl Problem {
         src: &str,
         name: &str,
         item: &toml_edit::Item,
-        at: &str,
-        at_of: &dyn Fn(&toml_edit::Key, &toml_edit::Item) -> String,
+        at: &Location,
+        at_of: &dyn Fn(&toml_edit::Key, &toml_edit::Item) -> Location,
     ) -> Result<(), InputError> {
         let Some(table) = item.as_table_like() else {
             return Err(InputError::BadValue {
-                at: at.into(),
-                field: name.into(),
+                at: at.clone(),
+                field: Field::key(name),
                 message: format!(
                     "expected a table ([{name}] followed by NAME = LIST lines), got {}",
                     toml_kind(item)
@@ -293,7 +306,7 @@ impl Problem {
                 continue;
             };
             let at = at_of(key, entry);
-            let field = format!("{name}.{k}");
+            let field = Field::key(format!("{name}.{k}"));
             let text = entry
                 .as_value()
                 .and_then(|v| entry_text(src, v))
@@ -308,7 +321,7 @@ impl Problem {
                 })?;
             let known = spec(k).is_some() || (name == "sweep" && CHOICE_KEYS.contains(&k));
             if !known {
-                return Err(unknown(k, &format!("{at}[{name}] ")));
+                return Err(unknown(k, &at, Field::key(format!("[{name}]"))));
             }
             Self::parse_values(k, &text, &field, &at)?;
             entries.push((k.to_string(), text));

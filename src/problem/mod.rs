@@ -18,123 +18,32 @@
 use crate::params::{closest, spec, ParamNote, ParamSpec, Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::solver::Method;
 use crate::spelling::names;
-use crate::units::{format_quantity, quote, shorten, UnitError};
+use crate::units::format_quantity;
 use std::f64::consts::PI;
 
+mod error;
 mod file;
 mod set;
+
+pub use error::{fill, Field, InputError, Location};
 
 pub use set::Values;
 
 /// The embedded default problem file (identical to `problems/paper.toml`).
 pub const PAPER_TOML: &str = include_str!("../../problems/paper.toml");
 
-/// Bad input, with the field it concerns.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum InputError {
-    #[error("{at}{field}: {cause}")]
-    Unit {
-        at: String,
-        field: String,
-        /// Boxed: it is the largest variant, and every `Result` carrying an `InputError` pays
-        /// for it.
-        cause: Box<UnitError>,
-    },
-    /// `value` and `range` are formatted ([`ParamSpec::violation_text`],
-    /// [`ParamSpec::range_text`]); `hint` is empty or `; did you mean 0.32mm?`.
-    #[error("{at}{}: {value} is out of range, allowed {range}{hint}", shorten(.field))]
-    OutOfRange {
-        at: String,
-        field: String,
-        value: String,
-        range: String,
-        hint: String,
-    },
-    #[error("{at}unknown parameter '{}'{hint}", shorten(.name))]
-    UnknownParameter {
-        at: String,
-        name: String,
-        hint: String,
-    },
-    #[error("{at}{}: {} is not one of {allowed}", shorten(.field), quote(.value))]
-    BadChoice {
-        at: String,
-        field: String,
-        value: String,
-        allowed: String,
-    },
-    #[error("{at}{}: {message}", shorten(.field))]
-    BadValue {
-        at: String,
-        field: String,
-        message: String,
-    },
-    #[error("{fields}: {message}")]
-    Inconsistent { fields: String, message: String },
-    /// A syntax error: `at` is `f.toml line 3: `.
-    #[error("{at}{message}")]
-    Toml { at: String, message: String },
-}
-
-impl InputError {
-    /// The field (parameter, flag or key) the error is about, as named in the message.
-    pub fn field(&self) -> &str {
-        match self {
-            Self::Unit { field, .. }
-            | Self::OutOfRange { field, .. }
-            | Self::BadChoice { field, .. }
-            | Self::BadValue { field, .. } => field,
-            Self::UnknownParameter { name, .. } => name,
-            Self::Inconsistent { fields, .. } => fields,
-            Self::Toml { .. } => "",
-        }
-    }
-
-    /// The same error about `field` instead (a flag such as `--opening` for the parameter
-    /// `opening`); errors about several fields, unknown names and whole files keep theirs.
-    pub fn for_field(self, field: &str) -> Self {
-        let field = field.to_string();
-        match self {
-            Self::Unit { at, cause, .. } => Self::Unit { at, field, cause },
-            Self::OutOfRange {
-                at,
-                value,
-                range,
-                hint,
-                ..
-            } => Self::OutOfRange {
-                at,
-                field,
-                value,
-                range,
-                hint,
-            },
-            Self::BadChoice {
-                at, value, allowed, ..
-            } => Self::BadChoice {
-                at,
-                field,
-                value,
-                allowed,
-            },
-            Self::BadValue { at, message, .. } => Self::BadValue { at, field, message },
-            other => other,
-        }
-    }
-}
-
 /// The out-of-range error for parameter `s` at value `v` (SI), named `field`; `hint` is a unit
 /// hint (`0.32mm`) for a bare number.
 pub fn out_of_range(
     s: &ParamSpec,
     v: f64,
-    at: &str,
-    field: &str,
+    at: &Location,
+    field: Field,
     hint: Option<String>,
 ) -> InputError {
     InputError::OutOfRange {
-        at: at.into(),
-        field: field.into(),
+        at: at.clone(),
+        field,
         value: s.violation_text(v),
         range: s.range_text(),
         hint: hint.map_or(String::new(), |h| format!("; did you mean {h}?")),
@@ -363,14 +272,16 @@ impl Problem {
         for s in PARAMS {
             if let Some(v) = s.get(p) {
                 if !s.bounds.contains(v) {
-                    return Err(out_of_range(s, v, "", s.name, None));
+                    return Err(out_of_range(
+                        s,
+                        v,
+                        &Location::Given,
+                        Field::param(s.name),
+                        None,
+                    ));
                 }
             } else if !s.optional {
-                return Err(InputError::BadValue {
-                    at: String::new(),
-                    field: s.name.into(),
-                    message: "needs a value".into(),
-                });
+                return Err(InputError::bad(Field::param(s.name), "needs a value"));
             }
         }
         let rel = |ok: bool, fields: &str, message: String| {
@@ -378,7 +289,8 @@ impl Problem {
                 Ok(())
             } else {
                 Err(InputError::Inconsistent {
-                    fields: fields.into(),
+                    at: Location::Given,
+                    fields: fields.split(", ").map(Field::param).collect(),
                     message,
                 })
             }
@@ -471,16 +383,14 @@ impl Problem {
     }
 }
 
-/// The error for an unknown parameter name, with a "did you mean" hint.
-pub fn unknown(name: &str, at: &str) -> InputError {
-    let hint = match closest(name, &CHOICE_KEYS) {
-        Some(c) => format!(" (did you mean '{c}'?)"),
-        None => " (see `advisor params` for the list)".into(),
-    };
+/// The error for an unknown parameter name read at `at` within `within` (a table, an option;
+/// [`Field::None`] at the top level), with a "did you mean" hint.
+pub fn unknown(name: &str, at: &Location, within: Field) -> InputError {
     InputError::UnknownParameter {
-        at: at.into(),
+        at: at.clone(),
+        within,
         name: name.into(),
-        hint,
+        closest: closest(name, &CHOICE_KEYS).map(str::to_string),
     }
 }
 

@@ -2,7 +2,7 @@
 //! from a plain TOML number or an SI value, and lists of values (a sweep axis, a `[sweep]` entry),
 //! each value checked against the parameter's range.
 
-use super::{choice_names, out_of_range, unknown, InputError, Problem, CHOICE_KEYS};
+use super::{choice_names, out_of_range, unknown, Field, InputError, Location, Problem, CHOICE_KEYS};
 use super::{CavitationModel, Direction, Physics, ResponseModel};
 
 use crate::params::{spec, ParamSpec};
@@ -20,7 +20,7 @@ pub enum Values {
 
 /// A unit error about parameter `s`, named `field`. A bare pressure's hint is recomputed for
 /// the parameter, so that it suggests a value inside its range (or none).
-fn unit_error(s: &ParamSpec, cause: UnitError, at: &str, field: &str) -> InputError {
+fn unit_error(s: &ParamSpec, cause: UnitError, at: &Location, field: &Field) -> InputError {
     let cause = match cause {
         UnitError::BarePressure { text, dim, .. } => {
             let hint = bare_number(&text).and_then(|(x, typed)| s.unit_hint(x, typed));
@@ -29,36 +29,35 @@ fn unit_error(s: &ParamSpec, cause: UnitError, at: &str, field: &str) -> InputEr
         other => other,
     };
     InputError::Unit {
-        at: at.into(),
-        field: field.into(),
+        at: at.clone(),
+        field: field.clone(),
         cause: Box::new(cause),
     }
 }
 
 impl Problem {
-    fn spec_at(&self, name: &str, at: &str) -> Result<&'static ParamSpec, InputError> {
-        spec(name).ok_or_else(|| unknown(name, at))
+    fn spec_at(&self, name: &str, at: &Location) -> Result<&'static ParamSpec, InputError> {
+        spec(name).ok_or_else(|| unknown(name, at, Field::None))
     }
 
     /// Set a parameter from text: a quantity with unit, `none` for an optional one, or a choice.
     pub fn set_text(&mut self, name: &str, text: &str) -> Result<(), InputError> {
-        self.set_text_at(name, text, "", name)
+        self.set_text_at(name, text, &Location::Given, &Field::param(name))
     }
 
-    /// [`Problem::set_text`] with the place (`f.toml line 3: `) and the field name for messages
-    /// (`--opening` for a flag).
-    pub(super) fn set_text_at(
+    /// [`Problem::set_text`] with the place (a line of a file) and the field messages name.
+    pub fn set_text_at(
         &mut self,
         name: &str,
         text: &str,
-        at: &str,
-        field: &str,
+        at: &Location,
+        field: &Field,
     ) -> Result<(), InputError> {
         let text = text.trim();
         if let Some(names) = choice_names(name) {
             let bad = || InputError::BadChoice {
-                at: at.into(),
-                field: field.into(),
+                at: at.clone(),
+                field: field.clone(),
                 value: text.into(),
                 allowed: names.join(" | "),
             };
@@ -90,17 +89,19 @@ impl Problem {
         name: &str,
         x: f64,
         typed: &str,
-        at: &str,
+        at: &Location,
     ) -> Result<(), InputError> {
         let s = self.spec_at(name, at)?;
-        let x = check_bare_si(x, s.dim, typed).map_err(|cause| unit_error(s, cause, at, name))?;
-        self.set_checked(s, Some(x), at, name, Some((x, typed)))
+        let field = Field::param(name);
+        let x =
+            check_bare_si(x, s.dim, typed).map_err(|cause| unit_error(s, cause, at, &field))?;
+        self.set_checked(s, Some(x), at, &field, Some((x, typed)))
     }
 
     /// Set a parameter to an SI value (checked against its range).
     pub fn set_value(&mut self, name: &str, value: Option<f64>) -> Result<(), InputError> {
-        let s = self.spec_at(name, "")?;
-        self.set_checked(s, value, "", name, None)
+        let s = self.spec_at(name, &Location::Given)?;
+        self.set_checked(s, value, &Location::Given, &Field::param(name), None)
     }
 
     /// Set `s` after the range check. `bare` is the number as typed when the value came
@@ -110,19 +111,19 @@ impl Problem {
         &mut self,
         s: &'static ParamSpec,
         value: Option<f64>,
-        at: &str,
-        field: &str,
+        at: &Location,
+        field: &Field,
         bare: Option<(f64, &str)>,
     ) -> Result<(), InputError> {
         if let Some(v) = value {
             if !s.bounds.contains(v) {
                 let hint = bare.and_then(|(x, typed)| s.unit_hint(x, typed));
-                return Err(out_of_range(s, v, at, field, hint));
+                return Err(out_of_range(s, v, at, field.clone(), hint));
             }
         } else if !s.optional {
             return Err(InputError::BadValue {
-                at: at.into(),
-                field: field.into(),
+                at: at.clone(),
+                field: field.clone(),
                 message: "cannot be none: it needs a value".into(),
             });
         }
@@ -138,12 +139,12 @@ impl Problem {
     /// `0.12,0.22,0.32mm`, `0ms..50ms:11`, `ramp,first-order`; an optional parameter also takes
     /// `none` elements (`none,5,10mm2`, where a unit on the last element applies back to the
     /// nearest `none`). Every value is checked against the parameter's range. `field` names the
-    /// list in messages (`--mass`, `sweep.mass`), `at` its place (`f.toml line 9: `).
+    /// list in messages (the parameter, `sweep.mass`), `at` its place (a line of a file).
     pub fn parse_values(
         name: &str,
         text: &str,
-        field: &str,
-        at: &str,
+        field: &Field,
+        at: &Location,
     ) -> Result<Values, InputError> {
         let mut probe = Problem::default();
         if CHOICE_KEYS.contains(&name) {
@@ -153,7 +154,7 @@ impl Problem {
             }
             return Ok(Values::Choices(items));
         }
-        let s = spec(name).ok_or_else(|| unknown(name, at))?;
+        let s = spec(name).ok_or_else(|| unknown(name, at, Field::None))?;
         // A list of bare numbers only (`0.12,0.22,0.32`) gets a hint for the whole list.
         let bare: Option<Vec<f64>> = text
             .split(',')
@@ -168,8 +169,8 @@ impl Problem {
             parse_list(part, s.dim).map_err(|cause| match cause {
                 UnitError::BarePressure { text: t, dim, .. } if bare.is_some() => {
                     InputError::Unit {
-                        at: at.into(),
-                        field: field.into(),
+                        at: at.clone(),
+                        field: field.clone(),
                         cause: Box::new(UnitError::BarePressure {
                             text: t,
                             dim,
@@ -203,7 +204,7 @@ impl Problem {
         }
         for &v in &values {
             if let Some(x) = v.filter(|x| !s.bounds.contains(*x)) {
-                return Err(out_of_range(s, x, at, field, list_hint()));
+                return Err(out_of_range(s, x, at, field.clone(), list_hint()));
             }
             probe.set_checked(s, v, at, field, None)?;
         }

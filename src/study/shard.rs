@@ -480,7 +480,7 @@ mod tests {
     #[test]
     fn definitions_differ_where_the_rows_would() {
         let base = Problem::default();
-        let grid = Grid::parse(&[("mass".into(), "17,27kg".into())], "").unwrap();
+        let grid = Grid::parse(&[("mass".into(), "17,27kg".into())], &crate::study::Origin::Given).unwrap();
         let id = sweep_id(&base, &grid, RowFormat::Csv);
         assert_eq!(id, sweep_id(&base.clone(), &grid.clone(), RowFormat::Csv));
         assert_ne!(id, sweep_id(&base, &grid, RowFormat::Json));

@@ -24,7 +24,7 @@
 pub mod measured;
 
 use crate::model::actuator::State;
-use crate::problem::{InputError, Problem};
+use crate::problem::{Field, InputError, Problem};
 use crate::simulate::{simulate, Options, SimError, Simulation};
 pub use measured::{parse_measured, Channel, Measured, MeasuredError, Signal};
 
@@ -63,12 +63,13 @@ pub fn model_at(problem: &Problem, measured: &Measured) -> Result<ModelSeries, S
         let mut longer = problem.clone();
         longer
             .set_value("end_time", Some(t_last))
-            .map_err(|e| InputError::BadValue {
-                at: String::new(),
-                field: "time_s".into(),
-                message: format!(
-                    "the measured series runs to {t_last} s, longer than a run can be ({e})"
-                ),
+            .map_err(|e| {
+                InputError::bad(
+                    Field::key("time_s"),
+                    format!(
+                        "the measured series runs to {t_last} s, longer than a run can be ({e})"
+                    ),
+                )
             })?;
         sim = simulate(&longer, &opts)?;
     }
@@ -83,11 +84,10 @@ pub fn model_at(problem: &Problem, measured: &Measured) -> Result<ModelSeries, S
                 t
             };
             let y: State = sim.state_at(te).ok_or_else(|| {
-                SimError::Input(InputError::BadValue {
-                    at: String::new(),
-                    field: "time_s".into(),
-                    message: format!("{t} s lies outside the simulated run (0 … {end} s)"),
-                })
+                SimError::Input(InputError::bad(
+                    Field::key("time_s"),
+                    format!("{t} s lies outside the simulated run (0 … {end} s)"),
+                ))
             })?;
             v.push(ch.signal.of(&sim.row(te, &y)));
         }

@@ -1,0 +1,573 @@
+//! The optimize request: the question of `advisor optimize`, `advisor.optimize(...)` and
+//! `POST /api/optimize`, put together once.
+//!
+//! It owns the rules of the question: the envelope (the masses, as a list or an interval, and
+//! the directions; the problem carries the heaviest mass and the first direction, so that every
+//! output of a single-mass run is that run's own), the uncertainty box, the design space (the
+//! free variables, default all four but those given a value; bounds from the problem file's
+//! `[optimize]` table, then the request's), the limits and the objective, the Monte Carlo
+//! samples and their shards, and the real-oil check. [`OptimizeRequest::run`] gives an
+//! [`OptimizeAnswer`], whose [`OptimizeAnswer::json`] is the SPEC §4 object every door returns.
+
+use super::input::{assignments, flag, names, opt_quantity, quantities, text, whole, Input};
+use super::scenario::{self, Source};
+use super::RequestError;
+use crate::contract::robust_json;
+use crate::optimize::montecarlo::{samples_part, MAX_SAMPLES, MAX_SHARDED_SAMPLES};
+use crate::optimize::robust::PointViolation;
+use crate::optimize::{
+    optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
+    Objective, RobustResult, RobustSettings, Settings, Uncertain, Var,
+};
+use crate::problem::{Direction, Field, InputError, Location, Problem};
+use crate::progress::Observer;
+use crate::spelling::{Describe, Plain, Setting, Spelling};
+use crate::study::shard::Shard;
+use crate::units::{format_quantity, parse_list, quote, Dim};
+
+/// The options of an optimize request (besides the problem's parameters).
+pub const OPTIONS: &[&str] = &[
+    "pmax",
+    "speed",
+    "objective",
+    "tmax",
+    "stroke_margin",
+    "free",
+    "bounds",
+    "uncertain",
+    "samples",
+    "shard",
+    "seed",
+    "allow_cavitation",
+    "mass",
+    "direction",
+];
+
+/// The design-variable names, as a message lists them.
+const VAR_NAMES: &str = "opening, response_time, throttle_a, throttle_b, relief_pressure";
+
+/// The question of an optimisation, typed and SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizeRequest {
+    /// The problem: its parameters and choices (its mass and direction are replaced by the
+    /// envelope's heaviest mass and first direction), its `[optimize]` table.
+    pub problem: Problem,
+    /// Where the problem came from, for messages about its `[optimize]` table.
+    pub origin: String,
+    /// Peak-pressure limit at every envelope point, Pa.
+    pub pmax_pa: f64,
+    /// The envelope's masses [the problem's own mass].
+    pub masses: Option<Masses>,
+    /// The envelope's directions [the problem's own direction].
+    pub directions: Vec<Direction>,
+    /// Uncertain parameters, `NAME=±X` (relative `±15%` or absolute `±0.3MPa`) [none].
+    pub uncertain: Vec<String>,
+    /// Free design variables by name [all four, less those given a value].
+    pub free: Option<Vec<String>>,
+    /// Search box of free variables, SI [the `[optimize]` table, else the defaults].
+    pub bounds: Vec<(Var, f64, f64)>,
+    /// Design variables given a value: fixed unless free (then their value is a start point).
+    pub given: Vec<Var>,
+    /// Required steady speed, m/s [the baseline's].
+    pub speed_m_s: Option<f64>,
+    /// Braking-time limit of the speed objective, s [the baseline's].
+    pub tmax_s: Option<f64>,
+    /// Smallest distance to either stroke end, m [2 % of the stroke].
+    pub stroke_margin_m: Option<f64>,
+    pub objective: Objective,
+    /// Seed of the space-filling sample and of the Monte Carlo draws \[1\].
+    pub seed: u64,
+    /// Monte Carlo samples of the recommended design \[0\].
+    pub samples: usize,
+    /// Simulate only this shard of the samples (a part for `advisor merge`) [all].
+    pub shard: Option<Shard>,
+    /// The real-oil check: under paper physics the design's peak with realistic physics must
+    /// meet pmax too [true]; false is `allow_cavitation`.
+    pub realistic_check: bool,
+}
+
+/// What an optimize request resolves to: the problem as the envelope's carrier, the envelope,
+/// the optimizer's and the robust search's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    pub problem: Problem,
+    pub envelope: Envelope,
+    pub settings: Settings,
+    pub robust: RobustSettings,
+}
+
+impl OptimizeRequest {
+    /// The request for `problem` under `pmax_pa`, every other option at its default.
+    pub fn new(problem: Problem, pmax_pa: f64) -> Self {
+        Self {
+            problem,
+            origin: "paper.toml".into(),
+            pmax_pa,
+            masses: None,
+            directions: Vec::new(),
+            uncertain: Vec::new(),
+            free: None,
+            bounds: Vec::new(),
+            given: Vec::new(),
+            speed_m_s: None,
+            tmax_s: None,
+            stroke_margin_m: None,
+            objective: Objective::BrakingTime,
+            seed: 1,
+            samples: 0,
+            shard: None,
+            realistic_check: true,
+        }
+    }
+
+    /// The request a door was given: the problem of `source` with the parameters of `input`,
+    /// and the options ([`OPTIONS`]) read from it. `objective` `cycle-time` is the control
+    /// request's (a move over a load envelope) and refused here.
+    pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
+        let opt = Field::option;
+        let pmax = input
+            .take("pmax")
+            .ok_or_else(|| InputError::bad(opt("pmax"), "is required (the peak-pressure limit, e.g. 20.63MPa)"))?;
+        let pmax_pa = super::input::quantity(&pmax, opt("pmax"), Dim::Pressure)?;
+        let speed_m_s = opt_quantity(input.take("speed"), opt("speed"), Dim::Velocity)?;
+        let tmax_s = opt_quantity(input.take("tmax"), opt("tmax"), Dim::Time)?;
+        let stroke_margin_m =
+            opt_quantity(input.take("stroke_margin"), opt("stroke_margin"), Dim::Length)?;
+        let objective = match input.take("objective") {
+            None => Objective::BrakingTime,
+            Some(v) => match text(&v, opt("objective"))?.as_str() {
+                "braking-time" | "braking_time" => Objective::BrakingTime,
+                "speed" => Objective::Speed,
+                other => {
+                    return Err(InputError::bad_choice(
+                        opt("objective"),
+                        other,
+                        "braking-time, speed (cycle-time is a move: see control)",
+                    ))
+                }
+            },
+        };
+        let free = input
+            .take("free")
+            .map(|v| names(&v, opt("free")))
+            .transpose()?;
+        let mut bounds = Vec::new();
+        for v in input.take_all("bounds") {
+            for (name, range) in assignments(&v, opt("bounds"))? {
+                let var = Var::from_name(&name).ok_or_else(|| {
+                    InputError::bad(
+                        Field::item("bounds", &name),
+                        format!("not a design variable (choose from {VAR_NAMES})"),
+                    )
+                })?;
+                let (lo, hi) = parse_bounds(&range, var, Field::item("bounds", var.name()), &Location::Given)?;
+                bounds.retain(|b: &(Var, f64, f64)| b.0 != var);
+                bounds.push((var, lo, hi));
+            }
+        }
+        let mut uncertain = Vec::new();
+        for v in input.take_all("uncertain") {
+            for (name, amount) in assignments(&v, opt("uncertain"))? {
+                uncertain.push(format!("{name}={amount}"));
+            }
+        }
+        let shard = input
+            .take("shard")
+            .map(|v| {
+                let t = text(&v, opt("shard"))?;
+                Shard::parse(&t).map_err(|e| InputError::bad(opt("shard"), e.to_string()))
+            })
+            .transpose()?;
+        let most = if shard.is_some() {
+            MAX_SHARDED_SAMPLES
+        } else {
+            MAX_SAMPLES
+        };
+        let samples = match input.take("samples") {
+            None => 0,
+            Some(v) => {
+                let n = whole(&v, opt("samples"), 0, MAX_SHARDED_SAMPLES as u64)? as usize;
+                if n > most {
+                    return Err(InputError::out_of_range(
+                        opt("samples"),
+                        n.to_string(),
+                        format!("0..={most} (more with a shard I/N on a cluster)"),
+                    ));
+                }
+                n
+            }
+        };
+        let seed = input
+            .take("seed")
+            .map(|v| whole(&v, opt("seed"), 0, u64::MAX))
+            .transpose()?
+            .unwrap_or(1);
+        let realistic_check = !input
+            .take("allow_cavitation")
+            .map(|v| flag(&v, opt("allow_cavitation")))
+            .transpose()?
+            .unwrap_or(false);
+        let masses = input.take("mass").map(|v| masses(&v)).transpose()?;
+        let directions = match input.take("direction") {
+            None => Vec::new(),
+            Some(v) => {
+                let mut out = Vec::new();
+                for n in names(&v, Field::param("direction"))? {
+                    let d = Direction::from_name(&n).ok_or_else(|| {
+                        InputError::bad_choice(
+                            Field::param("direction"),
+                            &n,
+                            "extend, retract (or a list extend,retract)",
+                        )
+                    })?;
+                    if !out.contains(&d) {
+                        out.push(d);
+                    }
+                }
+                out
+            }
+        };
+        let given: Vec<Var> = Var::ALL
+            .into_iter()
+            .filter(|v| input.has(v.name()))
+            .collect();
+        let origin = source.origin().to_string();
+        let problem = scenario::problem(source, input, OPTIONS)?;
+        Ok(Self {
+            problem,
+            origin,
+            pmax_pa,
+            masses,
+            directions,
+            uncertain,
+            free,
+            bounds,
+            given,
+            speed_m_s,
+            tmax_s,
+            stroke_margin_m,
+            objective,
+            seed,
+            samples,
+            shard,
+            realistic_check,
+        })
+    }
+
+    /// Check the request and resolve it into the study the optimizer runs.
+    pub fn validate(&self) -> Result<Study, RequestError> {
+        if self.shard.is_some() && self.samples == 0 {
+            return Err(InputError::Needs {
+                field: Field::option("shard"),
+                needs: Field::option("samples"),
+                example: "N".into(),
+                why: "it shards the Monte Carlo samples (a sweep shards with its own ⟨shard⟩)"
+                    .into(),
+            }
+            .into());
+        }
+        let mut problem = self.problem.clone();
+        let masses = self.masses.clone().unwrap_or(Masses::List {
+            masses_kg: vec![problem.params.mass],
+        });
+        let directions = if self.directions.is_empty() {
+            vec![problem.direction]
+        } else {
+            self.directions.clone()
+        };
+        // The problem carries the heaviest mass and the first direction, so that every output
+        // of one scenario is that scenario's own.
+        let (_, heaviest) = masses.range();
+        problem
+            .set_value("mass", Some(heaviest))
+            .map_err(|e| e.for_field(Field::param("mass")))?;
+        problem.direction = directions[0];
+        problem.validate()?;
+        let uncertain = self
+            .uncertain
+            .iter()
+            .map(|u| Uncertain::parse(u, &problem))
+            .collect::<Result<Vec<_>, _>>()?;
+        let envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
+        let mut settings = Settings::new(self.pmax_pa);
+        (settings.space, settings.starts) = design_space(
+            self.free.as_deref(),
+            &self.bounds,
+            &self.given,
+            &problem,
+            &self.origin,
+        )?;
+        settings.seed = self.seed;
+        settings.speed_m_s = self.speed_m_s;
+        settings.tmax_s = self.tmax_s;
+        settings.stroke_margin_m = self.stroke_margin_m;
+        settings.objective = self.objective;
+        settings.validate()?;
+        let robust = RobustSettings {
+            realistic_check: self.realistic_check,
+            samples: self.samples,
+            sample_shard: self.shard,
+            ..RobustSettings::default()
+        };
+        Ok(Study {
+            problem,
+            envelope,
+            settings,
+            robust,
+        })
+    }
+
+    /// Run the optimisation, reporting progress to `observer`.
+    pub fn run<O: Observer<Evaluation> + Send>(
+        &self,
+        observer: &mut O,
+    ) -> Result<OptimizeAnswer, RequestError> {
+        let study = self.validate()?;
+        study.run(observer)
+    }
+}
+
+impl Study {
+    /// Run the optimisation of the study (the robust search over its envelope).
+    pub fn run<O: Observer<Evaluation> + Send>(
+        self,
+        observer: &mut O,
+    ) -> Result<OptimizeAnswer, RequestError> {
+        let start = std::time::Instant::now();
+        let result = optimize_envelope(
+            &self.problem,
+            &self.settings,
+            &self.envelope,
+            &self.robust,
+            observer,
+        )?;
+        Ok(OptimizeAnswer {
+            wall_time_s: start.elapsed().as_secs_f64(),
+            study: self,
+            result,
+            optimized: true,
+        })
+    }
+}
+
+/// The answer of an optimize request (or of the given design judged over the envelope: the
+/// report's `no_optimize`).
+#[derive(Debug, Clone)]
+pub struct OptimizeAnswer {
+    pub study: Study,
+    pub result: RobustResult,
+    /// Wall-clock time of the run, s (in the JSON only when asked: the same question gives the
+    /// same bytes).
+    pub wall_time_s: f64,
+    /// False for a given design judged without a search.
+    pub optimized: bool,
+}
+
+impl OptimizeAnswer {
+    /// Whether a design meets every limit.
+    pub fn feasible(&self) -> bool {
+        self.result.result.feasible
+    }
+
+    /// The SPEC §4 object (`timing`: with the wall time), the same for every door.
+    pub fn json(&self, timing: bool) -> serde_json::Value {
+        robust_json(
+            &self.study.problem,
+            &self.study.settings,
+            &self.result,
+            timing.then_some(self.wall_time_s),
+            self.optimized,
+            &Plain,
+        )
+    }
+
+    /// Why no design meets the limits (`None` when one does): each violated limit with its
+    /// amount, or why the baseline bisection failed and what to give instead, worded in
+    /// `spelling`.
+    pub fn failure_message(&self, spelling: &dyn Spelling) -> Option<String> {
+        if self.feasible() {
+            return None;
+        }
+        let r = &self.result;
+        let list = |v: &[PointViolation]| {
+            v.iter()
+                .map(|p| match &p.at {
+                    Some(at) if !at.is_empty() => {
+                        format!("{} (at {at})", p.violation.describe(spelling))
+                    }
+                    _ => p.violation.describe(spelling),
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let s = &self.study.settings;
+        let needs_baseline = match s.objective {
+            Objective::BrakingTime => s.speed_m_s.is_none(),
+            Objective::Speed => s.tmax_s.is_none(),
+        };
+        if r.result.baseline.is_none() && needs_baseline && self.optimized {
+            let (setting, what, example) = match s.objective {
+                Objective::BrakingTime => ("speed", "speed", "0.5m/s"),
+                Objective::Speed => ("tmax", "braking time", "0.1s"),
+            };
+            return Some(format!(
+                "no design meets the limits: there is no baseline: the bisection on the opening (instant spool, no throttles) found no opening that meets the limits, even the smallest, {}: {}; so there is no baseline {what} to design for: give {} to set the requirement yourself (e.g. {})",
+                format_quantity(r.result.best.design.opening_m, Dim::Length),
+                list(&r.violations),
+                spelling.spell(Setting::Name(setting)),
+                spelling.spell(Setting::Value(setting, example)),
+            ));
+        }
+        let what = if self.optimized {
+            "no design meets the limits: the closest design found (shown above)"
+        } else {
+            "the given design does not meet the limits"
+        };
+        Some(format!("{what}: {}", list(&r.violations)))
+    }
+
+    /// The shard's Monte Carlo samples of the recommended design as a part file for
+    /// `advisor merge` (`None` without a shard). The search runs in every shard (it is
+    /// deterministic: the same request gives every shard the same design, and the part's id
+    /// covers it).
+    pub fn samples_part(&self) -> Option<String> {
+        let shard = self.study.robust.sample_shard?;
+        let st = &self.study;
+        let definition = format!(
+            "{}\n{:?}\n{:?}\n{:?}\n{:?}",
+            st.problem.to_toml(),
+            st.settings,
+            st.envelope,
+            st.robust.realistic_check,
+            self.result.result.best.design
+        );
+        Some(samples_part(
+            &definition,
+            (st.robust.samples, st.settings.seed),
+            shard,
+            &self.result.samples,
+        ))
+    }
+}
+
+/// The masses of an envelope: an interval `17kg..57kg` (no count), else a list or a counted
+/// range (`17,37,57kg`, `17kg..57kg:5`), one mass, or a list of masses.
+pub fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
+    let field = Field::param("mass");
+    if let Some(t) = v.as_str() {
+        if let Some((a, b)) = t.split_once("..") {
+            if !t.contains(':') && !t.contains(',') {
+                let ends = parse_list(&format!("{},{}", a.trim(), b.trim()), Dim::Mass)
+                    .map_err(|c| InputError::unit(field, c))?;
+                return Ok(Masses::Interval {
+                    lo_kg: ends[0],
+                    hi_kg: ends[1],
+                });
+            }
+        }
+    }
+    Ok(Masses::List {
+        masses_kg: quantities(v, field, Dim::Mass)?,
+    })
+}
+
+/// Bounds `MIN..MAX` (or `MIN,MAX`) of `var`; a unit written only on the last end applies to
+/// both.
+pub fn parse_bounds(text: &str, var: Var, field: Field, at: &Location) -> Result<(f64, f64), InputError> {
+    let (a, b) = text
+        .split_once("..")
+        .or_else(|| text.split_once(','))
+        .ok_or_else(|| {
+            InputError::bad(
+                field.clone(),
+                format!("{}: expected MIN..MAX, e.g. opening=0.1mm..0.5mm", quote(text)),
+            )
+            .in_file_if(at)
+        })?;
+    let b = parse_list(&format!("{},{}", a.trim(), b.trim()), var.dim())
+        .map_err(|c| InputError::unit(field, c).in_file_if(at))?;
+    Ok((b[0], b[1]))
+}
+
+impl InputError {
+    /// The error located at `at` when that is a file (unchanged when given through the door).
+    fn in_file_if(self, at: &Location) -> Self {
+        match at {
+            Location::Given => self,
+            Location::File { origin, line } => self.in_file(origin, *line),
+        }
+    }
+}
+
+/// The free variables, their box and start points: `free` (default all four, less those in
+/// `given`), bounds from the problem's `[optimize]` table then `bounds`.
+pub fn design_space(
+    free: Option<&[String]>,
+    bounds: &[(Var, f64, f64)],
+    given: &[Var],
+    problem: &Problem,
+    origin: &str,
+) -> Result<(DesignSpace, Vec<Design>), InputError> {
+    // The problem file's table first; the request's bounds replace its entries.
+    let mut table: Vec<(Var, f64, f64, Field)> = Vec::new();
+    for (k, text) in &problem.optimize {
+        let field = Field::key(format!("[optimize] {k}"));
+        let v = Var::from_name(k).ok_or_else(|| {
+            InputError::bad(
+                field.clone(),
+                format!("unknown key (bounds of {VAR_NAMES})"),
+            )
+            .in_file(origin, None)
+        })?;
+        let (lo, hi) = parse_bounds(text, v, field.clone(), &Location::file(origin))?;
+        table.push((v, lo, hi, field));
+    }
+    for &(v, lo, hi) in bounds {
+        table.retain(|b| b.0 != v);
+        table.push((v, lo, hi, Field::item("bounds", v.name())));
+    }
+    let bounded: Vec<Var> = bounds.iter().map(|b| b.0).collect();
+    let of = |v: Var| table.iter().find(|b| b.0 == v);
+    let space = DesignSpace::from_names(
+        free,
+        |v| Ok::<_, InputError>(of(v).map(|b| (b.1, b.2))),
+        &bounded,
+        given,
+        &Design::of(problem),
+    );
+    space.map_err(|e| match e {
+        DesignSpaceError::Read(e) => e,
+        DesignSpaceError::UnknownVar { name } => InputError::bad(
+            Field::option("free"),
+            format!("{}: not a design variable (choose from {VAR_NAMES})", quote(&name)),
+        ),
+        e @ DesignSpaceError::Bounds { var, .. } => {
+            let field = of(var).map_or(Field::option("bounds"), |b| b.3.clone());
+            let message = e.to_string();
+            let err = InputError::bad(field, message);
+            if problem.optimize.iter().any(|(k, _)| k == var.name()) && !bounded.contains(&var) {
+                err.in_file(origin, None)
+            } else {
+                err
+            }
+        }
+        DesignSpaceError::NotFree { var, given } => InputError::bad(
+            Field::item("bounds", var.name()),
+            if given {
+                "not a free variable (it is fixed by the value given for it; add it to ⟨free⟩ to search it from there)"
+            } else {
+                "not a free variable (it is not in ⟨free⟩)"
+            },
+        ),
+        DesignSpaceError::NoFree { given: false } => {
+            InputError::bad(Field::option("free"), "name at least one design variable")
+        }
+        DesignSpaceError::NoFree { given: true } => InputError::bad(
+            Field::option("free"),
+            "every design variable is fixed by a value given for it: nothing to optimise (judge the given design with a report's ⟨no_optimize⟩, or name the variables to search in ⟨free⟩)",
+        ),
+        e @ DesignSpaceError::StartOutside { var, .. } => {
+            InputError::bad(Field::item("bounds", var.name()), e.to_string())
+        }
+    })
+}

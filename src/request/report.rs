@@ -1,0 +1,98 @@
+//! The report request: the optimize question (or the given design judged over its envelope,
+//! `no_optimize`) with the design report a person reads (`advisor report`, `optimize --report`,
+//! `advisor.report(...)`): its studies ([`crate::analysis`]) and the document
+//! ([`crate::report::design`]) as the files a door writes: `index.html` (self-contained),
+//! `report.md` and its SVG figures.
+
+use super::optimize::{OptimizeAnswer, OptimizeRequest};
+use super::RequestError;
+use crate::analysis::{self, control::ControlTable};
+use crate::optimize::Evaluation;
+use crate::problem::{Field, InputError};
+use crate::progress::Observer;
+use crate::report::design::{self, Report, ReportInput};
+use crate::report::{html, markdown};
+use crate::spelling::Spelling;
+
+/// The design report of an optimize question.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportRequest {
+    pub optimize: OptimizeRequest,
+    /// Report the problem's own design (every variable at its value) without optimising; the
+    /// baseline is still found for comparison [false].
+    pub no_optimize: bool,
+}
+
+impl ReportRequest {
+    /// Optimise (or judge the given design) and build the report, its text worded in
+    /// `spelling`.
+    pub fn run<O: Observer<Evaluation> + Send>(
+        &self,
+        observer: &mut O,
+        spelling: &dyn Spelling,
+    ) -> Result<ReportAnswer, RequestError> {
+        if self.optimize.shard.is_some() {
+            return Err(InputError::bad(
+                Field::option("shard"),
+                "runs one shard of the Monte Carlo samples, and a report needs them all: run optimize with ⟨samples⟩ N and ⟨shard⟩ I/K per shard, then merge the parts for the statistics",
+            )
+            .into());
+        }
+        let mut study = self.optimize.validate()?;
+        study.robust.given = self.no_optimize;
+        let mut answer = study.run(observer)?;
+        answer.optimized = !self.no_optimize;
+        let report = report_of(&answer, spelling)?;
+        Ok(ReportAnswer { answer, report })
+    }
+}
+
+/// The design report of an answer, worded in `spelling`.
+pub fn report_of(answer: &OptimizeAnswer, spelling: &dyn Spelling) -> Result<Report, RequestError> {
+    let st = &answer.study;
+    let r = &answer.result.result;
+    let analysis = analysis::analyse(&st.problem, r)?;
+    Ok(design::build(ReportInput {
+        problem: &st.problem,
+        pmax_pa: st.settings.pmax_pa,
+        result: r,
+        optimized: answer.optimized,
+        spelling,
+        analysis: &analysis,
+        robust: &answer.result,
+    })?)
+}
+
+/// The control-program table of an answer's design (switch-off lead over speeds and masses),
+/// without the rest of the report.
+pub fn control_table(answer: &OptimizeAnswer) -> Result<ControlTable, RequestError> {
+    Ok(analysis::control_table(
+        &answer.study.problem,
+        &answer.result.result.best.design,
+    )?)
+}
+
+/// The answer of a report request.
+#[derive(Debug, Clone)]
+pub struct ReportAnswer {
+    pub answer: OptimizeAnswer,
+    pub report: Report,
+}
+
+impl ReportAnswer {
+    /// The report's files, name and text: `index.html`, `report.md` and the figures.
+    pub fn files(&self) -> Vec<(String, String)> {
+        files(&self.report)
+    }
+}
+
+/// The files of a report: `index.html`, `report.md` and its SVG figures.
+pub fn files(report: &Report) -> Vec<(String, String)> {
+    let md = markdown::to_markdown(report);
+    let mut out = vec![
+        ("index.html".to_string(), html::to_html(report)),
+        ("report.md".to_string(), md.text),
+    ];
+    out.extend(md.files);
+    out
+}

@@ -1,0 +1,91 @@
+//! The simulate request: one design's run (`advisor simulate`, `advisor.simulate(...)`,
+//! `POST /api/simulate`). Its answer's [`SimulateAnswer::json`] is the SPEC §4 object every door
+//! returns; under the paper's ideal liquid a run that goes below the vapour pressure also carries
+//! the realistic-physics peak of the same run as a warning.
+
+use super::input::{opt_quantity, Input};
+use super::scenario::{self, Source};
+use super::RequestError;
+use crate::contract::simulation_json;
+use crate::problem::{Field, InputError, Problem};
+use crate::simulate::{realistic_comparison, simulate, Options, Simulation, TraceRow};
+use crate::spelling::Plain;
+use crate::units::Dim;
+
+/// The options of a simulate request (besides the problem's parameters).
+pub const OPTIONS: &[&str] = &["trace_step"];
+
+/// Largest sampling interval of a trace, s.
+pub const MAX_TRACE_STEP_S: f64 = 0.1;
+
+/// One run, typed and SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulateRequest {
+    pub problem: Problem,
+    /// Sample the time history every this many seconds (`None`: no trace).
+    pub trace_step_s: Option<f64>,
+}
+
+impl SimulateRequest {
+    /// The request a door was given.
+    pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
+        let field = Field::option("trace_step");
+        let trace_step_s = opt_quantity(input.take("trace_step"), field.clone(), Dim::Time)?;
+        if let Some(dt) = trace_step_s {
+            if !(dt > 0.0 && dt <= MAX_TRACE_STEP_S) {
+                return Err(InputError::out_of_range(
+                    field,
+                    crate::units::format_quantity(dt, Dim::Time),
+                    "(0, 100 ms]",
+                ));
+            }
+        }
+        Ok(Self {
+            problem: scenario::problem(source, input, OPTIONS)?,
+            trace_step_s,
+        })
+    }
+
+    /// Run it.
+    pub fn run(&self) -> Result<SimulateAnswer, RequestError> {
+        let start = std::time::Instant::now();
+        let keep_steps = self.trace_step_s.is_some();
+        let mut simulation = simulate(&self.problem, &Options { keep_steps })?;
+        simulation
+            .warnings
+            .extend(realistic_comparison(&self.problem, &simulation));
+        Ok(SimulateAnswer {
+            problem: self.problem.clone(),
+            wall_time_s: start.elapsed().as_secs_f64(),
+            trace_step_s: self.trace_step_s,
+            simulation,
+        })
+    }
+}
+
+/// The answer of a simulate request.
+#[derive(Debug, Clone)]
+pub struct SimulateAnswer {
+    pub problem: Problem,
+    pub simulation: Simulation,
+    pub wall_time_s: f64,
+    pub trace_step_s: Option<f64>,
+}
+
+impl SimulateAnswer {
+    /// The SPEC §4 object (`timing`: with the wall time).
+    pub fn json(&self, timing: bool) -> serde_json::Value {
+        simulation_json(
+            &self.problem,
+            &self.simulation,
+            timing.then_some(self.wall_time_s),
+            &Plain,
+        )
+    }
+
+    /// The time history sampled at the request's trace step (empty without one).
+    pub fn trace(&self) -> Vec<TraceRow> {
+        self.trace_step_s
+            .map_or_else(Vec::new, |dt| self.simulation.trace(dt))
+    }
+}
