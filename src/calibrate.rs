@@ -162,7 +162,13 @@ pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), Setup
 }
 
 fn fittable(name: &str) -> Result<&'static ParamSpec, SetupError> {
-    let s = spec(name).ok_or_else(|| SetupError::Unknown(crate::problem::unknown(name, &Default::default(), crate::problem::Field::None)))?;
+    let s = spec(name).ok_or_else(|| {
+        SetupError::Unknown(crate::problem::unknown(
+            name,
+            &Default::default(),
+            crate::problem::Field::None,
+        ))
+    })?;
     if NOT_FITTABLE.contains(&name) {
         return Err(SetupError::NotFittable { name: name.into() });
     }

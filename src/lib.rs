@@ -13,8 +13,8 @@
 //! The types most embedders need are re-exported here: a [`Problem`] (the paper's actuator by
 //! default, changed with [`Problem::set_text`] or a problem file, [`Problem::from_toml`]),
 //! [`simulate()`] with its [`SimulateOptions`] giving a [`Simulation`] and its [`Metrics`], and
-//! [`optimize()`] with its [`OptimizeSettings`] (the optimizer's; the solver's and calibration's
-//! settings stay in [`solver`] and [`calibrate`]). One design, simulated:
+//! [`optimize()`] with its [`OptimizeRequest`] (the question `advisor optimize` asks, with its
+//! envelope, limits and checks; every door asks through [`request`]). One design, simulated:
 //!
 //! ```
 //! use advisor::{simulate, Problem, SimulateOptions};
@@ -53,6 +53,6 @@ pub mod units;
 pub mod validate;
 
 pub use metrics::Metrics;
-pub use optimize::{optimize, OptimizeResult, Settings as OptimizeSettings};
 pub use problem::Problem;
+pub use request::{run_optimize as optimize, OptimizeAnswer, OptimizeRequest, RequestError};
 pub use simulate::{simulate, Options as SimulateOptions, SimError, Simulation};

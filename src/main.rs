@@ -1,17 +1,17 @@
-//! `advisor` binary: parse the command line, run the library, map errors to exit codes
-//! (0 success, 1 infeasible or physical failure, 2 invalid input). The command line itself
+//! `advisor` binary: parse the command line, run the library, map errors to exit codes (the
+//! library's table, `advisor::request::ExitStatus`: 0 success, 1 infeasible or physical failure,
+//! 2 invalid input, 3 a numerical failure of the solver). The command line itself
 //! (clap definitions, formatting for people, progress bars) is the binary's own module [`cli`]:
 //! the library knows no flag, prints nothing and does not depend on clap or indicatif.
 
 mod cli;
 
 use clap::error::ContextKind;
-use clap::Parser;
-use cli::{finish, run, Cli};
+use cli::{finish, run};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let cli = match cli::parse() {
         Ok(cli) => cli,
         // Help and version go to stdout as clap prints them.
         Err(e) if !e.use_stderr() => e.exit(),

@@ -122,7 +122,11 @@ pub trait Spelling {
             Field::Param(n) | Field::Option(n) => self.spell(Setting::Name(n)),
             Field::Item(o, i) => format!("{} {i}", self.spell(Setting::Name(o))),
             Field::Key(k) => k.clone(),
-            Field::Several(v) => v.iter().map(|f| self.field(f)).collect::<Vec<_>>().join(", "),
+            Field::Several(v) => v
+                .iter()
+                .map(|f| self.field(f))
+                .collect::<Vec<_>>()
+                .join(", "),
         }
     }
 }

@@ -136,9 +136,10 @@ impl Axis {
     pub fn parse(name: &str, text: &str, origin: &Origin) -> Result<Self, InputError> {
         let (field, at) = match origin {
             Origin::Given => (Field::param(name), Location::Given),
-            Origin::Table { file, table } => {
-                (Field::key(format!("[{table}] {name}")), Location::file(file))
-            }
+            Origin::Table { file, table } => (
+                Field::key(format!("[{table}] {name}")),
+                Location::file(file),
+            ),
         };
         let values = Problem::parse_values(name, text, &field, &at).map_err(|e| match e {
             InputError::UnknownParameter {
@@ -175,7 +176,10 @@ impl Axis {
 
     fn non_empty(self) -> Result<Self, InputError> {
         if self.is_empty() {
-            return Err(InputError::bad(Field::Param(self.name), "the list is empty"));
+            return Err(InputError::bad(
+                Field::Param(self.name),
+                "the list is empty",
+            ));
         }
         Ok(self)
     }
@@ -521,7 +525,11 @@ mod tests {
 
     #[test]
     fn optional_parameters_take_none() {
-        let g = Grid::parse(&[("throttle_b".into(), "none,5,10mm2".into())], &Origin::Given).unwrap();
+        let g = Grid::parse(
+            &[("throttle_b".into(), "none,5,10mm2".into())],
+            &Origin::Given,
+        )
+        .unwrap();
         assert_eq!(g.len(), 3);
         assert_eq!(g.inputs(0)[0], InputValue::Absent);
         assert_eq!(g.inputs(0)[0].to_string(), "none");
@@ -540,7 +548,11 @@ mod tests {
 
     #[test]
     fn choice_axes_apply() {
-        let g = Grid::parse(&[("response_model".into(), "ramp,first-order".into())], &Origin::Given).unwrap();
+        let g = Grid::parse(
+            &[("response_model".into(), "ramp,first-order".into())],
+            &Origin::Given,
+        )
+        .unwrap();
         let p = g.problem_at(&Problem::default(), 1).unwrap();
         assert_eq!(p.response_model.name(), "first-order");
         assert_eq!(g.columns(), ["response_model"]);

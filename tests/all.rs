@@ -14,6 +14,7 @@ mod envelope_brute;
 mod files;
 mod fit;
 mod fmu;
+mod front_door;
 mod full_range;
 mod fuzz;
 mod help;

@@ -56,11 +56,14 @@ fn diagnostics_are_the_warnings_typed() {
         .expect("realistic_peak");
     assert_eq!(peak["ideal_peak_pa"], sim["metrics"]["peak_pressure_pa"]);
     assert!(peak["realistic_peak_pa"].as_f64().unwrap() > 13e6);
-    // The library's words name no flag; the binary's name its own.
+    // The JSON names settings as the library does, so that every door returns the same
+    // bytes; the table for people names the flag.
     assert!(peak["message"]
         .as_str()
         .unwrap()
-        .ends_with("with --physics realistic"));
+        .ends_with("with physics = realistic"));
+    let table = advisor().args(["simulate"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&table.stdout).contains("with --physics realistic"));
     let out = advisor()
         .args(["sweep", "--mass", "17,57kg", "--format", "json"])
         .output()

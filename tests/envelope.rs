@@ -339,7 +339,9 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
         .map(|w| w.as_str().unwrap())
         .collect();
     assert!(
-        words.iter().any(|w| w.contains("--allow-cavitation")),
+        // The JSON's sentences name settings as the library does (every door returns the
+        // same bytes); the table names the flag.
+        words.iter().any(|w| w.contains("allow_cavitation")),
         "{words:?}"
     );
 }

@@ -19,7 +19,7 @@ use crate::common;
 use common::*;
 
 use advisor::params::PARAMS;
-use advisor::problem::{Problem, CHOICE_KEYS, TABLE_KEYS};
+use advisor::problem::{Field, Location, Problem, CHOICE_KEYS, TABLE_KEYS};
 use advisor::units::{parse_list, parse_quantity, Dim};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
@@ -362,16 +362,17 @@ fn unit_hints(long: bool, cases: u32) {
                 }
             }
             // The same text as a sweep list.
-            match Problem::parse_values(&name, &text, "--set x", "") {
+            match Problem::parse_values(&name, &text, &Field::param("x"), &Location::Given) {
                 Ok(_) => {}
                 Err(e) => {
                     let msg = e.to_string();
-                    ensure(msg.contains("--set x") || msg.contains(&name), || {
+                    ensure(msg.starts_with("x: ") || msg.contains(&name), || {
                         format!("list {name}={text}: field not named: {msg}")
                     })?;
                     if let Some(h) = hint_of(&msg) {
                         ensure(
-                            Problem::parse_values(&name, &h, "--set x", "").is_ok(),
+                            Problem::parse_values(&name, &h, &Field::param("x"), &Location::Given)
+                                .is_ok(),
                             || format!("list {name}={text}: hint {h} is refused"),
                         )?;
                     }

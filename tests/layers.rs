@@ -59,6 +59,10 @@ const LAYERS: &[(&str, &[&str])] = &[
         ],
     ),
     ("reports", &["report", "contract", "fmu"]),
+    (
+        "requests: the front door every door asks through",
+        &["request"],
+    ),
     ("command line (the binary's modules)", &[]),
 ];
 

@@ -334,7 +334,7 @@ fn shard_of_optimize_needs_samples_and_bounds_its_count() {
         .assert()
         .code(2)
         .stderr(
-            predicate::str::contains("--samples 200000").and(predicate::str::contains("--shard")),
+            predicate::str::contains("--samples: 200000").and(predicate::str::contains("shard")),
         );
     advisor()
         .args([

@@ -33,7 +33,14 @@ fn study_of(file: &str) -> Vec<Row> {
         .join(file);
     let src = std::fs::read_to_string(&path).expect("problem file");
     let base = Problem::from_toml(&src, file).expect("valid problem");
-    let grid = Grid::parse(&base.sweep, "sweep.").expect("valid [sweep]");
+    let grid = Grid::parse(
+        &base.sweep,
+        &advisor::study::Origin::Table {
+            file: "figs9-11.toml",
+            table: "sweep",
+        },
+    )
+    .expect("valid [sweep]");
     let mut rows: Vec<Row> = Vec::new();
     let summary = study::run(&base, &grid, &mut (), &mut rows).expect("collects");
     assert_eq!(summary.points, grid.len());
@@ -294,7 +301,7 @@ fn library_rows_match_thread_pools() {
             ("mass".into(), "17,57kg".into()),
             ("response_time".into(), "0,20ms".into()),
         ],
-        "",
+        &advisor::study::Origin::Given,
     )
     .unwrap();
     let collect = |threads: usize| {

@@ -173,7 +173,8 @@ fn simulate<'py>(
     kwargs: &Bound<'py, PyDict>,
     timing: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
-    let req = SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+    let req =
+        SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
     let answer = py.detach(|| req.run()).map_err(request_error)?;
     let json = answer.json(timing).to_string();
     if req.trace_step_s.is_none() {
@@ -215,7 +216,10 @@ fn sweep<'py>(
     let mut list = Vec::new();
     for (k, v) in axes.iter() {
         let name: String = k.extract().map_err(|_| {
-            input_error(InputError::bad(Field::option("axes"), "names must be strings"))
+            input_error(InputError::bad(
+                Field::option("axes"),
+                "names must be strings",
+            ))
         })?;
         if kwargs.contains(&name)? {
             return Err(input_error(InputError::Conflict {
@@ -320,7 +324,8 @@ fn optimize(
     kwargs: &Bound<'_, PyDict>,
     timing: bool,
 ) -> PyResult<(String, u8, String)> {
-    let req = OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+    let req =
+        OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
     let answer = py.detach(|| req.run(&mut ())).map_err(request_error)?;
     Ok(answered(
         answer.json(timing),
@@ -381,9 +386,8 @@ fn calibrate(
     measured: std::path::PathBuf,
     kwargs: &Bound<'_, PyDict>,
 ) -> PyResult<String> {
-    let text = read_text(&measured).map_err(|e| {
-        input_error(InputError::bad(Field::option("measured"), e.to_string()))
-    })?;
+    let text = read_text(&measured)
+        .map_err(|e| input_error(InputError::bad(Field::option("measured"), e.to_string())))?;
     let req = CalibrateRequest::from_input(
         &source(problem)?,
         input(kwargs)?,

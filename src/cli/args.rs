@@ -297,6 +297,7 @@ impl ScenarioArgs {
         }
         for a in &self.set {
             let (k, v) = split_assignment(a)?;
+            super::spelling::given_by_set(k);
             input.push(k, v);
         }
         Ok(input)

@@ -4,16 +4,16 @@
 
 use super::args::{count, Format, ScenarioArgs, MAX_MASS_POINTS};
 use super::error::CliError;
-use advisor::optimize::Uncertain;
-use advisor::request::input::split_assignments;
-use advisor::request::optimize::design_space;
 use super::{files, report_files};
 use advisor::control::program::program_study;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
+use advisor::optimize::Uncertain;
 use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use advisor::problem::{Direction, Field, InputError, Problem};
 use advisor::report::design::control_program::{build_program, ProgramInput};
+use advisor::request::input::split_assignments;
+use advisor::request::optimize::design_space;
 use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
 use clap::Args;
 use serde_json::{json, Value};
@@ -91,8 +91,7 @@ pub struct ControlArgs {
 }
 
 fn quantity(text: &str, dim: Dim, name: &str) -> Result<f64, CliError> {
-    parse_quantity(text, dim)
-        .map_err(|cause| InputError::unit(Field::option(name), cause).into())
+    parse_quantity(text, dim).map_err(|cause| InputError::unit(Field::option(name), cause).into())
 }
 
 /// `--mass`: a list, or a range with or without `:COUNT`.
@@ -201,7 +200,11 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         stroke_margin_m,
         space: design_space(
             f.free
-                .map(|t| t.split(',').map(|s| s.trim().to_string()).collect::<Vec<_>>())
+                .map(|t| {
+                    t.split(',')
+                        .map(|s| s.trim().to_string())
+                        .collect::<Vec<_>>()
+                })
                 .as_deref(),
             &[],
             &[],

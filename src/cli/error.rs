@@ -25,6 +25,13 @@ pub enum CliError {
     /// used: `flag` is the flag as typed.
     #[error("{flag}: {message}")]
     Flag { flag: String, message: String },
+    /// An input file that could not be read (`flag` gave it).
+    #[error("{flag} {path}: {message}")]
+    Read {
+        flag: String,
+        path: String,
+        message: String,
+    },
     /// The path in full (a real path can be long; the binary's catch-all cuts absurd ones).
     #[error("{path}: {message}")]
     Io { path: String, message: String },
@@ -56,7 +63,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Request(e) => e.status(),
-            Self::Flag { .. } | Self::Io { .. } => ExitStatus::Input,
+            Self::Flag { .. } | Self::Read { .. } | Self::Io { .. } => ExitStatus::Input,
             Self::Merge(e) => return e.exit_code(),
             Self::Surrogate { error, .. } if error.is_infeasible() => ExitStatus::Unmet,
             Self::Surrogate { .. } => ExitStatus::Input,
@@ -70,7 +77,7 @@ impl CliError {
     pub fn field(&self) -> Option<String> {
         match self {
             Self::Request(e) => e.field(&FLAGS),
-            Self::Flag { flag, .. } => Some(flag.clone()),
+            Self::Flag { flag, .. } | Self::Read { flag, .. } => Some(flag.clone()),
             _ => None,
         }
     }

@@ -28,8 +28,9 @@ static INPUTS: Mutex<Vec<(String, PathBuf)>> = Mutex::new(Vec::new());
 /// Read the input file `path` given by `flag`, at most [`MAX_INPUT_BYTES`], as UTF-8 text.
 pub fn read_input(flag: &str, path: &Path) -> Result<String, CliError> {
     let bytes = read_input_bytes(flag, path)?;
-    String::from_utf8(bytes).map_err(|e| CliError::Io {
-        path: format!("{flag} {}", path.display()),
+    String::from_utf8(bytes).map_err(|e| CliError::Read {
+        flag: flag.into(),
+        path: path.display().to_string(),
         message: format!(
             "not UTF-8 text (invalid byte at offset {})",
             e.utf8_error().valid_up_to()
@@ -39,8 +40,9 @@ pub fn read_input(flag: &str, path: &Path) -> Result<String, CliError> {
 
 /// [`read_input`] without the UTF-8 check.
 pub fn read_input_bytes(flag: &str, path: &Path) -> Result<Vec<u8>, CliError> {
-    let named = |message: String| CliError::Io {
-        path: format!("{flag} {}", path.display()),
+    let named = |message: String| CliError::Read {
+        flag: flag.into(),
+        path: path.display().to_string(),
         message,
     };
     let file = File::open(path).map_err(|e| named(e.to_string()))?;
@@ -124,9 +126,9 @@ impl AtomicFile {
     pub fn create(flag: &str, path: &Path) -> Result<Self, CliError> {
         check_output(flag, path, &[])?;
         let io = |e: std::io::Error| CliError::io(path, e);
-        let name = path.file_name().ok_or_else(|| {
-            CliError::flag(flag, format!("{}: not a file name", path.display()))
-        })?;
+        let name = path
+            .file_name()
+            .ok_or_else(|| CliError::flag(flag, format!("{}: not a file name", path.display())))?;
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),

@@ -143,9 +143,8 @@ fn usage(e: SurrogateError) -> CliError {
 }
 
 fn quantity(text: &str, column: &str, field: Field) -> Result<f64, CliError> {
-    parse_quantity(text, column_dim(column)).map_err(|cause| {
-        CliError::from(InputError::unit(field, cause))
-    })
+    parse_quantity(text, column_dim(column))
+        .map_err(|cause| CliError::from(InputError::unit(field, cause)))
 }
 
 /// The `--contour` levels (SI), one per response: refused when no heat map is drawn (a fit of
@@ -428,16 +427,19 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
             }
             for k in at.keys() {
                 if !models.iter().any(|m| m.input_index(k).is_some()) {
-                    return Err(CliError::flag("--at", format!(
-                        "'{k}' is not an input of any model (inputs: {})",
-                        models
-                            .iter()
-                            .flat_map(Model::input_names)
-                            .collect::<std::collections::BTreeSet<_>>()
-                            .into_iter()
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )));
+                    return Err(CliError::flag(
+                        "--at",
+                        format!(
+                            "'{k}' is not an input of any model (inputs: {})",
+                            models
+                                .iter()
+                                .flat_map(Model::input_names)
+                                .collect::<std::collections::BTreeSet<_>>()
+                                .into_iter()
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
                 }
             }
             let mut prediction = BTreeMap::new();

@@ -45,13 +45,16 @@ fn locate(args: &FmuArgs) -> Result<PathBuf, CliError> {
     match candidates.first() {
         Some(path) if explicit => Ok(path.clone()),
         _ => candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
-            CliError::flag("--library", format!(
+            CliError::flag(
+                "--library",
+                format!(
                 "the FMU's shared library {} was not found next to this executable: `cargo build \
                  --release` builds it beside target/release/advisor (an installed advisor needs it \
                  copied beside it: fmu/build.sh --install DIR), or give --library FILE or \
                  {LIBRARY_ENV}=FILE",
                 built_library_name()
-            ))
+            ),
+            )
         }),
     }
 }

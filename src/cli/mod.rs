@@ -3,8 +3,9 @@
 //! their exit codes in `error`, formatting for people in [`output`]; nothing below `cli`
 //! prints.
 //!
-//! Exit status (SPEC §4): 0 success; 1 no design meets the limits or the run failed physically
-//! (end of stroke); 2 invalid input or usage.
+//! Exit status: the library's one table ([`advisor::request::ExitStatus`]), printed by
+//! `advisor --help`: 0 success; 1 no design meets the limits or the run failed physically (end
+//! of stroke); 2 invalid input or usage; 3 the solver failed numerically on valid input.
 
 mod args;
 mod calibrate_cmd;
@@ -29,6 +30,24 @@ mod validate_cmd;
 use args::{OptimizeArgs, SimulateArgs};
 use clap::{Parser, Subcommand};
 use error::CliError;
+
+/// The command line parsed, with the exit-status table under `advisor --help`.
+pub fn parse() -> Result<Cli, clap::Error> {
+    use clap::{CommandFactory, FromArgMatches};
+    let matches = Cli::command()
+        .after_help(exit_status_help())
+        .try_get_matches()?;
+    Cli::from_arg_matches(&matches)
+}
+
+/// `Exit status:` and a line per status of [`advisor::request::ExitStatus::TABLE`].
+fn exit_status_help() -> String {
+    let mut s = String::from("Exit status:");
+    for (status, meaning) in advisor::request::ExitStatus::TABLE {
+        s.push_str(&format!("\n  {}  {meaning}", status.code()));
+    }
+    s
+}
 
 /// Design advisor for hydraulic actuators with discrete control.
 #[derive(Debug, Parser)]

@@ -156,7 +156,11 @@ fn write_samples_part(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<St
     let (true, Some(part)) = (answer.feasible(), answer.samples_part()) else {
         return finish(args, answer);
     };
-    let shard = answer.study.robust.sample_shard.expect("a part has a shard");
+    let shard = answer
+        .study
+        .robust
+        .sample_shard
+        .expect("a part has a shard");
     match &args.part {
         Some(path) => {
             files::write_file("--part", path, &part)?;

@@ -55,7 +55,8 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
     files::check_output("--out", &args.out, &[("--data", &args.data)])?;
     let text = files::read_input("--data", &args.data)?;
     let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
-    let usage = |e: SweepPlotError| CliError::flag("--data", format!("{}: {e}", args.data.display()));
+    let usage =
+        |e: SweepPlotError| CliError::flag("--data", format!("{}: {e}", args.data.display()));
     if args.y.is_empty() {
         return Err(CliError::flag("--y", "give at least one column"));
     }

@@ -35,7 +35,10 @@ pub fn control_format(args: &OptimizeArgs) -> Result<Option<ControlFormat>, CliE
         Some("json") => Ok(Some(ControlFormat::Json)),
         _ => Err(InputError::bad(
             Field::option("control"),
-            format!("{}: the file name must end in .csv or .json", path.display()),
+            format!(
+                "{}: the file name must end in .csv or .json",
+                path.display()
+            ),
         )
         .into()),
     }

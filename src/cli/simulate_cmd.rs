@@ -6,9 +6,9 @@ use super::files;
 use super::output::{simulation_json, simulation_table};
 use advisor::control::rule_file::RuleFile;
 use advisor::problem::{Direction, Field, InputError, Problem};
+use advisor::report::time_history_svg;
 use advisor::request::scenario;
 use advisor::request::simulate::MAX_TRACE_STEP_S;
-use advisor::report::time_history_svg;
 use advisor::simulate::{simulate_with, Options, Simulation, SwitchOffRule};
 use advisor::units::{format_quantity, parse_quantity, Dim};
 

@@ -21,9 +21,35 @@ pub const SCENARIO_FLAGS: [(&str, &str); 10] = [
     ("switch_off_position", "--switch-off-at"),
 ];
 
+/// Problem parameters with a flag of their own in some commands (besides the scenario's).
+pub const PARAMETER_FLAGS: [(&str, &str); 1] = [("relief_pressure", "--relief-pressure")];
+
 /// The flag of a scenario parameter, if it has one.
 pub fn scenario_flag(name: &str) -> Option<&'static str> {
-    SCENARIO_FLAGS.iter().find(|(n, _)| *n == name).map(|f| f.1)
+    SCENARIO_FLAGS
+        .iter()
+        .chain(&PARAMETER_FLAGS)
+        .find(|(n, _)| *n == name)
+        .map(|f| f.1)
+}
+
+/// The parameters this run gave by `--set NAME=VALUE`: a message about one of them names
+/// `--set NAME`, as the user wrote it, whatever other flag the parameter has.
+static GIVEN_BY_SET: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Remember that `name` was given by `--set`.
+pub fn given_by_set(name: &str) {
+    if let Ok(mut names) = GIVEN_BY_SET.lock() {
+        if !names.iter().any(|n| n == name) {
+            names.push(name.to_string());
+        }
+    }
+}
+
+fn is_given_by_set(name: &str) -> bool {
+    GIVEN_BY_SET
+        .lock()
+        .is_ok_and(|names| names.iter().any(|n| n == name))
 }
 
 /// Settings as flags.
@@ -42,6 +68,9 @@ enum Given {
 }
 
 fn given(name: &str) -> Given {
+    if is_given_by_set(name) {
+        return Given::Set;
+    }
     match scenario_flag(name) {
         Some(f) => Given::Flag(f.into()),
         None if spec(name).is_some() || CHOICE_KEYS.contains(&name) => Given::Set,

@@ -6,9 +6,9 @@
 use super::args::{split_assignment, ScenarioArgs};
 use super::error::CliError;
 use super::files;
-use advisor::spelling::Plain;
 use advisor::problem::Problem;
 use advisor::progress::{Observer, Phase};
+use advisor::spelling::Plain;
 use advisor::study::rows::{RowFormat, RowWriter};
 use advisor::study::shard::{PartHeader, Shard};
 use advisor::study::{self, Grid, Origin, Row};

@@ -122,10 +122,8 @@ impl Uncertain {
                     .map_err(|_| bad(item.clone(), format!("'{amount}': not a percentage")))?;
                 f / 100.0 * nominal.abs()
             }
-            None => {
-                crate::units::parse_quantity(amount, s.dim)
-                    .map_err(|cause| InputError::unit(item.clone(), cause))?
-            }
+            None => crate::units::parse_quantity(amount, s.dim)
+                .map_err(|cause| InputError::unit(item.clone(), cause))?,
         };
         if !(delta.is_finite() && delta > 0.0) {
             return Err(bad(item, format!("±{amount}: the amount must be > 0")));

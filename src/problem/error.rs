@@ -297,7 +297,10 @@ impl InputError {
                 range,
                 hint,
                 ..
-            } => format!("{at}{}: {value} is out of range, allowed {range}{hint}", f(field)),
+            } => format!(
+                "{at}{}: {value} is out of range, allowed {range}{hint}",
+                f(field)
+            ),
             Self::UnknownParameter {
                 within,
                 name,
@@ -332,7 +335,9 @@ impl InputError {
             Self::Inconsistent {
                 fields, message, ..
             } => {
-                let names: Vec<String> = fields.iter().map(|x| self.spell(x, spelling)).collect();
+                // A relation between parameters names them as parameters: some of them were not
+                // given at all (their defaults are part of the relation).
+                let names: Vec<String> = fields.iter().map(|x| x.spell(&Plain)).collect();
                 format!("{at}{}: {message}", names.join(", "))
             }
             Self::Needs {

@@ -253,23 +253,30 @@ impl Problem {
             InputError::Inconsistent {
                 fields, message, ..
             } => {
+                // The first key the file sets gives the line; another on a line of its own says it.
+                let line_of_key = |f: &Field| {
+                    f.name()
+                        .and_then(|n| root.get_key_value(n))
+                        .and_then(|(k, item)| match at_of(k, item) {
+                            Location::File { line, .. } => line,
+                            Location::Given => None,
+                        })
+                };
+                let first = fields.iter().find_map(line_of_key);
                 let fields = fields
                     .into_iter()
-                    .map(|f| {
-                        let line = f.name().and_then(|n| root.get_key_value(n)).and_then(
-                            |(k, item)| match at_of(k, item) {
-                                Location::File { line, .. } => line,
-                                Location::Given => None,
-                            },
-                        );
-                        match (f.name(), line) {
-                            (Some(n), Some(l)) => Field::key(format!("{n} (line {l})")),
-                            _ => f,
+                    .map(|f| match (f.name(), line_of_key(&f)) {
+                        (Some(n), Some(l)) if Some(l) != first => {
+                            Field::key(format!("{n} (line {l})"))
                         }
+                        _ => f,
                     })
                     .collect();
                 InputError::Inconsistent {
-                    at: Location::file(origin),
+                    at: Location::File {
+                        origin: origin.into(),
+                        line: first,
+                    },
                     fields,
                     message,
                 }

@@ -2,7 +2,9 @@
 //! from a plain TOML number or an SI value, and lists of values (a sweep axis, a `[sweep]` entry),
 //! each value checked against the parameter's range.
 
-use super::{choice_names, out_of_range, unknown, Field, InputError, Location, Problem, CHOICE_KEYS};
+use super::{
+    choice_names, out_of_range, unknown, Field, InputError, Location, Problem, CHOICE_KEYS,
+};
 use super::{CavitationModel, Direction, Physics, ResponseModel};
 
 use crate::params::{spec, ParamSpec};
@@ -93,8 +95,7 @@ impl Problem {
     ) -> Result<(), InputError> {
         let s = self.spec_at(name, at)?;
         let field = Field::param(name);
-        let x =
-            check_bare_si(x, s.dim, typed).map_err(|cause| unit_error(s, cause, at, &field))?;
+        let x = check_bare_si(x, s.dim, typed).map_err(|cause| unit_error(s, cause, at, &field))?;
         self.set_checked(s, Some(x), at, &field, Some((x, typed)))
     }
 

@@ -61,11 +61,15 @@ impl CalibrateRequest {
         for v in input.take_all("bounds") {
             for (name, range) in assignments(&v, opt("bounds"))? {
                 let field = Field::item("bounds", &name);
-                let s = spec(&name).ok_or_else(|| unknown(&name, &Location::Given, opt("bounds")))?;
+                let s =
+                    spec(&name).ok_or_else(|| unknown(&name, &Location::Given, opt("bounds")))?;
                 let (lo, hi) = range.split_once("..").ok_or_else(|| {
                     InputError::bad(
                         field.clone(),
-                        format!("{}: expected LO..HI, e.g. dead_volume_a=0..50cm3", quote(&range)),
+                        format!(
+                            "{}: expected LO..HI, e.g. dead_volume_a=0..50cm3",
+                            quote(&range)
+                        ),
                     )
                 })?;
                 let q = |t: &str| {

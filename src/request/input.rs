@@ -45,8 +45,7 @@ impl Input {
 
     /// Take every value of `name` out (in order); `null` values are dropped.
     pub fn take_all(&mut self, name: &str) -> Vec<Value> {
-        let (taken, kept): (Vec<_>, Vec<_>) =
-            self.entries.drain(..).partition(|(k, _)| k == name);
+        let (taken, kept): (Vec<_>, Vec<_>) = self.entries.drain(..).partition(|(k, _)| k == name);
         self.entries = kept;
         taken
             .into_iter()
@@ -274,7 +273,10 @@ mod tests {
     #[test]
     fn readers_take_numbers_and_texts_alike() {
         let f = || Field::option("pmax");
-        assert_eq!(quantity(&json!("20.63MPa"), f(), Dim::Pressure), Ok(20.63e6));
+        assert_eq!(
+            quantity(&json!("20.63MPa"), f(), Dim::Pressure),
+            Ok(20.63e6)
+        );
         assert_eq!(quantity(&json!(20.63e6), f(), Dim::Pressure), Ok(20.63e6));
         let e = quantity(&json!(20.63), f(), Dim::Pressure).unwrap_err();
         assert!(e.to_string().contains("did you mean 20.63MPa"), "{e}");

@@ -32,6 +32,15 @@ use crate::report::plot::PlotError;
 use crate::simulate::SimError;
 use crate::spelling::{Describe, Spelling};
 
+/// Answer an optimize request: the call `advisor optimize` makes (the robust search over the
+/// request's envelope, with the real-oil check and the least-fragile choice), without progress
+/// reports (`advisor::optimize` at the crate root). `advisor::optimize(&OptimizeRequest::new(problem,
+/// 20.63e6))` at 47 kg gives the
+/// command line's recommendation.
+pub fn run_optimize(request: &OptimizeRequest) -> Result<OptimizeAnswer, RequestError> {
+    request.run(&mut ())
+}
+
 /// The outcome of a command as an exit status: one table for every door (the command line
 /// exits with it; Python raises `ValueError` for 2, `InfeasibleError` or `SimulationError` for
 /// 1, `SimulationError` for 3; the server answers 400, 200 with the result, 500).

@@ -125,14 +125,20 @@ impl OptimizeRequest {
     /// request's (a move over a load envelope) and refused here.
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
         let opt = Field::option;
-        let pmax = input
-            .take("pmax")
-            .ok_or_else(|| InputError::bad(opt("pmax"), "is required (the peak-pressure limit, e.g. 20.63MPa)"))?;
+        let pmax = input.take("pmax").ok_or_else(|| {
+            InputError::bad(
+                opt("pmax"),
+                "is required (the peak-pressure limit, e.g. 20.63MPa)",
+            )
+        })?;
         let pmax_pa = super::input::quantity(&pmax, opt("pmax"), Dim::Pressure)?;
         let speed_m_s = opt_quantity(input.take("speed"), opt("speed"), Dim::Velocity)?;
         let tmax_s = opt_quantity(input.take("tmax"), opt("tmax"), Dim::Time)?;
-        let stroke_margin_m =
-            opt_quantity(input.take("stroke_margin"), opt("stroke_margin"), Dim::Length)?;
+        let stroke_margin_m = opt_quantity(
+            input.take("stroke_margin"),
+            opt("stroke_margin"),
+            Dim::Length,
+        )?;
         let objective = match input.take("objective") {
             None => Objective::BrakingTime,
             Some(v) => match text(&v, opt("objective"))?.as_str() {
@@ -160,7 +166,12 @@ impl OptimizeRequest {
                         format!("not a design variable (choose from {VAR_NAMES})"),
                     )
                 })?;
-                let (lo, hi) = parse_bounds(&range, var, Field::item("bounds", var.name()), &Location::Given)?;
+                let (lo, hi) = parse_bounds(
+                    &range,
+                    var,
+                    Field::item("bounds", var.name()),
+                    &Location::Given,
+                )?;
                 bounds.retain(|b: &(Var, f64, f64)| b.0 != var);
                 bounds.push((var, lo, hi));
             }
@@ -473,14 +484,22 @@ pub fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
 
 /// Bounds `MIN..MAX` (or `MIN,MAX`) of `var`; a unit written only on the last end applies to
 /// both.
-pub fn parse_bounds(text: &str, var: Var, field: Field, at: &Location) -> Result<(f64, f64), InputError> {
+pub fn parse_bounds(
+    text: &str,
+    var: Var,
+    field: Field,
+    at: &Location,
+) -> Result<(f64, f64), InputError> {
     let (a, b) = text
         .split_once("..")
         .or_else(|| text.split_once(','))
         .ok_or_else(|| {
             InputError::bad(
                 field.clone(),
-                format!("{}: expected MIN..MAX, e.g. opening=0.1mm..0.5mm", quote(text)),
+                format!(
+                    "{}: expected MIN..MAX, e.g. opening=0.1mm..0.5mm",
+                    quote(text)
+                ),
             )
             .in_file_if(at)
         })?;

@@ -75,12 +75,20 @@ pub fn set_parameter(p: &mut Problem, name: &str, v: &Value) -> Result<(), Input
 
 /// The problem of `source` with the parameters of `input` (everything left in it once the
 /// request took its own options, whose names `options` are, for the unknown-name hint).
-pub fn problem(source: &Source, input: Input, options: &[&'static str]) -> Result<Problem, InputError> {
+pub fn problem(
+    source: &Source,
+    input: Input,
+    options: &[&'static str],
+) -> Result<Problem, InputError> {
     apply(source.problem()?, input, options)
 }
 
 /// [`problem`] on a problem already read.
-pub fn apply(mut p: Problem, mut input: Input, options: &[&'static str]) -> Result<Problem, InputError> {
+pub fn apply(
+    mut p: Problem,
+    mut input: Input,
+    options: &[&'static str],
+) -> Result<Problem, InputError> {
     let file_position = p.params.switch_off_position.is_some();
     let pulse = input.take("pulse");
     let entries = input.into_entries();
@@ -88,6 +96,11 @@ pub fn apply(mut p: Problem, mut input: Input, options: &[&'static str]) -> Resu
         set_parameter(&mut p, name, v)?;
     }
     let mut time_given = pulse.is_some();
+    let time_field = if pulse.is_some() {
+        Field::option("pulse")
+    } else {
+        Field::param("pulse_off")
+    };
     let mut position_given = false;
     for (name, v) in entries.iter().filter(|(k, _)| k != "physics") {
         if !is_parameter(name) {
@@ -100,7 +113,10 @@ pub fn apply(mut p: Problem, mut input: Input, options: &[&'static str]) -> Resu
                 closest: closest(name, &known).map(str::to_string),
             });
         }
-        let given = !v.is_null() && !v.as_str().is_some_and(|s| s.trim().eq_ignore_ascii_case("none"));
+        let given = !v.is_null()
+            && !v
+                .as_str()
+                .is_some_and(|s| s.trim().eq_ignore_ascii_case("none"));
         match name.as_str() {
             "pulse_off" => time_given |= given,
             "switch_off_position" => position_given |= given,
@@ -126,7 +142,7 @@ pub fn apply(mut p: Problem, mut input: Input, options: &[&'static str]) -> Resu
     }
     if time_given && (position_given || file_position) {
         return Err(InputError::Conflict {
-            first: Field::option("pulse"),
+            first: time_field,
             second: if position_given {
                 Field::param("switch_off_position")
             } else {
@@ -148,7 +164,10 @@ mod tests {
     #[test]
     fn physics_first_then_the_rest_in_order() {
         let mut i = Input::new();
-        i.push("cavitation", "none").push("physics", "realistic").push("mass", 20).push("mass", "30kg");
+        i.push("cavitation", "none")
+            .push("physics", "realistic")
+            .push("mass", 20)
+            .push("mass", "30kg");
         let p = problem(&Source::Default, i, &[]).unwrap();
         assert_eq!(p.params.mass, 30.0);
         assert_eq!(p.physics, crate::problem::Physics::Realistic);
@@ -166,9 +185,13 @@ mod tests {
         let e = problem(&Source::Default, i, &["pmax"]).unwrap_err();
         assert!(e.to_string().contains("did you mean 'pmax'"), "{e}");
         let mut i = Input::new();
-        i.push("pulse", "10ms,210ms").push("switch_off_position", "0.6m");
+        i.push("pulse", "10ms,210ms")
+            .push("switch_off_position", "0.6m");
         let e = problem(&Source::Default, i, &[]).unwrap_err().to_string();
-        assert!(e.starts_with("pulse and switch_off_position both set"), "{e}");
+        assert!(
+            e.starts_with("pulse and switch_off_position both set"),
+            "{e}"
+        );
         let mut i = Input::new();
         i.push("pulse", json!(["10ms", "5s", "6s"]));
         assert!(problem(&Source::Default, i, &[]).is_err());

@@ -480,14 +480,22 @@ mod tests {
     #[test]
     fn definitions_differ_where_the_rows_would() {
         let base = Problem::default();
-        let grid = Grid::parse(&[("mass".into(), "17,27kg".into())], &crate::study::Origin::Given).unwrap();
+        let grid = Grid::parse(
+            &[("mass".into(), "17,27kg".into())],
+            &crate::study::Origin::Given,
+        )
+        .unwrap();
         let id = sweep_id(&base, &grid, RowFormat::Csv);
         assert_eq!(id, sweep_id(&base.clone(), &grid.clone(), RowFormat::Csv));
         assert_ne!(id, sweep_id(&base, &grid, RowFormat::Json));
         let mut other = base.clone();
         other.set_text("bulk_modulus", "1500MPa").unwrap();
         assert_ne!(id, sweep_id(&other, &grid, RowFormat::Csv));
-        let finer = Grid::parse(&[("mass".into(), "17,27.000001kg".into())], "").unwrap();
+        let finer = Grid::parse(
+            &[("mass".into(), "17,27.000001kg".into())],
+            &crate::study::Origin::Given,
+        )
+        .unwrap();
         assert_ne!(id, sweep_id(&base, &finer, RowFormat::Csv));
         // The [sweep] table text of the problem file is not the grid: it does not count.
         let mut tabled = base.clone();

@@ -61,16 +61,12 @@ pub fn model_at(problem: &Problem, measured: &Measured) -> Result<ModelSeries, S
     let t_last = measured.last_time();
     if t_last > sim.end_time_s + time_slack(sim.end_time_s) {
         let mut longer = problem.clone();
-        longer
-            .set_value("end_time", Some(t_last))
-            .map_err(|e| {
-                InputError::bad(
-                    Field::key("time_s"),
-                    format!(
-                        "the measured series runs to {t_last} s, longer than a run can be ({e})"
-                    ),
-                )
-            })?;
+        longer.set_value("end_time", Some(t_last)).map_err(|e| {
+            InputError::bad(
+                Field::key("time_s"),
+                format!("the measured series runs to {t_last} s, longer than a run can be ({e})"),
+            )
+        })?;
         sim = simulate(&longer, &opts)?;
     }
     let end = sim.end_time_s;
