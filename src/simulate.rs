@@ -267,12 +267,238 @@ impl Trigger<'_> {
     }
 }
 
+/// Scans of travel before the switch point at which a compare-mode block writes the compare
+/// register ([`SwitchBy::Compare`]): early enough that the rod cannot pass the compare position
+/// before the register is set even if the speed rises a little, late enough that the speed read
+/// at that scan is the approach speed.
+pub const COMPARE_ARM_SCANS: f64 = 3.0;
+
+/// How the controller switches the valve off once its rule says so.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SwitchBy {
+    /// The cyclic program evaluates the rule at each scan and writes the valve output.
+    #[default]
+    Scan,
+    /// A high-speed counter's compare output (or a hardware cam) switches the valve at the
+    /// position the program wrote into its register, independent of the scan.
+    Compare,
+}
+
+impl SwitchBy {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scan => "scan",
+            Self::Compare => "compare",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name.trim().to_ascii_lowercase().as_str() {
+            "scan" => Some(Self::Scan),
+            "compare" => Some(Self::Compare),
+            _ => None,
+        }
+    }
+}
+
+/// The timing of the controller that applies a switch-off trigger.
+///
+/// Scan instants are `t_on + scan_offset + k·scan_time`, `k = 0, 1, …`. [`SwitchBy::Scan`]: the
+/// trigger's condition `g ≤ 0` is evaluated on the dense output at each scan instant; the first
+/// one where it holds fires. [`SwitchBy::Compare`]: at the first scan where
+/// `g ≤ COMPARE_ARM_SCANS·|v|·scan_time` the compare position `x_target − s·lead(|v|)` is
+/// frozen from that scan's speed, and the trigger fires at the exact crossing of it (at that
+/// scan if the rod is already past it). Either way the valve goes to centre `io_delay` after
+/// the firing. `scan_time = 0` is the ideal controller: it fires at the exact instant `g`
+/// reaches 0 (with `io_delay = 0`, today's position trigger).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Controller {
+    /// PLC task period, s (0: fires at the exact crossing).
+    pub scan_time_s: f64,
+    /// Input filtering plus output delay: from the firing to the valve's falling edge, s.
+    pub io_delay_s: f64,
+    /// First scan instant after the rising edge, s, in `[0, scan_time)`.
+    pub scan_offset_s: f64,
+    pub switch_by: SwitchBy,
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Self::IDEAL
+    }
+}
+
+impl Controller {
+    /// The ideal controller: the valve switches at the exact crossing.
+    pub const IDEAL: Self = Self {
+        scan_time_s: 0.0,
+        io_delay_s: 0.0,
+        scan_offset_s: 0.0,
+        switch_by: SwitchBy::Scan,
+    };
+
+    /// A continuous trigger whose valve switches `delay_s` after the exact crossing.
+    pub fn delayed(delay_s: f64) -> Self {
+        Self {
+            io_delay_s: delay_s,
+            ..Self::IDEAL
+        }
+    }
+
+    /// Check the timing: `scan_time` and `io_delay` in `[0, MAX_SCAN_TIME_S]`, `scan_offset`
+    /// in `[0, scan_time)` (0 when the scan time is); the field is named in the error.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let bad = |field: &str, value: f64, range: &str| InputError::BadValue {
+            at: String::new(),
+            field: field.into(),
+            message: format!("{value} s is out of range, allowed {range}"),
+        };
+        let max = format!("[0, {MAX_SCAN_TIME_S}] s");
+        if !(self.scan_time_s >= 0.0 && self.scan_time_s <= MAX_SCAN_TIME_S) {
+            return Err(bad("scan_time", self.scan_time_s, &max));
+        }
+        if !(self.io_delay_s >= 0.0 && self.io_delay_s <= MAX_SCAN_TIME_S) {
+            return Err(bad("io_delay", self.io_delay_s, &max));
+        }
+        let offset_ok = if self.scan_time_s > 0.0 {
+            self.scan_offset_s >= 0.0 && self.scan_offset_s < self.scan_time_s
+        } else {
+            self.scan_offset_s == 0.0
+        };
+        if !offset_ok {
+            return Err(bad(
+                "scan_offset",
+                self.scan_offset_s,
+                "[0, scan time) (0 without a scan time)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Longest scan time and I/O delay a controller may have, s (far beyond any positioning task).
+pub const MAX_SCAN_TIME_S: f64 = 1.0;
+
+/// Where and when the controller fired (its decision; the valve follows `io_delay` later).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Fired {
+    pub time_s: f64,
+    /// Rod position at the firing, m.
+    pub position_m: f64,
+    /// Rod velocity at the firing, m/s (signed).
+    pub velocity_m_s: f64,
+    /// The compare position written into the register (compare mode), m.
+    pub compare_position_m: Option<f64>,
+}
+
+/// A trigger applied by a controller: the on-phase observer that decides the falling edge.
+struct Decider<'a> {
+    trigger: Trigger<'a>,
+    controller: Controller,
+    t_on: f64,
+    /// Index of the next scan instant.
+    scan: u64,
+    /// Compare mode: the frozen compare position and the scan it was written at.
+    compare: Option<(f64, f64)>,
+    fired: Option<f64>,
+}
+
+impl<'a> Decider<'a> {
+    fn new(trigger: Trigger<'a>, controller: Controller, t_on: f64) -> Self {
+        Self {
+            trigger,
+            controller,
+            t_on,
+            scan: 0,
+            compare: None,
+            fired: None,
+        }
+    }
+
+    /// The falling edge, once it lies within the steps seen so far (`t_off ≤ s.t1`).
+    fn observe(&mut self, s: &Step<N>) -> Option<f64> {
+        if self.fired.is_none() {
+            self.fired = self.fire_in(s);
+        }
+        let t_off = self.fired? + self.controller.io_delay_s;
+        (t_off <= s.t1).then_some(t_off)
+    }
+
+    /// The firing instant within step `s`, if it is there.
+    fn fire_in(&mut self, s: &Step<N>) -> Option<f64> {
+        let c = self.controller;
+        if c.scan_time_s == 0.0 {
+            return self.trigger.locate(s);
+        }
+        loop {
+            if let Some(t) = self.compare_crossing(s) {
+                return Some(t);
+            }
+            let tk = self.t_on + c.scan_offset_s + self.scan as f64 * c.scan_time_s;
+            if tk > s.t1 {
+                return None;
+            }
+            self.scan += 1;
+            if tk < s.t0 || self.compare.is_some() {
+                continue;
+            }
+            let y = s.interpolate(tk);
+            let g = self.trigger.g(&y);
+            match c.switch_by {
+                SwitchBy::Scan if g <= 0.0 => return Some(tk),
+                SwitchBy::Compare
+                    if g <= COMPARE_ARM_SCANS * y[V].abs() * c.scan_time_s =>
+                {
+                    let lead = self.trigger.rule.map_or(0.0, |r| r.lead(y[V]));
+                    self.compare = Some((self.trigger.target_m - self.trigger.sense * lead, tk));
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Compare mode, once armed: the first instant in `s` from the arming scan on where the rod
+    /// is at or past the compare position.
+    fn compare_crossing(&self, s: &Step<N>) -> Option<f64> {
+        let (x_c, armed) = self.compare?;
+        let from = armed.max(s.t0);
+        if from > s.t1 {
+            return None;
+        }
+        let past = |x: f64| self.trigger.sense * (x_c - x) <= 0.0;
+        if past(s.interpolate(from)[X]) {
+            return Some(from);
+        }
+        let (c, n) = s.component(X).crossings(x_c);
+        c[..n].iter().copied().find(|&t| t > from)
+    }
+}
+
 /// The on-phase of a position-triggered run: where it ended and its steps.
 struct OnPhase {
     t_off: f64,
     y_off: State,
     next_step: f64,
+    fired: Fired,
     steps: Vec<Step<N>>,
+}
+
+/// The state at the firing `t` from the on-phase's kept steps: on the first step that reaches
+/// `t`, evaluated as the metrics evaluate the falling edge (so that without an I/O delay the
+/// firing's position and speed are those of the edge, to the bit).
+fn fired_state(steps: &[Step<N>], t: f64, compare_position_m: Option<f64>) -> Fired {
+    let k = steps.partition_point(|s| s.t1 < t);
+    let (position_m, velocity_m_s) = match steps.get(k) {
+        Some(s) => (s.component(X).eval(t), s.component(V).eval(t)),
+        None => (f64::NAN, f64::NAN),
+    };
+    Fired {
+        time_s: t,
+        position_m,
+        velocity_m_s,
+        compare_position_m,
+    }
 }
 
 /// Integrate with the command on until the trigger fires (module docs).
@@ -280,9 +506,10 @@ fn switch_on(
     problem: &Problem,
     actuator: &Actuator,
     settings: &Settings<N>,
-    trigger: &Trigger,
+    decider: &mut Decider,
     stats: &mut Stats,
 ) -> Result<OnPhase, SimError> {
+    let trigger = decider.trigger;
     let p = &problem.params;
     let horizon = p.pulse_on + MAX_TRAVEL_S;
     let segs = pulse_segments(
@@ -318,7 +545,7 @@ fn switch_on(
         let h0 = h.min(1e-5).max(settings.initial_step);
         let mut hit: Option<(Step<N>, f64)> = None;
         let out = integrate_phase_until(actuator, seg, t, y, h0, settings, stats, |s| {
-            if let Some(te) = trigger.locate(s) {
+            if let Some(te) = decider.observe(s) {
                 hit = Some((*s, te));
                 return Control::Stop;
             }
@@ -362,10 +589,12 @@ fn switch_on(
                 y_off = end.y;
                 next_step = end.next_step;
             }
+            let fired = decider.fired.unwrap_or(te);
             return Ok(OnPhase {
                 t_off: te,
                 y_off,
                 next_step,
+                fired: fired_state(&steps, fired, decider.compare.map(|c| c.0)),
                 steps,
             });
         }
@@ -391,6 +620,8 @@ pub struct Options {
 #[derive(Debug, Clone)]
 pub struct Simulation {
     pub metrics: Metrics,
+    /// Where a triggered switch-off fired (`None` for a time-triggered run).
+    pub fired: Option<Fired>,
     pub warnings: Vec<Warning>,
     pub stats: Stats,
     /// Time the run ended, s.
@@ -494,12 +725,26 @@ pub fn simulate(problem: &Problem, options: &Options) -> Result<Simulation, SimE
 
 /// Simulate the problem's scenario with the falling edge set by a switch-off `rule` (the
 /// problem's `switch_off_position` and `pulse_off` are then not used); [`simulate`] without.
+/// The ideal controller applies it ([`simulate_controlled`] with [`Controller::IDEAL`]).
 pub fn simulate_with(
     problem: &Problem,
     options: &Options,
     rule: Option<&SwitchOffRule>,
 ) -> Result<Simulation, SimError> {
+    simulate_controlled(problem, options, rule, &Controller::IDEAL)
+}
+
+/// [`simulate_with`] with the switch-off (a `rule`, or the problem's `switch_off_position`)
+/// applied by `controller`: at its scan instants or by its compare output, and `io_delay`
+/// later (module docs). A time-triggered run (neither) ignores the controller.
+pub fn simulate_controlled(
+    problem: &Problem,
+    options: &Options,
+    rule: Option<&SwitchOffRule>,
+    controller: &Controller,
+) -> Result<Simulation, SimError> {
     problem.validate()?;
+    controller.validate()?;
     let actuator = Actuator::of(problem);
     let settings = solver_settings(problem);
     // The problem's ranges imply the solver's; checked again here because the settings are
@@ -535,12 +780,15 @@ pub fn simulate_with(
     let mut t = 0.0;
     let mut h = settings.initial_step;
     let mut on_steps = Vec::new();
+    let mut fired = None;
     // A triggered run goes on as the time-triggered run with the falling edge where it fired.
     let problem: Cow<Problem> = match trigger {
         None => Cow::Borrowed(problem),
         Some(trigger) => {
-            let on = switch_on(problem, &actuator, &settings, &trigger, &mut stats)?;
+            let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
+            let on = switch_on(problem, &actuator, &settings, &mut decider, &mut stats)?;
             (t, y, h, on_steps) = (on.t_off, on.y_off, on.next_step, on.steps);
+            fired = Some(on.fired);
             let mut timed = problem.clone();
             timed.params.pulse_off = on.t_off;
             timed.params.switch_off_position = None;
@@ -598,6 +846,7 @@ pub fn simulate_with(
     let (metrics, warnings) = recorder.finish(horizon);
     Ok(Simulation {
         metrics,
+        fired,
         warnings,
         stats,
         end_time_s: t,
@@ -851,8 +1100,21 @@ impl Simulation {
 }
 
 /// When a run with the paper's ideal liquid goes below the vapour pressure, run the same
-/// problem with realistic physics and say how much the braking peak differs (issue 7).
+/// problem with realistic physics and say how much the braking peak differs. The run the
+/// warning quotes is the same scenario: the same trigger, so a run under a switch-off rule needs
+/// [`realistic_comparison_with`].
 pub fn realistic_comparison(problem: &Problem, sim: &Simulation) -> Option<Warning> {
+    realistic_comparison_with(problem, sim, None, &Controller::IDEAL)
+}
+
+/// [`realistic_comparison`] of a run under `rule` applied by `controller`: the realistic run
+/// switches off where the rule says, scanned and delayed alike.
+pub fn realistic_comparison_with(
+    problem: &Problem,
+    sim: &Simulation,
+    rule: Option<&SwitchOffRule>,
+    controller: &Controller,
+) -> Option<Warning> {
     use crate::problem::{CavitationModel, Physics};
     if problem.cavitation != CavitationModel::None
         || sim.metrics.min_pressure_pa >= problem.params.vapour_pressure
@@ -861,7 +1123,7 @@ pub fn realistic_comparison(problem: &Problem, sim: &Simulation) -> Option<Warni
     }
     let mut real = problem.clone();
     real.apply_physics(Physics::Realistic);
-    let realistic_peak_pa = simulate(&real, &Options::default())
+    let realistic_peak_pa = simulate_controlled(&real, &Options::default(), rule, controller)
         .ok()
         .map(|s| s.metrics.peak_pressure_pa);
     Some(Warning::RealisticPeak {

@@ -67,6 +67,36 @@ pub struct ScenarioArgs {
     pub set: Vec<String>,
 }
 
+/// How the switch-off rule is applied by the PLC (`control`, `optimize --objective cycle-time`,
+/// `simulate --rule`).
+#[derive(Debug, Clone, Default, Args)]
+pub struct TimingArgs {
+    /// PLC task period the rule runs in, e.g. 1ms. The default for control is 1 ms, the fast
+    /// cyclic task positioning programs run in (motion tasks run at 0.25 to 4 ms; a 10 ms
+    /// general task is far too slow at these speeds). The rule is proven for every offset of
+    /// the scan against the move, and holds on any shorter period; 0 is the ideal controller
+    /// that switches at the exact crossing. simulate --rule: the rule file's.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub scan_time: Option<String>,
+    /// Input filtering plus output delay, from the PLC's decision to the valve's falling edge,
+    /// e.g. 0.5ms (default 0; simulate --rule: the rule file's).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub io_delay: Option<String>,
+    /// How the valve is switched: scan (the block's output, at the first scan where the rule
+    /// holds; default) or compare (a high-speed counter's compare output or a hardware cam at
+    /// the position the block wrote, independent of the scan; simulate --rule: the rule
+    /// file's).
+    #[arg(long, value_name = "MODE", value_parser = PossibleValuesParser::new(["scan", "compare"]), allow_hyphen_values = true)]
+    pub switch_by: Option<String>,
+}
+
+impl TimingArgs {
+    /// Whether any timing flag is given.
+    pub fn any(&self) -> bool {
+        self.scan_time.is_some() || self.io_delay.is_some() || self.switch_by.is_some()
+    }
+}
+
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
@@ -95,6 +125,13 @@ pub struct SimulateArgs {
     /// Target of the rule's move (with --rule), e.g. 550mm.
     #[arg(long, value_name = "Q", requires = "rule", allow_hyphen_values = true)]
     pub target: Option<String>,
+    #[command(flatten)]
+    pub controller: TimingArgs,
+    /// The first scan instant after the rising edge, e.g. 0.3ms, in [0, scan time) (with --rule
+    /// or --switch-off-at and a scan time; default 0). control checks every offset; this runs
+    /// one.
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub scan_offset: Option<String>,
     /// Report the wall-clock time (JSON: solver.wall_time_s). Off by default, so that the same
     /// run prints the same bytes.
     #[arg(long)]
@@ -198,6 +235,9 @@ pub struct OptimizeArgs {
     /// (default 3).
     #[arg(long, value_parser = count::<2, MAX_MASS_POINTS>, allow_hyphen_values = true)]
     pub mass_points: Option<usize>,
+    /// --scan-time, --io-delay, --switch-by of --objective cycle-time, as in control.
+    #[command(flatten)]
+    pub controller: TimingArgs,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
 }

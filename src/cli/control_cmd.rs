@@ -2,13 +2,14 @@
 //! every load of an envelope (issue 14); table or JSON, the rule file (`--out` JSON or CSV) and
 //! the Structured Text block (`--out-st`).
 
-use super::args::{count, Format, ScenarioArgs, MAX_MASS_POINTS};
+use super::args::{count, Format, ScenarioArgs, TimingArgs, MAX_MASS_POINTS};
 use super::error::CliError;
 use super::optimize_cmd::{design_space_of, uncertain_box};
 use super::{files, report_files};
 use advisor::control::program::program_study;
 use advisor::control::rule_file::RuleFile;
-use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
+use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
+use advisor::simulate::{Controller, SwitchBy};
 use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::design::control_program::{build_program, ProgramInput};
@@ -82,11 +83,48 @@ pub struct ControlArgs {
     /// tolerances).
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// The PLC's timing.
+    #[command(flatten)]
+    pub controller: TimingArgs,
     /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
     /// simulate.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
 }
+
+/// The controller of the timing flags, each flag not given taken from `default`; a value out
+/// of range names its flag.
+pub(super) fn controller_of(
+    t: &TimingArgs,
+    scan_offset: Option<&str>,
+    default: Controller,
+) -> Result<Controller, CliError> {
+    let time = |text: Option<&String>, flag: &str, default: f64| {
+        text.map_or(Ok(default), |t| quantity(t, Dim::Time, flag))
+    };
+    let c = Controller {
+        scan_time_s: time(t.scan_time.as_ref(), "--scan-time", default.scan_time_s)?,
+        io_delay_s: time(t.io_delay.as_ref(), "--io-delay", default.io_delay_s)?,
+        scan_offset_s: time(
+            scan_offset.map(str::to_string).as_ref(),
+            "--scan-offset",
+            0.0,
+        )?,
+        switch_by: t
+            .switch_by
+            .as_deref()
+            .and_then(SwitchBy::from_name)
+            .unwrap_or(default.switch_by),
+    };
+    c.validate().map_err(flagged)?;
+    Ok(c)
+}
+
+/// The controller `control` designs for when no timing flag says otherwise.
+pub const DEFAULT_CONTROLLER: Controller = Controller {
+    scan_time_s: DEFAULT_SCAN_TIME_S,
+    ..Controller::IDEAL
+};
 
 fn quantity(text: &str, dim: Dim, flag: &str) -> Result<f64, CliError> {
     parse_quantity(text, dim).map_err(|cause| {
@@ -146,6 +184,7 @@ pub(super) struct MoveFlags<'a> {
     pub uncertain: &'a [String],
     pub scenario: &'a ScenarioArgs,
     pub rule: RuleKind,
+    pub timing: &'a TimingArgs,
 }
 
 /// The flags' problem and control specification.
@@ -163,6 +202,7 @@ fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
         uncertain: &args.uncertain,
         scenario: &args.scenario,
         rule: RuleKind::SpeedTable,
+        timing: &args.controller,
     })
 }
 
@@ -210,6 +250,7 @@ pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliErro
         max_evaluations: f.max_evaluations.max(1),
         realistic_check: !f.allow_cavitation,
         uncertain: uncertain_box(f.uncertain, &problem)?,
+        timing: controller_of(f.timing, None, DEFAULT_CONTROLLER)?,
     };
     spec.validate(&problem).map_err(flagged)?;
     Ok((problem, spec))
@@ -240,7 +281,7 @@ fn flagged(e: InputError) -> CliError {
     CliError::Input(match e {
         InputError::BadValue { at, field, message } => InputError::BadValue {
             at,
-            field: format!("--{field}"),
+            field: format!("--{}", field.replace('_', "-")),
             message,
         },
         other => other,
@@ -286,6 +327,20 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     }
 }
 
+/// The JSON of one physics' runs over the scan offsets.
+fn offset_json(r: &control::OffsetRuns) -> Value {
+    json!({
+        "physics": r.physics.name(),
+        "offsets": r.offsets,
+        "error_min_m": r.error_min_m,
+        "error_max_m": r.error_max_m,
+        "largest_gap_m": r.largest_gap_m,
+        "cycle_time_s": r.cycle_time_s,
+        "peak_pressure_pa": r.peak_pressure_pa,
+        "switch_off_speed_m_s": r.switch_off_speed_m_s,
+    })
+}
+
 /// The JSON of `control`: the rule file's keys, then the results.
 pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
     let mut v = serde_json::to_value(file).unwrap_or(Value::Null);
@@ -305,9 +360,14 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
                 "switch_off_time_s": c.metrics.switch_off_time_s,
                 "final_position_m": c.metrics.final_position_m,
                 "error_m": c.error_m,
-                "cycle_time_s": c.metrics.cycle_time_s,
-                "peak_pressure_pa": c.metrics.peak_pressure_pa,
-                "realistic_peak_pressure_pa": c.realistic_peak_pa,
+                "error_min_m": c.runs.error_min_m,
+                "error_max_m": c.runs.error_max_m,
+                "offsets": c.runs.offsets,
+                "largest_gap_m": c.runs.largest_gap_m,
+                "cycle_time_s": c.runs.cycle_time_s,
+                "peak_pressure_pa": c.runs.peak_pressure_pa,
+                "realistic_peak_pressure_pa": c.realistic_peak_pa(),
+                "realistic": c.realistic.as_ref().map(offset_json),
                 "stroke_margin_m": c.metrics.stroke_margin_m,
             })
         })
@@ -316,10 +376,15 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
     v["results"] = json!({
         "feasible": r.feasible,
         "worst_cycle_time_s": r.worst_cycle_time_s(),
+        "worst_realistic_cycle_time_s": r.worst_realistic_cycle_time_s(),
         "worst_error_m": worst,
         "tolerance_margin_m": spec.tolerance_m - worst,
         "constant_lead_enough": r.constant_lead_enough,
         "realistic_check": real_check_text(spec, r),
+        "offsets": r.offsets(),
+        "limits": r.limits,
+        "active_limits": active_limits(spec, r),
+        "switching": switching_text(spec, r),
         "evaluations": r.evaluations,
         "simulations": r.simulations,
         "points": checks,
@@ -328,6 +393,87 @@ pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Va
         })).collect::<Vec<_>>(),
     });
     v
+}
+
+/// The controller in words: `1 ms scan, I/O delay 0 s, switched by scan`.
+pub(super) fn controller_text(t: &Controller) -> String {
+    let time = |x: f64| format_quantity(x, Dim::Time);
+    let task = if t.scan_time_s > 0.0 {
+        format!("PLC task {}", time(t.scan_time_s))
+    } else {
+        "ideal controller (no scan)".into()
+    };
+    let how = match t.switch_by {
+        SwitchBy::Scan => "switched by the block's output at the first scan where the rule holds",
+        SwitchBy::Compare => {
+            "switched by a compare output at the position the block wrote, independent of the scan"
+        }
+    };
+    format!("{task}, I/O delay {}, {how}", time(t.io_delay_s))
+}
+
+/// The active limits in words (those used to [`control::ACTIVE_LIMIT_USE`] or more).
+fn active_limits(spec: &ControlSpec, r: &ControlResult) -> Vec<String> {
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    r.limits
+        .uses
+        .iter()
+        .filter(|u| u.active)
+        .map(|u| match u.name {
+            "tolerance" if r.limits.scan_spread_m > 0.0 => format!(
+                "the tolerance at this scan time (the scan spreads the landing by ±{} of the ±{})",
+                len(r.limits.scan_spread_m),
+                len(spec.tolerance_m)
+            ),
+            "tolerance" => "the tolerance".into(),
+            "pmax" => "pmax".into(),
+            "stroke margin" => "the stroke margin".into(),
+            "real-oil peak" => "real oil (the peak with realistic physics)".into(),
+            "real-oil landing" => "real oil (the landing with realistic physics)".into(),
+            other => other.into(),
+        })
+        .collect()
+}
+
+/// Whether scan switching suffices for this tolerance, or what would: the largest scan time at
+/// the answer's speed, the tolerance needed at this scan time, compare switching.
+pub(super) fn switching_text(spec: &ControlSpec, r: &ControlResult) -> String {
+    let l = &r.limits;
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    let time = |x: f64| format_quantity(x, Dim::Time);
+    let t = &spec.timing;
+    if t.switch_by == SwitchBy::Compare {
+        return format!(
+            "compare switching: the landing does not spread with the scan; the rule's own error is ±{} at {:.4} m/s",
+            len(l.fit_error_m),
+            l.speed_m_s
+        );
+    }
+    let largest = l
+        .largest_scan_time_s
+        .map_or("no scan time".into(), |s| format!("a task of up to {}", time(s)));
+    if r.feasible && l.scan_suffices {
+        format!(
+            "scan switching suffices: at {:.4} m/s the {} scan spreads the landing by ±{}, the rule's own error is ±{} (tolerance ±{}); this design would take {}; --switch-by compare removes the scan's spread",
+            l.speed_m_s,
+            time(t.scan_time_s),
+            len(l.scan_spread_m),
+            len(l.fit_error_m),
+            len(spec.tolerance_m),
+            largest
+        )
+    } else {
+        format!(
+            "at the closest design's {:.4} m/s the {} scan spreads the landing by ±{} beside the rule's own error ±{}: scan switching needs a tolerance of ±{} at this scan time, or {} for ±{}; or switch by compare (--switch-by compare)",
+            l.speed_m_s,
+            time(t.scan_time_s),
+            len(l.scan_spread_m),
+            len(l.fit_error_m),
+            len(l.tolerance_needed_m),
+            largest,
+            len(spec.tolerance_m)
+        )
+    }
 }
 
 /// The CSV of `--out FILE.csv`: one row per design value, table point and checked point.
@@ -391,7 +537,7 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
             &c.error_m.to_string(),
             &c.metrics.cycle_time_s.to_string(),
             &c.metrics.peak_pressure_pa.to_string(),
-            &c.realistic_peak_pa.map_or(String::new(), |p| p.to_string()),
+            &c.realistic_peak_pa().map_or(String::new(), |p| p.to_string()),
             "",
             "",
         ])?;
@@ -454,6 +600,7 @@ pub(super) fn table_head(
             .join(" + ")
     );
     let _ = writeln!(s, "physics: {}", p.physics_summary());
+    let _ = writeln!(s, "controller: {}", controller_text(&spec.timing));
     if !spec.uncertain.is_empty() {
         let boxes: Vec<String> = spec
             .uncertain
@@ -501,28 +648,34 @@ fn corner_label(spec: &ControlSpec, corner: Option<u32>) -> String {
         .join(", ")
 }
 
-/// What the real-oil check did: on (and whether every realistic peak met pmax), waived, or
-/// not applicable (the physics is realistic already).
+/// What the real-oil check did: on (and whether every realistic peak met pmax and every
+/// realistic landing the tolerance), waived, or not applicable (the physics is realistic
+/// already).
 fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
     let pmax = format_quantity(spec.pmax_pa, Dim::Pressure);
     if !spec.realistic_check {
-        return "waived (--allow-cavitation): realistic-physics peaks not checked".into();
+        return "waived (--allow-cavitation): realistic-physics peaks and landings not checked"
+            .into();
     }
-    let peaks: Vec<f64> = r
-        .checks
-        .iter()
-        .filter_map(|c| c.realistic_peak_pa)
-        .collect();
-    if peaks.is_empty() && r.checks.iter().all(|c| c.real_failure.is_none()) {
+    let real: Vec<&control::OffsetRuns> =
+        r.checks.iter().filter_map(|c| c.realistic.as_ref()).collect();
+    if real.is_empty() && r.checks.iter().all(|c| c.real_failure.is_none()) {
         return "not needed (the physics is realistic already)".into();
     }
-    let worst = peaks.iter().copied().fold(0.0, f64::max);
+    let peak = real.iter().map(|o| o.peak_pressure_pa).fold(0.0, f64::max);
+    let error = real
+        .iter()
+        .map(|o| o.worst_error_m().abs())
+        .fold(0.0, f64::max);
     let failed = r.checks.iter().any(|c| c.real_failure.is_some());
     format!(
-        "on: highest peak with realistic physics (cavitating oil, air, end stops) {} {} pmax {}{}",
-        format_quantity(worst, Dim::Pressure),
-        if worst <= spec.pmax_pa { "<=" } else { ">" },
+        "on: with realistic physics (cavitating oil, air, end stops) the highest peak is {} {} pmax {}, the largest landing error {} {} the tolerance ±{}{}",
+        format_quantity(peak, Dim::Pressure),
+        if peak <= spec.pmax_pa { "<=" } else { ">" },
         pmax,
+        format_quantity(error, Dim::Length),
+        if error <= spec.tolerance_m { "within" } else { "OUTSIDE" },
+        format_quantity(spec.tolerance_m, Dim::Length),
         if failed {
             "; a realistic run failed"
         } else {
@@ -533,34 +686,63 @@ fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
 
 /// The last lines of a move's table: every point simulated under the rule, and the summary.
 pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
+    let n = r.offsets();
     let _ = writeln!(
         s,
-        "checked under the rule (* = a mass between the design points):"
+        "checked under the rule as the PLC applies it, at {n} scan offset{} per point (the landing moves by at most {} between neighbouring offsets; * = a mass between the design points):",
+        if n == 1 { "" } else { "s" },
+        format_quantity(
+            r.checks
+                .iter()
+                .flat_map(|c| std::iter::once(&c.runs).chain(c.realistic.as_ref()))
+                .map(|o| o.largest_gap_m)
+                .fold(0.0, f64::max),
+            Dim::Length
+        )
     );
-    let _ = writeln!(
+    let real = r
+        .checks
+        .iter()
+        .any(|c| c.realistic.is_some() || c.real_failure.is_some());
+    let _ = write!(
         s,
-        "  {:<8} {:>8} {:>10} {:>10} {:>11} {:>10} {:>10} {:>10}",
-        "dir", "mass kg", "speed m/s", "final mm", "error mm", "cycle s", "peak MPa", "real MPa"
+        "  {:<8} {:>8} {:>10} {:>20} {:>8} {:>9}",
+        "dir", "mass kg", "speed m/s", "error mm min..max", "cycle s", "peak MPa"
     );
+    if real {
+        let _ = write!(s, " | {:>20} {:>8} {:>9}", "real: error mm", "cycle s", "peak MPa");
+    }
+    s.push('\n');
+    let range = |o: &control::OffsetRuns| {
+        format!("{:+.4} .. {:+.4}", o.error_min_m * 1e3, o.error_max_m * 1e3)
+    };
     for c in &r.checks {
-        let real = match (&c.realistic_peak_pa, &c.real_failure) {
-            (Some(p), _) => format!("{:.3}", p / 1e6),
-            (None, Some(_)) => "failed".into(),
-            (None, None) => "-".into(),
-        };
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "  {:<8} {:>7.1}{} {:>10.4} {:>10.3} {:>+11.4} {:>10.4} {:>10.3} {:>10}",
+            "  {:<8} {:>7.1}{} {:>10.4} {:>20} {:>8.4} {:>9.3}",
             c.point.direction.name(),
             c.point.mass_kg,
             if c.design_point { " " } else { "*" },
-            c.metrics.switch_off_speed_m_s.abs(),
-            c.metrics.final_position_m * 1e3,
-            c.error_m * 1e3,
-            c.metrics.cycle_time_s,
-            c.metrics.peak_pressure_pa / 1e6,
-            real
+            c.runs.switch_off_speed_m_s,
+            range(&c.runs),
+            c.runs.cycle_time_s,
+            c.runs.peak_pressure_pa / 1e6,
         );
+        if real {
+            match (&c.realistic, &c.real_failure) {
+                (Some(o), _) => {
+                    let _ = write!(
+                        s,
+                        " | {:>20} {:>8.4} {:>9.3}",
+                        range(o),
+                        o.cycle_time_s,
+                        o.peak_pressure_pa / 1e6
+                    );
+                }
+                (None, _) => s.push_str(" | failed"),
+            }
+        }
+        s.push('\n');
         if !spec.uncertain.is_empty() {
             s.pop();
             let _ = writeln!(s, "  {}", corner_label(spec, c.point.corner));
@@ -575,10 +757,33 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
             pt.mass_kg
         );
     }
-    let worst = r.worst_error_m();
+    let uses: Vec<String> = r
+        .limits
+        .uses
+        .iter()
+        .map(|u| format!("{} {:.0} %", u.name, 100.0 * u.used))
+        .collect();
+    let active = active_limits(spec, r);
     let _ = writeln!(
         s,
-        "worst cycle time {}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
+        "limits used: {}; active: {}",
+        uses.join(", "),
+        if active.is_empty() {
+            "none".to_string()
+        } else {
+            active.join(", ")
+        }
+    );
+    let _ = writeln!(s, "switching: {}", switching_text(spec, r));
+    let worst = r.worst_error_m();
+    let real_cycle = r
+        .worst_realistic_cycle_time_s()
+        .map_or(String::new(), |c| {
+            format!(" ({} with realistic physics)", format_fixed(c, Dim::Time))
+        });
+    let _ = writeln!(
+        s,
+        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
         format_fixed(r.worst_cycle_time_s(), Dim::Time),
         worst * 1e3,
         (spec.tolerance_m - worst) * 1e3,

@@ -51,6 +51,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         uncertain: &args.uncertain,
         scenario: &args.scenario,
         rule: RuleKind::ConstantLead,
+        timing: &args.controller,
     })?;
     let r = control_cmd::solve(&problem, &spec)?;
     let text = match args.format {

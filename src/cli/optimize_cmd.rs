@@ -226,6 +226,9 @@ fn check_move_flags(args: &OptimizeArgs) -> Result<(), CliError> {
         ("--target", args.target.is_some()),
         ("--tolerance", args.tolerance.is_some()),
         ("--mass-points", args.mass_points.is_some()),
+        ("--scan-time", args.controller.scan_time.is_some()),
+        ("--io-delay", args.controller.io_delay.is_some()),
+        ("--switch-by", args.controller.switch_by.is_some()),
     ]) {
         Some(flag) => Err(CliError::Usage(format!(
             "{flag} states a move: it is read by --objective cycle-time only"

@@ -1,42 +1,61 @@
-//! Control programs (issue 14): the valve settings and the switch-off rule that stop the rod on
-//! a target, for every load of an envelope, in the least cycle time.
+//! Control programs: the valve settings and the switch-off rule that stop the rod on a target,
+//! for every load of an envelope, in the least cycle time, as a PLC applies them.
 //!
 //! A control program switches the valve on, watches the rod and switches off when the distance
-//! still to go falls to a lead. The lead is the rod's run-out after the falling edge (the
-//! travel while the spool closes plus the braking), which grows with the speed and the mass. The
-//! controller can measure the speed but not the load, so the rule is a table speed → lead
-//! ([`SwitchOffRule`], linear between points, monotone). For one design:
+//! still to go falls to a lead. The lead is the rod's run-out after the decision (the travel
+//! while the I/O delay passes and the spool closes, plus the braking), which grows with the
+//! speed and the mass. The controller can measure the speed but not the load, so the rule is a
+//! table speed → lead ([`SwitchOffRule`], linear between points, monotone).
+//!
+//! **The controller** ([`ControlSpec::timing`], a [`Controller`] without its offset) sees the
+//! rod at scan instants `t_on + offset + k·T` (task period `T`, offset unknown) and the valve
+//! follows its decision `D` later (input filtering plus output delay). With
+//! [`SwitchBy::Scan`] the decision is the first scan at which the rule holds: if the continuous
+//! crossing of the rule is at `t*`, every offset decides in `[t*, t* + T)`, so the landing over
+//! all offsets is that of a continuous trigger delayed by `δ ∈ [D, D + T)`; at a steady approach
+//! the landing grows monotonically with `δ` (by about `|v|·dδ`), so it spreads over `|v|·T`
+//! and its ends are those of `δ = D` and `δ = D + T`. With [`SwitchBy::Compare`] the block
+//! writes the compare position once per move and the hardware switches at the crossing
+//! itself: `δ = D` whatever the offset.
+//!
+//! For one design:
 //!
 //! 1. **Leads.** At each envelope point (a mass and a direction; [`envelope`]) the lead that
-//!    lands exactly on target is found by the fixed point `lead ← lead + s·(x_final − x_target)`
-//!    on position-triggered runs (`s = ±1` by direction); the run-out barely depends on where
-//!    the edge falls, so two or three runs settle it to [`LEAD_SETTLE_FRACTION`] of the
-//!    tolerance.
-//! 2. **Rule.** Per direction, the points are grouped by switch-off speed (points closer than
-//!    [`SPEED_RESOLUTION_M_S`] are one table point: a controller cannot tell them apart) and the
-//!    leads fitted by the minimax isotonic regression `f_i = (max_{j≤i} L_j + min_{j≥i} L_j)/2`,
-//!    the monotone table whose largest error `max |f(v_k) − L_k|` is least. A point's positioning
-//!    error under the rule is `s·(L_k − f(v_k))`.
+//!    lands exactly on target with the centred delay ([`centred_delay_s`]: `D + T/2` by scan,
+//!    `D` by compare) is found by the fixed point `lead ← lead + s·(x_final − x_target)` on
+//!    position-triggered runs (`s = ±1` by direction); the run-out barely depends on where the
+//!    decision falls, so two or three runs settle it to [`LEAD_SETTLE_FRACTION`] of the
+//!    tolerance. When the real-oil check applies ([`real_check`]) every point is landed under
+//!    realistic physics too, and both landings enter the fit: the rule must hold with either.
+//! 2. **Rule.** Per direction, the points are grouped by speed at the decision (points closer
+//!    than [`SPEED_RESOLUTION_M_S`] are one table point: a controller cannot tell them apart)
+//!    and the leads fitted by the minimax isotonic regression
+//!    `f_i = (max_{j≤i} L_j + min_{j≥i} L_j)/2`, the monotone table whose largest error
+//!    `max |f(v_k) − L_k|` is least. A point's positioning error under the rule is
+//!    `s·(L_k − f(v_k)) ± w_k`, `w_k = |v_k|·T/2` by scan ([`scan_spread_m`]), 0 by compare.
 //! 3. **Merit.** Objective: the worst cycle time (rising edge to the stop) over the envelope.
-//!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`, `|error|/(0.9·tolerance) − 1`
-//!    ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the masses between the design points),
-//!    `1 − margin/margin_required` at every point; a run that fails (end of stroke, target
-//!    never reached) violates by [`crate::optimize::FAILED_RUN_VIOLATION`]. The rule itself is
-//!    then simulated at every design point and its peak and final error must meet pmax and the
-//!    tolerance too: it switches off up to the tolerance away from the landing run, and the
-//!    fastest designs lie on the pressure limit, where that moves the peak (by 0.13 % in one
-//!    case we saw, enough to fail the check). Under paper physics the rule is also simulated
-//!    with realistic physics (the optimizer's real-oil check, [`ControlSpec::realistic_check`]):
-//!    its peak must meet pmax as well.
+//!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`,
+//!    `(|error| + w)/(0.9·tolerance) − 1` ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the
+//!    masses between the design points), `1 − margin/margin_required` at every point and
+//!    physics; a run that fails (end of stroke, target never reached) violates by
+//!    [`crate::optimize::FAILED_RUN_VIOLATION`]. The rule itself is then simulated at every
+//!    design point and physics with the centred delay, and its peak and its error (plus `w`)
+//!    must meet pmax and the tolerance too: it decides up to the tolerance away from the
+//!    landing run, and the fastest designs lie on the pressure limit, where that moves the peak.
 //!
 //! The design search ([`search`]) is a multi-start compass search with feasibility rules (each
 //! local search an argmin `Solver`) over the optimizer's design space and bounds
 //! ([`crate::optimize::DesignSpace`]), started from the pressure edge (the optimizer's
 //! baseline bisection, [`crate::optimize::baseline_with`], at several response times), the
 //! centre and a Latin hypercube.
-//! The answer is then checked by simulating the rule itself ([`crate::simulate::simulate_with`])
-//! at the envelope points and at the masses between them; where an in-between mass lands
-//! outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at most).
+//!
+//! **Checks.** The answer is then simulated under the rule as the PLC applies it
+//! ([`crate::simulate::simulate_controlled`]) at the envelope points and at the masses between
+//! them, under each physics, at [`offsets`] scan offsets spread evenly over one period: enough
+//! that the landing moves by at most [`OFFSET_GAP_FRACTION`] of the tolerance from one offset
+//! to the next (measured on the runs and doubled where it is not). Where an in-between mass
+//! lands outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at
+//! most).
 
 pub mod program;
 pub mod rule_file;
@@ -46,7 +65,9 @@ pub mod st;
 use crate::metrics::Metrics;
 use crate::optimize::{Design, DesignSpace, Uncertain, FAILED_RUN_VIOLATION};
 use crate::problem::{Direction, InputError, Physics, Problem};
-use crate::simulate::{simulate, simulate_with, Options, SimError, SwitchOffRule};
+use crate::simulate::{
+    simulate_controlled, Controller, Options, SimError, Simulation, SwitchBy, SwitchOffRule,
+};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -65,6 +86,55 @@ pub const MAX_REFINEMENTS: usize = 3;
 pub const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
 /// Default positioning tolerance, m (±0.5 mm).
 pub const DEFAULT_TOLERANCE_M: f64 = 0.5e-3;
+/// Default PLC task period, s: the fast cyclic task a positioning program runs in (motion
+/// tasks run at 0.25 to 4 ms; a rule proven for one period holds on any shorter one).
+pub const DEFAULT_SCAN_TIME_S: f64 = 1e-3;
+/// The checks' scan offsets are fine enough that the landing moves by at most this fraction
+/// of the tolerance from one offset to the next.
+pub const OFFSET_GAP_FRACTION: f64 = 0.01;
+/// Scan offsets of a check at least (with a scan time).
+pub const MIN_OFFSETS: usize = 8;
+/// Scan offsets of a check at most (a tolerance far below the scan's spread needs more, but is
+/// out of reach by the scan anyway).
+pub const MAX_OFFSETS: usize = 4096;
+/// How far the final position of a run is resolved by the solver at rtol 1e-6, m: the largest
+/// change of the final position from rtol 1e-6 to 1e-10 measured on the control case (17 and
+/// 57 kg, paper and realistic physics: 4.2e-8 m; `tests/control.rs` measures it again).
+/// It scales with rtol.
+pub const FINAL_POSITION_RESOLUTION_M: f64 = 5e-8;
+/// The largest tolerance, as a fraction of the move: at half the move the rod may stop
+/// anywhere in its second half, which is no positioning task.
+pub const MAX_TOLERANCE_MOVE_FRACTION: f64 = 0.5;
+/// A limit used to this fraction or more at the answer is reported as active (the search
+/// keeps the design points within [`DESIGN_TOLERANCE_FRACTION`] of the tolerance).
+pub const ACTIVE_LIMIT_USE: f64 = 0.85;
+
+/// The smallest tolerance allowed at the problem's `rtol`, m: the lead fixed point settles to
+/// [`LEAD_SETTLE_FRACTION`] of the tolerance, which must not be below the solver's resolution
+/// of the final position ([`FINAL_POSITION_RESOLUTION_M`], scaled with rtol, never below its
+/// value at 1e-6).
+pub fn min_tolerance_m(rtol: f64) -> f64 {
+    FINAL_POSITION_RESOLUTION_M * (rtol / 1e-6).max(1.0) / LEAD_SETTLE_FRACTION
+}
+
+/// Check a tolerance against its one allowed range (control and the rule file alike): at least
+/// [`min_tolerance_m`], at most [`MAX_TOLERANCE_MOVE_FRACTION`] of the move. The message.
+pub fn check_tolerance(tolerance_m: f64, move_m: f64, rtol: f64) -> Result<(), String> {
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    let (lo, hi) = (min_tolerance_m(rtol), MAX_TOLERANCE_MOVE_FRACTION * move_m.abs());
+    let range = format!("allowed {} .. {} (half the move)", len(lo), len(hi));
+    if !tolerance_m.is_finite() || tolerance_m > hi || tolerance_m <= 0.0 {
+        return Err(format!("{} is out of range, {range}", len(tolerance_m)));
+    }
+    if tolerance_m < lo {
+        return Err(format!(
+            "{} is below the solver's resolution of the final position ({} at rtol {rtol:e}, a hundredth of the smallest tolerance): {range}",
+            len(tolerance_m),
+            len(lo * LEAD_SETTLE_FRACTION)
+        ));
+    }
+    Ok(())
+}
 
 /// The shape of the switch-off rule.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -100,12 +170,16 @@ pub struct ControlSpec {
     pub rule: RuleKind,
     /// Design evaluations of the search at most.
     pub max_evaluations: usize,
-    /// Under paper physics, the rule's peak with realistic physics (cavitating oil, air, end
-    /// stops) must stay within pmax too at every point, as in `optimize` (its real-oil check).
+    /// Under paper physics, the rule must also land within the tolerance, and its peak stay
+    /// within pmax, with realistic physics (cavitating oil, air, end stops), as in `optimize`
+    /// (its real-oil check).
     pub realistic_check: bool,
     /// Uncertain parameters (`optimize --uncertain`): every point is also checked at every
     /// corner of their box, as in the optimizer's envelope.
     pub uncertain: Vec<Uncertain>,
+    /// The PLC's timing: scan time, I/O delay and how it switches (the offset is not used: the
+    /// checks run over every offset).
+    pub timing: Controller,
 }
 
 fn bad(field: &str, message: String) -> InputError {
@@ -168,12 +242,12 @@ impl ControlSpec {
                 ));
             }
         }
-        if !(self.tolerance_m > 0.0 && self.tolerance_m.is_finite()) {
-            return Err(bad(
-                "tolerance",
-                format!("{} must be > 0", len(self.tolerance_m)),
-            ));
-        }
+        check_tolerance(
+            self.tolerance_m,
+            self.target_m - self.from_m,
+            base.params.rtol,
+        )
+        .map_err(|m| bad("tolerance", m))?;
         if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
             return Err(bad("pmax", "must be > 0".into()));
         }
@@ -184,7 +258,7 @@ impl ControlSpec {
         if self.directions.is_empty() {
             return Err(bad("direction", "needs at least one direction".into()));
         }
-        Ok(())
+        self.timing.validate()
     }
 
     /// The direction of the move `from → target`.
@@ -214,6 +288,56 @@ impl ControlSpec {
             .copied()
             .fold(f64::NEG_INFINITY, f64::max);
         (lo, hi)
+    }
+}
+
+/// The delay from the rule's continuous crossing to the falling edge that the leads are fitted
+/// with, s: the middle of the window `[D, D + T)` by scan (so that the scan's spread is centred
+/// on the target), `D` by compare.
+pub fn centred_delay_s(timing: &Controller) -> f64 {
+    match timing.switch_by {
+        SwitchBy::Scan => timing.io_delay_s + 0.5 * timing.scan_time_s,
+        SwitchBy::Compare => timing.io_delay_s,
+    }
+}
+
+/// Half the spread of the landing over the scan offsets at speed `|v|`, m: `|v|·T/2` by scan,
+/// 0 by compare.
+pub fn scan_spread_m(timing: &Controller, speed_m_s: f64) -> f64 {
+    match timing.switch_by {
+        SwitchBy::Scan => 0.5 * speed_m_s.abs() * timing.scan_time_s,
+        SwitchBy::Compare => 0.0,
+    }
+}
+
+/// The number of scan offsets of a check at speed `|v|`: the landing spreads over `|v|·T` by
+/// scan, so `⌈|v|·T / (OFFSET_GAP_FRACTION·tolerance)⌉ + 1` of them are
+/// [`OFFSET_GAP_FRACTION`] of the tolerance apart; at least [`MIN_OFFSETS`] (compare mode's
+/// landing barely moves with the offset), one without a scan time.
+pub fn offsets(timing: &Controller, speed_m_s: f64, tolerance_m: f64) -> usize {
+    if timing.scan_time_s == 0.0 {
+        return 1;
+    }
+    let spread = 2.0 * scan_spread_m(timing, speed_m_s);
+    let n = (spread / (OFFSET_GAP_FRACTION * tolerance_m)).ceil() + 1.0;
+    (n.min(MAX_OFFSETS as f64) as usize).max(MIN_OFFSETS)
+}
+
+/// The controller at the `i`-th of `n` offsets spread evenly over one scan period.
+pub fn at_offset(timing: &Controller, i: usize, n: usize) -> Controller {
+    Controller {
+        scan_offset_s: timing.scan_time_s * i as f64 / n as f64,
+        ..*timing
+    }
+}
+
+/// The physics every point is landed and checked under: the problem's, and realistic physics
+/// when the real-oil check applies.
+pub fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
+    if real_check(base, spec) {
+        vec![base.physics, Physics::Realistic]
+    } else {
+        vec![base.physics]
     }
 }
 
@@ -311,46 +435,76 @@ pub fn point_problem(base: &Problem, spec: &ControlSpec, design: &Design, at: &P
     p
 }
 
+/// The problem of one envelope point under `physics`.
+pub fn point_problem_under(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    at: &Point,
+    physics: Physics,
+) -> Problem {
+    let mut p = point_problem(base, spec, design, at);
+    if physics != p.physics {
+        p.apply_physics(physics);
+    }
+    p
+}
+
 /// The lead that lands one envelope point on target, and the run that does.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Landing {
     pub point: Point,
-    /// |v| at the falling edge, m/s.
+    /// The physics it was landed under.
+    pub physics: Physics,
+    /// |v| at the decision (what the controller measures), m/s.
     pub speed_m_s: f64,
-    /// Switch-off lead that lands on target, m.
+    /// Switch-off lead that lands on target, m: the distance from the decision to rest.
     pub lead_m: f64,
     pub metrics: Metrics,
 }
 
 /// Find the landing lead of `p` (a [`point_problem`]) on `target_m` by the fixed point of the
-/// module docs; every simulation run is counted in `runs`.
+/// module docs, the valve switching `delay_s` after the crossing; every simulation run is
+/// counted in `runs`.
 pub fn land(
     p: &Problem,
     target_m: f64,
     tolerance_m: f64,
+    delay_s: f64,
     runs: &AtomicUsize,
 ) -> Result<Landing, SimError> {
     let s = sense(p.direction);
+    let controller = Controller::delayed(delay_s);
     let mut lead = 0.0;
     let mut q = p.clone();
-    let mut last: Option<Metrics> = None;
+    let mut last: Option<Simulation> = None;
     for _ in 0..LEAD_ITERATIONS {
         q.params.switch_off_position = Some(target_m - s * lead);
         runs.fetch_add(1, Ordering::Relaxed);
-        let m = simulate(&q, &Options::default())?.metrics;
-        let error = m.final_position_m - target_m;
-        last = Some(m);
+        let sim = simulate_controlled(&q, &Options::default(), None, &controller)?;
+        let error = sim.metrics.final_position_m - target_m;
+        last = Some(sim);
         if error.abs() <= LEAD_SETTLE_FRACTION * tolerance_m {
             break;
         }
         lead += s * error;
     }
-    let metrics = last.expect("LEAD_ITERATIONS > 0");
+    let sim = last.expect("LEAD_ITERATIONS > 0");
+    let metrics = sim.metrics;
+    // A triggered run always fired; the edge is the decision without a delay.
+    let (x_fire, v_fire) = sim.fired.map_or(
+        (
+            metrics.final_position_m - metrics.stopping_distance_m,
+            metrics.switch_off_speed_m_s,
+        ),
+        |f| (f.position_m, f.velocity_m_s),
+    );
     Ok(Landing {
         point: Point::nominal(p.params.mass, p.direction),
-        speed_m_s: metrics.switch_off_speed_m_s.abs(),
-        // The run-out of the run kept (from its falling edge to rest): the lead that lands it.
-        lead_m: s * metrics.stopping_distance_m,
+        physics: p.physics,
+        speed_m_s: v_fire.abs(),
+        // The run-out of the run kept (from its decision to rest): the lead that lands it.
+        lead_m: s * (metrics.final_position_m - x_fire),
         metrics,
     })
 }
@@ -402,12 +556,16 @@ pub fn fit_rule(target_m: f64, landings: &[(f64, f64)], kind: RuleKind) -> Switc
     }
 }
 
-/// One envelope point of an evaluated design: its landing and its error under the rule.
+/// One envelope point of an evaluated design under one physics: its landing and its error
+/// under the rule.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PointResult {
     pub landing: Landing,
-    /// Final position − target under the rule (predicted from the landing lead), m.
+    /// Final position − target under the rule at the centred delay (predicted from the
+    /// landing lead), m.
     pub error_m: f64,
+    /// Half the landing's spread over the scan offsets, m ([`scan_spread_m`]).
+    pub spread_m: f64,
 }
 
 /// A design evaluated over the envelope.
@@ -416,10 +574,12 @@ pub struct Evaluated {
     pub design: Design,
     /// One rule per direction of the envelope.
     pub rules: Vec<(Direction, SwitchOffRule)>,
+    /// Every point under every physics ([`physics_sets`]).
     pub points: Vec<PointResult>,
     /// Why a point failed, if one did.
     pub failure: Option<(Point, SimError)>,
-    /// Worst cycle time over the envelope, s (∞ when a point failed).
+    /// Worst cycle time over the envelope under the problem's physics, s (∞ when a point
+    /// failed).
     pub worst_cycle_time_s: f64,
     /// Normalised violation of the limits (0: feasible).
     pub violation: f64,
@@ -432,11 +592,27 @@ impl Evaluated {
         self.violation == 0.0
     }
 
-    /// Largest |error| over the envelope, m.
+    /// Largest |error| + spread over the envelope, m.
     pub fn worst_error_m(&self) -> f64 {
         self.points
             .iter()
+            .map(|p| p.error_m.abs() + p.spread_m)
+            .fold(0.0, f64::max)
+    }
+
+    /// Largest |error| of the rule's fit alone (without the scan's spread), m.
+    pub fn worst_fit_error_m(&self) -> f64 {
+        self.points
+            .iter()
             .map(|p| p.error_m.abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Highest speed at a decision over the envelope, m/s.
+    pub fn top_speed_m_s(&self) -> f64 {
+        self.points
+            .iter()
+            .map(|p| p.landing.speed_m_s)
             .fold(0.0, f64::max)
     }
 
@@ -446,47 +622,49 @@ impl Evaluated {
     }
 }
 
-/// Land every envelope point of `design`, fit the rules, and measure objective and limits.
+/// Land every envelope point of `design` under every physics, fit the rules, and measure
+/// objective and limits.
 pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
-    let points = envelope(spec);
+    let mut points = Vec::new();
+    for physics in physics_sets(base, spec) {
+        points.extend(envelope(spec).into_iter().map(|pt| (pt, physics)));
+    }
     let count = AtomicUsize::new(0);
+    let delay = centred_delay_s(&spec.timing);
     let runs: Vec<Result<Landing, SimError>> = points
         .par_iter()
-        .map(|pt| {
-            let p = point_problem(base, spec, design, pt);
+        .map(|(pt, physics)| {
+            let p = point_problem_under(base, spec, design, pt, *physics);
             let (_, target) = spec.move_of(pt.direction);
-            land(&p, target, spec.tolerance_m, &count).map(|l| Landing { point: *pt, ..l })
+            land(&p, target, spec.tolerance_m, delay, &count).map(|l| Landing { point: *pt, ..l })
         })
         .collect();
     let mut e = assess(spec, design, &points, runs, count.load(Ordering::Relaxed));
     if e.failure.is_none() {
-        let rule_runs: Vec<(Result<Metrics, SimError>, Option<RealPeak>)> = e
+        // The rule itself at every point, centred as the landings.
+        let rule_runs: Vec<Result<Metrics, SimError>> = e
             .points
             .par_iter()
             .map(|r| {
-                let at = r.landing.point;
-                let rule = e.rule(at.direction).expect("a rule per landed direction");
-                count.fetch_add(1 + usize::from(real_check(base, spec)), Ordering::Relaxed);
-                (
-                    check_point(base, spec, design, rule, &at),
-                    real_peak(base, spec, design, rule, &at),
-                )
+                let l = &r.landing;
+                count.fetch_add(1, Ordering::Relaxed);
+                let rule = e
+                    .rule(l.point.direction)
+                    .ok_or_else(|| no_rule(l.point.direction))?;
+                let p = point_problem_under(base, spec, design, &l.point, l.physics);
+                let c = Controller::delayed(delay);
+                Ok(simulate_controlled(&p, &Options::default(), Some(rule), &c)?.metrics)
             })
             .collect();
-        for (r, (run, real)) in e.points.iter().zip(rule_runs) {
+        for (r, run) in e.points.iter().zip(rule_runs) {
             e.violation += match run {
                 Ok(m) => {
                     let (_, target) = spec.move_of(r.landing.point.direction);
-                    let error = (m.final_position_m - target).abs();
+                    let error = (m.final_position_m - target).abs() + r.spread_m;
                     (m.peak_pressure_pa / spec.pmax_pa - 1.0).max(0.0)
                         + (error / spec.tolerance_m - 1.0).max(0.0)
                 }
                 Err(_) => FAILED_RUN_VIOLATION,
-            };
-            e.violation += match real {
-                Some(Ok(peak)) => (peak / spec.pmax_pa - 1.0).max(0.0),
-                Some(Err(_)) => FAILED_RUN_VIOLATION,
-                None => 0.0,
             };
         }
         e.simulations = count.into_inner();
@@ -494,17 +672,25 @@ pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluate
     e
 }
 
+/// A direction without a table (none of its points landed): a failed run, not a panic.
+fn no_rule(direction: Direction) -> SimError {
+    SimError::Input(bad(
+        "direction",
+        format!("no point of {} landed: no table", direction.name()),
+    ))
+}
+
 /// Fit the rules to the landings and score them (steps 2 and 3 of the module docs).
 fn assess(
     spec: &ControlSpec,
     design: &Design,
-    points: &[Point],
+    points: &[(Point, Physics)],
     runs: Vec<Result<Landing, SimError>>,
     simulations: usize,
 ) -> Evaluated {
     let mut landings = Vec::new();
     let mut failure = None;
-    for (pt, r) in points.iter().zip(runs) {
+    for ((pt, _), r) in points.iter().zip(runs) {
         match r {
             Ok(l) => landings.push(l),
             Err(e) => {
@@ -532,27 +718,30 @@ fn assess(
     };
     let mut results = Vec::with_capacity(landings.len());
     let mut worst = 0.0f64;
+    let first_physics = points.first().map(|p| p.1);
     for l in landings {
-        let rule = &rules
-            .iter()
-            .find(|r| r.0 == l.point.direction)
-            .expect("a rule per landed direction")
-            .1;
-        let error_m = sense(l.point.direction) * (l.lead_m - rule.lead(l.speed_m_s));
+        let Some(rule) = rules.iter().find(|r| r.0 == l.point.direction) else {
+            continue;
+        };
+        let error_m = sense(l.point.direction) * (l.lead_m - rule.1.lead(l.speed_m_s));
+        let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
         let m = &l.metrics;
         let g = [
             m.peak_pressure_pa / spec.pmax_pa - 1.0,
-            error_m.abs() / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
+            (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
             1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
         ];
         violation += g.iter().map(|g| g.max(0.0)).sum::<f64>();
         if m.end_contact_time_s.is_some() {
             violation += FAILED_RUN_VIOLATION;
         }
-        worst = worst.max(m.cycle_time_s);
+        if Some(l.physics) == first_physics {
+            worst = worst.max(m.cycle_time_s);
+        }
         results.push(PointResult {
             landing: l,
             error_m,
+            spread_m,
         });
     }
     Evaluated {
@@ -570,58 +759,144 @@ fn assess(
     }
 }
 
-/// A point simulated under the rule itself.
+/// The runs of one point under one physics at every scan offset of a check.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OffsetRuns {
+    pub physics: Physics,
+    /// Scan offsets run (evenly over one period).
+    pub offsets: usize,
+    /// Smallest and largest final position − target over the offsets, m.
+    pub error_min_m: f64,
+    pub error_max_m: f64,
+    /// Largest step of the landing between neighbouring offsets (by delay), m: the worst case
+    /// over every offset lies at most this beyond the ones run.
+    pub largest_gap_m: f64,
+    /// Highest peak, longest cycle time, highest speed at the decision over the offsets.
+    pub peak_pressure_pa: f64,
+    pub cycle_time_s: f64,
+    pub switch_off_speed_m_s: f64,
+    /// The run with the largest |error|.
+    pub worst: Metrics,
+    /// Final position − target at each offset, in the order run (offset `i·T/n`), m.
+    pub errors_m: Vec<f64>,
+}
+
+impl OffsetRuns {
+    /// The error of the largest magnitude (signed), m.
+    pub fn worst_error_m(&self) -> f64 {
+        if self.error_max_m.abs() >= self.error_min_m.abs() {
+            self.error_max_m
+        } else {
+            self.error_min_m
+        }
+    }
+}
+
+/// Simulate `rule` at `n` scan offsets of `problem` (the point's move and physics); the runs'
+/// summary, or the first failure.
+pub fn run_offsets(
+    problem: &Problem,
+    rule: &SwitchOffRule,
+    timing: &Controller,
+    n: usize,
+) -> Result<OffsetRuns, SimError> {
+    let runs: Vec<Metrics> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let c = at_offset(timing, i, n);
+            Ok(simulate_controlled(problem, &Options::default(), Some(rule), &c)?.metrics)
+        })
+        .collect::<Result<_, SimError>>()?;
+    let errors: Vec<f64> = runs
+        .iter()
+        .map(|m| m.final_position_m - rule.target_m)
+        .collect();
+    let mut sorted = errors.clone();
+    sorted.sort_by(f64::total_cmp);
+    let gap = sorted.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    let worst = runs
+        .iter()
+        .zip(&errors)
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|(m, _)| *m)
+        .ok_or_else(|| no_rule(problem.direction))?;
+    let max = |f: fn(&Metrics) -> f64| runs.iter().map(f).fold(0.0, f64::max);
+    Ok(OffsetRuns {
+        physics: problem.physics,
+        offsets: n,
+        error_min_m: sorted[0],
+        error_max_m: sorted[n - 1],
+        largest_gap_m: gap,
+        peak_pressure_pa: max(|m| m.peak_pressure_pa),
+        cycle_time_s: max(|m| m.cycle_time_s),
+        switch_off_speed_m_s: max(|m| m.switch_off_speed_m_s.abs()),
+        worst,
+        errors_m: errors,
+    })
+}
+
+/// [`run_offsets`] with the count doubled (twice at most) while neighbouring offsets' landings
+/// are more than [`OFFSET_GAP_FRACTION`] of the tolerance apart.
+pub fn run_offsets_fine(
+    problem: &Problem,
+    rule: &SwitchOffRule,
+    timing: &Controller,
+    n: usize,
+    tolerance_m: f64,
+    runs: &AtomicUsize,
+) -> Result<OffsetRuns, SimError> {
+    let mut n = n;
+    for _ in 0..2 {
+        runs.fetch_add(n, Ordering::Relaxed);
+        let r = run_offsets(problem, rule, timing, n)?;
+        if r.largest_gap_m <= OFFSET_GAP_FRACTION * tolerance_m || n >= MAX_OFFSETS {
+            return Ok(r);
+        }
+        n = (2 * n).min(MAX_OFFSETS);
+    }
+    runs.fetch_add(n, Ordering::Relaxed);
+    run_offsets(problem, rule, timing, n)
+}
+
+/// A point simulated under the rule as the PLC applies it, at every scan offset.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Check {
     pub point: Point,
     /// Whether the point is one the design was searched on (else a mass between them).
     pub design_point: bool,
+    /// The run with the largest |error| under the problem's physics.
     pub metrics: Metrics,
-    /// Final position − target, m.
+    /// Its final position − target, m.
     pub error_m: f64,
-    /// Peak pressure of the same run with realistic physics, Pa (the real-oil check; `None`
-    /// when it is off or the run failed: see `real_failure`).
-    pub realistic_peak_pa: Option<f64>,
-    /// Why the realistic run failed, if it did.
+    /// The runs under the problem's physics.
+    pub runs: OffsetRuns,
+    /// The same runs with realistic physics (the real-oil check; `None` when it is off or the
+    /// runs failed: see `real_failure`).
+    pub realistic: Option<OffsetRuns>,
+    /// Why the realistic runs failed, if they did.
     #[serde(skip)]
     pub real_failure: Option<SimError>,
 }
 
-/// The peak of a realistic-physics run and why it could not be had.
-pub type RealPeak = Result<f64, SimError>;
+impl Check {
+    /// The highest peak with realistic physics, Pa.
+    pub fn realistic_peak_pa(&self) -> Option<f64> {
+        self.realistic.as_ref().map(|r| r.peak_pressure_pa)
+    }
+
+    /// The largest |error| under either physics, m.
+    pub fn worst_error_m(&self) -> f64 {
+        let real = self
+            .realistic
+            .as_ref()
+            .map_or(0.0, |r| r.worst_error_m().abs());
+        self.error_m.abs().max(real)
+    }
+}
 
 /// Whether the real-oil check applies: asked for, and the problem's physics is the paper's.
 pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
     spec.realistic_check && base.physics == Physics::Paper
-}
-
-/// The peak of `design` under `rule` at `at` with realistic physics, when the check applies.
-pub fn real_peak(
-    base: &Problem,
-    spec: &ControlSpec,
-    design: &Design,
-    rule: &SwitchOffRule,
-    at: &Point,
-) -> Option<RealPeak> {
-    real_check(base, spec).then(|| {
-        let mut p = point_problem(base, spec, design, at);
-        p.apply_physics(Physics::Realistic);
-        Ok(simulate_with(&p, &Options::default(), Some(rule))?
-            .metrics
-            .peak_pressure_pa)
-    })
-}
-
-/// Simulate `design` under `rule` at one point of the move in `rule`'s direction.
-pub fn check_point(
-    base: &Problem,
-    spec: &ControlSpec,
-    design: &Design,
-    rule: &SwitchOffRule,
-    at: &Point,
-) -> Result<Metrics, SimError> {
-    let p = point_problem(base, spec, design, at);
-    Ok(simulate_with(&p, &Options::default(), Some(rule))?.metrics)
 }
 
 /// The answer of `control`.
@@ -641,23 +916,38 @@ pub struct ControlResult {
     pub simulations: usize,
     /// Peak and tolerance met at every check, and the search's design feasible.
     pub feasible: bool,
+    /// How much of each limit the answer uses, and what would change it.
+    pub limits: Limits,
 }
 
 impl ControlResult {
-    /// Largest |error| over the checks, m.
+    /// Largest |error| over the checks and physics, m.
     pub fn worst_error_m(&self) -> f64 {
         self.checks
             .iter()
-            .map(|c| c.error_m.abs())
+            .map(Check::worst_error_m)
             .fold(0.0, f64::max)
     }
 
-    /// Worst cycle time over the checks, s.
+    /// Worst cycle time over the checks under the problem's physics, s.
     pub fn worst_cycle_time_s(&self) -> f64 {
         self.checks
             .iter()
-            .map(|c| c.metrics.cycle_time_s)
+            .map(|c| c.runs.cycle_time_s)
             .fold(0.0, f64::max)
+    }
+
+    /// Worst cycle time over the checks with realistic physics, s (`None` without the check).
+    pub fn worst_realistic_cycle_time_s(&self) -> Option<f64> {
+        self.checks
+            .iter()
+            .filter_map(|c| c.realistic.as_ref().map(|r| r.cycle_time_s))
+            .reduce(f64::max)
+    }
+
+    /// Scan offsets per check (the largest count run).
+    pub fn offsets(&self) -> usize {
+        self.checks.iter().map(|c| c.runs.offsets).max().unwrap_or(0)
     }
 }
 
@@ -666,6 +956,40 @@ pub fn between(masses: &[f64]) -> Vec<f64> {
     let mut m = masses.to_vec();
     m.sort_by(f64::total_cmp);
     m.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
+}
+
+/// Check the rules of `best` at one point: every scan offset under each physics.
+fn check_at(
+    base: &Problem,
+    spec: &ControlSpec,
+    best: &Evaluated,
+    pt: Point,
+    design_point: bool,
+    n: usize,
+    count: &AtomicUsize,
+) -> Result<Check, SimError> {
+    let rule = best.rule(pt.direction).ok_or_else(|| no_rule(pt.direction))?;
+    let mut physics = physics_sets(base, spec).into_iter();
+    let first = physics.next().unwrap_or(base.physics);
+    let under = |ph: Physics| {
+        let p = point_problem_under(base, spec, &best.design, &pt, ph);
+        run_offsets_fine(&p, rule, &spec.timing, n, spec.tolerance_m, count)
+    };
+    let runs = under(first)?;
+    let (realistic, real_failure) = match physics.next().map(under) {
+        Some(Ok(r)) => (Some(r), None),
+        Some(Err(e)) => (None, Some(e)),
+        None => (None, None),
+    };
+    Ok(Check {
+        point: pt,
+        design_point,
+        metrics: runs.worst,
+        error_m: runs.worst_error_m(),
+        runs,
+        realistic,
+        real_failure,
+    })
 }
 
 /// Check `best`'s rules at the envelope and in between; refine the tables where an in-between
@@ -678,47 +1002,27 @@ pub fn verify(
     let mids = between(&spec.masses_kg);
     let count = AtomicUsize::new(0);
     let mut extra: Vec<Landing> = Vec::new();
+    let delay = centred_delay_s(&spec.timing);
     for round in 0..=MAX_REFINEMENTS {
+        let n = offsets(&spec.timing, best.top_speed_m_s(), spec.tolerance_m);
         let mut at: Vec<(Point, bool)> = envelope(spec).into_iter().map(|p| (p, true)).collect();
         at.extend(at_masses(spec, &mids).into_iter().map(|p| (p, false)));
-        type Run = (Point, bool, Result<Metrics, SimError>, Option<RealPeak>);
-        let runs: Vec<Run> = at
+        let runs: Vec<(Point, Result<Check, SimError>)> = at
             .par_iter()
             .map(|&(pt, design_point)| {
-                let rule = best.rule(pt.direction).expect("a rule per direction");
-                count.fetch_add(1 + usize::from(real_check(base, spec)), Ordering::Relaxed);
-                (
-                    pt,
-                    design_point,
-                    check_point(base, spec, &best.design, rule, &pt),
-                    real_peak(base, spec, &best.design, rule, &pt),
-                )
+                (pt, check_at(base, spec, best, pt, design_point, n, &count))
             })
             .collect();
         let mut checks = Vec::new();
         let mut failures = Vec::new();
         let mut outside = Vec::new();
-        for (pt, design_point, r, real) in runs {
-            let (realistic_peak_pa, real_failure) = match real {
-                Some(Ok(p)) => (Some(p), None),
-                Some(Err(e)) => (None, Some(e)),
-                None => (None, None),
-            };
+        for (pt, r) in runs {
             match r {
-                Ok(m) => {
-                    let (_, target) = spec.move_of(pt.direction);
-                    let error_m = m.final_position_m - target;
-                    if !design_point && error_m.abs() > spec.tolerance_m {
+                Ok(c) => {
+                    if !c.design_point && c.worst_error_m() > spec.tolerance_m {
                         outside.push(pt);
                     }
-                    checks.push(Check {
-                        point: pt,
-                        design_point,
-                        metrics: m,
-                        error_m,
-                        realistic_peak_pa,
-                        real_failure,
-                    });
+                    checks.push(c);
                 }
                 Err(e) => failures.push((pt, e)),
             }
@@ -726,19 +1030,25 @@ pub fn verify(
         if outside.is_empty() || round == MAX_REFINEMENTS || spec.rule == RuleKind::ConstantLead {
             return (checks, failures, count.load(Ordering::Relaxed));
         }
-        // Their own landings become table points.
+        // Their own landings (under each physics) become table points.
         for pt in outside {
-            let p = point_problem(base, spec, &best.design, &pt);
-            let (_, target) = spec.move_of(pt.direction);
-            if let Ok(l) = land(&p, target, spec.tolerance_m, &count) {
-                extra.push(Landing { point: pt, ..l });
+            for physics in physics_sets(base, spec) {
+                let p = point_problem_under(base, spec, &best.design, &pt, physics);
+                let (_, target) = spec.move_of(pt.direction);
+                if let Ok(l) = land(&p, target, spec.tolerance_m, delay, &count) {
+                    extra.push(Landing { point: pt, ..l });
+                }
             }
         }
         let mut runs: Vec<Result<Landing, SimError>> =
             best.points.iter().map(|p| Ok(p.landing.clone())).collect();
-        let mut points: Vec<Point> = best.points.iter().map(|p| p.landing.point).collect();
+        let mut points: Vec<(Point, Physics)> = best
+            .points
+            .iter()
+            .map(|p| (p.landing.point, p.landing.physics))
+            .collect();
         for l in &extra {
-            points.push(l.point);
+            points.push((l.point, l.physics));
             runs.push(Ok(l.clone()));
         }
         let searched = best.simulations;
@@ -751,16 +1061,96 @@ pub fn verify(
 /// the tolerance?
 pub fn constant_lead_enough(spec: &ControlSpec, e: &Evaluated) -> bool {
     spec.directions.iter().all(|&d| {
-        let leads: Vec<f64> = e
+        let leads: Vec<(f64, f64)> = e
             .points
             .iter()
             .filter(|p| p.landing.point.direction == d)
-            .map(|p| p.landing.lead_m)
+            .map(|p| (p.landing.lead_m, p.spread_m))
             .collect();
-        let lo = leads.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = leads.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        leads.is_empty() || 0.5 * (hi - lo) <= spec.tolerance_m
+        let lo = leads.iter().map(|l| l.0).fold(f64::INFINITY, f64::min);
+        let hi = leads.iter().map(|l| l.0).fold(f64::NEG_INFINITY, f64::max);
+        let spread = leads.iter().map(|l| l.1).fold(0.0, f64::max);
+        leads.is_empty() || 0.5 * (hi - lo) + spread <= spec.tolerance_m
     })
+}
+
+/// One limit of the answer and how much of it is used.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LimitUse {
+    /// `tolerance`, `pmax`, `real-oil peak`, `real-oil landing`, `stroke margin`.
+    pub name: &'static str,
+    /// Fraction of the limit used at the worst point (1: on it).
+    pub used: f64,
+    pub active: bool,
+}
+
+/// How far the answer is from each limit, and the advice on the scan: what the scan costs of
+/// the tolerance, the largest scan time that would do at the answer's speed, the tolerance the
+/// scan needs, and whether compare switching is needed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Limits {
+    pub uses: Vec<LimitUse>,
+    /// Half the scan's spread at the answer's top speed, m (0 by compare or without a scan).
+    pub scan_spread_m: f64,
+    /// The rule's own largest error (the fit, without the scan's spread), m.
+    pub fit_error_m: f64,
+    /// The answer's top speed at a decision, m/s.
+    pub speed_m_s: f64,
+    /// The longest scan time with which scan switching lands this design within the
+    /// tolerance, s (`None` when even the ideal controller does not: the fit alone is too
+    /// coarse).
+    pub largest_scan_time_s: Option<f64>,
+    /// The tolerance scan switching needs at this scan time for this design, m.
+    pub tolerance_needed_m: f64,
+    /// Scan switching suffices at this scan time and tolerance (else `--switch-by compare`,
+    /// a shorter task or a looser tolerance is needed).
+    pub scan_suffices: bool,
+}
+
+/// The limits of the answer (see [`Limits`]).
+pub fn limits(spec: &ControlSpec, best: &Evaluated, checks: &[Check], real: bool) -> Limits {
+    let worst = |f: &dyn Fn(&Check) -> f64| checks.iter().map(f).fold(0.0, f64::max);
+    let tol_use = worst(&|c| c.error_m.abs()) / spec.tolerance_m;
+    let pmax_use = worst(&|c| c.runs.peak_pressure_pa) / spec.pmax_pa;
+    let margin_use = worst(&|c| {
+        spec.stroke_margin_m / c.runs.worst.stroke_margin_m.max(1e-12)
+    });
+    let mut uses = vec![
+        ("tolerance", tol_use),
+        ("pmax", pmax_use),
+        ("stroke margin", margin_use),
+    ];
+    if real {
+        let peak = worst(&|c| c.realistic_peak_pa().unwrap_or(f64::INFINITY)) / spec.pmax_pa;
+        let land = worst(&|c| {
+            c.realistic
+                .as_ref()
+                .map_or(f64::INFINITY, |r| r.worst_error_m().abs())
+        }) / spec.tolerance_m;
+        uses.push(("real-oil peak", peak));
+        uses.push(("real-oil landing", land));
+    }
+    let speed = best.top_speed_m_s();
+    let fit = best.worst_fit_error_m();
+    let t = &spec.timing;
+    let spread = scan_spread_m(t, speed);
+    let room = spec.tolerance_m - fit;
+    Limits {
+        uses: uses
+            .into_iter()
+            .map(|(name, used)| LimitUse {
+                name,
+                used,
+                active: used >= ACTIVE_LIMIT_USE,
+            })
+            .collect(),
+        scan_spread_m: spread,
+        fit_error_m: fit,
+        speed_m_s: speed,
+        largest_scan_time_s: (room > 0.0 && speed > 0.0).then(|| 2.0 * room / speed),
+        tolerance_needed_m: fit + 0.5 * speed * t.scan_time_s,
+        scan_suffices: fit + 0.5 * speed * t.scan_time_s <= spec.tolerance_m,
+    }
 }
 
 /// Why `control` could not run.
@@ -772,20 +1162,79 @@ pub enum ControlError {
     Search(String),
 }
 
+/// The shortest move a rule can land at any design of the space, m: a rule's lead at rest must
+/// be shorter than the move (else it switches off before the rod moves), and no lead is shorter
+/// than the run-out of the smallest pulse a rule can give (the decision as soon as the rod has
+/// moved, the valve `D` later) at the designs that move the least (opening and throttles at
+/// their lower bounds, the response time at either bound). The largest over the envelope.
+pub fn shortest_move_m(base: &Problem, spec: &ControlSpec) -> f64 {
+    use crate::optimize::Var;
+    let soonest = Controller::delayed(spec.timing.io_delay_s);
+    let mut designs = Vec::new();
+    let rt = spec.space.bounds(Var::ResponseTime);
+    for rt in rt.map_or(vec![None], |(lo, hi)| vec![Some(lo), Some(hi)]) {
+        let mut d = Design::of(base);
+        for &(var, lo, _) in &spec.space.vars {
+            if var != Var::ResponseTime {
+                d.set(var, lo);
+            }
+        }
+        if let Some(rt) = rt {
+            d.set(Var::ResponseTime, rt);
+        }
+        designs.push(d);
+    }
+    let travel = |d: &Design| -> f64 {
+        envelope(spec)
+            .iter()
+            .map(|pt| {
+                let mut p = point_problem(base, spec, d, pt);
+                let s = sense(pt.direction);
+                let x0 = p.initial_position();
+                // The decision at the first micrometre of travel.
+                p.params.switch_off_position = Some(x0 + s * 1e-6);
+                simulate_controlled(&p, &Options::default(), None, &soonest)
+                    .map_or(f64::INFINITY, |r| s * (r.metrics.final_position_m - x0))
+            })
+            .fold(0.0, f64::max)
+    };
+    let least = designs
+        .par_iter()
+        .map(travel)
+        .reduce(|| f64::INFINITY, f64::min);
+    least
+}
+
 /// Design the valve settings and the switch-off rule (module docs).
 pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
     base.validate()?;
     spec.validate(base)?;
+    let shortest = shortest_move_m(base, spec);
+    let distance = (spec.target_m - spec.from_m).abs();
+    if distance < shortest {
+        let len = |x: f64| format_quantity(x, Dim::Length);
+        return Err(bad(
+            "target",
+            format!(
+                "the move of {} is shorter than a rule can land: even switched off as soon as the rod moves, at the least-moving designs of the space, the rod travels {}, and a rule's lead must be shorter than the move; the shortest move that can work is {}",
+                len(distance),
+                len(shortest),
+                len(shortest)
+            ),
+        )
+        .into());
+    }
     let (mut best, evaluations, searched) = search::run(base, spec)?;
     let (checks, check_failures, checked) = verify(base, spec, &mut best);
     let real = real_check(base, spec);
     let within = checks.iter().all(|c| {
-        c.error_m.abs() <= spec.tolerance_m
-            && c.metrics.peak_pressure_pa <= spec.pmax_pa
-            && (!real || c.realistic_peak_pa.is_some_and(|p| p <= spec.pmax_pa))
+        c.worst_error_m() <= spec.tolerance_m
+            && c.runs.peak_pressure_pa <= spec.pmax_pa
+            && (!real || c.realistic_peak_pa().is_some_and(|p| p <= spec.pmax_pa))
     });
     let constant_lead_enough = constant_lead_enough(spec, &best);
-    let feasible = best.feasible() && within && check_failures.is_empty();
+    let feasible = best.feasible() && within && check_failures.is_empty() && !checks.is_empty();
+    let limits = limits(spec, &best, &checks, real);
     Ok(ControlResult {
         best,
         checks,
@@ -794,6 +1243,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         evaluations,
         simulations: searched + checked,
         feasible,
+        limits,
     })
 }
 
@@ -839,6 +1289,7 @@ mod tests {
             max_evaluations: 10,
             realistic_check: true,
             uncertain: vec![],
+            timing: Controller::IDEAL,
         };
         assert_eq!(spec.move_of(Direction::Extend), (0.1, 0.6));
         assert_eq!(spec.move_of(Direction::Retract), (0.6, 0.1));

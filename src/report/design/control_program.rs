@@ -209,7 +209,7 @@ fn points_section(i: &ProgramInput) -> Section {
                 fmt_distance(c.error_m),
                 fmt_time(c.metrics.cycle_time_s),
                 fmt_pressure(c.metrics.peak_pressure_pa),
-                c.realistic_peak_pa
+                c.realistic_peak_pa()
                     .map_or_else(|| "not checked".into(), fmt_pressure),
             ]
         })
