@@ -79,6 +79,12 @@ pub const SPEED_RESOLUTION_M_S: f64 = 0.005;
 pub const LEAD_SETTLE_FRACTION: f64 = 0.01;
 /// Fixed-point iterations of the lead at most.
 pub const LEAD_ITERATIONS: usize = 8;
+/// Landing runs per point in the search: one, the run switched at the target. At a steady
+/// approach the run-out does not depend on where the decision falls, so its run-out is the
+/// lead; the rule's own run at every point (which decides near the right place) measures the
+/// error that remains, and the answer is landed again with the full fixed point
+/// ([`LEAD_ITERATIONS`]) before its checks.
+pub const SEARCH_LEAD_ITERATIONS: usize = 1;
 /// Rounds of table refinement at in-between masses at most.
 pub const MAX_REFINEMENTS: usize = 3;
 /// The search lands the design points within this fraction of the tolerance, so that the
@@ -464,13 +470,15 @@ pub struct Landing {
 }
 
 /// Find the landing lead of `p` (a [`point_problem`]) on `target_m` by the fixed point of the
-/// module docs, the valve switching `delay_s` after the crossing; every simulation run is
-/// counted in `runs`.
+/// module docs (`iterations` runs at most), the valve switching `delay_s` after the crossing;
+/// every simulation run is counted in `runs`. With one iteration the lead is the run-out of the
+/// run switched at the target itself ([`SEARCH_LEAD_ITERATIONS`]).
 pub fn land(
     p: &Problem,
     target_m: f64,
     tolerance_m: f64,
     delay_s: f64,
+    iterations: usize,
     runs: &AtomicUsize,
 ) -> Result<Landing, SimError> {
     let s = sense(p.direction);
@@ -478,7 +486,7 @@ pub fn land(
     let mut lead = 0.0;
     let mut q = p.clone();
     let mut last: Option<Simulation> = None;
-    for _ in 0..LEAD_ITERATIONS {
+    for _ in 0..iterations.max(1) {
         q.params.switch_off_position = Some(target_m - s * lead);
         runs.fetch_add(1, Ordering::Relaxed);
         let sim = simulate_controlled(&q, &Options::default(), None, &controller)?;
@@ -556,13 +564,14 @@ pub fn fit_rule(target_m: f64, landings: &[(f64, f64)], kind: RuleKind) -> Switc
     }
 }
 
-/// One envelope point of an evaluated design under one physics: its landing and its error
-/// under the rule.
+/// One envelope point of an evaluated design under one physics: its landing and the rule's
+/// own run there.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PointResult {
     pub landing: Landing,
-    /// Final position − target under the rule at the centred delay (predicted from the
-    /// landing lead), m.
+    /// The rule's run at the centred delay (module docs, step 3).
+    pub metrics: Metrics,
+    /// Its final position − target, m.
     pub error_m: f64,
     /// Half the landing's spread over the scan offsets, m ([`scan_spread_m`]).
     pub spread_m: f64,
@@ -600,7 +609,7 @@ impl Evaluated {
             .fold(0.0, f64::max)
     }
 
-    /// Largest |error| of the rule's fit alone (without the scan's spread), m.
+    /// Largest |error| of the rule at the centred delay (without the scan's spread), m.
     pub fn worst_fit_error_m(&self) -> f64 {
         self.points
             .iter()
@@ -622,54 +631,51 @@ impl Evaluated {
     }
 }
 
-/// Land every envelope point of `design` under every physics, fit the rules, and measure
-/// objective and limits.
-pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
+/// Every envelope point under every physics.
+fn design_points(base: &Problem, spec: &ControlSpec) -> Vec<(Point, Physics)> {
     let mut points = Vec::new();
     for physics in physics_sets(base, spec) {
         points.extend(envelope(spec).into_iter().map(|pt| (pt, physics)));
     }
-    let count = AtomicUsize::new(0);
+    points
+}
+
+/// Land `points` of `design` (`iterations` fixed-point runs at most), counting the runs.
+fn land_all(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    points: &[(Point, Physics)],
+    iterations: usize,
+    count: &AtomicUsize,
+) -> Vec<Result<Landing, SimError>> {
     let delay = centred_delay_s(&spec.timing);
-    let runs: Vec<Result<Landing, SimError>> = points
+    points
         .par_iter()
         .map(|(pt, physics)| {
             let p = point_problem_under(base, spec, design, pt, *physics);
             let (_, target) = spec.move_of(pt.direction);
-            land(&p, target, spec.tolerance_m, delay, &count).map(|l| Landing { point: *pt, ..l })
+            land(&p, target, spec.tolerance_m, delay, iterations, count)
+                .map(|l| Landing { point: *pt, ..l })
         })
-        .collect();
-    let mut e = assess(spec, design, &points, runs, count.load(Ordering::Relaxed));
-    if e.failure.is_none() {
-        // The rule itself at every point, centred as the landings.
-        let rule_runs: Vec<Result<Metrics, SimError>> = e
-            .points
-            .par_iter()
-            .map(|r| {
-                let l = &r.landing;
-                count.fetch_add(1, Ordering::Relaxed);
-                let rule = e
-                    .rule(l.point.direction)
-                    .ok_or_else(|| no_rule(l.point.direction))?;
-                let p = point_problem_under(base, spec, design, &l.point, l.physics);
-                let c = Controller::delayed(delay);
-                Ok(simulate_controlled(&p, &Options::default(), Some(rule), &c)?.metrics)
-            })
-            .collect();
-        for (r, run) in e.points.iter().zip(rule_runs) {
-            e.violation += match run {
-                Ok(m) => {
-                    let (_, target) = spec.move_of(r.landing.point.direction);
-                    let error = (m.final_position_m - target).abs() + r.spread_m;
-                    (m.peak_pressure_pa / spec.pmax_pa - 1.0).max(0.0)
-                        + (error / spec.tolerance_m - 1.0).max(0.0)
-                }
-                Err(_) => FAILED_RUN_VIOLATION,
-            };
-        }
-        e.simulations = count.into_inner();
-    }
-    e
+        .collect()
+}
+
+/// Land every envelope point of `design` under every physics, fit the rules, and measure
+/// objective and limits.
+pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
+    let points = design_points(base, spec);
+    let count = AtomicUsize::new(0);
+    let runs = land_all(base, spec, design, &points, SEARCH_LEAD_ITERATIONS, &count);
+    assess(base, spec, design, &points, runs, &count)
+}
+
+/// [`evaluate`] with the full lead fixed point: the answer before its checks.
+pub fn reland(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
+    let points = design_points(base, spec);
+    let count = AtomicUsize::new(0);
+    let runs = land_all(base, spec, design, &points, LEAD_ITERATIONS, &count);
+    assess(base, spec, design, &points, runs, &count)
 }
 
 /// A direction without a table (none of its points landed): a failed run, not a panic.
@@ -680,13 +686,15 @@ fn no_rule(direction: Direction) -> SimError {
     ))
 }
 
-/// Fit the rules to the landings and score them (steps 2 and 3 of the module docs).
+/// Fit the rules to the landings, run the rule at every point, and score them (steps 2 and 3
+/// of the module docs); `count` holds the simulations so far and counts the rule's runs.
 fn assess(
+    base: &Problem,
     spec: &ControlSpec,
     design: &Design,
     points: &[(Point, Physics)],
     runs: Vec<Result<Landing, SimError>>,
-    simulations: usize,
+    count: &AtomicUsize,
 ) -> Evaluated {
     let mut landings = Vec::new();
     let mut failure = None;
@@ -716,16 +724,42 @@ fn assess(
     } else {
         0.0
     };
-    let mut results = Vec::with_capacity(landings.len());
+    let delay = centred_delay_s(&spec.timing);
+    let ruled: Vec<(Landing, Result<Metrics, SimError>)> = if failure.is_some() {
+        Vec::new()
+    } else {
+        landings
+            .into_par_iter()
+            .map(|l| {
+                count.fetch_add(1, Ordering::Relaxed);
+                let run = rules
+                    .iter()
+                    .find(|r| r.0 == l.point.direction)
+                    .ok_or_else(|| no_rule(l.point.direction))
+                    .and_then(|(_, rule)| {
+                        let p = point_problem_under(base, spec, design, &l.point, l.physics);
+                        let c = Controller::delayed(delay);
+                        Ok(simulate_controlled(&p, &Options::default(), Some(rule), &c)?.metrics)
+                    });
+                (l, run)
+            })
+            .collect()
+    };
+    let mut results = Vec::with_capacity(ruled.len());
     let mut worst = 0.0f64;
     let first_physics = points.first().map(|p| p.1);
-    for l in landings {
-        let Some(rule) = rules.iter().find(|r| r.0 == l.point.direction) else {
-            continue;
+    for (l, run) in ruled {
+        let m = match run {
+            Ok(m) => m,
+            Err(e) => {
+                violation += FAILED_RUN_VIOLATION;
+                failure.get_or_insert((l.point, e));
+                continue;
+            }
         };
-        let error_m = sense(l.point.direction) * (l.lead_m - rule.1.lead(l.speed_m_s));
+        let (_, target) = spec.move_of(l.point.direction);
+        let error_m = m.final_position_m - target;
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
-        let m = &l.metrics;
         let g = [
             m.peak_pressure_pa / spec.pmax_pa - 1.0,
             (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
@@ -740,6 +774,7 @@ fn assess(
         }
         results.push(PointResult {
             landing: l,
+            metrics: m,
             error_m,
             spread_m,
         });
@@ -755,7 +790,7 @@ fn assess(
         },
         failure,
         violation,
-        simulations,
+        simulations: count.load(Ordering::Relaxed),
     }
 }
 
@@ -792,70 +827,76 @@ impl OffsetRuns {
     }
 }
 
-/// Simulate `rule` at `n` scan offsets of `problem` (the point's move and physics); the runs'
-/// summary, or the first failure.
-pub fn run_offsets(
+/// The rule's runs of `problem` at the scan offsets `T·i/n` of `indices`.
+fn offset_runs(
     problem: &Problem,
     rule: &SwitchOffRule,
     timing: &Controller,
+    indices: Vec<usize>,
     n: usize,
-) -> Result<OffsetRuns, SimError> {
-    let runs: Vec<Metrics> = (0..n)
+) -> Result<Vec<Metrics>, SimError> {
+    indices
         .into_par_iter()
         .map(|i| {
             let c = at_offset(timing, i, n);
             Ok(simulate_controlled(problem, &Options::default(), Some(rule), &c)?.metrics)
         })
-        .collect::<Result<_, SimError>>()?;
-    let errors: Vec<f64> = runs
-        .iter()
-        .map(|m| m.final_position_m - rule.target_m)
-        .collect();
+        .collect()
+}
+
+/// The summary of runs at the offsets `T·i/n`, `i = 0..n` (in that order).
+fn summarise(physics: Physics, target_m: f64, runs: &[Metrics]) -> OffsetRuns {
+    let errors: Vec<f64> = runs.iter().map(|m| m.final_position_m - target_m).collect();
     let mut sorted = errors.clone();
     sorted.sort_by(f64::total_cmp);
     let gap = sorted.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
-    let worst = runs
-        .iter()
-        .zip(&errors)
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .map(|(m, _)| *m)
-        .ok_or_else(|| no_rule(problem.direction))?;
+    let k = (0..runs.len())
+        .max_by(|&a, &b| errors[a].abs().total_cmp(&errors[b].abs()))
+        .unwrap_or(0);
     let max = |f: fn(&Metrics) -> f64| runs.iter().map(f).fold(0.0, f64::max);
-    Ok(OffsetRuns {
-        physics: problem.physics,
-        offsets: n,
-        error_min_m: sorted[0],
-        error_max_m: sorted[n - 1],
+    OffsetRuns {
+        physics,
+        offsets: runs.len(),
+        error_min_m: sorted.first().copied().unwrap_or(f64::NAN),
+        error_max_m: sorted.last().copied().unwrap_or(f64::NAN),
         largest_gap_m: gap,
         peak_pressure_pa: max(|m| m.peak_pressure_pa),
         cycle_time_s: max(|m| m.cycle_time_s),
         switch_off_speed_m_s: max(|m| m.switch_off_speed_m_s.abs()),
-        worst,
+        worst: runs[k],
         errors_m: errors,
-    })
+    }
 }
 
-/// [`run_offsets`] with the count doubled (twice at most) while neighbouring offsets' landings
-/// are more than [`OFFSET_GAP_FRACTION`] of the tolerance apart.
-pub fn run_offsets_fine(
+/// Simulate `rule` at `n` scan offsets of `problem` (the point's move and physics), evenly
+/// over one period, and while neighbouring offsets' landings are more than
+/// [`OFFSET_GAP_FRACTION`] of the tolerance apart, at the offsets halfway between them too
+/// (twice at most); the summary, or the first failure. Every run is counted in `count`.
+pub fn run_offsets(
     problem: &Problem,
     rule: &SwitchOffRule,
     timing: &Controller,
     n: usize,
     tolerance_m: f64,
-    runs: &AtomicUsize,
+    count: &AtomicUsize,
 ) -> Result<OffsetRuns, SimError> {
-    let mut n = n;
+    let n = n.max(1);
+    count.fetch_add(n, Ordering::Relaxed);
+    let mut runs = offset_runs(problem, rule, timing, (0..n).collect(), n)?;
     for _ in 0..2 {
-        runs.fetch_add(n, Ordering::Relaxed);
-        let r = run_offsets(problem, rule, timing, n)?;
-        if r.largest_gap_m <= OFFSET_GAP_FRACTION * tolerance_m || n >= MAX_OFFSETS {
+        let r = summarise(problem.physics, rule.target_m, &runs);
+        let n = runs.len();
+        if timing.scan_time_s == 0.0
+            || r.largest_gap_m <= OFFSET_GAP_FRACTION * tolerance_m
+            || 2 * n > MAX_OFFSETS
+        {
             return Ok(r);
         }
-        n = (2 * n).min(MAX_OFFSETS);
+        count.fetch_add(n, Ordering::Relaxed);
+        let mid = offset_runs(problem, rule, timing, (0..n).map(|i| 2 * i + 1).collect(), 2 * n)?;
+        runs = runs.into_iter().zip(mid).flat_map(|(a, b)| [a, b]).collect();
     }
-    runs.fetch_add(n, Ordering::Relaxed);
-    run_offsets(problem, rule, timing, n)
+    Ok(summarise(problem.physics, rule.target_m, &runs))
 }
 
 /// A point simulated under the rule as the PLC applies it, at every scan offset.
@@ -973,7 +1014,7 @@ fn check_at(
     let first = physics.next().unwrap_or(base.physics);
     let under = |ph: Physics| {
         let p = point_problem_under(base, spec, &best.design, &pt, ph);
-        run_offsets_fine(&p, rule, &spec.timing, n, spec.tolerance_m, count)
+        run_offsets(&p, rule, &spec.timing, n, spec.tolerance_m, count)
     };
     let runs = under(first)?;
     let (realistic, real_failure) = match physics.next().map(under) {
@@ -1035,7 +1076,7 @@ pub fn verify(
             for physics in physics_sets(base, spec) {
                 let p = point_problem_under(base, spec, &best.design, &pt, physics);
                 let (_, target) = spec.move_of(pt.direction);
-                if let Ok(l) = land(&p, target, spec.tolerance_m, delay, &count) {
+                if let Ok(l) = land(&p, target, spec.tolerance_m, delay, LEAD_ITERATIONS, &count) {
                     extra.push(Landing { point: pt, ..l });
                 }
             }
@@ -1051,8 +1092,8 @@ pub fn verify(
             points.push((l.point, l.physics));
             runs.push(Ok(l.clone()));
         }
-        let searched = best.simulations;
-        *best = assess(spec, &best.design, &points, runs, searched);
+        let simulations = AtomicUsize::new(best.simulations);
+        *best = assess(base, spec, &best.design, &points, runs, &simulations);
     }
     unreachable!("the loop returns in its last round")
 }
@@ -1224,7 +1265,13 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         )
         .into());
     }
-    let (mut best, evaluations, searched) = search::run(base, spec)?;
+    let (found, evaluations, searched) = search::run(base, spec)?;
+    // Landed again with the full fixed point (the search lands each point with one run).
+    let mut best = reland(base, spec, &found.design);
+    let relanded = best.simulations;
+    if !best.feasible() && found.feasible() {
+        best = found;
+    }
     let (checks, check_failures, checked) = verify(base, spec, &mut best);
     let real = real_check(base, spec);
     let within = checks.iter().all(|c| {
@@ -1241,7 +1288,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         check_failures,
         constant_lead_enough,
         evaluations,
-        simulations: searched + checked,
+        simulations: searched + relanded + checked,
         feasible,
         limits,
     })
