@@ -7,7 +7,9 @@ use super::output::{simulation_json, simulation_table};
 use advisor::control::rule_file::RuleFile;
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::time_history_svg;
-use advisor::simulate::{simulate_with, Options, Simulation, SwitchOffRule};
+use super::control_cmd::controller_of;
+use advisor::problem::Physics;
+use advisor::simulate::{simulate_controlled, Controller, Options, Simulation, SwitchOffRule};
 use advisor::units::{format_quantity, parse_quantity, Dim};
 
 /// A run under a rule file: the rule, the file, the target and the direction.
@@ -15,6 +17,8 @@ struct RuleRun {
     rule: SwitchOffRule,
     file: RuleFile,
     target_m: f64,
+    /// The same run with realistic physics (when the problem's physics is the paper's).
+    realistic: Option<Result<Simulation, advisor::SimError>>,
 }
 
 /// The problem and the rule of `simulate --rule`: the file's design and move first, the flags
@@ -83,16 +87,40 @@ fn rule_problem(
             rule,
             file,
             target_m,
+            realistic: None,
         },
     ))
 }
 
+/// The controller of the run: the timing flags over the rule file's (or the ideal one for
+/// `--switch-off-at`); refused without a position-triggered switch-off.
+fn run_controller(args: &SimulateArgs, rule: Option<&RuleRun>) -> Result<Controller, CliError> {
+    let triggered = rule.is_some() || args.scenario.switch_off_at.is_some();
+    if !triggered && (args.controller.any() || args.scan_offset.is_some()) {
+        return Err(CliError::Usage(
+            "--scan-time, --io-delay, --switch-by and --scan-offset time a position-triggered switch-off: give --rule FILE or --switch-off-at".into(),
+        ));
+    }
+    let default = rule.map_or(Controller::IDEAL, |r| r.file.controller.controller());
+    controller_of(&args.controller, args.scan_offset.as_deref(), default)
+}
+
 /// What a run under a rule says about it: error, tolerance, and whether it is inside what the
 /// rule was proven for.
-fn rule_json(p: &Problem, sim: &Simulation, r: &RuleRun) -> serde_json::Value {
+fn rule_json(
+    p: &Problem,
+    sim: &Simulation,
+    r: &RuleRun,
+    controller: &Controller,
+) -> serde_json::Value {
     let m = &sim.metrics;
     let error = m.final_position_m - r.target_m;
-    let speed = m.switch_off_speed_m_s.abs();
+    // The speed the controller read when it decided (the falling edge follows the I/O delay
+    // later).
+    let speed = sim
+        .fired
+        .map_or(m.switch_off_speed_m_s, |f| f.velocity_m_s)
+        .abs();
     let (vlo, vhi) = (
         r.rule.speeds_m_s.first().copied().unwrap_or(0.0),
         r.rule.speeds_m_s.last().copied().unwrap_or(0.0),
@@ -101,6 +129,19 @@ fn rule_json(p: &Problem, sim: &Simulation, r: &RuleRun) -> serde_json::Value {
     // Table speeds within the resolution of the table's own ends.
     let tol_v = advisor::control::SPEED_RESOLUTION_M_S;
     let inside_speed = speed >= vlo - tol_v && speed <= vhi + tol_v;
+    let realistic = r.realistic.as_ref().map(|run| match run {
+        Ok(s) => {
+            let e = s.metrics.final_position_m - r.target_m;
+            serde_json::json!({
+                "error_m": e,
+                "within_tolerance": e.abs() <= r.file.tolerance_m,
+                "peak_pressure_pa": s.metrics.peak_pressure_pa,
+                "within_pmax": s.metrics.peak_pressure_pa <= r.file.pmax_pa,
+                "cycle_time_s": s.metrics.cycle_time_s,
+            })
+        }
+        Err(e) => serde_json::json!({ "failed": e.to_string() }),
+    });
     serde_json::json!({
         "target_m": r.target_m,
         "error_m": error,
@@ -113,6 +154,9 @@ fn rule_json(p: &Problem, sim: &Simulation, r: &RuleRun) -> serde_json::Value {
         "inside_envelope": inside_file && inside_speed,
         "envelope": r.file.envelope,
         "table_speeds_m_s": [vlo, vhi],
+        "controller": controller,
+        "proven_controller": r.file.controller,
+        "realistic": realistic,
     })
 }
 
@@ -160,17 +204,50 @@ fn rule_lines(v: &serde_json::Value) -> Vec<String> {
             f("pmax_pa") / 1e6
         ));
     }
+    let c = &v["controller"];
+    let pc = &v["proven_controller"];
+    let time = |x: &serde_json::Value| format_quantity(x.as_f64().unwrap_or(f64::NAN), Dim::Time);
+    out.push(format!(
+        "rule: switched by {}, scan time {}, offset {}, I/O delay {} (proven for {} by {}, I/O delay {}, every offset)",
+        c["switch_by"].as_str().unwrap_or("?"),
+        time(&c["scan_time_s"]),
+        time(&c["scan_offset_s"]),
+        time(&c["io_delay_s"]),
+        time(&pc["scan_time_s"]),
+        pc["switch_by"].as_str().unwrap_or("?"),
+        time(&pc["io_delay_s"]),
+    ));
+    if c["scan_time_s"].as_f64() > pc["scan_time_s"].as_f64()
+        || c["io_delay_s"].as_f64() > pc["io_delay_s"].as_f64()
+        || c["switch_by"] != pc["switch_by"]
+    {
+        out.push("rule: this controller is slower than (or switches otherwise than) the one the rule was proven for: do not rely on the tolerance".into());
+    }
+    let real = &v["realistic"];
+    if let Some(e) = real["error_m"].as_f64() {
+        out.push(format!(
+            "rule: with realistic physics the same run ends {:+.4} mm from the target ({} the tolerance), peak {:.2} MPa ({} pmax), cycle time {:.4} s",
+            e * 1e3,
+            if real["within_tolerance"] == true { "within" } else { "OUTSIDE" },
+            real["peak_pressure_pa"].as_f64().unwrap_or(f64::NAN) / 1e6,
+            if real["within_pmax"] == true { "within" } else { "ABOVE" },
+            real["cycle_time_s"].as_f64().unwrap_or(f64::NAN),
+        ));
+    } else if let Some(why) = real["failed"].as_str() {
+        out.push(format!("rule: with realistic physics the same run failed: {why}"));
+    }
     out
 }
 
 pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
-    let (problem, rule) = match &args.rule {
+    let (problem, mut rule) = match &args.rule {
         Some(path) => {
             let (p, r) = rule_problem(args, path)?;
             (p, Some(r))
         }
         None => (args.scenario.problem()?, None),
     };
+    let controller = run_controller(args, rule.as_ref())?;
     let dt = parse_quantity(&args.trace_step, Dim::Time).map_err(|cause| InputError::Unit {
         at: String::new(),
         field: "--trace-step".into(),
@@ -184,13 +261,30 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     }
     let keep = args.trace.is_some() || args.plot.is_some();
     let start = std::time::Instant::now();
-    let mut sim = simulate_with(
+    let mut sim = simulate_controlled(
         &problem,
         &Options { keep_steps: keep },
         rule.as_ref().map(|r| &r.rule),
+        &controller,
     )?;
+    // The real-oil comparison runs the same switch-off: the rule, the scan and the delay.
     sim.warnings
-        .extend(advisor::simulate::realistic_comparison(&problem, &sim));
+        .extend(advisor::simulate::realistic_comparison_with(
+            &problem,
+            &sim,
+            rule.as_ref().map(|r| &r.rule),
+            &controller,
+        ));
+    if let Some(r) = rule.as_mut().filter(|_| problem.physics == Physics::Paper) {
+        let mut real = problem.clone();
+        real.apply_physics(Physics::Realistic);
+        r.realistic = Some(simulate_controlled(
+            &real,
+            &Options::default(),
+            Some(&r.rule),
+            &controller,
+        ));
+    }
     let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if keep {
         let rows = sim.trace(dt);
@@ -208,7 +302,9 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
             files::write_file("--plot", path, svg)?;
         }
     }
-    let verdict = rule.as_ref().map(|r| rule_json(&problem, &sim, r));
+    let verdict = rule
+        .as_ref()
+        .map(|r| rule_json(&problem, &sim, r, &controller));
     Ok(match args.format {
         Format::Table => {
             let mut t = simulation_table(&problem, &sim, wall);

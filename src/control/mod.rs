@@ -959,6 +959,8 @@ pub struct ControlResult {
     pub feasible: bool,
     /// How much of each limit the answer uses, and what would change it.
     pub limits: Limits,
+    /// The physics every point was checked under ([`physics_sets`]).
+    pub physics: Vec<Physics>,
 }
 
 impl ControlResult {
@@ -1291,6 +1293,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         simulations: searched + relanded + checked,
         feasible,
         limits,
+        physics: physics_sets(base, spec),
     })
 }
 

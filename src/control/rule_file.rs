@@ -4,10 +4,10 @@
 //! (`leads_mm`) is an error, and so are leads or speeds no actuator of the stroke could have
 //! (a file written in mm, not m).
 
-use super::{ControlResult, ControlSpec};
+use super::{check_tolerance, ControlResult, ControlSpec};
 use crate::optimize::Design;
 use crate::problem::{Direction, InputError, Problem};
-use crate::simulate::SwitchOffRule;
+use crate::simulate::{Controller, SwitchBy, SwitchOffRule};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -54,6 +54,57 @@ pub struct FileEnvelope {
     pub uncertain: BTreeMap<String, [f64; 2]>,
 }
 
+/// The controller the rule was proven for (`control --scan-time --io-delay --switch-by`).
+/// Absent in files written before it was recorded: those were proven for the ideal controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileController {
+    pub scan_time_s: f64,
+    pub io_delay_s: f64,
+    pub switch_by: SwitchBy,
+}
+
+impl Default for FileController {
+    fn default() -> Self {
+        Self::of(&Controller::IDEAL)
+    }
+}
+
+impl FileController {
+    pub fn of(c: &Controller) -> Self {
+        Self {
+            scan_time_s: c.scan_time_s,
+            io_delay_s: c.io_delay_s,
+            switch_by: c.switch_by,
+        }
+    }
+
+    /// The controller at scan offset 0.
+    pub fn controller(&self) -> Controller {
+        Controller {
+            scan_time_s: self.scan_time_s,
+            io_delay_s: self.io_delay_s,
+            scan_offset_s: 0.0,
+            switch_by: self.switch_by,
+        }
+    }
+}
+
+/// What the rule was checked against: the physics, the scan offsets per point, the worst
+/// landing error. Written for people and for the Structured Text's header; not needed to run
+/// the rule.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct FileProof {
+    /// The physics every point was checked under (`paper`, `realistic`).
+    pub physics: Vec<String>,
+    /// Scan offsets run per point (1 without a scan time).
+    pub scan_offsets: usize,
+    /// Largest |final position − target| over the checks, m.
+    pub worst_error_m: f64,
+    /// Whether every check met the tolerance and pmax.
+    pub feasible: bool,
+}
+
 /// A rule file (the keys `simulate --rule` reads; the results beside them are for people and
 /// scripts and are ignored on reading).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,6 +116,10 @@ pub struct RuleFile {
     pub tolerance_m: f64,
     pub pmax_pa: f64,
     pub envelope: FileEnvelope,
+    #[serde(default)]
+    pub controller: FileController,
+    #[serde(default)]
+    pub proof: FileProof,
     pub rules: Vec<FileRule>,
 }
 
@@ -103,6 +158,13 @@ impl RuleFile {
                     .iter()
                     .map(|u| (u.name.clone(), [u.lo, u.hi]))
                     .collect(),
+            },
+            controller: FileController::of(&spec.timing),
+            proof: FileProof {
+                physics: r.physics.iter().map(|p| p.name().to_string()).collect(),
+                scan_offsets: r.offsets(),
+                worst_error_m: r.worst_error_m(),
+                feasible: r.feasible,
             },
             rules: r
                 .best
@@ -148,13 +210,104 @@ impl RuleFile {
         if f.rules.is_empty() {
             return Err(bad(&format!("{origin}: rules"), "has no table".into()));
         }
-        if !(f.tolerance_m > 0.0 && f.tolerance_m < 1.0) {
-            return Err(bad(
-                &format!("{origin}: tolerance_m"),
-                format!("{} m must be in (0, 1) m", f.tolerance_m),
-            ));
-        }
+        f.consistent()
+            .map_err(|(key, message)| bad(&format!("{origin}: {key}"), message))?;
         Ok(f)
+    }
+
+    /// The move's start and target in `direction`.
+    pub fn move_of(&self, direction: Direction) -> (f64, f64) {
+        let forward = if self.target_m > self.from_m {
+            Direction::Extend
+        } else {
+            Direction::Retract
+        };
+        if direction == forward {
+            (self.from_m, self.target_m)
+        } else {
+            (self.target_m, self.from_m)
+        }
+    }
+
+    /// Whether the design, the move, the envelope, the controller and the tables agree: the
+    /// key that does not and why.
+    fn consistent(&self) -> Result<(), (String, String)> {
+        let key = |k: &str, m: String| Err((k.to_string(), m));
+        for (k, x) in [("from_m", self.from_m), ("target_m", self.target_m)] {
+            if !(x.is_finite() && x > 0.0 && x < 1e3) {
+                return key(k, format!("{x} m must be a position from the cap end, > 0"));
+            }
+        }
+        if self.from_m == self.target_m {
+            return key("target_m", "equals from_m: nothing to move".into());
+        }
+        // The tolerance's one range (control's): at rtol 1e-6, where the file was proven.
+        check_tolerance(self.tolerance_m, self.target_m - self.from_m, 1e-6)
+            .or_else(|m| key("tolerance_m", m))?;
+        if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
+            return key("pmax_pa", format!("{} Pa must be > 0", self.pmax_pa));
+        }
+        let e = &self.envelope;
+        for (k, m) in [
+            ("envelope.mass_min_kg", e.mass_min_kg),
+            ("envelope.mass_max_kg", e.mass_max_kg),
+        ] {
+            if !(m > 0.0 && m.is_finite()) {
+                return key(k, format!("{m} kg must be a mass > 0"));
+            }
+        }
+        if e.mass_min_kg > e.mass_max_kg {
+            return key(
+                "envelope.mass_min_kg",
+                format!(
+                    "{} kg is above envelope.mass_max_kg {} kg",
+                    e.mass_min_kg, e.mass_max_kg
+                ),
+            );
+        }
+        if e.directions.is_empty() {
+            return key("envelope.directions", "names no direction".into());
+        }
+        let d = &self.design;
+        if !(d.opening_m > 0.0 && d.opening_m.is_finite()) {
+            return key("design.opening_m", format!("{} m must be > 0", d.opening_m));
+        }
+        if !(d.response_time_s >= 0.0 && d.response_time_s.is_finite()) {
+            return key(
+                "design.response_time_s",
+                format!("{} s must be >= 0", d.response_time_s),
+            );
+        }
+        self.controller.controller().validate().or_else(|err| match err {
+            InputError::BadValue { field, message, .. } => {
+                key(&format!("controller.{field}_s"), message)
+            }
+            other => key("controller", other.to_string()),
+        })?;
+        for (i, r) in self.rules.iter().enumerate() {
+            if let Some(j) = self.rules[..i].iter().position(|o| o.direction == r.direction) {
+                return key(
+                    "rules",
+                    format!(
+                        "rules[{j}] and rules[{i}] are both tables for {}: one table per direction",
+                        r.direction.name()
+                    ),
+                );
+            }
+            let (_, target) = self.move_of(r.direction);
+            if r.target_m != target {
+                return key(
+                    &format!("rules[{i}].target_m"),
+                    format!(
+                        "{} m is not the target of the {} move ({} m, from from_m and target_m)",
+                        r.target_m,
+                        r.direction.name(),
+                        target
+                    ),
+                );
+            }
+        }
+        Ok(())
     }
 
     fn table(&self, i: usize, r: &FileRule) -> Result<SwitchOffRule, InputError> {
@@ -211,16 +364,7 @@ impl RuleFile {
         direction: Direction,
     ) -> Result<(Problem, f64), InputError> {
         let mut p = self.design().apply(base);
-        let forward = if self.target_m > self.from_m {
-            Direction::Extend
-        } else {
-            Direction::Retract
-        };
-        let (start, target) = if direction == forward {
-            (self.from_m, self.target_m)
-        } else {
-            (self.target_m, self.from_m)
-        };
+        let (start, target) = self.move_of(direction);
         p.direction = direction;
         p.set_value("initial_position", Some(start))?;
         p.params.switch_off_position = None;
