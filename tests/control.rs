@@ -938,3 +938,399 @@ fn control_report_has_every_section_and_figure() {
     assert_eq!(tolerance_rows, 4, "{md}");
     assert!(md.contains("| 0.500 mm |"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// The Structured Text block: an independent parser, and its logic run against the kernel.
+// ---------------------------------------------------------------------------------------------
+
+mod st;
+
+use advisor::control::rule_file::{
+    FileController, FileDesign, FileEnvelope, FileProof, FileRule, RuleFile, RULE_FILE_VERSION,
+};
+use advisor::control::{self, ControlSpec, RuleKind};
+use advisor::cosim::{Input, Stepper};
+use advisor::optimize::{Design, DesignSpace};
+use advisor::problem::Direction;
+use advisor::simulate::{simulate_controlled, Controller, SwitchBy};
+use st::{Block, Val};
+
+/// A rule file for the move 100 -> 600 mm over 17..57 kg, made with the library (the landings
+/// of one design at the centred delay of `timing`, fitted): what `control` writes, without
+/// its search.
+fn test_rule(timing: Controller, directions: &[Direction]) -> (Problem, RuleFile) {
+    let base = Problem::default();
+    let spec = ControlSpec {
+        from_m: 0.1,
+        target_m: 0.6,
+        pmax_pa: 20.63e6,
+        masses_kg: vec![17.0, 57.0],
+        directions: directions.to_vec(),
+        tolerance_m: 0.5e-3,
+        stroke_margin_m: 0.02,
+        space: DesignSpace { vars: vec![] },
+        rule: RuleKind::SpeedTable,
+        max_evaluations: 1,
+        realistic_check: false,
+        uncertain: vec![],
+        timing,
+    };
+    let design = Design {
+        opening_m: 0.35e-3,
+        response_time_s: 4.1e-3,
+        ..Design::of(&base)
+    };
+    let e = control::reland(&base, &spec, &design);
+    assert!(e.failure.is_none(), "{:?}", e.failure);
+    let file = RuleFile {
+        advisor_rule_version: RULE_FILE_VERSION,
+        design: FileDesign {
+            opening_m: design.opening_m,
+            response_time_s: design.response_time_s,
+            throttle_a_m2: design.throttle_a_m2,
+            throttle_b_m2: design.throttle_b_m2,
+            relief_pressure_pa: design.relief_pressure_pa,
+        },
+        from_m: spec.from_m,
+        target_m: spec.target_m,
+        tolerance_m: spec.tolerance_m,
+        pmax_pa: spec.pmax_pa,
+        envelope: FileEnvelope {
+            mass_min_kg: 17.0,
+            mass_max_kg: 57.0,
+            directions: directions.to_vec(),
+            uncertain: Default::default(),
+        },
+        controller: FileController::of(&timing),
+        proof: FileProof {
+            physics: vec!["paper".into()],
+            scan_offsets: 1,
+            worst_error_m: e.worst_error_m(),
+            feasible: true,
+            worst_cycle_time_s: e.worst_cycle_time_s,
+            stroke_m: base.params.stroke,
+            stroke_margin_m: spec.stroke_margin_m,
+            stop_speed_m_s: base.params.stop_speed,
+        },
+        rules: e
+            .rules
+            .iter()
+            .map(|(d, r)| FileRule {
+                direction: *d,
+                target_m: r.target_m,
+                speeds_m_s: r.speeds_m_s.clone(),
+                leads_m: r.leads_m.clone(),
+            })
+            .collect(),
+    };
+    (base, file)
+}
+
+fn timing(scan_s: f64, delay_s: f64, switch_by: SwitchBy) -> Controller {
+    Controller {
+        scan_time_s: scan_s,
+        io_delay_s: delay_s,
+        scan_offset_s: 0.0,
+        switch_by,
+    }
+}
+
+#[test]
+fn every_generated_block_passes_an_independent_iec_61131_parser() {
+    for switch_by in [SwitchBy::Scan, SwitchBy::Compare] {
+        for dirs in [
+            vec![Direction::Extend],
+            vec![Direction::Extend, Direction::Retract],
+        ] {
+            let (_, file) = test_rule(timing(1e-3, 0.0, switch_by), &dirs);
+            let text = control::st::structured_text(&file);
+            let b = Block::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+            assert_eq!(b.name, control::st::BLOCK_NAME);
+            for name in [
+                "Execute",
+                "Stop",
+                "Target_mm",
+                "Position_mm",
+                "Speed_mm_s",
+                "ScanTime_ms",
+                "MoveTimeout_s",
+                "Valve",
+                "Busy",
+                "Done",
+                "InPosition",
+                "CommandAborted",
+                "Error",
+                "ErrorID",
+            ] {
+                assert!(b.has(name), "{name} missing:\n{text}");
+            }
+            let compare = switch_by == SwitchBy::Compare;
+            assert_eq!(b.has("ComparePosition_mm"), compare);
+            assert_eq!(b.has("CompareEnable"), compare);
+            // Every code of the header is set somewhere, and the header lists every code set.
+            let set: std::collections::BTreeSet<u16> = text
+                .match_indices("ErrorID := ")
+                .filter_map(|(i, _)| {
+                    text[i + 11..]
+                        .split(';')
+                        .next()
+                        .and_then(|n| n.trim().parse().ok())
+                })
+                .filter(|&n| n != 0)
+                .collect();
+            let mut listed: std::collections::BTreeSet<u16> = Default::default();
+            for (code, what) in control::st::ERROR_CODES {
+                if text.contains(&format!("     {code} {what}")) {
+                    listed.insert(code);
+                }
+            }
+            // Code 1 (no table) only exists where a direction has none.
+            let mut expected: std::collections::BTreeSet<u16> = listed.clone();
+            if dirs.len() == 2 {
+                expected.remove(&1);
+            }
+            assert_eq!(set, expected, "{text}");
+            // The proof is in the header.
+            for needle in [
+                "loads 17.0 kg .. 57.0 kg",
+                "tolerance +/-0.500 mm",
+                "called every 1.000 ms",
+                "I/O delay 0.000 ms",
+                "physics paper",
+            ] {
+                assert!(text.contains(needle), "{needle}\n{text}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_broken_block_fails_the_parser_test() {
+    let (_, file) = test_rule(timing(1e-3, 0.0, SwitchBy::Scan), &[Direction::Extend]);
+    let text = control::st::structured_text(&file);
+    Block::parse(&text).unwrap();
+    let last_end_if = text.rfind("END_IF;").unwrap();
+    let breaks: Vec<(&str, String)> = vec![
+        (
+            "an IF without END_IF",
+            format!("{}{}", &text[..last_end_if], &text[last_end_if + 7..]),
+        ),
+        (
+            "an undeclared variable",
+            text.replacen("Quiet_s := 0.0;", "Quiet := 0.0;", 1),
+        ),
+        ("a REAL into an INT", text.replacen("Valve := 0;", "Valve := 0.0;", 1)),
+        (
+            "an integer literal into a REAL",
+            text.replacen("Elapsed_s := 0.0;", "Elapsed_s := 0;", 1),
+        ),
+        (
+            "an assignment to an input",
+            text.replacen("ExecutePrev := Execute;", "Execute := FALSE;", 1),
+        ),
+        (
+            "a missing semicolon",
+            text.replacen("Busy := TRUE; State := 1;", "Busy := TRUE State := 1;", 1),
+        ),
+        ("no END_FUNCTION_BLOCK", text.replace("END_FUNCTION_BLOCK", "")),
+    ];
+    for (what, broken) in breaks {
+        assert_ne!(broken, text, "{what}: the mutation did not apply");
+        assert!(Block::parse(&broken).is_err(), "{what} passed:\n{broken}");
+    }
+}
+
+/// Run the block `text` as a PLC would against the co-simulation stepper: a call at every
+/// scan instant from `t_on − D` on (so the valve, D after the block's first output, rises at
+/// `t_on`), the valve command `D` after each call, a compare output (when the block has one)
+/// that centres the valve `D` after the exact crossing. The time the valve went to centre,
+/// the final position at `end_s`, and the block's outputs at the end.
+fn run_block(p: &Problem, text: &str, t: &Controller, target_m: f64, end_s: f64) -> (f64, f64, Block) {
+    let mut b = Block::parse(text).unwrap();
+    let (scan, delay) = (t.scan_time_s, t.io_delay_s);
+    let t_on = p.params.pulse_on;
+    let start = t_on - delay;
+    let mut stepper = Stepper::new(p, 0.0).unwrap();
+    let hold = |stepper: &mut Stepper, u: f64, until: f64| {
+        if until > stepper.time() {
+            let input = Input {
+                spool_command: u,
+                external_force_n: 0.0,
+            };
+            stepper.advance(input, until).unwrap();
+        }
+    };
+    hold(&mut stepper, 0.0, start);
+    let (mut applied, mut off_at) = (0.0, f64::NAN);
+    let mut hardware_off: Option<f64> = None;
+    for k in 0.. {
+        let tk = start + k as f64 * scan;
+        if tk > end_s {
+            break;
+        }
+        let y = *stepper.state();
+        b.set("Execute", Val::Bool(true));
+        b.set("Target_mm", Val::Real(target_m * 1e3));
+        b.set("Position_mm", Val::Real(y[X] * 1e3));
+        b.set("Speed_mm_s", Val::Real(y[V] * 1e3));
+        b.set("ScanTime_ms", Val::Real(scan * 1e3));
+        b.call();
+        let mut commanded = b.get("Valve").int() as f64;
+        let next = tk + scan;
+        // The compare output: armed by this call, it fires at the exact crossing.
+        if hardware_off.is_none() && b.has("CompareEnable") && b.get("CompareEnable").bool() {
+            let xc = b.get("ComparePosition_mm").real() * 1e-3;
+            let s = if target_m > y[X] { 1.0 } else { -1.0 };
+            if s * (y[X] - xc) >= 0.0 {
+                hardware_off = Some(tk);
+            } else {
+                let mut probe = stepper.clone();
+                let mut found = None;
+                probe
+                    .advance_observed(
+                        Input {
+                            spool_command: applied,
+                            external_force_n: 0.0,
+                        },
+                        next,
+                        |step| {
+                            if found.is_none() && s * (step.y1[X] - xc) >= 0.0 {
+                                let (c, n) = step.component(X).crossings(xc);
+                                found = Some(if n > 0 { c[0] } else { step.t1 });
+                            }
+                        },
+                    )
+                    .unwrap();
+                hardware_off = found;
+            }
+        }
+        if let Some(t_hw) = hardware_off {
+            commanded = 0.0;
+            if off_at.is_nan() && t_hw + delay < next + delay {
+                // The valve follows the compare output D after the crossing.
+                hold(&mut stepper, applied, t_hw + delay);
+                applied = 0.0;
+                off_at = t_hw + delay;
+            }
+        }
+        // The block's command reaches the valve D after the call.
+        hold(&mut stepper, applied, (tk + delay).min(next));
+        if applied != 0.0 && commanded == 0.0 && off_at.is_nan() {
+            off_at = tk + delay;
+        }
+        applied = commanded;
+        hold(&mut stepper, applied, next);
+    }
+    (off_at, stepper.state()[X], b)
+}
+
+#[test]
+fn the_block_run_at_the_scan_instants_lands_where_the_kernel_says() {
+    // (scan, delay): the block's first call at t_on − D puts the kernel's scan offset at
+    // (−D) mod T: 0 without a delay, 0.37 ms with a 0.63 ms delay.
+    for switch_by in [SwitchBy::Scan, SwitchBy::Compare] {
+        for (scan, delay) in [(1e-3, 0.0), (1e-3, 0.63e-3)] {
+            let t = timing(scan, delay, switch_by);
+            let (base, file) = test_rule(t, &[Direction::Extend]);
+            let text = control::st::structured_text(&file);
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("rule.json");
+            std::fs::write(&path, serde_json::to_string(&file).unwrap()).unwrap();
+            let offset = (scan - delay) % scan;
+            for mass in [17.0, 57.0] {
+                let (mut p, target) = file.apply(&base, Direction::Extend).unwrap();
+                p.params.mass = mass;
+                let rule = file.rule(Direction::Extend).unwrap();
+                let c = Controller {
+                    scan_offset_s: offset,
+                    ..t
+                };
+                let kernel = simulate_controlled(&p, &Options::default(), Some(&rule), &c).unwrap();
+                let m = &kernel.metrics;
+                let (off, x, b) = run_block(&p, &text, &t, target, kernel.end_time_s);
+                let what = format!("{switch_by:?}, D {delay} s, {mass} kg");
+                // By scan the valve centres at the same call; by compare at the crossing of a
+                // position the block computes from its table's literals, which round the leads
+                // to 0.1 um (0.05 um of travel at the rod's speed).
+                let dt = match switch_by {
+                    SwitchBy::Scan => 1e-9,
+                    SwitchBy::Compare => 0.05e-6 / m.switch_off_speed_m_s.abs() + 1e-9,
+                };
+                assert!(
+                    (off - m.switch_off_time_s).abs() < dt,
+                    "{what}: the block centred the valve at {off} s, the kernel at {} s",
+                    m.switch_off_time_s
+                );
+                assert!(
+                    (x - m.final_position_m).abs() < 1e-6,
+                    "{what}: block {x} m, kernel {} m",
+                    m.final_position_m
+                );
+                // The block settled and says it is in position (the kernel lands within).
+                assert!((m.final_position_m - target).abs() <= file.tolerance_m, "{what}");
+                assert!(!b.get("Busy").bool(), "{what}: still busy");
+                assert!(b.get("Done").bool() && b.get("InPosition").bool(), "{what}");
+                assert_eq!(b.get("ErrorID").int(), 0, "{what}");
+                // simulate --rule of the same file at the same offset says the same.
+                let mass_arg = format!("{mass}kg");
+                let offset_arg = format!("{}ms", offset * 1e3);
+                let v = json_of(&[
+                    "simulate",
+                    "--rule",
+                    path.to_str().unwrap(),
+                    "--mass",
+                    &mass_arg,
+                    "--scan-offset",
+                    &offset_arg,
+                    "--format",
+                    "json",
+                ]);
+                let cli = v["metrics"]["final_position_m"].as_f64().unwrap();
+                assert!((cli - x).abs() < 1e-6, "{what}: simulate --rule {cli} m, block {x} m");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_block_refuses_what_it_cannot_do_and_stops_on_stop() {
+    let (_, file) = test_rule(timing(1e-3, 0.0, SwitchBy::Scan), &[Direction::Extend]);
+    let text = control::st::structured_text(&file);
+    let call = |inputs: &[(&str, Val)]| {
+        let mut b = Block::parse(&text).unwrap();
+        let base = [
+            ("Execute", Val::Bool(true)),
+            ("Target_mm", Val::Real(600.0)),
+            ("Position_mm", Val::Real(100.0)),
+            ("Speed_mm_s", Val::Real(0.0)),
+            ("ScanTime_ms", Val::Real(1.0)),
+        ];
+        for (n, v) in base.iter().chain(inputs) {
+            b.set(n, *v);
+        }
+        b.call();
+        b
+    };
+    let code = |inputs: &[(&str, Val)]| call(inputs).get("ErrorID").int();
+    assert_eq!(code(&[]), 0);
+    assert_eq!(call(&[]).get("Valve").int(), 1);
+    assert_eq!(code(&[("Position_mm", Val::Real(700.0))]), 1, "retract: no table");
+    assert_eq!(code(&[("Target_mm", Val::Real(990.0))]), 2, "beyond the stroke margin");
+    assert_eq!(code(&[("Position_mm", Val::Real(599.0))]), 3, "shorter than the lead");
+    assert_eq!(code(&[("ScanTime_ms", Val::Real(2.0))]), 5, "a slower task");
+    let b = call(&[("Position_mm", Val::Real(599.8))]);
+    assert!(b.get("Done").bool() && !b.get("Busy").bool(), "already in position");
+    // Stop centres the valve and aborts; a timeout ends a move that never gets there.
+    let mut b = call(&[]);
+    b.set("Stop", Val::Bool(true));
+    b.call();
+    assert_eq!(b.get("Valve").int(), 0);
+    assert!(b.get("CommandAborted").bool() && !b.get("Busy").bool());
+    let mut b = call(&[("MoveTimeout_s", Val::Real(0.01))]);
+    for _ in 0..20 {
+        b.call();
+    }
+    assert_eq!(b.get("ErrorID").int(), 4);
+    assert_eq!(b.get("Valve").int(), 0);
+    assert!(b.get("Error").bool() && !b.get("Busy").bool());
+}

@@ -291,7 +291,7 @@ fn flagged(e: InputError) -> CliError {
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     let (problem, spec) = spec(args)?;
     let r = solve(&problem, &spec)?;
-    let file = RuleFile::of(&spec, &r);
+    let file = RuleFile::of(&problem, &spec, &r);
     if let Some(path) = &args.out {
         let text = if path
             .extension()

@@ -55,7 +55,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     })?;
     let r = control_cmd::solve(&problem, &spec)?;
     let text = match args.format {
-        Format::Json => format!("{:#}\n", result_json(&spec, &r)),
+        Format::Json => format!("{:#}\n", result_json(&problem, &spec, &r)),
         Format::Table => table(&problem, &spec, &r),
     };
     if r.feasible {
@@ -99,8 +99,8 @@ const COMPARE_WHY: &str = "designs a speed -> lead table for the same move and e
 
 /// The JSON of cycle-time: `control`'s keys (design, rule, per-point results) and the constant
 /// leads, the objective and the comparison.
-fn result_json(spec: &ControlSpec, r: &ControlResult) -> Value {
-    let mut v = control_cmd::result_json(spec, r, &RuleFile::of(spec, r));
+fn result_json(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> Value {
+    let mut v = control_cmd::result_json(spec, r, &RuleFile::of(p, spec, r));
     v["objective"] = json!("cycle-time");
     v["constant_leads"] = constant_leads(r)
         .into_iter()

@@ -103,6 +103,13 @@ pub struct FileProof {
     pub worst_error_m: f64,
     /// Whether every check met the tolerance and pmax.
     pub feasible: bool,
+    /// Worst cycle time over the checks, s.
+    pub worst_cycle_time_s: f64,
+    /// The problem's stroke and the stroke margin the rule kept, m.
+    pub stroke_m: f64,
+    pub stroke_margin_m: f64,
+    /// The stop speed of the braking time (the rod is at rest below it), m/s.
+    pub stop_speed_m_s: f64,
 }
 
 /// A rule file (the keys `simulate --rule` reads; the results beside them are for people and
@@ -132,8 +139,8 @@ fn bad(field: &str, message: String) -> InputError {
 }
 
 impl RuleFile {
-    /// The rule file of a `control` answer.
-    pub fn of(spec: &ControlSpec, r: &ControlResult) -> Self {
+    /// The rule file of a `control` answer for `base`.
+    pub fn of(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Self {
         let d = &r.best.design;
         let (lo, hi) = spec.mass_range();
         Self {
@@ -165,6 +172,10 @@ impl RuleFile {
                 scan_offsets: r.offsets(),
                 worst_error_m: r.worst_error_m(),
                 feasible: r.feasible,
+                worst_cycle_time_s: r.worst_cycle_time_s(),
+                stroke_m: base.params.stroke,
+                stroke_margin_m: spec.stroke_margin_m,
+                stop_speed_m_s: base.params.stop_speed,
             },
             rules: r
                 .best
