@@ -289,9 +289,31 @@ fn flagged(e: InputError) -> CliError {
 }
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
+    // Outputs that name one file are refused before the search.
+    let mut named: Vec<(&str, &std::path::Path)> = Vec::new();
+    if let Some(p) = &args.out {
+        named.push(("--out", p));
+    }
+    if let Some(p) = &args.out_st {
+        named.push(("--out-st", p));
+    }
+    let report_files: Vec<PathBuf> = args
+        .report
+        .iter()
+        .flat_map(|d| [d.join("index.html"), d.join("report.md")])
+        .collect();
+    for p in &report_files {
+        named.push(("--report", p));
+    }
+    files::check_distinct(&named)?;
+    for (flag, path) in &named {
+        files::check_output(flag, path, &[])?;
+    }
     let (problem, spec) = spec(args)?;
     let r = solve(&problem, &spec)?;
     let file = RuleFile::of(&problem, &spec, &r);
+    // Every output is written, or none.
+    let mut outputs: Vec<(String, PathBuf, Vec<u8>)> = Vec::new();
     if let Some(path) = &args.out {
         let text = if path
             .extension()
@@ -301,10 +323,11 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
         } else {
             format!("{:#}\n", result_json(&spec, &r, &file))
         };
-        files::write_file("--out", path, text)?;
+        outputs.push(("--out".into(), path.clone(), text.into_bytes()));
     }
     if let Some(path) = &args.out_st {
-        files::write_file("--out-st", path, st::structured_text(&file))?;
+        let text = st::structured_text(&file);
+        outputs.push(("--out-st".into(), path.clone(), text.into_bytes()));
     }
     if let Some(dir) = &args.report {
         let study = program_study(&problem, &spec, &r);
@@ -314,7 +337,16 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             result: &r,
             study: &study,
         })?;
-        report_files::write_report(dir, &report)?;
+        outputs.extend(report_files::report_outputs(dir, &report)?);
+    }
+    let figures = outputs
+        .iter()
+        .filter(|o| o.0 == "--report")
+        .count()
+        .saturating_sub(2);
+    files::write_files(outputs)?;
+    if let Some(dir) = &args.report {
+        report_files::announce_report(dir, figures);
     }
     let text = match args.format {
         Format::Json => format!("{:#}\n", result_json(&spec, &r, &file)),

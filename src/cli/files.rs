@@ -202,6 +202,52 @@ pub fn write_stdout(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// Whether two outputs would be the same file: the same path made absolute, or the same
+/// existing file.
+fn same_output(a: &Path, b: &Path) -> bool {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    abs(a) == abs(b) || same_file(a, b)
+}
+
+/// Refuse two outputs of one run that name the same file (exit 2, naming both flags): to be
+/// called before any work is done.
+pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<(), CliError> {
+    for (i, (fa, a)) in outputs.iter().enumerate() {
+        for (fb, b) in &outputs[..i] {
+            if same_output(a, b) {
+                return Err(CliError::Usage(format!(
+                    "{fb} {} and {fa} {} are the same file: give each output its own file",
+                    b.display(),
+                    a.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Write several outputs of one run, all or none: each is written to its temporary file first,
+/// and only when every one is complete are they renamed over their destinations. A file that
+/// cannot be created or written leaves every destination as it was.
+pub fn write_files(outputs: Vec<(String, PathBuf, Vec<u8>)>) -> Result<(), CliError> {
+    let named: Vec<(&str, &Path)> = outputs
+        .iter()
+        .map(|(f, p, _)| (f.as_str(), p.as_path()))
+        .collect();
+    check_distinct(&named)?;
+    let mut open = Vec::with_capacity(outputs.len());
+    for (flag, path, bytes) in &outputs {
+        let mut f = AtomicFile::create(flag, path)?;
+        f.write_all(bytes).map_err(|e| CliError::io(path, e))?;
+        f.flush().map_err(|e| CliError::io(path, e))?;
+        open.push(f);
+    }
+    for f in open {
+        f.commit()?;
+    }
+    Ok(())
+}
+
 /// Write `bytes` to `path` (given by `flag`) atomically.
 pub fn write_file(flag: &str, path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), CliError> {
     let mut f = AtomicFile::create(flag, path)?;

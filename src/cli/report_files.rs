@@ -45,22 +45,45 @@ fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
     super::files::write_file(flag, path, text)
 }
 
+/// The files of `report` in `dir` (`--report DIR`): index.html, report.md and its SVG
+/// figures, for [`super::files::write_files`] with the run's other outputs; the folder is
+/// created.
+pub(super) fn report_outputs(
+    dir: &Path,
+    report: &design::Report,
+) -> Result<Vec<(String, std::path::PathBuf, Vec<u8>)>, CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
+    let md = markdown::to_markdown(report);
+    let mut out = vec![
+        (
+            "--report".to_string(),
+            dir.join("index.html"),
+            html::to_html(report).into_bytes(),
+        ),
+        ("--report".to_string(), dir.join("report.md"), md.text.into_bytes()),
+    ];
+    for (name, svg) in md.files {
+        out.push(("--report".to_string(), dir.join(name), svg.into_bytes()));
+    }
+    Ok(out)
+}
+
 /// Write `report` into `dir` (`--report DIR`): index.html, report.md and its SVG figures.
 pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-    write("--report", &dir.join("index.html"), &html::to_html(report))?;
-    let md = markdown::to_markdown(report);
-    write("--report", &dir.join("report.md"), &md.text)?;
-    for (name, svg) in &md.files {
-        write("--report", &dir.join(name), svg)?;
-    }
+    let outputs = report_outputs(dir, report)?;
+    let figures = outputs.len() - 2;
+    super::files::write_files(outputs)?;
+    announce_report(dir, figures);
+    Ok(())
+}
+
+/// Say on stderr where the report went.
+pub(super) fn announce_report(dir: &Path, figures: usize) {
     eprintln!(
-        "report written to {} and {} ({} figures)",
+        "report written to {} and {} ({figures} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
-        md.files.len()
     );
-    Ok(())
 }
 
 /// Write the report directory and/or the control file if the flags ask for them

@@ -124,11 +124,17 @@ pub fn min_tolerance_m(rtol: f64) -> f64 {
 }
 
 /// Check a tolerance against its one allowed range (control and the rule file alike): at least
-/// [`min_tolerance_m`], at most [`MAX_TOLERANCE_MOVE_FRACTION`] of the move. The message.
-pub fn check_tolerance(tolerance_m: f64, move_m: f64, rtol: f64) -> Result<(), String> {
+/// [`min_tolerance_m`], at most [`MAX_TOLERANCE_MOVE_FRACTION`] of the move (`None`: checked
+/// later, against the shortest move, by [`control`]). The message.
+pub fn check_tolerance(tolerance_m: f64, move_m: Option<f64>, rtol: f64) -> Result<(), String> {
     let len = |x: f64| format_quantity(x, Dim::Length);
-    let (lo, hi) = (min_tolerance_m(rtol), MAX_TOLERANCE_MOVE_FRACTION * move_m.abs());
-    let range = format!("allowed {} .. {} (half the move)", len(lo), len(hi));
+    let lo = min_tolerance_m(rtol);
+    let hi = move_m.map_or(f64::INFINITY, |m| MAX_TOLERANCE_MOVE_FRACTION * m.abs());
+    let range = if hi.is_finite() {
+        format!("allowed {} .. {} (half the move)", len(lo), len(hi))
+    } else {
+        format!("allowed {} .. half the move", len(lo))
+    };
     if !tolerance_m.is_finite() || tolerance_m > hi || tolerance_m <= 0.0 {
         return Err(format!("{} is out of range, {range}", len(tolerance_m)));
     }
@@ -248,12 +254,8 @@ impl ControlSpec {
                 ));
             }
         }
-        check_tolerance(
-            self.tolerance_m,
-            self.target_m - self.from_m,
-            base.params.rtol,
-        )
-        .map_err(|m| bad("tolerance", m))?;
+        check_tolerance(self.tolerance_m, None, base.params.rtol)
+            .map_err(|m| bad("tolerance", m))?;
         if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
             return Err(bad("pmax", "must be > 0".into()));
         }
@@ -1252,17 +1254,31 @@ pub fn shortest_move_m(base: &Problem, spec: &ControlSpec) -> f64 {
 pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
     base.validate()?;
     spec.validate(base)?;
-    let shortest = shortest_move_m(base, spec);
     let distance = (spec.target_m - spec.from_m).abs();
-    if distance < shortest {
-        let len = |x: f64| format_quantity(x, Dim::Length);
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    // The tolerance is at most half the move (its one range, as in the rule file).
+    let by_tolerance = spec.tolerance_m / MAX_TOLERANCE_MOVE_FRACTION;
+    if distance < by_tolerance {
         return Err(bad(
             "target",
             format!(
-                "the move of {} is shorter than a rule can land: even switched off as soon as the rod moves, at the least-moving designs of the space, the rod travels {}, and a rule's lead must be shorter than the move; the shortest move that can work is {}",
+                "the move of {} is shorter than twice the tolerance ±{}: the shortest move at this tolerance is {}",
+                len(distance),
+                len(spec.tolerance_m),
+                len(by_tolerance)
+            ),
+        )
+        .into());
+    }
+    let shortest = shortest_move_m(base, spec);
+    if distance <= shortest {
+        return Err(bad(
+            "target",
+            format!(
+                "the move of {} is shorter than a rule can land: switched off as soon as the rod moves, at the least-moving designs of the space, the rod still travels {}, and a rule's lead must be shorter than the move; the shortest move that can work is {}",
                 len(distance),
                 len(shortest),
-                len(shortest)
+                len(shortest.max(by_tolerance))
             ),
         )
         .into());

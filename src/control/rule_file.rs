@@ -253,7 +253,7 @@ impl RuleFile {
             return key("target_m", "equals from_m: nothing to move".into());
         }
         // The tolerance's one range (control's): at rtol 1e-6, where the file was proven.
-        check_tolerance(self.tolerance_m, self.target_m - self.from_m, 1e-6)
+        check_tolerance(self.tolerance_m, Some(self.target_m - self.from_m), 1e-6)
             .or_else(|m| key("tolerance_m", m))?;
         if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
             return key("pmax_pa", format!("{} Pa must be > 0", self.pmax_pa));
