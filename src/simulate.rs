@@ -447,9 +447,7 @@ impl<'a> Decider<'a> {
             let g = self.trigger.g(&y);
             match c.switch_by {
                 SwitchBy::Scan if g <= 0.0 => return Some(tk),
-                SwitchBy::Compare
-                    if g <= COMPARE_ARM_SCANS * y[V].abs() * c.scan_time_s =>
-                {
+                SwitchBy::Compare if g <= COMPARE_ARM_SCANS * y[V].abs() * c.scan_time_s => {
                     let lead = self.trigger.rule.map_or(0.0, |r| r.lead(y[V]));
                     self.compare = Some((self.trigger.target_m - self.trigger.sense * lead, tk));
                 }

@@ -388,19 +388,38 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
     let tol = v["tolerance_m"].as_f64().unwrap();
     assert_eq!(tol, 0.5e-3);
     let pmax = 20.63e6;
-    // The issue's check: five masses across the envelope, each simulated under the rule file.
+    // The rule was proven for the default controller: a 1 ms task, switched by the scan.
+    assert_eq!(v["controller"]["scan_time_s"], 1e-3, "{v:#}");
+    assert_eq!(v["controller"]["switch_by"], "scan");
+    // The issue's check: five masses across the envelope, each simulated under the rule file at
+    // eight offsets of the 1 ms scan, with the paper's and with realistic physics.
     for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
-        let r = rule_run(dir.path(), &["--mass", mass]);
-        let m = &r["metrics"];
-        let x = m["final_position_m"].as_f64().unwrap();
-        assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
-        assert!(
-            m["peak_pressure_pa"].as_f64().unwrap() <= pmax,
-            "{mass}: {m}"
-        );
-        assert_eq!(r["rule"]["inside_envelope"], true, "{mass}: {r:#}");
-        assert_eq!(r["rule"]["within_tolerance"], true, "{mass}");
-        assert_eq!(r["inputs"]["initial_position_m"], 0.1);
+        for k in 0..8 {
+            let offset = format!("{}ms", k as f64 / 8.0);
+            for physics in ["paper", "realistic"] {
+                let args = [
+                    "--mass",
+                    mass,
+                    "--scan-offset",
+                    &offset,
+                    "--physics",
+                    physics,
+                ];
+                let r = rule_run(dir.path(), &args);
+                let m = &r["metrics"];
+                let x = m["final_position_m"].as_f64().unwrap();
+                let what = format!("{mass}, offset {offset}, {physics}");
+                assert!((x - 0.6).abs() <= tol, "{what}: final {x} m");
+                assert!(
+                    m["peak_pressure_pa"].as_f64().unwrap() <= pmax,
+                    "{what}: {m}"
+                );
+                assert_eq!(r["rule"]["inside_envelope"], true, "{what}: {r:#}");
+                assert_eq!(r["rule"]["within_tolerance"], true, "{what}");
+                assert_eq!(r["rule"]["controller"]["scan_offset_s"], k as f64 / 8e3);
+                assert_eq!(r["inputs"]["initial_position_m"], 0.1);
+            }
+        }
     }
     // The control answer's own figures are those runs.
     let worst = res["worst_error_m"].as_f64().unwrap();
@@ -425,6 +444,51 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
     for p in res["points"].as_array().unwrap() {
         let real = p["realistic_peak_pressure_pa"].as_f64().unwrap();
         assert!(real <= pmax, "{p}");
+        // The landing holds with real oil too, at every offset.
+        let r = &p["realistic"];
+        for k in ["error_min_m", "error_max_m"] {
+            assert!(r[k].as_f64().unwrap().abs() <= 0.5e-3, "{p}");
+        }
+        assert!(r["offsets"].as_u64().unwrap() >= 170, "{p}");
+    }
+    // simulate --rule's real-oil warning quotes the peak of the same switch-off with realistic
+    // physics: that of `--physics realistic` for the same command, within 0.5 %.
+    for mass in ["17kg", "57kg"] {
+        for offset in ["0ms", "0.6ms"] {
+            let paper = rule_run(dir.path(), &["--mass", mass, "--scan-offset", offset]);
+            let real = rule_run(
+                dir.path(),
+                &[
+                    "--mass",
+                    mass,
+                    "--scan-offset",
+                    offset,
+                    "--physics",
+                    "realistic",
+                ],
+            );
+            let peak = real["metrics"]["peak_pressure_pa"].as_f64().unwrap();
+            let verdict = paper["rule"]["realistic"]["peak_pressure_pa"]
+                .as_f64()
+                .unwrap();
+            assert!(
+                (verdict - peak).abs() <= 5e-3 * peak,
+                "{mass} {offset}: {verdict} vs {peak}"
+            );
+            let e = real["metrics"]["final_position_m"].as_f64().unwrap() - 0.6;
+            let ve = paper["rule"]["realistic"]["error_m"].as_f64().unwrap();
+            assert!((e - ve).abs() < 1e-9, "{mass} {offset}: {ve} vs {e}");
+            let warned = paper["warnings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|w| w.as_str())
+                .find(|w| w.contains("with realistic physics"));
+            if let Some(w) = warned {
+                let quoted = format!("{:.2} MPa instead", peak / 1e6);
+                assert!(w.contains(&quoted), "{mass} {offset}: {w} vs {peak}");
+            }
+        }
     }
     for mass in ["17kg", "57kg"] {
         let r = rule_run(dir.path(), &["--mass", mass, "--physics", "realistic"]);
@@ -467,6 +531,8 @@ fn control_holds_at_every_corner_of_the_uncertainty_box() {
         "pump_pressure=±5%",
         "--free",
         "opening,response_time",
+        "--scan-time",
+        "0",
         "--out",
         out.to_str().unwrap(),
         "--format",
@@ -600,17 +666,19 @@ fn control_writes_structured_text_and_csv_with_the_rule() {
         "Position_mm : REAL",
         "Speed_mm_s : REAL",
         "Target_mm : REAL",
-        "Start : BOOL",
+        "Execute : BOOL",
         "Valve : INT",
-        "EXT_SPEED_MM_S : ARRAY[1..",
-        "EXT_LEAD_MM : ARRAY[1..",
+        "extend table, speed (mm/s) -> lead (mm)",
+        "physics paper and realistic",
+        "called every 1.000 ms",
         "END_FUNCTION_BLOCK",
     ] {
         assert!(st.contains(needle), "{needle} missing:\n{st}");
     }
-    // The table's lead is in the block, in mm.
+    // The table's lead is in the block, in mm, and the block parses.
     let lead_mm = v["rules"][0]["leads_m"][0].as_f64().unwrap() * 1e3;
     assert!(st.contains(&format!("{lead_mm:.4}")), "{lead_mm}\n{st}");
+    Block::parse(&st).unwrap_or_else(|e| panic!("{e}\n{st}"));
     // Every IF/FOR is closed.
     for (open, close) in [("IF ", "END_IF;"), ("FOR ", "END_FOR;")] {
         let opens = st
@@ -712,10 +780,12 @@ fn control_bad_input_exits_2_naming_the_flag() {
 }
 
 /// `optimize --objective cycle-time` on the issue's move (item 4): `control`'s flags.
+/// The ideal controller (`--scan-time 0`): its answer is checked against plain
+/// `--switch-off-at` runs, which switch at the exact crossing.
 fn cycle_time_args(format: &'static str) -> Vec<&'static str> {
     let mut args = vec!["optimize", "--objective", "cycle-time"];
     args.extend(&CONTROL[1..]);
-    args.extend(["--format", format]);
+    args.extend(["--scan-time", "0", "--format", format]);
     args
 }
 
@@ -926,6 +996,13 @@ fn control_report_has_every_section_and_figure() {
     let error = svg("error-across-loads.svg");
     assert!(error.contains("lightest load") && error.contains("heaviest load"));
     assert!(svg("cycle-time-tolerance.svg").contains("tolerance asked"));
+    let offsets = svg("landing-offsets.svg");
+    for label in [
+        "17 kg, extend, paper physics",
+        "57 kg, retract, realistic physics",
+    ] {
+        assert!(offsets.contains(label), "{label}");
+    }
     // The error table goes beyond the envelope on both sides; the tolerance table has the
     // tolerance asked and three more.
     assert!(md.contains("| outside |") && md.contains("| inside |"));
@@ -1119,7 +1196,10 @@ fn a_broken_block_fails_the_parser_test() {
             "an undeclared variable",
             text.replacen("Quiet_s := 0.0;", "Quiet := 0.0;", 1),
         ),
-        ("a REAL into an INT", text.replacen("Valve := 0;", "Valve := 0.0;", 1)),
+        (
+            "a REAL into an INT",
+            text.replacen("Valve := 0;", "Valve := 0.0;", 1),
+        ),
         (
             "an integer literal into a REAL",
             text.replacen("Elapsed_s := 0.0;", "Elapsed_s := 0;", 1),
@@ -1132,7 +1212,10 @@ fn a_broken_block_fails_the_parser_test() {
             "a missing semicolon",
             text.replacen("Busy := TRUE; State := 1;", "Busy := TRUE State := 1;", 1),
         ),
-        ("no END_FUNCTION_BLOCK", text.replace("END_FUNCTION_BLOCK", "")),
+        (
+            "no END_FUNCTION_BLOCK",
+            text.replace("END_FUNCTION_BLOCK", ""),
+        ),
     ];
     for (what, broken) in breaks {
         assert_ne!(broken, text, "{what}: the mutation did not apply");
@@ -1145,7 +1228,13 @@ fn a_broken_block_fails_the_parser_test() {
 /// `t_on`), the valve command `D` after each call, a compare output (when the block has one)
 /// that centres the valve `D` after the exact crossing. The time the valve went to centre,
 /// the final position at `end_s`, and the block's outputs at the end.
-fn run_block(p: &Problem, text: &str, t: &Controller, target_m: f64, end_s: f64) -> (f64, f64, Block) {
+fn run_block(
+    p: &Problem,
+    text: &str,
+    t: &Controller,
+    target_m: f64,
+    end_s: f64,
+) -> (f64, f64, Block) {
     let mut b = Block::parse(text).unwrap();
     let (scan, delay) = (t.scan_time_s, t.io_delay_s);
     let t_on = p.params.pulse_on;
@@ -1267,7 +1356,10 @@ fn the_block_run_at_the_scan_instants_lands_where_the_kernel_says() {
                     m.final_position_m
                 );
                 // The block settled and says it is in position (the kernel lands within).
-                assert!((m.final_position_m - target).abs() <= file.tolerance_m, "{what}");
+                assert!(
+                    (m.final_position_m - target).abs() <= file.tolerance_m,
+                    "{what}"
+                );
                 assert!(!b.get("Busy").bool(), "{what}: still busy");
                 assert!(b.get("Done").bool() && b.get("InPosition").bool(), "{what}");
                 assert_eq!(b.get("ErrorID").int(), 0, "{what}");
@@ -1286,7 +1378,10 @@ fn the_block_run_at_the_scan_instants_lands_where_the_kernel_says() {
                     "json",
                 ]);
                 let cli = v["metrics"]["final_position_m"].as_f64().unwrap();
-                assert!((cli - x).abs() < 1e-6, "{what}: simulate --rule {cli} m, block {x} m");
+                assert!(
+                    (cli - x).abs() < 1e-6,
+                    "{what}: simulate --rule {cli} m, block {x} m"
+                );
             }
         }
     }
@@ -1314,12 +1409,27 @@ fn the_block_refuses_what_it_cannot_do_and_stops_on_stop() {
     let code = |inputs: &[(&str, Val)]| call(inputs).get("ErrorID").int();
     assert_eq!(code(&[]), 0);
     assert_eq!(call(&[]).get("Valve").int(), 1);
-    assert_eq!(code(&[("Position_mm", Val::Real(700.0))]), 1, "retract: no table");
-    assert_eq!(code(&[("Target_mm", Val::Real(990.0))]), 2, "beyond the stroke margin");
-    assert_eq!(code(&[("Position_mm", Val::Real(599.0))]), 3, "shorter than the lead");
+    assert_eq!(
+        code(&[("Position_mm", Val::Real(700.0))]),
+        1,
+        "retract: no table"
+    );
+    assert_eq!(
+        code(&[("Target_mm", Val::Real(990.0))]),
+        2,
+        "beyond the stroke margin"
+    );
+    assert_eq!(
+        code(&[("Position_mm", Val::Real(599.0))]),
+        3,
+        "shorter than the lead"
+    );
     assert_eq!(code(&[("ScanTime_ms", Val::Real(2.0))]), 5, "a slower task");
     let b = call(&[("Position_mm", Val::Real(599.8))]);
-    assert!(b.get("Done").bool() && !b.get("Busy").bool(), "already in position");
+    assert!(
+        b.get("Done").bool() && !b.get("Busy").bool(),
+        "already in position"
+    );
     // Stop centres the valve and aborts; a timeout ends a move that never gets there.
     let mut b = call(&[]);
     b.set("Stop", Val::Bool(true));
@@ -1333,4 +1443,316 @@ fn the_block_refuses_what_it_cannot_do_and_stops_on_stop() {
     assert_eq!(b.get("ErrorID").int(), 4);
     assert_eq!(b.get("Valve").int(), 0);
     assert!(b.get("Error").bool() && !b.get("Busy").bool());
+}
+
+#[test]
+fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
+    let run = |args: &[&str]| advisor().args(args).output().unwrap();
+    // The issue's short moves: exit 2 naming the shortest move (they panicked once).
+    for target in ["100.001mm", "100.01mm", "100.1mm"] {
+        for cmd in [&["control"][..], &["optimize", "--objective", "cycle-time"]] {
+            let mut args = cmd.to_vec();
+            args.extend(["--pmax", "20.63MPa", "--from", "100mm", "--target", target]);
+            args.extend(["--mass", "37kg"]);
+            let o = run(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains("--target") && err.contains("the shortest move"),
+                "{err}"
+            );
+            assert!(!err.contains("panicked"), "{err}");
+        }
+    }
+    // At a tolerance that allows so short a move, the physical limit speaks: the rod travels
+    // further than the move even switched off at once.
+    // (An instant spool and the smallest opening of the space travel 0.054 mm.)
+    let o = run(&[
+        "control",
+        "--pmax",
+        "20.63MPa",
+        "--from",
+        "100mm",
+        "--target",
+        "100.03mm",
+        "--tolerance",
+        "0.01mm",
+        "--mass",
+        "37kg",
+        "--free",
+        "opening",
+        "--set",
+        "response_time=0ms",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("shorter than a rule can land")
+            && err.contains("the shortest move that can work is"),
+        "{err}"
+    );
+    // Below the solver's resolution of the final position: refused with the smallest allowed.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--tolerance", "1e-9mm"]);
+    let o = run(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--tolerance")
+            && err.contains("resolution")
+            && err.contains("allowed 0.01 mm"),
+        "{err}"
+    );
+    // 1 m: more than half the move, refused by control as by the rule file.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--tolerance", "1m"]);
+    assert_eq!(run(&args).status.code(), Some(2));
+    // Timing flags out of range name the flag.
+    for (flag, value) in [
+        ("--scan-time", "-1ms"),
+        ("--scan-time", "2s"),
+        ("--io-delay", "5s"),
+    ] {
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend([flag, value]);
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {err}");
+        assert!(err.contains(flag), "{flag}: {err}");
+    }
+    // The timing of a run without a triggered switch-off means nothing: refused.
+    let o = run(&["simulate", "--scan-time", "1ms"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--switch-off-at"));
+}
+
+#[test]
+fn the_solver_resolves_the_final_position_to_the_resolution_the_tolerance_floor_assumes() {
+    // The smallest tolerance is 100 times FINAL_POSITION_RESOLUTION_M: the final position
+    // changes by less than that from rtol 1e-6 to 1e-10 (the case of the README: 0.35 mm
+    // opening, 4.1 ms response, switched at 597.3 mm, both physics, both ends of the loads).
+    let mut worst = 0.0f64;
+    for physics in ["paper", "realistic"] {
+        for mass in ["17kg", "57kg"] {
+            let final_at = |rtol: &str| {
+                let p = with(&[
+                    ("physics", physics),
+                    ("mass", mass),
+                    ("opening", "0.35mm"),
+                    ("response_time", "4.1ms"),
+                    ("initial_position", "100mm"),
+                    ("switch_off_position", "597.3mm"),
+                    ("rtol", rtol),
+                ]);
+                simulate(&p, &Options::default())
+                    .unwrap()
+                    .metrics
+                    .final_position_m
+            };
+            worst = worst.max((final_at("1e-6") - final_at("1e-10")).abs());
+        }
+    }
+    assert!(worst < control::FINAL_POSITION_RESOLUTION_M, "{worst}");
+    assert!(worst > 0.0);
+    assert_eq!(
+        control::min_tolerance_m(1e-6),
+        100.0 * control::FINAL_POSITION_RESOLUTION_M
+    );
+}
+
+#[test]
+fn rule_files_whose_keys_disagree_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = r#"{"advisor_rule_version": 1,
+        "design": {"opening_m": 0.0003, "response_time_s": 0.0, "throttle_a_m2": null, "throttle_b_m2": null},
+        "from_m": 0.1, "target_m": 0.6, "tolerance_m": 0.0005, "pmax_pa": 2.063e7,
+        "envelope": {"mass_min_kg": 17, "mass_max_kg": 57, "directions": ["extend"]},
+        "controller": {"scan_time_s": 0.001, "io_delay_s": 0.0, "switch_by": "scan"},
+        "rules": [{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}]}"#;
+    let table = r#"{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}"#;
+    for (text, key) in [
+        (good.replace(table, &format!("{table}, {table}")), "rules"),
+        (
+            good.replace(
+                "\"target_m\": 0.6, \"speeds",
+                "\"target_m\": 0.55, \"speeds",
+            ),
+            "rules[0].target_m",
+        ),
+        (
+            good.replace("\"pmax_pa\": 2.063e7", "\"pmax_pa\": 0"),
+            "pmax_pa",
+        ),
+        (
+            good.replace("\"pmax_pa\": 2.063e7", "\"pmax_pa\": -1e6"),
+            "pmax_pa",
+        ),
+        (
+            good.replace("\"mass_min_kg\": 17", "\"mass_min_kg\": -17"),
+            "envelope.mass_min_kg",
+        ),
+        (
+            good.replace("\"mass_max_kg\": 57", "\"mass_max_kg\": 7"),
+            "envelope.mass_min_kg",
+        ),
+        (
+            good.replace("\"tolerance_m\": 0.0005", "\"tolerance_m\": 1"),
+            "tolerance_m",
+        ),
+        (
+            good.replace("\"tolerance_m\": 0.0005", "\"tolerance_m\": 1e-12"),
+            "tolerance_m",
+        ),
+        (
+            good.replace("\"scan_time_s\": 0.001", "\"scan_time_s\": -0.001"),
+            "controller.scan_time_s",
+        ),
+        (
+            good.replace("\"switch_by\": \"scan\"", "\"switch_by\": \"cam\""),
+            "not a rule file",
+        ),
+    ] {
+        let path = dir.path().join("bad.json");
+        std::fs::write(&path, &text).unwrap();
+        let o = advisor()
+            .args(["simulate", "--rule", path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+        assert!(
+            err.contains(&format!("--rule {}: {key}", path.display())) || err.contains(key),
+            "{key}: {err}"
+        );
+    }
+    // The good file runs, with its controller (and flags on top of it).
+    let path = dir.path().join("good.json");
+    std::fs::write(&path, good).unwrap();
+    let v = json_of(&[
+        "simulate",
+        "--rule",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["rule"]["controller"]["scan_time_s"], 1e-3);
+    let v = json_of(&[
+        "simulate",
+        "--rule",
+        path.to_str().unwrap(),
+        "--scan-time",
+        "0.5ms",
+        "--scan-offset",
+        "0.2ms",
+        "--switch-by",
+        "compare",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["rule"]["controller"]["scan_time_s"], 0.5e-3);
+    assert_eq!(v["rule"]["controller"]["scan_offset_s"], 0.2e-3);
+    assert_eq!(v["rule"]["controller"]["switch_by"], "compare");
+    let o = advisor()
+        .args([
+            "simulate",
+            "--rule",
+            path.to_str().unwrap(),
+            "--scan-offset",
+            "1ms",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--scan-offset"));
+}
+
+#[test]
+fn outputs_naming_one_file_or_one_unwritable_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let same = dir.path().join("rule.json");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend([
+        "--out",
+        same.to_str().unwrap(),
+        "--out-st",
+        same.to_str().unwrap(),
+    ]);
+    let t0 = std::time::Instant::now();
+    let o = advisor().args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--out") && err.contains("--out-st") && err.contains("same file"),
+        "{err}"
+    );
+    assert!(
+        t0.elapsed().as_secs_f64() < 5.0,
+        "refused only after the search"
+    );
+    assert!(!same.exists());
+    // --out-st into a folder that does not exist: --out is not written either.
+    let out = dir.path().join("rule2.json");
+    let st = dir.path().join("missing").join("rule.st");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--free", "opening,response_time", "--scan-time", "0"]);
+    args.extend([
+        "--out",
+        out.to_str().unwrap(),
+        "--out-st",
+        st.to_str().unwrap(),
+    ]);
+    let o = advisor().args(&args).output().unwrap();
+    assert!(!o.status.success());
+    assert!(!out.exists() && !st.exists());
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
+    // The issue's "done when": at 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
+    // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
+    // switches at the position itself and does not spread with the scan.
+    let (_, v1) = control_case();
+    let at = |extra: &[&str]| {
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend(extra);
+        args.extend(["--format", "json"]);
+        json_of(&args)
+    };
+    let fast = at(&["--scan-time", "0.1ms"]);
+    let compare = at(&["--scan-time", "1ms", "--switch-by", "compare"]);
+    let cycle = |v: &serde_json::Value| v["results"]["worst_cycle_time_s"].as_f64().unwrap();
+    for v in [&v1, &fast, &compare] {
+        assert_eq!(v["results"]["feasible"], true, "{v:#}");
+    }
+    assert!(
+        cycle(&fast) < cycle(&v1),
+        "{} vs {}",
+        cycle(&fast),
+        cycle(&v1)
+    );
+    assert!(
+        cycle(&compare) < cycle(&v1),
+        "{} vs {}",
+        cycle(&compare),
+        cycle(&v1)
+    );
+    // The output says what binds: the tolerance at this scan time at 1 ms.
+    let active = v1["results"]["active_limits"].as_array().unwrap();
+    assert!(
+        active
+            .iter()
+            .any(|a| a.as_str().unwrap().contains("at this scan time")),
+        "{active:?}"
+    );
+    assert_eq!(compare["controller"]["switch_by"], "compare");
+    // The offsets are fine enough: neighbouring landings within 1 % of the tolerance.
+    for p in v1["results"]["points"].as_array().unwrap() {
+        assert!(
+            p["largest_gap_m"].as_f64().unwrap() <= 0.01 * 0.5e-3 + 1e-12,
+            "{p}"
+        );
+        assert!(p["offsets"].as_u64().unwrap() >= 170, "{p}");
+    }
 }

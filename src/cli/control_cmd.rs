@@ -9,10 +9,10 @@ use super::{files, report_files};
 use advisor::control::program::program_study;
 use advisor::control::rule_file::RuleFile;
 use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
-use advisor::simulate::{Controller, SwitchBy};
 use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::design::control_program::{build_program, ProgramInput};
+use advisor::simulate::{Controller, SwitchBy};
 use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
 use clap::Args;
 use serde_json::{json, Value};
@@ -452,16 +452,26 @@ fn active_limits(spec: &ControlSpec, r: &ControlResult) -> Vec<String> {
         .iter()
         .filter(|u| u.active)
         .map(|u| match u.name {
-            "tolerance" if r.limits.scan_spread_m > 0.0 => format!(
-                "the tolerance at this scan time (the scan spreads the landing by ±{} of the ±{})",
-                len(r.limits.scan_spread_m),
-                len(spec.tolerance_m)
-            ),
-            "tolerance" => "the tolerance".into(),
+            "tolerance" => {
+                let scan = if r.limits.scan_spread_m > 0.0 {
+                    format!(
+                        " at this scan time (the scan spreads the landing by ±{} of the ±{})",
+                        len(r.limits.scan_spread_m),
+                        len(spec.tolerance_m)
+                    )
+                } else {
+                    String::new()
+                };
+                let oil = if r.limits.tolerance_binds_realistic {
+                    ", through real oil (the landing with realistic physics)"
+                } else {
+                    ""
+                };
+                format!("the tolerance{scan}{oil}")
+            }
             "pmax" => "pmax".into(),
             "stroke margin" => "the stroke margin".into(),
             "real-oil peak" => "real oil (the peak with realistic physics)".into(),
-            "real-oil landing" => "real oil (the landing with realistic physics)".into(),
             other => other.into(),
         })
         .collect()
@@ -476,14 +486,16 @@ pub(super) fn switching_text(spec: &ControlSpec, r: &ControlResult) -> String {
     let t = &spec.timing;
     if t.switch_by == SwitchBy::Compare {
         return format!(
-            "compare switching: the landing does not spread with the scan; the rule's own error is ±{} at {:.4} m/s",
+            "compare switching: the landing does not spread with the scan; the rule's own error is ±{} at {:.4} m/s; switched by the scan of {} this design would need a tolerance of ±{}",
             len(l.fit_error_m),
-            l.speed_m_s
+            l.speed_m_s,
+            time(t.scan_time_s),
+            len(l.tolerance_needed_m)
         );
     }
-    let largest = l
-        .largest_scan_time_s
-        .map_or("no scan time".into(), |s| format!("a task of up to {}", time(s)));
+    let largest = l.largest_scan_time_s.map_or("no scan time".into(), |s| {
+        format!("a task of up to {}", time(s))
+    });
     if r.feasible && l.scan_suffices {
         format!(
             "scan switching suffices: at {:.4} m/s the {} scan spreads the landing by ±{}, the rule's own error is ±{} (tolerance ±{}); this design would take {}; --switch-by compare removes the scan's spread",
@@ -569,7 +581,8 @@ fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error>
             &c.error_m.to_string(),
             &c.metrics.cycle_time_s.to_string(),
             &c.metrics.peak_pressure_pa.to_string(),
-            &c.realistic_peak_pa().map_or(String::new(), |p| p.to_string()),
+            &c.realistic_peak_pa()
+                .map_or(String::new(), |p| p.to_string()),
             "",
             "",
         ])?;
@@ -689,8 +702,11 @@ fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
         return "waived (--allow-cavitation): realistic-physics peaks and landings not checked"
             .into();
     }
-    let real: Vec<&control::OffsetRuns> =
-        r.checks.iter().filter_map(|c| c.realistic.as_ref()).collect();
+    let real: Vec<&control::OffsetRuns> = r
+        .checks
+        .iter()
+        .filter_map(|c| c.realistic.as_ref())
+        .collect();
     if real.is_empty() && r.checks.iter().all(|c| c.real_failure.is_none()) {
         return "not needed (the physics is realistic already)".into();
     }
@@ -742,7 +758,11 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
         "dir", "mass kg", "speed m/s", "error mm min..max", "cycle s", "peak MPa"
     );
     if real {
-        let _ = write!(s, " | {:>20} {:>8} {:>9}", "real: error mm", "cycle s", "peak MPa");
+        let _ = write!(
+            s,
+            " | {:>20} {:>8} {:>9}",
+            "real: error mm", "cycle s", "peak MPa"
+        );
     }
     s.push('\n');
     let range = |o: &control::OffsetRuns| {
@@ -808,11 +828,9 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
     );
     let _ = writeln!(s, "switching: {}", switching_text(spec, r));
     let worst = r.worst_error_m();
-    let real_cycle = r
-        .worst_realistic_cycle_time_s()
-        .map_or(String::new(), |c| {
-            format!(" ({} with realistic physics)", format_fixed(c, Dim::Time))
-        });
+    let real_cycle = r.worst_realistic_cycle_time_s().map_or(String::new(), |c| {
+        format!(" ({} with realistic physics)", format_fixed(c, Dim::Time))
+    });
     let _ = writeln!(
         s,
         "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",

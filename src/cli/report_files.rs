@@ -60,7 +60,11 @@ pub(super) fn report_outputs(
             dir.join("index.html"),
             html::to_html(report).into_bytes(),
         ),
-        ("--report".to_string(), dir.join("report.md"), md.text.into_bytes()),
+        (
+            "--report".to_string(),
+            dir.join("report.md"),
+            md.text.into_bytes(),
+        ),
     ];
     for (name, svg) in md.files {
         out.push(("--report".to_string(), dir.join(name), svg.into_bytes()));

@@ -1,14 +1,14 @@
 //! `advisor simulate`.
 
 use super::args::{Format, SimulateArgs};
+use super::control_cmd::controller_of;
 use super::error::CliError;
 use super::files;
 use super::output::{simulation_json, simulation_table};
 use advisor::control::rule_file::RuleFile;
+use advisor::problem::Physics;
 use advisor::problem::{Direction, InputError, Problem};
 use advisor::report::time_history_svg;
-use super::control_cmd::controller_of;
-use advisor::problem::Physics;
 use advisor::simulate::{simulate_controlled, Controller, Options, Simulation, SwitchOffRule};
 use advisor::units::{format_quantity, parse_quantity, Dim};
 
@@ -234,7 +234,9 @@ fn rule_lines(v: &serde_json::Value) -> Vec<String> {
             real["cycle_time_s"].as_f64().unwrap_or(f64::NAN),
         ));
     } else if let Some(why) = real["failed"].as_str() {
-        out.push(format!("rule: with realistic physics the same run failed: {why}"));
+        out.push(format!(
+            "rule: with realistic physics the same run failed: {why}"
+        ));
     }
     out
 }

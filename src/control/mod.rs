@@ -34,7 +34,8 @@
 //!    `max |f(v_k) − L_k|` is least. A point's positioning error under the rule is
 //!    `s·(L_k − f(v_k)) ± w_k`, `w_k = |v_k|·T/2` by scan ([`scan_spread_m`]), 0 by compare.
 //! 3. **Merit.** Objective: the worst cycle time (rising edge to the stop) over the envelope.
-//!    Constraints as normalised values `g ≤ 0`: `peak/pmax − 1`,
+//!    Constraints as normalised values `g ≤ 0`: `peak/(0.998·pmax) − 1`
+//!    ([`DESIGN_PEAK_FRACTION`]: a margin for the scan offsets the search does not run),
 //!    `(|error| + w)/(0.9·tolerance) − 1` ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the
 //!    masses between the design points), `1 − margin/margin_required` at every point and
 //!    physics; a run that fails (end of stroke, target never reached) violates by
@@ -90,6 +91,11 @@ pub const MAX_REFINEMENTS: usize = 3;
 /// The search lands the design points within this fraction of the tolerance, so that the
 /// rule's own re-simulation (and the masses between them) keep a margin to it.
 pub const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
+/// The search keeps the rule's peaks within this fraction of pmax: it runs the rule with the
+/// centred delay, and the checks at every scan offset find peaks a little higher (0.02 % on
+/// the README's move at 1 ms with `--free opening,response_time --tolerance 1mm`, realistic
+/// physics, where the search ran up to pmax).
+pub const DESIGN_PEAK_FRACTION: f64 = 0.998;
 /// Default positioning tolerance, m (±0.5 mm).
 pub const DEFAULT_TOLERANCE_M: f64 = 0.5e-3;
 /// Default PLC task period, s: the fast cyclic task a positioning program runs in (motion
@@ -105,15 +111,19 @@ pub const MIN_OFFSETS: usize = 8;
 pub const MAX_OFFSETS: usize = 4096;
 /// How far the final position of a run is resolved by the solver at rtol 1e-6, m: the largest
 /// change of the final position from rtol 1e-6 to 1e-10 measured on the control case (17 and
-/// 57 kg, paper and realistic physics: 4.2e-8 m; `tests/control.rs` measures it again).
-/// It scales with rtol.
-pub const FINAL_POSITION_RESOLUTION_M: f64 = 5e-8;
+/// 57 kg, paper and realistic physics, two designs: 4.2e-8 m and 5.8e-8 m;
+/// `tests/control.rs` measures it again), rounded up. It scales with rtol.
+pub const FINAL_POSITION_RESOLUTION_M: f64 = 1e-7;
 /// The largest tolerance, as a fraction of the move: at half the move the rod may stop
 /// anywhere in its second half, which is no positioning task.
 pub const MAX_TOLERANCE_MOVE_FRACTION: f64 = 0.5;
-/// A limit used to this fraction or more at the answer is reported as active (the search
-/// keeps the design points within [`DESIGN_TOLERANCE_FRACTION`] of the tolerance).
-pub const ACTIVE_LIMIT_USE: f64 = 0.85;
+/// The tolerance is reported as active when the answer uses this fraction of it or more (the
+/// search keeps the design points within [`DESIGN_TOLERANCE_FRACTION`] of it, the masses in
+/// between may come closer).
+pub const ACTIVE_TOLERANCE_USE: f64 = 0.85;
+/// The other limits (pmax, the real-oil peak, the stroke margin) are reported as active when
+/// used to this fraction or more: the search runs up to them.
+pub const ACTIVE_LIMIT_USE: f64 = 0.97;
 
 /// The smallest tolerance allowed at the problem's `rtol`, m: the lead fixed point settles to
 /// [`LEAD_SETTLE_FRACTION`] of the tolerance, which must not be below the solver's resolution
@@ -763,7 +773,7 @@ fn assess(
         let error_m = m.final_position_m - target;
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
         let g = [
-            m.peak_pressure_pa / spec.pmax_pa - 1.0,
+            m.peak_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
             (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
             1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
         ];
@@ -812,6 +822,10 @@ pub struct OffsetRuns {
     pub peak_pressure_pa: f64,
     pub cycle_time_s: f64,
     pub switch_off_speed_m_s: f64,
+    /// Smallest distance to a stroke end over the offsets, m.
+    pub stroke_margin_m: f64,
+    /// Whether the rod touched an end stop at some offset.
+    pub end_contact: bool,
     /// The run with the largest |error|.
     pub worst: Metrics,
     /// Final position − target at each offset, in the order run (offset `i·T/n`), m.
@@ -865,6 +879,11 @@ fn summarise(physics: Physics, target_m: f64, runs: &[Metrics]) -> OffsetRuns {
         peak_pressure_pa: max(|m| m.peak_pressure_pa),
         cycle_time_s: max(|m| m.cycle_time_s),
         switch_off_speed_m_s: max(|m| m.switch_off_speed_m_s.abs()),
+        stroke_margin_m: runs
+            .iter()
+            .map(|m| m.stroke_margin_m)
+            .fold(f64::INFINITY, f64::min),
+        end_contact: runs.iter().any(|m| m.end_contact_time_s.is_some()),
         worst: runs[k],
         errors_m: errors,
     }
@@ -895,8 +914,18 @@ pub fn run_offsets(
             return Ok(r);
         }
         count.fetch_add(n, Ordering::Relaxed);
-        let mid = offset_runs(problem, rule, timing, (0..n).map(|i| 2 * i + 1).collect(), 2 * n)?;
-        runs = runs.into_iter().zip(mid).flat_map(|(a, b)| [a, b]).collect();
+        let mid = offset_runs(
+            problem,
+            rule,
+            timing,
+            (0..n).map(|i| 2 * i + 1).collect(),
+            2 * n,
+        )?;
+        runs = runs
+            .into_iter()
+            .zip(mid)
+            .flat_map(|(a, b)| [a, b])
+            .collect();
     }
     Ok(summarise(problem.physics, rule.target_m, &runs))
 }
@@ -992,7 +1021,11 @@ impl ControlResult {
 
     /// Scan offsets per check (the largest count run).
     pub fn offsets(&self) -> usize {
-        self.checks.iter().map(|c| c.runs.offsets).max().unwrap_or(0)
+        self.checks
+            .iter()
+            .map(|c| c.runs.offsets)
+            .max()
+            .unwrap_or(0)
     }
 }
 
@@ -1013,7 +1046,9 @@ fn check_at(
     n: usize,
     count: &AtomicUsize,
 ) -> Result<Check, SimError> {
-    let rule = best.rule(pt.direction).ok_or_else(|| no_rule(pt.direction))?;
+    let rule = best
+        .rule(pt.direction)
+        .ok_or_else(|| no_rule(pt.direction))?;
     let mut physics = physics_sets(base, spec).into_iter();
     let first = physics.next().unwrap_or(base.physics);
     let under = |ph: Physics| {
@@ -1122,7 +1157,8 @@ pub fn constant_lead_enough(spec: &ControlSpec, e: &Evaluated) -> bool {
 /// One limit of the answer and how much of it is used.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LimitUse {
-    /// `tolerance`, `pmax`, `real-oil peak`, `real-oil landing`, `stroke margin`.
+    /// `tolerance` (the landing under either physics), `pmax`, `real-oil peak`,
+    /// `stroke margin`.
     pub name: &'static str,
     /// Fraction of the limit used at the worst point (1: on it).
     pub used: f64,
@@ -1135,6 +1171,9 @@ pub struct LimitUse {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Limits {
     pub uses: Vec<LimitUse>,
+    /// The landing error with realistic physics is the larger one (the tolerance binds through
+    /// real oil).
+    pub tolerance_binds_realistic: bool,
     /// Half the scan's spread at the answer's top speed, m (0 by compare or without a scan).
     pub scan_spread_m: f64,
     /// The rule's own largest error (the fit, without the scan's spread), m.
@@ -1155,46 +1194,57 @@ pub struct Limits {
 /// The limits of the answer (see [`Limits`]).
 pub fn limits(spec: &ControlSpec, best: &Evaluated, checks: &[Check], real: bool) -> Limits {
     let worst = |f: &dyn Fn(&Check) -> f64| checks.iter().map(f).fold(0.0, f64::max);
-    let tol_use = worst(&|c| c.error_m.abs()) / spec.tolerance_m;
+    let paper_land = worst(&|c| c.error_m.abs()) / spec.tolerance_m;
+    let real_land = worst(&|c| {
+        c.realistic
+            .as_ref()
+            .map_or(0.0, |r| r.worst_error_m().abs())
+    }) / spec.tolerance_m;
     let pmax_use = worst(&|c| c.runs.peak_pressure_pa) / spec.pmax_pa;
-    let margin_use = worst(&|c| {
-        spec.stroke_margin_m / c.runs.worst.stroke_margin_m.max(1e-12)
-    });
+    let margin_use = worst(&|c| spec.stroke_margin_m / c.runs.stroke_margin_m.max(1e-12));
     let mut uses = vec![
-        ("tolerance", tol_use),
+        ("tolerance", paper_land.max(real_land)),
         ("pmax", pmax_use),
         ("stroke margin", margin_use),
     ];
     if real {
         let peak = worst(&|c| c.realistic_peak_pa().unwrap_or(f64::INFINITY)) / spec.pmax_pa;
-        let land = worst(&|c| {
-            c.realistic
-                .as_ref()
-                .map_or(f64::INFINITY, |r| r.worst_error_m().abs())
-        }) / spec.tolerance_m;
         uses.push(("real-oil peak", peak));
-        uses.push(("real-oil landing", land));
     }
     let speed = best.top_speed_m_s();
     let fit = best.worst_fit_error_m();
     let t = &spec.timing;
     let spread = scan_spread_m(t, speed);
     let room = spec.tolerance_m - fit;
+    let needed = fit
+        + scan_spread_m(
+            &Controller {
+                switch_by: SwitchBy::Scan,
+                ..*t
+            },
+            speed,
+        );
     Limits {
         uses: uses
             .into_iter()
             .map(|(name, used)| LimitUse {
                 name,
                 used,
-                active: used >= ACTIVE_LIMIT_USE,
+                active: used
+                    >= if name == "tolerance" {
+                        ACTIVE_TOLERANCE_USE
+                    } else {
+                        ACTIVE_LIMIT_USE
+                    },
             })
             .collect(),
+        tolerance_binds_realistic: real_land > paper_land,
         scan_spread_m: spread,
         fit_error_m: fit,
         speed_m_s: speed,
         largest_scan_time_s: (room > 0.0 && speed > 0.0).then(|| 2.0 * room / speed),
-        tolerance_needed_m: fit + 0.5 * speed * t.scan_time_s,
-        scan_suffices: fit + 0.5 * speed * t.scan_time_s <= spec.tolerance_m,
+        tolerance_needed_m: needed,
+        scan_suffices: needed <= spec.tolerance_m,
     }
 }
 
@@ -1292,13 +1342,19 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     }
     let (checks, check_failures, checked) = verify(base, spec, &mut best);
     let real = real_check(base, spec);
-    let within = checks.iter().all(|c| {
-        c.worst_error_m() <= spec.tolerance_m
-            && c.runs.peak_pressure_pa <= spec.pmax_pa
-            && (!real || c.realistic_peak_pa().is_some_and(|p| p <= spec.pmax_pa))
-    });
+    // The answer is judged on its checks (the search's margins, DESIGN_TOLERANCE_FRACTION,
+    // are the search's): every offset, every physics.
+    let holds = |o: &OffsetRuns| {
+        o.error_min_m.abs().max(o.error_max_m.abs()) <= spec.tolerance_m
+            && o.peak_pressure_pa <= spec.pmax_pa
+            && o.stroke_margin_m >= spec.stroke_margin_m
+            && !o.end_contact
+    };
+    let within = checks
+        .iter()
+        .all(|c| holds(&c.runs) && (!real || c.realistic.as_ref().is_some_and(|o| holds(o))));
     let constant_lead_enough = constant_lead_enough(spec, &best);
-    let feasible = best.feasible() && within && check_failures.is_empty() && !checks.is_empty();
+    let feasible = within && check_failures.is_empty() && !checks.is_empty();
     let limits = limits(spec, &best, &checks, real);
     Ok(ControlResult {
         best,

@@ -2,9 +2,13 @@
 //! report layer only draws them:
 //!
 //! * **Landing**: position and speed against time near the target for the lightest and the
-//!   heaviest load of each direction, under the rule ([`crate::simulate::simulate_with`]),
+//!   heaviest load of each direction, under the rule with the centred delay (the middle of the
+//!   scan's window, [`super::centred_delay_s`]; [`crate::simulate::simulate_controlled`]),
 //!   sampled every [`TRACE_STEP_S`] from [`WINDOW_BEFORE_S`] before the falling edge to the stop.
-//! * **Error across the loads**: the final position − target under the rule at
+//! * **Landing against the scan offset**: the final position − target of the lightest and the
+//!   heaviest load at every scan offset the checks ran, under each physics (taken from the
+//!   checks: nothing is simulated again).
+//! * **Error across the loads**: the final position − target under the rule (centred delay) at
 //!   [`LOAD_SCAN_POINTS`] masses across the envelope's range (and as far again as
 //!   [`LOAD_SCAN_OVERHANG`] of it beyond each end, where the rule was not proven).
 //! * **Cycle time against the tolerance**: the whole `control` search again at the tolerance
@@ -16,9 +20,9 @@
 //!   global: where they differ, the search at that tolerance stopped in a slower design than
 //!   one found at a tighter tolerance.
 
-use super::{control, point_problem, ControlResult, ControlSpec, Point};
-use crate::problem::{Direction, Problem};
-use crate::simulate::{simulate_with, Options};
+use super::{centred_delay_s, control, point_problem, ControlResult, ControlSpec, Point};
+use crate::problem::{Direction, Physics, Problem};
+use crate::simulate::{simulate_controlled, Controller, Options};
 use rayon::prelude::*;
 
 /// Sampling interval of the landing traces, s.
@@ -64,10 +68,22 @@ pub struct ToleranceScan {
     pub best_known_s: Vec<f64>,
 }
 
+/// The landing of one load under one physics at every scan offset of its check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OffsetScan {
+    pub point: Point,
+    pub physics: Physics,
+    /// Offsets of the first scan after the rising edge, s (evenly over one period).
+    pub offset_s: Vec<f64>,
+    /// Final position − target, m.
+    pub error_m: Vec<f64>,
+}
+
 /// Everything the control-program report shows besides the `control` answer itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProgramStudy {
     pub landings: Vec<Landing>,
+    pub offsets: Vec<OffsetScan>,
     pub scans: Vec<LoadScan>,
     pub tolerance: ToleranceScan,
 }
@@ -90,7 +106,9 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
         .filter_map(|pt| {
             let rule = r.best.rule(pt.direction)?;
             let p = point_problem(base, spec, &r.best.design, pt);
-            let sim = simulate_with(&p, &Options { keep_steps: true }, Some(rule)).ok()?;
+            let c = Controller::delayed(centred_delay_s(&spec.timing));
+            let sim =
+                simulate_controlled(&p, &Options { keep_steps: true }, Some(rule), &c).ok()?;
             let m = &sim.metrics;
             let from = m.switch_off_time_s - WINDOW_BEFORE_S;
             let stop = p.params.pulse_on + m.cycle_time_s;
@@ -130,7 +148,8 @@ fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan>
                 .map(|&mass_kg| {
                     let pt = Point::nominal(mass_kg, direction);
                     let p = point_problem(base, spec, &r.best.design, &pt);
-                    simulate_with(&p, &Options::default(), Some(rule))
+                    let c = Controller::delayed(centred_delay_s(&spec.timing));
+                    simulate_controlled(&p, &Options::default(), Some(rule), &c)
                         .map_or(f64::NAN, |s| s.metrics.final_position_m - target)
                 })
                 .collect();
@@ -184,10 +203,35 @@ fn tolerance_scan(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Tole
     }
 }
 
+/// The lightest and the heaviest nominal load's landings at every offset, each physics.
+pub fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetScan> {
+    let (lo, hi) = spec.mass_range();
+    let scan = spec.timing.scan_time_s;
+    r.checks
+        .iter()
+        .filter(|c| c.point.corner.is_none() && (c.point.mass_kg == lo || c.point.mass_kg == hi))
+        .flat_map(|c| {
+            std::iter::once(&c.runs)
+                .chain(c.realistic.as_ref())
+                .map(move |o| (c, o))
+        })
+        .map(|(c, o)| {
+            let n = o.errors_m.len();
+            OffsetScan {
+                point: c.point,
+                physics: o.physics,
+                offset_s: (0..n).map(|i| scan * i as f64 / n as f64).collect(),
+                error_m: o.errors_m.clone(),
+            }
+        })
+        .collect()
+}
+
 /// The studies of the report of `r`, the answer of `control` for `spec`.
 pub fn program_study(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> ProgramStudy {
     ProgramStudy {
         landings: landings(base, spec, r),
+        offsets: offset_scans(spec, r),
         scans: scans(base, spec, r),
         tolerance: tolerance_scan(base, spec, r),
     }

@@ -289,14 +289,20 @@ impl RuleFile {
                 format!("{} s must be >= 0", d.response_time_s),
             );
         }
-        self.controller.controller().validate().or_else(|err| match err {
-            InputError::BadValue { field, message, .. } => {
-                key(&format!("controller.{field}_s"), message)
-            }
-            other => key("controller", other.to_string()),
-        })?;
+        self.controller
+            .controller()
+            .validate()
+            .or_else(|err| match err {
+                InputError::BadValue { field, message, .. } => {
+                    key(&format!("controller.{field}_s"), message)
+                }
+                other => key("controller", other.to_string()),
+            })?;
         for (i, r) in self.rules.iter().enumerate() {
-            if let Some(j) = self.rules[..i].iter().position(|o| o.direction == r.direction) {
+            if let Some(j) = self.rules[..i]
+                .iter()
+                .position(|o| o.direction == r.direction)
+            {
                 return key(
                     "rules",
                     format!(

@@ -314,13 +314,19 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "    v := -v;");
     let _ = writeln!(s, "END_IF;");
     let _ = writeln!(s, "IF Stop THEN");
-    let _ = writeln!(s, "    (* valve to centre at once; a move under way is aborted *)");
+    let _ = writeln!(
+        s,
+        "    (* valve to centre at once; a move under way is aborted *)"
+    );
     let _ = writeln!(s, "    IF Busy THEN");
     let _ = writeln!(s, "        CommandAborted := TRUE;");
     let _ = writeln!(s, "    END_IF;");
     let _ = writeln!(s, "    Busy := FALSE; State := 0; Valve := 0;{disarm}");
     let _ = writeln!(s, "ELSIF Execute AND NOT ExecutePrev AND NOT Busy THEN");
-    let _ = writeln!(s, "    (* a rising edge of Execute: check the move, then start it *)");
+    let _ = writeln!(
+        s,
+        "    (* a rising edge of Execute: check the move, then start it *)"
+    );
     let _ = writeln!(
         s,
         "    Done := FALSE; InPosition := FALSE; CommandAborted := FALSE; Error := FALSE; ErrorID := 0;"
@@ -346,10 +352,7 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
         (Direction::Retract, "RET", "NOT Extending"),
     ] {
         if has(dir) {
-            let _ = writeln!(
-                s,
-                "    ELSIF {cond} AND ToGo_mm <= {tag}_MIN_MOVE_MM THEN"
-            );
+            let _ = writeln!(s, "    ELSIF {cond} AND ToGo_mm <= {tag}_MIN_MOVE_MM THEN");
             let _ = writeln!(s, "        ErrorID := 3;");
         } else {
             let _ = writeln!(s, "    ELSIF {cond} THEN");
@@ -374,7 +377,10 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
 /// between them, the end values beyond.
 fn lookup(s: &mut String, file: &RuleFile, direction: Direction, indent: &str) {
     let Some(r) = file.rules.iter().find(|r| r.direction == direction) else {
-        let _ = writeln!(s, "{indent}Lead_mm := 0.0; (* no table: refused at the start *)");
+        let _ = writeln!(
+            s,
+            "{indent}Lead_mm := 0.0; (* no table: refused at the start *)"
+        );
         return;
     };
     let v: Vec<String> = r.speeds_m_s.iter().map(|x| real(x * 1e3)).collect();

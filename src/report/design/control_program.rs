@@ -10,14 +10,17 @@ use crate::analysis::control::ControlTable;
 use crate::control::program::ProgramStudy;
 use crate::control::{ControlResult, ControlSpec};
 use crate::problem::Problem;
-use crate::report::plot::control::{cycle_time_svg, error_across_loads_svg, landing_svg, rule_svg};
+use crate::report::plot::control::{
+    cycle_time_svg, error_across_loads_svg, landing_svg, offsets_svg, rule_svg,
+};
 use crate::units::{format_quantity, Dim};
 
 /// Section headings, in order (the tests look for each).
-pub const PROGRAM_SECTIONS: [&str; 6] = [
+pub const PROGRAM_SECTIONS: [&str; 7] = [
     "Move, envelope and design",
     "Switch-off rule",
     "Landing of the lightest and heaviest load",
+    "Landing against the scan offset",
     "Positioning error across the loads",
     "Cycle time against the tolerance",
     "Every point under the rule",
@@ -128,6 +131,34 @@ fn landing_section(i: &ProgramInput) -> Result<Section, ReportError> {
     ))
 }
 
+fn offsets_section(i: &ProgramInput) -> Result<Section, ReportError> {
+    let t = &i.spec.timing;
+    let text = if t.scan_time_s > 0.0 {
+        format!(
+            "The PLC sees the rod once per scan of {}; where the first scan falls after the rising edge is unknown, so every check ran at {} offsets over one period. {}",
+            format_quantity(t.scan_time_s, Dim::Time),
+            i.result.offsets(),
+            match t.switch_by {
+                crate::simulate::SwitchBy::Scan => "Switched by the scan, the landing spreads by about the travel of one scan (speed × scan time), centred on the target by the leads.",
+                crate::simulate::SwitchBy::Compare => "Switched by a compare output, the landing barely moves with the scan.",
+            }
+        )
+    } else {
+        "No scan time: the controller switches at the exact crossing (one offset).".into()
+    };
+    Ok(section(
+        PROGRAM_SECTIONS[3],
+        vec![
+            Block::Text(text),
+            figure(
+                "landing-offsets",
+                "Final position − target of the lightest and the heaviest load against the offset of the first scan after the rising edge, under each physics (dashed: realistic physics); the tolerance band.".into(),
+                offsets_svg(&i.study.offsets, i.spec.tolerance_m)?,
+            ),
+        ],
+    ))
+}
+
 fn error_section(i: &ProgramInput) -> Result<Section, ReportError> {
     let envelope = i.spec.mass_range();
     let svg = error_across_loads_svg(&i.study.scans, envelope, i.spec.tolerance_m)?;
@@ -148,7 +179,7 @@ fn error_section(i: &ProgramInput) -> Result<Section, ReportError> {
         })
         .collect();
     Ok(section(
-        PROGRAM_SECTIONS[3],
+        PROGRAM_SECTIONS[4],
         vec![
             figure(
                 "error-across-loads",
@@ -178,7 +209,7 @@ fn cycle_section(i: &ProgramInput) -> Result<Section, ReportError> {
         })
         .collect();
     Ok(section(
-        PROGRAM_SECTIONS[4],
+        PROGRAM_SECTIONS[5],
         vec![
             figure(
                 "cycle-time-tolerance",
@@ -205,26 +236,41 @@ fn points_section(i: &ProgramInput) -> Section {
                     "in between"
                 }
                 .to_string(),
-                fmt_speed(c.metrics.switch_off_speed_m_s.abs()),
-                fmt_distance(c.error_m),
-                fmt_time(c.metrics.cycle_time_s),
-                fmt_pressure(c.metrics.peak_pressure_pa),
+                fmt_speed(c.runs.switch_off_speed_m_s),
+                format!(
+                    "{} .. {}",
+                    fmt_distance(c.runs.error_min_m),
+                    fmt_distance(c.runs.error_max_m)
+                ),
+                fmt_time(c.runs.cycle_time_s),
+                fmt_pressure(c.runs.peak_pressure_pa),
+                c.realistic.as_ref().map_or_else(
+                    || "not checked".into(),
+                    |o| {
+                        format!(
+                            "{} .. {}",
+                            fmt_distance(o.error_min_m),
+                            fmt_distance(o.error_max_m)
+                        )
+                    },
+                ),
                 c.realistic_peak_pa()
                     .map_or_else(|| "not checked".into(), fmt_pressure),
             ]
         })
         .collect();
     section(
-        PROGRAM_SECTIONS[5],
+        PROGRAM_SECTIONS[6],
         vec![table(
             &[
                 "direction",
                 "mass",
                 "point",
                 "speed at switch-off",
-                "error",
-                "cycle time",
+                "error over the scan offsets",
+                "worst cycle time",
                 "peak pressure",
+                "error, realistic physics",
                 "peak, realistic physics",
             ],
             rows,
@@ -238,6 +284,7 @@ pub fn build_program(input: ProgramInput) -> Result<Report, ReportError> {
         design_section(&input),
         rule_section(&input)?,
         landing_section(&input)?,
+        offsets_section(&input)?,
         error_section(&input)?,
         cycle_section(&input)?,
         points_section(&input),

@@ -5,7 +5,7 @@
 //! against the tolerance. Values in display units: mm, m/s, kg, s.
 
 use super::{panels_svg, Marker, Panel, PlotError, Series};
-use crate::control::program::{Landing, LoadScan, ToleranceScan};
+use crate::control::program::{Landing, LoadScan, OffsetScan, ToleranceScan};
 use crate::problem::Direction;
 use crate::simulate::SwitchOffRule;
 
@@ -226,6 +226,38 @@ pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, Plot
             "tolerance (mm)",
             "worst cycle time (s)",
             vec![searched, best],
+        )
+    };
+    panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
+}
+
+/// The final position − target of each load and physics against the scan offset, the
+/// tolerance band.
+pub fn offsets_svg(scans: &[OffsetScan], tolerance_m: f64) -> Result<String, PlotError> {
+    let series = scans
+        .iter()
+        .map(|s| {
+            let mut l = line(
+                format!(
+                    "{} kg, {}, {} physics",
+                    s.point.mass_kg,
+                    s.point.direction.name(),
+                    s.physics.name()
+                ),
+                s.offset_s.iter().map(|t| t * MM).collect(),
+                s.error_m.iter().map(|e| e * MM).collect(),
+            );
+            l.dashed = s.physics == crate::problem::Physics::Realistic;
+            l
+        })
+        .collect();
+    let panel = Panel {
+        hlines: band(0.0, tolerance_m * MM),
+        ..Panel::new(
+            "landing against the offset of the PLC's scan",
+            "first scan after the rising edge (ms)",
+            "final position - target (mm)",
+            series,
         )
     };
     panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
