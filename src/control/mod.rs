@@ -1352,7 +1352,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     };
     let within = checks
         .iter()
-        .all(|c| holds(&c.runs) && (!real || c.realistic.as_ref().is_some_and(|o| holds(o))));
+        .all(|c| holds(&c.runs) && (!real || c.realistic.as_ref().is_some_and(&holds)));
     let constant_lead_enough = constant_lead_enough(spec, &best);
     let feasible = within && check_failures.is_empty() && !checks.is_empty();
     let limits = limits(spec, &best, &checks, real);
