@@ -668,7 +668,7 @@ fn control_writes_structured_text_and_csv_with_the_rule() {
         "Target_mm : REAL",
         "Execute : BOOL",
         "Valve : INT",
-        "extend table, speed (mm/s) -> lead (mm)",
+        "extend table",
         "physics paper and realistic",
         "called every 1.000 ms",
         "END_FUNCTION_BLOCK",

@@ -230,6 +230,7 @@ fn declarations(s: &mut String, file: &RuleFile) {
         "    Extending : BOOL;",
         "    State : INT;             (* 0 idle, 1 valve open, 2 compare armed, 3 coasting to rest *)",
         "    Dir : INT;               (* valve command of the move *)",
+        "    Goal_mm : REAL;          (* Target_mm latched at the rising edge, mm *)",
         "    ToGo_mm : REAL;          (* distance still to go, mm *)",
         "    v : REAL;                (* |speed|, mm/s *)",
         "    Elapsed_s : REAL;        (* time since the rising edge, s *)",
@@ -332,8 +333,9 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
         "    Done := FALSE; InPosition := FALSE; CommandAborted := FALSE; Error := FALSE; ErrorID := 0;"
     );
     let _ = writeln!(s, "    Elapsed_s := 0.0; Quiet_s := 0.0;{disarm}");
-    let _ = writeln!(s, "    Extending := Target_mm > Position_mm;");
-    let _ = writeln!(s, "    ToGo_mm := Target_mm - Position_mm;");
+    let _ = writeln!(s, "    Goal_mm := Target_mm;");
+    let _ = writeln!(s, "    Extending := Goal_mm > Position_mm;");
+    let _ = writeln!(s, "    ToGo_mm := Goal_mm - Position_mm;");
     let _ = writeln!(s, "    IF ToGo_mm < 0.0 THEN");
     let _ = writeln!(s, "        ToGo_mm := -ToGo_mm;");
     let _ = writeln!(s, "    END_IF;");
@@ -341,7 +343,7 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "        ErrorID := 5;");
     let _ = writeln!(
         s,
-        "    ELSIF Target_mm < MIN_TARGET_MM OR Target_mm > MAX_TARGET_MM THEN"
+        "    ELSIF Goal_mm < MIN_TARGET_MM OR Goal_mm > MAX_TARGET_MM THEN"
     );
     let _ = writeln!(s, "        ErrorID := 2;");
     let _ = writeln!(s, "    ELSIF ToGo_mm <= TOLERANCE_MM THEN");
@@ -386,6 +388,17 @@ fn lookup(s: &mut String, file: &RuleFile, direction: Direction, indent: &str) {
     let v: Vec<String> = r.speeds_m_s.iter().map(|x| real(x * 1e3)).collect();
     let l: Vec<String> = r.leads_m.iter().map(|x| real(x * 1e3)).collect();
     let n = v.len();
+    if n == 1 {
+        let _ = writeln!(
+            s,
+            "{indent}(* {} table: one point, {} mm/s -> {} mm: the lead at every speed *)",
+            direction.name(),
+            v[0],
+            l[0]
+        );
+        let _ = writeln!(s, "{indent}Lead_mm := {};", l[0]);
+        return;
+    }
     let _ = writeln!(
         s,
         "{indent}(* {} table, speed (mm/s) -> lead (mm): {} *)",
@@ -423,10 +436,10 @@ fn cyclic(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "IF Busy THEN");
     let _ = writeln!(s, "    Elapsed_s := Elapsed_s + ScanTime_ms * 0.001;");
     let _ = writeln!(s, "    IF Extending THEN");
-    let _ = writeln!(s, "        ToGo_mm := Target_mm - Position_mm;");
+    let _ = writeln!(s, "        ToGo_mm := Goal_mm - Position_mm;");
     lookup(s, file, Direction::Extend, "        ");
     let _ = writeln!(s, "    ELSE");
-    let _ = writeln!(s, "        ToGo_mm := Position_mm - Target_mm;");
+    let _ = writeln!(s, "        ToGo_mm := Position_mm - Goal_mm;");
     lookup(s, file, Direction::Retract, "        ");
     let _ = writeln!(s, "    END_IF;");
     if compare {
@@ -460,9 +473,9 @@ const COMPARE_SWITCH: &str = "    IF State = 1 THEN
         Valve := Dir;
         IF ToGo_mm - Lead_mm <= ARM_SCANS * v * ScanTime_ms * 0.001 THEN
             IF Extending THEN
-                ComparePosition_mm := Target_mm - Lead_mm;
+                ComparePosition_mm := Goal_mm - Lead_mm;
             ELSE
-                ComparePosition_mm := Target_mm + Lead_mm;
+                ComparePosition_mm := Goal_mm + Lead_mm;
             END_IF;
             CompareEnable := TRUE; State := 2;
         END_IF;
@@ -488,7 +501,7 @@ const SETTLE: &str = "    IF State = 3 THEN
         IF Quiet_s >= SETTLE_S THEN
             (* at rest: the move is over *)
             Busy := FALSE; State := 0;
-            ToGo_mm := Target_mm - Position_mm;
+            ToGo_mm := Goal_mm - Position_mm;
             IF ToGo_mm < 0.0 THEN
                 ToGo_mm := -ToGo_mm;
             END_IF;
