@@ -21,6 +21,7 @@ a control "${CASE[@]}" --scan-time 1ms --out $R/rule.json --out-st $R/rule.st > 
 a control "${CASE[@]}" --scan-time 1ms --out $R/points.csv > /dev/null
 # A ten times faster task, and compare switching (a high-speed counter's compare output).
 a control "${CASE[@]}" --scan-time 0.1ms > $R/control-0.1ms.txt
+a control "${CASE[@]}" --scan-time 0 > $R/control-ideal.txt
 a control "${CASE[@]}" --scan-time 1ms --switch-by compare --out $R/rule-compare.json \
   --out-st $R/rule-compare.st > $R/control-compare.txt
 # The control-program report of the move and its return move.

@@ -83,14 +83,23 @@ pub fn control_command(spec: &ControlSpec) -> String {
         .map(|m| format_quantity(*m, Dim::Mass).replace(' ', ""))
         .collect();
     let directions: Vec<&str> = spec.directions.iter().map(|d| d.name()).collect();
+    let time = |x: f64| format_quantity(x, Dim::Time).replace(' ', "");
+    let t = &spec.timing;
+    let delay = if t.io_delay_s > 0.0 {
+        format!(" --io-delay {}", time(t.io_delay_s))
+    } else {
+        String::new()
+    };
     format!(
-        "advisor control --from {} --target {} --pmax {} --tolerance {} --mass {} --direction {}",
+        "advisor control --from {} --target {} --pmax {} --tolerance {} --mass {} --direction {} --scan-time {}{delay} --switch-by {}",
         len(spec.from_m),
         len(spec.target_m),
         format_quantity(spec.pmax_pa, Dim::Pressure).replace(' ', ""),
         len(spec.tolerance_m),
         masses.join(","),
-        directions.join(",")
+        directions.join(","),
+        time(t.scan_time_s),
+        t.switch_by.name()
     )
 }
 
