@@ -20,6 +20,15 @@
 //! `t_off` exactly, and from there the run is the time-triggered run with `pulse_off = t_off`:
 //! the same phases, restart and metrics. The on-phase waits at most [`MAX_TRAVEL_S`]; a rod that
 //! never gets there is a [`SimError::SwitchOffNotReached`] naming the position it reached.
+//!
+//! **The controller** ([`Controller`], [`simulate_controlled`]) applies the trigger as a PLC
+//! does: it evaluates `g` only at its scan instants `t_on + offset + k·T` (the first one where
+//! `g ≤ 0` decides), or, switching by a compare output, freezes the compare position
+//! `x_target − s·lead(|v|)` a few scans ahead ([`COMPARE_ARM_SCANS`]) and decides at its exact
+//! crossing; the falling edge follows the decision by the I/O delay `D`. The on-phase is
+//! integrated on to the step that holds `t_off = decision + D`, which is discarded and
+//! re-integrated to `t_off` exactly, as above. `T = 0` with `D = 0` is the plain trigger, bit for
+//! bit.
 
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};

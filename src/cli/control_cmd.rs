@@ -264,14 +264,17 @@ pub(super) fn solve(problem: &Problem, spec: &ControlSpec) -> Result<ControlResu
     })
 }
 
-/// The exit-1 answer of a search that landed no design within the limits: its text on stdout.
-pub(super) fn unmet(spec: &ControlSpec, output: String) -> CliError {
+/// The exit-1 answer of a search that landed no design within the limits: its text on stdout,
+/// and in the message what would work at the closest design's speed (the largest scan time,
+/// the tolerance, compare switching).
+pub(super) fn unmet(spec: &ControlSpec, r: &ControlResult, output: String) -> CliError {
     CliError::Unmet {
         output,
         message: format!(
-            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above",
+            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above; {}",
             format_quantity(spec.tolerance_m, Dim::Length),
-            format_quantity(spec.pmax_pa, Dim::Pressure)
+            format_quantity(spec.pmax_pa, Dim::Pressure),
+            switching_text(spec, r)
         ),
     }
 }
@@ -355,7 +358,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     if r.feasible {
         Ok(text)
     } else {
-        Err(unmet(&spec, text))
+        Err(unmet(&spec, &r, text))
     }
 }
 

@@ -61,7 +61,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     if r.feasible {
         Ok(text)
     } else {
-        Err(control_cmd::unmet(&spec, text))
+        Err(control_cmd::unmet(&spec, &r, text))
     }
 }
 

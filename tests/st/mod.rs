@@ -65,6 +65,28 @@ enum Kind {
     Constant,
 }
 
+/// `a op b` for INT or REAL operands (`wrap` makes the result of the arithmetic operators).
+fn numeric<T>(op: BinaryOp, a: T, b: T, wrap: fn(T) -> Val) -> Result<Val, String>
+where
+    T: PartialOrd + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
+    T: std::ops::Mul<Output = T> + std::ops::Div<Output = T>,
+{
+    use BinaryOp::*;
+    Ok(match op {
+        Add => wrap(a + b),
+        Sub => wrap(a - b),
+        Mul => wrap(a * b),
+        Div => wrap(a / b),
+        Lt => Val::Bool(a < b),
+        Le => Val::Bool(a <= b),
+        Gt => Val::Bool(a > b),
+        Ge => Val::Bool(a >= b),
+        Eq => Val::Bool(a == b),
+        Ne => Val::Bool(a != b),
+        _ => return Err(format!("{op:?} on a number")),
+    })
+}
+
 /// A parsed, checked function block and its instance's variables.
 pub struct Block {
     pub name: String,
@@ -345,32 +367,8 @@ impl Block {
                         Ne => a != b,
                         _ => return Err(format!("{op:?} on BOOL")),
                     }),
-                    (Val::Int(a), Val::Int(b)) => match op {
-                        Add => Val::Int(a + b),
-                        Sub => Val::Int(a - b),
-                        Mul => Val::Int(a * b),
-                        Div => Val::Int(a / b),
-                        Lt => Val::Bool(a < b),
-                        Le => Val::Bool(a <= b),
-                        Gt => Val::Bool(a > b),
-                        Ge => Val::Bool(a >= b),
-                        Eq => Val::Bool(a == b),
-                        Ne => Val::Bool(a != b),
-                        _ => return Err(format!("{op:?} on INT")),
-                    },
-                    (Val::Real(a), Val::Real(b)) => match op {
-                        Add => Val::Real(a + b),
-                        Sub => Val::Real(a - b),
-                        Mul => Val::Real(a * b),
-                        Div => Val::Real(a / b),
-                        Lt => Val::Bool(a < b),
-                        Le => Val::Bool(a <= b),
-                        Gt => Val::Bool(a > b),
-                        Ge => Val::Bool(a >= b),
-                        Eq => Val::Bool(a == b),
-                        Ne => Val::Bool(a != b),
-                        _ => return Err(format!("{op:?} on REAL")),
-                    },
+                    (Val::Int(a), Val::Int(b)) => numeric(*op, a, b, Val::Int)?,
+                    (Val::Real(a), Val::Real(b)) => numeric(*op, a, b, Val::Real)?,
                     (a, b) => return Err(format!("{op:?} of {a:?} and {b:?}")),
                 }
             }

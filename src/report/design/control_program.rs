@@ -43,7 +43,7 @@ fn design_section(i: &ProgramInput) -> Section {
         PROGRAM_SECTIONS[0],
         vec![
             Block::Text(format!(
-                "Move {} → {} within ±{}, peak pressure ≤ {}, for every load from {} to {} ({} design points), {}; physics: {}. {}",
+                "Move {} → {} within ±{}, peak pressure ≤ {}, for every load from {} to {} ({} design points), {}; physics: {}; controller: PLC task {}, I/O delay {}, switched by {} (every check at {} scan offsets). {}",
                 format_quantity(s.from_m, Dim::Length),
                 format_quantity(s.target_m, Dim::Length),
                 format_quantity(s.tolerance_m, Dim::Length),
@@ -53,6 +53,10 @@ fn design_section(i: &ProgramInput) -> Section {
                 s.masses_kg.len(),
                 s.directions.iter().map(|d| d.name()).collect::<Vec<_>>().join(" and "),
                 i.problem.physics_summary(),
+                format_quantity(s.timing.scan_time_s, Dim::Time),
+                format_quantity(s.timing.io_delay_s, Dim::Time),
+                s.timing.switch_by.name(),
+                r.offsets(),
                 if r.feasible && s.realistic_check {
                     "Every checked point lands within the tolerance under pmax, with realistic physics (cavitating oil, air, end stops) too."
                 } else if r.feasible {
