@@ -2,7 +2,7 @@
 //! extend, ±0.5 mm, all four design variables free, the real-oil check on) as the PLC applies
 //! the rule: a 1 ms scan (the default), and the ideal controller (`--scan-time 0`) beside it.
 //! The budget is 15 s for the 1 ms case on the project's 2-core machine.
-//! Run: `cargo bench --bench control`.
+//! Run: `cargo bench -p advisor-bench --bench control`.
 
 use advisor::control::{self, ControlSpec, RuleKind};
 use advisor::optimize::{DesignSpace, Var, DEFAULT_STROKE_MARGIN_FRACTION};

@@ -1,7 +1,7 @@
 //! Control programs (issue 14): the position-triggered switch-off of the kernel, the switch-off
 //! rule, and `advisor control` / `simulate --rule` through the real binary.
 
-mod common;
+use crate::common;
 use common::*;
 
 use advisor::model::actuator::{V, X};
@@ -1020,7 +1020,7 @@ fn control_report_has_every_section_and_figure() {
 // The Structured Text block: an independent parser, and its logic run against the kernel.
 // ---------------------------------------------------------------------------------------------
 
-mod st;
+use crate::st;
 
 use advisor::control::rule_file::{
     FileController, FileDesign, FileEnvelope, FileProof, FileRule, RuleFile, RULE_FILE_VERSION,
