@@ -388,19 +388,38 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
     let tol = v["tolerance_m"].as_f64().unwrap();
     assert_eq!(tol, 0.5e-3);
     let pmax = 20.63e6;
-    // The issue's check: five masses across the envelope, each simulated under the rule file.
+    // The rule was proven for the default controller: a 1 ms task, switched by the scan.
+    assert_eq!(v["controller"]["scan_time_s"], 1e-3, "{v:#}");
+    assert_eq!(v["controller"]["switch_by"], "scan");
+    // The issue's check: five masses across the envelope, each simulated under the rule file at
+    // eight offsets of the 1 ms scan, with the paper's and with realistic physics.
     for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
-        let r = rule_run(dir.path(), &["--mass", mass]);
-        let m = &r["metrics"];
-        let x = m["final_position_m"].as_f64().unwrap();
-        assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
-        assert!(
-            m["peak_pressure_pa"].as_f64().unwrap() <= pmax,
-            "{mass}: {m}"
-        );
-        assert_eq!(r["rule"]["inside_envelope"], true, "{mass}: {r:#}");
-        assert_eq!(r["rule"]["within_tolerance"], true, "{mass}");
-        assert_eq!(r["inputs"]["initial_position_m"], 0.1);
+        for k in 0..8 {
+            let offset = format!("{}ms", k as f64 / 8.0);
+            for physics in ["paper", "realistic"] {
+                let args = [
+                    "--mass",
+                    mass,
+                    "--scan-offset",
+                    &offset,
+                    "--physics",
+                    physics,
+                ];
+                let r = rule_run(dir.path(), &args);
+                let m = &r["metrics"];
+                let x = m["final_position_m"].as_f64().unwrap();
+                let what = format!("{mass}, offset {offset}, {physics}");
+                assert!((x - 0.6).abs() <= tol, "{what}: final {x} m");
+                assert!(
+                    m["peak_pressure_pa"].as_f64().unwrap() <= pmax,
+                    "{what}: {m}"
+                );
+                assert_eq!(r["rule"]["inside_envelope"], true, "{what}: {r:#}");
+                assert_eq!(r["rule"]["within_tolerance"], true, "{what}");
+                assert_eq!(r["rule"]["controller"]["scan_offset_s"], k as f64 / 8e3);
+                assert_eq!(r["inputs"]["initial_position_m"], 0.1);
+            }
+        }
     }
     // The control answer's own figures are those runs.
     let worst = res["worst_error_m"].as_f64().unwrap();
@@ -425,6 +444,51 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
     for p in res["points"].as_array().unwrap() {
         let real = p["realistic_peak_pressure_pa"].as_f64().unwrap();
         assert!(real <= pmax, "{p}");
+        // The landing holds with real oil too, at every offset.
+        let r = &p["realistic"];
+        for k in ["error_min_m", "error_max_m"] {
+            assert!(r[k].as_f64().unwrap().abs() <= 0.5e-3, "{p}");
+        }
+        assert!(r["offsets"].as_u64().unwrap() >= 170, "{p}");
+    }
+    // simulate --rule's real-oil warning quotes the peak of the same switch-off with realistic
+    // physics: that of `--physics realistic` for the same command, within 0.5 %.
+    for mass in ["17kg", "57kg"] {
+        for offset in ["0ms", "0.6ms"] {
+            let paper = rule_run(dir.path(), &["--mass", mass, "--scan-offset", offset]);
+            let real = rule_run(
+                dir.path(),
+                &[
+                    "--mass",
+                    mass,
+                    "--scan-offset",
+                    offset,
+                    "--physics",
+                    "realistic",
+                ],
+            );
+            let peak = real["metrics"]["peak_pressure_pa"].as_f64().unwrap();
+            let verdict = paper["rule"]["realistic"]["peak_pressure_pa"]
+                .as_f64()
+                .unwrap();
+            assert!(
+                (verdict - peak).abs() <= 5e-3 * peak,
+                "{mass} {offset}: {verdict} vs {peak}"
+            );
+            let e = real["metrics"]["final_position_m"].as_f64().unwrap() - 0.6;
+            let ve = paper["rule"]["realistic"]["error_m"].as_f64().unwrap();
+            assert!((e - ve).abs() < 1e-9, "{mass} {offset}: {ve} vs {e}");
+            let warned = paper["warnings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|w| w.as_str())
+                .find(|w| w.contains("with realistic physics"));
+            if let Some(w) = warned {
+                let quoted = format!("{:.2} MPa instead", peak / 1e6);
+                assert!(w.contains(&quoted), "{mass} {offset}: {w} vs {peak}");
+            }
+        }
     }
     for mass in ["17kg", "57kg"] {
         let r = rule_run(dir.path(), &["--mass", mass, "--physics", "realistic"]);
@@ -467,6 +531,8 @@ fn control_holds_at_every_corner_of_the_uncertainty_box() {
         "pump_pressure=±5%",
         "--free",
         "opening,response_time",
+        "--scan-time",
+        "0",
         "--out",
         out.to_str().unwrap(),
         "--format",
@@ -600,17 +666,19 @@ fn control_writes_structured_text_and_csv_with_the_rule() {
         "Position_mm : REAL",
         "Speed_mm_s : REAL",
         "Target_mm : REAL",
-        "Start : BOOL",
+        "Execute : BOOL",
         "Valve : INT",
-        "EXT_SPEED_MM_S : ARRAY[1..",
-        "EXT_LEAD_MM : ARRAY[1..",
+        "extend table",
+        "physics paper and realistic",
+        "called every 1.000 ms",
         "END_FUNCTION_BLOCK",
     ] {
         assert!(st.contains(needle), "{needle} missing:\n{st}");
     }
-    // The table's lead is in the block, in mm.
+    // The table's lead is in the block, in mm, and the block parses.
     let lead_mm = v["rules"][0]["leads_m"][0].as_f64().unwrap() * 1e3;
     assert!(st.contains(&format!("{lead_mm:.4}")), "{lead_mm}\n{st}");
+    Block::parse(&st).unwrap_or_else(|e| panic!("{e}\n{st}"));
     // Every IF/FOR is closed.
     for (open, close) in [("IF ", "END_IF;"), ("FOR ", "END_FOR;")] {
         let opens = st
@@ -712,10 +780,12 @@ fn control_bad_input_exits_2_naming_the_flag() {
 }
 
 /// `optimize --objective cycle-time` on the issue's move (item 4): `control`'s flags.
+/// The ideal controller (`--scan-time 0`): its answer is checked against plain
+/// `--switch-off-at` runs, which switch at the exact crossing.
 fn cycle_time_args(format: &'static str) -> Vec<&'static str> {
     let mut args = vec!["optimize", "--objective", "cycle-time"];
     args.extend(&CONTROL[1..]);
-    args.extend(["--format", format]);
+    args.extend(["--scan-time", "0", "--format", format]);
     args
 }
 
@@ -926,6 +996,13 @@ fn control_report_has_every_section_and_figure() {
     let error = svg("error-across-loads.svg");
     assert!(error.contains("lightest load") && error.contains("heaviest load"));
     assert!(svg("cycle-time-tolerance.svg").contains("tolerance asked"));
+    let offsets = svg("landing-offsets.svg");
+    for label in [
+        "17 kg, extend, paper physics",
+        "57 kg, retract, realistic physics",
+    ] {
+        assert!(offsets.contains(label), "{label}");
+    }
     // The error table goes beyond the envelope on both sides; the tolerance table has the
     // tolerance asked and three more.
     assert!(md.contains("| outside |") && md.contains("| inside |"));
@@ -937,4 +1014,745 @@ fn control_report_has_every_section_and_figure() {
         .count();
     assert_eq!(tolerance_rows, 4, "{md}");
     assert!(md.contains("| 0.500 mm |"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The Structured Text block: an independent parser, and its logic run against the kernel.
+// ---------------------------------------------------------------------------------------------
+
+use crate::st;
+
+use advisor::control::rule_file::{
+    FileController, FileDesign, FileEnvelope, FileProof, FileRule, RuleFile, RULE_FILE_VERSION,
+};
+use advisor::control::{self, ControlSpec, RuleKind};
+use advisor::cosim::{Input, Stepper};
+use advisor::optimize::{Design, DesignSpace};
+use advisor::problem::Direction;
+use advisor::simulate::{simulate_controlled, Controller, SwitchBy};
+use st::{Block, Val};
+
+/// A rule file for the move 100 -> 600 mm over 17..57 kg, made with the library (the landings
+/// of one design at the centred delay of `timing`, fitted): what `control` writes, without
+/// its search.
+fn test_rule(timing: Controller, directions: &[Direction]) -> (Problem, RuleFile) {
+    let base = Problem::default();
+    let spec = ControlSpec {
+        from_m: 0.1,
+        target_m: 0.6,
+        pmax_pa: 20.63e6,
+        masses_kg: vec![17.0, 57.0],
+        directions: directions.to_vec(),
+        tolerance_m: 0.5e-3,
+        stroke_margin_m: 0.02,
+        space: DesignSpace { vars: vec![] },
+        rule: RuleKind::SpeedTable,
+        max_evaluations: 1,
+        realistic_check: false,
+        uncertain: vec![],
+        timing,
+    };
+    let design = Design {
+        opening_m: 0.35e-3,
+        response_time_s: 4.1e-3,
+        ..Design::of(&base)
+    };
+    let e = control::reland(&base, &spec, &design);
+    assert!(e.failure.is_none(), "{:?}", e.failure);
+    let file = RuleFile {
+        advisor_rule_version: RULE_FILE_VERSION,
+        design: FileDesign {
+            opening_m: design.opening_m,
+            response_time_s: design.response_time_s,
+            throttle_a_m2: design.throttle_a_m2,
+            throttle_b_m2: design.throttle_b_m2,
+            relief_pressure_pa: design.relief_pressure_pa,
+        },
+        from_m: spec.from_m,
+        target_m: spec.target_m,
+        tolerance_m: spec.tolerance_m,
+        pmax_pa: spec.pmax_pa,
+        envelope: FileEnvelope {
+            mass_min_kg: 17.0,
+            mass_max_kg: 57.0,
+            directions: directions.to_vec(),
+            uncertain: Default::default(),
+        },
+        controller: FileController::of(&timing),
+        proof: FileProof {
+            physics: vec!["paper".into()],
+            scan_offsets: 1,
+            worst_error_m: e.worst_error_m(),
+            feasible: true,
+            worst_cycle_time_s: e.worst_cycle_time_s,
+            stroke_m: base.params.stroke,
+            stroke_margin_m: spec.stroke_margin_m,
+            stop_speed_m_s: base.params.stop_speed,
+        },
+        rules: e
+            .rules
+            .iter()
+            .map(|(d, r)| FileRule {
+                direction: *d,
+                target_m: r.target_m,
+                speeds_m_s: r.speeds_m_s.clone(),
+                leads_m: r.leads_m.clone(),
+            })
+            .collect(),
+    };
+    (base, file)
+}
+
+fn timing(scan_s: f64, delay_s: f64, switch_by: SwitchBy) -> Controller {
+    Controller {
+        scan_time_s: scan_s,
+        io_delay_s: delay_s,
+        scan_offset_s: 0.0,
+        switch_by,
+    }
+}
+
+#[test]
+fn every_generated_block_passes_an_independent_iec_61131_parser() {
+    for switch_by in [SwitchBy::Scan, SwitchBy::Compare] {
+        for dirs in [
+            vec![Direction::Extend],
+            vec![Direction::Extend, Direction::Retract],
+        ] {
+            let (_, file) = test_rule(timing(1e-3, 0.0, switch_by), &dirs);
+            let text = control::st::structured_text(&file);
+            let b = Block::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+            assert_eq!(b.name, control::st::BLOCK_NAME);
+            for name in [
+                "Execute",
+                "Stop",
+                "Target_mm",
+                "Position_mm",
+                "Speed_mm_s",
+                "ScanTime_ms",
+                "MoveTimeout_s",
+                "Valve",
+                "Busy",
+                "Done",
+                "InPosition",
+                "CommandAborted",
+                "Error",
+                "ErrorID",
+            ] {
+                assert!(b.has(name), "{name} missing:\n{text}");
+            }
+            let compare = switch_by == SwitchBy::Compare;
+            assert_eq!(b.has("ComparePosition_mm"), compare);
+            assert_eq!(b.has("CompareEnable"), compare);
+            // Every code of the header is set somewhere, and the header lists every code set.
+            let set: std::collections::BTreeSet<u16> = text
+                .match_indices("ErrorID := ")
+                .filter_map(|(i, _)| {
+                    text[i + 11..]
+                        .split(';')
+                        .next()
+                        .and_then(|n| n.trim().parse().ok())
+                })
+                .filter(|&n| n != 0)
+                .collect();
+            let mut listed: std::collections::BTreeSet<u16> = Default::default();
+            for (code, what) in control::st::ERROR_CODES {
+                if text.contains(&format!("     {code} {what}")) {
+                    listed.insert(code);
+                }
+            }
+            // Code 1 (no table) only exists where a direction has none.
+            let mut expected: std::collections::BTreeSet<u16> = listed.clone();
+            if dirs.len() == 2 {
+                expected.remove(&1);
+            }
+            assert_eq!(set, expected, "{text}");
+            // The proof is in the header.
+            for needle in [
+                "loads 17.0 kg .. 57.0 kg",
+                "tolerance +/-0.500 mm",
+                "called every 1.000 ms",
+                "I/O delay 0.000 ms",
+                "physics paper",
+            ] {
+                assert!(text.contains(needle), "{needle}\n{text}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_broken_block_fails_the_parser_test() {
+    let (_, file) = test_rule(timing(1e-3, 0.0, SwitchBy::Scan), &[Direction::Extend]);
+    let text = control::st::structured_text(&file);
+    Block::parse(&text).unwrap();
+    let last_end_if = text.rfind("END_IF;").unwrap();
+    let breaks: Vec<(&str, String)> = vec![
+        (
+            "an IF without END_IF",
+            format!("{}{}", &text[..last_end_if], &text[last_end_if + 7..]),
+        ),
+        (
+            "an undeclared variable",
+            text.replacen("Quiet_s := 0.0;", "Quiet := 0.0;", 1),
+        ),
+        (
+            "a REAL into an INT",
+            text.replacen("Valve := 0;", "Valve := 0.0;", 1),
+        ),
+        (
+            "an integer literal into a REAL",
+            text.replacen("Elapsed_s := 0.0;", "Elapsed_s := 0;", 1),
+        ),
+        (
+            "an assignment to an input",
+            text.replacen("ExecutePrev := Execute;", "Execute := FALSE;", 1),
+        ),
+        (
+            "a missing semicolon",
+            text.replacen("Busy := TRUE; State := 1;", "Busy := TRUE State := 1;", 1),
+        ),
+        (
+            "no END_FUNCTION_BLOCK",
+            text.replace("END_FUNCTION_BLOCK", ""),
+        ),
+    ];
+    for (what, broken) in breaks {
+        assert_ne!(broken, text, "{what}: the mutation did not apply");
+        assert!(Block::parse(&broken).is_err(), "{what} passed:\n{broken}");
+    }
+}
+
+/// Run the block `text` as a PLC would against the co-simulation stepper: a call at every
+/// scan instant from `t_on − D` on (so the valve, D after the block's first output, rises at
+/// `t_on`), the valve command `D` after each call, a compare output (when the block has one)
+/// that centres the valve `D` after the exact crossing. The time the valve went to centre,
+/// the final position at `end_s`, and the block's outputs at the end.
+fn run_block(
+    p: &Problem,
+    text: &str,
+    t: &Controller,
+    target_m: f64,
+    end_s: f64,
+) -> (f64, f64, Block) {
+    let mut b = Block::parse(text).unwrap();
+    let (scan, delay) = (t.scan_time_s, t.io_delay_s);
+    let t_on = p.params.pulse_on;
+    let start = t_on - delay;
+    let mut stepper = Stepper::new(p, 0.0).unwrap();
+    let hold = |stepper: &mut Stepper, u: f64, until: f64| {
+        if until > stepper.time() {
+            let input = Input {
+                spool_command: u,
+                external_force_n: 0.0,
+            };
+            stepper.advance(input, until).unwrap();
+        }
+    };
+    hold(&mut stepper, 0.0, start);
+    let (mut applied, mut off_at) = (0.0, f64::NAN);
+    let mut hardware_off: Option<f64> = None;
+    for k in 0.. {
+        let tk = start + k as f64 * scan;
+        if tk > end_s {
+            break;
+        }
+        let y = *stepper.state();
+        b.set("Execute", Val::Bool(true));
+        b.set("Target_mm", Val::Real(target_m * 1e3));
+        b.set("Position_mm", Val::Real(y[X] * 1e3));
+        b.set("Speed_mm_s", Val::Real(y[V] * 1e3));
+        b.set("ScanTime_ms", Val::Real(scan * 1e3));
+        b.call();
+        let mut commanded = b.get("Valve").int() as f64;
+        let next = tk + scan;
+        // The compare output: armed by this call, it fires at the exact crossing.
+        if hardware_off.is_none() && b.has("CompareEnable") && b.get("CompareEnable").bool() {
+            let xc = b.get("ComparePosition_mm").real() * 1e-3;
+            let s = if target_m > y[X] { 1.0 } else { -1.0 };
+            if s * (y[X] - xc) >= 0.0 {
+                hardware_off = Some(tk);
+            } else {
+                let mut probe = stepper.clone();
+                let mut found = None;
+                probe
+                    .advance_observed(
+                        Input {
+                            spool_command: applied,
+                            external_force_n: 0.0,
+                        },
+                        next,
+                        |step| {
+                            if found.is_none() && s * (step.y1[X] - xc) >= 0.0 {
+                                let (c, n) = step.component(X).crossings(xc);
+                                found = Some(if n > 0 { c[0] } else { step.t1 });
+                            }
+                        },
+                    )
+                    .unwrap();
+                hardware_off = found;
+            }
+        }
+        if let Some(t_hw) = hardware_off {
+            commanded = 0.0;
+            if off_at.is_nan() && t_hw + delay < next + delay {
+                // The valve follows the compare output D after the crossing.
+                hold(&mut stepper, applied, t_hw + delay);
+                applied = 0.0;
+                off_at = t_hw + delay;
+            }
+        }
+        // The block's command reaches the valve D after the call.
+        hold(&mut stepper, applied, (tk + delay).min(next));
+        if applied != 0.0 && commanded == 0.0 && off_at.is_nan() {
+            off_at = tk + delay;
+        }
+        applied = commanded;
+        hold(&mut stepper, applied, next);
+    }
+    (off_at, stepper.state()[X], b)
+}
+
+#[test]
+fn the_block_run_at_the_scan_instants_lands_where_the_kernel_says() {
+    // (scan, delay): the block's first call at t_on − D puts the kernel's scan offset at
+    // (−D) mod T: 0 without a delay, 0.37 ms with a 0.63 ms delay.
+    for switch_by in [SwitchBy::Scan, SwitchBy::Compare] {
+        for (scan, delay) in [(1e-3, 0.0), (1e-3, 0.63e-3)] {
+            let t = timing(scan, delay, switch_by);
+            let (base, file) = test_rule(t, &[Direction::Extend]);
+            let text = control::st::structured_text(&file);
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("rule.json");
+            std::fs::write(&path, serde_json::to_string(&file).unwrap()).unwrap();
+            let offset = (scan - delay) % scan;
+            for mass in [17.0, 57.0] {
+                let (mut p, target) = file.apply(&base, Direction::Extend).unwrap();
+                p.params.mass = mass;
+                let rule = file.rule(Direction::Extend).unwrap();
+                let c = Controller {
+                    scan_offset_s: offset,
+                    ..t
+                };
+                let kernel = simulate_controlled(&p, &Options::default(), Some(&rule), &c).unwrap();
+                let m = &kernel.metrics;
+                let (off, x, b) = run_block(&p, &text, &t, target, kernel.end_time_s);
+                let what = format!("{switch_by:?}, D {delay} s, {mass} kg");
+                // By scan the valve centres at the same call; by compare at the crossing of a
+                // position the block computes from its table's literals, which round the leads
+                // to 0.1 um (0.05 um of travel at the rod's speed).
+                let dt = match switch_by {
+                    SwitchBy::Scan => 1e-9,
+                    SwitchBy::Compare => 0.05e-6 / m.switch_off_speed_m_s.abs() + 1e-9,
+                };
+                assert!(
+                    (off - m.switch_off_time_s).abs() < dt,
+                    "{what}: the block centred the valve at {off} s, the kernel at {} s",
+                    m.switch_off_time_s
+                );
+                assert!(
+                    (x - m.final_position_m).abs() < 1e-6,
+                    "{what}: block {x} m, kernel {} m",
+                    m.final_position_m
+                );
+                // The block settled and says it is in position (the kernel lands within).
+                assert!(
+                    (m.final_position_m - target).abs() <= file.tolerance_m,
+                    "{what}"
+                );
+                assert!(!b.get("Busy").bool(), "{what}: still busy");
+                assert!(b.get("Done").bool() && b.get("InPosition").bool(), "{what}");
+                assert_eq!(b.get("ErrorID").int(), 0, "{what}");
+                // simulate --rule of the same file at the same offset says the same.
+                let mass_arg = format!("{mass}kg");
+                let offset_arg = format!("{}ms", offset * 1e3);
+                let v = json_of(&[
+                    "simulate",
+                    "--rule",
+                    path.to_str().unwrap(),
+                    "--mass",
+                    &mass_arg,
+                    "--scan-offset",
+                    &offset_arg,
+                    "--format",
+                    "json",
+                ]);
+                let cli = v["metrics"]["final_position_m"].as_f64().unwrap();
+                assert!(
+                    (cli - x).abs() < 1e-6,
+                    "{what}: simulate --rule {cli} m, block {x} m"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_block_refuses_what_it_cannot_do_and_stops_on_stop() {
+    let (_, file) = test_rule(timing(1e-3, 0.0, SwitchBy::Scan), &[Direction::Extend]);
+    let text = control::st::structured_text(&file);
+    let call = |inputs: &[(&str, Val)]| {
+        let mut b = Block::parse(&text).unwrap();
+        let base = [
+            ("Execute", Val::Bool(true)),
+            ("Target_mm", Val::Real(600.0)),
+            ("Position_mm", Val::Real(100.0)),
+            ("Speed_mm_s", Val::Real(0.0)),
+            ("ScanTime_ms", Val::Real(1.0)),
+        ];
+        for (n, v) in base.iter().chain(inputs) {
+            b.set(n, *v);
+        }
+        b.call();
+        b
+    };
+    let code = |inputs: &[(&str, Val)]| call(inputs).get("ErrorID").int();
+    assert_eq!(code(&[]), 0);
+    assert_eq!(call(&[]).get("Valve").int(), 1);
+    assert_eq!(
+        code(&[("Position_mm", Val::Real(700.0))]),
+        1,
+        "retract: no table"
+    );
+    assert_eq!(
+        code(&[("Target_mm", Val::Real(990.0))]),
+        2,
+        "beyond the stroke margin"
+    );
+    assert_eq!(
+        code(&[("Position_mm", Val::Real(599.0))]),
+        3,
+        "shorter than the lead"
+    );
+    assert_eq!(code(&[("ScanTime_ms", Val::Real(2.0))]), 5, "a slower task");
+    let b = call(&[("Position_mm", Val::Real(599.8))]);
+    assert!(
+        b.get("Done").bool() && !b.get("Busy").bool(),
+        "already in position"
+    );
+    // Stop centres the valve and aborts; a timeout ends a move that never gets there.
+    let mut b = call(&[]);
+    b.set("Stop", Val::Bool(true));
+    b.call();
+    assert_eq!(b.get("Valve").int(), 0);
+    assert!(b.get("CommandAborted").bool() && !b.get("Busy").bool());
+    let mut b = call(&[("MoveTimeout_s", Val::Real(0.01))]);
+    for _ in 0..20 {
+        b.call();
+    }
+    assert_eq!(b.get("ErrorID").int(), 4);
+    assert_eq!(b.get("Valve").int(), 0);
+    assert!(b.get("Error").bool() && !b.get("Busy").bool());
+}
+
+#[test]
+fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
+    let run = |args: &[&str]| advisor().args(args).output().unwrap();
+    // The issue's short moves: exit 2 naming the shortest move (they panicked once).
+    for target in ["100.001mm", "100.01mm", "100.1mm"] {
+        for cmd in [&["control"][..], &["optimize", "--objective", "cycle-time"]] {
+            let mut args = cmd.to_vec();
+            args.extend(["--pmax", "20.63MPa", "--from", "100mm", "--target", target]);
+            args.extend(["--mass", "37kg"]);
+            let o = run(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains("--target") && err.contains("the shortest move"),
+                "{err}"
+            );
+            assert!(!err.contains("panicked"), "{err}");
+        }
+    }
+    // At a tolerance that allows so short a move, the physical limit speaks: the rod travels
+    // further than the move even switched off at once.
+    // (An instant spool and the smallest opening of the space travel 0.054 mm.)
+    let o = run(&[
+        "control",
+        "--pmax",
+        "20.63MPa",
+        "--from",
+        "100mm",
+        "--target",
+        "100.03mm",
+        "--tolerance",
+        "0.01mm",
+        "--mass",
+        "37kg",
+        "--free",
+        "opening",
+        "--set",
+        "response_time=0ms",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("shorter than a rule can land")
+            && err.contains("the shortest move that can work is"),
+        "{err}"
+    );
+    // Below the solver's resolution of the final position: refused with the smallest allowed.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--tolerance", "1e-9mm"]);
+    let o = run(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--tolerance")
+            && err.contains("resolution")
+            && err.contains("allowed 0.01 mm"),
+        "{err}"
+    );
+    // 1 m: more than half the move, refused by control as by the rule file.
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--tolerance", "1m"]);
+    assert_eq!(run(&args).status.code(), Some(2));
+    // Timing flags out of range name the flag.
+    for (flag, value) in [
+        ("--scan-time", "-1ms"),
+        ("--scan-time", "2s"),
+        ("--io-delay", "5s"),
+    ] {
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend([flag, value]);
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {err}");
+        assert!(err.contains(flag), "{flag}: {err}");
+    }
+    // The timing of a run without a triggered switch-off means nothing: refused.
+    let o = run(&["simulate", "--scan-time", "1ms"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--switch-off-at"));
+}
+
+#[test]
+fn the_solver_resolves_the_final_position_to_the_resolution_the_tolerance_floor_assumes() {
+    // The smallest tolerance is 100 times FINAL_POSITION_RESOLUTION_M: the final position
+    // changes by less than that from rtol 1e-6 to 1e-10 (the case of the README: 0.35 mm
+    // opening, 4.1 ms response, switched at 597.3 mm, both physics, both ends of the loads).
+    let mut worst = 0.0f64;
+    for physics in ["paper", "realistic"] {
+        for mass in ["17kg", "57kg"] {
+            let final_at = |rtol: &str| {
+                let p = with(&[
+                    ("physics", physics),
+                    ("mass", mass),
+                    ("opening", "0.35mm"),
+                    ("response_time", "4.1ms"),
+                    ("initial_position", "100mm"),
+                    ("switch_off_position", "597.3mm"),
+                    ("rtol", rtol),
+                ]);
+                simulate(&p, &Options::default())
+                    .unwrap()
+                    .metrics
+                    .final_position_m
+            };
+            worst = worst.max((final_at("1e-6") - final_at("1e-10")).abs());
+        }
+    }
+    assert!(worst < control::FINAL_POSITION_RESOLUTION_M, "{worst}");
+    assert!(worst > 0.0);
+    assert_eq!(
+        control::min_tolerance_m(1e-6),
+        100.0 * control::FINAL_POSITION_RESOLUTION_M
+    );
+}
+
+#[test]
+fn rule_files_whose_keys_disagree_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = r#"{"advisor_rule_version": 1,
+        "design": {"opening_m": 0.0003, "response_time_s": 0.0, "throttle_a_m2": null, "throttle_b_m2": null},
+        "from_m": 0.1, "target_m": 0.6, "tolerance_m": 0.0005, "pmax_pa": 2.063e7,
+        "envelope": {"mass_min_kg": 17, "mass_max_kg": 57, "directions": ["extend"]},
+        "controller": {"scan_time_s": 0.001, "io_delay_s": 0.0, "switch_by": "scan"},
+        "rules": [{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}]}"#;
+    let table = r#"{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}"#;
+    for (text, key) in [
+        (good.replace(table, &format!("{table}, {table}")), "rules"),
+        (
+            good.replace(
+                "\"target_m\": 0.6, \"speeds",
+                "\"target_m\": 0.55, \"speeds",
+            ),
+            "rules[0].target_m",
+        ),
+        (
+            good.replace("\"pmax_pa\": 2.063e7", "\"pmax_pa\": 0"),
+            "pmax_pa",
+        ),
+        (
+            good.replace("\"pmax_pa\": 2.063e7", "\"pmax_pa\": -1e6"),
+            "pmax_pa",
+        ),
+        (
+            good.replace("\"mass_min_kg\": 17", "\"mass_min_kg\": -17"),
+            "envelope.mass_min_kg",
+        ),
+        (
+            good.replace("\"mass_max_kg\": 57", "\"mass_max_kg\": 7"),
+            "envelope.mass_min_kg",
+        ),
+        (
+            good.replace("\"tolerance_m\": 0.0005", "\"tolerance_m\": 1"),
+            "tolerance_m",
+        ),
+        (
+            good.replace("\"tolerance_m\": 0.0005", "\"tolerance_m\": 1e-12"),
+            "tolerance_m",
+        ),
+        (
+            good.replace("\"scan_time_s\": 0.001", "\"scan_time_s\": -0.001"),
+            "controller.scan_time_s",
+        ),
+        (
+            good.replace("\"switch_by\": \"scan\"", "\"switch_by\": \"cam\""),
+            "not a rule file",
+        ),
+    ] {
+        let path = dir.path().join("bad.json");
+        std::fs::write(&path, &text).unwrap();
+        let o = advisor()
+            .args(["simulate", "--rule", path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+        assert!(
+            err.contains(&format!("--rule {}: {key}", path.display())) || err.contains(key),
+            "{key}: {err}"
+        );
+    }
+    // The good file runs, with its controller (and flags on top of it).
+    let path = dir.path().join("good.json");
+    std::fs::write(&path, good).unwrap();
+    let v = json_of(&[
+        "simulate",
+        "--rule",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["rule"]["controller"]["scan_time_s"], 1e-3);
+    let v = json_of(&[
+        "simulate",
+        "--rule",
+        path.to_str().unwrap(),
+        "--scan-time",
+        "0.5ms",
+        "--scan-offset",
+        "0.2ms",
+        "--switch-by",
+        "compare",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["rule"]["controller"]["scan_time_s"], 0.5e-3);
+    assert_eq!(v["rule"]["controller"]["scan_offset_s"], 0.2e-3);
+    assert_eq!(v["rule"]["controller"]["switch_by"], "compare");
+    let o = advisor()
+        .args([
+            "simulate",
+            "--rule",
+            path.to_str().unwrap(),
+            "--scan-offset",
+            "1ms",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--scan-offset"));
+}
+
+#[test]
+fn outputs_naming_one_file_or_one_unwritable_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let same = dir.path().join("rule.json");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend([
+        "--out",
+        same.to_str().unwrap(),
+        "--out-st",
+        same.to_str().unwrap(),
+    ]);
+    let t0 = std::time::Instant::now();
+    let o = advisor().args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--out") && err.contains("--out-st") && err.contains("same file"),
+        "{err}"
+    );
+    assert!(
+        t0.elapsed().as_secs_f64() < 5.0,
+        "refused only after the search"
+    );
+    assert!(!same.exists());
+    // --out-st into a folder that does not exist: --out is not written either.
+    let out = dir.path().join("rule2.json");
+    let st = dir.path().join("missing").join("rule.st");
+    let mut args: Vec<&str> = CONTROL.to_vec();
+    args.extend(["--free", "opening,response_time", "--scan-time", "0"]);
+    args.extend([
+        "--out",
+        out.to_str().unwrap(),
+        "--out-st",
+        st.to_str().unwrap(),
+    ]);
+    let o = advisor().args(&args).output().unwrap();
+    assert!(!o.status.success());
+    assert!(!out.exists() && !st.exists());
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
+    // The issue's "done when": at 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
+    // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
+    // switches at the position itself and does not spread with the scan.
+    let (_, v1) = control_case();
+    let at = |extra: &[&str]| {
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend(extra);
+        args.extend(["--format", "json"]);
+        json_of(&args)
+    };
+    let fast = at(&["--scan-time", "0.1ms"]);
+    let compare = at(&["--scan-time", "1ms", "--switch-by", "compare"]);
+    let cycle = |v: &serde_json::Value| v["results"]["worst_cycle_time_s"].as_f64().unwrap();
+    for v in [&v1, &fast, &compare] {
+        assert_eq!(v["results"]["feasible"], true, "{v:#}");
+    }
+    assert!(
+        cycle(&fast) < cycle(&v1),
+        "{} vs {}",
+        cycle(&fast),
+        cycle(&v1)
+    );
+    assert!(
+        cycle(&compare) < cycle(&v1),
+        "{} vs {}",
+        cycle(&compare),
+        cycle(&v1)
+    );
+    // The output says what binds: the tolerance at this scan time at 1 ms.
+    let active = v1["results"]["active_limits"].as_array().unwrap();
+    assert!(
+        active
+            .iter()
+            .any(|a| a.as_str().unwrap().contains("at this scan time")),
+        "{active:?}"
+    );
+    assert_eq!(compare["controller"]["switch_by"], "compare");
+    // The offsets are fine enough: neighbouring landings within 1 % of the tolerance.
+    for p in v1["results"]["points"].as_array().unwrap() {
+        assert!(
+            p["largest_gap_m"].as_f64().unwrap() <= 0.01 * 0.5e-3 + 1e-12,
+            "{p}"
+        );
+        assert!(p["offsets"].as_u64().unwrap() >= 170, "{p}");
+    }
 }

@@ -31,6 +31,7 @@ __all__ = [
     "optimize",
     "report",
     "calibrate",
+    "control",
     "parameters",
     "Result",
     "Trace",
@@ -214,6 +215,37 @@ def report(pmax: Value, out: str, problem: Optional[str] = None, *, no_optimize:
     ``no_optimize=True`` reports the problem's own design. Returns the optimize object."""
     kw = _options({"pmax": pmax}, options)
     return _answer(*_core.report(problem, out, kw, no_optimize, timing))
+
+
+def control(pmax: Value, from_: Value, target: Value, problem: Optional[str] = None, *,
+            mass: Any = None, direction: Any = None, tolerance: Value = None,
+            scan_time: Value = None, io_delay: Value = None, switch_by: Optional[str] = None,
+            uncertain: Any = None, free: Any = None, stroke_margin: Value = None,
+            mass_points: Optional[int] = None, max_evaluations: Optional[int] = None,
+            allow_cavitation: bool = False, constant_lead: bool = False,
+            **params: Value) -> Dict[str, Any]:
+    """Design the valve settings and the switch-off rule that stop the rod on ``target`` for
+    every load (``advisor control``; ``constant_lead=True`` is ``advisor optimize --objective
+    cycle-time``, one lead per direction).
+
+    ``from_`` (``from`` is a Python keyword) and ``target`` the move (``"100mm"``, ``0.6``);
+    ``pmax`` the peak limit; ``mass`` the envelope (a list, or a range ``"17kg..57kg"`` with
+    ``mass_points`` masses, default 3); ``direction`` default the move's own, ``"extend,retract"``
+    for the move and its return; ``tolerance`` default ±0.5 mm; the PLC's timing: ``scan_time``
+    (default 1 ms), ``io_delay`` (default 0), ``switch_by`` ``"scan"`` or ``"compare"``;
+    ``uncertain``, ``free``, ``allow_cavitation`` as in :func:`optimize`.
+
+    Returns the ``advisor control --format json`` object (the rule file's keys and the results)
+    as a dict; raises :class:`InfeasibleError` (with ``.result``) when no design lands every
+    point within the tolerance.
+    """
+    kw = _options({"from": from_, "target": target, "pmax": pmax, "mass": mass,
+                   "direction": direction, "tolerance": tolerance, "scan_time": scan_time,
+                   "io_delay": io_delay, "switch_by": switch_by, "uncertain": uncertain,
+                   "free": free, "stroke_margin": stroke_margin, "mass_points": mass_points,
+                   "max_evaluations": max_evaluations,
+                   "allow_cavitation": allow_cavitation or None}, params)
+    return _answer(*_core.control(problem, kw, constant_lead))
 
 
 def calibrate(measured: str, free: Any, problem: Optional[str] = None, *,

@@ -90,4 +90,25 @@ def calibrate(
     max_iterations: Optional[int] = ...,
     **params: Value,
 ) -> Dict[str, Any]: ...
+def control(
+    pmax: Value,
+    from_: Value,
+    target: Value,
+    problem: Optional[str] = ...,
+    *,
+    mass: Union[Value, Sequence[Value]] = ...,
+    direction: Union[str, Sequence[str], None] = ...,
+    tolerance: Value = ...,
+    scan_time: Value = ...,
+    io_delay: Value = ...,
+    switch_by: Optional[str] = ...,
+    uncertain: Union[str, Mapping[str, str], Sequence[str], None] = ...,
+    free: Union[str, Sequence[str], None] = ...,
+    stroke_margin: Value = ...,
+    mass_points: Optional[int] = ...,
+    max_evaluations: Optional[int] = ...,
+    allow_cavitation: bool = ...,
+    constant_lead: bool = ...,
+    **params: Value,
+) -> Dict[str, Any]: ...
 def parameters() -> List[Dict[str, Any]]: ...

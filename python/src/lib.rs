@@ -10,8 +10,10 @@
 //! answer with no design that meets the limits comes back with its status, and the package
 //! raises `InfeasibleError` carrying it.
 
+use advisor::control::RuleKind;
 use advisor::problem::{Field, InputError};
 use advisor::request::calibrate::CalibrateRequest;
+use advisor::request::control::ControlRequest;
 use advisor::request::optimize::OptimizeRequest;
 use advisor::request::scenario::{self, Source};
 use advisor::request::simulate::SimulateRequest;
@@ -37,6 +39,8 @@ struct Keywords;
 impl Spelling for Keywords {
     fn spell(&self, setting: Setting<'_>) -> String {
         match setting {
+            // `from` is a Python keyword: the argument is `from_`.
+            Setting::Name("from") => "from_".into(),
             Setting::Name(n) => n.to_string(),
             Setting::Value(n, v) => format!("{n}=\"{v}\""),
             Setting::AnyParameter => "a keyword argument".into(),
@@ -47,6 +51,7 @@ impl Spelling for Keywords {
     fn field(&self, field: &Field) -> String {
         match field {
             Field::Item(o, i) => format!("{o}[{i:?}]"),
+            Field::Option(o) | Field::Param(o) => self.spell(Setting::Name(o)),
             other => Plain.field(other),
         }
     }
@@ -377,6 +382,27 @@ fn report(
     ))
 }
 
+/// `(json, status, message)` of a control request (`constant_lead`: one lead per direction,
+/// `optimize --objective cycle-time`).
+#[pyfunction]
+#[pyo3(signature = (problem, kwargs, constant_lead=false))]
+fn control(
+    py: Python<'_>,
+    problem: Option<&Bound<'_, PyAny>>,
+    kwargs: &Bound<'_, PyDict>,
+    constant_lead: bool,
+) -> PyResult<(String, u8, String)> {
+    let rule = if constant_lead {
+        RuleKind::ConstantLead
+    } else {
+        RuleKind::SpeedTable
+    };
+    let req =
+        ControlRequest::from_input(&source(problem)?, input(kwargs)?, rule).map_err(input_error)?;
+    let answer = py.detach(|| req.run()).map_err(request_error)?;
+    Ok(answered(answer.json(), answer.failure_message(&Keywords)))
+}
+
 /// The JSON of a calibrate request against the measured series in file `measured`.
 #[pyfunction]
 #[pyo3(signature = (problem, measured, kwargs))]
@@ -424,6 +450,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
     m.add_function(wrap_pyfunction!(report, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(control, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("METRIC_COLUMNS", METRIC_COLUMNS.to_vec())?;

@@ -1,31 +1,28 @@
 //! `advisor control`: valve settings and a switch-off rule that land the rod on a target for
-//! every load of an envelope (issue 14); table or JSON, the rule file (`--out` JSON or CSV) and
-//! the Structured Text block (`--out-st`).
+//! every load of an envelope, asked through the library's control request
+//! ([`advisor::request::ControlRequest`]); the answer as a table or JSON, the rule file (`--out`
+//! JSON or CSV) and the Structured Text block (`--out-st`).
 
-use super::args::{count, Format, ScenarioArgs, MAX_MASS_POINTS};
+use super::args::{count, print_notes, Format, ScenarioArgs, TimingArgs};
 use super::error::CliError;
+use super::spelling::FLAGS;
 use super::{files, report_files};
+use advisor::contract::control::{
+    active_limits, control_csv, controller_text, corner_label, real_check_text, switching_text,
+};
 use advisor::control::program::program_study;
-use advisor::control::rule_file::RuleFile;
-use advisor::control::{self, st, ControlResult, ControlSpec, RuleKind};
-use advisor::optimize::Uncertain;
-use advisor::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
-use advisor::problem::{Direction, Field, InputError, Problem};
+use advisor::control::{st, ControlResult, ControlSpec, RuleKind};
+use advisor::problem::Problem;
 use advisor::report::design::control_program::{build_program, ProgramInput};
-use advisor::request::input::split_assignments;
-use advisor::request::optimize::design_space;
-use advisor::units::{format_fixed, format_quantity, parse_list, parse_quantity, Dim};
+use advisor::request::control::{
+    ControlAnswer, ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, MAX_EVALUATIONS,
+    MAX_MASS_POINTS,
+};
+use advisor::request::Input;
+use advisor::units::{format_fixed, format_quantity, Dim};
 use clap::Args;
-use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::PathBuf;
-
-/// Masses of the design envelope when `--mass` is a range without a count.
-pub const DEFAULT_MASS_POINTS: usize = 3;
-/// Design evaluations of the search by default.
-pub const DEFAULT_MAX_EVALUATIONS: usize = 600;
-/// Design evaluations of the search at most (`--max-evaluations`).
-pub const MAX_EVALUATIONS: u64 = 100_000;
 
 #[derive(Debug, Args)]
 pub struct ControlArgs {
@@ -84,322 +81,174 @@ pub struct ControlArgs {
     /// tolerances).
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// The PLC's timing.
+    #[command(flatten)]
+    pub controller: TimingArgs,
     /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
     /// simulate.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
 }
 
-fn quantity(text: &str, dim: Dim, name: &str) -> Result<f64, CliError> {
-    parse_quantity(text, dim).map_err(|cause| InputError::unit(Field::option(name), cause).into())
-}
-
-/// `--mass`: a list, or a range with or without `:COUNT`.
-fn masses(text: &str, points: usize) -> Result<Vec<f64>, CliError> {
-    let text = text.trim();
-    let full = if text.contains("..") && !text.contains(':') {
-        format!("{text}:{}", points.max(2))
-    } else {
-        text.to_string()
-    };
-    let mut m = parse_list(&full, Dim::Mass)
-        .map_err(|cause| InputError::unit(Field::param("mass"), cause))?;
-    m.sort_by(f64::total_cmp);
-    m.dedup();
-    Ok(m)
-}
-
-fn directions(text: &str) -> Result<Vec<Direction>, CliError> {
-    let mut out = Vec::new();
-    for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let d = Direction::from_name(name).ok_or_else(|| {
-            InputError::bad_choice(Field::param("direction"), name, "extend, retract")
-        })?;
-        if !out.contains(&d) {
-            out.push(d);
-        }
-    }
-    Ok(out)
-}
-
 /// The flags that state a move over a load envelope, shared by `control` and
-/// `optimize --objective cycle-time` (the same problem with another rule).
+/// `optimize --objective cycle-time` (the same question with another rule), as the library's
+/// input.
 pub(super) struct MoveFlags<'a> {
     pub from: &'a str,
     pub target: &'a str,
     pub pmax: &'a str,
-    pub tolerance: &'a str,
+    pub tolerance: Option<&'a str>,
     pub stroke_margin: Option<&'a str>,
     pub free: Option<&'a str>,
-    pub mass_points: usize,
-    pub max_evaluations: usize,
+    pub mass_points: Option<usize>,
+    pub max_evaluations: Option<usize>,
     pub allow_cavitation: bool,
     pub uncertain: &'a [String],
     pub scenario: &'a ScenarioArgs,
-    pub rule: RuleKind,
+    pub timing: &'a TimingArgs,
 }
 
-/// The flags' problem and control specification.
-fn spec(args: &ControlArgs) -> Result<(Problem, ControlSpec), CliError> {
-    move_spec(&MoveFlags {
-        from: &args.from,
-        target: &args.target,
-        pmax: &args.pmax,
-        tolerance: &args.tolerance,
-        stroke_margin: args.stroke_margin.as_deref(),
-        free: args.free.as_deref(),
-        mass_points: args.mass_points,
-        max_evaluations: args.max_evaluations,
-        allow_cavitation: args.allow_cavitation,
-        uncertain: &args.uncertain,
-        scenario: &args.scenario,
-        rule: RuleKind::SpeedTable,
-    })
-}
-
-/// The problem and control specification of a move's flags.
-pub(super) fn move_spec(f: &MoveFlags) -> Result<(Problem, ControlSpec), CliError> {
-    if f.scenario.pulse.is_some() || f.scenario.switch_off_at.is_some() {
-        return Err(InputError::bad(
-            Field::option("pulse"),
-            "the switch-off is what is designed here: drop --pulse and --switch-off-at",
-        )
-        .into());
+/// The timing flags into `input`, by the request's names.
+pub(super) fn push_timing(input: &mut Input, t: &TimingArgs) {
+    for (name, v) in [
+        ("scan_time", &t.scan_time),
+        ("io_delay", &t.io_delay),
+        ("switch_by", &t.switch_by),
+    ] {
+        if let Some(v) = v {
+            input.push(name, v.as_str());
+        }
     }
-    // --mass and --direction name the envelope here, not one scenario.
-    let mut scenario = f.scenario.clone();
-    scenario.mass = None;
-    scenario.direction = None;
-    let problem = scenario.problem()?;
-    let from_m = quantity(f.from, Dim::Length, "from")?;
-    let target_m = quantity(f.target, Dim::Length, "target")?;
-    let masses_kg = match &f.scenario.mass {
-        Some(m) => masses(m, f.mass_points)?,
-        None => vec![problem.params.mass],
-    };
-    let forward = if target_m >= from_m {
-        Direction::Extend
-    } else {
-        Direction::Retract
-    };
-    let directions = match &f.scenario.direction {
-        Some(d) => directions(d)?,
-        None => vec![forward],
-    };
-    let stroke_margin_m = match f.stroke_margin {
-        Some(t) => quantity(t, Dim::Length, "stroke_margin")?,
-        None => DEFAULT_STROKE_MARGIN_FRACTION * problem.params.stroke,
-    };
-    let spec = ControlSpec {
-        from_m,
-        target_m,
-        pmax_pa: quantity(f.pmax, Dim::Pressure, "pmax")?,
-        masses_kg,
-        directions,
-        tolerance_m: quantity(f.tolerance, Dim::Length, "tolerance")?,
-        stroke_margin_m,
-        space: design_space(
-            f.free
-                .map(|t| {
-                    t.split(',')
-                        .map(|s| s.trim().to_string())
-                        .collect::<Vec<_>>()
-                })
-                .as_deref(),
-            &[],
-            &[],
-            &problem,
-            "paper.toml",
-        )?
-        .0,
-        rule: f.rule,
-        max_evaluations: f.max_evaluations.max(1),
-        realistic_check: !f.allow_cavitation,
-        uncertain: f
-            .uncertain
-            .iter()
-            .flat_map(|u| split_assignments(u))
-            .map(|u| Uncertain::parse(&u, &problem))
-            .collect::<Result<Vec<_>, _>>()?,
-    };
-    spec.validate(&problem)?;
-    Ok((problem, spec))
 }
 
-/// Run the search of `spec`; a specification error names its flag, no design is exit 1.
-pub(super) fn solve(problem: &Problem, spec: &ControlSpec) -> Result<ControlResult, CliError> {
-    control::control(problem, spec).map_err(|e| match e {
-        control::ControlError::Input(i) => i.into(),
-        other => CliError::Unmet {
-            output: String::new(),
-            message: other.to_string(),
-        },
-    })
+/// The control request of a move's flags, for the rule `rule`.
+pub(super) fn move_request(f: &MoveFlags, rule: RuleKind) -> Result<ControlRequest, CliError> {
+    let mut input = f.scenario.input()?;
+    input
+        .push("from", f.from)
+        .push("target", f.target)
+        .push("pmax", f.pmax);
+    for (name, v) in [
+        ("tolerance", f.tolerance),
+        ("stroke_margin", f.stroke_margin),
+        ("free", f.free),
+    ] {
+        if let Some(v) = v {
+            input.push(name, v);
+        }
+    }
+    if let Some(n) = f.mass_points {
+        input.push("mass_points", n as u64);
+    }
+    if let Some(n) = f.max_evaluations {
+        input.push("max_evaluations", n as u64);
+    }
+    if f.allow_cavitation {
+        input.push("allow_cavitation", true);
+    }
+    for u in f.uncertain {
+        input.push("uncertain", u.as_str());
+    }
+    push_timing(&mut input, f.timing);
+    let req = ControlRequest::from_input(&f.scenario.source()?, input, rule)?;
+    print_notes(&req.problem);
+    Ok(req)
 }
 
-/// The exit-1 answer of a search that landed no design within the limits: its text on stdout.
-pub(super) fn unmet(spec: &ControlSpec, output: String) -> CliError {
+/// The exit-1 answer of a search that landed no design within the limits: its text on stdout,
+/// and in the message what would work at the closest design's speed.
+pub(super) fn unmet(answer: &ControlAnswer, output: String) -> CliError {
     CliError::Unmet {
         output,
-        message: format!(
-            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above",
-            format_quantity(spec.tolerance_m, Dim::Length),
-            format_quantity(spec.pmax_pa, Dim::Pressure)
-        ),
+        message: answer.failure_message(&FLAGS).unwrap_or_default(),
     }
 }
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
-    let (problem, spec) = spec(args)?;
-    let r = solve(&problem, &spec)?;
-    let file = RuleFile::of(&spec, &r);
+    // Outputs that name one file are refused before the search.
+    let mut named: Vec<(&str, &std::path::Path)> = Vec::new();
+    if let Some(p) = &args.out {
+        named.push(("--out", p));
+    }
+    if let Some(p) = &args.out_st {
+        named.push(("--out-st", p));
+    }
+    let report_files: Vec<PathBuf> = args
+        .report
+        .iter()
+        .flat_map(|d| [d.join("index.html"), d.join("report.md")])
+        .collect();
+    for p in &report_files {
+        named.push(("--report", p));
+    }
+    files::check_distinct(&named)?;
+    for (flag, path) in &named {
+        files::check_output(flag, path, &[])?;
+    }
+    let req = move_request(
+        &MoveFlags {
+            from: &args.from,
+            target: &args.target,
+            pmax: &args.pmax,
+            tolerance: Some(&args.tolerance),
+            stroke_margin: args.stroke_margin.as_deref(),
+            free: args.free.as_deref(),
+            mass_points: Some(args.mass_points),
+            max_evaluations: Some(args.max_evaluations),
+            allow_cavitation: args.allow_cavitation,
+            uncertain: &args.uncertain,
+            scenario: &args.scenario,
+            timing: &args.controller,
+        },
+        RuleKind::SpeedTable,
+    )?;
+    let answer = req.run()?;
+    let (problem, spec, r) = (&req.problem, &req.spec, &answer.result);
+    // Every output is written, or none.
+    let mut outputs: Vec<(String, PathBuf, Vec<u8>)> = Vec::new();
     if let Some(path) = &args.out {
         let text = if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
         {
-            csv_text(&spec, &r).map_err(|e| CliError::io(path, e))?
+            control_csv(spec, r).map_err(|e| CliError::io(path, e))?
         } else {
-            format!("{:#}\n", result_json(&spec, &r, &file))
+            format!("{:#}\n", answer.json())
         };
-        files::write_file("--out", path, text)?;
+        outputs.push(("--out".into(), path.clone(), text.into_bytes()));
     }
     if let Some(path) = &args.out_st {
-        files::write_file("--out-st", path, st::structured_text(&file))?;
+        let text = st::structured_text(&answer.file);
+        outputs.push(("--out-st".into(), path.clone(), text.into_bytes()));
     }
     if let Some(dir) = &args.report {
-        let study = program_study(&problem, &spec, &r);
+        let study = program_study(problem, spec, r);
         let report = build_program(ProgramInput {
-            problem: &problem,
-            spec: &spec,
-            result: &r,
+            problem,
+            spec,
+            result: r,
             study: &study,
         })?;
-        report_files::write_report(dir, &report)?;
+        outputs.extend(report_files::report_outputs(dir, &report)?);
+    }
+    let figures = outputs
+        .iter()
+        .filter(|o| o.0 == "--report")
+        .count()
+        .saturating_sub(2);
+    files::write_files(outputs)?;
+    if let Some(dir) = &args.report {
+        report_files::announce_report(dir, figures);
     }
     let text = match args.format {
-        Format::Json => format!("{:#}\n", result_json(&spec, &r, &file)),
-        Format::Table => table(&problem, &spec, &r),
+        Format::Json => format!("{:#}\n", answer.json()),
+        Format::Table => table(problem, spec, r),
     };
-    if r.feasible {
+    if answer.feasible() {
         Ok(text)
     } else {
-        Err(unmet(&spec, text))
+        Err(unmet(&answer, text))
     }
-}
-
-/// The JSON of `control`: the rule file's keys, then the results.
-pub fn result_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
-    let mut v = serde_json::to_value(file).unwrap_or(Value::Null);
-    let checks: Vec<Value> = r
-        .checks
-        .iter()
-        .map(|c| {
-            json!({
-                "mass_kg": c.point.mass_kg,
-                "direction": c.point.direction,
-                "parameters": control::corner_values(spec, c.point.corner)
-                    .into_iter()
-                    .map(|(k, v)| (k, json!(v)))
-                    .collect::<serde_json::Map<String, Value>>(),
-                "design_point": c.design_point,
-                "switch_off_speed_m_s": c.metrics.switch_off_speed_m_s.abs(),
-                "switch_off_time_s": c.metrics.switch_off_time_s,
-                "final_position_m": c.metrics.final_position_m,
-                "error_m": c.error_m,
-                "cycle_time_s": c.metrics.cycle_time_s,
-                "peak_pressure_pa": c.metrics.peak_pressure_pa,
-                "realistic_peak_pressure_pa": c.realistic_peak_pa,
-                "stroke_margin_m": c.metrics.stroke_margin_m,
-            })
-        })
-        .collect();
-    let worst = r.worst_error_m();
-    v["results"] = json!({
-        "feasible": r.feasible,
-        "worst_cycle_time_s": r.worst_cycle_time_s(),
-        "worst_error_m": worst,
-        "tolerance_margin_m": spec.tolerance_m - worst,
-        "constant_lead_enough": r.constant_lead_enough,
-        "realistic_check": real_check_text(spec, r),
-        "evaluations": r.evaluations,
-        "simulations": r.simulations,
-        "points": checks,
-        "failures": r.check_failures.iter().map(|(p, e)| json!({
-            "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
-        })).collect::<Vec<_>>(),
-    });
-    v
-}
-
-/// The CSV of `--out FILE.csv`: one row per design value, table point and checked point.
-fn csv_text(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record([
-        "kind",
-        "direction",
-        "mass_kg",
-        "speed_m_s",
-        "lead_m",
-        "final_position_m",
-        "error_m",
-        "cycle_time_s",
-        "peak_pressure_pa",
-        "realistic_peak_pressure_pa",
-        "name",
-        "value",
-    ])?;
-    let d = &r.best.design;
-    let opt = |x: Option<f64>| x.map_or("none".to_string(), |x| x.to_string());
-    for (name, value) in [
-        ("opening_m", d.opening_m.to_string()),
-        ("response_time_s", d.response_time_s.to_string()),
-        ("throttle_a_m2", opt(d.throttle_a_m2)),
-        ("throttle_b_m2", opt(d.throttle_b_m2)),
-        ("from_m", spec.from_m.to_string()),
-        ("target_m", spec.target_m.to_string()),
-        ("tolerance_m", spec.tolerance_m.to_string()),
-    ] {
-        w.write_record(["design", "", "", "", "", "", "", "", "", "", name, &value])?;
-    }
-    for (dir, rule) in &r.best.rules {
-        for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
-            w.write_record([
-                "rule",
-                dir.name(),
-                "",
-                &v.to_string(),
-                &l.to_string(),
-                "",
-                "",
-                "",
-                "",
-                "",
-                "",
-                "",
-            ])?;
-        }
-    }
-    for c in &r.checks {
-        let rule = r.best.rule(c.point.direction);
-        let speed = c.metrics.switch_off_speed_m_s.abs();
-        w.write_record([
-            "point",
-            c.point.direction.name(),
-            &c.point.mass_kg.to_string(),
-            &speed.to_string(),
-            &rule.map_or(String::new(), |r| r.lead(speed).to_string()),
-            &c.metrics.final_position_m.to_string(),
-            &c.error_m.to_string(),
-            &c.metrics.cycle_time_s.to_string(),
-            &c.metrics.peak_pressure_pa.to_string(),
-            &c.realistic_peak_pa.map_or(String::new(), |p| p.to_string()),
-            "",
-            "",
-        ])?;
-    }
-    let bytes = w.into_inner().map_err(|e| e.into_error())?;
-    Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
 /// The table for people.
@@ -456,6 +305,7 @@ pub(super) fn table_head(
             .join(" + ")
     );
     let _ = writeln!(s, "physics: {}", p.physics_summary());
+    let _ = writeln!(s, "controller: {}", controller_text(&spec.timing));
     if !spec.uncertain.is_empty() {
         let boxes: Vec<String> = spec
             .uncertain
@@ -489,80 +339,69 @@ pub(super) fn table_head(
     s
 }
 
-/// Which parameter set a point is at: `nominal`, or each uncertain parameter's end
-/// (`pump_pressure 6.615 MPa`).
-fn corner_label(spec: &ControlSpec, corner: Option<u32>) -> String {
-    if corner.is_none() {
-        return "nominal".into();
-    }
-    control::corner_values(spec, corner)
-        .iter()
-        .zip(&spec.uncertain)
-        .map(|((name, v), u)| format!("{name} {}", format_quantity(*v, u.dim())))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// What the real-oil check did: on (and whether every realistic peak met pmax), waived, or
-/// not applicable (the physics is realistic already).
-fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
-    let pmax = format_quantity(spec.pmax_pa, Dim::Pressure);
-    if !spec.realistic_check {
-        return "waived (--allow-cavitation): realistic-physics peaks not checked".into();
-    }
-    let peaks: Vec<f64> = r
-        .checks
-        .iter()
-        .filter_map(|c| c.realistic_peak_pa)
-        .collect();
-    if peaks.is_empty() && r.checks.iter().all(|c| c.real_failure.is_none()) {
-        return "not needed (the physics is realistic already)".into();
-    }
-    let worst = peaks.iter().copied().fold(0.0, f64::max);
-    let failed = r.checks.iter().any(|c| c.real_failure.is_some());
-    format!(
-        "on: highest peak with realistic physics (cavitating oil, air, end stops) {} {} pmax {}{}",
-        format_quantity(worst, Dim::Pressure),
-        if worst <= spec.pmax_pa { "<=" } else { ">" },
-        pmax,
-        if failed {
-            "; a realistic run failed"
-        } else {
-            ""
-        }
-    )
-}
-
 /// The last lines of a move's table: every point simulated under the rule, and the summary.
 pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
+    let n = r.offsets();
     let _ = writeln!(
         s,
-        "checked under the rule (* = a mass between the design points):"
+        "checked under the rule as the PLC applies it, at {n} scan offset{} per point (the landing moves by at most {} between neighbouring offsets; * = a mass between the design points):",
+        if n == 1 { "" } else { "s" },
+        format_quantity(
+            r.checks
+                .iter()
+                .flat_map(|c| std::iter::once(&c.runs).chain(c.realistic.as_ref()))
+                .map(|o| o.largest_gap_m)
+                .fold(0.0, f64::max),
+            Dim::Length
+        )
     );
-    let _ = writeln!(
+    let real = r
+        .checks
+        .iter()
+        .any(|c| c.realistic.is_some() || c.real_failure.is_some());
+    let _ = write!(
         s,
-        "  {:<8} {:>8} {:>10} {:>10} {:>11} {:>10} {:>10} {:>10}",
-        "dir", "mass kg", "speed m/s", "final mm", "error mm", "cycle s", "peak MPa", "real MPa"
+        "  {:<8} {:>8} {:>10} {:>20} {:>8} {:>9}",
+        "dir", "mass kg", "speed m/s", "error mm min..max", "cycle s", "peak MPa"
     );
-    for c in &r.checks {
-        let real = match (&c.realistic_peak_pa, &c.real_failure) {
-            (Some(p), _) => format!("{:.3}", p / 1e6),
-            (None, Some(_)) => "failed".into(),
-            (None, None) => "-".into(),
-        };
-        let _ = writeln!(
+    if real {
+        let _ = write!(
             s,
-            "  {:<8} {:>7.1}{} {:>10.4} {:>10.3} {:>+11.4} {:>10.4} {:>10.3} {:>10}",
+            " | {:>20} {:>8} {:>9}",
+            "real: error mm", "cycle s", "peak MPa"
+        );
+    }
+    s.push('\n');
+    let range = |o: &advisor::control::OffsetRuns| {
+        format!("{:+.4} .. {:+.4}", o.error_min_m * 1e3, o.error_max_m * 1e3)
+    };
+    for c in &r.checks {
+        let _ = write!(
+            s,
+            "  {:<8} {:>7.1}{} {:>10.4} {:>20} {:>8.4} {:>9.3}",
             c.point.direction.name(),
             c.point.mass_kg,
             if c.design_point { " " } else { "*" },
-            c.metrics.switch_off_speed_m_s.abs(),
-            c.metrics.final_position_m * 1e3,
-            c.error_m * 1e3,
-            c.metrics.cycle_time_s,
-            c.metrics.peak_pressure_pa / 1e6,
-            real
+            c.runs.switch_off_speed_m_s,
+            range(&c.runs),
+            c.runs.cycle_time_s,
+            c.runs.peak_pressure_pa / 1e6,
         );
+        if real {
+            match (&c.realistic, &c.real_failure) {
+                (Some(o), _) => {
+                    let _ = write!(
+                        s,
+                        " | {:>20} {:>8.4} {:>9.3}",
+                        range(o),
+                        o.cycle_time_s,
+                        o.peak_pressure_pa / 1e6
+                    );
+                }
+                (None, _) => s.push_str(" | failed"),
+            }
+        }
+        s.push('\n');
         if !spec.uncertain.is_empty() {
             s.pop();
             let _ = writeln!(s, "  {}", corner_label(spec, c.point.corner));
@@ -577,10 +416,31 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
             pt.mass_kg
         );
     }
-    let worst = r.worst_error_m();
+    let uses: Vec<String> = r
+        .limits
+        .uses
+        .iter()
+        .map(|u| format!("{} {:.0} %", u.name, 100.0 * u.used))
+        .collect();
+    let active = active_limits(spec, r);
     let _ = writeln!(
         s,
-        "worst cycle time {}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
+        "limits used: {}; active: {}",
+        uses.join(", "),
+        if active.is_empty() {
+            "none".to_string()
+        } else {
+            active.join(", ")
+        }
+    );
+    let _ = writeln!(s, "switching: {}", switching_text(spec, r, &FLAGS));
+    let worst = r.worst_error_m();
+    let real_cycle = r.worst_realistic_cycle_time_s().map_or(String::new(), |c| {
+        format!(" ({} with realistic physics)", format_fixed(c, Dim::Time))
+    });
+    let _ = writeln!(
+        s,
+        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
         format_fixed(r.worst_cycle_time_s(), Dim::Time),
         worst * 1e3,
         (spec.tolerance_m - worst) * 1e3,

@@ -58,6 +58,9 @@ fn check_move_flags(args: &OptimizeArgs) -> Result<(), CliError> {
         ("target", args.target.is_some()),
         ("tolerance", args.tolerance.is_some()),
         ("mass_points", args.mass_points.is_some()),
+        ("scan_time", args.controller.scan_time.is_some()),
+        ("io_delay", args.controller.io_delay.is_some()),
+        ("switch_by", args.controller.switch_by.is_some()),
     ]) {
         Some(name) => Err(InputError::bad(
             Field::option(name),

@@ -48,20 +48,36 @@ fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
     super::files::write_file(flag, path, text)
 }
 
+/// The files of `report` in `dir` (`--report DIR`): index.html, report.md and its SVG
+/// figures, for [`super::files::write_files`] with the run's other outputs; the folder is
+/// created.
+pub(super) fn report_outputs(
+    dir: &Path,
+    report: &design::Report,
+) -> Result<Vec<(String, std::path::PathBuf, Vec<u8>)>, CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
+    Ok(advisor::request::report::files(report)
+        .into_iter()
+        .map(|(name, text)| ("--report".to_string(), dir.join(name), text.into_bytes()))
+        .collect())
+}
+
 /// Write `report` into `dir` (`--report DIR`): index.html, report.md and its SVG figures.
 pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-    let files = advisor::request::report::files(report);
-    for (name, text) in &files {
-        write("--report", &dir.join(name), text)?;
-    }
+    let outputs = report_outputs(dir, report)?;
+    let figures = outputs.len() - 2;
+    super::files::write_files(outputs)?;
+    announce_report(dir, figures);
+    Ok(())
+}
+
+/// Say on stderr where the report went.
+pub(super) fn announce_report(dir: &Path, figures: usize) {
     eprintln!(
-        "report written to {} and {} ({} figures)",
+        "report written to {} and {} ({figures} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
-        files.len() - 2
     );
-    Ok(())
 }
 
 /// Write the control file `--control FILE` of `table` if the flags ask for it.

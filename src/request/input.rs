@@ -129,6 +129,47 @@ fn example(dim: Dim) -> &'static str {
     }
 }
 
+/// [`quantity`] of a setting whose value must be positive and finite (a limit, a speed, a
+/// time): outside that is refused naming the range, and a bare number's unit hint is offered
+/// only when the value it suggests would be accepted.
+pub fn positive(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
+    let x = quantity(v, field.clone(), dim).map_err(|e| match e {
+        InputError::Unit { at, field, cause } => {
+            let cause = match *cause {
+                crate::units::UnitError::BarePressure { text, dim, hint } => {
+                    let ok =
+                        |h: &String| parse_quantity(h, dim).is_ok_and(|y| y > 0.0 && y.is_finite());
+                    crate::units::UnitError::BarePressure {
+                        text,
+                        dim,
+                        hint: hint.filter(ok),
+                    }
+                }
+                other => other,
+            };
+            InputError::Unit {
+                at,
+                field,
+                cause: Box::new(cause),
+            }
+        }
+        other => other,
+    })?;
+    if !(x > 0.0 && x.is_finite()) {
+        return Err(InputError::out_of_range(
+            field,
+            crate::units::format_quantity(x, dim),
+            "> 0",
+        ));
+    }
+    Ok(x)
+}
+
+/// [`positive`] of an optional setting.
+pub fn opt_positive(v: Option<Value>, field: Field, dim: Dim) -> Result<Option<f64>, InputError> {
+    v.map(|v| positive(&v, field, dim)).transpose()
+}
+
 /// [`quantity`] of an optional setting.
 pub fn opt_quantity(v: Option<Value>, field: Field, dim: Dim) -> Result<Option<f64>, InputError> {
     v.map(|v| quantity(&v, field, dim)).transpose()

@@ -11,6 +11,7 @@
 //! door reports for an outcome is [`ExitStatus`], one table for every door.
 
 pub mod calibrate;
+pub mod control;
 pub mod input;
 pub mod optimize;
 pub mod report;
@@ -18,6 +19,7 @@ pub mod scenario;
 pub mod simulate;
 
 pub use calibrate::CalibrateRequest;
+pub use control::ControlRequest;
 pub use input::{Input, Value};
 pub use optimize::{OptimizeAnswer, OptimizeRequest, Study};
 pub use report::ReportRequest;
@@ -106,6 +108,8 @@ pub enum RequestError {
     Analysis(Box<AnalysisError>),
     #[error(transparent)]
     Plot(#[from] PlotError),
+    #[error(transparent)]
+    Control(Box<crate::control::ControlError>),
 }
 
 impl From<OptimizeError> for RequestError {
@@ -139,7 +143,7 @@ impl RequestError {
                 AnalysisError::NoDesign(s) => ExitStatus::of_sim(s),
                 _ => ExitStatus::Unmet,
             },
-            Self::Optimize(_) | Self::Plot(_) => ExitStatus::Unmet,
+            Self::Optimize(_) | Self::Plot(_) | Self::Control(_) => ExitStatus::Unmet,
         }
     }
 

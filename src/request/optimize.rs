@@ -9,7 +9,9 @@
 //! samples and their shards, and the real-oil check. [`OptimizeRequest::run`] gives an
 //! [`OptimizeAnswer`], whose [`OptimizeAnswer::json`] is the SPEC §4 object every door returns.
 
-use super::input::{assignments, flag, names, opt_quantity, quantities, text, whole, Input};
+use super::input::{
+    assignments, flag, names, opt_positive, opt_quantity, positive, quantities, text, whole, Input,
+};
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::robust_json;
@@ -131,9 +133,9 @@ impl OptimizeRequest {
                 "is required (the peak-pressure limit, e.g. 20.63MPa)",
             )
         })?;
-        let pmax_pa = super::input::quantity(&pmax, opt("pmax"), Dim::Pressure)?;
-        let speed_m_s = opt_quantity(input.take("speed"), opt("speed"), Dim::Velocity)?;
-        let tmax_s = opt_quantity(input.take("tmax"), opt("tmax"), Dim::Time)?;
+        let pmax_pa = positive(&pmax, opt("pmax"), Dim::Pressure)?;
+        let speed_m_s = opt_positive(input.take("speed"), opt("speed"), Dim::Velocity)?;
+        let tmax_s = opt_positive(input.take("tmax"), opt("tmax"), Dim::Time)?;
         let stroke_margin_m = opt_quantity(
             input.take("stroke_margin"),
             opt("stroke_margin"),

@@ -3,6 +3,8 @@
 //! Python package, anything embedding the library) hands out the same contract: SI values in
 //! keys that carry the unit, `null` for an absent throttle, warnings as sentences.
 
+pub mod control;
+
 use crate::calibrate::Calibration;
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Point;

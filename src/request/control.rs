@@ -1,0 +1,304 @@
+//! The control request: the move over a load envelope that `advisor control`,
+//! `advisor.control(...)` and `POST /api/control` ask (and `optimize --objective cycle-time`,
+//! the same move with one constant lead per direction). It owns the move's rules: the envelope's
+//! masses (a list, or a range with `mass_points` masses), its directions (default the move's own,
+//! from `from` to `target`), the default stroke margin (2 % of the stroke), the PLC's timing
+//! (default a 1 ms scan), the design space and the uncertainty box. Its answer's
+//! [`ControlAnswer::json`] is the rule file's keys and the results, the same for every door.
+
+use super::input::{flag, names, opt_positive, positive, quantity, text, whole, Input};
+use super::optimize::design_space;
+use super::scenario::{self, Source};
+use super::RequestError;
+use crate::contract::control::{control_json, cycle_time_json};
+use crate::control::rule_file::RuleFile;
+use crate::control::{self, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
+use crate::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
+use crate::problem::{Direction, Field, InputError, Problem};
+use crate::simulate::{Controller, SwitchBy};
+use crate::units::{parse_list, Dim};
+
+/// The options of a control request (besides the problem's parameters).
+pub const OPTIONS: &[&str] = &[
+    "from",
+    "target",
+    "pmax",
+    "tolerance",
+    "stroke_margin",
+    "free",
+    "mass",
+    "mass_points",
+    "direction",
+    "max_evaluations",
+    "allow_cavitation",
+    "uncertain",
+    "scan_time",
+    "io_delay",
+    "switch_by",
+];
+
+/// Masses of the envelope when `mass` is a range without a count.
+pub const DEFAULT_MASS_POINTS: usize = 3;
+/// Most masses of such a range.
+pub const MAX_MASS_POINTS: u64 = 1000;
+/// Design evaluations of the search by default.
+pub const DEFAULT_MAX_EVALUATIONS: usize = 600;
+/// Design evaluations of the search at most.
+pub const MAX_EVALUATIONS: u64 = 100_000;
+/// Default positioning tolerance, as text.
+pub const DEFAULT_TOLERANCE: &str = "0.5mm";
+
+/// The controller the search designs for when no timing is given: a 1 ms scan.
+pub const DEFAULT_CONTROLLER: Controller = Controller {
+    scan_time_s: DEFAULT_SCAN_TIME_S,
+    ..Controller::IDEAL
+};
+
+/// The question of a control program, typed and SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlRequest {
+    pub problem: Problem,
+    pub spec: ControlSpec,
+}
+
+/// The controller of the timing settings of `input` (`scan_time`, `io_delay`, `switch_by`,
+/// and `scan_offset` when `with_offset`), each one not given taken from `default`.
+pub fn controller(
+    input: &mut Input,
+    default: Controller,
+    with_offset: bool,
+) -> Result<Controller, InputError> {
+    let mut time = |name: &str, default: f64| -> Result<f64, InputError> {
+        match input.take(name) {
+            None => Ok(default),
+            Some(v) => quantity(&v, Field::option(name), Dim::Time),
+        }
+    };
+    let scan_time_s = time("scan_time", default.scan_time_s)?;
+    let io_delay_s = time("io_delay", default.io_delay_s)?;
+    let scan_offset_s = if with_offset {
+        time("scan_offset", 0.0)?
+    } else {
+        0.0
+    };
+    let switch_by = match input.take("switch_by") {
+        None => default.switch_by,
+        Some(v) => {
+            let t = text(&v, Field::option("switch_by"))?;
+            SwitchBy::from_name(&t).ok_or_else(|| {
+                InputError::bad_choice(Field::option("switch_by"), &t, "scan, compare")
+            })?
+        }
+    };
+    let c = Controller {
+        scan_time_s,
+        io_delay_s,
+        scan_offset_s,
+        switch_by,
+    };
+    c.validate()?;
+    Ok(c)
+}
+
+impl ControlRequest {
+    /// The request a door was given; `rule` is the shape of the switch-off rule (a speed table
+    /// for `control`, one constant lead for `optimize --objective cycle-time`).
+    pub fn from_input(
+        source: &Source,
+        mut input: Input,
+        rule: RuleKind,
+    ) -> Result<Self, InputError> {
+        let opt = Field::option;
+        for trigger in ["pulse", "pulse_off", "switch_off_position"] {
+            if input.has(trigger) {
+                return Err(InputError::bad(
+                    if trigger == "pulse" {
+                        opt(trigger)
+                    } else {
+                        Field::param(trigger)
+                    },
+                    "the switch-off is what is designed here: drop ⟨pulse⟩ and ⟨switch_off_position⟩",
+                ));
+            }
+        }
+        let required = |input: &mut Input, name: &str, example: &str| {
+            input
+                .take(name)
+                .ok_or_else(|| InputError::bad(opt(name), format!("is required, e.g. {example}")))
+        };
+        let from_m = quantity(
+            &required(&mut input, "from", "100mm")?,
+            opt("from"),
+            Dim::Length,
+        )?;
+        let target_m = quantity(
+            &required(&mut input, "target", "600mm")?,
+            opt("target"),
+            Dim::Length,
+        )?;
+        let pmax_pa = positive(
+            &required(&mut input, "pmax", "20.63MPa")?,
+            opt("pmax"),
+            Dim::Pressure,
+        )?;
+        let tolerance_m = match input.take("tolerance") {
+            None => crate::units::parse_quantity(DEFAULT_TOLERANCE, Dim::Length)
+                .expect("the default tolerance reads"),
+            Some(v) => quantity(&v, opt("tolerance"), Dim::Length)?,
+        };
+        let stroke_margin = opt_positive(
+            input.take("stroke_margin"),
+            opt("stroke_margin"),
+            Dim::Length,
+        )?;
+        let free = input
+            .take("free")
+            .map(|v| names(&v, opt("free")))
+            .transpose()?;
+        let mass_points = input
+            .take("mass_points")
+            .map(|v| whole(&v, opt("mass_points"), 2, MAX_MASS_POINTS))
+            .transpose()?
+            .map_or(DEFAULT_MASS_POINTS, |n| n as usize);
+        let max_evaluations = input
+            .take("max_evaluations")
+            .map(|v| whole(&v, opt("max_evaluations"), 1, MAX_EVALUATIONS))
+            .transpose()?
+            .map_or(DEFAULT_MAX_EVALUATIONS, |n| n as usize);
+        let realistic_check = !input
+            .take("allow_cavitation")
+            .map(|v| flag(&v, opt("allow_cavitation")))
+            .transpose()?
+            .unwrap_or(false);
+        let mut uncertain_text = Vec::new();
+        for v in input.take_all("uncertain") {
+            for (name, amount) in super::input::assignments(&v, opt("uncertain"))? {
+                uncertain_text.push(format!("{name}={amount}"));
+            }
+        }
+        let masses = input
+            .take("mass")
+            .map(|v| masses(&v, mass_points))
+            .transpose()?;
+        let directions = match input.take("direction") {
+            None => None,
+            Some(v) => {
+                let mut out = Vec::new();
+                for n in names(&v, Field::param("direction"))? {
+                    let d = Direction::from_name(&n).ok_or_else(|| {
+                        InputError::bad_choice(Field::param("direction"), &n, "extend, retract")
+                    })?;
+                    if !out.contains(&d) {
+                        out.push(d);
+                    }
+                }
+                Some(out)
+            }
+        };
+        let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
+        let origin = source.origin().to_string();
+        let problem = scenario::problem(source, input, OPTIONS)?;
+        // The move's own direction unless the envelope names others: the return move is the
+        // other direction.
+        let forward = if target_m >= from_m {
+            Direction::Extend
+        } else {
+            Direction::Retract
+        };
+        let spec = ControlSpec {
+            from_m,
+            target_m,
+            pmax_pa,
+            masses_kg: masses.unwrap_or_else(|| vec![problem.params.mass]),
+            directions: directions.unwrap_or_else(|| vec![forward]),
+            tolerance_m,
+            stroke_margin_m: stroke_margin
+                .unwrap_or(DEFAULT_STROKE_MARGIN_FRACTION * problem.params.stroke),
+            space: design_space(free.as_deref(), &[], &[], &problem, &origin)?.0,
+            rule,
+            max_evaluations,
+            realistic_check,
+            uncertain: uncertain_text
+                .iter()
+                .map(|u| Uncertain::parse(u, &problem))
+                .collect::<Result<Vec<_>, _>>()?,
+            timing,
+        };
+        spec.validate(&problem)?;
+        Ok(Self { problem, spec })
+    }
+
+    /// Design the valve settings and the switch-off rule.
+    pub fn run(&self) -> Result<ControlAnswer, RequestError> {
+        let result = control::control(&self.problem, &self.spec).map_err(|e| match e {
+            control::ControlError::Input(i) => RequestError::Input(i),
+            other => RequestError::Control(Box::new(other)),
+        })?;
+        Ok(ControlAnswer {
+            file: RuleFile::of(&self.problem, &self.spec, &result),
+            request: self.clone(),
+            result,
+        })
+    }
+}
+
+/// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`
+/// masses without), sorted and each once.
+pub fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputError> {
+    let field = Field::param("mass");
+    let mut m = match v.as_str() {
+        Some(t) => {
+            let t = t.trim();
+            let full = if t.contains("..") && !t.contains(':') {
+                format!("{t}:{}", points.max(2))
+            } else {
+                t.to_string()
+            };
+            parse_list(&full, Dim::Mass).map_err(|c| InputError::unit(field, c))?
+        }
+        None => super::input::quantities(v, field, Dim::Mass)?,
+    };
+    m.sort_by(f64::total_cmp);
+    m.dedup();
+    Ok(m)
+}
+
+/// The answer of a control request.
+#[derive(Debug, Clone)]
+pub struct ControlAnswer {
+    pub request: ControlRequest,
+    pub result: ControlResult,
+    /// The rule file of the answer (`control --out FILE.json`, read back by `simulate --rule`).
+    pub file: RuleFile,
+}
+
+impl ControlAnswer {
+    /// Whether the design lands every point within the tolerance under every limit.
+    pub fn feasible(&self) -> bool {
+        self.result.feasible
+    }
+
+    /// The JSON every door returns: the rule file's keys, then the results (and, for one
+    /// constant lead per direction, the leads and the comparison with a speed table).
+    pub fn json(&self) -> serde_json::Value {
+        match self.request.spec.rule {
+            RuleKind::SpeedTable => control_json(&self.request.spec, &self.result, &self.file),
+            RuleKind::ConstantLead => cycle_time_json(&self.request.spec, &self.result, &self.file),
+        }
+    }
+
+    /// Why no design lands every point (`None` when one does): the limits, and what would work
+    /// at the closest design's speed (the largest scan time, the tolerance, compare switching).
+    pub fn failure_message(&self, spelling: &dyn crate::spelling::Spelling) -> Option<String> {
+        if self.feasible() {
+            return None;
+        }
+        let spec = &self.request.spec;
+        Some(format!(
+            "no design lands every envelope point within ±{} under pmax {}: the closest is shown above; {}",
+            crate::units::format_quantity(spec.tolerance_m, Dim::Length),
+            crate::units::format_quantity(spec.pmax_pa, Dim::Pressure),
+            crate::contract::control::switching_text(spec, &self.result, spelling)
+        ))
+    }
+}
