@@ -150,31 +150,191 @@ def test_parameters_list_every_name_of_the_cli():
 def test_simulate_is_the_cli_bit_for_bit(keywords, flags):
     code, cli = cli_json("simulate", *flags)
     assert code == 0
-    r = advisor.simulate(trace_step=None, **keywords)
-    assert r.metrics == cli["metrics"]
-    # The same warnings, typed; their sentences name settings as each door spells them
-    # (`--physics realistic` on the command line, `physics = realistic` here).
-    typed = lambda ds: [{k: v for k, v in d.items() if k != "message"} for d in ds]
-    assert typed(r.json["diagnostics"]) == typed(cli["diagnostics"])
-    assert len(r.warnings) == len(cli["warnings"])
-    for k in ("steps", "rhs_evaluations", "jacobian_evaluations"):
-        assert r.solver[k] == cli["solver"][k]
-    assert r.json["inputs"] == cli["inputs"] and r.json["physics"] == cli["physics"]
+    assert advisor.simulate(trace_step=None, **keywords).json == cli
 
 
-def test_optimize_is_the_cli_bit_for_bit():
-    code, cli = cli_json("optimize", "--pmax", "20.63MPa", "--mass", "47")
+# The optimize question three ways (the README's headline, its envelope run, the speed
+# objective), through Python and the command line: the same object, bit for bit.
+OPTIMIZE_CASES = [
+    (dict(pmax=20.63e6, mass=47), ["--pmax", "20.63MPa", "--mass", "47"]),
+    (dict(pmax="20.63MPa", mass="17kg..57kg", direction="extend,retract",
+          uncertain={"bulk_modulus": "±15%", "coulomb_friction": "±30%"}),
+     ["--pmax", "20.63MPa", "--mass", "17kg..57kg", "--direction", "extend,retract",
+      "--uncertain", "bulk_modulus=±15%,coulomb_friction=±30%"]),
+    (dict(pmax="20.63MPa", mass=[17, 57], objective="speed", free="opening,response_time",
+          samples=50, seed=3),
+     ["--pmax", "20.63MPa", "--mass", "17,57kg", "--objective", "speed",
+      "--free", "opening,response_time", "--samples", "50", "--seed", "3"]),
+]
+
+
+@pytest.mark.parametrize("keywords,flags", OPTIMIZE_CASES)
+def test_optimize_is_the_cli_bit_for_bit(keywords, flags):
+    code, cli = cli_json("optimize", *flags)
     assert code == 0
-    r = advisor.optimize(pmax=20.63e6, mass=47)
+    r = advisor.optimize(**keywords)
     # No wall time unless asked: the same call gives the same object (--timing adds it).
-    assert "wall_time_s" not in r and "wall_time_s" not in cli
-    # Bit for bit but for the warnings' sentences, which name settings as each door spells
-    # them; their typed form is the same.
-    typed = lambda ds: [{k: v for k, v in d.items() if k != "message"} for d in ds]
-    assert typed(r.pop("diagnostics")) == typed(cli.pop("diagnostics"))
-    assert len(r.pop("warnings")) == len(cli.pop("warnings"))
+    assert "wall_time_s" not in r
     assert r == cli
+
+
+def test_optimize_times_only_when_asked():
     assert "wall_time_s" in advisor.optimize(pmax=20.63e6, mass=47, timing=True)
+
+
+CONTROL_CASES = [
+    (dict(pmax="20.63MPa", from_="100mm", target="600mm", mass="17kg..57kg",
+          max_evaluations=40),
+     ["--pmax", "20.63MPa", "--from", "100mm", "--target", "600mm", "--mass", "17kg..57kg",
+      "--max-evaluations", "40"]),
+    (dict(pmax="20.63MPa", from_=0.1, target=0.5, mass=[27, 47], switch_by="compare",
+          free="opening,response_time", max_evaluations=30),
+     ["--pmax", "20.63MPa", "--from", "0.1", "--target", "0.5", "--mass", "27,47kg",
+      "--switch-by", "compare", "--free", "opening,response_time", "--max-evaluations", "30"]),
+    (dict(pmax="20.63MPa", from_="600mm", target="200mm", mass=37, scan_time="0.5ms",
+          tolerance="1mm", max_evaluations=30),
+     ["--pmax", "20.63MPa", "--from", "600mm", "--target", "200mm", "--mass", "37",
+      "--scan-time", "0.5ms", "--tolerance", "1mm", "--max-evaluations", "30"]),
+]
+
+
+@pytest.mark.parametrize("keywords,flags", CONTROL_CASES)
+def test_control_is_the_cli_bit_for_bit(keywords, flags):
+    code, cli = cli_json("control", *flags)
+    try:
+        r = advisor.control(**keywords)
+        assert code == 0
+    except advisor.InfeasibleError as e:
+        assert code == 1
+        r = e.result
+    assert r == cli
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    """A measured series: the paper's run with 20 ml and 10 ml dead volumes, from the CLI."""
+    path = tmp_path_factory.mktemp("calib") / "m.csv"
+    if not ADVISOR_BIN.exists():
+        pytest.skip(f"no CLI binary at {ADVISOR_BIN} (set ADVISOR_BIN)")
+    subprocess.run([str(ADVISOR_BIN), "simulate", "--set", "dead_volume_a=20ml",
+                    "--set", "dead_volume_b=10ml", "--trace-step", "1ms", "--trace", str(path)],
+                   check=True, capture_output=True)
+    return str(path)
+
+
+CALIBRATE_CASES = [
+    (dict(free="dead_volume_a"), ["--free", "dead_volume_a"]),
+    (dict(free=["dead_volume_a", "dead_volume_b"], bounds={"dead_volume_a": "0..50ml"}),
+     ["--free", "dead_volume_a,dead_volume_b", "--bounds", "dead_volume_a=0..50ml"]),
+    (dict(free="bulk_modulus", max_iterations=5, mass=37),
+     ["--free", "bulk_modulus", "--max-iterations", "5", "--mass", "37"]),
+]
+
+
+@pytest.mark.parametrize("keywords,flags", CALIBRATE_CASES)
+def test_calibrate_is_the_cli_bit_for_bit(measured, keywords, flags):
+    code, cli = cli_json("calibrate", "--measured", measured, *flags)
+    assert code == 0
+    assert advisor.calibrate(measured, **keywords) == cli
+
+
+REPORT_CASES = [
+    (dict(pmax="20.63MPa", mass=47), ["--pmax", "20.63MPa", "--mass", "47"]),
+    (dict(pmax="20.63MPa", mass=37, no_optimize=True, opening="0.32mm"),
+     ["--pmax", "20.63MPa", "--mass", "37", "--no-optimize", "--opening", "0.32mm"]),
+    (dict(pmax="15MPa", mass=57, free="opening,response_time"),
+     ["--pmax", "15MPa", "--mass", "57", "--free", "opening,response_time"]),
+]
+
+
+@pytest.mark.parametrize("keywords,flags", REPORT_CASES)
+def test_report_writes_the_report_and_is_the_cli(tmp_path, keywords, flags):
+    code, cli = cli_json("report", *flags, "--out", str(tmp_path / "cli"))
+    assert code == 0
+    r = advisor.report(out=str(tmp_path / "py"), **keywords)
+    assert r == cli
+    names = sorted(p.name for p in (tmp_path / "py").iterdir())
+    assert "index.html" in names and "report.md" in names and any(n.endswith(".svg") for n in names)
+    assert names == sorted(p.name for p in (tmp_path / "cli").iterdir())
+
+
+def cli_error(*args):
+    if not ADVISOR_BIN.exists():
+        pytest.skip(f"no CLI binary at {ADVISOR_BIN} (set ADVISOR_BIN)")
+    out = subprocess.run([str(ADVISOR_BIN), *args], capture_output=True, text=True)
+    assert out.returncode == 2, out
+    return out.stderr.strip().removeprefix("error: ")
+
+
+# What the command line refuses, Python refuses with the same message, the setting named as
+# the keyword: (call, keywords, CLI arguments, the flag and the keyword the message names).
+REFUSED = [
+    ("optimize", dict(pmax="20.63MPa", samples=-5), ["--pmax", "20.63MPa", "--samples", "-5"],
+     "--samples", "samples"),
+    ("optimize", dict(pmax="20.63MPa", seed=-1), ["--pmax", "20.63MPa", "--seed", "-1"],
+     "--seed", "seed"),
+    ("optimize", dict(pmax="20.63MPa", seed=2 ** 70),
+     ["--pmax", "20.63MPa", "--seed", str(2 ** 70)], "--seed", "seed"),
+    ("optimize", dict(pmax="20.63MPa", free="xyz"), ["--pmax", "20.63MPa", "--free", "xyz"],
+     "--free", "free"),
+    ("optimize", dict(pmax="20.63MPa", objective="fast"),
+     ["--pmax", "20.63MPa", "--objective", "fast"], "--objective", "objective"),
+    ("optimize", dict(pmax=-1), ["--pmax", "-1"], "--pmax", "pmax"),
+    ("optimize", dict(pmax="20.63MPa", mass="-3kg"), ["--pmax", "20.63MPa", "--mass", "-3kg"],
+     "--mass", "mass"),
+    ("optimize", dict(pmax="20.63MPa", uncertain="bulk_modulus=±500%"),
+     ["--pmax", "20.63MPa", "--uncertain", "bulk_modulus=±500%"],
+     "--uncertain bulk_modulus", 'uncertain["bulk_modulus"]'),
+    ("optimize", dict(pmax="20.63MPa", bounds={"opening": "1mm..2m"}),
+     ["--pmax", "20.63MPa", "--bounds", "opening=1mm..2m"],
+     "--bounds opening", 'bounds["opening"]'),
+    ("optimize", dict(pmax="20.63MPa", mass=47, bounds={"throttle_a": "1mm2..5mm2"},
+                      free="opening"),
+     ["--pmax", "20.63MPa", "--mass", "47", "--bounds", "throttle_a=1mm2..5mm2",
+      "--free", "opening"], "--bounds throttle_a", 'bounds["throttle_a"]'),
+    ("simulate", dict(pump_pressure=6.3), ["--set", "pump_pressure=6.3"],
+     "--set pump_pressure", "pump_pressure"),
+    ("control", dict(pmax="20.63MPa", from_="100mm", target="100.001mm", mass=37),
+     ["--pmax", "20.63MPa", "--from", "100mm", "--target", "100.001mm", "--mass", "37"],
+     "--target", "target"),
+    ("control", dict(pmax="20.63MPa", from_="100mm", target="600mm", tolerance="1m"),
+     ["--pmax", "20.63MPa", "--from", "100mm", "--target", "600mm", "--tolerance", "1m"],
+     "--tolerance", "tolerance"),
+]
+
+
+@pytest.mark.parametrize("call,keywords,args,flag,keyword", REFUSED)
+def test_python_refuses_what_the_cli_refuses_with_the_same_message(call, keywords, args, flag,
+                                                                    keyword):
+    message = cli_error(call, *args)
+    with pytest.raises(ValueError) as e:
+        getattr(advisor, call)(**keywords)
+    assert flag in message
+    assert str(e.value) == message.replace(flag, keyword).replace("--from", "from_")
+
+
+def test_wrong_types_and_silent_ignores_are_value_errors():
+    with pytest.raises(ValueError, match="problem"):
+        advisor.simulate(problem=5)
+    with pytest.raises(ValueError, match="axes"):
+        advisor.sweep([("mass", [47])])
+    with pytest.raises(ValueError, match="mass.*both"):
+        advisor.sweep({"mass": [17, 47]}, mass=30)
+    with pytest.raises(ValueError, match="'no_such'"):
+        advisor.optimize(pmax="20.63MPa", no_such=3)
+    with pytest.raises(ValueError, match="trace_step"):
+        advisor.simulate(trace_step="1 s")
+    # A name given as one string is the one name, not its letters.
+    r = advisor.optimize(pmax="20.63MPa", mass=47, free="opening")
+    assert r["design"]["response_time_s"] == 0
+
+
+def test_a_bare_pressure_hint_is_offered_only_when_it_would_be_accepted():
+    with pytest.raises(ValueError) as e:
+        advisor.optimize(pmax=-1)
+    assert "did you mean" not in str(e.value)
+    with pytest.raises(ValueError, match="did you mean 20.63MPa"):
+        advisor.optimize(pmax=20.63)
 
 
 def test_simulate_is_reproducible_and_times_only_when_asked():
