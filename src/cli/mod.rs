@@ -22,6 +22,7 @@ pub mod output;
 pub mod plot_sweep_cmd;
 mod report_cmd;
 mod report_files;
+mod serve;
 mod simulate_cmd;
 mod spelling;
 pub mod sweep_cmd;
@@ -114,6 +115,13 @@ pub enum Command {
     /// Write the actuator as an FMI 3.0 Co-Simulation FMU (Simulink, OpenModelica, Dymola, Hopsan, FMPy).
     #[command(after_help = "Examples:\n  advisor fmu --out actuator.fmu --mass 47kg")]
     Fmu(fmu_cmd::FmuArgs),
+    /// Serve the live design explorer and the HTTP API (the page: sliders, time history, envelope,
+    /// optimize and control; the API: the requests and JSON answers of simulate, optimize,
+    /// control and the envelope).
+    #[command(
+        after_help = "Examples:\n  advisor serve --open\n  advisor serve --problem my.toml --port 8081\n  curl -s localhost:8080/api/simulate -H 'content-type: application/json' -d '{\"mass\": \"47kg\"}'"
+    )]
+    Serve(serve::ServeArgs),
     /// Evaluate surrogate models, or answer an inverse question on them.
     #[command(
         after_help = "Examples:\n  advisor predict --model model.json --at mass_kg=47,opening_m=0.42mm"
@@ -204,5 +212,6 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Fit(args) => fit_cmd::run_fit(&args),
         Command::Predict(args) => fit_cmd::run_predict(&args),
         Command::Fmu(args) => fmu_cmd::run(&args),
+        Command::Serve(args) => serve::run(&args),
     }
 }

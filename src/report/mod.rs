@@ -33,6 +33,17 @@ pub fn time_history_svg(
     sim: &Simulation,
     rows: &[TraceRow],
 ) -> Result<String, PlotError> {
+    time_history_limit_svg(problem, sim, rows, None)
+}
+
+/// [`time_history_svg`] with the pressure limit `pmax_pa` drawn across the pressure panel (the
+/// live view of `advisor serve`, where the limit is a setting of the page).
+pub fn time_history_limit_svg(
+    problem: &Problem,
+    sim: &Simulation,
+    rows: &[TraceRow],
+    pmax_pa: Option<f64>,
+) -> Result<String, PlotError> {
     let t_off = problem.params.pulse_off;
     let mut markers = vec![Marker {
         x: t_off,
@@ -76,7 +87,13 @@ pub fn time_history_svg(
         ],
         right: Some(("spool position x_v (mm)".into(), vec![spool])),
         markers,
-        hlines: vec![],
+        hlines: pmax_pa
+            .map(|p| Marker {
+                x: p / 1e6,
+                label: format!("pmax {} MPa", plot::fmt_num(p / 1e6)),
+            })
+            .into_iter()
+            .collect(),
         log_x: false,
     };
     panels_svg(&[a, b], 1000, 380)

@@ -38,12 +38,30 @@ impl ReportRequest {
             )
             .into());
         }
-        let mut study = self.optimize.validate()?;
+        let answer = self.answer(observer)?;
+        let report = report_of(&answer, spelling)?;
+        Ok(ReportAnswer { answer, report })
+    }
+
+    /// The answer the report is built on: the optimisation, or (`no_optimize`) the problem's
+    /// own design judged over the envelope (the envelope view of `advisor serve`). A judged
+    /// design needs no free variable: its values are given, so all of them may be.
+    pub fn answer<O: Observer<Evaluation> + Send>(
+        &self,
+        observer: &mut O,
+    ) -> Result<OptimizeAnswer, RequestError> {
+        let mut optimize = self.optimize.clone();
+        if self.no_optimize {
+            // Nothing is searched: the space only bounds the baseline's bisection on the
+            // opening, which is the same whichever variables were given.
+            optimize.given.clear();
+            optimize.free = None;
+        }
+        let mut study = optimize.validate()?;
         study.robust.given = self.no_optimize;
         let mut answer = study.run(observer)?;
         answer.optimized = !self.no_optimize;
-        let report = report_of(&answer, spelling)?;
-        Ok(ReportAnswer { answer, report })
+        Ok(answer)
     }
 }
 

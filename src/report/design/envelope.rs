@@ -42,6 +42,21 @@ fn envelope_figure(
     physics: Physics,
     pmax_pa: f64,
 ) -> Result<Block, ReportError> {
+    Ok(figure(
+        "envelope",
+        "The design across the mass range of its envelope: braking time (above) and peak pressure (below) at every checked mass, for each direction — at the nominal parameters (solid) and, with uncertain parameters, the worst over the uncertainty box (dashed); dashed peaks in another physics are the real-oil check. The worst points are marked.".into(),
+        envelope_figure_svg(rr, physics, pmax_pa)?,
+    ))
+}
+
+/// The SVG of the envelope figure (the report's, and the live envelope view of
+/// `advisor serve`): the design's braking time and peak across the mass range of `rr`'s
+/// envelope, per direction, in the problem's `physics`, with `pmax_pa` drawn.
+pub fn envelope_figure_svg(
+    rr: &RobustResult,
+    physics: Physics,
+    pmax_pa: f64,
+) -> Result<String, crate::report::plot::PlotError> {
     let curves = rr.mass_curves();
     let series = |c: &MassCurve, y: Vec<f64>| Series {
         label: curve_label(c, physics),
@@ -79,11 +94,7 @@ fn envelope_figure(
         worst_peak,
         pmax_mpa: mpa(pmax_pa),
     };
-    Ok(figure(
-        "envelope",
-        "The design across the mass range of its envelope: braking time (above) and peak pressure (below) at every checked mass, for each direction — at the nominal parameters (solid) and, with uncertain parameters, the worst over the uncertainty box (dashed); dashed peaks in another physics are the real-oil check. The worst points are marked.".into(),
-        envelope_svg(&fig)?,
-    ))
+    envelope_svg(&fig)
 }
 
 /// How the envelope was covered, in words.

@@ -21,6 +21,7 @@ mod envelope;
 mod studies;
 
 use envelope::envelope_section;
+pub use envelope::envelope_figure_svg;
 use studies::{map_figures, sensitivity};
 
 /// Why a report could not be built: a figure could not be drawn.
