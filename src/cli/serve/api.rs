@@ -452,6 +452,24 @@ fn shell_word(text: &str) -> String {
     }
 }
 
+/// The keys of a reproducing command line in the order it gives them (the rest after these).
+const COMMAND_ORDER: &[&str] = &[
+    "from",
+    "target",
+    "tolerance",
+    "pmax",
+    "physics",
+    "mass",
+    "direction",
+    "opening",
+    "response_time",
+    "response_model",
+    "throttle_a",
+    "throttle_b",
+    "pump_pressure",
+    "uncertain",
+];
+
 /// The command line that asks `command` what `input` asks: each key as its flag (the command
 /// line's spelling), `--problem FILE` when the server was started with one, then `tail`.
 pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> String {
@@ -459,7 +477,11 @@ pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> Stri
     if let Some(p) = &app.problem_flag {
         words.push(format!("--problem {}", shell_word(p)));
     }
-    for (name, v) in input.clone().into_entries() {
+    // The order a person reads a command in (a JSON object's keys come sorted).
+    let rank = |name: &str| COMMAND_ORDER.iter().position(|k| *k == name).unwrap_or(usize::MAX);
+    let mut entries = input.clone().into_entries();
+    entries.sort_by_key(|(name, _)| rank(name));
+    for (name, v) in entries {
         match v {
             Value::Bool(true) => words.push(format!("--{}", name.replace('_', "-"))),
             Value::Bool(false) => {}
