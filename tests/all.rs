@@ -26,6 +26,7 @@ mod messages;
 mod optimize;
 mod physics;
 mod report;
+mod serve;
 mod shard;
 mod solver_physics;
 mod sweep;

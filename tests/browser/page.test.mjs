@@ -1,0 +1,174 @@
+// The page of `advisor serve` in a real browser (Debian's Chromium driven by playwright-core):
+// it loads; moving the response-time slider changes the braking time and the plotted curve; the
+// metrics it shows are `advisor simulate --format json`'s for the design it shows (run as the
+// command line the page gives); Optimize and Control move the sliders onto the command line's
+// recommendation. Screenshots: target/serve-browser.png (the whole page, after the test) and
+// docs/serve.png (the README's).
+import { chromium } from "playwright-core";
+import { execFileSync } from "node:child_process";
+import { mkdtempSync, mkdirSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import path from "node:path";
+import assert from "node:assert/strict";
+import { advisor, root, startServer } from "./serve.mjs";
+
+const executablePath = process.env.CHROMIUM || "/usr/bin/chromium";
+let passed = 0, failed = 0;
+async function check(name, f) {
+  const t0 = Date.now();
+  try {
+    await f();
+    passed += 1;
+    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
+  } catch (e) {
+    failed += 1;
+    console.log(`not ok - ${name}\n${e.stack}`);
+  }
+}
+
+// The command line the page shows, run: its JSON.
+function runShown(command) {
+  const words = command.split(" ");
+  assert.equal(words[0], "advisor");
+  assert.ok(!command.includes("'"), `a quoted word: ${command}`);
+  return JSON.parse(execFileSync(advisor, words.slice(1), { encoding: "utf8" }));
+}
+
+const server = await startServer();
+const profile = mkdtempSync(path.join(tmpdir(), "advisor-chromium-"));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath,
+  headless: true,
+  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+  viewport: { width: 1440, height: 1000 },
+});
+const page = context.pages()[0] || await context.newPage();
+const external = [];
+page.on("request", (r) => { if (!r.url().startsWith(server.url) && !r.url().startsWith("data:") && !r.url().startsWith("blob:")) external.push(r.url()); });
+const errors = [];
+page.on("pageerror", (e) => errors.push(String(e)));
+
+const views = async () => Number(await page.evaluate(() => document.body.dataset.views || 0));
+const shown = async () => page.evaluate(() => {
+  const v = (id) => document.getElementById(id);
+  const out = {};
+  for (const k of ["steady_speed", "braking_time", "peak_pressure", "min_pressure", "stopping_distance"]) {
+    out[k] = { value: Number(v(`m-${k}`).dataset.value), text: v(`m-${k}`).textContent, detail: v(`d-${k}`).textContent };
+  }
+  out.margin = Number(v("m-peak_pressure").dataset.margin);
+  out.plot = v("plot").src;
+  out.command = v("cmd-view").textContent;
+  out.warnings = [...document.querySelectorAll("#warnings li")].map(l => l.textContent);
+  return out;
+});
+
+// The page's metrics against the command line's for the design the page shows.
+function sameAsCli(s) {
+  const cli = runShown(s.command);
+  const m = cli.metrics;
+  assert.equal(s.steady_speed.value, m.steady_speed_m_s);
+  assert.equal(s.braking_time.value, m.braking_time_s);
+  assert.equal(s.peak_pressure.value, m.peak_pressure_pa);
+  assert.equal(s.min_pressure.value, m.min_pressure_pa);
+  assert.equal(s.stopping_distance.value, m.stopping_distance_m);
+  assert.equal(s.braking_time.text, `${m.braking_time_s.toFixed(4)} s`);
+  assert.equal(s.peak_pressure.text, `${(m.peak_pressure_pa / 1e6).toFixed(3)} MPa`);
+  assert.equal(s.stopping_distance.text, `${(m.stopping_distance_m * 1e3).toFixed(3)} mm`);
+  assert.ok(Math.abs(s.margin - (20.63e6 - m.peak_pressure_pa)) < 1, "margin to pmax");
+  assert.deepEqual(s.warnings.filter(w => !w.startsWith("no warnings")), cli.warnings);
+  return cli;
+}
+
+try {
+  await check("the page loads and shows the default design's metrics, as simulate prints them", async () => {
+    await page.goto(server.url + "/");
+    await page.waitForFunction(() => Number(document.body.dataset.views || 0) >= 1, null, { timeout: 20000 });
+    const s = await shown();
+    assert.ok(s.plot.startsWith("data:image/svg+xml"), "a time-history figure");
+    assert.match(s.command, /^advisor simulate /);
+    sameAsCli(s);
+    assert.match(s.min_pressure.detail, /vapour pressure/);
+    assert.match(s.peak_pressure.detail, /margin to pmax/);
+    await page.waitForFunction(() => document.getElementById("envelope-plot").src.startsWith("data:"), null, { timeout: 20000 });
+  });
+
+  await check("moving the response-time slider changes the braking time and the curve, as simulate says", async () => {
+    const before = await shown();
+    const n = await views();
+    const t0 = Date.now();
+    await page.locator("#response_time-range").fill("30");
+    await page.waitForFunction((n) => Number(document.body.dataset.views) > n, n, { timeout: 10000 });
+    const endToEnd = Date.now() - t0;
+    const after = await shown();
+    assert.notEqual(after.braking_time.text, before.braking_time.text);
+    assert.notEqual(after.plot, before.plot);
+    assert.match(after.command, /--response-time 30ms/);
+    const cli = sameAsCli(after);
+    assert.equal(cli.inputs.response_time_s, 0.03);
+    const ms = await page.evaluate(() => document.body.dataset.lastViewMs);
+    console.log(`  slider to new metrics: ${endToEnd} ms end to end (the page's request: ${ms} ms)`);
+  });
+
+  await check("typed values with their units reach the kernel: 420 um is 0.42 mm", async () => {
+    const n = await views();
+    await page.selectOption("#opening-unit", "um");
+    await page.fill("#opening-number", "420");
+    await page.waitForFunction((n) => Number(document.body.dataset.views) > n, n, { timeout: 10000 });
+    await page.waitForFunction(() => document.getElementById("cmd-view").textContent.includes("--opening 0.42mm"), null, { timeout: 10000 });
+    sameAsCli(await shown());
+  });
+
+  await check("Optimize moves the sliders onto the command line's recommendation", async () => {
+    await page.fill("#env-lo", "47");
+    await page.fill("#env-hi", "47");
+    await page.uncheck("#env-retract");
+    await page.click("#optimize");
+    await page.waitForFunction(() => document.body.dataset.jobDone === "1", null, { timeout: 60000 });
+    const command = await page.textContent("#cmd-job");
+    assert.match(command, /^advisor optimize --pmax 20.63MPa --physics paper --mass 47kg --direction extend /);
+    const cli = runShown(command);
+    const d = cli.design;
+    const number = async (k) => Number(await page.inputValue(`#${k}-number`));
+    assert.ok(Math.abs(await number("opening") - d.opening_m * 1e3) < 1e-9, "opening");
+    assert.ok(Math.abs(await number("response_time") - d.response_time_s * 1e3) < 1e-9, "response time");
+    for (const k of ["throttle_a", "throttle_b"]) {
+      assert.equal(await page.isChecked(`#${k}-on`), d[`${k}_m2`] !== null, k);
+    }
+    const text = await page.textContent("#job-text");
+    assert.match(text, /the sliders show the recommended design/);
+    // The view follows: its metrics are the recommended design's (at 47 kg, extend).
+    await page.waitForFunction((c) => document.getElementById("cmd-view").textContent.includes(c), `--response-time ${String(Number((d.response_time_s * 1e3).toPrecision(10)))}ms`, { timeout: 10000 });
+    const s = await shown();
+    sameAsCli(s);
+    assert.equal(s.braking_time.text, `${cli.metrics.braking_time_s.toFixed(4)} s`);
+  });
+
+  await check("Control moves the sliders onto advisor control's design", async () => {
+    await page.click("#control");
+    await page.waitForFunction(() => document.body.dataset.jobDone === "2", null, { timeout: 60000 });
+    const command = await page.textContent("#cmd-job");
+    assert.match(command, /^advisor control --from 100mm --target 600mm --tolerance 0.5mm --pmax 20.63MPa /);
+    const d = runShown(command).design;
+    assert.ok(Math.abs(Number(await page.inputValue("#opening-number")) - d.opening_m * 1e3) < 1e-9);
+    assert.ok(Math.abs(Number(await page.inputValue("#response_time-number")) - d.response_time_s * 1e3) < 1e-9);
+  });
+
+  await check("the page loaded nothing from elsewhere and raised no script error", async () => {
+    assert.deepEqual(external, []);
+    assert.deepEqual(errors, []);
+  });
+
+  mkdirSync(path.join(root, "target"), { recursive: true });
+  await page.waitForTimeout(500);
+  await page.screenshot({ path: path.join(root, "target/serve-browser.png"), fullPage: true });
+  if (process.env.UPDATE_README_SCREENSHOT) {
+    await page.screenshot({ path: path.join(root, "docs/serve.png") });
+  }
+} finally {
+  await context.close();
+  rmSync(profile, { recursive: true, force: true });
+  await server.stop();
+}
+console.log(`browser: ${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
