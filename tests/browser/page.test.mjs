@@ -106,8 +106,9 @@ try {
     assert.match(after.command, /--response-time 30ms/);
     const cli = sameAsCli(after);
     assert.equal(cli.inputs.response_time_s, 0.03);
-    const ms = await page.evaluate(() => document.body.dataset.lastViewMs);
-    console.log(`  slider to new metrics: ${endToEnd} ms end to end (the page's request: ${ms} ms)`);
+    const [ms, shownMs] = await page.evaluate(() => [document.body.dataset.lastViewMs, document.body.dataset.changeToShownMs]);
+    console.log(`  slider moved to new metrics drawn: ${shownMs} ms in the page (its request ${ms} ms; ${endToEnd} ms as the test driver sees it)`);
+    assert.ok(Number(shownMs) < 1000, `${shownMs} ms`);
   });
 
   await check("typed values with their units reach the kernel: 420 um is 0.42 mm", async () => {
@@ -120,6 +121,7 @@ try {
   });
 
   await check("Optimize moves the sliders onto the command line's recommendation", async () => {
+    await page.locator("#mass-range").fill("47");
     await page.fill("#env-lo", "47");
     await page.fill("#env-hi", "47");
     await page.uncheck("#env-retract");
