@@ -165,7 +165,14 @@ try {
   await page.waitForTimeout(500);
   await page.screenshot({ path: path.join(root, "target/serve-browser.png"), fullPage: true });
   if (process.env.UPDATE_README_SCREENSHOT) {
-    await page.screenshot({ path: path.join(root, "docs/serve.png") });
+    // The README's: the recommendation over the load range in both directions.
+    await page.fill("#env-lo", "17");
+    await page.fill("#env-hi", "57");
+    await page.check("#env-retract");
+    await page.click("#optimize");
+    await page.waitForFunction(() => document.body.dataset.jobDone === "3", null, { timeout: 60000 });
+    await page.waitForTimeout(3000);
+    await page.screenshot({ path: path.join(root, "docs/serve.png"), fullPage: true });
   }
 } finally {
   await context.close();
