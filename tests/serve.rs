@@ -80,7 +80,14 @@ impl Client {
         let raw = String::from_utf8(raw).unwrap();
         let (head, body) = raw.split_once("\r\n\r\n").expect("a response head");
         let mut lines = head.lines();
-        let status: u16 = lines.next().unwrap().split(' ').nth(1).unwrap().parse().unwrap();
+        let status: u16 = lines
+            .next()
+            .unwrap()
+            .split(' ')
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
         let headers = lines
             .filter_map(|l| l.split_once(": "))
             .map(|(k, v)| (k.to_ascii_lowercase(), v.to_string()))
@@ -167,16 +174,39 @@ fn simulate_answers_what_the_cli_prints_byte_for_byte() {
         (json!({}), &[]),
         (
             json!({"mass": "47kg", "opening": "0.42mm", "response_time": "20ms"}),
-            &["--mass", "47kg", "--opening", "0.42mm", "--response-time", "20ms"],
+            &[
+                "--mass",
+                "47kg",
+                "--opening",
+                "0.42mm",
+                "--response-time",
+                "20ms",
+            ],
         ),
         // Numbers are SI, as in Python; a parameter without a flag is `--set` on the command line.
         (
             json!({"mass": 30, "pump_pressure": 8e6, "physics": "realistic", "throttle_b": "20mm2"}),
-            &["--mass", "30kg", "--set", "pump_pressure=8MPa", "--physics", "realistic", "--throttle-b", "20mm2"],
+            &[
+                "--mass",
+                "30kg",
+                "--set",
+                "pump_pressure=8MPa",
+                "--physics",
+                "realistic",
+                "--throttle-b",
+                "20mm2",
+            ],
         ),
         (
             json!({"direction": "retract", "response_model": "first-order", "response_time": 0.03}),
-            &["--direction", "retract", "--response-model", "first-order", "--response-time", "30ms"],
+            &[
+                "--direction",
+                "retract",
+                "--response-model",
+                "first-order",
+                "--response-time",
+                "30ms",
+            ],
         ),
     ];
     for (body, flags) in cases {
@@ -207,9 +237,26 @@ fn envelope_answers_what_report_no_optimize_prints() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let (code, cli_out) = cli(&[
-        "report", "--no-optimize", "--pmax", "20.63MPa", "--mass", "17kg..57kg", "--direction",
-        "extend,retract", "--opening", "0.3mm", "--response-time", "30ms", "--throttle-a", "none",
-        "--throttle-b", "10mm2", "--format", "json", "--out", out.to_str().unwrap(),
+        "report",
+        "--no-optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "17kg..57kg",
+        "--direction",
+        "extend,retract",
+        "--opening",
+        "0.3mm",
+        "--response-time",
+        "30ms",
+        "--throttle-a",
+        "none",
+        "--throttle-b",
+        "10mm2",
+        "--format",
+        "json",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0);
     assert_eq!(r.body, cli_out);
@@ -231,13 +278,19 @@ fn envelope_answers_what_report_no_optimize_prints() {
 #[test]
 fn optimize_job_reports_progress_and_answers_what_the_cli_prints() {
     let s = Server::start(&[]);
-    let (done, seen) = s.job("/api/optimize", &json!({"pmax": "20.63MPa", "mass": "47kg"}));
+    let (done, seen) = s.job(
+        "/api/optimize",
+        &json!({"pmax": "20.63MPa", "mass": "47kg"}),
+    );
     assert_eq!(done["status"], 200, "{done}");
     assert_eq!(done["exit_code"], 0);
     assert_eq!(done["kind"], "optimize");
     assert!(done["simulations"].as_u64().unwrap() > 100, "{done}");
     let command = done["command"].as_str().unwrap();
-    assert_eq!(command, "advisor optimize --pmax 20.63MPa --mass 47kg --format json");
+    assert_eq!(
+        command,
+        "advisor optimize --pmax 20.63MPa --mass 47kg --format json"
+    );
     // The job's command line, run, prints the job's result.
     let words: Vec<&str> = command.split_whitespace().skip(1).collect();
     let (code, out) = cli(&words);
@@ -246,7 +299,8 @@ fn optimize_job_reports_progress_and_answers_what_the_cli_prints() {
     assert_eq!(done["result"], expected);
     // Progress was visible while it ran (the phases in order, the count growing).
     assert!(
-        seen.iter().any(|st| st["state"] == "running" && st["phase"].is_string()),
+        seen.iter()
+            .any(|st| st["state"] == "running" && st["phase"].is_string()),
         "no progress seen: {seen:?}"
     );
     let counts: Vec<u64> = seen
@@ -277,9 +331,21 @@ fn bad_input_is_400_with_the_key_and_the_range_as_the_cli_says_it() {
     // (request, the command line's flags for it, the key named)
     let cases: [(Value, &[&str], &str); 4] = [
         (json!({"mass": "-4kg"}), &["--mass=-4kg"], "mass"),
-        (json!({"opening": "3 furlongs"}), &["--opening", "3 furlongs"], "opening"),
-        (json!({"response_time": "-1ms"}), &["--response-time=-1ms"], "response_time"),
-        (json!({"trace_step": "1s"}), &["--trace-step", "1s"], "trace_step"),
+        (
+            json!({"opening": "3 furlongs"}),
+            &["--opening", "3 furlongs"],
+            "opening",
+        ),
+        (
+            json!({"response_time": "-1ms"}),
+            &["--response-time=-1ms"],
+            "response_time",
+        ),
+        (
+            json!({"trace_step": "1s"}),
+            &["--trace-step", "1s"],
+            "trace_step",
+        ),
     ];
     for (body, flags, key) in cases {
         let r = s.post("/api/simulate", &body);
@@ -312,10 +378,18 @@ fn bad_input_is_400_with_the_key_and_the_range_as_the_cli_says_it() {
         assert_eq!(r.json()["error"]["field"], key, "{}", r.body);
     }
     let e = s.post("/api/simulate", &json!({"mas": 47})).json();
-    assert!(e["error"]["message"].as_str().unwrap().contains("did you mean 'mass'"));
+    assert!(e["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("did you mean 'mass'"));
     // Not a JSON object.
     for body in ["{", "[1, 2]", "\"mass\""] {
-        let r = s.request("POST", "/api/simulate", &[("Content-Type", "application/json")], body);
+        let r = s.request(
+            "POST",
+            "/api/simulate",
+            &[("Content-Type", "application/json")],
+            body,
+        );
         assert_eq!(r.status, 400, "{body}: {}", r.body);
         assert_eq!(r.json()["error"]["exit_code"], 2);
     }
@@ -323,7 +397,10 @@ fn bad_input_is_400_with_the_key_and_the_range_as_the_cli_says_it() {
     let r = s.post("/api/optimize", &json!({"mass": "47kg"}));
     assert_eq!(r.status, 400);
     assert_eq!(r.json()["error"]["field"], "pmax");
-    let r = s.post("/api/optimize", &json!({"pmax": "20.63MPa", "free": "opening,spool"}));
+    let r = s.post(
+        "/api/optimize",
+        &json!({"pmax": "20.63MPa", "free": "opening,spool"}),
+    );
     assert_eq!(r.status, 400, "{}", r.body);
     assert_eq!(r.json()["error"]["field"], "free");
     let r = s.post("/api/control", &json!({"from": "100mm", "pmax": "20MPa"}));
@@ -353,7 +430,9 @@ fn physical_failures_are_results_not_input_errors() {
         .as_str()
         .unwrap()
         .starts_with("no design meets the limits"));
-    let (code, out) = cli(&["optimize", "--pmax", "1MPa", "--mass", "47kg", "--format", "json"]);
+    let (code, out) = cli(&[
+        "optimize", "--pmax", "1MPa", "--mass", "47kg", "--format", "json",
+    ]);
     assert_eq!(code, 1);
     assert_eq!(done["result"], serde_json::from_str::<Value>(&out).unwrap());
 }
@@ -361,10 +440,21 @@ fn physical_failures_are_results_not_input_errors() {
 #[test]
 fn bodies_are_limited_and_slow_clients_block_nothing() {
     let s = Server::start(&[]);
-    let big = format!("{{\"mass\": \"47kg\", \"pad\": \"{}\"}}", "x".repeat(100_000));
-    let r = s.request("POST", "/api/simulate", &[("Content-Type", "application/json")], &big);
+    let big = format!(
+        "{{\"mass\": \"47kg\", \"pad\": \"{}\"}}",
+        "x".repeat(100_000)
+    );
+    let r = s.request(
+        "POST",
+        "/api/simulate",
+        &[("Content-Type", "application/json")],
+        &big,
+    );
     assert_eq!(r.status, 413, "{}", r.body);
-    assert!(r.json()["error"]["message"].as_str().unwrap().contains("64 kB"));
+    assert!(r.json()["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("64 kB"));
     // Clients that stall mid-head and mid-body hold their own connections only.
     let mut stalled = Vec::new();
     for part in [
@@ -381,19 +471,32 @@ fn bodies_are_limited_and_slow_clients_block_nothing() {
     let start = Instant::now();
     let r = s.post("/api/simulate", &json!({"mass": "47kg"}));
     assert_eq!(r.status, 200);
-    assert!(start.elapsed() < Duration::from_secs(5), "{:?}", start.elapsed());
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
 }
 
 #[test]
 fn beyond_the_workers_and_the_queue_the_server_says_503() {
     let s = Server::start(&["--workers", "1", "--queue", "0"]);
     // One job runs; the next finds the queue full.
-    let r = s.post("/api/optimize", &json!({"pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract"}));
+    let r = s.post(
+        "/api/optimize",
+        &json!({"pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract"}),
+    );
     assert_eq!(r.status, 202, "{}", r.body);
-    let busy = s.post("/api/optimize", &json!({"pmax": "20.63MPa", "mass": "47kg"}));
+    let busy = s.post(
+        "/api/optimize",
+        &json!({"pmax": "20.63MPa", "mass": "47kg"}),
+    );
     assert_eq!(busy.status, 503, "{}", busy.body);
     assert_eq!(busy.header("retry-after"), Some("1"));
-    assert!(busy.json()["error"]["message"].as_str().unwrap().starts_with("busy"));
+    assert!(busy.json()["error"]["message"]
+        .as_str()
+        .unwrap()
+        .starts_with("busy"));
     // Simulations have workers of their own: a job does not hold them up.
     assert_eq!(s.post("/api/simulate", &json!({})).status, 200);
     // One heavy envelope on the one worker; a simulation meanwhile finds no place.
@@ -405,7 +508,10 @@ fn beyond_the_workers_and_the_queue_the_server_says_503() {
     });
     let start = Instant::now();
     while s.get("/api/status").json()["runs"]["running"] != 1 {
-        assert!(start.elapsed() < Duration::from_secs(30), "the envelope never ran");
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the envelope never ran"
+        );
         std::thread::sleep(Duration::from_millis(2));
     }
     let r = s.post("/api/simulate", &json!({}));
@@ -413,7 +519,10 @@ fn beyond_the_workers_and_the_queue_the_server_says_503() {
     assert_eq!(heavy.join().unwrap(), 200);
     assert_eq!(s.post("/api/simulate", &json!({})).status, 200);
     let st = s.get("/api/status").json();
-    assert_eq!(st["runs"], json!({"workers": 1, "queue": 0, "running": 0, "waiting": 0}));
+    assert_eq!(
+        st["runs"],
+        json!({"workers": 1, "queue": 0, "running": 0, "waiting": 0})
+    );
 }
 
 #[test]
@@ -427,11 +536,17 @@ fn foreign_origins_hosts_and_content_types_are_refused() {
         "{}",
     );
     assert_eq!(ok.status, 200);
-    assert!(ok.headers.iter().all(|(k, _)| !k.starts_with("access-control-")));
+    assert!(ok
+        .headers
+        .iter()
+        .all(|(k, _)| !k.starts_with("access-control-")));
     let r = s.request(
         "POST",
         "/api/simulate",
-        &[("Content-Type", "application/json"), ("Origin", "http://example.com")],
+        &[
+            ("Content-Type", "application/json"),
+            ("Origin", "http://example.com"),
+        ],
         "{}",
     );
     assert_eq!(r.status, 403);
@@ -458,21 +573,56 @@ fn the_page_is_served_whole_and_loads_nothing_from_elsewhere() {
     let r = s.get("/");
     assert_eq!(r.status, 200);
     assert_eq!(r.header("content-type"), Some("text/html; charset=utf-8"));
-    assert!(r.header("content-security-policy").unwrap().starts_with("default-src 'none'"));
-    for key in ["mass", "opening", "response_time", "throttle_a", "throttle_b", "pump_pressure", "pmax"] {
-        assert!(r.body.contains(&format!("key:\"{key}\"")), "no slider for {key}");
+    assert!(r
+        .header("content-security-policy")
+        .unwrap()
+        .starts_with("default-src 'none'"));
+    for key in [
+        "mass",
+        "opening",
+        "response_time",
+        "throttle_a",
+        "throttle_b",
+        "pump_pressure",
+        "pmax",
+    ] {
+        assert!(
+            r.body.contains(&format!("key:\"{key}\"")),
+            "no slider for {key}"
+        );
     }
-    for id in ["id=\"optimize\"", "id=\"control\"", "id=\"download\"", "id=\"envelope-plot\"", "id=\"physics\"", "id=\"direction\"", "id=\"response_model\""] {
+    for id in [
+        "id=\"optimize\"",
+        "id=\"control\"",
+        "id=\"download\"",
+        "id=\"envelope-plot\"",
+        "id=\"physics\"",
+        "id=\"direction\"",
+        "id=\"response_model\"",
+    ] {
         assert!(r.body.contains(id), "{id}");
     }
     assert!(!r.body.contains("src=\"http") && !r.body.contains("href=\"http"));
     // The page's view: the simulate answer, its figure with pmax, the command line, the file.
     let v = s
-        .post("/api/view", &json!({"mass": "47kg", "pmax": "20.63MPa", "opening": "0.42mm"}))
+        .post(
+            "/api/view",
+            &json!({"mass": "47kg", "pmax": "20.63MPa", "opening": "0.42mm"}),
+        )
         .json();
-    assert_eq!(v["simulate"], s.post("/api/simulate", &json!({"mass": "47kg", "opening": "0.42mm"})).json());
+    assert_eq!(
+        v["simulate"],
+        s.post(
+            "/api/simulate",
+            &json!({"mass": "47kg", "opening": "0.42mm"})
+        )
+        .json()
+    );
     assert!(v["plot_svg"].as_str().unwrap().contains("pmax 20.63 MPa"));
-    assert_eq!(v["command"], "advisor simulate --mass 47kg --opening 0.42mm --format json");
+    assert_eq!(
+        v["command"],
+        "advisor simulate --mass 47kg --opening 0.42mm --format json"
+    );
     let toml = v["problem_toml"].as_str().unwrap();
     let p = advisor::Problem::from_toml(toml, "download").unwrap();
     assert_eq!(p.params.mass, 47.0);
@@ -488,20 +638,40 @@ fn another_host_is_warned_about_and_ctrl_c_stops_cleanly() {
     };
     assert_eq!(local.post("/api/simulate", &json!({})).status, 200);
     let pid = s.child.id().to_string();
-    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
     let start = Instant::now();
     let status = loop {
         if let Some(st) = s.child.try_wait().unwrap() {
             break st;
         }
-        assert!(start.elapsed() < Duration::from_secs(10), "still running after Ctrl-C");
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "still running after Ctrl-C"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
     assert!(status.success(), "{status}");
     let mut out = String::new();
-    s.child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    s.child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut out)
+        .unwrap();
     assert!(out.contains("advisor serve: stopped"), "{out}");
     let mut err = String::new();
-    s.child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
-    assert!(err.contains("warning: listening on 0.0.0.0") && err.contains("no login"), "{err}");
+    s.child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert!(
+        err.contains("warning: listening on 0.0.0.0") && err.contains("no login"),
+        "{err}"
+    );
 }

@@ -102,7 +102,10 @@ fn respond(r: Reply) -> Response {
     )
         .into_response();
     let h = res.headers_mut();
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("application/json"));
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
     if let Some(code) = r.exit_code {
         h.insert("x-advisor-exit-code", HeaderValue::from(u16::from(code)));
@@ -124,7 +127,10 @@ async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Respons
     if !app.hosts.is_empty() && !app.hosts.iter().any(|h| h == host) {
         return respond(refusal(
             403,
-            &format!("Host {host:?} is not this server's address: requests go to {}", app.hosts[0]),
+            &format!(
+                "Host {host:?} is not this server's address: requests go to {}",
+                app.hosts[0]
+            ),
         ));
     }
     if let Some(origin) = headers.get(header::ORIGIN) {
@@ -154,7 +160,10 @@ async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Respons
     }
     let mut res = next.run(req).await;
     let h = res.headers_mut();
-    h.insert("x-content-type-options", HeaderValue::from_static("nosniff"));
+    h.insert(
+        "x-content-type-options",
+        HeaderValue::from_static("nosniff"),
+    );
     h.insert("x-frame-options", HeaderValue::from_static("DENY"));
     res
 }
@@ -162,7 +171,10 @@ async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Respons
 async fn page() -> Response {
     let mut res = PAGE.into_response();
     let h = res.headers_mut();
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("text/html; charset=utf-8"));
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/html; charset=utf-8"),
+    );
     // The page loads nothing from anywhere: its script and style are inline, its figures are
     // SVG text from this server.
     h.insert(
@@ -184,12 +196,17 @@ async fn not_found() -> Response {
 /// The body as a request's input: at most [`MAX_BODY_BYTES`], within [`BODY_TIMEOUT`], a JSON
 /// object.
 async fn read_input(body: Body) -> Result<Input, Reply> {
-    let bytes = match tokio::time::timeout(BODY_TIMEOUT, axum::body::to_bytes(body, MAX_BODY_BYTES)).await {
+    let bytes = match tokio::time::timeout(BODY_TIMEOUT, axum::body::to_bytes(body, MAX_BODY_BYTES))
+        .await
+    {
         Err(_) => return Err(refusal(408, "the request body did not arrive in time")),
         Ok(Err(_)) => {
             return Err(refusal(
                 413,
-                &format!("the request body is larger than {} kB, the limit", MAX_BODY_BYTES / 1024),
+                &format!(
+                    "the request body is larger than {} kB, the limit",
+                    MAX_BODY_BYTES / 1024
+                ),
             ))
         }
         Ok(Ok(b)) => b,
@@ -313,7 +330,12 @@ async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
 /// The page's envelope: the judged design, its figure and the command line.
 async fn view_envelope(State(app): State<Arc<App>>, body: Body) -> Response {
     answer(app, body, |app, input| {
-        let command = command_line(app, "report --no-optimize", &input, "--format json --out report");
+        let command = command_line(
+            app,
+            "report --no-optimize",
+            &input,
+            "--format json --out report",
+        );
         let a = judge(app, input)?;
         let st = &a.study;
         let svg = envelope_figure_svg(&a.result, st.problem.physics, st.settings.pmax_pa)
@@ -412,14 +434,15 @@ async fn job(State(app): State<Arc<App>>, Path(id): Path<String>) -> Response {
             exit_code: v["exit_code"].as_u64().map(|c| c as u8),
             body: v,
         }),
-        None => respond(refusal(404, &format!("no job {id:?} (finished jobs are kept for a while, the oldest dropped)"))),
+        None => respond(refusal(
+            404,
+            &format!("no job {id:?} (finished jobs are kept for a while, the oldest dropped)"),
+        )),
     }
 }
 
 async fn status(State(app): State<Arc<App>>) -> Response {
-    let of = |l: &Limiter| {
-        json!({"workers": l.workers, "queue": l.queue, "running": l.running(), "waiting": l.waiting()})
-    };
+    let of = |l: &Limiter| json!({"workers": l.workers, "queue": l.queue, "running": l.running(), "waiting": l.waiting()});
     respond(Reply {
         status: 200,
         exit_code: None,
@@ -478,7 +501,12 @@ pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> Stri
         words.push(format!("--problem {}", shell_word(p)));
     }
     // The order a person reads a command in (a JSON object's keys come sorted).
-    let rank = |name: &str| COMMAND_ORDER.iter().position(|k| *k == name).unwrap_or(usize::MAX);
+    let rank = |name: &str| {
+        COMMAND_ORDER
+            .iter()
+            .position(|k| *k == name)
+            .unwrap_or(usize::MAX)
+    };
     let mut entries = input.clone().into_entries();
     entries.sort_by_key(|(name, _)| rank(name));
     for (name, v) in entries {

@@ -91,7 +91,10 @@ impl Jobs {
                 .filter(|(_, j)| j.lock().is_ok_and(|j| j.reply.is_some()))
                 .map(|(k, _)| *k)
                 .collect();
-            for k in finished.iter().take(finished.len().saturating_sub(KEPT_JOBS)) {
+            for k in finished
+                .iter()
+                .take(finished.len().saturating_sub(KEPT_JOBS))
+            {
                 table.remove(k);
             }
         }
@@ -131,7 +134,12 @@ impl Jobs {
             (None, None) => "queued",
         };
         let since = |t: Option<Instant>| {
-            t.map(|t| j.finished.unwrap_or_else(Instant::now).duration_since(t).as_secs_f64())
+            t.map(|t| {
+                j.finished
+                    .unwrap_or_else(Instant::now)
+                    .duration_since(t)
+                    .as_secs_f64()
+            })
         };
         let mut v = json!({
             "job": id,

@@ -107,7 +107,10 @@ pub fn run(args: &ServeArgs) -> Result<String, CliError> {
     super::args::print_notes(&source.problem()?);
     let ip = host_address(&args.host)?;
     let listener = std::net::TcpListener::bind((ip, args.port)).map_err(|e| {
-        CliError::flag("--port", format!("cannot listen on {ip}:{}: {e}", args.port))
+        CliError::flag(
+            "--port",
+            format!("cannot listen on {ip}:{}: {e}", args.port),
+        )
     })?;
     let addr = listener
         .local_addr()

@@ -20,8 +20,8 @@ pub mod control_program;
 mod envelope;
 mod studies;
 
-use envelope::envelope_section;
 pub use envelope::envelope_figure_svg;
+use envelope::envelope_section;
 use studies::{map_figures, sensitivity};
 
 /// Why a report could not be built: a figure could not be drawn.
