@@ -675,3 +675,42 @@ fn another_host_is_warned_about_and_ctrl_c_stops_cleanly() {
         "{err}"
     );
 }
+
+#[test]
+fn the_problem_file_is_read_once_at_the_start_and_named_in_the_command_lines() {
+    let file = format!("{}/problems/fig8a.toml", env!("CARGO_MANIFEST_DIR"));
+    let s = Server::start(&["--problem", &file]);
+    let r = s.post("/api/simulate", &json!({"mass": "20kg"}));
+    assert_eq!(r.status, 200, "{}", r.body);
+    let (code, out) = cli(&[
+        "simulate",
+        "--problem",
+        &file,
+        "--mass",
+        "20kg",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    assert_eq!(r.body, out);
+    let v = s.post("/api/view", &json!({"mass": "20kg"})).json();
+    assert_eq!(
+        v["command"],
+        format!("advisor simulate --problem {file} --mass 20kg --format json")
+    );
+    // A key naming a file is a parameter like any other: requests cannot reach the file system.
+    let r = s.post("/api/simulate", &json!({"problem": "/etc/passwd"}));
+    assert_eq!(r.status, 400, "{}", r.body);
+    // A file that cannot be read stops the server before it listens: exit 2.
+    let o = advisor()
+        .args(["serve", "--port", "0", "--problem", "/nonexistent/p.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--problem /nonexistent/p.toml"));
+    // So does a refused port.
+    let port = s.addr.rsplit(':').next().unwrap();
+    let o = advisor().args(["serve", "--port", port]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot listen"));
+}
