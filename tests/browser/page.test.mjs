@@ -120,6 +120,19 @@ try {
     sameAsCli(await shown());
   });
 
+  await check("a refused value says why, as the command line does, and dims the last design's values", async () => {
+    await page.selectOption("#opening-unit", "mm");
+    await page.fill("#opening-number", "100");
+    await page.waitForFunction(() => document.body.classList.contains("stale"), null, { timeout: 10000 });
+    const message = await page.textContent("#view-error");
+    assert.match(message, /opening: 100 mm is out of range, allowed \(0, 50 mm\]/);
+    const n = await views();
+    await page.fill("#opening-number", "0.42");
+    await page.waitForFunction((n) => Number(document.body.dataset.views) > n, n, { timeout: 10000 });
+    assert.equal(await page.evaluate(() => document.body.classList.contains("stale")), false);
+    assert.equal(await page.textContent("#view-error"), "");
+  });
+
   await check("Optimize moves the sliders onto the command line's recommendation", async () => {
     await page.locator("#mass-range").fill("47");
     await page.fill("#env-lo", "47");
