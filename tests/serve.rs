@@ -74,9 +74,17 @@ impl Client {
         }
         head.push_str("\r\n");
         s.write_all(head.as_bytes()).unwrap();
-        s.write_all(body.as_bytes()).unwrap();
+        // A server that refuses a body may answer and close before it has all of it: the rest
+        // of the write can fail, and the answer is read all the same.
+        let _ = s.write_all(body.as_bytes());
         let mut raw = Vec::new();
-        s.read_to_end(&mut raw).unwrap();
+        let mut chunk = [0u8; 16384];
+        while let Ok(n) = s.read(&mut chunk) {
+            if n == 0 {
+                break;
+            }
+            raw.extend_from_slice(&chunk[..n]);
+        }
         let raw = String::from_utf8(raw).unwrap();
         let (head, body) = raw.split_once("\r\n\r\n").expect("a response head");
         let mut lines = head.lines();
@@ -442,7 +450,7 @@ fn bodies_are_limited_and_slow_clients_block_nothing() {
     let s = Server::start(&[]);
     let big = format!(
         "{{\"mass\": \"47kg\", \"pad\": \"{}\"}}",
-        "x".repeat(100_000)
+        "x".repeat(70_000)
     );
     let r = s.request(
         "POST",
