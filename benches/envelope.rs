@@ -1,4 +1,4 @@
-//! The envelope optimizer (issue 13): wall time of the issue's command
+//! The envelope optimizer: wall time of the issue's command
 //! (`--pmax 20.63MPa --mass 17kg..57kg --direction extend,retract
 //! --uncertain bulk_modulus=±15%,coulomb_friction=±30%`, all four design variables free, the
 //! real-oil check on), and ours against brute force on the cases of `tests/envelope_brute`.

@@ -1,4 +1,4 @@
-//! Kernel benchmark (issue 11): speed and braking-time accuracy of each integration method,
+//! Kernel benchmark: speed and braking-time accuracy of each integration method,
 //! with diffsol 0.19's BDF as a peer on the same right-hand side and Jacobian.
 //!
 //! 1. Accuracy table: the fixed set of 100 designs of `tests/box_designs` (uniform in the

@@ -1,4 +1,4 @@
-//! Optimizer verification (issue 5, item 5): simulations and wall time to reach within 1 % of a
+//! Optimizer verification: simulations and wall time to reach within 1 % of a
 //! brute-force optimum, for our optimizer and two plain peers on the same kernel.
 //!
 //! Reduced problem (and a second one, 57 kg at 15 MPa with the opening in 0.2–0.4 mm, as a check

@@ -1,10 +1,10 @@
-//! Issue 5 verification, pinned: on the reduced problems of `benches/optimize.rs` (harness in
+//! The optimizer verification, pinned: on the reduced problems of `benches/optimize.rs` (harness in
 //! `benches/peers`), our optimizer with default settings enters the 1 % band of the brute-force
 //! optimum in no more simulations than the fastest run of either peer (COBYLA with constraints,
 //! Nelder–Mead on a penalised objective, each from the baseline with first steps 0.02–0.3), both
 //! peers stall from the smallest first step, and ours reaches the band from every seed and every
 //! first radius. Measured (`cargo bench -p advisor-bench --bench optimize`, the bisection's 21 simulations
-//! included), with the converged metrics of issue 11:
+//! included), with the converged metrics:
 //!
 //! * 47 kg, 20.63 MPa: ours 26 (seeds 1–5), COBYLA 31–39 in 4 of 5 starts, Nelder–Mead 38–51 in
 //!   4 of 5; ours with first radius 0.02–0.3: 26–79. (With the QP's back-off at 1e-5, below the

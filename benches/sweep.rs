@@ -1,6 +1,6 @@
 //! Sweep benchmark: the paper's 25-point grid of Figs. 5–7 (5 masses × 5 openings, t_sp = 0,
 //! pulse 10 → 210 ms) through `study::run` on rayon's default pool (all cores). Budget
-//! (issue 3): ≤ 50 ms wall on 2 cores.
+//!: ≤ 50 ms wall on 2 cores.
 
 use advisor::problem::Problem;
 use advisor::study::{self, Grid, Row};

@@ -2,7 +2,7 @@
 pulse as a time-table input at a 0.02 ms communication step, and the result is compared with
 `advisor simulate --trace` of the same design.
 
-Criteria (issue 16): braking peak within 0.5 %, final position within 0.1 mm, steady speed
+Criteria: braking peak within 0.5 %, final position within 0.1 mm, steady speed
 within 0.1 %. Designs: the paper's Fig. 4 case, two more from the paper's box (one ramp, one
 first-order spool, set as FMU parameters), and Fig. 4 with the realistic physics set as
 parameters (vapour cavitation, entrained air, end stops).

@@ -29,6 +29,7 @@
 //! crate version and the problem file, so an instance refuses resources that do not belong to
 //! its description.
 
+use crate::numerics::foreign::ForeignError;
 use crate::params::{ParamSpec, PARAMS};
 use crate::problem::ResponseModel;
 use crate::problem::{CavitationModel, Direction, Field, InputError, Problem};
@@ -517,8 +518,27 @@ pub fn built_library_name() -> String {
 pub enum FmuError {
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The zip writer failed; its error is kept as the source.
     #[error("writing the FMU archive: {0}")]
-    Zip(String),
+    Zip(#[source] ForeignError),
+}
+
+/// Why an FMU instance could not load its resources.
+#[derive(Debug, thiserror::Error)]
+pub enum ResourceError {
+    /// `resources/problem.toml` could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The description's token and the resource file do not belong together.
+    #[error("instantiation token {given} does not match resources/problem.toml ({expected}): the FMU's files do not belong together")]
+    Token { given: String, expected: String },
+    /// The resource file is not a valid problem.
+    #[error(transparent)]
+    Problem(#[from] InputError),
 }
 
 /// The FMU archive for `problem` with `library` (the `advisor-fmu` shared library built for
@@ -530,7 +550,6 @@ pub fn package(
     extension: &str,
 ) -> Result<Vec<u8>, FmuError> {
     problem.validate()?;
-    let zip_err = |e: &dyn std::fmt::Display| FmuError::Zip(e.to_string());
     let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
@@ -550,21 +569,27 @@ pub fn package(
         ("resources/pulse-command.csv".into(), csv.as_bytes()),
     ];
     for (name, bytes) in files {
-        w.start_file(name, opts).map_err(|e| zip_err(&e))?;
-        w.write_all(bytes).map_err(|e| zip_err(&e))?;
+        w.start_file(name, opts).map_err(zip_err)?;
+        w.write_all(bytes).map_err(zip_err)?;
     }
-    Ok(w.finish().map_err(|e| zip_err(&e))?.into_inner())
+    Ok(w.finish().map_err(zip_err)?.into_inner())
+}
+
+/// A failure of the zip writer (its own error or the buffer's), kept as the source.
+fn zip_err(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> FmuError {
+    FmuError::Zip(ForeignError::new("zip", e))
 }
 
 /// The resource file an instance starts from, checked against the token of its description.
-pub fn load_resources(problem_toml: &str, token: &str) -> Result<Problem, String> {
+pub fn load_resources(problem_toml: &str, token: &str) -> Result<Problem, ResourceError> {
     let expected = instantiation_token(problem_toml);
     if expected != token {
-        return Err(format!(
-            "instantiation token {token} does not match resources/problem.toml ({expected}): the FMU's files do not belong together"
-        ));
+        return Err(ResourceError::Token {
+            given: token.to_string(),
+            expected,
+        });
     }
-    Problem::from_toml(problem_toml, "resources/problem.toml").map_err(|e| e.to_string())
+    Ok(Problem::from_toml(problem_toml, "resources/problem.toml")?)
 }
 
 #[cfg(test)]
@@ -665,9 +690,9 @@ mod tests {
             .unwrap();
         assert_eq!(load_resources(&toml, token).unwrap(), p);
         let other = instantiation_token(&Problem::default().to_toml());
-        assert!(load_resources(&toml, &other)
-            .unwrap_err()
-            .contains("do not belong"));
+        let e = load_resources(&toml, &other).unwrap_err();
+        assert!(matches!(e, ResourceError::Token { .. }), "{e:?}");
+        assert!(e.to_string().contains("do not belong"), "{e}");
         let csv = String::from_utf8(read("resources/pulse-command.csv")).unwrap();
         assert_eq!(csv.lines().nth(4), Some("2.1e-1,1"));
     }

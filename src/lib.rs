@@ -2,7 +2,7 @@
 //!
 //! A 4/3 spool valve switched by a pulse command drives an asymmetric single-rod cylinder; the
 //! crate simulates the braking that follows the valve closing (the lumped model of
-//! `shared/SPEC.md`, after the paper "Study on the braking process of the hydraulic actuator with
+//! `docs/spec.md`, after the paper "Study on the braking process of the hydraulic actuator with
 //! discrete control") and answers design questions on top of it.
 //!
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in

@@ -28,7 +28,7 @@ pub const STEADY_WINDOW_S: f64 = 0.020;
 /// Relative variation of v in the window above which the pulse counts as too short.
 pub const STEADY_VARIATION_LIMIT: f64 = 0.02;
 /// Relative distance of a swing's peak |v| from v_stop within which the braking time counts
-/// as ill-conditioned (issue 11): 0.5 %.
+/// as ill-conditioned: 0.5 %.
 pub const STOP_SPEED_MARGIN: f64 = 0.005;
 /// Gauge pressure below which a real liquid would cavitate, Pa: the oil's vapour pressure.
 pub const CAVITATION_PRESSURE_PA: f64 = VAPOUR_PRESSURE_PA;

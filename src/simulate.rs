@@ -5,7 +5,7 @@
 //! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
 //! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to [`MAX_EXTENSION_S`].
 //!
-//! **Position-triggered switch-off** (issue 14). With `switch_off_position` (or a
+//! **Position-triggered switch-off**. With `switch_off_position` (or a
 //! [`SwitchOffRule`]) the falling edge is not at `pulse_off` but at the first instant `t_off`
 //! where the event function
 //!
@@ -147,7 +147,7 @@ impl SimError {
     }
 }
 
-/// A switch-off rule of a control program (issue 14): switch the command off when the distance
+/// A switch-off rule of a control program: switch the command off when the distance
 /// still to go to `target_m` falls to `lead(|v|)`, the lead read by linear interpolation from a
 /// monotone table of speeds (constant beyond its ends). Built by `control` and read from rule
 /// files; checked once by [`SwitchOffRule::new`].

@@ -1,4 +1,4 @@
-//! Control programs (issue 14): the position-triggered switch-off of the kernel, the switch-off
+//! Control programs: the position-triggered switch-off of the kernel, the switch-off
 //! rule, and `advisor control` / `simulate --rule` through the real binary.
 
 use crate::common;
@@ -431,7 +431,7 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
 
 #[test]
 fn control_answer_passes_the_real_oil_check_unless_waived() {
-    // Issue 14 item 2: "peak <= pmax (and the realistic check, as in optimize)". Without the
+    // The contract of control: "peak <= pmax (and the realistic check, as in optimize)". Without the
     // check the multi-start search's answer (opening 0.98 mm) has a peak of 30.4 MPa at 57 kg
     // with realistic physics (pmax 20.63 MPa).
     let (dir, v) = control_case();
@@ -520,7 +520,7 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
 
 #[test]
 fn control_holds_at_every_corner_of_the_uncertainty_box() {
-    // Issue 14 item 2: `[--uncertain ...]`, the envelope of optimize. The pump pressure moves
+    // The contract of control: `[--uncertain ...]`, the envelope of optimize. The pump pressure moves
     // the steady speed, so the rule needs a table of more than one speed, and every point is
     // checked at the nominal pressure and at both ends.
     let dir = tempfile::tempdir().unwrap();

@@ -1,4 +1,4 @@
-//! Converged metrics at the default settings (issue 11): designs drawn uniformly from the
+//! Converged metrics at the default settings: designs drawn uniformly from the
 //! paper's box agree with the same runs at rtol 1e-10, and an ill-conditioned braking time is
 //! flagged with both candidates.
 
@@ -14,7 +14,7 @@ use rayon::prelude::*;
 /// Designs per physics.
 const DESIGNS: usize = 120;
 
-/// Issue 11, item 1: braking time within 0.1 % on at least 99 % of the designs and within 1 %
+/// Converged metrics: braking time within 0.1 % on at least 99 % of the designs and within 1 %
 /// on all (a flagged design counts with the closer of its two candidates); peak pressure and
 /// steady speed within 0.01 %; stopping distance within 0.1 %. Minimum pressure within
 /// 0.01 % of max(|p_min|, 0.1 MPa): a minimum near zero gauge (a ramp spool that barely lets

@@ -1,4 +1,4 @@
-//! Issue 13 through the real binary: right answers at the edges (item 6), the user's own limits
+//! The operating envelope through the real binary: right answers at the edges (item 6), the user's own limits
 //! (item 5), the real-oil check and the warnings (item 3), the operating envelope and its JSON
 //! contract (items 1, 7).
 

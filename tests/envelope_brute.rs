@@ -1,4 +1,4 @@
-//! The envelope optimizer against brute force (issue 13): see `brute/mod.rs`.
+//! The envelope optimizer against brute force: see `brute/mod.rs`.
 
 use crate::brute;
 use advisor::optimize::envelope::Role;

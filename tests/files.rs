@@ -1,4 +1,4 @@
-//! Files and streams through the real binary (issue 15, deliverables 3 and 4): outputs are
+//! Files and streams through the real binary: outputs are
 //! written whole or not at all, an output equal to an input is refused, input files are read
 //! with a size limit, a failed write to stdout is an error, the default JSON of every command is
 //! the same bytes run to run (wall times only with `--timing`), and errors under `--format json`

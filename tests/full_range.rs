@@ -1,4 +1,4 @@
-//! Designs drawn over the whole allowed range of every parameter (issue 15, item 2): how many
+//! Designs drawn over the whole allowed range of every parameter: how many
 //! end in a solver failure, with either method, and do the metrics of every success obey their
 //! invariants?
 //!
@@ -40,7 +40,7 @@ const DECADES: f64 = 6.0;
 const FAST_DRAWS: usize = 200;
 /// Draws of the full measurement.
 const FULL_DRAWS: usize = 1000;
-/// Largest share of valid designs that may end in a solver failure (issue 15, item 2).
+/// Largest share of valid designs that may end in a solver failure.
 const MAX_FAILURE_RATE: f64 = 0.005;
 
 /// SplitMix64 (the same on every machine).

@@ -1,4 +1,4 @@
-//! The fuzz suite (issue 15, item 5): property tests over every reader of user input.
+//! The fuzz suite: property tests over every reader of user input.
 //!
 //! | target | through | property |
 //! |---|---|---|

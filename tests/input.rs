@@ -1,4 +1,4 @@
-//! Messages about bad or doubtful input, through the real binary (issue 15): out-of-range
+//! Messages about bad or doubtful input, through the real binary: out-of-range
 //! values shown distinct from their bound, unit hints that land in range, notes for values far
 //! outside the paper's range, overlong input cut in every echo, hyphen values and flag names,
 //! and problem-file errors that name the key and the line for every TOML shape.

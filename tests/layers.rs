@@ -1,4 +1,4 @@
-//! The layering check (issue 12, item 1): every module of `src/` belongs to one layer, and no
+//! The layering check: every module of `src/` belongs to one layer, and no
 //! module imports a module of a higher layer.
 //!
 //! Layers, bottom up ([`LAYERS`]): units and parameters, with the generic solver (it imports

@@ -1,4 +1,4 @@
-//! What the tables and files say (issue 15, "Messages"), through the real binary: `params`
+//! What the tables and files say, through the real binary: `params`
 //! lists every choice, `validate` and `calibrate` name the physics, the header echoes the
 //! parameters changed from the paper's problem, `--free` lists every design variable, trace
 //! times are the grid's decimal times.

@@ -334,7 +334,7 @@ fn the_table_shows_the_relief_setting_when_it_is_designed() {
 
 #[test]
 fn speed_objective_with_bounds_from_the_problem_file() {
-    // Issue 5 items 1 and 2: bounds from the `[optimize]` table, `--objective speed --tmax`.
+    // Bounds from the `[optimize]` table, `--objective speed --tmax`.
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("p.toml");
     std::fs::write(

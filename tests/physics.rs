@@ -1,4 +1,4 @@
-//! Beyond the ideal liquid (issue 7): cavitation, entrained air, end stops, leakage, relief
+//! Beyond the ideal liquid: cavitation, entrained air, end stops, leakage, relief
 //! valves and the physics presets, against references and conservation laws.
 
 use advisor::metrics::Warning;
@@ -22,7 +22,7 @@ fn run(p: &Problem) -> Simulation {
 
 #[test]
 fn clamp_at_zero_reproduces_hopsans_fig4_peak() {
-    // Hopsan (chambers clamped at 0 Pa gauge) gives 14.27 MPa in the Fig. 4 case (issue 7).
+    // Hopsan (chambers clamped at 0 Pa gauge) gives 14.27 MPa in the Fig. 4 case.
     let sim = run(&with(&[
         ("cavitation", "clamp"),
         ("vapour_pressure", "0MPa"),
@@ -81,7 +81,7 @@ fn vapour_cavitation_conserves_fluid_volume() {
         .fold(0.0, f64::max);
     assert!(max_void > 1e-8, "void {max_void}");
     assert!(sim.metrics.min_pressure_pa >= -0.1e6 - 1.0);
-    // The vapour void removes the cap end's pull-back: the peak rises (issue 7: ~9 %).
+    // The vapour void removes the cap end's pull-back: the peak rises.
     let ideal = run(&Problem::default()).metrics.peak_pressure_pa;
     assert!(sim.metrics.peak_pressure_pa > 1.05 * ideal);
 }

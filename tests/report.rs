@@ -1,4 +1,4 @@
-//! The design report and the control-program settings (issue 6, items 1, 2, 5): every section is
+//! The design report and the control-program settings: every section is
 //! there, its numbers are the optimizer's, the HTML is self-contained, and the switch-off lead of
 //! the recommended design is `simulate`'s stopping distance.
 
@@ -177,7 +177,7 @@ fn attr_f(e: &str, name: &str) -> f64 {
     e[at..].split('"').next().unwrap().parse().unwrap()
 }
 
-/// Issue 15's report figures and prose: the chosen point on its own curve, tornado bars apart,
+/// The report figures and prose: the chosen point on its own curve, tornado bars apart,
 /// the baseline stated beside the frontier, the other physics discussed, the studies' reach
 /// beyond the paper named, no command-line flags in the prose.
 fn figures_read_right(out: &Path, md: &str) {
@@ -313,7 +313,7 @@ fn report_bad_input_exits_2_without_writing() {
     assert!(!out.exists());
 }
 
-/// Issue 13, item 8: `report` takes the envelope flags and shows the envelope (both directions
+/// `report` takes the envelope flags and shows the envelope (both directions
 /// across the mass range, the worst point marked), the uncertainty corners, the fragility, the
 /// real-oil check and, sampled, the Monte Carlo histograms — the optimizer's numbers.
 #[test]

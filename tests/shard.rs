@@ -234,7 +234,7 @@ fn bad_shards_exit_2_naming_the_flag() {
     merge_fails(&[], &[], 2, &["PARTS"]);
 }
 
-/// The Monte Carlo check of issue 13 sharded (issue 17): a small robust problem, 30 samples.
+/// The Monte Carlo check sharded: a small robust problem, 30 samples.
 const MONTE_CARLO: [&str; 8] = [
     "optimize",
     "--pmax",

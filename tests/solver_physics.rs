@@ -1,4 +1,4 @@
-//! The real binary on issue 15's "solver and physics" examples: each gives a physical answer
+//! The real binary on the "solver and physics" examples of bad designs: each gives a physical answer
 //! whose metrics obey their invariants, or a solver failure that says so (exit 3, "solver", what
 //! to try); inconsistent cavitation input is refused. The failure rate over the whole range is
 //! measured in tests/full_range.rs; a NaN during a run is `Status::NonFinite` (solver unit test

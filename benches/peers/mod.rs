@@ -1,4 +1,4 @@
-//! The optimizer-verification harness of issue 5, shared by `benches/optimize.rs` (the table)
+//! The optimizer-verification harness, shared by `benches/optimize.rs` (the table)
 //! and `benches/optimize_peers.rs` (the pinned criterion): the reduced problem, its brute-force
 //! optimum, our optimizer and two plain peers on the same kernel, each counted by the simulation
 //! at which its best feasible design first enters the 1 % band.
@@ -22,7 +22,7 @@ use std::cell::RefCell;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-/// The reduced problem of issue 5: pmax, mass, opening box.
+/// The reduced problem: pmax, mass, opening box.
 pub const PMAX: f64 = 20.63e6;
 pub const MASS: &str = "47kg";
 pub const OPENING: (f64, f64) = (0.3e-3, 0.5e-3);

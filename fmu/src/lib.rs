@@ -18,7 +18,7 @@
 #![allow(clippy::missing_safety_doc)] // the FMI standard is the contract of every function
 
 use advisor::cosim::{Input, Stepper};
-use advisor::fmu::{load_resources, output_value, Variable};
+use advisor::fmu::{load_resources, output_value, ResourceError, Variable};
 use advisor::problem::Problem;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -297,7 +297,10 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     let token = unsafe { text(instantiation_token) };
     let path = std::path::Path::new(&unsafe { text(resource_path) }).join("problem.toml");
     let loaded = std::fs::read_to_string(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|source| ResourceError::Read {
+            path: path.display().to_string(),
+            source,
+        })
         .and_then(|src| load_resources(&src, &token));
     match loaded {
         Ok(p) => {

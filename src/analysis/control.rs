@@ -1,4 +1,4 @@
-//! Control-program settings (issue 6, item 2): the switch-off lead of a design — how far before
+//! Control-program settings: the switch-off lead of a design — how far before
 //! a target position the valve must be switched off so that the rod stops on target. It is the
 //! stopping distance measured from the falling edge of the command (it includes the travel while
 //! the spool closes), so it depends on the speed (opening) and the moving mass.

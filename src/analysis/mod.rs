@@ -1,4 +1,4 @@
-//! The studies of one design that the design report shows (issue 6), computed here so that the
+//! The studies of one design that the design report shows, computed here so that the
 //! report only formats: every number is a simulation of the full model (no surrogate), and the
 //! studies go through [`crate::study`], so they run in parallel and in a fixed order.
 //!

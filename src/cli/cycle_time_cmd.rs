@@ -1,4 +1,4 @@
-//! `advisor optimize --objective cycle-time` (issue 14, item 4): the problem of `advisor control`
+//! `advisor optimize --objective cycle-time`: the problem of `advisor control`
 //! (a move `--from → --target` for every load of the `--mass` envelope, peak ≤ pmax, final
 //! position within ±tolerance, stroke margin; least worst cycle time) with the switch-off rule
 //! fixed to one constant lead per direction: the rule of a controller that measures the position

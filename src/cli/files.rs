@@ -1,4 +1,4 @@
-//! Every file the command line reads or writes, made safe (issue 15):
+//! Every file the command line reads or writes, made safe:
 //!
 //! * **Inputs** (`--problem`, `--measured`, `--data`, `--model`, …) are read through
 //!   [`read_input`], at most [`MAX_INPUT_BYTES`]; a larger file (or `/dev/zero`) is an input

@@ -425,7 +425,7 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
         d.relief_pressure_pa
             .map_or_else(none, |p| format_quantity(p, Dim::Pressure))
     };
-    // The relief row only when a relief valve is part of either design (issue 7).
+    // The relief row only when a relief valve is part of either design.
     let with_relief =
         d.relief_pressure_pa.is_some() || b.is_some_and(|b| b.relief_pressure_pa.is_some());
     let relief_row: Row = ("relief valves", Box::new(relief));

@@ -156,7 +156,7 @@ fn point_json(p: &Point) -> Value {
     })
 }
 
-/// `optimize --format json` over an operating envelope (issue 13): every key of
+/// `optimize --format json` over an operating envelope: every key of
 /// [`optimize_json`] (its `metrics` and `baseline` the worst case over the envelope's design
 /// points; for one scenario, that scenario's run), and `envelope`, `realistic`, `robustness`,
 /// `reliability` (only with samples), `warnings` (sentences in `spelling`, their typed form in

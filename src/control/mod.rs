@@ -64,6 +64,7 @@ pub mod search;
 pub mod st;
 
 use crate::metrics::Metrics;
+use crate::numerics::foreign::ForeignError;
 use crate::optimize::{Design, DesignSpace, Uncertain, FAILED_RUN_VIOLATION};
 use crate::problem::{Direction, Field, InputError, Physics, Problem};
 use crate::simulate::{
@@ -1249,8 +1250,12 @@ pub fn limits(spec: &ControlSpec, best: &Evaluated, checks: &[Check], real: bool
 pub enum ControlError {
     #[error(transparent)]
     Input(#[from] InputError),
+    /// argmin's executor failed; its error is kept as the source.
     #[error("the search failed: {0}")]
-    Search(String),
+    Search(#[source] ForeignError),
+    /// The search broke one of its own invariants (a defect, not an input).
+    #[error("the search failed: {0}")]
+    Internal(&'static str),
 }
 
 /// The shortest move a rule can land at any design of the space, m: a rule's lead at rest must

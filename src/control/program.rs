@@ -1,4 +1,4 @@
-//! The studies of a control program's report (issue 14, item 5), simulated here so that the
+//! The studies of a control program's report, simulated here so that the
 //! report layer only draws them:
 //!
 //! * **Landing**: position and speed against time near the target for the lightest and the

@@ -30,6 +30,7 @@
 //! Everything is deterministic: the same inputs give the same design.
 
 use super::{evaluate, ControlError, ControlSpec, Evaluated, Point};
+use crate::numerics::foreign::ForeignError;
 use crate::optimize::{
     self as optimize, baseline_with, seeded_latin_hypercube, BaselineOutcome, Design, Var,
 };
@@ -382,7 +383,7 @@ pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize, usiz
 }
 
 fn search_error(e: Error) -> ControlError {
-    ControlError::Search(e.to_string())
+    ControlError::Search(ForeignError::new("the compass search", e))
 }
 
 /// One compass search from `start` with `budget` polls: its best point and cost.
@@ -395,7 +396,7 @@ fn local(merit: &Merit, start: Cube, budget: usize) -> Result<(Cube, f64), Contr
     let best = state
         .get_best_param()
         .cloned()
-        .ok_or_else(|| ControlError::Search("the compass search kept no point".into()))?;
+        .ok_or_else(|| ControlError::Internal("the compass search kept no point"))?;
     Ok((best, state.get_best_cost()))
 }
 
@@ -411,11 +412,11 @@ fn finish(
     let cache = merit
         .cache
         .into_inner()
-        .map_err(|_| ControlError::Search("evaluation cache poisoned".into()))?;
+        .map_err(|_| ControlError::Internal("evaluation cache poisoned"))?;
     let simulations = other_runs + cache.values().map(|e| e.simulations).sum::<usize>();
     let e = cache
         .get(&key)
         .cloned()
-        .ok_or_else(|| ControlError::Search("best design not evaluated".into()))?;
+        .ok_or_else(|| ControlError::Internal("best design not evaluated"))?;
     Ok((e, n, simulations))
 }

@@ -1,4 +1,4 @@
-//! End stops and end cushions (issue 7).
+//! End stops and end cushions.
 //!
 //! Contact at the stroke ends is a spring–damper acting only in compression (so it cannot pull
 //! the rod back: no sticking, no chattering from tensile damper force):

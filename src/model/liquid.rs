@@ -1,4 +1,4 @@
-//! The liquid in a chamber: bulk modulus with entrained air, and cavitation (issue 7).
+//! The liquid in a chamber: bulk modulus with entrained air, and cavitation.
 //!
 //! Each chamber carries one state ψ that covers both regimes. While ψ is above the cavitation
 //! floor `p_f`, ψ is the pressure and obeys the paper's law `ψ' = E(p)/V·(q − V')`. Below the

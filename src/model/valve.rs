@@ -348,7 +348,7 @@ mod tests {
     }
 }
 
-/// Cross-port relief valves A→B and B→A (issue 7): above the cracking pressure difference each
+/// Cross-port relief valves A→B and B→A: above the cracking pressure difference each
 /// passes `q = k_r·(Δp − p_c)`, from the higher to the lower chamber.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Relief {

@@ -6,13 +6,14 @@
 //! pass/fail test as an argmin solver ([`bisect`]: the optimizer's baseline, the surrogates'
 //! inverse questions), piecewise-linear interpolation in a table ([`interpolate_clamped`],
 //! the control rule's lead against speed), and histograms of a sample ([`histogram`]: the Monte
-//! Carlo check's).
+//! Carlo check's), and a foreign library's error kept as a source ([`foreign`]).
 //!
 //! This layer sits beside the generic ODE solver, above units and parameters and below the
 //! model: nothing here imports a model, a simulation or a report.
 
 pub mod accuracy;
 pub mod bisect;
+pub mod foreign;
 pub mod histogram;
 pub mod qp;
 pub mod table;

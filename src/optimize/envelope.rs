@@ -1,4 +1,4 @@
-//! The operating envelope (issue 13): the scenarios a design must hold in — the moving masses
+//! The operating envelope: the scenarios a design must hold in — the moving masses
 //! the machine carries, the directions it moves, and the corners of a box of uncertain
 //! parameters — and the evaluation of one design over them.
 //!

@@ -68,6 +68,7 @@ pub use state::SearchState;
 
 use crate::metrics::Metrics;
 use crate::numerics::bisect::{bisect, Bisection};
+use crate::numerics::foreign::ForeignError;
 use crate::problem::Problem;
 use crate::simulate::{simulate, Options, SimError};
 use crate::units::Dim;
@@ -80,7 +81,7 @@ pub enum Var {
     ResponseTime,
     ThrottleA,
     ThrottleB,
-    /// Cracking pressure of the cross-port relief valves (issue 7); free only on request.
+    /// Cracking pressure of the cross-port relief valves; free only on request.
     ReliefPressure,
 }
 
@@ -93,7 +94,7 @@ impl Var {
         Var::ThrottleB,
         Var::ReliefPressure,
     ];
-    /// Free by default (issue 5).
+    /// Free by default.
     pub const DEFAULT_FREE: [Var; 4] = [
         Var::Opening,
         Var::ResponseTime,
@@ -116,7 +117,7 @@ impl Var {
         Var::ALL.into_iter().find(|v| v.name() == s)
     }
 
-    /// Default bounds, SI (issue 5): opening 0.05–1 mm, response time 0–50 ms, throttles
+    /// Default bounds, SI: opening 0.05–1 mm, response time 0–50 ms, throttles
     /// 1–200 mm²; relief cracking pressure 1–40 MPa.
     pub fn default_bounds(self) -> (f64, f64) {
         match self {
@@ -254,7 +255,7 @@ pub const FAILED_RUN_VIOLATION: f64 = 10.0;
 /// Relative slack of a steady-speed requirement taken from the baseline: a design with the
 /// baseline's opening has the baseline's steady speed to within ~1e-7 relative (integration
 /// noise: the speed is read before the falling edge, which the response time does not touch;
-/// issue 11 bounds its error at 1e-4), so requiring the baseline's speed exactly would refuse
+/// the converged kernel bounds its error at 1e-4), so requiring the baseline's speed exactly would refuse
 /// such a design by a few parts in 10⁸.
 pub const BASELINE_SPEED_SLACK: f64 = 1e-6;
 
@@ -409,6 +410,6 @@ pub fn baseline_with(
     };
     let tolerance = BASELINE_OPENING_TOLERANCE * hi;
     let (b, _) = bisect(test, Bisection::new(lo, hi), tolerance, u64::MAX)
-        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+        .map_err(|e| OptimizeError::Solver(ForeignError::new("the baseline's bisection", e)))?;
     found(b.pass_found.unwrap_or(low), trail.into_inner())
 }

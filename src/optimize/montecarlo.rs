@@ -1,5 +1,5 @@
-//! The Monte Carlo check of a recommended design (issue 13, item 2), and the same check sharded
-//! over the tasks of a cluster's job array (issue 17).
+//! The Monte Carlo check of a recommended design, and the same check sharded
+//! over the tasks of a cluster's job array.
 //!
 //! Sample `g` (0-based) of `n`: a mass uniform in the envelope's interval (or one of its listed
 //! masses), a direction of the envelope, and every uncertain parameter uniform in its box, all

@@ -13,6 +13,7 @@ use super::{
     baseline, baseline_speed_requirement, baseline_with, default_stroke_margin, evaluate,
     BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var, FAILED_RUN_VIOLATION,
 };
+use crate::numerics::foreign::ForeignError;
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
 use crate::simulate::SimError;
@@ -171,9 +172,12 @@ pub enum OptimizeError {
     Settings(#[from] SettingsError),
     #[error(transparent)]
     Sim(#[from] SimError),
-    /// A phase's solver failed (argmin's error, as text).
+    /// A phase's solver failed: argmin's error, kept as the source.
     #[error("optimizer: {0}")]
-    Solver(String),
+    Solver(#[source] ForeignError),
+    /// The search ended without evaluating a single design (an empty budget).
+    #[error("optimizer: the search evaluated nothing")]
+    NothingEvaluated,
 }
 
 impl OptimizeError {
@@ -383,7 +387,7 @@ impl Search<'_> {
             .configure(|_| state)
             .add_observer(self.forward.phase(phase), ObserverMode::Always)
             .run()
-            .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+            .map_err(|e| OptimizeError::Solver(ForeignError::new(phase.name(), e)))?;
         let st = res.state();
         self.runs.push(PhaseRun {
             phase,
@@ -550,7 +554,7 @@ fn without_requirement(
 /// The observer sees the phases ([`Phase::Baseline`], [`Phase::Local`], [`Phase::Global`]) with
 /// the simulations so far, and each new simulation of the search (cache misses) in evaluation
 /// order after its batch finished, numbered after the baseline bisection's as
-/// [`OptimizeResult::evaluations`] counts them (for the benchmarks of issue 5). It is told from
+/// [`OptimizeResult::evaluations`] counts them (for the benchmarks). It is told from
 /// a scoped thread (module `observe`), hence `Send`.
 pub fn optimize<O: Observer<Evaluation> + Send>(
     base: &Problem,
@@ -603,7 +607,7 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
         Ok::<_, OptimizeError>((search.best, search.runs))
     })?;
     // The global phase always evaluates its sample.
-    let best = best.ok_or_else(|| OptimizeError::Solver("the search evaluated nothing".into()))?;
+    let best = best.ok_or(OptimizeError::NothingEvaluated)?;
     let frontier = frontier(&ev, &subspaces, s, &req);
     let best_score = req.prob.score(&best);
     let feasible = best_score.violation == 0.0;

@@ -1,4 +1,4 @@
-//! The recommended design over its envelope, summarised for a report (issue 13, item 8): its
+//! The recommended design over its envelope, summarised for a report: its
 //! braking time and peak along the mass range for each direction and physics — at the nominal
 //! parameters and, with an uncertainty box, the worst over the box at each mass
 //! ([`RobustResult::mass_curves`]) — and its worst case at each parameter set of the box, the

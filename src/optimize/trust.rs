@@ -38,7 +38,7 @@ const RHO: f64 = 100.0;
 /// The step aims this far inside each linearised constraint (normalised units, 100 ppm of the
 /// limit): a step aimed exactly at an active limit lands on either side of it by the model's and
 /// the integration's error, and a design violating by 1e-8 loses to every feasible one. With the
-/// converged kernel of issue 11 the steady speed at a fixed opening varies with the response time
+/// converged kernel the steady speed at a fixed opening varies with the response time
 /// alone by up to 2.5e-5 of v_req (47 kg, 20.63 MPa: 2.54e-5 at t_sp = 20 ms); at 1e-5 half the
 /// steps along the speed limit were rejected as infeasible by less than that, and the warm start
 /// needed 15 simulations to the 1 % band instead of 5 (benches/optimize_peers.rs).

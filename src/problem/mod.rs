@@ -90,7 +90,7 @@ pub enum CavitationModel {
 
 names!(CavitationModel; None => "none", Clamp => "clamp", Vapour => "vapour" | "vapor");
 
-/// A named set of physics options (issue 7): `paper` reproduces the paper's figures,
+/// A named set of physics options: `paper` reproduces the paper's figures,
 /// `realistic` adds what a real oil and a real cylinder do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]

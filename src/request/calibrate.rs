@@ -32,7 +32,7 @@ pub struct CalibrateRequest {
     pub measured_origin: String,
     /// Parameters to fit.
     pub free: Vec<String>,
-    /// Bounds of free parameters, SI [their allowed range within ×0.1..×10 of the start].
+    /// Bounds of free parameters, SI (default: their allowed range within ×0.1..×10 of the start).
     pub bounds: Vec<(String, f64, f64)>,
     /// Levenberg–Marquardt iterations at most \[40\].
     pub max_iterations: usize,

@@ -159,7 +159,7 @@ pub fn positive(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
         return Err(InputError::out_of_range(
             field,
             crate::units::format_quantity(x, dim),
-            "> 0",
+            format!("> 0 {}", dim.si_unit()).trim_end().to_string(),
         ));
     }
     Ok(x)

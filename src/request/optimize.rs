@@ -58,30 +58,30 @@ pub struct OptimizeRequest {
     pub origin: String,
     /// Peak-pressure limit at every envelope point, Pa.
     pub pmax_pa: f64,
-    /// The envelope's masses [the problem's own mass].
+    /// The envelope's masses (default: the problem's own mass).
     pub masses: Option<Masses>,
-    /// The envelope's directions [the problem's own direction].
+    /// The envelope's directions (default: the problem's own direction).
     pub directions: Vec<Direction>,
-    /// Uncertain parameters, `NAME=±X` (relative `±15%` or absolute `±0.3MPa`) [none].
+    /// Uncertain parameters, `NAME=±X` (relative `±15%` or absolute `±0.3MPa`) (default: none).
     pub uncertain: Vec<String>,
-    /// Free design variables by name [all four, less those given a value].
+    /// Free design variables by name (default: all four, less those given a value).
     pub free: Option<Vec<String>>,
     /// Search box of free variables, SI [the `[optimize]` table, else the defaults].
     pub bounds: Vec<(Var, f64, f64)>,
     /// Design variables given a value: fixed unless free (then their value is a start point).
     pub given: Vec<Var>,
-    /// Required steady speed, m/s [the baseline's].
+    /// Required steady speed, m/s (default: the baseline's).
     pub speed_m_s: Option<f64>,
-    /// Braking-time limit of the speed objective, s [the baseline's].
+    /// Braking-time limit of the speed objective, s (default: the baseline's).
     pub tmax_s: Option<f64>,
-    /// Smallest distance to either stroke end, m [2 % of the stroke].
+    /// Smallest distance to either stroke end, m (default: 2 % of the stroke).
     pub stroke_margin_m: Option<f64>,
     pub objective: Objective,
     /// Seed of the space-filling sample and of the Monte Carlo draws \[1\].
     pub seed: u64,
     /// Monte Carlo samples of the recommended design \[0\].
     pub samples: usize,
-    /// Simulate only this shard of the samples (a part for `advisor merge`) [all].
+    /// Simulate only this shard of the samples (a part for `advisor merge`) (default: all).
     pub shard: Option<Shard>,
     /// The real-oil check: under paper physics the design's peak with realistic physics must
     /// meet pmax too [true]; false is `allow_cavitation`.

@@ -19,7 +19,7 @@ use crate::spelling::Spelling;
 pub struct ReportRequest {
     pub optimize: OptimizeRequest,
     /// Report the problem's own design (every variable at its value) without optimising; the
-    /// baseline is still found for comparison [false].
+    /// baseline is still found for comparison (default: false).
     pub no_optimize: bool,
 }
 

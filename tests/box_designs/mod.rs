@@ -1,4 +1,4 @@
-//! Convergence harness (issue 11), shared by `tests/convergence.rs` and `benches/kernel.rs`:
+//! Convergence harness, shared by `tests/convergence.rs` and `benches/kernel.rs`:
 //! designs drawn uniformly from the paper's box (mass 17–57 kg, opening 0.12–0.52 mm, response
 //! time 0–50 ms, ramp spool) with a fixed seed, and the relative error of every SPEC §2 metric
 //! of a run against the same design at rtol 1e-10.
@@ -77,7 +77,7 @@ pub fn designs(n: usize, seed: u64) -> Vec<Design> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Errors {
     /// Braking time; for a run whose braking time is flagged as ill-conditioned, the smaller
-    /// of the errors of its braking time and of its alternative (issue 11, item 1).
+    /// of the errors of its braking time and of its alternative.
     pub braking_time: f64,
     pub peak_pressure: f64,
     pub min_pressure: f64,

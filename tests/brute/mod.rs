@@ -1,4 +1,4 @@
-//! The envelope optimizer against brute force (issue 13, "Done when"), shared by
+//! The envelope optimizer against brute force, shared by
 //! `tests/envelope_brute.rs` and `benches/envelope.rs`.
 //!
 //! Problem: pmax 20.63 MPa, opening 0.3–0.5 mm and response time 0–50 ms free, no throttles,

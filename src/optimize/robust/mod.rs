@@ -1,4 +1,4 @@
-//! Recommendations safe to build (issue 13): the optimisation over an operating [`Envelope`],
+//! Recommendations safe to build: the optimisation over an operating [`Envelope`],
 //! checked with real oil, with its fragility and (optionally) its reliability measured.
 //!
 //! The search drivers optimise one evaluation per design; here that evaluation is the worst case

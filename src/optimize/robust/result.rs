@@ -41,7 +41,7 @@ pub struct Realistic {
     pub waived: bool,
 }
 
-/// Fragility of the recommended design (issue 13, item 4).
+/// Fragility of the recommended design.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Robustness {
     /// Worst-case braking time of the design itself, s.

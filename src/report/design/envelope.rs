@@ -1,4 +1,4 @@
-//! The operating-envelope section of the design report (issue 13, item 8): how the envelope was
+//! The operating-envelope section of the design report: how the envelope was
 //! covered, the design's braking time and peak across the mass range in each direction with the
 //! worst points marked, the uncertainty corners, the fragility, the real-oil check and, with
 //! `samples`, the Monte Carlo check and its histograms. Everything is read off the optimizer's

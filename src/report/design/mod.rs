@@ -1,4 +1,4 @@
-//! The design report (issue 6, item 1): one builder, [`build`], turns an optimizer result and the
+//! The design report: one builder, [`build`], turns an optimizer result and the
 //! studies of its design ([`crate::analysis::DesignAnalysis`], simulated below this layer) into
 //! a [`Report`] — sections of paragraphs, lists, tables and SVG figures — that two renderers
 //! draw: [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG
@@ -327,7 +327,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     let mut sections = vec![
         problem_section(&c),
         comparison_section(&c),
-        // the same design under both physics (issue 7): the pressure limit's margin in each
+        // the same design under both physics: the pressure limit's margin in each
         physics_section(problem, &a.physics, pmax_pa),
         time_history_section(&c, &mut warnings)?,
         frontier_section(&c)?,

@@ -1,4 +1,4 @@
-//! The figures of the control-program report (issue 14, item 5), drawn as line panels
+//! The figures of the control-program report, drawn as line panels
 //! ([`panels_svg`]) from studies computed below the report layer
 //! ([`crate::control::program`]): the landing of the lightest and heaviest load, the rule with
 //! the envelope points on it, the positioning error across the loads and the cycle time

@@ -1,4 +1,4 @@
-//! Figures of the operating envelope (issue 13, item 8), drawn as line panels
+//! Figures of the operating envelope, drawn as line panels
 //! ([`panels_svg`]): [`envelope_svg`] — a design's braking time and peak pressure across the
 //! mass range, one curve per direction (and physics, nominal or worst over the uncertainty box),
 //! the worst points marked and pmax drawn; [`histogram_svg`] — samples of a Monte Carlo check as
