@@ -29,6 +29,9 @@ use crate::problem::{Direction, InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 use std::borrow::Cow;
 
+pub mod trace;
+pub use trace::{TraceError, TraceRows, MAX_TRACE_STEP_S};
+
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
 pub const SETTLE_S: f64 = 0.1;
 /// Extension chunk, s.
@@ -809,38 +812,6 @@ impl Simulation {
             }
         }
         acc
-    }
-
-    /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
-    pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
-        /// Grid times of a trace are whole picoseconds (a trace step is far coarser); dividing
-        /// the rounded count gives the nearest double to the decimal time.
-        const TICKS_PER_S: f64 = 1e12;
-        let Some(last) = self.steps.last() else {
-            return Vec::new();
-        };
-        let t_end = last.t1;
-        let n = (t_end / dt).floor() as usize;
-        let mut rows = Vec::with_capacity(n + 2);
-        let mut k = 0;
-        for i in 0..=n + 1 {
-            // On the grid, rounded to whole ticks: 0.344, not 0.34400000000000003.
-            let t = if i <= n {
-                (i as f64 * dt * TICKS_PER_S).round() / TICKS_PER_S
-            } else {
-                t_end
-            };
-            if i == n + 1 && (t - n as f64 * dt).abs() < 1e-12 {
-                break;
-            }
-            while k + 1 < self.steps.len() && self.steps[k].t1 < t {
-                k += 1;
-            }
-            let s = &self.steps[k];
-            let y = if t <= s.t0 { s.y0 } else { s.interpolate(t) };
-            rows.push(self.row(t, &y));
-        }
-        rows
     }
 
     /// The trace row of state `y` at time `t` (actual pressures, not the states below a

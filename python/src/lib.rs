@@ -104,8 +104,9 @@ fn set_param(p: &mut Problem, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> 
 fn problem(path: Option<&str>, params: &Bound<'_, PyDict>) -> PyResult<Problem> {
     let mut p = match path {
         Some(path) => {
-            let src = std::fs::read_to_string(path)
-                .map_err(|e| value_error(format!("problem file {path}: {e}")))?;
+            // The library's bounds on input files, as on the command line.
+            let src = advisor::limits::read_input("problem", std::path::Path::new(path))
+                .map_err(value_error)?;
             Problem::from_toml(&src, path).map_err(value_error)?
         }
         None => Problem::default(),
@@ -137,11 +138,7 @@ fn simulate<'py>(
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
     let p = problem(problem_file, params)?;
     if let Some(dt) = trace_step {
-        if !(dt > 0.0 && dt <= 0.1) {
-            return Err(value_error(format!(
-                "trace_step = {dt}: must be in (0, 0.1] s"
-            )));
-        }
+        advisor::simulate::trace::check_step(dt).map_err(value_error)?;
     }
     let keep = trace_step.is_some();
     let (sim, wall) = py
@@ -158,7 +155,8 @@ fn simulate<'py>(
     let trace = match trace_step {
         None => None,
         Some(dt) => {
-            let rows = sim.trace(dt);
+            // Refused (ValueError naming the smallest step) when too fine for the run.
+            let rows = sim.trace(dt).map_err(value_error)?;
             let cols = PyDict::new(py);
             let col = |f: fn(&advisor::simulate::TraceRow) -> f64| {
                 rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)

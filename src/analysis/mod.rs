@@ -17,6 +17,7 @@
 
 pub mod control;
 
+use crate::limits::MAX_TRACE_SAMPLES;
 use crate::metrics::Metrics;
 use crate::model::actuator::X;
 use crate::optimize::{Design, OptimizeResult};
@@ -189,7 +190,8 @@ fn physics_runs(problem: &Problem, design: &Design) -> Vec<PhysicsRun> {
 /// A time history of `p`.
 fn history(p: Problem) -> Result<History, SimError> {
     let sim = simulate(&p, &Options { keep_steps: true })?;
-    let trace = sim.trace(TRACE_STEP_S);
+    // A fixed step over a run that lasts seconds at most: never thinned in practice.
+    let trace = sim.thinned_trace(TRACE_STEP_S, MAX_TRACE_SAMPLES).collect();
     let rest_position_m = sim
         .state_at(p.params.pulse_off)
         .map(|y| y[X] + sim.metrics.stopping_distance_m);

@@ -74,7 +74,9 @@ pub struct SimulateArgs {
     /// Write the time history as CSV (time_s, spool_position_m, position_m, velocity_m_s, p1_pa, p2_pa, friction_n).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
-    /// Sampling interval of --trace and --plot, e.g. 0.1ms.
+    /// Sampling interval of --trace and --plot, e.g. 0.1ms: in (0, 100ms], at most 10 000 000
+    /// samples over the run (a finer step is refused, naming the finest the run allows); the
+    /// plot draws at most 20 000 points a curve.
     #[arg(
         long,
         value_name = "Q",

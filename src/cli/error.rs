@@ -39,6 +39,12 @@ pub enum CliError {
     Report(#[from] PlotError),
     #[error(transparent)]
     Merge(#[from] advisor::study::merge::MergeError),
+    /// An input file refused by the library's bounds ([`advisor::limits`]).
+    #[error(transparent)]
+    Read(#[from] advisor::limits::ReadError),
+    /// A trace the library refuses (a step too fine for the run, [`advisor::simulate::trace`]).
+    #[error("{}", .0.describe(&FLAGS))]
+    Trace(advisor::simulate::TraceError),
     /// A result, not a crash: no design meets the limits.
     #[error("{0}")]
     Infeasible(String),
@@ -56,7 +62,12 @@ impl CliError {
             return SOLVER_FAILURE_EXIT;
         }
         match self {
-            Self::Input(_) | Self::Usage(_) | Self::Io { .. } | Self::Calibrate(_) => 2,
+            Self::Input(_)
+            | Self::Usage(_)
+            | Self::Io { .. }
+            | Self::Calibrate(_)
+            | Self::Read(_)
+            | Self::Trace(_) => 2,
             Self::Optimize(e) => {
                 if e.is_input() {
                     2
@@ -87,6 +98,7 @@ impl CliError {
                 OptimizeError::Input(e) | OptimizeError::Sim(SimError::Input(e)) => Some(e.field()),
                 _ => None,
             },
+            Self::Read(e) => Some(e.setting()),
             _ => None,
         };
         match input {
@@ -129,6 +141,12 @@ impl From<OptimizeError> for CliError {
 impl From<AnalysisError> for CliError {
     fn from(e: AnalysisError) -> Self {
         Self::Analysis(Box::new(e))
+    }
+}
+
+impl From<advisor::simulate::TraceError> for CliError {
+    fn from(e: advisor::simulate::TraceError) -> Self {
+        Self::Trace(e)
     }
 }
 

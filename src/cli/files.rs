@@ -1,8 +1,9 @@
-//! Every file the command line reads or writes, made safe (issue 15):
+//! Every file the command line reads or writes, made safe:
 //!
 //! * **Inputs** (`--problem`, `--measured`, `--data`, `--model`, …) are read through
-//!   [`read_input`], at most [`MAX_INPUT_BYTES`]; a larger file (or `/dev/zero`) is an input
-//!   error naming the file, exit 2. Every input read is remembered for the next point.
+//!   [`read_input`], within the bounds of [`advisor::limits`] (at most
+//!   [`advisor::limits::MAX_INPUT_BYTES`]); a larger file (or `/dev/zero`) is an input error
+//!   naming the flag and the file, exit 2. Every input read is remembered for the next point.
 //! * **Outputs** are written through [`AtomicFile`] (or [`write_file`]): into a temporary file in
 //!   the same folder, renamed over the destination only when complete and synced. An interrupted
 //!   or failed run leaves the previous file (or none), never a truncated one; on an error the
@@ -13,51 +14,21 @@
 //! Writing to stdout is checked by the binary (`main.rs`): a failed write is an error too.
 
 use super::error::CliError;
+use advisor::limits;
 use std::fs::File;
-use std::io::{BufWriter, Read, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Largest input file read, bytes (64 MiB: a measured record of a million samples with seven
-/// columns is ~100 bytes a row, i.e. ~100 MB would be absurd for a CSV the tool interpolates).
-pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
-
-/// The inputs read in this run: (flag, path as given, resolved path).
+/// The inputs read in this run: (flag, path as given).
 static INPUTS: Mutex<Vec<(String, PathBuf)>> = Mutex::new(Vec::new());
 
-/// Read the input file `path` given by `flag`, at most [`MAX_INPUT_BYTES`], as UTF-8 text.
+/// Read the input file `path` given by `flag` as UTF-8 text, within the library's bounds
+/// ([`advisor::limits::read_input`], the same for every door), and remember it as an input.
 pub fn read_input(flag: &str, path: &Path) -> Result<String, CliError> {
-    let bytes = read_input_bytes(flag, path)?;
-    String::from_utf8(bytes).map_err(|e| CliError::Io {
-        path: format!("{flag} {}", path.display()),
-        message: format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
-    })
-}
-
-/// [`read_input`] without the UTF-8 check.
-pub fn read_input_bytes(flag: &str, path: &Path) -> Result<Vec<u8>, CliError> {
-    let named = |message: String| CliError::Io {
-        path: format!("{flag} {}", path.display()),
-        message,
-    };
-    let file = File::open(path).map_err(|e| named(e.to_string()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| named(e.to_string()))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
-        return Err(named(format!(
-            "larger than {} MiB, the limit of an input file",
-            MAX_INPUT_BYTES >> 20
-        )));
-    }
-    if let Ok(mut inputs) = INPUTS.lock() {
-        inputs.push((flag.into(), path.to_path_buf()));
-    }
-    Ok(bytes)
+    let text = limits::read_input(flag, path)?;
+    note_input(flag, path);
+    Ok(text)
 }
 
 /// Remember `path` as an input given by `flag` without reading it here (e.g. the part files of

@@ -6,7 +6,7 @@ use super::files;
 use super::output::{simulation_json, simulation_table};
 use advisor::control::rule_file::RuleFile;
 use advisor::problem::{Direction, InputError, Problem};
-use advisor::report::time_history_svg;
+use advisor::report::{time_history_svg, MAX_PLOT_SAMPLES};
 use advisor::simulate::{simulate_with, Options, Simulation, SwitchOffRule};
 use advisor::units::{format_quantity, parse_quantity, Dim};
 
@@ -176,12 +176,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
         field: "--trace-step".into(),
         cause: Box::new(cause),
     })?;
-    if !(dt > 0.0 && dt <= 0.1) {
-        return Err(CliError::Usage(format!(
-            "--trace-step {}: must be in (0, 100 ms]",
-            args.trace_step
-        )));
-    }
+    let dt = advisor::simulate::trace::check_step(dt)?;
     let keep = args.trace.is_some() || args.plot.is_some();
     let start = std::time::Instant::now();
     let mut sim = simulate_with(
@@ -193,10 +188,13 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
         .extend(advisor::simulate::realistic_comparison(&problem, &sim));
     let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if keep {
-        let rows = sim.trace(dt);
+        // Checked before anything is written: a step too fine for this run is refused (exit 2)
+        // naming the smallest one it allows.
+        let rows = sim.trace_rows(dt)?;
         if let Some(path) = &args.trace {
+            // Streamed: one row in memory, whatever the number of samples.
             let mut w = csv::Writer::from_writer(files::AtomicFile::create("--trace", path)?);
-            for r in &rows {
+            for r in rows {
                 w.serialize(r).map_err(|e| CliError::io(path, e))?;
             }
             w.into_inner()
@@ -204,6 +202,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
                 .commit()?;
         }
         if let Some(path) = &args.plot {
+            let rows: Vec<_> = sim.thinned_trace(dt, MAX_PLOT_SAMPLES).collect();
             let svg = time_history_svg(&problem, &sim, &rows).map_err(|e| CliError::io(path, e))?;
             files::write_file("--plot", path, svg)?;
         }

@@ -138,8 +138,7 @@ fn overlay_svg(
     let rows: Vec<_> = v
         .model
         .sim
-        .trace(dt)
-        .into_iter()
+        .thinned_trace(dt, advisor::limits::MAX_TRACE_SAMPLES)
         .filter(|r| r.time_s >= t0 - dt && r.time_s <= t1 + dt)
         .collect();
     let panels: Vec<Panel> = measured

@@ -17,6 +17,7 @@
 //!   one found at a tighter tolerance.
 
 use super::{control, point_problem, ControlResult, ControlSpec, Point};
+use crate::limits::MAX_TRACE_SAMPLES;
 use crate::problem::{Direction, Problem};
 use crate::simulate::{simulate_with, Options};
 use rayon::prelude::*;
@@ -95,8 +96,7 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
             let from = m.switch_off_time_s - WINDOW_BEFORE_S;
             let stop = p.params.pulse_on + m.cycle_time_s;
             let rows: Vec<_> = sim
-                .trace(TRACE_STEP_S)
-                .into_iter()
+                .thinned_trace(TRACE_STEP_S, MAX_TRACE_SAMPLES)
                 .filter(|row| row.time_s >= from && row.time_s <= stop + WINDOW_BEFORE_S)
                 .collect();
             Some(Landing {

@@ -16,11 +16,12 @@
 //! * the braking-time median and 95th percentile of the successful runs (linear interpolation
 //!   between order statistics).
 //!
-//! A shard writes a part file: the line `#advisor-part v1 kind=samples id=… shard=I/N points=n
-//! format=csv version=… seed=…`, the column header `row,exceeds_pmax,peak_pressure_pa,
+//! A shard writes a part file: the line `#advisor-part v2 kind=samples id=… shard=I/N points=n
+//! format=csv version=… seed=…`, the column header `row,checksum,exceeds_pmax,peak_pressure_pa,
 //! braking_time_s`, then one line per sample (`exceeds_pmax` 0 or 1; both numbers empty when
 //! the run failed; numbers in Rust's shortest round-trip form, so the merge reads back the very
-//! values). `advisor merge` checks the parts like a sweep's ([`crate::study::merge`]) and hands
+//! values), each with its index and checksum, and the end line with the part's checksum
+//! ([`crate::study::shard::PartWriter`]). `advisor merge` checks the parts like a sweep's ([`crate::study::merge`]) and hands
 //! the records to [`ReliabilitySink`], which computes the same [`Reliability`] as the unsharded
 //! run, bit for bit. Its memory is one braking time per sample (8 MB per million).
 
@@ -33,7 +34,7 @@ use crate::numerics::histogram::Histogram;
 use crate::problem::Problem;
 use crate::study::merge::MergeSink;
 use crate::study::rows::RowFormat;
-use crate::study::shard::{fnv1a64, tag, tag_header, PartHeader, Shard};
+use crate::study::shard::{fnv1a64, PartHeader, PartWriter, Shard};
 use rayon::prelude::*;
 
 /// `kind` of a Monte Carlo study's parts.
@@ -227,12 +228,13 @@ pub fn samples_part(
         version: env!("CARGO_PKG_VERSION").into(),
         seed: Some(seed),
     };
-    let mut s = header.line();
-    s.push_str(&tag_header(&format!("{SAMPLE_COLUMNS}\n")));
+    let mut w = PartWriter::new(Vec::new(), &header, Some(&format!("{SAMPLE_COLUMNS}\n")));
+    // Writing to memory cannot fail.
     for (g, o) in outcomes {
-        s.push_str(&tag(RowFormat::Csv, *g, &format!("{}\n", o.line())));
+        let _ = w.record(*g, &format!("{}\n", o.line()));
     }
-    s
+    let bytes = w.finish().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
 }
 
 /// A merge of a Monte Carlo study's parts into its [`Reliability`]

@@ -16,6 +16,10 @@ use crate::problem::Problem;
 use crate::simulate::{Simulation, TraceRow};
 use plot::{panels_svg, Marker, Panel, PlotError, Series};
 
+/// Most samples a time-history figure draws per curve: more points than a figure has pixels
+/// show nothing more and only make the SVG large (`Simulation::thinned_trace` thins to this).
+pub const MAX_PLOT_SAMPLES: usize = 20_000;
+
 fn series(label: &str, rows: &[TraceRow], f: impl Fn(&TraceRow) -> f64) -> Series {
     Series {
         label: label.into(),

@@ -11,10 +11,10 @@
 //! The warnings' sentences name settings in the writer's [`Spelling`] (the binary's flags).
 //!
 //! One formatter for both the unsharded sweep and the shards: a part's record is the unsharded
-//! line with its global index put in front ([`super::shard::tag`]), so that `advisor merge`
-//! can give back the unsharded bytes exactly by taking it off again.
+//! line with its global index and checksum put in front ([`super::shard::tag`]), so that
+//! `advisor merge` can give back the unsharded bytes exactly by taking them off again.
 
-use super::shard::{self, PartHeader};
+use super::shard::{PartHeader, PartWriter};
 use super::{metric_values, Row, RowSink, METRIC_COLUMNS};
 use crate::spelling::{diagnostics, names, sentences, Spelling};
 use std::io::Write;
@@ -120,15 +120,24 @@ pub fn row_line(
 }
 
 /// Streams rows to `out`: the header before the first row (or at [`RowWriter::finish`] for a
-/// study without rows), a flush after each chunk. A part (one shard of a sweep) starts with its
-/// [`PartHeader`] line and carries each row's global index.
+/// study without rows), a flush after each chunk. A part (one shard of a sweep) is written by a
+/// [`PartWriter`]: its [`PartHeader`] line first, each row's global index and checksum, and the
+/// end line with the checksum of the whole part.
 pub struct RowWriter<'s, W: Write> {
-    out: W,
+    out: Out<W>,
     format: RowFormat,
     columns: Vec<String>,
-    part: Option<PartHeader>,
-    started: bool,
     spelling: &'s dyn Spelling,
+}
+
+/// Where a [`RowWriter`]'s rows go.
+enum Out<W: Write> {
+    /// The unsharded sweep; `started` once its header is written.
+    Whole {
+        out: W,
+        started: bool,
+    },
+    Part(PartWriter<W>),
 }
 
 impl<'s, W: Write> RowWriter<'s, W> {
@@ -140,11 +149,12 @@ impl<'s, W: Write> RowWriter<'s, W> {
         spelling: &'s dyn Spelling,
     ) -> Self {
         Self {
-            out,
+            out: Out::Whole {
+                out,
+                started: false,
+            },
             format,
             columns,
-            part: None,
-            started: false,
             spelling,
         }
     }
@@ -156,39 +166,38 @@ impl<'s, W: Write> RowWriter<'s, W> {
         part: PartHeader,
         spelling: &'s dyn Spelling,
     ) -> Self {
+        let header = header_line(part.format, &columns);
         Self {
-            out,
+            out: Out::Part(PartWriter::new(out, &part, header.as_deref())),
             format: part.format,
             columns,
-            part: Some(part),
-            started: false,
             spelling,
         }
     }
 
+    /// The unsharded sweep's header line, before its first row.
     fn start(&mut self) -> std::io::Result<()> {
-        if self.started {
-            return Ok(());
-        }
-        self.started = true;
-        if let Some(p) = &self.part {
-            self.out.write_all(p.line().as_bytes())?;
-        }
-        if let Some(h) = header_line(self.format, &self.columns) {
-            let h = match self.part {
-                Some(_) => shard::tag_header(&h),
-                None => h,
-            };
-            self.out.write_all(h.as_bytes())?;
+        if let Out::Whole { out, started } = &mut self.out {
+            if !*started {
+                *started = true;
+                if let Some(h) = header_line(self.format, &self.columns) {
+                    out.write_all(h.as_bytes())?;
+                }
+            }
         }
         Ok(())
     }
 
-    /// Write the header if no row did, flush, and give the writer back.
+    /// Write the header if no row did (and a part's end line), flush, and give the writer back.
     pub fn finish(mut self) -> std::io::Result<W> {
         self.start()?;
-        self.out.flush()?;
-        Ok(self.out)
+        match self.out {
+            Out::Whole { mut out, .. } => {
+                out.flush()?;
+                Ok(out)
+            }
+            Out::Part(p) => p.finish(),
+        }
     }
 }
 
@@ -198,15 +207,16 @@ impl<W: Write> RowSink for RowWriter<'_, W> {
     fn row(&mut self, row: Row) -> std::io::Result<()> {
         self.start()?;
         let line = row_line(self.format, &self.columns, &row, self.spelling);
-        match self.part {
-            Some(_) => self
-                .out
-                .write_all(shard::tag(self.format, row.point, &line).as_bytes()),
-            None => self.out.write_all(line.as_bytes()),
+        match &mut self.out {
+            Out::Whole { out, .. } => out.write_all(line.as_bytes()),
+            Out::Part(p) => p.record(row.point, &line),
         }
     }
 
     fn end_chunk(&mut self) -> std::io::Result<()> {
-        self.out.flush()
+        match &mut self.out {
+            Out::Whole { out, .. } => out.flush(),
+            Out::Part(p) => p.flush(),
+        }
     }
 }

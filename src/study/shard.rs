@@ -17,7 +17,7 @@
 //! **A part identifies its sweep** by its first line (no sidecar to lose):
 //!
 //! ```text
-//! #advisor-part v1 kind=sweep id=5f0c2b0e9d4e1a37 shard=2/4 points=10000 format=csv version=0.1.0
+//! #advisor-part v2 kind=sweep id=5f0c2b0e9d4e1a37 shard=2/4 points=10000 format=csv version=0.1.0
 //! ```
 //!
 //! `id` is [`sweep_id`]: the 64-bit FNV-1a hash ([`fnv1a64`]) of the sweep's canonical
@@ -30,10 +30,29 @@
 //! row, so that a part fed by mistake to a reader of sweeps fails loudly instead of being read
 //! as a data row.
 //!
-//! **Records carry their global 0-based index** in front: the CSV line gets a `row` column
-//! first (`row,mass_kg,…` / `42,37,…`), the JSON object a `"row"` key first (`{"row":42,…}`).
-//! Everything after it is byte for byte the unsharded sweep's line ([`tag`] / [`untag`]), so
-//! the merge does not re-format numbers and cannot change them.
+//! **Records carry their global 0-based index and a checksum** in front: the CSV line gets
+//! `row` and `checksum` columns first (`row,checksum,mass_kg,…` / `42,9c0d…,37,…`), the JSON
+//! object `"row"` and `"checksum"` keys first (`{"row":42,"checksum":"9c0d…",…}`). Everything
+//! after them is byte for byte the unsharded sweep's line ([`tag`] / [`untag`]), so the merge
+//! does not re-format numbers and cannot change them. The checksum ([`record_checksum`]) is
+//! FNV-1a 64 of the index as written, a comma and that line (newline included), 16 lower-case
+//! hex digits: a record edited after it was written (a value, a quote, a trailing space, a CR,
+//! an extra field, data moved to another index) no longer matches it, and the merge names it.
+//!
+//! **A part ends with its end line**, written when the last record is ([`PartWriter`]):
+//!
+//! ```text
+//! #advisor-part-end rows=2500 checksum=0c1f9e3b27d85a64
+//! ```
+//!
+//! `rows` is the number of records, `checksum` FNV-1a 64 of every byte of the file before the
+//! end line (header, column header, records), computed as they are streamed. A part without it
+//! is cut short; a part whose bytes differ from it was changed. FNV-1a is no defence against a
+//! deliberate forgery (anyone can recompute it), but a copy error, a hand edit or a mix-up does
+//! not survive it; a cryptographic hash would add a dependency and a slower merge for no gain
+//! against that.
+//!
+//! Parts of the earlier layout `v1` (no checksums) are refused with a message saying so.
 //!
 //! Nothing here is sweep-specific but [`sweep_definition`] and [`PartHeader::sweep`]: shards,
 //! the part header and the tagging work on any stream of records with a global index (e.g.
@@ -44,11 +63,21 @@ use super::Grid;
 use crate::params::PARAMS;
 use crate::problem::Problem;
 use std::fmt::Write as _;
+use std::io::Write;
 
 /// The layout version of part files written by this build.
-pub const PART_LAYOUT: &str = "v1";
+pub const PART_LAYOUT: &str = "v2";
+/// Layouts of earlier builds, refused by name.
+pub const OLD_LAYOUTS: [&str; 1] = ["v1"];
 /// First word of a part file.
 pub const PART_MAGIC: &str = "#advisor-part";
+/// First word of a part's end line.
+pub const PART_END: &str = "#advisor-part-end";
+/// The CSV column a part puts second, and the JSON key: the record's checksum.
+pub const CHECKSUM_COLUMN: &str = "checksum";
+/// Most shards of one study: the merge holds one open file per part, and a count this large
+/// is already far beyond any `ulimit -n`.
+pub const MAX_SHARDS: usize = 100_000;
 /// `kind` of a sweep's parts.
 pub const SWEEP_KIND: &str = "sweep";
 /// The CSV column a part puts first, and the JSON key.
@@ -61,6 +90,8 @@ pub enum ShardError {
     Malformed { text: String },
     #[error("the shard count N must be at least 1, got 0")]
     ZeroCount,
+    #[error("the shard count N must be at most {MAX_SHARDS}, got {count}")]
+    TooMany { count: usize },
     #[error("shard index {index} is not below the shard count {count} (indices are 0-based: 0..={last})", last = count - 1)]
     IndexTooLarge { index: usize, count: usize },
 }
@@ -79,6 +110,9 @@ impl Shard {
     pub fn new(index: usize, count: usize) -> Result<Self, ShardError> {
         if count == 0 {
             return Err(ShardError::ZeroCount);
+        }
+        if count > MAX_SHARDS {
+            return Err(ShardError::TooMany { count });
         }
         if index >= count {
             return Err(ShardError::IndexTooLarge { index, count });
@@ -151,11 +185,48 @@ impl std::str::FromStr for Shard {
 /// xor-then-multiply per byte. Fixed by its definition, so the same bytes hash the same on
 /// every machine and in every run.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h = Fnv1a64::new();
+    h.update(bytes);
+    h.finish()
+}
+
+/// [`fnv1a64`] over bytes given in pieces (a file as it is streamed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fnv1a64(u64);
+
+impl Fnv1a64 {
     const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
     const PRIME: u64 = 0x0000_0100_0000_01b3;
-    bytes
-        .iter()
-        .fold(OFFSET, |h, &b| (h ^ u64::from(b)).wrapping_mul(PRIME))
+
+    pub fn new() -> Self {
+        Self(Self::OFFSET)
+    }
+
+    pub fn update(&mut self, bytes: &[u8]) {
+        self.0 = bytes
+            .iter()
+            .fold(self.0, |h, &b| (h ^ u64::from(b)).wrapping_mul(Self::PRIME));
+    }
+
+    pub fn finish(self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Fnv1a64 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The checksum of a record: [`fnv1a64`] of its index as written (`digits`), a comma and the
+/// study's line (newline included).
+pub fn record_checksum(digits: &[u8], line: &[u8]) -> u64 {
+    let mut h = Fnv1a64::new();
+    h.update(digits);
+    h.update(b",");
+    h.update(line);
+    h.finish()
 }
 
 /// The canonical text of a sweep: what its rows' bytes depend on, and nothing else. One item a
@@ -255,6 +326,12 @@ impl PartHeader {
         }
         match words.next() {
             Some(PART_LAYOUT) => {}
+            Some(old) if OLD_LAYOUTS.contains(&old) => {
+                return Err(format!(
+                    "it was written by an earlier advisor (part layout {old}, without checksums; \
+                     this advisor reads {PART_LAYOUT}): run the shards again with this advisor"
+                ))
+            }
             other => {
                 return Err(format!(
                     "part layout {} (this advisor reads {PART_LAYOUT})",
@@ -311,46 +388,166 @@ impl PartHeader {
     }
 }
 
-/// A part's CSV column header from the study's: `row` first.
+/// A part's CSV column header from the study's: `row` and `checksum` first.
 pub fn tag_header(header: &str) -> String {
-    format!("{ROW_COLUMN},{header}")
+    format!("{ROW_COLUMN},{CHECKSUM_COLUMN},{header}")
 }
 
-/// A part's record: the study's `line` (`\n` included) with global index `g` in front.
+/// A part's record: the study's `line` (`\n` included) with global index `g` and its
+/// [`record_checksum`] in front.
 pub fn tag(format: RowFormat, g: usize, line: &str) -> String {
+    let digits = g.to_string();
+    let sum = record_checksum(digits.as_bytes(), line.as_bytes());
     match format {
-        RowFormat::Csv => format!("{g},{line}"),
-        RowFormat::Json => match line.strip_prefix('{') {
-            Some(rest) if rest.starts_with('}') => format!("{{\"{ROW_COLUMN}\":{g}{rest}"),
-            Some(rest) => format!("{{\"{ROW_COLUMN}\":{g},{rest}"),
-            // Not an object: nothing this crate writes; kept whole behind the index.
-            None => format!("{{\"{ROW_COLUMN}\":{g}}}{line}"),
-        },
+        RowFormat::Csv => format!("{digits},{sum:016x},{line}"),
+        RowFormat::Json => {
+            let front = format!("{{\"{ROW_COLUMN}\":{digits},\"{CHECKSUM_COLUMN}\":\"{sum:016x}\"");
+            match line.strip_prefix('{') {
+                Some(rest) if rest.starts_with('}') => format!("{front}{rest}"),
+                Some(rest) => format!("{front},{rest}"),
+                // Not an object: nothing this crate writes; kept whole behind the index.
+                None => format!("{front}}}{line}"),
+            }
+        }
     }
 }
 
-/// The inverse of [`tag`]: the global index and the study's line, appended to `line`.
-pub fn untag(format: RowFormat, record: &[u8], line: &mut Vec<u8>) -> Option<usize> {
+/// A record taken apart by [`untag`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tagged {
+    /// The global index.
+    pub row: usize,
+    /// The checksum the record carries.
+    pub checksum: u64,
+    /// Whether it matches the record's index and line.
+    pub intact: bool,
+}
+
+/// The inverse of [`tag`]: the index and checksum of `record`, its study's line appended to
+/// `line`. `None` when the record does not start with an index and a checksum (16 lower-case
+/// hex digits) in the part's form.
+pub fn untag(format: RowFormat, record: &[u8], line: &mut Vec<u8>) -> Option<Tagged> {
     let rest = match format {
         RowFormat::Csv => record,
         RowFormat::Json => record.strip_prefix(format!("{{\"{ROW_COLUMN}\":").as_bytes())?,
     };
-    let digits = rest.iter().take_while(|b| b.is_ascii_digit()).count();
-    let g: usize = std::str::from_utf8(&rest[..digits]).ok()?.parse().ok()?;
-    let after = &rest[digits..];
-    match (format, after.first()) {
-        (RowFormat::Csv, Some(b',')) => line.extend_from_slice(&after[1..]),
-        (RowFormat::Json, Some(b',')) => {
+    let n = rest.iter().take_while(|b| b.is_ascii_digit()).count();
+    let (digits, rest) = rest.split_at(n);
+    let row: usize = std::str::from_utf8(digits).ok()?.parse().ok()?;
+    let rest = match format {
+        RowFormat::Csv => rest.strip_prefix(b",")?,
+        RowFormat::Json => rest.strip_prefix(format!(",\"{CHECKSUM_COLUMN}\":\"").as_bytes())?,
+    };
+    let hex = rest.get(..16)?;
+    if !hex.iter().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f')) {
+        return None;
+    }
+    let checksum = u64::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok()?;
+    let after = &rest[16..];
+    let start = line.len();
+    match (format, after) {
+        (RowFormat::Csv, [b',', tail @ ..]) => line.extend_from_slice(tail),
+        (RowFormat::Json, [b'"', b',', tail @ ..]) => {
             line.push(b'{');
-            line.extend_from_slice(&after[1..]);
+            line.extend_from_slice(tail);
         }
-        (RowFormat::Json, Some(b'}')) => {
+        (RowFormat::Json, [b'"', tail @ ..]) if tail.first() == Some(&b'}') => {
             line.push(b'{');
-            line.extend_from_slice(after);
+            line.extend_from_slice(tail);
         }
         _ => return None,
     }
-    Some(g)
+    let intact = record_checksum(digits, &line[start..]) == checksum;
+    Some(Tagged {
+        row,
+        checksum,
+        intact,
+    })
+}
+
+/// A part's last line, `\n` included: the number of records and the checksum of every byte
+/// before it.
+pub fn end_line(rows: usize, checksum: u64) -> String {
+    format!("{PART_END} rows={rows} checksum={checksum:016x}\n")
+}
+
+/// Parse a part's end line (with its newline): `(rows, checksum)`.
+pub fn parse_end_line(line: &[u8]) -> Option<(usize, u64)> {
+    let text = std::str::from_utf8(line.strip_suffix(b"\n")?).ok()?;
+    let rest = text.strip_prefix(PART_END)?.strip_prefix(" rows=")?;
+    let (rows, sum) = rest.split_once(" checksum=")?;
+    let canonical = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !canonical(rows)
+        || sum.len() != 16
+        || !sum.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'))
+    {
+        return None;
+    }
+    Some((rows.parse().ok()?, u64::from_str_radix(sum, 16).ok()?))
+}
+
+/// Writes one part file as it is streamed: the header line and (CSV) the column header before
+/// the first record (or at [`PartWriter::finish`] for a shard without rows), each record tagged
+/// ([`tag`]), and the end line ([`end_line`]) with the checksum of everything before it.
+pub struct PartWriter<W: Write> {
+    out: W,
+    format: RowFormat,
+    /// The header lines, until written.
+    pending: Option<String>,
+    hash: Fnv1a64,
+    rows: usize,
+}
+
+impl<W: Write> PartWriter<W> {
+    /// A part described by `header`; `columns` is the study's CSV column header line (`\n`
+    /// included), `None` for JSON lines.
+    pub fn new(out: W, header: &PartHeader, columns: Option<&str>) -> Self {
+        let mut pending = header.line();
+        if let Some(c) = columns {
+            pending.push_str(&tag_header(c));
+        }
+        Self {
+            out,
+            format: header.format,
+            pending: Some(pending),
+            hash: Fnv1a64::new(),
+            rows: 0,
+        }
+    }
+
+    fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.hash.update(bytes);
+        self.out.write_all(bytes)
+    }
+
+    fn start(&mut self) -> std::io::Result<()> {
+        match self.pending.take() {
+            Some(p) => self.put(p.as_bytes()),
+            None => Ok(()),
+        }
+    }
+
+    /// Global row `g`, the study's `line` (`\n` included).
+    pub fn record(&mut self, g: usize, line: &str) -> std::io::Result<()> {
+        self.start()?;
+        let record = tag(self.format, g, line);
+        self.put(record.as_bytes())?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+
+    /// Write the end line, flush, and give the writer back.
+    pub fn finish(mut self) -> std::io::Result<W> {
+        self.start()?;
+        let end = end_line(self.rows, self.hash.finish());
+        self.out.write_all(end.as_bytes())?;
+        self.out.flush()?;
+        Ok(self.out)
+    }
 }
 
 #[cfg(test)]
@@ -397,6 +594,11 @@ mod tests {
             Err(ShardError::IndexTooLarge { index: 4, count: 4 })
         );
         assert_eq!(Shard::parse("0/0"), Err(ShardError::ZeroCount));
+        assert_eq!(
+            Shard::parse("0/100001"),
+            Err(ShardError::TooMany { count: 100_001 })
+        );
+        assert!(Shard::parse("99999/100000").is_ok());
         for text in [
             "",
             "3",
@@ -420,32 +622,109 @@ mod tests {
 
     #[test]
     fn tag_and_untag_are_inverse() {
+        let sum = |line: &str| record_checksum(b"12", line.as_bytes());
         let cases = [
             (
                 RowFormat::Csv,
                 "37,0.00032,,\"a, b\"\n",
-                "12,37,0.00032,,\"a, b\"\n",
+                format!(
+                    "12,{:016x},37,0.00032,,\"a, b\"\n",
+                    sum("37,0.00032,,\"a, b\"\n")
+                ),
             ),
             (
                 RowFormat::Json,
                 "{\"mass_kg\":37,\"error\":null}\n",
-                "{\"row\":12,\"mass_kg\":37,\"error\":null}\n",
+                format!(
+                    "{{\"row\":12,\"checksum\":\"{:016x}\",\"mass_kg\":37,\"error\":null}}\n",
+                    sum("{\"mass_kg\":37,\"error\":null}\n")
+                ),
             ),
-            (RowFormat::Json, "{}\n", "{\"row\":12}\n"),
+            (
+                RowFormat::Json,
+                "{}\n",
+                format!("{{\"row\":12,\"checksum\":\"{:016x}\"}}\n", sum("{}\n")),
+            ),
         ];
         for (format, line, record) in cases {
             assert_eq!(tag(format, 12, line), record);
             let mut back = Vec::new();
-            assert_eq!(untag(format, record.as_bytes(), &mut back), Some(12));
+            let t = untag(format, record.as_bytes(), &mut back).unwrap();
+            assert_eq!((t.row, t.checksum, t.intact), (12, sum(line), true));
             assert_eq!(back, line.as_bytes());
         }
+        // The checksum by hand: FNV-1a of "12,x\n".
+        assert_eq!(record_checksum(b"12", b"x\n"), fnv1a64(b"12,x\n"));
         let mut sink = Vec::new();
         assert_eq!(untag(RowFormat::Csv, b"x,1\n", &mut sink), None);
+        assert_eq!(untag(RowFormat::Csv, b"1,x\n", &mut sink), None);
+        // Upper-case or short hex is not what a writer writes.
+        let good = tag(RowFormat::Csv, 3, "7\n");
+        assert_eq!(
+            untag(RowFormat::Csv, b"3,ABCDEF0123456789,7\n", &mut sink),
+            None
+        );
+        assert_eq!(untag(RowFormat::Csv, b"1,0123,7\n", &mut sink), None);
         assert_eq!(
             untag(RowFormat::Json, b"{\"mass_kg\":1}\n", &mut sink),
             None
         );
-        assert_eq!(untag(RowFormat::Json, b"{\"row\":1x}\n", &mut sink), None);
+        // Edited after tagging: still parsed, no longer intact.
+        let edited = good.replace(",7", ",8");
+        let t = untag(RowFormat::Csv, edited.as_bytes(), &mut sink).unwrap();
+        assert!(!t.intact);
+        // The index as written counts: 03 is not 3.
+        let padded = format!("0{good}");
+        assert!(
+            !untag(RowFormat::Csv, padded.as_bytes(), &mut sink)
+                .unwrap()
+                .intact
+        );
+    }
+
+    #[test]
+    fn a_part_ends_with_the_checksum_of_everything_before_its_end_line() {
+        let header = PartHeader {
+            kind: SWEEP_KIND.into(),
+            id: 7,
+            shard: Shard::new(1, 2).unwrap(),
+            points: 4,
+            format: RowFormat::Csv,
+            version: env!("CARGO_PKG_VERSION").into(),
+            seed: None,
+        };
+        let mut w = PartWriter::new(Vec::new(), &header, Some("x\n"));
+        w.record(1, "10\n").unwrap();
+        w.record(3, "30\n").unwrap();
+        let bytes = w.finish().unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        let (body, end) = text.split_at(text.rfind(PART_END).unwrap());
+        assert_eq!(
+            parse_end_line(end.as_bytes()),
+            Some((2, fnv1a64(body.as_bytes())))
+        );
+        assert_eq!(end, end_line(2, fnv1a64(body.as_bytes())));
+        assert!(body.starts_with(&header.line()));
+        assert!(body.contains("\nrow,checksum,x\n1,"), "{body}");
+        // A shard without rows still has its headers and end line.
+        let empty = PartWriter::new(Vec::new(), &header, Some("x\n"))
+            .finish()
+            .unwrap();
+        let empty = String::from_utf8(empty).unwrap();
+        assert_eq!(empty.lines().count(), 3, "{empty}");
+        assert!(empty.ends_with(&end_line(
+            0,
+            fnv1a64(empty.rsplit_once(PART_END).unwrap().0.as_bytes())
+        )));
+        for bad in [
+            "#advisor-part-end rows=2 checksum=0123\n",
+            "#advisor-part-end rows=+2 checksum=0123456789abcdef\n",
+            "#advisor-part-end rows=2 checksum=0123456789abcdef",
+            "#advisor-part-end rows=2 checksum=0123456789ABCDEF\n",
+            "#advisor-part-end rows=2 checksum=0123456789abcdef \n",
+        ] {
+            assert_eq!(parse_end_line(bad.as_bytes()), None, "{bad}");
+        }
     }
 
     #[test]
@@ -462,7 +741,7 @@ mod tests {
         let line = h.line();
         assert_eq!(
             line,
-            "#advisor-part v1 kind=sweep id=05f0c2b0e9d4e1a3 shard=2/4 points=10000 format=csv version=0.1.0\n"
+            "#advisor-part v2 kind=sweep id=05f0c2b0e9d4e1a3 shard=2/4 points=10000 format=csv version=0.1.0\n"
         );
         assert_eq!(PartHeader::parse(&line), Ok(h));
         assert!(PartHeader::parse("mass_kg,opening_m")
@@ -471,6 +750,11 @@ mod tests {
         assert!(PartHeader::parse("#advisor-part v9 kind=sweep")
             .unwrap_err()
             .contains("v9"));
+        let e = PartHeader::parse(&line.replace(" v2 ", " v1 ")).unwrap_err();
+        assert!(
+            e.contains("earlier advisor") && e.contains("run the shards again"),
+            "{e}"
+        );
         let e = PartHeader::parse(&line.replace("shard=2/4", "shard=4/4")).unwrap_err();
         assert!(e.contains("shard=4/4"), "{e}");
         let e = PartHeader::parse(&line.replace(" points=10000", "")).unwrap_err();
