@@ -206,17 +206,21 @@ mod tests {
     fn the_grid_holds_every_step_and_the_end() {
         let sim = kept();
         let t_end = sim.steps.last().unwrap().t1;
-        let rows = sim.trace(1e-3).unwrap();
-        // ⌊t_end / 1 ms⌋ + 1 grid points and the end point (t_end is off the millisecond grid).
-        assert_eq!(rows.len(), (t_end / 1e-3).floor() as usize + 2);
-        assert_eq!(rows[1].time_s, 0.001);
-        assert_eq!(rows[344].time_s, 0.344);
+        // The paper's run ends at 0.61 s, on the millisecond grid: no end point of its own.
+        assert_eq!(t_end, 0.61);
+        assert_eq!(sim.trace(1e-3).unwrap().len(), 611);
+        // Off the grid of 0.7 ms: ⌊0.61 / 0.7 ms⌋ + 1 = 872 grid points and the end point.
+        let rows = sim.trace(7e-4).unwrap();
+        assert_eq!(rows.len(), 873);
+        assert_eq!(rows[1].time_s, 0.0007);
+        // 3 × 0.7 ms is 0.0021000000000000003 in doubles; the grid is whole picoseconds.
+        assert_eq!(rows[3].time_s, 0.0021);
         assert_eq!(rows.last().unwrap().time_s, t_end);
         assert!(rows.windows(2).all(|w| w[0].time_s < w[1].time_s));
-        let it = sim.trace_rows(1e-3).unwrap();
+        let it = sim.trace_rows(7e-4).unwrap();
         assert_eq!(it.size_hint().1, Some(rows.len()));
         // Thinned for a figure: 1 ms is coarser than 100 samples need, 1 ns is thinned to them.
-        assert_eq!(sim.thinned_trace(1e-3, 100_000).count(), rows.len());
+        assert_eq!(sim.thinned_trace(7e-4, 100_000).count(), rows.len());
         let thin: Vec<_> = sim.thinned_trace(1e-9, 100).collect();
         assert!(thin.len() <= 100 && thin.len() > 95, "{}", thin.len());
         assert_eq!(thin.last().unwrap().time_s, t_end);

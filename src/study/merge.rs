@@ -356,6 +356,11 @@ impl<'a> Reader<'a> {
                     Place::End,
                     format!("the file ends without its end line '{PART_END} …': it is cut short"),
                 )
+            } else if self.raw.starts_with(PART_END.as_bytes()) {
+                self.damaged(
+                    Place::End,
+                    "its end line is cut off (no newline): the file is cut short",
+                )
             } else if self.raw.len() as u64 >= MAX_RECORD_BYTES {
                 self.damaged(
                     self.here(),
@@ -446,9 +451,12 @@ impl<'a> Reader<'a> {
                     return Err(self.damaged(place, format!("not a row of shard {shard}")));
                 }
                 if g < want {
+                    let after = self
+                        .last
+                        .map_or(String::new(), |l| format!(", after row {l}"));
                     return Err(self.damaged(
                         place,
-                        format!("doubled or out of order (expected row {want}; a part holds its rows in ascending order)"),
+                        format!("doubled or out of order (a part holds its rows in ascending order{after})"),
                     ));
                 }
                 if g > want {
