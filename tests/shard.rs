@@ -706,10 +706,10 @@ fn edit(rng: &mut Rng, part: &mut Vec<u8>) -> String {
     what
 }
 
-/// `edits` random edits of the parts of the grid's sweep (CSV and JSON lines, fixed seed),
-/// each merged by the library (every 25th also by the binary, which must agree): the merge
-/// must give the unsharded bytes or refuse with exit 2. Returns (merged to the same bytes,
-/// refused).
+/// `edits` random edits of the parts of the grid's sweep (CSV and JSON lines, fixed seed), each
+/// changing one part, each merged by the library (every 25th also by the binary, which must
+/// agree): the merge must give the unsharded bytes or refuse with exit 2. Returns (merged to
+/// the same bytes, refused).
 fn merge_fuzz(edits: usize) -> (usize, usize) {
     use advisor::study::merge::{merge, Concat, MemoryPart, PartSource};
     let dir = tempfile::tempdir().unwrap();
@@ -722,8 +722,13 @@ fn merge_fuzz(edits: usize) -> (usize, usize) {
     for n in 0..edits {
         let (parts, whole) = rng.pick(&sets);
         let i = rng.below(parts.len());
+        // Drawn again until it changes the part (a byte replaced by itself, a line swapped
+        // with itself would test nothing).
         let mut set = parts.clone();
-        let what = edit(&mut rng, &mut set[i]);
+        let mut what = edit(&mut rng, &mut set[i]);
+        while set[i] == parts[i] {
+            what = edit(&mut rng, &mut set[i]);
+        }
         let memory: Vec<MemoryPart> = set
             .iter()
             .enumerate()
@@ -764,20 +769,26 @@ fn merge_fuzz(edits: usize) -> (usize, usize) {
             }
         }
     }
-    eprintln!("merge fuzz: {edits} edits, {same} merged to the unsharded bytes, {refused} refused with exit 2");
+    eprintln!(
+        "merge fuzz: {edits} edits that change a part, {same} merged (to the unsharded bytes), \
+         {refused} refused with exit 2"
+    );
     (same, refused)
 }
 
 #[test]
 fn fuzz_merge_edits() {
-    let (same, refused) = merge_fuzz(300);
-    // Most edits break a part; an edit that gives back the same bytes merges.
-    assert!(refused > 250, "{same} merged, {refused} refused");
+    // Every edit changes a part, and a part that changed does not match its checksums.
+    assert_eq!(merge_fuzz(300), (0, 300));
 }
 
 #[test]
 #[ignore = "long: 1000 random edits of part files (cargo test --test all fuzz_long_merge -- --ignored)"]
 fn fuzz_long_merge_edits() {
-    let (same, refused) = merge_fuzz(1000);
-    assert_eq!(same + refused, 1000);
+    // FUZZ_CASES=N runs N edits instead.
+    let n = std::env::var("FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    assert_eq!(merge_fuzz(n), (0, n));
 }

@@ -844,8 +844,8 @@ mod tests {
             "row index",
         );
         // A line without end.
-        let mut long = text(1).into_bytes();
-        long.truncate(long.len() - 1);
+        let p1 = text(1);
+        let mut long = p1.as_bytes()[..p1.find(PART_END).unwrap()].to_vec();
         long.extend(std::iter::repeat_n(b'7', MAX_RECORD_BYTES as usize + 10));
         damaged(
             1,
