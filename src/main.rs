@@ -34,5 +34,7 @@ fn main() -> ExitCode {
         }
     };
     let json = cli.json_output();
+    // From here on an interrupt removes the command's temporary files first.
+    cli::interrupt::install();
     finish(run(cli), json)
 }

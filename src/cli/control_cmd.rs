@@ -249,6 +249,9 @@ fn flagged(e: InputError) -> CliError {
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     let (problem, spec) = spec(args)?;
+    if let Some(dir) = &args.report {
+        report_files::check_report_dir(dir)?;
+    }
     let r = solve(&problem, &spec)?;
     let file = RuleFile::of(&spec, &r);
     if let Some(path) = &args.out {

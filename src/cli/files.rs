@@ -14,6 +14,7 @@
 //! Writing to stdout is checked by the binary (`main.rs`): a failed write is an error too.
 
 use super::error::CliError;
+use super::interrupt::{self, Temp};
 use advisor::limits;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -80,10 +81,12 @@ pub fn check_output(flag: &str, path: &Path, inputs: &[(&str, &Path)]) -> Result
 
 /// An output file written under a temporary name in its folder and renamed over `path` by
 /// [`AtomicFile::commit`]. Dropped without a commit (an error, a panic), it removes the temporary
-/// file and leaves `path` as it was.
+/// file and leaves `path` as it was; on SIGINT, SIGTERM or SIGHUP [`interrupt`] removes it.
 pub struct AtomicFile {
     path: PathBuf,
     temp: PathBuf,
+    /// The temporary's entry in the interrupt cleanup.
+    id: u64,
     out: Option<BufWriter<File>>,
 }
 
@@ -92,19 +95,13 @@ impl AtomicFile {
     pub fn create(flag: &str, path: &Path) -> Result<Self, CliError> {
         check_output(flag, path, &[])?;
         let io = |e: std::io::Error| CliError::io(path, e);
-        let name = path.file_name().ok_or_else(|| {
-            CliError::Usage(format!("{flag} {}: not a file name", path.display()))
-        })?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
         let mut n = 0u32;
         loop {
-            let mut temp_name = std::ffi::OsString::from(".");
-            temp_name.push(name);
-            temp_name.push(format!(".{}-{n}.tmp", std::process::id()));
-            let temp = dir.join(temp_name);
+            let temp = interrupt::sibling(path, n).ok_or_else(|| {
+                CliError::Usage(format!("{flag} {}: not a file name", path.display()))
+            })?;
+            // Registered before it exists: an interrupt from here on removes it.
+            let id = interrupt::register(Temp::File(temp.clone()));
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
@@ -114,11 +111,19 @@ impl AtomicFile {
                     return Ok(Self {
                         path: path.to_path_buf(),
                         temp,
+                        id,
                         out: Some(BufWriter::new(file)),
                     })
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 100 => n += 1,
-                Err(e) => return Err(io(e)),
+                Err(e) => {
+                    // Not ours: someone else's file of that name is not removed.
+                    interrupt::forget(id);
+                    if e.kind() == std::io::ErrorKind::AlreadyExists && n < 100 {
+                        n += 1;
+                    } else {
+                        return Err(io(e));
+                    }
+                }
             }
         }
     }
@@ -133,8 +138,11 @@ impl AtomicFile {
         let file = out.into_inner().map_err(|e| io(e.into_error()))?;
         file.sync_all().map_err(io)?;
         drop(file);
-        std::fs::rename(&self.temp, &self.path).map_err(io)?;
-        Ok(())
+        let renamed = interrupt::commit(self.id, || std::fs::rename(&self.temp, &self.path));
+        if renamed.is_err() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+        renamed.map_err(io)
     }
 }
 
@@ -157,6 +165,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.out.take().is_some() {
             let _ = std::fs::remove_file(&self.temp);
+            interrupt::forget(self.id);
         }
     }
 }
@@ -171,6 +180,155 @@ pub fn write_stdout(text: &str) -> Result<(), CliError> {
         }
         _ => Ok(()),
     }
+}
+
+/// Check that the folder `dir` (given by `flag`) may be replaced whole by [`write_dir`]: it does
+/// not exist, or is a folder holding only files `owned` says the command writes (and none of
+/// them an input of the run). To be called before any work, and again by [`write_dir`].
+pub fn check_dir(flag: &str, dir: &Path, owned: &dyn Fn(&str) -> bool) -> Result<(), CliError> {
+    let refuse = |what: String| {
+        CliError::Usage(format!(
+            "{flag} {}: {what}; the folder is replaced whole (its old contents removed), so move \
+             that away or give another folder",
+            dir.display()
+        ))
+    };
+    if dir.file_name().is_none() {
+        return Err(CliError::Usage(format!(
+            "{flag} {}: give the folder by its name",
+            dir.display()
+        )));
+    }
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(_) if dir.exists() && !dir.is_dir() => return Err(refuse("not a folder".into())),
+        Err(e) => return Err(CliError::io(dir, e)),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| CliError::io(dir, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let is_file = entry.file_type().map(|t| t.is_file()).unwrap_or(false);
+        if !is_file || !owned(&name) {
+            return Err(refuse(format!(
+                "it holds {name}, which this command does not write"
+            )));
+        }
+        check_output(flag, &entry.path(), &[])?;
+    }
+    Ok(())
+}
+
+/// Write `files` (name, bytes) as the folder `dir` (given by `flag`), whole: into a temporary
+/// folder beside it, synced, then swapped with the old folder in one rename (Linux
+/// `renameat2(RENAME_EXCHANGE)`; elsewhere, or on a filesystem without it, two renames under the
+/// interrupt lock) and the old contents removed. A failure or an interrupt leaves the old folder
+/// as it was, never a mix of two.
+pub fn write_dir(
+    flag: &str,
+    dir: &Path,
+    owned: &dyn Fn(&str) -> bool,
+    files: &[(String, Vec<u8>)],
+) -> Result<(), CliError> {
+    check_dir(flag, dir, owned)?;
+    // A link to a folder: the folder it points to is replaced, the link kept.
+    let dir = match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.file_type().is_symlink() => {
+            std::fs::canonicalize(dir).map_err(|e| CliError::io(dir, e))?
+        }
+        _ => dir.to_path_buf(),
+    };
+    let io = |e: std::io::Error| CliError::io(&dir, e);
+    let (temp, id) = temp_dir(&dir)?;
+    let written = (|| {
+        for (name, bytes) in files {
+            let mut f = File::create(temp.join(name))?;
+            f.write_all(bytes)?;
+            f.sync_all()?;
+        }
+        File::open(&temp)?.sync_all()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&temp);
+        interrupt::forget(id);
+        return Err(io(e));
+    }
+    let swapped = interrupt::commit(id, || -> std::io::Result<()> {
+        if !dir.exists() {
+            return std::fs::rename(&temp, &dir);
+        }
+        match exchange(&temp, &dir) {
+            // `temp` now holds the old folder.
+            Ok(()) => std::fs::remove_dir_all(&temp),
+            Err(_) => {
+                // Two renames: the old folder aside, the new one in; back if the second fails.
+                let old = interrupt::sibling(&dir, u32::MAX)
+                    .unwrap_or_else(|| temp.with_extension("old"));
+                std::fs::rename(&dir, &old)?;
+                if let Err(e) = std::fs::rename(&temp, &dir) {
+                    let _ = std::fs::rename(&old, &dir);
+                    return Err(e);
+                }
+                std::fs::remove_dir_all(&old)
+            }
+        }
+    });
+    if swapped.is_err() && temp.exists() {
+        let _ = std::fs::remove_dir_all(&temp);
+    }
+    swapped.map_err(io)
+}
+
+/// A new empty folder beside `dir` (registered for the interrupt cleanup) and its id.
+fn temp_dir(dir: &Path) -> Result<(PathBuf, u64), CliError> {
+    for n in 0..100 {
+        let Some(temp) = interrupt::sibling(dir, n) else {
+            break;
+        };
+        let id = interrupt::register(Temp::Dir(temp.clone()));
+        match std::fs::create_dir(&temp) {
+            Ok(()) => return Ok((temp, id)),
+            Err(e) => {
+                interrupt::forget(id);
+                if e.kind() != std::io::ErrorKind::AlreadyExists {
+                    return Err(CliError::io(dir, e));
+                }
+            }
+        }
+    }
+    Err(CliError::io(
+        dir,
+        "no free name for a temporary folder beside it",
+    ))
+}
+
+/// Swap the paths `a` and `b` in one step (both exist).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let c =
+        |p: &Path| std::ffi::CString::new(p.as_os_str().as_bytes()).map_err(std::io::Error::other);
+    let (ca, cb) = (c(a)?, c(b)?);
+    // SAFETY: two NUL-terminated paths valid for the call; no memory is handed over.
+    let r = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
+    Err(std::io::ErrorKind::Unsupported.into())
 }
 
 /// Write `bytes` to `path` (given by `flag`) atomically.

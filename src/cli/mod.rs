@@ -14,6 +14,7 @@ mod error;
 mod files;
 pub mod fit_cmd;
 pub mod fmu_cmd;
+pub mod interrupt;
 mod merge_cmd;
 mod optimize_cmd;
 mod optimize_table;

@@ -238,6 +238,9 @@ fn check_move_flags(args: &OptimizeArgs) -> Result<(), CliError> {
 pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Settings, CliError> {
     check_move_flags(args)?;
     report_files::control_format(args)?;
+    if let Some(dir) = &args.report {
+        report_files::check_report_dir(dir)?;
+    }
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     let mut s = Settings::new(pmax);
     (s.space, s.starts) = design_space(args, problem)?;

@@ -30,6 +30,9 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
             "--shard runs one shard of optimize's Monte Carlo samples; a report needs them all: run `advisor optimize --samples N --shard I/K` per shard and `advisor merge` for the statistics".into(),
         ));
     }
+    let dir = PathBuf::from(DEFAULT_DIR);
+    // The folder is replaced whole: refused before the search if it holds other files.
+    report_files::check_report_dir(o.report.as_deref().unwrap_or(&dir))?;
     let mut st = optimize_cmd::study(o)?;
     if args.no_optimize {
         // The given design: every variable fixed at its value, checked over the envelope.
@@ -39,7 +42,6 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
         };
     }
     let (r, wall) = optimize_cmd::run_study(o, &st)?;
-    let dir = PathBuf::from(DEFAULT_DIR);
     report_files::write_outputs(
         o,
         Some(&dir),

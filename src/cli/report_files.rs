@@ -45,20 +45,36 @@ fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
     super::files::write_file(flag, path, text)
 }
 
-/// Write `report` into `dir` (`--report DIR`): index.html, report.md and its SVG figures.
+/// Whether a file of a report folder is one a report writes (`index.html`, `report.md`, the
+/// `.svg` figures): the folder is replaced whole, so it may hold nothing else.
+pub fn is_report_file(name: &str) -> bool {
+    name == "index.html" || name == "report.md" || name.ends_with(".svg")
+}
+
+/// Check `--report DIR` before any work: [`super::files::check_dir`].
+pub fn check_report_dir(dir: &Path) -> Result<(), CliError> {
+    super::files::check_dir("--report", dir, &is_report_file)
+}
+
+/// Write `report` as the folder `dir` (`--report DIR`): index.html, report.md and its SVG
+/// figures, written beside the old folder and swapped in whole ([`super::files::write_dir`]).
 pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-    write("--report", &dir.join("index.html"), &html::to_html(report))?;
     let md = markdown::to_markdown(report);
-    write("--report", &dir.join("report.md"), &md.text)?;
-    for (name, svg) in &md.files {
-        write("--report", &dir.join(name), svg)?;
-    }
+    let figures = md.files.len();
+    let mut files = vec![
+        ("index.html".to_string(), html::to_html(report).into_bytes()),
+        ("report.md".to_string(), md.text.into_bytes()),
+    ];
+    files.extend(
+        md.files
+            .into_iter()
+            .map(|(name, svg)| (name, svg.into_bytes())),
+    );
+    super::files::write_dir("--report", dir, &is_report_file, &files)?;
     eprintln!(
-        "report written to {} and {} ({} figures)",
+        "report written to {} and {} ({figures} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
-        md.files.len()
     );
     Ok(())
 }
