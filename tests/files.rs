@@ -1,8 +1,9 @@
-//! Files and streams through the real binary (issue 15, deliverables 3 and 4): outputs are
-//! written whole or not at all, an output equal to an input is refused, input files are read
-//! with a size limit, a failed write to stdout is an error, the default JSON of every command is
-//! the same bytes run to run (wall times only with `--timing`), and errors under `--format json`
-//! are a JSON object on stdout too.
+//! Files and streams through the real binary: outputs are written whole or not at all (also on
+//! SIGINT, SIGTERM and SIGHUP, which remove the temporary files; a report folder is swapped in
+//! whole), an output equal to an input is refused, input files are read with a size limit, a
+//! trace step too fine for the run is refused, a failed write to stdout is an error, the default
+//! JSON of every command is the same bytes run to run (wall times only with `--timing`), and
+//! errors under `--format json` are a JSON object on stdout too.
 
 use crate::common;
 use common::*;
@@ -309,6 +310,207 @@ fn an_interrupted_sweep_leaves_the_previous_file() {
     for n in f.files().iter().filter(|n| n.ends_with(".tmp")) {
         assert!(n.starts_with(".big.csv."), "{n}");
     }
+}
+
+/// Wait (at most 60 s) until a file whose name starts with `prefix` is in `dir`.
+fn wait_for(dir: &Path, prefix: &str) -> bool {
+    let start = std::time::Instant::now();
+    while start.elapsed().as_secs() < 60 {
+        let found = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .any(|e| e.file_name().to_string_lossy().starts_with(prefix));
+        if found {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    false
+}
+
+/// Send signal `name` (INT, TERM, HUP) to `child`.
+fn signal(child: &std::process::Child, name: &str) {
+    let ok = Command::new("kill")
+        .arg(format!("-{name}"))
+        .arg(child.id().to_string())
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill -{name}");
+}
+
+/// The names in `dir` that start with `.` (the temporary files and folders of outputs).
+fn hidden(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+/// SIGINT, SIGTERM or SIGHUP while `sweep --out big.csv` writes: the hidden temporary file is
+/// removed, the previous big.csv is whole, and the process ends by that signal (the shell's
+/// 130, 143, 129). SIGKILL, which no program can catch, is the test above.
+#[test]
+fn a_signal_during_a_sweep_removes_its_temporary_file_and_ends_the_run_by_that_signal() {
+    use std::os::unix::process::ExitStatusExt;
+    let f = Fixture::new();
+    let out = f.path("big.csv");
+    for (name, number) in [("INT", 2), ("TERM", 15), ("HUP", 1)] {
+        std::fs::write(&out, "the previous content\n").unwrap();
+        let mut child = Command::new(assert_cmd::cargo::cargo_bin("advisor"))
+            .args([
+                "sweep",
+                "--mass",
+                "17kg..57kg:200",
+                "--opening",
+                "0.12mm..0.52mm:50",
+                "--out",
+            ])
+            .arg(&out)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        assert!(
+            wait_for(f.dir.path(), ".big.csv."),
+            "no temporary file appeared"
+        );
+        signal(&child, name);
+        let status = child.wait().unwrap();
+        assert_eq!(status.signal(), Some(number), "SIG{name}: {status:?}");
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            "the previous content\n"
+        );
+        assert_eq!(
+            hidden(f.dir.path()),
+            Vec::<String>::new(),
+            "SIG{name} left them"
+        );
+    }
+}
+
+/// The files of a folder: name → bytes.
+fn folder(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect()
+}
+
+/// `report --out rep` over an older report, ended by SIGTERM at several points of its run:
+/// `rep` is always wholly the old report or wholly the new one (it is written beside the old one
+/// and swapped in whole), and nothing is left beside it. A folder holding a file a report does
+/// not write is refused before the search (exit 2), and left as it was.
+#[test]
+fn an_interrupted_report_leaves_one_whole_report_and_nothing_beside_it() {
+    let f = Fixture::new();
+    let root = f.dir.path();
+    let report = |mass: &str, dir: &str| {
+        let mut cmd = Command::new(assert_cmd::cargo::cargo_bin("advisor"));
+        cmd.args(["report", "--pmax", "20.63MPa", "--mass", mass, "--out", dir])
+            .current_dir(root)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        cmd
+    };
+    assert!(report("47kg", "old").status().unwrap().success());
+    let start = std::time::Instant::now();
+    assert!(report("40kg", "new").status().unwrap().success());
+    let full = start.elapsed();
+    let (old, new) = (folder(&root.join("old")), folder(&root.join("new")));
+    assert_ne!(old, new);
+    assert!(old.contains_key("index.html") && old.keys().any(|k| k.ends_with(".svg")));
+    let mut interrupted = 0;
+    for tenth in [3, 6, 9, 12] {
+        std::fs::remove_dir_all(root.join("rep")).ok();
+        std::fs::create_dir(root.join("rep")).unwrap();
+        for (name, bytes) in &old {
+            std::fs::write(root.join("rep").join(name), bytes).unwrap();
+        }
+        let mut child = report("40kg", "rep").spawn().unwrap();
+        std::thread::sleep(full * tenth / 10);
+        signal(&child, "TERM");
+        let status = child.wait().unwrap();
+        interrupted += usize::from(!status.success());
+        let now = folder(&root.join("rep"));
+        assert!(
+            now == old || now == new,
+            "after {tenth}/10 of a run: a mix of two reports"
+        );
+        assert_eq!(
+            hidden(root),
+            Vec::<String>::new(),
+            "after {tenth}/10 of a run"
+        );
+    }
+    assert!(interrupted > 0, "no run was interrupted");
+    // A foreign file: refused at once, nothing changed.
+    std::fs::write(root.join("rep/notes.txt"), "mine").unwrap();
+    let before = folder(&root.join("rep"));
+    let o = run(&[
+        "report",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "40kg",
+        "--out",
+        root.join("rep").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds notes.txt, which this command does not write"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(folder(&root.join("rep")), before);
+}
+
+/// The trace step of the issue: `--trace-step 1e-9` (with `--trace` or `--plot`) is refused
+/// (exit 2) naming the smallest step this run allows, before any file is written; a fine step
+/// that is allowed streams every sample to the file.
+#[test]
+fn a_trace_step_too_fine_is_refused_naming_the_smallest_one_and_a_fine_one_is_streamed() {
+    let f = Fixture::new();
+    for output in ["--trace", "--plot"] {
+        let target = f.path("fine.out");
+        let o = run(&[
+            "simulate",
+            "--trace-step",
+            "1e-9",
+            output,
+            target.to_str().unwrap(),
+        ]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(
+            e.contains("--trace-step 0.001 us: 610000002 samples over this run of 610 ms, more than the 10000000 a trace may hold; the smallest step for this run is --trace-step 0.0611 us"),
+            "{e}"
+        );
+        assert!(!target.exists());
+        assert_eq!(hidden(f.dir.path()), Vec::<String>::new());
+    }
+    // 10 µs over the 0.61 s run: 61 001 samples (the end, 0.61 s, is on the grid), one a line.
+    let o = run(&[
+        "simulate",
+        "--trace-step",
+        "10us",
+        "--trace",
+        f.s("fine.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(f.path("fine.csv")).unwrap();
+    assert_eq!(text.lines().count(), 1 + 61_001);
+    assert!(
+        text.lines().nth(2).unwrap().starts_with("0.00001,"),
+        "{text:.200}"
+    );
+    assert!(text.lines().last().unwrap().starts_with("0.61,"));
 }
 
 /// Run `advisor ARGS > /dev/full`.

@@ -14,14 +14,28 @@
 //! Scheduled Execution are not offered (their instantiate functions return NULL); the other
 //! functions of the standard are exported and answer `fmi3Error` where they do not apply.
 //! FMU states (get/set, not serialised) are supported: the stepper is a plain value.
+//!
+//! **Misuse that costs nothing to detect is an error, not a crash.** The instance handed to the
+//! importer is not a pointer to memory but a number from a registry of live instances, never
+//! reused: a second `fmi3FreeInstance` is ignored, and any call on a freed (or never issued)
+//! handle returns `fmi3Error` instead of touching freed memory. FMU states are numbered the same
+//! way within their instance (a state freed twice, or used after it was freed, is an error), and
+//! are freed with it. A call on an instance that is already inside a call (from another thread,
+//! or from the importer's logger) returns `fmi3Error` instead of aliasing it. Null pointers the
+//! standard allows (a null instance to free, no logger, no categories, empty value arrays) are
+//! accepted; a null resource path is refused at instantiation (the FMU needs its resources), and
+//! the resources' problem file is read within the library's bounds (`advisor::limits`).
 
 #![allow(clippy::missing_safety_doc)] // the FMI standard is the contract of every function
 
 use advisor::cosim::{Input, Stepper};
 use advisor::fmu::{load_resources, output_value, Variable};
 use advisor::problem::Problem;
+use std::collections::BTreeMap;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 pub type Fmi3Status = i32;
 pub const OK: Fmi3Status = 0;
@@ -63,6 +77,28 @@ pub struct Instance {
     /// The problem of the resources, for `fmi3Reset`.
     initial: Problem,
     now: Snapshot,
+    /// FMU states handed out (`fmi3GetFMUState`), by number.
+    states: BTreeMap<usize, Snapshot>,
+}
+
+// SAFETY: the raw pointer is the importer's environment, only handed back to its own logger;
+// FMI lets an importer call an instance from any thread, one call at a time, which the
+// registry's per-instance lock enforces.
+unsafe impl Send for Instance {}
+
+/// Live instances by handle. Handles are numbers from [`NEXT_HANDLE`], never reused, so a freed
+/// handle is never mistaken for a newer instance.
+static INSTANCES: Mutex<BTreeMap<usize, Arc<Mutex<Instance>>>> = Mutex::new(BTreeMap::new());
+/// The next instance handle, and the next FMU state number (both from 1: 0 is NULL).
+static NEXT_HANDLE: AtomicUsize = AtomicUsize::new(1);
+
+fn instances() -> MutexGuard<'static, BTreeMap<usize, Arc<Mutex<Instance>>>> {
+    INSTANCES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A fresh handle (or FMU state number).
+fn next_handle() -> usize {
+    NEXT_HANDLE.fetch_add(1, Ordering::Relaxed)
 }
 
 impl Instance {
@@ -194,14 +230,20 @@ impl Instance {
     }
 }
 
-/// Run `f` on the instance, turning a panic (a bug: the kernel does not panic on input) into
-/// `fmi3Fatal` instead of unwinding into the importer.
+/// Run `f` on the live instance `instance`, turning a panic (a bug: the kernel does not panic on
+/// input) into `fmi3Fatal` instead of unwinding into the importer. A null, freed or unknown
+/// handle, or an instance already inside a call, is `fmi3Error` (logged when the instance is
+/// known).
 unsafe fn with(instance: *mut c_void, f: impl FnOnce(&mut Instance) -> Fmi3Status) -> Fmi3Status {
-    if instance.is_null() {
+    let Some(inst) = instances().get(&(instance as usize)).cloned() else {
         return ERROR;
-    }
-    // SAFETY: the importer passes back the pointer fmi3InstantiateCoSimulation returned.
-    let inst = unsafe { &mut *(instance as *mut Instance) };
+    };
+    let mut guard = match inst.try_lock() {
+        Ok(g) => g,
+        Err(std::sync::TryLockError::Poisoned(e)) => e.into_inner(),
+        Err(std::sync::TryLockError::WouldBlock) => return ERROR,
+    };
+    let inst = &mut *guard;
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(s) => s,
         Err(_) => {
@@ -293,17 +335,24 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             stepper: None,
             retune: false,
         },
+        states: BTreeMap::new(),
     };
     let token = unsafe { text(instantiation_token) };
-    let path = std::path::Path::new(&unsafe { text(resource_path) }).join("problem.toml");
-    let loaded = std::fs::read_to_string(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))
-        .and_then(|src| load_resources(&src, &token));
+    let loaded = if resource_path.is_null() {
+        Err("no resource path: this FMU needs its resources (resources/problem.toml)".to_string())
+    } else {
+        let path = std::path::Path::new(&unsafe { text(resource_path) }).join("problem.toml");
+        advisor::limits::read_input("resource", &path)
+            .map_err(|e| e.to_string())
+            .and_then(|src| load_resources(&src, &token))
+    };
     match loaded {
         Ok(p) => {
             inst.initial = p.clone();
             inst.now.problem = p;
-            Box::into_raw(Box::new(inst)) as *mut c_void
+            let handle = next_handle();
+            instances().insert(handle, Arc::new(Mutex::new(inst)));
+            handle as *mut c_void
         }
         Err(e) => {
             inst.log(ERROR, &format!("cannot instantiate: {e}"));
@@ -342,12 +391,12 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     std::ptr::null_mut()
 }
 
+/// Frees a live instance (and its FMU states); a null, freed or unknown handle is ignored. An
+/// instance inside a call on another thread is freed when that call returns.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: *mut c_void) {
-    if !instance.is_null() {
-        // SAFETY: the pointer fmi3InstantiateCoSimulation returned, freed once.
-        drop(unsafe { Box::from_raw(instance as *mut Instance) });
-    }
+    let removed = instances().remove(&(instance as usize));
+    drop(removed);
 }
 
 #[no_mangle]
@@ -633,6 +682,8 @@ no_variables_of_type! {
     fmi3SetClock(values: *const bool);
 }
 
+/// FMU states are numbers within their instance (as instances are): `*state` null asks for a
+/// new one, a number of this instance's states is overwritten (FMI 3.0 allows reuse).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(
     instance: *mut c_void,
@@ -644,11 +695,15 @@ pub unsafe extern "C" fn fmi3GetFMUState(
                 return i.fail("fmi3GetFMUState: null state pointer");
             }
             let snap = i.now.clone();
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(snap)) as *mut c_void;
+            let id = *state as usize;
+            if id == 0 {
+                let id = next_handle();
+                i.states.insert(id, snap);
+                *state = id as *mut c_void;
+            } else if let Some(slot) = i.states.get_mut(&id) {
+                *slot = snap;
             } else {
-                // Overwrite a state obtained earlier (FMI 3.0: reuse is allowed).
-                *(*state as *mut Snapshot) = snap;
+                return i.fail("fmi3GetFMUState: not an FMU state of this instance (freed, or another instance's)");
             }
             OK
         })
@@ -662,8 +717,13 @@ pub unsafe extern "C" fn fmi3SetFMUState(instance: *mut c_void, state: *mut c_vo
             if state.is_null() {
                 return i.fail("fmi3SetFMUState: null state");
             }
-            i.now = (*(state as *mut Snapshot)).clone();
-            OK
+            match i.states.get(&(state as usize)) {
+                Some(snap) => {
+                    i.now = snap.clone();
+                    OK
+                }
+                None => i.fail("fmi3SetFMUState: not an FMU state of this instance (freed, or another instance's)"),
+            }
         })
     }
 }
@@ -674,11 +734,15 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
     state: *mut *mut c_void,
 ) -> Fmi3Status {
     unsafe {
-        with(instance, |_| {
-            if !state.is_null() && !(*state).is_null() {
-                drop(Box::from_raw(*state as *mut Snapshot));
-                *state = std::ptr::null_mut();
+        with(instance, |i| {
+            // A null pointer, or a null state: nothing to free (FMI 3.0).
+            if state.is_null() || (*state).is_null() {
+                return OK;
             }
+            if i.states.remove(&(*state as usize)).is_none() {
+                return i.fail("fmi3FreeFMUState: not an FMU state of this instance (freed already, or another instance's)");
+            }
+            *state = std::ptr::null_mut();
             OK
         })
     }
@@ -868,6 +932,130 @@ mod tests {
         assert_eq!(get(&f, VR_OUTPUTS + 1), x20);
         assert_eq!(unsafe { fmi3FreeFMUState(f.0, &mut state) }, OK);
         assert!(state.is_null());
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    /// One DoStep of 1 ms at `t`.
+    fn step(f: &Fmu, t: f64) -> Fmi3Status {
+        let (mut a, mut b, mut c, mut last) = (false, false, false, 0.0);
+        unsafe { fmi3DoStep(f.0, t, 1e-3, true, &mut a, &mut b, &mut c, &mut last) }
+    }
+
+    #[test]
+    fn freeing_twice_and_calls_after_free_are_errors_not_crashes() {
+        let p = Problem::default();
+        let dir = scratch("free");
+        let f = instantiate(&p, &dir, &instantiation_token(&p.to_toml()));
+        unsafe {
+            assert_eq!(
+                fmi3EnterInitializationMode(f.0, false, 0.0, 0.0, false, 0.0),
+                OK
+            );
+            assert_eq!(fmi3ExitInitializationMode(f.0), OK);
+        }
+        assert_eq!(step(&f, 0.0), OK);
+        // The sequence: terminate, free, free (and Drop frees a third time).
+        unsafe {
+            assert_eq!(fmi3Terminate(f.0), OK);
+            fmi3FreeInstance(f.0);
+            fmi3FreeInstance(f.0);
+        }
+        // Every kind of call on the freed handle answers fmi3Error.
+        let mut v = 0.0;
+        let vr = VR_OUTPUTS + 1;
+        unsafe {
+            assert_eq!(fmi3GetFloat64(f.0, &vr, 1, &mut v, 1), ERROR);
+            assert_eq!(fmi3SetFloat64(f.0, &vr, 1, &v, 1), ERROR);
+            assert_eq!(fmi3Terminate(f.0), ERROR);
+            assert_eq!(fmi3Reset(f.0), ERROR);
+            assert_eq!(fmi3SetDebugLogging(f.0, true, 0, std::ptr::null()), ERROR);
+            assert_eq!(
+                fmi3GetInt32(f.0, std::ptr::null(), 0, std::ptr::null_mut(), 0),
+                ERROR
+            );
+            assert_eq!(fmi3EnterEventMode(f.0), ERROR);
+        }
+        assert_eq!(step(&f, 1e-3), ERROR);
+        // A handle that was never issued, and null.
+        let stray = Fmu(0xdead_beef as *mut c_void);
+        assert_eq!(step(&stray, 0.0), ERROR);
+        unsafe {
+            assert_eq!(fmi3Terminate(std::ptr::null_mut()), ERROR);
+            fmi3FreeInstance(std::ptr::null_mut());
+        }
+        // A new instance gets a new handle: the freed one stays dead.
+        let g = instantiate(&p, &dir, &instantiation_token(&p.to_toml()));
+        assert!(!g.0.is_null() && g.0 != f.0);
+        assert_eq!(unsafe { fmi3Terminate(f.0) }, ERROR);
+        assert_eq!(unsafe { fmi3Terminate(g.0) }, OK);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn fmu_states_freed_twice_or_used_after_free_are_errors() {
+        let p = Problem::default();
+        let dir = scratch("states");
+        let token = instantiation_token(&p.to_toml());
+        let f = instantiate(&p, &dir, &token);
+        let g = instantiate(&p, &dir, &token);
+        let mut state: *mut c_void = std::ptr::null_mut();
+        unsafe {
+            assert_eq!(fmi3GetFMUState(f.0, &mut state), OK);
+            assert!(!state.is_null());
+            // Another instance's state is not this one's.
+            assert_eq!(fmi3SetFMUState(g.0, state), ERROR);
+            let mut copy = state;
+            assert_eq!(fmi3FreeFMUState(g.0, &mut copy), ERROR);
+            // Reuse overwrites; free once; then it is gone.
+            assert_eq!(fmi3GetFMUState(f.0, &mut state), OK);
+            let kept = state;
+            assert_eq!(fmi3FreeFMUState(f.0, &mut state), OK);
+            assert!(state.is_null());
+            let mut again = kept;
+            assert_eq!(fmi3FreeFMUState(f.0, &mut again), ERROR);
+            assert_eq!(fmi3SetFMUState(f.0, kept), ERROR);
+            let mut stale = kept;
+            assert_eq!(fmi3GetFMUState(f.0, &mut stale), ERROR);
+            // Null where the standard allows it: nothing to free.
+            assert_eq!(fmi3FreeFMUState(f.0, std::ptr::null_mut()), OK);
+            assert_eq!(fmi3FreeFMUState(f.0, &mut state), OK);
+            // A state not freed goes with its instance.
+            assert_eq!(fmi3GetFMUState(f.0, &mut state), OK);
+            fmi3FreeInstance(f.0);
+            assert_eq!(fmi3SetFMUState(f.0, state), ERROR);
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn a_null_resource_path_is_refused_and_the_resources_are_read_within_bounds() {
+        let p = Problem::default();
+        let token = CString::new(instantiation_token(&p.to_toml())).unwrap();
+        let name = CString::new("test").unwrap();
+        let at = |path: *const c_char| unsafe {
+            fmi3InstantiateCoSimulation(
+                name.as_ptr(),
+                token.as_ptr(),
+                path,
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                None,
+                std::ptr::null(),
+            )
+        };
+        assert!(at(std::ptr::null()).is_null());
+        // A resources folder whose problem.toml never ends (a link to /dev/zero): refused at
+        // the input limit, not read forever.
+        let dir = scratch("zero");
+        let _ = std::fs::remove_file(dir.join("problem.toml"));
+        std::os::unix::fs::symlink("/dev/zero", dir.join("problem.toml")).unwrap();
+        let path = CString::new(format!("{}/", dir.display())).unwrap();
+        assert!(at(path.as_ptr()).is_null());
         let _ = std::fs::remove_dir_all(dir);
     }
 }
