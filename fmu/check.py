@@ -12,6 +12,7 @@ parameters (vapour cavitation, entrained air, end stops).
 Run by fmu/check.sh, which builds both and installs FMPy into a virtual environment.
 """
 
+import ctypes
 import json
 import subprocess
 import sys
@@ -20,7 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from fmpy import read_model_description, simulate_fmu
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 STEP_S = 2e-5
@@ -76,6 +77,44 @@ def steady_speed(t, x, t_off, window=0.02):
     return (np.interp(t_off, t, x) - np.interp(t_off - window, t, x)) / window
 
 
+def misuse(fmu, md):
+    """The packed FMU's library driven through ctypes as a careless host would: terminate, free,
+    free again, then step the freed instance. The host must survive, and the calls on the freed
+    instance answer fmi3Error (3). (Through FMPy's FMU3Slave the second freeInstance cannot be
+    tried: FMPy unloads the library in freeInstance, so its second call jumps into unmapped
+    code whatever the FMU does.)"""
+    unzipped = Path(extract(fmu))
+    lib = ctypes.CDLL(str(next((unzipped / "binaries").glob("*/*.so"))))
+    lib.fmi3InstantiateCoSimulation.restype = ctypes.c_void_p
+    lib.fmi3InstantiateCoSimulation.argtypes = [
+        ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_bool, ctypes.c_bool,
+        ctypes.c_bool, ctypes.c_bool, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
+        ctypes.c_void_p, ctypes.c_void_p]
+    for f in ["fmi3Terminate", "fmi3ExitInitializationMode", "fmi3FreeInstance"]:
+        getattr(lib, f).argtypes = [ctypes.c_void_p]
+    lib.fmi3EnterInitializationMode.argtypes = [
+        ctypes.c_void_p, ctypes.c_bool, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+        ctypes.c_double]
+    flag, last = ctypes.c_bool(), ctypes.c_double()
+    lib.fmi3DoStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + [
+        ctypes.c_void_p] * 4
+    step = lambda inst, t: lib.fmi3DoStep(inst, t, 1e-3, True, ctypes.byref(flag),
+                                          ctypes.byref(flag), ctypes.byref(flag), ctypes.byref(last))
+    resources = str(unzipped / "resources") + "/"
+    inst = lib.fmi3InstantiateCoSimulation(b"misuse", md.instantiationToken.encode(),
+                                           resources.encode(), False, False, False, False,
+                                           None, 0, None, None, None)
+    statuses = [lib.fmi3EnterInitializationMode(inst, False, 0.0, 0.0, False, 0.0),
+                lib.fmi3ExitInitializationMode(inst), step(inst, 0.0), lib.fmi3Terminate(inst)]
+    lib.fmi3FreeInstance(inst)
+    lib.fmi3FreeInstance(inst)
+    after = [step(inst, 1e-3), lib.fmi3Terminate(inst)]
+    ok = inst is not None and statuses == [0, 0, 0, 0] and after == [3, 3]
+    print(f"misuse through ctypes: terminate, free, free, then step and terminate the freed "
+          f"instance: {after} (fmi3Error is 3), host alive: {'ok' if ok else 'FAILED'}")
+    return ok
+
+
 def main():
     advisor, fmu = sys.argv[1], sys.argv[2]
     problems = validate_fmu(fmu)
@@ -120,12 +159,13 @@ def main():
             print(f"{name:40} {peak_fmu / 1e6:9.4f} MPa {peak_cli / 1e6:8.4f} MPa {100 * d_peak:8.4f} % "
                   f"{1e3 * d_x:7.4f} mm {100 * d_v:9.1e} % {braking_fmu:7.4f}/{ref['metrics']['braking_time_s']:.4f} s "
                   f"{wall:5.1f}s {'ok' if ok else 'FAILED'}")
+    misuse_ok = misuse(fmu, md)
     limits = f"peak {100 * LIMITS['peak']} %, final position {1e3 * LIMITS['final_position_m']} mm, steady speed {100 * LIMITS['speed']} %"
     if failed:
         print(f"FMU vs CLI: {failed} of {len(DESIGNS)} designs outside the limits ({limits})")
         return 1
     print(f"FMU vs CLI: all {len(DESIGNS)} designs within the limits ({limits})")
-    return 0
+    return 0 if misuse_ok else 1
 
 
 if __name__ == "__main__":
