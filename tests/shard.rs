@@ -717,7 +717,7 @@ fn merge_fuzz(edits: usize) -> (usize, usize) {
         parts_and_whole(dir.path(), "csv"),
         parts_and_whole(dir.path(), "json"),
     ];
-    let mut rng = Rng(0x5eed_0f_3e26);
+    let mut rng = Rng(0x005e_ed0f_3e26);
     let (mut same, mut refused) = (0, 0);
     for n in 0..edits {
         let (parts, whole) = rng.pick(&sets);
