@@ -6,8 +6,10 @@
 #   sbatch --dependency=afterany:$jid deploy/slurm/merge.sbatch all.csv
 #
 # Argument: the merged file. Environment: ADVISOR, PARTS as for sweep.sbatch.
-# Exit 1 (shards missing or cut short: the log names them, run them again with SHARDS=N),
-# 2 (parts of different sweeps, a shard twice).
+# Exit 1 (shards missing: the log names them, run them again with SHARDS=N), 2 (a damaged part:
+# a record or header that does not match its checksum, a part cut short, rows out of order; the
+# log names the part and the first bad row, run that shard again; parts of different sweeps or
+# advisor versions, a shard twice).
 #SBATCH --job-name=advisor-merge
 #SBATCH --cpus-per-task=1
 #SBATCH --output=advisor-merge-%j.log

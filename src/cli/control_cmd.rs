@@ -249,11 +249,17 @@ fn flagged(e: InputError) -> CliError {
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     let (problem, spec) = spec(args)?;
+    let outputs: Vec<&std::path::Path> = [&args.out, &args.out_st]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
     if let Some(dir) = &args.report {
-        report_files::check_report_dir(dir)?;
+        report_files::check_report_dir(dir, &outputs)?;
     }
     let r = solve(&problem, &spec)?;
     let file = RuleFile::of(&spec, &r);
+    let mut others: Vec<(&str, &std::path::Path, Vec<u8>)> = Vec::new();
     if let Some(path) = &args.out {
         let text = if path
             .extension()
@@ -263,20 +269,28 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
         } else {
             format!("{:#}\n", result_json(&spec, &r, &file))
         };
-        files::write_file("--out", path, text)?;
+        others.push(("--out", path, text.into_bytes()));
     }
     if let Some(path) = &args.out_st {
-        files::write_file("--out-st", path, st::structured_text(&file))?;
+        others.push(("--out-st", path, st::structured_text(&file).into_bytes()));
     }
-    if let Some(dir) = &args.report {
-        let study = program_study(&problem, &spec, &r);
-        let report = build_program(ProgramInput {
-            problem: &problem,
-            spec: &spec,
-            result: &r,
-            study: &study,
-        })?;
-        report_files::write_report(dir, &report)?;
+    match &args.report {
+        Some(dir) => {
+            let study = program_study(&problem, &spec, &r);
+            let report = build_program(ProgramInput {
+                problem: &problem,
+                spec: &spec,
+                result: &r,
+                study: &study,
+            })?;
+            // The rule files in the report folder go into it with the report.
+            report_files::write_report(dir, &report, others)?;
+        }
+        None => {
+            for (flag, path, bytes) in others {
+                files::write_file(flag, path, bytes)?;
+            }
+        }
     }
     let text = match args.format {
         Format::Json => format!("{:#}\n", result_json(&spec, &r, &file)),

@@ -182,6 +182,19 @@ pub fn write_stdout(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// The name of `file` when it lies directly in the folder `dir` (the same folder made
+/// absolute, or the same existing folder).
+pub fn name_inside(dir: &Path, file: &Path) -> Option<String> {
+    let parent = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let abs = |p: &Path| std::path::absolute(p).ok();
+    let same = abs(parent).is_some_and(|a| Some(a) == abs(dir)) || same_file(parent, dir);
+    same.then(|| file.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .flatten()
+}
+
 /// Check that the folder `dir` (given by `flag`) may be replaced whole by [`write_dir`]: it does
 /// not exist, or is a folder holding only files `owned` says the command writes (and none of
 /// them an input of the run). To be called before any work, and again by [`write_dir`].

@@ -239,7 +239,10 @@ pub(super) fn settings(args: &OptimizeArgs, problem: &Problem) -> Result<Setting
     check_move_flags(args)?;
     report_files::control_format(args)?;
     if let Some(dir) = &args.report {
-        report_files::check_report_dir(dir)?;
+        report_files::check_report_dir(
+            dir,
+            &args.control.as_deref().into_iter().collect::<Vec<_>>(),
+        )?;
     }
     let pmax = quantity(&args.pmax, Dim::Pressure, "--pmax")?;
     let mut s = Settings::new(pmax);

@@ -32,7 +32,8 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     }
     let dir = PathBuf::from(DEFAULT_DIR);
     // The folder is replaced whole: refused before the search if it holds other files.
-    report_files::check_report_dir(o.report.as_deref().unwrap_or(&dir))?;
+    let control: Vec<_> = o.control.as_deref().into_iter().collect();
+    report_files::check_report_dir(o.report.as_deref().unwrap_or(&dir), &control)?;
     let mut st = optimize_cmd::study(o)?;
     if args.no_optimize {
         // The given design: every variable fixed at its value, checked over the envelope.

@@ -46,19 +46,38 @@ fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
 }
 
 /// Whether a file of a report folder is one a report writes (`index.html`, `report.md`, the
-/// `.svg` figures): the folder is replaced whole, so it may hold nothing else.
+/// `.svg` figures): the folder is replaced whole, so it may hold nothing else but the run's other
+/// outputs written into it.
 pub fn is_report_file(name: &str) -> bool {
     name == "index.html" || name == "report.md" || name.ends_with(".svg")
 }
 
-/// Check `--report DIR` before any work: [`super::files::check_dir`].
-pub fn check_report_dir(dir: &Path) -> Result<(), CliError> {
-    super::files::check_dir("--report", dir, &is_report_file)
+/// The names of the run's other outputs that lie in the report folder `dir` (written with the
+/// report, in its swap).
+fn names_inside(dir: &Path, outputs: &[&Path]) -> Vec<String> {
+    outputs
+        .iter()
+        .filter_map(|o| super::files::name_inside(dir, o))
+        .collect()
+}
+
+/// Check `--report DIR` before any work ([`super::files::check_dir`]); `outputs` are the run's
+/// other output files, which may lie in it.
+pub fn check_report_dir(dir: &Path, outputs: &[&Path]) -> Result<(), CliError> {
+    let inside = names_inside(dir, outputs);
+    let owned = |name: &str| is_report_file(name) || inside.iter().any(|n| n == name);
+    super::files::check_dir("--report", dir, &owned)
 }
 
 /// Write `report` as the folder `dir` (`--report DIR`): index.html, report.md and its SVG
-/// figures, written beside the old folder and swapped in whole ([`super::files::write_dir`]).
-pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
+/// figures, and the run's `others` (flag, path, bytes) that lie in it, written beside the old
+/// folder and swapped in whole ([`super::files::write_dir`]); the others outside it are written
+/// as files of their own, after the report.
+pub(super) fn write_report(
+    dir: &Path,
+    report: &design::Report,
+    others: Vec<(&str, &Path, Vec<u8>)>,
+) -> Result<(), CliError> {
     let md = markdown::to_markdown(report);
     let figures = md.files.len();
     let mut files = vec![
@@ -70,17 +89,30 @@ pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), Cl
             .into_iter()
             .map(|(name, svg)| (name, svg.into_bytes())),
     );
-    super::files::write_dir("--report", dir, &is_report_file, &files)?;
+    let mut outside = Vec::new();
+    for (flag, path, bytes) in others {
+        match super::files::name_inside(dir, path) {
+            Some(name) => files.push((name, bytes)),
+            None => outside.push((flag, path, bytes)),
+        }
+    }
+    let names: Vec<String> = files.iter().map(|(n, _)| n.clone()).collect();
+    let owned = |name: &str| is_report_file(name) || names.iter().any(|n| n == name);
+    super::files::write_dir("--report", dir, &owned, &files)?;
     eprintln!(
         "report written to {} and {} ({figures} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
     );
+    for (flag, path, bytes) in outside {
+        super::files::write_file(flag, path, bytes)?;
+    }
     Ok(())
 }
 
 /// Write the report directory and/or the control file if the flags ask for them
-/// (`default_dir` is used when no `--report` was given, for `advisor report`).
+/// (`default_dir` is used when no `--report` was given, for `advisor report`); a control file in
+/// the report folder is written with it.
 pub(super) fn write_outputs(
     args: &OptimizeArgs,
     default_dir: Option<&Path>,
@@ -92,7 +124,12 @@ pub(super) fn write_outputs(
     let r = &rr.result;
     let format = control_format(args)?;
     let dir = args.report.as_deref().or(default_dir);
-    let control: Option<ControlTable> = match dir {
+    let control_text = |table: &ControlTable| match format {
+        Some(ControlFormat::Csv) => control::to_csv(table),
+        _ => format!("{:#}\n", control::to_json(table)),
+    };
+    let control_file = args.control.as_deref().filter(|_| format.is_some());
+    match dir {
         Some(dir) => {
             let analysis = analysis::analyse(problem, r)?;
             let report = design::build(ReportInput {
@@ -104,18 +141,26 @@ pub(super) fn write_outputs(
                 analysis: &analysis,
                 robust: rr,
             })?;
-            write_report(dir, &report)?;
-            Some(report.control)
+            let others = control_file
+                .map(|path| {
+                    (
+                        "--control",
+                        path,
+                        control_text(&report.control).into_bytes(),
+                    )
+                })
+                .into_iter()
+                .collect();
+            write_report(dir, &report, others)?;
         }
-        None if format.is_some() => Some(analysis::control_table(problem, &r.best.design)?),
-        None => None,
-    };
-    if let (Some(path), Some(format), Some(table)) = (&args.control, format, control) {
-        let text = match format {
-            ControlFormat::Csv => control::to_csv(&table),
-            ControlFormat::Json => format!("{:#}\n", control::to_json(&table)),
-        };
-        write("--control", path, &text)?;
+        None => {
+            if let Some(path) = control_file {
+                let table = analysis::control_table(problem, &r.best.design)?;
+                write("--control", path, &control_text(&table))?;
+            }
+        }
+    }
+    if let Some(path) = control_file {
         eprintln!("control-program settings written to {}", path.display());
     }
     Ok(())
