@@ -5,6 +5,7 @@
 mod box_designs;
 mod brute;
 mod common;
+mod st;
 
 mod cli;
 mod control;

@@ -51,16 +51,17 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
         uncertain: &args.uncertain,
         scenario: &args.scenario,
         rule: RuleKind::ConstantLead,
+        timing: &args.controller,
     })?;
     let r = control_cmd::solve(&problem, &spec)?;
     let text = match args.format {
-        Format::Json => format!("{:#}\n", result_json(&spec, &r)),
+        Format::Json => format!("{:#}\n", result_json(&problem, &spec, &r)),
         Format::Table => table(&problem, &spec, &r),
     };
     if r.feasible {
         Ok(text)
     } else {
-        Err(control_cmd::unmet(&spec, text))
+        Err(control_cmd::unmet(&spec, &r, text))
     }
 }
 
@@ -82,14 +83,23 @@ pub fn control_command(spec: &ControlSpec) -> String {
         .map(|m| format_quantity(*m, Dim::Mass).replace(' ', ""))
         .collect();
     let directions: Vec<&str> = spec.directions.iter().map(|d| d.name()).collect();
+    let time = |x: f64| format_quantity(x, Dim::Time).replace(' ', "");
+    let t = &spec.timing;
+    let delay = if t.io_delay_s > 0.0 {
+        format!(" --io-delay {}", time(t.io_delay_s))
+    } else {
+        String::new()
+    };
     format!(
-        "advisor control --from {} --target {} --pmax {} --tolerance {} --mass {} --direction {}",
+        "advisor control --from {} --target {} --pmax {} --tolerance {} --mass {} --direction {} --scan-time {}{delay} --switch-by {}",
         len(spec.from_m),
         len(spec.target_m),
         format_quantity(spec.pmax_pa, Dim::Pressure).replace(' ', ""),
         len(spec.tolerance_m),
         masses.join(","),
-        directions.join(",")
+        directions.join(","),
+        time(t.scan_time_s),
+        t.switch_by.name()
     )
 }
 
@@ -98,8 +108,8 @@ const COMPARE_WHY: &str = "designs a speed -> lead table for the same move and e
 
 /// The JSON of cycle-time: `control`'s keys (design, rule, per-point results) and the constant
 /// leads, the objective and the comparison.
-fn result_json(spec: &ControlSpec, r: &ControlResult) -> Value {
-    let mut v = control_cmd::result_json(spec, r, &RuleFile::of(spec, r));
+fn result_json(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> Value {
+    let mut v = control_cmd::result_json(spec, r, &RuleFile::of(p, spec, r));
     v["objective"] = json!("cycle-time");
     v["constant_leads"] = constant_leads(r)
         .into_iter()

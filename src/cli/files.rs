@@ -195,9 +195,9 @@ pub fn name_inside(dir: &Path, file: &Path) -> Option<String> {
         .flatten()
 }
 
-/// Check that the folder `dir` (given by `flag`) may be replaced whole by [`write_dir`]: it does
+/// Check that the folder `dir` (given by `flag`) may be replaced whole by [`write_all`]: it does
 /// not exist, or is a folder holding only files `owned` says the command writes (and none of
-/// them an input of the run). To be called before any work, and again by [`write_dir`].
+/// them an input of the run). To be called before any work, and again by [`write_all`].
 pub fn check_dir(flag: &str, dir: &Path, owned: &dyn Fn(&str) -> bool) -> Result<(), CliError> {
     let refuse = |what: String| {
         CliError::Usage(format!(
@@ -232,64 +232,160 @@ pub fn check_dir(flag: &str, dir: &Path, owned: &dyn Fn(&str) -> bool) -> Result
     Ok(())
 }
 
-/// Write `files` (name, bytes) as the folder `dir` (given by `flag`), whole: into a temporary
-/// folder beside it, synced, then swapped with the old folder in one rename (Linux
-/// `renameat2(RENAME_EXCHANGE)`; elsewhere, or on a filesystem without it, two renames under the
-/// interrupt lock) and the old contents removed. A failure or an interrupt leaves the old folder
-/// as it was, never a mix of two.
-pub fn write_dir(
-    flag: &str,
-    dir: &Path,
-    owned: &dyn Fn(&str) -> bool,
-    files: &[(String, Vec<u8>)],
-) -> Result<(), CliError> {
-    check_dir(flag, dir, owned)?;
-    // A link to a folder: the folder it points to is replaced, the link kept.
-    let dir = match std::fs::symlink_metadata(dir) {
-        Ok(m) if m.file_type().is_symlink() => {
-            std::fs::canonicalize(dir).map_err(|e| CliError::io(dir, e))?
-        }
-        _ => dir.to_path_buf(),
-    };
-    let io = |e: std::io::Error| CliError::io(&dir, e);
-    let (temp, id) = temp_dir(&dir)?;
-    let written = (|| {
-        for (name, bytes) in files {
-            let mut f = File::create(temp.join(name))?;
-            f.write_all(bytes)?;
-            f.sync_all()?;
-        }
-        File::open(&temp)?.sync_all()
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_dir_all(&temp);
-        interrupt::forget(id);
-        return Err(io(e));
-    }
-    let swapped = interrupt::commit(id, || -> std::io::Result<()> {
-        if !dir.exists() {
-            return std::fs::rename(&temp, &dir);
-        }
-        match exchange(&temp, &dir) {
-            // `temp` now holds the old folder.
-            Ok(()) => std::fs::remove_dir_all(&temp),
-            Err(_) => {
-                // Two renames: the old folder aside, the new one in; back if the second fails.
-                let old = interrupt::sibling(&dir, u32::MAX)
-                    .unwrap_or_else(|| temp.with_extension("old"));
-                std::fs::rename(&dir, &old)?;
-                if let Err(e) = std::fs::rename(&temp, &dir) {
-                    let _ = std::fs::rename(&old, &dir);
-                    return Err(e);
-                }
-                std::fs::remove_dir_all(&old)
+/// Whether two outputs would be the same file: the same path made absolute, or the same
+/// existing file.
+fn same_output(a: &Path, b: &Path) -> bool {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    abs(a) == abs(b) || same_file(a, b)
+}
+
+/// Refuse two outputs of one run that name the same file (exit 2, naming both flags): to be
+/// called before any work is done.
+pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<(), CliError> {
+    for (i, (fa, a)) in outputs.iter().enumerate() {
+        for (fb, b) in &outputs[..i] {
+            if same_output(a, b) {
+                return Err(CliError::Usage(format!(
+                    "{fb} {} and {fa} {} are the same file: give each output its own file",
+                    b.display(),
+                    a.display()
+                )));
             }
         }
-    });
-    if swapped.is_err() && temp.exists() {
-        let _ = std::fs::remove_dir_all(&temp);
     }
-    swapped.map_err(io)
+    Ok(())
+}
+
+/// Write several outputs of one run, all or none: each is written to its temporary file first,
+/// and only when every one is complete are they renamed over their destinations. A file that
+/// cannot be created or written leaves every destination as it was.
+pub fn write_files(outputs: Vec<(String, PathBuf, Vec<u8>)>) -> Result<(), CliError> {
+    write_all(outputs, None)
+}
+
+/// A folder an output replaces whole ([`write_all`]): `dir` given by `flag`, the `files` (name,
+/// bytes) it will hold, and which names an old folder may hold ([`check_dir`]).
+pub struct Folder<'a> {
+    pub flag: &'a str,
+    pub dir: &'a Path,
+    pub owned: &'a dyn Fn(&str) -> bool,
+    pub files: Vec<(String, Vec<u8>)>,
+}
+
+/// [`write_files`] with a folder written whole: the outputs that lie in it go into it, the
+/// folder is written beside the old one ([`check_dir`] first), and only when every file and the
+/// folder are complete are the files renamed into place and the folder swapped with the old one
+/// in one rename (Linux `renameat2(RENAME_EXCHANGE)`; elsewhere, or on a filesystem without it,
+/// two renames under the interrupt lock), the old one then removed. A failure or an interrupt
+/// leaves the old folder as it was, never a mix of two.
+pub fn write_all(
+    outputs: Vec<(String, PathBuf, Vec<u8>)>,
+    folder: Option<Folder>,
+) -> Result<(), CliError> {
+    let named: Vec<(&str, &Path)> = outputs
+        .iter()
+        .map(|(f, p, _)| (f.as_str(), p.as_path()))
+        .collect();
+    check_distinct(&named)?;
+    let mut folder = folder;
+    let mut open = Vec::with_capacity(outputs.len());
+    for (flag, path, bytes) in outputs {
+        if let Some(f) = folder.as_mut() {
+            if let Some(name) = name_inside(f.dir, &path) {
+                f.files.push((name, bytes));
+                continue;
+            }
+        }
+        let mut file = AtomicFile::create(&flag, &path)?;
+        file.write_all(&bytes).map_err(|e| CliError::io(&path, e))?;
+        file.flush().map_err(|e| CliError::io(&path, e))?;
+        open.push(file);
+    }
+    let folder = folder.map(|f| NewFolder::write(&f)).transpose()?;
+    for f in open {
+        f.commit()?;
+    }
+    folder.map_or(Ok(()), NewFolder::commit)
+}
+
+/// A folder written beside the one it replaces, until [`NewFolder::commit`] swaps it in; dropped
+/// without it, removed.
+struct NewFolder {
+    dir: PathBuf,
+    temp: PathBuf,
+    id: u64,
+    committed: bool,
+}
+
+impl NewFolder {
+    fn write(f: &Folder) -> Result<Self, CliError> {
+        let names: Vec<&str> = f.files.iter().map(|(n, _)| n.as_str()).collect();
+        let owned = |name: &str| (f.owned)(name) || names.contains(&name);
+        check_dir(f.flag, f.dir, &owned)?;
+        // A link to a folder: the folder it points to is replaced, the link kept.
+        let dir = match std::fs::symlink_metadata(f.dir) {
+            Ok(m) if m.file_type().is_symlink() => {
+                std::fs::canonicalize(f.dir).map_err(|e| CliError::io(f.dir, e))?
+            }
+            _ => f.dir.to_path_buf(),
+        };
+        let (temp, id) = temp_dir(&dir)?;
+        let new = Self {
+            dir,
+            temp,
+            id,
+            committed: false,
+        };
+        let written = (|| {
+            for (name, bytes) in &f.files {
+                let mut file = File::create(new.temp.join(name))?;
+                file.write_all(bytes)?;
+                file.sync_all()?;
+            }
+            File::open(&new.temp)?.sync_all()
+        })();
+        written.map_err(|e| CliError::io(&new.dir, e))?;
+        Ok(new)
+    }
+
+    fn commit(mut self) -> Result<(), CliError> {
+        self.committed = true;
+        let (dir, temp) = (&self.dir, &self.temp);
+        let swapped = interrupt::commit(self.id, || -> std::io::Result<()> {
+            if !dir.exists() {
+                return std::fs::rename(temp, dir);
+            }
+            match exchange(temp, dir) {
+                // `temp` now holds the old folder.
+                Ok(()) => std::fs::remove_dir_all(temp),
+                Err(_) => {
+                    // Two renames: the old folder aside, the new one in; back if the second
+                    // fails.
+                    let old = interrupt::sibling(dir, u32::MAX)
+                        .unwrap_or_else(|| temp.with_extension("old"));
+                    std::fs::rename(dir, &old)?;
+                    if let Err(e) = std::fs::rename(temp, dir) {
+                        let _ = std::fs::rename(&old, dir);
+                        return Err(e);
+                    }
+                    std::fs::remove_dir_all(&old)
+                }
+            }
+        });
+        if swapped.is_err() && temp.exists() {
+            let _ = std::fs::remove_dir_all(temp);
+        }
+        swapped.map_err(|e| CliError::io(dir, e))
+    }
+}
+
+impl Drop for NewFolder {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.temp);
+            interrupt::forget(self.id);
+        }
+    }
 }
 
 /// A new empty folder beside `dir` (registered for the interrupt cleanup) and its id.

@@ -6,6 +6,7 @@
 
 use super::args::OptimizeArgs;
 use super::error::CliError;
+use super::files::Folder;
 use super::spelling::FLAGS;
 use advisor::analysis::{self, control::ControlTable};
 use advisor::optimize::RobustResult;
@@ -13,7 +14,7 @@ use advisor::problem::Problem;
 use advisor::report::control;
 use advisor::report::design::{self, ReportInput};
 use advisor::report::{html, markdown};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Format of the `--control` file, from its extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,17 +70,9 @@ pub fn check_report_dir(dir: &Path, outputs: &[&Path]) -> Result<(), CliError> {
     super::files::check_dir("--report", dir, &owned)
 }
 
-/// Write `report` as the folder `dir` (`--report DIR`): index.html, report.md and its SVG
-/// figures, and the run's `others` (flag, path, bytes) that lie in it, written beside the old
-/// folder and swapped in whole ([`super::files::write_dir`]); the others outside it are written
-/// as files of their own, after the report.
-pub(super) fn write_report(
-    dir: &Path,
-    report: &design::Report,
-    others: Vec<(&str, &Path, Vec<u8>)>,
-) -> Result<(), CliError> {
+/// The files of `report` as a folder: index.html, report.md and its SVG figures (name, bytes).
+fn report_folder(report: &design::Report) -> Vec<(String, Vec<u8>)> {
     let md = markdown::to_markdown(report);
-    let figures = md.files.len();
     let mut files = vec![
         ("index.html".to_string(), html::to_html(report).into_bytes()),
         ("report.md".to_string(), md.text.into_bytes()),
@@ -89,25 +82,37 @@ pub(super) fn write_report(
             .into_iter()
             .map(|(name, svg)| (name, svg.into_bytes())),
     );
-    let mut outside = Vec::new();
-    for (flag, path, bytes) in others {
-        match super::files::name_inside(dir, path) {
-            Some(name) => files.push((name, bytes)),
-            None => outside.push((flag, path, bytes)),
-        }
-    }
-    let names: Vec<String> = files.iter().map(|(n, _)| n.clone()).collect();
-    let owned = |name: &str| is_report_file(name) || names.iter().any(|n| n == name);
-    super::files::write_dir("--report", dir, &owned, &files)?;
+    files
+}
+
+/// Write `report` as the folder `dir` (`--report DIR`), written beside the old folder and
+/// swapped in whole, with the run's other `outputs` (flag, path, bytes): all or none, those that
+/// lie in the folder written into it ([`super::files::write_all`]).
+pub(super) fn write_report(
+    dir: &Path,
+    report: &design::Report,
+    outputs: Vec<(String, PathBuf, Vec<u8>)>,
+) -> Result<(), CliError> {
+    let files = report_folder(report);
+    let figures = files.len() - 2;
+    let folder = Folder {
+        flag: "--report",
+        dir,
+        owned: &is_report_file,
+        files,
+    };
+    super::files::write_all(outputs, Some(folder))?;
+    announce_report(dir, figures);
+    Ok(())
+}
+
+/// Say on stderr where the report went.
+fn announce_report(dir: &Path, figures: usize) {
     eprintln!(
         "report written to {} and {} ({figures} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
     );
-    for (flag, path, bytes) in outside {
-        super::files::write_file(flag, path, bytes)?;
-    }
-    Ok(())
 }
 
 /// Write the report directory and/or the control file if the flags ask for them
@@ -141,17 +146,18 @@ pub(super) fn write_outputs(
                 analysis: &analysis,
                 robust: rr,
             })?;
-            let others = control_file
+            let outputs = control_file
                 .map(|path| {
+                    let text = control_text(&report.control);
                     (
-                        "--control",
-                        path,
-                        control_text(&report.control).into_bytes(),
+                        "--control".to_string(),
+                        path.to_path_buf(),
+                        text.into_bytes(),
                     )
                 })
                 .into_iter()
                 .collect();
-            write_report(dir, &report, others)?;
+            write_report(dir, &report, outputs)?;
         }
         None => {
             if let Some(path) = control_file {
