@@ -526,13 +526,12 @@ pub enum FmuError {
 /// Why an FMU instance could not load its resources.
 #[derive(Debug, thiserror::Error)]
 pub enum ResourceError {
-    /// `resources/problem.toml` could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    /// The importer gave no resource path: this FMU needs its resources.
+    #[error("no resource path: this FMU needs its resources (resources/problem.toml)")]
+    NoResources,
+    /// `resources/problem.toml` could not be read (or is too large, or not text).
+    #[error(transparent)]
+    Read(#[from] crate::limits::ReadError),
     /// The description's token and the resource file do not belong together.
     #[error("instantiation token {given} does not match resources/problem.toml ({expected}): the FMU's files do not belong together")]
     Token { given: String, expected: String },

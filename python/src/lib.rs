@@ -155,17 +155,17 @@ fn source(problem: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
             ),
         ))
     })?;
-    let text = read_text(&path)
-        .map_err(|e| input_error(InputError::bad(Field::option("problem"), e.to_string())))?;
+    let text = read_file("problem", &path)?;
     Ok(Source::Toml {
         text,
         origin: path.display().to_string(),
     })
 }
 
-/// A file's text (to be replaced by the library's bounded reader).
-fn read_text(path: &std::path::Path) -> Result<String, String> {
-    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+/// The text of the file `path` given by keyword `keyword`, within the library's bounds on input
+/// files (as on the command line): a `ValueError` naming the keyword and the path otherwise.
+fn read_file(keyword: &str, path: &std::path::Path) -> PyResult<String> {
+    advisor::limits::read_input(keyword, path).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// `(json, trace)`: the `simulate --format json` object and, with `trace_step`, the trace
@@ -179,13 +179,16 @@ fn simulate<'py>(
     timing: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
     let req =
-        SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+        SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(request_error)?;
     let answer = py.detach(|| req.run()).map_err(request_error)?;
     let json = answer.json(timing).to_string();
     if req.trace_step_s.is_none() {
         return Ok((json, None));
     }
-    let rows = answer.trace();
+    // Refused (a ValueError naming the smallest step) when too fine for the run.
+    let rows = answer
+        .trace()
+        .map_err(|e| request_error(RequestError::from(e)))?;
     let cols = PyDict::new(py);
     let col = |f: fn(&advisor::simulate::TraceRow) -> f64| {
         rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
@@ -412,8 +415,7 @@ fn calibrate(
     measured: std::path::PathBuf,
     kwargs: &Bound<'_, PyDict>,
 ) -> PyResult<String> {
-    let text = read_text(&measured)
-        .map_err(|e| input_error(InputError::bad(Field::option("measured"), e.to_string())))?;
+    let text = read_file("measured", &measured)?;
     let req = CalibrateRequest::from_input(
         &source(problem)?,
         input(kwargs)?,

@@ -11,7 +11,7 @@ use advisor::optimize::{OptimizeError, SettingsError};
 use advisor::problem::InputError;
 use advisor::report::plot::PlotError;
 use advisor::request::{ExitStatus, RequestError};
-use advisor::simulate::SimError;
+use advisor::simulate::{SimError, TraceError};
 use advisor::spelling::Describe;
 
 /// Everything that can end a command unsuccessfully.
@@ -25,9 +25,14 @@ pub enum CliError {
     /// used: `flag` is the flag as typed.
     #[error("{flag}: {message}")]
     Flag { flag: String, message: String },
-    /// An input file that could not be read (`flag` gave it).
+    /// An input file refused by the library's bounds ([`advisor::limits`]): unreadable, too
+    /// large, not text.
+    #[error(transparent)]
+    Read(#[from] advisor::limits::ReadError),
+    /// A path given by `flag` that cannot be used as asked (not a file name, a folder that
+    /// holds other files).
     #[error("{flag} {path}: {message}")]
-    Read {
+    Path {
         flag: String,
         path: String,
         message: String,
@@ -63,7 +68,9 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Request(e) => e.status(),
-            Self::Flag { .. } | Self::Read { .. } | Self::Io { .. } => ExitStatus::Input,
+            Self::Flag { .. } | Self::Read(_) | Self::Path { .. } | Self::Io { .. } => {
+                ExitStatus::Input
+            }
             Self::Merge(e) => return e.exit_code(),
             Self::Surrogate { error, .. } if error.is_infeasible() => ExitStatus::Unmet,
             Self::Surrogate { .. } => ExitStatus::Input,
@@ -77,8 +84,18 @@ impl CliError {
     pub fn field(&self) -> Option<String> {
         match self {
             Self::Request(e) => e.field(&FLAGS),
-            Self::Flag { flag, .. } | Self::Read { flag, .. } => Some(flag.clone()),
+            Self::Flag { flag, .. } | Self::Path { flag, .. } => Some(flag.clone()),
+            Self::Read(e) => Some(e.setting().to_string()),
             _ => None,
+        }
+    }
+
+    /// A path given by `flag` that cannot be used as asked.
+    pub fn path(flag: &str, path: &std::path::Path, message: impl Into<String>) -> Self {
+        Self::Path {
+            flag: flag.into(),
+            path: path.display().to_string(),
+            message: message.into(),
         }
     }
 
@@ -107,7 +124,8 @@ from_library!(
     SimError,
     SetupError,
     AnalysisError,
-    PlotError
+    PlotError,
+    TraceError
 );
 
 impl From<RequestError> for CliError {

@@ -119,6 +119,12 @@ pub(super) fn input(args: &OptimizeArgs) -> Result<Input, CliError> {
 pub(super) fn request(args: &OptimizeArgs) -> Result<OptimizeRequest, CliError> {
     check_move_flags(args)?;
     report_files::control_format(args)?;
+    if let Some(dir) = &args.report {
+        report_files::check_report_dir(
+            dir,
+            &args.control.as_deref().into_iter().collect::<Vec<_>>(),
+        )?;
+    }
     if args.part.is_some() && args.shard.is_none() {
         return Err(InputError::Needs {
             field: Field::option("part"),

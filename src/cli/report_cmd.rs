@@ -27,6 +27,13 @@ pub struct ReportArgs {
 /// `advisor report`.
 pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let o = &args.optimize;
+    let dir = o
+        .report
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_DIR));
+    // The folder is replaced whole: refused before the search if it holds other files.
+    let control: Vec<_> = o.control.as_deref().into_iter().collect();
+    report_files::check_report_dir(&dir, &control)?;
     let req = ReportRequest {
         optimize: optimize_cmd::request(o)?,
         no_optimize: args.no_optimize,
@@ -35,11 +42,6 @@ pub fn run(args: &ReportArgs) -> Result<String, CliError> {
     let answer = req.run(&mut progress, &FLAGS);
     progress.finish();
     let answer = answer?;
-    let dir = o
-        .report
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_DIR));
-    report_files::write_report(&dir, &answer.report)?;
-    report_files::write_control(o, &answer.report.control)?;
+    report_files::write_report_and_control(o, &dir, &answer.report)?;
     optimize_cmd::finish(o, &answer.answer)
 }

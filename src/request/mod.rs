@@ -110,6 +110,9 @@ pub enum RequestError {
     Plot(#[from] PlotError),
     #[error(transparent)]
     Control(Box<crate::control::ControlError>),
+    /// A trace step that is refused (before the run, or for this run's length).
+    #[error(transparent)]
+    Trace(#[from] crate::simulate::TraceError),
 }
 
 impl From<OptimizeError> for RequestError {
@@ -137,7 +140,9 @@ impl RequestError {
     /// The exit status of the error.
     pub fn status(&self) -> ExitStatus {
         match self {
-            Self::Input(_) | Self::Settings(_) | Self::Calibrate(_) => ExitStatus::Input,
+            Self::Input(_) | Self::Settings(_) | Self::Calibrate(_) | Self::Trace(_) => {
+                ExitStatus::Input
+            }
             Self::Sim(e) => ExitStatus::of_sim(e),
             Self::Analysis(e) => match e.as_ref() {
                 AnalysisError::NoDesign(s) => ExitStatus::of_sim(s),
@@ -159,6 +164,7 @@ impl RequestError {
     pub fn field(&self, spelling: &dyn Spelling) -> Option<String> {
         match self {
             Self::Settings(e) => Some(e.field.describe(spelling)),
+            Self::Trace(_) => Some(Field::option("trace_step").spell(spelling)),
             _ => self
                 .input()
                 .map(|e| e.spelled_field(spelling))
@@ -179,6 +185,7 @@ impl Describe for RequestError {
             Self::Settings(e) => e.describe(spelling),
             Self::Optimize(e) => e.describe(spelling),
             Self::Calibrate(e) => e.describe(spelling),
+            Self::Trace(e) => e.describe(spelling),
             other => other.to_string(),
         }
     }
