@@ -9,7 +9,7 @@ target=${CARGO_TARGET_DIR:-target}
 venv=$target/venv-python
 rm -rf "$venv"
 python3 -m venv "$venv"
-"$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest pandas
+"$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest pandas hypothesis
 # From the repository root, so that python/advisor (the sources) does not shadow the installed
 # package.
 ADVISOR_BIN=$target/release/advisor "$venv/bin/pytest" -q python/tests

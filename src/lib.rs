@@ -35,6 +35,7 @@ pub mod contract;
 pub mod control;
 pub mod cosim;
 pub mod fmu;
+pub mod interrupt;
 pub mod limits;
 pub mod metrics;
 pub mod model;

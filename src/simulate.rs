@@ -100,6 +100,9 @@ pub enum SimError {
     },
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The run was not made: a door asked the library to stop ([`crate::interrupt`]).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// Below this damping ratio an end stop the solver failed on is named in the message: its
@@ -751,6 +754,9 @@ pub fn simulate_controlled(
     rule: Option<&SwitchOffRule>,
     controller: &Controller,
 ) -> Result<Simulation, SimError> {
+    if crate::interrupt::requested() {
+        return Err(SimError::Interrupted);
+    }
     problem.validate()?;
     controller.validate()?;
     let actuator = Actuator::of(problem);

@@ -424,7 +424,8 @@ pub fn run_shard<S: RowSink>(
         failed: 0,
     };
     let mut start = 0;
-    while start < total {
+    // An interrupt stops the sweep between chunks (its points fail at once within one).
+    while start < total && !crate::interrupt::requested() {
         let end = (start + chunk).min(total);
         let rows: Vec<Row> = (start..end)
             .into_par_iter()

@@ -253,6 +253,8 @@ fn classify(d: &Draw, method: Method) -> (Class, f64) {
             }
             Ok(Err(SimError::Input(e))) => Class::Input(e.to_string()),
             Ok(Err(e @ SimError::Solver { .. })) => Class::Solver(reason_of(&e), e.to_string()),
+            // Nothing interrupts this test: counted with the defects if it ever happens.
+            Ok(Err(SimError::Interrupted)) => Class::Panic,
         },
     };
     (class, start.elapsed().as_secs_f64())

@@ -168,6 +168,58 @@ fn read_file(keyword: &str, path: &std::path::Path) -> PyResult<String> {
     advisor::limits::read_input(keyword, path).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
+/// How often a long call looks for a signal (Ctrl-C) while the library computes.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Run `work` without the GIL (other Python threads run meanwhile) on a worker thread, while
+/// this thread looks for signals every [`SIGNAL_POLL`]. On one (Ctrl-C: `KeyboardInterrupt`)
+/// the library is asked to stop ([`advisor::interrupt`]: every simulation fails at once, a
+/// sweep stops between chunks), the partial result is discarded, and the signal's exception
+/// is raised: within a fraction of a second of the signal, whatever the call's length.
+fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+    use std::sync::{Arc, Condvar, Mutex};
+    advisor::interrupt::clear();
+    let done = Arc::new((Mutex::new(false), Condvar::new()));
+    std::thread::scope(|scope| {
+        let signal = Arc::clone(&done);
+        let worker = scope.spawn(move || {
+            // Set even when `work` panics, so the waiting thread never waits in vain.
+            struct Finished(Arc<(Mutex<bool>, Condvar)>);
+            impl Drop for Finished {
+                fn drop(&mut self) {
+                    let (flag, cv) = &*self.0;
+                    *flag.lock().unwrap_or_else(|e| e.into_inner()) = true;
+                    cv.notify_all();
+                }
+            }
+            let _finished = Finished(signal);
+            work()
+        });
+        loop {
+            let wait = Arc::clone(&done);
+            let finished = py.detach(move || {
+                let (flag, cv) = &*wait;
+                let guard = flag.lock().unwrap_or_else(|e| e.into_inner());
+                let (guard, _) = cv
+                    .wait_timeout_while(guard, SIGNAL_POLL, |f| !*f)
+                    .unwrap_or_else(|e| e.into_inner());
+                *guard
+            });
+            if finished {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                advisor::interrupt::request();
+                let _ = py.detach(|| worker.join());
+                advisor::interrupt::clear();
+                return Err(e);
+            }
+        }
+        py.detach(|| worker.join())
+            .map_err(|_| PyRuntimeError::new_err("advisor: internal error (a panic in the library)"))
+    })
+}
+
 /// `(json, trace)`: the `simulate --format json` object and, with `trace_step`, the trace
 /// columns sampled at that step.
 #[pyfunction]
@@ -242,7 +294,7 @@ fn sweep<'py>(
     let grid = Grid::new(list).map_err(input_error)?;
     let mut rows: Vec<study::Row> = Vec::with_capacity(grid.len());
     // Parallel (rayon) and without the GIL: other Python threads run meanwhile.
-    py.detach(|| study::run(&base, &grid, &mut (), &mut rows))
+    interruptible(py, || study::run(&base, &grid, &mut (), &mut rows))?
         .unwrap_or_else(|never| match never {});
     let out = PyDict::new(py);
     for (k, a) in grid.axes().iter().enumerate() {
@@ -334,7 +386,7 @@ fn optimize(
 ) -> PyResult<(String, u8, String)> {
     let req =
         OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
-    let answer = py.detach(|| req.run(&mut ())).map_err(request_error)?;
+    let answer = interruptible(py, || req.run(&mut ()))?.map_err(request_error)?;
     Ok(answered(
         answer.json(timing),
         answer.failure_message(&Keywords),
@@ -366,9 +418,7 @@ fn report(
             .map_err(input_error)?,
         no_optimize,
     };
-    let answer = py
-        .detach(|| req.run(&mut (), &Keywords))
-        .map_err(request_error)?;
+    let answer = interruptible(py, || req.run(&mut (), &Keywords))?.map_err(request_error)?;
     let io = |e: std::io::Error| {
         input_error(InputError::bad(
             Field::option("out"),
@@ -402,7 +452,7 @@ fn control(
     };
     let req =
         ControlRequest::from_input(&source(problem)?, input(kwargs)?, rule).map_err(input_error)?;
-    let answer = py.detach(|| req.run()).map_err(request_error)?;
+    let answer = interruptible(py, || req.run())?.map_err(request_error)?;
     Ok(answered(answer.json(), answer.failure_message(&Keywords)))
 }
 
@@ -423,7 +473,7 @@ fn calibrate(
         &measured.display().to_string(),
     )
     .map_err(input_error)?;
-    let answer = py.detach(|| req.run()).map_err(request_error)?;
+    let answer = interruptible(py, || req.run())?.map_err(request_error)?;
     Ok(answer.json().to_string())
 }
 

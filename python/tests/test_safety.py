@@ -1,0 +1,250 @@
+"""The Python door as safe as the command line: bounded inputs (files, traces), the documented
+errors for every wrong type or value, interruptible long calls, and a fuzz of the entry points.
+
+Each reproducer of the adversarial pass is a test with the outcome it has now. The fuzz runs a
+fixed-seed set of examples by default; ``ADVISOR_FUZZ_EXAMPLES=N`` runs a longer one (the
+equivalent of the Rust suite's ``--ignored`` fuzz)."""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+import advisor
+
+# The documented outcomes of a call: a result, or one of these.
+DOCUMENTED = (ValueError, advisor.InfeasibleError, advisor.SimulationError)
+FUZZ_EXAMPLES = int(os.environ.get("ADVISOR_FUZZ_EXAMPLES", "150"))
+
+
+def run_python(code, limit_bytes=None, timeout=60):
+    """Run `code` in a fresh interpreter (optionally under an address-space limit, as `ulimit
+    -v`); returns (returncode, stdout, stderr, seconds)."""
+
+    def limit():
+        if limit_bytes is not None:
+            import resource
+            resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+
+    start = time.monotonic()
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                         text=True, timeout=timeout, preexec_fn=limit)
+    return out.returncode, out.stdout, out.stderr, time.monotonic() - start
+
+
+# `ulimit -v 4000000` (KiB): what used to abort or exhaust memory is a ValueError within 2 s.
+ULIMIT_V_BYTES = 4_000_000 * 1024
+
+
+@pytest.mark.parametrize("call", [
+    "advisor.simulate(problem='/dev/zero')",
+    "advisor.simulate(trace_step=1e-10)",
+    "advisor.simulate(trace_step=1e-9)",
+])
+def test_unbounded_inputs_are_value_errors_under_a_memory_limit(call):
+    code = f"""
+        import time, advisor
+        start = time.monotonic()
+        try:
+            {call}
+        except ValueError as e:
+            print("ValueError", round(time.monotonic() - start, 3), e)
+    """
+    rc, out, err, _ = run_python(code, limit_bytes=ULIMIT_V_BYTES)
+    assert rc == 0, err
+    assert out.startswith("ValueError"), (out, err)
+    seconds = float(out.split()[1])
+    assert seconds < 2.0, out
+
+
+def test_the_refusal_of_a_fine_trace_names_the_smallest_step():
+    with pytest.raises(ValueError, match=r"trace_step.*smallest step for this run is trace_step"):
+        advisor.simulate(trace_step=1e-9)
+    with pytest.raises(ValueError, match=r"trace_step.*must be in \(0, 100 ms\]"):
+        advisor.simulate(trace_step=-1)
+    # Text with a unit is a quantity, as on the command line (it used to be a TypeError).
+    assert len(advisor.simulate(trace_step="0.1ms").trace.time_s) > 1000
+
+
+def test_input_files_are_read_within_the_library_bounds(tmp_path):
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as f:
+        f.truncate(65 * 1024 * 1024)
+    with pytest.raises(ValueError, match=r"problem .*big.toml: larger than 64 MiB"):
+        advisor.simulate(problem=str(big))
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"mass = 4\xff7")
+    with pytest.raises(ValueError, match=r"problem .*bin.toml: not UTF-8 text"):
+        advisor.simulate(problem=str(binary))
+    with pytest.raises(ValueError, match=r"problem .*missing.toml"):
+        advisor.simulate(problem=str(tmp_path / "missing.toml"))
+    measured = tmp_path / "m.csv"
+    with open(measured, "wb") as f:
+        f.truncate(65 * 1024 * 1024)
+    with pytest.raises(ValueError, match=r"measured .*m.csv: larger than 64 MiB"):
+        advisor.calibrate(str(measured), free="bulk_modulus")
+
+
+@pytest.mark.parametrize("call,match", [
+    (lambda: advisor.optimize(pmax="20.63MPa", seed=-1), "seed"),
+    (lambda: advisor.optimize(pmax="20.63MPa", seed=2 ** 70), "seed"),
+    (lambda: advisor.optimize(pmax="20.63MPa", samples=2 ** 80), "samples"),
+    (lambda: advisor.simulate(problem=5), "problem"),
+    (lambda: advisor.sweep([("mass", [47])]), "axes"),
+    (lambda: advisor.sweep({"mass": object()}), "mass"),
+    (lambda: advisor.simulate(mass=[1, 2]), "mass"),
+    (lambda: advisor.simulate(mass={"a": 1}), "mass"),
+    (lambda: advisor.simulate(mass=b"47"), "mass"),
+    (lambda: advisor.simulate(mass=float("nan")), "mass"),
+    (lambda: advisor.simulate(mass=True), "mass"),
+    (lambda: advisor.simulate(response_model=3), "response_model"),
+    (lambda: advisor.optimize(pmax="20.63MPa", free=["opening", 3]), "free"),
+    (lambda: advisor.optimize(pmax="20.63MPa", bounds=5), "bounds"),
+    (lambda: advisor.control(pmax="20.63MPa", from_=None, target="600mm"), "from_"),
+])
+def test_wrong_types_are_value_errors_naming_the_keyword(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_a_name_given_as_one_string_is_that_name():
+    # `free="opening"` used to be iterated as its letters ("'o' is not a design variable").
+    r = advisor.optimize(pmax="20.63MPa", mass=47, free="opening")
+    assert r["design"]["response_time_s"] == 0
+
+
+def test_a_hint_is_offered_only_when_the_hinted_value_is_accepted():
+    with pytest.raises(ValueError) as e:
+        advisor.optimize(pmax=-1)
+    assert "did you mean" not in str(e.value)
+
+
+# A 100 000-point sweep (about a minute on two cores) interrupted 2 s in.
+SWEEP_100K = """
+    import signal, sys, threading, time, os, advisor
+    def interrupt():
+        time.sleep(2.0)
+        global sent
+        sent = time.monotonic()
+        os.kill(os.getpid(), signal.SIGINT)
+    threading.Thread(target=interrupt, daemon=True).start()
+    start = time.monotonic()
+    try:
+        advisor.sweep({CALL})
+        print("finished", round(time.monotonic() - start, 3))
+    except KeyboardInterrupt:
+        print("KeyboardInterrupt", round(time.monotonic() - sent, 3))
+    # The library runs again after an interrupt.
+    print("again", advisor.simulate().metrics["braking_time_s"] > 0)
+"""
+
+
+@pytest.mark.parametrize("call", [
+    '{"mass": "17kg..57kg:400", "opening": "0.1mm..1mm:250"}',
+])
+def test_sigint_into_a_long_sweep_raises_keyboard_interrupt_within_a_second(call):
+    rc, out, err, seconds = run_python(SWEEP_100K.replace("{CALL}", call), timeout=300)
+    assert rc == 0, err
+    lines = out.split("\n")
+    assert lines[0].startswith("KeyboardInterrupt"), out
+    assert float(lines[0].split()[1]) < 1.0, out
+    assert lines[1] == "again True", out
+
+
+OPTIMIZE_INTERRUPTED = """
+    import signal, threading, time, os, advisor
+    def interrupt():
+        time.sleep(1.0)
+        global sent
+        sent = time.monotonic()
+        os.kill(os.getpid(), signal.SIGINT)
+    threading.Thread(target=interrupt, daemon=True).start()
+    try:
+        {CALL}
+        print("finished")
+    except KeyboardInterrupt:
+        print("KeyboardInterrupt", round(time.monotonic() - sent, 3))
+"""
+
+
+@pytest.mark.parametrize("call", [
+    'advisor.optimize(pmax="20.63MPa", mass="17kg..57kg", direction="extend,retract", '
+    'uncertain={"bulk_modulus": "±15%"}, samples=20000)',
+    'advisor.control(pmax="20.63MPa", from_="100mm", target="600mm", mass="17kg..57kg")',
+])
+def test_sigint_into_optimize_and_control_raises_keyboard_interrupt_within_a_second(call):
+    rc, out, err, _ = run_python(OPTIMIZE_INTERRUPTED.replace("{CALL}", call), timeout=300)
+    assert rc == 0, err
+    assert out.startswith("KeyboardInterrupt"), out
+    assert float(out.split()[1]) < 1.0, out
+
+
+# ---- the fuzz: random types and values must give a result or a documented error ----
+
+PARAMS = [p[0] for p in advisor.parameters()]
+values = st.one_of(
+    st.none(), st.booleans(), st.integers(), st.integers(min_value=2 ** 63, max_value=2 ** 90),
+    st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
+    st.sampled_from(["47kg", "0.3mm", "-1MPa", "1e400", "nan", "inf", "17kg..57kg", "ramp",
+                     "realistic", "extend,retract", "±15%", "0..1:3", "1mm..", "..", "=",
+                     "10ms", "1e-300 s", "50%"]),
+    st.lists(st.integers(), max_size=3), st.dictionaries(st.text(max_size=3), st.integers(),
+                                                         max_size=2),
+    st.binary(max_size=4), st.tuples(st.integers(), st.text(max_size=2)),
+)
+FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+                suppress_health_check=list(HealthCheck))
+
+
+def outcome(call):
+    try:
+        call()
+    except DOCUMENTED:
+        pass
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(PARAMS + ["trace_step", "pulse", "no_such"]), values,
+                       max_size=3))
+def test_fuzz_simulate(kwargs):
+    outcome(lambda: advisor.simulate(**kwargs))
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(PARAMS), values, min_size=1, max_size=2), values)
+def test_fuzz_sweep(axes, fixed):
+    if any(isinstance(v, str) and ":" in v for v in axes.values()):
+        # A counted range is bounded by the grid's point limit; keep the examples fast.
+        axes = {k: v for k, v in axes.items() if not (isinstance(v, str) and ":" in v)}
+    outcome(lambda: advisor.sweep(axes or {"mass": [47]}, opening=fixed))
+
+
+OPTIMIZE_OPTIONS = ["mass", "direction", "uncertain", "speed", "objective", "tmax",
+                    "stroke_margin", "free", "bounds", "samples", "seed", "allow_cavitation"]
+
+
+@settings(max_examples=max(FUZZ_EXAMPLES // 5, 20), deadline=None, derandomize=True,
+          suppress_health_check=list(HealthCheck))
+@given(st.sampled_from(OPTIMIZE_OPTIONS), values, values)
+def test_fuzz_optimize_options(name, value, pmax):
+    # A bad pmax keeps most examples at validation; the valid ones run a real search.
+    outcome(lambda: advisor.optimize(pmax=pmax, **{name: value}))
+
+
+CONTROL_OPTIONS = ["mass", "tolerance", "stroke_margin", "free", "uncertain", "scan_time",
+                   "io_delay", "switch_by", "mass_points", "max_evaluations"]
+
+
+@settings(max_examples=max(FUZZ_EXAMPLES // 5, 20), deadline=None, derandomize=True,
+          suppress_health_check=list(HealthCheck))
+@given(st.sampled_from(CONTROL_OPTIONS), values, values)
+def test_fuzz_control_options(name, value, target):
+    # A small search budget (unless fuzzed) keeps the valid examples to a second or two.
+    kwargs = {"mass_points": 2, "max_evaluations": 8, name: value}
+    outcome(lambda: advisor.control(pmax="20.63MPa", from_="100mm", target=target, **kwargs))
