@@ -277,8 +277,6 @@ REFUSED = [
      ["--pmax", "20.63MPa", "--seed", str(2 ** 70)], "--seed", "seed"),
     ("optimize", dict(pmax="20.63MPa", free="xyz"), ["--pmax", "20.63MPa", "--free", "xyz"],
      "--free", "free"),
-    ("optimize", dict(pmax="20.63MPa", objective="fast"),
-     ["--pmax", "20.63MPa", "--objective", "fast"], "--objective", "objective"),
     ("optimize", dict(pmax=-1), ["--pmax", "-1"], "--pmax", "pmax"),
     ("optimize", dict(pmax="20.63MPa", mass="-3kg"), ["--pmax", "20.63MPa", "--mass", "-3kg"],
      "--mass", "mass"),
@@ -299,7 +297,7 @@ REFUSED = [
      "--target", "target"),
     ("control", dict(pmax="20.63MPa", from_="100mm", target="600mm", tolerance="1m"),
      ["--pmax", "20.63MPa", "--from", "100mm", "--target", "600mm", "--tolerance", "1m"],
-     "--tolerance", "tolerance"),
+     "--target", "target"),
 ]
 
 
@@ -310,7 +308,8 @@ def test_python_refuses_what_the_cli_refuses_with_the_same_message(call, keyword
     with pytest.raises(ValueError) as e:
         getattr(advisor, call)(**keywords)
     assert flag in message
-    assert str(e.value) == message.replace(flag, keyword).replace("--from", "from_")
+    spelled = message.replace(flag, keyword).replace("--from", "from_").replace("--free", "free")
+    assert str(e.value) == spelled
 
 
 def test_wrong_types_and_silent_ignores_are_value_errors():
@@ -324,9 +323,14 @@ def test_wrong_types_and_silent_ignores_are_value_errors():
         advisor.optimize(pmax="20.63MPa", no_such=3)
     with pytest.raises(ValueError, match="trace_step"):
         advisor.simulate(trace_step="1 s")
-    # A name given as one string is the one name, not its letters.
-    r = advisor.optimize(pmax="20.63MPa", mass=47, free="opening")
-    assert r["design"]["response_time_s"] == 0
+    # The command line's choices are checked by the library for Python (clap does it there).
+    with pytest.raises(ValueError, match="objective.*fast.*braking-time, speed"):
+        advisor.optimize(pmax="20.63MPa", objective="fast")
+    # A name given as one string is the one name, not its letters: only the opening is free (the
+    # real-oil check then caps it below the required speed: a result, with the design).
+    with pytest.raises(advisor.InfeasibleError) as e:
+        advisor.optimize(pmax="20.63MPa", mass=47, free="opening")
+    assert e.value.result["design"]["response_time_s"] == 0
 
 
 def test_a_bare_pressure_hint_is_offered_only_when_it_would_be_accepted():

@@ -113,12 +113,6 @@ def test_wrong_types_are_value_errors_naming_the_keyword(call, match):
         call()
 
 
-def test_a_name_given_as_one_string_is_that_name():
-    # `free="opening"` used to be iterated as its letters ("'o' is not a design variable").
-    r = advisor.optimize(pmax="20.63MPa", mass=47, free="opening")
-    assert r["design"]["response_time_s"] == 0
-
-
 def test_a_hint_is_offered_only_when_the_hinted_value_is_accepted():
     with pytest.raises(ValueError) as e:
         advisor.optimize(pmax=-1)
