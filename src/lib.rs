@@ -2,7 +2,7 @@
 //!
 //! A 4/3 spool valve switched by a pulse command drives an asymmetric single-rod cylinder; the
 //! crate simulates the braking that follows the valve closing (the lumped model of
-//! `shared/SPEC.md`, after the paper "Study on the braking process of the hydraulic actuator with
+//! `docs/spec.md`, after the paper "Study on the braking process of the hydraulic actuator with
 //! discrete control") and answers design questions on top of it.
 //!
 //! Data flows one way: [`problem`] (validated SI input, parameter table in [`params`], units in
@@ -35,6 +35,8 @@ pub mod contract;
 pub mod control;
 pub mod cosim;
 pub mod fmu;
+pub mod interrupt;
+pub mod limits;
 pub mod metrics;
 pub mod model;
 pub mod numerics;

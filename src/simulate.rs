@@ -5,7 +5,7 @@
 //! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
 //! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to [`MAX_EXTENSION_S`].
 //!
-//! **Position-triggered switch-off** (issue 14). With `switch_off_position` (or a
+//! **Position-triggered switch-off**. With `switch_off_position` (or a
 //! [`SwitchOffRule`]) the falling edge is not at `pulse_off` but at the first instant `t_off`
 //! where the event function
 //!
@@ -37,6 +37,9 @@ use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 use std::borrow::Cow;
+
+pub mod trace;
+pub use trace::{TraceError, TraceRows, MAX_TRACE_STEP_S};
 
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
 pub const SETTLE_S: f64 = 0.1;
@@ -97,6 +100,9 @@ pub enum SimError {
     },
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The run was not made: a door asked the library to stop ([`crate::interrupt`]).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// Below this damping ratio an end stop the solver failed on is named in the message: its
@@ -147,7 +153,7 @@ impl SimError {
     }
 }
 
-/// A switch-off rule of a control program (issue 14): switch the command off when the distance
+/// A switch-off rule of a control program: switch the command off when the distance
 /// still to go to `target_m` falls to `lead(|v|)`, the lead read by linear interpolation from a
 /// monotone table of speeds (constant beyond its ends). Built by `control` and read from rule
 /// files; checked once by [`SwitchOffRule::new`].
@@ -748,6 +754,9 @@ pub fn simulate_controlled(
     rule: Option<&SwitchOffRule>,
     controller: &Controller,
 ) -> Result<Simulation, SimError> {
+    if crate::interrupt::requested() {
+        return Err(SimError::Interrupted);
+    }
     problem.validate()?;
     controller.validate()?;
     let actuator = Actuator::of(problem);
@@ -1059,38 +1068,6 @@ impl Simulation {
             }
         }
         acc
-    }
-
-    /// The trace sampled every `dt` seconds (plus the end point), from the kept steps.
-    pub fn trace(&self, dt: f64) -> Vec<TraceRow> {
-        /// Grid times of a trace are whole picoseconds (a trace step is far coarser); dividing
-        /// the rounded count gives the nearest double to the decimal time.
-        const TICKS_PER_S: f64 = 1e12;
-        let Some(last) = self.steps.last() else {
-            return Vec::new();
-        };
-        let t_end = last.t1;
-        let n = (t_end / dt).floor() as usize;
-        let mut rows = Vec::with_capacity(n + 2);
-        let mut k = 0;
-        for i in 0..=n + 1 {
-            // On the grid, rounded to whole ticks: 0.344, not 0.34400000000000003.
-            let t = if i <= n {
-                (i as f64 * dt * TICKS_PER_S).round() / TICKS_PER_S
-            } else {
-                t_end
-            };
-            if i == n + 1 && (t - n as f64 * dt).abs() < 1e-12 {
-                break;
-            }
-            while k + 1 < self.steps.len() && self.steps[k].t1 < t {
-                k += 1;
-            }
-            let s = &self.steps[k];
-            let y = if t <= s.t0 { s.y0 } else { s.interpolate(t) };
-            rows.push(self.row(t, &y));
-        }
-        rows
     }
 
     /// The trace row of state `y` at time `t` (actual pressures, not the states below a

@@ -1,4 +1,4 @@
-//! Designs drawn over the whole allowed range of every parameter (issue 15, item 2): how many
+//! Designs drawn over the whole allowed range of every parameter: how many
 //! end in a solver failure, with either method, and do the metrics of every success obey their
 //! invariants?
 //!
@@ -40,7 +40,7 @@ const DECADES: f64 = 6.0;
 const FAST_DRAWS: usize = 200;
 /// Draws of the full measurement.
 const FULL_DRAWS: usize = 1000;
-/// Largest share of valid designs that may end in a solver failure (issue 15, item 2).
+/// Largest share of valid designs that may end in a solver failure.
 const MAX_FAILURE_RATE: f64 = 0.005;
 
 /// SplitMix64 (the same on every machine).
@@ -253,6 +253,8 @@ fn classify(d: &Draw, method: Method) -> (Class, f64) {
             }
             Ok(Err(SimError::Input(e))) => Class::Input(e.to_string()),
             Ok(Err(e @ SimError::Solver { .. })) => Class::Solver(reason_of(&e), e.to_string()),
+            // Nothing interrupts this test: counted with the defects if it ever happens.
+            Ok(Err(SimError::Interrupted)) => Class::Panic,
         },
     };
     (class, start.elapsed().as_secs_f64())

@@ -1,4 +1,4 @@
-//! The layering check (issue 12, item 1): every module of `src/` belongs to one layer, and no
+//! The layering check: every module of `src/` belongs to one layer, and no
 //! module imports a module of a higher layer.
 //!
 //! Layers, bottom up ([`LAYERS`]): units and parameters, with the generic solver (it imports
@@ -38,7 +38,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     // its integration method (`solver::Method`).
     (
         "units, parameters and the generic solver",
-        &["units", "params", "problem", "spelling", "solver"],
+        &["units", "params", "problem", "spelling", "solver", "limits", "interrupt"],
     ),
     ("shared numerics", &["numerics"]),
     ("model", &["model"]),

@@ -185,6 +185,15 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     for (flag, path) in &named {
         files::check_output(flag, path, &[])?;
     }
+    if let Some(dir) = &args.report {
+        // Replaced whole: refused now if it holds other files than the run writes.
+        let outputs: Vec<&std::path::Path> = [&args.out, &args.out_st]
+            .into_iter()
+            .flatten()
+            .map(|p| p.as_path())
+            .collect();
+        report_files::check_report_dir(dir, &outputs)?;
+    }
     let req = move_request(
         &MoveFlags {
             from: &args.from,
@@ -221,24 +230,19 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
         let text = st::structured_text(&answer.file);
         outputs.push(("--out-st".into(), path.clone(), text.into_bytes()));
     }
-    if let Some(dir) = &args.report {
-        let study = program_study(problem, spec, r);
-        let report = build_program(ProgramInput {
-            problem,
-            spec,
-            result: r,
-            study: &study,
-        })?;
-        outputs.extend(report_files::report_outputs(dir, &report)?);
-    }
-    let figures = outputs
-        .iter()
-        .filter(|o| o.0 == "--report")
-        .count()
-        .saturating_sub(2);
-    files::write_files(outputs)?;
-    if let Some(dir) = &args.report {
-        report_files::announce_report(dir, figures);
+    match &args.report {
+        Some(dir) => {
+            let study = program_study(problem, spec, r);
+            let report = build_program(ProgramInput {
+                problem,
+                spec,
+                result: r,
+                study: &study,
+            })?;
+            // The report folder swapped in whole, the rule files with it (those in it, in it).
+            report_files::write_report(dir, &report, outputs)?;
+        }
+        None => files::write_files(outputs)?,
     }
     let text = match args.format {
         Format::Json => format!("{:#}\n", answer.json()),

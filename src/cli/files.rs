@@ -1,8 +1,9 @@
-//! Every file the command line reads or writes, made safe (issue 15):
+//! Every file the command line reads or writes, made safe:
 //!
 //! * **Inputs** (`--problem`, `--measured`, `--data`, `--model`, …) are read through
-//!   [`read_input`], at most [`MAX_INPUT_BYTES`]; a larger file (or `/dev/zero`) is an input
-//!   error naming the file, exit 2. Every input read is remembered for the next point.
+//!   [`read_input`], within the bounds of [`advisor::limits`] (at most
+//!   [`advisor::limits::MAX_INPUT_BYTES`]); a larger file (or `/dev/zero`) is an input error
+//!   naming the flag and the file, exit 2. Every input read is remembered for the next point.
 //! * **Outputs** are written through [`AtomicFile`] (or [`write_file`]): into a temporary file in
 //!   the same folder, renamed over the destination only when complete and synced. An interrupted
 //!   or failed run leaves the previous file (or none), never a truncated one; on an error the
@@ -13,53 +14,22 @@
 //! Writing to stdout is checked by the binary (`main.rs`): a failed write is an error too.
 
 use super::error::CliError;
+use super::interrupt::{self, Temp};
+use advisor::limits;
 use std::fs::File;
-use std::io::{BufWriter, Read, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Largest input file read, bytes (64 MiB: a measured record of a million samples with seven
-/// columns is ~100 bytes a row, i.e. ~100 MB would be absurd for a CSV the tool interpolates).
-pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
-
-/// The inputs read in this run: (flag, path as given, resolved path).
+/// The inputs read in this run: (flag, path as given).
 static INPUTS: Mutex<Vec<(String, PathBuf)>> = Mutex::new(Vec::new());
 
-/// Read the input file `path` given by `flag`, at most [`MAX_INPUT_BYTES`], as UTF-8 text.
+/// Read the input file `path` given by `flag` as UTF-8 text, within the library's bounds
+/// ([`advisor::limits::read_input`], the same for every door), and remember it as an input.
 pub fn read_input(flag: &str, path: &Path) -> Result<String, CliError> {
-    let bytes = read_input_bytes(flag, path)?;
-    String::from_utf8(bytes).map_err(|e| CliError::Read {
-        flag: flag.into(),
-        path: path.display().to_string(),
-        message: format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
-    })
-}
-
-/// [`read_input`] without the UTF-8 check.
-pub fn read_input_bytes(flag: &str, path: &Path) -> Result<Vec<u8>, CliError> {
-    let named = |message: String| CliError::Read {
-        flag: flag.into(),
-        path: path.display().to_string(),
-        message,
-    };
-    let file = File::open(path).map_err(|e| named(e.to_string()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| named(e.to_string()))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
-        return Err(named(format!(
-            "larger than {} MiB, the limit of an input file",
-            MAX_INPUT_BYTES >> 20
-        )));
-    }
-    if let Ok(mut inputs) = INPUTS.lock() {
-        inputs.push((flag.into(), path.to_path_buf()));
-    }
-    Ok(bytes)
+    let text = limits::read_input(flag, path)?;
+    note_input(flag, path);
+    Ok(text)
 }
 
 /// Remember `path` as an input given by `flag` without reading it here (e.g. the part files of
@@ -114,10 +84,12 @@ pub fn check_output(flag: &str, path: &Path, inputs: &[(&str, &Path)]) -> Result
 
 /// An output file written under a temporary name in its folder and renamed over `path` by
 /// [`AtomicFile::commit`]. Dropped without a commit (an error, a panic), it removes the temporary
-/// file and leaves `path` as it was.
+/// file and leaves `path` as it was; on SIGINT, SIGTERM or SIGHUP [`interrupt`] removes it.
 pub struct AtomicFile {
     path: PathBuf,
     temp: PathBuf,
+    /// The temporary's entry in the interrupt cleanup.
+    id: u64,
     out: Option<BufWriter<File>>,
 }
 
@@ -126,19 +98,12 @@ impl AtomicFile {
     pub fn create(flag: &str, path: &Path) -> Result<Self, CliError> {
         check_output(flag, path, &[])?;
         let io = |e: std::io::Error| CliError::io(path, e);
-        let name = path
-            .file_name()
-            .ok_or_else(|| CliError::flag(flag, format!("{}: not a file name", path.display())))?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
         let mut n = 0u32;
         loop {
-            let mut temp_name = std::ffi::OsString::from(".");
-            temp_name.push(name);
-            temp_name.push(format!(".{}-{n}.tmp", std::process::id()));
-            let temp = dir.join(temp_name);
+            let temp = interrupt::sibling(path, n)
+                .ok_or_else(|| CliError::path(flag, path, "not a file name"))?;
+            // Registered before it exists: an interrupt from here on removes it.
+            let id = interrupt::register(Temp::File(temp.clone()));
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
@@ -148,11 +113,19 @@ impl AtomicFile {
                     return Ok(Self {
                         path: path.to_path_buf(),
                         temp,
+                        id,
                         out: Some(BufWriter::new(file)),
                     })
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 100 => n += 1,
-                Err(e) => return Err(io(e)),
+                Err(e) => {
+                    // Not ours: someone else's file of that name is not removed.
+                    interrupt::forget(id);
+                    if e.kind() == std::io::ErrorKind::AlreadyExists && n < 100 {
+                        n += 1;
+                    } else {
+                        return Err(io(e));
+                    }
+                }
             }
         }
     }
@@ -167,8 +140,11 @@ impl AtomicFile {
         let file = out.into_inner().map_err(|e| io(e.into_error()))?;
         file.sync_all().map_err(io)?;
         drop(file);
-        std::fs::rename(&self.temp, &self.path).map_err(io)?;
-        Ok(())
+        let renamed = interrupt::commit(self.id, || std::fs::rename(&self.temp, &self.path));
+        if renamed.is_err() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+        renamed.map_err(io)
     }
 }
 
@@ -191,6 +167,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.out.take().is_some() {
             let _ = std::fs::remove_file(&self.temp);
+            interrupt::forget(self.id);
         }
     }
 }
@@ -205,6 +182,56 @@ pub fn write_stdout(text: &str) -> Result<(), CliError> {
         }
         _ => Ok(()),
     }
+}
+
+/// The name of `file` when it lies directly in the folder `dir` (the same folder made
+/// absolute, or the same existing folder).
+pub fn name_inside(dir: &Path, file: &Path) -> Option<String> {
+    let parent = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let abs = |p: &Path| std::path::absolute(p).ok();
+    let same = abs(parent).is_some_and(|a| Some(a) == abs(dir)) || same_file(parent, dir);
+    same.then(|| file.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .flatten()
+}
+
+/// Check that the folder `dir` (given by `flag`) may be replaced whole by [`write_all`]: it does
+/// not exist, or is a folder holding only files `owned` says the command writes (and none of
+/// them an input of the run). To be called before any work, and again by [`write_all`].
+pub fn check_dir(flag: &str, dir: &Path, owned: &dyn Fn(&str) -> bool) -> Result<(), CliError> {
+    let refuse = |what: String| {
+        CliError::path(
+            flag,
+            dir,
+            format!(
+                "{what}; the folder is replaced whole (its old contents removed), so move that \
+                 away or give another folder"
+            ),
+        )
+    };
+    if dir.file_name().is_none() {
+        return Err(CliError::path(flag, dir, "give the folder by its name"));
+    }
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(_) if dir.exists() && !dir.is_dir() => return Err(refuse("not a folder".into())),
+        Err(e) => return Err(CliError::io(dir, e)),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| CliError::io(dir, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let is_file = entry.file_type().map(|t| t.is_file()).unwrap_or(false);
+        if !is_file || !owned(&name) {
+            return Err(refuse(format!(
+                "it holds {name}, which this command does not write"
+            )));
+        }
+        check_output(flag, &entry.path(), &[])?;
+    }
+    Ok(())
 }
 
 /// Whether two outputs would be the same file: the same path made absolute, or the same
@@ -238,22 +265,184 @@ pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<(), CliError> {
 /// and only when every one is complete are they renamed over their destinations. A file that
 /// cannot be created or written leaves every destination as it was.
 pub fn write_files(outputs: Vec<(String, PathBuf, Vec<u8>)>) -> Result<(), CliError> {
+    write_all(outputs, None)
+}
+
+/// A folder an output replaces whole ([`write_all`]): `dir` given by `flag`, the `files` (name,
+/// bytes) it will hold, and which names an old folder may hold ([`check_dir`]).
+pub struct Folder<'a> {
+    pub flag: &'a str,
+    pub dir: &'a Path,
+    pub owned: &'a dyn Fn(&str) -> bool,
+    pub files: Vec<(String, Vec<u8>)>,
+}
+
+/// [`write_files`] with a folder written whole: the outputs that lie in it go into it, the
+/// folder is written beside the old one ([`check_dir`] first), and only when every file and the
+/// folder are complete are the files renamed into place and the folder swapped with the old one
+/// in one rename (Linux `renameat2(RENAME_EXCHANGE)`; elsewhere, or on a filesystem without it,
+/// two renames under the interrupt lock), the old one then removed. A failure or an interrupt
+/// leaves the old folder as it was, never a mix of two.
+pub fn write_all(
+    outputs: Vec<(String, PathBuf, Vec<u8>)>,
+    folder: Option<Folder>,
+) -> Result<(), CliError> {
     let named: Vec<(&str, &Path)> = outputs
         .iter()
         .map(|(f, p, _)| (f.as_str(), p.as_path()))
         .collect();
     check_distinct(&named)?;
+    let mut folder = folder;
     let mut open = Vec::with_capacity(outputs.len());
-    for (flag, path, bytes) in &outputs {
-        let mut f = AtomicFile::create(flag, path)?;
-        f.write_all(bytes).map_err(|e| CliError::io(path, e))?;
-        f.flush().map_err(|e| CliError::io(path, e))?;
-        open.push(f);
+    for (flag, path, bytes) in outputs {
+        if let Some(f) = folder.as_mut() {
+            if let Some(name) = name_inside(f.dir, &path) {
+                f.files.push((name, bytes));
+                continue;
+            }
+        }
+        let mut file = AtomicFile::create(&flag, &path)?;
+        file.write_all(&bytes).map_err(|e| CliError::io(&path, e))?;
+        file.flush().map_err(|e| CliError::io(&path, e))?;
+        open.push(file);
     }
+    let folder = folder.map(|f| NewFolder::write(&f)).transpose()?;
     for f in open {
         f.commit()?;
     }
-    Ok(())
+    folder.map_or(Ok(()), NewFolder::commit)
+}
+
+/// A folder written beside the one it replaces, until [`NewFolder::commit`] swaps it in; dropped
+/// without it, removed.
+struct NewFolder {
+    dir: PathBuf,
+    temp: PathBuf,
+    id: u64,
+    committed: bool,
+}
+
+impl NewFolder {
+    fn write(f: &Folder) -> Result<Self, CliError> {
+        let names: Vec<&str> = f.files.iter().map(|(n, _)| n.as_str()).collect();
+        let owned = |name: &str| (f.owned)(name) || names.contains(&name);
+        check_dir(f.flag, f.dir, &owned)?;
+        // A link to a folder: the folder it points to is replaced, the link kept.
+        let dir = match std::fs::symlink_metadata(f.dir) {
+            Ok(m) if m.file_type().is_symlink() => {
+                std::fs::canonicalize(f.dir).map_err(|e| CliError::io(f.dir, e))?
+            }
+            _ => f.dir.to_path_buf(),
+        };
+        let (temp, id) = temp_dir(&dir)?;
+        let new = Self {
+            dir,
+            temp,
+            id,
+            committed: false,
+        };
+        let written = (|| {
+            for (name, bytes) in &f.files {
+                let mut file = File::create(new.temp.join(name))?;
+                file.write_all(bytes)?;
+                file.sync_all()?;
+            }
+            File::open(&new.temp)?.sync_all()
+        })();
+        written.map_err(|e| CliError::io(&new.dir, e))?;
+        Ok(new)
+    }
+
+    fn commit(mut self) -> Result<(), CliError> {
+        self.committed = true;
+        let (dir, temp) = (&self.dir, &self.temp);
+        let swapped = interrupt::commit(self.id, || -> std::io::Result<()> {
+            if !dir.exists() {
+                return std::fs::rename(temp, dir);
+            }
+            match exchange(temp, dir) {
+                // `temp` now holds the old folder.
+                Ok(()) => std::fs::remove_dir_all(temp),
+                Err(_) => {
+                    // Two renames: the old folder aside, the new one in; back if the second
+                    // fails.
+                    let old = interrupt::sibling(dir, u32::MAX)
+                        .unwrap_or_else(|| temp.with_extension("old"));
+                    std::fs::rename(dir, &old)?;
+                    if let Err(e) = std::fs::rename(temp, dir) {
+                        let _ = std::fs::rename(&old, dir);
+                        return Err(e);
+                    }
+                    std::fs::remove_dir_all(&old)
+                }
+            }
+        });
+        if swapped.is_err() && temp.exists() {
+            let _ = std::fs::remove_dir_all(temp);
+        }
+        swapped.map_err(|e| CliError::io(dir, e))
+    }
+}
+
+impl Drop for NewFolder {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.temp);
+            interrupt::forget(self.id);
+        }
+    }
+}
+
+/// A new empty folder beside `dir` (registered for the interrupt cleanup) and its id.
+fn temp_dir(dir: &Path) -> Result<(PathBuf, u64), CliError> {
+    for n in 0..100 {
+        let Some(temp) = interrupt::sibling(dir, n) else {
+            break;
+        };
+        let id = interrupt::register(Temp::Dir(temp.clone()));
+        match std::fs::create_dir(&temp) {
+            Ok(()) => return Ok((temp, id)),
+            Err(e) => {
+                interrupt::forget(id);
+                if e.kind() != std::io::ErrorKind::AlreadyExists {
+                    return Err(CliError::io(dir, e));
+                }
+            }
+        }
+    }
+    Err(CliError::io(
+        dir,
+        "no free name for a temporary folder beside it",
+    ))
+}
+
+/// Swap the paths `a` and `b` in one step (both exist).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let c =
+        |p: &Path| std::ffi::CString::new(p.as_os_str().as_bytes()).map_err(std::io::Error::other);
+    let (ca, cb) = (c(a)?, c(b)?);
+    // SAFETY: two NUL-terminated paths valid for the call; no memory is handed over.
+    let r = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
+    Err(std::io::ErrorKind::Unsupported.into())
 }
 
 /// Write `bytes` to `path` (given by `flag`) atomically.

@@ -6,13 +6,14 @@
 
 use super::args::OptimizeArgs;
 use super::error::CliError;
+use super::files::Folder;
 use super::spelling::FLAGS;
 use advisor::analysis::control::ControlTable;
 use advisor::problem::{Field, InputError};
 use advisor::report::control;
 use advisor::report::design;
 use advisor::request::OptimizeAnswer;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Format of the `--control` file, from its extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,35 +45,56 @@ pub fn control_format(args: &OptimizeArgs) -> Result<Option<ControlFormat>, CliE
     }
 }
 
-fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
-    super::files::write_file(flag, path, text)
+/// Whether a file of a report folder is one a report writes (`index.html`, `report.md`, the
+/// `.svg` figures): the folder is replaced whole, so it may hold nothing else but the run's other
+/// outputs written into it.
+pub fn is_report_file(name: &str) -> bool {
+    name == "index.html" || name == "report.md" || name.ends_with(".svg")
 }
 
-/// The files of `report` in `dir` (`--report DIR`): index.html, report.md and its SVG
-/// figures, for [`super::files::write_files`] with the run's other outputs; the folder is
-/// created.
-pub(super) fn report_outputs(
+/// The names of the run's other outputs that lie in the report folder `dir` (written with the
+/// report, in its swap).
+fn names_inside(dir: &Path, outputs: &[&Path]) -> Vec<String> {
+    outputs
+        .iter()
+        .filter_map(|o| super::files::name_inside(dir, o))
+        .collect()
+}
+
+/// Check `--report DIR` before any work ([`super::files::check_dir`]); `outputs` are the run's
+/// other output files, which may lie in it.
+pub fn check_report_dir(dir: &Path, outputs: &[&Path]) -> Result<(), CliError> {
+    let inside = names_inside(dir, outputs);
+    let owned = |name: &str| is_report_file(name) || inside.iter().any(|n| n == name);
+    super::files::check_dir("--report", dir, &owned)
+}
+
+/// Write `report` as the folder `dir` (`--report DIR`: index.html, report.md and its SVG
+/// figures, [`advisor::request::report::files`]), written beside the old folder and swapped in
+/// whole, with the run's other `outputs` (flag, path, bytes): all or none, those that lie in the
+/// folder written into it ([`super::files::write_all`]).
+pub(super) fn write_report(
     dir: &Path,
     report: &design::Report,
-) -> Result<Vec<(String, std::path::PathBuf, Vec<u8>)>, CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| CliError::io(dir, e))?;
-    Ok(advisor::request::report::files(report)
+    outputs: Vec<(String, PathBuf, Vec<u8>)>,
+) -> Result<(), CliError> {
+    let files: Vec<_> = advisor::request::report::files(report)
         .into_iter()
-        .map(|(name, text)| ("--report".to_string(), dir.join(name), text.into_bytes()))
-        .collect())
-}
-
-/// Write `report` into `dir` (`--report DIR`): index.html, report.md and its SVG figures.
-pub(super) fn write_report(dir: &Path, report: &design::Report) -> Result<(), CliError> {
-    let outputs = report_outputs(dir, report)?;
-    let figures = outputs.len() - 2;
-    super::files::write_files(outputs)?;
+        .map(|(name, text)| (name, text.into_bytes()))
+        .collect();
+    let figures = files.len() - 2;
+    let folder = Folder {
+        flag: "--report",
+        dir,
+        owned: &is_report_file,
+        files,
+    };
+    super::files::write_all(outputs, Some(folder))?;
     announce_report(dir, figures);
     Ok(())
 }
 
-/// Say on stderr where the report went.
-pub(super) fn announce_report(dir: &Path, figures: usize) {
+fn announce_report(dir: &Path, figures: usize) {
     eprintln!(
         "report written to {} and {} ({figures} figures)",
         dir.join("index.html").display(),
@@ -80,29 +102,54 @@ pub(super) fn announce_report(dir: &Path, figures: usize) {
     );
 }
 
-/// Write the control file `--control FILE` of `table` if the flags ask for it.
-pub(super) fn write_control(args: &OptimizeArgs, table: &ControlTable) -> Result<(), CliError> {
+/// The `--control FILE` of `table` as an output (flag, path, bytes), if the flags ask for one.
+fn control_output(
+    args: &OptimizeArgs,
+    table: &ControlTable,
+) -> Result<Option<(String, PathBuf, Vec<u8>)>, CliError> {
     let (Some(path), Some(format)) = (&args.control, control_format(args)?) else {
-        return Ok(());
+        return Ok(None);
     };
     let text = match format {
         ControlFormat::Csv => control::to_csv(table),
         ControlFormat::Json => format!("{:#}\n", control::to_json(table)),
     };
-    write("--control", path, &text)?;
-    eprintln!("control-program settings written to {}", path.display());
+    Ok(Some(("--control".into(), path.clone(), text.into_bytes())))
+}
+
+/// Write the report folder `dir` of `report` with the control file of the flags (all or none).
+pub(super) fn write_report_and_control(
+    args: &OptimizeArgs,
+    dir: &Path,
+    report: &design::Report,
+) -> Result<(), CliError> {
+    let control = control_output(args, &report.control)?;
+    let announce = control.as_ref().map(|(_, path, _)| path.clone());
+    write_report(dir, report, control.into_iter().collect())?;
+    announce_control(announce.as_deref());
     Ok(())
 }
 
+fn announce_control(path: Option<&Path>) {
+    if let Some(path) = path {
+        eprintln!("control-program settings written to {}", path.display());
+    }
+}
+
 /// Write the report directory (`--report DIR`) and/or the control file (`--control FILE`) of
-/// an optimize answer if the flags ask for them.
+/// an optimize answer if the flags ask for them; a control file in the report folder is written
+/// with it.
 pub(super) fn write_outputs(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<(), CliError> {
     if let Some(dir) = &args.report {
         let report = advisor::request::report::report_of(answer, &FLAGS)?;
-        write_report(dir, &report)?;
-        write_control(args, &report.control)?;
+        write_report_and_control(args, dir, &report)?;
     } else if args.control.is_some() {
-        write_control(args, &advisor::request::report::control_table(answer)?)?;
+        let table = advisor::request::report::control_table(answer)?;
+        if let Some(output) = control_output(args, &table)? {
+            let path = output.1.clone();
+            super::files::write_files(vec![output])?;
+            announce_control(Some(&path));
+        }
     }
     Ok(())
 }

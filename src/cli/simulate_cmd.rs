@@ -8,10 +8,9 @@ use super::output::{simulation_json, simulation_table};
 use advisor::control::rule_file::RuleFile;
 use advisor::problem::Physics;
 use advisor::problem::{Direction, Field, InputError, Problem};
-use advisor::report::time_history_svg;
+use advisor::report::{time_history_svg, MAX_PLOT_SAMPLES};
 use advisor::request::control::controller;
 use advisor::request::scenario;
-use advisor::request::simulate::MAX_TRACE_STEP_S;
 use advisor::request::Input;
 use advisor::simulate::{simulate_controlled, Controller, Options, Simulation, SwitchOffRule};
 use advisor::units::{format_quantity, parse_quantity, Dim};
@@ -259,14 +258,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let controller = run_controller(args, rule.as_ref())?;
     let dt = parse_quantity(&args.trace_step, Dim::Time)
         .map_err(|cause| InputError::unit(Field::option("trace_step"), cause))?;
-    if !(dt > 0.0 && dt <= MAX_TRACE_STEP_S) {
-        return Err(InputError::out_of_range(
-            Field::option("trace_step"),
-            format_quantity(dt, Dim::Time),
-            "(0, 100 ms]",
-        )
-        .into());
-    }
+    let dt = advisor::simulate::trace::check_step(dt)?;
     let keep = args.trace.is_some() || args.plot.is_some();
     let start = std::time::Instant::now();
     let mut sim = simulate_controlled(
@@ -295,10 +287,13 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     }
     let wall = args.timing.then(|| start.elapsed().as_secs_f64());
     if keep {
-        let rows = sim.trace(dt);
+        // Checked before anything is written: a step too fine for this run is refused (exit 2)
+        // naming the smallest one it allows.
+        let rows = sim.trace_rows(dt)?;
         if let Some(path) = &args.trace {
+            // Streamed: one row in memory, whatever the number of samples.
             let mut w = csv::Writer::from_writer(files::AtomicFile::create("--trace", path)?);
-            for r in &rows {
+            for r in rows {
                 w.serialize(r).map_err(|e| CliError::io(path, e))?;
             }
             w.into_inner()
@@ -306,6 +301,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
                 .commit()?;
         }
         if let Some(path) = &args.plot {
+            let rows: Vec<_> = sim.thinned_trace(dt, MAX_PLOT_SAMPLES).collect();
             let svg = time_history_svg(&problem, &sim, &rows).map_err(|e| CliError::io(path, e))?;
             files::write_file("--plot", path, svg)?;
         }

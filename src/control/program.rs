@@ -1,4 +1,4 @@
-//! The studies of a control program's report (issue 14, item 5), simulated here so that the
+//! The studies of a control program's report, simulated here so that the
 //! report layer only draws them:
 //!
 //! * **Landing**: position and speed against time near the target for the lightest and the
@@ -21,6 +21,7 @@
 //!   one found at a tighter tolerance.
 
 use super::{centred_delay_s, control, point_problem, ControlResult, ControlSpec, Point};
+use crate::limits::MAX_TRACE_SAMPLES;
 use crate::problem::{Direction, Physics, Problem};
 use crate::simulate::{simulate_controlled, Controller, Options};
 use rayon::prelude::*;
@@ -113,8 +114,7 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
             let from = m.switch_off_time_s - WINDOW_BEFORE_S;
             let stop = p.params.pulse_on + m.cycle_time_s;
             let rows: Vec<_> = sim
-                .trace(TRACE_STEP_S)
-                .into_iter()
+                .thinned_trace(TRACE_STEP_S, MAX_TRACE_SAMPLES)
                 .filter(|row| row.time_s >= from && row.time_s <= stop + WINDOW_BEFORE_S)
                 .collect();
             Some(Landing {

@@ -7,16 +7,14 @@ use super::input::{opt_quantity, Input};
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::simulation_json;
-use crate::problem::{Field, InputError, Problem};
-use crate::simulate::{realistic_comparison, simulate, Options, Simulation, TraceRow};
+use crate::problem::{Field, Problem};
+use crate::simulate::trace::check_step;
+use crate::simulate::{realistic_comparison, simulate, Options, Simulation, TraceError, TraceRow};
 use crate::spelling::Plain;
 use crate::units::Dim;
 
 /// The options of a simulate request (besides the problem's parameters).
 pub const OPTIONS: &[&str] = &["trace_step"];
-
-/// Largest sampling interval of a trace, s.
-pub const MAX_TRACE_STEP_S: f64 = 0.1;
 
 /// One run, typed and SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,18 +26,11 @@ pub struct SimulateRequest {
 
 impl SimulateRequest {
     /// The request a door was given.
-    pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
+    pub fn from_input(source: &Source, mut input: Input) -> Result<Self, RequestError> {
         let field = Field::option("trace_step");
-        let trace_step_s = opt_quantity(input.take("trace_step"), field.clone(), Dim::Time)?;
-        if let Some(dt) = trace_step_s {
-            if !(dt > 0.0 && dt <= MAX_TRACE_STEP_S) {
-                return Err(InputError::out_of_range(
-                    field,
-                    crate::units::format_quantity(dt, Dim::Time),
-                    "(0, 100 ms]",
-                ));
-            }
-        }
+        let trace_step_s = opt_quantity(input.take("trace_step"), field, Dim::Time)?
+            .map(check_step)
+            .transpose()?;
         Ok(Self {
             problem: scenario::problem(source, input, OPTIONS)?,
             trace_step_s,
@@ -83,9 +74,10 @@ impl SimulateAnswer {
         )
     }
 
-    /// The time history sampled at the request's trace step (empty without one).
-    pub fn trace(&self) -> Vec<TraceRow> {
+    /// The time history sampled at the request's trace step (empty without one); a step that
+    /// would give more samples than a trace may hold over this run is refused.
+    pub fn trace(&self) -> Result<Vec<TraceRow>, TraceError> {
         self.trace_step_s
-            .map_or_else(Vec::new, |dt| self.simulation.trace(dt))
+            .map_or_else(|| Ok(Vec::new()), |dt| self.simulation.trace(dt))
     }
 }
