@@ -34,7 +34,10 @@ fn main() -> ExitCode {
         }
     };
     let json = cli.json_output();
-    // From here on an interrupt removes the command's temporary files first.
-    cli::interrupt::install();
+    // From here on an interrupt removes the command's temporary files first; the server
+    // writes none and stops on Ctrl-C by itself (it finishes its answers, then exits 0).
+    if !matches!(cli.command, cli::Command::Serve(_)) {
+        cli::interrupt::install();
+    }
     finish(run(cli), json)
 }

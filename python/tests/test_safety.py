@@ -66,7 +66,7 @@ def test_unbounded_inputs_are_value_errors_under_a_memory_limit(call):
 def test_the_refusal_of_a_fine_trace_names_the_smallest_step():
     with pytest.raises(ValueError, match=r"trace_step.*smallest step for this run is trace_step"):
         advisor.simulate(trace_step=1e-9)
-    with pytest.raises(ValueError, match=r"trace_step.*must be in \(0, 100 ms\]"):
+    with pytest.raises(ValueError, match=r"trace_step: -1 s is out of range, allowed \(0, 100 ms\]"):
         advisor.simulate(trace_step=-1)
     # Text with a unit is a quantity, as on the command line (it used to be a TypeError).
     assert len(advisor.simulate(trace_step="0.1ms").trace.time_s) > 1000

@@ -45,9 +45,11 @@ impl Describe for TraceError {
     fn describe(&self, spelling: &dyn Spelling) -> String {
         let step = |s: f64| format_quantity(s, Dim::Time);
         match *self {
+            // Worded as every other out-of-range value (`InputError::OutOfRange`).
             Self::BadStep { step_s } => format!(
-                "{}: must be in (0, {}]",
-                spelling.spell(Setting::Value("trace_step", &step(step_s))),
+                "{}: {} is out of range, allowed (0, {}]",
+                spelling.spell(Setting::Name("trace_step")),
+                step(step_s),
                 step(MAX_TRACE_STEP_S)
             ),
             Self::TooManySamples {
@@ -279,7 +281,7 @@ mod tests {
         assert_eq!(check_step(0.1), Ok(0.1));
         assert_eq!(
             TraceError::BadStep { step_s: 0.0 }.to_string(),
-            "trace_step = 0 s: must be in (0, 100 ms]"
+            "trace_step: 0 s is out of range, allowed (0, 100 ms]"
         );
     }
 }

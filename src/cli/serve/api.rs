@@ -273,7 +273,7 @@ fn timing(input: &mut Input) -> Result<bool, Reply> {
 async fn simulate(State(app): State<Arc<App>>, body: Body) -> Response {
     answer(app, body, |app, mut input| {
         let timing = timing(&mut input)?;
-        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
+        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         let a = req.run().map_err(|e| request_error(&e))?;
         Ok(Reply::result(a.json(timing), 0))
     })
@@ -310,9 +310,10 @@ async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
         if !input.has("trace_step") {
             input.push("trace_step", VIEW_TRACE_STEP);
         }
-        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
+        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         let a = req.run().map_err(|e| request_error(&e))?;
-        let svg = time_history_limit_svg(&a.problem, &a.simulation, &a.trace(), pmax)
+        let trace = a.trace().map_err(|e| request_error(&e.into()))?;
+        let svg = time_history_limit_svg(&a.problem, &a.simulation, &trace, pmax)
             .map_err(|e| request_error(&e.into()))?;
         Ok(Reply::result(
             json!({
