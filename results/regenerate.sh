@@ -1,8 +1,15 @@
 #!/usr/bin/env bash
-# Regenerate every file in results/ from the problem files in problems/ (paper §6, Figs. 4–14).
+# Regenerate every file in results/ from the problem files in problems/ (paper §6, Figs. 4–14):
+# this one command rewrites them all, results/control/ (its regenerate.sh) and
+# results/calibrate/noise.txt (noise.sh, needs python3) included.
 #
 #   results/regenerate.sh            # builds with cargo (release) and runs from the repo root
 #   ADVISOR=/path/to/advisor results/regenerate.sh
+#   RESULTS=DIR ONLY=cheap results/regenerate.sh   # the cheap subset (Fig. 4, Figs. 5-7) into DIR
+#
+# `cargo test --test all -- results::` runs the cheap subset into a temporary directory with the
+# test build's binary and compares it with the committed files, so that results/ cannot drift
+# from the code unnoticed (tests/results.rs).
 #
 # Each figure gets its CSV (the sweep rows, or the time series) next to its SVG.
 set -euo pipefail
@@ -12,7 +19,8 @@ if [[ -z "${ADVISOR:-}" ]]; then
   ADVISOR="${CARGO_TARGET_DIR:-target}/release/advisor"
 fi
 a() { "$ADVISOR" "$@"; }
-R=results
+R="${RESULTS:-results}"
+mkdir -p "$R"
 P=problems
 
 # Fig. 4: time history at 37 kg, 0.32 mm, t_sp = 0.
@@ -21,6 +29,10 @@ a sweep --problem $P/fig4.toml --out $R/fig4-metrics.csv   # no [sweep] table: o
 
 # Figs. 5-7: 5 masses x 5 openings.
 a sweep --problem $P/figs5-7.toml --out $R/figs5-7.csv
+if [[ "${ONLY:-}" == cheap ]]; then
+  echo "cheap subset of results/ regenerated into $R"
+  exit 0
+fi
 a plot-sweep --data $R/figs5-7.csv --x steady_speed_m_s --y braking_time_s,peak_pressure_pa --group mass_kg \
   --title "Fig. 5a/6 (t_sp = 0), one curve per mass" --out $R/fig5a.svg
 a plot-sweep --data $R/figs5-7.csv --x mass_kg --y braking_time_s,peak_pressure_pa --group opening_m \
@@ -77,4 +89,10 @@ a fit --data $R/fig8a.csv --filter mass_kg=57 --response braking_time_s --inputs
   --out $R/fig8-fit.json --plot $R/fig8-fit.svg
 a fit --data $R/fig8a.csv --response braking_time_s --inputs response_time_s,mass_kg \
   --out $R/fig8-fit-2d.json --plot $R/fig8-fit-2d.svg
+# The control study and the calibration's noise study, with the same binary (into results/ only:
+# their scripts write there).
+if [[ "$R" == results ]]; then
+  ADVISOR="$ADVISOR" bash results/control/regenerate.sh
+  ADVISOR="$ADVISOR" bash results/calibrate/noise.sh > results/calibrate/noise.txt
+fi
 echo "results/ regenerated"

@@ -1,0 +1,156 @@
+//! The README's `console` blocks run against the real binary, so that a number it shows cannot go
+//! stale. Each `$ advisor ...` line of a block opened with ```` ```console ```` is run by trycmd
+//! in a temporary directory holding copies of `problems/` and `results/` (a command that writes a
+//! file writes it there, never into the repository); its stdout and stderr must match the lines
+//! below it, where `[..]` matches the rest of a line and `...` any number of lines (timings,
+//! sizes, parts of a long output left out on purpose). The blocks of one test share that
+//! directory and run in README order, so a block may read what an earlier one wrote.
+//!
+//! A block opened with ```` ```console long ```` takes more than a few seconds in the test
+//! profile: it runs with the ignored tests (CI runs them). Every output is rewritten from the
+//! binary by one command, `TRYCMD=overwrite cargo test --test all -- readme:: --include-ignored`
+//! (trycmd keeps the wildcards that still match).
+
+use std::fs;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// A console block of the README: its lines between the fences (0-based line indices).
+struct Block {
+    inner: Range<usize>,
+    long: bool,
+}
+
+/// The README's console blocks. A fence opens a block when it is not inside one; ```` ```console ````
+/// with the word `long` after it marks a long one.
+fn console_blocks(lines: &[&str]) -> Vec<Block> {
+    let mut blocks = Vec::new();
+    let mut open: Option<(usize, Option<bool>)> = None;
+    for (i, line) in lines.iter().enumerate() {
+        let line = line.trim_end();
+        let Some(info) = line.strip_prefix("```") else {
+            continue;
+        };
+        match open.take() {
+            None => {
+                let mut words = info.split_whitespace();
+                let kind = (words.next() == Some("console")).then(|| words.any(|w| w == "long"));
+                open = Some((i, kind));
+            }
+            Some((start, kind)) if info.is_empty() => {
+                if let Some(long) = kind {
+                    blocks.push(Block {
+                        inner: start + 1..i,
+                        long,
+                    });
+                }
+            }
+            Some(still_open) => open = Some(still_open),
+        }
+    }
+    assert!(open.is_none(), "README.md: a code block is not closed");
+    blocks
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for entry in fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            fs::copy(entry.path(), &target).unwrap();
+        }
+    }
+}
+
+/// Both tests rewrite README.md under TRYCMD=overwrite: one at a time.
+static README_WRITE: Mutex<()> = Mutex::new(());
+
+fn run_blocks(long: bool) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = root.join("README.md");
+    let text = fs::read_to_string(&readme).unwrap();
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let chosen: Vec<Block> = console_blocks(&lines)
+        .into_iter()
+        .filter(|b| b.long == long)
+        .collect();
+    assert!(!chosen.is_empty(), "README.md has no such console block");
+
+    // trycmd runs a case `X.md` in the directory `X.in` beside it.
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path().join("README.in");
+    for d in ["problems", "results"] {
+        copy_dir(&root.join(d), &cwd.join(d));
+    }
+    // `advisor fmu` packs the FMU's shared library, which this test does not build: a stand-in
+    // with the marks the command checks for (the block shows what the command prints).
+    let library = dir.path().join("libadvisor_fmu.so");
+    fs::write(&library, b"\x7fELF stand-in fmi3DoStep").unwrap();
+    let case = dir.path().join("README.md");
+    let mut md = String::new();
+    for b in &chosen {
+        md.push_str("```console\n");
+        md.push_str(&lines[b.inner.clone()].concat());
+        md.push_str("```\n\n");
+    }
+    fs::write(&case, &md).unwrap();
+
+    trycmd::TestCases::new()
+        .register_bin("advisor", trycmd::cargo::cargo_bin!("advisor"))
+        .env("ADVISOR_FMU_LIBRARY", library.to_str().unwrap())
+        .case(&case)
+        .run();
+
+    if std::env::var_os("TRYCMD").is_some_and(|m| m == "overwrite") {
+        splice_back(&readme, &fs::read_to_string(&case).unwrap(), long);
+    }
+}
+
+/// Puts the blocks trycmd rewrote in the temporary file back in their places in README.md.
+fn splice_back(readme: &Path, rewritten: &str, long: bool) {
+    let _one_at_a_time = README_WRITE.lock().unwrap_or_else(|e| e.into_inner());
+    let text = fs::read_to_string(readme).unwrap();
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let new_lines: Vec<&str> = rewritten.split_inclusive('\n').collect();
+    let new_blocks = console_blocks(&new_lines);
+    let chosen: Vec<Block> = console_blocks(&lines)
+        .into_iter()
+        .filter(|b| b.long == long)
+        .collect();
+    assert_eq!(chosen.len(), new_blocks.len(), "README.md changed during the run");
+    let mut out = String::new();
+    let mut next = 0;
+    for (old, new) in chosen.iter().zip(&new_blocks) {
+        out.push_str(&lines[next..old.inner.start].concat());
+        out.push_str(&new_lines[new.inner.clone()].concat());
+        next = old.inner.end;
+    }
+    out.push_str(&lines[next..].concat());
+    fs::write(readme, out).unwrap();
+}
+
+#[test]
+fn console_blocks_match_the_binary() {
+    run_blocks(false);
+}
+
+#[test]
+#[ignore = "long: the README's console blocks marked long (control, the envelope optimisation)"]
+fn long_console_blocks_match_the_binary() {
+    run_blocks(true);
+}
+
+#[test]
+fn blocks_are_found_and_marked() {
+    let md = "text\n```sh\n$ advisor x\n```\n```console\n$ advisor a\nout\n```\n\
+              ```console long\n$ advisor b\n```\n```text\n```console\n```\n";
+    let lines: Vec<&str> = md.split_inclusive('\n').collect();
+    let blocks = console_blocks(&lines);
+    let found: Vec<(Range<usize>, bool)> = blocks.iter().map(|b| (b.inner.clone(), b.long)).collect();
+    // The sh block and the ```console line inside the text block are not console blocks.
+    assert_eq!(found, vec![(5..7, false), (9..10, true)]);
+}
