@@ -53,6 +53,43 @@ fn console_blocks(lines: &[&str]) -> Vec<Block> {
     blocks
 }
 
+/// A console block's steps: each a command (its `$ ` line, `> ` continuations and `? ` status)
+/// and the lines of output shown below it.
+fn steps<'a>(inner: &[&'a str]) -> Vec<(Vec<&'a str>, Vec<&'a str>)> {
+    let mut steps: Vec<(Vec<&str>, Vec<&str>)> = Vec::new();
+    for &line in inner {
+        match steps.last_mut() {
+            Some((_, output))
+                if !line.starts_with("$ ")
+                    && (!output.is_empty() || !(line.starts_with("> ") || line.starts_with("? "))) =>
+            {
+                output.push(line)
+            }
+            Some((command, _)) if !line.starts_with("$ ") => command.push(line),
+            _ => steps.push((vec![line], Vec::new())),
+        }
+    }
+    steps
+}
+
+/// trycmd (1.2) compares an output shown as `X` before the fence with the command's `X\n` and
+/// finds them different; it matches when a blank line follows the output, and writes one there.
+/// The README shows no such line: it is added for trycmd and taken off again after a rewrite.
+fn with_trailing_blank(inner: &[&str], add: bool) -> String {
+    let mut text = String::new();
+    for (command, mut output) in steps(inner) {
+        if !add && output.last() == Some(&"\n") {
+            output.pop();
+        }
+        text.push_str(&command.concat());
+        text.push_str(&output.concat());
+        if add {
+            text.push('\n');
+        }
+    }
+    text
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     fs::create_dir_all(to).unwrap();
     for entry in fs::read_dir(from).unwrap() {
@@ -94,7 +131,7 @@ fn run_blocks(long: bool) {
     let mut md = String::new();
     for b in &chosen {
         md.push_str("```console\n");
-        md.push_str(&lines[b.inner.clone()].concat());
+        md.push_str(&with_trailing_blank(&lines[b.inner.clone()], true));
         md.push_str("```\n\n");
     }
     fs::write(&case, &md).unwrap();
@@ -126,7 +163,7 @@ fn splice_back(readme: &Path, rewritten: &str, long: bool) {
     let mut next = 0;
     for (old, new) in chosen.iter().zip(&new_blocks) {
         out.push_str(&lines[next..old.inner.start].concat());
-        out.push_str(&new_lines[new.inner.clone()].concat());
+        out.push_str(&with_trailing_blank(&new_lines[new.inner.clone()], false));
         next = old.inner.end;
     }
     out.push_str(&lines[next..].concat());
@@ -139,7 +176,7 @@ fn console_blocks_match_the_binary() {
 }
 
 #[test]
-#[ignore = "long: the README's console blocks marked long (control, the envelope optimisation)"]
+#[ignore = "long: the README's console blocks marked long (control, the envelope optimisation, fit)"]
 fn long_console_blocks_match_the_binary() {
     run_blocks(true);
 }
@@ -153,4 +190,13 @@ fn blocks_are_found_and_marked() {
     let found: Vec<(Range<usize>, bool)> = blocks.iter().map(|b| (b.inner.clone(), b.long)).collect();
     // The sh block and the ```console line inside the text block are not console blocks.
     assert_eq!(found, vec![(5..7, false), (9..10, true)]);
+}
+
+#[test]
+fn a_trailing_blank_line_is_added_for_trycmd_and_taken_off_again() {
+    let inner = ["$ advisor a\n", "> --x\n", "out\n", "$ advisor b\n", "? 1\n", "$ advisor c\n", "...\n"];
+    let padded = with_trailing_blank(&inner, true);
+    assert_eq!(padded, "$ advisor a\n> --x\nout\n\n$ advisor b\n? 1\n\n$ advisor c\n...\n\n");
+    let lines: Vec<&str> = padded.split_inclusive('\n').collect();
+    assert_eq!(with_trailing_blank(&lines, false), inner.concat());
 }

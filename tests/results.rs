@@ -36,7 +36,7 @@ fn compare_csv(name: &str, committed: &str, fresh: &str) -> Result<(), String> {
             old.iter()
                 .filter_map(|r| r.get(c)?.parse::<f64>().ok())
                 .filter(|v| v.is_finite())
-                .fold(0.0, |m, v| m.max(v.abs()))
+                .fold(0.0_f64, |m, v| m.max(v.abs()))
         })
         .collect();
     for (line, (a, b)) in old.iter().zip(&new).enumerate() {
