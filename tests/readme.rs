@@ -61,7 +61,8 @@ fn steps<'a>(inner: &[&'a str]) -> Vec<(Vec<&'a str>, Vec<&'a str>)> {
         match steps.last_mut() {
             Some((_, output))
                 if !line.starts_with("$ ")
-                    && (!output.is_empty() || !(line.starts_with("> ") || line.starts_with("? "))) =>
+                    && (!output.is_empty()
+                        || !(line.starts_with("> ") || line.starts_with("? "))) =>
             {
                 output.push(line)
             }
@@ -158,7 +159,11 @@ fn splice_back(readme: &Path, rewritten: &str, long: bool) {
         .into_iter()
         .filter(|b| b.long == long)
         .collect();
-    assert_eq!(chosen.len(), new_blocks.len(), "README.md changed during the run");
+    assert_eq!(
+        chosen.len(),
+        new_blocks.len(),
+        "README.md changed during the run"
+    );
     let mut out = String::new();
     let mut next = 0;
     for (old, new) in chosen.iter().zip(&new_blocks) {
@@ -187,16 +192,28 @@ fn blocks_are_found_and_marked() {
               ```console long\n$ advisor b\n```\n```text\n```console\n```\n";
     let lines: Vec<&str> = md.split_inclusive('\n').collect();
     let blocks = console_blocks(&lines);
-    let found: Vec<(Range<usize>, bool)> = blocks.iter().map(|b| (b.inner.clone(), b.long)).collect();
+    let found: Vec<(Range<usize>, bool)> =
+        blocks.iter().map(|b| (b.inner.clone(), b.long)).collect();
     // The sh block and the ```console line inside the text block are not console blocks.
     assert_eq!(found, vec![(5..7, false), (9..10, true)]);
 }
 
 #[test]
 fn a_trailing_blank_line_is_added_for_trycmd_and_taken_off_again() {
-    let inner = ["$ advisor a\n", "> --x\n", "out\n", "$ advisor b\n", "? 1\n", "$ advisor c\n", "...\n"];
+    let inner = [
+        "$ advisor a\n",
+        "> --x\n",
+        "out\n",
+        "$ advisor b\n",
+        "? 1\n",
+        "$ advisor c\n",
+        "...\n",
+    ];
     let padded = with_trailing_blank(&inner, true);
-    assert_eq!(padded, "$ advisor a\n> --x\nout\n\n$ advisor b\n? 1\n\n$ advisor c\n...\n\n");
+    assert_eq!(
+        padded,
+        "$ advisor a\n> --x\nout\n\n$ advisor b\n? 1\n\n$ advisor c\n...\n\n"
+    );
     let lines: Vec<&str> = padded.split_inclusive('\n').collect();
     assert_eq!(with_trailing_blank(&lines, false), inner.concat());
 }

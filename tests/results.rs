@@ -105,8 +105,18 @@ fn the_comparison_sees_a_change_in_a_late_digit() {
     let committed = "t_s,p_pa,note\n0,1e7,\n0.1,-2.5e6,ok\n";
     assert_eq!(compare_csv("x.csv", committed, committed), Ok(()));
     // 1e-10 of the column's largest value passes, 1e-8 does not.
-    assert!(compare_csv("x.csv", committed, "t_s,p_pa,note\n0,1.000000001e7,\n0.1,-2.5e6,ok\n").is_ok());
-    let err = compare_csv("x.csv", committed, "t_s,p_pa,note\n0,1e7,\n0.1,-2.5001e6,ok\n").unwrap_err();
+    assert!(compare_csv(
+        "x.csv",
+        committed,
+        "t_s,p_pa,note\n0,1.000000001e7,\n0.1,-2.5e6,ok\n"
+    )
+    .is_ok());
+    let err = compare_csv(
+        "x.csv",
+        committed,
+        "t_s,p_pa,note\n0,1e7,\n0.1,-2.5001e6,ok\n",
+    )
+    .unwrap_err();
     assert!(err.contains("line 3 column 2"), "{err}");
     assert!(compare_csv("x.csv", committed, "t_s,p_pa,note\n0,1e7,\n0.1,-2.5e6,no\n").is_err());
     assert!(compare_csv("x.csv", committed, "t_s,p_pa,note\n0,1e7,\n").is_err());
