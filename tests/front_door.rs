@@ -1,9 +1,11 @@
 //! One front door: the library's requests and the command line give the same JSON for the same
-//! question (the README's headline and envelope runs, a calibration), and the exit-status table
+//! question (the README's headline and envelope runs, a control program, a calibration), and the exit-status table
 //! is the one `--help` prints. Python's side of the same comparison is in python/tests.
 
 use crate::common::advisor;
+use advisor::control::RuleKind;
 use advisor::request::calibrate::CalibrateRequest;
+use advisor::request::control::ControlRequest;
 use advisor::request::{ExitStatus, Input, OptimizeRequest, Source};
 use std::path::Path;
 
@@ -68,6 +70,29 @@ fn the_envelope_through_the_library_is_the_cli() {
     assert_eq!(code, 0);
     let req = OptimizeRequest::from_input(&Source::Default, input(&args)).unwrap();
     assert_eq!(advisor::optimize(&req).unwrap().json(false), cli);
+}
+
+#[test]
+fn a_control_program_through_the_library_is_the_cli() {
+    // The README's move over the load range, with a small search budget to keep it short.
+    let args = [
+        ("from", "100mm"),
+        ("target", "600mm"),
+        ("pmax", "20.63MPa"),
+        ("mass", "17kg..57kg"),
+        ("max_evaluations", "30"),
+    ];
+    let mut flags = vec!["control".to_string()];
+    for (k, v) in &args {
+        flags.push(format!("--{}", k.replace('_', "-")));
+        flags.push(v.to_string());
+    }
+    let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+    let (code, cli) = cli(&flags);
+    assert_eq!(code, 0);
+    let req =
+        ControlRequest::from_input(&Source::Default, input(&args), RuleKind::SpeedTable).unwrap();
+    assert_eq!(req.run().unwrap().json(), cli);
 }
 
 #[test]

@@ -181,7 +181,7 @@ def test_sigint_into_optimize_and_control_raises_keyboard_interrupt_within_a_sec
 
 # ---- the fuzz: random types and values must give a result or a documented error ----
 
-PARAMS = [p[0] for p in advisor.parameters()]
+PARAMS = [p["name"] for p in advisor.parameters()]
 values = st.one_of(
     st.none(), st.booleans(), st.integers(), st.integers(min_value=2 ** 63, max_value=2 ** 90),
     st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
