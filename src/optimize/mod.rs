@@ -61,8 +61,9 @@ pub use summary::{CornerCase, MassCurve};
 pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
-    given_design, optimize, optimize_with, FrontierPoint, Objective, OptimizeError, OptimizeResult,
-    PhaseRun, Settings, SettingsError, SettingsField,
+    alternatives_of, given_design, optimize, optimize_with, other_basin, FrontierPoint, Objective,
+    OptimizeError, OptimizeResult, PhaseRun, Settings, SettingsError, SettingsField,
+    BASIN_SPEED_RATIO,
 };
 pub use state::SearchState;
 

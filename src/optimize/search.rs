@@ -303,6 +303,62 @@ pub struct OptimizeResult {
     /// The limits `best` was judged against (pmax, the stroke margin, and the required speed or
     /// the braking-time limit): the violated and the active ones are read off them.
     pub limits: Limits,
+    /// The best feasible local answer of each other basin of the landscape, best first: local
+    /// searches that ended at a steady speed apart from `best`'s (and from each other's) by more
+    /// than the factor [`BASIN_SPEED_RATIO`]. Empty when every local search ended in `best`'s
+    /// basin, or nothing was searched.
+    pub alternatives: Vec<Evaluation>,
+}
+
+/// Two designs whose steady speeds differ by more than this factor lie in different basins of
+/// the braking-time landscape. Under realistic physics the landscape has one basin near the
+/// required speed and one near twice it (set by the stroke margin): a factor of 1.25 keeps the
+/// two apart and merges the spread of local answers within one basin (a few per cent).
+pub const BASIN_SPEED_RATIO: f64 = 1.25;
+
+/// Local starts taken from the global sample besides its best ones: the best feasible sample
+/// point of each speed band not yet started from, so that each basin gets a local search.
+const BASIN_STARTS: usize = 2;
+
+/// The steady speed of an evaluation, m/s (`None` for a failed run).
+fn speed_of(e: &Evaluation) -> Option<f64> {
+    e.metrics().map(|m| m.steady_speed_m_s.abs())
+}
+
+/// True when `a` and `b` lie in different basins by their steady speeds
+/// ([`BASIN_SPEED_RATIO`]); false when either run failed.
+pub fn other_basin(a: &Evaluation, b: &Evaluation) -> bool {
+    match (speed_of(a), speed_of(b)) {
+        (Some(x), Some(y)) if x > 0.0 && y > 0.0 => (x / y).ln().abs() > BASIN_SPEED_RATIO.ln(),
+        _ => false,
+    }
+}
+
+/// The best feasible design of each basin among `answers` other than `best`'s, best first by
+/// `better` (a strict order: true when its first argument is better).
+pub fn alternatives_of(
+    best: &Evaluation,
+    answers: &[Evaluation],
+    feasible: impl Fn(&Evaluation) -> bool,
+    better: impl Fn(&Evaluation, &Evaluation) -> bool,
+) -> Vec<Evaluation> {
+    let mut ranked: Vec<&Evaluation> = answers.iter().filter(|e| feasible(e)).collect();
+    ranked.sort_by(|a, b| {
+        if better(a, b) {
+            std::cmp::Ordering::Less
+        } else if better(b, a) {
+            std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
+        }
+    });
+    let mut out: Vec<Evaluation> = Vec::new();
+    for e in ranked {
+        if other_basin(e, best) && out.iter().all(|o| other_basin(e, o)) {
+            out.push(e.clone());
+        }
+    }
+    out
 }
 
 /// One run of a phase's argmin solver: what argmin's state says at its end.
@@ -370,6 +426,8 @@ struct Search<'a> {
     forward: Forward,
     /// The best design so far by the feasibility rules.
     best: Option<Evaluation>,
+    /// The answer of each local search.
+    answers: Vec<Evaluation>,
     runs: Vec<PhaseRun>,
 }
 
@@ -395,6 +453,9 @@ impl Search<'_> {
         });
         if let Some(e) = &st.centre {
             self.keep(e);
+            if phase == Phase::Local {
+                self.answers.push(e.clone());
+            }
         }
         Ok(res.solver)
     }
@@ -452,11 +513,23 @@ impl Search<'_> {
         }));
         let sample = Sample::new(self.prob, self.subspaces, candidates);
         let sample = self.run(Phase::Global, sample, SearchState::new())?;
-        let starts: Vec<(Candidate, Evaluation)> = sample
+        let mut starts: Vec<(Candidate, Evaluation)> = sample
             .ranked()
             .take(s.local_starts)
             .map(|(c, e)| (c.clone(), e.clone()))
             .collect();
+        // Multi-start over the basins: the best feasible point of each speed band no start
+        // covers yet (a basin whose best sample point ranks below the first few).
+        let mut extra = 0;
+        for (c, e) in sample.ranked() {
+            if extra >= BASIN_STARTS || self.prob.score(e).violation > 0.0 {
+                break;
+            }
+            if starts.iter().all(|(_, o)| other_basin(e, o)) {
+                starts.push((c.clone(), e.clone()));
+                extra += 1;
+            }
+        }
         for ((si, u0), e) in starts {
             self.local(si, u0, e)?;
         }
@@ -540,6 +613,7 @@ fn without_requirement(
         frontier: Vec::new(),
         evaluations: 1,
         phases: Vec::new(),
+        alternatives: Vec::new(),
     })
 }
 
@@ -588,7 +662,7 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
     // The bisection's runs are designs like any other: the local models reuse them (those that
     // lie in a searched subspace, see `Subspace::coords`).
     let ev = Evaluator::new(simulate, trail, counted);
-    let (best, phases) = forwarding(observer, Phase::Local, |forward| {
+    let (best, phases, answers) = forwarding(observer, Phase::Local, |forward| {
         let mut search = Search {
             ev: &ev,
             prob: &req.prob,
@@ -596,17 +670,24 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
             settings: s,
             forward,
             best: None,
+            answers: Vec::new(),
             runs: Vec::new(),
         };
         let warm = search.warm_start(baseline_eval)?;
         search.global_then_local(baseline_eval, warm)?;
-        Ok::<_, OptimizeError>((search.best, search.runs))
+        Ok::<_, OptimizeError>((search.best, search.runs, search.answers))
     })?;
     // The global phase always evaluates its sample.
     let best = best.ok_or_else(|| OptimizeError::Solver("the search evaluated nothing".into()))?;
     let frontier = frontier(&ev, &subspaces, s, &req);
     let best_score = req.prob.score(&best);
     let feasible = best_score.violation == 0.0;
+    let alternatives = alternatives_of(
+        &best,
+        &answers,
+        |e| req.prob.score(e).violation == 0.0,
+        |a, b| req.prob.score(a).better(&req.prob.score(b)),
+    );
     let best = match (&base_out, feasible) {
         (BaselineOutcome::Infeasible(closest), false)
             if best_score.violation >= FAILED_RUN_VIOLATION =>
@@ -626,6 +707,7 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
         evaluations: ev.simulations(),
         phases,
         limits: req.prob.limits,
+        alternatives,
     })
 }
 
@@ -673,5 +755,6 @@ pub(crate) fn judge_given(
         frontier: Vec::new(),
         evaluations,
         phases: Vec::new(),
+        alternatives: Vec::new(),
     }
 }
