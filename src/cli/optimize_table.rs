@@ -3,7 +3,7 @@
 //! case over the envelope point by point, fragility and reliability, the frontier, the warnings
 //! and the simulation count.
 
-use super::output::metrics_table;
+use super::output::{design_brief, metrics_table};
 use super::spelling::FLAGS;
 use advisor::metrics::Metrics;
 use advisor::optimize::envelope::Role;
@@ -68,6 +68,7 @@ pub(super) fn result_table(
     t.comparison(&mut s);
     t.worst_case(&mut s);
     t.fragility(&mut s);
+    t.alternatives(&mut s);
     t.reliability(&mut s);
     t.frontier(&mut s);
     t.warnings(&mut s);
@@ -279,6 +280,47 @@ impl Table<'_> {
                 String::new()
             }
         );
+    }
+
+    /// The best local answer of each other basin of the landscape: the engineer chooses.
+    fn alternatives(&self, s: &mut String) {
+        let alts =
+            advisor::optimize::robust::alternatives(self.r, self.stt, self.rr.robustness.as_ref());
+        if alts.is_empty() || !self.optimized {
+            return;
+        }
+        let _ = writeln!(
+            s,
+            "\nanother basin: a local optimum at a different {}steady speed (a speed band `--speed LO..HI` around it designs there):",
+            self.worst
+        );
+        let spread = self
+            .rr
+            .robustness
+            .as_ref()
+            .map(|rb| rb.braking_time_spread_s);
+        for a in alts {
+            let Some(m) = a.evaluation.metrics() else {
+                continue;
+            };
+            let gap = match (a.beyond_fragility_spread, spread) {
+                (Some(true), Some(w)) => format!(", more than the fragility spread {w:.4} s"),
+                (Some(false), Some(w)) => format!(", within the fragility spread {w:.4} s"),
+                _ => String::new(),
+            };
+            let limits: Vec<String> = a.active_limits.iter().map(|l| l.describe(&FLAGS)).collect();
+            let _ = writeln!(
+                s,
+                "  {:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; limited by {}",
+                m.steady_speed_m_s.abs(),
+                m.braking_time_s,
+                a.braking_time_gap_s.abs(),
+                if a.braking_time_gap_s >= 0.0 { "later" } else { "sooner" },
+                format_quantity(m.peak_pressure_pa, Dim::Pressure),
+                design_brief(&a.evaluation.design),
+                if limits.is_empty() { "no limit (an interior minimum)".to_string() } else { limits.join(", ") }
+            );
+        }
     }
 
     fn reliability(&self, s: &mut String) {

@@ -69,6 +69,18 @@ fn line(s: &mut String, label: &str, value: String) {
     let _ = writeln!(s, "  {label:<22} {value}");
 }
 
+/// A design in a few words: opening, response time, throttles.
+pub fn design_brief(d: &advisor::optimize::Design) -> String {
+    let throttle = |t: Option<f64>| t.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
+    format!(
+        "opening {}, t_sp {}, throttles A/B {}/{}",
+        format_quantity(d.opening_m, Dim::Length),
+        format_quantity(d.response_time_s, Dim::Time),
+        throttle(d.throttle_a_m2),
+        throttle(d.throttle_b_m2)
+    )
+}
+
 /// Describe the scenario in one line.
 pub fn scenario_line(p: &Problem) -> String {
     let q = &p.params;

@@ -226,6 +226,7 @@ pub fn robust_json(
             "waived": r.waived,
         })),
         "robustness": rr.robustness,
+        "alternatives": alternatives_json(s, rr, spelling),
         "warnings": sentences(&rr.warnings, spelling),
         "diagnostics": diagnostics(&rr.warnings, spelling),
         "active_limits": rr.active_limits,
@@ -246,6 +247,34 @@ pub fn robust_json(
         }
     }
     v
+}
+
+/// The best local answer of each other basin of the landscape (`optimize --format json`'s
+/// `alternatives`): `[{design, metrics, active_limits: [{limit…, message}],
+/// braking_time_gap_s, beyond_fragility_spread}]`, best first; empty when the search found one
+/// basin.
+fn alternatives_json(s: &Settings, rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Value> {
+    crate::optimize::robust::alternatives(&rr.result, s, rr.robustness.as_ref())
+        .into_iter()
+        .map(|a| {
+            let limits: Vec<Value> = a
+                .active_limits
+                .iter()
+                .map(|l| {
+                    let mut j = serde_json::to_value(l).unwrap_or(Value::Null);
+                    j["message"] = json!(l.describe(spelling));
+                    j
+                })
+                .collect();
+            json!({
+                "design": optimized_design_json(&a.evaluation.design),
+                "metrics": a.evaluation.metrics().map(|m| metrics_json(&m)),
+                "active_limits": limits,
+                "braking_time_gap_s": a.braking_time_gap_s,
+                "beyond_fragility_spread": a.beyond_fragility_spread,
+            })
+        })
+        .collect()
 }
 
 /// How RRMSE is computed, stated beside every validation and calibration.

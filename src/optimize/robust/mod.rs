@@ -35,6 +35,7 @@
 //! (the Monte Carlo statistics' interval and quantiles).
 
 mod advice;
+mod basins;
 mod fragility;
 mod points;
 mod result;
@@ -43,6 +44,7 @@ mod stats;
 mod verdict;
 
 pub use advice::Advice;
+pub use basins::{alternatives, Alternative};
 pub use result::{
     Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
 };
@@ -206,6 +208,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         None
     };
     verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
+    basins::rejudge_alternatives(&mut ctx, &envs, &mut r);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
     r.best = points::design_worst(&envs.check, &best_design, &all);

@@ -1,0 +1,76 @@
+//! The other basins of the landscape (step 5 of [`super`]): the local answers the search found
+//! in a basin other than the recommended design's (a steady speed apart by more than
+//! [`BASIN_SPEED_RATIO`]), re-judged on every checked point, and what a reader needs to choose
+//! between them: each one's braking time, what limits it, and whether the gap to the
+//! recommendation exceeds the recommendation's fragility spread (beyond it the two are different
+//! answers, not one answer blurred by the build tolerance).
+//!
+//! Why it matters: under realistic physics the braking time over the design space has one basin
+//! near the required speed and one near twice it, the latter bounded by the stroke margin (the
+//! test pulse's length and the start position, not the hydraulics); the engineer picks with a
+//! speed requirement.
+
+use super::points::design_points;
+use super::{Ctx, Envelopes, Robustness};
+use crate::optimize::envelope::worst_case;
+use crate::optimize::{other_basin, ActiveLimit, Evaluation, OptimizeResult, Settings};
+
+/// The alternatives were judged on the searched points: re-judge them on every checked design
+/// point (for one point the search's own runs stand) and keep the feasible ones that lie in
+/// another basin than the recommended design (the fragility step may have moved it).
+pub(super) fn rejudge_alternatives(ctx: &mut Ctx, envs: &Envelopes, r: &mut OptimizeResult) {
+    let check = &envs.check;
+    let whole = check.len() > 1;
+    let alternatives = std::mem::take(&mut r.alternatives);
+    r.alternatives = alternatives
+        .into_iter()
+        .map(|a| {
+            if !whole {
+                return a;
+            }
+            let designs = check.subset(&design_points(check));
+            let each = designs.evaluate_points(&a.design);
+            ctx.sims += designs.len();
+            worst_case(&designs, &a.design, &each)
+        })
+        .filter(|a| r.limits.violation(a) == 0.0 && other_basin(a, &r.best))
+        .collect();
+}
+
+/// An alternative answer as the outputs show it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternative<'a> {
+    pub evaluation: &'a Evaluation,
+    /// The limits it sits on (the words of [`ActiveLimit`]).
+    pub active_limits: Vec<ActiveLimit>,
+    /// Its braking time minus the recommended design's, s (positive: it brakes later).
+    pub braking_time_gap_s: f64,
+    /// True when the gap exceeds the recommended design's fragility spread (`None` when the
+    /// fragility was not measured).
+    pub beyond_fragility_spread: Option<bool>,
+}
+
+/// The alternatives of `r` (see [`OptimizeResult::alternatives`]), with `robustness` the
+/// recommended design's fragility.
+pub fn alternatives<'a>(
+    r: &'a OptimizeResult,
+    s: &Settings,
+    robustness: Option<&Robustness>,
+) -> Vec<Alternative<'a>> {
+    let Some(best) = r.best.metrics() else {
+        return Vec::new();
+    };
+    r.alternatives
+        .iter()
+        .filter_map(|e| {
+            let m = e.metrics()?;
+            let gap = m.braking_time_s - best.braking_time_s;
+            Some(Alternative {
+                evaluation: e,
+                active_limits: r.limits.active(&m, &e.design, &s.space),
+                braking_time_gap_s: gap,
+                beyond_fragility_spread: robustness.map(|rb| gap.abs() > rb.braking_time_spread_s),
+            })
+        })
+        .collect()
+}
