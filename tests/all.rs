@@ -13,6 +13,7 @@ mod control;
 mod convergence;
 mod envelope;
 mod envelope_brute;
+mod figures;
 mod files;
 mod fit;
 mod fmu;

@@ -979,6 +979,7 @@ fn control_report_has_every_section_and_figure() {
             "{name}"
         );
         assert!(md.contains(&format!("]({name})")), "{name} not linked");
+        crate::common::svg::assert_readable(name, &s);
         s
     };
     // The lightest and heaviest load in both directions, with the tolerance band.

@@ -161,7 +161,76 @@ fn report_has_every_section_and_the_optimizers_numbers() {
     let shown = format!("{:.3} mm", lead * 1e3);
     assert!(md.contains(&shown) && html.contains(&shown), "{shown}");
     figures_read_right(&out, &md);
+    figures_pass_the_eye_test(&out);
 }
+
+/// Every figure of the report passes the shared checks (no overlapping texts, every text on
+/// the canvas, legend entries drawn apart); the braking-time map's contour crosses no value;
+/// the marked minimum of the response-time figure has a tick on either side; the frontier
+/// marks the recommended design.
+fn figures_pass_the_eye_test(out: &Path) {
+    use crate::common::svg::assert_readable;
+    for entry in std::fs::read_dir(out).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "svg") {
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            let s = assert_readable(&name, &read(&path));
+            assert!(
+                s.unlabelled_colours(&IGNORED_COLOURS).is_empty()
+                    || name.starts_with("map-")
+                    || name.starts_with("sensitivity-"),
+                "{name}: colours without a legend entry: {:?}",
+                s.unlabelled_colours(&IGNORED_COLOURS)
+            );
+        }
+    }
+    for map in [
+        "map-braking-time-baseline.svg",
+        "map-peak-pressure-baseline.svg",
+        "map-braking-time-recommended.svg",
+        "map-peak-pressure-recommended.svg",
+    ] {
+        let s = crate::common::svg::parse(&read(&out.join(map)));
+        let crossed: Vec<&str> = s
+            .texts_crossed_by("#E61414")
+            .iter()
+            .filter(|t| t.fill != "#E61414")
+            .map(|t| t.text.as_str())
+            .collect();
+        assert!(crossed.is_empty(), "{map}: the contour crosses {crossed:?}");
+    }
+    let rt = crate::common::svg::parse(&read(&out.join("response-time.svg")));
+    let dot = rt
+        .dots
+        .iter()
+        .find(|d| d.fill == "#000000" && d.c.0 > 100.0)
+        .unwrap();
+    let ticks = rt.y_ticks_left_of(
+        rt.lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.0))
+            .fold(f64::INFINITY, f64::min),
+    );
+    assert!(
+        ticks.iter().any(|t| t.1 > dot.c.1) && ticks.iter().any(|t| t.1 < dot.c.1),
+        "response-time.svg: no tick on both sides of the marked point at y = {}: {ticks:?}",
+        dot.c.1
+    );
+    let fr = crate::common::svg::parse(&read(&out.join("frontier.svg")));
+    assert!(
+        fr.legend()
+            .iter()
+            .any(|e| e.0.starts_with("recommended design") && e.1 == "#000000"),
+        "frontier.svg: {:?}",
+        fr.legend()
+    );
+}
+
+/// Colours of the canvas itself: white, greys of the grid, axes and reference lines.
+const IGNORED_COLOURS: [&str; 9] = [
+    "#FFFFFF", "#EEEEEE", "#D4D4D4", "#505050", "#6E6E6E", "#969696", "#1E1E1E", "#CDCDCD",
+    "#E61414",
+];
 
 /// The pixel points of the SVG elements `tag` (`circle`, `polyline`) in colour `attr="#RRGGBB"`.
 fn elements<'a>(svg: &'a str, tag: &str, attr: &str) -> Vec<&'a str> {
@@ -182,10 +251,10 @@ fn attr_f(e: &str, name: &str) -> f64 {
 /// beyond the paper named, no command-line flags in the prose.
 fn figures_read_right(out: &Path, md: &str) {
     // Fig. 8 style: the design mass's curve (second colour) passes through the chosen point
-    // (the fourth series, a dot)
+    // (a black dot, the colour of marked points)
     let rt = read(&out.join("response-time.svg"));
     // (the point and its legend entry)
-    let dots = elements(&rt, "circle", "fill=\"#FF7F0E\"");
+    let dots = elements(&rt, "circle", "fill=\"#000000\"");
     assert_eq!(dots.len(), 2, "the chosen point and its legend entry");
     let curve = elements(&rt, "polyline", "stroke=\"#D62728\"");
     assert!(
@@ -355,6 +424,14 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
         .to_string();
     // The envelope figure: both directions, the worst point marked, pmax drawn.
     let svg = read(&out.join("envelope.svg"));
+    let fig = crate::common::svg::assert_readable("envelope.svg", &svg);
+    // the worst points in the marks' black, a colour no curve has
+    let black = fig
+        .legend()
+        .into_iter()
+        .filter(|e| e.1 == "#000000")
+        .count();
+    assert_eq!(black, 2, "{:?}", fig.legend());
     for needle in [
         "extend, nominal parameters",
         "retract, worst over the uncertainty box",

@@ -322,7 +322,9 @@ pub(super) fn table_head(
         );
     }
     let d = &r.best.design;
-    let area = |x: Option<f64>| x.map_or("none".into(), |a| format_quantity(a, Dim::Area));
+    let area = |var: advisor::optimize::Var, x: Option<f64>| {
+        advisor::report::design::fmt_throttle(x, spec.space.bounds(var).map(|b| b.1))
+    };
     let _ = writeln!(s, "design:");
     let _ = writeln!(s, "  opening                {}", len(d.opening_m));
     let _ = writeln!(
@@ -333,8 +335,8 @@ pub(super) fn table_head(
     let _ = writeln!(
         s,
         "  throttle A / B         {} / {}",
-        area(d.throttle_a_m2),
-        area(d.throttle_b_m2)
+        area(advisor::optimize::Var::ThrottleA, d.throttle_a_m2),
+        area(advisor::optimize::Var::ThrottleB, d.throttle_b_m2)
     );
     s
 }
@@ -375,7 +377,15 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
     let range = |o: &advisor::control::OffsetRuns| {
         format!("{:+.4} .. {:+.4}", o.error_min_m * 1e3, o.error_max_m * 1e3)
     };
-    for c in &r.checks {
+    // By direction (in the order asked), then by mass: the checks come design points first.
+    let mut rows: Vec<_> = r.checks.iter().collect();
+    let dir = |d| spec.directions.iter().position(|x| *x == d);
+    rows.sort_by(|a, b| {
+        dir(a.point.direction)
+            .cmp(&dir(b.point.direction))
+            .then(a.point.mass_kg.total_cmp(&b.point.mass_kg))
+    });
+    for c in rows {
         let _ = write!(
             s,
             "  {:<8} {:>7.1}{} {:>10.4} {:>20} {:>8.4} {:>9.3}",

@@ -6,7 +6,7 @@ use super::error::CliError;
 use super::files;
 use advisor::numerics::table::{column_dim, Table};
 use advisor::problem::{Field, InputError};
-use advisor::report::sweep::{heatmap, lines_svg, SweepPlotError};
+use advisor::report::sweep::{heatmap, lines_svg_with, ReferenceLines, SweepPlotError};
 use advisor::units::parse_quantity;
 use clap::Args;
 use std::path::PathBuf;
@@ -43,6 +43,25 @@ pub struct PlotSweepArgs {
         allow_hyphen_values = true
     )]
     pub contour: Option<String>,
+    /// Line plots: vertical reference lines at these x values, e.g. 17kg,57kg (the ends of an
+    /// envelope), each labelled with its value.
+    #[arg(
+        long,
+        value_name = "Q[,Q]",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "heatmap"
+    )]
+    pub vline: Vec<String>,
+    /// Line plots: horizontal reference lines on the panels of column COL, e.g.
+    /// error_m=0.5mm,-0.5mm (a tolerance band); repeat for more columns.
+    #[arg(
+        long,
+        value_name = "COL=Q[,Q]",
+        allow_hyphen_values = true,
+        conflicts_with = "heatmap"
+    )]
+    pub hline: Vec<String>,
     /// Title of the figure.
     #[arg(long, default_value = "")]
     pub title: String,
@@ -75,9 +94,52 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
                 .transpose()?;
             heatmap(&table, &args.title, &args.x, y, z, level).map_err(usage)?
         }
-        None => lines_svg(&table, &args.title, &args.x, &args.y, args.group.as_deref())
-            .map_err(usage)?,
+        None => {
+            let refs = reference_lines(args)?;
+            lines_svg_with(
+                &table,
+                &args.title,
+                &args.x,
+                &args.y,
+                args.group.as_deref(),
+                &refs,
+            )
+            .map_err(usage)?
+        }
     };
     files::write_file("--out", &args.out, svg)?;
     Ok(String::new())
+}
+
+/// `--vline` and `--hline` as SI values of their columns.
+fn reference_lines(args: &PlotSweepArgs) -> Result<ReferenceLines, CliError> {
+    let quantity = |flag: &'static str, column: &str, q: &str| {
+        parse_quantity(q.trim(), column_dim(column))
+            .map_err(|cause| CliError::from(InputError::unit(Field::option(flag), cause)))
+    };
+    let x = args
+        .vline
+        .iter()
+        .map(|q| quantity("vline", &args.x, q))
+        .collect::<Result<_, _>>()?;
+    let mut y = Vec::new();
+    for h in &args.hline {
+        let Some((column, values)) = h.split_once('=') else {
+            return Err(CliError::flag(
+                "--hline",
+                format!("'{h}': give COL=Q[,Q], e.g. error_m=0.5mm,-0.5mm"),
+            ));
+        };
+        let column = column.trim();
+        if !args.y.iter().any(|c| c == column) {
+            return Err(CliError::flag(
+                "--hline",
+                format!("'{column}' is not a --y column ({})", args.y.join(", ")),
+            ));
+        }
+        for q in values.split(',') {
+            y.push((column.to_string(), quantity("hline", column, q)?));
+        }
+    }
+    Ok(ReferenceLines { x, y })
 }

@@ -153,6 +153,7 @@ fn overlay_svg(
                         y: rows.iter().map(|r| ch.signal.of(r) * scale).collect(),
                         dashed: false,
                         markers: false,
+                        colour: None,
                     },
                     Series {
                         label: "measured".into(),
@@ -160,12 +161,15 @@ fn overlay_svg(
                         y: ch.value.iter().step_by(stride).map(|v| v * scale).collect(),
                         dashed: true,
                         markers: true,
+                        colour: None,
                     },
                 ],
                 right: None,
                 markers: vec![],
                 hlines: vec![],
                 log_x: false,
+                marks: vec![],
+                y_range: None,
             }
         })
         .collect();

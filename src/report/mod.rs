@@ -23,6 +23,7 @@ fn series(label: &str, rows: &[TraceRow], f: impl Fn(&TraceRow) -> f64) -> Serie
         y: rows.iter().map(f).collect(),
         dashed: false,
         markers: false,
+        colour: None,
     }
 }
 
@@ -60,6 +61,8 @@ pub fn time_history_svg(
         markers: markers.clone(),
         hlines: vec![],
         log_x: false,
+        marks: vec![],
+        y_range: None,
     };
     let b = Panel {
         title: format!(
@@ -78,6 +81,8 @@ pub fn time_history_svg(
         markers,
         hlines: vec![],
         log_x: false,
+        marks: vec![],
+        y_range: None,
     };
     panels_svg(&[a, b], 1000, 380)
 }

@@ -23,6 +23,7 @@ fn data_series(label: &str, x: &[f64], y: &[f64]) -> Series {
         y: sy,
         dashed: false,
         markers: true,
+        colour: None,
     }
 }
 
@@ -67,6 +68,7 @@ pub fn curve_svg(
         y: cy.iter().map(|v| v * dy.scale).collect(),
         dashed: false,
         markers: false,
+        colour: None,
     };
     let xs: Vec<f64> = data.x.iter().map(|r| r[0] * dx.scale).collect();
     let ys: Vec<f64> = data.y.iter().map(|v| v * dy.scale).collect();
@@ -110,6 +112,7 @@ pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
                 y,
                 dashed: false,
                 markers: false,
+                colour: None,
             }
         })
         .collect();

@@ -293,6 +293,7 @@ pub fn line_panels(
                     y: pts.iter().map(|p| p.2).collect(),
                     dashed: false,
                     markers: true,
+                    colour: None,
                 });
             }
             let letter = if n_panels > 1 {
@@ -314,8 +315,90 @@ pub fn line_panels(
                 series,
             ));
         }
+        // The panels of one quantity (one per OUTER value) share its scale, so that they
+        // compare by eye.
+        if outers.len() > 1 {
+            let first = panels.len() - outers.len();
+            share_y_range(&mut panels[first..]);
+        }
     }
     Ok(panels)
+}
+
+/// Margin of a shared y range, as a fraction of its span (as the panels pad their own).
+const SHARED_RANGE_MARGIN: f64 = 0.06;
+
+/// Give `panels` one y range: the span of all their finite values, padded.
+fn share_y_range(panels: &mut [Panel]) {
+    let ys = panels
+        .iter()
+        .flat_map(|p| p.series.iter().flat_map(|s| s.y.iter().copied()))
+        .filter(|v| v.is_finite());
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if lo < hi {
+        let pad = SHARED_RANGE_MARGIN * (hi - lo);
+        for p in panels {
+            p.y_range = Some((lo - pad, hi + pad));
+        }
+    }
+}
+
+/// Reference lines of a line plot, in SI units: vertical at values of the x column, horizontal
+/// at values of a y column (drawn on that column's panels), each labelled with its value.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReferenceLines {
+    pub x: Vec<f64>,
+    /// (y column, value).
+    pub y: Vec<(String, f64)>,
+}
+
+/// [`lines_svg`] with reference lines.
+pub fn lines_svg_with(
+    t: &Table,
+    title: &str,
+    x: &str,
+    ys: &[String],
+    group: Option<&str>,
+    refs: &ReferenceLines,
+) -> Result<String, SweepPlotError> {
+    let mut panels = line_panels(t, title, x, ys, group)?;
+    let per_y = panels.len() / ys.len().max(1);
+    let dx = display(x);
+    let label = |column: &str, v: f64| {
+        crate::units::format_quantity(v, crate::numerics::table::column_dim(column))
+    };
+    for (k, p) in panels.iter_mut().enumerate() {
+        let y = &ys[k / per_y.max(1)];
+        let dy = display(y);
+        p.markers = refs
+            .x
+            .iter()
+            .map(|&v| super::plot::Marker {
+                x: v * dx.scale,
+                label: label(x, v),
+            })
+            .collect();
+        p.hlines = refs
+            .y
+            .iter()
+            .filter(|(c, _)| c == y)
+            .map(|&(_, v)| super::plot::Marker {
+                x: v * dy.scale,
+                label: label(y, v),
+            })
+            .collect();
+        if let Some((lo, hi)) = p.y_range {
+            // a shared range holds the reference lines too
+            let (a, b) = p
+                .hlines
+                .iter()
+                .fold((lo, hi), |(a, b), h| (a.min(h.x), b.max(h.x)));
+            p.y_range = Some((a, b));
+        }
+    }
+    Ok(panels_svg(&panels, 900, 420)?)
 }
 
 /// A curve being collected: its group key, its first row's grouping cell (the legend) and its
@@ -340,8 +423,7 @@ pub fn lines_svg(
     ys: &[String],
     group: Option<&str>,
 ) -> Result<String, SweepPlotError> {
-    let panels = line_panels(t, title, x, ys, group)?;
-    Ok(panels_svg(&panels, 900, 420)?)
+    lines_svg_with(t, title, x, ys, group, &ReferenceLines::default())
 }
 
 /// Distinct values of `v` after merging those within a relative 1e-4 of each other (a steady

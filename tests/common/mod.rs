@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests that run the real binary.
 #![allow(dead_code)] // each test file uses its own subset
 
+pub mod svg;
+
 use assert_cmd::Command;
 
 /// The metric keys SPEC §4 names for every run (written from the spec, not taken from the

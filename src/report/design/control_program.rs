@@ -4,7 +4,7 @@
 //! the design report's renderers draw ([`crate::report::html`], [`crate::report::markdown`]).
 //! It formats; it simulates nothing.
 
-use super::{design_values, Report, ReportError, Section};
+use super::{design_values, fmt_throttle, Report, ReportError, Section};
 use super::{figure, fmt_distance, fmt_pressure, fmt_speed, fmt_time, section, table, Block};
 use crate::analysis::control::ControlTable;
 use crate::control::program::ProgramStudy;
@@ -38,7 +38,11 @@ pub struct ProgramInput<'a> {
 fn design_section(i: &ProgramInput) -> Section {
     let (s, r) = (i.spec, i.result);
     let (lo, hi) = s.mass_range();
-    let [opening, response, ta, tb] = design_values(&r.best.design);
+    let [opening, response, _, _] = design_values(&r.best.design);
+    let d = &r.best.design;
+    let upper = |v: crate::optimize::Var| s.space.bounds(v).map(|b| b.1);
+    let ta = fmt_throttle(d.throttle_a_m2, upper(crate::optimize::Var::ThrottleA));
+    let tb = fmt_throttle(d.throttle_b_m2, upper(crate::optimize::Var::ThrottleB));
     section(
         PROGRAM_SECTIONS[0],
         vec![

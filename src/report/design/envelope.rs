@@ -43,12 +43,21 @@ fn envelope_figure(
     pmax_pa: f64,
 ) -> Result<Block, ReportError> {
     let curves = rr.mass_curves();
+    // One colour per direction and physics, solid at the nominal parameters and dashed for the
+    // worst over the box: a reader pairs the two curves of one case at a glance.
+    let mut cases: Vec<(crate::problem::Direction, Physics)> = Vec::new();
+    for c in &curves {
+        if !cases.contains(&(c.direction, c.physics)) {
+            cases.push((c.direction, c.physics));
+        }
+    }
     let series = |c: &MassCurve, y: Vec<f64>| Series {
         label: curve_label(c, physics),
         x: c.masses_kg.clone(),
         y,
-        dashed: c.over_box || c.physics != physics,
+        dashed: c.over_box,
         markers: true,
+        colour: cases.iter().position(|k| *k == (c.direction, c.physics)),
     };
     let braking = curves
         .iter()
@@ -81,7 +90,7 @@ fn envelope_figure(
     };
     Ok(figure(
         "envelope",
-        "The design across the mass range of its envelope: braking time (above) and peak pressure (below) at every checked mass, for each direction — at the nominal parameters (solid) and, with uncertain parameters, the worst over the uncertainty box (dashed); dashed peaks in another physics are the real-oil check. The worst points are marked.".into(),
+        "The design across the mass range of its envelope: braking time (above) and peak pressure (below) at every checked mass, for each direction — one colour per direction and physics (the real-oil check's peaks in their own colours), solid at the nominal parameters and dashed for the worst over the uncertainty box. The worst points are marked in black.".into(),
         envelope_svg(&fig)?,
     ))
 }

@@ -231,6 +231,16 @@ pub fn fmt_distance(m: f64) -> String {
 fn fmt_area(a: Option<f64>) -> String {
     a.map_or("none".into(), |a| format_quantity(a, Dim::Area))
 }
+
+/// A throttle's area in words, `upper_m2` the upper bound of its search box: a throttle at that
+/// bound restricts nothing the valve's port does not, so it is no part to fit ("none (fully
+/// open)").
+pub fn fmt_throttle(a: Option<f64>, upper_m2: Option<f64>) -> String {
+    match (a, upper_m2) {
+        (Some(a), Some(hi)) if a >= hi * (1.0 - 1e-9) => "none (fully open)".into(),
+        _ => fmt_area(a),
+    }
+}
 fn dash() -> String {
     "–".into()
 }
@@ -543,7 +553,13 @@ fn time_history_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, 
 /// Section 4: The speed ↔ braking-time frontier of the search.
 fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
     let Ctx {
-        r, optimized, bm, ..
+        r,
+        optimized,
+        bm,
+        design,
+        best,
+        label,
+        ..
     } = *c;
     let pts: Vec<_> = r
         .frontier
@@ -564,6 +580,28 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             y: pts.iter().map(|p| p.1).collect(),
             dashed: false,
             markers: true,
+            colour: None,
+        }];
+        // The recommended design: on its frontier row, or at the required speed when it is no
+        // row's design (the least fragile design near the best).
+        let is_recommended = |f: &crate::optimize::FrontierPoint| f.design == Some(design);
+        let (mark_v, mark_t) = pts
+            .iter()
+            .filter(|p| is_recommended(p.2))
+            .map(|p| (p.0, p.1))
+            .next_back()
+            .unwrap_or((r.required_speed_m_s, best.braking_time_s));
+        let marks = vec![Series {
+            label: format!(
+                "{label} design: {} at {}",
+                fmt_time(best.braking_time_s),
+                fmt_speed(best.steady_speed_m_s.abs())
+            ),
+            x: vec![mark_v],
+            y: vec![mark_t],
+            dashed: false,
+            markers: true,
+            colour: None,
         }];
         let panel = Panel {
             title: "Speed ↔ braking-time frontier (peak ≤ pmax)".into(),
@@ -577,6 +615,8 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             }],
             hlines: vec![],
             log_x: false,
+            marks,
+            y_range: None,
         };
         // the baseline is stated, not drawn: far above the frontier, it would squeeze the
         // curve into the bottom of an otherwise empty plot
@@ -634,7 +674,7 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
         ..
     } = *c;
     let rt = &a.response_time;
-    let mut series: Vec<Series> = rt
+    let series: Vec<Series> = rt
         .masses_kg
         .iter()
         .zip(&rt.metrics)
@@ -658,10 +698,11 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
                 y: pts.iter().map(|p| p.1).collect(),
                 dashed: !design_mass,
                 markers: false,
+                colour: None,
             }
         })
         .collect();
-    series.push(Series {
+    let marks = vec![Series {
         label: format!(
             "{label}: t_sp = {}, t_b = {}",
             format_quantity(design.response_time_s, Dim::Time),
@@ -671,7 +712,8 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
         y: vec![best.braking_time_s],
         dashed: false,
         markers: true,
-    });
+        colour: None,
+    }];
     let panel = Panel {
         title: format!(
             "Braking time vs spool response time at opening {} (steady speed {})",
@@ -691,6 +733,8 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
         }],
         hlines: vec![],
         log_x: false,
+        marks,
+        y_range: None,
     };
     Ok(section(
         SECTIONS[5],

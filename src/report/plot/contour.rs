@@ -76,6 +76,41 @@ fn square(c: [f64; 4], (i, j): (f64, f64), level: f64, out: &mut Vec<Segment>) {
     }
 }
 
+/// A segment of the iso-line in pixels.
+pub(super) type PixelSegment = ((i32, i32), (i32, i32));
+
+/// The iso-line's segments in pixels.
+pub(super) fn pixel_segments(layout: &Layout, z: &[Vec<f64>], level: f64) -> Vec<PixelSegment> {
+    contour_segments(z, level)
+        .iter()
+        .map(|(a, b)| (layout.pt(a.0, a.1), layout.pt(b.0, b.1)))
+        .collect()
+}
+
+/// Does the segment `s` pass through the box `b` (left, top, right, bottom; Liang–Barsky
+/// clipping)?
+pub(super) fn crosses(s: &PixelSegment, b: [i32; 4]) -> bool {
+    let ((ax, ay), (bx, by)) = (
+        (f64::from(s.0 .0), f64::from(s.0 .1)),
+        (f64::from(s.1 .0), f64::from(s.1 .1)),
+    );
+    let [l, t, r, btm] = b.map(f64::from);
+    let (dx, dy) = (bx - ax, by - ay);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-dx, ax - l), (dx, r - ax), (-dy, ay - t), (dy, btm - ay)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else {
+            t1 = t1.min(q / p);
+        }
+    }
+    t0 <= t1
+}
+
 /// The iso-line z = `level` of `z` on the heat map laid out by `layout` (red on a white halo).
 pub(super) fn draw_line(
     root: &Area,
@@ -192,5 +227,14 @@ mod tests {
         // saddle
         let z = vec![vec![10.0, 0.0], vec![0.0, 10.0]];
         assert_eq!(contour_segments(&z, 5.0).len(), 2);
+    }
+
+    #[test]
+    fn a_segment_crosses_a_box_it_passes_through_only() {
+        let b = [10, 10, 20, 20];
+        assert!(crosses(&((0, 15), (30, 15)), b));
+        assert!(crosses(&((15, 0), (15, 12)), b));
+        assert!(!crosses(&((0, 0), (30, 5)), b));
+        assert!(!crosses(&((0, 25), (9, 30)), b));
     }
 }

@@ -25,6 +25,7 @@ fn line(label: String, x: Vec<f64>, y: Vec<f64>) -> Series {
         y,
         dashed: false,
         markers: false,
+        colour: None,
     }
 }
 

@@ -45,33 +45,33 @@ fn mark(m: &Option<WorstMark>) -> Option<Series> {
         y: vec![m.value],
         dashed: false,
         markers: true,
+        colour: None,
     })
 }
 
 /// The envelope figure: braking time against mass above, peak pressure against mass below
 /// (with the pmax line), each with its worst point marked.
 pub fn envelope_svg(f: &EnvelopeFigure) -> Result<String, PlotError> {
-    let with_mark = |series: &[Series], m: &Option<WorstMark>| {
-        let mut s = series.to_vec();
-        s.extend(mark(m));
-        s
+    let braking = Panel {
+        marks: mark(&f.worst_braking).into_iter().collect(),
+        ..Panel::new(
+            "Braking time across the mass range",
+            "moving mass (kg)",
+            "braking time (s)",
+            f.braking.clone(),
+        )
     };
-    let braking = Panel::new(
-        "Braking time across the mass range",
-        "moving mass (kg)",
-        "braking time (s)",
-        with_mark(&f.braking, &f.worst_braking),
-    );
     let peak = Panel {
         hlines: vec![Marker {
             x: f.pmax_mpa,
             label: format!("pmax {} MPa", super::fmt_num(f.pmax_mpa)),
         }],
+        marks: mark(&f.worst_peak).into_iter().collect(),
         ..Panel::new(
             "Peak pressure across the mass range",
             "moving mass (kg)",
             "peak pressure (MPa)",
-            with_mark(&f.peak, &f.worst_peak),
+            f.peak.clone(),
         )
     };
     panels_svg(&[braking, peak], PANEL_W, PANEL_H)
@@ -125,6 +125,7 @@ pub fn histogram_svg(panels: &[HistogramPanel]) -> Result<String, PlotError> {
                         y,
                         dashed: false,
                         markers: false,
+                        colour: None,
                     }],
                 )
             }

@@ -16,6 +16,7 @@ pub(super) fn s(label: &str, x: Vec<f64>, y: Vec<f64>) -> Series {
         y,
         dashed: false,
         markers: false,
+        colour: None,
     }
 }
 
@@ -29,6 +30,8 @@ pub(super) fn panel(title: &str, series: Vec<Series>) -> Panel {
         markers: vec![],
         hlines: vec![],
         log_x: false,
+        marks: vec![],
+        y_range: None,
     }
 }
 
@@ -93,6 +96,7 @@ pub(super) fn braking_panels() -> Vec<Panel> {
         "position (mm)".into(),
         vec![Series {
             markers: false,
+            colour: None,
             dashed: true,
             ..s("position", t.clone(), x)
         }],

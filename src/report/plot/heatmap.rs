@@ -115,10 +115,11 @@ pub fn heatmap_svg(grid: &Grid, width: u32, height: u32) -> Result<String, PlotE
             // that the line never makes the numbers near the limit unreadable
             if let Some((level, label)) = &layout.contour {
                 contour::draw_line(root, &layout, &grid.z, *level)?;
-                layout.draw_values(root, grid)?;
+                let line = contour::pixel_segments(&layout, &grid.z, *level);
+                layout.draw_values(root, grid, &line)?;
                 contour::draw_label(root, &layout, &grid.z, *level, label)?;
             } else {
-                layout.draw_values(root, grid)?;
+                layout.draw_values(root, grid, &[])?;
             }
             layout.draw_colour_bar(root, grid)
         })
@@ -303,8 +304,16 @@ impl Layout {
     }
 
     /// The value of every cell at its centre, on a patch of the cell's colour just large
-    /// enough for the text (so a line drawn before stays visible around it).
-    fn draw_values(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    /// enough for the text (so a line drawn before stays visible around it); where the iso-line
+    /// (`line`, pixel segments) passes through that patch, the value moves up or down within
+    /// its cell to the nearest place clear of the line (a value with a line through it reads as
+    /// crossed out), staying at the centre when no place is clear.
+    fn draw_values(
+        &self,
+        root: &Area,
+        grid: &Grid,
+        line: &[contour::PixelSegment],
+    ) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
             for (i, &v) in row.iter().enumerate() {
                 let (x0, y0, x1, y1) = self.cell_box(i, j);
@@ -314,11 +323,21 @@ impl Layout {
                 } else {
                     "–".to_string()
                 };
-                let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
                 let (hw, hh) = (
                     text_w(&label, self.cell_font) / 2 + 2,
                     (self.cell_font * 0.5).ceil() as i32,
                 );
+                let cx = (x0 + x1) / 2;
+                let clear = |cy: i32| {
+                    let b = [cx - hw - 2, cy - hh - 2, cx + hw + 2, cy + hh + 2];
+                    !line.iter().any(|s| contour::crosses(s, b))
+                };
+                let room = ((y1 - y0) / 2 - hh - 3).max(0);
+                let cy = (0..=room)
+                    .step_by(2)
+                    .flat_map(|d| [(y0 + y1) / 2 - d, (y0 + y1) / 2 + d])
+                    .find(|&cy| clear(cy))
+                    .unwrap_or((y0 + y1) / 2);
                 root.draw(&Rectangle::new(
                     [(cx - hw, cy - hh), (cx + hw, cy + hh)],
                     fill.filled(),

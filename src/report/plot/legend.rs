@@ -201,9 +201,10 @@ pub(super) fn draw_rows(area: &Area, pr: &[Prepared], top: i32) -> Result<i32, P
 fn draw_entry(area: &Area, label: &str, p: &Prepared, (x, y): (i32, i32)) -> Result<(), PlotError> {
     let st = ShapeStyle::from(&p.color).stroke_width(2);
     if p.dashed {
-        area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], st))
+        // dashes short enough that a marker's dot between them leaves the gaps visible
+        area.draw(&PathElement::new(vec![(x, y), (x + 5, y)], st))
             .map_err(de)?;
-        area.draw(&PathElement::new(vec![(x + 13, y), (x + 21, y)], st))
+        area.draw(&PathElement::new(vec![(x + 16, y), (x + 21, y)], st))
             .map_err(de)?;
     } else {
         area.draw(&PathElement::new(vec![(x, y), (x + 21, y)], st))

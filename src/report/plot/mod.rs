@@ -124,6 +124,7 @@ mod tests {
                     y: (0..ny).map(|_| val(rnd())).collect(),
                     dashed: rnd() % 2 == 0,
                     markers: rnd() % 2 == 0,
+                    colour: None,
                 }
             };
             let series: Vec<Series> = (0..n).map(|_| mk(&mut rnd, &mut val)).collect();

@@ -28,6 +28,9 @@ pub struct Series {
     pub dashed: bool,
     /// Draw a small circle at every point.
     pub markers: bool,
+    /// The palette colour (index) to draw it in, to give related series one colour (the same
+    /// direction nominal and worst case, solid and dashed); `None`: the next colour.
+    pub colour: Option<usize>,
 }
 
 /// A labelled reference line: vertical at `x` in [`Panel::markers`], horizontal at
@@ -54,6 +57,12 @@ pub struct Panel {
     pub hlines: Vec<Marker>,
     /// Logarithmic x axis (points with x ≤ 0 are skipped).
     pub log_x: bool,
+    /// Marked points (the recommended design, the worst case): each drawn as a black dot with
+    /// its own legend entry, apart from the series' palette so that no colour means two things.
+    pub marks: Vec<Series>,
+    /// The left y axis's range, when several panels must share one scale (`None`: from the
+    /// data).
+    pub y_range: Option<(f64, f64)>,
 }
 
 impl Panel {
@@ -74,9 +83,14 @@ impl Panel {
             markers: vec![],
             hlines: vec![],
             log_x: false,
+            marks: vec![],
+            y_range: None,
         }
     }
 }
+
+/// The colour of marked points ([`Panel::marks`]).
+pub(super) const MARK: RGBColor = RGBColor(0, 0, 0);
 
 /// A series ready to draw: its colour and line style, its axis, and its finite points split
 /// into connected pieces.
@@ -113,7 +127,10 @@ fn prepare<'a>(panel: &'a Panel) -> Result<Vec<Prepared<'a>>, PlotError> {
         .flat_map(|(_, v)| v.iter())
         .map(|s| (s, true));
     let mut out = Vec::new();
-    for (s, is_right) in left.chain(right) {
+    let mut palette_used = 0;
+    let marks = panel.marks.iter().map(|s| (s, false));
+    for (k, (s, is_right)) in left.chain(right).chain(marks).enumerate() {
+        let is_mark = k >= panel.series.len() + panel.right.as_ref().map_or(0, |r| r.1.len());
         if s.x.len() != s.y.len() {
             return Err(PlotError::Invalid(format!(
                 "series '{}' in panel '{}': x has {} values, y has {}",
@@ -127,9 +144,16 @@ fn prepare<'a>(panel: &'a Panel) -> Result<Vec<Prepared<'a>>, PlotError> {
         if segs.is_empty() {
             continue;
         }
-        let color = PALETTE[out.len() % PALETTE.len()];
+        let color = match (is_mark, s.colour) {
+            (true, _) => MARK,
+            (false, Some(c)) => PALETTE[c % PALETTE.len()],
+            (false, None) => PALETTE[palette_used % PALETTE.len()],
+        };
         // after the palette is used up, colours repeat with the other line style
-        let dashed = s.dashed ^ ((out.len() / PALETTE.len()) % 2 == 1);
+        let dashed = !is_mark && s.dashed ^ ((palette_used / PALETTE.len()) % 2 == 1);
+        if !is_mark {
+            palette_used += 1;
+        }
         out.push(Prepared {
             series: s,
             color,
@@ -202,7 +226,9 @@ fn ranges(panel: &Panel, pr: &[Prepared]) -> Result<Ranges, PlotError> {
         .filter(|p| p.right)
         .flat_map(|p| p.segs.iter().flatten().map(|q| q.1));
     let yr = padded_range(yr_vals, 0.06, false);
-    let yl = padded_range(yl_vals, 0.06, false)
+    let yl = panel
+        .y_range
+        .or_else(|| padded_range(yl_vals, 0.06, false))
         .or(yr)
         .unwrap_or((0.0, 1.0));
     let what = format!("panel '{}'", panel.title);
@@ -289,6 +315,10 @@ where
     Ok(())
 }
 
+/// Tick labels on a y axis at most: enough that a marked value (a minimum, a worst case) has
+/// a tick on either side of it (with 7, a range of 0.06..0.21 got only 0.1, 0.15, 0.2).
+const Y_LABELS: usize = 10;
+
 /// The mesh, tick labels and axis labels; the right axis when it has a label.
 fn draw_axes<X>(
     chart: &mut Chart<'_, '_, X>,
@@ -306,7 +336,7 @@ where
         .x_label_formatter(&fmt)
         .y_label_formatter(&fmt)
         .x_labels(8)
-        .y_labels(7)
+        .y_labels(Y_LABELS)
         .label_style((FONT, LABEL_SIZE).into_font().color(&TEXT))
         .axis_desc_style((FONT, DESC_SIZE).into_font().color(&TEXT))
         .light_line_style(GRID_LIGHT)
@@ -319,7 +349,7 @@ where
             .configure_secondary_axes()
             .y_desc(right_label)
             .y_label_formatter(&fmt)
-            .y_labels(7)
+            .y_labels(Y_LABELS)
             .label_style((FONT, LABEL_SIZE).into_font().color(&TEXT))
             .axis_desc_style((FONT, DESC_SIZE).into_font().color(&TEXT))
             .axis_style(AXIS)
@@ -370,6 +400,9 @@ where
 {
     let (px_r, _) = chart.plotting_area().get_pixel_range();
     let x_vis = chart.x_range();
+    // the label boxes drawn so far (top, bottom), so that two lines close together get their
+    // labels on either side instead of one over the other
+    let mut taken: Vec<(i32, i32)> = Vec::new();
     for h in &panel.hlines {
         if !h.x.is_finite() {
             continue;
@@ -386,12 +419,19 @@ where
             let (_, py) = chart.backend_coord(&(x_vis.start, h.x));
             let w = text_w(&h.label, LABEL_SIZE - 1.0);
             let x = px_r.end - 6;
+            let free = |top: i32| taken.iter().all(|&(t, b)| top + 15 <= t || top >= b);
+            // above the line, else below it, else above the highest label so far
+            let top = [py - 17, py + 2]
+                .into_iter()
+                .find(|&t| free(t))
+                .unwrap_or_else(|| taken.iter().map(|t| t.0).min().unwrap_or(py) - 16);
+            taken.push((top, top + 15));
             ref_label(
                 area,
                 &h.label,
-                (x, py - 2),
+                (x, top + 15),
                 Pos::new(HPos::Right, VPos::Bottom),
-                (x - w - 3, py - 17),
+                (x - w - 3, top),
                 (w + 6, 15),
             )?;
         }
@@ -494,10 +534,11 @@ where
                 } else {
                     c.mix(0.0).filled()
                 };
+                // dashes short enough that the dot between them leaves the gaps visible
                 EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (8, 0)], st)
-                    + PathElement::new(vec![(8, 0), (13, 0)], gap)
-                    + PathElement::new(vec![(13, 0), (21, 0)], st)
+                    + PathElement::new(vec![(0, 0), (5, 0)], st)
+                    + PathElement::new(vec![(5, 0), (16, 0)], gap)
+                    + PathElement::new(vec![(16, 0), (21, 0)], st)
                     + Circle::new((10, 0), 3, dot)
             });
             first = false;
@@ -558,6 +599,7 @@ mod tests {
             vec![
                 Series {
                     markers: true,
+                    colour: None,
                     ..s("gain", f.clone(), a)
                 },
                 s("neg x ignored", vec![-1.0, 0.0], vec![1.0, 2.0]),
@@ -676,6 +718,7 @@ mod tests {
             .map(|k| Series {
                 dashed: k % 2 == 1,
                 markers: k == 3,
+                colour: None,
                 ..s(
                     &format!("chamber {k} pressure"),
                     t.clone(),
