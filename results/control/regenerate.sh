@@ -58,6 +58,7 @@ print(",".join(str(x) for x in [v["inputs"]["mass_kg"], r["switch_off_speed_m_s"
   m["peak_pressure_pa"], int(r["inside_envelope"])]))' >> $R/loads.csv
 done
 a plot-sweep --data $R/loads.csv --x mass_kg --y error_m,landing_lead_m,cycle_time_s,peak_pressure_pa \
+  --vline 17kg,57kg --hline error_m=0.5mm,-0.5mm \
   --title "Rule of control (17-57 kg envelope) simulated across loads, scan offset 0" --out $R/loads.svg
 a plot-sweep --data $R/loads.csv --x switch_off_speed_m_s --y landing_lead_m,lead_m --group inside_envelope,mass_kg \
   --title "Switch-off lead against speed: the rule and the lead each load needs" --out $R/rule.svg

@@ -7,6 +7,8 @@
 
 /// Average advance of a sans-serif glyph, em (digits are 0.556 em, lower case a little less).
 const GLYPH_EM: f64 = 0.55;
+/// Entries of one legend lie within this many px of each other (a panel is taller).
+const LEGEND_SPAN: f64 = 200.0;
 /// Overlaps smaller than this (px) are the estimate's noise, not a defect.
 const SLACK: f64 = 1.0;
 
@@ -57,8 +59,14 @@ pub struct Svg {
 }
 
 fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let at = tag.find(&key)? + key.len();
+    // the first attribute follows the tag's name, the others a space
+    let first = format!("{name}=\"");
+    let key = format!(" {first}");
+    let at = if tag.starts_with(&first) {
+        first.len()
+    } else {
+        tag.find(&key)? + key.len()
+    };
     tag[at..].split('"').next()
 }
 
@@ -250,20 +258,28 @@ impl Svg {
     }
 
     /// The legend: each entry's text with its sample's colour and style (`"solid"`, `"dashed"`,
-    /// `"dot"`), the sample being the short line or dot just left of the text (within 30 px,
+    /// `"dot"`), the sample being the short line or dot just left of the text (within 35 px,
     /// on its row).
     pub fn legend(&self) -> Vec<(String, String, &'static str)> {
+        self.legend_at().into_iter().map(|(t, c, s, _)| (t, c, s)).collect()
+    }
+
+    /// [`Self::legend`] with each entry's y (px).
+    fn legend_at(&self) -> Vec<(String, String, &'static str, f64)> {
         self.texts
             .iter()
-            .filter(|t| !t.rotated)
+            // a tick label is no legend entry
+            .filter(|t| !t.rotated && t.text.parse::<f64>().is_err())
             .filter_map(|t| {
                 let cy = (t.b[1] + t.b[3]) / 2.0;
                 let near =
-                    |(x, y): (f64, f64)| (y - cy).abs() <= 3.0 && x < t.b[0] && x > t.b[0] - 30.0;
+                    |(x, y): (f64, f64)| (y - cy).abs() <= 3.0 && x < t.b[0] && x >= t.b[0] - 35.0;
                 let pieces: Vec<&Line> = self
                     .lines
                     .iter()
-                    .filter(|l| l.length() <= 22.0 && l.points.iter().all(|&p| near(p)))
+                    // a sample is drawn in the data's width (tick marks are thinner)
+                    .filter(|l| l.width >= 2.0 && l.length() <= 22.0)
+                    .filter(|l| l.points.iter().all(|&p| near(p)))
                     .collect();
                 let dot = self.dots.iter().find(|d| near(d.c));
                 let stroke = pieces.first().map(|l| l.stroke.clone());
@@ -273,22 +289,23 @@ impl Svg {
                     xs.clone().fold(f64::NEG_INFINITY, f64::max) - xs.fold(f64::INFINITY, f64::min);
                 let covered: f64 = pieces.iter().map(|l| l.length()).sum();
                 match (stroke, dot) {
-                    (Some(s), _) if covered < span - 1.5 => Some((t.text.clone(), s, "dashed")),
-                    (Some(s), _) => Some((t.text.clone(), s, "solid")),
-                    (None, Some(d)) => Some((t.text.clone(), d.fill.clone(), "dot")),
+                    (Some(s), _) if covered < span - 1.5 => Some((t.text.clone(), s, "dashed", cy)),
+                    (Some(s), _) => Some((t.text.clone(), s, "solid", cy)),
+                    (None, Some(d)) => Some((t.text.clone(), d.fill.clone(), "dot", cy)),
                     _ => None,
                 }
             })
             .collect()
     }
 
-    /// Legend entries that share a colour and style (a reader cannot tell them apart).
+    /// Entries of one legend (within [`LEGEND_SPAN`] px of each other: another panel's legend
+    /// is further) that share a colour and style: a reader cannot tell them apart.
     pub fn ambiguous_legend(&self) -> Vec<(String, String)> {
-        let l = self.legend();
+        let l = self.legend_at();
         let mut out = Vec::new();
         for (i, a) in l.iter().enumerate() {
             for b in &l[i + 1..] {
-                if a.1 == b.1 && a.2 == b.2 {
+                if (a.3 - b.3).abs() < LEGEND_SPAN && a.1 == b.1 && a.2 == b.2 {
                     out.push((a.0.clone(), b.0.clone()));
                 }
             }

@@ -305,7 +305,7 @@ impl Layout {
 
     /// The value of every cell at its centre, on a patch of the cell's colour just large
     /// enough for the text (so a line drawn before stays visible around it); where the iso-line
-    /// (`line`, pixel segments) passes through that patch, the value moves up or down within
+    /// (`line`, pixel segments) passes through that patch, the value moves within
     /// its cell to the nearest place clear of the line (a value with a line through it reads as
     /// crossed out), staying at the centre when no place is clear.
     fn draw_values(
@@ -327,17 +327,26 @@ impl Layout {
                     text_w(&label, self.cell_font) / 2 + 2,
                     (self.cell_font * 0.5).ceil() as i32,
                 );
-                let cx = (x0 + x1) / 2;
-                let clear = |cy: i32| {
+                let centre = ((x0 + x1) / 2, (y0 + y1) / 2);
+                let clear = |(cx, cy): (i32, i32)| {
                     let b = [cx - hw - 2, cy - hh - 2, cx + hw + 2, cy + hh + 2];
                     !line.iter().any(|s| contour::crosses(s, b))
                 };
-                let room = ((y1 - y0) / 2 - hh - 3).max(0);
-                let cy = (0..=room)
-                    .step_by(2)
-                    .flat_map(|d| [(y0 + y1) / 2 - d, (y0 + y1) / 2 + d])
-                    .find(|&cy| clear(cy))
-                    .unwrap_or((y0 + y1) / 2);
+                let room = (
+                    ((x1 - x0) / 2 - hw - 3).max(0),
+                    ((y1 - y0) / 2 - hh - 3).max(0),
+                );
+                // the nearest clear place: offsets within the cell, nearest first
+                let mut offsets: Vec<(i32, i32)> = (-room.0..=room.0)
+                    .step_by(3)
+                    .flat_map(|dx| (-room.1..=room.1).step_by(3).map(move |dy| (dx, dy)))
+                    .collect();
+                offsets.sort_by_key(|&(dx, dy)| dx * dx + dy * dy);
+                let (cx, cy) = std::iter::once((0, 0))
+                    .chain(offsets)
+                    .map(|(dx, dy)| (centre.0 + dx, centre.1 + dy))
+                    .find(|&p| clear(p))
+                    .unwrap_or(centre);
                 root.draw(&Rectangle::new(
                     [(cx - hw, cy - hh), (cx + hw, cy + hh)],
                     fill.filled(),
