@@ -962,7 +962,25 @@ fn control_report_has_every_section_and_figure() {
         "--report",
         out.to_str().unwrap(),
     ]);
-    advisor().args(&args).assert().success();
+    let run = advisor().args(&args).assert().success();
+    let text = String::from_utf8_lossy(&run.get_output().stdout).to_string();
+    // The checks' table in order of direction, then mass (design points and the masses between
+    // them interleaved), and no throttle at the top of its box listed as a part to fit.
+    let masses = |dir: &str| -> Vec<f64> {
+        text.lines()
+            .filter_map(|l| l.trim_start().strip_prefix(dir))
+            .filter_map(|l| l.split_whitespace().next())
+            .filter_map(|m| m.trim_end_matches('*').parse().ok())
+            .collect()
+    };
+    for dir in ["extend ", "retract "] {
+        let m = masses(dir);
+        assert!(
+            m.len() >= 3 && m.windows(2).all(|w| w[0] < w[1]),
+            "{dir}{m:?}\n{text}"
+        );
+    }
+    assert!(!text.contains("200 mm2"), "{text}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     for (i, heading) in PROGRAM_SECTIONS.iter().enumerate() {

@@ -200,10 +200,17 @@ fn figures_pass_the_eye_test(out: &Path) {
         assert!(crossed.is_empty(), "{map}: the contour crosses {crossed:?}");
     }
     let rt = crate::common::svg::parse(&read(&out.join("response-time.svg")));
+    // the marked point: the black dot that is no legend sample (no text just right of it)
     let dot = rt
         .dots
         .iter()
-        .find(|d| d.fill == "#000000" && d.c.0 > 100.0)
+        .find(|d| {
+            d.fill == "#000000"
+                && !rt
+                    .texts
+                    .iter()
+                    .any(|t| (t.b[0] - d.c.0).abs() < 35.0 && d.c.1 > t.b[1] && d.c.1 < t.b[3])
+        })
         .unwrap();
     let ticks = rt.y_ticks_left_of(
         rt.lines

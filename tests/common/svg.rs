@@ -261,7 +261,10 @@ impl Svg {
     /// `"dot"`), the sample being the short line or dot just left of the text (within 35 px,
     /// on its row).
     pub fn legend(&self) -> Vec<(String, String, &'static str)> {
-        self.legend_at().into_iter().map(|(t, c, s, _)| (t, c, s)).collect()
+        self.legend_at()
+            .into_iter()
+            .map(|(t, c, s, _)| (t, c, s))
+            .collect()
     }
 
     /// [`Self::legend`] with each entry's y (px).
@@ -299,13 +302,14 @@ impl Svg {
     }
 
     /// Entries of one legend (within [`LEGEND_SPAN`] px of each other: another panel's legend
-    /// is further) that share a colour and style: a reader cannot tell them apart.
+    /// is further) that share a colour and style: a reader cannot tell them apart. One label
+    /// twice is one series in two panels' legends.
     pub fn ambiguous_legend(&self) -> Vec<(String, String)> {
         let l = self.legend_at();
         let mut out = Vec::new();
         for (i, a) in l.iter().enumerate() {
             for b in &l[i + 1..] {
-                if (a.3 - b.3).abs() < LEGEND_SPAN && a.1 == b.1 && a.2 == b.2 {
+                if a.0 != b.0 && (a.3 - b.3).abs() < LEGEND_SPAN && a.1 == b.1 && a.2 == b.2 {
                     out.push((a.0.clone(), b.0.clone()));
                 }
             }
