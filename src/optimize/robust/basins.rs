@@ -13,16 +13,28 @@
 use super::points::design_points;
 use super::{Ctx, Envelopes, Robustness};
 use crate::optimize::envelope::worst_case;
-use crate::optimize::{other_basin, ActiveLimit, Evaluation, OptimizeResult, Settings};
+use crate::optimize::{
+    alternatives_of, ActiveLimit, Evaluation, Objective, OptimizeResult, Settings,
+};
 
 /// The alternatives were judged on the searched points: re-judge them on every checked design
-/// point (for one point the search's own runs stand) and keep the feasible ones that lie in
-/// another basin than the recommended design (the fragility step may have moved it).
-pub(super) fn rejudge_alternatives(ctx: &mut Ctx, envs: &Envelopes, r: &mut OptimizeResult) {
+/// point (for one point the search's own runs stand) and keep the best feasible one of each
+/// basin other than the recommended design's. The fragility step may have moved the
+/// recommendation to another basin (a design within 1 % of the best but less fragile): then the
+/// search's own best, `searched_best`, is the other basin's answer.
+pub(super) fn rejudge_alternatives(
+    ctx: &mut Ctx,
+    envs: &Envelopes,
+    r: &mut OptimizeResult,
+    searched_best: Evaluation,
+) {
     let check = &envs.check;
     let whole = check.len() > 1;
-    let alternatives = std::mem::take(&mut r.alternatives);
-    r.alternatives = alternatives
+    let mut candidates = std::mem::take(&mut r.alternatives);
+    if searched_best.design != r.best.design {
+        candidates.push(searched_best);
+    }
+    let judged: Vec<Evaluation> = candidates
         .into_iter()
         .map(|a| {
             if !whole {
@@ -33,8 +45,16 @@ pub(super) fn rejudge_alternatives(ctx: &mut Ctx, envs: &Envelopes, r: &mut Opti
             ctx.sims += designs.len();
             worst_case(&designs, &a.design, &each)
         })
-        .filter(|a| r.limits.violation(a) == 0.0 && other_basin(a, &r.best))
         .collect();
+    let objective = ctx.s.objective;
+    let better = |a: &Evaluation, b: &Evaluation| match (a.metrics(), b.metrics()) {
+        (Some(x), Some(y)) => match objective {
+            Objective::BrakingTime => x.braking_time_s < y.braking_time_s,
+            Objective::Speed => x.steady_speed_m_s.abs() > y.steady_speed_m_s.abs(),
+        },
+        (a, _) => a.is_some(),
+    };
+    r.alternatives = alternatives_of(&r.best, &judged, |a| r.limits.violation(a) == 0.0, better);
 }
 
 /// An alternative answer as the outputs show it.

@@ -202,13 +202,14 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         scanned_masses_kg,
     } = search::search(&mut ctx, &mut envs, round_settings, observer)?;
     // 4. Fragility: among the designs within 1 % of the best, the least fragile.
+    let searched_best = r.best.clone();
     let robustness = if r.feasible && !rs.given {
         fragility::least_fragile(&mut ctx, &envs.check, &active, &mut r, &mut all, &seen)
     } else {
         None
     };
     verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
-    basins::rejudge_alternatives(&mut ctx, &envs, &mut r);
+    basins::rejudge_alternatives(&mut ctx, &envs, &mut r, searched_best);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
     r.best = points::design_worst(&envs.check, &best_design, &all);
