@@ -7,11 +7,13 @@ mod brute;
 mod common;
 mod st;
 
+mod basins;
 mod cli;
 mod control;
 mod convergence;
 mod envelope;
 mod envelope_brute;
+mod figures;
 mod files;
 mod fit;
 mod fmu;

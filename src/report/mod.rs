@@ -27,6 +27,7 @@ fn series(label: &str, rows: &[TraceRow], f: impl Fn(&TraceRow) -> f64) -> Serie
         y: rows.iter().map(f).collect(),
         dashed: false,
         markers: false,
+        colour: None,
     }
 }
 
@@ -75,6 +76,8 @@ pub fn time_history_limit_svg(
         markers: markers.clone(),
         hlines: vec![],
         log_x: false,
+        marks: vec![],
+        y_range: None,
     };
     let b = Panel {
         title: format!(
@@ -99,6 +102,8 @@ pub fn time_history_limit_svg(
             .into_iter()
             .collect(),
         log_x: false,
+        marks: vec![],
+        y_range: None,
     };
     panels_svg(&[a, b], 1000, 380)
 }

@@ -115,10 +115,11 @@ pub fn heatmap_svg(grid: &Grid, width: u32, height: u32) -> Result<String, PlotE
             // that the line never makes the numbers near the limit unreadable
             if let Some((level, label)) = &layout.contour {
                 contour::draw_line(root, &layout, &grid.z, *level)?;
-                layout.draw_values(root, grid)?;
+                let line = contour::pixel_segments(&layout, &grid.z, *level);
+                layout.draw_values(root, grid, &line)?;
                 contour::draw_label(root, &layout, &grid.z, *level, label)?;
             } else {
-                layout.draw_values(root, grid)?;
+                layout.draw_values(root, grid, &[])?;
             }
             layout.draw_colour_bar(root, grid)
         })
@@ -303,8 +304,16 @@ impl Layout {
     }
 
     /// The value of every cell at its centre, on a patch of the cell's colour just large
-    /// enough for the text (so a line drawn before stays visible around it).
-    fn draw_values(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    /// enough for the text (so a line drawn before stays visible around it); where the iso-line
+    /// (`line`, pixel segments) passes through that patch, the value moves within
+    /// its cell to the nearest place clear of the line (a value with a line through it reads as
+    /// crossed out), staying at the centre when no place is clear.
+    fn draw_values(
+        &self,
+        root: &Area,
+        grid: &Grid,
+        line: &[contour::PixelSegment],
+    ) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
             for (i, &v) in row.iter().enumerate() {
                 let (x0, y0, x1, y1) = self.cell_box(i, j);
@@ -314,11 +323,30 @@ impl Layout {
                 } else {
                     "–".to_string()
                 };
-                let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
                 let (hw, hh) = (
                     text_w(&label, self.cell_font) / 2 + 2,
                     (self.cell_font * 0.5).ceil() as i32,
                 );
+                let centre = ((x0 + x1) / 2, (y0 + y1) / 2);
+                let clear = |(cx, cy): (i32, i32)| {
+                    let b = [cx - hw - 2, cy - hh - 2, cx + hw + 2, cy + hh + 2];
+                    !line.iter().any(|s| contour::crosses(s, b))
+                };
+                let room = (
+                    ((x1 - x0) / 2 - hw - 3).max(0),
+                    ((y1 - y0) / 2 - hh - 3).max(0),
+                );
+                // the nearest clear place: offsets within the cell, nearest first
+                let mut offsets: Vec<(i32, i32)> = (-room.0..=room.0)
+                    .step_by(3)
+                    .flat_map(|dx| (-room.1..=room.1).step_by(3).map(move |dy| (dx, dy)))
+                    .collect();
+                offsets.sort_by_key(|&(dx, dy)| dx * dx + dy * dy);
+                let (cx, cy) = std::iter::once((0, 0))
+                    .chain(offsets)
+                    .map(|(dx, dy)| (centre.0 + dx, centre.1 + dy))
+                    .find(|&p| clear(p))
+                    .unwrap_or(centre);
                 root.draw(&Rectangle::new(
                     [(cx - hw, cy - hh), (cx + hw, cy + hh)],
                     fill.filled(),
