@@ -152,6 +152,12 @@ pub trait Describe {
     fn describe(&self, spelling: &dyn Spelling) -> String;
 }
 
+impl<T: Describe + ?Sized> Describe for &T {
+    fn describe(&self, spelling: &dyn Spelling) -> String {
+        (**self).describe(spelling)
+    }
+}
+
 /// Messages as sentences in `spelling`.
 pub fn sentences<T: Describe>(items: &[T], spelling: &dyn Spelling) -> Vec<String> {
     items.iter().map(|w| w.describe(spelling)).collect()

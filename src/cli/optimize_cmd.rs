@@ -192,6 +192,7 @@ pub(super) fn finish(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<Str
             &answer.result,
             wall,
             answer.optimized,
+            answer.outcome(),
         ),
     };
     match answer.failure_message(&FLAGS) {

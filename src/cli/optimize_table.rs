@@ -11,6 +11,7 @@ use advisor::optimize::{
     Design, Envelope, Evaluation, Masses, Objective, OptimizeResult, RobustResult, Settings,
 };
 use advisor::problem::Problem;
+use advisor::request::Outcome;
 use advisor::spelling::Describe;
 use advisor::units::{format_quantity, Dim};
 use std::fmt::Write;
@@ -24,6 +25,7 @@ struct Table<'a> {
     r: &'a OptimizeResult,
     /// False for a given design (`report --no-optimize`).
     optimized: bool,
+    outcome: Outcome,
     /// The envelope is one point.
     single: bool,
     /// `"worst-case "` over an envelope, empty at one point.
@@ -43,6 +45,7 @@ pub(super) fn result_table(
     rr: &RobustResult,
     wall: Option<f64>,
     optimized: bool,
+    outcome: Outcome,
 ) -> String {
     let single = env.len() == 1;
     let named_dir = env.directions.iter().map(|d| d.name()).collect::<Vec<_>>() != ["extend"];
@@ -53,6 +56,7 @@ pub(super) fn result_table(
         rr,
         r: &rr.result,
         optimized,
+        outcome,
         single,
         worst: if single { "" } else { "worst-case " },
         named_dir,
@@ -70,7 +74,7 @@ pub(super) fn result_table(
     t.fragility(&mut s);
     t.reliability(&mut s);
     t.frontier(&mut s);
-    t.warnings(&mut s);
+    t.advice(&mut s);
     let _ = writeln!(
         s,
         "\n{} simulations{} (seed {})",
@@ -139,9 +143,12 @@ impl Table<'_> {
                     || r.baseline.is_some()
                     || stt.speed_m_s.is_some()
                 {
+                    let band = match stt.max_speed_m_s {
+                        Some(hi) => format!(" {:.4}..{hi:.4} m/s", r.required_speed_m_s),
+                        None => format!(" >= {:.4} m/s", r.required_speed_m_s),
+                    };
                     format!(
-                        "steady speed{speed_dir} >= {:.4} m/s{}",
-                        r.required_speed_m_s,
+                        "steady speed{speed_dir}{band}{}",
                         if stt.speed_m_s.is_some() {
                             ""
                         } else if self.optimized {
@@ -151,7 +158,7 @@ impl Table<'_> {
                         }
                     )
                 } else {
-                    "a steady speed: none (no baseline, see below)".into()
+                    "a steady speed to be given (no baseline to take it from, see below)".into()
                 };
                 let _ = writeln!(
                     s,
@@ -162,7 +169,9 @@ impl Table<'_> {
             Objective::Speed => {
                 let _ = writeln!(
                     s,
-                    "goal: highest steady speed{speed_dir} with {worst}peak <= {} and {worst}braking time <= {:.4} s",
+                    "goal: highest steady speed{speed_dir}{} with {worst}peak <= {} and {worst}braking time <= {:.4} s",
+                    stt.max_speed_m_s
+                        .map_or(String::new(), |v| format!(" up to {v:.4} m/s")),
                     format_quantity(stt.pmax_pa, Dim::Pressure),
                     r.tmax_s.unwrap_or(f64::NAN)
                 );
@@ -176,6 +185,7 @@ impl Table<'_> {
         let r = self.r;
         let answer = match (self.optimized, r.feasible) {
             (true, true) => "recommended",
+            (true, false) if self.outcome == Outcome::NoBaseline => "smallest opening",
             (true, false) => "closest (infeasible)",
             (false, true) => "given",
             (false, false) => "given (infeasible)",
@@ -204,11 +214,13 @@ impl Table<'_> {
         }
         let _ = writeln!(
             s,
-            "\n{} design in detail{}:",
-            if self.optimized {
-                "recommended"
-            } else {
-                "given"
+            "\n{} in detail{}:",
+            match (self.optimized, self.outcome) {
+                (false, Outcome::Recommended) => "given design",
+                (false, _) => "given design (infeasible)",
+                (true, Outcome::Recommended) => "recommended design",
+                (true, Outcome::Infeasible) => "closest design (infeasible)",
+                (true, Outcome::NoBaseline) => "smallest instant-spool opening (infeasible)",
             },
             if self.single {
                 ""
@@ -219,29 +231,43 @@ impl Table<'_> {
         metrics_table(s, &m);
     }
 
-    /// The change of braking time from the baseline `b` to the answer `m`, and the peak's
+    /// The change of the objective from the baseline `b` to the answer `m` (braking time, or
+    /// steady speed for the speed objective, with the braking time beside it), and the peak's
     /// margin.
     fn change(&self, s: &mut String, b: &Metrics, m: &Metrics) {
+        let pct = |a: f64, b: f64| 100.0 * (a - b) / b;
+        let margin = (self.stt.pmax_pa - m.peak_pressure_pa) / 1e6;
+        if self.stt.objective == Objective::Speed {
+            let _ = writeln!(
+                s,
+                "\n  steady speed {:.4} m/s -> {:.4} m/s ({:+.1} %), braking time {:.4} s -> {:.4} s within the limit {:.4} s, peak-pressure margin {margin:.2} MPa",
+                b.steady_speed_m_s,
+                m.steady_speed_m_s,
+                pct(m.steady_speed_m_s, b.steady_speed_m_s),
+                b.braking_time_s,
+                m.braking_time_s,
+                self.r.tmax_s.unwrap_or(f64::NAN),
+            );
+            return;
+        }
         // Like with like: the change of braking time is read at equal speed only when the
         // speeds match (a given design may run at another one).
-        let same_speed = self.optimized
-            || (b.steady_speed_m_s - m.steady_speed_m_s).abs()
-                <= 0.01 * b.steady_speed_m_s.max(1e-9);
+        let same_speed = (b.steady_speed_m_s - m.steady_speed_m_s).abs()
+            <= 0.01 * b.steady_speed_m_s.max(1e-9);
         let _ = writeln!(
             s,
-            "\n  braking time {:.4} s -> {:.4} s ({:+.1} %{}), peak-pressure margin {:.2} MPa",
+            "\n  braking time {:.4} s -> {:.4} s ({:+.1} %{}), peak-pressure margin {margin:.2} MPa",
             b.braking_time_s,
             m.braking_time_s,
-            100.0 * (m.braking_time_s - b.braking_time_s) / b.braking_time_s,
+            pct(m.braking_time_s, b.braking_time_s),
             if same_speed {
                 String::new()
             } else {
                 format!(
-                    ", at {:.4} m/s against the baseline's {:.4} m/s: not the same speed",
+                    ", at {:.4} m/s against the baseline's {:.4} m/s",
                     m.steady_speed_m_s, b.steady_speed_m_s
                 )
             },
-            (self.stt.pmax_pa - m.peak_pressure_pa) / 1e6
         );
     }
 
@@ -260,24 +286,27 @@ impl Table<'_> {
         envelope_table(s, rr);
     }
 
+    /// The fragility, measured on the objective (and the braking time and peak beside it).
     fn fragility(&self, s: &mut String) {
         let Some(rb) = &self.rr.robustness else {
             return;
         };
+        let over = if self.single { "" } else { ", over the envelope" };
+        let pct = 100.0 * rb.objective_spread / rb.objective_value;
+        let rest = match self.stt.objective {
+            Objective::BrakingTime => format!(
+                "braking time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {pct:.1} %)",
+                rb.braking_time_s, rb.worst_braking_time_s, rb.braking_time_spread_s,
+            ),
+            Objective::Speed => format!(
+                "steady speed {:.4} m/s, slowest in the neighbourhood {:.4} m/s (spread {:.4} m/s, {pct:.1} %), worst braking time {:.4} s",
+                rb.objective_value, rb.objective_worst, rb.objective_spread, rb.worst_braking_time_s,
+            ),
+        };
         let _ = writeln!(
             s,
-            "\nfragility (±1 % of each free variable, ±0.5 ms of the response time{}): braking time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), worst peak {}{}",
-            if self.single { "" } else { ", over the envelope" },
-            rb.braking_time_s,
-            rb.worst_braking_time_s,
-            rb.braking_time_spread_s,
-            100.0 * rb.braking_time_spread_s / rb.braking_time_s,
+            "\nfragility (±1 % of each free variable, ±0.5 ms of the response time{over}): {rest}, worst peak {}",
             format_quantity(rb.worst_peak_pressure_pa, Dim::Pressure),
-            if rb.candidates > 1 {
-                format!("; the least fragile of {} designs within 1 % of the best", rb.candidates)
-            } else {
-                String::new()
-            }
         );
     }
 
@@ -310,7 +339,7 @@ impl Table<'_> {
         }
         let _ = writeln!(
             s,
-            "\nfrontier (least {}braking time among the evaluated designs at each required speed{}):",
+            "\nfrontier (least {}braking time found at each required speed{}, searched for where the evaluated designs did not cover it):",
             self.worst, self.speed_dir
         );
         let _ = writeln!(
@@ -319,6 +348,18 @@ impl Table<'_> {
             "speed >= m/s", "braking s", "peak MPa", "opening", "t_sp"
         );
         for f in &r.frontier {
+            let mut marks = Vec::new();
+            if f.recommended {
+                marks.push("<- recommended".to_string());
+            }
+            if let Some(v) = f.same_design_as_m_s {
+                marks.push(format!("same design as the {v:.4} m/s row"));
+            }
+            let marks = if marks.is_empty() {
+                String::new()
+            } else {
+                format!("  {}", marks.join(", "))
+            };
             match (f.braking_time_s, f.design) {
                 (Some(t), Some(d)) => {
                     let area = |x: Option<f64>| {
@@ -326,7 +367,7 @@ impl Table<'_> {
                     };
                     let _ = writeln!(
                         s,
-                        "  {:<16.4} {:<14.4} {:<12.3} {:<12} {:<12} {}/{}",
+                        "  {:<16.4} {:<14.4} {:<12.3} {:<12} {:<12} {}/{}{marks}",
                         f.required_speed_m_s,
                         t,
                         f.peak_pressure_pa.unwrap_or(f64::NAN) / 1e6,
@@ -343,13 +384,16 @@ impl Table<'_> {
         }
     }
 
-    fn warnings(&self, s: &mut String) {
-        if self.rr.warnings.is_empty() {
-            return;
-        }
-        let _ = writeln!(s, "\nwarnings:");
-        for w in &self.rr.warnings {
-            let _ = writeln!(s, "  - {}", w.describe(&FLAGS));
+    /// The warnings, then the notes: one sentence each.
+    fn advice(&self, s: &mut String) {
+        for (heading, items) in [("warnings", &self.rr.warnings), ("notes", &self.rr.notes)] {
+            if items.is_empty() {
+                continue;
+            }
+            let _ = writeln!(s, "\n{heading}:");
+            for w in items {
+                let _ = writeln!(s, "  - {}", w.describe(&FLAGS));
+            }
         }
     }
 }

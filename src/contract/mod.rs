@@ -8,6 +8,7 @@ pub mod control;
 use crate::calibrate::Calibration;
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Point;
+use crate::optimize::robust::Advice;
 use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, RobustResult, Settings};
 use crate::problem::Problem;
 use crate::simulate::Simulation;
@@ -118,6 +119,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option
         "pmax_pa": s.pmax_pa,
         "mass_kg": p.params.mass,
         "required_speed_m_s": r.required_speed_m_s,
+        "max_speed_m_s": s.max_speed_m_s,
         "tmax_s": r.tmax_s,
         "free": s.space.vars.iter().map(|v| v.0.name()).collect::<Vec<_>>(),
         "design": optimized_design_json(&r.best.design),
@@ -159,8 +161,8 @@ fn point_json(p: &Point) -> Value {
 /// `optimize --format json` over an operating envelope (issue 13): every key of
 /// [`optimize_json`] (its `metrics` and `baseline` the worst case over the envelope's design
 /// points; for one scenario, that scenario's run), and `envelope`, `realistic`, `robustness`,
-/// `reliability` (only with samples), `warnings` (sentences in `spelling`, their typed form in
-/// `diagnostics`), `active_limits` and `violations`. `optimized`: false for a given design.
+/// `reliability` (only with samples), `warnings` and `notes` (sentences in `spelling`, their
+/// typed form with its `level` in `diagnostics`), `active_limits` and `violations`. `optimized`: false for a given design.
 pub fn robust_json(
     p: &Problem,
     s: &Settings,
@@ -227,7 +229,8 @@ pub fn robust_json(
         })),
         "robustness": rr.robustness,
         "warnings": sentences(&rr.warnings, spelling),
-        "diagnostics": diagnostics(&rr.warnings, spelling),
+        "notes": sentences(&rr.notes, spelling),
+        "diagnostics": advice_diagnostics(rr, spelling),
         "active_limits": rr.active_limits,
         "violations": rr.violations.iter().map(|pv| {
             let mut j = serde_json::to_value(&pv.violation).unwrap_or(Value::Null);
@@ -246,6 +249,18 @@ pub fn robust_json(
         }
     }
     v
+}
+
+/// The typed warnings, then the notes, each with its `level` (`warning` or `note`).
+fn advice_diagnostics(rr: &RobustResult, spelling: &dyn Spelling) -> Value {
+    let all: Vec<&Advice> = rr.warnings.iter().chain(&rr.notes).collect();
+    let Value::Array(mut typed) = diagnostics(&all, spelling) else {
+        return Value::Null;
+    };
+    for (d, a) in typed.iter_mut().zip(&all) {
+        d["level"] = json!(a.level());
+    }
+    Value::Array(typed)
 }
 
 /// How RRMSE is computed, stated beside every validation and calibration.

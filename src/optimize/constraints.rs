@@ -27,8 +27,9 @@ impl Score {
     }
 }
 
-/// Objective and the constraint values `g_k` (feasible when all are ≤ 0).
-pub(super) type Values = (f64, [f64; 3]);
+/// Objective and the constraint values `g_k` (feasible when all are ≤ 0): three, and a fourth
+/// with a speed cap.
+pub(super) type Values = (f64, Vec<f64>);
 
 /// The constrained problem being solved: the objective and three limits (peak pressure, stroke
 /// margin, and steady speed for the braking-time objective or braking time for the speed one).
@@ -46,6 +47,7 @@ impl Constraints {
         v_req: f64,
         tmax: f64,
         stroke_margin: f64,
+        max_speed: Option<f64>,
     ) -> Self {
         let (min_speed_m_s, max_braking_time_s) = match objective {
             Objective::BrakingTime => (Some(v_req), None),
@@ -58,6 +60,7 @@ impl Constraints {
                 stroke_margin_m: Some(stroke_margin),
                 min_speed_m_s,
                 max_braking_time_s,
+                max_speed_m_s: max_speed,
             },
         }
     }
@@ -77,14 +80,13 @@ impl Constraints {
         }
     }
 
-    /// Objective and the three constraint values `g_k ≤ 0` ([`Limits::values`]).
+    /// Objective and the constraint values `g_k ≤ 0` ([`Limits::values`]).
     pub(super) fn values(&self, m: &Metrics) -> Values {
         let objective = match self.objective {
             Objective::BrakingTime => m.braking_time_s,
             Objective::Speed => -m.steady_speed_m_s.abs(),
         };
-        let g = self.limits.values(m);
-        (objective, [g[0], g[1], g[2]])
+        (objective, self.limits.values(m))
     }
 
     /// Objective and constraint values of a run the local models may use: one that succeeded

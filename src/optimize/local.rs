@@ -91,13 +91,13 @@ impl<'a> TrustRegion<'a> {
         (f_c, g_c): Values,
         delta: f64,
     ) -> Option<(Vec<f64>, f64)> {
-        let usable: Vec<(&[f64], f64, [f64; 3])> = window
+        let usable: Vec<(&[f64], f64, &[f64])> = window
             .iter()
-            .filter_map(|(p, v)| v.map(|(f, g)| (p.as_slice(), f, g)))
+            .filter_map(|(p, v)| v.as_ref().map(|(f, g)| (p.as_slice(), *f, g.as_slice())))
             .collect();
         let obj: Vec<(&[f64], f64)> = usable.iter().map(|(p, f, _)| (*p, *f)).collect();
         let m_f = trust::fit(&obj, u, f_c, delta, true)?;
-        let cons = (0..3)
+        let cons = (0..g_c.len())
             .map(|k| {
                 let g: Vec<(&[f64], f64)> = usable.iter().map(|(p, _, g)| (*p, g[k])).collect();
                 trust::fit(&g, u, g_c[k], delta, false)

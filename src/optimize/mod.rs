@@ -276,11 +276,13 @@ pub struct Limits {
     pub min_speed_m_s: Option<f64>,
     /// Braking-time limit, s (`None`: not limited).
     pub max_braking_time_s: Option<f64>,
+    /// Highest steady speed allowed, m/s (`None`: not capped): the top of a speed band.
+    pub max_speed_m_s: Option<f64>,
 }
 
 impl Limits {
     /// The constraint values `g_k` of the limits that are set, in the order peak pressure,
-    /// stroke margin, steady speed, braking time.
+    /// stroke margin, steady speed, braking time, speed cap.
     pub fn values(&self, m: &Metrics) -> Vec<f64> {
         let mut g = vec![m.peak_pressure_pa / self.pmax_pa - 1.0];
         g.extend(self.stroke_margin_m.map(|r| 1.0 - m.stroke_margin_m / r));
@@ -289,6 +291,10 @@ impl Limits {
                 .map(|v| 1.0 - m.steady_speed_m_s.abs() / v),
         );
         g.extend(self.max_braking_time_s.map(|t| m.braking_time_s / t - 1.0));
+        g.extend(
+            self.max_speed_m_s
+                .map(|v| m.steady_speed_m_s.abs() / v - 1.0),
+        );
         g
     }
 

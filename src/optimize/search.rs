@@ -22,7 +22,8 @@ use argmin::core::observers::ObserverMode;
 use argmin::core::{Executor, Solver, State, TerminationStatus};
 
 /// What to optimise.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// Minimise braking time subject to peak ≤ pmax and speed ≥ required.
     BrakingTime,
@@ -37,6 +38,9 @@ pub struct Settings {
     pub pmax_pa: f64,
     /// Required steady speed, m/s [baseline's speed].
     pub speed_m_s: Option<f64>,
+    /// Highest steady speed allowed, m/s [none]: with `speed_m_s`, a speed band the answer
+    /// stays inside (for a test scenario whose stroke, not its hydraulics, would set the speed).
+    pub max_speed_m_s: Option<f64>,
     /// Braking-time limit for the speed objective, s [baseline's braking time].
     pub tmax_s: Option<f64>,
     pub objective: Objective,
@@ -71,6 +75,7 @@ impl Settings {
         Self {
             pmax_pa,
             speed_m_s: None,
+            max_speed_m_s: None,
             tmax_s: None,
             stroke_margin_m: None,
             objective: Objective::BrakingTime,
@@ -221,6 +226,12 @@ impl Settings {
         if let Some(v) = self.speed_m_s {
             check(F::Speed, q(v, Dim::Velocity), pos(v), "> 0 m/s")?;
         }
+        if let Some(hi) = self.max_speed_m_s {
+            let lo = self.speed_m_s.unwrap_or(0.0);
+            let band = format!("{}..{}", q(lo, Dim::Velocity), q(hi, Dim::Velocity));
+            let range = "a band MIN..MAX with 0 < MIN < MAX";
+            check(F::Speed, band, pos(hi) && hi > lo, range)?;
+        }
         if let Some(t) = self.tmax_s {
             check(F::Tmax, q(t, Dim::Time), pos(t), "> 0 s")?;
         }
@@ -281,6 +292,14 @@ pub struct FrontierPoint {
     pub design: Option<Design>,
     pub peak_pressure_pa: Option<f64>,
     pub steady_speed_m_s: Option<f64>,
+    /// The recommended design is this row's (a plot marks it).
+    pub recommended: bool,
+    /// This row's design is the one of the row at this faster requirement (m/s): no faster
+    /// design was found even when searched for at this row's speed.
+    pub same_design_as_m_s: Option<f64>,
+    /// The row's design was found by a search at its own required speed (not only among the
+    /// designs the main search evaluated).
+    pub searched: bool,
 }
 
 /// The answer.
@@ -343,7 +362,14 @@ impl Requirements {
             .or(base_metrics.map(|m| m.braking_time_s))
             .unwrap_or(f64::INFINITY);
         let stroke_margin = stroke_margin_of(base, s);
-        let prob = Constraints::new(s.objective, s.pmax_pa, v_req.max(1e-9), tmax, stroke_margin);
+        let prob = Constraints::new(
+            s.objective,
+            s.pmax_pa,
+            v_req.max(1e-9),
+            tmax,
+            stroke_margin,
+            s.max_speed_m_s,
+        );
         Self {
             v_req,
             tmax,
@@ -487,6 +513,7 @@ fn frontier(
                 level.max(1e-9),
                 f64::INFINITY,
                 req.stroke_margin,
+                s.max_speed_m_s,
             );
             let pick = in_space
                 .iter()
@@ -499,9 +526,57 @@ fn frontier(
                 design: pick.map(|p| p.0.design),
                 peak_pressure_pa: pick.map(|p| p.1.peak_pressure_pa),
                 steady_speed_m_s: pick.map(|p| p.1.steady_speed_m_s),
+                recommended: false,
+                same_design_as_m_s: None,
+                searched: false,
             }
         })
         .collect()
+}
+
+/// The least braking time at a required speed `level`: the local phase alone, from `start`
+/// (feasible at that level), with the designs evaluated so far (`known`) as the models' first
+/// data. For the frontier's rows the search's own designs do not cover: the best feasible design
+/// found (`None` when `start` lies in no searched subspace) and the simulations it ran.
+pub(crate) fn local_at_speed(
+    base: &Problem,
+    s: &Settings,
+    simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
+    known: &[Evaluation],
+    start: &Evaluation,
+    level: f64,
+) -> Result<(Option<Evaluation>, usize), OptimizeError> {
+    let prob = Constraints::new(
+        Objective::BrakingTime,
+        s.pmax_pa,
+        level.max(1e-9),
+        f64::INFINITY,
+        stroke_margin_of(base, s),
+        s.max_speed_m_s,
+    );
+    let subspaces = Subspace::of(&s.space, Design::of(base));
+    let Some((si, u0)) = (0..subspaces.len())
+        .find_map(|i| subspaces[i].coords(&start.design).map(|u| (i, u)))
+    else {
+        return Ok((None, 0));
+    };
+    let ev = Evaluator::new(simulate, known, 0);
+    let before = ev.simulations();
+    let best = forwarding(&mut (), Phase::Local, |forward| {
+        let mut search = Search {
+            ev: &ev,
+            prob: &prob,
+            subspaces: &subspaces,
+            settings: s,
+            forward,
+            best: None,
+            runs: Vec::new(),
+        };
+        search.local(si, u0, start.clone())?;
+        Ok::<_, OptimizeError>(search.best)
+    })?;
+    let best = best.filter(|e| prob.score(e).violation == 0.0);
+    Ok((best, ev.simulations() - before))
 }
 
 /// Without a baseline opening that keeps the limit, and without an explicit speed (or braking
@@ -527,6 +602,7 @@ fn without_requirement(
         stroke_margin_m: Some(stroke_margin),
         min_speed_m_s: None,
         max_braking_time_s: None,
+        max_speed_m_s: None,
     };
     let violation = limits.violation(closest);
     Some(OptimizeResult {
@@ -660,6 +736,7 @@ pub(crate) fn judge_given(
         stroke_margin_m: None,
         min_speed_m_s: (required > 0.0).then_some(required),
         max_braking_time_s: None,
+        max_speed_m_s: s.max_speed_m_s,
     };
     let violation = limits.violation(&best);
     OptimizeResult {

@@ -4,7 +4,7 @@
 //! value, or a free variable at a bound of its box): the ones the answer would move with.
 //!
 //! Each limit is the normalised constraint `g ≤ 0` of [`Limits::values`]: `peak/pmax − 1`,
-//! `1 − margin/margin_req`, `1 − |v|/v_req`, `t_b/tmax − 1`.
+//! `1 − margin/margin_req`, `1 − |v|/v_req`, `t_b/tmax − 1`, `|v|/v_max − 1`.
 
 use super::{DesignSpace, Evaluation, Limits, Var};
 use crate::metrics::Metrics;
@@ -36,6 +36,11 @@ pub enum Violation {
     },
     /// The braking time exceeds its limit.
     BrakingTime { braking_time_s: f64, tmax_s: f64 },
+    /// The steady speed (magnitude) is above the top of the speed band.
+    SpeedCap {
+        steady_speed_m_s: f64,
+        max_speed_m_s: f64,
+    },
     /// The rod ran into an end stop (the stop brakes, not the valve).
     EndContact { time_s: f64 },
     /// The run failed (the rod left the stroke, the solver gave up).
@@ -94,6 +99,14 @@ impl Describe for Violation {
                 s.spell(Setting::Name("tmax")),
                 pct(*a, *b)
             ),
+            Self::SpeedCap {
+                steady_speed_m_s: a,
+                max_speed_m_s: b,
+            } => format!(
+                "steady speed {a:.4} m/s is above the top of the {} band {b:.4} m/s by {:.1} %",
+                s.spell(Setting::Name("speed")),
+                pct(*a, *b)
+            ),
             Self::EndContact { time_s } => format!(
                 "the rod hits a stroke end at t = {time_s:.4} s: the end stop brakes it, not the valve"
             ),
@@ -128,6 +141,11 @@ pub enum ActiveLimit {
         braking_time_s: f64,
         tmax_s: f64,
     },
+    /// The top of the speed band.
+    SpeedCap {
+        steady_speed_m_s: f64,
+        max_speed_m_s: f64,
+    },
     /// A free design variable at a bound of the searched box (SI value).
     Bound {
         variable: &'static str,
@@ -145,15 +163,17 @@ pub enum BoundSide {
 }
 
 impl Describe for ActiveLimit {
+    /// The limit in a designer's words, the setting that moves it in brackets.
     fn describe(&self, s: &dyn Spelling) -> String {
         let p = |x: f64| format_quantity(x, Dim::Pressure);
+        let name = |n| s.spell(Setting::Name(n));
         match self {
             Self::Pmax {
                 peak_pressure_pa: a,
                 pmax_pa: b,
             } => format!(
-                "{} (peak {} of {})",
-                s.spell(Setting::Name("pmax")),
+                "the pressure limit ({}): peak {} of {}",
+                name("pmax"),
                 p(*a),
                 p(*b)
             ),
@@ -161,8 +181,8 @@ impl Describe for ActiveLimit {
                 stroke_margin_m: a,
                 required_m: b,
             } => format!(
-                "{} (the rod comes within {} of a stroke end; required {})",
-                s.spell(Setting::Name("stroke_margin")),
+                "the stroke margin ({}): the rod comes within {} of a cylinder end, {} required",
+                name("stroke_margin"),
                 format_quantity(*a, Dim::Length),
                 format_quantity(*b, Dim::Length)
             ),
@@ -170,28 +190,36 @@ impl Describe for ActiveLimit {
                 steady_speed_m_s: a,
                 required_m_s: b,
             } => format!(
-                "{} (steady speed {a:.4} m/s of {b:.4} m/s)",
-                s.spell(Setting::Name("speed"))
+                "the required speed ({}): steady speed {a:.4} m/s, required {b:.4} m/s",
+                name("speed")
             ),
             Self::BrakingTime {
                 braking_time_s: a,
                 tmax_s: b,
             } => format!(
-                "{} (braking time {a:.4} s of {b:.4} s)",
-                s.spell(Setting::Name("tmax"))
+                "the braking-time limit ({}): {a:.4} s of {b:.4} s",
+                name("tmax")
+            ),
+            Self::SpeedCap {
+                steady_speed_m_s: a,
+                max_speed_m_s: b,
+            } => format!(
+                "the top of the speed band ({}): steady speed {a:.4} m/s, at most {b:.4} m/s",
+                name("speed")
             ),
             Self::Bound {
                 variable,
                 side,
                 value,
             } => format!(
-                "{} of {variable} ({} at its {})",
-                s.spell(Setting::Name("bounds")),
-                format_quantity(*value, var_dim_of(variable)),
+                "the search box ({}): {} at its {}, {}",
+                name("bounds"),
+                variable.replace('_', " "),
                 match side {
                     BoundSide::Min => "lower bound",
                     BoundSide::Max => "upper bound",
-                }
+                },
+                format_quantity(*value, var_dim_of(variable)),
             ),
         }
     }
@@ -248,6 +276,12 @@ impl Limits {
                 tmax_s: t,
             });
         }
+        if let Some(cap) = self.max_speed_m_s.filter(|&c| speed > c) {
+            v.push(Violation::SpeedCap {
+                steady_speed_m_s: speed,
+                max_speed_m_s: cap,
+            });
+        }
         v
     }
 
@@ -290,6 +324,12 @@ impl Limits {
             a.push(ActiveLimit::BrakingTime {
                 braking_time_s: m.braking_time_s,
                 tmax_s: t,
+            });
+        }
+        if let Some(cap) = self.max_speed_m_s.filter(|&c| near(speed / c - 1.0)) {
+            a.push(ActiveLimit::SpeedCap {
+                steady_speed_m_s: speed,
+                max_speed_m_s: cap,
             });
         }
         for &(var, lo, hi) in &space.vars {
@@ -345,6 +385,7 @@ mod tests {
         stroke_margin_m: Some(0.016),
         min_speed_m_s: Some(1.0),
         max_braking_time_s: None,
+        max_speed_m_s: None,
     };
 
     fn design() -> Design {

@@ -170,6 +170,48 @@ pub fn opt_positive(v: Option<Value>, field: Field, dim: Dim) -> Result<Option<f
     v.map(|v| positive(&v, field, dim)).transpose()
 }
 
+/// A positive quantity, or a band of two (`"0.9m/s..1.1m/s"`, a unit on the last end applying
+/// to both, or a list of two): `(low, Some(high))` for a band, `(value, None)` for one value.
+pub fn positive_band(v: &Value, field: Field, dim: Dim) -> Result<(f64, Option<f64>), InputError> {
+    let ends: Option<Vec<Value>> = match v {
+        Value::String(t) => t.split_once("..").map(|(a, b)| {
+            let b = b.trim();
+            // `0.9..1.1m/s`: the unit of the upper end is the lower end's too.
+            let unit = b.trim_start_matches(|c: char| c.is_ascii_digit() || ".eE+-".contains(c));
+            let a = a.trim();
+            let a = if a.parse::<f64>().is_ok() && !unit.is_empty() {
+                format!("{a}{unit}")
+            } else {
+                a.to_string()
+            };
+            vec![Value::String(a), Value::String(b.to_string())]
+        }),
+        Value::Array(items) => Some(items.clone()),
+        _ => None,
+    };
+    let Some(ends) = ends else {
+        return Ok((positive(v, field, dim)?, None));
+    };
+    let [lo, hi] = ends.as_slice() else {
+        return Err(InputError::bad(
+            field,
+            "a band has two ends, MIN..MAX (e.g. 0.9m/s..1.1m/s)",
+        ));
+    };
+    let (lo, hi) = (positive(lo, field.clone(), dim)?, positive(hi, field.clone(), dim)?);
+    if lo >= hi {
+        return Err(InputError::bad(
+            field,
+            format!(
+                "the band's lower end {} must be below its upper end {}",
+                crate::units::format_quantity(lo, dim),
+                crate::units::format_quantity(hi, dim)
+            ),
+        ));
+    }
+    Ok((lo, Some(hi)))
+}
+
 /// [`quantity`] of an optional setting.
 pub fn opt_quantity(v: Option<Value>, field: Field, dim: Dim) -> Result<Option<f64>, InputError> {
     v.map(|v| quantity(&v, field, dim)).transpose()

@@ -21,7 +21,7 @@ pub mod simulate;
 pub use calibrate::CalibrateRequest;
 pub use control::ControlRequest;
 pub use input::{Input, Value};
-pub use optimize::{OptimizeAnswer, OptimizeRequest, Study};
+pub use optimize::{OptimizeAnswer, OptimizeRequest, Outcome, Study};
 pub use report::ReportRequest;
 pub use scenario::Source;
 pub use simulate::SimulateRequest;

@@ -10,13 +10,15 @@
 //! [`OptimizeAnswer`], whose [`OptimizeAnswer::json`] is the SPEC §4 object every door returns.
 
 use super::input::{
-    assignments, flag, names, opt_positive, opt_quantity, positive, quantities, text, whole, Input,
+    assignments, flag, names, opt_positive, opt_quantity, positive, positive_band, quantities, text,
+    whole, Input,
 };
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::robust_json;
 use crate::optimize::montecarlo::{samples_part, MAX_SAMPLES, MAX_SHARDED_SAMPLES};
 use crate::optimize::robust::PointViolation;
+use crate::optimize::Violation;
 use crate::optimize::{
     optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
     Objective, RobustResult, RobustSettings, Settings, Uncertain, Var,
@@ -72,6 +74,8 @@ pub struct OptimizeRequest {
     pub given: Vec<Var>,
     /// Required steady speed, m/s [the baseline's].
     pub speed_m_s: Option<f64>,
+    /// Highest steady speed allowed, m/s (the top of a band `speed = MIN..MAX`) [none].
+    pub max_speed_m_s: Option<f64>,
     /// Braking-time limit of the speed objective, s [the baseline's].
     pub tmax_s: Option<f64>,
     /// Smallest distance to either stroke end, m [2 % of the stroke].
@@ -112,6 +116,7 @@ impl OptimizeRequest {
             bounds: Vec::new(),
             given: Vec::new(),
             speed_m_s: None,
+            max_speed_m_s: None,
             tmax_s: None,
             stroke_margin_m: None,
             objective: Objective::BrakingTime,
@@ -134,7 +139,13 @@ impl OptimizeRequest {
             )
         })?;
         let pmax_pa = positive(&pmax, opt("pmax"), Dim::Pressure)?;
-        let speed_m_s = opt_positive(input.take("speed"), opt("speed"), Dim::Velocity)?;
+        let (speed_m_s, max_speed_m_s) = match input.take("speed") {
+            None => (None, None),
+            Some(v) => {
+                let (lo, hi) = positive_band(&v, opt("speed"), Dim::Velocity)?;
+                (Some(lo), hi)
+            }
+        };
         let tmax_s = opt_positive(input.take("tmax"), opt("tmax"), Dim::Time)?;
         let stroke_margin_m = opt_quantity(
             input.take("stroke_margin"),
@@ -257,6 +268,7 @@ impl OptimizeRequest {
             bounds,
             given,
             speed_m_s,
+            max_speed_m_s,
             tmax_s,
             stroke_margin_m,
             objective,
@@ -312,6 +324,7 @@ impl OptimizeRequest {
         )?;
         settings.seed = self.seed;
         settings.speed_m_s = self.speed_m_s;
+        settings.max_speed_m_s = self.max_speed_m_s;
         settings.tmax_s = self.tmax_s;
         settings.stroke_margin_m = self.stroke_margin_m;
         settings.objective = self.objective;
@@ -382,25 +395,43 @@ impl OptimizeAnswer {
         self.result.result.feasible
     }
 
-    /// The SPEC §4 object (`timing`: with the wall time), the same for every door.
+    /// The SPEC §4 object (`timing`: with the wall time), the same for every door, with the
+    /// `outcome` (`recommended`, `infeasible` or `no_baseline`).
     pub fn json(&self, timing: bool) -> serde_json::Value {
-        robust_json(
+        let mut v = robust_json(
             &self.study.problem,
             &self.study.settings,
             &self.result,
             timing.then_some(self.wall_time_s),
             self.optimized,
             &Plain,
-        )
+        );
+        v["outcome"] = serde_json::json!(self.outcome());
+        v
     }
 
-    /// Why no design meets the limits (`None` when one does): each violated limit with its
-    /// amount, or why the baseline bisection failed and what to give instead, worded in
-    /// `spelling`.
-    pub fn failure_message(&self, spelling: &dyn Spelling) -> Option<String> {
+    /// What the answer is: a recommendation, the closest design when none meets the limits,
+    /// or no baseline to take the requirement from.
+    pub fn outcome(&self) -> Outcome {
+        let r = &self.result;
+        let s = &self.study.settings;
+        let needs_baseline = match s.objective {
+            Objective::BrakingTime => s.speed_m_s.is_none(),
+            Objective::Speed => s.tmax_s.is_none(),
+        };
         if self.feasible() {
-            return None;
+            Outcome::Recommended
+        } else if r.result.baseline.is_none() && needs_baseline && self.optimized {
+            Outcome::NoBaseline
+        } else {
+            Outcome::Infeasible
         }
+    }
+
+    /// Why there is no answer (`None` when there is one), worded in `spelling`: each violated
+    /// limit with its amount; or, without a baseline, why the requirement cannot be derived and
+    /// what to give instead.
+    pub fn failure_message(&self, spelling: &dyn Spelling) -> Option<String> {
         let r = &self.result;
         let list = |v: &[PointViolation]| {
             v.iter()
@@ -413,30 +444,38 @@ impl OptimizeAnswer {
                 .collect::<Vec<_>>()
                 .join("; ")
         };
-        let s = &self.study.settings;
-        let needs_baseline = match s.objective {
-            Objective::BrakingTime => s.speed_m_s.is_none(),
-            Objective::Speed => s.tmax_s.is_none(),
-        };
-        if r.result.baseline.is_none() && needs_baseline && self.optimized {
-            let (setting, what, example) = match s.objective {
-                Objective::BrakingTime => ("speed", "speed", "0.5m/s"),
-                Objective::Speed => ("tmax", "braking time", "0.1s"),
-            };
-            return Some(format!(
-                "no design meets the limits: there is no baseline: the bisection on the opening (instant spool, no throttles) found no opening that meets the limits, even the smallest, {}: {}; so there is no baseline {what} to design for: give {} to set the requirement yourself (e.g. {})",
-                format_quantity(r.result.best.design.opening_m, Dim::Length),
-                list(&r.violations),
-                spelling.spell(Setting::Name(setting)),
-                spelling.spell(Setting::Value(setting, example)),
-            ));
+        match self.outcome() {
+            Outcome::Recommended => None,
+            Outcome::NoBaseline => {
+                let (setting, what, example) = match self.study.settings.objective {
+                    Objective::BrakingTime => ("speed", "speed requirement", "0.5m/s"),
+                    Objective::Speed => ("tmax", "braking-time limit", "0.1s"),
+                };
+                // Only the peak decides the baseline: the real-oil twin is a check of designs.
+                let own: Vec<PointViolation> = r
+                    .violations
+                    .iter()
+                    .filter(|v| !matches!(v.violation, Violation::RealisticPeak { .. }))
+                    .cloned()
+                    .collect();
+                Some(format!(
+                    "no baseline: no instant-spool design (response time 0, no throttles) meets the limits, not even the smallest opening {} ({}), so the {what} cannot be derived from one; give it yourself with {} (e.g. {}): a slower-closing spool may still meet {}",
+                    format_quantity(r.result.best.design.opening_m, Dim::Length),
+                    list(if own.is_empty() { &r.violations } else { &own }),
+                    spelling.spell(Setting::Name(setting)),
+                    spelling.spell(Setting::Value(setting, example)),
+                    spelling.spell(Setting::Name("pmax")),
+                ))
+            }
+            Outcome::Infeasible => {
+                let what = if self.optimized {
+                    "no design meets the limits: the closest design found (shown above)"
+                } else {
+                    "the given design does not meet the limits"
+                };
+                Some(format!("{what}: {}", list(&r.violations)))
+            }
         }
-        let what = if self.optimized {
-            "no design meets the limits: the closest design found (shown above)"
-        } else {
-            "the given design does not meet the limits"
-        };
-        Some(format!("{what}: {}", list(&r.violations)))
     }
 
     /// The shard's Monte Carlo samples of the recommended design as a part file for
@@ -461,6 +500,19 @@ impl OptimizeAnswer {
             &self.result.samples,
         ))
     }
+}
+
+/// What an optimize answer is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// A design meets every limit: the recommendation.
+    Recommended,
+    /// No design meets the limits: the closest one and its violations.
+    Infeasible,
+    /// No instant-spool design meets the limits, so there is no baseline to take the speed
+    /// requirement (or the braking-time limit) from: the user must give it.
+    NoBaseline,
 }
 
 /// The masses of an envelope: an interval `17kg..57kg` (no count), else a list or a counted

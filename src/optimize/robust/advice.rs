@@ -1,16 +1,36 @@
-//! What the user should know about the answer over an envelope: the `warnings` of the output,
-//! typed ([`Advice`]), and the step that collects them ([`warnings`]).
+//! What the user should know about the answer over an envelope, typed ([`Advice`]) and sorted
+//! by [`Level`]: *warnings* need the user's attention (a limit exceeded or nearly, cavitation,
+//! fragility, extrapolation, a waived check); *notes* are context and all-clears (the real-oil
+//! result within pmax, the limits the answer sits on, an answer set by the test scenario, the
+//! fragility rule's choice, a Monte Carlo check skipped). Each is one sentence, numbers with
+//! units. The step that collects them is [`advice`].
 
 use super::points::design_points;
-use super::{Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
-use super::{PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
+use super::{Alternative, Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
+use super::{NEAR_BEST_FRACTION, PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
 use crate::metrics::CAVITATION_PRESSURE_PA;
-use crate::optimize::{ActiveLimit, Evaluation, Var};
-use crate::problem::Physics;
+use crate::optimize::{ActiveLimit, Evaluation, Objective, Var};
+use crate::problem::{Direction, Physics};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 
-/// What the user should know about the answer (the `warnings` of the output).
+/// A realistic peak above this fraction of pmax is "nearly" over the limit: a warning, not a
+/// note.
+pub const NEAR_LIMIT_FRACTION: f64 = 0.95;
+
+/// The width of the speed band a test-scenario note suggests, as a fraction of the speed
+/// required (the band runs from the requirement to this much above it).
+const SUGGESTED_BAND_FRACTION: f64 = 0.1;
+
+/// Whether an item needs the user's attention or is context.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Level {
+    Warning,
+    Note,
+}
+
+/// What the user should know about the answer (the `warnings` and `notes` of the output).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Advice {
@@ -34,20 +54,73 @@ pub enum Advice {
         hi: f64,
     },
     /// Limits the answer sits on.
-    ActiveLimits { limits: Vec<String> },
-    /// Braking time spread at ±1 % of the design.
-    Fragile {
-        braking_time_s: f64,
-        braking_time_spread_s: f64,
+    ActiveLimits { limits: Vec<ActiveLimit> },
+    /// The stroke margin binds: the test pulse's length and the start position set the answer,
+    /// not the hydraulics.
+    TestScenario {
+        pulse_on_s: f64,
+        pulse_off_s: f64,
+        initial_position_m: f64,
+        stroke_m: f64,
+        direction: Direction,
+        steady_speed_m_s: f64,
+        /// The band suggested instead, m/s.
+        band_m_s: [f64; 2],
     },
+    /// The objective's spread at ±1 % of the design.
+    Fragile {
+        objective: Objective,
+        value: f64,
+        spread: f64,
+    },
+    /// The least fragile design near the best was recommended instead of the best.
+    LeastFragile {
+        objective: Objective,
+        candidates: usize,
+        alternative: Alternative,
+    },
+    /// Monte Carlo samples were asked for over an envelope of one scenario: every draw would
+    /// be the same run, so none was drawn.
+    SamplesSkipped { samples: usize },
+}
+
+impl Advice {
+    /// Whether the item is a warning or a note.
+    pub fn level(&self) -> Level {
+        match self {
+            Self::RealisticPeak {
+                peak_pressure_pa,
+                pmax_pa,
+                ..
+            } if *peak_pressure_pa <= NEAR_LIMIT_FRACTION * pmax_pa => Level::Note,
+            Self::RealisticPeak { .. }
+            | Self::Cavitation { .. }
+            | Self::CavitationAllowed
+            | Self::Extrapolation { .. }
+            | Self::Fragile { .. } => Level::Warning,
+            Self::ActiveLimits { .. }
+            | Self::TestScenario { .. }
+            | Self::LeastFragile { .. }
+            | Self::SamplesSkipped { .. } => Level::Note,
+        }
+    }
+}
+
+/// An objective's value with its unit.
+fn objective_value(objective: Objective, x: f64) -> String {
+    match objective {
+        Objective::BrakingTime => format!("{x:.4} s"),
+        Objective::Speed => format!("{x:.4} m/s"),
+    }
 }
 
 impl Describe for Advice {
     fn describe(&self, s: &dyn Spelling) -> String {
         let p = |x: f64| format_quantity(x, Dim::Pressure);
+        let name = |n| s.spell(Setting::Name(n));
         match self {
             Self::Cavitation { min_pressure_pa, at } => format!(
-                "pressure falls to {} at {at}, below the vapour pressure {}: a real oil cavitates there (the real-oil check below simulates it)",
+                "the ideal liquid falls to {} at {at}, below the vapour pressure {}: real oil cavitates there, which the real-oil check simulates",
                 p(*min_pressure_pa),
                 p(CAVITATION_PRESSURE_PA)
             ),
@@ -58,49 +131,117 @@ impl Describe for Advice {
                 at,
                 waived,
             } => {
-                let bt = braking_time_s.map_or("failed".into(), |t| format!("{t:.4} s"));
+                let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
                 let verdict = if peak_pressure_pa > pmax_pa {
                     if *waived {
-                        format!("over pmax {} (waived by {})", p(*pmax_pa), s.spell(Setting::Name("allow_cavitation")))
+                        format!("over pmax {}, accepted only because {} waives the check", p(*pmax_pa), name("allow_cavitation"))
                     } else {
-                        format!("over pmax {}: not feasible", p(*pmax_pa))
+                        format!("over pmax {}, so the design is not feasible", p(*pmax_pa))
                     }
+                } else if *peak_pressure_pa > NEAR_LIMIT_FRACTION * pmax_pa {
+                    format!("{:.1} % of pmax {}: little margin left", 100.0 * peak_pressure_pa / pmax_pa, p(*pmax_pa))
                 } else {
                     format!("within pmax {}", p(*pmax_pa))
                 };
                 format!(
-                    "with realistic physics (cavitating oil, air, end stops) at {at}: peak {}, braking time {bt}, {verdict}",
+                    "real oil (cavitation, entrained air, end stops) at {at}: peak {}, {bt}, {verdict}",
                     p(*peak_pressure_pa)
                 )
             }
             Self::CavitationAllowed => format!(
                 "the real-oil check is waived ({}): the design is judged with the ideal liquid only",
-                s.spell(Setting::Name("allow_cavitation"))
+                name("allow_cavitation")
             ),
-            Self::Extrapolation { name, value, lo, hi } => {
-                let dim = match *name {
+            Self::Extrapolation { name: n, value, lo, hi } => {
+                let dim = match *n {
                     "mass" => Dim::Mass,
-                    n => Var::from_name(n).map_or(Dim::Length, Var::dim),
+                    v => Var::from_name(v).map_or(Dim::Length, Var::dim),
                 };
                 let f = |x: f64| format_quantity(x, dim);
                 format!(
-                    "{name} {} is outside the paper's studied range {}..{}: the model is extrapolated there",
+                    "{} {} lies outside the paper's studied range {}..{}: the model is extrapolated there",
+                    n.replace('_', " "),
                     f(*value),
                     f(*lo),
                     f(*hi)
                 )
             }
-            Self::ActiveLimits { limits } => {
-                format!("active limits at the answer: {}", limits.join("; "))
+            Self::ActiveLimits { limits } => format!(
+                "the answer sits on {}",
+                limits
+                    .iter()
+                    .map(|l| l.describe(s))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+            Self::TestScenario {
+                pulse_on_s,
+                pulse_off_s,
+                initial_position_m,
+                stroke_m,
+                direction,
+                steady_speed_m_s,
+                band_m_s,
+            } => {
+                let l = |x: f64| format_quantity(x, Dim::Length);
+                let t = |x: f64| format_quantity(x, Dim::Time);
+                let end = match direction {
+                    Direction::Extend => "extended",
+                    Direction::Retract => "retracted",
+                };
+                let band = format!("{:.2}m/s..{:.2}m/s", band_m_s[0], band_m_s[1]);
+                format!(
+                    "the test scenario, not the hydraulics, sets this answer: at {steady_speed_m_s:.4} m/s the {} pulse ({} to {}) from the start at {} of the {} stroke runs the rod up to the stroke margin before the {end} end; give the speed you need as a band ({}), a longer stroke ({}) or an earlier start ({}), or design the real move with advisor control",
+                    t(pulse_off_s - pulse_on_s),
+                    t(*pulse_on_s),
+                    t(*pulse_off_s),
+                    l(*initial_position_m),
+                    l(*stroke_m),
+                    s.spell(Setting::Value("speed", &band)),
+                    name("stroke"),
+                    name("initial_position"),
+                )
             }
             Self::Fragile {
-                braking_time_s,
-                braking_time_spread_s,
+                objective,
+                value,
+                spread,
             } => format!(
-                "fragile: ±1 % of a design variable (±0.5 ms of the response time) changes the worst braking time by up to {:.4} s ({:.1} % of {:.4} s); build with margin",
-                braking_time_spread_s,
-                100.0 * braking_time_spread_s / braking_time_s,
-                braking_time_s
+                "fragile: ±1 % of a design variable (±0.5 ms of the response time) moves the {} by up to {} ({:.1} % of {}), so build with margin",
+                match objective {
+                    Objective::BrakingTime => "worst braking time",
+                    Objective::Speed => "steady speed",
+                },
+                objective_value(*objective, *spread),
+                100.0 * spread / value,
+                objective_value(*objective, *value)
+            ),
+            Self::LeastFragile {
+                objective,
+                candidates,
+                alternative: a,
+            } => {
+                let pct = |spread: f64, v: f64| 100.0 * spread / v;
+                let what = match objective {
+                    Objective::BrakingTime => "least braking time",
+                    Objective::Speed => "highest speed",
+                };
+                let v = |x: f64| objective_value(*objective, x);
+                format!(
+                    "recommended by the fragility rule, the least fragile of {candidates} designs within {:.0} % of the {what}: {} with a spread of {} ({:.1} %), against {} with {} ({:.1} %) for the best",
+                    100.0 * NEAR_BEST_FRACTION,
+                    v(a.recommended_value),
+                    v(a.recommended_spread),
+                    pct(a.recommended_spread, a.recommended_value),
+                    v(a.objective_value),
+                    v(a.objective_spread),
+                    pct(a.objective_spread, a.objective_value),
+                )
+            }
+            Self::SamplesSkipped { samples } => format!(
+                "no Monte Carlo draws: with one mass, one direction and nothing uncertain all {samples} samples would repeat the same run; give a mass range ({}) or uncertain parameters ({}) to sample",
+                s.spell(Setting::Value("mass", "17kg..57kg")),
+                s.spell(Setting::Value("uncertain", "bulk_modulus=±15%")),
             ),
         }
     }
@@ -112,19 +253,27 @@ impl std::fmt::Display for Advice {
     }
 }
 
-/// The warnings about `best` (the answer's worst case, `all` its evaluation at every checked
-/// point), in the order the output lists them: cavitation, the real-oil check, extrapolation,
-/// the active limits, fragility.
-pub(super) fn warnings(
-    ctx: &Ctx,
-    envs: &Envelopes,
-    best: &Evaluation,
-    all: &[Evaluation],
-    realistic: Option<&Realistic>,
-    robustness: Option<&Robustness>,
-    active_limits: &[ActiveLimit],
-) -> Vec<Advice> {
-    let mut warnings = Vec::new();
+/// What [`advice`] reads besides the context: the answer's worst case (`best`) and its
+/// evaluation at every checked point (`all`), the real-oil check, the fragility, the active
+/// limits, and whether the Monte Carlo draws were skipped.
+pub(super) struct Findings<'a> {
+    pub best: &'a Evaluation,
+    pub all: &'a [Evaluation],
+    pub realistic: Option<&'a Realistic>,
+    pub robustness: Option<&'a Robustness>,
+    pub active_limits: &'a [ActiveLimit],
+    pub samples_skipped: bool,
+    /// The speed the answer was required to reach, m/s.
+    pub required_speed_m_s: f64,
+}
+
+/// Everything the user should know about the answer, in the order the output lists it:
+/// cavitation, the real-oil check, extrapolation, the active limits and the test scenario,
+/// fragility and the fragility rule's choice, the Monte Carlo check. Split it by
+/// [`Advice::level`].
+pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
+    let mut out = Vec::new();
+    let (best, all) = (f.best, f.all);
     if let Some(m) = best.metrics() {
         if ctx.base.physics == Physics::Paper && m.min_pressure_pa < CAVITATION_PRESSURE_PA {
             let i = design_points(&envs.check)
@@ -138,46 +287,89 @@ pub(super) fn warnings(
                     v(a).total_cmp(&v(b))
                 })
                 .unwrap_or(0);
-            warnings.push(Advice::Cavitation {
+            out.push(Advice::Cavitation {
                 min_pressure_pa: m.min_pressure_pa,
                 at: envs.check.points[i].label(&envs.check),
             });
         }
     }
-    if let Some(rc) = realistic {
+    if let Some(rc) = f.realistic {
         if rc.waived {
-            warnings.push(Advice::CavitationAllowed);
+            out.push(Advice::CavitationAllowed);
         }
-        warnings.push(Advice::RealisticPeak {
+        // The point as a scenario: its physics is said by the sentence itself.
+        let at = crate::optimize::envelope::Point {
+            physics: ctx.base.physics,
+            ..rc.at.clone()
+        };
+        out.push(Advice::RealisticPeak {
             peak_pressure_pa: rc
                 .evaluation
                 .metrics()
                 .map_or(f64::NAN, |m| m.peak_pressure_pa),
             braking_time_s: rc.evaluation.metrics().map(|m| m.braking_time_s),
             pmax_pa: ctx.s.pmax_pa,
-            at: rc.at.label(&envs.check),
+            at: at.label(&envs.check),
             waived: rc.waived,
         });
     }
-    warnings.extend(extrapolations(envs, best));
-    if !active_limits.is_empty() {
-        warnings.push(Advice::ActiveLimits {
-            limits: active_limits.iter().map(ToString::to_string).collect(),
+    out.extend(extrapolations(envs, best));
+    if !f.active_limits.is_empty() {
+        out.push(Advice::ActiveLimits {
+            limits: f.active_limits.to_vec(),
         });
     }
-    if let Some(rb) = robustness {
-        if rb.braking_time_spread_s > FRAGILE_SPREAD_FRACTION * rb.braking_time_s {
-            warnings.push(Advice::Fragile {
-                braking_time_s: rb.braking_time_s,
-                braking_time_spread_s: rb.braking_time_spread_s,
+    // The stroke margin sets the answer when it binds there, or at the best design the
+    // fragility rule stepped back from.
+    let margin_binds = f
+        .active_limits
+        .iter()
+        .any(|l| matches!(l, ActiveLimit::StrokeMargin { .. }))
+        || f
+            .robustness
+            .and_then(|rb| rb.best_by_objective)
+            .is_some_and(|a| a.at_stroke_margin);
+    if let (true, Some(m)) = (margin_binds, best.metrics()) {
+        let q = &ctx.base.params;
+        let speed = m.steady_speed_m_s.abs();
+        let low = ctx.s.speed_m_s.unwrap_or(f.required_speed_m_s).min(speed);
+        out.push(Advice::TestScenario {
+            pulse_on_s: q.pulse_on,
+            pulse_off_s: q.pulse_off,
+            initial_position_m: ctx.base.initial_position(),
+            stroke_m: q.stroke,
+            direction: envs.design.speed_direction(),
+            steady_speed_m_s: speed,
+            band_m_s: [low, low * (1.0 + SUGGESTED_BAND_FRACTION)],
+        });
+    }
+    if let Some(rb) = f.robustness {
+        let objective = ctx.s.objective;
+        if rb.objective_spread > FRAGILE_SPREAD_FRACTION * rb.objective_value {
+            out.push(Advice::Fragile {
+                objective,
+                value: rb.objective_value,
+                spread: rb.objective_spread,
+            });
+        }
+        if let Some(alternative) = rb.best_by_objective {
+            out.push(Advice::LeastFragile {
+                objective,
+                candidates: rb.candidates,
+                alternative,
             });
         }
     }
-    warnings
+    if f.samples_skipped {
+        out.push(Advice::SamplesSkipped {
+            samples: ctx.rs.samples,
+        });
+    }
+    out
 }
 
-/// The design's opening and response time, and the envelope's lightest and heaviest mass,
-/// outside the paper's studied ranges.
+/// The design's opening and response time, and the envelope's lightest and heaviest mass (one
+/// item for one mass), outside the paper's studied ranges.
 fn extrapolations(envs: &Envelopes, best: &Evaluation) -> Vec<Advice> {
     let mut out = Vec::new();
     let d = &best.design;
@@ -200,7 +392,8 @@ fn extrapolations(envs: &Envelopes, best: &Evaluation) -> Vec<Advice> {
         }
     }
     let (mlo, mhi) = envs.design.masses.range();
-    for m in [mlo, mhi] {
+    let masses: &[f64] = if mlo == mhi { &[mlo] } else { &[mlo, mhi] };
+    for &m in masses {
         if m < PAPER_MASS_KG.0 || m > PAPER_MASS_KG.1 {
             out.push(Advice::Extrapolation {
                 name: "mass",

@@ -3,18 +3,19 @@
 //! with the smallest spread is recommended.
 
 use super::points::{design_points, design_worst, offenders};
-use super::{Ctx, Robustness};
+use super::{Alternative, Ctx, Robustness};
 use super::{FRAGILITY_RESPONSE_TIME_STEP_S, FRAGILITY_STEP, NEAR_BEST_FRACTION};
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Envelope;
-use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, Settings, Var};
+use crate::optimize::{ActiveLimit, Design, Evaluation, Objective, OptimizeResult, Settings, Var};
 use rayon::prelude::*;
 
 /// Encoded (unit-box) distance in some variable above which two designs are distinct
 /// candidates.
 const DISTINCT_CANDIDATE: f64 = 0.02;
 
-/// The fragility of `d` over `env`'s points: ±step of each free variable.
+/// The fragility of `d` over `env`'s points: ±step of each free variable, measured on the
+/// braking time and on the objective.
 fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Robustness> {
     let m0 = center.metrics()?;
     let d = center.design;
@@ -41,19 +42,29 @@ fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Ro
         }
     }
     let evals: Vec<Evaluation> = neighbours.par_iter().map(|n| env.evaluate(n)).collect();
-    let mut lo = m0.braking_time_s;
-    let mut hi = m0.braking_time_s;
+    let speed = |m: &Metrics| m.steady_speed_m_s.abs();
+    let (mut lo, mut hi) = (m0.braking_time_s, m0.braking_time_s);
+    let (mut vlo, mut vhi) = (speed(&m0), speed(&m0));
     let mut peak = m0.peak_pressure_pa;
     for e in &evals {
         match e.metrics() {
             Some(m) => {
                 lo = lo.min(m.braking_time_s);
                 hi = hi.max(m.braking_time_s);
+                vlo = vlo.min(speed(&m));
+                vhi = vhi.max(speed(&m));
                 peak = peak.max(m.peak_pressure_pa);
             }
-            None => hi = f64::INFINITY,
+            None => {
+                hi = f64::INFINITY;
+                vlo = 0.0;
+            }
         }
     }
+    let (objective, objective_value, objective_worst, objective_spread) = match s.objective {
+        Objective::BrakingTime => ("braking_time", m0.braking_time_s, hi, hi - lo),
+        Objective::Speed => ("steady_speed", speed(&m0), vlo, vhi - vlo),
+    };
     Some(Robustness {
         braking_time_s: m0.braking_time_s,
         braking_time_spread_s: hi - lo,
@@ -61,6 +72,11 @@ fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Ro
         worst_peak_pressure_pa: peak,
         neighbours: evals.len(),
         candidates: 1,
+        objective,
+        objective_value,
+        objective_worst,
+        objective_spread,
+        best_by_objective: None,
     })
 }
 
@@ -126,11 +142,19 @@ pub(super) fn least_fragile(
         .iter()
         .map(|(_, rb)| rb.neighbours * sub_active.len())
         .sum::<usize>();
-    scored.sort_by(|a, b| {
-        a.1.braking_time_spread_s
-            .total_cmp(&b.1.braking_time_spread_s)
+    // The best by the objective is the first candidate; the least fragile is recommended.
+    let best = scored.first().map(|(e, rb)| {
+        let at_margin = e.metrics().is_some_and(|m| {
+            r.limits
+                .active(&m, &e.design, &s.space)
+                .iter()
+                .any(|l| matches!(l, ActiveLimit::StrokeMargin { .. }))
+        });
+        (e.design, rb.clone(), at_margin)
     });
-    if let Some((pick, _)) = scored.first() {
+    scored.sort_by(|a, b| a.1.objective_spread.total_cmp(&b.1.objective_spread));
+    let mut passed_over = None;
+    if let Some((pick, pick_rb)) = scored.first() {
         if pick.design != r.best.design {
             let all2 = check.evaluate_points(&pick.design);
             ctx.sims += check.len();
@@ -139,6 +163,14 @@ pub(super) fn least_fragile(
             if real_ok && r.limits.violation(&w) == 0.0 {
                 r.best = w;
                 *all = all2;
+                passed_over = best.map(|(design, rb, at_stroke_margin)| Alternative {
+                    design,
+                    objective_value: rb.objective_value,
+                    objective_spread: rb.objective_spread,
+                    recommended_value: pick_rb.objective_value,
+                    recommended_spread: pick_rb.objective_spread,
+                    at_stroke_margin,
+                });
             }
         }
     }
@@ -147,6 +179,7 @@ pub(super) fn least_fragile(
     let center = design_worst(check, &r.best.design, all);
     let robustness = robustness_of(&denv, s, &center).map(|mut rb| {
         rb.candidates = n_cands;
+        rb.best_by_objective = passed_over;
         rb
     });
     ctx.sims += robustness

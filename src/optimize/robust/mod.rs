@@ -30,21 +30,23 @@
 //! The method, step by step ([`optimize_envelope`]), one submodule a concept: `points` (the
 //! envelope's points, the worst case over them and the points that break a limit: the outer
 //! approximation's cuts), `search` (the baseline and the search rounds, with the scan of a mass
-//! interval), `fragility`, `verdict` (the violated limits where they are worst, the real-oil
-//! check, the worst case), `advice` (the warnings), `result` (the answer's types) and `stats`
+//! interval), `fragility`, `frontier` (the rows searched at their own speed, the recommended
+//! design marked), `verdict` (the violated limits where they are worst, the real-oil
+//! check, the worst case), `advice` (the warnings and notes), `result` (the answer's types) and `stats`
 //! (the Monte Carlo statistics' interval and quantiles).
 
 mod advice;
 mod fragility;
+mod frontier;
 mod points;
 mod result;
 mod search;
 mod stats;
 mod verdict;
 
-pub use advice::Advice;
+pub use advice::{Advice, Level};
 pub use result::{
-    Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
+    Alternative, Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
 };
 pub(super) use stats::quantile;
 pub use stats::wilson95;
@@ -205,6 +207,8 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     } else {
         None
     };
+    // 4b. The frontier's rows the evaluated designs do not cover, searched at their speed.
+    frontier::complete(&mut ctx, &envs.check, &active, &mut r, &seen)?;
     verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
@@ -214,22 +218,32 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
-    // 6. The Monte Carlo check of the recommended design (with samples).
-    let (samples, reliability) = monte_carlo(&mut ctx, &envs.design, &best_design);
-    // 7. What the user should know: the limits the answer sits on, the warnings.
+    frontier::mark(&mut r);
+    // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
+    // every draw is the same run, so none is drawn.
+    let samples_skipped = rs.samples > 0 && rs.sample_shard.is_none() && envs.design.len() == 1;
+    let (samples, reliability) = if samples_skipped {
+        (Vec::new(), None)
+    } else {
+        monte_carlo(&mut ctx, &envs.design, &best_design)
+    };
+    // 7. What the user should know: the limits the answer sits on, the warnings and notes.
     let active_limits = match r.best.metrics() {
         Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &s.space),
         _ => Vec::new(),
     };
-    let warnings = advice::warnings(
-        &ctx,
-        &envs,
-        &r.best,
-        &all,
-        realistic.as_ref(),
-        robustness.as_ref(),
-        &active_limits,
-    );
+    let findings = advice::Findings {
+        best: &r.best,
+        all: &all,
+        realistic: realistic.as_ref(),
+        robustness: robustness.as_ref(),
+        active_limits: &active_limits,
+        samples_skipped,
+        required_speed_m_s: r.required_speed_m_s,
+    };
+    let (warnings, notes) = advice::advice(&ctx, &envs, &findings)
+        .into_iter()
+        .partition(|a| a.level() == Level::Warning);
     r.evaluations = ctx.sims;
     let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
@@ -243,6 +257,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         reliability,
         samples,
         warnings,
+        notes,
         active_limits,
         violations,
     })

@@ -5,7 +5,7 @@ use super::Advice;
 use crate::numerics::histogram::Histogram;
 use crate::optimize::envelope::{Envelope, Point};
 use crate::optimize::montecarlo::SampleOutcome;
-use crate::optimize::{ActiveLimit, Evaluation, OptimizeResult, Violation};
+use crate::optimize::{ActiveLimit, Design, Evaluation, OptimizeResult, Violation};
 
 /// The worst case over the envelope and where it is.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -54,6 +54,30 @@ pub struct Robustness {
     pub neighbours: usize,
     /// Designs within 1 % of the best compared (the recommended one has the smallest spread).
     pub candidates: usize,
+    /// The quantity the spread is measured on, the objective's: `braking_time` or
+    /// `steady_speed`.
+    pub objective: &'static str,
+    /// The objective at the design (s or m/s), its worst in the neighbourhood (the longest
+    /// braking time, the slowest speed) and its spread (max − min).
+    pub objective_value: f64,
+    pub objective_worst: f64,
+    pub objective_spread: f64,
+    /// The best design by the objective, when the least fragile one was recommended instead:
+    /// its objective and spread on the points searched.
+    pub best_by_objective: Option<Alternative>,
+}
+
+/// The design the fragility rule passed over: the best by the objective.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Alternative {
+    pub design: Design,
+    /// Its objective (s or m/s) and spread, and the recommended design's on the same points.
+    pub objective_value: f64,
+    pub objective_spread: f64,
+    pub recommended_value: f64,
+    pub recommended_spread: f64,
+    /// The best design sits on the stroke margin (the test scenario sets it).
+    pub at_stroke_margin: bool,
 }
 
 /// Monte Carlo check of the recommended design.
@@ -102,7 +126,10 @@ pub struct RobustResult {
     /// The Monte Carlo samples' outcomes with their global indices (only the shard's with
     /// [`super::RobustSettings::sample_shard`]; empty without samples).
     pub samples: Vec<(usize, SampleOutcome)>,
+    /// What needs the user's attention ([`super::Level::Warning`]).
     pub warnings: Vec<Advice>,
+    /// Context and all-clears ([`super::Level::Note`]).
+    pub notes: Vec<Advice>,
     pub active_limits: Vec<ActiveLimit>,
     /// Every unmet limit (empty when feasible).
     pub violations: Vec<PointViolation>,

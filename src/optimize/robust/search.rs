@@ -86,6 +86,7 @@ pub(super) fn envelope_baseline<O: Observer<Evaluation> + Send>(
             stroke_margin_m: Some(ctx.stroke_margin_m),
             min_speed_m_s: None,
             max_braking_time_s: None,
+            max_speed_m_s: None,
         };
         let new = offenders(env, &all, &limits, f64::INFINITY);
         if !add_new(&mut active, &new) {

@@ -98,6 +98,7 @@ fn worst_point_of(v: &Violation, design_idx: &[usize], all: &[Evaluation]) -> Op
         Violation::StrokeMargin { .. } => pick(&|m| -m.stroke_margin_m),
         Violation::Speed { .. } => pick(&|m| -m.steady_speed_m_s.abs()),
         Violation::BrakingTime { .. } => pick(&|m| m.braking_time_s),
+        Violation::SpeedCap { .. } => pick(&|m| m.steady_speed_m_s.abs()),
         Violation::EndContact { .. } => design_idx.iter().copied().find(|&i| {
             all[i]
                 .metrics()

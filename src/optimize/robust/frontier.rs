@@ -1,0 +1,113 @@
+//! The frontier made honest (step 4b of [`super`]): each row is the least braking time found
+//! for its required speed. The main search aims at the highest requirement, so the designs it
+//! evaluated rarely cover the slower rows: a row whose best evaluated design is a faster row's
+//! (or that has none) is searched for at its own speed (the local phase, started from the best
+//! design known to meet it, on the points searched). A row that still repeats a faster row's
+//! design says so ([`FrontierPoint::same_design_as_m_s`]); the recommended design is marked, as
+//! a row of its own when the fragility rule chose a design no row holds.
+
+use super::Ctx;
+use crate::optimize::envelope::Envelope;
+use crate::optimize::search::local_at_speed;
+use crate::optimize::{Design, Evaluation, FrontierPoint, Objective, OptimizeError, OptimizeResult};
+
+/// Search the rows the evaluated designs do not cover: from the second-fastest row down, a row
+/// whose design is a faster row's (or none) gets the local phase at its speed; `seen` is every
+/// design the last round evaluated on the `active` points of `check`.
+pub(super) fn complete(
+    ctx: &mut Ctx,
+    check: &Envelope,
+    active: &[usize],
+    r: &mut OptimizeResult,
+    seen: &[Evaluation],
+) -> Result<(), OptimizeError> {
+    if ctx.rs.given || !r.feasible || ctx.s.objective != Objective::BrakingTime {
+        return Ok(());
+    }
+    let sub = check.subset(active);
+    let f = |d: &Design| sub.evaluate(d);
+    let mut known: Vec<Evaluation> = seen.to_vec();
+    let n = r.frontier.len();
+    for i in (0..n.saturating_sub(1)).rev() {
+        let repeats = r.frontier[i].design.is_none_or(|d| {
+            r.frontier[i + 1..]
+                .iter()
+                .any(|row| row.design == Some(d))
+        });
+        if !repeats {
+            continue;
+        }
+        let level = r.frontier[i].required_speed_m_s;
+        // The best start known to meet this row: its own design or the next faster row's.
+        let start = [r.frontier[i].design, r.frontier[i + 1].design]
+            .into_iter()
+            .flatten()
+            .map(|d| lookup(&known, &d).unwrap_or_else(|| f(&d)))
+            .filter(|e| e.metrics().is_some())
+            .min_by(|a, b| bt(a).total_cmp(&bt(b)));
+        let Some(start) = start else { continue };
+        let (found, sims) = local_at_speed(ctx.base, ctx.s, &f, &known, &start, level)?;
+        ctx.sims += sims * sub.len();
+        let pick = found.filter(|e| bt(e) < bt(&start)).unwrap_or(start);
+        if let Some(m) = pick.metrics() {
+            let row = &mut r.frontier[i];
+            row.searched = row.design != Some(pick.design) || row.searched;
+            row.design = Some(pick.design);
+            row.braking_time_s = Some(m.braking_time_s);
+            row.peak_pressure_pa = Some(m.peak_pressure_pa);
+            row.steady_speed_m_s = Some(m.steady_speed_m_s);
+        }
+        known.push(pick);
+    }
+    Ok(())
+}
+
+/// The braking time of an evaluation (a failed run: infinite).
+fn bt(e: &Evaluation) -> f64 {
+    e.metrics().map_or(f64::INFINITY, |m| m.braking_time_s)
+}
+
+fn lookup(known: &[Evaluation], d: &Design) -> Option<Evaluation> {
+    known.iter().find(|e| e.design == *d).cloned()
+}
+
+/// Mark the rows that repeat a faster row's design, and the recommended design (`best`, its
+/// worst case over the envelope): its row, or a row of its own after the row of the required
+/// speed when no row holds it.
+pub(super) fn mark(r: &mut OptimizeResult) {
+    let n = r.frontier.len();
+    for i in 0..n {
+        let Some(d) = r.frontier[i].design else {
+            continue;
+        };
+        r.frontier[i].same_design_as_m_s = r.frontier[i + 1..]
+            .iter()
+            .rev()
+            .find(|row| row.design == Some(d))
+            .map(|row| row.required_speed_m_s);
+    }
+    if !r.feasible || n == 0 {
+        return;
+    }
+    let best = r.best.design;
+    if let Some(row) = r
+        .frontier
+        .iter_mut()
+        .rev()
+        .find(|row| row.design == Some(best))
+    {
+        row.recommended = true;
+        return;
+    }
+    let m = r.best.metrics();
+    r.frontier.push(FrontierPoint {
+        required_speed_m_s: r.required_speed_m_s,
+        braking_time_s: m.map(|m| m.braking_time_s),
+        design: Some(best),
+        peak_pressure_pa: m.map(|m| m.peak_pressure_pa),
+        steady_speed_m_s: m.map(|m| m.steady_speed_m_s),
+        recommended: true,
+        same_design_as_m_s: None,
+        searched: false,
+    });
+}
