@@ -354,7 +354,12 @@ impl ScenarioArgs {
 
 /// A problem's notes on stderr, once each.
 pub fn print_notes(p: &Problem) {
-    for note in p.notes() {
+    print_note_list(p.notes());
+}
+
+/// Print remarks about the values given (each once), on stderr.
+pub fn print_note_list(notes: &[advisor::params::ParamNote]) {
+    for note in notes {
         eprintln!("note: {note}");
     }
 }

@@ -3,7 +3,7 @@
 //! ([`advisor::request::ControlRequest`]); the answer as a table or JSON, the rule file (`--out`
 //! JSON or CSV) and the Structured Text block (`--out-st`).
 
-use super::args::{count, print_notes, Format, ScenarioArgs, TimingArgs};
+use super::args::{count, print_note_list, Format, ScenarioArgs, TimingArgs};
 use super::error::CliError;
 use super::spelling::FLAGS;
 use super::{files, report_files};
@@ -151,7 +151,7 @@ pub(super) fn move_request(f: &MoveFlags, rule: RuleKind) -> Result<ControlReque
     }
     push_timing(&mut input, f.timing);
     let req = ControlRequest::from_input(&f.scenario.source()?, input, rule)?;
-    print_notes(&req.problem);
+    print_note_list(&req.notes());
     Ok(req)
 }
 

@@ -1,7 +1,7 @@
 //! `advisor optimize`: the flags as the library's optimize request
 //! ([`advisor::request::OptimizeRequest`]), progress on stderr, the answer as a table or JSON.
 
-use super::args::{first_given, print_notes, Format, ObjectiveArg, OptimizeArgs};
+use super::args::{first_given, print_note_list, Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
 use super::files;
 use super::optimize_table::result_table;
@@ -129,7 +129,7 @@ pub(super) fn request(args: &OptimizeArgs) -> Result<OptimizeRequest, CliError> 
         .into());
     }
     let req = OptimizeRequest::from_input(&args.scenario.source()?, input(args)?)?;
-    print_notes(&req.problem);
+    print_note_list(&req.notes());
     Ok(req)
 }
 

@@ -228,6 +228,12 @@ impl ControlRequest {
         Ok(Self { problem, spec })
     }
 
+    /// The remarks about the request's values the user should see (a unit slip such as
+    /// `47g`): the problem's, and the envelope's masses.
+    pub fn notes(&self) -> Vec<crate::params::ParamNote> {
+        scenario::envelope_notes(&self.problem, &self.spec.masses_kg)
+    }
+
     /// Design the valve settings and the switch-off rule.
     pub fn run(&self) -> Result<ControlAnswer, RequestError> {
         let result = control::control(&self.problem, &self.spec).map_err(|e| match e {

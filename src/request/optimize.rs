@@ -279,6 +279,17 @@ impl OptimizeRequest {
         })
     }
 
+    /// The remarks about the request's values the user should see (a unit slip such as
+    /// `47g`): the problem's, and the envelope's masses (an interval's two ends).
+    pub fn notes(&self) -> Vec<crate::params::ParamNote> {
+        let masses = match &self.masses {
+            None => Vec::new(),
+            Some(Masses::Interval { lo_kg, hi_kg }) => vec![*lo_kg, *hi_kg],
+            Some(Masses::List { masses_kg }) => masses_kg.clone(),
+        };
+        scenario::envelope_notes(&self.problem, &masses)
+    }
+
     /// Check the request and resolve it into the study the optimizer runs.
     pub fn validate(&self) -> Result<Study, RequestError> {
         if self.shard.is_some() && self.samples == 0 {

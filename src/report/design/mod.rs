@@ -27,7 +27,7 @@ use studies::{map_figures, sensitivity};
 pub type ReportError = PlotError;
 
 /// Section headings, in order (the tests look for each).
-pub const SECTIONS: [&str; 11] = [
+pub const SECTIONS: [&str; 12] = [
     "Problem, limits and assumptions",
     "Baseline versus recommended design",
     "The design under paper and realistic physics",
@@ -39,6 +39,7 @@ pub const SECTIONS: [&str; 11] = [
     "Control-program settings: switch-off lead",
     "Operating envelope, uncertainty and fragility",
     "Warnings",
+    "Notes",
 ];
 
 /// A table: header and rows of formatted cells.
@@ -317,6 +318,8 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         label,
     };
     let mut warnings: Vec<String> = Vec::new();
+    // Context and all-clears, apart from what needs the reader's attention.
+    let mut notes: Vec<String> = Vec::new();
     if !r.feasible {
         warnings.push(format!(
             "the {label} design does not meet the limits (peak ≤ {}, steady speed ≥ {})",
@@ -329,7 +332,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         comparison_section(&c),
         // the same design under both physics (issue 7): the pressure limit's margin in each
         physics_section(problem, &a.physics, pmax_pa),
-        time_history_section(&c, &mut warnings)?,
+        time_history_section(&c, &mut warnings, &mut notes)?,
         frontier_section(&c)?,
         response_time_section(&c)?,
         maps_section(&c, &mut warnings)?,
@@ -337,9 +340,14 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         control_section(&c),
         envelope_section(robust, problem.physics, pmax_pa, spelling)?,
     ];
-    closing_warnings(&c, &mut warnings);
+    closing_warnings(&c, &mut warnings, &mut notes);
     warnings.extend(robust.warnings.iter().map(|w| w.describe(spelling)));
+    notes.extend(robust.notes.iter().map(|w| w.describe(spelling)));
+    if warnings.is_empty() {
+        warnings.push("none".into());
+    }
     sections.push(section(SECTIONS[10], vec![Block::List(warnings)]));
+    sections.push(section(SECTIONS[11], vec![Block::List(notes)]));
     let q = c.q;
     Ok(Report {
         title: format!(
@@ -482,8 +490,12 @@ fn comparison_section(c: &Ctx) -> Section {
 }
 
 /// Section 3: Time histories (Fig. 4 style) of the baseline and the design, with their simulation
-/// warnings and stroke margins.
-fn time_history_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportError> {
+/// warnings and stroke margins (notes, warnings when short).
+fn time_history_section(
+    c: &Ctx,
+    warnings: &mut Vec<String>,
+    notes: &mut Vec<String>,
+) -> Result<Section, ReportError> {
     let Ctx {
         q,
         label,
@@ -518,20 +530,20 @@ fn time_history_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, 
                 Direction::Retract => rest,
             };
             let msg = format!(
-                "stroke margin of the {name} design: the rod stops at x = {} (stroke {}), {} before the {} end",
+                "the {name} design stops the rod at x = {} of the {} stroke, {} before the {} end",
                 fmt_distance(rest),
                 fmt_distance(q.stroke),
                 fmt_distance(to_end),
                 if p.direction == Direction::Extend { "extended" } else { "retracted" }
             );
-            warnings.push(if to_end < STROKE_WARNING_FRACTION * q.stroke {
-                format!(
-                    "{msg} — less than {:.0} % of the stroke: a longer pulse or a larger opening reaches the end stop",
+            if to_end < STROKE_WARNING_FRACTION * q.stroke {
+                warnings.push(format!(
+                    "{msg}: less than {:.0} % of the stroke, so a longer pulse or a larger opening reaches the end stop",
                     STROKE_WARNING_FRACTION * 100.0
-                )
+                ));
             } else {
-                msg
-            });
+                notes.push(msg);
+            }
         }
     }
     if rec_rest.is_none() {
@@ -778,8 +790,8 @@ fn control_section(c: &Ctx) -> Section {
 }
 
 /// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
-/// range.
-fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
+/// range (their all-clears are notes).
+fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>) {
     let Ctx {
         q,
         a,
@@ -789,8 +801,8 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
         ..
     } = *c;
     if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
-        warnings.push(format!(
-            "cavitation: none for the {label} design (min pressure {} ≥ {})",
+        notes.push(format!(
+            "no cavitation in the {label} design: its lowest pressure {} stays above {}",
             fmt_pressure(best.min_pressure_pa),
             prose_mpa(CAVITATION_PRESSURE_PA)
         ));
@@ -846,13 +858,13 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>) {
             studies.join(", ")
         ));
     }
-    warnings.push(if extra.is_empty() {
-        format!("extrapolation: none — no surrogate model is used (every value is simulated), and the design lies within the paper's studied range ({})", paper_range())
+    if extra.is_empty() {
+        notes.push(format!("no extrapolation: every value is simulated (no surrogate model), and the design lies within the paper's studied range ({})", paper_range()));
     } else {
-        format!(
-            "extrapolation: no surrogate model is used (every value is simulated), but the model is used outside the paper's studied range ({}): {}",
+        warnings.push(format!(
+            "extrapolation: every value is simulated (no surrogate model), but the model is used outside the paper's studied range ({}): {}",
             paper_range(),
             extra.join(", ")
-        )
-    });
+        ));
+    }
 }
