@@ -157,7 +157,8 @@ pub struct OptimizeArgs {
     /// Peak-pressure limit, with unit, e.g. 20.63MPa.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub pmax: String,
-    /// Required steady speed, e.g. 1m/s (default: the baseline's highest speed under pmax).
+    /// Required steady speed, e.g. 1m/s (default: the baseline's highest speed under pmax), or
+    /// a band the answer stays inside, e.g. 0.9m/s..1.1m/s.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub speed: Option<String>,
     /// What to optimise.
@@ -185,6 +186,8 @@ pub struct OptimizeArgs {
     /// bulk_modulus=±15%,coulomb_friction=±30% or pump_pressure=±0.3MPa (+- for ±).
     #[arg(long, value_name = "NAME=±X,...", allow_hyphen_values = true)]
     pub uncertain: Vec<String>,
+    #[command(flatten)]
+    pub calibrated: CalibratedArgs,
     /// Monte Carlo check of the recommended design: N samples uniform over the masses,
     /// directions and uncertainty box (seeded by --seed) [default: 0].
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
@@ -361,5 +364,43 @@ pub fn print_notes(p: &Problem) {
 pub fn print_note_list(notes: &[advisor::params::ParamNote]) {
     for note in notes {
         eprintln!("note: {note}");
+    }
+}
+
+/// The engineer's measured machine: a calibration and the width of its spans (shared by
+/// optimize, report and control).
+#[derive(Debug, Clone, Args)]
+pub struct CalibratedArgs {
+    /// A calibration written by `advisor calibrate --out FILE.json`: its fitted values replace
+    /// the problem's, and each spans ±k standard errors in the envelope (--calibrated-k).
+    #[arg(long, value_name = "FILE.json")]
+    pub calibrated: Option<PathBuf>,
+    /// Standard errors on either side of each calibrated value in the envelope [default: 2].
+    #[arg(long, value_name = "K", requires = "calibrated", allow_hyphen_values = true)]
+    pub calibrated_k: Option<String>,
+}
+
+impl CalibratedArgs {
+    /// The calibration (read and parsed here: the library takes its JSON object) and k into
+    /// `input`.
+    pub fn push(&self, input: &mut Input) -> Result<(), CliError> {
+        let Some(path) = &self.calibrated else {
+            return Ok(());
+        };
+        let text = super::files::read_input("--calibrated", path)?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            InputError::bad(
+                Field::option("calibrated"),
+                format!(
+                    "{}: not JSON ({e}): expected the file `advisor calibrate --out FILE` writes",
+                    path.display()
+                ),
+            )
+        })?;
+        input.push("calibrated", v);
+        if let Some(k) = &self.calibrated_k {
+            input.push("calibrated_k", k.as_str());
+        }
+        Ok(())
     }
 }

@@ -40,6 +40,10 @@ pub struct CalibrateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
     pub format: Format,
+    /// Also write the calibration (the `--format json` object) to this file, for
+    /// `optimize --calibrated FILE` (and control, report).
+    #[arg(long, value_name = "FILE.json")]
+    pub out: Option<PathBuf>,
 }
 
 pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
@@ -54,6 +58,9 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
     let req = CalibrateRequest::from_input(&args.scenario.source()?, input, &measured, &origin)?;
     print_notes(&req.problem);
     let answer = req.run()?;
+    if let Some(path) = &args.out {
+        files::write_file("--out", path, &format!("{:#}\n", answer.json()))?;
+    }
     let (problem, c) = (&req.problem, &answer.calibration);
     Ok(match args.format {
         Format::Json => format!("{:#}\n", answer.json()),

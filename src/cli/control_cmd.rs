@@ -3,7 +3,7 @@
 //! ([`advisor::request::ControlRequest`]); the answer as a table or JSON, the rule file (`--out`
 //! JSON or CSV) and the Structured Text block (`--out-st`).
 
-use super::args::{count, print_note_list, Format, ScenarioArgs, TimingArgs};
+use super::args::{count, print_note_list, CalibratedArgs, Format, ScenarioArgs, TimingArgs};
 use super::error::CliError;
 use super::spelling::FLAGS;
 use super::{files, report_files};
@@ -65,6 +65,8 @@ pub struct ControlArgs {
     /// (+- for ±), as in optimize.
     #[arg(long, value_name = "NAME=±X,...", allow_hyphen_values = true)]
     pub uncertain: Vec<String>,
+    #[command(flatten)]
+    pub calibrated: CalibratedArgs,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -104,6 +106,7 @@ pub(super) struct MoveFlags<'a> {
     pub max_evaluations: Option<usize>,
     pub allow_cavitation: bool,
     pub uncertain: &'a [String],
+    pub calibrated: &'a CalibratedArgs,
     pub scenario: &'a ScenarioArgs,
     pub timing: &'a TimingArgs,
 }
@@ -149,6 +152,7 @@ pub(super) fn move_request(f: &MoveFlags, rule: RuleKind) -> Result<ControlReque
     for u in f.uncertain {
         input.push("uncertain", u.as_str());
     }
+    f.calibrated.push(&mut input)?;
     push_timing(&mut input, f.timing);
     let req = ControlRequest::from_input(&f.scenario.source()?, input, rule)?;
     print_note_list(&req.notes());
@@ -197,6 +201,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             max_evaluations: Some(args.max_evaluations),
             allow_cavitation: args.allow_cavitation,
             uncertain: &args.uncertain,
+            calibrated: &args.calibrated,
             scenario: &args.scenario,
             timing: &args.controller,
         },
@@ -310,10 +315,7 @@ pub(super) fn table_head(
         let boxes: Vec<String> = spec
             .uncertain
             .iter()
-            .map(|u| {
-                let q = |x: f64| format_quantity(x, u.dim());
-                format!("{} {} .. {}", u.name, q(u.lo), q(u.hi))
-            })
+            .map(|u| u.span_text())
             .collect();
         let _ = writeln!(
             s,

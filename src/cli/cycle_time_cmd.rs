@@ -52,6 +52,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
             max_evaluations: None,
             allow_cavitation: args.allow_cavitation,
             uncertain: &args.uncertain,
+            calibrated: &args.calibrated,
             scenario: &args.scenario,
             timing: &args.controller,
         },

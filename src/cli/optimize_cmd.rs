@@ -95,6 +95,7 @@ pub(super) fn input(args: &OptimizeArgs) -> Result<Input, CliError> {
     for u in &args.uncertain {
         input.push("uncertain", u.as_str());
     }
+    args.calibrated.push(&mut input)?;
     if args.allow_cavitation {
         input.push("allow_cavitation", true);
     }

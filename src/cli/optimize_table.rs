@@ -518,18 +518,7 @@ fn coverage_line(env: &Envelope, rr: &RobustResult) -> String {
         );
     }
     if !env.uncertain.is_empty() {
-        let u: Vec<String> = env
-            .uncertain
-            .iter()
-            .map(|u| {
-                format!(
-                    "{} {}..{}",
-                    u.name,
-                    format_quantity(u.lo, u.dim()),
-                    format_quantity(u.hi, u.dim())
-                )
-            })
-            .collect();
+        let u: Vec<String> = env.uncertain.iter().map(|u| u.span_text()).collect();
         let _ = write!(s, "; uncertain {} (nominal and every corner)", u.join(", "));
     }
     let _ = write!(

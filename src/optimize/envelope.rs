@@ -77,6 +77,20 @@ pub struct Uncertain {
     pub nominal: f64,
     pub lo: f64,
     pub hi: f64,
+    /// Where the span comes from when a calibration set it (`None`: given as `NAME=±X`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrated: Option<CalibratedSpan>,
+}
+
+/// A span taken from a calibration: the fitted value (the nominal) ±k standard errors.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CalibratedSpan {
+    /// The calibration's standard error, SI.
+    pub standard_error: f64,
+    /// Standard errors on either side.
+    pub k: f64,
+    /// The measured series the calibration was fitted to.
+    pub measured: String,
 }
 
 impl Uncertain {
@@ -147,7 +161,25 @@ impl Uncertain {
             nominal,
             lo,
             hi,
+            calibrated: None,
         })
+    }
+
+    /// The span as an output shows it: `bulk_modulus 1.479 GPa..2.001 GPa`, and for a
+    /// calibrated one where it comes from (the fitted value ±k standard errors).
+    pub fn span_text(&self) -> String {
+        let q = |x: f64| format_quantity(x, self.dim());
+        let mut s = format!("{} {}..{}", self.name, q(self.lo), q(self.hi));
+        if let Some(c) = &self.calibrated {
+            s.push_str(&format!(
+                " (calibrated on {}: {} ± {} standard errors of {})",
+                c.measured,
+                q(self.nominal),
+                c.k,
+                q(c.standard_error)
+            ));
+        }
+        s
     }
 
     /// The parameter's dimension.

@@ -8,6 +8,7 @@
 
 use super::input::{flag, names, opt_positive, positive, quantity, text, whole, Input};
 use super::optimize::design_space;
+use super::calibrated::Calibrated;
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::control::{control_json, cycle_time_json};
@@ -35,6 +36,8 @@ pub const OPTIONS: &[&str] = &[
     "scan_time",
     "io_delay",
     "switch_by",
+    "calibrated",
+    "calibrated_k",
 ];
 
 /// Masses of the envelope when `mass` is a range without a count.
@@ -196,8 +199,20 @@ impl ControlRequest {
             }
         };
         let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
+        let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let problem = scenario::problem(source, input, OPTIONS)?;
+        let mut problem = scenario::problem(source, input, OPTIONS)?;
+        if let Some(c) = &calibrated {
+            c.apply(&mut problem)?;
+        }
+        let mut uncertain = uncertain_text
+            .iter()
+            .map(|u| Uncertain::parse(u, &problem))
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(c) = &calibrated {
+            let spans = c.uncertain(&uncertain)?;
+            uncertain.extend(spans);
+        }
         // The move's own direction unless the envelope names others: the return move is the
         // other direction.
         let forward = if target_m >= from_m {
@@ -218,10 +233,7 @@ impl ControlRequest {
             rule,
             max_evaluations,
             realistic_check,
-            uncertain: uncertain_text
-                .iter()
-                .map(|u| Uncertain::parse(u, &problem))
-                .collect::<Result<Vec<_>, _>>()?,
+            uncertain,
             timing,
         };
         spec.validate(&problem)?;

@@ -11,6 +11,7 @@
 //! door reports for an outcome is [`ExitStatus`], one table for every door.
 
 pub mod calibrate;
+pub mod calibrated;
 pub mod control;
 pub mod input;
 pub mod optimize;
@@ -19,6 +20,7 @@ pub mod scenario;
 pub mod simulate;
 
 pub use calibrate::CalibrateRequest;
+pub use calibrated::Calibrated;
 pub use control::ControlRequest;
 pub use input::{Input, Value};
 pub use optimize::{OptimizeAnswer, OptimizeRequest, Outcome, Study};

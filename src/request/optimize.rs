@@ -13,6 +13,7 @@ use super::input::{
     assignments, flag, names, opt_positive, opt_quantity, positive, positive_band, quantities, text,
     whole, Input,
 };
+use super::calibrated::Calibrated;
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::robust_json;
@@ -45,6 +46,8 @@ pub const OPTIONS: &[&str] = &[
     "allow_cavitation",
     "mass",
     "direction",
+    "calibrated",
+    "calibrated_k",
 ];
 
 /// The design-variable names, as a message lists them.
@@ -90,6 +93,9 @@ pub struct OptimizeRequest {
     /// The real-oil check: under paper physics the design's peak with realistic physics must
     /// meet pmax too [true]; false is `allow_cavitation`.
     pub realistic_check: bool,
+    /// The engineer's measured machine: calibrated values (already set on `problem`) and their
+    /// spans of ±k standard errors in the envelope [none].
+    pub calibrated: Option<Calibrated>,
 }
 
 /// What an optimize request resolves to: the problem as the envelope's carrier, the envelope,
@@ -124,6 +130,7 @@ impl OptimizeRequest {
             samples: 0,
             shard: None,
             realistic_check: true,
+            calibrated: None,
         }
     }
 
@@ -255,8 +262,12 @@ impl OptimizeRequest {
             .into_iter()
             .filter(|v| input.has(v.name()))
             .collect();
+        let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let problem = scenario::problem(source, input, OPTIONS)?;
+        let mut problem = scenario::problem(source, input, OPTIONS)?;
+        if let Some(c) = &calibrated {
+            c.apply(&mut problem)?;
+        }
         Ok(Self {
             problem,
             origin,
@@ -276,6 +287,7 @@ impl OptimizeRequest {
             samples,
             shard,
             realistic_check,
+            calibrated,
         })
     }
 
@@ -319,11 +331,15 @@ impl OptimizeRequest {
             .map_err(|e| e.for_field(Field::param("mass")))?;
         problem.direction = directions[0];
         problem.validate()?;
-        let uncertain = self
+        let mut uncertain = self
             .uncertain
             .iter()
             .map(|u| Uncertain::parse(u, &problem))
             .collect::<Result<Vec<_>, _>>()?;
+        if let Some(c) = &self.calibrated {
+            let spans = c.uncertain(&uncertain)?;
+            uncertain.extend(spans);
+        }
         let envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
         let mut settings = Settings::new(self.pmax_pa);
         (settings.space, settings.starts) = design_space(
