@@ -7,6 +7,7 @@ mod brute;
 mod common;
 mod st;
 
+mod answers;
 mod cli;
 mod control;
 mod convergence;

@@ -36,6 +36,7 @@ __all__ = [
     "Result",
     "Trace",
     "InfeasibleError",
+    "NoBaselineError",
     "SimulationError",
     "METRIC_COLUMNS",
 ]
@@ -55,6 +56,21 @@ class InfeasibleError(RuntimeError):
     def __init__(self, message: str, result: Dict[str, Any]):
         super().__init__(message)
         self.result = result
+
+
+class NoBaselineError(InfeasibleError):
+    """No instant-spool design meets the limits, so there is no baseline to take the speed
+    requirement from (``outcome`` ``"no_baseline"``): give ``speed`` (or ``tmax`` for the speed
+    objective) yourself. An :class:`InfeasibleError`, so code catching that catches this."""
+
+
+def _calibration(calibrated: Any) -> Any:
+    """A calibration as the request takes it: the dict :func:`calibrate` returns, or the path
+    of the file ``advisor calibrate --out FILE`` wrote (read here)."""
+    if calibrated is None or isinstance(calibrated, Mapping):
+        return calibrated
+    with open(calibrated, encoding="utf-8") as f:
+        return json.load(f)
 
 
 class Trace:
@@ -131,6 +147,8 @@ def _options(given: Mapping[str, Any], params: Mapping[str, Value]) -> Dict[str,
 def _answer(text: str, status: int, message: str) -> Dict[str, Any]:
     result = json.loads(text)
     if status == 1:
+        if result.get("outcome") == "no_baseline":
+            raise NoBaselineError(message, result)
         raise InfeasibleError(message, result)
     return result
 
@@ -180,7 +198,8 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, mass: Any = None,
              free: Any = None, bounds: Optional[Mapping[str, Any]] = None,
              samples: Optional[int] = None, seed: Optional[int] = None,
              allow_cavitation: bool = False, timing: bool = False,
-             pulse: Optional[Tuple[Value, Value]] = None, **params: Value) -> Dict[str, Any]:
+             pulse: Optional[Tuple[Value, Value]] = None, calibrated: Any = None,
+             calibrated_k: Value = None, **params: Value) -> Dict[str, Any]:
     """Find the fastest-braking design under a peak-pressure limit (``advisor optimize``).
 
     ``pmax`` in Pa or as text (``"20.63MPa"``). The envelope the design must hold over:
@@ -189,7 +208,10 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, mass: Any = None,
     (``"extend,retract"``, ``["extend", "retract"]``); ``uncertain`` the box of uncertain
     parameters (``{"bulk_modulus": "±15%", "coulomb_friction": "±30%"}`` or
     ``"bulk_modulus=±15%"``). ``speed`` the required steady speed (default: the baseline's
-    highest speed under pmax); ``objective`` ``"braking-time"`` (default) or ``"speed"`` (then
+    highest speed under pmax), or a band the answer stays inside (``"0.9m/s..1.1m/s"`` or
+    ``(0.9, 1.1)``); ``calibrated`` the engineer's measured machine, the dict :func:`calibrate`
+    returns or the file ``advisor calibrate --out FILE`` wrote: its values replace the
+    problem's and each spans ``calibrated_k`` (default 2) standard errors in the envelope; ``objective`` ``"braking-time"`` (default) or ``"speed"`` (then
     ``tmax`` limits the braking time); ``free`` the design variables (default ``opening,
     response_time, throttle_a, throttle_b``, less those given a value by a keyword) with
     optional ``bounds={"opening": ("0.3mm", "0.5mm")}``; ``samples`` a Monte Carlo check of the
@@ -198,13 +220,15 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, mass: Any = None,
     (``physics="realistic"``, ``opening="0.4mm"``…). ``timing=True`` adds ``wall_time_s``.
 
     Returns the ``advisor optimize --format json`` object as a dict, the same bytes. Raises
-    :class:`InfeasibleError` (with ``.result``) when no design meets the limits, ``ValueError``
+    :class:`InfeasibleError` (with ``.result``) when no design meets the limits
+    (:class:`NoBaselineError` when there is no baseline to take the speed from), ``ValueError``
     for bad input (with the command line's message, the setting named as the keyword).
     """
     kw = _options(dict(pmax=pmax, mass=mass, direction=direction, uncertain=uncertain,
                        speed=speed, objective=objective, tmax=tmax, stroke_margin=stroke_margin,
                        free=free, bounds=bounds, samples=samples, seed=seed, pulse=pulse,
-                       allow_cavitation=allow_cavitation or None), params)
+                       allow_cavitation=allow_cavitation or None,
+                       calibrated=_calibration(calibrated), calibrated_k=calibrated_k), params)
     return _answer(*_core.optimize(problem, kw, timing))
 
 
@@ -223,6 +247,7 @@ def control(pmax: Value, from_: Value, target: Value, problem: Optional[str] = N
             uncertain: Any = None, free: Any = None, stroke_margin: Value = None,
             mass_points: Optional[int] = None, max_evaluations: Optional[int] = None,
             allow_cavitation: bool = False, constant_lead: bool = False,
+            calibrated: Any = None, calibrated_k: Value = None,
             **params: Value) -> Dict[str, Any]:
     """Design the valve settings and the switch-off rule that stop the rod on ``target`` for
     every load (``advisor control``; ``constant_lead=True`` is ``advisor optimize --objective
@@ -233,7 +258,8 @@ def control(pmax: Value, from_: Value, target: Value, problem: Optional[str] = N
     ``mass_points`` masses, default 3); ``direction`` default the move's own, ``"extend,retract"``
     for the move and its return; ``tolerance`` default ±0.5 mm; the PLC's timing: ``scan_time``
     (default 1 ms), ``io_delay`` (default 0), ``switch_by`` ``"scan"`` or ``"compare"``;
-    ``uncertain``, ``free``, ``allow_cavitation`` as in :func:`optimize`.
+    ``uncertain``, ``free``, ``allow_cavitation``, ``calibrated``, ``calibrated_k`` as in
+    :func:`optimize`.
 
     Returns the ``advisor control --format json`` object (the rule file's keys and the results)
     as a dict; raises :class:`InfeasibleError` (with ``.result``) when no design lands every
@@ -244,7 +270,8 @@ def control(pmax: Value, from_: Value, target: Value, problem: Optional[str] = N
                    "io_delay": io_delay, "switch_by": switch_by, "uncertain": uncertain,
                    "free": free, "stroke_margin": stroke_margin, "mass_points": mass_points,
                    "max_evaluations": max_evaluations,
-                   "allow_cavitation": allow_cavitation or None}, params)
+                   "allow_cavitation": allow_cavitation or None,
+                   "calibrated": _calibration(calibrated), "calibrated_k": calibrated_k}, params)
     return _answer(*_core.control(problem, kw, constant_lead))
 
 

@@ -14,6 +14,8 @@ class InfeasibleError(RuntimeError):
     result: Dict[str, Any]
     def __init__(self, message: str, result: Dict[str, Any]) -> None: ...
 
+class NoBaselineError(InfeasibleError): ...
+
 class Trace:
     COLUMNS: Tuple[str, ...]
     time_s: np.ndarray
@@ -59,7 +61,7 @@ def optimize(
     mass: Union[Value, Sequence[Value]] = ...,
     direction: Union[str, Sequence[str], None] = ...,
     uncertain: Union[str, Mapping[str, str], Sequence[str], None] = ...,
-    speed: Value = ...,
+    speed: Union[Value, Tuple[Value, Value]] = ...,
     objective: Optional[str] = ...,
     tmax: Value = ...,
     stroke_margin: Value = ...,
@@ -70,6 +72,8 @@ def optimize(
     allow_cavitation: bool = ...,
     timing: bool = ...,
     pulse: Optional[Tuple[Value, Value]] = ...,
+    calibrated: Union[str, Mapping[str, Any], None] = ...,
+    calibrated_k: Value = ...,
     **params: Value,
 ) -> Dict[str, Any]: ...
 def report(
@@ -109,6 +113,8 @@ def control(
     max_evaluations: Optional[int] = ...,
     allow_cavitation: bool = ...,
     constant_lead: bool = ...,
+    calibrated: Union[str, Mapping[str, Any], None] = ...,
+    calibrated_k: Value = ...,
     **params: Value,
 ) -> Dict[str, Any]: ...
 def parameters() -> List[Dict[str, Any]]: ...
