@@ -96,7 +96,7 @@ fn a_failed_baseline_says_why_and_what_to_pass() {
     let (code, out, err) = run(&["optimize", "--pmax", "3MPa", "--mass", "47"]);
     assert_eq!(code, 1, "{out}{err}");
     assert!(
-        err.contains("there is no baseline") && err.contains("--speed"),
+        err.starts_with("error: no baseline") && err.contains("--speed"),
         "{err}"
     );
     assert!(err.contains("exceeds --pmax 3 MPa"), "{err}");
@@ -298,9 +298,19 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
         .iter()
         .map(|w| w.as_str().unwrap())
         .collect();
+    // The real-oil result within pmax is context: a note; the ideal liquid's cavitation and
+    // the extrapolation are warnings.
+    let notes: Vec<&str> = v["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
     assert!(
-        words.iter().any(|w| w.contains("realistic physics")),
-        "{words:?}"
+        notes
+            .iter()
+            .any(|w| w.starts_with("real oil") && w.contains("within pmax")),
+        "{notes:?}"
     );
     assert!(words.iter().any(|w| w.contains("cavitates")), "{words:?}");
     assert!(
@@ -310,7 +320,7 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
         "{words:?}"
     );
     assert_eq!(
-        v["warnings"].as_array().unwrap().len(),
+        words.len() + notes.len(),
         v["diagnostics"].as_array().unwrap().len()
     );
     // Waived: the answer is the ideal liquid's, and the output says the check was waived.

@@ -141,13 +141,13 @@ fn default_command_json_contract_and_reproducibility() {
 fn infeasible_limit_exits_1_with_the_closest_design() {
     let out = Command::cargo_bin("advisor")
         .unwrap()
-        .args(["optimize", "--pmax", "1MPa", "--mass", "47"])
+        .args(["optimize", "--pmax", "1MPa", "--mass", "47", "--speed", "0.3m/s"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("no design meets the limits") && err.contains("exceeds --pmax 1 MPa"),
+        err.contains("no design meets the limits") && err.contains("below the required --speed"),
         "{err}"
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("closest"));
@@ -363,8 +363,10 @@ fn speed_objective_with_bounds_from_the_problem_file() {
     let t_sp = d["response_time_s"].as_f64().unwrap();
     assert!((0.01..=0.04).contains(&t_sp), "{t_sp}");
     // The steady speed grows with the opening, and the limits leave room at the top of the box
-    // (braking ~0.07 s, peak ~2.6 MPa): the fastest design is at the upper bound.
-    assert_eq!(d["opening_m"].as_f64().unwrap(), 0.4e-3);
+    // (braking ~0.07 s, peak ~2.6 MPa): the fastest design is at the upper bound, and the one
+    // recommended (the least fragile in speed of those within 1 % of the fastest) next to it.
+    let opening = d["opening_m"].as_f64().unwrap();
+    assert!((0.99 * 0.4e-3..=0.4e-3).contains(&opening), "{opening}");
     assert!(m["braking_time_s"].as_f64().unwrap() <= 0.1);
     assert!(m["peak_pressure_pa"].as_f64().unwrap() <= 20.63e6);
 }

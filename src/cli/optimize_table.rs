@@ -264,7 +264,7 @@ impl Table<'_> {
                 String::new()
             } else {
                 format!(
-                    ", at {:.4} m/s against the baseline's {:.4} m/s",
+                    ", at {:.4} m/s against the baseline's {:.4} m/s: not the same speed",
                     m.steady_speed_m_s, b.steady_speed_m_s
                 )
             },
