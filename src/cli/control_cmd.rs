@@ -449,4 +449,7 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
         r.evaluations,
         r.simulations
     );
+    if let Some(f) = advisor::contract::control::fragility_text(spec, r) {
+        let _ = writeln!(s, "{f}");
+    }
 }

@@ -70,6 +70,8 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
         "limits": r.limits,
         "active_limits": active_limits(spec, r),
         "switching": switching_text(spec, r, &Plain),
+        "fragility": r.fragility,
+        "fragility_text": fragility_text(spec, r),
         "evaluations": r.evaluations,
         "simulations": r.simulations,
         "points": checks,
@@ -353,4 +355,27 @@ pub fn cycle_time_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -
         .collect();
     v["compare"] = json!({"command": control_command(spec), "why": COMPARE_WHY});
     v
+}
+
+/// The fragility of a control answer on its objective, in one sentence (`None` without one):
+/// how far ±1 % of each free variable moves the worst cycle time and the landing under the
+/// same rule.
+pub fn fragility_text(spec: &ControlSpec, r: &ControlResult) -> Option<String> {
+    let f = r.fragility.as_ref()?;
+    Some(format!(
+        "fragility (±1 % of each free variable, ±0.5 ms of the response time, the same rule, one scan offset): worst cycle time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), landing error up to {:.4} mm of the ±{:.4} mm tolerance{}",
+        f.cycle_time_s,
+        f.worst_cycle_time_s,
+        f.cycle_time_spread_s,
+        100.0 * f.cycle_time_spread_s / f.cycle_time_s,
+        f.worst_error_m * 1e3,
+        spec.tolerance_m * 1e3,
+        if f.failed > 0 {
+            format!(", {} of {} neighbours failed", f.failed, f.neighbours)
+        } else if f.worst_error_m > spec.tolerance_m {
+            ": outside it, so hold the valve settings closer than ±1 %".to_string()
+        } else {
+            String::new()
+        }
+    ))
 }

@@ -7,7 +7,9 @@ use super::{Alternative, Ctx, Robustness};
 use super::{FRAGILITY_RESPONSE_TIME_STEP_S, FRAGILITY_STEP, NEAR_BEST_FRACTION};
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Envelope;
-use crate::optimize::{ActiveLimit, Design, Evaluation, Objective, OptimizeResult, Settings, Var};
+use crate::optimize::{
+    ActiveLimit, Design, DesignSpace, Evaluation, Objective, OptimizeResult, Settings, Var,
+};
 use rayon::prelude::*;
 
 /// Encoded (unit-box) distance in some variable above which two designs are distinct
@@ -18,29 +20,7 @@ const DISTINCT_CANDIDATE: f64 = 0.02;
 /// braking time and on the objective.
 fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Robustness> {
     let m0 = center.metrics()?;
-    let d = center.design;
-    let mut neighbours = Vec::new();
-    for &(var, lo, _) in &s.space.vars {
-        let Some(x) = d.get(var) else { continue };
-        let step = if var == Var::ResponseTime {
-            FRAGILITY_RESPONSE_TIME_STEP_S
-        } else {
-            FRAGILITY_STEP * x
-        };
-        for sign in [-1.0, 1.0] {
-            let mut n = d;
-            let v = x + sign * step;
-            n.set(
-                var,
-                if var == Var::ResponseTime {
-                    v.max(0.0)
-                } else {
-                    v.max(lo.min(x) * 0.5)
-                },
-            );
-            neighbours.push(n);
-        }
-    }
+    let neighbours = neighbours(&s.space, &center.design);
     let evals: Vec<Evaluation> = neighbours.par_iter().map(|n| env.evaluate(n)).collect();
     let speed = |m: &Metrics| m.steady_speed_m_s.abs();
     let (mut lo, mut hi) = (m0.braking_time_s, m0.braking_time_s);
@@ -78,6 +58,35 @@ fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Ro
         objective_spread,
         best_by_objective: None,
     })
+}
+
+/// The neighbours of `d` the fragility is measured at: ±[`FRAGILITY_STEP`] of each free
+/// variable of `space` (±[`FRAGILITY_RESPONSE_TIME_STEP_S`] of the response time), kept
+/// positive. Shared with the control search's fragility ([`crate::control`]).
+pub fn neighbours(space: &DesignSpace, d: &Design) -> Vec<Design> {
+    let mut out = Vec::new();
+    for &(var, lo, _) in &space.vars {
+        let Some(x) = d.get(var) else { continue };
+        let step = if var == Var::ResponseTime {
+            FRAGILITY_RESPONSE_TIME_STEP_S
+        } else {
+            FRAGILITY_STEP * x
+        };
+        for sign in [-1.0, 1.0] {
+            let mut n = *d;
+            let v = x + sign * step;
+            n.set(
+                var,
+                if var == Var::ResponseTime {
+                    v.max(0.0)
+                } else {
+                    v.max(lo.min(x) * 0.5)
+                },
+            );
+            out.push(n);
+        }
+    }
+    out
 }
 
 /// The designs the search found near the best (within [`NEAR_BEST_FRACTION`] by the

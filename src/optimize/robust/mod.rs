@@ -45,6 +45,7 @@ mod stats;
 mod verdict;
 
 pub use advice::{Advice, Level};
+pub use fragility::neighbours as fragility_neighbours;
 pub use result::{
     Alternative, Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
 };
