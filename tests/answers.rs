@@ -59,7 +59,11 @@ fn repeated_phrase(s: &str) -> Option<String> {
 fn check_items(items: &[String]) {
     for w in items {
         assert!(!w.contains(". "), "more than one sentence: {w}");
-        assert!(repeated_phrase(w).is_none(), "{:?} twice in: {w}", repeated_phrase(w));
+        assert!(
+            repeated_phrase(w).is_none(),
+            "{:?} twice in: {w}",
+            repeated_phrase(w)
+        );
     }
 }
 
@@ -158,8 +162,10 @@ fn check_frontier(v: &Value) {
     // Each row meets its own requirement and the limit.
     let pmax = v["pmax_pa"].as_f64().unwrap();
     for r in rows {
-        if let (Some(s), Some(p)) = (r["steady_speed_m_s"].as_f64(), r["peak_pressure_pa"].as_f64())
-        {
+        if let (Some(s), Some(p)) = (
+            r["steady_speed_m_s"].as_f64(),
+            r["peak_pressure_pa"].as_f64(),
+        ) {
             assert!(s.abs() >= r["required_speed_m_s"].as_f64().unwrap() * (1.0 - 1e-5));
             assert!(p <= pmax, "{r}");
         }
@@ -224,7 +230,10 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
         .iter()
         .map(|r| &r["design"])
         .collect();
-    assert!(designs.windows(2).filter(|w| w[0] != w[1]).count() >= 3, "{designs:?}");
+    assert!(
+        designs.windows(2).filter(|w| w[0] != w[1]).count() >= 3,
+        "{designs:?}"
+    );
 }
 
 #[test]
@@ -239,7 +248,10 @@ fn the_headline_warns_of_nothing_and_notes_the_context() {
     assert!(warnings.is_empty(), "{warnings:?}");
     let notes = strings(&v["notes"]);
     assert!(notes.iter().any(|n| n.contains("within pmax")), "{notes:?}");
-    assert!(notes.iter().any(|n| n.contains("the required speed")), "{notes:?}");
+    assert!(
+        notes.iter().any(|n| n.contains("the required speed")),
+        "{notes:?}"
+    );
     check_items(&notes);
     let diagnostics = v["diagnostics"].as_array().unwrap();
     assert_eq!(diagnostics.len(), warnings.len() + notes.len());
@@ -247,7 +259,9 @@ fn the_headline_warns_of_nothing_and_notes_the_context() {
     // An answer that does warn: extrapolated, fragile (the realistic run), each warning typed.
     let (_, v, _) = json(&REALISTIC_47);
     let warnings = strings(&v["warnings"]);
-    assert!(warnings.iter().any(|w| w.contains("outside the paper's studied range")));
+    assert!(warnings
+        .iter()
+        .any(|w| w.contains("outside the paper's studied range")));
     check_items(&warnings);
     let typed = v["diagnostics"].as_array().unwrap();
     assert_eq!(
@@ -261,7 +275,9 @@ fn the_suspicious_unit_note_comes_once_in_every_command_that_takes_a_mass() {
     let note = "note: mass = 47 g is far outside";
     let runs: [&[&str]; 3] = [
         &["simulate", "--mass", "47g"],
-        &["optimize", "--pmax", "20.63MPa", "--mass", "47g", "--free", "opening"],
+        &[
+            "optimize", "--pmax", "20.63MPa", "--mass", "47g", "--free", "opening",
+        ],
         &[
             "control",
             "--from",
@@ -305,7 +321,10 @@ fn monte_carlo_over_one_scenario_is_skipped_and_says_what_to_add() {
         .iter()
         .find(|n| n.contains("no Monte Carlo draws"))
         .expect("said");
-    assert!(skipped.contains("mass") && skipped.contains("uncertain"), "{skipped}");
+    assert!(
+        skipped.contains("mass") && skipped.contains("uncertain"),
+        "{skipped}"
+    );
     // Over a mass range the draws are made.
     let (code, v, err) = json(&[
         "optimize",
@@ -340,14 +359,24 @@ fn no_baseline_is_its_own_answer_and_an_infeasible_one_recommends_nothing() {
     assert_eq!(v["outcome"], "recommended");
     // A speed no design reaches: infeasible, the closest design, no recommendation.
     let args = [
-        "optimize", "--pmax", "2.7MPa", "--mass", "47", "--speed", "3m/s", "--free",
+        "optimize",
+        "--pmax",
+        "2.7MPa",
+        "--mass",
+        "47",
+        "--speed",
+        "3m/s",
+        "--free",
         "opening,response_time",
     ];
     let (code, out, err) = run(&args);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("no design meets the limits"), "{err}");
     assert!(!out.contains("recommended"), "{out}");
-    assert!(out.contains("closest design (infeasible) in detail"), "{out}");
+    assert!(
+        out.contains("closest design (infeasible) in detail"),
+        "{out}"
+    );
     let (_, v, _) = json(&args);
     assert_eq!(v["outcome"], "infeasible");
 }
@@ -368,7 +397,9 @@ fn the_speed_objective_has_its_own_summary_and_fragility() {
     let (code, out, err) = run(&args);
     assert_eq!(code, 0, "{err}");
     let (_, v, _) = json(&args);
-    let base = v["baseline"]["metrics"]["steady_speed_m_s"].as_f64().unwrap();
+    let base = v["baseline"]["metrics"]["steady_speed_m_s"]
+        .as_f64()
+        .unwrap();
     let speed = v["metrics"]["steady_speed_m_s"].as_f64().unwrap();
     assert!(
         out.contains(&format!("steady speed {base:.4} m/s -> {speed:.4} m/s")),
@@ -380,7 +411,10 @@ fn the_speed_objective_has_its_own_summary_and_fragility() {
     assert!(rb["objective_worst"].as_f64().unwrap() <= speed.abs());
     let spread = rb["objective_spread"].as_f64().unwrap();
     assert!(spread >= 0.0 && spread < 0.5 * speed, "{spread}");
-    assert!(out.contains("fragility") && out.contains("slowest in the neighbourhood"), "{out}");
+    assert!(
+        out.contains("fragility") && out.contains("slowest in the neighbourhood"),
+        "{out}"
+    );
 }
 
 /// A measured trace of the 20/10 ml machine, calibrated: the calibration file's path.
@@ -435,8 +469,14 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
         let value = c["parameters"][name].as_f64().unwrap();
         let se = c["uncertainty"][name].as_f64().unwrap();
         let [lo, hi] = [0, 1].map(|i| unc[name][i].as_f64().unwrap());
-        assert!((lo - (value - k * se)).abs() <= 1e-12 * value, "{name}: {lo}");
-        assert!((hi - (value + k * se)).abs() <= 1e-12 * value, "{name}: {hi}");
+        assert!(
+            (lo - (value - k * se)).abs() <= 1e-12 * value,
+            "{name}: {lo}"
+        );
+        assert!(
+            (hi - (value + k * se)).abs() <= 1e-12 * value,
+            "{name}: {hi}"
+        );
         // The nominal point carries the calibrated value, not the problem's 0 ml.
         let nominal = v["envelope"]["points"]
             .as_array()
@@ -445,7 +485,12 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
             .find(|p| p["role"] == "design")
             .unwrap();
         let at = nominal["parameters"][name].as_f64().unwrap();
-        assert!([value, lo, hi].iter().any(|x| (x - at).abs() <= 1e-12 * value), "{at}");
+        assert!(
+            [value, lo, hi]
+                .iter()
+                .any(|x| (x - at).abs() <= 1e-12 * value),
+            "{at}"
+        );
     }
     // The table says where the span comes from.
     let (_, out, _) = run(&[
@@ -464,7 +509,12 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
     // Refused: k without a calibration, a value given twice, a file that is not one.
     let bad: [&[&str]; 3] = [
         &["--calibrated-k", "2"],
-        &["--calibrated", calib.to_str().unwrap(), "--set", "dead_volume_a=1ml"],
+        &[
+            "--calibrated",
+            calib.to_str().unwrap(),
+            "--set",
+            "dead_volume_a=1ml",
+        ],
         &["--calibrated", "Cargo.toml"],
     ];
     for extra in bad {
@@ -472,7 +522,10 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
         args.extend(extra);
         let (code, _, err) = run(&args);
         assert_eq!(code, 2, "{extra:?}: {err}");
-        assert!(err.contains("calibrat") || err.contains("dead_volume_a"), "{err}");
+        assert!(
+            err.contains("calibrat") || err.contains("dead_volume_a"),
+            "{err}"
+        );
     }
 }
 

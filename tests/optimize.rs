@@ -141,7 +141,9 @@ fn default_command_json_contract_and_reproducibility() {
 fn infeasible_limit_exits_1_with_the_closest_design() {
     let out = Command::cargo_bin("advisor")
         .unwrap()
-        .args(["optimize", "--pmax", "1MPa", "--mass", "47", "--speed", "0.3m/s"])
+        .args([
+            "optimize", "--pmax", "1MPa", "--mass", "47", "--speed", "0.3m/s",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));

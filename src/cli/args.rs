@@ -376,7 +376,12 @@ pub struct CalibratedArgs {
     #[arg(long, value_name = "FILE.json")]
     pub calibrated: Option<PathBuf>,
     /// Standard errors on either side of each calibrated value in the envelope [default: 2].
-    #[arg(long, value_name = "K", requires = "calibrated", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "K",
+        requires = "calibrated",
+        allow_hyphen_values = true
+    )]
     pub calibrated_k: Option<String>,
 }
 

@@ -312,11 +312,7 @@ pub(super) fn table_head(
     let _ = writeln!(s, "physics: {}", p.physics_summary());
     let _ = writeln!(s, "controller: {}", controller_text(&spec.timing));
     if !spec.uncertain.is_empty() {
-        let boxes: Vec<String> = spec
-            .uncertain
-            .iter()
-            .map(|u| u.span_text())
-            .collect();
+        let boxes: Vec<String> = spec.uncertain.iter().map(|u| u.span_text()).collect();
         let _ = writeln!(
             s,
             "uncertain: {} (every point at the nominal values and at every corner)",

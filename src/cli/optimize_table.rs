@@ -252,8 +252,8 @@ impl Table<'_> {
         }
         // Like with like: the change of braking time is read at equal speed only when the
         // speeds match (a given design may run at another one).
-        let same_speed = (b.steady_speed_m_s - m.steady_speed_m_s).abs()
-            <= 0.01 * b.steady_speed_m_s.max(1e-9);
+        let same_speed =
+            (b.steady_speed_m_s - m.steady_speed_m_s).abs() <= 0.01 * b.steady_speed_m_s.max(1e-9);
         let _ = writeln!(
             s,
             "\n  braking time {:.4} s -> {:.4} s ({:+.1} %{}), peak-pressure margin {margin:.2} MPa",
@@ -291,7 +291,11 @@ impl Table<'_> {
         let Some(rb) = &self.rr.robustness else {
             return;
         };
-        let over = if self.single { "" } else { ", over the envelope" };
+        let over = if self.single {
+            ""
+        } else {
+            ", over the envelope"
+        };
         let pct = 100.0 * rb.objective_spread / rb.objective_value;
         let rest = match self.stt.objective {
             Objective::BrakingTime => format!(

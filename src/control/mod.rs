@@ -1026,7 +1026,9 @@ pub fn fragility(
         let runs: Vec<Result<OffsetRuns, SimError>> = points
             .par_iter()
             .map(|pt| {
-                let rule = best.rule(pt.direction).ok_or_else(|| no_rule(pt.direction))?;
+                let rule = best
+                    .rule(pt.direction)
+                    .ok_or_else(|| no_rule(pt.direction))?;
                 let p = point_problem_under(base, spec, d, pt, base.physics);
                 run_offsets(&p, rule, &spec.timing, 1, spec.tolerance_m, count)
             })

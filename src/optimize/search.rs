@@ -555,8 +555,8 @@ pub(crate) fn local_at_speed(
         s.max_speed_m_s,
     );
     let subspaces = Subspace::of(&s.space, Design::of(base));
-    let Some((si, u0)) = (0..subspaces.len())
-        .find_map(|i| subspaces[i].coords(&start.design).map(|u| (i, u)))
+    let Some((si, u0)) =
+        (0..subspaces.len()).find_map(|i| subspaces[i].coords(&start.design).map(|u| (i, u)))
     else {
         return Ok((None, 0));
     };

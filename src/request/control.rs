@@ -6,9 +6,9 @@
 //! (default a 1 ms scan), the design space and the uncertainty box. Its answer's
 //! [`ControlAnswer::json`] is the rule file's keys and the results, the same for every door.
 
+use super::calibrated::Calibrated;
 use super::input::{flag, names, opt_positive, positive, quantity, text, whole, Input};
 use super::optimize::design_space;
-use super::calibrated::Calibrated;
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::control::{control_json, cycle_time_json};

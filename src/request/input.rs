@@ -198,7 +198,10 @@ pub fn positive_band(v: &Value, field: Field, dim: Dim) -> Result<(f64, Option<f
             "a band has two ends, MIN..MAX (e.g. 0.9m/s..1.1m/s)",
         ));
     };
-    let (lo, hi) = (positive(lo, field.clone(), dim)?, positive(hi, field.clone(), dim)?);
+    let (lo, hi) = (
+        positive(lo, field.clone(), dim)?,
+        positive(hi, field.clone(), dim)?,
+    );
     if lo >= hi {
         return Err(InputError::bad(
             field,

@@ -9,11 +9,11 @@
 //! samples and their shards, and the real-oil check. [`OptimizeRequest::run`] gives an
 //! [`OptimizeAnswer`], whose [`OptimizeAnswer::json`] is the SPEC §4 object every door returns.
 
-use super::input::{
-    assignments, flag, names, opt_positive, opt_quantity, positive, positive_band, quantities, text,
-    whole, Input,
-};
 use super::calibrated::Calibrated;
+use super::input::{
+    assignments, flag, names, opt_positive, opt_quantity, positive, positive_band, quantities,
+    text, whole, Input,
+};
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::robust_json;

@@ -325,8 +325,7 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
         .active_limits
         .iter()
         .any(|l| matches!(l, ActiveLimit::StrokeMargin { .. }))
-        || f
-            .robustness
+        || f.robustness
             .and_then(|rb| rb.best_by_objective)
             .is_some_and(|a| a.at_stroke_margin);
     if let (true, Some(m)) = (margin_binds, best.metrics()) {

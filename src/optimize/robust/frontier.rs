@@ -9,7 +9,9 @@
 use super::Ctx;
 use crate::optimize::envelope::Envelope;
 use crate::optimize::search::local_at_speed;
-use crate::optimize::{Design, Evaluation, FrontierPoint, Objective, OptimizeError, OptimizeResult};
+use crate::optimize::{
+    Design, Evaluation, FrontierPoint, Objective, OptimizeError, OptimizeResult,
+};
 
 /// Search the rows the evaluated designs do not cover: from the second-fastest row down, a row
 /// whose design is a faster row's (or none) gets the local phase at its speed; `seen` is every
@@ -29,11 +31,9 @@ pub(super) fn complete(
     let mut known: Vec<Evaluation> = seen.to_vec();
     let n = r.frontier.len();
     for i in (0..n.saturating_sub(1)).rev() {
-        let repeats = r.frontier[i].design.is_none_or(|d| {
-            r.frontier[i + 1..]
-                .iter()
-                .any(|row| row.design == Some(d))
-        });
+        let repeats = r.frontier[i]
+            .design
+            .is_none_or(|d| r.frontier[i + 1..].iter().any(|row| row.design == Some(d)));
         if !repeats {
             continue;
         }

@@ -529,7 +529,8 @@ fn time_history_section(
                 Direction::Extend => q.stroke - rest,
                 Direction::Retract => rest,
             };
-            let msg = format!(
+            let msg =
+                format!(
                 "the {name} design stops the rod at x = {} of the {} stroke, {} before the {} end",
                 fmt_distance(rest),
                 fmt_distance(q.stroke),
