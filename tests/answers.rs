@@ -8,23 +8,7 @@ use crate::common;
 use common::*;
 use serde_json::Value;
 
-/// Run `advisor ARGS`: exit code, stdout, stderr.
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = advisor().args(args).output().expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> (i32, Value, String) {
-    let mut a = args.to_vec();
-    a.extend(["--format", "json"]);
-    let (code, out, err) = run(&a);
-    let v = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}: {out} {err}"));
-    (code, v, err)
-}
+use common::{run_advisor as run, run_advisor_json as json};
 
 fn strings(v: &Value) -> Vec<String> {
     v.as_array()
@@ -450,7 +434,8 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
     let calib = calibration(&dir);
     let c: Value = serde_json::from_str(&std::fs::read_to_string(&calib).unwrap()).unwrap();
     let k = 3.0;
-    let (code, v, err) = json(&[
+    let path = calib.to_str().unwrap();
+    let question = [
         "optimize",
         "--pmax",
         "20.63MPa",
@@ -459,10 +444,11 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
         "--free",
         "opening,response_time",
         "--calibrated",
-        calib.to_str().unwrap(),
-        "--calibrated-k",
-        "3",
-    ]);
+        path,
+    ];
+    let mut with_k = question.to_vec();
+    with_k.extend(["--calibrated-k", "3"]);
+    let (code, v, err) = json(&with_k);
     assert_eq!(code, 0, "{err}");
     let unc = &v["envelope"]["uncertain"];
     for name in ["dead_volume_a", "dead_volume_b"] {
@@ -493,17 +479,7 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
         );
     }
     // The table says where the span comes from.
-    let (_, out, _) = run(&[
-        "optimize",
-        "--pmax",
-        "20.63MPa",
-        "--mass",
-        "47",
-        "--free",
-        "opening,response_time",
-        "--calibrated",
-        calib.to_str().unwrap(),
-    ]);
+    let (_, out, _) = run(&question);
     assert!(out.contains("calibrated on"), "{out}");
     assert!(out.contains("± 2 standard errors"), "{out}");
     // Refused: k without a calibration, a value given twice, a file that is not one.

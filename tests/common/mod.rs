@@ -145,3 +145,22 @@ pub fn takes_a_path_or_text(value: &str) -> bool {
 /// The flags of a small 3 × 3 sweep over mass and opening (the paper's masses around 37 kg and
 /// openings around 0.32 mm): data for `fit`, `predict` and `plot-sweep` tests.
 pub const SMALL_GRID: [&str; 4] = ["--mass", "27,37,47", "--opening", "0.22,0.32,0.42mm"];
+
+/// Run `advisor ARGS`: exit code, stdout, stderr (whatever the outcome).
+pub fn run_advisor(args: &[&str]) -> (i32, String, String) {
+    let out = advisor().args(args).output().expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Run `advisor ARGS --format json`: exit code, stdout as JSON (also of an exit 1), stderr.
+pub fn run_advisor_json(args: &[&str]) -> (i32, serde_json::Value, String) {
+    let mut a = args.to_vec();
+    a.extend(["--format", "json"]);
+    let (code, out, err) = run_advisor(&a);
+    let v = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}: {out} {err}"));
+    (code, v, err)
+}
