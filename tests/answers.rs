@@ -5,7 +5,6 @@
 //! fragility, and the design from a calibration's values and standard errors.
 
 use crate::common;
-use common::*;
 use serde_json::Value;
 
 use common::{run_advisor as run, run_advisor_json as json};

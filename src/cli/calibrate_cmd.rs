@@ -59,7 +59,7 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
     print_notes(&req.problem);
     let answer = req.run()?;
     if let Some(path) = &args.out {
-        files::write_file("--out", path, &format!("{:#}\n", answer.json()))?;
+        files::write_file("--out", path, format!("{:#}\n", answer.json()))?;
     }
     let (problem, c) = (&req.problem, &answer.calibration);
     Ok(match args.format {

@@ -258,7 +258,7 @@ mod tests {
                 relief_pressure_pa: None,
             },
         };
-        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01);
+        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01, None);
         let ev = Evaluator::new(&closed_form, &[], 0);
         let start = ev.batch(&[sub.design(&u0)]).evaluations.remove(0);
         let score = prob.score(&start);
@@ -321,7 +321,7 @@ mod tests {
             },
             fixed: Design::of(&crate::problem::Problem::default()),
         };
-        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01);
+        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01, None);
         let ev = Evaluator::new(&closed_form, &[], 0);
         let mut start = ev.batch(&[sub.design(&[0.5])]).evaluations.remove(0);
         if let Ok(m) = &mut start.run {

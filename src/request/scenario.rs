@@ -156,6 +156,28 @@ pub fn apply(
     Ok(p)
 }
 
+/// The remarks a user should see about the values of a request over the envelope's masses
+/// (`masses_kg`; empty: the problem's own mass): the problem's notes (its own mass's only when it
+/// is the envelope), then one per envelope mass far outside the paper's range, each value once.
+pub fn envelope_notes(problem: &Problem, masses_kg: &[f64]) -> Vec<crate::params::ParamNote> {
+    let mut notes: Vec<_> = problem
+        .notes()
+        .iter()
+        .filter(|n| masses_kg.is_empty() || n.name() != "mass")
+        .cloned()
+        .collect();
+    if let Some(s) = spec("mass") {
+        for &m in masses_kg {
+            if let Some(n) = s.note(m, None) {
+                if !notes.contains(&n) {
+                    notes.push(n);
+                }
+            }
+        }
+    }
+    notes
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,26 +222,4 @@ mod tests {
         let e = problem(&Source::Default, i, &[]).unwrap_err().to_string();
         assert!(e.starts_with("pulse T_ON:"), "{e}");
     }
-}
-
-/// The remarks a user should see about the values of a request over the envelope's masses
-/// (`masses_kg`; empty: the problem's own mass): the problem's notes (its own mass's only when it
-/// is the envelope), then one per envelope mass far outside the paper's range, each value once.
-pub fn envelope_notes(problem: &Problem, masses_kg: &[f64]) -> Vec<crate::params::ParamNote> {
-    let mut notes: Vec<_> = problem
-        .notes()
-        .iter()
-        .filter(|n| masses_kg.is_empty() || n.name() != "mass")
-        .cloned()
-        .collect();
-    if let Some(s) = spec("mass") {
-        for &m in masses_kg {
-            if let Some(n) = s.note(m, None) {
-                if !notes.contains(&n) {
-                    notes.push(n);
-                }
-            }
-        }
-    }
-    notes
 }
