@@ -6,6 +6,7 @@
 //! (default a 1 ms scan), the design space and the uncertainty box. Its answer's
 //! [`ControlAnswer::json`] is the rule file's keys and the results, the same for every door.
 
+use super::calibrated::Calibrated;
 use super::input::{flag, names, opt_positive, positive, quantity, text, whole, Input};
 use super::optimize::design_space;
 use super::scenario::{self, Source};
@@ -35,6 +36,8 @@ pub const OPTIONS: &[&str] = &[
     "scan_time",
     "io_delay",
     "switch_by",
+    "calibrated",
+    "calibrated_k",
 ];
 
 /// Masses of the envelope when `mass` is a range without a count.
@@ -196,8 +199,20 @@ impl ControlRequest {
             }
         };
         let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
+        let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let problem = scenario::problem(source, input, OPTIONS)?;
+        let mut problem = scenario::problem(source, input, OPTIONS)?;
+        if let Some(c) = &calibrated {
+            c.apply(&mut problem)?;
+        }
+        let mut uncertain = uncertain_text
+            .iter()
+            .map(|u| Uncertain::parse(u, &problem))
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(c) = &calibrated {
+            let spans = c.uncertain(&uncertain)?;
+            uncertain.extend(spans);
+        }
         // The move's own direction unless the envelope names others: the return move is the
         // other direction.
         let forward = if target_m >= from_m {
@@ -218,14 +233,17 @@ impl ControlRequest {
             rule,
             max_evaluations,
             realistic_check,
-            uncertain: uncertain_text
-                .iter()
-                .map(|u| Uncertain::parse(u, &problem))
-                .collect::<Result<Vec<_>, _>>()?,
+            uncertain,
             timing,
         };
         spec.validate(&problem)?;
         Ok(Self { problem, spec })
+    }
+
+    /// The remarks about the request's values the user should see (a unit slip such as
+    /// `47g`): the problem's, and the envelope's masses.
+    pub fn notes(&self) -> Vec<crate::params::ParamNote> {
+        scenario::envelope_notes(&self.problem, &self.spec.masses_kg)
     }
 
     /// Design the valve settings and the switch-off rule.

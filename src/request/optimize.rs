@@ -9,14 +9,17 @@
 //! samples and their shards, and the real-oil check. [`OptimizeRequest::run`] gives an
 //! [`OptimizeAnswer`], whose [`OptimizeAnswer::json`] is the SPEC §4 object every door returns.
 
+use super::calibrated::Calibrated;
 use super::input::{
-    assignments, flag, names, opt_positive, opt_quantity, positive, quantities, text, whole, Input,
+    assignments, flag, names, opt_positive, opt_quantity, positive, positive_band, quantities,
+    text, whole, Input,
 };
 use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::robust_json;
 use crate::optimize::montecarlo::{samples_part, MAX_SAMPLES, MAX_SHARDED_SAMPLES};
 use crate::optimize::robust::PointViolation;
+use crate::optimize::Violation;
 use crate::optimize::{
     optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
     Objective, RobustResult, RobustSettings, Settings, Uncertain, Var,
@@ -43,6 +46,8 @@ pub const OPTIONS: &[&str] = &[
     "allow_cavitation",
     "mass",
     "direction",
+    "calibrated",
+    "calibrated_k",
 ];
 
 /// The design-variable names, as a message lists them.
@@ -72,6 +77,8 @@ pub struct OptimizeRequest {
     pub given: Vec<Var>,
     /// Required steady speed, m/s (default: the baseline's).
     pub speed_m_s: Option<f64>,
+    /// Highest steady speed allowed, m/s (the top of a band `speed = MIN..MAX`; default: none).
+    pub max_speed_m_s: Option<f64>,
     /// Braking-time limit of the speed objective, s (default: the baseline's).
     pub tmax_s: Option<f64>,
     /// Smallest distance to either stroke end, m (default: 2 % of the stroke).
@@ -86,6 +93,9 @@ pub struct OptimizeRequest {
     /// The real-oil check: under paper physics the design's peak with realistic physics must
     /// meet pmax too [true]; false is `allow_cavitation`.
     pub realistic_check: bool,
+    /// The engineer's measured machine: calibrated values (already set on `problem`) and their
+    /// spans of ±k standard errors in the envelope [none].
+    pub calibrated: Option<Calibrated>,
 }
 
 /// What an optimize request resolves to: the problem as the envelope's carrier, the envelope,
@@ -112,6 +122,7 @@ impl OptimizeRequest {
             bounds: Vec::new(),
             given: Vec::new(),
             speed_m_s: None,
+            max_speed_m_s: None,
             tmax_s: None,
             stroke_margin_m: None,
             objective: Objective::BrakingTime,
@@ -119,6 +130,7 @@ impl OptimizeRequest {
             samples: 0,
             shard: None,
             realistic_check: true,
+            calibrated: None,
         }
     }
 
@@ -134,7 +146,13 @@ impl OptimizeRequest {
             )
         })?;
         let pmax_pa = positive(&pmax, opt("pmax"), Dim::Pressure)?;
-        let speed_m_s = opt_positive(input.take("speed"), opt("speed"), Dim::Velocity)?;
+        let (speed_m_s, max_speed_m_s) = match input.take("speed") {
+            None => (None, None),
+            Some(v) => {
+                let (lo, hi) = positive_band(&v, opt("speed"), Dim::Velocity)?;
+                (Some(lo), hi)
+            }
+        };
         let tmax_s = opt_positive(input.take("tmax"), opt("tmax"), Dim::Time)?;
         let stroke_margin_m = opt_quantity(
             input.take("stroke_margin"),
@@ -244,8 +262,12 @@ impl OptimizeRequest {
             .into_iter()
             .filter(|v| input.has(v.name()))
             .collect();
+        let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let problem = scenario::problem(source, input, OPTIONS)?;
+        let mut problem = scenario::problem(source, input, OPTIONS)?;
+        if let Some(c) = &calibrated {
+            c.apply(&mut problem)?;
+        }
         Ok(Self {
             problem,
             origin,
@@ -257,6 +279,7 @@ impl OptimizeRequest {
             bounds,
             given,
             speed_m_s,
+            max_speed_m_s,
             tmax_s,
             stroke_margin_m,
             objective,
@@ -264,7 +287,19 @@ impl OptimizeRequest {
             samples,
             shard,
             realistic_check,
+            calibrated,
         })
+    }
+
+    /// The remarks about the request's values the user should see (a unit slip such as
+    /// `47g`): the problem's, and the envelope's masses (an interval's two ends).
+    pub fn notes(&self) -> Vec<crate::params::ParamNote> {
+        let masses = match &self.masses {
+            None => Vec::new(),
+            Some(Masses::Interval { lo_kg, hi_kg }) => vec![*lo_kg, *hi_kg],
+            Some(Masses::List { masses_kg }) => masses_kg.clone(),
+        };
+        scenario::envelope_notes(&self.problem, &masses)
     }
 
     /// Check the request and resolve it into the study the optimizer runs.
@@ -296,11 +331,15 @@ impl OptimizeRequest {
             .map_err(|e| e.for_field(Field::param("mass")))?;
         problem.direction = directions[0];
         problem.validate()?;
-        let uncertain = self
+        let mut uncertain = self
             .uncertain
             .iter()
             .map(|u| Uncertain::parse(u, &problem))
             .collect::<Result<Vec<_>, _>>()?;
+        if let Some(c) = &self.calibrated {
+            let spans = c.uncertain(&uncertain)?;
+            uncertain.extend(spans);
+        }
         let envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
         let mut settings = Settings::new(self.pmax_pa);
         (settings.space, settings.starts) = design_space(
@@ -312,6 +351,7 @@ impl OptimizeRequest {
         )?;
         settings.seed = self.seed;
         settings.speed_m_s = self.speed_m_s;
+        settings.max_speed_m_s = self.max_speed_m_s;
         settings.tmax_s = self.tmax_s;
         settings.stroke_margin_m = self.stroke_margin_m;
         settings.objective = self.objective;
@@ -382,25 +422,43 @@ impl OptimizeAnswer {
         self.result.result.feasible
     }
 
-    /// The SPEC §4 object (`timing`: with the wall time), the same for every door.
+    /// The SPEC §4 object (`timing`: with the wall time), the same for every door, with the
+    /// `outcome` (`recommended`, `infeasible` or `no_baseline`).
     pub fn json(&self, timing: bool) -> serde_json::Value {
-        robust_json(
+        let mut v = robust_json(
             &self.study.problem,
             &self.study.settings,
             &self.result,
             timing.then_some(self.wall_time_s),
             self.optimized,
             &Plain,
-        )
+        );
+        v["outcome"] = serde_json::json!(self.outcome());
+        v
     }
 
-    /// Why no design meets the limits (`None` when one does): each violated limit with its
-    /// amount, or why the baseline bisection failed and what to give instead, worded in
-    /// `spelling`.
-    pub fn failure_message(&self, spelling: &dyn Spelling) -> Option<String> {
+    /// What the answer is: a recommendation, the closest design when none meets the limits,
+    /// or no baseline to take the requirement from.
+    pub fn outcome(&self) -> Outcome {
+        let r = &self.result;
+        let s = &self.study.settings;
+        let needs_baseline = match s.objective {
+            Objective::BrakingTime => s.speed_m_s.is_none(),
+            Objective::Speed => s.tmax_s.is_none(),
+        };
         if self.feasible() {
-            return None;
+            Outcome::Recommended
+        } else if r.result.baseline.is_none() && needs_baseline && self.optimized {
+            Outcome::NoBaseline
+        } else {
+            Outcome::Infeasible
         }
+    }
+
+    /// Why there is no answer (`None` when there is one), worded in `spelling`: each violated
+    /// limit with its amount; or, without a baseline, why the requirement cannot be derived and
+    /// what to give instead.
+    pub fn failure_message(&self, spelling: &dyn Spelling) -> Option<String> {
         let r = &self.result;
         let list = |v: &[PointViolation]| {
             v.iter()
@@ -413,30 +471,38 @@ impl OptimizeAnswer {
                 .collect::<Vec<_>>()
                 .join("; ")
         };
-        let s = &self.study.settings;
-        let needs_baseline = match s.objective {
-            Objective::BrakingTime => s.speed_m_s.is_none(),
-            Objective::Speed => s.tmax_s.is_none(),
-        };
-        if r.result.baseline.is_none() && needs_baseline && self.optimized {
-            let (setting, what, example) = match s.objective {
-                Objective::BrakingTime => ("speed", "speed", "0.5m/s"),
-                Objective::Speed => ("tmax", "braking time", "0.1s"),
-            };
-            return Some(format!(
-                "no design meets the limits: there is no baseline: the bisection on the opening (instant spool, no throttles) found no opening that meets the limits, even the smallest, {}: {}; so there is no baseline {what} to design for: give {} to set the requirement yourself (e.g. {})",
-                format_quantity(r.result.best.design.opening_m, Dim::Length),
-                list(&r.violations),
-                spelling.spell(Setting::Name(setting)),
-                spelling.spell(Setting::Value(setting, example)),
-            ));
+        match self.outcome() {
+            Outcome::Recommended => None,
+            Outcome::NoBaseline => {
+                let (setting, what, example) = match self.study.settings.objective {
+                    Objective::BrakingTime => ("speed", "speed requirement", "0.5m/s"),
+                    Objective::Speed => ("tmax", "braking-time limit", "0.1s"),
+                };
+                // Only the peak decides the baseline: the real-oil twin is a check of designs.
+                let own: Vec<PointViolation> = r
+                    .violations
+                    .iter()
+                    .filter(|v| !matches!(v.violation, Violation::RealisticPeak { .. }))
+                    .cloned()
+                    .collect();
+                Some(format!(
+                    "no baseline: no instant-spool design (response time 0, no throttles) meets the limits, not even the smallest opening {} ({}), so the {what} cannot be derived from one; give it yourself with {} (e.g. {}): a slower-closing spool may still meet {}",
+                    format_quantity(r.result.best.design.opening_m, Dim::Length),
+                    list(if own.is_empty() { &r.violations } else { &own }),
+                    spelling.spell(Setting::Name(setting)),
+                    spelling.spell(Setting::Value(setting, example)),
+                    spelling.spell(Setting::Name("pmax")),
+                ))
+            }
+            Outcome::Infeasible => {
+                let what = if self.optimized {
+                    "no design meets the limits: the closest design found (shown above)"
+                } else {
+                    "the given design does not meet the limits"
+                };
+                Some(format!("{what}: {}", list(&r.violations)))
+            }
         }
-        let what = if self.optimized {
-            "no design meets the limits: the closest design found (shown above)"
-        } else {
-            "the given design does not meet the limits"
-        };
-        Some(format!("{what}: {}", list(&r.violations)))
     }
 
     /// The shard's Monte Carlo samples of the recommended design as a part file for
@@ -461,6 +527,19 @@ impl OptimizeAnswer {
             &self.result.samples,
         ))
     }
+}
+
+/// What an optimize answer is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// A design meets every limit: the recommendation.
+    Recommended,
+    /// No design meets the limits: the closest one and its violations.
+    Infeasible,
+    /// No instant-spool design meets the limits, so there is no baseline to take the speed
+    /// requirement (or the braking-time limit) from: the user must give it.
+    NoBaseline,
 }
 
 /// The masses of an envelope: an interval `17kg..57kg` (no count), else a list or a counted

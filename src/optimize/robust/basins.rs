@@ -59,7 +59,7 @@ pub(super) fn rejudge_alternatives(
 
 /// An alternative answer as the outputs show it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Alternative<'a> {
+pub struct BasinAnswer<'a> {
     pub evaluation: &'a Evaluation,
     /// The limits it sits on (the words of [`ActiveLimit`]).
     pub active_limits: Vec<ActiveLimit>,
@@ -76,7 +76,7 @@ pub fn alternatives<'a>(
     r: &'a OptimizeResult,
     s: &Settings,
     robustness: Option<&Robustness>,
-) -> Vec<Alternative<'a>> {
+) -> Vec<BasinAnswer<'a>> {
     let Some(best) = r.best.metrics() else {
         return Vec::new();
     };
@@ -85,7 +85,7 @@ pub fn alternatives<'a>(
         .filter_map(|e| {
             let m = e.metrics()?;
             let gap = m.braking_time_s - best.braking_time_s;
-            Some(Alternative {
+            Some(BasinAnswer {
                 evaluation: e,
                 active_limits: r.limits.active(&m, &e.design, &s.space),
                 braking_time_gap_s: gap,
