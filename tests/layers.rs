@@ -38,7 +38,15 @@ const LAYERS: &[(&str, &[&str])] = &[
     // its integration method (`solver::Method`).
     (
         "units, parameters and the generic solver",
-        &["units", "params", "problem", "spelling", "solver", "limits", "interrupt"],
+        &[
+            "units",
+            "params",
+            "problem",
+            "spelling",
+            "solver",
+            "limits",
+            "interrupt",
+        ],
     ),
     ("shared numerics", &["numerics"]),
     ("model", &["model"]),

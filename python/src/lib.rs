@@ -215,8 +215,9 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> Py
                 return Err(e);
             }
         }
-        py.detach(|| worker.join())
-            .map_err(|_| PyRuntimeError::new_err("advisor: internal error (a panic in the library)"))
+        py.detach(|| worker.join()).map_err(|_| {
+            PyRuntimeError::new_err("advisor: internal error (a panic in the library)")
+        })
     })
 }
 

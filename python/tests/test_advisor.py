@@ -136,8 +136,12 @@ def test_optimize_returns_the_spec_object():
 
 
 def test_no_feasible_design_raises_infeasible_error_with_the_result():
-    with pytest.raises(advisor.InfeasibleError, match="no design meets the limits") as e:
+    # No instant-spool design keeps 1 MPa: no baseline to take the speed from, a subclass.
+    with pytest.raises(advisor.NoBaselineError, match="no baseline.*give it yourself with speed"):
         advisor.optimize(pmax="1MPa", mass=47)
+    # With a speed to design for, nothing keeps it either: no design meets the limits.
+    with pytest.raises(advisor.InfeasibleError, match="no design meets the limits") as e:
+        advisor.optimize(pmax="1MPa", mass=47, speed="0.3m/s")
     assert e.value.result["feasible"] is False
 
 
@@ -263,7 +267,9 @@ def cli_error(*args):
         pytest.skip(f"no CLI binary at {ADVISOR_BIN} (set ADVISOR_BIN)")
     out = subprocess.run([str(ADVISOR_BIN), *args], capture_output=True, text=True)
     assert out.returncode == 2, out
-    return out.stderr.strip().removeprefix("error: ")
+    # The error line (a note about a doubtful value may come before it).
+    error = [line for line in out.stderr.splitlines() if line.startswith("error: ")]
+    return error[-1].removeprefix("error: ")
 
 
 # What the command line refuses, Python refuses with the same message, the setting named as
