@@ -306,12 +306,14 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
         .iter()
         .map(|w| w.as_str().unwrap())
         .collect();
-    assert!(
-        notes
+    // Within pmax with room it is a note; within 95 % of pmax it needs attention: a warning.
+    let real_oil_said = notes
+        .iter()
+        .any(|w| w.starts_with("real oil") && w.contains("within pmax"))
+        || words
             .iter()
-            .any(|w| w.starts_with("real oil") && w.contains("within pmax")),
-        "{notes:?}"
-    );
+            .any(|w| w.starts_with("real oil") && w.contains("little margin left"));
+    assert!(real_oil_said, "{notes:?} {words:?}");
     assert!(words.iter().any(|w| w.contains("cavitates")), "{words:?}");
     assert!(
         words

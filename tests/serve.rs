@@ -430,14 +430,12 @@ fn physical_failures_are_results_not_input_errors() {
     assert_eq!(code, 1, "{out}");
     assert_eq!(r.status, 422, "{}", r.body);
     assert_eq!(r.json()["error"]["exit_code"], 1);
-    // No design meets 1 MPa: a result (200) with exit code 1, the closest design and the reason.
+    // No instant-spool design meets 1 MPa (no baseline to take the speed from): a result
+    // (200) with exit code 1, the closest design and the reason.
     let (done, _) = s.job("/api/optimize", &json!({"pmax": "1MPa", "mass": "47kg"}));
     assert_eq!(done["status"], 200, "{done}");
     assert_eq!(done["exit_code"], 1);
-    assert!(done["message"]
-        .as_str()
-        .unwrap()
-        .starts_with("no design meets the limits"));
+    assert!(done["message"].as_str().unwrap().starts_with("no baseline"));
     let (code, out) = cli(&[
         "optimize", "--pmax", "1MPa", "--mass", "47kg", "--format", "json",
     ]);
