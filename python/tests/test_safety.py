@@ -119,42 +119,11 @@ def test_a_hint_is_offered_only_when_the_hinted_value_is_accepted():
     assert "did you mean" not in str(e.value)
 
 
-# A 100 000-point sweep (about a minute on two cores) interrupted 2 s in.
-SWEEP_100K = """
-    import signal, sys, threading, time, os, advisor
-    def interrupt():
-        time.sleep(2.0)
-        global sent
-        sent = time.monotonic()
-        os.kill(os.getpid(), signal.SIGINT)
-    threading.Thread(target=interrupt, daemon=True).start()
-    start = time.monotonic()
-    try:
-        advisor.sweep({CALL})
-        print("finished", round(time.monotonic() - start, 3))
-    except KeyboardInterrupt:
-        print("KeyboardInterrupt", round(time.monotonic() - sent, 3))
-    # The library runs again after an interrupt.
-    print("again", advisor.simulate().metrics["braking_time_s"] > 0)
-"""
-
-
-@pytest.mark.parametrize("call", [
-    '{"mass": "17kg..57kg:400", "opening": "0.1mm..1mm:250"}',
-])
-def test_sigint_into_a_long_sweep_raises_keyboard_interrupt_within_a_second(call):
-    rc, out, err, seconds = run_python(SWEEP_100K.replace("{CALL}", call), timeout=300)
-    assert rc == 0, err
-    lines = out.split("\n")
-    assert lines[0].startswith("KeyboardInterrupt"), out
-    assert float(lines[0].split()[1]) < 1.0, out
-    assert lines[1] == "again True", out
-
-
-OPTIMIZE_INTERRUPTED = """
+# A long call interrupted DELAY s in (SIGINT, as Ctrl-C sends it).
+INTERRUPTED = """
     import signal, threading, time, os, advisor
     def interrupt():
-        time.sleep(1.0)
+        time.sleep({DELAY})
         global sent
         sent = time.monotonic()
         os.kill(os.getpid(), signal.SIGINT)
@@ -164,19 +133,26 @@ OPTIMIZE_INTERRUPTED = """
         print("finished")
     except KeyboardInterrupt:
         print("KeyboardInterrupt", round(time.monotonic() - sent, 3))
+    # The library runs again after an interrupt.
+    print("again", advisor.simulate().metrics["braking_time_s"] > 0)
 """
 
 
-@pytest.mark.parametrize("call", [
-    'advisor.optimize(pmax="20.63MPa", mass="17kg..57kg", direction="extend,retract", '
-    'uncertain={"bulk_modulus": "±15%"}, samples=20000)',
-    'advisor.control(pmax="20.63MPa", from_="100mm", target="600mm", mass="17kg..57kg")',
+@pytest.mark.parametrize("delay,call", [
+    # A 100 000-point sweep (about a minute on two cores), 2 s in.
+    (2.0, 'advisor.sweep({"mass": "17kg..57kg:400", "opening": "0.1mm..1mm:250"})'),
+    (1.0, 'advisor.optimize(pmax="20.63MPa", mass="17kg..57kg", direction="extend,retract", '
+          'uncertain={"bulk_modulus": "±15%"}, samples=20000)'),
+    (1.0, 'advisor.control(pmax="20.63MPa", from_="100mm", target="600mm", mass="17kg..57kg")'),
 ])
-def test_sigint_into_optimize_and_control_raises_keyboard_interrupt_within_a_second(call):
-    rc, out, err, _ = run_python(OPTIMIZE_INTERRUPTED.replace("{CALL}", call), timeout=300)
+def test_sigint_into_a_long_call_raises_keyboard_interrupt_within_a_second(delay, call):
+    code = INTERRUPTED.replace("{DELAY}", str(delay)).replace("{CALL}", call)
+    rc, out, err, _ = run_python(code, timeout=300)
     assert rc == 0, err
-    assert out.startswith("KeyboardInterrupt"), out
-    assert float(out.split()[1]) < 1.0, out
+    lines = out.split("\n")
+    assert lines[0].startswith("KeyboardInterrupt"), out
+    assert float(lines[0].split()[1]) < 1.0, out
+    assert lines[1] == "again True", out
 
 
 # ---- the fuzz: random types and values must give a result or a documented error ----
