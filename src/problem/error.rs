@@ -183,6 +183,21 @@ impl InputError {
         }
     }
 
+    /// The place of an error that carries one (all but `Needs` and `Conflict`, which are about
+    /// how options were given together), to change.
+    fn at_mut(&mut self) -> Option<&mut Location> {
+        match self {
+            Self::Unit { at, .. }
+            | Self::OutOfRange { at, .. }
+            | Self::UnknownParameter { at, .. }
+            | Self::BadChoice { at, .. }
+            | Self::BadValue { at, .. }
+            | Self::Inconsistent { at, .. }
+            | Self::Toml { at, .. } => Some(at),
+            Self::Needs { .. } | Self::Conflict { .. } => None,
+        }
+    }
+
     /// The field as the error names it: spelled by the door when it was given through the door,
     /// as the file writes it when it came from a file.
     pub fn spelled_field(&self, spelling: &dyn Spelling) -> String {
@@ -199,90 +214,27 @@ impl InputError {
     /// The same error about `field` instead (the option the door read a parameter for, e.g. an
     /// envelope's `mass`); errors about several fields, unknown names and whole files keep
     /// theirs.
-    pub fn for_field(self, field: Field) -> Self {
-        match self {
-            Self::Unit { at, cause, .. } => Self::Unit { at, field, cause },
-            Self::OutOfRange {
-                at,
-                value,
-                range,
-                hint,
-                ..
-            } => Self::OutOfRange {
-                at,
-                field,
-                value,
-                range,
-                hint,
-            },
-            Self::BadChoice {
-                at, value, allowed, ..
-            } => Self::BadChoice {
-                at,
-                field,
-                value,
-                allowed,
-            },
-            Self::BadValue { at, message, .. } => Self::BadValue { at, field, message },
-            other => other,
+    pub fn for_field(mut self, field: Field) -> Self {
+        match &mut self {
+            Self::Unit { field: f, .. }
+            | Self::OutOfRange { field: f, .. }
+            | Self::BadChoice { field: f, .. }
+            | Self::BadValue { field: f, .. } => *f = field,
+            _ => {}
         }
+        self
     }
 
     /// The same error located in file `origin` (at `line` when known), for an error of a
     /// value read from that file.
-    pub fn in_file(self, origin: &str, line: Option<usize>) -> Self {
-        let at = Location::File {
-            origin: origin.into(),
-            line,
-        };
-        match self {
-            Self::Unit { field, cause, .. } => Self::Unit { at, field, cause },
-            Self::OutOfRange {
-                field,
-                value,
-                range,
-                hint,
-                ..
-            } => Self::OutOfRange {
-                at,
-                field,
-                value,
-                range,
-                hint,
-            },
-            Self::UnknownParameter {
-                within,
-                name,
-                closest,
-                ..
-            } => Self::UnknownParameter {
-                at,
-                within,
-                name,
-                closest,
-            },
-            Self::BadChoice {
-                field,
-                value,
-                allowed,
-                ..
-            } => Self::BadChoice {
-                at,
-                field,
-                value,
-                allowed,
-            },
-            Self::BadValue { field, message, .. } => Self::BadValue { at, field, message },
-            Self::Inconsistent {
-                fields, message, ..
-            } => Self::Inconsistent {
-                at,
-                fields,
-                message,
-            },
-            Self::Toml { message, .. } => Self::Toml { at, message },
-            other => other,
+    pub fn in_file(mut self, origin: &str, line: Option<usize>) -> Self {
+        if let Some(at) = self.at_mut() {
+            *at = Location::File {
+                origin: origin.into(),
+                line,
+            };
         }
+        self
     }
 
     /// The message, with the settings spelled by `spelling` (the door's).
