@@ -3,13 +3,19 @@
 //!: ≤ 50 ms wall on 2 cores.
 
 use advisor::problem::Problem;
-use advisor::study::{self, Grid, Row};
+use advisor::study::{self, Grid, Origin, Row};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn grid_25(c: &mut Criterion) {
     let src = include_str!("../problems/figs5-7.toml");
     let base = Problem::from_toml(src, "figs5-7.toml").expect("valid problem");
-    let grid = Grid::parse(&base.sweep, "sweep.").expect("valid grid");
+    let grid = Grid::parse(
+        &base.sweep,
+        &Origin::Table {
+            file: "figs5-7.toml",
+            table: "sweep",
+        },
+    ).expect("valid grid");
     assert_eq!(grid.len(), 25);
     eprintln!("rayon threads: {}", rayon::current_num_threads());
     c.bench_function("sweep_figs5-7_25_points", |b| {

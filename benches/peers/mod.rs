@@ -106,6 +106,7 @@ impl Reduced {
             stroke_margin_m: Some(self.margin),
             min_speed_m_s: Some(self.v_req),
             max_braking_time_s: None,
+            max_speed_m_s: None,
         }
         .violation(e)
     }
