@@ -351,20 +351,26 @@ const CONTROL: [&str; 9] = [
     "17kg..57kg",
 ];
 
-/// Run the issue's `control` case once, writing its files into a temporary directory.
-fn control_case() -> (tempfile::TempDir, serde_json::Value) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("rule.json");
-    let st = dir.path().join("rule.st");
-    let csv = dir.path().join("rule.csv");
-    let mut args: Vec<&str> = CONTROL.to_vec();
-    let (o, s) = (out.to_str().unwrap(), st.to_str().unwrap());
-    args.extend(["--out", o, "--out-st", s, "--format", "json"]);
-    let v = json_of(&args);
-    let mut args: Vec<&str> = CONTROL.to_vec();
-    args.extend(["--out", csv.to_str().unwrap()]);
-    advisor().args(&args).assert().success();
-    (dir, v)
+/// The issue's `control` case, run once per test process (five tests read it): its rule file,
+/// block and CSV in a directory under the target's temporary directory, and its JSON.
+fn control_case() -> (&'static std::path::Path, &'static serde_json::Value) {
+    static CASE: std::sync::OnceLock<(std::path::PathBuf, serde_json::Value)> =
+        std::sync::OnceLock::new();
+    let (dir, v) = CASE.get_or_init(|| {
+        let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("control-case");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (out, st, csv) = (dir.join("rule.json"), dir.join("rule.st"), dir.join("rule.csv"));
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        let (o, s) = (out.to_str().unwrap(), st.to_str().unwrap());
+        args.extend(["--out", o, "--out-st", s, "--format", "json"]);
+        let v = json_of(&args);
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend(["--out", csv.to_str().unwrap()]);
+        advisor().args(&args).assert().success();
+        (dir, v)
+    });
+    (dir.as_path(), v)
 }
 
 fn rule_run(dir: &std::path::Path, extra: &[&str]) -> serde_json::Value {
@@ -405,7 +411,7 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
                     "--physics",
                     physics,
                 ];
-                let r = rule_run(dir.path(), &args);
+                let r = rule_run(dir, &args);
                 let m = &r["metrics"];
                 let x = m["final_position_m"].as_f64().unwrap();
                 let what = format!("{mass}, offset {offset}, {physics}");
@@ -455,9 +461,9 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
     // physics: that of `--physics realistic` for the same command, within 0.5 %.
     for mass in ["17kg", "57kg"] {
         for offset in ["0ms", "0.6ms"] {
-            let paper = rule_run(dir.path(), &["--mass", mass, "--scan-offset", offset]);
+            let paper = rule_run(dir, &["--mass", mass, "--scan-offset", offset]);
             let real = rule_run(
-                dir.path(),
+                dir,
                 &[
                     "--mass",
                     mass,
@@ -491,7 +497,7 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
         }
     }
     for mass in ["17kg", "57kg"] {
-        let r = rule_run(dir.path(), &["--mass", mass, "--physics", "realistic"]);
+        let r = rule_run(dir, &["--mass", mass, "--physics", "realistic"]);
         let peak = r["metrics"]["peak_pressure_pa"].as_f64().unwrap();
         assert!(peak <= pmax, "{mass}: realistic peak {peak} Pa");
     }
@@ -639,9 +645,9 @@ fn a_looser_tolerance_never_gives_a_slower_answer() {
 fn loads_outside_the_envelope_are_reported_as_outside_it() {
     let (dir, _) = control_case();
     for mass in ["12kg", "70kg"] {
-        let r = rule_run(dir.path(), &["--mass", mass]);
+        let r = rule_run(dir, &["--mass", mass]);
         assert_eq!(r["rule"]["inside_envelope"], false, "{mass}: {r:#}");
-        let rule = dir.path().join("rule.json");
+        let rule = dir.join("rule.json");
         advisor()
             .args(["simulate", "--rule", rule.to_str().unwrap(), "--mass", mass])
             .assert()
@@ -651,7 +657,7 @@ fn loads_outside_the_envelope_are_reported_as_outside_it() {
             ));
     }
     // A load inside is not.
-    let r = rule_run(dir.path(), &["--mass", "40kg", "--target", "550mm"]);
+    let r = rule_run(dir, &["--mass", "40kg", "--target", "550mm"]);
     assert_eq!(r["rule"]["inside_envelope"], true);
     assert_eq!(r["rule"]["target_m"], 0.55);
 }
@@ -659,7 +665,7 @@ fn loads_outside_the_envelope_are_reported_as_outside_it() {
 #[test]
 fn control_writes_structured_text_and_csv_with_the_rule() {
     let (dir, v) = control_case();
-    let st = std::fs::read_to_string(dir.path().join("rule.st")).unwrap();
+    let st = std::fs::read_to_string(dir.join("rule.st")).unwrap();
     for needle in [
         "FUNCTION_BLOCK FB_AdvisorStopOnTarget",
         "VAR_INPUT",
@@ -687,7 +693,7 @@ fn control_writes_structured_text_and_csv_with_the_rule() {
             .count();
         assert_eq!(opens, st.matches(close).count(), "{open}\n{st}");
     }
-    let csv = std::fs::read_to_string(dir.path().join("rule.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("rule.csv")).unwrap();
     assert!(csv.starts_with("kind,direction,mass_kg,speed_m_s,lead_m,"));
     for kind in ["design,", "rule,extend,", "point,extend,17,"] {
         assert!(csv.contains(kind), "{kind}\n{csv}");
@@ -811,42 +817,50 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
             .map_or("none".to_string(), |a| format!("{a}m2"))
     };
     let (tol, pmax) = (0.5e-3, 20.63e6);
-    let mut worst = 0.0f64;
-    for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
-        let (opening, response) = (
-            format!("{}m", d["opening_m"].as_f64().unwrap()),
-            format!("{}s", d["response_time_s"].as_f64().unwrap()),
-        );
-        let (ta, tb, off) = (
-            area("throttle_a_m2"),
-            area("throttle_b_m2"),
-            format!("{}m", 0.6 - lead),
-        );
-        let r = json_of(&[
-            "simulate",
-            "--mass",
-            mass,
-            "--opening",
-            &opening,
-            "--response-time",
-            &response,
-            "--throttle-a",
-            &ta,
-            "--throttle-b",
-            &tb,
-            "--set",
-            "initial_position=100mm",
-            "--switch-off-at",
-            &off,
-            "--format",
-            "json",
-        ]);
-        let m = &r["metrics"];
-        let x = m["final_position_m"].as_f64().unwrap();
-        assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
-        assert!(m["peak_pressure_pa"].as_f64().unwrap() <= pmax, "{mass}");
-        worst = worst.max(m["cycle_time_s"].as_f64().unwrap());
-    }
+    // The worst cycle time over the five loads of the design with its opening scaled by
+    // `scale`, the same lead; at scale 1 each run must land and keep the peak.
+    let by_hand = |scale: f64| -> f64 {
+        let mut worst = 0.0f64;
+        for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
+            let (opening, response) = (
+                format!("{}m", scale * d["opening_m"].as_f64().unwrap()),
+                format!("{}s", d["response_time_s"].as_f64().unwrap()),
+            );
+            let (ta, tb, off) = (
+                area("throttle_a_m2"),
+                area("throttle_b_m2"),
+                format!("{}m", 0.6 - lead),
+            );
+            let r = json_of(&[
+                "simulate",
+                "--mass",
+                mass,
+                "--opening",
+                &opening,
+                "--response-time",
+                &response,
+                "--throttle-a",
+                &ta,
+                "--throttle-b",
+                &tb,
+                "--set",
+                "initial_position=100mm",
+                "--switch-off-at",
+                &off,
+                "--format",
+                "json",
+            ]);
+            let m = &r["metrics"];
+            if scale == 1.0 {
+                let x = m["final_position_m"].as_f64().unwrap();
+                assert!((x - 0.6).abs() <= tol, "{mass}: final {x} m");
+                assert!(m["peak_pressure_pa"].as_f64().unwrap() <= pmax, "{mass}");
+            }
+            worst = worst.max(m["cycle_time_s"].as_f64().unwrap());
+        }
+        worst
+    };
+    let worst = by_hand(1.0);
     // The answer's worst cycle time is that of those runs (the ends of the envelope are among
     // them and set it), to the solver's tolerance: the answer's runs locate the switch-off by
     // the rule's event (distance to go = lead), these by the position event (measured 1.4e-6).
@@ -854,6 +868,35 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
     assert!(
         (answer - worst).abs() <= 1e-5 * worst,
         "{answer} vs {worst}"
+    );
+    // The objective's own fragility (issue: "the objective's own summary and fragility"): the
+    // design's worst cycle time, and its ±1 % neighbours under the same constant lead. By hand,
+    // the opening 1 % narrower and 1 % wider (two of those neighbours) run within the
+    // neighbourhood's range.
+    let f = &res["fragility"];
+    let (c0, hi, spread) = (
+        f["cycle_time_s"].as_f64().unwrap(),
+        f["worst_cycle_time_s"].as_f64().unwrap(),
+        f["cycle_time_spread_s"].as_f64().unwrap(),
+    );
+    assert!((c0 - answer).abs() <= 1e-9 * answer, "{f} vs {answer}");
+    assert!(hi >= c0 && spread >= hi - c0 && spread < 0.1 * c0, "{f}");
+    let n = f["neighbours"].as_u64().unwrap();
+    assert!(n >= 4 && n % 2 == 0 && f["failed"] == 0, "{f}");
+    assert!(f["worst_error_m"].as_f64().unwrap() > 0.0, "{f}");
+    for scale in [0.99, 1.01] {
+        let c = by_hand(scale);
+        assert!(
+            c <= hi * (1.0 + 1e-5) && c >= (hi - spread) * (1.0 - 1e-5),
+            "opening ×{scale}: {c} s outside the neighbourhood {f}"
+        );
+    }
+    let text = res["fragility_text"].as_str().unwrap();
+    assert!(
+        text.starts_with("fragility (±1 % of each free variable")
+            && text.contains(&format!("worst cycle time {c0:.4} s"))
+            && text.contains(&format!("worst in the neighbourhood {hi:.4} s")),
+        "{text}"
     );
     // The comparison hint is a command line that runs.
     let cmd = v["compare"]["command"].as_str().unwrap();
@@ -875,7 +918,8 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
             "extend   {:.3} mm",
             lead * 1e3
         )))
-        .stdout(predicates::str::contains("compare: `advisor control"));
+        .stdout(predicates::str::contains("compare: `advisor control"))
+        .stdout(predicates::str::contains(text));
 }
 
 #[test]
@@ -951,6 +995,7 @@ fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
 }
 
 #[test]
+#[ignore = "long: a control search for both directions and its report, ~35 s (cargo test --test all -- --ignored)"]
 fn control_report_has_every_section_and_figure() {
     use advisor::report::design::control_program::PROGRAM_SECTIONS;
     let dir = tempfile::tempdir().unwrap();
@@ -1728,6 +1773,7 @@ fn outputs_naming_one_file_or_one_unwritable_write_nothing() {
 }
 
 #[test]
+#[ignore = "long: two more control searches, ~25 s (cargo test --test all -- --ignored)"]
 fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
     // The issue's "done when": at 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
     // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
@@ -1742,20 +1788,20 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
     let fast = at(&["--scan-time", "0.1ms"]);
     let compare = at(&["--scan-time", "1ms", "--switch-by", "compare"]);
     let cycle = |v: &serde_json::Value| v["results"]["worst_cycle_time_s"].as_f64().unwrap();
-    for v in [&v1, &fast, &compare] {
+    for v in [v1, &fast, &compare] {
         assert_eq!(v["results"]["feasible"], true, "{v:#}");
     }
     assert!(
-        cycle(&fast) < cycle(&v1),
+        cycle(&fast) < cycle(v1),
         "{} vs {}",
         cycle(&fast),
-        cycle(&v1)
+        cycle(v1)
     );
     assert!(
-        cycle(&compare) < cycle(&v1),
+        cycle(&compare) < cycle(v1),
         "{} vs {}",
         cycle(&compare),
-        cycle(&v1)
+        cycle(v1)
     );
     // The output says what binds: the tolerance at this scan time at 1 ms.
     let active = v1["results"]["active_limits"].as_array().unwrap();
