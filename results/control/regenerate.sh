@@ -29,7 +29,7 @@ a control "${CASE[@]}" --direction extend,retract --report $R/report > $R/contro
 # The same problem with one constant lead.
 a optimize --objective cycle-time "${CASE[@]}" > $R/cycle-time.txt
 # The rule file run by hand: 5 masses x 8 offsets of the 1 ms scan, paper and realistic physics.
-echo "physics,mass_kg,scan_offset_ms,error_m,peak_pressure_pa,cycle_time_s,within_tolerance" > $R/offsets.csv
+echo "physics,mass_kg,scan_offset_s,error_m,peak_pressure_pa,cycle_time_s,within_tolerance" > $R/offsets.csv
 for physics in paper realistic; do
   for m in 17 27 37 47 57; do
     for k in 0 1 2 3 4 5 6 7; do
@@ -38,12 +38,12 @@ for physics in paper realistic; do
         | python3 -c '
 import json, sys
 v = json.load(sys.stdin); m = v["metrics"]; r = v["rule"]
-print(",".join(str(x) for x in [sys.argv[1], v["inputs"]["mass_kg"], sys.argv[2], r["error_m"],
+print(",".join(str(x) for x in [sys.argv[1], v["inputs"]["mass_kg"], float(sys.argv[2]) / 1e3, r["error_m"],
   m["peak_pressure_pa"], m["cycle_time_s"], int(r["within_tolerance"])]))' $physics $o >> $R/offsets.csv
     done
   done
 done
-a plot-sweep --data $R/offsets.csv --x scan_offset_ms --y error_m --group physics,mass_kg \
+a plot-sweep --data $R/offsets.csv --x scan_offset_s --y error_m --group physics,mass_kg \
   --title "simulate --rule rule.json: final position - target against the offset of the 1 ms scan" \
   --out $R/offsets.svg
 # The rule across loads (the envelope is 17..57 kg), at scan offset 0.
@@ -60,5 +60,3 @@ done
 a plot-sweep --data $R/loads.csv --x mass_kg --y error_m,landing_lead_m,cycle_time_s,peak_pressure_pa \
   --vline 17kg,57kg --hline error_m=0.5mm,-0.5mm \
   --title "Rule of control (17-57 kg envelope) simulated across loads, scan offset 0" --out $R/loads.svg
-a plot-sweep --data $R/loads.csv --x switch_off_speed_m_s --y landing_lead_m,lead_m --group inside_envelope,mass_kg \
-  --title "Switch-off lead against speed: the rule and the lead each load needs" --out $R/rule.svg

@@ -169,6 +169,8 @@ pub fn display(column: &str) -> Display {
             "ms",
             1e3,
         ),
+        // The offset of the PLC's scan in `simulate --rule` runs (a fraction of a 1 ms task).
+        ("scan_offset_s", "scan offset", "scan offset", "ms", 1e3),
         ("pump_pressure_pa", "pump pressure p_s", "p_s", "MPa", 1e-6),
         ("area_a_m2", "cap-end area S1", "S1", "mm²", 1e6),
         ("area_b_m2", "rod-end area S2", "S2", "mm²", 1e6),

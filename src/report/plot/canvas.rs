@@ -97,13 +97,44 @@ pub(super) fn svg_document(
 /// no trailing zeros) with scientific notation from 1e5, "0" for magnitudes below 1e-12 (and
 /// −0), "–" for non-finite values.
 pub fn fmt_num(v: f64) -> String {
+    fmt_num_digits(v, TICK_DIGITS)
+}
+
+/// Significant digits of a tick label where that tells the ticks apart.
+const TICK_DIGITS: usize = 4;
+
+/// Most significant digits a tick label gets ([`tick_digits`]); a narrower axis is one value
+/// ([`ONE_VALUE_SPAN`]).
+const MAX_TICK_DIGITS: usize = 8;
+
+/// Relative span at or below which an axis's values are drawn as one value (padded by 10 % of
+/// it): they agree to 7 significant digits, more than a tick label shows and than the solver's
+/// tolerances resolve (the switch-off speeds of one design across loads differ in the 9th
+/// digit; drawn to scale, they filled the axis with ticks that all read "0.8422").
+const ONE_VALUE_SPAN: f64 = 1e-7;
+
+/// Significant digits the tick labels of an axis from `lo` to `hi` with about `labels` ticks
+/// need so that no two of them read the same: [`TICK_DIGITS`], more where the ticks differ
+/// only in later digits, at most [`MAX_TICK_DIGITS`].
+pub(super) fn tick_digits(lo: f64, hi: f64, labels: usize) -> usize {
+    let step = (hi - lo) / labels.max(1) as f64;
+    let mag = lo.abs().max(hi.abs());
+    if !(step > 0.0 && mag.is_finite() && mag > 0.0) {
+        return TICK_DIGITS;
+    }
+    let needed = (mag / step).log10().ceil().max(0.0) as usize + 1;
+    needed.clamp(TICK_DIGITS, MAX_TICK_DIGITS)
+}
+
+/// [`fmt_num`] with `digits` significant digits.
+pub(super) fn fmt_num_digits(v: f64, digits: usize) -> String {
     if !v.is_finite() {
         return "–".into();
     }
     if v.abs() < 1e-12 {
         return "0".into();
     }
-    let s = format_significant(v, 4, 5);
+    let s = format_significant(v, digits, 5);
     if s == "-0" {
         "0".into()
     } else {
@@ -156,7 +187,7 @@ pub(super) fn padded_range(
     let span = hi - lo;
     let (lo, hi) = if !span.is_finite() {
         return None;
-    } else if span <= 1e-9 * lo.abs().max(hi.abs()) {
+    } else if span <= ONE_VALUE_SPAN * lo.abs().max(hi.abs()) {
         let pad = if log {
             0.5
         } else if lo.abs() > 0.0 {
@@ -329,5 +360,23 @@ mod tests {
         assert_eq!(fmt_num(-0.0), "0");
         assert_eq!(fmt_num(1234.5678), "1235");
         assert_eq!(fmt_num(f64::NAN), "–");
+    }
+
+    #[test]
+    fn ticks_of_a_narrow_axis_read_differently_and_a_flat_one_is_one_value() {
+        // 0.84 .. 0.8401 in 8 ticks: steps of 1.25e-5 need 6 digits (4 read "0.84" eight times).
+        let d = tick_digits(0.84, 0.8401, 8);
+        let labels: Vec<String> = nice_ticks(0.84, 0.8401, 8)
+            .iter()
+            .map(|&t| fmt_num_digits(t, d))
+            .collect();
+        let mut distinct = labels.clone();
+        distinct.dedup();
+        assert_eq!(distinct.len(), labels.len(), "{d}: {labels:?}");
+        assert_eq!(tick_digits(0.0, 1.0, 8), TICK_DIGITS);
+        // Values equal to the 9th digit (one design's speed at every load) are one value.
+        let flat = [0.842237374178, 0.842237375404, 0.842237374351];
+        let (lo, hi) = padded_range(flat.into_iter(), 0.02, false).unwrap();
+        assert!((lo - 0.9 * 0.842237374178).abs() < 1e-9 && hi > 1.09 * 0.8422, "{lo} {hi}");
     }
 }

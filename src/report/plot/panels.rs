@@ -12,7 +12,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::canvas::{
-    self, area_rel, check_size, checked, de, fmt_num, guarded, padded_range, text_w, Area, AXIS,
+    self, area_rel, check_size, checked, de, fmt_num_digits, guarded, padded_range, text_w, Area, AXIS,
     DESC_SIZE, FONT, GREY_REF, GRID_BOLD, GRID_LIGHT, LABEL_SIZE, PALETTE, TEXT,
 };
 use super::legend;
@@ -302,7 +302,13 @@ where
         .build_cartesian_2d(xr.clone(), yl.0..yl.1)
         .map_err(de)?
         .set_secondary_coord(xr, r0..r1);
-    draw_axes(&mut chart, panel, right_label)?;
+    let x = chart.x_range();
+    let digits = [
+        canvas::tick_digits(x.start, x.end, X_LABELS),
+        canvas::tick_digits(yl.0, yl.1, Y_LABELS),
+        canvas::tick_digits(r0, r1, Y_LABELS),
+    ];
+    draw_axes(&mut chart, panel, right_label, digits)?;
     // Reference lines first, so data is drawn over them.
     draw_hlines(area, &mut chart, panel)?;
     draw_markers(area, &mut chart, panel, yl)?;
@@ -319,23 +325,29 @@ where
 /// a tick on either side of it (with 7, a range of 0.06..0.21 got only 0.1, 0.15, 0.2).
 const Y_LABELS: usize = 10;
 
+/// Tick labels on an x axis at most.
+const X_LABELS: usize = 8;
+
 /// The mesh, tick labels and axis labels; the right axis when it has a label.
 fn draw_axes<X>(
     chart: &mut Chart<'_, '_, X>,
     panel: &Panel,
     right_label: Option<&str>,
+    [x_digits, y_digits, right_digits]: [usize; 3],
 ) -> Result<(), PlotError>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let fmt = |v: &f64| fmt_num(*v);
+    let fx = |v: &f64| fmt_num_digits(*v, x_digits);
+    let fy = |v: &f64| fmt_num_digits(*v, y_digits);
+    let fr = |v: &f64| fmt_num_digits(*v, right_digits);
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
-        .x_labels(8)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .x_labels(X_LABELS)
         .y_labels(Y_LABELS)
         .label_style((FONT, LABEL_SIZE).into_font().color(&TEXT))
         .axis_desc_style((FONT, DESC_SIZE).into_font().color(&TEXT))
@@ -348,7 +360,7 @@ where
         chart
             .configure_secondary_axes()
             .y_desc(right_label)
-            .y_label_formatter(&fmt)
+            .y_label_formatter(&fr)
             .y_labels(Y_LABELS)
             .label_style((FONT, LABEL_SIZE).into_font().color(&TEXT))
             .axis_desc_style((FONT, DESC_SIZE).into_font().color(&TEXT))
