@@ -15,7 +15,8 @@ fn grid_25(c: &mut Criterion) {
             file: "figs5-7.toml",
             table: "sweep",
         },
-    ).expect("valid grid");
+    )
+    .expect("valid grid");
     assert_eq!(grid.len(), 25);
     eprintln!("rayon threads: {}", rayon::current_num_threads());
     c.bench_function("sweep_figs5-7_25_points", |b| {

@@ -360,7 +360,11 @@ fn control_case() -> (&'static std::path::Path, &'static serde_json::Value) {
         let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("control-case");
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let (out, st, csv) = (dir.join("rule.json"), dir.join("rule.st"), dir.join("rule.csv"));
+        let (out, st, csv) = (
+            dir.join("rule.json"),
+            dir.join("rule.st"),
+            dir.join("rule.csv"),
+        );
         let mut args: Vec<&str> = CONTROL.to_vec();
         let (o, s) = (out.to_str().unwrap(), st.to_str().unwrap());
         args.extend(["--out", o, "--out-st", s, "--format", "json"]);
@@ -882,7 +886,7 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
     assert!((c0 - answer).abs() <= 1e-9 * answer, "{f} vs {answer}");
     assert!(hi >= c0 && spread >= hi - c0 && spread < 0.1 * c0, "{f}");
     let n = f["neighbours"].as_u64().unwrap();
-    assert!(n >= 4 && n % 2 == 0 && f["failed"] == 0, "{f}");
+    assert!(n >= 4 && n.is_multiple_of(2) && f["failed"] == 0, "{f}");
     assert!(f["worst_error_m"].as_f64().unwrap() > 0.0, "{f}");
     for scale in [0.99, 1.01] {
         let c = by_hand(scale);

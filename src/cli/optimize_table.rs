@@ -350,7 +350,7 @@ impl Table<'_> {
                 a.braking_time_gap_s.abs(),
                 if a.braking_time_gap_s >= 0.0 { "later" } else { "sooner" },
                 format_quantity(m.peak_pressure_pa, Dim::Pressure),
-                design_brief(&a.evaluation.design),
+                design_brief(&a.evaluation.design, &self.stt.space),
                 if limits.is_empty() { "no limit (an interior minimum)".to_string() } else { limits.join(", ") }
             );
         }
@@ -408,8 +408,11 @@ impl Table<'_> {
             };
             match (f.braking_time_s, f.design) {
                 (Some(t), Some(d)) => {
-                    let area = |x: Option<f64>| {
-                        x.map_or("none".to_string(), |a| format_quantity(a, Dim::Area))
+                    let area = |x: Option<f64>, var| {
+                        advisor::report::design::fmt_throttle_short(
+                            x,
+                            self.stt.space.bounds(var).map(|b| b.1),
+                        )
                     };
                     let _ = writeln!(
                         s,
@@ -419,8 +422,8 @@ impl Table<'_> {
                         f.peak_pressure_pa.unwrap_or(f64::NAN) / 1e6,
                         format_quantity(d.opening_m, Dim::Length),
                         format_quantity(d.response_time_s, Dim::Time),
-                        area(d.throttle_a_m2),
-                        area(d.throttle_b_m2)
+                        area(d.throttle_a_m2, advisor::optimize::Var::ThrottleA),
+                        area(d.throttle_b_m2, advisor::optimize::Var::ThrottleB)
                     );
                 }
                 _ => {

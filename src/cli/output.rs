@@ -69,15 +69,22 @@ fn line(s: &mut String, label: &str, value: String) {
     let _ = writeln!(s, "  {label:<22} {value}");
 }
 
-/// A design in a few words: opening, response time, throttles.
-pub fn design_brief(d: &advisor::optimize::Design) -> String {
-    let throttle = |t: Option<f64>| t.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
+/// A design in a few words: opening, response time, throttles ("none" also for one at the
+/// upper bound of its box in `space`).
+pub fn design_brief(
+    d: &advisor::optimize::Design,
+    space: &advisor::optimize::DesignSpace,
+) -> String {
+    use advisor::optimize::Var;
+    let throttle = |t: Option<f64>, var| {
+        advisor::report::design::fmt_throttle_short(t, space.bounds(var).map(|b| b.1))
+    };
     format!(
         "opening {}, t_sp {}, throttles A/B {}/{}",
         format_quantity(d.opening_m, Dim::Length),
         format_quantity(d.response_time_s, Dim::Time),
-        throttle(d.throttle_a_m2),
-        throttle(d.throttle_b_m2)
+        throttle(d.throttle_a_m2, Var::ThrottleA),
+        throttle(d.throttle_b_m2, Var::ThrottleB)
     )
 }
 

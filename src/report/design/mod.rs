@@ -238,10 +238,26 @@ fn fmt_area(a: Option<f64>) -> String {
 /// bound restricts nothing the valve's port does not, so it is no part to fit ("none (fully
 /// open)").
 pub fn fmt_throttle(a: Option<f64>, upper_m2: Option<f64>) -> String {
-    match (a, upper_m2) {
-        (Some(a), Some(hi)) if a >= hi * (1.0 - 1e-9) => "none (fully open)".into(),
-        _ => fmt_area(a),
+    if at_upper_bound(a, upper_m2) {
+        "none (fully open)".into()
+    } else {
+        fmt_area(a)
     }
+}
+
+/// [`fmt_throttle`] for a table column: "none" for no throttle and for one at the upper bound
+/// of its box alike.
+pub fn fmt_throttle_short(a: Option<f64>, upper_m2: Option<f64>) -> String {
+    if at_upper_bound(a, upper_m2) {
+        "none".into()
+    } else {
+        fmt_area(a)
+    }
+}
+
+/// A throttle at the upper bound of its search box (to rounding).
+fn at_upper_bound(a: Option<f64>, upper_m2: Option<f64>) -> bool {
+    matches!((a, upper_m2), (Some(a), Some(hi)) if a >= hi * (1.0 - 1e-9))
 }
 fn dash() -> String {
     "–".into()

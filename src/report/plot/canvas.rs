@@ -377,6 +377,9 @@ mod tests {
         // Values equal to the 9th digit (one design's speed at every load) are one value.
         let flat = [0.842237374178, 0.842237375404, 0.842237374351];
         let (lo, hi) = padded_range(flat.into_iter(), 0.02, false).unwrap();
-        assert!((lo - 0.9 * 0.842237374178).abs() < 1e-9 && hi > 1.09 * 0.8422, "{lo} {hi}");
+        assert!(
+            (lo - 0.9 * 0.842237374178).abs() < 1e-9 && hi > 1.09 * 0.8422,
+            "{lo} {hi}"
+        );
     }
 }

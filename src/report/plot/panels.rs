@@ -12,8 +12,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::canvas::{
-    self, area_rel, check_size, checked, de, fmt_num_digits, guarded, padded_range, text_w, Area, AXIS,
-    DESC_SIZE, FONT, GREY_REF, GRID_BOLD, GRID_LIGHT, LABEL_SIZE, PALETTE, TEXT,
+    self, area_rel, check_size, checked, de, fmt_num_digits, guarded, padded_range, text_w, Area,
+    AXIS, DESC_SIZE, FONT, GREY_REF, GRID_BOLD, GRID_LIGHT, LABEL_SIZE, PALETTE, TEXT,
 };
 use super::legend;
 use super::PlotError;
