@@ -1777,18 +1777,19 @@ fn outputs_naming_one_file_or_one_unwritable_write_nothing() {
 }
 
 #[test]
-#[ignore = "long: two more control searches, ~25 s (cargo test --test all -- --ignored)"]
+#[ignore = "long: three control searches, ~15 s (cargo test --test all -- --ignored)"]
 fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
     // The "done when": at 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
     // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
     // switches at the position itself and does not spread with the scan.
-    let (_, v1) = control_case();
+    // Two free variables (the throttles stay open) keep the three searches to a few seconds.
     let at = |extra: &[&str]| {
         let mut args: Vec<&str> = CONTROL.to_vec();
         args.extend(extra);
-        args.extend(["--format", "json"]);
+        args.extend(["--free", "opening,response_time", "--format", "json"]);
         json_of(&args)
     };
+    let v1 = &at(&["--scan-time", "1ms"]);
     let fast = at(&["--scan-time", "0.1ms"]);
     let compare = at(&["--scan-time", "1ms", "--switch-by", "compare"]);
     let cycle = |v: &serde_json::Value| v["results"]["worst_cycle_time_s"].as_f64().unwrap();
@@ -1816,12 +1817,13 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
         "{active:?}"
     );
     assert_eq!(compare["controller"]["switch_by"], "compare");
-    // The offsets are fine enough: neighbouring landings within 1 % of the tolerance.
+    // The offsets are fine enough: neighbouring landings within 1 % of the tolerance (their
+    // number follows the speed: 95 at this design's, at least 170 at the default answer's).
     for p in v1["results"]["points"].as_array().unwrap() {
         assert!(
             p["largest_gap_m"].as_f64().unwrap() <= 0.01 * 0.5e-3 + 1e-12,
             "{p}"
         );
-        assert!(p["offsets"].as_u64().unwrap() >= 170, "{p}");
+        assert!(p["offsets"].as_u64().unwrap() >= 50, "{p}");
     }
 }

@@ -17,8 +17,11 @@ fi
 node load.mjs 1000 8
 if [ ! -x "$CHROMIUM" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     echo "installing chromium (apt-get)"
-    apt-get install -y -qq chromium >/dev/null 2>&1 ||
-        { apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq chromium >/dev/null 2>&1; } || true
+    # Headless, without a GPU or a desktop: none of chromium's recommends (Mesa's drivers with
+    # LLVM, udev, upower, printing) but the fonts the page's text is measured in.
+    pkgs=(chromium fonts-liberation)
+    install() { apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null 2>&1; }
+    install || { apt-get update -qq >/dev/null 2>&1 && install; } || true
 fi
 if [ ! -x "$CHROMIUM" ]; then
     echo "SKIPPED: the browser test of advisor serve: Chromium is not installed at $CHROMIUM and could not be installed (apt-get install chromium)"
