@@ -999,22 +999,27 @@ fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
 }
 
 #[test]
-#[ignore = "long: a control search for both directions and its report, ~35 s (cargo test --test all -- --ignored)"]
+#[ignore = "long: a control search for both directions and its report (cargo test --test all -- --ignored)"]
 fn control_report_has_every_section_and_figure() {
     use advisor::report::design::control_program::PROGRAM_SECTIONS;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
+    // Two free variables keep the report's four searches (its own and the tolerance figure's
+    // three) to seconds; the throttle at the top of its box reads "none (fully open)" in the
+    // README's control block (tests/readme.rs), where the throttles are free.
     let mut args: Vec<&str> = CONTROL.to_vec();
     args.extend([
         "--direction",
         "extend,retract",
+        "--free",
+        "opening,response_time",
         "--report",
         out.to_str().unwrap(),
     ]);
     let run = advisor().args(&args).assert().success();
     let text = String::from_utf8_lossy(&run.get_output().stdout).to_string();
     // The checks' table in order of direction, then mass (design points and the masses between
-    // them interleaved), and no throttle at the top of its box listed as a part to fit.
+    // them interleaved).
     let masses = |dir: &str| -> Vec<f64> {
         text.lines()
             .filter_map(|l| l.trim_start().strip_prefix(dir))
@@ -1029,7 +1034,6 @@ fn control_report_has_every_section_and_figure() {
             "{dir}{m:?}\n{text}"
         );
     }
-    assert!(!text.contains("200 mm2"), "{text}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     for (i, heading) in PROGRAM_SECTIONS.iter().enumerate() {
