@@ -3,7 +3,7 @@
 //! case over the envelope point by point, fragility and reliability, the frontier, the warnings
 //! and the simulation count.
 
-use super::output::{design_brief, metrics_table};
+use super::output::{design_brief, metrics_table, throttles_brief};
 use super::spelling::FLAGS;
 use advisor::metrics::Metrics;
 use advisor::optimize::envelope::Role;
@@ -408,12 +408,7 @@ impl Table<'_> {
             };
             match (f.braking_time_s, f.design) {
                 (Some(t), Some(d)) => {
-                    let area = |x: Option<f64>, var| {
-                        advisor::report::design::fmt_throttle_short(
-                            x,
-                            self.stt.space.bounds(var).map(|b| b.1),
-                        )
-                    };
+                    let (ta, tb) = throttles_brief(&d, &self.stt.space);
                     let _ = writeln!(
                         s,
                         "  {:<16.4} {:<14.4} {:<12.3} {:<12} {:<12} {}/{}{marks}",
@@ -422,8 +417,8 @@ impl Table<'_> {
                         f.peak_pressure_pa.unwrap_or(f64::NAN) / 1e6,
                         format_quantity(d.opening_m, Dim::Length),
                         format_quantity(d.response_time_s, Dim::Time),
-                        area(d.throttle_a_m2, advisor::optimize::Var::ThrottleA),
-                        area(d.throttle_b_m2, advisor::optimize::Var::ThrottleB)
+                        ta,
+                        tb
                     );
                 }
                 _ => {

@@ -69,22 +69,32 @@ fn line(s: &mut String, label: &str, value: String) {
     let _ = writeln!(s, "  {label:<22} {value}");
 }
 
-/// A design in a few words: opening, response time, throttles ("none" also for one at the
-/// upper bound of its box in `space`).
+/// A design in a few words: opening, response time, throttles ([`throttles_brief`]).
 pub fn design_brief(
     d: &advisor::optimize::Design,
     space: &advisor::optimize::DesignSpace,
 ) -> String {
+    let (a, b) = throttles_brief(d, space);
+    format!(
+        "opening {}, t_sp {}, throttles A/B {a}/{b}",
+        format_quantity(d.opening_m, Dim::Length),
+        format_quantity(d.response_time_s, Dim::Time),
+    )
+}
+
+/// Throttles A and B of a design for a table column: "none" for no throttle and for one at the
+/// upper bound of its box in `space`.
+pub fn throttles_brief(
+    d: &advisor::optimize::Design,
+    space: &advisor::optimize::DesignSpace,
+) -> (String, String) {
     use advisor::optimize::Var;
     let throttle = |t: Option<f64>, var| {
         advisor::report::design::fmt_throttle_short(t, space.bounds(var).map(|b| b.1))
     };
-    format!(
-        "opening {}, t_sp {}, throttles A/B {}/{}",
-        format_quantity(d.opening_m, Dim::Length),
-        format_quantity(d.response_time_s, Dim::Time),
+    (
         throttle(d.throttle_a_m2, Var::ThrottleA),
-        throttle(d.throttle_b_m2, Var::ThrottleB)
+        throttle(d.throttle_b_m2, Var::ThrottleB),
     )
 }
 
