@@ -29,32 +29,25 @@
 //! `optimize.rs` (the fastest-braking design under a pressure limit); run one with
 //! `cargo run --release --example simulate`.
 
+// The bottom layers are the crate `advisor-kernel` (compiled optimised in every profile: see
+// its header), re-exported under their own names so that every path reads `advisor::model`,
+// `crate::model` inside this crate.
+pub use advisor_kernel::{
+    cosim, interrupt, limits, metrics, model, numerics, params, problem, simulate, solver,
+    spelling, units, validate,
+};
+pub use advisor_kernel::{Metrics, Problem, SimError, SimulateOptions, Simulation};
+
 pub mod analysis;
 pub mod calibrate;
 pub mod contract;
 pub mod control;
-pub mod cosim;
 pub mod fmu;
-pub mod interrupt;
-pub mod limits;
-pub mod metrics;
-pub mod model;
-pub mod numerics;
 pub mod optimize;
-pub mod params;
-pub mod problem;
 pub mod progress;
 pub mod report;
 pub mod request;
-pub mod simulate;
-pub mod solver;
-pub mod spelling;
 pub mod study;
 pub mod surrogate;
-pub mod units;
-pub mod validate;
 
-pub use metrics::Metrics;
-pub use problem::Problem;
 pub use request::{run_optimize as optimize, OptimizeAnswer, OptimizeRequest, RequestError};
-pub use simulate::{simulate, Options as SimulateOptions, SimError, Simulation};

@@ -7,7 +7,10 @@
 //! the optimizer; reports; the command line (the binary's modules, declared from `main.rs`).
 //!
 //! How it works. The module tree is read from the `mod NAME;` declarations, starting at
-//! `src/lib.rs` (the library) and `src/main.rs` (the binary). In each file, comments, strings and
+//! `src/lib.rs` (the library) and `src/main.rs` (the binary). The four bottom layers are the
+//! crate `advisor-kernel` (`kernel/src/`), which `advisor` re-exports module by module: they are
+//! read as one library tree with `src/` (the compiler already keeps the kernel from naming the
+//! layers above it, and this check keeps their order within it). In each file, comments, strings and
 //! character literals are blanked out; what is left is scanned for references to other modules:
 //! `use` trees (grouped ones expanded) and paths anywhere in the code starting with `crate::`,
 //! `super::` (resolved from the file's module, and from an inline `mod tests { … }` where it
@@ -770,11 +773,56 @@ fn read_tree(dir: &Path) -> BTreeMap<String, String> {
     out
 }
 
+/// The library's source as one tree: `src/` and the kernel crate's `kernel/src/` (the bottom
+/// layers, a crate of their own only for the build: `advisor` re-exports every module of it
+/// under its own name), with one `lib.rs` declaring both crates' modules. Returns the tree and
+/// the kernel's file names.
+fn library_tree() -> (BTreeMap<String, String>, BTreeSet<String>) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = read_tree(&root.join("src"));
+    let kernel = read_tree(&root.join("kernel/src"));
+    let mut names = BTreeSet::new();
+    for (name, text) in kernel {
+        if name == "lib.rs" {
+            let lib = files.get_mut("lib.rs").expect("src/lib.rs");
+            lib.push('\n');
+            lib.push_str(&text);
+        } else {
+            assert!(
+                files.insert(name.clone(), text).is_none(),
+                "{name} is in both src/ and kernel/src/"
+            );
+            names.insert(name);
+        }
+    }
+    (files, names)
+}
+
 #[test]
 fn the_source_tree_keeps_its_layers() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let files = read_tree(&src);
-    let problems = check(&files);
+    let (files, kernel) = library_tree();
+    // The kernel holds exactly the layers below the studies.
+    let kernel_top: BTreeSet<&str> = kernel
+        .iter()
+        .map(|f| f.split(['/', '.']).next().unwrap_or(f))
+        .collect();
+    let below_studies: BTreeSet<&str> = LAYERS[..4]
+        .iter()
+        .flat_map(|(_, m)| m.iter().copied())
+        .collect();
+    assert_eq!(
+        kernel_top, below_studies,
+        "kernel/src/ must hold the four bottom layers"
+    );
+    let problems: Vec<String> = check(&files)
+        .into_iter()
+        .map(|p| match p.strip_prefix("src/") {
+            Some(rest) if kernel.iter().any(|k| rest.starts_with(k.as_str())) => {
+                format!("kernel/src/{rest}")
+            }
+            _ => p,
+        })
+        .collect();
     assert!(
         problems.is_empty(),
         "{} layering violation(s):\n{}",

@@ -589,16 +589,6 @@ pub fn parse_bounds(
     Ok((b[0], b[1]))
 }
 
-impl InputError {
-    /// The error located at `at` when that is a file (unchanged when given through the door).
-    fn in_file_if(self, at: &Location) -> Self {
-        match at {
-            Location::Given => self,
-            Location::File { origin, line } => self.in_file(origin, *line),
-        }
-    }
-}
-
 /// The free variables, their box and start points: `free` (default all four, less those in
 /// `given`), bounds from the problem's `[optimize]` table then `bounds`.
 pub fn design_space(

@@ -237,6 +237,14 @@ impl InputError {
         self
     }
 
+    /// The error located at `at` when that is a file (unchanged when given through the door).
+    pub fn in_file_if(self, at: &Location) -> Self {
+        match at {
+            Location::Given => self,
+            Location::File { origin, line } => self.in_file(origin, *line),
+        }
+    }
+
     /// The message, with the settings spelled by `spelling` (the door's).
     pub fn describe(&self, spelling: &dyn Spelling) -> String {
         let at = self.location().prefix();

@@ -30,7 +30,7 @@ pub use error::{fill, Field, InputError, Location};
 pub use set::Values;
 
 /// The embedded default problem file (identical to `problems/paper.toml`).
-pub const PAPER_TOML: &str = include_str!("../../problems/paper.toml");
+pub const PAPER_TOML: &str = include_str!("../../../problems/paper.toml");
 
 /// The out-of-range error for parameter `s` at value `v` (SI), named `field`; `hint` is a unit
 /// hint (`0.32mm`) for a bare number.

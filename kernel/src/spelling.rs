@@ -13,6 +13,8 @@
 /// text is first mapped by `str::f`, e.g. `to_ascii_lowercase`). The command line's choices
 /// come from `NAMES` too, so a name is written once. `name()` is an exhaustive match: a new
 /// variant without a name does not compile.
+#[macro_export]
+#[doc(hidden)]
 macro_rules! names {
     ($ty:ident $(, fold = $fold:ident)?; $($var:ident => $name:literal $(| $alias:literal)*),+ $(,)?) => {
         impl $ty {
@@ -38,7 +40,9 @@ macro_rules! names {
         }
     };
 }
-pub(crate) use names;
+// Exported at the crate root (a `macro_rules!` crosses crates only so), used from here as
+// `spelling::names` by this crate and by `advisor`.
+pub use crate::names;
 
 /// A setting a message refers to, by the library's name for it: a problem parameter or choice
 /// (`mass`, `physics`) or an option of a library call (optimize's `pmax`, fit's `inputs`).
