@@ -20,6 +20,7 @@ fn check(mass_kg: f64) {
 /// Five masses: both ends and the masses between 37 and 47 kg where the search used to stop in
 /// the basin near the required speed (13–22 % slower than the other).
 #[test]
+#[ignore = "long: five optimize runs under realistic physics against a brute-force grid, ~25 s (cargo test --test all -- --ignored)"]
 fn realistic_answer_finds_the_best_basin_at_five_masses() {
     for m in [17.0, 29.0, 39.0, 43.0, 57.0] {
         check(m);

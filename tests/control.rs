@@ -391,6 +391,7 @@ fn rule_run(dir: &std::path::Path, extra: &[&str]) -> serde_json::Value {
 }
 
 #[test]
+#[ignore = "long: the README control search (shared by four tests) and a simulate --rule run per load, ~19 s (cargo test --test all -- --ignored)"]
 fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
     let (dir, v) = control_case();
     let res = &v["results"];
@@ -440,6 +441,7 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
 }
 
 #[test]
+#[ignore = "long: the README control search and its real-oil runs, ~10 s (cargo test --test all -- --ignored)"]
 fn control_answer_passes_the_real_oil_check_unless_waived() {
     // The contract of control: "peak <= pmax (and the realistic check, as in optimize)". Without the
     // check the multi-start search's answer (opening 0.98 mm) has a peak of 30.4 MPa at 57 kg
@@ -529,6 +531,7 @@ fn control_answer_passes_the_real_oil_check_unless_waived() {
 }
 
 #[test]
+#[ignore = "long: a control search over the uncertainty box, ~9 s (cargo test --test all -- --ignored)"]
 fn control_holds_at_every_corner_of_the_uncertainty_box() {
     // The contract of control: `[--uncertain ...]`, the envelope of optimize. The pump pressure moves
     // the steady speed, so the rule needs a table of more than one speed, and every point is
@@ -618,6 +621,7 @@ fn control_holds_at_every_corner_of_the_uncertainty_box() {
 }
 
 #[test]
+#[ignore = "long: two control searches, ~11 s (cargo test --test all -- --ignored)"]
 fn a_looser_tolerance_never_gives_a_slower_answer() {
     // Every design that lands within 0.25 mm lands within 0.5 mm and 1 mm at the same cycle
     // time, so the optimum can only get faster as the tolerance grows. The compass search from
@@ -646,6 +650,7 @@ fn a_looser_tolerance_never_gives_a_slower_answer() {
 }
 
 #[test]
+#[ignore = "long: reads the README control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
 fn loads_outside_the_envelope_are_reported_as_outside_it() {
     let (dir, _) = control_case();
     for mass in ["12kg", "70kg"] {
@@ -667,6 +672,7 @@ fn loads_outside_the_envelope_are_reported_as_outside_it() {
 }
 
 #[test]
+#[ignore = "long: reads the README control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
 fn control_writes_structured_text_and_csv_with_the_rule() {
     let (dir, v) = control_case();
     let st = std::fs::read_to_string(dir.join("rule.st")).unwrap();
@@ -800,6 +806,7 @@ fn cycle_time_args(format: &'static str) -> Vec<&'static str> {
 }
 
 #[test]
+#[ignore = "long: a cycle-time search and its re-simulation at every load, ~20 s (cargo test --test all -- --ignored)"]
 fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() {
     let v = json_of(&cycle_time_args("json"));
     assert_eq!(v["objective"], "cycle-time");

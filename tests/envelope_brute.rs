@@ -41,6 +41,7 @@ fn envelope_answer_is_within_one_percent_of_brute_force() {
 }
 
 #[test]
+#[ignore = "long: the uncertain envelope against a brute-force grid, ~6 s (cargo test --test all -- --ignored)"]
 fn uncertain_envelope_answer_is_within_one_percent_of_brute_force() {
     check(uncertain_case());
 }

@@ -168,6 +168,7 @@ fn fig8_curve_held_out_points_within_the_cv_band() {
 }
 
 #[test]
+#[ignore = "long: shape-constrained fits checked on a dense grid, ~10 s (cargo test --test all -- --ignored)"]
 fn shape_constraints_hold_between_grid_points() {
     shape_constraints_hold_at_degrees(&[4]);
 }

@@ -468,6 +468,7 @@ fn check(n: usize) {
 }
 
 #[test]
+#[ignore = "long: random designs over the whole range, ~7 s (cargo test --test all -- --ignored)"]
 fn draws_over_the_whole_range_rarely_fail_and_obey_the_invariants() {
     check(FAST_DRAWS);
 }

@@ -928,6 +928,7 @@ fn fuzz_model_file() {
 }
 
 #[test]
+#[ignore = "long: 200 fuzzed command lines through the binary, ~9 s (cargo test --test all -- --ignored)"]
 fn fuzz_command_line() {
     command_line_runs(false, 200);
 }

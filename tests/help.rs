@@ -23,6 +23,7 @@ const ORDER: [&str; 13] = [
 ];
 
 #[test]
+#[ignore = "long: runs every example of every --help through the binary, ~17 s (cargo test --test all -- --ignored)"]
 fn every_help_has_examples_that_run() {
     let dir = tempfile::tempdir().unwrap();
     for cmd in ORDER {

@@ -298,6 +298,7 @@ fn monte_carlo_parts(dir: &Path) -> Vec<PathBuf> {
 }
 
 #[test]
+#[ignore = "long: a sharded Monte Carlo against the unsharded run, ~6 s (cargo test --test all -- --ignored)"]
 fn monte_carlo_shards_merge_to_the_unsharded_statistics() {
     let dir = tempfile::tempdir().unwrap();
     let whole = succeeds(

@@ -39,7 +39,7 @@ pub struct Settings {
     pub pmax_pa: f64,
     /// Required steady speed, m/s [baseline's speed].
     pub speed_m_s: Option<f64>,
-    /// Highest steady speed allowed, m/s [none]: with `speed_m_s`, a speed band the answer
+    /// Highest steady speed allowed, m/s (default: none): with `speed_m_s`, a speed band the answer
     /// stays inside (for a test scenario whose stroke, not its hydraulics, would set the speed).
     pub max_speed_m_s: Option<f64>,
     /// Braking-time limit for the speed objective, s [baseline's braking time].

@@ -94,7 +94,7 @@ pub struct OptimizeRequest {
     /// meet pmax too [true]; false is `allow_cavitation`.
     pub realistic_check: bool,
     /// The engineer's measured machine: calibrated values (already set on `problem`) and their
-    /// spans of ±k standard errors in the envelope [none].
+    /// spans of ±k standard errors in the envelope (default: none).
     pub calibrated: Option<Calibrated>,
 }
 

@@ -54,7 +54,7 @@ impl Dim {
 /// (`0.0684 s`, `1.0148 m/s`), pressures and lengths with 3 (`20.630 MPa`, `18.663 mm`).
 ///
 /// ```
-/// use advisor::units::{format_fixed, Dim};
+/// use advisor_kernel::units::{format_fixed, Dim};
 /// assert_eq!(format_fixed(20.63e6, Dim::Pressure), "20.630 MPa");
 /// assert_eq!(format_fixed(0.018663, Dim::Length), "18.663 mm");
 /// assert_eq!(format_fixed(0.0684, Dim::Time), "0.0684 s");
@@ -101,7 +101,7 @@ fn format_number(x: f64, sig: usize) -> String {
 /// uses it with 4 digits, the plots' tick labels with 4 digits and scientific from 1e5.
 ///
 /// ```
-/// use advisor::units::format_significant;
+/// use advisor_kernel::units::format_significant;
 /// assert_eq!(format_significant(20.63, 4, 6), "20.63");
 /// assert_eq!(format_significant(0.30000000000000004, 4, 6), "0.3");
 /// assert_eq!(format_significant(2.5e6, 4, 6), "2.5e6");
@@ -200,7 +200,7 @@ pub fn format_distinct(value_si: f64, other_si: f64, unit: DisplayUnit) -> Strin
 /// Dimensionless values have no unit (`"0.5"`).
 ///
 /// ```
-/// use advisor::units::{format_quantity, Dim};
+/// use advisor_kernel::units::{format_quantity, Dim};
 /// assert_eq!(format_quantity(2.063e7, Dim::Pressure), "20.63 MPa");
 /// assert_eq!(format_quantity(0.01, Dim::Time), "10 ms");
 /// ```

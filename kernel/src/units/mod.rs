@@ -751,13 +751,13 @@ pub fn check_bare_si(value: f64, dim: Dim, text_for_hint: &str) -> Result<f64, U
 /// Reads one quantity (number with optional unit) and returns it in SI.
 ///
 /// ```
-/// use advisor::units::{parse_quantity, Dim};
+/// use advisor_kernel::units::{parse_quantity, Dim};
 /// let opening = parse_quantity("0.32mm", Dim::Length)?;
 /// assert!((opening - 3.2e-4).abs() < 1e-15);
 /// let pmax = parse_quantity("20.63MPa", Dim::Pressure)?;
 /// assert!((pmax - 20.63e6).abs() < 1e-6);
 /// assert!(parse_quantity("3kg", Dim::Length).is_err()); // a mass is not a length
-/// # Ok::<(), advisor::units::UnitError>(())
+/// # Ok::<(), advisor_kernel::units::UnitError>(())
 /// ```
 ///
 /// # Errors

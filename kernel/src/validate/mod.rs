@@ -1,6 +1,6 @@
 //! Validation of the model against a measured time series (paper §4, SPEC §3
 //! "validate / calibrate"); calibration of uncertain parameters against the same figures is
-//! [`crate::calibrate`].
+//! `advisor::calibrate` (a layer above this crate).
 //!
 //! The scenario is simulated once with dense output kept; the model is evaluated at the
 //! measured instants by the integrator's own interpolant ([`Simulation::state_at`]), so the
