@@ -36,7 +36,7 @@ fn clamp_at_zero_reproduces_hopsans_fig4_peak() {
 }
 
 /// With cavitation = vapour the liquid content `V·e^{ψ/E}` changes only by the inflow
-/// `q·e^{p/E}` at the chamber pressure `p = max(ψ, p_f)` (src/model/liquid.rs): exact.
+/// `q·e^{p/E}` at the chamber pressure `p = max(ψ, p_f)` (kernel/src/model/liquid.rs): exact.
 #[test]
 fn vapour_cavitation_conserves_fluid_volume() {
     let p = with(&[("cavitation", "vapour")]);

@@ -2,7 +2,7 @@
 //! whose metrics obey their invariants, or a solver failure that says so (exit 3, "solver", what
 //! to try); inconsistent cavitation input is refused. The failure rate over the whole range is
 //! measured in tests/full_range.rs; a NaN during a run is `Status::NonFinite` (solver unit test
-//! in src/solver/control.rs).
+//! in kernel/src/solver/control.rs).
 
 use crate::common;
 use common::*;
