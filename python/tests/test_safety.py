@@ -122,6 +122,10 @@ def test_a_hint_is_offered_only_when_the_hinted_value_is_accepted():
 # A long call interrupted DELAY s in (SIGINT, as Ctrl-C sends it).
 INTERRUPTED = """
     import signal, threading, time, os, advisor
+    # Python installs its Ctrl-C handler only where SIGINT is not ignored, and a shell starts
+    # a background job (`cmd &`, nohup) with SIGINT ignored: install it here, so the test
+    # sends its signal to the same handler wherever it is started from.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     def interrupt():
         time.sleep({DELAY})
         global sent
