@@ -7,7 +7,10 @@
 //! largest magnitude in their column of the committed file. On this machine the files come out
 //! byte for byte equal; the tolerance leaves room for another platform's libm in the last printed
 //! digits, and is far below what a change of the model or the solver moves (the integrator's
-//! rtol is 1e-6). The SVG figures are drawn from the same runs and are not compared.
+//! rtol is 1e-6). The figure the subset draws (`fig4.svg`) must carry the committed file's texts
+//! (ticks, labels, legend, title, in order): its coordinates are the plots' to choose, its texts
+//! are what a reader reads, and they change with the plotting code (the tick labels did once,
+//! unnoticed while only the CSVs were compared).
 
 use std::path::Path;
 use std::process::Command;
@@ -91,13 +94,25 @@ fn cheap_subset_of_results_is_current() {
         .collect();
     written.sort();
     assert_eq!(written, ["fig4-metrics.csv", "fig4.csv", "figs5-7.csv"]);
+    let read = |d: &Path, name: &str| std::fs::read_to_string(d.join(name)).unwrap();
     for name in &written {
-        let committed = std::fs::read_to_string(root.join("results").join(name)).unwrap();
-        let fresh = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        let (committed, fresh) = (read(&root.join("results"), name), read(dir.path(), name));
         if let Err(e) = compare_csv(name, &committed, &fresh) {
             panic!("{e}: results/ is stale, run results/regenerate.sh");
         }
     }
+    let texts = |svg: &str| -> Vec<String> {
+        crate::common::svg::parse(svg).texts.into_iter().map(|t| t.text).collect()
+    };
+    let (committed, fresh) = (
+        texts(&read(&root.join("results"), "fig4.svg")),
+        texts(&read(dir.path(), "fig4.svg")),
+    );
+    assert!(committed.len() > 20, "fig4.svg: {committed:?}");
+    assert_eq!(
+        fresh, committed,
+        "fig4.svg's texts differ: results/ is stale, run results/regenerate.sh"
+    );
 }
 
 #[test]
