@@ -351,7 +351,7 @@ const CONTROL: [&str; 9] = [
     "17kg..57kg",
 ];
 
-/// The issue's `control` case, run once per test process (five tests read it): its rule file,
+/// The issue's `control` case, run once per test process (four tests read it): its rule file,
 /// block and CSV in a directory under the target's temporary directory, and its JSON.
 fn control_case() -> (&'static std::path::Path, &'static serde_json::Value) {
     static CASE: std::sync::OnceLock<(std::path::PathBuf, serde_json::Value)> =

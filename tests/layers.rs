@@ -817,7 +817,7 @@ fn the_source_tree_keeps_its_layers() {
     let problems: Vec<String> = check(&files)
         .into_iter()
         .map(|p| match p.strip_prefix("src/") {
-            Some(rest) if kernel.iter().any(|k| rest.starts_with(k.as_str())) => {
+            Some(rest) if kernel.contains(rest.split(':').next().unwrap_or(rest)) => {
                 format!("kernel/src/{rest}")
             }
             _ => p,

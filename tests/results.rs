@@ -102,7 +102,11 @@ fn cheap_subset_of_results_is_current() {
         }
     }
     let texts = |svg: &str| -> Vec<String> {
-        crate::common::svg::parse(svg).texts.into_iter().map(|t| t.text).collect()
+        crate::common::svg::parse(svg)
+            .texts
+            .into_iter()
+            .map(|t| t.text)
+            .collect()
     };
     let (committed, fresh) = (
         texts(&read(&root.join("results"), "fig4.svg")),
