@@ -1,0 +1,168 @@
+//! The driver of `control`: validate, refuse a move no rule can land, search the design, land the
+//! answer again with the full lead fixed point, verify it at every scan offset and physics, and
+//! measure its limits and fragility.
+
+use super::evaluate::{reland, Evaluated};
+use super::fit::constant_lead_enough;
+use super::fragility::{fragility, Fragility};
+use super::limits::{limits, Limits};
+use super::points::{physics_sets, real_check, Point};
+use super::spec::{bad, shortest_move_m};
+use super::timing::OffsetRuns;
+use super::verify::{verify, Check};
+use super::{search, ControlSpec, RuleKind, MAX_TOLERANCE_MOVE_FRACTION};
+use crate::numerics::foreign::ForeignError;
+use crate::problem::{InputError, Physics, Problem};
+use crate::simulate::SimError;
+use crate::units::{format_quantity, Dim};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The answer of `control`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlResult {
+    /// The design and its rules, as searched (and refined by the checks).
+    pub best: Evaluated,
+    /// The rule simulated at the envelope points and the masses between them.
+    pub checks: Vec<Check>,
+    /// Points whose check failed to run.
+    pub check_failures: Vec<(Point, SimError)>,
+    /// A constant lead per direction would keep every landing within the tolerance.
+    pub constant_lead_enough: bool,
+    /// Design evaluations of the search.
+    pub evaluations: usize,
+    /// Simulations run: the search's and the checks' (with the refinements' landings).
+    pub simulations: usize,
+    /// Peak and tolerance met at every check, and the search's design feasible.
+    pub feasible: bool,
+    /// How much of each limit the answer uses, and what would change it.
+    pub limits: Limits,
+    /// The physics every point was checked under ([`physics_sets`]).
+    pub physics: Vec<Physics>,
+    /// How the objective (the worst cycle time) and the landing move at ±1 % of each free
+    /// design variable under the same rule (the cycle-time objective's, one constant lead;
+    /// `None` for a speed table or an infeasible answer).
+    pub fragility: Option<Fragility>,
+}
+
+impl ControlResult {
+    /// Largest |error| over the checks and physics, m.
+    pub fn worst_error_m(&self) -> f64 {
+        self.checks
+            .iter()
+            .map(Check::worst_error_m)
+            .fold(0.0, f64::max)
+    }
+
+    /// Worst cycle time over the checks under the problem's physics, s.
+    pub fn worst_cycle_time_s(&self) -> f64 {
+        self.checks
+            .iter()
+            .map(|c| c.runs.cycle_time_s)
+            .fold(0.0, f64::max)
+    }
+
+    /// Worst cycle time over the checks with realistic physics, s (`None` without the check).
+    pub fn worst_realistic_cycle_time_s(&self) -> Option<f64> {
+        self.checks
+            .iter()
+            .filter_map(|c| c.realistic.as_ref().map(|r| r.cycle_time_s))
+            .reduce(f64::max)
+    }
+
+    /// Scan offsets per check (the largest count run).
+    pub fn offsets(&self) -> usize {
+        self.checks
+            .iter()
+            .map(|c| c.runs.offsets)
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Why `control` could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// argmin's executor failed; its error is kept as the source.
+    #[error("the search failed: {0}")]
+    Search(#[source] ForeignError),
+    /// The search broke one of its own invariants (a defect, not an input).
+    #[error("the search failed: {0}")]
+    Internal(&'static str),
+}
+
+/// Design the valve settings and the switch-off rule (module docs).
+pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
+    base.validate()?;
+    spec.validate(base)?;
+    let distance = (spec.target_m - spec.from_m).abs();
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    // The tolerance is at most half the move (its one range, as in the rule file).
+    let by_tolerance = spec.tolerance_m / MAX_TOLERANCE_MOVE_FRACTION;
+    if distance < by_tolerance {
+        return Err(bad(
+            "target",
+            format!(
+                "the move of {} is shorter than twice the tolerance ±{}: the shortest move at this tolerance is {}",
+                len(distance),
+                len(spec.tolerance_m),
+                len(by_tolerance)
+            ),
+        )
+        .into());
+    }
+    let shortest = shortest_move_m(base, spec);
+    if distance <= shortest {
+        return Err(bad(
+            "target",
+            format!(
+                "the move of {} is shorter than a rule can land: switched off as soon as the rod moves, at the least-moving designs of the space, the rod still travels {}, and a rule's lead must be shorter than the move; the shortest move that can work is {}",
+                len(distance),
+                len(shortest),
+                len(shortest.max(by_tolerance))
+            ),
+        )
+        .into());
+    }
+    let (found, evaluations, searched) = search::run(base, spec)?;
+    // Landed again with the full fixed point (the search lands each point with one run).
+    let mut best = reland(base, spec, &found.design);
+    let relanded = best.simulations;
+    if !best.feasible() && found.feasible() {
+        best = found;
+    }
+    let (checks, check_failures, checked) = verify(base, spec, &mut best);
+    let real = real_check(base, spec);
+    // The answer is judged on its checks (the search's margins, DESIGN_TOLERANCE_FRACTION,
+    // are the search's): every offset, every physics.
+    let holds = |o: &OffsetRuns| {
+        o.error_min_m.abs().max(o.error_max_m.abs()) <= spec.tolerance_m
+            && o.peak_pressure_pa <= spec.pmax_pa
+            && o.stroke_margin_m >= spec.stroke_margin_m
+            && !o.end_contact
+    };
+    let within = checks
+        .iter()
+        .all(|c| holds(&c.runs) && (!real || c.realistic.as_ref().is_some_and(&holds)));
+    let constant_lead_enough = constant_lead_enough(spec, &best);
+    let feasible = within && check_failures.is_empty() && !checks.is_empty();
+    let limits = limits(spec, &best, &checks, real);
+    let count = AtomicUsize::new(0);
+    // Measured for the cycle-time objective (one constant lead), whose output reports it.
+    let fragility = (feasible && spec.rule == RuleKind::ConstantLead)
+        .then(|| fragility(base, spec, &best, &count))
+        .flatten();
+    Ok(ControlResult {
+        best,
+        checks,
+        check_failures,
+        constant_lead_enough,
+        evaluations,
+        simulations: searched + relanded + checked + count.load(Ordering::Relaxed),
+        feasible,
+        limits,
+        physics: physics_sets(base, spec),
+        fragility,
+    })
+}

@@ -1,0 +1,139 @@
+//! The envelope's points (a mass, a direction and a corner of the uncertainty box) and the
+//! problem of each for a design: the move's start, its direction, the mass and the uncertain
+//! parameters' values; the physics every point is landed and checked under, and the masses
+//! between the envelope's, where the rule is checked besides them.
+
+use super::ControlSpec;
+use crate::optimize::Design;
+use crate::problem::{Direction, Physics, Problem};
+
+/// The physics every point is landed and checked under: the problem's, and realistic physics
+/// when the real-oil check applies.
+pub fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
+    if real_check(base, spec) {
+        vec![base.physics, Physics::Realistic]
+    } else {
+        vec![base.physics]
+    }
+}
+
+/// `+1` extending, `−1` retracting.
+pub fn sense(d: Direction) -> f64 {
+    match d {
+        Direction::Extend => 1.0,
+        Direction::Retract => -1.0,
+    }
+}
+
+/// One point of the envelope: a load, a direction and a parameter set.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Point {
+    pub mass_kg: f64,
+    pub direction: Direction,
+    /// The corner of the uncertainty box (bit `i` set: parameter `i` at its upper end), `None`
+    /// for the nominal parameters (the optimizer's `Point::corner`).
+    pub corner: Option<u32>,
+}
+
+impl Point {
+    /// A nominal point.
+    pub fn nominal(mass_kg: f64, direction: Direction) -> Self {
+        Self {
+            mass_kg,
+            direction,
+            corner: None,
+        }
+    }
+}
+
+/// The parameter sets of the envelope: the nominal one, then every corner of the uncertainty
+/// box.
+pub fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
+    let k = spec.uncertain.len() as u32;
+    let corners = if k == 0 { 0 } else { 1u32 << k };
+    std::iter::once(None)
+        .chain((0..corners).map(Some))
+        .collect()
+}
+
+/// The uncertain parameters' values at `corner` (nominal values for `None`).
+pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f64)> {
+    spec.uncertain
+        .iter()
+        .enumerate()
+        .map(|(i, u)| {
+            let v = match corner {
+                None => u.nominal,
+                Some(bits) if bits & (1 << i) != 0 => u.hi,
+                Some(_) => u.lo,
+            };
+            (u.name.clone(), v)
+        })
+        .collect()
+}
+
+/// The envelope's points: every mass in every direction at every parameter set. The one place
+/// that says what the envelope is (the optimizer's masses × directions × uncertainty).
+pub fn envelope(spec: &ControlSpec) -> Vec<Point> {
+    at_masses(spec, &spec.masses_kg)
+}
+
+/// `masses` in every direction at every parameter set.
+pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<Point> {
+    let sets = parameter_sets(spec);
+    let mut out = Vec::new();
+    for &direction in &spec.directions {
+        for &mass_kg in masses {
+            for &corner in &sets {
+                out.push(Point {
+                    mass_kg,
+                    direction,
+                    corner,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The problem of one envelope point for a design: the move's start, direction and mass.
+pub fn point_problem(base: &Problem, spec: &ControlSpec, design: &Design, at: &Point) -> Problem {
+    let mut p = design.apply(base);
+    let (start, _) = spec.move_of(at.direction);
+    p.params.mass = at.mass_kg;
+    p.params.initial_position = Some(start);
+    p.direction = at.direction;
+    p.params.switch_off_position = None;
+    for (name, v) in corner_values(spec, at.corner) {
+        // Uncertain::parse checked the name and that the box lies within the allowed range.
+        let _ = p.set_value(&name, Some(v));
+    }
+    p
+}
+
+/// The problem of one envelope point under `physics`.
+pub fn point_problem_under(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    at: &Point,
+    physics: Physics,
+) -> Problem {
+    let mut p = point_problem(base, spec, design, at);
+    if physics != p.physics {
+        p.apply_physics(physics);
+    }
+    p
+}
+
+/// Whether the real-oil check applies: asked for, and the problem's physics is the paper's.
+pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
+    spec.realistic_check && base.physics == Physics::Paper
+}
+
+/// Masses between the envelope's masses (midpoints), where the rule is checked besides them.
+pub fn between(masses: &[f64]) -> Vec<f64> {
+    let mut m = masses.to_vec();
+    m.sort_by(f64::total_cmp);
+    m.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
+}
