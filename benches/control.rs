@@ -1,4 +1,4 @@
-//! `advisor control` on the README's move (100 mm → 600 mm under 20.63 MPa over 17..57 kg,
+//! `advisor control` on the guide's move (docs/control.md) (100 mm → 600 mm under 20.63 MPa over 17..57 kg,
 //! extend, ±0.5 mm, all four design variables free, the real-oil check on) as the PLC applies
 //! the rule: a 1 ms scan (the default), and the ideal controller (`--scan-time 0`) beside it.
 //! The budget is 15 s for the 1 ms case on the project's 2-core machine.
@@ -11,7 +11,7 @@ use advisor::simulate::Controller;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::time::Duration;
 
-/// The README's move for `scan_time_s`.
+/// The guide's move for `scan_time_s`.
 fn spec(base: &Problem, scan_time_s: f64) -> ControlSpec {
     ControlSpec {
         from_m: 0.1,

@@ -1,4 +1,4 @@
-//! The envelope optimizer: wall time of the command
+//! The envelope optimizer: wall time of the guide's envelope command
 //! (`--pmax 20.63MPa --mass 17kg..57kg --direction extend,retract
 //! --uncertain bulk_modulus=±15%,coulomb_friction=±30%`, all four design variables free, the
 //! real-oil check on), and ours against brute force on the cases of `tests/envelope_brute`.
@@ -13,7 +13,7 @@ use brute::*;
 use std::time::Instant;
 
 fn main() {
-    // The command.
+    // The guide's envelope command (docs/designing.md).
     let mut base = Problem::default();
     base.set_text("mass", "57kg").unwrap();
     let u = ["bulk_modulus=±15%", "coulomb_friction=±30%"]

@@ -203,7 +203,7 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
         "{v:#}"
     );
     assert!(!out.contains("200 mm2"), "{out}");
-    // With an uncertain bulk modulus the rows used to be one design repeated.
+    // With an uncertain bulk modulus the rows are distinct designs, not one design repeated.
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",

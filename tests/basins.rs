@@ -17,8 +17,8 @@ fn check(mass_kg: f64) {
     assert!(v.excess <= BAND || v.grid_basin_listed, "{msg}");
 }
 
-/// Five masses: both ends and the masses between 37 and 47 kg where the search used to stop in
-/// the basin near the required speed (13–22 % slower than the other).
+/// Five masses: both ends and the masses between 37 and 47 kg, where a search that keeps to the
+/// basin near the required speed ends 13–22 % slower than the other basin.
 #[test]
 #[ignore = "long: five optimize runs under realistic physics against a brute-force grid, ~25 s (cargo test --test all -- --ignored)"]
 fn realistic_answer_finds_the_best_basin_at_five_masses() {

@@ -351,8 +351,9 @@ const CONTROL: [&str; 9] = [
     "17kg..57kg",
 ];
 
-/// The issue's `control` case, run once per test process (four tests read it): its rule file,
-/// block and CSV in a directory under the target's temporary directory, and its JSON.
+/// The guide's `control` case (docs/control.md), run once per test process (four tests read
+/// it): its rule file, block and CSV in a directory under the target's temporary directory, and
+/// its JSON.
 fn control_case() -> (&'static std::path::Path, &'static serde_json::Value) {
     static CASE: std::sync::OnceLock<(std::path::PathBuf, serde_json::Value)> =
         std::sync::OnceLock::new();
@@ -391,7 +392,7 @@ fn rule_run(dir: &std::path::Path, extra: &[&str]) -> serde_json::Value {
 }
 
 #[test]
-#[ignore = "long: the README control search (shared by four tests) and a simulate --rule run per load, ~19 s (cargo test --test all -- --ignored)"]
+#[ignore = "long: the guide's control search (shared by four tests) and a simulate --rule run per load, ~19 s (cargo test --test all -- --ignored)"]
 fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
     let (dir, v) = control_case();
     let res = &v["results"];
@@ -402,7 +403,7 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
     // The rule was proven for the default controller: a 1 ms task, switched by the scan.
     assert_eq!(v["controller"]["scan_time_s"], 1e-3, "{v:#}");
     assert_eq!(v["controller"]["switch_by"], "scan");
-    // The issue's check: five masses across the envelope, each simulated under the rule file at
+    // Five masses across the envelope, each simulated under the rule file at
     // eight offsets of the 1 ms scan, with the paper's and with realistic physics.
     for mass in ["17kg", "27kg", "37kg", "47kg", "57kg"] {
         for k in 0..8 {
@@ -441,7 +442,7 @@ fn control_answer_lands_every_load_within_tolerance_under_simulate_rule() {
 }
 
 #[test]
-#[ignore = "long: the README control search and its real-oil runs, ~10 s (cargo test --test all -- --ignored)"]
+#[ignore = "long: the guide's control search and its real-oil runs, ~10 s (cargo test --test all -- --ignored)"]
 fn control_answer_passes_the_real_oil_check_unless_waived() {
     // The contract of control: "peak <= pmax (and the realistic check, as in optimize)". Without the
     // check the multi-start search's answer (opening 0.98 mm) has a peak of 30.4 MPa at 57 kg
@@ -650,7 +651,7 @@ fn a_looser_tolerance_never_gives_a_slower_answer() {
 }
 
 #[test]
-#[ignore = "long: reads the README control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
+#[ignore = "long: reads the guide's control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
 fn loads_outside_the_envelope_are_reported_as_outside_it() {
     let (dir, _) = control_case();
     for mass in ["12kg", "70kg"] {
@@ -672,7 +673,7 @@ fn loads_outside_the_envelope_are_reported_as_outside_it() {
 }
 
 #[test]
-#[ignore = "long: reads the README control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
+#[ignore = "long: reads the guide's control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
 fn control_writes_structured_text_and_csv_with_the_rule() {
     let (dir, v) = control_case();
     let st = std::fs::read_to_string(dir.join("rule.st")).unwrap();
@@ -795,7 +796,7 @@ fn control_bad_input_exits_2_naming_the_flag() {
         .success();
 }
 
-/// `optimize --objective cycle-time` on the issue's move (item 4): `control`'s flags.
+/// `optimize --objective cycle-time` on the guide's move: `control`'s flags.
 /// The ideal controller (`--scan-time 0`): its answer is checked against plain
 /// `--switch-off-at` runs, which switch at the exact crossing.
 fn cycle_time_args(format: &'static str) -> Vec<&'static str> {
@@ -880,7 +881,7 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
         (answer - worst).abs() <= 1e-5 * worst,
         "{answer} vs {worst}"
     );
-    // The objective's own fragility (issue: "the objective's own summary and fragility"): the
+    // The objective's own fragility: the
     // design's worst cycle time, and its ±1 % neighbours under the same constant lead. By hand,
     // the opening 1 % narrower and 1 % wider (two of those neighbours) run within the
     // neighbourhood's range.
@@ -1013,7 +1014,7 @@ fn control_report_has_every_section_and_figure() {
     let out = dir.path().join("report");
     // Two free variables keep the report's four searches (its own and the tolerance figure's
     // three) to seconds; the throttle at the top of its box reads "none (fully open)" in the
-    // README's control block (tests/readme.rs), where the throttles are free.
+    // guide's control block (docs/control.md, tests/readme.rs), where the throttles are free.
     let mut args: Vec<&str> = CONTROL.to_vec();
     args.extend([
         "--direction",
@@ -1527,7 +1528,7 @@ fn the_block_refuses_what_it_cannot_do_and_stops_on_stop() {
 #[test]
 fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
     let run = |args: &[&str]| advisor().args(args).output().unwrap();
-    // The issue's short moves: exit 2 naming the shortest move (they panicked once).
+    // Moves too short to land: exit 2 naming the shortest move, never a panic.
     for target in ["100.001mm", "100.01mm", "100.1mm"] {
         for cmd in [&["control"][..], &["optimize", "--objective", "cycle-time"]] {
             let mut args = cmd.to_vec();
@@ -1608,7 +1609,7 @@ fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
 #[test]
 fn the_solver_resolves_the_final_position_to_the_resolution_the_tolerance_floor_assumes() {
     // The smallest tolerance is 100 times FINAL_POSITION_RESOLUTION_M: the final position
-    // changes by less than that from rtol 1e-6 to 1e-10 (the case of the README: 0.35 mm
+    // changes by less than that from rtol 1e-6 to 1e-10 (the guide's case: 0.35 mm
     // opening, 4.1 ms response, switched at 597.3 mm, both physics, both ends of the loads).
     let mut worst = 0.0f64;
     for physics in ["paper", "realistic"] {
@@ -1790,7 +1791,7 @@ fn outputs_naming_one_file_or_one_unwritable_write_nothing() {
 #[test]
 #[ignore = "long: three control searches, ~15 s (cargo test --test all -- --ignored)"]
 fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
-    // The issue's "done when": at 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
+    // At 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
     // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
     // switches at the position itself and does not spread with the scan.
     // Two free variables (the throttles stay open) keep the three searches to a few seconds.

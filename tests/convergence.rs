@@ -102,7 +102,7 @@ fn default_settings_agree_with_rtol_1e10_realistic_physics() {
     check(Physics::Realistic);
 }
 
-/// The design: a late swing peaks at 0.9994 mm/s in the converged run.
+/// A design whose late swing peaks at 0.9994 mm/s in the converged run.
 const SWING_FLAGS: [&str; 6] = [
     "--mass",
     "38.727kg",

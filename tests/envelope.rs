@@ -1,6 +1,5 @@
-//! The operating envelope through the real binary: right answers at the edges (item 6), the user's own limits
-//! (item 5), the real-oil check and the warnings (item 3), the operating envelope and its JSON
-//! contract (items 1, 7).
+//! The operating envelope through the real binary: right answers at the edges, the user's own
+//! limits, the real-oil check and the warnings, the operating envelope and its JSON contract.
 
 use crate::common;
 use common::*;
@@ -25,8 +24,8 @@ fn json(args: &[&str]) -> (i32, serde_json::Value, String) {
 
 #[test]
 fn looser_limits_never_turn_feasible_into_infeasible() {
-    // At 200 MPa the baseline used to take an opening whose run breaks the 2 % stroke margin,
-    // so its speed was unreachable by any design that keeps it.
+    // At 200 MPa a baseline that ignored the 2 % stroke margin would take an opening whose speed
+    // no design that keeps the margin can reach.
     let mut speeds = Vec::new();
     for pmax in ["20.63MPa", "100MPa", "200MPa", "1GPa"] {
         let (code, v, err) = json(&[
@@ -102,7 +101,7 @@ fn a_failed_baseline_says_why_and_what_to_pass() {
     assert!(err.contains("exceeds --pmax 3 MPa"), "{err}");
     // The goal line does not pretend a requirement of 0 m/s.
     assert!(!out.contains(">= 0.0000 m/s"), "{out}");
-    // With a speed given the search runs and finds the slow-closing design the issue names.
+    // With a speed given the search runs and finds the slow-closing design.
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",
@@ -277,7 +276,7 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
 #[test]
 fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
     // The speed optimum under the ideal liquid cavitates: checked with real oil, its peak must
-    // stay within pmax (the issue's 0.899 mm design peaked at 38.6 MPa).
+    // stay within pmax (a 0.899 mm design peaks at 38.6 MPa with real oil).
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",

@@ -471,7 +471,7 @@ fn an_interrupted_report_leaves_one_whole_report_and_nothing_beside_it() {
     assert_eq!(folder(&root.join("rep")), before);
 }
 
-/// The trace step of the issue: `--trace-step 1e-9` (with `--trace` or `--plot`) is refused
+/// A trace step too fine: `--trace-step 1e-9` (with `--trace` or `--plot`) is refused
 /// (exit 2) naming the smallest step this run allows, before any file is written; a fine step
 /// that is allowed streams every sample to the file.
 #[test]

@@ -1,10 +1,11 @@
-//! The README's `console` blocks run against the real binary, so that a number it shows cannot go
-//! stale. Each `$ advisor ...` line of a block opened with ```` ```console ```` is run by trycmd
-//! in a temporary directory holding copies of `problems/` and `results/` (a command that writes a
-//! file writes it there, never into the repository); its stdout and stderr must match the lines
-//! below it, where `[..]` matches the rest of a line and `...` any number of lines (timings,
-//! sizes, parts of a long output left out on purpose). The blocks of one test share that
-//! directory and run in README order, so a block may read what an earlier one wrote.
+//! The console blocks of the README and of the guide (`docs/*.md`) run against the real binary,
+//! so that a number they show cannot go stale. Each `$ advisor ...` line of a block opened with
+//! ```` ```console ```` is run by trycmd in a temporary directory holding copies of `problems/`
+//! and `results/` (a command that writes a file writes it there, never into the repository);
+//! its stdout and stderr must match the lines below it, where `[..]` matches the rest of a line
+//! and `...` any number of lines (timings, sizes, parts of a long output left out on purpose).
+//! The blocks of one page share that directory and run in the page's order, so a block may read
+//! what an earlier one of the same page wrote.
 //!
 //! A block opened with ```` ```console long ```` takes more than a few seconds in the test
 //! profile: it runs with the ignored tests (CI runs them). Every output is rewritten from the
@@ -13,18 +14,18 @@
 
 use std::fs;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// A console block of the README: its lines between the fences (0-based line indices).
+/// A console block of a page: its lines between the fences (0-based line indices).
 struct Block {
     inner: Range<usize>,
     long: bool,
 }
 
-/// The README's console blocks. A fence opens a block when it is not inside one; ```` ```console ````
+/// The console blocks of a page. A fence opens a block when it is not inside one; ```` ```console ````
 /// with the word `long` after it marks a long one.
-fn console_blocks(lines: &[&str]) -> Vec<Block> {
+fn console_blocks(lines: &[&str], page: &Path) -> Vec<Block> {
     let mut blocks = Vec::new();
     let mut open: Option<(usize, Option<bool>)> = None;
     for (i, line) in lines.iter().enumerate() {
@@ -49,7 +50,11 @@ fn console_blocks(lines: &[&str]) -> Vec<Block> {
             Some(still_open) => open = Some(still_open),
         }
     }
-    assert!(open.is_none(), "README.md: a code block is not closed");
+    assert!(
+        open.is_none(),
+        "{}: a code block is not closed",
+        page.display()
+    );
     blocks
 }
 
@@ -75,7 +80,7 @@ fn steps<'a>(inner: &[&'a str]) -> Vec<(Vec<&'a str>, Vec<&'a str>)> {
 
 /// trycmd (1.2) compares an output shown as `X` before the fence with the command's `X\n` and
 /// finds them different; it matches when a blank line follows the output, and writes one there.
-/// The README shows no such line: it is added for trycmd and taken off again after a rewrite.
+/// A page shows no such line: it is added for trycmd and taken off again after a rewrite.
 fn with_trailing_blank(inner: &[&str], add: bool) -> String {
     let mut text = String::new();
     for (command, mut output) in steps(inner) {
@@ -104,65 +109,95 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
-/// Both tests rewrite README.md under TRYCMD=overwrite: one at a time.
-static README_WRITE: Mutex<()> = Mutex::new(());
+/// Both tests rewrite the pages under TRYCMD=overwrite: one at a time.
+static PAGE_WRITE: Mutex<()> = Mutex::new(());
+
+/// The pages whose console blocks are tests: the README, then the guide's pages by name.
+fn pages(root: &Path) -> Vec<PathBuf> {
+    let mut docs: Vec<PathBuf> = fs::read_dir(root.join("docs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "md"))
+        .collect();
+    docs.sort();
+    std::iter::once(root.join("README.md"))
+        .chain(docs)
+        .collect()
+}
+
+/// A page's case name: `README`, `docs-control`.
+fn case_name(root: &Path, page: &Path) -> String {
+    let rel = page.strip_prefix(root).unwrap().with_extension("");
+    rel.to_str().unwrap().replace('/', "-")
+}
 
 fn run_blocks(long: bool) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let readme = root.join("README.md");
-    let text = fs::read_to_string(&readme).unwrap();
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    let chosen: Vec<Block> = console_blocks(&lines)
-        .into_iter()
-        .filter(|b| b.long == long)
-        .collect();
-    assert!(!chosen.is_empty(), "README.md has no such console block");
-
-    // trycmd runs a case `X.md` in the directory `X.in` beside it.
     let dir = tempfile::tempdir().unwrap();
-    let cwd = dir.path().join("README.in");
-    for d in ["problems", "results"] {
-        copy_dir(&root.join(d), &cwd.join(d));
-    }
     // `advisor fmu` packs the FMU's shared library, which this test does not build: a stand-in
     // with the marks the command checks for (the block shows what the command prints).
     let library = dir.path().join("libadvisor_fmu.so");
     fs::write(&library, b"\x7fELF stand-in fmi3DoStep").unwrap();
-    let case = dir.path().join("README.md");
-    let mut md = String::new();
-    for b in &chosen {
-        md.push_str("```console\n");
-        md.push_str(&with_trailing_blank(&lines[b.inner.clone()], true));
-        md.push_str("```\n\n");
+    let mut cases = Vec::new();
+    for page in pages(root) {
+        let text = fs::read_to_string(&page).unwrap();
+        let lines: Vec<&str> = text.split_inclusive('\n').collect();
+        let chosen: Vec<Block> = console_blocks(&lines, &page)
+            .into_iter()
+            .filter(|b| b.long == long)
+            .collect();
+        if chosen.is_empty() {
+            continue;
+        }
+        // trycmd runs a case `X.md` in the directory `X.in` beside it.
+        let name = case_name(root, &page);
+        let cwd = dir.path().join(format!("{name}.in"));
+        for d in ["problems", "results"] {
+            copy_dir(&root.join(d), &cwd.join(d));
+        }
+        let case = dir.path().join(format!("{name}.md"));
+        let mut md = String::new();
+        for b in &chosen {
+            md.push_str("```console\n");
+            md.push_str(&with_trailing_blank(&lines[b.inner.clone()], true));
+            md.push_str("```\n\n");
+        }
+        fs::write(&case, &md).unwrap();
+        cases.push((page, case));
     }
-    fs::write(&case, &md).unwrap();
+    assert!(!cases.is_empty(), "no page has such a console block");
 
-    trycmd::TestCases::new()
-        .register_bin("advisor", trycmd::cargo::cargo_bin!("advisor"))
-        .env("ADVISOR_FMU_LIBRARY", library.to_str().unwrap())
-        .case(&case)
-        .run();
+    let mut run = trycmd::TestCases::new();
+    run.register_bin("advisor", trycmd::cargo::cargo_bin!("advisor"))
+        .env("ADVISOR_FMU_LIBRARY", library.to_str().unwrap());
+    for (_, case) in &cases {
+        run.case(case);
+    }
+    run.run();
 
     if std::env::var_os("TRYCMD").is_some_and(|m| m == "overwrite") {
-        splice_back(&readme, &fs::read_to_string(&case).unwrap(), long);
+        for (page, case) in &cases {
+            splice_back(page, &fs::read_to_string(case).unwrap(), long);
+        }
     }
 }
 
-/// Puts the blocks trycmd rewrote in the temporary file back in their places in README.md.
-fn splice_back(readme: &Path, rewritten: &str, long: bool) {
-    let _one_at_a_time = README_WRITE.lock().unwrap_or_else(|e| e.into_inner());
-    let text = fs::read_to_string(readme).unwrap();
+/// Puts the blocks trycmd rewrote in the temporary file back in their places in the page.
+fn splice_back(page: &Path, rewritten: &str, long: bool) {
+    let _one_at_a_time = PAGE_WRITE.lock().unwrap_or_else(|e| e.into_inner());
+    let text = fs::read_to_string(page).unwrap();
     let lines: Vec<&str> = text.split_inclusive('\n').collect();
     let new_lines: Vec<&str> = rewritten.split_inclusive('\n').collect();
-    let new_blocks = console_blocks(&new_lines);
-    let chosen: Vec<Block> = console_blocks(&lines)
+    let new_blocks = console_blocks(&new_lines, page);
+    let chosen: Vec<Block> = console_blocks(&lines, page)
         .into_iter()
         .filter(|b| b.long == long)
         .collect();
     assert_eq!(
         chosen.len(),
         new_blocks.len(),
-        "README.md changed during the run"
+        "{} changed during the run",
+        page.display()
     );
     let mut out = String::new();
     let mut next = 0;
@@ -172,7 +207,7 @@ fn splice_back(readme: &Path, rewritten: &str, long: bool) {
         next = old.inner.end;
     }
     out.push_str(&lines[next..].concat());
-    fs::write(readme, out).unwrap();
+    fs::write(page, out).unwrap();
 }
 
 #[test]
@@ -181,7 +216,7 @@ fn console_blocks_match_the_binary() {
 }
 
 #[test]
-#[ignore = "long: the README's console blocks marked long (control, the envelope optimisation, fit)"]
+#[ignore = "long: the console blocks marked long (control, the envelope optimisation, fit)"]
 fn long_console_blocks_match_the_binary() {
     run_blocks(true);
 }
@@ -191,7 +226,7 @@ fn blocks_are_found_and_marked() {
     let md = "text\n```sh\n$ advisor x\n```\n```console\n$ advisor a\nout\n```\n\
               ```console long\n$ advisor b\n```\n```text\n```console\n```\n";
     let lines: Vec<&str> = md.split_inclusive('\n').collect();
-    let blocks = console_blocks(&lines);
+    let blocks = console_blocks(&lines, Path::new("page.md"));
     let found: Vec<(Range<usize>, bool)> =
         blocks.iter().map(|b| (b.inner.clone(), b.long)).collect();
     // The sh block and the ```console line inside the text block are not console blocks.

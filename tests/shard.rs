@@ -467,7 +467,7 @@ fn edited_cut_reordered_and_foreign_version_parts_exit_2_naming_the_part_and_row
         f[k] = value;
         text.replace(row4.as_str(), &f.join(","))
     };
-    // Each of the edits of one value, field or character of row 4.
+    // Edits of one value, field or character of row 4.
     let edits: Vec<(&str, String)> = vec![
         ("a metric", with_field(6, "44590663.8")),
         ("the input mass_kg", with_field(2, "38")),

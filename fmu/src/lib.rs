@@ -954,7 +954,7 @@ mod tests {
             assert_eq!(fmi3ExitInitializationMode(f.0), OK);
         }
         assert_eq!(step(&f, 0.0), OK);
-        // The sequence: terminate, free, free (and Drop frees a third time).
+        // Misuse: terminate, free, free (and Drop frees a third time).
         unsafe {
             assert_eq!(fmi3Terminate(f.0), OK);
             fmi3FreeInstance(f.0);

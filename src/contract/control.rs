@@ -99,7 +99,7 @@ pub fn controller_text(t: &Controller) -> String {
     format!("{task}, I/O delay {}, {how}", time(t.io_delay_s))
 }
 
-/// The active limits in words (those used to [`control::ACTIVE_LIMIT_USE`] or more).
+/// The active limits in words (those whose use is [`control::ACTIVE_LIMIT_USE`] or more).
 pub fn active_limits(spec: &ControlSpec, r: &ControlResult) -> Vec<String> {
     let len = |x: f64| format_quantity(x, Dim::Length);
     r.limits

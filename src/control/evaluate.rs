@@ -23,7 +23,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
 /// The search keeps the rule's peaks within this fraction of pmax: it runs the rule with the
 /// centred delay, and the checks at every scan offset find peaks a little higher (0.02 % on
-/// the README's move at 1 ms with `--free opening,response_time --tolerance 1mm`, realistic
+/// the guide's move at 1 ms with `--free opening,response_time --tolerance 1mm`, realistic
 /// physics, where the search ran up to pmax).
 pub const DESIGN_PEAK_FRACTION: f64 = 0.998;
 

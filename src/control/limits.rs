@@ -13,7 +13,7 @@ use crate::simulate::{Controller, SwitchBy};
 /// between may come closer).
 pub const ACTIVE_TOLERANCE_USE: f64 = 0.85;
 /// The other limits (pmax, the real-oil peak, the stroke margin) are reported as active when
-/// used to this fraction or more: the search runs up to them.
+/// their use reaches this fraction: the search runs up to them.
 pub const ACTIVE_LIMIT_USE: f64 = 0.97;
 
 /// One limit of the answer and how much of it is used.

@@ -2,7 +2,7 @@
 //! subproblem solved as a convex QP (Clarabel, through [`crate::numerics::qp`]).
 //!
 //! Around the current centre `c` (unit-cube coordinates) and for a radius Δ, every evaluated
-//! design with `‖u − c‖∞ ≤ 2Δ` is used to fit, by least squares through the centre's own value,
+//! design with `‖u − c‖∞ ≤ 2Δ` enters the fit, by least squares through the centre's own value,
 //!
 //! ```text
 //! objective   m_f(c + s) = f(c) + gᵀs + ½ sᵀHs      (quadratic; linear while points are few)

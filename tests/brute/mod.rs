@@ -30,7 +30,7 @@ pub struct Case {
     pub uncertain: &'static [&'static str],
 }
 
-/// The case: 17–57 kg, both directions, nominal parameters.
+/// The envelope case: 17–57 kg, both directions, nominal parameters.
 pub fn interval_case() -> Case {
     Case {
         name: "17..57 kg, extend+retract",

@@ -124,7 +124,7 @@ fn paper_range() -> String {
     )
 }
 
-/// The model's assumptions (README, "The model, its assumptions and limits").
+/// The model's assumptions (docs/simulate.md, "The model, its assumptions and limits").
 fn assumptions() -> Vec<String> {
     let mut out: Vec<String> = ASSUMPTIONS.iter().map(|s| s.to_string()).collect();
     out.insert(

@@ -624,7 +624,7 @@ mod tests {
 
     #[test]
     fn colour_bar_ticks_are_round() {
-        // the Fig. 6 range: 4.09 … 31.09 MPa gave 4.09, 10.84, 17.59, …
+        // Fig. 6's range, 4.09 … 31.09 MPa: round ticks, not 4.09, 10.84, 17.59, …
         let t = colour_bar_ticks(4.09, 31.09);
         assert_eq!(t, [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]);
         for (lo, hi) in [
