@@ -42,12 +42,6 @@ pub enum CliError {
     Io { path: String, message: String },
     #[error(transparent)]
     Merge(#[from] advisor::study::merge::MergeError),
-    /// A surrogate fit or prediction that cannot be made (`context` names the data file).
-    #[error("{context}{}", .error.describe(&FLAGS))]
-    Surrogate {
-        context: String,
-        error: advisor::surrogate::SurrogateError,
-    },
     /// A result that exits 1 (no design meets the limits) with its output: `output` goes to
     /// stdout as a success's would (under `--format json` it is the JSON answer, so no error
     /// object follows), `message` to stderr.
@@ -72,8 +66,6 @@ impl CliError {
                 ExitStatus::Input
             }
             Self::Merge(e) => return e.exit_code(),
-            Self::Surrogate { error, .. } if error.is_infeasible() => ExitStatus::Unmet,
-            Self::Surrogate { .. } => ExitStatus::Input,
             Self::Unmet { .. } => ExitStatus::Unmet,
         }
         .code()

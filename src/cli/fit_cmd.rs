@@ -1,28 +1,17 @@
-//! `advisor fit` and `advisor predict`: surrogate models of sweep results ([`advisor::surrogate`]).
-//!
-//! `fit` reads a sweep CSV, fits one model per `--response` and writes them all into one model
-//! file (`{"format": "advisor-surrogate/1", "models": [...]}`), printing each model's quality.
-//! `predict` evaluates every model of a file at `--at`, or answers an inverse question
-//! (`--solve-for COL --max|--min --subject-to RESP<=Q`) by bracketing on the surrogate.
+//! `advisor fit` and `advisor predict`: the flags, their translation into the fit and predict
+//! requests ([`advisor::request::fit`]), and the files: the sweep CSV and the model files read,
+//! the model file and the figures written (`--plot FILE.svg`; several responses:
+//! `FILE-RESPONSE.svg` each; a surface's slices: `FILE-slices.svg`).
 
 use super::args::{count, Format};
 use super::error::CliError;
 use super::files;
-use super::spelling::FLAGS;
-use advisor::numerics::table::{column_dim, Table};
-use advisor::problem::{Field, InputError};
-use advisor::report::surrogate as plot;
-use advisor::spelling::Describe;
-use advisor::surrogate::{
-    self, Cmp, Dataset, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
-};
-use advisor::units::{format_quantity, parse_quantity};
-use advisor::validate::measured::MAX_MEASURED_SI;
-
-/// Cells per side of the fitted-surface heat map (`--plot` of a 2-input fit).
-const SURFACE_CELLS: usize = 15;
+use advisor::numerics::table::column_dim;
+use advisor::report::tables::surrogate::{fit_report, predict_table};
+use advisor::request::fit::{Data, FitRequest, PredictRequest};
+use advisor::request::Input;
+use advisor::units::format_quantity;
 use clap::{Args, ValueEnum};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// `--family`.
@@ -31,6 +20,16 @@ pub enum FamilyArg {
     Auto,
     Poly,
     Rbf,
+}
+
+impl FamilyArg {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Poly => "poly",
+            Self::Rbf => "rbf",
+        }
+    }
 }
 
 /// `advisor fit` flags.
@@ -135,110 +134,7 @@ pub struct PredictArgs {
     pub format: Format,
 }
 
-fn usage(e: SurrogateError) -> CliError {
-    CliError::Surrogate {
-        context: String::new(),
-        error: e,
-    }
-}
-
-fn quantity(text: &str, column: &str, field: Field) -> Result<f64, CliError> {
-    parse_quantity(text, column_dim(column))
-        .map_err(|cause| CliError::from(InputError::unit(field, cause)))
-}
-
-/// The `--contour` levels (SI), one per response: refused when no heat map is drawn (a fit of
-/// other than 2 inputs) or when several responses do not get one level each, rather than
-/// drawing a level on a plot it does not belong to or dropping it silently.
-fn contour_levels(args: &FitArgs) -> Result<Vec<f64>, CliError> {
-    if args.contour.is_empty() {
-        return Ok(Vec::new());
-    }
-    if args.inputs.len() != 2 {
-        return Err(CliError::flag(
-            "--contour",
-            format!(
-                "the iso-line is drawn on the heat map of a fit of 2 inputs; this fit has {} ({})",
-                args.inputs.len(),
-                args.inputs.join(", ")
-            ),
-        ));
-    }
-    if args.contour.len() != args.response.len() {
-        return Err(CliError::flag(
-            "--contour",
-            format!(
-                "give one level per --response ({} given for {}: {}), e.g. --contour 20.63MPa,0.183s",
-                args.contour.len(),
-                args.response.len(),
-                args.response.join(", ")
-            ),
-        ));
-    }
-    args.contour
-        .iter()
-        .zip(&args.response)
-        .map(|(q, r)| quantity(q, r, Field::option("contour")))
-        .collect()
-}
-
-/// `COL=VALUE[,COL=VALUE...]` with units from the column suffix.
-fn assignments(text: &str, flag: &str) -> Result<BTreeMap<String, f64>, CliError> {
-    let mut out = BTreeMap::new();
-    for part in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let (k, v) = part
-            .split_once('=')
-            .map(|(k, v)| (k.trim(), v.trim()))
-            .filter(|(k, v)| !k.is_empty() && !v.is_empty())
-            .ok_or_else(|| {
-                CliError::flag(
-                    flag,
-                    format!(
-                        "{}: expected COL=VALUE, e.g. {flag} mass_kg=47",
-                        advisor::units::quote(part)
-                    ),
-                )
-            })?;
-        let value = quantity(v, k, Field::item(flag.trim_start_matches("--"), k))?;
-        if out.insert(k.to_string(), value).is_some() {
-            return Err(CliError::flag(
-                flag,
-                format!("{} given twice", advisor::units::quote(k)),
-            ));
-        }
-    }
-    Ok(out)
-}
-
-/// `RESP<=Q[,RESP>=Q...]`.
-fn limits(text: &str) -> Result<Vec<Limit>, CliError> {
-    text.split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(|part| {
-            let (resp, cmp, val) = if let Some((a, b)) = part.split_once("<=") {
-                (a, Cmp::Le, b)
-            } else if let Some((a, b)) = part.split_once(">=") {
-                (a, Cmp::Ge, b)
-            } else {
-                return Err(CliError::flag(
-                    "--subject-to",
-                    format!(
-                        "{}: expected RESP<=VALUE or RESP>=VALUE, e.g. peak_pressure_pa<=20.63MPa",
-                        advisor::units::quote(part)
-                    ),
-                ));
-            };
-            let resp = resp.trim();
-            Ok(Limit {
-                response: resp.into(),
-                cmp,
-                value: quantity(val.trim(), resp, Field::item("subject_to", resp))?,
-            })
-        })
-        .collect()
-}
-
+/// `FILE-SUFFIX.svg` beside `FILE.svg`.
 fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
     let stem = path
         .file_stem()
@@ -246,260 +142,106 @@ fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
     path.with_file_name(format!("{stem}-{suffix}.svg"))
 }
 
-fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
-    files::write_file(flag, path, text)
+/// The fit's options as the request's input.
+fn fit_input(args: &FitArgs) -> Input {
+    let mut input = Input::new();
+    input
+        .push("response", args.response.clone())
+        .push("inputs", args.inputs.clone())
+        .push("family", args.family.name())
+        .push("log", args.log)
+        .push("positive", args.positive)
+        .push("plot", args.plot.is_some());
+    if let Some(d) = args.degree {
+        input.push("degree", d);
+    }
+    if !args.monotone.is_empty() {
+        input.push("monotone", args.monotone.clone());
+    }
+    for f in &args.filter {
+        input.push("filter", f.as_str());
+    }
+    if !args.contour.is_empty() {
+        input.push("contour", args.contour.clone());
+    }
+    input
 }
 
 pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
     files::check_output("--out", &args.out, &[("--data", &args.data)])?;
-    let text = files::read_input("--data", &args.data)?;
-    let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
-    let filters: Vec<(String, f64)> = args
-        .filter
-        .iter()
-        .map(|f| assignments(f, "--filter"))
-        .collect::<Result<Vec<_>, _>>()?
-        .into_iter()
-        .flatten()
-        .collect();
-    let opts = FitOptions {
-        family: match (args.family, args.degree) {
-            (FamilyArg::Rbf, _) => Family::Rbf,
-            (_, Some(_)) | (FamilyArg::Poly, None) => Family::Poly,
-            (FamilyArg::Auto, None) => Family::Auto,
-        },
-        degree: args.degree,
-        log: args.log,
-        monotone: args.monotone.clone(),
-        positive: args.positive,
+    let data = Data {
+        text: files::read_input("--data", &args.data)?,
+        origin: args.data.display().to_string(),
     };
-    let levels = contour_levels(args)?;
-    let mut models = Vec::new();
-    let mut out = String::new();
-    let in_data = |e: SurrogateError| CliError::Surrogate {
-        context: format!("{}: ", args.data.display()),
-        error: e,
-    };
-    for (k, response) in args.response.iter().enumerate() {
-        let data =
-            Dataset::from_table(&table, &args.inputs, response, &filters).map_err(in_data)?;
-        let model = surrogate::fit(&data, &opts).map_err(in_data)?;
-        out.push_str(&report(&model));
-        if let Some(p) = &args.plot {
-            let p = if args.response.len() > 1 {
-                with_suffix(p, response)
-            } else {
-                p.clone()
+    let answer = FitRequest::from_input(&data, fit_input(args))?.run()?;
+    if let Some(plot) = &args.plot {
+        for f in &answer.figures {
+            let path = match &f.response {
+                Some(r) => with_suffix(plot, r),
+                None => plot.clone(),
             };
-            let draw = |e: advisor::report::plot::PlotError| CliError::io(&p, e);
-            match model.inputs.len() {
-                1 => write(
-                    "--plot",
-                    &p,
-                    &plot::curve_svg(&model, &data, &filters).map_err(draw)?,
-                )?,
-                2 => {
-                    let level = levels.get(k).copied();
-                    write(
-                        "--plot",
-                        &p,
-                        &plot::surface_svg(&model, SURFACE_CELLS, level).map_err(draw)?,
-                    )?;
-                    if let Some((lo, hi)) =
-                        level.and_then(|l| plot::contour_outside(&model, SURFACE_CELLS, l))
-                    {
-                        let d = column_dim(response);
-                        eprintln!(
-                            "note: --contour {}: outside the fitted {response} over the data box ({} to {}), so {} has no iso-line",
-                            format_quantity(level.unwrap_or_default(), d),
-                            format_quantity(lo, d),
-                            format_quantity(hi, d),
-                            p.display()
-                        );
-                    }
-                    let s = with_suffix(&p, "slices");
-                    write(
-                        "--plot",
-                        &s,
-                        &plot::slices_svg(&model, &data).map_err(draw)?,
-                    )?;
-                }
-                n => {
-                    return Err(CliError::flag(
-                        "--plot",
-                        format!("draws fits of 1 or 2 inputs, not {n}"),
-                    ))
-                }
+            let path = if f.slices {
+                with_suffix(&path, "slices")
+            } else {
+                path
+            };
+            if let (Some((level, lo, hi)), Some(r)) = (
+                f.contour_outside,
+                f.response.as_ref().or(args.response.first()),
+            ) {
+                let d = column_dim(r);
+                eprintln!(
+                    "note: --contour {}: outside the fitted {r} over the data box ({} to {}), so {} has no iso-line",
+                    format_quantity(level, d),
+                    format_quantity(lo, d),
+                    format_quantity(hi, d),
+                    path.display()
+                );
             }
+            files::write_file("--plot", &path, &f.svg)?;
         }
-        models.push(model);
     }
-    let file = ModelFile::new(&args.data.display().to_string(), models);
-    // Data of absurd magnitude (1e200) can give coefficients that are not finite: no such file
-    // is written (predict could not read it back).
-    file.check().map_err(|e| {
-        CliError::flag(
-            "--data",
-            format!(
-                "{}: the fit is not usable: {} (are the values of a sensible magnitude?)",
-                args.data.display(),
-                e.describe(&FLAGS)
-            ),
-        )
-    })?;
-    write("--out", &args.out, &file.to_json())?;
-    Ok(out)
-}
-
-/// Quality report of one model for people.
-fn report(m: &Model) -> String {
-    let mut s = format!("{}\n", m.summary());
-    for c in &m.constraints {
-        s.push_str(&format!(
-            "  constraint {}{}: active at {} of {} grid points{}\n",
-            match c.kind {
-                surrogate::ConstraintKind::NonDecreasing => "non-decreasing",
-                surrogate::ConstraintKind::Positive => "f >= 0",
-            },
-            c.input
-                .as_deref()
-                .map_or(String::new(), |i| format!(" in {i}")),
-            c.active,
-            c.grid_points,
-            c.note
-                .as_deref()
-                .map_or(String::new(), |n| format!(" ({n})"))
-        ));
-    }
-    if m.selection.len() > 1 {
-        s.push_str("  candidates (CV RRMSE): ");
-        let parts: Vec<String> = m
-            .selection
-            .iter()
-            .map(|c| format!("{} {:.2} %", c.model, c.cv_rrmse_pct))
-            .collect();
-        s.push_str(&parts.join(", "));
-        s.push('\n');
-    }
-    if !m.skipped_rows.is_empty() {
-        s.push_str(&format!(
-            "  skipped {} failed sweep row(s): {:?}\n",
-            m.skipped_rows.len(),
-            m.skipped_rows
-        ));
-    }
-    s
+    files::write_file("--out", &args.out, &answer.file.to_json())?;
+    Ok(answer.file.models.iter().map(fit_report).collect())
 }
 
 pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
     let mut models = Vec::new();
     for path in &args.model {
-        let text = files::read_input("--model", path)?;
-        let f = ModelFile::from_json(&text).map_err(|e| CliError::io(path, e))?;
-        models.extend(f.models);
+        models.push(Data {
+            text: files::read_input("--model", path)?,
+            origin: path.display().to_string(),
+        });
     }
-    let at = match &args.at {
-        Some(a) => assignments(a, "--at")?,
-        None => BTreeMap::new(),
-    };
-    let json = match (&args.solve_for, &args.subject_to) {
-        (Some(var), Some(lim)) => {
-            let limits = limits(lim)?;
-            let ans =
-                surrogate::solve_inverse(&models, var, !args.min, &limits, &at).map_err(usage)?;
-            serde_json::json!({
-                "solve_for": var,
-                "goal": if args.min { "min" } else { "max" },
-                "subject_to": limits.iter().map(Limit::describe).collect::<Vec<_>>(),
-                "at": at,
-                "solution": { var.as_str(): ans.value },
-                "binding": ans.binding,
-                "prediction": ans.prediction,
-                "extrapolation": ans.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
-            })
+    let mut input = Input::new();
+    for (name, value) in [
+        ("at", &args.at),
+        ("solve_for", &args.solve_for),
+        ("subject_to", &args.subject_to),
+    ] {
+        if let Some(v) = value {
+            input.push(name, v.as_str());
         }
-        _ => {
-            if at.is_empty() {
-                return Err(CliError::flag(
-                    "--at",
-                    "give the input values, e.g. --at mass_kg=47,steady_speed_m_s=1.0",
-                ));
-            }
-            for k in at.keys() {
-                if !models.iter().any(|m| m.input_index(k).is_some()) {
-                    return Err(CliError::flag(
-                        "--at",
-                        format!(
-                            "'{k}' is not an input of any model (inputs: {})",
-                            models
-                                .iter()
-                                .flat_map(Model::input_names)
-                                .collect::<std::collections::BTreeSet<_>>()
-                                .into_iter()
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    ));
-                }
-            }
-            let mut prediction = BTreeMap::new();
-            let mut warnings: Vec<String> = Vec::new();
-            // Each extrapolation once, in the models' order.
-            for m in &models {
-                let (x, w) = m.point(&at).map_err(usage)?;
-                let y = m.predict(&x);
-                if !(y.is_finite() && y.abs() <= MAX_MEASURED_SI) {
-                    // A hand-edited or damaged model (huge coefficients): no number to give, as
-                    // nothing fitted to measurable data predicts beyond what can be measured.
-                    return Err(CliError::flag("--model", format!(
-                        "{}: the model of '{}' gives {y:e} at this point, beyond any measurable \
-                         value (at most {MAX_MEASURED_SI:e} in SI units): the model file is damaged, fit it again",
-                        args.model
-                            .iter()
-                            .map(|p| p.display().to_string())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        m.response.name
-                    )));
-                }
-                prediction.insert(m.response.name.clone(), y);
-                for w in w.iter().map(ToString::to_string) {
-                    if !warnings.contains(&w) {
-                        warnings.push(w);
-                    }
-                }
-            }
-            serde_json::json!({ "at": at, "prediction": prediction, "extrapolation": warnings })
-        }
-    };
+    }
+    if args.min {
+        input.push("goal", "min");
+    }
+    let answer = PredictRequest::from_input(&models, input)?.run()?;
     Ok(match args.format {
-        Format::Json => format!("{}\n", serde_json::to_string_pretty(&json).expect("json")),
-        Format::Table => table(&json),
-    })
-}
-
-fn table(j: &serde_json::Value) -> String {
-    let mut s = String::new();
-    for key in ["at", "solution", "prediction"] {
-        if let Some(obj) = j.get(key).and_then(|v| v.as_object()) {
-            for (k, v) in obj {
-                // A number in the unit its column names (`peak_pressure_pa` in MPa), not 17 digits.
-                let shown = v
-                    .as_f64()
-                    .map_or_else(|| v.to_string(), |x| format_quantity(x, column_dim(k)));
-                s.push_str(&format!("{key:<11} {k:<24} {shown}\n"));
-            }
+        Format::Json => format!(
+            "{}\n",
+            serde_json::to_string_pretty(&serde_json::to_value(&answer).expect("json"))
+                .expect("json")
+        ),
+        Format::Table => {
+            let inverse = answer.inverse.as_ref();
+            predict_table(
+                &answer.at,
+                inverse.map(|i| &i.solution),
+                &answer.prediction,
+                inverse.map(|i| i.binding.as_deref()),
+                &answer.extrapolation,
+            )
         }
-    }
-    if let Some(b) = j.get("binding") {
-        s.push_str(&format!(
-            "{:<11} {}\n",
-            "binding",
-            b.as_str().unwrap_or("none (the box edge)")
-        ));
-    }
-    for w in j["extrapolation"].as_array().into_iter().flatten() {
-        s.push_str(&format!("warning: {}\n", w.as_str().unwrap_or_default()));
-    }
-    s
+    })
 }

@@ -11,6 +11,7 @@ pub mod markdown;
 pub mod plot;
 pub mod surrogate;
 pub mod sweep;
+pub mod tables;
 
 use crate::problem::Problem;
 use crate::simulate::{Simulation, TraceRow};

@@ -13,6 +13,7 @@
 pub mod calibrate;
 pub mod calibrated;
 pub mod control;
+pub mod fit;
 pub mod input;
 pub mod optimize;
 pub mod report;
@@ -93,6 +94,14 @@ impl ExitStatus {
     }
 }
 
+/// What every request answers: a typed value that serialises (serde) to the JSON object every
+/// door returns, and the exit status of that outcome, which every door reports its own way
+/// (the command line's exit code, Python's exception, the server's HTTP status).
+pub trait Answer: serde::Serialize {
+    /// The exit status of this answer: success, or a result that meets no limit.
+    fn status(&self) -> ExitStatus;
+}
+
 /// Why a request could not be answered.
 #[derive(Debug, thiserror::Error)]
 pub enum RequestError {
@@ -115,6 +124,18 @@ pub enum RequestError {
     /// A trace step that is refused (before the run, or for this run's length).
     #[error(transparent)]
     Trace(#[from] crate::simulate::TraceError),
+    /// A surrogate fit or prediction that cannot be made (`context` names the file).
+    #[error("{context}{error}")]
+    Surrogate {
+        context: String,
+        error: crate::surrogate::SurrogateError,
+    },
+    /// A data file that cannot be read as its kind (`origin` names it).
+    #[error("{origin}: {message}")]
+    Data { origin: String, message: String },
+    /// Part files that cannot be merged.
+    #[error(transparent)]
+    Merge(#[from] crate::study::merge::MergeError),
 }
 
 impl From<OptimizeError> for RequestError {
@@ -151,6 +172,10 @@ impl RequestError {
                 _ => ExitStatus::Unmet,
             },
             Self::Optimize(_) | Self::Plot(_) | Self::Control(_) => ExitStatus::Unmet,
+            Self::Surrogate { error, .. } if error.is_infeasible() => ExitStatus::Unmet,
+            Self::Surrogate { .. } | Self::Data { .. } => ExitStatus::Input,
+            Self::Merge(crate::study::merge::MergeError::Incomplete { .. }) => ExitStatus::Unmet,
+            Self::Merge(_) => ExitStatus::Input,
         }
     }
 
@@ -188,6 +213,7 @@ impl Describe for RequestError {
             Self::Optimize(e) => e.describe(spelling),
             Self::Calibrate(e) => e.describe(spelling),
             Self::Trace(e) => e.describe(spelling),
+            Self::Surrogate { context, error } => format!("{context}{}", error.describe(spelling)),
             other => other.to_string(),
         }
     }
