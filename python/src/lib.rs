@@ -15,11 +15,11 @@ use advisor::problem::{Field, InputError};
 use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
 use advisor::request::optimize::OptimizeRequest;
-use advisor::request::scenario::{self, Source};
+use advisor::request::scenario::Source;
 use advisor::request::simulate::SimulateRequest;
+use advisor::request::sweep::{Column, SweepRequest, METRIC_COLUMNS};
 use advisor::request::{ExitStatus, Input, ReportRequest, RequestError, Value};
-use advisor::spelling::{sentences, Describe, Plain, Setting, Spelling};
-use advisor::study::{self, Axis, Grid, InputValue, Origin, Values, METRIC_COLUMNS};
+use advisor::spelling::{Describe, Plain, Setting, Spelling};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -259,7 +259,7 @@ fn simulate<'py>(
 /// Columns of a sweep over the cartesian grid of `axes` (name → values, in order; the last
 /// varies fastest), every point on top of the problem: the varied inputs by their SI column
 /// name (`mass_kg`, …), the metric columns (NaN where a point failed), `error` (None or the
-/// reason) and `warnings`. A parameter both swept and fixed by a keyword is refused.
+/// reason) and `warnings`. The request refuses a parameter both swept and fixed.
 #[pyfunction]
 #[pyo3(signature = (problem, axes, kwargs))]
 fn sweep<'py>(
@@ -274,7 +274,7 @@ fn sweep<'py>(
             "expected a dict of parameter name to values, e.g. {\"mass\": [17, 27, 37]}",
         ))
     })?;
-    let mut list = Vec::new();
+    let mut given = Input::new();
     for (k, v) in axes.iter() {
         let name: String = k.extract().map_err(|_| {
             input_error(InputError::bad(
@@ -282,97 +282,25 @@ fn sweep<'py>(
                 "names must be strings",
             ))
         })?;
-        if kwargs.contains(&name)? {
-            return Err(input_error(InputError::Conflict {
-                first: Field::item("axes", &name),
-                second: Field::param(&name),
-                why: "both set it: sweep it or fix it, not both".into(),
-            }));
-        }
-        list.push(axis(&name, &value(&name, &v)?).map_err(input_error)?);
+        let values = value(&name, &v)?;
+        given.push("axes", Value::Array(vec![Value::String(name), values]));
     }
-    let base = scenario::problem(&source(problem)?, input(kwargs)?, &[]).map_err(input_error)?;
-    let grid = Grid::new(list).map_err(input_error)?;
-    let mut rows: Vec<study::Row> = Vec::with_capacity(grid.len());
+    for (name, v) in input(kwargs)?.into_entries() {
+        given.push(&name, v);
+    }
+    let req = SweepRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     // Parallel (rayon) and without the GIL: other Python threads run meanwhile.
-    interruptible(py, || study::run(&base, &grid, &mut (), &mut rows))?
-        .unwrap_or_else(|never| match never {});
+    let answer = interruptible(py, || req.columns())?;
     let out = PyDict::new(py);
-    for (k, a) in grid.axes().iter().enumerate() {
-        let column = a.column();
-        match &a.values {
-            Values::Numbers(_) => {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .map(|r| match r.inputs[k] {
-                        InputValue::Number(x) => x,
-                        _ => f64::NAN,
-                    })
-                    .collect();
-                out.set_item(column, v.into_pyarray(py))?;
-            }
-            Values::Choices(_) => {
-                let v: Vec<String> = rows.iter().map(|r| r.inputs[k].to_string()).collect();
-                out.set_item(column, v)?;
-            }
+    for (name, column) in answer.columns {
+        match column {
+            Column::Numbers(v) => out.set_item(name, v.into_pyarray(py))?,
+            Column::Texts(v) => out.set_item(name, v)?,
+            Column::Errors(v) => out.set_item(name, v)?,
+            Column::Warnings(v) => out.set_item(name, v)?,
         }
     }
-    for (j, name) in METRIC_COLUMNS.iter().enumerate() {
-        let v: Vec<f64> = rows
-            .iter()
-            .map(|r| match &r.result {
-                Ok(pr) => study::metric_values(&pr.metrics)[j]
-                    .as_f64()
-                    .unwrap_or(f64::NAN),
-                Err(_) => f64::NAN,
-            })
-            .collect();
-        out.set_item(*name, v.into_pyarray(py))?;
-    }
-    let errors: Vec<Option<String>> = rows
-        .iter()
-        .map(|r| r.result.as_ref().err().map(ToString::to_string))
-        .collect();
-    let warnings: Vec<Vec<String>> = rows
-        .iter()
-        .map(|r| {
-            r.result
-                .as_ref()
-                .map(|p| sentences(&p.warnings, &Plain))
-                .unwrap_or_default()
-        })
-        .collect();
-    out.set_item("error", errors)?;
-    out.set_item("warnings", warnings)?;
     Ok(out)
-}
-
-/// One axis of a sweep: a list text (`"0.12mm..0.52mm:5"`) or a list of values (numbers,
-/// quantity strings, `None`, or names for a choice).
-fn axis(name: &str, v: &Value) -> Result<Axis, InputError> {
-    let item = |i: &Value| -> Result<String, InputError> {
-        match i {
-            Value::Null => Ok("none".into()),
-            Value::String(s) => Ok(s.clone()),
-            Value::Number(n) => Ok(n.to_string()),
-            other => Err(InputError::bad(
-                Field::param(name),
-                format!(
-                    "expected numbers, quantity strings or names, got {}",
-                    advisor::request::input::kind(other)
-                ),
-            )),
-        }
-    };
-    let text = match v {
-        Value::Array(items) => items
-            .iter()
-            .map(item)
-            .collect::<Result<Vec<_>, _>>()?
-            .join(","),
-        other => item(other)?,
-    };
-    Axis::parse(name, &text, &Origin::Given)
 }
 
 /// `(json, status, message)` of an optimize request: the `optimize --format json` object, the

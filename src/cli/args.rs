@@ -281,11 +281,6 @@ pub(super) fn count<const LO: u64, const HI: u64>(text: &str) -> Result<usize, S
     whole(text, LO, HI).map(|n| n as usize)
 }
 
-/// `--shard I/N` of `sweep`, named in the message (clap adds the flag; exit 2).
-pub(super) fn parse_shard(text: &str) -> Result<advisor::study::shard::Shard, String> {
-    advisor::study::shard::Shard::parse(text).map_err(|e| e.to_string())
-}
-
 /// Split `NAME=VALUE` (of `--set`).
 pub fn split_assignment(text: &str) -> Result<(&str, &str), CliError> {
     text.split_once('=')

@@ -1,19 +1,13 @@
-//! `advisor calibrate`: fit uncertain parameters of the scenario to a measured series by
-//! bounded, weighted least squares (Levenberg–Marquardt, see [`advisor::calibrate`])
-//! and report the fitted values, their standard errors and the validation figures before and
-//! after.
+//! `advisor calibrate`: the flags, their translation into the calibrate request
+//! ([`advisor::request::calibrate`]: bounded, weighted least squares), the measured file read
+//! and the calibration written (`--out`).
 
 use super::args::{count, print_notes, Format, ScenarioArgs};
 use super::error::CliError;
-use super::files;
-use super::output::header;
-use super::validate_cmd::signals_table;
-use advisor::contract::RRMSE_NOTE;
-use advisor::params::spec;
-use advisor::request::calibrate::{CalibrateRequest, MAX_ITERATIONS};
-use advisor::units::{display_unit, format_in, format_significant};
+use super::{files, output};
+use advisor::report::tables::measurements::calibration_table;
+use advisor::request::calibrate::{CalibrateRequest, DEFAULT_ITERATIONS, MAX_ITERATIONS};
 use clap::Args;
-use std::fmt::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -33,7 +27,7 @@ pub struct CalibrateArgs {
     )]
     pub bounds: Vec<String>,
     /// Largest number of Levenberg–Marquardt iterations.
-    #[arg(long, default_value_t = 40, value_parser = count::<1, MAX_ITERATIONS>, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DEFAULT_ITERATIONS, value_parser = count::<1, MAX_ITERATIONS>, allow_hyphen_values = true)]
     pub max_iterations: usize,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
@@ -59,59 +53,15 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
     print_notes(&req.problem);
     let answer = req.run()?;
     if let Some(path) = &args.out {
-        files::write_file("--out", path, format!("{:#}\n", answer.json()))?;
+        files::write_file("--out", path, output::json(&answer))?;
     }
-    let (problem, c) = (&req.problem, &answer.calibration);
     Ok(match args.format {
-        Format::Json => format!("{:#}\n", answer.json()),
-        Format::Table => {
-            let mut s = String::new();
-            header(&mut s, "calibrate", problem);
-            let _ = writeln!(
-                s,
-                "measured: {} ({} rows); {} iterations, {} simulations{}",
-                args.measured.display(),
-                answer.measured_rows,
-                c.iterations,
-                c.evaluations,
-                if c.converged {
-                    ""
-                } else {
-                    " (iteration limit reached)"
-                }
-            );
-            let _ = writeln!(
-                s,
-                "  {:<22} {:>16} {:>16} {:>16}   bounds",
-                "parameter", "start", "fitted", "std. error"
-            );
-            for ((f, v), u) in c.free.iter().zip(&c.values).zip(&c.uncertainty) {
-                // One unit per row, the fitted value's (not m3 beside ml and mm3).
-                let dim = spec(f.name).map(|s| s.dim);
-                let unit = dim.map(|d| display_unit(*v, d));
-                let fq = |x: f64| unit.map_or(format_significant(x, 4, 4), |u| format_in(x, u, 4));
-                let _ = writeln!(
-                    s,
-                    "  {:<22} {:>16} {:>16} {:>16}   {} .. {}{}",
-                    f.name,
-                    fq(f.start),
-                    fq(*v),
-                    u.map_or("—".to_string(), fq),
-                    fq(f.lo),
-                    fq(f.hi),
-                    if c.at_bound.contains(&f.name) {
-                        "  (at bound)"
-                    } else {
-                        ""
-                    }
-                );
-            }
-            let _ = writeln!(s, "before (cost {:.4e}):", c.cost_before);
-            signals_table(&mut s, &c.before);
-            let _ = writeln!(s, "after (cost {:.4e}):", c.cost_after);
-            signals_table(&mut s, &c.after);
-            let _ = writeln!(s, "{RRMSE_NOTE}");
-            s
-        }
+        Format::Json => output::json(&answer),
+        Format::Table => calibration_table(
+            &req.problem,
+            &answer.measured_origin,
+            answer.measured_rows,
+            &answer.calibration,
+        ),
     })
 }

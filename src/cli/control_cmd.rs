@@ -165,6 +165,7 @@ pub(super) fn unmet(answer: &ControlAnswer, output: String) -> CliError {
     CliError::Unmet {
         output,
         message: answer.failure_message(&FLAGS).unwrap_or_default(),
+        status: advisor::request::ExitStatus::Unmet,
     }
 }
 

@@ -46,7 +46,11 @@ pub enum CliError {
     /// stdout as a success's would (under `--format json` it is the JSON answer, so no error
     /// object follows), `message` to stderr.
     #[error("{message}")]
-    Unmet { output: String, message: String },
+    Unmet {
+        output: String,
+        message: String,
+        status: ExitStatus,
+    },
 }
 
 impl CliError {
@@ -66,7 +70,7 @@ impl CliError {
                 ExitStatus::Input
             }
             Self::Merge(e) => return e.exit_code(),
-            Self::Unmet { .. } => ExitStatus::Unmet,
+            Self::Unmet { status, .. } => *status,
         }
         .code()
     }

@@ -164,8 +164,12 @@ pub fn finish(result: Result<String, CliError>, json: bool) -> std::process::Exi
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(&e.to_string(), None, e.exit_code(), false),
         },
-        Err(CliError::Unmet { output, message }) => match files::write_stdout(&output) {
-            Ok(()) => fail(&message, None, 1, false),
+        Err(CliError::Unmet {
+            output,
+            message,
+            status,
+        }) => match files::write_stdout(&output) {
+            Ok(()) => fail(&message, None, status.code(), false),
             Err(e) => fail(&e.to_string(), None, e.exit_code(), false),
         },
         Err(e) => {
@@ -207,7 +211,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Optimize(args) => optimize_cmd::run(&args),
         Command::Control(args) => control_cmd::run(&args),
         Command::Report(args) => report_cmd::run(&args),
-        Command::Params => Ok(output::params_table()),
+        Command::Params => Ok(advisor::report::tables::params::params_table()),
         Command::Validate(args) => validate_cmd::run(&args),
         Command::Calibrate(args) => calibrate_cmd::run(&args),
         Command::Fit(args) => fit_cmd::run_fit(&args),

@@ -208,6 +208,7 @@ pub(super) fn finish(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<Str
         Some(message) => Err(CliError::Unmet {
             output: text,
             message,
+            status: advisor::request::ExitStatus::Unmet,
         }),
     }
 }

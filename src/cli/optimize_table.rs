@@ -3,7 +3,6 @@
 //! case over the envelope point by point, fragility and reliability, the frontier, the warnings
 //! and the simulation count.
 
-use super::output::{design_brief, metrics_table, throttles_brief};
 use super::spelling::FLAGS;
 use advisor::metrics::Metrics;
 use advisor::optimize::envelope::Role;
@@ -11,6 +10,7 @@ use advisor::optimize::{
     Design, Envelope, Evaluation, Masses, Objective, OptimizeResult, RobustResult, Settings,
 };
 use advisor::problem::Problem;
+use advisor::report::tables::{design_brief, metrics_table, throttles_brief};
 use advisor::request::Outcome;
 use advisor::spelling::Describe;
 use advisor::units::{format_quantity, Dim};

@@ -1,231 +1,31 @@
-//! Text and JSON renderings of results for people and scripts.
+//! How the command line prints an answer: `--format json` is the answer's serde JSON (the
+//! object every door returns), pretty-printed; the exit status is the answer's
+//! ([`advisor::request::Answer::status`]).
 
-use super::spelling::FLAGS;
-use advisor::metrics::Metrics;
-use advisor::params::PARAMS;
-use advisor::problem::{choice_names, Problem, CHOICE_KEYS};
-use advisor::simulate::Simulation;
-use advisor::spelling::sentences;
-use advisor::units::{format_quantity, Dim};
-use serde_json::Value;
-use std::fmt::Write;
+use super::error::CliError;
+use advisor::request::{Answer, ExitStatus};
 
-/// `advisor params`: every parameter with unit, default and range.
-pub fn params_table() -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<22} {:<10} {:<14} {:<34} meaning",
-        "name", "unit", "default", "allowed"
-    );
-    for p in PARAMS {
-        let default = p
-            .default
-            .map_or("none".to_string(), |v| format_quantity(v, p.dim));
-        let _ = writeln!(
-            s,
-            "{:<22} {:<10} {:<14} {:<34} {}",
-            p.name,
-            p.dim.si_unit(),
-            default,
-            p.bounds.describe(p.dim),
-            p.doc
-        );
-    }
-    // The choices (every key of CHOICE_KEYS), with the default problem's value.
-    let d = Problem::default();
-    for key in CHOICE_KEYS {
-        let (default, meaning) = match key {
-            "response_model" => (d.response_model.name(), "spool response law"),
-            "direction" => (d.direction.name(), "direction of motion"),
-            "cavitation" => (
-                d.cavitation.name(),
-                "cavitation model below vapour_pressure (clamp: pressure floor; vapour: vapour fraction)",
-            ),
-            "physics" => (
-                d.physics.name(),
-                "preset applied first: realistic = vapour cavitation, entrained air, end stops",
-            ),
-            "method" => (d.method.name(), "integration method (rtol sets its accuracy)"),
-            _ => ("", ""),
-        };
-        let names = choice_names(key).map_or(String::new(), |n| n.join(" | "));
-        let _ = writeln!(
-            s,
-            "{key:<22} {:<10} {default:<14} {names:<34} {meaning}",
-            ""
-        );
-    }
-    s
-}
-
-/// `simulate --format json`, with the warnings spelled as flags.
-pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> Value {
-    advisor::contract::simulation_json(p, sim, wall_time_s, &advisor::spelling::Plain)
-}
-
-/// One `label  value` line.
-fn line(s: &mut String, label: &str, value: String) {
-    let _ = writeln!(s, "  {label:<22} {value}");
-}
-
-/// A design in a few words: opening, response time, throttles ([`throttles_brief`]).
-pub fn design_brief(
-    d: &advisor::optimize::Design,
-    space: &advisor::optimize::DesignSpace,
-) -> String {
-    let (a, b) = throttles_brief(d, space);
+/// The answer's JSON as the command line prints it.
+pub fn json<A: serde::Serialize>(answer: &A) -> String {
     format!(
-        "opening {}, t_sp {}, throttles A/B {a}/{b}",
-        format_quantity(d.opening_m, Dim::Length),
-        format_quantity(d.response_time_s, Dim::Time),
+        "{:#}\n",
+        serde_json::to_value(answer).expect("an answer serialises")
     )
 }
 
-/// Throttles A and B of a design for a table column: "none" for no throttle and for one at the
-/// upper bound of its box in `space`.
-pub fn throttles_brief(
-    d: &advisor::optimize::Design,
-    space: &advisor::optimize::DesignSpace,
-) -> (String, String) {
-    use advisor::optimize::Var;
-    let throttle = |t: Option<f64>, var| {
-        advisor::report::design::fmt_throttle_short(t, space.bounds(var).map(|b| b.1))
-    };
-    (
-        throttle(d.throttle_a_m2, Var::ThrottleA),
-        throttle(d.throttle_b_m2, Var::ThrottleB),
-    )
-}
-
-/// Describe the scenario in one line.
-pub fn scenario_line(p: &Problem) -> String {
-    let q = &p.params;
-    let throttle = |t: Option<f64>| t.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
-    format!(
-        "m = {}, opening = {}, t_sp = {} ({}), throttles A/B = {}/{}, {}, pulse {} → {}",
-        format_quantity(q.mass, Dim::Mass),
-        format_quantity(q.opening, Dim::Length),
-        format_quantity(q.response_time, Dim::Time),
-        p.response_model.name(),
-        throttle(q.throttle_a),
-        throttle(q.throttle_b),
-        p.direction.name(),
-        format_quantity(q.pulse_on, Dim::Time),
-        q.switch_off_position.map_or_else(
-            || format_quantity(q.pulse_off, Dim::Time),
-            |x| format!("at x = {}", format_quantity(x, Dim::Length))
-        ),
-    )
-}
-
-/// The header of a run's table: `COMMAND: scenario`, the physics, and every parameter the
-/// scenario line does not show that differs from the paper's problem (set by `--set`, a
-/// problem file or the preset), so that the table says what was run.
-pub fn header(s: &mut String, command: &str, p: &Problem) {
-    let _ = writeln!(s, "{command}: {}", scenario_line(p));
-    let _ = writeln!(s, "physics: {}", p.physics_summary());
-    // Shown by the scenario line (or the physics line) already.
-    const SHOWN: [&str; 8] = [
-        "mass",
-        "opening",
-        "response_time",
-        "throttle_a",
-        "throttle_b",
-        "pulse_on",
-        "pulse_off",
-        "vapour_pressure",
-    ];
-    let paper = Problem::default();
-    let changed: Vec<String> = PARAMS
-        .iter()
-        .filter(|spec| !SHOWN.contains(&spec.name))
-        .filter(|spec| spec.get(&p.params) != spec.get(&paper.params))
-        .map(|spec| {
-            let v = spec
-                .get(&p.params)
-                .map_or("none".into(), |v| format_quantity(v, spec.dim));
-            format!("{} = {v}", spec.name)
-        })
-        .collect();
-    if !changed.is_empty() {
-        let _ = writeln!(
-            s,
-            "changed from the paper's problem: {}",
-            changed.join(", ")
-        );
+/// The command's output for an answer: its `text` (table or JSON) on stdout, and the answer's
+/// exit status; an answer that meets no limit also gives `message` on stderr.
+pub fn finish<A: Answer>(
+    answer: &A,
+    text: String,
+    message: Option<String>,
+) -> Result<String, CliError> {
+    match answer.status() {
+        ExitStatus::Success => Ok(text),
+        status => Err(CliError::Unmet {
+            output: text,
+            message: message.unwrap_or_default(),
+            status,
+        }),
     }
-}
-
-/// Metrics table lines.
-pub fn metrics_table(s: &mut String, m: &Metrics) {
-    line(s, "steady speed", format!("{:.4} m/s", m.steady_speed_m_s));
-    line(s, "braking time", format!("{:.4} s", m.braking_time_s));
-    line(
-        s,
-        "peak pressure",
-        format!(
-            "{:.3} MPa (chamber {}, t = {:.4} s)",
-            m.peak_pressure_pa / 1e6,
-            m.peak_chamber,
-            m.peak_time_s
-        ),
-    );
-    line(
-        s,
-        "min pressure",
-        format!("{:.3} MPa", m.min_pressure_pa / 1e6),
-    );
-    line(
-        s,
-        "stopping distance",
-        format!("{:.3} mm", m.stopping_distance_m * 1e3),
-    );
-    line(s, "speed fluctuations", m.speed_fluctuations.to_string());
-    line(
-        s,
-        "switch-off time",
-        format!("{:.4} s", m.switch_off_time_s),
-    );
-    line(
-        s,
-        "final position",
-        format!("{:.3} mm", m.final_position_m * 1e3),
-    );
-    line(s, "cycle time", format!("{:.4} s", m.cycle_time_s));
-    line(
-        s,
-        "peak over whole run",
-        format!("{:.3} MPa", m.peak_pressure_run_pa / 1e6),
-    );
-    if let Some(t) = m.time_over_limit_s {
-        line(s, "time over p_perm", format!("{:.4} s", t));
-    }
-}
-
-/// `simulate` table.
-/// `simulate` table; the wall time only with `--timing` (`wall_time_s`).
-pub fn simulation_table(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> String {
-    let mut s = String::new();
-    header(&mut s, "advisor simulate", p);
-    metrics_table(&mut s, &sim.metrics);
-    if !sim.warnings.is_empty() {
-        let _ = writeln!(s, "warnings:");
-        for w in sentences(&sim.warnings, &FLAGS) {
-            let _ = writeln!(s, "  - {w}");
-        }
-    }
-    let st = &sim.stats;
-    let _ = writeln!(
-        s,
-        "solver: {}, rtol {:e}: {} steps ({} rejected), {} rhs and {} Jacobian evaluations{}",
-        p.method.label(),
-        p.params.rtol,
-        st.steps,
-        st.rejected_steps,
-        st.rhs_evaluations,
-        st.jacobian_evaluations,
-        wall_time_s.map_or(String::new(), |t| format!(", {:.2} ms", t * 1e3))
-    );
-    s
 }

@@ -4,10 +4,12 @@ use super::args::{print_notes, Format, SimulateArgs};
 use super::control_cmd::push_timing;
 use super::error::CliError;
 use super::files;
-use super::output::{simulation_json, simulation_table};
+use super::spelling::FLAGS;
+use advisor::contract::simulation_json;
 use advisor::control::rule_file::RuleFile;
 use advisor::problem::Physics;
 use advisor::problem::{Direction, Field, InputError, Problem};
+use advisor::report::tables::simulate::simulation_table;
 use advisor::report::{time_history_svg, MAX_PLOT_SAMPLES};
 use advisor::request::control::controller;
 use advisor::request::scenario;
@@ -311,7 +313,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
         .map(|r| rule_json(&problem, &sim, r, &controller));
     Ok(match args.format {
         Format::Table => {
-            let mut t = simulation_table(&problem, &sim, wall);
+            let mut t = simulation_table(&problem, &sim, wall, &FLAGS);
             for line in verdict.iter().flat_map(rule_lines) {
                 t.push_str(&line);
                 t.push('\n');
@@ -319,7 +321,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
             t
         }
         Format::Json => {
-            let mut v = simulation_json(&problem, &sim, wall);
+            let mut v = simulation_json(&problem, &sim, wall, &advisor::spelling::Plain);
             if let Some(r) = verdict {
                 v["rule"] = r;
             }

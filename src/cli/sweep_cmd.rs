@@ -1,20 +1,18 @@
-//! `advisor sweep`: the cartesian grid over list flags (or the problem file's `[sweep]`
-//! table), evaluated by [`advisor::study`], written row by row as CSV or JSON lines to stdout or
-//! `--out FILE`, with an indicatif progress bar on stderr when stderr is a terminal.
-//! `--shard I/N` runs one shard as a part file ([`advisor::study::shard`]).
+//! `advisor sweep`: the flags (the scenario's, the list flags as the grid's axes), their
+//! translation into the sweep request ([`advisor::request::sweep`]), the rows written as CSV or
+//! JSON lines to stdout or `--out FILE`, and an indicatif progress bar on stderr when stderr is
+//! a terminal.
 
-use super::args::{split_assignment, ScenarioArgs};
+use super::args::{print_note_list, print_notes, split_assignment, ScenarioArgs};
 use super::error::CliError;
 use super::files;
-use advisor::problem::Problem;
+use super::spelling::given_by_set;
 use advisor::progress::{Observer, Phase};
-use advisor::spelling::Plain;
-use advisor::study::rows::{RowFormat, RowWriter};
-use advisor::study::shard::{PartHeader, Shard};
-use advisor::study::{self, Grid, Origin, Row};
+use advisor::request::sweep::{RowFormat, SweepRequest};
+use advisor::request::Input;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Output format of `sweep`.
@@ -52,74 +50,48 @@ pub struct SweepArgs {
     /// Run only shard I of N (0-based): the rows whose global index is I mod N, written as a
     /// part file for `advisor merge` (a header line with the sweep's id, a `row` column/key).
     /// For job arrays: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "I/N", value_parser = super::args::parse_shard, allow_hyphen_values = true)]
-    pub shard: Option<Shard>,
-}
-
-impl From<SweepFormat> for RowFormat {
-    fn from(f: SweepFormat) -> Self {
-        match f {
-            SweepFormat::Csv => Self::Csv,
-            SweepFormat::Json => Self::Json,
-        }
-    }
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
+    pub shard: Option<String>,
 }
 
 impl SweepArgs {
-    /// The base problem (every flag but the lists) and the grid.
-    pub fn study(&self) -> Result<(Problem, Grid), CliError> {
+    /// The request's input: every scenario flag but the lists, then each list flag and
+    /// `--set NAME=LIST` as an axis, in order.
+    fn input(&self) -> Result<Input, CliError> {
         let sc = &self.scenario;
-        let base = ScenarioArgs {
+        let mut input = ScenarioArgs {
             mass: None,
             opening: None,
             response_time: None,
             set: Vec::new(),
             ..sc.clone()
         }
-        .problem()?;
-        // The lists of the flags, else the problem file's [sweep] table.
-        let mut entries: Vec<(String, String)> = Vec::new();
+        .input()?;
         for (name, value) in [
             ("mass", &sc.mass),
             ("opening", &sc.opening),
             ("response_time", &sc.response_time),
         ] {
             if let Some(v) = value {
-                entries.push((name.into(), v.clone()));
+                input.push("axes", serde_json::json!([name, v]));
             }
         }
         for a in &sc.set {
             let (k, v) = split_assignment(a)?;
-            entries.push((k.into(), v.into()));
+            given_by_set(k);
+            input.push("axes", serde_json::json!([k, v]));
         }
-        let file = sc
-            .problem
-            .as_ref()
-            .map_or("paper.toml".into(), |p| p.display().to_string());
-        let origin = if entries.is_empty() {
-            entries = base.sweep.clone();
-            Origin::Table {
-                file: &file,
-                table: "sweep",
-            }
-        } else {
-            Origin::Given
-        };
-        let axes = entries
-            .iter()
-            .map(|(k, v)| study::Axis::parse(k, v, &origin))
-            .collect::<Result<Vec<_>, _>>()?;
-        for note in axes.iter().filter_map(study::Axis::note) {
-            eprintln!("note: {note}");
+        if let Some(s) = &self.shard {
+            input.push("shard", s.as_str());
         }
-        Ok((base, Grid::new(axes)?))
+        Ok(input)
     }
 }
 
 /// An indicatif bar on stderr, hidden unless stderr is a terminal.
 struct Bar(ProgressBar);
 
-impl Observer<Row> for Bar {
+impl<T: ?Sized> Observer<T> for Bar {
     fn progress(&mut self, _phase: Phase, done: usize, _total: Option<usize>) {
         self.0.set_position(done as u64);
     }
@@ -140,55 +112,26 @@ fn progress_bar(total: usize) -> Bar {
     Bar(bar)
 }
 
-/// Run the study (or its shard) into `out`, header first (even for an empty grid), flushed at
-/// the end.
-fn stream<W: Write>(
-    out: W,
-    args: &SweepArgs,
-    base: &Problem,
-    grid: &Grid,
-    bar: &mut Bar,
-) -> std::io::Result<study::Summary> {
-    let format = args.format.into();
-    let columns = grid.columns();
-    let (mut w, shard) = match args.shard {
-        Some(shard) => {
-            let part = PartHeader::sweep(base, grid, format, shard);
-            (RowWriter::part(out, columns, part, &Plain), shard)
-        }
-        None => (RowWriter::new(out, format, columns, &Plain), Shard::WHOLE),
-    };
-    let summary = study::run_shard(base, grid, shard, bar, &mut w)?;
-    w.finish()?;
-    Ok(summary)
-}
-
-/// The note on failed points (stderr); nothing for stdout.
-fn report_failures(summary: &study::Summary) -> String {
-    if summary.failed > 0 {
-        eprintln!(
-            "advisor sweep: {} of {} points failed (see the error column)",
-            summary.failed, summary.points
-        );
-    }
-    String::new()
-}
-
 pub fn run(args: &SweepArgs) -> Result<String, CliError> {
-    let (base, grid) = args.study()?;
-    let shard = args.shard.unwrap_or(Shard::WHOLE);
-    let mut bar = progress_bar(shard.len(grid.len()));
+    let req = SweepRequest::from_input(&args.scenario.source()?, args.input()?)?;
+    print_notes(&req.problem);
+    print_note_list(&req.notes);
+    let format = match args.format {
+        SweepFormat::Csv => RowFormat::Csv,
+        SweepFormat::Json => RowFormat::Json,
+    };
+    let mut bar = progress_bar(req.points());
     let result = match &args.out {
         Some(path) => {
             let mut file = files::AtomicFile::create("--out", path)?;
             // Only a complete sweep replaces the file: an interrupted or failed one leaves the
             // old file (the temporary one is removed when `file` drops).
-            match stream(&mut file, args, &base, &grid, &mut bar) {
+            match req.write(&mut file, format, &mut bar) {
                 Ok(summary) => file.commit().map(|()| summary),
                 Err(e) => Err(CliError::io(path, e)),
             }
         }
-        None => match stream(std::io::stdout().lock(), args, &base, &grid, &mut bar) {
+        None => match req.write(std::io::stdout().lock(), format, &mut bar) {
             Ok(summary) => Ok(summary),
             // `advisor sweep | head`: the reader went away; not an error.
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(String::new()),
@@ -196,5 +139,12 @@ pub fn run(args: &SweepArgs) -> Result<String, CliError> {
         },
     };
     bar.0.finish_and_clear();
-    Ok(report_failures(&result?))
+    let summary = result?;
+    if summary.failed > 0 {
+        eprintln!(
+            "advisor sweep: {} of {} points failed (see the error column)",
+            summary.failed, summary.points
+        );
+    }
+    Ok(String::new())
 }

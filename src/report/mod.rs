@@ -12,6 +12,7 @@ pub mod plot;
 pub mod surrogate;
 pub mod sweep;
 pub mod tables;
+pub mod validation;
 
 use crate::problem::Problem;
 use crate::simulate::{Simulation, TraceRow};

@@ -11,7 +11,7 @@ use crate::contract::calibration_json;
 use crate::params::spec;
 use crate::problem::{unknown, Field, InputError, Location, Problem};
 use crate::units::{parse_quantity, quote};
-use crate::validate::{parse_measured, Measured};
+use crate::validate::Measured;
 
 /// The options of a calibrate request (besides the problem's parameters).
 pub const OPTIONS: &[&str] = &["free", "bounds", "max_iterations"];
@@ -84,9 +84,7 @@ impl CalibrateRequest {
             .transpose()?
             .map_or(DEFAULT_ITERATIONS, |n| n as usize);
         let problem = scenario::problem(source, input, OPTIONS)?;
-        let measured = parse_measured(measured).map_err(|e| {
-            InputError::bad(Field::None, e.to_string()).in_file(measured_origin, None)
-        })?;
+        let measured = super::validate::measured(measured, measured_origin)?;
         Ok(Self {
             problem,
             measured,
@@ -124,5 +122,17 @@ impl CalibrateAnswer {
     /// The JSON of the calibration, the same for every door.
     pub fn json(&self) -> serde_json::Value {
         calibration_json(&self.calibration, &self.measured_origin, self.measured_rows)
+    }
+}
+
+impl serde::Serialize for CalibrateAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json().serialize(s)
+    }
+}
+
+impl super::Answer for CalibrateAnswer {
+    fn status(&self) -> super::ExitStatus {
+        super::ExitStatus::Success
     }
 }

@@ -19,6 +19,8 @@ pub mod optimize;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;
+pub mod validate;
 
 pub use calibrate::CalibrateRequest;
 pub use calibrated::Calibrated;
