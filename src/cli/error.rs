@@ -40,8 +40,6 @@ pub enum CliError {
     /// The path in full (a real path can be long; the binary's catch-all cuts absurd ones).
     #[error("{path}: {message}")]
     Io { path: String, message: String },
-    #[error(transparent)]
-    Merge(#[from] advisor::study::merge::MergeError),
     /// A result that exits 1 (no design meets the limits) with its output: `output` goes to
     /// stdout as a success's would (under `--format json` it is the JSON answer, so no error
     /// object follows), `message` to stderr.
@@ -69,7 +67,6 @@ impl CliError {
             Self::Flag { .. } | Self::Read(_) | Self::Path { .. } | Self::Io { .. } => {
                 ExitStatus::Input
             }
-            Self::Merge(e) => return e.exit_code(),
             Self::Unmet { status, .. } => *status,
         }
         .code()

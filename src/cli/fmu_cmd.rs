@@ -2,12 +2,11 @@
 //! `advisor-fmu` workspace member (built with the binary by `cargo build --release`); this command finds it, generates
 //! `modelDescription.xml` and the resources from the problem, and packs the archive.
 
-use super::args::ScenarioArgs;
+use super::args::{print_notes, ScenarioArgs};
 use super::error::CliError;
 use super::files;
-use advisor::fmu::{built_library_name, host_platform, output_names, package, MODEL_IDENTIFIER};
-use advisor::params::PARAMS;
-use advisor::units::{format_quantity, Dim};
+use advisor::report::tables::fmu::fmu_summary;
+use advisor::request::fmu::{built_library_name, FmuRequest};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -60,43 +59,16 @@ fn locate(args: &FmuArgs) -> Result<PathBuf, CliError> {
 }
 
 pub fn run(args: &FmuArgs) -> Result<String, CliError> {
-    let problem = args.scenario.problem()?;
+    let req = FmuRequest::from_input(&args.scenario.source()?, args.scenario.input()?)?;
+    print_notes(&req.problem);
     let lib_path = locate(args)?;
     let library = std::fs::read(&lib_path).map_err(|e| CliError::io(&lib_path, e))?;
-    // A cheap guard against packing the wrong file: the FMI entry points must be in it.
-    if !library.windows(10).any(|w| w == b"fmi3DoStep") {
-        return Err(CliError::flag(
-            "--library",
-            format!(
-                "{}: not the advisor-fmu shared library (no fmi3DoStep symbol)",
-                lib_path.display()
-            ),
-        ));
-    }
-    let (platform, ext) = host_platform();
-    let bytes = package(&problem, &library, &platform, ext).map_err(|e| match e {
-        advisor::fmu::FmuError::Input(i) => CliError::from(i),
-        other => CliError::io(&args.out, other),
-    })?;
-    files::write_file("--out", &args.out, &bytes)?;
-    let p = &problem.params;
-    Ok(format!(
-        "wrote {}: FMI 3.0 Co-Simulation FMU '{MODEL_IDENTIFIER}' for {platform} ({} kB)\n  \
-         inputs: spool_command (-1..1 x opening {}), external_force_n (N, added to load_force)\n  \
-         outputs: {}\n  \
-         parameters: {} numeric (start values from the problem: m = {}, t_sp = {}, {}), response_model, direction, cavitation\n  \
-         default experiment: 0 -> {} s at a {} communication step; the pulse {} -> {} is resources/pulse-command.csv\n",
-        args.out.display(),
-        bytes.len().div_ceil(1024),
-        format_quantity(p.opening, Dim::Length),
-        output_names().join(", "),
-        PARAMS.len(),
-        format_quantity(p.mass, Dim::Mass),
-        format_quantity(p.response_time, Dim::Time),
-        problem.physics_summary(),
-        problem.end_time(),
-        format_quantity(advisor::fmu::DEFAULT_STEP_S, Dim::Time),
-        format_quantity(p.pulse_on, Dim::Time),
-        format_quantity(p.pulse_off, Dim::Time),
+    let answer = req.run(&library, &lib_path.display().to_string())?;
+    files::write_file("--out", &args.out, &answer.bytes)?;
+    Ok(fmu_summary(
+        &args.out.display().to_string(),
+        &answer.problem,
+        &answer.platform,
+        answer.bytes.len(),
     ))
 }

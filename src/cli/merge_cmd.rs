@@ -1,15 +1,10 @@
-//! `advisor merge PARTS... [--out FILE]`: the part files of a sharded study back together,
-//! checked by [`advisor::study::merge::merge_by_kind`], which also chooses what the records go
-//! to by the parts' kind (parts of different studies or doubled exit 2,
-//! missing shards or rows exit 1, naming them). A sweep's parts (`advisor sweep --shard I/N`)
-//! give the unsharded sweep's bytes; a Monte Carlo study's (`advisor optimize --samples N
-//! --shard I/N`) give its statistics, `{"reliability": {...}}`, the same object as the unsharded
-//! `optimize --samples N --format json` reports.
+//! `advisor merge PARTS... [--out FILE]`: the flags, the merge request
+//! ([`advisor::request::merge`]), and where its answer goes: a sweep's bytes to `--out` (under a
+//! temporary name, renamed when complete) or stdout, a Monte Carlo study's statistics as JSON.
 
 use super::error::CliError;
-use super::files;
-use advisor::optimize::montecarlo::{ReliabilitySink, SAMPLES_KIND};
-use advisor::study::merge::{self, Concat, MergeSink, Merged, PartSource};
+use super::{files, output};
+use advisor::request::merge::{MergeAnswer, MergeRequest};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -25,37 +20,29 @@ pub struct MergeArgs {
 }
 
 pub fn run(args: &MergeArgs) -> Result<String, CliError> {
-    let parts: Vec<&dyn PartSource> = args.parts.iter().map(|p| p as &dyn PartSource).collect();
     for part in &args.parts {
         files::note_input("PARTS", part);
     }
     if let Some(path) = &args.out {
         files::check_output("--out", path, &[])?;
     }
-    let mut stats = ReliabilitySink::default();
-    let mut statistics: [(&str, &mut dyn MergeSink); 1] = [(SAMPLES_KIND, &mut stats)];
+    let req = MergeRequest {
+        parts: args.parts.clone(),
+    };
     // The bytes' destination is made before the merge reads a record: a part given as --out
     // is refused first; a failed merge drops its temporary file, the destination stays as it
     // was.
-    match &args.out {
-        Some(path) => {
-            let out = || files::AtomicFile::create("--out", path).map(Concat);
-            if let Merged::Bytes(sink) = merge::merge_by_kind(&parts, &mut statistics, out)? {
-                sink.0.commit()?;
-                return Ok(String::new());
-            }
-        }
-        None => {
-            let out = || Ok::<_, CliError>(Concat(std::io::stdout().lock()));
-            if let Merged::Bytes(_) = merge::merge_by_kind(&parts, &mut statistics, out)? {
-                return Ok(String::new());
-            }
-        }
-    }
-    let json = format!(
-        "{:#}\n",
-        serde_json::json!({ "reliability": stats.reliability() })
-    );
+    let answer = match &args.out {
+        Some(path) => match req.run(|| files::AtomicFile::create("--out", path))? {
+            MergeAnswer::Bytes(file) => return file.commit().map(|()| String::new()),
+            MergeAnswer::Reliability(r) => r,
+        },
+        None => match req.run(|| Ok::<_, CliError>(std::io::stdout().lock()))? {
+            MergeAnswer::Bytes(_) => return Ok(String::new()),
+            MergeAnswer::Reliability(r) => r,
+        },
+    };
+    let json = output::json(&answer);
     match &args.out {
         Some(path) => files::write_file("--out", path, json).map(|()| String::new()),
         None => Ok(json),

@@ -1,13 +1,11 @@
-//! `advisor plot-sweep`: draw the CSV of `advisor sweep` as SVG — line plots (one curve per
-//! value of `--group`, one panel per `--y` column) or a heat map with the value in each cell
-//! (`--heatmap Z`, optional `--contour Q`).
+//! `advisor plot-sweep`: the flags, their translation into the plot-sweep request
+//! ([`advisor::request::plot_sweep`]), the CSV read and the SVG written.
 
 use super::error::CliError;
 use super::files;
-use advisor::numerics::table::{column_dim, Table};
-use advisor::problem::{Field, InputError};
-use advisor::report::sweep::{heatmap, lines_svg_with, ReferenceLines, SweepPlotError};
-use advisor::units::parse_quantity;
+use advisor::request::fit::Data;
+use advisor::request::plot_sweep::PlotSweepRequest;
+use advisor::request::Input;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -72,74 +70,31 @@ pub struct PlotSweepArgs {
 
 pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
     files::check_output("--out", &args.out, &[("--data", &args.data)])?;
-    let text = files::read_input("--data", &args.data)?;
-    let table = Table::from_csv(&text).map_err(|e| CliError::io(&args.data, e))?;
-    let usage =
-        |e: SweepPlotError| CliError::flag("--data", format!("{}: {e}", args.data.display()));
-    if args.y.is_empty() {
-        return Err(CliError::flag("--y", "give at least one column"));
+    let data = Data {
+        text: files::read_input("--data", &args.data)?,
+        origin: args.data.display().to_string(),
+    };
+    let mut input = Input::new();
+    input
+        .push("x", args.x.as_str())
+        .push("y", args.y.clone())
+        .push("title", args.title.as_str());
+    for (name, value) in [
+        ("group", &args.group),
+        ("heatmap", &args.heatmap),
+        ("contour", &args.contour),
+    ] {
+        if let Some(v) = value {
+            input.push(name, v.as_str());
+        }
     }
-    let svg = match &args.heatmap {
-        Some(z) => {
-            let [y] = &args.y[..] else {
-                return Err(CliError::flag("--heatmap", "takes exactly one --y column"));
-            };
-            let level = args
-                .contour
-                .as_deref()
-                .map(|q| {
-                    parse_quantity(q, column_dim(z))
-                        .map_err(|cause| InputError::unit(Field::option("contour"), cause))
-                })
-                .transpose()?;
-            heatmap(&table, &args.title, &args.x, y, z, level).map_err(usage)?
-        }
-        None => {
-            let refs = reference_lines(args)?;
-            lines_svg_with(
-                &table,
-                &args.title,
-                &args.x,
-                &args.y,
-                args.group.as_deref(),
-                &refs,
-            )
-            .map_err(usage)?
-        }
-    };
-    files::write_file("--out", &args.out, svg)?;
-    Ok(String::new())
-}
-
-/// `--vline` and `--hline` as SI values of their columns.
-fn reference_lines(args: &PlotSweepArgs) -> Result<ReferenceLines, CliError> {
-    let quantity = |flag: &'static str, column: &str, q: &str| {
-        parse_quantity(q.trim(), column_dim(column))
-            .map_err(|cause| CliError::from(InputError::unit(Field::option(flag), cause)))
-    };
-    let x = args
-        .vline
-        .iter()
-        .map(|q| quantity("vline", &args.x, q))
-        .collect::<Result<_, _>>()?;
-    let mut y = Vec::new();
+    if !args.vline.is_empty() {
+        input.push("vline", args.vline.clone());
+    }
     for h in &args.hline {
-        let Some((column, values)) = h.split_once('=') else {
-            return Err(CliError::flag(
-                "--hline",
-                format!("'{h}': give COL=Q[,Q], e.g. error_m=0.5mm,-0.5mm"),
-            ));
-        };
-        let column = column.trim();
-        if !args.y.iter().any(|c| c == column) {
-            return Err(CliError::flag(
-                "--hline",
-                format!("'{column}' is not a --y column ({})", args.y.join(", ")),
-            ));
-        }
-        for q in values.split(',') {
-            y.push((column.to_string(), quantity("hline", column, q)?));
-        }
+        input.push("hline", h.as_str());
     }
-    Ok(ReferenceLines { x, y })
+    let answer = PlotSweepRequest::from_input(&data, input)?.run()?;
+    files::write_file("--out", &args.out, answer.svg)?;
+    Ok(String::new())
 }
