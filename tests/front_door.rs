@@ -3,7 +3,6 @@
 //! is the one `--help` prints. Python's side of the same comparison is in python/tests.
 
 use crate::common::advisor;
-use advisor::control::RuleKind;
 use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
 use advisor::request::{ExitStatus, Input, OptimizeRequest, Source};
@@ -90,8 +89,7 @@ fn a_control_program_through_the_library_is_the_cli() {
     let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
     let (code, cli) = cli(&flags);
     assert_eq!(code, 0);
-    let req =
-        ControlRequest::from_input(&Source::Default, input(&args), RuleKind::SpeedTable).unwrap();
+    let req = ControlRequest::from_input(&Source::Default, input(&args)).unwrap();
     assert_eq!(req.run().unwrap().json(), cli);
 }
 

@@ -167,7 +167,7 @@ fn run_blocks(long: bool) {
     }
     assert!(!cases.is_empty(), "no page has such a console block");
 
-    let mut run = trycmd::TestCases::new();
+    let run = trycmd::TestCases::new();
     run.register_bin("advisor", trycmd::cargo::cargo_bin!("advisor"))
         .env("ADVISOR_FMU_LIBRARY", library.to_str().unwrap());
     for (_, case) in &cases {

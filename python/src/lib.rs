@@ -10,7 +10,6 @@
 //! answer with no design that meets the limits comes back with its status, and the package
 //! raises `InfeasibleError` carrying it.
 
-use advisor::control::RuleKind;
 use advisor::problem::{Field, InputError};
 use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
@@ -374,13 +373,11 @@ fn control(
     kwargs: &Bound<'_, PyDict>,
     constant_lead: bool,
 ) -> PyResult<(String, u8, String)> {
-    let rule = if constant_lead {
-        RuleKind::ConstantLead
-    } else {
-        RuleKind::SpeedTable
-    };
-    let req =
-        ControlRequest::from_input(&source(problem)?, input(kwargs)?, rule).map_err(input_error)?;
+    let mut given = input(kwargs)?;
+    if constant_lead {
+        given.push("rule", "constant-lead");
+    }
+    let req = ControlRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     let answer = interruptible(py, || req.run())?.map_err(request_error)?;
     Ok(answered(answer.json(), answer.failure_message(&Keywords)))
 }

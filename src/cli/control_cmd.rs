@@ -6,22 +6,14 @@
 use super::args::{count, print_note_list, CalibratedArgs, Format, ScenarioArgs, TimingArgs};
 use super::error::CliError;
 use super::spelling::FLAGS;
-use super::{files, report_files};
-use advisor::contract::control::{
-    active_limits, control_csv, controller_text, corner_label, real_check_text, switching_text,
-};
-use advisor::control::program::program_study;
-use advisor::control::{st, ControlResult, ControlSpec, RuleKind};
-use advisor::problem::Problem;
-use advisor::report::design::control_program::{build_program, ProgramInput};
+use super::{files, output, report_files};
+use advisor::report::tables::control::control_table;
 use advisor::request::control::{
-    ControlAnswer, ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, MAX_EVALUATIONS,
-    MAX_MASS_POINTS,
+    ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, DEFAULT_TOLERANCE,
+    MAX_EVALUATIONS, MAX_MASS_POINTS,
 };
 use advisor::request::Input;
-use advisor::units::{format_fixed, format_quantity, Dim};
 use clap::Args;
-use std::fmt::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -39,7 +31,7 @@ pub struct ControlArgs {
     #[arg(
         long,
         value_name = "Q",
-        default_value = "0.5mm",
+        default_value = DEFAULT_TOLERANCE,
         allow_hyphen_values = true
     )]
     pub tolerance: String,
@@ -96,8 +88,8 @@ pub struct ControlArgs {
 /// `optimize --objective cycle-time` (the same question with another rule), as the library's
 /// input.
 pub(super) struct MoveFlags<'a> {
-    pub from: &'a str,
-    pub target: &'a str,
+    pub from: Option<&'a str>,
+    pub target: Option<&'a str>,
     pub pmax: &'a str,
     pub tolerance: Option<&'a str>,
     pub stroke_margin: Option<&'a str>,
@@ -124,14 +116,13 @@ pub(super) fn push_timing(input: &mut Input, t: &TimingArgs) {
     }
 }
 
-/// The control request of a move's flags, for the rule `rule`.
-pub(super) fn move_request(f: &MoveFlags, rule: RuleKind) -> Result<ControlRequest, CliError> {
+/// The request's input of a move's flags.
+pub(super) fn move_input(f: &MoveFlags) -> Result<Input, CliError> {
     let mut input = f.scenario.input()?;
-    input
-        .push("from", f.from)
-        .push("target", f.target)
-        .push("pmax", f.pmax);
+    input.push("pmax", f.pmax);
     for (name, v) in [
+        ("from", f.from),
+        ("target", f.target),
         ("tolerance", f.tolerance),
         ("stroke_margin", f.stroke_margin),
         ("free", f.free),
@@ -154,19 +145,7 @@ pub(super) fn move_request(f: &MoveFlags, rule: RuleKind) -> Result<ControlReque
     }
     f.calibrated.push(&mut input)?;
     push_timing(&mut input, f.timing);
-    let req = ControlRequest::from_input(&f.scenario.source()?, input, rule)?;
-    print_note_list(&req.notes());
-    Ok(req)
-}
-
-/// The exit-1 answer of a search that landed no design within the limits: its text on stdout,
-/// and in the message what would work at the closest design's speed.
-pub(super) fn unmet(answer: &ControlAnswer, output: String) -> CliError {
-    CliError::Unmet {
-        output,
-        message: answer.failure_message(&FLAGS).unwrap_or_default(),
-        status: advisor::request::ExitStatus::Unmet,
-    }
+    Ok(input)
 }
 
 pub fn run(args: &ControlArgs) -> Result<String, CliError> {
@@ -199,26 +178,25 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             .collect();
         report_files::check_report_dir(dir, &outputs)?;
     }
-    let req = move_request(
-        &MoveFlags {
-            from: &args.from,
-            target: &args.target,
-            pmax: &args.pmax,
-            tolerance: Some(&args.tolerance),
-            stroke_margin: args.stroke_margin.as_deref(),
-            free: args.free.as_deref(),
-            mass_points: Some(args.mass_points),
-            max_evaluations: Some(args.max_evaluations),
-            allow_cavitation: args.allow_cavitation,
-            uncertain: &args.uncertain,
-            calibrated: &args.calibrated,
-            scenario: &args.scenario,
-            timing: &args.controller,
-        },
-        RuleKind::SpeedTable,
-    )?;
+    let mut input = move_input(&MoveFlags {
+        from: Some(&args.from),
+        target: Some(&args.target),
+        pmax: &args.pmax,
+        tolerance: Some(&args.tolerance),
+        stroke_margin: args.stroke_margin.as_deref(),
+        free: args.free.as_deref(),
+        mass_points: Some(args.mass_points),
+        max_evaluations: Some(args.max_evaluations),
+        allow_cavitation: args.allow_cavitation,
+        uncertain: &args.uncertain,
+        calibrated: &args.calibrated,
+        scenario: &args.scenario,
+        timing: &args.controller,
+    })?;
+    input.push("report", args.report.is_some());
+    let req = ControlRequest::from_input(&args.scenario.source()?, input)?;
+    print_note_list(&req.notes());
     let answer = req.run()?;
-    let (problem, spec, r) = (&req.problem, &req.spec, &answer.result);
     // Every output is written, or none.
     let mut outputs: Vec<(String, PathBuf, Vec<u8>)> = Vec::new();
     if let Some(path) = &args.out {
@@ -226,241 +204,27 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
         {
-            control_csv(spec, r).map_err(|e| CliError::io(path, e))?
+            answer.csv().map_err(|e| CliError::io(path, e))?
         } else {
-            format!("{:#}\n", answer.json())
+            output::json(&answer)
         };
         outputs.push(("--out".into(), path.clone(), text.into_bytes()));
     }
     if let Some(path) = &args.out_st {
-        let text = st::structured_text(&answer.file);
-        outputs.push(("--out-st".into(), path.clone(), text.into_bytes()));
+        outputs.push((
+            "--out-st".into(),
+            path.clone(),
+            answer.structured_text().into_bytes(),
+        ));
     }
     match &args.report {
-        Some(dir) => {
-            let study = program_study(problem, spec, r);
-            let report = build_program(ProgramInput {
-                problem,
-                spec,
-                result: r,
-                study: &study,
-            })?;
-            // The report folder swapped in whole, the rule files with it (those in it, in it).
-            report_files::write_report(dir, &report, outputs)?;
-        }
+        // The report folder swapped in whole, the rule files with it (those in it, in it).
+        Some(dir) => report_files::write_report(dir, &answer.report_files(), outputs)?,
         None => files::write_files(outputs)?,
     }
     let text = match args.format {
-        Format::Json => format!("{:#}\n", answer.json()),
-        Format::Table => table(problem, spec, r),
+        Format::Json => output::json(&answer),
+        Format::Table => control_table(&req.problem, &req.spec, &answer.result, &FLAGS),
     };
-    if answer.feasible() {
-        Ok(text)
-    } else {
-        Err(unmet(&answer, text))
-    }
-}
-
-/// The table for people.
-fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
-    let mut s = table_head("advisor control", p, spec, r);
-    for (dir, rule) in &r.best.rules {
-        let _ = writeln!(
-            s,
-            "switch-off rule, {} (switch off when the distance to go <= lead at the measured speed):",
-            dir.name()
-        );
-        let _ = writeln!(s, "  {:>12}  {:>10}", "speed m/s", "lead mm");
-        for (v, l) in rule.speeds_m_s.iter().zip(&rule.leads_m) {
-            let _ = writeln!(s, "  {v:>12.4}  {:>10.3}", l * 1e3);
-        }
-    }
-    let _ = writeln!(
-        s,
-        "a constant lead per direction {} enough",
-        if r.constant_lead_enough {
-            "would be"
-        } else {
-            "would not be"
-        }
-    );
-    table_checks(&mut s, spec, r);
-    s
-}
-
-/// The first lines of a move's table: the move, the physics and the design.
-pub(super) fn table_head(
-    title: &str,
-    p: &Problem,
-    spec: &ControlSpec,
-    r: &ControlResult,
-) -> String {
-    let mut s = String::new();
-    let len = |x: f64| format_quantity(x, Dim::Length);
-    let (lo, hi) = spec.mass_range();
-    let _ = writeln!(
-        s,
-        "{title}: move {} -> {}, tolerance ±{}, pmax {}, masses {} .. {} ({} points), {}",
-        len(spec.from_m),
-        len(spec.target_m),
-        len(spec.tolerance_m),
-        format_quantity(spec.pmax_pa, Dim::Pressure),
-        format_quantity(lo, Dim::Mass),
-        format_quantity(hi, Dim::Mass),
-        spec.masses_kg.len(),
-        spec.directions
-            .iter()
-            .map(|d| d.name())
-            .collect::<Vec<_>>()
-            .join(" + ")
-    );
-    let _ = writeln!(s, "physics: {}", p.physics_summary());
-    let _ = writeln!(s, "controller: {}", controller_text(&spec.timing));
-    if !spec.uncertain.is_empty() {
-        let boxes: Vec<String> = spec.uncertain.iter().map(|u| u.span_text()).collect();
-        let _ = writeln!(
-            s,
-            "uncertain: {} (every point at the nominal values and at every corner)",
-            boxes.join(", ")
-        );
-    }
-    let d = &r.best.design;
-    let area = |var: advisor::optimize::Var, x: Option<f64>| {
-        advisor::report::design::fmt_throttle(x, spec.space.bounds(var).map(|b| b.1))
-    };
-    let _ = writeln!(s, "design:");
-    let _ = writeln!(s, "  opening                {}", len(d.opening_m));
-    let _ = writeln!(
-        s,
-        "  response time          {}",
-        format_quantity(d.response_time_s, Dim::Time)
-    );
-    let _ = writeln!(
-        s,
-        "  throttle A / B         {} / {}",
-        area(advisor::optimize::Var::ThrottleA, d.throttle_a_m2),
-        area(advisor::optimize::Var::ThrottleB, d.throttle_b_m2)
-    );
-    s
-}
-
-/// The last lines of a move's table: every point simulated under the rule, and the summary.
-pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
-    let n = r.offsets();
-    let _ = writeln!(
-        s,
-        "checked under the rule as the PLC applies it, at {n} scan offset{} per point (the landing moves by at most {} between neighbouring offsets; * = a mass between the design points):",
-        if n == 1 { "" } else { "s" },
-        format_quantity(
-            r.checks
-                .iter()
-                .flat_map(|c| std::iter::once(&c.runs).chain(c.realistic.as_ref()))
-                .map(|o| o.largest_gap_m)
-                .fold(0.0, f64::max),
-            Dim::Length
-        )
-    );
-    let real = r
-        .checks
-        .iter()
-        .any(|c| c.realistic.is_some() || c.real_failure.is_some());
-    let _ = write!(
-        s,
-        "  {:<8} {:>8} {:>10} {:>20} {:>8} {:>9}",
-        "dir", "mass kg", "speed m/s", "error mm min..max", "cycle s", "peak MPa"
-    );
-    if real {
-        let _ = write!(
-            s,
-            " | {:>20} {:>8} {:>9}",
-            "real: error mm", "cycle s", "peak MPa"
-        );
-    }
-    s.push('\n');
-    let range = |o: &advisor::control::OffsetRuns| {
-        format!("{:+.4} .. {:+.4}", o.error_min_m * 1e3, o.error_max_m * 1e3)
-    };
-    // By direction (in the order asked), then by mass: the checks come design points first.
-    let mut rows: Vec<_> = r.checks.iter().collect();
-    let dir = |d| spec.directions.iter().position(|x| *x == d);
-    rows.sort_by(|a, b| {
-        dir(a.point.direction)
-            .cmp(&dir(b.point.direction))
-            .then(a.point.mass_kg.total_cmp(&b.point.mass_kg))
-    });
-    for c in rows {
-        let _ = write!(
-            s,
-            "  {:<8} {:>7.1}{} {:>10.4} {:>20} {:>8.4} {:>9.3}",
-            c.point.direction.name(),
-            c.point.mass_kg,
-            if c.design_point { " " } else { "*" },
-            c.runs.switch_off_speed_m_s,
-            range(&c.runs),
-            c.runs.cycle_time_s,
-            c.runs.peak_pressure_pa / 1e6,
-        );
-        if real {
-            match (&c.realistic, &c.real_failure) {
-                (Some(o), _) => {
-                    let _ = write!(
-                        s,
-                        " | {:>20} {:>8.4} {:>9.3}",
-                        range(o),
-                        o.cycle_time_s,
-                        o.peak_pressure_pa / 1e6
-                    );
-                }
-                (None, _) => s.push_str(" | failed"),
-            }
-        }
-        s.push('\n');
-        if !spec.uncertain.is_empty() {
-            s.pop();
-            let _ = writeln!(s, "  {}", corner_label(spec, c.point.corner));
-        }
-    }
-    let _ = writeln!(s, "real-oil check: {}", real_check_text(spec, r));
-    for (pt, e) in &r.check_failures {
-        let _ = writeln!(
-            s,
-            "  {} {:.1} kg failed: {e}",
-            pt.direction.name(),
-            pt.mass_kg
-        );
-    }
-    let uses: Vec<String> = r
-        .limits
-        .uses
-        .iter()
-        .map(|u| format!("{} {:.0} %", u.name, 100.0 * u.used))
-        .collect();
-    let active = active_limits(spec, r);
-    let _ = writeln!(
-        s,
-        "limits used: {}; active: {}",
-        uses.join(", "),
-        if active.is_empty() {
-            "none".to_string()
-        } else {
-            active.join(", ")
-        }
-    );
-    let _ = writeln!(s, "switching: {}", switching_text(spec, r, &FLAGS));
-    let worst = r.worst_error_m();
-    let real_cycle = r.worst_realistic_cycle_time_s().map_or(String::new(), |c| {
-        format!(" ({} with realistic physics)", format_fixed(c, Dim::Time))
-    });
-    let _ = writeln!(
-        s,
-        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
-        format_fixed(r.worst_cycle_time_s(), Dim::Time),
-        worst * 1e3,
-        (spec.tolerance_m - worst) * 1e3,
-        r.evaluations,
-        r.simulations
-    );
-    if let Some(f) = advisor::contract::control::fragility_text(spec, r) {
-        let _ = writeln!(s, "{f}");
-    }
+    output::finish(&answer, text, answer.failure_message(&FLAGS))
 }

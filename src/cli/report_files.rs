@@ -75,11 +75,12 @@ pub fn check_report_dir(dir: &Path, outputs: &[&Path]) -> Result<(), CliError> {
 /// folder written into it ([`super::files::write_all`]).
 pub(super) fn write_report(
     dir: &Path,
-    report: &design::Report,
+    report: &[(String, String)],
     outputs: Vec<(String, PathBuf, Vec<u8>)>,
 ) -> Result<(), CliError> {
-    let files: Vec<_> = advisor::request::report::files(report)
-        .into_iter()
+    let files: Vec<_> = report
+        .iter()
+        .cloned()
         .map(|(name, text)| (name, text.into_bytes()))
         .collect();
     let figures = files.len() - 2;
@@ -125,7 +126,11 @@ pub(super) fn write_report_and_control(
 ) -> Result<(), CliError> {
     let control = control_output(args, &report.control)?;
     let announce = control.as_ref().map(|(_, path, _)| path.clone());
-    write_report(dir, report, control.into_iter().collect())?;
+    write_report(
+        dir,
+        &advisor::request::report::files(report),
+        control.into_iter().collect(),
+    )?;
     announce_control(announce.as_deref());
     Ok(())
 }

@@ -11,11 +11,15 @@ use super::input::{flag, names, opt_positive, positive, quantity, text, whole, I
 use super::optimize::design_space;
 use super::scenario::{self, Source};
 use super::RequestError;
-use crate::contract::control::{control_json, cycle_time_json};
+use crate::contract::control::{control_csv, control_json, cycle_time_json};
+use crate::control::program::program_study;
 use crate::control::rule_file::RuleFile;
+use crate::control::st::structured_text;
 use crate::control::{self, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
 use crate::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
 use crate::problem::{Direction, Field, InputError, Problem};
+use crate::report::design::control_program::{build_program, ProgramInput};
+use crate::report::design::Report;
 use crate::simulate::{Controller, SwitchBy};
 use crate::units::{parse_list, Dim};
 
@@ -38,6 +42,17 @@ pub const OPTIONS: &[&str] = &[
     "switch_by",
     "calibrated",
     "calibrated_k",
+    "rule",
+    "report",
+];
+
+/// The shapes of the switch-off rule by name: a speed → lead table (`control`'s), one constant
+/// lead per direction (`optimize --objective cycle-time`'s).
+pub const RULES: [&str; 2] = ["speed-table", "constant-lead"];
+
+/// The options of `optimize`'s other objectives, which the cycle-time objective does not use.
+pub const NOT_CYCLE_TIME: [&str; 7] = [
+    "speed", "tmax", "report", "control", "samples", "bounds", "shard",
 ];
 
 /// Masses of the envelope when `mass` is a range without a count.
@@ -62,6 +77,9 @@ pub const DEFAULT_CONTROLLER: Controller = Controller {
 pub struct ControlRequest {
     pub problem: Problem,
     pub spec: ControlSpec,
+    /// Build the control-program report (its studies run the search again at three more
+    /// tolerances).
+    pub report: bool,
 }
 
 /// The controller of the timing settings of `input` (`scan_time`, `io_delay`, `switch_by`,
@@ -104,14 +122,52 @@ pub fn controller(
 }
 
 impl ControlRequest {
-    /// The request a door was given; `rule` is the shape of the switch-off rule (a speed table
-    /// for `control`, one constant lead for `optimize --objective cycle-time`).
-    pub fn from_input(
-        source: &Source,
-        mut input: Input,
-        rule: RuleKind,
-    ) -> Result<Self, InputError> {
+    /// `optimize --objective cycle-time`: the move of `input` with one constant lead per
+    /// direction. The options of the other objectives are refused, and the move is required.
+    pub fn cycle_time(source: &Source, mut input: Input) -> Result<Self, InputError> {
         let opt = Field::option;
+        input.take("objective");
+        for name in NOT_CYCLE_TIME {
+            if input.has(name) {
+                return Err(InputError::bad(
+                    opt(name),
+                    "is not used by ⟨objective=cycle-time⟩ (the move and the envelope are: ⟨from⟩, ⟨target⟩, ⟨tolerance⟩, ⟨mass⟩; control's ⟨report⟩ reports a control program)",
+                ));
+            }
+        }
+        if !(input.has("from") && input.has("target")) {
+            return Err(InputError::bad(
+                opt("objective"),
+                "cycle-time needs the move: ⟨from⟩ and ⟨target⟩, e.g. ⟨from=100mm⟩ ⟨target=600mm⟩",
+            ));
+        }
+        input.push("rule", RULES[1]);
+        Self::from_input(source, input)
+    }
+
+    /// The request a door was given; `rule` is the shape of the switch-off rule ([`RULES`]: a
+    /// speed table by default, one constant lead for `optimize --objective cycle-time`).
+    pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
+        let opt = Field::option;
+        let rule = match input.take("rule") {
+            None => RuleKind::SpeedTable,
+            Some(v) => match text(&v, opt("rule"))?.as_str() {
+                "speed-table" => RuleKind::SpeedTable,
+                "constant-lead" => RuleKind::ConstantLead,
+                other => {
+                    return Err(InputError::bad_choice(
+                        opt("rule"),
+                        other,
+                        &RULES.join(", "),
+                    ))
+                }
+            },
+        };
+        let report = input
+            .take("report")
+            .map(|v| flag(&v, opt("report")))
+            .transpose()?
+            .unwrap_or(false);
         for trigger in ["pulse", "pulse_off", "switch_off_position"] {
             if input.has(trigger) {
                 return Err(InputError::bad(
@@ -237,7 +293,11 @@ impl ControlRequest {
             timing,
         };
         spec.validate(&problem)?;
-        Ok(Self { problem, spec })
+        Ok(Self {
+            problem,
+            spec,
+            report,
+        })
     }
 
     /// The remarks about the request's values the user should see (a unit slip such as
@@ -252,10 +312,23 @@ impl ControlRequest {
             control::ControlError::Input(i) => RequestError::Input(i),
             other => RequestError::Control(Box::new(other)),
         })?;
+        let report = self
+            .report
+            .then(|| {
+                let study = program_study(&self.problem, &self.spec, &result);
+                build_program(ProgramInput {
+                    problem: &self.problem,
+                    spec: &self.spec,
+                    result: &result,
+                    study: &study,
+                })
+            })
+            .transpose()?;
         Ok(ControlAnswer {
             file: RuleFile::of(&self.problem, &self.spec, &result),
             request: self.clone(),
             result,
+            report,
         })
     }
 }
@@ -288,6 +361,8 @@ pub struct ControlAnswer {
     pub result: ControlResult,
     /// The rule file of the answer (`control --out FILE.json`, read back by `simulate --rule`).
     pub file: RuleFile,
+    /// The control-program report, when asked.
+    pub report: Option<Report>,
 }
 
 impl ControlAnswer {
@@ -305,6 +380,24 @@ impl ControlAnswer {
         }
     }
 
+    /// The rule as an IEC 61131-3 Structured Text function block.
+    pub fn structured_text(&self) -> String {
+        structured_text(&self.file)
+    }
+
+    /// The design, the rule tables and the per-point results as CSV (the writer's message when
+    /// it fails).
+    pub fn csv(&self) -> Result<String, String> {
+        control_csv(&self.request.spec, &self.result).map_err(|e| e.to_string())
+    }
+
+    /// The report's files (name, text), when one was asked.
+    pub fn report_files(&self) -> Vec<(String, String)> {
+        self.report
+            .as_ref()
+            .map_or_else(Vec::new, super::report::files)
+    }
+
     /// Why no design lands every point (`None` when one does): the limits, and what would work
     /// at the closest design's speed (the largest scan time, the tolerance, compare switching).
     pub fn failure_message(&self, spelling: &dyn crate::spelling::Spelling) -> Option<String> {
@@ -318,5 +411,21 @@ impl ControlAnswer {
             crate::units::format_quantity(spec.pmax_pa, Dim::Pressure),
             crate::contract::control::switching_text(spec, &self.result, spelling)
         ))
+    }
+}
+
+impl serde::Serialize for ControlAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json().serialize(s)
+    }
+}
+
+impl super::Answer for ControlAnswer {
+    fn status(&self) -> super::ExitStatus {
+        if self.feasible() {
+            super::ExitStatus::Success
+        } else {
+            super::ExitStatus::Unmet
+        }
     }
 }

@@ -27,7 +27,6 @@ use super::jobs::Jobs;
 use super::limit::Limiter;
 use super::reply::{input_error, refusal, request_error, Outcome, Reply, KEYS};
 use crate::cli::spelling::FLAGS;
-use advisor::control::RuleKind;
 use advisor::problem::Field;
 use advisor::report::design::envelope_figure_svg;
 use advisor::report::time_history_limit_svg;
@@ -416,8 +415,7 @@ async fn optimize(State(app): State<Arc<App>>, body: Body) -> Response {
 
 async fn control(State(app): State<Arc<App>>, body: Body) -> Response {
     submit(app, body, "control", |app, input| {
-        let req = ControlRequest::from_input(&app.source, input, RuleKind::SpeedTable)
-            .map_err(|e| input_error(&e))?;
+        let req = ControlRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
         Ok(move |_progress: super::jobs::Progress| {
             Outcome::of(
                 req.run()

@@ -4,6 +4,7 @@
 //! pieces several tables share are here: a run's header (the scenario, the physics, what
 //! differs from the paper's problem), its metrics, a design in a few words.
 
+pub mod control;
 pub mod fmu;
 pub mod measurements;
 pub mod params;
