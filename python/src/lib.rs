@@ -17,7 +17,7 @@ use advisor::request::optimize::OptimizeRequest;
 use advisor::request::scenario::Source;
 use advisor::request::simulate::SimulateRequest;
 use advisor::request::sweep::{Column, SweepRequest, METRIC_COLUMNS};
-use advisor::request::{ExitStatus, Input, ReportRequest, RequestError, Value};
+use advisor::request::{Answer, ExitStatus, Input, ReportRequest, RequestError, Value};
 use advisor::spelling::{Describe, Plain, Setting, Spelling};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
@@ -230,10 +230,13 @@ fn simulate<'py>(
     kwargs: &Bound<'py, PyDict>,
     timing: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
-    let req =
-        SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(request_error)?;
+    let mut given = input(kwargs)?;
+    if timing {
+        given.push("timing", true);
+    }
+    let req = SimulateRequest::from_input(&source(problem)?, given).map_err(request_error)?;
     let answer = py.detach(|| req.run()).map_err(request_error)?;
-    let json = answer.json(timing).to_string();
+    let json = json_text(&answer);
     if req.trace_step_s.is_none() {
         return Ok((json, None));
     }
@@ -312,21 +315,29 @@ fn optimize(
     kwargs: &Bound<'_, PyDict>,
     timing: bool,
 ) -> PyResult<(String, u8, String)> {
-    let req =
-        OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+    let mut given = input(kwargs)?;
+    if timing {
+        given.push("timing", true);
+    }
+    let req = OptimizeRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     let answer = interruptible(py, || req.run(&mut ()))?.map_err(request_error)?;
-    Ok(answered(
-        answer.json(timing),
-        answer.failure_message(&Keywords),
-    ))
+    let message = answer.failure_message(&Keywords);
+    Ok(answered(&answer, message))
 }
 
-/// The JSON text, status and message of an answer.
-fn answered(json: serde_json::Value, failure: Option<String>) -> (String, u8, String) {
-    match failure {
-        None => (json.to_string(), ExitStatus::Success.code(), String::new()),
-        Some(m) => (json.to_string(), ExitStatus::Unmet.code(), m),
-    }
+/// An answer's JSON text, the command line's.
+fn json_text<A: Answer>(answer: &A) -> String {
+    serde_json::to_string(answer).expect("an answer serialises")
+}
+
+/// The JSON text, exit status and message (why it meets no limit) of an answer.
+fn answered<A: Answer>(answer: &A, message: Option<String>) -> (String, u8, String) {
+    let status = answer.status();
+    let message = match status {
+        ExitStatus::Success => String::new(),
+        _ => message.unwrap_or_default(),
+    };
+    (json_text(answer), status.code(), message)
 }
 
 /// `(json, status, message)` of a report request; the report's files are written into `out`
@@ -341,9 +352,12 @@ fn report(
     no_optimize: bool,
     timing: bool,
 ) -> PyResult<(String, u8, String)> {
+    let mut given = input(kwargs)?;
+    if timing {
+        given.push("timing", true);
+    }
     let req = ReportRequest {
-        optimize: OptimizeRequest::from_input(&source(problem)?, input(kwargs)?)
-            .map_err(input_error)?,
+        optimize: OptimizeRequest::from_input(&source(problem)?, given).map_err(input_error)?,
         no_optimize,
     };
     let answer = interruptible(py, || req.run(&mut (), &Keywords))?.map_err(request_error)?;
@@ -357,10 +371,8 @@ fn report(
     for (name, text) in answer.files() {
         std::fs::write(out.join(name), text).map_err(io)?;
     }
-    Ok(answered(
-        answer.answer.json(timing),
-        answer.answer.failure_message(&Keywords),
-    ))
+    let message = answer.answer.failure_message(&Keywords);
+    Ok(answered(&answer, message))
 }
 
 /// `(json, status, message)` of a control request (`constant_lead`: one lead per direction,
@@ -379,7 +391,8 @@ fn control(
     }
     let req = ControlRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     let answer = interruptible(py, || req.run())?.map_err(request_error)?;
-    Ok(answered(answer.json(), answer.failure_message(&Keywords)))
+    let message = answer.failure_message(&Keywords);
+    Ok(answered(&answer, message))
 }
 
 /// The JSON of a calibrate request against the measured series in file `measured`.
@@ -400,7 +413,7 @@ fn calibrate(
     )
     .map_err(input_error)?;
     let answer = interruptible(py, || req.run())?.map_err(request_error)?;
-    Ok(answer.json().to_string())
+    Ok(json_text(&answer))
 }
 
 /// Every parameter: `(name, SI unit, default or None, allowed range, meaning)`, as `advisor

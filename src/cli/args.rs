@@ -257,12 +257,6 @@ fn direction_names(text: &str) -> Result<String, String> {
     Ok(text.to_string())
 }
 
-/// The first flag of `given` (flag, whether it was given) that was given: the one a "not with
-/// this option" error names.
-pub fn first_given<'a>(given: &[(&'a str, bool)]) -> Option<&'a str> {
-    given.iter().find(|(_, g)| *g).map(|(f, _)| *f)
-}
-
 /// Most masses of an envelope given as a range without `:COUNT` (`--mass-points`).
 pub const MAX_MASS_POINTS: u64 = 1000;
 

@@ -7,7 +7,7 @@ use super::args::{count, print_note_list, CalibratedArgs, Format, ScenarioArgs, 
 use super::error::CliError;
 use super::spelling::FLAGS;
 use super::{files, output, report_files};
-use advisor::report::tables::control::control_table;
+use advisor::report::tables::control::move_table;
 use advisor::request::control::{
     ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, DEFAULT_TOLERANCE,
     MAX_EVALUATIONS, MAX_MASS_POINTS,
@@ -224,7 +224,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     }
     let text = match args.format {
         Format::Json => output::json(&answer),
-        Format::Table => control_table(&req.problem, &req.spec, &answer.result, &FLAGS),
+        Format::Table => move_table(&req.problem, &req.spec, &answer.result, &FLAGS),
     };
     output::finish(&answer, text, answer.failure_message(&FLAGS))
 }

@@ -18,7 +18,6 @@ pub mod fmu_cmd;
 pub mod interrupt;
 mod merge_cmd;
 mod optimize_cmd;
-mod optimize_table;
 pub mod output;
 pub mod plot_sweep_cmd;
 mod report_cmd;

@@ -1,15 +1,13 @@
 //! `advisor optimize`: the flags as the library's optimize request
 //! ([`advisor::request::OptimizeRequest`]), progress on stderr, the answer as a table or JSON.
 
-use super::args::{first_given, print_note_list, Format, ObjectiveArg, OptimizeArgs};
+use super::args::{print_note_list, Format, ObjectiveArg, OptimizeArgs};
 use super::error::CliError;
-use super::files;
-use super::optimize_table::result_table;
-use super::report_files;
 use super::spelling::FLAGS;
-use advisor::optimize::Evaluation;
+use super::{files, output, report_files};
 use advisor::problem::{Field, InputError};
 use advisor::progress::{Observer, Phase};
+use advisor::report::tables::optimize::{optimize_table, OptimizeView};
 use advisor::request::{Input, OptimizeAnswer, OptimizeRequest};
 use std::io::IsTerminal;
 
@@ -36,7 +34,7 @@ impl Progress {
     }
 }
 
-impl Observer<Evaluation> for Progress {
+impl<T: ?Sized> Observer<T> for Progress {
     fn progress(&mut self, phase: Phase, done: usize, _total: Option<usize>) {
         if self.bar.is_none() && self.terminal && self.start.elapsed().as_secs_f64() > 1.0 {
             self.bar = Some(indicatif::ProgressBar::new_spinner());
@@ -45,29 +43,6 @@ impl Observer<Evaluation> for Progress {
             bar.set_message(format!("{phase}: {done} simulations"));
             bar.tick();
         }
-    }
-}
-
-/// The flags only cycle-time reads, refused with the other objectives.
-fn check_move_flags(args: &OptimizeArgs) -> Result<(), CliError> {
-    if args.objective == ObjectiveArg::CycleTime {
-        return Ok(());
-    }
-    match first_given(&[
-        ("from", args.from.is_some()),
-        ("target", args.target.is_some()),
-        ("tolerance", args.tolerance.is_some()),
-        ("mass_points", args.mass_points.is_some()),
-        ("scan_time", args.controller.scan_time.is_some()),
-        ("io_delay", args.controller.io_delay.is_some()),
-        ("switch_by", args.controller.switch_by.is_some()),
-    ]) {
-        Some(name) => Err(InputError::bad(
-            Field::option(name),
-            "states a move: it is read by ⟨objective=cycle-time⟩ only",
-        )
-        .into()),
-        None => Ok(()),
     }
 }
 
@@ -104,21 +79,32 @@ pub(super) fn input(args: &OptimizeArgs) -> Result<Input, CliError> {
         ObjectiveArg::Speed => {
             input.push("objective", "speed");
         }
-        // `optimize` runs it before a request is made; `report` reports one design.
         ObjectiveArg::CycleTime => {
-            return Err(InputError::bad(
-                Field::option("objective"),
-                "cycle-time is a move over a load envelope: run `advisor optimize --objective cycle-time` (or `advisor control --report DIR` for its report)",
-            )
-            .into())
+            input.push("objective", "cycle-time");
         }
+    }
+    // A move's options: the request refuses them (they are the cycle-time objective's).
+    for (name, value) in [
+        ("from", &args.from),
+        ("target", &args.target),
+        ("tolerance", &args.tolerance),
+    ] {
+        if let Some(v) = value {
+            input.push(name, v.as_str());
+        }
+    }
+    if let Some(n) = args.mass_points {
+        input.push("mass_points", n as u64);
+    }
+    super::control_cmd::push_timing(&mut input, &args.controller);
+    if args.timing {
+        input.push("timing", true);
     }
     Ok(input)
 }
 
 /// The optimize request of the flags (shared by `optimize` and `report`).
 pub(super) fn request(args: &OptimizeArgs) -> Result<OptimizeRequest, CliError> {
-    check_move_flags(args)?;
     report_files::control_format(args)?;
     if let Some(dir) = &args.report {
         report_files::check_report_dir(
@@ -191,24 +177,20 @@ pub(super) fn finish(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<Str
     let st = &answer.study;
     let wall = args.timing.then_some(answer.wall_time_s);
     let text = match args.format {
-        Format::Json => format!("{:#}\n", answer.json(args.timing)),
-        Format::Table => result_table(
-            &st.problem,
-            &st.settings,
-            &st.envelope,
-            &answer.result,
-            wall,
-            answer.optimized,
-            answer.outcome(),
+        Format::Json => output::json(answer),
+        Format::Table => optimize_table(
+            OptimizeView {
+                problem: &st.problem,
+                settings: &st.settings,
+                envelope: &st.envelope,
+                result: &answer.result,
+                wall_time_s: wall,
+                optimized: answer.optimized,
+                outcome: answer.outcome(),
+            },
+            &FLAGS,
         ),
     };
-    match answer.failure_message(&FLAGS) {
-        None => Ok(text),
-        // Exit 1 is a result: print it, then say why.
-        Some(message) => Err(CliError::Unmet {
-            output: text,
-            message,
-            status: advisor::request::ExitStatus::Unmet,
-        }),
-    }
+    // Exit 1 is a result: print it, then say why.
+    output::finish(answer, text, answer.failure_message(&FLAGS))
 }

@@ -8,10 +8,9 @@ use super::args::OptimizeArgs;
 use super::error::CliError;
 use super::files::Folder;
 use super::spelling::FLAGS;
-use advisor::analysis::control::ControlTable;
 use advisor::problem::{Field, InputError};
-use advisor::report::control;
 use advisor::report::design;
+use advisor::request::report::control_texts;
 use advisor::request::OptimizeAnswer;
 use std::path::{Path, PathBuf};
 
@@ -103,17 +102,18 @@ fn announce_report(dir: &Path, figures: usize) {
     );
 }
 
-/// The `--control FILE` of `table` as an output (flag, path, bytes), if the flags ask for one.
+/// The `--control FILE` of a control table (its CSV and JSON texts) as an output (flag, path,
+/// bytes), if the flags ask for one.
 fn control_output(
     args: &OptimizeArgs,
-    table: &ControlTable,
+    (csv, json): (String, String),
 ) -> Result<Option<(String, PathBuf, Vec<u8>)>, CliError> {
     let (Some(path), Some(format)) = (&args.control, control_format(args)?) else {
         return Ok(None);
     };
     let text = match format {
-        ControlFormat::Csv => control::to_csv(table),
-        ControlFormat::Json => format!("{:#}\n", control::to_json(table)),
+        ControlFormat::Csv => csv,
+        ControlFormat::Json => json,
     };
     Ok(Some(("--control".into(), path.clone(), text.into_bytes())))
 }
@@ -124,7 +124,7 @@ pub(super) fn write_report_and_control(
     dir: &Path,
     report: &design::Report,
 ) -> Result<(), CliError> {
-    let control = control_output(args, &report.control)?;
+    let control = control_output(args, control_texts(&report.control))?;
     let announce = control.as_ref().map(|(_, path, _)| path.clone());
     write_report(
         dir,
@@ -150,7 +150,7 @@ pub(super) fn write_outputs(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Res
         write_report_and_control(args, dir, &report)?;
     } else if args.control.is_some() {
         let table = advisor::request::report::control_table(answer)?;
-        if let Some(output) = control_output(args, &table)? {
+        if let Some(output) = control_output(args, control_texts(&table))? {
             let path = output.1.clone();
             super::files::write_files(vec![output])?;
             announce_control(Some(&path));

@@ -325,6 +325,19 @@ pub struct Baseline {
     pub trail: Vec<Evaluation>,
 }
 
+/// What an optimize answer is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizeOutcome {
+    /// A design meets every limit: the recommendation.
+    Recommended,
+    /// No design meets the limits: the closest one and its violations.
+    Infeasible,
+    /// No instant-spool design meets the limits, so there is no baseline to take the speed
+    /// requirement (or the braking-time limit) from: the user must give it.
+    NoBaseline,
+}
+
 /// Why there is no baseline.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BaselineOutcome {

@@ -7,6 +7,7 @@
 //! [`ControlAnswer::json`] is the rule file's keys and the results, the same for every door.
 
 use super::calibrated::Calibrated;
+use super::envelope::{self, directions, real_oil_check, required, uncertain_box, uncertain_texts};
 use super::input::{flag, names, opt_positive, positive, quantity, text, whole, Input};
 use super::optimize::design_space;
 use super::scenario::{self, Source};
@@ -16,7 +17,7 @@ use crate::control::program::program_study;
 use crate::control::rule_file::RuleFile;
 use crate::control::st::structured_text;
 use crate::control::{self, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
-use crate::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
+use crate::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::report::design::control_program::{build_program, ProgramInput};
 use crate::report::design::Report;
@@ -180,11 +181,6 @@ impl ControlRequest {
                 ));
             }
         }
-        let required = |input: &mut Input, name: &str, example: &str| {
-            input
-                .take(name)
-                .ok_or_else(|| InputError::bad(opt(name), format!("is required, e.g. {example}")))
-        };
         let from_m = quantity(
             &required(&mut input, "from", "100mm")?,
             opt("from"),
@@ -214,61 +210,18 @@ impl ControlRequest {
             .take("free")
             .map(|v| names(&v, opt("free")))
             .transpose()?;
-        let mass_points = input
-            .take("mass_points")
-            .map(|v| whole(&v, opt("mass_points"), 2, MAX_MASS_POINTS))
-            .transpose()?
-            .map_or(DEFAULT_MASS_POINTS, |n| n as usize);
-        let max_evaluations = input
-            .take("max_evaluations")
-            .map(|v| whole(&v, opt("max_evaluations"), 1, MAX_EVALUATIONS))
-            .transpose()?
-            .map_or(DEFAULT_MAX_EVALUATIONS, |n| n as usize);
-        let realistic_check = !input
-            .take("allow_cavitation")
-            .map(|v| flag(&v, opt("allow_cavitation")))
-            .transpose()?
-            .unwrap_or(false);
-        let mut uncertain_text = Vec::new();
-        for v in input.take_all("uncertain") {
-            for (name, amount) in super::input::assignments(&v, opt("uncertain"))? {
-                uncertain_text.push(format!("{name}={amount}"));
-            }
-        }
-        let masses = input
-            .take("mass")
-            .map(|v| masses(&v, mass_points))
-            .transpose()?;
-        let directions = match input.take("direction") {
-            None => None,
-            Some(v) => {
-                let mut out = Vec::new();
-                for n in names(&v, Field::param("direction"))? {
-                    let d = Direction::from_name(&n).ok_or_else(|| {
-                        InputError::bad_choice(Field::param("direction"), &n, "extend, retract")
-                    })?;
-                    if !out.contains(&d) {
-                        out.push(d);
-                    }
-                }
-                Some(out)
-            }
-        };
+        let (masses, max_evaluations) = counts_and_masses(&mut input)?;
+        let realistic_check = real_oil_check(&mut input)?;
+        let uncertain_text = uncertain_texts(&mut input)?;
+        let directions = directions(&mut input)?;
         let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let mut problem = scenario::problem(source, input, OPTIONS)?;
-        if let Some(c) = &calibrated {
-            c.apply(&mut problem)?;
-        }
-        let mut uncertain = uncertain_text
-            .iter()
-            .map(|u| Uncertain::parse(u, &problem))
-            .collect::<Result<Vec<_>, _>>()?;
-        if let Some(c) = &calibrated {
-            let spans = c.uncertain(&uncertain)?;
-            uncertain.extend(spans);
-        }
+        let problem = envelope::calibrated(
+            scenario::problem(source, input, OPTIONS)?,
+            calibrated.as_ref(),
+        )?;
+        let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;
         // The move's own direction unless the envelope names others: the return move is the
         // other direction.
         let forward = if target_m >= from_m {
@@ -331,6 +284,27 @@ impl ControlRequest {
             report,
         })
     }
+}
+
+/// The envelope's masses (a range without a count has `mass_points` of them) and the search's
+/// budget of design evaluations.
+fn counts_and_masses(input: &mut Input) -> Result<(Option<Vec<f64>>, usize), InputError> {
+    let opt = Field::option;
+    let mass_points = input
+        .take("mass_points")
+        .map(|v| whole(&v, opt("mass_points"), 2, MAX_MASS_POINTS))
+        .transpose()?
+        .map_or(DEFAULT_MASS_POINTS, |n| n as usize);
+    let max_evaluations = input
+        .take("max_evaluations")
+        .map(|v| whole(&v, opt("max_evaluations"), 1, MAX_EVALUATIONS))
+        .transpose()?
+        .map_or(DEFAULT_MAX_EVALUATIONS, |n| n as usize);
+    let masses = input
+        .take("mass")
+        .map(|v| masses(&v, mass_points))
+        .transpose()?;
+    Ok((masses, max_evaluations))
 }
 
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`

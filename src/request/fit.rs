@@ -595,7 +595,7 @@ mod tests {
         assert_eq!(v["mass_kg"], 47.0);
         assert_eq!(v["peak_pressure_pa"], 20.63e6);
         let e = column_values(&json!("mass_kg=1,mass_kg=2"), "at").unwrap_err();
-        assert!(e.to_string().ends_with("'mass_kg' given twice"), "{e}");
+        assert!(e.to_string().ends_with("\"mass_kg\" given twice"), "{e}");
         let l = limits(&json!("braking_time_s<=0.1s,steady_speed_m_s>=1")).unwrap();
         assert_eq!((l[0].cmp, l[0].value, l[1].cmp), (Cmp::Le, 0.1, Cmp::Ge));
         assert!(limits(&json!("braking_time_s=0.1")).is_err());

@@ -13,6 +13,7 @@
 pub mod calibrate;
 pub mod calibrated;
 pub mod control;
+pub mod envelope;
 pub mod fit;
 pub mod fmu;
 pub mod input;
@@ -24,12 +25,14 @@ pub mod scenario;
 pub mod simulate;
 pub mod sweep;
 pub mod validate;
+pub mod view;
 
+pub use crate::optimize::OptimizeOutcome;
 pub use calibrate::CalibrateRequest;
 pub use calibrated::Calibrated;
 pub use control::ControlRequest;
 pub use input::{Input, Value};
-pub use optimize::{OptimizeAnswer, OptimizeRequest, Outcome, Study};
+pub use optimize::{OptimizeAnswer, OptimizeRequest, Study};
 pub use report::ReportRequest;
 pub use scenario::Source;
 pub use simulate::SimulateRequest;

@@ -10,9 +10,10 @@
 //! [`OptimizeAnswer`], whose [`OptimizeAnswer::json`] is the SPEC §4 object every door returns.
 
 use super::calibrated::Calibrated;
+use super::envelope::{self, directions, real_oil_check, required, uncertain_box, uncertain_texts};
 use super::input::{
-    assignments, flag, names, opt_positive, opt_quantity, positive, positive_band, quantities,
-    text, whole, Input,
+    assignments, names, opt_positive, opt_quantity, positive, positive_band, quantities, text,
+    whole, Input,
 };
 use super::scenario::{self, Source};
 use super::RequestError;
@@ -22,7 +23,7 @@ use crate::optimize::robust::PointViolation;
 use crate::optimize::Violation;
 use crate::optimize::{
     optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
-    Objective, RobustResult, RobustSettings, Settings, Uncertain, Var,
+    Objective, OptimizeOutcome, RobustResult, RobustSettings, Settings, Var,
 };
 use crate::problem::{Direction, Field, InputError, Location, Problem};
 use crate::progress::Observer;
@@ -48,6 +49,7 @@ pub const OPTIONS: &[&str] = &[
     "direction",
     "calibrated",
     "calibrated_k",
+    "timing",
 ];
 
 /// The design-variable names, as a message lists them.
@@ -96,6 +98,9 @@ pub struct OptimizeRequest {
     /// The engineer's measured machine: calibrated values (already set on `problem`) and their
     /// spans of ±k standard errors in the envelope (default: none).
     pub calibrated: Option<Calibrated>,
+    /// Report the wall-clock time in the answer's JSON (off by default: the same question gives
+    /// the same bytes).
+    pub timing: bool,
 }
 
 /// What an optimize request resolves to: the problem as the envelope's carrier, the envelope,
@@ -106,6 +111,8 @@ pub struct Study {
     pub envelope: Envelope,
     pub settings: Settings,
     pub robust: RobustSettings,
+    /// The answer's JSON reports the wall time.
+    pub timing: bool,
 }
 
 impl OptimizeRequest {
@@ -131,143 +138,61 @@ impl OptimizeRequest {
             shard: None,
             realistic_check: true,
             calibrated: None,
+            timing: false,
         }
     }
 
     /// The request a door was given: the problem of `source` with the parameters of `input`,
     /// and the options ([`OPTIONS`]) read from it. `objective` `cycle-time` is the control
-    /// request's (a move over a load envelope) and refused here.
+    /// request's (a move over a load envelope, [`super::ControlRequest::cycle_time`]), and the
+    /// options of a move are refused here.
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
-        let opt = Field::option;
-        let pmax = input.take("pmax").ok_or_else(|| {
-            InputError::bad(
-                opt("pmax"),
-                "is required (the peak-pressure limit, e.g. 20.63MPa)",
-            )
-        })?;
-        let pmax_pa = positive(&pmax, opt("pmax"), Dim::Pressure)?;
+        refuse_move(&input)?;
+        let pmax_pa = positive(
+            &required(&mut input, "pmax", "20.63MPa (the peak-pressure limit)")?,
+            Field::option("pmax"),
+            Dim::Pressure,
+        )?;
         let (speed_m_s, max_speed_m_s) = match input.take("speed") {
             None => (None, None),
             Some(v) => {
-                let (lo, hi) = positive_band(&v, opt("speed"), Dim::Velocity)?;
+                let (lo, hi) = positive_band(&v, Field::option("speed"), Dim::Velocity)?;
                 (Some(lo), hi)
             }
         };
-        let tmax_s = opt_positive(input.take("tmax"), opt("tmax"), Dim::Time)?;
+        let tmax_s = opt_positive(input.take("tmax"), Field::option("tmax"), Dim::Time)?;
         let stroke_margin_m = opt_quantity(
             input.take("stroke_margin"),
-            opt("stroke_margin"),
+            Field::option("stroke_margin"),
             Dim::Length,
         )?;
-        let objective = match input.take("objective") {
-            None => Objective::BrakingTime,
-            Some(v) => match text(&v, opt("objective"))?.as_str() {
-                "braking-time" | "braking_time" => Objective::BrakingTime,
-                "speed" => Objective::Speed,
-                other => {
-                    return Err(InputError::bad_choice(
-                        opt("objective"),
-                        other,
-                        "braking-time, speed (cycle-time is a move: see control)",
-                    ))
-                }
-            },
-        };
+        let objective = objective(&mut input)?;
         let free = input
             .take("free")
-            .map(|v| names(&v, opt("free")))
+            .map(|v| names(&v, Field::option("free")))
             .transpose()?;
-        let mut bounds = Vec::new();
-        for v in input.take_all("bounds") {
-            for (name, range) in assignments(&v, opt("bounds"))? {
-                let var = Var::from_name(&name).ok_or_else(|| {
-                    InputError::bad(
-                        Field::item("bounds", &name),
-                        format!("not a design variable (choose from {VAR_NAMES})"),
-                    )
-                })?;
-                let (lo, hi) = parse_bounds(
-                    &range,
-                    var,
-                    Field::item("bounds", var.name()),
-                    &Location::Given,
-                )?;
-                bounds.retain(|b: &(Var, f64, f64)| b.0 != var);
-                bounds.push((var, lo, hi));
-            }
-        }
-        let mut uncertain = Vec::new();
-        for v in input.take_all("uncertain") {
-            for (name, amount) in assignments(&v, opt("uncertain"))? {
-                uncertain.push(format!("{name}={amount}"));
-            }
-        }
-        let shard = input
-            .take("shard")
-            .map(|v| {
-                let t = text(&v, opt("shard"))?;
-                Shard::parse(&t).map_err(|e| InputError::bad(opt("shard"), e.to_string()))
-            })
-            .transpose()?;
-        let most = if shard.is_some() {
-            MAX_SHARDED_SAMPLES
-        } else {
-            MAX_SAMPLES
-        };
-        let samples = match input.take("samples") {
-            None => 0,
-            Some(v) => {
-                let n = whole(&v, opt("samples"), 0, MAX_SHARDED_SAMPLES as u64)? as usize;
-                if n > most {
-                    return Err(InputError::out_of_range(
-                        opt("samples"),
-                        n.to_string(),
-                        format!("0..={most} (more with a shard I/N on a cluster)"),
-                    ));
-                }
-                n
-            }
-        };
+        let bounds = bounds(&mut input)?;
+        let uncertain = uncertain_texts(&mut input)?;
+        let (samples, shard) = samples(&mut input)?;
         let seed = input
             .take("seed")
-            .map(|v| whole(&v, opt("seed"), 0, u64::MAX))
+            .map(|v| whole(&v, Field::option("seed"), 0, u64::MAX))
             .transpose()?
-            .unwrap_or(1);
-        let realistic_check = !input
-            .take("allow_cavitation")
-            .map(|v| flag(&v, opt("allow_cavitation")))
-            .transpose()?
-            .unwrap_or(false);
+            .unwrap_or(DEFAULT_SEED);
+        let realistic_check = real_oil_check(&mut input)?;
+        let timing = timing(&mut input)?;
         let masses = input.take("mass").map(|v| masses(&v)).transpose()?;
-        let directions = match input.take("direction") {
-            None => Vec::new(),
-            Some(v) => {
-                let mut out = Vec::new();
-                for n in names(&v, Field::param("direction"))? {
-                    let d = Direction::from_name(&n).ok_or_else(|| {
-                        InputError::bad_choice(
-                            Field::param("direction"),
-                            &n,
-                            "extend, retract (or a list extend,retract)",
-                        )
-                    })?;
-                    if !out.contains(&d) {
-                        out.push(d);
-                    }
-                }
-                out
-            }
-        };
+        let directions = directions(&mut input)?.unwrap_or_default();
         let given: Vec<Var> = Var::ALL
             .into_iter()
             .filter(|v| input.has(v.name()))
             .collect();
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let mut problem = scenario::problem(source, input, OPTIONS)?;
-        if let Some(c) = &calibrated {
-            c.apply(&mut problem)?;
-        }
+        let problem = envelope::calibrated(
+            scenario::problem(source, input, OPTIONS)?,
+            calibrated.as_ref(),
+        )?;
         Ok(Self {
             problem,
             origin,
@@ -288,6 +213,7 @@ impl OptimizeRequest {
             shard,
             realistic_check,
             calibrated,
+            timing,
         })
     }
 
@@ -331,15 +257,7 @@ impl OptimizeRequest {
             .map_err(|e| e.for_field(Field::param("mass")))?;
         problem.direction = directions[0];
         problem.validate()?;
-        let mut uncertain = self
-            .uncertain
-            .iter()
-            .map(|u| Uncertain::parse(u, &problem))
-            .collect::<Result<Vec<_>, _>>()?;
-        if let Some(c) = &self.calibrated {
-            let spans = c.uncertain(&uncertain)?;
-            uncertain.extend(spans);
-        }
+        let uncertain = uncertain_box(&self.uncertain, &problem, self.calibrated.as_ref())?;
         let envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
         let mut settings = Settings::new(self.pmax_pa);
         (settings.space, settings.starts) = design_space(
@@ -367,6 +285,7 @@ impl OptimizeRequest {
             envelope,
             settings,
             robust,
+            timing: self.timing,
         })
     }
 
@@ -416,6 +335,21 @@ pub struct OptimizeAnswer {
     pub optimized: bool,
 }
 
+impl serde::Serialize for OptimizeAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json(self.study.timing).serialize(s)
+    }
+}
+
+impl super::Answer for OptimizeAnswer {
+    fn status(&self) -> super::ExitStatus {
+        match self.outcome() {
+            OptimizeOutcome::Recommended => super::ExitStatus::Success,
+            OptimizeOutcome::Infeasible | OptimizeOutcome::NoBaseline => super::ExitStatus::Unmet,
+        }
+    }
+}
+
 impl OptimizeAnswer {
     /// Whether a design meets every limit.
     pub fn feasible(&self) -> bool {
@@ -439,7 +373,7 @@ impl OptimizeAnswer {
 
     /// What the answer is: a recommendation, the closest design when none meets the limits,
     /// or no baseline to take the requirement from.
-    pub fn outcome(&self) -> Outcome {
+    pub fn outcome(&self) -> OptimizeOutcome {
         let r = &self.result;
         let s = &self.study.settings;
         let needs_baseline = match s.objective {
@@ -447,11 +381,11 @@ impl OptimizeAnswer {
             Objective::Speed => s.tmax_s.is_none(),
         };
         if self.feasible() {
-            Outcome::Recommended
+            OptimizeOutcome::Recommended
         } else if r.result.baseline.is_none() && needs_baseline && self.optimized {
-            Outcome::NoBaseline
+            OptimizeOutcome::NoBaseline
         } else {
-            Outcome::Infeasible
+            OptimizeOutcome::Infeasible
         }
     }
 
@@ -472,8 +406,8 @@ impl OptimizeAnswer {
                 .join("; ")
         };
         match self.outcome() {
-            Outcome::Recommended => None,
-            Outcome::NoBaseline => {
+            OptimizeOutcome::Recommended => None,
+            OptimizeOutcome::NoBaseline => {
                 let (setting, what, example) = match self.study.settings.objective {
                     Objective::BrakingTime => ("speed", "speed requirement", "0.5m/s"),
                     Objective::Speed => ("tmax", "braking-time limit", "0.1s"),
@@ -494,7 +428,7 @@ impl OptimizeAnswer {
                     spelling.spell(Setting::Name("pmax")),
                 ))
             }
-            Outcome::Infeasible => {
+            OptimizeOutcome::Infeasible => {
                 let what = if self.optimized {
                     "no design meets the limits: the closest design found (shown above)"
                 } else {
@@ -529,17 +463,119 @@ impl OptimizeAnswer {
     }
 }
 
-/// What an optimize answer is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// A design meets every limit: the recommendation.
-    Recommended,
-    /// No design meets the limits: the closest one and its violations.
-    Infeasible,
-    /// No instant-spool design meets the limits, so there is no baseline to take the speed
-    /// requirement (or the braking-time limit) from: the user must give it.
-    NoBaseline,
+/// The `timing` option: whether the answer reports the wall time (default no).
+pub fn timing(input: &mut Input) -> Result<bool, InputError> {
+    Ok(input
+        .take("timing")
+        .map(|v| super::input::flag(&v, Field::option("timing")))
+        .transpose()?
+        .unwrap_or(false))
+}
+
+/// The options of a move (`control`'s, `optimize --objective cycle-time`'s), which the other
+/// objectives do not read.
+pub const MOVE_OPTIONS: [&str; 7] = [
+    "from",
+    "target",
+    "tolerance",
+    "mass_points",
+    "scan_time",
+    "io_delay",
+    "switch_by",
+];
+
+/// The seed of the space-filling sample and of the Monte Carlo draws, by default.
+pub const DEFAULT_SEED: u64 = 1;
+
+/// The objectives by name.
+pub const OBJECTIVES: [&str; 3] = ["braking-time", "speed", "cycle-time"];
+
+/// A move's options refused: they are read by the cycle-time objective only.
+fn refuse_move(input: &Input) -> Result<(), InputError> {
+    match MOVE_OPTIONS.iter().find(|name| input.has(name)) {
+        Some(name) => Err(InputError::bad(
+            Field::option(name),
+            "states a move: it is read by ⟨objective=cycle-time⟩ only",
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The objective: the least braking time (default) or the highest speed; the cycle time of a
+/// move is the control request's.
+fn objective(input: &mut Input) -> Result<Objective, InputError> {
+    let field = || Field::option("objective");
+    let Some(v) = input.take("objective") else {
+        return Ok(Objective::BrakingTime);
+    };
+    match text(&v, field())?.as_str() {
+        "braking-time" | "braking_time" => Ok(Objective::BrakingTime),
+        "speed" => Ok(Objective::Speed),
+        "cycle-time" | "cycle_time" => Err(InputError::bad(
+            field(),
+            "cycle-time is a move over a load envelope: ⟨objective=cycle-time⟩ of optimize with ⟨from⟩ and ⟨target⟩ designs it (control's ⟨report⟩ reports it)",
+        )),
+        other => Err(InputError::bad_choice(
+            field(),
+            other,
+            "braking-time, speed (cycle-time is a move: see control)",
+        )),
+    }
+}
+
+/// The `bounds` entries: `NAME=MIN..MAX` of design variables, a later one of a variable
+/// replacing an earlier one.
+fn bounds(input: &mut Input) -> Result<Vec<(Var, f64, f64)>, InputError> {
+    let mut bounds: Vec<(Var, f64, f64)> = Vec::new();
+    for v in input.take_all("bounds") {
+        for (name, range) in assignments(&v, Field::option("bounds"))? {
+            let var = Var::from_name(&name).ok_or_else(|| {
+                InputError::bad(
+                    Field::item("bounds", &name),
+                    format!("not a design variable (choose from {VAR_NAMES})"),
+                )
+            })?;
+            let (lo, hi) = parse_bounds(
+                &range,
+                var,
+                Field::item("bounds", var.name()),
+                &Location::Given,
+            )?;
+            bounds.retain(|b| b.0 != var);
+            bounds.push((var, lo, hi));
+        }
+    }
+    Ok(bounds)
+}
+
+/// The Monte Carlo samples and their shard: at most [`MAX_SAMPLES`] unsharded,
+/// [`MAX_SHARDED_SAMPLES`] with a shard.
+fn samples(input: &mut Input) -> Result<(usize, Option<Shard>), InputError> {
+    let opt = Field::option;
+    let shard = input
+        .take("shard")
+        .map(|v| {
+            let t = text(&v, opt("shard"))?;
+            Shard::parse(&t).map_err(|e| InputError::bad(opt("shard"), e.to_string()))
+        })
+        .transpose()?;
+    let most = if shard.is_some() {
+        MAX_SHARDED_SAMPLES
+    } else {
+        MAX_SAMPLES
+    };
+    let Some(v) = input.take("samples") else {
+        return Ok((0, shard));
+    };
+    let n = whole(&v, opt("samples"), 0, MAX_SHARDED_SAMPLES as u64)? as usize;
+    if n > most {
+        return Err(InputError::out_of_range(
+            opt("samples"),
+            n.to_string(),
+            format!("0..={most} (more with a shard I/N on a cluster)"),
+        ));
+    }
+    Ok((n, shard))
 }
 
 /// The masses of an envelope: an interval `17kg..57kg` (no count), else a list or a counted

@@ -10,7 +10,7 @@ use super::{Answer, ExitStatus, RequestError};
 use crate::numerics::table::{column_dim, Table};
 use crate::problem::{Field, InputError};
 use crate::report::sweep::{heatmap, lines_svg_with, ReferenceLines};
-use crate::units::{parse_quantity, quote};
+use crate::units::parse_quantity;
 
 /// The options of a plot-sweep request.
 pub const OPTIONS: &[&str] = &[
@@ -64,14 +64,14 @@ fn hlines(values: Vec<Value>, ys: &[String]) -> Result<Vec<(String, f64)>, Input
         let Some((column, qs)) = h.split_once('=') else {
             return Err(InputError::bad(
                 field(),
-                format!("{}: give COL=Q[,Q], e.g. error_m=0.5mm,-0.5mm", quote(&h)),
+                format!("'{h}': give COL=Q[,Q], e.g. error_m=0.5mm,-0.5mm"),
             ));
         };
         let column = column.trim();
         if !ys.iter().any(|c| c == column) {
             return Err(InputError::bad(
                 field(),
-                format!("{} is not a ⟨y⟩ column ({})", quote(column), ys.join(", ")),
+                format!("'{column}' is not a ⟨y⟩ column ({})", ys.join(", ")),
             ));
         }
         for q in qs.split(',') {

@@ -90,6 +90,14 @@ pub fn control_table(answer: &OptimizeAnswer) -> Result<ControlTable, RequestErr
     )?)
 }
 
+/// A control-program table as CSV and as JSON (the `--control FILE` of either kind).
+pub fn control_texts(table: &ControlTable) -> (String, String) {
+    (
+        crate::report::control::to_csv(table),
+        format!("{:#}\n", crate::report::control::to_json(table)),
+    )
+}
+
 /// The answer of a report request.
 #[derive(Debug, Clone)]
 pub struct ReportAnswer {
@@ -113,4 +121,16 @@ pub fn files(report: &Report) -> Vec<(String, String)> {
     ];
     out.extend(md.files);
     out
+}
+
+impl serde::Serialize for ReportAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.answer.serialize(s)
+    }
+}
+
+impl super::Answer for ReportAnswer {
+    fn status(&self) -> super::ExitStatus {
+        self.answer.status()
+    }
 }

@@ -14,7 +14,13 @@ use crate::spelling::Plain;
 use crate::units::Dim;
 
 /// The options of a simulate request (besides the problem's parameters).
-pub const OPTIONS: &[&str] = &["trace_step"];
+pub const OPTIONS: &[&str] = &["trace_step", "timing"];
+
+/// The trace step of a door that samples every run's time history (Python's trace, the
+/// explorer's figure), s: 0.1 ms, finer than the braking's oscillations resolve.
+pub const DEFAULT_TRACE_STEP_S: f64 = 1e-4;
+/// The same step as the command line's `--trace-step` default writes it.
+pub const DEFAULT_TRACE_STEP: &str = "0.1ms";
 
 /// One run, typed and SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +28,8 @@ pub struct SimulateRequest {
     pub problem: Problem,
     /// Sample the time history every this many seconds (`None`: no trace).
     pub trace_step_s: Option<f64>,
+    /// Report the wall-clock time in the answer's JSON.
+    pub timing: bool,
 }
 
 impl SimulateRequest {
@@ -31,9 +39,11 @@ impl SimulateRequest {
         let trace_step_s = opt_quantity(input.take("trace_step"), field, Dim::Time)?
             .map(check_step)
             .transpose()?;
+        let timing = super::optimize::timing(&mut input)?;
         Ok(Self {
             problem: scenario::problem(source, input, OPTIONS)?,
             trace_step_s,
+            timing,
         })
     }
 
@@ -46,6 +56,7 @@ impl SimulateRequest {
             .warnings
             .extend(realistic_comparison(&self.problem, &simulation));
         Ok(SimulateAnswer {
+            timing: self.timing,
             problem: self.problem.clone(),
             wall_time_s: start.elapsed().as_secs_f64(),
             trace_step_s: self.trace_step_s,
@@ -61,6 +72,19 @@ pub struct SimulateAnswer {
     pub simulation: Simulation,
     pub wall_time_s: f64,
     pub trace_step_s: Option<f64>,
+    pub timing: bool,
+}
+
+impl serde::Serialize for SimulateAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json(self.timing).serialize(s)
+    }
+}
+
+impl super::Answer for SimulateAnswer {
+    fn status(&self) -> super::ExitStatus {
+        super::ExitStatus::Success
+    }
 }
 
 impl SimulateAnswer {

@@ -27,15 +27,11 @@ use super::jobs::Jobs;
 use super::limit::Limiter;
 use super::reply::{input_error, refusal, request_error, Outcome, Reply, KEYS};
 use crate::cli::spelling::FLAGS;
-use advisor::problem::Field;
-use advisor::report::design::envelope_figure_svg;
-use advisor::report::time_history_limit_svg;
 use advisor::request::control::ControlRequest;
-use advisor::request::input::{flag, opt_positive};
 use advisor::request::simulate::SimulateRequest;
-use advisor::request::{Input, OptimizeAnswer, OptimizeRequest, ReportRequest, Source, Value};
+use advisor::request::view::{envelope_view, judge, ViewRequest};
+use advisor::request::{Input, OptimizeRequest, Source, Value};
 use advisor::spelling::{Setting, Spelling};
-use advisor::units::Dim;
 use axum::body::Body;
 use axum::extract::{Path, Request, State};
 use axum::http::{header, HeaderValue, Method, StatusCode};
@@ -54,9 +50,6 @@ pub const MAX_BODY_BYTES: usize = 64 * 1024;
 pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
 /// Longest wait of a simulation for a worker before 503.
 pub const RUN_WAIT: Duration = Duration::from_secs(30);
-/// Sampling interval of the page's time history: the trace of a run of 0.6 s in 1200 points,
-/// finer than a pixel of the figure.
-pub const VIEW_TRACE_STEP: &str = "0.5ms";
 
 /// The page (with its script and style inline: it loads nothing else).
 const PAGE: &str = include_str!("page.html");
@@ -259,42 +252,19 @@ where
     respond(on_worker(&app.runs, move || f(&a, input).unwrap_or_else(|e| e)).await)
 }
 
-/// Take the door's own `timing` setting (the wall time in the answer, as `--timing`).
-fn timing(input: &mut Input) -> Result<bool, Reply> {
-    input
-        .take("timing")
-        .map(|v| flag(&v, Field::option("timing")))
-        .transpose()
-        .map(|t| t.unwrap_or(false))
-        .map_err(|e| input_error(&e))
-}
-
 async fn simulate(State(app): State<Arc<App>>, body: Body) -> Response {
-    answer(app, body, |app, mut input| {
-        let timing = timing(&mut input)?;
+    answer(app, body, |app, input| {
         let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         let a = req.run().map_err(|e| request_error(&e))?;
-        Ok(Reply::result(a.json(timing), 0))
+        Ok(Reply::answer(&a))
     })
     .await
 }
 
-/// The design of `input` judged across its envelope (`report --no-optimize`).
-fn judge(app: &App, input: Input) -> Result<OptimizeAnswer, Reply> {
-    let optimize = OptimizeRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
-    ReportRequest {
-        optimize,
-        no_optimize: true,
-    }
-    .answer(&mut ())
-    .map_err(|e| request_error(&e))
-}
-
 async fn envelope(State(app): State<Arc<App>>, body: Body) -> Response {
-    answer(app, body, |app, mut input| {
-        let timing = timing(&mut input)?;
-        let a = judge(app, input)?;
-        Ok(Reply::result(a.json(timing), u8::from(!a.feasible())))
+    answer(app, body, |app, input| {
+        let a = judge(&app.source, input).map_err(|e| request_error(&e))?;
+        Ok(Reply::answer(&a))
     })
     .await
 }
@@ -302,27 +272,15 @@ async fn envelope(State(app): State<Arc<App>>, body: Body) -> Response {
 /// The page's time history: the simulate answer, its figure with `pmax` drawn, the command
 /// line and the problem file.
 async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
-    answer(app, body, |app, mut input| {
-        let pmax = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)
-            .map_err(|e| input_error(&e))?;
-        let command = command_line(app, "simulate", &input, "--format json");
-        if !input.has("trace_step") {
-            input.push("trace_step", VIEW_TRACE_STEP);
-        }
-        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
+    answer(app, body, |app, input| {
+        let mut command_input = input.clone();
+        command_input.take("pmax");
+        let command = command_line(app, "simulate", &command_input, "--format json");
+        let req = ViewRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         let a = req.run().map_err(|e| request_error(&e))?;
-        let trace = a.trace().map_err(|e| request_error(&e.into()))?;
-        let svg = time_history_limit_svg(&a.problem, &a.simulation, &trace, pmax)
-            .map_err(|e| request_error(&e.into()))?;
-        Ok(Reply::result(
-            json!({
-                "simulate": a.json(false),
-                "plot_svg": svg,
-                "command": command,
-                "problem_toml": a.problem.to_toml(),
-            }),
-            0,
-        ))
+        let mut r = Reply::answer(&a);
+        r.body["command"] = command.into();
+        Ok(r)
     })
     .await
 }
@@ -336,19 +294,10 @@ async fn view_envelope(State(app): State<Arc<App>>, body: Body) -> Response {
             &input,
             "--format json --out report",
         );
-        let a = judge(app, input)?;
-        let st = &a.study;
-        let svg = envelope_figure_svg(&a.result, st.problem.physics, st.settings.pmax_pa)
-            .map_err(|e| request_error(&e.into()))?;
-        Ok(Reply::result(
-            json!({
-                "envelope": a.json(false),
-                "plot_svg": svg,
-                "command": command,
-                "message": a.failure_message(&KEYS),
-            }),
-            u8::from(!a.feasible()),
-        ))
+        let a = envelope_view(&app.source, input, &KEYS).map_err(|e| request_error(&e))?;
+        let mut r = Reply::answer(&a);
+        r.body["command"] = command.into();
+        Ok(r)
     })
     .await
 }
@@ -398,15 +347,14 @@ where
 }
 
 async fn optimize(State(app): State<Arc<App>>, body: Body) -> Response {
-    submit(app, body, "optimize", |app, mut input| {
-        let timing = timing(&mut input)?;
+    submit(app, body, "optimize", |app, input| {
         let req = OptimizeRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
         let study = req.validate().map_err(|e| request_error(&e))?;
         Ok(move |mut progress: super::jobs::Progress| {
             Outcome::of(
                 study
                     .run(&mut progress)
-                    .map(|a| Outcome::answer(a.json(timing), a.failure_message(&KEYS))),
+                    .map(|a| Outcome::answer(&a, a.failure_message(&KEYS))),
             )
         })
     })
@@ -419,7 +367,7 @@ async fn control(State(app): State<Arc<App>>, body: Body) -> Response {
         Ok(move |_progress: super::jobs::Progress| {
             Outcome::of(
                 req.run()
-                    .map(|a| Outcome::answer(a.json(), a.failure_message(&KEYS))),
+                    .map(|a| Outcome::answer(&a, a.failure_message(&KEYS))),
             )
         })
     })

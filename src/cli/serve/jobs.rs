@@ -7,7 +7,6 @@
 
 use super::limit::{Busy, Limiter, Ticket};
 use super::reply::{error_body, Outcome};
-use advisor::optimize::Evaluation;
 use advisor::progress::{Observer, Phase};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -44,7 +43,7 @@ pub struct Jobs {
 #[derive(Clone)]
 pub struct Progress(Arc<Mutex<Job>>);
 
-impl Observer<Evaluation> for Progress {
+impl<T: ?Sized> Observer<T> for Progress {
     fn progress(&mut self, phase: Phase, done: usize, _total: Option<usize>) {
         if let Ok(mut j) = self.0.lock() {
             j.phase = Some(phase);

@@ -7,7 +7,7 @@
 //! with its result and `exit_code` 1), a solver failure (exit 3) is 500.
 
 use advisor::problem::{Field, InputError};
-use advisor::request::{ExitStatus, RequestError};
+use advisor::request::{Answer, ExitStatus, RequestError};
 use advisor::spelling::{Describe, Plain, Setting, Spelling};
 use serde_json::{json, Value};
 
@@ -54,6 +54,16 @@ impl Reply {
             body,
         }
     }
+
+    /// An answer (200), its JSON and its exit status.
+    pub fn answer<A: Answer>(answer: &A) -> Self {
+        Self::result(json_of(answer), answer.status().code())
+    }
+}
+
+/// An answer's JSON, the command line's.
+pub fn json_of<A: Answer>(answer: &A) -> Value {
+    serde_json::to_value(answer).expect("an answer serialises")
 }
 
 /// The finished state of a job: its HTTP status, exit status (the command line's), the
@@ -79,14 +89,15 @@ impl Outcome {
         }
     }
 
-    /// The answer of a run: the command line's JSON, with the exit-1 message when no design
-    /// meets the limits.
-    pub fn answer(result: Value, unmet: Option<String>) -> Self {
+    /// The answer of a run: its JSON (the command line's) and its exit status, with `message`
+    /// when it meets no limit.
+    pub fn answer<A: Answer>(answer: &A, message: Option<String>) -> Self {
+        let status = answer.status();
         Self {
             status: 200,
-            exit_code: if unmet.is_some() { 1 } else { 0 },
-            message: unmet,
-            result,
+            exit_code: status.code(),
+            message: (status != ExitStatus::Success).then_some(message).flatten(),
+            result: json_of(answer),
         }
     }
 

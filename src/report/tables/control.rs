@@ -18,7 +18,7 @@ use std::fmt::Write;
 
 /// `advisor control`: the move, the design, the rule tables, every point checked under the rule
 /// and the summary.
-pub fn control_table(
+pub fn move_table(
     p: &Problem,
     spec: &ControlSpec,
     r: &ControlResult,

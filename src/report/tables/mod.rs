@@ -7,6 +7,7 @@
 pub mod control;
 pub mod fmu;
 pub mod measurements;
+pub mod optimize;
 pub mod params;
 pub mod simulate;
 pub mod surrogate;

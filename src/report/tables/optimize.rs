@@ -3,17 +3,16 @@
 //! case over the envelope point by point, fragility and reliability, the frontier, the warnings
 //! and the simulation count.
 
-use super::spelling::FLAGS;
-use advisor::metrics::Metrics;
-use advisor::optimize::envelope::Role;
-use advisor::optimize::{
-    Design, Envelope, Evaluation, Masses, Objective, OptimizeResult, RobustResult, Settings,
+use super::{design_brief, metrics_table, throttles_brief};
+use crate::metrics::Metrics;
+use crate::optimize::envelope::Role;
+use crate::optimize::{
+    Design, Envelope, Evaluation, Masses, Objective, OptimizeOutcome, OptimizeResult, RobustResult,
+    Settings,
 };
-use advisor::problem::Problem;
-use advisor::report::tables::{design_brief, metrics_table, throttles_brief};
-use advisor::request::Outcome;
-use advisor::spelling::Describe;
-use advisor::units::{format_quantity, Dim};
+use crate::problem::Problem;
+use crate::spelling::{Describe, Spelling};
+use crate::units::{format_quantity, Dim};
 use std::fmt::Write;
 
 /// What the sections share: the study, the answer, and how the envelope is named.
@@ -25,7 +24,7 @@ struct Table<'a> {
     r: &'a OptimizeResult,
     /// False for a given design (`report --no-optimize`).
     optimized: bool,
-    outcome: Outcome,
+    outcome: OptimizeOutcome,
     /// The envelope is one point.
     single: bool,
     /// `"worst-case "` over an envelope, empty at one point.
@@ -34,19 +33,34 @@ struct Table<'a> {
     named_dir: bool,
     /// The direction of the speed requirement, `" (extend)"`, when directions are named.
     speed_dir: String,
+    spelling: &'a dyn Spelling,
 }
 
-/// The result as a table, the simulation count last (with the wall time when measured).
-/// `optimized`: false for a given design (`report --no-optimize`).
-pub(super) fn result_table(
-    p: &Problem,
-    stt: &Settings,
-    env: &Envelope,
-    rr: &RobustResult,
-    wall: Option<f64>,
-    optimized: bool,
-    outcome: Outcome,
-) -> String {
+/// An optimize answer's parts a table shows.
+pub struct OptimizeView<'a> {
+    pub problem: &'a Problem,
+    pub settings: &'a Settings,
+    pub envelope: &'a Envelope,
+    pub result: &'a RobustResult,
+    /// The wall time, when measured.
+    pub wall_time_s: Option<f64>,
+    /// False for a given design (`report --no-optimize`).
+    pub optimized: bool,
+    pub outcome: OptimizeOutcome,
+}
+
+/// The result as a table, the simulation count last (with the wall time when measured), the
+/// settings in messages spelled by `spelling`.
+pub fn optimize_table(view: OptimizeView, spelling: &dyn Spelling) -> String {
+    let OptimizeView {
+        problem: p,
+        settings: stt,
+        envelope: env,
+        result: rr,
+        wall_time_s: wall,
+        optimized,
+        outcome,
+    } = view;
     let single = env.len() == 1;
     let named_dir = env.directions.iter().map(|d| d.name()).collect::<Vec<_>>() != ["extend"];
     let t = Table {
@@ -65,6 +79,7 @@ pub(super) fn result_table(
         } else {
             String::new()
         },
+        spelling,
     };
     let mut s = String::new();
     t.heading(&mut s);
@@ -186,7 +201,7 @@ impl Table<'_> {
         let r = self.r;
         let answer = match (self.optimized, r.feasible) {
             (true, true) => "recommended",
-            (true, false) if self.outcome == Outcome::NoBaseline => "smallest opening",
+            (true, false) if self.outcome == OptimizeOutcome::NoBaseline => "smallest opening",
             (true, false) => "closest (infeasible)",
             (false, true) => "given",
             (false, false) => "given (infeasible)",
@@ -217,11 +232,12 @@ impl Table<'_> {
             s,
             "\n{} in detail{}:",
             match (self.optimized, self.outcome) {
-                (false, Outcome::Recommended) => "given design",
+                (false, OptimizeOutcome::Recommended) => "given design",
                 (false, _) => "given design (infeasible)",
-                (true, Outcome::Recommended) => "recommended design",
-                (true, Outcome::Infeasible) => "closest design (infeasible)",
-                (true, Outcome::NoBaseline) => "smallest instant-spool opening (infeasible)",
+                (true, OptimizeOutcome::Recommended) => "recommended design",
+                (true, OptimizeOutcome::Infeasible) => "closest design (infeasible)",
+                (true, OptimizeOutcome::NoBaseline) =>
+                    "smallest instant-spool opening (infeasible)",
             },
             if self.single {
                 ""
@@ -318,7 +334,7 @@ impl Table<'_> {
     /// The best local answer of each other basin of the landscape: the engineer chooses.
     fn alternatives(&self, s: &mut String) {
         let alts =
-            advisor::optimize::robust::alternatives(self.r, self.stt, self.rr.robustness.as_ref());
+            crate::optimize::robust::alternatives(self.r, self.stt, self.rr.robustness.as_ref());
         if alts.is_empty() || !self.optimized {
             return;
         }
@@ -341,7 +357,11 @@ impl Table<'_> {
                 (Some(false), Some(w)) => format!(", within the fragility spread {w:.4} s"),
                 _ => String::new(),
             };
-            let limits: Vec<String> = a.active_limits.iter().map(|l| l.describe(&FLAGS)).collect();
+            let limits: Vec<String> = a
+                .active_limits
+                .iter()
+                .map(|l| l.describe(self.spelling))
+                .collect();
             let _ = writeln!(
                 s,
                 "  {:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; limited by {}",
@@ -436,7 +456,7 @@ impl Table<'_> {
             }
             let _ = writeln!(s, "\n{heading}:");
             for w in items {
-                let _ = writeln!(s, "  - {}", w.describe(&FLAGS));
+                let _ = writeln!(s, "  - {}", w.describe(self.spelling));
             }
         }
     }
