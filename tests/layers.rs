@@ -25,7 +25,12 @@
 //! 4. only the binary prints or knows the command-line crates (`println!`, `eprintln!`, `clap`,
 //!    `indicatif`, stdout and stderr are the binary's);
 //! 5. the report layer formats and computes nothing: it calls no simulation, study or optimizer
-//!    entry point ([`REPORT_MUST_NOT_CALL`]); the studies a report shows are computed below it.
+//!    entry point ([`REPORT_MUST_NOT_CALL`]); the studies a report shows are computed below it;
+//! 6. no door (the command line's `src/cli/`, the Python extension's `python/src/`) imports a
+//!    study ([`STUDIES`]): a door imports requests, their answers and output formatting;
+//! 7. a command's door (`cli/*_cmd.rs`, the server's `cli/serve/`, `python/src/`) reaches only
+//!    the requests and output formatting ([`DOOR_REACHES`]): every rule of a question is the
+//!    request's, so that every door asks it the same way.
 //!
 //! Crate roots (`lib.rs`, `main.rs`) belong to no layer (they declare modules and re-export), and
 //! a reference to an item of the library's root (a re-export) is not followed. The checker is
@@ -109,6 +114,36 @@ const REPORT_MUST_NOT_CALL: &[&str] = &[
 
 /// The layer of the report modules (rule 5).
 const REPORT_LAYER: &str = "reports";
+
+/// The studies no door imports (rule 6).
+const STUDIES: &[&str] = &[
+    "optimize",
+    "control",
+    "study",
+    "surrogate",
+    "calibrate",
+    "analysis",
+];
+
+/// What a command's door may reach (rule 7): the requests and their answers, output formatting
+/// (reports, the JSON contract, the spelling of settings, quantities with their units, the
+/// progress observer the door draws), the typed input error it builds its own messages with,
+/// and the library's bounds on input files and its interrupt flag.
+const DOOR_REACHES: &[&str] = &[
+    "request",
+    "report",
+    "contract",
+    "spelling",
+    "units",
+    "progress",
+    "problem",
+    "limits",
+    "interrupt",
+];
+
+/// Door files whose commands are not through a request yet, exempt from rules 6 and 7:
+/// `simulate --rule` (the rule file's checks, verdict and realistic rerun) is still the door's.
+const DOOR_EXEMPT: &[&str] = &["cli/simulate_cmd.rs"];
 
 /// Which crate a module belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -832,6 +867,126 @@ fn the_source_tree_keeps_its_layers() {
     // The check saw the tree: every library layer has a module, and the binary has modules.
     let count = files.len();
     assert!(count > 40, "only {count} files read");
+}
+
+/// The library modules a door's file reaches: every `advisor::MODULE` path and `use` tree
+/// (`advisor::X` with nothing after it is a module when `modules` names one), with its line.
+fn door_reaches(code: &str, modules: &BTreeSet<String>) -> Vec<(usize, String, String)> {
+    references(code)
+        .into_iter()
+        .filter(|r| r.segments.first().is_some_and(|s| s == "advisor"))
+        .filter_map(|r| {
+            let m = r.segments.get(1)?;
+            (modules.contains(m)).then(|| (r.line, m.clone(), r.segments.join("::")))
+        })
+        .collect()
+}
+
+/// Rules 6 and 7 over the doors' files (path → contents, `cli/...` or `python/src/...`); the
+/// library's top-level module names are `modules`.
+fn check_doors(files: &BTreeMap<String, String>, modules: &BTreeSet<String>) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (path, text) in files {
+        if DOOR_EXEMPT.contains(&path.as_str()) {
+            continue;
+        }
+        let name = path.rsplit('/').next().unwrap_or(path);
+        let command = path.starts_with("cli/serve/")
+            || path.starts_with("python/src/")
+            || (path.starts_with("cli/") && name.ends_with("_cmd.rs"));
+        for (line, m, full) in door_reaches(&blank(text), modules) {
+            if STUDIES.contains(&m.as_str()) {
+                problems.push(format!(
+                    "{path}:{line}: {full}: a door imports the study `{m}`: ask its request, and format its answer"
+                ));
+            } else if command && !DOOR_REACHES.contains(&m.as_str()) {
+                problems.push(format!(
+                    "{path}:{line}: {full}: a command's door reaches `{m}`: only requests and output formatting ({})",
+                    DOOR_REACHES.join(", ")
+                ));
+            }
+        }
+    }
+    problems
+}
+
+/// The doors' files: `src/cli/` (as `cli/...`) and the Python extension's `python/src/`.
+fn door_tree() -> BTreeMap<String, String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = BTreeMap::new();
+    for (dir, prefix) in [("src/cli", "cli/"), ("python/src", "python/src/")] {
+        for (name, text) in read_tree(&root.join(dir)) {
+            files.insert(format!("{prefix}{name}"), text);
+        }
+    }
+    files
+}
+
+/// The library's top-level modules: the `mod` declarations of `src/lib.rs` and the kernel's.
+fn library_modules() -> BTreeSet<String> {
+    let (files, _) = library_tree();
+    declared_modules(&blank(&files["lib.rs"]))
+        .into_iter()
+        .collect()
+}
+
+#[test]
+fn doors_ask_requests_and_format_answers() {
+    let files = door_tree();
+    assert!(files.len() > 20, "only {} door files read", files.len());
+    let modules = library_modules();
+    assert!(modules.contains("request") && modules.contains("simulate"));
+    let problems = check_doors(&files, &modules);
+    assert!(
+        problems.is_empty(),
+        "{} door violation(s):\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn a_door_that_imports_a_study_or_reaches_past_the_requests_fails() {
+    let modules: BTreeSet<String> = ["request", "report", "optimize", "simulate", "units"]
+        .iter()
+        .map(|m| m.to_string())
+        .collect();
+    let doors = |path: &str, text: &str| {
+        let files = tree(&[(path, text)]);
+        check_doors(&files, &modules)
+    };
+    assert!(doors(
+        "cli/a_cmd.rs",
+        "use advisor::request::Input;\nuse advisor::units::Dim;\n"
+    )
+    .is_empty());
+    only(
+        &doors("cli/args.rs", "use advisor::{optimize::Var, units::Dim};\n"),
+        "cli/args.rs:1: advisor::optimize::Var: a door imports the study `optimize`",
+    );
+    // A helper of the command line may use the kernel; a command's door may not.
+    assert!(doors("cli/args.rs", "use advisor::simulate::Options;\n").is_empty());
+    only(
+        &doors(
+            "cli/a_cmd.rs",
+            "fn f() { advisor::simulate::simulate(); }\n",
+        ),
+        "a command's door reaches `simulate`",
+    );
+    only(
+        &doors("cli/serve/api.rs", "use advisor::simulate;\n"),
+        "cli/serve/api.rs:1",
+    );
+    only(
+        &doors("python/src/lib.rs", "\n\nuse advisor::optimize::Var;\n"),
+        "python/src/lib.rs:3",
+    );
+    // Strings and comments do not count.
+    assert!(doors(
+        "cli/a_cmd.rs",
+        "// advisor::optimize::Var\nconst S: &str = \"advisor::simulate::x\";\n"
+    )
+    .is_empty());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
 use advisor::request::optimize::OptimizeRequest;
 use advisor::request::scenario::Source;
-use advisor::request::simulate::SimulateRequest;
+use advisor::request::simulate::{trace_columns, SimulateRequest};
 use advisor::request::sweep::{Column, SweepRequest, METRIC_COLUMNS};
 use advisor::request::{Answer, ExitStatus, Input, ReportRequest, RequestError, Value};
 use advisor::spelling::{Describe, Plain, Setting, Spelling};
@@ -245,16 +245,9 @@ fn simulate<'py>(
         .trace()
         .map_err(|e| request_error(RequestError::from(e)))?;
     let cols = PyDict::new(py);
-    let col = |f: fn(&advisor::simulate::TraceRow) -> f64| {
-        rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
-    };
-    cols.set_item("time_s", col(|r| r.time_s))?;
-    cols.set_item("spool_position_m", col(|r| r.spool_position_m))?;
-    cols.set_item("position_m", col(|r| r.position_m))?;
-    cols.set_item("velocity_m_s", col(|r| r.velocity_m_s))?;
-    cols.set_item("p1_pa", col(|r| r.p1_pa))?;
-    cols.set_item("p2_pa", col(|r| r.p2_pa))?;
-    cols.set_item("friction_n", col(|r| r.friction_n))?;
+    for (name, values) in trace_columns(&rows) {
+        cols.set_item(name, values.into_pyarray(py))?;
+    }
     Ok((json, Some(cols)))
 }
 
@@ -420,16 +413,10 @@ fn calibrate(
 /// params` lists them.
 #[pyfunction]
 fn parameters() -> Vec<(String, String, Option<f64>, String, String)> {
-    advisor::params::PARAMS
-        .iter()
-        .map(|s| {
-            (
-                s.name.to_string(),
-                s.dim.si_unit().to_string(),
-                s.default,
-                s.bounds.describe(s.dim),
-                s.doc.to_string(),
-            )
+    advisor::report::tables::params::param_rows()
+        .into_iter()
+        .map(|(name, unit, default, allowed, doc)| {
+            (name.into(), unit.into(), default, allowed, doc.into())
         })
         .collect()
 }

@@ -55,7 +55,7 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
     if let Some(path) = &args.out {
         files::write_file("--out", path, output::json(&answer))?;
     }
-    Ok(match args.format {
+    let text = match args.format {
         Format::Json => output::json(&answer),
         Format::Table => calibration_table(
             &req.problem,
@@ -63,5 +63,6 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CliError> {
             answer.measured_rows,
             &answer.calibration,
         ),
-    })
+    };
+    output::finish(&answer, text, None)
 }

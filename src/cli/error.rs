@@ -5,9 +5,6 @@
 //! ([`FLAGS`]) from that field.
 
 use super::spelling::FLAGS;
-use advisor::analysis::AnalysisError;
-use advisor::calibrate::SetupError;
-use advisor::optimize::{OptimizeError, SettingsError};
 use advisor::problem::InputError;
 use advisor::report::plot::PlotError;
 use advisor::request::{ExitStatus, RequestError};
@@ -110,16 +107,7 @@ macro_rules! from_library {
         })+
     };
 }
-from_library!(
-    InputError,
-    OptimizeError,
-    SettingsError,
-    SimError,
-    SetupError,
-    AnalysisError,
-    PlotError,
-    TraceError
-);
+from_library!(InputError, SimError, PlotError, TraceError);
 
 impl From<RequestError> for CliError {
     fn from(e: RequestError) -> Self {

@@ -5,12 +5,11 @@
 
 use super::args::{count, Format};
 use super::error::CliError;
-use super::files;
-use advisor::numerics::table::column_dim;
-use advisor::report::tables::surrogate::{fit_report, predict_table};
+use super::spelling::FLAGS;
+use super::{files, output};
+use advisor::report::tables::surrogate::{contour_note, fit_report, predict_table};
 use advisor::request::fit::{Data, FitRequest, PredictRequest};
 use advisor::request::Input;
-use advisor::units::format_quantity;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 
@@ -189,20 +188,18 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
                 f.contour_outside,
                 f.response.as_ref().or(args.response.first()),
             ) {
-                let d = column_dim(r);
+                let figure = path.display().to_string();
                 eprintln!(
-                    "note: --contour {}: outside the fitted {r} over the data box ({} to {}), so {} has no iso-line",
-                    format_quantity(level, d),
-                    format_quantity(lo, d),
-                    format_quantity(hi, d),
-                    path.display()
+                    "note: {}",
+                    contour_note((r, level, lo, hi), &figure, &FLAGS)
                 );
             }
             files::write_file("--plot", &path, &f.svg)?;
         }
     }
     files::write_file("--out", &args.out, &answer.file.to_json())?;
-    Ok(answer.file.models.iter().map(fit_report).collect())
+    let text = answer.file.models.iter().map(fit_report).collect();
+    output::finish(&answer, text, None)
 }
 
 pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
@@ -227,7 +224,7 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
         input.push("goal", "min");
     }
     let answer = PredictRequest::from_input(&models, input)?.run()?;
-    Ok(match args.format {
+    let text = match args.format {
         Format::Json => format!(
             "{}\n",
             serde_json::to_string_pretty(&serde_json::to_value(&answer).expect("json"))
@@ -243,5 +240,6 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                 &answer.extrapolation,
             )
         }
-    })
+    };
+    output::finish(&answer, text, None)
 }

@@ -4,7 +4,7 @@
 
 use super::args::{print_notes, ScenarioArgs};
 use super::error::CliError;
-use super::files;
+use super::{files, output};
 use advisor::report::tables::fmu::fmu_summary;
 use advisor::request::fmu::{built_library_name, FmuRequest};
 use clap::Args;
@@ -65,10 +65,11 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
     let library = std::fs::read(&lib_path).map_err(|e| CliError::io(&lib_path, e))?;
     let answer = req.run(&library, &lib_path.display().to_string())?;
     files::write_file("--out", &args.out, &answer.bytes)?;
-    Ok(fmu_summary(
+    let text = fmu_summary(
         &args.out.display().to_string(),
         &answer.problem,
         &answer.platform,
         answer.bytes.len(),
-    ))
+    );
+    output::finish(&answer, text, None)
 }

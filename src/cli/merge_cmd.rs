@@ -43,8 +43,9 @@ pub fn run(args: &MergeArgs) -> Result<String, CliError> {
         },
     };
     let json = output::json(&answer);
-    match &args.out {
-        Some(path) => files::write_file("--out", path, json).map(|()| String::new()),
-        None => Ok(json),
-    }
+    let text = match &args.out {
+        Some(path) => files::write_file("--out", path, json).map(|()| String::new())?,
+        None => json,
+    };
+    output::finish(&answer, text, None)
 }

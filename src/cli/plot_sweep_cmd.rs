@@ -2,7 +2,7 @@
 //! ([`advisor::request::plot_sweep`]), the CSV read and the SVG written.
 
 use super::error::CliError;
-use super::files;
+use super::{files, output};
 use advisor::request::fit::Data;
 use advisor::request::plot_sweep::PlotSweepRequest;
 use advisor::request::Input;
@@ -95,6 +95,6 @@ pub fn run(args: &PlotSweepArgs) -> Result<String, CliError> {
         input.push("hline", h.as_str());
     }
     let answer = PlotSweepRequest::from_input(&data, input)?.run()?;
-    files::write_file("--out", &args.out, answer.svg)?;
-    Ok(String::new())
+    files::write_file("--out", &args.out, &answer.svg)?;
+    output::finish(&answer, String::new(), None)
 }

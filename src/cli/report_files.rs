@@ -1,4 +1,4 @@
-//! The report's files: the studies of the design ([`advisor::analysis`]) formatted as the design
+//! The report's files: the studies of the design (run by the report request) formatted as the design
 //! report ([`advisor::report::design`]) and written as `index.html`
 //! (self-contained), `report.md` and its SVG figures, and the control-program table as CSV or
 //! JSON — for `advisor report` and for `advisor optimize --report DIR --control FILE`. All file

@@ -5,8 +5,8 @@
 
 use super::args::{print_note_list, print_notes, split_assignment, ScenarioArgs};
 use super::error::CliError;
-use super::files;
 use super::spelling::given_by_set;
+use super::{files, output};
 use advisor::progress::{Observer, Phase};
 use advisor::request::sweep::{RowFormat, SweepRequest};
 use advisor::request::Input;
@@ -146,5 +146,5 @@ pub fn run(args: &SweepArgs) -> Result<String, CliError> {
             summary.failed, summary.points
         );
     }
-    Ok(String::new())
+    output::finish(&summary, String::new(), None)
 }

@@ -3,7 +3,7 @@
 
 use super::args::{Format, ScenarioArgs};
 use super::error::CliError;
-use super::files;
+use super::{files, output};
 use advisor::report::tables::measurements::validation_table;
 use advisor::request::validate::ValidateRequest;
 use clap::Args;
@@ -38,13 +38,14 @@ pub fn run(args: &ValidateArgs) -> Result<String, CliError> {
     if let (Some(path), Some(svg)) = (&args.plot, &answer.figure) {
         files::write_file("--plot", path, svg)?;
     }
-    Ok(match args.format {
-        Format::Json => super::output::json(&answer),
+    let text = match args.format {
+        Format::Json => output::json(&answer),
         Format::Table => validation_table(
             &answer.problem,
             &answer.measured_origin,
             answer.measured_rows,
             &answer.validation.signals,
         ),
-    })
+    };
+    output::finish(&answer, text, None)
 }

@@ -105,3 +105,18 @@ impl SimulateAnswer {
             .map_or_else(|| Ok(Vec::new()), |dt| self.simulation.trace(dt))
     }
 }
+
+/// A trace as columns, named as the trace file's (`time_s`, `spool_position_m`, `position_m`,
+/// `velocity_m_s`, `p1_pa`, `p2_pa`, `friction_n`).
+pub fn trace_columns(rows: &[TraceRow]) -> Vec<(&'static str, Vec<f64>)> {
+    let col = |f: fn(&TraceRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    vec![
+        ("time_s", col(|r| r.time_s)),
+        ("spool_position_m", col(|r| r.spool_position_m)),
+        ("position_m", col(|r| r.position_m)),
+        ("velocity_m_s", col(|r| r.velocity_m_s)),
+        ("p1_pa", col(|r| r.p1_pa)),
+        ("p2_pa", col(|r| r.p2_pa)),
+        ("friction_n", col(|r| r.friction_n)),
+    ]
+}

@@ -246,6 +246,19 @@ impl SweepColumns {
     }
 }
 
+impl serde::Serialize for SweepSummary {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        serde_json::json!({"points": self.points, "failed": self.failed}).serialize(s)
+    }
+}
+
+/// A sweep written to its file: a success, its failed points being rows with their error.
+impl super::Answer for SweepSummary {
+    fn status(&self) -> super::ExitStatus {
+        super::ExitStatus::Success
+    }
+}
+
 impl super::Answer for SweepColumns {
     fn status(&self) -> super::ExitStatus {
         super::ExitStatus::Success

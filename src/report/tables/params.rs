@@ -6,6 +6,33 @@ use crate::problem::{choice_names, Problem, CHOICE_KEYS};
 use crate::units::format_quantity;
 use std::fmt::Write;
 
+/// One parameter as a row: name, SI unit, default (`None`: absent by default), allowed range
+/// and meaning.
+pub type ParamRow = (
+    &'static str,
+    &'static str,
+    Option<f64>,
+    String,
+    &'static str,
+);
+
+/// Every parameter as a row, in the table's order (`advisor params`, Python's
+/// `advisor.parameters()`).
+pub fn param_rows() -> Vec<ParamRow> {
+    PARAMS
+        .iter()
+        .map(|p| {
+            (
+                p.name,
+                p.dim.si_unit(),
+                p.default,
+                p.bounds.describe(p.dim),
+                p.doc,
+            )
+        })
+        .collect()
+}
+
 /// `advisor params`: every parameter with unit, default and range.
 pub fn params_table() -> String {
     let mut s = String::new();
@@ -14,19 +41,9 @@ pub fn params_table() -> String {
         "{:<22} {:<10} {:<14} {:<34} meaning",
         "name", "unit", "default", "allowed"
     );
-    for p in PARAMS {
-        let default = p
-            .default
-            .map_or("none".to_string(), |v| format_quantity(v, p.dim));
-        let _ = writeln!(
-            s,
-            "{:<22} {:<10} {:<14} {:<34} {}",
-            p.name,
-            p.dim.si_unit(),
-            default,
-            p.bounds.describe(p.dim),
-            p.doc
-        );
+    for (p, (name, unit, default, allowed, doc)) in PARAMS.iter().zip(param_rows()) {
+        let default = default.map_or("none".to_string(), |v| format_quantity(v, p.dim));
+        let _ = writeln!(s, "{name:<22} {unit:<10} {default:<14} {allowed:<34} {doc}");
     }
     // The choices (every key of CHOICE_KEYS), with the default problem's value.
     let d = Problem::default();

@@ -3,6 +3,7 @@
 //! extrapolation warnings) as text.
 
 use crate::numerics::table::column_dim;
+use crate::spelling::{Setting, Spelling};
 use crate::surrogate::{ConstraintKind, Model};
 use crate::units::format_quantity;
 use std::collections::BTreeMap;
@@ -79,4 +80,21 @@ pub fn predict_table(
         s.push_str(&format!("warning: {w}\n"));
     }
     s
+}
+
+/// The note on a contour level outside the fitted response over the data box (the figure
+/// `figure` then has no iso-line).
+pub fn contour_note(
+    (response, level, lo, hi): (&str, f64, f64, f64),
+    figure: &str,
+    spelling: &dyn Spelling,
+) -> String {
+    let d = column_dim(response);
+    format!(
+        "{} {}: outside the fitted {response} over the data box ({} to {}), so {figure} has no iso-line",
+        spelling.spell(Setting::Name("contour")),
+        format_quantity(level, d),
+        format_quantity(lo, d),
+        format_quantity(hi, d),
+    )
 }
