@@ -27,6 +27,7 @@ mod kernel;
 mod layers;
 mod messages;
 mod optimize;
+mod options;
 mod physics;
 mod readme;
 mod report;

@@ -154,7 +154,7 @@ def _answer(text: str, status: int, message: str) -> Dict[str, Any]:
 
 
 def simulate(problem: Optional[str] = None, *, pulse: Optional[Tuple[Value, Value]] = None,
-             trace_step: Optional[Value] = 1e-4, timing: bool = False,
+             trace_step: Optional[Value] = _core.DEFAULT_TRACE_STEP_S, timing: bool = False,
              **params: Value) -> Result:
     """Simulate one design: the pulse scenario of SPEC §2 and its braking metrics.
 

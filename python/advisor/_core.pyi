@@ -6,6 +6,9 @@ import numpy as np
 
 __version__: str
 METRIC_COLUMNS: List[str]
+OPTIONS: Dict[str, List[str]]
+CHOICES: List[str]
+DEFAULT_TRACE_STEP_S: float
 
 class SimulationError(RuntimeError):
     """The run failed physically (end of stroke) or numerically."""

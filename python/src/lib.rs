@@ -432,6 +432,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("METRIC_COLUMNS", METRIC_COLUMNS.to_vec())?;
+    // Each request's option names, the package's keywords (python/tests checks its signatures
+    // against them), and the defaults its signatures take.
+    let options = PyDict::new(m.py());
+    options.set_item("simulate", advisor::request::simulate::OPTIONS.to_vec())?;
+    options.set_item("sweep", advisor::request::sweep::OPTIONS.to_vec())?;
+    options.set_item("optimize", advisor::request::optimize::OPTIONS.to_vec())?;
+    options.set_item("control", advisor::request::control::OPTIONS.to_vec())?;
+    options.set_item("calibrate", advisor::request::calibrate::OPTIONS.to_vec())?;
+    options.set_item("scenario", vec!["pulse"])?;
+    m.add("OPTIONS", options)?;
+    m.add("CHOICES", advisor::request::scenario::CHOICES.to_vec())?;
+    m.add(
+        "DEFAULT_TRACE_STEP_S",
+        advisor::request::simulate::DEFAULT_TRACE_STEP_S,
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

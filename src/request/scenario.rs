@@ -16,6 +16,9 @@ use crate::params::{closest, spec};
 use crate::problem::{Field, InputError, Location, Problem, CHOICE_KEYS, PAPER_TOML};
 use crate::units::Dim;
 
+/// The problem's choices by name (`physics`, `direction`, ...), set like its parameters.
+pub const CHOICES: [&str; 5] = CHOICE_KEYS;
+
 /// Where a request's problem comes from.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum Source {
