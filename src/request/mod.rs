@@ -102,6 +102,26 @@ impl ExitStatus {
     }
 }
 
+/// The order in which a command line states a question's settings for a person to read it:
+/// the move, the limit, the physics, the envelope, the design, the uncertainty box; the other
+/// settings follow (the server's reproducing command lines).
+pub const READING_ORDER: &[&str] = &[
+    "from",
+    "target",
+    "tolerance",
+    "pmax",
+    "physics",
+    "mass",
+    "direction",
+    "opening",
+    "response_time",
+    "response_model",
+    "throttle_a",
+    "throttle_b",
+    "pump_pressure",
+    "uncertain",
+];
+
 /// What every request answers: a typed value that serialises (serde) to the JSON object every
 /// door returns, and the exit status of that outcome, which every door reports its own way
 /// (the command line's exit code, Python's exception, the server's HTTP status).

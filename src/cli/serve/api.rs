@@ -30,7 +30,7 @@ use crate::cli::spelling::FLAGS;
 use advisor::request::control::ControlRequest;
 use advisor::request::simulate::SimulateRequest;
 use advisor::request::view::{envelope_view, judge, ViewRequest};
-use advisor::request::{Input, OptimizeRequest, Source, Value};
+use advisor::request::{Input, OptimizeRequest, Source, Value, READING_ORDER};
 use advisor::spelling::{Setting, Spelling};
 use axum::body::Body;
 use axum::extract::{Path, Request, State};
@@ -422,24 +422,6 @@ fn shell_word(text: &str) -> String {
     }
 }
 
-/// The keys of a reproducing command line in the order it gives them (the rest after these).
-const COMMAND_ORDER: &[&str] = &[
-    "from",
-    "target",
-    "tolerance",
-    "pmax",
-    "physics",
-    "mass",
-    "direction",
-    "opening",
-    "response_time",
-    "response_model",
-    "throttle_a",
-    "throttle_b",
-    "pump_pressure",
-    "uncertain",
-];
-
 /// The command line that asks `command` what `input` asks: each key as its flag (the command
 /// line's spelling), `--problem FILE` when the server was started with one, then `tail`.
 pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> String {
@@ -449,7 +431,7 @@ pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> Stri
     }
     // The order a person reads a command in (a JSON object's keys come sorted).
     let rank = |name: &str| {
-        COMMAND_ORDER
+        READING_ORDER
             .iter()
             .position(|k| *k == name)
             .unwrap_or(usize::MAX)
