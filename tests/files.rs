@@ -677,3 +677,121 @@ fn errors_under_format_json_are_a_json_object_on_stdout() {
     assert_eq!(o.status.code(), Some(1));
     assert!(o.stdout.is_empty());
 }
+
+/// The outputs of the four commands, each onto a regular file (the reference bytes),
+/// onto a named pipe with a reader, a pipe without one, a link to a file, and (as root, which
+/// CI is) onto device nodes made for the test: a copy of `/dev/null` and one of `/dev/full`.
+/// The pipe gets the file's bytes and stays a pipe; without a reader it is refused (exit 2,
+/// saying so) at once; the link stays a link, its target gets the bytes; the nodes stay nodes
+/// (the full one's write fails, exit 2, instead of the node being replaced by a file).
+#[test]
+fn outputs_onto_a_device_a_pipe_and_a_link_keep_the_node_and_the_link() {
+    use std::os::unix::fs::FileTypeExt;
+    let f = Fixture::new();
+    let d = f.dir.path();
+    let commands: [(&str, Vec<&str>); 4] = [
+        (
+            "control --out-st",
+            vec![
+                "control",
+                "--from",
+                "100mm",
+                "--target",
+                "600mm",
+                "--pmax",
+                "20.63MPa",
+                "--mass",
+                "47",
+                "--max-evaluations",
+                "8",
+                "--out-st",
+            ],
+        ),
+        ("sweep --out", vec!["sweep", "--mass", "27,37", "--out"]),
+        (
+            "simulate --trace",
+            vec!["simulate", "--trace-step", "5ms", "--trace"],
+        ),
+        ("merge --out", vec!["merge", f.s("s.part"), "--out"]),
+    ];
+    let kind = |p: &Path| std::fs::symlink_metadata(p).unwrap().file_type();
+    let root = Command::new("id").arg("-u").output().unwrap().stdout == b"0\n";
+    if !root {
+        eprintln!("skipped: the device-node cases need root (mknod); CI runs them as root");
+    }
+    for (name, args) in &commands {
+        let out = |path: &Path| advisor().args(args).arg(path).output().unwrap();
+        let plain = d.join("plain");
+        assert!(out(&plain).status.success(), "{name}");
+        let reference = std::fs::read(&plain).unwrap();
+        // A pipe with a reader.
+        let fifo = d.join("fifo");
+        let _ = std::fs::remove_file(&fifo);
+        assert!(Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success());
+        let o = out(&fifo);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("is a named pipe with no reader"),
+            "{name}: {}",
+            stderr(&o)
+        );
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(fifo).unwrap())
+        };
+        let start = std::time::Instant::now();
+        let o = loop {
+            let o = out(&fifo);
+            // The reader opens the pipe when its thread runs: until then the pipe has none.
+            if o.status.code() != Some(2) || start.elapsed().as_secs() > 20 {
+                break o;
+            }
+        };
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_eq!(reader.join().unwrap(), reference, "{name} through a pipe");
+        assert!(kind(&fifo).is_fifo(), "{name}: the pipe was replaced");
+        // A link to a file.
+        let (link, target) = (d.join("link"), d.join("target"));
+        let _ = std::fs::remove_file(&link);
+        std::fs::write(&target, "the previous content").unwrap();
+        std::os::unix::fs::symlink("target", &link).unwrap();
+        assert!(out(&link).status.success(), "{name}");
+        assert!(kind(&link).is_symlink(), "{name}: the link was replaced");
+        assert_eq!(
+            std::fs::read(&target).unwrap(),
+            reference,
+            "{name} through a link"
+        );
+        if root {
+            for (node, minor, ok) in [("null", "3", true), ("full", "7", false)] {
+                let path = d.join(node);
+                let _ = std::fs::remove_file(&path);
+                let made = Command::new("mknod")
+                    .arg(&path)
+                    .args(["c", "1", minor])
+                    .status();
+                assert!(made.unwrap().success(), "mknod {node}");
+                let o = out(&path);
+                if ok {
+                    assert!(o.status.success(), "{name} {node}: {}", stderr(&o));
+                } else {
+                    assert_eq!(o.status.code(), Some(2), "{name} {node}: {}", stderr(&o));
+                    assert!(
+                        stderr(&o).contains("No space left"),
+                        "{name}: {}",
+                        stderr(&o)
+                    );
+                }
+                assert!(
+                    kind(&path).is_char_device(),
+                    "{name}: the node {node} was replaced"
+                );
+            }
+        }
+        assert_eq!(hidden(d), Vec::<String>::new(), "{name} left temporaries");
+    }
+}

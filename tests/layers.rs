@@ -69,7 +69,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "control",
         ],
     ),
-    ("reports", &["report", "contract", "fmu"]),
+    ("reports", &["report", "contract", "fmu", "files"]),
     (
         "requests: the front door every door asks through",
         &["request"],

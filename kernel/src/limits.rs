@@ -12,6 +12,9 @@
 //!   stack overflow.
 //! * **Traces** hold at most [`MAX_TRACE_SAMPLES`] samples: `Simulation::trace` refuses a finer
 //!   step with the smallest step this run allows (`simulate::trace`).
+//! * **JSON** (request bodies, rule, calibration and model files) is parsed by [`json`]: an
+//!   object that has a key twice is refused naming the key and its line (serde_json's own
+//!   reading keeps the last one silently, so the first would be lost without a word).
 //! * **Counts**: a sweep grid at most `study::MAX_POINTS` points, a `START..END:COUNT` list at
 //!   most `units::MAX_COUNT` values, an unsharded Monte Carlo check `optimize::montecarlo::
 //!   MAX_SAMPLES` samples; each is refused where it is parsed, naming the setting.
@@ -111,9 +114,122 @@ pub fn read_input_bytes(setting: &str, path: &Path) -> Result<Vec<u8>, ReadError
     Ok(bytes)
 }
 
+/// Parse JSON `text` as [`serde_json`] does, refusing an object that has a key twice: `{"mass":
+/// 1, "mass": 2}` is `duplicate key "mass" at line 1 column 18` (where the second one ends). Nesting is bounded as in
+/// serde_json (128 levels).
+pub fn json(text: &str) -> Result<serde_json::Value, serde_json::Error> {
+    serde_json::from_str::<Strict>(text).map(|s| s.0)
+}
+
+/// [`json`] of bytes (an HTTP body).
+pub fn json_slice(bytes: &[u8]) -> Result<serde_json::Value, serde_json::Error> {
+    serde_json::from_slice::<Strict>(bytes).map(|s| s.0)
+}
+
+/// JSON `text` as a `T` (a file format's struct), after [`json`]'s check for doubled keys:
+/// serde's own errors (a missing field, a wrong type) keep their positions in the text.
+pub fn json_as<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, serde_json::Error> {
+    json(text)?;
+    serde_json::from_str(text)
+}
+
+/// A JSON value read with every object's keys checked for doubles.
+struct Strict(serde_json::Value);
+
+impl<'de> serde::Deserialize<'de> for Strict {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(StrictVisitor).map(Strict)
+    }
+}
+
+struct StrictVisitor;
+
+impl<'de> serde::de::Visitor<'de> for StrictVisitor {
+    type Value = serde_json::Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_string<E>(self, v: String) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_some<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        serde::Deserialize::deserialize(d).map(|s: Strict| s.0)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut items = Vec::new();
+        while let Some(Strict(v)) = seq.next_element()? {
+            items.push(v);
+        }
+        Ok(serde_json::Value::Array(items))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut object = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if object.contains_key(&key) {
+                return Err(serde::de::Error::custom(format_args!(
+                    "duplicate key {key:?}"
+                )));
+            }
+            let Strict(v) = map.next_value()?;
+            object.insert(key, v);
+        }
+        Ok(serde_json::Value::Object(object))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn json_with_a_doubled_key_is_refused_naming_it_and_its_place() {
+        let e = json("{\"mass\": 1,\n \"opening\": {\"a\": 1, \"a\": 2}}").unwrap_err();
+        assert_eq!(e.to_string(), "duplicate key \"a\" at line 2 column 24");
+        let e = json_slice(b"{\"mass\": 1, \"mass\": 2}").unwrap_err();
+        assert!(e.to_string().starts_with("duplicate key \"mass\""), "{e}");
+        // Everything else reads as serde_json reads it.
+        let text =
+            r#"{"a": [1, -2, 3.5, 1e300, "x", null, true, {"b": {}}], "c": 18446744073709551615}"#;
+        assert_eq!(
+            json(text).unwrap(),
+            serde_json::from_str::<serde_json::Value>(text).unwrap()
+        );
+        let deep = format!("{}{}", "[".repeat(200), "]".repeat(200));
+        assert!(json(&deep)
+            .unwrap_err()
+            .to_string()
+            .contains("recursion limit"));
+        #[derive(serde::Deserialize, Debug)]
+        struct F {
+            #[allow(dead_code)]
+            x: std::collections::BTreeMap<String, f64>,
+        }
+        let e = json_as::<F>(r#"{"x": {"k": 1, "k": 2}}"#).unwrap_err();
+        assert!(e.to_string().starts_with("duplicate key \"k\""), "{e}");
+        assert!(json_as::<F>(r#"{"x": {"k": 1}}"#).is_ok());
+    }
 
     #[test]
     fn an_endless_file_is_refused_at_the_limit_naming_the_setting_and_the_path() {

@@ -66,11 +66,11 @@ class NoBaselineError(InfeasibleError):
 
 def _calibration(calibrated: Any) -> Any:
     """A calibration as the request takes it: the dict :func:`calibrate` returns, or the path
-    of the file ``advisor calibrate --out FILE`` wrote (read here)."""
+    of the file ``advisor calibrate --out FILE`` (or ``calibrate(out=...)``) wrote, read as
+    the command line reads it (within its size limit; a key given twice is a ``ValueError``)."""
     if calibrated is None or isinstance(calibrated, Mapping):
         return calibrated
-    with open(calibrated, encoding="utf-8") as f:
-        return json.load(f)
+    return json.loads(_core.read_json("calibrated", calibrated))
 
 
 class Trace:
@@ -235,7 +235,9 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, mass: Any = None,
 def report(pmax: Value, out: str, problem: Optional[str] = None, *, no_optimize: bool = False,
            timing: bool = False, **options: Any) -> Dict[str, Any]:
     """Optimise as :func:`optimize` (the same keywords) and write the design report into the
-    folder ``out`` (``index.html``, ``report.md`` and its SVG figures), as ``advisor report``;
+    folder ``out`` (``index.html``, ``report.md`` and its SVG figures), as ``advisor report
+    --out`` does: the folder is named (not ``"."`` or ``""``), holds nothing but a report's files
+    (else ``ValueError`` before the search) and is replaced whole once the report is complete;
     ``no_optimize=True`` reports the problem's own design. Returns the optimize object."""
     kw = _options({"pmax": pmax}, options)
     return _answer(*_core.report(problem, out, kw, no_optimize, timing))
@@ -277,17 +279,19 @@ def control(pmax: Value, from_: Value, target: Value, problem: Optional[str] = N
 
 def calibrate(measured: str, free: Any, problem: Optional[str] = None, *,
               bounds: Optional[Mapping[str, Any]] = None, max_iterations: Optional[int] = None,
-              **params: Value) -> Dict[str, Any]:
+              out: Optional[str] = None, **params: Value) -> Dict[str, Any]:
     """Fit parameters of the scenario to a measured series (``advisor calibrate``).
 
     ``measured`` is the CSV file (``time_s`` and any of the trace columns); ``free`` the
     parameters to fit (``"dead_volume_a,dead_volume_b"`` or a list), with optional
     ``bounds={"dead_volume_a": "0..50cm3"}``; keywords set the scenario's parameters (the start
     values). Returns the ``advisor calibrate --format json`` object: the fitted values, their
-    standard errors, the fit before and after.
+    standard errors, the fit before and after. ``out`` also writes it to that file, as
+    ``advisor calibrate --out FILE`` does (the file ``optimize(calibrated=...)`` reads): written
+    whole or not at all, a link followed to its target, a device or a named pipe written into.
     """
     kw = _options(dict(free=free, bounds=bounds, max_iterations=max_iterations), params)
-    return json.loads(_core.calibrate(problem, measured, kw))
+    return json.loads(_core.calibrate(problem, measured, kw, out))
 
 
 def parameters() -> List[Dict[str, Any]]:

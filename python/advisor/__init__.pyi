@@ -92,6 +92,7 @@ def calibrate(
     *,
     bounds: Optional[Mapping[str, str]] = ...,
     max_iterations: Optional[int] = ...,
+    out: Optional[str] = ...,
     **params: Value,
 ) -> Dict[str, Any]: ...
 def control(

@@ -15,6 +15,7 @@ use advisor::problem::{Field, InputError};
 use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
 use advisor::request::optimize::OptimizeRequest;
+use advisor::request::report::is_report_file;
 use advisor::request::scenario::{self, Source};
 use advisor::request::simulate::SimulateRequest;
 use advisor::request::{ExitStatus, Input, ReportRequest, RequestError, Value};
@@ -24,7 +25,7 @@ use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyComplex, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 create_exception!(
     _core,
@@ -68,8 +69,24 @@ fn request_error(e: RequestError) -> PyErr {
     }
 }
 
+/// The deepest nesting of lists and dicts a keyword's value may have: the server's (serde_json's
+/// limit on a request body), so that a value nested without end is a `ValueError`, not a stack
+/// overflow.
+pub const MAX_DEPTH: usize = 128;
+
 /// A Python value as the JSON value of setting `name`.
 fn value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
+    value_at(name, v, 0)
+}
+
+/// [`value`] of a value nested `depth` lists or dicts deep.
+fn value_at(name: &str, v: &Bound<'_, PyAny>, depth: usize) -> PyResult<Value> {
+    let bad = |message: String| input_error(InputError::bad(Field::option(name), message));
+    if depth > MAX_DEPTH {
+        return Err(bad(format!(
+            "nested deeper than {MAX_DEPTH} levels of lists and dicts"
+        )));
+    }
     if v.is_none() {
         return Ok(Value::Null);
     }
@@ -88,9 +105,7 @@ fn value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
         return Ok(Value::String(v.str()?.to_string()));
     }
     if v.is_instance_of::<PyFloat>() {
-        let x: f64 = v.extract()?;
-        return Ok(serde_json::Number::from_f64(x)
-            .map_or_else(|| Value::String(x.to_string()), Value::Number));
+        return Ok(number(v.extract()?));
     }
     if let Ok(s) = v.cast::<PyString>() {
         return Ok(Value::String(s.to_string_lossy().into_owned()));
@@ -98,42 +113,85 @@ fn value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if let Ok(d) = v.cast::<PyDict>() {
         let mut map = serde_json::Map::new();
         for (k, item) in d.iter() {
-            let key: String = k.extract().map_err(|_| {
-                input_error(InputError::bad(
-                    Field::option(name),
-                    "a dict's keys must be names (strings)",
-                ))
-            })?;
-            map.insert(key, value(name, &item)?);
+            let key: String = k
+                .extract()
+                .map_err(|_| bad("a dict's keys must be names (strings)".into()))?;
+            // Two keys that Python holds apart (a str subclass with its own hash) but that name
+            // one setting: refused as a JSON object with a key twice is.
+            if map.contains_key(&key) {
+                return Err(bad(format!("the key {key:?} is given twice")));
+            }
+            let item = value_at(name, &item, depth + 1)?;
+            map.insert(key, item);
         }
         return Ok(Value::Object(map));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items: Vec<Value> = v
             .try_iter()?
-            .map(|i| value(name, &i?))
+            .map(|i| value_at(name, &i?, depth + 1))
             .collect::<PyResult<_>>()?;
         return Ok(Value::Array(items));
     }
-    // numpy scalars and other numbers: their float value.
-    if let Ok(x) = v.extract::<f64>() {
-        return Ok(serde_json::Number::from_f64(x)
-            .map_or_else(|| Value::String(x.to_string()), Value::Number));
+    if v.is_instance_of::<PyComplex>() {
+        return Err(bad(format!(
+            "a complex number ({}) is not a quantity: give a real number or a string with its unit",
+            type_name(v)
+        )));
     }
-    Err(input_error(InputError::bad(
-        Field::option(name),
-        format!(
-            "expected a number, a string, a list or a dict, got {}",
-            v.get_type().name()?
-        ),
+    // numpy: a scalar as its Python counterpart (np.bool_ a bool, np.int64 an int, np.float64 a
+    // float), an array as a list; any other kind (complex, dates, text) refused.
+    if let Ok(kind) = v
+        .getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+    {
+        let ndim: usize = v.getattr("ndim").and_then(|n| n.extract()).unwrap_or(0);
+        if ndim > 0 {
+            return value_at(name, &v.call_method0("tolist")?, depth);
+        }
+        return match kind.as_str() {
+            "b" => Ok(Value::Bool(v.is_truthy()?)),
+            "i" | "u" => value_at(name, &v.call_method0("item")?, depth),
+            "f" => Ok(number(v.extract()?)),
+            _ => Err(bad(format!(
+                "a numpy {} is not a number this setting takes: give a real number, a string with its unit, a list or a dict",
+                type_name(v)
+            ))),
+        };
+    }
+    // Other real numbers (Fraction, Decimal): their float value.
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(number(x));
+    }
+    Err(bad(format!(
+        "expected a number, a string, a list or a dict, got {}",
+        type_name(v)
     )))
+}
+
+/// A float as JSON: a number, or its text when it has no JSON form (NaN, infinities), which the
+/// reader then refuses naming the setting.
+fn number(x: f64) -> Value {
+    serde_json::Number::from_f64(x).map_or_else(|| Value::String(x.to_string()), Value::Number)
 }
 
 /// The keyword arguments as a request's input, in order.
 fn input(kwargs: &Bound<'_, PyDict>) -> PyResult<Input> {
     let mut input = Input::new();
     for (k, v) in kwargs.iter() {
-        let name: String = k.extract()?;
+        let name: String = k.extract().map_err(|_| {
+            input_error(InputError::bad(
+                Field::None,
+                format!("a keyword must be a name (a string), got {}", type_name(&k)),
+            ))
+        })?;
+        if input.has(&name) {
+            return Err(input_error(InputError::bad(
+                Field::option(&name),
+                "given twice",
+            )));
+        }
         let v = value(&name, &v)?;
         input.push(&name, v);
     }
@@ -166,6 +224,47 @@ fn source(problem: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
 /// files (as on the command line): a `ValueError` naming the keyword and the path otherwise.
 fn read_file(keyword: &str, path: &std::path::Path) -> PyResult<String> {
     advisor::limits::read_input(keyword, path).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// The path given by keyword `keyword` (a string or a path-like object), a `ValueError` naming
+/// it otherwise.
+fn path(keyword: &str, v: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
+    v.extract().map_err(|_| {
+        input_error(InputError::bad(
+            Field::option(keyword),
+            format!(
+                "expected a path (a string or a path-like object), got {}",
+                type_name(v)
+            ),
+        ))
+    })
+}
+
+/// A switch given by keyword `keyword`: `True` or `False` only (not `"yes"`, not 1); absent or
+/// `None`, off.
+fn switch(keyword: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(false);
+    };
+    match v.cast::<PyBool>() {
+        Ok(b) => Ok(b.is_true()),
+        Err(_) => Err(input_error(InputError::bad(
+            Field::option(keyword),
+            format!("expected True or False, got {}", type_name(v)),
+        ))),
+    }
+}
+
+/// The name of a Python value's type, for messages.
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| "?".into(), |n| n.to_string())
+}
+
+/// A refused output as a `ValueError` (the keyword and the path named, as on the command line).
+fn file_error(e: advisor::files::FileError) -> PyErr {
+    PyValueError::new_err(e.to_string())
 }
 
 /// How often a long call looks for a signal (Ctrl-C) while the library computes.
@@ -224,13 +323,14 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> Py
 /// `(json, trace)`: the `simulate --format json` object and, with `trace_step`, the trace
 /// columns sampled at that step.
 #[pyfunction]
-#[pyo3(signature = (problem, kwargs, timing=false))]
+#[pyo3(signature = (problem, kwargs, timing=None))]
 fn simulate<'py>(
     py: Python<'py>,
     problem: Option<&Bound<'py, PyAny>>,
     kwargs: &Bound<'py, PyDict>,
-    timing: bool,
+    timing: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
+    let timing = switch("timing", timing)?;
     let req =
         SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(request_error)?;
     let answer = py.detach(|| req.run()).map_err(request_error)?;
@@ -378,13 +478,14 @@ fn axis(name: &str, v: &Value) -> Result<Axis, InputError> {
 /// `(json, status, message)` of an optimize request: the `optimize --format json` object, the
 /// exit status the command line would have (1: no design meets the limits) and why.
 #[pyfunction]
-#[pyo3(signature = (problem, kwargs, timing=false))]
+#[pyo3(signature = (problem, kwargs, timing=None))]
 fn optimize(
     py: Python<'_>,
     problem: Option<&Bound<'_, PyAny>>,
     kwargs: &Bound<'_, PyDict>,
-    timing: bool,
+    timing: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, u8, String)> {
+    let timing = switch("timing", timing)?;
     let req =
         OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
     let answer = interruptible(py, || req.run(&mut ()))?.map_err(request_error)?;
@@ -402,34 +503,45 @@ fn answered(json: serde_json::Value, failure: Option<String>) -> (String, u8, St
     }
 }
 
-/// `(json, status, message)` of a report request; the report's files are written into `out`
-/// (created if need be).
+/// `(json, status, message)` of a report request; the report's files are written into the
+/// folder `out` as `advisor report --out` writes them ([`advisor::files::write_all`]): the folder
+/// is named (not `.` or empty), holds nothing but a report's files, is checked before the search
+/// and replaced whole.
 #[pyfunction]
-#[pyo3(signature = (problem, out, kwargs, no_optimize=false, timing=false))]
+#[pyo3(signature = (problem, out, kwargs, no_optimize=None, timing=None))]
 fn report(
     py: Python<'_>,
     problem: Option<&Bound<'_, PyAny>>,
-    out: std::path::PathBuf,
+    out: &Bound<'_, PyAny>,
     kwargs: &Bound<'_, PyDict>,
-    no_optimize: bool,
-    timing: bool,
+    no_optimize: Option<&Bound<'_, PyAny>>,
+    timing: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, u8, String)> {
+    let out = path("out", out)?;
+    let no_optimize = switch("no_optimize", no_optimize)?;
+    let timing = switch("timing", timing)?;
+    advisor::files::check_dir("out", &out, &is_report_file).map_err(file_error)?;
     let req = ReportRequest {
         optimize: OptimizeRequest::from_input(&source(problem)?, input(kwargs)?)
             .map_err(input_error)?,
         no_optimize,
     };
     let answer = interruptible(py, || req.run(&mut (), &Keywords))?.map_err(request_error)?;
-    let io = |e: std::io::Error| {
-        input_error(InputError::bad(
-            Field::option("out"),
-            format!("{}: {e}", out.display()),
-        ))
+    let files = answer
+        .files()
+        .into_iter()
+        .map(|(name, text)| (name, text.into_bytes()))
+        .collect();
+    let write = || {
+        let folder = advisor::files::Folder {
+            setting: "out",
+            dir: &out,
+            owned: &is_report_file,
+            files,
+        };
+        advisor::files::write_all(Vec::new(), Some(folder))
     };
-    std::fs::create_dir_all(&out).map_err(io)?;
-    for (name, text) in answer.files() {
-        std::fs::write(out.join(name), text).map_err(io)?;
-    }
+    py.detach(write).map_err(file_error)?;
     Ok(answered(
         answer.answer.json(timing),
         answer.answer.failure_message(&Keywords),
@@ -439,13 +551,14 @@ fn report(
 /// `(json, status, message)` of a control request (`constant_lead`: one lead per direction,
 /// `optimize --objective cycle-time`).
 #[pyfunction]
-#[pyo3(signature = (problem, kwargs, constant_lead=false))]
+#[pyo3(signature = (problem, kwargs, constant_lead=None))]
 fn control(
     py: Python<'_>,
     problem: Option<&Bound<'_, PyAny>>,
     kwargs: &Bound<'_, PyDict>,
-    constant_lead: bool,
+    constant_lead: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, u8, String)> {
+    let constant_lead = switch("constant_lead", constant_lead)?;
     let rule = if constant_lead {
         RuleKind::ConstantLead
     } else {
@@ -457,15 +570,26 @@ fn control(
     Ok(answered(answer.json(), answer.failure_message(&Keywords)))
 }
 
-/// The JSON of a calibrate request against the measured series in file `measured`.
+/// The JSON of a calibrate request against the measured series in file `measured`; with `out`,
+/// also written to that file as `advisor calibrate --out` writes it (the calibration file
+/// `optimize(calibrated=...)` reads), through the library's writer.
 #[pyfunction]
-#[pyo3(signature = (problem, measured, kwargs))]
+#[pyo3(signature = (problem, measured, kwargs, out=None))]
 fn calibrate(
     py: Python<'_>,
     problem: Option<&Bound<'_, PyAny>>,
-    measured: std::path::PathBuf,
+    measured: &Bound<'_, PyAny>,
     kwargs: &Bound<'_, PyDict>,
+    out: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<String> {
+    let measured = path("measured", measured)?;
+    let out = out
+        .filter(|o| !o.is_none())
+        .map(|o| path("out", o))
+        .transpose()?;
+    if let Some(out) = &out {
+        advisor::files::check_output("out", out, &[("measured", &measured)]).map_err(file_error)?;
+    }
     let text = read_file("measured", &measured)?;
     let req = CalibrateRequest::from_input(
         &source(problem)?,
@@ -475,7 +599,26 @@ fn calibrate(
     )
     .map_err(input_error)?;
     let answer = interruptible(py, || req.run())?.map_err(request_error)?;
-    Ok(answer.json().to_string())
+    let json = answer.json();
+    if let Some(out) = &out {
+        let text = format!("{json:#}\n");
+        py.detach(|| advisor::files::write_file("out", out, text))
+            .map_err(file_error)?;
+    }
+    Ok(json.to_string())
+}
+
+/// The JSON text of the file `path` given by keyword `keyword` (a calibration file), read within
+/// the library's bounds and parsed as every door parses JSON ([`advisor::limits::json`]: a key
+/// given twice is refused, naming it), re-serialised for `json.loads`.
+#[pyfunction]
+fn read_json(keyword: &str, path: &Bound<'_, PyAny>) -> PyResult<String> {
+    let path = self::path(keyword, path)?;
+    let text = read_file(keyword, &path)?;
+    let v = advisor::limits::json(&text).map_err(|e| {
+        PyValueError::new_err(format!("{keyword} {}: not JSON ({e})", path.display()))
+    })?;
+    Ok(v.to_string())
 }
 
 /// Every parameter: `(name, SI unit, default or None, allowed range, meaning)`, as `advisor
@@ -505,6 +648,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(control, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(read_json, m)?)?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("METRIC_COLUMNS", METRIC_COLUMNS.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -395,7 +395,7 @@ impl CalibratedArgs {
             return Ok(());
         };
         let text = super::files::read_input("--calibrated", path)?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        let v = advisor::limits::json(&text).map_err(|e| {
             InputError::bad(
                 Field::option("calibrated"),
                 format!(

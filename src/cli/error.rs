@@ -90,15 +90,6 @@ impl CliError {
         }
     }
 
-    /// A path given by `flag` that cannot be used as asked.
-    pub fn path(flag: &str, path: &std::path::Path, message: impl Into<String>) -> Self {
-        Self::Path {
-            flag: flag.into(),
-            path: path.display().to_string(),
-            message: message.into(),
-        }
-    }
-
     pub fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
         Self::Io {
             path: path.display().to_string(),
@@ -127,6 +118,29 @@ from_library!(
     PlotError,
     TraceError
 );
+
+/// The library's writer names the flag it was given; its errors are the binary's own kinds.
+impl From<advisor::files::FileError> for CliError {
+    fn from(e: advisor::files::FileError) -> Self {
+        use advisor::files::FileError;
+        match e {
+            FileError::Setting { setting, message } => Self::Flag {
+                flag: setting,
+                message,
+            },
+            FileError::Path {
+                setting,
+                path,
+                message,
+            } => Self::Path {
+                flag: setting,
+                path,
+                message,
+            },
+            FileError::Io { path, message } => Self::Io { path, message },
+        }
+    }
+}
 
 impl From<RequestError> for CliError {
     fn from(e: RequestError) -> Self {

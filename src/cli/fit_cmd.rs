@@ -247,7 +247,7 @@ fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
 }
 
 fn write(flag: &str, path: &Path, text: &str) -> Result<(), CliError> {
-    files::write_file(flag, path, text)
+    Ok(files::write_file(flag, path, text)?)
 }
 
 pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {

@@ -39,7 +39,11 @@ pub fn run(args: &MergeArgs) -> Result<String, CliError> {
     // was.
     match &args.out {
         Some(path) => {
-            let out = || files::AtomicFile::create("--out", path).map(Concat);
+            let out = || {
+                files::AtomicFile::create("--out", path)
+                    .map(Concat)
+                    .map_err(CliError::from)
+            };
             if let Merged::Bytes(sink) = merge::merge_by_kind(&parts, &mut statistics, out)? {
                 sink.0.commit()?;
                 return Ok(String::new());
@@ -57,7 +61,10 @@ pub fn run(args: &MergeArgs) -> Result<String, CliError> {
         serde_json::json!({ "reliability": stats.reliability() })
     );
     match &args.out {
-        Some(path) => files::write_file("--out", path, json).map(|()| String::new()),
+        Some(path) => {
+            files::write_file("--out", path, json)?;
+            Ok(String::new())
+        }
         None => Ok(json),
     }
 }

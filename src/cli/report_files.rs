@@ -12,6 +12,7 @@ use advisor::analysis::control::ControlTable;
 use advisor::problem::{Field, InputError};
 use advisor::report::control;
 use advisor::report::design;
+use advisor::request::report::is_report_file;
 use advisor::request::OptimizeAnswer;
 use std::path::{Path, PathBuf};
 
@@ -45,13 +46,6 @@ pub fn control_format(args: &OptimizeArgs) -> Result<Option<ControlFormat>, CliE
     }
 }
 
-/// Whether a file of a report folder is one a report writes (`index.html`, `report.md`, the
-/// `.svg` figures): the folder is replaced whole, so it may hold nothing else but the run's other
-/// outputs written into it.
-pub fn is_report_file(name: &str) -> bool {
-    name == "index.html" || name == "report.md" || name.ends_with(".svg")
-}
-
 /// The names of the run's other outputs that lie in the report folder `dir` (written with the
 /// report, in its swap).
 fn names_inside(dir: &Path, outputs: &[&Path]) -> Vec<String> {
@@ -66,7 +60,7 @@ fn names_inside(dir: &Path, outputs: &[&Path]) -> Vec<String> {
 pub fn check_report_dir(dir: &Path, outputs: &[&Path]) -> Result<(), CliError> {
     let inside = names_inside(dir, outputs);
     let owned = |name: &str| is_report_file(name) || inside.iter().any(|n| n == name);
-    super::files::check_dir("--report", dir, &owned)
+    Ok(super::files::check_dir("--report", dir, &owned)?)
 }
 
 /// Write `report` as the folder `dir` (`--report DIR`: index.html, report.md and its SVG
@@ -84,7 +78,7 @@ pub(super) fn write_report(
         .collect();
     let figures = files.len() - 2;
     let folder = Folder {
-        flag: "--report",
+        setting: "--report",
         dir,
         owned: &is_report_file,
         files,

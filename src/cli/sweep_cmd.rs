@@ -184,7 +184,7 @@ pub fn run(args: &SweepArgs) -> Result<String, CliError> {
             // Only a complete sweep replaces the file: an interrupted or failed one leaves the
             // old file (the temporary one is removed when `file` drops).
             match stream(&mut file, args, &base, &grid, &mut bar) {
-                Ok(summary) => file.commit().map(|()| summary),
+                Ok(summary) => file.commit().map(|()| summary).map_err(CliError::from),
                 Err(e) => Err(CliError::io(path, e)),
             }
         }

@@ -194,7 +194,7 @@ impl RuleFile {
 
     /// Read and check a rule file; `origin` names it in messages.
     pub fn parse(text: &str, origin: &str) -> Result<Self, InputError> {
-        let f: RuleFile = serde_json::from_str(text).map_err(|e| {
+        let f: RuleFile = crate::limits::json_as(text).map_err(|e| {
             bad(
                 origin,
                 format!("not a rule file of `advisor control --out`: {e}"),

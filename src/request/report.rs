@@ -104,6 +104,13 @@ impl ReportAnswer {
     }
 }
 
+/// Whether a file of a report folder is one a report writes (`index.html`, `report.md`, the
+/// `.svg` figures): the folder is replaced whole, so it may hold nothing else but the run's other
+/// outputs written into it ([`crate::files::check_dir`]).
+pub fn is_report_file(name: &str) -> bool {
+    name == "index.html" || name == "report.md" || name.ends_with(".svg")
+}
+
 /// The files of a report: `index.html`, `report.md` and its SVG figures.
 pub fn files(report: &Report) -> Vec<(String, String)> {
     let md = markdown::to_markdown(report);

@@ -172,7 +172,7 @@ impl ModelFile {
 
     /// Parse and check a model file.
     pub fn from_json(text: &str) -> Result<Self, SurrogateError> {
-        let f: Self = serde_json::from_str(text).map_err(|e| SurrogateError::NotAModelFile {
+        let f: Self = crate::limits::json_as(text).map_err(|e| SurrogateError::NotAModelFile {
             cause: e.to_string(),
         })?;
         if f.format != FORMAT {

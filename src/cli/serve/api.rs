@@ -211,7 +211,7 @@ async fn read_input(body: Body) -> Result<Input, Reply> {
         }
         Ok(Ok(b)) => b,
     };
-    let v: Value = serde_json::from_slice(&bytes).map_err(|e| {
+    let v: Value = advisor::limits::json_slice(&bytes).map_err(|e| {
         let mut r = refusal(400, &format!("the request body is not JSON: {e}"));
         r.exit_code = Some(2);
         r.body["error"]["exit_code"] = 2.into();
