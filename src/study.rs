@@ -387,6 +387,22 @@ pub fn chunk_size() -> usize {
     2 * rayon::current_num_threads().max(1) * 8
 }
 
+/// A thread pool for one task that a door may stop ([`crate::interrupt`]): `threads` threads
+/// (0: one per core), each carrying `stop`, so that every simulation the task runs in parallel
+/// on it (`pool.install(...)`, a sweep's points, an envelope's) sees the stop. A door that runs
+/// a computation on it runs the calling part [`crate::interrupt::within`] the same stop.
+pub fn task_pool(
+    stop: &crate::interrupt::Stop,
+    threads: usize,
+) -> Result<rayon::ThreadPool, rayon::ThreadPoolBuildError> {
+    let stop = stop.clone();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("advisor-task-{i}"))
+        .start_handler(move |_| crate::interrupt::adopt(stop.clone()))
+        .build()
+}
+
 /// Outcome of a study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Summary {

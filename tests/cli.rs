@@ -185,7 +185,7 @@ fn invalid_values_exit_2_naming_field_and_range() {
     fails(
         &["simulate", "--mass", "-3kg"],
         2,
-        &["--mass", "out of range", "allowed (0, 1e6 kg]"],
+        &["--mass", "out of range", "allowed [0.001, 1e6 kg]"],
     );
     fails(&["simulate", "--mass", "0"], 2, &["mass", "out of range"]);
     fails(

@@ -949,3 +949,63 @@ fn fuzz_long_library_readers() {
 fn fuzz_long_command_line() {
     command_line_runs(true, LONG);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Range edges
+
+/// The values of a parameter's allowed range a fuzz of its edges tries: each end where it is
+/// allowed, and one ulp inside each end.
+fn edge_values(b: &advisor::params::Bounds) -> Vec<f64> {
+    let mut v = vec![b.min.next_up(), b.max.next_down()];
+    if b.min_inclusive {
+        v.push(b.min);
+    }
+    if b.max_inclusive {
+        v.push(b.max);
+    }
+    v.retain(|x| b.contains(*x));
+    v
+}
+
+/// Every parameter at each edge of its allowed range (both ends, and one ulp inside), the others
+/// at the paper's values, simulated as `advisor simulate` does: a result, an input error (a
+/// rule between parameters, exit 2) or a physical failure (exit 1), never a solver failure
+/// (exit 3, documented as a defect). The run's time is printed per case, the slowest named.
+#[test]
+fn range_edges_never_reach_a_solver_failure() {
+    use advisor::request::simulate::SimulateRequest;
+    use advisor::request::{ExitStatus, Input, Source};
+    let mut failures = Vec::new();
+    let mut slowest = (Duration::ZERO, String::new());
+    for spec in PARAMS {
+        for x in edge_values(&spec.bounds) {
+            let case = format!("{} = {x:e}", spec.name);
+            let mut input = Input::new();
+            input.push(spec.name, serde_json::json!(x));
+            let start = Instant::now();
+            let status = match SimulateRequest::from_input(&Source::Default, input) {
+                Err(e) => e.status(),
+                Ok(req) => match req.run() {
+                    Ok(_) => ExitStatus::Success,
+                    Err(e) => {
+                        if e.status() == ExitStatus::Solver {
+                            failures.push(format!("{case}: {e}"));
+                        }
+                        e.status()
+                    }
+                },
+            };
+            let took = start.elapsed();
+            eprintln!("{case}: exit {} in {took:.2?}", status.code());
+            if took > slowest.0 {
+                slowest = (took, case);
+            }
+        }
+    }
+    eprintln!("slowest: {} in {:.2?}", slowest.1, slowest.0);
+    assert!(
+        failures.is_empty(),
+        "exit 3 at a range edge:\n{}",
+        failures.join("\n")
+    );
+}

@@ -52,13 +52,13 @@ fn out_of_range_value_is_shown_distinct_from_its_bound() {
     expect(
         &["simulate", "--mass", "1000000.001kg"],
         2,
-        &["--mass: 1.000000001e6 kg is out of range, allowed (0, 1e6 kg]"],
+        &["--mass: 1.000000001e6 kg is out of range, allowed [0.001, 1e6 kg]"],
     );
     // At an open end the equal value is shown equal: the bracket says why.
     expect(
         &["simulate", "--mass", "0"],
         2,
-        &["0 kg is out of range, allowed (0, 1e6 kg]"],
+        &["0 kg is out of range, allowed [0.001, 1e6 kg]"],
     );
 }
 

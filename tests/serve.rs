@@ -35,7 +35,11 @@ impl std::ops::Deref for Server {
 
 impl Server {
     fn start(extra: &[&str]) -> Self {
-        let mut child = Command::new(assert_cmd::cargo::cargo_bin("advisor"))
+        // ADVISOR_SERVE_BIN: another build of the binary (the release one, for the README's
+        // measurements with the long tests).
+        let bin = std::env::var_os("ADVISOR_SERVE_BIN")
+            .map_or_else(|| assert_cmd::cargo::cargo_bin("advisor"), Into::into);
+        let mut child = Command::new(bin)
             .args(["serve", "--port", "0"])
             .args(extra)
             .stdout(Stdio::piped())
@@ -374,7 +378,7 @@ fn bad_input_is_400_with_the_key_and_the_range_as_the_cli_says_it() {
     }
     // An out-of-range value names the allowed range on its own too.
     let e = s.post("/api/simulate", &json!({"mass": "-4kg"})).json();
-    assert_eq!(e["error"]["allowed"], "(0, 1e6 kg]");
+    assert_eq!(e["error"]["allowed"], "[0.001, 1e6 kg]");
     // Unknown keys, wrong types, and options the request does not have.
     for (body, key) in [
         (json!({"mas": 47}), "mas"),
@@ -719,4 +723,376 @@ fn the_problem_file_is_read_once_at_the_start_and_named_in_the_command_lines() {
     let o = advisor().args(["serve", "--port", port]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot listen"));
+}
+
+/// Send `bytes` as they are on a new connection and read the answer until the server closes
+/// it (at most `wait`): (the status of the first response, the whole text).
+fn raw(addr: &str, bytes: &[u8], wait: Duration) -> (u16, String) {
+    let mut c = TcpStream::connect(addr).unwrap();
+    c.set_read_timeout(Some(wait)).unwrap();
+    let _ = c.write_all(bytes);
+    let mut out = Vec::new();
+    let mut chunk = [0u8; 16384];
+    while let Ok(n) = c.read(&mut chunk) {
+        if n == 0 {
+            break;
+        }
+        out.extend_from_slice(&chunk[..n]);
+    }
+    let text = String::from_utf8_lossy(&out).into_owned();
+    let status = text
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    (status, text)
+}
+
+/// Each malformed request of the adversarial pass gets the status of what it is: a broken or
+/// overflowing chunk size 400 (not 413), a declared body over the limit 413 at once with no
+/// `100 Continue`, two Host headers or a request line naming another host 400, a body with a
+/// key twice 400 naming the key, and a pmax the figure cannot draw 400 naming its range (not
+/// an exit-1 "physical" failure).
+#[test]
+fn malformed_requests_get_the_status_of_what_they_are() {
+    let s = Server::start(&[]);
+    let post = |extra: &str, body: &str| {
+        format!(
+            "POST /api/simulate HTTP/1.1\r\nHost: {}\r\nContent-Type: application/json\r\nConnection: close\r\n{extra}\r\n{body}",
+            s.addr
+        )
+    };
+    let wait = Duration::from_secs(20);
+    for (what, body) in [
+        ("a chunk size that is not hex", "zz\r\n{}\r\n0\r\n\r\n"),
+        (
+            "a chunk size that overflows",
+            "fffffffffffffffffffff\r\n{}\r\n0\r\n\r\n",
+        ),
+    ] {
+        let (status, text) = raw(
+            &s.addr,
+            post("Transfer-Encoding: chunked\r\n", body).as_bytes(),
+            wait,
+        );
+        assert_eq!(status, 400, "{what}: {text}");
+    }
+    // A chunked body over the limit is still 413.
+    let big = format!("{:x}\r\n{}\r\n0\r\n\r\n", 70_000, "x".repeat(70_000));
+    let (status, text) = raw(
+        &s.addr,
+        post("Transfer-Encoding: chunked\r\n", &big).as_bytes(),
+        wait,
+    );
+    assert_eq!(status, 413, "{text}");
+    // Declared too large, waiting for 100 Continue: refused at once, the body never asked for.
+    let start = Instant::now();
+    let (status, text) = raw(
+        &s.addr,
+        post("Content-Length: 1000000000\r\nExpect: 100-continue\r\n", "").as_bytes(),
+        wait,
+    );
+    assert_eq!(status, 413, "{text}");
+    assert!(!text.contains("100 Continue"), "{text}");
+    assert!(
+        start.elapsed() < Duration::from_secs(2),
+        "{:?}",
+        start.elapsed()
+    );
+    // Two Host headers, the allowed one first.
+    let req = format!(
+        "GET /api/status HTTP/1.1\r\nHost: {}\r\nHost: evil.example\r\nConnection: close\r\n\r\n",
+        s.addr
+    );
+    let (status, text) = raw(&s.addr, req.as_bytes(), wait);
+    assert_eq!(status, 400, "{text}");
+    assert!(text.contains("more than one Host header"), "{text}");
+    // An absolute-form target naming another host; naming this one is served.
+    for (target, expected) in [("evil.example", 400), (s.addr.as_str(), 200)] {
+        let req = format!(
+            "GET http://{target}/api/status HTTP/1.1\r\nHost: {}\r\nConnection: close\r\n\r\n",
+            s.addr
+        );
+        let (status, text) = raw(&s.addr, req.as_bytes(), wait);
+        assert_eq!(status, expected, "{target}: {text}");
+    }
+    // A key twice.
+    let r = s.request(
+        "POST",
+        "/api/simulate",
+        &[("Content-Type", "application/json")],
+        r#"{"mass": "47kg", "opening": "0.3mm", "mass": "1kg"}"#,
+    );
+    assert_eq!(r.status, 400, "{}", r.body);
+    let message = r.json()["error"]["message"].as_str().unwrap().to_string();
+    assert!(message.contains("duplicate key \"mass\""), "{message}");
+    assert_eq!(r.header("x-advisor-exit-code"), Some("2"));
+    // A pmax no figure can hold.
+    let r = s.post("/api/view", &json!({"pmax": 1e308}));
+    assert_eq!(r.status, 400, "{}", r.body);
+    assert_eq!(r.json()["error"]["field"], "pmax");
+    assert_eq!(r.header("x-advisor-exit-code"), Some("2"));
+}
+
+impl Server {
+    fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The server's resident memory, bytes (VmRSS).
+    fn rss(&self) -> u64 {
+        let status = std::fs::read_to_string(format!("/proc/{}/status", self.pid())).unwrap();
+        let kb: u64 = status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmRSS:"))
+            .and_then(|v| v.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap();
+        kb * 1024
+    }
+
+    /// The names of the server's threads.
+    fn threads(&self) -> Vec<String> {
+        std::fs::read_dir(format!("/proc/{}/task", self.pid()))
+            .unwrap()
+            .flatten()
+            .filter_map(|t| std::fs::read_to_string(t.path().join("comm")).ok())
+            .map(|n| n.trim().to_string())
+            .collect()
+    }
+
+    /// CPU time the server has used (user + system), seconds.
+    fn cpu_s(&self) -> f64 {
+        let stat = std::fs::read_to_string(format!("/proc/{}/stat", self.pid())).unwrap();
+        // After the command name in parentheses: state is field 3, utime 14, stime 15.
+        let rest = stat.rsplit_once(')').unwrap().1;
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        let ticks: f64 = f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap();
+        ticks / 100.0
+    }
+}
+
+/// The request of the adversarial pass that took 2.7 GB: a trace step of 2.01 us over a 20 s
+/// run, as the page's view. It is drawn thinned to the figure's samples, as `simulate --plot`
+/// draws it, quickly and in little memory.
+#[test]
+fn a_view_of_a_trace_too_fine_is_thinned_to_the_figure() {
+    let s = Server::start(&["--workers", "2"]);
+    let start = Instant::now();
+    let r = s.post(
+        "/api/view",
+        &json!({"trace_step": "2.01us", "end_time": "20s"}),
+    );
+    let took = start.elapsed();
+    assert_eq!(r.status, 200, "{}", &r.body[..r.body.len().min(500)]);
+    let svg = r.json()["plot_svg"].as_str().unwrap().len();
+    eprintln!(
+        "view of a 2.01 us trace over 20 s: {took:.2?}, SVG {} kB, server RSS {} MB",
+        svg / 1024,
+        s.rss() >> 20
+    );
+    assert!(svg < 3 << 20, "SVG of {svg} bytes");
+    assert!(took < Duration::from_secs(5), "{took:?}");
+    assert!(s.rss() < 200 << 20, "RSS {} MB", s.rss() >> 20);
+}
+
+/// 20 heavy envelope requests on `--workers 2`, each client gone 50 ms after sending: never more
+/// than the two workers' threads and two runs at once (`/api/status` agrees), and each run
+/// stops when its client goes (the CPU use ends within a second or so of the last one), so
+/// the server is idle again, not busy for nobody.
+#[test]
+fn clients_that_hang_up_free_their_worker_only_when_their_run_has_stopped() {
+    let s = Server::start(&["--workers", "2"]);
+    let body = json!({"pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract",
+                      "uncertain": "bulk_modulus=±15%,coulomb_friction=±30%"})
+    .to_string();
+    let workers = |s: &Server| {
+        s.threads()
+            .iter()
+            .filter(|n| n.starts_with("advisor-worker"))
+            .count()
+    };
+    assert_eq!(workers(&s), 2);
+    let threads_before = s.threads().len();
+    let mut most_running = 0;
+    for _ in 0..20 {
+        let mut c = TcpStream::connect(&s.addr).unwrap();
+        let req = format!(
+            "POST /api/envelope HTTP/1.1\r\nHost: {}\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+            s.addr,
+            body.len()
+        );
+        c.write_all(req.as_bytes()).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        drop(c);
+        let st = s.get("/api/status").json();
+        let running = st["runs"]["running"].as_u64().unwrap();
+        most_running = most_running.max(running);
+        assert!(running <= 2, "{st}");
+        assert_eq!(workers(&s), 2);
+        assert!(s.threads().len() <= threads_before + 1, "{:?}", s.threads());
+    }
+    assert!(most_running >= 1, "no envelope ran");
+    // Every run was stopped with its client: the server is idle within a second or two.
+    let start = Instant::now();
+    loop {
+        let st = s.get("/api/status").json();
+        if st["runs"]["running"] == 0 && st["runs"]["waiting"] == 0 {
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(5), "still busy: {st}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let idle_after = start.elapsed();
+    let cpu = s.cpu_s();
+    std::thread::sleep(Duration::from_secs(1));
+    let spent = s.cpu_s() - cpu;
+    eprintln!("20 disconnected envelopes: idle {idle_after:.2?} after the last, then {spent:.2} CPU-s in 1 s; RSS {} MB", s.rss() >> 20);
+    assert!(
+        spent < 0.2,
+        "{spent} CPU-s in a second after the runs ended"
+    );
+    // And it still answers.
+    assert_eq!(s.post("/api/simulate", &json!({})).status, 200);
+}
+
+/// A connection to `addr` whose receive buffer is `bytes` (set before it connects, so that the
+/// window it offers is that small).
+fn small_window(addr: &str, bytes: i32) -> TcpStream {
+    use std::os::fd::FromRawFd;
+    let sa: std::net::SocketAddrV4 = addr.parse().unwrap();
+    // SAFETY: a new socket, its option and its connect, each with valid pointers and sizes;
+    // the descriptor is handed to the TcpStream, which closes it.
+    unsafe {
+        let fd = libc::socket(libc::AF_INET, libc::SOCK_STREAM, 0);
+        assert!(fd >= 0);
+        let size = bytes;
+        libc::setsockopt(
+            fd,
+            libc::SOL_SOCKET,
+            libc::SO_RCVBUF,
+            (&size as *const i32).cast(),
+            std::mem::size_of::<i32>() as u32,
+        );
+        let sin = libc::sockaddr_in {
+            sin_family: libc::AF_INET as u16,
+            sin_port: sa.port().to_be(),
+            sin_addr: libc::in_addr {
+                s_addr: u32::from(*sa.ip()).to_be(),
+            },
+            sin_zero: [0; 8],
+        };
+        let r = libc::connect(
+            fd,
+            (&sin as *const libc::sockaddr_in).cast(),
+            std::mem::size_of::<libc::sockaddr_in>() as u32,
+        );
+        assert_eq!(r, 0, "connect");
+        TcpStream::from_raw_fd(fd)
+    }
+}
+
+/// The time a normal request takes: (status, seconds).
+fn timed_status(s: &Client) -> (u16, f64) {
+    let start = Instant::now();
+    let r = s.get("/api/status");
+    (r.status, start.elapsed().as_secs_f64())
+}
+
+/// 130 clients with a 2 kB receive buffer, each pipelining 200 `GET /` and reading nothing:
+/// more than the 128 places, all stalled in their answers. A normal client is answered at once
+/// all the same (the longest-waiting connection is closed for it), at every probe over 15 s,
+/// and the stalled connections are closed by the write timeout.
+#[test]
+#[ignore = "long: 130 non-reading clients probed over 15 s"]
+fn clients_that_never_read_their_answers_lock_nobody_out() {
+    let s = Server::start(&[]);
+    let pipelined = format!("GET / HTTP/1.1\r\nHost: {}\r\n\r\n", s.addr).repeat(200);
+    let mut stalled = Vec::new();
+    for _ in 0..130 {
+        let mut c = small_window(&s.addr, 2048);
+        c.set_write_timeout(Some(Duration::from_secs(5))).unwrap();
+        let _ = c.write_all(pipelined.as_bytes());
+        stalled.push(c);
+    }
+    let mut worst: f64 = 0.0;
+    for _ in 0..15 {
+        let (status, secs) = timed_status(&s);
+        assert_eq!(status, 200);
+        worst = worst.max(secs);
+        std::thread::sleep(Duration::from_secs(1));
+    }
+    eprintln!("130 non-reading clients: a normal request answered in {worst:.3} s at worst");
+    assert!(worst < 2.0, "{worst} s");
+    // Each stalled connection was closed (for room, or by the write timeout): reading it now
+    // ends.
+    let mut closed = 0;
+    for c in &mut stalled {
+        c.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+        let mut sink = vec![0u8; 1 << 16];
+        loop {
+            match c.read(&mut sink) {
+                Ok(0) | Err(_) => break,
+                Ok(_) => {}
+            }
+        }
+        closed += usize::from(matches!(c.read(&mut sink), Ok(0) | Err(_)));
+    }
+    assert_eq!(closed, 130);
+}
+
+/// 200 slowloris clients (a request's head, or its body, a byte a second, reconnecting when
+/// closed) against the 128 places: a normal request is answered within 2 s at every probe
+/// over 15 s.
+#[test]
+#[ignore = "long: 200 slow clients probed over 15 s"]
+fn slow_clients_cannot_hold_the_connections() {
+    let s = Server::start(&[]);
+    let addr = s.addr.clone();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let heads = [
+        format!("POST /api/simulate HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n"),
+        format!("POST /api/simulate HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: 10000\r\n\r\n{{\"mass\": \""),
+    ];
+    let attacker = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let open = |k: usize| {
+                let mut c = TcpStream::connect(&addr).ok()?;
+                c.set_nonblocking(true).ok()?;
+                let _ = c.write(heads[k % 2].as_bytes());
+                Some(c)
+            };
+            let mut conns: Vec<Option<TcpStream>> = (0..200).map(open).collect();
+            let mut reconnects = 0;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                for (k, c) in conns.iter_mut().enumerate() {
+                    let alive = c.as_mut().is_some_and(|c| {
+                        let mut b = [0u8; 1024];
+                        let closed = matches!(c.read(&mut b), Ok(0));
+                        !closed && c.write(b"x").is_ok()
+                    });
+                    if !alive {
+                        *c = open(k);
+                        reconnects += 1;
+                    }
+                }
+                std::thread::sleep(Duration::from_secs(1));
+            }
+            reconnects
+        })
+    };
+    std::thread::sleep(Duration::from_secs(1));
+    let mut worst: f64 = 0.0;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(15) {
+        let (status, secs) = timed_status(&s);
+        assert_eq!(status, 200);
+        worst = worst.max(secs);
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let reconnects = attacker.join().unwrap();
+    eprintln!("200 slow clients ({reconnects} reconnections): a normal request answered in {worst:.3} s at worst");
+    assert!(worst < 2.0, "{worst} s");
 }

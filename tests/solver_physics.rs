@@ -109,7 +109,7 @@ fn a_solver_failure_says_so_with_its_own_exit_status() {
 fn a_clamp_floor_bounds_the_peak_as_well_as_the_minimum() {
     let m = metrics_of(&[
         "--opening",
-        "1e-9",
+        "1um",
         "--set",
         "cavitation=clamp",
         "--set",
@@ -148,20 +148,19 @@ fn a_cavitation_floor_above_the_pump_pressure_is_refused() {
 
 #[test]
 fn a_rod_that_does_not_move_has_no_steady_speed_rather_than_an_infinite_variation() {
-    let out = advisor()
-        .args(["simulate", "--set", "throttle_a=1e-26m2"])
-        .output()
-        .unwrap();
+    // 1 Pa of supply against stiff bristles: the rod stands still (its velocity is zero to
+    // within the integrator's tolerance).
+    let still = [
+        "--set",
+        "pump_pressure=1Pa",
+        "--set",
+        "bristle_stiffness=1e12",
+    ];
+    let out = advisor().arg("simulate").args(still).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     assert!(!text.contains("inf %"), "{text}");
     assert!(text.contains("no steady speed"), "{text}");
-    let v = json_of(&[
-        "simulate",
-        "--set",
-        "throttle_a=1e-26m2",
-        "--format",
-        "json",
-    ]);
+    let v = json_of(&[&["simulate", "--format", "json"][..], &still[..]].concat());
     assert!(v["metrics"]["steady_speed_variation"].is_null(), "{v}");
 }

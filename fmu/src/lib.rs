@@ -64,6 +64,9 @@ struct Snapshot {
     problem: Problem,
     input: Input,
     start_time: f64,
+    /// The importer's stop time (`fmi3EnterInitializationMode`), if it gave one: no step may go
+    /// past it.
+    stop_time: Option<f64>,
     stepper: Option<Stepper>,
     /// A tunable parameter changed in step mode: the next step takes it.
     retune: bool,
@@ -219,6 +222,15 @@ impl Instance {
                 "communication point {t} s does not continue the last one ({now} s)"
             ));
         }
+        // The same rounding allowance as for the communication point: steps that add up to
+        // the stop time in floating point may pass it by an ulp or so.
+        if let Some(stop) = self.now.stop_time {
+            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
+                return Err(format!(
+                    "a step from {t} s of {h} s goes past the stop time {stop} s"
+                ));
+            }
+        }
         if self.now.retune {
             stepper.retune(problem).map_err(|e| e.to_string())?;
             self.now.retune = false;
@@ -332,6 +344,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             problem: Problem::default(),
             input: Input::default(),
             start_time: 0.0,
+            stop_time: None,
             stepper: None,
             retune: false,
         },
@@ -405,8 +418,8 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _tolerance_defined: bool,
     _tolerance: f64,
     start_time: f64,
-    _stop_time_defined: bool,
-    _stop_time: f64,
+    stop_time_defined: bool,
+    stop_time: f64,
 ) -> Fmi3Status {
     unsafe {
         with(instance, |i| {
@@ -416,6 +429,14 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
             if !start_time.is_finite() {
                 return i.fail("start time must be finite");
             }
+            // FMI 3.0 §3.2.4: a defined stop time bounds every step; one before the start
+            // leaves no step to take.
+            if stop_time_defined && !(stop_time >= start_time) {
+                return i.fail(&format!(
+                    "stop time {stop_time} s is before the start time {start_time} s"
+                ));
+            }
+            i.now.stop_time = stop_time_defined.then_some(stop_time);
             // The integrator's accuracy is the rtol parameter, not the importer's tolerance.
             i.now.start_time = start_time;
             i.now.mode = Mode::Initialization;
@@ -471,6 +492,7 @@ pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> Fmi3Status {
                 problem: i.initial.clone(),
                 input: Input::default(),
                 start_time: 0.0,
+                stop_time: None,
                 stepper: None,
                 retune: false,
             };
@@ -892,6 +914,48 @@ mod tests {
         assert_eq!(get(&f, VR_OUTPUTS + 3), row.p1_pa);
         // A fixed parameter cannot change while stepping; a tunable one can.
         assert_eq!(set(&f, mass_vr, 50.0), ERROR);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn the_stop_time_bounds_every_step_and_may_not_precede_the_start() {
+        let p = Problem::default();
+        let dir = scratch("stop");
+        let token = instantiation_token(&p.to_toml());
+        let step = |f: &Fmu, t: f64, h: f64| {
+            let (mut a, mut b, mut c, mut last) = (false, false, false, f64::NAN);
+            let status = unsafe { fmi3DoStep(f.0, t, h, true, &mut a, &mut b, &mut c, &mut last) };
+            (status, last)
+        };
+        let f = instantiate(&p, &dir, &token);
+        assert_eq!(
+            unsafe { fmi3EnterInitializationMode(f.0, false, 0.0, 1.0, true, 0.5) },
+            ERROR,
+            "stop time before the start time"
+        );
+        let f = instantiate(&p, &dir, &token);
+        unsafe {
+            assert_eq!(
+                fmi3EnterInitializationMode(f.0, false, 0.0, 0.0, true, 0.003),
+                OK
+            );
+            assert_eq!(fmi3ExitInitializationMode(f.0), OK);
+        }
+        // Three steps of 1 ms reach the stop time (their sum rounds past it by an ulp)...
+        let mut t = 0.0;
+        for _ in 0..3 {
+            assert_eq!(step(&f, t, 0.001).0, OK, "at {t}");
+            t += 0.001;
+        }
+        // ...and one more is an error that leaves the last good time.
+        assert_eq!(step(&f, t, 0.001), (ERROR, t));
+        // Without a stop time, steps go on.
+        let g = instantiate(&p, &dir, &token);
+        unsafe {
+            fmi3EnterInitializationMode(g.0, false, 0.0, 0.0, false, 0.0);
+            fmi3ExitInitializationMode(g.0);
+        }
+        assert_eq!(step(&g, 0.0, 0.01).0, OK);
         let _ = std::fs::remove_dir_all(dir);
     }
 

@@ -416,6 +416,24 @@ macro_rules! opt {
     };
 }
 
+/// The smallest moving mass, kg (1 g): below any piston and rod (a rod with next to no inertia
+/// under the stiff bristle model is no actuator, and the integrator cannot follow it).
+pub const MIN_MASS_KG: f64 = 1e-3;
+/// The smallest spool diameter, m (1 mm, a miniature valve's).
+pub const MIN_DIAMETER_M: f64 = 1e-3;
+/// The smallest spool opening, m (1 um, the clearance of a spool in its bore): a valve opened
+/// less than that leaks more than it passes.
+pub const MIN_OPENING_M: f64 = 1e-6;
+/// The smallest flow coefficient of an orifice (laminar, viscous flow through a long passage;
+/// a sharp edge has 0.6).
+pub const MIN_FLOW_COEFFICIENT: f64 = 0.1;
+/// The smallest throttle or cushion area, m2 (1e-4 mm2, a hole of 11 um): smaller is closed.
+pub const MIN_ORIFICE_AREA_M2: f64 = 1e-10;
+/// The smallest transition pressure of the orifice law, Pa: below the integrator's pressure
+/// tolerance the law is the pure square root with its infinite slope, which the smoothing is
+/// there to avoid (1e-300 Pa gave a non-finite Jacobian).
+pub const MIN_TRANSITION_PRESSURE_PA: f64 = 1.0;
+
 /// All numeric parameters.
 pub static PARAMS: &[ParamSpec] = &[
     num!(
@@ -438,7 +456,7 @@ pub static PARAMS: &[ParamSpec] = &[
         spool_diameter,
         Length,
         0.016,
-        oc(0.0, 0.2),
+        cc(MIN_DIAMETER_M, 0.2),
         "spool diameter d: port area is pi*d*|xv|"
     ),
     num!(
@@ -474,7 +492,7 @@ pub static PARAMS: &[ParamSpec] = &[
         flow_coefficient,
         Dimensionless,
         0.62,
-        oc(0.0, 1.0),
+        cc(MIN_FLOW_COEFFICIENT, 1.0),
         "orifice flow coefficient Cd"
     ),
     num!(
@@ -567,7 +585,7 @@ pub static PARAMS: &[ParamSpec] = &[
         mass,
         Mass,
         37.0,
-        oc(0.0, 1e6),
+        cc(MIN_MASS_KG, 1e6),
         "moving mass m (piston, rod and load)",
         paper = (17.0, 57.0)
     ),
@@ -583,7 +601,7 @@ pub static PARAMS: &[ParamSpec] = &[
         opening,
         Length,
         0.32e-3,
-        oc(0.0, 0.05),
+        cc(MIN_OPENING_M, 0.05),
         "spool opening xv (displacement when switched)",
         paper = (0.12e-3, 0.52e-3)
     ),
@@ -599,14 +617,14 @@ pub static PARAMS: &[ParamSpec] = &[
     opt!(
         throttle_a,
         Area,
-        oc(0.0, 1.0),
+        cc(MIN_ORIFICE_AREA_M2, 1.0),
         "throttle area in line A (valve - chamber 1); absent = none",
         typical = 16e-6
     ),
     opt!(
         throttle_b,
         Area,
-        oc(0.0, 1.0),
+        cc(MIN_ORIFICE_AREA_M2, 1.0),
         "throttle area in line B (valve - chamber 2); absent = none",
         typical = 16e-6
     ),
@@ -614,7 +632,7 @@ pub static PARAMS: &[ParamSpec] = &[
         transition_pressure,
         Pressure,
         1e3,
-        oc(0.0, 1e6),
+        cc(MIN_TRANSITION_PRESSURE_PA, 1e6),
         "orifice-law transition pressure dp_t"
     ),
     num!(
@@ -716,7 +734,7 @@ pub static PARAMS: &[ParamSpec] = &[
         cushion_area,
         Area,
         1e-6,
-        oc(0.0, 1e-2),
+        cc(MIN_ORIFICE_AREA_M2, 1e-2),
         "cushion throttle area when fully engaged"
     ),
     num!(
@@ -916,8 +934,8 @@ mod tests {
         assert_eq!(hint("mass", 0.0, "0"), None);
         assert_eq!(hint("pump_pressure", 1e-9, "1e-9"), None);
         // An overlong number is shortened in the hint.
-        let long = format!("0.{}32", "0".repeat(40));
-        let h = hint("transition_pressure", long.parse().unwrap(), &long).unwrap();
+        let long = format!("0.32{}1", "0".repeat(40));
+        let h = hint("opening", long.parse().unwrap(), &long).unwrap();
         assert!(h.len() < 20, "{h}");
         // The list form: one unit for all.
         let opening = spec("opening").unwrap();
@@ -932,7 +950,7 @@ mod tests {
         assert_eq!(pump.violation_text(100.0000001e6), "100.0000001 MPa");
         assert_eq!(pump.violation_text(2e8), "200 MPa");
         let mass = spec("mass").unwrap();
-        assert_eq!(mass.range_text(), "(0, 1e6 kg]");
+        assert_eq!(mass.range_text(), "[0.001, 1e6 kg]");
         assert_eq!(mass.violation_text(0.0), "0 kg");
         assert_eq!(mass.violation_text(-1e-9), "-1e-9 kg");
         assert_eq!(
@@ -940,7 +958,7 @@ mod tests {
             "[-0.101325, 1 MPa]"
         );
         assert_eq!(spec("response_time").unwrap().range_text(), "[0, 10 s]");
-        assert_eq!(spec("flow_coefficient").unwrap().range_text(), "(0, 1]");
+        assert_eq!(spec("flow_coefficient").unwrap().range_text(), "[0.1, 1]");
         // Any value just outside any bound reads differently from that bound.
         for s in PARAMS {
             for end in [s.bounds.min, s.bounds.max] {

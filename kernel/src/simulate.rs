@@ -923,6 +923,9 @@ fn integrate_phase_until(
         let mut event = None;
         // The caller's observer asked to stop (a switch-off event located in this step).
         let mut observer_stop = false;
+        // The task was asked to stop ([`crate::interrupt`]): checked at every step, so that a
+        // long run ends within one step of it.
+        let mut interrupted = false;
         let out = solver::integrate(
             &actuator.on_held(seg.phase, switches),
             t,
@@ -932,6 +935,10 @@ fn integrate_phase_until(
             settings,
             stats,
             |s| {
+                if crate::interrupt::requested() {
+                    interrupted = true;
+                    return Control::Stop;
+                }
                 let next = actuator.next_switch(&switches, s, &settings.atol);
                 let s = match next {
                     Some((te, ..)) => s.until(te),
@@ -956,6 +963,9 @@ fn integrate_phase_until(
                 }
             },
         );
+        if interrupted {
+            return Err(SimError::Interrupted);
+        }
         let failed = |time_s, reason| Err(solver_failure(actuator, &switches, time_s, reason));
         match out.status {
             Status::Finished => return Ok(out),

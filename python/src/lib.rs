@@ -270,17 +270,22 @@ fn file_error(e: advisor::files::FileError) -> PyErr {
 /// How often a long call looks for a signal (Ctrl-C) while the library computes.
 const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 
-/// Run `work` without the GIL (other Python threads run meanwhile) on a worker thread, while
+/// Run `work` without the GIL (other Python threads run meanwhile) on a thread pool of its own
+/// ([`advisor::study::task_pool`]: one thread per core, each carrying this call's stop), while
 /// this thread looks for signals every [`SIGNAL_POLL`]. On one (Ctrl-C: `KeyboardInterrupt`)
-/// the library is asked to stop ([`advisor::interrupt`]: every simulation fails at once, a
-/// sweep stops between chunks), the partial result is discarded, and the signal's exception
-/// is raised: within a fraction of a second of the signal, whatever the call's length.
+/// this call is asked to stop ([`advisor::interrupt`]: its simulations fail at once, a sweep
+/// stops between chunks; another thread's call runs on), the partial result is discarded, and
+/// the signal's exception is raised: within a fraction of a second of the signal, whatever the
+/// call's length.
 fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
     use std::sync::{Arc, Condvar, Mutex};
-    advisor::interrupt::clear();
+    let stop = advisor::interrupt::Stop::new();
+    let pool = advisor::study::task_pool(&stop, 0)
+        .map_err(|e| PyRuntimeError::new_err(format!("advisor: no threads for the call: {e}")))?;
     let done = Arc::new((Mutex::new(false), Condvar::new()));
     std::thread::scope(|scope| {
         let signal = Arc::clone(&done);
+        let pool = &pool;
         let worker = scope.spawn(move || {
             // Set even when `work` panics, so the waiting thread never waits in vain.
             struct Finished(Arc<(Mutex<bool>, Condvar)>);
@@ -292,7 +297,7 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> Py
                 }
             }
             let _finished = Finished(signal);
-            work()
+            pool.install(work)
         });
         loop {
             let wait = Arc::clone(&done);
@@ -308,9 +313,8 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> Py
                 break;
             }
             if let Err(e) = py.check_signals() {
-                advisor::interrupt::request();
+                stop.request();
                 let _ = py.detach(|| worker.join());
-                advisor::interrupt::clear();
                 return Err(e);
             }
         }

@@ -5,6 +5,7 @@ Each reproducer of the adversarial pass is a test with the outcome it has now. T
 fixed-seed set of examples by default; ``ADVISOR_FUZZ_EXAMPLES=N`` runs a longer one (the
 equivalent of the Rust suite's ``--ignored`` fuzz)."""
 
+import json
 import math
 import os
 import signal
@@ -222,3 +223,158 @@ def test_fuzz_control_options(name, value, target):
     # A small search budget (unless fuzzed) keeps the valid examples to a second or two.
     kwargs = {"mass_points": 2, "max_evaluations": 8, name: value}
     outcome(lambda: advisor.control(pmax="20.63MPa", from_="100mm", target=target, **kwargs))
+
+
+# ---- inputs bounded as the server's are; outputs written as the command line writes them ----
+
+@pytest.mark.parametrize("call", [
+    "advisor.simulate(mass=x)",
+    "advisor.optimize(pmax='20.63MPa', uncertain=x)",
+    "advisor.sweep({'mass': x})",
+    "advisor.simulate(uncertain={'a': x})",
+])
+def test_a_value_nested_without_end_is_a_value_error_not_a_crash(call):
+    # In a fresh interpreter: a stack overflow would kill it (SIGSEGV), not this test run.
+    code = f"""
+        import advisor
+        x = []
+        for i in range(10000):
+            x = [x]
+        try:
+            {call}
+        except ValueError as e:
+            print("ValueError", e)
+    """
+    rc, out, err, _ = run_python(code)
+    assert rc == 0, (rc, err)
+    assert out.startswith("ValueError") and "nested deeper than 128 levels" in out, out
+
+
+def test_nesting_up_to_the_servers_limit_reaches_the_reader():
+    x = 47
+    for _ in range(100):
+        x = [x]
+    # Within the limit: the reader's own refusal (a list is not a mass), naming the keyword.
+    with pytest.raises(ValueError, match=r"^mass: (?!.*nested)"):
+        advisor.simulate(mass=x)
+
+
+def test_numpy_scalars_are_their_python_counterparts_and_complex_is_refused():
+    import numpy as np
+    with pytest.raises(ValueError, match="mass"):
+        advisor.simulate(mass=True)
+    with pytest.raises(ValueError, match="mass") as e:
+        advisor.simulate(mass=np.bool_(True))
+    with pytest.raises(ValueError, match="mass: a complex number"):
+        advisor.simulate(mass=1 + 0j)
+    for z in (np.complex128(47), np.complex64(47)):
+        with pytest.raises(ValueError, match="mass: a (complex number|numpy complex64)"):
+            advisor.simulate(mass=z)
+    base = advisor.simulate(mass=47).metrics
+    assert advisor.simulate(mass=np.float64(47)).metrics == base
+    assert advisor.simulate(mass=np.int64(47)).metrics == base
+    assert advisor.simulate(mass=np.array(47.0)).metrics == base
+    # An array is its list.
+    a = advisor.sweep({"mass": np.array([27.0, 37.0])})
+    assert list(a["mass_kg"]) == [27.0, 37.0]
+
+
+@pytest.mark.parametrize("call,match", [
+    (lambda: advisor.simulate(timing="yes"), "timing: expected True or False, got str"),
+    (lambda: advisor.optimize(pmax="20.63MPa", timing=1), "timing: expected True or False"),
+    (lambda: advisor.report("20.63MPa", out=None), "out: expected a path"),
+    (lambda: advisor.report("20.63MPa", out=5), "out: expected a path"),
+    (lambda: advisor.report("20.63MPa", out="r", no_optimize="no"), "no_optimize"),
+    (lambda: advisor.control(pmax="20.63MPa", from_="100mm", target="600mm",
+                             constant_lead="yes"), "constant_lead"),
+    (lambda: advisor.calibrate(5, free="bulk_modulus"), "measured: expected a path"),
+    (lambda: advisor.optimize(pmax="20.63MPa", calibrated=5), "calibrated: expected a path"),
+])
+def test_every_wrong_type_is_a_value_error(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_a_key_given_twice_is_refused_naming_it(tmp_path):
+    class Name(str):
+        """A str that Python keeps apart from an equal one (its own hash)."""
+        def __hash__(self):
+            return 1
+    d = {"bulk_modulus": "±15%", Name("bulk_modulus"): "±10%"}
+    assert len(d) == 2
+    with pytest.raises(ValueError, match='uncertain: the key "bulk_modulus" is given twice'):
+        advisor.optimize(pmax="20.63MPa", uncertain=d)
+    cal = tmp_path / "cal.json"
+    cal.write_text('{"a": 1, "a": 2}')
+    with pytest.raises(ValueError, match=r'calibrated .*cal.json: not JSON \(duplicate key "a"'):
+        advisor.optimize(pmax="20.63MPa", calibrated=str(cal))
+
+
+@pytest.mark.parametrize("out", [".", "", "..", "mine"])
+def test_report_obeys_the_folder_rules_of_report_out(tmp_path, monkeypatch, out):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "index.html").write_text("someone else's page")
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("mine")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    with pytest.raises(ValueError, match=r"^out "):
+        advisor.report("20.63MPa", out=out, mass=47, no_optimize=True)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+    assert (tmp_path / "index.html").read_text() == "someone else's page"
+
+
+def test_report_replaces_an_old_report_whole_through_a_link(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    (real / "index.html").write_text("old")
+    (real / "old-figure.svg").write_text("old")
+    (tmp_path / "link").symlink_to(real)
+    advisor.report("20.63MPa", out=str(tmp_path / "link"), mass=47, no_optimize=True)
+    assert (tmp_path / "link").is_symlink()
+    names = sorted(p.name for p in real.iterdir())
+    assert "index.html" in names and "report.md" in names and "old-figure.svg" not in names
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_calibrate_out_writes_the_command_lines_file_through_links_and_into_pipes(tmp_path):
+    import threading
+    measured = tmp_path / "m.csv"
+    subprocess.run([os.environ.get("ADVISOR_BIN", "advisor"), "simulate", "--trace",
+                    str(measured), "--trace-step", "1ms", "--set", "bulk_modulus=1.5GPa"],
+                   check=True, capture_output=True)
+    cli = tmp_path / "cli.json"
+    subprocess.run([os.environ.get("ADVISOR_BIN", "advisor"), "calibrate", "--measured",
+                    str(measured), "--free", "bulk_modulus", "--out", str(cli)],
+                   check=True, capture_output=True)
+    target, link = tmp_path / "target.json", tmp_path / "link.json"
+    target.write_text("old")
+    link.symlink_to(target.name)
+    result = advisor.calibrate(str(measured), free="bulk_modulus", out=str(link))
+    assert link.is_symlink()
+    assert target.read_bytes() == cli.read_bytes()
+    assert result == json.loads(cli.read_text())
+    # The file it wrote is the calibration optimize reads.
+    assert advisor.optimize(pmax="20.63MPa", calibrated=str(link))["feasible"] in (True, False)
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="named pipe with no reader"):
+        advisor.calibrate(str(measured), free="bulk_modulus", out=str(fifo))
+    got = []
+    reader = threading.Thread(target=lambda: got.append(open(fifo, "rb").read()))
+    reader.start()
+    for _ in range(200):
+        try:
+            advisor.calibrate(str(measured), free="bulk_modulus", out=str(fifo))
+            break
+        except ValueError:
+            time.sleep(0.01)
+    reader.join(timeout=30)
+    assert got == [cli.read_bytes()]
+    assert stat_is_fifo(fifo)
+    with pytest.raises(ValueError, match="same file as measured"):
+        advisor.calibrate(str(measured), free="bulk_modulus", out=str(measured))
+
+
+def stat_is_fifo(path):
+    import stat
+    return stat.S_ISFIFO(os.lstat(path).st_mode)

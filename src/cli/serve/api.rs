@@ -23,14 +23,16 @@
 //! problem comes from the server's start (`--problem FILE`, read once): no request reads or
 //! writes a file.
 
+use super::conn::ConnActivity;
 use super::jobs::Jobs;
 use super::limit::Limiter;
 use super::reply::{input_error, refusal, request_error, Outcome, Reply, KEYS};
 use crate::cli::spelling::FLAGS;
 use advisor::control::RuleKind;
+use advisor::interrupt::Stop;
 use advisor::problem::Field;
 use advisor::report::design::envelope_figure_svg;
-use advisor::report::time_history_limit_svg;
+use advisor::report::{time_history_limit_svg, MAX_PLOT_SAMPLES};
 use advisor::request::control::ControlRequest;
 use advisor::request::input::{flag, opt_positive};
 use advisor::request::simulate::SimulateRequest;
@@ -70,8 +72,9 @@ pub struct App {
     pub problem_flag: Option<String>,
     /// Host headers accepted (empty: any, when listening beyond the loopback address).
     pub hosts: Vec<String>,
-    /// Simulations (simulate, envelope, the views).
+    /// Simulations (simulate, envelope, the views): their turns, and the worker of each turn.
     pub runs: Arc<Limiter>,
+    pub workers: Vec<rayon::ThreadPool>,
     /// Optimize and control jobs.
     pub job_runs: Arc<Limiter>,
     pub jobs: Arc<Jobs>,
@@ -116,14 +119,32 @@ fn respond(r: Reply) -> Response {
     res
 }
 
-/// Checks before any route: the Host (when listening on the loopback address), the Origin and,
-/// for a POST, the content type.
+/// Checks before any route: one Host, and a request line that names no other host; the Host
+/// (when listening on the loopback address), the Origin and, for a POST, the content type and
+/// the body: its declared length within [`MAX_BODY_BYTES`] (413 before any `100 Continue`: the
+/// body is not read), then the body itself read whole ([`read_body`]) before the route runs.
 async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Response {
     let headers = req.headers();
+    if headers.get_all(header::HOST).iter().count() > 1 {
+        return respond(refusal(400, "more than one Host header"));
+    }
     let host = headers
         .get(header::HOST)
         .and_then(|h| h.to_str().ok())
         .unwrap_or("");
+    // An absolute-form target (`POST http://other/api/...`) names the host the request is for
+    // (RFC 9112 §3.2.2): it must be the Host too.
+    if let Some(authority) = req.uri().authority() {
+        if !authority.as_str().eq_ignore_ascii_case(host) {
+            return respond(refusal(
+                400,
+                &format!(
+                    "the request line names the host {:?}, its Host header {host:?}",
+                    authority.as_str()
+                ),
+            ));
+        }
+    }
     if !app.hosts.is_empty() && !app.hosts.iter().any(|h| h == host) {
         return respond(refusal(
             403,
@@ -157,7 +178,33 @@ async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Respons
                 "a request body is a JSON object: send it with Content-Type: application/json",
             ));
         }
+        let declared = headers
+            .get(header::CONTENT_LENGTH)
+            .and_then(|h| h.to_str().ok())
+            .and_then(|t| t.parse::<u64>().ok());
+        if declared.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
+            return respond(too_large());
+        }
     }
+    let req = if req.method() == Method::POST {
+        let (parts, body) = req.into_parts();
+        let activity = parts.extensions.get::<ConnActivity>().cloned();
+        // Reading the body is waiting on the client (a connection that trickles it may be
+        // closed for room).
+        if let Some(a) = &activity {
+            a.0.waiting();
+        }
+        let read = read_body(body).await;
+        if let Some(a) = &activity {
+            a.0.serving();
+        }
+        match read {
+            Ok(bytes) => Request::from_parts(parts, Body::from(bytes)),
+            Err(r) => return respond(r),
+        }
+    } else {
+        req
+    };
     let mut res = next.run(req).await;
     let h = res.headers_mut();
     h.insert(
@@ -193,26 +240,59 @@ async fn not_found() -> Response {
     ))
 }
 
-/// The body as a request's input: at most [`MAX_BODY_BYTES`], within [`BODY_TIMEOUT`], a JSON
-/// object.
-async fn read_input(body: Body) -> Result<Input, Reply> {
-    let bytes = match tokio::time::timeout(BODY_TIMEOUT, axum::body::to_bytes(body, MAX_BODY_BYTES))
-        .await
-    {
-        Err(_) => return Err(refusal(408, "the request body did not arrive in time")),
-        Ok(Err(_)) => {
-            return Err(refusal(
-                413,
-                &format!(
-                    "the request body is larger than {} kB, the limit",
-                    MAX_BODY_BYTES / 1024
-                ),
-            ))
+/// The refusal of a body over [`MAX_BODY_BYTES`].
+fn too_large() -> Reply {
+    refusal(
+        413,
+        &format!(
+            "the request body is larger than {} kB, the limit",
+            MAX_BODY_BYTES / 1024
+        ),
+    )
+}
+
+/// A request's body, whole: at most [`MAX_BODY_BYTES`] (413), within [`BODY_TIMEOUT`] (408);
+/// a body whose framing is broken (a bad chunk size, a chunk size that overflows, a body cut
+/// short) is 400, as what it is.
+async fn read_body(mut body: Body) -> Result<Vec<u8>, Reply> {
+    use axum::body::HttpBody;
+    let read = async {
+        let mut bytes = Vec::new();
+        loop {
+            let frame = std::future::poll_fn(|cx| std::pin::Pin::new(&mut body).poll_frame(cx));
+            match frame.await {
+                None => return Ok(bytes),
+                Some(Err(e)) => {
+                    return Err(refusal(400, &format!("the request body is malformed: {e}")))
+                }
+                Some(Ok(frame)) => {
+                    if let Ok(data) = frame.into_data() {
+                        if bytes.len() + data.len() > MAX_BODY_BYTES {
+                            return Err(too_large());
+                        }
+                        bytes.extend_from_slice(&data);
+                    }
+                }
+            }
         }
-        Ok(Ok(b)) => b,
     };
+    tokio::time::timeout(BODY_TIMEOUT, read)
+        .await
+        .unwrap_or_else(|_| Err(refusal(408, "the request body did not arrive in time")))
+}
+
+/// The body (read whole by [`guard`]) as a request's input: a JSON object, each key once.
+async fn read_input(body: Body) -> Result<Input, Reply> {
+    let bytes = axum::body::to_bytes(body, MAX_BODY_BYTES)
+        .await
+        .map_err(|_| too_large())?;
     let v: Value = advisor::limits::json_slice(&bytes).map_err(|e| {
-        let mut r = refusal(400, &format!("the request body is not JSON: {e}"));
+        let what = if e.is_data() {
+            "the request body is not a valid request"
+        } else {
+            "the request body is not JSON"
+        };
+        let mut r = refusal(400, &format!("{what}: {e}"));
         r.exit_code = Some(2);
         r.body["error"]["exit_code"] = 2.into();
         r
@@ -220,12 +300,26 @@ async fn read_input(body: Body) -> Result<Input, Reply> {
     Input::from_json(&v).map_err(|e| input_error(&e))
 }
 
-/// Run `f` on a worker of `limiter` (503 when every worker is busy and the queue is full, or
-/// the wait is too long).
-async fn on_worker<F>(limiter: &Limiter, f: F) -> Reply
+/// Asks a run to stop when dropped: the future of a request whose client has gone is dropped
+/// (hyper closes the connection), and its run then stops within one integrator step
+/// ([`advisor::interrupt`]) instead of running on for nobody.
+struct StopOnDrop(Stop);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        self.0.request();
+    }
+}
+
+/// Run `f` on a simulation worker (503 when every worker is busy and the queue is full, or the
+/// wait is too long): on that worker's own thread ([`App::workers`], so every simulation of the
+/// run, an envelope's too, is on it and sees the request's stop), holding the worker until `f`
+/// returns, even when the request is gone before.
+async fn on_worker<F>(app: &App, f: F) -> Reply
 where
     F: FnOnce() -> Reply + Send + 'static,
 {
+    let limiter = &app.runs;
     let busy = || {
         refusal(
             503,
@@ -242,9 +336,35 @@ where
     let Ok(turn) = limiter.turn(ticket, RUN_WAIT).await else {
         return busy();
     };
-    let r = tokio::task::spawn_blocking(f).await;
-    drop(turn);
-    r.unwrap_or_else(|_| refusal(500, "the run failed (a defect of the server)"))
+    let stop = Stop::new();
+    let _stop_on_drop = StopOnDrop(stop.clone());
+    let (tx, rx) = tokio::sync::oneshot::channel();
+    app.workers[turn.worker()].spawn(move || {
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            advisor::interrupt::within(&stop, f)
+        }));
+        // The worker is given back once the run has returned, not when the request went.
+        drop(turn);
+        let _ = tx.send(r);
+    });
+    match rx.await {
+        Ok(Ok(reply)) => reply,
+        _ => refusal(500, "the run failed (a defect of the server)"),
+    }
+}
+
+/// The simulation workers: one thread each (a pool of one, on which a run's parallel parts run
+/// too), named `advisor-worker-N`.
+pub fn workers(n: usize) -> std::io::Result<Vec<rayon::ThreadPool>> {
+    (0..n)
+        .map(|i| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(move |_| format!("advisor-worker-{i}"))
+                .build()
+                .map_err(std::io::Error::other)
+        })
+        .collect()
 }
 
 /// A route that reads its input and answers with `f` on a simulation worker.
@@ -257,7 +377,7 @@ where
         Err(r) => return respond(r),
     };
     let a = app.clone();
-    respond(on_worker(&app.runs, move || f(&a, input).unwrap_or_else(|e| e)).await)
+    respond(on_worker(&app, move || f(&a, input).unwrap_or_else(|e| e)).await)
 }
 
 /// Take the door's own `timing` setting (the wall time in the answer, as `--timing`).
@@ -273,7 +393,10 @@ fn timing(input: &mut Input) -> Result<bool, Reply> {
 async fn simulate(State(app): State<Arc<App>>, body: Body) -> Response {
     answer(app, body, |app, mut input| {
         let timing = timing(&mut input)?;
-        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
+        let mut req =
+            SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
+        // The answer has no trace: the step is checked, and no steps are kept for it.
+        req.trace_step_s = None;
         let a = req.run().map_err(|e| request_error(&e))?;
         Ok(Reply::result(a.json(timing), 0))
     })
@@ -305,6 +428,7 @@ async fn envelope(State(app): State<Arc<App>>, body: Body) -> Response {
 async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
     answer(app, body, |app, mut input| {
         let pmax = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)
+            .and_then(|p| p.map(|p| drawn_limit(p)).transpose())
             .map_err(|e| input_error(&e))?;
         let command = command_line(app, "simulate", &input, "--format json");
         if !input.has("trace_step") {
@@ -312,9 +436,12 @@ async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
         }
         let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         let a = req.run().map_err(|e| request_error(&e))?;
-        let trace = a.trace().map_err(|e| request_error(&e.into()))?;
+        // Thinned to the figure's samples as `simulate --plot` does: a step finer than the run
+        // allows is drawn at the finest it does, in bounded memory.
+        let dt = a.trace_step_s.unwrap_or(0.0);
+        let trace: Vec<_> = a.simulation.thinned_trace(dt, MAX_PLOT_SAMPLES).collect();
         let svg = time_history_limit_svg(&a.problem, &a.simulation, &trace, pmax)
-            .map_err(|e| request_error(&e.into()))?;
+            .map_err(|e| drawing_failed(&e))?;
         Ok(Reply::result(
             json!({
                 "simulate": a.json(false),
@@ -340,7 +467,7 @@ async fn view_envelope(State(app): State<Arc<App>>, body: Body) -> Response {
         let a = judge(app, input)?;
         let st = &a.study;
         let svg = envelope_figure_svg(&a.result, st.problem.physics, st.settings.pmax_pa)
-            .map_err(|e| request_error(&e.into()))?;
+            .map_err(|e| drawing_failed(&e))?;
         Ok(Reply::result(
             json!({
                 "envelope": a.json(false),
@@ -352,6 +479,30 @@ async fn view_envelope(State(app): State<Arc<App>>, body: Body) -> Response {
         ))
     })
     .await
+}
+
+/// The pmax a view draws: within the range of a permissible pressure (`permissible_pressure`,
+/// the same quantity), so that the figure's axis holds it.
+fn drawn_limit(pmax_pa: f64) -> Result<f64, advisor::problem::InputError> {
+    let spec = advisor::params::spec("permissible_pressure").expect("a parameter of the table");
+    if spec.bounds.contains(pmax_pa) {
+        Ok(pmax_pa)
+    } else {
+        Err(advisor::problem::InputError::out_of_range(
+            Field::option("pmax"),
+            spec.violation_text(pmax_pa),
+            spec.range_text(),
+        ))
+    }
+}
+
+/// A figure that could not be drawn: a defect of the server's drawing, not a property of the
+/// design (500, no exit status: the command line has no such outcome).
+fn drawing_failed(e: &advisor::report::plot::PlotError) -> Reply {
+    refusal(
+        500,
+        &format!("drawing the figure failed (a defect of the server): {e}"),
+    )
 }
 
 /// Submit a job: its input checked now (400 at once), its run queued (503 when the queue is

@@ -109,8 +109,13 @@ impl Jobs {
                         j.started = Some(Instant::now());
                     }
                     let progress = Progress(job.clone());
-                    let r = tokio::task::spawn_blocking(move || run(progress)).await;
-                    drop(turn);
+                    // The job's place is given back when its run returns.
+                    let r = tokio::task::spawn_blocking(move || {
+                        let r = run(progress);
+                        drop(turn);
+                        r
+                    })
+                    .await;
                     r.unwrap_or_else(|_| {
                         Outcome::error(500, error_body("the job failed (a defect)", None, Some(3)))
                     })

@@ -1,11 +1,13 @@
 //! How much work the server takes at once: a [`Limiter`] lets `workers` runs go at a time and
 //! `queue` more wait for a turn; a request beyond that is refused at once (HTTP 503 with
-//! `Retry-After`) instead of piling up. The server has one limiter for the short runs
+//! `Retry-After`) instead of piling up. A [`Turn`] names the worker it runs on (0 ..
+//! `workers`), and is given back only when dropped: the run holds it until it returns, whatever
+//! became of the request that asked for it. The server has one limiter for the short runs
 //! (simulate, envelope: one core each) and one for the long jobs (optimize, control: one at a
 //! time, each using every core through the optimizer's own thread pool).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
@@ -13,6 +15,8 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 #[derive(Debug)]
 pub struct Limiter {
     turns: Arc<Semaphore>,
+    /// The workers not running (as many as the semaphore's permits).
+    free: Arc<Mutex<Vec<usize>>>,
     /// Requests admitted: running plus waiting.
     admitted: Arc<AtomicUsize>,
     pub workers: usize,
@@ -43,14 +47,34 @@ impl Drop for Ticket {
 /// A running turn: its place and its worker, both given back on drop.
 #[derive(Debug)]
 pub struct Turn {
+    worker: usize,
+    free: Arc<Mutex<Vec<usize>>>,
     _ticket: Ticket,
     _permit: OwnedSemaphorePermit,
+}
+
+impl Turn {
+    /// The worker this turn runs on.
+    pub fn worker(&self) -> usize {
+        self.worker
+    }
+}
+
+impl Drop for Turn {
+    fn drop(&mut self) {
+        // Before the permit (a field, dropped after this): the next turn finds it free.
+        self.free
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(self.worker);
+    }
 }
 
 impl Limiter {
     pub fn new(workers: usize, queue: usize) -> Self {
         Self {
             turns: Arc::new(Semaphore::new(workers)),
+            free: Arc::new(Mutex::new((0..workers).rev().collect())),
             admitted: Arc::new(AtomicUsize::new(0)),
             workers,
             queue,
@@ -72,10 +96,21 @@ impl Limiter {
     /// Wait (at most `wait`) for a worker.
     pub async fn turn(&self, ticket: Ticket, wait: Duration) -> Result<Turn, Busy> {
         match tokio::time::timeout(wait, self.turns.clone().acquire_owned()).await {
-            Ok(Ok(permit)) => Ok(Turn {
-                _ticket: ticket,
-                _permit: permit,
-            }),
+            Ok(Ok(permit)) => {
+                // A permit is a free worker: one is on the list.
+                let worker = self
+                    .free
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .pop()
+                    .unwrap_or(0);
+                Ok(Turn {
+                    worker,
+                    free: self.free.clone(),
+                    _ticket: ticket,
+                    _permit: permit,
+                })
+            }
             _ => Err(Busy::Waited),
         }
     }
@@ -109,6 +144,7 @@ mod tests {
             let t2 = l.admit().unwrap();
             assert_eq!(l.admit().unwrap_err(), Busy::Full);
             let turn = l.turn(t1, Duration::from_secs(1)).await.unwrap();
+            assert_eq!(turn.worker(), 0);
             assert_eq!((l.running(), l.waiting()), (1, 1));
             // The second waits behind the first and gives up after its wait.
             let w = l.turn(t2, Duration::from_millis(20)).await;

@@ -7,13 +7,15 @@
 //!
 //! The stack: axum's router on tokio's current-thread runtime (the I/O is light; the
 //! simulations run on blocking worker threads, as many at once as [`limit::Limiter`] allows),
-//! served by hyper's HTTP/1 connection with a deadline on each request's head
-//! ([`HEADER_TIMEOUT`]) and on each connection's life ([`CONNECTION_LIFETIME`]), at most
-//! [`MAX_CONNECTIONS`] at once, so that a slow or stuck client holds one connection for a
-//! bounded time and blocks nothing else. Ctrl-C (or SIGTERM) stops accepting and ends the
+//! served by hyper's HTTP/1 connection with deadlines on each request's head
+//! ([`HEADER_TIMEOUT`]), on each write of an answer ([`conn::WRITE_TIMEOUT`]) and on each
+//! connection's life ([`CONNECTION_LIFETIME`]), at most [`MAX_CONNECTIONS`] at once; when
+//! every place is taken the connection that has waited longest on its client is closed for the
+//! new one ([`conn`]), so that slow, stalled or non-reading clients cannot lock others out. Ctrl-C (or SIGTERM) stops accepting and ends the
 //! process with status 0.
 
 mod api;
+mod conn;
 mod jobs;
 mod limit;
 mod reply;
@@ -31,12 +33,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-/// Connections served at once (a page keeps one or two open).
-pub const MAX_CONNECTIONS: usize = 128;
-/// Longest time a client may take to send a request's head.
-pub const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
-/// Longest life of one connection (a browser opens a new one when it needs to).
-pub const CONNECTION_LIFETIME: Duration = Duration::from_secs(300);
+pub use conn::{CONNECTION_LIFETIME, HEADER_TIMEOUT, MAX_CONNECTIONS};
 
 #[derive(Debug, Args)]
 pub struct ServeArgs {
@@ -126,6 +123,8 @@ pub fn run(args: &ServeArgs) -> Result<String, CliError> {
         problem_flag,
         hosts: accepted_hosts(addr),
         runs: Arc::new(limit::Limiter::new(workers, args.queue)),
+        workers: api::workers(workers)
+            .map_err(|e| CliError::flag("--workers", format!("cannot start the workers: {e}")))?,
         job_runs: Arc::new(limit::Limiter::new(1, args.queue)),
         jobs: Arc::new(jobs::Jobs::default()),
     });
@@ -179,19 +178,14 @@ async fn stop_signal() {
     }
 }
 
-/// Accept and serve connections until the stop signal.
+/// Accept and serve connections until the stop signal ([`conn`]: places, deadlines, and the
+/// connection closed for room when every place is taken).
 async fn serve(listener: tokio::net::TcpListener, router: axum::Router) {
-    let connections = Arc::new(tokio::sync::Semaphore::new(MAX_CONNECTIONS));
+    let connections = conn::Connections::new(MAX_CONNECTIONS);
     let stop = stop_signal();
     tokio::pin!(stop);
     loop {
-        let permit = tokio::select! {
-            _ = &mut stop => break,
-            p = connections.clone().acquire_owned() => match p {
-                Ok(p) => p,
-                Err(_) => break,
-            },
-        };
+        // Accepted first, then given a place: room is made only for a connection that came.
         let stream = tokio::select! {
             _ = &mut stop => break,
             a = listener.accept() => match a {
@@ -204,15 +198,27 @@ async fn serve(listener: tokio::net::TcpListener, router: axum::Router) {
                 }
             },
         };
+        let place = tokio::select! {
+            _ = &mut stop => break,
+            p = connections.admit() => p,
+        };
         let _ = stream.set_nodelay(true);
-        let service = TowerToHyperService::new(router.clone());
+        let service = conn::Tracked {
+            inner: TowerToHyperService::new(router.clone()),
+            activity: place.activity.clone(),
+        };
         tokio::spawn(async move {
             let conn = hyper::server::conn::http1::Builder::new()
                 .timer(TokioTimer::new())
                 .header_read_timeout(HEADER_TIMEOUT)
-                .serve_connection(TokioIo::new(stream), service);
-            let _ = tokio::time::timeout(CONNECTION_LIFETIME, conn).await;
-            drop(permit);
+                .serve_connection(TokioIo::new(conn::Deadline::new(stream)), service);
+            // Dropped (closed) at the end of its life or when closed for room; a request still
+            // being served is then cancelled.
+            tokio::select! {
+                _ = tokio::time::timeout(CONNECTION_LIFETIME, conn) => {}
+                _ = place.activity.closed() => {}
+            }
+            drop(place);
         });
     }
 }
