@@ -349,15 +349,24 @@ fn hidden(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-/// SIGINT, SIGTERM or SIGHUP while `sweep --out big.csv` writes: the hidden temporary file is
-/// removed, the previous big.csv is whole, and the process ends by that signal (the shell's
-/// 130, 143, 129). SIGKILL, which no program can catch, is the test above.
+/// Each signal that ends a program and may be caught (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1,
+/// SIGUSR2, SIGALRM) while `sweep --out big.csv` writes: the hidden temporary file is removed,
+/// the previous big.csv is whole, and the process ends by that signal (the shell's 130, 143,
+/// 129, …). SIGKILL, which no program can catch, is the test above.
 #[test]
 fn a_signal_during_a_sweep_removes_its_temporary_file_and_ends_the_run_by_that_signal() {
     use std::os::unix::process::ExitStatusExt;
     let f = Fixture::new();
     let out = f.path("big.csv");
-    for (name, number) in [("INT", 2), ("TERM", 15), ("HUP", 1)] {
+    for (name, number) in [
+        ("INT", 2),
+        ("TERM", 15),
+        ("HUP", 1),
+        ("QUIT", 3),
+        ("USR1", 10),
+        ("USR2", 12),
+        ("ALRM", 14),
+    ] {
         std::fs::write(&out, "the previous content\n").unwrap();
         let mut child = Command::new(assert_cmd::cargo::cargo_bin("advisor"))
             .args([

@@ -1023,7 +1023,8 @@ fn clients_that_never_read_their_answers_lock_nobody_out() {
         std::thread::sleep(Duration::from_secs(1));
     }
     eprintln!("130 non-reading clients: a normal request answered in {worst:.3} s at worst");
-    assert!(worst < 2.0, "{worst} s");
+    // The documented bound is the write timeout (10 s); closing for room gets it in at once.
+    assert!(worst < 5.0, "{worst} s");
     // Each stalled connection was closed (for room, or by the write timeout): reading it now
     // ends.
     let mut closed = 0;

@@ -620,6 +620,12 @@ fn switch_on(
     ))
 }
 
+/// Most integrator steps a run keeps for its trace ([`Options::keep_steps`]): 168 MB of them.
+/// A braking run takes a few thousand (40 000 at rtol 1e-12); one that takes more than this is
+/// pathological (it ends at the integrator's budget, a solver failure), and its trace is refused
+/// (exit 2) rather than held in memory.
+pub const MAX_KEPT_STEPS: usize = 1_000_000;
+
 /// What to keep of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Options {
@@ -816,6 +822,9 @@ pub fn simulate_controlled(
     } else {
         Vec::new()
     };
+    // More kept steps than the limit: the run goes on (its metrics need no steps), its trace
+    // is refused after it.
+    let mut kept_over = false;
     let mut horizon = problem.end_time();
     let nominal_end = horizon;
     let segments = loop {
@@ -837,7 +846,11 @@ pub fn simulate_controlled(
                 |s| {
                     recorder.observe(s);
                     if options.keep_steps {
-                        steps.push(*s);
+                        if steps.len() < MAX_KEPT_STEPS {
+                            steps.push(*s);
+                        } else {
+                            kept_over = true;
+                        }
                     }
                 },
             )?;
@@ -853,6 +866,16 @@ pub fn simulate_controlled(
         }
         horizon += EXTENSION_S;
     };
+    if kept_over {
+        return Err(InputError::bad(
+            Field::option("trace_step"),
+            format!(
+                "the run takes more than {MAX_KEPT_STEPS} integrator steps ({} MB of them), too many to keep for its trace or figure: ask without one",
+                MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>() >> 20
+            ),
+        )
+        .into());
+    }
     let (metrics, warnings) = recorder.finish(horizon);
     Ok(Simulation {
         metrics,
