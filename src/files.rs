@@ -343,29 +343,44 @@ impl AtomicFile {
 /// A new temporary file beside `real` (the destination, its links followed), registered for the
 /// interrupt cleanup: its path, id and the open file.
 fn temp_file(setting: &str, given: &Path, real: &Path) -> Result<(PathBuf, u64, File), FileError> {
-    for n in 0..=100u32 {
-        let temp =
-            sibling(real, n).ok_or_else(|| FileError::path(setting, given, "not a file name"))?;
-        // Registered before it exists: an interrupt from here on removes it.
-        let id = register(Temp::File(temp.clone()));
-        match std::fs::OpenOptions::new()
+    if real.file_name().is_none() {
+        return Err(FileError::path(setting, given, "not a file name"));
+    }
+    fresh(real, Temp::File, |temp| {
+        std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
-            .open(&temp)
-        {
-            Ok(file) => return Ok((temp, id, file)),
+            .open(temp)
+    })
+    .map_err(|e| FileError::io(given, e))
+}
+
+/// A new temporary beside `near` made by `create` (which fails with `AlreadyExists` on a name in
+/// use: the next is tried), registered for the interrupt cleanup before it exists (`kind` says
+/// how it is removed): its path, id and what `create` gave.
+fn fresh<T>(
+    near: &Path,
+    kind: fn(PathBuf) -> Temp,
+    create: impl Fn(&Path) -> std::io::Result<T>,
+) -> std::io::Result<(PathBuf, u64, T)> {
+    for n in 0..=100u32 {
+        let Some(temp) = sibling(near, n) else {
+            break;
+        };
+        let id = register(kind(temp.clone()));
+        match create(&temp) {
+            Ok(made) => return Ok((temp, id, made)),
             Err(e) => {
                 // Not ours: someone else's file of that name is not removed.
                 forget(id);
                 if e.kind() != std::io::ErrorKind::AlreadyExists {
-                    return Err(FileError::io(given, e));
+                    return Err(e);
                 }
             }
         }
     }
-    Err(FileError::io(
-        given,
-        "no free name for a temporary file beside it",
+    Err(std::io::Error::other(
+        "no free name for a temporary beside it",
     ))
 }
 
@@ -624,25 +639,9 @@ impl Drop for NewFolder {
 
 /// A new empty folder beside `dir` (registered for the interrupt cleanup) and its id.
 fn temp_dir(dir: &Path) -> Result<(PathBuf, u64), FileError> {
-    for n in 0..100 {
-        let Some(temp) = sibling(dir, n) else {
-            break;
-        };
-        let id = register(Temp::Dir(temp.clone()));
-        match std::fs::create_dir(&temp) {
-            Ok(()) => return Ok((temp, id)),
-            Err(e) => {
-                forget(id);
-                if e.kind() != std::io::ErrorKind::AlreadyExists {
-                    return Err(FileError::io(dir, e));
-                }
-            }
-        }
-    }
-    Err(FileError::io(
-        dir,
-        "no free name for a temporary folder beside it",
-    ))
+    fresh(dir, Temp::Dir, |temp| std::fs::create_dir(temp))
+        .map(|(temp, id, ())| (temp, id))
+        .map_err(|e| FileError::io(dir, e))
 }
 
 /// Swap the paths `a` and `b` in one step (both exist).

@@ -841,10 +841,20 @@ impl Server {
 
     /// The server's resident memory, bytes (VmRSS).
     fn rss(&self) -> u64 {
+        self.memory("VmRSS:")
+    }
+
+    /// The most resident memory the server has had, bytes (VmHWM).
+    fn peak_rss(&self) -> u64 {
+        self.memory("VmHWM:")
+    }
+
+    /// A memory figure of /proc/PID/status (`key` with its colon), bytes.
+    fn memory(&self, key: &str) -> u64 {
         let status = std::fs::read_to_string(format!("/proc/{}/status", self.pid())).unwrap();
         let kb: u64 = status
             .lines()
-            .find_map(|l| l.strip_prefix("VmRSS:"))
+            .find_map(|l| l.strip_prefix(key))
             .and_then(|v| v.split_whitespace().next())
             .and_then(|v| v.parse().ok())
             .unwrap();
@@ -887,13 +897,19 @@ fn a_view_of_a_trace_too_fine_is_thinned_to_the_figure() {
     assert_eq!(r.status, 200, "{}", &r.body[..r.body.len().min(500)]);
     let svg = r.json()["plot_svg"].as_str().unwrap().len();
     eprintln!(
-        "view of a 2.01 us trace over 20 s: {took:.2?}, SVG {} kB, server RSS {} MB",
+        "view of a 2.01 us trace over 20 s: {took:.2?}, SVG {} kB, server RSS {} MB (peak {} MB)",
         svg / 1024,
-        s.rss() >> 20
+        s.rss() >> 20,
+        s.peak_rss() >> 20
     );
     assert!(svg < 3 << 20, "SVG of {svg} bytes");
     assert!(took < Duration::from_secs(5), "{took:?}");
-    assert!(s.rss() < 200 << 20, "RSS {} MB", s.rss() >> 20);
+    // The stated bound for two workers is about 1 GB; a view needs a few MB.
+    assert!(
+        s.peak_rss() < 100 << 20,
+        "peak RSS {} MB",
+        s.peak_rss() >> 20
+    );
 }
 
 /// 20 heavy envelope requests on `--workers 2`, each client gone 50 ms after sending: never more
@@ -947,7 +963,16 @@ fn clients_that_hang_up_free_their_worker_only_when_their_run_has_stopped() {
     let cpu = s.cpu_s();
     std::thread::sleep(Duration::from_secs(1));
     let spent = s.cpu_s() - cpu;
-    eprintln!("20 disconnected envelopes: idle {idle_after:.2?} after the last, then {spent:.2} CPU-s in 1 s; RSS {} MB", s.rss() >> 20);
+    eprintln!(
+        "20 disconnected envelopes: idle {idle_after:.2?} after the last, then {spent:.2} CPU-s in 1 s; RSS {} MB (peak {} MB)",
+        s.rss() >> 20,
+        s.peak_rss() >> 20
+    );
+    assert!(
+        s.peak_rss() < 200 << 20,
+        "peak RSS {} MB",
+        s.peak_rss() >> 20
+    );
     assert!(
         spent < 0.2,
         "{spent} CPU-s in a second after the runs ended"
@@ -1022,7 +1047,10 @@ fn clients_that_never_read_their_answers_lock_nobody_out() {
         worst = worst.max(secs);
         std::thread::sleep(Duration::from_secs(1));
     }
-    eprintln!("130 non-reading clients: a normal request answered in {worst:.3} s at worst");
+    eprintln!(
+        "130 non-reading clients: a normal request answered in {worst:.3} s at worst; RSS peak {} MB",
+        s.peak_rss() >> 20
+    );
     // The documented bound is the write timeout (10 s); closing for room gets it in at once.
     assert!(worst < 5.0, "{worst} s");
     // Each stalled connection was closed (for room, or by the write timeout): reading it now
@@ -1094,6 +1122,9 @@ fn slow_clients_cannot_hold_the_connections() {
     }
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let reconnects = attacker.join().unwrap();
-    eprintln!("200 slow clients ({reconnects} reconnections): a normal request answered in {worst:.3} s at worst");
+    eprintln!(
+        "200 slow clients ({reconnects} reconnections): a normal request answered in {worst:.3} s at worst; RSS peak {} MB",
+        s.peak_rss() >> 20
+    );
     assert!(worst < 2.0, "{worst} s");
 }
