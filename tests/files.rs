@@ -804,3 +804,70 @@ fn outputs_onto_a_device_a_pipe_and_a_link_keep_the_node_and_the_link() {
         assert_eq!(hidden(d), Vec::<String>::new(), "{name} left temporaries");
     }
 }
+
+/// Every JSON file the command line reads refuses a key given twice, naming it (serde alone
+/// keeps the last one silently): a model file (`predict --model`), a calibration file
+/// (`optimize --calibrated`) and a rule file (`simulate --rule`).
+#[test]
+fn json_files_with_a_key_twice_are_refused_naming_the_key() {
+    let f = Fixture::new();
+    let doubled = |from: &str, to: &str, key: &str| {
+        let text = std::fs::read_to_string(f.path(from)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let again = format!("{{{:?}: {}, ", key, v[key]);
+        std::fs::write(f.path(to), text.replacen('{', &again, 1)).unwrap();
+    };
+    doubled("m.json", "m2.json", "source");
+    std::fs::write(f.path("cal.json"), r#"{"free": [], "free": ["x"]}"#).unwrap();
+    advisor()
+        .args([
+            "control", "--from", "100mm", "--target", "600mm", "--pmax", "20.63MPa",
+        ])
+        .args([
+            "--mass",
+            "47",
+            "--max-evaluations",
+            "8",
+            "--out",
+            f.s("rule.json"),
+        ])
+        .assert()
+        .success();
+    doubled("rule.json", "rule2.json", "advisor_rule_version");
+    for (args, key) in [
+        (
+            vec![
+                "predict",
+                "--model",
+                f.s("m2.json"),
+                "--at",
+                "mass_kg=37,opening_m=0.3e-3",
+            ],
+            "source",
+        ),
+        (
+            vec![
+                "optimize",
+                "--pmax",
+                "20.63MPa",
+                "--mass",
+                "47",
+                "--calibrated",
+                f.s("cal.json"),
+            ],
+            "free",
+        ),
+        (
+            vec!["simulate", "--rule", f.s("rule2.json")],
+            "advisor_rule_version",
+        ),
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("duplicate key \"{key}\"")),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+}
