@@ -108,7 +108,7 @@ fn cross_validated_error_is_honest() {
     };
     let (x, y) = sample(60, &mut rng);
     let (hx, hy) = sample(44, &mut rng);
-    for family in [Family::Auto, Family::Poly, Family::Rbf] {
+    for family in [Family::Auto, Family::Poly, Family::Rbf, Family::Kriging] {
         let d = dataset(&["mass_kg", "steady_speed_m_s"], x.clone(), y.clone());
         let opts = FitOptions {
             family,
@@ -157,10 +157,10 @@ fn fig8_curve_held_out_points_within_the_cv_band() {
         m.quality.cv_rmse,
         m.summary()
     );
-    // the sharp minimum needs the interpolant: the full fit picks RBF
+    // the sharp minimum needs an interpolant: the full fit picks RBF or kriging
     let full = surrogate::fit(&all, &FitOptions::default()).unwrap();
     assert!(
-        matches!(full.surface, Surface::Rbf { .. }),
+        matches!(full.surface, Surface::Rbf { .. } | Surface::Kriging(_)),
         "{}",
         full.summary()
     );
@@ -566,4 +566,187 @@ fn bad_input_exits_2_naming_the_culprit() {
         ])
         .assert()
         .code(2);
+}
+
+/// Fit `args` to the Figs. 5–7 grid with the CLI and predict at `at`: the JSON answer.
+fn fit_and_predict(dir: &Path, args: &[&str], at: &str, format: &str) -> String {
+    let model = dir.join("k.json").display().to_string();
+    advisor()
+        .args([
+            "fit",
+            "--data",
+            FIGS,
+            "--inputs",
+            "steady_speed_m_s,mass_kg",
+        ])
+        .args(["--out", &model])
+        .args(args)
+        .assert()
+        .success();
+    let out = advisor()
+        .args(["predict", "--model", &model, "--at", at, "--format", format])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn cli_kriging_prediction_carries_its_standard_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let k = ["--response", "peak_pressure_pa", "--family", "kriging"];
+    let se_at = |at: &str| {
+        let j: serde_json::Value =
+            serde_json::from_str(&fit_and_predict(dir.path(), &k, at, "json")).unwrap();
+        assert_eq!(j["standard_error_basis"]["peak_pressure_pa"], "kriging");
+        (
+            j["prediction"]["peak_pressure_pa"].as_f64().unwrap(),
+            j["standard_error"]["peak_pressure_pa"].as_f64().unwrap(),
+            j["extrapolation"].as_array().unwrap().len(),
+        )
+    };
+    // At a grid point (47 kg, 0.42 mm: 1.01517 m/s, 20.6408 MPa) the model reproduces the
+    // simulation within its error, which is small; between grid points it is larger, and
+    // outside the box larger still, with the extrapolation warning.
+    let (p, se_grid, w) = se_at("mass_kg=47,steady_speed_m_s=1.015170571414115");
+    assert_eq!(w, 0);
+    assert!(
+        (p - 20_640_833.0).abs() < 3.0 * se_grid + 1e3,
+        "{p} ± {se_grid}"
+    );
+    let (_, se_mid, _) = se_at("mass_kg=42,steady_speed_m_s=0.9");
+    let (_, se_out, w) = se_at("mass_kg=70,steady_speed_m_s=1.5");
+    assert!(
+        se_grid < se_mid && se_mid < se_out,
+        "{se_grid} {se_mid} {se_out}"
+    );
+    assert_eq!(w, 2);
+    // The table shows it beside the prediction.
+    let t = fit_and_predict(dir.path(), &k, "mass_kg=42,steady_speed_m_s=0.9", "table");
+    assert!(
+        t.contains("± ") && t.contains("kriging's error at the point"),
+        "{t}"
+    );
+    // A polynomial has no error of its own at a point: its cross-validated RMSE is given, and said.
+    let poly = ["--response", "peak_pressure_pa", "--family", "poly"];
+    let j: serde_json::Value = serde_json::from_str(&fit_and_predict(
+        dir.path(),
+        &poly,
+        "mass_kg=42,steady_speed_m_s=0.9",
+        "json",
+    ))
+    .unwrap();
+    assert_eq!(
+        j["standard_error_basis"]["peak_pressure_pa"],
+        "cross_validated"
+    );
+    let file =
+        ModelFile::from_json(&std::fs::read_to_string(dir.path().join("k.json")).unwrap()).unwrap();
+    assert_eq!(
+        j["standard_error"]["peak_pressure_pa"].as_f64(),
+        Some(file.models[0].quality.cv_rmse)
+    );
+}
+
+#[test]
+fn kriging_options_belong_to_the_kriging_family() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.json").display().to_string();
+    for (extra, says) in [
+        (&["--family", "kriging", "--degree", "2"][..], "--degree"),
+        (
+            &["--family", "poly", "--kernel", "matern52"][..],
+            "--kernel",
+        ),
+        (&["--family", "rbf", "--trend", "linear"][..], "--trend"),
+    ] {
+        advisor()
+            .args(["fit", "--data", FIGS, "--response", "peak_pressure_pa"])
+            .args(["--inputs", "steady_speed_m_s,mass_kg", "--out", &out])
+            .args(extra)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(says));
+    }
+    // --kernel and --trend alone imply the family, as --degree implies poly.
+    advisor()
+        .args(["fit", "--data", FIGS, "--response", "peak_pressure_pa"])
+        .args(["--inputs", "steady_speed_m_s,mass_kg", "--out", &out])
+        .args(["--kernel", "matern52", "--trend", "quadratic"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "kriging Matérn 5/2 + quadratic trend in",
+        ));
+}
+
+/// egobox's `Gpx` (egobox 1.0.0, Python, default squared-exponential correlation, linear trend,
+/// `Gpx.builder(regr_spec=RegressionSpec.LINEAR).fit(x, y)` on the raw inputs steady speed and
+/// mass), fitted to `results/figs5-7.csv` and scored on the 16 points of
+/// [`off_grid_points`]: RRMSE (%) of braking time and peak pressure. Measured outside the build
+/// (the note 34: no foreign code here).
+const GPX_HELD_OUT_RRMSE_PCT: (f64, f64) = (1.313, 0.117);
+
+/// The Figs. 5–7 scenario simulated between the grid's points: 22–52 kg × 0.17–0.47 mm.
+fn off_grid_points(dir: &Path) -> Table {
+    let csv = dir.join("off.csv");
+    advisor()
+        .args(["sweep", "--problem"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/figs5-7.toml"))
+        .args([
+            "--mass",
+            "22,32,42,52kg",
+            "--opening",
+            "0.17,0.27,0.37,0.47mm",
+        ])
+        .arg("--out")
+        .arg(&csv)
+        .assert()
+        .success();
+    Table::from_csv(&std::fs::read_to_string(csv).unwrap()).unwrap()
+}
+
+#[test]
+#[ignore = "long: kriging fits of the Figs. 5-7 grid, ~10 s (cargo test --test all -- --ignored)"]
+fn kriging_beats_egobox_gpx_between_the_grid_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let off = off_grid_points(dir.path());
+    let grid = Table::from_csv(&std::fs::read_to_string(FIGS).unwrap()).unwrap();
+    let inputs = ["steady_speed_m_s".to_string(), "mass_kg".to_string()];
+    for (response, gpx) in [
+        ("braking_time_s", GPX_HELD_OUT_RRMSE_PCT.0),
+        ("peak_pressure_pa", GPX_HELD_OUT_RRMSE_PCT.1),
+    ] {
+        let train = Dataset::from_table(&grid, &inputs, response, &[]).unwrap();
+        let test = Dataset::from_table(&off, &inputs, response, &[]).unwrap();
+        let opts = FitOptions {
+            family: Family::Kriging,
+            ..FitOptions::default()
+        };
+        let m = surrogate::fit(&train, &opts).unwrap();
+        let pred: Vec<f64> = test.x.iter().map(|p| m.predict(p)).collect();
+        let held = surrogate::quality::rrmse_pct(&test.y, &pred);
+        assert!(
+            held < gpx,
+            "{response}: {held:.3} % vs Gpx {gpx} %: {}",
+            m.summary()
+        );
+        // The standard error is of the size of the errors between the points (the grid's five
+        // speeds leave the model less sure than it says near the box's edges, hence the band).
+        let z: Vec<f64> = test
+            .x
+            .iter()
+            .zip(&test.y)
+            .map(|(p, y)| (m.predict(p) - y) / m.standard_error(p).0)
+            .collect();
+        let rms_z = (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt();
+        assert!(
+            (0.3..5.0).contains(&rms_z),
+            "{response}: rms(error/se) {rms_z}: {z:?}"
+        );
+    }
 }

@@ -93,14 +93,33 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
     let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let (data, model) = (p("d.csv"), p("m.json"));
     stdout(&[&["sweep"], &SMALL_GRID[..], &["--out", &data]].concat());
-    let fit = |data: &str, out: &str| {
+    let fit_family = |data: &str, out: &str, family: &str| {
         advisor()
             .args(["fit", "--data", data, "--response", "peak_pressure_pa"])
             .args(["--inputs", "mass_kg,opening_m", "--out", out])
+            .args(["--family", family])
             .output()
             .unwrap()
     };
+    let fit = |data: &str, out: &str| fit_family(data, out, "poly");
     assert!(fit(&data, &model).status.success());
+    // A kriging file whose length scale was edited to a negative number is refused, naming it.
+    let kriging = p("k.json");
+    assert!(fit_family(&data, &kriging, "kriging").status.success());
+    let mut k: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&kriging).unwrap()).unwrap();
+    k["models"][0]["surface"]["length_scales"][0] = serde_json::json!(-1.0);
+    std::fs::write(&kriging, k.to_string()).unwrap();
+    let o = advisor()
+        .args(["predict", "--model", &kriging, "--at", "mass_kg=37,opening_m=0.3mm"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("kriging hyperparameters"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let at = ["--at", "mass_kg=37,opening_m=0.3mm"];
     let table = stdout(
         &[

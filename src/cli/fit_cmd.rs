@@ -9,6 +9,7 @@ use super::args::{count, Format};
 use super::error::CliError;
 use super::files;
 use super::spelling::FLAGS;
+use advisor::numerics::kriging::Kernel;
 use advisor::numerics::table::{column_dim, Table};
 use advisor::problem::{Field, InputError};
 use advisor::report::surrogate as plot;
@@ -31,6 +32,24 @@ pub enum FamilyArg {
     Auto,
     Poly,
     Rbf,
+    Kriging,
+}
+
+/// `--kernel`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KernelArg {
+    /// exp(-s²/2)
+    SquaredExponential,
+    /// (1 + √5 s + 5 s²/3) exp(-√5 s)
+    Matern52,
+}
+
+/// `--trend`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TrendArg {
+    Constant,
+    Linear,
+    Quadratic,
 }
 
 /// `advisor fit` flags.
@@ -66,6 +85,13 @@ pub struct FitArgs {
     /// Polynomial total degree 1-4 (implies --family poly); default: chosen by cross-validation.
     #[arg(long, value_name = "N", value_parser = count::<1, 4>, allow_hyphen_values = true)]
     pub degree: Option<usize>,
+    /// Kriging's correlation function (implies --family kriging); default: chosen by
+    /// cross-validation.
+    #[arg(long, value_enum, allow_hyphen_values = true)]
+    pub kernel: Option<KernelArg>,
+    /// Kriging's trend (implies --family kriging); default: chosen by cross-validation.
+    #[arg(long, value_enum, allow_hyphen_values = true)]
+    pub trend: Option<TrendArg>,
     /// Fit in log variables: ln y against ln x (a power-law surface).
     #[arg(long)]
     pub log: bool,
@@ -265,13 +291,23 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
     let opts = FitOptions {
         family: match (args.family, args.degree) {
             (FamilyArg::Rbf, _) => Family::Rbf,
+            (FamilyArg::Kriging, _) => Family::Kriging,
             (_, Some(_)) | (FamilyArg::Poly, None) => Family::Poly,
+            // --kernel or --trend imply kriging, as --degree implies poly.
+            (FamilyArg::Auto, None) if args.kernel.is_some() || args.trend.is_some() => {
+                Family::Kriging
+            }
             (FamilyArg::Auto, None) => Family::Auto,
         },
         degree: args.degree,
         log: args.log,
         monotone: args.monotone.clone(),
         positive: args.positive,
+        kernel: args.kernel.map(|k| match k {
+            KernelArg::SquaredExponential => Kernel::SquaredExponential,
+            KernelArg::Matern52 => Kernel::Matern52,
+        }),
+        trend: args.trend.map(|t| t as usize),
     };
     let levels = contour_levels(args)?;
     let mut models = Vec::new();
@@ -376,10 +412,36 @@ fn report(m: &Model) -> String {
         let parts: Vec<String> = m
             .selection
             .iter()
-            .map(|c| format!("{} {:.2} %", c.model, c.cv_rrmse_pct))
+            .map(|c| {
+                let note = c
+                    .note
+                    .as_deref()
+                    .map_or(String::new(), |n| format!(" ({n})"));
+                format!("{} {:.2} %{note}", c.model, c.cv_rrmse_pct)
+            })
             .collect();
         s.push_str(&parts.join(", "));
         s.push('\n');
+        // The best of each family, so that the choice between families is visible at a glance.
+        let mut best: Vec<&surrogate::Candidate> = Vec::new();
+        for c in &m.selection {
+            let family = c.model.split(' ').next().unwrap_or_default();
+            match best.iter_mut().find(|b| b.model.starts_with(family)) {
+                Some(b) if c.cv_rmse < b.cv_rmse => *b = c,
+                Some(_) => {}
+                None => best.push(c),
+            }
+        }
+        if best.len() > 1 {
+            let parts: Vec<String> = best
+                .iter()
+                .map(|c| format!("{} {:.2} %", c.model, c.cv_rrmse_pct))
+                .collect();
+            s.push_str(&format!(
+                "  best of each family (CV RRMSE): {}\n",
+                parts.join(", ")
+            ));
+        }
     }
     if !m.skipped_rows.is_empty() {
         s.push_str(&format!(
@@ -443,6 +505,8 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                 }
             }
             let mut prediction = BTreeMap::new();
+            let mut standard_error = BTreeMap::new();
+            let mut error_basis = BTreeMap::new();
             let mut warnings: Vec<String> = Vec::new();
             // Each extrapolation once, in the models' order.
             for m in &models {
@@ -463,13 +527,22 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
                     )));
                 }
                 prediction.insert(m.response.name.clone(), y);
+                let (se, basis) = m.standard_error(&x);
+                standard_error.insert(m.response.name.clone(), se);
+                error_basis.insert(m.response.name.clone(), basis);
                 for w in w.iter().map(ToString::to_string) {
                     if !warnings.contains(&w) {
                         warnings.push(w);
                     }
                 }
             }
-            serde_json::json!({ "at": at, "prediction": prediction, "extrapolation": warnings })
+            serde_json::json!({
+                "at": at,
+                "prediction": prediction,
+                "standard_error": standard_error,
+                "standard_error_basis": error_basis,
+                "extrapolation": warnings,
+            })
         }
     };
     Ok(match args.format {
@@ -480,15 +553,30 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
 
 fn table(j: &serde_json::Value) -> String {
     let mut s = String::new();
+    // A number in the unit its column names (`peak_pressure_pa` in MPa), not 17 digits.
+    let shown = |k: &str, v: &serde_json::Value| {
+        v.as_f64()
+            .map_or_else(|| v.to_string(), |x| format_quantity(x, column_dim(k)))
+    };
     for key in ["at", "solution", "prediction"] {
         if let Some(obj) = j.get(key).and_then(|v| v.as_object()) {
             for (k, v) in obj {
-                // A number in the unit its column names (`peak_pressure_pa` in MPa), not 17 digits.
-                let shown = v
-                    .as_f64()
-                    .map_or_else(|| v.to_string(), |x| format_quantity(x, column_dim(k)));
-                s.push_str(&format!("{key:<11} {k:<24} {shown}\n"));
+                s.push_str(&format!("{key:<11} {k:<24} {}\n", shown(k, v)));
             }
+        }
+    }
+    // The standard error of each prediction on a line of its own, with where it comes from.
+    if let Some(obj) = j.get("standard_error").and_then(|v| v.as_object()) {
+        for (k, se) in obj {
+            let basis = match j["standard_error_basis"][k].as_str() {
+                Some("kriging") => "kriging's error at the point",
+                _ => "the fit's cross-validated RMSE",
+            };
+            s.push_str(&format!(
+                "{:<11} {k:<24} {} ({basis})\n",
+                "± std error",
+                shown(k, se)
+            ));
         }
     }
     if let Some(b) = j.get("binding") {

@@ -76,12 +76,22 @@ pub(super) fn result_table(
     t.reliability(&mut s);
     t.frontier(&mut s);
     t.advice(&mut s);
+    let n = &t.rr.simulations;
+    let mc = if n.monte_carlo > 0 {
+        format!(", Monte Carlo {}", n.monte_carlo)
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         s,
-        "\n{} simulations{} (seed {})",
+        "\n{} simulations{} (seed {}): search {}, fragility {}, frontier {}, proof {}{mc}",
         t.r.evaluations,
         wall.map_or(String::new(), |t| format!(" in {t:.2} s")),
-        stt.seed
+        stt.seed,
+        n.search,
+        n.fragility,
+        n.frontier,
+        n.proof,
     );
     s
 }

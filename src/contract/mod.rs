@@ -228,6 +228,7 @@ pub fn robust_json(
             "waived": r.waived,
         })),
         "robustness": rr.robustness,
+        "simulations": rr.simulations,
         "alternatives": alternatives_json(s, rr, spelling),
         "warnings": sentences(&rr.warnings, spelling),
         "notes": sentences(&rr.notes, spelling),

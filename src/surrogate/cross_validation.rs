@@ -1,17 +1,21 @@
-//! Cross-validation and the selection of a candidate: leave-one-out for n ≤ 200, else 10 folds
+//! Cross-validation and the ranking of the candidates: leave-one-out for n ≤ 200, else 10 folds
 //! of the rows i mod 10; each candidate is fitted without its fold and predicts it; the
-//! candidate with the least cross-validated RMSE is chosen, and its cross-validated predictions
-//! are the model's reported quality (paper eqs. 13–14).
+//! candidates are ranked by cross-validated RMSE, the best one that can be used is chosen
+//! ([`super::fit`]), and its cross-validated predictions are the model's reported quality (paper
+//! eqs. 13–14). A kriging candidate's hyperparameters are estimated in every fold too (from
+//! those of all rows), so that its error is as honest as a polynomial's.
 
-use super::fit::{fit_spec, Prepared, Spec};
+use rayon::prelude::*;
+
+use super::fit::{fit_kriging, fit_spec, Prepared, Spec, KRIGING_REFIT_POINTS, KRIGING_RESTARTS};
 use super::quality;
-use super::{Candidate, Dataset, SurrogateError};
+use super::{Candidate, Dataset, Surface, SurrogateError};
+use crate::numerics::kriging::Start;
 
 /// The outcome of the selection.
 pub(super) struct Selection {
-    /// The chosen candidate and its cross-validated predictions (response units).
-    pub(super) best: Spec,
-    pub(super) best_cv: Vec<f64>,
+    /// The candidates with their cross-validated predictions (response units), best first.
+    pub(super) ranked: Vec<(Spec, Vec<f64>)>,
     /// Every candidate that could be cross-validated, with its figures.
     pub(super) tried: Vec<Candidate>,
     /// The method in words: "leave-one-out" or "k-fold (k = 10)".
@@ -71,27 +75,25 @@ pub(super) fn select(
         format!("k-fold (k = {})", folds.len())
     };
     let score = |cv: &[f64]| quality::rmse(&data.y, cv);
-    let best = tried
-        .iter()
-        .min_by(|a, b| score(&a.1).total_cmp(&score(&b.1)))
-        .ok_or_else(|| {
-            first_err.clone().unwrap_or_else(|| SurrogateError::NoData {
-                response: data.response.clone(),
-            })
-        })?;
-    let (best, best_cv) = (best.0, best.1.clone());
-    let tried = tried
+    if tried.is_empty() {
+        return Err(first_err.unwrap_or_else(|| SurrogateError::NoData {
+            response: data.response.clone(),
+        }));
+    }
+    let candidates = tried
         .iter()
         .map(|(s, cv)| Candidate {
             model: s.name(),
             cv_rmse: quality::rmse(&data.y, cv),
             cv_rrmse_pct: quality::rrmse_pct(&data.y, cv),
+            note: None,
         })
         .collect();
+    let mut ranked = tried;
+    ranked.sort_by(|a, b| score(&a.1).total_cmp(&score(&b.1)));
     Ok(Selection {
-        best,
-        best_cv,
-        tried,
+        ranked,
+        tried: candidates,
         method,
     })
 }
@@ -105,21 +107,41 @@ pub(super) fn folds(n: usize) -> Vec<Vec<usize>> {
     }
 }
 
-/// Cross-validated predictions (response units) of `spec`.
+/// Cross-validated predictions (response units) of `spec`, the folds fitted in parallel. A
+/// kriging candidate's folds start from the hyperparameters of all rows
+/// ([`KRIGING_REFIT_POINTS`]).
 fn cross_validate(p: &Prepared, spec: Spec, folds: &[Vec<usize>]) -> Result<Vec<f64>, String> {
     let n = p.u.len();
+    let start = match spec {
+        Spec::Kriging(kernel, degree) => {
+            let all: Vec<usize> = (0..n).collect();
+            let k = fit_kriging(p, kernel, degree, &all, &Start::Restarts(KRIGING_RESTARTS))?;
+            Some(if n <= KRIGING_REFIT_POINTS {
+                Start::From(k.hyper.clone())
+            } else {
+                Start::Fixed(k.hyper.clone())
+            })
+        }
+        _ => None,
+    };
+    let per_fold: Vec<Vec<(usize, f64)>> = folds
+        .par_iter()
+        .map(|f| {
+            let train: Vec<usize> = (0..n).filter(|i| !f.contains(i)).collect();
+            let surface = match (spec, &start) {
+                (Spec::Kriging(kernel, degree), Some(s)) => {
+                    Surface::Kriging(fit_kriging(p, kernel, degree, &train, s)?)
+                }
+                _ => fit_spec(p, spec, &train)?.0,
+            };
+            Ok(f.iter()
+                .map(|&i| (i, p.response_tf.invert(surface.eval(&p.u[i]))))
+                .collect())
+        })
+        .collect::<Result<_, String>>()?;
     let mut out = vec![f64::NAN; n];
-    let mut held = vec![false; n];
-    for f in folds {
-        for &i in f {
-            held[i] = true;
-        }
-        let train: Vec<usize> = (0..n).filter(|&i| !held[i]).collect();
-        let (s, _) = fit_spec(p, spec, &train)?;
-        for &i in f {
-            out[i] = p.response_tf.invert(s.eval(&p.u[i]));
-            held[i] = false;
-        }
+    for (i, v) in per_fold.into_iter().flatten() {
+        out[i] = v;
     }
     Ok(out)
 }

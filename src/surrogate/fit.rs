@@ -14,6 +14,7 @@ use super::cross_validation;
 use super::quality::Quality;
 use super::{column_unit, ConstraintKind, ConstraintReport, Dataset, Input, Model, Response};
 use super::{Surface, SurrogateError};
+use crate::numerics::kriging::{self, Kernel, Kriging, Start};
 use crate::numerics::qp;
 
 /// Which family to fit.
@@ -23,6 +24,7 @@ pub enum Family {
     Auto,
     Poly,
     Rbf,
+    Kriging,
 }
 
 /// Options of a fit.
@@ -37,6 +39,11 @@ pub struct FitOptions {
     pub monotone: Vec<String>,
     /// f ≥ 0 over the box.
     pub positive: bool,
+    /// Kriging's correlation function; `None`: chosen by cross-validation.
+    pub kernel: Option<Kernel>,
+    /// Kriging's trend degree (0 constant, 1 linear, 2 quadratic); `None`: chosen by
+    /// cross-validation.
+    pub trend: Option<usize>,
 }
 
 impl Default for FitOptions {
@@ -47,6 +54,8 @@ impl Default for FitOptions {
             log: false,
             monotone: vec![],
             positive: false,
+            kernel: None,
+            trend: None,
         }
     }
 }
@@ -56,6 +65,8 @@ impl Default for FitOptions {
 pub(super) enum Spec {
     Poly(usize),
     Rbf(f64),
+    /// Correlation function and trend degree.
+    Kriging(Kernel, usize),
 }
 
 impl Spec {
@@ -63,6 +74,7 @@ impl Spec {
         match self {
             Self::Poly(d) => format!("poly degree {d}"),
             Self::Rbf(l) => format!("rbf cubic, smoothing {l:e}"),
+            Self::Kriging(k, d) => kriging::describe(k, d),
         }
     }
 
@@ -71,12 +83,26 @@ impl Spec {
         match self {
             Self::Poly(d) => n_terms(dim, d),
             Self::Rbf(_) => dim + 2,
+            Self::Kriging(_, d) => n_terms(dim, d) + 1,
         }
     }
 }
 
 /// Largest data set the (dense, O(n³)) RBF fit accepts.
 pub const RBF_MAX_POINTS: usize = 1000;
+
+/// Largest data set the kriging family accepts: its likelihood costs a Cholesky factorisation
+/// (O(n³)) per evaluation, a few hundred evaluations per start.
+pub const KRIGING_MAX_POINTS: usize = 400;
+
+/// Starts of the likelihood's maximisation in a kriging fit to all rows.
+pub(super) const KRIGING_RESTARTS: usize = 6;
+
+/// Up to this many points each cross-validation fold re-estimates the kriging hyperparameters
+/// (a local search from those of all rows); above, the folds keep those of all rows, as is
+/// usual for a Gaussian process's leave-one-out (Rasmussen & Williams 2006, §5.4.2): the
+/// cross-validated error is then slightly optimistic.
+pub(super) const KRIGING_REFIT_POINTS: usize = 100;
 
 /// Smoothing values λ tried for the RBF family.
 const RBF_SMOOTHING: [f64; 5] = [0.0, 1e-5, 1e-4, 1e-3, 1e-2];
@@ -104,17 +130,42 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
     let shaped = !constraints.is_empty();
     let prep = Prepared::new(data, &inputs, tf, constraints);
     let n = data.y.len();
-    let selection = cross_validation::select(&prep, &candidates(opts, shaped, n), data)?;
+    let mut selection = cross_validation::select(&prep, &candidates(opts, shaped, n), data)?;
     let all: Vec<usize> = (0..n).collect();
-    let (surface, active) =
-        fit_spec(&prep, selection.best, &all).map_err(|cause| SurrogateError::Numerical {
+    // The best candidate by cross-validation whose fit to every row succeeds and, for a kriging
+    // surface under shape constraints, meets them at the grid.
+    let mut chosen = None;
+    let mut first_err = None;
+    for (spec, cv) in &selection.ranked {
+        match fit_spec(&prep, *spec, &all) {
+            Ok((surface, active)) => match shape_violation(&prep, &inputs, &surface) {
+                Some(v) if shaped => {
+                    if let Some(c) = selection.tried.iter_mut().find(|c| c.model == spec.name()) {
+                        c.note = Some(format!("not chosen: {v}"));
+                    }
+                }
+                _ => {
+                    chosen = Some((cv.clone(), surface, active));
+                    break;
+                }
+            },
+            Err(cause) => {
+                first_err.get_or_insert(SurrogateError::Numerical {
+                    response: data.response.clone(),
+                    what: spec.name(),
+                    cause,
+                });
+            }
+        }
+    }
+    let Some((best_cv, surface, active)) = chosen else {
+        return Err(first_err.unwrap_or_else(|| SurrogateError::ShapeNotMet {
             response: data.response.clone(),
-            what: selection.best.name(),
-            cause,
-        })?;
+        }));
+    };
     let fitted: Vec<f64> = prep.u.iter().map(|u| tf.invert(surface.eval(u))).collect();
-    let quality = Quality::new(&data.y, &fitted, &selection.best_cv, selection.method);
-    let reports = constraint_reports(&prep, &inputs, &active, opts.log);
+    let quality = Quality::new(&data.y, &fitted, &best_cv, selection.method);
+    let reports = constraint_reports(&prep, &inputs, &active, opts.log, &surface);
     Ok(Model {
         response: Response {
             name: data.response.clone(),
@@ -132,14 +183,25 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
     })
 }
 
-/// A given degree is 1–4 and only for polynomials.
+/// A given degree is 1–4 and only for polynomials; a kernel or trend only for kriging (a trend
+/// 0–2).
 fn check_options(opts: &FitOptions) -> Result<(), SurrogateError> {
+    if opts.kernel.is_some() || opts.trend.is_some() {
+        if opts.family != Family::Kriging {
+            return Err(SurrogateError::KrigingOptionWithFamily);
+        }
+        if let Some(d) = opts.trend.filter(|d| *d > 2) {
+            return Err(SurrogateError::TrendOutOfRange { degree: d });
+        }
+    }
     if let Some(d) = opts.degree {
         if !(1..=4).contains(&d) {
             return Err(SurrogateError::DegreeOutOfRange { degree: d });
         }
-        if opts.family == Family::Rbf {
-            return Err(SurrogateError::DegreeWithRbf);
+        if matches!(opts.family, Family::Rbf | Family::Kriging) {
+            return Err(SurrogateError::DegreeWithFamily {
+                family: opts.family,
+            });
         }
     }
     Ok(())
@@ -224,6 +286,9 @@ fn shape_constraints(
     if opts.family == Family::Rbf && data.y.len() > RBF_MAX_POINTS {
         return Err(SurrogateError::RbfTooManyPoints { n: data.y.len() });
     }
+    if opts.family == Family::Kriging && data.y.len() > KRIGING_MAX_POINTS {
+        return Err(SurrogateError::KrigingTooManyPoints { n: data.y.len() });
+    }
     if shaped && opts.family == Family::Rbf {
         return Err(SurrogateError::ShapedRbf);
     }
@@ -257,17 +322,35 @@ impl Prepared {
     }
 }
 
-/// The candidates of the selection: the given degree, or every degree and/or smoothing of the
-/// family (RBFs only unshaped and up to [`RBF_MAX_POINTS`] points).
+/// The candidates of the selection: the given degree, or every degree, smoothing or kernel and
+/// trend of the family (RBFs only unshaped and up to [`RBF_MAX_POINTS`] points, kriging up to
+/// [`KRIGING_MAX_POINTS`]; a shaped kriging candidate is checked at the grid after its fit).
 fn candidates(opts: &FitOptions, shaped: bool, n: usize) -> Vec<Spec> {
+    let kernels: Vec<Kernel> = match opts.kernel {
+        Some(k) => vec![k],
+        None => vec![Kernel::SquaredExponential, Kernel::Matern52],
+    };
+    let trends: Vec<usize> = match opts.trend {
+        Some(d) => vec![d],
+        None => kriging::TREND_DEGREES.to_vec(),
+    };
+    let kriging = || {
+        kernels
+            .iter()
+            .flat_map(|&k| trends.iter().map(move |&d| Spec::Kriging(k, d)))
+    };
     match (opts.family, opts.degree) {
         (_, Some(d)) => vec![Spec::Poly(d)],
         (Family::Poly, None) => (1..=4).map(Spec::Poly).collect(),
         (Family::Rbf, None) => RBF_SMOOTHING.iter().map(|&l| Spec::Rbf(l)).collect(),
+        (Family::Kriging, None) => kriging().collect(),
         (Family::Auto, None) => {
             let mut c: Vec<Spec> = (1..=4).map(Spec::Poly).collect();
             if !shaped && n <= RBF_MAX_POINTS {
                 c.extend(RBF_SMOOTHING.iter().map(|&l| Spec::Rbf(l)));
+            }
+            if n <= KRIGING_MAX_POINTS {
+                c.extend(kriging());
             }
             c
         }
@@ -305,7 +388,58 @@ pub(super) fn fit_spec(
     match spec {
         Spec::Poly(degree) => fit_poly(p, degree, train),
         Spec::Rbf(lambda) => Ok((fit_rbf(p, lambda, train)?, vec![])),
+        Spec::Kriging(kernel, degree) => Ok((
+            Surface::Kriging(fit_kriging(
+                p,
+                kernel,
+                degree,
+                train,
+                &Start::Restarts(KRIGING_RESTARTS),
+            )?),
+            vec![],
+        )),
     }
+}
+
+/// The kriging model of the rows `train` ([`crate::numerics::kriging`]), hyperparameters as `start` says.
+pub(super) fn fit_kriging(
+    p: &Prepared,
+    kernel: Kernel,
+    degree: usize,
+    train: &[usize],
+    start: &Start,
+) -> Result<Box<Kriging>, String> {
+    let u: Vec<Vec<f64>> = train.iter().map(|&i| p.u[i].clone()).collect();
+    let g: Vec<f64> = train.iter().map(|&i| p.g[i]).collect();
+    Kriging::fit(kernel, degree, &u, &g, start).map(Box::new)
+}
+
+/// Where a kriging surface breaks the shape constraints at the grid (they are checked, not
+/// imposed): "decreasing in mass_kg at 3 of 1681 grid points", or `None` when it meets them.
+fn shape_violation(p: &Prepared, inputs: &[Input], surface: &Surface) -> Option<String> {
+    let Surface::Kriging(k) = surface else {
+        return None;
+    };
+    let mut out = Vec::new();
+    for &(kind, j) in &p.constraints {
+        let bad = match (kind, j) {
+            (ConstraintKind::NonDecreasing, Some(j)) => {
+                p.grid.iter().filter(|q| k.slope(q, j) < 0.0).count()
+            }
+            (ConstraintKind::Positive, _) if p.response_tf == Transform::Linear => {
+                p.grid.iter().filter(|q| k.mean(q) < 0.0).count()
+            }
+            _ => 0,
+        };
+        if bad > 0 {
+            let what = match j {
+                Some(j) => format!("decreasing in {}", inputs[j].name),
+                None => "negative".to_string(),
+            };
+            out.push(format!("{what} at {bad} of {} grid points", p.grid.len()));
+        }
+    }
+    (!out.is_empty()).then(|| out.join(", "))
 }
 
 /// Least squares of the polynomial of total `degree`, subject to the shape constraints at the
@@ -388,7 +522,9 @@ fn constraint_reports(
     inputs: &[Input],
     active: &[bool],
     log: bool,
+    surface: &Surface,
 ) -> Vec<ConstraintReport> {
+    let checked = matches!(surface, Surface::Kriging(_));
     let mut out = Vec::new();
     let mut offset = 0;
     for &(kind, j) in &p.constraints {
@@ -421,7 +557,13 @@ fn constraint_reports(
             grid_points: p.grid.len(),
             active: flags.iter().filter(|a| **a).count(),
             active_points: points,
-            note: implied.then(|| "implied by the log response (exp f > 0)".into()),
+            note: if implied {
+                Some("implied by the log response (exp f > 0)".into())
+            } else if checked {
+                Some("checked at the grid points, not imposed: holds at every one".into())
+            } else {
+                None
+            },
         });
     }
     out

@@ -18,7 +18,12 @@
 //! ```
 //!
 //! RBFs are dense (O(n³) per fit), so the family is offered up to 1000 points only.
-//! Family, degree and smoothing λ are chosen by cross-validation (leave-one-out for n ≤ 200,
+//! Kriging ([`crate::numerics::kriging`]): Gaussian-process regression with a squared-exponential or Matérn 5/2
+//! correlation and a constant, linear or quadratic trend, hyperparameters by maximum likelihood
+//! with restarts, and a standard error at every point; offered up to 400 points. Under shape
+//! constraints a kriging surface is checked at the constraint grid, not constrained: one that
+//! breaks them there is not chosen.
+//! Family, degree, smoothing λ, kernel and trend are chosen by cross-validation (leave-one-out for n ≤ 200,
 //! else 10-fold with folds i mod 10), unless given; the chosen candidate's cross-validated
 //! figures are its reported quality ([`quality`], paper eqs. 13–14). With `log`, every input and
 //! the response are fitted as logarithms (a power-law surface: `ln y = f(ln x)`).
@@ -42,10 +47,11 @@ mod model;
 pub mod quality;
 
 pub use data::{column_unit, Dataset};
-pub use fit::{fit, Family, FitOptions, RBF_MAX_POINTS};
+pub use fit::{fit, Family, FitOptions, KRIGING_MAX_POINTS, RBF_MAX_POINTS};
 pub use inverse::{solve_inverse, Cmp, InverseAnswer, Limit};
 pub use model::{
-    Candidate, ConstraintKind, ConstraintReport, Input, Model, ModelFile, Response, Surface,
+    Candidate, ConstraintKind, ConstraintReport, ErrorBasis, Input, Model, ModelFile, Response,
+    Surface,
 };
 
 use crate::spelling::{Describe, Plain, Setting, Spelling};
@@ -98,7 +104,10 @@ pub enum SurrogateError {
     DegreeOutOfRange {
         degree: usize,
     },
-    DegreeWithRbf,
+    /// `degree` with a family other than poly.
+    DegreeWithFamily {
+        family: Family,
+    },
     /// A monotone constraint on a column that is not an input.
     MonotoneNotInput {
         column: String,
@@ -110,6 +119,19 @@ pub enum SurrogateError {
     },
     RbfTooManyPoints {
         n: usize,
+    },
+    KrigingTooManyPoints {
+        n: usize,
+    },
+    /// `kernel` or `trend` without `family kriging`.
+    KrigingOptionWithFamily,
+    TrendOutOfRange {
+        degree: usize,
+    },
+    /// No candidate meets the shape constraints (every one was a kriging surface that breaks
+    /// them at the grid).
+    ShapeNotMet {
+        response: String,
     },
     ShapedRbf,
     Numerical {
@@ -212,10 +234,15 @@ impl Describe for SurrogateError {
             Self::DegreeOutOfRange { degree } => {
                 format!("{}: must be 1 to 4", value("degree", &degree.to_string()))
             }
-            Self::DegreeWithRbf => format!(
-                "{} applies to {}, not rbf",
+            Self::DegreeWithFamily { family } => format!(
+                "{} applies to {}, not {}",
                 name("degree"),
-                value("family", "poly")
+                value("family", "poly"),
+                match family {
+                    Family::Rbf => "rbf",
+                    Family::Kriging => "kriging",
+                    Family::Auto | Family::Poly => "this family",
+                }
             ),
             Self::MonotoneNotInput { column, inputs } => format!(
                 "{}: '{column}' is not one of {} ({inputs})",
@@ -232,6 +259,28 @@ impl Describe for SurrogateError {
                 value("family", "rbf"),
                 value("family", "poly"),
                 name("filter")
+            ),
+            Self::KrigingTooManyPoints { n } => format!(
+                "{}: {n} points is more than its likelihood search handles ({KRIGING_MAX_POINTS}); use {} or thin the data with {}",
+                value("family", "kriging"),
+                value("family", "poly"),
+                name("filter")
+            ),
+            Self::KrigingOptionWithFamily => format!(
+                "{} and {} apply to {} only",
+                name("kernel"),
+                name("trend"),
+                value("family", "kriging")
+            ),
+            Self::TrendOutOfRange { degree } => format!(
+                "{}: the trend's degree is 0 (constant), 1 (linear) or 2 (quadratic)",
+                value("trend", &degree.to_string())
+            ),
+            Self::ShapeNotMet { response } => format!(
+                "no candidate model of '{response}' meets the shape constraints ({}/{}): use {}",
+                name("monotone"),
+                name("positive"),
+                value("family", "poly")
             ),
             Self::ShapedRbf => format!(
                 "{}/{} constrain polynomial fits: use {} or auto",

@@ -1,6 +1,6 @@
 //! A fitted surrogate model: its inputs (box and scaling), response, surface (polynomial or
-//! cubic RBF in scaled variables), quality, shape constraints and selection; predictions and
-//! derivatives, points checked against the box (extrapolation warnings), and the model file.
+//! cubic RBF or kriging in scaled variables), quality, shape constraints and selection; predictions and
+//! derivatives, standard errors, points checked against the box (extrapolation warnings), and the model file.
 
 use std::collections::BTreeMap;
 
@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::basis::{self, Scale, Transform};
 use super::quality::Quality;
 use super::{Extrapolation, SurrogateError, FORMAT};
+use crate::numerics::kriging::Kriging;
 
 /// One input of a model: name, unit, fitted box, transform and scaling.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,6 +58,8 @@ pub enum Surface {
         weights: Vec<f64>,
         tail: Vec<f64>,
     },
+    /// `f(u)ᵀβ + Σ_j w_j r(u − u_j)` with a standard error ([`crate::numerics::kriging`]).
+    Kriging(Box<Kriging>),
 }
 
 impl Surface {
@@ -91,6 +94,10 @@ impl Surface {
                 None => basis::rbf_eval(centers, weights, tail, u),
                 Some(j) => basis::rbf_deriv(centers, weights, tail, u, j),
             },
+            Self::Kriging(k) => match j {
+                None => k.mean(u),
+                Some(j) => k.slope(u, j),
+            },
         }
     }
 
@@ -98,6 +105,7 @@ impl Surface {
         match self {
             Self::Poly { degree, .. } => format!("poly degree {degree}"),
             Self::Rbf { smoothing, .. } => format!("rbf cubic, smoothing {smoothing:e}"),
+            Self::Kriging(k) => k.describe(),
         }
     }
 }
@@ -135,6 +143,21 @@ pub struct Candidate {
     pub model: String,
     pub cv_rmse: f64,
     pub cv_rrmse_pct: f64,
+    /// Why a candidate with a better score was not chosen (a kriging surface that breaks a
+    /// shape constraint at the grid).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub note: Option<String>,
+}
+
+/// Where a prediction's standard error comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorBasis {
+    /// The kriging model's error at the point (its mean squared error).
+    Kriging,
+    /// The model's cross-validated RMSE: a polynomial or RBF fit gives no error of its own at a
+    /// point, and this is the typical error of a point it was not fitted on.
+    CrossValidated,
 }
 
 /// A fitted, self-describing surrogate model of one response.
@@ -235,6 +258,8 @@ impl Model {
                 tail,
                 ..
             } => finite(weights) && finite(tail) && centers.iter().all(|c| finite(c)),
+            // Checked when read: the factorisation is rebuilt from finite values.
+            Surface::Kriging(k) => k.hyper.length_scales.len() == d,
         };
         if !numbers_ok {
             return Err(bad("a coefficient is not a finite number"));
@@ -268,6 +293,7 @@ impl Model {
                     return Err(bad("centers, weights and tail do not match the inputs"));
                 }
             }
+            Surface::Kriging(_) => {}
         }
         Ok(())
     }
@@ -282,6 +308,24 @@ impl Model {
         self.response
             .transform
             .invert(self.surface.eval(&self.scaled(x)))
+    }
+
+    /// The standard error of the prediction at `x` (response units) and where it comes from:
+    /// a kriging model's own error at the point (in a log model `ŷ·s`, to first order), else the
+    /// cross-validated RMSE.
+    pub fn standard_error(&self, x: &[f64]) -> (f64, ErrorBasis) {
+        match &self.surface {
+            Surface::Kriging(k) => {
+                let (g, s2) = k.mean_and_variance(&self.scaled(x));
+                let s = s2.sqrt();
+                let se = match self.response.transform {
+                    Transform::Linear => s,
+                    Transform::Log => g.exp() * s,
+                };
+                (se, ErrorBasis::Kriging)
+            }
+            _ => (self.quality.cv_rmse, ErrorBasis::CrossValidated),
+        }
     }
 
     /// `x` in the scaled variables of the surface.

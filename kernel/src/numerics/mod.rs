@@ -6,7 +6,9 @@
 //! pass/fail test as an argmin solver ([`bisect`]: the optimizer's baseline, the surrogates'
 //! inverse questions), piecewise-linear interpolation in a table ([`interpolate_clamped`],
 //! the control rule's lead against speed), and histograms of a sample ([`histogram`]: the Monte
-//! Carlo check's), and a foreign library's error kept as a source ([`foreign`]).
+//! Carlo check's), a foreign library's error kept as a source ([`foreign`]), monomials of
+//! several variables ([`monomials`]) and Gaussian-process regression with a polynomial trend
+//! ([`kriging`]: the surrogates' kriging family and the optimizer's models).
 //!
 //! This layer sits beside the generic ODE solver, above units and parameters and below the
 //! model: nothing here imports a model, a simulation or a report.
@@ -15,6 +17,8 @@ pub mod accuracy;
 pub mod bisect;
 pub mod foreign;
 pub mod histogram;
+pub mod kriging;
+pub mod monomials;
 pub mod qp;
 pub mod table;
 

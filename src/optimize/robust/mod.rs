@@ -49,7 +49,8 @@ pub use advice::{Advice, Level};
 pub use basins::{alternatives, BasinAnswer};
 pub use fragility::neighbours as fragility_neighbours;
 pub use result::{
-    Alternative, Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
+    Alternative, Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness,
+    Simulations, Worst,
 };
 pub(super) use stats::quantile;
 pub use stats::wilson95;
@@ -204,6 +205,10 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         rounds,
         scanned_masses_kg,
     } = search::search(&mut ctx, &mut envs, round_settings, observer)?;
+    let mut sims = result::Simulations {
+        search: ctx.sims,
+        ..Default::default()
+    };
     // 4. Fragility: among the designs within 1 % of the best, the least fragile.
     let searched_best = r.best.clone();
     let robustness = if r.feasible && !rs.given {
@@ -211,9 +216,11 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     } else {
         None
     };
+    sims.fragility = ctx.sims - sims.search;
     // 4b. The frontier's rows the evaluated designs do not cover, searched at their speed.
     frontier::complete(&mut ctx, &envs.check, &active, &mut r, &seen)?;
     verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
+    sims.frontier = ctx.sims - sims.search - sims.fragility;
     basins::rejudge_alternatives(&mut ctx, &envs, &mut r, searched_best);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
@@ -223,6 +230,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
+    sims.proof = ctx.sims - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
     // every draw is the same run, so none is drawn.
@@ -250,6 +258,8 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         .into_iter()
         .partition(|a| a.level() == Level::Warning);
     r.evaluations = ctx.sims;
+    sims.total = ctx.sims;
+    sims.monte_carlo = ctx.sims - sims.search - sims.fragility - sims.frontier - sims.proof;
     let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
         result: r,
@@ -265,6 +275,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         notes,
         active_limits,
         violations,
+        simulations: sims,
     })
 }
 

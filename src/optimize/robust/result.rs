@@ -133,4 +133,24 @@ pub struct RobustResult {
     pub active_limits: Vec<ActiveLimit>,
     /// Every unmet limit (empty when feasible).
     pub violations: Vec<PointViolation>,
+    /// Where the simulations went.
+    pub simulations: Simulations,
+}
+
+/// The simulations of an optimisation by step; they add up to
+/// [`OptimizeResult::evaluations`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Simulations {
+    /// The baseline and the search rounds (each round's check over the envelope included).
+    pub search: usize,
+    /// The fragility rule: the neighbours of the designs near the best.
+    pub fragility: usize,
+    /// The frontier's rows searched at their own speed.
+    pub frontier: usize,
+    /// The proof of the answer: the other basins re-judged, the envelope's worst case and the
+    /// real-oil check.
+    pub proof: usize,
+    /// The Monte Carlo check (`--samples`).
+    pub monte_carlo: usize,
+    pub total: usize,
 }
