@@ -928,6 +928,12 @@ fn clients_that_hang_up_free_their_worker_only_when_their_run_has_stopped() {
             .filter(|n| n.starts_with("advisor-worker"))
             .count()
     };
+    // The pools' threads name themselves once they first run: on a loaded machine that can
+    // follow the server's first answer by a moment.
+    let start = Instant::now();
+    while workers(&s) < 2 && start.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
     assert_eq!(workers(&s), 2);
     let threads_before = s.threads().len();
     let mut most_running = 0;
