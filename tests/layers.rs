@@ -74,7 +74,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "control",
         ],
     ),
-    ("reports", &["report", "contract", "fmu"]),
+    ("reports", &["report", "contract", "fmu", "files"]),
     (
         "requests: the front door every door asks through",
         &["request"],
@@ -127,12 +127,13 @@ const STUDIES: &[&str] = &[
 
 /// What a command's door may reach (rule 7): the requests and their answers, output formatting
 /// (reports, the JSON contract, the spelling of settings, quantities with their units, the
-/// progress observer the door draws), the typed input error it builds its own messages with,
-/// and the library's bounds on input files and its interrupt flag.
+/// progress observer the door draws, the one writer of output files), the typed input error it
+/// builds its own messages with, and the library's bounds on input files and its interrupt.
 const DOOR_REACHES: &[&str] = &[
     "request",
     "report",
     "contract",
+    "files",
     "spelling",
     "units",
     "progress",

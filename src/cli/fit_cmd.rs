@@ -7,7 +7,7 @@ use super::args::{count, Format};
 use super::error::CliError;
 use super::spelling::FLAGS;
 use super::{files, output};
-use advisor::report::tables::surrogate::{contour_note, fit_report, predict_table};
+use advisor::report::tables::surrogate::{contour_note, fit_report, predict_table, PredictView};
 use advisor::request::fit::{Data, FitRequest, PredictRequest};
 use advisor::request::Input;
 use clap::{Args, ValueEnum};
@@ -19,16 +19,30 @@ pub enum FamilyArg {
     Auto,
     Poly,
     Rbf,
+    Kriging,
 }
 
-impl FamilyArg {
-    fn name(self) -> &'static str {
-        match self {
-            Self::Auto => "auto",
-            Self::Poly => "poly",
-            Self::Rbf => "rbf",
-        }
-    }
+/// `--kernel`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KernelArg {
+    /// exp(-s²/2)
+    SquaredExponential,
+    /// (1 + √5 s + 5 s²/3) exp(-√5 s)
+    Matern52,
+}
+
+/// `--trend`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TrendArg {
+    Constant,
+    Linear,
+    Quadratic,
+}
+
+/// The request's name of a clap value (`squared-exponential`, `quadratic`).
+fn value_name(v: impl ValueEnum) -> String {
+    v.to_possible_value()
+        .map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 /// `advisor fit` flags.
@@ -64,6 +78,13 @@ pub struct FitArgs {
     /// Polynomial total degree 1-4 (implies --family poly); default: chosen by cross-validation.
     #[arg(long, value_name = "N", value_parser = count::<1, 4>, allow_hyphen_values = true)]
     pub degree: Option<usize>,
+    /// Kriging's correlation function (implies --family kriging); default: chosen by
+    /// cross-validation.
+    #[arg(long, value_enum, allow_hyphen_values = true)]
+    pub kernel: Option<KernelArg>,
+    /// Kriging's trend (implies --family kriging); default: chosen by cross-validation.
+    #[arg(long, value_enum, allow_hyphen_values = true)]
+    pub trend: Option<TrendArg>,
     /// Fit in log variables: ln y against ln x (a power-law surface).
     #[arg(long)]
     pub log: bool,
@@ -147,12 +168,18 @@ fn fit_input(args: &FitArgs) -> Input {
     input
         .push("response", args.response.clone())
         .push("inputs", args.inputs.clone())
-        .push("family", args.family.name())
+        .push("family", value_name(args.family))
         .push("log", args.log)
         .push("positive", args.positive)
         .push("plot", args.plot.is_some());
     if let Some(d) = args.degree {
         input.push("degree", d);
+    }
+    if let Some(k) = args.kernel {
+        input.push("kernel", value_name(k));
+    }
+    if let Some(t) = args.trend {
+        input.push("trend", value_name(t));
     }
     if !args.monotone.is_empty() {
         input.push("monotone", args.monotone.clone());
@@ -232,13 +259,17 @@ pub fn run_predict(args: &PredictArgs) -> Result<String, CliError> {
         ),
         Format::Table => {
             let inverse = answer.inverse.as_ref();
-            predict_table(
-                &answer.at,
-                inverse.map(|i| &i.solution),
-                &answer.prediction,
-                inverse.map(|i| i.binding.as_deref()),
-                &answer.extrapolation,
-            )
+            predict_table(&PredictView {
+                at: &answer.at,
+                solution: inverse.map(|i| &i.solution),
+                prediction: &answer.prediction,
+                standard_error: answer
+                    .errors
+                    .as_ref()
+                    .map(|e| (&e.standard_error, &e.standard_error_basis)),
+                binding: inverse.map(|i| i.binding.as_deref()),
+                extrapolation: &answer.extrapolation,
+            })
         }
     };
     output::finish(&answer, text, None)

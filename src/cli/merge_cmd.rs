@@ -33,10 +33,12 @@ pub fn run(args: &MergeArgs) -> Result<String, CliError> {
     // is refused first; a failed merge drops its temporary file, the destination stays as it
     // was.
     let answer = match &args.out {
-        Some(path) => match req.run(|| files::AtomicFile::create("--out", path))? {
-            MergeAnswer::Bytes(file) => return file.commit().map(|()| String::new()),
-            MergeAnswer::Reliability(r) => r,
-        },
+        Some(path) => {
+            match req.run(|| files::AtomicFile::create("--out", path).map_err(CliError::from))? {
+                MergeAnswer::Bytes(file) => return Ok(file.commit().map(|()| String::new())?),
+                MergeAnswer::Reliability(r) => r,
+            }
+        }
         None => match req.run(|| Ok::<_, CliError>(std::io::stdout().lock()))? {
             MergeAnswer::Bytes(_) => return Ok(String::new()),
             MergeAnswer::Reliability(r) => r,

@@ -12,11 +12,13 @@
 
 use super::input::{flag, names, text, whole, Input, Value};
 use super::{Answer, ExitStatus, RequestError};
+use crate::numerics::kriging::Kernel;
 use crate::numerics::table::{column_dim, Table};
 use crate::problem::{Field, InputError};
 use crate::report::surrogate as plot;
 use crate::surrogate::{
-    self, Cmp, Dataset, Extrapolation, Family, FitOptions, Limit, Model, ModelFile, SurrogateError,
+    self, Cmp, Dataset, ErrorBasis, Extrapolation, Family, FitOptions, Limit, Model, ModelFile,
+    SurrogateError,
 };
 use crate::units::{parse_quantity, quote};
 use crate::validate::measured::MAX_MEASURED_SI;
@@ -24,13 +26,17 @@ use std::collections::BTreeMap;
 
 /// The options of a fit request.
 pub const FIT_OPTIONS: &[&str] = &[
-    "response", "inputs", "family", "degree", "log", "monotone", "positive", "filter", "plot",
-    "contour",
+    "response", "inputs", "family", "degree", "kernel", "trend", "log", "monotone", "positive",
+    "filter", "plot", "contour",
 ];
 /// The options of a predict request.
 pub const PREDICT_OPTIONS: &[&str] = &["at", "solve_for", "goal", "subject_to"];
 /// The model families by name (`auto` chooses by cross-validation).
-pub const FAMILIES: [&str; 3] = ["auto", "poly", "rbf"];
+pub const FAMILIES: [&str; 4] = ["auto", "poly", "rbf", "kriging"];
+/// Kriging's correlation functions by name.
+pub const KERNELS: [&str; 2] = ["squared-exponential", "matern52"];
+/// Kriging's trends by name, of degree 0, 1, 2.
+pub const TRENDS: [&str; 3] = ["constant", "linear", "quadratic"];
 /// The polynomial degrees a fit may be given.
 pub const DEGREES: (u64, u64) = (1, 4);
 /// What an inverse question asks for: the largest value (default) or the smallest.
@@ -149,11 +155,18 @@ fn yes(input: &mut Input, option: &str) -> Result<bool, InputError> {
         .unwrap_or(false))
 }
 
-/// The family: a degree implies the polynomial, unless the RBF is asked for.
-fn family(name: Option<String>, degree: Option<usize>) -> Result<Family, InputError> {
+/// The family: a degree implies the polynomial, a kernel or a trend kriging, unless another
+/// family is asked for.
+fn family(
+    name: Option<String>,
+    degree: Option<usize>,
+    kriging: bool,
+) -> Result<Family, InputError> {
     Ok(match (name.as_deref(), degree) {
         (Some("rbf"), _) => Family::Rbf,
+        (Some("kriging"), _) => Family::Kriging,
         (Some("poly"), _) | (None | Some("auto"), Some(_)) => Family::Poly,
+        (None | Some("auto"), None) if kriging => Family::Kriging,
         (None | Some("auto"), None) => Family::Auto,
         (Some(other), _) => {
             return Err(InputError::bad_choice(
@@ -163,6 +176,19 @@ fn family(name: Option<String>, degree: Option<usize>) -> Result<Family, InputEr
             ))
         }
     })
+}
+
+/// The index of an option's name among `names` (`None` when absent).
+fn choice(input: &mut Input, option: &str, names: &[&str]) -> Result<Option<usize>, InputError> {
+    let Some(v) = input.take(option) else {
+        return Ok(None);
+    };
+    let t = text(&v, Field::option(option))?;
+    names
+        .iter()
+        .position(|n| *n == t)
+        .map(Some)
+        .ok_or_else(|| InputError::bad_choice(Field::option(option), &t, &names.join(", ")))
 }
 
 /// The contour levels, one per response, on the heat map of a fit of two inputs only: refused
@@ -229,9 +255,17 @@ impl FitRequest {
             .take("family")
             .map(|v| text(&v, Field::option("family")))
             .transpose()?;
+        let kernel = match choice(&mut input, "kernel", &KERNELS)? {
+            Some(0) => Some(Kernel::SquaredExponential),
+            Some(_) => Some(Kernel::Matern52),
+            None => None,
+        };
+        let trend = choice(&mut input, "trend", &TRENDS)?;
         let options = FitOptions {
-            family: family(family_name, degree)?,
+            family: family(family_name, degree, kernel.is_some() || trend.is_some())?,
             degree,
+            kernel,
+            trend,
             log: yes(&mut input, "log")?,
             monotone: input
                 .take("monotone")
@@ -479,11 +513,13 @@ impl PredictRequest {
                 }),
                 at: self.at.clone(),
                 prediction: ans.prediction,
+                errors: None,
                 extrapolation: texts(&ans.warnings),
             });
         }
         self.check_point()?;
         let mut prediction = BTreeMap::new();
+        let mut errors = Errors::default();
         let mut warnings: Vec<Extrapolation> = Vec::new();
         for m in &self.models {
             let (x, w) = m.point(&self.at).map_err(usage)?;
@@ -503,6 +539,11 @@ impl PredictRequest {
                 .into());
             }
             prediction.insert(m.response.name.clone(), y);
+            let (se, basis) = m.standard_error(&x);
+            errors.standard_error.insert(m.response.name.clone(), se);
+            errors
+                .standard_error_basis
+                .insert(m.response.name.clone(), basis);
             // Each extrapolation once, in the models' order.
             for w in w {
                 if !warnings.contains(&w) {
@@ -514,6 +555,7 @@ impl PredictRequest {
             inverse: None,
             at: self.at.clone(),
             prediction,
+            errors: Some(errors),
             extrapolation: texts(&warnings),
         })
     }
@@ -566,8 +608,8 @@ pub struct Inverse {
     pub binding: Option<String>,
 }
 
-/// The answer of a prediction: the point, each response predicted there, the extrapolation
-/// warnings; for an inverse question, the question and its solution (the point then is the
+/// The answer of a prediction: the point, each response predicted there with its standard
+/// error, the extrapolation warnings; for an inverse question, the question and its solution (the point then is the
 /// fixed inputs).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PredictAnswer {
@@ -575,7 +617,17 @@ pub struct PredictAnswer {
     pub inverse: Option<Inverse>,
     pub at: BTreeMap<String, f64>,
     pub prediction: BTreeMap<String, f64>,
+    #[serde(flatten)]
+    pub errors: Option<Errors>,
     pub extrapolation: Vec<String>,
+}
+
+/// The standard error of each prediction, and where it comes from (kriging's error at the
+/// point, or the fit's cross-validated RMSE).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Errors {
+    pub standard_error: BTreeMap<String, f64>,
+    pub standard_error_basis: BTreeMap<String, ErrorBasis>,
 }
 
 impl Answer for PredictAnswer {
@@ -603,10 +655,11 @@ mod tests {
 
     #[test]
     fn a_degree_implies_the_polynomial_unless_the_rbf_is_asked() {
-        assert_eq!(family(None, Some(2)), Ok(Family::Poly));
-        assert_eq!(family(Some("rbf".into()), Some(2)), Ok(Family::Rbf));
-        assert_eq!(family(None, None), Ok(Family::Auto));
-        assert!(family(Some("spline".into()), None).is_err());
+        assert_eq!(family(None, Some(2), false), Ok(Family::Poly));
+        assert_eq!(family(Some("rbf".into()), Some(2), false), Ok(Family::Rbf));
+        assert_eq!(family(None, None, false), Ok(Family::Auto));
+        assert_eq!(family(None, None, true), Ok(Family::Kriging));
+        assert!(family(Some("spline".into()), None, false).is_err());
     }
 
     #[test]

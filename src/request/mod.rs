@@ -28,6 +28,8 @@ pub mod validate;
 pub mod view;
 
 pub use crate::optimize::OptimizeOutcome;
+/// The thread pool a door runs a call on, each thread carrying the call's stop (Ctrl-C).
+pub use crate::study::task_pool;
 pub use calibrate::CalibrateRequest;
 pub use calibrated::Calibrated;
 pub use control::ControlRequest;

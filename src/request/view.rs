@@ -8,9 +8,9 @@ use super::report::ReportRequest;
 use super::scenario::Source;
 use super::simulate::{SimulateAnswer, SimulateRequest};
 use super::{Answer, ExitStatus, OptimizeAnswer, OptimizeRequest, RequestError};
-use crate::problem::Field;
+use crate::problem::{Field, InputError};
 use crate::report::design::envelope_figure_svg;
-use crate::report::time_history_limit_svg;
+use crate::report::{time_history_limit_svg, MAX_PLOT_SAMPLES};
 use crate::spelling::Spelling;
 use crate::units::Dim;
 
@@ -20,6 +20,21 @@ pub const VIEW_TRACE_STEP: &str = "0.5ms";
 
 /// The options of a view (besides the simulate request's).
 pub const OPTIONS: &[&str] = &["pmax"];
+
+/// The pmax a view draws: within the range of a permissible pressure (`permissible_pressure`,
+/// the same quantity), so that the figure's axis holds it.
+fn drawn_limit(pmax_pa: f64) -> Result<f64, InputError> {
+    let spec = crate::params::spec("permissible_pressure").expect("a parameter of the table");
+    if spec.bounds.contains(pmax_pa) {
+        Ok(pmax_pa)
+    } else {
+        Err(InputError::out_of_range(
+            Field::option("pmax"),
+            spec.violation_text(pmax_pa),
+            spec.range_text(),
+        ))
+    }
+}
 
 /// One design's view: its run, and the pressure limit drawn on its figure.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,7 +46,9 @@ pub struct ViewRequest {
 impl ViewRequest {
     /// The view a door was given: the simulate request's settings and `pmax`.
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, RequestError> {
-        let pmax_pa = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)?;
+        let pmax_pa = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)?
+            .map(drawn_limit)
+            .transpose()?;
         if !input.has("trace_step") {
             input.push("trace_step", VIEW_TRACE_STEP);
         }
@@ -44,7 +61,13 @@ impl ViewRequest {
     /// Run the design and draw it.
     pub fn run(&self) -> Result<ViewAnswer, RequestError> {
         let answer = self.simulate.run()?;
-        let trace = answer.trace()?;
+        // Thinned to the figure's samples as `simulate --plot` does: a step finer than the run
+        // allows is drawn at the finest it does, in bounded memory.
+        let dt = answer.trace_step_s.unwrap_or(0.0);
+        let trace: Vec<_> = answer
+            .simulation
+            .thinned_trace(dt, MAX_PLOT_SAMPLES)
+            .collect();
         let plot_svg =
             time_history_limit_svg(&answer.problem, &answer.simulation, &trace, self.pmax_pa)?;
         Ok(ViewAnswer {

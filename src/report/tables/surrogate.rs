@@ -4,7 +4,7 @@
 
 use crate::numerics::table::column_dim;
 use crate::spelling::{Setting, Spelling};
-use crate::surrogate::{ConstraintKind, Model};
+use crate::surrogate::{Candidate, ConstraintKind, ErrorBasis, Model};
 use crate::units::format_quantity;
 use std::collections::BTreeMap;
 
@@ -33,10 +33,36 @@ pub fn fit_report(m: &Model) -> String {
         let parts: Vec<String> = m
             .selection
             .iter()
-            .map(|c| format!("{} {:.2} %", c.model, c.cv_rrmse_pct))
+            .map(|c| {
+                let note = c
+                    .note
+                    .as_deref()
+                    .map_or(String::new(), |n| format!(" ({n})"));
+                format!("{} {:.2} %{note}", c.model, c.cv_rrmse_pct)
+            })
             .collect();
         s.push_str(&parts.join(", "));
         s.push('\n');
+        // The best of each family, so that the choice between families is visible at a glance.
+        let mut best: Vec<&Candidate> = Vec::new();
+        for c in &m.selection {
+            let family = c.model.split(' ').next().unwrap_or_default();
+            match best.iter_mut().find(|b| b.model.starts_with(family)) {
+                Some(b) if c.cv_rmse < b.cv_rmse => *b = c,
+                Some(_) => {}
+                None => best.push(c),
+            }
+        }
+        if best.len() > 1 {
+            let parts: Vec<String> = best
+                .iter()
+                .map(|c| format!("{} {:.2} %", c.model, c.cv_rrmse_pct))
+                .collect();
+            s.push_str(&format!(
+                "  best of each family (CV RRMSE): {}\n",
+                parts.join(", ")
+            ));
+        }
     }
     if !m.skipped_rows.is_empty() {
         s.push_str(&format!(
@@ -48,35 +74,56 @@ pub fn fit_report(m: &Model) -> String {
     s
 }
 
+/// What a prediction's table shows.
+pub struct PredictView<'a> {
+    pub at: &'a BTreeMap<String, f64>,
+    /// The solution of an inverse question.
+    pub solution: Option<&'a BTreeMap<String, f64>>,
+    pub prediction: &'a BTreeMap<String, f64>,
+    /// The standard error of each prediction and its basis.
+    pub standard_error: Option<(&'a BTreeMap<String, f64>, &'a BTreeMap<String, ErrorBasis>)>,
+    /// What binds an inverse question's solution (`None` inside: the box edge).
+    pub binding: Option<Option<&'a str>>,
+    pub extrapolation: &'a [String],
+}
+
 /// A prediction: the point, the solution of an inverse question, the predictions (each in the
-/// unit its column names, `peak_pressure_pa` in MPa), what binds, the extrapolation warnings.
-pub fn predict_table(
-    at: &BTreeMap<String, f64>,
-    solution: Option<&BTreeMap<String, f64>>,
-    prediction: &BTreeMap<String, f64>,
-    binding: Option<Option<&str>>,
-    extrapolation: &[String],
-) -> String {
+/// unit its column names, `peak_pressure_pa` in MPa), each standard error on a line of its own
+/// with where it comes from, what binds, the extrapolation warnings.
+pub fn predict_table(v: &PredictView) -> String {
     let mut s = String::new();
+    let shown = |k: &str, x: f64| format_quantity(x, column_dim(k));
     let empty = BTreeMap::new();
     for (key, values) in [
-        ("at", at),
-        ("solution", solution.unwrap_or(&empty)),
-        ("prediction", prediction),
+        ("at", v.at),
+        ("solution", v.solution.unwrap_or(&empty)),
+        ("prediction", v.prediction),
     ] {
-        for (k, v) in values {
-            let shown = format_quantity(*v, column_dim(k));
-            s.push_str(&format!("{key:<11} {k:<24} {shown}\n"));
+        for (k, x) in values {
+            s.push_str(&format!("{key:<11} {k:<24} {}\n", shown(k, *x)));
         }
     }
-    if let Some(b) = binding {
+    if let Some((errors, basis)) = v.standard_error {
+        for (k, se) in errors {
+            let from = match basis.get(k) {
+                Some(ErrorBasis::Kriging) => "kriging's error at the point",
+                _ => "the fit's cross-validated RMSE",
+            };
+            s.push_str(&format!(
+                "{:<11} {k:<24} {} ({from})\n",
+                "± std error",
+                shown(k, *se)
+            ));
+        }
+    }
+    if let Some(b) = v.binding {
         s.push_str(&format!(
             "{:<11} {}\n",
             "binding",
             b.unwrap_or("none (the box edge)")
         ));
     }
-    for w in extrapolation {
+    for w in v.extrapolation {
         s.push_str(&format!("warning: {w}\n"));
     }
     s
