@@ -59,13 +59,13 @@ pub struct FreeParam {
     pub hi: f64,
 }
 
-/// Settings of the fit.
+/// CalibrateSettings of the fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settings {
+pub struct CalibrateSettings {
     pub max_iterations: usize,
 }
 
-impl Default for Settings {
+impl Default for CalibrateSettings {
     fn default() -> Self {
         Self { max_iterations: 40 }
     }
@@ -471,7 +471,7 @@ pub fn calibrate(
     problem: &Problem,
     measured: &Measured,
     free: &[FreeParam],
-    settings: &Settings,
+    settings: &CalibrateSettings,
 ) -> Result<Calibration, SimError> {
     let weights = measured
         .channels

@@ -1106,7 +1106,7 @@ use advisor::control::rule_file::{
     FileController, FileDesign, FileEnvelope, FileProof, FileRule, RuleFile, RULE_FILE_VERSION,
 };
 use advisor::control::{self, ControlSpec, RuleKind};
-use advisor::cosim::{Input, Stepper};
+use advisor::cosim::{CosimInput, Stepper};
 use advisor::optimize::{Design, DesignSpace};
 use advisor::problem::Direction;
 use advisor::simulate::{simulate_controlled, Controller, SwitchBy};
@@ -1322,7 +1322,7 @@ fn run_block(
     let mut stepper = Stepper::new(p, 0.0).unwrap();
     let hold = |stepper: &mut Stepper, u: f64, until: f64| {
         if until > stepper.time() {
-            let input = Input {
+            let input = CosimInput {
                 spool_command: u,
                 external_force_n: 0.0,
             };
@@ -1357,7 +1357,7 @@ fn run_block(
                 let mut found = None;
                 probe
                     .advance_observed(
-                        Input {
+                        CosimInput {
                             spool_command: applied,
                             external_force_n: 0.0,
                         },

@@ -28,7 +28,7 @@
 
 #![allow(clippy::missing_safety_doc)] // the FMI standard is the contract of every function
 
-use advisor::cosim::{Input, Stepper};
+use advisor::cosim::{CosimInput, Stepper};
 use advisor::fmu::{load_resources, output_value, ResourceError, Variable};
 use advisor::problem::Problem;
 use std::collections::BTreeMap;
@@ -62,7 +62,7 @@ enum Mode {
 struct Snapshot {
     mode: Mode,
     problem: Problem,
-    input: Input,
+    input: CosimInput,
     start_time: f64,
     /// The importer's stop time (`fmi3EnterInitializationMode`), if it gave one: no step may go
     /// past it.
@@ -342,7 +342,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         now: Snapshot {
             mode: Mode::Instantiated,
             problem: Problem::default(),
-            input: Input::default(),
+            input: CosimInput::default(),
             start_time: 0.0,
             stop_time: None,
             stepper: None,
@@ -490,7 +490,7 @@ pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> Fmi3Status {
             i.now = Snapshot {
                 mode: Mode::Instantiated,
                 problem: i.initial.clone(),
-                input: Input::default(),
+                input: CosimInput::default(),
                 start_time: 0.0,
                 stop_time: None,
                 stepper: None,
@@ -901,7 +901,7 @@ mod tests {
             let status = unsafe { fmi3DoStep(f.0, t, dt, true, &mut a, &mut b, &mut c, &mut last) };
             assert_eq!(status, OK, "step {k}");
             s.advance(
-                Input {
+                CosimInput {
                     spool_command: u,
                     external_force_n: 0.0,
                 },

@@ -26,11 +26,11 @@ use crate::model::valve::{follow, Segment, SpoolPhase};
 use crate::problem::ResponseModel;
 use crate::problem::{Field, InputError, Problem};
 use crate::simulate::{initial_state, integrate_phase, solver_settings, SimError, TraceRow};
-use crate::solver::{Settings, Stats, Step};
+use crate::solver::{SolverSettings, Stats, Step};
 
 /// Inputs held over one communication step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Input {
+pub struct CosimInput {
     /// Normalised valve command, −1 … 1 (× opening; sign = direction).
     pub spool_command: f64,
     /// External force added to `load_force`, N (positive opposes extension).
@@ -45,7 +45,7 @@ const RESTART_STEP_S: f64 = 1e-5;
 pub struct Stepper {
     actuator: Actuator,
     load_force_n: f64,
-    settings: Settings<N>,
+    settings: SolverSettings<N>,
     model: ResponseModel,
     response_time_s: f64,
     opening_m: f64,
@@ -54,7 +54,7 @@ pub struct Stepper {
     spool_m: f64,
     h: f64,
     /// Inputs and spool law at the end of the last step (None: restart small).
-    last: Option<(Input, SpoolPhase)>,
+    last: Option<(CosimInput, SpoolPhase)>,
     stats: Stats,
     segments: Vec<Segment>,
 }
@@ -130,7 +130,7 @@ impl Stepper {
     }
 
     /// Advance to `t1` with `input` held; see [`Stepper::advance_observed`].
-    pub fn advance(&mut self, input: Input, t1: f64) -> Result<(), SimError> {
+    pub fn advance(&mut self, input: CosimInput, t1: f64) -> Result<(), SimError> {
         self.advance_observed(input, t1, |_| {})
     }
 
@@ -139,7 +139,7 @@ impl Stepper {
     /// solver failure) the stepper must not be advanced further.
     pub fn advance_observed(
         &mut self,
-        input: Input,
+        input: CosimInput,
         t1: f64,
         mut observe: impl FnMut(&Step<N>),
     ) -> Result<(), SimError> {
@@ -272,7 +272,7 @@ mod tests {
         let mut rec = Recorder::new(metrics_config(p), s.state());
         for &t1 in points {
             let u = pulse(p, s.time());
-            let input = Input {
+            let input = CosimInput {
                 spool_command: u,
                 external_force_n: 0.0,
             };
@@ -354,7 +354,7 @@ mod tests {
             for k in 1..=200 {
                 let u = if k > 10 { 1.0 } else { 0.0 };
                 s.advance(
-                    Input {
+                    CosimInput {
                         spool_command: u,
                         external_force_n: f,
                     },
@@ -389,7 +389,7 @@ mod tests {
         let (m1, m2) = invariant(s.state());
         let x0 = s.state()[X];
         for k in 1..=300 {
-            let input = Input {
+            let input = CosimInput {
                 spool_command: 0.0,
                 external_force_n: 5000.0,
             };
@@ -418,7 +418,7 @@ mod tests {
         let mut at = Vec::new();
         for k in 1..=100 {
             let u = if k <= 50 { 1.0 } else { -1.0 };
-            let input = Input {
+            let input = CosimInput {
                 spool_command: u,
                 external_force_n: 0.0,
             };
@@ -446,7 +446,7 @@ mod tests {
         let mut s = Stepper::new(&Problem::default(), 0.0).unwrap();
         let e = s
             .advance(
-                Input {
+                CosimInput {
                     spool_command: 1.5,
                     external_force_n: 0.0,
                 },
@@ -456,7 +456,7 @@ mod tests {
         assert!(e.to_string().contains("spool_command"), "{e}");
         let e = s
             .advance(
-                Input {
+                CosimInput {
                     spool_command: 0.0,
                     external_force_n: f64::NAN,
                 },
@@ -464,7 +464,7 @@ mod tests {
             )
             .unwrap_err();
         assert!(e.to_string().contains("external_force_n"), "{e}");
-        let e = s.advance(Input::default(), 0.0).unwrap_err();
+        let e = s.advance(CosimInput::default(), 0.0).unwrap_err();
         assert!(e.to_string().contains("communication point"), "{e}");
         assert_eq!(s.time(), 0.0, "a refused step leaves the time alone");
     }

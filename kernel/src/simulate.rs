@@ -35,7 +35,7 @@ use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::end_stop::Contact;
 use crate::model::valve::{pulse_segments, Segment};
 use crate::problem::{Direction, Field, InputError, Problem};
-use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
+use crate::solver::{self, Control, Outcome, SolverSettings, Stats, Status, Step};
 use std::borrow::Cow;
 
 pub mod trace;
@@ -515,7 +515,7 @@ fn fired_state(steps: &[Step<N>], t: f64, compare_position_m: Option<f64>) -> Fi
 fn switch_on(
     problem: &Problem,
     actuator: &Actuator,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     decider: &mut Decider,
     stats: &mut Stats,
 ) -> Result<OnPhase, SimError> {
@@ -690,14 +690,14 @@ pub const TRACE_COLUMNS: [&str; 7] = [
 ];
 
 /// Integrator settings for a problem.
-pub fn solver_settings(problem: &Problem) -> Settings<N> {
+pub fn solver_settings(problem: &Problem) -> SolverSettings<N> {
     let rtol = problem.params.rtol;
     let scale = rtol / 1e-6;
-    Settings {
+    SolverSettings {
         method: problem.method,
         rtol,
         atol: ATOL_AT_1E6.map(|a| a * scale),
-        ..Settings::default()
+        ..SolverSettings::default()
     }
 }
 
@@ -770,7 +770,7 @@ pub fn simulate_controlled(
     // The problem's ranges imply the solver's; checked again here because the settings are
     // what the integrator relies on.
     settings.validate().map_err(|e| match e {
-        solver::SettingsError::OutOfRange { name, value, range } => {
+        solver::SolverSettingsError::OutOfRange { name, value, range } => {
             InputError::out_of_range(Field::param(name), value.to_string(), range)
         }
     })?;
@@ -909,7 +909,7 @@ pub fn integrate_phase(
     t: f64,
     y: State,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observe: impl FnMut(&Step<N>),
 ) -> Result<Outcome<N>, SimError> {
@@ -928,7 +928,7 @@ fn integrate_phase_until(
     t: f64,
     y: State,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observe: impl FnMut(&Step<N>) -> Control,
 ) -> Result<Outcome<N>, SimError> {

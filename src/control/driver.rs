@@ -5,8 +5,8 @@
 use super::evaluate::{reland, Evaluated};
 use super::fit::constant_lead_enough;
 use super::fragility::{fragility, Fragility};
-use super::limits::{limits, Limits};
-use super::points::{physics_sets, real_check, Point};
+use super::limits::{limits, LimitsUsed};
+use super::points::{physics_sets, real_check, MovePoint};
 use super::spec::{bad, shortest_move_m};
 use super::timing::OffsetRuns;
 use super::verify::{verify, Check};
@@ -25,7 +25,7 @@ pub struct ControlResult {
     /// The rule simulated at the envelope points and the masses between them.
     pub checks: Vec<Check>,
     /// Points whose check failed to run.
-    pub check_failures: Vec<(Point, SimError)>,
+    pub check_failures: Vec<(MovePoint, SimError)>,
     /// A constant lead per direction would keep every landing within the tolerance.
     pub constant_lead_enough: bool,
     /// Design evaluations of the search.
@@ -35,7 +35,7 @@ pub struct ControlResult {
     /// Peak and tolerance met at every check, and the search's design feasible.
     pub feasible: bool,
     /// How much of each limit the answer uses, and what would change it.
-    pub limits: Limits,
+    pub limits: LimitsUsed,
     /// The physics every point was checked under ([`physics_sets`]).
     pub physics: Vec<Physics>,
     /// How the objective (the worst cycle time) and the landing move at ±1 % of each free

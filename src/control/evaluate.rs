@@ -7,7 +7,7 @@
 
 use super::fit::fit_rule;
 use super::landing::{design_points, land_all, Landing, LEAD_ITERATIONS, SEARCH_LEAD_ITERATIONS};
-use super::points::{point_problem_under, Point};
+use super::points::{point_problem_under, MovePoint};
 use super::spec::bad;
 use super::timing::{centred_delay_s, scan_spread_m};
 use super::ControlSpec;
@@ -30,7 +30,7 @@ pub const DESIGN_PEAK_FRACTION: f64 = 0.998;
 /// One envelope point of an evaluated design under one physics: its landing and the rule's
 /// own run there.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PointResult {
+pub struct PointLanding {
     pub landing: Landing,
     /// The rule's run at the centred delay (module docs, step 3).
     pub metrics: Metrics,
@@ -47,9 +47,9 @@ pub struct Evaluated {
     /// One rule per direction of the envelope.
     pub rules: Vec<(Direction, SwitchOffRule)>,
     /// Every point under every physics ([`physics_sets`](super::physics_sets)).
-    pub points: Vec<PointResult>,
+    pub points: Vec<PointLanding>,
     /// Why a point failed, if one did.
-    pub failure: Option<(Point, SimError)>,
+    pub failure: Option<(MovePoint, SimError)>,
     /// Worst cycle time over the envelope under the problem's physics, s (∞ when a point
     /// failed).
     pub worst_cycle_time_s: f64,
@@ -125,7 +125,7 @@ pub(crate) fn assess(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
-    points: &[(Point, Physics)],
+    points: &[(MovePoint, Physics)],
     runs: Vec<Result<Landing, SimError>>,
     count: &AtomicUsize,
 ) -> Evaluated {
@@ -205,7 +205,7 @@ pub(crate) fn assess(
         if Some(l.physics) == first_physics {
             worst = worst.max(m.cycle_time_s);
         }
-        results.push(PointResult {
+        results.push(PointLanding {
             landing: l,
             metrics: m,
             error_m,

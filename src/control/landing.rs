@@ -4,7 +4,7 @@
 //! decision falls, so two or three runs settle it to [`LEAD_SETTLE_FRACTION`] of the
 //! tolerance; the search takes one ([`SEARCH_LEAD_ITERATIONS`]).
 
-use super::points::{envelope, physics_sets, point_problem_under, sense, Point};
+use super::points::{envelope, physics_sets, point_problem_under, sense, MovePoint};
 use super::timing::centred_delay_s;
 use super::ControlSpec;
 use crate::metrics::Metrics;
@@ -28,7 +28,7 @@ pub const SEARCH_LEAD_ITERATIONS: usize = 1;
 /// The lead that lands one envelope point on target, and the run that does.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Landing {
-    pub point: Point,
+    pub point: MovePoint,
     /// The physics it was landed under.
     pub physics: Physics,
     /// |v| at the decision (what the controller measures), m/s.
@@ -77,7 +77,7 @@ pub fn land(
         |f| (f.position_m, f.velocity_m_s),
     );
     Ok(Landing {
-        point: Point::nominal(p.params.mass, p.direction),
+        point: MovePoint::nominal(p.params.mass, p.direction),
         physics: p.physics,
         speed_m_s: v_fire.abs(),
         // The run-out of the run kept (from its decision to rest): the lead that lands it.
@@ -87,7 +87,7 @@ pub fn land(
 }
 
 /// Every envelope point under every physics.
-pub(crate) fn design_points(base: &Problem, spec: &ControlSpec) -> Vec<(Point, Physics)> {
+pub(crate) fn design_points(base: &Problem, spec: &ControlSpec) -> Vec<(MovePoint, Physics)> {
     let mut points = Vec::new();
     for physics in physics_sets(base, spec) {
         points.extend(envelope(spec).into_iter().map(|pt| (pt, physics)));
@@ -100,7 +100,7 @@ pub(crate) fn land_all(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
-    points: &[(Point, Physics)],
+    points: &[(MovePoint, Physics)],
     iterations: usize,
     count: &AtomicUsize,
 ) -> Vec<Result<Landing, SimError>> {

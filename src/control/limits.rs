@@ -31,7 +31,7 @@ pub struct LimitUse {
 /// the tolerance, the largest scan time that would do at the answer's speed, the tolerance the
 /// scan needs, and whether compare switching is needed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Limits {
+pub struct LimitsUsed {
     pub uses: Vec<LimitUse>,
     /// The landing error with realistic physics is the larger one (the tolerance binds through
     /// real oil).
@@ -53,8 +53,8 @@ pub struct Limits {
     pub scan_suffices: bool,
 }
 
-/// The limits of the answer (see [`Limits`]).
-pub fn limits(spec: &ControlSpec, best: &Evaluated, checks: &[Check], real: bool) -> Limits {
+/// The limits of the answer (see [`LimitsUsed`]).
+pub fn limits(spec: &ControlSpec, best: &Evaluated, checks: &[Check], real: bool) -> LimitsUsed {
     let worst = |f: &dyn Fn(&Check) -> f64| checks.iter().map(f).fold(0.0, f64::max);
     let paper_land = worst(&|c| c.error_m.abs()) / spec.tolerance_m;
     let real_land = worst(&|c| {
@@ -86,7 +86,7 @@ pub fn limits(spec: &ControlSpec, best: &Evaluated, checks: &[Check], real: bool
             },
             speed,
         );
-    Limits {
+    LimitsUsed {
         uses: uses
             .into_iter()
             .map(|(name, used)| LimitUse {

@@ -27,7 +27,7 @@ pub fn sense(d: Direction) -> f64 {
 
 /// One point of the envelope: a load, a direction and a parameter set.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Point {
+pub struct MovePoint {
     pub mass_kg: f64,
     pub direction: Direction,
     /// The corner of the uncertainty box (bit `i` set: parameter `i` at its upper end), `None`
@@ -35,7 +35,7 @@ pub struct Point {
     pub corner: Option<u32>,
 }
 
-impl Point {
+impl MovePoint {
     /// A nominal point.
     pub fn nominal(mass_kg: f64, direction: Direction) -> Self {
         Self {
@@ -74,18 +74,18 @@ pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f6
 
 /// The envelope's points: every mass in every direction at every parameter set. The one place
 /// that says what the envelope is (the optimizer's masses × directions × uncertainty).
-pub fn envelope(spec: &ControlSpec) -> Vec<Point> {
+pub fn envelope(spec: &ControlSpec) -> Vec<MovePoint> {
     at_masses(spec, &spec.masses_kg)
 }
 
 /// `masses` in every direction at every parameter set.
-pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<Point> {
+pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<MovePoint> {
     let sets = parameter_sets(spec);
     let mut out = Vec::new();
     for &direction in &spec.directions {
         for &mass_kg in masses {
             for &corner in &sets {
-                out.push(Point {
+                out.push(MovePoint {
                     mass_kg,
                     direction,
                     corner,
@@ -97,7 +97,12 @@ pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<Point> {
 }
 
 /// The problem of one envelope point for a design: the move's start, direction and mass.
-pub fn point_problem(base: &Problem, spec: &ControlSpec, design: &Design, at: &Point) -> Problem {
+pub fn point_problem(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    at: &MovePoint,
+) -> Problem {
     let mut p = design.apply(base);
     let (start, _) = spec.move_of(at.direction);
     p.params.mass = at.mass_kg;
@@ -116,7 +121,7 @@ pub fn point_problem_under(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
-    at: &Point,
+    at: &MovePoint,
     physics: Physics,
 ) -> Problem {
     let mut p = point_problem(base, spec, design, at);

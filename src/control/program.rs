@@ -20,7 +20,7 @@
 //!   global: where they differ, the search at that tolerance stopped in a slower design than
 //!   one found at a tighter tolerance.
 
-use super::{centred_delay_s, control, point_problem, ControlResult, ControlSpec, Point};
+use super::{centred_delay_s, control, point_problem, ControlResult, ControlSpec, MovePoint};
 use crate::limits::MAX_TRACE_SAMPLES;
 use crate::problem::{Direction, Physics, Problem};
 use crate::simulate::{simulate_controlled, Controller, Options};
@@ -39,8 +39,8 @@ pub const TOLERANCE_FACTORS: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
 
 /// Position and speed near the target of one load under the rule.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Landing {
-    pub point: Point,
+pub struct LandingTrace {
+    pub point: MovePoint,
     pub time_s: Vec<f64>,
     pub position_m: Vec<f64>,
     /// |v|, m/s.
@@ -72,7 +72,7 @@ pub struct ToleranceScan {
 /// The landing of one load under one physics at every scan offset of its check.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OffsetScan {
-    pub point: Point,
+    pub point: MovePoint,
     pub physics: Physics,
     /// Offsets of the first scan after the rising edge, s (evenly over one period).
     pub offset_s: Vec<f64>,
@@ -83,23 +83,23 @@ pub struct OffsetScan {
 /// Everything the control-program report shows besides the `control` answer itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProgramStudy {
-    pub landings: Vec<Landing>,
+    pub landings: Vec<LandingTrace>,
     pub offsets: Vec<OffsetScan>,
     pub scans: Vec<LoadScan>,
     pub tolerance: ToleranceScan,
 }
 
 /// The lightest and the heaviest load of each direction under the rule.
-fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landing> {
+fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LandingTrace> {
     let (lo, hi) = spec.mass_range();
-    let points: Vec<Point> = spec
+    let points: Vec<MovePoint> = spec
         .directions
         .iter()
         .flat_map(|&direction| {
             let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
             masses
                 .into_iter()
-                .map(move |mass_kg| Point::nominal(mass_kg, direction))
+                .map(move |mass_kg| MovePoint::nominal(mass_kg, direction))
         })
         .collect();
     points
@@ -117,7 +117,7 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
                 .thinned_trace(TRACE_STEP_S, MAX_TRACE_SAMPLES)
                 .filter(|row| row.time_s >= from && row.time_s <= stop + WINDOW_BEFORE_S)
                 .collect();
-            Some(Landing {
+            Some(LandingTrace {
                 point: *pt,
                 time_s: rows.iter().map(|r| r.time_s).collect(),
                 position_m: rows.iter().map(|r| r.position_m).collect(),
@@ -146,7 +146,7 @@ fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan>
             let error_m = masses
                 .par_iter()
                 .map(|&mass_kg| {
-                    let pt = Point::nominal(mass_kg, direction);
+                    let pt = MovePoint::nominal(mass_kg, direction);
                     let p = point_problem(base, spec, &r.best.design, &pt);
                     let c = Controller::delayed(centred_delay_s(&spec.timing));
                     simulate_controlled(&p, &Options::default(), Some(rule), &c)

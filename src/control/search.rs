@@ -29,7 +29,7 @@
 //! ([`RESTARTS`] at most, while that improves it), which reopens a step that halved early.
 //! Everything is deterministic: the same inputs give the same design.
 
-use super::{evaluate, ControlError, ControlSpec, Evaluated, Point};
+use super::{evaluate, ControlError, ControlSpec, Evaluated, MovePoint};
 use crate::numerics::foreign::ForeignError;
 use crate::optimize::{
     self as optimize, baseline_with, seeded_latin_hypercube, BaselineOutcome, Design, Var,
@@ -263,7 +263,7 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
 /// the higher of the paper and the realistic peak), throttles open (at their upper bounds).
 /// The first is the optimizer's baseline itself. The simulations they took.
 fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
-    let heaviest = Point::nominal(spec.mass_range().1, spec.forward());
+    let heaviest = MovePoint::nominal(spec.mass_range().1, spec.forward());
     let mut p = super::point_problem(base, spec, &Design::of(base), &heaviest);
     p.params.switch_off_position = Some(spec.target_m);
     let real = super::real_check(base, spec);

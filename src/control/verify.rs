@@ -6,7 +6,7 @@
 
 use super::evaluate::{assess, no_rule, Evaluated};
 use super::landing::{land, Landing, LEAD_ITERATIONS};
-use super::points::{at_masses, between, envelope, physics_sets, point_problem_under, Point};
+use super::points::{at_masses, between, envelope, physics_sets, point_problem_under, MovePoint};
 use super::timing::{centred_delay_s, offsets, run_offsets, OffsetRuns};
 use super::{ControlSpec, RuleKind};
 use crate::metrics::Metrics;
@@ -21,7 +21,7 @@ pub const MAX_REFINEMENTS: usize = 3;
 /// A point simulated under the rule as the PLC applies it, at every scan offset.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Check {
-    pub point: Point,
+    pub point: MovePoint,
     /// Whether the point is one the design was searched on (else a mass between them).
     pub design_point: bool,
     /// The run with the largest |error| under the problem's physics.
@@ -59,7 +59,7 @@ fn check_at(
     base: &Problem,
     spec: &ControlSpec,
     best: &Evaluated,
-    pt: Point,
+    pt: MovePoint,
     design_point: bool,
     n: usize,
     count: &AtomicUsize,
@@ -96,16 +96,17 @@ pub fn verify(
     base: &Problem,
     spec: &ControlSpec,
     best: &mut Evaluated,
-) -> (Vec<Check>, Vec<(Point, SimError)>, usize) {
+) -> (Vec<Check>, Vec<(MovePoint, SimError)>, usize) {
     let mids = between(&spec.masses_kg);
     let count = AtomicUsize::new(0);
     let mut extra: Vec<Landing> = Vec::new();
     let delay = centred_delay_s(&spec.timing);
     for round in 0..=MAX_REFINEMENTS {
         let n = offsets(&spec.timing, best.top_speed_m_s(), spec.tolerance_m);
-        let mut at: Vec<(Point, bool)> = envelope(spec).into_iter().map(|p| (p, true)).collect();
+        let mut at: Vec<(MovePoint, bool)> =
+            envelope(spec).into_iter().map(|p| (p, true)).collect();
         at.extend(at_masses(spec, &mids).into_iter().map(|p| (p, false)));
-        let runs: Vec<(Point, Result<Check, SimError>)> = at
+        let runs: Vec<(MovePoint, Result<Check, SimError>)> = at
             .par_iter()
             .map(|&(pt, design_point)| {
                 (pt, check_at(base, spec, best, pt, design_point, n, &count))
@@ -140,7 +141,7 @@ pub fn verify(
         }
         let mut runs: Vec<Result<Landing, SimError>> =
             best.points.iter().map(|p| Ok(p.landing.clone())).collect();
-        let mut points: Vec<(Point, Physics)> = best
+        let mut points: Vec<(MovePoint, Physics)> = best
             .points
             .iter()
             .map(|p| (p.landing.point, p.landing.physics))

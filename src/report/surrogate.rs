@@ -3,9 +3,9 @@
 //! and slices — the fitted curve against the first input at each distinct value of the second,
 //! with the data points on them. Built on [`super::plot`]; SVG text out, no I/O.
 
-use crate::report::plot::{heatmap_svg, panels_svg, Grid, Panel, PlotError, Series};
+use crate::report::plot::{heatmap_svg, panels_svg, CellGrid, Panel, PlotError, Series};
 use crate::report::sweep::{categories, display};
-use crate::surrogate::{Dataset, Input, Model};
+use crate::surrogate::{Dataset, Model, ModelInput};
 
 /// Points of a dense curve over the box.
 const CURVE_POINTS: usize = 301;
@@ -123,7 +123,7 @@ pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
 /// The fitted surface on `cells` × `cells` points spanning the box: both axes and the
 /// predictions (SI), one row per value of the second input.
 fn surface_grid(model: &Model, cells: usize) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
-    let axis = |i: &Input| -> Vec<f64> {
+    let axis = |i: &ModelInput| -> Vec<f64> {
         (0..cells)
             .map(|k| i.min + (i.max - i.min) * k as f64 / (cells - 1).max(1) as f64)
             .collect()
@@ -170,7 +170,7 @@ pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<St
         |v| format!("{v:.3}")
     };
     let outside = level.filter(|&l| contour_outside(model, cells, l).is_some());
-    let g = Grid {
+    let g = CellGrid {
         title: match outside {
             None => format!("fitted surface: {}", title(model)),
             Some(l) => format!(

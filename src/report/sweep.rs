@@ -3,7 +3,7 @@
 //! in, SVG out; no I/O. Columns are shown in readable units (MPa, mm, ms) chosen from their SI
 //! suffix.
 
-use super::plot::{fmt_num, heatmap_svg, panels_svg, Grid, Panel, PlotError, Series};
+use super::plot::{fmt_num, heatmap_svg, panels_svg, CellGrid, Panel, PlotError, Series};
 use crate::numerics::table::{column_suffix, Table, TableError};
 
 /// Why a sweep plot could not be drawn.
@@ -483,7 +483,7 @@ pub fn heatmap(
     } else {
         |v| format!("{v:.3}")
     };
-    let g = Grid {
+    let g = CellGrid {
         title: title.into(),
         x_label: dx.axis(),
         y_label: dy.axis(),

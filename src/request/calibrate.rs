@@ -6,7 +6,7 @@
 use super::input::{assignments, names, whole, Input};
 use super::scenario::{self, Source};
 use super::RequestError;
-use crate::calibrate::{calibrate, free_params, Calibration, Settings};
+use crate::calibrate::{calibrate, free_params, CalibrateSettings, Calibration};
 use crate::contract::calibration_json;
 use crate::params::spec;
 use crate::problem::{unknown, Field, InputError, Location, Problem};
@@ -98,7 +98,7 @@ impl CalibrateRequest {
     /// Fit the free parameters.
     pub fn run(&self) -> Result<CalibrateAnswer, RequestError> {
         let free = free_params(&self.problem, &self.free, &self.bounds)?;
-        let settings = Settings {
+        let settings = CalibrateSettings {
             max_iterations: self.max_iterations,
         };
         let calibration = calibrate(&self.problem, &self.measured, &free, &settings)?;

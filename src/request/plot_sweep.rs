@@ -19,7 +19,7 @@ pub const OPTIONS: &[&str] = &[
 
 /// What to draw.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Figure {
+pub enum SweepFigure {
     Lines {
         group: Option<String>,
         refs: ReferenceLines,
@@ -38,7 +38,7 @@ pub struct PlotSweepRequest {
     pub title: String,
     pub x: String,
     pub y: Vec<String>,
-    pub figure: Figure,
+    pub figure: SweepFigure,
 }
 
 /// A value of `column` in the unit its name ends in, for option `option`.
@@ -111,7 +111,7 @@ impl PlotSweepRequest {
                 let contour = contour
                     .map(|q| column_value(&q, &z, "contour"))
                     .transpose()?;
-                Figure::Heatmap { z, contour }
+                SweepFigure::Heatmap { z, contour }
             }
             None => {
                 let mut xs = Vec::new();
@@ -124,7 +124,7 @@ impl PlotSweepRequest {
                     x: xs,
                     y: hlines(hline_values, &y)?,
                 };
-                Figure::Lines { group, refs }
+                SweepFigure::Lines { group, refs }
             }
         };
         let table = Table::from_csv(&data.text).map_err(|e| RequestError::Data {
@@ -147,11 +147,11 @@ impl PlotSweepRequest {
             InputError::bad(Field::option("data"), format!("{}: {e}", self.origin))
         };
         let svg = match &self.figure {
-            Figure::Heatmap { z, contour } => {
+            SweepFigure::Heatmap { z, contour } => {
                 heatmap(&self.table, &self.title, &self.x, &self.y[0], z, *contour)
                     .map_err(usage)?
             }
-            Figure::Lines { group, refs } => lines_svg_with(
+            SweepFigure::Lines { group, refs } => lines_svg_with(
                 &self.table,
                 &self.title,
                 &self.x,

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::basis::{self, exponents, n_terms, Scale, Transform};
 use super::cross_validation;
 use super::quality::Quality;
-use super::{column_unit, ConstraintKind, ConstraintReport, Dataset, Input, Model, Response};
+use super::{column_unit, ConstraintKind, ConstraintReport, Dataset, Model, ModelInput, Response};
 use super::{Surface, SurrogateError};
 use crate::numerics::kriging::{self, Kernel, Kriging, Start};
 use crate::numerics::qp;
@@ -210,7 +210,11 @@ fn check_options(opts: &FitOptions) -> Result<(), SurrogateError> {
 /// The inputs with their boxes (the data's ranges) and scalings; in a log fit every input and
 /// the response must be positive, and no input may be constant.
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
-fn scaled_inputs(data: &Dataset, log: bool, tf: Transform) -> Result<Vec<Input>, SurrogateError> {
+fn scaled_inputs(
+    data: &Dataset,
+    log: bool,
+    tf: Transform,
+) -> Result<Vec<ModelInput>, SurrogateError> {
     let n = data.y.len();
     let mut inputs = Vec::new();
     for (j, name) in data.inputs.iter().enumerate() {
@@ -229,7 +233,7 @@ fn scaled_inputs(data: &Dataset, log: bool, tf: Transform) -> Result<Vec<Input>,
                 value: min,
             });
         }
-        inputs.push(Input {
+        inputs.push(ModelInput {
             name: name.clone(),
             unit: column_unit(name),
             min,
@@ -299,7 +303,7 @@ impl Prepared {
     /// The data in scaled variables and the constraint grid.
     fn new(
         data: &Dataset,
-        inputs: &[Input],
+        inputs: &[ModelInput],
         tf: Transform,
         constraints: Vec<(ConstraintKind, Option<usize>)>,
     ) -> Self {
@@ -416,7 +420,7 @@ pub(super) fn fit_kriging(
 
 /// Where a kriging surface breaks the shape constraints at the grid (they are checked, not
 /// imposed): "decreasing in mass_kg at 3 of 1681 grid points", or `None` when it meets them.
-fn shape_violation(p: &Prepared, inputs: &[Input], surface: &Surface) -> Option<String> {
+fn shape_violation(p: &Prepared, inputs: &[ModelInput], surface: &Surface) -> Option<String> {
     let Surface::Kriging(k) = surface else {
         return None;
     };
@@ -519,7 +523,7 @@ fn fit_rbf(p: &Prepared, lambda: f64, train: &[usize]) -> Result<Surface, String
 
 fn constraint_reports(
     p: &Prepared,
-    inputs: &[Input],
+    inputs: &[ModelInput],
     active: &[bool],
     log: bool,
     surface: &Surface,

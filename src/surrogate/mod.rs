@@ -50,8 +50,8 @@ pub use data::{column_unit, Dataset};
 pub use fit::{fit, Family, FitOptions, KRIGING_MAX_POINTS, RBF_MAX_POINTS};
 pub use inverse::{solve_inverse, Cmp, InverseAnswer, Limit};
 pub use model::{
-    Candidate, ConstraintKind, ConstraintReport, ErrorBasis, Input, Model, ModelFile, Response,
-    Surface,
+    Candidate, ConstraintKind, ConstraintReport, ErrorBasis, Model, ModelFile, ModelInput,
+    Response, Surface,
 };
 
 use crate::spelling::{Describe, Plain, Setting, Spelling};

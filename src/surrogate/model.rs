@@ -13,7 +13,7 @@ use crate::numerics::kriging::Kriging;
 
 /// One input of a model: name, unit, fitted box, transform and scaling.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Input {
+pub struct ModelInput {
     pub name: String,
     pub unit: String,
     /// Smallest value in the data (box lower edge).
@@ -25,7 +25,7 @@ pub struct Input {
     pub scale: Scale,
 }
 
-impl Input {
+impl ModelInput {
     pub(super) fn to_unit(&self, x: f64) -> f64 {
         self.scale.to_unit(self.transform.apply(x))
     }
@@ -164,7 +164,7 @@ pub enum ErrorBasis {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub response: Response,
-    pub inputs: Vec<Input>,
+    pub inputs: Vec<ModelInput>,
     pub scaling: String,
     pub surface: Surface,
     pub quality: Quality,

@@ -1,7 +1,7 @@
 //! What both integrators share: the weighted error norm, the error scale and the outcome of a
 //! call.
 
-use super::{OdeSystem, Settings, Stats, Status};
+use super::{OdeSystem, SolverSettings, Stats, Status};
 use nalgebra::SVector;
 
 /// Weighted root-mean-square norm; `inv_scale` holds `1/(atol + rtol·|y|)`.
@@ -12,7 +12,7 @@ pub(super) fn wrms<const N: usize>(e: &SVector<f64, N>, inv_scale: &SVector<f64,
 
 /// `1/(atol + rtol·max(|a|, |b|))` per component.
 pub(super) fn inv_scale_of<const N: usize>(
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     a: &SVector<f64, N>,
     b: &SVector<f64, N>,
 ) -> SVector<f64, N> {
@@ -58,7 +58,7 @@ pub(super) struct Interval {
 }
 
 impl Interval {
-    pub(super) fn new<const N: usize>(t0: f64, t_end: f64, settings: &Settings<N>) -> Self {
+    pub(super) fn new<const N: usize>(t0: f64, t_end: f64, settings: &SolverSettings<N>) -> Self {
         Self {
             t_end,
             span: t_end - t0,
@@ -124,7 +124,7 @@ pub(super) fn start<const N: usize, S: OdeSystem<N>>(
     t0: f64,
     y0: &SVector<f64, N>,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
 ) -> Result<(SVector<f64, N>, f64), Outcome<N>> {
     let f = sys.rhs(t0, y0);
@@ -157,9 +157,9 @@ mod tests {
     #[test]
     fn a_nan_during_the_run_is_reported_as_non_finite() {
         for method in [Method::Rodas4, Method::TrBdf2] {
-            let settings = Settings {
+            let settings = SolverSettings {
                 method,
-                ..Settings::default()
+                ..SolverSettings::default()
             };
             let mut stats = Stats::default();
             let out = integrate(

@@ -83,7 +83,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     y0: SVector<f64, N>,
     t_end: f64,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     observer: impl FnMut(&Step<N>) -> Control,
 ) -> Outcome<N> {
@@ -118,10 +118,10 @@ pub trait OdeSystem<const N: usize> {
     }
 }
 
-/// Integrator settings. Every field has a documented default; call [`Settings::validate`] before
+/// Integrator settings. Every field has a documented default; call [`SolverSettings::validate`] before
 /// use when the values come from a user.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Settings<const N: usize> {
+pub struct SolverSettings<const N: usize> {
     /// Integration method. Default [`Method::Rodas4`].
     pub method: Method,
     /// Relative tolerance. Default `1e-6`.
@@ -148,7 +148,7 @@ pub struct Settings<const N: usize> {
     pub max_growth: f64,
 }
 
-impl<const N: usize> Default for Settings<N> {
+impl<const N: usize> Default for SolverSettings<N> {
     fn default() -> Self {
         Self {
             method: Method::default(),
@@ -168,7 +168,7 @@ impl<const N: usize> Default for Settings<N> {
 
 /// Why a set of settings is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SettingsError {
+pub enum SolverSettingsError {
     #[error("solver setting {name} = {value} is out of range ({range})")]
     OutOfRange {
         name: &'static str,
@@ -177,14 +177,14 @@ pub enum SettingsError {
     },
 }
 
-impl<const N: usize> Settings<N> {
+impl<const N: usize> SolverSettings<N> {
     /// Check every field against its allowed range.
-    pub fn validate(&self) -> Result<(), SettingsError> {
+    pub fn validate(&self) -> Result<(), SolverSettingsError> {
         let check = |name, value: f64, ok: bool, range| {
             if ok {
                 Ok(())
             } else {
-                Err(SettingsError::OutOfRange { name, value, range })
+                Err(SolverSettingsError::OutOfRange { name, value, range })
             }
         };
         check(

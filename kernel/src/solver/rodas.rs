@@ -27,7 +27,7 @@
 //! controller after accepted steps, as `rodas.f` does.
 
 use super::control::{inv_scale_of, start, wrms, Interval, Outcome};
-use super::{Control, OdeSystem, Settings, Stats, Status, Step};
+use super::{Control, OdeSystem, SolverSettings, Stats, Status, Step};
 use nalgebra::SVector;
 
 const GAMMA: f64 = 0.25;
@@ -95,7 +95,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     y0: SVector<f64, N>,
     t_end: f64,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observer: impl FnMut(&Step<N>) -> Control,
 ) -> Outcome<N> {
@@ -283,22 +283,22 @@ mod tests {
         }
     }
 
-    /// Settings that accept every step of size `h` (fixed-step runs for order tests).
-    fn fixed(h: f64) -> Settings<1> {
-        Settings {
+    /// SolverSettings that accept every step of size `h` (fixed-step runs for order tests).
+    fn fixed(h: f64) -> SolverSettings<1> {
+        SolverSettings {
             rtol: 0.09,
             atol: [1e6],
             max_step: h,
-            ..Settings::default()
+            ..SolverSettings::default()
         }
     }
 
-    fn fixed2(h: f64) -> Settings<2> {
-        Settings {
+    fn fixed2(h: f64) -> SolverSettings<2> {
+        SolverSettings {
             rtol: 0.09,
             atol: [1e6; 2],
             max_step: h,
-            ..Settings::default()
+            ..SolverSettings::default()
         }
     }
 
@@ -352,10 +352,10 @@ mod tests {
 
     #[test]
     fn stiff_problem_is_stable_with_few_steps() {
-        let settings = Settings {
+        let settings = SolverSettings {
             rtol: 1e-8,
             atol: [1e-12; 2],
-            ..Settings::default()
+            ..SolverSettings::default()
         };
         let mut stats = Stats::default();
         let out = integrate(
@@ -399,10 +399,10 @@ mod tests {
         // continuous extension stays within the range of the step's end values, give or take
         // the offset.
         let offset = 1e-3;
-        let settings = Settings {
+        let settings = SolverSettings {
             rtol: 1e-6,
             atol: [1e-9],
-            ..Settings::default()
+            ..SolverSettings::default()
         };
         let mut stats = Stats::default();
         let (mut outside, mut hermite_outside): (f64, f64) = (0.0, 0.0);

@@ -13,7 +13,7 @@
 //! `M⁻¹ · h·(e₁ f + e₂ f_γ + e₃ f₁)` with the weights of Hosea & Shampine (1996).
 
 use super::control::{inv_scale_of, start, wrms, Interval, Outcome};
-use super::{Control, OdeSystem, Settings, Stats, Status, Step};
+use super::{Control, OdeSystem, SolverSettings, Stats, Status, Step};
 use nalgebra::{SMatrix, SVector};
 
 const D: f64 = 1.0 - std::f64::consts::SQRT_2 / 2.0;
@@ -52,7 +52,7 @@ fn newton<const N: usize, S: OdeSystem<N>>(
     base: &SVector<f64, N>,
     dh: f64,
     scale: &SVector<f64, N>,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     eta: &mut f64,
 ) -> Newton<N> {
@@ -104,7 +104,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     y0: SVector<f64, N>,
     t_end: f64,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observer: impl FnMut(&Step<N>) -> Control,
 ) -> Outcome<N> {
@@ -243,7 +243,7 @@ mod tests {
         y0: [f64; 2],
         t_end: f64,
         h0: f64,
-        settings: &Settings<2>,
+        settings: &SolverSettings<2>,
         observer: impl FnMut(&Step<2>) -> Control,
     ) -> (Outcome<2>, Stats) {
         let mut stats = Stats::default();
@@ -253,11 +253,11 @@ mod tests {
     }
 
     /// Tolerances tight enough to compare with the exact solution.
-    fn tight() -> Settings<2> {
-        Settings {
+    fn tight() -> SolverSettings<2> {
+        SolverSettings {
             rtol: 1e-8,
             atol: [1e-12; 2],
-            ..Settings::default()
+            ..SolverSettings::default()
         }
     }
 
@@ -289,7 +289,7 @@ mod tests {
 
     #[test]
     fn observer_can_stop() {
-        let (out, _) = run_linear([1.0, 1.0], 1.0, 1e-6, &Settings::default(), |s| {
+        let (out, _) = run_linear([1.0, 1.0], 1.0, 1e-6, &SolverSettings::default(), |s| {
             if s.t1 > 0.3 {
                 Control::Stop
             } else {
@@ -310,10 +310,10 @@ mod tests {
     fn second_order_convergence() {
         // Halving the tolerance-driven step should reduce the global error ~ rtol^(2/3)..rtol.
         let run = |rtol: f64| {
-            let settings = Settings {
+            let settings = SolverSettings {
                 rtol,
                 atol: [rtol * 1e-3; 2],
-                ..Settings::default()
+                ..SolverSettings::default()
             };
             let (out, stats) = run_linear([1.0, 1.0], 1.0, 1e-6, &settings, |_| Control::Continue);
             ((out.y[1] - (-1.0f64).exp()).abs(), stats.steps)

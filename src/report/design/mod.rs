@@ -45,7 +45,7 @@ pub const SECTIONS: [&str; 12] = [
 
 /// A table: header and rows of formatted cells.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Table {
+pub struct ReportTable {
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
 }
@@ -63,7 +63,7 @@ pub struct Figure {
 pub enum Block {
     Text(String),
     List(Vec<String>),
-    Table(Table),
+    Table(ReportTable),
     Figure(Figure),
 }
 
@@ -288,7 +288,7 @@ fn figure(name: &str, caption: String, svg: String) -> Block {
 }
 
 fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
-    Block::Table(Table {
+    Block::Table(ReportTable {
         header: header.iter().map(|s| s.to_string()).collect(),
         rows,
     })

@@ -9,7 +9,7 @@ use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::Design;
 use crate::params::spec;
-use crate::report::plot::{bar_chart_svg, heatmap_svg, Grid as HeatGrid};
+use crate::report::plot::{bar_chart_svg, heatmap_svg, CellGrid as HeatGrid};
 use crate::units::{format_quantity, Dim};
 
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.

@@ -5,7 +5,7 @@
 //! against the tolerance. Values in display units: mm, m/s, kg, s.
 
 use super::{panels_svg, Marker, Panel, PlotError, Series};
-use crate::control::program::{Landing, LoadScan, OffsetScan, ToleranceScan};
+use crate::control::program::{LandingTrace, LoadScan, OffsetScan, ToleranceScan};
 use crate::problem::Direction;
 use crate::simulate::SwitchOffRule;
 
@@ -55,7 +55,7 @@ fn band(target_mm: f64, tolerance_mm: f64) -> Vec<Marker> {
     ]
 }
 
-fn load_label(l: &Landing) -> String {
+fn load_label(l: &LandingTrace) -> String {
     format!("{} kg, {}", l.point.mass_kg, l.point.direction.name())
 }
 
@@ -63,7 +63,7 @@ fn load_label(l: &Landing) -> String {
 /// (c) speed, one line per load; the falling edges marked, the tolerance band around the
 /// target.
 pub fn landing_svg(
-    landings: &[Landing],
+    landings: &[LandingTrace],
     target_of: impl Fn(Direction) -> f64,
     tolerance_m: f64,
 ) -> Result<String, PlotError> {

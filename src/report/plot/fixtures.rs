@@ -1,6 +1,6 @@
 //! Test data shared by the plot tests: series, panels like a braking run's, a heat-map grid.
 
-use super::{Grid, Marker, Panel, Series};
+use super::{CellGrid, Marker, Panel, Series};
 
 /// Every needle occurs in the SVG text.
 pub(super) fn assert_has(svg: &str, needles: &[&str]) {
@@ -108,7 +108,7 @@ pub(super) fn braking_panels() -> Vec<Panel> {
     vec![p1, p2]
 }
 
-pub(super) fn grid() -> Grid {
+pub(super) fn grid() -> CellGrid {
     let x = vec![2.0, 3.0, 4.0, 6.0, 8.0];
     let y = vec![0.2, 0.3, 0.5, 0.8];
     let z = y
@@ -125,7 +125,7 @@ pub(super) fn grid() -> Grid {
                 .collect()
         })
         .collect();
-    Grid {
+    CellGrid {
         title: "Peak pressure vs orifice and speed".into(),
         x_label: "orifice diameter (mm)".into(),
         y_label: "piston speed (m/s)".into(),

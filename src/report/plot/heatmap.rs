@@ -17,7 +17,7 @@ use super::PlotError;
 /// columns/rows and need not be uniform (cells are equal-sized categories);
 /// the first y value is the bottom row.
 #[derive(Clone, Debug)]
-pub struct Grid {
+pub struct CellGrid {
     pub title: String,
     pub x_label: String,
     pub y_label: String,
@@ -79,7 +79,7 @@ fn text_on(c: RGBColor) -> RGBColor {
 /// (x, y) value pair coloured by z (viridis, colour bar on the right), the value
 /// printed in each cell with `value_format` (dark text on light cells, white on
 /// dark), missing values grey with "–", and the optional contour line.
-pub fn heatmap_svg(grid: &Grid, width: u32, height: u32) -> Result<String, PlotError> {
+pub fn heatmap_svg(grid: &CellGrid, width: u32, height: u32) -> Result<String, PlotError> {
     let (nx, ny) = (grid.x.len(), grid.y.len());
     if nx == 0 || ny == 0 {
         return Err(PlotError::Empty(format!(
@@ -154,7 +154,7 @@ pub(super) struct Layout {
 }
 
 impl Layout {
-    fn new(grid: &Grid, width: u32, height: u32) -> Result<Self, PlotError> {
+    fn new(grid: &CellGrid, width: u32, height: u32) -> Result<Self, PlotError> {
         let (nx, ny) = (grid.x.len(), grid.y.len());
         let fmt = grid.value_format;
         let zr = padded_range(grid.z.iter().flatten().copied(), 0.0, false);
@@ -285,7 +285,7 @@ impl Layout {
     }
 
     /// The cells (colour, white border) and the frame around them.
-    fn draw_cells(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    fn draw_cells(&self, root: &Area, grid: &CellGrid) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
             for (i, &v) in row.iter().enumerate() {
                 let (x0, y0, x1, y1) = self.cell_box(i, j);
@@ -311,7 +311,7 @@ impl Layout {
     fn draw_values(
         &self,
         root: &Area,
-        grid: &Grid,
+        grid: &CellGrid,
         line: &[contour::PixelSegment],
     ) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
@@ -367,7 +367,7 @@ impl Layout {
     }
 
     /// Tick labels at the cell centres (thinned when they would overlap) and the axis labels.
-    fn draw_axes(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    fn draw_axes(&self, root: &Area, grid: &CellGrid) -> Result<(), PlotError> {
         let (left, bottom) = (self.left, self.bottom);
         // thinned so that neighbouring labels do not overlap
         let xw = self
@@ -409,7 +409,7 @@ impl Layout {
 
     /// The colour bar with its ticks and the contour level marked on it (or "no values"), and
     /// its label.
-    fn draw_colour_bar(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    fn draw_colour_bar(&self, root: &Area, grid: &CellGrid) -> Result<(), PlotError> {
         let (cb_x0, cb_x1, cb_y0, cb_y1) = (self.cb_x0, self.cb_x0 + 18, self.top, self.bottom);
         if let Some((zmin, zmax)) = self.zr {
             let steps = 64;
@@ -590,7 +590,7 @@ mod tests {
         g.z = vec![vec![1e7; 5]; 4];
         g.contour = Some((f64::NAN, "x".into()));
         assert!(heatmap_svg(&g, 800, 500).is_ok());
-        let g = Grid {
+        let g = CellGrid {
             x: vec![f64::NAN],
             y: vec![1.0],
             z: vec![vec![3e6]],
@@ -601,7 +601,7 @@ mod tests {
         assert!(heatmap_svg(&grid(), 10, 10).is_err());
         // many cells, tiny size: must not panic
         let n = 60;
-        let g = Grid {
+        let g = CellGrid {
             x: (0..n).map(|i| i as f64).collect(),
             y: (0..n).map(|i| i as f64 * 0.1).collect(),
             z: (0..n)
@@ -664,7 +664,7 @@ mod tests {
         assert_eq!(t.len(), 15);
         assert_eq!(t[13].1, "54.14");
         // the SVG carries the round labels and none of the grid values
-        let g = Grid {
+        let g = CellGrid {
             x: masses.clone(),
             y: masses.clone(),
             z: vec![vec![1.0; 15]; 15],
@@ -720,7 +720,7 @@ mod tests {
             .iter()
             .map(|&v| x.iter().map(|&d| 4e6 + 6e7 * v * v / d).collect())
             .collect();
-        let g = Grid { x, y, z, ..grid() };
+        let g = CellGrid { x, y, z, ..grid() };
         let svg = heatmap_svg(&g, 900, 600).unwrap();
         assert!(svg.contains("pmax"));
         std::fs::write("/tmp/plot-heatmap2.svg", &svg).unwrap();

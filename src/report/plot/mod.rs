@@ -61,7 +61,7 @@ mod fixtures;
 
 pub use canvas::fmt_num;
 pub use envelope::{envelope_svg, histogram_svg, EnvelopeFigure, HistogramPanel, WorstMark};
-pub use heatmap::{heatmap_svg, Grid};
+pub use heatmap::{heatmap_svg, CellGrid};
 pub use panels::{panels_svg, Marker, Panel, Series};
 pub use tornado::{bar_chart_svg, bar_chart_svg_sized};
 
@@ -151,7 +151,7 @@ mod tests {
             let _ = panels_svg(&[p], 250 + (rnd() % 900) as u32, 150 + (rnd() % 400) as u32);
             let nx = (rnd() % 4) as usize + 1;
             let ny = (rnd() % 4) as usize + 1;
-            let g = Grid {
+            let g = CellGrid {
                 x: (0..nx).map(|_| val(rnd())).collect(),
                 y: (0..ny).map(|_| val(rnd())).collect(),
                 z: (0..ny)
