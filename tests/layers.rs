@@ -990,6 +990,150 @@ fn a_door_that_imports_a_study_or_reaches_past_the_requests_fails() {
     .is_empty());
 }
 
+/// Most lines of a library file outside its unit tests.
+const MAX_FILE_LINES: usize = 1000;
+/// Most lines of a function outside the unit tests, its signature and closing brace included.
+const MAX_FUNCTION_LINES: usize = 80;
+
+/// Every function of a blanked file outside its test modules: its name, first line and length
+/// in lines.
+fn functions(code: &str) -> Vec<(String, usize, usize)> {
+    let tests = test_modules(code);
+    let bytes = code.as_bytes();
+    let mut out = Vec::new();
+    for (k, _) in code.match_indices("fn ") {
+        let before = code[..k].chars().last();
+        if before.is_some_and(is_ident) || tests.iter().any(|&(a, b)| (a..b).contains(&k)) {
+            continue;
+        }
+        let name: String = code[k + 3..].chars().take_while(|&c| is_ident(c)).collect();
+        // The body: the first `{` before a `;` (a declaration without a body has none).
+        let Some(open) = code[k..].find(['{', ';']).map(|i| k + i) else {
+            continue;
+        };
+        if name.is_empty() || bytes[open] == b';' {
+            continue;
+        }
+        let mut depth = 0usize;
+        for (i, ch) in code[open..].char_indices() {
+            match ch {
+                '{' => depth += 1,
+                '}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        let (a, b) = (line_at(code, k), line_at(code, open + i));
+                        out.push((name, a, b - a + 1));
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
+/// The lines of a blanked file outside its test modules.
+fn non_test_lines(code: &str) -> usize {
+    let tests: usize = test_modules(code)
+        .iter()
+        .map(|&(a, b)| code[a..=b].matches('\n').count())
+        .sum();
+    code.lines().count() - tests
+}
+
+/// The public types a blanked file declares (`pub struct`, `enum`, `trait`, `type`, `union`).
+fn public_types(code: &str) -> Vec<(String, usize)> {
+    let mut out = Vec::new();
+    for kind in ["struct", "enum", "trait", "type", "union"] {
+        let pattern = format!("pub {kind} ");
+        for (k, _) in code.match_indices(&pattern) {
+            if code[..k].chars().last().is_some_and(is_ident) {
+                continue;
+            }
+            let name: String = code[k + pattern.len()..]
+                .chars()
+                .take_while(|&c| is_ident(c))
+                .collect();
+            out.push((name, line_at(code, k)));
+        }
+    }
+    out
+}
+
+/// The sizes of rooms: no library file over [`MAX_FILE_LINES`] lines of non-test code, no
+/// function of `files` over [`MAX_FUNCTION_LINES`] lines, and no two public library types of
+/// one name (`library`: whether a file is the library's, not a door's).
+fn check_sizes(files: &BTreeMap<String, String>, library: &dyn Fn(&str) -> bool) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut names: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (path, text) in files {
+        let code = blank(text);
+        if library(path) {
+            let n = non_test_lines(&code);
+            if n > MAX_FILE_LINES {
+                problems.push(format!(
+                    "{path}: {n} lines of non-test code, more than {MAX_FILE_LINES}: split it by what it does"
+                ));
+            }
+            for (name, line) in public_types(&code) {
+                names.entry(name).or_default().push(format!("{path}:{line}"));
+            }
+        }
+        for (name, line, n) in functions(&code) {
+            if n > MAX_FUNCTION_LINES {
+                problems.push(format!(
+                    "{path}:{line}: fn {name} is {n} lines, more than {MAX_FUNCTION_LINES}: give its parts names"
+                ));
+            }
+        }
+    }
+    for (name, places) in names.into_iter().filter(|(_, p)| p.len() > 1) {
+        problems.push(format!(
+            "public types named {name} in {}: name each for what it is",
+            places.join(", ")
+        ));
+    }
+    problems
+}
+
+#[test]
+fn rooms_hold_one_thing() {
+    let (mut files, _) = library_tree();
+    for (path, text) in door_tree().into_iter().filter(|(p, _)| p.starts_with("python/")) {
+        files.insert(path, text);
+    }
+    files.remove("lib.rs");
+    let library = |p: &str| !(p.starts_with("cli/") || p == "main.rs" || p.starts_with("python/"));
+    let problems = check_sizes(&files, &library);
+    assert!(
+        problems.is_empty(),
+        "{} room(s) too big or named twice:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn a_long_file_a_long_function_and_a_name_twice_fail() {
+    let long_fn = format!("fn long() {{\n{}}}\n", "    let x = 1;\n".repeat(80));
+    let tests = format!(
+        "fn short() {{}}\n#[cfg(test)]\nmod tests {{\n{}}}\n",
+        long_fn.repeat(20)
+    );
+    let files = tree(&[("a.rs", &long_fn), ("b.rs", &tests), ("c.rs", "pub struct A;\n")]);
+    let all = |_: &str| true;
+    only(&check_sizes(&files, &all), "a.rs:1: fn long is 82 lines");
+    let big = format!("{}pub enum A {{}}\n", "// x\n".repeat(1000));
+    let files = tree(&[("a.rs", &big), ("c.rs", "pub struct A;\n")]);
+    let p = check_sizes(&files, &all);
+    has(&p, "a.rs: 1001 lines of non-test code");
+    has(&p, "public types named A in a.rs:1001, c.rs:1");
+    // A door's file is not the library's: neither its length nor its names count.
+    let door = |p: &str| p != "a.rs";
+    assert!(check_sizes(&files, &door).is_empty());
+}
+
 // ---------------------------------------------------------------------------------------------
 // The checker on synthetic trees: each rule must fail on a tree that breaks it.
 
