@@ -1077,7 +1077,10 @@ fn check_sizes(files: &BTreeMap<String, String>, library: &dyn Fn(&str) -> bool)
                 ));
             }
             for (name, line) in public_types(&code) {
-                names.entry(name).or_default().push(format!("{path}:{line}"));
+                names
+                    .entry(name)
+                    .or_default()
+                    .push(format!("{path}:{line}"));
             }
         }
         for (name, line, n) in functions(&code) {
@@ -1100,7 +1103,10 @@ fn check_sizes(files: &BTreeMap<String, String>, library: &dyn Fn(&str) -> bool)
 #[test]
 fn rooms_hold_one_thing() {
     let (mut files, _) = library_tree();
-    for (path, text) in door_tree().into_iter().filter(|(p, _)| p.starts_with("python/")) {
+    for (path, text) in door_tree()
+        .into_iter()
+        .filter(|(p, _)| p.starts_with("python/"))
+    {
         files.insert(path, text);
     }
     files.remove("lib.rs");
@@ -1121,7 +1127,11 @@ fn a_long_file_a_long_function_and_a_name_twice_fail() {
         "fn short() {{}}\n#[cfg(test)]\nmod tests {{\n{}}}\n",
         long_fn.repeat(20)
     );
-    let files = tree(&[("a.rs", &long_fn), ("b.rs", &tests), ("c.rs", "pub struct A;\n")]);
+    let files = tree(&[
+        ("a.rs", &long_fn),
+        ("b.rs", &tests),
+        ("c.rs", "pub struct A;\n"),
+    ]);
     let all = |_: &str| true;
     only(&check_sizes(&files, &all), "a.rs:1: fn long is 82 lines");
     let big = format!("{}pub enum A {{}}\n", "// x\n".repeat(1000));
