@@ -235,6 +235,33 @@ impl Recorder {
     /// where cheap bounds say they can change a metric.
     pub fn observe(&mut self, s: &Step<N>) {
         let (b1, b2) = (s.bounds(P1), s.bounds(P2));
+        self.position(s);
+        let t_off = self.cfg.t_off;
+        let braking = s.t0 >= t_off;
+        self.peaks(s, b1.1.max(b2.1), braking);
+        if s.t1 > self.window_start && s.t0 < t_off {
+            self.steady_window(s);
+        }
+        if !braking {
+            return;
+        }
+        // Braking phase (steps never straddle the falling edge: the driver restarts there).
+        if b1.0.min(b2.0) < self.min_after {
+            self.min_after = self
+                .min_after
+                .min(s.component(P1).min().0)
+                .min(s.component(P2).min().0);
+        }
+        self.swings(s);
+        if let Some(level) = self.cfg.permissible_pressure_pa {
+            if b1.1.max(b2.1) > level {
+                self.time_over += time_max_above(s, level);
+            }
+        }
+    }
+
+    /// The rod's position: its range over the run and its first contact with a stroke end.
+    fn position(&mut self, s: &Step<N>) {
         self.x_last = s.y1[X];
         let bx = s.bounds(X);
         if bx.0 < self.x_range.0 || bx.1 > self.x_range.1 {
@@ -250,77 +277,72 @@ impl Recorder {
             let (c, n) = s.component(X).crossings(level);
             self.contact = Some(if n > 0 { c[0] } else { s.t1 });
         }
-        let t_off = self.cfg.t_off;
-        let braking = s.t0 >= t_off;
-        let peak_candidate =
-            b1.1.max(b2.1) > self.peak_run || (braking && b1.1.max(b2.1) > self.peak.0);
-        if peak_candidate {
-            let (m1, m2) = (s.component(P1).max(), s.component(P2).max());
-            self.peak_run = self.peak_run.max(m1.0).max(m2.0);
-            if braking {
-                for (m, chamber) in [(m1, 1u8), (m2, 2u8)] {
-                    if m.0 > self.peak.0 {
-                        self.peak = (m.0, m.1, chamber);
-                    }
+    }
+
+    /// The peaks over the whole run and (`braking`) after the falling edge, with the chamber
+    /// and time; `bound` is the step's bound on both pressures.
+    fn peaks(&mut self, s: &Step<N>, bound: f64, braking: bool) {
+        if !(bound > self.peak_run || (braking && bound > self.peak.0)) {
+            return;
+        }
+        let (m1, m2) = (s.component(P1).max(), s.component(P2).max());
+        self.peak_run = self.peak_run.max(m1.0).max(m2.0);
+        if braking {
+            for (m, chamber) in [(m1, 1u8), (m2, 2u8)] {
+                if m.0 > self.peak.0 {
+                    self.peak = (m.0, m.1, chamber);
                 }
             }
         }
+    }
 
-        if s.t1 > self.window_start && s.t0 < t_off {
-            let x = s.component(X);
-            if s.t0 <= self.window_start && self.x_window_start.is_none() {
-                self.x_window_start = Some(x.eval(self.window_start));
-            }
-            let (lo, hi) = s
-                .component(V)
-                .range_within(self.window_start.max(s.t0), t_off.min(s.t1));
-            self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
-            if s.t1 >= t_off {
-                self.x_off = Some(x.eval(t_off));
-                self.v_off = s.component(V).eval(t_off);
-            }
+    /// The steady-speed window before the falling edge: the position where it starts, the
+    /// speed's range over it, and the position and speed at the edge.
+    fn steady_window(&mut self, s: &Step<N>) {
+        let t_off = self.cfg.t_off;
+        let x = s.component(X);
+        if s.t0 <= self.window_start && self.x_window_start.is_none() {
+            self.x_window_start = Some(x.eval(self.window_start));
         }
-        if !braking {
-            return;
+        let (lo, hi) = s
+            .component(V)
+            .range_within(self.window_start.max(s.t0), t_off.min(s.t1));
+        self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
+        if s.t1 >= t_off {
+            self.x_off = Some(x.eval(t_off));
+            self.v_off = s.component(V).eval(t_off);
         }
-        // Braking phase (steps never straddle the falling edge: the driver restarts there).
-        if b1.0.min(b2.0) < self.min_after {
-            self.min_after = self
-                .min_after
-                .min(s.component(P1).min().0)
-                .min(s.component(P2).min().0);
-        }
+    }
 
+    /// The swings of the speed while braking: its lobes above the stop speed (the braking
+    /// time) and its sign changes beyond it (the speed fluctuations).
+    fn swings(&mut self, s: &Step<N>) {
         let vs = self.cfg.stop_speed_m_s;
         let bv = s.bounds(V);
         let near = vs * (1.0 - STOP_SPEED_MARGIN);
-        if bv.1 > near || bv.0 < -near {
-            let v = s.component(V);
-            let (ext, ne) = v.extrema();
-            let ext = &ext[..ne];
-            self.lobes.observe(&v, ext, bv, vs, near);
-            let turns = std::iter::once(s.y0[V])
-                .chain(ext.iter().map(|e| e.1))
-                .chain(std::iter::once(s.y1[V]));
-            for val in turns {
-                let now = if val > vs {
-                    1
-                } else if val < -vs {
-                    -1
-                } else {
-                    0
-                };
-                if now != 0 {
-                    if self.sign != 0 && now != self.sign {
-                        self.fluctuations += 1;
-                    }
-                    self.sign = now;
-                }
-            }
+        if !(bv.1 > near || bv.0 < -near) {
+            return;
         }
-        if let Some(level) = self.cfg.permissible_pressure_pa {
-            if b1.1.max(b2.1) > level {
-                self.time_over += time_max_above(s, level);
+        let v = s.component(V);
+        let (ext, ne) = v.extrema();
+        let ext = &ext[..ne];
+        self.lobes.observe(&v, ext, bv, vs, near);
+        let turns = std::iter::once(s.y0[V])
+            .chain(ext.iter().map(|e| e.1))
+            .chain(std::iter::once(s.y1[V]));
+        for val in turns {
+            let now = if val > vs {
+                1
+            } else if val < -vs {
+                -1
+            } else {
+                0
+            };
+            if now != 0 {
+                if self.sign != 0 && now != self.sign {
+                    self.fluctuations += 1;
+                }
+                self.sign = now;
             }
         }
     }

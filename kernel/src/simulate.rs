@@ -202,6 +202,123 @@ pub fn simulate_with(
     simulate_controlled(problem, options, rule, &Controller::IDEAL)
 }
 
+/// The solver's settings of `problem`: its ranges imply them, checked again here because they
+/// are what the integrator relies on.
+fn checked_settings(problem: &Problem) -> Result<SolverSettings<N>, SimError> {
+    let settings = solver_settings(problem);
+    settings.validate().map_err(|e| match e {
+        solver::SolverSettingsError::OutOfRange { name, value, range } => {
+            InputError::out_of_range(Field::param(name), value.to_string(), range)
+        }
+    })?;
+    Ok(settings)
+}
+
+/// The position trigger of a run: the rule's target, or the problem's switch-off position.
+fn trigger_of<'a>(problem: &Problem, rule: Option<&'a SwitchOffRule>) -> Option<Trigger<'a>> {
+    let sense = match problem.direction {
+        Direction::Extend => 1.0,
+        Direction::Retract => -1.0,
+    };
+    match (rule, problem.params.switch_off_position) {
+        (Some(r), _) => Some(Trigger {
+            target_m: r.target_m,
+            sense,
+            rule: Some(r),
+        }),
+        (None, Some(x)) => Some(Trigger {
+            target_m: x,
+            sense,
+            rule: None,
+        }),
+        (None, None) => None,
+    }
+}
+
+/// Where a run is: the time, the state and the next step size.
+struct Position {
+    t: f64,
+    y: State,
+    h: f64,
+}
+
+/// The steps a run keeps for its trace: at most [`MAX_KEPT_STEPS`] (`over`: more were taken).
+struct Kept {
+    steps: Vec<Step<N>>,
+    keep: bool,
+    over: bool,
+}
+
+/// Integrate the spool phases of `problem` from `at` to the end of the run, extended in
+/// [`EXTENSION_S`] chunks while the rod still moved in the last [`SETTLE_S`] (up to
+/// [`MAX_EXTENSION_S`]); every step is observed by `recorder` and kept in `kept`. The phases of
+/// the last horizon and the horizon. More kept steps than the limit is refused after the run
+/// (its metrics need no steps).
+fn run_phases(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    at: &mut Position,
+    stats: &mut Stats,
+    recorder: &mut Recorder,
+    kept: &mut Kept,
+) -> Result<(Vec<Segment>, f64), SimError> {
+    let mut horizon = problem.end_time();
+    let nominal_end = horizon;
+    let segments = loop {
+        let segments = segments(problem, horizon);
+        for seg in segments.iter() {
+            if seg.t_end <= at.t {
+                continue;
+            }
+            // Restart small at each phase change: the flow laws change abruptly there.
+            let h0 = at.h.min(1e-5).max(settings.initial_step);
+            let out = integrate_phase(
+                actuator,
+                seg,
+                at.t.max(seg.t_start),
+                at.y,
+                h0,
+                settings,
+                stats,
+                |s| {
+                    recorder.observe(s);
+                    if kept.keep {
+                        if kept.steps.len() < MAX_KEPT_STEPS {
+                            kept.steps.push(*s);
+                        } else {
+                            kept.over = true;
+                        }
+                    }
+                },
+            )?;
+            *at = Position {
+                t: out.t,
+                y: out.y,
+                h: out.next_step,
+            };
+        }
+        let still_moving = recorder
+            .last_moving()
+            .is_some_and(|tm| tm > horizon - SETTLE_S);
+        if !still_moving || horizon >= nominal_end + MAX_EXTENSION_S {
+            break segments;
+        }
+        horizon += EXTENSION_S;
+    };
+    if kept.over {
+        return Err(InputError::bad(
+            Field::option("trace_step"),
+            format!(
+                "the run takes more than {MAX_KEPT_STEPS} integrator steps ({} MB of them), too many to keep for its trace or figure: ask without one",
+                MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>() >> 20
+            ),
+        )
+        .into());
+    }
+    Ok((segments, horizon))
+}
+
 /// [`simulate_with`] with the switch-off (a `rule`, or the problem's `switch_off_position`)
 /// applied by `controller`: at its scan instants or by its compare output, and `io_delay`
 /// later (module docs). A time-triggered run (neither) ignores the controller.
@@ -217,44 +334,27 @@ pub fn simulate_controlled(
     problem.validate()?;
     controller.validate()?;
     let actuator = Actuator::of(problem);
-    let settings = solver_settings(problem);
-    // The problem's ranges imply the solver's; checked again here because the settings are
-    // what the integrator relies on.
-    settings.validate().map_err(|e| match e {
-        solver::SolverSettingsError::OutOfRange { name, value, range } => {
-            InputError::out_of_range(Field::param(name), value.to_string(), range)
-        }
-    })?;
-    let sense = match problem.direction {
-        Direction::Extend => 1.0,
-        Direction::Retract => -1.0,
+    let settings = checked_settings(problem)?;
+    let mut at = Position {
+        t: 0.0,
+        y: initial_state(problem),
+        h: settings.initial_step,
     };
-    let trigger = match (rule, problem.params.switch_off_position) {
-        (Some(r), _) => Some(Trigger {
-            target_m: r.target_m,
-            sense,
-            rule: Some(r),
-        }),
-        (None, Some(x)) => Some(Trigger {
-            target_m: x,
-            sense,
-            rule: None,
-        }),
-        (None, None) => None,
-    };
-    let mut y = initial_state(problem);
     let mut stats = Stats::default();
-    let mut t = 0.0;
-    let mut h = settings.initial_step;
     let mut on_steps = Vec::new();
     let mut fired = None;
     // A triggered run goes on as the time-triggered run with the falling edge where it fired.
-    let problem: Cow<Problem> = match trigger {
+    let problem: Cow<Problem> = match trigger_of(problem, rule) {
         None => Cow::Borrowed(problem),
         Some(trigger) => {
             let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
             let on = switch_on(problem, &actuator, &settings, &mut decider, &mut stats)?;
-            (t, y, h, on_steps) = (on.t_off, on.y_off, on.next_step, on.steps);
+            at = Position {
+                t: on.t_off,
+                y: on.y_off,
+                h: on.next_step,
+            };
+            on_steps = on.steps;
             fired = Some(on.fired);
             let mut timed = problem.clone();
             timed.params.pulse_off = on.t_off;
@@ -268,65 +368,26 @@ pub fn simulate_controlled(
     for s in &on_steps {
         recorder.observe(s);
     }
-    let mut steps = if options.keep_steps {
-        on_steps
-    } else {
-        Vec::new()
+    let mut kept = Kept {
+        steps: if options.keep_steps {
+            on_steps
+        } else {
+            Vec::new()
+        },
+        keep: options.keep_steps,
+        over: false,
     };
-    // More kept steps than the limit: the run goes on (its metrics need no steps), its trace
-    // is refused after it.
-    let mut kept_over = false;
-    let mut horizon = problem.end_time();
-    let nominal_end = horizon;
-    let segments = loop {
-        let segments = segments(problem, horizon);
-        for seg in segments.iter() {
-            if seg.t_end <= t {
-                continue;
-            }
-            // Restart small at each phase change: the flow laws change abruptly there.
-            let h0 = h.min(1e-5).max(settings.initial_step);
-            let out = integrate_phase(
-                &actuator,
-                seg,
-                t.max(seg.t_start),
-                y,
-                h0,
-                &settings,
-                &mut stats,
-                |s| {
-                    recorder.observe(s);
-                    if options.keep_steps {
-                        if steps.len() < MAX_KEPT_STEPS {
-                            steps.push(*s);
-                        } else {
-                            kept_over = true;
-                        }
-                    }
-                },
-            )?;
-            t = out.t;
-            y = out.y;
-            h = out.next_step;
-        }
-        let still_moving = recorder
-            .last_moving()
-            .is_some_and(|tm| tm > horizon - SETTLE_S);
-        if !still_moving || horizon >= nominal_end + MAX_EXTENSION_S {
-            break segments;
-        }
-        horizon += EXTENSION_S;
-    };
-    if kept_over {
-        return Err(InputError::bad(
-            Field::option("trace_step"),
-            format!(
-                "the run takes more than {MAX_KEPT_STEPS} integrator steps ({} MB of them), too many to keep for its trace or figure: ask without one",
-                MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>() >> 20
-            ),
-        )
-        .into());
-    }
+    let (segments, horizon) = run_phases(
+        problem,
+        &actuator,
+        &settings,
+        &mut at,
+        &mut stats,
+        &mut recorder,
+        &mut kept,
+    )?;
+    let t = at.t;
+    let steps = kept.steps;
     let (metrics, warnings) = recorder.finish(horizon);
     Ok(Simulation {
         metrics,
@@ -393,13 +454,7 @@ pub(crate) fn integrate_phase_until(
     let mut switches = actuator.switches_of(&y);
     let mut events = 0;
     loop {
-        let mut stroke_hit: Option<SimError> = None;
-        let mut event = None;
-        // The caller's observer asked to stop (a switch-off event located in this step).
-        let mut observer_stop = false;
-        // The task was asked to stop ([`crate::interrupt`]): checked at every step, so that a
-        // long run ends within one step of it.
-        let mut interrupted = false;
+        let mut halt = Halt::default();
         let out = solver::integrate(
             &actuator.on_held(seg.phase, switches),
             t,
@@ -409,43 +464,25 @@ pub(crate) fn integrate_phase_until(
             settings,
             stats,
             |s| {
-                if crate::interrupt::requested() {
-                    interrupted = true;
-                    return Control::Stop;
-                }
-                let next = actuator.next_switch(&switches, s, &settings.atol);
-                let s = match next {
-                    Some((te, ..)) => s.until(te),
-                    None => *s,
-                };
-                if let Some(err) = stroke_exit(&s, lo, hi) {
-                    stroke_hit = Some(err);
-                    return Control::Stop;
-                }
-                if s.t1 > s.t0 && observe(&s) == Control::Stop {
-                    observer_stop = true;
-                    return Control::Stop;
-                }
-                match next {
-                    Some((_, after, (i, level))) => {
-                        let mut y1 = s.y1;
-                        y1[i] = level;
-                        event = Some((s.t1, y1, after));
-                        Control::Stop
-                    }
-                    None => Control::Continue,
-                }
+                halt.watch(
+                    actuator,
+                    &switches,
+                    &settings.atol,
+                    (lo, hi),
+                    s,
+                    &mut observe,
+                )
             },
         );
-        if interrupted {
+        if halt.interrupted {
             return Err(SimError::Interrupted);
         }
         let failed = |time_s, reason| Err(solver_failure(actuator, &switches, time_s, reason));
         match out.status {
             Status::Finished => return Ok(out),
-            Status::Stopped { .. } => match (stroke_hit, event) {
+            Status::Stopped { .. } => match (halt.stroke, halt.event) {
                 (Some(err), _) => return Err(err),
-                (None, _) if observer_stop => return Ok(out),
+                (None, _) if halt.observer => return Ok(out),
                 (None, Some((te, ye, after))) => {
                     (t, y) = (te, ye);
                     h = out.next_step.min(settings.initial_step);
@@ -461,6 +498,61 @@ pub(crate) fn integrate_phase_until(
             Status::StepSizeTooSmall { t } => return failed(t, "step size too small"),
             Status::TooManySteps { t } => return failed(t, "too many steps"),
             Status::NonFinite { t } => return failed(t, "non-finite right-hand side"),
+        }
+    }
+}
+
+/// What stopped a phase's integration before the phase's end.
+#[derive(Default)]
+struct Halt {
+    /// The rod left the stroke (or gave way into an end stop).
+    stroke: Option<SimError>,
+    /// A switch of the model crossed: its time, the state there and the switches after it.
+    event: Option<(f64, State, Switches)>,
+    /// The caller's observer asked to stop (a switch-off event located in this step).
+    observer: bool,
+    /// The task was asked to stop ([`crate::interrupt`]): checked at every step, so that a long
+    /// run ends within one step of it.
+    interrupted: bool,
+}
+
+impl Halt {
+    /// Watch one step `s` on `switches`: cut at the next switch crossing, stopped at a stroke
+    /// exit (outside `lo..hi`), handed to `observe`.
+    fn watch(
+        &mut self,
+        actuator: &Actuator,
+        switches: &Switches,
+        atol: &[f64; N],
+        (lo, hi): (f64, f64),
+        s: &Step<N>,
+        observe: &mut impl FnMut(&Step<N>) -> Control,
+    ) -> Control {
+        if crate::interrupt::requested() {
+            self.interrupted = true;
+            return Control::Stop;
+        }
+        let next = actuator.next_switch(switches, s, atol);
+        let s = match next {
+            Some((te, ..)) => s.until(te),
+            None => *s,
+        };
+        if let Some(err) = stroke_exit(&s, lo, hi) {
+            self.stroke = Some(err);
+            return Control::Stop;
+        }
+        if s.t1 > s.t0 && observe(&s) == Control::Stop {
+            self.observer = true;
+            return Control::Stop;
+        }
+        match next {
+            Some((_, after, (i, level))) => {
+                let mut y1 = s.y1;
+                y1[i] = level;
+                self.event = Some((s.t1, y1, after));
+                Control::Stop
+            }
+            None => Control::Continue,
         }
     }
 }

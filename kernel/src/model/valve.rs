@@ -132,6 +132,62 @@ fn hold(x: f64) -> SpoolPhase {
     }
 }
 
+/// Whether a spool at `x` passes through zero on its way to `target` (the flow paths change
+/// there).
+fn crosses_zero(x: f64, target: f64) -> bool {
+    x != 0.0 && target != 0.0 && x.signum() != target.signum()
+}
+
+/// A ramp's smooth piece from `(t, x)` towards `target`: the phase, where it ends (zero, when
+/// it passes it first, else the target) and the position there. The fraction of the opening
+/// first: a full swing takes exactly `response_time`.
+fn ramp_piece(
+    t: f64,
+    x: f64,
+    target: f64,
+    opening: f64,
+    response_time: f64,
+) -> (SpoolPhase, f64, f64) {
+    let stop = if crosses_zero(x, target) { 0.0 } else { target };
+    let phase = SpoolPhase::Linear {
+        t0: t,
+        x0: x,
+        rate: (target - x).signum() * opening / response_time,
+    };
+    (
+        phase,
+        t + response_time * ((stop - x).abs() / opening),
+        stop,
+    )
+}
+
+/// A first-order spool's smooth piece from `(t, x)` towards `target` (time constant
+/// `response_time / 3`): the phase, where it ends (closed within `closed` of zero when closing,
+/// at zero when passing it, never otherwise) and the position there.
+fn relax_piece(
+    t: f64,
+    x: f64,
+    target: f64,
+    closed: f64,
+    response_time: f64,
+) -> (SpoolPhase, f64, f64) {
+    let tau = response_time / 3.0;
+    let phase = SpoolPhase::Relax {
+        t0: t,
+        x0: x,
+        target,
+        tau,
+    };
+    let t_stop = if target == 0.0 {
+        t + tau * (x.abs() / closed).ln()
+    } else if crosses_zero(x, target) {
+        t + tau * ((x - target) / -target).ln()
+    } else {
+        f64::INFINITY
+    };
+    (phase, t_stop, 0.0)
+}
+
 /// How the spool moves over `[t0, t1]` from position `x0` while its command holds the signed
 /// target `target` (m): the phases on which `x_v(t)` is smooth are appended to `out`, split
 /// where the spool reaches its target, passes through zero (the flow paths change there) or,
@@ -170,7 +226,6 @@ pub fn follow(
     // integrator's smallest step.
     let tiny = SLIVER_RELATIVE * t0.abs().max(t1.abs()).max(1e-3);
     let (mut t, mut x) = (t0, x0);
-    let crosses_zero = |x: f64| x != 0.0 && target != 0.0 && x.signum() != target.signum();
     loop {
         if x == target {
             push(t, t1, hold(target));
@@ -178,41 +233,14 @@ pub fn follow(
         }
         // Where this smooth piece ends (t_stop) and the position there.
         let (phase, t_stop, x_stop) = match model {
-            ResponseModel::Ramp => {
-                let stop = if crosses_zero(x) { 0.0 } else { target };
-                let phase = SpoolPhase::Linear {
-                    t0: t,
-                    x0: x,
-                    rate: (target - x).signum() * opening / response_time,
-                };
-                // The fraction of the opening first: a full swing takes exactly t_sp.
-                (
-                    phase,
-                    t + response_time * ((stop - x).abs() / opening),
-                    stop,
-                )
-            }
+            ResponseModel::Ramp => ramp_piece(t, x, target, opening, response_time),
             _ => {
-                let tau = response_time / 3.0;
                 let closed = FIRST_ORDER_CLOSED_FRACTION * opening;
                 if target == 0.0 && x.abs() <= closed {
                     x = 0.0;
                     continue;
                 }
-                let phase = SpoolPhase::Relax {
-                    t0: t,
-                    x0: x,
-                    target,
-                    tau,
-                };
-                let t_stop = if target == 0.0 {
-                    t + tau * (x.abs() / closed).ln()
-                } else if crosses_zero(x) {
-                    t + tau * ((x - target) / -target).ln()
-                } else {
-                    f64::INFINITY
-                };
-                (phase, t_stop, 0.0)
+                relax_piece(t, x, target, closed, response_time)
             }
         };
         if t_stop > t1 + tiny {

@@ -190,100 +190,63 @@ impl Problem {
             let at = at_of(key, item);
             if TABLE_KEYS.contains(&name) {
                 p.read_table(src, name, item, &at, &at_of)?;
-                continue;
-            }
-            let known = spec(name).is_some() || CHOICE_KEYS.contains(&name);
-            let value = match item {
-                toml_edit::Item::Value(v) if known => v,
-                toml_edit::Item::Table(t) if !known && !t.is_dotted() => {
-                    return Err(InputError::BadValue {
-                        at,
-                        field: Field::key(format!("[{}]", dotted_path(name, item))),
-                        message: "unknown table (a problem file has one key per parameter and \
-                                  the tables [sweep] and [optimize])"
-                            .into(),
-                    })
-                }
-                toml_edit::Item::ArrayOfTables(_) if !known => {
-                    return Err(InputError::BadValue {
-                        at,
-                        field: Field::key(format!("[[{name}]]")),
-                        message: "unknown array of tables (a problem file has one key per \
-                                  parameter and the tables [sweep] and [optimize])"
-                            .into(),
-                    })
-                }
-                _ if !known => return Err(unknown(&dotted_path(name, item), &at, Field::None)),
-                other => return Err(wrong_type(name, other, &at)),
-            };
-            match value {
-                toml_edit::Value::String(s) => {
-                    p.set_text_at(name, s.value(), &at, &Field::param(name))?
-                }
-                toml_edit::Value::Integer(_) | toml_edit::Value::Float(_)
-                    if spec(name).is_some() =>
-                {
-                    let x = match value {
-                        toml_edit::Value::Integer(i) => *i.value() as f64,
-                        toml_edit::Value::Float(f) => *f.value(),
-                        _ => f64::NAN,
-                    };
-                    p.set_number_at(name, x, &number_text(src, value), &at)?;
-                }
-                _ => return Err(wrong_type(name, item, &at)),
+            } else {
+                p.read_key(src, name, item, &at)?;
             }
         }
-        // Two triggers for one falling edge: the file must say which it means.
-        let given = |k: &str| {
-            root.get(k).is_some_and(|item| {
-                !item
-                    .as_str()
-                    .is_some_and(|s| s.trim().eq_ignore_ascii_case("none"))
-            })
-        };
-        if given("pulse_off") && given("switch_off_position") {
-            return Err(InputError::Inconsistent {
-                at: Location::file(origin),
-                fields: vec![Field::param("pulse_off"), Field::param("switch_off_position")],
-                message: "give either the time of the falling edge (pulse_off) or the position that triggers it (switch_off_position), not both".into(),
-            });
-        }
-        p.validate().map_err(|e| match e {
-            // A relation between keys: name the lines of those the file sets.
-            InputError::Inconsistent {
-                fields, message, ..
-            } => {
-                // The first key the file sets gives the line; another on a line of its own says it.
-                let line_of_key = |f: &Field| {
-                    f.name()
-                        .and_then(|n| root.get_key_value(n))
-                        .and_then(|(k, item)| match at_of(k, item) {
-                            Location::File { line, .. } => line,
-                            Location::Given => None,
-                        })
-                };
-                let first = fields.iter().find_map(line_of_key);
-                let fields = fields
-                    .into_iter()
-                    .map(|f| match (f.name(), line_of_key(&f)) {
-                        (Some(n), Some(l)) if Some(l) != first => {
-                            Field::key(format!("{n} (line {l})"))
-                        }
-                        _ => f,
-                    })
-                    .collect();
-                InputError::Inconsistent {
-                    at: Location::File {
-                        origin: origin.into(),
-                        line: first,
-                    },
-                    fields,
-                    message,
-                }
-            }
-            other => other,
-        })?;
+        one_trigger(root, origin)?;
+        p.validate()
+            .map_err(|e| locate_relation(e, root, &at_of, origin))?;
         Ok(p)
+    }
+
+    /// One key of a problem file: a parameter's quantity or number, a choice's name; anything
+    /// else (an unknown key or table, a value of the wrong type) refused at `at`.
+    fn read_key(
+        &mut self,
+        src: &str,
+        name: &str,
+        item: &toml_edit::Item,
+        at: &Location,
+    ) -> Result<(), InputError> {
+        let known = spec(name).is_some() || CHOICE_KEYS.contains(&name);
+        let value = match item {
+            toml_edit::Item::Value(v) if known => v,
+            toml_edit::Item::Table(t) if !known && !t.is_dotted() => {
+                return Err(InputError::BadValue {
+                    at: at.clone(),
+                    field: Field::key(format!("[{}]", dotted_path(name, item))),
+                    message: "unknown table (a problem file has one key per parameter and \
+                              the tables [sweep] and [optimize])"
+                        .into(),
+                })
+            }
+            toml_edit::Item::ArrayOfTables(_) if !known => {
+                return Err(InputError::BadValue {
+                    at: at.clone(),
+                    field: Field::key(format!("[[{name}]]")),
+                    message: "unknown array of tables (a problem file has one key per \
+                              parameter and the tables [sweep] and [optimize])"
+                        .into(),
+                })
+            }
+            _ if !known => return Err(unknown(&dotted_path(name, item), at, Field::None)),
+            other => return Err(wrong_type(name, other, at)),
+        };
+        match value {
+            toml_edit::Value::String(s) => {
+                self.set_text_at(name, s.value(), at, &Field::param(name))
+            }
+            toml_edit::Value::Integer(_) | toml_edit::Value::Float(_) if spec(name).is_some() => {
+                let x = match value {
+                    toml_edit::Value::Integer(i) => *i.value() as f64,
+                    toml_edit::Value::Float(f) => *f.value(),
+                    _ => f64::NAN,
+                };
+                self.set_number_at(name, x, &number_text(src, value), at)
+            }
+            _ => Err(wrong_type(name, item, at)),
+        }
     }
 
     /// A `[sweep]` or `[optimize]` table: every entry is a parameter (or, for `[sweep]`, a
@@ -365,5 +328,63 @@ impl Problem {
             out.push_str(&format!("{} = {}\n", s.name, quote(&text)));
         }
         out
+    }
+}
+/// Two triggers for one falling edge: the file must say which it means.
+fn one_trigger(root: &toml_edit::Table, origin: &str) -> Result<(), InputError> {
+    let given = |k: &str| {
+        root.get(k).is_some_and(|item| {
+            !item
+                .as_str()
+                .is_some_and(|s| s.trim().eq_ignore_ascii_case("none"))
+        })
+    };
+    if given("pulse_off") && given("switch_off_position") {
+        return Err(InputError::Inconsistent {
+            at: Location::file(origin),
+            fields: vec![Field::param("pulse_off"), Field::param("switch_off_position")],
+            message: "give either the time of the falling edge (pulse_off) or the position that triggers it (switch_off_position), not both".into(),
+        });
+    }
+    Ok(())
+}
+
+/// A relation between keys (an inconsistent problem) located in the file: the line of the
+/// first key the file sets, the others named with their own lines; other errors unchanged.
+fn locate_relation(
+    e: InputError,
+    root: &toml_edit::Table,
+    at_of: &dyn Fn(&toml_edit::Key, &toml_edit::Item) -> Location,
+    origin: &str,
+) -> InputError {
+    let InputError::Inconsistent {
+        fields, message, ..
+    } = e
+    else {
+        return e;
+    };
+    let line_of_key = |f: &Field| {
+        f.name()
+            .and_then(|n| root.get_key_value(n))
+            .and_then(|(k, item)| match at_of(k, item) {
+                Location::File { line, .. } => line,
+                Location::Given => None,
+            })
+    };
+    let first = fields.iter().find_map(line_of_key);
+    let fields = fields
+        .into_iter()
+        .map(|f| match (f.name(), line_of_key(&f)) {
+            (Some(n), Some(l)) if Some(l) != first => Field::key(format!("{n} (line {l})")),
+            _ => f,
+        })
+        .collect();
+    InputError::Inconsistent {
+        at: Location::File {
+            origin: origin.into(),
+            line: first,
+        },
+        fields,
+        message,
     }
 }

@@ -174,6 +174,20 @@ pub fn choice_names(name: &str) -> Option<&'static [&'static str]> {
     }
 }
 
+/// A relation between parameters that must hold: `fields` (comma-separated names) and the
+/// message when it does not.
+fn relation(ok: bool, fields: &str, message: String) -> Result<(), InputError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(InputError::Inconsistent {
+            at: Location::Given,
+            fields: fields.split(", ").map(Field::param).collect(),
+            message,
+        })
+    }
+}
+
 impl Problem {
     /// Apply a physics preset: `paper` restores the ideal liquid without end stops, `realistic`
     /// sets vapour cavitation at −0.1 MPa, 0.5 % air and end stops. Other parameters are kept.
@@ -284,19 +298,15 @@ impl Problem {
                 return Err(InputError::bad(Field::param(s.name), "needs a value"));
             }
         }
-        let rel = |ok: bool, fields: &str, message: String| {
-            if ok {
-                Ok(())
-            } else {
-                Err(InputError::Inconsistent {
-                    at: Location::Given,
-                    fields: fields.split(", ").map(Field::param).collect(),
-                    message,
-                })
-            }
-        };
+        self.relations()?;
+        self.trigger_relations()
+    }
+
+    /// The relations between the parameters of the actuator and the pulse.
+    fn relations(&self) -> Result<(), InputError> {
+        let p = &self.params;
         if p.area_b.is_none() {
-            rel(
+            relation(
                 p.rod_diameter < p.piston_diameter,
                 "rod_diameter, piston_diameter",
                 format!(
@@ -306,12 +316,12 @@ impl Problem {
                 ),
             )?;
         }
-        rel(
+        relation(
             p.tank_pressure < p.pump_pressure,
             "tank_pressure, pump_pressure",
             "the tank pressure must be below the pump pressure".into(),
         )?;
-        rel(
+        relation(
             self.cavitation == CavitationModel::None || p.vapour_pressure < p.pump_pressure,
             "vapour_pressure, pump_pressure",
             format!(
@@ -320,13 +330,13 @@ impl Problem {
                 format_quantity(p.pump_pressure, crate::units::Dim::Pressure)
             ),
         )?;
-        rel(
+        relation(
             p.stiction_friction >= p.coulomb_friction,
             "stiction_friction, coulomb_friction",
             "stiction friction must be at least the Coulomb friction".into(),
         )?;
         let x0 = self.initial_position();
-        rel(
+        relation(
             x0 > 0.0 && x0 < p.stroke,
             "initial_position, stroke",
             format!(
@@ -334,13 +344,21 @@ impl Problem {
                 p.stroke
             ),
         )?;
-        rel(
+        relation(
             p.pulse_on < p.pulse_off,
             "pulse_on, pulse_off",
             "the rising edge must come before the falling edge".into(),
         )?;
+        Ok(())
+    }
+
+    /// Where the falling edge is: after the rising edge and before the run's end, or at a
+    /// switch-off position inside the stroke and ahead of the start.
+    fn trigger_relations(&self) -> Result<(), InputError> {
+        let p = &self.params;
+        let x0 = self.initial_position();
         match p.switch_off_position {
-            None => rel(
+            None => relation(
                 self.end_time() > p.pulse_off,
                 "end_time, pulse_off",
                 "the run must end after the falling edge".into(),
@@ -350,7 +368,7 @@ impl Problem {
                     Direction::Extend => xs > x0,
                     Direction::Retract => xs < x0,
                 };
-                rel(
+                relation(
                     xs < p.stroke,
                     "switch_off_position, stroke",
                     format!(
@@ -359,7 +377,7 @@ impl Problem {
                         format_quantity(p.stroke, crate::units::Dim::Length)
                     ),
                 )?;
-                rel(
+                relation(
                     ahead,
                     "switch_off_position, initial_position, direction",
                     format!(

@@ -368,6 +368,59 @@ pub(super) fn fired_state(steps: &[Step<N>], t: f64, compare_position_m: Option<
     }
 }
 
+/// A rule that would switch off before the rod moves is refused: the lead at rest is at least
+/// the distance to the target.
+fn refuse_at_rest(trigger: &Trigger, y: &State) -> Result<(), SimError> {
+    if trigger.g(y) > 0.0 {
+        return Ok(());
+    }
+    Err(InputError::Inconsistent {
+        at: Default::default(),
+        fields: vec![Field::option("rule"), Field::param("initial_position")],
+        message: format!(
+            "the rule switches off before the rod moves: the lead at rest ({:.3} mm) is at least the distance to the target ({:.3} mm)",
+            trigger.rule.map_or(0.0, |r| r.lead(0.0)) * 1e3,
+            trigger.sense * (trigger.target_m - y[X]) * 1e3
+        ),
+    }
+    .into())
+}
+
+/// The step `s` of phase `seg` that crossed the event at `te`, discarded and integrated again
+/// from its start to `te` exactly (its steps kept in `steps`): the state at `te` and the next
+/// step size.
+#[allow(clippy::too_many_arguments)]
+fn land_on_event(
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    stats: &mut Stats,
+    seg: &Segment,
+    s: &Step<N>,
+    te: f64,
+    next_step: f64,
+    steps: &mut Vec<Step<N>>,
+) -> Result<(State, f64), SimError> {
+    if te <= s.t0 {
+        return Ok((s.y0, next_step));
+    }
+    let part = Segment {
+        t_start: s.t0,
+        t_end: te,
+        phase: seg.phase,
+    };
+    let end = integrate_phase(
+        actuator,
+        &part,
+        s.t0,
+        s.y0,
+        te - s.t0,
+        settings,
+        stats,
+        |s| steps.push(*s),
+    )?;
+    Ok((end.y, end.next_step))
+}
+
 /// Integrate with the command on until the trigger fires (module docs).
 pub(super) fn switch_on(
     problem: &Problem,
@@ -388,18 +441,7 @@ pub(super) fn switch_on(
         horizon,
     );
     let mut y = initial_state(problem);
-    if trigger.g(&y) <= 0.0 {
-        return Err(InputError::Inconsistent {
-            at: Default::default(),
-            fields: vec![Field::option("rule"), Field::param("initial_position")],
-            message: format!(
-                "the rule switches off before the rod moves: the lead at rest ({:.3} mm) is at least the distance to the target ({:.3} mm)",
-                trigger.rule.map_or(0.0, |r| r.lead(0.0)) * 1e3,
-                trigger.sense * (trigger.target_m - y[X]) * 1e3
-            ),
-        }
-        .into());
-    }
+    refuse_at_rest(&trigger, &y)?;
     let (mut t, mut h) = (0.0, settings.initial_step);
     let mut steps = Vec::new();
     let mut farthest = y[X];
@@ -435,28 +477,16 @@ pub(super) fn switch_on(
             other => other,
         })?;
         if let Some((s, te)) = hit {
-            // Discard the step that crossed and integrate from its start to the event exactly.
-            let part = Segment {
-                t_start: s.t0,
-                t_end: te,
-                phase: seg.phase,
-            };
-            let mut y_off = s.y0;
-            let mut next_step = out.next_step;
-            if te > s.t0 {
-                let end = integrate_phase(
-                    actuator,
-                    &part,
-                    s.t0,
-                    s.y0,
-                    te - s.t0,
-                    settings,
-                    stats,
-                    |s| steps.push(*s),
-                )?;
-                y_off = end.y;
-                next_step = end.next_step;
-            }
+            let (y_off, next_step) = land_on_event(
+                actuator,
+                settings,
+                stats,
+                seg,
+                &s,
+                te,
+                out.next_step,
+                &mut steps,
+            )?;
             let fired = decider.fired.unwrap_or(te);
             return Ok(OnPhase {
                 t_off: te,

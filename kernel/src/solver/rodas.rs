@@ -86,6 +86,95 @@ fn root4(x: f64) -> f64 {
     x.sqrt().sqrt()
 }
 
+/// The six stages of one step from `(t, y)` with `f = f(t, y)`, `ft = ∂f/∂t` and
+/// `winv = γh·(I − γh·J)⁻¹`: the stage increments `u1 … u6` and the solution `y1` at `t + h`.
+struct Stages<const N: usize> {
+    u: [SVector<f64, N>; 6],
+    y1: SVector<f64, N>,
+}
+
+#[inline]
+fn stages<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    y: &SVector<f64, N>,
+    f: &SVector<f64, N>,
+    ft: &SVector<f64, N>,
+    winv: &nalgebra::SMatrix<f64, N, N>,
+    h: f64,
+) -> Stages<N> {
+    let solve = |r: SVector<f64, N>| winv * r;
+    let rh = 1.0 / h;
+    let y = *y;
+    let u1 = solve(f + ft * (D1 * h));
+    let f2 = sys.rhs(t + C2 * h, &(y + u1 * A21));
+    let u2 = solve(f2 + u1 * (C21 * rh) + ft * (D2 * h));
+    let f3 = sys.rhs(t + C3 * h, &(y + u1 * A31 + u2 * A32));
+    let u3 = solve(f3 + (u1 * C31 + u2 * C32) * rh + ft * (D3 * h));
+    let f4 = sys.rhs(t + C4 * h, &(y + u1 * A41 + u2 * A42 + u3 * A43));
+    let u4 = solve(f4 + (u1 * C41 + u2 * C42 + u3 * C43) * rh + ft * (D4 * h));
+    let t1 = t + h;
+    let y5 = y + u1 * A51 + u2 * A52 + u3 * A53 + u4 * A54;
+    let f5 = sys.rhs(t1, &y5);
+    let u5 = solve(f5 + (u1 * C51 + u2 * C52 + u3 * C53 + u4 * C54) * rh);
+    let y6 = y5 + u5;
+    let f6 = sys.rhs(t1, &y6);
+    let u6 = solve(f6 + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * rh);
+    Stages {
+        u: [u1, u2, u3, u4, u5, u6],
+        y1: y6 + u6,
+    }
+}
+
+/// The accepted step `(t, y) → (t1, y1)` with its dense output
+/// `y(t + θh) = (1−θ)·y + θ·(y₁ + (1−θ)·(k₁ + θ·k₂))`: a cubic, handed on in Hermite form by its
+/// end slopes.
+#[inline]
+fn dense_step<const N: usize>(
+    (t, y): (f64, SVector<f64, N>),
+    (t1, y1): (f64, SVector<f64, N>),
+    h: f64,
+    u: &[SVector<f64, N>; 6],
+) -> Step<N> {
+    let rh = 1.0 / h;
+    let [u1, u2, u3, u4, u5, _] = *u;
+    let k1 = u1 * H21 + u2 * H22 + u3 * H23 + u4 * H24 + u5 * H25;
+    let k2 = u1 * H31 + u2 * H32 + u3 * H33 + u4 * H34 + u5 * H35;
+    let dy = y1 - y;
+    Step {
+        t0: t,
+        y0: y,
+        f0: (dy + k1) * rh,
+        t1,
+        y1,
+        f1: (dy - k1 - k2) * rh,
+    }
+}
+
+/// The factor of the next step after an accepted one of size `h` and error `err`: the
+/// elementary controller, bounded by Gustafsson's (from the `previous` accepted step and its
+/// error), by the largest growth, and at most 1 after a rejection.
+#[inline]
+fn growth<const N: usize>(
+    settings: &SolverSettings<N>,
+    h: f64,
+    err: f64,
+    previous: Option<(f64, f64)>,
+    last_rejected: bool,
+) -> f64 {
+    let e = err.max(1e-10);
+    let mut fac = (settings.safety / root4(e)).clamp(SHRINK_LIMIT, GROWTH_LIMIT);
+    if let Some((h_prev, e_prev)) = previous {
+        let gus = (h / h_prev) * settings.safety / root4(e * e / e_prev);
+        fac = fac.min(gus.clamp(SHRINK_LIMIT, GROWTH_LIMIT));
+    }
+    fac = fac.min(settings.max_growth);
+    if last_rejected {
+        fac = fac.min(1.0);
+    }
+    fac
+}
+
 /// Integrate `sys` from `(t0, y0)` to `t_end` with RODAS4, handing every accepted step to
 /// `observer`. Same contract as [`super::trbdf2::integrate`].
 #[allow(clippy::too_many_arguments)] // each is a distinct input of one integration call
@@ -128,25 +217,9 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             continue;
         };
         // W⁻¹·r = γh·(I − γh·J)⁻¹·r
-        let winv = minv * gh;
-        let solve = |r: SVector<f64, N>| winv * r;
-        let rh = 1.0 / h;
-        let u1 = solve(f + ft * (D1 * h));
-        let f2 = sys.rhs(t + C2 * h, &(y + u1 * A21));
-        let u2 = solve(f2 + u1 * (C21 * rh) + ft * (D2 * h));
-        let f3 = sys.rhs(t + C3 * h, &(y + u1 * A31 + u2 * A32));
-        let u3 = solve(f3 + (u1 * C31 + u2 * C32) * rh + ft * (D3 * h));
-        let f4 = sys.rhs(t + C4 * h, &(y + u1 * A41 + u2 * A42 + u3 * A43));
-        let u4 = solve(f4 + (u1 * C41 + u2 * C42 + u3 * C43) * rh + ft * (D4 * h));
-        let t1 = t + h;
-        let y5 = y + u1 * A51 + u2 * A52 + u3 * A53 + u4 * A54;
-        let f5 = sys.rhs(t1, &y5);
-        let u5 = solve(f5 + (u1 * C51 + u2 * C52 + u3 * C53 + u4 * C54) * rh);
-        let y6 = y5 + u5;
-        let f6 = sys.rhs(t1, &y6);
-        let u6 = solve(f6 + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * rh);
+        let st = stages(sys, t, &y, &f, &ft, &(minv * gh), h);
         stats.rhs_evaluations += 5;
-        let y1 = y6 + u6;
+        let (t1, y1, u6) = (t + h, st.y1, st.u[5]);
         let err = wrms(&u6, &inv_scale_of(settings, &y, &y1));
         // The end slope of the dense output, and the next step's first stage.
         let f1 = if err.is_finite() && err <= 1.0 {
@@ -166,35 +239,14 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             };
             continue;
         };
-        // Dense output y(t + θh) = (1−θ)·y + θ·(y₁ + (1−θ)·(k₁ + θ·k₂)): a cubic, handed on in
-        // Hermite form by its end slopes.
-        let k1 = u1 * H21 + u2 * H22 + u3 * H23 + u4 * H24 + u5 * H25;
-        let k2 = u1 * H31 + u2 * H32 + u3 * H33 + u4 * H34 + u5 * H35;
-        let dy = y1 - y;
-        let step = Step {
-            t0: t,
-            y0: y,
-            f0: (dy + k1) * rh,
-            t1,
-            y1,
-            f1: (dy - k1 - k2) * rh,
-        };
+        let step = dense_step((t, y), (t1, y1), h, &st.u);
         stats.steps += 1;
         t = interval.reached(t1);
         y = y1;
         f = f1;
         fresh = None;
-        let e = err.max(1e-10);
-        let mut fac = (settings.safety / root4(e)).clamp(SHRINK_LIMIT, GROWTH_LIMIT);
-        if let Some((h_prev, e_prev)) = previous {
-            let gus = (h / h_prev) * settings.safety / root4(e * e / e_prev);
-            fac = fac.min(gus.clamp(SHRINK_LIMIT, GROWTH_LIMIT));
-        }
+        let fac = growth(settings, h, err, previous, last_rejected);
         previous = Some((h, err.max(1e-2)));
-        fac = fac.min(settings.max_growth);
-        if last_rejected {
-            fac = fac.min(1.0);
-        }
         h = (h * fac).min(settings.max_step);
         last_rejected = false;
         if observer(&step) == Control::Stop {

@@ -93,6 +93,46 @@ fn newton_failed(stats: &mut Stats, h: &mut f64, last_rejected: &mut bool) {
     *last_rejected = true;
 }
 
+/// The two stages of one step from `(t, y)` with `f = f(t, y)` and `minv = (I − dh·J)⁻¹`: the
+/// trapezoidal rule to `t + γh`, then BDF2 to `t + h`; `(f(t + γh), t + h, y₁, f₁)`, or whether
+/// the failed Newton iteration stayed finite.
+#[allow(clippy::type_complexity)]
+fn stages<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    minv: &SMatrix<f64, N, N>,
+    (t, y, f): (f64, &SVector<f64, N>, &SVector<f64, N>),
+    h: f64,
+    settings: &SolverSettings<N>,
+    stats: &mut Stats,
+    eta: &mut f64,
+) -> Result<(SVector<f64, N>, f64, SVector<f64, N>, SVector<f64, N>), bool> {
+    let (y, f) = (*y, *f);
+    let dh = D * h;
+    let scale0 = inv_scale_of(settings, &y, &y);
+    // Stage 1: trapezoidal rule to t + γh.
+    let tg = t + GAMMA * h;
+    let base_g = y + f * dh;
+    let start = y + f * (GAMMA * h);
+    let yg = match newton(
+        sys, minv, tg, start, &base_g, dh, &scale0, settings, stats, eta,
+    ) {
+        Newton::Converged(z) => z,
+        Newton::Failed { finite } => return Err(finite),
+    };
+    let fg = (yg - base_g) / dh;
+    // Stage 2: BDF2 to t + h.
+    let t1 = t + h;
+    let base_1 = y + (f + fg) * (W * h);
+    let predictor = y + (f * (1.0 - 0.5 / GAMMA) + fg * (0.5 / GAMMA)) * h;
+    let y1 = match newton(
+        sys, minv, t1, predictor, &base_1, dh, &scale0, settings, stats, eta,
+    ) {
+        Newton::Converged(z) => z,
+        Newton::Failed { finite } => return Err(finite),
+    };
+    Ok((fg, t1, y1, (y1 - base_1) / dh))
+}
+
 /// Integrate `sys` from `(t0, y0)` to `t_end`, handing every accepted step to `observer`.
 ///
 /// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
@@ -136,47 +176,14 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h *= 0.25;
             continue;
         };
-        let scale0 = inv_scale_of(settings, &y, &y);
-
-        // Stage 1: trapezoidal rule to t + γh.
-        let tg = t + GAMMA * h;
-        let base_g = y + f * dh;
-        let yg = match newton(
-            sys,
-            &minv,
-            tg,
-            y + f * (GAMMA * h),
-            &base_g,
-            dh,
-            &scale0,
-            settings,
-            stats,
-            &mut eta,
-        ) {
-            Newton::Converged(z) => z,
-            Newton::Failed { finite } => {
+        let (fg, t1, y1, f1) = match stages(sys, &minv, (t, &y, &f), h, settings, stats, &mut eta) {
+            Ok(st) => st,
+            Err(finite) => {
                 newton_failed(stats, &mut h, &mut last_rejected);
                 interval.rejected(finite);
                 continue;
             }
         };
-        let fg = (yg - base_g) / dh;
-
-        // Stage 2: BDF2 to t + h.
-        let t1 = t + h;
-        let base_1 = y + (f + fg) * (W * h);
-        let predictor = y + (f * (1.0 - 0.5 / GAMMA) + fg * (0.5 / GAMMA)) * h;
-        let y1 = match newton(
-            sys, &minv, t1, predictor, &base_1, dh, &scale0, settings, stats, &mut eta,
-        ) {
-            Newton::Converged(z) => z,
-            Newton::Failed { finite } => {
-                newton_failed(stats, &mut h, &mut last_rejected);
-                interval.rejected(finite);
-                continue;
-            }
-        };
-        let f1 = (y1 - base_1) / dh;
 
         // Error estimate, filtered through M⁻¹ for stiff components.
         let est = minv * ((f * E1 + fg * E2 + f1 * E3) * h);

@@ -847,6 +847,56 @@ fn read_element(text: &str, dim: Dim) -> Result<Element<'_>, UnitError> {
     })
 }
 
+/// The `count` values of the range `start..end` (`text` as written) into `out`: each end in its
+/// own unit, else in the other end's, else in the list's `inherited` one.
+fn expand_range(
+    text: &str,
+    (start, end): (&Piece<'_>, &Piece<'_>),
+    count: usize,
+    inherited: Option<f64>,
+    dim: Dim,
+    out: &mut Vec<f64>,
+) -> Result<(), UnitError> {
+    let fs = own_factor(start, dim)?;
+    let fe = own_factor(end, dim)?;
+    let (fs, fe) = match (fs, fe) {
+        (None, None) => (inherited, inherited),
+        (Some(a), None) => (Some(a), Some(a)),
+        (None, Some(b)) => (Some(b), Some(b)),
+        (Some(a), Some(b)) => (Some(a), Some(b)),
+    };
+    let a = piece_to_si(start, fs, text, dim)?;
+    let b = piece_to_si(end, fe, text, dim)?;
+    let n = count;
+    // With one unit on both ends, step in that unit and convert each value, so that
+    // `0.12mm..0.52mm:5` gives 0.22 mm as 0.22/1000, not 0.12e-3 + 1e-4.
+    let typed = match (fs, fe) {
+        (Some(x), Some(y)) if x == y => Some((start.value, end.value, x)),
+        _ => None,
+    };
+    if n == 1 {
+        let tol = 1e-12 * a.abs().max(b.abs());
+        if (a - b).abs() > tol {
+            return Err(UnitError::RangeSingle {
+                text: text.to_string(),
+                dim,
+            });
+        }
+        out.push(a);
+        return Ok(());
+    }
+    let steps = (n - 1) as f64;
+    for i in 0..n {
+        let v = match typed {
+            _ if i == n - 1 => b,
+            Some((ta, tb, f)) => apply_factor(ta + (tb - ta) * (i as f64 / steps), f),
+            None => round15(a + (b - a) * (i as f64 / steps)),
+        };
+        out.push(v);
+    }
+    Ok(())
+}
+
 /// Reads a comma-separated list of quantities and ranges, in SI.
 ///
 /// `parse_list("0.12,0.22,0.32mm", Dim::Length)` gives three lengths in mm;
@@ -908,47 +958,7 @@ pub fn parse_list(text: &str, dim: Dim) -> Result<Vec<f64>, UnitError> {
                 start,
                 end,
                 count,
-            } => {
-                let fs = own_factor(start, dim)?;
-                let fe = own_factor(end, dim)?;
-                let (fs, fe) = match (fs, fe) {
-                    (None, None) => (inherited, inherited),
-                    (Some(a), None) => (Some(a), Some(a)),
-                    (None, Some(b)) => (Some(b), Some(b)),
-                    (Some(a), Some(b)) => (Some(a), Some(b)),
-                };
-                let a = piece_to_si(start, fs, text, dim)?;
-                let b = piece_to_si(end, fe, text, dim)?;
-                let n = *count;
-                // With one unit on both ends, step in that unit and convert each value, so that
-                // `0.12mm..0.52mm:5` gives 0.22 mm as 0.22/1000, not 0.12e-3 + 1e-4.
-                let typed = match (fs, fe) {
-                    (Some(x), Some(y)) if x == y => Some((start.value, end.value, x)),
-                    _ => None,
-                };
-                if n == 1 {
-                    let tol = 1e-12 * a.abs().max(b.abs());
-                    if (a - b).abs() > tol {
-                        return Err(UnitError::RangeSingle {
-                            text: text.to_string(),
-                            dim,
-                        });
-                    }
-                    out.push(a);
-                } else {
-                    let steps = (n - 1) as f64;
-                    for i in 0..n {
-                        let v = match typed {
-                            _ if i == n - 1 => b,
-                            Some((ta, tb, f)) => {
-                                apply_factor(ta + (tb - ta) * (i as f64 / steps), f)
-                            }
-                            None => round15(a + (b - a) * (i as f64 / steps)),
-                        };
-                        out.push(v);
-                    }
-                }
-            }
+            } => expand_range(text, (start, end), *count, inherited, dim, &mut out)?,
         }
     }
     Ok(out)

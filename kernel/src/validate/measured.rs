@@ -158,22 +158,9 @@ fn signal_list() -> String {
     TRACE_COLUMNS[1..].join(", ")
 }
 
-/// Parse a measured series from CSV text (rules in the module header).
-pub fn parse_measured(text: &str) -> Result<Measured, MeasuredError> {
-    if text.trim().is_empty() {
-        return Err(MeasuredError::Empty);
-    }
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(|e| MeasuredError::Csv(e.to_string()))?
-        .iter()
-        .map(|h| h.trim_start_matches('\u{feff}').to_string())
-        .collect();
+/// The header's columns: that of `time_s`, and each signal's with its index; a column given
+/// twice, an unknown column, no time or no signal refused.
+fn columns(header: &[String]) -> Result<(usize, Vec<(usize, Signal)>), MeasuredError> {
     let mut time_col = None;
     let mut cols: Vec<(usize, Signal)> = Vec::new();
     let mut unknown = Vec::new();
@@ -206,6 +193,47 @@ pub fn parse_measured(text: &str) -> Result<Measured, MeasuredError> {
     if cols.is_empty() {
         return Err(MeasuredError::NoSignal);
     }
+    Ok((time_col, cols))
+}
+
+/// The time of data row `row` from its text: a number, at least 0, after the `previous` row's.
+fn row_time(t_text: &str, row: usize, previous: Option<f64>) -> Result<f64, MeasuredError> {
+    if t_text.is_empty() {
+        return Err(MeasuredError::MissingTime { row });
+    }
+    let t = number(t_text, row, "time_s")?;
+    if t < 0.0 {
+        return Err(MeasuredError::NegativeTime { row, time: t });
+    }
+    if let Some(previous) = previous {
+        if t <= previous {
+            return Err(MeasuredError::Unsorted {
+                row,
+                time: t,
+                previous,
+            });
+        }
+    }
+    Ok(t)
+}
+
+/// Parse a measured series from CSV text (rules in the module header).
+pub fn parse_measured(text: &str) -> Result<Measured, MeasuredError> {
+    if text.trim().is_empty() {
+        return Err(MeasuredError::Empty);
+    }
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| MeasuredError::Csv(e.to_string()))?
+        .iter()
+        .map(|h| h.trim_start_matches('\u{feff}').to_string())
+        .collect();
+    let (time_col, cols) = columns(&header)?;
     let mut out = Measured {
         time_s: Vec::new(),
         channels: cols
@@ -230,23 +258,7 @@ pub fn parse_measured(text: &str) -> Result<Measured, MeasuredError> {
                 found: rec.len(),
             });
         }
-        let t_text = &rec[time_col];
-        if t_text.is_empty() {
-            return Err(MeasuredError::MissingTime { row });
-        }
-        let t = number(t_text, row, "time_s")?;
-        if t < 0.0 {
-            return Err(MeasuredError::NegativeTime { row, time: t });
-        }
-        if let Some(&previous) = out.time_s.last() {
-            if t <= previous {
-                return Err(MeasuredError::Unsorted {
-                    row,
-                    time: t,
-                    previous,
-                });
-            }
-        }
+        let t = row_time(&rec[time_col], row, out.time_s.last().copied())?;
         out.time_s.push(t);
         for (ch, &(i, s)) in out.channels.iter_mut().zip(&cols) {
             let f = &rec[i];
