@@ -466,14 +466,10 @@ fn sim_error(e: ArgminError) -> SimError {
         .unwrap_or(SimError::solver(0.0, "the calibration's solver failed"))
 }
 
-/// Fit `free` to `measured`, starting from the problem's values (clamped into the bounds).
-pub fn calibrate(
-    problem: &Problem,
-    measured: &Measured,
-    free: &[FreeParam],
-    settings: &CalibrateSettings,
-) -> Result<Calibration, SimError> {
-    let weights = measured
+/// Each signal's weight in the residuals: one over its RMS (at least the signal's floor) and
+/// the square root of its samples, so that every signal counts alike whatever its unit and rate.
+fn weights(measured: &Measured) -> Vec<f64> {
+    measured
         .channels
         .iter()
         .map(|ch| {
@@ -481,12 +477,39 @@ pub fn calibrate(
             let rms = (ch.value.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
             1.0 / (rms.max(ch.signal.floor()) * n.sqrt())
         })
-        .collect();
+        .collect()
+}
+
+/// The standard error of each of the `p` parameters, `s²·(JᵀJ)⁻¹` with `s² = 2·cost/(n − p)`
+/// over `n` residuals (`None` where it is not defined: too few residuals, a singular `JᵀJ`).
+fn standard_errors(j: &DMatrix<f64>, n: usize, p: usize, cost: f64) -> Vec<Option<f64>> {
+    if n <= p {
+        return vec![None; p];
+    }
+    let s2 = 2.0 * cost / (n - p) as f64;
+    match j.tr_mul(j).try_inverse() {
+        Some(inv) => (0..p)
+            .map(|k| {
+                let v = inv[(k, k)] * s2;
+                (v.is_finite() && v >= 0.0).then(|| v.sqrt())
+            })
+            .collect(),
+        None => vec![None; p],
+    }
+}
+
+/// Fit `free` to `measured`, starting from the problem's values (clamped into the bounds).
+pub fn calibrate(
+    problem: &Problem,
+    measured: &Measured,
+    free: &[FreeParam],
+    settings: &CalibrateSettings,
+) -> Result<Calibration, SimError> {
     let fit = Fit {
         base: problem,
         measured,
         free,
-        weights,
+        weights: weights(measured),
         evaluations: AtomicUsize::new(0),
     };
     let p = free.len();
@@ -527,21 +550,7 @@ pub fn calibrate(
         Some(j) => j,
         None => fit.jacobian(&theta, &r)?,
     };
-    let n = r.len();
-    let uncertainty = if n > p {
-        let s2 = 2.0 * c / (n - p) as f64;
-        match j.tr_mul(&j).try_inverse() {
-            Some(inv) => (0..p)
-                .map(|k| {
-                    let v = inv[(k, k)] * s2;
-                    (v.is_finite() && v >= 0.0).then(|| v.sqrt())
-                })
-                .collect(),
-            None => vec![None; p],
-        }
-    } else {
-        vec![None; p]
-    };
+    let uncertainty = standard_errors(&j, r.len(), p, c);
     let at_bound = free
         .iter()
         .zip(&theta)

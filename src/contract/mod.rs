@@ -158,20 +158,9 @@ fn point_json(p: &Point) -> Value {
     })
 }
 
-/// `optimize --format json` over an operating envelope: every key of
-/// [`optimize_json`] (its `metrics` and `baseline` the worst case over the envelope's design
-/// points; for one scenario, that scenario's run), and `envelope`, `realistic`, `robustness`,
-/// `reliability` (only with samples), `warnings` and `notes` (sentences in `spelling`, their
-/// typed form with its `level` in `diagnostics`), `active_limits` and `violations`. `optimized`: false for a given design.
-pub fn robust_json(
-    p: &Problem,
-    s: &Settings,
-    rr: &RobustResult,
-    wall: Option<f64>,
-    optimized: bool,
-    spelling: &dyn Spelling,
-) -> Value {
-    let mut v = optimize_json(p, s, &rr.result, wall);
+/// The envelope of a robust answer: its masses, directions and uncertainty box, every point
+/// with its role and metrics, the worst case and how the search covered the envelope.
+fn envelope_json(rr: &RobustResult) -> Value {
     let env = &rr.envelope;
     let uncertain: serde_json::Map<String, Value> = env
         .uncertain
@@ -207,20 +196,36 @@ pub fn robust_json(
             })
         }
     };
-    let masses: Vec<f64> = rr.coverage.masses_kg.clone();
     let (lo, hi) = env.masses.range();
+    json!({
+        "masses_kg": rr.coverage.masses_kg,
+        "mass_range_kg": [lo, hi],
+        "masses": env.masses,
+        "directions": env.directions.iter().map(|d| d.name()).collect::<Vec<_>>(),
+        "uncertain": uncertain,
+        "points": points,
+        "worst": worst,
+        "coverage": rr.coverage,
+    })
+}
+
+/// `optimize --format json` over an operating envelope: every key of
+/// [`optimize_json`] (its `metrics` and `baseline` the worst case over the envelope's design
+/// points; for one scenario, that scenario's run), and `envelope`, `realistic`, `robustness`,
+/// `reliability` (only with samples), `warnings` and `notes` (sentences in `spelling`, their
+/// typed form with its `level` in `diagnostics`), `active_limits` and `violations`. `optimized`: false for a given design.
+pub fn robust_json(
+    p: &Problem,
+    s: &Settings,
+    rr: &RobustResult,
+    wall: Option<f64>,
+    optimized: bool,
+    spelling: &dyn Spelling,
+) -> Value {
+    let mut v = optimize_json(p, s, &rr.result, wall);
     let extra = json!({
         "given": !optimized,
-        "envelope": {
-            "masses_kg": masses,
-            "mass_range_kg": [lo, hi],
-            "masses": env.masses,
-            "directions": env.directions.iter().map(|d| d.name()).collect::<Vec<_>>(),
-            "uncertain": uncertain,
-            "points": points,
-            "worst": worst,
-            "coverage": rr.coverage,
-        },
+        "envelope": envelope_json(rr),
         "realistic": rr.realistic.as_ref().map(|r| json!({
             "metrics": r.evaluation.metrics().map(|m| metrics_json(&m)),
             "failure": r.evaluation.failure().map(ToString::to_string),

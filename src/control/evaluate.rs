@@ -119,6 +119,62 @@ pub(crate) fn no_rule(direction: Direction) -> SimError {
     ))
 }
 
+/// The rule of each direction fitted to its landings (a direction without any has none).
+fn fit_rules(spec: &ControlSpec, landings: &[Landing]) -> Vec<(Direction, SwitchOffRule)> {
+    spec.directions
+        .iter()
+        .filter_map(|&d| {
+            let pts: Vec<(f64, f64)> = landings
+                .iter()
+                .filter(|l| l.point.direction == d)
+                .map(|l| (l.speed_m_s, l.lead_m))
+                .collect();
+            let (_, target) = spec.move_of(d);
+            (!pts.is_empty()).then(|| (d, fit_rule(target, &pts, spec.rule)))
+        })
+        .collect()
+}
+
+/// The rule's own run at every landed point, with the centred delay (each counted in `count`).
+fn run_rules(
+    base: &Problem,
+    spec: &ControlSpec,
+    design: &Design,
+    rules: &[(Direction, SwitchOffRule)],
+    landings: Vec<Landing>,
+    count: &AtomicUsize,
+) -> Vec<(Landing, Result<Metrics, SimError>)> {
+    let delay = centred_delay_s(&spec.timing);
+    landings
+        .into_par_iter()
+        .map(|l| {
+            count.fetch_add(1, Ordering::Relaxed);
+            let run = rules
+                .iter()
+                .find(|r| r.0 == l.point.direction)
+                .ok_or_else(|| no_rule(l.point.direction))
+                .and_then(|(_, rule)| {
+                    let p = point_problem_under(base, spec, design, &l.point, l.physics);
+                    let c = Controller::delayed(delay);
+                    Ok(simulate_controlled(&p, &Options::default(), Some(rule), &c)?.metrics)
+                });
+            (l, run)
+        })
+        .collect()
+}
+
+/// The normalised violation of one point's run under the rule (module docs, step 3): the peak
+/// against [`DESIGN_PEAK_FRACTION`] of pmax, the error and the scan's spread against
+/// [`DESIGN_TOLERANCE_FRACTION`] of the tolerance, the stroke margin.
+fn point_violation(spec: &ControlSpec, m: &Metrics, error_m: f64, spread_m: f64) -> f64 {
+    let g = [
+        m.peak_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
+        (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
+        1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
+    ];
+    g.iter().map(|g| g.max(0.0)).sum::<f64>()
+}
+
 /// Fit the rules to the landings, run the rule at every point, and score them (steps 2 and 3
 /// of the module docs); `count` holds the simulations so far and counts the rule's runs.
 pub(crate) fn assess(
@@ -139,44 +195,16 @@ pub(crate) fn assess(
             }
         }
     }
-    let rules: Vec<(Direction, SwitchOffRule)> = spec
-        .directions
-        .iter()
-        .filter_map(|&d| {
-            let pts: Vec<(f64, f64)> = landings
-                .iter()
-                .filter(|l| l.point.direction == d)
-                .map(|l| (l.speed_m_s, l.lead_m))
-                .collect();
-            let (_, target) = spec.move_of(d);
-            (!pts.is_empty()).then(|| (d, fit_rule(target, &pts, spec.rule)))
-        })
-        .collect();
+    let rules = fit_rules(spec, &landings);
     let mut violation = if failure.is_some() {
         FAILED_RUN_VIOLATION
     } else {
         0.0
     };
-    let delay = centred_delay_s(&spec.timing);
-    let ruled: Vec<(Landing, Result<Metrics, SimError>)> = if failure.is_some() {
+    let ruled = if failure.is_some() {
         Vec::new()
     } else {
-        landings
-            .into_par_iter()
-            .map(|l| {
-                count.fetch_add(1, Ordering::Relaxed);
-                let run = rules
-                    .iter()
-                    .find(|r| r.0 == l.point.direction)
-                    .ok_or_else(|| no_rule(l.point.direction))
-                    .and_then(|(_, rule)| {
-                        let p = point_problem_under(base, spec, design, &l.point, l.physics);
-                        let c = Controller::delayed(delay);
-                        Ok(simulate_controlled(&p, &Options::default(), Some(rule), &c)?.metrics)
-                    });
-                (l, run)
-            })
-            .collect()
+        run_rules(base, spec, design, &rules, landings, count)
     };
     let mut results = Vec::with_capacity(ruled.len());
     let mut worst = 0.0f64;
@@ -193,12 +221,7 @@ pub(crate) fn assess(
         let (_, target) = spec.move_of(l.point.direction);
         let error_m = m.final_position_m - target;
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
-        let g = [
-            m.peak_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
-            (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
-            1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
-        ];
-        violation += g.iter().map(|g| g.max(0.0)).sum::<f64>();
+        violation += point_violation(spec, &m, error_m, spread_m);
         if m.end_contact_time_s.is_some() {
             violation += FAILED_RUN_VIOLATION;
         }

@@ -256,6 +256,33 @@ impl RuleFile {
         if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
             return key("pmax_pa", format!("{} Pa must be > 0", self.pmax_pa));
         }
+        self.consistent_envelope()?;
+        let d = &self.design;
+        if !(d.opening_m > 0.0 && d.opening_m.is_finite()) {
+            return key("design.opening_m", format!("{} m must be > 0", d.opening_m));
+        }
+        if !(d.response_time_s >= 0.0 && d.response_time_s.is_finite()) {
+            return key(
+                "design.response_time_s",
+                format!("{} s must be >= 0", d.response_time_s),
+            );
+        }
+        self.controller
+            .controller()
+            .validate()
+            .or_else(|err| match err {
+                InputError::BadValue { field, message, .. } => key(
+                    &format!("controller.{}_s", field.name().unwrap_or_default()),
+                    message,
+                ),
+                other => key("controller", other.to_string()),
+            })?;
+        self.consistent_rules()
+    }
+
+    /// The envelope: masses > 0, the lightest not above the heaviest, a direction at least.
+    fn consistent_envelope(&self) -> Result<(), (String, String)> {
+        let key = |k: &str, m: String| Err((k.to_string(), m));
         let e = &self.envelope;
         for (k, m) in [
             ("envelope.mass_min_kg", e.mass_min_kg),
@@ -277,26 +304,12 @@ impl RuleFile {
         if e.directions.is_empty() {
             return key("envelope.directions", "names no direction".into());
         }
-        let d = &self.design;
-        if !(d.opening_m > 0.0 && d.opening_m.is_finite()) {
-            return key("design.opening_m", format!("{} m must be > 0", d.opening_m));
-        }
-        if !(d.response_time_s >= 0.0 && d.response_time_s.is_finite()) {
-            return key(
-                "design.response_time_s",
-                format!("{} s must be >= 0", d.response_time_s),
-            );
-        }
-        self.controller
-            .controller()
-            .validate()
-            .or_else(|err| match err {
-                InputError::BadValue { field, message, .. } => key(
-                    &format!("controller.{}_s", field.name().unwrap_or_default()),
-                    message,
-                ),
-                other => key("controller", other.to_string()),
-            })?;
+        Ok(())
+    }
+
+    /// The tables: one per direction, each for the target of its direction's move.
+    fn consistent_rules(&self) -> Result<(), (String, String)> {
+        let key = |k: &str, m: String| Err((k.to_string(), m));
         for (i, r) in self.rules.iter().enumerate() {
             if let Some(j) = self.rules[..i]
                 .iter()

@@ -421,15 +421,9 @@ fn land_on_event(
     Ok((end.y, end.next_step))
 }
 
-/// Integrate with the command on until the trigger fires (module docs).
-pub(super) fn switch_on(
-    problem: &Problem,
-    actuator: &Actuator,
-    settings: &SolverSettings<N>,
-    decider: &mut Decider,
-    stats: &mut Stats,
-) -> Result<OnPhase, SimError> {
-    let trigger = decider.trigger;
+/// The spool phases with the command held on from the rising edge for the longest allowed
+/// travel ([`MAX_TRAVEL_S`]), and that horizon.
+fn on_segments(problem: &Problem) -> (Vec<Segment>, f64) {
     let p = &problem.params;
     let horizon = p.pulse_on + MAX_TRAVEL_S;
     let segs = pulse_segments(
@@ -440,6 +434,19 @@ pub(super) fn switch_on(
         horizon,
         horizon,
     );
+    (segs, horizon)
+}
+
+/// Integrate with the command on until the trigger fires (module docs).
+pub(super) fn switch_on(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    decider: &mut Decider,
+    stats: &mut Stats,
+) -> Result<OnPhase, SimError> {
+    let trigger = decider.trigger;
+    let (segs, horizon) = on_segments(problem);
     let mut y = initial_state(problem);
     refuse_at_rest(&trigger, &y)?;
     let (mut t, mut h) = (0.0, settings.initial_step);

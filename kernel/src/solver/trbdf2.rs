@@ -93,6 +93,30 @@ fn newton_failed(stats: &mut Stats, h: &mut f64, last_rejected: &mut bool) {
     *last_rejected = true;
 }
 
+/// The factor of the next step after an accepted one of error `err` (at most 1 after a
+/// rejection, at least 0.2).
+fn accepted_growth<const N: usize>(
+    settings: &SolverSettings<N>,
+    err: f64,
+    last_rejected: bool,
+) -> f64 {
+    let mut fac = settings.safety / cbrt_fast(err.max(1e-10));
+    fac = fac.min(settings.max_growth);
+    if last_rejected {
+        fac = fac.min(1.0);
+    }
+    fac.max(0.2)
+}
+
+/// The factor of a step retried after a rejected one of error `err`.
+fn rejected_shrink<const N: usize>(settings: &SolverSettings<N>, err: f64) -> f64 {
+    if err.is_finite() {
+        (settings.safety / cbrt_fast(err.max(1e-10))).clamp(0.1, 0.9)
+    } else {
+        0.1
+    }
+}
+
 /// The two stages of one step from `(t, y)` with `f = f(t, y)` and `minv = (I − dh·J)⁻¹`: the
 /// trapezoidal rule to `t + γh`, then BDF2 to `t + h`; `(f(t + γh), t + h, y₁, f₁)`, or whether
 /// the failed Newton iteration stayed finite.
@@ -203,12 +227,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             y = y1;
             f = f1;
             jac_fresh = false;
-            let mut fac = settings.safety / cbrt_fast(err.max(1e-10));
-            fac = fac.min(settings.max_growth);
-            if last_rejected {
-                fac = fac.min(1.0);
-            }
-            h = (h * fac.max(0.2)).min(settings.max_step);
+            h = (h * accepted_growth(settings, err, last_rejected)).min(settings.max_step);
             last_rejected = false;
             if observer(&step) == Control::Stop {
                 return Outcome::new(Status::Stopped { t }, t, y, h);
@@ -217,12 +236,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             stats.rejected_steps += 1;
             last_rejected = true;
             interval.rejected(err.is_finite());
-            let fac = if err.is_finite() {
-                (settings.safety / cbrt_fast(err.max(1e-10))).clamp(0.1, 0.9)
-            } else {
-                0.1
-            };
-            h *= fac;
+            h *= rejected_shrink(settings, err);
         }
     }
     Outcome::new(Status::Finished, t, y, h)
