@@ -5,6 +5,7 @@
 //! fragility rule's choice, a Monte Carlo check skipped). Each is one sentence, numbers with
 //! units. The step that collects them is [`advice`].
 
+use super::fragility_steps;
 use super::points::design_points;
 use super::{Alternative, Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
 use super::{NEAR_BEST_FRACTION, PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
@@ -130,24 +131,7 @@ impl Describe for Advice {
                 pmax_pa,
                 at,
                 waived,
-            } => {
-                let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
-                let verdict = if peak_pressure_pa > pmax_pa {
-                    if *waived {
-                        format!("over pmax {}, accepted only because {} waives the check", p(*pmax_pa), name("allow_cavitation"))
-                    } else {
-                        format!("over pmax {}, so the design is not feasible", p(*pmax_pa))
-                    }
-                } else if *peak_pressure_pa > NEAR_LIMIT_FRACTION * pmax_pa {
-                    format!("{:.1} % of pmax {}: little margin left", 100.0 * peak_pressure_pa / pmax_pa, p(*pmax_pa))
-                } else {
-                    format!("within pmax {}", p(*pmax_pa))
-                };
-                format!(
-                    "real oil (cavitation, entrained air, end stops) at {at}: peak {}, {bt}, {verdict}",
-                    p(*peak_pressure_pa)
-                )
-            }
+            } => realistic_peak(s, *peak_pressure_pa, *braking_time_s, *pmax_pa, at, *waived),
             Self::CavitationAllowed => format!(
                 "the real-oil check is waived ({}): the design is judged with the ideal liquid only",
                 name("allow_cavitation")
@@ -174,40 +158,15 @@ impl Describe for Advice {
                     .collect::<Vec<_>>()
                     .join("; ")
             ),
-            Self::TestScenario {
-                pulse_on_s,
-                pulse_off_s,
-                initial_position_m,
-                stroke_m,
-                direction,
-                steady_speed_m_s,
-                band_m_s,
-            } => {
-                let l = |x: f64| format_quantity(x, Dim::Length);
-                let t = |x: f64| format_quantity(x, Dim::Time);
-                let end = match direction {
-                    Direction::Extend => "extended",
-                    Direction::Retract => "retracted",
-                };
-                let band = format!("{:.2}m/s..{:.2}m/s", band_m_s[0], band_m_s[1]);
-                format!(
-                    "the test scenario, not the hydraulics, sets this answer: at {steady_speed_m_s:.4} m/s the {} pulse ({} to {}) from the start at {} of the {} stroke runs the rod up to the stroke margin before the {end} end; give the speed you need as a band ({}), a longer stroke ({}) or an earlier start ({}), or design the real move with advisor control",
-                    t(pulse_off_s - pulse_on_s),
-                    t(*pulse_on_s),
-                    t(*pulse_off_s),
-                    l(*initial_position_m),
-                    l(*stroke_m),
-                    s.spell(Setting::Value("speed", &band)),
-                    name("stroke"),
-                    name("initial_position"),
-                )
-            }
+            Self::TestScenario { .. } => test_scenario(self, s),
             Self::Fragile {
                 objective,
                 value,
                 spread,
             } => format!(
-                "fragile: ±1 % of a design variable (±0.5 ms of the response time) moves the {} by up to {} ({:.1} % of {}), so build with margin",
+                "fragile: {} of a design variable ({} of the response time) moves the {} by up to {} ({:.1} % of {}), so build with margin",
+                fragility_steps().0,
+                fragility_steps().1,
                 match objective {
                     Objective::BrakingTime => "worst braking time",
                     Objective::Speed => "steady speed",
@@ -219,25 +178,8 @@ impl Describe for Advice {
             Self::LeastFragile {
                 objective,
                 candidates,
-                alternative: a,
-            } => {
-                let pct = |spread: f64, v: f64| 100.0 * spread / v;
-                let what = match objective {
-                    Objective::BrakingTime => "least braking time",
-                    Objective::Speed => "highest speed",
-                };
-                let v = |x: f64| objective_value(*objective, x);
-                format!(
-                    "recommended by the fragility rule, the least fragile of {candidates} designs within {:.0} % of the {what}: {} with a spread of {} ({:.1} %), against {} with {} ({:.1} %) for the best",
-                    100.0 * NEAR_BEST_FRACTION,
-                    v(a.recommended_value),
-                    v(a.recommended_spread),
-                    pct(a.recommended_spread, a.recommended_value),
-                    v(a.objective_value),
-                    v(a.objective_spread),
-                    pct(a.objective_spread, a.objective_value),
-                )
-            }
+                alternative,
+            } => least_fragile(*objective, *candidates, alternative),
             Self::SamplesSkipped { samples } => format!(
                 "no Monte Carlo draws: with one mass, one direction and nothing uncertain all {samples} samples would repeat the same run; give a mass range ({}) or uncertain parameters ({}) to sample",
                 s.spell(Setting::Value("mass", "17kg..57kg")),
@@ -245,6 +187,103 @@ impl Describe for Advice {
             ),
         }
     }
+}
+
+/// The real-oil check's sentence: the peak and the braking time with realistic physics at the
+/// worst point, and whether it is within pmax (or waived).
+fn realistic_peak(
+    s: &dyn Spelling,
+    peak_pressure_pa: f64,
+    braking_time_s: Option<f64>,
+    pmax_pa: f64,
+    at: &str,
+    waived: bool,
+) -> String {
+    let p = |x: f64| format_quantity(x, Dim::Pressure);
+    let name = |n| s.spell(Setting::Name(n));
+
+    let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
+    let verdict = if peak_pressure_pa > pmax_pa {
+        if waived {
+            format!(
+                "over pmax {}, accepted only because {} waives the check",
+                p(pmax_pa),
+                name("allow_cavitation")
+            )
+        } else {
+            format!("over pmax {}, so the design is not feasible", p(pmax_pa))
+        }
+    } else if peak_pressure_pa > NEAR_LIMIT_FRACTION * pmax_pa {
+        format!(
+            "{:.1} % of pmax {}: little margin left",
+            100.0 * peak_pressure_pa / pmax_pa,
+            p(pmax_pa)
+        )
+    } else {
+        format!("within pmax {}", p(pmax_pa))
+    };
+    format!(
+        "real oil (cavitation, entrained air, end stops) at {at}: peak {}, {bt}, {verdict}",
+        p(peak_pressure_pa)
+    )
+}
+
+/// The sentence of an answer set by the test scenario: the pulse and the start carry the rod to
+/// the stroke margin; what to give instead.
+fn test_scenario(advice: &Advice, s: &dyn Spelling) -> String {
+    let Advice::TestScenario {
+        pulse_on_s,
+        pulse_off_s,
+        initial_position_m,
+        stroke_m,
+        direction,
+        steady_speed_m_s,
+        band_m_s,
+    } = advice
+    else {
+        return String::new();
+    };
+    let name = |n| s.spell(Setting::Name(n));
+
+    let l = |x: f64| format_quantity(x, Dim::Length);
+    let t = |x: f64| format_quantity(x, Dim::Time);
+    let end = match direction {
+        Direction::Extend => "extended",
+        Direction::Retract => "retracted",
+    };
+    let band = format!("{:.2}m/s..{:.2}m/s", band_m_s[0], band_m_s[1]);
+    format!(
+            "the test scenario, not the hydraulics, sets this answer: at {steady_speed_m_s:.4} m/s the {} pulse ({} to {}) from the start at {} of the {} stroke runs the rod up to the stroke margin before the {end} end; give the speed you need as a band ({}), a longer stroke ({}) or an earlier start ({}), or design the real move with advisor control",
+            t(pulse_off_s - pulse_on_s),
+            t(*pulse_on_s),
+            t(*pulse_off_s),
+            l(*initial_position_m),
+            l(*stroke_m),
+            s.spell(Setting::Value("speed", &band)),
+            name("stroke"),
+            name("initial_position"),
+        )
+}
+
+/// The fragility rule's sentence: the least fragile of the designs near the best, against the
+/// best.
+fn least_fragile(objective: Objective, candidates: usize, a: &Alternative) -> String {
+    let pct = |spread: f64, v: f64| 100.0 * spread / v;
+    let what = match objective {
+        Objective::BrakingTime => "least braking time",
+        Objective::Speed => "highest speed",
+    };
+    let v = |x: f64| objective_value(objective, x);
+    format!(
+            "recommended by the fragility rule, the least fragile of {candidates} designs within {:.0} % of the {what}: {} with a spread of {} ({:.1} %), against {} with {} ({:.1} %) for the best",
+            100.0 * NEAR_BEST_FRACTION,
+            v(a.recommended_value),
+            v(a.recommended_spread),
+            pct(a.recommended_spread, a.recommended_value),
+            v(a.objective_value),
+            v(a.objective_spread),
+            pct(a.objective_spread, a.objective_value),
+        )
 }
 
 impl std::fmt::Display for Advice {

@@ -77,6 +77,26 @@ pub const NEAR_BEST_FRACTION: f64 = 0.01;
 pub const FRAGILITY_STEP: f64 = 0.01;
 /// Step of the response time in the fragility check, s.
 pub const FRAGILITY_RESPONSE_TIME_STEP_S: f64 = 0.5e-3;
+/// The fragility's steps in words, from [`FRAGILITY_STEP`] and
+/// [`FRAGILITY_RESPONSE_TIME_STEP_S`]: `("±1 %", "±0.5 ms")`, so that every sentence about the
+/// fragility says what the check does.
+pub fn fragility_steps() -> (String, String) {
+    (
+        format!("±{} %", 100.0 * FRAGILITY_STEP),
+        format!(
+            "±{}",
+            crate::units::format_quantity(FRAGILITY_RESPONSE_TIME_STEP_S, crate::units::Dim::Time)
+        ),
+    )
+}
+
+/// The fragility's neighbourhood in words: `±1 % of each free variable, ±0.5 ms of the response
+/// time`.
+pub fn fragility_neighbourhood() -> String {
+    let (step, time) = fragility_steps();
+    format!("{step} of each free variable, {time} of the response time")
+}
+
 /// A braking-time spread above this fraction of the braking time is a fragile answer.
 pub const FRAGILE_SPREAD_FRACTION: f64 = 0.05;
 /// Masses scanned per direction between an interval's ends after the search.
