@@ -33,7 +33,7 @@
 // its header), re-exported under their own names so that every path reads `advisor::model`,
 // `crate::model` inside this crate.
 pub use advisor_kernel::{
-    cosim, interrupt, limits, metrics, model, numerics, params, problem, simulate, solver,
+    cosim, digest, interrupt, limits, metrics, model, numerics, params, problem, simulate, solver,
     spelling, units, validate,
 };
 pub use advisor_kernel::{Metrics, Problem, SimError, SimulateOptions, Simulation};

@@ -31,6 +31,7 @@ mod physics;
 mod readme;
 mod report;
 mod results;
+mod rule_files;
 mod serve;
 mod shard;
 mod solver_physics;

@@ -588,16 +588,17 @@ fn control_holds_at_every_corner_of_the_uncertainty_box() {
     assert!((b[1].as_f64().unwrap() - 6.615e6).abs() < 1.0, "{file:#}");
     assert_eq!(r["rule"]["inside_envelope"], true, "{r:#}");
     let outside = ["--mass", "57kg", "--set", "pump_pressure=5.5MPa"];
-    let r = rule_run(dir.path(), &outside);
-    assert_eq!(r["rule"]["inside_envelope"], false, "{r:#}");
     let rule = dir.path().join("rule.json");
     let mut args = vec!["simulate", "--rule", rule.to_str().unwrap()];
     args.extend(outside);
+    let (code, r) = rule_answer(&args);
+    assert_eq!(code, 1, "{r:#}");
+    assert_eq!(r["rule"]["inside_envelope"], false, "{r:#}");
     let o = advisor().args(&args).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.contains("outside the envelope")
-            && text.contains("pump_pressure 5.985 MPa .. 6.615 MPa"),
+        text.contains("OUTSIDE what the rule was proven for: pump_pressure 5.5 MPa below the proven 5.985 MPa .. 6.615 MPa"),
         "{text}"
     );
     // A bad box names the flag.
@@ -653,22 +654,39 @@ fn a_looser_tolerance_never_gives_a_slower_answer() {
 #[ignore = "long: reads the README control search (~16 s when it runs first) (cargo test --test all -- --ignored)"]
 fn loads_outside_the_envelope_are_reported_as_outside_it() {
     let (dir, _) = control_case();
-    for mass in ["12kg", "70kg"] {
-        let r = rule_run(dir, &["--mass", mass]);
+    let rule = dir.join("rule.json");
+    for (mass, words) in [
+        ("12kg", "mass 12 kg below the proven 17 kg .. 57 kg"),
+        ("70kg", "mass 70 kg above the proven 17 kg .. 57 kg"),
+    ] {
+        let (code, r) =
+            rule_answer(&["simulate", "--rule", rule.to_str().unwrap(), "--mass", mass]);
+        assert_eq!(code, 1, "{mass}: {r:#}");
         assert_eq!(r["rule"]["inside_envelope"], false, "{mass}: {r:#}");
-        let rule = dir.join("rule.json");
         advisor()
             .args(["simulate", "--rule", rule.to_str().unwrap(), "--mass", mass])
             .assert()
-            .success()
-            .stdout(predicates::str::contains(
-                "outside the envelope the rule was proven for",
-            ));
+            .code(1)
+            .stdout(predicates::str::contains(format!(
+                "OUTSIDE what the rule was proven for: {words}"
+            )))
+            .stderr(predicates::str::contains(words));
     }
-    // A load inside is not.
-    let r = rule_run(dir, &["--mass", "40kg", "--target", "550mm"]);
+    // A load inside is not; a target other than the proven one is.
+    let r = rule_run(dir, &["--mass", "40kg"]);
     assert_eq!(r["rule"]["inside_envelope"], true);
+    let (code, r) = rule_answer(&[
+        "simulate",
+        "--rule",
+        rule.to_str().unwrap(),
+        "--mass",
+        "40kg",
+        "--target",
+        "550mm",
+    ]);
+    assert_eq!(code, 1);
     assert_eq!(r["rule"]["target_m"], 0.55);
+    assert_eq!(r["rule"]["outside"][0]["kind"], "target", "{r:#}");
 }
 
 #[test]
@@ -752,22 +770,36 @@ fn control_bad_input_exits_2_naming_the_flag() {
             .stderr(predicates::str::contains(needle));
     }
     // Rule files: a table that is not monotone, a key with another unit, leads in mm.
-    let good = r#"{"advisor_rule_version": 1,
-        "design": {"opening_m": 0.0003, "response_time_s": 0.0, "throttle_a_m2": null, "throttle_b_m2": null},
-        "from_m": 0.1, "target_m": 0.6, "tolerance_m": 0.0005, "pmax_pa": 2.063e7,
-        "envelope": {"mass_min_kg": 17, "mass_max_kg": 57, "directions": ["extend"]},
-        "rules": [{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}]}"#;
-    for (text, needle) in [
+    let good = hand_rule();
+    let table = |v: &mut serde_json::Value| v["rules"][0].as_object_mut().unwrap().clone();
+    let edits: Vec<(Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
         (
-            good.replace("[0.001, 0.002]", "[0.002, 0.001]"),
+            Box::new(|v| v["rules"][0]["leads_m"] = serde_json::json!([0.002, 0.001])),
             "not monotone",
         ),
-        (good.replace("\"leads_m\"", "\"leads_mm\""), "leads_mm"),
-        (good.replace("[0.001, 0.002]", "[1.0, 2.0]"), "in m?"),
-        (good.replace("[0.7, 0.8]", "[700, 800]"), "in m/s?"),
-    ] {
+        (
+            Box::new(move |v| {
+                let mut t = table(v);
+                let leads = t.remove("leads_m").unwrap();
+                t.insert("leads_mm".into(), leads);
+                v["rules"][0] = serde_json::Value::Object(t);
+            }),
+            "leads_mm",
+        ),
+        (
+            Box::new(|v| v["rules"][0]["leads_m"] = serde_json::json!([1.0, 2.0])),
+            "in m?",
+        ),
+        (
+            Box::new(|v| v["rules"][0]["speeds_m_s"] = serde_json::json!([700, 800])),
+            "in m/s?",
+        ),
+    ];
+    for (edit, needle) in edits {
+        let mut v = good.clone();
+        edit(&mut v);
         let path = dir.path().join("bad.json");
-        std::fs::write(&path, text).unwrap();
+        std::fs::write(&path, v.to_string()).unwrap();
         let flag = format!("--rule {}", path.display());
         advisor()
             .args(["simulate", "--rule", path.to_str().unwrap()])
@@ -777,7 +809,7 @@ fn control_bad_input_exits_2_naming_the_flag() {
             .stderr(predicates::str::contains(flag));
     }
     let path = dir.path().join("good.json");
-    std::fs::write(&path, good).unwrap();
+    std::fs::write(&path, good.to_string()).unwrap();
     advisor()
         .args([
             "simulate",
@@ -789,10 +821,60 @@ fn control_bad_input_exits_2_naming_the_flag() {
         .assert()
         .code(2)
         .stderr(predicates::str::contains("--target"));
+    // The hand-made table does not land within the tolerance: a run that does not meet its
+    // rule exits 1 and says how far it landed.
     advisor()
         .args(["simulate", "--rule", path.to_str().unwrap()])
         .assert()
-        .success();
+        .code(1)
+        .stderr(predicates::str::contains("outside the ±0.500 mm tolerance"));
+}
+
+/// A sealed rule file for the paper's problem with a hand-made table (the move 100 -> 600 mm
+/// over 17..57 kg, a 1 ms scan), as JSON: what the key checks edit.
+fn hand_rule() -> serde_json::Value {
+    let base = Problem::default();
+    let file = RuleFile {
+        advisor_rule_version: RULE_FILE_VERSION,
+        problem: FileProblem::of(&base, "paper.toml"),
+        design: FileDesign {
+            opening_m: 0.3e-3,
+            response_time_s: 0.0,
+            throttle_a_m2: None,
+            throttle_b_m2: None,
+            relief_pressure_pa: None,
+        },
+        from_m: 0.1,
+        target_m: 0.6,
+        tolerance_m: 0.5e-3,
+        pmax_pa: 20.63e6,
+        envelope: FileEnvelope {
+            mass_min_kg: 17.0,
+            mass_max_kg: 57.0,
+            directions: vec![Direction::Extend],
+            uncertain: Default::default(),
+        },
+        controller: FileController::of(&timing(1e-3, 0.0, SwitchBy::Scan)),
+        proof: FileProof {
+            physics: vec!["paper".into()],
+            scan_offsets: 8,
+            worst_error_m: 0.4e-3,
+            feasible: true,
+            worst_cycle_time_s: 0.8,
+            stroke_m: base.params.stroke,
+            stroke_margin_m: 0.016,
+            stop_speed_m_s: base.params.stop_speed,
+        },
+        rules: vec![FileRule {
+            direction: Direction::Extend,
+            target_m: 0.6,
+            speeds_m_s: vec![0.7, 0.8],
+            leads_m: vec![0.001, 0.002],
+        }],
+        seal: Default::default(),
+    }
+    .sealed();
+    serde_json::to_value(&file).unwrap()
 }
 
 /// `optimize --objective cycle-time` on the issue's move (item 4): `control`'s flags.
@@ -1102,7 +1184,8 @@ fn control_report_has_every_section_and_figure() {
 use crate::st;
 
 use advisor::control::rule_file::{
-    FileController, FileDesign, FileEnvelope, FileProof, FileRule, RuleFile, RULE_FILE_VERSION,
+    FileController, FileDesign, FileEnvelope, FileProblem, FileProof, FileRule, RuleFile,
+    RULE_FILE_VERSION,
 };
 use advisor::control::{self, ControlSpec, RuleKind};
 use advisor::cosim::{Input, Stepper};
@@ -1138,47 +1221,17 @@ fn test_rule(timing: Controller, directions: &[Direction]) -> (Problem, RuleFile
     };
     let e = control::reland(&base, &spec, &design);
     assert!(e.failure.is_none(), "{:?}", e.failure);
-    let file = RuleFile {
-        advisor_rule_version: RULE_FILE_VERSION,
-        design: FileDesign {
-            opening_m: design.opening_m,
-            response_time_s: design.response_time_s,
-            throttle_a_m2: design.throttle_a_m2,
-            throttle_b_m2: design.throttle_b_m2,
-            relief_pressure_pa: design.relief_pressure_pa,
-        },
-        from_m: spec.from_m,
-        target_m: spec.target_m,
-        tolerance_m: spec.tolerance_m,
-        pmax_pa: spec.pmax_pa,
-        envelope: FileEnvelope {
-            mass_min_kg: 17.0,
-            mass_max_kg: 57.0,
-            directions: directions.to_vec(),
-            uncertain: Default::default(),
-        },
-        controller: FileController::of(&timing),
-        proof: FileProof {
-            physics: vec!["paper".into()],
-            scan_offsets: 1,
-            worst_error_m: e.worst_error_m(),
-            feasible: true,
-            worst_cycle_time_s: e.worst_cycle_time_s,
-            stroke_m: base.params.stroke,
-            stroke_margin_m: spec.stroke_margin_m,
-            stop_speed_m_s: base.params.stop_speed,
-        },
-        rules: e
-            .rules
-            .iter()
-            .map(|(d, r)| FileRule {
-                direction: *d,
-                target_m: r.target_m,
-                speeds_m_s: r.speeds_m_s.clone(),
-                leads_m: r.leads_m.clone(),
-            })
-            .collect(),
+    let proof = FileProof {
+        physics: vec!["paper".into()],
+        scan_offsets: 1,
+        worst_error_m: e.worst_error_m(),
+        feasible: true,
+        worst_cycle_time_s: e.worst_cycle_time_s,
+        stroke_m: base.params.stroke,
+        stroke_margin_m: spec.stroke_margin_m,
+        stop_speed_m_s: base.params.stop_speed,
     };
+    let file = RuleFile::new(&base, "paper.toml", &spec, &design, &e.rules, proof);
     (base, file)
 }
 
@@ -1639,60 +1692,71 @@ fn the_solver_resolves_the_final_position_to_the_resolution_the_tolerance_floor_
     );
 }
 
+/// `simulate ARGS --format json` of a rule's run: its exit status and JSON (a run that does
+/// not meet its rule exits 1 with its output).
+fn rule_answer(args: &[&str]) -> (i32, serde_json::Value) {
+    let mut all = args.to_vec();
+    all.extend(["--format", "json"]);
+    let o = advisor().args(&all).output().unwrap();
+    let code = o.status.code().unwrap_or(-1);
+    assert!(
+        code == 0 || code == 1,
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (code, serde_json::from_slice(&o.stdout).expect("valid JSON"))
+}
+
 #[test]
 fn rule_files_whose_keys_disagree_exit_2_naming_the_key() {
+    use serde_json::json;
     let dir = tempfile::tempdir().unwrap();
-    let good = r#"{"advisor_rule_version": 1,
-        "design": {"opening_m": 0.0003, "response_time_s": 0.0, "throttle_a_m2": null, "throttle_b_m2": null},
-        "from_m": 0.1, "target_m": 0.6, "tolerance_m": 0.0005, "pmax_pa": 2.063e7,
-        "envelope": {"mass_min_kg": 17, "mass_max_kg": 57, "directions": ["extend"]},
-        "controller": {"scan_time_s": 0.001, "io_delay_s": 0.0, "switch_by": "scan"},
-        "rules": [{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}]}"#;
-    let table = r#"{"direction": "extend", "target_m": 0.6, "speeds_m_s": [0.7, 0.8], "leads_m": [0.001, 0.002]}"#;
-    for (text, key) in [
-        (good.replace(table, &format!("{table}, {table}")), "rules"),
+    let good = hand_rule();
+    let table = good["rules"][0].clone();
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let edits: Vec<(Edit, &str)> = vec![
         (
-            good.replace(
-                "\"target_m\": 0.6, \"speeds",
-                "\"target_m\": 0.55, \"speeds",
-            ),
+            Box::new(move |v| v["rules"] = json!([table.clone(), table.clone()])),
+            "rules",
+        ),
+        (
+            Box::new(|v| v["rules"][0]["target_m"] = json!(0.55)),
             "rules[0].target_m",
         ),
+        (Box::new(|v| v["pmax_pa"] = json!(0)), "pmax_pa"),
+        (Box::new(|v| v["pmax_pa"] = json!(-1e6)), "pmax_pa"),
         (
-            good.replace("\"pmax_pa\": 2.063e7", "\"pmax_pa\": 0"),
-            "pmax_pa",
-        ),
-        (
-            good.replace("\"pmax_pa\": 2.063e7", "\"pmax_pa\": -1e6"),
-            "pmax_pa",
-        ),
-        (
-            good.replace("\"mass_min_kg\": 17", "\"mass_min_kg\": -17"),
+            Box::new(|v| v["envelope"]["mass_min_kg"] = json!(-17)),
             "envelope.mass_min_kg",
         ),
         (
-            good.replace("\"mass_max_kg\": 57", "\"mass_max_kg\": 7"),
+            Box::new(|v| v["envelope"]["mass_max_kg"] = json!(7)),
             "envelope.mass_min_kg",
         ),
+        (Box::new(|v| v["tolerance_m"] = json!(1)), "tolerance_m"),
+        (Box::new(|v| v["tolerance_m"] = json!(1e-12)), "tolerance_m"),
         (
-            good.replace("\"tolerance_m\": 0.0005", "\"tolerance_m\": 1"),
-            "tolerance_m",
-        ),
-        (
-            good.replace("\"tolerance_m\": 0.0005", "\"tolerance_m\": 1e-12"),
-            "tolerance_m",
-        ),
-        (
-            good.replace("\"scan_time_s\": 0.001", "\"scan_time_s\": -0.001"),
+            Box::new(|v| v["controller"]["scan_time_s"] = json!(-0.001)),
             "controller.scan_time_s",
         ),
         (
-            good.replace("\"switch_by\": \"scan\"", "\"switch_by\": \"cam\""),
+            Box::new(|v| v["controller"]["switch_by"] = json!("cam")),
             "not a rule file",
         ),
-    ] {
+        (
+            Box::new(|v| v["problem"]["parameters"]["stroke"] = json!(-1)),
+            "problem.stroke",
+        ),
+        (
+            Box::new(|v| v["proof"]["stroke_m"] = json!(100)),
+            "proof.stroke_m",
+        ),
+    ];
+    for (edit, key) in edits {
+        let mut v = good.clone();
+        edit(&mut v);
         let path = dir.path().join("bad.json");
-        std::fs::write(&path, &text).unwrap();
+        std::fs::write(&path, v.to_string()).unwrap();
         let o = advisor()
             .args(["simulate", "--rule", path.to_str().unwrap()])
             .output()
@@ -1704,41 +1768,42 @@ fn rule_files_whose_keys_disagree_exit_2_naming_the_key() {
             "{key}: {err}"
         );
     }
-    // The good file runs, with its controller (and flags on top of it).
+    // The good file runs, with its controller (and flags on top of it); a controller other
+    // than the proven one is outside what was proven, said in words.
     let path = dir.path().join("good.json");
-    std::fs::write(&path, good).unwrap();
-    let v = json_of(&[
-        "simulate",
-        "--rule",
-        path.to_str().unwrap(),
-        "--format",
-        "json",
-    ]);
+    std::fs::write(&path, good.to_string()).unwrap();
+    let rule = path.to_str().unwrap();
+    let (_, v) = rule_answer(&["simulate", "--rule", rule]);
     assert_eq!(v["rule"]["controller"]["scan_time_s"], 1e-3);
-    let v = json_of(&[
+    assert_eq!(
+        v["rule"]["rule_fingerprint"],
+        good["problem"]["fingerprint"]
+    );
+    assert_eq!(v["rule"]["run_fingerprint"], good["problem"]["fingerprint"]);
+    let (code, v) = rule_answer(&[
         "simulate",
         "--rule",
-        path.to_str().unwrap(),
+        rule,
         "--scan-time",
         "0.5ms",
         "--scan-offset",
         "0.2ms",
         "--switch-by",
         "compare",
-        "--format",
-        "json",
     ]);
+    assert_eq!(code, 1);
     assert_eq!(v["rule"]["controller"]["scan_time_s"], 0.5e-3);
     assert_eq!(v["rule"]["controller"]["scan_offset_s"], 0.2e-3);
     assert_eq!(v["rule"]["controller"]["switch_by"], "compare");
+    let kinds: Vec<&str> = v["rule"]["outside"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds, ["switch_by"], "{v:#}");
     let o = advisor()
-        .args([
-            "simulate",
-            "--rule",
-            path.to_str().unwrap(),
-            "--scan-offset",
-            "1ms",
-        ])
+        .args(["simulate", "--rule", rule, "--scan-offset", "1ms"])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));

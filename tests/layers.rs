@@ -49,6 +49,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "solver",
             "limits",
             "interrupt",
+            "digest",
         ],
     ),
     ("shared numerics", &["numerics"]),

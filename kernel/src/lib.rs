@@ -14,6 +14,7 @@
 //! through `advisor`, which re-exports every module under the same path (`advisor::model`, ...).
 
 pub mod cosim;
+pub mod digest;
 pub mod interrupt;
 pub mod limits;
 pub mod metrics;

@@ -91,13 +91,6 @@ pub struct TimingArgs {
     pub switch_by: Option<String>,
 }
 
-impl TimingArgs {
-    /// Whether any timing flag is given.
-    pub fn any(&self) -> bool {
-        self.scan_time.is_some() || self.io_delay.is_some() || self.switch_by.is_some()
-    }
-}
-
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
@@ -125,9 +118,15 @@ pub struct SimulateArgs {
     /// file's design, start and target apply first, the flags on top.
     #[arg(long, value_name = "FILE.json")]
     pub rule: Option<PathBuf>,
-    /// Target of the rule's move (with --rule), e.g. 550mm.
+    /// Target of the rule's move (with --rule), e.g. 550mm: a target other than the proven one
+    /// is run and reported as outside what the rule proves.
     #[arg(long, value_name = "Q", requires = "rule", allow_hyphen_values = true)]
     pub target: Option<String>,
+    /// Replay the rule file (with --rule) on the problem given (--problem, --set) although its
+    /// machine is not the rule's: the output says so, and the run is outside what was proven.
+    /// Without it such a replay is refused, naming the parameters that differ.
+    #[arg(long, requires = "rule")]
+    pub other_problem: bool,
     #[command(flatten)]
     pub controller: TimingArgs,
     /// The first scan instant after the rising edge, e.g. 0.3ms, in [0, scan time) (with --rule

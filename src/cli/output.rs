@@ -7,7 +7,6 @@ use advisor::problem::{choice_names, Problem, CHOICE_KEYS};
 use advisor::simulate::Simulation;
 use advisor::spelling::sentences;
 use advisor::units::{format_quantity, Dim};
-use serde_json::Value;
 use std::fmt::Write;
 
 /// `advisor params`: every parameter with unit, default and range.
@@ -57,11 +56,6 @@ pub fn params_table() -> String {
         );
     }
     s
-}
-
-/// `simulate --format json`, with the warnings spelled as flags.
-pub fn simulation_json(p: &Problem, sim: &Simulation, wall_time_s: Option<f64>) -> Value {
-    advisor::contract::simulation_json(p, sim, wall_time_s, &advisor::spelling::Plain)
 }
 
 /// One `label  value` line.

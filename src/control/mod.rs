@@ -59,6 +59,7 @@
 //! most).
 
 pub mod program;
+pub mod replay;
 pub mod rule_file;
 pub mod search;
 pub mod st;

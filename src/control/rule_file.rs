@@ -1,23 +1,100 @@
 //! The rule file of `control --out FILE.json`, read back by `simulate --rule FILE.json`: the
-//! design, the move (start, target, tolerance), the envelope it was proven for and one switch-off
-//! table per direction. SI values in keys that carry the unit; a table entry with another key
+//! problem it was made on (its canonical parameter set, fingerprint and differences from the
+//! paper's: [`crate::problem::identity`]), the design, the move (start, target, tolerance, pmax),
+//! the envelope it was proven for, the controller, the proof and one switch-off table per
+//! direction. SI values in keys that carry the unit; a table entry with another key
 //! (`leads_mm`) is an error, and so are leads or speeds no actuator of the stroke could have
 //! (a file written in mm, not m).
+//!
+//! **The seal.** What was proven is sealed when the file is written: `seal` holds one SHA-256
+//! per part (problem, design, move, envelope, controller, proof, rules) of the part's JSON as
+//! written. Reading a file recomputes them; a part that no longer matches its digest was edited
+//! after `control` proved it, and the file is refused naming the part (exit 2): a claim the
+//! file makes about itself (feasible, the worst error, the envelope's masses, the scan time) is
+//! only believed as `control` wrote it. `controller` and `proof` are required, and the
+//! uncertainty box is checked as `--uncertain` is ([`Uncertain::spanning`]).
 
 use super::{check_tolerance, ControlResult, ControlSpec};
-use crate::optimize::Design;
-use crate::problem::{Direction, Field, InputError, Problem};
+use crate::digest::sha256_hex;
+use crate::optimize::{Design, Uncertain};
+use crate::problem::identity::{Canonical, Difference};
+use crate::problem::{Direction, Field, InputError, Physics, Problem};
 use crate::simulate::{Controller, SwitchBy, SwitchOffRule};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Version of the file layout.
-pub const RULE_FILE_VERSION: u32 = 1;
+/// Version of the file layout: 2 carries the problem and the seal.
+pub const RULE_FILE_VERSION: u32 = 2;
 /// Largest speed a table may name, m/s (far above any valve-controlled cylinder).
 pub const MAX_TABLE_SPEED_M_S: f64 = 20.0;
 /// Relative rounding allowed at the ends of the envelope's ranges (masses, the uncertainty box)
 /// when judging whether a run lies inside them.
-const INSIDE_SLACK: f64 = 1e-9;
+pub const INSIDE_SLACK: f64 = 1e-9;
+
+/// The problem a rule was made on: where it came from, its fingerprint, what differs from the
+/// paper's, and the canonical parameter set that rebuilds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileProblem {
+    pub origin: String,
+    pub fingerprint: String,
+    pub differs_from_paper: Vec<Difference>,
+    pub parameters: BTreeMap<String, Option<f64>>,
+    pub choices: BTreeMap<String, String>,
+}
+
+impl FileProblem {
+    /// The problem `p` (read from `origin`) as a rule file carries it.
+    pub fn of(p: &Problem, origin: &str) -> Self {
+        let id = p.identity(origin);
+        let Canonical {
+            parameters,
+            choices,
+        } = p.canonical();
+        Self {
+            origin: id.origin,
+            fingerprint: id.fingerprint,
+            differs_from_paper: id.differs_from_paper,
+            parameters,
+            choices,
+        }
+    }
+
+    /// The problem it describes (each value checked as a problem file's is).
+    pub fn problem(&self) -> Result<Problem, InputError> {
+        Problem::from_canonical(
+            &Canonical {
+                parameters: self.parameters.clone(),
+                choices: self.choices.clone(),
+            },
+            "problem",
+        )
+    }
+}
+
+/// One digest per proven part of a rule file (see the module's header); empty before
+/// [`RuleFile::sealed`] sets it.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seal {
+    pub problem: String,
+    pub design: String,
+    #[serde(rename = "move")]
+    pub move_: String,
+    pub envelope: String,
+    pub controller: String,
+    pub proof: String,
+    pub rules: String,
+}
+
+/// The move of a rule file as its seal covers it: start, target, tolerance and pmax.
+#[derive(Serialize)]
+struct SealedMove {
+    from_m: f64,
+    target_m: f64,
+    tolerance_m: f64,
+    pmax_pa: f64,
+}
 
 /// The design of a rule file (the optimizer's `design` keys).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -55,19 +132,12 @@ pub struct FileEnvelope {
 }
 
 /// The controller the rule was proven for (`control --scan-time --io-delay --switch-by`).
-/// Absent in files written before it was recorded: those were proven for the ideal controller.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileController {
     pub scan_time_s: f64,
     pub io_delay_s: f64,
     pub switch_by: SwitchBy,
-}
-
-impl Default for FileController {
-    fn default() -> Self {
-        Self::of(&Controller::IDEAL)
-    }
 }
 
 impl FileController {
@@ -91,9 +161,10 @@ impl FileController {
 }
 
 /// What the rule was checked against: the physics, the scan offsets per point, the worst
-/// landing error. Written for people and for the Structured Text's header; not needed to run
-/// the rule.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+/// landing error, whether every check passed. Sealed with the rest: the Structured Text's header
+/// and a replay's verdict quote it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FileProof {
     /// The physics every point was checked under (`paper`, `realistic`).
     pub physics: Vec<String>,
@@ -117,17 +188,17 @@ pub struct FileProof {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RuleFile {
     pub advisor_rule_version: u32,
+    pub problem: FileProblem,
     pub design: FileDesign,
     pub from_m: f64,
     pub target_m: f64,
     pub tolerance_m: f64,
     pub pmax_pa: f64,
     pub envelope: FileEnvelope,
-    #[serde(default)]
     pub controller: FileController,
-    #[serde(default)]
     pub proof: FileProof,
     pub rules: Vec<FileRule>,
+    pub seal: Seal,
 }
 
 fn bad(field: &str, message: String) -> InputError {
@@ -139,13 +210,45 @@ fn bad_key(origin: &str, field: &str, message: String) -> InputError {
     bad(field, message).in_file(origin, None)
 }
 
+/// The digest of one part of a rule file: its JSON, tagged with the layout's version and the
+/// part's name.
+fn digest<T: Serialize>(part: &str, value: &T) -> String {
+    let json = serde_json::to_string(value).unwrap_or_default();
+    sha256_hex(&format!(
+        "advisor rule file {RULE_FILE_VERSION} {part}: {json}"
+    ))
+}
+
 impl RuleFile {
-    /// The rule file of a `control` answer for `base`.
-    pub fn of(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Self {
-        let d = &r.best.design;
+    /// The rule file of a `control` answer for `base` (read from `origin`), sealed.
+    pub fn of(base: &Problem, origin: &str, spec: &ControlSpec, r: &ControlResult) -> Self {
+        let proof = FileProof {
+            physics: r.physics.iter().map(|p| p.name().to_string()).collect(),
+            scan_offsets: r.offsets(),
+            worst_error_m: r.worst_error_m(),
+            feasible: r.feasible,
+            worst_cycle_time_s: r.worst_cycle_time_s(),
+            stroke_m: base.params.stroke,
+            stroke_margin_m: spec.stroke_margin_m,
+            stop_speed_m_s: base.params.stop_speed,
+        };
+        Self::new(base, origin, spec, &r.best.design, &r.best.rules, proof)
+    }
+
+    /// The sealed rule file of `design` and its `rules` for the question `spec` on `base` (read
+    /// from `origin`), proven as `proof` says.
+    pub fn new(
+        base: &Problem,
+        origin: &str,
+        spec: &ControlSpec,
+        d: &Design,
+        rules: &[(Direction, SwitchOffRule)],
+        proof: FileProof,
+    ) -> Self {
         let (lo, hi) = spec.mass_range();
         Self {
             advisor_rule_version: RULE_FILE_VERSION,
+            problem: FileProblem::of(base, origin),
             design: FileDesign {
                 opening_m: d.opening_m,
                 response_time_s: d.response_time_s,
@@ -168,19 +271,8 @@ impl RuleFile {
                     .collect(),
             },
             controller: FileController::of(&spec.timing),
-            proof: FileProof {
-                physics: r.physics.iter().map(|p| p.name().to_string()).collect(),
-                scan_offsets: r.offsets(),
-                worst_error_m: r.worst_error_m(),
-                feasible: r.feasible,
-                worst_cycle_time_s: r.worst_cycle_time_s(),
-                stroke_m: base.params.stroke,
-                stroke_margin_m: spec.stroke_margin_m,
-                stop_speed_m_s: base.params.stop_speed,
-            },
-            rules: r
-                .best
-                .rules
+            proof,
+            rules: rules
                 .iter()
                 .map(|(direction, rule)| FileRule {
                     direction: *direction,
@@ -189,7 +281,55 @@ impl RuleFile {
                     leads_m: rule.leads_m.clone(),
                 })
                 .collect(),
+            seal: Seal::default(),
         }
+        .sealed()
+    }
+
+    /// The seal of the file's parts as they are now.
+    pub fn compute_seal(&self) -> Seal {
+        Seal {
+            problem: digest("problem", &self.problem),
+            design: digest("design", &self.design),
+            move_: digest(
+                "move",
+                &SealedMove {
+                    from_m: self.from_m,
+                    target_m: self.target_m,
+                    tolerance_m: self.tolerance_m,
+                    pmax_pa: self.pmax_pa,
+                },
+            ),
+            envelope: digest("envelope", &self.envelope),
+            controller: digest("controller", &self.controller),
+            proof: digest("proof", &self.proof),
+            rules: digest("rules", &self.rules),
+        }
+    }
+
+    /// The file with its seal set to its parts as they are (what `control` writes).
+    pub fn sealed(mut self) -> Self {
+        self.seal = self.compute_seal();
+        self
+    }
+
+    /// The parts whose content no longer matches the seal.
+    pub fn unsealed_parts(&self) -> Vec<&'static str> {
+        let now = self.compute_seal();
+        let s = &self.seal;
+        [
+            ("problem", now.problem == s.problem),
+            ("design", now.design == s.design),
+            ("move", now.move_ == s.move_),
+            ("envelope", now.envelope == s.envelope),
+            ("controller", now.controller == s.controller),
+            ("proof", now.proof == s.proof),
+            ("rules", now.rules == s.rules),
+        ]
+        .into_iter()
+        .filter(|(_, same)| !same)
+        .map(|(part, _)| part)
+        .collect()
     }
 
     /// Read and check a rule file; `origin` names it in messages.
@@ -219,9 +359,41 @@ impl RuleFile {
         if f.rules.is_empty() {
             return Err(bad_key(origin, "rules", "has no table".into()));
         }
-        f.consistent()
+        let problem = f.problem.problem().map_err(|e| e.in_file(origin, None))?;
+        f.consistent(&problem)
             .map_err(|(key, message)| bad_key(origin, &key, message))?;
+        f.uncertain(&problem).map_err(|e| e.in_file(origin, None))?;
+        let edited = f.unsealed_parts();
+        if !edited.is_empty() {
+            return Err(bad_key(
+                origin,
+                "seal",
+                format!(
+                    "{} no longer match{} the seal advisor control wrote: the file was changed after its proof, so what it claims was not proven; run advisor control again for another rule",
+                    join_words(&edited),
+                    if edited.len() == 1 { "es" } else { "" },
+                ),
+            ));
+        }
         Ok(f)
+    }
+
+    /// The uncertainty box as the runs it covers: each span checked as `--uncertain` checks
+    /// one, about the value in the file's problem.
+    pub fn uncertain(&self, problem: &Problem) -> Result<Vec<Uncertain>, InputError> {
+        self.envelope
+            .uncertain
+            .iter()
+            .map(|(name, [lo, hi])| {
+                Uncertain::spanning(
+                    name,
+                    *lo,
+                    *hi,
+                    problem,
+                    Field::key(format!("envelope.uncertain.{name}")),
+                )
+            })
+            .collect()
     }
 
     /// The move's start and target in `direction`.
@@ -238,14 +410,52 @@ impl RuleFile {
         }
     }
 
-    /// Whether the design, the move, the envelope, the controller and the tables agree: the
-    /// key that does not and why.
-    fn consistent(&self) -> Result<(), (String, String)> {
+    /// Whether the problem, the design, the move, the envelope, the controller, the proof and
+    /// the tables agree: the key that does not and why.
+    fn consistent(&self, problem: &Problem) -> Result<(), (String, String)> {
         let key = |k: &str, m: String| Err((k.to_string(), m));
+        let stroke = problem.params.stroke;
         for (k, x) in [("from_m", self.from_m), ("target_m", self.target_m)] {
-            if !(x.is_finite() && x > 0.0 && x < 1e3) {
-                return key(k, format!("{x} m must be a position from the cap end, > 0"));
+            if !(x.is_finite() && x > 0.0 && x < stroke) {
+                return key(
+                    k,
+                    format!("{x} m must be a position inside the problem's stroke (0, {stroke} m)"),
+                );
             }
+        }
+        let p = &self.proof;
+        if p.stroke_m != stroke {
+            return key(
+                "proof.stroke_m",
+                format!(
+                    "{} m is not the stroke of the file's problem ({stroke} m)",
+                    p.stroke_m
+                ),
+            );
+        }
+        if p.stop_speed_m_s != problem.params.stop_speed {
+            return key(
+                "proof.stop_speed_m_s",
+                format!(
+                    "{} m/s is not the stop speed of the file's problem ({} m/s)",
+                    p.stop_speed_m_s, problem.params.stop_speed
+                ),
+            );
+        }
+        if p.physics.is_empty() {
+            return key("proof.physics", "names no physics".into());
+        }
+        if let Some(bad) = p.physics.iter().find(|n| Physics::from_name(n).is_none()) {
+            return key(
+                "proof.physics",
+                format!("{bad:?} is not a physics of this advisor (paper, realistic)"),
+            );
+        }
+        if !(p.worst_error_m >= 0.0 && p.worst_error_m.is_finite()) || p.scan_offsets == 0 {
+            return key(
+                "proof",
+                "a worst error >= 0 and at least one scan offset are what a proof records".into(),
+            );
         }
         if self.from_m == self.target_m {
             return key("target_m", "equals from_m: nothing to move".into());
@@ -386,19 +596,19 @@ impl RuleFile {
         p.params.switch_off_position = None;
         Ok((p, target))
     }
+}
 
-    /// Whether a run of problem `p` lies inside the proven envelope: its mass, direction and
-    /// the values of the uncertain parameters (within the box, to rounding).
-    pub fn inside(&self, p: &Problem) -> bool {
-        let e = &self.envelope;
-        let within = |v: f64, lo: f64, hi: f64| {
-            let slack = INSIDE_SLACK * lo.abs().max(hi.abs());
-            v >= lo - slack && v <= hi + slack
-        };
-        within(p.params.mass, e.mass_min_kg, e.mass_max_kg)
-            && e.directions.contains(&p.direction)
-            && e.uncertain
-                .iter()
-                .all(|(name, [lo, hi])| p.get(name).is_some_and(|v| within(v, *lo, *hi)))
+/// `a`, `a and b`, `a, b and c`.
+pub fn join_words(words: &[&str]) -> String {
+    match words {
+        [] => String::new(),
+        [one] => one.to_string(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
     }
+}
+
+/// Whether `v` lies within `lo..hi`, to the rounding of the range's ends.
+pub fn within(v: f64, lo: f64, hi: f64) -> bool {
+    let slack = INSIDE_SLACK * lo.abs().max(hi.abs());
+    v >= lo - slack && v <= hi + slack
 }

@@ -109,15 +109,7 @@ impl Uncertain {
                 )
             })?;
         let item = Field::item("uncertain", name);
-        let s = spec(name).ok_or_else(|| {
-            crate::problem::unknown(name, &Default::default(), Field::option("uncertain"))
-        })?;
-        let nominal = s.get(&base.params).ok_or_else(|| {
-            bad(
-                item.clone(),
-                "has no value in the problem, so it has no nominal to vary about".into(),
-            )
-        })?;
+        let (s, nominal) = Self::nominal(name, base, &item)?;
         let amount = amount
             .strip_prefix('±')
             .or_else(|| amount.strip_prefix("+-"))
@@ -142,19 +134,64 @@ impl Uncertain {
         if !(delta.is_finite() && delta > 0.0) {
             return Err(bad(item, format!("±{amount}: the amount must be > 0")));
         }
-        let (lo, hi) = (nominal - delta, nominal + delta);
+        Self::spanning(name, nominal - delta, nominal + delta, base, item)
+    }
+
+    /// Parameter `name`'s definition and its value in `base`, the nominal a span varies about.
+    fn nominal(
+        name: &str,
+        base: &Problem,
+        field: &Field,
+    ) -> Result<(&'static crate::params::ParamSpec, f64), InputError> {
+        let s = spec(name).ok_or_else(|| {
+            crate::problem::unknown(name, &Default::default(), Field::option("uncertain"))
+        })?;
+        let nominal = s.get(&base.params).ok_or_else(|| {
+            InputError::bad(
+                field.clone(),
+                "has no value in the problem, so it has no nominal to vary about",
+            )
+        })?;
+        Ok((s, nominal))
+    }
+
+    /// The span `lo..hi` (SI) of parameter `name` about its value in `base`, checked as
+    /// [`Uncertain::parse`] checks a span: a parameter with a value, `lo ≤ value ≤ hi`, both
+    /// ends within the parameter's allowed range; `field` names the span in messages (an item
+    /// of a rule file's box).
+    pub fn spanning(
+        name: &str,
+        lo: f64,
+        hi: f64,
+        base: &Problem,
+        field: Field,
+    ) -> Result<Self, InputError> {
+        let (s, nominal) = Self::nominal(name, base, &field)?;
+        let span = || {
+            format!(
+                "{}..{}",
+                format_quantity(lo, s.dim),
+                format_quantity(hi, s.dim)
+            )
+        };
         for v in [lo, hi] {
             if !s.bounds.contains(v) {
                 return Err(InputError::out_of_range(
-                    item,
-                    format!(
-                        "{}..{}",
-                        format_quantity(lo, s.dim),
-                        format_quantity(hi, s.dim)
-                    ),
+                    field,
+                    span(),
                     s.bounds.describe(s.dim),
                 ));
             }
+        }
+        if !(lo <= nominal && nominal <= hi) {
+            return Err(InputError::bad(
+                field,
+                format!(
+                    "{}: the span must hold the problem's value {} (low end first)",
+                    span(),
+                    format_quantity(nominal, s.dim)
+                ),
+            ));
         }
         Ok(Self {
             name: name.to_string(),

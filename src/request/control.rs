@@ -61,6 +61,9 @@ pub const DEFAULT_CONTROLLER: Controller = Controller {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlRequest {
     pub problem: Problem,
+    /// Where the problem came from (the problem file, or `paper.toml`), for the rule file and
+    /// the outputs that name the problem.
+    pub origin: String,
     pub spec: ControlSpec,
 }
 
@@ -237,7 +240,11 @@ impl ControlRequest {
             timing,
         };
         spec.validate(&problem)?;
-        Ok(Self { problem, spec })
+        Ok(Self {
+            problem,
+            origin,
+            spec,
+        })
     }
 
     /// The remarks about the request's values the user should see (a unit slip such as
@@ -253,7 +260,7 @@ impl ControlRequest {
             other => RequestError::Control(Box::new(other)),
         })?;
         Ok(ControlAnswer {
-            file: RuleFile::of(&self.problem, &self.spec, &result),
+            file: RuleFile::of(&self.problem, &self.origin, &self.spec, &result),
             request: self.clone(),
             result,
         })

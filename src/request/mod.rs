@@ -15,6 +15,7 @@ pub mod calibrated;
 pub mod control;
 pub mod input;
 pub mod optimize;
+pub mod replay;
 pub mod report;
 pub mod scenario;
 pub mod simulate;

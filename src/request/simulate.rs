@@ -1,20 +1,36 @@
 //! The simulate request: one design's run (`advisor simulate`, `advisor.simulate(...)`,
-//! `POST /api/simulate`). Its answer's [`SimulateAnswer::json`] is the SPEC §4 object every door
-//! returns; under the paper's ideal liquid a run that goes below the vapour pressure also carries
-//! the realistic-physics peak of the same run as a warning.
+//! `POST /api/simulate`), time-triggered, position-triggered (`switch_off_position`, timed by a
+//! controller) or under a rule file's switch-off rule ([`super::replay`]). Its answer's
+//! [`SimulateAnswer::json`] is the SPEC §4 object every door returns, with the rule's verdict
+//! under `rule`; [`SimulateAnswer::status`] is the exit status at every door (1 when a rule's
+//! run lands outside its tolerance or outside what the rule proves). Under the paper's ideal
+//! liquid a run that goes below the vapour pressure also carries the realistic-physics peak of
+//! the same run as a warning, and a rule's run is also replayed with realistic physics.
 
+use super::control::controller;
 use super::input::{opt_quantity, Input};
+use super::replay::{self, RuleReplay, RuleSource};
 use super::scenario::{self, Source};
-use super::RequestError;
+use super::{ExitStatus, RequestError};
 use crate::contract::simulation_json;
-use crate::problem::{Field, Problem};
+use crate::control::replay::RuleVerdict;
+use crate::problem::{Field, InputError, Physics, Problem};
 use crate::simulate::trace::check_step;
-use crate::simulate::{realistic_comparison, simulate, Options, Simulation, TraceError, TraceRow};
-use crate::spelling::Plain;
+use crate::simulate::{
+    realistic_comparison_with, simulate_controlled, Controller, Options, SimError, Simulation,
+    TraceError, TraceRow,
+};
+use crate::spelling::{Describe, Plain};
 use crate::units::Dim;
 
-/// The options of a simulate request (besides the problem's parameters).
+/// The options of a simulate request (besides the problem's parameters and a rule's:
+/// [`replay::OPTIONS`]).
 pub const OPTIONS: &[&str] = &["trace_step"];
+
+/// Every name a simulate request knows besides the problem's parameters.
+fn known() -> Vec<&'static str> {
+    OPTIONS.iter().chain(replay::OPTIONS).copied().collect()
+}
 
 /// One run, typed and SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,18 +38,84 @@ pub struct SimulateRequest {
     pub problem: Problem,
     /// Sample the time history every this many seconds (`None`: no trace).
     pub trace_step_s: Option<f64>,
+    /// The controller of a position-triggered switch-off (the ideal one without).
+    pub controller: Controller,
+    /// The rule file the run applies (`None`: the problem's own switch-off).
+    pub rule: Option<RuleReplay>,
 }
 
 impl SimulateRequest {
-    /// The request a door was given.
+    /// The request a door was given; a rule file comes as `rule` (a JSON object, the file's
+    /// content, or its text).
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, RequestError> {
+        let rule = match input.take("rule") {
+            None => None,
+            Some(serde_json::Value::String(text)) => Some(RuleSource {
+                text,
+                origin: "rule".into(),
+            }),
+            Some(v) => Some(RuleSource {
+                text: v.to_string(),
+                origin: "rule".into(),
+            }),
+        };
+        Self::with_rule(source, input, rule.as_ref())
+    }
+
+    /// [`SimulateRequest::from_input`] with the rule file handed over apart (the command line's
+    /// `--rule FILE`, whose messages name the file).
+    pub fn with_rule(
+        source: &Source,
+        mut input: Input,
+        rule: Option<&RuleSource>,
+    ) -> Result<Self, RequestError> {
         let field = Field::option("trace_step");
         let trace_step_s = opt_quantity(input.take("trace_step"), field, Dim::Time)?
             .map(check_step)
             .transpose()?;
+        if let Some(rule) = rule {
+            let (problem, rule, controller) = replay::rule_problem(source, input, rule, &known())?;
+            return Ok(Self {
+                problem,
+                trace_step_s,
+                controller,
+                rule: Some(rule),
+            });
+        }
+        if input.has("target") || input.has("other_problem") {
+            return Err(InputError::Needs {
+                field: Field::option(if input.has("target") {
+                    "target"
+                } else {
+                    "other_problem"
+                }),
+                needs: Field::option("rule"),
+                example: "FILE.json".into(),
+                why: "it belongs to the move of a rule file".into(),
+            }
+            .into());
+        }
+        let timing_given = ["scan_time", "io_delay", "switch_by", "scan_offset"]
+            .into_iter()
+            .find(|k| input.has(k));
+        let controller = controller(&mut input, Controller::IDEAL, true)?;
+        let problem = scenario::problem(source, input, &known())?;
+        if let Some(k) = timing_given {
+            if problem.params.switch_off_position.is_none() {
+                return Err(InputError::Needs {
+                    field: Field::option(k),
+                    needs: Field::param("switch_off_position"),
+                    example: "600mm".into(),
+                    why: "the controller's timing applies to a position-triggered switch-off (or a rule file's)".into(),
+                }
+                .into());
+            }
+        }
         Ok(Self {
-            problem: scenario::problem(source, input, OPTIONS)?,
+            problem,
             trace_step_s,
+            controller,
+            rule: None,
         })
     }
 
@@ -41,15 +123,36 @@ impl SimulateRequest {
     pub fn run(&self) -> Result<SimulateAnswer, RequestError> {
         let start = std::time::Instant::now();
         let keep_steps = self.trace_step_s.is_some();
-        let mut simulation = simulate(&self.problem, &Options { keep_steps })?;
-        simulation
-            .warnings
-            .extend(realistic_comparison(&self.problem, &simulation));
+        let table = self.rule.as_ref().map(|r| &r.rule);
+        let mut simulation = simulate_controlled(
+            &self.problem,
+            &Options { keep_steps },
+            table,
+            &self.controller,
+        )?;
+        // The real-oil comparison runs the same switch-off: the rule, the scan and the delay.
+        simulation.warnings.extend(realistic_comparison_with(
+            &self.problem,
+            &simulation,
+            table,
+            &self.controller,
+        ));
+        let verdict = self.rule.as_ref().map(|r| {
+            let realistic: Option<Result<Simulation, SimError>> =
+                (self.problem.physics == Physics::Paper).then(|| {
+                    let mut real = self.problem.clone();
+                    real.apply_physics(Physics::Realistic);
+                    simulate_controlled(&real, &Options::default(), table, &self.controller)
+                });
+            r.replay(&self.problem, &self.controller)
+                .verdict(&simulation, realistic.as_ref())
+        });
         Ok(SimulateAnswer {
             problem: self.problem.clone(),
             wall_time_s: start.elapsed().as_secs_f64(),
             trace_step_s: self.trace_step_s,
             simulation,
+            verdict,
         })
     }
 }
@@ -61,17 +164,41 @@ pub struct SimulateAnswer {
     pub simulation: Simulation,
     pub wall_time_s: f64,
     pub trace_step_s: Option<f64>,
+    /// The run judged against its rule file (`None` without one).
+    pub verdict: Option<RuleVerdict>,
 }
 
 impl SimulateAnswer {
-    /// The SPEC §4 object (`timing`: with the wall time).
+    /// The SPEC §4 object (`timing`: with the wall time), and a rule's verdict under `rule`.
     pub fn json(&self, timing: bool) -> serde_json::Value {
-        simulation_json(
+        let mut v = simulation_json(
             &self.problem,
             &self.simulation,
             timing.then_some(self.wall_time_s),
             &Plain,
-        )
+        );
+        if let Some(r) = &self.verdict {
+            v["rule"] = serde_json::to_value(r).unwrap_or_default();
+        }
+        v
+    }
+
+    /// The exit status: 1 when the run does not meet its rule (outside the tolerance, above
+    /// pmax, or outside what the rule proves), else 0.
+    pub fn status(&self) -> ExitStatus {
+        match &self.verdict {
+            Some(v) if !v.met() => ExitStatus::Unmet,
+            _ => ExitStatus::Success,
+        }
+    }
+
+    /// Why the run does not meet its rule (`None` when it does or has none), every quantity
+    /// outside in words.
+    pub fn failure_message(&self) -> Option<String> {
+        self.verdict
+            .as_ref()
+            .filter(|v| !v.met())
+            .map(|v| v.describe(&Plain))
     }
 
     /// The time history sampled at the request's trace step (empty without one); a step that

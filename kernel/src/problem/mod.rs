@@ -23,10 +23,12 @@ use std::f64::consts::PI;
 
 mod error;
 mod file;
+pub mod identity;
 mod set;
 
 pub use error::{fill, Field, InputError, Location};
 
+pub use identity::{Canonical, Difference, ProblemIdentity, Role};
 pub use set::Values;
 
 /// The embedded default problem file (identical to `problems/paper.toml`).
