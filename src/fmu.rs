@@ -24,15 +24,18 @@
 //!
 //! The archive (FMI 3.0 §2.5): `modelDescription.xml`, `binaries/<platform>/advisor_fmu.<ext>`,
 //! `resources/problem.toml` (the problem the instance starts from, written by
-//! [`Problem::to_toml`]) and `resources/pulse-command.csv` (the problem's pulse as a time table
-//! of `spool_command`, the default experiment's input). The instantiation token is a hash of the
+//! [`Problem::to_toml`]), `resources/problem.json` (the problem's identity: its origin,
+//! fingerprint and the parameters that differ from the paper's,
+//! [`crate::problem::identity`]) and `resources/pulse-command.csv` (the problem's pulse as a
+//! time table of `spool_command`, the default experiment's input). The description names the
+//! problem too: its `description` ends with [`ProblemIdentity::summary`]. The instantiation token is a hash of the
 //! crate version and the problem file, so an instance refuses resources that do not belong to
 //! its description.
 
 use crate::numerics::foreign::ForeignError;
 use crate::params::{ParamSpec, PARAMS};
 use crate::problem::ResponseModel;
-use crate::problem::{CavitationModel, Direction, Field, InputError, Problem};
+use crate::problem::{CavitationModel, Direction, Field, InputError, Problem, ProblemIdentity};
 use crate::simulate::{TraceRow, TRACE_COLUMNS};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -302,18 +305,20 @@ fn units_used() -> Vec<&'static str> {
     seen
 }
 
-/// `modelDescription.xml` for a problem: every variable with its unit, description and (for
-/// parameters and inputs) start value; the default experiment is the problem's pulse run at a
-/// [`DEFAULT_STEP_S`] communication step.
-pub fn model_description(problem: &Problem) -> String {
+/// `modelDescription.xml` for a problem read from `origin`: every variable with its unit,
+/// description and (for parameters and inputs) start value; the default experiment is the
+/// problem's pulse run at a [`DEFAULT_STEP_S`] communication step; the description names the
+/// problem.
+pub fn model_description(problem: &Problem, origin: &str) -> String {
     let token = instantiation_token(&problem.to_toml());
+    let identity = problem.identity(origin);
     let p = &problem.params;
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
         r#"<fmiModelDescription fmiVersion="3.0" modelName="advisor actuator" instantiationToken="{token}" description="{}" generationTool="advisor {}" version="{}" variableNamingConvention="flat">"#,
-        escape("Hydraulic actuator with discrete control: a 4/3 zero-overlap spool valve (the command spool_command, -1..1 of the opening, drives the spool through its response law) and an asymmetric cylinder with LuGre friction; the model of SPEC.md / Zhang et al. Co-Simulation: advisor's stiff integrator inside, inputs held over each communication step."),
+        escape(&format!("Hydraulic actuator with discrete control: a 4/3 zero-overlap spool valve (the command spool_command, -1..1 of the opening, drives the spool through its response law) and an asymmetric cylinder with LuGre friction; the model of SPEC.md / Zhang et al. Co-Simulation: advisor's stiff integrator inside, inputs held over each communication step. {}.", identity.summary())),
         env!("CARGO_PKG_VERSION"),
         env!("CARGO_PKG_VERSION"),
     );
@@ -540,10 +545,16 @@ pub enum ResourceError {
     Problem(#[from] InputError),
 }
 
-/// The FMU archive for `problem` with `library` (the `advisor-fmu` shared library built for
-/// `platform`, e.g. `x86_64-linux` with extension `so`).
+/// The identity file of the archive's resources (`resources/problem.json`).
+pub fn identity_json(identity: &ProblemIdentity) -> String {
+    format!("{:#}\n", serde_json::to_value(identity).unwrap_or_default())
+}
+
+/// The FMU archive for `problem` (read from `origin`) with `library` (the `advisor-fmu` shared
+/// library built for `platform`, e.g. `x86_64-linux` with extension `so`).
 pub fn package(
     problem: &Problem,
+    origin: &str,
     library: &[u8],
     platform: &str,
     extension: &str,
@@ -554,17 +565,19 @@ pub fn package(
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
     let (xml, toml, csv) = (
-        model_description(problem),
+        model_description(problem, origin),
         problem.to_toml(),
         pulse_command_csv(problem),
     );
-    let files: [(String, &[u8]); 4] = [
+    let identity = identity_json(&problem.identity(origin));
+    let files: [(String, &[u8]); 5] = [
         ("modelDescription.xml".into(), xml.as_bytes()),
         (
             format!("binaries/{platform}/{MODEL_IDENTIFIER}.{extension}"),
             library,
         ),
         ("resources/problem.toml".into(), toml.as_bytes()),
+        ("resources/problem.json".into(), identity.as_bytes()),
         ("resources/pulse-command.csv".into(), csv.as_bytes()),
     ];
     for (name, bytes) in files {
@@ -610,7 +623,7 @@ mod tests {
                 Variable::Choice(c) => c.name().into(),
             };
             assert!(!names.contains(&name), "{name} twice");
-            let xml = model_description(&Problem::default());
+            let xml = model_description(&Problem::default(), "paper.toml");
             assert!(
                 xml.contains(&format!(r#"name="{name}" valueReference="{vr}""#)),
                 "{name} = {vr} not in the description"
@@ -636,7 +649,7 @@ mod tests {
         p.set_text("mass", "47kg").unwrap();
         p.set_text("throttle_a", "10mm2").unwrap();
         p.set_text("response_model", "first-order").unwrap();
-        let xml = model_description(&p);
+        let xml = model_description(&p, "test.toml");
         assert!(xml.contains(r#"name="mass" valueReference="121" causality="parameter" variability="fixed" start="4.7e1""#), "{xml}");
         assert!(xml.contains(r#"name="throttle_a" valueReference="125" causality="parameter" variability="tunable" start="1e-5""#));
         assert!(xml.contains(r#"name="throttle_b" valueReference="126" causality="parameter" variability="tunable" start="0e0""#));
@@ -667,7 +680,7 @@ mod tests {
     fn the_archive_holds_description_binary_and_resources_that_belong_together() {
         let mut p = Problem::default();
         p.set_text("mass", "57kg").unwrap();
-        let bytes = package(&p, b"\x7fELF not really", "x86_64-linux", "so").unwrap();
+        let bytes = package(&p, "test.toml", b"\x7fELF not really", "x86_64-linux", "so").unwrap();
         let mut z = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
         let mut read = |name: &str| {
             let mut s = Vec::new();

@@ -843,6 +843,8 @@ fn hand_rule() -> serde_json::Value {
             throttle_a_m2: None,
             throttle_b_m2: None,
             relief_pressure_pa: None,
+            throttle_a_box_top_m2: None,
+            throttle_b_box_top_m2: None,
         },
         from_m: 0.1,
         target_m: 0.6,

@@ -12,7 +12,7 @@ use advisor::contract::control::{
 };
 use advisor::control::program::program_study;
 use advisor::control::{st, ControlResult, ControlSpec, RuleKind};
-use advisor::problem::Problem;
+use advisor::problem::{Problem, ProblemIdentity};
 use advisor::report::design::control_program::{build_program, ProgramInput};
 use advisor::request::control::{
     ControlAnswer, ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, MAX_EVALUATIONS,
@@ -251,7 +251,13 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     }
     let text = match args.format {
         Format::Json => format!("{:#}\n", answer.json()),
-        Format::Table => table(problem, spec, r),
+        Format::Table => table(
+            problem,
+            &answer.identity(),
+            spec,
+            r,
+            &answer.warnings(&FLAGS),
+        ),
     };
     if answer.feasible() {
         Ok(text)
@@ -261,8 +267,14 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
 }
 
 /// The table for people.
-fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
-    let mut s = table_head("advisor control", p, spec, r);
+fn table(
+    p: &Problem,
+    id: &ProblemIdentity,
+    spec: &ControlSpec,
+    r: &ControlResult,
+    warnings: &[String],
+) -> String {
+    let mut s = table_head("advisor control", p, id, spec, r);
     for (dir, rule) in &r.best.rules {
         let _ = writeln!(
             s,
@@ -284,13 +296,25 @@ fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
         }
     );
     table_checks(&mut s, spec, r);
+    table_warnings(&mut s, warnings);
     s
+}
+
+/// The warnings of a move's answer, one a line (nothing without any).
+pub(super) fn table_warnings(s: &mut String, warnings: &[String]) {
+    if !warnings.is_empty() {
+        let _ = writeln!(s, "warnings:");
+        for w in warnings {
+            let _ = writeln!(s, "  - {w}");
+        }
+    }
 }
 
 /// The first lines of a move's table: the move, the physics and the design.
 pub(super) fn table_head(
     title: &str,
     p: &Problem,
+    id: &ProblemIdentity,
     spec: &ControlSpec,
     r: &ControlResult,
 ) -> String {
@@ -314,6 +338,7 @@ pub(super) fn table_head(
             .join(" + ")
     );
     let _ = writeln!(s, "physics: {}", p.physics_summary());
+    let _ = writeln!(s, "{}", id.summary());
     let _ = writeln!(s, "controller: {}", controller_text(&spec.timing));
     if !spec.uncertain.is_empty() {
         let boxes: Vec<String> = spec.uncertain.iter().map(|u| u.span_text()).collect();
@@ -325,7 +350,7 @@ pub(super) fn table_head(
     }
     let d = &r.best.design;
     let area = |var: advisor::optimize::Var, x: Option<f64>| {
-        advisor::report::design::fmt_throttle(x, spec.space.bounds(var).map(|b| b.1))
+        advisor::report::design::fmt_throttle(x, spec.space.box_top(var))
     };
     let _ = writeln!(s, "design:");
     let _ = writeln!(s, "  opening                {}", len(d.opening_m));
@@ -434,7 +459,7 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
         .iter()
         .map(|u| format!("{} {:.0} %", u.name, 100.0 * u.used))
         .collect();
-    let active = active_limits(spec, r);
+    let active = active_limits(spec, r, &FLAGS);
     let _ = writeln!(
         s,
         "limits used: {}; active: {}",

@@ -7,9 +7,10 @@
 use super::args::{first_given, Format, OptimizeArgs};
 use super::control_cmd::{self, MoveFlags};
 use super::error::CliError;
+use super::spelling::FLAGS;
 use advisor::contract::control::{constant_leads, control_command, COMPARE_WHY};
 use advisor::control::{ControlResult, ControlSpec, RuleKind};
-use advisor::problem::Problem;
+use advisor::problem::{Problem, ProblemIdentity};
 use advisor::units::{format_fixed, Dim};
 use std::fmt::Write;
 
@@ -61,7 +62,13 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let answer = req.run()?;
     let text = match args.format {
         Format::Json => format!("{:#}\n", answer.json()),
-        Format::Table => table(&req.problem, &req.spec, &answer.result),
+        Format::Table => table(
+            &req.problem,
+            &answer.identity(),
+            &req.spec,
+            &answer.result,
+            &answer.warnings(&FLAGS),
+        ),
     };
     if answer.feasible() {
         Ok(text)
@@ -70,8 +77,14 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     }
 }
 
-fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
-    let mut s = control_cmd::table_head("advisor optimize --objective cycle-time", p, spec, r);
+fn table(
+    p: &Problem,
+    id: &ProblemIdentity,
+    spec: &ControlSpec,
+    r: &ControlResult,
+    warnings: &[String],
+) -> String {
+    let mut s = control_cmd::table_head("advisor optimize --objective cycle-time", p, id, spec, r);
     let _ = writeln!(
         s,
         "switch-off rule: one constant lead per direction (switch off when the distance to go <= lead, whatever the speed):"
@@ -81,5 +94,6 @@ fn table(p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
     }
     control_cmd::table_checks(&mut s, spec, r);
     let _ = writeln!(s, "compare: `{}` {COMPARE_WHY}", control_command(spec));
+    control_cmd::table_warnings(&mut s, warnings);
     s
 }

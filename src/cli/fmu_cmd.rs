@@ -74,7 +74,8 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
         ));
     }
     let (platform, ext) = host_platform();
-    let bytes = package(&problem, &library, &platform, ext).map_err(|e| match e {
+    let origin = args.scenario.source()?.origin().to_string();
+    let bytes = package(&problem, &origin, &library, &platform, ext).map_err(|e| match e {
         advisor::fmu::FmuError::Input(i) => CliError::from(i),
         other => CliError::io(&args.out, other),
     })?;
@@ -85,7 +86,8 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
          inputs: spool_command (-1..1 x opening {}), external_force_n (N, added to load_force)\n  \
          outputs: {}\n  \
          parameters: {} numeric (start values from the problem: m = {}, t_sp = {}, {}), response_model, direction, cavitation\n  \
-         default experiment: 0 -> {} s at a {} communication step; the pulse {} -> {} is resources/pulse-command.csv\n",
+         default experiment: 0 -> {} s at a {} communication step; the pulse {} -> {} is resources/pulse-command.csv\n  \
+         {} (resources/problem.json)\n",
         args.out.display(),
         bytes.len().div_ceil(1024),
         format_quantity(p.opening, Dim::Length),
@@ -98,5 +100,6 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
         format_quantity(advisor::fmu::DEFAULT_STEP_S, Dim::Time),
         format_quantity(p.pulse_on, Dim::Time),
         format_quantity(p.pulse_off, Dim::Time),
+        problem.identity(&origin).summary(),
     ))
 }

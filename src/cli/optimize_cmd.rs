@@ -194,6 +194,7 @@ pub(super) fn finish(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<Str
         Format::Json => format!("{:#}\n", answer.json(args.timing)),
         Format::Table => result_table(
             &st.problem,
+            &st.identity,
             &st.settings,
             &st.envelope,
             &answer.result,

@@ -8,9 +8,10 @@ use super::spelling::FLAGS;
 use advisor::metrics::Metrics;
 use advisor::optimize::envelope::Role;
 use advisor::optimize::{
-    Design, Envelope, Evaluation, Masses, Objective, OptimizeResult, RobustResult, Settings,
+    throttle_statement, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
+    OptimizeResult, RobustResult, Settings, Var,
 };
-use advisor::problem::Problem;
+use advisor::problem::{Problem, ProblemIdentity};
 use advisor::request::Outcome;
 use advisor::spelling::Describe;
 use advisor::units::{format_quantity, Dim};
@@ -19,6 +20,7 @@ use std::fmt::Write;
 /// What the sections share: the study, the answer, and how the envelope is named.
 struct Table<'a> {
     p: &'a Problem,
+    identity: &'a ProblemIdentity,
     stt: &'a Settings,
     env: &'a Envelope,
     rr: &'a RobustResult,
@@ -38,8 +40,10 @@ struct Table<'a> {
 
 /// The result as a table, the simulation count last (with the wall time when measured).
 /// `optimized`: false for a given design (`report --no-optimize`).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn result_table(
     p: &Problem,
+    identity: &ProblemIdentity,
     stt: &Settings,
     env: &Envelope,
     rr: &RobustResult,
@@ -51,6 +55,7 @@ pub(super) fn result_table(
     let named_dir = env.directions.iter().map(|d| d.name()).collect::<Vec<_>>() != ["extend"];
     let t = Table {
         p,
+        identity,
         stt,
         env,
         rr,
@@ -130,6 +135,7 @@ impl Table<'_> {
             p.response_model.name()
         );
         let _ = writeln!(s, "physics: {}", p.physics_summary());
+        let _ = writeln!(s, "{}", self.identity.summary());
         if !self.single {
             let _ = writeln!(s, "envelope: {}", coverage_line(env, self.rr));
         }
@@ -192,7 +198,12 @@ impl Table<'_> {
             (false, false) => "given (infeasible)",
         };
         let _ = writeln!(s, "\n  {:<22} {:<18} {answer}", "", "baseline");
-        design_rows(s, r.baseline.as_ref().map(|e| &e.design), &r.best.design);
+        design_rows(
+            s,
+            r.baseline.as_ref().map(|e| &e.design),
+            &r.best.design,
+            &self.stt.space,
+        );
         let bm = r
             .baseline
             .as_ref()
@@ -486,10 +497,12 @@ fn magnitudes(m: &Metrics) -> Metrics {
     m
 }
 
-/// The design rows, the baseline's `b` (when there is one) beside `d`.
-fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
+/// The design rows, the baseline's `b` (when there is one) beside `d`; a throttle as every
+/// output states it (`space`: the box, for a throttle at its top).
+fn design_rows(s: &mut String, b: Option<&Design>, d: &Design, space: &DesignSpace) {
     let none = || "none".to_string();
-    let area = |x: Option<f64>| x.map_or_else(none, |a| format_quantity(a, Dim::Area));
+    let top_a = space.box_top(Var::ThrottleA);
+    let top_b = space.box_top(Var::ThrottleB);
     type Row<'a> = (&'a str, Box<dyn Fn(&Design) -> String + 'a>);
     let rows: [Row; 4] = [
         (
@@ -502,11 +515,11 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
         ),
         (
             "throttle A",
-            Box::new(move |d: &Design| area(d.throttle_a_m2)),
+            Box::new(move |d: &Design| throttle_statement(d.throttle_a_m2, top_a)),
         ),
         (
             "throttle B",
-            Box::new(move |d: &Design| area(d.throttle_b_m2)),
+            Box::new(move |d: &Design| throttle_statement(d.throttle_b_m2, top_b)),
         ),
     ];
     let relief = |d: &Design| {

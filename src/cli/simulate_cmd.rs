@@ -23,10 +23,9 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     if args.other_problem {
         input.push("other_problem", true);
     }
-    let keep = args.trace.is_some() || args.plot.is_some();
-    if keep {
-        input.push("trace_step", args.trace_step.as_str());
-    }
+    input
+        .push("trace_step", args.trace_step.as_str())
+        .push("trace", args.trace.is_some() || args.plot.is_some());
     let rule = match &args.rule {
         Some(path) => Some(RuleSource {
             text: files::read_input("--rule", path)?,

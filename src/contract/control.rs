@@ -6,9 +6,10 @@
 
 use crate::control::rule_file::RuleFile;
 use crate::control::{self, ControlResult, ControlSpec};
+use crate::optimize::bounds_active;
 use crate::problem::fill;
 use crate::simulate::{Controller, SwitchBy};
-use crate::spelling::{Plain, Spelling};
+use crate::spelling::{Describe, Plain, Spelling};
 use crate::units::{format_quantity, Dim};
 use serde_json::{json, Value};
 
@@ -58,6 +59,8 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
         })
         .collect();
     let worst = r.worst_error_m();
+    let [throttle_a, throttle_b] = file.design.throttle_statements();
+    v["throttles"] = json!({"a": throttle_a, "b": throttle_b});
     v["results"] = json!({
         "feasible": r.feasible,
         "worst_cycle_time_s": r.worst_cycle_time_s(),
@@ -68,7 +71,7 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
         "realistic_check": real_check_text(spec, r),
         "offsets": r.offsets(),
         "limits": r.limits,
-        "active_limits": active_limits(spec, r),
+        "active_limits": active_limits(spec, r, &Plain),
         "switching": switching_text(spec, r, &Plain),
         "fragility": r.fragility,
         "fragility_text": fragility_text(spec, r),
@@ -99,8 +102,13 @@ pub fn controller_text(t: &Controller) -> String {
     format!("{task}, I/O delay {}, {how}", time(t.io_delay_s))
 }
 
-/// The active limits in words (those used to [`control::ACTIVE_LIMIT_USE`] or more).
-pub fn active_limits(spec: &ControlSpec, r: &ControlResult) -> Vec<String> {
+/// The active limits in words (those used to [`control::ACTIVE_LIMIT_USE`] or more), and the
+/// design variables at a bound of their search box.
+pub fn active_limits(
+    spec: &ControlSpec,
+    r: &ControlResult,
+    spelling: &dyn Spelling,
+) -> Vec<String> {
     let len = |x: f64| format_quantity(x, Dim::Length);
     r.limits
         .uses
@@ -129,6 +137,11 @@ pub fn active_limits(spec: &ControlSpec, r: &ControlResult) -> Vec<String> {
             "real-oil peak" => "real oil (the peak with realistic physics)".into(),
             other => other.into(),
         })
+        .chain(
+            bounds_active(&r.best.design, &spec.space)
+                .iter()
+                .map(|b| b.describe(spelling)),
+        )
         .collect()
 }
 

@@ -10,7 +10,7 @@ use crate::metrics::Metrics;
 use crate::optimize::envelope::Point;
 use crate::optimize::robust::Advice;
 use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, RobustResult, Settings};
-use crate::problem::Problem;
+use crate::problem::{Problem, ProblemIdentity};
 use crate::simulate::Simulation;
 use crate::spelling::{diagnostics, sentences, Describe, Spelling};
 use crate::validate::SignalFit;
@@ -318,9 +318,22 @@ pub fn validation_json(p: &Problem, fits: &[SignalFit], measured_file: &str, row
     })
 }
 
+/// The JSON of a problem's identity (origin, fingerprint, the parameters that differ from the
+/// paper's): the `problem` every answer and every file that leaves the program carries.
+pub fn identity_json(id: &ProblemIdentity) -> Value {
+    serde_json::to_value(id).unwrap_or(Value::Null)
+}
+
 /// The JSON of `calibrate`: the fitted values with their standard errors, start values and
-/// bounds, the fit before and after, and the fitted scenario.
-pub fn calibration_json(c: &Calibration, measured_file: &str, rows: usize) -> Value {
+/// bounds, the fit before and after, and the fitted scenario; its `problem` names the problem
+/// the measurement was given on (`identity`: origin, fingerprint, what differs from the paper's)
+/// and the fingerprint of the machine as calibrated.
+pub fn calibration_json(
+    c: &Calibration,
+    identity: &ProblemIdentity,
+    measured_file: &str,
+    rows: usize,
+) -> Value {
     let mut params = serde_json::Map::new();
     let mut unc = serde_json::Map::new();
     let mut start = serde_json::Map::new();
@@ -344,9 +357,24 @@ pub fn calibration_json(c: &Calibration, measured_file: &str, rows: usize) -> Va
         "iterations": c.iterations,
         "evaluations": c.evaluations,
         "converged": c.converged,
-        "problem": design_json(&c.problem),
+        "problem": with_identity(design_json(&c.problem), identity)
+            .map(|mut p| {
+                p["calibrated_fingerprint"] = json!(c.problem.fingerprint());
+                p
+            })
+            .unwrap_or(Value::Null),
         "physics": physics_json(&c.problem),
         "measured": {"file": measured_file, "rows": rows},
         "rrmse_definition": RRMSE_NOTE,
     })
+}
+
+/// `object` with the keys of `identity` added.
+fn with_identity(mut object: Value, identity: &ProblemIdentity) -> Option<Value> {
+    let Value::Object(id) = identity_json(identity) else {
+        return None;
+    };
+    let o = object.as_object_mut()?;
+    o.extend(id);
+    Some(object)
 }

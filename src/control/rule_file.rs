@@ -16,7 +16,7 @@
 
 use super::{check_tolerance, ControlResult, ControlSpec};
 use crate::digest::sha256_hex;
-use crate::optimize::{Design, Uncertain};
+use crate::optimize::{throttle_statement, Design, Uncertain, Var};
 use crate::problem::identity::{Canonical, Difference};
 use crate::problem::{Direction, Field, InputError, Physics, Problem};
 use crate::simulate::{Controller, SwitchBy, SwitchOffRule};
@@ -96,7 +96,9 @@ struct SealedMove {
     pmax_pa: f64,
 }
 
-/// The design of a rule file (the optimizer's `design` keys).
+/// The design of a rule file (the optimizer's `design` keys), and the top of each throttle's
+/// search box when it was free (so that a throttle there is stated as every output states it:
+/// [`crate::optimize::throttle_statement`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileDesign {
@@ -104,8 +106,19 @@ pub struct FileDesign {
     pub response_time_s: f64,
     pub throttle_a_m2: Option<f64>,
     pub throttle_b_m2: Option<f64>,
-    #[serde(default)]
     pub relief_pressure_pa: Option<f64>,
+    pub throttle_a_box_top_m2: Option<f64>,
+    pub throttle_b_box_top_m2: Option<f64>,
+}
+
+impl FileDesign {
+    /// Throttles A and B as every output states them.
+    pub fn throttle_statements(&self) -> [String; 2] {
+        [
+            throttle_statement(self.throttle_a_m2, self.throttle_a_box_top_m2),
+            throttle_statement(self.throttle_b_m2, self.throttle_b_box_top_m2),
+        ]
+    }
 }
 
 /// One direction's table.
@@ -255,6 +268,8 @@ impl RuleFile {
                 throttle_a_m2: d.throttle_a_m2,
                 throttle_b_m2: d.throttle_b_m2,
                 relief_pressure_pa: d.relief_pressure_pa,
+                throttle_a_box_top_m2: spec.space.box_top(Var::ThrottleA),
+                throttle_b_box_top_m2: spec.space.box_top(Var::ThrottleB),
             },
             from_m: spec.from_m,
             target_m: spec.target_m,

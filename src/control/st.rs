@@ -75,7 +75,6 @@ fn header(s: &mut String, file: &RuleFile) {
     let d = &file.design;
     let c = &file.controller;
     let p = &file.proof;
-    let opt = |a: Option<f64>| a.map_or("none".to_string(), |a| format!("{:.3} mm2", a * 1e6));
     let dirs: Vec<&str> = file.envelope.directions.iter().map(|d| d.name()).collect();
     let _ = writeln!(
         s,
@@ -112,13 +111,12 @@ fn header(s: &mut String, file: &RuleFile) {
             differs.join(", ")
         );
     }
+    let [throttle_a, throttle_b] = d.throttle_statements();
     let _ = writeln!(
         s,
-        "   Design: opening {:.4} mm, spool response time {:.2} ms, throttle A {}, throttle B {}.",
+        "   Design: opening {:.4} mm, spool response time {:.2} ms, throttle A {throttle_a}, throttle B {throttle_b}.",
         d.opening_m * 1e3,
         d.response_time_s * 1e3,
-        opt(d.throttle_a_m2),
-        opt(d.throttle_b_m2)
     );
     let _ = writeln!(
         s,

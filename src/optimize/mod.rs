@@ -56,9 +56,9 @@ mod verdict;
 pub use envelope::{Envelope, Masses, Uncertain};
 pub(crate) use global::seeded_latin_hypercube;
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
-pub use space::{DesignSpace, DesignSpaceError};
+pub use space::{throttle_brief, throttle_statement, DesignSpace, DesignSpaceError};
 pub use summary::{CornerCase, MassCurve};
-pub use verdict::{ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
+pub use verdict::{bounds_active, ActiveLimit, BoundSide, Violation, ACTIVE_TOLERANCE};
 
 pub use search::{
     alternatives_of, given_design, optimize, optimize_with, other_basin, FrontierPoint, Objective,

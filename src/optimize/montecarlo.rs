@@ -211,10 +211,12 @@ pub fn samples_id(definition: &str, n: usize, seed: u64) -> u64 {
     )
 }
 
-/// The bytes of shard `shard` of a Monte Carlo study: its header line, column header and its
-/// samples' records (as [`run_samples`] gave them for that shard).
+/// The bytes of shard `shard` of a Monte Carlo study on the machine of fingerprint `problem`:
+/// its header line, column header and its samples' records (as [`run_samples`] gave them for
+/// that shard).
 pub fn samples_part(
     definition: &str,
+    problem: &str,
     (n, seed): (usize, u64),
     shard: Shard,
     outcomes: &[(usize, SampleOutcome)],
@@ -227,6 +229,7 @@ pub fn samples_part(
         format: RowFormat::Csv,
         version: env!("CARGO_PKG_VERSION").into(),
         seed: Some(seed),
+        problem: Some(problem.to_string()),
     };
     let mut w = PartWriter::new(Vec::new(), &header, Some(&format!("{SAMPLE_COLUMNS}\n")));
     // Writing to memory cannot fail.
@@ -358,7 +361,8 @@ mod tests {
                     .collect();
                 MemoryPart {
                     name: format!("part-{i}"),
-                    bytes: samples_part("def", (n, seed), shard, &mine).into_bytes(),
+                    bytes: samples_part("def", "0123456789abcdef", (n, seed), shard, &mine)
+                        .into_bytes(),
                 }
             })
             .collect();
@@ -369,7 +373,14 @@ mod tests {
         // A part of another study (another seed: another id) is refused.
         let other = MemoryPart {
             name: "other".into(),
-            bytes: samples_part("def", (n, seed + 1), Shard::new(0, 4).unwrap(), &[]).into_bytes(),
+            bytes: samples_part(
+                "def",
+                "0123456789abcdef",
+                (n, seed + 1),
+                Shard::new(0, 4).unwrap(),
+                &[],
+            )
+            .into_bytes(),
         };
         let mixed: Vec<&dyn PartSource> = vec![&other, refs[1], refs[2], refs[3]];
         assert!(merge(&mixed, &mut ReliabilitySink::default()).is_err());

@@ -15,7 +15,43 @@ pub struct DesignSpace {
     pub vars: Vec<(Var, f64, f64)>,
 }
 
+/// A throttle as every output states it, the one that was simulated: `none` when absent, else
+/// its area; at the top of its search box (`box_top_m2`, when it was free) the area with what
+/// that means: the answer was simulated with that throttle, so that is what to fit (a throttle
+/// at the top of its box restricts little, but "none" is a different circuit that was not
+/// simulated).
+pub fn throttle_statement(area_m2: Option<f64>, box_top_m2: Option<f64>) -> String {
+    match area_m2 {
+        None => "none".into(),
+        Some(a) => {
+            let text = format_quantity(a, crate::units::Dim::Area);
+            if box_top_m2.is_some_and(|hi| a >= hi * (1.0 - 1e-9)) {
+                format!("{text} (the top of its search box: simulated with {text}, so fit {text}, not none)")
+            } else {
+                text
+            }
+        }
+    }
+}
+
+/// [`throttle_statement`] for a table column: the area, marked `(box top)` at the top of its
+/// search box.
+pub fn throttle_brief(area_m2: Option<f64>, box_top_m2: Option<f64>) -> String {
+    match area_m2 {
+        None => "none".into(),
+        Some(a) if box_top_m2.is_some_and(|hi| a >= hi * (1.0 - 1e-9)) => {
+            format!("{} (box top)", format_quantity(a, crate::units::Dim::Area))
+        }
+        Some(a) => format_quantity(a, crate::units::Dim::Area),
+    }
+}
+
 impl DesignSpace {
+    /// The top of the search box of `var` (when it is free).
+    pub fn box_top(&self, var: Var) -> Option<f64> {
+        self.bounds(var).map(|b| b.1)
+    }
+
     /// Bounds of `var` when it is free.
     pub fn bounds(&self, var: Var) -> Option<(f64, f64)> {
         self.vars.iter().find(|v| v.0 == var).map(|v| (v.1, v.2))

@@ -332,24 +332,32 @@ impl Limits {
                 max_speed_m_s: cap,
             });
         }
-        for &(var, lo, hi) in &space.vars {
-            let Some(x) = design.get(var) else { continue };
-            let tol = ACTIVE_TOLERANCE * (hi - lo);
-            let side = if x <= lo + tol {
-                BoundSide::Min
-            } else if x >= hi - tol {
-                BoundSide::Max
-            } else {
-                continue;
-            };
-            a.push(ActiveLimit::Bound {
-                variable: var.name(),
-                side,
-                value: x,
-            });
-        }
+        a.extend(bounds_active(design, space));
         a
     }
+}
+
+/// The free design variables of `design` at a bound of the searched box (within
+/// [`ACTIVE_TOLERANCE`] of its width): the box, not the physics, sets them.
+pub fn bounds_active(design: &super::Design, space: &DesignSpace) -> Vec<ActiveLimit> {
+    let mut a = Vec::new();
+    for &(var, lo, hi) in &space.vars {
+        let Some(x) = design.get(var) else { continue };
+        let tol = ACTIVE_TOLERANCE * (hi - lo);
+        let side = if x <= lo + tol {
+            BoundSide::Min
+        } else if x >= hi - tol {
+            BoundSide::Max
+        } else {
+            continue;
+        };
+        a.push(ActiveLimit::Bound {
+            variable: var.name(),
+            side,
+            value: x,
+        });
+    }
+    a
 }
 
 #[cfg(test)]

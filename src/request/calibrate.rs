@@ -30,6 +30,8 @@ pub struct CalibrateRequest {
     pub measured: Measured,
     /// The measured file's name, for the output.
     pub measured_origin: String,
+    /// Where the problem came from (the problem file, or `paper.toml`).
+    pub origin: String,
     /// Parameters to fit.
     pub free: Vec<String>,
     /// Bounds of free parameters, SI (default: their allowed range within ×0.1..×10 of the start).
@@ -83,6 +85,7 @@ impl CalibrateRequest {
             .map(|v| whole(&v, opt("max_iterations"), 1, MAX_ITERATIONS))
             .transpose()?
             .map_or(DEFAULT_ITERATIONS, |n| n as usize);
+        let origin = source.origin().to_string();
         let problem = scenario::problem(source, input, OPTIONS)?;
         let measured = parse_measured(measured).map_err(|e| {
             InputError::bad(Field::None, e.to_string()).in_file(measured_origin, None)
@@ -91,6 +94,7 @@ impl CalibrateRequest {
             problem,
             measured,
             measured_origin: measured_origin.into(),
+            origin,
             free,
             bounds,
             max_iterations,
@@ -106,6 +110,7 @@ impl CalibrateRequest {
         let calibration = calibrate(&self.problem, &self.measured, &free, &settings)?;
         Ok(CalibrateAnswer {
             calibration,
+            identity: self.problem.identity(&self.origin),
             measured_origin: self.measured_origin.clone(),
             measured_rows: self.measured.time_s.len(),
         })
@@ -116,6 +121,8 @@ impl CalibrateRequest {
 #[derive(Debug, Clone)]
 pub struct CalibrateAnswer {
     pub calibration: Calibration,
+    /// The problem the measurement was given on.
+    pub identity: crate::problem::ProblemIdentity,
     pub measured_origin: String,
     pub measured_rows: usize,
 }
@@ -123,6 +130,11 @@ pub struct CalibrateAnswer {
 impl CalibrateAnswer {
     /// The JSON of the calibration, the same for every door.
     pub fn json(&self) -> serde_json::Value {
-        calibration_json(&self.calibration, &self.measured_origin, self.measured_rows)
+        calibration_json(
+            &self.calibration,
+            &self.identity,
+            &self.measured_origin,
+            self.measured_rows,
+        )
     }
 }

@@ -51,6 +51,14 @@ pub const MAX_EVALUATIONS: u64 = 100_000;
 /// Default positioning tolerance, as text.
 pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 
+/// The task period forces the answer's speed down when the scan spreads the landing by at least
+/// this fraction of the tolerance and the tolerance is an active limit: a faster task or
+/// compare switching would allow a faster move.
+pub const FORCED_SPREAD_FRACTION: f64 = 0.5;
+/// Design evaluations of the short search that measures what compare switching would give
+/// when the task period forces the speed down.
+pub const ALTERNATIVE_EVALUATIONS: usize = 100;
+
 /// The controller the search designs for when no timing is given: a 1 ms scan.
 pub const DEFAULT_CONTROLLER: Controller = Controller {
     scan_time_s: DEFAULT_SCAN_TIME_S,
@@ -259,12 +267,56 @@ impl ControlRequest {
             control::ControlError::Input(i) => RequestError::Input(i),
             other => RequestError::Control(Box::new(other)),
         })?;
+        let alternative = self.forced(&result).then(|| self.alternative()).flatten();
         Ok(ControlAnswer {
             file: RuleFile::of(&self.problem, &self.origin, &self.spec, &result),
             request: self.clone(),
             result,
+            alternative,
         })
     }
+
+    /// Whether the task period forces the answer's speed down: switched by the scan, the
+    /// tolerance active, and the scan's spread most of it ([`FORCED_SPREAD_FRACTION`]).
+    fn forced(&self, r: &ControlResult) -> bool {
+        let t = &self.spec.timing;
+        t.switch_by == SwitchBy::Scan
+            && t.scan_time_s > 0.0
+            && r.limits
+                .uses
+                .iter()
+                .any(|u| u.name == "tolerance" && u.active)
+            && r.limits.scan_spread_m >= FORCED_SPREAD_FRACTION * self.spec.tolerance_m
+    }
+
+    /// The same move switched by compare (the scan's spread removed), by a short search of
+    /// [`ALTERNATIVE_EVALUATIONS`] designs: how much faster the move could be.
+    fn alternative(&self) -> Option<Alternative> {
+        let mut spec = self.spec.clone();
+        spec.timing.switch_by = SwitchBy::Compare;
+        spec.max_evaluations = spec.max_evaluations.min(ALTERNATIVE_EVALUATIONS);
+        let r = control::control(&self.problem, &spec).ok()?;
+        Some(Alternative {
+            speed_m_s: r.limits.speed_m_s,
+            worst_cycle_time_s: r.worst_cycle_time_s(),
+            feasible: r.feasible,
+            evaluations: r.evaluations,
+            simulations: r.simulations,
+        })
+    }
+}
+
+/// What compare switching gives on the same move, by a short search (when the task period
+/// forces the answer's speed down).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Alternative {
+    /// The design's top speed at a decision, m/s.
+    pub speed_m_s: f64,
+    pub worst_cycle_time_s: f64,
+    /// Every check within the tolerance and pmax.
+    pub feasible: bool,
+    pub evaluations: usize,
+    pub simulations: usize,
 }
 
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`
@@ -295,21 +347,82 @@ pub struct ControlAnswer {
     pub result: ControlResult,
     /// The rule file of the answer (`control --out FILE.json`, read back by `simulate --rule`).
     pub file: RuleFile,
+    /// The same move switched by compare, when the task period forces the speed down.
+    pub alternative: Option<Alternative>,
 }
 
 impl ControlAnswer {
+    /// The problem the answer was made on: where it came from, its fingerprint and what
+    /// differs from the paper's.
+    pub fn identity(&self) -> crate::problem::ProblemIdentity {
+        self.request.problem.identity(&self.request.origin)
+    }
+
     /// Whether the design lands every point within the tolerance under every limit.
     pub fn feasible(&self) -> bool {
         self.result.feasible
     }
 
     /// The JSON every door returns: the rule file's keys, then the results (and, for one
-    /// constant lead per direction, the leads and the comparison with a speed table).
+    /// constant lead per direction, the leads and the comparison with a speed table), with the
+    /// warnings and the compare-switched alternative.
     pub fn json(&self) -> serde_json::Value {
-        match self.request.spec.rule {
+        let mut v = match self.request.spec.rule {
             RuleKind::SpeedTable => control_json(&self.request.spec, &self.result, &self.file),
             RuleKind::ConstantLead => cycle_time_json(&self.request.spec, &self.result, &self.file),
+        };
+        v["results"]["warnings"] = serde_json::json!(self.warnings(&crate::spelling::Plain));
+        v["results"]["compare_alternative"] = serde_json::json!(self.alternative);
+        v
+    }
+
+    /// What the user should know about the answer, as `optimize` says it: the values outside
+    /// the paper's studied ranges (the design, the masses, the machine), and when the task
+    /// period forces the speed down, what compare switching would give.
+    pub fn warnings(&self, spelling: &dyn crate::spelling::Spelling) -> Vec<String> {
+        use crate::spelling::Describe;
+        let spec = &self.request.spec;
+        let r = &self.result;
+        let mut out: Vec<String> = crate::optimize::robust::extrapolations(
+            &self.request.problem,
+            &r.best.design,
+            spec.mass_range(),
+        )
+        .iter()
+        .map(|a| a.describe(spelling))
+        .collect();
+        if self.request.forced(r) {
+            let t = &spec.timing;
+            let time = |x: f64| crate::units::format_quantity(x, Dim::Time);
+            let len = |x: f64| crate::units::format_quantity(x, Dim::Length);
+            let head = format!(
+                "the {} task period forces the speed down: at {:.4} m/s (worst cycle time {:.4} s) the scan spreads the landing by ±{} of the ±{} tolerance",
+                time(t.scan_time_s),
+                r.limits.speed_m_s,
+                r.worst_cycle_time_s(),
+                len(r.limits.scan_spread_m),
+                len(spec.tolerance_m),
+            );
+            let rest = match &self.alternative {
+                Some(a) if a.feasible && a.worst_cycle_time_s < r.worst_cycle_time_s() => format!(
+                    "; switched by compare ({}), which removes that spread, a short search ({} design evaluations) finds {:.4} m/s and a worst cycle time of {:.4} s ({:.0} % faster), and a faster task lies between the two: run with {} or a shorter {} for that design and its proof",
+                    spelling.spell(crate::spelling::Setting::Value("switch_by", "compare")),
+                    a.evaluations,
+                    a.speed_m_s,
+                    a.worst_cycle_time_s,
+                    100.0 * (1.0 - a.worst_cycle_time_s / r.worst_cycle_time_s()),
+                    spelling.spell(crate::spelling::Setting::Value("switch_by", "compare")),
+                    spelling.spell(crate::spelling::Setting::Name("scan_time")),
+                ),
+                Some(a) => format!(
+                    "; switched by compare a short search ({} design evaluations) found nothing faster ({:.4} s): the other limits set the speed there",
+                    a.evaluations, a.worst_cycle_time_s
+                ),
+                None => String::new(),
+            };
+            out.push(format!("{head}{rest}"));
         }
+        out
     }
 
     /// Why no design lands every point (`None` when one does): the limits, and what would work

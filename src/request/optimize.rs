@@ -24,7 +24,7 @@ use crate::optimize::{
     optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
     Objective, RobustResult, RobustSettings, Settings, Uncertain, Var,
 };
-use crate::problem::{Direction, Field, InputError, Location, Problem};
+use crate::problem::{Direction, Field, InputError, Location, Problem, ProblemIdentity};
 use crate::progress::Observer;
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::study::shard::Shard;
@@ -103,6 +103,9 @@ pub struct OptimizeRequest {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Study {
     pub problem: Problem,
+    /// The problem as the request gave it (before the envelope's mass and direction replaced
+    /// its own): where it came from, its fingerprint and what differs from the paper's.
+    pub identity: ProblemIdentity,
     pub envelope: Envelope,
     pub settings: Settings,
     pub robust: RobustSettings,
@@ -364,6 +367,7 @@ impl OptimizeRequest {
         };
         Ok(Study {
             problem,
+            identity: self.problem.identity(&self.origin),
             envelope,
             settings,
             robust,
@@ -434,6 +438,12 @@ impl OptimizeAnswer {
             &Plain,
         );
         v["outcome"] = serde_json::json!(self.outcome());
+        v["problem"] = crate::contract::identity_json(&self.study.identity);
+        let (d, space) = (&self.result.result.best.design, &self.study.settings.space);
+        v["throttles"] = serde_json::json!({
+            "a": crate::optimize::throttle_statement(d.throttle_a_m2, space.box_top(Var::ThrottleA)),
+            "b": crate::optimize::throttle_statement(d.throttle_b_m2, space.box_top(Var::ThrottleB)),
+        });
         v
     }
 
@@ -522,6 +532,7 @@ impl OptimizeAnswer {
         );
         Some(samples_part(
             &definition,
+            &st.problem.fingerprint(),
             (st.robust.samples, st.settings.seed),
             shard,
             &self.result.samples,

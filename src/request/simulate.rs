@@ -8,7 +8,7 @@
 //! the same run as a warning, and a rule's run is also replayed with realistic physics.
 
 use super::control::controller;
-use super::input::{opt_quantity, Input};
+use super::input::{flag, opt_quantity, Input};
 use super::replay::{self, RuleReplay, RuleSource};
 use super::scenario::{self, Source};
 use super::{ExitStatus, RequestError};
@@ -24,8 +24,9 @@ use crate::spelling::{Describe, Plain};
 use crate::units::Dim;
 
 /// The options of a simulate request (besides the problem's parameters and a rule's:
-/// [`replay::OPTIONS`]).
-pub const OPTIONS: &[&str] = &["trace_step"];
+/// [`replay::OPTIONS`]): `trace_step` samples the time history, kept unless `trace` is false
+/// (the step is checked either way).
+pub const OPTIONS: &[&str] = &["trace_step", "trace"];
 
 /// Every name a simulate request knows besides the problem's parameters.
 fn known() -> Vec<&'static str> {
@@ -73,6 +74,12 @@ impl SimulateRequest {
         let trace_step_s = opt_quantity(input.take("trace_step"), field, Dim::Time)?
             .map(check_step)
             .transpose()?;
+        let keep = input
+            .take("trace")
+            .map(|v| flag(&v, Field::option("trace")))
+            .transpose()?
+            .unwrap_or(true);
+        let trace_step_s = trace_step_s.filter(|_| keep);
         if let Some(rule) = rule {
             let (problem, rule, controller) = replay::rule_problem(source, input, rule, &known())?;
             return Ok(Self {

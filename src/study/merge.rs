@@ -651,6 +651,7 @@ mod tests {
             format: RowFormat::Csv,
             version: env!("CARGO_PKG_VERSION").into(),
             seed: None,
+            problem: None,
         }
     }
 

@@ -17,13 +17,15 @@
 //! **A part identifies its sweep** by its first line (no sidecar to lose):
 //!
 //! ```text
-//! #advisor-part v2 kind=sweep id=5f0c2b0e9d4e1a37 shard=2/4 points=10000 format=csv version=0.1.0
+//! #advisor-part v2 kind=sweep id=5f0c2b0e9d4e1a37 shard=2/4 points=10000 format=csv version=0.1.0 problem=4d424ddeecaaf8ff
 //! ```
 //!
 //! `id` is [`sweep_id`]: the 64-bit FNV-1a hash ([`fnv1a64`]) of the sweep's canonical
 //! definition ([`sweep_definition`]): the advisor version, the output format, every parameter
 //! of the resolved base problem (after the problem file, the flags and `--set`) as the exact
-//! bits of its SI value, the choices, and the grid's axes with their values. It does not
+//! bits of its SI value, the choices, and the grid's axes with their values. `problem` is the
+//! base problem's fingerprint ([`crate::problem::identity`]): the machine the part was made on,
+//! for a person reading the file (the `id` covers it already). It does not
 //! depend on the machine, the run, the thread count, file paths or the shard. FNV-1a is a
 //! fixed, documented function (unlike std's randomly seeded hasher) and is enough to catch
 //! mixed-up parts; it is no defence against forgery. A `#` line, not a JSON object or a CSV
@@ -283,6 +285,9 @@ pub struct PartHeader {
     /// A Monte Carlo study's seed (also inside `id`; here so that the merge can report it),
     /// written as a last `seed=` word; `None` for a sweep.
     pub seed: Option<u64>,
+    /// The fingerprint of the machine the study ran on (also inside `id`), a `problem=` word;
+    /// `None` in a part that names none.
+    pub problem: Option<String>,
 }
 
 impl PartHeader {
@@ -296,14 +301,20 @@ impl PartHeader {
             format,
             version: env!("CARGO_PKG_VERSION").into(),
             seed: None,
+            problem: Some(base.fingerprint()),
         }
     }
 
     /// The line, `\n` included.
     pub fn line(&self) -> String {
         let seed = self.seed.map(|s| format!(" seed={s}")).unwrap_or_default();
+        let problem = self
+            .problem
+            .as_ref()
+            .map(|p| format!(" problem={p}"))
+            .unwrap_or_default();
         format!(
-            "{PART_MAGIC} {PART_LAYOUT} kind={} id={:016x} shard={} points={} format={} version={}{seed}\n",
+            "{PART_MAGIC} {PART_LAYOUT} kind={} id={:016x} shard={} points={} format={} version={}{seed}{problem}\n",
             self.kind,
             self.id,
             self.shard,
@@ -363,6 +374,7 @@ impl PartHeader {
                 Ok(v) => Some(v.parse().map_err(|_| bad("seed", v))?),
                 Err(_) => None,
             },
+            problem: get("problem").ok().map(str::to_string),
         })
     }
 
@@ -377,13 +389,17 @@ impl PartHeader {
 
     pub(super) fn describe(&self) -> String {
         format!(
-            "{} {:016x} (advisor {}, {}, {} points, {} shards)",
+            "{} {:016x} (advisor {}, {}, {} points, {} shards{})",
             self.kind,
             self.id,
             self.version,
             self.format.name(),
             self.points,
-            self.shard.count
+            self.shard.count,
+            self.problem
+                .as_ref()
+                .map(|p| format!(", problem {p}"))
+                .unwrap_or_default()
         )
     }
 }
@@ -692,6 +708,7 @@ mod tests {
             format: RowFormat::Csv,
             version: env!("CARGO_PKG_VERSION").into(),
             seed: None,
+            problem: None,
         };
         let mut w = PartWriter::new(Vec::new(), &header, Some("x\n"));
         w.record(1, "10\n").unwrap();
@@ -737,11 +754,12 @@ mod tests {
             format: RowFormat::Csv,
             version: "0.1.0".into(),
             seed: None,
+            problem: Some("4d424ddeecaaf8ff".into()),
         };
         let line = h.line();
         assert_eq!(
             line,
-            "#advisor-part v2 kind=sweep id=05f0c2b0e9d4e1a3 shard=2/4 points=10000 format=csv version=0.1.0\n"
+            "#advisor-part v2 kind=sweep id=05f0c2b0e9d4e1a3 shard=2/4 points=10000 format=csv version=0.1.0 problem=4d424ddeecaaf8ff\n"
         );
         assert_eq!(PartHeader::parse(&line), Ok(h));
         assert!(PartHeader::parse("mass_kg,opening_m")

@@ -9,8 +9,8 @@ use super::points::design_points;
 use super::{Alternative, Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
 use super::{NEAR_BEST_FRACTION, PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
 use crate::metrics::CAVITATION_PRESSURE_PA;
-use crate::optimize::{ActiveLimit, Evaluation, Objective, Var};
-use crate::problem::{Direction, Physics};
+use crate::optimize::{ActiveLimit, Design, Evaluation, Objective};
+use crate::problem::{Direction, Physics, Problem};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 
@@ -153,10 +153,7 @@ impl Describe for Advice {
                 name("allow_cavitation")
             ),
             Self::Extrapolation { name: n, value, lo, hi } => {
-                let dim = match *n {
-                    "mass" => Dim::Mass,
-                    v => Var::from_name(v).map_or(Dim::Length, Var::dim),
-                };
+                let dim = crate::params::spec(n).map_or(Dim::Length, |s| s.dim);
                 let f = |x: f64| format_quantity(x, dim);
                 format!(
                     "{} {} lies outside the paper's studied range {}..{}: the model is extrapolated there",
@@ -313,7 +310,11 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
             waived: rc.waived,
         });
     }
-    out.extend(extrapolations(envs, best));
+    out.extend(extrapolations(
+        ctx.base,
+        &best.design,
+        envs.design.masses.range(),
+    ));
     if !f.active_limits.is_empty() {
         out.push(Advice::ActiveLimits {
             limits: f.active_limits.to_vec(),
@@ -367,11 +368,11 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
     out
 }
 
-/// The design's opening and response time, and the envelope's lightest and heaviest mass (one
-/// item for one mass), outside the paper's studied ranges.
-fn extrapolations(envs: &Envelopes, best: &Evaluation) -> Vec<Advice> {
+/// The design's opening and response time, the envelope's lightest and heaviest mass (one item
+/// for one mass, `masses_kg` its range) and the machine's parameters (`base`: the pump
+/// pressure), outside the paper's studied ranges.
+pub fn extrapolations(base: &Problem, d: &Design, masses_kg: (f64, f64)) -> Vec<Advice> {
     let mut out = Vec::new();
-    let d = &best.design;
     let ranges: [(&'static str, Option<f64>, (f64, f64)); 2] = [
         ("opening", Some(d.opening_m), PAPER_OPENING_M),
         (
@@ -390,7 +391,7 @@ fn extrapolations(envs: &Envelopes, best: &Evaluation) -> Vec<Advice> {
             });
         }
     }
-    let (mlo, mhi) = envs.design.masses.range();
+    let (mlo, mhi) = masses_kg;
     let masses: &[f64] = if mlo == mhi { &[mlo] } else { &[mlo, mhi] };
     for &m in masses {
         if m < PAPER_MASS_KG.0 || m > PAPER_MASS_KG.1 {
@@ -402,5 +403,15 @@ fn extrapolations(envs: &Envelopes, best: &Evaluation) -> Vec<Advice> {
             });
         }
     }
+    out.extend(
+        base.outside_paper_ranges()
+            .into_iter()
+            .map(|o| Advice::Extrapolation {
+                name: o.name,
+                value: o.value,
+                lo: o.lo,
+                hi: o.hi,
+            }),
+    );
     out
 }

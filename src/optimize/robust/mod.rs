@@ -45,7 +45,7 @@ mod search;
 mod stats;
 mod verdict;
 
-pub use advice::{Advice, Level};
+pub use advice::{extrapolations, Advice, Level};
 pub use basins::{alternatives, BasinAnswer};
 pub use fragility::neighbours as fragility_neighbours;
 pub use result::{

@@ -234,31 +234,17 @@ fn fmt_area(a: Option<f64>) -> String {
     a.map_or("none".into(), |a| format_quantity(a, Dim::Area))
 }
 
-/// A throttle's area in words, `upper_m2` the upper bound of its search box: a throttle at that
-/// bound restricts nothing the valve's port does not, so it is no part to fit ("none (fully
-/// open)").
+/// A throttle's area in words, `upper_m2` the upper bound of its search box: the statement
+/// every output gives ([`crate::optimize::throttle_statement`]).
 pub fn fmt_throttle(a: Option<f64>, upper_m2: Option<f64>) -> String {
-    if at_upper_bound(a, upper_m2) {
-        "none (fully open)".into()
-    } else {
-        fmt_area(a)
-    }
+    crate::optimize::throttle_statement(a, upper_m2)
 }
 
-/// [`fmt_throttle`] for a table column: "none" for no throttle and for one at the upper bound
-/// of its box alike.
+/// [`fmt_throttle`] for a table column ([`crate::optimize::throttle_brief`]).
 pub fn fmt_throttle_short(a: Option<f64>, upper_m2: Option<f64>) -> String {
-    if at_upper_bound(a, upper_m2) {
-        "none".into()
-    } else {
-        fmt_area(a)
-    }
+    crate::optimize::throttle_brief(a, upper_m2)
 }
 
-/// A throttle at the upper bound of its search box (to rounding).
-fn at_upper_bound(a: Option<f64>, upper_m2: Option<f64>) -> bool {
-    matches!((a, upper_m2), (Some(a), Some(hi)) if a >= hi * (1.0 - 1e-9))
-}
 fn dash() -> String {
     "–".into()
 }
