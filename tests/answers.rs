@@ -193,8 +193,8 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
     // The table marks it too.
     let (_, out, _) = run(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
     assert_eq!(out.matches("<- recommended").count(), 1, "{out}");
-    // A throttle at the top of its box (200 mm², the 0.8119 m/s row's A) restricts nothing:
-    // "none", as in the design table, not a part to fit.
+    // A throttle at the top of its box (200 mm², the 0.8119 m/s row's A) is what was simulated:
+    // its area, marked as the top of the box, never "none" (another circuit, not simulated).
     let rows = &v["frontier"].as_array().unwrap();
     assert!(
         rows.iter().any(|r| r["design"]["throttle_a_m2"]
@@ -202,7 +202,7 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
             .is_some_and(|a| (a - 200e-6).abs() < 1e-12)),
         "{v:#}"
     );
-    assert!(!out.contains("200 mm2"), "{out}");
+    assert!(out.contains("200 mm2 (box top)"), "{out}");
     // With an uncertain bulk modulus the rows used to be one design repeated.
     let (code, v, err) = json(&[
         "optimize",

@@ -1579,6 +1579,153 @@ fn the_block_refuses_what_it_cannot_do_and_stops_on_stop() {
     assert!(b.get("Error").bool() && !b.get("Busy").bool());
 }
 
+/// A block of the 100 -> 600 mm rule at rest at 100 mm, its inputs set (Execute FALSE).
+fn block_at_rest() -> Block {
+    let (_, file) = test_rule(timing(1e-3, 0.0, SwitchBy::Scan), &[Direction::Extend]);
+    let mut b = Block::parse(&control::st::structured_text(&file)).unwrap();
+    for (n, v) in [
+        ("Target_mm", Val::Real(600.0)),
+        ("Position_mm", Val::Real(100.0)),
+        ("Speed_mm_s", Val::Real(0.0)),
+        ("ScanTime_ms", Val::Real(1.0)),
+    ] {
+        b.set(n, v);
+    }
+    b.call();
+    b
+}
+
+/// Drive `b`'s move to its end: the rod at the switch point, then at rest on target, calls
+/// until the block is no longer busy; the calls made.
+fn settle(b: &mut Block) -> usize {
+    b.set("Position_mm", Val::Real(599.9));
+    b.set("Speed_mm_s", Val::Real(0.0));
+    for k in 1..10_000 {
+        b.call();
+        if !b.get("Busy").bool() {
+            return k;
+        }
+    }
+    panic!("the block never settled");
+}
+
+#[test]
+fn the_block_resets_its_outputs_as_plcopen_says() {
+    let ends =
+        |b: &Block| ["Done", "InPosition", "Error", "CommandAborted"].map(|n| b.get(n).bool());
+    // Execute held through the move: Done holds until Execute falls, then every end output
+    // is reset in that call.
+    let mut b = block_at_rest();
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    assert!(b.get("Busy").bool() && b.get("Valve").int() == 1);
+    settle(&mut b);
+    assert_eq!(ends(&b), [true, true, false, false]);
+    for _ in 0..5 {
+        b.call();
+        assert!(b.get("Done").bool(), "Done holds while Execute is TRUE");
+    }
+    b.set("Execute", Val::Bool(false));
+    b.call();
+    assert_eq!(
+        ends(&b),
+        [false, false, false, false],
+        "reset by the falling edge"
+    );
+    // Execute dropped during the move: the move goes on, and Done is set for exactly one call.
+    let mut b = block_at_rest();
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    b.set("Execute", Val::Bool(false));
+    b.call();
+    assert!(
+        b.get("Busy").bool(),
+        "a falling edge does not stop the move"
+    );
+    settle(&mut b);
+    assert!(b.get("Done").bool(), "set in the call the move ended");
+    b.call();
+    assert!(
+        !b.get("Done").bool() && !b.get("InPosition").bool(),
+        "and reset in the next"
+    );
+    // An error at the start holds while Execute is TRUE and is reset by its falling edge; so is
+    // CommandAborted after a Stop.
+    let mut b = block_at_rest();
+    b.set("Target_mm", Val::Real(500.0));
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    assert_eq!(b.get("ErrorID").int(), 7);
+    b.call();
+    assert!(b.get("Error").bool() && b.get("ErrorID").int() == 7);
+    b.set("Execute", Val::Bool(false));
+    b.call();
+    assert!(!b.get("Error").bool() && b.get("ErrorID").int() == 0);
+    let mut b = block_at_rest();
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    b.set("Stop", Val::Bool(true));
+    b.call();
+    assert!(b.get("CommandAborted").bool() && b.get("Valve").int() == 0);
+    b.set("Stop", Val::Bool(false));
+    b.call();
+    assert!(b.get("CommandAborted").bool(), "held while Execute is TRUE");
+    b.set("Execute", Val::Bool(false));
+    b.call();
+    assert!(!b.get("CommandAborted").bool());
+}
+
+#[test]
+fn a_rising_edge_of_execute_while_busy_stops_the_move_with_an_error() {
+    let mut b = block_at_rest();
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    b.set("Position_mm", Val::Real(300.0));
+    b.set("Speed_mm_s", Val::Real(800.0));
+    b.set("Execute", Val::Bool(false));
+    b.call();
+    assert!(b.get("Busy").bool() && b.get("Valve").int() == 1);
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    assert_eq!(b.get("Valve").int(), 0, "the valve is centred at once");
+    assert!(!b.get("Busy").bool() && b.get("Error").bool());
+    assert_eq!(b.get("ErrorID").int(), 8);
+    // No new move starts from the same edge; the next rising edge starts one.
+    b.call();
+    assert_eq!(b.get("Valve").int(), 0);
+    b.set("Execute", Val::Bool(false));
+    b.call();
+    assert!(!b.get("Error").bool());
+    b.set("Position_mm", Val::Real(100.0));
+    b.set("Speed_mm_s", Val::Real(0.0));
+    b.set("Execute", Val::Bool(true));
+    b.call();
+    assert!(b.get("Busy").bool() && b.get("Valve").int() == 1 && b.get("ErrorID").int() == 0);
+}
+
+#[test]
+fn the_block_accepts_the_proven_targets_only() {
+    let start = |target: f64, position: f64| {
+        let mut b = block_at_rest();
+        b.set("Position_mm", Val::Real(position));
+        b.set("Target_mm", Val::Real(target));
+        b.set("Execute", Val::Bool(true));
+        b.call();
+        (b.get("ErrorID").int(), b.get("Busy").bool())
+    };
+    assert_eq!(start(600.0, 100.0), (0, true));
+    // Within the REAL rounding of the proven target, it is that target.
+    assert_eq!(start(600.0005, 100.0), (0, true));
+    for target in [80.0, 420.0, 599.99, 600.01] {
+        assert_eq!(start(target, 50.0), (7, false), "{target} mm");
+    }
+    // The header says which targets are proven.
+    let (_, file) = test_rule(timing(1e-3, 0.0, SwitchBy::Scan), &[Direction::Extend]);
+    let text = control::st::structured_text(&file);
+    assert!(text.contains("EXT_TARGET_MM : REAL := 600.0000;"), "{text}");
+    assert!(text.contains("     7 target not proven"), "{text}");
+}
+
 #[test]
 fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
     let run = |args: &[&str]| advisor().args(args).output().unwrap();

@@ -8,7 +8,17 @@
 //! and aborts the move (`CommandAborted`); `Error` with an `ErrorID` (listed in the header
 //! comment) ends a move that cannot be made or did not land, and `MoveTimeout_s` ends one that
 //! takes too long (a rod that never reaches the switch point would otherwise keep the valve
-//! open). `Done`, `Error` and `CommandAborted` hold until the next rising edge of `Execute`.
+//! open).
+//!
+//! **PLCopen's general rules** for a block driven by `Execute`: the inputs are read at its
+//! rising edge; `Done`, `Error` (with `ErrorID`), `CommandAborted` and `InPosition` are reset
+//! by its falling edge, and when `Execute` is FALSE already when the move ends they are set for
+//! exactly one call and then reset (the call after the one that set them). A rising edge of
+//! `Execute` while `Busy` is refused: the move under way is stopped (valve to centre) and the
+//! block ends with `Error` and ErrorID 8 (a move restarted from a moving rod is not what was
+//! proven). The targets the block accepts are those the proof covers: the move's target
+//! (extend) and its start (the return move), each within [`TARGET_MATCH_M`]; any other is
+//! refused with ErrorID 7 (run `control` for that move).
 //!
 //! **Switching.** Each call (once per scan of the task) reads the position and the speed and
 //! looks the lead up in the table (linear between its points, the end values beyond), whose
@@ -35,14 +45,20 @@ pub const BLOCK_NAME: &str = "FB_AdvisorStopOnTarget";
 /// The default move timeout as a multiple of the proven worst cycle time plus the settling.
 pub const MOVE_TIMEOUT_FACTOR: f64 = 2.0;
 
+/// How close `Target_mm` must be to a proven target to be that target, m (the rounding of a
+/// REAL target written in mm).
+pub const TARGET_MATCH_M: f64 = 1e-6;
+
 /// The block's error codes (`ErrorID`) and what each means.
-pub const ERROR_CODES: [(u16, &str); 6] = [
+pub const ERROR_CODES: [(u16, &str); 8] = [
     (1, "no table for the direction of the requested move"),
     (2, "target outside the stroke (closer to an end than the stroke margin)"),
     (3, "target within the minimum move: the distance to go is at most the lead at rest, so the rule would switch off before the rod moves"),
     (4, "move timeout: MoveTimeout_s passed before the rod settled (it never reached the switch point, or kept moving)"),
     (5, "task too slow: ScanTime_ms is longer than the scan time the rule was proven for"),
     (6, "settled outside the tolerance (a load, oil or controller outside what the rule was proven for)"),
+    (7, "target not proven: the rule was proven for its move's target only (EXT_TARGET_MM, RET_TARGET_MM); run advisor control for another"),
+    (8, "a rising edge of Execute while Busy: the move under way was stopped (valve to centre); start the next move after this one ends"),
 ];
 
 /// A REAL literal: always with a decimal point (`2.0`, not `2`).
@@ -65,6 +81,7 @@ pub fn structured_text(file: &RuleFile) -> String {
     constants(&mut s, file);
     start_of_move(&mut s, file);
     cyclic(&mut s, file);
+    let _ = writeln!(s, "OutputsShown := Done OR Error OR CommandAborted;");
     let _ = writeln!(s, "END_FUNCTION_BLOCK");
     s
 }
@@ -248,6 +265,7 @@ fn declarations(s: &mut String, file: &RuleFile) {
         "END_VAR",
         "VAR",
         "    ExecutePrev : BOOL;",
+        "    OutputsShown : BOOL;     (* Done, Error or CommandAborted has been visible for a call *)",
         "    Extending : BOOL;",
         "    State : INT;             (* 0 idle, 1 valve open, 2 compare armed, 3 coasting to rest *)",
         "    Dir : INT;               (* valve command of the move *)",
@@ -308,8 +326,18 @@ fn constants(s: &mut String, file: &RuleFile) {
     for (dir, tag) in [(Direction::Extend, "EXT"), (Direction::Retract, "RET")] {
         if let Some(l) = lead_at_rest(file, dir) {
             let _ = writeln!(s, "    {tag}_MIN_MOVE_MM : REAL := {};", real(l * 1e3));
+            let _ = writeln!(
+                s,
+                "    {tag}_TARGET_MM : REAL := {}; (* the proven target of this direction's move *)",
+                real(file.move_of(dir).1 * 1e3)
+            );
         }
     }
+    let _ = writeln!(
+        s,
+        "    TARGET_MATCH_MM : REAL := {}; (* a target this close to a proven one is that one *)",
+        real(TARGET_MATCH_M * 1e3)
+    );
     if c.switch_by == SwitchBy::Compare {
         let _ = writeln!(
             s,
@@ -335,6 +363,17 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "IF v < 0.0 THEN");
     let _ = writeln!(s, "    v := -v;");
     let _ = writeln!(s, "END_IF;");
+    let _ = writeln!(
+        s,
+        "(* PLCopen: the end outputs are reset by the falling edge of Execute, or one call after"
+    );
+    let _ = writeln!(s, "   they were set when Execute was FALSE already *)");
+    let _ = writeln!(s, "IF NOT Execute AND OutputsShown THEN");
+    let _ = writeln!(
+        s,
+        "    Done := FALSE; InPosition := FALSE; CommandAborted := FALSE; Error := FALSE; ErrorID := 0;"
+    );
+    let _ = writeln!(s, "END_IF;");
     let _ = writeln!(s, "IF Stop THEN");
     let _ = writeln!(
         s,
@@ -344,7 +383,16 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "        CommandAborted := TRUE;");
     let _ = writeln!(s, "    END_IF;");
     let _ = writeln!(s, "    Busy := FALSE; State := 0; Valve := 0;{disarm}");
-    let _ = writeln!(s, "ELSIF Execute AND NOT ExecutePrev AND NOT Busy THEN");
+    let _ = writeln!(s, "ELSIF Execute AND NOT ExecutePrev AND Busy THEN");
+    let _ = writeln!(
+        s,
+        "    (* a rising edge while a move is under way: stop it and refuse the new one *)"
+    );
+    let _ = writeln!(
+        s,
+        "    Busy := FALSE; State := 0; Valve := 0;{disarm} Error := TRUE; ErrorID := 8;"
+    );
+    let _ = writeln!(s, "ELSIF Execute AND NOT ExecutePrev THEN");
     let _ = writeln!(
         s,
         "    (* a rising edge of Execute: check the move, then start it *)"
@@ -375,6 +423,11 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
         (Direction::Retract, "RET", "NOT Extending"),
     ] {
         if has(dir) {
+            let _ = writeln!(
+                s,
+                "    ELSIF {cond} AND (Goal_mm < {tag}_TARGET_MM - TARGET_MATCH_MM OR Goal_mm > {tag}_TARGET_MM + TARGET_MATCH_MM) THEN"
+            );
+            let _ = writeln!(s, "        ErrorID := 7;");
             let _ = writeln!(s, "    ELSIF {cond} AND ToGo_mm <= {tag}_MIN_MOVE_MM THEN");
             let _ = writeln!(s, "        ErrorID := 3;");
         } else {

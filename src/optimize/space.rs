@@ -26,7 +26,7 @@ pub fn throttle_statement(area_m2: Option<f64>, box_top_m2: Option<f64>) -> Stri
         Some(a) => {
             let text = format_quantity(a, crate::units::Dim::Area);
             if box_top_m2.is_some_and(|hi| a >= hi * (1.0 - 1e-9)) {
-                format!("{text} (the top of its search box: simulated with {text}, so fit {text}, not none)")
+                format!("{text} (the top of its search box, as simulated: fit it, not none)")
             } else {
                 text
             }

@@ -103,8 +103,8 @@ pub struct OptimizeRequest {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Study {
     pub problem: Problem,
-    /// The problem as the request gave it (before the envelope's mass and direction replaced
-    /// its own): where it came from, its fingerprint and what differs from the paper's.
+    /// The problem the study runs on: where it came from, its fingerprint and what differs
+    /// from the paper's (with the envelope's heaviest mass and first direction, as `problem`).
     pub identity: ProblemIdentity,
     pub envelope: Envelope,
     pub settings: Settings,
@@ -366,8 +366,8 @@ impl OptimizeRequest {
             ..RobustSettings::default()
         };
         Ok(Study {
+            identity: problem.identity(&self.origin),
             problem,
-            identity: self.problem.identity(&self.origin),
             envelope,
             settings,
             robust,
