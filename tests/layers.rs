@@ -70,7 +70,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "control",
         ],
     ),
-    ("reports", &["report", "contract", "fmu"]),
+    ("reports", &["report", "contract", "fmu", "files"]),
     (
         "requests: the front door every door asks through",
         &["request"],

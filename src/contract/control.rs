@@ -102,8 +102,8 @@ pub fn controller_text(t: &Controller) -> String {
     format!("{task}, I/O delay {}, {how}", time(t.io_delay_s))
 }
 
-/// The active limits in words (those used to [`control::ACTIVE_LIMIT_USE`] or more), and the
-/// design variables at a bound of their search box.
+/// The active limits in words (those whose use is [`control::ACTIVE_LIMIT_USE`] or more), and
+/// the design variables at a bound of their search box.
 pub fn active_limits(
     spec: &ControlSpec,
     r: &ControlResult,
