@@ -928,6 +928,11 @@ fn clients_that_hang_up_free_their_worker_only_when_their_run_has_stopped() {
             .filter(|n| n.starts_with("advisor-worker"))
             .count()
     };
+    // The workers' threads name themselves when they first run.
+    let start = Instant::now();
+    while workers(&s) < 2 && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
     assert_eq!(workers(&s), 2);
     let threads_before = s.threads().len();
     let mut most_running = 0;
