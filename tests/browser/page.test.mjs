@@ -125,7 +125,7 @@ try {
     await page.fill("#opening-number", "100");
     await page.waitForFunction(() => document.body.classList.contains("stale"), null, { timeout: 10000 });
     const message = await page.textContent("#view-error");
-    assert.match(message, /opening: 100 mm is out of range, allowed \(0, 50 mm\]/);
+    assert.match(message, /opening: 100 mm is out of range, allowed \[0\.001, 50 mm\]/);
     const n = await views();
     await page.fill("#opening-number", "0.42");
     await page.waitForFunction((n) => Number(document.body.dataset.views) > n, n, { timeout: 10000 });
