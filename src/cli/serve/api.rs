@@ -18,10 +18,14 @@
 //! loopback address, so that another site's page cannot reach it by DNS rebinding; an `Origin`
 //! other than the server's own is refused, and no CORS header is ever sent, so no other site may
 //! read an answer; a POST must say `Content-Type: application/json`, which a cross-site form
-//! cannot); a body is read with a size limit ([`MAX_BODY_BYTES`], 413 beyond) and a deadline
-//! ([`BODY_TIMEOUT`]); runs take a place in a bounded queue ([`super::limit`], 503 beyond); the
-//! problem comes from the server's start (`--problem FILE`, read once): no request reads or
-//! writes a file.
+//! cannot; one `Host`, and a request line that names no other host); a body is read with a
+//! size limit ([`MAX_BODY_BYTES`], 413 beyond, and at once for a declared length over it, before
+//! any `100 Continue`), a deadline ([`BODY_TIMEOUT`]) and its framing checked (400), and parsed
+//! as strict JSON (a key twice is 400, naming it); runs take a place in a bounded queue
+//! ([`super::limit`], 503 beyond) and run on a worker thread of their own until they return, and
+//! a run whose client has gone is stopped ([`advisor::interrupt`]); a figure draws at most
+//! [`MAX_PLOT_SAMPLES`] samples; the problem comes from the server's start (`--problem FILE`,
+//! read once): no request reads or writes a file.
 
 use super::conn::ConnActivity;
 use super::jobs::Jobs;
