@@ -430,8 +430,8 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
                 return i.fail("start time must be finite");
             }
             // FMI 3.0 §3.2.4: a defined stop time bounds every step; one before the start
-            // leaves no step to take.
-            if stop_time_defined && !(stop_time >= start_time) {
+            // (or not a number) leaves no step to take.
+            if stop_time_defined && (stop_time.is_nan() || stop_time < start_time) {
                 return i.fail(&format!(
                     "stop time {stop_time} s is before the start time {start_time} s"
                 ));

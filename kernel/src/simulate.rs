@@ -871,7 +871,7 @@ pub fn simulate_controlled(
             Field::option("trace_step"),
             format!(
                 "the run takes more than {MAX_KEPT_STEPS} integrator steps ({} MB of them), too many to keep for its trace or figure: ask without one",
-                MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>() >> 20
+                (MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>()) >> 20
             ),
         )
         .into());

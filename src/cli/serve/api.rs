@@ -432,7 +432,7 @@ async fn envelope(State(app): State<Arc<App>>, body: Body) -> Response {
 async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
     answer(app, body, |app, mut input| {
         let pmax = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)
-            .and_then(|p| p.map(|p| drawn_limit(p)).transpose())
+            .and_then(|p| p.map(drawn_limit).transpose())
             .map_err(|e| input_error(&e))?;
         let command = command_line(app, "simulate", &input, "--format json");
         if !input.has("trace_step") {
