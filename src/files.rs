@@ -20,10 +20,11 @@
 //! * **Outputs are not inputs**: a door that reads files notes them ([`note_input`]), and an
 //!   output that is the same file as one (same path after links, or the same inode) is refused
 //!   before anything is written ([`check_output`]).
-//! * **Interrupts**: every temporary path is registered before it is created and forgotten once
-//!   renamed into place or removed; a door that catches signals removes what is registered with
-//!   [`remove_temporaries`] before the process dies, and a rename into place runs under the same
-//!   lock, so an output is either renamed whole before that cleanup or never.
+//! * **Interrupts**: every temporary is created and registered under the registry's lock, and
+//!   forgotten once renamed into place or removed; a door that catches signals removes what is
+//!   registered with [`remove_temporaries`] and holds that lock until the process dies, so a
+//!   temporary is either made before that cleanup (and removed by it) or never, and a rename
+//!   into place, which runs under the same lock, happens whole before the cleanup or never.
 //!
 //! Errors ([`FileError`]) name the setting (a flag, a keyword argument) the door gave with the
 //! path; all are bad input (exit 2).
@@ -31,6 +32,7 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 /// Why an output was not written. The `setting` is the door's name for it (`--out`, `out`).
@@ -367,16 +369,11 @@ fn fresh<T>(
         let Some(temp) = sibling(near, n) else {
             break;
         };
-        let id = register(kind(temp.clone()));
-        match create(&temp) {
-            Ok(made) => return Ok((temp, id, made)),
-            Err(e) => {
-                // Not ours: someone else's file of that name is not removed.
-                forget(id);
-                if e.kind() != std::io::ErrorKind::AlreadyExists {
-                    return Err(e);
-                }
-            }
+        // A name in use is someone else's file: not registered, so never removed.
+        match REGISTRY.create(kind(temp.clone()), || create(&temp)) {
+            Ok((id, made)) => return Ok((temp, id, made)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(e) => return Err(e),
         }
     }
     Err(std::io::Error::other(
@@ -682,24 +679,39 @@ enum Temp {
 
 impl Temp {
     fn remove(&self) {
-        let _ = match self {
-            Self::File(p) => std::fs::remove_file(p),
-            Self::Dir(p) => std::fs::remove_dir_all(p),
-        };
+        match self {
+            Self::File(p) => {
+                let _ = std::fs::remove_file(p);
+            }
+            // The writer may still be putting files into the folder (only renames wait for the
+            // cleanup's lock), so one pass can find it not empty at its last step: again until
+            // it is gone.
+            Self::Dir(p) => {
+                for _ in 0..REMOVE_DIR_TRIES {
+                    match std::fs::remove_dir_all(p) {
+                        Err(e) if e.kind() != std::io::ErrorKind::NotFound => continue,
+                        _ => break,
+                    }
+                }
+            }
+        }
     }
 }
+
+/// How many passes the cleanup makes over a temporary folder that is still being written.
+const REMOVE_DIR_TRIES: usize = 1000;
 
 /// Temporaries by id.
 struct Registry {
     temps: Mutex<Vec<(u64, Temp)>>,
-    next: Mutex<u64>,
+    next: AtomicU64,
 }
 
 impl Registry {
     const fn new() -> Self {
         Self {
             temps: Mutex::new(Vec::new()),
-            next: Mutex::new(0),
+            next: AtomicU64::new(1),
         }
     }
 
@@ -707,14 +719,26 @@ impl Registry {
         self.temps.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    #[cfg(test)]
     fn register(&self, temp: Temp) -> u64 {
-        let id = {
-            let mut next = self.next.lock().unwrap_or_else(|e| e.into_inner());
-            *next += 1;
-            *next
-        };
+        let id = self.next.fetch_add(1, Ordering::Relaxed);
         self.temps().push((id, temp));
         id
+    }
+
+    /// Make a temporary with `make` and register it, under the lock: a cleanup that holds the
+    /// lock has either seen it or runs before it exists, and then it is never made (the lock is
+    /// kept until the process ends).
+    fn create<T>(
+        &self,
+        temp: Temp,
+        make: impl FnOnce() -> std::io::Result<T>,
+    ) -> std::io::Result<(u64, T)> {
+        let mut t = self.temps();
+        let made = make()?;
+        let id = self.next.fetch_add(1, Ordering::Relaxed);
+        t.push((id, temp));
+        Ok((id, made))
     }
 
     fn commit<T>(&self, id: u64, step: impl FnOnce() -> T) -> T {
@@ -735,10 +759,6 @@ impl Registry {
 
 /// The process's temporaries.
 static REGISTRY: Registry = Registry::new();
-
-fn register(temp: Temp) -> u64 {
-    REGISTRY.register(temp)
-}
 
 fn forget(id: u64) {
     REGISTRY.commit(id, || ());
