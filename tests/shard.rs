@@ -317,7 +317,8 @@ fn monte_carlo_shards_merge_to_the_unsharded_statistics() {
     assert!(
         first.starts_with("#advisor-part v2 kind=samples id=")
             && first.contains(" shard=2/4 points=30 ")
-            && first.ends_with(" seed=1"),
+            && first.contains(" seed=1 problem=")
+            && first.len() == first.find(" problem=").unwrap() + " problem=".len() + 16,
         "{first}"
     );
     assert_eq!(
