@@ -54,6 +54,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "solver",
             "limits",
             "interrupt",
+            "digest",
         ],
     ),
     ("shared numerics", &["numerics"]),

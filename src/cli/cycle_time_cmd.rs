@@ -8,7 +8,7 @@ use super::control_cmd::{self, MoveFlags};
 use super::error::CliError;
 use super::output;
 use super::spelling::FLAGS;
-use advisor::report::tables::control::cycle_time_table;
+use advisor::report::tables::control::{cycle_time_table, MoveView};
 use advisor::request::control::ControlRequest;
 
 /// `advisor optimize --objective cycle-time`.
@@ -53,7 +53,16 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let answer = req.run()?;
     let text = match args.format {
         Format::Json => output::json(&answer),
-        Format::Table => cycle_time_table(&req.problem, &req.spec, &answer.result, &FLAGS),
+        Format::Table => cycle_time_table(
+            &MoveView {
+                problem: &req.problem,
+                identity: &answer.identity(),
+                spec: &req.spec,
+                result: &answer.result,
+                warnings: &answer.warnings(&FLAGS),
+            },
+            &FLAGS,
+        ),
     };
     output::finish(&answer, text, answer.failure_message(&FLAGS))
 }

@@ -68,6 +68,7 @@ pub fn run(args: &FmuArgs) -> Result<String, CliError> {
     let text = fmu_summary(
         &args.out.display().to_string(),
         &answer.problem,
+        &answer.identity,
         &answer.platform,
         answer.bytes.len(),
     );

@@ -181,6 +181,7 @@ pub(super) fn finish(args: &OptimizeArgs, answer: &OptimizeAnswer) -> Result<Str
         Format::Table => optimize_table(
             OptimizeView {
                 problem: &st.problem,
+                identity: &st.identity,
                 settings: &st.settings,
                 envelope: &st.envelope,
                 result: &answer.result,

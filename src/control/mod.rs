@@ -74,6 +74,7 @@ mod landing;
 mod limits;
 mod points;
 pub mod program;
+pub mod replay;
 pub mod rule_file;
 pub mod search;
 mod spec;

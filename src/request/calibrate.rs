@@ -30,6 +30,8 @@ pub struct CalibrateRequest {
     pub measured: Measured,
     /// The measured file's name, for the output.
     pub measured_origin: String,
+    /// Where the problem came from (the problem file, or `paper.toml`).
+    pub origin: String,
     /// Parameters to fit.
     pub free: Vec<String>,
     /// Bounds of free parameters, SI (default: their allowed range within ×0.1..×10 of the start).
@@ -83,12 +85,14 @@ impl CalibrateRequest {
             .map(|v| whole(&v, opt("max_iterations"), 1, MAX_ITERATIONS))
             .transpose()?
             .map_or(DEFAULT_ITERATIONS, |n| n as usize);
+        let origin = source.origin().to_string();
         let problem = scenario::problem(source, input, OPTIONS)?;
         let measured = super::validate::measured(measured, measured_origin)?;
         Ok(Self {
             problem,
             measured,
             measured_origin: measured_origin.into(),
+            origin,
             free,
             bounds,
             max_iterations,
@@ -104,6 +108,7 @@ impl CalibrateRequest {
         let calibration = calibrate(&self.problem, &self.measured, &free, &settings)?;
         Ok(CalibrateAnswer {
             calibration,
+            identity: self.problem.identity(&self.origin),
             measured_origin: self.measured_origin.clone(),
             measured_rows: self.measured.time_s.len(),
         })
@@ -114,6 +119,8 @@ impl CalibrateRequest {
 #[derive(Debug, Clone)]
 pub struct CalibrateAnswer {
     pub calibration: Calibration,
+    /// The problem the measurement was given on.
+    pub identity: crate::problem::ProblemIdentity,
     pub measured_origin: String,
     pub measured_rows: usize,
 }
@@ -121,7 +128,12 @@ pub struct CalibrateAnswer {
 impl CalibrateAnswer {
     /// The JSON of the calibration, the same for every door.
     pub fn json(&self) -> serde_json::Value {
-        calibration_json(&self.calibration, &self.measured_origin, self.measured_rows)
+        calibration_json(
+            &self.calibration,
+            &self.identity,
+            &self.measured_origin,
+            self.measured_rows,
+        )
     }
 }
 

@@ -8,7 +8,7 @@ use super::input::Input;
 use super::scenario::{self, Source};
 use super::{Answer, ExitStatus, RequestError};
 use crate::fmu::{host_platform, package, FmuError};
-use crate::problem::{Field, InputError, Problem};
+use crate::problem::{Field, InputError, Problem, ProblemIdentity};
 
 pub use crate::fmu::built_library_name;
 use crate::fmu::MODEL_IDENTIFIER;
@@ -20,6 +20,8 @@ const FMI_SYMBOL: &[u8] = b"fmi3DoStep";
 #[derive(Debug, Clone, PartialEq)]
 pub struct FmuRequest {
     pub problem: Problem,
+    /// Where the problem came from (the problem file, or `paper.toml`): the FMU names it.
+    pub origin: String,
 }
 
 impl FmuRequest {
@@ -27,6 +29,7 @@ impl FmuRequest {
     pub fn from_input(source: &Source, input: Input) -> Result<Self, InputError> {
         Ok(Self {
             problem: scenario::problem(source, input, &[])?,
+            origin: source.origin().to_string(),
         })
     }
 
@@ -40,14 +43,16 @@ impl FmuRequest {
             .into());
         }
         let (platform, ext) = host_platform();
-        let bytes = package(&self.problem, library, &platform, ext).map_err(|e| match e {
-            FmuError::Input(i) => RequestError::Input(i),
-            other => RequestError::Data {
-                origin: "the FMU".into(),
-                message: other.to_string(),
-            },
-        })?;
+        let bytes =
+            package(&self.problem, &self.origin, library, &platform, ext).map_err(|e| match e {
+                FmuError::Input(i) => RequestError::Input(i),
+                other => RequestError::Data {
+                    origin: "the FMU".into(),
+                    message: other.to_string(),
+                },
+            })?;
         Ok(FmuAnswer {
+            identity: self.problem.identity(&self.origin),
             problem: self.problem.clone(),
             platform,
             bytes,
@@ -59,6 +64,8 @@ impl FmuRequest {
 #[derive(Debug, Clone)]
 pub struct FmuAnswer {
     pub problem: Problem,
+    /// The problem's origin and fingerprint, as `resources/problem.json` holds them.
+    pub identity: ProblemIdentity,
     pub platform: String,
     pub bytes: Vec<u8>,
 }
@@ -69,6 +76,7 @@ impl serde::Serialize for FmuAnswer {
             "platform": self.platform,
             "model_identifier": MODEL_IDENTIFIER,
             "bytes": self.bytes.len(),
+            "problem": crate::contract::identity_json(&self.identity),
         })
         .serialize(s)
     }

@@ -20,6 +20,7 @@ pub mod input;
 pub mod merge;
 pub mod optimize;
 pub mod plot_sweep;
+pub mod replay;
 pub mod report;
 pub mod scenario;
 pub mod simulate;

@@ -10,21 +10,27 @@ use crate::contract::control::{
 };
 use crate::control::{ControlResult, ControlSpec, OffsetRuns};
 use crate::optimize::Var;
-use crate::problem::Problem;
+use crate::problem::{Problem, ProblemIdentity};
 use crate::report::design::fmt_throttle;
 use crate::spelling::Spelling;
 use crate::units::{format_fixed, format_quantity, Dim};
 use std::fmt::Write;
 
-/// `advisor control`: the move, the design, the rule tables, every point checked under the rule
-/// and the summary.
-pub fn move_table(
-    p: &Problem,
-    spec: &ControlSpec,
-    r: &ControlResult,
-    spelling: &dyn Spelling,
-) -> String {
-    let mut s = table_head("advisor control", p, spec, r);
+/// What a move's table shows: the problem and where it came from, the request's spec, the
+/// result and its warnings.
+pub struct MoveView<'a> {
+    pub problem: &'a Problem,
+    pub identity: &'a ProblemIdentity,
+    pub spec: &'a ControlSpec,
+    pub result: &'a ControlResult,
+    pub warnings: &'a [String],
+}
+
+/// `advisor control`: the move, the design, the rule tables, every point checked under the rule,
+/// the summary and the warnings.
+pub fn move_table(view: &MoveView, spelling: &dyn Spelling) -> String {
+    let r = view.result;
+    let mut s = table_head("advisor control", view);
     for (dir, rule) in &r.best.rules {
         let _ = writeln!(
             s,
@@ -45,12 +51,24 @@ pub fn move_table(
             "would not be"
         }
     );
-    table_checks(&mut s, spec, r, spelling);
+    table_checks(&mut s, view.spec, r, spelling);
+    table_warnings(&mut s, view.warnings);
     s
 }
 
-/// The first lines of a move's table: the move, the physics and the design.
-fn table_head(title: &str, p: &Problem, spec: &ControlSpec, r: &ControlResult) -> String {
+/// The warnings of a move's answer, one a line (nothing without any).
+fn table_warnings(s: &mut String, warnings: &[String]) {
+    if !warnings.is_empty() {
+        let _ = writeln!(s, "warnings:");
+        for w in warnings {
+            let _ = writeln!(s, "  - {w}");
+        }
+    }
+}
+
+/// The first lines of a move's table: the move, the physics, the problem and the design.
+fn table_head(title: &str, view: &MoveView) -> String {
+    let (p, spec, r) = (view.problem, view.spec, view.result);
     let mut s = String::new();
     let len = |x: f64| format_quantity(x, Dim::Length);
     let (lo, hi) = spec.mass_range();
@@ -71,6 +89,7 @@ fn table_head(title: &str, p: &Problem, spec: &ControlSpec, r: &ControlResult) -
             .join(" + ")
     );
     let _ = writeln!(s, "physics: {}", p.physics_summary());
+    let _ = writeln!(s, "{}", view.identity.summary());
     let _ = writeln!(s, "controller: {}", controller_text(&spec.timing));
     if !spec.uncertain.is_empty() {
         let boxes: Vec<String> = spec.uncertain.iter().map(|u| u.span_text()).collect();
@@ -81,7 +100,7 @@ fn table_head(title: &str, p: &Problem, spec: &ControlSpec, r: &ControlResult) -
         );
     }
     let d = &r.best.design;
-    let area = |var: Var, x: Option<f64>| fmt_throttle(x, spec.space.bounds(var).map(|b| b.1));
+    let area = |var: Var, x: Option<f64>| fmt_throttle(x, spec.space.box_top(var));
     let _ = writeln!(s, "design:");
     let _ = writeln!(s, "  opening                {}", len(d.opening_m));
     let _ = writeln!(
@@ -188,7 +207,7 @@ fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling:
         .iter()
         .map(|u| format!("{} {:.0} %", u.name, 100.0 * u.used))
         .collect();
-    let active = active_limits(spec, r);
+    let active = active_limits(spec, r, spelling);
     let _ = writeln!(
         s,
         "limits used: {}; active: {}",
@@ -220,13 +239,9 @@ fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling:
 
 /// `advisor optimize --objective cycle-time`: the move, the design, the constant leads, every
 /// point checked and the summary, and the `control` command of the same problem to compare.
-pub fn cycle_time_table(
-    p: &Problem,
-    spec: &ControlSpec,
-    r: &ControlResult,
-    spelling: &dyn Spelling,
-) -> String {
-    let mut s = table_head("advisor optimize --objective cycle-time", p, spec, r);
+pub fn cycle_time_table(view: &MoveView, spelling: &dyn Spelling) -> String {
+    let (spec, r) = (view.spec, view.result);
+    let mut s = table_head("advisor optimize --objective cycle-time", view);
     let _ = writeln!(
         s,
         "switch-off rule: one constant lead per direction (switch off when the distance to go <= lead, whatever the speed):"
@@ -236,5 +251,6 @@ pub fn cycle_time_table(
     }
     table_checks(&mut s, spec, r, spelling);
     let _ = writeln!(s, "compare: `{}` {COMPARE_WHY}", control_command(spec));
+    table_warnings(&mut s, view.warnings);
     s
 }

@@ -7,10 +7,10 @@ use super::{design_brief, metrics_table, throttles_brief};
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Role;
 use crate::optimize::{
-    Design, Envelope, Evaluation, Masses, Objective, OptimizeOutcome, OptimizeResult, RobustResult,
-    Settings,
+    throttle_statement, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
+    OptimizeOutcome, OptimizeResult, RobustResult, Settings, Var,
 };
-use crate::problem::Problem;
+use crate::problem::{Problem, ProblemIdentity};
 use crate::spelling::{Describe, Spelling};
 use crate::units::{format_quantity, Dim};
 use std::fmt::Write;
@@ -18,6 +18,7 @@ use std::fmt::Write;
 /// What the sections share: the study, the answer, and how the envelope is named.
 struct Table<'a> {
     p: &'a Problem,
+    identity: &'a ProblemIdentity,
     stt: &'a Settings,
     env: &'a Envelope,
     rr: &'a RobustResult,
@@ -39,6 +40,8 @@ struct Table<'a> {
 /// An optimize answer's parts a table shows.
 pub struct OptimizeView<'a> {
     pub problem: &'a Problem,
+    /// Where the problem came from and its fingerprint.
+    pub identity: &'a ProblemIdentity,
     pub settings: &'a Settings,
     pub envelope: &'a Envelope,
     pub result: &'a RobustResult,
@@ -54,6 +57,7 @@ pub struct OptimizeView<'a> {
 pub fn optimize_table(view: OptimizeView, spelling: &dyn Spelling) -> String {
     let OptimizeView {
         problem: p,
+        identity,
         settings: stt,
         envelope: env,
         result: rr,
@@ -65,6 +69,7 @@ pub fn optimize_table(view: OptimizeView, spelling: &dyn Spelling) -> String {
     let named_dir = env.directions.iter().map(|d| d.name()).collect::<Vec<_>>() != ["extend"];
     let t = Table {
         p,
+        identity,
         stt,
         env,
         rr,
@@ -155,6 +160,7 @@ impl Table<'_> {
             p.response_model.name()
         );
         let _ = writeln!(s, "physics: {}", p.physics_summary());
+        let _ = writeln!(s, "{}", self.identity.summary());
         if !self.single {
             let _ = writeln!(s, "envelope: {}", coverage_line(env, self.rr));
         }
@@ -217,7 +223,12 @@ impl Table<'_> {
             (false, false) => "given (infeasible)",
         };
         let _ = writeln!(s, "\n  {:<22} {:<18} {answer}", "", "baseline");
-        design_rows(s, r.baseline.as_ref().map(|e| &e.design), &r.best.design);
+        design_rows(
+            s,
+            r.baseline.as_ref().map(|e| &e.design),
+            &r.best.design,
+            &self.stt.space,
+        );
         let bm = r
             .baseline
             .as_ref()
@@ -516,10 +527,12 @@ fn magnitudes(m: &Metrics) -> Metrics {
     m
 }
 
-/// The design rows, the baseline's `b` (when there is one) beside `d`.
-fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
+/// The design rows, the baseline's `b` (when there is one) beside `d`; a throttle as every
+/// output states it (`space`: the box, for a throttle at its top).
+fn design_rows(s: &mut String, b: Option<&Design>, d: &Design, space: &DesignSpace) {
     let none = || "none".to_string();
-    let area = |x: Option<f64>| x.map_or_else(none, |a| format_quantity(a, Dim::Area));
+    let top_a = space.box_top(Var::ThrottleA);
+    let top_b = space.box_top(Var::ThrottleB);
     type Row<'a> = (&'a str, Box<dyn Fn(&Design) -> String + 'a>);
     let rows: [Row; 4] = [
         (
@@ -532,11 +545,11 @@ fn design_rows(s: &mut String, b: Option<&Design>, d: &Design) {
         ),
         (
             "throttle A",
-            Box::new(move |d: &Design| area(d.throttle_a_m2)),
+            Box::new(move |d: &Design| throttle_statement(d.throttle_a_m2, top_a)),
         ),
         (
             "throttle B",
-            Box::new(move |d: &Design| area(d.throttle_b_m2)),
+            Box::new(move |d: &Design| throttle_statement(d.throttle_b_m2, top_b)),
         ),
     ];
     let relief = |d: &Design| {
