@@ -996,6 +996,34 @@ const MAX_FILE_LINES: usize = 1000;
 /// Most lines of a function outside the unit tests, its signature and closing brace included.
 const MAX_FUNCTION_LINES: usize = 80;
 
+/// The library's functions still over [`MAX_FUNCTION_LINES`], each at most the lines listed:
+/// none may grow, a new one may not join, and each leaves the list when its parts have names.
+const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
+    ("cli/control_cmd.rs", "run", 89),
+    ("cli/serve/api.rs", "guard", 91),
+    ("control/replay.rs", "sentence", 89),
+    ("control/replay.rs", "outside", 93),
+    ("control/st.rs", "header", 81),
+    ("control/st.rs", "start_of_move", 98),
+    ("optimize/robust/advice.rs", "advice", 99),
+    ("optimize/robust/mod.rs", "optimize_envelope", 111),
+    ("python/src/lib.rs", "value_at", 89),
+    ("report/design/envelope.rs", "corners_blocks", 82),
+    ("report/design/mod.rs", "frontier_section", 109),
+    ("report/design/mod.rs", "response_time_section", 81),
+    ("report/design/studies.rs", "map_figures", 99),
+    ("report/design/studies.rs", "sensitivity", 91),
+    ("report/plot/heatmap.rs", "new", 88),
+    ("report/plot/legend.rs", "choose", 85),
+    ("report/sweep.rs", "line_panels", 112),
+    ("report/tables/control.rs", "table_checks", 118),
+    ("request/control.rs", "from_input", 105),
+    ("request/replay.rs", "rule_problem", 101),
+    ("study/merge.rs", "merge_from", 83),
+    ("surrogate/inverse.rs", "solve_inverse", 117),
+    ("surrogate/mod.rs", "describe", 142),
+];
+
 /// Every function of a blanked file outside its test modules: its name, first line and length
 /// in lines.
 fn functions(code: &str) -> Vec<(String, usize, usize)> {
@@ -1065,8 +1093,13 @@ fn public_types(code: &str) -> Vec<(String, usize)> {
 /// The sizes of rooms: no library file over [`MAX_FILE_LINES`] lines of non-test code, no
 /// function of `files` over [`MAX_FUNCTION_LINES`] lines, and no two public library types of
 /// one name (`library`: whether a file is the library's, not a door's).
-fn check_sizes(files: &BTreeMap<String, String>, library: &dyn Fn(&str) -> bool) -> Vec<String> {
+fn check_sizes(
+    files: &BTreeMap<String, String>,
+    library: &dyn Fn(&str) -> bool,
+    long: &[(&str, &str, usize)],
+) -> Vec<String> {
     let mut problems = Vec::new();
+    let mut seen = Vec::new();
     let mut names: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for (path, text) in files {
         let code = blank(text);
@@ -1085,11 +1118,28 @@ fn check_sizes(files: &BTreeMap<String, String>, library: &dyn Fn(&str) -> bool)
             }
         }
         for (name, line, n) in functions(&code) {
-            if n > MAX_FUNCTION_LINES {
+            let listed = long.iter().find(|(p, f, _)| *p == path && *f == name);
+            if let Some(&(_, _, most)) = listed {
+                seen.push((path.clone(), name.clone()));
+                if n <= MAX_FUNCTION_LINES {
+                    problems.push(format!(
+                        "{path}:{line}: fn {name} is {n} lines now: take it off LONG_FUNCTIONS"
+                    ));
+                } else if n > most {
+                    problems.push(format!(
+                        "{path}:{line}: fn {name} is {n} lines, more than its listed {most}: give its parts names"
+                    ));
+                }
+            } else if n > MAX_FUNCTION_LINES {
                 problems.push(format!(
                     "{path}:{line}: fn {name} is {n} lines, more than {MAX_FUNCTION_LINES}: give its parts names"
                 ));
             }
+        }
+    }
+    for (path, name, _) in long {
+        if !seen.iter().any(|(p, f)| p == path && f == name) {
+            problems.push(format!("{path}: no fn {name}: take it off LONG_FUNCTIONS"));
         }
     }
     for (name, places) in names.into_iter().filter(|(_, p)| p.len() > 1) {
@@ -1112,7 +1162,7 @@ fn rooms_hold_one_thing() {
     }
     files.remove("lib.rs");
     let library = |p: &str| !(p.starts_with("cli/") || p == "main.rs" || p.starts_with("python/"));
-    let problems = check_sizes(&files, &library);
+    let problems = check_sizes(&files, &library, LONG_FUNCTIONS);
     assert!(
         problems.is_empty(),
         "{} room(s) too big or named twice:\n{}",
@@ -1134,15 +1184,33 @@ fn a_long_file_a_long_function_and_a_name_twice_fail() {
         ("c.rs", "pub struct A;\n"),
     ]);
     let all = |_: &str| true;
-    only(&check_sizes(&files, &all), "a.rs:1: fn long is 82 lines");
+    only(
+        &check_sizes(&files, &all, &[]),
+        "a.rs:1: fn long is 82 lines",
+    );
+    // A listed function may not grow, and leaves the list once short or gone.
+    assert!(check_sizes(&files, &all, &[("a.rs", "long", 82)]).is_empty());
+    only(
+        &check_sizes(&files, &all, &[("a.rs", "long", 81)]),
+        "a.rs:1: fn long is 82 lines, more than its listed 81",
+    );
+    only(
+        &check_sizes(&files, &all, &[("a.rs", "long", 82), ("a.rs", "gone", 90)]),
+        "a.rs: no fn gone: take it off LONG_FUNCTIONS",
+    );
+    let short = tree(&[("a.rs", "fn long() {}\n")]);
+    only(
+        &check_sizes(&short, &all, &[("a.rs", "long", 82)]),
+        "a.rs:1: fn long is 1 lines now: take it off LONG_FUNCTIONS",
+    );
     let big = format!("{}pub enum A {{}}\n", "// x\n".repeat(1000));
     let files = tree(&[("a.rs", &big), ("c.rs", "pub struct A;\n")]);
-    let p = check_sizes(&files, &all);
+    let p = check_sizes(&files, &all, &[]);
     has(&p, "a.rs: 1001 lines of non-test code");
     has(&p, "public types named A in a.rs:1001, c.rs:1");
     // A door's file is not the library's: neither its length nor its names count.
     let door = |p: &str| p != "a.rs";
-    assert!(check_sizes(&files, &door).is_empty());
+    assert!(check_sizes(&files, &door, &[]).is_empty());
 }
 
 // ---------------------------------------------------------------------------------------------

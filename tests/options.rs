@@ -69,7 +69,7 @@ fn cases() -> Vec<Case> {
     vec![
         Case {
             command: "simulate",
-            options: [request::simulate::OPTIONS, &["pulse"]].concat(),
+            options: [&request::simulate::options()[..], &["pulse"]].concat(),
             // The rule file's run: the file, its target and the PLC's timing.
             own: &[
                 "trace",

@@ -579,7 +579,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // Each request's option names, the package's keywords (python/tests checks its signatures
     // against them), and the defaults its signatures take.
     let options = PyDict::new(m.py());
-    options.set_item("simulate", advisor::request::simulate::OPTIONS.to_vec())?;
+    options.set_item("simulate", advisor::request::simulate::options())?;
     options.set_item("sweep", advisor::request::sweep::OPTIONS.to_vec())?;
     options.set_item("optimize", advisor::request::optimize::OPTIONS.to_vec())?;
     options.set_item("control", advisor::request::control::OPTIONS.to_vec())?;

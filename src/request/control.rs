@@ -314,12 +314,12 @@ impl ControlRequest {
 
     /// The same move switched by compare (the scan's spread removed), by a short search of
     /// [`ALTERNATIVE_EVALUATIONS`] designs: how much faster the move could be.
-    fn alternative(&self) -> Option<Alternative> {
+    fn alternative(&self) -> Option<CompareAlternative> {
         let mut spec = self.spec.clone();
         spec.timing.switch_by = SwitchBy::Compare;
         spec.max_evaluations = spec.max_evaluations.min(ALTERNATIVE_EVALUATIONS);
         let r = control::control(&self.problem, &spec).ok()?;
-        Some(Alternative {
+        Some(CompareAlternative {
             speed_m_s: r.limits.speed_m_s,
             worst_cycle_time_s: r.worst_cycle_time_s(),
             feasible: r.feasible,
@@ -332,7 +332,7 @@ impl ControlRequest {
 /// What compare switching gives on the same move, by a short search (when the task period
 /// forces the answer's speed down).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Alternative {
+pub struct CompareAlternative {
     /// The design's top speed at a decision, m/s.
     pub speed_m_s: f64,
     pub worst_cycle_time_s: f64,
@@ -394,7 +394,7 @@ pub struct ControlAnswer {
     /// The control-program report, when asked.
     pub report: Option<Report>,
     /// The same move switched by compare, when the task period forces the speed down.
-    pub alternative: Option<Alternative>,
+    pub alternative: Option<CompareAlternative>,
 }
 
 impl ControlAnswer {

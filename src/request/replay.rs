@@ -19,7 +19,7 @@ use super::input::{flag, quantity, text, Input};
 use super::scenario::{self, Source};
 use crate::control::replay::Replay;
 use crate::control::rule_file::RuleFile;
-use crate::problem::identity::{Difference, Role};
+use crate::problem::identity::{Difference, ParamRole};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::simulate::{Controller, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
@@ -147,7 +147,7 @@ pub fn rule_problem(
     }
     let boxed: Vec<&String> = file.envelope.uncertain.keys().collect();
     let machine: Vec<Difference> = problem
-        .differences(&rule_problem, &[Role::Machine])
+        .differences(&rule_problem, &[ParamRole::Machine])
         .into_iter()
         .filter(|d| !boxed.contains(&&d.name))
         .collect();
@@ -161,7 +161,7 @@ pub fn rule_problem(
         ));
     }
     let proven = file.design().apply(&rule_problem);
-    let design = problem.differences(&proven, &[Role::Design]);
+    let design = problem.differences(&proven, &[ParamRole::Design]);
     let mut table = file.rule(direction)?;
     table.target_m = target_m;
     Ok((

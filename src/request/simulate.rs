@@ -34,8 +34,9 @@ pub const DEFAULT_TRACE_STEP_S: f64 = 1e-4;
 /// The same step as the command line's `--trace-step` default writes it.
 pub const DEFAULT_TRACE_STEP: &str = "0.1ms";
 
-/// Every name a simulate request knows besides the problem's parameters.
-fn known() -> Vec<&'static str> {
+/// Every name a simulate request knows besides the problem's parameters: [`OPTIONS`] and a
+/// rule's (the command line's flags, Python's keywords and the server's keys are these).
+pub fn options() -> Vec<&'static str> {
     OPTIONS.iter().chain(replay::OPTIONS).copied().collect()
 }
 
@@ -90,7 +91,8 @@ impl SimulateRequest {
         let trace_step_s = trace_step_s.filter(|_| keep);
         let timing = super::optimize::timing(&mut input)?;
         if let Some(rule) = rule {
-            let (problem, rule, controller) = replay::rule_problem(source, input, rule, &known())?;
+            let (problem, rule, controller) =
+                replay::rule_problem(source, input, rule, &options())?;
             return Ok(Self {
                 problem,
                 trace_step_s,
@@ -116,7 +118,7 @@ impl SimulateRequest {
             .into_iter()
             .find(|k| input.has(k));
         let controller = controller(&mut input, Controller::IDEAL, true)?;
-        let problem = scenario::problem(source, input, &known())?;
+        let problem = scenario::problem(source, input, &options())?;
         if let Some(k) = timing_given {
             if problem.params.switch_off_position.is_none() {
                 return Err(InputError::Needs {

@@ -8,9 +8,9 @@
 //!   SHA-256 of the *machine's* canonical values, each written to 12 significant digits, so that
 //!   `"63 mm"`, `0.063` and `"6.3 cm"` give the same fingerprint. The machine is what a rule, a
 //!   calibration or a design is made for: the supply, the valve, the cylinder, the oil, the
-//!   friction and the spool's response law ([`Role::Machine`]). The load and the move
-//!   ([`Role::Duty`]), the design variables ([`Role::Design`]), the physics options a run may
-//!   switch ([`Role::Physics`]) and the solver's settings ([`Role::Numerics`]) are not the
+//!   friction and the spool's response law ([`ParamRole::Machine`]). The load and the move
+//!   ([`ParamRole::Duty`]), the design variables ([`ParamRole::Design`]), the physics options a run may
+//!   switch ([`ParamRole::Physics`]) and the solver's settings ([`ParamRole::Numerics`]) are not the
 //!   machine: a rule replayed at another mass or with realistic physics runs on the same machine;
 //! * the parameters that **differ from the paper's** problem (SPEC §1), every role included, so
 //!   that a reader sees at once what was changed.
@@ -33,7 +33,7 @@ pub const FINGERPRINT_HEX_DIGITS: usize = 16;
 
 /// What a parameter or choice is to a problem's identity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Role {
+pub enum ParamRole {
     /// The actuator and its oil: supply, valve, cylinder, friction, leakage, cushions, relief
     /// gain, the spool's response law. The fingerprint covers these.
     Machine,
@@ -52,7 +52,7 @@ pub enum Role {
 
 /// The role of parameter or choice `name` (a name no table knows is the machine's: a new
 /// parameter is part of the machine unless listed here).
-pub fn role(name: &str) -> Role {
+pub fn role(name: &str) -> ParamRole {
     match name {
         "mass"
         | "load_force"
@@ -61,16 +61,16 @@ pub fn role(name: &str) -> Role {
         | "pulse_on"
         | "pulse_off"
         | "switch_off_position"
-        | "end_time" => Role::Duty,
+        | "end_time" => ParamRole::Duty,
         "opening" | "response_time" | "throttle_a" | "throttle_b" | "relief_pressure" => {
-            Role::Design
+            ParamRole::Design
         }
         "physics" | "cavitation" | "vapour_pressure" | "air_fraction" | "polytropic_index"
-        | "end_stop_stiffness" | "end_stop_damping" => Role::Physics,
+        | "end_stop_stiffness" | "end_stop_damping" => ParamRole::Physics,
         "rtol" | "method" | "transition_pressure" | "stop_speed" | "permissible_pressure" => {
-            Role::Numerics
+            ParamRole::Numerics
         }
-        _ => Role::Machine,
+        _ => ParamRole::Machine,
     }
 }
 
@@ -86,12 +86,12 @@ pub struct Canonical {
 /// One setting's value: a number (SI, `None` when absent) or a choice's name.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(untagged)]
-pub enum Setting {
+pub enum SettingValue {
     Number(Option<f64>),
     Choice(String),
 }
 
-impl Setting {
+impl SettingValue {
     /// The value as a person reads it: `16 MPa`, `none`, `first-order`.
     pub fn text(&self, name: &str) -> String {
         match self {
@@ -120,9 +120,9 @@ impl Setting {
 #[serde(deny_unknown_fields)]
 pub struct Difference {
     pub name: String,
-    pub value: Setting,
+    pub value: SettingValue,
     /// The other problem's value (the paper's, for [`ProblemIdentity::differs_from_paper`]).
-    pub other: Setting,
+    pub other: SettingValue,
 }
 
 impl Difference {
@@ -192,14 +192,14 @@ impl Problem {
     }
 
     /// Every setting by name, parameters first (in the table's order), then the choices.
-    fn settings(&self) -> impl Iterator<Item = (&'static str, Setting)> + '_ {
+    fn settings(&self) -> impl Iterator<Item = (&'static str, SettingValue)> + '_ {
         PARAMS
             .iter()
-            .map(|s| (s.name, Setting::Number(s.get(&self.params))))
+            .map(|s| (s.name, SettingValue::Number(s.get(&self.params))))
             .chain(
                 CHOICE_KEYS
                     .iter()
-                    .map(|&k| (k, Setting::Choice(self.choice(k).to_string()))),
+                    .map(|&k| (k, SettingValue::Choice(self.choice(k).to_string()))),
             )
     }
 
@@ -211,10 +211,10 @@ impl Problem {
         };
         for (name, v) in self.settings() {
             match v {
-                Setting::Number(x) => {
+                SettingValue::Number(x) => {
                     c.parameters.insert(name.to_string(), x);
                 }
-                Setting::Choice(t) => {
+                SettingValue::Choice(t) => {
                     c.choices.insert(name.to_string(), t);
                 }
             }
@@ -257,7 +257,7 @@ impl Problem {
     pub fn fingerprint(&self) -> String {
         let text: String = self
             .settings()
-            .filter(|(name, _)| role(name) == Role::Machine)
+            .filter(|(name, _)| role(name) == ParamRole::Machine)
             .map(|(name, v)| format!("{name}={}\n", v.canonical_text()))
             .collect();
         sha256_hex(&text)[..FINGERPRINT_HEX_DIGITS].to_string()
@@ -265,7 +265,7 @@ impl Problem {
 
     /// The settings of this problem that differ from `other`'s, in the table's order, those of
     /// the roles `roles` only.
-    pub fn differences(&self, other: &Problem, roles: &[Role]) -> Vec<Difference> {
+    pub fn differences(&self, other: &Problem, roles: &[ParamRole]) -> Vec<Difference> {
         self.settings()
             .zip(other.settings())
             .filter(|((name, a), (_, b))| {
@@ -287,11 +287,11 @@ impl Problem {
             differs_from_paper: self.differences(
                 &Problem::default(),
                 &[
-                    Role::Machine,
-                    Role::Duty,
-                    Role::Design,
-                    Role::Physics,
-                    Role::Numerics,
+                    ParamRole::Machine,
+                    ParamRole::Duty,
+                    ParamRole::Design,
+                    ParamRole::Physics,
+                    ParamRole::Numerics,
                 ],
             ),
         }
@@ -302,7 +302,7 @@ impl Problem {
     pub fn outside_paper_ranges(&self) -> Vec<OutsidePaper> {
         PARAMS
             .iter()
-            .filter(|s| role(s.name) == Role::Machine)
+            .filter(|s| role(s.name) == ParamRole::Machine)
             .filter_map(|s| {
                 let (lo, hi) = s.paper_range?;
                 let v = s.get(&self.params)?;

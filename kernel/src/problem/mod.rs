@@ -28,7 +28,7 @@ mod set;
 
 pub use error::{fill, Field, InputError, Location};
 
-pub use identity::{Canonical, Difference, ProblemIdentity, Role};
+pub use identity::{Canonical, Difference, ParamRole, ProblemIdentity};
 pub use set::Values;
 
 /// The embedded default problem file (identical to `problems/paper.toml`).
