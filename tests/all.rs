@@ -29,6 +29,7 @@ mod messages;
 mod optimize;
 mod options;
 mod physics;
+mod profile;
 mod readme;
 mod report;
 mod results;

@@ -5,7 +5,11 @@ use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{Direction, Field, InputError, Problem};
 use advisor::problem::{Physics, ResponseModel};
+use advisor::request::calibrated::DEFAULT_K;
+use advisor::request::control::{DEFAULT_MASS_POINTS, DEFAULT_TOLERANCE, MAX_MASS_POINTS};
+use advisor::request::optimize::DEFAULT_SEED;
 use advisor::request::scenario::Source;
+use advisor::request::simulate::DEFAULT_TRACE_STEP;
 use advisor::request::Input;
 use advisor::units::quote;
 use clap::builder::PossibleValuesParser;
@@ -104,7 +108,7 @@ pub struct SimulateArgs {
     #[arg(
         long,
         value_name = "Q",
-        default_value = "0.1ms",
+        default_value = DEFAULT_TRACE_STEP,
         allow_hyphen_values = true
     )]
     pub trace_step: String,
@@ -205,8 +209,13 @@ pub struct OptimizeArgs {
     /// exceeds pmax (under --physics paper it is checked by default).
     #[arg(long)]
     pub allow_cavitation: bool,
-    /// Seed of the space-filling sample (same seed, same answer bit for bit) [default: 1].
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    /// Seed of the space-filling sample (same seed, same answer bit for bit).
+    #[arg(
+        long,
+        value_name = "N",
+        allow_hyphen_values = true,
+        help = format!("Seed of the space-filling sample (same seed, same answer bit for bit) [default: {DEFAULT_SEED}].")
+    )]
     pub seed: Option<String>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table, allow_hyphen_values = true)]
@@ -227,12 +236,21 @@ pub struct OptimizeArgs {
     /// Target of the move of --objective cycle-time, e.g. 600mm.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub target: Option<String>,
-    /// Positioning tolerance of --objective cycle-time (default 0.5mm).
-    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    /// Positioning tolerance of --objective cycle-time.
+    #[arg(
+        long,
+        value_name = "Q",
+        allow_hyphen_values = true,
+        help = format!("Positioning tolerance of --objective cycle-time (default {DEFAULT_TOLERANCE}).")
+    )]
     pub tolerance: Option<String>,
-    /// Masses of the --objective cycle-time envelope when --mass is a range without :COUNT
-    /// (default 3).
-    #[arg(long, value_parser = count::<2, MAX_MASS_POINTS>, allow_hyphen_values = true)]
+    /// Masses of the --objective cycle-time envelope when --mass is a range without :COUNT.
+    #[arg(
+        long,
+        value_parser = count::<2, MAX_MASS_POINTS>,
+        allow_hyphen_values = true,
+        help = format!("Masses of the --objective cycle-time envelope when --mass is a range without :COUNT (default {DEFAULT_MASS_POINTS}).")
+    )]
     pub mass_points: Option<usize>,
     /// --scan-time, --io-delay, --switch-by of --objective cycle-time, as in control.
     #[command(flatten)]
@@ -255,9 +273,6 @@ fn direction_names(text: &str) -> Result<String, String> {
     }
     Ok(text.to_string())
 }
-
-/// Most masses of an envelope given as a range without `:COUNT` (`--mass-points`).
-pub const MAX_MASS_POINTS: u64 = 1000;
 
 /// A whole number in `lo..=hi`, or a message with the range (clap adds the flag; exit 2).
 /// clap's own `usize` parser says only "invalid digit found in string" for `-5`.
@@ -357,12 +372,13 @@ pub struct CalibratedArgs {
     /// the problem's, and each spans ±k standard errors in the envelope (--calibrated-k).
     #[arg(long, value_name = "FILE.json")]
     pub calibrated: Option<PathBuf>,
-    /// Standard errors on either side of each calibrated value in the envelope [default: 2].
+    /// Standard errors on either side of each calibrated value in the envelope.
     #[arg(
         long,
         value_name = "K",
         requires = "calibrated",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        help = format!("Standard errors on either side of each calibrated value in the envelope [default: {DEFAULT_K}].")
     )]
     pub calibrated_k: Option<String>,
 }

@@ -7,6 +7,7 @@
 use crate::control::rule_file::RuleFile;
 use crate::control::{self, ControlResult, ControlSpec};
 use crate::optimize::bounds_active;
+use crate::optimize::robust::{fragility_neighbourhood, fragility_steps};
 use crate::problem::fill;
 use crate::simulate::{Controller, SwitchBy};
 use crate::spelling::{Describe, Plain, Spelling};
@@ -371,12 +372,13 @@ pub fn cycle_time_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -
 }
 
 /// The fragility of a control answer on its objective, in one sentence (`None` without one):
-/// how far ±1 % of each free variable moves the worst cycle time and the landing under the
+/// how far the fragility's neighbourhood ([`fragility_neighbourhood`]) moves the worst cycle time and the landing under the
 /// same rule.
 pub fn fragility_text(spec: &ControlSpec, r: &ControlResult) -> Option<String> {
     let f = r.fragility.as_ref()?;
     Some(format!(
-        "fragility (±1 % of each free variable, ±0.5 ms of the response time, the same rule, one scan offset): worst cycle time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), landing error up to {:.4} mm of the ±{:.4} mm tolerance{}",
+        "fragility ({}, the same rule, one scan offset): worst cycle time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), landing error up to {:.4} mm of the ±{:.4} mm tolerance{}",
+        fragility_neighbourhood(),
         f.cycle_time_s,
         f.worst_cycle_time_s,
         f.cycle_time_spread_s,
@@ -386,7 +388,10 @@ pub fn fragility_text(spec: &ControlSpec, r: &ControlResult) -> Option<String> {
         if f.failed > 0 {
             format!(", {} of {} neighbours failed", f.failed, f.neighbours)
         } else if f.worst_error_m > spec.tolerance_m {
-            ": outside it, so hold the valve settings closer than ±1 %".to_string()
+            format!(
+                ": outside it, so hold the valve settings closer than {}",
+                fragility_steps().0
+            )
         } else {
             String::new()
         }

@@ -12,8 +12,6 @@ use crate::simulate::{simulate_controlled, Controller, Options};
 use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 
-/// Default positioning tolerance, m (±0.5 mm).
-pub const DEFAULT_TOLERANCE_M: f64 = 0.5e-3;
 /// How far the final position of a run is resolved by the solver at rtol 1e-6, m: the largest
 /// change of the final position from rtol 1e-6 to 1e-10 measured on the control case (17 and
 /// 57 kg, paper and realistic physics, two designs: 4.2e-8 m and 5.8e-8 m;

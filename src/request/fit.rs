@@ -545,11 +545,7 @@ impl PredictRequest {
                 .standard_error_basis
                 .insert(m.response.name.clone(), basis);
             // Each extrapolation once, in the models' order.
-            for w in w {
-                if !warnings.contains(&w) {
-                    warnings.push(w);
-                }
-            }
+            surrogate::extend_once(&mut warnings, w);
         }
         Ok(PredictAnswer {
             inverse: None,
@@ -588,11 +584,7 @@ impl PredictRequest {
 /// Each extrapolation once, as its sentence.
 fn texts(warnings: &[Extrapolation]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
-    for w in warnings.iter().map(ToString::to_string) {
-        if !out.contains(&w) {
-            out.push(w);
-        }
-    }
+    surrogate::extend_once(&mut out, warnings.iter().map(ToString::to_string));
     out
 }
 

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Extrapolation, Model, SurrogateError};
+use super::{extend_once, Extrapolation, Model, SurrogateError};
 use crate::numerics::bisect::{bisect, Bisection};
 
 /// Comparison of a limit on a response.
@@ -96,11 +96,7 @@ pub fn solve_inverse(
                 out.push(m.predict(&x));
             }
             if let Some(dst) = warn {
-                for w in ws {
-                    if !dst.contains(&w) {
-                        dst.push(w);
-                    }
-                }
+                extend_once(dst, ws);
             }
             Ok(out)
         };
@@ -163,11 +159,7 @@ pub fn solve_inverse(
     for m in models {
         if let Ok((x, w)) = m.point(&pt) {
             prediction.insert(m.response.name.clone(), m.predict(&x));
-            for w in w {
-                if !warnings.contains(&w) {
-                    warnings.push(w);
-                }
-            }
+            extend_once(&mut warnings, w);
         }
     }
     Ok(InverseAnswer {

@@ -347,6 +347,16 @@ impl std::fmt::Display for SurrogateError {
 
 impl std::error::Error for SurrogateError {}
 
+/// Append each of `items` that `dst` does not hold yet, in order: every warning said once,
+/// however many models or points raise it.
+pub fn extend_once<T: PartialEq>(dst: &mut Vec<T>, items: impl IntoIterator<Item = T>) {
+    for item in items {
+        if !dst.contains(&item) {
+            dst.push(item);
+        }
+    }
+}
+
 /// A point outside the box a model was fitted on.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Extrapolation {

@@ -6,6 +6,7 @@
 
 use super::SECTIONS;
 use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
+use crate::optimize::robust::{fragility_neighbourhood, NEAR_BEST_FRACTION};
 use crate::optimize::{MassCurve, RobustResult};
 use crate::problem::Physics;
 use crate::report::plot::{
@@ -226,7 +227,7 @@ fn corners_blocks(rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Block> {
     ]
 }
 
-/// The fragility of the design: ±1 % of each free variable.
+/// The fragility of the design: its neighbourhood ([`fragility_neighbourhood`]).
 fn fragility_blocks(rr: &RobustResult) -> Vec<Block> {
     let Some(r) = &rr.robustness else {
         return vec![Block::Text(
@@ -235,8 +236,11 @@ fn fragility_blocks(rr: &RobustResult) -> Vec<Block> {
     };
     vec![
         Block::Text(format!(
-            "Fragility: the design's worst case over the envelope at ±1 % of each free design variable (±0.5 ms of the response time), {} neighbours; among {} design(s) found within 1 % of the best worst-case braking time, this one has the smallest spread.",
-            r.neighbours, r.candidates
+            "Fragility: the design's worst case over the envelope at {}, {} neighbours; among {} design(s) found within {:.0} % of the best worst-case braking time, this one has the smallest spread.",
+            fragility_neighbourhood(),
+            r.neighbours,
+            r.candidates,
+            100.0 * NEAR_BEST_FRACTION
         )),
         table(
             &["", "value"],

@@ -6,6 +6,7 @@
 use super::{design_brief, metrics_table, throttles_brief};
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Role;
+use crate::optimize::robust::fragility_neighbourhood;
 use crate::optimize::{
     throttle_statement, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
     OptimizeOutcome, OptimizeResult, RobustResult, Settings, Var,
@@ -347,7 +348,8 @@ impl Table<'_> {
         };
         let _ = writeln!(
             s,
-            "\nfragility (±1 % of each free variable, ±0.5 ms of the response time{over}): {rest}, worst peak {}",
+            "\nfragility ({}{over}): {rest}, worst peak {}",
+            fragility_neighbourhood(),
             format_quantity(rb.worst_peak_pressure_pa, Dim::Pressure),
         );
     }
