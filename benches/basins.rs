@@ -1,10 +1,10 @@
 //! The default search under realistic physics at every 2 kg from 17 to 57 kg against a
-//! brute-force grid (`tests/brute/mod.rs`, `brute::basins`): per mass, ours (braking time,
+//! brute-force grid (`tests/common/brute.rs`, `brute::basins`): per mass, ours (braking time,
 //! speed, the other basin's answer, simulations, wall time) beside the grid's best feasible
 //! design, and whether ours is within 1 % of it or lists its basin as the second answer.
 //! Run: `cargo bench -p advisor-bench --bench basins`.
 
-#[path = "../tests/brute/mod.rs"]
+#[path = "../tests/common/brute.rs"]
 mod brute;
 
 use brute::basins::{brute, line, masses, ours, verdict};

@@ -4,7 +4,7 @@
 //! real-oil check on), and ours against brute force on the cases of `tests/envelope_brute`.
 //! Run: `cargo bench -p advisor-bench --bench envelope`.
 
-#[path = "../tests/brute/mod.rs"]
+#[path = "../tests/common/brute.rs"]
 mod brute;
 
 use advisor::optimize::{optimize_envelope, Envelope, Masses, RobustSettings, Settings, Uncertain};

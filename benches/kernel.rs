@@ -1,7 +1,7 @@
 //! Kernel benchmark: speed and braking-time accuracy of each integration method,
 //! with diffsol 0.19's BDF as a peer on the same right-hand side and Jacobian.
 //!
-//! 1. Accuracy table: the fixed set of 100 designs of `tests/box_designs` (uniform in the
+//! 1. Accuracy table: the fixed set of 100 designs of `tests/common/box_designs.rs` (uniform in the
 //!    paper's box, seed 11, paper physics) against the default method at rtol 1e-10; for each
 //!    method and rtol the mean steps, the mean time per run (one thread, the 100 designs in a
 //!    row) and the worst and 99th-percentile relative braking-time error (a flagged design
@@ -17,7 +17,7 @@
 //!
 //! Run on one core: `taskset -c 0 cargo bench -p advisor-bench --bench kernel`.
 
-#[path = "../tests/box_designs/mod.rs"]
+#[path = "../tests/common/box_designs.rs"]
 mod box_designs;
 
 use advisor::metrics::{Metrics, Recorder};

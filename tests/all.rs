@@ -2,10 +2,7 @@
 //! binary per file linked the whole library once per file). Run one file's tests with a filter,
 //! `cargo test --test all kernel::`, and the long runs with `cargo test --test all -- --ignored`.
 
-mod box_designs;
-mod brute;
 mod common;
-mod st;
 
 mod answers;
 mod basins;

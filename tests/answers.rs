@@ -5,6 +5,7 @@
 //! fragility, and the design from a calibration's values and standard errors.
 
 use crate::common;
+use crate::common::PAPER_PMAX;
 use serde_json::Value;
 
 use common::{run_advisor as run, run_advisor_json as json};
@@ -53,7 +54,7 @@ fn check_items(items: &[String]) {
 const REALISTIC_47: [&str; 7] = [
     "optimize",
     "--pmax",
-    "20.63MPa",
+    PAPER_PMAX,
     "--mass",
     "47",
     "--physics",
@@ -119,7 +120,7 @@ fn a_speed_band_keeps_the_answer_inside_it() {
     let speed = v["metrics"]["steady_speed_m_s"].as_f64().unwrap().abs();
     assert!((1.2..=1.5).contains(&speed), "{speed}");
     for bad in ["1.1m/s..0.9m/s", "0.9m/s..", "fast..1m/s"] {
-        let (code, _, err) = run(&["optimize", "--pmax", "20.63MPa", "--speed", bad]);
+        let (code, _, err) = run(&["optimize", "--pmax", PAPER_PMAX, "--speed", bad]);
         assert_eq!(code, 2, "{bad}: {err}");
         assert!(err.contains("--speed"), "{bad}: {err}");
     }
@@ -159,7 +160,7 @@ fn check_frontier(v: &Value) {
 fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() {
     // The headline run: the recommended design is not the least braking time, and the note
     // gives the fragility rule with both numbers.
-    let (code, v, err) = json(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
+    let (code, v, err) = json(&["optimize", "--pmax", PAPER_PMAX, "--mass", "47"]);
     assert_eq!(code, 0, "{err}");
     check_frontier(&v);
     let rows = v["frontier"].as_array().unwrap();
@@ -191,7 +192,7 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
         .collect();
     assert!(times[0] < times[times.len() - 1], "{times:?}");
     // The table marks it too.
-    let (_, out, _) = run(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
+    let (_, out, _) = run(&["optimize", "--pmax", PAPER_PMAX, "--mass", "47"]);
     assert_eq!(out.matches("<- recommended").count(), 1, "{out}");
     // A throttle at the top of its box (200 mm², the 0.8119 m/s row's A) is what was simulated:
     // its area, marked as the top of the box, never "none" (another circuit, not simulated).
@@ -207,7 +208,7 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--uncertain",
@@ -231,7 +232,7 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
 
 #[test]
 fn the_headline_warns_of_nothing_and_notes_the_context() {
-    let (code, v, err) = json(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
+    let (code, v, err) = json(&["optimize", "--pmax", PAPER_PMAX, "--mass", "47"]);
     assert_eq!(code, 0, "{err}");
     let warnings = strings(&v["warnings"]);
     assert!(
@@ -269,7 +270,7 @@ fn the_suspicious_unit_note_comes_once_in_every_command_that_takes_a_mass() {
     let runs: [&[&str]; 3] = [
         &["simulate", "--mass", "47g"],
         &[
-            "optimize", "--pmax", "20.63MPa", "--mass", "47g", "--free", "opening",
+            "optimize", "--pmax", PAPER_PMAX, "--mass", "47g", "--free", "opening",
         ],
         &[
             "control",
@@ -278,7 +279,7 @@ fn the_suspicious_unit_note_comes_once_in_every_command_that_takes_a_mass() {
             "--target",
             "600mm",
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--mass",
             "47g",
             "--max-evaluations",
@@ -298,7 +299,7 @@ fn monte_carlo_over_one_scenario_is_skipped_and_says_what_to_add() {
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--samples",
@@ -322,7 +323,7 @@ fn monte_carlo_over_one_scenario_is_skipped_and_says_what_to_add() {
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "17kg..57kg",
         "--samples",
@@ -379,7 +380,7 @@ fn the_speed_objective_has_its_own_summary_and_fragility() {
     let args = [
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--objective",
@@ -447,7 +448,7 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
     let question = [
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--free",
@@ -503,7 +504,7 @@ fn the_envelope_box_is_the_calibrations_k_standard_errors() {
         &["--calibrated", "Cargo.toml"],
     ];
     for extra in bad {
-        let mut args = vec!["optimize", "--pmax", "20.63MPa"];
+        let mut args = vec!["optimize", "--pmax", PAPER_PMAX];
         args.extend(extra);
         let (code, _, err) = run(&args);
         assert_eq!(code, 2, "{extra:?}: {err}");

@@ -2,10 +2,10 @@
 //! design space has two basins (near the required speed, and near twice it where the stroke
 //! margin binds) that swap between the paper's masses. At each mass the answer must be within
 //! 1 % of an opening × response-time grid's best feasible design, or list that design's basin
-//! as its second answer. See `brute/mod.rs` (`brute::basins`).
+//! as its second answer. See `common/brute.rs` (`brute::basins`).
 
-use crate::brute::basins::{brute, line, masses, ours, verdict};
-use crate::brute::BAND;
+use crate::common::brute::basins::{brute, line, masses, ours, verdict};
+use crate::common::brute::BAND;
 
 fn check(mass_kg: f64) {
     let answer = ours(mass_kg);

@@ -346,7 +346,7 @@ const CONTROL: [&str; 9] = [
     "--target",
     "600mm",
     "--pmax",
-    "20.63MPa",
+    PAPER_PMAX,
     "--mass",
     "17kg..57kg",
 ];
@@ -740,7 +740,7 @@ fn control_bad_input_exits_2_naming_the_flag() {
             "--target",
             target,
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--mass",
             "17kg..57kg",
         ];
@@ -1022,11 +1022,11 @@ fn cycle_time_answer_re_simulated_at_its_constant_lead_lands_within_tolerance() 
 fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
     for (args, needle) in [
         (
-            vec!["optimize", "--pmax", "20.63MPa", "--from", "100mm"],
+            vec!["optimize", "--pmax", PAPER_PMAX, "--from", "100mm"],
             "--from",
         ),
         (
-            vec!["optimize", "--pmax", "20.63MPa", "--tolerance", "1mm"],
+            vec!["optimize", "--pmax", PAPER_PMAX, "--tolerance", "1mm"],
             "--tolerance",
         ),
         (
@@ -1035,7 +1035,7 @@ fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
                 "--objective",
                 "cycle-time",
                 "--pmax",
-                "20.63MPa",
+                PAPER_PMAX,
                 "--target",
                 "600mm",
             ],
@@ -1047,7 +1047,7 @@ fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
                 "--objective",
                 "cycle-time",
                 "--pmax",
-                "20.63MPa",
+                PAPER_PMAX,
                 "--from",
                 "100mm",
                 "--target",
@@ -1063,7 +1063,7 @@ fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
                 "--objective",
                 "cycle-time",
                 "--pmax",
-                "20.63MPa",
+                PAPER_PMAX,
                 "--from",
                 "100mm",
                 "--target",
@@ -1072,7 +1072,7 @@ fn cycle_time_flags_and_the_other_objectives_do_not_mix() {
             "--target",
         ),
         (
-            vec!["report", "--objective", "cycle-time", "--pmax", "20.63MPa"],
+            vec!["report", "--objective", "cycle-time", "--pmax", PAPER_PMAX],
             "cycle-time",
         ),
         // A list of directions is an envelope's: one run takes one.
@@ -1184,7 +1184,7 @@ fn control_report_has_every_section_and_figure() {
 // The Structured Text block: an independent parser, and its logic run against the kernel.
 // ---------------------------------------------------------------------------------------------
 
-use crate::st;
+use crate::common::st;
 
 use advisor::control::rule_file::{
     FileController, FileDesign, FileEnvelope, FileProblem, FileProof, FileRule, RuleFile,
@@ -1734,7 +1734,7 @@ fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
     for target in ["100.001mm", "100.01mm", "100.1mm"] {
         for cmd in [&["control"][..], &["optimize", "--objective", "cycle-time"]] {
             let mut args = cmd.to_vec();
-            args.extend(["--pmax", "20.63MPa", "--from", "100mm", "--target", target]);
+            args.extend(["--pmax", PAPER_PMAX, "--from", "100mm", "--target", target]);
             args.extend(["--mass", "37kg"]);
             let o = run(&args);
             let err = String::from_utf8_lossy(&o.stderr);
@@ -1752,7 +1752,7 @@ fn short_moves_and_tolerances_outside_the_range_exit_2_with_what_works() {
     let o = run(&[
         "control",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--from",
         "100mm",
         "--target",

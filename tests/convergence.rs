@@ -2,8 +2,8 @@
 //! paper's box agree with the same runs at rtol 1e-10, and an ill-conditioned braking time is
 //! flagged with both candidates.
 
-use crate::box_designs;
 use crate::common;
+use crate::common::box_designs;
 
 use advisor::metrics::{Metrics, Warning, STOP_SPEED_MARGIN};
 use advisor::problem::{Physics, Problem};

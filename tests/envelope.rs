@@ -4,31 +4,13 @@
 use crate::common;
 use common::*;
 
-/// Run `advisor ARGS`: exit code, stdout as JSON (when `--format json`), stderr.
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = advisor().args(args).output().expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> (i32, serde_json::Value, String) {
-    let mut a = args.to_vec();
-    a.extend(["--format", "json"]);
-    let (code, out, err) = run(&a);
-    let v = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}: {out} {err}"));
-    (code, v, err)
-}
-
 #[test]
 fn looser_limits_never_turn_feasible_into_infeasible() {
     // At 200 MPa a baseline that ignored the 2 % stroke margin would take an opening whose speed
     // no design that keeps the margin can reach.
     let mut speeds = Vec::new();
     for pmax in ["20.63MPa", "100MPa", "200MPa", "1GPa"] {
-        let (code, v, err) = json(&[
+        let (code, v, err) = run_advisor_json(&[
             "optimize",
             "--pmax",
             pmax,
@@ -55,7 +37,7 @@ fn looser_limits_never_turn_feasible_into_infeasible() {
 fn an_infeasible_answer_names_each_violated_limit_with_its_amount() {
     // The opening is fixed at the problem's 0.32 mm: too slow for the baseline's speed at
     // 15 MPa; the peak is well within the limit, so the message must blame the speed only.
-    let (code, out, err) = run(&[
+    let (code, out, err) = run_advisor(&[
         "optimize",
         "--pmax",
         "15MPa",
@@ -71,10 +53,10 @@ fn an_infeasible_answer_names_each_violated_limit_with_its_amount() {
     );
     assert!(!err.contains("exceeds --pmax"), "{err}");
     // A run that reaches the end of the stroke is named as such, not as "1000 %".
-    let (code, _, err) = run(&[
+    let (code, _, err) = run_advisor(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--set",
@@ -92,7 +74,7 @@ fn an_infeasible_answer_names_each_violated_limit_with_its_amount() {
 
 #[test]
 fn a_failed_baseline_says_why_and_what_to_pass() {
-    let (code, out, err) = run(&["optimize", "--pmax", "3MPa", "--mass", "47"]);
+    let (code, out, err) = run_advisor(&["optimize", "--pmax", "3MPa", "--mass", "47"]);
     assert_eq!(code, 1, "{out}{err}");
     assert!(
         err.starts_with("error: no baseline") && err.contains("--speed"),
@@ -102,7 +84,7 @@ fn a_failed_baseline_says_why_and_what_to_pass() {
     // The goal line does not pretend a requirement of 0 m/s.
     assert!(!out.contains(">= 0.0000 m/s"), "{out}");
     // With a speed given the search runs and finds the slow-closing design.
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
         "3MPa",
@@ -119,10 +101,10 @@ fn a_failed_baseline_says_why_and_what_to_pass() {
 
 #[test]
 fn retract_shows_magnitudes_with_the_direction_named() {
-    let (code, out, err) = run(&[
+    let (code, out, err) = run_advisor(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--direction",
@@ -151,11 +133,11 @@ fn retract_shows_magnitudes_with_the_direction_named() {
 fn report_no_optimize_labels_the_given_design() {
     let dir = std::env::temp_dir().join(format!("advisor-env-report-{}", std::process::id()));
     let d = dir.to_str().unwrap();
-    let (code, out, err) = run(&[
+    let (code, out, err) = run_advisor(&[
         "report",
         "--no-optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--opening",
@@ -178,10 +160,10 @@ fn report_no_optimize_labels_the_given_design() {
 
 #[test]
 fn a_value_given_for_a_design_variable_fixes_it_unless_it_is_free() {
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--throttle-b",
@@ -203,10 +185,10 @@ fn a_value_given_for_a_design_variable_fixes_it_unless_it_is_free() {
         .collect();
     assert_eq!(free, ["response_time", "throttle_a"]);
     // Named in --free, the value is the start point: the opening moves.
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--opening",
@@ -224,10 +206,10 @@ fn a_value_given_for_a_design_variable_fixes_it_unless_it_is_free() {
 
 #[test]
 fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--free",
@@ -257,10 +239,10 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
         "nonsense=1..2",
         "opening",
     ] {
-        let (code, _, err) = run(&[
+        let (code, _, err) = run_advisor(&[
             "optimize",
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--mass",
             "47",
             "--free",
@@ -277,10 +259,10 @@ fn bounds_set_the_search_box_and_bad_bounds_exit_2_naming_the_flag() {
 fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
     // The speed optimum under the ideal liquid cavitates: checked with real oil, its peak must
     // stay within pmax (a 0.899 mm design peaks at 38.6 MPa with real oil).
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--objective",
@@ -325,10 +307,10 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
         v["diagnostics"].as_array().unwrap().len()
     );
     // Waived: the answer is the ideal liquid's, and the output says the check was waived.
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--objective",
@@ -359,10 +341,10 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
 
 #[test]
 fn single_mass_runs_keep_their_keys_and_gain_the_new_ones() {
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--free",
@@ -402,10 +384,10 @@ fn single_mass_runs_keep_their_keys_and_gain_the_new_ones() {
 
 #[test]
 fn the_envelope_holds_at_every_point_and_its_json_says_where_the_worst_is() {
-    let (code, v, err) = json(&[
+    let (code, v, err) = run_advisor_json(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "17kg..57kg",
         "--direction",
@@ -466,7 +448,7 @@ fn bad_envelope_flags_exit_2_naming_the_flag() {
         ("--uncertain", "coulomb_friction=±150%"),
         ("--uncertain", "nonsense=±1%"),
     ] {
-        let (code, _, err) = run(&["optimize", "--pmax", "20.63MPa", flag, value]);
+        let (code, _, err) = run_advisor(&["optimize", "--pmax", PAPER_PMAX, flag, value]);
         assert_eq!(code, 2, "{flag} {value}: {err}");
         let name = flag.trim_start_matches("--");
         assert!(
@@ -481,11 +463,11 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
     // The given 0.9 mm design, closing in 15 ms: with cavitating oil its peak (35 MPa) is far
     // over pmax, so it is not feasible, and the failure names that limit with its amount.
     let dir = tempfile::tempdir().unwrap();
-    let (code, out, err) = run(&[
+    let (code, out, err) = run_advisor(&[
         "report",
         "--no-optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--opening",

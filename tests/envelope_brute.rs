@@ -1,6 +1,6 @@
 //! The envelope optimizer against brute force: see `brute/mod.rs`.
 
-use crate::brute;
+use crate::common::brute;
 use advisor::optimize::envelope::Role;
 use advisor::optimize::evaluate;
 use brute::*;

@@ -422,7 +422,7 @@ fn an_interrupted_report_leaves_one_whole_report_and_nothing_beside_it() {
     let root = f.dir.path();
     let report = |mass: &str, dir: &str| {
         let mut cmd = Command::new(assert_cmd::cargo::cargo_bin("advisor"));
-        cmd.args(["report", "--pmax", "20.63MPa", "--mass", mass, "--out", dir])
+        cmd.args(["report", "--pmax", PAPER_PMAX, "--mass", mass, "--out", dir])
             .current_dir(root)
             .stdout(Stdio::null())
             .stderr(Stdio::null());
@@ -465,7 +465,7 @@ fn an_interrupted_report_leaves_one_whole_report_and_nothing_beside_it() {
     let o = run(&[
         "report",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "40kg",
         "--out",
@@ -586,7 +586,7 @@ fn json_is_byte_reproducible_and_times_only_with_timing() {
     let v = json_of(&[
         "optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "47",
         "--free",
@@ -687,9 +687,9 @@ fn errors_under_format_json_are_a_json_object_on_stdout() {
     assert!(o.stdout.is_empty());
 }
 
-/// The outputs of the issue's four commands, each onto a regular file (the reference bytes),
-/// onto a named pipe with a reader, a pipe without one, a link to a file, and (as root, which
-/// CI is) onto device nodes made for the test: a copy of `/dev/null` and one of `/dev/full`.
+/// The outputs of four commands (control's ST, a sweep, a trace, a merge), each onto a regular
+/// file (the reference bytes), onto a named pipe with a reader, a pipe without one, a link to a
+/// file, and (as root, which CI is) onto device nodes made for the test: a copy of `/dev/null` and one of `/dev/full`.
 /// The pipe gets the file's bytes and stays a pipe; without a reader it is refused (exit 2,
 /// saying so) at once; the link stays a link, its target gets the bytes; the nodes stay nodes
 /// (the full one's write fails, exit 2, instead of the node being replaced by a file).
@@ -708,7 +708,7 @@ fn outputs_onto_a_device_a_pipe_and_a_link_keep_the_node_and_the_link() {
                 "--target",
                 "600mm",
                 "--pmax",
-                "20.63MPa",
+                PAPER_PMAX,
                 "--mass",
                 "47",
                 "--max-evaluations",
@@ -821,7 +821,7 @@ fn json_files_with_a_key_twice_are_refused_naming_the_key() {
     std::fs::write(f.path("cal.json"), r#"{"free": [], "free": ["x"]}"#).unwrap();
     advisor()
         .args([
-            "control", "--from", "100mm", "--target", "600mm", "--pmax", "20.63MPa",
+            "control", "--from", "100mm", "--target", "600mm", "--pmax", PAPER_PMAX,
         ])
         .args([
             "--mass",
@@ -849,7 +849,7 @@ fn json_files_with_a_key_twice_are_refused_naming_the_key() {
             vec![
                 "optimize",
                 "--pmax",
-                "20.63MPa",
+                PAPER_PMAX,
                 "--mass",
                 "47",
                 "--calibrated",

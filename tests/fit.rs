@@ -688,7 +688,7 @@ fn kriging_options_belong_to_the_kriging_family() {
 /// `Gpx.builder(regr_spec=RegressionSpec.LINEAR).fit(x, y)` on the raw inputs steady speed and
 /// mass), fitted to `results/figs5-7.csv` and scored on the 16 points of
 /// [`off_grid_points`]: RRMSE (%) of braking time and peak pressure. Measured outside the build
-/// (the note 34: no foreign code here).
+/// (no foreign code in this project's build).
 const GPX_HELD_OUT_RRMSE_PCT: (f64, f64) = (1.313, 0.117);
 
 /// The Figs. 5–7 scenario simulated between the grid's points: 22–52 kg × 0.17–0.47 mm.

@@ -3,6 +3,7 @@
 //! is the one `--help` prints. Python's side of the same comparison is in python/tests.
 
 use crate::common::advisor;
+use crate::common::PAPER_PMAX;
 use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
 use advisor::request::{ExitStatus, Input, OptimizeRequest, Source};
@@ -30,7 +31,7 @@ fn input(pairs: &[(&str, &str)]) -> Input {
 
 #[test]
 fn the_headline_through_the_library_is_the_cli() {
-    let (code, cli) = cli(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
+    let (code, cli) = cli(&["optimize", "--pmax", PAPER_PMAX, "--mass", "47"]);
     assert_eq!(code, 0);
     // The crate root's front door, as an embedder calls it.
     let mut problem = advisor::Problem::default();
@@ -40,7 +41,7 @@ fn the_headline_through_the_library_is_the_cli() {
     // The same question as a door's input.
     let req = OptimizeRequest::from_input(
         &Source::Default,
-        input(&[("pmax", "20.63MPa"), ("mass", "47")]),
+        input(&[("pmax", PAPER_PMAX), ("mass", "47")]),
     )
     .unwrap();
     assert_eq!(advisor::optimize(&req).unwrap().json(false), cli);
@@ -50,7 +51,7 @@ fn the_headline_through_the_library_is_the_cli() {
 #[ignore = "long: cargo test --test all -- --ignored"]
 fn the_envelope_through_the_library_is_the_cli() {
     let args = [
-        ("pmax", "20.63MPa"),
+        ("pmax", PAPER_PMAX),
         ("mass", "17kg..57kg"),
         ("direction", "extend,retract"),
         ("uncertain", "bulk_modulus=±15%,coulomb_friction=±30%"),
@@ -77,7 +78,7 @@ fn a_control_program_through_the_library_is_the_cli() {
     let args = [
         ("from", "100mm"),
         ("target", "600mm"),
-        ("pmax", "20.63MPa"),
+        ("pmax", PAPER_PMAX),
         ("mass", "17kg..57kg"),
         ("max_evaluations", "30"),
     ];

@@ -999,28 +999,12 @@ const MAX_FUNCTION_LINES: usize = 80;
 /// The library's functions still over [`MAX_FUNCTION_LINES`], each at most the lines listed:
 /// none may grow, a new one may not join, and each leaves the list when its parts have names.
 const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
-    ("cli/control_cmd.rs", "run", 89),
     ("cli/serve/api.rs", "guard", 91),
     ("control/replay.rs", "sentence", 89),
     ("control/replay.rs", "outside", 93),
-    ("control/st.rs", "header", 81),
     ("control/st.rs", "start_of_move", 98),
-    ("optimize/robust/advice.rs", "advice", 99),
     ("optimize/robust/mod.rs", "optimize_envelope", 111),
-    ("python/src/lib.rs", "value_at", 89),
-    ("report/design/envelope.rs", "corners_blocks", 82),
-    ("report/design/mod.rs", "frontier_section", 109),
-    ("report/design/mod.rs", "response_time_section", 81),
-    ("report/design/studies.rs", "map_figures", 99),
-    ("report/design/studies.rs", "sensitivity", 91),
-    ("report/plot/heatmap.rs", "new", 88),
-    ("report/plot/legend.rs", "choose", 85),
-    ("report/sweep.rs", "line_panels", 112),
-    ("report/tables/control.rs", "table_checks", 118),
-    ("request/control.rs", "from_input", 105),
     ("request/replay.rs", "rule_problem", 101),
-    ("study/merge.rs", "merge_from", 83),
-    ("surrogate/inverse.rs", "solve_inverse", 117),
     ("surrogate/mod.rs", "describe", 142),
 ];
 

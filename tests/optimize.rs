@@ -1,5 +1,6 @@
 //! The optimizer against brute force, its reproducibility, and the `optimize` CLI contract.
 
+use crate::common::PAPER_PMAX;
 use advisor::optimize::{evaluate, optimize, Design, DesignSpace, Settings, Var};
 use advisor::problem::Problem;
 use advisor::progress::{Observer, Phase};
@@ -31,12 +32,57 @@ fn baseline_reproduces_the_papers_reading_of_fig6() {
         b.steady_speed_m_s
     );
     assert!(b.peak_pressure_pa <= 20.63e6 && b.peak_pressure_pa > 20.5e6);
-    // The requirement is the baseline's speed less its slack (optimize::BASELINE_SPEED_SLACK).
-    assert_eq!(
-        r.required_speed_m_s,
-        advisor::optimize::baseline_speed_requirement(b.steady_speed_m_s)
+    // The requirement is the steady speed of the largest opening (no response delay, no
+    // throttles) whose peak stays within pmax and whose rod keeps 2 % of the stroke from the
+    // ends, found here by a bisection of its own on plain simulations; the search's slack is
+    // far below the bisection's resolution.
+    let v = bisected_baseline_speed(
+        &p47(),
+        20.63e6,
+        Settings::new(20.63e6).space.opening_bounds(),
+    );
+    assert!(
+        (r.required_speed_m_s - v).abs() <= 1e-4 * v,
+        "required {} m/s, the bisection's largest opening under pmax runs at {v} m/s",
+        r.required_speed_m_s
     );
     assert!(r.required_speed_m_s < b.steady_speed_m_s);
+}
+
+/// The steady speed at the largest opening in `(lo, hi)` whose run stays within `pmax_pa`, keeps
+/// 2 % of the stroke from either end and touches no end stop (response time 0, no throttles):
+/// 40 halvings of the interval on direct simulations.
+fn bisected_baseline_speed(base: &Problem, pmax_pa: f64, (mut lo, mut hi): (f64, f64)) -> f64 {
+    let run = |opening: f64| {
+        let mut p = base.clone();
+        p.params.opening = opening;
+        p.params.response_time = 0.0;
+        p.params.throttle_a = None;
+        p.params.throttle_b = None;
+        advisor::simulate::simulate(&p, &advisor::simulate::Options::default())
+            .ok()
+            .map(|s| s.metrics)
+    };
+    let ok = |opening: f64| {
+        run(opening).is_some_and(|m| {
+            m.peak_pressure_pa <= pmax_pa
+                && m.end_contact_time_s.is_none()
+                && m.stroke_margin_m >= 0.02 * base.params.stroke
+        })
+    };
+    assert!(
+        ok(lo) && !ok(hi),
+        "the limit lies inside the opening's bounds"
+    );
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    run(lo).expect("the feasible end runs").steady_speed_m_s
 }
 
 #[test]
@@ -104,7 +150,7 @@ fn run_json(args: &[&str], threads: &str) -> (i32, serde_json::Value) {
 #[test]
 fn default_command_json_contract_and_reproducibility() {
     let args = [
-        "optimize", "--pmax", "20.63MPa", "--mass", "47", "--format", "json",
+        "optimize", "--pmax", PAPER_PMAX, "--mass", "47", "--format", "json",
     ];
     let (code, v) = run_json(&args, "2");
     assert_eq!(code, 0);
@@ -279,10 +325,15 @@ fn the_answer_and_the_frontier_stay_in_the_searched_box() {
             opening_ok && (lo..=hi).contains(&d.response_time_s)
         };
         assert!(inside(&r.best.design), "{name}: {:?}", r.best.design);
-        for f in &r.frontier {
-            if let Some(d) = &f.design {
-                assert!(inside(d), "{name}: frontier {d:?}");
-            }
+        // A frontier without a design would check nothing: these boxes each have some.
+        let designs: Vec<&Design> = r
+            .frontier
+            .iter()
+            .filter_map(|f| f.design.as_ref())
+            .collect();
+        assert!(!designs.is_empty(), "{name}: no frontier design to check");
+        for d in designs {
+            assert!(inside(d), "{name}: frontier {d:?}");
         }
     }
 }
@@ -314,7 +365,7 @@ fn without_a_baseline_the_count_still_includes_its_one_run() {
 #[test]
 fn the_table_shows_the_relief_setting_when_it_is_designed() {
     let run = |extra: &[&str]| {
-        let mut args = vec!["optimize", "--pmax", "20.63MPa", "--mass", "47"];
+        let mut args = vec!["optimize", "--pmax", PAPER_PMAX, "--mass", "47"];
         args.extend(extra);
         let out = Command::cargo_bin("advisor")
             .unwrap()
@@ -348,7 +399,7 @@ fn speed_objective_with_bounds_from_the_problem_file() {
         .unwrap()
         .args(["optimize", "--problem"])
         .arg(&file)
-        .args(["--pmax", "20.63MPa", "--free", "opening,response_time"])
+        .args(["--pmax", PAPER_PMAX, "--free", "opening,response_time"])
         .args(["--objective", "speed", "--tmax", "0.1s", "--format", "json"])
         .output()
         .unwrap();

@@ -66,7 +66,7 @@ fn report_has_every_section_and_the_optimizers_numbers() {
     let control = dir.path().join("control.csv");
     let run = advisor()
         .args([
-            "report", "--pmax", "20.63MPa", "--mass", "47kg", "--format", "json",
+            "report", "--pmax", PAPER_PMAX, "--mass", "47kg", "--format", "json",
         ])
         .arg("--out")
         .arg(&out)
@@ -315,7 +315,7 @@ fn optimize_writes_report_and_json_control_file() {
         .args([
             "optimize",
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--mass",
             "47kg",
             "--free",
@@ -345,7 +345,7 @@ fn given_design_is_reported_without_search() {
             "report",
             "--no-optimize",
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--mass",
             "47kg",
         ])
@@ -363,7 +363,7 @@ fn given_design_is_reported_without_search() {
 #[test]
 fn bad_control_file_name_is_usage_error() {
     advisor()
-        .args(["optimize", "--pmax", "20.63MPa", "--control", "lead.txt"])
+        .args(["optimize", "--pmax", PAPER_PMAX, "--control", "lead.txt"])
         .assert()
         .code(2)
         .stderr(predicates::str::contains(".csv or .json"));
@@ -381,7 +381,7 @@ fn report_bad_input_exits_2_without_writing() {
         .code(2)
         .stderr(predicates::str::contains("MPa"));
     advisor()
-        .args(["report", "--pmax", "20.63MPa", "--mass", "-3kg"])
+        .args(["report", "--pmax", PAPER_PMAX, "--mass", "-3kg"])
         .arg("--out")
         .arg(&out)
         .assert()
@@ -400,7 +400,7 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
         .args([
             "report",
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--mass",
             "17kg..57kg",
             "--direction",
@@ -494,7 +494,7 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
     // Without --samples and --uncertain the section says what adds them.
     let out2 = dir.path().join("rep2");
     advisor()
-        .args(["report", "--pmax", "20.63MPa", "--mass", "47kg"])
+        .args(["report", "--pmax", PAPER_PMAX, "--mass", "47kg"])
         .args(["--free", "opening,response_time"])
         .arg("--out")
         .arg(&out2)

@@ -9,6 +9,7 @@
 //! HTTP crate.
 
 use crate::common::advisor;
+use crate::common::PAPER_PMAX;
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
@@ -241,7 +242,7 @@ fn simulate_answers_what_the_cli_prints_byte_for_byte() {
 fn envelope_answers_what_report_no_optimize_prints() {
     let s = Server::start(&[]);
     let body = json!({
-        "pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract",
+        "pmax": PAPER_PMAX, "mass": "17kg..57kg", "direction": "extend,retract",
         "opening": "0.3mm", "response_time": "30ms", "throttle_a": "none", "throttle_b": "10mm2",
     });
     let r = s.post("/api/envelope", &body);
@@ -252,7 +253,7 @@ fn envelope_answers_what_report_no_optimize_prints() {
         "report",
         "--no-optimize",
         "--pmax",
-        "20.63MPa",
+        PAPER_PMAX,
         "--mass",
         "17kg..57kg",
         "--direction",
@@ -292,7 +293,7 @@ fn optimize_job_reports_progress_and_answers_what_the_cli_prints() {
     let s = Server::start(&[]);
     let (done, seen) = s.job(
         "/api/optimize",
-        &json!({"pmax": "20.63MPa", "mass": "47kg"}),
+        &json!({"pmax": PAPER_PMAX, "mass": "47kg"}),
     );
     assert_eq!(done["status"], 200, "{done}");
     assert_eq!(done["exit_code"], 0);
@@ -325,11 +326,11 @@ fn optimize_job_reports_progress_and_answers_what_the_cli_prints() {
 #[test]
 fn control_job_answers_what_the_cli_prints() {
     let s = Server::start(&[]);
-    let body = json!({"from": "100mm", "target": "600mm", "pmax": "20.63MPa", "mass": "47kg"});
+    let body = json!({"from": "100mm", "target": "600mm", "pmax": PAPER_PMAX, "mass": "47kg"});
     let (done, _) = s.job("/api/control", &body);
     assert_eq!(done["status"], 200, "{done}");
     let (code, out) = cli(&[
-        "control", "--from", "100mm", "--target", "600mm", "--pmax", "20.63MPa", "--mass", "47kg",
+        "control", "--from", "100mm", "--target", "600mm", "--pmax", PAPER_PMAX, "--mass", "47kg",
         "--format", "json",
     ]);
     assert_eq!(code, 0);
@@ -411,7 +412,7 @@ fn bad_input_is_400_with_the_key_and_the_range_as_the_cli_says_it() {
     assert_eq!(r.json()["error"]["field"], "pmax");
     let r = s.post(
         "/api/optimize",
-        &json!({"pmax": "20.63MPa", "free": "opening,spool"}),
+        &json!({"pmax": PAPER_PMAX, "free": "opening,spool"}),
     );
     assert_eq!(r.status, 400, "{}", r.body);
     assert_eq!(r.json()["error"]["field"], "free");
@@ -494,12 +495,12 @@ fn beyond_the_workers_and_the_queue_the_server_says_503() {
     // One job runs; the next finds the queue full.
     let r = s.post(
         "/api/optimize",
-        &json!({"pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract"}),
+        &json!({"pmax": PAPER_PMAX, "mass": "17kg..57kg", "direction": "extend,retract"}),
     );
     assert_eq!(r.status, 202, "{}", r.body);
     let busy = s.post(
         "/api/optimize",
-        &json!({"pmax": "20.63MPa", "mass": "47kg"}),
+        &json!({"pmax": PAPER_PMAX, "mass": "47kg"}),
     );
     assert_eq!(busy.status, 503, "{}", busy.body);
     assert_eq!(busy.header("retry-after"), Some("1"));
@@ -512,7 +513,7 @@ fn beyond_the_workers_and_the_queue_the_server_says_503() {
     // One heavy envelope on the one worker; a simulation meanwhile finds no place.
     let addr = s.addr.clone();
     let heavy = std::thread::spawn(move || {
-        let body = json!({"pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract",
+        let body = json!({"pmax": PAPER_PMAX, "mass": "17kg..57kg", "direction": "extend,retract",
                           "uncertain": "bulk_modulus=±15%,coulomb_friction=±30%"});
         Client { addr }.post("/api/envelope", &body).status
     });
@@ -617,7 +618,7 @@ fn the_page_is_served_whole_and_loads_nothing_from_elsewhere() {
     let v = s
         .post(
             "/api/view",
-            &json!({"mass": "47kg", "pmax": "20.63MPa", "opening": "0.42mm"}),
+            &json!({"mass": "47kg", "pmax": PAPER_PMAX, "opening": "0.42mm"}),
         )
         .json();
     assert_eq!(
@@ -919,7 +920,7 @@ fn a_view_of_a_trace_too_fine_is_thinned_to_the_figure() {
 #[test]
 fn clients_that_hang_up_free_their_worker_only_when_their_run_has_stopped() {
     let s = Server::start(&["--workers", "2"]);
-    let body = json!({"pmax": "20.63MPa", "mass": "17kg..57kg", "direction": "extend,retract",
+    let body = json!({"pmax": PAPER_PMAX, "mass": "17kg..57kg", "direction": "extend,retract",
                       "uncertain": "bulk_modulus=±15%,coulomb_friction=±30%"})
     .to_string();
     let workers = |s: &Server| {

@@ -268,7 +268,7 @@ fn bad_shards_exit_2_naming_the_flag() {
 const MONTE_CARLO: [&str; 8] = [
     "optimize",
     "--pmax",
-    "20.63MPa",
+    PAPER_PMAX,
     "--mass",
     "47kg",
     "--uncertain",
@@ -378,12 +378,12 @@ fn monte_carlo_shards_merge_to_the_unsharded_statistics() {
 #[test]
 fn shard_of_optimize_needs_samples_and_bounds_its_count() {
     advisor()
-        .args(["optimize", "--pmax", "20.63MPa", "--shard", "0/4"])
+        .args(["optimize", "--pmax", PAPER_PMAX, "--shard", "0/4"])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("--shard needs --samples"));
     advisor()
-        .args(["optimize", "--pmax", "20.63MPa", "--samples", "200000"])
+        .args(["optimize", "--pmax", PAPER_PMAX, "--samples", "200000"])
         .assert()
         .code(2)
         .stderr(
@@ -393,7 +393,7 @@ fn shard_of_optimize_needs_samples_and_bounds_its_count() {
         .args([
             "report",
             "--pmax",
-            "20.63MPa",
+            PAPER_PMAX,
             "--samples",
             "8",
             "--shard",
@@ -403,7 +403,7 @@ fn shard_of_optimize_needs_samples_and_bounds_its_count() {
         .code(2)
         .stderr(predicate::str::contains("--shard"));
     advisor()
-        .args(["optimize", "--pmax", "20.63MPa", "--part", "x.part"])
+        .args(["optimize", "--pmax", PAPER_PMAX, "--part", "x.part"])
         .assert()
         .code(2)
         .stderr(predicate::str::contains("--part"));

@@ -78,6 +78,25 @@ fn value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     value_at(name, v, 0)
 }
 
+/// A dict as a JSON object, each value read at `depth + 1`; keys must be strings, each once.
+fn dict_value(name: &str, d: &Bound<'_, PyDict>, depth: usize) -> PyResult<Value> {
+    let bad = |message: String| input_error(InputError::bad(Field::option(name), message));
+    let mut map = serde_json::Map::new();
+    for (k, item) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| bad("a dict's keys must be names (strings)".into()))?;
+        // Two keys that Python holds apart (a str subclass with its own hash) but that name
+        // one setting: refused as a JSON object with a key twice is.
+        if map.contains_key(&key) {
+            return Err(bad(format!("the key {key:?} is given twice")));
+        }
+        let item = value_at(name, &item, depth + 1)?;
+        map.insert(key, item);
+    }
+    Ok(Value::Object(map))
+}
+
 /// [`value`] of a value nested `depth` lists or dicts deep.
 fn value_at(name: &str, v: &Bound<'_, PyAny>, depth: usize) -> PyResult<Value> {
     let bad = |message: String| input_error(InputError::bad(Field::option(name), message));
@@ -110,20 +129,7 @@ fn value_at(name: &str, v: &Bound<'_, PyAny>, depth: usize) -> PyResult<Value> {
         return Ok(Value::String(s.to_string_lossy().into_owned()));
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        let mut map = serde_json::Map::new();
-        for (k, item) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| bad("a dict's keys must be names (strings)".into()))?;
-            // Two keys that Python holds apart (a str subclass with its own hash) but that name
-            // one setting: refused as a JSON object with a key twice is.
-            if map.contains_key(&key) {
-                return Err(bad(format!("the key {key:?} is given twice")));
-            }
-            let item = value_at(name, &item, depth + 1)?;
-            map.insert(key, item);
-        }
-        return Ok(Value::Object(map));
+        return dict_value(name, d, depth);
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items: Vec<Value> = v

@@ -39,7 +39,7 @@ def run_python(code, limit_bytes=None, timeout=60):
     return out.returncode, out.stdout, out.stderr, time.monotonic() - start
 
 
-# `ulimit -v 4000000` (KiB): what used to abort or exhaust memory is a ValueError within 2 s.
+# `ulimit -v 4000000` (KiB): input that would abort or exhaust memory is a ValueError within 2 s.
 ULIMIT_V_BYTES = 4_000_000 * 1024
 
 
@@ -69,7 +69,7 @@ def test_the_refusal_of_a_fine_trace_names_the_smallest_step():
         advisor.simulate(trace_step=1e-9)
     with pytest.raises(ValueError, match=r"trace_step: -1 s is out of range, allowed \(0, 100 ms\]"):
         advisor.simulate(trace_step=-1)
-    # Text with a unit is a quantity, as on the command line (it used to be a TypeError).
+    # Text with a unit is a quantity, as on the command line (not a TypeError).
     assert len(advisor.simulate(trace_step="0.1ms").trace.time_s) > 1000
 
 

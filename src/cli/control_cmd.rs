@@ -9,7 +9,7 @@ use super::spelling::FLAGS;
 use super::{files, output, report_files};
 use advisor::report::tables::control::{move_table, MoveView};
 use advisor::request::control::{
-    ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, DEFAULT_TOLERANCE,
+    ControlAnswer, ControlRequest, DEFAULT_MASS_POINTS, DEFAULT_MAX_EVALUATIONS, DEFAULT_TOLERANCE,
     MAX_EVALUATIONS, MAX_MASS_POINTS,
 };
 use advisor::request::Input;
@@ -148,8 +148,9 @@ pub(super) fn move_input(f: &MoveFlags) -> Result<Input, CliError> {
     Ok(input)
 }
 
-pub fn run(args: &ControlArgs) -> Result<String, CliError> {
-    // Outputs that name one file are refused before the search.
+/// The files of `--out`, `--out-st` and `--report`, refused before the search when two name one
+/// file or one cannot be written.
+fn check_outputs(args: &ControlArgs) -> Result<(), CliError> {
     let mut named: Vec<(&str, &std::path::Path)> = Vec::new();
     if let Some(p) = &args.out {
         named.push(("--out", p));
@@ -178,6 +179,40 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             .collect();
         report_files::check_report_dir(dir, &outputs)?;
     }
+    Ok(())
+}
+
+/// Every output the flags ask for is written, or none.
+fn write_outputs(args: &ControlArgs, answer: &ControlAnswer) -> Result<(), CliError> {
+    let mut outputs: Vec<(String, PathBuf, Vec<u8>)> = Vec::new();
+    if let Some(path) = &args.out {
+        let text = if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+        {
+            answer.csv().map_err(|e| CliError::io(path, e))?
+        } else {
+            output::json(answer)
+        };
+        outputs.push(("--out".into(), path.clone(), text.into_bytes()));
+    }
+    if let Some(path) = &args.out_st {
+        outputs.push((
+            "--out-st".into(),
+            path.clone(),
+            answer.structured_text().into_bytes(),
+        ));
+    }
+    match &args.report {
+        // The report folder swapped in whole, the rule files with it (those in it, in it).
+        Some(dir) => report_files::write_report(dir, &answer.report_files(), outputs)?,
+        None => files::write_files(outputs)?,
+    }
+    Ok(())
+}
+
+pub fn run(args: &ControlArgs) -> Result<String, CliError> {
+    check_outputs(args)?;
     let mut input = move_input(&MoveFlags {
         from: Some(&args.from),
         target: Some(&args.target),
@@ -197,31 +232,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     let req = ControlRequest::from_input(&args.scenario.source()?, input)?;
     print_note_list(&req.notes());
     let answer = req.run()?;
-    // Every output is written, or none.
-    let mut outputs: Vec<(String, PathBuf, Vec<u8>)> = Vec::new();
-    if let Some(path) = &args.out {
-        let text = if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
-        {
-            answer.csv().map_err(|e| CliError::io(path, e))?
-        } else {
-            output::json(&answer)
-        };
-        outputs.push(("--out".into(), path.clone(), text.into_bytes()));
-    }
-    if let Some(path) = &args.out_st {
-        outputs.push((
-            "--out-st".into(),
-            path.clone(),
-            answer.structured_text().into_bytes(),
-        ));
-    }
-    match &args.report {
-        // The report folder swapped in whole, the rule files with it (those in it, in it).
-        Some(dir) => report_files::write_report(dir, &answer.report_files(), outputs)?,
-        None => files::write_files(outputs)?,
-    }
+    write_outputs(args, &answer)?;
     let text = match args.format {
         Format::Json => output::json(&answer),
         Format::Table => move_table(

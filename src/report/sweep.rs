@@ -206,6 +206,60 @@ pub fn display(column: &str) -> Display {
     }
 }
 
+/// `--group` as its columns: none, `INNER`, or `OUTER,INNER`.
+fn group_columns(group: Option<&str>) -> Result<(Option<&str>, Option<&str>), SweepPlotError> {
+    let names: Vec<&str> = group.map_or(Vec::new(), |g| g.split(',').map(str::trim).collect());
+    match names[..] {
+        [] => Ok((None, None)),
+        [g] => Ok((None, Some(g))),
+        [o, g] => Ok((Some(o), Some(g))),
+        _ => Err(TableError::UnknownColumn {
+            column: group.unwrap_or_default().into(),
+            available: "one column, or two as OUTER,INNER".into(),
+        }
+        .into()),
+    }
+}
+
+/// The OUTER values in order of appearance, each with its first row's cell text (column `io`).
+fn outer_values(t: &Table, io: Option<usize>, outer_keys: &[String]) -> Vec<(String, String)> {
+    let mut outers: Vec<(String, String)> = Vec::new();
+    for (r, k) in outer_keys.iter().enumerate() {
+        if !outers.iter().any(|o| &o.0 == k) {
+            let text = io
+                .and_then(|c| t.rows[r].get(c))
+                .cloned()
+                .unwrap_or_default();
+            outers.push((k.clone(), text));
+        }
+    }
+    outers
+}
+
+/// One series per group with points, sorted by x (two rows of one group at one x refused).
+fn curves_series(
+    t: &Table,
+    x: &str,
+    groups: Vec<Curve>,
+    dg: Option<&Display>,
+    dy: &Display,
+) -> Result<Vec<Series>, SweepPlotError> {
+    let mut series = Vec::new();
+    for (_, text, mut pts) in groups.into_iter().filter(|g| !g.2.is_empty()) {
+        check_distinct_x(t, x, &pts.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>())?;
+        pts.sort_by(|a, b| a.1.total_cmp(&b.1));
+        series.push(Series {
+            label: group_label(dg, &text, dy),
+            x: pts.iter().map(|p| p.1).collect(),
+            y: pts.iter().map(|p| p.2).collect(),
+            dashed: false,
+            markers: true,
+            colour: None,
+        });
+    }
+    Ok(series)
+}
+
 /// One line-plot panel per `ys` column: `y` against `x`, one curve per distinct value of
 /// `group` (in order of appearance), points sorted by x. `group` may name two columns,
 /// `OUTER,INNER` (e.g. `physics,mass_kg`): then each `ys` column gets one panel per value of
@@ -222,19 +276,7 @@ pub fn line_panels(
     group: Option<&str>,
 ) -> Result<Vec<Panel>, SweepPlotError> {
     let ix = t.column(x)?;
-    let names: Vec<&str> = group.map_or(Vec::new(), |g| g.split(',').map(str::trim).collect());
-    let (outer, inner) = match names[..] {
-        [] => (None, None),
-        [g] => (None, Some(g)),
-        [o, g] => (Some(o), Some(g)),
-        _ => {
-            return Err(TableError::UnknownColumn {
-                column: group.unwrap_or_default().into(),
-                available: "one column, or two as OUTER,INNER".into(),
-            }
-            .into())
-        }
-    };
+    let (outer, inner) = group_columns(group)?;
     let keyed = |name: Option<&str>| -> Result<(Option<usize>, Vec<String>), SweepPlotError> {
         match name {
             Some(n) => {
@@ -248,17 +290,7 @@ pub fn line_panels(
     let (ig, keys) = keyed(inner)?;
     let dx = display(x);
     let dg = inner.map(display);
-    // the OUTER values in order of appearance, each with its first row's cell text
-    let mut outers: Vec<(String, String)> = Vec::new();
-    for (r, k) in outer_keys.iter().enumerate() {
-        if !outers.iter().any(|o| &o.0 == k) {
-            let text = io
-                .and_then(|c| t.rows[r].get(c))
-                .cloned()
-                .unwrap_or_default();
-            outers.push((k.clone(), text));
-        }
-    }
+    let outers = outer_values(t, io, &outer_keys);
     let n_panels = ys.len() * outers.len();
     let mut panels = Vec::new();
     for y in ys {
@@ -285,19 +317,7 @@ pub fn line_panels(
                     pts.push((r, xv * dx.scale, yv * dy.scale));
                 }
             }
-            let mut series = Vec::new();
-            for (_, text, mut pts) in groups.into_iter().filter(|g| !g.2.is_empty()) {
-                check_distinct_x(t, x, &pts.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>())?;
-                pts.sort_by(|a, b| a.1.total_cmp(&b.1));
-                series.push(Series {
-                    label: group_label(dg.as_ref(), &text, &dy),
-                    x: pts.iter().map(|p| p.1).collect(),
-                    y: pts.iter().map(|p| p.2).collect(),
-                    dashed: false,
-                    markers: true,
-                    colour: None,
-                });
-            }
+            let series = curves_series(t, x, groups, dg.as_ref(), &dy)?;
             let letter = if n_panels > 1 {
                 format!("({}) ", (b'a' + (panels.len() % 26) as u8) as char)
             } else {

@@ -161,37 +161,13 @@ impl ControlRequest {
     /// speed table by default, one constant lead for `optimize --objective cycle-time`).
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
         let opt = Field::option;
-        let rule = match input.take("rule") {
-            None => RuleKind::SpeedTable,
-            Some(v) => match text(&v, opt("rule"))?.as_str() {
-                "speed-table" => RuleKind::SpeedTable,
-                "constant-lead" => RuleKind::ConstantLead,
-                other => {
-                    return Err(InputError::bad_choice(
-                        opt("rule"),
-                        other,
-                        &RULES.join(", "),
-                    ))
-                }
-            },
-        };
+        let rule = rule_kind(&mut input)?;
         let report = input
             .take("report")
             .map(|v| flag(&v, opt("report")))
             .transpose()?
             .unwrap_or(false);
-        for trigger in ["pulse", "pulse_off", "switch_off_position"] {
-            if input.has(trigger) {
-                return Err(InputError::bad(
-                    if trigger == "pulse" {
-                        opt(trigger)
-                    } else {
-                        Field::param(trigger)
-                    },
-                    "the switch-off is what is designed here: drop ⟨pulse⟩ and ⟨switch_off_position⟩",
-                ));
-            }
-        }
+        refuse_switch_off(&input)?;
         let from_m = quantity(
             &required(&mut input, "from", "100mm")?,
             opt("from"),
@@ -207,11 +183,7 @@ impl ControlRequest {
             opt("pmax"),
             Dim::Pressure,
         )?;
-        let tolerance_m = match input.take("tolerance") {
-            None => crate::units::parse_quantity(DEFAULT_TOLERANCE, Dim::Length)
-                .expect("the default tolerance reads"),
-            Some(v) => quantity(&v, opt("tolerance"), Dim::Length)?,
-        };
+        let tolerance_m = tolerance(&mut input)?;
         let stroke_margin = opt_positive(
             input.take("stroke_margin"),
             opt("stroke_margin"),
@@ -340,6 +312,52 @@ pub struct CompareAlternative {
     pub feasible: bool,
     pub evaluations: usize,
     pub simulations: usize,
+}
+
+/// The positioning tolerance, m ([`DEFAULT_TOLERANCE`] when not given).
+fn tolerance(input: &mut Input) -> Result<f64, InputError> {
+    match input.take("tolerance") {
+        None => Ok(crate::units::parse_quantity(DEFAULT_TOLERANCE, Dim::Length)
+            .expect("the default tolerance reads")),
+        Some(v) => quantity(&v, Field::option("tolerance"), Dim::Length),
+    }
+}
+
+/// The rule to design (`rule`: `speed-table` by default, or `constant-lead`).
+fn rule_kind(input: &mut Input) -> Result<RuleKind, InputError> {
+    let opt = Field::option;
+    Ok(match input.take("rule") {
+        None => RuleKind::SpeedTable,
+        Some(v) => match text(&v, opt("rule"))?.as_str() {
+            "speed-table" => RuleKind::SpeedTable,
+            "constant-lead" => RuleKind::ConstantLead,
+            other => {
+                return Err(InputError::bad_choice(
+                    opt("rule"),
+                    other,
+                    &RULES.join(", "),
+                ))
+            }
+        },
+    })
+}
+
+/// The switch-off is what a control request designs: a pulse or a switch-off position given
+/// with it is refused.
+fn refuse_switch_off(input: &Input) -> Result<(), InputError> {
+    for trigger in ["pulse", "pulse_off", "switch_off_position"] {
+        if input.has(trigger) {
+            return Err(InputError::bad(
+                if trigger == "pulse" {
+                    Field::option(trigger)
+                } else {
+                    Field::param(trigger)
+                },
+                "the switch-off is what is designed here: drop ⟨pulse⟩ and ⟨switch_off_position⟩",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The envelope's masses (a range without a count has `mass_points` of them) and the search's

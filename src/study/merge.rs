@@ -541,6 +541,26 @@ pub fn merge_by_kind<B: MergeSink, E: From<MergeError>>(
     Ok(Merged::Bytes(sink))
 }
 
+/// The parts' headers name one study: otherwise each study with the parts of it.
+fn one_study(readers: &[Reader]) -> Result<(), MergeError> {
+    let mut groups: Vec<(PartHeader, Vec<String>)> = Vec::new();
+    for r in readers {
+        match groups.iter_mut().find(|(h, _)| h.same_study(&r.header)) {
+            Some((_, names)) => names.push(r.name.clone()),
+            None => groups.push((r.header.clone(), vec![r.name.clone()])),
+        }
+    }
+    if groups.len() > 1 {
+        return Err(MergeError::Foreign {
+            groups: groups
+                .into_iter()
+                .map(|(h, names)| (h.describe(), names))
+                .collect(),
+        });
+    }
+    Ok(())
+}
+
 /// [`merge`] with the first part's header already read (`None`: no parts).
 fn merge_from<'a, S: MergeSink + ?Sized>(
     parts: &[&'a dyn PartSource],
@@ -556,21 +576,7 @@ fn merge_from<'a, S: MergeSink + ?Sized>(
         readers.push(Reader::open(*p)?);
     }
     let first = readers.first().ok_or(MergeError::NoParts)?.header.clone();
-    let mut groups: Vec<(PartHeader, Vec<String>)> = Vec::new();
-    for r in &readers {
-        match groups.iter_mut().find(|(h, _)| h.same_study(&r.header)) {
-            Some((_, names)) => names.push(r.name.clone()),
-            None => groups.push((r.header.clone(), vec![r.name.clone()])),
-        }
-    }
-    if groups.len() > 1 {
-        return Err(MergeError::Foreign {
-            groups: groups
-                .into_iter()
-                .map(|(h, names)| (h.describe(), names))
-                .collect(),
-        });
-    }
+    one_study(&readers)?;
     // By shard index; the count is at most `shard::MAX_SHARDS`.
     let count = first.shard.count();
     let mut by_shard: Vec<Option<usize>> = vec![None; count];

@@ -42,6 +42,8 @@ impl Limit {
 /// Halvings of the inverse questions' bracket at most (the bracket is 1/400 of the box; 2⁻¹⁰⁰ of
 /// it is below any double's resolution, so the bisection ends on floating point first).
 pub const INVERSE_BISECTIONS: u64 = 100;
+/// Steps of the scan from the preferred end of the range before the bisection.
+pub const INVERSE_SCAN_STEPS: usize = 400;
 
 /// Answer of an inverse question.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,25 +57,8 @@ pub struct InverseAnswer {
     pub warnings: Vec<Extrapolation>,
 }
 
-/// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
-/// the models of the limited responses) such that every limit holds, the other inputs fixed by
-/// `at`. Scan of 401 points, then `INVERSE_BISECTIONS` bisections between the last feasible
-/// and the first infeasible point ([`crate::numerics::bisect`]).
-#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
-pub fn solve_inverse(
-    models: &[Model],
-    var: &str,
-    maximise: bool,
-    limits: &[Limit],
-    at: &BTreeMap<String, f64>,
-) -> Result<InverseAnswer, SurrogateError> {
-    if limits.is_empty() {
-        return Err(SurrogateError::NoLimits);
-    }
-    let used = limited_models(models, var, limits)?;
-    if at.contains_key(var) {
-        return Err(SurrogateError::SolvedForIsFixed { var: var.into() });
-    }
+/// The range of `var` every model covers (`BoxesDisjoint` when they share none).
+fn common_range(used: &[&Model], var: &str) -> Result<(f64, f64), SurrogateError> {
     let (lo, hi) = used
         .iter()
         .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), m| {
@@ -83,6 +68,67 @@ pub fn solve_inverse(
     if !(hi >= lo) {
         return Err(SurrogateError::BoxesDisjoint { var: var.into() });
     }
+    Ok((lo, hi))
+}
+
+/// [`INVERSE_SCAN_STEPS`] + 1 points from the preferred end of `[lo, hi]` (the top when
+/// maximising) to the other.
+fn scan_points(lo: f64, hi: f64, maximise: bool) -> Vec<f64> {
+    (0..=INVERSE_SCAN_STEPS)
+        .map(|k| {
+            let t = k as f64 / INVERSE_SCAN_STEPS as f64;
+            if maximise {
+                hi - t * (hi - lo)
+            } else {
+                lo + t * (hi - lo)
+            }
+        })
+        .collect()
+}
+
+/// The limits in words, joined by "and".
+fn limits_text(limits: &[Limit]) -> String {
+    limits
+        .iter()
+        .map(Limit::describe)
+        .collect::<Vec<_>>()
+        .join(" and ")
+}
+
+/// Every model's prediction at `pt` (a model that does not take the point is left out), its
+/// extrapolation warnings added once each to `warnings`.
+fn predictions(
+    models: &[Model],
+    pt: &BTreeMap<String, f64>,
+    warnings: &mut Vec<Extrapolation>,
+) -> BTreeMap<String, f64> {
+    let mut prediction = BTreeMap::new();
+    for m in models {
+        if let Ok((x, w)) = m.point(pt) {
+            prediction.insert(m.response.name.clone(), m.predict(&x));
+            extend_once(warnings, w);
+        }
+    }
+    prediction
+}
+
+/// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
+/// the models of the limited responses) such that every limit holds, the other inputs fixed by
+/// `at`. Scan of [`INVERSE_SCAN_STEPS`] + 1 points, then `INVERSE_BISECTIONS` bisections between the last feasible
+/// and the first infeasible point ([`crate::numerics::bisect`]).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
+pub fn solve_inverse(
+    models: &[Model],
+    var: &str,
+    maximise: bool,
+    limits: &[Limit],
+    at: &BTreeMap<String, f64>,
+) -> Result<InverseAnswer, SurrogateError> {
+    let used = limited_models(models, var, limits)?;
+    if at.contains_key(var) {
+        return Err(SurrogateError::SolvedForIsFixed { var: var.into() });
+    }
+    let (lo, hi) = common_range(&used, var)?;
     let mut warnings = Vec::new();
     let eval =
         |v: f64, warn: Option<&mut Vec<Extrapolation>>| -> Result<Vec<f64>, SurrogateError> {
@@ -101,17 +147,7 @@ pub fn solve_inverse(
             Ok(out)
         };
     let first_violated = |vals: &[f64]| limits.iter().zip(vals).position(|(l, &v)| !l.holds(v));
-    let steps = 400;
-    let xs: Vec<f64> = (0..=steps)
-        .map(|k| {
-            let t = k as f64 / steps as f64;
-            if maximise {
-                hi - t * (hi - lo)
-            } else {
-                lo + t * (hi - lo)
-            }
-        })
-        .collect();
+    let xs = scan_points(lo, hi, maximise);
     // scan from the preferred end: the first feasible point bounds the answer
     let mut found = None;
     for (k, &x) in xs.iter().enumerate() {
@@ -125,11 +161,7 @@ pub fn solve_inverse(
         var: var.into(),
         lo,
         hi,
-        limits: limits
-            .iter()
-            .map(Limit::describe)
-            .collect::<Vec<_>>()
-            .join(" and "),
+        limits: limits_text(limits),
     })?;
     let (value, binding) = if k == 0 {
         (xs[0], None)
@@ -155,13 +187,7 @@ pub fn solve_inverse(
     };
     let mut pt = at.clone();
     pt.insert(var.into(), value);
-    let mut prediction = BTreeMap::new();
-    for m in models {
-        if let Ok((x, w)) = m.point(&pt) {
-            prediction.insert(m.response.name.clone(), m.predict(&x));
-            extend_once(&mut warnings, w);
-        }
-    }
+    let prediction = predictions(models, &pt, &mut warnings);
     Ok(InverseAnswer {
         value,
         binding,
@@ -176,6 +202,9 @@ fn limited_models<'m>(
     var: &str,
     limits: &[Limit],
 ) -> Result<Vec<&'m Model>, SurrogateError> {
+    if limits.is_empty() {
+        return Err(SurrogateError::NoLimits);
+    }
     let mut used: Vec<&Model> = Vec::new();
     for l in limits {
         let m = models

@@ -1,6 +1,9 @@
 //! Helpers shared by the integration tests that run the real binary.
 #![allow(dead_code)] // each test file uses its own subset
 
+pub mod box_designs;
+pub mod brute;
+pub mod st;
 pub mod svg;
 
 use assert_cmd::Command;
@@ -16,6 +19,10 @@ pub const SPEC_METRIC_KEYS: [&str; 7] = [
     "speed_fluctuations",
     "peak_chamber",
 ];
+
+/// The permissible pressure of the paper's Figs. 5-7 (and of the headline command), as a flag
+/// value: the limit most tests design for.
+pub const PAPER_PMAX: &str = "20.63MPa";
 
 /// The `advisor` binary of this build.
 pub fn advisor() -> Command {
@@ -105,7 +112,7 @@ pub fn required(cmd: &str, dir: &std::path::Path) -> Vec<String> {
     let (measured, sweep, model) = (at(FIXTURES[0]), at(FIXTURES[1]), at(FIXTURES[2]));
     let out = |n: &str| dir.join(n).display().to_string();
     match cmd {
-        "optimize" | "report" => vec!["--pmax".into(), "20.63MPa".into()],
+        "optimize" | "report" => vec!["--pmax".into(), PAPER_PMAX.into()],
         "validate" => vec!["--measured".into(), measured],
         "calibrate" => vec![
             "--measured".into(),

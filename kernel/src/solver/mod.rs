@@ -294,7 +294,7 @@ impl<const N: usize> Step<N> {
 
     /// Cheap bounds `(lo, hi)` on component `i` of the interpolant over the step: the Hermite
     /// value basis is a convex combination of the end values and each slope basis function is at
-    /// most 4/27 in magnitude. Used to skip exact extremum searches that cannot matter.
+    /// most 4/27 in magnitude. They let the extremum search skip steps that cannot matter.
     #[inline]
     pub fn bounds(&self, i: usize) -> (f64, f64) {
         let slack = 4.0 / 27.0 * (self.t1 - self.t0) * (self.f0[i].abs() + self.f1[i].abs());
@@ -305,7 +305,7 @@ impl<const N: usize> Step<N> {
     }
 
     /// The step cut at `t` (`t0 ≤ t ≤ t1`): the same cubic on `[t0, t]`, since a cubic is fixed by
-    /// its values and slopes at two points. Used to end a stretch at an event inside a step.
+    /// its values and slopes at two points. A stretch ends with it at an event inside a step.
     pub fn until(&self, t: f64) -> Self {
         let h = self.t1 - self.t0;
         if h <= 0.0 || t >= self.t1 {

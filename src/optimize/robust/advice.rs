@@ -303,32 +303,38 @@ pub(super) struct Findings<'a> {
     pub required_speed_m_s: f64,
 }
 
+/// Cavitation under the paper's ideal liquid: the best design's lowest pressure, at the point
+/// of the envelope where it is lowest (`None` above the cavitation pressure or under another
+/// physics).
+fn cavitation(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Option<Advice> {
+    let m = f.best.metrics()?;
+    if ctx.base.physics != Physics::Paper || m.min_pressure_pa >= CAVITATION_PRESSURE_PA {
+        return None;
+    }
+    let i = design_points(&envs.check)
+        .into_iter()
+        .min_by(|&a, &b| {
+            let v = |i: usize| {
+                f.all[i]
+                    .metrics()
+                    .map_or(f64::INFINITY, |m| m.min_pressure_pa)
+            };
+            v(a).total_cmp(&v(b))
+        })
+        .unwrap_or(0);
+    Some(Advice::Cavitation {
+        min_pressure_pa: m.min_pressure_pa,
+        at: envs.check.points[i].label(&envs.check),
+    })
+}
+
 /// Everything the user should know about the answer, in the order the output lists it:
 /// cavitation, the real-oil check, extrapolation, the active limits and the test scenario,
 /// fragility and the fragility rule's choice, the Monte Carlo check. Split it by
 /// [`Advice::level`].
 pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
-    let mut out = Vec::new();
-    let (best, all) = (f.best, f.all);
-    if let Some(m) = best.metrics() {
-        if ctx.base.physics == Physics::Paper && m.min_pressure_pa < CAVITATION_PRESSURE_PA {
-            let i = design_points(&envs.check)
-                .into_iter()
-                .min_by(|&a, &b| {
-                    let v = |i: usize| {
-                        all[i]
-                            .metrics()
-                            .map_or(f64::INFINITY, |m| m.min_pressure_pa)
-                    };
-                    v(a).total_cmp(&v(b))
-                })
-                .unwrap_or(0);
-            out.push(Advice::Cavitation {
-                min_pressure_pa: m.min_pressure_pa,
-                at: envs.check.points[i].label(&envs.check),
-            });
-        }
-    }
+    let mut out: Vec<Advice> = cavitation(ctx, envs, f).into_iter().collect();
+    let best = f.best;
     if let Some(rc) = f.realistic {
         if rc.waived {
             out.push(Advice::CavitationAllowed);

@@ -143,6 +143,18 @@ fn coverage_text(rr: &RobustResult) -> String {
     s
 }
 
+/// An uncertain parameter's span: `bulk_modulus 1.1 GPa..1.5 GPa (nominal 1.3 GPa)`.
+fn uncertain_span(u: &crate::optimize::Uncertain) -> String {
+    let f = |x| format_quantity(x, u.dim());
+    format!(
+        "{} {}..{} (nominal {})",
+        u.name,
+        f(u.lo),
+        f(u.hi),
+        f(u.nominal)
+    )
+}
+
 /// The uncertainty corners: the design's worst case at each parameter set.
 fn corners_blocks(rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Block> {
     let env = &rr.envelope;
@@ -193,20 +205,7 @@ fn corners_blocks(rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Block> {
             ]
         })
         .collect();
-    let boxes: Vec<String> = env
-        .uncertain
-        .iter()
-        .map(|u| {
-            let f = |x| format_quantity(x, u.dim());
-            format!(
-                "{} {}..{} (nominal {})",
-                u.name,
-                f(u.lo),
-                f(u.hi),
-                f(u.nominal)
-            )
-        })
-        .collect();
+    let boxes: Vec<String> = env.uncertain.iter().map(uncertain_span).collect();
     vec![
         Block::Text(format!(
             "Uncertainty corners: the uncertain parameters vary in the box {}; the design is judged at the nominal point and at every corner. Each row is the design's worst case at one parameter set, over the masses and directions.",

@@ -566,17 +566,69 @@ fn time_history_section(
     Ok(section(SECTIONS[3], blocks))
 }
 
+/// A frontier row with a braking time: the required speed, the braking time, the row.
+type FrontierRow<'a> = (f64, f64, &'a crate::optimize::FrontierPoint);
+
+/// The reported design on the frontier: the row marked recommended (the optimizer adds a row
+/// for a recommendation no row holds), else at the required speed.
+fn frontier_marks(c: &Ctx, pts: &[FrontierRow]) -> Vec<Series> {
+    let (best, label) = (c.best, c.label);
+    let (mark_v, mark_t) = pts
+        .iter()
+        .filter(|p| p.2.recommended)
+        .map(|p| (p.0, p.1))
+        .next_back()
+        .unwrap_or((c.r.required_speed_m_s, best.braking_time_s));
+    vec![Series {
+        label: format!(
+            "{label} design: {} at {}",
+            fmt_time(best.braking_time_s),
+            fmt_speed(best.steady_speed_m_s.abs())
+        ),
+        x: vec![mark_v],
+        y: vec![mark_t],
+        dashed: false,
+        markers: true,
+        colour: None,
+    }]
+}
+
+/// The frontier's rows as a table: speed, braking time, peak and the design.
+fn frontier_table(pts: &[FrontierRow]) -> Block {
+    table(
+        &[
+            "speed ≥",
+            "braking time",
+            "peak pressure",
+            "opening",
+            "response time",
+            "throttle A",
+            "throttle B",
+        ],
+        pts.iter()
+            .map(|(v, t, f)| {
+                let d = f.design.map(|d| design_values(&d));
+                let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
+                vec![
+                    fmt_speed(*v),
+                    fmt_time(*t),
+                    f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
+                    dv(0),
+                    dv(1),
+                    dv(2),
+                    dv(3),
+                ]
+            })
+            .collect(),
+    )
+}
+
 /// Section 4: The speed ↔ braking-time frontier of the search.
 fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
     let Ctx {
-        r,
-        optimized,
-        bm,
-        best,
-        label,
-        ..
+        r, optimized, bm, ..
     } = *c;
-    let pts: Vec<_> = r
+    let pts: Vec<FrontierRow> = r
         .frontier
         .iter()
         .filter_map(|f| f.braking_time_s.map(|t| (f.required_speed_m_s, t, f)))
@@ -597,27 +649,7 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             markers: true,
             colour: None,
         }];
-        // The recommended design: the frontier row marked so (the optimizer adds a row for a
-        // recommendation no row holds), else at the required speed.
-        let is_recommended = |f: &crate::optimize::FrontierPoint| f.recommended;
-        let (mark_v, mark_t) = pts
-            .iter()
-            .filter(|p| is_recommended(p.2))
-            .map(|p| (p.0, p.1))
-            .next_back()
-            .unwrap_or((r.required_speed_m_s, best.braking_time_s));
-        let marks = vec![Series {
-            label: format!(
-                "{label} design: {} at {}",
-                fmt_time(best.braking_time_s),
-                fmt_speed(best.steady_speed_m_s.abs())
-            ),
-            x: vec![mark_v],
-            y: vec![mark_t],
-            dashed: false,
-            markers: true,
-            colour: None,
-        }];
+        let marks = frontier_marks(c, &pts);
         let panel = Panel {
             title: "Speed ↔ braking-time frontier (peak ≤ pmax)".into(),
             x_label: "required steady speed (m/s)".into(),
@@ -647,50 +679,17 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax.{baseline}"),
             panels_svg(&[panel], 1000, 420)?,
         ));
-        blocks.push(table(
-            &[
-                "speed ≥",
-                "braking time",
-                "peak pressure",
-                "opening",
-                "response time",
-                "throttle A",
-                "throttle B",
-            ],
-            pts.iter()
-                .map(|(v, t, f)| {
-                    let d = f.design.map(|d| design_values(&d));
-                    let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
-                    vec![
-                        fmt_speed(*v),
-                        fmt_time(*t),
-                        f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
-                        dv(0),
-                        dv(1),
-                        dv(2),
-                        dv(3),
-                    ]
-                })
-                .collect(),
-        ));
+        blocks.push(frontier_table(&pts));
     }
     Ok(section(SECTIONS[4], blocks))
 }
 
-/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
-/// ±20 %.
-fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
-    let Ctx {
-        q,
-        a,
-        design,
-        best,
-        label,
-        ..
-    } = *c;
-    let rt = &a.response_time;
-    let series: Vec<Series> = rt
-        .masses_kg
+/// Braking time against the response time, one curve per mass of the study (the design mass
+/// solid, through the chosen design's own run).
+fn response_time_curves(c: &Ctx) -> Vec<Series> {
+    let (q, design, best) = (c.q, c.design, c.best);
+    let rt = &c.a.response_time;
+    rt.masses_kg
         .iter()
         .zip(&rt.metrics)
         .map(|(m, runs)| {
@@ -716,7 +715,19 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
                 colour: None,
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
+/// ±20 %.
+fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        design,
+        best,
+        label,
+        ..
+    } = *c;
+    let series = response_time_curves(c);
     let marks = vec![Series {
         label: format!(
             "{label}: t_sp = {}, t_b = {}",

@@ -12,6 +12,40 @@ use crate::params::spec;
 use crate::report::plot::{bar_chart_svg, heatmap_svg, CellGrid as HeatGrid};
 use crate::units::{format_quantity, Dim};
 
+/// Why the peak map has no pmax contour when every cell (`peaks`, MPa) stays below pmax
+/// (empty when the contour crosses the grid).
+fn pmax_contour_note(peaks: &[Vec<f64>], pmax_pa: f64) -> String {
+    let peak_max = peaks
+        .iter()
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, |a, &b| a.max(b));
+    if peak_max < pmax_pa / 1e6 {
+        format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
+    } else {
+        String::new()
+    }
+}
+
+/// What the braking-time map's contour at `tb_level` shows: the line, or why there is none
+/// (every cell faster, or every cell slower).
+fn braking_contour_note(z: &[Vec<f64>], tb_level: f64) -> String {
+    let (tb_min, tb_max) = z
+        .iter()
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if tb_max < tb_level {
+        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
+    } else if tb_min > tb_level {
+        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
+    } else {
+        format!("the line is t_b = {tb_level:.3} s.")
+    }
+}
+
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.
 pub(super) fn map_figures(
     name: &str,
@@ -45,11 +79,7 @@ pub(super) fn map_figures(
     );
     let tsp = format_quantity(design.response_time_s, Dim::Time);
     let peaks = z(|m| m.peak_pressure_pa / 1e6);
-    let peak_max = peaks
-        .iter()
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold(f64::NAN, |a, &b| a.max(b));
+    let contour_note = pmax_contour_note(&peaks, pmax_pa);
     let peak_map = HeatGrid {
         title: format!("{name} design (t_sp = {tsp}): peak pressure (MPa)"),
         x_label: x_label.clone(),
@@ -74,30 +104,7 @@ pub(super) fn map_figures(
         contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
         continuous: false,
     };
-    let tbs: Vec<f64> = tb_map
-        .z
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    let (tb_min, tb_max) = tbs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let tb_note = if tb_max < tb_level {
-        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
-    } else if tb_min > tb_level {
-        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
-    } else {
-        format!("the line is t_b = {tb_level:.3} s.")
-    };
-    let contour_note = if peak_max < pmax_pa / 1e6 {
-        format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
-    } else {
-        String::new()
-    };
+    let tb_note = braking_contour_note(&tb_map.z, tb_level);
     map_warnings(name, cells, warnings);
     Ok(vec![
         figure(
@@ -178,6 +185,39 @@ fn map_warnings(name: &str, cells: &[Cell], warnings: &mut Vec<String>) {
     }
 }
 
+/// What the sensitivity charts show: the design, the ±10 % steps, the dead volumes raised
+/// instead (`zero_note`).
+fn sensitivity_intro(label: &str, best: &Metrics, zero_note: bool) -> Block {
+    Block::Text(format!(
+        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
+        fmt_time(best.braking_time_s),
+        fmt_pressure(best.peak_pressure_pa),
+        if zero_note {
+            format!(" Parameters whose value is 0 (dead volumes) cannot change by a percentage: they are raised by {} instead, and have no low value.", format_quantity(ZERO_VOLUME_STEP_M3, Dim::Volume))
+        } else {
+            String::new()
+        }
+    ))
+}
+
+/// The sensitivity runs as a table: each parameter's values and the braking time and peak at
+/// its low and high value.
+fn sensitivity_table(rows: Vec<Vec<String>>) -> Block {
+    table(
+        &[
+            "parameter",
+            "nominal",
+            "low",
+            "high",
+            "braking time (low)",
+            "braking time (high)",
+            "peak (low)",
+            "peak (high)",
+        ],
+        rows,
+    )
+}
+
 /// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
 pub(super) fn sensitivity(
     runs: &[SensitivityRun],
@@ -221,16 +261,7 @@ pub(super) fn sensitivity(
             fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
         ]);
     }
-    let mut blocks = vec![Block::Text(format!(
-        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
-        fmt_time(best.braking_time_s),
-        fmt_pressure(best.peak_pressure_pa),
-        if zero_note {
-            format!(" Parameters whose value is 0 (dead volumes) cannot change by a percentage: they are raised by {} instead, and have no low value.", format_quantity(ZERO_VOLUME_STEP_M3, Dim::Volume))
-        } else {
-            String::new()
-        }
-    ))];
+    let mut blocks = vec![sensitivity_intro(label, best, zero_note)];
     if !labels.is_empty() {
         blocks.push(figure(
             "sensitivity-braking-time",
@@ -255,18 +286,6 @@ pub(super) fn sensitivity(
             )?,
         ));
     }
-    blocks.push(table(
-        &[
-            "parameter",
-            "nominal",
-            "low",
-            "high",
-            "braking time (low)",
-            "braking time (high)",
-            "peak (low)",
-            "peak (high)",
-        ],
-        rows,
-    ));
+    blocks.push(sensitivity_table(rows));
     Ok(section(SECTIONS[7], blocks))
 }

@@ -153,10 +153,32 @@ pub(super) struct Layout {
     contour: Option<(f64, String)>,
 }
 
+/// The font size of the cells' values: the widest value fits its cell's width, the height
+/// takes 42 % of the cell, between 7 and 18 px.
+fn cell_font(grid: &CellGrid, cw: f64, ch: f64) -> f64 {
+    let fmt = grid.value_format;
+    let max_chars = grid
+        .z
+        .iter()
+        .flatten()
+        .map(|&v| {
+            if v.is_finite() {
+                fmt(v).chars().count()
+            } else {
+                1
+            }
+        })
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    (ch * 0.42)
+        .min(cw / (max_chars as f64 * 0.56 / 1.24) * 0.85)
+        .clamp(7.0, 18.0)
+}
+
 impl Layout {
     fn new(grid: &CellGrid, width: u32, height: u32) -> Result<Self, PlotError> {
         let (nx, ny) = (grid.x.len(), grid.y.len());
-        let fmt = grid.value_format;
         let zr = padded_range(grid.z.iter().flatten().copied(), 0.0, false);
         let (zmin, zmax) = zr.unwrap_or((0.0, 1.0));
         let xt = axis_ticks(&grid.x, grid.continuous);
@@ -208,23 +230,7 @@ impl Layout {
         }
         let cw = (right - left) as f64 / nx as f64;
         let ch = (bottom - top) as f64 / ny as f64;
-        let max_chars = grid
-            .z
-            .iter()
-            .flatten()
-            .map(|&v| {
-                if v.is_finite() {
-                    fmt(v).chars().count()
-                } else {
-                    1
-                }
-            })
-            .max()
-            .unwrap_or(1)
-            .max(1);
-        let cell_font = (ch * 0.42)
-            .min(cw / (max_chars as f64 * 0.56 / 1.24) * 0.85)
-            .clamp(7.0, 18.0);
+        let cell_font = cell_font(grid, cw, ch);
         Ok(Self {
             left,
             right,

@@ -107,6 +107,24 @@ pub(super) fn choose(
             sample_line(seg.iter().map(|q| (fx(q.0), fy(q.1, yrng))), &mut hits);
         }
     }
+    let fy_left = |y: f64| fy(y, yl);
+    reference_hits(panel, &mut hits, &fx, &fy_left, (pw, ph));
+    (0..4)
+        .filter(|&k| hits.data[k] == 0)
+        .min_by_key(|&k| hits.refs[k])
+        .map(|k| boxes[k].0.clone())
+}
+
+/// The reference lines' samples (the vertical markers, the horizontal lines, and their labels
+/// along the top or above the line) into `hits`; `fx`, `fy` map data to the unit box.
+fn reference_hits(
+    panel: &Panel,
+    hits: &mut Hits,
+    fx: &dyn Fn(f64) -> f64,
+    fy: &dyn Fn(f64) -> f64,
+    (pw, ph): (i32, i32),
+) {
+    let log = panel.log_x;
     let label_w = |s: &str| (text_w(s, LABEL_SIZE - 1.0) + 10) as f64 / pw as f64;
     for m in &panel.markers {
         if !m.x.is_finite() || (log && m.x <= 0.0) {
@@ -127,7 +145,7 @@ pub(super) fn choose(
         if !hl.x.is_finite() {
             continue;
         }
-        let v = fy(hl.x, yl);
+        let v = fy(hl.x);
         for k in 0..=50 {
             hits.reference(k as f64 / 50.0, v);
         }
@@ -138,10 +156,6 @@ pub(super) fn choose(
             }
         }
     }
-    (0..4)
-        .filter(|&k| hits.data[k] == 0)
-        .min_by_key(|&k| hits.refs[k])
-        .map(|k| boxes[k].0.clone())
 }
 
 /// Count the points of a polyline (unit-square coordinates) and points sampled every ~0.004

@@ -86,7 +86,30 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fuzz_never_panics() {
+    fn fuzz_never_panics_and_draws_whole_svg_or_says_why_not() {
+        // Each drawing is one whole SVG document with finite numbers in it, or an error that
+        // says what is missing; some of the drawings must succeed.
+        let mut drawn = 0usize;
+        let mut check = |what: &str, r: Result<String, PlotError>| match r {
+            Ok(svg) => {
+                let t = svg.trim_end();
+                assert!(
+                    t.starts_with("<svg") && t.ends_with("</svg>"),
+                    "{what}: not one SVG document: {}",
+                    &t[..t.len().min(80)]
+                );
+                assert_eq!(
+                    t.matches("<svg").count(),
+                    t.matches("</svg>").count(),
+                    "{what}"
+                );
+                for bad in ["NaN", "inf\"", "=\"inf", "-inf"] {
+                    assert!(!t.contains(bad), "{what}: '{bad}' in the SVG");
+                }
+                drawn += 1;
+            }
+            Err(e) => assert!(!e.to_string().trim().is_empty(), "{what}: an empty error"),
+        };
         let mut st = 0x2545F4914F6CDD1Du64;
         let mut rnd = move || {
             st ^= st << 13;
@@ -148,7 +171,10 @@ mod tests {
                     label: "h".into(),
                 })
                 .collect();
-            let _ = panels_svg(&[p], 250 + (rnd() % 900) as u32, 150 + (rnd() % 400) as u32);
+            check(
+                "panels",
+                panels_svg(&[p], 250 + (rnd() % 900) as u32, 150 + (rnd() % 400) as u32),
+            );
             let nx = (rnd() % 4) as usize + 1;
             let ny = (rnd() % 4) as usize + 1;
             let g = CellGrid {
@@ -161,12 +187,16 @@ mod tests {
                 continuous: rnd() % 2 == 0,
                 ..grid()
             };
-            let _ = heatmap_svg(&g, 250 + (rnd() % 900) as u32, 200 + (rnd() % 400) as u32);
+            check(
+                "heat map",
+                heatmap_svg(&g, 250 + (rnd() % 900) as u32, 200 + (rnd() % 400) as u32),
+            );
             let k = (rnd() % 4) as usize;
             let labels: Vec<String> = (0..k).map(|i| "p".repeat(i * 30)).collect();
             let lo: Vec<f64> = (0..k).map(|_| val(rnd())).collect();
             let hi: Vec<f64> = (0..k).map(|_| val(rnd())).collect();
-            let _ = bar_chart_svg("t", &labels, &lo, &hi, "x");
+            check("bar chart", bar_chart_svg("t", &labels, &lo, &hi, "x"));
         }
+        assert!(drawn > 150, "only {drawn} of 450 drawings succeeded");
     }
 }

@@ -119,6 +119,13 @@ fn table_head(title: &str, view: &MoveView) -> String {
 
 /// The last lines of a move's table: every point simulated under the rule, and the summary.
 fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling: &dyn Spelling) {
+    check_rows(s, spec, r);
+    summary_lines(s, spec, r, spelling);
+}
+
+/// Every point simulated under the rule: its direction, mass, speed, landing range over the
+/// offsets, cycle time and peak (with realistic physics beside, when checked).
+fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
     let n = r.offsets();
     let _ = writeln!(
         s,
@@ -192,6 +199,11 @@ fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling:
             let _ = writeln!(s, "  {}", corner_label(spec, c.point.corner));
         }
     }
+}
+
+/// The real-oil check, the limits used and active, the switching advice, the worst cycle time
+/// and landing, and the fragility.
+fn summary_lines(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling: &dyn Spelling) {
     let _ = writeln!(s, "real-oil check: {}", real_check_text(spec, r));
     for (pt, e) in &r.check_failures {
         let _ = writeln!(
