@@ -111,7 +111,13 @@ fn surrogate_files_are_checked_and_predictions_have_units() {
     k["models"][0]["surface"]["length_scales"][0] = serde_json::json!(-1.0);
     std::fs::write(&kriging, k.to_string()).unwrap();
     let o = advisor()
-        .args(["predict", "--model", &kriging, "--at", "mass_kg=37,opening_m=0.3mm"])
+        .args([
+            "predict",
+            "--model",
+            &kriging,
+            "--at",
+            "mass_kg=37,opening_m=0.3mm",
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));

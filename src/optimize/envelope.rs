@@ -241,6 +241,63 @@ pub struct Envelope {
     pub points: Vec<Point>,
     /// Each point's problem (validated when the envelope was built).
     problems: Vec<Problem>,
+    /// The runs made so far, shared by the envelope's clones and subsets.
+    memo: Memo,
+}
+
+/// Runs of designs at the envelope's points, by point (mass, direction, corner, physics: one
+/// problem per point) and design (bit for bit): a design is simulated once at a point whichever
+/// step of an optimisation asks again (a round's baseline, the verification of a design the
+/// search already ran there), and the count of simulations is the count of runs made.
+#[derive(Debug, Clone, Default)]
+pub struct Memo(std::sync::Arc<MemoStore>);
+
+#[derive(Debug, Default)]
+struct MemoStore {
+    runs: std::sync::Mutex<
+        std::collections::HashMap<(u64, u8, Option<u32>, u8, [u64; 5]), Evaluation>,
+    >,
+    simulations: std::sync::atomic::AtomicUsize,
+}
+
+/// A cache compares equal to any other: it changes no answer.
+impl PartialEq for Memo {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Memo {
+    /// Runs made so far.
+    pub fn simulations(&self) -> usize {
+        self.0
+            .simulations
+            .load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    fn key(p: &Point, d: &Design) -> (u64, u8, Option<u32>, u8, [u64; 5]) {
+        (
+            p.mass_kg.to_bits(),
+            p.direction as u8,
+            p.corner,
+            p.physics as u8,
+            d.key(),
+        )
+    }
+
+    fn get(&self, p: &Point, d: &Design) -> Option<Evaluation> {
+        let runs = self.0.runs.lock().unwrap_or_else(|e| e.into_inner());
+        runs.get(&Self::key(p, d)).cloned()
+    }
+
+    fn put(&self, p: &Point, d: &Design, e: &Evaluation) {
+        let mut runs = self.0.runs.lock().unwrap_or_else(|e| e.into_inner());
+        if runs.insert(Self::key(p, d), e.clone()).is_none() {
+            self.0
+                .simulations
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
 }
 
 /// One parameter set of the uncertainty box: its corner (bit i set: parameter i at its upper
@@ -302,6 +359,7 @@ impl Envelope {
             uncertain,
             points: Vec::new(),
             problems: Vec::new(),
+            memo: Memo::default(),
         };
         let masses = env.masses.check_points();
         for m in masses {
@@ -327,6 +385,7 @@ impl Envelope {
                 role: Role::Design,
             }],
             problems: vec![base.clone()],
+            memo: Memo::default(),
         }
     }
 
@@ -441,9 +500,38 @@ impl Envelope {
         &self.problems[i]
     }
 
-    /// A design at every point, in parallel, in the order of `points`.
+    /// A design at every point, in parallel, in the order of `points` (each point's run made
+    /// once, [`Memo`]).
     pub fn evaluate_points(&self, d: &Design) -> Vec<Evaluation> {
-        self.problems.par_iter().map(|p| evaluate(p, d)).collect()
+        self.points
+            .par_iter()
+            .zip(&self.problems)
+            .map(|(pt, p)| {
+                self.memo.get(pt, d).unwrap_or_else(|| {
+                    let e = evaluate(p, d);
+                    self.memo.put(pt, d, &e);
+                    e
+                })
+            })
+            .collect()
+    }
+
+    /// Simulations run at this envelope's points (and its clones' and subsets') so far.
+    pub fn simulations(&self) -> usize {
+        self.memo.simulations()
+    }
+
+    /// The envelope's cache of runs (shared with its clones and subsets).
+    pub fn memo(&self) -> Memo {
+        self.memo.clone()
+    }
+
+    /// The same points with a cache of their own (a fresh count of simulations).
+    pub fn with_fresh_memo(&self) -> Self {
+        Self {
+            memo: Memo::default(),
+            ..self.clone()
+        }
     }
 
     /// A design's worst case over the envelope ([`worst_case`]).

@@ -1,20 +1,11 @@
-//! The global phase as an argmin [`Solver`]: a seeded Latin hypercube per searched subspace
-//! (plus the baseline's corner of each subspace the warm start did not begin in), evaluated in
-//! one parallel batch and ranked by the feasibility rules, to find basins the warm start missed.
-//! One iteration; the state's centre is the best sample point, and the ranking
-//! ([`Sample::ranked`]) gives the local phase its starts.
+//! The global phase's first sample: a seeded Latin hypercube per searched subspace (plus the
+//! baseline's corner of each subspace the warm start did not begin in), which the infill
+//! (module `infill`) simulates first and builds its models on.
 //!
 //! Reference: McKay, Beckman & Conover, *Technometrics* 21 (1979) 239–245 (Latin hypercube).
 
-use super::constraints::Constraints;
-use super::evaluator::{evaluate_batch, Evaluator};
-use super::state::SearchState;
 use super::subspace::Subspace;
 use super::{Evaluation, Var};
-use argmin::core::{Error, Problem, Solver, TerminationReason, TerminationStatus, KV};
-
-/// Why the global phase stops: it is one pass.
-pub(super) const SAMPLE_EVALUATED: &str = "sample evaluated";
 
 /// SplitMix64: a small seeded generator for the sample (reproducible, no dependency).
 pub(super) struct SplitMix(pub(super) u64);
@@ -91,90 +82,4 @@ pub(super) fn candidates(
         }
     }
     out
-}
-
-/// The global phase: evaluate the candidates, rank them.
-pub(super) struct Sample<'a> {
-    prob: &'a Constraints,
-    subspaces: &'a [Subspace],
-    candidates: Vec<Candidate>,
-    evaluations: Vec<Evaluation>,
-    ranked: Vec<usize>,
-    evaluated: bool,
-}
-
-impl<'a> Sample<'a> {
-    pub fn new(
-        prob: &'a Constraints,
-        subspaces: &'a [Subspace],
-        candidates: Vec<Candidate>,
-    ) -> Self {
-        Self {
-            prob,
-            subspaces,
-            candidates,
-            evaluations: Vec::new(),
-            ranked: Vec::new(),
-            evaluated: false,
-        }
-    }
-
-    /// The evaluated candidates, best first by the feasibility rules (ties in sample order).
-    pub fn ranked(&self) -> impl Iterator<Item = (&Candidate, &Evaluation)> {
-        self.ranked
-            .iter()
-            .map(|&k| (&self.candidates[k], &self.evaluations[k]))
-    }
-}
-
-impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Sample<'_> {
-    fn name(&self) -> &str {
-        "Latin hypercube sample"
-    }
-
-    fn next_iter(
-        &mut self,
-        problem: &mut Problem<&'e Evaluator<'e>>,
-        mut state: SearchState,
-    ) -> Result<(SearchState, Option<KV>), Error> {
-        let designs: Vec<_> = self
-            .candidates
-            .iter()
-            .map(|(si, u)| self.subspaces[*si].design(u))
-            .collect();
-        let batch = evaluate_batch(problem, &designs)?;
-        self.evaluations = batch.evaluations;
-        let scores: Vec<_> = self
-            .evaluations
-            .iter()
-            .map(|e| self.prob.score(e))
-            .collect();
-        let mut ranked: Vec<usize> = (0..scores.len()).collect();
-        ranked.sort_by(|&a, &b| {
-            if scores[a].better(&scores[b]) {
-                std::cmp::Ordering::Less
-            } else if scores[b].better(&scores[a]) {
-                std::cmp::Ordering::Greater
-            } else {
-                a.cmp(&b)
-            }
-        });
-        self.ranked = ranked;
-        if let Some(&k) = self.ranked.first() {
-            let e = self.evaluations[k].clone();
-            state.accept(self.candidates[k].1.clone(), e, scores[k]);
-        }
-        state.trace = batch.fresh;
-        state.simulations = batch.simulations;
-        self.evaluated = true;
-        Ok((state, None))
-    }
-
-    fn terminate(&mut self, _state: &SearchState) -> TerminationStatus {
-        if !self.evaluated {
-            TerminationStatus::NotTerminated
-        } else {
-            TerminationStatus::Terminated(TerminationReason::SolverExit(SAMPLE_EVALUATED.into()))
-        }
-    }
 }

@@ -16,10 +16,12 @@
 //!    limits (peak at pmax, speed at v_req), so a few steps give a good design. It runs when the
 //!    baseline lies in the searched box (not, e.g., with t_sp bounded away from 0 or with the
 //!    opening fixed);
-//! 3. the global phase: a seeded Latin hypercube per space (with throttles over their box, and
-//!    without throttles), evaluated in parallel, to find other basins, plus the baseline's
-//!    corner of each space the warm start did not begin in;
-//! 4. the local phase again from the best `local_starts` sample points.
+//! 3. the global phase (module `infill`): a small seeded Latin hypercube per space (with
+//!    throttles over their box, and without throttles), plus the baseline's corner of each space
+//!    the warm start did not begin in, then simulations placed where kriging models of the
+//!    objective and the limits expect the most feasible improvement, to find other basins;
+//! 4. the local phase again from the global phase's best runs that beat the local answers of
+//!    their basin, and from the best run of each basin not yet searched.
 //!
 //! The local phase is a model-based trust region (module `trust`): a quadratic model of the
 //! objective and linear models of the constraints, least-squares fitted to the evaluated designs
@@ -41,6 +43,7 @@ mod constraints;
 pub mod envelope;
 mod evaluator;
 mod global;
+mod infill;
 mod local;
 pub mod montecarlo;
 mod observe;
@@ -68,8 +71,6 @@ pub use search::{
 pub use state::SearchState;
 
 use crate::metrics::Metrics;
-use crate::numerics::bisect::{bisect, Bisection};
-use crate::numerics::foreign::ForeignError;
 use crate::problem::Problem;
 use crate::simulate::{simulate, Options, SimError};
 use crate::units::Dim;
@@ -411,12 +412,71 @@ pub fn baseline_with(
     if peak_ok(&high, pmax_pa) {
         return found(high, trail.into_inner());
     }
-    let test = |o: f64| {
-        let e = eval(o);
-        Ok((peak_ok(&e, pmax_pa), e))
-    };
     let tolerance = BASELINE_OPENING_TOLERANCE * hi;
-    let (b, _) = bisect(test, Bisection::new(lo, hi), tolerance, u64::MAX)
-        .map_err(|e| OptimizeError::Solver(ForeignError::new("the baseline's bisection", e)))?;
-    found(b.pass_found.unwrap_or(low), trail.into_inner())
+    let pass = boundary(
+        lo,
+        low,
+        hi,
+        high,
+        tolerance,
+        &eval,
+        &|e| peak_ok(e, pmax_pa),
+        &|e| e.metrics().map(|m| m.peak_pressure_pa - pmax_pa),
+    );
+    found(pass, trail.into_inner())
+}
+
+/// The largest passing point of a monotone test between `a` (passes, evaluated as `ea`) and
+/// `b` (fails, `eb`), to `tolerance`, by regula falsi on the signed measure (the peak's excess
+/// over pmax), Illinois-modified (Dowell & Jarratt, *BIT* 11, 1971): the end that stays twice
+/// has its measure halved, so both ends close in. A step within `tolerance/2` of an end probes
+/// 0.9·`tolerance` beyond it instead, which closes the bracket when the estimate is that good;
+/// a run without a measure (failed, or short of the stroke margin) and any step that did not
+/// halve the bracket in two are bisection steps, so the bracket shrinks at least as fast as by
+/// bisection every other step. Returns the passing run at the end.
+#[allow(clippy::too_many_arguments)] // the bracket's two ends with their runs, and the test
+fn boundary(
+    mut a: f64,
+    mut ea: Evaluation,
+    mut b: f64,
+    eb: Evaluation,
+    tolerance: f64,
+    eval: &dyn Fn(f64) -> Evaluation,
+    passes: &dyn Fn(&Evaluation) -> bool,
+    measure: &dyn Fn(&Evaluation) -> Option<f64>,
+) -> Evaluation {
+    let (mut fa, mut fb) = (measure(&ea), measure(&eb));
+    let mut side = 0i8;
+    let mut width_before = [f64::INFINITY; 2];
+    while (b - a).abs() > tolerance {
+        let w = (b - a).abs();
+        let halving = w <= 0.5 * width_before[0];
+        let secant = match (fa, fb) {
+            (Some(fa), Some(fb)) if fb > fa && halving => Some(a - fa * (b - a) / (fb - fa)),
+            _ => None,
+        };
+        let dir = (b - a).signum();
+        let c = match secant {
+            Some(c) if (c - a) * dir < 0.5 * tolerance => a + 0.9 * tolerance * dir,
+            Some(c) if (b - c) * dir < 0.5 * tolerance => b - 0.9 * tolerance * dir,
+            Some(c) => c,
+            None => 0.5 * (a + b),
+        };
+        width_before = [width_before[1], w];
+        let e = eval(c);
+        if passes(&e) {
+            (a, ea, fa) = (c, e.clone(), measure(&e));
+            if side == 1 {
+                fb = fb.map(|f| 0.5 * f);
+            }
+            side = 1;
+        } else {
+            (b, fb) = (c, measure(&e).filter(|f| *f > 0.0));
+            if side == -1 {
+                fa = fa.map(|f| 0.5 * f);
+            }
+            side = -1;
+        }
+    }
+    ea
 }

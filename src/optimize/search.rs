@@ -4,7 +4,8 @@
 
 use super::constraints::Constraints;
 use super::evaluator::{Evaluator, SIMULATIONS};
-use super::global::{candidates, Candidate, Sample};
+use super::global::{candidates, Candidate};
+use super::infill::Infill;
 use super::local::TrustRegion;
 use super::observe::{forwarding, Forward};
 use super::state::SearchState;
@@ -52,10 +53,14 @@ pub struct Settings {
     pub space: DesignSpace,
     /// Seed of the space-filling sample \[1\].
     pub seed: u64,
-    /// Points of the global sample per free variable, per space \[48\] (at least 2·dim + 1;
-    /// 1..=10000).
+    /// Points of the global phase's first sample per free variable, per space \[2\] (at least
+    /// 2·dim + 1; 1..=10000).
     pub samples_per_var: usize,
-    /// Starting points of the local phase taken from the sample, besides the baseline \[3\].
+    /// Simulations the global phase places by its kriging models after the first sample, per
+    /// free variable, per space \[4\] (0..=10000).
+    pub infill_per_var: usize,
+    /// Starting points of the local phase taken from the global phase, besides the baseline
+    /// \[3\]: its best runs that beat every local answer of their basin so far.
     pub local_starts: usize,
     /// First trust-region radius of the local phase, in the unit cube (∞-norm) [0.2].
     pub initial_radius: f64,
@@ -87,7 +92,8 @@ impl Settings {
                     .collect(),
             },
             seed: 1,
-            samples_per_var: 48,
+            samples_per_var: 2,
+            infill_per_var: 4,
             local_starts: 3,
             initial_radius: 0.2,
             min_step: 1e-3,
@@ -110,6 +116,7 @@ pub enum SettingsField {
     /// The bounds of one free variable.
     Bounds(Var),
     SamplesPerVar,
+    InfillPerVar,
     MaxLocalIterations,
     InitialRadius,
     MinStep,
@@ -129,6 +136,7 @@ impl SettingsField {
             Self::Free => setting("free"),
             Self::Bounds(v) => format!("bounds of {}", v.name()),
             Self::SamplesPerVar => "Settings::samples_per_var".into(),
+            Self::InfillPerVar => "Settings::infill_per_var".into(),
             Self::MaxLocalIterations => "Settings::max_local_iterations".into(),
             Self::InitialRadius => "Settings::initial_radius".into(),
             Self::MinStep => "Settings::min_step".into(),
@@ -261,6 +269,8 @@ impl Settings {
         // The cap keeps `n · dim` and the sample's memory sane (5·10⁴ runs at most).
         let ok = (1..=10_000).contains(&n);
         check(F::SamplesPerVar, n.to_string(), ok, "1..=10000")?;
+        let n = self.infill_per_var;
+        check(F::InfillPerVar, n.to_string(), n <= 10_000, "0..=10000")?;
         count(F::MaxLocalIterations, self.max_local_iterations)?;
         let r = self.initial_radius;
         check(
@@ -338,6 +348,11 @@ pub struct OptimizeResult {
 /// required speed and one near twice it (set by the stroke margin): a factor of 1.25 keeps the
 /// two apart and merges the spread of local answers within one basin (a few per cent).
 pub const BASIN_SPEED_RATIO: f64 = 1.25;
+
+/// The frontier's rows are searched to this trust-region radius (unit cube) at the finest: a
+/// row says what a speed costs in braking time, to a per cent or so, and the last halvings of
+/// the radius below it buy fractions of that for tens of simulations.
+pub const FRONTIER_MIN_STEP: f64 = 1e-2;
 
 /// Local starts taken from the global sample besides its best ones: the best feasible sample
 /// point of each speed band not yet started from, so that each basin gets a local search.
@@ -502,8 +517,19 @@ impl Search<'_> {
 
     /// The local phase from `u0` (evaluated as `start`) in subspace `si`.
     fn local(&mut self, si: usize, u0: Vec<f64>, start: Evaluation) -> Result<(), OptimizeError> {
+        self.local_to(si, u0, start, self.settings.min_step)
+    }
+
+    /// [`Self::local`] down to the radius `min_step`.
+    fn local_to(
+        &mut self,
+        si: usize,
+        u0: Vec<f64>,
+        start: Evaluation,
+        min_step: f64,
+    ) -> Result<(), OptimizeError> {
         let s = self.settings;
-        let solver = TrustRegion::new(self.prob, &self.subspaces[si], s.min_step);
+        let solver = TrustRegion::new(self.prob, &self.subspaces[si], min_step);
         let score = self.prob.score(&start);
         let state = SearchState::new()
             .centre(u0, start, score)
@@ -529,7 +555,10 @@ impl Search<'_> {
         Ok(Some(warm))
     }
 
-    /// The global sample, then the local phase from its best `local_starts` points.
+    /// The global phase (a small sample, then infill by the kriging models), then the local
+    /// phase from its best runs that beat every local answer of their basin so far (at most
+    /// `local_starts`) and from the best feasible run of each speed band no start or answer
+    /// covers yet.
     fn global_then_local(
         &mut self,
         baseline: Option<&Evaluation>,
@@ -541,27 +570,50 @@ impl Search<'_> {
         candidates.extend(s.starts.iter().filter_map(|d| {
             (0..self.subspaces.len()).find_map(|si| self.subspaces[si].coords(d).map(|u| (si, u)))
         }));
-        let sample = Sample::new(self.prob, self.subspaces, candidates);
-        let sample = self.run(Phase::Global, sample, SearchState::new())?;
-        let mut starts: Vec<(Candidate, Evaluation)> = sample
-            .ranked()
-            .take(s.local_starts)
-            .map(|(c, e)| (c.clone(), e.clone()))
-            .collect();
-        // Multi-start over the basins: the best feasible point of each speed band no start
-        // covers yet (a basin whose best sample point ranks below the first few).
-        let mut extra = 0;
-        for (c, e) in sample.ranked() {
-            if extra >= BASIN_STARTS || self.prob.score(e).violation > 0.0 {
+        let infill = Infill::new(
+            self.prob,
+            self.subspaces,
+            candidates,
+            s.infill_per_var,
+            s.seed,
+        );
+        let infill = self.run(Phase::Global, infill, SearchState::new())?;
+        // One start per speed band (basin), its best run, and only where it beats every local
+        // answer of that band so far: a run worse than an answer there would end in it.
+        let prob = self.prob;
+        let mut starts: Vec<(Candidate, Evaluation)> = Vec::new();
+        let mut covered: Vec<&Evaluation> = Vec::new();
+        for (c, e) in infill.ranked() {
+            if starts.len() >= s.local_starts + BASIN_STARTS || prob.score(e).violation > 0.0 {
                 break;
             }
-            if starts.iter().all(|(_, o)| other_basin(e, o)) {
+            if covered.iter().any(|o| !other_basin(e, o)) {
+                continue;
+            }
+            covered.push(e);
+            let improves = self
+                .answers
+                .iter()
+                .filter(|a| !other_basin(e, a))
+                .all(|a| prob.score(e).better(&prob.score(a)));
+            if improves {
                 starts.push((c.clone(), e.clone()));
-                extra += 1;
             }
         }
+        // A start that beats the best design so far may give the answer: searched to the full
+        // precision; one that does not explores its basin for the alternatives, to the
+        // frontier's coarser radius.
         for ((si, u0), e) in starts {
-            self.local(si, u0, e)?;
+            let leads = self
+                .best
+                .as_ref()
+                .is_none_or(|b| prob.score(&e).better(&prob.score(b)));
+            let min_step = if leads {
+                s.min_step
+            } else {
+                s.min_step.max(FRONTIER_MIN_STEP).min(s.initial_radius)
+            };
+            self.local_to(si, u0, e, min_step)?;
         }
         Ok(())
     }
@@ -614,7 +666,8 @@ fn frontier(
 /// The least braking time at a required speed `level`: the local phase alone, from `start`
 /// (feasible at that level), with the designs evaluated so far (`known`) as the models' first
 /// data. For the frontier's rows the search's own designs do not cover: the best feasible design
-/// found (`None` when `start` lies in no searched subspace) and the simulations it ran.
+/// found (`None` when `start` lies in no searched subspace). The caller's `simulate` counts the
+/// runs.
 pub(crate) fn local_at_speed(
     base: &Problem,
     s: &Settings,
@@ -622,7 +675,7 @@ pub(crate) fn local_at_speed(
     known: &[Evaluation],
     start: &Evaluation,
     level: f64,
-) -> Result<(Option<Evaluation>, usize), OptimizeError> {
+) -> Result<Option<Evaluation>, OptimizeError> {
     let prob = Constraints::new(
         Objective::BrakingTime,
         s.pmax_pa,
@@ -635,10 +688,14 @@ pub(crate) fn local_at_speed(
     let Some((si, u0)) =
         (0..subspaces.len()).find_map(|i| subspaces[i].coords(&start.design).map(|u| (i, u)))
     else {
-        return Ok((None, 0));
+        return Ok(None);
     };
+    let coarse = Settings {
+        min_step: s.min_step.max(FRONTIER_MIN_STEP).min(s.initial_radius),
+        ..s.clone()
+    };
+    let s = &coarse;
     let ev = Evaluator::new(simulate, known, 0);
-    let before = ev.simulations();
     let best = forwarding(&mut (), Phase::Local, |forward| {
         let mut search = Search {
             ev: &ev,
@@ -653,8 +710,7 @@ pub(crate) fn local_at_speed(
         search.local(si, u0, start.clone())?;
         Ok::<_, OptimizeError>(search.best)
     })?;
-    let best = best.filter(|e| prob.score(e).violation == 0.0);
-    Ok((best, ev.simulations() - before))
+    Ok(best.filter(|e| prob.score(e).violation == 0.0))
 }
 
 /// Without a baseline opening that keeps the limit, and without an explicit speed (or braking

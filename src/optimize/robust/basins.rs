@@ -42,7 +42,6 @@ pub(super) fn rejudge_alternatives(
             }
             let designs = check.subset(&design_points(check));
             let each = designs.evaluate_points(&a.design);
-            ctx.sims += designs.len();
             worst_case(&designs, &a.design, &each)
         })
         .collect();

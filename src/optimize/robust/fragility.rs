@@ -147,10 +147,6 @@ pub(super) fn least_fragile(
         .iter()
         .filter_map(|c| robustness_of(&sub_active, s, c).map(|rb| (c.clone(), rb)))
         .collect();
-    ctx.sims += scored
-        .iter()
-        .map(|(_, rb)| rb.neighbours * sub_active.len())
-        .sum::<usize>();
     // The best by the objective is the first candidate; the least fragile is recommended.
     let best = scored.first().map(|(e, rb)| {
         let at_margin = e.metrics().is_some_and(|m| {
@@ -166,7 +162,6 @@ pub(super) fn least_fragile(
     if let Some((pick, pick_rb)) = scored.first() {
         if pick.design != r.best.design {
             let all2 = check.evaluate_points(&pick.design);
-            ctx.sims += check.len();
             let w = design_worst(check, &pick.design, &all2);
             let real_ok = offenders(check, &all2, &r.limits, f64::INFINITY).is_empty();
             if real_ok && r.limits.violation(&w) == 0.0 {
@@ -191,9 +186,6 @@ pub(super) fn least_fragile(
         rb.best_by_objective = passed_over;
         rb
     });
-    ctx.sims += robustness
-        .as_ref()
-        .map_or(0, |rb| rb.neighbours * denv.len());
     robustness
 }
 

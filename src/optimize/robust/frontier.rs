@@ -1,7 +1,8 @@
 //! The frontier made honest (step 4b of [`super`]): each row is the least braking time found
 //! for its required speed. The main search aims at the highest requirement, so the designs it
-//! evaluated rarely cover the slower rows: a row whose best evaluated design is a faster row's
-//! (or that has none) is searched for at its own speed (the local phase, started from the best
+//! evaluated rarely cover the slower rows: a row whose best evaluated design is a faster row's,
+//! or brakes slower than a faster row's (whose design meets it too), or that has none, is
+//! searched for at its own speed (the local phase, started from the best
 //! design known to meet it, on the points searched). A row that still repeats a faster row's
 //! design says so ([`FrontierPoint::same_design_as_m_s`]); the recommended design is marked, as
 //! a row of its own when the fragility rule chose a design no row holds.
@@ -34,20 +35,26 @@ pub(super) fn complete(
         let repeats = r.frontier[i]
             .design
             .is_none_or(|d| r.frontier[i + 1..].iter().any(|row| row.design == Some(d)));
-        if !repeats {
+        // A faster row's design meets this row too: a row that brakes slower than one is not
+        // the least braking time found for its speed.
+        let faster_bt = r.frontier[i + 1..]
+            .iter()
+            .filter_map(|row| row.braking_time_s)
+            .fold(f64::INFINITY, f64::min);
+        let dominated = r.frontier[i].braking_time_s.is_some_and(|t| t > faster_bt);
+        if !repeats && !dominated {
             continue;
         }
         let level = r.frontier[i].required_speed_m_s;
-        // The best start known to meet this row: its own design or the next faster row's.
-        let start = [r.frontier[i].design, r.frontier[i + 1].design]
-            .into_iter()
+        // The best start known to meet this row: its own design or a faster row's.
+        let start = std::iter::once(r.frontier[i].design)
+            .chain(r.frontier[i + 1..].iter().map(|row| row.design))
             .flatten()
             .map(|d| lookup(&known, &d).unwrap_or_else(|| f(&d)))
             .filter(|e| e.metrics().is_some())
             .min_by(|a, b| bt(a).total_cmp(&bt(b)));
         let Some(start) = start else { continue };
-        let (found, sims) = local_at_speed(ctx.base, ctx.s, &f, &known, &start, level)?;
-        ctx.sims += sims * sub.len();
+        let found = local_at_speed(ctx.base, ctx.s, &f, &known, &start, level)?;
         let pick = found.filter(|e| bt(e) < bt(&start)).unwrap_or(start);
         if let Some(m) = pick.metrics() {
             let row = &mut r.frontier[i];

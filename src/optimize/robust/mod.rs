@@ -55,7 +55,7 @@ pub use result::{
 pub(super) use stats::quantile;
 pub use stats::wilson95;
 
-use crate::optimize::envelope::Envelope;
+use crate::optimize::envelope::{Envelope, Memo};
 use crate::optimize::montecarlo::{reliability_from, run_samples, SampleOutcome};
 use crate::optimize::{
     baseline_speed_requirement, default_stroke_margin, BaselineOutcome, Design, Evaluation,
@@ -123,7 +123,18 @@ struct Ctx<'a> {
     rs: &'a RobustSettings,
     /// The stroke margin the baseline keeps, m.
     stroke_margin_m: f64,
-    sims: usize,
+    /// The envelope's runs (every step simulates through it, once per design and point).
+    memo: Memo,
+    /// Simulations outside the envelope's points (the Monte Carlo samples, a real-oil check at
+    /// a point of its own).
+    other_sims: usize,
+}
+
+impl Ctx<'_> {
+    /// Simulations run so far.
+    fn sims(&self) -> usize {
+        self.memo.simulations() + self.other_sims
+    }
 }
 
 /// The envelope as the search grows it: its design points, and the points checked (the design
@@ -136,7 +147,8 @@ struct Envelopes {
 
 impl Envelopes {
     fn new(base: &Problem, env: &Envelope, realistic_check: bool) -> Result<Self, OptimizeError> {
-        let design = env.clone();
+        // A cache of its own: the runs of this optimisation's problem only.
+        let design = env.with_fresh_memo();
         let check = Self::checked(base, &design, realistic_check)?;
         Ok(Self {
             design,
@@ -176,6 +188,8 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
 ) -> Result<RobustResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
+    let realistic_check = rs.realistic_check && base.physics == Physics::Paper;
+    let mut envs = Envelopes::new(base, env, realistic_check)?;
     let mut ctx = Ctx {
         base,
         s,
@@ -184,10 +198,9 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
             .stroke_margin_m
             .unwrap_or(default_stroke_margin(base))
             .max(1e-9),
-        sims: 0,
+        memo: envs.design.memo(),
+        other_sims: 0,
     };
-    let realistic_check = rs.realistic_check && base.physics == Physics::Paper;
-    let mut envs = Envelopes::new(base, env, realistic_check)?;
 
     // 1. The baseline over the whole envelope; it sets the limit the search keeps.
     let baseline = search::envelope_baseline(&mut ctx, &envs.design, observer)?;
@@ -206,7 +219,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         scanned_masses_kg,
     } = search::search(&mut ctx, &mut envs, round_settings, observer)?;
     let mut sims = result::Simulations {
-        search: ctx.sims,
+        search: ctx.sims(),
         ..Default::default()
     };
     // 4. Fragility: among the designs within 1 % of the best, the least fragile.
@@ -216,11 +229,11 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     } else {
         None
     };
-    sims.fragility = ctx.sims - sims.search;
+    sims.fragility = ctx.sims() - sims.search;
     // 4b. The frontier's rows the evaluated designs do not cover, searched at their speed.
     frontier::complete(&mut ctx, &envs.check, &active, &mut r, &seen)?;
-    verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
-    sims.frontier = ctx.sims - sims.search - sims.fragility;
+    verdict::rejudge_frontier(&envs, &mut r);
+    sims.frontier = ctx.sims() - sims.search - sims.fragility;
     basins::rejudge_alternatives(&mut ctx, &envs, &mut r, searched_best);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
@@ -230,7 +243,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
-    sims.proof = ctx.sims - sims.search - sims.fragility - sims.frontier;
+    sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
     // every draw is the same run, so none is drawn.
@@ -257,9 +270,9 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     let (warnings, notes) = advice::advice(&ctx, &envs, &findings)
         .into_iter()
         .partition(|a| a.level() == Level::Warning);
-    r.evaluations = ctx.sims;
-    sims.total = ctx.sims;
-    sims.monte_carlo = ctx.sims - sims.search - sims.fragility - sims.frontier - sims.proof;
+    r.evaluations = ctx.sims();
+    sims.total = ctx.sims();
+    sims.monte_carlo = ctx.sims() - sims.search - sims.fragility - sims.frontier - sims.proof;
     let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
         result: r,
@@ -298,7 +311,7 @@ fn monte_carlo(
         (rs.samples, s.seed),
         rs.sample_shard,
     );
-    ctx.sims += samples.len();
+    ctx.other_sims += samples.len();
     let reliability = rs
         .sample_shard
         .is_none()

@@ -68,11 +68,7 @@ pub(super) fn envelope_baseline<O: Observer<Evaluation> + Send>(
         let sub = env.subset(&active);
         let f = |d: &Design| sub.evaluate(d);
         let out = baseline_with(&f, s.pmax_pa, ctx.stroke_margin_m, s.space.opening_bounds())?;
-        ctx.sims += match &out {
-            BaselineOutcome::Found(b) => b.evaluations * sub.len(),
-            BaselineOutcome::Infeasible(_) => 2 * sub.len(),
-        };
-        observer.progress(Phase::Baseline, ctx.sims, None);
+        observer.progress(Phase::Baseline, ctx.sims(), None);
         let BaselineOutcome::Found(b) = &out else {
             return Ok(out);
         };
@@ -80,7 +76,6 @@ pub(super) fn envelope_baseline<O: Observer<Evaluation> + Send>(
             return Ok(out);
         }
         let all = env.evaluate_points(&b.evaluation.design);
-        ctx.sims += env.len();
         let limits = Limits {
             pmax_pa: s.pmax_pa,
             stroke_margin_m: Some(ctx.stroke_margin_m),
@@ -166,9 +161,8 @@ fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
     let s = ctx.s;
     let d = Design::of(ctx.base);
     let all = check.evaluate_points(&d);
-    ctx.sims += check.len();
     let best = design_worst(check, &d, &all);
-    let result = crate::optimize::search::judge_given(s, best, None, ctx.sims);
+    let result = crate::optimize::search::judge_given(s, best, None, ctx.sims());
     Round {
         result,
         points: all,
@@ -189,21 +183,19 @@ fn search_round<O: Observer<Evaluation> + Send>(
     let f = |d: &Design| sub.evaluate(d);
     let mut collect = Collect {
         inner: observer,
-        offset: ctx.sims,
+        offset: ctx.sims(),
         seen: Vec::new(),
     };
     let mut r = optimize_with(ctx.base, settings, &f, &mut collect)?;
     let seen = collect.seen;
-    ctx.sims += r.evaluations * sub.len();
     let all = check.evaluate_points(&r.best.design);
-    ctx.sims += check.len();
     let active_bt = r.best.metrics().map_or(f64::INFINITY, |m| m.braking_time_s);
     let new = if r.feasible || sub.len() == check.len() {
         offenders(check, &all, &r.limits, active_bt * (1.0 + 1e-9))
     } else {
         Vec::new()
     };
-    r.evaluations = ctx.sims;
+    r.evaluations = ctx.sims();
     let grew = add_new(active, &with_twins(check, &new));
     let round = Round {
         result: r,
@@ -249,7 +241,6 @@ fn first_worse_mass(ctx: &mut Ctx, envs: &Envelopes, round: &Round, masses: &[f6
             (p.mass_kg, m)
         })
         .collect();
-    ctx.sims += evals.len();
     let wm = design_worst(check, &d, &round.points).metrics();
     let worse = evals.iter().find(|(_, m)| match (m, wm) {
         (None, _) => true,
@@ -275,7 +266,6 @@ fn grow(
 ) -> Result<Vec<Evaluation>, OptimizeError> {
     envs.add_mass(ctx.base, m)?;
     let all = envs.check.evaluate_points(&r.best.design);
-    ctx.sims += envs.check.len();
     *active = initial_points(&envs.check);
     let off = offenders(&envs.check, &all, &r.limits, 0.0);
     add_new(active, &with_twins(&envs.check, &off));

@@ -10,7 +10,7 @@ use crate::optimize::{Design, Evaluation, OptimizeError, OptimizeResult, Violati
 use crate::problem::Physics;
 
 /// The frontier's designs were judged on the searched points: re-judge them on every one.
-pub(super) fn rejudge_frontier(ctx: &mut Ctx, envs: &Envelopes, r: &mut OptimizeResult) {
+pub(super) fn rejudge_frontier(envs: &Envelopes, r: &mut OptimizeResult) {
     if envs.design.len() <= 1 {
         return;
     }
@@ -18,7 +18,6 @@ pub(super) fn rejudge_frontier(ctx: &mut Ctx, envs: &Envelopes, r: &mut Optimize
     for f in &mut r.frontier {
         let Some(d) = f.design else { continue };
         let each = check.evaluate_points(&d);
-        ctx.sims += check.len();
         let w = design_worst(check, &d, &each).metrics();
         f.braking_time_s = w.map(|m| m.braking_time_s);
         f.peak_pressure_pa = w.map(|m| m.peak_pressure_pa);
@@ -131,7 +130,7 @@ fn realistic_at_worst(
                 ..check.points[i].clone()
             };
             let q = Envelope::scenario(ctx.base, &at)?;
-            ctx.sims += 1;
+            ctx.other_sims += 1;
             Some(Realistic {
                 evaluation: crate::optimize::evaluate(&q, best_design),
                 at,
