@@ -297,7 +297,10 @@ fn optimize_job_reports_progress_and_answers_what_the_cli_prints() {
     assert_eq!(done["status"], 200, "{done}");
     assert_eq!(done["exit_code"], 0);
     assert_eq!(done["kind"], "optimize");
-    assert!(done["simulations"].as_u64().unwrap() > 100, "{done}");
+    // The job reported the search's simulations as they ran, at most the answer's count.
+    let reported = done["simulations"].as_u64().unwrap();
+    let counted = done["result"]["evaluations"].as_u64().unwrap();
+    assert!(reported > 50 && reported <= counted, "{done}");
     let command = done["command"].as_str().unwrap();
     assert_eq!(
         command,

@@ -929,3 +929,19 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>
         ));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_throttle_at_the_top_of_its_box_is_no_part_to_fit() {
+        let hi = Some(200e-6);
+        assert_eq!(fmt_throttle_short(Some(200e-6), hi), "none");
+        assert_eq!(fmt_throttle(Some(200e-6), hi), "none (fully open)");
+        assert_eq!(fmt_throttle_short(None, hi), "none");
+        // Below the bound it is a part with its area; without a box, any area is one.
+        assert!(fmt_throttle_short(Some(126.5e-6), hi).contains("mm2"));
+        assert!(fmt_throttle_short(Some(200e-6), None).contains("mm2"));
+    }
+}
