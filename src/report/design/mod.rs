@@ -234,31 +234,17 @@ fn fmt_area(a: Option<f64>) -> String {
     a.map_or("none".into(), |a| format_quantity(a, Dim::Area))
 }
 
-/// A throttle's area in words, `upper_m2` the upper bound of its search box: a throttle at that
-/// bound restricts nothing the valve's port does not, so it is no part to fit ("none (fully
-/// open)").
+/// A throttle's area in words, `upper_m2` the upper bound of its search box: the statement
+/// every output gives ([`crate::optimize::throttle_statement`]).
 pub fn fmt_throttle(a: Option<f64>, upper_m2: Option<f64>) -> String {
-    if at_upper_bound(a, upper_m2) {
-        "none (fully open)".into()
-    } else {
-        fmt_area(a)
-    }
+    crate::optimize::throttle_statement(a, upper_m2)
 }
 
-/// [`fmt_throttle`] for a table column: "none" for no throttle and for one at the upper bound
-/// of its box alike.
+/// [`fmt_throttle`] for a table column ([`crate::optimize::throttle_brief`]).
 pub fn fmt_throttle_short(a: Option<f64>, upper_m2: Option<f64>) -> String {
-    if at_upper_bound(a, upper_m2) {
-        "none".into()
-    } else {
-        fmt_area(a)
-    }
+    crate::optimize::throttle_brief(a, upper_m2)
 }
 
-/// A throttle at the upper bound of its search box (to rounding).
-fn at_upper_bound(a: Option<f64>, upper_m2: Option<f64>) -> bool {
-    matches!((a, upper_m2), (Some(a), Some(hi)) if a >= hi * (1.0 - 1e-9))
-}
 fn dash() -> String {
     "–".into()
 }
@@ -935,13 +921,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_throttle_at_the_top_of_its_box_is_no_part_to_fit() {
+    fn a_throttle_at_the_top_of_its_box_is_shown_as_simulated_and_marked() {
         let hi = Some(200e-6);
-        assert_eq!(fmt_throttle_short(Some(200e-6), hi), "none");
-        assert_eq!(fmt_throttle(Some(200e-6), hi), "none (fully open)");
+        assert_eq!(fmt_throttle_short(Some(200e-6), hi), "200 mm2 (box top)");
+        assert!(fmt_throttle(Some(200e-6), hi).contains("the top of its search box"));
         assert_eq!(fmt_throttle_short(None, hi), "none");
-        // Below the bound it is a part with its area; without a box, any area is one.
-        assert!(fmt_throttle_short(Some(126.5e-6), hi).contains("mm2"));
-        assert!(fmt_throttle_short(Some(200e-6), None).contains("mm2"));
+        // Below the bound, or without a box, it is the area alone.
+        assert_eq!(fmt_throttle_short(Some(126.5e-6), hi), "126.5 mm2");
+        assert_eq!(fmt_throttle_short(Some(200e-6), None), "200 mm2");
     }
 }
