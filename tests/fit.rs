@@ -750,3 +750,38 @@ fn kriging_beats_egobox_gpx_between_the_grid_points() {
         );
     }
 }
+
+/// On a sweep's grid the choice between families must see interpolation along each input: the
+/// family chosen by `--family auto` (the README's log-log fit with its monotonicity) predicts
+/// the points between the grid's as well as the best family's own choice, within 5 %. Leave-one-out
+/// alone chose a kriging surface for the peak (0.24 % RRMSE there against the quartic's 0.09 %).
+#[test]
+#[ignore = "long: kriging fits of the Figs. 5-7 grid, ~15 s (cargo test --test all -- --ignored)"]
+fn the_auto_choice_predicts_between_the_grid_points_as_the_best_family() {
+    let dir = tempfile::tempdir().unwrap();
+    let off = off_grid_points(dir.path());
+    let grid = Table::from_csv(&std::fs::read_to_string(FIGS).unwrap()).unwrap();
+    let inputs = ["steady_speed_m_s".to_string(), "mass_kg".to_string()];
+    for response in ["braking_time_s", "peak_pressure_pa"] {
+        let train = Dataset::from_table(&grid, &inputs, response, &[]).unwrap();
+        let test = Dataset::from_table(&off, &inputs, response, &[]).unwrap();
+        let held = |family| {
+            let opts = FitOptions {
+                family,
+                log: true,
+                monotone: inputs.to_vec(),
+                ..FitOptions::default()
+            };
+            let m = surrogate::fit(&train, &opts).unwrap();
+            let pred: Vec<f64> = test.x.iter().map(|p| m.predict(p)).collect();
+            (surrogate::quality::rrmse_pct(&test.y, &pred), m.describe())
+        };
+        let (auto, chosen) = held(Family::Auto);
+        let (poly, _) = held(Family::Poly);
+        let (krig, _) = held(Family::Kriging);
+        assert!(
+            auto <= 1.05 * poly.min(krig),
+            "{response}: auto chose {chosen}: {auto:.3} % between the points, poly {poly:.3} %, kriging {krig:.3} %"
+        );
+    }
+}

@@ -443,10 +443,18 @@ fn shape_violation(p: &Prepared, inputs: &[Input], surface: &Surface) -> Option<
 }
 
 /// Least squares of the polynomial of total `degree`, subject to the shape constraints at the
-/// grid points.
+/// grid points. A monomial the rows cannot determine is left out (its coefficient is zero): one
+/// whose power of an input is at least the number of that input's distinct values among the
+/// rows, as on a grid with a level left out ([`cross_validation::levels`]; a least-squares
+/// program drops such aliased columns the same way).
 fn fit_poly(p: &Prepared, degree: usize, train: &[usize]) -> Result<(Surface, Vec<bool>), String> {
     let dim = p.u.first().map_or(0, Vec::len);
-    let terms = exponents(dim, degree);
+    let points: Vec<Vec<f64>> = train.iter().map(|&i| p.u[i].clone()).collect();
+    let distinct: Vec<usize> = (0..dim)
+        .map(|j| cross_validation::levels(&points, j).len())
+        .collect();
+    let mut terms = exponents(dim, degree);
+    terms.retain(|t| t.iter().zip(&distinct).all(|(&e, &c)| (e as usize) < c));
     let a = DMatrix::from_fn(train.len(), terms.len(), |r, c| {
         basis::poly_row(&terms[c..=c], &p.u[train[r]])[0]
     });
@@ -591,5 +599,46 @@ mod tests {
         let f = folds(205);
         assert_eq!(f.len(), 10);
         assert_eq!(f.iter().map(Vec::len).sum::<usize>(), 205);
+    }
+
+    #[test]
+    fn a_grid_adds_its_inner_levels_and_a_scatter_does_not() {
+        // test_data: 6 values of a × 5 of b, 30 rows: 30 single rows, then 4 inner levels of a
+        // (5 rows each) and 3 of b (6 rows each).
+        let d = data(|a, b| a + b);
+        let inputs = scaled_inputs(&d, false, Transform::Linear).unwrap();
+        let prep = Prepared::new(&d, &inputs, Transform::Linear, vec![]);
+        let p = cross_validation::plan(&prep.u, &d.inputs);
+        assert_eq!(p.folds.len(), 30 + 4 + 3);
+        assert!(p.folds[30..34].iter().all(|f| f.len() == 5));
+        assert!(p.folds[34..].iter().all(|f| f.len() == 6));
+        // the first inner level of a (a = 2): rows 5..10 of the row-major grid
+        assert_eq!(p.folds[30], vec![5, 6, 7, 8, 9]);
+        assert_eq!(p.method, "leave-one-out + levels of a_kg, b_m_s");
+        // distinct values everywhere: no level is left out
+        let u: Vec<Vec<f64>> = (0..12)
+            .map(|i| vec![i as f64, (i * 5 % 12) as f64])
+            .collect();
+        let p = cross_validation::plan(&u, &["x".into(), "y".into()]);
+        assert_eq!((p.folds.len(), p.method.as_str()), (12, "leave-one-out"));
+    }
+
+    #[test]
+    fn a_monomial_the_rows_cannot_determine_is_left_out() {
+        // 5 levels of b, one left out: a quartic in b is aliased with the lower powers there.
+        let d = data(|a, b| a * b);
+        let inputs = scaled_inputs(&d, false, Transform::Linear).unwrap();
+        let prep = Prepared::new(&d, &inputs, Transform::Linear, vec![]);
+        let train: Vec<usize> = (0..30).filter(|i| i % 5 != 2).collect();
+        let Ok((Surface::Poly { terms, .. }, _)) = fit_poly(&prep, 4, &train) else {
+            panic!("the fold is fitted");
+        };
+        assert_eq!(terms.len(), 14);
+        assert!(!terms.contains(&vec![0, 4]));
+        let Ok((Surface::Poly { terms, .. }, _)) = fit_poly(&prep, 4, &(0..30).collect::<Vec<_>>())
+        else {
+            panic!("every row is fitted");
+        };
+        assert_eq!(terms.len(), 15);
     }
 }

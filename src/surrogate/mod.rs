@@ -24,7 +24,8 @@
 //! constraints a kriging surface is checked at the constraint grid, not constrained: one that
 //! breaks them there is not chosen.
 //! Family, degree, smoothing λ, kernel and trend are chosen by cross-validation (leave-one-out for n ≤ 200,
-//! else 10-fold with folds i mod 10), unless given; the chosen candidate's cross-validated
+//! else 10-fold with folds i mod 10; on a grid also each inner level of an input left out, the
+//! rows at one value together: `cross_validation`), unless given; the chosen candidate's cross-validated
 //! figures are its reported quality ([`quality`], paper eqs. 13–14). With `log`, every input and
 //! the response are fitted as logarithms (a power-law surface: `ln y = f(ln x)`).
 //!

@@ -36,7 +36,9 @@ pub struct Quality {
     pub r2: f64,
     /// In-sample RMSE (response units).
     pub rmse: f64,
-    /// How the cross-validated figures were obtained: "leave-one-out" or "k-fold (k = 10)".
+    /// How the cross-validated figures were obtained: "leave-one-out" or "k-fold (k = 10)",
+    /// with the inputs whose inner levels were left out too ("leave-one-out + levels of
+    /// steady_speed_m_s, mass_kg").
     pub cv: String,
     /// Cross-validated RMSE (response units).
     pub cv_rmse: f64,
@@ -49,24 +51,37 @@ pub struct Quality {
 }
 
 impl Quality {
-    /// Figures from the data `y`, in-sample predictions `fit` and cross-validated predictions `cv`.
-    pub fn new(y: &[f64], fit: &[f64], cv: &[f64], method: String) -> Self {
-        let cv_rrmse_pct = rrmse_pct(y, cv);
+    /// Figures from the data `y`, in-sample predictions `fit` and cross-validated predictions
+    /// `cv` (row, prediction: a row may be predicted by several folds).
+    pub fn new(y: &[f64], fit: &[f64], cv: &[(usize, f64)], method: String) -> Self {
+        let (cv_rmse, cv_rrmse_pct, cv_max_abs_error) = cv_figures(y, cv);
         Self {
             n: y.len(),
             r2: r_squared(y, fit),
             rmse: rmse(y, fit),
             cv: method,
-            cv_rmse: rmse(y, cv),
+            cv_rmse,
             cv_rrmse_pct,
             rating: Rating::of(cv_rrmse_pct),
-            cv_max_abs_error: y
-                .iter()
-                .zip(cv)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max),
+            cv_max_abs_error,
         }
     }
+}
+
+/// RMSE, RRMSE (%) and largest absolute error of the cross-validated predictions `cv` (row,
+/// prediction) against the data `y`, over every prediction.
+pub fn cv_figures(y: &[f64], cv: &[(usize, f64)]) -> (f64, f64, f64) {
+    let (actual, predicted): (Vec<f64>, Vec<f64>) = cv.iter().map(|&(i, v)| (y[i], v)).unzip();
+    let max = actual
+        .iter()
+        .zip(&predicted)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    (
+        rmse(&actual, &predicted),
+        rrmse_pct(&actual, &predicted),
+        max,
+    )
 }
 
 #[cfg(test)]
