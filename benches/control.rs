@@ -38,6 +38,7 @@ fn spec(base: &Problem, scan_time_s: f64) -> ControlSpec {
             scan_time_s,
             ..Controller::IDEAL
         },
+        proof: control::Proof::default(),
     }
 }
 

@@ -1216,6 +1216,7 @@ fn test_rule(timing: Controller, directions: &[Direction]) -> (Problem, RuleFile
         realistic_check: false,
         uncertain: vec![],
         timing,
+        proof: control::Proof::default(),
     };
     let design = Design {
         opening_m: 0.35e-3,
@@ -2052,4 +2053,47 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
         );
         assert!(p["offsets"].as_u64().unwrap() >= 50, "{p}");
     }
+}
+
+/// The proof that follows the scan (each offset's run branched from one approach per point and
+/// physics) and the exhaustive one (every offset from the start) give the same proof: the same
+/// landings at every offset, point and physics, the same verdict and counts, on a short search
+/// of the guide's move; the branched one shares an approach per point and physics.
+#[test]
+#[ignore = "long: two short control searches, every offset proven both ways, ~10 s (cargo test --test all -- --ignored)"]
+fn the_branched_proof_is_the_exhaustive_one() {
+    let run = |proof: &str| {
+        let mut args: Vec<&str> = CONTROL.to_vec();
+        args.extend([
+            "--max-evaluations",
+            "4",
+            "--format",
+            "json",
+            "--proof",
+            proof,
+        ]);
+        json_of(&args)
+    };
+    let (b, e) = (run("branched"), run("exhaustive"));
+    let (rb, re) = (&b["results"], &e["results"]);
+    assert!(
+        rb["points"].as_array().is_some_and(|p| !p.is_empty()),
+        "{b:#}"
+    );
+    for key in [
+        "points",
+        "worst_error_m",
+        "feasible",
+        "offsets",
+        "simulations",
+    ] {
+        assert_eq!(rb[key], re[key], "{key}");
+    }
+    let (sb, se) = (&rb["simulations_by_step"], &re["simulations_by_step"]);
+    assert_eq!(sb["proof"], se["proof"]);
+    assert_eq!(se["proof_approaches"], 0);
+    // Points × physics (5 points, paper and realistic), at least once each.
+    let approaches = sb["proof_approaches"].as_u64().unwrap();
+    assert!(approaches >= 10, "{sb}");
+    assert!(approaches * 8 < sb["proof"].as_u64().unwrap(), "{sb}");
 }

@@ -42,6 +42,7 @@ fn press_rule() -> RuleFile {
         realistic_check: false,
         uncertain: vec![Uncertain::parse("bulk_modulus=±5%", &base).unwrap()],
         timing,
+        proof: control::Proof::default(),
     };
     let design = Design {
         opening_m: 0.463e-3,

@@ -33,7 +33,7 @@
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::end_stop::Contact;
-use crate::model::valve::{pulse_segments, Segment};
+use crate::model::valve::{pulse_segments, Segment, SpoolPhase};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 use std::borrow::Cow;
@@ -511,15 +511,18 @@ fn fired_state(steps: &[Step<N>], t: f64, compare_position_m: Option<f64>) -> Fi
     }
 }
 
-/// Integrate with the command on until the trigger fires (module docs).
-fn switch_on(
+/// The approach: the on-phase integrated with the command held on, every accepted step kept
+/// with its spool phase, until `stop` says the falling edge lies in the step it was handed
+/// (that step is the last one kept); with the integrator's proposal for the step after it. An
+/// error when the rod never gets there.
+fn approach(
     problem: &Problem,
     actuator: &Actuator,
     settings: &Settings<N>,
-    decider: &mut Decider,
+    trigger: &Trigger,
     stats: &mut Stats,
-) -> Result<OnPhase, SimError> {
-    let trigger = decider.trigger;
+    mut stop: impl FnMut(&Step<N>) -> bool,
+) -> Result<(Vec<(Step<N>, SpoolPhase)>, f64), SimError> {
     let p = &problem.params;
     let horizon = p.pulse_on + MAX_TRAVEL_S;
     let segs = pulse_segments(
@@ -554,10 +557,11 @@ fn switch_on(
     };
     for seg in &segs {
         let h0 = h.min(1e-5).max(settings.initial_step);
-        let mut hit: Option<(Step<N>, f64)> = None;
+        let mut hit = false;
         let out = integrate_phase_until(actuator, seg, t, y, h0, settings, stats, |s| {
-            if let Some(te) = decider.observe(s) {
-                hit = Some((*s, te));
+            steps.push((*s, seg.phase));
+            if stop(s) {
+                hit = true;
                 return Control::Stop;
             }
             let far = s.component(X);
@@ -566,7 +570,6 @@ fn switch_on(
             } else {
                 farthest.min(far.min().0)
             };
-            steps.push(*s);
             Control::Continue
         })
         .map_err(|e| match e {
@@ -577,37 +580,8 @@ fn switch_on(
             ),
             other => other,
         })?;
-        if let Some((s, te)) = hit {
-            // Discard the step that crossed and integrate from its start to the event exactly.
-            let part = Segment {
-                t_start: s.t0,
-                t_end: te,
-                phase: seg.phase,
-            };
-            let mut y_off = s.y0;
-            let mut next_step = out.next_step;
-            if te > s.t0 {
-                let end = integrate_phase(
-                    actuator,
-                    &part,
-                    s.t0,
-                    s.y0,
-                    te - s.t0,
-                    settings,
-                    stats,
-                    |s| steps.push(*s),
-                )?;
-                y_off = end.y;
-                next_step = end.next_step;
-            }
-            let fired = decider.fired.unwrap_or(te);
-            return Ok(OnPhase {
-                t_off: te,
-                y_off,
-                next_step,
-                fired: fired_state(&steps, fired, decider.compare.map(|c| c.0)),
-                steps,
-            });
+        if hit {
+            return Ok((steps, out.next_step));
         }
         t = out.t;
         y = out.y;
@@ -618,6 +592,90 @@ fn switch_on(
         horizon,
         "the command stayed on for the longest allowed travel time",
     ))
+}
+
+/// Where a run's falling edge lies on an approach: the step that holds it, the edge `t_off`,
+/// the decision (the firing) and the compare position written, if any.
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    step: usize,
+    t_off: f64,
+    fired: f64,
+    compare_position_m: Option<f64>,
+}
+
+impl Edge {
+    /// The edge `decider` placed in step `step` at `t_off`.
+    fn of(decider: &Decider, step: usize, t_off: f64) -> Self {
+        Self {
+            step,
+            t_off,
+            fired: decider.fired.unwrap_or(t_off),
+            compare_position_m: decider.compare.map(|c| c.0),
+        }
+    }
+}
+
+/// The on-phase of a run whose falling edge is `edge` on the approach `steps`: the steps before
+/// the one that holds it, and that one discarded and integrated again from its start to the
+/// edge exactly (module docs). `next_step`: the integrator's proposal after the edge's step,
+/// used when the edge is at that step's start.
+fn on_phase(
+    actuator: &Actuator,
+    settings: &Settings<N>,
+    stats: &mut Stats,
+    steps: &[(Step<N>, SpoolPhase)],
+    edge: Edge,
+    next_step: f64,
+) -> Result<OnPhase, SimError> {
+    let (s, phase) = steps[edge.step];
+    let mut kept: Vec<Step<N>> = steps[..edge.step].iter().map(|(s, _)| *s).collect();
+    let te = edge.t_off;
+    let part = Segment {
+        t_start: s.t0,
+        t_end: te,
+        phase,
+    };
+    let mut y_off = s.y0;
+    let mut next_step = next_step;
+    if te > s.t0 {
+        let end = integrate_phase(
+            actuator,
+            &part,
+            s.t0,
+            s.y0,
+            te - s.t0,
+            settings,
+            stats,
+            |s| kept.push(*s),
+        )?;
+        y_off = end.y;
+        next_step = end.next_step;
+    }
+    Ok(OnPhase {
+        t_off: te,
+        y_off,
+        next_step,
+        fired: fired_state(&kept, edge.fired, edge.compare_position_m),
+        steps: kept,
+    })
+}
+
+/// Integrate with the command on until the trigger fires (module docs).
+fn switch_on(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &Settings<N>,
+    decider: &mut Decider,
+    stats: &mut Stats,
+) -> Result<OnPhase, SimError> {
+    let trigger = decider.trigger;
+    let mut t_off = f64::NAN;
+    let (steps, next_step) = approach(problem, actuator, settings, &trigger, stats, |s| {
+        decider.observe(s).map(|te| t_off = te).is_some()
+    })?;
+    let edge = Edge::of(decider, steps.len() - 1, t_off);
+    on_phase(actuator, settings, stats, &steps, edge, next_step)
 }
 
 /// Most integrator steps a run keeps for its trace ([`Options::keep_steps`]): 168 MB of them.
@@ -760,49 +818,237 @@ pub fn simulate_controlled(
     rule: Option<&SwitchOffRule>,
     controller: &Controller,
 ) -> Result<Simulation, SimError> {
-    if crate::interrupt::requested() {
-        return Err(SimError::Interrupted);
-    }
-    problem.validate()?;
-    controller.validate()?;
-    let actuator = Actuator::of(problem);
-    let settings = solver_settings(problem);
-    // The problem's ranges imply the solver's; checked again here because the settings are
-    // what the integrator relies on.
-    settings.validate().map_err(|e| match e {
-        solver::SettingsError::OutOfRange { name, value, range } => {
-            InputError::out_of_range(Field::param(name), value.to_string(), range)
-        }
-    })?;
-    let sense = match problem.direction {
-        Direction::Extend => 1.0,
-        Direction::Retract => -1.0,
-    };
-    let trigger = match (rule, problem.params.switch_off_position) {
-        (Some(r), _) => Some(Trigger {
-            target_m: r.target_m,
-            sense,
-            rule: Some(r),
-        }),
-        (None, Some(x)) => Some(Trigger {
-            target_m: x,
-            sense,
-            rule: None,
-        }),
-        (None, None) => None,
-    };
-    let mut y = initial_state(problem);
+    let run = Run::new(problem, rule, controller)?;
     let mut stats = Stats::default();
+    let on = match run.trigger {
+        None => None,
+        Some(trigger) => {
+            let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
+            Some(switch_on(
+                problem,
+                &run.actuator,
+                &run.settings,
+                &mut decider,
+                &mut stats,
+            )?)
+        }
+    };
+    finish(problem, options, run.actuator, &run.settings, stats, on)
+}
+
+/// Runs of one problem and rule that differ only in their controller (a PLC's scan offsets),
+/// sharing one approach: the command is on and the rod moves the same way in every run until
+/// the first falling edge, so the on-phase is integrated once, every controller's decider
+/// watching the same steps, up to the step that holds the last edge; each run then starts from
+/// its own edge's step (integrated again to the edge exactly, as a single run does) and brakes
+/// on its own. A run is the single run [`simulate_controlled`] of its controller, step for
+/// step: the deciders see the steps that run would see, and it ends where that run ends.
+/// Where the shared approach fails (a decider never fires before the rod stops or reaches a
+/// stroke end, which only a late edge may do), every run is simulated alone.
+pub struct ScanBranches<'a> {
+    problem: &'a Problem,
+    rule: &'a SwitchOffRule,
+    controllers: Vec<Controller>,
+    shared: Option<Shared<'a>>,
+}
+
+/// The approach of [`ScanBranches`] and each controller's edge on it.
+struct Shared<'a> {
+    run: Run<'a>,
+    steps: Vec<(Step<N>, SpoolPhase)>,
+    /// The integrator's proposal after the last step.
+    next_step: f64,
+    edges: Vec<Edge>,
+    /// The approach's work counters (every run carries them).
+    stats: Stats,
+}
+
+impl<'a> ScanBranches<'a> {
+    /// Integrate the approach shared by `rule`'s runs of `problem` under each of `controllers`.
+    pub fn new(problem: &'a Problem, rule: &'a SwitchOffRule, controllers: &[Controller]) -> Self {
+        let shared = Self::share(problem, rule, controllers).ok();
+        Self {
+            problem,
+            rule,
+            controllers: controllers.to_vec(),
+            shared,
+        }
+    }
+
+    fn share(
+        problem: &Problem,
+        rule: &'a SwitchOffRule,
+        controllers: &[Controller],
+    ) -> Result<Shared<'a>, SimError> {
+        let first = controllers.first().copied().unwrap_or_default();
+        let run = Run::new(problem, Some(rule), &first)?;
+        for c in controllers {
+            c.validate()?;
+        }
+        let Some(trigger) = run.trigger else {
+            return Err(SimError::solver(0.0, "no trigger"));
+        };
+        let t_on = problem.params.pulse_on;
+        let mut deciders: Vec<Decider> = controllers
+            .iter()
+            .map(|c| Decider::new(trigger, *c, t_on))
+            .collect();
+        let mut edges: Vec<Option<Edge>> = vec![None; controllers.len()];
+        let mut left = controllers.len();
+        let mut index = 0;
+        let mut stats = Stats::default();
+        let (steps, next_step) = approach(
+            problem,
+            &run.actuator,
+            &run.settings,
+            &trigger,
+            &mut stats,
+            |s| {
+                for (d, e) in deciders.iter_mut().zip(edges.iter_mut()) {
+                    if e.is_none() {
+                        if let Some(te) = d.observe(s) {
+                            *e = Some(Edge::of(d, index, te));
+                            left -= 1;
+                        }
+                    }
+                }
+                index += 1;
+                left == 0
+            },
+        )?;
+        Ok(Shared {
+            run,
+            steps,
+            next_step,
+            edges: edges.into_iter().flatten().collect(),
+            stats,
+        })
+    }
+
+    /// Number of runs (controllers).
+    pub fn len(&self) -> usize {
+        self.controllers.len()
+    }
+
+    /// Whether there are no runs.
+    pub fn is_empty(&self) -> bool {
+        self.controllers.is_empty()
+    }
+
+    /// Whether the runs share their approach (else each is simulated alone).
+    pub fn shared(&self) -> bool {
+        self.shared.is_some()
+    }
+
+    /// The run under the `i`-th controller.
+    pub fn run(&self, i: usize, options: &Options) -> Result<Simulation, SimError> {
+        let alone =
+            || simulate_controlled(self.problem, options, Some(self.rule), &self.controllers[i]);
+        let Some(sh) = &self.shared else {
+            return alone();
+        };
+        if crate::interrupt::requested() {
+            return Err(SimError::Interrupted);
+        }
+        let edge = sh.edges[i];
+        // The proposal after the edge's step: the integrator's after the last one, else the
+        // step that followed it (an edge exactly at a step's start only).
+        let next_step = match sh.steps.get(edge.step + 1) {
+            Some((s, _)) => s.t1 - s.t0,
+            None => sh.next_step,
+        };
+        let mut stats = sh.stats;
+        let on = on_phase(
+            &sh.run.actuator,
+            &sh.run.settings,
+            &mut stats,
+            &sh.steps,
+            edge,
+            next_step,
+        )?;
+        finish(
+            self.problem,
+            options,
+            sh.run.actuator,
+            &sh.run.settings,
+            stats,
+            Some(on),
+        )
+    }
+}
+
+/// What every run of a problem needs: the actuator of the checked problem, the integrator's
+/// settings and the switch-off trigger (`None`: time-triggered).
+struct Run<'a> {
+    actuator: Actuator,
+    settings: Settings<N>,
+    trigger: Option<Trigger<'a>>,
+}
+
+impl<'a> Run<'a> {
+    /// Check the problem and the controller and derive what the runs need.
+    fn new(
+        problem: &Problem,
+        rule: Option<&'a SwitchOffRule>,
+        controller: &Controller,
+    ) -> Result<Self, SimError> {
+        if crate::interrupt::requested() {
+            return Err(SimError::Interrupted);
+        }
+        problem.validate()?;
+        controller.validate()?;
+        let actuator = Actuator::of(problem);
+        let settings = solver_settings(problem);
+        // The problem's ranges imply the solver's; checked again here because the settings are
+        // what the integrator relies on.
+        settings.validate().map_err(|e| match e {
+            solver::SettingsError::OutOfRange { name, value, range } => {
+                InputError::out_of_range(Field::param(name), value.to_string(), range)
+            }
+        })?;
+        let sense = match problem.direction {
+            Direction::Extend => 1.0,
+            Direction::Retract => -1.0,
+        };
+        let trigger = match (rule, problem.params.switch_off_position) {
+            (Some(r), _) => Some(Trigger {
+                target_m: r.target_m,
+                sense,
+                rule: Some(r),
+            }),
+            (None, Some(x)) => Some(Trigger {
+                target_m: x,
+                sense,
+                rule: None,
+            }),
+            (None, None) => None,
+        };
+        Ok(Self {
+            actuator,
+            settings,
+            trigger,
+        })
+    }
+}
+
+/// A run from its on-phase (`None`: time-triggered, from the start) to its end: a triggered run
+/// goes on as the time-triggered run with the falling edge where it fired.
+fn finish(
+    problem: &Problem,
+    options: &Options,
+    actuator: Actuator,
+    settings: &Settings<N>,
+    mut stats: Stats,
+    on: Option<OnPhase>,
+) -> Result<Simulation, SimError> {
+    let mut y = initial_state(problem);
     let mut t = 0.0;
     let mut h = settings.initial_step;
     let mut on_steps = Vec::new();
     let mut fired = None;
-    // A triggered run goes on as the time-triggered run with the falling edge where it fired.
-    let problem: Cow<Problem> = match trigger {
+    let problem: Cow<Problem> = match on {
         None => Cow::Borrowed(problem),
-        Some(trigger) => {
-            let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
-            let on = switch_on(problem, &actuator, &settings, &mut decider, &mut stats)?;
+        Some(on) => {
             (t, y, h, on_steps) = (on.t_off, on.y_off, on.next_step, on.steps);
             fired = Some(on.fired);
             let mut timed = problem.clone();
@@ -841,7 +1087,7 @@ pub fn simulate_controlled(
                 t.max(seg.t_start),
                 y,
                 h0,
-                &settings,
+                settings,
                 &mut stats,
                 |s| {
                     recorder.observe(s);
@@ -1141,4 +1387,64 @@ pub fn realistic_comparison_with(
         ideal_peak_pa: sim.metrics.peak_pressure_pa,
         realistic_peak_pa,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's actuator moving 100 → 600 mm at 37 kg, with the lead of a rule that lands near
+    /// the target (2.6 mm at 0.84 m/s and above, as `control` finds for this move).
+    fn move_and_rule() -> (Problem, SwitchOffRule) {
+        let mut p = Problem::default();
+        p.params.mass = 37.0;
+        p.params.initial_position = Some(0.1);
+        p.params.opening = 0.3434e-3;
+        p.direction = Direction::Extend;
+        let rule = SwitchOffRule::new(0.6, vec![0.5, 0.9], vec![1.5e-3, 2.7e-3], "rule").unwrap();
+        (p, rule)
+    }
+
+    #[test]
+    fn branched_runs_are_the_single_runs_bit_for_bit() {
+        let (p, rule) = move_and_rule();
+        for switch_by in [SwitchBy::Scan, SwitchBy::Compare] {
+            let controllers: Vec<Controller> = (0..7)
+                .map(|i| Controller {
+                    scan_time_s: 1e-3,
+                    io_delay_s: 0.4e-3,
+                    scan_offset_s: 1e-3 * i as f64 / 7.0,
+                    switch_by,
+                })
+                .collect();
+            let b = ScanBranches::new(&p, &rule, &controllers);
+            assert!(b.shared() && b.len() == 7);
+            let mut landings = Vec::new();
+            for (i, c) in controllers.iter().enumerate() {
+                let alone = simulate_controlled(&p, &Options::default(), Some(&rule), c).unwrap();
+                let branch = b.run(i, &Options::default()).unwrap();
+                assert_eq!(alone.metrics, branch.metrics, "{switch_by:?}, offset {i}");
+                assert_eq!(alone.fired, branch.fired, "{switch_by:?}, offset {i}");
+                assert_eq!(alone.end_time_s, branch.end_time_s);
+                landings.push(branch.metrics.final_position_m);
+            }
+            // The offsets do move the landing by scan (a spread of about |v|·T).
+            let spread = landings.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+                - landings.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+            if switch_by == SwitchBy::Scan {
+                assert!((1e-4..1.5e-3).contains(&spread), "spread {spread}");
+            }
+        }
+    }
+
+    #[test]
+    fn branches_that_cannot_share_are_run_alone() {
+        // A lead beyond the move: the rule switches off before the rod moves, in every run.
+        let (p, _) = move_and_rule();
+        let rule = SwitchOffRule::new(0.6, vec![0.0], vec![0.6], "rule").unwrap();
+        let b = ScanBranches::new(&p, &rule, &[Controller::IDEAL]);
+        assert!(!b.shared());
+        let alone = simulate_controlled(&p, &Options::default(), Some(&rule), &Controller::IDEAL);
+        assert_eq!(b.run(0, &Options::default()).err(), alone.err());
+    }
 }

@@ -20,6 +20,7 @@ use advisor::request::control::{
 };
 use advisor::request::Input;
 use advisor::units::{format_fixed, format_quantity, Dim};
+use clap::builder::PossibleValuesParser;
 use clap::Args;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -86,6 +87,11 @@ pub struct ControlArgs {
     /// The PLC's timing.
     #[command(flatten)]
     pub controller: TimingArgs,
+    /// How the proof runs the scan offsets: branched (the approach simulated once per point and
+    /// physics, every offset's run branched from it at its falling edge; default) or exhaustive
+    /// (every offset's run from the start). The same runs either way, bit for bit.
+    #[arg(long, value_name = "MODE", value_parser = PossibleValuesParser::new(["branched", "exhaustive"]))]
+    pub proof: Option<String>,
     /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
     /// simulate.
     #[command(flatten)]
@@ -109,6 +115,8 @@ pub(super) struct MoveFlags<'a> {
     pub calibrated: &'a CalibratedArgs,
     pub scenario: &'a ScenarioArgs,
     pub timing: &'a TimingArgs,
+    /// `control --proof`.
+    pub proof: Option<&'a str>,
 }
 
 /// The timing flags into `input`, by the request's names.
@@ -135,6 +143,7 @@ pub(super) fn move_request(f: &MoveFlags, rule: RuleKind) -> Result<ControlReque
         ("tolerance", f.tolerance),
         ("stroke_margin", f.stroke_margin),
         ("free", f.free),
+        ("proof", f.proof),
     ] {
         if let Some(v) = v {
             input.push(name, v);
@@ -213,6 +222,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             calibrated: &args.calibrated,
             scenario: &args.scenario,
             timing: &args.controller,
+            proof: args.proof.as_deref(),
         },
         RuleKind::SpeedTable,
     )?;
@@ -477,12 +487,13 @@ pub(super) fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult
     });
     let _ = writeln!(
         s,
-        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
+        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations ({})",
         format_fixed(r.worst_cycle_time_s(), Dim::Time),
         worst * 1e3,
         (spec.tolerance_m - worst) * 1e3,
         r.evaluations,
-        r.simulations
+        r.simulations,
+        advisor::contract::control::simulations_text(&r.counts)
     );
     if let Some(f) = advisor::contract::control::fragility_text(spec, r) {
         let _ = writeln!(s, "{f}");

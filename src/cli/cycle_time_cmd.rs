@@ -56,6 +56,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
             calibrated: &args.calibrated,
             scenario: &args.scenario,
             timing: &args.controller,
+            proof: None,
         },
         RuleKind::ConstantLead,
     )?;

@@ -77,12 +77,30 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
         "fragility_text": fragility_text(spec, r),
         "evaluations": r.evaluations,
         "simulations": r.simulations,
+        "simulations_by_step": r.counts,
         "points": checks,
         "failures": r.check_failures.iter().map(|(p, e)| json!({
             "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
         })).collect::<Vec<_>>(),
     });
     v
+}
+
+/// The simulations by step in words: `search 5210, relanding 24, proof 3412 (branched from 10
+/// approaches), fragility 96`.
+pub fn simulations_text(c: &crate::control::Counts) -> String {
+    let proof = if c.proof_approaches > 0 {
+        format!(
+            "proof {} (branched from {} approaches)",
+            c.proof, c.proof_approaches
+        )
+    } else {
+        format!("proof {}", c.proof)
+    };
+    format!(
+        "search {}, relanding {}, {proof}, fragility {}",
+        c.search, c.relanding, c.fragility
+    )
 }
 
 /// The controller in words: `1 ms scan, I/O delay 0 s, switched by scan`.

@@ -17,6 +17,22 @@ use crate::simulate::SimError;
 use crate::units::{format_quantity, Dim};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// Simulations of `control` by step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct Counts {
+    /// The design search's: every landing and rule run of every design it evaluated.
+    pub search: usize,
+    /// The answer landed again with the full lead fixed point.
+    pub relanding: usize,
+    /// The checks at every scan offset and physics (the proof), with the landings of its table
+    /// refinements: one per offset's run.
+    pub proof: usize,
+    /// Approaches the proof's runs branched from (one per point, physics and refinement of the
+    /// offsets; 0 with [`super::Proof::Exhaustive`]).
+    pub proof_approaches: usize,
+    pub fragility: usize,
+}
+
 /// The answer of `control`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlResult {
@@ -32,6 +48,8 @@ pub struct ControlResult {
     pub evaluations: usize,
     /// Simulations run: the search's and the checks' (with the refinements' landings).
     pub simulations: usize,
+    /// The same by step.
+    pub counts: Counts,
     /// Peak and tolerance met at every check, and the search's design feasible.
     pub feasible: bool,
     /// How much of each limit the answer uses, and what would change it.
@@ -132,7 +150,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     if !best.feasible() && found.feasible() {
         best = found;
     }
-    let (checks, check_failures, checked) = verify(base, spec, &mut best);
+    let (checks, check_failures, checked, approaches) = verify(base, spec, &mut best);
     let real = real_check(base, spec);
     // The answer is judged on its checks (the search's margins, DESIGN_TOLERANCE_FRACTION,
     // are the search's): every offset, every physics.
@@ -160,6 +178,13 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         constant_lead_enough,
         evaluations,
         simulations: searched + relanded + checked + count.load(Ordering::Relaxed),
+        counts: Counts {
+            search: searched,
+            relanding: relanded,
+            proof: checked,
+            proof_approaches: approaches,
+            fragility: count.load(Ordering::Relaxed),
+        },
         feasible,
         limits,
         physics: physics_sets(base, spec),

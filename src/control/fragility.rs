@@ -48,7 +48,15 @@ pub fn fragility(
                     .rule(pt.direction)
                     .ok_or_else(|| no_rule(pt.direction))?;
                 let p = point_problem_under(base, spec, d, pt, base.physics);
-                run_offsets(&p, rule, &spec.timing, 1, spec.tolerance_m, count)
+                run_offsets(
+                    &p,
+                    rule,
+                    &spec.timing,
+                    1,
+                    spec.tolerance_m,
+                    spec.proof,
+                    count,
+                )
             })
             .collect();
         runs.into_iter().try_fold((0.0f64, 0.0f64), |(c, e), r| {

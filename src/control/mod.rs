@@ -54,7 +54,8 @@
 //! ([`crate::simulate::simulate_controlled`]) at the envelope points and at the masses between
 //! them, under each physics, at [`offsets`] scan offsets spread evenly over one period: enough
 //! that the landing moves by at most [`OFFSET_GAP_FRACTION`] of the tolerance from one offset
-//! to the next (measured on the runs and doubled where it is not). Where an in-between mass
+//! to the next (measured on the runs and doubled where it is not); the offsets' runs share their
+//! approach ([`Proof`]). Where an in-between mass
 //! lands outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at
 //! most).
 //!

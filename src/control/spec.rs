@@ -5,7 +5,7 @@
 //! shortest move a rule can land at any design of the space.
 
 use super::points::{envelope, point_problem, sense};
-use super::LEAD_SETTLE_FRACTION;
+use super::{Proof, LEAD_SETTLE_FRACTION};
 use crate::optimize::{Design, DesignSpace, Uncertain};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::simulate::{simulate_controlled, Controller, Options};
@@ -100,6 +100,9 @@ pub struct ControlSpec {
     /// The PLC's timing: scan time, I/O delay and how it switches (the offset is not used: the
     /// checks run over every offset).
     pub timing: Controller,
+    /// How the checks run the scan offsets: branched from one approach per point (default) or
+    /// each from the start; the same runs either way.
+    pub proof: Proof,
 }
 
 /// An input error of `field` (a control option).
@@ -269,6 +272,7 @@ mod tests {
             realistic_check: true,
             uncertain: vec![],
             timing: Controller::IDEAL,
+            proof: Proof::default(),
         };
         assert_eq!(spec.move_of(Direction::Extend), (0.1, 0.6));
         assert_eq!(spec.move_of(Direction::Retract), (0.6, 0.1));

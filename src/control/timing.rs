@@ -4,11 +4,20 @@
 //! hardware switches at the crossing, `δ = D`. The centred delay the leads are fitted with, the
 //! scan's spread, how many offsets a check runs, and the rule's runs at every offset
 //! ([`run_offsets`], refined halfway between neighbours that land too far apart).
+//!
+//! **The proof follows the scan** ([`Proof::Branched`], the default): the offsets' runs are
+//! the same until the first falling edge (the command is on, the rod approaches the same way),
+//! so the approach is simulated once per point and physics and each offset's run branches from
+//! it at its own edge ([`ScanBranches`]): the edge's step is integrated again to the edge
+//! exactly and the braking simulated from there, as a single run does, so every offset's
+//! landing is that of its own run, bit for bit (the kernel's tests compare them), and the
+//! verdict is that of [`Proof::Exhaustive`] (every offset simulated from the start), which
+//! stays as an option (`control --proof exhaustive`) and in the tests, where both must agree.
 
 use crate::metrics::Metrics;
 use crate::problem::{Physics, Problem};
 use crate::simulate::{
-    simulate_controlled, Controller, Options, SimError, SwitchBy, SwitchOffRule,
+    simulate_controlled, Controller, Options, ScanBranches, SimError, SwitchBy, SwitchOffRule,
 };
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -57,6 +66,34 @@ pub fn offsets(timing: &Controller, speed_m_s: f64, tolerance_m: f64) -> usize {
     (n.min(MAX_OFFSETS as f64) as usize).max(MIN_OFFSETS)
 }
 
+/// How a check runs its scan offsets (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Proof {
+    /// One approach per point and physics, every offset's run branched from it at its edge.
+    #[default]
+    Branched,
+    /// Every offset's run simulated from the start.
+    Exhaustive,
+}
+
+impl Proof {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Branched => "branched",
+            Self::Exhaustive => "exhaustive",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name.trim().to_ascii_lowercase().as_str() {
+            "branched" => Some(Self::Branched),
+            "exhaustive" => Some(Self::Exhaustive),
+            _ => None,
+        }
+    }
+}
+
 /// The controller at the `i`-th of `n` offsets spread evenly over one scan period.
 pub fn at_offset(timing: &Controller, i: usize, n: usize) -> Controller {
     Controller {
@@ -89,6 +126,9 @@ pub struct OffsetRuns {
     pub worst: Metrics,
     /// Final position − target at each offset, in the order run (offset `i·T/n`), m.
     pub errors_m: Vec<f64>,
+    /// Approaches simulated for these runs and shared by them ([`Proof::Branched`]; 0 when
+    /// each run was simulated from the start).
+    pub approaches: usize,
 }
 
 impl OffsetRuns {
@@ -102,25 +142,40 @@ impl OffsetRuns {
     }
 }
 
-/// The rule's runs of `problem` at the scan offsets `T·i/n` of `indices`.
+/// The rule's runs of `problem` at the scan offsets `T·i/n` of `indices`, as `proof` says; the
+/// runs and the approaches they shared.
 fn offset_runs(
     problem: &Problem,
     rule: &SwitchOffRule,
     timing: &Controller,
     indices: Vec<usize>,
     n: usize,
-) -> Result<Vec<Metrics>, SimError> {
-    indices
-        .into_par_iter()
-        .map(|i| {
-            let c = at_offset(timing, i, n);
-            Ok(simulate_controlled(problem, &Options::default(), Some(rule), &c)?.metrics)
-        })
-        .collect()
+    proof: Proof,
+) -> Result<(Vec<Metrics>, usize), SimError> {
+    let controllers: Vec<Controller> = indices.iter().map(|&i| at_offset(timing, i, n)).collect();
+    let options = Options::default();
+    match proof {
+        Proof::Exhaustive => {
+            let runs = controllers
+                .into_par_iter()
+                .map(|c| Ok(simulate_controlled(problem, &options, Some(rule), &c)?.metrics))
+                .collect::<Result<_, SimError>>()?;
+            Ok((runs, 0))
+        }
+        Proof::Branched => {
+            let b = ScanBranches::new(problem, rule, &controllers);
+            let runs = (0..b.len())
+                .into_par_iter()
+                .map(|i| Ok(b.run(i, &options)?.metrics))
+                .collect::<Result<_, SimError>>()?;
+            Ok((runs, usize::from(b.shared())))
+        }
+    }
 }
 
-/// The summary of runs at the offsets `T·i/n`, `i = 0..n` (in that order).
-fn summarise(physics: Physics, target_m: f64, runs: &[Metrics]) -> OffsetRuns {
+/// The summary of runs at the offsets `T·i/n`, `i = 0..n` (in that order), which shared
+/// `approaches` approaches.
+fn summarise(physics: Physics, target_m: f64, runs: &[Metrics], approaches: usize) -> OffsetRuns {
     let errors: Vec<f64> = runs.iter().map(|m| m.final_position_m - target_m).collect();
     let mut sorted = errors.clone();
     sorted.sort_by(f64::total_cmp);
@@ -145,26 +200,30 @@ fn summarise(physics: Physics, target_m: f64, runs: &[Metrics]) -> OffsetRuns {
         end_contact: runs.iter().any(|m| m.end_contact_time_s.is_some()),
         worst: runs[k],
         errors_m: errors,
+        approaches,
     }
 }
 
 /// Simulate `rule` at `n` scan offsets of `problem` (the point's move and physics), evenly
 /// over one period, and while neighbouring offsets' landings are more than
 /// [`OFFSET_GAP_FRACTION`] of the tolerance apart, at the offsets halfway between them too
-/// (twice at most); the summary, or the first failure. Every run is counted in `count`.
+/// (twice at most); the summary, or the first failure. The runs follow `proof`; every run is
+/// counted in `count`.
 pub fn run_offsets(
     problem: &Problem,
     rule: &SwitchOffRule,
     timing: &Controller,
     n: usize,
     tolerance_m: f64,
+    proof: Proof,
     count: &AtomicUsize,
 ) -> Result<OffsetRuns, SimError> {
     let n = n.max(1);
     count.fetch_add(n, Ordering::Relaxed);
-    let mut runs = offset_runs(problem, rule, timing, (0..n).collect(), n)?;
+    let (mut runs, mut approaches) =
+        offset_runs(problem, rule, timing, (0..n).collect(), n, proof)?;
     for _ in 0..2 {
-        let r = summarise(problem.physics, rule.target_m, &runs);
+        let r = summarise(problem.physics, rule.target_m, &runs, approaches);
         let n = runs.len();
         if timing.scan_time_s == 0.0
             || r.largest_gap_m <= OFFSET_GAP_FRACTION * tolerance_m
@@ -173,18 +232,20 @@ pub fn run_offsets(
             return Ok(r);
         }
         count.fetch_add(n, Ordering::Relaxed);
-        let mid = offset_runs(
+        let (mid, shared) = offset_runs(
             problem,
             rule,
             timing,
             (0..n).map(|i| 2 * i + 1).collect(),
             2 * n,
+            proof,
         )?;
+        approaches += shared;
         runs = runs
             .into_iter()
             .zip(mid)
             .flat_map(|(a, b)| [a, b])
             .collect();
     }
-    Ok(summarise(problem.physics, rule.target_m, &runs))
+    Ok(summarise(problem.physics, rule.target_m, &runs, approaches))
 }

@@ -71,7 +71,15 @@ fn check_at(
     let first = physics.next().unwrap_or(base.physics);
     let under = |ph: Physics| {
         let p = point_problem_under(base, spec, &best.design, &pt, ph);
-        run_offsets(&p, rule, &spec.timing, n, spec.tolerance_m, count)
+        run_offsets(
+            &p,
+            rule,
+            &spec.timing,
+            n,
+            spec.tolerance_m,
+            spec.proof,
+            count,
+        )
     };
     let runs = under(first)?;
     let (realistic, real_failure) = match physics.next().map(under) {
@@ -91,14 +99,16 @@ fn check_at(
 }
 
 /// Check `best`'s rules at the envelope and in between; refine the tables where an in-between
-/// mass lands outside the tolerance (module docs).
+/// mass lands outside the tolerance (module docs). The checks, the points whose check failed,
+/// the simulations and the approaches the runs shared ([`super::Proof::Branched`]).
 pub fn verify(
     base: &Problem,
     spec: &ControlSpec,
     best: &mut Evaluated,
-) -> (Vec<Check>, Vec<(Point, SimError)>, usize) {
+) -> (Vec<Check>, Vec<(Point, SimError)>, usize, usize) {
     let mids = between(&spec.masses_kg);
     let count = AtomicUsize::new(0);
+    let mut approaches = 0;
     let mut extra: Vec<Landing> = Vec::new();
     let delay = centred_delay_s(&spec.timing);
     for round in 0..=MAX_REFINEMENTS {
@@ -117,6 +127,8 @@ pub fn verify(
         for (pt, r) in runs {
             match r {
                 Ok(c) => {
+                    approaches +=
+                        c.runs.approaches + c.realistic.as_ref().map_or(0, |r| r.approaches);
                     if !c.design_point && c.worst_error_m() > spec.tolerance_m {
                         outside.push(pt);
                     }
@@ -126,7 +138,7 @@ pub fn verify(
             }
         }
         if outside.is_empty() || round == MAX_REFINEMENTS || spec.rule == RuleKind::ConstantLead {
-            return (checks, failures, count.load(Ordering::Relaxed));
+            return (checks, failures, count.load(Ordering::Relaxed), approaches);
         }
         // Their own landings (under each physics) become table points.
         for pt in outside {

@@ -13,7 +13,7 @@ use super::scenario::{self, Source};
 use super::RequestError;
 use crate::contract::control::{control_json, cycle_time_json};
 use crate::control::rule_file::RuleFile;
-use crate::control::{self, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
+use crate::control::{self, ControlResult, ControlSpec, Proof, RuleKind, DEFAULT_SCAN_TIME_S};
 use crate::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::simulate::{Controller, SwitchBy};
@@ -36,6 +36,7 @@ pub const OPTIONS: &[&str] = &[
     "scan_time",
     "io_delay",
     "switch_by",
+    "proof",
     "calibrated",
     "calibrated_k",
 ];
@@ -210,6 +211,15 @@ impl ControlRequest {
             }
         };
         let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
+        let proof = match input.take("proof") {
+            None => Proof::default(),
+            Some(v) => {
+                let t = text(&v, opt("proof"))?;
+                Proof::from_name(&t).ok_or_else(|| {
+                    InputError::bad_choice(opt("proof"), &t, "branched, exhaustive")
+                })?
+            }
+        };
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
         let mut problem = scenario::problem(source, input, OPTIONS)?;
@@ -246,6 +256,7 @@ impl ControlRequest {
             realistic_check,
             uncertain,
             timing,
+            proof,
         };
         spec.validate(&problem)?;
         Ok(Self {
