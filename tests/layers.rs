@@ -25,7 +25,12 @@
 //! 4. only the binary prints or knows the command-line crates (`println!`, `eprintln!`, `clap`,
 //!    `indicatif`, stdout and stderr are the binary's);
 //! 5. the report layer formats and computes nothing: it calls no simulation, study or optimizer
-//!    entry point ([`REPORT_MUST_NOT_CALL`]); the studies a report shows are computed below it.
+//!    entry point ([`REPORT_MUST_NOT_CALL`]); the studies a report shows are computed below it;
+//! 6. no door (the command line's `src/cli/`, the Python extension's `python/src/`) imports a
+//!    study ([`STUDIES`]): a door imports requests, their answers and output formatting;
+//! 7. a command's door (`cli/*_cmd.rs`, the server's `cli/serve/`, `python/src/`) reaches only
+//!    the requests and output formatting ([`DOOR_REACHES`]): every rule of a question is the
+//!    request's, so that every door asks it the same way.
 //!
 //! Crate roots (`lib.rs`, `main.rs`) belong to no layer (they declare modules and re-export), and
 //! a reference to an item of the library's root (a re-export) is not followed. The checker is
@@ -110,6 +115,37 @@ const REPORT_MUST_NOT_CALL: &[&str] = &[
 
 /// The layer of the report modules (rule 5).
 const REPORT_LAYER: &str = "reports";
+
+/// The studies no door imports (rule 6).
+const STUDIES: &[&str] = &[
+    "optimize",
+    "control",
+    "study",
+    "surrogate",
+    "calibrate",
+    "analysis",
+];
+
+/// What a command's door may reach (rule 7): the requests and their answers, output formatting
+/// (reports, the JSON contract, the spelling of settings, quantities with their units, the
+/// progress observer the door draws, the one writer of output files), the typed input error it
+/// builds its own messages with, and the library's bounds on input files and its interrupt.
+const DOOR_REACHES: &[&str] = &[
+    "request",
+    "report",
+    "contract",
+    "files",
+    "spelling",
+    "units",
+    "progress",
+    "problem",
+    "limits",
+    "interrupt",
+];
+
+/// Door files whose commands are not through a request yet, exempt from rules 6 and 7:
+/// `simulate --rule` (the rule file's checks, verdict and realistic rerun) is still the door's.
+const DOOR_EXEMPT: &[&str] = &["cli/simulate_cmd.rs"];
 
 /// Which crate a module belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -833,6 +869,348 @@ fn the_source_tree_keeps_its_layers() {
     // The check saw the tree: every library layer has a module, and the binary has modules.
     let count = files.len();
     assert!(count > 40, "only {count} files read");
+}
+
+/// The library modules a door's file reaches: every `advisor::MODULE` path and `use` tree
+/// (`advisor::X` with nothing after it is a module when `modules` names one), with its line.
+fn door_reaches(code: &str, modules: &BTreeSet<String>) -> Vec<(usize, String, String)> {
+    references(code)
+        .into_iter()
+        .filter(|r| r.segments.first().is_some_and(|s| s == "advisor"))
+        .filter_map(|r| {
+            let m = r.segments.get(1)?;
+            (modules.contains(m)).then(|| (r.line, m.clone(), r.segments.join("::")))
+        })
+        .collect()
+}
+
+/// Rules 6 and 7 over the doors' files (path → contents, `cli/...` or `python/src/...`); the
+/// library's top-level module names are `modules`.
+fn check_doors(files: &BTreeMap<String, String>, modules: &BTreeSet<String>) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (path, text) in files {
+        if DOOR_EXEMPT.contains(&path.as_str()) {
+            continue;
+        }
+        let name = path.rsplit('/').next().unwrap_or(path);
+        let command = path.starts_with("cli/serve/")
+            || path.starts_with("python/src/")
+            || (path.starts_with("cli/") && name.ends_with("_cmd.rs"));
+        for (line, m, full) in door_reaches(&blank(text), modules) {
+            if STUDIES.contains(&m.as_str()) {
+                problems.push(format!(
+                    "{path}:{line}: {full}: a door imports the study `{m}`: ask its request, and format its answer"
+                ));
+            } else if command && !DOOR_REACHES.contains(&m.as_str()) {
+                problems.push(format!(
+                    "{path}:{line}: {full}: a command's door reaches `{m}`: only requests and output formatting ({})",
+                    DOOR_REACHES.join(", ")
+                ));
+            }
+        }
+    }
+    problems
+}
+
+/// The doors' files: `src/cli/` (as `cli/...`) and the Python extension's `python/src/`.
+fn door_tree() -> BTreeMap<String, String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = BTreeMap::new();
+    for (dir, prefix) in [("src/cli", "cli/"), ("python/src", "python/src/")] {
+        for (name, text) in read_tree(&root.join(dir)) {
+            files.insert(format!("{prefix}{name}"), text);
+        }
+    }
+    files
+}
+
+/// The library's top-level modules: the `mod` declarations of `src/lib.rs` and the kernel's.
+fn library_modules() -> BTreeSet<String> {
+    let (files, _) = library_tree();
+    declared_modules(&blank(&files["lib.rs"]))
+        .into_iter()
+        .collect()
+}
+
+#[test]
+fn doors_ask_requests_and_format_answers() {
+    let files = door_tree();
+    assert!(files.len() > 20, "only {} door files read", files.len());
+    let modules = library_modules();
+    assert!(modules.contains("request") && modules.contains("simulate"));
+    let problems = check_doors(&files, &modules);
+    assert!(
+        problems.is_empty(),
+        "{} door violation(s):\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn a_door_that_imports_a_study_or_reaches_past_the_requests_fails() {
+    let modules: BTreeSet<String> = ["request", "report", "optimize", "simulate", "units"]
+        .iter()
+        .map(|m| m.to_string())
+        .collect();
+    let doors = |path: &str, text: &str| {
+        let files = tree(&[(path, text)]);
+        check_doors(&files, &modules)
+    };
+    assert!(doors(
+        "cli/a_cmd.rs",
+        "use advisor::request::Input;\nuse advisor::units::Dim;\n"
+    )
+    .is_empty());
+    only(
+        &doors("cli/args.rs", "use advisor::{optimize::Var, units::Dim};\n"),
+        "cli/args.rs:1: advisor::optimize::Var: a door imports the study `optimize`",
+    );
+    // A helper of the command line may use the kernel; a command's door may not.
+    assert!(doors("cli/args.rs", "use advisor::simulate::Options;\n").is_empty());
+    only(
+        &doors(
+            "cli/a_cmd.rs",
+            "fn f() { advisor::simulate::simulate(); }\n",
+        ),
+        "a command's door reaches `simulate`",
+    );
+    only(
+        &doors("cli/serve/api.rs", "use advisor::simulate;\n"),
+        "cli/serve/api.rs:1",
+    );
+    only(
+        &doors("python/src/lib.rs", "\n\nuse advisor::optimize::Var;\n"),
+        "python/src/lib.rs:3",
+    );
+    // Strings and comments do not count.
+    assert!(doors(
+        "cli/a_cmd.rs",
+        "// advisor::optimize::Var\nconst S: &str = \"advisor::simulate::x\";\n"
+    )
+    .is_empty());
+}
+
+/// Most lines of a library file outside its unit tests.
+const MAX_FILE_LINES: usize = 1000;
+/// Most lines of a function outside the unit tests, its signature and closing brace included.
+const MAX_FUNCTION_LINES: usize = 80;
+
+/// The library's functions still over [`MAX_FUNCTION_LINES`], each at most the lines listed:
+/// none may grow, a new one may not join, and each leaves the list when its parts have names.
+const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
+    ("cli/control_cmd.rs", "run", 89),
+    ("cli/serve/api.rs", "guard", 91),
+    ("control/replay.rs", "sentence", 89),
+    ("control/replay.rs", "outside", 93),
+    ("control/st.rs", "header", 81),
+    ("control/st.rs", "start_of_move", 98),
+    ("optimize/robust/advice.rs", "advice", 99),
+    ("optimize/robust/mod.rs", "optimize_envelope", 111),
+    ("python/src/lib.rs", "value_at", 89),
+    ("report/design/envelope.rs", "corners_blocks", 82),
+    ("report/design/mod.rs", "frontier_section", 109),
+    ("report/design/mod.rs", "response_time_section", 81),
+    ("report/design/studies.rs", "map_figures", 99),
+    ("report/design/studies.rs", "sensitivity", 91),
+    ("report/plot/heatmap.rs", "new", 88),
+    ("report/plot/legend.rs", "choose", 85),
+    ("report/sweep.rs", "line_panels", 112),
+    ("report/tables/control.rs", "table_checks", 118),
+    ("request/control.rs", "from_input", 105),
+    ("request/replay.rs", "rule_problem", 101),
+    ("study/merge.rs", "merge_from", 83),
+    ("surrogate/inverse.rs", "solve_inverse", 117),
+    ("surrogate/mod.rs", "describe", 142),
+];
+
+/// Every function of a blanked file outside its test modules: its name, first line and length
+/// in lines.
+fn functions(code: &str) -> Vec<(String, usize, usize)> {
+    let tests = test_modules(code);
+    let bytes = code.as_bytes();
+    let mut out = Vec::new();
+    for (k, _) in code.match_indices("fn ") {
+        let before = code[..k].chars().last();
+        if before.is_some_and(is_ident) || tests.iter().any(|&(a, b)| (a..b).contains(&k)) {
+            continue;
+        }
+        let name: String = code[k + 3..].chars().take_while(|&c| is_ident(c)).collect();
+        // The body: the first `{` before a `;` (a declaration without a body has none).
+        let Some(open) = code[k..].find(['{', ';']).map(|i| k + i) else {
+            continue;
+        };
+        if name.is_empty() || bytes[open] == b';' {
+            continue;
+        }
+        let mut depth = 0usize;
+        for (i, ch) in code[open..].char_indices() {
+            match ch {
+                '{' => depth += 1,
+                '}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        let (a, b) = (line_at(code, k), line_at(code, open + i));
+                        out.push((name, a, b - a + 1));
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
+/// The lines of a blanked file outside its test modules.
+fn non_test_lines(code: &str) -> usize {
+    let tests: usize = test_modules(code)
+        .iter()
+        .map(|&(a, b)| code[a..=b].matches('\n').count())
+        .sum();
+    code.lines().count() - tests
+}
+
+/// The public types a blanked file declares (`pub struct`, `enum`, `trait`, `type`, `union`).
+fn public_types(code: &str) -> Vec<(String, usize)> {
+    let mut out = Vec::new();
+    for kind in ["struct", "enum", "trait", "type", "union"] {
+        let pattern = format!("pub {kind} ");
+        for (k, _) in code.match_indices(&pattern) {
+            if code[..k].chars().last().is_some_and(is_ident) {
+                continue;
+            }
+            let name: String = code[k + pattern.len()..]
+                .chars()
+                .take_while(|&c| is_ident(c))
+                .collect();
+            out.push((name, line_at(code, k)));
+        }
+    }
+    out
+}
+
+/// The sizes of rooms: no library file over [`MAX_FILE_LINES`] lines of non-test code, no
+/// function of `files` over [`MAX_FUNCTION_LINES`] lines, and no two public library types of
+/// one name (`library`: whether a file is the library's, not a door's).
+fn check_sizes(
+    files: &BTreeMap<String, String>,
+    library: &dyn Fn(&str) -> bool,
+    long: &[(&str, &str, usize)],
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut seen = Vec::new();
+    let mut names: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for (path, text) in files {
+        let code = blank(text);
+        if library(path) {
+            let n = non_test_lines(&code);
+            if n > MAX_FILE_LINES {
+                problems.push(format!(
+                    "{path}: {n} lines of non-test code, more than {MAX_FILE_LINES}: split it by what it does"
+                ));
+            }
+            for (name, line) in public_types(&code) {
+                names
+                    .entry(name)
+                    .or_default()
+                    .push(format!("{path}:{line}"));
+            }
+        }
+        for (name, line, n) in functions(&code) {
+            let listed = long.iter().find(|(p, f, _)| *p == path && *f == name);
+            if let Some(&(_, _, most)) = listed {
+                seen.push((path.clone(), name.clone()));
+                if n <= MAX_FUNCTION_LINES {
+                    problems.push(format!(
+                        "{path}:{line}: fn {name} is {n} lines now: take it off LONG_FUNCTIONS"
+                    ));
+                } else if n > most {
+                    problems.push(format!(
+                        "{path}:{line}: fn {name} is {n} lines, more than its listed {most}: give its parts names"
+                    ));
+                }
+            } else if n > MAX_FUNCTION_LINES {
+                problems.push(format!(
+                    "{path}:{line}: fn {name} is {n} lines, more than {MAX_FUNCTION_LINES}: give its parts names"
+                ));
+            }
+        }
+    }
+    for (path, name, _) in long {
+        if !seen.iter().any(|(p, f)| p == path && f == name) {
+            problems.push(format!("{path}: no fn {name}: take it off LONG_FUNCTIONS"));
+        }
+    }
+    for (name, places) in names.into_iter().filter(|(_, p)| p.len() > 1) {
+        problems.push(format!(
+            "public types named {name} in {}: name each for what it is",
+            places.join(", ")
+        ));
+    }
+    problems
+}
+
+#[test]
+fn rooms_hold_one_thing() {
+    let (mut files, _) = library_tree();
+    for (path, text) in door_tree()
+        .into_iter()
+        .filter(|(p, _)| p.starts_with("python/"))
+    {
+        files.insert(path, text);
+    }
+    files.remove("lib.rs");
+    let library = |p: &str| !(p.starts_with("cli/") || p == "main.rs" || p.starts_with("python/"));
+    let problems = check_sizes(&files, &library, LONG_FUNCTIONS);
+    assert!(
+        problems.is_empty(),
+        "{} room(s) too big or named twice:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn a_long_file_a_long_function_and_a_name_twice_fail() {
+    let long_fn = format!("fn long() {{\n{}}}\n", "    let x = 1;\n".repeat(80));
+    let tests = format!(
+        "fn short() {{}}\n#[cfg(test)]\nmod tests {{\n{}}}\n",
+        long_fn.repeat(20)
+    );
+    let files = tree(&[
+        ("a.rs", &long_fn),
+        ("b.rs", &tests),
+        ("c.rs", "pub struct A;\n"),
+    ]);
+    let all = |_: &str| true;
+    only(
+        &check_sizes(&files, &all, &[]),
+        "a.rs:1: fn long is 82 lines",
+    );
+    // A listed function may not grow, and leaves the list once short or gone.
+    assert!(check_sizes(&files, &all, &[("a.rs", "long", 82)]).is_empty());
+    only(
+        &check_sizes(&files, &all, &[("a.rs", "long", 81)]),
+        "a.rs:1: fn long is 82 lines, more than its listed 81",
+    );
+    only(
+        &check_sizes(&files, &all, &[("a.rs", "long", 82), ("a.rs", "gone", 90)]),
+        "a.rs: no fn gone: take it off LONG_FUNCTIONS",
+    );
+    let short = tree(&[("a.rs", "fn long() {}\n")]);
+    only(
+        &check_sizes(&short, &all, &[("a.rs", "long", 82)]),
+        "a.rs:1: fn long is 1 lines now: take it off LONG_FUNCTIONS",
+    );
+    let big = format!("{}pub enum A {{}}\n", "// x\n".repeat(1000));
+    let files = tree(&[("a.rs", &big), ("c.rs", "pub struct A;\n")]);
+    let p = check_sizes(&files, &all, &[]);
+    has(&p, "a.rs: 1001 lines of non-test code");
+    has(&p, "public types named A in a.rs:1001, c.rs:1");
+    // A door's file is not the library's: neither its length nor its names count.
+    let door = |p: &str| p != "a.rs";
+    assert!(check_sizes(&files, &door, &[]).is_empty());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ use super::error::CliError;
 use super::spelling::SCENARIO_FLAGS;
 use advisor::problem::{Direction, Field, InputError, Problem};
 use advisor::problem::{Physics, ResponseModel};
-use advisor::request::scenario::{self, Source};
+use advisor::request::scenario::Source;
 use advisor::request::Input;
 use advisor::units::quote;
 use clap::builder::PossibleValuesParser;
@@ -256,12 +256,6 @@ fn direction_names(text: &str) -> Result<String, String> {
     Ok(text.to_string())
 }
 
-/// The first flag of `given` (flag, whether it was given) that was given: the one a "not with
-/// this option" error names.
-pub fn first_given<'a>(given: &[(&'a str, bool)]) -> Option<&'a str> {
-    given.iter().find(|(_, g)| *g).map(|(f, _)| *f)
-}
-
 /// Most masses of an envelope given as a range without `:COUNT` (`--mass-points`).
 pub const MAX_MASS_POINTS: u64 = 1000;
 
@@ -278,11 +272,6 @@ fn whole(text: &str, lo: u64, hi: u64) -> Result<u64, String> {
 pub(super) fn count<const LO: u64, const HI: u64>(text: &str) -> Result<usize, String> {
     // usize is 64 bits on every target the crate builds for (an FMU's linux64 among them).
     whole(text, LO, HI).map(|n| n as usize)
-}
-
-/// `--shard I/N` of `sweep`, named in the message (clap adds the flag; exit 2).
-pub(super) fn parse_shard(text: &str) -> Result<advisor::study::shard::Shard, String> {
-    advisor::study::shard::Shard::parse(text).map_err(|e| e.to_string())
 }
 
 /// Split `NAME=VALUE` (of `--set`).
@@ -345,14 +334,6 @@ impl ScenarioArgs {
             input.push(k, v);
         }
         Ok(input)
-    }
-
-    /// The problem these flags describe: file (or default), then the flags, then `--set`; its
-    /// notes (a value far outside the paper's range) on stderr.
-    pub fn problem(&self) -> Result<Problem, CliError> {
-        let p = scenario::problem(&self.source()?, self.input()?, &[])?;
-        print_notes(&p);
-        Ok(p)
     }
 }
 

@@ -4,12 +4,12 @@
 use super::args::{print_notes, Format, SimulateArgs};
 use super::control_cmd::push_timing;
 use super::error::CliError;
-use super::files;
-use super::output::simulation_table;
 use super::spelling::FLAGS;
+use super::{files, output};
+use advisor::report::tables::simulate::simulation_table;
 use advisor::report::{time_history_svg, MAX_PLOT_SAMPLES};
 use advisor::request::replay::RuleSource;
-use advisor::request::{ExitStatus, SimulateRequest};
+use advisor::request::SimulateRequest;
 
 pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let mut input = args.scenario.input()?;
@@ -22,6 +22,9 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     }
     if args.other_problem {
         input.push("other_problem", true);
+    }
+    if args.timing {
+        input.push("timing", true);
     }
     input
         .push("trace_step", args.trace_step.as_str())
@@ -58,22 +61,16 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
         }
     }
     let wall = args.timing.then_some(answer.wall_time_s);
-    let output = match args.format {
+    let text = match args.format {
         Format::Table => {
-            let mut t = simulation_table(problem, sim, wall);
+            let mut t = simulation_table(problem, sim, wall, &FLAGS);
             for line in answer.verdict.iter().flat_map(|v| v.lines(&FLAGS)) {
                 t.push_str(&line);
                 t.push('\n');
             }
             t
         }
-        Format::Json => format!("{:#}\n", answer.json(args.timing)),
+        Format::Json => output::json(&answer),
     };
-    match answer.status() {
-        ExitStatus::Success => Ok(output),
-        _ => Err(CliError::Unmet {
-            output,
-            message: answer.failure_message().unwrap_or_default(),
-        }),
-    }
+    output::finish(&answer, text, answer.failure_message())
 }

@@ -86,20 +86,18 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
     v
 }
 
-/// The simulations by step in words: `search 5210, relanding 24, proof 3412 (branched from 10
-/// approaches), fragility 96`.
-pub fn simulations_text(c: &crate::control::Counts) -> String {
-    let proof = if c.proof_approaches > 0 {
-        format!(
-            "proof {} (branched from {} approaches)",
-            c.proof, c.proof_approaches
-        )
+/// The simulations in words, with each step's: `9624 simulations (search 6886, relanding 18,
+/// proof 2720 branched from 16 approaches, fragility 0)`.
+pub fn simulations_text(r: &ControlResult) -> String {
+    let c = &r.counts;
+    let from = if c.proof_approaches > 0 {
+        format!(" branched from {} approaches", c.proof_approaches)
     } else {
-        format!("proof {}", c.proof)
+        String::new()
     };
     format!(
-        "search {}, relanding {}, {proof}, fragility {}",
-        c.search, c.relanding, c.fragility
+        "{} simulations (search {}, relanding {}, proof {}{from}, fragility {})",
+        r.simulations, c.search, c.relanding, c.proof, c.fragility
     )
 }
 

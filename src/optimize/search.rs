@@ -251,13 +251,8 @@ impl Settings {
             let ok = m >= 0.0 && m.is_finite();
             check(F::StrokeMargin, q(m, Dim::Length), ok, ">= 0 m")?;
         }
-        let n = self.space.vars.len();
-        check(
-            F::Free,
-            n.to_string(),
-            n > 0,
-            "at least one design variable",
-        )?;
+        let (n, one) = (self.space.vars.len(), "at least one design variable");
+        check(F::Free, n.to_string(), n > 0, one)?;
         for &(v, lo, hi) in &self.space.vars {
             let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi;
             let ok = ok && (lo > 0.0 || !v.log_scale());

@@ -6,12 +6,12 @@
 use super::input::{assignments, names, whole, Input};
 use super::scenario::{self, Source};
 use super::RequestError;
-use crate::calibrate::{calibrate, free_params, Calibration, Settings};
+use crate::calibrate::{calibrate, free_params, CalibrateSettings, Calibration};
 use crate::contract::calibration_json;
 use crate::params::spec;
 use crate::problem::{unknown, Field, InputError, Location, Problem};
 use crate::units::{parse_quantity, quote};
-use crate::validate::{parse_measured, Measured};
+use crate::validate::Measured;
 
 /// The options of a calibrate request (besides the problem's parameters).
 pub const OPTIONS: &[&str] = &["free", "bounds", "max_iterations"];
@@ -87,9 +87,7 @@ impl CalibrateRequest {
             .map_or(DEFAULT_ITERATIONS, |n| n as usize);
         let origin = source.origin().to_string();
         let problem = scenario::problem(source, input, OPTIONS)?;
-        let measured = parse_measured(measured).map_err(|e| {
-            InputError::bad(Field::None, e.to_string()).in_file(measured_origin, None)
-        })?;
+        let measured = super::validate::measured(measured, measured_origin)?;
         Ok(Self {
             problem,
             measured,
@@ -104,7 +102,7 @@ impl CalibrateRequest {
     /// Fit the free parameters.
     pub fn run(&self) -> Result<CalibrateAnswer, RequestError> {
         let free = free_params(&self.problem, &self.free, &self.bounds)?;
-        let settings = Settings {
+        let settings = CalibrateSettings {
             max_iterations: self.max_iterations,
         };
         let calibration = calibrate(&self.problem, &self.measured, &free, &settings)?;
@@ -136,5 +134,17 @@ impl CalibrateAnswer {
             &self.measured_origin,
             self.measured_rows,
         )
+    }
+}
+
+impl serde::Serialize for CalibrateAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json().serialize(s)
+    }
+}
+
+impl super::Answer for CalibrateAnswer {
+    fn status(&self) -> super::ExitStatus {
+        super::ExitStatus::Success
     }
 }

@@ -7,15 +7,20 @@
 //! [`ControlAnswer::json`] is the rule file's keys and the results, the same for every door.
 
 use super::calibrated::Calibrated;
+use super::envelope::{self, directions, real_oil_check, required, uncertain_box, uncertain_texts};
 use super::input::{flag, names, opt_positive, positive, quantity, text, whole, Input};
 use super::optimize::design_space;
 use super::scenario::{self, Source};
 use super::RequestError;
-use crate::contract::control::{control_json, cycle_time_json};
+use crate::contract::control::{control_csv, control_json, cycle_time_json};
+use crate::control::program::program_study;
 use crate::control::rule_file::RuleFile;
+use crate::control::st::structured_text;
 use crate::control::{self, ControlResult, ControlSpec, Proof, RuleKind, DEFAULT_SCAN_TIME_S};
-use crate::optimize::{Uncertain, DEFAULT_STROKE_MARGIN_FRACTION};
+use crate::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use crate::problem::{Direction, Field, InputError, Problem};
+use crate::report::design::control_program::{build_program, ProgramInput};
+use crate::report::design::Report;
 use crate::simulate::{Controller, SwitchBy};
 use crate::units::{parse_list, Dim};
 
@@ -39,6 +44,17 @@ pub const OPTIONS: &[&str] = &[
     "proof",
     "calibrated",
     "calibrated_k",
+    "rule",
+    "report",
+];
+
+/// The shapes of the switch-off rule by name: a speed → lead table (`control`'s), one constant
+/// lead per direction (`optimize --objective cycle-time`'s).
+pub const RULES: [&str; 2] = ["speed-table", "constant-lead"];
+
+/// The options of `optimize`'s other objectives, which the cycle-time objective does not use.
+pub const NOT_CYCLE_TIME: [&str; 7] = [
+    "speed", "tmax", "report", "control", "samples", "bounds", "shard",
 ];
 
 /// Masses of the envelope when `mass` is a range without a count.
@@ -74,6 +90,9 @@ pub struct ControlRequest {
     /// the outputs that name the problem.
     pub origin: String,
     pub spec: ControlSpec,
+    /// Build the control-program report (its studies run the search again at three more
+    /// tolerances).
+    pub report: bool,
 }
 
 /// The controller of the timing settings of `input` (`scan_time`, `io_delay`, `switch_by`,
@@ -116,14 +135,52 @@ pub fn controller(
 }
 
 impl ControlRequest {
-    /// The request a door was given; `rule` is the shape of the switch-off rule (a speed table
-    /// for `control`, one constant lead for `optimize --objective cycle-time`).
-    pub fn from_input(
-        source: &Source,
-        mut input: Input,
-        rule: RuleKind,
-    ) -> Result<Self, InputError> {
+    /// `optimize --objective cycle-time`: the move of `input` with one constant lead per
+    /// direction. The options of the other objectives are refused, and the move is required.
+    pub fn cycle_time(source: &Source, mut input: Input) -> Result<Self, InputError> {
         let opt = Field::option;
+        input.take("objective");
+        for name in NOT_CYCLE_TIME {
+            if input.has(name) {
+                return Err(InputError::bad(
+                    opt(name),
+                    "is not used by ⟨objective=cycle-time⟩ (the move and the envelope are: ⟨from⟩, ⟨target⟩, ⟨tolerance⟩, ⟨mass⟩; control's ⟨report⟩ reports a control program)",
+                ));
+            }
+        }
+        if !(input.has("from") && input.has("target")) {
+            return Err(InputError::bad(
+                opt("objective"),
+                "cycle-time needs the move: ⟨from⟩ and ⟨target⟩, e.g. ⟨from=100mm⟩ ⟨target=600mm⟩",
+            ));
+        }
+        input.push("rule", RULES[1]);
+        Self::from_input(source, input)
+    }
+
+    /// The request a door was given; `rule` is the shape of the switch-off rule ([`RULES`]: a
+    /// speed table by default, one constant lead for `optimize --objective cycle-time`).
+    pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
+        let opt = Field::option;
+        let rule = match input.take("rule") {
+            None => RuleKind::SpeedTable,
+            Some(v) => match text(&v, opt("rule"))?.as_str() {
+                "speed-table" => RuleKind::SpeedTable,
+                "constant-lead" => RuleKind::ConstantLead,
+                other => {
+                    return Err(InputError::bad_choice(
+                        opt("rule"),
+                        other,
+                        &RULES.join(", "),
+                    ))
+                }
+            },
+        };
+        let report = input
+            .take("report")
+            .map(|v| flag(&v, opt("report")))
+            .transpose()?
+            .unwrap_or(false);
         for trigger in ["pulse", "pulse_off", "switch_off_position"] {
             if input.has(trigger) {
                 return Err(InputError::bad(
@@ -136,11 +193,6 @@ impl ControlRequest {
                 ));
             }
         }
-        let required = |input: &mut Input, name: &str, example: &str| {
-            input
-                .take(name)
-                .ok_or_else(|| InputError::bad(opt(name), format!("is required, e.g. {example}")))
-        };
         let from_m = quantity(
             &required(&mut input, "from", "100mm")?,
             opt("from"),
@@ -170,72 +222,19 @@ impl ControlRequest {
             .take("free")
             .map(|v| names(&v, opt("free")))
             .transpose()?;
-        let mass_points = input
-            .take("mass_points")
-            .map(|v| whole(&v, opt("mass_points"), 2, MAX_MASS_POINTS))
-            .transpose()?
-            .map_or(DEFAULT_MASS_POINTS, |n| n as usize);
-        let max_evaluations = input
-            .take("max_evaluations")
-            .map(|v| whole(&v, opt("max_evaluations"), 1, MAX_EVALUATIONS))
-            .transpose()?
-            .map_or(DEFAULT_MAX_EVALUATIONS, |n| n as usize);
-        let realistic_check = !input
-            .take("allow_cavitation")
-            .map(|v| flag(&v, opt("allow_cavitation")))
-            .transpose()?
-            .unwrap_or(false);
-        let mut uncertain_text = Vec::new();
-        for v in input.take_all("uncertain") {
-            for (name, amount) in super::input::assignments(&v, opt("uncertain"))? {
-                uncertain_text.push(format!("{name}={amount}"));
-            }
-        }
-        let masses = input
-            .take("mass")
-            .map(|v| masses(&v, mass_points))
-            .transpose()?;
-        let directions = match input.take("direction") {
-            None => None,
-            Some(v) => {
-                let mut out = Vec::new();
-                for n in names(&v, Field::param("direction"))? {
-                    let d = Direction::from_name(&n).ok_or_else(|| {
-                        InputError::bad_choice(Field::param("direction"), &n, "extend, retract")
-                    })?;
-                    if !out.contains(&d) {
-                        out.push(d);
-                    }
-                }
-                Some(out)
-            }
-        };
-        let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
-        let proof = match input.take("proof") {
-            None => Proof::default(),
-            Some(v) => {
-                let t = text(&v, opt("proof"))?;
-                Proof::from_name(&t).ok_or_else(|| {
-                    InputError::bad_choice(opt("proof"), &t, "branched, exhaustive")
-                })?
-            }
-        };
+        let (masses, max_evaluations) = counts_and_masses(&mut input)?;
+        let realistic_check = real_oil_check(&mut input)?;
+        let uncertain_text = uncertain_texts(&mut input)?;
+        let directions = directions(&mut input)?;
+        let (timing, proof) = timing_and_proof(&mut input)?;
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let mut problem = scenario::problem(source, input, OPTIONS)?;
-        if let Some(c) = &calibrated {
-            c.apply(&mut problem)?;
-        }
-        let mut uncertain = uncertain_text
-            .iter()
-            .map(|u| Uncertain::parse(u, &problem))
-            .collect::<Result<Vec<_>, _>>()?;
-        if let Some(c) = &calibrated {
-            let spans = c.uncertain(&uncertain)?;
-            uncertain.extend(spans);
-        }
-        // The move's own direction unless the envelope names others: the return move is the
-        // other direction.
+        let problem = envelope::calibrated(
+            scenario::problem(source, input, OPTIONS)?,
+            calibrated.as_ref(),
+        )?;
+        let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;
+        // The move's own direction unless the envelope names others (the return: the other).
         let forward = if target_m >= from_m {
             Direction::Extend
         } else {
@@ -263,6 +262,7 @@ impl ControlRequest {
             problem,
             origin,
             spec,
+            report,
         })
     }
 
@@ -278,11 +278,24 @@ impl ControlRequest {
             control::ControlError::Input(i) => RequestError::Input(i),
             other => RequestError::Control(Box::new(other)),
         })?;
+        let report = self
+            .report
+            .then(|| {
+                let study = program_study(&self.problem, &self.spec, &result);
+                build_program(ProgramInput {
+                    problem: &self.problem,
+                    spec: &self.spec,
+                    result: &result,
+                    study: &study,
+                })
+            })
+            .transpose()?;
         let alternative = self.forced(&result).then(|| self.alternative()).flatten();
         Ok(ControlAnswer {
             file: RuleFile::of(&self.problem, &self.origin, &self.spec, &result),
             request: self.clone(),
             result,
+            report,
             alternative,
         })
     }
@@ -302,12 +315,12 @@ impl ControlRequest {
 
     /// The same move switched by compare (the scan's spread removed), by a short search of
     /// [`ALTERNATIVE_EVALUATIONS`] designs: how much faster the move could be.
-    fn alternative(&self) -> Option<Alternative> {
+    fn alternative(&self) -> Option<CompareAlternative> {
         let mut spec = self.spec.clone();
         spec.timing.switch_by = SwitchBy::Compare;
         spec.max_evaluations = spec.max_evaluations.min(ALTERNATIVE_EVALUATIONS);
         let r = control::control(&self.problem, &spec).ok()?;
-        Some(Alternative {
+        Some(CompareAlternative {
             speed_m_s: r.limits.speed_m_s,
             worst_cycle_time_s: r.worst_cycle_time_s(),
             feasible: r.feasible,
@@ -320,7 +333,7 @@ impl ControlRequest {
 /// What compare switching gives on the same move, by a short search (when the task period
 /// forces the answer's speed down).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Alternative {
+pub struct CompareAlternative {
     /// The design's top speed at a decision, m/s.
     pub speed_m_s: f64,
     pub worst_cycle_time_s: f64,
@@ -328,6 +341,41 @@ pub struct Alternative {
     pub feasible: bool,
     pub evaluations: usize,
     pub simulations: usize,
+}
+
+/// The envelope's masses (a range without a count has `mass_points` of them) and the search's
+/// budget of design evaluations.
+fn counts_and_masses(input: &mut Input) -> Result<(Option<Vec<f64>>, usize), InputError> {
+    let opt = Field::option;
+    let mass_points = input
+        .take("mass_points")
+        .map(|v| whole(&v, opt("mass_points"), 2, MAX_MASS_POINTS))
+        .transpose()?
+        .map_or(DEFAULT_MASS_POINTS, |n| n as usize);
+    let max_evaluations = input
+        .take("max_evaluations")
+        .map(|v| whole(&v, opt("max_evaluations"), 1, MAX_EVALUATIONS))
+        .transpose()?
+        .map_or(DEFAULT_MAX_EVALUATIONS, |n| n as usize);
+    let masses = input
+        .take("mass")
+        .map(|v| masses(&v, mass_points))
+        .transpose()?;
+    Ok((masses, max_evaluations))
+}
+
+/// The controller of a control request and how its checks run the scan offsets (`proof`:
+/// branched, the default, or exhaustive).
+fn timing_and_proof(input: &mut Input) -> Result<(Controller, Proof), InputError> {
+    let timing = controller(input, DEFAULT_CONTROLLER, false)?;
+    let Some(v) = input.take("proof") else {
+        return Ok((timing, Proof::default()));
+    };
+    let field = Field::option("proof");
+    let t = text(&v, field.clone())?;
+    let proof = Proof::from_name(&t)
+        .ok_or_else(|| InputError::bad_choice(field, &t, "branched, exhaustive"))?;
+    Ok((timing, proof))
 }
 
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`
@@ -358,8 +406,10 @@ pub struct ControlAnswer {
     pub result: ControlResult,
     /// The rule file of the answer (`control --out FILE.json`, read back by `simulate --rule`).
     pub file: RuleFile,
+    /// The control-program report, when asked.
+    pub report: Option<Report>,
     /// The same move switched by compare, when the task period forces the speed down.
-    pub alternative: Option<Alternative>,
+    pub alternative: Option<CompareAlternative>,
 }
 
 impl ControlAnswer {
@@ -436,6 +486,24 @@ impl ControlAnswer {
         out
     }
 
+    /// The rule as an IEC 61131-3 Structured Text function block.
+    pub fn structured_text(&self) -> String {
+        structured_text(&self.file)
+    }
+
+    /// The design, the rule tables and the per-point results as CSV (the writer's message when
+    /// it fails).
+    pub fn csv(&self) -> Result<String, String> {
+        control_csv(&self.request.spec, &self.result).map_err(|e| e.to_string())
+    }
+
+    /// The report's files (name, text), when one was asked.
+    pub fn report_files(&self) -> Vec<(String, String)> {
+        self.report
+            .as_ref()
+            .map_or_else(Vec::new, super::report::files)
+    }
+
     /// Why no design lands every point (`None` when one does): the limits, and what would work
     /// at the closest design's speed (the largest scan time, the tolerance, compare switching).
     pub fn failure_message(&self, spelling: &dyn crate::spelling::Spelling) -> Option<String> {
@@ -449,5 +517,21 @@ impl ControlAnswer {
             crate::units::format_quantity(spec.pmax_pa, Dim::Pressure),
             crate::contract::control::switching_text(spec, &self.result, spelling)
         ))
+    }
+}
+
+impl serde::Serialize for ControlAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json().serialize(s)
+    }
+}
+
+impl super::Answer for ControlAnswer {
+    fn status(&self) -> super::ExitStatus {
+        if self.feasible() {
+            super::ExitStatus::Success
+        } else {
+            super::ExitStatus::Unmet
+        }
     }
 }
