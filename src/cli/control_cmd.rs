@@ -13,6 +13,7 @@ use advisor::request::control::{
     MAX_EVALUATIONS, MAX_MASS_POINTS,
 };
 use advisor::request::Input;
+use clap::builder::PossibleValuesParser;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -78,6 +79,11 @@ pub struct ControlArgs {
     /// The PLC's timing.
     #[command(flatten)]
     pub controller: TimingArgs,
+    /// How the proof runs the scan offsets: branched (the approach simulated once per point and
+    /// physics, every offset's run branched from it at its falling edge; default) or exhaustive
+    /// (every offset's run from the start). The same runs either way, bit for bit.
+    #[arg(long, value_name = "MODE", value_parser = PossibleValuesParser::new(["branched", "exhaustive"]))]
+    pub proof: Option<String>,
     /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
     /// simulate.
     #[command(flatten)]
@@ -101,6 +107,14 @@ pub(super) struct MoveFlags<'a> {
     pub calibrated: &'a CalibratedArgs,
     pub scenario: &'a ScenarioArgs,
     pub timing: &'a TimingArgs,
+}
+
+/// The flags of `control` alone (not `optimize --objective cycle-time`'s) into `input`.
+fn push_control_only(input: &mut Input, args: &ControlArgs) {
+    input.push("report", args.report.is_some());
+    if let Some(p) = &args.proof {
+        input.push("proof", p.as_str());
+    }
 }
 
 /// The timing flags into `input`, by the request's names.
@@ -228,7 +242,7 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
         scenario: &args.scenario,
         timing: &args.controller,
     })?;
-    input.push("report", args.report.is_some());
+    push_control_only(&mut input, args);
     let req = ControlRequest::from_input(&args.scenario.source()?, input)?;
     print_note_list(&req.notes());
     let answer = req.run()?;

@@ -437,18 +437,21 @@ fn on_segments(problem: &Problem) -> (Vec<Segment>, f64) {
     (segs, horizon)
 }
 
-/// Integrate with the command on until the trigger fires (module docs).
-pub(super) fn switch_on(
+/// The approach: the on-phase integrated with the command held on, every accepted step kept
+/// with its spool phase, until `stop` says the falling edge lies in the step it was handed
+/// (that step is the last one kept); with the integrator's proposal for the step after it. An
+/// error when the rod never gets there.
+fn approach(
     problem: &Problem,
     actuator: &Actuator,
     settings: &SolverSettings<N>,
-    decider: &mut Decider,
+    trigger: &Trigger,
     stats: &mut Stats,
-) -> Result<OnPhase, SimError> {
-    let trigger = decider.trigger;
+    mut stop: impl FnMut(&Step<N>) -> bool,
+) -> Result<(Vec<(Step<N>, Segment)>, f64), SimError> {
     let (segs, horizon) = on_segments(problem);
     let mut y = initial_state(problem);
-    refuse_at_rest(&trigger, &y)?;
+    refuse_at_rest(trigger, &y)?;
     let (mut t, mut h) = (0.0, settings.initial_step);
     let mut steps = Vec::new();
     let mut farthest = y[X];
@@ -460,10 +463,11 @@ pub(super) fn switch_on(
     };
     for seg in &segs {
         let h0 = h.min(1e-5).max(settings.initial_step);
-        let mut hit: Option<(Step<N>, f64)> = None;
+        let mut hit = false;
         let out = integrate_phase_until(actuator, seg, t, y, h0, settings, stats, |s| {
-            if let Some(te) = decider.observe(s) {
-                hit = Some((*s, te));
+            steps.push((*s, *seg));
+            if stop(s) {
+                hit = true;
                 return Control::Stop;
             }
             let far = s.component(X);
@@ -472,7 +476,6 @@ pub(super) fn switch_on(
             } else {
                 farthest.min(far.min().0)
             };
-            steps.push(*s);
             Control::Continue
         })
         .map_err(|e| match e {
@@ -483,25 +486,8 @@ pub(super) fn switch_on(
             ),
             other => other,
         })?;
-        if let Some((s, te)) = hit {
-            let (y_off, next_step) = land_on_event(
-                actuator,
-                settings,
-                stats,
-                seg,
-                &s,
-                te,
-                out.next_step,
-                &mut steps,
-            )?;
-            let fired = decider.fired.unwrap_or(te);
-            return Ok(OnPhase {
-                t_off: te,
-                y_off,
-                next_step,
-                fired: fired_state(&steps, fired, decider.compare.map(|c| c.0)),
-                steps,
-            });
+        if hit {
+            return Ok((steps, out.next_step));
         }
         t = out.t;
         y = out.y;
@@ -512,4 +498,134 @@ pub(super) fn switch_on(
         horizon,
         "the command stayed on for the longest allowed travel time",
     ))
+}
+
+/// Where a run's falling edge lies on an approach: the step that holds it, the edge `t_off`,
+/// the decision (the firing) and the compare position written, if any.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Edge {
+    step: usize,
+    t_off: f64,
+    fired: f64,
+    compare_position_m: Option<f64>,
+}
+
+impl Edge {
+    /// The edge `decider` placed in step `step` at `t_off`.
+    fn of(decider: &Decider, step: usize, t_off: f64) -> Self {
+        Self {
+            step,
+            t_off,
+            fired: decider.fired.unwrap_or(t_off),
+            compare_position_m: decider.compare.map(|c| c.0),
+        }
+    }
+}
+
+/// An approach shared by runs under several controllers: integrated until every controller's
+/// decider has placed its edge, each decider watching the steps its own run would see.
+pub(super) struct Shared {
+    pub(super) steps: Vec<(Step<N>, Segment)>,
+    /// The integrator's proposal after the last step.
+    pub(super) next_step: f64,
+    /// Each controller's edge, in their order.
+    pub(super) edges: Vec<Edge>,
+}
+
+/// The approach of `trigger` shared by the runs under `controllers` ([`Shared`]).
+pub(super) fn shared_approach(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    trigger: Trigger,
+    controllers: &[Controller],
+    stats: &mut Stats,
+) -> Result<Shared, SimError> {
+    let t_on = problem.params.pulse_on;
+    let mut deciders: Vec<Decider> = controllers
+        .iter()
+        .map(|c| Decider::new(trigger, *c, t_on))
+        .collect();
+    let mut edges: Vec<Option<Edge>> = vec![None; controllers.len()];
+    let (mut left, mut index) = (controllers.len(), 0);
+    let (steps, next_step) = approach(problem, actuator, settings, &trigger, stats, |s| {
+        for (d, e) in deciders.iter_mut().zip(edges.iter_mut()) {
+            if e.is_none() {
+                if let Some(te) = d.observe(s) {
+                    *e = Some(Edge::of(d, index, te));
+                    left -= 1;
+                }
+            }
+        }
+        index += 1;
+        left == 0
+    })?;
+    Ok(Shared {
+        steps,
+        next_step,
+        edges: edges.into_iter().flatten().collect(),
+    })
+}
+
+/// The on-phase of the run whose falling edge is `edge` on the approach `steps`: the steps
+/// before the one that holds it, and that one discarded and integrated again from its start to
+/// the edge exactly (module docs). `next_step`: the integrator's proposal after the edge's
+/// step, used when the edge is at that step's start.
+pub(super) fn on_phase(
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    stats: &mut Stats,
+    steps: &[(Step<N>, Segment)],
+    edge: Edge,
+    next_step: f64,
+) -> Result<OnPhase, SimError> {
+    let (s, seg) = steps[edge.step];
+    let mut kept: Vec<Step<N>> = steps[..edge.step].iter().map(|(s, _)| *s).collect();
+    let (y_off, next_step) = land_on_event(
+        actuator, settings, stats, &seg, &s, edge.t_off, next_step, &mut kept,
+    )?;
+    Ok(OnPhase {
+        t_off: edge.t_off,
+        y_off,
+        next_step,
+        fired: fired_state(&kept, edge.fired, edge.compare_position_m),
+        steps: kept,
+    })
+}
+
+impl Shared {
+    /// The on-phase of the `i`-th controller's run.
+    pub(super) fn on_phase(
+        &self,
+        i: usize,
+        actuator: &Actuator,
+        settings: &SolverSettings<N>,
+        stats: &mut Stats,
+    ) -> Result<OnPhase, SimError> {
+        let edge = self.edges[i];
+        // The proposal after the edge's step: the integrator's after the last one, else the
+        // step that followed it (used for an edge exactly at a step's start only).
+        let next_step = match self.steps.get(edge.step + 1) {
+            Some((s, _)) => s.t1 - s.t0,
+            None => self.next_step,
+        };
+        on_phase(actuator, settings, stats, &self.steps, edge, next_step)
+    }
+}
+
+/// Integrate with the command on until the trigger fires (module docs).
+pub(super) fn switch_on(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    decider: &mut Decider,
+    stats: &mut Stats,
+) -> Result<OnPhase, SimError> {
+    let trigger = decider.trigger;
+    let mut t_off = f64::NAN;
+    let (steps, next_step) = approach(problem, actuator, settings, &trigger, stats, |s| {
+        decider.observe(s).map(|te| t_off = te).is_some()
+    })?;
+    let edge = Edge::of(decider, steps.len() - 1, t_off);
+    on_phase(actuator, settings, stats, &steps, edge, next_step)
 }

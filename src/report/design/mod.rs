@@ -926,3 +926,19 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>
         ));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_throttle_at_the_top_of_its_box_is_shown_as_simulated_and_marked() {
+        let hi = Some(200e-6);
+        assert_eq!(fmt_throttle_short(Some(200e-6), hi), "200 mm2 (box top)");
+        assert!(fmt_throttle(Some(200e-6), hi).contains("the top of its search box"));
+        assert_eq!(fmt_throttle_short(None, hi), "none");
+        // Below the bound, or without a box, it is the area alone.
+        assert_eq!(fmt_throttle_short(Some(126.5e-6), hi), "126.5 mm2");
+        assert_eq!(fmt_throttle_short(Some(200e-6), None), "200 mm2");
+    }
+}

@@ -237,12 +237,12 @@ fn summary_lines(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling
     });
     let _ = writeln!(
         s,
-        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {} simulations",
+        "worst cycle time {}{real_cycle}; worst positioning error {:.4} mm, margin to the tolerance {:.4} mm; {} design evaluations, {}",
         format_fixed(r.worst_cycle_time_s(), Dim::Time),
         worst * 1e3,
         (spec.tolerance_m - worst) * 1e3,
         r.evaluations,
-        r.simulations
+        crate::contract::control::simulations_text(r)
     );
     if let Some(f) = fragility_text(spec, r) {
         let _ = writeln!(s, "{f}");
