@@ -114,8 +114,8 @@ fn predictions(
 
 /// The largest (`maximise`) or smallest value of input `var` within the box (intersection over
 /// the models of the limited responses) such that every limit holds, the other inputs fixed by
-/// `at`. Scan of [`INVERSE_SCAN_STEPS`] + 1 points, then `INVERSE_BISECTIONS` bisections between the last feasible
-/// and the first infeasible point ([`crate::numerics::bisect`]).
+/// `at`. Scan of `INVERSE_SCAN_STEPS` + 1 points, then `INVERSE_BISECTIONS` bisections between
+/// the last feasible and the first infeasible point ([`crate::numerics::bisect`]).
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(a > b)` on purpose: NaN fails the test
 pub fn solve_inverse(
     models: &[Model],
