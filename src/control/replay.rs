@@ -120,11 +120,38 @@ fn list(differences: &[Difference], other: &str) -> String {
         .join(", ")
 }
 
+/// An uncertain parameter's value outside the proven span, in words.
+fn uncertain_sentence(name: &str, value: f64, proven: [f64; 2]) -> String {
+    let dim = crate::params::spec(name).map_or(Dim::Dimensionless, |s| s.dim);
+    format!(
+        "{name} {} {} the proven {}",
+        format_quantity(value, dim),
+        side(value, proven),
+        span(proven, dim)
+    )
+}
+
+/// A controller's timing (`[task period, I/O delay]`) outside the proven one, in words: when
+/// each closes the valve after the crossing.
+fn timing_sentence([scan, delay]: [f64; 2], [proven_scan, proven_delay]: [f64; 2]) -> String {
+    let time = |x: f64| format_quantity(x, Dim::Time);
+    format!(
+        "controller: a {} task period with a {} I/O delay closes the valve {} .. {} after the crossing, the proof covers {} .. {} (a {} task, {} I/O delay)",
+        time(scan),
+        time(delay),
+        time(delay),
+        time(delay + scan),
+        time(proven_delay),
+        time(proven_delay + proven_scan),
+        time(proven_scan),
+        time(proven_delay)
+    )
+}
+
 impl OutsideKind {
     /// The quantity outside, in words.
     pub fn sentence(&self) -> String {
         let len = |x: f64| format_quantity(x, Dim::Length);
-        let time = |x: f64| format_quantity(x, Dim::Time);
         match self {
             Self::Machine {
                 rule_fingerprint,
@@ -156,15 +183,7 @@ impl OutsideKind {
                 name,
                 value,
                 proven,
-            } => {
-                let dim = crate::params::spec(name).map_or(Dim::Dimensionless, |s| s.dim);
-                format!(
-                    "{name} {} {} the proven {}",
-                    format_quantity(*value, dim),
-                    side(*value, *proven),
-                    span(*proven, dim)
-                )
-            }
+            } => uncertain_sentence(name, *value, *proven),
             Self::Speed {
                 speed_m_s,
                 proven_m_s,
@@ -179,16 +198,9 @@ impl OutsideKind {
                 io_delay_s,
                 proven_scan_time_s,
                 proven_io_delay_s,
-            } => format!(
-                "controller: a {} task period with a {} I/O delay closes the valve {} .. {} after the crossing, the proof covers {} .. {} (a {} task, {} I/O delay)",
-                time(*scan_time_s),
-                time(*io_delay_s),
-                time(*io_delay_s),
-                time(io_delay_s + scan_time_s),
-                time(*proven_io_delay_s),
-                time(proven_io_delay_s + proven_scan_time_s),
-                time(*proven_scan_time_s),
-                time(*proven_io_delay_s)
+            } => timing_sentence(
+                [*scan_time_s, *io_delay_s],
+                [*proven_scan_time_s, *proven_io_delay_s],
             ),
             Self::SwitchBy { switch_by, proven } => format!(
                 "switched by {}, proven switched by {}",
@@ -277,6 +289,15 @@ pub struct Replay<'a> {
 impl Replay<'_> {
     /// Every way the run lies outside what the file proves.
     fn outside(&self, speed_m_s: f64) -> Vec<Outside> {
+        let mut out = self.outside_envelope();
+        out.extend(self.outside_move(speed_m_s));
+        out.extend(self.outside_controller());
+        out.into_iter().map(Outside::from).collect()
+    }
+
+    /// The machine, the design, the mass, the direction and the uncertain parameters outside
+    /// the rule's problem and envelope.
+    fn outside_envelope(&self) -> Vec<OutsideKind> {
         let f = self.file;
         let e = &f.envelope;
         let p = self.problem;
@@ -315,6 +336,14 @@ impl Replay<'_> {
                 });
             }
         }
+        out
+    }
+
+    /// The move (start and target) and the speed at the decision outside the proven ones.
+    fn outside_move(&self, speed_m_s: f64) -> Vec<OutsideKind> {
+        let f = self.file;
+        let p = self.problem;
+        let mut out: Vec<OutsideKind> = Vec::new();
         let (start, target) = f.move_of(p.direction);
         let same = |a: f64, b: f64| (a - b).abs() <= INSIDE_SLACK * a.abs().max(b.abs());
         if !same(self.rule.target_m, target) {
@@ -338,6 +367,13 @@ impl Replay<'_> {
                 proven_m_s: speeds,
             });
         }
+        out
+    }
+
+    /// The controller's timing outside the proven one, and a proof that failed its limits.
+    fn outside_controller(&self) -> Vec<OutsideKind> {
+        let f = self.file;
+        let mut out: Vec<OutsideKind> = Vec::new();
         let c = self.controller;
         let pc = &f.controller;
         // The delays from the decision to the valve: [D, D + T] by scan, D by compare.
@@ -367,7 +403,7 @@ impl Replay<'_> {
                 worst_error_m: f.proof.worst_error_m,
             });
         }
-        out.into_iter().map(Outside::from).collect()
+        out
     }
 
     /// The verdict on `sim` (and its realistic twin `realistic`, run when the problem's physics

@@ -365,28 +365,12 @@ fn constants(s: &mut String, file: &RuleFile) {
 /// A rising edge of Execute begins a move; Stop aborts one.
 fn start_of_move(s: &mut String, file: &RuleFile) {
     let compare = file.controller.switch_by == SwitchBy::Compare;
-    let has = |d| lead_at_rest(file, d).is_some();
     let disarm = if compare {
         " CompareEnable := FALSE;"
     } else {
         ""
     };
-    // |x| by IF: a call with a positional argument is not read by every parser.
-    let _ = writeln!(s, "v := Speed_mm_s;");
-    let _ = writeln!(s, "IF v < 0.0 THEN");
-    let _ = writeln!(s, "    v := -v;");
-    let _ = writeln!(s, "END_IF;");
-    let _ = writeln!(
-        s,
-        "(* PLCopen: the end outputs are reset by the falling edge of Execute, or one call after"
-    );
-    let _ = writeln!(s, "   they were set when Execute was FALSE already *)");
-    let _ = writeln!(s, "IF NOT Execute AND OutputsShown THEN");
-    let _ = writeln!(
-        s,
-        "    Done := FALSE; InPosition := FALSE; CommandAborted := FALSE; Error := FALSE; ErrorID := 0;"
-    );
-    let _ = writeln!(s, "END_IF;");
+    speed_and_reset(s);
     let _ = writeln!(s, "IF Stop THEN");
     let _ = writeln!(
         s,
@@ -421,6 +405,36 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "    IF ToGo_mm < 0.0 THEN");
     let _ = writeln!(s, "        ToGo_mm := -ToGo_mm;");
     let _ = writeln!(s, "    END_IF;");
+    move_checks(s, file);
+    let _ = writeln!(s, "    Error := ErrorID <> 0;");
+    let _ = writeln!(s, "END_IF;");
+    let _ = writeln!(s, "ExecutePrev := Execute;");
+    let _ = writeln!(s);
+}
+
+/// The speed's magnitude `v`, and the PLCopen reset of the end outputs.
+fn speed_and_reset(s: &mut String) {
+    // |x| by IF: a call with a positional argument is not read by every parser.
+    let _ = writeln!(s, "v := Speed_mm_s;");
+    let _ = writeln!(s, "IF v < 0.0 THEN");
+    let _ = writeln!(s, "    v := -v;");
+    let _ = writeln!(s, "END_IF;");
+    let _ = writeln!(
+        s,
+        "(* PLCopen: the end outputs are reset by the falling edge of Execute, or one call after"
+    );
+    let _ = writeln!(s, "   they were set when Execute was FALSE already *)");
+    let _ = writeln!(s, "IF NOT Execute AND OutputsShown THEN");
+    let _ = writeln!(
+        s,
+        "    Done := FALSE; InPosition := FALSE; CommandAborted := FALSE; Error := FALSE; ErrorID := 0;"
+    );
+    let _ = writeln!(s, "END_IF;");
+}
+
+/// The checks of a new move, each failing one an `ErrorID`; a move that passes them starts.
+fn move_checks(s: &mut String, file: &RuleFile) {
+    let has = |d| lead_at_rest(file, d).is_some();
     let _ = writeln!(s, "    IF ScanTime_ms > PROVEN_SCAN_TIME_MS THEN");
     let _ = writeln!(s, "        ErrorID := 5;");
     let _ = writeln!(
@@ -456,10 +470,6 @@ fn start_of_move(s: &mut String, file: &RuleFile) {
     let _ = writeln!(s, "            Dir := -1;");
     let _ = writeln!(s, "        END_IF;");
     let _ = writeln!(s, "    END_IF;");
-    let _ = writeln!(s, "    Error := ErrorID <> 0;");
-    let _ = writeln!(s, "END_IF;");
-    let _ = writeln!(s, "ExecutePrev := Execute;");
-    let _ = writeln!(s);
 }
 
 /// The lead at `v` from `direction`'s table: an `IF`/`ELSIF` chain over its points, linear

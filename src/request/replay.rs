@@ -82,18 +82,7 @@ pub fn rule_problem(
     rule: &RuleSource,
     options: &[&'static str],
 ) -> Result<(Problem, RuleReplay, Controller), InputError> {
-    for (name, field) in [
-        ("pulse", Field::option("pulse")),
-        ("pulse_off", Field::param("pulse_off")),
-        ("switch_off_position", Field::param("switch_off_position")),
-    ] {
-        if input.has(name) {
-            return Err(InputError::bad(
-                field,
-                "is set by the rule file's switch-off rule: drop ⟨pulse⟩ and ⟨switch_off_position⟩ with ⟨rule⟩",
-            ));
-        }
-    }
+    refuse_switch_off_settings(&input)?;
     let file = RuleFile::parse(&rule.text, &rule.origin)?;
     let rule_problem = file
         .problem
@@ -108,16 +97,7 @@ pub fn rule_problem(
         .take("target")
         .map(|v| quantity(&v, Field::option("target"), Dim::Length))
         .transpose()?;
-    let direction = match input.take("direction") {
-        Some(v) => {
-            let d = text(&v, Field::param("direction"))?;
-            Direction::from_name(&d).ok_or_else(|| {
-                InputError::bad_choice(Field::param("direction"), &d, "extend, retract")
-            })?
-        }
-        None if file.target_m > file.from_m => Direction::Extend,
-        None => Direction::Retract,
-    };
+    let direction = rule_direction(&mut input, &file)?;
     let timing = controller(&mut input, file.controller.controller(), true)?;
     // The file's machine unless a problem file is given.
     let base = match source {
@@ -127,24 +107,7 @@ pub fn rule_problem(
     let (with_rule, file_target) = file.apply(&base, direction)?;
     let problem = scenario::apply(with_rule, input, options)?;
     let target_m = target.unwrap_or(file_target);
-    let x0 = problem.initial_position();
-    let stroke = problem.params.stroke;
-    let ahead = match direction {
-        Direction::Extend => target_m > x0,
-        Direction::Retract => target_m < x0,
-    };
-    if !(target_m > 0.0 && target_m < stroke && ahead) {
-        return Err(InputError::bad(
-            Field::option("target"),
-            format!(
-                "{} must lie inside the stroke (0, {}) and ahead of the start {} for {}",
-                format_quantity(target_m, Dim::Length),
-                format_quantity(stroke, Dim::Length),
-                format_quantity(x0, Dim::Length),
-                direction.name()
-            ),
-        ));
-    }
+    check_target(&problem, target_m, direction)?;
     let boxed: Vec<&String> = file.envelope.uncertain.keys().collect();
     let machine: Vec<Difference> = problem
         .differences(&rule_problem, &[ParamRole::Machine])
@@ -176,6 +139,60 @@ pub fn rule_problem(
         },
         timing,
     ))
+}
+
+/// A rule file sets the switch-off: the request's own pulse and switch-off settings are refused.
+fn refuse_switch_off_settings(input: &Input) -> Result<(), InputError> {
+    for (name, field) in [
+        ("pulse", Field::option("pulse")),
+        ("pulse_off", Field::param("pulse_off")),
+        ("switch_off_position", Field::param("switch_off_position")),
+    ] {
+        if input.has(name) {
+            return Err(InputError::bad(
+                field,
+                "is set by the rule file's switch-off rule: drop ⟨pulse⟩ and ⟨switch_off_position⟩ with ⟨rule⟩",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The direction given, else the rule file's move's.
+fn rule_direction(input: &mut Input, file: &RuleFile) -> Result<Direction, InputError> {
+    Ok(match input.take("direction") {
+        Some(v) => {
+            let d = text(&v, Field::param("direction"))?;
+            Direction::from_name(&d).ok_or_else(|| {
+                InputError::bad_choice(Field::param("direction"), &d, "extend, retract")
+            })?
+        }
+        None if file.target_m > file.from_m => Direction::Extend,
+        None => Direction::Retract,
+    })
+}
+
+/// The target must lie inside the stroke and ahead of the start in the move's direction.
+fn check_target(problem: &Problem, target_m: f64, direction: Direction) -> Result<(), InputError> {
+    let x0 = problem.initial_position();
+    let stroke = problem.params.stroke;
+    let ahead = match direction {
+        Direction::Extend => target_m > x0,
+        Direction::Retract => target_m < x0,
+    };
+    if !(target_m > 0.0 && target_m < stroke && ahead) {
+        return Err(InputError::bad(
+            Field::option("target"),
+            format!(
+                "{} must lie inside the stroke (0, {}) and ahead of the start {} for {}",
+                format_quantity(target_m, Dim::Length),
+                format_quantity(stroke, Dim::Length),
+                format_quantity(x0, Dim::Length),
+                direction.name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The refusal of a replay on another machine: the differences, and how to run the file on its

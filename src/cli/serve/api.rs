@@ -116,87 +116,16 @@ fn respond(r: Reply) -> Response {
     res
 }
 
-/// Checks before any route: one Host, and a request line that names no other host; the Host
-/// (when listening on the loopback address), the Origin and, for a POST, the content type and
-/// the body: its declared length within [`MAX_BODY_BYTES`] (413 before any `100 Continue`: the
-/// body is not read), then the body itself read whole ([`read_body`]) before the route runs.
+/// Checks before any route: the headers ([`refused_headers`]), then for a POST the body read
+/// whole ([`with_whole_body`]) before the route runs; every answer carries the page's hardening
+/// headers.
 async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Response {
-    let headers = req.headers();
-    if headers.get_all(header::HOST).iter().count() > 1 {
-        return respond(refusal(400, "more than one Host header"));
-    }
-    let host = headers
-        .get(header::HOST)
-        .and_then(|h| h.to_str().ok())
-        .unwrap_or("");
-    // An absolute-form target (`POST http://other/api/...`) names the host the request is for
-    // (RFC 9112 §3.2.2): it must be the Host too.
-    if let Some(authority) = req.uri().authority() {
-        if !authority.as_str().eq_ignore_ascii_case(host) {
-            return respond(refusal(
-                400,
-                &format!(
-                    "the request line names the host {:?}, its Host header {host:?}",
-                    authority.as_str()
-                ),
-            ));
-        }
-    }
-    if !app.hosts.is_empty() && !app.hosts.iter().any(|h| h == host) {
-        return respond(refusal(
-            403,
-            &format!(
-                "Host {host:?} is not this server's address: requests go to {}",
-                app.hosts[0]
-            ),
-        ));
-    }
-    if let Some(origin) = headers.get(header::ORIGIN) {
-        let own = format!("http://{host}");
-        if origin.to_str().ok() != Some(own.as_str()) {
-            return respond(refusal(
-                403,
-                "cross-origin requests are not served: use the page of this server, or a client that sends no Origin (curl)",
-            ));
-        }
-    }
-    if req.method() == Method::POST {
-        let json = headers
-            .get(header::CONTENT_TYPE)
-            .and_then(|h| h.to_str().ok())
-            .is_some_and(|t| {
-                t.split(';')
-                    .next()
-                    .is_some_and(|m| m.trim().eq_ignore_ascii_case("application/json"))
-            });
-        if !json {
-            return respond(refusal(
-                415,
-                "a request body is a JSON object: send it with Content-Type: application/json",
-            ));
-        }
-        let declared = headers
-            .get(header::CONTENT_LENGTH)
-            .and_then(|h| h.to_str().ok())
-            .and_then(|t| t.parse::<u64>().ok());
-        if declared.is_some_and(|n| n > MAX_BODY_BYTES as u64) {
-            return respond(too_large());
-        }
+    if let Some(refused) = refused_headers(&app, &req) {
+        return respond(refused);
     }
     let req = if req.method() == Method::POST {
-        let (parts, body) = req.into_parts();
-        let activity = parts.extensions.get::<ConnActivity>().cloned();
-        // Reading the body is waiting on the client (a connection that trickles it may be
-        // closed for room).
-        if let Some(a) = &activity {
-            a.0.waiting();
-        }
-        let read = read_body(body).await;
-        if let Some(a) = &activity {
-            a.0.serving();
-        }
-        match read {
-            Ok(bytes) => Request::from_parts(parts, Body::from(bytes)),
+        match with_whole_body(req).await {
+            Ok(req) => req,
             Err(r) => return respond(r),
         }
     } else {
@@ -210,6 +139,92 @@ async fn guard(State(app): State<Arc<App>>, req: Request, next: Next) -> Respons
     );
     h.insert("x-frame-options", HeaderValue::from_static("DENY"));
     res
+}
+
+/// The refusal of a request by its headers: one Host, and a request line that names no other
+/// host; the Host (when listening on the loopback address), the Origin and, for a POST, the
+/// content type and the body's declared length within [`MAX_BODY_BYTES`] (413 before any
+/// `100 Continue`: the body is not read).
+fn refused_headers(app: &App, req: &Request) -> Option<Reply> {
+    let headers = req.headers();
+    if headers.get_all(header::HOST).iter().count() > 1 {
+        return Some(refusal(400, "more than one Host header"));
+    }
+    let host = headers
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .unwrap_or("");
+    // An absolute-form target (`POST http://other/api/...`) names the host the request is for
+    // (RFC 9112 §3.2.2): it must be the Host too.
+    if let Some(authority) = req.uri().authority() {
+        if !authority.as_str().eq_ignore_ascii_case(host) {
+            return Some(refusal(
+                400,
+                &format!(
+                    "the request line names the host {:?}, its Host header {host:?}",
+                    authority.as_str()
+                ),
+            ));
+        }
+    }
+    if !app.hosts.is_empty() && !app.hosts.iter().any(|h| h == host) {
+        return Some(refusal(
+            403,
+            &format!(
+                "Host {host:?} is not this server's address: requests go to {}",
+                app.hosts[0]
+            ),
+        ));
+    }
+    if let Some(origin) = headers.get(header::ORIGIN) {
+        let own = format!("http://{host}");
+        if origin.to_str().ok() != Some(own.as_str()) {
+            return Some(refusal(
+                403,
+                "cross-origin requests are not served: use the page of this server, or a client that sends no Origin (curl)",
+            ));
+        }
+    }
+    if req.method() != Method::POST {
+        return None;
+    }
+    let json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|h| h.to_str().ok())
+        .is_some_and(|t| {
+            t.split(';')
+                .next()
+                .is_some_and(|m| m.trim().eq_ignore_ascii_case("application/json"))
+        });
+    if !json {
+        return Some(refusal(
+            415,
+            "a request body is a JSON object: send it with Content-Type: application/json",
+        ));
+    }
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|h| h.to_str().ok())
+        .and_then(|t| t.parse::<u64>().ok());
+    declared
+        .is_some_and(|n| n > MAX_BODY_BYTES as u64)
+        .then(too_large)
+}
+
+/// The request with its body read whole ([`read_body`]).
+async fn with_whole_body(req: Request) -> Result<Request, Reply> {
+    let (parts, body) = req.into_parts();
+    let activity = parts.extensions.get::<ConnActivity>().cloned();
+    // Reading the body is waiting on the client (a connection that trickles it may be closed
+    // for room).
+    if let Some(a) = &activity {
+        a.0.waiting();
+    }
+    let read = read_body(body).await;
+    if let Some(a) = &activity {
+        a.0.serving();
+    }
+    read.map(|bytes| Request::from_parts(parts, Body::from(bytes)))
 }
 
 async fn page() -> Response {

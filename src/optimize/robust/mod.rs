@@ -58,8 +58,8 @@ pub use stats::wilson95;
 use crate::optimize::envelope::{Envelope, Memo};
 use crate::optimize::montecarlo::{reliability_from, run_samples, SampleOutcome};
 use crate::optimize::{
-    baseline_speed_requirement, default_stroke_margin, BaselineOutcome, Design, Evaluation,
-    Objective, OptimizeError, Settings,
+    baseline_speed_requirement, default_stroke_margin, ActiveLimit, BaselineOutcome, Design,
+    Evaluation, Objective, OptimizeError, OptimizeResult, Settings,
 };
 use crate::problem::{Physics, Problem};
 use crate::progress::Observer;
@@ -150,7 +150,22 @@ struct Ctx<'a> {
     other_sims: usize,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// The context of a search of `base` under `s` and `rs` over the envelope runs `memo`.
+    fn new(base: &'a Problem, s: &'a Settings, rs: &'a RobustSettings, memo: Memo) -> Self {
+        Ctx {
+            base,
+            s,
+            rs,
+            stroke_margin_m: s
+                .stroke_margin_m
+                .unwrap_or(default_stroke_margin(base))
+                .max(1e-9),
+            memo,
+            other_sims: 0,
+        }
+    }
+
     /// Simulations run so far.
     fn sims(&self) -> usize {
         self.memo.simulations() + self.other_sims
@@ -210,50 +225,25 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     s.validate()?;
     let realistic_check = rs.realistic_check && base.physics == Physics::Paper;
     let mut envs = Envelopes::new(base, env, realistic_check)?;
-    let mut ctx = Ctx {
-        base,
-        s,
-        rs,
-        stroke_margin_m: s
-            .stroke_margin_m
-            .unwrap_or(default_stroke_margin(base))
-            .max(1e-9),
-        memo: envs.design.memo(),
-        other_sims: 0,
-    };
+    let mut ctx = Ctx::new(base, s, rs, envs.design.memo());
 
     // 1. The baseline over the whole envelope; it sets the limit the search keeps.
     let baseline = search::envelope_baseline(&mut ctx, &envs.design, observer)?;
     // 2. and 3. Rounds of search on the active points, verified on all of them, and the scan of
     // a mass interval.
-    let search::Searched {
-        last:
-            search::Round {
-                result: mut r,
-                points: mut all,
-                seen,
-            },
-        active,
-        rounds,
-        scanned_masses_kg,
-    } = search::search(&mut ctx, &mut envs, round_settings(s, &baseline), observer)?;
+    let searched = search::search(&mut ctx, &mut envs, round_settings(s, &baseline), observer)?;
     let mut sims = result::Simulations {
         search: ctx.sims(),
         ..Default::default()
     };
-    // 4. Fragility: among the designs within 1 % of the best, the least fragile.
-    let searched_best = r.best.clone();
-    let robustness = if r.feasible && !rs.given {
-        fragility::least_fragile(&mut ctx, &envs.check, &active, &mut r, &mut all, &seen)
-    } else {
-        None
-    };
-    sims.fragility = ctx.sims() - sims.search;
-    // 4b. The frontier's rows the evaluated designs do not cover, searched at their speed.
-    frontier::complete(&mut ctx, &envs.check, &active, &mut r, &seen)?;
-    verdict::rejudge_frontier(&envs, &mut r);
-    sims.frontier = ctx.sims() - sims.search - sims.fragility;
-    basins::rejudge_alternatives(&mut ctx, &envs, &mut r, searched_best);
+    let mut round = searched.last;
+    // 4. The least fragile design, the frontier completed, the alternatives judged again.
+    let robustness = refine(&mut ctx, &envs, &searched.active, &mut round, &mut sims)?;
+    let search::Round {
+        result: mut r,
+        points: all,
+        ..
+    } = round;
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
     r.best = points::design_worst(&envs.check, &best_design, &all);
@@ -264,35 +254,26 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
     sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
-    // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
-    // every draw is the same run, so none is drawn.
-    let samples_skipped = rs.samples > 0 && rs.sample_shard.is_none() && envs.design.len() == 1;
-    let (samples, reliability) = if samples_skipped {
-        (Vec::new(), None)
-    } else {
-        monte_carlo(&mut ctx, &envs.design, &best_design)
-    };
+    // 6. The Monte Carlo check of the recommended design (with samples).
+    let (samples_skipped, samples, reliability) = sampled(&mut ctx, &envs.design, &best_design);
     // 7. What the user should know: the limits the answer sits on, the warnings and notes.
-    let active_limits = match r.best.metrics() {
-        Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &s.space),
-        _ => Vec::new(),
-    };
-    let findings = advice::Findings {
-        best: &r.best,
-        all: &all,
-        realistic: realistic.as_ref(),
-        robustness: robustness.as_ref(),
-        active_limits: &active_limits,
+    let (active_limits, warnings, notes) = what_to_know(
+        &ctx,
+        &envs,
+        &r,
+        &all,
+        (realistic.as_ref(), robustness.as_ref()),
         samples_skipped,
-        required_speed_m_s: r.required_speed_m_s,
-    };
-    let (warnings, notes) = advice::advice(&ctx, &envs, &findings)
-        .into_iter()
-        .partition(|a| a.level() == Level::Warning);
+    );
     r.evaluations = ctx.sims();
     sims.total = ctx.sims();
     sims.monte_carlo = ctx.sims() - sims.search - sims.fragility - sims.frontier - sims.proof;
-    let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
+    let coverage = coverage(
+        &envs,
+        searched.active.len(),
+        searched.rounds,
+        searched.scanned_masses_kg,
+    );
     Ok(RobustResult {
         result: r,
         envelope: envs.check,
@@ -309,6 +290,76 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         violations,
         simulations: sims,
     })
+}
+
+/// The searched answer refined on the checked points (`active` the ones searched on): among
+/// the designs near the best the least fragile, the frontier's rows the evaluated designs do not
+/// cover searched at their speed, the alternatives judged again; the simulations of each step
+/// counted in `sims`.
+fn refine(
+    ctx: &mut Ctx,
+    envs: &Envelopes,
+    active: &[usize],
+    round: &mut search::Round,
+    sims: &mut Simulations,
+) -> Result<Option<Robustness>, OptimizeError> {
+    let (r, all, seen) = (&mut round.result, &mut round.points, &round.seen);
+    let searched_best = r.best.clone();
+    let robustness = if r.feasible && !ctx.rs.given {
+        fragility::least_fragile(ctx, &envs.check, active, r, all, seen)
+    } else {
+        None
+    };
+    sims.fragility = ctx.sims() - sims.search;
+    frontier::complete(ctx, &envs.check, active, r, seen)?;
+    verdict::rejudge_frontier(envs, r);
+    sims.frontier = ctx.sims() - sims.search - sims.fragility;
+    basins::rejudge_alternatives(ctx, envs, r, searched_best);
+    Ok(robustness)
+}
+
+/// What the user should know of the answer `r`: the limits it sits on, the warnings and the
+/// notes.
+fn what_to_know(
+    ctx: &Ctx,
+    envs: &Envelopes,
+    r: &OptimizeResult,
+    all: &[Evaluation],
+    (realistic, robustness): (Option<&Realistic>, Option<&Robustness>),
+    samples_skipped: bool,
+) -> (Vec<ActiveLimit>, Vec<Advice>, Vec<Advice>) {
+    let active_limits = match r.best.metrics() {
+        Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &ctx.s.space),
+        _ => Vec::new(),
+    };
+    let findings = advice::Findings {
+        best: &r.best,
+        all,
+        realistic,
+        robustness,
+        active_limits: &active_limits,
+        samples_skipped,
+        required_speed_m_s: r.required_speed_m_s,
+    };
+    let (warnings, notes) = advice::advice(ctx, envs, &findings)
+        .into_iter()
+        .partition(|a| a.level() == Level::Warning);
+    (active_limits, warnings, notes)
+}
+
+/// Whether the Monte Carlo check is skipped, its samples and the reliability: over one scenario
+/// every draw is the same run, so none is drawn.
+fn sampled(
+    ctx: &mut Ctx,
+    env: &Envelope,
+    design: &Design,
+) -> (bool, Vec<(usize, SampleOutcome)>, Option<Reliability>) {
+    let rs = ctx.rs;
+    if rs.samples > 0 && rs.sample_shard.is_none() && env.len() == 1 {
+        return (true, Vec::new(), None);
+    }
+    let (samples, reliability) = monte_carlo(ctx, env, design);
+    (false, samples, reliability)
 }
 
 /// The Monte Carlo check of `design` over the envelope's design points: every sample, or a
