@@ -35,7 +35,7 @@ pub const MAX_POINTS: usize = 100_000_000;
 /// The metric columns of a sweep row, in order (SPEC §4). The names are the serde keys of
 /// [`Metrics`]; [`metric_values`] looks the values up by these names, so a renamed field
 /// fails the unit test instead of silently producing an empty column.
-pub const METRIC_COLUMNS: [&str; 12] = [
+pub const METRIC_COLUMNS: [&str; 15] = [
     "steady_speed_m_s",
     "braking_time_s",
     "peak_pressure_pa",
@@ -49,6 +49,9 @@ pub const METRIC_COLUMNS: [&str; 12] = [
     "switch_off_time_s",
     "final_position_m",
     "cycle_time_s",
+    "settling_time_s",
+    "rating_pressure_pa",
+    "required_flow_m3_s",
 ];
 
 /// The values of [`METRIC_COLUMNS`] for `m` (`Null` for an absent value).

@@ -28,6 +28,7 @@ mod layers;
 mod messages;
 mod optimize;
 mod physics;
+mod rating;
 mod readme;
 mod report;
 mod results;

@@ -161,6 +161,16 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
     // gives the fragility rule with both numbers.
     let (code, v, err) = json(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
     assert_eq!(code, 0, "{err}");
+    // The margin is on the cycle's highest pressure, the 6.3 MPa supply at a stall included:
+    // at most pmax − ps = 14.33 MPa, whatever the braking peak.
+    let margin = v["margins"]["peak_pressure_pa"].as_f64().unwrap();
+    let rating = v["metrics"]["rating_pressure_pa"].as_f64().unwrap();
+    assert!(margin <= 20.63e6 - 6.3e6 + 1e-6, "{margin}");
+    assert_eq!(margin, 20.63e6 - rating);
+    assert!(rating >= v["metrics"]["peak_pressure_pa"].as_f64().unwrap());
+    // The required flow: 1.0152 m/s × π/4·(40 mm)² = 76.5 L/min, to 1 %.
+    let lpm = v["metrics"]["required_flow_m3_s"].as_f64().unwrap() * 6e4;
+    assert!((lpm - 76.5).abs() < 0.765, "{lpm} L/min");
     check_frontier(&v);
     let rows = v["frontier"].as_array().unwrap();
     let least = rows
@@ -233,6 +243,16 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
 fn the_headline_warns_of_nothing_and_notes_the_context() {
     let (code, v, err) = json(&["optimize", "--pmax", "20.63MPa", "--mass", "47"]);
     assert_eq!(code, 0, "{err}");
+    // The margin is on the cycle's highest pressure, the 6.3 MPa supply at a stall included:
+    // at most pmax − ps = 14.33 MPa, whatever the braking peak.
+    let margin = v["margins"]["peak_pressure_pa"].as_f64().unwrap();
+    let rating = v["metrics"]["rating_pressure_pa"].as_f64().unwrap();
+    assert!(margin <= 20.63e6 - 6.3e6 + 1e-6, "{margin}");
+    assert_eq!(margin, 20.63e6 - rating);
+    assert!(rating >= v["metrics"]["peak_pressure_pa"].as_f64().unwrap());
+    // The required flow: 1.0152 m/s × π/4·(40 mm)² = 76.5 L/min, to 1 %.
+    let lpm = v["metrics"]["required_flow_m3_s"].as_f64().unwrap() * 6e4;
+    assert!((lpm - 76.5).abs() < 0.765, "{lpm} L/min");
     let warnings = strings(&v["warnings"]);
     assert!(
         warnings.iter().all(|w| !w.contains("within pmax")),
@@ -336,17 +356,43 @@ fn monte_carlo_over_one_scenario_is_skipped_and_says_what_to_add() {
 
 #[test]
 fn no_baseline_is_its_own_answer_and_an_infeasible_one_recommends_nothing() {
-    let (code, out, err) = run(&["optimize", "--pmax", "2.7MPa", "--mass", "47"]);
+    // Openings from 0.22 mm: no instant spool keeps 8 MPa (9.5 MPa at the smallest), a slow
+    // one does (the 6.3 MPa supply is then the highest pressure).
+    let (code, out, err) = run(&[
+        "optimize",
+        "--pmax",
+        "8MPa",
+        "--mass",
+        "47",
+        "--bounds",
+        "opening=0.22mm..1mm",
+    ]);
     assert_eq!(code, 1, "{err}");
     assert!(err.starts_with("error: no baseline"), "{err}");
     assert!(!err.contains("no design meets the limits"), "{err}");
     assert!(err.contains("--speed"), "{err}");
     assert!(!out.contains("recommended"), "{out}");
-    let (_, v, _) = json(&["optimize", "--pmax", "2.7MPa", "--mass", "47"]);
+    let (_, v, _) = json(&[
+        "optimize",
+        "--pmax",
+        "8MPa",
+        "--mass",
+        "47",
+        "--bounds",
+        "opening=0.22mm..1mm",
+    ]);
     assert_eq!(v["outcome"], "no_baseline");
     // The speed the message suggests finds a design.
     let (code, v, err) = json(&[
-        "optimize", "--pmax", "2.7MPa", "--mass", "47", "--speed", "0.5m/s",
+        "optimize",
+        "--pmax",
+        "8MPa",
+        "--mass",
+        "47",
+        "--bounds",
+        "opening=0.22mm..1mm",
+        "--speed",
+        "0.5m/s",
     ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(v["outcome"], "recommended");
@@ -354,9 +400,11 @@ fn no_baseline_is_its_own_answer_and_an_infeasible_one_recommends_nothing() {
     let args = [
         "optimize",
         "--pmax",
-        "2.7MPa",
+        "8MPa",
         "--mass",
         "47",
+        "--bounds",
+        "opening=0.22mm..1mm",
         "--speed",
         "3m/s",
         "--free",

@@ -93,29 +93,41 @@ fn an_infeasible_answer_names_each_violated_limit_with_its_amount() {
 
 #[test]
 fn a_failed_baseline_says_why_and_what_to_pass() {
-    let (code, out, err) = run(&["optimize", "--pmax", "3MPa", "--mass", "47"]);
+    // Openings from 0.22 mm: the instant spool's peak at the smallest (9.5 MPa at 47 kg) is over
+    // 8 MPa, itself above the 6.3 MPa supply.
+    let (code, out, err) = run(&[
+        "optimize",
+        "--pmax",
+        "8MPa",
+        "--mass",
+        "47",
+        "--bounds",
+        "opening=0.22mm..1mm",
+    ]);
     assert_eq!(code, 1, "{out}{err}");
     assert!(
         err.starts_with("error: no baseline") && err.contains("--speed"),
         "{err}"
     );
-    assert!(err.contains("exceeds --pmax 3 MPa"), "{err}");
+    assert!(err.contains("exceeds --pmax 8 MPa"), "{err}");
     // The goal line does not pretend a requirement of 0 m/s.
     assert!(!out.contains(">= 0.0000 m/s"), "{out}");
     // With a speed given the search runs and finds the slow-closing design the issue names.
     let (code, v, err) = json(&[
         "optimize",
         "--pmax",
-        "3MPa",
+        "8MPa",
         "--mass",
         "47",
         "--speed",
         "1m/s",
         "--free",
         "opening,response_time",
+        "--bounds",
+        "opening=0.22mm..1mm",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(v["metrics"]["peak_pressure_pa"].as_f64().unwrap() <= 3e6);
+    assert!(v["metrics"]["rating_pressure_pa"].as_f64().unwrap() <= 8e6);
 }
 
 #[test]

@@ -583,7 +583,8 @@ fn time_derivative_matches_finite_differences() {
         ("piston_leakage", "1e-12"),
     ]);
     let realistic = with(&[("physics", "realistic")]);
-    let problems = [fig4(), cushioned, realistic];
+    let pumped = with(&[("pump_flow", "40l/min")]);
+    let problems = [fig4(), cushioned, realistic, pumped];
     let phases = [
         // opening and closing ramps, both directions, and a first-order spool
         SpoolPhase::Linear {

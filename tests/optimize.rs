@@ -148,8 +148,11 @@ fn infeasible_limit_exits_1_with_the_closest_design() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
+    // 1 MPa is below the 6.3 MPa supply the cylinder sees at every stall: the message says so.
     assert!(
-        err.contains("no design meets the limits") && err.contains("below the required --speed"),
+        err.contains("no design meets the limits")
+            && err.contains("the supply pressure at a stall")
+            && err.contains("lower --set pump_pressure"),
         "{err}"
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("closest"));

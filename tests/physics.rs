@@ -206,6 +206,8 @@ fn extended_jacobian_matches_finite_differences() {
         ("end_stop_damping", "1e5 N*s/m"),
         ("cushion_length", "50mm"),
         ("throttle_b", "8mm2"),
+        // At the bend of the pump's bound in state 0 (the valve draws 59 L/min there).
+        ("pump_flow", "59l/min"),
     ]);
     p.apply_physics(Physics::Paper);
     p.set_text("cavitation", "vapour").unwrap();

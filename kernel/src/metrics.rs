@@ -4,6 +4,7 @@
 //! |---|---|
 //! | `steady_speed_m_s` | mean of v over the 20 ms before the falling edge: `(x(t_off) − x(t_off − 20 ms)) / 20 ms` |
 //! | `braking_time_s` | from the falling edge to the last instant `|v| > v_stop` |
+//! | `settling_time_s` | from the falling edge to the last instant the rod is farther than the settle band from where it comes to rest (`settle_band_m`: `settle_band`, default a tenth of the positioning tolerance) |
 //! | `peak_pressure_pa` | max of p1, p2 from the falling edge on (and over the whole run) |
 //! | `min_pressure_pa` | min of p1, p2 from the falling edge on |
 //! | `stopping_distance_m` | x at rest − x at the falling edge |
@@ -13,9 +14,34 @@
 //! | `final_position_m` | x at rest (the end of the run), from the cap end |
 //! | `cycle_time_s` | from the rising edge to the stop: `t_off − t_on + braking_time` |
 //! | `switch_off_speed_m_s` | v at the falling edge (what a control rule measures) |
+//! | `required_flow_m3_s` | the flow the valve feeds the driving chamber at the steady speed: `S_in·|v|` |
+//! | `chamber_1`, `chamber_2` | per chamber: the level at the falling edge, the braking peak and its rise above that level (its time), the cycle's highest pressure (its time), the stall level, and where the chamber's highest pressure comes from ([`ChamberPeaks`]) |
+//! | `rating_pressure_pa` | the pressure a rating must cover: the highest of both chambers' cycle peaks and stall levels, with its chamber and source |
+//!
+//! **What a rating needs.** `peak_pressure_pa` is the braking peak (SPEC §2): the highest
+//! pressure from the falling edge on. In retract, and wherever the braking adds little, that
+//! maximum is the driving pressure the chamber already had at the falling edge (the rod-end
+//! pressure `ps − (S2·v/k)²`), not a braking peak; the chamber that the braking compresses has
+//! its own rise. And a cylinder sees more than the braking: the acceleration, meter-out
+//! intensification, and at every stall and end of stroke the supply pressure in the chamber the
+//! valve feeds (the pump's relief setting). So each chamber reports the level at the falling
+//! edge, the rise the braking adds above it, its highest pressure over the whole cycle and its
+//! stall level, and says which of them is its peak ([`PeakSource`]); the rating pressure is the
+//! highest of them over both chambers. A rise within [`DRIVING_RISE_FRACTION`] of the supply
+//! pressure counts as none (the peak is the driving pressure).
+//!
+//! **What the braking time measures.** The velocity threshold is crossed for the last time
+//! long after the rod has stopped in any sense that matters for positioning: the mass rings on
+//! the trapped oil at tens of Hz, and the last few swings above 1 mm/s move it by a few µm. How
+//! long that ringing stays above v_stop is set by the damping, that is by the friction
+//! parameters, which are the least known inputs; the peak barely moves with them. The settling
+//! time asks what a positioning task asks: when does the rod stay within a band around where it
+//! comes to rest.
 //!
 //! Extrema and crossings are exact for the cubic Hermite interpolant of each step
-//! ([`crate::solver::Cubic`]), so nothing is missed between step points. No trajectory is kept.
+//! ([`crate::solver::Cubic`]), so nothing is missed between step points. No trajectory is kept
+//! but the position's cubic of each braking step (for the settling time, whose band is around a
+//! rest position known only at the end).
 
 use crate::model::actuator::{State, N, P1, P2, V, X};
 use crate::params::VAPOUR_PRESSURE_PA;
@@ -32,6 +58,27 @@ pub const STEADY_VARIATION_LIMIT: f64 = 0.02;
 pub const STOP_SPEED_MARGIN: f64 = 0.005;
 /// Gauge pressure below which a real liquid would cavitate, Pa: the oil's vapour pressure.
 pub const CAVITATION_PRESSURE_PA: f64 = VAPOUR_PRESSURE_PA;
+/// A pressure rise above the level at the falling edge smaller than this fraction of the supply
+/// pressure is no rise: the chamber's peak is the driving pressure it already had (1 %: the
+/// level an engineer reads off a gauge).
+pub const DRIVING_RISE_FRACTION: f64 = 0.01;
+/// The rod counts as flow-limited by the pump when the required flow reaches this fraction of
+/// the pump's flow (the smooth limit of the model bends over the last half per cent).
+pub const FLOW_LIMITED_FRACTION: f64 = 0.98;
+/// Stick-slip: the rod sticks when its speed falls below this fraction of the highest speed of
+/// the on-phase, and slips again when it rises above [`SLIP_FRACTION`] of it.
+pub const STICK_FRACTION: f64 = 0.1;
+/// See [`STICK_FRACTION`].
+pub const SLIP_FRACTION: f64 = 0.5;
+/// Speeds below this multiple of v_stop are no slip (a creeping rod does not stick-slip).
+pub const SLIP_MIN_STOP_SPEEDS: f64 = 10.0;
+/// The positioning tolerance a settle band defaults to a tenth of, m (±0.5 mm: `advisor
+/// control`'s default).
+pub const DEFAULT_POSITIONING_TOLERANCE_M: f64 = 0.5e-3;
+/// The settle band as a fraction of the positioning tolerance.
+pub const SETTLE_BAND_FRACTION: f64 = 0.1;
+/// The settle band when none is given, m.
+pub const DEFAULT_SETTLE_BAND_M: f64 = SETTLE_BAND_FRACTION * DEFAULT_POSITIONING_TOLERANCE_M;
 
 /// What the recorder needs to know about the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,10 +91,79 @@ pub struct MetricsConfig {
     pub pressure_floor_pa: Option<f64>,
     /// Stroke L, m (contact with an end is recorded).
     pub stroke_m: f64,
+    /// Supply pressure ps, Pa: the stall level of the chamber the valve feeds.
+    pub supply_pa: f64,
+    /// Tank pressure pr, Pa: the stall level of the other chamber.
+    pub tank_pa: f64,
+    /// The chamber the valve feeds while the command is on: 1 extending, 2 retracting.
+    pub meter_in: u8,
+    /// Its piston area, m² (the required flow is this area times the steady speed).
+    pub meter_in_area_m2: f64,
+    /// The pump's flow, m³/s (`None`: as much as the valve draws).
+    pub pump_flow_m3_s: Option<f64>,
+    /// Half-width of the band around the rest position the settling time waits for, m.
+    pub settle_band_m: f64,
+}
+
+/// Where a chamber's highest pressure comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PeakSource {
+    /// The braking compresses the chamber above its level at the falling edge.
+    #[default]
+    Braking,
+    /// The chamber's driving pressure (the level it had at the falling edge): no braking rise.
+    Driving,
+    /// The on-phase before the falling edge, above the falling-edge level: the acceleration (or
+    /// meter-out intensification while it lasts).
+    Acceleration,
+    /// The supply pressure the chamber the valve feeds sees at every stall and end of stroke.
+    Stall,
+}
+
+impl PeakSource {
+    /// The source in words: `braking overpressure`, `the driving pressure at the falling edge`.
+    pub fn text(self) -> &'static str {
+        match self {
+            Self::Braking => "braking overpressure",
+            Self::Driving => "the driving pressure at the falling edge",
+            Self::Acceleration => "acceleration",
+            Self::Stall => "the supply pressure at a stall",
+        }
+    }
+}
+
+/// The pressures of one chamber a rating needs (module docs), Pa and s.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ChamberPeaks {
+    /// Pressure at the falling edge, Pa.
+    pub falling_edge_pressure_pa: f64,
+    /// Highest pressure from the falling edge on, Pa.
+    pub braking_peak_pa: f64,
+    /// Its time, s.
+    pub braking_peak_time_s: f64,
+    /// The braking's rise above the falling-edge level, `braking_peak − falling_edge` (≥ 0), Pa.
+    pub braking_overpressure_pa: f64,
+    /// Highest pressure over the whole run (acceleration, motion, braking), Pa.
+    pub cycle_peak_pa: f64,
+    /// Its time, s.
+    pub cycle_peak_time_s: f64,
+    /// The level at a stall: the supply pressure for the chamber the valve feeds, the tank
+    /// pressure for the other, Pa.
+    pub stall_pressure_pa: f64,
+    /// Which of them is the chamber's highest pressure.
+    pub peak_source: PeakSource,
+}
+
+impl ChamberPeaks {
+    /// The chamber's highest pressure: its cycle peak or its stall level, Pa.
+    pub fn highest_pa(&self) -> f64 {
+        self.cycle_peak_pa.max(self.stall_pressure_pa)
+    }
 }
 
 /// The metrics of one run.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Metrics {
     pub steady_speed_m_s: f64,
     pub braking_time_s: f64,
@@ -59,6 +175,11 @@ pub struct Metrics {
     pub min_pressure_pa: f64,
     pub stopping_distance_m: f64,
     pub speed_fluctuations: u32,
+    /// From the falling edge to the last instant the rod is farther than `settle_band_m` from
+    /// its rest position, s (0 when it never leaves the band after the edge).
+    pub settling_time_s: f64,
+    /// The settle band's half-width, m.
+    pub settle_band_m: f64,
     /// Chamber of the braking peak: 1 (cap end) or 2 (rod end).
     pub peak_chamber: u8,
     /// Time of the braking peak, s.
@@ -82,6 +203,32 @@ pub struct Metrics {
     pub cycle_time_s: f64,
     /// Rod speed at the falling edge (signed), m/s.
     pub switch_off_speed_m_s: f64,
+    /// Whether the braking peak is a braking rise or the driving pressure at the falling edge.
+    pub peak_source: PeakSource,
+    /// The pressure a rating must cover: the highest cycle peak or stall level of either
+    /// chamber, Pa (what the pmax checks of the optimizer and control compare with).
+    pub rating_pressure_pa: f64,
+    /// Its chamber: 1 (cap end) or 2 (rod end).
+    pub rating_chamber: u8,
+    /// Where it comes from.
+    pub rating_source: PeakSource,
+    /// Cap-end chamber.
+    pub chamber_1: ChamberPeaks,
+    /// Rod-end chamber.
+    pub chamber_2: ChamberPeaks,
+    /// The flow the valve feeds the driving chamber at the steady speed, `S_in·|v|`, m³/s.
+    pub required_flow_m3_s: f64,
+}
+
+impl Metrics {
+    /// The peaks of chamber `k` (1 or 2).
+    pub fn chamber(&self, k: u8) -> &ChamberPeaks {
+        if k == 1 {
+            &self.chamber_1
+        } else {
+            &self.chamber_2
+        }
+    }
 }
 
 /// Something the user should know about a run that did not fail. Serialised with its kind and
@@ -113,6 +260,43 @@ pub enum Warning {
         ideal_peak_pa: f64,
         realistic_peak_pa: Option<f64>,
     },
+    /// The rod sticks and slips in the on-phase: a friction limit cycle, not a steady motion.
+    StickSlip {
+        /// Slowest and fastest signed speed in the steady window, m/s.
+        min_speed_m_s: f64,
+        max_speed_m_s: f64,
+        /// Times the rod stuck after slipping during the on-phase.
+        sticks: u32,
+    },
+    /// The chamber the valve feeds stays at or below tank pressure while the rod moves: the load
+    /// drives the rod (an overrunning load), the outlet side alone holds it.
+    OverrunningLoad {
+        /// 1 (cap end) or 2 (rod end).
+        chamber: u8,
+        /// Its highest pressure in the steady window, Pa.
+        max_pressure_pa: f64,
+    },
+    /// The required flow reaches the pump's flow: the supply pressure sags and the pump sets
+    /// the speed.
+    FlowLimited {
+        required_flow_m3_s: f64,
+        pump_flow_m3_s: f64,
+        steady_speed_m_s: f64,
+    },
+}
+
+/// A flow in L/min, the unit pumps and valves are rated in.
+pub fn litres_per_minute(q_m3_s: f64) -> f64 {
+    q_m3_s * 60_000.0
+}
+
+/// The chamber's name in messages: `cap-end chamber (1)`.
+pub fn chamber_name(k: u8) -> &'static str {
+    if k == 1 {
+        "cap-end chamber (1)"
+    } else {
+        "rod-end chamber (2)"
+    }
 }
 
 impl Describe for Warning {
@@ -173,6 +357,22 @@ impl Describe for Warning {
             Self::NotStopped { end_time_s } => {
                 format!("the rod had not stopped by t = {end_time_s:.3} s (|v| > v_stop near the end)")
             }
+            Self::StickSlip { min_speed_m_s, max_speed_m_s, sticks } => format!(
+                "stick-slip: the rod sticks and slips ({sticks} sticks after it first moved; v between {min_speed_m_s:.3} and {max_speed_m_s:.3} m/s in the {:.0} ms before the falling edge): the friction's drop from stiction to Coulomb friction at this low speed makes the motion a limit cycle, so the steady speed is its mean; a larger opening or pump pressure (a higher speed) or less stiction removes it",
+                STEADY_WINDOW_S * 1e3
+            ),
+            Self::OverrunningLoad { chamber, max_pressure_pa } => format!(
+                "overrunning load: the {} the valve feeds stays at or below tank pressure while the rod moves (at most {:.3} MPa in the {:.0} ms before the falling edge): the load drives the rod, the outlet side alone holds it and the feed side cavitates; a counterbalance valve or a throttle on the outlet side holds such a load",
+                chamber_name(*chamber),
+                max_pressure_pa / 1e6,
+                STEADY_WINDOW_S * 1e3
+            ),
+            Self::FlowLimited { required_flow_m3_s, pump_flow_m3_s, steady_speed_m_s } => format!(
+                "flow-limited: the rod draws {:.1} L/min, the pump's {:.1} L/min: the supply pressure sags below its setting while the rod moves and the pump, not the valve, sets the steady speed {:.4} m/s",
+                litres_per_minute(*required_flow_m3_s),
+                litres_per_minute(*pump_flow_m3_s),
+                steady_speed_m_s
+            ),
         }
     }
 }
@@ -192,16 +392,67 @@ pub struct Recorder {
     x_off: Option<f64>,
     v_off: f64,
     v_window: (f64, f64),
-    peak: (f64, f64, u8),
-    peak_run: f64,
+    /// Per chamber: the highest pressure state over the run and its time.
+    run_peak: [(f64, f64); 2],
+    /// Per chamber: the highest pressure state from the falling edge on and its time.
+    brake_peak: [(f64, f64); 2],
+    /// Per chamber: the pressure state at the falling edge.
+    p_off: [f64; 2],
+    /// Highest pressure state of the chamber the valve feeds in the steady window.
+    feed_window_max: f64,
     min_after: f64,
+    /// The position's cubic of every braking step, for the settling time.
+    braking_x: Vec<crate::solver::Cubic>,
     lobes: Lobes,
+    sticks: Sticks,
     sign: i8,
     fluctuations: u32,
     time_over: f64,
     x_last: f64,
     contact: Option<f64>,
     x_range: (f64, f64),
+}
+
+/// The on-phase's sticks (module constants [`STICK_FRACTION`], [`SLIP_FRACTION`]): the speed
+/// along the motion falls below a tenth of its highest, then rises above half of it, again and
+/// again.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sticks {
+    /// Highest speed along the motion so far, m/s.
+    top: f64,
+    slipping: bool,
+    count: u32,
+    /// The last two sticks' times.
+    last: Option<f64>,
+    previous: Option<f64>,
+}
+
+impl Sticks {
+    /// Take one turn of the speed along the motion (`u`, at `t`) into account.
+    fn turn(&mut self, t: f64, u: f64, min_slip: f64) {
+        self.top = self.top.max(u);
+        if self.top < min_slip {
+            return;
+        }
+        if !self.slipping && u > SLIP_FRACTION * self.top {
+            self.slipping = true;
+        } else if self.slipping && u < STICK_FRACTION * self.top {
+            self.slipping = false;
+            self.count += 1;
+            self.previous = self.last;
+            self.last = Some(t);
+        }
+    }
+
+    /// A limit cycle: at least two sticks, the last one no longer before the falling edge than
+    /// one and a half of the interval before it (the cycle goes on up to the edge; a start-up
+    /// ringing that died away does not).
+    fn limit_cycle(&self, t_off: f64) -> bool {
+        match (self.previous, self.last) {
+            (Some(a), Some(b)) => self.count >= 2 && t_off - b <= 1.5 * (b - a),
+            _ => false,
+        }
+    }
 }
 
 impl Recorder {
@@ -213,10 +464,14 @@ impl Recorder {
             x_off: None,
             v_off: 0.0,
             v_window: (f64::INFINITY, f64::NEG_INFINITY),
-            peak: (f64::NEG_INFINITY, cfg.t_off, 2),
-            peak_run: y0[P1].max(y0[P2]),
+            run_peak: [(y0[P1], 0.0), (y0[P2], 0.0)],
+            brake_peak: [(f64::NEG_INFINITY, cfg.t_off); 2],
+            p_off: [y0[P1], y0[P2]],
+            feed_window_max: f64::NEG_INFINITY,
             min_after: f64::INFINITY,
+            braking_x: Vec::new(),
             lobes: Lobes::default(),
+            sticks: Sticks::default(),
             sign: 0,
             fluctuations: 0,
             time_over: 0.0,
@@ -252,16 +507,14 @@ impl Recorder {
         }
         let t_off = self.cfg.t_off;
         let braking = s.t0 >= t_off;
-        let peak_candidate =
-            b1.1.max(b2.1) > self.peak_run || (braking && b1.1.max(b2.1) > self.peak.0);
-        if peak_candidate {
-            let (m1, m2) = (s.component(P1).max(), s.component(P2).max());
-            self.peak_run = self.peak_run.max(m1.0).max(m2.0);
-            if braking {
-                for (m, chamber) in [(m1, 1u8), (m2, 2u8)] {
-                    if m.0 > self.peak.0 {
-                        self.peak = (m.0, m.1, chamber);
-                    }
+        for (k, (i, b)) in [(P1, b1), (P2, b2)].into_iter().enumerate() {
+            if b.1 > self.run_peak[k].0 || (braking && b.1 > self.brake_peak[k].0) {
+                let (m, tm) = s.component(i).max();
+                if m > self.run_peak[k].0 {
+                    self.run_peak[k] = (m, tm);
+                }
+                if braking && m > self.brake_peak[k].0 {
+                    self.brake_peak[k] = (m, tm);
                 }
             }
         }
@@ -271,19 +524,27 @@ impl Recorder {
             if s.t0 <= self.window_start && self.x_window_start.is_none() {
                 self.x_window_start = Some(x.eval(self.window_start));
             }
-            let (lo, hi) = s
-                .component(V)
-                .range_within(self.window_start.max(s.t0), t_off.min(s.t1));
+            let (a, b) = (self.window_start.max(s.t0), t_off.min(s.t1));
+            let (lo, hi) = s.component(V).range_within(a, b);
             self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
+            let feed = if self.cfg.meter_in == 1 { P1 } else { P2 };
+            self.feed_window_max = self
+                .feed_window_max
+                .max(s.component(feed).range_within(a, b).1);
             if s.t1 >= t_off {
                 self.x_off = Some(x.eval(t_off));
                 self.v_off = s.component(V).eval(t_off);
+                self.p_off = [s.component(P1).eval(t_off), s.component(P2).eval(t_off)];
             }
         }
         if !braking {
+            if s.t0 >= self.cfg.t_on {
+                self.observe_sticks(s);
+            }
             return;
         }
         // Braking phase (steps never straddle the falling edge: the driver restarts there).
+        self.braking_x.push(s.component(X));
         if b1.0.min(b2.0) < self.min_after {
             self.min_after = self
                 .min_after
@@ -325,6 +586,21 @@ impl Recorder {
         }
     }
 
+    /// The on-phase's sticks and slips: the turns of the speed along the motion (signed by the
+    /// direction the valve drives), exact on the step's cubic.
+    fn observe_sticks(&mut self, s: &Step<N>) {
+        let sense = if self.cfg.meter_in == 1 { 1.0 } else { -1.0 };
+        let v = s.component(V);
+        let (ext, ne) = v.extrema();
+        let min_slip = SLIP_MIN_STOP_SPEEDS * self.cfg.stop_speed_m_s;
+        let turns = std::iter::once((s.t0, s.y0[V]))
+            .chain(ext[..ne].iter().copied())
+            .chain(std::iter::once((s.t1, s.y1[V])));
+        for (t, val) in turns {
+            self.sticks.turn(t, sense * val, min_slip);
+        }
+    }
+
     /// The metrics and warnings of the finished run ending at `t_end`.
     pub fn finish(&self, t_end: f64) -> (Metrics, Vec<Warning>) {
         let cfg = &self.cfg;
@@ -339,7 +615,13 @@ impl Recorder {
         let braking = self.lobes.last_moving.map_or(0.0, |t| t - cfg.t_off);
         let ill = self.lobes.ill_conditioned(cfg.stop_speed_m_s, cfg.t_off);
         let mut warnings = Vec::new();
-        if variation.is_none_or(|v| v > STEADY_VARIATION_LIMIT)
+        if self.sticks.limit_cycle(cfg.t_off) {
+            warnings.push(Warning::StickSlip {
+                min_speed_m_s: self.v_window.0,
+                max_speed_m_s: self.v_window.1,
+                sticks: self.sticks.count,
+            });
+        } else if variation.is_none_or(|v| v > STEADY_VARIATION_LIMIT)
             || width < STEADY_WINDOW_S * (1.0 - 1e-9)
         {
             warnings.push(Warning::PulseTooShort { variation });
@@ -353,12 +635,43 @@ impl Recorder {
         // (p = max(ψ, p_f) under either model, so the floor bounds each extremum alike).
         let floor = cfg.pressure_floor_pa.unwrap_or(f64::NEG_INFINITY);
         min_after = min_after.max(floor);
-        let peak = if self.peak.0.is_finite() {
-            self.peak.0
+        let chambers = [self.chamber_peaks(0, floor), self.chamber_peaks(1, floor)];
+        // The braking peak: chamber 2 unless chamber 1's is higher.
+        let braking_chamber = if chambers[0].braking_peak_pa > chambers[1].braking_peak_pa {
+            0
         } else {
-            0.0
+            1
+        };
+        let bc = &chambers[braking_chamber];
+        let peak = bc.braking_peak_pa;
+        let peak_source = if bc.braking_overpressure_pa > self.rise_floor() {
+            PeakSource::Braking
+        } else {
+            PeakSource::Driving
+        };
+        let rating_chamber = if chambers[0].highest_pa() > chambers[1].highest_pa() {
+            0
+        } else {
+            1
+        };
+        let rc = &chambers[rating_chamber];
+        let required_flow = cfg.meter_in_area_m2 * steady.abs();
+        if let Some(q) = cfg.pump_flow_m3_s {
+            if required_flow >= FLOW_LIMITED_FRACTION * q {
+                warnings.push(Warning::FlowLimited {
+                    required_flow_m3_s: required_flow,
+                    pump_flow_m3_s: q,
+                    steady_speed_m_s: steady,
+                });
+            }
         }
-        .max(floor);
+        let feed_max = self.feed_window_max.max(floor);
+        if self.feed_window_max.is_finite() && steady != 0.0 && feed_max < cfg.tank_pa {
+            warnings.push(Warning::OverrunningLoad {
+                chamber: cfg.meter_in,
+                max_pressure_pa: feed_max,
+            });
+        }
         if min_after < CAVITATION_PRESSURE_PA && cfg.pressure_floor_pa.is_none() {
             warnings.push(Warning::Cavitation {
                 min_pressure_pa: min_after,
@@ -386,9 +699,11 @@ impl Recorder {
             min_pressure_pa: min_after,
             stopping_distance_m: self.x_last - self.x_off.unwrap_or(self.x_last),
             speed_fluctuations: self.fluctuations,
-            peak_chamber: self.peak.2,
-            peak_time_s: self.peak.1,
-            peak_pressure_run_pa: self.peak_run.max(floor),
+            settling_time_s: self.settling_time(),
+            settle_band_m: cfg.settle_band_m,
+            peak_chamber: braking_chamber as u8 + 1,
+            peak_time_s: bc.braking_peak_time_s,
+            peak_pressure_run_pa: chambers[0].cycle_peak_pa.max(chambers[1].cycle_peak_pa),
             steady_speed_variation: variation,
             time_over_limit_s: cfg.permissible_pressure_pa.map(|_| self.time_over),
             end_contact_time_s: self.contact,
@@ -397,8 +712,90 @@ impl Recorder {
             final_position_m: self.x_last,
             cycle_time_s: cfg.t_off - cfg.t_on + braking,
             switch_off_speed_m_s: self.v_off,
+            peak_source,
+            rating_pressure_pa: rc.highest_pa(),
+            rating_chamber: rating_chamber as u8 + 1,
+            rating_source: rc.peak_source,
+            chamber_1: chambers[0],
+            chamber_2: chambers[1],
+            required_flow_m3_s: required_flow,
         };
         (metrics, warnings)
+    }
+
+    /// From the falling edge to the last instant the rod is outside the settle band around its
+    /// rest position (the position at the end of the run): the braking steps backwards, the
+    /// last crossing out of the band on the first one that leaves it.
+    fn settling_time(&self) -> f64 {
+        let (rest, band) = (self.x_last, self.cfg.settle_band_m);
+        let (lo, hi) = (rest - band, rest + band);
+        for c in self.braking_x.iter().rev() {
+            let (a, b) = c.range_within(c.t0(), c.t1());
+            if a >= lo && b <= hi {
+                continue;
+            }
+            let last = [lo, hi]
+                .into_iter()
+                .flat_map(|level| {
+                    let (t, n) = c.crossings(level);
+                    t.into_iter().take(n)
+                })
+                .fold(f64::NEG_INFINITY, f64::max);
+            let out_at_end = !(lo..=hi).contains(&c.eval(c.t1()));
+            let t = if last.is_finite() && !out_at_end {
+                last
+            } else {
+                c.t1()
+            };
+            return (t - self.cfg.t_off).max(0.0);
+        }
+        0.0
+    }
+
+    /// A rise smaller than this is no rise ([`DRIVING_RISE_FRACTION`] of the supply), Pa.
+    fn rise_floor(&self) -> f64 {
+        DRIVING_RISE_FRACTION * self.cfg.supply_pa
+    }
+
+    /// The peaks of chamber `k` (0: cap end) with pressures bounded below by `floor` (the
+    /// pressure states may go below a cavitation floor, the pressures do not).
+    fn chamber_peaks(&self, k: usize, floor: f64) -> ChamberPeaks {
+        let cfg = &self.cfg;
+        let edge = self.p_off[k].max(floor);
+        let (brake, brake_t) = match self.brake_peak[k] {
+            (p, t) if p.is_finite() => (p.max(floor), t),
+            _ => (edge, cfg.t_off),
+        };
+        let (cycle, cycle_t) = (self.run_peak[k].0.max(floor), self.run_peak[k].1);
+        let stall = if usize::from(cfg.meter_in) == k + 1 {
+            cfg.supply_pa
+        } else {
+            cfg.tank_pa
+        };
+        let rise = self.rise_floor();
+        let peak_source = if stall >= cycle {
+            PeakSource::Stall
+        } else if brake >= cycle {
+            if brake - edge > rise {
+                PeakSource::Braking
+            } else {
+                PeakSource::Driving
+            }
+        } else if cycle - edge > rise {
+            PeakSource::Acceleration
+        } else {
+            PeakSource::Driving
+        };
+        ChamberPeaks {
+            falling_edge_pressure_pa: edge,
+            braking_peak_pa: brake,
+            braking_peak_time_s: brake_t,
+            braking_overpressure_pa: (brake - edge).max(0.0),
+            cycle_peak_pa: cycle,
+            cycle_peak_time_s: cycle_t,
+            stall_pressure_pa: stall,
+            peak_source,
+        }
     }
 }
 

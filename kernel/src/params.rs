@@ -83,6 +83,8 @@ pub struct Params {
     pub valve_leakage: f64,
     pub relief_pressure: Option<f64>,
     pub relief_gain: f64,
+    pub pump_flow: Option<f64>,
+    pub settle_band: Option<f64>,
 }
 
 /// Allowed interval of a parameter.
@@ -749,6 +751,20 @@ pub static PARAMS: &[ParamSpec] = &[
         oc(0.0, 1e-6),
         "flow gain of the relief valves above cracking, m3/(s*Pa)"
     ),
+    opt!(
+        pump_flow,
+        Flow,
+        oc(0.0, 1.0),
+        "the pump's flow (absent: as much as the valve draws); above it the supply pressure sags and the pump sets the speed",
+        typical = 1e-3
+    ),
+    opt!(
+        settle_band,
+        Length,
+        oc(0.0, 1.0),
+        "half-width of the band around the rest position that settling_time_s waits for (absent: a tenth of the positioning tolerance, 0.05 mm at 0.5 mm)",
+        typical = 5e-5
+    ),
 ];
 
 /// The definition of `name`, if it is a parameter.
@@ -832,6 +848,8 @@ impl Default for Params {
             valve_leakage: 0.0,
             relief_pressure: None,
             relief_gain: 0.0,
+            pump_flow: None,
+            settle_band: None,
         };
         // The table is the single source of defaults.
         for s in PARAMS {

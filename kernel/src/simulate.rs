@@ -725,6 +725,20 @@ pub fn metrics_config(problem: &Problem) -> MetricsConfig {
         stroke_m: p.stroke,
         pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
             .then_some(p.vapour_pressure),
+        supply_pa: p.pump_pressure,
+        tank_pa: p.tank_pressure,
+        meter_in: match problem.direction {
+            Direction::Extend => 1,
+            Direction::Retract => 2,
+        },
+        meter_in_area_m2: match problem.direction {
+            Direction::Extend => problem.area_a(),
+            Direction::Retract => problem.area_b(),
+        },
+        pump_flow_m3_s: p.pump_flow,
+        settle_band_m: p
+            .settle_band
+            .unwrap_or(crate::metrics::DEFAULT_SETTLE_BAND_M),
     }
 }
 

@@ -136,8 +136,9 @@ def test_optimize_returns_the_spec_object():
 
 
 def test_no_feasible_design_raises_infeasible_error_with_the_result():
-    # No instant-spool design keeps 1 MPa: no baseline to take the speed from, a subclass.
-    with pytest.raises(advisor.NoBaselineError, match="no baseline.*give it yourself with speed"):
+    # No design keeps 1 MPa, below the 6.3 MPa supply at a stall: no baseline to take the speed
+    # from, a subclass, and the message says why nothing can.
+    with pytest.raises(advisor.NoBaselineError, match="no baseline.*supply pressure at every stall"):
         advisor.optimize(pmax="1MPa", mass=47)
     # With a speed to design for, nothing keeps it either: no design meets the limits.
     with pytest.raises(advisor.InfeasibleError, match="no design meets the limits") as e:

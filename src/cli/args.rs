@@ -59,6 +59,11 @@ pub struct ScenarioArgs {
     /// Permissible pressure for the time-over-limit metric, e.g. 16MPa.
     #[arg(long = "p-perm", value_name = "Q", allow_hyphen_values = true)]
     pub p_perm: Option<String>,
+    /// Half-width of the band around the rest position that the settling time waits for, e.g.
+    /// 0.1mm (default a tenth of the positioning tolerance: 0.05 mm; control: its --tolerance
+    /// over 10).
+    #[arg(long, value_name = "Q", allow_hyphen_values = true)]
+    pub settle_band: Option<String>,
     /// Physics preset: paper (the paper's ideal liquid, default) or realistic (vapour
     /// cavitation at -0.1 MPa, 0.5 % entrained air, end stops). Applied before the other flags.
     #[arg(long, value_parser = PossibleValuesParser::new(Physics::NAMES), allow_hyphen_values = true)]
@@ -331,6 +336,7 @@ impl ScenarioArgs {
             &self.throttle_b,
             &self.direction,
             &self.switch_off_at,
+            &self.settle_band,
         ];
         for (&(name, _), value) in SCENARIO_FLAGS.iter().zip(values) {
             if let Some(v) = value {

@@ -5,7 +5,7 @@
 
 use super::output::{design_brief, metrics_table, throttles_brief};
 use super::spelling::FLAGS;
-use advisor::metrics::Metrics;
+use advisor::metrics::{Metrics, DEFAULT_SETTLE_BAND_M};
 use advisor::optimize::envelope::Role;
 use advisor::optimize::{
     Design, Envelope, Evaluation, Masses, Objective, OptimizeResult, RobustResult, Settings,
@@ -139,7 +139,7 @@ impl Table<'_> {
     fn goal(&self, s: &mut String) {
         let (stt, r, worst, speed_dir) = (self.stt, self.r, self.worst, &self.speed_dir);
         match stt.objective {
-            Objective::BrakingTime => {
+            Objective::BrakingTime | Objective::SettlingTime => {
                 let speed = if r.required_speed_m_s > 0.0
                     || r.baseline.is_some()
                     || stt.speed_m_s.is_some()
@@ -161,9 +161,19 @@ impl Table<'_> {
                 } else {
                     "a steady speed to be given (no baseline to take it from, see below)".into()
                 };
+                let time = match stt.objective {
+                    Objective::SettlingTime => format!(
+                        "settling time (into ±{} of the rest position)",
+                        format_quantity(
+                            self.p.params.settle_band.unwrap_or(DEFAULT_SETTLE_BAND_M),
+                            Dim::Length
+                        )
+                    ),
+                    _ => "braking time".to_string(),
+                };
                 let _ = writeln!(
                     s,
-                    "goal: least {worst}braking time with {worst}peak <= {} and {speed}",
+                    "goal: least {worst}{time} with {worst}peak <= {} and {speed}",
                     format_quantity(stt.pmax_pa, Dim::Pressure),
                 );
             }
@@ -237,11 +247,16 @@ impl Table<'_> {
     /// margin.
     fn change(&self, s: &mut String, b: &Metrics, m: &Metrics) {
         let pct = |a: f64, b: f64| 100.0 * (a - b) / b;
-        let margin = (self.stt.pmax_pa - m.peak_pressure_pa) / 1e6;
+        let margin = format!(
+            "margin to pmax {:.2} MPa (on the cycle's highest pressure {}, {})",
+            (self.stt.pmax_pa - m.rating_pressure_pa) / 1e6,
+            format_quantity(m.rating_pressure_pa, Dim::Pressure),
+            m.rating_source.text()
+        );
         if self.stt.objective == Objective::Speed {
             let _ = writeln!(
                 s,
-                "\n  steady speed {:.4} m/s -> {:.4} m/s ({:+.1} %), braking time {:.4} s -> {:.4} s within the limit {:.4} s, peak-pressure margin {margin:.2} MPa",
+                "\n  steady speed {:.4} m/s -> {:.4} m/s ({:+.1} %), braking time {:.4} s -> {:.4} s within the limit {:.4} s, {margin}",
                 b.steady_speed_m_s,
                 m.steady_speed_m_s,
                 pct(m.steady_speed_m_s, b.steady_speed_m_s),
@@ -255,12 +270,13 @@ impl Table<'_> {
         // speeds match (a given design may run at another one).
         let same_speed =
             (b.steady_speed_m_s - m.steady_speed_m_s).abs() <= 0.01 * b.steady_speed_m_s.max(1e-9);
+        let objective = self.stt.objective;
+        let (tb, tm) = (objective.time_of(b), objective.time_of(m));
         let _ = writeln!(
             s,
-            "\n  braking time {:.4} s -> {:.4} s ({:+.1} %{}), peak-pressure margin {margin:.2} MPa",
-            b.braking_time_s,
-            m.braking_time_s,
-            pct(m.braking_time_s, b.braking_time_s),
+            "\n  {} {tb:.4} s -> {tm:.4} s ({:+.1} %{}), {margin}",
+            objective.time_name(),
+            pct(tm, tb),
             if same_speed {
                 String::new()
             } else {
@@ -276,13 +292,27 @@ impl Table<'_> {
     fn worst_case(&self, s: &mut String) {
         let rr = self.rr;
         let Some(w) = &rr.worst else { return };
+        let design_points = rr
+            .envelope
+            .points
+            .iter()
+            .filter(|p| p.role == Role::Design)
+            .count();
+        let peak_at = if w.peak_ties > 1 {
+            format!(
+                "{} of the {design_points} points alike (a tie: no load sets it)",
+                w.peak_ties
+            )
+        } else {
+            rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
+        };
         let _ = writeln!(
             s,
-            "\nworst case: braking time {:.4} s at {}; peak {} at {}",
+            "\nworst case: braking time {:.4} s at {}; cycle's highest pressure {} ({}) at {peak_at}",
             w.braking_time_s,
             rr.envelope.points[w.braking_time_at].label(&rr.envelope),
             format_quantity(w.peak_pressure_pa, Dim::Pressure),
-            rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
+            w.peak_source.text(),
         );
         envelope_table(s, rr);
     }
@@ -299,6 +329,10 @@ impl Table<'_> {
         };
         let pct = 100.0 * rb.objective_spread / rb.objective_value;
         let rest = match self.stt.objective {
+            Objective::SettlingTime => format!(
+                "settling time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {pct:.1} %), braking time spread {:.4} s",
+                rb.objective_value, rb.objective_worst, rb.objective_spread, rb.braking_time_spread_s,
+            ),
             Objective::BrakingTime => format!(
                 "braking time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {pct:.1} %)",
                 rb.braking_time_s, rb.worst_braking_time_s, rb.braking_time_spread_s,
@@ -446,7 +480,7 @@ impl Table<'_> {
 fn metric_rows(s: &mut String, b: Option<&Metrics>, m: &Metrics) {
     let metric = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("-".to_string(), f);
     type Row<'a> = (&'a str, Option<f64>, f64, &'a dyn Fn(f64) -> String);
-    let rows: [Row; 4] = [
+    let rows: [Row; 6] = [
         (
             "steady speed",
             b.map(|b| b.steady_speed_m_s),
@@ -460,9 +494,21 @@ fn metric_rows(s: &mut String, b: Option<&Metrics>, m: &Metrics) {
             &|v| format!("{v:.4} s"),
         ),
         (
+            "settling time",
+            b.map(|b| b.settling_time_s),
+            m.settling_time_s,
+            &|v| format!("{v:.4} s"),
+        ),
+        (
             "peak pressure",
             b.map(|b| b.peak_pressure_pa),
             m.peak_pressure_pa,
+            &|v| format!("{:.3} MPa", v / 1e6),
+        ),
+        (
+            "rating pressure",
+            b.map(|b| b.rating_pressure_pa),
+            m.rating_pressure_pa,
             &|v| format!("{:.3} MPa", v / 1e6),
         ),
         (
@@ -586,14 +632,15 @@ fn envelope_table(s: &mut String, rr: &RobustResult) {
     let Some(w) = &rr.worst else { return };
     let _ = writeln!(
         s,
-        "  {:<58} {:<12} {:<12} speed m/s",
-        "point", "braking s", "peak MPa"
+        "  {:<58} {:<12} {:<12} {:<12} speed m/s",
+        "point", "braking s", "peak MPa", "rating MPa"
     );
     for (i, (p, e)) in rr.envelope.points.iter().zip(&rr.points).enumerate() {
         if p.role != Role::Design {
             continue;
         }
-        let mark = match (i == w.braking_time_at, i == w.peak_pressure_at) {
+        let worst_peak = i == w.peak_pressure_at && w.peak_ties <= 1;
+        let mark = match (i == w.braking_time_at, worst_peak) {
             (true, true) => "  <- worst braking time and peak",
             (true, false) => "  <- worst braking time",
             (false, true) => "  <- worst peak",
@@ -603,10 +650,11 @@ fn envelope_table(s: &mut String, rr: &RobustResult) {
             Some(m) => {
                 let _ = writeln!(
                     s,
-                    "  {:<58} {:<12.4} {:<12.3} {:.4}{mark}",
+                    "  {:<58} {:<12.4} {:<12.3} {:<12.3} {:.4}{mark}",
                     p.label(&rr.envelope),
                     m.braking_time_s,
                     m.peak_pressure_pa / 1e6,
+                    m.rating_pressure_pa / 1e6,
                     m.steady_speed_m_s.abs()
                 );
             }

@@ -159,16 +159,35 @@ pub fn header(s: &mut String, command: &str, p: &Problem) {
 
 /// Metrics table lines.
 pub fn metrics_table(s: &mut String, m: &Metrics) {
+    use advisor::report::peaks;
     line(s, "steady speed", format!("{:.4} m/s", m.steady_speed_m_s));
+    line(
+        s,
+        "required flow",
+        format!(
+            "{} (the driving chamber's area times the steady speed)",
+            peaks::flow_text(m.required_flow_m3_s)
+        ),
+    );
     line(s, "braking time", format!("{:.4} s", m.braking_time_s));
+    line(
+        s,
+        "settling time",
+        format!(
+            "{:.4} s (until the rod stays within ±{} of its rest position)",
+            m.settling_time_s,
+            format_quantity(m.settle_band_m, Dim::Length)
+        ),
+    );
     line(
         s,
         "peak pressure",
         format!(
-            "{:.3} MPa (chamber {}, t = {:.4} s)",
+            "{:.3} MPa (chamber {}, t = {:.4} s): {}",
             m.peak_pressure_pa / 1e6,
             m.peak_chamber,
-            m.peak_time_s
+            m.peak_time_s,
+            peaks::braking_peak_note(m)
         ),
     );
     line(
@@ -198,6 +217,10 @@ pub fn metrics_table(s: &mut String, m: &Metrics) {
         "peak over whole run",
         format!("{:.3} MPa", m.peak_pressure_run_pa / 1e6),
     );
+    for k in [1, 2] {
+        line(s, peaks::chamber_label(k), peaks::chamber_line(m, k));
+    }
+    line(s, "rating pressure", peaks::rating_text(m));
     if let Some(t) = m.time_over_limit_s {
         line(s, "time over p_perm", format!("{:.4} s", t));
     }

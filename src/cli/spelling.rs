@@ -8,7 +8,7 @@ use advisor::problem::CHOICE_KEYS;
 use advisor::spelling::{Setting, Spelling};
 
 /// Problem parameters and choices with a flag of their own (the scenario flags), and the flag.
-pub const SCENARIO_FLAGS: [(&str, &str); 10] = [
+pub const SCENARIO_FLAGS: [(&str, &str); 11] = [
     ("physics", "--physics"),
     ("permissible_pressure", "--p-perm"),
     ("mass", "--mass"),
@@ -19,6 +19,7 @@ pub const SCENARIO_FLAGS: [(&str, &str); 10] = [
     ("throttle_b", "--throttle-b"),
     ("direction", "--direction"),
     ("switch_off_position", "--switch-off-at"),
+    ("settle_band", "--settle-band"),
 ];
 
 /// Problem parameters with a flag of their own in some commands (besides the scenario's).

@@ -73,6 +73,7 @@ impl SweepArgs {
             mass: None,
             opening: None,
             response_time: None,
+            switch_off_at: None,
             set: Vec::new(),
             ..sc.clone()
         }
@@ -83,6 +84,7 @@ impl SweepArgs {
             ("mass", &sc.mass),
             ("opening", &sc.opening),
             ("response_time", &sc.response_time),
+            ("switch_off_position", &sc.switch_off_at),
         ] {
             if let Some(v) = value {
                 entries.push((name.into(), v.clone()));

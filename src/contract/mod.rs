@@ -9,7 +9,7 @@ use crate::calibrate::Calibration;
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Point;
 use crate::optimize::robust::Advice;
-use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, RobustResult, Settings};
+use crate::optimize::{Design, Evaluation, OptimizeResult, RobustResult, Settings};
 use crate::problem::Problem;
 use crate::simulate::Simulation;
 use crate::spelling::{diagnostics, sentences, Describe, Spelling};
@@ -115,7 +115,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option
     let mut v = json!({
         "feasible": r.feasible,
         "physics": physics_json(p),
-        "objective": match s.objective { Objective::BrakingTime => "braking-time", Objective::Speed => "speed" },
+        "objective": s.objective.name(),
         "pmax_pa": s.pmax_pa,
         "mass_kg": p.params.mass,
         "required_speed_m_s": r.required_speed_m_s,
@@ -127,7 +127,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option
         "failure": r.best.failure().map(ToString::to_string),
         "violation": r.violation,
         "margins": m.map(|m| json!({
-            "peak_pressure_pa": s.pmax_pa - m.peak_pressure_pa,
+            "peak_pressure_pa": s.pmax_pa - m.rating_pressure_pa,
             "steady_speed_m_s": m.steady_speed_m_s.abs() - r.required_speed_m_s,
             "braking_time_s": r.tmax_s.map(|t| t - m.braking_time_s),
         })),

@@ -770,7 +770,7 @@ fn assess(
         let error_m = m.final_position_m - target;
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
         let g = [
-            m.peak_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
+            m.rating_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
             (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
             1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
         ];
@@ -815,7 +815,8 @@ pub struct OffsetRuns {
     /// Largest step of the landing between neighbouring offsets (by delay), m: the worst case
     /// over every offset lies at most this beyond the ones run.
     pub largest_gap_m: f64,
-    /// Highest peak, longest cycle time, highest speed at the decision over the offsets.
+    /// Highest peak (the cycle's highest pressure with the supply level at a stall, what pmax
+    /// checks), longest cycle time, highest speed at the decision over the offsets.
     pub peak_pressure_pa: f64,
     pub cycle_time_s: f64,
     pub switch_off_speed_m_s: f64,
@@ -873,7 +874,7 @@ fn summarise(physics: Physics, target_m: f64, runs: &[Metrics]) -> OffsetRuns {
         error_min_m: sorted.first().copied().unwrap_or(f64::NAN),
         error_max_m: sorted.last().copied().unwrap_or(f64::NAN),
         largest_gap_m: gap,
-        peak_pressure_pa: max(|m| m.peak_pressure_pa),
+        peak_pressure_pa: max(|m| m.rating_pressure_pa),
         cycle_time_s: max(|m| m.cycle_time_s),
         switch_off_speed_m_s: max(|m| m.switch_off_speed_m_s.abs()),
         stroke_margin_m: runs

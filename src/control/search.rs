@@ -295,7 +295,7 @@ fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
                 runs.fetch_add(1, Ordering::Relaxed);
                 let realistic = optimize::evaluate(&p_real, &d);
                 let peak = |e: &optimize::Evaluation| {
-                    e.metrics().map_or(f64::INFINITY, |m| m.peak_pressure_pa)
+                    e.metrics().map_or(f64::INFINITY, |m| m.rating_pressure_pa)
                 };
                 if peak(&realistic) > peak(&paper) {
                     realistic

@@ -1,6 +1,6 @@
 //! The constrained problem the search solves, and how two evaluated designs compare.
 //!
-//! Objective `f` (braking time, or −|steady speed|) and three normalised limits `g_k ≤ 0`
+//! Objective `f` (braking or settling time, or −|steady speed|) and three normalised limits `g_k ≤ 0`
 //! ([`Limits::values`]): peak pressure, stroke margin, and steady speed for the braking-time
 //! objective or braking time for the speed one. Designs compare by feasibility rules (Deb 2000):
 //! lower violation `Σ max(g_k, 0)` first, then lower objective — no penalty weights. A run that
@@ -50,7 +50,7 @@ impl Constraints {
         max_speed: Option<f64>,
     ) -> Self {
         let (min_speed_m_s, max_braking_time_s) = match objective {
-            Objective::BrakingTime => (Some(v_req), None),
+            Objective::BrakingTime | Objective::SettlingTime => (Some(v_req), None),
             Objective::Speed => (None, Some(tmax)),
         };
         Self {
@@ -83,7 +83,7 @@ impl Constraints {
     /// Objective and the constraint values `g_k ≤ 0` ([`Limits::values`]).
     pub(super) fn values(&self, m: &Metrics) -> Values {
         let objective = match self.objective {
-            Objective::BrakingTime => m.braking_time_s,
+            Objective::BrakingTime | Objective::SettlingTime => self.objective.time_of(m),
             Objective::Speed => -m.steady_speed_m_s.abs(),
         };
         (objective, self.limits.values(m))

@@ -484,8 +484,9 @@ impl Envelope {
 /// anywhere fails the design (the first failure); else the metrics of the point with the
 /// longest braking time, with the peak the highest, the minimum pressure the lowest, the steady
 /// speed the slowest of the speed-defining direction's points (a magnitude), stopping distance
-/// the longest (a magnitude), stroke margin the smallest and the first end contact. Peak-check
-/// points count for the peak only. One point: its evaluation unchanged.
+/// the longest (a magnitude), stroke margin the smallest and the first end contact; the
+/// chambers' peaks those of the highest braking peak's point, the rating pressure the highest.
+/// Peak-check points count for the peaks only. One point: its evaluation unchanged.
 pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluation {
     if evals.len() == 1 {
         return evals[0].clone();
@@ -518,6 +519,17 @@ pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluatio
         m.peak_pressure_pa = peak.peak_pressure_pa;
         m.peak_chamber = peak.peak_chamber;
         m.peak_time_s = peak.peak_time_s;
+        m.peak_source = peak.peak_source;
+        m.chamber_1 = peak.chamber_1;
+        m.chamber_2 = peak.chamber_2;
+    }
+    if let Some((_, r)) = all
+        .iter()
+        .max_by(|a, b| a.1.rating_pressure_pa.total_cmp(&b.1.rating_pressure_pa))
+    {
+        m.rating_pressure_pa = r.rating_pressure_pa;
+        m.rating_chamber = r.rating_chamber;
+        m.rating_source = r.rating_source;
     }
     let fold = |f: &dyn Fn(&Metrics) -> f64, min: bool| {
         design_pts.iter().map(|(_, m)| f(m)).fold(
@@ -631,6 +643,7 @@ mod tests {
         let max = |f: fn(&Metrics) -> f64| ms.iter().map(f).fold(f64::MIN, f64::max);
         assert_eq!(w.braking_time_s, max(|m| m.braking_time_s));
         assert_eq!(w.peak_pressure_pa, max(|m| m.peak_pressure_pa));
+        assert_eq!(w.rating_pressure_pa, max(|m| m.rating_pressure_pa));
         // The slowest extension (points 0 and 2 extend).
         let v = ms[0]
             .steady_speed_m_s

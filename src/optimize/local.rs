@@ -217,22 +217,18 @@ mod tests {
             braking_time_s: 0.05
                 + 40.0 * (d.response_time_s - 0.03).powi(2)
                 + 100.0 * (d.opening_m - 0.3e-3),
-            braking_time_alternative_s: None,
             peak_pressure_pa: 5e6,
-            min_pressure_pa: 0.0,
-            stopping_distance_m: 0.0,
-            speed_fluctuations: 0,
             peak_chamber: 2,
-            peak_time_s: 0.0,
             peak_pressure_run_pa: 5e6,
+            rating_pressure_pa: 5e6,
+            rating_chamber: 2,
             steady_speed_variation: Some(0.0),
-            time_over_limit_s: None,
-            end_contact_time_s: None,
             stroke_margin_m: 0.1,
             switch_off_time_s: 0.21,
             final_position_m: 0.4,
             cycle_time_s: 0.2,
             switch_off_speed_m_s: 0.75,
+            ..Metrics::default()
         };
         Evaluation {
             design: *d,

@@ -266,7 +266,8 @@ pub fn baseline_speed_requirement(speed_m_s: f64) -> f64 {
 }
 
 /// The limits a design must meet. Each gives a normalised constraint value `g ≤ 0` (a fraction
-/// of its limit: `g = 0.05` is 5 % beyond it): peak pressure `peak/pmax − 1`, stroke margin
+/// of its limit: `g = 0.05` is 5 % beyond it): peak pressure `peak/pmax − 1` (the cycle's
+/// highest pressure with the supply level at a stall, `Metrics::rating_pressure_pa`), stroke margin
 /// `1 − margin/margin_req`, steady speed `1 − |v|/v_req`, braking time `t_b/tmax − 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -286,7 +287,7 @@ impl Limits {
     /// The constraint values `g_k` of the limits that are set, in the order peak pressure,
     /// stroke margin, steady speed, braking time, speed cap.
     pub fn values(&self, m: &Metrics) -> Vec<f64> {
-        let mut g = vec![m.peak_pressure_pa / self.pmax_pa - 1.0];
+        let mut g = vec![m.rating_pressure_pa / self.pmax_pa - 1.0];
         g.extend(self.stroke_margin_m.map(|r| 1.0 - m.stroke_margin_m / r));
         g.extend(
             self.min_speed_m_s
@@ -338,7 +339,7 @@ pub enum BaselineOutcome {
 /// pmax must never make the baseline, and with it the whole problem, infeasible).
 fn baseline_ok(e: &Evaluation, pmax: f64, stroke_margin_m: f64) -> bool {
     e.metrics().is_some_and(|m| {
-        m.peak_pressure_pa <= pmax
+        m.rating_pressure_pa <= pmax
             && m.end_contact_time_s.is_none()
             && m.stroke_margin_m >= stroke_margin_m
     })

@@ -55,9 +55,10 @@ const SAMPLE_SALT: u64 = 0x005E_ED0F_CA8E;
 /// What one sample's run gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampleOutcome {
-    /// The peak exceeds pmax, or the run failed.
+    /// The cycle's highest pressure (with the supply level at a stall) exceeds pmax, or the
+    /// run failed.
     pub exceeds_pmax: bool,
-    /// `None` when the run failed.
+    /// The braking peak (its distribution over the samples), `None` when the run failed.
     pub peak_pressure_pa: Option<f64>,
     /// `None` when the run failed.
     pub braking_time_s: Option<f64>,
@@ -66,7 +67,7 @@ pub struct SampleOutcome {
 impl SampleOutcome {
     fn of(run: Option<&Metrics>, pmax_pa: f64) -> Self {
         Self {
-            exceeds_pmax: run.is_none_or(|m| m.peak_pressure_pa > pmax_pa),
+            exceeds_pmax: run.is_none_or(|m| m.rating_pressure_pa > pmax_pa),
             peak_pressure_pa: run.map(|m| m.peak_pressure_pa),
             braking_time_s: run.map(|m| m.braking_time_s),
         }

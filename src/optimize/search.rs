@@ -30,6 +30,43 @@ pub enum Objective {
     BrakingTime,
     /// Maximise steady speed subject to peak ≤ pmax and braking time ≤ tmax.
     Speed,
+    /// Minimise the settling time (into the settle band around the rest position) subject to
+    /// peak ≤ pmax and speed ≥ required, as the braking time is.
+    SettlingTime,
+}
+
+impl Objective {
+    /// The objective's name, as `--objective` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::BrakingTime => "braking-time",
+            Self::Speed => "speed",
+            Self::SettlingTime => "settling-time",
+        }
+    }
+
+    /// Whether the objective is a time after the falling edge to minimise at a required speed
+    /// (braking or settling time), as opposed to the speed itself.
+    pub fn is_time(self) -> bool {
+        !matches!(self, Self::Speed)
+    }
+
+    /// The time the objective minimises, s (the braking time for the speed objective, whose
+    /// limit it is).
+    pub fn time_of(self, m: &crate::metrics::Metrics) -> f64 {
+        match self {
+            Self::SettlingTime => m.settling_time_s,
+            _ => m.braking_time_s,
+        }
+    }
+
+    /// The time's name in words: `braking time`, `settling time`.
+    pub fn time_name(self) -> &'static str {
+        match self {
+            Self::SettlingTime => "settling time",
+            _ => "braking time",
+        }
+    }
 }
 
 /// Optimizer settings. Defaults in brackets.
@@ -669,7 +706,7 @@ fn without_requirement(
         return None;
     };
     let needs_baseline = match s.objective {
-        Objective::BrakingTime => s.speed_m_s.is_none(),
+        Objective::BrakingTime | Objective::SettlingTime => s.speed_m_s.is_none(),
         Objective::Speed => s.tmax_s.is_none(),
     };
     if !needs_baseline {

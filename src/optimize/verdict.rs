@@ -3,11 +3,13 @@
 //! violations), and which limits are active at an answer (within [`ACTIVE_TOLERANCE`] of their
 //! value, or a free variable at a bound of its box): the ones the answer would move with.
 //!
-//! Each limit is the normalised constraint `g ≤ 0` of [`Limits::values`]: `peak/pmax − 1`,
+//! Each limit is the normalised constraint `g ≤ 0` of [`Limits::values`]: `peak/pmax − 1`
+//! (the peak is the cycle's highest pressure with the supply level at a stall,
+//! `Metrics::rating_pressure_pa`),
 //! `1 − margin/margin_req`, `1 − |v|/v_req`, `t_b/tmax − 1`, `|v|/v_max − 1`.
 
 use super::{DesignSpace, Evaluation, Limits, Var};
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, PeakSource};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
 
@@ -19,11 +21,19 @@ pub const ACTIVE_TOLERANCE: f64 = 0.005;
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "limit", rename_all = "snake_case")]
 pub enum Violation {
-    /// The braking peak exceeds pmax.
-    Pmax { peak_pressure_pa: f64, pmax_pa: f64 },
+    /// The cycle's highest pressure (with the supply level at a stall) exceeds pmax.
+    Pmax {
+        peak_pressure_pa: f64,
+        pmax_pa: f64,
+        source: PeakSource,
+    },
     /// The peak of the same design with realistic physics (cavitating oil, air, end stops)
     /// exceeds pmax.
-    RealisticPeak { peak_pressure_pa: f64, pmax_pa: f64 },
+    RealisticPeak {
+        peak_pressure_pa: f64,
+        pmax_pa: f64,
+        source: PeakSource,
+    },
     /// The rod comes closer to a stroke end than the margin allows.
     StrokeMargin {
         stroke_margin_m: f64,
@@ -55,19 +65,32 @@ impl Describe for Violation {
             Self::Pmax {
                 peak_pressure_pa: a,
                 pmax_pa: b,
+                source,
             } => format!(
-                "peak pressure {} exceeds {} {} by {:.1} %",
+                "peak pressure {} ({}) exceeds {} {} by {:.1} %{}",
                 p(*a),
+                source.text(),
                 s.spell(Setting::Name("pmax")),
                 p(*b),
-                pct(*a, *b)
+                pct(*a, *b),
+                if *source == PeakSource::Stall {
+                    format!(
+                        ": the cylinder sees the supply pressure at every stall and end of stroke, and no valve setting changes it (raise {} or lower {})",
+                        s.spell(Setting::Name("pmax")),
+                        s.spell(Setting::Name("pump_pressure"))
+                    )
+                } else {
+                    String::new()
+                }
             ),
             Self::RealisticPeak {
                 peak_pressure_pa: a,
                 pmax_pa: b,
+                source,
             } => format!(
-                "with realistic physics (cavitating oil, air, end stops) the peak pressure {} exceeds {} {} by {:.1} % ({} waives this check)",
+                "with realistic physics (cavitating oil, air, end stops) the peak pressure {} ({}) exceeds {} {} by {:.1} % ({} waives this check)",
                 p(*a),
+                source.text(),
                 s.spell(Setting::Name("pmax")),
                 p(*b),
                 pct(*a, *b),
@@ -128,6 +151,7 @@ pub enum ActiveLimit {
     Pmax {
         peak_pressure_pa: f64,
         pmax_pa: f64,
+        source: PeakSource,
     },
     StrokeMargin {
         stroke_margin_m: f64,
@@ -171,10 +195,12 @@ impl Describe for ActiveLimit {
             Self::Pmax {
                 peak_pressure_pa: a,
                 pmax_pa: b,
+                source,
             } => format!(
-                "the pressure limit ({}): peak {} of {}",
+                "the pressure limit ({}): peak {} ({}) of {}",
                 name("pmax"),
                 p(*a),
+                source.text(),
                 p(*b)
             ),
             Self::StrokeMargin {
@@ -231,6 +257,58 @@ impl std::fmt::Display for ActiveLimit {
     }
 }
 
+/// Active limits in one phrase: each limit its own clause, the free variables at a bound of the
+/// box one clause for each side (`the search box (bounds): throttle a and throttle b at their
+/// upper bound, 200 mm2 and 200 mm2`).
+pub fn describe_active(limits: &[ActiveLimit], s: &dyn Spelling) -> String {
+    let mut parts: Vec<String> = limits
+        .iter()
+        .filter(|l| !matches!(l, ActiveLimit::Bound { .. }))
+        .map(|l| l.describe(s))
+        .collect();
+    for want in [BoundSide::Min, BoundSide::Max] {
+        let at: Vec<(&str, f64)> = limits
+            .iter()
+            .filter_map(|l| match l {
+                ActiveLimit::Bound {
+                    variable,
+                    side,
+                    value,
+                } if *side == want => Some((*variable, *value)),
+                _ => None,
+            })
+            .collect();
+        match at.len() {
+            0 => {}
+            1 => parts.push(
+                ActiveLimit::Bound {
+                    variable: at[0].0,
+                    side: want,
+                    value: at[0].1,
+                }
+                .describe(s),
+            ),
+            _ => {
+                let and = |v: Vec<String>| v.join(" and ");
+                parts.push(format!(
+                    "the search box ({}): {} at their {}, {}",
+                    s.spell(Setting::Name("bounds")),
+                    and(at.iter().map(|(n, _)| n.replace('_', " ")).collect()),
+                    match want {
+                        BoundSide::Min => "lower bounds",
+                        BoundSide::Max => "upper bounds",
+                    },
+                    and(at
+                        .iter()
+                        .map(|(n, v)| format_quantity(*v, var_dim_of(n)))
+                        .collect()),
+                ));
+            }
+        }
+    }
+    parts.join("; ")
+}
+
 fn var_dim_of(name: &str) -> Dim {
     Var::from_name(name).map_or(Dim::Length, Var::dim)
 }
@@ -251,10 +329,11 @@ impl Limits {
         if let Some(t) = m.end_contact_time_s {
             v.push(Violation::EndContact { time_s: t });
         }
-        if m.peak_pressure_pa > self.pmax_pa {
+        if m.rating_pressure_pa > self.pmax_pa {
             v.push(Violation::Pmax {
-                peak_pressure_pa: m.peak_pressure_pa,
+                peak_pressure_pa: m.rating_pressure_pa,
                 pmax_pa: self.pmax_pa,
+                source: m.rating_source,
             });
         }
         if let Some(r) = self.stroke_margin_m.filter(|&r| m.stroke_margin_m < r) {
@@ -295,10 +374,11 @@ impl Limits {
     ) -> Vec<ActiveLimit> {
         let near = |g: f64| g > -ACTIVE_TOLERANCE;
         let mut a = Vec::new();
-        if near(m.peak_pressure_pa / self.pmax_pa - 1.0) {
+        if near(m.rating_pressure_pa / self.pmax_pa - 1.0) {
             a.push(ActiveLimit::Pmax {
-                peak_pressure_pa: m.peak_pressure_pa,
+                peak_pressure_pa: m.rating_pressure_pa,
                 pmax_pa: self.pmax_pa,
+                source: m.rating_source,
             });
         }
         if let Some(r) = self
@@ -361,22 +441,18 @@ mod tests {
         Metrics {
             steady_speed_m_s: speed,
             braking_time_s: tb,
-            braking_time_alternative_s: None,
             peak_pressure_pa: peak,
-            min_pressure_pa: 0.0,
-            stopping_distance_m: 0.0,
-            speed_fluctuations: 0,
             peak_chamber: 2,
-            peak_time_s: 0.0,
             peak_pressure_run_pa: peak,
+            rating_pressure_pa: peak,
+            rating_chamber: 2,
             steady_speed_variation: Some(0.0),
-            time_over_limit_s: None,
-            end_contact_time_s: None,
             stroke_margin_m: margin,
             switch_off_time_s: 0.21,
             final_position_m: 0.4,
             cycle_time_s: 0.2,
             switch_off_speed_m_s: speed,
+            ..Metrics::default()
         }
     }
 
@@ -411,7 +487,8 @@ mod tests {
             vec![
                 Violation::Pmax {
                     peak_pressure_pa: 22e6,
-                    pmax_pa: 20e6
+                    pmax_pa: 20e6,
+                    source: PeakSource::Braking,
                 },
                 Violation::Speed {
                     steady_speed_m_s: 0.9,

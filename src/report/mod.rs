@@ -8,6 +8,7 @@ pub mod control;
 pub mod design;
 pub mod html;
 pub mod markdown;
+pub mod peaks;
 pub mod plot;
 pub mod surrogate;
 pub mod sweep;

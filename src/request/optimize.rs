@@ -159,20 +159,20 @@ impl OptimizeRequest {
             opt("stroke_margin"),
             Dim::Length,
         )?;
-        let objective = match input.take("objective") {
-            None => Objective::BrakingTime,
-            Some(v) => match text(&v, opt("objective"))?.as_str() {
-                "braking-time" | "braking_time" => Objective::BrakingTime,
-                "speed" => Objective::Speed,
-                other => {
-                    return Err(InputError::bad_choice(
+        let objective =
+            match input.take("objective") {
+                None => Objective::BrakingTime,
+                Some(v) => match text(&v, opt("objective"))?.as_str() {
+                    "braking-time" | "braking_time" => Objective::BrakingTime,
+                    "speed" => Objective::Speed,
+                    "settling-time" | "settling_time" => Objective::SettlingTime,
+                    other => return Err(InputError::bad_choice(
                         opt("objective"),
                         other,
-                        "braking-time, speed (cycle-time is a move: see control)",
-                    ))
-                }
-            },
-        };
+                        "braking-time, settling-time, speed (cycle-time is a move: see control)",
+                    )),
+                },
+            };
         let free = input
             .take("free")
             .map(|v| names(&v, opt("free")))
@@ -443,7 +443,7 @@ impl OptimizeAnswer {
         let r = &self.result;
         let s = &self.study.settings;
         let needs_baseline = match s.objective {
-            Objective::BrakingTime => s.speed_m_s.is_none(),
+            Objective::BrakingTime | Objective::SettlingTime => s.speed_m_s.is_none(),
             Objective::Speed => s.tmax_s.is_none(),
         };
         if self.feasible() {
@@ -475,7 +475,9 @@ impl OptimizeAnswer {
             Outcome::Recommended => None,
             Outcome::NoBaseline => {
                 let (setting, what, example) = match self.study.settings.objective {
-                    Objective::BrakingTime => ("speed", "speed requirement", "0.5m/s"),
+                    Objective::BrakingTime | Objective::SettlingTime => {
+                        ("speed", "speed requirement", "0.5m/s")
+                    }
                     Objective::Speed => ("tmax", "braking-time limit", "0.1s"),
                 };
                 // Only the peak decides the baseline: the real-oil twin is a check of designs.
@@ -485,13 +487,21 @@ impl OptimizeAnswer {
                     .filter(|v| !matches!(v.violation, Violation::RealisticPeak { .. }))
                     .cloned()
                     .collect();
+                let supply = self.study.problem.params.pump_pressure;
+                let remedy = if supply > self.study.settings.pmax_pa {
+                    "and no other design meets it either".to_string()
+                } else {
+                    format!(
+                        "give it yourself with {} (e.g. {}): a slower-closing spool may still meet {}",
+                        spelling.spell(Setting::Name(setting)),
+                        spelling.spell(Setting::Value(setting, example)),
+                        spelling.spell(Setting::Name("pmax")),
+                    )
+                };
                 Some(format!(
-                    "no baseline: no instant-spool design (response time 0, no throttles) meets the limits, not even the smallest opening {} ({}), so the {what} cannot be derived from one; give it yourself with {} (e.g. {}): a slower-closing spool may still meet {}",
+                    "no baseline: no instant-spool design (response time 0, no throttles) meets the limits, not even the smallest opening {} ({}), so the {what} cannot be derived from one; {remedy}",
                     format_quantity(r.result.best.design.opening_m, Dim::Length),
                     list(if own.is_empty() { &r.violations } else { &own }),
-                    spelling.spell(Setting::Name(setting)),
-                    spelling.spell(Setting::Value(setting, example)),
-                    spelling.spell(Setting::Name("pmax")),
                 ))
             }
             Outcome::Infeasible => {

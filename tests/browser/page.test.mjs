@@ -75,7 +75,7 @@ function sameAsCli(s) {
   assert.equal(s.braking_time.text, `${m.braking_time_s.toFixed(4)} s`);
   assert.equal(s.peak_pressure.text, `${(m.peak_pressure_pa / 1e6).toFixed(3)} MPa`);
   assert.equal(s.stopping_distance.text, `${(m.stopping_distance_m * 1e3).toFixed(3)} mm`);
-  assert.ok(Math.abs(s.margin - (20.63e6 - m.peak_pressure_pa)) < 1, "margin to pmax");
+  assert.ok(Math.abs(s.margin - (20.63e6 - m.rating_pressure_pa)) < 1, "margin to pmax, on the rating pressure");
   assert.deepEqual(s.warnings.filter(w => !w.startsWith("no warnings")), cli.warnings);
   return cli;
 }

@@ -26,6 +26,18 @@ use std::f64::consts::PI;
 
 /// State dimension.
 pub const N: usize = 5;
+
+/// Width of the bend of the pump's flow bound, as a fraction of the pump flow
+/// ([`Actuator::from_supply`]).
+pub const PUMP_FLOW_SMOOTHING: f64 = 1e-3;
+
+/// `(min(a, b), ∂/∂a)` smoothed over a width `eps`: `(a + b − √((a − b)² + ε²))/2`.
+#[inline]
+pub fn smooth_min(a: f64, b: f64, eps: f64) -> (f64, f64) {
+    let d = a - b;
+    let r = (d * d + eps * eps).sqrt();
+    (0.5 * (a + b - r), 0.5 * (1.0 - d / r))
+}
 /// State vector `[x, v, ψ1, ψ2, z]` (ψ is the chamber pressure above any cavitation floor).
 pub type State = SVector<f64, N>;
 /// Index of the rod position, m.
@@ -94,6 +106,8 @@ pub struct Actuator {
     pub valve_leakage: f64,
     /// Cross-port relief valves.
     pub relief: Option<Relief>,
+    /// The pump's flow, m³/s (`None`: the supply holds its pressure whatever the valve draws).
+    pub pump_flow_m3_s: Option<f64>,
 }
 
 /// Chamber flows and their derivatives.
@@ -170,6 +184,7 @@ impl Actuator {
                 cracking_pa: c,
                 gain: p.relief_gain,
             }),
+            pump_flow_m3_s: p.pump_flow,
             transition_pa2: p.transition_pressure * p.transition_pressure,
             valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
             throttle_a_gain: gain(p.throttle_a),
@@ -202,6 +217,25 @@ impl Actuator {
         (k, -0.5 * k * k * k * di_dx)
     }
 
+    /// The flow from the supply through the valve, `(q, dq/dΔp)` of the orifice law, bounded by
+    /// the pump's flow `Q_p` when one is given: a fixed pump with a relief valve delivers `q`
+    /// at the relief setting while `q < Q_p`; beyond, the relief closes and the supply pressure
+    /// sags until the valve passes `Q_p`. With no volume at the supply node that is
+    /// `min(q, Q_p)`, smoothed as `m(q) − m(0)` with `m(q) = (q + Q_p − √((q − Q_p)² + ε²))/2`
+    /// and `ε = PUMP_FLOW_SMOOTHING·Q_p` (0.05 % off at the knee), so that the Jacobian stays
+    /// continuous and a closed port passes nothing.
+    #[inline]
+    pub fn from_supply(&self, (q, dq): (f64, f64)) -> (f64, f64) {
+        match self.pump_flow_m3_s {
+            None => (q, dq),
+            Some(qp) => {
+                let eps = PUMP_FLOW_SMOOTHING * qp;
+                let (c, dc) = smooth_min(q, qp, eps);
+                (c - smooth_min(0.0, qp, eps).0, dc * dq)
+            }
+        }
+    }
+
     /// Flows into the chambers at spool position `xv` (signed, m), pressures `p1`, `p2` and
     /// rod position `x`.
     #[inline]
@@ -214,7 +248,7 @@ impl Actuator {
             if xv > 0.0 {
                 let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
                 let (kb, dkb) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
-                let (qa, da) = orifice(ka, self.supply_pa - p1, t2);
+                let (qa, da) = self.from_supply(orifice(ka, self.supply_pa - p1, t2));
                 let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
                 f.q1 = qa;
                 f.dq1_dp1 = -da;
@@ -224,7 +258,7 @@ impl Actuator {
             } else {
                 let (kb, _) = self.line_gain(kv, self.throttle_b_gain, None);
                 let (ka, dka) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
-                let (qb, db) = orifice(kb, self.supply_pa - p2, t2);
+                let (qb, db) = self.from_supply(orifice(kb, self.supply_pa - p2, t2));
                 let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
                 f.q1 = -qa;
                 f.dq1_dp1 = -da;
@@ -256,6 +290,19 @@ impl Actuator {
             cross(q, dq);
         }
         f
+    }
+
+    /// `∂min/∂q` of the pump's bound ([`Actuator::from_supply`]) at the flow of gain `k` over
+    /// `dp` (1 without a pump flow).
+    #[inline]
+    fn supply_slope(&self, k: f64, dp: f64) -> f64 {
+        match self.pump_flow_m3_s {
+            None => 1.0,
+            Some(qp) => {
+                let q = orifice(k, dp, self.transition_pa2).0;
+                smooth_min(q, qp, PUMP_FLOW_SMOOTHING * qp).1
+            }
+        }
     }
 
     /// Chamber pressures `(p1, p2)` of a state, Pa.
@@ -429,7 +476,9 @@ impl Actuator {
             let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
             let (kb, _) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
             (
-                orifice(1.0, self.supply_pa - r1.p, t2).0 * dk_dxv(ka),
+                orifice(1.0, self.supply_pa - r1.p, t2).0
+                    * dk_dxv(ka)
+                    * self.supply_slope(ka, self.supply_pa - r1.p),
                 -orifice(1.0, r2.p - self.tank_pa, t2).0 * dk_dxv(kb),
             )
         } else {
@@ -437,7 +486,9 @@ impl Actuator {
             let (ka, _) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
             (
                 -orifice(1.0, r1.p - self.tank_pa, t2).0 * dk_dxv(ka),
-                orifice(1.0, self.supply_pa - r2.p, t2).0 * dk_dxv(kb),
+                orifice(1.0, self.supply_pa - r2.p, t2).0
+                    * dk_dxv(kb)
+                    * self.supply_slope(kb, self.supply_pa - r2.p),
             )
         };
         let fl = self.flows(xv, r1.p, r2.p, x);

@@ -33,6 +33,7 @@ fn display_units(dim: Dim) -> &'static [(&'static str, f64, f64)] {
         Dim::Stiffness => &[("MN/m", 1e6, 1e6), ("kN/m", 1e3, 1e3), ("N/m", 1.0, 0.0)],
         Dim::Damping => &[("N*s/m", 1.0, 0.0)],
         Dim::Leakage | Dim::FlowGain => &[("m3/(s*Pa)", 1.0, 0.0)],
+        Dim::Flow => &[("l/min", 1e-3 / 60.0, 0.0)],
     }
 }
 
@@ -44,6 +45,7 @@ impl Dim {
             Dim::Pressure | Dim::BulkModulus => ("MPa", 1e-6),
             Dim::Area => ("mm²", 1e6),
             Dim::Length => ("mm", 1e3),
+            Dim::Flow => ("l/min", 6e4),
             other => (other.si_unit(), 1.0),
         }
     }

@@ -53,6 +53,7 @@
 //! | stiffness            | N/m         | N/m, N/mm, kN/m, MN/m                                  |
 //! | damping              | N*s/m       | N*s/m, Ns/m, N·s/m, N*s/mm                             |
 //! | leakage, flow gain   | m3/(s*Pa)   | m3/(s*Pa), m3/s/Pa, l/min/bar                          |
+//! | flow                 | m3/s        | m3/s, l/min, L/min, l/s                                |
 //!
 //! psi = 6894.757293168 Pa, atm = 101325 Pa, bar = 1e5 Pa,
 //! 1 l/min/bar = 1e-3 / 60 / 1e5 m³/(s·Pa).
@@ -95,11 +96,13 @@ pub enum Dim {
     FlowGain,
     /// Pa, same units and rules as [`Dim::Pressure`].
     BulkModulus,
+    /// m³/s
+    Flow,
 }
 
 impl Dim {
     /// Every dimension, in declaration order.
-    pub const ALL: [Dim; 15] = [
+    pub const ALL: [Dim; 16] = [
         Dim::Dimensionless,
         Dim::Mass,
         Dim::Length,
@@ -115,6 +118,7 @@ impl Dim {
         Dim::Leakage,
         Dim::FlowGain,
         Dim::BulkModulus,
+        Dim::Flow,
     ];
 
     /// The SI unit symbol (ASCII); empty for [`Dim::Dimensionless`].
@@ -133,6 +137,7 @@ impl Dim {
             Dim::Stiffness => "N/m",
             Dim::Damping => "N*s/m",
             Dim::Leakage | Dim::FlowGain => "m3/(s*Pa)",
+            Dim::Flow => "m3/s",
         }
     }
 
@@ -154,6 +159,7 @@ impl Dim {
             Dim::Leakage => "leakage",
             Dim::FlowGain => "flow gain",
             Dim::BulkModulus => "bulk modulus",
+            Dim::Flow => "flow",
         }
     }
 
@@ -188,6 +194,7 @@ impl Dim {
             Dim::Stiffness => "N/mm",
             Dim::Damping => "N*s/m",
             Dim::Leakage | Dim::FlowGain => "l/min/bar",
+            Dim::Flow => "l/min",
         }
     }
 }
@@ -473,6 +480,11 @@ const UNITS: &[Unit] = &[
     rare("m3/s/Pa", Dim::Leakage, 1.0),
     u("l/min/bar", Dim::Leakage, L_MIN_BAR, true),
     u("L/min/bar", Dim::Leakage, L_MIN_BAR, false),
+
+    u("m3/s", Dim::Flow, 1.0, true),
+    u("l/min", Dim::Flow, 1e-3 / 60.0, true),
+    u("L/min", Dim::Flow, 1e-3 / 60.0, false),
+    rare("l/s", Dim::Flow, 1e-3),
 ];
 
 /// Canonical spelling of a unit: no whitespace, `µ`/`μ` → `u`,

@@ -8,7 +8,7 @@
 use super::points::design_points;
 use super::{Alternative, Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
 use super::{NEAR_BEST_FRACTION, PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
-use crate::metrics::CAVITATION_PRESSURE_PA;
+use crate::metrics::{PeakSource, CAVITATION_PRESSURE_PA};
 use crate::optimize::{ActiveLimit, Evaluation, Objective, Var};
 use crate::problem::{Direction, Physics};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
@@ -38,7 +38,11 @@ pub enum Advice {
     Cavitation { min_pressure_pa: f64, at: String },
     /// The same design with realistic physics.
     RealisticPeak {
+        /// The braking peak, Pa.
         peak_pressure_pa: f64,
+        /// The cycle's highest pressure with the supply at a stall (what pmax checks), Pa.
+        rating_pressure_pa: f64,
+        rating_source: PeakSource,
         braking_time_s: Option<f64>,
         pmax_pa: f64,
         at: String,
@@ -89,10 +93,10 @@ impl Advice {
     pub fn level(&self) -> Level {
         match self {
             Self::RealisticPeak {
-                peak_pressure_pa,
+                rating_pressure_pa,
                 pmax_pa,
                 ..
-            } if *peak_pressure_pa <= NEAR_LIMIT_FRACTION * pmax_pa => Level::Note,
+            } if *rating_pressure_pa <= NEAR_LIMIT_FRACTION * pmax_pa => Level::Note,
             Self::RealisticPeak { .. }
             | Self::Cavitation { .. }
             | Self::CavitationAllowed
@@ -109,7 +113,7 @@ impl Advice {
 /// An objective's value with its unit.
 fn objective_value(objective: Objective, x: f64) -> String {
     match objective {
-        Objective::BrakingTime => format!("{x:.4} s"),
+        Objective::BrakingTime | Objective::SettlingTime => format!("{x:.4} s"),
         Objective::Speed => format!("{x:.4} m/s"),
     }
 }
@@ -126,12 +130,16 @@ impl Describe for Advice {
             ),
             Self::RealisticPeak {
                 peak_pressure_pa,
+                rating_pressure_pa,
+                rating_source,
                 braking_time_s,
                 pmax_pa,
                 at,
                 waived,
             } => {
                 let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
+                let braking_peak = peak_pressure_pa;
+                let peak_pressure_pa = rating_pressure_pa;
                 let verdict = if peak_pressure_pa > pmax_pa {
                     if *waived {
                         format!("over pmax {}, accepted only because {} waives the check", p(*pmax_pa), name("allow_cavitation"))
@@ -143,9 +151,13 @@ impl Describe for Advice {
                 } else {
                     format!("within pmax {}", p(*pmax_pa))
                 };
+                let braking = if (rating_pressure_pa - braking_peak).abs() > 0.0 {
+                    format!("braking peak {}, cycle's highest {} ({})", p(*braking_peak), p(*rating_pressure_pa), rating_source.text())
+                } else {
+                    format!("peak {}", p(*braking_peak))
+                };
                 format!(
-                    "real oil (cavitation, entrained air, end stops) at {at}: peak {}, {bt}, {verdict}",
-                    p(*peak_pressure_pa)
+                    "real oil (cavitation, entrained air, end stops) at {at}: {braking}, {bt}, {verdict}"
                 )
             }
             Self::CavitationAllowed => format!(
@@ -168,11 +180,7 @@ impl Describe for Advice {
             }
             Self::ActiveLimits { limits } => format!(
                 "the answer sits on {}",
-                limits
-                    .iter()
-                    .map(|l| l.describe(s))
-                    .collect::<Vec<_>>()
-                    .join("; ")
+                crate::optimize::verdict::describe_active(limits, s)
             ),
             Self::TestScenario {
                 pulse_on_s,
@@ -210,6 +218,7 @@ impl Describe for Advice {
                 "fragile: ±1 % of a design variable (±0.5 ms of the response time) moves the {} by up to {} ({:.1} % of {}), so build with margin",
                 match objective {
                     Objective::BrakingTime => "worst braking time",
+                    Objective::SettlingTime => "worst settling time",
                     Objective::Speed => "steady speed",
                 },
                 objective_value(*objective, *spread),
@@ -224,6 +233,7 @@ impl Describe for Advice {
                 let pct = |spread: f64, v: f64| 100.0 * spread / v;
                 let what = match objective {
                     Objective::BrakingTime => "least braking time",
+                    Objective::SettlingTime => "least settling time",
                     Objective::Speed => "highest speed",
                 };
                 let v = |x: f64| objective_value(*objective, x);
@@ -302,11 +312,11 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
             physics: ctx.base.physics,
             ..rc.at.clone()
         };
+        let m = rc.evaluation.metrics();
         out.push(Advice::RealisticPeak {
-            peak_pressure_pa: rc
-                .evaluation
-                .metrics()
-                .map_or(f64::NAN, |m| m.peak_pressure_pa),
+            peak_pressure_pa: m.map_or(f64::NAN, |m| m.peak_pressure_pa),
+            rating_pressure_pa: m.map_or(f64::NAN, |m| m.rating_pressure_pa),
+            rating_source: m.map_or(PeakSource::Braking, |m| m.rating_source),
             braking_time_s: rc.evaluation.metrics().map(|m| m.braking_time_s),
             pmax_pa: ctx.s.pmax_pa,
             at: at.label(&envs.check),

@@ -49,7 +49,9 @@ pub(super) fn rejudge_alternatives(
     let objective = ctx.s.objective;
     let better = |a: &Evaluation, b: &Evaluation| match (a.metrics(), b.metrics()) {
         (Some(x), Some(y)) => match objective {
-            Objective::BrakingTime => x.braking_time_s < y.braking_time_s,
+            Objective::BrakingTime | Objective::SettlingTime => {
+                objective.time_of(&x) < objective.time_of(&y)
+            }
             Objective::Speed => x.steady_speed_m_s.abs() > y.steady_speed_m_s.abs(),
         },
         (a, _) => a.is_some(),

@@ -25,24 +25,30 @@ fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Ro
     let speed = |m: &Metrics| m.steady_speed_m_s.abs();
     let (mut lo, mut hi) = (m0.braking_time_s, m0.braking_time_s);
     let (mut vlo, mut vhi) = (speed(&m0), speed(&m0));
-    let mut peak = m0.peak_pressure_pa;
+    let mut peak = m0.rating_pressure_pa;
+    let time = |m: &Metrics| s.objective.time_of(m);
+    let (mut tlo, mut thi) = (time(&m0), time(&m0));
     for e in &evals {
         match e.metrics() {
             Some(m) => {
                 lo = lo.min(m.braking_time_s);
                 hi = hi.max(m.braking_time_s);
+                tlo = tlo.min(time(&m));
+                thi = thi.max(time(&m));
                 vlo = vlo.min(speed(&m));
                 vhi = vhi.max(speed(&m));
-                peak = peak.max(m.peak_pressure_pa);
+                peak = peak.max(m.rating_pressure_pa);
             }
             None => {
                 hi = f64::INFINITY;
+                thi = f64::INFINITY;
                 vlo = 0.0;
             }
         }
     }
     let (objective, objective_value, objective_worst, objective_spread) = match s.objective {
         Objective::BrakingTime => ("braking_time", m0.braking_time_s, hi, hi - lo),
+        Objective::SettlingTime => ("settling_time", time(&m0), thi, thi - tlo),
         Objective::Speed => ("steady_speed", speed(&m0), vlo, vhi - vlo),
     };
     Some(Robustness {
@@ -99,7 +105,10 @@ fn candidates(
     seen: &[Evaluation],
 ) -> Vec<Evaluation> {
     let s = ctx.s;
-    let best_bt = r.best.metrics().map_or(f64::INFINITY, |m| m.braking_time_s);
+    let best_bt = r
+        .best
+        .metrics()
+        .map_or(f64::INFINITY, |m| s.objective.time_of(&m));
     let best_speed = r.best.metrics().map_or(0.0, |m| m.steady_speed_m_s.abs());
     let mut cands: Vec<Evaluation> = vec![active.evaluate(&r.best.design)];
     for e in seen {
@@ -108,7 +117,9 @@ fn candidates(
         }
         // Near the best by the objective: braking time, or speed for the speed objective.
         let near = |m: Metrics| match s.objective {
-            Objective::BrakingTime => m.braking_time_s <= best_bt * (1.0 + NEAR_BEST_FRACTION),
+            Objective::BrakingTime | Objective::SettlingTime => {
+                s.objective.time_of(&m) <= best_bt * (1.0 + NEAR_BEST_FRACTION)
+            }
             Objective::Speed => m.steady_speed_m_s.abs() >= best_speed * (1.0 - NEAR_BEST_FRACTION),
         };
         let ok = r.limits.violation(e) == 0.0 && e.metrics().is_some_and(near);

@@ -324,7 +324,7 @@ fn round_settings(s: &Settings, baseline: &BaselineOutcome) -> Settings {
     };
     let mut round_settings = s.clone();
     match s.objective {
-        Objective::BrakingTime => {
+        Objective::BrakingTime | Objective::SettlingTime => {
             round_settings.speed_m_s = s
                 .speed_m_s
                 .or(base_metrics.map(|m| baseline_speed_requirement(m.steady_speed_m_s.abs())))

@@ -95,7 +95,7 @@ pub(super) fn offenders(
             .max_by(|a, b| f(&a.1).total_cmp(&f(&b.1)))
             .map(|(i, m)| (*i, f(m)))
     };
-    if let Some((i, v)) = arg(&|m| m.peak_pressure_pa, false) {
+    if let Some((i, v)) = arg(&|m| m.rating_pressure_pa, false) {
         if v > limits.pmax_pa {
             out.push(i);
         }
@@ -104,7 +104,7 @@ pub(super) fn offenders(
     if let Some((i, v)) = ms
         .iter()
         .filter(|(i, _)| !design(i))
-        .map(|(i, m)| (*i, m.peak_pressure_pa))
+        .map(|(i, m)| (*i, m.rating_pressure_pa))
         .max_by(|a, b| a.1.total_cmp(&b.1))
     {
         if v > limits.pmax_pa {

@@ -2,6 +2,7 @@
 //! was covered, the real-oil check, fragility and reliability, the violated limits.
 
 use super::Advice;
+use crate::metrics::PeakSource;
 use crate::numerics::histogram::Histogram;
 use crate::optimize::envelope::{Envelope, Point};
 use crate::optimize::montecarlo::SampleOutcome;
@@ -11,11 +12,18 @@ use crate::optimize::{ActiveLimit, Design, Evaluation, OptimizeResult, Violation
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Worst {
     pub braking_time_s: f64,
+    /// The highest rating pressure (the cycle's highest pressure with the supply level at a
+    /// stall) over the design points, Pa.
     pub peak_pressure_pa: f64,
     /// Index into the envelope's points of the longest braking time.
     pub braking_time_at: usize,
     /// Index of the highest (design-point) peak.
     pub peak_pressure_at: usize,
+    /// Where that peak comes from.
+    pub peak_source: PeakSource,
+    /// Design points whose peak equals it (to 1e-9): more than one is a tie, which no single
+    /// point sets (the supply pressure at a stall is the same at every load).
+    pub peak_ties: usize,
 }
 
 /// How the envelope was covered.

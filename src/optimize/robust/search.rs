@@ -255,7 +255,7 @@ fn first_worse_mass(ctx: &mut Ctx, envs: &Envelopes, round: &Round, masses: &[f6
         (None, _) => true,
         (Some(m), Some(w)) => {
             m.braking_time_s > w.braking_time_s * (1.0 + 1e-3)
-                || m.peak_pressure_pa > ctx.s.pmax_pa
+                || m.rating_pressure_pa > ctx.s.pmax_pa
                 || m.stroke_margin_m < ctx.stroke_margin_m
         }
         (Some(_), None) => false,

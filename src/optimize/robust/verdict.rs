@@ -94,7 +94,7 @@ fn worst_point_of(v: &Violation, design_idx: &[usize], all: &[Evaluation]) -> Op
             })
     };
     match v {
-        Violation::Pmax { .. } => pick(&|m| m.peak_pressure_pa),
+        Violation::Pmax { .. } => pick(&|m| m.rating_pressure_pa),
         Violation::StrokeMargin { .. } => pick(&|m| -m.stroke_margin_m),
         Violation::Speed { .. } => pick(&|m| -m.steady_speed_m_s.abs()),
         Violation::BrakingTime { .. } => pick(&|m| m.braking_time_s),
@@ -117,14 +117,14 @@ fn realistic_at_worst(
     best_design: &Design,
 ) -> Result<Option<Realistic>, OptimizeError> {
     let checks = (0..check.len()).filter(|&i| check.points[i].role == Role::PeakCheck);
-    Ok(match worst_at(checks, all, |m| m.peak_pressure_pa) {
+    Ok(match worst_at(checks, all, |m| m.rating_pressure_pa) {
         Some(i) => Some(Realistic {
             evaluation: all[i].clone(),
             at: check.points[i].clone(),
             waived: false,
         }),
         None if ctx.base.physics == Physics::Paper => {
-            let i = worst_at(design_points(check), all, |m| m.peak_pressure_pa).unwrap_or(0);
+            let i = worst_at(design_points(check), all, |m| m.rating_pressure_pa).unwrap_or(0);
             let at = Point {
                 physics: Physics::Realistic,
                 role: Role::PeakCheck,
@@ -148,15 +148,16 @@ fn realistic_violation(rc: &Realistic, pmax_pa: f64, check: &Envelope) -> Option
     let over = rc
         .evaluation
         .metrics()
-        .is_none_or(|m| m.peak_pressure_pa > pmax_pa || m.end_contact_time_s.is_some());
+        .is_none_or(|m| m.rating_pressure_pa > pmax_pa || m.end_contact_time_s.is_some());
     if !over || rc.waived {
         return None;
     }
     Some(PointViolation {
         violation: match rc.evaluation.metrics() {
             Some(m) => Violation::RealisticPeak {
-                peak_pressure_pa: m.peak_pressure_pa,
+                peak_pressure_pa: m.rating_pressure_pa,
                 pmax_pa,
+                source: m.rating_source,
             },
             None => Violation::RunFailed {
                 reason: format!(
@@ -176,11 +177,24 @@ fn realistic_violation(rc: &Realistic, pmax_pa: f64, check: &Envelope) -> Option
 pub(super) fn worst_of(check: &Envelope, all: &[Evaluation]) -> Worst {
     let design_idx = design_points(check);
     let arg = |f: fn(&Metrics) -> f64| worst_at(design_idx.iter().copied(), all, f).unwrap_or(0);
-    let (bi, pi) = (arg(|m| m.braking_time_s), arg(|m| m.peak_pressure_pa));
+    let (bi, pi) = (arg(|m| m.braking_time_s), arg(|m| m.rating_pressure_pa));
+    let peak = all[pi].metrics().map_or(f64::NAN, |m| m.rating_pressure_pa);
+    let peak_ties = design_idx
+        .iter()
+        .filter(|&&i| {
+            all[i]
+                .metrics()
+                .is_some_and(|m| (m.rating_pressure_pa - peak).abs() <= 1e-9 * peak.abs())
+        })
+        .count();
     Worst {
         braking_time_s: all[bi].metrics().map_or(f64::NAN, |m| m.braking_time_s),
-        peak_pressure_pa: all[pi].metrics().map_or(f64::NAN, |m| m.peak_pressure_pa),
+        peak_pressure_pa: peak,
         braking_time_at: bi,
         peak_pressure_at: pi,
+        peak_source: all[pi]
+            .metrics()
+            .map_or(crate::metrics::PeakSource::Braking, |m| m.rating_source),
+        peak_ties,
     }
 }

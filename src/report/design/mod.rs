@@ -157,7 +157,7 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
             Ok(m) => vec![
                 r.problem.physics_summary(),
                 fmt_pressure(m.peak_pressure_pa),
-                fmt_pressure(pmax_pa - m.peak_pressure_pa),
+                fmt_pressure(pmax_pa - m.rating_pressure_pa),
                 fmt_time(m.braking_time_s),
                 fmt_pressure(m.min_pressure_pa),
             ],
@@ -174,7 +174,7 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
         SECTIONS[2],
         vec![
             Block::Text(format!(
-                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.{}",
+                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. The margin is pmax less the cycle's highest pressure, the supply pressure at a stall included; a negative margin means the design exceeds pmax under that physics.{}",
                 problem.physics.name(),
                 physics_differences(runs)
             )),
@@ -483,10 +483,26 @@ fn comparison_section(c: &Ctx) -> Section {
         .collect();
     let bm = base_eval.map(|(_, m)| m);
     type MetricRow = (&'static str, fn(&Metrics) -> String);
-    let metric_rows: [MetricRow; 6] = [
+    let metric_rows: [MetricRow; 9] = [
         ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
+        ("required flow", |m| {
+            crate::report::peaks::flow_text(m.required_flow_m3_s)
+        }),
         ("braking time", |m| fmt_time(m.braking_time_s)),
-        ("peak pressure", |m| fmt_pressure(m.peak_pressure_pa)),
+        ("settling time", |m| {
+            format!(
+                "{} (into ±{})",
+                fmt_time(m.settling_time_s),
+                fmt_distance(m.settle_band_m)
+            )
+        }),
+        ("braking peak pressure", |m| {
+            fmt_pressure(m.peak_pressure_pa)
+        }),
+        (
+            "rating pressure (the cycle's highest, supply at a stall included)",
+            |m| crate::report::peaks::rating_text(m),
+        ),
         ("min pressure", |m| fmt_pressure(m.min_pressure_pa)),
         ("stopping distance", |m| fmt_distance(m.stopping_distance_m)),
         ("speed fluctuations", |m| m.speed_fluctuations.to_string()),
@@ -495,11 +511,35 @@ fn comparison_section(c: &Ctx) -> Section {
         rows.push(vec![n.into(), bm.as_ref().map_or_else(dash, f), f(&best)]);
     }
     rows.push(vec![
-        "peak-pressure margin".into(),
-        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.peak_pressure_pa)),
-        fmt_pressure(pmax_pa - best.peak_pressure_pa),
+        "margin to pmax (on the rating pressure)".into(),
+        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.rating_pressure_pa)),
+        fmt_pressure(pmax_pa - best.rating_pressure_pa),
     ]);
-    let mut blocks = vec![table(&["", "baseline", label], rows)];
+    let chambers = (1..=2u8)
+        .map(|k| {
+            let mut row = vec![crate::report::peaks::chamber_label(k).to_string()];
+            row.extend(crate::report::peaks::chamber_cells(&best, k));
+            row
+        })
+        .collect();
+    let mut blocks = vec![
+        table(&["", "baseline", label], rows),
+        Block::Text(format!(
+            "The {label} design's pressures per chamber: the level at the falling edge, the rise the braking adds above it, the highest pressure over the whole cycle (acceleration, motion, braking) and the level at a stall (the supply pressure in the chamber the valve feeds, at every stall and end of stroke). A cylinder, its hoses and fittings are rated for the highest of them, the rating pressure {}.",
+            crate::report::peaks::rating_text(&best)
+        )),
+        table(
+            &[
+                "chamber",
+                "falling edge",
+                "braking rise",
+                "cycle peak",
+                "stall",
+                "peak from",
+            ],
+            chambers,
+        ),
+    ];
     if let Some(b) = bm {
         blocks.push(Block::Text(format!(
             "Braking time {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax.",
