@@ -42,6 +42,7 @@ pub mod analysis;
 pub mod calibrate;
 pub mod contract;
 pub mod control;
+pub mod duty;
 pub mod fmu;
 pub mod optimize;
 pub mod progress;

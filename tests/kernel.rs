@@ -456,6 +456,10 @@ fn jac_problems() -> Vec<Actuator> {
             ("dead_volume_a", "3cm3"),
             ("tank_pressure", "0.3MPa"),
             ("stribeck_exponent", "2"),
+            // A hose on A: its oil and its wall's compliance.
+            ("line_a_length", "1m"),
+            ("line_a_diameter", "12.7mm"),
+            ("line_a_modulus", "500MPa"),
         ])),
     ]
 }
@@ -583,7 +587,12 @@ fn time_derivative_matches_finite_differences() {
         ("piston_leakage", "1e-12"),
     ]);
     let realistic = with(&[("physics", "realistic")]);
-    let pumped = with(&[("pump_flow", "40l/min")]);
+    let pumped = with(&[
+        ("pump_flow", "40l/min"),
+        ("line_b_length", "2m"),
+        ("line_b_diameter", "12.7mm"),
+        ("line_b_modulus", "400MPa"),
+    ]);
     let problems = [fig4(), cushioned, realistic, pumped];
     let phases = [
         // opening and closing ramps, both directions, and a first-order spool

@@ -61,6 +61,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "studies, surrogates and the optimizer",
         &[
             "progress",
+            "duty",
             "study",
             "surrogate",
             "optimize",

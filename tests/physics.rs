@@ -208,6 +208,12 @@ fn extended_jacobian_matches_finite_differences() {
         ("throttle_b", "8mm2"),
         // At the bend of the pump's bound in state 0 (the valve draws 59 L/min there).
         ("pump_flow", "59l/min"),
+        // A rigid pipe on A, a hose (its wall's compliance) on B.
+        ("line_a_length", "1.5m"),
+        ("line_a_diameter", "10mm"),
+        ("line_b_length", "2m"),
+        ("line_b_diameter", "12.7mm"),
+        ("line_b_modulus", "400MPa"),
     ]);
     p.apply_physics(Physics::Paper);
     p.set_text("cavitation", "vapour").unwrap();

@@ -325,3 +325,362 @@ fn the_json_names_every_chamber_peak() {
         );
     }
 }
+
+/// The settling time is the last instant the rod is outside the band around its rest position,
+/// read off the dense output by hand; on a case with soft bristles the velocity threshold is
+/// crossed long after the rod is in position (the braking time more than twice the settling
+/// time).
+#[test]
+fn the_settling_time_is_when_the_rod_stays_in_its_band() {
+    let p = with(&[
+        ("mass", "57kg"),
+        ("opening", "0.12mm"),
+        ("response_time", "20ms"),
+        ("bristle_stiffness", "1e6"),
+    ]);
+    let sim = simulate(&p, &Options { keep_steps: true }).unwrap();
+    let m = sim.metrics;
+    assert_eq!(m.settle_band_m, 0.05e-3, "a tenth of the 0.5 mm tolerance");
+    assert!(
+        m.braking_time_s > 2.0 * m.settling_time_s,
+        "braking {} settling {}",
+        m.braking_time_s,
+        m.settling_time_s
+    );
+    // By hand on the dense output: inside the band from the settling instant on, outside just
+    // before it.
+    let rest = m.final_position_m;
+    let t_settle = m.switch_off_time_s + m.settling_time_s;
+    let end = sim.end_time_s;
+    let n = 20_000;
+    for k in 0..=n {
+        let t = t_settle + 1e-9 + (end - t_settle - 2e-9) * k as f64 / n as f64;
+        let x = sim.state_at(t).unwrap()[advisor::model::actuator::X];
+        assert!(
+            (x - rest).abs() <= m.settle_band_m * (1.0 + 1e-9),
+            "t = {t}: {x} vs {rest}"
+        );
+    }
+    let before = sim.state_at(t_settle - 1e-5).unwrap()[advisor::model::actuator::X];
+    assert!(
+        (before - rest).abs() > m.settle_band_m,
+        "{before} vs {rest}"
+    );
+    // A wider band settles sooner; the band is an input.
+    let mut q = p.clone();
+    q.set_text("settle_band", "0.5mm").unwrap();
+    let wide = run(&q).metrics;
+    assert!(wide.settling_time_s < m.settling_time_s);
+    assert_eq!(wide.braking_time_s, m.braking_time_s);
+}
+
+/// `--objective settling-time` minimises the settling time at the baseline's speed, and says so.
+#[test]
+fn the_settling_time_objective_minimises_the_settling_time() {
+    let args = [
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--objective",
+        "settling-time",
+        "--free",
+        "opening,response_time",
+    ];
+    let v = json_of(&[&args[..], &["--format", "json"]].concat());
+    assert_eq!(v["objective"], "settling-time");
+    assert_eq!(v["outcome"], "recommended");
+    let m = &v["metrics"];
+    let base = &v["baseline"]["metrics"];
+    let settle = m["settling_time_s"].as_f64().unwrap();
+    assert!(settle < base["settling_time_s"].as_f64().unwrap());
+    assert!(m["steady_speed_m_s"].as_f64().unwrap() >= v["required_speed_m_s"].as_f64().unwrap());
+    let out = advisor().args(args).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("goal: least settling time (into ±0.05 mm of the rest position)"),
+        "{text}"
+    );
+    assert!(text.contains(&format!("-> {settle:.4} s")), "{text}");
+}
+
+/// Braking positions as a dimension of the duty: the design keeps pmax at the ends and the middle
+/// of the range, re-simulated; the default answer says how its peak moves with the position.
+#[test]
+fn a_design_over_braking_positions_keeps_pmax_at_every_one() {
+    let v = json_of(&[
+        "optimize",
+        "--pmax",
+        "20.63MPa",
+        "--mass",
+        "47",
+        "--switch-off-at",
+        "200mm..700mm",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["outcome"], "recommended");
+    let d = &v["design"];
+    let mut p = with(&[("mass", "47kg")]);
+    p.params.opening = d["opening_m"].as_f64().unwrap();
+    p.params.response_time = d["response_time_s"].as_f64().unwrap();
+    p.params.throttle_a = d["throttle_a_m2"].as_f64();
+    p.params.throttle_b = d["throttle_b_m2"].as_f64();
+    for x in [0.2, 0.45, 0.7] {
+        let mut q = p.clone();
+        q.params.switch_off_position = Some(x);
+        let m = run(&q).metrics;
+        assert!(
+            m.rating_pressure_pa <= 20.63e6,
+            "{x}: {}",
+            m.rating_pressure_pa
+        );
+        // It braked there, from a run-up of a quarter of the stroke (less near the cap end).
+        let edge = m.final_position_m - m.stopping_distance_m;
+        assert!((edge - x).abs() < 1e-6, "{edge} vs {x}");
+    }
+    // The baseline is set by the position nearest the end: 20.63 MPa at 700 mm.
+    let positions: Vec<f64> = v["envelope"]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|pt| pt["role"] == "design")
+        .map(|pt| pt["switch_off_position_m"].as_f64().unwrap())
+        .collect();
+    assert_eq!(positions.len(), 3);
+    for (x, want) in positions.iter().zip([0.2, 0.45, 0.7]) {
+        assert!((x - want).abs() < 1e-12, "{positions:?}");
+    }
+    let notes: Vec<&str> = v["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str())
+        .collect();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("highest braking peak at the envelope's braking positions")),
+        "{notes:?}"
+    );
+}
+
+/// Without braking positions the answer keeps the paper's scenario and says with a number how
+/// the peak moves with the braking position, and which range to check.
+#[test]
+fn the_paper_scenario_says_how_the_peak_moves_with_the_braking_position() {
+    let v = json_of(&[
+        "simulate",
+        "--mass",
+        "47",
+        "--opening",
+        "0.42mm",
+        "--format",
+        "json",
+    ]);
+    let pos = &v["duty"]["position"];
+    let x = pos["braking_position_m"].as_f64().unwrap();
+    assert!((x - 0.598).abs() < 1e-3, "{x}");
+    let nearer = pos["nearer"]["metrics"]["peak_pressure_pa"]
+        .as_f64()
+        .unwrap();
+    let farther = pos["farther"]["metrics"]["peak_pressure_pa"]
+        .as_f64()
+        .unwrap();
+    // The issue's numbers: 46.0 MPa from a start at 550 mm, 13.5 MPa from 250 mm.
+    assert!((nearer - 46.0e6).abs() < 0.02 * 46.0e6, "{nearer}");
+    assert!((farther - 13.5e6).abs() < 0.02 * 13.5e6, "{farther}");
+    let note = v["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str())
+        .find(|n| n.starts_with("the braking position sets the peak"))
+        .expect("the note");
+    assert!(
+        note.contains("150 mm nearer the end (748.3 mm) it is 46.0"),
+        "{note}"
+    );
+    assert!(
+        note.contains("switch_off_position = 200mm..700mm"),
+        "{note}"
+    );
+}
+
+/// The lines' oil softens the trapped oil: the braking peak of 47 kg at 0.42 mm (instant valve)
+/// against the hand estimate of an undamped mass on the two oil springs,
+/// `k = E·(S1²/V1 + S2²/V2)`, `Δp2 = E·S2·δ/V2` with `δ = v·√(m/k)`, where each chamber's volume
+/// gains the line's oil at the oil's modulus, `V_l·E/E_l`; the no-line run gets the note.
+#[test]
+fn lines_lower_the_peak_as_the_trapped_oil_stiffness_says() {
+    let e = 1.74e9;
+    let estimate = |m: &advisor::metrics::Metrics, extra_m3: f64| {
+        let edge = m.final_position_m - m.stopping_distance_m;
+        let (v1, v2) = (S1 * edge + extra_m3, S2 * (0.8 - edge) + extra_m3);
+        let k = e * (S1 * S1 / v1 + S2 * S2 / v2);
+        let delta = m.switch_off_speed_m_s * (47.0 / k).sqrt();
+        m.chamber_2.falling_edge_pressure_pa + e * S2 * delta / v2
+    };
+    let base = [("mass", "47kg"), ("opening", "0.42mm")];
+    let none = run(&with(&base)).metrics;
+    assert!((none.peak_pressure_pa - 20.6e6).abs() < 0.1e6);
+    assert!((estimate(&none, 0.0) - none.peak_pressure_pa).abs() < 0.05 * none.peak_pressure_pa);
+    let bore = PI * 0.0127 * 0.0127 / 4.0 * 2.0;
+    // 2 m of ½" rigid pipe per port (253 cm³): the issue's 250 cm³, 11.8 MPa.
+    let pipe = [
+        ("line_a_length", "2m"),
+        ("line_a_diameter", "12.7mm"),
+        ("line_b_length", "2m"),
+        ("line_b_diameter", "12.7mm"),
+    ];
+    let m = run(&with(&[&base[..], &pipe[..]].concat())).metrics;
+    assert!(
+        (m.peak_pressure_pa - 11.8e6).abs() < 0.2e6,
+        "{}",
+        m.peak_pressure_pa
+    );
+    let hand = estimate(&m, bore);
+    assert!(
+        (hand - m.peak_pressure_pa).abs() < 0.05 * m.peak_pressure_pa,
+        "{hand} vs {}",
+        m.peak_pressure_pa
+    );
+    // The same hose at 400 MPa effective modulus: as stiff as 1100 cm³ of oil, 6.6 MPa.
+    let hose = [
+        &pipe[..],
+        &[("line_a_modulus", "400MPa"), ("line_b_modulus", "400MPa")][..],
+    ]
+    .concat();
+    let m = run(&with(&[&base[..], &hose[..]].concat())).metrics;
+    assert!(
+        (m.peak_pressure_pa - 6.6e6).abs() < 0.1e6,
+        "{}",
+        m.peak_pressure_pa
+    );
+    let hand = estimate(&m, bore * e / 400e6);
+    assert!(
+        (hand - m.peak_pressure_pa).abs() < 0.05 * m.peak_pressure_pa,
+        "{hand} vs {}",
+        m.peak_pressure_pa
+    );
+    // The line's volume is a dead volume: 253 cm³ of dead volume per side gives the pipe's peak.
+    let dead = run(&with(&[
+        base[0],
+        base[1],
+        ("dead_volume_a", &format!("{}m3", bore)),
+        ("dead_volume_b", &format!("{}m3", bore)),
+    ]))
+    .metrics;
+    let pipe_peak = run(&with(&[&base[..], &pipe[..]].concat()))
+        .metrics
+        .peak_pressure_pa;
+    assert!((dead.peak_pressure_pa - pipe_peak).abs() < 1e-6 * pipe_peak);
+    // Without any line the answer says what a typical one would do, with its numbers.
+    let v = json_of(&[
+        "simulate",
+        "--mass",
+        "47",
+        "--opening",
+        "0.42mm",
+        "--format",
+        "json",
+    ]);
+    let line = &v["duty"]["line"];
+    let with_lines = line["with_lines"]["peak_pressure_pa"].as_f64().unwrap();
+    assert!((with_lines - m.peak_pressure_pa).abs() < 1e-6 * with_lines);
+    let note = v["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str())
+        .find(|n| n.starts_with("no line volume"))
+        .expect("the note");
+    assert!(
+        note.contains("would be 6.576 MPa instead of 20.64 MPa"),
+        "{note}"
+    );
+    // With a line given, no such note.
+    let mut args = vec![
+        "simulate",
+        "--mass",
+        "47",
+        "--opening",
+        "0.42mm",
+        "--format",
+        "json",
+    ];
+    for s in ["line_b_length=1m", "line_b_diameter=10mm"] {
+        args.extend(["--set", s]);
+    }
+    let v = json_of(&args);
+    assert!(v["duty"]["line"].is_null());
+}
+
+/// Lines are inputs: `advisor params` lists them, a length needs its bore, a wall cannot stiffen
+/// the oil, and a line whose wave round trip reaches the peak's rise says the lumped model
+/// misses its waves.
+#[test]
+fn lines_are_parameters_with_their_limits() {
+    let out = advisor().arg("params").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in [
+        "line_a_length",
+        "line_a_diameter",
+        "line_a_modulus",
+        "line_b_length",
+        "line_b_diameter",
+        "line_b_modulus",
+    ] {
+        assert!(text.contains(name), "{name}");
+    }
+    let e = Problem::default();
+    let mut p = e.clone();
+    p.set_text("line_a_length", "2m").unwrap();
+    assert!(p
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("line_a_diameter"));
+    p.set_text("line_a_diameter", "12.7mm").unwrap();
+    p.set_text("line_a_modulus", "3GPa").unwrap();
+    assert!(p
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("cannot exceed"));
+    // 10 m of hose at 400 MPa: c = √(400 MPa / 880 kg/m³) = 674 m/s, round trip 29.7 ms.
+    let sim = run(&with(&[
+        ("mass", "47kg"),
+        ("opening", "0.42mm"),
+        ("line_b_length", "10m"),
+        ("line_b_diameter", "12.7mm"),
+        ("line_b_modulus", "400MPa"),
+    ]));
+    let trip = sim
+        .warnings
+        .iter()
+        .find_map(|w| match w {
+            Warning::LineWaves {
+                line: 2,
+                round_trip_s,
+                rise_time_s,
+                ..
+            } => Some((*round_trip_s, *rise_time_s)),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("{:?}", sim.warnings));
+    assert!((trip.0 - 2.0 * 10.0 / (400e6f64 / 880.0).sqrt()).abs() < 1e-12);
+    assert!(trip.0 >= trip.1);
+    // Half a metre is lumped.
+    let sim = run(&with(&[
+        ("mass", "47kg"),
+        ("opening", "0.42mm"),
+        ("line_b_length", "0.5m"),
+        ("line_b_diameter", "12.7mm"),
+    ]));
+    assert!(!sim
+        .warnings
+        .iter()
+        .any(|w| matches!(w, Warning::LineWaves { .. })));
+}

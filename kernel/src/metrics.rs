@@ -72,6 +72,13 @@ pub const STICK_FRACTION: f64 = 0.1;
 pub const SLIP_FRACTION: f64 = 0.5;
 /// Speeds below this multiple of v_stop are no slip (a creeping rod does not stick-slip).
 pub const SLIP_MIN_STOP_SPEEDS: f64 = 10.0;
+/// A line is lumped while a pressure wave's round trip in it is shorter than this fraction of
+/// the braking peak's rise time: once the round trip reaches the rise, the wave has not crossed
+/// the line and come back before the peak, and the line's oil is no longer compressed as one
+/// volume (2 m of hose at about 700 m/s against a 3 ms rise is past it: 5.7 ms).
+pub const LUMPED_LINE_FRACTION: f64 = 1.0;
+/// Braking steps the recorder reserves room for at once (their position cubics).
+const BRAKING_STEPS_RESERVED: usize = 1024;
 /// The positioning tolerance a settle band defaults to a tenth of, m (±0.5 mm: `advisor
 /// control`'s default).
 pub const DEFAULT_POSITIONING_TOLERANCE_M: f64 = 0.5e-3;
@@ -103,6 +110,9 @@ pub struct MetricsConfig {
     pub pump_flow_m3_s: Option<f64>,
     /// Half-width of the band around the rest position the settling time waits for, m.
     pub settle_band_m: f64,
+    /// Lines A and B: their length, m, and a pressure wave's round trip in them, s (`None`
+    /// without a line).
+    pub lines: [Option<(f64, f64)>; 2],
 }
 
 /// Where a chamber's highest pressure comes from.
@@ -276,6 +286,16 @@ pub enum Warning {
         /// Its highest pressure in the steady window, Pa.
         max_pressure_pa: f64,
     },
+    /// A line's pressure-wave round trip is as long as the braking peak's rise: the lumped
+    /// line misses the waves (water hammer) that then shape the peak.
+    LineWaves {
+        /// 1 for line A (chamber 1), 2 for line B.
+        line: u8,
+        length_m: f64,
+        round_trip_s: f64,
+        /// From the falling edge to the chamber's braking peak, s.
+        rise_time_s: f64,
+    },
     /// The required flow reaches the pump's flow: the supply pressure sags and the pump sets
     /// the speed.
     FlowLimited {
@@ -367,6 +387,13 @@ impl Describe for Warning {
                 max_pressure_pa / 1e6,
                 STEADY_WINDOW_S * 1e3
             ),
+            Self::LineWaves { line, length_m, round_trip_s, rise_time_s } => format!(
+                "line {} ({:.2} m) is long for a lumped model: a pressure wave's round trip, {:.2} ms, reaches the {:.2} ms the braking peak takes to rise, so the waves in the line (water hammer) shape the peak and this model does not resolve them",
+                if *line == 1 { "A" } else { "B" },
+                length_m,
+                round_trip_s * 1e3,
+                rise_time_s * 1e3
+            ),
             Self::FlowLimited { required_flow_m3_s, pump_flow_m3_s, steady_speed_m_s } => format!(
                 "flow-limited: the rod draws {:.1} L/min, the pump's {:.1} L/min: the supply pressure sags below its setting while the rod moves and the pump, not the valve, sets the steady speed {:.4} m/s",
                 litres_per_minute(*required_flow_m3_s),
@@ -402,7 +429,9 @@ pub struct Recorder {
     feed_window_max: f64,
     min_after: f64,
     /// The position's cubic of every braking step, for the settling time.
-    braking_x: Vec<crate::solver::Cubic>,
+    /// The position's cubic of every braking step and its cheap bounds (`Step::bounds`), for
+    /// the settling time.
+    braking_x: Vec<(crate::solver::Cubic, (f64, f64))>,
     lobes: Lobes,
     sticks: Sticks,
     sign: i8,
@@ -544,7 +573,11 @@ impl Recorder {
             return;
         }
         // Braking phase (steps never straddle the falling edge: the driver restarts there).
-        self.braking_x.push(s.component(X));
+        if self.braking_x.is_empty() {
+            // A braking phase takes about a thousand steps: one allocation for most runs.
+            self.braking_x.reserve(BRAKING_STEPS_RESERVED);
+        }
+        self.braking_x.push((s.component(X), bx));
         if b1.0.min(b2.0) < self.min_after {
             self.min_after = self
                 .min_after
@@ -590,6 +623,20 @@ impl Recorder {
     /// direction the valve drives), exact on the step's cubic.
     fn observe_sticks(&mut self, s: &Step<N>) {
         let sense = if self.cfg.meter_in == 1 { 1.0 } else { -1.0 };
+        // Cheap bounds first: a step of steady motion can neither set a new top, nor slip, nor
+        // stick.
+        let (a, b) = s.bounds(V);
+        let (lo, hi) = if sense > 0.0 { (a, b) } else { (-b, -a) };
+        let st = &self.sticks;
+        let quiet = hi <= st.top
+            && if st.slipping {
+                lo >= STICK_FRACTION * st.top
+            } else {
+                hi <= SLIP_FRACTION * st.top
+            };
+        if quiet && st.top >= SLIP_MIN_STOP_SPEEDS * self.cfg.stop_speed_m_s {
+            return;
+        }
         let v = s.component(V);
         let (ext, ne) = v.extrema();
         let min_slip = SLIP_MIN_STOP_SPEEDS * self.cfg.stop_speed_m_s;
@@ -665,6 +712,22 @@ impl Recorder {
                 });
             }
         }
+        for (k, line) in cfg.lines.iter().enumerate() {
+            let c = &chambers[k];
+            if let Some((length_m, trip)) = *line {
+                let rise = c.braking_peak_time_s - cfg.t_off;
+                if c.braking_overpressure_pa > self.rise_floor()
+                    && trip >= LUMPED_LINE_FRACTION * rise
+                {
+                    warnings.push(Warning::LineWaves {
+                        line: k as u8 + 1,
+                        length_m,
+                        round_trip_s: trip,
+                        rise_time_s: rise,
+                    });
+                }
+            }
+        }
         let feed_max = self.feed_window_max.max(floor);
         if self.feed_window_max.is_finite() && steady != 0.0 && feed_max < cfg.tank_pa {
             warnings.push(Warning::OverrunningLoad {
@@ -729,7 +792,10 @@ impl Recorder {
     fn settling_time(&self) -> f64 {
         let (rest, band) = (self.x_last, self.cfg.settle_band_m);
         let (lo, hi) = (rest - band, rest + band);
-        for c in self.braking_x.iter().rev() {
+        for (c, (ca, cb)) in self.braking_x.iter().rev() {
+            if *ca >= lo && *cb <= hi {
+                continue;
+            }
             let (a, b) = c.range_within(c.t0(), c.t1());
             if a >= lo && b <= hi {
                 continue;

@@ -85,6 +85,12 @@ pub struct Params {
     pub relief_gain: f64,
     pub pump_flow: Option<f64>,
     pub settle_band: Option<f64>,
+    pub line_a_length: f64,
+    pub line_a_diameter: Option<f64>,
+    pub line_a_modulus: Option<f64>,
+    pub line_b_length: f64,
+    pub line_b_diameter: Option<f64>,
+    pub line_b_modulus: Option<f64>,
 }
 
 /// Allowed interval of a parameter.
@@ -646,7 +652,7 @@ pub static PARAMS: &[ParamSpec] = &[
         switch_off_position,
         Length,
         oc(0.0, 50.0),
-        "rod position (from the cap end, like initial_position) at which the command is switched off; replaces pulse_off",
+        "rod position (from the cap end, like initial_position) at which the command is switched off, the braking position; replaces pulse_off; without initial_position the run starts a quarter of the stroke before it",
         typical = 0.6
     ),
     opt!(
@@ -765,6 +771,50 @@ pub static PARAMS: &[ParamSpec] = &[
         "half-width of the band around the rest position that settling_time_s waits for (absent: a tenth of the positioning tolerance, 0.05 mm at 0.5 mm)",
         typical = 5e-5
     ),
+    num!(
+        line_a_length,
+        Length,
+        0.0,
+        cc(0.0, 100.0),
+        "length of the hose or pipe from the valve to chamber 1 (port A); its oil is a dead volume of the chamber (0: none, the paper's scenario)",
+        typical = 2.0
+    ),
+    opt!(
+        line_a_diameter,
+        Length,
+        oc(0.0, 0.5),
+        "inner diameter of line A (needed with line_a_length)",
+        typical = 0.0127
+    ),
+    opt!(
+        line_a_modulus,
+        BulkModulus,
+        oc(1e6, 1e11),
+        "effective bulk modulus of the oil in line A, the wall's compliance included (absent: the oil's, a rigid pipe; hoses 0.3-0.8 GPa, steel pipe about 0.9 E)",
+        typical = 4e8
+    ),
+    num!(
+        line_b_length,
+        Length,
+        0.0,
+        cc(0.0, 100.0),
+        "length of the hose or pipe from the valve to chamber 2 (port B) (0: none)",
+        typical = 2.0
+    ),
+    opt!(
+        line_b_diameter,
+        Length,
+        oc(0.0, 0.5),
+        "inner diameter of line B (needed with line_b_length)",
+        typical = 0.0127
+    ),
+    opt!(
+        line_b_modulus,
+        BulkModulus,
+        oc(1e6, 1e11),
+        "effective bulk modulus of the oil in line B, the wall's compliance included (absent: the oil's)",
+        typical = 4e8
+    ),
 ];
 
 /// The definition of `name`, if it is a parameter.
@@ -850,6 +900,12 @@ impl Default for Params {
             relief_gain: 0.0,
             pump_flow: None,
             settle_band: None,
+            line_a_length: 0.0,
+            line_a_diameter: None,
+            line_a_modulus: None,
+            line_b_length: 0.0,
+            line_b_diameter: None,
+            line_b_modulus: None,
         };
         // The table is the single source of defaults.
         for s in PARAMS {

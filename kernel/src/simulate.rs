@@ -739,6 +739,13 @@ pub fn metrics_config(problem: &Problem) -> MetricsConfig {
         settle_band_m: p
             .settle_band
             .unwrap_or(crate::metrics::DEFAULT_SETTLE_BAND_M),
+        lines: {
+            let trips = problem.line_round_trips();
+            [
+                trips[0].map(|t| (p.line_a_length, t)),
+                trips[1].map(|t| (p.line_b_length, t)),
+            ]
+        },
     }
 }
 

@@ -153,6 +153,9 @@ pub enum ObjectiveArg {
     BrakingTime,
     /// Maximise steady speed subject to peak <= pmax and braking time <= tmax.
     Speed,
+    /// Minimise the settling time (until the rod stays within --settle-band of its rest
+    /// position) subject to peak <= pmax and speed >= required.
+    SettlingTime,
     /// Minimise the worst cycle time of the move --from -> --target over the --mass envelope,
     /// switching off at one constant lead per direction (`advisor control` designs a speed ->
     /// lead table for the same problem).

@@ -104,6 +104,9 @@ pub(super) fn input(args: &OptimizeArgs) -> Result<Input, CliError> {
         ObjectiveArg::Speed => {
             input.push("objective", "speed");
         }
+        ObjectiveArg::SettlingTime => {
+            input.push("objective", "settling-time");
+        }
         // `optimize` runs it before a request is made; `report` reports one design.
         ObjectiveArg::CycleTime => {
             return Err(InputError::bad(

@@ -111,9 +111,25 @@ impl Table<'_> {
             }
         };
         let dirs: Vec<&str> = env.directions.iter().map(|d| d.name()).collect();
+        let pulse = match &env.positions {
+            None => format!(
+                "pulse {} -> {}",
+                format_quantity(p.params.pulse_on, Dim::Time),
+                format_quantity(p.params.pulse_off, Dim::Time)
+            ),
+            Some(pos) => {
+                let (lo, hi) = pos.range();
+                format!(
+                    "switched on at {}, off at braking positions {}..{}",
+                    format_quantity(p.params.pulse_on, Dim::Time),
+                    format_quantity(lo, Dim::Length),
+                    format_quantity(hi, Dim::Length)
+                )
+            }
+        };
         let _ = writeln!(
             s,
-            "advisor {}: pmax {}, {mass}{}, pulse {} -> {}, {} spool",
+            "advisor {}: pmax {}, {mass}{}, {pulse}, {} spool",
             if self.optimized {
                 "optimize"
             } else {
@@ -125,8 +141,6 @@ impl Table<'_> {
             } else {
                 String::new()
             },
-            format_quantity(p.params.pulse_on, Dim::Time),
-            format_quantity(p.params.pulse_off, Dim::Time),
             p.response_model.name()
         );
         let _ = writeln!(s, "physics: {}", p.physics_summary());
@@ -582,8 +596,19 @@ fn coverage_line(env: &Envelope, rr: &RobustResult) -> String {
                 .to_string()
         })
         .collect();
+    let positions = match &env.positions {
+        None => String::new(),
+        Some(p) => format!(
+            " x braking positions {}",
+            p.check_points()
+                .iter()
+                .map(|x| format_quantity(*x, Dim::Length))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
     let mut s = format!(
-        "{} x {} direction(s) x {} parameter set(s): checked at {} kg",
+        "{} x {} direction(s){positions} x {} parameter set(s): checked at {} kg",
         match &env.masses {
             Masses::Interval { lo_kg, hi_kg } => format!(
                 "masses {}..{}",

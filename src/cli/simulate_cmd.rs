@@ -5,6 +5,7 @@ use super::control_cmd::push_timing;
 use super::error::CliError;
 use super::files;
 use super::output::{simulation_json, simulation_table};
+use super::spelling::FLAGS;
 use advisor::control::rule_file::RuleFile;
 use advisor::problem::Physics;
 use advisor::problem::{Direction, Field, InputError, Problem};
@@ -309,9 +310,18 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let verdict = rule
         .as_ref()
         .map(|r| rule_json(&problem, &sim, r, &controller));
+    // What the scenario fixes, checked (a rule's run brakes where its rule says).
+    let duty = advisor::duty::check(&problem, &sim.metrics, rule.is_none());
     Ok(match args.format {
         Format::Table => {
             let mut t = simulation_table(&problem, &sim, wall);
+            let notes = duty.notes(&FLAGS);
+            if !notes.is_empty() {
+                t.push_str("notes:\n");
+                for n in notes {
+                    t.push_str(&format!("  - {n}\n"));
+                }
+            }
             for line in verdict.iter().flat_map(rule_lines) {
                 t.push_str(&line);
                 t.push('\n');
@@ -320,6 +330,7 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
         }
         Format::Json => {
             let mut v = simulation_json(&problem, &sim, wall);
+            advisor::contract::add_duty(&mut v, &duty, &advisor::spelling::Plain);
             if let Some(r) = verdict {
                 v["rule"] = r;
             }

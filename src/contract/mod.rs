@@ -92,6 +92,18 @@ pub fn simulation_json(
     v
 }
 
+/// The checks of what the scenario fixes ([`crate::duty`]) into an answer's JSON: `duty` (the
+/// variants' metrics) and their `notes` as sentences in `spelling` (appended to any notes the
+/// answer has).
+pub fn add_duty(v: &mut Value, duty: &crate::duty::DutyChecks, spelling: &dyn Spelling) {
+    v["duty"] = serde_json::to_value(duty).unwrap_or(Value::Null);
+    let notes = duty.notes(spelling);
+    match v.get_mut("notes").and_then(Value::as_array_mut) {
+        Some(list) => list.extend(notes.into_iter().map(Value::String)),
+        None => v["notes"] = json!(notes),
+    }
+}
+
 fn optimized_design_json(d: &Design) -> Value {
     serde_json::to_value(d).unwrap_or_default()
 }
@@ -153,6 +165,7 @@ fn point_json(p: &Point) -> Value {
     json!({
         "mass_kg": p.mass_kg,
         "direction": p.direction.name(),
+        "switch_off_position_m": p.switch_off_m,
         "parameters": params,
         "physics": p.physics.name(),
     })
@@ -220,6 +233,7 @@ pub fn robust_json(
             "points": points,
             "worst": worst,
             "coverage": rr.coverage,
+            "positions": env.positions,
         },
         "realistic": rr.realistic.as_ref().map(|r| json!({
             "metrics": r.evaluation.metrics().map(|m| metrics_json(&m)),

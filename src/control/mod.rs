@@ -98,7 +98,7 @@ pub const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
 /// physics, where the search ran up to pmax).
 pub const DESIGN_PEAK_FRACTION: f64 = 0.998;
 /// Default positioning tolerance, m (±0.5 mm).
-pub const DEFAULT_TOLERANCE_M: f64 = 0.5e-3;
+pub const DEFAULT_TOLERANCE_M: f64 = crate::metrics::DEFAULT_POSITIONING_TOLERANCE_M;
 /// Default PLC task period, s: the fast cyclic task a positioning program runs in (motion
 /// tasks run at 0.25 to 4 ms; a rule proven for one period holds on any shorter one).
 pub const DEFAULT_SCAN_TIME_S: f64 = 1e-3;

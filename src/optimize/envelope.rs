@@ -10,10 +10,18 @@
 //! meets them at every point. An envelope of one point evaluates to that point's own run, bit
 //! for bit: a single-mass, nominal problem is unchanged.
 //!
-//! Points: every mass × direction × parameter set, where the parameter sets are the nominal one
-//! and the `2^k` corners of the box of `k` uncertain parameters. A mass interval is checked at
-//! its ends and [`INTERVAL_INTERIOR_MASSES`] interior masses, evenly spaced; the search adds the
-//! masses where it finds the worst case (`Envelope::with_mass`).
+//! Points: every mass × direction × braking position × parameter set, where the parameter sets
+//! are the nominal one and the `2^k` corners of the box of `k` uncertain parameters. A mass
+//! interval is checked at its ends and [`INTERVAL_INTERIOR_MASSES`] interior masses, evenly
+//! spaced; the search adds the masses where it finds the worst case (`Envelope::with_mass`).
+//!
+//! Braking positions ([`Positions`], `Envelope::with_positions`) are the rod positions at the
+//! falling edge the design must hold at: a point with one brakes there (position-triggered,
+//! from the run-up before it, `Problem::run_up_start`) instead of at the problem's pulse. Without
+//! them every point runs the problem's own pulse (the paper's scenario). An interval is checked
+//! at its ends and [`INTERVAL_INTERIOR_POSITIONS`] interior positions: the peak grows towards
+//! the end the rod moves to, so the ends bind, and the interior ones catch a position where the
+//! run-up or another limit turns.
 //!
 //! The envelope is a public type so that any study over the same design space (the optimizer,
 //! `advisor control`) checks designs over the same scenarios: build it with [`Envelope::new`]
@@ -31,6 +39,47 @@ pub const INTERVAL_INTERIOR_MASSES: usize = 3;
 
 /// At most this many uncertain parameters (`2^k` corners).
 pub const MAX_UNCERTAIN: usize = 8;
+
+/// Interior braking positions checked in a position interval besides its ends.
+pub const INTERVAL_INTERIOR_POSITIONS: usize = 1;
+
+/// The braking positions of an envelope (rod positions at the falling edge, from the cap end).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Positions {
+    /// Exactly these positions, m.
+    List { positions_m: Vec<f64> },
+    /// Every position in `[lo, hi]`, m.
+    Interval { lo_m: f64, hi_m: f64 },
+}
+
+impl Positions {
+    /// The positions checked: the list, or the interval's ends and interior positions.
+    pub fn check_points(&self) -> Vec<f64> {
+        match self {
+            Self::List { positions_m } => positions_m.clone(),
+            Self::Interval { lo_m, hi_m } if lo_m == hi_m => vec![*lo_m],
+            Self::Interval { lo_m, hi_m } => {
+                let n = INTERVAL_INTERIOR_POSITIONS + 1;
+                (0..=n)
+                    .map(|i| lo_m + (hi_m - lo_m) * i as f64 / n as f64)
+                    .collect()
+            }
+        }
+    }
+
+    /// Nearest and farthest position from the cap end, m.
+    pub fn range(&self) -> (f64, f64) {
+        match self {
+            Self::List { positions_m } => positions_m
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                }),
+            Self::Interval { lo_m, hi_m } => (*lo_m, *hi_m),
+        }
+    }
+}
 
 /// The masses of an envelope.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -203,6 +252,9 @@ pub enum Role {
 pub struct Point {
     pub mass_kg: f64,
     pub direction: Direction,
+    /// The braking position (rod position at the falling edge), m; `None`: the problem's pulse.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub switch_off_m: Option<f64>,
     /// The uncertain parameters' values here (empty: nominal, no uncertainty given).
     pub parameters: Vec<(String, f64)>,
     /// Which corner: `None` nominal, `Some(bits)` the corner whose parameter `i` is at its high
@@ -220,6 +272,9 @@ impl Point {
             format_quantity(self.mass_kg, Dim::Mass),
             self.direction.name()
         );
+        if let Some(x) = self.switch_off_m {
+            s.push_str(&format!(" braking at {}", format_quantity(x, Dim::Length)));
+        }
         if !self.parameters.is_empty() {
             s.push_str(", ");
             s.push_str(&env.parameters_label(&self.parameters));
@@ -236,6 +291,8 @@ impl Point {
 pub struct Envelope {
     pub masses: Masses,
     pub directions: Vec<Direction>,
+    /// The braking positions (`None`: the problem's own pulse at every point).
+    pub positions: Option<Positions>,
     pub uncertain: Vec<Uncertain>,
     /// Every scenario, in the order mass × direction × parameter set.
     pub points: Vec<Point>,
@@ -299,6 +356,7 @@ impl Envelope {
         let mut env = Self {
             masses,
             directions: dirs,
+            positions: None,
             uncertain,
             points: Vec::new(),
             problems: Vec::new(),
@@ -317,10 +375,12 @@ impl Envelope {
                 masses_kg: vec![base.params.mass],
             },
             directions: vec![base.direction],
+            positions: None,
             uncertain: Vec::new(),
             points: vec![Point {
                 mass_kg: base.params.mass,
                 direction: base.direction,
+                switch_off_m: None,
                 parameters: Vec::new(),
                 corner: None,
                 physics: base.physics,
@@ -364,6 +424,9 @@ impl Envelope {
         }
         q.set_value("mass", Some(p.mass_kg))?;
         q.direction = p.direction;
+        if let Some(x) = p.switch_off_m {
+            q.set_value("switch_off_position", Some(x))?;
+        }
         for (name, v) in &p.parameters {
             q.set_value(name, Some(*v))?;
         }
@@ -381,24 +444,55 @@ impl Envelope {
         Ok(())
     }
 
-    /// Add a mass at every direction and parameter set (no-op for a mass already in).
+    /// Add a mass at every direction, braking position and parameter set (no-op for a mass
+    /// already in).
     pub fn add_mass(&mut self, base: &Problem, mass_kg: f64) -> Result<(), InputError> {
+        let positions: Vec<Option<f64>> = match &self.positions {
+            None => vec![None],
+            Some(p) => p.check_points().into_iter().map(Some).collect(),
+        };
         for &direction in &self.directions.clone() {
-            for (corner, parameters) in self.parameter_sets() {
-                self.push(
-                    base,
-                    Point {
-                        mass_kg,
-                        direction,
-                        parameters,
-                        corner,
-                        physics: base.physics,
-                        role: Role::Design,
-                    },
-                )?;
+            for &switch_off_m in &positions {
+                for (corner, parameters) in self.parameter_sets() {
+                    self.push(
+                        base,
+                        Point {
+                            mass_kg,
+                            direction,
+                            switch_off_m,
+                            parameters,
+                            corner,
+                            physics: base.physics,
+                            role: Role::Design,
+                        },
+                    )?;
+                }
             }
         }
         Ok(())
+    }
+
+    /// The same envelope at every braking position of `positions` (errors name the position
+    /// that leaves no run-up or lies outside the stroke).
+    pub fn with_positions(
+        mut self,
+        base: &Problem,
+        positions: Positions,
+    ) -> Result<Self, InputError> {
+        let (lo, hi) = positions.range();
+        if positions.check_points().is_empty() || lo > hi || lo.is_nan() || hi.is_nan() {
+            return Err(InputError::bad(
+                Field::param("switch_off_position"),
+                "name at least one braking position, the smaller first",
+            ));
+        }
+        self.positions = Some(positions);
+        self.points.clear();
+        self.problems.clear();
+        for m in self.masses.check_points() {
+            self.add_mass(base, m)?;
+        }
+        Ok(self)
     }
 
     /// The same envelope with every design point also checked for its peak under realistic

@@ -53,7 +53,7 @@ mod summary;
 mod trust;
 mod verdict;
 
-pub use envelope::{Envelope, Masses, Uncertain};
+pub use envelope::{Envelope, Masses, Positions, Uncertain};
 pub(crate) use global::seeded_latin_hypercube;
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
 pub use space::{DesignSpace, DesignSpaceError};

@@ -25,7 +25,7 @@
 //! the records to [`ReliabilitySink`], which computes the same [`Reliability`] as the unsharded
 //! run, bit for bit. Its memory is one braking time per sample (8 MB per million).
 
-use super::envelope::{Envelope, Masses, Point, Role};
+use super::envelope::{Envelope, Masses, Point, Positions, Role};
 use super::global::SplitMix;
 use super::robust::{quantile, wilson95, Reliability};
 use super::Design;
@@ -129,9 +129,14 @@ pub fn sample_points(base: &Problem, env: &Envelope, n: usize, seed: u64) -> Vec
                 .iter()
                 .map(|u| (u.name.clone(), u.lo + rng.next_f64() * (u.hi - u.lo)))
                 .collect();
+            let switch_off_m = env.positions.as_ref().map(|p| match p {
+                Positions::List { positions_m } => positions_m[pick(positions_m.len(), &mut rng)],
+                Positions::Interval { lo_m, hi_m } => lo_m + rng.next_f64() * (hi_m - lo_m),
+            });
             Point {
                 mass_kg,
                 direction,
+                switch_off_m,
                 parameters,
                 corner: None,
                 physics: base.physics,

@@ -205,6 +205,15 @@ impl ControlRequest {
         if let Some(c) = &calibrated {
             c.apply(&mut problem)?;
         }
+        // The settle band follows the move's tolerance unless given.
+        if problem.params.settle_band.is_none() {
+            problem
+                .set_value(
+                    "settle_band",
+                    Some(crate::metrics::SETTLE_BAND_FRACTION * tolerance_m),
+                )
+                .map_err(|e| e.for_field(opt("tolerance")))?;
+        }
         let mut uncertain = uncertain_text
             .iter()
             .map(|u| Uncertain::parse(u, &problem))

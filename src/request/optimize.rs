@@ -22,7 +22,7 @@ use crate::optimize::robust::PointViolation;
 use crate::optimize::Violation;
 use crate::optimize::{
     optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
-    Objective, RobustResult, RobustSettings, Settings, Uncertain, Var,
+    Objective, Positions, RobustResult, RobustSettings, Settings, Uncertain, Var,
 };
 use crate::problem::{Direction, Field, InputError, Location, Problem};
 use crate::progress::Observer;
@@ -48,6 +48,7 @@ pub const OPTIONS: &[&str] = &[
     "direction",
     "calibrated",
     "calibrated_k",
+    "switch_off_position",
 ];
 
 /// The design-variable names, as a message lists them.
@@ -67,6 +68,9 @@ pub struct OptimizeRequest {
     pub masses: Option<Masses>,
     /// The envelope's directions (default: the problem's own direction).
     pub directions: Vec<Direction>,
+    /// The braking positions the design must hold at (`switch_off_position` as a list or an
+    /// interval; default: none, the problem's own pulse: the paper's scenario).
+    pub positions: Option<Positions>,
     /// Uncertain parameters, `NAME=±X` (relative `±15%` or absolute `±0.3MPa`) (default: none).
     pub uncertain: Vec<String>,
     /// Free design variables by name (default: all four, less those given a value).
@@ -117,6 +121,7 @@ impl OptimizeRequest {
             pmax_pa,
             masses: None,
             directions: Vec::new(),
+            positions: None,
             uncertain: Vec::new(),
             free: None,
             bounds: Vec::new(),
@@ -239,6 +244,25 @@ impl OptimizeRequest {
             .transpose()?
             .unwrap_or(false);
         let masses = input.take("mass").map(|v| masses(&v)).transpose()?;
+        let positions = match input.take("switch_off_position") {
+            None => None,
+            Some(v) => {
+                for time in ["pulse", "pulse_off"] {
+                    if input.has(time) {
+                        return Err(InputError::Conflict {
+                            first: if time == "pulse" {
+                                Field::option("pulse")
+                            } else {
+                                Field::param("pulse_off")
+                            },
+                            second: Field::param("switch_off_position"),
+                            why: "both set the falling edge of the command: give a time or the braking positions, not both".into(),
+                        });
+                    }
+                }
+                Some(positions(&v)?)
+            }
+        };
         let directions = match input.take("direction") {
             None => Vec::new(),
             Some(v) => {
@@ -274,6 +298,7 @@ impl OptimizeRequest {
             pmax_pa,
             masses,
             directions,
+            positions,
             uncertain,
             free,
             bounds,
@@ -330,6 +355,18 @@ impl OptimizeRequest {
             .set_value("mass", Some(heaviest))
             .map_err(|e| e.for_field(Field::param("mass")))?;
         problem.direction = directions[0];
+        // With braking positions it carries the one nearest the end the first direction moves
+        // to, where the peak is highest.
+        if let Some(p) = &self.positions {
+            let (lo, hi) = p.range();
+            let worst = match directions[0] {
+                Direction::Extend => hi,
+                Direction::Retract => lo,
+            };
+            problem
+                .set_value("switch_off_position", Some(worst))
+                .map_err(|e| e.for_field(Field::param("switch_off_position")))?;
+        }
         problem.validate()?;
         let mut uncertain = self
             .uncertain
@@ -340,7 +377,10 @@ impl OptimizeRequest {
             let spans = c.uncertain(&uncertain)?;
             uncertain.extend(spans);
         }
-        let envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
+        let mut envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
+        if let Some(p) = &self.positions {
+            envelope = envelope.with_positions(&problem, p.clone())?;
+        }
         let mut settings = Settings::new(self.pmax_pa);
         (settings.space, settings.starts) = design_space(
             self.free.as_deref(),
@@ -570,6 +610,27 @@ pub fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
     }
     Ok(Masses::List {
         masses_kg: quantities(v, field, Dim::Mass)?,
+    })
+}
+
+/// The braking positions of an envelope: an interval `200mm..700mm` (no count), else a list or a
+/// counted range (`200,450,700mm`, `200mm..700mm:6`), or one position.
+pub fn positions(v: &serde_json::Value) -> Result<Positions, InputError> {
+    let field = Field::param("switch_off_position");
+    if let Some(t) = v.as_str() {
+        if let Some((a, b)) = t.split_once("..") {
+            if !t.contains(':') && !t.contains(',') {
+                let ends = parse_list(&format!("{},{}", a.trim(), b.trim()), Dim::Length)
+                    .map_err(|c| InputError::unit(field, c))?;
+                return Ok(Positions::Interval {
+                    lo_m: ends[0],
+                    hi_m: ends[1],
+                });
+            }
+        }
+    }
+    Ok(Positions::List {
+        positions_m: quantities(v, field, Dim::Length)?,
     })
 }
 

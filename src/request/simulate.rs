@@ -1,7 +1,8 @@
 //! The simulate request: one design's run (`advisor simulate`, `advisor.simulate(...)`,
 //! `POST /api/simulate`). Its answer's [`SimulateAnswer::json`] is the SPEC §4 object every door
 //! returns; under the paper's ideal liquid a run that goes below the vapour pressure also carries
-//! the realistic-physics peak of the same run as a warning.
+//! the realistic-physics peak of the same run as a warning, and every answer carries the
+//! scenario's checks ([`crate::duty`]: the braking position, the friction) as notes.
 
 use super::input::{opt_quantity, Input};
 use super::scenario::{self, Source};
@@ -45,11 +46,14 @@ impl SimulateRequest {
         simulation
             .warnings
             .extend(realistic_comparison(&self.problem, &simulation));
+        let wall_time_s = start.elapsed().as_secs_f64();
+        let duty = crate::duty::check(&self.problem, &simulation.metrics, true);
         Ok(SimulateAnswer {
             problem: self.problem.clone(),
-            wall_time_s: start.elapsed().as_secs_f64(),
+            wall_time_s,
             trace_step_s: self.trace_step_s,
             simulation,
+            duty,
         })
     }
 }
@@ -61,17 +65,21 @@ pub struct SimulateAnswer {
     pub simulation: Simulation,
     pub wall_time_s: f64,
     pub trace_step_s: Option<f64>,
+    /// The run again with the braking position and the friction changed ([`crate::duty`]).
+    pub duty: crate::duty::DutyChecks,
 }
 
 impl SimulateAnswer {
     /// The SPEC §4 object (`timing`: with the wall time).
     pub fn json(&self, timing: bool) -> serde_json::Value {
-        simulation_json(
+        let mut v = simulation_json(
             &self.problem,
             &self.simulation,
             timing.then_some(self.wall_time_s),
             &Plain,
-        )
+        );
+        crate::contract::add_duty(&mut v, &self.duty, &Plain);
+        v
     }
 
     /// The time history sampled at the request's trace step (empty without one); a step that

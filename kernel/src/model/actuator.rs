@@ -108,6 +108,9 @@ pub struct Actuator {
     pub relief: Option<Relief>,
     /// The pump's flow, m³/s (`None`: the supply holds its pressure whatever the valve draws).
     pub pump_flow_m3_s: Option<f64>,
+    /// Whether a line wall adds compliance to either chamber (else the right-hand side skips
+    /// the wall terms).
+    pub walls: bool,
 }
 
 /// Chamber flows and their derivatives.
@@ -138,8 +141,10 @@ impl Actuator {
                 area_a_m2: problem.area_a(),
                 area_b_m2: problem.area_b(),
                 stroke_m: p.stroke,
-                dead_volume_a_m3: p.dead_volume_a,
-                dead_volume_b_m3: p.dead_volume_b,
+                dead_volume_a_m3: p.dead_volume_a + problem.line_volume_a(),
+                dead_volume_b_m3: p.dead_volume_b + problem.line_volume_b(),
+                wall_compliance_a_m3_pa: problem.wall_compliance_a(),
+                wall_compliance_b_m3_pa: problem.wall_compliance_b(),
             },
             friction: LuGre {
                 coulomb_n: p.coulomb_friction,
@@ -185,6 +190,7 @@ impl Actuator {
                 gain: p.relief_gain,
             }),
             pump_flow_m3_s: p.pump_flow,
+            walls: problem.wall_compliance_a() > 0.0 || problem.wall_compliance_b() > 0.0,
             transition_pa2: p.transition_pressure * p.transition_pressure,
             valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
             throttle_a_gain: gain(p.throttle_a),
@@ -407,16 +413,44 @@ impl Actuator {
         best
     }
 
-    /// Rate of a chamber state: `E(p)/V·(q·g ± S·v)`, clipped at 0 from below while clamped.
+    /// Rate of a chamber state: `E(p)/D·(q·g ± S·v)` with `D = V + E(p)·K·dp/dψ` (the line
+    /// wall's compliance `K` where the pressure follows the state), clipped at 0 from below
+    /// while clamped; also `E`, `dE/dp` and `D`.
     #[inline]
-    fn chamber_rate(&self, r: &Regime, q: f64, vol: f64, piston_flow: f64) -> (f64, f64, f64) {
+    fn chamber_rate(
+        &self,
+        r: &Regime,
+        q: f64,
+        vol: f64,
+        piston_flow: f64,
+        wall: f64,
+    ) -> (f64, f64, f64, f64) {
+        self.chamber_rate_with::<true>(r, q, vol, piston_flow, wall)
+    }
+
+    /// [`Actuator::chamber_rate`] with the wall term compiled in (`WALL`) or out (no line wall:
+    /// the hot path, where `vol + E·0` would still cost its arithmetic).
+    #[inline]
+    fn chamber_rate_with<const WALL: bool>(
+        &self,
+        r: &Regime,
+        q: f64,
+        vol: f64,
+        piston_flow: f64,
+        wall: f64,
+    ) -> (f64, f64, f64, f64) {
         let (e, de) = self.liquid.modulus(r.p);
         let w = q * r.g - piston_flow;
-        let rate = e / vol * w;
-        if r.clamped && rate < 0.0 {
-            (0.0, e, de)
+        let d = if WALL {
+            vol + e * wall * r.dp_dpsi
         } else {
-            (rate, e, de)
+            vol
+        };
+        let rate = e / d * w;
+        if r.clamped && rate < 0.0 {
+            (0.0, e, de, d)
+        } else {
+            (rate, e, de, d)
         }
     }
 
@@ -437,11 +471,27 @@ impl Actuator {
         let (v1, dv1, _) = c.volume_a(x);
         let (v2, dv2, _) = c.volume_b(x);
         let (fs, _, _) = self.stop_force(sw.contact, x, v);
+        // The paper's case (no line wall) is the hot path: the wall terms only where there are.
+        let (rate1, rate2) = if self.walls {
+            (
+                self.chamber_rate(&r1, fl.q1, v1, dv1 * v, c.wall_compliance_a_m3_pa)
+                    .0,
+                self.chamber_rate(&r2, fl.q2, v2, dv2 * v, c.wall_compliance_b_m3_pa)
+                    .0,
+            )
+        } else {
+            (
+                self.chamber_rate_with::<false>(&r1, fl.q1, v1, dv1 * v, 0.0)
+                    .0,
+                self.chamber_rate_with::<false>(&r2, fl.q2, v2, dv2 * v, 0.0)
+                    .0,
+            )
+        };
         State::new(
             v,
             (r1.p * c.area_a_m2 - r2.p * c.area_b_m2 - self.load_n - fr + fs) / self.mass_kg,
-            self.chamber_rate(&r1, fl.q1, v1, dv1 * v).0,
-            self.chamber_rate(&r2, fl.q2, v2, dv2 * v).0,
+            rate1,
+            rate2,
             dz,
         )
     }
@@ -494,13 +544,29 @@ impl Actuator {
         let fl = self.flows(xv, r1.p, r2.p, x);
         let (v1, dv1, _) = c.volume_a(x);
         let (v2, dv2, _) = c.volume_b(x);
-        for (row, r, q, dq, vol, piston_flow) in [
-            (P1, &r1, fl.q1, dq1, v1, dv1 * y[V]),
-            (P2, &r2, fl.q2, dq2, v2, dv2 * y[V]),
+        for (row, r, q, dq, vol, piston_flow, wall) in [
+            (
+                P1,
+                &r1,
+                fl.q1,
+                dq1,
+                v1,
+                dv1 * y[V],
+                c.wall_compliance_a_m3_pa,
+            ),
+            (
+                P2,
+                &r2,
+                fl.q2,
+                dq2,
+                v2,
+                dv2 * y[V],
+                c.wall_compliance_b_m3_pa,
+            ),
         ] {
-            let (rate, e, _) = self.chamber_rate(r, q, vol, piston_flow);
+            let (rate, e, _, den) = self.chamber_rate(r, q, vol, piston_flow, wall);
             if !(r.clamped && rate == 0.0) {
-                d[row] = e / vol * r.g * dq;
+                d[row] = e / den * r.g * dq;
             }
         }
         d
@@ -534,24 +600,47 @@ impl Actuator {
         // see a piston flow into a volume that does not change).
         let rows = [
             (
-                P1, &r1, &r2, fl.q1, fl.dq1_dp1, fl.dq1_dp2, fl.dq1_dx, v1, dv1, d2v1,
+                P1,
+                &r1,
+                &r2,
+                fl.q1,
+                fl.dq1_dp1,
+                fl.dq1_dp2,
+                fl.dq1_dx,
+                v1,
+                dv1,
+                d2v1,
+                c.wall_compliance_a_m3_pa,
             ),
             (
-                P2, &r2, &r1, fl.q2, fl.dq2_dp2, fl.dq2_dp1, fl.dq2_dx, v2, dv2, d2v2,
+                P2,
+                &r2,
+                &r1,
+                fl.q2,
+                fl.dq2_dp2,
+                fl.dq2_dp1,
+                fl.dq2_dx,
+                v2,
+                dv2,
+                d2v2,
+                c.wall_compliance_b_m3_pa,
             ),
         ];
-        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, d2vol) in rows {
-            let (rate, e, de) = self.chamber_rate(own, q, vol, dvol * v);
+        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, d2vol, wall) in rows {
+            let (rate, e, de, den) = self.chamber_rate(own, q, vol, dvol * v, wall);
             if own.clamped && rate == 0.0 {
                 continue;
             }
+            // rate = E(p)·w/D, D = V + E(p)·K·s (s = dp/dψ, constant within a regime): the
+            // volume enters through D alone, the pressure through E in the numerator and in D,
+            // d(E/D)/dψ = E'·s·V/D².
             let w = q * own.g - dvol * v;
             let other_col = if row == P1 { P2 } else { P1 };
-            j[(row, X)] = -e * dvol / (vol * vol) * w + e / vol * (dq_dx * own.g - d2vol * v);
-            j[(row, V)] = -e / vol * dvol;
-            j[(row, row)] = de * own.dp_dpsi / vol * w
-                + e / vol * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
-            j[(row, other_col)] = e / vol * own.g * dq_other * other.dp_dpsi;
+            j[(row, X)] = -e * dvol / (den * den) * w + e / den * (dq_dx * own.g - d2vol * v);
+            j[(row, V)] = -e / den * dvol;
+            j[(row, row)] = de * own.dp_dpsi * vol / (den * den) * w
+                + e / den * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
+            j[(row, other_col)] = e / den * own.g * dq_other * other.dp_dpsi;
         }
         j[(Z, V)] = fr.ddz_dv;
         j[(Z, Z)] = fr.ddz_dz;

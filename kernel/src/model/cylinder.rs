@@ -1,12 +1,22 @@
-//! The asymmetric single-rod cylinder: chamber volumes and the pressure build-up law
-//! (paper eqs. 5–8; SPEC §1).
+//! The asymmetric single-rod cylinder with its lines: chamber volumes and the pressure build-up
+//! law (paper eqs. 5–8; SPEC §1).
 //!
 //! ```text
-//! V1 = V1_dead + S1·x,            dp1/dt = E/V1 · (q1 − S1·v)
-//! V2 = V2_dead + S2·(L − x),      dp2/dt = E/V2 · (q2 + S2·v)
+//! V1 = V1_0 + S1·x,            dp1/dt = E/(V1 + E·K_A) · (q1 − S1·v)
+//! V2 = V2_0 + S2·(L − x),       dp2/dt = E/(V2 + E·K_B) · (q2 + S2·v)
 //! ```
 //!
-//! `q1`, `q2` are net flows into the chambers. Volumes are floored so the right-hand side stays
+//! `q1`, `q2` are net flows into the chambers; `V1_0`, `V2_0` the chambers' dead volumes with
+//! their lines' oil `V_A`, `V_B` (`Problem::line_volume_a`). The line from the valve to a chamber (hose or
+//! pipe, length `l`, inner diameter `d`) holds `V_l = π·d²/4·l` of oil at the chamber's pressure
+//! (its pressure drop is the valve's: a lumped line) and, with an effective bulk modulus `E_l`
+//! for the oil in it (a hose's wall is far softer than the oil: 0.3–0.8 GPa for hoses, about
+//! 0.9·E for steel pipe), the compliance `V_l/E_l`: the oil's `V_l/E` plus the wall's
+//! `K = V_l·(1/E_l − 1/E)`. The chamber's capacitance is `V/E + K`, which is the law above; the
+//! wall term counts only where the pressure changes with the state (not in a vapour void,
+//! whose pressure is pinned at the floor). A wave crosses a line of length `l` in `l/c`,
+//! `c = √(E_l/ρ)`: the lumped line holds while the round trip `2l/c` is short against the
+//! pressure's rise time (`crate::metrics::Warning::LineWaves` says when it is not). Volumes are floored so the right-hand side stays
 //! finite where the rod presses into an end stop (or a trial stage overshoots an end) with no
 //! dead volume. The floor `m` of a chamber is [`MIN_VOLUME_FRACTION`] of its swept volume `S·L`,
 //! at least [`MIN_VOLUME_M3`]: a numerical guard far below any real dead volume, but one the
@@ -38,10 +48,15 @@ pub struct Cylinder {
     pub area_b_m2: f64,
     /// Stroke L, m.
     pub stroke_m: f64,
-    /// Dead volume of chamber 1 at x = 0, m³.
+    /// Volume of chamber 1 at x = 0: its dead volume and the oil of line A (valve to chamber
+    /// 1), m³.
     pub dead_volume_a_m3: f64,
-    /// Dead volume of chamber 2 at x = L, m³.
+    /// Volume of chamber 2 at x = L: its dead volume and the oil of line B, m³.
     pub dead_volume_b_m3: f64,
+    /// Wall compliance of line A, `V_l·(1/E_l − 1/E)`, m³/Pa.
+    pub wall_compliance_a_m3_pa: f64,
+    /// Wall compliance of line B, m³/Pa.
+    pub wall_compliance_b_m3_pa: f64,
 }
 
 /// `(V_eff, dV_eff/dV, d²V_eff/dV²)` of the smooth floor `m`.
@@ -96,6 +111,8 @@ mod tests {
             stroke_m: 0.5,
             dead_volume_a_m3: 0.0,
             dead_volume_b_m3: 0.0,
+            wall_compliance_a_m3_pa: 0.0,
+            wall_compliance_b_m3_pa: 0.0,
         };
         assert_eq!(c.volume_a(0.25), (2.5e-4, 1e-3, 0.0));
         assert_eq!(c.volume_b(0.25), (1.25e-4, -5e-4, 0.0));

@@ -114,6 +114,19 @@ pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
 /// `t_off + 0.4 s`, extended while the rod still moves).
 pub const RUN_AFTER_FALLING_EDGE_S: f64 = 0.4;
 
+/// The run-up before a braking position (`switch_off_position`) when no start is given, as a
+/// fraction of the stroke: a quarter, the paper's own travel at its 1.015 m/s headline (its
+/// 200 ms pulse from mid-stroke brakes at 598 mm). So `switch_off_position = 600 mm` starts at
+/// mid-stroke, as the paper does, and a braking position anywhere else is reached at the same
+/// steady speed from the same run-up.
+pub const RUN_UP_FRACTION: f64 = 0.25;
+/// A run-up start keeps this fraction of the stroke from either end (twice the optimizer's
+/// default stroke margin), shortening the run-up near an end.
+pub const START_CLEARANCE_FRACTION: f64 = 0.04;
+/// The shortest run-up a braking position may leave, as a fraction of the stroke: below it the
+/// rod would not reach its steady speed.
+pub const MIN_RUN_UP_FRACTION: f64 = 0.05;
+
 /// Keys that are not numeric parameters.
 pub const CHOICE_KEYS: [&str; 5] = [
     "response_model",
@@ -252,11 +265,98 @@ impl Problem {
             .unwrap_or(PI * (p.piston_diameter.powi(2) - p.rod_diameter.powi(2)) / 4.0)
     }
 
-    /// Rod position at t = 0, m.
+    /// The oil volume of line A, `π·d²/4·l`, m³ (0 without a line).
+    pub fn line_volume_a(&self) -> f64 {
+        line_volume(self.params.line_a_length, self.params.line_a_diameter)
+    }
+
+    /// The oil volume of line B, m³.
+    pub fn line_volume_b(&self) -> f64 {
+        line_volume(self.params.line_b_length, self.params.line_b_diameter)
+    }
+
+    /// The wall compliance of line A, `V_l·(1/E_l − 1/E)` (0 for a rigid pipe), m³/Pa.
+    pub fn wall_compliance_a(&self) -> f64 {
+        self.wall_compliance(self.line_volume_a(), self.params.line_a_modulus)
+    }
+
+    /// The wall compliance of line B, m³/Pa.
+    pub fn wall_compliance_b(&self) -> f64 {
+        self.wall_compliance(self.line_volume_b(), self.params.line_b_modulus)
+    }
+
+    fn wall_compliance(&self, volume: f64, modulus: Option<f64>) -> f64 {
+        let e = self.params.bulk_modulus;
+        modulus.map_or(0.0, |el| (volume * (1.0 / el - 1.0 / e)).max(0.0))
+    }
+
+    /// The line's oil volume at the liquid's modulus: `V_l·E/E_l`, the dead volume that is as
+    /// stiff as the line, m³ (A, B).
+    pub fn line_equivalent_volumes(&self) -> (f64, f64) {
+        let e = self.params.bulk_modulus;
+        (
+            self.line_volume_a() + e * self.wall_compliance_a(),
+            self.line_volume_b() + e * self.wall_compliance_b(),
+        )
+    }
+
+    /// The pressure wave's round trip in line A and B, `2·l/c` with `c = √(E_l/ρ)`, s (`None`
+    /// without a line).
+    pub fn line_round_trips(&self) -> [Option<f64>; 2] {
+        let p = &self.params;
+        let trip = |l: f64, e: Option<f64>| {
+            (l > 0.0).then(|| 2.0 * l / (e.unwrap_or(p.bulk_modulus) / p.density).sqrt())
+        };
+        [
+            trip(p.line_a_length, p.line_a_modulus),
+            trip(p.line_b_length, p.line_b_modulus),
+        ]
+    }
+
+    /// Whether the problem has any volume beyond the swept one (dead volumes or lines).
+    pub fn has_line_or_dead_volume(&self) -> bool {
+        let p = &self.params;
+        p.dead_volume_a > 0.0
+            || p.dead_volume_b > 0.0
+            || p.line_a_length > 0.0
+            || p.line_b_length > 0.0
+    }
+
+    /// Rod position at t = 0, m: the given one; else, for a braking position
+    /// (`switch_off_position`), [`Problem::run_up_start`] before it; else mid-stroke.
     pub fn initial_position(&self) -> f64 {
-        self.params
-            .initial_position
-            .unwrap_or(0.5 * self.params.stroke)
+        match (
+            self.params.initial_position,
+            self.params.switch_off_position,
+        ) {
+            (Some(x0), _) => x0,
+            (None, Some(x)) => self.run_up_start(x),
+            (None, None) => 0.5 * self.params.stroke,
+        }
+    }
+
+    /// The start of the run-up to braking position `x` in the problem's direction:
+    /// [`RUN_UP_FRACTION`] of the stroke before it, at most up to [`START_CLEARANCE_FRACTION`]
+    /// of the stroke from the end behind it, m.
+    pub fn run_up_start(&self, x: f64) -> f64 {
+        let l = self.params.stroke;
+        let (run_up, clear) = (RUN_UP_FRACTION * l, START_CLEARANCE_FRACTION * l);
+        match self.direction {
+            Direction::Extend => (x - run_up).max(clear),
+            Direction::Retract => (x + run_up).min(l - clear),
+        }
+    }
+
+    /// The braking positions a run-up start allows in the problem's direction: from
+    /// [`START_CLEARANCE_FRACTION`] + [`MIN_RUN_UP_FRACTION`] of the stroke behind to the end
+    /// ahead (exclusive), m.
+    pub fn braking_range(&self) -> (f64, f64) {
+        let l = self.params.stroke;
+        let near = (START_CLEARANCE_FRACTION + MIN_RUN_UP_FRACTION) * l;
+        match self.direction {
+            Direction::Extend => (near, l),
+            Direction::Retract => (0.0, l - near),
+        }
     }
 
     /// End of the nominal run, s.
@@ -320,6 +420,26 @@ impl Problem {
                 format_quantity(p.pump_pressure, crate::units::Dim::Pressure)
             ),
         )?;
+        for (line, length, diameter, modulus) in [
+            ("a", p.line_a_length, p.line_a_diameter, p.line_a_modulus),
+            ("b", p.line_b_length, p.line_b_diameter, p.line_b_modulus),
+        ] {
+            rel(
+                length == 0.0 || diameter.is_some(),
+                &format!("line_{line}_length, line_{line}_diameter"),
+                format!("line {} has a length but no inner diameter: give line_{line}_diameter (a ½\" hose is 12.7 mm)", line.to_uppercase()),
+            )?;
+            rel(
+                modulus.is_none_or(|e| e <= p.bulk_modulus),
+                &format!("line_{line}_modulus, bulk_modulus"),
+                format!(
+                    "the effective modulus of line {} ({}) cannot exceed the oil's ({}): the wall only adds compliance",
+                    line.to_uppercase(),
+                    format_quantity(modulus.unwrap_or(0.0), crate::units::Dim::BulkModulus),
+                    format_quantity(p.bulk_modulus, crate::units::Dim::BulkModulus)
+                ),
+            )?;
+        }
         rel(
             p.stiction_friction >= p.coulomb_friction,
             "stiction_friction, coulomb_friction",
@@ -359,6 +479,28 @@ impl Problem {
                         format_quantity(p.stroke, crate::units::Dim::Length)
                     ),
                 )?;
+                if p.initial_position.is_none() {
+                    let (lo, hi) = self.braking_range();
+                    let len = |x: f64| format_quantity(x, crate::units::Dim::Length);
+                    rel(
+                        xs >= lo && xs <= hi,
+                        "switch_off_position, direction",
+                        format!(
+                            "braking at {} leaves the rod too short a run-up {}: the start keeps {} from the end and the run-up is at least {}, so the switch-off position must be {} (or give initial_position)",
+                            len(xs),
+                            match self.direction {
+                                Direction::Extend => "from the cap end",
+                                Direction::Retract => "from the rod end",
+                            },
+                            len(START_CLEARANCE_FRACTION * p.stroke),
+                            len(MIN_RUN_UP_FRACTION * p.stroke),
+                            match self.direction {
+                                Direction::Extend => format!("at least {} extending", len(lo)),
+                                Direction::Retract => format!("at most {} retracting", len(hi)),
+                            }
+                        ),
+                    )?;
+                }
                 rel(
                     ahead,
                     "switch_off_position, initial_position, direction",
@@ -381,6 +523,11 @@ impl Problem {
             Direction::Retract => -self.params.opening,
         }
     }
+}
+
+/// The oil volume of a line of length `l` and inner diameter `d`, m³ (0 without a line).
+fn line_volume(l: f64, d: Option<f64>) -> f64 {
+    d.map_or(0.0, |d| PI * d * d / 4.0 * l)
 }
 
 /// The error for an unknown parameter name read at `at` within `within` (a table, an option;

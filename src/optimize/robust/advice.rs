@@ -86,6 +86,18 @@ pub enum Advice {
     /// Monte Carlo samples were asked for over an envelope of one scenario: every draw would
     /// be the same run, so none was drawn.
     SamplesSkipped { samples: usize },
+    /// How the peak moves with the braking position (`crate::duty`).
+    BrakingPosition(crate::duty::PositionCheck),
+    /// The highest braking peak at each braking position of the envelope, per direction.
+    PositionSpan {
+        direction: Direction,
+        /// (position m, peak Pa), ascending in position.
+        peaks: Vec<(f64, f64)>,
+    },
+    /// The braking time hangs on the friction (`crate::duty`).
+    FrictionDependence(crate::duty::FrictionCheck),
+    /// The problem has no line volume: what a typical line does (`crate::duty`).
+    NoLineVolume(crate::duty::LineCheck),
 }
 
 impl Advice {
@@ -105,7 +117,11 @@ impl Advice {
             Self::ActiveLimits { .. }
             | Self::TestScenario { .. }
             | Self::LeastFragile { .. }
-            | Self::SamplesSkipped { .. } => Level::Note,
+            | Self::SamplesSkipped { .. }
+            | Self::BrakingPosition(_)
+            | Self::PositionSpan { .. }
+            | Self::FrictionDependence(_)
+            | Self::NoLineVolume(_) => Level::Note,
         }
     }
 }
@@ -253,6 +269,21 @@ impl Describe for Advice {
                 s.spell(Setting::Value("mass", "17kg..57kg")),
                 s.spell(Setting::Value("uncertain", "bulk_modulus=±15%")),
             ),
+            Self::BrakingPosition(p) => p.describe(s),
+            Self::PositionSpan { direction, peaks } => format!(
+                "{}, the highest braking peak at the envelope's braking positions is {}: the nearer the end the rod moves to, the stiffer the trapped oil",
+                match direction {
+                    Direction::Extend => "extending",
+                    Direction::Retract => "retracting",
+                },
+                peaks
+                    .iter()
+                    .map(|(x, pk)| format!("{} at {}", p(*pk), format_quantity(*x, Dim::Length)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Self::FrictionDependence(f) => f.describe(s),
+            Self::NoLineVolume(l) => l.describe(s),
         }
     }
 }
@@ -261,6 +292,22 @@ impl std::fmt::Display for Advice {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.describe(&Plain))
     }
+}
+
+/// The notes of the scenario's checks: the braking position always (when checked), the friction
+/// when its effect is large.
+pub(super) fn duty_advice(d: &crate::duty::DutyChecks) -> Vec<Advice> {
+    let mut out = Vec::new();
+    if let Some(p) = &d.position {
+        out.push(Advice::BrakingPosition(p.clone()));
+    }
+    if let Some(l) = &d.line {
+        out.push(Advice::NoLineVolume(l.clone()));
+    }
+    if let Some(f) = d.friction.as_ref().filter(|f| f.large()) {
+        out.push(Advice::FrictionDependence(f.clone()));
+    }
+    out
 }
 
 /// What [`advice`] reads besides the context: the answer's worst case (`best`) and its
@@ -373,6 +420,34 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
         out.push(Advice::SamplesSkipped {
             samples: ctx.rs.samples,
         });
+    }
+    out.extend(position_spans(envs, all));
+    out
+}
+
+/// The highest braking peak at each braking position, per direction (none without positions).
+fn position_spans(envs: &Envelopes, all: &[Evaluation]) -> Vec<Advice> {
+    let check = &envs.check;
+    let mut out = Vec::new();
+    for &direction in &check.directions {
+        let mut peaks: Vec<(f64, f64)> = Vec::new();
+        for i in design_points(check) {
+            let pt = &check.points[i];
+            let (Some(x), Some(m)) = (pt.switch_off_m, all[i].metrics()) else {
+                continue;
+            };
+            if pt.direction != direction {
+                continue;
+            }
+            match peaks.iter_mut().find(|(y, _)| *y == x) {
+                Some(e) => e.1 = e.1.max(m.peak_pressure_pa),
+                None => peaks.push((x, m.peak_pressure_pa)),
+            }
+        }
+        if peaks.len() > 1 {
+            peaks.sort_by(|a, b| a.0.total_cmp(&b.0));
+            out.push(Advice::PositionSpan { direction, peaks });
+        }
     }
     out
 }

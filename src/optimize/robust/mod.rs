@@ -246,9 +246,11 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         samples_skipped,
         required_speed_m_s: r.required_speed_m_s,
     };
-    let (warnings, notes) = advice::advice(&ctx, &envs, &findings)
+    let duty = duty_checks(&mut ctx, &envs.check, &all, &best_design);
+    let (warnings, mut notes): (Vec<Advice>, Vec<Advice>) = advice::advice(&ctx, &envs, &findings)
         .into_iter()
         .partition(|a| a.level() == Level::Warning);
+    notes.extend(advice::duty_advice(&duty));
     r.evaluations = ctx.sims;
     let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
@@ -265,7 +267,33 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         notes,
         active_limits,
         violations,
+        duty,
     })
+}
+
+/// The scenario's checks ([`crate::duty`]) of `design` at the design point with the highest
+/// braking peak (the nominal parameters where that point has a corner): the braking position
+/// unless the envelope spans braking positions already.
+fn duty_checks(
+    ctx: &mut Ctx,
+    check: &Envelope,
+    all: &[Evaluation],
+    design: &Design,
+) -> crate::duty::DutyChecks {
+    let design_pts = points::design_points(check);
+    let i = design_pts
+        .iter()
+        .copied()
+        .filter(|&i| check.points[i].corner.is_none())
+        .filter_map(|i| all[i].metrics().map(|m| (i, m)))
+        .max_by(|a, b| a.1.peak_pressure_pa.total_cmp(&b.1.peak_pressure_pa));
+    let Some((i, m)) = i else {
+        return Default::default();
+    };
+    let positioned = check.points.iter().any(|p| p.switch_off_m.is_some());
+    let d = crate::duty::check(&design.apply(check.problem(i)), &m, !positioned);
+    ctx.sims += d.runs;
+    d
 }
 
 /// The Monte Carlo check of `design` over the envelope's design points: every sample, or a

@@ -141,4 +141,7 @@ pub struct RobustResult {
     pub active_limits: Vec<ActiveLimit>,
     /// Every unmet limit (empty when feasible).
     pub violations: Vec<PointViolation>,
+    /// The answer at its highest-peak design point again, with the braking position and the
+    /// friction changed (`crate::duty`).
+    pub duty: crate::duty::DutyChecks,
 }

@@ -3,7 +3,9 @@
 //! contours) and the sensitivity tornado charts with their table.
 
 use super::SECTIONS;
-use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
+use super::{
+    dash, figure, fmt_distance, fmt_pressure, fmt_time, section, table, Block, ReportError, Section,
+};
 use crate::analysis::control::Cell;
 use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
@@ -178,6 +180,12 @@ fn map_warnings(name: &str, cells: &[Cell], warnings: &mut Vec<String>) {
     }
 }
 
+/// The friction parameters of the sensitivity study.
+const FRICTION_PARAMS: [&str; 3] = ["coulomb_friction", "stiction_friction", "viscous_friction"];
+/// A relative change of the braking time beyond this for ±10 % of a friction parameter is said
+/// (an elasticity above one).
+const FRICTION_LARGE_CHANGE: f64 = 0.10;
+
 /// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
 pub(super) fn sensitivity(
     runs: &[SensitivityRun],
@@ -188,6 +196,9 @@ pub(super) fn sensitivity(
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
     let mut rows = Vec::new();
     let mut zero_note = false;
+    // The friction parameter that moves the braking time most, and by how much (relative, low
+    // and high), with the settling time's change beside it.
+    let mut friction: Option<(&str, [f64; 2], [f64; 2])> = None;
     for run in runs {
         let Some(s) = spec(run.name) else { continue };
         let (v, values, res) = (run.nominal, run.values, run.runs);
@@ -209,6 +220,17 @@ pub(super) fn sensitivity(
         } else {
             format!("{} ±10 %", run.label)
         });
+        if FRICTION_PARAMS.contains(&run.name) {
+            let rel = |k: usize, f: fn(&Metrics) -> f64| {
+                res[k].map_or(f64::NAN, |m| (f(&m) - f(best)) / f(best).max(1e-12))
+            };
+            let bt = [rel(0, tb), rel(1, tb)];
+            let st = [rel(0, |m| m.settling_time_s), rel(1, |m| m.settling_time_s)];
+            let size = |x: [f64; 2]| x[0].abs().max(x[1].abs());
+            if friction.is_none_or(|f| size(bt) > size(f.1)) && size(bt).is_finite() {
+                friction = Some((run.label, bt, st));
+            }
+        }
         let fm = |k: usize, f: fn(&Metrics) -> String| res[k].as_ref().map_or_else(dash, f);
         rows.push(vec![
             run.label.to_string(),
@@ -217,6 +239,8 @@ pub(super) fn sensitivity(
             fmtv(values[1]),
             fm(0, |m| fmt_time(m.braking_time_s)),
             fm(1, |m| fmt_time(m.braking_time_s)),
+            fm(0, |m| fmt_time(m.settling_time_s)),
+            fm(1, |m| fmt_time(m.settling_time_s)),
             fm(0, |m| fmt_pressure(m.peak_pressure_pa)),
             fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
         ]);
@@ -231,6 +255,19 @@ pub(super) fn sensitivity(
             String::new()
         }
     ))];
+    if let Some((name, bt, st)) =
+        friction.filter(|f| f.1[0].abs().max(f.1[1].abs()) > FRICTION_LARGE_CHANGE)
+    {
+        let pct = |x: f64| format!("{:+.0} %", 100.0 * x);
+        blocks.push(Block::Text(format!(
+            "The braking time (the last instant |v| exceeds v_stop) hangs on the friction, the least known parameters: {name} −10 % / +10 % moves it by {} / {}, the settling time (into ±{}) by {} / {}, while the peak barely moves. The braking time measures how long the ringing of the mass on the trapped oil stays above v_stop, not when the rod is in position; a positioning design is better judged by the settling time (optimize --objective settling-time).",
+            pct(bt[0]),
+            pct(bt[1]),
+            fmt_distance(best.settle_band_m),
+            pct(st[0]),
+            pct(st[1]),
+        )));
+    }
     if !labels.is_empty() {
         blocks.push(figure(
             "sensitivity-braking-time",
@@ -263,6 +300,8 @@ pub(super) fn sensitivity(
             "high",
             "braking time (low)",
             "braking time (high)",
+            "settling time (low)",
+            "settling time (high)",
             "peak (low)",
             "peak (high)",
         ],

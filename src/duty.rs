@@ -1,0 +1,358 @@
+//! What the paper's scenario fixes that a machine does not: where the rod brakes, the volume of
+//! the lines, and how well the friction is known. The answer of a run, re-simulated with each changed, so that every
+//! answer says how far its numbers hang on them ([`check`], [`DutyChecks`]).
+//!
+//! * **Braking position.** With the paper's zero dead volume the trapped oil's stiffness grows as
+//!   `E·S²/V`, `V = S·(distance to the end)`: the nearer the end the rod brakes, the higher the
+//!   peak. The run is repeated braking [`POSITION_SHIFT_FRACTION`] of the stroke nearer the end
+//!   it moves towards and as far farther away (position-triggered, from the run-up before it,
+//!   `Problem::run_up_start`), and the answer suggests the range to check
+//!   ([`suggested_range`]).
+//! * **Line volume.** The paper's problem has no port, hose or pipe volume, so the trapped oil
+//!   is the chamber's alone; a real line adds its oil and its wall's compliance, and the braking
+//!   peak falls (20.6 → 6.6 MPa at 47 kg, 0.42 mm, an instant valve, with 2 m of ½″ hose per
+//!   port). A problem without any dead or line volume is run again with [`TYPICAL_LINE`] on
+//!   both ports, and the answer says what that does to its peak and braking time.
+//! * **Friction.** The braking time is the last instant `|v|` exceeds v_stop: the decay of the
+//!   ringing of the mass on the trapped oil, which the damping sets, that is the friction
+//!   parameters, the least known inputs. The run is repeated at [`FRICTION_FACTORS`] of the
+//!   viscous friction; a change of the braking time beyond [`FRICTION_LARGE`] is said, with the
+//!   settling time and the peak beside it.
+
+use crate::metrics::Metrics;
+use crate::problem::{Direction, Problem};
+use crate::simulate::{simulate, Options};
+use crate::spelling::{Describe, Setting, Spelling};
+use crate::units::{format_quantity, Dim};
+
+/// A typical line for the line-volume check: 2 m of ½″ hose (12.7 mm bore) at 400 MPa effective
+/// modulus (its wall included), on each port: 253 cm³ of oil, as stiff as 1100 cm³ at the
+/// paper's 1.74 GPa.
+pub const TYPICAL_LINE: TypicalLine = TypicalLine {
+    length_m: 2.0,
+    diameter_m: 12.7e-3,
+    modulus_pa: 400e6,
+};
+
+/// A line on both ports.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TypicalLine {
+    pub length_m: f64,
+    pub diameter_m: f64,
+    /// Effective bulk modulus of the oil in it, the wall included, Pa.
+    pub modulus_pa: f64,
+}
+
+impl TypicalLine {
+    /// `problem` with this line on both ports (`None` when that is not a valid problem).
+    pub fn on(&self, problem: &Problem) -> Option<Problem> {
+        let mut q = problem.clone();
+        for side in ["a", "b"] {
+            q.set_value(&format!("line_{side}_length"), Some(self.length_m))
+                .ok()?;
+            q.set_value(&format!("line_{side}_diameter"), Some(self.diameter_m))
+                .ok()?;
+            q.set_value(&format!("line_{side}_modulus"), Some(self.modulus_pa))
+                .ok()?;
+        }
+        q.validate().ok().map(|()| q)
+    }
+}
+
+/// The line-volume check: the run with [`TYPICAL_LINE`] on both ports.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LineCheck {
+    pub line: TypicalLine,
+    /// Its oil volume per port, and the volume at the liquid's modulus as stiff as it, m³.
+    pub volume_m3: f64,
+    pub equivalent_volume_m3: f64,
+    /// The run's own metrics and the run with the lines.
+    pub nominal: Metrics,
+    pub with_lines: Metrics,
+}
+
+/// How far the braking position moves in the check, as a fraction of the stroke (150 mm of the
+/// paper's 800 mm).
+pub const POSITION_SHIFT_FRACTION: f64 = 0.1875;
+/// Factors of the viscous friction the friction check runs at (the 700 and 2800 N·s/m
+/// around the paper's 1395).
+pub const FRICTION_FACTORS: [f64; 2] = [0.5, 2.0];
+/// A relative change of the braking time beyond this in the friction check is large.
+pub const FRICTION_LARGE: f64 = 0.25;
+/// The suggested range of braking positions to check, as fractions of the stroke: from a
+/// quarter (the run-up) to an eighth from the far end.
+pub const SUGGESTED_RANGE_FRACTIONS: (f64, f64) = (0.25, 0.875);
+
+/// One re-simulated variant: its braking position (or parameter value) and metrics.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Variant {
+    /// The braking position, m, or the parameter's value (SI).
+    pub at: f64,
+    pub metrics: Metrics,
+}
+
+/// The braking-position check.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PositionCheck {
+    /// Where the run braked (the rod position at the falling edge), m.
+    pub braking_position_m: f64,
+    /// Its braking peak, Pa.
+    pub peak_pressure_pa: f64,
+    /// Braking nearer the end it moves towards (`None`: no room).
+    pub nearer: Option<Variant>,
+    /// Braking farther from it (`None`: no room for the run-up).
+    pub farther: Option<Variant>,
+    /// The braking positions to check, m.
+    pub suggested_m: (f64, f64),
+}
+
+/// The friction check.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FrictionCheck {
+    /// The run's own metrics.
+    pub nominal: Metrics,
+    /// The viscous friction of the run, N·s/m.
+    pub viscous_friction_n_s_m: f64,
+    /// The braking time's threshold v_stop, m/s.
+    pub stop_speed_m_s: f64,
+    /// The runs at [`FRICTION_FACTORS`] of it (`None` where the run failed).
+    pub variants: Vec<Option<Variant>>,
+}
+
+impl FrictionCheck {
+    /// The largest relative change of the braking time over the variants.
+    pub fn braking_time_change(&self) -> f64 {
+        self.variants
+            .iter()
+            .flatten()
+            .map(|v| {
+                (v.metrics.braking_time_s - self.nominal.braking_time_s).abs()
+                    / self.nominal.braking_time_s.max(1e-12)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether the dependence is large enough to say ([`FRICTION_LARGE`]).
+    pub fn large(&self) -> bool {
+        self.braking_time_change() > FRICTION_LARGE
+    }
+}
+
+/// What the scenario fixes, checked.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct DutyChecks {
+    pub position: Option<PositionCheck>,
+    /// Only for a problem without any dead or line volume.
+    pub line: Option<LineCheck>,
+    pub friction: Option<FrictionCheck>,
+    /// Simulations run.
+    #[serde(skip)]
+    pub runs: usize,
+}
+
+/// The braking positions to check for a problem's stroke ([`SUGGESTED_RANGE_FRACTIONS`]), m.
+pub fn suggested_range(problem: &Problem) -> (f64, f64) {
+    let l = problem.params.stroke;
+    (
+        SUGGESTED_RANGE_FRACTIONS.0 * l,
+        SUGGESTED_RANGE_FRACTIONS.1 * l,
+    )
+}
+
+/// `problem` braking at `x` (position-triggered, from the run-up before it unless the problem
+/// gives a start), if that is a valid scenario.
+pub fn braking_at(problem: &Problem, x: f64) -> Option<Problem> {
+    let mut q = problem.clone();
+    q.params.switch_off_position = Some(x);
+    q.params.end_time = None;
+    q.validate().ok().map(|()| q)
+}
+
+fn run(p: &Problem) -> Option<Metrics> {
+    simulate(p, &Options::default()).ok().map(|s| s.metrics)
+}
+
+/// The checks of the run of `problem` whose metrics are `m` (in parallel; runs that fail are
+/// left out). `position`: whether to check the braking position (not when the answer already
+/// spans braking positions).
+pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
+    let x_off = m.final_position_m - m.stopping_distance_m;
+    let l = problem.params.stroke;
+    let toward = match problem.direction {
+        Direction::Extend => 1.0,
+        Direction::Retract => -1.0,
+    };
+    let shift = POSITION_SHIFT_FRACTION * l;
+    let mut jobs: Vec<(usize, Problem, f64)> = Vec::new();
+    if position {
+        for (k, sign) in [(0, 1.0), (1, -1.0)] {
+            let x = x_off + toward * sign * shift;
+            if x > 0.0 && x < l {
+                if let Some(q) = braking_at(problem, x) {
+                    jobs.push((k, q, x));
+                }
+            }
+        }
+    }
+    let mu = problem.params.viscous_friction;
+    for (i, f) in FRICTION_FACTORS.iter().enumerate() {
+        let mut q = problem.clone();
+        if q.set_value("viscous_friction", Some(mu * f)).is_ok() {
+            jobs.push((2 + i, q, mu * f));
+        }
+    }
+    let lined = if problem.has_line_or_dead_volume() {
+        None
+    } else {
+        TYPICAL_LINE.on(problem)
+    };
+    if let Some(q) = &lined {
+        jobs.push((4, q.clone(), 0.0));
+    }
+    use rayon::prelude::*;
+    let done: Vec<(usize, Option<Variant>)> = jobs
+        .par_iter()
+        .map(|(k, q, at)| (*k, run(q).map(|metrics| Variant { at: *at, metrics })))
+        .collect();
+    let get = |k: usize| done.iter().find(|d| d.0 == k).and_then(|d| d.1);
+    DutyChecks {
+        position: position.then(|| PositionCheck {
+            braking_position_m: x_off,
+            peak_pressure_pa: m.peak_pressure_pa,
+            nearer: get(0),
+            farther: get(1),
+            suggested_m: suggested_range(problem),
+        }),
+        line: lined.as_ref().and_then(|q| {
+            let (volume, equivalent) = (q.line_volume_a(), q.line_equivalent_volumes().0);
+            get(4).map(|v| LineCheck {
+                line: TYPICAL_LINE,
+                volume_m3: volume,
+                equivalent_volume_m3: equivalent,
+                nominal: *m,
+                with_lines: v.metrics,
+            })
+        }),
+        friction: Some(FrictionCheck {
+            nominal: *m,
+            viscous_friction_n_s_m: mu,
+            stop_speed_m_s: problem.params.stop_speed,
+            variants: (0..FRICTION_FACTORS.len()).map(|i| get(2 + i)).collect(),
+        }),
+        runs: jobs.len(),
+    }
+}
+
+fn mm(x: f64) -> String {
+    format_quantity(x, Dim::Length)
+}
+
+fn mpa(x: f64) -> String {
+    format_quantity(x, Dim::Pressure)
+}
+
+/// A range of positions as a flag's value: `200mm..700mm`.
+pub fn range_value((lo, hi): (f64, f64)) -> String {
+    let n = |x: f64| format!("{:.0}", x * 1e3);
+    format!("{}mm..{}mm", n(lo), n(hi))
+}
+
+impl Describe for PositionCheck {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let shifted = |v: &Variant, how: &str| {
+            format!(
+                "braking {} {how} ({}) it is {}",
+                mm((v.at - self.braking_position_m).abs()),
+                mm(v.at),
+                mpa(v.metrics.peak_pressure_pa)
+            )
+        };
+        let mut parts = Vec::new();
+        if let Some(v) = &self.nearer {
+            parts.push(shifted(v, "nearer the end"));
+        }
+        if let Some(v) = &self.farther {
+            parts.push(shifted(v, "farther from it"));
+        }
+        format!(
+            "the braking position sets the peak: this run brakes at {} with a peak of {}{}{}; the trapped oil stiffens as the rod nears the end, so check the positions where the machine brakes, e.g. {}",
+            mm(self.braking_position_m),
+            mpa(self.peak_pressure_pa),
+            if parts.is_empty() { "" } else { "; " },
+            parts.join(", "),
+            s.spell(Setting::Value(
+                "switch_off_position",
+                &range_value(self.suggested_m)
+            ))
+        )
+    }
+}
+
+impl Describe for FrictionCheck {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let n = &self.nominal;
+        let runs: Vec<String> = self
+            .variants
+            .iter()
+            .flatten()
+            .map(|v| {
+                format!(
+                    "at {:.0} N*s/m {:.4} s (settling {:.4} s, peak {})",
+                    v.at,
+                    v.metrics.braking_time_s,
+                    v.metrics.settling_time_s,
+                    mpa(v.metrics.peak_pressure_pa)
+                )
+            })
+            .collect();
+        format!(
+            "the braking time (the last instant |v| > {} mm/s) hangs on the friction, the least known parameter: {:.4} s at the viscous friction {:.0} N*s/m, {}; it times the decay of the ringing on the trapped oil below that speed, not the rod reaching its position, which the settling time says ({:.4} s into ±{}, {} sets the band)",
+            crate::units::format_significant(self.stop_speed_m_s * 1e3, 3, 4),
+            n.braking_time_s,
+            self.viscous_friction_n_s_m,
+            runs.join(", "),
+            n.settling_time_s,
+            mm(n.settle_band_m),
+            s.spell(Setting::Name("settle_band"))
+        )
+    }
+}
+
+impl Describe for LineCheck {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let (n, w) = (&self.nominal, &self.with_lines);
+        format!(
+            "no line volume (the paper's scenario, which its figures need): the trapped oil is the chamber's alone; with a typical line on each port, {} m of {} mm hose at {} ({} of oil, as stiff as {} at the oil's modulus), this run's braking peak would be {} instead of {} and its braking time {:.4} s instead of {:.4} s; give the real lines with {}, {}, {} (and line_b_...)",
+            self.line.length_m,
+            crate::units::format_significant(self.line.diameter_m * 1e3, 3, 4),
+            format_quantity(self.line.modulus_pa, Dim::BulkModulus),
+            format!("{:.0} cm³", self.volume_m3 * 1e6),
+            format!("{:.0} cm³", self.equivalent_volume_m3 * 1e6),
+            mpa(w.peak_pressure_pa),
+            mpa(n.peak_pressure_pa),
+            w.braking_time_s,
+            n.braking_time_s,
+            s.spell(Setting::Name("line_a_length")),
+            s.spell(Setting::Name("line_a_diameter")),
+            s.spell(Setting::Name("line_a_modulus")),
+        )
+    }
+}
+
+impl DutyChecks {
+    /// The notes the checks give: the braking position always (when checked), the missing line
+    /// volume, the friction when its effect is large.
+    pub fn notes(&self, s: &dyn Spelling) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(p) = &self.position {
+            out.push(p.describe(s));
+        }
+        if let Some(l) = &self.line {
+            out.push(l.describe(s));
+        }
+        if let Some(f) = self.friction.as_ref().filter(|f| f.large()) {
+            out.push(f.describe(s));
+        }
+        out
+    }
+}
