@@ -275,7 +275,7 @@ impl Describe for PositionCheck {
             parts.push(shifted(v, "farther from it"));
         }
         format!(
-            "the braking position sets the peak: this run brakes at {} with a peak of {}{}{}; the trapped oil stiffens as the rod nears the end, so check the positions where the machine brakes, e.g. {}",
+            "the braking position sets the peak: this run brakes at {} with a peak of {}{}{}; the trapped oil stiffens as the rod nears the end, so check the positions where the machine brakes, for example {}",
             mm(self.braking_position_m),
             mpa(self.peak_pressure_pa),
             if parts.is_empty() { "" } else { "; " },

@@ -156,7 +156,7 @@ fn draw(index: usize) -> Draw {
     }
     let mut values: BTreeMap<&str, Option<f64>> = BTreeMap::new();
     // Parameters drawn inside the interval another one leaves them, after that one.
-    const DEPENDENT: [&str; 7] = [
+    const DEPENDENT: [&str; 11] = [
         "rod_diameter",
         "stiction_friction",
         "tank_pressure",
@@ -164,6 +164,10 @@ fn draw(index: usize) -> Draw {
         "initial_position",
         "pulse_off",
         "end_time",
+        "line_a_diameter",
+        "line_b_diameter",
+        "line_a_modulus",
+        "line_b_modulus",
     ];
     // The switch-off position is the alternative to `pulse_off` (giving both is an input error):
     // it is left out of the draw, which is the time-triggered run's (tests/control.rs covers it).
@@ -186,6 +190,8 @@ fn draw(index: usize) -> Draw {
                 "initial_position" => (lo, got("stroke").unwrap()),
                 "pulse_off" => (got("pulse_on").unwrap(), hi),
                 "end_time" => (got("pulse_off").unwrap(), hi),
+                // A line's wall only softens the oil.
+                "line_a_modulus" | "line_b_modulus" => (lo, hi.min(got("bulk_modulus").unwrap())),
                 _ => (lo, hi),
             }
         };
@@ -202,7 +208,13 @@ fn draw(index: usize) -> Draw {
             "pulse_off" | "end_time" => lo + value_in(&mut rng, s, 0.0, hi - lo).max(1e-6),
             _ => value_in(&mut rng, s, lo, hi),
         };
-        let v = (!(s.optional && absent)).then_some(v);
+        // A line with a length needs its bore.
+        let needed = match s.name {
+            "line_a_diameter" => values.get("line_a_length").copied().flatten() > Some(0.0),
+            "line_b_diameter" => values.get("line_b_length").copied().flatten() > Some(0.0),
+            _ => false,
+        };
+        let v = (!(s.optional && absent && !needed)).then_some(v);
         values.insert(s.name, v);
         if realistic && PRESET_FIELDS.contains(&s.name) {
             continue;

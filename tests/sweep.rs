@@ -117,7 +117,7 @@ fn row_order_does_not_depend_on_the_thread_count() {
     assert_eq!(one, two);
     let lines: Vec<&str> = one.lines().collect();
     assert_eq!(lines.len(), 46);
-    assert!(lines[0].starts_with("mass_kg,opening_m,response_time_s,steady_speed_m_s,braking_time_s,peak_pressure_pa,min_pressure_pa,stopping_distance_m,speed_fluctuations,peak_chamber,time_over_limit_s,braking_time_alternative_s,switch_off_time_s,final_position_m,cycle_time_s,warnings,error"), "{}", lines[0]);
+    assert!(lines[0].starts_with("mass_kg,opening_m,response_time_s,steady_speed_m_s,braking_time_s,peak_pressure_pa,min_pressure_pa,stopping_distance_m,speed_fluctuations,peak_chamber,time_over_limit_s,braking_time_alternative_s,switch_off_time_s,final_position_m,cycle_time_s,settling_time_s,rating_pressure_pa,required_flow_m3_s,warnings,error"), "{}", lines[0]);
     // Last axis fastest.
     assert!(lines[1].starts_with("17,0.00012,0,"), "{}", lines[1]);
     assert!(lines[2].starts_with("17,0.00012,0.005,"), "{}", lines[2]);
@@ -153,7 +153,7 @@ fn a_failed_point_is_a_row_and_the_sweep_goes_on() {
         stdout_of(advisor().args(["sweep", "--opening", "0.12,0.52mm", "--pulse", "10ms,500ms"]));
     let failed = csv.lines().nth(2).unwrap();
     assert!(
-        failed.starts_with("0.00052,,,,,,,,,,,,,,\"the rod reached"),
+        failed.starts_with("0.00052,,,,,,,,,,,,,,,,,\"the rod reached"),
         "{failed}"
     );
 }

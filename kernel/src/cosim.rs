@@ -5,11 +5,13 @@
 //!
 //! Inputs, constant over a communication step `[t_k, t_{k+1}]` (zero-order hold):
 //!
-//! * `spool_command` `u ∈ [−1, 1]`: the spool's target is `x_v* = u · opening` (the sign is the
-//!   direction: `u > 0` supplies chamber 1 and extends). The spool follows the target through
-//!   the problem's response law ([`crate::model::valve::follow`]): a ramp at `opening / t_sp`,
-//!   a first-order lag with `t_sp / 3`, or instantly. The spool position is carried across
-//!   steps, so a ramp interrupted by a new command goes on from where it was.
+//! * `spool_command` `u ∈ [−1, 1]`: the spool's target is `u · (overlap + opening)`, the port
+//!   opening `u · opening` (the sign is the direction: `u > 0` supplies chamber 1 and extends).
+//!   The spool follows the target through the problem's response law
+//!   ([`crate::model::valve::follow`]): a ramp at `(overlap + opening) / t_sp`, a first-order lag
+//!   with `t_sp / 3`, or instantly. The spool position is carried across steps, so a ramp
+//!   interrupted by a new command goes on from where it was. The valve's dead time is the
+//!   importer's to model (a transport delay before the input): a problem with one is refused.
 //! * `external_force_n` `F_ext`: added to the problem's `load_force`, `F = load_force + F_ext`
 //!   (positive opposes extension, paper eq. 9).
 //!
@@ -22,7 +24,7 @@
 //! the command edges, the stepper therefore reproduces `simulate` bit for bit (tested below).
 
 use crate::model::actuator::{Actuator, State, N};
-use crate::model::valve::{follow, Segment, SpoolPhase};
+use crate::model::valve::{follow, Segment, SpoolLaw, SpoolPhase};
 use crate::problem::ResponseModel;
 use crate::problem::{Field, InputError, Problem};
 use crate::simulate::{initial_state, integrate_phase, solver_settings, SimError, TraceRow};
@@ -46,11 +48,11 @@ pub struct Stepper {
     actuator: Actuator,
     load_force_n: f64,
     settings: Settings<N>,
-    model: ResponseModel,
-    response_time_s: f64,
-    opening_m: f64,
+    /// The spool's law (overlap included; the importer delays the command for a dead time).
+    law: SpoolLaw,
     t: f64,
     y: State,
+    /// Signed spool position (the port opening plus the overlap on its side), m.
     spool_m: f64,
     h: f64,
     /// Inputs and spool law at the end of the last step (None: restart small).
@@ -100,9 +102,7 @@ impl Stepper {
             load_force_n: 0.0,
             h: settings.initial_step,
             settings,
-            model: problem.response_model,
-            response_time_s: 0.0,
-            opening_m: 0.0,
+            law: SpoolLaw::plain(ResponseModel::Instant, 0.0, 0.0),
             t: start_time_s,
             y: initial_state(problem),
             spool_m: 0.0,
@@ -121,10 +121,14 @@ impl Stepper {
         let p = &problem.params;
         self.actuator = Actuator::of(problem);
         self.load_force_n = p.load_force;
+        if p.valve_dead_time > 0.0 {
+            return Err(SimError::Input(InputError::bad(
+                Field::param("valve_dead_time"),
+                "a co-simulation takes the command as the spool sees it: model the valve's dead time in the importer (a transport delay before spool_command), and set valve_dead_time = 0",
+            )));
+        }
         self.settings = solver_settings(problem);
-        self.model = problem.response_model;
-        self.response_time_s = p.response_time;
-        self.opening_m = p.opening;
+        self.law = SpoolLaw::of(problem);
         self.last = None;
         Ok(())
     }
@@ -164,11 +168,9 @@ impl Stepper {
         let mut segments = std::mem::take(&mut self.segments);
         segments.clear();
         let x1 = follow(
-            self.model,
-            self.response_time_s,
-            self.opening_m,
+            &self.law,
             self.spool_m,
-            u * self.opening_m,
+            u * self.law.travel_m(),
             self.t,
             t1,
             &mut segments,
@@ -226,14 +228,15 @@ impl Stepper {
         &self.y
     }
 
-    /// Signed spool position, m.
+    /// Signed port opening (the spool position less the overlap), m: the trace's
+    /// `spool_position_m`.
     pub fn spool_position(&self) -> f64 {
-        self.spool_m
+        self.law.port(self.spool_m)
     }
 
     /// The outputs at the current time, named as the trace columns (SPEC §4).
     pub fn outputs(&self) -> TraceRow {
-        TraceRow::of(&self.actuator, self.t, self.spool_m, &self.y)
+        TraceRow::of(&self.actuator, self.t, self.spool_position(), &self.y)
     }
 
     /// Integrator work so far.

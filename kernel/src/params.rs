@@ -91,6 +91,8 @@ pub struct Params {
     pub line_b_length: f64,
     pub line_b_diameter: Option<f64>,
     pub line_b_modulus: Option<f64>,
+    pub valve_dead_time: f64,
+    pub valve_overlap: f64,
 }
 
 /// Allowed interval of a parameter.
@@ -815,6 +817,22 @@ pub static PARAMS: &[ParamSpec] = &[
         "effective bulk modulus of the oil in line B, the wall's compliance included (absent: the oil's)",
         typical = 4e8
     ),
+    num!(
+        valve_dead_time,
+        Time,
+        0.0,
+        cc(0.0, 1.0),
+        "delay from a command edge to the spool's first motion (solenoid current and force build-up; 0: the paper's valve)",
+        typical = 0.01
+    ),
+    num!(
+        valve_overlap,
+        Length,
+        0.0,
+        cc(0.0, 0.05),
+        "positive overlap: spool travel from the centre before a port opens; response_time is then the whole travel, overlap + opening (0: the paper's zero-overlap valve)",
+        typical = 1e-3
+    ),
 ];
 
 /// The definition of `name`, if it is a parameter.
@@ -906,6 +924,8 @@ impl Default for Params {
             line_b_length: 0.0,
             line_b_diameter: None,
             line_b_modulus: None,
+            valve_dead_time: 0.0,
+            valve_overlap: 0.0,
         };
         // The table is the single source of defaults.
         for s in PARAMS {

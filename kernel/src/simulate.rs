@@ -33,7 +33,7 @@
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::end_stop::Contact;
-use crate::model::valve::{pulse_segments, Segment};
+use crate::model::valve::{pulse_segments, Segment, SpoolLaw};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
 use std::borrow::Cow;
@@ -523,9 +523,8 @@ fn switch_on(
     let p = &problem.params;
     let horizon = p.pulse_on + MAX_TRAVEL_S;
     let segs = pulse_segments(
-        problem.response_model,
-        p.response_time,
-        problem.spool_amplitude(),
+        &SpoolLaw::of(problem),
+        problem.spool_amplitude().signum(),
         p.pulse_on,
         horizon,
         horizon,
@@ -699,9 +698,8 @@ pub fn solver_settings(problem: &Problem) -> Settings<N> {
 pub fn segments(problem: &Problem, horizon: f64) -> Vec<Segment> {
     let p = &problem.params;
     pulse_segments(
-        problem.response_model,
-        p.response_time,
-        problem.spool_amplitude(),
+        &SpoolLaw::of(problem),
+        problem.spool_amplitude().signum(),
         p.pulse_on,
         p.pulse_off,
         horizon,

@@ -15,12 +15,16 @@
 //!
 //! Spool response to a pulse command (SPEC §1): `ramp` moves at constant speed covering the full
 //! opening in `t_sp` on both edges; `first-order` relaxes with time constant `t_sp/3` and counts as
-//! closed once `|x_v|` falls below 0.1 % of the opening; `t_sp = 0` is instantaneous. The spool
+//! closed once `|x_v|` falls below 0.1 % of the opening; `t_sp = 0` is instantaneous. A real
+//! directional valve adds a dead time before the spool moves and a positive overlap that the
+//! spool travels before any port opens ([`SpoolLaw`]): then `t_sp` is the whole travel and the
+//! port meters over its last part only, in the metering time `t_sp·opening/(overlap + opening)`
+//! for a ramp. The spool
 //! position is an explicit function of time (the command is known in advance), so it is not an
 //! ODE state: the run is split into [`SpoolPhase`]s on which `x_v(t)` is smooth, and the
 //! integrator restarts at each phase boundary.
 
-use crate::problem::ResponseModel;
+use crate::problem::{Problem, ResponseModel};
 
 /// `(q, dq/dΔp)` of the regularised orifice law.
 #[inline]
@@ -88,7 +92,7 @@ impl SpoolPhase {
             Self::Closed => 0.0,
             Self::Constant(x) => sign(x),
             Self::Linear { x0, rate, .. } => sign(if x0 != 0.0 { x0 } else { rate }),
-            Self::Relax { x0, target, .. } => sign(if target != 0.0 { target } else { x0 }),
+            Self::Relax { x0, target, .. } => sign(if x0 != 0.0 { x0 } else { target }),
         }
     }
 
@@ -123,6 +127,124 @@ pub const FIRST_ORDER_CLOSED_FRACTION: f64 = 1e-3;
 /// Phase ends closer than this (relative to the time) to a step end or start are moved onto it.
 pub const SLIVER_RELATIVE: f64 = 1e-11;
 
+/// How the spool follows its command: the response law, the whole travel's time, the metering
+/// travel (the port opening) and the overlap before it, the dead time before it moves.
+///
+/// The spool travels `overlap + opening` from the centre to its end position: over the overlap
+/// no port is open, over the last `opening` the port opens from 0 to `opening` (the metering
+/// travel). `response_time` is the whole travel's time: a ramp moves at
+/// `(overlap + opening)/t_sp`, a first-order spool relaxes with `t_sp/3` towards the end
+/// position. The spool starts to move `dead_time` after each edge of its command (the
+/// solenoid's current and force build-up). With no overlap and no dead time this is SPEC §1's
+/// law: the response time is the metering time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpoolLaw {
+    pub model: ResponseModel,
+    /// The whole travel's time t_sp, s.
+    pub response_time_s: f64,
+    /// The port opening at the end position (the metering travel), m.
+    pub opening_m: f64,
+    /// Spool travel before a port opens, m.
+    pub overlap_m: f64,
+    /// From a command edge to the spool's first motion, s.
+    pub dead_time_s: f64,
+}
+
+impl SpoolLaw {
+    /// The law of a problem: `response_model`, `response_time`, `opening`, `valve_overlap`,
+    /// `valve_dead_time`.
+    pub fn of(problem: &Problem) -> Self {
+        let p = &problem.params;
+        Self {
+            model: problem.response_model,
+            response_time_s: p.response_time,
+            opening_m: p.opening,
+            overlap_m: p.valve_overlap,
+            dead_time_s: p.valve_dead_time,
+        }
+    }
+
+    /// SPEC §1's law: no overlap, no dead time.
+    pub fn plain(model: ResponseModel, response_time_s: f64, opening_m: f64) -> Self {
+        Self {
+            model,
+            response_time_s,
+            opening_m,
+            overlap_m: 0.0,
+            dead_time_s: 0.0,
+        }
+    }
+
+    /// The spool's whole travel, centre to end position, m.
+    pub fn travel_m(&self) -> f64 {
+        self.overlap_m + self.opening_m
+    }
+
+    /// Whether the spool switches at once (no response time, or the instant law).
+    pub fn instant(&self) -> bool {
+        self.response_time_s <= 0.0 || self.model == ResponseModel::Instant
+    }
+
+    /// The metering time: how long the port takes to close from full opening, where the flow is
+    /// throttled, s. A ramp covers the opening in `t_sp·opening/(overlap + opening)`; a
+    /// first-order spool goes from full to 5 % open in `(t_sp/3)·ln(travel/(overlap + 0.05·opening))`
+    /// (`t_sp` without overlap: its 95 % time); 0 for an instant spool.
+    pub fn metering_time_s(&self) -> f64 {
+        if self.instant() {
+            return 0.0;
+        }
+        match self.model {
+            ResponseModel::FirstOrder => {
+                self.response_time_s / 3.0
+                    * (self.travel_m() / (self.overlap_m + 0.05 * self.opening_m)).ln()
+            }
+            _ => self.response_time_s * self.opening_m / self.travel_m(),
+        }
+    }
+
+    /// The port opening of spool position `s` (signed): 0 within the overlap, `s ∓ overlap`
+    /// beyond it.
+    pub fn port(&self, s: f64) -> f64 {
+        let o = self.overlap_m;
+        if s.abs() <= o {
+            0.0
+        } else {
+            s - o * s.signum()
+        }
+    }
+
+    /// The port law of a piece of spool motion that stays on one side of the overlap band (or
+    /// inside it): the spool law shifted by the overlap, or closed inside the band.
+    fn port_phase(&self, spool: SpoolPhase, s_start: f64, s_end: f64) -> SpoolPhase {
+        let o = self.overlap_m;
+        let mid = 0.5 * (s_start + s_end);
+        if (mid.abs() <= o && o > 0.0) || (s_start == 0.0 && s_end == 0.0) {
+            return SpoolPhase::Closed;
+        }
+        let shift = o * mid.signum();
+        match spool {
+            SpoolPhase::Closed => SpoolPhase::Closed,
+            SpoolPhase::Constant(x) => hold(x - shift),
+            SpoolPhase::Linear { t0, x0, rate } => SpoolPhase::Linear {
+                t0,
+                x0: x0 - shift,
+                rate,
+            },
+            SpoolPhase::Relax {
+                t0,
+                x0,
+                target,
+                tau,
+            } => SpoolPhase::Relax {
+                t0,
+                x0: x0 - shift,
+                target: target - shift,
+                tau,
+            },
+        }
+    }
+}
+
 /// The law the spool holds once it has reached a constant position.
 fn hold(x: f64) -> SpoolPhase {
     if x == 0.0 {
@@ -132,26 +254,32 @@ fn hold(x: f64) -> SpoolPhase {
     }
 }
 
-/// How the spool moves over `[t0, t1]` from position `x0` while its command holds the signed
-/// target `target` (m): the phases on which `x_v(t)` is smooth are appended to `out`, split
-/// where the spool reaches its target, passes through zero (the flow paths change there) or,
-/// first-order, counts as closed; returns the position at `t1`. A ramp moves at
-/// `opening / t_sp` (covering the full opening in `t_sp`), a first-order spool relaxes with
-/// `t_sp / 3`. The pulse scenario and co-simulation ([`crate::cosim`]) both build their phases
-/// from this one function, command interval by command interval.
-#[allow(clippy::too_many_arguments)] // the spool law and the interval, all scalars
+/// How the spool moves over `[t0, t1]` from spool position `s0` while its command holds the
+/// signed spool target `target` (m, `±travel` or 0), by the law `law`: the port phases on which
+/// `x_v(t)` is smooth are appended to `out`, split where the spool reaches its target, enters or
+/// leaves the overlap band `|s| ≤ overlap` (without overlap: passes through zero, where the flow
+/// paths change) or, first-order without overlap, counts as closed; returns the spool position
+/// at `t1`. The dead time is the caller's: `follow` moves the spool from `t0`. The pulse
+/// scenario and co-simulation ([`crate::cosim`]) both build their phases from this one function,
+/// command interval by command interval.
 pub fn follow(
-    model: ResponseModel,
-    response_time: f64,
-    opening: f64,
-    x0: f64,
+    law: &SpoolLaw,
+    s0: f64,
     target: f64,
     t0: f64,
     t1: f64,
     out: &mut Vec<Segment>,
 ) -> f64 {
-    let mut push = |a: f64, b: f64, phase| {
+    let mut push = |a: f64, b: f64, phase: SpoolPhase| {
         if b > a {
+            // One closed phase, however the spool moves inside the overlap band.
+            if let Some(last) = out.last_mut() {
+                if last.phase == SpoolPhase::Closed && phase == SpoolPhase::Closed && last.t_end == a
+                {
+                    last.t_end = b;
+                    return;
+                }
+            }
             out.push(Segment {
                 t_start: a,
                 t_end: b,
@@ -160,42 +288,54 @@ pub fn follow(
         }
     };
     if t1 <= t0 {
-        return x0;
+        return s0;
     }
-    if response_time <= 0.0 || model == ResponseModel::Instant {
-        push(t0, t1, hold(target));
+    if law.instant() {
+        push(t0, t1, law.port_phase(hold(target), target, target));
         return target;
     }
+    let (response_time, travel, o) = (law.response_time_s, law.travel_m(), law.overlap_m);
     // A phase end this close to t1 lands on it: a sliver phase would be shorter than the
     // integrator's smallest step.
     let tiny = SLIVER_RELATIVE * t0.abs().max(t1.abs()).max(1e-3);
-    let (mut t, mut x) = (t0, x0);
-    let crosses_zero = |x: f64| x != 0.0 && target != 0.0 && x.signum() != target.signum();
+    let (mut t, mut x) = (t0, s0);
+    // The next break on the way from x towards the target: the target itself, or an edge of the
+    // overlap band strictly between (zero without overlap).
+    let next_break = |x: f64| {
+        let dir = (target - x).signum();
+        [o, -o]
+            .into_iter()
+            .filter(|&b| (b - x) * dir > 0.0 && (target - b) * dir > 0.0)
+            .min_by(|a, b| ((a - x) * dir).total_cmp(&((b - x) * dir)))
+            .unwrap_or(target)
+    };
     loop {
         if x == target {
-            push(t, t1, hold(target));
+            push(t, t1, law.port_phase(hold(target), target, target));
             return target;
         }
-        // Where this smooth piece ends (t_stop) and the position there.
-        let (phase, t_stop, x_stop) = match model {
+        // Where this smooth piece ends (t_stop) and the spool position there.
+        let (phase, t_stop, x_stop) = match law.model {
             ResponseModel::Ramp => {
-                let stop = if crosses_zero(x) { 0.0 } else { target };
+                let stop = next_break(x);
                 let phase = SpoolPhase::Linear {
                     t0: t,
                     x0: x,
-                    rate: (target - x).signum() * opening / response_time,
+                    rate: (target - x).signum() * travel / response_time,
                 };
-                // The fraction of the opening first: a full swing takes exactly t_sp.
+                // The fraction of the travel first: a full swing takes exactly t_sp.
                 (
                     phase,
-                    t + response_time * ((stop - x).abs() / opening),
+                    t + response_time * ((stop - x).abs() / travel),
                     stop,
                 )
             }
             _ => {
                 let tau = response_time / 3.0;
-                let closed = FIRST_ORDER_CLOSED_FRACTION * opening;
-                if target == 0.0 && x.abs() <= closed {
+                // Without overlap a spool relaxing to the centre counts as closed at a small
+                // fraction of the opening (it would never get there).
+                let closed = FIRST_ORDER_CLOSED_FRACTION * law.opening_m;
+                if o == 0.0 && target == 0.0 && x.abs() <= closed {
                     x = 0.0;
                     continue;
                 }
@@ -205,66 +345,47 @@ pub fn follow(
                     target,
                     tau,
                 };
-                let t_stop = if target == 0.0 {
-                    t + tau * (x.abs() / closed).ln()
-                } else if crosses_zero(x) {
-                    t + tau * ((x - target) / -target).ln()
+                let stop = if o == 0.0 && target == 0.0 {
+                    closed * x.signum()
                 } else {
-                    f64::INFINITY
+                    next_break(x)
                 };
-                (phase, t_stop, 0.0)
+                // The target itself is reached only asymptotically.
+                let t_stop = if stop == target {
+                    f64::INFINITY
+                } else {
+                    t + tau * ((x - target) / (stop - target)).ln()
+                };
+                (phase, t_stop, if o == 0.0 && target == 0.0 { 0.0 } else { stop })
             }
         };
+        let port = |a: f64, b: f64| law.port_phase(phase, a, b);
         if t_stop > t1 + tiny {
-            push(t, t1, phase);
-            return phase.position(t1);
+            let x1 = phase.position(t1);
+            push(t, t1, port(x, x1));
+            return x1;
         }
         if t_stop >= t1 - tiny {
-            push(t, t1, phase);
+            push(t, t1, port(x, x_stop));
             return x_stop;
         }
         if t_stop > t + tiny {
-            push(t, t_stop, phase);
+            push(t, t_stop, port(x, x_stop));
         }
         (t, x) = (t_stop.max(t), x_stop);
     }
 }
 
-/// Split `[0, t_end]` into phases of a pulse command `t_on → t_off` with signed amplitude
-/// `amplitude` (m; negative retracts): the command is 0, then `amplitude`, then 0 again, and the
-/// spool [`follow`]s it. Zero-length phases are dropped.
-pub fn pulse_segments(
-    model: ResponseModel,
-    response_time: f64,
-    amplitude: f64,
-    t_on: f64,
-    t_off: f64,
-    t_end: f64,
-) -> Vec<Segment> {
+/// Split `[0, t_end]` into phases of a pulse command `t_on → t_off` (direction `sign`, ±1:
+/// negative retracts): the command is 0, then the full travel, then 0 again, and the spool
+/// [`follow`]s it `law.dead_time_s` after each edge. Zero-length phases are dropped.
+pub fn pulse_segments(law: &SpoolLaw, sign: f64, t_on: f64, t_off: f64, t_end: f64) -> Vec<Segment> {
     let mut out = Vec::with_capacity(6);
-    let opening = amplitude.abs();
-    let (t_on, t_off) = (t_on.min(t_end), t_off.min(t_end));
-    let x = follow(model, response_time, opening, 0.0, 0.0, 0.0, t_on, &mut out);
-    let x = follow(
-        model,
-        response_time,
-        opening,
-        x,
-        amplitude,
-        t_on,
-        t_off,
-        &mut out,
-    );
-    follow(
-        model,
-        response_time,
-        opening,
-        x,
-        0.0,
-        t_off,
-        t_end,
-        &mut out,
-    );
+    let dead = law.dead_time_s;
+    let (t_on, t_off) = ((t_on + dead).min(t_end), (t_off + dead).min(t_end));
+    let x = follow(law, 0.0, 0.0, 0.0, t_on, &mut out);
+    let x = follow(law, x, sign * law.travel_m(), t_on, t_off, &mut out);
+    follow(law, x, 0.0, t_off, t_end, &mut out);
     out
 }
 
@@ -311,7 +432,8 @@ mod tests {
 
     #[test]
     fn ramp_phases_cover_the_run_and_close_on_time() {
-        let segs = pulse_segments(ResponseModel::Ramp, 0.02, 3e-4, 0.01, 0.21, 0.61);
+        let law = SpoolLaw::plain(ResponseModel::Ramp, 0.02, 3e-4);
+        let segs = pulse_segments(&law, 1.0, 0.01, 0.21, 0.61);
         assert_eq!(segs.len(), 5);
         assert_relative_eq!(spool_at(&segs, 0.02), 1.5e-4, max_relative = 1e-12);
         assert_relative_eq!(spool_at(&segs, 0.1), 3e-4);
@@ -324,7 +446,8 @@ mod tests {
 
     #[test]
     fn short_pulse_ramp_closes_from_partial_opening() {
-        let segs = pulse_segments(ResponseModel::Ramp, 0.05, -2e-4, 0.0, 0.01, 0.5);
+        let law = SpoolLaw::plain(ResponseModel::Ramp, 0.05, 2e-4);
+        let segs = pulse_segments(&law, -1.0, 0.0, 0.01, 0.5);
         // reached 1/5 of the opening, closes in 10 ms
         assert_relative_eq!(spool_at(&segs, 0.01), -0.4e-4, max_relative = 1e-12);
         assert_relative_eq!(segs[1].t_end, 0.02, max_relative = 1e-12);
@@ -332,7 +455,8 @@ mod tests {
 
     #[test]
     fn first_order_reaches_95_percent_in_response_time_and_closes() {
-        let segs = pulse_segments(ResponseModel::FirstOrder, 0.03, 1e-3, 0.0, 0.2, 0.6);
+        let law = SpoolLaw::plain(ResponseModel::FirstOrder, 0.03, 1e-3);
+        let segs = pulse_segments(&law, 1.0, 0.0, 0.2, 0.6);
         assert_relative_eq!(
             spool_at(&segs, 0.03),
             1e-3 * (1.0 - (-3.0f64).exp()),
@@ -345,6 +469,57 @@ mod tests {
             max_relative = 1e-3
         );
         assert_eq!(segs.last().unwrap().phase, SpoolPhase::Closed);
+    }
+
+    /// The first and last instant the port is open, from the phases.
+    fn open_interval(segs: &[Segment]) -> (f64, f64) {
+        let open: Vec<&Segment> = segs
+            .iter()
+            .filter(|s| s.phase != SpoolPhase::Closed)
+            .collect();
+        (open[0].t_start, open[open.len() - 1].t_end)
+    }
+
+    #[test]
+    fn dead_time_and_overlap_delay_the_port_by_their_own_times() {
+        // Ramp: 20 ms over the whole travel, half of it overlap: the port starts to open
+        // 5 ms (dead time) + 10 ms (the overlap at 0.03 m/s) after the rising edge, is full
+        // 10 ms later, and closes 5 ms + 10 ms after the falling edge (the metering time).
+        let law = SpoolLaw {
+            overlap_m: 3e-4,
+            dead_time_s: 0.005,
+            ..SpoolLaw::plain(ResponseModel::Ramp, 0.02, 3e-4)
+        };
+        assert_relative_eq!(law.metering_time_s(), 0.01, max_relative = 1e-12);
+        let segs = pulse_segments(&law, 1.0, 0.01, 0.21, 0.61);
+        let (open, closed) = open_interval(&segs);
+        assert_relative_eq!(open, 0.01 + 0.005 + 0.01, max_relative = 1e-12);
+        assert_relative_eq!(closed, 0.21 + 0.005 + 0.01, max_relative = 1e-12);
+        assert_relative_eq!(spool_at(&segs, 0.03), 1.5e-4, max_relative = 1e-9);
+        assert_relative_eq!(spool_at(&segs, 0.1), 3e-4);
+        // Retracting, the same delays on the other side.
+        let segs = pulse_segments(&law, -1.0, 0.01, 0.21, 0.61);
+        assert_relative_eq!(spool_at(&segs, 0.03), -1.5e-4, max_relative = 1e-9);
+        // Without dead time and overlap: the plain law, the metering time is t_sp.
+        let plain = SpoolLaw::plain(ResponseModel::Ramp, 0.02, 3e-4);
+        assert_eq!(plain.metering_time_s(), 0.02);
+        assert_eq!(open_interval(&pulse_segments(&plain, 1.0, 0.01, 0.21, 0.61)).0, 0.01);
+        // First order: the port opens when the spool, relaxing with t_sp/3 towards the full
+        // travel T, passes the overlap o: after (t_sp/3)·ln(T/(T − o)); it closes when the spool
+        // comes back to o: after (t_sp/3)·ln(T/o) (T = 2o: ln 2 both).
+        let fo = SpoolLaw {
+            overlap_m: 3e-4,
+            ..SpoolLaw::plain(ResponseModel::FirstOrder, 0.03, 3e-4)
+        };
+        let (open, closed) = open_interval(&pulse_segments(&fo, 1.0, 0.01, 0.21, 0.61));
+        assert_relative_eq!(open, 0.01 + 0.01 * 2f64.ln(), max_relative = 1e-9);
+        let full = 6e-4 * (1.0 - (-(0.2 - 0.01 * 2f64.ln()) / 0.01f64).exp());
+        let _ = full;
+        assert_relative_eq!(closed, 0.21 + 0.01 * (6e-4f64 / 3e-4).ln(), max_relative = 1e-6);
+        // The port law is the spool's shifted by the overlap, continuous where it opens.
+        assert_eq!(fo.port(2e-4), 0.0);
+        assert_relative_eq!(fo.port(5e-4), 2e-4, max_relative = 1e-12);
+        assert_relative_eq!(fo.port(-5e-4), -2e-4, max_relative = 1e-12);
     }
 }
 

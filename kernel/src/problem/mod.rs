@@ -446,8 +446,10 @@ impl Problem {
             "stiction friction must be at least the Coulomb friction".into(),
         )?;
         let x0 = self.initial_position();
+        // A start derived from the braking position is checked with that position, below.
         rel(
-            x0 > 0.0 && x0 < p.stroke,
+            (x0 > 0.0 && x0 < p.stroke)
+                || (p.initial_position.is_none() && p.switch_off_position.is_some()),
             "initial_position, stroke",
             format!(
                 "the start position must lie inside the stroke (0, {} m)",
