@@ -1,6 +1,7 @@
 //! What the paper's scenario fixes that a machine does not: where the rod brakes, the volume of
-//! the lines, and how well the friction is known. The answer of a run, re-simulated with each changed, so that every
-//! answer says how far its numbers hang on them ([`check`], [`DutyChecks`]).
+//! the lines, how well the friction is known, and what valve closes the port. The answer of a
+//! run, re-simulated with each changed, so that every answer says how far its numbers hang on
+//! them ([`check`], [`DutyChecks`]).
 //!
 //! * **Braking position.** With the paper's zero dead volume the trapped oil's stiffness grows as
 //!   `E·S²/V`, `V = S·(distance to the end)`: the nearer the end the rod brakes, the higher the
@@ -18,9 +19,16 @@
 //!   parameters, the least known inputs. The run is repeated at [`FRICTION_FACTORS`] of the
 //!   viscous friction; a change of the braking time beyond [`FRICTION_LARGE`] is said, with the
 //!   settling time and the peak beside it.
+//! * **Valve.** A response time is a metering time: the port closes over it (SPEC §1), or over
+//!   its last part with an overlap ([`SpoolLaw::metering_time_s`]). A standard on/off valve
+//!   crosses its metering edges in a few ms whatever its switching time, so a longer metering
+//!   needs a proportional valve's ramp, a soft-shift valve or a throttle that slows the spool
+//!   ([`ValveKind`]). The run is repeated with the other law (ramp ↔ first-order) at the same
+//!   `t_sp`, so that the answer says what the law's shape does.
 
-use crate::metrics::Metrics;
-use crate::problem::{Direction, Problem};
+use crate::metrics::{Metrics, PeakSource};
+use crate::model::valve::SpoolLaw;
+use crate::problem::{Direction, Problem, ResponseModel};
 use crate::simulate::{simulate, Options};
 use crate::spelling::{Describe, Setting, Spelling};
 use crate::units::{format_quantity, Dim};
@@ -74,14 +82,98 @@ pub struct LineCheck {
 /// How far the braking position moves in the check, as a fraction of the stroke (150 mm of the
 /// paper's 800 mm).
 pub const POSITION_SHIFT_FRACTION: f64 = 0.1875;
-/// Factors of the viscous friction the friction check runs at (the 700 and 2800 N·s/m
-/// around the paper's 1395).
+/// Factors of the viscous friction the friction check runs at (700 and 2800 N·s/m around the
+/// paper's 1395).
 pub const FRICTION_FACTORS: [f64; 2] = [0.5, 2.0];
 /// A relative change of the braking time beyond this in the friction check is large.
 pub const FRICTION_LARGE: f64 = 0.25;
+/// The peak moves by less than this fraction over the checked positions: the braking position
+/// does not set it.
+pub const POSITION_FLAT: f64 = 0.01;
 /// The suggested range of braking positions to check, as fractions of the stroke: from a
 /// quarter (the run-up) to an eighth from the far end.
 pub const SUGGESTED_RANGE_FRACTIONS: (f64, f64) = (0.25, 0.875);
+
+/// The longest metering a standard on/off solenoid valve gives, s: its spool crosses the
+/// metering edges in a few ms, whatever its switching time (most of which is dead time and
+/// overlap).
+pub const ON_OFF_METERING_S: f64 = 5e-3;
+/// The longest metering a soft-shift valve or a throttled spool gives, s (their switching times
+/// run from tens to a few hundred ms); beyond it only a proportional valve's ramp meters that
+/// slowly.
+pub const SOFT_SHIFT_METERING_S: f64 = 0.3;
+
+/// What valve or circuit delivers a metering time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ValveKind {
+    /// Up to [`ON_OFF_METERING_S`]: a standard on/off solenoid valve.
+    OnOff,
+    /// Up to [`SOFT_SHIFT_METERING_S`]: a proportional valve's ramp, a soft-shift valve, or a
+    /// throttle that slows the spool (a pilot choke).
+    SoftShift,
+    /// Longer: a proportional valve's ramp.
+    ProportionalRamp,
+}
+
+impl ValveKind {
+    /// What delivers a metering of `metering_time_s`, in words.
+    pub fn delivered_by(self, metering_time_s: f64) -> String {
+        let metering = format_quantity(metering_time_s, Dim::Time);
+        match self {
+            Self::OnOff => "a standard on/off solenoid valve meters that fast".to_string(),
+            Self::SoftShift => format!(
+                "a standard on/off valve meters in a few ms (its switching time is mostly delay and overlap), so this takes a proportional valve's ramp (its amplifier's ramp set to {metering}), a soft-shift valve, or a throttle that slows the spool (a pilot choke)"
+            ),
+            Self::ProportionalRamp => format!(
+                "only a proportional valve's ramp (its amplifier's ramp set to {metering}) meters that slowly"
+            ),
+        }
+    }
+
+    /// The kind that meters in `metering_time_s`.
+    pub fn of(metering_time_s: f64) -> Self {
+        if metering_time_s <= ON_OFF_METERING_S {
+            Self::OnOff
+        } else if metering_time_s <= SOFT_SHIFT_METERING_S {
+            Self::SoftShift
+        } else {
+            Self::ProportionalRamp
+        }
+    }
+}
+
+/// The metering a spool law implies and what delivers it: `4.1 ms: a standard on/off solenoid
+/// valve meters that fast` (`None` for an instant spool).
+pub fn metering_text(law: &SpoolLaw) -> Option<String> {
+    (!law.instant()).then(|| {
+        let m = law.metering_time_s();
+        format!(
+            "{}: {}",
+            format_quantity(m, Dim::Time),
+            ValveKind::of(m).delivered_by(m)
+        )
+    })
+}
+
+/// The valve check: the metering time the response time implies, the valve kind that delivers
+/// it, and the run with the other response law at the same `t_sp`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ValveCheck {
+    /// The run's response law and time, s.
+    pub response_model: ResponseModel,
+    pub response_time_s: f64,
+    /// How long the port takes to close from full opening ([`SpoolLaw::metering_time_s`]), s.
+    pub metering_time_s: f64,
+    pub dead_time_s: f64,
+    pub overlap_m: f64,
+    pub kind: ValveKind,
+    /// The other law (ramp ↔ first-order), its run at the same `t_sp` (`None`: it failed).
+    pub other_model: ResponseModel,
+    pub other: Option<Metrics>,
+    /// The run's own metrics.
+    pub nominal: Metrics,
+}
 
 /// One re-simulated variant: its braking position (or parameter value) and metrics.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -96,8 +188,11 @@ pub struct Variant {
 pub struct PositionCheck {
     /// Where the run braked (the rod position at the falling edge), m.
     pub braking_position_m: f64,
-    /// Its braking peak, Pa.
+    /// Its braking peak, Pa, and where that comes from.
     pub peak_pressure_pa: f64,
+    pub peak_source: PeakSource,
+    /// The chamber the braking compresses and its braking peak, Pa ([`Metrics::braking_rise`]).
+    pub rise: (u8, f64),
     /// Braking nearer the end it moves towards (`None`: no room).
     pub nearer: Option<Variant>,
     /// Braking farther from it (`None`: no room for the run-up).
@@ -145,6 +240,8 @@ pub struct DutyChecks {
     /// Only for a problem without any dead or line volume.
     pub line: Option<LineCheck>,
     pub friction: Option<FrictionCheck>,
+    /// Only for a spool with a response time.
+    pub valve: Option<ValveCheck>,
     /// Simulations run.
     #[serde(skip)]
     pub runs: usize,
@@ -209,6 +306,17 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
     if let Some(q) = &lined {
         jobs.push((4, q.clone(), 0.0));
     }
+    let law = SpoolLaw::of(problem);
+    let other_model = match problem.response_model {
+        ResponseModel::Ramp => ResponseModel::FirstOrder,
+        _ => ResponseModel::Ramp,
+    };
+    let timed = !law.instant();
+    if timed {
+        let mut q = problem.clone();
+        q.response_model = other_model;
+        jobs.push((5, q, problem.params.response_time));
+    }
     use rayon::prelude::*;
     let done: Vec<(usize, Option<Variant>)> = jobs
         .par_iter()
@@ -219,6 +327,8 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
         position: position.then(|| PositionCheck {
             braking_position_m: x_off,
             peak_pressure_pa: m.peak_pressure_pa,
+            peak_source: m.peak_source,
+            rise: m.braking_rise(),
             nearer: get(0),
             farther: get(1),
             suggested_m: suggested_range(problem),
@@ -239,6 +349,17 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
             stop_speed_m_s: problem.params.stop_speed,
             variants: (0..FRICTION_FACTORS.len()).map(|i| get(2 + i)).collect(),
         }),
+        valve: timed.then(|| ValveCheck {
+            response_model: problem.response_model,
+            response_time_s: law.response_time_s,
+            metering_time_s: law.metering_time_s(),
+            dead_time_s: law.dead_time_s,
+            overlap_m: law.overlap_m,
+            kind: ValveKind::of(law.metering_time_s()),
+            other_model,
+            other: get(5).map(|v| v.metrics),
+            nominal: *m,
+        }),
         runs: jobs.len(),
     }
 }
@@ -255,6 +376,18 @@ fn mpa(x: f64) -> String {
 pub fn range_value((lo, hi): (f64, f64)) -> String {
     let n = |x: f64| format!("{:.0}", x * 1e3);
     format!("{}mm..{}mm", n(lo), n(hi))
+}
+
+impl PositionCheck {
+    /// Whether the peak stays within [`POSITION_FLAT`] of the run's at every checked position.
+    pub fn flat(&self) -> bool {
+        [&self.nearer, &self.farther].iter().all(|v| {
+            v.is_none_or(|v| {
+                (v.metrics.peak_pressure_pa - self.peak_pressure_pa).abs()
+                    <= POSITION_FLAT * self.peak_pressure_pa
+            })
+        })
+    }
 }
 
 impl Describe for PositionCheck {
@@ -274,12 +407,35 @@ impl Describe for PositionCheck {
         if let Some(v) = &self.farther {
             parts.push(shifted(v, "farther from it"));
         }
+        let flat = self.flat() && !parts.is_empty();
         format!(
-            "the braking position sets the peak: this run brakes at {} with a peak of {}{}{}; the trapped oil stiffens as the rod nears the end, so check the positions where the machine brakes, for example {}",
+            "{}: this run brakes at {} with a peak of {}{}{}{}; the trapped oil stiffens as the rod nears the end, so check the positions where the machine brakes, for example {}",
+            if flat {
+                "the braking position hardly moves the peak here"
+            } else {
+                "the braking position sets the peak"
+            },
             mm(self.braking_position_m),
             mpa(self.peak_pressure_pa),
             if parts.is_empty() { "" } else { "; " },
             parts.join(", "),
+            if flat && self.peak_source != PeakSource::Braking {
+                let (k, rise) = self.rise;
+                let at = |v: &Option<Variant>, how: &str| {
+                    v.map(|v| format!(", {} {how}", mpa(v.metrics.braking_rise().1)))
+                        .unwrap_or_default()
+                };
+                format!(
+                    " ({}, not a braking rise; the {}, which the braking compresses, peaks at {}{}{})",
+                    self.peak_source.text(),
+                    crate::metrics::chamber_name(k),
+                    mpa(rise),
+                    at(&self.nearer, "nearer the end"),
+                    at(&self.farther, "farther from it")
+                )
+            } else {
+                String::new()
+            },
             s.spell(Setting::Value(
                 "switch_off_position",
                 &range_value(self.suggested_m)
@@ -321,15 +477,31 @@ impl Describe for FrictionCheck {
 impl Describe for LineCheck {
     fn describe(&self, s: &dyn Spelling) -> String {
         let (n, w) = (&self.nominal, &self.with_lines);
+        // Where the run's peak is a driving pressure, the trapped oil's peak is what the lines
+        // move.
+        let (peak, with, n_peak) = if n.peak_source == PeakSource::Braking {
+            (
+                "braking peak".to_string(),
+                w.peak_pressure_pa,
+                n.peak_pressure_pa,
+            )
+        } else {
+            let k = n.braking_rise().0;
+            (
+                format!("braking peak in the {}", crate::metrics::chamber_name(k)),
+                w.chamber(k).braking_peak_pa,
+                n.chamber(k).braking_peak_pa,
+            )
+        };
         format!(
-            "no line volume (the paper's scenario, which its figures need): the trapped oil is the chamber's alone; with a typical line on each port, {} m of {} mm hose at {} ({} of oil, as stiff as {} at the oil's modulus), this run's braking peak would be {} instead of {} and its braking time {:.4} s instead of {:.4} s; give the real lines with {}, {}, {} (and line_b_...)",
+            "no line volume (the paper's scenario, which its figures need): the trapped oil is the chamber's alone; with a typical line on each port, {} m of {} mm hose at {} ({} of oil, as stiff as {} at the oil's modulus), this run's {peak} would be {} instead of {} and its braking time {:.4} s instead of {:.4} s; give the real lines with {}, {}, {} (and line_b_...)",
             self.line.length_m,
             crate::units::format_significant(self.line.diameter_m * 1e3, 3, 4),
             format_quantity(self.line.modulus_pa, Dim::BulkModulus),
             format!("{:.0} cm³", self.volume_m3 * 1e6),
             format!("{:.0} cm³", self.equivalent_volume_m3 * 1e6),
-            mpa(w.peak_pressure_pa),
-            mpa(n.peak_pressure_pa),
+            mpa(with),
+            mpa(n_peak),
             w.braking_time_s,
             n.braking_time_s,
             s.spell(Setting::Name("line_a_length")),
@@ -339,9 +511,45 @@ impl Describe for LineCheck {
     }
 }
 
+impl Describe for ValveCheck {
+    fn describe(&self, s: &dyn Spelling) -> String {
+        let t = |x: f64| format_quantity(x, Dim::Time);
+        let metering = t(self.metering_time_s);
+        let spool = if self.overlap_m > 0.0 || self.dead_time_s > 0.0 {
+            format!(
+                " (after {} of dead time and {} of overlap)",
+                t(self.dead_time_s),
+                mm(self.overlap_m)
+            )
+        } else {
+            String::new()
+        };
+        let kind = self.kind.delivered_by(self.metering_time_s);
+        let other = match &self.other {
+            Some(o) => format!(
+                "; a {} spool with the same response time gives braking {:.4} s and a peak of {} (against {:.4} s and {}; {} designs for it)",
+                self.other_model.name(),
+                o.braking_time_s,
+                mpa(o.peak_pressure_pa),
+                self.nominal.braking_time_s,
+                mpa(self.nominal.peak_pressure_pa),
+                s.spell(Setting::Value("response_model", self.other_model.name()))
+            ),
+            None => String::new(),
+        };
+        format!(
+            "the {} {} spool meters the port over {metering}{spool}: {kind}{other}; give a real valve's dead time and overlap with {} and {}",
+            t(self.response_time_s),
+            self.response_model.name(),
+            s.spell(Setting::Name("valve_dead_time")),
+            s.spell(Setting::Name("valve_overlap")),
+        )
+    }
+}
+
 impl DutyChecks {
     /// The notes the checks give: the braking position always (when checked), the missing line
-    /// volume, the friction when its effect is large.
+    /// volume, the friction when its effect is large, the valve a response time takes.
     pub fn notes(&self, s: &dyn Spelling) -> Vec<String> {
         let mut out = Vec::new();
         if let Some(p) = &self.position {
@@ -352,6 +560,9 @@ impl DutyChecks {
         }
         if let Some(f) = self.friction.as_ref().filter(|f| f.large()) {
             out.push(f.describe(s));
+        }
+        if let Some(v) = &self.valve {
+            out.push(v.describe(s));
         }
         out
     }

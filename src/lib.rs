@@ -33,7 +33,7 @@
 // its header), re-exported under their own names so that every path reads `advisor::model`,
 // `crate::model` inside this crate.
 pub use advisor_kernel::{
-    cosim, interrupt, limits, metrics, model, numerics, params, problem, simulate, solver,
+    cosim, digest, interrupt, limits, metrics, model, numerics, params, problem, simulate, solver,
     spelling, units, validate,
 };
 pub use advisor_kernel::{Metrics, Problem, SimError, SimulateOptions, Simulation};
@@ -43,6 +43,7 @@ pub mod calibrate;
 pub mod contract;
 pub mod control;
 pub mod duty;
+pub mod files;
 pub mod fmu;
 pub mod optimize;
 pub mod progress;

@@ -32,6 +32,7 @@ mod rating;
 mod readme;
 mod report;
 mod results;
+mod rule_files;
 mod serve;
 mod shard;
 mod solver_physics;

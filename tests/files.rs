@@ -349,15 +349,24 @@ fn hidden(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-/// SIGINT, SIGTERM or SIGHUP while `sweep --out big.csv` writes: the hidden temporary file is
-/// removed, the previous big.csv is whole, and the process ends by that signal (the shell's
-/// 130, 143, 129). SIGKILL, which no program can catch, is the test above.
+/// Each signal that ends a program and may be caught (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1,
+/// SIGUSR2, SIGALRM) while `sweep --out big.csv` writes: the hidden temporary file is removed,
+/// the previous big.csv is whole, and the process ends by that signal (the shell's 130, 143,
+/// 129, …). SIGKILL, which no program can catch, is the test above.
 #[test]
 fn a_signal_during_a_sweep_removes_its_temporary_file_and_ends_the_run_by_that_signal() {
     use std::os::unix::process::ExitStatusExt;
     let f = Fixture::new();
     let out = f.path("big.csv");
-    for (name, number) in [("INT", 2), ("TERM", 15), ("HUP", 1)] {
+    for (name, number) in [
+        ("INT", 2),
+        ("TERM", 15),
+        ("HUP", 1),
+        ("QUIT", 3),
+        ("USR1", 10),
+        ("USR2", 12),
+        ("ALRM", 14),
+    ] {
         std::fs::write(&out, "the previous content\n").unwrap();
         let mut child = Command::new(assert_cmd::cargo::cargo_bin("advisor"))
             .args([
@@ -471,7 +480,7 @@ fn an_interrupted_report_leaves_one_whole_report_and_nothing_beside_it() {
     assert_eq!(folder(&root.join("rep")), before);
 }
 
-/// The trace step of the issue: `--trace-step 1e-9` (with `--trace` or `--plot`) is refused
+/// A trace step too fine: `--trace-step 1e-9` (with `--trace` or `--plot`) is refused
 /// (exit 2) naming the smallest step this run allows, before any file is written; a fine step
 /// that is allowed streams every sample to the file.
 #[test]
@@ -676,4 +685,189 @@ fn errors_under_format_json_are_a_json_object_on_stdout() {
     let o = run(&["simulate", "--opening", "3mm"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(o.stdout.is_empty());
+}
+
+/// The outputs of the issue's four commands, each onto a regular file (the reference bytes),
+/// onto a named pipe with a reader, a pipe without one, a link to a file, and (as root, which
+/// CI is) onto device nodes made for the test: a copy of `/dev/null` and one of `/dev/full`.
+/// The pipe gets the file's bytes and stays a pipe; without a reader it is refused (exit 2,
+/// saying so) at once; the link stays a link, its target gets the bytes; the nodes stay nodes
+/// (the full one's write fails, exit 2, instead of the node being replaced by a file).
+#[test]
+fn outputs_onto_a_device_a_pipe_and_a_link_keep_the_node_and_the_link() {
+    use std::os::unix::fs::FileTypeExt;
+    let f = Fixture::new();
+    let d = f.dir.path();
+    let commands: [(&str, Vec<&str>); 4] = [
+        (
+            "control --out-st",
+            vec![
+                "control",
+                "--from",
+                "100mm",
+                "--target",
+                "600mm",
+                "--pmax",
+                "20.63MPa",
+                "--mass",
+                "47",
+                "--max-evaluations",
+                "8",
+                "--out-st",
+            ],
+        ),
+        ("sweep --out", vec!["sweep", "--mass", "27,37", "--out"]),
+        (
+            "simulate --trace",
+            vec!["simulate", "--trace-step", "5ms", "--trace"],
+        ),
+        ("merge --out", vec!["merge", f.s("s.part"), "--out"]),
+    ];
+    let kind = |p: &Path| std::fs::symlink_metadata(p).unwrap().file_type();
+    let root = Command::new("id").arg("-u").output().unwrap().stdout == b"0\n";
+    if !root {
+        eprintln!("skipped: the device-node cases need root (mknod); CI runs them as root");
+    }
+    for (name, args) in &commands {
+        let out = |path: &Path| advisor().args(args).arg(path).output().unwrap();
+        let plain = d.join("plain");
+        assert!(out(&plain).status.success(), "{name}");
+        let reference = std::fs::read(&plain).unwrap();
+        // A pipe with a reader.
+        let fifo = d.join("fifo");
+        let _ = std::fs::remove_file(&fifo);
+        assert!(Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success());
+        let o = out(&fifo);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("is a named pipe with no reader"),
+            "{name}: {}",
+            stderr(&o)
+        );
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(fifo).unwrap())
+        };
+        let start = std::time::Instant::now();
+        let o = loop {
+            let o = out(&fifo);
+            // The reader opens the pipe when its thread runs: until then the pipe has none.
+            if o.status.code() != Some(2) || start.elapsed().as_secs() > 20 {
+                break o;
+            }
+        };
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_eq!(reader.join().unwrap(), reference, "{name} through a pipe");
+        assert!(kind(&fifo).is_fifo(), "{name}: the pipe was replaced");
+        // A link to a file.
+        let (link, target) = (d.join("link"), d.join("target"));
+        let _ = std::fs::remove_file(&link);
+        std::fs::write(&target, "the previous content").unwrap();
+        std::os::unix::fs::symlink("target", &link).unwrap();
+        assert!(out(&link).status.success(), "{name}");
+        assert!(kind(&link).is_symlink(), "{name}: the link was replaced");
+        assert_eq!(
+            std::fs::read(&target).unwrap(),
+            reference,
+            "{name} through a link"
+        );
+        if root {
+            for (node, minor, ok) in [("null", "3", true), ("full", "7", false)] {
+                let path = d.join(node);
+                let _ = std::fs::remove_file(&path);
+                let made = Command::new("mknod")
+                    .arg(&path)
+                    .args(["c", "1", minor])
+                    .status();
+                assert!(made.unwrap().success(), "mknod {node}");
+                let o = out(&path);
+                if ok {
+                    assert!(o.status.success(), "{name} {node}: {}", stderr(&o));
+                } else {
+                    assert_eq!(o.status.code(), Some(2), "{name} {node}: {}", stderr(&o));
+                    assert!(
+                        stderr(&o).contains("No space left"),
+                        "{name}: {}",
+                        stderr(&o)
+                    );
+                }
+                assert!(
+                    kind(&path).is_char_device(),
+                    "{name}: the node {node} was replaced"
+                );
+            }
+        }
+        assert_eq!(hidden(d), Vec::<String>::new(), "{name} left temporaries");
+    }
+}
+
+/// Every JSON file the command line reads refuses a key given twice, naming it (serde alone
+/// keeps the last one silently): a model file (`predict --model`), a calibration file
+/// (`optimize --calibrated`) and a rule file (`simulate --rule`).
+#[test]
+fn json_files_with_a_key_twice_are_refused_naming_the_key() {
+    let f = Fixture::new();
+    let doubled = |from: &str, to: &str, key: &str| {
+        let text = std::fs::read_to_string(f.path(from)).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let again = format!("{{{:?}: {}, ", key, v[key]);
+        std::fs::write(f.path(to), text.replacen('{', &again, 1)).unwrap();
+    };
+    doubled("m.json", "m2.json", "source");
+    std::fs::write(f.path("cal.json"), r#"{"free": [], "free": ["x"]}"#).unwrap();
+    advisor()
+        .args([
+            "control", "--from", "100mm", "--target", "600mm", "--pmax", "20.63MPa",
+        ])
+        .args([
+            "--mass",
+            "47",
+            "--max-evaluations",
+            "8",
+            "--out",
+            f.s("rule.json"),
+        ])
+        .assert()
+        .success();
+    doubled("rule.json", "rule2.json", "advisor_rule_version");
+    for (args, key) in [
+        (
+            vec![
+                "predict",
+                "--model",
+                f.s("m2.json"),
+                "--at",
+                "mass_kg=37,opening_m=0.3e-3",
+            ],
+            "source",
+        ),
+        (
+            vec![
+                "optimize",
+                "--pmax",
+                "20.63MPa",
+                "--mass",
+                "47",
+                "--calibrated",
+                f.s("cal.json"),
+            ],
+            "free",
+        ),
+        (
+            vec!["simulate", "--rule", f.s("rule2.json")],
+            "advisor_rule_version",
+        ),
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("duplicate key \"{key}\"")),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
 }

@@ -49,6 +49,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "solver",
             "limits",
             "interrupt",
+            "digest",
         ],
     ),
     ("shared numerics", &["numerics"]),
@@ -70,7 +71,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "control",
         ],
     ),
-    ("reports", &["report", "contract", "fmu"]),
+    ("reports", &["report", "contract", "fmu", "files"]),
     (
         "requests: the front door every door asks through",
         &["request"],

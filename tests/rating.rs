@@ -28,9 +28,9 @@ fn port_gain(xv: f64) -> f64 {
 const S1: f64 = PI * 0.040 * 0.040 / 4.0;
 const S2: f64 = PI * (0.040 * 0.040 - 0.025 * 0.025) / 4.0;
 
-/// The issue's retract case: the braking peak is the rod end's driving pressure at the falling
-/// edge, `ps − (S2·v/k)²`, the same at every mass; the cap end, which the braking compresses,
-/// has its own rise; the rating is the supply pressure at a stall.
+/// Retracting 17–57 kg at 0.3761 mm and 43.76 ms, the braking peak is the rod end's driving
+/// pressure at the falling edge, `ps − (S2·v/k)²`, the same at every mass; the cap end, which
+/// the braking compresses, has its own rise; the rating is the supply pressure at a stall.
 #[test]
 fn retract_names_the_cap_ends_braking_rise_apart_from_the_rod_ends_driving_pressure() {
     let k = port_gain(0.3761e-3);
@@ -78,7 +78,7 @@ fn retract_names_the_cap_ends_braking_rise_apart_from_the_rod_ends_driving_press
         assert_eq!((m.rating_chamber, m.rating_source), (2, PeakSource::Stall));
         driving.push(m.peak_pressure_pa);
     }
-    // The same driving pressure at every mass (the issue's 5.386 MPa), to 0.1 %.
+    // The same driving pressure at every mass (5.386 MPa), to 0.1 %.
     let (lo, hi) = driving
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
@@ -236,7 +236,7 @@ fn an_overrunning_load_is_named() {
         .any(|w| matches!(w, Warning::OverrunningLoad { .. })));
 }
 
-/// The issue's stick-slip case (realistic, 5 kg, 0.05 mm, 2 MPa: v between −0.003 and 0.147
+/// A stick-slip case (realistic, 5 kg, 0.05 mm, 2 MPa: v between −0.003 and 0.147
 /// m/s) is named as such, not as a pulse too short; a pulse that is too short still is.
 #[test]
 fn stick_slip_is_named_as_such() {
@@ -488,7 +488,7 @@ fn the_paper_scenario_says_how_the_peak_moves_with_the_braking_position() {
     let farther = pos["farther"]["metrics"]["peak_pressure_pa"]
         .as_f64()
         .unwrap();
-    // The issue's numbers: 46.0 MPa from a start at 550 mm, 13.5 MPa from 250 mm.
+    // As runs started at 550 mm and 250 mm give them: 46.0 MPa and 13.5 MPa.
     assert!((nearer - 46.0e6).abs() < 0.02 * 46.0e6, "{nearer}");
     assert!((farther - 13.5e6).abs() < 0.02 * 13.5e6, "{farther}");
     let note = v["notes"]
@@ -527,7 +527,7 @@ fn lines_lower_the_peak_as_the_trapped_oil_stiffness_says() {
     assert!((none.peak_pressure_pa - 20.6e6).abs() < 0.1e6);
     assert!((estimate(&none, 0.0) - none.peak_pressure_pa).abs() < 0.05 * none.peak_pressure_pa);
     let bore = PI * 0.0127 * 0.0127 / 4.0 * 2.0;
-    // 2 m of ½" rigid pipe per port (253 cm³): the issue's 250 cm³, 11.8 MPa.
+    // 2 m of ½" rigid pipe per port (253 cm³): 250 cm³, 11.8 MPa.
     let pipe = [
         ("line_a_length", "2m"),
         ("line_a_diameter", "12.7mm"),
@@ -683,4 +683,174 @@ fn lines_are_parameters_with_their_limits() {
         .warnings
         .iter()
         .any(|w| matches!(w, Warning::LineWaves { .. })));
+}
+
+/// A valve's dead time delays the whole run: an instant valve 10 ms late brakes as the valve on
+/// time with its command 10 ms later, the same peak and the braking time 10 ms longer (it counts
+/// from the command's falling edge). A positive overlap delays the opening, not the closing: a
+/// ramp over twice the opening in 20 ms (half of it overlap) meters in 10 ms, opens 10 ms after
+/// the rising edge (the overlap's travel) and starts to close at the falling edge (the metering
+/// edge is the first the spool crosses on its way back): the port of a 10 ms ramp commanded on
+/// 10 ms later and off on time.
+#[test]
+fn dead_time_and_overlap_delay_the_opening_by_their_own_times() {
+    let base = [("mass", "47kg"), ("opening", "0.42mm")];
+    let close = |a: f64, b: f64, rel: f64| (a - b).abs() <= rel * b.abs().max(1e-12);
+    // The dead time: the same run shifted in time.
+    let on_time = run(&with(&[
+        base[0],
+        base[1],
+        ("pulse_on", "20ms"),
+        ("pulse_off", "220ms"),
+    ]));
+    let late = run(&with(&[base[0], base[1], ("valve_dead_time", "10ms")]));
+    let (a, b) = (&on_time.metrics, &late.metrics);
+    assert!(
+        close(b.peak_pressure_pa, a.peak_pressure_pa, 1e-4),
+        "{} vs {}",
+        b.peak_pressure_pa,
+        a.peak_pressure_pa
+    );
+    assert!(close(
+        b.chamber_2.braking_peak_time_s,
+        a.chamber_2.braking_peak_time_s,
+        1e-5
+    ));
+    assert!(
+        (b.braking_time_s - (a.braking_time_s + 0.010)).abs() < 2e-4,
+        "{} vs {}",
+        b.braking_time_s,
+        a.braking_time_s
+    );
+    assert!(close(b.final_position_m, a.final_position_m, 1e-6));
+    // The first segment with the port open starts 10 ms after the rising edge.
+    let first_open = late
+        .segments
+        .iter()
+        .find(|s| s.phase != advisor::model::valve::SpoolPhase::Closed)
+        .unwrap();
+    assert!((first_open.t_start - 0.020).abs() < 1e-12, "{first_open:?}");
+    // The overlap: 20 ms over 0.42 mm of overlap and 0.42 mm of opening meters in 10 ms, after
+    // 10 ms of travel through the overlap on the way out.
+    let overlap = with(&[
+        base[0],
+        base[1],
+        ("response_time", "20ms"),
+        ("valve_overlap", "0.42mm"),
+    ]);
+    let dead = with(&[
+        base[0],
+        base[1],
+        ("response_time", "10ms"),
+        ("pulse_on", "20ms"),
+    ]);
+    use advisor::model::valve::SpoolLaw;
+    assert!((SpoolLaw::of(&overlap).metering_time_s() - 0.010).abs() < 1e-15);
+    assert!((SpoolLaw::of(&dead).metering_time_s() - 0.010).abs() < 1e-15);
+    let (o, d) = (run(&overlap), run(&dead));
+    for t in [0.015, 0.020, 0.025, 0.1, 0.21, 0.215, 0.220, 0.23] {
+        let (xo, xd) = (o.spool_position(t), d.spool_position(t));
+        assert!((xo - xd).abs() < 1e-12, "t = {t}: {xo} vs {xd}");
+    }
+    assert!(
+        (o.spool_position(0.025) - 0.21e-3).abs() < 1e-12,
+        "half open 15 ms after the edge"
+    );
+    assert!(close(
+        o.metrics.peak_pressure_pa,
+        d.metrics.peak_pressure_pa,
+        1e-6
+    ));
+    assert!(close(
+        o.metrics.braking_time_s,
+        d.metrics.braking_time_s,
+        1e-6
+    ));
+    // Without dead time and overlap the response time is the metering time (SPEC §1), and a
+    // first-order spool's metering time is its 95 % time, (t_sp/3)·ln 20.
+    let plain = with(&[base[0], base[1], ("response_time", "20ms")]);
+    assert_eq!(SpoolLaw::of(&plain).metering_time_s(), 0.020);
+    let mut fo = plain.clone();
+    fo.set_text("response_model", "first-order").unwrap();
+    let m = SpoolLaw::of(&fo).metering_time_s();
+    assert!((m - 0.020 / 3.0 * 20f64.ln()).abs() < 1e-15, "{m}");
+}
+
+/// Every answer with a response time states the metering time it implies, the valve kind that
+/// delivers it, and the other law's run at the same response time (a direct run of that law).
+#[test]
+fn a_response_time_comes_with_its_metering_time_and_valve_kind() {
+    let sim = |extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--mass",
+            "47",
+            "--opening",
+            "0.42mm",
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(extra);
+        json_of(&args)
+    };
+    for (t_sp, kind) in [
+        ("3ms", "on-off"),
+        ("35ms", "soft-shift"),
+        ("500ms", "proportional-ramp"),
+    ] {
+        let v = sim(&["--response-time", t_sp]);
+        let valve = &v["duty"]["valve"];
+        let t = valve["response_time_s"].as_f64().unwrap();
+        assert_eq!(valve["metering_time_s"].as_f64().unwrap(), t, "{t_sp}");
+        assert_eq!(valve["kind"], kind, "{t_sp}");
+        assert_eq!(valve["other_model"], "first-order");
+        let note = v["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|n| n.as_str())
+            .find(|n| n.contains("spool meters the port over"))
+            .unwrap_or_else(|| panic!("{t_sp}: {}", v["notes"]));
+        assert!(note.contains("valve_dead_time"), "{note}");
+    }
+    // The first-order run is the law's own run.
+    let v = sim(&["--response-time", "35ms"]);
+    let other = v["duty"]["valve"]["other"]["peak_pressure_pa"]
+        .as_f64()
+        .unwrap();
+    let direct = sim(&["--response-time", "35ms", "--response-model", "first-order"]);
+    assert_eq!(
+        other,
+        direct["metrics"]["peak_pressure_pa"].as_f64().unwrap()
+    );
+    // With an overlap the metering is the last part of the travel: 35 ms over 0.42 mm of
+    // overlap and 0.42 mm of opening meters in 17.5 ms.
+    let v = sim(&["--response-time", "35ms", "--set", "valve_overlap=0.42mm"]);
+    let m = v["duty"]["valve"]["metering_time_s"].as_f64().unwrap();
+    assert!((m - 0.0175).abs() < 1e-12, "{m}");
+    // An instant valve has no metering to state.
+    assert!(sim(&[])["duty"]["valve"].is_null());
+    // The recommendation's response time, in optimize's notes.
+    let out = advisor()
+        .args([
+            "optimize",
+            "--pmax",
+            "20.63MPa",
+            "--mass",
+            "47",
+            "--free",
+            "opening,response_time",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let t_sp = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("response time"))
+        .and_then(|l| l.split_whitespace().nth(4).map(str::to_string))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(
+        text.contains(&format!("ramp spool meters the port over {t_sp} ms")),
+        "{t_sp}\n{text}"
+    );
 }

@@ -231,6 +231,17 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// The chamber the braking compresses (the larger braking overpressure) and its braking
+    /// peak, Pa: the trapped oil's peak, which the braking position and the line volume move,
+    /// where the run's peak may be a driving pressure.
+    pub fn braking_rise(&self) -> (u8, f64) {
+        if self.chamber_1.braking_overpressure_pa > self.chamber_2.braking_overpressure_pa {
+            (1, self.chamber_1.braking_peak_pa)
+        } else {
+            (2, self.chamber_2.braking_peak_pa)
+        }
+    }
+
     /// The peaks of chamber `k` (1 or 2).
     pub fn chamber(&self, k: u8) -> &ChamberPeaks {
         if k == 1 {

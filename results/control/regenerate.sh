@@ -15,6 +15,9 @@ if [[ -z "${ADVISOR:-}" ]]; then
   ADVISOR="${CARGO_TARGET_DIR:-target}/release/advisor"
 fi
 a() { "$ADVISOR" "$@"; }
+# `simulate --rule` exits 1 for a run outside what the rule proves (a load beyond the envelope):
+# the loads study measures exactly those runs.
+unproven() { "$ADVISOR" "$@" || [[ $? == 1 ]]; }
 R=results/control
 CASE=(--from 100mm --target 600mm --pmax 20.63MPa --mass 17kg..57kg)
 a control "${CASE[@]}" --scan-time 1ms --out $R/rule.json --out-st $R/rule.st > $R/control.txt
@@ -49,7 +52,7 @@ a plot-sweep --data $R/offsets.csv --x scan_offset_s --y error_m --group physics
 # The rule across loads (the envelope is 17..57 kg), at scan offset 0.
 echo "mass_kg,switch_off_speed_m_s,lead_m,landing_lead_m,final_position_m,error_m,cycle_time_s,peak_pressure_pa,inside_envelope" > $R/loads.csv
 for m in 10 12.5 15 17 20 22.5 25 27.5 30 32.5 35 37.5 40 42.5 45 47.5 50 52.5 55 57 60 62.5 65 70; do
-  a simulate --rule $R/rule.json --mass ${m}kg --format json | python3 -c '
+  unproven simulate --rule $R/rule.json --mass ${m}kg --format json | python3 -c '
 import json, sys
 v = json.load(sys.stdin); m = v["metrics"]; r = v["rule"]
 # The lead that would have landed exactly: the rule lead plus the overshoot (extend).

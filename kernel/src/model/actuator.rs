@@ -638,8 +638,13 @@ impl Actuator {
             let other_col = if row == P1 { P2 } else { P1 };
             j[(row, X)] = -e * dvol / (den * den) * w + e / den * (dq_dx * own.g - d2vol * v);
             j[(row, V)] = -e / den * dvol;
-            j[(row, row)] = de * own.dp_dpsi * vol / (den * den) * w
-                + e / den * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
+            // Without a wall D = V: the plain law's expression, to the bit.
+            let de_term = if wall == 0.0 {
+                de * own.dp_dpsi / vol * w
+            } else {
+                de * own.dp_dpsi * vol / (den * den) * w
+            };
+            j[(row, row)] = de_term + e / den * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
             j[(row, other_col)] = e / den * own.g * dq_other * other.dp_dpsi;
         }
         j[(Z, V)] = fr.ddz_dv;

@@ -274,7 +274,9 @@ pub fn follow(
         if b > a {
             // One closed phase, however the spool moves inside the overlap band.
             if let Some(last) = out.last_mut() {
-                if last.phase == SpoolPhase::Closed && phase == SpoolPhase::Closed && last.t_end == a
+                if last.phase == SpoolPhase::Closed
+                    && phase == SpoolPhase::Closed
+                    && last.t_end == a
                 {
                     last.t_end = b;
                     return;
@@ -324,11 +326,7 @@ pub fn follow(
                     rate: (target - x).signum() * travel / response_time,
                 };
                 // The fraction of the travel first: a full swing takes exactly t_sp.
-                (
-                    phase,
-                    t + response_time * ((stop - x).abs() / travel),
-                    stop,
-                )
+                (phase, t + response_time * ((stop - x).abs() / travel), stop)
             }
             _ => {
                 let tau = response_time / 3.0;
@@ -356,7 +354,11 @@ pub fn follow(
                 } else {
                     t + tau * ((x - target) / (stop - target)).ln()
                 };
-                (phase, t_stop, if o == 0.0 && target == 0.0 { 0.0 } else { stop })
+                (
+                    phase,
+                    t_stop,
+                    if o == 0.0 && target == 0.0 { 0.0 } else { stop },
+                )
             }
         };
         let port = |a: f64, b: f64| law.port_phase(phase, a, b);
@@ -379,7 +381,13 @@ pub fn follow(
 /// Split `[0, t_end]` into phases of a pulse command `t_on → t_off` (direction `sign`, ±1:
 /// negative retracts): the command is 0, then the full travel, then 0 again, and the spool
 /// [`follow`]s it `law.dead_time_s` after each edge. Zero-length phases are dropped.
-pub fn pulse_segments(law: &SpoolLaw, sign: f64, t_on: f64, t_off: f64, t_end: f64) -> Vec<Segment> {
+pub fn pulse_segments(
+    law: &SpoolLaw,
+    sign: f64,
+    t_on: f64,
+    t_off: f64,
+    t_end: f64,
+) -> Vec<Segment> {
     let mut out = Vec::with_capacity(6);
     let dead = law.dead_time_s;
     let (t_on, t_off) = ((t_on + dead).min(t_end), (t_off + dead).min(t_end));
@@ -503,7 +511,10 @@ mod tests {
         // Without dead time and overlap: the plain law, the metering time is t_sp.
         let plain = SpoolLaw::plain(ResponseModel::Ramp, 0.02, 3e-4);
         assert_eq!(plain.metering_time_s(), 0.02);
-        assert_eq!(open_interval(&pulse_segments(&plain, 1.0, 0.01, 0.21, 0.61)).0, 0.01);
+        assert_eq!(
+            open_interval(&pulse_segments(&plain, 1.0, 0.01, 0.21, 0.61)).0,
+            0.01
+        );
         // First order: the port opens when the spool, relaxing with t_sp/3 towards the full
         // travel T, passes the overlap o: after (t_sp/3)·ln(T/(T − o)); it closes when the spool
         // comes back to o: after (t_sp/3)·ln(T/o) (T = 2o: ln 2 both).
@@ -513,9 +524,11 @@ mod tests {
         };
         let (open, closed) = open_interval(&pulse_segments(&fo, 1.0, 0.01, 0.21, 0.61));
         assert_relative_eq!(open, 0.01 + 0.01 * 2f64.ln(), max_relative = 1e-9);
-        let full = 6e-4 * (1.0 - (-(0.2 - 0.01 * 2f64.ln()) / 0.01f64).exp());
-        let _ = full;
-        assert_relative_eq!(closed, 0.21 + 0.01 * (6e-4f64 / 3e-4).ln(), max_relative = 1e-6);
+        assert_relative_eq!(
+            closed,
+            0.21 + 0.01 * (6e-4f64 / 3e-4).ln(),
+            max_relative = 1e-6
+        );
         // The port law is the spool's shifted by the overlap, continuous where it opens.
         assert_eq!(fo.port(2e-4), 0.0);
         assert_relative_eq!(fo.port(5e-4), 2e-4, max_relative = 1e-12);

@@ -45,11 +45,12 @@ mod search;
 mod stats;
 mod verdict;
 
-pub use advice::{Advice, Level};
+pub use advice::{extrapolations, Advice, Level};
 pub use basins::{alternatives, BasinAnswer};
 pub use fragility::neighbours as fragility_neighbours;
 pub use result::{
-    Alternative, Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness, Worst,
+    Alternative, Coverage, PointViolation, Realistic, Reliability, RobustResult, Robustness,
+    Simulations, Worst,
 };
 pub(super) use stats::quantile;
 pub use stats::wilson95;
@@ -204,6 +205,10 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         rounds,
         scanned_masses_kg,
     } = search::search(&mut ctx, &mut envs, round_settings, observer)?;
+    let mut sims = result::Simulations {
+        search: ctx.sims,
+        ..Default::default()
+    };
     // 4. Fragility: among the designs within 1 % of the best, the least fragile.
     let searched_best = r.best.clone();
     let robustness = if r.feasible && !rs.given {
@@ -211,9 +216,11 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     } else {
         None
     };
+    sims.fragility = ctx.sims - sims.search;
     // 4b. The frontier's rows the evaluated designs do not cover, searched at their speed.
     frontier::complete(&mut ctx, &envs.check, &active, &mut r, &seen)?;
     verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
+    sims.frontier = ctx.sims - sims.search - sims.fragility;
     basins::rejudge_alternatives(&mut ctx, &envs, &mut r, searched_best);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
@@ -223,6 +230,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
+    sims.proof = ctx.sims - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
     // every draw is the same run, so none is drawn.
@@ -232,6 +240,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     } else {
         monte_carlo(&mut ctx, &envs.design, &best_design)
     };
+    sims.monte_carlo = ctx.sims - sims.search - sims.fragility - sims.frontier - sims.proof;
     // 7. What the user should know: the limits the answer sits on, the warnings and notes.
     let active_limits = match r.best.metrics() {
         Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &s.space),
@@ -251,7 +260,10 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         .into_iter()
         .partition(|a| a.level() == Level::Warning);
     notes.extend(advice::duty_advice(&duty));
+    // The scenario's checks prove the answer too.
+    sims.proof += duty.runs;
     r.evaluations = ctx.sims;
+    sims.total = ctx.sims;
     let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
         result: r,
@@ -268,6 +280,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         active_limits,
         violations,
         duty,
+        simulations: sims,
     })
 }
 
