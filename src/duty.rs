@@ -274,22 +274,9 @@ fn run(p: &Problem) -> Option<Metrics> {
 /// spans braking positions).
 pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
     let x_off = m.final_position_m - m.stopping_distance_m;
-    let l = problem.params.stroke;
-    let toward = match problem.direction {
-        Direction::Extend => 1.0,
-        Direction::Retract => -1.0,
-    };
-    let shift = POSITION_SHIFT_FRACTION * l;
-    let mut jobs: Vec<(usize, Problem, f64)> = Vec::new();
+    let mut jobs: Vec<Job> = Vec::new();
     if position {
-        for (k, sign) in [(0, 1.0), (1, -1.0)] {
-            let x = x_off + toward * sign * shift;
-            if x > 0.0 && x < l {
-                if let Some(q) = braking_at(problem, x) {
-                    jobs.push((k, q, x));
-                }
-            }
-        }
+        jobs.extend(position_jobs(problem, x_off));
     }
     let mu = problem.params.viscous_friction;
     for (i, f) in FRICTION_FACTORS.iter().enumerate() {
@@ -307,10 +294,7 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
         jobs.push((4, q.clone(), 0.0));
     }
     let law = SpoolLaw::of(problem);
-    let other_model = match problem.response_model {
-        ResponseModel::Ramp => ResponseModel::FirstOrder,
-        _ => ResponseModel::Ramp,
-    };
+    let other_model = other_law(problem.response_model);
     let timed = !law.instant();
     if timed {
         let mut q = problem.clone();
@@ -334,11 +318,10 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
             suggested_m: suggested_range(problem),
         }),
         line: lined.as_ref().and_then(|q| {
-            let (volume, equivalent) = (q.line_volume_a(), q.line_equivalent_volumes().0);
             get(4).map(|v| LineCheck {
                 line: TYPICAL_LINE,
-                volume_m3: volume,
-                equivalent_volume_m3: equivalent,
+                volume_m3: q.line_volume_a(),
+                equivalent_volume_m3: q.line_equivalent_volumes().0,
                 nominal: *m,
                 with_lines: v.metrics,
             })
@@ -349,18 +332,62 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
             stop_speed_m_s: problem.params.stop_speed,
             variants: (0..FRICTION_FACTORS.len()).map(|i| get(2 + i)).collect(),
         }),
-        valve: timed.then(|| ValveCheck {
-            response_model: problem.response_model,
+        valve: timed.then(|| ValveCheck::of(&law, other_model, get(5).map(|v| v.metrics), m)),
+        runs: jobs.len(),
+    }
+}
+
+/// A re-run of the check: its slot, its problem, and the value it varies (SI).
+type Job = (usize, Problem, f64);
+
+/// The runs braking [`POSITION_SHIFT_FRACTION`] of the stroke nearer the end the rod moves
+/// towards (slot 0) and as far farther from it (slot 1), where that lies inside the stroke and
+/// leaves a run-up.
+fn position_jobs(problem: &Problem, x_off: f64) -> Vec<Job> {
+    let l = problem.params.stroke;
+    let toward = match problem.direction {
+        Direction::Extend => 1.0,
+        Direction::Retract => -1.0,
+    };
+    let shift = POSITION_SHIFT_FRACTION * l;
+    [(0, 1.0), (1, -1.0)]
+        .into_iter()
+        .filter_map(|(k, sign)| {
+            let x = x_off + toward * sign * shift;
+            (x > 0.0 && x < l)
+                .then(|| braking_at(problem, x).map(|q| (k, q, x)))
+                .flatten()
+        })
+        .collect()
+}
+
+/// The law the valve check compares with: first-order for a ramp, else the ramp.
+fn other_law(model: ResponseModel) -> ResponseModel {
+    match model {
+        ResponseModel::Ramp => ResponseModel::FirstOrder,
+        _ => ResponseModel::Ramp,
+    }
+}
+
+impl ValveCheck {
+    /// The check of `law` against the run of `other_model` (`other`) for the run `nominal`.
+    fn of(
+        law: &SpoolLaw,
+        other_model: ResponseModel,
+        other: Option<Metrics>,
+        nominal: &Metrics,
+    ) -> Self {
+        Self {
+            response_model: law.model,
             response_time_s: law.response_time_s,
             metering_time_s: law.metering_time_s(),
             dead_time_s: law.dead_time_s,
             overlap_m: law.overlap_m,
             kind: ValveKind::of(law.metering_time_s()),
             other_model,
-            other: get(5).map(|v| v.metrics),
-            nominal: *m,
-        }),
-        runs: jobs.len(),
+            other,
+            nominal: *nominal,
+        }
     }
 }
 
@@ -494,12 +521,12 @@ impl Describe for LineCheck {
             )
         };
         format!(
-            "no line volume (the paper's scenario, which its figures need): the trapped oil is the chamber's alone; with a typical line on each port, {} m of {} mm hose at {} ({} of oil, as stiff as {} at the oil's modulus), this run's {peak} would be {} instead of {} and its braking time {:.4} s instead of {:.4} s; give the real lines with {}, {}, {} (and line_b_...)",
+            "no line volume (the paper's scenario, which its figures need): the trapped oil is the chamber's alone; with a typical line on each port, {} m of {} mm hose at {} ({:.0} cm³ of oil, as stiff as {:.0} cm³ at the oil's modulus), this run's {peak} would be {} instead of {} and its braking time {:.4} s instead of {:.4} s; give the real lines with {}, {}, {} (and line_b_...)",
             self.line.length_m,
             crate::units::format_significant(self.line.diameter_m * 1e3, 3, 4),
             format_quantity(self.line.modulus_pa, Dim::BulkModulus),
-            format!("{:.0} cm³", self.volume_m3 * 1e6),
-            format!("{:.0} cm³", self.equivalent_volume_m3 * 1e6),
+            self.volume_m3 * 1e6,
+            self.equivalent_volume_m3 * 1e6,
             mpa(with),
             mpa(n_peak),
             w.braking_time_s,

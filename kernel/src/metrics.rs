@@ -45,9 +45,10 @@
 
 use crate::model::actuator::{State, N, P1, P2, V, X};
 use crate::params::VAPOUR_PRESSURE_PA;
-use crate::problem::REALISTIC_AIR_FRACTION;
 use crate::solver::Step;
-use crate::spelling::{Describe, Plain, Setting, Spelling};
+
+mod warning;
+pub use warning::{chamber_name, litres_per_minute, Warning};
 
 /// Length of the steady-speed window before the falling edge, s.
 pub const STEADY_WINDOW_S: f64 = 0.020;
@@ -252,175 +253,6 @@ impl Metrics {
     }
 }
 
-/// Something the user should know about a run that did not fail. Serialised with its kind and
-/// numbers (`{"kind": "cavitation", "min_pressure_pa": -6.7e6}`); worded by [`Describe`].
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Warning {
-    /// v varied by more than 2 % in the steady window (`None`: the rod had no mean speed
-    /// there, so it did not reach one).
-    PulseTooShort { variation: Option<f64> },
-    /// Pressure fell below the cavitation limit.
-    Cavitation { min_pressure_pa: f64 },
-    /// The rod had not come to rest by the end of the run.
-    NotStopped { end_time_s: f64 },
-    /// The rod ran into an end stop: the braking is the stop's, not the valve's.
-    EndContact { time_s: f64 },
-    /// A swing after the falling edge peaks within [`STOP_SPEED_MARGIN`] of v_stop: the braking
-    /// time jumps by a swing for a tiny change of any input.
-    BrakingTimeIllConditioned {
-        braking_time_s: f64,
-        /// The braking time if the swing fell on the other side of v_stop, s.
-        alternative_s: f64,
-        /// Peak |v| of the swing, m/s.
-        swing_peak_m_s: f64,
-        stop_speed_m_s: f64,
-    },
-    /// Paper physics went below the vapour pressure; the same run with realistic physics.
-    RealisticPeak {
-        ideal_peak_pa: f64,
-        realistic_peak_pa: Option<f64>,
-    },
-    /// The rod sticks and slips in the on-phase: a friction limit cycle, not a steady motion.
-    StickSlip {
-        /// Slowest and fastest signed speed in the steady window, m/s.
-        min_speed_m_s: f64,
-        max_speed_m_s: f64,
-        /// Times the rod stuck after slipping during the on-phase.
-        sticks: u32,
-    },
-    /// The chamber the valve feeds stays at or below tank pressure while the rod moves: the load
-    /// drives the rod (an overrunning load), the outlet side alone holds it.
-    OverrunningLoad {
-        /// 1 (cap end) or 2 (rod end).
-        chamber: u8,
-        /// Its highest pressure in the steady window, Pa.
-        max_pressure_pa: f64,
-    },
-    /// A line's pressure-wave round trip is as long as the braking peak's rise: the lumped
-    /// line misses the waves (water hammer) that then shape the peak.
-    LineWaves {
-        /// 1 for line A (chamber 1), 2 for line B.
-        line: u8,
-        length_m: f64,
-        round_trip_s: f64,
-        /// From the falling edge to the chamber's braking peak, s.
-        rise_time_s: f64,
-    },
-    /// The required flow reaches the pump's flow: the supply pressure sags and the pump sets
-    /// the speed.
-    FlowLimited {
-        required_flow_m3_s: f64,
-        pump_flow_m3_s: f64,
-        steady_speed_m_s: f64,
-    },
-}
-
-/// A flow in L/min, the unit pumps and valves are rated in.
-pub fn litres_per_minute(q_m3_s: f64) -> f64 {
-    q_m3_s * 60_000.0
-}
-
-/// The chamber's name in messages: `cap-end chamber (1)`.
-pub fn chamber_name(k: u8) -> &'static str {
-    if k == 1 {
-        "cap-end chamber (1)"
-    } else {
-        "rod-end chamber (2)"
-    }
-}
-
-impl Describe for Warning {
-    fn describe(&self, spelling: &dyn Spelling) -> String {
-        let realistic = spelling.spell(Setting::Value("physics", "realistic"));
-        match self {
-            Self::PulseTooShort { variation: Some(variation) } => format!(
-                "pulse too short for a steady speed: v varies by {:.1} % in the {:.0} ms before the falling edge (limit {:.0} %)",
-                variation * 100.0,
-                STEADY_WINDOW_S * 1e3,
-                STEADY_VARIATION_LIMIT * 100.0
-            ),
-            Self::PulseTooShort { variation: None } => format!(
-                "no steady speed: the rod does not move in the {:.0} ms before the falling edge",
-                STEADY_WINDOW_S * 1e3
-            ),
-            Self::Cavitation { min_pressure_pa } => format!(
-                "pressure falls to {:.2} MPa, below {:.1} MPa: a real liquid would cavitate there and the ideal-liquid model is outside its validity",
-                min_pressure_pa / 1e6,
-                CAVITATION_PRESSURE_PA / 1e6
-            ),
-            Self::RealisticPeak { ideal_peak_pa, realistic_peak_pa: Some(r) } => format!(
-                "with realistic physics (vapour cavitation at {:.1} MPa, {:.1} % air, end stops) the braking peak is {:.2} MPa instead of {:.2} MPa ({:+.1} %): design against that with {realistic}",
-                VAPOUR_PRESSURE_PA / 1e6,
-                REALISTIC_AIR_FRACTION * 100.0,
-                r / 1e6,
-                ideal_peak_pa / 1e6,
-                100.0 * (r - ideal_peak_pa) / ideal_peak_pa
-            ),
-            Self::RealisticPeak { realistic_peak_pa: None, .. } => {
-                format!("the same run with realistic physics failed; check it with {realistic}")
-            }
-            Self::EndContact { time_s } => format!(
-                "the rod hit an end stop at t = {time_s:.4} s: the braking metrics describe the impact, not the valve"
-            ),
-            Self::BrakingTimeIllConditioned {
-                braking_time_s,
-                alternative_s,
-                swing_peak_m_s,
-                stop_speed_m_s,
-            } => {
-                let off = swing_peak_m_s / stop_speed_m_s - 1.0;
-                // A swing just above v_stop drops out with a little more stop speed or
-                // damping; one just below joins with a little less.
-                let (more_less, damping) = if off > 0.0 {
-                    ("more", "more")
-                } else {
-                    ("less", "less")
-                };
-                format!(
-                    "braking time {braking_time_s:.4} s is ill-conditioned: a swing at {:.4} mm/s is within {:.2} % of the stop speed ({:.4} mm/s): {:.2} % {more_less} stop speed or a little {damping} damping gives {alternative_s:.4} s",
-                    swing_peak_m_s * 1e3,
-                    100.0 * off.abs(),
-                    stop_speed_m_s * 1e3,
-                    100.0 * off.abs().max(1e-4) * 1.01,
-                )
-            }
-            Self::NotStopped { end_time_s } => {
-                format!("the rod had not stopped by t = {end_time_s:.3} s (|v| > v_stop near the end)")
-            }
-            Self::StickSlip { min_speed_m_s, max_speed_m_s, sticks } => format!(
-                "stick-slip: the rod sticks and slips ({sticks} sticks after it first moved; v between {min_speed_m_s:.3} and {max_speed_m_s:.3} m/s in the {:.0} ms before the falling edge): the friction's drop from stiction to Coulomb friction at this low speed makes the motion a limit cycle, so the steady speed is its mean; a larger opening or pump pressure (a higher speed) or less stiction removes it",
-                STEADY_WINDOW_S * 1e3
-            ),
-            Self::OverrunningLoad { chamber, max_pressure_pa } => format!(
-                "overrunning load: the {} the valve feeds stays at or below tank pressure while the rod moves (at most {:.3} MPa in the {:.0} ms before the falling edge): the load drives the rod, the outlet side alone holds it and the feed side cavitates; a counterbalance valve or a throttle on the outlet side holds such a load",
-                chamber_name(*chamber),
-                max_pressure_pa / 1e6,
-                STEADY_WINDOW_S * 1e3
-            ),
-            Self::LineWaves { line, length_m, round_trip_s, rise_time_s } => format!(
-                "line {} ({:.2} m) is long for a lumped model: a pressure wave's round trip, {:.2} ms, reaches the {:.2} ms the braking peak takes to rise, so the waves in the line (water hammer) shape the peak and this model does not resolve them",
-                if *line == 1 { "A" } else { "B" },
-                length_m,
-                round_trip_s * 1e3,
-                rise_time_s * 1e3
-            ),
-            Self::FlowLimited { required_flow_m3_s, pump_flow_m3_s, steady_speed_m_s } => format!(
-                "flow-limited: the rod draws {:.1} L/min, the pump's {:.1} L/min: the supply pressure sags below its setting while the rod moves and the pump, not the valve, sets the steady speed {:.4} m/s",
-                litres_per_minute(*required_flow_m3_s),
-                litres_per_minute(*pump_flow_m3_s),
-                steady_speed_m_s
-            ),
-        }
-    }
-}
-
-impl std::fmt::Display for Warning {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.describe(&Plain))
-    }
-}
-
 /// Accumulates the metrics step by step.
 #[derive(Debug, Clone)]
 pub struct Recorder {
@@ -439,7 +271,6 @@ pub struct Recorder {
     /// Highest pressure state of the chamber the valve feeds in the steady window.
     feed_window_max: f64,
     min_after: f64,
-    /// The position's cubic of every braking step, for the settling time.
     /// The position's cubic of every braking step and its cheap bounds (`Step::bounds`), for
     /// the settling time.
     braking_x: Vec<(crate::solver::Cubic, (f64, f64))>,
@@ -530,52 +361,12 @@ impl Recorder {
     /// where cheap bounds say they can change a metric.
     pub fn observe(&mut self, s: &Step<N>) {
         let (b1, b2) = (s.bounds(P1), s.bounds(P2));
-        self.x_last = s.y1[X];
-        let bx = s.bounds(X);
-        if bx.0 < self.x_range.0 || bx.1 > self.x_range.1 {
-            let x = s.component(X);
-            self.x_range = (self.x_range.0.min(x.min().0), self.x_range.1.max(x.max().0));
-        }
-        if self.contact.is_none() && (s.y1[X] < 0.0 || s.y1[X] > self.cfg.stroke_m) {
-            let level = if s.y1[X] < 0.0 {
-                0.0
-            } else {
-                self.cfg.stroke_m
-            };
-            let (c, n) = s.component(X).crossings(level);
-            self.contact = Some(if n > 0 { c[0] } else { s.t1 });
-        }
+        let bx = self.position(s);
         let t_off = self.cfg.t_off;
         let braking = s.t0 >= t_off;
-        for (k, (i, b)) in [(P1, b1), (P2, b2)].into_iter().enumerate() {
-            if b.1 > self.run_peak[k].0 || (braking && b.1 > self.brake_peak[k].0) {
-                let (m, tm) = s.component(i).max();
-                if m > self.run_peak[k].0 {
-                    self.run_peak[k] = (m, tm);
-                }
-                if braking && m > self.brake_peak[k].0 {
-                    self.brake_peak[k] = (m, tm);
-                }
-            }
-        }
-
+        self.peaks(s, [b1.1, b2.1], braking);
         if s.t1 > self.window_start && s.t0 < t_off {
-            let x = s.component(X);
-            if s.t0 <= self.window_start && self.x_window_start.is_none() {
-                self.x_window_start = Some(x.eval(self.window_start));
-            }
-            let (a, b) = (self.window_start.max(s.t0), t_off.min(s.t1));
-            let (lo, hi) = s.component(V).range_within(a, b);
-            self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
-            let feed = if self.cfg.meter_in == 1 { P1 } else { P2 };
-            self.feed_window_max = self
-                .feed_window_max
-                .max(s.component(feed).range_within(a, b).1);
-            if s.t1 >= t_off {
-                self.x_off = Some(x.eval(t_off));
-                self.v_off = s.component(V).eval(t_off);
-                self.p_off = [s.component(P1).eval(t_off), s.component(P2).eval(t_off)];
-            }
+            self.steady_window(s);
         }
         if !braking {
             if s.t0 >= self.cfg.t_on {
@@ -595,37 +386,104 @@ impl Recorder {
                 .min(s.component(P1).min().0)
                 .min(s.component(P2).min().0);
         }
-
-        let vs = self.cfg.stop_speed_m_s;
-        let bv = s.bounds(V);
-        let near = vs * (1.0 - STOP_SPEED_MARGIN);
-        if bv.1 > near || bv.0 < -near {
-            let v = s.component(V);
-            let (ext, ne) = v.extrema();
-            let ext = &ext[..ne];
-            self.lobes.observe(&v, ext, bv, vs, near);
-            let turns = std::iter::once(s.y0[V])
-                .chain(ext.iter().map(|e| e.1))
-                .chain(std::iter::once(s.y1[V]));
-            for val in turns {
-                let now = if val > vs {
-                    1
-                } else if val < -vs {
-                    -1
-                } else {
-                    0
-                };
-                if now != 0 {
-                    if self.sign != 0 && now != self.sign {
-                        self.fluctuations += 1;
-                    }
-                    self.sign = now;
-                }
-            }
-        }
+        self.swings(s);
         if let Some(level) = self.cfg.permissible_pressure_pa {
             if b1.1.max(b2.1) > level {
                 self.time_over += time_max_above(s, level);
+            }
+        }
+    }
+
+    /// The rod's position: its range over the run and its first contact with a stroke end;
+    /// returns the step's cheap bounds on it.
+    fn position(&mut self, s: &Step<N>) -> (f64, f64) {
+        self.x_last = s.y1[X];
+        let bx = s.bounds(X);
+        if bx.0 < self.x_range.0 || bx.1 > self.x_range.1 {
+            let x = s.component(X);
+            self.x_range = (self.x_range.0.min(x.min().0), self.x_range.1.max(x.max().0));
+        }
+        if self.contact.is_none() && (s.y1[X] < 0.0 || s.y1[X] > self.cfg.stroke_m) {
+            let level = if s.y1[X] < 0.0 {
+                0.0
+            } else {
+                self.cfg.stroke_m
+            };
+            let (c, n) = s.component(X).crossings(level);
+            self.contact = Some(if n > 0 { c[0] } else { s.t1 });
+        }
+        bx
+    }
+
+    /// Per chamber, the peaks over the whole run and (`braking`) after the falling edge, with
+    /// their times; `bounds` are the step's upper bounds on the two pressures.
+    fn peaks(&mut self, s: &Step<N>, bounds: [f64; 2], braking: bool) {
+        for (k, (i, bound)) in [(P1, bounds[0]), (P2, bounds[1])].into_iter().enumerate() {
+            if !(bound > self.run_peak[k].0 || (braking && bound > self.brake_peak[k].0)) {
+                continue;
+            }
+            let (m, tm) = s.component(i).max();
+            if m > self.run_peak[k].0 {
+                self.run_peak[k] = (m, tm);
+            }
+            if braking && m > self.brake_peak[k].0 {
+                self.brake_peak[k] = (m, tm);
+            }
+        }
+    }
+
+    /// The steady-speed window before the falling edge: the position where it starts, the
+    /// speed's range over it, the feeding chamber's highest pressure over it, and the position,
+    /// speed and pressures at the edge.
+    fn steady_window(&mut self, s: &Step<N>) {
+        let t_off = self.cfg.t_off;
+        let x = s.component(X);
+        if s.t0 <= self.window_start && self.x_window_start.is_none() {
+            self.x_window_start = Some(x.eval(self.window_start));
+        }
+        let (a, b) = (self.window_start.max(s.t0), t_off.min(s.t1));
+        let (lo, hi) = s.component(V).range_within(a, b);
+        self.v_window = (self.v_window.0.min(lo), self.v_window.1.max(hi));
+        let feed = if self.cfg.meter_in == 1 { P1 } else { P2 };
+        self.feed_window_max = self
+            .feed_window_max
+            .max(s.component(feed).range_within(a, b).1);
+        if s.t1 >= t_off {
+            self.x_off = Some(x.eval(t_off));
+            self.v_off = s.component(V).eval(t_off);
+            self.p_off = [s.component(P1).eval(t_off), s.component(P2).eval(t_off)];
+        }
+    }
+
+    /// The swings of the speed while braking: its lobes above the stop speed (the braking
+    /// time) and its sign changes beyond it (the speed fluctuations).
+    fn swings(&mut self, s: &Step<N>) {
+        let vs = self.cfg.stop_speed_m_s;
+        let bv = s.bounds(V);
+        let near = vs * (1.0 - STOP_SPEED_MARGIN);
+        if !(bv.1 > near || bv.0 < -near) {
+            return;
+        }
+        let v = s.component(V);
+        let (ext, ne) = v.extrema();
+        let ext = &ext[..ne];
+        self.lobes.observe(&v, ext, bv, vs, near);
+        let turns = std::iter::once(s.y0[V])
+            .chain(ext.iter().map(|e| e.1))
+            .chain(std::iter::once(s.y1[V]));
+        for val in turns {
+            let now = if val > vs {
+                1
+            } else if val < -vs {
+                -1
+            } else {
+                0
+            };
+            if now != 0 {
+                if self.sign != 0 && now != self.sign {
+                    self.fluctuations += 1;
+                }
+                self.sign = now;
             }
         }
     }
@@ -672,18 +530,7 @@ impl Recorder {
             .filter(|v| v.is_finite() && steady != 0.0);
         let braking = self.lobes.last_moving.map_or(0.0, |t| t - cfg.t_off);
         let ill = self.lobes.ill_conditioned(cfg.stop_speed_m_s, cfg.t_off);
-        let mut warnings = Vec::new();
-        if self.sticks.limit_cycle(cfg.t_off) {
-            warnings.push(Warning::StickSlip {
-                min_speed_m_s: self.v_window.0,
-                max_speed_m_s: self.v_window.1,
-                sticks: self.sticks.count,
-            });
-        } else if variation.is_none_or(|v| v > STEADY_VARIATION_LIMIT)
-            || width < STEADY_WINDOW_S * (1.0 - 1e-9)
-        {
-            warnings.push(Warning::PulseTooShort { variation });
-        }
+        let mut warnings: Vec<Warning> = self.motion_warning(variation, width).into_iter().collect();
         let mut min_after = if self.min_after.is_finite() {
             self.min_after
         } else {
@@ -694,12 +541,8 @@ impl Recorder {
         let floor = cfg.pressure_floor_pa.unwrap_or(f64::NEG_INFINITY);
         min_after = min_after.max(floor);
         let chambers = [self.chamber_peaks(0, floor), self.chamber_peaks(1, floor)];
-        // The braking peak: chamber 2 unless chamber 1's is higher.
-        let braking_chamber = if chambers[0].braking_peak_pa > chambers[1].braking_peak_pa {
-            0
-        } else {
-            1
-        };
+        // The braking peak: chamber 2 unless chamber 1's is higher (the rating's alike).
+        let braking_chamber = higher(chambers[0].braking_peak_pa, chambers[1].braking_peak_pa);
         let bc = &chambers[braking_chamber];
         let peak = bc.braking_peak_pa;
         let peak_source = if bc.braking_overpressure_pa > self.rise_floor() {
@@ -707,12 +550,52 @@ impl Recorder {
         } else {
             PeakSource::Driving
         };
-        let rating_chamber = if chambers[0].highest_pa() > chambers[1].highest_pa() {
-            0
-        } else {
-            1
-        };
+        let rating_chamber = higher(chambers[0].highest_pa(), chambers[1].highest_pa());
         let rc = &chambers[rating_chamber];
+        self.supply_warnings(&chambers, steady, floor, &mut warnings);
+        self.end_warnings(t_end, min_after, braking, ill, &mut warnings);
+        let metrics = Metrics {
+            steady_speed_m_s: steady,
+            braking_time_s: braking,
+            braking_time_alternative_s: ill.map(|w| w.alternative_s),
+            peak_pressure_pa: peak,
+            min_pressure_pa: min_after,
+            stopping_distance_m: self.x_last - self.x_off.unwrap_or(self.x_last),
+            speed_fluctuations: self.fluctuations,
+            settling_time_s: self.settling_time(),
+            settle_band_m: cfg.settle_band_m,
+            peak_chamber: braking_chamber as u8 + 1,
+            peak_time_s: bc.braking_peak_time_s,
+            peak_pressure_run_pa: chambers[0].cycle_peak_pa.max(chambers[1].cycle_peak_pa),
+            steady_speed_variation: variation,
+            time_over_limit_s: cfg.permissible_pressure_pa.map(|_| self.time_over),
+            end_contact_time_s: self.contact,
+            stroke_margin_m: self.x_range.0.min(cfg.stroke_m - self.x_range.1),
+            switch_off_time_s: cfg.t_off,
+            final_position_m: self.x_last,
+            cycle_time_s: cfg.t_off - cfg.t_on + braking,
+            switch_off_speed_m_s: self.v_off,
+            peak_source,
+            rating_pressure_pa: rc.highest_pa(),
+            rating_chamber: rating_chamber as u8 + 1,
+            rating_source: rc.peak_source,
+            chamber_1: chambers[0],
+            chamber_2: chambers[1],
+            required_flow_m3_s: cfg.meter_in_area_m2 * steady.abs(),
+        };
+        (metrics, warnings)
+    }
+
+    /// The warnings of what the supply and the lines do: a flow-limited pump, pressure waves in
+    /// a line, an overrunning load (`floor` bounds the pressures below).
+    fn supply_warnings(
+        &self,
+        chambers: &[ChamberPeaks; 2],
+        steady: f64,
+        floor: f64,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let cfg = &self.cfg;
         let required_flow = cfg.meter_in_area_m2 * steady.abs();
         if let Some(q) = cfg.pump_flow_m3_s {
             if required_flow >= FLOW_LIMITED_FRACTION * q {
@@ -746,6 +629,19 @@ impl Recorder {
                 max_pressure_pa: feed_max,
             });
         }
+    }
+
+    /// The warnings of the braking's end: cavitation (under the ideal liquid), an end stop hit,
+    /// a rod not at rest by `t_end`, an ill-conditioned braking time.
+    fn end_warnings(
+        &self,
+        t_end: f64,
+        min_after: f64,
+        braking: f64,
+        ill: Option<IllConditioned>,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let cfg = &self.cfg;
         if min_after < CAVITATION_PRESSURE_PA && cfg.pressure_floor_pa.is_none() {
             warnings.push(Warning::Cavitation {
                 min_pressure_pa: min_after,
@@ -765,36 +661,24 @@ impl Recorder {
                 stop_speed_m_s: cfg.stop_speed_m_s,
             });
         }
-        let metrics = Metrics {
-            steady_speed_m_s: steady,
-            braking_time_s: braking,
-            braking_time_alternative_s: ill.map(|w| w.alternative_s),
-            peak_pressure_pa: peak,
-            min_pressure_pa: min_after,
-            stopping_distance_m: self.x_last - self.x_off.unwrap_or(self.x_last),
-            speed_fluctuations: self.fluctuations,
-            settling_time_s: self.settling_time(),
-            settle_band_m: cfg.settle_band_m,
-            peak_chamber: braking_chamber as u8 + 1,
-            peak_time_s: bc.braking_peak_time_s,
-            peak_pressure_run_pa: chambers[0].cycle_peak_pa.max(chambers[1].cycle_peak_pa),
-            steady_speed_variation: variation,
-            time_over_limit_s: cfg.permissible_pressure_pa.map(|_| self.time_over),
-            end_contact_time_s: self.contact,
-            stroke_margin_m: self.x_range.0.min(cfg.stroke_m - self.x_range.1),
-            switch_off_time_s: cfg.t_off,
-            final_position_m: self.x_last,
-            cycle_time_s: cfg.t_off - cfg.t_on + braking,
-            switch_off_speed_m_s: self.v_off,
-            peak_source,
-            rating_pressure_pa: rc.highest_pa(),
-            rating_chamber: rating_chamber as u8 + 1,
-            rating_source: rc.peak_source,
-            chamber_1: chambers[0],
-            chamber_2: chambers[1],
-            required_flow_m3_s: required_flow,
-        };
-        (metrics, warnings)
+    }
+
+    /// The on-phase's warning, if any: a stick-slip limit cycle, else no steady speed over the
+    /// window of `width` (its speed's relative `variation`).
+    fn motion_warning(&self, variation: Option<f64>, width: f64) -> Option<Warning> {
+        if self.sticks.limit_cycle(self.cfg.t_off) {
+            Some(Warning::StickSlip {
+                min_speed_m_s: self.v_window.0,
+                max_speed_m_s: self.v_window.1,
+                sticks: self.sticks.count,
+            })
+        } else if variation.is_none_or(|v| v > STEADY_VARIATION_LIMIT)
+            || width < STEADY_WINDOW_S * (1.0 - 1e-9)
+        {
+            Some(Warning::PulseTooShort { variation })
+        } else {
+            None
+        }
     }
 
     /// From the falling edge to the last instant the rod is outside the settle band around its
@@ -873,6 +757,16 @@ impl Recorder {
             stall_pressure_pa: stall,
             peak_source,
         }
+    }
+}
+
+/// Which of two chambers' values is the higher: 0 when the first is, else 1 (ties go to the
+/// rod end, chamber 2).
+fn higher(first: f64, second: f64) -> usize {
+    if first > second {
+        0
+    } else {
+        1
     }
 }
 

@@ -35,10 +35,16 @@ use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::end_stop::Contact;
 use crate::model::valve::{pulse_segments, Segment, SpoolLaw};
 use crate::problem::{Direction, Field, InputError, Problem};
-use crate::solver::{self, Control, Outcome, Settings, Stats, Status, Step};
+use crate::solver::{self, Control, Outcome, SolverSettings, Stats, Status, Step};
 use std::borrow::Cow;
 
+mod branches;
+mod controller;
+mod error;
 pub mod trace;
+pub use branches::ScanBranches;
+pub use controller::*;
+pub use error::*;
 pub use trace::{TraceError, TraceRows, MAX_TRACE_STEP_S};
 
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
@@ -66,558 +72,6 @@ pub const END_STOP_GIVE: f64 = 0.01;
 /// saves 12 % of the steps but lets the worst braking-time error reach 1.4e-3; rtol 1e-5
 /// halves the steps but misjudges swings next to v_stop (braking-time errors of 6 %).
 pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 3.0, 3.0, 1e-9];
-
-/// Why a run failed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SimError {
-    #[error("the rod reached the {end} end of the stroke at t = {time_s:.4} s (x = {position_m:.4} m); use a shorter pulse, a smaller opening or a start position farther from that end")]
-    EndOfStroke {
-        time_s: f64,
-        position_m: f64,
-        end: &'static str,
-    },
-    #[error("the rod never reached the switch-off position x = {position_m:.4} m: {why}; it got to x = {reached_m:.4} m by t = {time_s:.3} s")]
-    SwitchOffNotReached {
-        /// Where the command should have been switched off (for a rule: the target), m.
-        position_m: f64,
-        /// The farthest position reached in the direction of motion, m.
-        reached_m: f64,
-        time_s: f64,
-        why: &'static str,
-    },
-    /// A numerical failure of the integrator on valid input: a defect of the solver, not a
-    /// property of the design (rare: tests/full_range.rs measures how rare).
-    #[error("the solver failed at t = {time_s:.6} s ({reason}): a numerical failure, not a result for this design; try a tighter tolerance (rtol = 1e-8) or the other method (method = trbdf2, or rodas4){}", stop_advice(*on_stop_damping_ratio, *stop_damping_n_s_m))]
-    Solver {
-        time_s: f64,
-        reason: &'static str,
-        /// The damping ratio `c/(2·√(k·m))` of the end stop the rod was pressed on when the
-        /// integrator failed, when below [`LIGHT_STOP_DAMPING_RATIO`]: an almost undamped stiff
-        /// contact rings at `√(k/m)` and the integrator must follow every cycle.
-        on_stop_damping_ratio: Option<f64>,
-        /// The stop damping that gives [`SUGGESTED_STOP_DAMPING_RATIO`], N·s/m (with the above).
-        stop_damping_n_s_m: f64,
-    },
-    #[error(transparent)]
-    Input(#[from] InputError),
-    /// The run was not made: a door asked the library to stop ([`crate::interrupt`]).
-    #[error("interrupted")]
-    Interrupted,
-}
-
-/// Below this damping ratio an end stop the solver failed on is named in the message: its
-/// contact rings for many cycles (measured: a 3e12 N/m stop on 47 kg, undamped, exhausts the
-/// step budget at rtol 1e-6; 1e4 N·s/m, ratio 4e-4, runs in 25 000 steps).
-pub const LIGHT_STOP_DAMPING_RATIO: f64 = 1e-3;
-
-/// The damping ratio the message suggests for such a stop (1 % of critical).
-pub const SUGGESTED_STOP_DAMPING_RATIO: f64 = 0.01;
-
-/// The advice of a solver failure on an almost undamped end stop (empty otherwise).
-fn stop_advice(ratio: Option<f64>, suggested_n_s_m: f64) -> String {
-    ratio.map_or_else(String::new, |r| {
-        let how = if r > 0.0 {
-            format!("damping ratio {r:.1e}")
-        } else {
-            "undamped".into()
-        };
-        format!(
-            ", or damp the end stop the rod rings on ({how}): end_stop_damping = {} N*s/m is 1 % of critical",
-            crate::units::format_significant(suggested_n_s_m, 2, 4)
-        )
-    })
-}
-
-impl SimError {
-    /// A solver failure at `time_s` with no end stop to blame.
-    pub fn solver(time_s: f64, reason: &'static str) -> Self {
-        Self::Solver {
-            time_s,
-            reason,
-            on_stop_damping_ratio: None,
-            stop_damping_n_s_m: 0.0,
-        }
-    }
-
-    /// True when the run failed physically (end of stroke) rather than numerically.
-    pub fn is_physical(&self) -> bool {
-        matches!(
-            self,
-            Self::EndOfStroke { .. } | Self::SwitchOffNotReached { .. }
-        )
-    }
-
-    /// True when the integrator failed numerically.
-    pub fn is_solver(&self) -> bool {
-        matches!(self, Self::Solver { .. })
-    }
-}
-
-/// A switch-off rule of a control program: switch the command off when the distance
-/// still to go to `target_m` falls to `lead(|v|)`, the lead read by linear interpolation from a
-/// monotone table of speeds (constant beyond its ends). Built by `control` and read from rule
-/// files; checked once by [`SwitchOffRule::new`].
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct SwitchOffRule {
-    /// Target position, measured like `initial_position` from the cap end, m.
-    pub target_m: f64,
-    /// Table speeds |v|, strictly increasing, m/s.
-    pub speeds_m_s: Vec<f64>,
-    /// Switch-off leads at those speeds, non-decreasing and ≥ 0, m.
-    pub leads_m: Vec<f64>,
-}
-
-impl SwitchOffRule {
-    /// A checked rule: `field` names the table in messages (e.g. `rule.table`).
-    pub fn new(
-        target_m: f64,
-        speeds_m_s: Vec<f64>,
-        leads_m: Vec<f64>,
-        field: &str,
-    ) -> Result<Self, InputError> {
-        let bad = |message: String| InputError::bad(Field::key(field), message);
-        if speeds_m_s.is_empty() || speeds_m_s.len() != leads_m.len() {
-            return Err(bad(format!(
-                "needs at least one point and as many speeds as leads ({} speeds, {} leads)",
-                speeds_m_s.len(),
-                leads_m.len()
-            )));
-        }
-        if !target_m.is_finite() {
-            return Err(bad("the target must be a finite position".into()));
-        }
-        if let Some(w) = speeds_m_s.windows(2).find(|w| {
-            w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)
-                || !w[0].is_finite()
-                || !w[1].is_finite()
-        }) {
-            return Err(bad(format!(
-                "speeds must increase strictly (m/s): {} then {}",
-                w[0], w[1]
-            )));
-        }
-        if let Some(&v) = speeds_m_s.iter().find(|v| !(**v >= 0.0 && v.is_finite())) {
-            return Err(bad(format!("speed {v} m/s: speeds are magnitudes, >= 0")));
-        }
-        if let Some(&l) = leads_m.iter().find(|l| !(**l >= 0.0 && l.is_finite())) {
-            return Err(bad(format!("lead {l} m: leads must be >= 0")));
-        }
-        if let Some(w) = leads_m.windows(2).find(|w| w[1] < w[0]) {
-            return Err(bad(format!(
-                "the table is not monotone: the lead falls from {} mm to {} mm as the speed rises",
-                w[0] * 1e3,
-                w[1] * 1e3
-            )));
-        }
-        Ok(Self {
-            target_m,
-            speeds_m_s,
-            leads_m,
-        })
-    }
-
-    /// The lead at speed `|v|`, m: linear between table points, constant beyond the ends.
-    pub fn lead(&self, speed_m_s: f64) -> f64 {
-        crate::numerics::interpolate_clamped(&self.speeds_m_s, &self.leads_m, speed_m_s.abs())
-    }
-}
-
-/// The falling edge's trigger: `s·(target − x) − lead(|v|) ≤ 0`.
-#[derive(Debug, Clone, Copy)]
-struct Trigger<'a> {
-    target_m: f64,
-    /// +1 extending, −1 retracting.
-    sense: f64,
-    rule: Option<&'a SwitchOffRule>,
-}
-
-impl Trigger<'_> {
-    fn g(&self, y: &State) -> f64 {
-        let lead = self.rule.map_or(0.0, |r| r.lead(y[V]));
-        self.sense * (self.target_m - y[X]) - lead
-    }
-
-    /// The first time in the step where `g` reaches 0, if it does by the step's end.
-    fn locate(&self, s: &Step<N>) -> Option<f64> {
-        if self.g(&s.y1) > 0.0 {
-            return None;
-        }
-        if self.rule.is_none() {
-            let (c, n) = s.component(X).crossings(self.target_m);
-            return Some(if n > 0 { c[0] } else { s.t1 });
-        }
-        // Illinois regula falsi on the dense output: g is continuous (the table is).
-        let (mut a, mut b) = (s.t0, s.t1);
-        let (mut ga, mut gb) = (self.g(&s.y0), self.g(&s.y1));
-        if ga <= 0.0 {
-            return Some(a);
-        }
-        let mut side = 0;
-        for _ in 0..60 {
-            let c = (a * gb - b * ga) / (gb - ga);
-            let c = if c > a && c < b { c } else { 0.5 * (a + b) };
-            let gc = self.g(&s.interpolate(c));
-            if gc > 0.0 {
-                (a, ga) = (c, gc);
-                if side == -1 {
-                    gb *= 0.5;
-                }
-                side = -1;
-            } else {
-                (b, gb) = (c, gc);
-                if side == 1 {
-                    ga *= 0.5;
-                }
-                side = 1;
-            }
-            if b - a <= 1e-12 * b.abs().max(1e-3) {
-                break;
-            }
-        }
-        Some(b)
-    }
-}
-
-/// Scans of travel before the switch point at which a compare-mode block writes the compare
-/// register ([`SwitchBy::Compare`]): early enough that the rod cannot pass the compare position
-/// before the register is set even if the speed rises a little, late enough that the speed read
-/// at that scan is the approach speed.
-pub const COMPARE_ARM_SCANS: f64 = 3.0;
-
-/// How the controller switches the valve off once its rule says so.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SwitchBy {
-    /// The cyclic program evaluates the rule at each scan and writes the valve output.
-    #[default]
-    Scan,
-    /// A high-speed counter's compare output (or a hardware cam) switches the valve at the
-    /// position the program wrote into its register, independent of the scan.
-    Compare,
-}
-
-impl SwitchBy {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Scan => "scan",
-            Self::Compare => "compare",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name.trim().to_ascii_lowercase().as_str() {
-            "scan" => Some(Self::Scan),
-            "compare" => Some(Self::Compare),
-            _ => None,
-        }
-    }
-}
-
-/// The timing of the controller that applies a switch-off trigger.
-///
-/// Scan instants are `t_on + scan_offset + k·scan_time`, `k = 0, 1, …`. [`SwitchBy::Scan`]: the
-/// trigger's condition `g ≤ 0` is evaluated on the dense output at each scan instant; the first
-/// one where it holds fires. [`SwitchBy::Compare`]: at the first scan where
-/// `g ≤ COMPARE_ARM_SCANS·|v|·scan_time` the compare position `x_target − s·lead(|v|)` is
-/// frozen from that scan's speed, and the trigger fires at the exact crossing of it (at that
-/// scan if the rod is already past it). Either way the valve goes to centre `io_delay` after
-/// the firing. `scan_time = 0` is the ideal controller: it fires at the exact instant `g`
-/// reaches 0 (with `io_delay = 0`, today's position trigger).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Controller {
-    /// PLC task period, s (0: fires at the exact crossing).
-    pub scan_time_s: f64,
-    /// Input filtering plus output delay: from the firing to the valve's falling edge, s.
-    pub io_delay_s: f64,
-    /// First scan instant after the rising edge, s, in `[0, scan_time)`.
-    pub scan_offset_s: f64,
-    pub switch_by: SwitchBy,
-}
-
-impl Default for Controller {
-    fn default() -> Self {
-        Self::IDEAL
-    }
-}
-
-impl Controller {
-    /// The ideal controller: the valve switches at the exact crossing.
-    pub const IDEAL: Self = Self {
-        scan_time_s: 0.0,
-        io_delay_s: 0.0,
-        scan_offset_s: 0.0,
-        switch_by: SwitchBy::Scan,
-    };
-
-    /// A continuous trigger whose valve switches `delay_s` after the exact crossing.
-    pub fn delayed(delay_s: f64) -> Self {
-        Self {
-            io_delay_s: delay_s,
-            ..Self::IDEAL
-        }
-    }
-
-    /// Check the timing: `scan_time` and `io_delay` in `[0, MAX_SCAN_TIME_S]`, `scan_offset`
-    /// in `[0, scan_time)` (0 when the scan time is); the field is named in the error.
-    pub fn validate(&self) -> Result<(), InputError> {
-        let bad = |field: &str, value: f64, range: &str| {
-            InputError::bad(
-                Field::option(field),
-                format!("{value} s is out of range, allowed {range}"),
-            )
-        };
-        let max = format!("[0, {MAX_SCAN_TIME_S}] s");
-        if !(self.scan_time_s >= 0.0 && self.scan_time_s <= MAX_SCAN_TIME_S) {
-            return Err(bad("scan_time", self.scan_time_s, &max));
-        }
-        if !(self.io_delay_s >= 0.0 && self.io_delay_s <= MAX_SCAN_TIME_S) {
-            return Err(bad("io_delay", self.io_delay_s, &max));
-        }
-        let offset_ok = if self.scan_time_s > 0.0 {
-            self.scan_offset_s >= 0.0 && self.scan_offset_s < self.scan_time_s
-        } else {
-            self.scan_offset_s == 0.0
-        };
-        if !offset_ok {
-            return Err(bad(
-                "scan_offset",
-                self.scan_offset_s,
-                "[0, scan time) (0 without a scan time)",
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// Longest scan time and I/O delay a controller may have, s (far beyond any positioning task).
-pub const MAX_SCAN_TIME_S: f64 = 1.0;
-
-/// Where and when the controller fired (its decision; the valve follows `io_delay` later).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Fired {
-    pub time_s: f64,
-    /// Rod position at the firing, m.
-    pub position_m: f64,
-    /// Rod velocity at the firing, m/s (signed).
-    pub velocity_m_s: f64,
-    /// The compare position written into the register (compare mode), m.
-    pub compare_position_m: Option<f64>,
-}
-
-/// A trigger applied by a controller: the on-phase observer that decides the falling edge.
-struct Decider<'a> {
-    trigger: Trigger<'a>,
-    controller: Controller,
-    t_on: f64,
-    /// Index of the next scan instant.
-    scan: u64,
-    /// Compare mode: the frozen compare position and the scan it was written at.
-    compare: Option<(f64, f64)>,
-    fired: Option<f64>,
-}
-
-impl<'a> Decider<'a> {
-    fn new(trigger: Trigger<'a>, controller: Controller, t_on: f64) -> Self {
-        Self {
-            trigger,
-            controller,
-            t_on,
-            scan: 0,
-            compare: None,
-            fired: None,
-        }
-    }
-
-    /// The falling edge, once it lies within the steps seen so far (`t_off ≤ s.t1`).
-    fn observe(&mut self, s: &Step<N>) -> Option<f64> {
-        if self.fired.is_none() {
-            self.fired = self.fire_in(s);
-        }
-        let t_off = self.fired? + self.controller.io_delay_s;
-        (t_off <= s.t1).then_some(t_off)
-    }
-
-    /// The firing instant within step `s`, if it is there.
-    fn fire_in(&mut self, s: &Step<N>) -> Option<f64> {
-        let c = self.controller;
-        if c.scan_time_s == 0.0 {
-            return self.trigger.locate(s);
-        }
-        loop {
-            if let Some(t) = self.compare_crossing(s) {
-                return Some(t);
-            }
-            let tk = self.t_on + c.scan_offset_s + self.scan as f64 * c.scan_time_s;
-            if tk > s.t1 {
-                return None;
-            }
-            self.scan += 1;
-            if tk < s.t0 || self.compare.is_some() {
-                continue;
-            }
-            let y = s.interpolate(tk);
-            let g = self.trigger.g(&y);
-            match c.switch_by {
-                SwitchBy::Scan if g <= 0.0 => return Some(tk),
-                SwitchBy::Compare if g <= COMPARE_ARM_SCANS * y[V].abs() * c.scan_time_s => {
-                    let lead = self.trigger.rule.map_or(0.0, |r| r.lead(y[V]));
-                    self.compare = Some((self.trigger.target_m - self.trigger.sense * lead, tk));
-                }
-                _ => {}
-            }
-        }
-    }
-
-    /// Compare mode, once armed: the first instant in `s` from the arming scan on where the rod
-    /// is at or past the compare position.
-    fn compare_crossing(&self, s: &Step<N>) -> Option<f64> {
-        let (x_c, armed) = self.compare?;
-        let from = armed.max(s.t0);
-        if from > s.t1 {
-            return None;
-        }
-        let past = |x: f64| self.trigger.sense * (x_c - x) <= 0.0;
-        if past(s.interpolate(from)[X]) {
-            return Some(from);
-        }
-        let (c, n) = s.component(X).crossings(x_c);
-        c[..n].iter().copied().find(|&t| t > from)
-    }
-}
-
-/// The on-phase of a position-triggered run: where it ended and its steps.
-struct OnPhase {
-    t_off: f64,
-    y_off: State,
-    next_step: f64,
-    fired: Fired,
-    steps: Vec<Step<N>>,
-}
-
-/// The state at the firing `t` from the on-phase's kept steps: on the first step that reaches
-/// `t`, evaluated as the metrics evaluate the falling edge (so that without an I/O delay the
-/// firing's position and speed are those of the edge, to the bit).
-fn fired_state(steps: &[Step<N>], t: f64, compare_position_m: Option<f64>) -> Fired {
-    let k = steps.partition_point(|s| s.t1 < t);
-    let (position_m, velocity_m_s) = match steps.get(k) {
-        Some(s) => (s.component(X).eval(t), s.component(V).eval(t)),
-        None => (f64::NAN, f64::NAN),
-    };
-    Fired {
-        time_s: t,
-        position_m,
-        velocity_m_s,
-        compare_position_m,
-    }
-}
-
-/// Integrate with the command on until the trigger fires (module docs).
-fn switch_on(
-    problem: &Problem,
-    actuator: &Actuator,
-    settings: &Settings<N>,
-    decider: &mut Decider,
-    stats: &mut Stats,
-) -> Result<OnPhase, SimError> {
-    let trigger = decider.trigger;
-    let p = &problem.params;
-    let horizon = p.pulse_on + MAX_TRAVEL_S;
-    let segs = pulse_segments(
-        &SpoolLaw::of(problem),
-        problem.spool_amplitude().signum(),
-        p.pulse_on,
-        horizon,
-        horizon,
-    );
-    let mut y = initial_state(problem);
-    if trigger.g(&y) <= 0.0 {
-        return Err(InputError::Inconsistent {
-            at: Default::default(),
-            fields: vec![Field::option("rule"), Field::param("initial_position")],
-            message: format!(
-                "the rule switches off before the rod moves: the lead at rest ({:.3} mm) is at least the distance to the target ({:.3} mm)",
-                trigger.rule.map_or(0.0, |r| r.lead(0.0)) * 1e3,
-                trigger.sense * (trigger.target_m - y[X]) * 1e3
-            ),
-        }
-        .into());
-    }
-    let (mut t, mut h) = (0.0, settings.initial_step);
-    let mut steps = Vec::new();
-    let mut farthest = y[X];
-    let not_reached = |reached_m: f64, time_s: f64, why| SimError::SwitchOffNotReached {
-        position_m: trigger.target_m,
-        reached_m,
-        time_s,
-        why,
-    };
-    for seg in &segs {
-        let h0 = h.min(1e-5).max(settings.initial_step);
-        let mut hit: Option<(Step<N>, f64)> = None;
-        let out = integrate_phase_until(actuator, seg, t, y, h0, settings, stats, |s| {
-            if let Some(te) = decider.observe(s) {
-                hit = Some((*s, te));
-                return Control::Stop;
-            }
-            let far = s.component(X);
-            farthest = if trigger.sense > 0.0 {
-                farthest.max(far.max().0)
-            } else {
-                farthest.min(far.min().0)
-            };
-            steps.push(*s);
-            Control::Continue
-        })
-        .map_err(|e| match e {
-            SimError::EndOfStroke { time_s, .. } => not_reached(
-                farthest,
-                time_s,
-                "the rod ran back to the end of the stroke",
-            ),
-            other => other,
-        })?;
-        if let Some((s, te)) = hit {
-            // Discard the step that crossed and integrate from its start to the event exactly.
-            let part = Segment {
-                t_start: s.t0,
-                t_end: te,
-                phase: seg.phase,
-            };
-            let mut y_off = s.y0;
-            let mut next_step = out.next_step;
-            if te > s.t0 {
-                let end = integrate_phase(
-                    actuator,
-                    &part,
-                    s.t0,
-                    s.y0,
-                    te - s.t0,
-                    settings,
-                    stats,
-                    |s| steps.push(*s),
-                )?;
-                y_off = end.y;
-                next_step = end.next_step;
-            }
-            let fired = decider.fired.unwrap_or(te);
-            return Ok(OnPhase {
-                t_off: te,
-                y_off,
-                next_step,
-                fired: fired_state(&steps, fired, decider.compare.map(|c| c.0)),
-                steps,
-            });
-        }
-        t = out.t;
-        y = out.y;
-        h = out.next_step;
-    }
-    Err(not_reached(
-        farthest,
-        horizon,
-        "the command stayed on for the longest allowed travel time",
-    ))
-}
 
 /// Most integrator steps a run keeps for its trace ([`Options::keep_steps`]): 168 MB of them.
 /// A braking run takes a few thousand (40 000 at rtol 1e-12); one that takes more than this is
@@ -689,14 +143,14 @@ pub const TRACE_COLUMNS: [&str; 7] = [
 ];
 
 /// Integrator settings for a problem.
-pub fn solver_settings(problem: &Problem) -> Settings<N> {
+pub fn solver_settings(problem: &Problem) -> SolverSettings<N> {
     let rtol = problem.params.rtol;
     let scale = rtol / 1e-6;
-    Settings {
+    SolverSettings {
         method: problem.method,
         rtol,
         atol: ATOL_AT_1E6.map(|a| a * scale),
-        ..Settings::default()
+        ..SolverSettings::default()
     }
 }
 
@@ -770,34 +224,25 @@ pub fn simulate_with(
     simulate_controlled(problem, options, rule, &Controller::IDEAL)
 }
 
-/// [`simulate_with`] with the switch-off (a `rule`, or the problem's `switch_off_position`)
-/// applied by `controller`: at its scan instants or by its compare output, and `io_delay`
-/// later (module docs). A time-triggered run (neither) ignores the controller.
-pub fn simulate_controlled(
-    problem: &Problem,
-    options: &Options,
-    rule: Option<&SwitchOffRule>,
-    controller: &Controller,
-) -> Result<Simulation, SimError> {
-    if crate::interrupt::requested() {
-        return Err(SimError::Interrupted);
-    }
-    problem.validate()?;
-    controller.validate()?;
-    let actuator = Actuator::of(problem);
+/// The solver's settings of `problem`: its ranges imply them, checked again here because they
+/// are what the integrator relies on.
+fn checked_settings(problem: &Problem) -> Result<SolverSettings<N>, SimError> {
     let settings = solver_settings(problem);
-    // The problem's ranges imply the solver's; checked again here because the settings are
-    // what the integrator relies on.
     settings.validate().map_err(|e| match e {
-        solver::SettingsError::OutOfRange { name, value, range } => {
+        solver::SolverSettingsError::OutOfRange { name, value, range } => {
             InputError::out_of_range(Field::param(name), value.to_string(), range)
         }
     })?;
+    Ok(settings)
+}
+
+/// The position trigger of a run: the rule's target, or the problem's switch-off position.
+fn trigger_of<'a>(problem: &Problem, rule: Option<&'a SwitchOffRule>) -> Option<Trigger<'a>> {
     let sense = match problem.direction {
         Direction::Extend => 1.0,
         Direction::Retract => -1.0,
     };
-    let trigger = match (rule, problem.params.switch_off_position) {
+    match (rule, problem.params.switch_off_position) {
         (Some(r), _) => Some(Trigger {
             target_m: r.target_m,
             sense,
@@ -809,20 +254,174 @@ pub fn simulate_controlled(
             rule: None,
         }),
         (None, None) => None,
+    }
+}
+
+/// Where a run is: the time, the state and the next step size.
+struct Position {
+    t: f64,
+    y: State,
+    h: f64,
+}
+
+/// The steps a run keeps for its trace: at most [`MAX_KEPT_STEPS`] (`over`: more were taken).
+struct Kept {
+    steps: Vec<Step<N>>,
+    keep: bool,
+    over: bool,
+}
+
+/// Integrate the spool phases of `problem` from `at` to the end of the run, extended in
+/// [`EXTENSION_S`] chunks while the rod still moved in the last [`SETTLE_S`] (up to
+/// [`MAX_EXTENSION_S`]); every step is observed by `recorder` and kept in `kept`. The phases of
+/// the last horizon and the horizon. More kept steps than the limit is refused after the run
+/// (its metrics need no steps).
+fn run_phases(
+    problem: &Problem,
+    actuator: &Actuator,
+    settings: &SolverSettings<N>,
+    at: &mut Position,
+    stats: &mut Stats,
+    recorder: &mut Recorder,
+    kept: &mut Kept,
+) -> Result<(Vec<Segment>, f64), SimError> {
+    let mut horizon = problem.end_time();
+    let nominal_end = horizon;
+    let segments = loop {
+        let segments = segments(problem, horizon);
+        for seg in segments.iter() {
+            if seg.t_end <= at.t {
+                continue;
+            }
+            // Restart small at each phase change: the flow laws change abruptly there.
+            let h0 = at.h.min(1e-5).max(settings.initial_step);
+            let out = integrate_phase(
+                actuator,
+                seg,
+                at.t.max(seg.t_start),
+                at.y,
+                h0,
+                settings,
+                stats,
+                |s| {
+                    recorder.observe(s);
+                    if kept.keep {
+                        if kept.steps.len() < MAX_KEPT_STEPS {
+                            kept.steps.push(*s);
+                        } else {
+                            kept.over = true;
+                        }
+                    }
+                },
+            )?;
+            *at = Position {
+                t: out.t,
+                y: out.y,
+                h: out.next_step,
+            };
+        }
+        let still_moving = recorder
+            .last_moving()
+            .is_some_and(|tm| tm > horizon - SETTLE_S);
+        if !still_moving || horizon >= nominal_end + MAX_EXTENSION_S {
+            break segments;
+        }
+        horizon += EXTENSION_S;
     };
-    let mut y = initial_state(problem);
+    if kept.over {
+        return Err(InputError::bad(
+            Field::option("trace_step"),
+            format!(
+                "the run takes more than {MAX_KEPT_STEPS} integrator steps ({} MB of them), too many to keep for its trace or figure: ask without one",
+                (MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>()) >> 20
+            ),
+        )
+        .into());
+    }
+    Ok((segments, horizon))
+}
+
+/// [`simulate_with`] with the switch-off (a `rule`, or the problem's `switch_off_position`)
+/// applied by `controller`: at its scan instants or by its compare output, and `io_delay`
+/// later (module docs). A time-triggered run (neither) ignores the controller.
+pub fn simulate_controlled(
+    problem: &Problem,
+    options: &Options,
+    rule: Option<&SwitchOffRule>,
+    controller: &Controller,
+) -> Result<Simulation, SimError> {
+    let run = Run::new(problem, rule, controller)?;
     let mut stats = Stats::default();
-    let mut t = 0.0;
-    let mut h = settings.initial_step;
-    let mut on_steps = Vec::new();
-    let mut fired = None;
-    // A triggered run goes on as the time-triggered run with the falling edge where it fired.
-    let problem: Cow<Problem> = match trigger {
-        None => Cow::Borrowed(problem),
+    let on = match run.trigger {
+        None => None,
         Some(trigger) => {
             let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
-            let on = switch_on(problem, &actuator, &settings, &mut decider, &mut stats)?;
-            (t, y, h, on_steps) = (on.t_off, on.y_off, on.next_step, on.steps);
+            Some(switch_on(
+                problem,
+                &run.actuator,
+                &run.settings,
+                &mut decider,
+                &mut stats,
+            )?)
+        }
+    };
+    finish(problem, options, run.actuator, &run.settings, stats, on)
+}
+
+/// What every run of a problem needs: the actuator of the checked problem, the integrator's
+/// settings and the switch-off trigger (`None`: time-triggered).
+struct Run<'a> {
+    actuator: Actuator,
+    settings: SolverSettings<N>,
+    trigger: Option<Trigger<'a>>,
+}
+
+impl<'a> Run<'a> {
+    /// Check the problem and the controller and derive what the runs need.
+    fn new(
+        problem: &Problem,
+        rule: Option<&'a SwitchOffRule>,
+        controller: &Controller,
+    ) -> Result<Self, SimError> {
+        if crate::interrupt::requested() {
+            return Err(SimError::Interrupted);
+        }
+        problem.validate()?;
+        controller.validate()?;
+        Ok(Self {
+            actuator: Actuator::of(problem),
+            settings: checked_settings(problem)?,
+            trigger: trigger_of(problem, rule),
+        })
+    }
+}
+
+/// A run from its on-phase (`None`: time-triggered, from the start) to its end: a triggered run
+/// goes on as the time-triggered run with the falling edge where it fired.
+fn finish(
+    problem: &Problem,
+    options: &Options,
+    actuator: Actuator,
+    settings: &SolverSettings<N>,
+    mut stats: Stats,
+    on: Option<OnPhase>,
+) -> Result<Simulation, SimError> {
+    let mut at = Position {
+        t: 0.0,
+        y: initial_state(problem),
+        h: settings.initial_step,
+    };
+    let mut on_steps = Vec::new();
+    let mut fired = None;
+    let problem: Cow<Problem> = match on {
+        None => Cow::Borrowed(problem),
+        Some(on) => {
+            at = Position {
+                t: on.t_off,
+                y: on.y_off,
+                h: on.next_step,
+            };
+            on_steps = on.steps;
             fired = Some(on.fired);
             let mut timed = problem.clone();
             timed.params.pulse_off = on.t_off;
@@ -836,65 +435,26 @@ pub fn simulate_controlled(
     for s in &on_steps {
         recorder.observe(s);
     }
-    let mut steps = if options.keep_steps {
-        on_steps
-    } else {
-        Vec::new()
+    let mut kept = Kept {
+        steps: if options.keep_steps {
+            on_steps
+        } else {
+            Vec::new()
+        },
+        keep: options.keep_steps,
+        over: false,
     };
-    // More kept steps than the limit: the run goes on (its metrics need no steps), its trace
-    // is refused after it.
-    let mut kept_over = false;
-    let mut horizon = problem.end_time();
-    let nominal_end = horizon;
-    let segments = loop {
-        let segments = segments(problem, horizon);
-        for seg in segments.iter() {
-            if seg.t_end <= t {
-                continue;
-            }
-            // Restart small at each phase change: the flow laws change abruptly there.
-            let h0 = h.min(1e-5).max(settings.initial_step);
-            let out = integrate_phase(
-                &actuator,
-                seg,
-                t.max(seg.t_start),
-                y,
-                h0,
-                &settings,
-                &mut stats,
-                |s| {
-                    recorder.observe(s);
-                    if options.keep_steps {
-                        if steps.len() < MAX_KEPT_STEPS {
-                            steps.push(*s);
-                        } else {
-                            kept_over = true;
-                        }
-                    }
-                },
-            )?;
-            t = out.t;
-            y = out.y;
-            h = out.next_step;
-        }
-        let still_moving = recorder
-            .last_moving()
-            .is_some_and(|tm| tm > horizon - SETTLE_S);
-        if !still_moving || horizon >= nominal_end + MAX_EXTENSION_S {
-            break segments;
-        }
-        horizon += EXTENSION_S;
-    };
-    if kept_over {
-        return Err(InputError::bad(
-            Field::option("trace_step"),
-            format!(
-                "the run takes more than {MAX_KEPT_STEPS} integrator steps ({} MB of them), too many to keep for its trace or figure: ask without one",
-                (MAX_KEPT_STEPS * std::mem::size_of::<Step<N>>()) >> 20
-            ),
-        )
-        .into());
-    }
+    let (segments, horizon) = run_phases(
+        problem,
+        &actuator,
+        settings,
+        &mut at,
+        &mut stats,
+        &mut recorder,
+        &mut kept,
+    )?;
+    let t = at.t;
+    let steps = kept.steps;
     let (metrics, warnings) = recorder.finish(horizon);
     Ok(Simulation {
         metrics,
@@ -928,7 +488,7 @@ pub fn integrate_phase(
     t: f64,
     y: State,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observe: impl FnMut(&Step<N>),
 ) -> Result<Outcome<N>, SimError> {
@@ -941,13 +501,13 @@ pub fn integrate_phase(
 /// [`integrate_phase`] with an observer that may stop the integration (an event): the outcome
 /// then has [`Status::Stopped`].
 #[allow(clippy::too_many_arguments)] // as integrate_phase
-fn integrate_phase_until(
+pub(crate) fn integrate_phase_until(
     actuator: &Actuator,
     seg: &Segment,
     t: f64,
     y: State,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observe: impl FnMut(&Step<N>) -> Control,
 ) -> Result<Outcome<N>, SimError> {
@@ -961,13 +521,7 @@ fn integrate_phase_until(
     let mut switches = actuator.switches_of(&y);
     let mut events = 0;
     loop {
-        let mut stroke_hit: Option<SimError> = None;
-        let mut event = None;
-        // The caller's observer asked to stop (a switch-off event located in this step).
-        let mut observer_stop = false;
-        // The task was asked to stop ([`crate::interrupt`]): checked at every step, so that a
-        // long run ends within one step of it.
-        let mut interrupted = false;
+        let mut halt = Halt::default();
         let out = solver::integrate(
             &actuator.on_held(seg.phase, switches),
             t,
@@ -977,43 +531,25 @@ fn integrate_phase_until(
             settings,
             stats,
             |s| {
-                if crate::interrupt::requested() {
-                    interrupted = true;
-                    return Control::Stop;
-                }
-                let next = actuator.next_switch(&switches, s, &settings.atol);
-                let s = match next {
-                    Some((te, ..)) => s.until(te),
-                    None => *s,
-                };
-                if let Some(err) = stroke_exit(&s, lo, hi) {
-                    stroke_hit = Some(err);
-                    return Control::Stop;
-                }
-                if s.t1 > s.t0 && observe(&s) == Control::Stop {
-                    observer_stop = true;
-                    return Control::Stop;
-                }
-                match next {
-                    Some((_, after, (i, level))) => {
-                        let mut y1 = s.y1;
-                        y1[i] = level;
-                        event = Some((s.t1, y1, after));
-                        Control::Stop
-                    }
-                    None => Control::Continue,
-                }
+                halt.watch(
+                    actuator,
+                    &switches,
+                    &settings.atol,
+                    (lo, hi),
+                    s,
+                    &mut observe,
+                )
             },
         );
-        if interrupted {
+        if halt.interrupted {
             return Err(SimError::Interrupted);
         }
         let failed = |time_s, reason| Err(solver_failure(actuator, &switches, time_s, reason));
         match out.status {
             Status::Finished => return Ok(out),
-            Status::Stopped { .. } => match (stroke_hit, event) {
+            Status::Stopped { .. } => match (halt.stroke, halt.event) {
                 (Some(err), _) => return Err(err),
-                (None, _) if observer_stop => return Ok(out),
+                (None, _) if halt.observer => return Ok(out),
                 (None, Some((te, ye, after))) => {
                     (t, y) = (te, ye);
                     h = out.next_step.min(settings.initial_step);
@@ -1029,6 +565,61 @@ fn integrate_phase_until(
             Status::StepSizeTooSmall { t } => return failed(t, "step size too small"),
             Status::TooManySteps { t } => return failed(t, "too many steps"),
             Status::NonFinite { t } => return failed(t, "non-finite right-hand side"),
+        }
+    }
+}
+
+/// What stopped a phase's integration before the phase's end.
+#[derive(Default)]
+struct Halt {
+    /// The rod left the stroke (or gave way into an end stop).
+    stroke: Option<SimError>,
+    /// A switch of the model crossed: its time, the state there and the switches after it.
+    event: Option<(f64, State, Switches)>,
+    /// The caller's observer asked to stop (a switch-off event located in this step).
+    observer: bool,
+    /// The task was asked to stop ([`crate::interrupt`]): checked at every step, so that a long
+    /// run ends within one step of it.
+    interrupted: bool,
+}
+
+impl Halt {
+    /// Watch one step `s` on `switches`: cut at the next switch crossing, stopped at a stroke
+    /// exit (outside `lo..hi`), handed to `observe`.
+    fn watch(
+        &mut self,
+        actuator: &Actuator,
+        switches: &Switches,
+        atol: &[f64; N],
+        (lo, hi): (f64, f64),
+        s: &Step<N>,
+        observe: &mut impl FnMut(&Step<N>) -> Control,
+    ) -> Control {
+        if crate::interrupt::requested() {
+            self.interrupted = true;
+            return Control::Stop;
+        }
+        let next = actuator.next_switch(switches, s, atol);
+        let s = match next {
+            Some((te, ..)) => s.until(te),
+            None => *s,
+        };
+        if let Some(err) = stroke_exit(&s, lo, hi) {
+            self.stroke = Some(err);
+            return Control::Stop;
+        }
+        if s.t1 > s.t0 && observe(&s) == Control::Stop {
+            self.observer = true;
+            return Control::Stop;
+        }
+        match next {
+            Some((_, after, (i, level))) => {
+                let mut y1 = s.y1;
+                y1[i] = level;
+                self.event = Some((s.t1, y1, after));
+                Control::Stop
+            }
+            None => Control::Continue,
         }
     }
 }

@@ -5,9 +5,6 @@
 //! ([`FLAGS`]) from that field.
 
 use super::spelling::FLAGS;
-use advisor::analysis::AnalysisError;
-use advisor::calibrate::SetupError;
-use advisor::optimize::{OptimizeError, SettingsError};
 use advisor::problem::InputError;
 use advisor::report::plot::PlotError;
 use advisor::request::{ExitStatus, RequestError};
@@ -40,19 +37,15 @@ pub enum CliError {
     /// The path in full (a real path can be long; the binary's catch-all cuts absurd ones).
     #[error("{path}: {message}")]
     Io { path: String, message: String },
-    #[error(transparent)]
-    Merge(#[from] advisor::study::merge::MergeError),
-    /// A surrogate fit or prediction that cannot be made (`context` names the data file).
-    #[error("{context}{}", .error.describe(&FLAGS))]
-    Surrogate {
-        context: String,
-        error: advisor::surrogate::SurrogateError,
-    },
     /// A result that exits 1 (no design meets the limits) with its output: `output` goes to
     /// stdout as a success's would (under `--format json` it is the JSON answer, so no error
     /// object follows), `message` to stderr.
     #[error("{message}")]
-    Unmet { output: String, message: String },
+    Unmet {
+        output: String,
+        message: String,
+        status: ExitStatus,
+    },
 }
 
 impl CliError {
@@ -71,10 +64,7 @@ impl CliError {
             Self::Flag { .. } | Self::Read(_) | Self::Path { .. } | Self::Io { .. } => {
                 ExitStatus::Input
             }
-            Self::Merge(e) => return e.exit_code(),
-            Self::Surrogate { error, .. } if error.is_infeasible() => ExitStatus::Unmet,
-            Self::Surrogate { .. } => ExitStatus::Input,
-            Self::Unmet { .. } => ExitStatus::Unmet,
+            Self::Unmet { status, .. } => *status,
         }
         .code()
     }
@@ -108,16 +98,7 @@ macro_rules! from_library {
         })+
     };
 }
-from_library!(
-    InputError,
-    OptimizeError,
-    SettingsError,
-    SimError,
-    SetupError,
-    AnalysisError,
-    PlotError,
-    TraceError
-);
+from_library!(InputError, SimError, PlotError, TraceError);
 
 /// The library's writer names the flag it was given; its errors are the binary's own kinds.
 impl From<advisor::files::FileError> for CliError {

@@ -90,10 +90,18 @@ impl Constraints {
     }
 
     /// Objective and constraint values of a run the local models may use: one that succeeded
-    /// without end contact.
+    /// without end contact. The models fit the peak limit on the braking peak, the part of the
+    /// rating pressure the design moves smoothly: the rating adds the supply level at a stall, a
+    /// constant floor a smooth model cannot fit, and the acceleration's peak, whose chamber
+    /// changes across the design space (a run still meets the limit on the rating pressure,
+    /// [`Limits::values`]).
     pub(super) fn model_values(&self, e: &Evaluation) -> Option<Values> {
         e.metrics()
             .filter(|m| m.end_contact_time_s.is_none())
-            .map(|m| self.values(&m))
+            .map(|m| {
+                let (f, mut g) = self.values(&m);
+                g[0] = m.peak_pressure_pa / self.limits.pmax_pa - 1.0;
+                (f, g)
+            })
     }
 }

@@ -270,25 +270,7 @@ pub fn follow(
     t1: f64,
     out: &mut Vec<Segment>,
 ) -> f64 {
-    let mut push = |a: f64, b: f64, phase: SpoolPhase| {
-        if b > a {
-            // One closed phase, however the spool moves inside the overlap band.
-            if let Some(last) = out.last_mut() {
-                if last.phase == SpoolPhase::Closed
-                    && phase == SpoolPhase::Closed
-                    && last.t_end == a
-                {
-                    last.t_end = b;
-                    return;
-                }
-            }
-            out.push(Segment {
-                t_start: a,
-                t_end: b,
-                phase,
-            });
-        }
-    };
+    let mut push = |a: f64, b: f64, phase: SpoolPhase| push_phase(out, a, b, phase);
     if t1 <= t0 {
         return s0;
     }
@@ -296,70 +278,19 @@ pub fn follow(
         push(t0, t1, law.port_phase(hold(target), target, target));
         return target;
     }
-    let (response_time, travel, o) = (law.response_time_s, law.travel_m(), law.overlap_m);
     // A phase end this close to t1 lands on it: a sliver phase would be shorter than the
     // integrator's smallest step.
     let tiny = SLIVER_RELATIVE * t0.abs().max(t1.abs()).max(1e-3);
     let (mut t, mut x) = (t0, s0);
-    // The next break on the way from x towards the target: the target itself, or an edge of the
-    // overlap band strictly between (zero without overlap).
-    let next_break = |x: f64| {
-        let dir = (target - x).signum();
-        [o, -o]
-            .into_iter()
-            .filter(|&b| (b - x) * dir > 0.0 && (target - b) * dir > 0.0)
-            .min_by(|a, b| ((a - x) * dir).total_cmp(&((b - x) * dir)))
-            .unwrap_or(target)
-    };
     loop {
         if x == target {
             push(t, t1, law.port_phase(hold(target), target, target));
             return target;
         }
         // Where this smooth piece ends (t_stop) and the spool position there.
-        let (phase, t_stop, x_stop) = match law.model {
-            ResponseModel::Ramp => {
-                let stop = next_break(x);
-                let phase = SpoolPhase::Linear {
-                    t0: t,
-                    x0: x,
-                    rate: (target - x).signum() * travel / response_time,
-                };
-                // The fraction of the travel first: a full swing takes exactly t_sp.
-                (phase, t + response_time * ((stop - x).abs() / travel), stop)
-            }
-            _ => {
-                let tau = response_time / 3.0;
-                // Without overlap a spool relaxing to the centre counts as closed at a small
-                // fraction of the opening (it would never get there).
-                let closed = FIRST_ORDER_CLOSED_FRACTION * law.opening_m;
-                if o == 0.0 && target == 0.0 && x.abs() <= closed {
-                    x = 0.0;
-                    continue;
-                }
-                let phase = SpoolPhase::Relax {
-                    t0: t,
-                    x0: x,
-                    target,
-                    tau,
-                };
-                let stop = if o == 0.0 && target == 0.0 {
-                    closed * x.signum()
-                } else {
-                    next_break(x)
-                };
-                // The target itself is reached only asymptotically.
-                let t_stop = if stop == target {
-                    f64::INFINITY
-                } else {
-                    t + tau * ((x - target) / (stop - target)).ln()
-                };
-                (
-                    phase,
-                    t_stop,
-                    if o == 0.0 && target == 0.0 { 0.0 } else { stop },
-                )
-            }
+        let Some((phase, t_stop, x_stop)) = law.piece(t, x, target) else {
+            x = 0.0;
+            continue;
         };
         let port = |a: f64, b: f64| law.port_phase(phase, a, b);
         if t_stop > t1 + tiny {
@@ -375,6 +306,81 @@ pub fn follow(
             push(t, t_stop, port(x, x_stop));
         }
         (t, x) = (t_stop.max(t), x_stop);
+    }
+}
+
+/// Append the phase `phase` on `[a, b]` to `out` (nothing when empty), one closed phase however
+/// the spool moves inside the overlap band.
+fn push_phase(out: &mut Vec<Segment>, a: f64, b: f64, phase: SpoolPhase) {
+    if b <= a {
+        return;
+    }
+    if let Some(last) = out.last_mut() {
+        if last.phase == SpoolPhase::Closed && phase == SpoolPhase::Closed && last.t_end == a {
+            last.t_end = b;
+            return;
+        }
+    }
+    out.push(Segment {
+        t_start: a,
+        t_end: b,
+        phase,
+    });
+}
+
+impl SpoolLaw {
+    /// The next break on the way from spool position `x` towards `target`: the target itself,
+    /// or an edge of the overlap band strictly between (zero without overlap).
+    fn next_break(&self, x: f64, target: f64) -> f64 {
+        let (o, dir) = (self.overlap_m, (target - x).signum());
+        [o, -o]
+            .into_iter()
+            .filter(|&b| (b - x) * dir > 0.0 && (target - b) * dir > 0.0)
+            .min_by(|a, b| ((a - x) * dir).total_cmp(&((b - x) * dir)))
+            .unwrap_or(target)
+    }
+
+    /// The smooth piece of spool motion from `(t, x)` towards `target`: the spool phase, where
+    /// it ends and the spool position there; `None` when a first-order spool without overlap
+    /// relaxing to the centre counts as closed already (it is then at 0).
+    fn piece(&self, t: f64, x: f64, target: f64) -> Option<(SpoolPhase, f64, f64)> {
+        let (response_time, travel, o) = (self.response_time_s, self.travel_m(), self.overlap_m);
+        if self.model == ResponseModel::Ramp {
+            let stop = self.next_break(x, target);
+            let phase = SpoolPhase::Linear {
+                t0: t,
+                x0: x,
+                rate: (target - x).signum() * travel / response_time,
+            };
+            // The fraction of the travel first: a full swing takes exactly t_sp.
+            return Some((phase, t + response_time * ((stop - x).abs() / travel), stop));
+        }
+        let tau = response_time / 3.0;
+        // Without overlap a spool relaxing to the centre counts as closed at a small fraction
+        // of the opening (it would never get there).
+        let closed = FIRST_ORDER_CLOSED_FRACTION * self.opening_m;
+        let to_centre = o == 0.0 && target == 0.0;
+        if to_centre && x.abs() <= closed {
+            return None;
+        }
+        let phase = SpoolPhase::Relax {
+            t0: t,
+            x0: x,
+            target,
+            tau,
+        };
+        let stop = if to_centre {
+            closed * x.signum()
+        } else {
+            self.next_break(x, target)
+        };
+        // The target itself is reached only asymptotically.
+        let t_stop = if stop == target {
+            f64::INFINITY
+        } else {
+            t + tau * ((x - target) / (stop - target)).ln()
+        };
+        Some((phase, t_stop, if to_centre { 0.0 } else { stop }))
     }
 }
 

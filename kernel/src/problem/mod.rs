@@ -28,7 +28,7 @@ mod set;
 
 pub use error::{fill, Field, InputError, Location};
 
-pub use identity::{Canonical, Difference, ProblemIdentity, Role};
+pub use identity::{Canonical, Difference, ParamRole, ProblemIdentity};
 pub use set::Values;
 
 /// The embedded default problem file (identical to `problems/paper.toml`).
@@ -186,6 +186,20 @@ pub fn choice_names(name: &str) -> Option<&'static [&'static str]> {
         "direction" => Some(&Direction::NAMES),
         "method" => Some(&Method::NAMES),
         _ => None,
+    }
+}
+
+/// A relation between parameters that must hold: `fields` (comma-separated names) and the
+/// message when it does not.
+fn relation(ok: bool, fields: &str, message: String) -> Result<(), InputError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(InputError::Inconsistent {
+            at: Location::Given,
+            fields: fields.split(", ").map(Field::param).collect(),
+            message,
+        })
     }
 }
 
@@ -386,19 +400,15 @@ impl Problem {
                 return Err(InputError::bad(Field::param(s.name), "needs a value"));
             }
         }
-        let rel = |ok: bool, fields: &str, message: String| {
-            if ok {
-                Ok(())
-            } else {
-                Err(InputError::Inconsistent {
-                    at: Location::Given,
-                    fields: fields.split(", ").map(Field::param).collect(),
-                    message,
-                })
-            }
-        };
+        self.relations()?;
+        self.trigger_relations()
+    }
+
+    /// The relations between the parameters of the actuator and the pulse.
+    fn relations(&self) -> Result<(), InputError> {
+        let p = &self.params;
         if p.area_b.is_none() {
-            rel(
+            relation(
                 p.rod_diameter < p.piston_diameter,
                 "rod_diameter, piston_diameter",
                 format!(
@@ -408,12 +418,12 @@ impl Problem {
                 ),
             )?;
         }
-        rel(
+        relation(
             p.tank_pressure < p.pump_pressure,
             "tank_pressure, pump_pressure",
             "the tank pressure must be below the pump pressure".into(),
         )?;
-        rel(
+        relation(
             self.cavitation == CavitationModel::None || p.vapour_pressure < p.pump_pressure,
             "vapour_pressure, pump_pressure",
             format!(
@@ -426,12 +436,12 @@ impl Problem {
             ("a", p.line_a_length, p.line_a_diameter, p.line_a_modulus),
             ("b", p.line_b_length, p.line_b_diameter, p.line_b_modulus),
         ] {
-            rel(
+            relation(
                 length == 0.0 || diameter.is_some(),
                 &format!("line_{line}_length, line_{line}_diameter"),
                 format!("line {} has a length but no inner diameter: give line_{line}_diameter (a ½\" hose is 12.7 mm)", line.to_uppercase()),
             )?;
-            rel(
+            relation(
                 modulus.is_none_or(|e| e <= p.bulk_modulus),
                 &format!("line_{line}_modulus, bulk_modulus"),
                 format!(
@@ -442,14 +452,14 @@ impl Problem {
                 ),
             )?;
         }
-        rel(
+        relation(
             p.stiction_friction >= p.coulomb_friction,
             "stiction_friction, coulomb_friction",
             "stiction friction must be at least the Coulomb friction".into(),
         )?;
         let x0 = self.initial_position();
         // A start derived from the braking position is checked with that position, below.
-        rel(
+        relation(
             (x0 > 0.0 && x0 < p.stroke)
                 || (p.initial_position.is_none() && p.switch_off_position.is_some()),
             "initial_position, stroke",
@@ -458,13 +468,21 @@ impl Problem {
                 p.stroke
             ),
         )?;
-        rel(
+        relation(
             p.pulse_on < p.pulse_off,
             "pulse_on, pulse_off",
             "the rising edge must come before the falling edge".into(),
         )?;
+        Ok(())
+    }
+
+    /// Where the falling edge is: after the rising edge and before the run's end, or at a
+    /// switch-off position inside the stroke and ahead of the start.
+    fn trigger_relations(&self) -> Result<(), InputError> {
+        let p = &self.params;
+        let x0 = self.initial_position();
         match p.switch_off_position {
-            None => rel(
+            None => relation(
                 self.end_time() > p.pulse_off,
                 "end_time, pulse_off",
                 "the run must end after the falling edge".into(),
@@ -474,7 +492,7 @@ impl Problem {
                     Direction::Extend => xs > x0,
                     Direction::Retract => xs < x0,
                 };
-                rel(
+                relation(
                     xs < p.stroke,
                     "switch_off_position, stroke",
                     format!(
@@ -486,7 +504,7 @@ impl Problem {
                 if p.initial_position.is_none() {
                     let (lo, hi) = self.braking_range();
                     let len = |x: f64| format_quantity(x, crate::units::Dim::Length);
-                    rel(
+                    relation(
                         xs >= lo && xs <= hi,
                         "switch_off_position, direction",
                         format!(
@@ -505,7 +523,7 @@ impl Problem {
                         ),
                     )?;
                 }
-                rel(
+                relation(
                     ahead,
                     "switch_off_position, initial_position, direction",
                     format!(

@@ -13,7 +13,7 @@
 //! `M⁻¹ · h·(e₁ f + e₂ f_γ + e₃ f₁)` with the weights of Hosea & Shampine (1996).
 
 use super::control::{inv_scale_of, start, wrms, Interval, Outcome};
-use super::{Control, OdeSystem, Settings, Stats, Status, Step};
+use super::{Control, OdeSystem, SolverSettings, Stats, Status, Step};
 use nalgebra::{SMatrix, SVector};
 
 const D: f64 = 1.0 - std::f64::consts::SQRT_2 / 2.0;
@@ -52,7 +52,7 @@ fn newton<const N: usize, S: OdeSystem<N>>(
     base: &SVector<f64, N>,
     dh: f64,
     scale: &SVector<f64, N>,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     eta: &mut f64,
 ) -> Newton<N> {
@@ -93,6 +93,70 @@ fn newton_failed(stats: &mut Stats, h: &mut f64, last_rejected: &mut bool) {
     *last_rejected = true;
 }
 
+/// The factor of the next step after an accepted one of error `err` (at most 1 after a
+/// rejection, at least 0.2).
+fn accepted_growth<const N: usize>(
+    settings: &SolverSettings<N>,
+    err: f64,
+    last_rejected: bool,
+) -> f64 {
+    let mut fac = settings.safety / cbrt_fast(err.max(1e-10));
+    fac = fac.min(settings.max_growth);
+    if last_rejected {
+        fac = fac.min(1.0);
+    }
+    fac.max(0.2)
+}
+
+/// The factor of a step retried after a rejected one of error `err`.
+fn rejected_shrink<const N: usize>(settings: &SolverSettings<N>, err: f64) -> f64 {
+    if err.is_finite() {
+        (settings.safety / cbrt_fast(err.max(1e-10))).clamp(0.1, 0.9)
+    } else {
+        0.1
+    }
+}
+
+/// The two stages of one step from `(t, y)` with `f = f(t, y)` and `minv = (I − dh·J)⁻¹`: the
+/// trapezoidal rule to `t + γh`, then BDF2 to `t + h`; `(f(t + γh), t + h, y₁, f₁)`, or whether
+/// the failed Newton iteration stayed finite.
+#[allow(clippy::type_complexity)]
+fn stages<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    minv: &SMatrix<f64, N, N>,
+    (t, y, f): (f64, &SVector<f64, N>, &SVector<f64, N>),
+    h: f64,
+    settings: &SolverSettings<N>,
+    stats: &mut Stats,
+    eta: &mut f64,
+) -> Result<(SVector<f64, N>, f64, SVector<f64, N>, SVector<f64, N>), bool> {
+    let (y, f) = (*y, *f);
+    let dh = D * h;
+    let scale0 = inv_scale_of(settings, &y, &y);
+    // Stage 1: trapezoidal rule to t + γh.
+    let tg = t + GAMMA * h;
+    let base_g = y + f * dh;
+    let start = y + f * (GAMMA * h);
+    let yg = match newton(
+        sys, minv, tg, start, &base_g, dh, &scale0, settings, stats, eta,
+    ) {
+        Newton::Converged(z) => z,
+        Newton::Failed { finite } => return Err(finite),
+    };
+    let fg = (yg - base_g) / dh;
+    // Stage 2: BDF2 to t + h.
+    let t1 = t + h;
+    let base_1 = y + (f + fg) * (W * h);
+    let predictor = y + (f * (1.0 - 0.5 / GAMMA) + fg * (0.5 / GAMMA)) * h;
+    let y1 = match newton(
+        sys, minv, t1, predictor, &base_1, dh, &scale0, settings, stats, eta,
+    ) {
+        Newton::Converged(z) => z,
+        Newton::Failed { finite } => return Err(finite),
+    };
+    Ok((fg, t1, y1, (y1 - base_1) / dh))
+}
+
 /// Integrate `sys` from `(t0, y0)` to `t_end`, handing every accepted step to `observer`.
 ///
 /// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
@@ -104,7 +168,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
     y0: SVector<f64, N>,
     t_end: f64,
     h0: f64,
-    settings: &Settings<N>,
+    settings: &SolverSettings<N>,
     stats: &mut Stats,
     mut observer: impl FnMut(&Step<N>) -> Control,
 ) -> Outcome<N> {
@@ -136,47 +200,14 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             h *= 0.25;
             continue;
         };
-        let scale0 = inv_scale_of(settings, &y, &y);
-
-        // Stage 1: trapezoidal rule to t + γh.
-        let tg = t + GAMMA * h;
-        let base_g = y + f * dh;
-        let yg = match newton(
-            sys,
-            &minv,
-            tg,
-            y + f * (GAMMA * h),
-            &base_g,
-            dh,
-            &scale0,
-            settings,
-            stats,
-            &mut eta,
-        ) {
-            Newton::Converged(z) => z,
-            Newton::Failed { finite } => {
+        let (fg, t1, y1, f1) = match stages(sys, &minv, (t, &y, &f), h, settings, stats, &mut eta) {
+            Ok(st) => st,
+            Err(finite) => {
                 newton_failed(stats, &mut h, &mut last_rejected);
                 interval.rejected(finite);
                 continue;
             }
         };
-        let fg = (yg - base_g) / dh;
-
-        // Stage 2: BDF2 to t + h.
-        let t1 = t + h;
-        let base_1 = y + (f + fg) * (W * h);
-        let predictor = y + (f * (1.0 - 0.5 / GAMMA) + fg * (0.5 / GAMMA)) * h;
-        let y1 = match newton(
-            sys, &minv, t1, predictor, &base_1, dh, &scale0, settings, stats, &mut eta,
-        ) {
-            Newton::Converged(z) => z,
-            Newton::Failed { finite } => {
-                newton_failed(stats, &mut h, &mut last_rejected);
-                interval.rejected(finite);
-                continue;
-            }
-        };
-        let f1 = (y1 - base_1) / dh;
 
         // Error estimate, filtered through M⁻¹ for stiff components.
         let est = minv * ((f * E1 + fg * E2 + f1 * E3) * h);
@@ -196,12 +227,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             y = y1;
             f = f1;
             jac_fresh = false;
-            let mut fac = settings.safety / cbrt_fast(err.max(1e-10));
-            fac = fac.min(settings.max_growth);
-            if last_rejected {
-                fac = fac.min(1.0);
-            }
-            h = (h * fac.max(0.2)).min(settings.max_step);
+            h = (h * accepted_growth(settings, err, last_rejected)).min(settings.max_step);
             last_rejected = false;
             if observer(&step) == Control::Stop {
                 return Outcome::new(Status::Stopped { t }, t, y, h);
@@ -210,12 +236,7 @@ pub fn integrate<const N: usize, S: OdeSystem<N>>(
             stats.rejected_steps += 1;
             last_rejected = true;
             interval.rejected(err.is_finite());
-            let fac = if err.is_finite() {
-                (settings.safety / cbrt_fast(err.max(1e-10))).clamp(0.1, 0.9)
-            } else {
-                0.1
-            };
-            h *= fac;
+            h *= rejected_shrink(settings, err);
         }
     }
     Outcome::new(Status::Finished, t, y, h)
@@ -243,7 +264,7 @@ mod tests {
         y0: [f64; 2],
         t_end: f64,
         h0: f64,
-        settings: &Settings<2>,
+        settings: &SolverSettings<2>,
         observer: impl FnMut(&Step<2>) -> Control,
     ) -> (Outcome<2>, Stats) {
         let mut stats = Stats::default();
@@ -253,11 +274,11 @@ mod tests {
     }
 
     /// Tolerances tight enough to compare with the exact solution.
-    fn tight() -> Settings<2> {
-        Settings {
+    fn tight() -> SolverSettings<2> {
+        SolverSettings {
             rtol: 1e-8,
             atol: [1e-12; 2],
-            ..Settings::default()
+            ..SolverSettings::default()
         }
     }
 
@@ -289,7 +310,7 @@ mod tests {
 
     #[test]
     fn observer_can_stop() {
-        let (out, _) = run_linear([1.0, 1.0], 1.0, 1e-6, &Settings::default(), |s| {
+        let (out, _) = run_linear([1.0, 1.0], 1.0, 1e-6, &SolverSettings::default(), |s| {
             if s.t1 > 0.3 {
                 Control::Stop
             } else {
@@ -310,10 +331,10 @@ mod tests {
     fn second_order_convergence() {
         // Halving the tolerance-driven step should reduce the global error ~ rtol^(2/3)..rtol.
         let run = |rtol: f64| {
-            let settings = Settings {
+            let settings = SolverSettings {
                 rtol,
                 atol: [rtol * 1e-3; 2],
-                ..Settings::default()
+                ..SolverSettings::default()
             };
             let (out, stats) = run_linear([1.0, 1.0], 1.0, 1e-6, &settings, |_| Control::Continue);
             ((out.y[1] - (-1.0f64).exp()).abs(), stats.steps)

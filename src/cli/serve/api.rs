@@ -32,17 +32,13 @@ use super::jobs::Jobs;
 use super::limit::Limiter;
 use super::reply::{input_error, refusal, request_error, Outcome, Reply, KEYS};
 use crate::cli::spelling::FLAGS;
-use advisor::control::RuleKind;
 use advisor::interrupt::Stop;
-use advisor::problem::Field;
-use advisor::report::design::envelope_figure_svg;
-use advisor::report::{time_history_limit_svg, MAX_PLOT_SAMPLES};
 use advisor::request::control::ControlRequest;
-use advisor::request::input::{flag, opt_positive};
 use advisor::request::simulate::SimulateRequest;
-use advisor::request::{Input, OptimizeAnswer, OptimizeRequest, ReportRequest, Source, Value};
+use advisor::request::view::{envelope_view, judge, ViewRequest};
+use advisor::request::RequestError;
+use advisor::request::{Input, OptimizeRequest, Source, Value, READING_ORDER};
 use advisor::spelling::{Setting, Spelling};
-use advisor::units::Dim;
 use axum::body::Body;
 use axum::extract::{Path, Request, State};
 use axum::http::{header, HeaderValue, Method, StatusCode};
@@ -61,9 +57,6 @@ pub const MAX_BODY_BYTES: usize = 64 * 1024;
 pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
 /// Longest wait of a simulation for a worker before 503.
 pub const RUN_WAIT: Duration = Duration::from_secs(30);
-/// Sampling interval of the page's time history: the trace of a run of 0.6 s in 1200 points,
-/// finer than a pixel of the figure.
-pub const VIEW_TRACE_STEP: &str = "0.5ms";
 
 /// The page (with its script and style inline: it loads nothing else).
 const PAGE: &str = include_str!("page.html");
@@ -384,45 +377,22 @@ where
     respond(on_worker(&app, move || f(&a, input).unwrap_or_else(|e| e)).await)
 }
 
-/// Take the door's own `timing` setting (the wall time in the answer, as `--timing`).
-fn timing(input: &mut Input) -> Result<bool, Reply> {
-    input
-        .take("timing")
-        .map(|v| flag(&v, Field::option("timing")))
-        .transpose()
-        .map(|t| t.unwrap_or(false))
-        .map_err(|e| input_error(&e))
-}
-
 async fn simulate(State(app): State<Arc<App>>, body: Body) -> Response {
-    answer(app, body, |app, mut input| {
-        let timing = timing(&mut input)?;
+    answer(app, body, |app, input| {
         let mut req =
             SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         // The answer has no trace: the step is checked, and no steps are kept for it.
         req.trace_step_s = None;
         let a = req.run().map_err(|e| request_error(&e))?;
-        Ok(Reply::result(a.json(timing), 0))
+        Ok(Reply::answer(&a))
     })
     .await
 }
 
-/// The design of `input` judged across its envelope (`report --no-optimize`).
-fn judge(app: &App, input: Input) -> Result<OptimizeAnswer, Reply> {
-    let optimize = OptimizeRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
-    ReportRequest {
-        optimize,
-        no_optimize: true,
-    }
-    .answer(&mut ())
-    .map_err(|e| request_error(&e))
-}
-
 async fn envelope(State(app): State<Arc<App>>, body: Body) -> Response {
-    answer(app, body, |app, mut input| {
-        let timing = timing(&mut input)?;
-        let a = judge(app, input)?;
-        Ok(Reply::result(a.json(timing), u8::from(!a.feasible())))
+    answer(app, body, |app, input| {
+        let a = judge(&app.source, input).map_err(|e| request_error(&e))?;
+        Ok(Reply::answer(&a))
     })
     .await
 }
@@ -430,31 +400,15 @@ async fn envelope(State(app): State<Arc<App>>, body: Body) -> Response {
 /// The page's time history: the simulate answer, its figure with `pmax` drawn, the command
 /// line and the problem file.
 async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
-    answer(app, body, |app, mut input| {
-        let pmax = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)
-            .and_then(|p| p.map(drawn_limit).transpose())
-            .map_err(|e| input_error(&e))?;
-        let command = command_line(app, "simulate", &input, "--format json");
-        if !input.has("trace_step") {
-            input.push("trace_step", VIEW_TRACE_STEP);
-        }
-        let req = SimulateRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
-        let a = req.run().map_err(|e| request_error(&e))?;
-        // Thinned to the figure's samples as `simulate --plot` does: a step finer than the run
-        // allows is drawn at the finest it does, in bounded memory.
-        let dt = a.trace_step_s.unwrap_or(0.0);
-        let trace: Vec<_> = a.simulation.thinned_trace(dt, MAX_PLOT_SAMPLES).collect();
-        let svg = time_history_limit_svg(&a.problem, &a.simulation, &trace, pmax)
-            .map_err(|e| drawing_failed(&e))?;
-        Ok(Reply::result(
-            json!({
-                "simulate": a.json(false),
-                "plot_svg": svg,
-                "command": command,
-                "problem_toml": a.problem.to_toml(),
-            }),
-            0,
-        ))
+    answer(app, body, |app, input| {
+        let mut command_input = input.clone();
+        command_input.take("pmax");
+        let command = command_line(app, "simulate", &command_input, "--format json");
+        let req = ViewRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
+        let a = req.run().map_err(|e| view_error(&e))?;
+        let mut r = Reply::answer(&a);
+        r.body["command"] = command.into();
+        Ok(r)
     })
     .await
 }
@@ -468,45 +422,25 @@ async fn view_envelope(State(app): State<Arc<App>>, body: Body) -> Response {
             &input,
             "--format json --out report",
         );
-        let a = judge(app, input)?;
-        let st = &a.study;
-        let svg = envelope_figure_svg(&a.result, st.problem.physics, st.settings.pmax_pa)
-            .map_err(|e| drawing_failed(&e))?;
-        Ok(Reply::result(
-            json!({
-                "envelope": a.json(false),
-                "plot_svg": svg,
-                "command": command,
-                "message": a.failure_message(&KEYS),
-            }),
-            u8::from(!a.feasible()),
-        ))
+        let a = envelope_view(&app.source, input, &KEYS).map_err(|e| view_error(&e))?;
+        let mut r = Reply::answer(&a);
+        r.body["command"] = command.into();
+        Ok(r)
     })
     .await
 }
 
-/// The pmax a view draws: within the range of a permissible pressure (`permissible_pressure`,
-/// the same quantity), so that the figure's axis holds it.
-fn drawn_limit(pmax_pa: f64) -> Result<f64, advisor::problem::InputError> {
-    let spec = advisor::params::spec("permissible_pressure").expect("a parameter of the table");
-    if spec.bounds.contains(pmax_pa) {
-        Ok(pmax_pa)
-    } else {
-        Err(advisor::problem::InputError::out_of_range(
-            Field::option("pmax"),
-            spec.violation_text(pmax_pa),
-            spec.range_text(),
-        ))
+/// A view's error as a reply: a figure that could not be drawn is a defect of the server's
+/// drawing, not a property of the design (500, no exit status: the command line has no such
+/// outcome); the rest as the request's.
+fn view_error(e: &RequestError) -> Reply {
+    match e {
+        RequestError::Plot(p) => refusal(
+            500,
+            &format!("drawing the figure failed (a defect of the server): {p}"),
+        ),
+        other => request_error(other),
     }
-}
-
-/// A figure that could not be drawn: a defect of the server's drawing, not a property of the
-/// design (500, no exit status: the command line has no such outcome).
-fn drawing_failed(e: &advisor::report::plot::PlotError) -> Reply {
-    refusal(
-        500,
-        &format!("drawing the figure failed (a defect of the server): {e}"),
-    )
 }
 
 /// Submit a job: its input checked now (400 at once), its run queued (503 when the queue is
@@ -554,15 +488,14 @@ where
 }
 
 async fn optimize(State(app): State<Arc<App>>, body: Body) -> Response {
-    submit(app, body, "optimize", |app, mut input| {
-        let timing = timing(&mut input)?;
+    submit(app, body, "optimize", |app, input| {
         let req = OptimizeRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
         let study = req.validate().map_err(|e| request_error(&e))?;
         Ok(move |mut progress: super::jobs::Progress| {
             Outcome::of(
                 study
                     .run(&mut progress)
-                    .map(|a| Outcome::answer(a.json(timing), a.failure_message(&KEYS))),
+                    .map(|a| Outcome::answer(&a, a.failure_message(&KEYS))),
             )
         })
     })
@@ -571,12 +504,11 @@ async fn optimize(State(app): State<Arc<App>>, body: Body) -> Response {
 
 async fn control(State(app): State<Arc<App>>, body: Body) -> Response {
     submit(app, body, "control", |app, input| {
-        let req = ControlRequest::from_input(&app.source, input, RuleKind::SpeedTable)
-            .map_err(|e| input_error(&e))?;
+        let req = ControlRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
         Ok(move |_progress: super::jobs::Progress| {
             Outcome::of(
                 req.run()
-                    .map(|a| Outcome::answer(a.json(), a.failure_message(&KEYS))),
+                    .map(|a| Outcome::answer(&a, a.failure_message(&KEYS))),
             )
         })
     })
@@ -631,24 +563,6 @@ fn shell_word(text: &str) -> String {
     }
 }
 
-/// The keys of a reproducing command line in the order it gives them (the rest after these).
-const COMMAND_ORDER: &[&str] = &[
-    "from",
-    "target",
-    "tolerance",
-    "pmax",
-    "physics",
-    "mass",
-    "direction",
-    "opening",
-    "response_time",
-    "response_model",
-    "throttle_a",
-    "throttle_b",
-    "pump_pressure",
-    "uncertain",
-];
-
 /// The command line that asks `command` what `input` asks: each key as its flag (the command
 /// line's spelling), `--problem FILE` when the server was started with one, then `tail`.
 pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> String {
@@ -658,7 +572,7 @@ pub fn command_line(app: &App, command: &str, input: &Input, tail: &str) -> Stri
     }
     // The order a person reads a command in (a JSON object's keys come sorted).
     let rank = |name: &str| {
-        COMMAND_ORDER
+        READING_ORDER
             .iter()
             .position(|k| *k == name)
             .unwrap_or(usize::MAX)

@@ -5,6 +5,7 @@
 //! fragility rule's choice, a Monte Carlo check skipped). Each is one sentence, numbers with
 //! units. The step that collects them is [`advice`].
 
+use super::fragility_steps;
 use super::points::design_points;
 use super::{Alternative, Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
 use super::{NEAR_BEST_FRACTION, PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
@@ -148,38 +149,7 @@ impl Describe for Advice {
                 p(*min_pressure_pa),
                 p(CAVITATION_PRESSURE_PA)
             ),
-            Self::RealisticPeak {
-                peak_pressure_pa,
-                rating_pressure_pa,
-                rating_source,
-                braking_time_s,
-                pmax_pa,
-                at,
-                waived,
-            } => {
-                let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
-                let braking_peak = peak_pressure_pa;
-                let peak_pressure_pa = rating_pressure_pa;
-                let verdict = if peak_pressure_pa > pmax_pa {
-                    if *waived {
-                        format!("over pmax {}, accepted only because {} waives the check", p(*pmax_pa), name("allow_cavitation"))
-                    } else {
-                        format!("over pmax {}, so the design is not feasible", p(*pmax_pa))
-                    }
-                } else if *peak_pressure_pa > NEAR_LIMIT_FRACTION * pmax_pa {
-                    format!("{:.1} % of pmax {}: little margin left", 100.0 * peak_pressure_pa / pmax_pa, p(*pmax_pa))
-                } else {
-                    format!("within pmax {}", p(*pmax_pa))
-                };
-                let braking = if (rating_pressure_pa - braking_peak).abs() > 0.0 {
-                    format!("braking peak {}, cycle's highest {} ({})", p(*braking_peak), p(*rating_pressure_pa), rating_source.text())
-                } else {
-                    format!("peak {}", p(*braking_peak))
-                };
-                format!(
-                    "real oil (cavitation, entrained air, end stops) at {at}: {braking}, {bt}, {verdict}"
-                )
-            }
+            Self::RealisticPeak { .. } => realistic_peak(self, s),
             Self::CavitationAllowed => format!(
                 "the real-oil check is waived ({}): the design is judged with the ideal liquid only",
                 name("allow_cavitation")
@@ -199,40 +169,15 @@ impl Describe for Advice {
                 "the answer sits on {}",
                 crate::optimize::verdict::describe_active(limits, s)
             ),
-            Self::TestScenario {
-                pulse_on_s,
-                pulse_off_s,
-                initial_position_m,
-                stroke_m,
-                direction,
-                steady_speed_m_s,
-                band_m_s,
-            } => {
-                let l = |x: f64| format_quantity(x, Dim::Length);
-                let t = |x: f64| format_quantity(x, Dim::Time);
-                let end = match direction {
-                    Direction::Extend => "extended",
-                    Direction::Retract => "retracted",
-                };
-                let band = format!("{:.2}m/s..{:.2}m/s", band_m_s[0], band_m_s[1]);
-                format!(
-                    "the test scenario, not the hydraulics, sets this answer: at {steady_speed_m_s:.4} m/s the {} pulse ({} to {}) from the start at {} of the {} stroke runs the rod up to the stroke margin before the {end} end; give the speed you need as a band ({}), a longer stroke ({}) or an earlier start ({}), or design the real move with advisor control",
-                    t(pulse_off_s - pulse_on_s),
-                    t(*pulse_on_s),
-                    t(*pulse_off_s),
-                    l(*initial_position_m),
-                    l(*stroke_m),
-                    s.spell(Setting::Value("speed", &band)),
-                    name("stroke"),
-                    name("initial_position"),
-                )
-            }
+            Self::TestScenario { .. } => test_scenario(self, s),
             Self::Fragile {
                 objective,
                 value,
                 spread,
             } => format!(
-                "fragile: ±1 % of a design variable (±0.5 ms of the response time) moves the {} by up to {} ({:.1} % of {}), so build with margin",
+                "fragile: {} of a design variable ({} of the response time) moves the {} by up to {} ({:.1} % of {}), so build with margin",
+                fragility_steps().0,
+                fragility_steps().1,
                 match objective {
                     Objective::BrakingTime => "worst braking time",
                     Objective::SettlingTime => "worst settling time",
@@ -245,26 +190,8 @@ impl Describe for Advice {
             Self::LeastFragile {
                 objective,
                 candidates,
-                alternative: a,
-            } => {
-                let pct = |spread: f64, v: f64| 100.0 * spread / v;
-                let what = match objective {
-                    Objective::BrakingTime => "least braking time",
-                    Objective::SettlingTime => "least settling time",
-                    Objective::Speed => "highest speed",
-                };
-                let v = |x: f64| objective_value(*objective, x);
-                format!(
-                    "recommended by the fragility rule, the least fragile of {candidates} designs within {:.0} % of the {what}: {} with a spread of {} ({:.1} %), against {} with {} ({:.1} %) for the best",
-                    100.0 * NEAR_BEST_FRACTION,
-                    v(a.recommended_value),
-                    v(a.recommended_spread),
-                    pct(a.recommended_spread, a.recommended_value),
-                    v(a.objective_value),
-                    v(a.objective_spread),
-                    pct(a.objective_spread, a.objective_value),
-                )
-            }
+                alternative,
+            } => least_fragile(*objective, *candidates, alternative),
             Self::SamplesSkipped { samples } => format!(
                 "no Monte Carlo draws: with one mass, one direction and nothing uncertain all {samples} samples would repeat the same run; give a mass range ({}) or uncertain parameters ({}) to sample",
                 s.spell(Setting::Value("mass", "17kg..57kg")),
@@ -288,6 +215,117 @@ impl Describe for Advice {
             Self::Valve(v) => v.describe(s),
         }
     }
+}
+
+/// The sentence of the real-oil check: the braking peak, the cycle's highest pressure when it
+/// is higher (what pmax checks), the braking time and the verdict.
+fn realistic_peak(advice: &Advice, s: &dyn Spelling) -> String {
+    let Advice::RealisticPeak {
+        peak_pressure_pa,
+        rating_pressure_pa,
+        rating_source,
+        braking_time_s,
+        pmax_pa,
+        at,
+        waived,
+    } = advice
+    else {
+        return String::new();
+    };
+    let (rating, pmax) = (*rating_pressure_pa, *pmax_pa);
+    let p = |x: f64| format_quantity(x, Dim::Pressure);
+    let name = |n| s.spell(Setting::Name(n));
+
+    let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
+    let verdict = if rating > pmax {
+        if *waived {
+            format!(
+                "over pmax {}, accepted only because {} waives the check",
+                p(pmax),
+                name("allow_cavitation")
+            )
+        } else {
+            format!("over pmax {}, so the design is not feasible", p(pmax))
+        }
+    } else if rating > NEAR_LIMIT_FRACTION * pmax {
+        format!(
+            "{:.1} % of pmax {}: little margin left",
+            100.0 * rating / pmax,
+            p(pmax)
+        )
+    } else {
+        format!("within pmax {}", p(pmax))
+    };
+    let braking = if (rating - peak_pressure_pa).abs() > 0.0 {
+        format!(
+            "braking peak {}, cycle's highest {} ({})",
+            p(*peak_pressure_pa),
+            p(rating),
+            rating_source.text()
+        )
+    } else {
+        format!("peak {}", p(*peak_pressure_pa))
+    };
+    format!("real oil (cavitation, entrained air, end stops) at {at}: {braking}, {bt}, {verdict}")
+}
+
+/// The sentence of an answer set by the test scenario: the pulse and the start carry the rod to
+/// the stroke margin; what to give instead.
+fn test_scenario(advice: &Advice, s: &dyn Spelling) -> String {
+    let Advice::TestScenario {
+        pulse_on_s,
+        pulse_off_s,
+        initial_position_m,
+        stroke_m,
+        direction,
+        steady_speed_m_s,
+        band_m_s,
+    } = advice
+    else {
+        return String::new();
+    };
+    let name = |n| s.spell(Setting::Name(n));
+
+    let l = |x: f64| format_quantity(x, Dim::Length);
+    let t = |x: f64| format_quantity(x, Dim::Time);
+    let end = match direction {
+        Direction::Extend => "extended",
+        Direction::Retract => "retracted",
+    };
+    let band = format!("{:.2}m/s..{:.2}m/s", band_m_s[0], band_m_s[1]);
+    format!(
+            "the test scenario, not the hydraulics, sets this answer: at {steady_speed_m_s:.4} m/s the {} pulse ({} to {}) from the start at {} of the {} stroke runs the rod up to the stroke margin before the {end} end; give the speed you need as a band ({}), a longer stroke ({}) or an earlier start ({}), or design the real move with advisor control",
+            t(pulse_off_s - pulse_on_s),
+            t(*pulse_on_s),
+            t(*pulse_off_s),
+            l(*initial_position_m),
+            l(*stroke_m),
+            s.spell(Setting::Value("speed", &band)),
+            name("stroke"),
+            name("initial_position"),
+        )
+}
+
+/// The fragility rule's sentence: the least fragile of the designs near the best, against the
+/// best.
+fn least_fragile(objective: Objective, candidates: usize, a: &Alternative) -> String {
+    let pct = |spread: f64, v: f64| 100.0 * spread / v;
+    let what = match objective {
+        Objective::BrakingTime => "least braking time",
+        Objective::SettlingTime => "least settling time",
+        Objective::Speed => "highest speed",
+    };
+    let v = |x: f64| objective_value(objective, x);
+    format!(
+            "recommended by the fragility rule, the least fragile of {candidates} designs within {:.0} % of the {what}: {} with a spread of {} ({:.1} %), against {} with {} ({:.1} %) for the best",
+            100.0 * NEAR_BEST_FRACTION,
+            v(a.recommended_value),
+            v(a.recommended_spread),
+            pct(a.recommended_spread, a.recommended_value),
+            v(a.objective_value),
+            v(a.objective_spread),
+            pct(a.objective_spread, a.objective_value),
+        )
 }
 
 impl std::fmt::Display for Advice {
@@ -328,6 +366,25 @@ pub(super) struct Findings<'a> {
     pub required_speed_m_s: f64,
 }
 
+/// The real-oil check's advice: its peaks and braking time at its point.
+fn realistic_advice(ctx: &Ctx, envs: &Envelopes, rc: &Realistic) -> Advice {
+    // The point as a scenario: its physics is said by the sentence itself.
+    let at = crate::optimize::envelope::Point {
+        physics: ctx.base.physics,
+        ..rc.at.clone()
+    };
+    let m = rc.evaluation.metrics();
+    Advice::RealisticPeak {
+        peak_pressure_pa: m.map_or(f64::NAN, |m| m.peak_pressure_pa),
+        rating_pressure_pa: m.map_or(f64::NAN, |m| m.rating_pressure_pa),
+        rating_source: m.map_or(PeakSource::Braking, |m| m.rating_source),
+        braking_time_s: m.map(|m| m.braking_time_s),
+        pmax_pa: ctx.s.pmax_pa,
+        at: at.label(&envs.check),
+        waived: rc.waived,
+    }
+}
+
 /// Everything the user should know about the answer, in the order the output lists it:
 /// cavitation, the real-oil check, extrapolation, the active limits and the test scenario,
 /// fragility and the fragility rule's choice, the Monte Carlo check. Split it by
@@ -358,21 +415,7 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
         if rc.waived {
             out.push(Advice::CavitationAllowed);
         }
-        // The point as a scenario: its physics is said by the sentence itself.
-        let at = crate::optimize::envelope::Point {
-            physics: ctx.base.physics,
-            ..rc.at.clone()
-        };
-        let m = rc.evaluation.metrics();
-        out.push(Advice::RealisticPeak {
-            peak_pressure_pa: m.map_or(f64::NAN, |m| m.peak_pressure_pa),
-            rating_pressure_pa: m.map_or(f64::NAN, |m| m.rating_pressure_pa),
-            rating_source: m.map_or(PeakSource::Braking, |m| m.rating_source),
-            braking_time_s: rc.evaluation.metrics().map(|m| m.braking_time_s),
-            pmax_pa: ctx.s.pmax_pa,
-            at: at.label(&envs.check),
-            waived: rc.waived,
-        });
+        out.push(realistic_advice(ctx, envs, rc));
     }
     out.extend(extrapolations(
         ctx.base,

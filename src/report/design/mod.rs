@@ -45,7 +45,7 @@ pub const SECTIONS: [&str; 12] = [
 
 /// A table: header and rows of formatted cells.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Table {
+pub struct ReportTable {
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
 }
@@ -63,7 +63,7 @@ pub struct Figure {
 pub enum Block {
     Text(String),
     List(Vec<String>),
-    Table(Table),
+    Table(ReportTable),
     Figure(Figure),
 }
 
@@ -274,7 +274,7 @@ fn figure(name: &str, caption: String, svg: String) -> Block {
 }
 
 fn table(header: &[&str], rows: Vec<Vec<String>>) -> Block {
-    Block::Table(Table {
+    Block::Table(ReportTable {
         header: header.iter().map(|s| s.to_string()).collect(),
         rows,
     })
@@ -444,6 +444,34 @@ fn problem_section(c: &Ctx) -> Section {
     )
 }
 
+/// The `label` design's pressures per chamber (`best`): what they are, and their table.
+fn chamber_blocks(best: &Metrics, label: &str) -> [Block; 2] {
+    let chambers = (1..=2u8)
+        .map(|k| {
+            let mut row = vec![crate::report::peaks::chamber_label(k).to_string()];
+            row.extend(crate::report::peaks::chamber_cells(best, k));
+            row
+        })
+        .collect();
+    [
+        Block::Text(format!(
+            "The {label} design's pressures per chamber: the level at the falling edge, the rise the braking adds above it, the highest pressure over the whole cycle (acceleration, motion, braking) and the level at a stall (the supply pressure in the chamber the valve feeds, at every stall and end of stroke). A cylinder, its hoses and fittings are rated for the highest of them, the rating pressure {}.",
+            crate::report::peaks::rating_text(best)
+        )),
+        table(
+            &[
+                "chamber",
+                "falling edge",
+                "braking rise",
+                "cycle peak",
+                "stall",
+                "peak from",
+            ],
+            chambers,
+        ),
+    ]
+}
+
 /// Section 2: Baseline against the reported design: design values, metrics, margin.
 fn comparison_section(c: &Ctx) -> Section {
     let Ctx {
@@ -501,31 +529,8 @@ fn comparison_section(c: &Ctx) -> Section {
         bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.rating_pressure_pa)),
         fmt_pressure(pmax_pa - best.rating_pressure_pa),
     ]);
-    let chambers = (1..=2u8)
-        .map(|k| {
-            let mut row = vec![crate::report::peaks::chamber_label(k).to_string()];
-            row.extend(crate::report::peaks::chamber_cells(&best, k));
-            row
-        })
-        .collect();
-    let mut blocks = vec![
-        table(&["", "baseline", label], rows),
-        Block::Text(format!(
-            "The {label} design's pressures per chamber: the level at the falling edge, the rise the braking adds above it, the highest pressure over the whole cycle (acceleration, motion, braking) and the level at a stall (the supply pressure in the chamber the valve feeds, at every stall and end of stroke). A cylinder, its hoses and fittings are rated for the highest of them, the rating pressure {}.",
-            crate::report::peaks::rating_text(&best)
-        )),
-        table(
-            &[
-                "chamber",
-                "falling edge",
-                "braking rise",
-                "cycle peak",
-                "stall",
-                "peak from",
-            ],
-            chambers,
-        ),
-    ];
+    let mut blocks = vec![table(&["", "baseline", label], rows)];
+    blocks.extend(chamber_blocks(&best, label));
     if let Some(b) = bm {
         blocks.push(Block::Text(format!(
             "Braking time {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax.",
@@ -953,5 +958,21 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>
             paper_range(),
             extra.join(", ")
         ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_throttle_at_the_top_of_its_box_is_shown_as_simulated_and_marked() {
+        let hi = Some(200e-6);
+        assert_eq!(fmt_throttle_short(Some(200e-6), hi), "200 mm2 (box top)");
+        assert!(fmt_throttle(Some(200e-6), hi).contains("the top of its search box"));
+        assert_eq!(fmt_throttle_short(None, hi), "none");
+        // Below the bound, or without a box, it is the area alone.
+        assert_eq!(fmt_throttle_short(Some(126.5e-6), hi), "126.5 mm2");
+        assert_eq!(fmt_throttle_short(Some(200e-6), None), "200 mm2");
     }
 }

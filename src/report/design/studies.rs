@@ -11,7 +11,7 @@ use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::Design;
 use crate::params::spec;
-use crate::report::plot::{bar_chart_svg, heatmap_svg, Grid as HeatGrid};
+use crate::report::plot::{bar_chart_svg, heatmap_svg, CellGrid as HeatGrid};
 use crate::units::{format_quantity, Dim};
 
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.
@@ -186,6 +186,74 @@ const FRICTION_PARAMS: [&str; 3] = ["coulomb_friction", "stiction_friction", "vi
 /// (an elasticity above one).
 const FRICTION_LARGE_CHANGE: f64 = 0.10;
 
+/// The relative change of `f` at the low and high runs (`res`) against `best` (NaN where a run
+/// is missing).
+fn relative(res: &[Option<Metrics>; 2], best: &Metrics, f: fn(&Metrics) -> f64) -> [f64; 2] {
+    let rel = |k: usize| res[k].map_or(f64::NAN, |m| (f(&m) - f(best)) / f(best).max(1e-12));
+    [rel(0), rel(1)]
+}
+
+/// The larger of a low and a high change, as magnitudes.
+fn size(x: [f64; 2]) -> f64 {
+    x[0].abs().max(x[1].abs())
+}
+
+/// The settling time of a run, s.
+fn settling(m: &Metrics) -> f64 {
+    m.settling_time_s
+}
+
+/// The paragraph on the friction parameter `name` that moves the braking time most (`bt`, the
+/// settling time `st`: relative changes low and high), when it moves it by more than
+/// [`FRICTION_LARGE_CHANGE`].
+fn friction_note(name: &str, bt: [f64; 2], st: [f64; 2], best: &Metrics) -> Option<Block> {
+    if size(bt) <= FRICTION_LARGE_CHANGE {
+        return None;
+    }
+    let pct = |x: f64| format!("{:+.0} %", 100.0 * x);
+    Some(Block::Text(format!(
+        "The braking time (the last instant |v| exceeds v_stop) hangs on the friction, the least known parameters: {name} −10 % / +10 % moves it by {} / {}, the settling time (into ±{}) by {} / {}, while the peak barely moves. The braking time measures how long the ringing of the mass on the trapped oil stays above v_stop, not when the rod is in position; a positioning design is better judged by the settling time (optimize --objective settling-time).",
+        pct(bt[0]),
+        pct(bt[1]),
+        fmt_distance(best.settle_band_m),
+        pct(st[0]),
+        pct(st[1]),
+    )))
+}
+
+/// The sensitivity's two bar charts: the braking time's changes (ms, low and high: `tb`) and
+/// the peak's (MPa: `pk`) for each parameter of `labels`.
+fn sensitivity_figures(
+    labels: &[String],
+    tb: [&[f64]; 2],
+    pk: [&[f64]; 2],
+) -> Result<[Block; 2], ReportError> {
+    Ok([
+        figure(
+            "sensitivity-braking-time",
+            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg(
+                "Sensitivity of the braking time",
+                labels,
+                tb[0],
+                tb[1],
+                "change in braking time (ms)",
+            )?,
+        ),
+        figure(
+            "sensitivity-peak-pressure",
+            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg(
+                "Sensitivity of the peak pressure",
+                labels,
+                pk[0],
+                pk[1],
+                "change in peak pressure (MPa)",
+            )?,
+        ),
+    ])
+}
+
 /// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
 pub(super) fn sensitivity(
     runs: &[SensitivityRun],
@@ -221,12 +289,7 @@ pub(super) fn sensitivity(
             format!("{} ±10 %", run.label)
         });
         if FRICTION_PARAMS.contains(&run.name) {
-            let rel = |k: usize, f: fn(&Metrics) -> f64| {
-                res[k].map_or(f64::NAN, |m| (f(&m) - f(best)) / f(best).max(1e-12))
-            };
-            let bt = [rel(0, tb), rel(1, tb)];
-            let st = [rel(0, |m| m.settling_time_s), rel(1, |m| m.settling_time_s)];
-            let size = |x: [f64; 2]| x[0].abs().max(x[1].abs());
+            let (bt, st) = (relative(&res, best, tb), relative(&res, best, settling));
             if friction.is_none_or(|f| size(bt) > size(f.1)) && size(bt).is_finite() {
                 friction = Some((run.label, bt, st));
             }
@@ -255,42 +318,9 @@ pub(super) fn sensitivity(
             String::new()
         }
     ))];
-    if let Some((name, bt, st)) =
-        friction.filter(|f| f.1[0].abs().max(f.1[1].abs()) > FRICTION_LARGE_CHANGE)
-    {
-        let pct = |x: f64| format!("{:+.0} %", 100.0 * x);
-        blocks.push(Block::Text(format!(
-            "The braking time (the last instant |v| exceeds v_stop) hangs on the friction, the least known parameters: {name} −10 % / +10 % moves it by {} / {}, the settling time (into ±{}) by {} / {}, while the peak barely moves. The braking time measures how long the ringing of the mass on the trapped oil stays above v_stop, not when the rod is in position; a positioning design is better judged by the settling time (optimize --objective settling-time).",
-            pct(bt[0]),
-            pct(bt[1]),
-            fmt_distance(best.settle_band_m),
-            pct(st[0]),
-            pct(st[1]),
-        )));
-    }
+    blocks.extend(friction.and_then(|(name, bt, st)| friction_note(name, bt, st, best)));
     if !labels.is_empty() {
-        blocks.push(figure(
-            "sensitivity-braking-time",
-            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the braking time",
-                &labels,
-                &tb_lo,
-                &tb_hi,
-                "change in braking time (ms)",
-            )?,
-        ));
-        blocks.push(figure(
-            "sensitivity-peak-pressure",
-            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the peak pressure",
-                &labels,
-                &pk_lo,
-                &pk_hi,
-                "change in peak pressure (MPa)",
-            )?,
-        ));
+        blocks.extend(sensitivity_figures(&labels, [&tb_lo, &tb_hi], [&pk_lo, &pk_hi])?);
     }
     blocks.push(table(
         &[
