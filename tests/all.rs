@@ -27,6 +27,7 @@ mod optimize;
 mod options;
 mod physics;
 mod profile;
+mod rating;
 mod readme;
 mod report;
 mod results;

@@ -100,13 +100,13 @@ fn cases() -> Vec<Case> {
             command: "optimize",
             options: [&optimize[..], &["pulse"]].concat(),
             own: &["part", "report", "control"],
-            given_by: &[],
+            given_by: &[("switch_off_position", "switch_off_at")],
         },
         Case {
             command: "report",
             options: [&optimize[..], &["pulse", "no_optimize"]].concat(),
             own: &["part", "report", "control"],
-            given_by: &[],
+            given_by: &[("switch_off_position", "switch_off_at")],
         },
         Case {
             command: "control",

@@ -79,6 +79,9 @@ pub(super) fn input(args: &OptimizeArgs) -> Result<Input, CliError> {
         ObjectiveArg::Speed => {
             input.push("objective", "speed");
         }
+        ObjectiveArg::SettlingTime => {
+            input.push("objective", "settling-time");
+        }
         ObjectiveArg::CycleTime => {
             input.push("objective", "cycle-time");
         }

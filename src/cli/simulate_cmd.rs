@@ -64,6 +64,13 @@ pub fn run(args: &SimulateArgs) -> Result<String, CliError> {
     let text = match args.format {
         Format::Table => {
             let mut t = simulation_table(problem, sim, wall, &FLAGS);
+            let notes = answer.duty.notes(&FLAGS);
+            if !notes.is_empty() {
+                t.push_str("notes:\n");
+                for n in notes {
+                    t.push_str(&format!("  - {n}\n"));
+                }
+            }
             for line in answer.verdict.iter().flat_map(|v| v.lines(&FLAGS)) {
                 t.push_str(&line);
                 t.push('\n');

@@ -63,6 +63,7 @@ impl SweepArgs {
             mass: None,
             opening: None,
             response_time: None,
+            switch_off_at: None,
             set: Vec::new(),
             ..sc.clone()
         }
@@ -71,6 +72,7 @@ impl SweepArgs {
             ("mass", &sc.mass),
             ("opening", &sc.opening),
             ("response_time", &sc.response_time),
+            ("switch_off_position", &sc.switch_off_at),
         ] {
             if let Some(v) = value {
                 input.push("axes", serde_json::json!([name, v]));

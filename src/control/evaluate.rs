@@ -168,7 +168,7 @@ fn run_rules(
 /// [`DESIGN_TOLERANCE_FRACTION`] of the tolerance, the stroke margin.
 fn point_violation(spec: &ControlSpec, m: &Metrics, error_m: f64, spread_m: f64) -> f64 {
     let g = [
-        m.peak_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
+        m.rating_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
         (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
         1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
     ];

@@ -114,7 +114,8 @@ pub struct OffsetRuns {
     /// Largest step of the landing between neighbouring offsets (by delay), m: the worst case
     /// over every offset lies at most this beyond the ones run.
     pub largest_gap_m: f64,
-    /// Highest peak, longest cycle time, highest speed at the decision over the offsets.
+    /// Highest peak (the cycle's highest pressure with the supply level at a stall, what pmax
+    /// checks), longest cycle time, highest speed at the decision over the offsets.
     pub peak_pressure_pa: f64,
     pub cycle_time_s: f64,
     pub switch_off_speed_m_s: f64,
@@ -190,7 +191,7 @@ fn summarise(physics: Physics, target_m: f64, runs: &[Metrics], approaches: usiz
         error_min_m: sorted.first().copied().unwrap_or(f64::NAN),
         error_max_m: sorted.last().copied().unwrap_or(f64::NAN),
         largest_gap_m: gap,
-        peak_pressure_pa: max(|m| m.peak_pressure_pa),
+        peak_pressure_pa: max(|m| m.rating_pressure_pa),
         cycle_time_s: max(|m| m.cycle_time_s),
         switch_off_speed_m_s: max(|m| m.switch_off_speed_m_s.abs()),
         stroke_margin_m: runs

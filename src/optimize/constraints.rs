@@ -1,6 +1,6 @@
 //! The constrained problem the search solves, and how two evaluated designs compare.
 //!
-//! Objective `f` (braking time, or −|steady speed|) and three normalised limits `g_k ≤ 0`
+//! Objective `f` (braking or settling time, or −|steady speed|) and three normalised limits `g_k ≤ 0`
 //! ([`Limits::values`]): peak pressure, stroke margin, and steady speed for the braking-time
 //! objective or braking time for the speed one. Designs compare by feasibility rules (Deb 2000):
 //! lower violation `Σ max(g_k, 0)` first, then lower objective — no penalty weights. A run that
@@ -50,7 +50,7 @@ impl Constraints {
         max_speed: Option<f64>,
     ) -> Self {
         let (min_speed_m_s, max_braking_time_s) = match objective {
-            Objective::BrakingTime => (Some(v_req), None),
+            Objective::BrakingTime | Objective::SettlingTime => (Some(v_req), None),
             Objective::Speed => (None, Some(tmax)),
         };
         Self {
@@ -83,17 +83,25 @@ impl Constraints {
     /// Objective and the constraint values `g_k ≤ 0` ([`Limits::values`]).
     pub(super) fn values(&self, m: &Metrics) -> Values {
         let objective = match self.objective {
-            Objective::BrakingTime => m.braking_time_s,
+            Objective::BrakingTime | Objective::SettlingTime => self.objective.time_of(m),
             Objective::Speed => -m.steady_speed_m_s.abs(),
         };
         (objective, self.limits.values(m))
     }
 
     /// Objective and constraint values of a run the local models may use: one that succeeded
-    /// without end contact.
+    /// without end contact. The models fit the peak limit on the braking peak, the part of the
+    /// rating pressure the design moves smoothly: the rating adds the supply level at a stall, a
+    /// constant floor a smooth model cannot fit, and the acceleration's peak, whose chamber
+    /// changes across the design space (a run still meets the limit on the rating pressure,
+    /// [`Limits::values`]).
     pub(super) fn model_values(&self, e: &Evaluation) -> Option<Values> {
         e.metrics()
             .filter(|m| m.end_contact_time_s.is_none())
-            .map(|m| self.values(&m))
+            .map(|m| {
+                let (f, mut g) = self.values(&m);
+                g[0] = m.peak_pressure_pa / self.limits.pmax_pa - 1.0;
+                (f, g)
+            })
     }
 }

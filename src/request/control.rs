@@ -65,7 +65,8 @@ pub const MAX_MASS_POINTS: u64 = 1000;
 pub const DEFAULT_MAX_EVALUATIONS: usize = 600;
 /// Design evaluations of the search at most.
 pub const MAX_EVALUATIONS: u64 = 100_000;
-/// Default positioning tolerance, as text.
+/// Default positioning tolerance, as text (the help's and the signatures'): the kernel's
+/// `DEFAULT_POSITIONING_TOLERANCE_M`, which a test holds it to.
 pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 
 /// The task period forces the answer's speed down when the scan spreads the landing by at least
@@ -201,9 +202,12 @@ impl ControlRequest {
         let (timing, proof) = timing_and_proof(&mut input)?;
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let problem = envelope::calibrated(
-            scenario::problem(source, input, OPTIONS)?,
-            calibrated.as_ref(),
+        let problem = settle_band_of_tolerance(
+            envelope::calibrated(
+                scenario::problem(source, input, OPTIONS)?,
+                calibrated.as_ref(),
+            )?,
+            tolerance_m,
         )?;
         let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;
         // The move's own direction unless the envelope names others (the return: the other).
@@ -315,11 +319,11 @@ pub struct CompareAlternative {
     pub simulations: usize,
 }
 
-/// The positioning tolerance, m ([`DEFAULT_TOLERANCE`] when not given).
+/// The positioning tolerance, m (the kernel's default, [`DEFAULT_TOLERANCE`] as text, when not
+/// given: the default settle band is a fraction of it).
 fn tolerance(input: &mut Input) -> Result<f64, InputError> {
     match input.take("tolerance") {
-        None => Ok(crate::units::parse_quantity(DEFAULT_TOLERANCE, Dim::Length)
-            .expect("the default tolerance reads")),
+        None => Ok(crate::metrics::DEFAULT_POSITIONING_TOLERANCE_M),
         Some(v) => quantity(&v, Field::option("tolerance"), Dim::Length),
     }
 }
@@ -359,6 +363,18 @@ fn refuse_switch_off(input: &Input) -> Result<(), InputError> {
         }
     }
     Ok(())
+}
+
+/// `problem` with the settle band following the move's tolerance (`tolerance_m`) unless given;
+/// it is left absent where that is the default band, so that the problem stays the one given.
+fn settle_band_of_tolerance(mut problem: Problem, tolerance_m: f64) -> Result<Problem, InputError> {
+    let band = crate::metrics::SETTLE_BAND_FRACTION * tolerance_m;
+    if problem.params.settle_band.is_none() && band != crate::metrics::DEFAULT_SETTLE_BAND_M {
+        problem
+            .set_value("settle_band", Some(band))
+            .map_err(|e| e.for_field(Field::option("tolerance")))?;
+    }
+    Ok(problem)
 }
 
 /// The envelope's masses (a range without a count has `mass_points` of them) and the search's
@@ -551,5 +567,18 @@ impl super::Answer for ControlAnswer {
         } else {
             super::ExitStatus::Unmet
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::units::{parse_quantity, Dim};
+
+    #[test]
+    fn the_default_tolerance_text_is_the_kernels_default() {
+        assert_eq!(
+            parse_quantity(super::DEFAULT_TOLERANCE, Dim::Length).unwrap(),
+            crate::metrics::DEFAULT_POSITIONING_TOLERANCE_M
+        );
     }
 }

@@ -31,6 +31,21 @@ pub const FINGERPRINT_DIGITS: usize = 12;
 /// Hexadecimal digits of a fingerprint (64 bits: no two machines a person compares collide).
 pub const FINGERPRINT_HEX_DIGITS: usize = 16;
 
+/// The parts of a machine the paper's model does not have: the lines, a flow-limited pump, the
+/// valve's dead time and overlap. At their defaults (none) they stay out of the fingerprint,
+/// so that a machine without them has the fingerprint of the paper's lumped model.
+pub const OPTIONAL_PARTS: &[&str] = &[
+    "line_a_length",
+    "line_a_diameter",
+    "line_a_modulus",
+    "line_b_length",
+    "line_b_diameter",
+    "line_b_modulus",
+    "pump_flow",
+    "valve_dead_time",
+    "valve_overlap",
+];
+
 /// What a parameter or choice is to a problem's identity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ParamRole {
@@ -67,9 +82,12 @@ pub fn role(name: &str) -> ParamRole {
         }
         "physics" | "cavitation" | "vapour_pressure" | "air_fraction" | "polytropic_index"
         | "end_stop_stiffness" | "end_stop_damping" => ParamRole::Physics,
-        "rtol" | "method" | "transition_pressure" | "stop_speed" | "permissible_pressure" => {
-            ParamRole::Numerics
-        }
+        "rtol"
+        | "method"
+        | "transition_pressure"
+        | "stop_speed"
+        | "settle_band"
+        | "permissible_pressure" => ParamRole::Numerics,
         _ => ParamRole::Machine,
     }
 }
@@ -253,11 +271,19 @@ impl Problem {
         Ok(p)
     }
 
-    /// The fingerprint of the machine this problem describes (see the module's header).
+    /// The fingerprint of the machine this problem describes (see the module's header). The
+    /// machine's optional parts ([`OPTIONAL_PARTS`]) enter it only where they are given.
     pub fn fingerprint(&self) -> String {
+        let base = Problem::default();
         let text: String = self
             .settings()
-            .filter(|(name, _)| role(name) == ParamRole::Machine)
+            .zip(base.settings())
+            .filter(|((name, value), (_, default))| {
+                role(name) == ParamRole::Machine
+                    && !(OPTIONAL_PARTS.contains(name)
+                        && value.canonical_text() == default.canonical_text())
+            })
+            .map(|((name, v), _)| (name, v))
             .map(|(name, v)| format!("{name}={}\n", v.canonical_text()))
             .collect();
         sha256_hex(&text)[..FINGERPRINT_HEX_DIGITS].to_string()
@@ -430,5 +456,25 @@ mod tests {
         assert_eq!(out[0].name, "pump_pressure");
         assert_eq!((out[0].lo, out[0].hi), (2.5e6, 12.5e6));
         assert!(Problem::default().outside_paper_ranges().is_empty());
+    }
+
+    #[test]
+    fn optional_parts_enter_the_fingerprint_only_when_given() {
+        let paper = Problem::default();
+        let same = press(&[("valve_dead_time", "0s"), ("line_b_length", "0m")]);
+        assert_eq!(same.fingerprint(), paper.fingerprint());
+        for (k, v) in [
+            ("valve_dead_time", "10ms"),
+            ("valve_overlap", "0.5mm"),
+            ("pump_flow", "60l/min"),
+        ] {
+            assert_ne!(press(&[(k, v)]).fingerprint(), paper.fingerprint(), "{k}");
+        }
+        let line = press(&[("line_b_length", "2m"), ("line_b_diameter", "12.7mm")]);
+        assert_ne!(line.fingerprint(), paper.fingerprint());
+        // The settle band is a metric's setting, not the machine.
+        let band = press(&[("settle_band", "1mm")]);
+        assert_eq!(band.fingerprint(), paper.fingerprint());
+        assert_eq!(role("settle_band"), ParamRole::Numerics);
     }
 }

@@ -6,7 +6,7 @@
 
 use super::{initial_state, integrate_phase, integrate_phase_until, SimError, MAX_TRAVEL_S};
 use crate::model::actuator::{Actuator, State, N, V, X};
-use crate::model::valve::{pulse_segments, Segment};
+use crate::model::valve::{pulse_segments, Segment, SpoolLaw};
 use crate::problem::{Field, InputError, Problem};
 use crate::solver::{Control, SolverSettings, Stats, Step};
 
@@ -427,9 +427,8 @@ fn on_segments(problem: &Problem) -> (Vec<Segment>, f64) {
     let p = &problem.params;
     let horizon = p.pulse_on + MAX_TRAVEL_S;
     let segs = pulse_segments(
-        problem.response_model,
-        p.response_time,
-        problem.spool_amplitude(),
+        &SpoolLaw::of(problem),
+        problem.spool_amplitude().signum(),
         p.pulse_on,
         horizon,
         horizon,

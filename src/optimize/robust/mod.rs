@@ -252,6 +252,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
+    let duty = duty_checks(&mut ctx, &envs.check, &all, &best_design);
     sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples).
@@ -264,6 +265,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         &all,
         (realistic.as_ref(), robustness.as_ref()),
         samples_skipped,
+        &duty,
     );
     r.evaluations = ctx.sims();
     sims.total = ctx.sims();
@@ -288,6 +290,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         notes,
         active_limits,
         violations,
+        duty,
         simulations: sims,
     })
 }
@@ -319,7 +322,7 @@ fn refine(
 }
 
 /// What the user should know of the answer `r`: the limits it sits on, the warnings and the
-/// notes.
+/// notes (with the scenario's checks `duty`).
 fn what_to_know(
     ctx: &Ctx,
     envs: &Envelopes,
@@ -327,6 +330,7 @@ fn what_to_know(
     all: &[Evaluation],
     (realistic, robustness): (Option<&Realistic>, Option<&Robustness>),
     samples_skipped: bool,
+    duty: &crate::duty::DutyChecks,
 ) -> (Vec<ActiveLimit>, Vec<Advice>, Vec<Advice>) {
     let active_limits = match r.best.metrics() {
         Some(m) if r.feasible => r.limits.active(&m, &r.best.design, &ctx.s.space),
@@ -341,9 +345,7 @@ fn what_to_know(
         samples_skipped,
         required_speed_m_s: r.required_speed_m_s,
     };
-    let (warnings, notes) = advice::advice(ctx, envs, &findings)
-        .into_iter()
-        .partition(|a| a.level() == Level::Warning);
+    let (warnings, notes) = warnings_and_notes(ctx, envs, &findings, duty);
     (active_limits, warnings, notes)
 }
 
@@ -360,6 +362,44 @@ fn sampled(
     }
     let (samples, reliability) = monte_carlo(ctx, env, design);
     (false, samples, reliability)
+}
+
+/// The answer's warnings and notes: the advice on the findings, and the scenario's checks'.
+fn warnings_and_notes(
+    ctx: &Ctx,
+    envs: &Envelopes,
+    findings: &advice::Findings,
+    duty: &crate::duty::DutyChecks,
+) -> (Vec<Advice>, Vec<Advice>) {
+    advice::advice(ctx, envs, findings)
+        .into_iter()
+        .chain(advice::duty_advice(duty))
+        .partition(|a| a.level() == Level::Warning)
+}
+
+/// The scenario's checks ([`crate::duty`], counted with the proof's runs) of `design` at the design point with the highest
+/// braking peak (the nominal parameters where that point has a corner): the braking position
+/// unless the envelope spans braking positions already.
+fn duty_checks(
+    ctx: &mut Ctx,
+    check: &Envelope,
+    all: &[Evaluation],
+    design: &Design,
+) -> crate::duty::DutyChecks {
+    let design_pts = points::design_points(check);
+    let i = design_pts
+        .iter()
+        .copied()
+        .filter(|&i| check.points[i].corner.is_none())
+        .filter_map(|i| all[i].metrics().map(|m| (i, m)))
+        .max_by(|a, b| a.1.peak_pressure_pa.total_cmp(&b.1.peak_pressure_pa));
+    let Some((i, m)) = i else {
+        return Default::default();
+    };
+    let positioned = check.points.iter().any(|p| p.switch_off_m.is_some());
+    let d = crate::duty::check(&design.apply(check.problem(i)), &m, !positioned);
+    ctx.other_sims += d.runs;
+    d
 }
 
 /// The Monte Carlo check of `design` over the envelope's design points: every sample, or a
@@ -418,7 +458,7 @@ fn round_settings(s: &Settings, baseline: &BaselineOutcome) -> Settings {
     };
     let mut round_settings = s.clone();
     match s.objective {
-        Objective::BrakingTime => {
+        Objective::BrakingTime | Objective::SettlingTime => {
             round_settings.speed_m_s = s
                 .speed_m_s
                 .or(base_metrics.map(|m| baseline_speed_requirement(m.steady_speed_m_s.abs())))

@@ -2,6 +2,7 @@
 //! was covered, the real-oil check, fragility and reliability, the violated limits.
 
 use super::Advice;
+use crate::metrics::PeakSource;
 use crate::numerics::histogram::Histogram;
 use crate::optimize::envelope::{Envelope, Point};
 use crate::optimize::montecarlo::SampleOutcome;
@@ -11,11 +12,18 @@ use crate::optimize::{ActiveLimit, Design, Evaluation, OptimizeResult, Violation
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Worst {
     pub braking_time_s: f64,
+    /// The highest rating pressure (the cycle's highest pressure with the supply level at a
+    /// stall) over the design points, Pa.
     pub peak_pressure_pa: f64,
     /// Index into the envelope's points of the longest braking time.
     pub braking_time_at: usize,
     /// Index of the highest (design-point) peak.
     pub peak_pressure_at: usize,
+    /// Where that peak comes from.
+    pub peak_source: PeakSource,
+    /// Design points whose peak equals it (to 1e-9): more than one is a tie, which no single
+    /// point sets (the supply pressure at a stall is the same at every load).
+    pub peak_ties: usize,
 }
 
 /// How the envelope was covered.
@@ -133,6 +141,9 @@ pub struct RobustResult {
     pub active_limits: Vec<ActiveLimit>,
     /// Every unmet limit (empty when feasible).
     pub violations: Vec<PointViolation>,
+    /// The answer at its highest-peak design point again, with the braking position and the
+    /// friction changed (`crate::duty`).
+    pub duty: crate::duty::DutyChecks,
     /// Where the simulations went.
     pub simulations: Simulations,
 }
@@ -147,8 +158,8 @@ pub struct Simulations {
     pub fragility: usize,
     /// The frontier's rows searched at their own speed.
     pub frontier: usize,
-    /// The proof of the answer: the other basins re-judged, the envelope's worst case and the
-    /// real-oil check.
+    /// The proof of the answer: the other basins re-judged, the envelope's worst case, the
+    /// real-oil check and the scenario's checks (braking position, friction).
     pub proof: usize,
     /// The Monte Carlo check (`--samples`).
     pub monte_carlo: usize,

@@ -3,7 +3,9 @@
 //! contours) and the sensitivity tornado charts with their table.
 
 use super::SECTIONS;
-use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
+use super::{
+    dash, figure, fmt_distance, fmt_pressure, fmt_time, section, table, Block, ReportError, Section,
+};
 use crate::analysis::control::Cell;
 use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
@@ -211,11 +213,87 @@ fn sensitivity_table(rows: Vec<Vec<String>>) -> Block {
             "high",
             "braking time (low)",
             "braking time (high)",
+            "settling time (low)",
+            "settling time (high)",
             "peak (low)",
             "peak (high)",
         ],
         rows,
     )
+}
+
+/// The friction parameters of the sensitivity study.
+const FRICTION_PARAMS: [&str; 3] = ["coulomb_friction", "stiction_friction", "viscous_friction"];
+/// A relative change of the braking time beyond this for ±10 % of a friction parameter is said
+/// (an elasticity above one).
+const FRICTION_LARGE_CHANGE: f64 = 0.10;
+
+/// The relative change of `f` at the low and high runs (`res`) against `best` (NaN where a run
+/// is missing).
+fn relative(res: &[Option<Metrics>; 2], best: &Metrics, f: fn(&Metrics) -> f64) -> [f64; 2] {
+    let rel = |k: usize| res[k].map_or(f64::NAN, |m| (f(&m) - f(best)) / f(best).max(1e-12));
+    [rel(0), rel(1)]
+}
+
+/// The larger of a low and a high change, as magnitudes.
+fn size(x: [f64; 2]) -> f64 {
+    x[0].abs().max(x[1].abs())
+}
+
+/// The settling time of a run, s.
+fn settling(m: &Metrics) -> f64 {
+    m.settling_time_s
+}
+
+/// The paragraph on the friction parameter `name` that moves the braking time most (`bt`, the
+/// settling time `st`: relative changes low and high), when it moves it by more than
+/// [`FRICTION_LARGE_CHANGE`].
+fn friction_note(name: &str, bt: [f64; 2], st: [f64; 2], best: &Metrics) -> Option<Block> {
+    if size(bt) <= FRICTION_LARGE_CHANGE {
+        return None;
+    }
+    let pct = |x: f64| format!("{:+.0} %", 100.0 * x);
+    Some(Block::Text(format!(
+        "The braking time (the last instant |v| exceeds v_stop) hangs on the friction, the least known parameters: {name} −10 % / +10 % moves it by {} / {}, the settling time (into ±{}) by {} / {}, while the peak barely moves. The braking time measures how long the ringing of the mass on the trapped oil stays above v_stop, not when the rod is in position; a positioning design is better judged by the settling time (optimize --objective settling-time).",
+        pct(bt[0]),
+        pct(bt[1]),
+        fmt_distance(best.settle_band_m),
+        pct(st[0]),
+        pct(st[1]),
+    )))
+}
+
+/// The sensitivity's two bar charts: the braking time's changes (ms, low and high: `tb`) and
+/// the peak's (MPa: `pk`) for each parameter of `labels`.
+fn sensitivity_figures(
+    labels: &[String],
+    tb: [&[f64]; 2],
+    pk: [&[f64]; 2],
+) -> Result<[Block; 2], ReportError> {
+    Ok([
+        figure(
+            "sensitivity-braking-time",
+            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg(
+                "Sensitivity of the braking time",
+                labels,
+                tb[0],
+                tb[1],
+                "change in braking time (ms)",
+            )?,
+        ),
+        figure(
+            "sensitivity-peak-pressure",
+            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
+            bar_chart_svg(
+                "Sensitivity of the peak pressure",
+                labels,
+                pk[0],
+                pk[1],
+                "change in peak pressure (MPa)",
+            )?,
+        ),
+    ])
 }
 
 /// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
@@ -228,6 +306,9 @@ pub(super) fn sensitivity(
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
     let mut rows = Vec::new();
     let mut zero_note = false;
+    // The friction parameter that moves the braking time most, and by how much (relative, low
+    // and high), with the settling time's change beside it.
+    let mut friction: Option<(&str, [f64; 2], [f64; 2])> = None;
     for run in runs {
         let Some(s) = spec(run.name) else { continue };
         let (v, values, res) = (run.nominal, run.values, run.runs);
@@ -249,6 +330,12 @@ pub(super) fn sensitivity(
         } else {
             format!("{} ±10 %", run.label)
         });
+        if FRICTION_PARAMS.contains(&run.name) {
+            let (bt, st) = (relative(&res, best, tb), relative(&res, best, settling));
+            if friction.is_none_or(|f| size(bt) > size(f.1)) && size(bt).is_finite() {
+                friction = Some((run.label, bt, st));
+            }
+        }
         let fm = |k: usize, f: fn(&Metrics) -> String| res[k].as_ref().map_or_else(dash, f);
         rows.push(vec![
             run.label.to_string(),
@@ -257,34 +344,20 @@ pub(super) fn sensitivity(
             fmtv(values[1]),
             fm(0, |m| fmt_time(m.braking_time_s)),
             fm(1, |m| fmt_time(m.braking_time_s)),
+            fm(0, |m| fmt_time(m.settling_time_s)),
+            fm(1, |m| fmt_time(m.settling_time_s)),
             fm(0, |m| fmt_pressure(m.peak_pressure_pa)),
             fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
         ]);
     }
     let mut blocks = vec![sensitivity_intro(label, best, zero_note)];
+    blocks.extend(friction.and_then(|(name, bt, st)| friction_note(name, bt, st, best)));
     if !labels.is_empty() {
-        blocks.push(figure(
-            "sensitivity-braking-time",
-            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the braking time",
-                &labels,
-                &tb_lo,
-                &tb_hi,
-                "change in braking time (ms)",
-            )?,
-        ));
-        blocks.push(figure(
-            "sensitivity-peak-pressure",
-            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the peak pressure",
-                &labels,
-                &pk_lo,
-                &pk_hi,
-                "change in peak pressure (MPa)",
-            )?,
-        ));
+        blocks.extend(sensitivity_figures(
+            &labels,
+            [&tb_lo, &tb_hi],
+            [&pk_lo, &pk_hi],
+        )?);
     }
     blocks.push(sensitivity_table(rows));
     Ok(section(SECTIONS[7], blocks))

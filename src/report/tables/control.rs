@@ -114,6 +114,10 @@ fn table_head(title: &str, view: &MoveView) -> String {
         area(Var::ThrottleA, d.throttle_a_m2),
         area(Var::ThrottleB, d.throttle_b_m2)
     );
+    let law = crate::model::valve::SpoolLaw::of(&d.apply(p));
+    if let Some(m) = crate::duty::metering_text(&law) {
+        let _ = writeln!(s, "  metering               {m}");
+    }
     s
 }
 
