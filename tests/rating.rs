@@ -452,6 +452,21 @@ fn a_design_over_braking_positions_keeps_pmax_at_every_one() {
     for (x, want) in positions.iter().zip([0.2, 0.45, 0.7]) {
         assert!((x - want).abs() < 1e-12, "{positions:?}");
     }
+    // Each point's run is its own: it braked at the point's position (a cache that keyed runs
+    // without the position answered every point with the first one's run).
+    for pt in v["envelope"]["points"].as_array().unwrap() {
+        let (x, m) = (
+            pt["switch_off_position_m"].as_f64().unwrap(),
+            &pt["metrics"],
+        );
+        let edge =
+            m["final_position_m"].as_f64().unwrap() - m["stopping_distance_m"].as_f64().unwrap();
+        assert!(
+            (edge - x).abs() < 1e-5,
+            "{} braked at {edge}, not {x}",
+            pt["physics"]
+        );
+    }
     let notes: Vec<&str> = v["notes"]
         .as_array()
         .unwrap()
@@ -464,6 +479,18 @@ fn a_design_over_braking_positions_keeps_pmax_at_every_one() {
             .any(|n| n.contains("highest braking peak at the envelope's braking positions")),
         "{notes:?}"
     );
+    // The note's peaks are the braking chamber's, which rise towards the end of the stroke (the
+    // driving pressure at the falling edge is the same at every position).
+    let span = notes
+        .iter()
+        .find(|n| n.contains("highest braking peak at the envelope's braking positions"))
+        .unwrap();
+    let mpa: Vec<f64> = span
+        .split(" MPa at ")
+        .filter_map(|a| a.rsplit(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(mpa.len(), 3, "{span}");
+    assert!(mpa[0] < mpa[1] && mpa[1] < mpa[2], "{span}");
 }
 
 /// Without braking positions the answer keeps the paper's scenario and says with a number how

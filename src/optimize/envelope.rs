@@ -339,18 +339,20 @@ pub struct Envelope {
     memo: Memo,
 }
 
-/// Runs of designs at the envelope's points, by point (mass, direction, corner, physics: one
-/// problem per point) and design (bit for bit): a design is simulated once at a point whichever
+/// Runs of designs at the envelope's points, by point (mass, direction, braking position,
+/// corner, physics: one problem per point) and design (bit for bit): a design is simulated once at a point whichever
 /// step of an optimisation asks again (a round's baseline, the verification of a design the
 /// search already ran there), and the count of simulations is the count of runs made.
 #[derive(Debug, Clone, Default)]
 pub struct Memo(std::sync::Arc<MemoStore>);
 
+/// A run's key: the point's mass (bits), direction, braking position (bits), corner and
+/// physics, and the design's key.
+type MemoKey = (u64, u8, Option<u64>, Option<u32>, u8, [u64; 5]);
+
 #[derive(Debug, Default)]
 struct MemoStore {
-    runs: std::sync::Mutex<
-        std::collections::HashMap<(u64, u8, Option<u32>, u8, [u64; 5]), Evaluation>,
-    >,
+    runs: std::sync::Mutex<std::collections::HashMap<MemoKey, Evaluation>>,
     simulations: std::sync::atomic::AtomicUsize,
 }
 
@@ -369,10 +371,11 @@ impl Memo {
             .load(std::sync::atomic::Ordering::Relaxed)
     }
 
-    fn key(p: &Point, d: &Design) -> (u64, u8, Option<u32>, u8, [u64; 5]) {
+    fn key(p: &Point, d: &Design) -> MemoKey {
         (
             p.mass_kg.to_bits(),
             p.direction as u8,
+            p.switch_off_m.map(f64::to_bits),
             p.corner,
             p.physics as u8,
             d.key(),

@@ -476,7 +476,8 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
     out
 }
 
-/// The highest braking peak at each braking position, per direction (none without positions).
+/// The highest braking peak (of the chamber the braking compresses) at each braking position,
+/// per direction (none without positions).
 fn position_spans(envs: &Envelopes, all: &[Evaluation]) -> Vec<Advice> {
     let check = &envs.check;
     let mut out = Vec::new();
@@ -490,9 +491,12 @@ fn position_spans(envs: &Envelopes, all: &[Evaluation]) -> Vec<Advice> {
             if pt.direction != direction {
                 continue;
             }
+            // The peak of the chamber the braking compresses: in one direction the driving
+            // pressure at the falling edge is the same at every position and would hide it.
+            let braking = m.braking_rise().1;
             match peaks.iter_mut().find(|(y, _)| *y == x) {
-                Some(e) => e.1 = e.1.max(m.peak_pressure_pa),
-                None => peaks.push((x, m.peak_pressure_pa)),
+                Some(e) => e.1 = e.1.max(braking),
+                None => peaks.push((x, braking)),
             }
         }
         if peaks.len() > 1 {
