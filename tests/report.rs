@@ -175,6 +175,7 @@ fn figures_pass_the_eye_test(out: &Path) {
         if path.extension().is_some_and(|e| e == "svg") {
             let name = path.file_name().unwrap().to_string_lossy().to_string();
             let s = assert_readable(&name, &read(&path));
+            crate::common::svg::assert_well_labelled(&name, &s);
             assert!(
                 s.unlabelled_colours(&IGNORED_COLOURS).is_empty()
                     || name.starts_with("map-")
@@ -505,4 +506,211 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
     assert!(!out2.join("monte-carlo.svg").exists());
     assert!(!out2.join("envelope.svg").exists());
     assert!(md2.contains("--mass 17kg..57kg") && md2.contains("--direction extend,retract"));
+}
+
+/// The press of the envelope report: 63/36 mm, 500 mm stroke, 16 MPa, 120 kg.
+const PRESS: &str = "piston_diameter = \"63 mm\"\nrod_diameter = \"36 mm\"\nstroke = \"500 mm\"\npump_pressure = \"16 MPa\"\nmass = \"120 kg\"\n";
+
+/// The blocks of section `n` (1-based) of a report's JSON.
+fn blocks(report: &Value, n: usize) -> &Vec<Value> {
+    report["sections"][n - 1]["blocks"].as_array().unwrap()
+}
+
+/// The tables of section `n`: header and rows.
+fn tables(report: &Value, n: usize) -> Vec<(Vec<String>, Vec<Vec<String>>)> {
+    let strings = |v: &Value| -> Vec<String> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap().to_string())
+            .collect()
+    };
+    blocks(report, n)
+        .iter()
+        .filter_map(|b| b.get("table"))
+        .map(|t| {
+            (
+                strings(&t["header"]),
+                t["rows"].as_array().unwrap().iter().map(strings).collect(),
+            )
+        })
+        .collect()
+}
+
+/// The figure `name` of a report's JSON.
+fn figure<'a>(report: &'a Value, name: &str) -> &'a Value {
+    report["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|s| s["blocks"].as_array().unwrap())
+        .filter_map(|b| b.get("figure"))
+        .find(|f| f["name"] == name)
+        .unwrap_or_else(|| panic!("no figure {name}"))
+}
+
+/// The cell of `table` in the row labelled `row`, column `col`.
+fn cell<'a>(t: &'a (Vec<String>, Vec<Vec<String>>), row: &str, col: usize) -> &'a str {
+    &t.1.iter()
+        .find(|r| r[0] == row)
+        .unwrap_or_else(|| panic!("no row {row}: {:?}", t.1))[col]
+}
+
+/// A pressure as the tables write it.
+fn mpa(pa: f64) -> String {
+    format!("{:.3} MPa", pa / 1e6)
+}
+
+#[test]
+#[ignore = "long: the envelope report of a press with 200 Monte Carlo samples, ~15 s (cargo test --test all -- --ignored)"]
+fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let press = dir.path().join("press.toml");
+    std::fs::write(&press, PRESS).unwrap();
+    let out = dir.path().join("rep2");
+    advisor()
+        .args(["report", "--problem"])
+        .arg(&press)
+        .args([
+            "--pmax",
+            "25MPa",
+            "--mass",
+            "80kg..160kg",
+            "--direction",
+            "extend,retract",
+            "--uncertain",
+            "bulk_modulus=±15%",
+            "--samples",
+            "200",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let md = read(&out.join("report.md"));
+    let r: Value = serde_json::from_str(&read(&out.join("report.json"))).unwrap();
+    let fp = Problem::from_toml(PRESS, "p").unwrap().fingerprint();
+    // The title and section 1 state the envelope and the problem.
+    let envelope =
+        "m = 80 kg .. 160 kg, extend and retract, bulk_modulus 1.479 GPa..2.001 GPa, 200 Monte Carlo samples";
+    let title = r["title"].as_str().unwrap();
+    assert!(
+        title.contains(envelope) && title.contains("press.toml"),
+        "{title}"
+    );
+    assert!(md.starts_with(&format!("# {title}\n")));
+    assert_eq!(r["problem"]["fingerprint"], fp);
+    let intro = blocks(&r, 1)[1]["text"].as_str().unwrap();
+    assert!(
+        intro.contains(&format!("(fingerprint {fp})")) && intro.contains(envelope),
+        "{intro}"
+    );
+    let setup = &tables(&r, 1)[0];
+    assert!(cell(setup, "masses", 1).starts_with("80 kg .. 160 kg"));
+    assert_eq!(cell(setup, "directions", 1), "extend and retract");
+    assert!(cell(setup, "Monte Carlo samples", 1).starts_with("200"));
+    // Section 2: each design's worst with its point, then both at one point.
+    let cmp = tables(&r, 2);
+    let (worst, at) = (&cmp[0], &cmp[1]);
+    assert_eq!(worst.0[0], "worst over the envelope");
+    for col in [1, 2] {
+        for row in [
+            "braking time, worst over the envelope",
+            "peak pressure, worst over the envelope",
+        ] {
+            assert!(cell(worst, row, col).contains(" (at "), "{row}: {worst:?}");
+        }
+    }
+    let reference = at.0[0].strip_prefix("at ").unwrap().to_string();
+    assert_eq!(
+        reference,
+        "160 kg extend, nominal parameters, paper physics"
+    );
+    // The time histories are at that point and show the table's numbers there.
+    for (name, col) in [
+        ("time-history-baseline", 1),
+        ("time-history-recommended", 2),
+    ] {
+        let f = figure(&r, name);
+        assert_eq!(f["point"], reference.as_str(), "{name}");
+        let v = &f["values"];
+        assert_eq!(
+            mpa(v["peak_pressure_pa"].as_f64().unwrap()),
+            cell(at, "peak pressure", col)
+        );
+        assert_eq!(
+            format!("{:.4} s", v["braking_time_s"].as_f64().unwrap()),
+            cell(at, "braking time", col)
+        );
+        assert!(
+            read(&out.join(format!("{name}.svg"))).contains(&format!(
+                "peak {:.2} MPa",
+                v["peak_pressure_pa"].as_f64().unwrap() / 1e6
+            )),
+            "{name}"
+        );
+    }
+    // The envelope figure's worst points are section 2's.
+    let env = figure(&r, "envelope");
+    let peak = env["values"]["worst_peak_pressure_pa"].as_f64().unwrap();
+    let shown = cell(worst, "peak pressure, worst over the envelope", 2);
+    assert!(shown.starts_with(&mpa(peak)), "{shown} against {peak}");
+    let at_point = shown.split(" (at ").nth(1).unwrap().trim_end_matches(')');
+    assert!(
+        env["point"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("peak at {at_point}")),
+        "{env}"
+    );
+    // The response-time figure marks the design at the reference point.
+    let rt = figure(&r, "response-time");
+    assert_eq!(
+        format!("{:.4} s", rt["values"]["braking_time_s"].as_f64().unwrap()),
+        cell(at, "braking time", 2)
+    );
+    // The sensitivity bars are the table's changes from the reference point's values.
+    let sens = &tables(&r, 8)[0];
+    let nominal_peak: f64 = cell(at, "peak pressure", 2)
+        .trim_end_matches(" MPa")
+        .parse()
+        .unwrap();
+    let bars = figure(&r, "sensitivity-peak-pressure");
+    for row in &sens.1 {
+        let Ok(high) = row[7].trim_end_matches(" MPa").parse::<f64>() else {
+            continue;
+        };
+        let key = bars["values"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .find(|k| k.starts_with(&format!("{} ", row[0])) && k.ends_with(": high"))
+            .unwrap_or_else(|| panic!("no bar for {}", row[0]))
+            .clone();
+        let bar = bars["values"][&key].as_f64().unwrap() / 1e6;
+        assert!(
+            (bar - (high - nominal_peak)).abs() < 1.5e-3,
+            "{key}: {bar} against {high} - {nominal_peak}"
+        );
+    }
+    // The studies span the duty's masses, the lightest included, and stay within them.
+    let control = &tables(&r, 9)[0];
+    let mut masses: Vec<String> = control.1.iter().map(|row| row[2].clone()).collect();
+    masses.dedup();
+    assert_eq!(masses, ["80 kg", "100 kg", "120 kg", "140 kg", "160 kg"]);
+    let caption = rt["caption"].as_str().unwrap();
+    assert!(caption.contains("(80 kg, 120 kg, 160 kg)"), "{caption}");
+    assert_eq!(
+        cell(sens, "mass", 3),
+        "–",
+        "no mass above the envelope's heaviest"
+    );
+    let warnings = blocks(&r, 11)[0]["list"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .all(|w| !w.as_str().unwrap().contains("reach 176")),
+        "{warnings:?}"
+    );
+    figures_pass_the_eye_test(&out);
 }

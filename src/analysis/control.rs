@@ -34,12 +34,20 @@ impl Cell {
     }
 }
 
-/// Simulate `base` (the design already applied) over `openings` × `masses`; cells in
-/// mass-major order (`cells[i_mass * openings.len() + i_opening]`).
-pub fn study(base: &Problem, openings: &[f64], masses: &[f64]) -> Result<Vec<Cell>, InputError> {
+/// Simulate `base` (the design already applied) over `openings` × `masses`, each mass also at
+/// ±10 % (kept within `clamp`, the duty's lightest and heaviest mass, when given: a load the
+/// machine never carries is no part of its table); cells in mass-major order
+/// (`cells[i_mass * openings.len() + i_opening]`).
+pub fn study(
+    base: &Problem,
+    openings: &[f64],
+    masses: &[f64],
+    clamp: Option<(f64, f64)>,
+) -> Result<Vec<Cell>, InputError> {
+    let keep = |m: f64| clamp.map_or(m, |(lo, hi)| m.clamp(lo, hi));
     let mass_values: Vec<f64> = masses
         .iter()
-        .flat_map(|m| MASS_FACTORS.iter().map(move |f| m * f))
+        .flat_map(|m| MASS_FACTORS.iter().map(move |f| keep(m * f)))
         .collect();
     let grid = Grid::new(vec![
         Axis::numbers("mass", mass_values)?,

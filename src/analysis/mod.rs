@@ -8,10 +8,12 @@
 //! * the design under the paper's ideal liquid and under realistic physics;
 //! * the time histories of the baseline and the design (dense output kept);
 //! * braking time against spool response time (0–50 ms in 2 ms steps) at the design's opening,
-//!   for the design mass and ±20 % (paper Fig. 8 style);
-//! * openings × masses around the design ([`GRID_FACTORS`]), each mass also at ±10 %, for the
-//!   speed × mass maps and the control-program table ([`control`]), and the same for the
-//!   baseline;
+//!   for the duty's lightest, middle and heaviest mass (one mass: it and ±20 %; paper Fig. 8
+//!   style);
+//! * openings around the design's ([`GRID_FACTORS`]) × the duty's masses ([`DUTY_MASSES`] from
+//!   the lightest to the heaviest of the envelope; one mass: [`GRID_FACTORS`] around it), each
+//!   mass also at ±10 % (kept within the duty's masses), for the speed × mass maps and the
+//!   control-program table ([`control`]), and the same for the baseline;
 //! * the sensitivity of braking time and peak pressure to ±[`SENSITIVITY_STEP`] in each of
 //!   [`SENSITIVITY_PARAMS`] (a parameter at 0 is raised by [`ZERO_VOLUME_STEP_M3`] instead).
 
@@ -20,7 +22,7 @@ pub mod control;
 use crate::limits::MAX_TRACE_SAMPLES;
 use crate::metrics::Metrics;
 use crate::model::actuator::X;
-use crate::optimize::{Design, OptimizeResult};
+use crate::optimize::{Design, RobustResult};
 use crate::params::spec;
 use crate::problem::{InputError, Physics, Problem};
 use crate::simulate::{simulate, Options, SimError, Simulation, TraceRow};
@@ -46,8 +48,12 @@ impl AnalysisError {
     }
 }
 
-/// Factors around the design's opening and mass for the maps and the control table.
+/// Factors around the design's opening (and the mass of a one-mass duty) for the maps and the
+/// control table.
 pub const GRID_FACTORS: [f64; 5] = [0.6, 0.8, 1.0, 1.2, 1.4];
+/// Masses of the maps and the control table over a duty with a mass range: evenly from the
+/// lightest to the heaviest.
+pub const DUTY_MASSES: usize = 5;
 /// Relative change of the sensitivity study.
 pub const SENSITIVITY_STEP: f64 = 0.10;
 /// Absolute change of a sensitivity parameter whose value is 0 (dead volumes), SI.
@@ -66,7 +72,8 @@ pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
 /// Response times of the Fig. 8-style study: 0 to 50 ms in steps of 2 ms.
 pub const RESPONSE_TIME_STEP_S: f64 = 0.002;
 pub const RESPONSE_TIME_POINTS: usize = 26;
-/// Masses of the Fig. 8-style study, as factors of the design mass.
+/// Masses of the Fig. 8-style study for a one-mass duty, as factors of the design mass (over a
+/// mass range: the lightest, the middle and the heaviest).
 pub const RESPONSE_MASS_FACTORS: [f64; 3] = [0.8, 1.0, 1.2];
 /// Sampling interval of the time histories, s.
 pub const TRACE_STEP_S: f64 = 1e-4;
@@ -142,6 +149,66 @@ pub struct DesignAnalysis {
     pub control: ControlTable,
 }
 
+/// The masses of the load the design must carry: the envelope's lightest and heaviest (equal
+/// for one mass).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Duty {
+    pub lightest_kg: f64,
+    pub heaviest_kg: f64,
+}
+
+impl Duty {
+    /// One mass.
+    pub fn single(mass_kg: f64) -> Self {
+        Self {
+            lightest_kg: mass_kg,
+            heaviest_kg: mass_kg,
+        }
+    }
+
+    /// A range of masses (not one).
+    fn is_range(&self) -> bool {
+        self.heaviest_kg > self.lightest_kg * (1.0 + 1e-9)
+    }
+
+    /// `n` masses evenly from the lightest to the heaviest.
+    fn spread(&self, n: usize) -> Vec<f64> {
+        let (lo, hi) = (self.lightest_kg, self.heaviest_kg);
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+
+    /// The masses of the maps and the control table around `mass_kg` (the design's).
+    pub fn grid_masses(&self, mass_kg: f64) -> Vec<f64> {
+        if self.is_range() {
+            self.spread(DUTY_MASSES)
+        } else {
+            around("mass", mass_kg)
+        }
+    }
+
+    /// The masses of the response-time curves around `mass_kg`.
+    pub fn curve_masses(&self, mass_kg: f64) -> Vec<f64> {
+        if self.is_range() {
+            self.spread(RESPONSE_MASS_FACTORS.len())
+        } else {
+            RESPONSE_MASS_FACTORS
+                .iter()
+                .map(|f| mass_kg * f)
+                .filter(|m| spec("mass").is_some_and(|s| s.bounds.contains(*m)))
+                .collect()
+        }
+    }
+
+    /// The range the control table's ±10 % mass runs are kept within (`None`: one mass, the
+    /// runs go beyond it).
+    pub fn clamp(&self) -> Option<(f64, f64)> {
+        self.is_range()
+            .then_some((self.lightest_kg, self.heaviest_kg))
+    }
+}
+
 /// Run a grid on `base`, rows in grid order.
 fn run_grid(base: &Problem, axes: Vec<Axis>) -> Result<Vec<Row>, InputError> {
     let grid = Grid::new(axes)?;
@@ -157,20 +224,24 @@ fn around(name: &str, value: f64) -> Vec<f64> {
 }
 
 /// Openings and masses of the speed × mass map and the control table: [`GRID_FACTORS`] around
-/// the design's opening and mass (inside the parameter ranges).
-pub fn control_grid(rec: &Problem) -> (Vec<f64>, Vec<f64>) {
+/// the design's opening (inside the parameter's range) × the duty's masses.
+pub fn control_grid(rec: &Problem, duty: &Duty) -> (Vec<f64>, Vec<f64>) {
     (
         around("opening", rec.params.opening),
-        around("mass", rec.params.mass),
+        duty.grid_masses(rec.params.mass),
     )
 }
 
-/// The control-program table of `design` alone (what the report's control file holds, without
-/// the rest of the report).
-pub fn control_table(problem: &Problem, design: &Design) -> Result<ControlTable, InputError> {
+/// The control-program table of `design` over `duty` alone (what the report's control file
+/// holds, without the rest of the report).
+pub fn control_table(
+    problem: &Problem,
+    design: &Design,
+    duty: &Duty,
+) -> Result<ControlTable, InputError> {
     let rec = design.apply(problem);
-    let (openings, masses) = control_grid(&rec);
-    let cells = control::study(&rec, &openings, &masses)?;
+    let (openings, masses) = control_grid(&rec, duty);
+    let cells = control::study(&rec, &openings, &masses, duty.clamp())?;
     Ok(ControlTable::from_cells(&rec, &cells))
 }
 
@@ -203,16 +274,12 @@ fn history(p: Problem) -> Result<History, SimError> {
     })
 }
 
-/// Braking time against response time at the design's opening, for the design mass ±20 %.
-fn response_time_study(rec: &Problem) -> Result<ResponseTimeStudy, InputError> {
+/// Braking time against response time at the design's opening, for the duty's masses.
+fn response_time_study(rec: &Problem, duty: &Duty) -> Result<ResponseTimeStudy, InputError> {
     let tsp: Vec<f64> = (0..RESPONSE_TIME_POINTS)
         .map(|i| i as f64 * RESPONSE_TIME_STEP_S)
         .collect();
-    let masses: Vec<f64> = RESPONSE_MASS_FACTORS
-        .iter()
-        .map(|f| rec.params.mass * f)
-        .filter(|m| spec("mass").is_some_and(|s| s.bounds.contains(*m)))
-        .collect();
+    let masses = duty.curve_masses(rec.params.mass);
     let rows = run_grid(
         rec,
         vec![
@@ -231,8 +298,9 @@ fn response_time_study(rec: &Problem) -> Result<ResponseTimeStudy, InputError> {
     })
 }
 
-/// The sensitivity runs of the design.
-fn sensitivity(rec: &Problem) -> Result<Vec<SensitivityRun>, InputError> {
+/// The sensitivity runs of the design; the mass stays within the duty's masses (a change beyond
+/// them has no value).
+fn sensitivity(rec: &Problem, duty: &Duty) -> Result<Vec<SensitivityRun>, InputError> {
     let mut out = Vec::new();
     for (name, label) in SENSITIVITY_PARAMS {
         let Some(s) = spec(name) else { continue };
@@ -247,6 +315,12 @@ fn sensitivity(rec: &Problem) -> Result<Vec<SensitivityRun>, InputError> {
                 Some(v * (1.0 - SENSITIVITY_STEP)),
                 Some(v * (1.0 + SENSITIVITY_STEP)),
             ]
+        };
+        let values = match duty.clamp() {
+            Some((lo, hi)) if name == "mass" => {
+                values.map(|x| x.filter(|m| *m >= lo * (1.0 - 1e-12) && *m <= hi * (1.0 + 1e-12)))
+            }
+            _ => values,
         };
         let given: Vec<f64> = values.iter().flatten().copied().collect();
         let rows = run_grid(rec, vec![Axis::numbers(name, given)?])?;
@@ -263,11 +337,15 @@ fn sensitivity(rec: &Problem) -> Result<Vec<SensitivityRun>, InputError> {
     Ok(out)
 }
 
-/// Simulate everything the report of `result` on `problem` shows.
-pub fn analyse(
-    problem: &Problem,
-    result: &OptimizeResult,
-) -> Result<DesignAnalysis, AnalysisError> {
+/// Simulate everything the report of `rr` on `problem` shows, the studies over the masses of
+/// its envelope.
+pub fn analyse(problem: &Problem, rr: &RobustResult) -> Result<DesignAnalysis, AnalysisError> {
+    let result = &rr.result;
+    let (lightest_kg, heaviest_kg) = rr.envelope.masses.range();
+    let duty = Duty {
+        lightest_kg,
+        heaviest_kg,
+    };
     let metrics = match &result.best.run {
         Ok(m) => *m,
         Err(e) => return Err(AnalysisError::NoDesign(e.clone())),
@@ -283,29 +361,30 @@ pub fn analyse(
         histories.push(history(d.apply(problem))?);
     }
     histories.push(history(rec.clone())?);
-    let (openings_m, masses_kg) = control_grid(&rec);
-    let cells = control::study(&rec, &openings_m, &masses_kg)?;
+    let (openings_m, masses_kg) = control_grid(&rec, &duty);
+    let cells = control::study(&rec, &openings_m, &masses_kg, duty.clamp())?;
     let control = ControlTable::from_cells(&rec, &cells);
     let mut maps = vec![DesignMap { design, cells }];
     if let Some((d, _)) = baseline {
         let bp = d.apply(problem);
-        let (bo, bm) = control_grid(&bp);
+        let (bo, bm) = control_grid(&bp, &duty);
         maps.push(DesignMap {
             design: d,
-            cells: control::study(&bp, &bo, &bm)?,
+            cells: control::study(&bp, &bo, &bm, duty.clamp())?,
         });
     }
+
     Ok(DesignAnalysis {
         design,
         metrics,
         baseline,
         physics: physics_runs(problem, &design),
         histories,
-        response_time: response_time_study(&rec)?,
+        response_time: response_time_study(&rec, &duty)?,
         openings_m,
         masses_kg,
         maps,
-        sensitivity: sensitivity(&rec)?,
+        sensitivity: sensitivity(&rec, &duty)?,
         control,
     })
 }

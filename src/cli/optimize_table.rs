@@ -207,6 +207,12 @@ impl Table<'_> {
             (false, true) => "given",
             (false, false) => "given (infeasible)",
         };
+        if !self.single {
+            let _ = writeln!(
+                s,
+                "\nbaseline and {answer}, each the worst over the envelope (at the points named under worst case):"
+            );
+        }
         let _ = writeln!(s, "\n  {:<22} {:<18} {answer}", "", "baseline");
         design_rows(
             s,
@@ -305,6 +311,16 @@ impl Table<'_> {
             format_quantity(w.peak_pressure_pa, Dim::Pressure),
             rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
         );
+        if let Some(b) = &rr.baseline_worst {
+            let _ = writeln!(
+                s,
+                "baseline's worst case: braking time {:.4} s at {}; peak {} at {}",
+                b.braking_time_s,
+                rr.envelope.points[b.braking_time_at].label(&rr.envelope),
+                format_quantity(b.peak_pressure_pa, Dim::Pressure),
+                rr.envelope.points[b.peak_pressure_at].label(&rr.envelope)
+            );
+        }
         envelope_table(s, rr);
     }
 

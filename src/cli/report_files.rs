@@ -76,7 +76,7 @@ pub(super) fn write_report(
         .into_iter()
         .map(|(name, text)| (name, text.into_bytes()))
         .collect();
-    let figures = files.len() - 2;
+    let figures = files.iter().filter(|(n, _)| n.ends_with(".svg")).count();
     let folder = Folder {
         setting: "--report",
         dir,
@@ -90,9 +90,10 @@ pub(super) fn write_report(
 
 fn announce_report(dir: &Path, figures: usize) {
     eprintln!(
-        "report written to {} and {} ({figures} figures)",
+        "report written to {}, {} and {} ({figures} figures)",
         dir.join("index.html").display(),
         dir.join("report.md").display(),
+        dir.join("report.json").display(),
     );
 }
 

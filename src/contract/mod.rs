@@ -186,6 +186,7 @@ pub fn robust_json(
             let mut j = point_json(pt);
             j["role"] = json!(pt.role);
             j["metrics"] = e.metrics().map_or(Value::Null, |m| metrics_json(&m));
+            j["label"] = json!(pt.label(env));
             j["failure"] = json!(e.failure().map(ToString::to_string));
             j
         })
@@ -207,6 +208,14 @@ pub fn robust_json(
             })
         }
     };
+    let baseline_worst = rr.baseline_worst.as_ref().map(|w| {
+        json!({
+            "braking_time_s": w.braking_time_s,
+            "peak_pressure_pa": w.peak_pressure_pa,
+            "at": point_json(&env.points[w.braking_time_at]),
+            "peak_at": point_json(&env.points[w.peak_pressure_at]),
+        })
+    });
     let masses: Vec<f64> = rr.coverage.masses_kg.clone();
     let (lo, hi) = env.masses.range();
     let extra = json!({
@@ -219,6 +228,8 @@ pub fn robust_json(
             "uncertain": uncertain,
             "points": points,
             "worst": worst,
+            "baseline_worst": baseline_worst,
+            "baseline_metrics": rr.baseline_points.iter().map(|e| e.metrics().map_or(Value::Null, |m| metrics_json(&m))).collect::<Vec<_>>(),
             "coverage": rr.coverage,
         },
         "realistic": rr.realistic.as_ref().map(|r| json!({
@@ -227,6 +238,13 @@ pub fn robust_json(
             "at": point_json(&r.at),
             "waived": r.waived,
         })),
+        // Where the top-level `metrics` and `baseline` are: one point, or each metric at its
+        // own point of the envelope (`envelope.worst`, `envelope.baseline_worst`).
+        "metrics_point": if env.len() == 1 || rr.worst.is_none() {
+            env.points.first().map_or(String::new(), |p| p.label(env))
+        } else {
+            "worst over the envelope (each metric at its own point: envelope.worst, envelope.baseline_worst)".to_string()
+        },
         "robustness": rr.robustness,
         "simulations": rr.simulations,
         "alternatives": alternatives_json(s, rr, spelling),

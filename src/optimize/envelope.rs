@@ -259,7 +259,10 @@ impl Point {
         );
         if !self.parameters.is_empty() {
             s.push_str(", ");
-            s.push_str(&env.parameters_label(&self.parameters));
+            match self.corner {
+                None => s.push_str("nominal parameters"),
+                Some(_) => s.push_str(&env.parameters_label(&self.parameters)),
+            }
         }
         if self.physics == Physics::Realistic {
             s.push_str(", realistic physics");

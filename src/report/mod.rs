@@ -1,12 +1,13 @@
 //! Plots and reports for people: SVG charts ([`plot`]), plots of sweep results ([`sweep`]) and of
 //! surrogate fits ([`surrogate`]), the time-history figure in the style of the paper's Fig. 4; the
-//! design report ([`design`], rendered by [`html`] and [`markdown`]) and the control-program
+//! design report ([`design`], rendered by [`html`], [`markdown`] and [`json`]) and the control-program
 //! settings as files ([`control`]). This layer formats what the layers below computed: it runs
 //! no simulation, study or search (`tests/layers.rs` checks it).
 
 pub mod control;
 pub mod design;
 pub mod html;
+pub mod json;
 pub mod markdown;
 pub mod plot;
 pub mod surrogate;
@@ -64,8 +65,9 @@ pub fn time_history_limit_svg(
     spool.dashed = true;
     let a = Panel {
         title: format!(
-            "(a) spool position and rod velocity — m = {} kg, x_v = {:.2} mm, t_sp = {:.0} ms",
+            "(a) spool position and rod velocity — m = {} kg, {}, x_v = {:.2} mm, t_sp = {:.0} ms",
             problem.params.mass,
+            problem.direction.name(),
             problem.params.opening * 1e3,
             problem.params.response_time * 1e3
         ),

@@ -192,6 +192,7 @@ pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<St
         }),
         // a regular grid over the box: round ticks, not the sampled values
         continuous: true,
+        scale: None,
     };
     heatmap_svg(&g, 1000, 700)
 }

@@ -497,6 +497,7 @@ pub fn heatmap(
             (level, format!("{} = {}", dz.symbol, value_format(level)))
         }),
         continuous: false,
+        scale: None,
     };
     Ok(heatmap_svg(&g, 900, 560)?)
 }

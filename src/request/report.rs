@@ -2,7 +2,7 @@
 //! `no_optimize`) with the design report a person reads (`advisor report`, `optimize --report`,
 //! `advisor.report(...)`): its studies ([`crate::analysis`]) and the document
 //! ([`crate::report::design`]) as the files a door writes: `index.html` (self-contained),
-//! `report.md` and its SVG figures.
+//! `report.md`, `report.json` (the same report as data) and its SVG figures.
 
 use super::optimize::{OptimizeAnswer, OptimizeRequest};
 use super::RequestError;
@@ -69,7 +69,7 @@ impl ReportRequest {
 pub fn report_of(answer: &OptimizeAnswer, spelling: &dyn Spelling) -> Result<Report, RequestError> {
     let st = &answer.study;
     let r = &answer.result.result;
-    let analysis = analysis::analyse(&st.problem, r)?;
+    let analysis = analysis::analyse(&st.problem, &answer.result)?;
     Ok(design::build(ReportInput {
         problem: &st.problem,
         pmax_pa: st.settings.pmax_pa,
@@ -78,15 +78,21 @@ pub fn report_of(answer: &OptimizeAnswer, spelling: &dyn Spelling) -> Result<Rep
         spelling,
         analysis: &analysis,
         robust: &answer.result,
+        identity: &st.identity,
     })?)
 }
 
 /// The control-program table of an answer's design (switch-off lead over speeds and masses),
 /// without the rest of the report.
 pub fn control_table(answer: &OptimizeAnswer) -> Result<ControlTable, RequestError> {
+    let (lightest_kg, heaviest_kg) = answer.study.envelope.masses.range();
     Ok(analysis::control_table(
         &answer.study.problem,
         &answer.result.result.best.design,
+        &analysis::Duty {
+            lightest_kg,
+            heaviest_kg,
+        },
     )?)
 }
 
@@ -98,7 +104,7 @@ pub struct ReportAnswer {
 }
 
 impl ReportAnswer {
-    /// The report's files, name and text: `index.html`, `report.md` and the figures.
+    /// The report's files, name and text: `index.html`, `report.md`, `report.json` and the figures.
     pub fn files(&self) -> Vec<(String, String)> {
         files(&self.report)
     }
@@ -108,15 +114,19 @@ impl ReportAnswer {
 /// `.svg` figures): the folder is replaced whole, so it may hold nothing else but the run's other
 /// outputs written into it ([`crate::files::check_dir`]).
 pub fn is_report_file(name: &str) -> bool {
-    name == "index.html" || name == "report.md" || name.ends_with(".svg")
+    name == "index.html" || name == "report.md" || name == "report.json" || name.ends_with(".svg")
 }
 
-/// The files of a report: `index.html`, `report.md` and its SVG figures.
+/// The files of a report: `index.html`, `report.md`, `report.json` and its SVG figures.
 pub fn files(report: &Report) -> Vec<(String, String)> {
     let md = markdown::to_markdown(report);
     let mut out = vec![
         ("index.html".to_string(), html::to_html(report)),
         ("report.md".to_string(), md.text),
+        (
+            "report.json".to_string(),
+            format!("{:#}\n", crate::report::json::to_json(report)),
+        ),
     ];
     out.extend(md.files);
     out

@@ -41,7 +41,7 @@ impl Line {
     }
 }
 
-/// A circle (a dot of a series).
+/// A circle (a dot of a series, or a ring: its colour is then the stroke's).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dot {
     pub fill: String,
@@ -172,8 +172,13 @@ pub fn parse(svg: &str) -> Svg {
     let dots = elements(svg, "circle")
         .into_iter()
         .filter_map(|(tag, _)| {
+            // a ring (a dashed series' marker) is drawn in its stroke's colour
+            let fill = match attr(tag, "fill")? {
+                "none" => attr(tag, "stroke")?,
+                f => f,
+            };
             Some(Dot {
-                fill: attr(tag, "fill")?.to_string(),
+                fill: fill.to_string(),
                 c: (num(tag, "cx")?, num(tag, "cy")?),
             })
         })
@@ -342,6 +347,96 @@ impl Svg {
             .filter(|t| !t.rotated && t.b[2] <= x_px && t.b[2] > x_px - 15.0)
             .filter_map(|t| Some((t.text.parse::<f64>().ok()?, (t.b[1] + t.b[3]) / 2.0)))
             .collect()
+    }
+}
+
+impl Svg {
+    /// The legends: their entries grouped by nearness (within [`LEGEND_SPAN`] px of the group's
+    /// first), one group a panel's legend.
+    pub fn legend_groups(&self) -> Vec<Vec<String>> {
+        let mut groups: Vec<(f64, Vec<String>)> = Vec::new();
+        let mut entries = self.legend_at();
+        entries.sort_by(|a, b| a.3.total_cmp(&b.3));
+        for (text, _, _, y) in entries {
+            match groups.last_mut() {
+                Some((y0, g)) if y - *y0 < LEGEND_SPAN && !g.contains(&text) => g.push(text),
+                _ => groups.push((y, vec![text])),
+            }
+        }
+        groups.into_iter().map(|g| g.1).collect()
+    }
+
+    /// The number labels of each axis: evenly spaced runs of three or more on one row (an x
+    /// axis), or starting or ending at one x (a colour bar's, a y axis's): the labels of one
+    /// key split where the gap to the next is far from the run's.
+    pub fn number_label_sets(&self) -> Vec<Vec<String>> {
+        let numbers: Vec<&TextBox> = self
+            .texts
+            .iter()
+            .filter(|t| !t.rotated && t.text.parse::<f64>().is_ok())
+            .collect();
+        let centre_x = |t: &TextBox| (t.b[0] + t.b[2]) / 2.0;
+        let centre_y = |t: &TextBox| (t.b[1] + t.b[3]) / 2.0;
+        let mut sets: Vec<Vec<String>> = Vec::new();
+        let mut add = |key: &dyn Fn(&TextBox) -> f64, along: &dyn Fn(&TextBox) -> f64| {
+            let mut seen: Vec<(f64, Vec<&TextBox>)> = Vec::new();
+            for t in &numbers {
+                let k = key(t);
+                match seen.iter_mut().find(|(x, _)| (x - k).abs() < 1.5) {
+                    Some((_, v)) => v.push(t),
+                    None => seen.push((k, vec![t])),
+                }
+            }
+            for (_, mut group) in seen {
+                group.sort_by(|a, b| along(a).total_cmp(&along(b)));
+                let mut run: Vec<&TextBox> = Vec::new();
+                for t in group {
+                    let gap = |a: &TextBox, b: &TextBox| along(b) - along(a);
+                    let splits = match run.as_slice() {
+                        [.., a, b] => {
+                            let (g0, g1) = (gap(a, b), gap(b, t));
+                            g1 > 1.3 * g0 || g1 < g0 / 1.3
+                        }
+                        _ => false,
+                    };
+                    if splits {
+                        if run.len() >= 3 {
+                            sets.push(run.iter().map(|t| t.text.clone()).collect());
+                        }
+                        run = vec![run[run.len() - 1]];
+                    }
+                    run.push(t);
+                }
+                if run.len() >= 3 {
+                    sets.push(run.iter().map(|t| t.text.clone()).collect());
+                }
+            }
+        };
+        add(&|t| centre_y(t), &|t| centre_x(t));
+        add(&|t| t.b[2], &|t| centre_y(t));
+        add(&|t| t.b[0], &|t| centre_y(t));
+        sets
+    }
+}
+
+/// The label rules of the report's figures: at most five entries in each legend, and every axis's
+/// number labels in one format (the same decimals, no exponent).
+pub fn assert_well_labelled(name: &str, s: &Svg) {
+    for g in s.legend_groups() {
+        assert!(
+            g.len() <= 5,
+            "{name}: a legend of {} entries: {g:?}",
+            g.len()
+        );
+    }
+    for set in s.number_label_sets() {
+        let decimals = |t: &String| t.split_once('.').map_or(0, |(_, f)| f.len());
+        let d0 = decimals(&set[0]);
+        assert!(
+            set.iter()
+                .all(|t| decimals(t) == d0 && !t.contains(['e', 'E'])),
+            "{name}: number labels of one axis in more than one format: {set:?}"
+        );
     }
 }
 

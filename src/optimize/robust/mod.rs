@@ -230,6 +230,16 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
+    // The baseline at every checked point, so that both designs are compared at the same points.
+    let baseline_points = match &r.baseline {
+        Some(b) if envs.design.len() != 1 => {
+            ctx.sims += envs.check.len();
+            envs.check.evaluate_points(&b.design)
+        }
+        _ => Vec::new(),
+    };
+    let baseline_worst =
+        (!baseline_points.is_empty()).then(|| verdict::worst_of(&envs.check, &baseline_points));
     sims.proof = ctx.sims - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
@@ -266,6 +276,8 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         envelope: envs.check,
         points: all,
         worst,
+        baseline_points,
+        baseline_worst,
         coverage,
         realistic,
         robustness,

@@ -119,6 +119,10 @@ pub struct RobustResult {
     /// The recommended design at each point of `envelope`.
     pub points: Vec<Evaluation>,
     pub worst: Option<Worst>,
+    /// The baseline at each point of `envelope` (empty for one point or without a baseline),
+    /// and its worst case there: the two designs compared at the same points.
+    pub baseline_points: Vec<Evaluation>,
+    pub baseline_worst: Option<Worst>,
     pub coverage: Coverage,
     pub realistic: Option<Realistic>,
     pub robustness: Option<Robustness>,

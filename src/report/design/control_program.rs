@@ -307,5 +307,7 @@ pub fn build_program(input: ProgramInput) -> Result<Report, ReportError> {
             direction: input.spec.forward().name().into(),
             rows: vec![],
         },
+        problem: None,
+        envelope: String::new(),
     })
 }

@@ -42,10 +42,27 @@ fn envelope_figure(
     physics: Physics,
     pmax_pa: f64,
 ) -> Result<Block, ReportError> {
-    Ok(figure(
+    let env = &rr.envelope;
+    let (point, values) = match &rr.worst {
+        Some(w) => (
+            format!(
+                "worst over the envelope (braking time at {}, peak at {})",
+                super::point_words(&env.points[w.braking_time_at], env),
+                super::point_words(&env.points[w.peak_pressure_at], env)
+            ),
+            vec![
+                ("worst_braking_time_s", w.braking_time_s),
+                ("worst_peak_pressure_pa", w.peak_pressure_pa),
+            ],
+        ),
+        None => (String::new(), Vec::new()),
+    };
+    Ok(super::figure_at(
         "envelope",
-        "The design across the mass range of its envelope: braking time (above) and peak pressure (below) at every checked mass, for each direction — one colour per direction and physics (the real-oil check's peaks in their own colours), solid at the nominal parameters and dashed for the worst over the uncertainty box. The worst points are marked in black.".into(),
+        "The design across the mass range of its envelope: braking time (top) and peak pressure (middle) at every checked mass under the problem's physics, and the real-oil check's peaks with realistic physics (bottom), for each direction — one colour per direction and physics, solid at the nominal parameters and dashed for the worst over the uncertainty box. The worst points (of the problem's physics) are marked in black.".into(),
         envelope_figure_svg(rr, physics, pmax_pa)?,
+        point,
+        values,
     ))
 }
 
@@ -79,8 +96,16 @@ pub fn envelope_figure_svg(
         .filter(|c| c.physics == physics)
         .map(|c| series(c, c.braking_time_s.clone()))
         .collect();
+    // The peaks of each physics in a panel of their own: a real-oil curve drawn over the
+    // paper's would hide it, and one panel's legend would name every case.
     let peak = curves
         .iter()
+        .filter(|c| c.physics == physics)
+        .map(|c| series(c, c.peak_pressure_pa.iter().map(|&p| mpa(p)).collect()))
+        .collect();
+    let realistic_peak = curves
+        .iter()
+        .filter(|c| c.physics != physics)
         .map(|c| series(c, c.peak_pressure_pa.iter().map(|&p| mpa(p)).collect()))
         .collect();
     let env = &rr.envelope;
@@ -99,6 +124,7 @@ pub fn envelope_figure_svg(
     let fig = EnvelopeFigure {
         braking,
         peak,
+        realistic_peak,
         worst_braking,
         worst_peak,
         pmax_mpa: mpa(pmax_pa),

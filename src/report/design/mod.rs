@@ -10,9 +10,10 @@ use super::time_history_svg;
 use crate::analysis::control::ControlTable;
 use crate::analysis::{DesignAnalysis, PhysicsRun};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
+use crate::optimize::envelope::{Envelope, Point};
 use crate::optimize::{Design, OptimizeResult, RobustResult};
 use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
-use crate::problem::{Direction, Problem};
+use crate::problem::{Direction, Problem, ProblemIdentity};
 use crate::spelling::{Describe, Spelling};
 use crate::units::{format_fixed, format_quantity, Dim};
 
@@ -50,12 +51,17 @@ pub struct Table {
     pub rows: Vec<Vec<String>>,
 }
 
-/// An SVG figure; `name` is the file stem the Markdown renderer uses.
+/// An SVG figure; `name` is the file stem the Markdown renderer uses. `point` says where its
+/// numbers are (a point of the envelope, or "worst over the envelope"), `values` are the
+/// numbers it states (its marks and annotations), by name, SI: `report.json` carries both, so
+/// that a reader (and a test) can check them against the tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     pub name: String,
     pub caption: String,
     pub svg: String,
+    pub point: String,
+    pub values: Vec<(String, f64)>,
 }
 
 /// A piece of a section.
@@ -80,6 +86,10 @@ pub struct Report {
     pub sections: Vec<Section>,
     /// The control-program table shown in its section (also written by `--control`).
     pub control: ControlTable,
+    /// The problem it was made on (`None` for a report of no one problem).
+    pub problem: Option<ProblemIdentity>,
+    /// The envelope in words, as the title and section 1 state it.
+    pub envelope: String,
 }
 
 /// What the report is about.
@@ -98,6 +108,8 @@ pub struct ReportInput<'a> {
     /// The optimizer's answer over the operating envelope (`result` is its `result`): the
     /// envelope section's figures and tables.
     pub robust: &'a RobustResult,
+    /// The problem the report is made on.
+    pub identity: &'a ProblemIdentity,
 }
 
 /// The ranges the paper studied (§5): masses, openings, response times.
@@ -150,7 +162,12 @@ const ASSUMPTIONS: [&str; 6] = [
 
 /// The design simulated with the paper's ideal liquid and with realistic physics (vapour
 /// cavitation, entrained air, end stops), whichever the problem uses, with the pmax margin.
-fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Section {
+fn physics_section(
+    problem: &Problem,
+    runs: &[PhysicsRun],
+    pmax_pa: f64,
+    reference: &str,
+) -> Section {
     let rows = runs
         .iter()
         .map(|r| match &r.run {
@@ -174,11 +191,12 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
         SECTIONS[2],
         vec![
             Block::Text(format!(
-                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.{}",
+                "The design at {} ({} physics is the report's problem's), under each physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.{}",
+                reference.rsplit_once(", ").map_or(reference, |(point, _)| point),
                 problem.physics.name(),
                 physics_differences(runs)
             )),
-            table(&["physics", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
+            table(&["physics (at the reference point)", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
         ],
     )
 }
@@ -266,10 +284,26 @@ fn section(heading: &str, blocks: Vec<Block>) -> Section {
 }
 
 fn figure(name: &str, caption: String, svg: String) -> Block {
+    figure_at(name, caption, svg, String::new(), Vec::new())
+}
+
+/// A figure whose numbers are at `point`, stating `values`.
+fn figure_at(
+    name: &str,
+    caption: String,
+    svg: String,
+    point: String,
+    values: Vec<(&str, f64)>,
+) -> Block {
     Block::Figure(Figure {
         name: name.into(),
         caption,
         svg,
+        point,
+        values: values
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
     })
 }
 
@@ -288,15 +322,30 @@ struct Ctx<'a> {
     optimized: bool,
     spelling: &'a dyn Spelling,
     a: &'a DesignAnalysis,
+    robust: &'a RobustResult,
+    identity: &'a ProblemIdentity,
     /// The problem's parameters.
     q: &'a Params,
-    /// The reported design and its metrics.
+    /// The reported design and its metrics at the reference point.
     design: Design,
     best: Metrics,
-    /// The baseline's metrics, when there is a baseline.
+    /// The baseline's metrics at the reference point, when there is a baseline.
     bm: Option<Metrics>,
     /// What the design is called: "recommended", "given design" or "closest (infeasible)".
     label: &'static str,
+    /// The reference point in words: the point of the single-run studies (the envelope's
+    /// heaviest mass in its first direction, nominal parameters, the problem's physics).
+    reference: String,
+    /// The envelope in words.
+    envelope: String,
+}
+
+/// The metrics of the last history (the design's) and of the first when there are two (the
+/// baseline's): the runs at the reference point.
+fn reference_metrics(a: &DesignAnalysis) -> (Option<Metrics>, Option<Metrics>) {
+    let design = a.histories.last().map(|h| h.sim.metrics);
+    let baseline = (a.histories.len() == 2).then(|| a.histories[0].sim.metrics);
+    (design, baseline)
 }
 
 /// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
@@ -309,6 +358,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         spelling,
         analysis: a,
         robust,
+        identity,
     } = input;
     let label = if !optimized {
         "given design"
@@ -317,6 +367,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     } else {
         "closest (infeasible)"
     };
+    let (at_design, at_baseline) = reference_metrics(a);
     let c = Ctx {
         problem,
         pmax_pa,
@@ -324,11 +375,15 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         optimized,
         spelling,
         a,
+        robust,
+        identity,
         q: &problem.params,
         design: a.design,
-        best: a.metrics,
-        bm: a.baseline.map(|(_, m)| m),
+        best: at_design.unwrap_or(a.metrics),
+        bm: at_baseline.or(a.baseline.map(|(_, m)| m)),
         label,
+        reference: reference_words(problem, &robust.envelope),
+        envelope: envelope_words(robust),
     };
     let mut warnings: Vec<String> = Vec::new();
     // Context and all-clears, apart from what needs the reader's attention.
@@ -344,12 +399,12 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         problem_section(&c),
         comparison_section(&c),
         // the same design under both physics: the pressure limit's margin in each
-        physics_section(problem, &a.physics, pmax_pa),
+        physics_section(problem, &a.physics, pmax_pa, &c.reference),
         time_history_section(&c, &mut warnings, &mut notes)?,
         frontier_section(&c)?,
         response_time_section(&c)?,
         maps_section(&c, &mut warnings)?,
-        sensitivity(&a.sensitivity, &c.best, label)?,
+        sensitivity(&a.sensitivity, &c.best, label, &c.reference)?,
         control_section(&c),
         envelope_section(robust, problem.physics, pmax_pa, spelling)?,
     ];
@@ -361,16 +416,78 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     }
     sections.push(section(SECTIONS[10], vec![Block::List(warnings)]));
     sections.push(section(SECTIONS[11], vec![Block::List(notes)]));
-    let q = c.q;
     Ok(Report {
         title: format!(
-            "Braking design report — m = {}, pmax = {}",
-            format_quantity(q.mass, Dim::Mass),
+            "Braking design report — {}: {}, pmax = {}",
+            identity.origin,
+            c.envelope,
             fmt_pressure(pmax_pa)
         ),
         sections,
         control: a.control.clone(),
+        problem: Some(identity.clone()),
+        envelope: c.envelope.clone(),
     })
+}
+
+/// A point of the envelope in words with its physics: `160 kg retract, bulk_modulus -15 %,
+/// paper physics` (the nominal parameters named as such).
+pub fn point_words(p: &Point, env: &Envelope) -> String {
+    match p.physics {
+        crate::problem::Physics::Realistic => p.label(env),
+        other => format!("{}, {} physics", p.label(env), other.name()),
+    }
+}
+
+/// The reference point of `problem` (the envelope's carrier: its heaviest mass, first direction,
+/// nominal parameters, own physics) in words.
+fn reference_words(problem: &Problem, env: &Envelope) -> String {
+    point_words(
+        &Point {
+            mass_kg: problem.params.mass,
+            direction: problem.direction,
+            parameters: env
+                .uncertain
+                .iter()
+                .map(|u| (u.name.clone(), u.nominal))
+                .collect(),
+            corner: None,
+            physics: problem.physics,
+            role: crate::optimize::envelope::Role::Design,
+        },
+        env,
+    )
+}
+
+/// The envelope in words: `m = 80 kg .. 160 kg, extend and retract, bulk_modulus
+/// 1.479 GPa..2.001 GPa, 200 Monte Carlo samples` (`m = 47 kg, extend` for one point).
+pub fn envelope_words(rr: &RobustResult) -> String {
+    let env = &rr.envelope;
+    let (lo, hi) = env.masses.range();
+    let mut s = if lo == hi {
+        format!("m = {}", format_quantity(lo, Dim::Mass))
+    } else {
+        format!(
+            "m = {} .. {}",
+            format_quantity(lo, Dim::Mass),
+            format_quantity(hi, Dim::Mass)
+        )
+    };
+    s.push_str(&format!(
+        ", {}",
+        env.directions
+            .iter()
+            .map(|d| d.name())
+            .collect::<Vec<_>>()
+            .join(" and ")
+    ));
+    for u in &env.uncertain {
+        s.push_str(&format!(", {}", u.span_text()));
+    }
+    if let Some(r) = &rr.reliability {
+        s.push_str(&format!(", {} Monte Carlo samples", r.samples));
+    }
+    s
 }
 
 /// Section 1: The problem: limits, pulse, direction, response model and the parameters (the design
@@ -409,9 +526,38 @@ fn problem_section(c: &Ctx) -> Section {
             "rising and falling edge of the valve command".into(),
         ],
         vec![
-            "direction".into(),
-            problem.direction.name().into(),
-            "direction of motion".into(),
+            "masses".into(),
+            {
+                let (lo, hi) = c.robust.envelope.masses.range();
+                if lo == hi {
+                    format_quantity(lo, Dim::Mass)
+                } else {
+                    format!(
+                        "{} .. {} (checked at {})",
+                        format_quantity(lo, Dim::Mass),
+                        format_quantity(hi, Dim::Mass),
+                        c.robust
+                            .coverage
+                            .masses_kg
+                            .iter()
+                            .map(|m| format_quantity(*m, Dim::Mass))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                }
+            },
+            "the loads the design must carry".into(),
+        ],
+        vec![
+            "directions".into(),
+            c.robust
+                .envelope
+                .directions
+                .iter()
+                .map(|d| d.name())
+                .collect::<Vec<_>>()
+                .join(" and "),
+            "directions of motion".into(),
         ],
         vec![
             "response model".into(),
@@ -419,9 +565,25 @@ fn problem_section(c: &Ctx) -> Section {
             "spool response law".into(),
         ],
     ];
+    for u in &c.robust.envelope.uncertain {
+        rows.push(vec![
+            format!("uncertain {}", u.name),
+            u.span_text(),
+            "every point is judged at the nominal value and at both ends (every corner of the box)"
+                .into(),
+        ]);
+    }
+    if let Some(r) = &c.robust.reliability {
+        rows.push(vec![
+            "Monte Carlo samples".into(),
+            format!("{} (seed {})", r.samples, r.seed),
+            "uniform over the masses, directions and uncertainty box".into(),
+        ]);
+    }
     for p in PARAMS {
-        // The design variables are in the next section (they are the optimizer's output).
-        if crate::optimize::Var::from_name(p.name).is_some() && optimized {
+        // The design variables are in the next section (they are the optimizer's output); the
+        // mass is the envelope's.
+        if (crate::optimize::Var::from_name(p.name).is_some() && optimized) || p.name == "mass" {
             continue;
         }
         if let Some(v) = p.get(&problem.params) {
@@ -437,6 +599,12 @@ fn problem_section(c: &Ctx) -> Section {
                 fmt_pressure(pmax_pa),
                 fmt_speed(r.required_speed_m_s)
             )),
+            Block::Text(format!(
+                "{}. The envelope: {}. Every number below names the point it belongs to: a mass, a direction, a set of the uncertain parameters and the physics, or \"worst over the envelope\" with the point where it is worst. The single-run studies (time histories, physics, sensitivity) are at the reference point {}: the envelope's heaviest mass in its first direction at the nominal parameters; the maps, curves and the control table span the envelope's masses.",
+                c.identity.summary(),
+                c.envelope,
+                c.reference
+            )),
             table(&["quantity", "value", "meaning"], rows),
             Block::Text("Assumptions and limits of the model:".into()),
             Block::List(assumptions()),
@@ -444,7 +612,8 @@ fn problem_section(c: &Ctx) -> Section {
     )
 }
 
-/// Section 2: Baseline against the reported design: design values, metrics, margin.
+/// Section 2: Baseline against the reported design: the worst over the envelope of each (with
+/// its point), then both at the reference point: design values, metrics, margin.
 fn comparison_section(c: &Ctx) -> Section {
     let Ctx {
         pmax_pa,
@@ -453,6 +622,56 @@ fn comparison_section(c: &Ctx) -> Section {
         ..
     } = *c;
     let (base_eval, design) = (c.a.baseline, c.design);
+    let mut blocks = Vec::new();
+    let env = &c.robust.envelope;
+    if let Some(w) = &c.robust.worst {
+        let at = |i: usize| point_words(&env.points[i], env);
+        let bw = c.robust.baseline_worst.as_ref();
+        let base_bt = bw.map_or_else(dash, |b| {
+            format!(
+                "{} (at {})",
+                fmt_time(b.braking_time_s),
+                at(b.braking_time_at)
+            )
+        });
+        let base_pk = bw.map_or_else(dash, |b| {
+            format!(
+                "{} (at {})",
+                fmt_pressure(b.peak_pressure_pa),
+                at(b.peak_pressure_at)
+            )
+        });
+        let rows = vec![
+            vec![
+                "braking time, worst over the envelope".to_string(),
+                base_bt,
+                format!(
+                    "{} (at {})",
+                    fmt_time(w.braking_time_s),
+                    at(w.braking_time_at)
+                ),
+            ],
+            vec![
+                "peak pressure, worst over the envelope".to_string(),
+                base_pk,
+                format!(
+                    "{} (at {})",
+                    fmt_pressure(w.peak_pressure_pa),
+                    at(w.peak_pressure_at)
+                ),
+            ],
+            vec![
+                "peak-pressure margin, worst over the envelope".to_string(),
+                bw.map_or_else(dash, |b| fmt_pressure(pmax_pa - b.peak_pressure_pa)),
+                fmt_pressure(pmax_pa - w.peak_pressure_pa),
+            ],
+        ];
+        blocks.push(Block::Text(format!(
+            "Over the envelope ({}), each design at its worst point:",
+            c.envelope
+        )));
+        blocks.push(table(&["worst over the envelope", "baseline", label], rows));
+    }
     let names = ["opening", "response time", "throttle A", "throttle B"];
     let bd = base_eval.map(|(d, _)| design_values(&d));
     let rd = design_values(&design);
@@ -467,7 +686,7 @@ fn comparison_section(c: &Ctx) -> Section {
             ]
         })
         .collect();
-    let bm = base_eval.map(|(_, m)| m);
+    let bm = c.bm;
     type MetricRow = (&'static str, fn(&Metrics) -> String);
     let metric_rows: [MetricRow; 6] = [
         ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
@@ -485,10 +704,12 @@ fn comparison_section(c: &Ctx) -> Section {
         bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.peak_pressure_pa)),
         fmt_pressure(pmax_pa - best.peak_pressure_pa),
     ]);
-    let mut blocks = vec![table(&["", "baseline", label], rows)];
+    let head = format!("at {}", c.reference);
+    blocks.push(table(&[head.as_str(), "baseline", label], rows));
     if let Some(b) = bm {
         blocks.push(Block::Text(format!(
-            "Braking time {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax.",
+            "Braking time at {}: {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax over the envelope.",
+            c.reference,
             fmt_time(b.braking_time_s),
             fmt_time(best.braking_time_s),
             100.0 * (best.braking_time_s - b.braking_time_s) / b.braking_time_s
@@ -526,10 +747,15 @@ fn time_history_section(
     for (i, (name, h)) in names.iter().zip(&a.histories).enumerate() {
         let (p, sim) = (&h.problem, &h.sim);
         let svg = time_history_svg(p, sim, &h.trace)?;
-        blocks.push(figure(
+        blocks.push(figure_at(
             &format!("time-history-{}", if i + 1 == names.len() { "recommended" } else { "baseline" }),
-            format!("Time history of the {name} design (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked."),
+            format!("Time history of the {name} design at {} (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked.", c.reference),
             svg,
+            c.reference.clone(),
+            vec![
+                ("peak_pressure_pa", sim.metrics.peak_pressure_pa),
+                ("braking_time_s", sim.metrics.braking_time_s),
+            ],
         ));
         for w in &sim.warnings {
             warnings.push(format!("{name} design: {}", w.describe(spelling)));
@@ -572,10 +798,11 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
         r,
         optimized,
         bm,
-        best,
         label,
         ..
     } = *c;
+    // The frontier's rows are worst cases over the envelope: so is the design's mark.
+    let best = c.a.metrics;
     let pts: Vec<_> = r
         .frontier
         .iter()
@@ -637,21 +864,24 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
         // curve into the bottom of an otherwise empty plot
         let baseline = bm.map_or_else(String::new, |b| {
             format!(
-                " The baseline brakes in {} at its steady speed of {} (not drawn, so that the axis fits the frontier).",
+                " The baseline brakes in {} at its steady speed of {} at {} (not drawn, so that the axis fits the frontier).",
                 fmt_time(b.braking_time_s),
-                fmt_speed(b.steady_speed_m_s.abs())
+                fmt_speed(b.steady_speed_m_s.abs()),
+                c.reference
             )
         });
-        blocks.push(figure(
+        blocks.push(figure_at(
             "frontier",
-            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax.{baseline}"),
+            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax, each the design's worst over the envelope ({}).{baseline}", c.envelope),
             panels_svg(&[panel], 1000, 420)?,
+            "worst over the envelope".into(),
+            vec![("recommended_braking_time_s", mark_t), ("recommended_speed_m_s", mark_v)],
         ));
         blocks.push(table(
             &[
                 "speed ≥",
-                "braking time",
-                "peak pressure",
+                "braking time, worst over the envelope",
+                "peak pressure, worst over the envelope",
                 "opening",
                 "response time",
                 "throttle A",
@@ -731,9 +961,10 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
     }];
     let panel = Panel {
         title: format!(
-            "Braking time vs spool response time at opening {} (steady speed {})",
+            "Braking time vs spool response time at opening {} (steady speed {}), {}",
             format_quantity(design.opening_m, Dim::Length),
-            fmt_speed(best.steady_speed_m_s)
+            fmt_speed(best.steady_speed_m_s),
+            curve_point(c)
         ),
         x_label: "spool response time t_sp (ms)".into(),
         y_label: "braking time (s)".into(),
@@ -751,14 +982,50 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
         marks,
         y_range: None,
     };
+    let masses: Vec<String> = rt
+        .masses_kg
+        .iter()
+        .map(|m| format_quantity(*m, Dim::Mass))
+        .collect();
     Ok(section(
         SECTIONS[5],
-        vec![figure(
+        vec![figure_at(
             "response-time",
-            "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
+            format!(
+                "Braking time against the spool response time (paper Fig. 8 style) at the {label} opening and throttles, {}, for {} ({}); the chosen point is marked (at {}).",
+                curve_point(c),
+                if rt.masses_kg.len() > 1 && c.robust.envelope.masses.range().0 < c.robust.envelope.masses.range().1 {
+                    "the envelope's lightest, middle and heaviest mass"
+                } else {
+                    "the design mass and ±20 %"
+                },
+                masses.join(", "),
+                c.reference
+            ),
             panels_svg(&[panel], 1000, 440)?,
+            c.reference.clone(),
+            vec![
+                ("braking_time_s", best.braking_time_s),
+                ("response_time_s", design.response_time_s),
+            ],
         )],
     ))
+}
+
+/// Where the curves and maps of one direction are: the problem's direction, the nominal
+/// parameters, its physics.
+fn curve_point(c: &Ctx) -> String {
+    let env = &c.robust.envelope;
+    format!(
+        "{}{}, {} physics",
+        c.problem.direction.name(),
+        if env.uncertain.is_empty() {
+            ""
+        } else {
+            ", nominal parameters"
+        },
+        c.problem.physics.name()
+    )
 }
 
 /// Section 6: The peak-pressure and braking-time maps over speed × mass (Figs. 6–7 read as maps).
@@ -774,13 +1041,27 @@ fn maps_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportEr
         ..
     } = *c;
     let (openings, grid_masses) = (&a.openings_m, &a.masses_kg);
+    let (lo, hi) = c.robust.envelope.masses.range();
+    let mass_words = if lo < hi {
+        format!(
+            "{} masses from the envelope's lightest {} to its heaviest {}",
+            grid_masses.len(),
+            format_quantity(lo, Dim::Mass),
+            format_quantity(hi, Dim::Mass)
+        )
+    } else {
+        format!(
+            "{} masses around {}",
+            grid_masses.len(),
+            format_quantity(q.mass, Dim::Mass)
+        )
+    };
     let mut blocks = vec![Block::Text(format!(
-        "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
+        "Paper Figs. 6–7 read as maps, {}: {} openings around {} × {mass_words}. Each column is one opening; its speed is that opening's steady speed at the lightest mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit), and its colours run from 0 to pmax (cells beyond pmax in the last colour); on the braking-time map the line is the {}.",
+        curve_point(c),
         openings.len(),
         format_quantity(design.opening_m, Dim::Length),
-        grid_masses.len(),
-        format_quantity(q.mass, Dim::Mass),
-        if bm.is_some() { "baseline's braking time (cells on the fast side brake faster than the baseline)" } else { "recommended braking time" }
+        if bm.is_some() { format!("baseline's braking time at {} (cells on the fast side brake faster than the baseline)", c.reference) } else { "recommended braking time".to_string() }
     ))];
     let tb_level = bm.map_or(best.braking_time_s, |b| b.braking_time_s);
     for (map, (name, file)) in a
@@ -825,8 +1106,14 @@ fn control_section(c: &Ctx) -> Section {
         SECTIONS[8],
         vec![
             Block::Text(format!(
-                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. The same table can be written as a CSV or JSON file for the control program.",
+                "Switch the valve off this far before the target position and the rod stops on target ({}): the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %{}, the tolerance a control program must allow when the load is uncertain. The same table can be written as a CSV or JSON file for the control program.",
+                curve_point(c),
                 format_quantity(design.response_time_s, Dim::Time),
+                if c.robust.envelope.masses.range().0 < c.robust.envelope.masses.range().1 {
+                    " kept within the envelope's masses (at its lightest and heaviest mass the run beyond it is the mass itself)"
+                } else {
+                    ""
+                },
             )),
             table(
                 &["opening", "steady speed", "mass", "switch-off lead", "lead at −10 % mass", "lead at +10 % mass", "spread", "braking time"],
@@ -840,24 +1127,28 @@ fn control_section(c: &Ctx) -> Section {
 /// range (their all-clears are notes).
 fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>) {
     let Ctx {
-        q,
-        a,
-        design,
-        best,
-        label,
-        ..
+        a, design, label, ..
     } = *c;
-    if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
+    // The lowest pressure over the envelope (the worst case's).
+    let lowest = a.metrics.min_pressure_pa;
+    if lowest >= CAVITATION_PRESSURE_PA {
         notes.push(format!(
-            "no cavitation in the {label} design: its lowest pressure {} stays above {}",
-            fmt_pressure(best.min_pressure_pa),
+            "no cavitation in the {label} design: its lowest pressure over the envelope {} stays above {}",
+            fmt_pressure(lowest),
             prose_mpa(CAVITATION_PRESSURE_PA)
         ));
     }
     let out = |v: f64, (lo, hi): (f64, f64)| v < lo - 1e-12 || v > hi + 1e-12;
     let mut extra = Vec::new();
-    if out(q.mass, PAPER_MASS_KG) {
-        extra.push(format!("mass {}", format_quantity(q.mass, Dim::Mass)));
+    let (mlo, mhi) = c.robust.envelope.masses.range();
+    for m in if mlo == mhi {
+        vec![mlo]
+    } else {
+        vec![mlo, mhi]
+    } {
+        if out(m, PAPER_MASS_KG) {
+            extra.push(format!("mass {}", format_quantity(m, Dim::Mass)));
+        }
     }
     if out(design.opening_m, PAPER_OPENING_M) {
         extra.push(format!(

@@ -10,7 +10,7 @@ use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::Design;
 use crate::params::spec;
 use crate::report::plot::{bar_chart_svg, heatmap_svg, Grid as HeatGrid};
-use crate::units::{format_quantity, Dim};
+use crate::units::{display_unit, format_quantity, Dim};
 
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.
 pub(super) fn map_figures(
@@ -61,6 +61,9 @@ pub(super) fn map_figures(
         value_format: |v| format!("{v:.2}"),
         contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
         continuous: false,
+        // From 0 to pmax: a colour says how much of the limit a cell uses, whatever the spread
+        // of the cells (cells beyond pmax take the top colour, and the contour bounds them).
+        scale: Some((0.0, pmax_pa / 1e6)),
     };
     let tb_map = HeatGrid {
         title: format!("{name} design (t_sp = {tsp}): braking time (s)"),
@@ -73,6 +76,7 @@ pub(super) fn map_figures(
         value_format: |v| format!("{v:.3}"),
         contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
         continuous: false,
+        scale: None,
     };
     let tbs: Vec<f64> = tb_map
         .z
@@ -86,6 +90,12 @@ pub(super) fn map_figures(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
+    // From 0 to the longer of the contour's braking time and the longest cell's: a colour says
+    // how a cell compares with the contour, from a standstill up.
+    let tb_map = HeatGrid {
+        scale: Some((0.0, tb_max.max(tb_level))),
+        ..tb_map
+    };
     let tb_note = if tb_max < tb_level {
         format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
     } else if tb_min > tb_level {
@@ -183,6 +193,7 @@ pub(super) fn sensitivity(
     runs: &[SensitivityRun],
     best: &Metrics,
     label: &str,
+    point: &str,
 ) -> Result<Section, ReportError> {
     let mut labels = Vec::new();
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
@@ -195,10 +206,10 @@ pub(super) fn sensitivity(
         let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
         let tb = |m: &Metrics| m.braking_time_s;
         let pk = |m: &Metrics| m.peak_pressure_pa;
-        tb_lo.push(d(0, tb) * 1e3);
-        tb_hi.push(d(1, tb) * 1e3);
-        pk_lo.push(d(0, pk) / 1e6);
-        pk_hi.push(d(1, pk) / 1e6);
+        tb_lo.push(d(0, tb));
+        tb_hi.push(d(1, tb));
+        pk_lo.push(d(0, pk));
+        pk_hi.push(d(1, pk));
         let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
         labels.push(if v == 0.0 {
             format!(
@@ -206,6 +217,10 @@ pub(super) fn sensitivity(
                 run.label,
                 format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
             )
+        } else if values[1].is_none() {
+            format!("{} −10 % (+10 % beyond the envelope)", run.label)
+        } else if values[0].is_none() {
+            format!("{} +10 % (−10 % beyond the envelope)", run.label)
         } else {
             format!("{} ±10 %", run.label)
         });
@@ -222,7 +237,7 @@ pub(super) fn sensitivity(
         ]);
     }
     let mut blocks = vec![Block::Text(format!(
-        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
+        "The {label} design at {point} (braking time {}, peak {} there) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
         fmt_time(best.braking_time_s),
         fmt_pressure(best.peak_pressure_pa),
         if zero_note {
@@ -232,28 +247,52 @@ pub(super) fn sensitivity(
         }
     ))];
     if !labels.is_empty() {
-        blocks.push(figure(
-            "sensitivity-braking-time",
-            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the braking time",
-                &labels,
+        for (name, what, dim, lo, hi) in [
+            (
+                "sensitivity-braking-time",
+                "braking time",
+                Dim::Time,
                 &tb_lo,
                 &tb_hi,
-                "change in braking time (ms)",
-            )?,
-        ));
-        blocks.push(figure(
-            "sensitivity-peak-pressure",
-            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the peak pressure",
-                &labels,
+            ),
+            (
+                "sensitivity-peak-pressure",
+                "peak pressure",
+                Dim::Pressure,
                 &pk_lo,
                 &pk_hi,
-                "change in peak pressure (MPa)",
-            )?,
-        ));
+            ),
+        ] {
+            // The unit that keeps the largest change between 1 and 1000: no label needs an
+            // exponent.
+            let largest = lo
+                .iter()
+                .chain(hi.iter())
+                .filter(|v| v.is_finite())
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+            let (unit, factor) = display_unit(largest, dim);
+            let scale = |v: &Vec<f64>| v.iter().map(|x| x / factor).collect::<Vec<f64>>();
+            let values: Vec<(String, f64)> = labels
+                .iter()
+                .zip(lo.iter().zip(hi.iter()))
+                .flat_map(|(l, (a, b))| [(format!("{l}: low"), *a), (format!("{l}: high"), *b)])
+                .collect();
+            blocks.push(Block::Figure(super::Figure {
+                name: name.into(),
+                caption: format!(
+                    "Change of the {what} at {point} for −10 % / +10 % in each parameter, in {unit}."
+                ),
+                svg: bar_chart_svg(
+                    &format!("Sensitivity of the {what}"),
+                    &labels,
+                    &scale(lo),
+                    &scale(hi),
+                    &format!("change in {what} ({unit})"),
+                )?,
+                point: point.to_string(),
+                values,
+            }));
+        }
     }
     blocks.push(table(
         &[

@@ -208,6 +208,86 @@ pub(super) fn padded_range(
     }
 }
 
+/// `v` with `decimals` decimals: one number format for every label of an axis (never `-0`, `–`
+/// when not finite).
+pub(super) fn fixed(v: f64, decimals: usize) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// Most decimals an axis's labels take.
+const MAX_DECIMALS: i32 = 9;
+
+/// The decimals a step of `step` needs (a step of 2.5·10ⁿ one more than 10ⁿ).
+fn step_decimals(step: f64) -> usize {
+    if !(step > 0.0 && step.is_finite()) {
+        return 0;
+    }
+    let d = -(step.log10().floor()) as i32;
+    let mantissa = step * 10f64.powi(d);
+    let extra = i32::from((mantissa - mantissa.round()).abs() > 1e-6);
+    (d + extra).clamp(0, MAX_DECIMALS) as usize
+}
+
+/// The decimals evenly spaced ticks `ticks` need to read apart (those of their step).
+pub(super) fn ticks_decimals(ticks: &[f64]) -> usize {
+    match ticks {
+        [a, b, ..] => step_decimals((b - a).abs()),
+        _ => 0,
+    }
+}
+
+/// The decimals of the tick labels plotters puts on a linear axis from `lo` to `hi` with at most
+/// `max_points` labels: its step is 1, 2 or 5 × 10ⁿ, the first of those (from a tenth of the
+/// span's decade down) that still gives at most `max_points` labels (plotters'
+/// `compute_f64_key_points`).
+pub(super) fn axis_decimals(lo: f64, hi: f64, max_points: usize) -> usize {
+    let span = hi - lo;
+    if !(span > 0.0 && span.is_finite()) {
+        return 0;
+    }
+    let count = |step: f64| 1.0 + ((hi / step).floor() - (lo / step).ceil());
+    let mut scale = 10f64.powf(span.log10().floor());
+    if count(scale) > max_points as f64 {
+        scale *= 10.0;
+    }
+    let mut step = scale;
+    'outer: for _ in 0..40 {
+        let old = scale;
+        for nxt in [2.0, 5.0, 10.0] {
+            if count(old / nxt).round() > max_points as f64 {
+                break 'outer;
+            }
+            step = old / nxt;
+        }
+        scale = old / 10.0;
+    }
+    step_decimals(step)
+}
+
+/// The decimals that write every value of `values` as it reads to `sig` significant digits (its
+/// trailing zeros dropped), as one format for all of them: `80, 100, 120` take none, `0.3964,
+/// 0.5276` four, `17, 27.5` one (the cell labels of a heat map's axes).
+pub(super) fn values_decimals(values: &[f64], sig: i32) -> usize {
+    values
+        .iter()
+        .filter(|v| v.is_finite() && **v != 0.0)
+        .map(|v| {
+            let d = (sig - 1 - v.abs().log10().floor() as i32).clamp(0, MAX_DECIMALS) as usize;
+            let text = format!("{v:.d$}");
+            let trimmed = text.trim_end_matches('0');
+            trimmed.split_once('.').map_or(0, |(_, frac)| frac.len())
+        })
+        .max()
+        .unwrap_or(0)
+}
+
 /// "Nice" tick values covering [lo, hi].
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // written so that NaN is rejected
 pub(super) fn nice_ticks(lo: f64, hi: f64, max_n: usize) -> Vec<f64> {

@@ -25,6 +25,9 @@ pub struct EnvelopeFigure {
     pub braking: Vec<Series>,
     /// Peak pressure (MPa) against mass.
     pub peak: Vec<Series>,
+    /// Peak pressure (MPa) against mass with realistic physics (the real-oil check; empty
+    /// without one): a panel of its own.
+    pub realistic_peak: Vec<Series>,
     /// The longest braking time (s).
     pub worst_braking: Option<WorstMark>,
     /// The highest peak (MPa).
@@ -74,7 +77,23 @@ pub fn envelope_svg(f: &EnvelopeFigure) -> Result<String, PlotError> {
             f.peak.clone(),
         )
     };
-    panels_svg(&[braking, peak], PANEL_W, PANEL_H)
+    let pmax = || Marker {
+        x: f.pmax_mpa,
+        label: format!("pmax {} MPa", super::fmt_num(f.pmax_mpa)),
+    };
+    let mut panels = vec![braking, peak];
+    if !f.realistic_peak.is_empty() {
+        panels.push(Panel {
+            hlines: vec![pmax()],
+            ..Panel::new(
+                "Peak pressure with realistic physics (the real-oil check)",
+                "moving mass (kg)",
+                "peak pressure (MPa)",
+                f.realistic_peak.clone(),
+            )
+        });
+    }
+    panels_svg(&panels, PANEL_W, PANEL_H)
 }
 
 /// One panel of [`histogram_svg`].
@@ -144,6 +163,7 @@ mod tests {
         let f = EnvelopeFigure {
             braking: vec![s("extend", vec![17.0, 37.0, 57.0], vec![0.03, 0.04, 0.05])],
             peak: vec![s("extend", vec![17.0, 37.0, 57.0], vec![15.0, 18.0, 20.6])],
+            realistic_peak: vec![],
             worst_braking: Some(WorstMark {
                 mass_kg: 57.0,
                 value: 0.05,

@@ -136,6 +136,7 @@ pub(super) fn grid() -> Grid {
         value_format: |v| format!("{:.1}", v / 1e6),
         contour: Some((20.63e6, "pmax".into())),
         continuous: false,
+        scale: None,
     }
 }
 

@@ -6,8 +6,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::canvas::{
-    self, check_size, de, fmt_num, guarded, nice_ticks, padded_range, text_w, txt, txt_rot, x_desc,
-    x_tick, Area, AXIS, DESC_SIZE, LABEL_SIZE, MISSING, TEXT,
+    self, check_size, de, guarded, nice_ticks, padded_range, text_w, txt, txt_rot, x_desc, x_tick,
+    Area, AXIS, DESC_SIZE, LABEL_SIZE, MISSING, TEXT,
 };
 use super::contour;
 use super::PlotError;
@@ -33,6 +33,9 @@ pub struct Grid {
     /// The x and y values sample a continuous, evenly spaced axis (a fitted surface): the axes
     /// get ticks at round values between the cell centres instead of one label per cell.
     pub continuous: bool,
+    /// The range of the colour scale, `(low, high)`, from what the values mean (a peak pressure
+    /// from 0 to pmax): values beyond it take its end colours. `None`: the values' own range.
+    pub scale: Option<(f64, f64)>,
 }
 
 /// Viridis colour map, t in [0, 1].
@@ -157,7 +160,10 @@ impl Layout {
     fn new(grid: &Grid, width: u32, height: u32) -> Result<Self, PlotError> {
         let (nx, ny) = (grid.x.len(), grid.y.len());
         let fmt = grid.value_format;
-        let zr = padded_range(grid.z.iter().flatten().copied(), 0.0, false);
+        let zr = match grid.scale {
+            Some((lo, hi)) if lo.is_finite() && hi.is_finite() && hi > lo => Some((lo, hi)),
+            _ => padded_range(grid.z.iter().flatten().copied(), 0.0, false),
+        };
         let (zmin, zmax) = zr.unwrap_or((0.0, 1.0));
         let xt = axis_ticks(&grid.x, grid.continuous);
         let yt = axis_ticks(&grid.y, grid.continuous);
@@ -165,10 +171,14 @@ impl Layout {
 
         // colour-bar ticks at round values inside the value range
         let ticks: Vec<(f64, String)> = if zr.is_some() {
-            colour_bar_ticks(zmin, zmax)
-                .into_iter()
-                .map(|v| (v, fmt_num(v)))
-                .collect()
+            {
+                let ticks = colour_bar_ticks(zmin, zmax);
+                let d = canvas::ticks_decimals(&ticks);
+                ticks
+                    .into_iter()
+                    .map(|v| (v, canvas::fixed(v, d)))
+                    .collect()
+            }
         } else {
             Vec::new()
         };
@@ -258,10 +268,10 @@ impl Layout {
         (self.px(i).round() as i32, self.py(j).round() as i32)
     }
 
-    /// z mapped to [0, 1] over the value range.
+    /// z mapped to [0, 1] over the value range (the scale's ends beyond it).
     fn norm(&self, v: f64) -> f64 {
         let (zmin, zmax) = self.zr.unwrap_or((0.0, 1.0));
-        (v - zmin) / (zmax - zmin)
+        ((v - zmin) / (zmax - zmin)).clamp(0.0, 1.0)
     }
 
     /// Pixel corners of cell (`i`, `j`): (x0, y0) top left, (x1, y1) bottom right.
@@ -482,10 +492,13 @@ const AXIS_TICKS: usize = 8;
 /// (the category's value), or for a `continuous` axis of evenly spaced values round values
 /// placed by linear interpolation between the cell centres.
 fn axis_ticks(v: &[f64], continuous: bool) -> Vec<(f64, String)> {
+    // One format for the axis: the decimals that give every cell's value four significant
+    // digits.
     let per_cell = || {
+        let d = canvas::values_decimals(v, 4);
         v.iter()
             .enumerate()
-            .map(|(i, &x)| (i as f64, fmt_num(x)))
+            .map(|(i, &x)| (i as f64, canvas::fixed(x, d)))
             .collect()
     };
     let (Some(&first), Some(&last)) = (v.first(), v.last()) else {
@@ -503,9 +516,11 @@ fn axis_ticks(v: &[f64], continuous: bool) -> Vec<(f64, String)> {
     } else {
         (last + half, first - half)
     };
-    nice_ticks(lo, hi, AXIS_TICKS)
+    let ticks = nice_ticks(lo, hi, AXIS_TICKS);
+    let d = canvas::ticks_decimals(&ticks);
+    ticks
         .into_iter()
-        .map(|t| ((t - first) / span * cells, fmt_num(t)))
+        .map(|t| ((t - first) / span * cells, canvas::fixed(t, d)))
         .collect()
 }
 
@@ -669,6 +684,7 @@ mod tests {
             y: masses.clone(),
             z: vec![vec![1.0; 15]; 15],
             continuous: true,
+            scale: None,
             ..grid()
         };
         let svg = heatmap_svg(&g, 1000, 700).unwrap();

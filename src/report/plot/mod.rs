@@ -159,6 +159,7 @@ mod tests {
                     .collect(),
                 contour: Some((val(rnd()), "c".into())),
                 continuous: rnd() % 2 == 0,
+                scale: None,
                 ..grid()
             };
             let _ = heatmap_svg(&g, 250 + (rnd() % 900) as u32, 200 + (rnd() % 400) as u32);

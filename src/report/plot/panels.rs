@@ -303,12 +303,18 @@ where
         .map_err(de)?
         .set_secondary_coord(xr, r0..r1);
     let x = chart.x_range();
-    let digits = [
-        canvas::tick_digits(x.start, x.end, X_LABELS),
-        canvas::tick_digits(yl.0, yl.1, Y_LABELS),
-        canvas::tick_digits(r0, r1, Y_LABELS),
+    // One number format per axis: every tick label with the decimals of the axis's step (a
+    // logarithmic x axis keeps the significant digits that tell its decades apart).
+    let formats = [
+        if panel.log_x {
+            Format::Significant(canvas::tick_digits(x.start, x.end, X_LABELS))
+        } else {
+            Format::Decimals(canvas::axis_decimals(x.start, x.end, X_LABELS))
+        },
+        Format::Decimals(canvas::axis_decimals(yl.0, yl.1, Y_LABELS)),
+        Format::Decimals(canvas::axis_decimals(r0, r1, Y_LABELS)),
     ];
-    draw_axes(&mut chart, panel, right_label, digits)?;
+    draw_axes(&mut chart, panel, right_label, formats)?;
     // Reference lines first, so data is drawn over them.
     draw_hlines(area, &mut chart, panel)?;
     draw_markers(area, &mut chart, panel, yl)?;
@@ -328,19 +334,37 @@ const Y_LABELS: usize = 10;
 /// Tick labels on an x axis at most.
 const X_LABELS: usize = 8;
 
+/// How an axis writes its tick labels.
+#[derive(Clone, Copy)]
+enum Format {
+    /// Every label with this many decimals.
+    Decimals(usize),
+    /// Each label with this many significant digits (a logarithmic axis).
+    Significant(usize),
+}
+
+impl Format {
+    fn label(self, v: f64) -> String {
+        match self {
+            Self::Decimals(d) => canvas::fixed(v, d),
+            Self::Significant(n) => fmt_num_digits(v, n),
+        }
+    }
+}
+
 /// The mesh, tick labels and axis labels; the right axis when it has a label.
 fn draw_axes<X>(
     chart: &mut Chart<'_, '_, X>,
     panel: &Panel,
     right_label: Option<&str>,
-    [x_digits, y_digits, right_digits]: [usize; 3],
+    [x_format, y_format, right_format]: [Format; 3],
 ) -> Result<(), PlotError>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let fx = |v: &f64| fmt_num_digits(*v, x_digits);
-    let fy = |v: &f64| fmt_num_digits(*v, y_digits);
-    let fr = |v: &f64| fmt_num_digits(*v, right_digits);
+    let fx = |v: &f64| x_format.label(*v);
+    let fy = |v: &f64| y_format.label(*v);
+    let fr = |v: &f64| right_format.label(*v);
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
@@ -513,8 +537,14 @@ where
     Ok(())
 }
 
+/// Radius of a solid series' point markers (filled), px.
+const DOT_RADIUS: i32 = 3;
+/// Radius of a dashed series' point markers (rings around where a solid one's dot would be), px.
+const RING_RADIUS: i32 = 5;
+
 /// One series: its pieces as lines (dashed or solid, on its axis), its legend entry with the
-/// first piece, circles at the points when it has markers (or a piece is a single point).
+/// first piece, markers at the points when it has them (or a piece is a single point): dots for
+/// a solid series, rings for a dashed one.
 fn draw_data<'a, 'b: 'a, X>(chart: &mut Chart<'a, 'b, X>, p: &Prepared) -> Result<(), PlotError>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -541,22 +571,30 @@ where
                 } else {
                     st
                 };
-                let dot = if markers {
-                    c.filled()
-                } else {
-                    c.mix(0.0).filled()
+                // a dashed series' points are rings, a solid one's dots: where two curves of
+                // one colour coincide, both show
+                let dot = match (markers, dashed) {
+                    (false, _) => c.mix(0.0).filled(),
+                    (true, false) => c.filled(),
+                    (true, true) => c.stroke_width(2),
                 };
+                let r = if dashed { RING_RADIUS } else { DOT_RADIUS };
                 // dashes short enough that the dot between them leaves the gaps visible
                 EmptyElement::at((x, y))
                     + PathElement::new(vec![(0, 0), (5, 0)], st)
                     + PathElement::new(vec![(5, 0), (16, 0)], gap)
                     + PathElement::new(vec![(16, 0), (21, 0)], st)
-                    + Circle::new((10, 0), 3, dot)
+                    + Circle::new((10, 0), r, dot)
             });
             first = false;
         }
         if p.series.markers || seg.len() == 1 {
-            let circles = seg.iter().map(|&q| Circle::new(q, 3, style.filled()));
+            let (r, st) = if p.dashed {
+                (RING_RADIUS, style)
+            } else {
+                (DOT_RADIUS, style.filled())
+            };
+            let circles = seg.iter().map(|&q| Circle::new(q, r, st));
             if p.right {
                 chart.draw_secondary_series(circles).map_err(de)?;
             } else {

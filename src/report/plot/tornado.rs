@@ -1,13 +1,18 @@
 //! Tornado charts of sensitivities: one row per parameter, a blue bar from 0 to the change at
 //! the parameter's low value and a red one to the change at its high value, on an axis
 //! symmetric around 0, with the values printed at the bar ends.
+//!
+//! One number format per label set: the values at the bar ends all carry the decimals that give
+//! the largest three significant digits, the axis's ticks the decimals their step needs; never
+//! an exponent (the caller picks the unit that keeps the
+//! largest change between 1 and 1000).
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::canvas::{
-    self, check_size, de, fmt_num, guarded, nice_ticks, text_w, txt, x_desc, x_tick, Area, AXIS,
-    GRID_BOLD, LABEL_SIZE, PALETTE, TEXT,
+    self, check_size, de, guarded, nice_ticks, text_w, txt, x_desc, x_tick, Area, AXIS, GRID_BOLD,
+    LABEL_SIZE, PALETTE, TEXT,
 };
 use super::PlotError;
 
@@ -17,6 +22,17 @@ const C_LOW: RGBColor = PALETTE[0];
 const C_HIGH: RGBColor = PALETTE[1];
 /// Font size of the values at the bar ends.
 const VALUE_SIZE: f64 = LABEL_SIZE - 1.0;
+/// Significant digits of the largest value at a bar end; the others take its decimals.
+const VALUE_DIGITS: i32 = 3;
+
+/// The decimals every value label of a chart whose largest |value| is `m` takes: those that
+/// give `m` [`VALUE_DIGITS`] significant digits.
+fn value_decimals(m: f64) -> usize {
+    if !(m > 0.0 && m.is_finite()) {
+        return 0;
+    }
+    (VALUE_DIGITS - 1 - m.log10().floor() as i32).clamp(0, 9) as usize
+}
 
 /// Horizontal tornado chart, 900 px wide and 110 + 34 px per bar high. See [`bar_chart_svg_sized`].
 pub fn bar_chart_svg(
@@ -101,6 +117,8 @@ struct Layout {
     m: f64,
     row_h: f64,
     bar_h: f64,
+    /// Decimals of every value label ([`value_decimals`]).
+    decimals: usize,
 }
 
 impl Layout {
@@ -129,10 +147,11 @@ impl Layout {
             )));
         }
         // value-label room on each side
+        let decimals = value_decimals(m);
         let vals_w = low
             .iter()
             .chain(high)
-            .map(|v| text_w(&fmt_num(*v), VALUE_SIZE) + 12)
+            .map(|v| text_w(&canvas::fixed(*v, decimals), VALUE_SIZE) + 12)
             .max()
             .unwrap_or(40)
             .min((right - left) / 4);
@@ -147,6 +166,7 @@ impl Layout {
             m,
             row_h,
             bar_h: (row_h * 0.62).min(30.0),
+            decimals,
         })
     }
 
@@ -188,14 +208,16 @@ impl Layout {
     fn draw_x_axis(&self, root: &Area, x_label: &str) -> Result<(), PlotError> {
         let (left, right, top, bottom) = (self.left, self.right, self.top, self.bottom);
         let vis = self.m * (right - left) as f64 / (self.ax1 - self.ax0) as f64; // visible half-range
-        for t in nice_ticks(-vis, vis, 8) {
+        let ticks = nice_ticks(-vis, vis, 8);
+        let decimals = canvas::ticks_decimals(&ticks);
+        for t in ticks {
             let x = self.xpix(t);
             if x < left || x > right {
                 continue;
             }
             root.draw(&PathElement::new(vec![(x, top), (x, bottom)], GRID_BOLD))
                 .map_err(de)?;
-            x_tick(root, &fmt_num(t), x, bottom)?;
+            x_tick(root, &canvas::fixed(t, decimals), x, bottom)?;
         }
         root.draw(&Rectangle::new(
             [(left, top), (right, bottom)],
@@ -241,7 +263,13 @@ impl Layout {
                 } else {
                     self.xpix(v) + 4
                 };
-                value(root, v, (x, ((y0 + y1) / 2.0).round() as i32), c)?;
+                value(
+                    root,
+                    v,
+                    self.decimals,
+                    (x, ((y0 + y1) / 2.0).round() as i32),
+                    c,
+                )?;
             }
             return Ok(());
         }
@@ -257,7 +285,7 @@ impl Layout {
         };
         for (v, c, other) in [(a, C_LOW, b), (b, C_HIGH, a)] {
             if v.is_finite() {
-                value(root, v, (end(v), yc_i), c)?;
+                value(root, v, self.decimals, (end(v), yc_i), c)?;
             } else {
                 // missing value: "–" on the side opposite the other bar
                 let left_of_zero = other >= 0.0 || !other.is_finite();
@@ -289,10 +317,24 @@ impl Layout {
     }
 }
 
-/// The value `v` at `at`, away from the zero line.
-fn value(root: &Area, v: f64, at: (i32, i32), c: RGBColor) -> Result<(), PlotError> {
+/// The value `v` with `decimals` decimals at `at`, away from the zero line.
+fn value(
+    root: &Area,
+    v: f64,
+    decimals: usize,
+    at: (i32, i32),
+    c: RGBColor,
+) -> Result<(), PlotError> {
     let anchor = if v < 0.0 { HPos::Right } else { HPos::Left };
-    txt(root, &fmt_num(v), at, VALUE_SIZE, c, anchor, VPos::Center)
+    txt(
+        root,
+        &canvas::fixed(v, decimals),
+        at,
+        VALUE_SIZE,
+        c,
+        anchor,
+        VPos::Center,
+    )
 }
 
 #[cfg(test)]
