@@ -132,3 +132,23 @@ fn reference_lines_mark_a_band_and_the_envelope_ends() {
         .assert()
         .code(2);
 }
+
+#[test]
+fn a_triggered_switch_off_is_marked_where_it_fired_not_at_the_pulse_edge() {
+    use advisor::report::time_history_markers;
+    use advisor::simulate::{simulate, Options};
+    use advisor::Problem;
+    let mut p = Problem::default();
+    p.params.switch_off_position = Some(0.5);
+    let sim = simulate(&p, &Options::default()).unwrap();
+    let t = sim.metrics.switch_off_time_s;
+    // the paper's rod reaches 500 mm at 139 ms, well before its 210 ms pulse edge
+    assert!((t - p.params.pulse_off).abs() > 0.05, "{t}");
+    let m = time_history_markers(&p, &sim);
+    assert_eq!(m[0].x, t);
+    assert!((m[1].x - (t + sim.metrics.braking_time_s)).abs() < 1e-12);
+    // a pulse run: the pulse's own edge
+    let p = Problem::default();
+    let sim = simulate(&p, &Options::default()).unwrap();
+    assert_eq!(time_history_markers(&p, &sim)[0].x, p.params.pulse_off);
+}

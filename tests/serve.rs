@@ -1134,3 +1134,87 @@ fn slow_clients_cannot_hold_the_connections() {
     );
     assert!(worst < 2.0, "{worst} s");
 }
+
+#[test]
+fn the_page_starts_at_the_served_problems_duty_and_shows_a_rule_files_move() {
+    let near = |v: &Value, x: f64| (v.as_f64().unwrap() - x).abs() < 1e-12;
+    // A press of its own (63/36 mm, 500 mm, 16 MPa, 120 kg): the page opens at its mass, an
+    // envelope around it and a move inside its stroke.
+    let file = format!("{}/problems/press.toml", env!("CARGO_MANIFEST_DIR"));
+    let press = Server::start(&["--problem", &file]);
+    let d = press.get("/api/problem").json();
+    assert!(
+        near(&d["mass_kg"], 120.0) && near(&d["stroke_m"], 0.5),
+        "{d}"
+    );
+    assert!(
+        near(&d["masses_kg"][0], 80.0) && near(&d["masses_kg"][1], 160.0),
+        "{d}"
+    );
+    assert!(
+        near(&d["from_m"], 0.0625) && near(&d["target_m"], 0.375),
+        "{d}"
+    );
+    assert!(d["mass_slider_max_kg"].as_f64().unwrap() >= 160.0);
+    let summary = d["summary"].as_str().unwrap();
+    assert!(
+        summary.starts_with(&format!("problem {file} (fingerprint "))
+            && summary.contains("5 parameters differ from the paper's"),
+        "{summary}"
+    );
+    // The paper's: its studied masses and the move of the control study.
+    let paper = Server::start(&[]);
+    let d = paper.get("/api/problem").json();
+    assert!(
+        near(&d["masses_kg"][0], 17.0) && near(&d["masses_kg"][1], 57.0),
+        "{d}"
+    );
+    assert!(near(&d["from_m"], 0.1) && near(&d["target_m"], 0.6), "{d}");
+    // A rule file's Structured Text, as `control --out-st` wrote it from the same answer.
+    let dir = format!("{}/results/control", env!("CARGO_MANIFEST_DIR"));
+    let rule: Value =
+        serde_json::from_str(&std::fs::read_to_string(format!("{dir}/rule.json")).unwrap())
+            .unwrap();
+    let st = paper.post("/api/structured-text", &json!({ "rule": rule }));
+    assert_eq!(st.status, 200, "{}", st.body);
+    assert_eq!(
+        st.json()["structured_text"],
+        std::fs::read_to_string(format!("{dir}/rule.st")).unwrap()
+    );
+    let r = paper.post("/api/structured-text", &json!({}));
+    assert_eq!(r.status, 400, "{}", r.body);
+    // The move under the rule: simulate --rule's run, its verdict, the command that reproduces it.
+    let v = paper.post("/api/view", &json!({ "rule": rule, "mass": "47kg" }));
+    assert_eq!(v.status, 200, "{}", v.body);
+    let v = v.json();
+    assert_eq!(
+        v["command"],
+        "advisor simulate --rule rule.json --mass 47kg --format json"
+    );
+    let (code, out) = cli(&[
+        "simulate",
+        "--rule",
+        &format!("{dir}/rule.json"),
+        "--mass",
+        "47kg",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    let out: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["simulate"]["metrics"], out["metrics"]);
+    assert!(v["rule_lines"][0]
+        .as_str()
+        .unwrap()
+        .starts_with("rule: target 600.000 mm"));
+    assert_eq!(v["message"], Value::Null);
+    // Outside what the rule proves: the verdict says so (the command line's exit 1).
+    let v = paper.post("/api/view", &json!({ "rule": rule, "mass": "80kg" }));
+    assert_eq!(v.status, 200, "{}", v.body);
+    assert_eq!(v.header("x-advisor-exit-code"), Some("1"));
+    assert!(v.json()["message"].as_str().unwrap().contains("80 kg"));
+    // The paper's rule on the press's server: another machine, refused naming what differs.
+    let r = press.post("/api/view", &json!({ "rule": rule, "mass": "47kg" }));
+    assert_eq!(r.status, 400, "{}", r.body);
+    assert!(r.body.contains("piston_diameter"), "{}", r.body);
+}

@@ -141,6 +141,18 @@ fn calibrate_recovers_dead_volumes() {
     assert!(after < before / 10.0, "{before} -> {after}");
     assert!(v["iterations"].as_u64().unwrap() >= 1);
     assert!(v["evaluations"].as_u64().unwrap() > v["iterations"].as_u64().unwrap());
+    // The file names the machine it was measured on (the paper's here) and the machine as
+    // calibrated: another fingerprint, since the dead volumes are the machine's.
+    let paper = advisor::Problem::default();
+    assert_eq!(v["problem"]["fingerprint"], paper.fingerprint());
+    let mut calibrated = paper.clone();
+    calibrated.params.dead_volume_a = a;
+    calibrated.params.dead_volume_b = b;
+    assert_eq!(
+        v["problem"]["calibrated_fingerprint"],
+        calibrated.fingerprint()
+    );
+    assert_ne!(v["problem"]["calibrated_fingerprint"], paper.fingerprint());
 }
 
 #[test]

@@ -42,15 +42,13 @@ pub fn time_history_svg(
     time_history_limit_svg(problem, sim, rows, None)
 }
 
-/// [`time_history_svg`] with the pressure limit `pmax_pa` drawn across the pressure panel (the
-/// live view of `advisor serve`, where the limit is a setting of the page).
-pub fn time_history_limit_svg(
-    problem: &Problem,
-    sim: &Simulation,
-    rows: &[TraceRow],
-    pmax_pa: Option<f64>,
-) -> Result<String, PlotError> {
-    let t_off = problem.params.pulse_off;
+/// The events a time history marks: the falling edge where the run had it (the pulse's, or
+/// where a position trigger or a rule switched the valve off: a move's switch-off lies far past
+/// `pulse_off`) and the end of braking after it.
+pub fn time_history_markers(problem: &Problem, sim: &Simulation) -> Vec<Marker> {
+    let t_off = Some(sim.metrics.switch_off_time_s)
+        .filter(|t| t.is_finite())
+        .unwrap_or(problem.params.pulse_off);
     let mut markers = vec![Marker {
         x: t_off,
         label: "valve closes (falling edge)".into(),
@@ -61,6 +59,18 @@ pub fn time_history_limit_svg(
             label: format!("rod stopped (t_b = {:.3} s)", sim.metrics.braking_time_s),
         });
     }
+    markers
+}
+
+/// [`time_history_svg`] with the pressure limit `pmax_pa` drawn across the pressure panel (the
+/// live view of `advisor serve`, where the limit is a setting of the page).
+pub fn time_history_limit_svg(
+    problem: &Problem,
+    sim: &Simulation,
+    rows: &[TraceRow],
+    pmax_pa: Option<f64>,
+) -> Result<String, PlotError> {
+    let markers = time_history_markers(problem, sim);
     let mut spool = series("spool position x_v", rows, |r| r.spool_position_m * 1e3);
     spool.dashed = true;
     let a = Panel {

@@ -13,6 +13,7 @@
 pub mod calibrate;
 pub mod calibrated;
 pub mod control;
+pub mod explorer;
 pub mod input;
 pub mod optimize;
 pub mod replay;

@@ -126,6 +126,22 @@ pub fn rule_problem(
     };
     let (with_rule, file_target) = file.apply(&base, direction)?;
     let problem = scenario::apply(with_rule, input, options)?;
+    // Another machine first: it is why a move of the file does not fit this one's stroke.
+    let boxed: Vec<&String> = file.envelope.uncertain.keys().collect();
+    let machine: Vec<Difference> = problem
+        .differences(&rule_problem, &[Role::Machine])
+        .into_iter()
+        .filter(|d| !boxed.contains(&&d.name))
+        .collect();
+    if !machine.is_empty() && !other_problem {
+        return Err(other_machine(
+            &file,
+            &rule.origin,
+            &problem,
+            &machine,
+            source,
+        ));
+    }
     let target_m = target.unwrap_or(file_target);
     let x0 = problem.initial_position();
     let stroke = problem.params.stroke;
@@ -143,21 +159,6 @@ pub fn rule_problem(
                 format_quantity(x0, Dim::Length),
                 direction.name()
             ),
-        ));
-    }
-    let boxed: Vec<&String> = file.envelope.uncertain.keys().collect();
-    let machine: Vec<Difference> = problem
-        .differences(&rule_problem, &[Role::Machine])
-        .into_iter()
-        .filter(|d| !boxed.contains(&&d.name))
-        .collect();
-    if !machine.is_empty() && !other_problem {
-        return Err(other_machine(
-            &file,
-            &rule.origin,
-            &problem,
-            &machine,
-            source,
         ));
     }
     let proven = file.design().apply(&rule_problem);

@@ -2,11 +2,15 @@
 // it loads; moving the response-time slider changes the braking time and the plotted curve; the
 // metrics it shows are `advisor simulate --format json`'s for the design it shows (run as the
 // command line the page gives); Optimize and Control move the sliders onto the command line's
-// recommendation. Screenshots: target/serve-browser.png (the whole page, after the test) and
-// docs/serve.png (the README's).
+// recommendation. Served with a problem file that is not the paper's (problems/press.toml, a
+// 63/36 mm, 500 mm press of 80-160 kg), the page starts at that problem's duty, and its Optimize
+// and Control show their answers (the command line's numbers), Control's with the rule table,
+// the landing errors per load, the Structured Text and the move under the rule. Screenshots:
+// target/serve-browser.png and target/serve-press.png (the whole pages, after the tests), and
+// docs/serve.png and docs/serve-press.png (the README's and the guide's).
 import { chromium } from "playwright-core";
 import { execFileSync } from "node:child_process";
-import { mkdtempSync, mkdirSync, rmSync } from "node:fs";
+import { mkdtempSync, mkdirSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import assert from "node:assert/strict";
@@ -27,11 +31,19 @@ async function check(name, f) {
 }
 
 // The command line the page shows, run: its JSON.
-function runShown(command) {
+function runShown(command, cwd) {
   const words = command.split(" ");
   assert.equal(words[0], "advisor");
   assert.ok(!command.includes("'"), `a quoted word: ${command}`);
-  return JSON.parse(execFileSync(advisor, words.slice(1), { encoding: "utf8" }));
+  let out;
+  try {
+    out = execFileSync(advisor, words.slice(1), { encoding: "utf8", cwd });
+  } catch (e) {
+    // exit 1 (a limit not met) still prints its JSON
+    if (e.status !== 1) throw e;
+    out = e.stdout;
+  }
+  return JSON.parse(out);
 }
 
 const server = await startServer();
@@ -45,9 +57,11 @@ const context = await chromium.launchPersistentContext(profile, {
 });
 const page = context.pages()[0] || await context.newPage();
 const external = [];
-page.on("request", (r) => { if (!r.url().startsWith(server.url) && !r.url().startsWith("data:") && !r.url().startsWith("blob:")) external.push(r.url()); });
+// The server the page is served by (the paper's, then the press's).
+let serving = server.url;
+page.on("request", (r) => { if (!r.url().startsWith(serving) && !r.url().startsWith("data:") && !r.url().startsWith("blob:")) external.push(r.url()); });
 const errors = [];
-page.on("pageerror", (e) => errors.push(String(e)));
+page.on("pageerror", (e) => { errors.push(String(e)); console.log(`  page error: ${e}`); });
 
 const views = async () => Number(await page.evaluate(() => document.body.dataset.views || 0));
 const shown = async () => page.evaluate(() => {
@@ -188,9 +202,127 @@ try {
     await page.screenshot({ path: path.join(root, "docs/serve.png"), fullPage: true });
   }
 } finally {
+  await server.stop();
+}
+
+// The same page served with a problem file of another machine.
+const press = path.join(root, "problems/press.toml");
+const pressServer = await startServer(["--problem", press]);
+serving = pressServer.url;
+try {
+  const text = async (id) => page.textContent(`#${id}`);
+  await check("served with press.toml, the page starts at the problem's duty: its mass, an envelope around it, a move inside its stroke", async () => {
+    await page.goto(pressServer.url + "/");
+    await page.waitForFunction(() => Number(document.body.dataset.views || 0) >= 1, null, { timeout: 20000 });
+    assert.match(await text("problem"), /^problem .*press\.toml \(fingerprint [0-9a-f]{16}\): 5 parameters differ from the paper's: .*stroke 500 mm/);
+    assert.equal(Number(await page.inputValue("#mass-number")), 120);
+    assert.ok(Number(await page.getAttribute("#mass-range", "max")) >= 160, "the mass slider reaches the envelope's heaviest mass");
+    assert.equal(await page.inputValue("#env-lo"), "80");
+    assert.equal(await page.inputValue("#env-hi"), "160");
+    assert.equal(await page.isChecked("#env-extend"), true);
+    assert.equal(await page.isChecked("#env-retract"), true);
+    assert.equal(await page.inputValue("#move-from"), "62.5");
+    assert.equal(await page.inputValue("#move-target"), "375");
+    const s = await shown();
+    assert.match(s.command, /^advisor simulate --problem \S*press\.toml /);
+    sameAsCli(s);
+  });
+
+  await check("Optimize on press.toml shows the command line's answer: baseline against recommended at their points, gain, warnings, notes, frontier", async () => {
+    await page.click("#optimize");
+    await page.waitForFunction(() => document.body.dataset.jobDone === "1", null, { timeout: 120000 });
+    const command = await text("cmd-job");
+    assert.match(command, /^advisor optimize --problem \S*press\.toml --pmax 20\.63MPa --physics paper --mass 80kg\.\.160kg --direction extend,retract /);
+    const cli = runShown(command);
+    const answer = await text("answer-body");
+    const w = cli.envelope.worst, bw = cli.envelope.baseline_worst;
+    assert.ok(answer.includes(`${w.braking_time_s.toFixed(4)} s`), "the recommended worst braking time");
+    assert.ok(answer.includes(`${bw.braking_time_s.toFixed(4)} s`), "the baseline's worst braking time");
+    assert.ok(answer.includes(`${w.at.mass_kg} kg ${w.at.direction}`), "the point of the worst braking time");
+    assert.ok(answer.includes(`(${cli.improvement.braking_time_percent.toFixed(1)} %)`), "the gain");
+    const items = (h) => page.evaluate((h) => {
+      const head = [...document.querySelectorAll("#answer-body h3")].find(e => e.textContent === h);
+      const next = head && head.nextElementSibling;
+      return next && next.tagName === "UL" ? [...next.querySelectorAll("li")].map(l => l.textContent) : [];
+    }, h);
+    assert.deepEqual(await items("warnings"), cli.warnings);
+    assert.ok(cli.warnings.some(w => w.includes("pump pressure 16 MPa")), "the 16 MPa supply is outside the paper's range");
+    assert.deepEqual(await items("notes"), cli.notes);
+    const frontierRows = await page.evaluate(() => {
+      const head = [...document.querySelectorAll("#answer-body h3")].find(e => e.textContent.startsWith("frontier"));
+      return head ? head.nextElementSibling.querySelectorAll("tr").length - 1 : 0;
+    });
+    assert.equal(frontierRows, cli.frontier.length);
+    assert.ok(Math.abs(Number(await page.inputValue("#opening-number")) - cli.design.opening_m * 1e3) < 1e-9, "the sliders hold the design");
+  });
+
+  await check("Control on press.toml shows the rule table, the landing error per load, the worst cycle time and the Structured Text, and the view is the move under the rule", async () => {
+    await page.click("#control");
+    await page.waitForFunction(() => document.body.dataset.jobDone === "2", null, { timeout: 180000 });
+    const command = await text("cmd-job");
+    assert.match(command, /^advisor control --from 62\.5mm --target 375mm --tolerance 0\.5mm --pmax 20\.63MPa --problem \S*press\.toml |^advisor control --problem \S*press\.toml --from 62\.5mm --target 375mm --tolerance 0\.5mm /);
+    const cli = runShown(command);
+    assert.equal(cli.results.feasible, true, "the move is landed");
+    const answer = await text("answer-body");
+    assert.ok(answer.includes(`worst cycle time ${cli.results.worst_cycle_time_s.toFixed(4)} s`), "the worst cycle time");
+    for (const r of cli.rules) {
+      for (const lead of r.leads_m) assert.ok(answer.includes((lead * 1e3).toFixed(3)), `the lead ${lead} m`);
+    }
+    const pointRows = await page.evaluate(() => {
+      const head = [...document.querySelectorAll("#answer-body h3")].find(e => e.textContent.startsWith("landing error per load"));
+      return [...head.nextElementSibling.querySelectorAll("tr")].slice(1).map(r => [...r.children].map(c => c.textContent));
+    });
+    assert.equal(pointRows.length, cli.results.points.length);
+    // in the command line's order: by direction, then mass
+    const points = [...cli.results.points].sort((a, b) => a.direction.localeCompare(b.direction) || a.mass_kg - b.mass_kg);
+    points.forEach((p, i) => {
+      assert.equal(pointRows[i][0], p.direction);
+      assert.equal(pointRows[i][3], `${(p.error_min_m * 1e3).toFixed(4)} .. ${(p.error_max_m * 1e3).toFixed(4)}`);
+    });
+    assert.ok(answer.includes(`throttle A ${cli.throttles.a}, throttle B ${cli.throttles.b}`), "the throttles as the rule file states them");
+    await page.waitForFunction(() => document.body.dataset.structuredText === "1", null, { timeout: 10000 });
+    const st = await text("st-text");
+    assert.match(st, /FUNCTION_BLOCK/);
+    assert.ok(st.includes(cli.problem.fingerprint), "the Structured Text names the problem's fingerprint");
+    // The view: the move under the rule, its command line runs the downloaded rule file.
+    await page.waitForFunction(() => document.body.dataset.view === "move" && document.getElementById("cmd-view").textContent.includes("--rule"), null, { timeout: 20000 });
+    assert.match(await text("view-title"), /^Move 62\.5 → 375\.0 mm under the rule \(extend, 120kg\)/);
+    // The rule file the page offers is the command line's answer.
+    const rule = JSON.stringify(cli, null, 2);
+    const offered = await page.evaluate(() => document.getElementById("download-rule").dataset.fingerprint);
+    assert.equal(offered, cli.problem.fingerprint);
+    const dir = mkdtempSync(path.join(tmpdir(), "advisor-rule-"));
+    try {
+      writeFileSync(path.join(dir, "rule.json"), rule);
+      const s = await shown();
+      assert.match(s.command, /^advisor simulate --rule rule\.json /);
+      const replay = runShown(s.command, dir);
+      assert.equal(s.stopping_distance.value, replay.metrics.stopping_distance_m);
+      assert.ok(Math.abs(replay.metrics.final_position_m - 0.375) <= 0.0005, `landed at ${replay.metrics.final_position_m} m`);
+    } finally {
+      rmSync(dir, { recursive: true, force: true });
+    }
+    // The answer of Control with the view on the move, for the guide.
+    await page.waitForTimeout(1000);
+    await page.screenshot({ path: path.join(root, "target/serve-press.png"), fullPage: true });
+    if (process.env.UPDATE_README_SCREENSHOT) {
+      await page.screenshot({ path: path.join(root, "docs/serve-press.png"), fullPage: true });
+    }
+    // A change of the design leaves the move.
+    const n = await views();
+    await page.locator("#response_time-range").fill("20");
+    await page.waitForFunction((n) => Number(document.body.dataset.views) > n, n, { timeout: 10000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.view), "pulse");
+  });
+
+  await check("the press page loaded nothing from elsewhere and raised no script error", async () => {
+    assert.deepEqual(external, []);
+    assert.deepEqual(errors, []);
+  });
+} finally {
   await context.close();
   rmSync(profile, { recursive: true, force: true });
-  await server.stop();
+  await pressServer.stop();
 }
 console.log(`browser: ${passed} passed, ${failed} failed`);
 process.exit(failed ? 1 : 0);

@@ -10,6 +10,10 @@
 //!   `GET /api/jobs/ID` for the phase, the simulations so far and, once done, the HTTP status,
 //!   exit status and result of `advisor optimize` / `advisor control --format json`;
 //! * `GET /api/status`: the runs going and waiting;
+//! * `GET /api/problem`: the served problem (its identity) and the defaults the page starts
+//!   from (its mass, envelope, move, pmax);
+//! * `POST /api/structured-text`: a rule file's (the `rule` key) Structured Text, as
+//!   `control --out-st` writes it;
 //! * `POST /api/view`, `POST /api/view/envelope`: the page's own: the same answers with their
 //!   figures (the report's SVG plots, drawn here), the command line that reproduces them and the
 //!   design as a problem file.
@@ -94,6 +98,8 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/api/control", post(control))
         .route("/api/jobs/{id}", get(job))
         .route("/api/status", get(status))
+        .route("/api/problem", get(problem))
+        .route("/api/structured-text", post(structured_text))
         .route("/api/view", post(view))
         .route("/api/view/envelope", post(view_envelope))
         .fallback(not_found)
@@ -240,7 +246,7 @@ async fn page() -> Response {
 async fn not_found() -> Response {
     respond(refusal(
         404,
-        "no such route: the API is POST /api/simulate, /api/envelope, /api/optimize, /api/control, GET /api/jobs/ID, /api/status",
+        "no such route: the API is POST /api/simulate, /api/envelope, /api/optimize, /api/control, /api/structured-text, GET /api/jobs/ID, /api/status, /api/problem",
     ))
 }
 
@@ -402,7 +408,7 @@ async fn simulate(State(app): State<Arc<App>>, body: Body) -> Response {
         // The answer has no trace: the step is checked, and no steps are kept for it.
         req.trace_step_s = None;
         let a = req.run().map_err(|e| request_error(&e))?;
-        Ok(Reply::result(a.json(timing), 0))
+        Ok(Reply::result(a.json(timing), a.status().code()))
     })
     .await
 }
@@ -434,7 +440,22 @@ async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
         let pmax = opt_positive(input.take("pmax"), Field::option("pmax"), Dim::Pressure)
             .and_then(|p| p.map(drawn_limit).transpose())
             .map_err(|e| input_error(&e))?;
-        let command = command_line(app, "simulate", &input, "--format json");
+        // A move under a rule file (the page's view after Control): the command line runs the
+        // file the page offers for download.
+        let rule = input.take("rule");
+        let command = command_line(
+            app,
+            if rule.is_some() {
+                "simulate --rule rule.json"
+            } else {
+                "simulate"
+            },
+            &input,
+            "--format json",
+        );
+        if let Some(r) = rule {
+            input.push("rule", r);
+        }
         if !input.has("trace_step") {
             input.push("trace_step", VIEW_TRACE_STEP);
         }
@@ -452,8 +473,10 @@ async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
                 "plot_svg": svg,
                 "command": command,
                 "problem_toml": a.problem.to_toml(),
+                "rule_lines": a.verdict.as_ref().map(|v| v.lines(&KEYS)),
+                "message": a.failure_message(),
             }),
-            0,
+            a.status().code(),
         ))
     })
     .await
@@ -595,6 +618,36 @@ async fn job(State(app): State<Arc<App>>, Path(id): Path<String>) -> Response {
             &format!("no job {id:?} (finished jobs are kept for a while, the oldest dropped)"),
         )),
     }
+}
+
+async fn problem(State(app): State<Arc<App>>) -> Response {
+    respond(
+        match advisor::request::explorer::ExplorerDefaults::of(&app.source) {
+            Ok(d) => Reply::result(d.json(), 0),
+            Err(e) => input_error(&e),
+        },
+    )
+}
+
+async fn structured_text(State(app): State<Arc<App>>, body: Body) -> Response {
+    answer(app, body, |_, mut input| {
+        let rule = input.take("rule").ok_or_else(|| {
+            input_error(&advisor::problem::InputError::bad(
+                Field::option("rule"),
+                "is required: the rule file of a control answer",
+            ))
+        })?;
+        let source = advisor::request::replay::RuleSource {
+            text: rule
+                .as_str()
+                .map_or_else(|| rule.to_string(), str::to_string),
+            origin: "rule".into(),
+        };
+        let text =
+            advisor::request::explorer::structured_text(&source).map_err(|e| input_error(&e))?;
+        Ok(Reply::result(json!({ "structured_text": text }), 0))
+    })
+    .await
 }
 
 async fn status(State(app): State<Arc<App>>) -> Response {

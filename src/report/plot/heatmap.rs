@@ -540,6 +540,7 @@ pub(super) fn colour_bar_ticks(zmin: f64, zmax: f64) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::canvas::fmt_num;
     use super::super::fixtures::{assert_has, grid};
     use super::*;
 
