@@ -1191,7 +1191,7 @@ use advisor::control::rule_file::{
     RULE_FILE_VERSION,
 };
 use advisor::control::{self, ControlSpec, RuleKind};
-use advisor::cosim::{Input, Stepper};
+use advisor::cosim::{CosimInput, Stepper};
 use advisor::optimize::{Design, DesignSpace};
 use advisor::problem::Direction;
 use advisor::simulate::{simulate_controlled, Controller, SwitchBy};
@@ -1377,7 +1377,7 @@ fn run_block(
     let mut stepper = Stepper::new(p, 0.0).unwrap();
     let hold = |stepper: &mut Stepper, u: f64, until: f64| {
         if until > stepper.time() {
-            let input = Input {
+            let input = CosimInput {
                 spool_command: u,
                 external_force_n: 0.0,
             };
@@ -1412,7 +1412,7 @@ fn run_block(
                 let mut found = None;
                 probe
                     .advance_observed(
-                        Input {
+                        CosimInput {
                             spool_command: applied,
                             external_force_n: 0.0,
                         },
@@ -2043,6 +2043,33 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
         "{active:?}"
     );
     assert_eq!(compare["controller"]["switch_by"], "compare");
+    // ... and warns that the task period forces the speed down, with the speed and cycle time
+    // of the answer and those compare switching gives.
+    let r = &v1["results"];
+    let forced = format!(
+        "the 1 ms task period forces the speed down: at {:.4} m/s (worst cycle time {:.4} s)",
+        r["limits"]["speed_m_s"].as_f64().unwrap(),
+        cycle(v1)
+    );
+    let warnings: Vec<&str> = r["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    let w = warnings
+        .iter()
+        .find(|w| w.starts_with(&forced))
+        .unwrap_or_else(|| panic!("{forced} in {warnings:?}"));
+    let alt = &r["compare_alternative"];
+    assert!(
+        w.contains(&format!(
+            "finds {:.4} m/s and a worst cycle time of {:.4} s",
+            alt["speed_m_s"].as_f64().unwrap(),
+            alt["worst_cycle_time_s"].as_f64().unwrap()
+        )),
+        "{w}"
+    );
     // The offsets are fine enough: neighbouring landings within 1 % of the tolerance (their
     // number follows the speed: 95 at this design's, at least 170 at the default answer's).
     for p in v1["results"]["points"].as_array().unwrap() {

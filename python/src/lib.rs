@@ -10,17 +10,16 @@
 //! answer with no design that meets the limits comes back with its status, and the package
 //! raises `InfeasibleError` carrying it.
 
-use advisor::control::RuleKind;
 use advisor::problem::{Field, InputError};
 use advisor::request::calibrate::CalibrateRequest;
 use advisor::request::control::ControlRequest;
 use advisor::request::optimize::OptimizeRequest;
 use advisor::request::report::is_report_file;
-use advisor::request::scenario::{self, Source};
-use advisor::request::simulate::SimulateRequest;
-use advisor::request::{ExitStatus, Input, ReportRequest, RequestError, Value};
-use advisor::spelling::{sentences, Describe, Plain, Setting, Spelling};
-use advisor::study::{self, Axis, Grid, InputValue, Origin, Values, METRIC_COLUMNS};
+use advisor::request::scenario::Source;
+use advisor::request::simulate::{trace_columns, SimulateRequest};
+use advisor::request::sweep::{Column, SweepRequest, METRIC_COLUMNS};
+use advisor::request::{Answer, ExitStatus, Input, ReportRequest, RequestError, Value};
+use advisor::spelling::{Describe, Plain, Setting, Spelling};
 use numpy::IntoPyArray;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -271,7 +270,7 @@ fn file_error(e: advisor::files::FileError) -> PyErr {
 const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// Run `work` without the GIL (other Python threads run meanwhile) on a thread pool of its own
-/// ([`advisor::study::task_pool`]: one thread per core, each carrying this call's stop), while
+/// ([`advisor::request::task_pool`]: one thread per core, each carrying this call's stop), while
 /// this thread looks for signals every [`SIGNAL_POLL`]. On one (Ctrl-C: `KeyboardInterrupt`)
 /// this call is asked to stop ([`advisor::interrupt`]: its simulations fail at once, a sweep
 /// stops between chunks; another thread's call runs on), the partial result is discarded, and
@@ -280,7 +279,7 @@ const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
     use std::sync::{Arc, Condvar, Mutex};
     let stop = advisor::interrupt::Stop::new();
-    let pool = advisor::study::task_pool(&stop, 0)
+    let pool = advisor::request::task_pool(&stop, 0)
         .map_err(|e| PyRuntimeError::new_err(format!("advisor: no threads for the call: {e}")))?;
     let done = Arc::new((Mutex::new(false), Condvar::new()));
     std::thread::scope(|scope| {
@@ -334,11 +333,13 @@ fn simulate<'py>(
     kwargs: &Bound<'py, PyDict>,
     timing: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
-    let timing = switch("timing", timing)?;
-    let req =
-        SimulateRequest::from_input(&source(problem)?, input(kwargs)?).map_err(request_error)?;
+    let mut given = input(kwargs)?;
+    if switch("timing", timing)? {
+        given.push("timing", true);
+    }
+    let req = SimulateRequest::from_input(&source(problem)?, given).map_err(request_error)?;
     let answer = py.detach(|| req.run()).map_err(request_error)?;
-    let json = answer.json(timing).to_string();
+    let json = json_text(&answer);
     if req.trace_step_s.is_none() {
         return Ok((json, None));
     }
@@ -347,23 +348,16 @@ fn simulate<'py>(
         .trace()
         .map_err(|e| request_error(RequestError::from(e)))?;
     let cols = PyDict::new(py);
-    let col = |f: fn(&advisor::simulate::TraceRow) -> f64| {
-        rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(py)
-    };
-    cols.set_item("time_s", col(|r| r.time_s))?;
-    cols.set_item("spool_position_m", col(|r| r.spool_position_m))?;
-    cols.set_item("position_m", col(|r| r.position_m))?;
-    cols.set_item("velocity_m_s", col(|r| r.velocity_m_s))?;
-    cols.set_item("p1_pa", col(|r| r.p1_pa))?;
-    cols.set_item("p2_pa", col(|r| r.p2_pa))?;
-    cols.set_item("friction_n", col(|r| r.friction_n))?;
+    for (name, values) in trace_columns(&rows) {
+        cols.set_item(name, values.into_pyarray(py))?;
+    }
     Ok((json, Some(cols)))
 }
 
 /// Columns of a sweep over the cartesian grid of `axes` (name → values, in order; the last
 /// varies fastest), every point on top of the problem: the varied inputs by their SI column
 /// name (`mass_kg`, …), the metric columns (NaN where a point failed), `error` (None or the
-/// reason) and `warnings`. A parameter both swept and fixed by a keyword is refused.
+/// reason) and `warnings`. The request refuses a parameter both swept and fixed.
 #[pyfunction]
 #[pyo3(signature = (problem, axes, kwargs))]
 fn sweep<'py>(
@@ -378,7 +372,7 @@ fn sweep<'py>(
             "expected a dict of parameter name to values, e.g. {\"mass\": [17, 27, 37]}",
         ))
     })?;
-    let mut list = Vec::new();
+    let mut given = Input::new();
     for (k, v) in axes.iter() {
         let name: String = k.extract().map_err(|_| {
             input_error(InputError::bad(
@@ -386,97 +380,25 @@ fn sweep<'py>(
                 "names must be strings",
             ))
         })?;
-        if kwargs.contains(&name)? {
-            return Err(input_error(InputError::Conflict {
-                first: Field::item("axes", &name),
-                second: Field::param(&name),
-                why: "both set it: sweep it or fix it, not both".into(),
-            }));
-        }
-        list.push(axis(&name, &value(&name, &v)?).map_err(input_error)?);
+        let values = value(&name, &v)?;
+        given.push("axes", Value::Array(vec![Value::String(name), values]));
     }
-    let base = scenario::problem(&source(problem)?, input(kwargs)?, &[]).map_err(input_error)?;
-    let grid = Grid::new(list).map_err(input_error)?;
-    let mut rows: Vec<study::Row> = Vec::with_capacity(grid.len());
+    for (name, v) in input(kwargs)?.into_entries() {
+        given.push(&name, v);
+    }
+    let req = SweepRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     // Parallel (rayon) and without the GIL: other Python threads run meanwhile.
-    interruptible(py, || study::run(&base, &grid, &mut (), &mut rows))?
-        .unwrap_or_else(|never| match never {});
+    let answer = interruptible(py, || req.columns())?;
     let out = PyDict::new(py);
-    for (k, a) in grid.axes().iter().enumerate() {
-        let column = a.column();
-        match &a.values {
-            Values::Numbers(_) => {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .map(|r| match r.inputs[k] {
-                        InputValue::Number(x) => x,
-                        _ => f64::NAN,
-                    })
-                    .collect();
-                out.set_item(column, v.into_pyarray(py))?;
-            }
-            Values::Choices(_) => {
-                let v: Vec<String> = rows.iter().map(|r| r.inputs[k].to_string()).collect();
-                out.set_item(column, v)?;
-            }
+    for (name, column) in answer.columns {
+        match column {
+            Column::Numbers(v) => out.set_item(name, v.into_pyarray(py))?,
+            Column::Texts(v) => out.set_item(name, v)?,
+            Column::Errors(v) => out.set_item(name, v)?,
+            Column::Warnings(v) => out.set_item(name, v)?,
         }
     }
-    for (j, name) in METRIC_COLUMNS.iter().enumerate() {
-        let v: Vec<f64> = rows
-            .iter()
-            .map(|r| match &r.result {
-                Ok(pr) => study::metric_values(&pr.metrics)[j]
-                    .as_f64()
-                    .unwrap_or(f64::NAN),
-                Err(_) => f64::NAN,
-            })
-            .collect();
-        out.set_item(*name, v.into_pyarray(py))?;
-    }
-    let errors: Vec<Option<String>> = rows
-        .iter()
-        .map(|r| r.result.as_ref().err().map(ToString::to_string))
-        .collect();
-    let warnings: Vec<Vec<String>> = rows
-        .iter()
-        .map(|r| {
-            r.result
-                .as_ref()
-                .map(|p| sentences(&p.warnings, &Plain))
-                .unwrap_or_default()
-        })
-        .collect();
-    out.set_item("error", errors)?;
-    out.set_item("warnings", warnings)?;
     Ok(out)
-}
-
-/// One axis of a sweep: a list text (`"0.12mm..0.52mm:5"`) or a list of values (numbers,
-/// quantity strings, `None`, or names for a choice).
-fn axis(name: &str, v: &Value) -> Result<Axis, InputError> {
-    let item = |i: &Value| -> Result<String, InputError> {
-        match i {
-            Value::Null => Ok("none".into()),
-            Value::String(s) => Ok(s.clone()),
-            Value::Number(n) => Ok(n.to_string()),
-            other => Err(InputError::bad(
-                Field::param(name),
-                format!(
-                    "expected numbers, quantity strings or names, got {}",
-                    advisor::request::input::kind(other)
-                ),
-            )),
-        }
-    };
-    let text = match v {
-        Value::Array(items) => items
-            .iter()
-            .map(item)
-            .collect::<Result<Vec<_>, _>>()?
-            .join(","),
-        other => item(other)?,
-    };
-    Axis::parse(name, &text, &Origin::Given)
 }
 
 /// `(json, status, message)` of an optimize request: the `optimize --format json` object, the
@@ -489,22 +411,29 @@ fn optimize(
     kwargs: &Bound<'_, PyDict>,
     timing: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, u8, String)> {
-    let timing = switch("timing", timing)?;
-    let req =
-        OptimizeRequest::from_input(&source(problem)?, input(kwargs)?).map_err(input_error)?;
+    let mut given = input(kwargs)?;
+    if switch("timing", timing)? {
+        given.push("timing", true);
+    }
+    let req = OptimizeRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     let answer = interruptible(py, || req.run(&mut ()))?.map_err(request_error)?;
-    Ok(answered(
-        answer.json(timing),
-        answer.failure_message(&Keywords),
-    ))
+    let message = answer.failure_message(&Keywords);
+    Ok(answered(&answer, message))
 }
 
-/// The JSON text, status and message of an answer.
-fn answered(json: serde_json::Value, failure: Option<String>) -> (String, u8, String) {
-    match failure {
-        None => (json.to_string(), ExitStatus::Success.code(), String::new()),
-        Some(m) => (json.to_string(), ExitStatus::Unmet.code(), m),
-    }
+/// An answer's JSON text, the command line's.
+fn json_text<A: Answer>(answer: &A) -> String {
+    serde_json::to_string(answer).expect("an answer serialises")
+}
+
+/// The JSON text, exit status and message (why it meets no limit) of an answer.
+fn answered<A: Answer>(answer: &A, message: Option<String>) -> (String, u8, String) {
+    let status = answer.status();
+    let message = match status {
+        ExitStatus::Success => String::new(),
+        _ => message.unwrap_or_default(),
+    };
+    (json_text(answer), status.code(), message)
 }
 
 /// `(json, status, message)` of a report request; the report's files are written into the
@@ -523,11 +452,13 @@ fn report(
 ) -> PyResult<(String, u8, String)> {
     let out = path("out", out)?;
     let no_optimize = switch("no_optimize", no_optimize)?;
-    let timing = switch("timing", timing)?;
+    let mut given = input(kwargs)?;
+    if switch("timing", timing)? {
+        given.push("timing", true);
+    }
     advisor::files::check_dir("out", &out, &is_report_file).map_err(file_error)?;
     let req = ReportRequest {
-        optimize: OptimizeRequest::from_input(&source(problem)?, input(kwargs)?)
-            .map_err(input_error)?,
+        optimize: OptimizeRequest::from_input(&source(problem)?, given).map_err(input_error)?,
         no_optimize,
     };
     let answer = interruptible(py, || req.run(&mut (), &Keywords))?.map_err(request_error)?;
@@ -546,10 +477,8 @@ fn report(
         advisor::files::write_all(Vec::new(), Some(folder))
     };
     py.detach(write).map_err(file_error)?;
-    Ok(answered(
-        answer.answer.json(timing),
-        answer.answer.failure_message(&Keywords),
-    ))
+    let message = answer.answer.failure_message(&Keywords);
+    Ok(answered(&answer, message))
 }
 
 /// `(json, status, message)` of a control request (`constant_lead`: one lead per direction,
@@ -562,16 +491,14 @@ fn control(
     kwargs: &Bound<'_, PyDict>,
     constant_lead: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, u8, String)> {
-    let constant_lead = switch("constant_lead", constant_lead)?;
-    let rule = if constant_lead {
-        RuleKind::ConstantLead
-    } else {
-        RuleKind::SpeedTable
-    };
-    let req =
-        ControlRequest::from_input(&source(problem)?, input(kwargs)?, rule).map_err(input_error)?;
+    let mut given = input(kwargs)?;
+    if switch("constant_lead", constant_lead)? {
+        given.push("rule", "constant-lead");
+    }
+    let req = ControlRequest::from_input(&source(problem)?, given).map_err(input_error)?;
     let answer = interruptible(py, || req.run())?.map_err(request_error)?;
-    Ok(answered(answer.json(), answer.failure_message(&Keywords)))
+    let message = answer.failure_message(&Keywords);
+    Ok(answered(&answer, message))
 }
 
 /// The JSON of a calibrate request against the measured series in file `measured`; with `out`,
@@ -603,7 +530,7 @@ fn calibrate(
     )
     .map_err(input_error)?;
     let answer = interruptible(py, || req.run())?.map_err(request_error)?;
-    let json = answer.json();
+    let json = serde_json::to_value(&answer).expect("an answer serialises");
     if let Some(out) = &out {
         let text = format!("{json:#}\n");
         py.detach(|| advisor::files::write_file("out", out, text))
@@ -629,16 +556,10 @@ fn read_json(keyword: &str, path: &Bound<'_, PyAny>) -> PyResult<String> {
 /// params` lists them.
 #[pyfunction]
 fn parameters() -> Vec<(String, String, Option<f64>, String, String)> {
-    advisor::params::PARAMS
-        .iter()
-        .map(|s| {
-            (
-                s.name.to_string(),
-                s.dim.si_unit().to_string(),
-                s.default,
-                s.bounds.describe(s.dim),
-                s.doc.to_string(),
-            )
+    advisor::report::tables::params::param_rows()
+        .into_iter()
+        .map(|(name, unit, default, allowed, doc)| {
+            (name.into(), unit.into(), default, allowed, doc.into())
         })
         .collect()
 }
@@ -655,6 +576,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_json, m)?)?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("METRIC_COLUMNS", METRIC_COLUMNS.to_vec())?;
+    // Each request's option names, the package's keywords (python/tests checks its signatures
+    // against them), and the defaults its signatures take.
+    let options = PyDict::new(m.py());
+    options.set_item("simulate", advisor::request::simulate::options())?;
+    options.set_item("sweep", advisor::request::sweep::OPTIONS.to_vec())?;
+    options.set_item("optimize", advisor::request::optimize::OPTIONS.to_vec())?;
+    options.set_item("control", advisor::request::control::OPTIONS.to_vec())?;
+    options.set_item("calibrate", advisor::request::calibrate::OPTIONS.to_vec())?;
+    options.set_item("scenario", vec!["pulse"])?;
+    m.add("OPTIONS", options)?;
+    m.add("CHOICES", advisor::request::scenario::CHOICES.to_vec())?;
+    m.add(
+        "DEFAULT_TRACE_STEP_S",
+        advisor::request::simulate::DEFAULT_TRACE_STEP_S,
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

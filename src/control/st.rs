@@ -86,12 +86,51 @@ pub fn structured_text(file: &RuleFile) -> String {
     s
 }
 
+/// The header's proof: the limits and physics, the task, the offsets checked, the delay, how
+/// it switches, and what the checks found.
+fn proof_lines(s: &mut String, file: &RuleFile) {
+    let c = &file.controller;
+    let p = &file.proof;
+    let physics = if p.physics.is_empty() {
+        "not recorded".to_string()
+    } else {
+        p.physics.join(" and ")
+    };
+    let _ = writeln!(
+        s,
+        "     tolerance +/-{:.3} mm, peak pressure <= {:.2} MPa, physics {physics},",
+        file.tolerance_m * 1e3,
+        file.pmax_pa / 1e6,
+    );
+    let how = match c.switch_by {
+        SwitchBy::Scan => "switching by this block's Valve output",
+        SwitchBy::Compare => "switching by a compare output at ComparePosition_mm",
+    };
+    let _ = writeln!(
+        s,
+        "     called every {:.3} ms (checked at {} offsets of the task against the move), I/O delay {:.3} ms, {how}.",
+        c.scan_time_s * 1e3,
+        p.scan_offsets,
+        c.io_delay_s * 1e3,
+    );
+    let _ = writeln!(
+        s,
+        "   Checked: worst landing error {:.4} mm, worst cycle time {:.4} s{}.",
+        p.worst_error_m * 1e3,
+        p.worst_cycle_time_s,
+        if p.feasible {
+            ""
+        } else {
+            " -- NOT within the limits: do not use"
+        }
+    );
+}
+
 /// The comment above the block: what it does, the design, and the proof (move, masses,
 /// directions, tolerance, scan time, I/O delay, physics), the wiring and the error codes.
 fn header(s: &mut String, file: &RuleFile) {
     let d = &file.design;
     let c = &file.controller;
-    let p = &file.proof;
     let dirs: Vec<&str> = file.envelope.directions.iter().map(|d| d.name()).collect();
     let _ = writeln!(
         s,
@@ -144,39 +183,7 @@ fn header(s: &mut String, file: &RuleFile) {
         file.envelope.mass_min_kg,
         file.envelope.mass_max_kg,
     );
-    let physics = if p.physics.is_empty() {
-        "not recorded".to_string()
-    } else {
-        p.physics.join(" and ")
-    };
-    let _ = writeln!(
-        s,
-        "     tolerance +/-{:.3} mm, peak pressure <= {:.2} MPa, physics {physics},",
-        file.tolerance_m * 1e3,
-        file.pmax_pa / 1e6,
-    );
-    let how = match c.switch_by {
-        SwitchBy::Scan => "switching by this block's Valve output",
-        SwitchBy::Compare => "switching by a compare output at ComparePosition_mm",
-    };
-    let _ = writeln!(
-        s,
-        "     called every {:.3} ms (checked at {} offsets of the task against the move), I/O delay {:.3} ms, {how}.",
-        c.scan_time_s * 1e3,
-        p.scan_offsets,
-        c.io_delay_s * 1e3,
-    );
-    let _ = writeln!(
-        s,
-        "   Checked: worst landing error {:.4} mm, worst cycle time {:.4} s{}.",
-        p.worst_error_m * 1e3,
-        p.worst_cycle_time_s,
-        if p.feasible {
-            ""
-        } else {
-            " -- NOT within the limits: do not use"
-        }
-    );
+    proof_lines(s, file);
     let _ = writeln!(
         s,
         "   Call it once per cycle of a task of at most {:.3} ms (a shorter period is within the proof).",

@@ -17,11 +17,12 @@
 //! It also turns a rule file into its Structured Text for the page's download.
 
 use super::control::DEFAULT_TOLERANCE;
+use super::input::Input;
 use super::replay::RuleSource;
 use super::scenario::Source;
 use crate::control::rule_file::RuleFile;
 use crate::optimize::robust::PAPER_MASS_KG;
-use crate::problem::{Direction, InputError, ProblemIdentity};
+use crate::problem::{Direction, Field, InputError, ProblemIdentity};
 use crate::units::{parse_quantity, Dim};
 use serde_json::{json, Value};
 
@@ -94,6 +95,17 @@ impl ExplorerDefaults {
 pub fn structured_text(rule: &RuleSource) -> Result<String, InputError> {
     let file = RuleFile::parse(&rule.text, &rule.origin)?;
     Ok(crate::control::st::structured_text(&file))
+}
+
+/// The Structured Text of the rule file a request gives as `rule` (a control answer).
+pub fn structured_text_of(mut input: Input) -> Result<String, InputError> {
+    let rule = input.take("rule").ok_or_else(|| {
+        InputError::bad(
+            Field::option("rule"),
+            "is required: the rule file of a control answer",
+        )
+    })?;
+    structured_text(&RuleSource::of_request(rule))
 }
 
 #[cfg(test)]

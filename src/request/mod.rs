@@ -13,19 +13,30 @@
 pub mod calibrate;
 pub mod calibrated;
 pub mod control;
+pub mod envelope;
 pub mod explorer;
+pub mod fit;
+pub mod fmu;
 pub mod input;
+pub mod merge;
 pub mod optimize;
+pub mod plot_sweep;
 pub mod replay;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;
+pub mod validate;
+pub mod view;
 
+pub use crate::optimize::OptimizeOutcome;
+/// The thread pool a door runs a call on, each thread carrying the call's stop (Ctrl-C).
+pub use crate::study::task_pool;
 pub use calibrate::CalibrateRequest;
 pub use calibrated::Calibrated;
 pub use control::ControlRequest;
 pub use input::{Input, Value};
-pub use optimize::{OptimizeAnswer, OptimizeRequest, Outcome, Study};
+pub use optimize::{OptimizeAnswer, OptimizeRequest, Study};
 pub use report::ReportRequest;
 pub use scenario::Source;
 pub use simulate::SimulateRequest;
@@ -95,6 +106,34 @@ impl ExitStatus {
     }
 }
 
+/// The order in which a command line states a question's settings for a person to read it:
+/// the move, the limit, the physics, the envelope, the design, the uncertainty box; the other
+/// settings follow (the server's reproducing command lines).
+pub const READING_ORDER: &[&str] = &[
+    "from",
+    "target",
+    "tolerance",
+    "pmax",
+    "physics",
+    "mass",
+    "direction",
+    "opening",
+    "response_time",
+    "response_model",
+    "throttle_a",
+    "throttle_b",
+    "pump_pressure",
+    "uncertain",
+];
+
+/// What every request answers: a typed value that serialises (serde) to the JSON object every
+/// door returns, and the exit status of that outcome, which every door reports its own way
+/// (the command line's exit code, Python's exception, the server's HTTP status).
+pub trait Answer: serde::Serialize {
+    /// The exit status of this answer: success, or a result that meets no limit.
+    fn status(&self) -> ExitStatus;
+}
+
 /// Why a request could not be answered.
 #[derive(Debug, thiserror::Error)]
 pub enum RequestError {
@@ -117,6 +156,18 @@ pub enum RequestError {
     /// A trace step that is refused (before the run, or for this run's length).
     #[error(transparent)]
     Trace(#[from] crate::simulate::TraceError),
+    /// A surrogate fit or prediction that cannot be made (`context` names the file).
+    #[error("{context}{error}")]
+    Surrogate {
+        context: String,
+        error: crate::surrogate::SurrogateError,
+    },
+    /// A data file that cannot be read as its kind (`origin` names it).
+    #[error("{origin}: {message}")]
+    Data { origin: String, message: String },
+    /// Part files that cannot be merged.
+    #[error(transparent)]
+    Merge(#[from] crate::study::merge::MergeError),
 }
 
 impl From<OptimizeError> for RequestError {
@@ -153,6 +204,10 @@ impl RequestError {
                 _ => ExitStatus::Unmet,
             },
             Self::Optimize(_) | Self::Plot(_) | Self::Control(_) => ExitStatus::Unmet,
+            Self::Surrogate { error, .. } if error.is_infeasible() => ExitStatus::Unmet,
+            Self::Surrogate { .. } | Self::Data { .. } => ExitStatus::Input,
+            Self::Merge(crate::study::merge::MergeError::Incomplete { .. }) => ExitStatus::Unmet,
+            Self::Merge(_) => ExitStatus::Input,
         }
     }
 
@@ -190,6 +245,7 @@ impl Describe for RequestError {
             Self::Optimize(e) => e.describe(spelling),
             Self::Calibrate(e) => e.describe(spelling),
             Self::Trace(e) => e.describe(spelling),
+            Self::Surrogate { context, error } => format!("{context}{}", error.describe(spelling)),
             other => other.to_string(),
         }
     }

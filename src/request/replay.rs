@@ -19,7 +19,7 @@ use super::input::{flag, quantity, text, Input};
 use super::scenario::{self, Source};
 use crate::control::replay::Replay;
 use crate::control::rule_file::RuleFile;
-use crate::problem::identity::{Difference, Role};
+use crate::problem::identity::{Difference, ParamRole};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::simulate::{Controller, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
@@ -41,6 +41,19 @@ pub struct RuleSource {
     pub text: String,
     /// `--rule FILE` on the command line, `rule` in a request body.
     pub origin: String,
+}
+
+impl RuleSource {
+    /// The `rule` of a request body: a JSON object (the file's content) or the file's text.
+    pub fn of_request(value: serde_json::Value) -> Self {
+        Self {
+            text: match value {
+                serde_json::Value::String(text) => text,
+                v => v.to_string(),
+            },
+            origin: "rule".into(),
+        }
+    }
 }
 
 /// The rule of a simulate request, resolved.
@@ -126,10 +139,9 @@ pub fn rule_problem(
     };
     let (with_rule, file_target) = file.apply(&base, direction)?;
     let problem = scenario::apply(with_rule, input, options)?;
-    // Another machine first: it is why a move of the file does not fit this one's stroke.
     let boxed: Vec<&String> = file.envelope.uncertain.keys().collect();
     let machine: Vec<Difference> = problem
-        .differences(&rule_problem, &[Role::Machine])
+        .differences(&rule_problem, &[ParamRole::Machine])
         .into_iter()
         .filter(|d| !boxed.contains(&&d.name))
         .collect();
@@ -162,7 +174,7 @@ pub fn rule_problem(
         ));
     }
     let proven = file.design().apply(&rule_problem);
-    let design = problem.differences(&proven, &[Role::Design]);
+    let design = problem.differences(&proven, &[ParamRole::Design]);
     let mut table = file.rule(direction)?;
     table.target_m = target_m;
     Ok((

@@ -2,7 +2,7 @@
 //! `POST /api/simulate`), time-triggered, position-triggered (`switch_off_position`, timed by a
 //! controller) or under a rule file's switch-off rule ([`super::replay`]). Its answer's
 //! [`SimulateAnswer::json`] is the SPEC §4 object every door returns, with the rule's verdict
-//! under `rule`; [`SimulateAnswer::status`] is the exit status at every door (1 when a rule's
+//! under `rule`; its status (`Answer::status`) is the exit status at every door (1 when a rule's
 //! run lands outside its tolerance or outside what the rule proves). Under the paper's ideal
 //! liquid a run that goes below the vapour pressure also carries the realistic-physics peak of
 //! the same run as a warning, and a rule's run is also replayed with realistic physics.
@@ -26,10 +26,17 @@ use crate::units::Dim;
 /// The options of a simulate request (besides the problem's parameters and a rule's:
 /// [`replay::OPTIONS`]): `trace_step` samples the time history, kept unless `trace` is false
 /// (the step is checked either way).
-pub const OPTIONS: &[&str] = &["trace_step", "trace"];
+pub const OPTIONS: &[&str] = &["trace_step", "trace", "timing"];
 
-/// Every name a simulate request knows besides the problem's parameters.
-fn known() -> Vec<&'static str> {
+/// The trace step of a door that samples every run's time history (Python's trace, the
+/// explorer's figure), s: 0.1 ms, finer than the braking's oscillations resolve.
+pub const DEFAULT_TRACE_STEP_S: f64 = 1e-4;
+/// The same step as the command line's `--trace-step` default writes it.
+pub const DEFAULT_TRACE_STEP: &str = "0.1ms";
+
+/// Every name a simulate request knows besides the problem's parameters: [`OPTIONS`] and a
+/// rule's (the command line's flags, Python's keywords and the server's keys are these).
+pub fn options() -> Vec<&'static str> {
     OPTIONS.iter().chain(replay::OPTIONS).copied().collect()
 }
 
@@ -43,23 +50,15 @@ pub struct SimulateRequest {
     pub controller: Controller,
     /// The rule file the run applies (`None`: the problem's own switch-off).
     pub rule: Option<RuleReplay>,
+    /// Report the wall-clock time in the answer's JSON.
+    pub timing: bool,
 }
 
 impl SimulateRequest {
     /// The request a door was given; a rule file comes as `rule` (a JSON object, the file's
     /// content, or its text).
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, RequestError> {
-        let rule = match input.take("rule") {
-            None => None,
-            Some(serde_json::Value::String(text)) => Some(RuleSource {
-                text,
-                origin: "rule".into(),
-            }),
-            Some(v) => Some(RuleSource {
-                text: v.to_string(),
-                origin: "rule".into(),
-            }),
-        };
+        let rule = input.take("rule").map(RuleSource::of_request);
         Self::with_rule(source, input, rule.as_ref())
     }
 
@@ -80,13 +79,16 @@ impl SimulateRequest {
             .transpose()?
             .unwrap_or(true);
         let trace_step_s = trace_step_s.filter(|_| keep);
+        let timing = super::optimize::timing(&mut input)?;
         if let Some(rule) = rule {
-            let (problem, rule, controller) = replay::rule_problem(source, input, rule, &known())?;
+            let (problem, rule, controller) =
+                replay::rule_problem(source, input, rule, &options())?;
             return Ok(Self {
                 problem,
                 trace_step_s,
                 controller,
                 rule: Some(rule),
+                timing,
             });
         }
         if input.has("target") || input.has("other_problem") {
@@ -106,7 +108,7 @@ impl SimulateRequest {
             .into_iter()
             .find(|k| input.has(k));
         let controller = controller(&mut input, Controller::IDEAL, true)?;
-        let problem = scenario::problem(source, input, &known())?;
+        let problem = scenario::problem(source, input, &options())?;
         if let Some(k) = timing_given {
             if problem.params.switch_off_position.is_none() {
                 return Err(InputError::Needs {
@@ -123,6 +125,7 @@ impl SimulateRequest {
             trace_step_s,
             controller,
             rule: None,
+            timing,
         })
     }
 
@@ -155,6 +158,7 @@ impl SimulateRequest {
                 .verdict(&simulation, realistic.as_ref())
         });
         Ok(SimulateAnswer {
+            timing: self.timing,
             problem: self.problem.clone(),
             wall_time_s: start.elapsed().as_secs_f64(),
             trace_step_s: self.trace_step_s,
@@ -173,6 +177,25 @@ pub struct SimulateAnswer {
     pub trace_step_s: Option<f64>,
     /// The run judged against its rule file (`None` without one).
     pub verdict: Option<RuleVerdict>,
+    /// Report the wall-clock time in the answer's JSON.
+    pub timing: bool,
+}
+
+impl serde::Serialize for SimulateAnswer {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.json(self.timing).serialize(s)
+    }
+}
+
+impl super::Answer for SimulateAnswer {
+    /// 1 when the run does not meet its rule (outside the tolerance, above pmax, or outside
+    /// what the rule proves), else 0.
+    fn status(&self) -> ExitStatus {
+        match &self.verdict {
+            Some(v) if !v.met() => ExitStatus::Unmet,
+            _ => ExitStatus::Success,
+        }
+    }
 }
 
 impl SimulateAnswer {
@@ -190,15 +213,6 @@ impl SimulateAnswer {
         v
     }
 
-    /// The exit status: 1 when the run does not meet its rule (outside the tolerance, above
-    /// pmax, or outside what the rule proves), else 0.
-    pub fn status(&self) -> ExitStatus {
-        match &self.verdict {
-            Some(v) if !v.met() => ExitStatus::Unmet,
-            _ => ExitStatus::Success,
-        }
-    }
-
     /// Why the run does not meet its rule (`None` when it does or has none), every quantity
     /// outside in words.
     pub fn failure_message(&self) -> Option<String> {
@@ -214,4 +228,19 @@ impl SimulateAnswer {
         self.trace_step_s
             .map_or_else(|| Ok(Vec::new()), |dt| self.simulation.trace(dt))
     }
+}
+
+/// A trace as columns, named as the trace file's (`time_s`, `spool_position_m`, `position_m`,
+/// `velocity_m_s`, `p1_pa`, `p2_pa`, `friction_n`).
+pub fn trace_columns(rows: &[TraceRow]) -> Vec<(&'static str, Vec<f64>)> {
+    let col = |f: fn(&TraceRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    vec![
+        ("time_s", col(|r| r.time_s)),
+        ("spool_position_m", col(|r| r.spool_position_m)),
+        ("position_m", col(|r| r.position_m)),
+        ("velocity_m_s", col(|r| r.velocity_m_s)),
+        ("p1_pa", col(|r| r.p1_pa)),
+        ("p2_pa", col(|r| r.p2_pa)),
+        ("friction_n", col(|r| r.friction_n)),
+    ]
 }

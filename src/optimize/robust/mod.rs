@@ -77,6 +77,26 @@ pub const NEAR_BEST_FRACTION: f64 = 0.01;
 pub const FRAGILITY_STEP: f64 = 0.01;
 /// Step of the response time in the fragility check, s.
 pub const FRAGILITY_RESPONSE_TIME_STEP_S: f64 = 0.5e-3;
+/// The fragility's steps in words, from [`FRAGILITY_STEP`] and
+/// [`FRAGILITY_RESPONSE_TIME_STEP_S`]: `("±1 %", "±0.5 ms")`, so that every sentence about the
+/// fragility says what the check does.
+pub fn fragility_steps() -> (String, String) {
+    (
+        format!("±{} %", 100.0 * FRAGILITY_STEP),
+        format!(
+            "±{}",
+            crate::units::format_quantity(FRAGILITY_RESPONSE_TIME_STEP_S, crate::units::Dim::Time)
+        ),
+    )
+}
+
+/// The fragility's neighbourhood in words: `±1 % of each free variable, ±0.5 ms of the response
+/// time`.
+pub fn fragility_neighbourhood() -> String {
+    let (step, time) = fragility_steps();
+    format!("{step} of each free variable, {time} of the response time")
+}
+
 /// A braking-time spread above this fraction of the braking time is a fragile answer.
 pub const FRAGILE_SPREAD_FRACTION: f64 = 0.05;
 /// Masses scanned per direction between an interval's ends after the search.
@@ -165,6 +185,23 @@ impl Envelopes {
     }
 }
 
+impl<'a> Ctx<'a> {
+    /// The search's context: no simulation run yet, the stroke margin the settings give (the
+    /// problem's default without one).
+    fn new(base: &'a Problem, s: &'a Settings, rs: &'a RobustSettings) -> Self {
+        Ctx {
+            base,
+            s,
+            rs,
+            stroke_margin_m: s
+                .stroke_margin_m
+                .unwrap_or(default_stroke_margin(base))
+                .max(1e-9),
+            sims: 0,
+        }
+    }
+}
+
 /// The optimisation over `env` (its design points): see the module docs. The observer sees
 /// every round's progress.
 pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
@@ -176,16 +213,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
 ) -> Result<RobustResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
-    let mut ctx = Ctx {
-        base,
-        s,
-        rs,
-        stroke_margin_m: s
-            .stroke_margin_m
-            .unwrap_or(default_stroke_margin(base))
-            .max(1e-9),
-        sims: 0,
-    };
+    let mut ctx = Ctx::new(base, s, rs);
     let realistic_check = rs.realistic_check && base.physics == Physics::Paper;
     let mut envs = Envelopes::new(base, env, realistic_check)?;
 
@@ -230,16 +258,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
-    // The baseline at every checked point, so that both designs are compared at the same points.
-    let baseline_points = match &r.baseline {
-        Some(b) if envs.design.len() != 1 => {
-            ctx.sims += envs.check.len();
-            envs.check.evaluate_points(&b.design)
-        }
-        _ => Vec::new(),
-    };
-    let baseline_worst =
-        (!baseline_points.is_empty()).then(|| verdict::worst_of(&envs.check, &baseline_points));
+    let (baseline_points, baseline_worst) = baseline_at_the_points(&mut ctx, &envs, &r);
     sims.proof = ctx.sims - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
@@ -289,6 +308,25 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         violations,
         simulations: sims,
     })
+}
+
+/// The baseline at every checked point of an envelope of more than one design point, so that
+/// both designs are compared at the same points: its evaluations and its worst (none for one
+/// point or without a baseline).
+fn baseline_at_the_points(
+    ctx: &mut Ctx<'_>,
+    envs: &Envelopes,
+    r: &crate::optimize::OptimizeResult,
+) -> (Vec<Evaluation>, Option<Worst>) {
+    let points = match &r.baseline {
+        Some(b) if envs.design.len() != 1 => {
+            ctx.sims += envs.check.len();
+            envs.check.evaluate_points(&b.design)
+        }
+        _ => Vec::new(),
+    };
+    let worst = (!points.is_empty()).then(|| verdict::worst_of(&envs.check, &points));
+    (points, worst)
 }
 
 /// The Monte Carlo check of `design` over the envelope's design points: every sample, or a

@@ -9,7 +9,7 @@ use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::Design;
 use crate::params::spec;
-use crate::report::plot::{bar_chart_svg, heatmap_svg, Grid as HeatGrid};
+use crate::report::plot::{bar_chart_svg, heatmap_svg, CellGrid as HeatGrid};
 use crate::units::{display_unit, format_quantity, Dim};
 
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.
@@ -78,31 +78,7 @@ pub(super) fn map_figures(
         continuous: false,
         scale: None,
     };
-    let tbs: Vec<f64> = tb_map
-        .z
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    let (tb_min, tb_max) = tbs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    // From 0 to the longer of the contour's braking time and the longest cell's: a colour says
-    // how a cell compares with the contour, from a standstill up.
-    let tb_map = HeatGrid {
-        scale: Some((0.0, tb_max.max(tb_level))),
-        ..tb_map
-    };
-    let tb_note = if tb_max < tb_level {
-        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
-    } else if tb_min > tb_level {
-        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
-    } else {
-        format!("the line is t_b = {tb_level:.3} s.")
-    };
+    let (tb_map, tb_note) = braking_scale_and_note(tb_map, tb_level);
     let contour_note = if peak_max < pmax_pa / 1e6 {
         format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
     } else {
@@ -248,50 +224,21 @@ pub(super) fn sensitivity(
     ))];
     if !labels.is_empty() {
         for (name, what, dim, lo, hi) in [
+            ("braking-time", "braking time", Dim::Time, &tb_lo, &tb_hi),
             (
-                "sensitivity-braking-time",
-                "braking time",
-                Dim::Time,
-                &tb_lo,
-                &tb_hi,
-            ),
-            (
-                "sensitivity-peak-pressure",
+                "peak-pressure",
                 "peak pressure",
                 Dim::Pressure,
                 &pk_lo,
                 &pk_hi,
             ),
         ] {
-            // The unit that keeps the largest change between 1 and 1000: no label needs an
-            // exponent.
-            let largest = lo
-                .iter()
-                .chain(hi.iter())
-                .filter(|v| v.is_finite())
-                .fold(0.0f64, |a, v| a.max(v.abs()));
-            let (unit, factor) = display_unit(largest, dim);
-            let scale = |v: &Vec<f64>| v.iter().map(|x| x / factor).collect::<Vec<f64>>();
-            let values: Vec<(String, f64)> = labels
-                .iter()
-                .zip(lo.iter().zip(hi.iter()))
-                .flat_map(|(l, (a, b))| [(format!("{l}: low"), *a), (format!("{l}: high"), *b)])
-                .collect();
-            blocks.push(Block::Figure(super::Figure {
-                name: name.into(),
-                caption: format!(
-                    "Change of the {what} at {point} for −10 % / +10 % in each parameter, in {unit}."
-                ),
-                svg: bar_chart_svg(
-                    &format!("Sensitivity of the {what}"),
-                    &labels,
-                    &scale(lo),
-                    &scale(hi),
-                    &format!("change in {what} ({unit})"),
-                )?,
-                point: point.to_string(),
-                values,
-            }));
+            let bars = Bars {
+                labels: &labels,
+                lo,
+                hi,
+            };
+            blocks.push(sensitivity_figure(name, what, dim, &bars, point)?);
         }
     }
     blocks.push(table(
@@ -308,4 +255,77 @@ pub(super) fn sensitivity(
         rows,
     ));
     Ok(section(SECTIONS[7], blocks))
+}
+
+/// The braking-time map with its colour scale from 0 to the longer of the contour's braking
+/// time and the longest cell's (a colour says how a cell compares with the contour, from a
+/// standstill up), and the caption's words on where the contour `tb_level` lies.
+fn braking_scale_and_note(tb_map: HeatGrid, tb_level: f64) -> (HeatGrid, String) {
+    let (tb_min, tb_max) = tb_map
+        .z
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let note = if tb_max < tb_level {
+        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
+    } else if tb_min > tb_level {
+        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
+    } else {
+        format!("the line is t_b = {tb_level:.3} s.")
+    };
+    let map = HeatGrid {
+        scale: Some((0.0, tb_max.max(tb_level))),
+        ..tb_map
+    };
+    (map, note)
+}
+
+/// The bars of a sensitivity figure: each parameter's label and its changes for −10 % / +10 %.
+struct Bars<'a> {
+    labels: &'a [String],
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+/// The sensitivity figure of `what` (`sensitivity-NAME`) at `point`, in the unit that keeps the
+/// largest change between 1 and 1000: no label needs an exponent.
+fn sensitivity_figure(
+    name: &str,
+    what: &str,
+    dim: Dim,
+    bars: &Bars,
+    point: &str,
+) -> Result<Block, ReportError> {
+    let Bars { labels, lo, hi } = *bars;
+    let largest = lo
+        .iter()
+        .chain(hi.iter())
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    let (unit, factor) = display_unit(largest, dim);
+    let scale = |v: &[f64]| v.iter().map(|x| x / factor).collect::<Vec<f64>>();
+    let values: Vec<(String, f64)> = labels
+        .iter()
+        .zip(lo.iter().zip(hi.iter()))
+        .flat_map(|(l, (a, b))| [(format!("{l}: low"), *a), (format!("{l}: high"), *b)])
+        .collect();
+    Ok(Block::Figure(super::Figure {
+        name: format!("sensitivity-{name}"),
+        caption: format!(
+            "Change of the {what} at {point} for −10 % / +10 % in each parameter, in {unit}."
+        ),
+        svg: bar_chart_svg(
+            &format!("Sensitivity of the {what}"),
+            labels,
+            &scale(lo),
+            &scale(hi),
+            &format!("change in {what} ({unit})"),
+        )?,
+        point: point.to_string(),
+        values,
+    }))
 }

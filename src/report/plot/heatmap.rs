@@ -17,7 +17,7 @@ use super::PlotError;
 /// columns/rows and need not be uniform (cells are equal-sized categories);
 /// the first y value is the bottom row.
 #[derive(Clone, Debug)]
-pub struct Grid {
+pub struct CellGrid {
     pub title: String,
     pub x_label: String,
     pub y_label: String,
@@ -36,6 +36,24 @@ pub struct Grid {
     /// The range of the colour scale, `(low, high)`, from what the values mean (a peak pressure
     /// from 0 to pmax): values beyond it take its end colours. `None`: the values' own range.
     pub scale: Option<(f64, f64)>,
+}
+
+/// The colour scale's range: the grid's own scale where it gives one, else the values' range.
+fn colour_range(grid: &CellGrid) -> Option<(f64, f64)> {
+    match grid.scale {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && hi > lo => Some((lo, hi)),
+        _ => padded_range(grid.z.iter().flatten().copied(), 0.0, false),
+    }
+}
+
+/// The colour bar's ticks at round values from `zmin` to `zmax`, labelled in one format.
+fn colour_bar_labels(zmin: f64, zmax: f64) -> Vec<(f64, String)> {
+    let ticks = colour_bar_ticks(zmin, zmax);
+    let d = canvas::ticks_decimals(&ticks);
+    ticks
+        .into_iter()
+        .map(|v| (v, canvas::fixed(v, d)))
+        .collect()
 }
 
 /// Viridis colour map, t in [0, 1].
@@ -82,7 +100,7 @@ fn text_on(c: RGBColor) -> RGBColor {
 /// (x, y) value pair coloured by z (viridis, colour bar on the right), the value
 /// printed in each cell with `value_format` (dark text on light cells, white on
 /// dark), missing values grey with "–", and the optional contour line.
-pub fn heatmap_svg(grid: &Grid, width: u32, height: u32) -> Result<String, PlotError> {
+pub fn heatmap_svg(grid: &CellGrid, width: u32, height: u32) -> Result<String, PlotError> {
     let (nx, ny) = (grid.x.len(), grid.y.len());
     if nx == 0 || ny == 0 {
         return Err(PlotError::Empty(format!(
@@ -157,28 +175,18 @@ pub(super) struct Layout {
 }
 
 impl Layout {
-    fn new(grid: &Grid, width: u32, height: u32) -> Result<Self, PlotError> {
+    fn new(grid: &CellGrid, width: u32, height: u32) -> Result<Self, PlotError> {
         let (nx, ny) = (grid.x.len(), grid.y.len());
         let fmt = grid.value_format;
-        let zr = match grid.scale {
-            Some((lo, hi)) if lo.is_finite() && hi.is_finite() && hi > lo => Some((lo, hi)),
-            _ => padded_range(grid.z.iter().flatten().copied(), 0.0, false),
-        };
+        let zr = colour_range(grid);
         let (zmin, zmax) = zr.unwrap_or((0.0, 1.0));
         let xt = axis_ticks(&grid.x, grid.continuous);
         let yt = axis_ticks(&grid.y, grid.continuous);
         let (w, h) = (width as i32, height as i32);
 
         // colour-bar ticks at round values inside the value range
-        let ticks: Vec<(f64, String)> = if zr.is_some() {
-            {
-                let ticks = colour_bar_ticks(zmin, zmax);
-                let d = canvas::ticks_decimals(&ticks);
-                ticks
-                    .into_iter()
-                    .map(|v| (v, canvas::fixed(v, d)))
-                    .collect()
-            }
+        let ticks = if zr.is_some() {
+            colour_bar_labels(zmin, zmax)
         } else {
             Vec::new()
         };
@@ -295,7 +303,7 @@ impl Layout {
     }
 
     /// The cells (colour, white border) and the frame around them.
-    fn draw_cells(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    fn draw_cells(&self, root: &Area, grid: &CellGrid) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
             for (i, &v) in row.iter().enumerate() {
                 let (x0, y0, x1, y1) = self.cell_box(i, j);
@@ -321,7 +329,7 @@ impl Layout {
     fn draw_values(
         &self,
         root: &Area,
-        grid: &Grid,
+        grid: &CellGrid,
         line: &[contour::PixelSegment],
     ) -> Result<(), PlotError> {
         for (j, row) in grid.z.iter().enumerate() {
@@ -377,7 +385,7 @@ impl Layout {
     }
 
     /// Tick labels at the cell centres (thinned when they would overlap) and the axis labels.
-    fn draw_axes(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    fn draw_axes(&self, root: &Area, grid: &CellGrid) -> Result<(), PlotError> {
         let (left, bottom) = (self.left, self.bottom);
         // thinned so that neighbouring labels do not overlap
         let xw = self
@@ -419,7 +427,7 @@ impl Layout {
 
     /// The colour bar with its ticks and the contour level marked on it (or "no values"), and
     /// its label.
-    fn draw_colour_bar(&self, root: &Area, grid: &Grid) -> Result<(), PlotError> {
+    fn draw_colour_bar(&self, root: &Area, grid: &CellGrid) -> Result<(), PlotError> {
         let (cb_x0, cb_x1, cb_y0, cb_y1) = (self.cb_x0, self.cb_x0 + 18, self.top, self.bottom);
         if let Some((zmin, zmax)) = self.zr {
             let steps = 64;
@@ -606,7 +614,7 @@ mod tests {
         g.z = vec![vec![1e7; 5]; 4];
         g.contour = Some((f64::NAN, "x".into()));
         assert!(heatmap_svg(&g, 800, 500).is_ok());
-        let g = Grid {
+        let g = CellGrid {
             x: vec![f64::NAN],
             y: vec![1.0],
             z: vec![vec![3e6]],
@@ -617,7 +625,7 @@ mod tests {
         assert!(heatmap_svg(&grid(), 10, 10).is_err());
         // many cells, tiny size: must not panic
         let n = 60;
-        let g = Grid {
+        let g = CellGrid {
             x: (0..n).map(|i| i as f64).collect(),
             y: (0..n).map(|i| i as f64 * 0.1).collect(),
             z: (0..n)
@@ -680,7 +688,7 @@ mod tests {
         assert_eq!(t.len(), 15);
         assert_eq!(t[13].1, "54.14");
         // the SVG carries the round labels and none of the grid values
-        let g = Grid {
+        let g = CellGrid {
             x: masses.clone(),
             y: masses.clone(),
             z: vec![vec![1.0; 15]; 15],
@@ -737,7 +745,7 @@ mod tests {
             .iter()
             .map(|&v| x.iter().map(|&d| 4e6 + 6e7 * v * v / d).collect())
             .collect();
-        let g = Grid { x, y, z, ..grid() };
+        let g = CellGrid { x, y, z, ..grid() };
         let svg = heatmap_svg(&g, 900, 600).unwrap();
         assert!(svg.contains("pmax"));
         std::fs::write("/tmp/plot-heatmap2.svg", &svg).unwrap();
