@@ -1010,7 +1010,6 @@ const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
     ("python/src/lib.rs", "value_at", 89),
     ("report/design/envelope.rs", "corners_blocks", 82),
     ("report/design/mod.rs", "frontier_section", 109),
-    ("report/design/mod.rs", "response_time_section", 81),
     ("report/design/studies.rs", "map_figures", 99),
     ("report/design/studies.rs", "sensitivity", 91),
     ("report/plot/heatmap.rs", "new", 88),

@@ -8,7 +8,7 @@ use super::plot::{panels_svg, Marker, Panel};
 use super::plot::{PlotError, Series};
 use super::time_history_svg;
 use crate::analysis::control::ControlTable;
-use crate::analysis::{DesignAnalysis, PhysicsRun};
+use crate::analysis::{DesignAnalysis, PhysicsRun, ResponseTimeStudy};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::envelope::{Envelope, Point};
 use crate::optimize::{Design, OptimizeResult, RobustResult};
@@ -646,34 +646,39 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             "worst over the envelope".into(),
             vec![("recommended_braking_time_s", mark_t), ("recommended_speed_m_s", mark_v)],
         ));
-        blocks.push(table(
-            &[
-                "speed ≥",
-                "braking time, worst over the envelope",
-                "peak pressure, worst over the envelope",
-                "opening",
-                "response time",
-                "throttle A",
-                "throttle B",
-            ],
-            pts.iter()
-                .map(|(v, t, f)| {
-                    let d = f.design.map(|d| design_values(&d));
-                    let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
-                    vec![
-                        fmt_speed(*v),
-                        fmt_time(*t),
-                        f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
-                        dv(0),
-                        dv(1),
-                        dv(2),
-                        dv(3),
-                    ]
-                })
-                .collect(),
-        ));
+        blocks.push(frontier_table(&pts));
     }
     Ok(section(SECTIONS[4], blocks))
+}
+
+/// The frontier's rows: each required speed's least braking time and the design that has it.
+fn frontier_table(pts: &[(f64, f64, &crate::optimize::FrontierPoint)]) -> Block {
+    table(
+        &[
+            "speed ≥",
+            "braking time, worst over the envelope",
+            "peak pressure, worst over the envelope",
+            "opening",
+            "response time",
+            "throttle A",
+            "throttle B",
+        ],
+        pts.iter()
+            .map(|(v, t, f)| {
+                let d = f.design.map(|d| design_values(&d));
+                let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
+                vec![
+                    fmt_speed(*v),
+                    fmt_time(*t),
+                    f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
+                    dv(0),
+                    dv(1),
+                    dv(2),
+                    dv(3),
+                ]
+            })
+            .collect(),
+    )
 }
 
 /// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
@@ -688,34 +693,7 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
         ..
     } = *c;
     let rt = &a.response_time;
-    let series: Vec<Series> = rt
-        .masses_kg
-        .iter()
-        .zip(&rt.metrics)
-        .map(|(m, runs)| {
-            let mut pts: Vec<(f64, f64)> = rt
-                .response_times_s
-                .iter()
-                .zip(runs)
-                .map(|(t, r)| (t * 1e3, r.map_or(f64::NAN, |m| m.braking_time_s)))
-                .collect();
-            let design_mass = (m - q.mass).abs() <= 1e-12;
-            if design_mass {
-                // the chosen design is a run of this curve too: on a stretch where t_b jumps by
-                // an oscillation period between samples, the curve passes through it
-                pts.push((design.response_time_s * 1e3, best.braking_time_s));
-                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            }
-            Series {
-                label: format!("m = {}", format_quantity(*m, Dim::Mass)),
-                x: pts.iter().map(|p| p.0).collect(),
-                y: pts.iter().map(|p| p.1).collect(),
-                dashed: !design_mass,
-                markers: false,
-                colour: None,
-            }
-        })
-        .collect();
+    let series = response_time_series(rt, q.mass, &design, &best);
     let marks = vec![Series {
         label: format!(
             "{label}: t_sp = {}, t_b = {}",
@@ -764,6 +742,42 @@ fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
             ],
         )],
     ))
+}
+
+/// The response-time figure's curves, one per mass; the design mass's passes through the design.
+fn response_time_series(
+    rt: &ResponseTimeStudy,
+    mass_kg: f64,
+    design: &Design,
+    best: &Metrics,
+) -> Vec<Series> {
+    rt.masses_kg
+        .iter()
+        .zip(&rt.metrics)
+        .map(|(m, runs)| {
+            let mut pts: Vec<(f64, f64)> = rt
+                .response_times_s
+                .iter()
+                .zip(runs)
+                .map(|(t, r)| (t * 1e3, r.map_or(f64::NAN, |m| m.braking_time_s)))
+                .collect();
+            let design_mass = (m - mass_kg).abs() <= 1e-12;
+            if design_mass {
+                // the chosen design is a run of this curve too: on a stretch where t_b jumps by
+                // an oscillation period between samples, the curve passes through it
+                pts.push((design.response_time_s * 1e3, best.braking_time_s));
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            Series {
+                label: format!("m = {}", format_quantity(*m, Dim::Mass)),
+                x: pts.iter().map(|p| p.0).collect(),
+                y: pts.iter().map(|p| p.1).collect(),
+                dashed: !design_mass,
+                markers: false,
+                colour: None,
+            }
+        })
+        .collect()
 }
 
 /// The caption of the response-time figure: where its curves are and for which masses.
@@ -896,6 +910,34 @@ fn control_section(c: &Ctx) -> Section {
     )
 }
 
+/// The values the studies around the design simulate beyond the paper's range: the maps' masses
+/// and openings and the response-time curves' masses.
+fn studies_beyond_paper(a: &DesignAnalysis) -> Vec<String> {
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        })
+    };
+    let cells = || a.maps.iter().flat_map(|m| &m.cells);
+    let masses = span(
+        &mut cells()
+            .map(|c| c.mass_kg)
+            .chain(a.response_time.masses_kg.iter().copied()),
+    );
+    let openings = span(&mut cells().map(|c| c.opening_m));
+    let beyond = |(lo, hi): (f64, f64), paper: (f64, f64), dim: Dim| -> Vec<String> {
+        [(lo, lo < paper.0 - 1e-12), (hi, hi > paper.1 + 1e-12)]
+            .iter()
+            .filter(|(v, out)| *out && v.is_finite())
+            .map(|(v, _)| format_quantity(*v, dim))
+            .collect()
+    };
+    beyond(masses, PAPER_MASS_KG, Dim::Mass)
+        .into_iter()
+        .chain(beyond(openings, PAPER_OPENING_M, Dim::Length))
+        .collect()
+}
+
 /// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
 /// range (their all-clears are notes).
 fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>) {
@@ -938,31 +980,7 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>
     if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
         extra.push("throttles (the paper studied none)".into());
     }
-    // the studies around the design simulate beyond it: the maps' masses and openings and the
-    // response-time curves' masses
-    let span = |v: &mut dyn Iterator<Item = f64>| {
-        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-            (lo.min(x), hi.max(x))
-        })
-    };
-    let cells = || a.maps.iter().flat_map(|m| &m.cells);
-    let masses = span(
-        &mut cells()
-            .map(|c| c.mass_kg)
-            .chain(a.response_time.masses_kg.iter().copied()),
-    );
-    let openings = span(&mut cells().map(|c| c.opening_m));
-    let beyond = |(lo, hi): (f64, f64), paper: (f64, f64), dim: Dim| -> Vec<String> {
-        [(lo, lo < paper.0 - 1e-12), (hi, hi > paper.1 + 1e-12)]
-            .iter()
-            .filter(|(v, out)| *out && v.is_finite())
-            .map(|(v, _)| format_quantity(*v, dim))
-            .collect()
-    };
-    let studies: Vec<String> = beyond(masses, PAPER_MASS_KG, Dim::Mass)
-        .into_iter()
-        .chain(beyond(openings, PAPER_OPENING_M, Dim::Length))
-        .collect();
+    let studies = studies_beyond_paper(a);
     if !studies.is_empty() {
         extra.push(format!(
             "the maps and response-time curves around the design reach {}",
