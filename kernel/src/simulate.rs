@@ -38,9 +38,11 @@ use crate::problem::{Direction, Field, InputError, Problem};
 use crate::solver::{self, Control, Outcome, SolverSettings, Stats, Status, Step};
 use std::borrow::Cow;
 
+mod branches;
 mod controller;
 mod error;
 pub mod trace;
+pub use branches::ScanBranches;
 pub use controller::*;
 pub use error::*;
 pub use trace::{TraceError, TraceRows, MAX_TRACE_STEP_S};
@@ -328,27 +330,72 @@ pub fn simulate_controlled(
     rule: Option<&SwitchOffRule>,
     controller: &Controller,
 ) -> Result<Simulation, SimError> {
-    if crate::interrupt::requested() {
-        return Err(SimError::Interrupted);
+    let run = Run::new(problem, rule, controller)?;
+    let mut stats = Stats::default();
+    let on = match run.trigger {
+        None => None,
+        Some(trigger) => {
+            let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
+            Some(switch_on(
+                problem,
+                &run.actuator,
+                &run.settings,
+                &mut decider,
+                &mut stats,
+            )?)
+        }
+    };
+    finish(problem, options, run.actuator, &run.settings, stats, on)
+}
+
+/// What every run of a problem needs: the actuator of the checked problem, the integrator's
+/// settings and the switch-off trigger (`None`: time-triggered).
+struct Run<'a> {
+    actuator: Actuator,
+    settings: SolverSettings<N>,
+    trigger: Option<Trigger<'a>>,
+}
+
+impl<'a> Run<'a> {
+    /// Check the problem and the controller and derive what the runs need.
+    fn new(
+        problem: &Problem,
+        rule: Option<&'a SwitchOffRule>,
+        controller: &Controller,
+    ) -> Result<Self, SimError> {
+        if crate::interrupt::requested() {
+            return Err(SimError::Interrupted);
+        }
+        problem.validate()?;
+        controller.validate()?;
+        Ok(Self {
+            actuator: Actuator::of(problem),
+            settings: checked_settings(problem)?,
+            trigger: trigger_of(problem, rule),
+        })
     }
-    problem.validate()?;
-    controller.validate()?;
-    let actuator = Actuator::of(problem);
-    let settings = checked_settings(problem)?;
+}
+
+/// A run from its on-phase (`None`: time-triggered, from the start) to its end: a triggered run
+/// goes on as the time-triggered run with the falling edge where it fired.
+fn finish(
+    problem: &Problem,
+    options: &Options,
+    actuator: Actuator,
+    settings: &SolverSettings<N>,
+    mut stats: Stats,
+    on: Option<OnPhase>,
+) -> Result<Simulation, SimError> {
     let mut at = Position {
         t: 0.0,
         y: initial_state(problem),
         h: settings.initial_step,
     };
-    let mut stats = Stats::default();
     let mut on_steps = Vec::new();
     let mut fired = None;
-    // A triggered run goes on as the time-triggered run with the falling edge where it fired.
-    let problem: Cow<Problem> = match trigger_of(problem, rule) {
+    let problem: Cow<Problem> = match on {
         None => Cow::Borrowed(problem),
-        Some(trigger) => {
-            let mut decider = Decider::new(trigger, *controller, problem.params.pulse_on);
-            let on = switch_on(problem, &actuator, &settings, &mut decider, &mut stats)?;
+        Some(on) => {
             at = Position {
                 t: on.t_off,
                 y: on.y_off,
@@ -380,7 +427,7 @@ pub fn simulate_controlled(
     let (segments, horizon) = run_phases(
         problem,
         &actuator,
-        &settings,
+        settings,
         &mut at,
         &mut stats,
         &mut recorder,

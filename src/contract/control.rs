@@ -77,12 +77,28 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
         "fragility_text": fragility_text(spec, r),
         "evaluations": r.evaluations,
         "simulations": r.simulations,
+        "simulations_by_step": r.counts,
         "points": checks,
         "failures": r.check_failures.iter().map(|(p, e)| json!({
             "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
         })).collect::<Vec<_>>(),
     });
     v
+}
+
+/// The simulations in words, with each step's: `9624 simulations (search 6886, relanding 18,
+/// proof 2720 branched from 16 approaches, fragility 0)`.
+pub fn simulations_text(r: &ControlResult) -> String {
+    let c = &r.counts;
+    let from = if c.proof_approaches > 0 {
+        format!(" branched from {} approaches", c.proof_approaches)
+    } else {
+        String::new()
+    };
+    format!(
+        "{} simulations (search {}, relanding {}, proof {}{from}, fragility {})",
+        r.simulations, c.search, c.relanding, c.proof, c.fragility
+    )
 }
 
 /// The controller in words: `1 ms scan, I/O delay 0 s, switched by scan`.

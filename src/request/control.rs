@@ -16,7 +16,7 @@ use crate::contract::control::{control_csv, control_json, cycle_time_json};
 use crate::control::program::program_study;
 use crate::control::rule_file::RuleFile;
 use crate::control::st::structured_text;
-use crate::control::{self, ControlResult, ControlSpec, RuleKind, DEFAULT_SCAN_TIME_S};
+use crate::control::{self, ControlResult, ControlSpec, Proof, RuleKind, DEFAULT_SCAN_TIME_S};
 use crate::optimize::DEFAULT_STROKE_MARGIN_FRACTION;
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::report::design::control_program::{build_program, ProgramInput};
@@ -41,6 +41,7 @@ pub const OPTIONS: &[&str] = &[
     "scan_time",
     "io_delay",
     "switch_by",
+    "proof",
     "calibrated",
     "calibrated_k",
     "rule",
@@ -225,7 +226,7 @@ impl ControlRequest {
         let realistic_check = real_oil_check(&mut input)?;
         let uncertain_text = uncertain_texts(&mut input)?;
         let directions = directions(&mut input)?;
-        let timing = controller(&mut input, DEFAULT_CONTROLLER, false)?;
+        let (timing, proof) = timing_and_proof(&mut input)?;
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
         let problem = envelope::calibrated(
@@ -233,8 +234,7 @@ impl ControlRequest {
             calibrated.as_ref(),
         )?;
         let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;
-        // The move's own direction unless the envelope names others: the return move is the
-        // other direction.
+        // The move's own direction unless the envelope names others (the return: the other).
         let forward = if target_m >= from_m {
             Direction::Extend
         } else {
@@ -255,6 +255,7 @@ impl ControlRequest {
             realistic_check,
             uncertain,
             timing,
+            proof,
         };
         spec.validate(&problem)?;
         Ok(Self {
@@ -361,6 +362,20 @@ fn counts_and_masses(input: &mut Input) -> Result<(Option<Vec<f64>>, usize), Inp
         .map(|v| masses(&v, mass_points))
         .transpose()?;
     Ok((masses, max_evaluations))
+}
+
+/// The controller of a control request and how its checks run the scan offsets (`proof`:
+/// branched, the default, or exhaustive).
+fn timing_and_proof(input: &mut Input) -> Result<(Controller, Proof), InputError> {
+    let timing = controller(input, DEFAULT_CONTROLLER, false)?;
+    let Some(v) = input.take("proof") else {
+        return Ok((timing, Proof::default()));
+    };
+    let field = Field::option("proof");
+    let t = text(&v, field.clone())?;
+    let proof = Proof::from_name(&t)
+        .ok_or_else(|| InputError::bad_choice(field, &t, "branched, exhaustive"))?;
+    Ok((timing, proof))
 }
 
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`

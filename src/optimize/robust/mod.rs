@@ -55,7 +55,7 @@ pub use result::{
 pub(super) use stats::quantile;
 pub use stats::wilson95;
 
-use crate::optimize::envelope::Envelope;
+use crate::optimize::envelope::{Envelope, Memo};
 use crate::optimize::montecarlo::{reliability_from, run_samples, SampleOutcome};
 use crate::optimize::{
     baseline_speed_requirement, default_stroke_margin, BaselineOutcome, Design, Evaluation,
@@ -143,7 +143,18 @@ struct Ctx<'a> {
     rs: &'a RobustSettings,
     /// The stroke margin the baseline keeps, m.
     stroke_margin_m: f64,
-    sims: usize,
+    /// The envelope's runs (every step simulates through it, once per design and point).
+    memo: Memo,
+    /// Simulations outside the envelope's points (the Monte Carlo samples, a real-oil check at
+    /// a point of its own).
+    other_sims: usize,
+}
+
+impl Ctx<'_> {
+    /// Simulations run so far.
+    fn sims(&self) -> usize {
+        self.memo.simulations() + self.other_sims
+    }
 }
 
 /// The envelope as the search grows it: its design points, and the points checked (the design
@@ -156,7 +167,8 @@ struct Envelopes {
 
 impl Envelopes {
     fn new(base: &Problem, env: &Envelope, realistic_check: bool) -> Result<Self, OptimizeError> {
-        let design = env.clone();
+        // A cache of its own: the runs of this optimisation's problem only.
+        let design = env.with_fresh_memo();
         let check = Self::checked(base, &design, realistic_check)?;
         Ok(Self {
             design,
@@ -186,9 +198,9 @@ impl Envelopes {
 }
 
 impl<'a> Ctx<'a> {
-    /// The search's context: no simulation run yet, the stroke margin the settings give (the
+    /// The search's context: its runs in `memo`, the stroke margin the settings give (the
     /// problem's default without one).
-    fn new(base: &'a Problem, s: &'a Settings, rs: &'a RobustSettings) -> Self {
+    fn new(base: &'a Problem, s: &'a Settings, rs: &'a RobustSettings, memo: Memo) -> Self {
         Ctx {
             base,
             s,
@@ -197,7 +209,8 @@ impl<'a> Ctx<'a> {
                 .stroke_margin_m
                 .unwrap_or(default_stroke_margin(base))
                 .max(1e-9),
-            sims: 0,
+            memo,
+            other_sims: 0,
         }
     }
 }
@@ -213,13 +226,12 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
 ) -> Result<RobustResult, OptimizeError> {
     base.validate()?;
     s.validate()?;
-    let mut ctx = Ctx::new(base, s, rs);
     let realistic_check = rs.realistic_check && base.physics == Physics::Paper;
     let mut envs = Envelopes::new(base, env, realistic_check)?;
+    let mut ctx = Ctx::new(base, s, rs, envs.design.memo());
 
     // 1. The baseline over the whole envelope; it sets the limit the search keeps.
     let baseline = search::envelope_baseline(&mut ctx, &envs.design, observer)?;
-    let round_settings = round_settings(s, &baseline);
     // 2. and 3. Rounds of search on the active points, verified on all of them, and the scan of
     // a mass interval.
     let search::Searched {
@@ -232,9 +244,9 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         active,
         rounds,
         scanned_masses_kg,
-    } = search::search(&mut ctx, &mut envs, round_settings, observer)?;
+    } = search::search(&mut ctx, &mut envs, round_settings(s, &baseline), observer)?;
     let mut sims = result::Simulations {
-        search: ctx.sims,
+        search: ctx.sims(),
         ..Default::default()
     };
     // 4. Fragility: among the designs within 1 % of the best, the least fragile.
@@ -244,11 +256,11 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     } else {
         None
     };
-    sims.fragility = ctx.sims - sims.search;
+    sims.fragility = ctx.sims() - sims.search;
     // 4b. The frontier's rows the evaluated designs do not cover, searched at their speed.
     frontier::complete(&mut ctx, &envs.check, &active, &mut r, &seen)?;
-    verdict::rejudge_frontier(&mut ctx, &envs, &mut r);
-    sims.frontier = ctx.sims - sims.search - sims.fragility;
+    verdict::rejudge_frontier(&envs, &mut r);
+    sims.frontier = ctx.sims() - sims.search - sims.fragility;
     basins::rejudge_alternatives(&mut ctx, &envs, &mut r, searched_best);
     // 5. The answer: the paper-physics worst case, the real-oil check, the verdict.
     let best_design = r.best.design;
@@ -258,8 +270,8 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
-    let (baseline_points, baseline_worst) = baseline_at_the_points(&mut ctx, &envs, &r);
-    sims.proof = ctx.sims - sims.search - sims.fragility - sims.frontier;
+    let (baseline_points, baseline_worst) = baseline_at_the_points(&envs, &r);
+    sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
     // every draw is the same run, so none is drawn.
@@ -286,9 +298,9 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     let (warnings, notes) = advice::advice(&ctx, &envs, &findings)
         .into_iter()
         .partition(|a| a.level() == Level::Warning);
-    r.evaluations = ctx.sims;
-    sims.total = ctx.sims;
-    sims.monte_carlo = ctx.sims - sims.search - sims.fragility - sims.frontier - sims.proof;
+    r.evaluations = ctx.sims();
+    sims.total = ctx.sims();
+    sims.monte_carlo = ctx.sims() - sims.search - sims.fragility - sims.frontier - sims.proof;
     let coverage = coverage(&envs, active.len(), rounds, scanned_masses_kg);
     Ok(RobustResult {
         result: r,
@@ -312,17 +324,14 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
 
 /// The baseline at every checked point of an envelope of more than one design point, so that
 /// both designs are compared at the same points: its evaluations and its worst (none for one
-/// point or without a baseline).
+/// point or without a baseline). The runs are the memo's (counted there, most made already by
+/// the baseline's step).
 fn baseline_at_the_points(
-    ctx: &mut Ctx<'_>,
     envs: &Envelopes,
     r: &crate::optimize::OptimizeResult,
 ) -> (Vec<Evaluation>, Option<Worst>) {
     let points = match &r.baseline {
-        Some(b) if envs.design.len() != 1 => {
-            ctx.sims += envs.check.len();
-            envs.check.evaluate_points(&b.design)
-        }
+        Some(b) if envs.design.len() != 1 => envs.check.evaluate_points(&b.design),
         _ => Vec::new(),
     };
     let worst = (!points.is_empty()).then(|| verdict::worst_of(&envs.check, &points));
@@ -348,7 +357,7 @@ fn monte_carlo(
         (rs.samples, s.seed),
         rs.sample_shard,
     );
-    ctx.sims += samples.len();
+    ctx.other_sims += samples.len();
     let reliability = rs
         .sample_shard
         .is_none()

@@ -1,15 +1,19 @@
 //! The report's figures of the studies around the design: the peak-pressure and braking-time
 //! maps over speed × mass (paper Figs. 6–7 read as maps, with the pmax and braking-time
-//! contours) and the sensitivity tornado charts with their table.
+//! contours), the sensitivity tornado charts with their table and the braking time against the
+//! spool response time.
 
 use super::SECTIONS;
+use super::{curve_point, figure_at, fmt_speed, Ctx};
 use super::{dash, figure, fmt_pressure, fmt_time, section, table, Block, ReportError, Section};
 use crate::analysis::control::Cell;
+use crate::analysis::ResponseTimeStudy;
 use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::Design;
 use crate::params::spec;
 use crate::report::plot::{bar_chart_svg, heatmap_svg, CellGrid as HeatGrid};
+use crate::report::plot::{panels_svg, Marker, Panel, Series};
 use crate::units::{display_unit, format_quantity, Dim};
 
 /// The peak-pressure and braking-time maps of one design's opening × mass cells.
@@ -328,4 +332,122 @@ fn sensitivity_figure(
         point: point.to_string(),
         values,
     }))
+}
+
+/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
+/// ±20 %.
+pub(super) fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
+    let rt = &a.response_time;
+    let series = response_time_series(rt, q.mass, &design, &best);
+    let marks = vec![Series {
+        label: format!(
+            "{label}: t_sp = {}, t_b = {}",
+            format_quantity(design.response_time_s, Dim::Time),
+            fmt_time(best.braking_time_s)
+        ),
+        x: vec![design.response_time_s * 1e3],
+        y: vec![best.braking_time_s],
+        dashed: false,
+        markers: true,
+        colour: None,
+    }];
+    let panel = Panel {
+        title: format!(
+            "Braking time vs spool response time at opening {} (steady speed {}), {}",
+            format_quantity(design.opening_m, Dim::Length),
+            fmt_speed(best.steady_speed_m_s),
+            curve_point(c)
+        ),
+        x_label: "spool response time t_sp (ms)".into(),
+        y_label: "braking time (s)".into(),
+        series,
+        right: None,
+        markers: vec![Marker {
+            x: design.response_time_s * 1e3,
+            label: format!(
+                "chosen t_sp = {}",
+                format_quantity(design.response_time_s, Dim::Time)
+            ),
+        }],
+        hlines: vec![],
+        log_x: false,
+        marks,
+        y_range: None,
+    };
+    Ok(section(
+        SECTIONS[5],
+        vec![figure_at(
+            "response-time",
+            response_time_caption(c, &rt.masses_kg, label),
+            panels_svg(&[panel], 1000, 440)?,
+            c.reference.clone(),
+            vec![
+                ("braking_time_s", best.braking_time_s),
+                ("response_time_s", design.response_time_s),
+            ],
+        )],
+    ))
+}
+
+/// The response-time figure's curves, one per mass; the design mass's passes through the design.
+fn response_time_series(
+    rt: &ResponseTimeStudy,
+    mass_kg: f64,
+    design: &Design,
+    best: &Metrics,
+) -> Vec<Series> {
+    rt.masses_kg
+        .iter()
+        .zip(&rt.metrics)
+        .map(|(m, runs)| {
+            let mut pts: Vec<(f64, f64)> = rt
+                .response_times_s
+                .iter()
+                .zip(runs)
+                .map(|(t, r)| (t * 1e3, r.map_or(f64::NAN, |m| m.braking_time_s)))
+                .collect();
+            let design_mass = (m - mass_kg).abs() <= 1e-12;
+            if design_mass {
+                // the chosen design is a run of this curve too: on a stretch where t_b jumps by
+                // an oscillation period between samples, the curve passes through it
+                pts.push((design.response_time_s * 1e3, best.braking_time_s));
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            Series {
+                label: format!("m = {}", format_quantity(*m, Dim::Mass)),
+                x: pts.iter().map(|p| p.0).collect(),
+                y: pts.iter().map(|p| p.1).collect(),
+                dashed: !design_mass,
+                markers: false,
+                colour: None,
+            }
+        })
+        .collect()
+}
+
+/// The caption of the response-time figure: where its curves are and for which masses.
+fn response_time_caption(c: &Ctx, masses_kg: &[f64], label: &str) -> String {
+    let masses: Vec<String> = masses_kg
+        .iter()
+        .map(|m| format_quantity(*m, Dim::Mass))
+        .collect();
+    format!(
+        "Braking time against the spool response time (paper Fig. 8 style) at the {label} opening and throttles, {}, for {} ({}); the chosen point is marked (at {}).",
+        curve_point(c),
+        if masses_kg.len() > 1 && c.robust.envelope.masses.range().0 < c.robust.envelope.masses.range().1 {
+            "the envelope's lightest, middle and heaviest mass"
+        } else {
+            "the design mass and ±20 %"
+        },
+        masses.join(", "),
+        c.reference
+    )
 }
