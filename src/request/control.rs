@@ -68,9 +68,11 @@ pub const MAX_EVALUATIONS: u64 = 100_000;
 /// Default positioning tolerance, as text.
 pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 
-/// The task period forces the answer's speed down when the scan spreads the landing by at least
-/// this fraction of the tolerance and the tolerance is an active limit: a faster task or
-/// compare switching would allow a faster move.
+/// The task period forces the answer's speed down when the tolerance is an active limit and the
+/// scan spreads the landing by at least this fraction of the error the landing uses (the fit's
+/// and the scan's): the scan's share binds more than the fit's, so a faster task or compare
+/// switching would allow a faster move. (Measured against the error used, not the tolerance:
+/// a coarser fit leaves the scan less of the tolerance without making it bind less.)
 pub const FORCED_SPREAD_FRACTION: f64 = 0.5;
 /// Design evaluations of the short search that measures what compare switching would give
 /// when the task period forces the speed down.
@@ -301,7 +303,8 @@ impl ControlRequest {
     }
 
     /// Whether the task period forces the answer's speed down: switched by the scan, the
-    /// tolerance active, and the scan's spread most of it ([`FORCED_SPREAD_FRACTION`]).
+    /// tolerance active, and the scan's spread most of the error that uses it
+    /// ([`FORCED_SPREAD_FRACTION`]).
     fn forced(&self, r: &ControlResult) -> bool {
         let t = &self.spec.timing;
         t.switch_by == SwitchBy::Scan
@@ -310,7 +313,7 @@ impl ControlRequest {
                 .uses
                 .iter()
                 .any(|u| u.name == "tolerance" && u.active)
-            && r.limits.scan_spread_m >= FORCED_SPREAD_FRACTION * self.spec.tolerance_m
+            && r.limits.scan_spread_m >= FORCED_SPREAD_FRACTION * r.limits.tolerance_needed_m
     }
 
     /// The same move switched by compare (the scan's spread removed), by a short search of
