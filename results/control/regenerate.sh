@@ -46,10 +46,11 @@ done
 a plot-sweep --data $R/offsets.csv --x scan_offset_s --y error_m --group physics,mass_kg \
   --title "simulate --rule rule.json: final position - target against the offset of the 1 ms scan" \
   --out $R/offsets.svg
-# The rule across loads (the envelope is 17..57 kg), at scan offset 0.
+# The rule across loads (the envelope is 17..57 kg), at scan offset 0. Outside the envelope the
+# replay exits 1 (a limit not met) and still prints its run: that exit status is expected here.
 echo "mass_kg,switch_off_speed_m_s,lead_m,landing_lead_m,final_position_m,error_m,cycle_time_s,peak_pressure_pa,inside_envelope" > $R/loads.csv
 for m in 10 12.5 15 17 20 22.5 25 27.5 30 32.5 35 37.5 40 42.5 45 47.5 50 52.5 55 57 60 62.5 65 70; do
-  a simulate --rule $R/rule.json --mass ${m}kg --format json | python3 -c '
+  { a simulate --rule $R/rule.json --mass ${m}kg --format json || [ $? -eq 1 ]; } | python3 -c '
 import json, sys
 v = json.load(sys.stdin); m = v["metrics"]; r = v["rule"]
 # The lead that would have landed exactly: the rule lead plus the overshoot (extend).

@@ -128,7 +128,7 @@ IF Busy THEN
     Elapsed_s := Elapsed_s + ScanTime_ms * 0.001;
     IF Extending THEN
         ToGo_mm := Goal_mm - Position_mm;
-        (* extend table: one point, 1308.6586 mm/s -> 8.3005 mm: the lead at every speed *)
+        (* extend table: one point, 1308.6571 mm/s -> 8.3005 mm: the lead at every speed *)
         Lead_mm := 8.3005;
     ELSE
         ToGo_mm := Position_mm - Goal_mm;

@@ -122,7 +122,7 @@ IF Busy THEN
     Elapsed_s := Elapsed_s + ScanTime_ms * 0.001;
     IF Extending THEN
         ToGo_mm := Goal_mm - Position_mm;
-        (* extend table: one point, 842.2374 mm/s -> 2.6382 mm: the lead at every speed *)
+        (* extend table: one point, 842.2363 mm/s -> 2.6382 mm: the lead at every speed *)
         Lead_mm := 2.6382;
     ELSE
         ToGo_mm := Position_mm - Goal_mm;
