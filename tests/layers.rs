@@ -67,6 +67,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "studies, surrogates and the optimizer",
         &[
             "progress",
+            "duty",
             "study",
             "surrogate",
             "optimize",

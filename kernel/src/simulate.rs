@@ -33,7 +33,7 @@
 use crate::metrics::{Metrics, MetricsConfig, Recorder, Warning};
 use crate::model::actuator::{Actuator, State, Switches, N, P1, P2, V, X};
 use crate::model::end_stop::Contact;
-use crate::model::valve::{pulse_segments, Segment};
+use crate::model::valve::{pulse_segments, Segment, SpoolLaw};
 use crate::problem::{Direction, Field, InputError, Problem};
 use crate::solver::{self, Control, Outcome, SolverSettings, Stats, Status, Step};
 use std::borrow::Cow;
@@ -158,9 +158,8 @@ pub fn solver_settings(problem: &Problem) -> SolverSettings<N> {
 pub fn segments(problem: &Problem, horizon: f64) -> Vec<Segment> {
     let p = &problem.params;
     pulse_segments(
-        problem.response_model,
-        p.response_time,
-        problem.spool_amplitude(),
+        &SpoolLaw::of(problem),
+        problem.spool_amplitude().signum(),
         p.pulse_on,
         p.pulse_off,
         horizon,
@@ -184,6 +183,27 @@ pub fn metrics_config(problem: &Problem) -> MetricsConfig {
         stroke_m: p.stroke,
         pressure_floor_pa: (problem.cavitation != crate::problem::CavitationModel::None)
             .then_some(p.vapour_pressure),
+        supply_pa: p.pump_pressure,
+        tank_pa: p.tank_pressure,
+        meter_in: match problem.direction {
+            Direction::Extend => 1,
+            Direction::Retract => 2,
+        },
+        meter_in_area_m2: match problem.direction {
+            Direction::Extend => problem.area_a(),
+            Direction::Retract => problem.area_b(),
+        },
+        pump_flow_m3_s: p.pump_flow,
+        settle_band_m: p
+            .settle_band
+            .unwrap_or(crate::metrics::DEFAULT_SETTLE_BAND_M),
+        lines: {
+            let trips = problem.line_round_trips();
+            [
+                trips[0].map(|t| (p.line_a_length, t)),
+                trips[1].map(|t| (p.line_b_length, t)),
+            ]
+        },
     }
 }
 

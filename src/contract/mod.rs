@@ -9,7 +9,7 @@ use crate::calibrate::Calibration;
 use crate::metrics::Metrics;
 use crate::optimize::envelope::Point;
 use crate::optimize::robust::Advice;
-use crate::optimize::{Design, Evaluation, Objective, OptimizeResult, RobustResult, Settings};
+use crate::optimize::{Design, Evaluation, OptimizeResult, RobustResult, Settings};
 use crate::problem::{Problem, ProblemIdentity};
 use crate::simulate::Simulation;
 use crate::spelling::{diagnostics, sentences, Describe, Spelling};
@@ -92,6 +92,18 @@ pub fn simulation_json(
     v
 }
 
+/// The checks of what the scenario fixes ([`crate::duty`]) into an answer's JSON: `duty` (the
+/// variants' metrics) and their `notes` as sentences in `spelling` (appended to any notes the
+/// answer has).
+pub fn add_duty(v: &mut Value, duty: &crate::duty::DutyChecks, spelling: &dyn Spelling) {
+    v["duty"] = serde_json::to_value(duty).unwrap_or(Value::Null);
+    let notes = duty.notes(spelling);
+    match v.get_mut("notes").and_then(Value::as_array_mut) {
+        Some(list) => list.extend(notes.into_iter().map(Value::String)),
+        None => v["notes"] = json!(notes),
+    }
+}
+
 fn optimized_design_json(d: &Design) -> Value {
     serde_json::to_value(d).unwrap_or_default()
 }
@@ -115,7 +127,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option
     let mut v = json!({
         "feasible": r.feasible,
         "physics": physics_json(p),
-        "objective": match s.objective { Objective::BrakingTime => "braking-time", Objective::Speed => "speed" },
+        "objective": s.objective.name(),
         "pmax_pa": s.pmax_pa,
         "mass_kg": p.params.mass,
         "required_speed_m_s": r.required_speed_m_s,
@@ -127,7 +139,7 @@ pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option
         "failure": r.best.failure().map(ToString::to_string),
         "violation": r.violation,
         "margins": m.map(|m| json!({
-            "peak_pressure_pa": s.pmax_pa - m.peak_pressure_pa,
+            "peak_pressure_pa": s.pmax_pa - m.rating_pressure_pa,
             "steady_speed_m_s": m.steady_speed_m_s.abs() - r.required_speed_m_s,
             "braking_time_s": r.tmax_s.map(|t| t - m.braking_time_s),
         })),
@@ -153,6 +165,7 @@ fn point_json(p: &Point) -> Value {
     json!({
         "mass_kg": p.mass_kg,
         "direction": p.direction.name(),
+        "switch_off_position_m": p.switch_off_m,
         "parameters": params,
         "physics": p.physics.name(),
     })
@@ -213,6 +226,7 @@ fn envelope_json(rr: &RobustResult) -> Value {
         "baseline_worst": baseline_worst,
         "baseline_metrics": rr.baseline_points.iter().map(|e| e.metrics().map_or(Value::Null, |m| metrics_json(&m))).collect::<Vec<_>>(),
         "coverage": rr.coverage,
+        "positions": env.positions,
     })
 }
 

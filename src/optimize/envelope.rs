@@ -10,10 +10,18 @@
 //! meets them at every point. An envelope of one point evaluates to that point's own run, bit
 //! for bit: a single-mass, nominal problem is unchanged.
 //!
-//! Points: every mass × direction × parameter set, where the parameter sets are the nominal one
-//! and the `2^k` corners of the box of `k` uncertain parameters. A mass interval is checked at
-//! its ends and [`INTERVAL_INTERIOR_MASSES`] interior masses, evenly spaced; the search adds the
-//! masses where it finds the worst case (`Envelope::with_mass`).
+//! Points: every mass × direction × braking position × parameter set, where the parameter sets
+//! are the nominal one and the `2^k` corners of the box of `k` uncertain parameters. A mass
+//! interval is checked at its ends and [`INTERVAL_INTERIOR_MASSES`] interior masses, evenly
+//! spaced; the search adds the masses where it finds the worst case (`Envelope::with_mass`).
+//!
+//! Braking positions ([`Positions`], `Envelope::with_positions`) are the rod positions at the
+//! falling edge the design must hold at: a point with one brakes there (position-triggered,
+//! from the run-up before it, `Problem::run_up_start`) instead of at the problem's pulse. Without
+//! them every point runs the problem's own pulse (the paper's scenario). An interval is checked
+//! at its ends and [`INTERVAL_INTERIOR_POSITIONS`] interior positions: the peak grows towards
+//! the end the rod moves to, so the ends bind, and the interior ones catch a position where the
+//! run-up or another limit turns.
 //!
 //! The envelope is a public type so that any study over the same design space (the optimizer,
 //! `advisor control`) checks designs over the same scenarios: build it with [`Envelope::new`]
@@ -31,6 +39,47 @@ pub const INTERVAL_INTERIOR_MASSES: usize = 3;
 
 /// At most this many uncertain parameters (`2^k` corners).
 pub const MAX_UNCERTAIN: usize = 8;
+
+/// Interior braking positions checked in a position interval besides its ends.
+pub const INTERVAL_INTERIOR_POSITIONS: usize = 1;
+
+/// The braking positions of an envelope (rod positions at the falling edge, from the cap end).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Positions {
+    /// Exactly these positions, m.
+    List { positions_m: Vec<f64> },
+    /// Every position in `[lo, hi]`, m.
+    Interval { lo_m: f64, hi_m: f64 },
+}
+
+impl Positions {
+    /// The positions checked: the list, or the interval's ends and interior positions.
+    pub fn check_points(&self) -> Vec<f64> {
+        match self {
+            Self::List { positions_m } => positions_m.clone(),
+            Self::Interval { lo_m, hi_m } if lo_m == hi_m => vec![*lo_m],
+            Self::Interval { lo_m, hi_m } => {
+                let n = INTERVAL_INTERIOR_POSITIONS + 1;
+                (0..=n)
+                    .map(|i| lo_m + (hi_m - lo_m) * i as f64 / n as f64)
+                    .collect()
+            }
+        }
+    }
+
+    /// Nearest and farthest position from the cap end, m.
+    pub fn range(&self) -> (f64, f64) {
+        match self {
+            Self::List { positions_m } => positions_m
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                }),
+            Self::Interval { lo_m, hi_m } => (*lo_m, *hi_m),
+        }
+    }
+}
 
 /// The masses of an envelope.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -240,6 +289,9 @@ pub enum Role {
 pub struct Point {
     pub mass_kg: f64,
     pub direction: Direction,
+    /// The braking position (rod position at the falling edge), m; `None`: the problem's pulse.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub switch_off_m: Option<f64>,
     /// The uncertain parameters' values here (empty: nominal, no uncertainty given).
     pub parameters: Vec<(String, f64)>,
     /// Which corner: `None` nominal, `Some(bits)` the corner whose parameter `i` is at its high
@@ -257,6 +309,9 @@ impl Point {
             format_quantity(self.mass_kg, Dim::Mass),
             self.direction.name()
         );
+        if let Some(x) = self.switch_off_m {
+            s.push_str(&format!(" braking at {}", format_quantity(x, Dim::Length)));
+        }
         if !self.parameters.is_empty() {
             s.push_str(", ");
             match self.corner {
@@ -276,6 +331,8 @@ impl Point {
 pub struct Envelope {
     pub masses: Masses,
     pub directions: Vec<Direction>,
+    /// The braking positions (`None`: the problem's own pulse at every point).
+    pub positions: Option<Positions>,
     pub uncertain: Vec<Uncertain>,
     /// Every scenario, in the order mass × direction × parameter set.
     pub points: Vec<Point>,
@@ -396,6 +453,7 @@ impl Envelope {
         let mut env = Self {
             masses,
             directions: dirs,
+            positions: None,
             uncertain,
             points: Vec::new(),
             problems: Vec::new(),
@@ -415,10 +473,12 @@ impl Envelope {
                 masses_kg: vec![base.params.mass],
             },
             directions: vec![base.direction],
+            positions: None,
             uncertain: Vec::new(),
             points: vec![Point {
                 mass_kg: base.params.mass,
                 direction: base.direction,
+                switch_off_m: None,
                 parameters: Vec::new(),
                 corner: None,
                 physics: base.physics,
@@ -463,6 +523,9 @@ impl Envelope {
         }
         q.set_value("mass", Some(p.mass_kg))?;
         q.direction = p.direction;
+        if let Some(x) = p.switch_off_m {
+            q.set_value("switch_off_position", Some(x))?;
+        }
         for (name, v) in &p.parameters {
             q.set_value(name, Some(*v))?;
         }
@@ -480,24 +543,55 @@ impl Envelope {
         Ok(())
     }
 
-    /// Add a mass at every direction and parameter set (no-op for a mass already in).
+    /// Add a mass at every direction, braking position and parameter set (no-op for a mass
+    /// already in).
     pub fn add_mass(&mut self, base: &Problem, mass_kg: f64) -> Result<(), InputError> {
+        let positions: Vec<Option<f64>> = match &self.positions {
+            None => vec![None],
+            Some(p) => p.check_points().into_iter().map(Some).collect(),
+        };
         for &direction in &self.directions.clone() {
-            for (corner, parameters) in self.parameter_sets() {
-                self.push(
-                    base,
-                    Point {
-                        mass_kg,
-                        direction,
-                        parameters,
-                        corner,
-                        physics: base.physics,
-                        role: Role::Design,
-                    },
-                )?;
+            for &switch_off_m in &positions {
+                for (corner, parameters) in self.parameter_sets() {
+                    self.push(
+                        base,
+                        Point {
+                            mass_kg,
+                            direction,
+                            switch_off_m,
+                            parameters,
+                            corner,
+                            physics: base.physics,
+                            role: Role::Design,
+                        },
+                    )?;
+                }
             }
         }
         Ok(())
+    }
+
+    /// The same envelope at every braking position of `positions` (errors name the position
+    /// that leaves no run-up or lies outside the stroke).
+    pub fn with_positions(
+        mut self,
+        base: &Problem,
+        positions: Positions,
+    ) -> Result<Self, InputError> {
+        let (lo, hi) = positions.range();
+        if positions.check_points().is_empty() || lo > hi || lo.is_nan() || hi.is_nan() {
+            return Err(InputError::bad(
+                Field::param("switch_off_position"),
+                "name at least one braking position, the smaller first",
+            ));
+        }
+        self.positions = Some(positions);
+        self.points.clear();
+        self.problems.clear();
+        for m in self.masses.check_points() {
+            self.add_mass(base, m)?;
+        }
+        Ok(self)
     }
 
     /// The same envelope with every design point also checked for its peak under realistic
@@ -612,8 +706,9 @@ impl Envelope {
 /// anywhere fails the design (the first failure); else the metrics of the point with the
 /// longest braking time, with the peak the highest, the minimum pressure the lowest, the steady
 /// speed the slowest of the speed-defining direction's points (a magnitude), stopping distance
-/// the longest (a magnitude), stroke margin the smallest and the first end contact. Peak-check
-/// points count for the peak only. One point: its evaluation unchanged.
+/// the longest (a magnitude), stroke margin the smallest and the first end contact; the
+/// chambers' peaks those of the highest braking peak's point, the rating pressure the highest.
+/// Peak-check points count for the peaks only. One point: its evaluation unchanged.
 pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluation {
     if evals.len() == 1 {
         return evals[0].clone();
@@ -639,14 +734,7 @@ pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluatio
         return evals[0].clone();
     };
     let mut m = worst_bt.1;
-    if let Some((_, peak)) = all
-        .iter()
-        .max_by(|a, b| a.1.peak_pressure_pa.total_cmp(&b.1.peak_pressure_pa))
-    {
-        m.peak_pressure_pa = peak.peak_pressure_pa;
-        m.peak_chamber = peak.peak_chamber;
-        m.peak_time_s = peak.peak_time_s;
-    }
+    worst_peaks(&mut m, &all);
     let fold = |f: &dyn Fn(&Metrics) -> f64, min: bool| {
         design_pts.iter().map(|(_, m)| f(m)).fold(
             if min {
@@ -684,6 +772,30 @@ pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluatio
     Evaluation {
         design: *d,
         run: Ok(m),
+    }
+}
+
+/// Into `m`, the peaks of the highest braking peak among `all` (its chamber, time, source and
+/// both chambers' peaks) and the highest rating pressure (its chamber and source).
+fn worst_peaks(m: &mut Metrics, all: &[(&Point, Metrics)]) {
+    if let Some((_, peak)) = all
+        .iter()
+        .max_by(|a, b| a.1.peak_pressure_pa.total_cmp(&b.1.peak_pressure_pa))
+    {
+        m.peak_pressure_pa = peak.peak_pressure_pa;
+        m.peak_chamber = peak.peak_chamber;
+        m.peak_time_s = peak.peak_time_s;
+        m.peak_source = peak.peak_source;
+        m.chamber_1 = peak.chamber_1;
+        m.chamber_2 = peak.chamber_2;
+    }
+    if let Some((_, r)) = all
+        .iter()
+        .max_by(|a, b| a.1.rating_pressure_pa.total_cmp(&b.1.rating_pressure_pa))
+    {
+        m.rating_pressure_pa = r.rating_pressure_pa;
+        m.rating_chamber = r.rating_chamber;
+        m.rating_source = r.rating_source;
     }
 }
 
@@ -759,6 +871,7 @@ mod tests {
         let max = |f: fn(&Metrics) -> f64| ms.iter().map(f).fold(f64::MIN, f64::max);
         assert_eq!(w.braking_time_s, max(|m| m.braking_time_s));
         assert_eq!(w.peak_pressure_pa, max(|m| m.peak_pressure_pa));
+        assert_eq!(w.rating_pressure_pa, max(|m| m.rating_pressure_pa));
         // The slowest extension (points 0 and 2 extend).
         let v = ms[0]
             .steady_speed_m_s

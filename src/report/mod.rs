@@ -9,6 +9,7 @@ pub mod design;
 pub mod html;
 pub mod json;
 pub mod markdown;
+pub mod peaks;
 pub mod plot;
 pub mod surrogate;
 pub mod sweep;

@@ -231,9 +231,12 @@ impl ControlRequest {
         let (timing, proof) = timing_and_proof(&mut input)?;
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
-        let problem = envelope::calibrated(
-            scenario::problem(source, input, OPTIONS)?,
-            calibrated.as_ref(),
+        let problem = settle_band_of_tolerance(
+            envelope::calibrated(
+                scenario::problem(source, input, OPTIONS)?,
+                calibrated.as_ref(),
+            )?,
+            tolerance_m,
         )?;
         let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;
         // The move's own direction unless the envelope names others (the return: the other).
@@ -344,6 +347,18 @@ pub struct CompareAlternative {
     pub feasible: bool,
     pub evaluations: usize,
     pub simulations: usize,
+}
+
+/// `problem` with the settle band following the move's tolerance (`tolerance_m`) unless given;
+/// it is left absent where that is the default band, so that the problem stays the one given.
+fn settle_band_of_tolerance(mut problem: Problem, tolerance_m: f64) -> Result<Problem, InputError> {
+    let band = crate::metrics::SETTLE_BAND_FRACTION * tolerance_m;
+    if problem.params.settle_band.is_none() && band != crate::metrics::DEFAULT_SETTLE_BAND_M {
+        problem
+            .set_value("settle_band", Some(band))
+            .map_err(|e| e.for_field(Field::option("tolerance")))?;
+    }
+    Ok(problem)
 }
 
 /// The envelope's masses (a range without a count has `mass_points` of them) and the search's

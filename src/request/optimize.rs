@@ -23,7 +23,7 @@ use crate::optimize::robust::PointViolation;
 use crate::optimize::Violation;
 use crate::optimize::{
     optimize_envelope, Design, DesignSpace, DesignSpaceError, Envelope, Evaluation, Masses,
-    Objective, OptimizeOutcome, RobustResult, RobustSettings, Settings, Var,
+    Objective, OptimizeOutcome, Positions, RobustResult, RobustSettings, Settings, Var,
 };
 use crate::problem::{Direction, Field, InputError, Location, Problem, ProblemIdentity};
 use crate::progress::Observer;
@@ -49,6 +49,7 @@ pub const OPTIONS: &[&str] = &[
     "direction",
     "calibrated",
     "calibrated_k",
+    "switch_off_position",
     "timing",
 ];
 
@@ -69,6 +70,9 @@ pub struct OptimizeRequest {
     pub masses: Option<Masses>,
     /// The envelope's directions (default: the problem's own direction).
     pub directions: Vec<Direction>,
+    /// The braking positions the design must hold at (`switch_off_position` as a list or an
+    /// interval; default: none, the problem's own pulse: the paper's scenario).
+    pub positions: Option<Positions>,
     /// Uncertain parameters, `NAME=±X` (relative `±15%` or absolute `±0.3MPa`) (default: none).
     pub uncertain: Vec<String>,
     /// Free design variables by name (default: all four, less those given a value).
@@ -127,6 +131,7 @@ impl OptimizeRequest {
             pmax_pa,
             masses: None,
             directions: Vec::new(),
+            positions: None,
             uncertain: Vec::new(),
             free: None,
             bounds: Vec::new(),
@@ -185,6 +190,7 @@ impl OptimizeRequest {
         let realistic_check = real_oil_check(&mut input)?;
         let timing = timing(&mut input)?;
         let masses = input.take("mass").map(|v| masses(&v)).transpose()?;
+        let positions = braking_positions(&mut input)?;
         let directions = directions(&mut input)?.unwrap_or_default();
         let given: Vec<Var> = Var::ALL
             .into_iter()
@@ -202,6 +208,7 @@ impl OptimizeRequest {
             pmax_pa,
             masses,
             directions,
+            positions,
             uncertain,
             free,
             bounds,
@@ -259,9 +266,24 @@ impl OptimizeRequest {
             .set_value("mass", Some(heaviest))
             .map_err(|e| e.for_field(Field::param("mass")))?;
         problem.direction = directions[0];
+        // With braking positions it carries the one nearest the end the first direction moves
+        // to, where the peak is highest.
+        if let Some(p) = &self.positions {
+            let (lo, hi) = p.range();
+            let worst = match directions[0] {
+                Direction::Extend => hi,
+                Direction::Retract => lo,
+            };
+            problem
+                .set_value("switch_off_position", Some(worst))
+                .map_err(|e| e.for_field(Field::param("switch_off_position")))?;
+        }
         problem.validate()?;
         let uncertain = uncertain_box(&self.uncertain, &problem, self.calibrated.as_ref())?;
-        let envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
+        let mut envelope = Envelope::new(&problem, masses, &directions, uncertain)?;
+        if let Some(p) = &self.positions {
+            envelope = envelope.with_positions(&problem, p.clone())?;
+        }
         let mut settings = Settings::new(self.pmax_pa);
         (settings.space, settings.starts) = design_space(
             self.free.as_deref(),
@@ -387,7 +409,7 @@ impl OptimizeAnswer {
         let r = &self.result;
         let s = &self.study.settings;
         let needs_baseline = match s.objective {
-            Objective::BrakingTime => s.speed_m_s.is_none(),
+            Objective::BrakingTime | Objective::SettlingTime => s.speed_m_s.is_none(),
             Objective::Speed => s.tmax_s.is_none(),
         };
         if self.feasible() {
@@ -419,7 +441,9 @@ impl OptimizeAnswer {
             OptimizeOutcome::Recommended => None,
             OptimizeOutcome::NoBaseline => {
                 let (setting, what, example) = match self.study.settings.objective {
-                    Objective::BrakingTime => ("speed", "speed requirement", "0.5m/s"),
+                    Objective::BrakingTime | Objective::SettlingTime => {
+                        ("speed", "speed requirement", "0.5m/s")
+                    }
                     Objective::Speed => ("tmax", "braking-time limit", "0.1s"),
                 };
                 // Only the peak decides the baseline: the real-oil twin is a check of designs.
@@ -429,13 +453,21 @@ impl OptimizeAnswer {
                     .filter(|v| !matches!(v.violation, Violation::RealisticPeak { .. }))
                     .cloned()
                     .collect();
+                let supply = self.study.problem.params.pump_pressure;
+                let remedy = if supply > self.study.settings.pmax_pa {
+                    "and no other design meets it either".to_string()
+                } else {
+                    format!(
+                        "give it yourself with {} (e.g. {}): a slower-closing spool may still meet {}",
+                        spelling.spell(Setting::Name(setting)),
+                        spelling.spell(Setting::Value(setting, example)),
+                        spelling.spell(Setting::Name("pmax")),
+                    )
+                };
                 Some(format!(
-                    "no baseline: no instant-spool design (response time 0, no throttles) meets the limits, not even the smallest opening {} ({}), so the {what} cannot be derived from one; give it yourself with {} (e.g. {}): a slower-closing spool may still meet {}",
+                    "no baseline: no instant-spool design (response time 0, no throttles) meets the limits, not even the smallest opening {} ({}), so the {what} cannot be derived from one; {remedy}",
                     format_quantity(r.result.best.design.opening_m, Dim::Length),
                     list(if own.is_empty() { &r.violations } else { &own }),
-                    spelling.spell(Setting::Name(setting)),
-                    spelling.spell(Setting::Value(setting, example)),
-                    spelling.spell(Setting::Name("pmax")),
                 ))
             }
             OptimizeOutcome::Infeasible => {
@@ -521,6 +553,7 @@ fn objective(input: &mut Input) -> Result<Objective, InputError> {
     };
     match text(&v, field())?.as_str() {
         "braking-time" | "braking_time" => Ok(Objective::BrakingTime),
+        "settling-time" | "settling_time" => Ok(Objective::SettlingTime),
         "speed" => Ok(Objective::Speed),
         "cycle-time" | "cycle_time" => Err(InputError::bad(
             field(),
@@ -529,9 +562,31 @@ fn objective(input: &mut Input) -> Result<Objective, InputError> {
         other => Err(InputError::bad_choice(
             field(),
             other,
-            "braking-time, speed (cycle-time is a move: see control)",
+            "braking-time, settling-time, speed (cycle-time is a move: see control)",
         )),
     }
+}
+
+/// The `switch_off_position` entry, braking positions like the masses: refused beside a time
+/// that sets the falling edge (`pulse`, `pulse_off`).
+fn braking_positions(input: &mut Input) -> Result<Option<Positions>, InputError> {
+    let Some(v) = input.take("switch_off_position") else {
+        return Ok(None);
+    };
+    for time in ["pulse", "pulse_off"] {
+        if input.has(time) {
+            return Err(InputError::Conflict {
+                first: if time == "pulse" {
+                    Field::option("pulse")
+                } else {
+                    Field::param("pulse_off")
+                },
+                second: Field::param("switch_off_position"),
+                why: "both set the falling edge of the command: give a time or the braking positions, not both".into(),
+            });
+        }
+    }
+    positions(&v).map(Some)
 }
 
 /// The `bounds` entries: `NAME=MIN..MAX` of design variables, a later one of a variable
@@ -607,6 +662,27 @@ pub fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
     }
     Ok(Masses::List {
         masses_kg: quantities(v, field, Dim::Mass)?,
+    })
+}
+
+/// The braking positions of an envelope: an interval `200mm..700mm` (no count), else a list or a
+/// counted range (`200,450,700mm`, `200mm..700mm:6`), or one position.
+pub fn positions(v: &serde_json::Value) -> Result<Positions, InputError> {
+    let field = Field::param("switch_off_position");
+    if let Some(t) = v.as_str() {
+        if let Some((a, b)) = t.split_once("..") {
+            if !t.contains(':') && !t.contains(',') {
+                let ends = parse_list(&format!("{},{}", a.trim(), b.trim()), Dim::Length)
+                    .map_err(|c| InputError::unit(field, c))?;
+                return Ok(Positions::Interval {
+                    lo_m: ends[0],
+                    hi_m: ends[1],
+                });
+            }
+        }
+    }
+    Ok(Positions::List {
+        positions_m: quantities(v, field, Dim::Length)?,
     })
 }
 

@@ -5,7 +5,9 @@
 //! under `rule`; its status (`Answer::status`) is the exit status at every door (1 when a rule's
 //! run lands outside its tolerance or outside what the rule proves). Under the paper's ideal
 //! liquid a run that goes below the vapour pressure also carries the realistic-physics peak of
-//! the same run as a warning, and a rule's run is also replayed with realistic physics.
+//! the same run as a warning, and a rule's run is also replayed with realistic physics. Every
+//! answer carries the scenario's checks ([`crate::duty`]: the braking position, the friction)
+//! as notes.
 
 use super::control::controller;
 use super::input::{flag, opt_quantity, Input};
@@ -157,13 +159,17 @@ impl SimulateRequest {
             r.replay(&self.problem, &self.controller)
                 .verdict(&simulation, realistic.as_ref())
         });
+        let wall_time_s = start.elapsed().as_secs_f64();
+        // What the scenario fixes, checked (a rule's run brakes where its rule says).
+        let duty = crate::duty::check(&self.problem, &simulation.metrics, self.rule.is_none());
         Ok(SimulateAnswer {
             timing: self.timing,
             problem: self.problem.clone(),
-            wall_time_s: start.elapsed().as_secs_f64(),
+            wall_time_s,
             trace_step_s: self.trace_step_s,
             simulation,
             verdict,
+            duty,
         })
     }
 }
@@ -177,6 +183,8 @@ pub struct SimulateAnswer {
     pub trace_step_s: Option<f64>,
     /// The run judged against its rule file (`None` without one).
     pub verdict: Option<RuleVerdict>,
+    /// The run again with the braking position and the friction changed ([`crate::duty`]).
+    pub duty: crate::duty::DutyChecks,
     /// Report the wall-clock time in the answer's JSON.
     pub timing: bool,
 }
@@ -207,6 +215,7 @@ impl SimulateAnswer {
             timing.then_some(self.wall_time_s),
             &Plain,
         );
+        crate::contract::add_duty(&mut v, &self.duty, &Plain);
         if let Some(r) = &self.verdict {
             v["rule"] = serde_json::to_value(r).unwrap_or_default();
         }

@@ -26,6 +26,18 @@ use std::f64::consts::PI;
 
 /// State dimension.
 pub const N: usize = 5;
+
+/// Width of the bend of the pump's flow bound, as a fraction of the pump flow
+/// ([`Actuator::from_supply`]).
+pub const PUMP_FLOW_SMOOTHING: f64 = 1e-3;
+
+/// `(min(a, b), ∂/∂a)` smoothed over a width `eps`: `(a + b − √((a − b)² + ε²))/2`.
+#[inline]
+pub fn smooth_min(a: f64, b: f64, eps: f64) -> (f64, f64) {
+    let d = a - b;
+    let r = (d * d + eps * eps).sqrt();
+    (0.5 * (a + b - r), 0.5 * (1.0 - d / r))
+}
 /// State vector `[x, v, ψ1, ψ2, z]` (ψ is the chamber pressure above any cavitation floor).
 pub type State = SVector<f64, N>;
 /// Index of the rod position, m.
@@ -94,6 +106,11 @@ pub struct Actuator {
     pub valve_leakage: f64,
     /// Cross-port relief valves.
     pub relief: Option<Relief>,
+    /// The pump's flow, m³/s (`None`: the supply holds its pressure whatever the valve draws).
+    pub pump_flow_m3_s: Option<f64>,
+    /// Whether a line wall adds compliance to either chamber (else the right-hand side skips
+    /// the wall terms).
+    pub walls: bool,
 }
 
 /// Chamber flows and their derivatives.
@@ -124,8 +141,10 @@ impl Actuator {
                 area_a_m2: problem.area_a(),
                 area_b_m2: problem.area_b(),
                 stroke_m: p.stroke,
-                dead_volume_a_m3: p.dead_volume_a,
-                dead_volume_b_m3: p.dead_volume_b,
+                dead_volume_a_m3: p.dead_volume_a + problem.line_volume_a(),
+                dead_volume_b_m3: p.dead_volume_b + problem.line_volume_b(),
+                wall_compliance_a_m3_pa: problem.wall_compliance_a(),
+                wall_compliance_b_m3_pa: problem.wall_compliance_b(),
             },
             friction: LuGre {
                 coulomb_n: p.coulomb_friction,
@@ -170,6 +189,8 @@ impl Actuator {
                 cracking_pa: c,
                 gain: p.relief_gain,
             }),
+            pump_flow_m3_s: p.pump_flow,
+            walls: problem.wall_compliance_a() > 0.0 || problem.wall_compliance_b() > 0.0,
             transition_pa2: p.transition_pressure * p.transition_pressure,
             valve_gain_per_m: p.flow_coefficient * PI * p.spool_diameter * root,
             throttle_a_gain: gain(p.throttle_a),
@@ -202,6 +223,25 @@ impl Actuator {
         (k, -0.5 * k * k * k * di_dx)
     }
 
+    /// The flow from the supply through the valve, `(q, dq/dΔp)` of the orifice law, bounded by
+    /// the pump's flow `Q_p` when one is given: a fixed pump with a relief valve delivers `q`
+    /// at the relief setting while `q < Q_p`; beyond, the relief closes and the supply pressure
+    /// sags until the valve passes `Q_p`. With no volume at the supply node that is
+    /// `min(q, Q_p)`, smoothed as `m(q) − m(0)` with `m(q) = (q + Q_p − √((q − Q_p)² + ε²))/2`
+    /// and `ε = PUMP_FLOW_SMOOTHING·Q_p` (0.05 % off at the knee), so that the Jacobian stays
+    /// continuous and a closed port passes nothing.
+    #[inline]
+    pub fn from_supply(&self, (q, dq): (f64, f64)) -> (f64, f64) {
+        match self.pump_flow_m3_s {
+            None => (q, dq),
+            Some(qp) => {
+                let eps = PUMP_FLOW_SMOOTHING * qp;
+                let (c, dc) = smooth_min(q, qp, eps);
+                (c - smooth_min(0.0, qp, eps).0, dc * dq)
+            }
+        }
+    }
+
     /// Flows into the chambers at spool position `xv` (signed, m), pressures `p1`, `p2` and
     /// rod position `x`.
     #[inline]
@@ -214,7 +254,7 @@ impl Actuator {
             if xv > 0.0 {
                 let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
                 let (kb, dkb) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
-                let (qa, da) = orifice(ka, self.supply_pa - p1, t2);
+                let (qa, da) = self.from_supply(orifice(ka, self.supply_pa - p1, t2));
                 let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
                 f.q1 = qa;
                 f.dq1_dp1 = -da;
@@ -224,7 +264,7 @@ impl Actuator {
             } else {
                 let (kb, _) = self.line_gain(kv, self.throttle_b_gain, None);
                 let (ka, dka) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
-                let (qb, db) = orifice(kb, self.supply_pa - p2, t2);
+                let (qb, db) = self.from_supply(orifice(kb, self.supply_pa - p2, t2));
                 let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
                 f.q1 = -qa;
                 f.dq1_dp1 = -da;
@@ -256,6 +296,19 @@ impl Actuator {
             cross(q, dq);
         }
         f
+    }
+
+    /// `∂min/∂q` of the pump's bound ([`Actuator::from_supply`]) at the flow of gain `k` over
+    /// `dp` (1 without a pump flow).
+    #[inline]
+    fn supply_slope(&self, k: f64, dp: f64) -> f64 {
+        match self.pump_flow_m3_s {
+            None => 1.0,
+            Some(qp) => {
+                let q = orifice(k, dp, self.transition_pa2).0;
+                smooth_min(q, qp, PUMP_FLOW_SMOOTHING * qp).1
+            }
+        }
     }
 
     /// Chamber pressures `(p1, p2)` of a state, Pa.
@@ -360,16 +413,44 @@ impl Actuator {
         best
     }
 
-    /// Rate of a chamber state: `E(p)/V·(q·g ± S·v)`, clipped at 0 from below while clamped.
+    /// Rate of a chamber state: `E(p)/D·(q·g ± S·v)` with `D = V + E(p)·K·dp/dψ` (the line
+    /// wall's compliance `K` where the pressure follows the state), clipped at 0 from below
+    /// while clamped; also `E`, `dE/dp` and `D`.
     #[inline]
-    fn chamber_rate(&self, r: &Regime, q: f64, vol: f64, piston_flow: f64) -> (f64, f64, f64) {
+    fn chamber_rate(
+        &self,
+        r: &Regime,
+        q: f64,
+        vol: f64,
+        piston_flow: f64,
+        wall: f64,
+    ) -> (f64, f64, f64, f64) {
+        self.chamber_rate_with::<true>(r, q, vol, piston_flow, wall)
+    }
+
+    /// [`Actuator::chamber_rate`] with the wall term compiled in (`WALL`) or out (no line wall:
+    /// the hot path, where `vol + E·0` would still cost its arithmetic).
+    #[inline]
+    fn chamber_rate_with<const WALL: bool>(
+        &self,
+        r: &Regime,
+        q: f64,
+        vol: f64,
+        piston_flow: f64,
+        wall: f64,
+    ) -> (f64, f64, f64, f64) {
         let (e, de) = self.liquid.modulus(r.p);
         let w = q * r.g - piston_flow;
-        let rate = e / vol * w;
-        if r.clamped && rate < 0.0 {
-            (0.0, e, de)
+        let d = if WALL {
+            vol + e * wall * r.dp_dpsi
         } else {
-            (rate, e, de)
+            vol
+        };
+        let rate = e / d * w;
+        if r.clamped && rate < 0.0 {
+            (0.0, e, de, d)
+        } else {
+            (rate, e, de, d)
         }
     }
 
@@ -390,11 +471,27 @@ impl Actuator {
         let (v1, dv1, _) = c.volume_a(x);
         let (v2, dv2, _) = c.volume_b(x);
         let (fs, _, _) = self.stop_force(sw.contact, x, v);
+        // The paper's case (no line wall) is the hot path: the wall terms only where there are.
+        let (rate1, rate2) = if self.walls {
+            (
+                self.chamber_rate(&r1, fl.q1, v1, dv1 * v, c.wall_compliance_a_m3_pa)
+                    .0,
+                self.chamber_rate(&r2, fl.q2, v2, dv2 * v, c.wall_compliance_b_m3_pa)
+                    .0,
+            )
+        } else {
+            (
+                self.chamber_rate_with::<false>(&r1, fl.q1, v1, dv1 * v, 0.0)
+                    .0,
+                self.chamber_rate_with::<false>(&r2, fl.q2, v2, dv2 * v, 0.0)
+                    .0,
+            )
+        };
         State::new(
             v,
             (r1.p * c.area_a_m2 - r2.p * c.area_b_m2 - self.load_n - fr + fs) / self.mass_kg,
-            self.chamber_rate(&r1, fl.q1, v1, dv1 * v).0,
-            self.chamber_rate(&r2, fl.q2, v2, dv2 * v).0,
+            rate1,
+            rate2,
             dz,
         )
     }
@@ -429,7 +526,9 @@ impl Actuator {
             let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
             let (kb, _) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
             (
-                orifice(1.0, self.supply_pa - r1.p, t2).0 * dk_dxv(ka),
+                orifice(1.0, self.supply_pa - r1.p, t2).0
+                    * dk_dxv(ka)
+                    * self.supply_slope(ka, self.supply_pa - r1.p),
                 -orifice(1.0, r2.p - self.tank_pa, t2).0 * dk_dxv(kb),
             )
         } else {
@@ -437,19 +536,37 @@ impl Actuator {
             let (ka, _) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
             (
                 -orifice(1.0, r1.p - self.tank_pa, t2).0 * dk_dxv(ka),
-                orifice(1.0, self.supply_pa - r2.p, t2).0 * dk_dxv(kb),
+                orifice(1.0, self.supply_pa - r2.p, t2).0
+                    * dk_dxv(kb)
+                    * self.supply_slope(kb, self.supply_pa - r2.p),
             )
         };
         let fl = self.flows(xv, r1.p, r2.p, x);
         let (v1, dv1, _) = c.volume_a(x);
         let (v2, dv2, _) = c.volume_b(x);
-        for (row, r, q, dq, vol, piston_flow) in [
-            (P1, &r1, fl.q1, dq1, v1, dv1 * y[V]),
-            (P2, &r2, fl.q2, dq2, v2, dv2 * y[V]),
+        for (row, r, q, dq, vol, piston_flow, wall) in [
+            (
+                P1,
+                &r1,
+                fl.q1,
+                dq1,
+                v1,
+                dv1 * y[V],
+                c.wall_compliance_a_m3_pa,
+            ),
+            (
+                P2,
+                &r2,
+                fl.q2,
+                dq2,
+                v2,
+                dv2 * y[V],
+                c.wall_compliance_b_m3_pa,
+            ),
         ] {
-            let (rate, e, _) = self.chamber_rate(r, q, vol, piston_flow);
+            let (rate, e, _, den) = self.chamber_rate(r, q, vol, piston_flow, wall);
             if !(r.clamped && rate == 0.0) {
-                d[row] = e / vol * r.g * dq;
+                d[row] = e / den * r.g * dq;
             }
         }
         d
@@ -483,24 +600,52 @@ impl Actuator {
         // see a piston flow into a volume that does not change).
         let rows = [
             (
-                P1, &r1, &r2, fl.q1, fl.dq1_dp1, fl.dq1_dp2, fl.dq1_dx, v1, dv1, d2v1,
+                P1,
+                &r1,
+                &r2,
+                fl.q1,
+                fl.dq1_dp1,
+                fl.dq1_dp2,
+                fl.dq1_dx,
+                v1,
+                dv1,
+                d2v1,
+                c.wall_compliance_a_m3_pa,
             ),
             (
-                P2, &r2, &r1, fl.q2, fl.dq2_dp2, fl.dq2_dp1, fl.dq2_dx, v2, dv2, d2v2,
+                P2,
+                &r2,
+                &r1,
+                fl.q2,
+                fl.dq2_dp2,
+                fl.dq2_dp1,
+                fl.dq2_dx,
+                v2,
+                dv2,
+                d2v2,
+                c.wall_compliance_b_m3_pa,
             ),
         ];
-        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, d2vol) in rows {
-            let (rate, e, de) = self.chamber_rate(own, q, vol, dvol * v);
+        for (row, own, other, q, dq_own, dq_other, dq_dx, vol, dvol, d2vol, wall) in rows {
+            let (rate, e, de, den) = self.chamber_rate(own, q, vol, dvol * v, wall);
             if own.clamped && rate == 0.0 {
                 continue;
             }
+            // rate = E(p)·w/D, D = V + E(p)·K·s (s = dp/dψ, constant within a regime): the
+            // volume enters through D alone, the pressure through E in the numerator and in D,
+            // d(E/D)/dψ = E'·s·V/D².
             let w = q * own.g - dvol * v;
             let other_col = if row == P1 { P2 } else { P1 };
-            j[(row, X)] = -e * dvol / (vol * vol) * w + e / vol * (dq_dx * own.g - d2vol * v);
-            j[(row, V)] = -e / vol * dvol;
-            j[(row, row)] = de * own.dp_dpsi / vol * w
-                + e / vol * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
-            j[(row, other_col)] = e / vol * own.g * dq_other * other.dp_dpsi;
+            j[(row, X)] = -e * dvol / (den * den) * w + e / den * (dq_dx * own.g - d2vol * v);
+            j[(row, V)] = -e / den * dvol;
+            // Without a wall D = V: the plain law's expression, to the bit.
+            let de_term = if wall == 0.0 {
+                de * own.dp_dpsi / vol * w
+            } else {
+                de * own.dp_dpsi * vol / (den * den) * w
+            };
+            j[(row, row)] = de_term + e / den * (dq_own * own.dp_dpsi * own.g + q * own.dg_dpsi);
+            j[(row, other_col)] = e / den * own.g * dq_other * other.dp_dpsi;
         }
         j[(Z, V)] = fr.ddz_dv;
         j[(Z, Z)] = fr.ddz_dz;

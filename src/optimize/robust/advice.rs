@@ -9,7 +9,7 @@ use super::fragility_steps;
 use super::points::design_points;
 use super::{Alternative, Ctx, Envelopes, Realistic, Robustness, FRAGILE_SPREAD_FRACTION};
 use super::{NEAR_BEST_FRACTION, PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
-use crate::metrics::CAVITATION_PRESSURE_PA;
+use crate::metrics::{PeakSource, CAVITATION_PRESSURE_PA};
 use crate::optimize::{ActiveLimit, Design, Evaluation, Objective};
 use crate::problem::{Direction, Physics, Problem};
 use crate::spelling::{Describe, Plain, Setting, Spelling};
@@ -39,7 +39,11 @@ pub enum Advice {
     Cavitation { min_pressure_pa: f64, at: String },
     /// The same design with realistic physics.
     RealisticPeak {
+        /// The braking peak, Pa.
         peak_pressure_pa: f64,
+        /// The cycle's highest pressure with the supply at a stall (what pmax checks), Pa.
+        rating_pressure_pa: f64,
+        rating_source: PeakSource,
         braking_time_s: Option<f64>,
         pmax_pa: f64,
         at: String,
@@ -83,6 +87,21 @@ pub enum Advice {
     /// Monte Carlo samples were asked for over an envelope of one scenario: every draw would
     /// be the same run, so none was drawn.
     SamplesSkipped { samples: usize },
+    /// How the peak moves with the braking position (`crate::duty`).
+    BrakingPosition(crate::duty::PositionCheck),
+    /// The highest braking peak at each braking position of the envelope, per direction.
+    PositionSpan {
+        direction: Direction,
+        /// (position m, peak Pa), ascending in position.
+        peaks: Vec<(f64, f64)>,
+    },
+    /// The braking time hangs on the friction (`crate::duty`).
+    FrictionDependence(crate::duty::FrictionCheck),
+    /// The problem has no line volume: what a typical line does (`crate::duty`).
+    NoLineVolume(crate::duty::LineCheck),
+    /// The metering time the response time implies and the valve that delivers it
+    /// (`crate::duty`).
+    Valve(crate::duty::ValveCheck),
 }
 
 impl Advice {
@@ -90,10 +109,10 @@ impl Advice {
     pub fn level(&self) -> Level {
         match self {
             Self::RealisticPeak {
-                peak_pressure_pa,
+                rating_pressure_pa,
                 pmax_pa,
                 ..
-            } if *peak_pressure_pa <= NEAR_LIMIT_FRACTION * pmax_pa => Level::Note,
+            } if *rating_pressure_pa <= NEAR_LIMIT_FRACTION * pmax_pa => Level::Note,
             Self::RealisticPeak { .. }
             | Self::Cavitation { .. }
             | Self::CavitationAllowed
@@ -102,7 +121,12 @@ impl Advice {
             Self::ActiveLimits { .. }
             | Self::TestScenario { .. }
             | Self::LeastFragile { .. }
-            | Self::SamplesSkipped { .. } => Level::Note,
+            | Self::SamplesSkipped { .. }
+            | Self::BrakingPosition(_)
+            | Self::PositionSpan { .. }
+            | Self::FrictionDependence(_)
+            | Self::NoLineVolume(_)
+            | Self::Valve(_) => Level::Note,
         }
     }
 }
@@ -110,7 +134,7 @@ impl Advice {
 /// An objective's value with its unit.
 fn objective_value(objective: Objective, x: f64) -> String {
     match objective {
-        Objective::BrakingTime => format!("{x:.4} s"),
+        Objective::BrakingTime | Objective::SettlingTime => format!("{x:.4} s"),
         Objective::Speed => format!("{x:.4} m/s"),
     }
 }
@@ -125,13 +149,7 @@ impl Describe for Advice {
                 p(*min_pressure_pa),
                 p(CAVITATION_PRESSURE_PA)
             ),
-            Self::RealisticPeak {
-                peak_pressure_pa,
-                braking_time_s,
-                pmax_pa,
-                at,
-                waived,
-            } => realistic_peak(s, *peak_pressure_pa, *braking_time_s, *pmax_pa, at, *waived),
+            Self::RealisticPeak { .. } => realistic_peak(self, s),
             Self::CavitationAllowed => format!(
                 "the real-oil check is waived ({}): the design is judged with the ideal liquid only",
                 name("allow_cavitation")
@@ -149,11 +167,7 @@ impl Describe for Advice {
             }
             Self::ActiveLimits { limits } => format!(
                 "the answer sits on {}",
-                limits
-                    .iter()
-                    .map(|l| l.describe(s))
-                    .collect::<Vec<_>>()
-                    .join("; ")
+                crate::optimize::verdict::describe_active(limits, s)
             ),
             Self::TestScenario { .. } => test_scenario(self, s),
             Self::Fragile {
@@ -166,6 +180,7 @@ impl Describe for Advice {
                 fragility_steps().1,
                 match objective {
                     Objective::BrakingTime => "worst braking time",
+                    Objective::SettlingTime => "worst settling time",
                     Objective::Speed => "steady speed",
                 },
                 objective_value(*objective, *spread),
@@ -182,47 +197,76 @@ impl Describe for Advice {
                 s.spell(Setting::Value("mass", "17kg..57kg")),
                 s.spell(Setting::Value("uncertain", "bulk_modulus=±15%")),
             ),
+            Self::BrakingPosition(p) => p.describe(s),
+            Self::PositionSpan { direction, peaks } => format!(
+                "{}, the highest braking peak at the envelope's braking positions is {}: the nearer the end the rod moves to, the stiffer the trapped oil",
+                match direction {
+                    Direction::Extend => "extending",
+                    Direction::Retract => "retracting",
+                },
+                peaks
+                    .iter()
+                    .map(|(x, pk)| format!("{} at {}", p(*pk), format_quantity(*x, Dim::Length)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Self::FrictionDependence(f) => f.describe(s),
+            Self::NoLineVolume(l) => l.describe(s),
+            Self::Valve(v) => v.describe(s),
         }
     }
 }
 
-/// The real-oil check's sentence: the peak and the braking time with realistic physics at the
-/// worst point, and whether it is within pmax (or waived).
-fn realistic_peak(
-    s: &dyn Spelling,
-    peak_pressure_pa: f64,
-    braking_time_s: Option<f64>,
-    pmax_pa: f64,
-    at: &str,
-    waived: bool,
-) -> String {
+/// The sentence of the real-oil check: the braking peak, the cycle's highest pressure when it
+/// is higher (what pmax checks), the braking time and the verdict.
+fn realistic_peak(advice: &Advice, s: &dyn Spelling) -> String {
+    let Advice::RealisticPeak {
+        peak_pressure_pa,
+        rating_pressure_pa,
+        rating_source,
+        braking_time_s,
+        pmax_pa,
+        at,
+        waived,
+    } = advice
+    else {
+        return String::new();
+    };
+    let (rating, pmax) = (*rating_pressure_pa, *pmax_pa);
     let p = |x: f64| format_quantity(x, Dim::Pressure);
     let name = |n| s.spell(Setting::Name(n));
 
     let bt = braking_time_s.map_or("a failed run".into(), |t| format!("braking {t:.4} s"));
-    let verdict = if peak_pressure_pa > pmax_pa {
-        if waived {
+    let verdict = if rating > pmax {
+        if *waived {
             format!(
                 "over pmax {}, accepted only because {} waives the check",
-                p(pmax_pa),
+                p(pmax),
                 name("allow_cavitation")
             )
         } else {
-            format!("over pmax {}, so the design is not feasible", p(pmax_pa))
+            format!("over pmax {}, so the design is not feasible", p(pmax))
         }
-    } else if peak_pressure_pa > NEAR_LIMIT_FRACTION * pmax_pa {
+    } else if rating > NEAR_LIMIT_FRACTION * pmax {
         format!(
             "{:.1} % of pmax {}: little margin left",
-            100.0 * peak_pressure_pa / pmax_pa,
-            p(pmax_pa)
+            100.0 * rating / pmax,
+            p(pmax)
         )
     } else {
-        format!("within pmax {}", p(pmax_pa))
+        format!("within pmax {}", p(pmax))
     };
-    format!(
-        "real oil (cavitation, entrained air, end stops) at {at}: peak {}, {bt}, {verdict}",
-        p(peak_pressure_pa)
-    )
+    let braking = if (rating - peak_pressure_pa).abs() > 0.0 {
+        format!(
+            "braking peak {}, cycle's highest {} ({})",
+            p(*peak_pressure_pa),
+            p(rating),
+            rating_source.text()
+        )
+    } else {
+        format!("peak {}", p(*peak_pressure_pa))
+    };
+    format!("real oil (cavitation, entrained air, end stops) at {at}: {braking}, {bt}, {verdict}")
 }
 
 /// The sentence of an answer set by the test scenario: the pulse and the start carry the rod to
@@ -268,6 +312,7 @@ fn least_fragile(objective: Objective, candidates: usize, a: &Alternative) -> St
     let pct = |spread: f64, v: f64| 100.0 * spread / v;
     let what = match objective {
         Objective::BrakingTime => "least braking time",
+        Objective::SettlingTime => "least settling time",
         Objective::Speed => "highest speed",
     };
     let v = |x: f64| objective_value(objective, x);
@@ -289,6 +334,24 @@ impl std::fmt::Display for Advice {
     }
 }
 
+/// The notes of the scenario's checks, as [`crate::duty::DutyChecks::notes`] gives them.
+pub(super) fn duty_advice(d: &crate::duty::DutyChecks) -> Vec<Advice> {
+    let mut out = Vec::new();
+    if let Some(p) = &d.position {
+        out.push(Advice::BrakingPosition(p.clone()));
+    }
+    if let Some(l) = &d.line {
+        out.push(Advice::NoLineVolume(l.clone()));
+    }
+    if let Some(f) = d.friction.as_ref().filter(|f| f.large()) {
+        out.push(Advice::FrictionDependence(f.clone()));
+    }
+    if let Some(v) = &d.valve {
+        out.push(Advice::Valve(v.clone()));
+    }
+    out
+}
+
 /// What [`advice`] reads besides the context: the answer's worst case (`best`) and its
 /// evaluation at every checked point (`all`), the real-oil check, the fragility, the active
 /// limits, and whether the Monte Carlo draws were skipped.
@@ -301,6 +364,25 @@ pub(super) struct Findings<'a> {
     pub samples_skipped: bool,
     /// The speed the answer was required to reach, m/s.
     pub required_speed_m_s: f64,
+}
+
+/// The real-oil check's advice: its peaks and braking time at its point.
+fn realistic_advice(ctx: &Ctx, envs: &Envelopes, rc: &Realistic) -> Advice {
+    // The point as a scenario: its physics is said by the sentence itself.
+    let at = crate::optimize::envelope::Point {
+        physics: ctx.base.physics,
+        ..rc.at.clone()
+    };
+    let m = rc.evaluation.metrics();
+    Advice::RealisticPeak {
+        peak_pressure_pa: m.map_or(f64::NAN, |m| m.peak_pressure_pa),
+        rating_pressure_pa: m.map_or(f64::NAN, |m| m.rating_pressure_pa),
+        rating_source: m.map_or(PeakSource::Braking, |m| m.rating_source),
+        braking_time_s: m.map(|m| m.braking_time_s),
+        pmax_pa: ctx.s.pmax_pa,
+        at: at.label(&envs.check),
+        waived: rc.waived,
+    }
 }
 
 /// Everything the user should know about the answer, in the order the output lists it:
@@ -333,21 +415,7 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
         if rc.waived {
             out.push(Advice::CavitationAllowed);
         }
-        // The point as a scenario: its physics is said by the sentence itself.
-        let at = crate::optimize::envelope::Point {
-            physics: ctx.base.physics,
-            ..rc.at.clone()
-        };
-        out.push(Advice::RealisticPeak {
-            peak_pressure_pa: rc
-                .evaluation
-                .metrics()
-                .map_or(f64::NAN, |m| m.peak_pressure_pa),
-            braking_time_s: rc.evaluation.metrics().map(|m| m.braking_time_s),
-            pmax_pa: ctx.s.pmax_pa,
-            at: at.label(&envs.check),
-            waived: rc.waived,
-        });
+        out.push(realistic_advice(ctx, envs, rc));
     }
     out.extend(extrapolations(
         ctx.base,
@@ -403,6 +471,34 @@ pub(super) fn advice(ctx: &Ctx, envs: &Envelopes, f: &Findings) -> Vec<Advice> {
         out.push(Advice::SamplesSkipped {
             samples: ctx.rs.samples,
         });
+    }
+    out.extend(position_spans(envs, all));
+    out
+}
+
+/// The highest braking peak at each braking position, per direction (none without positions).
+fn position_spans(envs: &Envelopes, all: &[Evaluation]) -> Vec<Advice> {
+    let check = &envs.check;
+    let mut out = Vec::new();
+    for &direction in &check.directions {
+        let mut peaks: Vec<(f64, f64)> = Vec::new();
+        for i in design_points(check) {
+            let pt = &check.points[i];
+            let (Some(x), Some(m)) = (pt.switch_off_m, all[i].metrics()) else {
+                continue;
+            };
+            if pt.direction != direction {
+                continue;
+            }
+            match peaks.iter_mut().find(|(y, _)| *y == x) {
+                Some(e) => e.1 = e.1.max(m.peak_pressure_pa),
+                None => peaks.push((x, m.peak_pressure_pa)),
+            }
+        }
+        if peaks.len() > 1 {
+            peaks.sort_by(|a, b| a.0.total_cmp(&b.0));
+            out.push(Advice::PositionSpan { direction, peaks });
+        }
     }
     out
 }

@@ -271,6 +271,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
     let (baseline_points, baseline_worst) = baseline_at_the_points(&envs, &r);
+    let duty = duty_checks(&mut ctx, &envs.check, &all, &best_design);
     sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
     // 6. The Monte Carlo check of the recommended design (with samples): over one scenario
@@ -295,9 +296,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         samples_skipped,
         required_speed_m_s: r.required_speed_m_s,
     };
-    let (warnings, notes) = advice::advice(&ctx, &envs, &findings)
-        .into_iter()
-        .partition(|a| a.level() == Level::Warning);
+    let (warnings, notes) = warnings_and_notes(&ctx, &envs, &findings, &duty);
     r.evaluations = ctx.sims();
     sims.total = ctx.sims();
     sims.monte_carlo = ctx.sims() - sims.search - sims.fragility - sims.frontier - sims.proof;
@@ -318,6 +317,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         notes,
         active_limits,
         violations,
+        duty,
         simulations: sims,
     })
 }
@@ -336,6 +336,44 @@ fn baseline_at_the_points(
     };
     let worst = (!points.is_empty()).then(|| verdict::worst_of(&envs.check, &points));
     (points, worst)
+}
+
+/// The answer's warnings and notes: the advice on the findings, and the scenario's checks'.
+fn warnings_and_notes(
+    ctx: &Ctx,
+    envs: &Envelopes,
+    findings: &advice::Findings,
+    duty: &crate::duty::DutyChecks,
+) -> (Vec<Advice>, Vec<Advice>) {
+    advice::advice(ctx, envs, findings)
+        .into_iter()
+        .chain(advice::duty_advice(duty))
+        .partition(|a| a.level() == Level::Warning)
+}
+
+/// The scenario's checks ([`crate::duty`], counted with the proof's runs) of `design` at the design point with the highest
+/// braking peak (the nominal parameters where that point has a corner): the braking position
+/// unless the envelope spans braking positions already.
+fn duty_checks(
+    ctx: &mut Ctx,
+    check: &Envelope,
+    all: &[Evaluation],
+    design: &Design,
+) -> crate::duty::DutyChecks {
+    let design_pts = points::design_points(check);
+    let i = design_pts
+        .iter()
+        .copied()
+        .filter(|&i| check.points[i].corner.is_none())
+        .filter_map(|i| all[i].metrics().map(|m| (i, m)))
+        .max_by(|a, b| a.1.peak_pressure_pa.total_cmp(&b.1.peak_pressure_pa));
+    let Some((i, m)) = i else {
+        return Default::default();
+    };
+    let positioned = check.points.iter().any(|p| p.switch_off_m.is_some());
+    let d = crate::duty::check(&design.apply(check.problem(i)), &m, !positioned);
+    ctx.other_sims += d.runs;
+    d
 }
 
 /// The Monte Carlo check of `design` over the envelope's design points: every sample, or a
@@ -394,7 +432,7 @@ fn round_settings(s: &Settings, baseline: &BaselineOutcome) -> Settings {
     };
     let mut round_settings = s.clone();
     match s.objective {
-        Objective::BrakingTime => {
+        Objective::BrakingTime | Objective::SettlingTime => {
             round_settings.speed_m_s = s
                 .speed_m_s
                 .or(base_metrics.map(|m| baseline_speed_requirement(m.steady_speed_m_s.abs())))

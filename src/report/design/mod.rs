@@ -176,7 +176,7 @@ fn physics_section(
             Ok(m) => vec![
                 r.problem.physics_summary(),
                 fmt_pressure(m.peak_pressure_pa),
-                fmt_pressure(pmax_pa - m.peak_pressure_pa),
+                fmt_pressure(pmax_pa - m.rating_pressure_pa),
                 fmt_time(m.braking_time_s),
                 fmt_pressure(m.min_pressure_pa),
             ],
@@ -193,7 +193,7 @@ fn physics_section(
         SECTIONS[2],
         vec![
             Block::Text(format!(
-                "The design at {} ({} physics is the report's problem's), under each physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. A negative margin means the design exceeds pmax under that physics.{}",
+                "The design at {} ({} physics is the report's problem's), under each physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. The margin is pmax less the cycle's highest pressure, the supply pressure at a stall included; a negative margin means the design exceeds pmax under that physics.{}",
                 reference.rsplit_once(", ").map_or(reference, |(point, _)| point),
                 problem.physics.name(),
                 physics_differences(runs)
@@ -448,6 +448,7 @@ fn reference_words(problem: &Problem, env: &Envelope) -> String {
         &Point {
             mass_kg: problem.params.mass,
             direction: problem.direction,
+            switch_off_m: None,
             parameters: env
                 .uncertain
                 .iter()

@@ -171,10 +171,26 @@ pub(super) fn comparison_section(c: &Ctx) -> Section {
         .collect();
     let bm = c.bm;
     type MetricRow = (&'static str, fn(&Metrics) -> String);
-    let metric_rows: [MetricRow; 6] = [
+    let metric_rows: [MetricRow; 9] = [
         ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
+        ("required flow", |m| {
+            crate::report::peaks::flow_text(m.required_flow_m3_s)
+        }),
         ("braking time", |m| fmt_time(m.braking_time_s)),
-        ("peak pressure", |m| fmt_pressure(m.peak_pressure_pa)),
+        ("settling time", |m| {
+            format!(
+                "{} (into ±{})",
+                fmt_time(m.settling_time_s),
+                fmt_distance(m.settle_band_m)
+            )
+        }),
+        ("braking peak pressure", |m| {
+            fmt_pressure(m.peak_pressure_pa)
+        }),
+        (
+            "rating pressure (the cycle's highest, supply at a stall included)",
+            |m| crate::report::peaks::rating_text(m),
+        ),
         ("min pressure", |m| fmt_pressure(m.min_pressure_pa)),
         ("stopping distance", |m| fmt_distance(m.stopping_distance_m)),
         ("speed fluctuations", |m| m.speed_fluctuations.to_string()),
@@ -183,12 +199,13 @@ pub(super) fn comparison_section(c: &Ctx) -> Section {
         rows.push(vec![n.into(), bm.as_ref().map_or_else(dash, f), f(&best)]);
     }
     rows.push(vec![
-        "peak-pressure margin".into(),
-        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.peak_pressure_pa)),
-        fmt_pressure(pmax_pa - best.peak_pressure_pa),
+        "margin to pmax (on the rating pressure)".into(),
+        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.rating_pressure_pa)),
+        fmt_pressure(pmax_pa - best.rating_pressure_pa),
     ]);
     let head = format!("at {}", c.reference);
     blocks.push(table(&[head.as_str(), "baseline", label], rows));
+    blocks.extend(chamber_blocks(&best, label, &c.reference));
     if let Some(b) = bm {
         blocks.push(Block::Text(format!(
             "Braking time at {}: {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax over the envelope.",
@@ -204,6 +221,35 @@ pub(super) fn comparison_section(c: &Ctx) -> Section {
         ));
     }
     section(SECTIONS[1], blocks)
+}
+
+/// The `label` design's pressures per chamber (`best`, at `reference`): what they are, and
+/// their table.
+fn chamber_blocks(best: &Metrics, label: &str, reference: &str) -> [Block; 2] {
+    let chambers = (1..=2u8)
+        .map(|k| {
+            let mut row = vec![crate::report::peaks::chamber_label(k).to_string()];
+            row.extend(crate::report::peaks::chamber_cells(best, k));
+            row
+        })
+        .collect();
+    [
+        Block::Text(format!(
+            "The {label} design's pressures per chamber at {reference}: the level at the falling edge, the rise the braking adds above it, the highest pressure over the whole cycle (acceleration, motion, braking) and the level at a stall (the supply pressure in the chamber the valve feeds, at every stall and end of stroke). A cylinder, its hoses and fittings are rated for the highest of them, the rating pressure {}.",
+            crate::report::peaks::rating_text(best)
+        )),
+        table(
+            &[
+                "chamber",
+                "falling edge",
+                "braking rise",
+                "cycle peak",
+                "stall",
+                "peak from",
+            ],
+            chambers,
+        ),
+    ]
 }
 
 /// Section 2's first table: the worst over the envelope of each design, with its point.
