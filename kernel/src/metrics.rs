@@ -530,8 +530,7 @@ impl Recorder {
             .filter(|v| v.is_finite() && steady != 0.0);
         let braking = self.lobes.last_moving.map_or(0.0, |t| t - cfg.t_off);
         let ill = self.lobes.ill_conditioned(cfg.stop_speed_m_s, cfg.t_off);
-        let mut warnings: Vec<Warning> =
-            self.motion_warning(variation, width).into_iter().collect();
+        let mut warnings: Vec<Warning> = self.motion_warning(variation, width).into_iter().collect();
         let mut min_after = if self.min_after.is_finite() {
             self.min_after
         } else {

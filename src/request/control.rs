@@ -232,10 +232,7 @@ impl ControlRequest {
         let calibrated = Calibrated::take(&mut input)?;
         let origin = source.origin().to_string();
         let problem = settle_band_of_tolerance(
-            envelope::calibrated(
-                scenario::problem(source, input, OPTIONS)?,
-                calibrated.as_ref(),
-            )?,
+            envelope::calibrated(scenario::problem(source, input, OPTIONS)?, calibrated.as_ref())?,
             tolerance_m,
         )?;
         let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;

@@ -226,6 +226,25 @@ fn sensitivity_figures(
     ])
 }
 
+/// A parameter's label in the tornado charts: its change, and which side lies beyond the
+/// envelope.
+fn sensitivity_label(run: &SensitivityRun, dim: Dim) -> String {
+    let values = run.values;
+    if run.nominal == 0.0 {
+        format!(
+            "{} (0 → +{})",
+            run.label,
+            format_quantity(ZERO_VOLUME_STEP_M3, dim)
+        )
+    } else if values[1].is_none() {
+        format!("{} −10 % (+10 % beyond the envelope)", run.label)
+    } else if values[0].is_none() {
+        format!("{} +10 % (−10 % beyond the envelope)", run.label)
+    } else {
+        format!("{} ±10 %", run.label)
+    }
+}
+
 /// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
 pub(super) fn sensitivity(
     runs: &[SensitivityRun],
@@ -252,19 +271,7 @@ pub(super) fn sensitivity(
         pk_lo.push(d(0, pk));
         pk_hi.push(d(1, pk));
         let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
-        labels.push(if v == 0.0 {
-            format!(
-                "{} (0 → +{})",
-                run.label,
-                format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
-            )
-        } else if values[1].is_none() {
-            format!("{} −10 % (+10 % beyond the envelope)", run.label)
-        } else if values[0].is_none() {
-            format!("{} +10 % (−10 % beyond the envelope)", run.label)
-        } else {
-            format!("{} ±10 %", run.label)
-        });
+        labels.push(sensitivity_label(run, s.dim));
         if FRICTION_PARAMS.contains(&run.name) {
             let (bt, st) = (relative(&res, best, tb), relative(&res, best, settling));
             if friction.is_none_or(|f| size(bt) > size(f.1)) && size(bt).is_finite() {

@@ -6,6 +6,7 @@
 use super::{design_brief, metrics_table, throttles_brief};
 use crate::metrics::{Metrics, DEFAULT_SETTLE_BAND_M};
 use crate::optimize::envelope::Role;
+use crate::optimize::robust::Worst;
 use crate::optimize::{
     throttle_statement, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
     OptimizeOutcome, OptimizeResult, RobustResult, Settings, Var,
@@ -345,41 +346,14 @@ impl Table<'_> {
         );
     }
 
-    /// The worst case over the envelope and the answer at each of its design points.
+    /// The worst case over the envelope and the answer at each of its design points (and the
+    /// baseline's worst, compared at the same points).
     fn worst_case(&self, s: &mut String) {
         let rr = self.rr;
         let Some(w) = &rr.worst else { return };
-        let design_points = rr
-            .envelope
-            .points
-            .iter()
-            .filter(|p| p.role == Role::Design)
-            .count();
-        let peak_at = if w.peak_ties > 1 {
-            format!(
-                "{} of the {design_points} points alike (a tie: no load sets it)",
-                w.peak_ties
-            )
-        } else {
-            rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
-        };
-        let _ = writeln!(
-            s,
-            "\nworst case: braking time {:.4} s at {}; cycle's highest pressure {} ({}) at {peak_at}",
-            w.braking_time_s,
-            rr.envelope.points[w.braking_time_at].label(&rr.envelope),
-            format_quantity(w.peak_pressure_pa, Dim::Pressure),
-            w.peak_source.text(),
-        );
+        let _ = writeln!(s, "\nworst case: {}", worst_words(w, rr));
         if let Some(b) = &rr.baseline_worst {
-            let _ = writeln!(
-                s,
-                "baseline's worst case: braking time {:.4} s at {}; peak {} at {}",
-                b.braking_time_s,
-                rr.envelope.points[b.braking_time_at].label(&rr.envelope),
-                format_quantity(b.peak_pressure_pa, Dim::Pressure),
-                rr.envelope.points[b.peak_pressure_at].label(&rr.envelope)
-            );
+            let _ = writeln!(s, "baseline's worst case: {}", worst_words(b, rr));
         }
         envelope_table(s, rr);
     }
@@ -752,4 +726,30 @@ fn envelope_table(s: &mut String, rr: &RobustResult) {
             }
         }
     }
+}
+
+/// A worst case over the envelope in words: the longest braking time and the cycle's highest
+/// pressure, each with its point (or the tie that no load sets).
+fn worst_words(w: &Worst, rr: &RobustResult) -> String {
+    let design_points = rr
+        .envelope
+        .points
+        .iter()
+        .filter(|p| p.role == Role::Design)
+        .count();
+    let peak_at = if w.peak_ties > 1 {
+        format!(
+            "{} of the {design_points} points alike (a tie: no load sets it)",
+            w.peak_ties
+        )
+    } else {
+        rr.envelope.points[w.peak_pressure_at].label(&rr.envelope)
+    };
+    format!(
+        "braking time {:.4} s at {}; cycle's highest pressure {} ({}) at {peak_at}",
+        w.braking_time_s,
+        rr.envelope.points[w.braking_time_at].label(&rr.envelope),
+        format_quantity(w.peak_pressure_pa, Dim::Pressure),
+        w.peak_source.text(),
+    )
 }
