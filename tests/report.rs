@@ -445,7 +445,7 @@ fn report_shows_the_envelope_corners_fragility_real_oil_and_monte_carlo() {
         "retract, worst over the uncertainty box",
         "realistic physics",
         "worst braking time: ",
-        "worst peak: ",
+        "highest braking peak: ",
         "pmax 20.63 MPa",
     ] {
         assert!(svg.contains(needle), "envelope.svg lacks {needle}");
@@ -616,7 +616,7 @@ fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
     for col in [1, 2] {
         for row in [
             "braking time, worst over the envelope",
-            "peak pressure, worst over the envelope",
+            "rating pressure (the cycle's highest), worst over the envelope",
         ] {
             assert!(cell(worst, row, col).contains(" (at "), "{row}: {worst:?}");
         }
@@ -636,7 +636,7 @@ fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
         let v = &f["values"];
         assert_eq!(
             mpa(v["peak_pressure_pa"].as_f64().unwrap()),
-            cell(at, "peak pressure", col)
+            cell(at, "braking peak pressure", col)
         );
         assert_eq!(
             format!("{:.4} s", v["braking_time_s"].as_f64().unwrap()),
@@ -652,15 +652,19 @@ fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
     }
     // The envelope figure's worst points are section 2's.
     let env = figure(&r, "envelope");
-    let peak = env["values"]["worst_peak_pressure_pa"].as_f64().unwrap();
-    let shown = cell(worst, "peak pressure, worst over the envelope", 2);
+    let peak = env["values"]["worst_rating_pressure_pa"].as_f64().unwrap();
+    let shown = cell(
+        worst,
+        "rating pressure (the cycle's highest), worst over the envelope",
+        2,
+    );
     assert!(shown.starts_with(&mpa(peak)), "{shown} against {peak}");
     let at_point = shown.split(" (at ").nth(1).unwrap().trim_end_matches(')');
     assert!(
         env["point"]
             .as_str()
             .unwrap()
-            .contains(&format!("peak at {at_point}")),
+            .contains(&format!("rating pressure at {at_point}")),
         "{env}"
     );
     // The response-time figure marks the design at the reference point.
@@ -671,7 +675,7 @@ fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
     );
     // The sensitivity bars are the table's changes from the reference point's values.
     let sens = &tables(&r, 8)[0];
-    let nominal_peak: f64 = cell(at, "peak pressure", 2)
+    let nominal_peak: f64 = cell(at, "braking peak pressure", 2)
         .trim_end_matches(" MPa")
         .parse()
         .unwrap();

@@ -46,20 +46,20 @@ fn envelope_figure(
     let (point, values) = match &rr.worst {
         Some(w) => (
             format!(
-                "worst over the envelope (braking time at {}, peak at {})",
+                "worst over the envelope (braking time at {}, rating pressure at {})",
                 super::point_words(&env.points[w.braking_time_at], env),
                 super::point_words(&env.points[w.peak_pressure_at], env)
             ),
             vec![
                 ("worst_braking_time_s", w.braking_time_s),
-                ("worst_peak_pressure_pa", w.peak_pressure_pa),
+                ("worst_rating_pressure_pa", w.peak_pressure_pa),
             ],
         ),
         None => (String::new(), Vec::new()),
     };
     Ok(super::figure_at(
         "envelope",
-        "The design across the mass range of its envelope: braking time (top) and peak pressure (middle) at every checked mass under the problem's physics, and the real-oil check's peaks with realistic physics (bottom), for each direction — one colour per direction and physics, solid at the nominal parameters and dashed for the worst over the uncertainty box. The worst points (of the problem's physics) are marked in black.".into(),
+        "The design across the mass range of its envelope: braking time (top) and peak pressure (middle) at every checked mass under the problem's physics, and the real-oil check's peaks with realistic physics (bottom), for each direction — one colour per direction and physics, solid at the nominal parameters and dashed for the worst over the uncertainty box. The longest braking time and the highest braking peak (of the problem's physics) are marked in black; the worst rating pressure (the cycle's highest, the supply at a stall included) is section 2's.".into(),
         envelope_figure_svg(rr, physics, pmax_pa)?,
         point,
         values,
@@ -114,13 +114,32 @@ pub fn envelope_figure_svg(
         value,
         label: format!("worst {what}: {}", env.points[i].label(env)),
     };
-    let (worst_braking, worst_peak) = match &rr.worst {
-        Some(w) => (
-            Some(mark(w.braking_time_at, w.braking_time_s, "braking time")),
-            Some(mark(w.peak_pressure_at, mpa(w.peak_pressure_pa), "peak")),
-        ),
-        None => (None, None),
-    };
+    let worst_braking = rr
+        .worst
+        .as_ref()
+        .map(|w| mark(w.braking_time_at, w.braking_time_s, "braking time"));
+    // The peak panel draws braking peaks: its mark is the highest of them (the worst case's
+    // pressure is the rating pressure, which a stall's supply level may set at every load).
+    let worst_peak = curves
+        .iter()
+        .filter(|c| c.physics == physics)
+        .flat_map(|c| {
+            c.masses_kg
+                .iter()
+                .zip(&c.peak_pressure_pa)
+                .map(move |(m, p)| (c, *m, *p))
+        })
+        .filter(|x| x.2.is_finite())
+        .max_by(|a, b| a.2.total_cmp(&b.2))
+        .map(|(c, m, p)| WorstMark {
+            mass_kg: m,
+            value: mpa(p),
+            label: format!(
+                "highest braking peak: {} {}",
+                format_quantity(m, Dim::Mass),
+                curve_label(c, physics)
+            ),
+        });
     let fig = EnvelopeFigure {
         braking,
         peak,

@@ -284,7 +284,7 @@ fn worst_blocks(c: &Ctx, blocks: &mut Vec<Block>) {
                 ),
             ],
             vec![
-                "peak pressure, worst over the envelope".to_string(),
+                "rating pressure (the cycle's highest), worst over the envelope".to_string(),
                 base_pk,
                 format!(
                     "{} (at {})",
@@ -293,7 +293,7 @@ fn worst_blocks(c: &Ctx, blocks: &mut Vec<Block>) {
                 ),
             ],
             vec![
-                "peak-pressure margin, worst over the envelope".to_string(),
+                "margin to pmax (on the rating pressure), worst over the envelope".to_string(),
                 bw.map_or_else(dash, |b| fmt_pressure(pmax_pa - b.peak_pressure_pa)),
                 fmt_pressure(pmax_pa - w.peak_pressure_pa),
             ],
