@@ -118,9 +118,23 @@ pub fn envelope_figure_svg(
         .worst
         .as_ref()
         .map(|w| mark(w.braking_time_at, w.braking_time_s, "braking time"));
-    // The peak panel draws braking peaks: its mark is the highest of them (the worst case's
-    // pressure is the rating pressure, which a stall's supply level may set at every load).
-    let worst_peak = curves
+    let worst_peak = highest_braking_peak(&curves, physics);
+    let fig = EnvelopeFigure {
+        braking,
+        peak,
+        realistic_peak,
+        worst_braking,
+        worst_peak,
+        pmax_mpa: mpa(pmax_pa),
+    };
+    envelope_svg(&fig)
+}
+
+/// The peak panel's mark: the highest braking peak of its own curves (`physics`'). The worst
+/// case's pressure is the rating pressure, which a stall's supply level may set at every load:
+/// drawn on the braking peaks' panel it would lie on none of them.
+fn highest_braking_peak(curves: &[MassCurve], physics: Physics) -> Option<WorstMark> {
+    curves
         .iter()
         .filter(|c| c.physics == physics)
         .flat_map(|c| {
@@ -139,16 +153,7 @@ pub fn envelope_figure_svg(
                 format_quantity(m, Dim::Mass),
                 curve_label(c, physics)
             ),
-        });
-    let fig = EnvelopeFigure {
-        braking,
-        peak,
-        realistic_peak,
-        worst_braking,
-        worst_peak,
-        pmax_mpa: mpa(pmax_pa),
-    };
-    envelope_svg(&fig)
+        })
 }
 
 /// How the envelope was covered, in words.
