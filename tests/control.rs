@@ -2044,6 +2044,33 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
         "{active:?}"
     );
     assert_eq!(compare["controller"]["switch_by"], "compare");
+    // ... and warns that the task period forces the speed down, with the speed and cycle time
+    // of the answer and those compare switching gives.
+    let r = &v1["results"];
+    let forced = format!(
+        "the 1 ms task period forces the speed down: at {:.4} m/s (worst cycle time {:.4} s)",
+        r["limits"]["speed_m_s"].as_f64().unwrap(),
+        cycle(v1)
+    );
+    let warnings: Vec<&str> = r["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    let w = warnings
+        .iter()
+        .find(|w| w.starts_with(&forced))
+        .unwrap_or_else(|| panic!("{forced} in {warnings:?}"));
+    let alt = &r["compare_alternative"];
+    assert!(
+        w.contains(&format!(
+            "finds {:.4} m/s and a worst cycle time of {:.4} s",
+            alt["speed_m_s"].as_f64().unwrap(),
+            alt["worst_cycle_time_s"].as_f64().unwrap()
+        )),
+        "{w}"
+    );
     // The offsets are fine enough: neighbouring landings within 1 % of the tolerance (their
     // number follows the speed: 95 at this design's, at least 170 at the default answer's).
     for p in v1["results"]["points"].as_array().unwrap() {

@@ -400,3 +400,35 @@ fn the_structured_text_names_the_problem_it_was_proven_on() {
     assert_eq!(file.problem.problem().unwrap().fingerprint(), fp);
     assert_eq!(FileProblem::of(&press(), "press.toml"), file.problem);
 }
+
+#[test]
+fn each_throttle_is_stated_once_the_same_in_the_table_the_json_and_the_structured_text() {
+    // The control study of results/control (results/control/regenerate.sh): its throttles sit
+    // at the top of their search box, as simulated and proven. The page shows the JSON's
+    // statement (tests/browser/page.test.mjs).
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/results/control");
+    let read = |f: &str| std::fs::read_to_string(format!("{dir}/{f}")).unwrap();
+    let v: Value = serde_json::from_str(&read("rule.json")).unwrap();
+    let (a, b) = (
+        v["throttles"]["a"].as_str().unwrap(),
+        v["throttles"]["b"].as_str().unwrap(),
+    );
+    assert!(
+        a.starts_with("200 mm2 (the top of its search box"),
+        "{a}: a throttle at the top of its box"
+    );
+    let table = read("control.txt");
+    assert!(
+        table.contains(&format!("  throttle A / B         {a} / {b}\n")),
+        "{table}"
+    );
+    let st = read("rule.st");
+    assert!(
+        st.contains(&format!("throttle A {a}, throttle B {b}.")),
+        "{st}"
+    );
+    // The file's design is what was simulated: the areas, not "none".
+    let area = v["design"]["throttle_a_m2"].as_f64().unwrap();
+    assert!((area / 2e-4 - 1.0).abs() < 1e-9, "{area}");
+    assert_eq!(v["design"]["throttle_a_box_top_m2"], 2e-4);
+}

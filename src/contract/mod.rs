@@ -188,17 +188,21 @@ fn envelope_json(rr: &RobustResult) -> Value {
             let mut j = point_json(pt);
             j["role"] = json!(pt.role);
             j["metrics"] = e.metrics().map_or(Value::Null, |m| metrics_json(&m));
+            j["label"] = json!(pt.label(env));
             j["failure"] = json!(e.failure().map(ToString::to_string));
             j
         })
         .collect();
-    let worst = match &rr.worst {
-        Some(w) => json!({
+    let worst_json = |w: &crate::optimize::robust::Worst| -> Value {
+        json!({
             "braking_time_s": w.braking_time_s,
             "peak_pressure_pa": w.peak_pressure_pa,
             "at": point_json(&env.points[w.braking_time_at]),
             "peak_at": point_json(&env.points[w.peak_pressure_at]),
-        }),
+        })
+    };
+    let worst = match &rr.worst {
+        Some(w) => worst_json(w),
         None => {
             let m = rr.result.best.metrics();
             json!({
@@ -209,6 +213,7 @@ fn envelope_json(rr: &RobustResult) -> Value {
             })
         }
     };
+    let baseline_worst = rr.baseline_worst.as_ref().map(worst_json);
     let (lo, hi) = env.masses.range();
     json!({
         "masses_kg": rr.coverage.masses_kg,
@@ -218,6 +223,8 @@ fn envelope_json(rr: &RobustResult) -> Value {
         "uncertain": uncertain,
         "points": points,
         "worst": worst,
+        "baseline_worst": baseline_worst,
+        "baseline_metrics": rr.baseline_points.iter().map(|e| e.metrics().map_or(Value::Null, |m| metrics_json(&m))).collect::<Vec<_>>(),
         "coverage": rr.coverage,
         "positions": env.positions,
     })
@@ -237,6 +244,7 @@ pub fn robust_json(
     spelling: &dyn Spelling,
 ) -> Value {
     let mut v = optimize_json(p, s, &rr.result, wall);
+    let env = &rr.envelope;
     let extra = json!({
         "given": !optimized,
         "envelope": envelope_json(rr),
@@ -246,6 +254,13 @@ pub fn robust_json(
             "at": point_json(&r.at),
             "waived": r.waived,
         })),
+        // Where the top-level `metrics` and `baseline` are: one point, or each metric at its
+        // own point of the envelope (`envelope.worst`, `envelope.baseline_worst`).
+        "metrics_point": if env.len() == 1 || rr.worst.is_none() {
+            env.points.first().map_or(String::new(), |p| p.label(env))
+        } else {
+            "worst over the envelope (each metric at its own point: envelope.worst, envelope.baseline_worst)".to_string()
+        },
         "robustness": rr.robustness,
         "simulations": rr.simulations,
         "alternatives": alternatives_json(s, rr, spelling),

@@ -1,12 +1,13 @@
 //! Plots and reports for people: SVG charts ([`plot`]), plots of sweep results ([`sweep`]) and of
 //! surrogate fits ([`surrogate`]), the time-history figure in the style of the paper's Fig. 4; the
-//! design report ([`design`], rendered by [`html`] and [`markdown`]) and the control-program
+//! design report ([`design`], rendered by [`html`], [`markdown`] and [`json`]) and the control-program
 //! settings as files ([`control`]). This layer formats what the layers below computed: it runs
 //! no simulation, study or search (`tests/layers.rs` checks it).
 
 pub mod control;
 pub mod design;
 pub mod html;
+pub mod json;
 pub mod markdown;
 pub mod peaks;
 pub mod plot;
@@ -44,15 +45,13 @@ pub fn time_history_svg(
     time_history_limit_svg(problem, sim, rows, None)
 }
 
-/// [`time_history_svg`] with the pressure limit `pmax_pa` drawn across the pressure panel (the
-/// live view of `advisor serve`, where the limit is a setting of the page).
-pub fn time_history_limit_svg(
-    problem: &Problem,
-    sim: &Simulation,
-    rows: &[TraceRow],
-    pmax_pa: Option<f64>,
-) -> Result<String, PlotError> {
-    let t_off = problem.params.pulse_off;
+/// The events a time history marks: the falling edge where the run had it (the pulse's, or
+/// where a position trigger or a rule switched the valve off: a move's switch-off lies far past
+/// `pulse_off`) and the end of braking after it.
+pub fn time_history_markers(problem: &Problem, sim: &Simulation) -> Vec<Marker> {
+    let t_off = Some(sim.metrics.switch_off_time_s)
+        .filter(|t| t.is_finite())
+        .unwrap_or(problem.params.pulse_off);
     let mut markers = vec![Marker {
         x: t_off,
         label: "valve closes (falling edge)".into(),
@@ -63,12 +62,25 @@ pub fn time_history_limit_svg(
             label: format!("rod stopped (t_b = {:.3} s)", sim.metrics.braking_time_s),
         });
     }
+    markers
+}
+
+/// [`time_history_svg`] with the pressure limit `pmax_pa` drawn across the pressure panel (the
+/// live view of `advisor serve`, where the limit is a setting of the page).
+pub fn time_history_limit_svg(
+    problem: &Problem,
+    sim: &Simulation,
+    rows: &[TraceRow],
+    pmax_pa: Option<f64>,
+) -> Result<String, PlotError> {
+    let markers = time_history_markers(problem, sim);
     let mut spool = series("spool position x_v", rows, |r| r.spool_position_m * 1e3);
     spool.dashed = true;
     let a = Panel {
         title: format!(
-            "(a) spool position and rod velocity — m = {} kg, x_v = {:.2} mm, t_sp = {:.0} ms",
+            "(a) spool position and rod velocity — m = {} kg, {}, x_v = {:.2} mm, t_sp = {:.0} ms",
             problem.params.mass,
+            problem.direction.name(),
             problem.params.opening * 1e3,
             problem.params.response_time * 1e3
         ),

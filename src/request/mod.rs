@@ -14,6 +14,7 @@ pub mod calibrate;
 pub mod calibrated;
 pub mod control;
 pub mod envelope;
+pub mod explorer;
 pub mod fit;
 pub mod fmu;
 pub mod input;

@@ -43,6 +43,19 @@ pub struct RuleSource {
     pub origin: String,
 }
 
+impl RuleSource {
+    /// The `rule` of a request body: a JSON object (the file's content) or the file's text.
+    pub fn of_request(value: serde_json::Value) -> Self {
+        Self {
+            text: match value {
+                serde_json::Value::String(text) => text,
+                v => v.to_string(),
+            },
+            origin: "rule".into(),
+        }
+    }
+}
+
 /// The rule of a simulate request, resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuleReplay {
@@ -106,8 +119,6 @@ pub fn rule_problem(
     };
     let (with_rule, file_target) = file.apply(&base, direction)?;
     let problem = scenario::apply(with_rule, input, options)?;
-    let target_m = target.unwrap_or(file_target);
-    check_target(&problem, target_m, direction)?;
     let boxed: Vec<&String> = file.envelope.uncertain.keys().collect();
     let machine: Vec<Difference> = problem
         .differences(&rule_problem, &[ParamRole::Machine])
@@ -123,6 +134,8 @@ pub fn rule_problem(
             source,
         ));
     }
+    let target_m = target.unwrap_or(file_target);
+    check_target(&problem, target_m, direction)?;
     let proven = file.design().apply(&rule_problem);
     let design = problem.differences(&proven, &[ParamRole::Design]);
     let mut table = file.rule(direction)?;

@@ -60,17 +60,7 @@ impl SimulateRequest {
     /// The request a door was given; a rule file comes as `rule` (a JSON object, the file's
     /// content, or its text).
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, RequestError> {
-        let rule = match input.take("rule") {
-            None => None,
-            Some(serde_json::Value::String(text)) => Some(RuleSource {
-                text,
-                origin: "rule".into(),
-            }),
-            Some(v) => Some(RuleSource {
-                text: v.to_string(),
-                origin: "rule".into(),
-            }),
-        };
+        let rule = input.take("rule").map(RuleSource::of_request);
         Self::with_rule(source, input, rule.as_ref())
     }
 

@@ -93,14 +93,18 @@ impl serde::Serialize for ViewAnswer {
             "simulate": self.simulate.json(false),
             "plot_svg": self.plot_svg,
             "problem_toml": self.problem_toml,
+            // Under a rule file: why the run does not meet it (outside the tolerance or what
+            // the rule proves), as `simulate --rule` says.
+            "message": self.simulate.failure_message(),
         })
         .serialize(s)
     }
 }
 
 impl Answer for ViewAnswer {
+    /// The run's: 1 when it does not meet its rule file, as `simulate --rule` exits.
     fn status(&self) -> ExitStatus {
-        ExitStatus::Success
+        self.simulate.status()
     }
 }
 

@@ -10,6 +10,10 @@
 //!   `GET /api/jobs/ID` for the phase, the simulations so far and, once done, the HTTP status,
 //!   exit status and result of `advisor optimize` / `advisor control --format json`;
 //! * `GET /api/status`: the runs going and waiting;
+//! * `GET /api/problem`: the served problem (its identity) and the defaults the page starts
+//!   from (its mass, envelope, move, pmax);
+//! * `POST /api/structured-text`: a rule file's (the `rule` key) Structured Text, as
+//!   `control --out-st` writes it;
 //! * `POST /api/view`, `POST /api/view/envelope`: the page's own: the same answers with their
 //!   figures (the report's SVG plots, drawn here), the command line that reproduces them and the
 //!   design as a problem file.
@@ -87,6 +91,8 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/api/control", post(control))
         .route("/api/jobs/{id}", get(job))
         .route("/api/status", get(status))
+        .route("/api/problem", get(problem))
+        .route("/api/structured-text", post(structured_text))
         .route("/api/view", post(view))
         .route("/api/view/envelope", post(view_envelope))
         .fallback(not_found)
@@ -248,7 +254,7 @@ async fn page() -> Response {
 async fn not_found() -> Response {
     respond(refusal(
         404,
-        "no such route: the API is POST /api/simulate, /api/envelope, /api/optimize, /api/control, GET /api/jobs/ID, /api/status",
+        "no such route: the API is POST /api/simulate, /api/envelope, /api/optimize, /api/control, /api/structured-text, GET /api/jobs/ID, /api/status, /api/problem",
     ))
 }
 
@@ -418,11 +424,23 @@ async fn view(State(app): State<Arc<App>>, body: Body) -> Response {
     answer(app, body, |app, input| {
         let mut command_input = input.clone();
         command_input.take("pmax");
-        let command = command_line(app, "simulate", &command_input, "--format json");
+        // A move under a rule file (the page's view after Control): the command line runs the
+        // file the page offers for download.
+        let command = if command_input.take("rule").is_some() {
+            command_line(
+                app,
+                "simulate --rule rule.json",
+                &command_input,
+                "--format json",
+            )
+        } else {
+            command_line(app, "simulate", &command_input, "--format json")
+        };
         let req = ViewRequest::from_input(&app.source, input).map_err(|e| request_error(&e))?;
         let a = req.run().map_err(|e| view_error(&e))?;
         let mut r = Reply::answer(&a);
         r.body["command"] = command.into();
+        r.body["rule_lines"] = json!(a.simulate.verdict.as_ref().map(|v| v.lines(&KEYS)));
         Ok(r)
     })
     .await
@@ -542,6 +560,24 @@ async fn job(State(app): State<Arc<App>>, Path(id): Path<String>) -> Response {
             &format!("no job {id:?} (finished jobs are kept for a while, the oldest dropped)"),
         )),
     }
+}
+
+async fn problem(State(app): State<Arc<App>>) -> Response {
+    respond(
+        match advisor::request::explorer::ExplorerDefaults::of(&app.source) {
+            Ok(d) => Reply::result(d.json(), 0),
+            Err(e) => input_error(&e),
+        },
+    )
+}
+
+async fn structured_text(State(app): State<Arc<App>>, body: Body) -> Response {
+    answer(app, body, |_, input| {
+        let text =
+            advisor::request::explorer::structured_text_of(input).map_err(|e| input_error(&e))?;
+        Ok(Reply::result(json!({ "structured_text": text }), 0))
+    })
+    .await
 }
 
 async fn status(State(app): State<Arc<App>>) -> Response {

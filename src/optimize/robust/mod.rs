@@ -150,22 +150,7 @@ struct Ctx<'a> {
     other_sims: usize,
 }
 
-impl<'a> Ctx<'a> {
-    /// The context of a search of `base` under `s` and `rs` over the envelope runs `memo`.
-    fn new(base: &'a Problem, s: &'a Settings, rs: &'a RobustSettings, memo: Memo) -> Self {
-        Ctx {
-            base,
-            s,
-            rs,
-            stroke_margin_m: s
-                .stroke_margin_m
-                .unwrap_or(default_stroke_margin(base))
-                .max(1e-9),
-            memo,
-            other_sims: 0,
-        }
-    }
-
+impl Ctx<'_> {
     /// Simulations run so far.
     fn sims(&self) -> usize {
         self.memo.simulations() + self.other_sims
@@ -212,6 +197,24 @@ impl Envelopes {
     }
 }
 
+impl<'a> Ctx<'a> {
+    /// The search's context: its runs in `memo`, the stroke margin the settings give (the
+    /// problem's default without one).
+    fn new(base: &'a Problem, s: &'a Settings, rs: &'a RobustSettings, memo: Memo) -> Self {
+        Ctx {
+            base,
+            s,
+            rs,
+            stroke_margin_m: s
+                .stroke_margin_m
+                .unwrap_or(default_stroke_margin(base))
+                .max(1e-9),
+            memo,
+            other_sims: 0,
+        }
+    }
+}
+
 /// The optimisation over `env` (its design points): see the module docs. The observer sees
 /// every round's progress.
 pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
@@ -236,6 +239,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
         search: ctx.sims(),
         ..Default::default()
     };
+    let coverage = coverage(&envs, &searched);
     let mut round = searched.last;
     // 4. The least fragile design, the frontier completed, the alternatives judged again.
     let robustness = refine(&mut ctx, &envs, &searched.active, &mut round, &mut sims)?;
@@ -252,6 +256,7 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     }
     let (violations, realistic) = verdict::verdict(&mut ctx, &envs, &mut r, &all, &best_design)?;
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
+    let (baseline_points, baseline_worst) = baseline_at_the_points(&envs, &r);
     let duty = duty_checks(&mut ctx, &envs.check, &all, &best_design);
     sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
@@ -270,17 +275,13 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     r.evaluations = ctx.sims();
     sims.total = ctx.sims();
     sims.monte_carlo = ctx.sims() - sims.search - sims.fragility - sims.frontier - sims.proof;
-    let coverage = coverage(
-        &envs,
-        searched.active.len(),
-        searched.rounds,
-        searched.scanned_masses_kg,
-    );
     Ok(RobustResult {
         result: r,
         envelope: envs.check,
         points: all,
         worst,
+        baseline_points,
+        baseline_worst,
         coverage,
         realistic,
         robustness,
@@ -364,6 +365,22 @@ fn sampled(
     (false, samples, reliability)
 }
 
+/// The baseline at every checked point of an envelope of more than one design point, so that
+/// both designs are compared at the same points: its evaluations and its worst (none for one
+/// point or without a baseline). The runs are the memo's (counted there, most made already by
+/// the baseline's step).
+fn baseline_at_the_points(
+    envs: &Envelopes,
+    r: &crate::optimize::OptimizeResult,
+) -> (Vec<Evaluation>, Option<Worst>) {
+    let points = match &r.baseline {
+        Some(b) if envs.design.len() != 1 => envs.check.evaluate_points(&b.design),
+        _ => Vec::new(),
+    };
+    let worst = (!points.is_empty()).then(|| verdict::worst_of(&envs.check, &points));
+    (points, worst)
+}
+
 /// The answer's warnings and notes: the advice on the findings, and the scenario's checks'.
 fn warnings_and_notes(
     ctx: &Ctx,
@@ -431,21 +448,16 @@ fn monte_carlo(
 
 /// How the envelope was covered: the points searched on and checked, the masses checked and
 /// scanned, the rounds.
-fn coverage(
-    envs: &Envelopes,
-    searched_points: usize,
-    rounds: usize,
-    scanned_masses_kg: Vec<f64>,
-) -> Coverage {
+fn coverage(envs: &Envelopes, searched: &search::Searched) -> Coverage {
     let mut masses_kg: Vec<f64> = envs.design.points.iter().map(|p| p.mass_kg).collect();
     masses_kg.sort_by(f64::total_cmp);
     masses_kg.dedup();
     Coverage {
-        searched_points,
+        searched_points: searched.active.len(),
         checked_points: envs.check.len(),
         masses_kg,
-        scanned_masses_kg,
-        rounds,
+        scanned_masses_kg: searched.scanned_masses_kg.clone(),
+        rounds: searched.rounds,
     }
 }
 

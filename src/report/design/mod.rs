@@ -10,19 +10,22 @@ use super::time_history_svg;
 use crate::analysis::control::ControlTable;
 use crate::analysis::{DesignAnalysis, PhysicsRun};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
+use crate::optimize::envelope::{Envelope, Point};
 use crate::optimize::{Design, OptimizeResult, RobustResult};
 use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
-use crate::problem::{Direction, Problem};
+use crate::problem::{Direction, Problem, ProblemIdentity};
 use crate::spelling::{Describe, Spelling};
 use crate::units::{format_fixed, format_quantity, Dim};
 
 pub mod control_program;
 mod envelope;
+mod overview;
 mod studies;
 
 pub use envelope::envelope_figure_svg;
 use envelope::envelope_section;
-use studies::{map_figures, sensitivity};
+use overview::{comparison_section, problem_section};
+use studies::{map_figures, response_time_section, sensitivity};
 
 /// Why a report could not be built: a figure could not be drawn.
 pub type ReportError = PlotError;
@@ -50,12 +53,17 @@ pub struct ReportTable {
     pub rows: Vec<Vec<String>>,
 }
 
-/// An SVG figure; `name` is the file stem the Markdown renderer uses.
+/// An SVG figure; `name` is the file stem the Markdown renderer uses. `point` says where its
+/// numbers are (a point of the envelope, or "worst over the envelope"), `values` are the
+/// numbers it states (its marks and annotations), by name, SI: `report.json` carries both, so
+/// that a reader (and a test) can check them against the tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     pub name: String,
     pub caption: String,
     pub svg: String,
+    pub point: String,
+    pub values: Vec<(String, f64)>,
 }
 
 /// A piece of a section.
@@ -80,6 +88,10 @@ pub struct Report {
     pub sections: Vec<Section>,
     /// The control-program table shown in its section (also written by `--control`).
     pub control: ControlTable,
+    /// The problem it was made on (`None` for a report of no one problem).
+    pub problem: Option<ProblemIdentity>,
+    /// The envelope in words, as the title and section 1 state it.
+    pub envelope: String,
 }
 
 /// What the report is about.
@@ -98,6 +110,8 @@ pub struct ReportInput<'a> {
     /// The optimizer's answer over the operating envelope (`result` is its `result`): the
     /// envelope section's figures and tables.
     pub robust: &'a RobustResult,
+    /// The problem the report is made on.
+    pub identity: &'a ProblemIdentity,
 }
 
 /// The ranges the paper studied (§5): masses, openings, response times.
@@ -150,7 +164,12 @@ const ASSUMPTIONS: [&str; 6] = [
 
 /// The design simulated with the paper's ideal liquid and with realistic physics (vapour
 /// cavitation, entrained air, end stops), whichever the problem uses, with the pmax margin.
-fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Section {
+fn physics_section(
+    problem: &Problem,
+    runs: &[PhysicsRun],
+    pmax_pa: f64,
+    reference: &str,
+) -> Section {
     let rows = runs
         .iter()
         .map(|r| match &r.run {
@@ -174,11 +193,12 @@ fn physics_section(problem: &Problem, runs: &[PhysicsRun], pmax_pa: f64) -> Sect
         SECTIONS[2],
         vec![
             Block::Text(format!(
-                "The report's problem uses {} physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. The margin is pmax less the cycle's highest pressure, the supply pressure at a stall included; a negative margin means the design exceeds pmax under that physics.{}",
+                "The design at {} ({} physics is the report's problem's), under each physics. The ideal liquid of the paper lets a chamber go below the vapour pressure; real oil cavitates there, so the other chamber takes the kinetic energy alone and the braking peak rises. The margin is pmax less the cycle's highest pressure, the supply pressure at a stall included; a negative margin means the design exceeds pmax under that physics.{}",
+                reference.rsplit_once(", ").map_or(reference, |(point, _)| point),
                 problem.physics.name(),
                 physics_differences(runs)
             )),
-            table(&["physics", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
+            table(&["physics (at the reference point)", "peak pressure", "margin to pmax", "braking time", "min pressure"], rows),
         ],
     )
 }
@@ -266,10 +286,26 @@ fn section(heading: &str, blocks: Vec<Block>) -> Section {
 }
 
 fn figure(name: &str, caption: String, svg: String) -> Block {
+    figure_at(name, caption, svg, String::new(), Vec::new())
+}
+
+/// A figure whose numbers are at `point`, stating `values`.
+fn figure_at(
+    name: &str,
+    caption: String,
+    svg: String,
+    point: String,
+    values: Vec<(&str, f64)>,
+) -> Block {
     Block::Figure(Figure {
         name: name.into(),
         caption,
         svg,
+        point,
+        values: values
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
     })
 }
 
@@ -288,15 +324,30 @@ struct Ctx<'a> {
     optimized: bool,
     spelling: &'a dyn Spelling,
     a: &'a DesignAnalysis,
+    robust: &'a RobustResult,
+    identity: &'a ProblemIdentity,
     /// The problem's parameters.
     q: &'a Params,
-    /// The reported design and its metrics.
+    /// The reported design and its metrics at the reference point.
     design: Design,
     best: Metrics,
-    /// The baseline's metrics, when there is a baseline.
+    /// The baseline's metrics at the reference point, when there is a baseline.
     bm: Option<Metrics>,
     /// What the design is called: "recommended", "given design" or "closest (infeasible)".
     label: &'static str,
+    /// The reference point in words: the point of the single-run studies (the envelope's
+    /// heaviest mass in its first direction, nominal parameters, the problem's physics).
+    reference: String,
+    /// The envelope in words.
+    envelope: String,
+}
+
+/// The metrics of the last history (the design's) and of the first when there are two (the
+/// baseline's): the runs at the reference point.
+fn reference_metrics(a: &DesignAnalysis) -> (Option<Metrics>, Option<Metrics>) {
+    let design = a.histories.last().map(|h| h.sim.metrics);
+    let baseline = (a.histories.len() == 2).then(|| a.histories[0].sim.metrics);
+    (design, baseline)
 }
 
 /// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
@@ -309,6 +360,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         spelling,
         analysis: a,
         robust,
+        identity,
     } = input;
     let label = if !optimized {
         "given design"
@@ -317,6 +369,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     } else {
         "closest (infeasible)"
     };
+    let (at_design, at_baseline) = reference_metrics(a);
     let c = Ctx {
         problem,
         pmax_pa,
@@ -324,11 +377,15 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         optimized,
         spelling,
         a,
+        robust,
+        identity,
         q: &problem.params,
         design: a.design,
-        best: a.metrics,
-        bm: a.baseline.map(|(_, m)| m),
+        best: at_design.unwrap_or(a.metrics),
+        bm: at_baseline.or(a.baseline.map(|(_, m)| m)),
         label,
+        reference: reference_words(problem, &robust.envelope),
+        envelope: envelope_words(robust),
     };
     let mut warnings: Vec<String> = Vec::new();
     // Context and all-clears, apart from what needs the reader's attention.
@@ -344,12 +401,12 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
         problem_section(&c),
         comparison_section(&c),
         // the same design under both physics: the pressure limit's margin in each
-        physics_section(problem, &a.physics, pmax_pa),
+        physics_section(problem, &a.physics, pmax_pa, &c.reference),
         time_history_section(&c, &mut warnings, &mut notes)?,
         frontier_section(&c)?,
         response_time_section(&c)?,
         maps_section(&c, &mut warnings)?,
-        sensitivity(&a.sensitivity, &c.best, label)?,
+        sensitivity(&a.sensitivity, &c.best, label, &c.reference)?,
         control_section(&c),
         envelope_section(robust, problem.physics, pmax_pa, spelling)?,
     ];
@@ -361,190 +418,79 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
     }
     sections.push(section(SECTIONS[10], vec![Block::List(warnings)]));
     sections.push(section(SECTIONS[11], vec![Block::List(notes)]));
-    let q = c.q;
     Ok(Report {
         title: format!(
-            "Braking design report — m = {}, pmax = {}",
-            format_quantity(q.mass, Dim::Mass),
+            "Braking design report — {}: {}, pmax = {}",
+            identity.origin,
+            c.envelope,
             fmt_pressure(pmax_pa)
         ),
         sections,
         control: a.control.clone(),
+        problem: Some(identity.clone()),
+        envelope: c.envelope.clone(),
     })
 }
 
-/// Section 1: The problem: limits, pulse, direction, response model and the parameters (the design
-/// variables only when the design was given).
-fn problem_section(c: &Ctx) -> Section {
-    let Ctx {
-        problem,
-        pmax_pa,
-        r,
-        optimized,
-        ..
-    } = *c;
-    let q = &problem.params;
-    let mut rows = vec![
-        vec![
-            "pressure limit pmax".into(),
-            fmt_pressure(pmax_pa),
-            "peak pressure allowed during braking".into(),
-        ],
-        vec![
-            "required steady speed".into(),
-            fmt_speed(r.required_speed_m_s),
-            if optimized {
-                "the baseline's highest speed under pmax, unless a required speed was given".into()
-            } else {
-                "the given design's own speed, unless a required speed was given".into()
-            },
-        ],
-        vec![
-            "pulse".into(),
-            format!(
-                "{} → {}",
-                format_quantity(q.pulse_on, Dim::Time),
-                format_quantity(q.pulse_off, Dim::Time)
-            ),
-            "rising and falling edge of the valve command".into(),
-        ],
-        vec![
-            "direction".into(),
-            problem.direction.name().into(),
-            "direction of motion".into(),
-        ],
-        vec![
-            "response model".into(),
-            problem.response_model.name().into(),
-            "spool response law".into(),
-        ],
-    ];
-    for p in PARAMS {
-        // The design variables are in the next section (they are the optimizer's output).
-        if crate::optimize::Var::from_name(p.name).is_some() && optimized {
-            continue;
-        }
-        if let Some(v) = p.get(&problem.params) {
-            rows.push(vec![p.name.into(), format_quantity(v, p.dim), p.doc.into()]);
-        }
+/// A point of the envelope in words with its physics: `160 kg retract, bulk_modulus -15 %,
+/// paper physics` (the nominal parameters named as such).
+pub fn point_words(p: &Point, env: &Envelope) -> String {
+    match p.physics {
+        crate::problem::Physics::Realistic => p.label(env),
+        other => format!("{}, {} physics", p.label(env), other.name()),
     }
-    section(
-        SECTIONS[0],
-        vec![
-            Block::Text(format!(
-                "Braking of a hydraulic cylinder driven by a 4/3 spool valve with a pulse command: {} design for the least braking time with peak pressure ≤ {} and steady speed ≥ {}. Every figure below is a simulation of the full model (no surrogate).",
-                if optimized { "the optimizer searched the" } else { "the report checks a given" },
-                fmt_pressure(pmax_pa),
-                fmt_speed(r.required_speed_m_s)
-            )),
-            table(&["quantity", "value", "meaning"], rows),
-            Block::Text("Assumptions and limits of the model:".into()),
-            Block::List(assumptions()),
-        ],
+}
+
+/// The reference point of `problem` (the envelope's carrier: its heaviest mass, first direction,
+/// nominal parameters, own physics) in words.
+fn reference_words(problem: &Problem, env: &Envelope) -> String {
+    point_words(
+        &Point {
+            mass_kg: problem.params.mass,
+            direction: problem.direction,
+            switch_off_m: None,
+            parameters: env
+                .uncertain
+                .iter()
+                .map(|u| (u.name.clone(), u.nominal))
+                .collect(),
+            corner: None,
+            physics: problem.physics,
+            role: crate::optimize::envelope::Role::Design,
+        },
+        env,
     )
 }
 
-/// The `label` design's pressures per chamber (`best`): what they are, and their table.
-fn chamber_blocks(best: &Metrics, label: &str) -> [Block; 2] {
-    let chambers = (1..=2u8)
-        .map(|k| {
-            let mut row = vec![crate::report::peaks::chamber_label(k).to_string()];
-            row.extend(crate::report::peaks::chamber_cells(best, k));
-            row
-        })
-        .collect();
-    [
-        Block::Text(format!(
-            "The {label} design's pressures per chamber: the level at the falling edge, the rise the braking adds above it, the highest pressure over the whole cycle (acceleration, motion, braking) and the level at a stall (the supply pressure in the chamber the valve feeds, at every stall and end of stroke). A cylinder, its hoses and fittings are rated for the highest of them, the rating pressure {}.",
-            crate::report::peaks::rating_text(best)
-        )),
-        table(
-            &[
-                "chamber",
-                "falling edge",
-                "braking rise",
-                "cycle peak",
-                "stall",
-                "peak from",
-            ],
-            chambers,
-        ),
-    ]
-}
-
-/// Section 2: Baseline against the reported design: design values, metrics, margin.
-fn comparison_section(c: &Ctx) -> Section {
-    let Ctx {
-        pmax_pa,
-        best,
-        label,
-        ..
-    } = *c;
-    let (base_eval, design) = (c.a.baseline, c.design);
-    let names = ["opening", "response time", "throttle A", "throttle B"];
-    let bd = base_eval.map(|(d, _)| design_values(&d));
-    let rd = design_values(&design);
-    let mut rows: Vec<Vec<String>> = names
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
-            vec![
-                n.to_string(),
-                bd.as_ref().map_or_else(dash, |b| b[i].clone()),
-                rd[i].clone(),
-            ]
-        })
-        .collect();
-    let bm = base_eval.map(|(_, m)| m);
-    type MetricRow = (&'static str, fn(&Metrics) -> String);
-    let metric_rows: [MetricRow; 9] = [
-        ("steady speed", |m| fmt_speed(m.steady_speed_m_s)),
-        ("required flow", |m| {
-            crate::report::peaks::flow_text(m.required_flow_m3_s)
-        }),
-        ("braking time", |m| fmt_time(m.braking_time_s)),
-        ("settling time", |m| {
-            format!(
-                "{} (into ±{})",
-                fmt_time(m.settling_time_s),
-                fmt_distance(m.settle_band_m)
-            )
-        }),
-        ("braking peak pressure", |m| {
-            fmt_pressure(m.peak_pressure_pa)
-        }),
-        (
-            "rating pressure (the cycle's highest, supply at a stall included)",
-            |m| crate::report::peaks::rating_text(m),
-        ),
-        ("min pressure", |m| fmt_pressure(m.min_pressure_pa)),
-        ("stopping distance", |m| fmt_distance(m.stopping_distance_m)),
-        ("speed fluctuations", |m| m.speed_fluctuations.to_string()),
-    ];
-    for (n, f) in metric_rows {
-        rows.push(vec![n.into(), bm.as_ref().map_or_else(dash, f), f(&best)]);
-    }
-    rows.push(vec![
-        "margin to pmax (on the rating pressure)".into(),
-        bm.map_or_else(dash, |m| fmt_pressure(pmax_pa - m.rating_pressure_pa)),
-        fmt_pressure(pmax_pa - best.rating_pressure_pa),
-    ]);
-    let mut blocks = vec![table(&["", "baseline", label], rows)];
-    blocks.extend(chamber_blocks(&best, label));
-    if let Some(b) = bm {
-        blocks.push(Block::Text(format!(
-            "Braking time {} → {} ({:+.1} %). The baseline is t_sp = 0 without throttles at the largest opening whose peak stays within pmax.",
-            fmt_time(b.braking_time_s),
-            fmt_time(best.braking_time_s),
-            100.0 * (best.braking_time_s - b.braking_time_s) / b.braking_time_s
-        )));
+/// The envelope in words: `m = 80 kg .. 160 kg, extend and retract, bulk_modulus
+/// 1.479 GPa..2.001 GPa, 200 Monte Carlo samples` (`m = 47 kg, extend` for one point).
+pub fn envelope_words(rr: &RobustResult) -> String {
+    let env = &rr.envelope;
+    let (lo, hi) = env.masses.range();
+    let mut s = if lo == hi {
+        format!("m = {}", format_quantity(lo, Dim::Mass))
     } else {
-        blocks.push(Block::Text(
-            "No baseline: even the smallest opening exceeds pmax at t_sp = 0 without throttles."
-                .into(),
-        ));
+        format!(
+            "m = {} .. {}",
+            format_quantity(lo, Dim::Mass),
+            format_quantity(hi, Dim::Mass)
+        )
+    };
+    s.push_str(&format!(
+        ", {}",
+        env.directions
+            .iter()
+            .map(|d| d.name())
+            .collect::<Vec<_>>()
+            .join(" and ")
+    ));
+    for u in &env.uncertain {
+        s.push_str(&format!(", {}", u.span_text()));
     }
-    section(SECTIONS[1], blocks)
+    if let Some(r) = &rr.reliability {
+        s.push_str(&format!(", {} Monte Carlo samples", r.samples));
+    }
+    s
 }
 
 /// Section 3: Time histories (Fig. 4 style) of the baseline and the design, with their simulation
@@ -571,10 +517,15 @@ fn time_history_section(
     for (i, (name, h)) in names.iter().zip(&a.histories).enumerate() {
         let (p, sim) = (&h.problem, &h.sim);
         let svg = time_history_svg(p, sim, &h.trace)?;
-        blocks.push(figure(
+        blocks.push(figure_at(
             &format!("time-history-{}", if i + 1 == names.len() { "recommended" } else { "baseline" }),
-            format!("Time history of the {name} design (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked."),
+            format!("Time history of the {name} design at {} (paper Fig. 4 style): spool position, rod velocity and chamber pressures; the falling edge and the end of braking are marked.", c.reference),
             svg,
+            c.reference.clone(),
+            vec![
+                ("peak_pressure_pa", sim.metrics.peak_pressure_pa),
+                ("braking_time_s", sim.metrics.braking_time_s),
+            ],
         ));
         for w in &sim.warnings {
             warnings.push(format!("{name} design: {}", w.describe(spelling)));
@@ -615,16 +566,17 @@ fn time_history_section(
 type FrontierRow<'a> = (f64, f64, &'a crate::optimize::FrontierPoint);
 
 /// The reported design on the frontier: the row marked recommended (the optimizer adds a row
-/// for a recommendation no row holds), else at the required speed.
-fn frontier_marks(c: &Ctx, pts: &[FrontierRow]) -> Vec<Series> {
-    let (best, label) = (c.best, c.label);
+/// for a recommendation no row holds), else at the required speed; with the mark's braking time
+/// and speed. The frontier's rows are worst cases over the envelope: so is the design's mark.
+fn frontier_marks(c: &Ctx, pts: &[FrontierRow]) -> (Vec<Series>, f64, f64) {
+    let (best, label) = (c.a.metrics, c.label);
     let (mark_v, mark_t) = pts
         .iter()
         .filter(|p| p.2.recommended)
         .map(|p| (p.0, p.1))
         .next_back()
         .unwrap_or((c.r.required_speed_m_s, best.braking_time_s));
-    vec![Series {
+    let marks = vec![Series {
         label: format!(
             "{label} design: {} at {}",
             fmt_time(best.braking_time_s),
@@ -635,7 +587,8 @@ fn frontier_marks(c: &Ctx, pts: &[FrontierRow]) -> Vec<Series> {
         dashed: false,
         markers: true,
         colour: None,
-    }]
+    }];
+    (marks, mark_t, mark_v)
 }
 
 /// The frontier's rows as a table: speed, braking time, peak and the design.
@@ -643,8 +596,8 @@ fn frontier_table(pts: &[FrontierRow]) -> Block {
     table(
         &[
             "speed ≥",
-            "braking time",
-            "peak pressure",
+            "braking time, worst over the envelope",
+            "peak pressure, worst over the envelope",
             "opening",
             "response time",
             "throttle A",
@@ -694,7 +647,7 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
             markers: true,
             colour: None,
         }];
-        let marks = frontier_marks(c, &pts);
+        let (marks, mark_t, mark_v) = frontier_marks(c, &pts);
         let panel = Panel {
             title: "Speed ↔ braking-time frontier (peak ≤ pmax)".into(),
             x_label: "required steady speed (m/s)".into(),
@@ -714,107 +667,38 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
         // curve into the bottom of an otherwise empty plot
         let baseline = bm.map_or_else(String::new, |b| {
             format!(
-                " The baseline brakes in {} at its steady speed of {} (not drawn, so that the axis fits the frontier).",
+                " The baseline brakes in {} at its steady speed of {} at {} (not drawn, so that the axis fits the frontier).",
                 fmt_time(b.braking_time_s),
-                fmt_speed(b.steady_speed_m_s.abs())
+                fmt_speed(b.steady_speed_m_s.abs()),
+                c.reference
             )
         });
-        blocks.push(figure(
+        blocks.push(figure_at(
             "frontier",
-            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax.{baseline}"),
+            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax, each the design's worst over the envelope ({}).{baseline}", c.envelope),
             panels_svg(&[panel], 1000, 420)?,
+            "worst over the envelope".into(),
+            vec![("recommended_braking_time_s", mark_t), ("recommended_speed_m_s", mark_v)],
         ));
         blocks.push(frontier_table(&pts));
     }
     Ok(section(SECTIONS[4], blocks))
 }
 
-/// Braking time against the response time, one curve per mass of the study (the design mass
-/// solid, through the chosen design's own run).
-fn response_time_curves(c: &Ctx) -> Vec<Series> {
-    let (q, design, best) = (c.q, c.design, c.best);
-    let rt = &c.a.response_time;
-    rt.masses_kg
-        .iter()
-        .zip(&rt.metrics)
-        .map(|(m, runs)| {
-            let mut pts: Vec<(f64, f64)> = rt
-                .response_times_s
-                .iter()
-                .zip(runs)
-                .map(|(t, r)| (t * 1e3, r.map_or(f64::NAN, |m| m.braking_time_s)))
-                .collect();
-            let design_mass = (m - q.mass).abs() <= 1e-12;
-            if design_mass {
-                // the chosen design is a run of this curve too: on a stretch where t_b jumps by
-                // an oscillation period between samples, the curve passes through it
-                pts.push((design.response_time_s * 1e3, best.braking_time_s));
-                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            }
-            Series {
-                label: format!("m = {}", format_quantity(*m, Dim::Mass)),
-                x: pts.iter().map(|p| p.0).collect(),
-                y: pts.iter().map(|p| p.1).collect(),
-                dashed: !design_mass,
-                markers: false,
-                colour: None,
-            }
-        })
-        .collect()
-}
-
-/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
-/// ±20 %.
-fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
-    let Ctx {
-        design,
-        best,
-        label,
-        ..
-    } = *c;
-    let series = response_time_curves(c);
-    let marks = vec![Series {
-        label: format!(
-            "{label}: t_sp = {}, t_b = {}",
-            format_quantity(design.response_time_s, Dim::Time),
-            fmt_time(best.braking_time_s)
-        ),
-        x: vec![design.response_time_s * 1e3],
-        y: vec![best.braking_time_s],
-        dashed: false,
-        markers: true,
-        colour: None,
-    }];
-    let panel = Panel {
-        title: format!(
-            "Braking time vs spool response time at opening {} (steady speed {})",
-            format_quantity(design.opening_m, Dim::Length),
-            fmt_speed(best.steady_speed_m_s)
-        ),
-        x_label: "spool response time t_sp (ms)".into(),
-        y_label: "braking time (s)".into(),
-        series,
-        right: None,
-        markers: vec![Marker {
-            x: design.response_time_s * 1e3,
-            label: format!(
-                "chosen t_sp = {}",
-                format_quantity(design.response_time_s, Dim::Time)
-            ),
-        }],
-        hlines: vec![],
-        log_x: false,
-        marks,
-        y_range: None,
-    };
-    Ok(section(
-        SECTIONS[5],
-        vec![figure(
-            "response-time",
-            "Braking time against the spool response time (paper Fig. 8 style) at the recommended opening and throttles, for the design mass and ±20 %; the chosen point is marked.".into(),
-            panels_svg(&[panel], 1000, 440)?,
-        )],
-    ))
+/// Where the curves and maps of one direction are: the problem's direction, the nominal
+/// parameters, its physics.
+fn curve_point(c: &Ctx) -> String {
+    let env = &c.robust.envelope;
+    format!(
+        "{}{}, {} physics",
+        c.problem.direction.name(),
+        if env.uncertain.is_empty() {
+            ""
+        } else {
+            ", nominal parameters"
+        },
+        c.problem.physics.name()
+    )
 }
 
 /// Section 6: The peak-pressure and braking-time maps over speed × mass (Figs. 6–7 read as maps).
@@ -830,13 +714,27 @@ fn maps_section(c: &Ctx, warnings: &mut Vec<String>) -> Result<Section, ReportEr
         ..
     } = *c;
     let (openings, grid_masses) = (&a.openings_m, &a.masses_kg);
+    let (lo, hi) = c.robust.envelope.masses.range();
+    let mass_words = if lo < hi {
+        format!(
+            "{} masses from the envelope's lightest {} to its heaviest {}",
+            grid_masses.len(),
+            format_quantity(lo, Dim::Mass),
+            format_quantity(hi, Dim::Mass)
+        )
+    } else {
+        format!(
+            "{} masses around {}",
+            grid_masses.len(),
+            format_quantity(q.mass, Dim::Mass)
+        )
+    };
     let mut blocks = vec![Block::Text(format!(
-        "Paper Figs. 6–7 read as maps: {} openings around {} × {} masses around {}. Each column is one opening; its speed is that opening's steady speed at the design mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit); on the braking-time map it is the {}.",
+        "Paper Figs. 6–7 read as maps, {}: {} openings around {} × {mass_words}. Each column is one opening; its speed is that opening's steady speed at the lightest mass. The line on the peak-pressure map is the pmax contour (cells beyond it exceed the limit), and its colours run from 0 to pmax (cells beyond pmax in the last colour); on the braking-time map the line is the {}.",
+        curve_point(c),
         openings.len(),
         format_quantity(design.opening_m, Dim::Length),
-        grid_masses.len(),
-        format_quantity(q.mass, Dim::Mass),
-        if bm.is_some() { "baseline's braking time (cells on the fast side brake faster than the baseline)" } else { "recommended braking time" }
+        if bm.is_some() { format!("baseline's braking time at {} (cells on the fast side brake faster than the baseline)", c.reference) } else { "recommended braking time".to_string() }
     ))];
     let tb_level = bm.map_or(best.braking_time_s, |b| b.braking_time_s);
     for (map, (name, file)) in a
@@ -881,8 +779,14 @@ fn control_section(c: &Ctx) -> Section {
         SECTIONS[8],
         vec![
             Block::Text(format!(
-                "Switch the valve off this far before the target position and the rod stops on target: the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %, the tolerance a control program must allow when the load is uncertain. The same table can be written as a CSV or JSON file for the control program.",
+                "Switch the valve off this far before the target position and the rod stops on target ({}): the lead is the stopping distance measured from the falling edge of the command (it includes the travel while the spool closes in t_sp = {}). It grows with speed and mass; the spread column is the range over mass −10 % … +10 %{}, the tolerance a control program must allow when the load is uncertain. The same table can be written as a CSV or JSON file for the control program.",
+                curve_point(c),
                 format_quantity(design.response_time_s, Dim::Time),
+                if c.robust.envelope.masses.range().0 < c.robust.envelope.masses.range().1 {
+                    " kept within the envelope's masses (at its lightest and heaviest mass the run beyond it is the mass itself)"
+                } else {
+                    ""
+                },
             )),
             table(
                 &["opening", "steady speed", "mass", "switch-off lead", "lead at −10 % mass", "lead at +10 % mass", "spread", "braking time"],
@@ -892,46 +796,9 @@ fn control_section(c: &Ctx) -> Section {
     )
 }
 
-/// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
-/// range (their all-clears are notes).
-fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>) {
-    let Ctx {
-        q,
-        a,
-        design,
-        best,
-        label,
-        ..
-    } = *c;
-    if best.min_pressure_pa >= CAVITATION_PRESSURE_PA {
-        notes.push(format!(
-            "no cavitation in the {label} design: its lowest pressure {} stays above {}",
-            fmt_pressure(best.min_pressure_pa),
-            prose_mpa(CAVITATION_PRESSURE_PA)
-        ));
-    }
-    let out = |v: f64, (lo, hi): (f64, f64)| v < lo - 1e-12 || v > hi + 1e-12;
-    let mut extra = Vec::new();
-    if out(q.mass, PAPER_MASS_KG) {
-        extra.push(format!("mass {}", format_quantity(q.mass, Dim::Mass)));
-    }
-    if out(design.opening_m, PAPER_OPENING_M) {
-        extra.push(format!(
-            "opening {}",
-            format_quantity(design.opening_m, Dim::Length)
-        ));
-    }
-    if out(design.response_time_s, PAPER_RESPONSE_TIME_S) {
-        extra.push(format!(
-            "response time {}",
-            format_quantity(design.response_time_s, Dim::Time)
-        ));
-    }
-    if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
-        extra.push("throttles (the paper studied none)".into());
-    }
-    // the studies around the design simulate beyond it: the maps' masses and openings and the
-    // response-time curves' masses
+/// The values the studies around the design simulate beyond the paper's range: the maps' masses
+/// and openings and the response-time curves' masses.
+fn studies_beyond_paper(a: &DesignAnalysis) -> Vec<String> {
     let span = |v: &mut dyn Iterator<Item = f64>| {
         v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
             (lo.min(x), hi.max(x))
@@ -951,10 +818,55 @@ fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>
             .map(|(v, _)| format_quantity(*v, dim))
             .collect()
     };
-    let studies: Vec<String> = beyond(masses, PAPER_MASS_KG, Dim::Mass)
+    beyond(masses, PAPER_MASS_KG, Dim::Mass)
         .into_iter()
         .chain(beyond(openings, PAPER_OPENING_M, Dim::Length))
-        .collect();
+        .collect()
+}
+
+/// Section 9: The warnings every report ends with: cavitation and extrapolation beyond the paper's
+/// range (their all-clears are notes).
+fn closing_warnings(c: &Ctx, warnings: &mut Vec<String>, notes: &mut Vec<String>) {
+    let Ctx {
+        a, design, label, ..
+    } = *c;
+    // The lowest pressure over the envelope (the worst case's).
+    let lowest = a.metrics.min_pressure_pa;
+    if lowest >= CAVITATION_PRESSURE_PA {
+        notes.push(format!(
+            "no cavitation in the {label} design: its lowest pressure over the envelope {} stays above {}",
+            fmt_pressure(lowest),
+            prose_mpa(CAVITATION_PRESSURE_PA)
+        ));
+    }
+    let out = |v: f64, (lo, hi): (f64, f64)| v < lo - 1e-12 || v > hi + 1e-12;
+    let mut extra = Vec::new();
+    let (mlo, mhi) = c.robust.envelope.masses.range();
+    for m in if mlo == mhi {
+        vec![mlo]
+    } else {
+        vec![mlo, mhi]
+    } {
+        if out(m, PAPER_MASS_KG) {
+            extra.push(format!("mass {}", format_quantity(m, Dim::Mass)));
+        }
+    }
+    if out(design.opening_m, PAPER_OPENING_M) {
+        extra.push(format!(
+            "opening {}",
+            format_quantity(design.opening_m, Dim::Length)
+        ));
+    }
+    if out(design.response_time_s, PAPER_RESPONSE_TIME_S) {
+        extra.push(format!(
+            "response time {}",
+            format_quantity(design.response_time_s, Dim::Time)
+        ));
+    }
+    if design.throttle_a_m2.is_some() || design.throttle_b_m2.is_some() {
+        extra.push("throttles (the paper studied none)".into());
+    }
+    let studies = studies_beyond_paper(a);
     if !studies.is_empty() {
         extra.push(format!(
             "the maps and response-time curves around the design reach {}",

@@ -1,18 +1,22 @@
 //! The report's figures of the studies around the design: the peak-pressure and braking-time
 //! maps over speed × mass (paper Figs. 6–7 read as maps, with the pmax and braking-time
-//! contours) and the sensitivity tornado charts with their table.
+//! contours), the sensitivity tornado charts with their table and the braking time against the
+//! spool response time.
 
 use super::SECTIONS;
+use super::{curve_point, figure_at, fmt_speed, Ctx};
 use super::{
     dash, figure, fmt_distance, fmt_pressure, fmt_time, section, table, Block, ReportError, Section,
 };
 use crate::analysis::control::Cell;
+use crate::analysis::ResponseTimeStudy;
 use crate::analysis::{SensitivityRun, ZERO_VOLUME_STEP_M3};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::Design;
 use crate::params::spec;
 use crate::report::plot::{bar_chart_svg, heatmap_svg, CellGrid as HeatGrid};
-use crate::units::{format_quantity, Dim};
+use crate::report::plot::{panels_svg, Marker, Panel, Series};
+use crate::units::{display_unit, format_quantity, Dim};
 
 /// Why the peak map has no pmax contour when every cell (`peaks`, MPa) stays below pmax
 /// (empty when the contour crosses the grid).
@@ -26,25 +30,6 @@ fn pmax_contour_note(peaks: &[Vec<f64>], pmax_pa: f64) -> String {
         format!(" The pmax contour does not cross this grid: every cell stays below pmax (highest {peak_max:.2} MPa).")
     } else {
         String::new()
-    }
-}
-
-/// What the braking-time map's contour at `tb_level` shows: the line, or why there is none
-/// (every cell faster, or every cell slower).
-fn braking_contour_note(z: &[Vec<f64>], tb_level: f64) -> String {
-    let (tb_min, tb_max) = z
-        .iter()
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    if tb_max < tb_level {
-        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
-    } else if tb_min > tb_level {
-        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
-    } else {
-        format!("the line is t_b = {tb_level:.3} s.")
     }
 }
 
@@ -93,6 +78,9 @@ pub(super) fn map_figures(
         value_format: |v| format!("{v:.2}"),
         contour: Some((pmax_pa / 1e6, format!("pmax {:.2} MPa", pmax_pa / 1e6))),
         continuous: false,
+        // From 0 to pmax: a colour says how much of the limit a cell uses, whatever the spread
+        // of the cells (cells beyond pmax take the top colour, and the contour bounds them).
+        scale: Some((0.0, pmax_pa / 1e6)),
     };
     let tb_map = HeatGrid {
         title: format!("{name} design (t_sp = {tsp}): braking time (s)"),
@@ -105,8 +93,9 @@ pub(super) fn map_figures(
         value_format: |v| format!("{v:.3}"),
         contour: Some((tb_level, format!("t_b {tb_level:.3} s"))),
         continuous: false,
+        scale: None,
     };
-    let tb_note = braking_contour_note(&tb_map.z, tb_level);
+    let (tb_map, tb_note) = braking_scale_and_note(tb_map, tb_level);
     map_warnings(name, cells, warnings);
     Ok(vec![
         figure(
@@ -187,11 +176,11 @@ fn map_warnings(name: &str, cells: &[Cell], warnings: &mut Vec<String>) {
     }
 }
 
-/// What the sensitivity charts show: the design, the ±10 % steps, the dead volumes raised
+/// What the sensitivity charts show: the design at `point`, the ±10 % steps, the dead volumes raised
 /// instead (`zero_note`).
-fn sensitivity_intro(label: &str, best: &Metrics, zero_note: bool) -> Block {
+fn sensitivity_intro(label: &str, point: &str, best: &Metrics, zero_note: bool) -> Block {
     Block::Text(format!(
-        "The {label} design (braking time {}, peak {}) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
+        "The {label} design at {point} (braking time {}, peak {} there) with one parameter changed at a time by −10 % (blue) and +10 % (red).{} A change of the pump pressure also changes the steady speed.",
         fmt_time(best.braking_time_s),
         fmt_pressure(best.peak_pressure_pa),
         if zero_note {
@@ -263,37 +252,38 @@ fn friction_note(name: &str, bt: [f64; 2], st: [f64; 2], best: &Metrics) -> Opti
     )))
 }
 
-/// The sensitivity's two bar charts: the braking time's changes (ms, low and high: `tb`) and
-/// the peak's (MPa: `pk`) for each parameter of `labels`.
+/// The sensitivity's two bar charts at `point`: the braking time's changes (low and high: `tb`)
+/// and the peak's (`pk`) for each parameter of `labels`, SI.
 fn sensitivity_figures(
     labels: &[String],
     tb: [&[f64]; 2],
     pk: [&[f64]; 2],
+    point: &str,
 ) -> Result<[Block; 2], ReportError> {
+    let [tb, pk] = [tb, pk].map(|[lo, hi]| Bars { labels, lo, hi });
     Ok([
-        figure(
-            "sensitivity-braking-time",
-            "Change of the braking time for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the braking time",
-                labels,
-                tb[0],
-                tb[1],
-                "change in braking time (ms)",
-            )?,
-        ),
-        figure(
-            "sensitivity-peak-pressure",
-            "Change of the peak pressure for −10 % / +10 % in each parameter.".into(),
-            bar_chart_svg(
-                "Sensitivity of the peak pressure",
-                labels,
-                pk[0],
-                pk[1],
-                "change in peak pressure (MPa)",
-            )?,
-        ),
+        sensitivity_figure("braking-time", "braking time", Dim::Time, &tb, point)?,
+        sensitivity_figure("peak-pressure", "peak pressure", Dim::Pressure, &pk, point)?,
     ])
+}
+
+/// A parameter's label in the tornado charts: its change, and which side lies beyond the
+/// envelope.
+fn sensitivity_label(run: &SensitivityRun, dim: Dim) -> String {
+    let values = run.values;
+    if run.nominal == 0.0 {
+        format!(
+            "{} (0 → +{})",
+            run.label,
+            format_quantity(ZERO_VOLUME_STEP_M3, dim)
+        )
+    } else if values[1].is_none() {
+        format!("{} −10 % (+10 % beyond the envelope)", run.label)
+    } else if values[0].is_none() {
+        format!("{} +10 % (−10 % beyond the envelope)", run.label)
+    } else {
+        format!("{} ±10 %", run.label)
+    }
 }
 
 /// Section 7: the tornado charts and the table of one-at-a-time ±10 % changes.
@@ -301,6 +291,7 @@ pub(super) fn sensitivity(
     runs: &[SensitivityRun],
     best: &Metrics,
     label: &str,
+    point: &str,
 ) -> Result<Section, ReportError> {
     let mut labels = Vec::new();
     let (mut tb_lo, mut tb_hi, mut pk_lo, mut pk_hi) = (vec![], vec![], vec![], vec![]);
@@ -316,20 +307,12 @@ pub(super) fn sensitivity(
         let d = |k: usize, f: fn(&Metrics) -> f64| res[k].map_or(f64::NAN, |m| f(&m) - f(best));
         let tb = |m: &Metrics| m.braking_time_s;
         let pk = |m: &Metrics| m.peak_pressure_pa;
-        tb_lo.push(d(0, tb) * 1e3);
-        tb_hi.push(d(1, tb) * 1e3);
-        pk_lo.push(d(0, pk) / 1e6);
-        pk_hi.push(d(1, pk) / 1e6);
+        tb_lo.push(d(0, tb));
+        tb_hi.push(d(1, tb));
+        pk_lo.push(d(0, pk));
+        pk_hi.push(d(1, pk));
         let fmtv = |x: Option<f64>| x.map_or_else(dash, |x| format_quantity(x, s.dim));
-        labels.push(if v == 0.0 {
-            format!(
-                "{} (0 → +{})",
-                run.label,
-                format_quantity(ZERO_VOLUME_STEP_M3, s.dim)
-            )
-        } else {
-            format!("{} ±10 %", run.label)
-        });
+        labels.push(sensitivity_label(run, s.dim));
         if FRICTION_PARAMS.contains(&run.name) {
             let (bt, st) = (relative(&res, best, tb), relative(&res, best, settling));
             if friction.is_none_or(|f| size(bt) > size(f.1)) && size(bt).is_finite() {
@@ -350,15 +333,207 @@ pub(super) fn sensitivity(
             fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
         ]);
     }
-    let mut blocks = vec![sensitivity_intro(label, best, zero_note)];
+    let mut blocks = vec![sensitivity_intro(label, &point, best, zero_note)];
     blocks.extend(friction.and_then(|(name, bt, st)| friction_note(name, bt, st, best)));
     if !labels.is_empty() {
         blocks.extend(sensitivity_figures(
             &labels,
             [&tb_lo, &tb_hi],
             [&pk_lo, &pk_hi],
+            point,
         )?);
     }
     blocks.push(sensitivity_table(rows));
     Ok(section(SECTIONS[7], blocks))
+}
+
+/// The braking-time map with its colour scale from 0 to the longer of the contour's braking
+/// time and the longest cell's (a colour says how a cell compares with the contour, from a
+/// standstill up), and the caption's words on where the contour `tb_level` lies.
+fn braking_scale_and_note(tb_map: HeatGrid, tb_level: f64) -> (HeatGrid, String) {
+    let (tb_min, tb_max) = tb_map
+        .z
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let note = if tb_max < tb_level {
+        format!("every cell brakes faster than t_b = {tb_level:.3} s, so there is no line.")
+    } else if tb_min > tb_level {
+        format!("every cell brakes slower than t_b = {tb_level:.3} s, so there is no line.")
+    } else {
+        format!("the line is t_b = {tb_level:.3} s.")
+    };
+    let map = HeatGrid {
+        scale: Some((0.0, tb_max.max(tb_level))),
+        ..tb_map
+    };
+    (map, note)
+}
+
+/// The bars of a sensitivity figure: each parameter's label and its changes for −10 % / +10 %.
+struct Bars<'a> {
+    labels: &'a [String],
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+/// The sensitivity figure of `what` (`sensitivity-NAME`) at `point`, in the unit that keeps the
+/// largest change between 1 and 1000: no label needs an exponent.
+fn sensitivity_figure(
+    name: &str,
+    what: &str,
+    dim: Dim,
+    bars: &Bars,
+    point: &str,
+) -> Result<Block, ReportError> {
+    let Bars { labels, lo, hi } = *bars;
+    let largest = lo
+        .iter()
+        .chain(hi.iter())
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    let (unit, factor) = display_unit(largest, dim);
+    let scale = |v: &[f64]| v.iter().map(|x| x / factor).collect::<Vec<f64>>();
+    let values: Vec<(String, f64)> = labels
+        .iter()
+        .zip(lo.iter().zip(hi.iter()))
+        .flat_map(|(l, (a, b))| [(format!("{l}: low"), *a), (format!("{l}: high"), *b)])
+        .collect();
+    Ok(Block::Figure(super::Figure {
+        name: format!("sensitivity-{name}"),
+        caption: format!(
+            "Change of the {what} at {point} for −10 % / +10 % in each parameter, in {unit}."
+        ),
+        svg: bar_chart_svg(
+            &format!("Sensitivity of the {what}"),
+            labels,
+            &scale(lo),
+            &scale(hi),
+            &format!("change in {what} ({unit})"),
+        )?,
+        point: point.to_string(),
+        values,
+    }))
+}
+
+/// Section 5: Braking time against the spool response time (Fig. 8 style), for the design mass and
+/// ±20 %.
+pub(super) fn response_time_section(c: &Ctx) -> Result<Section, ReportError> {
+    let Ctx {
+        q,
+        a,
+        design,
+        best,
+        label,
+        ..
+    } = *c;
+    let rt = &a.response_time;
+    let series = response_time_series(rt, q.mass, &design, &best);
+    let marks = vec![Series {
+        label: format!(
+            "{label}: t_sp = {}, t_b = {}",
+            format_quantity(design.response_time_s, Dim::Time),
+            fmt_time(best.braking_time_s)
+        ),
+        x: vec![design.response_time_s * 1e3],
+        y: vec![best.braking_time_s],
+        dashed: false,
+        markers: true,
+        colour: None,
+    }];
+    let panel = Panel {
+        title: format!(
+            "Braking time vs spool response time at opening {} (steady speed {}), {}",
+            format_quantity(design.opening_m, Dim::Length),
+            fmt_speed(best.steady_speed_m_s),
+            curve_point(c)
+        ),
+        x_label: "spool response time t_sp (ms)".into(),
+        y_label: "braking time (s)".into(),
+        series,
+        right: None,
+        markers: vec![Marker {
+            x: design.response_time_s * 1e3,
+            label: format!(
+                "chosen t_sp = {}",
+                format_quantity(design.response_time_s, Dim::Time)
+            ),
+        }],
+        hlines: vec![],
+        log_x: false,
+        marks,
+        y_range: None,
+    };
+    Ok(section(
+        SECTIONS[5],
+        vec![figure_at(
+            "response-time",
+            response_time_caption(c, &rt.masses_kg, label),
+            panels_svg(&[panel], 1000, 440)?,
+            c.reference.clone(),
+            vec![
+                ("braking_time_s", best.braking_time_s),
+                ("response_time_s", design.response_time_s),
+            ],
+        )],
+    ))
+}
+
+/// The response-time figure's curves, one per mass; the design mass's passes through the design.
+fn response_time_series(
+    rt: &ResponseTimeStudy,
+    mass_kg: f64,
+    design: &Design,
+    best: &Metrics,
+) -> Vec<Series> {
+    rt.masses_kg
+        .iter()
+        .zip(&rt.metrics)
+        .map(|(m, runs)| {
+            let mut pts: Vec<(f64, f64)> = rt
+                .response_times_s
+                .iter()
+                .zip(runs)
+                .map(|(t, r)| (t * 1e3, r.map_or(f64::NAN, |m| m.braking_time_s)))
+                .collect();
+            let design_mass = (m - mass_kg).abs() <= 1e-12;
+            if design_mass {
+                // the chosen design is a run of this curve too: on a stretch where t_b jumps by
+                // an oscillation period between samples, the curve passes through it
+                pts.push((design.response_time_s * 1e3, best.braking_time_s));
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            Series {
+                label: format!("m = {}", format_quantity(*m, Dim::Mass)),
+                x: pts.iter().map(|p| p.0).collect(),
+                y: pts.iter().map(|p| p.1).collect(),
+                dashed: !design_mass,
+                markers: false,
+                colour: None,
+            }
+        })
+        .collect()
+}
+
+/// The caption of the response-time figure: where its curves are and for which masses.
+fn response_time_caption(c: &Ctx, masses_kg: &[f64], label: &str) -> String {
+    let masses: Vec<String> = masses_kg
+        .iter()
+        .map(|m| format_quantity(*m, Dim::Mass))
+        .collect();
+    format!(
+        "Braking time against the spool response time (paper Fig. 8 style) at the {label} opening and throttles, {}, for {} ({}); the chosen point is marked (at {}).",
+        curve_point(c),
+        if masses_kg.len() > 1 && c.robust.envelope.masses.range().0 < c.robust.envelope.masses.range().1 {
+            "the envelope's lightest, middle and heaviest mass"
+        } else {
+            "the design mass and ±20 %"
+        },
+        masses.join(", "),
+        c.reference
+    )
 }

@@ -185,6 +185,7 @@ mod tests {
                     .collect(),
                 contour: Some((val(rnd()), "c".into())),
                 continuous: rnd() % 2 == 0,
+                scale: None,
                 ..grid()
             };
             check(
