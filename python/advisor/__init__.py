@@ -211,7 +211,7 @@ def optimize(pmax: Value, problem: Optional[str] = None, *, mass: Any = None,
     highest speed under pmax), or a band the answer stays inside (``"0.9m/s..1.1m/s"`` or
     ``(0.9, 1.1)``); ``calibrated`` the engineer's measured machine, the dict :func:`calibrate`
     returns or the file ``advisor calibrate --out FILE`` wrote: its values replace the
-    problem's and each spans ``calibrated_k`` (default 2) standard errors in the envelope; ``objective`` ``"braking-time"`` (default) or ``"speed"`` (then
+    problem's and each spans ``calibrated_k`` (default 2) standard errors in the envelope; ``objective`` ``"braking-time"`` (default), ``"settling-time"`` or ``"speed"`` (then
     ``tmax`` limits the braking time); ``free`` the design variables (default ``opening,
     response_time, throttle_a, throttle_b``, less those given a value by a keyword) with
     optional ``bounds={"opening": ("0.3mm", "0.5mm")}``; ``samples`` a Monte Carlo check of the

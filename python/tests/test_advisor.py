@@ -331,7 +331,7 @@ def test_wrong_types_and_silent_ignores_are_value_errors():
     with pytest.raises(ValueError, match="trace_step"):
         advisor.simulate(trace_step="1 s")
     # The command line's choices are checked by the library for Python (clap does it there).
-    with pytest.raises(ValueError, match="objective.*fast.*braking-time, speed"):
+    with pytest.raises(ValueError, match="objective.*fast.*braking-time, settling-time, speed"):
         advisor.optimize(pmax="20.63MPa", objective="fast")
     # A name given as one string is the one name, not its letters: only the opening is free (the
     # real-oil check then caps it below the required speed: a result, with the design).
