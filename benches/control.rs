@@ -19,7 +19,7 @@ fn spec(base: &Problem, scan_time_s: f64) -> ControlSpec {
         pmax_pa: 20.63e6,
         masses_kg: vec![17.0, 37.0, 57.0],
         directions: vec![Direction::Extend],
-        tolerance_m: control::DEFAULT_TOLERANCE_M,
+        tolerance_m: advisor::metrics::DEFAULT_POSITIONING_TOLERANCE_M,
         stroke_margin_m: DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke,
         space: DesignSpace {
             vars: Var::DEFAULT_FREE
