@@ -999,7 +999,7 @@ const MAX_FUNCTION_LINES: usize = 80;
 
 /// The library's functions still over [`MAX_FUNCTION_LINES`], each at most the lines listed:
 /// none may grow, a new one may not join, and each leaves the list when its parts have names.
-const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[("surrogate/mod.rs", "describe", 142)];
+const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[];
 
 /// Every function of a blanked file outside its test modules: its name, first line and length
 /// in lines.

@@ -197,9 +197,20 @@ impl SurrogateError {
 
 impl Describe for SurrogateError {
     fn describe(&self, s: &dyn Spelling) -> String {
+        // The messages by what they are about, each group a function of its own.
+        self.data_message(s)
+            .or_else(|| self.fit_message(s))
+            .or_else(|| self.model_message(s))
+            .unwrap_or_else(|| format!("{self:?}"))
+    }
+}
+
+impl SurrogateError {
+    /// The message of an error about the data and the columns (the table read, the inputs and
+    /// filters chosen); `None` for the others.
+    fn data_message(&self, s: &dyn Spelling) -> Option<String> {
         let name = |n| s.spell(Setting::Name(n));
-        let value = |n, v: &str| s.spell(Setting::Value(n, v));
-        match self {
+        Some(match self {
             Self::UnknownColumn { column, available } => {
                 format!("no column '{column}' (columns: {available})")
             }
@@ -232,6 +243,16 @@ impl Describe for SurrogateError {
                 name("filter")
             ),
             Self::NoData { response } => format!("no data rows for '{response}'"),
+            _ => return None,
+        })
+    }
+
+    /// The message of an error about the fit's settings (family, degree, kernel, trend, shape
+    /// constraints) or the fit itself; `None` for the others.
+    fn fit_message(&self, s: &dyn Spelling) -> Option<String> {
+        let name = |n| s.spell(Setting::Name(n));
+        let value = |n, v: &str| s.spell(Setting::Value(n, v));
+        Some(match self {
             Self::DegreeOutOfRange { degree } => {
                 format!("{}: must be 1 to 4", value("degree", &degree.to_string()))
             }
@@ -294,6 +315,16 @@ impl Describe for SurrogateError {
                 what,
                 cause,
             } => format!("fit of '{response}' ({what}) failed: {cause}"),
+            _ => return None,
+        })
+    }
+
+    /// The message of an error about a model file or the inverse question asked of it
+    /// (`subject_to`, `solve_for`, `at`); `None` for the others.
+    fn model_message(&self, s: &dyn Spelling) -> Option<String> {
+        let name = |n| s.spell(Setting::Name(n));
+        let value = |n, v: &str| s.spell(Setting::Value(n, v));
+        Some(match self {
             Self::NotAModelFile { cause } => format!("not a model file: {cause}"),
             Self::WrongFormat { found } => format!("format '{found}', expected '{FORMAT}'"),
             Self::Malformed { response, what } => format!("model of '{response}': {what}"),
@@ -333,10 +364,16 @@ impl Describe for SurrogateError {
                 value("at", &format!("{input}={v}"))
             ),
             Self::BoxesDisjoint { var } => format!("the models' boxes of '{var}' do not overlap"),
-            Self::NoSolution { var, lo, hi, limits } => {
+            Self::NoSolution {
+                var,
+                lo,
+                hi,
+                limits,
+            } => {
                 format!("no value of '{var}' in [{lo}, {hi}] meets {limits} at the given point")
             }
-        }
+            _ => return None,
+        })
     }
 }
 
