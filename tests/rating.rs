@@ -16,6 +16,11 @@ fn with(pairs: &[(&str, &str)]) -> Problem {
     p
 }
 
+/// Whether a warning of the run is one `f` picks.
+fn warned(sim: &Simulation, f: impl Fn(&Warning) -> bool) -> bool {
+    sim.warnings.iter().any(f)
+}
+
 fn run(p: &Problem) -> Simulation {
     simulate(p, &Options::default()).expect("run")
 }
@@ -182,10 +187,7 @@ fn a_pump_flow_limit_sets_the_speed_and_warns() {
         (big.metrics.steady_speed_m_s - free.metrics.steady_speed_m_s).abs()
             < 1e-4 * free.metrics.steady_speed_m_s
     );
-    assert!(!big
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::FlowLimited { .. })));
+    assert!(!warned(&big, |w| matches!(w, Warning::FlowLimited { .. })));
     let lim = run(&with(&[base[0], base[1], ("pump_flow", "60l/min")]));
     let qp = 60e-3 / 60.0;
     let v = lim.metrics.steady_speed_m_s;
@@ -230,10 +232,10 @@ fn an_overrunning_load_is_named() {
     }
     // A load that opposes the motion is no overrunning load.
     let sim = run(&with(&[("mass", "200kg"), ("load_force", "2000N")]));
-    assert!(!sim
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::OverrunningLoad { .. })));
+    assert!(!warned(&sim, |w| matches!(
+        w,
+        Warning::OverrunningLoad { .. }
+    )));
 }
 
 /// A stick-slip case (realistic, 5 kg, 0.05 mm, 2 MPa: v between −0.003 and 0.147
@@ -260,25 +262,22 @@ fn stick_slip_is_named_as_such() {
         .unwrap_or_else(|| panic!("{:?}", sim.warnings));
     assert!(lo < 0.01 && hi > 0.1, "{lo} {hi}");
     assert!(sticks >= 5, "{sticks}");
-    assert!(!sim
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::PulseTooShort { .. })));
+    assert!(!warned(&sim, |w| matches!(
+        w,
+        Warning::PulseTooShort { .. }
+    )));
     // A steady run has none; a pulse of 15 ms is too short, not stick-slip.
     let steady = run(&with(&[("mass", "47kg"), ("opening", "0.42mm")]));
-    assert!(steady
-        .warnings
-        .iter()
-        .all(|w| !matches!(w, Warning::StickSlip { .. } | Warning::PulseTooShort { .. })));
+    assert!(!warned(&steady, |w| matches!(
+        w,
+        Warning::StickSlip { .. } | Warning::PulseTooShort { .. }
+    )));
     let short = run(&with(&[("pulse_off", "25ms")]));
-    assert!(short
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::PulseTooShort { .. })));
-    assert!(!short
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::StickSlip { .. })));
+    assert!(warned(&short, |w| matches!(
+        w,
+        Warning::PulseTooShort { .. }
+    )));
+    assert!(!warned(&short, |w| matches!(w, Warning::StickSlip { .. })));
 }
 
 /// The per-chamber peaks are in the JSON under their names.
@@ -706,10 +705,7 @@ fn lines_are_parameters_with_their_limits() {
         ("line_b_length", "0.5m"),
         ("line_b_diameter", "12.7mm"),
     ]));
-    assert!(!sim
-        .warnings
-        .iter()
-        .any(|w| matches!(w, Warning::LineWaves { .. })));
+    assert!(!warned(&sim, |w| matches!(w, Warning::LineWaves { .. })));
 }
 
 /// A valve's dead time delays the whole run: an instant valve 10 ms late brakes as the valve on

@@ -247,9 +247,21 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
     print_note_list(&req.notes());
     let answer = req.run()?;
     write_outputs(args, &answer)?;
-    let text = match args.format {
-        Format::Json => output::json(&answer),
-        Format::Table => move_table(
+    let text = answer_text(&req, &answer, args.format, move_table);
+    output::finish(&answer, text, answer.failure_message(&FLAGS))
+}
+
+/// A move's answer as JSON, or as the table `table` draws of it (`control`'s or `optimize
+/// --objective cycle-time`'s).
+pub(super) fn answer_text(
+    req: &ControlRequest,
+    answer: &ControlAnswer,
+    format: Format,
+    table: fn(&MoveView, &dyn advisor::spelling::Spelling) -> String,
+) -> String {
+    match format {
+        Format::Json => output::json(answer),
+        Format::Table => table(
             &MoveView {
                 problem: &req.problem,
                 identity: &answer.identity(),
@@ -259,6 +271,5 @@ pub fn run(args: &ControlArgs) -> Result<String, CliError> {
             },
             &FLAGS,
         ),
-    };
-    output::finish(&answer, text, answer.failure_message(&FLAGS))
+    }
 }

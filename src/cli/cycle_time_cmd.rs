@@ -3,12 +3,12 @@
 //! ([`advisor::request::ControlRequest::cycle_time`], which refuses the other objectives'
 //! options), and its answer as a table or JSON.
 
-use super::args::{Format, OptimizeArgs};
+use super::args::OptimizeArgs;
 use super::control_cmd::{self, MoveFlags};
 use super::error::CliError;
 use super::output;
 use super::spelling::FLAGS;
-use advisor::report::tables::control::{cycle_time_table, MoveView};
+use advisor::report::tables::control::cycle_time_table;
 use advisor::request::control::ControlRequest;
 
 /// `advisor optimize --objective cycle-time`.
@@ -51,18 +51,6 @@ pub fn run(args: &OptimizeArgs) -> Result<String, CliError> {
     let req = ControlRequest::cycle_time(&args.scenario.source()?, input)?;
     super::args::print_note_list(&req.notes());
     let answer = req.run()?;
-    let text = match args.format {
-        Format::Json => output::json(&answer),
-        Format::Table => cycle_time_table(
-            &MoveView {
-                problem: &req.problem,
-                identity: &answer.identity(),
-                spec: &req.spec,
-                result: &answer.result,
-                warnings: &answer.warnings(&FLAGS),
-            },
-            &FLAGS,
-        ),
-    };
+    let text = control_cmd::answer_text(&req, &answer, args.format, cycle_time_table);
     output::finish(&answer, text, answer.failure_message(&FLAGS))
 }
