@@ -230,7 +230,7 @@ impl Stepper {
 
     /// Signed port opening (the spool position less the overlap), m: the trace's
     /// `spool_position_m`.
-    pub fn spool_position(&self) -> f64 {
+    pub(crate) fn spool_position(&self) -> f64 {
         self.law.port(self.spool_m)
     }
 
@@ -240,13 +240,9 @@ impl Stepper {
     }
 
     /// Integrator work so far.
-    pub fn stats(&self) -> Stats {
+    #[cfg(test)]
+    pub(crate) fn stats(&self) -> Stats {
         self.stats
-    }
-
-    /// The actuator's physical constants (load without the external force).
-    pub fn actuator(&self) -> &Actuator {
-        &self.actuator
     }
 }
 

@@ -64,7 +64,7 @@ fn compress(h: &mut [u32; 8], block: &[u8]) {
 }
 
 /// The SHA-256 digest of `data`.
-pub fn sha256(data: &[u8]) -> [u8; 32] {
+pub(crate) fn sha256(data: &[u8]) -> [u8; 32] {
     let mut h = H0;
     let mut blocks = data.chunks_exact(64);
     for block in &mut blocks {

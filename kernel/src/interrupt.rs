@@ -32,7 +32,7 @@ impl Stop {
     }
 
     /// Whether a stop was asked for.
-    pub fn is_requested(&self) -> bool {
+    pub(crate) fn is_requested(&self) -> bool {
         self.0.load(Ordering::Relaxed)
     }
 }

@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 
 /// Largest input file read, bytes (64 MiB: a measured record of a million samples with seven
 /// columns is ~100 bytes a row, i.e. ~100 MB would be absurd for a CSV the tool interpolates).
-pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
+pub(crate) const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
 
 /// Most samples of one trace (a time series sampled every trace step): 10⁷ rows are ~1.1 GB of
 /// CSV and 560 MB in memory; a step that fine is far below the solver's own steps (a braking run
@@ -93,7 +93,7 @@ pub fn read_input(setting: &str, path: &Path) -> Result<String, ReadError> {
 }
 
 /// [`read_input`] without the UTF-8 check.
-pub fn read_input_bytes(setting: &str, path: &Path) -> Result<Vec<u8>, ReadError> {
+pub(crate) fn read_input_bytes(setting: &str, path: &Path) -> Result<Vec<u8>, ReadError> {
     let io = |error: std::io::Error| ReadError::Io {
         setting: setting.into(),
         path: path.to_path_buf(),

@@ -51,9 +51,9 @@ mod warning;
 pub use warning::{chamber_name, litres_per_minute, Warning};
 
 /// Length of the steady-speed window before the falling edge, s.
-pub const STEADY_WINDOW_S: f64 = 0.020;
+pub(crate) const STEADY_WINDOW_S: f64 = 0.020;
 /// Relative variation of v in the window above which the pulse counts as too short.
-pub const STEADY_VARIATION_LIMIT: f64 = 0.02;
+pub(crate) const STEADY_VARIATION_LIMIT: f64 = 0.02;
 /// Relative distance of a swing's peak |v| from v_stop within which the braking time counts
 /// as ill-conditioned: 0.5 %.
 pub const STOP_SPEED_MARGIN: f64 = 0.005;
@@ -62,22 +62,22 @@ pub const CAVITATION_PRESSURE_PA: f64 = VAPOUR_PRESSURE_PA;
 /// A pressure rise above the level at the falling edge smaller than this fraction of the supply
 /// pressure is no rise: the chamber's peak is the driving pressure it already had (1 %: the
 /// level an engineer reads off a gauge).
-pub const DRIVING_RISE_FRACTION: f64 = 0.01;
+pub(crate) const DRIVING_RISE_FRACTION: f64 = 0.01;
 /// The rod counts as flow-limited by the pump when the required flow reaches this fraction of
 /// the pump's flow (the smooth limit of the model bends over the last half per cent).
-pub const FLOW_LIMITED_FRACTION: f64 = 0.98;
+pub(crate) const FLOW_LIMITED_FRACTION: f64 = 0.98;
 /// Stick-slip: the rod sticks when its speed falls below this fraction of the highest speed of
 /// the on-phase, and slips again when it rises above [`SLIP_FRACTION`] of it.
-pub const STICK_FRACTION: f64 = 0.1;
+pub(crate) const STICK_FRACTION: f64 = 0.1;
 /// See [`STICK_FRACTION`].
-pub const SLIP_FRACTION: f64 = 0.5;
+pub(crate) const SLIP_FRACTION: f64 = 0.5;
 /// Speeds below this multiple of v_stop are no slip (a creeping rod does not stick-slip).
-pub const SLIP_MIN_STOP_SPEEDS: f64 = 10.0;
+pub(crate) const SLIP_MIN_STOP_SPEEDS: f64 = 10.0;
 /// A line is lumped while a pressure wave's round trip in it is shorter than this fraction of
 /// the braking peak's rise time: once the round trip reaches the rise, the wave has not crossed
 /// the line and come back before the peak, and the line's oil is no longer compressed as one
 /// volume (2 m of hose at about 700 m/s against a 3 ms rise is past it: 5.7 ms).
-pub const LUMPED_LINE_FRACTION: f64 = 1.0;
+pub(crate) const LUMPED_LINE_FRACTION: f64 = 1.0;
 /// Braking steps the recorder reserves room for at once (their position cubics).
 const BRAKING_STEPS_RESERVED: usize = 1024;
 /// The positioning tolerance a settle band defaults to a tenth of, m (±0.5 mm: `advisor
@@ -353,7 +353,7 @@ impl Recorder {
     }
 
     /// The last instant after the falling edge with `|v| > v_stop`, if any yet.
-    pub fn last_moving(&self) -> Option<f64> {
+    pub(crate) fn last_moving(&self) -> Option<f64> {
         self.lobes.last_moving
     }
 

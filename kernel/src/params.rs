@@ -117,13 +117,13 @@ impl Bounds {
     }
 
     /// The unit of the larger end, in which [`Bounds::describe`] writes the interval.
-    pub fn unit(&self, dim: Dim) -> DisplayUnit {
+    pub(crate) fn unit(&self, dim: Dim) -> DisplayUnit {
         display_unit(self.min.abs().max(self.max.abs()), dim)
     }
 
     /// `(0, 100 MPa]`: both ends exact in one unit, written once at the end; a zero end is a
     /// plain `0`.
-    pub fn describe_in(&self, unit: DisplayUnit) -> String {
+    pub(crate) fn describe_in(&self, unit: DisplayUnit) -> String {
         let end = |v: f64| {
             let t = format_exact_in(v, unit);
             match t.split_once(' ') {
@@ -158,7 +158,7 @@ impl Bounds {
 /// How far outside the paper's range a value must lie to earn a note: one decade beyond either
 /// end. Within it a value is a design variation the paper's trends still describe; beyond it
 /// the value is more likely a slip of unit (a factor 1000) than a design.
-pub const FAR_FACTOR: f64 = 10.0;
+pub(crate) const FAR_FACTOR: f64 = 10.0;
 
 /// A remark about an accepted value that the user should see (stderr), not an error.
 #[derive(Debug, Clone, PartialEq)]
@@ -247,7 +247,7 @@ impl ParamSpec {
     }
 
     /// Store a value without range checks (see `Problem::set_value` for the checked path).
-    pub fn set_unchecked(&self, p: &mut Params, v: Option<f64>) {
+    pub(crate) fn set_unchecked(&self, p: &mut Params, v: Option<f64>) {
         (self.set)(p, v)
     }
 
@@ -262,7 +262,7 @@ impl ParamSpec {
 
     /// The unit range messages use: the one the larger end of the allowed range reads best in
     /// (MPa for the pump pressure, mm for the opening, s for the response time).
-    pub fn unit(&self) -> DisplayUnit {
+    pub(crate) fn unit(&self) -> DisplayUnit {
         self.bounds.unit(self.dim)
     }
 
@@ -278,7 +278,7 @@ impl ParamSpec {
     }
 
     /// Whether `v` lies within [`FAR_FACTOR`] of the paper's range (always, without one).
-    pub fn plausible(&self, v: f64) -> bool {
+    pub(crate) fn plausible(&self, v: f64) -> bool {
         match self.paper_range {
             Some((lo, hi)) => v >= lo / FAR_FACTOR && v <= hi * FAR_FACTOR,
             None => true,
@@ -290,7 +290,7 @@ impl ParamSpec {
     /// allowed range and the paper's band ([`ParamSpec::plausible`]), nearest the reference
     /// magnitude (in decades). `0.32` for the opening gives `0.32mm`, `500` for the transition
     /// pressure `500Pa` (not `500MPa`, out of range). `None` when no unit does.
-    pub fn unit_hint(&self, number: f64, typed: &str) -> Option<String> {
+    pub(crate) fn unit_hint(&self, number: f64, typed: &str) -> Option<String> {
         self.hint_unit(&[number])
             .map(|sym| format!("{}{sym}", hint_number(typed, number)))
     }
@@ -298,7 +298,7 @@ impl ParamSpec {
     /// The unit that, written after a list of bare numbers, puts every one inside the allowed
     /// range and the paper's band, nearest the reference on average (see
     /// [`ParamSpec::unit_hint`]); `0.12,0.22,0.32` for the opening gives `mm`.
-    pub fn hint_unit(&self, numbers: &[f64]) -> Option<&'static str> {
+    pub(crate) fn hint_unit(&self, numbers: &[f64]) -> Option<&'static str> {
         let reference = self.reference()?;
         if numbers.is_empty() || numbers.iter().any(|x| *x == 0.0 || !x.is_finite()) {
             return None;
@@ -348,7 +348,7 @@ impl ParamSpec {
 }
 
 /// `m/s` → `m_s`, `m3` → `m3`, `N*s/m` → `n_s_m`: a unit as an identifier suffix.
-pub fn unit_suffix(unit: &str) -> String {
+pub(crate) fn unit_suffix(unit: &str) -> String {
     let mut out = String::new();
     for ch in unit.chars() {
         if ch.is_ascii_alphanumeric() {
@@ -428,21 +428,21 @@ macro_rules! opt {
 
 /// The smallest moving mass, kg (1 g): below any piston and rod (a rod with next to no inertia
 /// under the stiff bristle model is no actuator, and the integrator cannot follow it).
-pub const MIN_MASS_KG: f64 = 1e-3;
+pub(crate) const MIN_MASS_KG: f64 = 1e-3;
 /// The smallest spool diameter, m (1 mm, a miniature valve's).
-pub const MIN_DIAMETER_M: f64 = 1e-3;
+pub(crate) const MIN_DIAMETER_M: f64 = 1e-3;
 /// The smallest spool opening, m (1 um, the clearance of a spool in its bore): a valve opened
 /// less than that leaks more than it passes.
-pub const MIN_OPENING_M: f64 = 1e-6;
+pub(crate) const MIN_OPENING_M: f64 = 1e-6;
 /// The smallest flow coefficient of an orifice (laminar, viscous flow through a long passage;
 /// a sharp edge has 0.6).
-pub const MIN_FLOW_COEFFICIENT: f64 = 0.1;
+pub(crate) const MIN_FLOW_COEFFICIENT: f64 = 0.1;
 /// The smallest throttle or cushion area, m2 (1e-4 mm2, a hole of 11 um): smaller is closed.
-pub const MIN_ORIFICE_AREA_M2: f64 = 1e-10;
+pub(crate) const MIN_ORIFICE_AREA_M2: f64 = 1e-10;
 /// The smallest transition pressure of the orifice law, Pa: below the integrator's pressure
 /// tolerance the law is the pure square root with its infinite slope, which the smoothing is
 /// there to avoid (1e-300 Pa gave a non-finite Jacobian).
-pub const MIN_TRANSITION_PRESSURE_PA: f64 = 1.0;
+pub(crate) const MIN_TRANSITION_PRESSURE_PA: f64 = 1.0;
 
 /// All numeric parameters.
 pub static PARAMS: &[ParamSpec] = &[

@@ -50,14 +50,14 @@ pub use trace::{TraceError, TraceRows, MAX_TRACE_STEP_S};
 /// The rod counts as at rest when it has not exceeded v_stop for this long before the end, s.
 pub const SETTLE_S: f64 = 0.1;
 /// Extension chunk, s.
-pub const EXTENSION_S: f64 = 0.4;
+pub(crate) const EXTENSION_S: f64 = 0.4;
 /// Largest run extension beyond the nominal end, s.
-pub const MAX_EXTENSION_S: f64 = 20.0;
+pub(crate) const MAX_EXTENSION_S: f64 = 20.0;
 /// Longest time the command stays on waiting for a position-triggered switch-off, s.
-pub const MAX_TRAVEL_S: f64 = 20.0;
+pub(crate) const MAX_TRAVEL_S: f64 = 20.0;
 /// Penetration into an end stop, as a fraction of the stroke, beyond which the stop counts as
 /// having given way (the run fails as without stops).
-pub const END_STOP_GIVE: f64 = 0.01;
+pub(crate) const END_STOP_GIVE: f64 = 0.01;
 /// Absolute tolerances at rtol = 1e-6: x, v, p1, p2, z. They scale with rtol, so `rtol` is the
 /// one accuracy knob. SPEC §1 quotes 1e-9 m, 1e-9 m/s, 1 Pa, 1e-12 m as known to work; these
 /// are looser where it costs steps and buys nothing measurable: 1e-6 m/s is 0.1 % of v_stop,
@@ -71,13 +71,13 @@ pub const END_STOP_GIVE: f64 = 0.01;
 /// the pressures misses the minimum by 1.2e-4 of 0.1 MPa on one design in 120; 3e-9 m for z
 /// saves 12 % of the steps but lets the worst braking-time error reach 1.4e-3; rtol 1e-5
 /// halves the steps but misjudges swings next to v_stop (braking-time errors of 6 %).
-pub const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 3.0, 3.0, 1e-9];
+pub(crate) const ATOL_AT_1E6: [f64; N] = [1e-8, 1e-6, 3.0, 3.0, 1e-9];
 
 /// Most integrator steps a run keeps for its trace ([`Options::keep_steps`]): 168 MB of them.
 /// A braking run takes a few thousand (40 000 at rtol 1e-12); one that takes more than this is
 /// pathological (it ends at the integrator's budget, a solver failure), and its trace is refused
 /// (exit 2) rather than held in memory.
-pub const MAX_KEPT_STEPS: usize = 1_000_000;
+pub(crate) const MAX_KEPT_STEPS: usize = 1_000_000;
 
 /// What to keep of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -118,7 +118,7 @@ pub struct TraceRow {
 impl TraceRow {
     /// The row of state `y` at time `t` with the spool at `spool_position_m`: actual pressures,
     /// not the states below a cavitation floor.
-    pub fn of(actuator: &Actuator, t: f64, spool_position_m: f64, y: &State) -> Self {
+    pub(crate) fn of(actuator: &Actuator, t: f64, spool_position_m: f64, y: &State) -> Self {
         Self {
             time_s: t,
             spool_position_m,
@@ -168,7 +168,7 @@ pub fn segments(problem: &Problem, horizon: f64) -> Vec<Segment> {
 
 /// The state at t = 0: the rod at its start position, at rest, both chambers at tank pressure
 /// (gauge 0), bristles relaxed.
-pub fn initial_state(problem: &Problem) -> State {
+pub(crate) fn initial_state(problem: &Problem) -> State {
     State::new(problem.initial_position(), 0.0, 0.0, 0.0, 0.0)
 }
 
@@ -471,7 +471,7 @@ fn finish(
 /// Largest number of switch events (end-stop contact, landing on a `clamp` floor) per spool
 /// phase before the switches are left to the state again: a rod that chatters on a stop must
 /// not restart the integrator without end.
-pub const MAX_SWITCH_EVENTS: usize = 10_000;
+pub(crate) const MAX_SWITCH_EVENTS: usize = 10_000;
 
 /// Integrate the actuator over one spool phase `seg` from `(t, y)` to `seg.t_end` with first
 /// step `h0`, handing every accepted step to `observe`; an error when the rod leaves the stroke
@@ -482,7 +482,7 @@ pub const MAX_SWITCH_EVENTS: usize = 10_000;
 /// crosses one is cut at the crossing (on its dense output), and the integration restarts there
 /// on the other side, as at a command edge (see [`crate::model::actuator::Switches`]).
 #[allow(clippy::too_many_arguments)] // the integrator's own arguments, plus the phase
-pub fn integrate_phase(
+pub(crate) fn integrate_phase(
     actuator: &Actuator,
     seg: &Segment,
     t: f64,
@@ -715,7 +715,7 @@ impl Simulation {
 
     /// The trace row of state `y` at time `t` (actual pressures, not the states below a
     /// cavitation floor).
-    pub fn row(&self, t: f64, y: &State) -> TraceRow {
+    pub(crate) fn row(&self, t: f64, y: &State) -> TraceRow {
         TraceRow::of(&self.actuator, t, self.spool_position(t), y)
     }
 }

@@ -28,12 +28,12 @@ use std::f64::consts::PI;
 pub const N: usize = 5;
 
 /// Width of the bend of the pump's flow bound, as a fraction of the pump flow
-/// ([`Actuator::from_supply`]).
-pub const PUMP_FLOW_SMOOTHING: f64 = 1e-3;
+/// ([`Actuator::supply_limited`]).
+pub(crate) const PUMP_FLOW_SMOOTHING: f64 = 1e-3;
 
 /// `(min(a, b), ∂/∂a)` smoothed over a width `eps`: `(a + b − √((a − b)² + ε²))/2`.
 #[inline]
-pub fn smooth_min(a: f64, b: f64, eps: f64) -> (f64, f64) {
+pub(crate) fn smooth_min(a: f64, b: f64, eps: f64) -> (f64, f64) {
     let d = a - b;
     let r = (d * d + eps * eps).sqrt();
     (0.5 * (a + b - r), 0.5 * (1.0 - d / r))
@@ -67,7 +67,7 @@ pub struct Switches {
 
 impl Switches {
     /// Every switch decided by the state.
-    pub const AUTO: Self = Self {
+    pub(crate) const AUTO: Self = Self {
         contact: Contact::Auto,
         floor: [Floor::Auto; 2],
     };
@@ -231,7 +231,7 @@ impl Actuator {
     /// and `ε = PUMP_FLOW_SMOOTHING·Q_p` (0.05 % off at the knee), so that the Jacobian stays
     /// continuous and a closed port passes nothing.
     #[inline]
-    pub fn from_supply(&self, (q, dq): (f64, f64)) -> (f64, f64) {
+    pub(crate) fn supply_limited(&self, (q, dq): (f64, f64)) -> (f64, f64) {
         match self.pump_flow_m3_s {
             None => (q, dq),
             Some(qp) => {
@@ -254,7 +254,7 @@ impl Actuator {
             if xv > 0.0 {
                 let (ka, _) = self.line_gain(kv, self.throttle_a_gain, None);
                 let (kb, dkb) = self.line_gain(kv, self.throttle_b_gain, Some((stroke - x, -1.0)));
-                let (qa, da) = self.from_supply(orifice(ka, self.supply_pa - p1, t2));
+                let (qa, da) = self.supply_limited(orifice(ka, self.supply_pa - p1, t2));
                 let (qb, db) = orifice(kb, p2 - self.tank_pa, t2);
                 f.q1 = qa;
                 f.dq1_dp1 = -da;
@@ -264,7 +264,7 @@ impl Actuator {
             } else {
                 let (kb, _) = self.line_gain(kv, self.throttle_b_gain, None);
                 let (ka, dka) = self.line_gain(kv, self.throttle_a_gain, Some((x, 1.0)));
-                let (qb, db) = self.from_supply(orifice(kb, self.supply_pa - p2, t2));
+                let (qb, db) = self.supply_limited(orifice(kb, self.supply_pa - p2, t2));
                 let (qa, da) = orifice(ka, p1 - self.tank_pa, t2);
                 f.q1 = -qa;
                 f.dq1_dp1 = -da;
@@ -298,7 +298,7 @@ impl Actuator {
         f
     }
 
-    /// `∂min/∂q` of the pump's bound ([`Actuator::from_supply`]) at the flow of gain `k` over
+    /// `∂min/∂q` of the pump's bound ([`Actuator::supply_limited`]) at the flow of gain `k` over
     /// `dp` (1 without a pump flow).
     #[inline]
     fn supply_slope(&self, k: f64, dp: f64) -> f64 {
@@ -336,7 +336,7 @@ impl Actuator {
 
     /// The switches a state is on (at a switch exactly, the side it is heading for is not
     /// known from the state alone: contact by the velocity, the floor as clamped).
-    pub fn switches_of(&self, y: &State) -> Switches {
+    pub(crate) fn switches_of(&self, y: &State) -> Switches {
         let mut sw = Switches::AUTO;
         if self.end_stops.is_some() {
             sw.contact = Contact::of(y[X], y[V], self.cylinder.stroke_m);
@@ -362,7 +362,7 @@ impl Actuator {
     /// tolerance): a hysteresis below the solution's own accuracy, so that a state grazing
     /// the level (a pressure resting on the floor with a rate near zero) cannot switch back and
     /// forth without the integration advancing.
-    pub fn next_switch(
+    pub(crate) fn next_switch(
         &self,
         sw: &Switches,
         s: &Step<N>,
@@ -462,7 +462,7 @@ impl Actuator {
 
     /// Right-hand side at spool position `xv` on the switches `sw`.
     #[inline]
-    pub fn rhs_on(&self, sw: &Switches, xv: f64, y: &State) -> State {
+    pub(crate) fn rhs_on(&self, sw: &Switches, xv: f64, y: &State) -> State {
         let (x, v, z) = (y[X], y[V], y[Z]);
         let c = &self.cylinder;
         let (r1, r2) = self.regimes(sw, y);
@@ -506,7 +506,7 @@ impl Actuator {
     }
 
     /// [`Actuator::rhs_dxv`] on the switches `sw`.
-    pub fn rhs_dxv_on(&self, sw: &Switches, xv: f64, side: f64, y: &State) -> State {
+    pub(crate) fn rhs_dxv_on(&self, sw: &Switches, xv: f64, side: f64, y: &State) -> State {
         let s = if xv != 0.0 { xv.signum() } else { side };
         let mut d = State::zeros();
         if s == 0.0 {
@@ -578,7 +578,7 @@ impl Actuator {
     }
 
     /// Jacobian `∂f/∂y` at spool position `xv` on the switches `sw`.
-    pub fn jacobian_on(&self, sw: &Switches, xv: f64, y: &State) -> SMatrix<f64, N, N> {
+    pub(crate) fn jacobian_on(&self, sw: &Switches, xv: f64, y: &State) -> SMatrix<f64, N, N> {
         let (x, v, z) = (y[X], y[V], y[Z]);
         let c = &self.cylinder;
         let (r1, r2) = self.regimes(sw, y);
@@ -663,7 +663,7 @@ impl Actuator {
     }
 
     /// The system to integrate over one spool phase with the switches held at `switches`.
-    pub fn on_held(&self, phase: SpoolPhase, switches: Switches) -> PhaseSystem<'_> {
+    pub(crate) fn on_held(&self, phase: SpoolPhase, switches: Switches) -> PhaseSystem<'_> {
         PhaseSystem {
             actuator: self,
             phase,

@@ -35,9 +35,9 @@
 //! the rate has no jump where the floor begins.
 
 /// Smallest chamber volume floor, m³ (1 mm³).
-pub const MIN_VOLUME_M3: f64 = 1e-9;
+pub(crate) const MIN_VOLUME_M3: f64 = 1e-9;
 /// The volume floor of a chamber as a fraction of its swept volume `S·L` (1 ppm).
-pub const MIN_VOLUME_FRACTION: f64 = 1e-6;
+pub(crate) const MIN_VOLUME_FRACTION: f64 = 1e-6;
 
 /// Cylinder geometry, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]

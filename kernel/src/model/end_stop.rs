@@ -40,7 +40,7 @@ pub enum Contact {
 impl Contact {
     /// The contact a rod at `(x, v)` is in: by position, and at an end exactly by the direction
     /// it moves.
-    pub fn of(x: f64, v: f64, stroke: f64) -> Self {
+    pub(crate) fn of(x: f64, v: f64, stroke: f64) -> Self {
         if x < 0.0 || (x == 0.0 && v < 0.0) {
             Self::Retracted
         } else if x > stroke || (x == stroke && v > 0.0) {
@@ -55,13 +55,20 @@ impl EndStops {
     /// `(force on the rod, dF/dx, dF/dv)` at position `x` of a stroke `stroke`, position
     /// deciding the contact.
     #[inline]
-    pub fn force(&self, x: f64, v: f64, stroke: f64) -> (f64, f64, f64) {
+    #[cfg(test)]
+    pub(crate) fn force(&self, x: f64, v: f64, stroke: f64) -> (f64, f64, f64) {
         self.force_in(Contact::Auto, x, v, stroke)
     }
 
     /// The same with the contact given.
     #[inline]
-    pub fn force_in(&self, contact: Contact, x: f64, v: f64, stroke: f64) -> (f64, f64, f64) {
+    pub(crate) fn force_in(
+        &self,
+        contact: Contact,
+        x: f64,
+        v: f64,
+        stroke: f64,
+    ) -> (f64, f64, f64) {
         let (k, c) = (self.stiffness_n_m, self.damping_n_s_m);
         let contact = match contact {
             Contact::Auto if x < 0.0 => Contact::Retracted,
@@ -99,7 +106,7 @@ pub struct Cushion {
 impl Cushion {
     /// `(w/k_c², d(w/k_c²)/dd)` for distance `d` to the end.
     #[inline]
-    pub fn inverse_square_gain(&self, d: f64) -> (f64, f64) {
+    pub(crate) fn inverse_square_gain(&self, d: f64) -> (f64, f64) {
         if d >= self.length_m {
             return (0.0, 0.0);
         }

@@ -32,7 +32,7 @@ pub struct LuGre {
 
 /// Friction state derivative, force and their partial derivatives at one `(v, z)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrictionEval {
+pub(crate) struct FrictionEval {
     /// dz/dt, m/s.
     pub dz: f64,
     /// Friction force Fr, N.
@@ -46,7 +46,7 @@ pub struct FrictionEval {
 impl LuGre {
     /// `(g(v), g'(v))`.
     #[inline]
-    pub fn stribeck(&self, v: f64) -> (f64, f64) {
+    pub(crate) fn stribeck(&self, v: f64) -> (f64, f64) {
         let u = v.abs() / self.stribeck_velocity_m_s;
         let n = self.stribeck_exponent;
         let (un, dun_du) = if n == 1.0 {
@@ -70,7 +70,7 @@ impl LuGre {
 
     /// `(dz/dt, Fr)`.
     #[inline]
-    pub fn eval(&self, v: f64, z: f64) -> (f64, f64) {
+    pub(crate) fn eval(&self, v: f64, z: f64) -> (f64, f64) {
         let (g, _) = self.stribeck(v);
         let dz = v - self.sigma0 * v.abs() * z / g;
         (dz, self.sigma0 * z + self.sigma1 * dz + self.sigma2 * v)
@@ -78,7 +78,7 @@ impl LuGre {
 
     /// Values and partial derivatives.
     #[inline]
-    pub fn eval_with_partials(&self, v: f64, z: f64) -> FrictionEval {
+    pub(crate) fn eval_with_partials(&self, v: f64, z: f64) -> FrictionEval {
         let (g, dg) = self.stribeck(v);
         let a = v.abs();
         let sgn = if v > 0.0 {
@@ -102,7 +102,8 @@ impl LuGre {
     }
 
     /// Steady sliding friction `g(v)·sign(v) + σ2·v` (dz/dt = 0).
-    pub fn steady_force(&self, v: f64) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn steady_force(&self, v: f64) -> f64 {
         self.stribeck(v).0 * v.signum() + self.sigma2 * v
     }
 }

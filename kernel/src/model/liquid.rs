@@ -28,7 +28,7 @@
 //! which is exactly `E` for `α = 0`. `P` is floored at 1 kPa absolute to keep `E_eff` finite.
 
 /// Atmospheric pressure, Pa.
-pub const ATMOSPHERIC_PA: f64 = 101_325.0;
+pub(crate) const ATMOSPHERIC_PA: f64 = 101_325.0;
 /// Smallest absolute pressure used in the air law, Pa.
 const MIN_ABSOLUTE_PA: f64 = 1e3;
 /// Largest exponent `(p_f − ψ)/E` of the vapour flow weight: a liquid fraction of `e^-600`
@@ -44,17 +44,6 @@ pub enum Cavitation {
     Clamp { floor_pa: f64 },
     /// Mass-conserving vapour/air void at the floor (gauge, Pa).
     Vapour { floor_pa: f64 },
-}
-
-impl Cavitation {
-    pub const NAMES: [&'static str; 3] = ["none", "clamp", "vapour"];
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Clamp { .. } => "clamp",
-            Self::Vapour { .. } => "vapour",
-        }
-    }
 }
 
 /// Which side of the `clamp` floor a chamber is taken to be on (other cavitation models
@@ -90,7 +79,7 @@ pub struct Liquid {
 
 /// Pressure and the factors of the state law in the current regime.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Regime {
+pub(crate) struct Regime {
     /// Chamber pressure p, Pa.
     pub p: f64,
     /// dp/dψ (1 above the floor, 0 on it).
@@ -106,13 +95,14 @@ pub struct Regime {
 impl Liquid {
     /// The regime at state ψ.
     #[inline]
-    pub fn regime(&self, psi: f64) -> Regime {
+    #[cfg(test)]
+    pub(crate) fn regime(&self, psi: f64) -> Regime {
         self.regime_on(Floor::Auto, psi)
     }
 
     /// The regime at state ψ on the given side of a `clamp` floor.
     #[inline]
-    pub fn regime_on(&self, side: Floor, psi: f64) -> Regime {
+    pub(crate) fn regime_on(&self, side: Floor, psi: f64) -> Regime {
         match self.cavitation {
             Cavitation::None => Regime {
                 p: psi,
@@ -168,7 +158,7 @@ impl Liquid {
 
     /// Chamber pressure at state ψ, Pa.
     #[inline]
-    pub fn pressure(&self, psi: f64) -> f64 {
+    pub(crate) fn pressure(&self, psi: f64) -> f64 {
         match self.cavitation {
             Cavitation::None => psi,
             Cavitation::Clamp { floor_pa } | Cavitation::Vapour { floor_pa } => psi.max(floor_pa),
@@ -187,7 +177,7 @@ impl Liquid {
 
     /// `(E_eff(p), dE_eff/dp)`.
     #[inline]
-    pub fn modulus(&self, p: f64) -> (f64, f64) {
+    pub(crate) fn modulus(&self, p: f64) -> (f64, f64) {
         let e = self.bulk_modulus_pa;
         let Some(air) = self.air.filter(|a| a.fraction > 0.0) else {
             return (e, 0.0);

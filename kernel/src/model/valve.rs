@@ -28,7 +28,7 @@ use crate::problem::{Problem, ResponseModel};
 
 /// `(q, dq/dΔp)` of the regularised orifice law.
 #[inline]
-pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
+pub(crate) fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
     let s = dp * dp + dp_t2;
     let r = s.sqrt().sqrt();
     (k * dp / r, k * (0.5 * dp * dp + dp_t2) / (s * r))
@@ -38,14 +38,14 @@ pub fn orifice(k: f64, dp: f64, dp_t2: f64) -> (f64, f64) {
 /// volume between them pass the same flow, so their pressure drops `q²/k²` add: the pair's
 /// `1/k²` is the sum of theirs.
 #[inline]
-pub fn inverse_square(k: Option<f64>) -> f64 {
+pub(crate) fn inverse_square(k: Option<f64>) -> f64 {
     k.map_or(0.0, |k| 1.0 / (k * k))
 }
 
 /// Flow gain of orifices in series from the sum of their `1/k²` ([`inverse_square`]):
 /// `k = 1/√Σ`.
 #[inline]
-pub fn series_gain(inverse_square_sum: f64) -> f64 {
+pub(crate) fn series_gain(inverse_square_sum: f64) -> f64 {
     1.0 / inverse_square_sum.sqrt()
 }
 
@@ -70,7 +70,7 @@ pub enum SpoolPhase {
 impl SpoolPhase {
     /// Spool velocity `dx_v/dt` at `t`, m/s.
     #[inline]
-    pub fn velocity(&self, t: f64) -> f64 {
+    pub(crate) fn velocity(&self, t: f64) -> f64 {
         match *self {
             Self::Closed | Self::Constant(_) => 0.0,
             Self::Linear { rate, .. } => rate,
@@ -86,7 +86,7 @@ impl SpoolPhase {
     /// The side the spool is on during the phase (+1: supply to chamber 1, −1: to chamber 2,
     /// 0: closed throughout). A phase never crosses the centre, so this also says which ports a
     /// spool at the centre (the start of an opening ramp) is about to open.
-    pub fn side(&self) -> f64 {
+    pub(crate) fn side(&self) -> f64 {
         let sign = |x: f64| if x == 0.0 { 0.0 } else { x.signum() };
         match *self {
             Self::Closed => 0.0,
@@ -122,10 +122,10 @@ pub struct Segment {
 }
 
 /// Fraction of the opening below which a first-order spool counts as closed.
-pub const FIRST_ORDER_CLOSED_FRACTION: f64 = 1e-3;
+pub(crate) const FIRST_ORDER_CLOSED_FRACTION: f64 = 1e-3;
 
 /// Phase ends closer than this (relative to the time) to a step end or start are moved onto it.
-pub const SLIVER_RELATIVE: f64 = 1e-11;
+pub(crate) const SLIVER_RELATIVE: f64 = 1e-11;
 
 /// How the spool follows its command: the response law, the whole travel's time, the metering
 /// travel (the port opening) and the overlap before it, the dead time before it moves.
@@ -165,7 +165,7 @@ impl SpoolLaw {
     }
 
     /// SPEC §1's law: no overlap, no dead time.
-    pub fn plain(model: ResponseModel, response_time_s: f64, opening_m: f64) -> Self {
+    pub(crate) fn plain(model: ResponseModel, response_time_s: f64, opening_m: f64) -> Self {
         Self {
             model,
             response_time_s,
@@ -176,7 +176,7 @@ impl SpoolLaw {
     }
 
     /// The spool's whole travel, centre to end position, m.
-    pub fn travel_m(&self) -> f64 {
+    pub(crate) fn travel_m(&self) -> f64 {
         self.overlap_m + self.opening_m
     }
 
@@ -204,7 +204,7 @@ impl SpoolLaw {
 
     /// The port opening of spool position `s` (signed): 0 within the overlap, `s ∓ overlap`
     /// beyond it.
-    pub fn port(&self, s: f64) -> f64 {
+    pub(crate) fn port(&self, s: f64) -> f64 {
         let o = self.overlap_m;
         if s.abs() <= o {
             0.0
@@ -262,7 +262,7 @@ fn hold(x: f64) -> SpoolPhase {
 /// at `t1`. The dead time is the caller's: `follow` moves the spool from `t0`. The pulse
 /// scenario and co-simulation ([`crate::cosim`]) both build their phases from this one function,
 /// command interval by command interval.
-pub fn follow(
+pub(crate) fn follow(
     law: &SpoolLaw,
     s0: f64,
     target: f64,
@@ -387,7 +387,7 @@ impl SpoolLaw {
 /// Split `[0, t_end]` into phases of a pulse command `t_on → t_off` (direction `sign`, ±1:
 /// negative retracts): the command is 0, then the full travel, then 0 again, and the spool
 /// [`follow`]s it `law.dead_time_s` after each edge. Zero-length phases are dropped.
-pub fn pulse_segments(
+pub(crate) fn pulse_segments(
     law: &SpoolLaw,
     sign: f64,
     t_on: f64,
@@ -554,7 +554,7 @@ pub struct Relief {
 impl Relief {
     /// `(flow from chamber 1 to chamber 2, d/dp1)`; d/dp2 is the negative of d/dp1.
     #[inline]
-    pub fn flow(&self, p1: f64, p2: f64) -> (f64, f64) {
+    pub(crate) fn flow(&self, p1: f64, p2: f64) -> (f64, f64) {
         let dp = p1 - p2;
         if dp > self.cracking_pa {
             (self.gain * (dp - self.cracking_pa), self.gain)

@@ -52,7 +52,7 @@ pub fn rmse(y: &[f64], yhat: &[f64]) -> f64 {
 }
 
 /// Mean of |y|.
-pub fn mean_abs(y: &[f64]) -> f64 {
+pub(crate) fn mean_abs(y: &[f64]) -> f64 {
     y.iter().map(|v| v.abs()).sum::<f64>() / y.len().max(1) as f64
 }
 

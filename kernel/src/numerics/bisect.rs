@@ -20,10 +20,10 @@ use argmin::core::{
 };
 
 /// argmin's state of a bisection: the passing end (parameter) and the bracket's width (cost).
-pub type BisectState = IterState<f64, (), (), (), (), f64>;
+pub(crate) type BisectState = IterState<f64, (), (), (), (), f64>;
 
 /// A test of a point: whether it passes, and what the test found there.
-pub type Verdict<T> = (bool, T);
+pub(crate) type Verdict<T> = (bool, T);
 
 /// The bisection between a passing and a failing point.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,7 +57,7 @@ impl<T> Bisection<T> {
     }
 
     /// The state to start from: the passing end, the width, and the target width.
-    pub fn state(&self, target_width: f64, max_iters: u64) -> BisectState {
+    pub(crate) fn state(&self, target_width: f64, max_iters: u64) -> BisectState {
         BisectState::new()
             .param(self.pass)
             .cost(self.width())
@@ -66,7 +66,7 @@ impl<T> Bisection<T> {
     }
 
     /// The bracket's width.
-    pub fn width(&self) -> f64 {
+    pub(crate) fn width(&self) -> f64 {
         (self.fail - self.pass).abs()
     }
 

@@ -4,9 +4,9 @@
 //! Non-finite values are not binned but counted apart.
 
 /// Fewest bins of a histogram of more than one distinct value.
-pub const MIN_BINS: usize = 5;
+pub(crate) const MIN_BINS: usize = 5;
 /// Most bins of a histogram.
-pub const MAX_BINS: usize = 30;
+pub(crate) const MAX_BINS: usize = 30;
 
 /// Counts of a sample in equal-width bins from `lo` to `hi`.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]

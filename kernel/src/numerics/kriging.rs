@@ -53,7 +53,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::SquaredExponential => "squared exponential",
             Self::Matern52 => "Matérn 5/2",
@@ -87,7 +87,7 @@ impl Kernel {
 pub const TREND_DEGREES: [usize; 3] = [0, 1, 2];
 
 /// The trend in words.
-pub fn trend_name(degree: usize) -> &'static str {
+pub(crate) fn trend_name(degree: usize) -> &'static str {
     match degree {
         0 => "constant",
         1 => "linear",
@@ -123,7 +123,7 @@ pub struct Hyper {
 
 /// What a model file stores of a kriging surface.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct KrigingFile {
+pub(crate) struct KrigingFile {
     pub kernel: Kernel,
     pub trend_degree: usize,
     pub length_scales: Vec<f64>,
@@ -352,11 +352,6 @@ impl Kriging {
         (mean, s2.max(0.0))
     }
 
-    /// The process variance σ².
-    pub fn process_variance(&self) -> f64 {
-        self.sigma2
-    }
-
     /// The model's description, e.g. "kriging Matérn 5/2 + linear trend".
     pub fn describe(&self) -> String {
         describe(self.kernel, self.trend_degree)
@@ -394,12 +389,12 @@ fn erfc(x: f64) -> f64 {
 }
 
 /// The standard normal distribution function Φ(z).
-pub fn normal_cdf(z: f64) -> f64 {
+pub(crate) fn normal_cdf(z: f64) -> f64 {
     0.5 * erfc(-z / std::f64::consts::SQRT_2)
 }
 
 /// The standard normal density φ(z).
-pub fn normal_pdf(z: f64) -> f64 {
+pub(crate) fn normal_pdf(z: f64) -> f64 {
     (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt()
 }
 

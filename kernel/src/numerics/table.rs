@@ -92,7 +92,7 @@ impl Table {
 
 /// Column-name suffixes and the dimension of the SI values they mark, tried in this order
 /// (`_m_s` before `_m` and `_s`).
-pub const COLUMN_SUFFIXES: [(&str, Dim); 6] = [
+pub(crate) const COLUMN_SUFFIXES: [(&str, Dim); 6] = [
     ("_pa", Dim::Pressure),
     ("_m2", Dim::Area),
     ("_m_s", Dim::Velocity),

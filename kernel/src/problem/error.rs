@@ -23,7 +23,7 @@ pub enum Location {
 
 impl Location {
     /// A line of file `origin`.
-    pub fn line(origin: &str, line: usize) -> Self {
+    pub(crate) fn line(origin: &str, line: usize) -> Self {
         Self::File {
             origin: origin.into(),
             line: Some(line),
@@ -39,7 +39,7 @@ impl Location {
     }
 
     /// The prefix of a message: `f.toml line 3: `, `rule.json: ` or nothing.
-    pub fn prefix(&self) -> String {
+    pub(crate) fn prefix(&self) -> String {
         match self {
             Self::Given => String::new(),
             Self::File {
@@ -170,7 +170,7 @@ impl InputError {
     }
 
     /// Where the value was given.
-    pub fn location(&self) -> Location {
+    pub(crate) fn location(&self) -> Location {
         match self {
             Self::Unit { at, .. }
             | Self::OutOfRange { at, .. }

@@ -27,14 +27,14 @@ use std::collections::BTreeMap;
 
 /// Significant digits of a value in the fingerprint: below them two spellings of one value
 /// (`6.3 cm`, `63 mm`) may differ in their last bit.
-pub const FINGERPRINT_DIGITS: usize = 12;
+pub(crate) const FINGERPRINT_DIGITS: usize = 12;
 /// Hexadecimal digits of a fingerprint (64 bits: no two machines a person compares collide).
-pub const FINGERPRINT_HEX_DIGITS: usize = 16;
+pub(crate) const FINGERPRINT_HEX_DIGITS: usize = 16;
 
 /// The parts of a machine the paper's model does not have: the lines, a flow-limited pump, the
 /// valve's dead time and overlap. At their defaults (none) they stay out of the fingerprint,
 /// so that a machine without them has the fingerprint of the paper's lumped model.
-pub const OPTIONAL_PARTS: &[&str] = &[
+pub(crate) const OPTIONAL_PARTS: &[&str] = &[
     "line_a_length",
     "line_a_diameter",
     "line_a_modulus",
@@ -67,7 +67,7 @@ pub enum ParamRole {
 
 /// The role of parameter or choice `name` (a name no table knows is the machine's: a new
 /// parameter is part of the machine unless listed here).
-pub fn role(name: &str) -> ParamRole {
+pub(crate) fn role(name: &str) -> ParamRole {
     match name {
         "mass"
         | "load_force"
@@ -111,7 +111,7 @@ pub enum SettingValue {
 
 impl SettingValue {
     /// The value as a person reads it: `16 MPa`, `none`, `first-order`.
-    pub fn text(&self, name: &str) -> String {
+    pub(crate) fn text(&self, name: &str) -> String {
         match self {
             Self::Number(None) => "none".into(),
             Self::Number(Some(v)) => {

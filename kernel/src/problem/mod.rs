@@ -36,7 +36,7 @@ pub const PAPER_TOML: &str = include_str!("../../../problems/paper.toml");
 
 /// The out-of-range error for parameter `s` at value `v` (SI), named `field`; `hint` is a unit
 /// hint (`0.32mm`) for a bare number.
-pub fn out_of_range(
+pub(crate) fn out_of_range(
     s: &ParamSpec,
     v: f64,
     at: &Location,
@@ -106,28 +106,28 @@ pub enum Physics {
 names!(Physics; Paper => "paper", Realistic => "realistic");
 
 /// End-stop stiffness of the realistic preset, N/m (a steel stop: E·A/l ≈ 2e11·1e-3/0.2).
-pub const REALISTIC_STOP_STIFFNESS: f64 = 1e9;
+pub(crate) const REALISTIC_STOP_STIFFNESS: f64 = 1e9;
 /// End-stop damping of the realistic preset, N·s/m (about half of critical at 37 kg).
-pub const REALISTIC_STOP_DAMPING: f64 = 1e5;
+pub(crate) const REALISTIC_STOP_DAMPING: f64 = 1e5;
 /// Air fraction of the realistic preset.
-pub const REALISTIC_AIR_FRACTION: f64 = 0.005;
+pub(crate) const REALISTIC_AIR_FRACTION: f64 = 0.005;
 
 /// How long the nominal run goes on after the falling edge without an `end_time`, s (SPEC §2:
 /// `t_off + 0.4 s`, extended while the rod still moves).
-pub const RUN_AFTER_FALLING_EDGE_S: f64 = 0.4;
+pub(crate) const RUN_AFTER_FALLING_EDGE_S: f64 = 0.4;
 
 /// The run-up before a braking position (`switch_off_position`) when no start is given, as a
 /// fraction of the stroke: a quarter, the paper's own travel at its 1.015 m/s headline (its
 /// 200 ms pulse from mid-stroke brakes at 598 mm). So `switch_off_position = 600 mm` starts at
 /// mid-stroke, as the paper does, and a braking position anywhere else is reached at the same
 /// steady speed from the same run-up.
-pub const RUN_UP_FRACTION: f64 = 0.25;
+pub(crate) const RUN_UP_FRACTION: f64 = 0.25;
 /// A run-up start keeps this fraction of the stroke from either end (twice the optimizer's
 /// default stroke margin), shortening the run-up near an end.
-pub const START_CLEARANCE_FRACTION: f64 = 0.04;
+pub(crate) const START_CLEARANCE_FRACTION: f64 = 0.04;
 /// The shortest run-up a braking position may leave, as a fraction of the stroke: below it the
 /// rod would not reach its steady speed.
-pub const MIN_RUN_UP_FRACTION: f64 = 0.05;
+pub(crate) const MIN_RUN_UP_FRACTION: f64 = 0.05;
 
 /// Keys that are not numeric parameters.
 pub const CHOICE_KEYS: [&str; 5] = [
@@ -287,17 +287,17 @@ impl Problem {
     }
 
     /// The oil volume of line B, m³.
-    pub fn line_volume_b(&self) -> f64 {
+    pub(crate) fn line_volume_b(&self) -> f64 {
         line_volume(self.params.line_b_length, self.params.line_b_diameter)
     }
 
     /// The wall compliance of line A, `V_l·(1/E_l − 1/E)` (0 for a rigid pipe), m³/Pa.
-    pub fn wall_compliance_a(&self) -> f64 {
+    pub(crate) fn wall_compliance_a(&self) -> f64 {
         self.wall_compliance(self.line_volume_a(), self.params.line_a_modulus)
     }
 
     /// The wall compliance of line B, m³/Pa.
-    pub fn wall_compliance_b(&self) -> f64 {
+    pub(crate) fn wall_compliance_b(&self) -> f64 {
         self.wall_compliance(self.line_volume_b(), self.params.line_b_modulus)
     }
 
@@ -318,7 +318,7 @@ impl Problem {
 
     /// The pressure wave's round trip in line A and B, `2·l/c` with `c = √(E_l/ρ)`, s (`None`
     /// without a line).
-    pub fn line_round_trips(&self) -> [Option<f64>; 2] {
+    pub(crate) fn line_round_trips(&self) -> [Option<f64>; 2] {
         let p = &self.params;
         let trip = |l: f64, e: Option<f64>| {
             (l > 0.0).then(|| 2.0 * l / (e.unwrap_or(p.bulk_modulus) / p.density).sqrt())
@@ -354,7 +354,7 @@ impl Problem {
     /// The start of the run-up to braking position `x` in the problem's direction:
     /// [`RUN_UP_FRACTION`] of the stroke before it, at most up to [`START_CLEARANCE_FRACTION`]
     /// of the stroke from the end behind it, m.
-    pub fn run_up_start(&self, x: f64) -> f64 {
+    pub(crate) fn run_up_start(&self, x: f64) -> f64 {
         let l = self.params.stroke;
         let (run_up, clear) = (RUN_UP_FRACTION * l, START_CLEARANCE_FRACTION * l);
         match self.direction {
@@ -366,7 +366,7 @@ impl Problem {
     /// The braking positions a run-up start allows in the problem's direction: from
     /// [`START_CLEARANCE_FRACTION`] + [`MIN_RUN_UP_FRACTION`] of the stroke behind to the end
     /// ahead (exclusive), m.
-    pub fn braking_range(&self) -> (f64, f64) {
+    pub(crate) fn braking_range(&self) -> (f64, f64) {
         let l = self.params.stroke;
         let near = (START_CLEARANCE_FRACTION + MIN_RUN_UP_FRACTION) * l;
         match self.direction {

@@ -48,7 +48,7 @@ impl Problem {
     }
 
     /// [`Problem::set_text`] with the place (a line of a file) and the field messages name.
-    pub fn set_text_at(
+    pub(crate) fn set_text_at(
         &mut self,
         name: &str,
         text: &str,

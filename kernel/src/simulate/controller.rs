@@ -247,7 +247,7 @@ impl Controller {
 }
 
 /// Longest scan time and I/O delay a controller may have, s (far beyond any positioning task).
-pub const MAX_SCAN_TIME_S: f64 = 1.0;
+pub(crate) const MAX_SCAN_TIME_S: f64 = 1.0;
 
 /// Where and when the controller fired (its decision; the valve follows `io_delay` later).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

@@ -45,10 +45,10 @@ pub enum SimError {
 /// Below this damping ratio an end stop the solver failed on is named in the message: its
 /// contact rings for many cycles (measured: a 3e12 N/m stop on 47 kg, undamped, exhausts the
 /// step budget at rtol 1e-6; 1e4 N·s/m, ratio 4e-4, runs in 25 000 steps).
-pub const LIGHT_STOP_DAMPING_RATIO: f64 = 1e-3;
+pub(crate) const LIGHT_STOP_DAMPING_RATIO: f64 = 1e-3;
 
 /// The damping ratio the message suggests for such a stop (1 % of critical).
-pub const SUGGESTED_STOP_DAMPING_RATIO: f64 = 0.01;
+pub(crate) const SUGGESTED_STOP_DAMPING_RATIO: f64 = 0.01;
 
 /// The advice of a solver failure on an almost undamped end stop (empty otherwise).
 pub(super) fn stop_advice(ratio: Option<f64>, suggested_n_s_m: f64) -> String {

@@ -16,7 +16,7 @@ pub struct Cubic {
 
 impl Cubic {
     /// Hermite cubic through `(t0, y0)` and `(t1, y1)` with slopes `d0`, `d1` (per unit time).
-    pub fn hermite(t0: f64, t1: f64, y0: f64, y1: f64, d0: f64, d1: f64) -> Self {
+    pub(crate) fn hermite(t0: f64, t1: f64, y0: f64, y1: f64, d0: f64, d1: f64) -> Self {
         let h = t1 - t0;
         let (m0, m1) = (d0 * h, d1 * h);
         Self {
@@ -32,12 +32,12 @@ impl Cubic {
     }
 
     /// Start of the interval.
-    pub fn t0(&self) -> f64 {
+    pub(crate) fn t0(&self) -> f64 {
         self.t0
     }
 
     /// End of the interval.
-    pub fn t1(&self) -> f64 {
+    pub(crate) fn t1(&self) -> f64 {
         self.t0 + self.h
     }
 
@@ -59,7 +59,7 @@ impl Cubic {
     }
 
     /// Value at time `t`.
-    pub fn eval(&self, t: f64) -> f64 {
+    pub(crate) fn eval(&self, t: f64) -> f64 {
         self.at_s(self.s_of(t))
     }
 
@@ -110,12 +110,12 @@ impl Cubic {
     }
 
     /// Largest value over the interval and the time it occurs.
-    pub fn max(&self) -> (f64, f64) {
+    pub(crate) fn max(&self) -> (f64, f64) {
         self.extreme(|a, b| a > b)
     }
 
     /// Smallest value over the interval and the time it occurs.
-    pub fn min(&self) -> (f64, f64) {
+    pub(crate) fn min(&self) -> (f64, f64) {
         self.extreme(|a, b| a < b)
     }
 
@@ -133,7 +133,7 @@ impl Cubic {
 
     /// Interior extrema `(time, value)` in time order (at most two): the stationary points of
     /// `p` strictly inside the interval.
-    pub fn extrema(&self) -> ([(f64, f64); 2], usize) {
+    pub(crate) fn extrema(&self) -> ([(f64, f64); 2], usize) {
         let (st, n) = self.stationary_s();
         let mut out = [(0.0, 0.0); 2];
         for k in 0..n {
@@ -168,7 +168,7 @@ impl Cubic {
     /// on the first monotone piece that starts on the near side of the level, or on it, and
     /// ends strictly beyond. A start on the level that moves away to the near side is no
     /// crossing (an event located at a step's end is not found again at the next one's start).
-    pub fn first_crossing(&self, level: f64, rising: bool) -> Option<f64> {
+    pub(crate) fn first_crossing(&self, level: f64, rising: bool) -> Option<f64> {
         let (pts, n) = self.monotone_pieces();
         let sign = if rising { 1.0 } else { -1.0 };
         for k in 0..n - 1 {
@@ -203,7 +203,7 @@ impl Cubic {
     }
 
     /// `(min, max)` over the sub-interval `[a, b]` (clipped to the step).
-    pub fn range_within(&self, a: f64, b: f64) -> (f64, f64) {
+    pub(crate) fn range_within(&self, a: f64, b: f64) -> (f64, f64) {
         let (sa, sb) = (self.s_of(a).clamp(0.0, 1.0), self.s_of(b).clamp(0.0, 1.0));
         let (va, vb) = (self.at_s(sa), self.at_s(sb));
         let (mut lo, mut hi) = (va.min(vb), va.max(vb));

@@ -48,7 +48,7 @@ pub enum Method {
 
 impl Method {
     /// Names as written in problem files and `--set method=...`.
-    pub const NAMES: [&'static str; 2] = ["rodas4", "trbdf2"];
+    pub(crate) const NAMES: [&'static str; 2] = ["rodas4", "trbdf2"];
     pub fn name(self) -> &'static str {
         match self {
             Self::Rodas4 => "rodas4",
@@ -62,7 +62,7 @@ impl Method {
             Self::TrBdf2 => "TR-BDF2",
         }
     }
-    pub fn from_name(s: &str) -> Option<Self> {
+    pub(crate) fn from_name(s: &str) -> Option<Self> {
         match s.to_ascii_lowercase().as_str() {
             "rodas4" | "rodas" => Some(Self::Rodas4),
             "trbdf2" | "tr-bdf2" => Some(Self::TrBdf2),
@@ -77,7 +77,7 @@ impl Method {
 /// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
 /// restart). `stats` is accumulated, not reset.
 #[allow(clippy::too_many_arguments)] // each is a distinct input of one integration call
-pub fn integrate<const N: usize, S: OdeSystem<N>>(
+pub(crate) fn integrate<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t0: f64,
     y0: SVector<f64, N>,
@@ -296,7 +296,7 @@ impl<const N: usize> Step<N> {
     /// value basis is a convex combination of the end values and each slope basis function is at
     /// most 4/27 in magnitude. They let the extremum search skip steps that cannot matter.
     #[inline]
-    pub fn bounds(&self, i: usize) -> (f64, f64) {
+    pub(crate) fn bounds(&self, i: usize) -> (f64, f64) {
         let slack = 4.0 / 27.0 * (self.t1 - self.t0) * (self.f0[i].abs() + self.f1[i].abs());
         (
             self.y0[i].min(self.y1[i]) - slack,
@@ -306,7 +306,7 @@ impl<const N: usize> Step<N> {
 
     /// The step cut at `t` (`t0 ≤ t ≤ t1`): the same cubic on `[t0, t]`, since a cubic is fixed by
     /// its values and slopes at two points. A stretch ends with it at an event inside a step.
-    pub fn until(&self, t: f64) -> Self {
+    pub(crate) fn until(&self, t: f64) -> Self {
         let h = self.t1 - self.t0;
         if h <= 0.0 || t >= self.t1 {
             return *self;
@@ -326,7 +326,7 @@ impl<const N: usize> Step<N> {
     }
 
     /// The full state at time `t` (`t0 ≤ t ≤ t1`; outside it extrapolates).
-    pub fn interpolate(&self, t: f64) -> SVector<f64, N> {
+    pub(crate) fn interpolate(&self, t: f64) -> SVector<f64, N> {
         let h = self.t1 - self.t0;
         if h <= 0.0 {
             return self.y1;
@@ -344,7 +344,7 @@ impl<const N: usize> Step<N> {
 
 /// What the observer wants after a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Control {
+pub(crate) enum Control {
     Continue,
     Stop,
 }

@@ -178,7 +178,7 @@ fn growth<const N: usize>(
 /// Integrate `sys` from `(t0, y0)` to `t_end` with RODAS4, handing every accepted step to
 /// `observer`. Same contract as [`super::trbdf2::integrate`].
 #[allow(clippy::too_many_arguments)] // each is a distinct input of one integration call
-pub fn integrate<const N: usize, S: OdeSystem<N>>(
+pub(crate) fn integrate<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t0: f64,
     y0: SVector<f64, N>,

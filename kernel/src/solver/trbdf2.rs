@@ -162,7 +162,7 @@ fn stages<const N: usize, S: OdeSystem<N>>(
 /// `h0` is the first step size to try (use the previous call's `next_step` to continue across a
 /// restart). `stats` is accumulated, not reset.
 #[allow(clippy::too_many_arguments)] // each is a distinct input of one integration call
-pub fn integrate<const N: usize, S: OdeSystem<N>>(
+pub(crate) fn integrate<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t0: f64,
     y0: SVector<f64, N>,

@@ -137,7 +137,7 @@ fn trim_zeros(s: &str) -> &str {
 }
 
 /// A display unit: symbol (ASCII, parses back) and SI factor.
-pub type DisplayUnit = (&'static str, f64);
+pub(crate) type DisplayUnit = (&'static str, f64);
 
 /// The unit [`format_quantity`] shows a value of magnitude `magnitude_si` in: `2.063e7` Pa →
 /// MPa, `3.2e-4` m → mm; the SI unit for zero and non-finite magnitudes.
@@ -173,7 +173,7 @@ pub fn format_in(value_si: f64, unit: DisplayUnit, sig: usize) -> String {
 /// `value_si` in `unit` with as few digits as show it exactly (to the 15 digits the unit parser
 /// keeps): a range bound such as `-0.101325 MPa`, never rounded to a value that would pass
 /// or fail differently.
-pub fn format_exact_in(value_si: f64, unit: DisplayUnit) -> String {
+pub(crate) fn format_exact_in(value_si: f64, unit: DisplayUnit) -> String {
     let target = round15(value_si / unit.1);
     (1..=15)
         .map(|sig| format_in(value_si, unit, sig))
@@ -187,7 +187,7 @@ pub fn format_exact_in(value_si: f64, unit: DisplayUnit) -> String {
 /// `value_si` in `unit` with enough digits to differ from `other_si` shown by
 /// [`format_exact_in`] (4 at least): the value in an out-of-range message next to the bound it
 /// violates (`100.0000001 MPa`, not `100 MPa`). Equal values show equal text.
-pub fn format_distinct(value_si: f64, other_si: f64, unit: DisplayUnit) -> String {
+pub(crate) fn format_distinct(value_si: f64, other_si: f64, unit: DisplayUnit) -> String {
     let other = format_exact_in(other_si, unit);
     (DISPLAY_DIGITS..=MAX_DIGITS)
         .map(|sig| format_in(value_si, unit, sig))

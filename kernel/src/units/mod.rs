@@ -321,7 +321,7 @@ fn generic_bare_hint(number: &str, dim: Dim) -> String {
 }
 
 /// Characters of user input an error message quotes; longer input is cut (see [`quote`]).
-pub const ECHO_CHARS: usize = 60;
+pub(crate) const ECHO_CHARS: usize = 60;
 
 /// User input as an error message quotes it: in double quotes (escaped like Rust's `{:?}`),
 /// cut after [`ECHO_CHARS`] characters with `…` and the full length, so that a 10 000-character
@@ -339,7 +339,7 @@ pub fn quote(text: &str) -> String {
 
 /// User input shown without quotes (a name, a path), cut like [`quote`]:
 /// `aaaa… (10000 characters)`.
-pub fn shorten(text: &str) -> std::borrow::Cow<'_, str> {
+pub(crate) fn shorten(text: &str) -> std::borrow::Cow<'_, str> {
     let n = text.chars().count();
     if n <= ECHO_CHARS {
         std::borrow::Cow::Borrowed(text)
@@ -350,7 +350,7 @@ pub fn shorten(text: &str) -> std::borrow::Cow<'_, str> {
 }
 
 /// Longest word [`shorten_words`] leaves whole: long enough for any real path.
-pub const WORD_CHARS: usize = 240;
+pub(crate) const WORD_CHARS: usize = 240;
 
 /// A whole message with every overlong word (a run of more than [`WORD_CHARS`] non-blank
 /// characters: an argument echoed by the argument parser, or input some message forgot to
@@ -379,7 +379,7 @@ pub fn shorten_words(message: &str) -> String {
 }
 
 /// The most values a range, or a whole list, may expand to.
-pub const MAX_COUNT: usize = 1_000_000;
+pub(crate) const MAX_COUNT: usize = 1_000_000;
 
 const PSI: f64 = 6894.757293168;
 const L_MIN_BAR: f64 = 1e-3 / 60.0 / 1e5;
@@ -650,7 +650,7 @@ fn apply_factor(value: f64, factor: f64) -> f64 {
 }
 
 /// Round to 15 significant decimal digits (identity for non-finite values).
-pub fn round15(v: f64) -> f64 {
+pub(crate) fn round15(v: f64) -> f64 {
     if v.is_finite() && v != 0.0 {
         format!("{v:.14e}").parse().unwrap_or(v)
     } else {
@@ -712,7 +712,7 @@ fn check_bare(value: f64, dim: Dim, text: &str, number: &str) -> Result<f64, Uni
 
 /// The number of a hint as the user typed it, or in short scientific form when the typed form
 /// is overlong (`0.000…01` with hundreds of zeros).
-pub fn hint_number(typed: &str, value: f64) -> String {
+pub(crate) fn hint_number(typed: &str, value: f64) -> String {
     const LONGEST: usize = 24;
     if typed.len() <= LONGEST {
         typed.to_string()
@@ -724,7 +724,7 @@ pub fn hint_number(typed: &str, value: f64) -> String {
 /// The number of `text` when it is one bare number (no unit, no list), with the number as
 /// typed: `bare_number("0.32") == Some((0.32, "0.32"))`, `bare_number("0.32mm") == None`.
 /// A bare number is SI; the parameter layer uses this to offer a unit hint.
-pub fn bare_number(text: &str) -> Option<(f64, &str)> {
+pub(crate) fn bare_number(text: &str) -> Option<(f64, &str)> {
     let t = text.trim();
     let (number, rest) = split_number(t);
     if number.is_empty() || !rest.is_empty() {
@@ -739,7 +739,7 @@ pub fn bare_number(text: &str) -> Option<(f64, &str)> {
 
 /// The units a hint may suggest for `dim` (the common ones of its unit table), with their SI
 /// factors.
-pub fn hint_units(dim: Dim) -> impl Iterator<Item = (&'static str, f64)> {
+pub(crate) fn hint_units(dim: Dim) -> impl Iterator<Item = (&'static str, f64)> {
     let fam = dim.family();
     UNITS
         .iter()

@@ -29,7 +29,7 @@ pub enum Signal {
 
 impl Signal {
     /// All signals, in trace-column order.
-    pub const ALL: [Signal; 6] = [
+    pub(crate) const ALL: [Signal; 6] = [
         Signal::SpoolPosition,
         Signal::Position,
         Signal::Velocity,
@@ -43,7 +43,7 @@ impl Signal {
         TRACE_COLUMNS[self as usize + 1]
     }
 
-    pub fn from_column(name: &str) -> Option<Self> {
+    pub(crate) fn from_column(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|s| s.column() == name)
     }
 
@@ -91,11 +91,6 @@ impl Measured {
     /// Last time of the file, s.
     pub fn last_time(&self) -> f64 {
         self.time_s.last().copied().unwrap_or(0.0)
-    }
-
-    /// The channel of `signal`, if measured.
-    pub fn channel(&self, signal: Signal) -> Option<&Channel> {
-        self.channels.iter().find(|c| c.signal == signal)
     }
 }
 

@@ -97,7 +97,7 @@ fn time_slack(t: f64) -> f64 {
 }
 
 /// RMSE, RRMSE and rating of one signal (eqs. 13–14).
-pub fn fit_signal(signal: Signal, measured: &[f64], model: &[f64]) -> SignalFit {
+pub(crate) fn fit_signal(signal: Signal, measured: &[f64], model: &[f64]) -> SignalFit {
     let n = measured.len().min(model.len());
     let rmse = crate::numerics::accuracy::rmse(&measured[..n], &model[..n]);
     let mean_abs = crate::numerics::accuracy::mean_abs(&measured[..n]);
