@@ -45,10 +45,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// residuals noisy at the rtol level (the step sequence changes with the parameter); at 1e-3 that
 /// noise spoilt the Jacobian (40 iterations crawling along the dead-volume valley), 1e-2 to 3e-2
 /// converge in 8–10 iterations to 0.02 % (tests/validate.rs).
-pub const FD_STEP: f64 = 1e-2;
+pub(crate) const FD_STEP: f64 = 1e-2;
 
 /// Parameters that do not shape the time history and cannot be fitted.
-pub const NOT_FITTABLE: [&str; 4] = ["rtol", "end_time", "permissible_pressure", "stop_speed"];
+pub(crate) const NOT_FITTABLE: [&str; 4] =
+    ["rtol", "end_time", "permissible_pressure", "stop_speed"];
 
 /// One parameter to fit and its bounds (SI).
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +62,7 @@ pub struct FreeParam {
 
 /// CalibrateSettings of the fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CalibrateSettings {
+pub(crate) struct CalibrateSettings {
     pub max_iterations: usize,
 }
 
@@ -144,7 +145,7 @@ impl std::fmt::Display for SetupError {
 impl std::error::Error for SetupError {}
 
 /// Default bounds of `name` for the problem's start value (rules in the module header).
-pub fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), SetupError> {
+pub(crate) fn default_bounds(problem: &Problem, name: &str) -> Result<(f64, f64), SetupError> {
     let s = fittable(name)?;
     let start = start_value(problem, s.name)?;
     let (lo, hi) = if start > 0.0 {
@@ -204,7 +205,7 @@ fn clip_to_range(s: &ParamSpec, lo: f64, hi: f64) -> (f64, f64) {
 }
 
 /// The free parameters: `names` with default bounds, replaced by `bounds` where given.
-pub fn free_params(
+pub(crate) fn free_params(
     problem: &Problem,
     names: &[String],
     bounds: &[(String, f64, f64)],
@@ -499,7 +500,7 @@ fn standard_errors(j: &DMatrix<f64>, n: usize, p: usize, cost: f64) -> Vec<Optio
 }
 
 /// Fit `free` to `measured`, starting from the problem's values (clamped into the bounds).
-pub fn calibrate(
+pub(crate) fn calibrate(
     problem: &Problem,
     measured: &Measured,
     free: &[FreeParam],

@@ -36,7 +36,7 @@ use crate::units::{format_quantity, Dim};
 /// A typical line for the line-volume check: 2 m of ½″ hose (12.7 mm bore) at 400 MPa effective
 /// modulus (its wall included), on each port: 253 cm³ of oil, as stiff as 1100 cm³ at the
 /// paper's 1.74 GPa.
-pub const TYPICAL_LINE: TypicalLine = TypicalLine {
+pub(crate) const TYPICAL_LINE: TypicalLine = TypicalLine {
     length_m: 2.0,
     diameter_m: 12.7e-3,
     modulus_pa: 400e6,
@@ -53,7 +53,7 @@ pub struct TypicalLine {
 
 impl TypicalLine {
     /// `problem` with this line on both ports (`None` when that is not a valid problem).
-    pub fn on(&self, problem: &Problem) -> Option<Problem> {
+    pub(crate) fn on(&self, problem: &Problem) -> Option<Problem> {
         let mut q = problem.clone();
         for side in ["a", "b"] {
             q.set_value(&format!("line_{side}_length"), Some(self.length_m))
@@ -81,27 +81,27 @@ pub struct LineCheck {
 
 /// How far the braking position moves in the check, as a fraction of the stroke (150 mm of the
 /// paper's 800 mm).
-pub const POSITION_SHIFT_FRACTION: f64 = 0.1875;
+pub(crate) const POSITION_SHIFT_FRACTION: f64 = 0.1875;
 /// Factors of the viscous friction the friction check runs at (700 and 2800 N·s/m around the
 /// paper's 1395).
-pub const FRICTION_FACTORS: [f64; 2] = [0.5, 2.0];
+pub(crate) const FRICTION_FACTORS: [f64; 2] = [0.5, 2.0];
 /// A relative change of the braking time beyond this in the friction check is large.
-pub const FRICTION_LARGE: f64 = 0.25;
+pub(crate) const FRICTION_LARGE: f64 = 0.25;
 /// The peak moves by less than this fraction over the checked positions: the braking position
 /// does not set it.
-pub const POSITION_FLAT: f64 = 0.01;
+pub(crate) const POSITION_FLAT: f64 = 0.01;
 /// The suggested range of braking positions to check, as fractions of the stroke: from a
 /// quarter (the run-up) to an eighth from the far end.
-pub const SUGGESTED_RANGE_FRACTIONS: (f64, f64) = (0.25, 0.875);
+pub(crate) const SUGGESTED_RANGE_FRACTIONS: (f64, f64) = (0.25, 0.875);
 
 /// The longest metering a standard on/off solenoid valve gives, s: its spool crosses the
 /// metering edges in a few ms, whatever its switching time (most of which is dead time and
 /// overlap).
-pub const ON_OFF_METERING_S: f64 = 5e-3;
+pub(crate) const ON_OFF_METERING_S: f64 = 5e-3;
 /// The longest metering a soft-shift valve or a throttled spool gives, s (their switching times
 /// run from tens to a few hundred ms); beyond it only a proportional valve's ramp meters that
 /// slowly.
-pub const SOFT_SHIFT_METERING_S: f64 = 0.3;
+pub(crate) const SOFT_SHIFT_METERING_S: f64 = 0.3;
 
 /// What valve or circuit delivers a metering time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -118,7 +118,7 @@ pub enum ValveKind {
 
 impl ValveKind {
     /// What delivers a metering of `metering_time_s`, in words.
-    pub fn delivered_by(self, metering_time_s: f64) -> String {
+    pub(crate) fn delivered_by(self, metering_time_s: f64) -> String {
         let metering = format_quantity(metering_time_s, Dim::Time);
         match self {
             Self::OnOff => "a standard on/off solenoid valve meters that fast".to_string(),
@@ -132,7 +132,7 @@ impl ValveKind {
     }
 
     /// The kind that meters in `metering_time_s`.
-    pub fn of(metering_time_s: f64) -> Self {
+    pub(crate) fn of(metering_time_s: f64) -> Self {
         if metering_time_s <= ON_OFF_METERING_S {
             Self::OnOff
         } else if metering_time_s <= SOFT_SHIFT_METERING_S {
@@ -145,7 +145,7 @@ impl ValveKind {
 
 /// The metering a spool law implies and what delivers it: `4.1 ms: a standard on/off solenoid
 /// valve meters that fast` (`None` for an instant spool).
-pub fn metering_text(law: &SpoolLaw) -> Option<String> {
+pub(crate) fn metering_text(law: &SpoolLaw) -> Option<String> {
     (!law.instant()).then(|| {
         let m = law.metering_time_s();
         format!(
@@ -216,7 +216,7 @@ pub struct FrictionCheck {
 
 impl FrictionCheck {
     /// The largest relative change of the braking time over the variants.
-    pub fn braking_time_change(&self) -> f64 {
+    pub(crate) fn braking_time_change(&self) -> f64 {
         self.variants
             .iter()
             .flatten()
@@ -228,7 +228,7 @@ impl FrictionCheck {
     }
 
     /// Whether the dependence is large enough to say ([`FRICTION_LARGE`]).
-    pub fn large(&self) -> bool {
+    pub(crate) fn large(&self) -> bool {
         self.braking_time_change() > FRICTION_LARGE
     }
 }
@@ -248,7 +248,7 @@ pub struct DutyChecks {
 }
 
 /// The braking positions to check for a problem's stroke ([`SUGGESTED_RANGE_FRACTIONS`]), m.
-pub fn suggested_range(problem: &Problem) -> (f64, f64) {
+pub(crate) fn suggested_range(problem: &Problem) -> (f64, f64) {
     let l = problem.params.stroke;
     (
         SUGGESTED_RANGE_FRACTIONS.0 * l,
@@ -258,7 +258,7 @@ pub fn suggested_range(problem: &Problem) -> (f64, f64) {
 
 /// `problem` braking at `x` (position-triggered, from the run-up before it unless the problem
 /// gives a start), if that is a valid scenario.
-pub fn braking_at(problem: &Problem, x: f64) -> Option<Problem> {
+pub(crate) fn braking_at(problem: &Problem, x: f64) -> Option<Problem> {
     let mut q = problem.clone();
     q.params.switch_off_position = Some(x);
     q.params.end_time = None;
@@ -272,7 +272,7 @@ fn run(p: &Problem) -> Option<Metrics> {
 /// The checks of the run of `problem` whose metrics are `m` (in parallel; runs that fail are
 /// left out). `position`: whether to check the braking position (not when the answer already
 /// spans braking positions).
-pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
+pub(crate) fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
     let x_off = m.final_position_m - m.stopping_distance_m;
     let mut jobs: Vec<Job> = Vec::new();
     if position {
@@ -400,14 +400,14 @@ fn mpa(x: f64) -> String {
 }
 
 /// A range of positions as a flag's value: `200mm..700mm`.
-pub fn range_value((lo, hi): (f64, f64)) -> String {
+pub(crate) fn range_value((lo, hi): (f64, f64)) -> String {
     let n = |x: f64| format!("{:.0}", x * 1e3);
     format!("{}mm..{}mm", n(lo), n(hi))
 }
 
 impl PositionCheck {
     /// Whether the peak stays within [`POSITION_FLAT`] of the run's at every checked position.
-    pub fn flat(&self) -> bool {
+    pub(crate) fn flat(&self) -> bool {
         [&self.nearer, &self.farther].iter().all(|v| {
             v.is_none_or(|v| {
                 (v.metrics.peak_pressure_pa - self.peak_pressure_pa).abs()

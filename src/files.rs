@@ -92,26 +92,17 @@ const MAX_LINKS: usize = 40;
 
 /// What an output path names, its links followed.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Destination {
+pub(crate) enum Destination {
     /// A regular file, or nothing yet: written atomically at this path (the link's target).
     File(PathBuf),
     /// A device or a named pipe: written into directly.
     Stream { path: PathBuf, pipe: bool },
 }
 
-impl Destination {
-    /// The path written (the target of a link).
-    pub fn path(&self) -> &Path {
-        match self {
-            Self::File(p) | Self::Stream { path: p, .. } => p,
-        }
-    }
-}
-
 /// What the output `path` (given by `setting`) names: its chain of links followed, a regular
 /// file or nothing (written atomically), a device or a pipe (written directly); a folder, a
 /// socket or a loop of links is refused.
-pub fn destination(setting: &str, path: &Path) -> Result<Destination, FileError> {
+pub(crate) fn destination(setting: &str, path: &Path) -> Result<Destination, FileError> {
     let mut p = path.to_path_buf();
     for _ in 0..=MAX_LINKS {
         let meta = match std::fs::symlink_metadata(&p) {
@@ -315,7 +306,7 @@ impl AtomicFile {
     }
 
     /// Whether the bytes go straight into a device or a pipe (no rename).
-    pub fn is_stream(&self) -> bool {
+    pub(crate) fn is_stream(&self) -> bool {
         matches!(self.target, Target::Stream)
     }
 

@@ -41,24 +41,24 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 
 /// The model identifier: the shared library's stem inside the archive.
-pub const MODEL_IDENTIFIER: &str = "advisor_fmu";
+pub(crate) const MODEL_IDENTIFIER: &str = "advisor_fmu";
 /// Value reference of the independent variable `time`.
-pub const VR_TIME: u32 = 0;
+pub(crate) const VR_TIME: u32 = 0;
 /// Value reference of the input `spool_command`.
 pub const VR_SPOOL_COMMAND: u32 = 1;
 /// Value reference of the input `external_force_n`.
-pub const VR_EXTERNAL_FORCE: u32 = 2;
+pub(crate) const VR_EXTERNAL_FORCE: u32 = 2;
 /// Value reference of the first output; the outputs follow in trace-column order.
 pub const VR_OUTPUTS: u32 = 10;
 /// Value reference of `PARAMS[0]`.
 pub const VR_PARAMS: u32 = 100;
 /// Value reference of the first choice parameter.
-pub const VR_CHOICES: u32 = 200;
+pub(crate) const VR_CHOICES: u32 = 200;
 /// Communication step of the default experiment, s: the braking peak is 3–4 ms wide, so a
 /// coarser output sampling alone misses it by ~1 %.
-pub const DEFAULT_STEP_S: f64 = 2e-5;
+pub(crate) const DEFAULT_STEP_S: f64 = 2e-5;
 /// Parameters the importer may change in step mode (the next step takes them).
-pub const TUNABLE: [&str; 8] = [
+pub(crate) const TUNABLE: [&str; 8] = [
     "pump_pressure",
     "tank_pressure",
     "load_force",
@@ -69,7 +69,7 @@ pub const TUNABLE: [&str; 8] = [
     "relief_pressure",
 ];
 /// The output names: the trace columns without `time_s`.
-pub fn output_names() -> &'static [&'static str] {
+pub(crate) fn output_names() -> &'static [&'static str] {
     &TRACE_COLUMNS[1..]
 }
 
@@ -107,7 +107,8 @@ pub enum Choice {
 }
 
 impl Choice {
-    pub const ALL: [Choice; 3] = [Choice::ResponseModel, Choice::Direction, Choice::Cavitation];
+    pub(crate) const ALL: [Choice; 3] =
+        [Choice::ResponseModel, Choice::Direction, Choice::Cavitation];
 
     /// Parameter name (problem-file key).
     pub fn name(self) -> &'static str {
@@ -128,7 +129,7 @@ impl Choice {
     }
 
     /// Item names; item `i` has the enumeration value `i + 1`.
-    pub fn items(self) -> &'static [&'static str] {
+    pub(crate) fn items(self) -> &'static [&'static str] {
         match self {
             Self::ResponseModel => &ResponseModel::NAMES,
             Self::Direction => &Direction::NAMES,
@@ -309,7 +310,7 @@ fn units_used() -> Vec<&'static str> {
 /// description and (for parameters and inputs) start value; the default experiment is the
 /// problem's pulse run at a [`DEFAULT_STEP_S`] communication step; the description names the
 /// problem.
-pub fn model_description(problem: &Problem, origin: &str) -> String {
+pub(crate) fn model_description(problem: &Problem, origin: &str) -> String {
     let token = instantiation_token(&problem.to_toml());
     let identity = problem.identity(origin);
     let p = &problem.params;
@@ -470,7 +471,7 @@ fn model_structure(x: &mut String) {
 
 /// The problem's pulse as a time table of `spool_command` (CSV `time,spool_command`, a step
 /// written as two rows at the same time), for importers that read input tables.
-pub fn pulse_command_csv(problem: &Problem) -> String {
+pub(crate) fn pulse_command_csv(problem: &Problem) -> String {
     let p = &problem.params;
     let u = problem.spool_amplitude().signum();
     let rows = [
@@ -520,7 +521,7 @@ pub fn built_library_name() -> String {
 
 /// Why an archive could not be written.
 #[derive(Debug, thiserror::Error)]
-pub enum FmuError {
+pub(crate) enum FmuError {
     #[error(transparent)]
     Input(#[from] InputError),
     /// The zip writer failed; its error is kept as the source.
@@ -546,13 +547,13 @@ pub enum ResourceError {
 }
 
 /// The identity file of the archive's resources (`resources/problem.json`).
-pub fn identity_json(identity: &ProblemIdentity) -> String {
+pub(crate) fn identity_json(identity: &ProblemIdentity) -> String {
     format!("{:#}\n", serde_json::to_value(identity).unwrap_or_default())
 }
 
 /// The FMU archive for `problem` (read from `origin`) with `library` (the `advisor-fmu` shared
 /// library built for `platform`, e.g. `x86_64-linux` with extension `so`).
-pub fn package(
+pub(crate) fn package(
     problem: &Problem,
     origin: &str,
     library: &[u8],

@@ -30,7 +30,7 @@ use shard::Shard;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Largest number of points a grid may have.
-pub const MAX_POINTS: usize = 100_000_000;
+pub(crate) const MAX_POINTS: usize = 100_000_000;
 
 /// The metric columns of a sweep row, in order (SPEC §4). The names are the serde keys of
 /// [`Metrics`]; [`metric_values`] looks the values up by these names, so a renamed field
@@ -55,7 +55,7 @@ pub const METRIC_COLUMNS: [&str; 15] = [
 ];
 
 /// The values of [`METRIC_COLUMNS`] for `m` (`Null` for an absent value).
-pub fn metric_values(m: &Metrics) -> Vec<serde_json::Value> {
+pub(crate) fn metric_values(m: &Metrics) -> Vec<serde_json::Value> {
     let v = serde_json::to_value(m).unwrap_or(serde_json::Value::Null);
     METRIC_COLUMNS
         .iter()
@@ -121,7 +121,10 @@ impl Axis {
     }
 
     /// A numeric axis whose `None` values leave an optional parameter absent.
-    pub fn optional_numbers(name: &str, values: Vec<Option<f64>>) -> Result<Self, InputError> {
+    pub(crate) fn optional_numbers(
+        name: &str,
+        values: Vec<Option<f64>>,
+    ) -> Result<Self, InputError> {
         let mut probe = Problem::default();
         for &v in &values {
             probe.set_value(name, v)?;
@@ -136,7 +139,7 @@ impl Axis {
     /// parameter `name`, given at `origin` (named in messages) ([`Problem::parse_values`]). An
     /// optional parameter also takes `none` elements (`none,5,10mm2`); a unit written on the last
     /// element then applies back to the nearest `none`.
-    pub fn parse(name: &str, text: &str, origin: &Origin) -> Result<Self, InputError> {
+    pub(crate) fn parse(name: &str, text: &str, origin: &Origin) -> Result<Self, InputError> {
         let (field, at) = match origin {
             Origin::Given => (Field::param(name), Location::Given),
             Origin::Table { file, table } => (
@@ -165,7 +168,7 @@ impl Axis {
     }
 
     /// The note the axis's values earn (the one farthest outside the paper's range), if any.
-    pub fn note(&self) -> Option<ParamNote> {
+    pub(crate) fn note(&self) -> Option<ParamNote> {
         let s = spec(&self.name)?;
         let Values::Numbers(v) = &self.values else {
             return None;
@@ -187,20 +190,20 @@ impl Axis {
         Ok(self)
     }
 
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         match &self.values {
             Values::Numbers(v) => v.len(),
             Values::Choices(v) => v.len(),
         }
     }
 
-    pub fn is_empty(&self) -> bool {
+    pub(crate) fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
     /// Column / JSON key: `mass_kg`, `opening_m`, … (from the parameter table), or the
     /// choice key itself.
-    pub fn column(&self) -> String {
+    pub(crate) fn column(&self) -> String {
         spec(&self.name).map_or_else(|| self.name.clone(), |s| s.column())
     }
 
@@ -257,7 +260,7 @@ impl Grid {
         Self::new(axes)
     }
 
-    pub fn axes(&self) -> &[Axis] {
+    pub(crate) fn axes(&self) -> &[Axis] {
         &self.axes
     }
 
@@ -272,7 +275,7 @@ impl Grid {
     }
 
     /// Input columns, one per axis.
-    pub fn columns(&self) -> Vec<String> {
+    pub(crate) fn columns(&self) -> Vec<String> {
         self.axes.iter().map(Axis::column).collect()
     }
 
@@ -288,7 +291,7 @@ impl Grid {
     }
 
     /// The varied inputs of point `point`.
-    pub fn inputs(&self, point: usize) -> Vec<InputValue> {
+    pub(crate) fn inputs(&self, point: usize) -> Vec<InputValue> {
         self.axes
             .iter()
             .zip(self.indices(point))
@@ -297,7 +300,7 @@ impl Grid {
     }
 
     /// The base problem with point `point`'s values applied and validated.
-    pub fn problem_at(&self, base: &Problem, point: usize) -> Result<Problem, InputError> {
+    pub(crate) fn problem_at(&self, base: &Problem, point: usize) -> Result<Problem, InputError> {
         let mut p = base.clone();
         for (a, k) in self.axes.iter().zip(self.indices(point)) {
             a.apply(&mut p, k)?;
@@ -347,7 +350,7 @@ impl Row {
 }
 
 /// Evaluate one point.
-pub fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
+pub(crate) fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
     let result = match grid.problem_at(base, point) {
         Err(e) => Err(PointError::Input(e)),
         Ok(p) => match catch_unwind(AssertUnwindSafe(|| simulate(&p, &Options::default()))) {
@@ -386,7 +389,7 @@ impl RowSink for Vec<Row> {
 }
 
 /// Points evaluated together before their rows go to the sink: 2 × threads × 8.
-pub fn chunk_size() -> usize {
+pub(crate) fn chunk_size() -> usize {
     2 * rayon::current_num_threads().max(1) * 8
 }
 
@@ -429,7 +432,7 @@ pub fn run<S: RowSink>(
 /// [`run`] for the points of one shard only (global index `≡ shard.index() mod
 /// shard.count()`), in grid order; each [`Row::point`] is the global index. Progress and the
 /// summary count the shard's points.
-pub fn run_shard<S: RowSink>(
+pub(crate) fn run_shard<S: RowSink>(
     base: &Problem,
     grid: &Grid,
     shard: Shard,

@@ -14,11 +14,11 @@ use crate::problem::{InputError, Problem};
 use crate::study::{self, Axis, Grid, PointError, Row};
 
 /// Mass factors simulated for each mass of the table: −10 %, nominal, +10 %.
-pub const MASS_FACTORS: [f64; 3] = [0.9, 1.0, 1.1];
+pub(crate) const MASS_FACTORS: [f64; 3] = [0.9, 1.0, 1.1];
 
 /// One (opening, mass) cell: the runs at the three mass factors (`None` when a run failed).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Cell {
+pub(crate) struct Cell {
     pub opening_m: f64,
     pub mass_kg: f64,
     /// Metrics at mass × [`MASS_FACTORS`].
@@ -29,7 +29,7 @@ pub struct Cell {
 
 impl Cell {
     /// The run at the nominal mass.
-    pub fn nominal(&self) -> Option<&Metrics> {
+    pub(crate) fn nominal(&self) -> Option<&Metrics> {
         self.runs[1].as_ref()
     }
 }
@@ -38,7 +38,7 @@ impl Cell {
 /// ±10 % (kept within `clamp`, the duty's lightest and heaviest mass, when given: a load the
 /// machine never carries is no part of its table); cells in mass-major order
 /// (`cells[i_mass * openings.len() + i_opening]`).
-pub fn study(
+pub(crate) fn study(
     base: &Problem,
     openings: &[f64],
     masses: &[f64],
@@ -103,7 +103,7 @@ pub struct ControlTable {
 
 impl ControlTable {
     /// Rows from the cells of [`study()`].
-    pub fn from_cells(problem: &Problem, cells: &[Cell]) -> Self {
+    pub(crate) fn from_cells(problem: &Problem, cells: &[Cell]) -> Self {
         let rows = cells
             .iter()
             .map(|c| {

@@ -41,25 +41,18 @@ pub enum AnalysisError {
     NoDesign(SimError),
 }
 
-impl AnalysisError {
-    /// True when the input is at fault, not a run.
-    pub fn is_input(&self) -> bool {
-        matches!(self, Self::Input(_) | Self::Sim(SimError::Input(_)))
-    }
-}
-
 /// Factors around the design's opening (and the mass of a one-mass duty) for the maps and the
 /// control table.
-pub const GRID_FACTORS: [f64; 5] = [0.6, 0.8, 1.0, 1.2, 1.4];
+pub(crate) const GRID_FACTORS: [f64; 5] = [0.6, 0.8, 1.0, 1.2, 1.4];
 /// Masses of the maps and the control table over a duty with a mass range: evenly from the
 /// lightest to the heaviest.
-pub const DUTY_MASSES: usize = 5;
+pub(crate) const DUTY_MASSES: usize = 5;
 /// Relative change of the sensitivity study.
-pub const SENSITIVITY_STEP: f64 = 0.10;
+pub(crate) const SENSITIVITY_STEP: f64 = 0.10;
 /// Absolute change of a sensitivity parameter whose value is 0 (dead volumes), SI.
-pub const ZERO_VOLUME_STEP_M3: f64 = 1e-5;
+pub(crate) const ZERO_VOLUME_STEP_M3: f64 = 1e-5;
 /// Parameters of the sensitivity study: (name, label).
-pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
+pub(crate) const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
     ("mass", "mass"),
     ("bulk_modulus", "bulk modulus"),
     ("coulomb_friction", "Coulomb friction"),
@@ -70,17 +63,17 @@ pub const SENSITIVITY_PARAMS: [(&str, &str); 8] = [
     ("dead_volume_b", "dead volume B"),
 ];
 /// Response times of the Fig. 8-style study: 0 to 50 ms in steps of 2 ms.
-pub const RESPONSE_TIME_STEP_S: f64 = 0.002;
-pub const RESPONSE_TIME_POINTS: usize = 26;
+pub(crate) const RESPONSE_TIME_STEP_S: f64 = 0.002;
+pub(crate) const RESPONSE_TIME_POINTS: usize = 26;
 /// Masses of the Fig. 8-style study for a one-mass duty, as factors of the design mass (over a
 /// mass range: the lightest, the middle and the heaviest).
-pub const RESPONSE_MASS_FACTORS: [f64; 3] = [0.8, 1.0, 1.2];
+pub(crate) const RESPONSE_MASS_FACTORS: [f64; 3] = [0.8, 1.0, 1.2];
 /// Sampling interval of the time histories, s.
-pub const TRACE_STEP_S: f64 = 1e-4;
+pub(crate) const TRACE_STEP_S: f64 = 1e-4;
 
 /// The design under one physics preset.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PhysicsRun {
+pub(crate) struct PhysicsRun {
     /// The design's problem with the preset applied.
     pub problem: Problem,
     pub run: Result<Metrics, SimError>,
@@ -88,7 +81,7 @@ pub struct PhysicsRun {
 
 /// A time history: the run with its dense output and the sampled trace.
 #[derive(Debug, Clone)]
-pub struct History {
+pub(crate) struct History {
     pub problem: Problem,
     pub sim: Simulation,
     /// Sampled every [`TRACE_STEP_S`].
@@ -99,7 +92,7 @@ pub struct History {
 
 /// Braking against spool response time at the design's opening and throttles.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ResponseTimeStudy {
+pub(crate) struct ResponseTimeStudy {
     pub response_times_s: Vec<f64>,
     pub masses_kg: Vec<f64>,
     /// `metrics[i_mass][i_response_time]`, `None` where the run failed.
@@ -108,7 +101,7 @@ pub struct ResponseTimeStudy {
 
 /// One parameter of the sensitivity study.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SensitivityRun {
+pub(crate) struct SensitivityRun {
     pub name: &'static str,
     pub label: &'static str,
     pub nominal: f64,
@@ -120,7 +113,7 @@ pub struct SensitivityRun {
 
 /// The speed × mass map of one design: its opening × mass cells.
 #[derive(Debug, Clone, PartialEq)]
-pub struct DesignMap {
+pub(crate) struct DesignMap {
     pub design: Design,
     /// `cells[i_mass * openings + i_opening]`.
     pub cells: Vec<Cell>,
@@ -128,7 +121,7 @@ pub struct DesignMap {
 
 /// Everything a design report shows, simulated.
 #[derive(Debug, Clone)]
-pub struct DesignAnalysis {
+pub(crate) struct DesignAnalysis {
     /// The design reported and its metrics.
     pub design: Design,
     pub metrics: Metrics,
@@ -152,20 +145,12 @@ pub struct DesignAnalysis {
 /// The masses of the load the design must carry: the envelope's lightest and heaviest (equal
 /// for one mass).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Duty {
+pub(crate) struct Duty {
     pub lightest_kg: f64,
     pub heaviest_kg: f64,
 }
 
 impl Duty {
-    /// One mass.
-    pub fn single(mass_kg: f64) -> Self {
-        Self {
-            lightest_kg: mass_kg,
-            heaviest_kg: mass_kg,
-        }
-    }
-
     /// A range of masses (not one).
     fn is_range(&self) -> bool {
         self.heaviest_kg > self.lightest_kg * (1.0 + 1e-9)
@@ -180,7 +165,7 @@ impl Duty {
     }
 
     /// The masses of the maps and the control table around `mass_kg` (the design's).
-    pub fn grid_masses(&self, mass_kg: f64) -> Vec<f64> {
+    pub(crate) fn grid_masses(&self, mass_kg: f64) -> Vec<f64> {
         if self.is_range() {
             self.spread(DUTY_MASSES)
         } else {
@@ -189,7 +174,7 @@ impl Duty {
     }
 
     /// The masses of the response-time curves around `mass_kg`.
-    pub fn curve_masses(&self, mass_kg: f64) -> Vec<f64> {
+    pub(crate) fn curve_masses(&self, mass_kg: f64) -> Vec<f64> {
         if self.is_range() {
             self.spread(RESPONSE_MASS_FACTORS.len())
         } else {
@@ -203,7 +188,7 @@ impl Duty {
 
     /// The range the control table's ±10 % mass runs are kept within (`None`: one mass, the
     /// runs go beyond it).
-    pub fn clamp(&self) -> Option<(f64, f64)> {
+    pub(crate) fn clamp(&self) -> Option<(f64, f64)> {
         self.is_range()
             .then_some((self.lightest_kg, self.heaviest_kg))
     }
@@ -225,7 +210,7 @@ fn around(name: &str, value: f64) -> Vec<f64> {
 
 /// Openings and masses of the speed × mass map and the control table: [`GRID_FACTORS`] around
 /// the design's opening (inside the parameter's range) × the duty's masses.
-pub fn control_grid(rec: &Problem, duty: &Duty) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn control_grid(rec: &Problem, duty: &Duty) -> (Vec<f64>, Vec<f64>) {
     (
         around("opening", rec.params.opening),
         duty.grid_masses(rec.params.mass),
@@ -234,7 +219,7 @@ pub fn control_grid(rec: &Problem, duty: &Duty) -> (Vec<f64>, Vec<f64>) {
 
 /// The control-program table of `design` over `duty` alone (what the report's control file
 /// holds, without the rest of the report).
-pub fn control_table(
+pub(crate) fn control_table(
     problem: &Problem,
     design: &Design,
     duty: &Duty,
@@ -339,7 +324,10 @@ fn sensitivity(rec: &Problem, duty: &Duty) -> Result<Vec<SensitivityRun>, InputE
 
 /// Simulate everything the report of `rr` on `problem` shows, the studies over the masses of
 /// its envelope.
-pub fn analyse(problem: &Problem, rr: &RobustResult) -> Result<DesignAnalysis, AnalysisError> {
+pub(crate) fn analyse(
+    problem: &Problem,
+    rr: &RobustResult,
+) -> Result<DesignAnalysis, AnalysisError> {
     let result = &rr.result;
     let (lightest_kg, heaviest_kg) = rr.envelope.masses.range();
     let duty = Duty {

@@ -15,7 +15,7 @@ use crate::units::{format_quantity, Dim};
 use serde_json::{json, Value};
 
 /// The JSON of one physics' runs over the scan offsets.
-pub fn offset_json(r: &control::OffsetRuns) -> Value {
+pub(crate) fn offset_json(r: &control::OffsetRuns) -> Value {
     json!({
         "physics": r.physics.name(),
         "offsets": r.offsets,
@@ -29,7 +29,7 @@ pub fn offset_json(r: &control::OffsetRuns) -> Value {
 }
 
 /// The JSON of `control`: the rule file's keys, then the results.
-pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
+pub(crate) fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
     let mut v = serde_json::to_value(file).unwrap_or(Value::Null);
     let checks: Vec<Value> = r
         .checks
@@ -89,7 +89,7 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
 
 /// The simulations in words, with each step's: `9624 simulations (search 6886, relanding 18,
 /// proof 2720 branched from 16 approaches, fragility 0)`.
-pub fn simulations_text(r: &ControlResult) -> String {
+pub(crate) fn simulations_text(r: &ControlResult) -> String {
     let c = &r.counts;
     let from = if c.proof_approaches > 0 {
         format!(" branched from {} approaches", c.proof_approaches)
@@ -103,7 +103,7 @@ pub fn simulations_text(r: &ControlResult) -> String {
 }
 
 /// The controller in words: `1 ms scan, I/O delay 0 s, switched by scan`.
-pub fn controller_text(t: &Controller) -> String {
+pub(crate) fn controller_text(t: &Controller) -> String {
     let time = |x: f64| format_quantity(x, Dim::Time);
     let task = if t.scan_time_s > 0.0 {
         format!("PLC task {}", time(t.scan_time_s))
@@ -121,7 +121,7 @@ pub fn controller_text(t: &Controller) -> String {
 
 /// The active limits in words (those whose use is [`control::ACTIVE_LIMIT_USE`] or more), and
 /// the design variables at a bound of their search box.
-pub fn active_limits(
+pub(crate) fn active_limits(
     spec: &ControlSpec,
     r: &ControlResult,
     spelling: &dyn Spelling,
@@ -164,7 +164,11 @@ pub fn active_limits(
 
 /// Whether scan switching suffices for this tolerance, or what would: the largest scan time at
 /// the answer's speed, the tolerance needed at this scan time, compare switching.
-pub fn switching_text(spec: &ControlSpec, r: &ControlResult, spelling: &dyn Spelling) -> String {
+pub(crate) fn switching_text(
+    spec: &ControlSpec,
+    r: &ControlResult,
+    spelling: &dyn Spelling,
+) -> String {
     fill(&switching_template(spec, r), spelling)
 }
 
@@ -210,7 +214,7 @@ fn switching_template(spec: &ControlSpec, r: &ControlResult) -> String {
 }
 
 /// The CSV of `--out FILE.csv`: one row per design value, table point and checked point.
-pub fn control_csv(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error> {
+pub(crate) fn control_csv(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv::Error> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
         "kind",
@@ -282,7 +286,7 @@ pub fn control_csv(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv:
 
 /// Which parameter set a point is at: `nominal`, or each uncertain parameter's end
 /// (`pump_pressure 6.615 MPa`).
-pub fn corner_label(spec: &ControlSpec, corner: Option<u32>) -> String {
+pub(crate) fn corner_label(spec: &ControlSpec, corner: Option<u32>) -> String {
     if corner.is_none() {
         return "nominal".into();
     }
@@ -297,7 +301,7 @@ pub fn corner_label(spec: &ControlSpec, corner: Option<u32>) -> String {
 /// What the real-oil check did: on (and whether every realistic peak met pmax and every
 /// realistic landing the tolerance), waived, or not applicable (the physics is realistic
 /// already).
-pub fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
+pub(crate) fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
     let pmax = format_quantity(spec.pmax_pa, Dim::Pressure);
     if !spec.realistic_check {
         return "waived (--allow-cavitation): realistic-physics peaks and landings not checked"
@@ -334,7 +338,7 @@ pub fn real_check_text(spec: &ControlSpec, r: &ControlResult) -> String {
 }
 
 /// The constant lead of each direction, m (the rule's one table point).
-pub fn constant_leads(r: &ControlResult) -> Vec<(crate::problem::Direction, f64)> {
+pub(crate) fn constant_leads(r: &ControlResult) -> Vec<(crate::problem::Direction, f64)> {
     r.best
         .rules
         .iter()
@@ -343,7 +347,7 @@ pub fn constant_leads(r: &ControlResult) -> Vec<(crate::problem::Direction, f64)
 }
 
 /// The `advisor control` command line of the same problem: what to run to compare.
-pub fn control_command(spec: &ControlSpec) -> String {
+pub(crate) fn control_command(spec: &ControlSpec) -> String {
     let len = |x: f64| format_quantity(x, Dim::Length).replace(' ', "");
     let masses: Vec<String> = spec
         .masses_kg
@@ -372,11 +376,11 @@ pub fn control_command(spec: &ControlSpec) -> String {
 }
 
 /// What the comparison with `control` says.
-pub const COMPARE_WHY: &str = "designs a speed -> lead table for the same move and envelope: the table follows the run-out as it changes with the load, so it may allow a faster design than one lead";
+pub(crate) const COMPARE_WHY: &str = "designs a speed -> lead table for the same move and envelope: the table follows the run-out as it changes with the load, so it may allow a faster design than one lead";
 
 /// The JSON of cycle-time: `control`'s keys (design, rule, per-point results) and the constant
 /// leads, the objective and the comparison.
-pub fn cycle_time_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
+pub(crate) fn cycle_time_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> Value {
     let mut v = control_json(spec, r, file);
     v["objective"] = json!("cycle-time");
     v["constant_leads"] = constant_leads(r)
@@ -390,7 +394,7 @@ pub fn cycle_time_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -
 /// The fragility of a control answer on its objective, in one sentence (`None` without one):
 /// how far the fragility's neighbourhood ([`fragility_neighbourhood`]) moves the worst cycle time and the landing under the
 /// same rule.
-pub fn fragility_text(spec: &ControlSpec, r: &ControlResult) -> Option<String> {
+pub(crate) fn fragility_text(spec: &ControlSpec, r: &ControlResult) -> Option<String> {
     let f = r.fragility.as_ref()?;
     Some(format!(
         "fragility ({}, the same rule, one scan offset): worst cycle time {:.4} s, worst in the neighbourhood {:.4} s (spread {:.4} s, {:.1} %), landing error up to {:.4} mm of the ±{:.4} mm tolerance{}",

@@ -17,7 +17,7 @@ use crate::validate::SignalFit;
 use serde_json::{json, Value};
 
 /// The design inputs of a problem as JSON (SI keys carrying the unit).
-pub fn design_json(p: &Problem) -> Value {
+pub(crate) fn design_json(p: &Problem) -> Value {
     let q = &p.params;
     json!({
         "mass_kg": q.mass,
@@ -37,7 +37,7 @@ pub fn design_json(p: &Problem) -> Value {
 }
 
 /// The physics in force, named in every output.
-pub fn physics_json(p: &Problem) -> Value {
+pub(crate) fn physics_json(p: &Problem) -> Value {
     let q = &p.params;
     json!({
         "preset": p.physics.name(),
@@ -54,7 +54,7 @@ pub fn physics_json(p: &Problem) -> Value {
 }
 
 /// Metrics as JSON.
-pub fn metrics_json(m: &Metrics) -> Value {
+pub(crate) fn metrics_json(m: &Metrics) -> Value {
     serde_json::to_value(m).unwrap_or(Value::Null)
 }
 
@@ -62,7 +62,7 @@ pub fn metrics_json(m: &Metrics) -> Value {
 /// [`Plain`](crate::spelling::Plain) for an embedder), with their typed `diagnostics` beside them.
 /// The same inputs give the same bytes: the wall time (`solver.wall_time_s`) is there only when
 /// given (`--timing`).
-pub fn simulation_json(
+pub(crate) fn simulation_json(
     p: &Problem,
     sim: &Simulation,
     wall_time_s: Option<f64>,
@@ -95,7 +95,7 @@ pub fn simulation_json(
 /// The checks of what the scenario fixes ([`crate::duty`]) into an answer's JSON: `duty` (the
 /// variants' metrics) and their `notes` as sentences in `spelling` (appended to any notes the
 /// answer has).
-pub fn add_duty(v: &mut Value, duty: &crate::duty::DutyChecks, spelling: &dyn Spelling) {
+pub(crate) fn add_duty(v: &mut Value, duty: &crate::duty::DutyChecks, spelling: &dyn Spelling) {
     v["duty"] = serde_json::to_value(duty).unwrap_or(Value::Null);
     let notes = duty.notes(spelling);
     match v.get_mut("notes").and_then(Value::as_array_mut) {
@@ -111,7 +111,12 @@ fn optimized_design_json(d: &Design) -> Value {
 /// `optimize --format json` (SPEC §4): feasibility, the required speed, the recommended design
 /// and its metrics, the baseline, margins, the frontier and the evaluation count; the wall time
 /// (`wall_time_s`) only when given (`--timing`), so that the same inputs give the same bytes.
-pub fn optimize_json(p: &Problem, s: &Settings, r: &OptimizeResult, wall: Option<f64>) -> Value {
+pub(crate) fn optimize_json(
+    p: &Problem,
+    s: &Settings,
+    r: &OptimizeResult,
+    wall: Option<f64>,
+) -> Value {
     let m = r.best.metrics();
     let b = r.baseline.as_ref();
     let bm = b.and_then(Evaluation::metrics);
@@ -235,7 +240,7 @@ fn envelope_json(rr: &RobustResult) -> Value {
 /// points; for one scenario, that scenario's run), and `envelope`, `realistic`, `robustness`,
 /// `reliability` (only with samples), `warnings` and `notes` (sentences in `spelling`, their
 /// typed form with its `level` in `diagnostics`), `active_limits` and `violations`. `optimized`: false for a given design.
-pub fn robust_json(
+pub(crate) fn robust_json(
     p: &Problem,
     s: &Settings,
     rr: &RobustResult,
@@ -328,10 +333,10 @@ fn advice_diagnostics(rr: &RobustResult, spelling: &dyn Spelling) -> Value {
 }
 
 /// How RRMSE is computed, stated beside every validation and calibration.
-pub const RRMSE_NOTE: &str = "RRMSE = 100·RMSE / mean(|measured|) (paper eq. 14 with |·|: velocity changes sign); rating < 10 % excellent, < 20 % good, < 30 % fair, else poor";
+pub(crate) const RRMSE_NOTE: &str = "RRMSE = 100·RMSE / mean(|measured|) (paper eq. 14 with |·|: velocity changes sign); rating < 10 % excellent, < 20 % good, < 30 % fair, else poor";
 
 /// `{column: {rmse, rrmse_percent, rating, samples, …}}` of a comparison with measurements.
-pub fn signals_json(fits: &[SignalFit]) -> Value {
+pub(crate) fn signals_json(fits: &[SignalFit]) -> Value {
     let mut m = serde_json::Map::new();
     for f in fits {
         m.insert(
@@ -343,7 +348,12 @@ pub fn signals_json(fits: &[SignalFit]) -> Value {
 }
 
 /// The JSON of `validate`: the fit of each signal, the scenario and the measured file.
-pub fn validation_json(p: &Problem, fits: &[SignalFit], measured_file: &str, rows: usize) -> Value {
+pub(crate) fn validation_json(
+    p: &Problem,
+    fits: &[SignalFit],
+    measured_file: &str,
+    rows: usize,
+) -> Value {
     json!({
         "signals": signals_json(fits),
         "problem": design_json(p),
@@ -355,7 +365,7 @@ pub fn validation_json(p: &Problem, fits: &[SignalFit], measured_file: &str, row
 
 /// The JSON of a problem's identity (origin, fingerprint, the parameters that differ from the
 /// paper's): the `problem` every answer and every file that leaves the program carries.
-pub fn identity_json(id: &ProblemIdentity) -> Value {
+pub(crate) fn identity_json(id: &ProblemIdentity) -> Value {
     serde_json::to_value(id).unwrap_or(Value::Null)
 }
 
@@ -363,7 +373,7 @@ pub fn identity_json(id: &ProblemIdentity) -> Value {
 /// bounds, the fit before and after, and the fitted scenario; its `problem` names the problem
 /// the measurement was given on (`identity`: origin, fingerprint, what differs from the paper's)
 /// and the fingerprint of the machine as calibrated.
-pub fn calibration_json(
+pub(crate) fn calibration_json(
     c: &Calibration,
     identity: &ProblemIdentity,
     measured_file: &str,

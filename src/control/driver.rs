@@ -64,7 +64,7 @@ pub struct ControlResult {
 
 impl ControlResult {
     /// Largest |error| over the checks and physics, m.
-    pub fn worst_error_m(&self) -> f64 {
+    pub(crate) fn worst_error_m(&self) -> f64 {
         self.checks
             .iter()
             .map(Check::worst_error_m)
@@ -80,7 +80,7 @@ impl ControlResult {
     }
 
     /// Worst cycle time over the checks with realistic physics, s (`None` without the check).
-    pub fn worst_realistic_cycle_time_s(&self) -> Option<f64> {
+    pub(crate) fn worst_realistic_cycle_time_s(&self) -> Option<f64> {
         self.checks
             .iter()
             .filter_map(|c| c.realistic.as_ref().map(|r| r.cycle_time_s))

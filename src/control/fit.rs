@@ -10,10 +10,10 @@ use crate::simulate::SwitchOffRule;
 
 /// Switch-off speeds closer than this share one table point, m/s (a speed measurement on a
 /// PLC resolves a few mm/s at best).
-pub const SPEED_RESOLUTION_M_S: f64 = 0.005;
+pub(crate) const SPEED_RESOLUTION_M_S: f64 = 0.005;
 
 /// Fit the rule of one direction to its landings (module docs, step 2).
-pub fn fit_rule(target_m: f64, landings: &[(f64, f64)], kind: RuleKind) -> SwitchOffRule {
+pub(crate) fn fit_rule(target_m: f64, landings: &[(f64, f64)], kind: RuleKind) -> SwitchOffRule {
     let mut pts: Vec<(f64, f64)> = landings.to_vec();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Group by speed: (mean speed, min lead, max lead).
@@ -61,7 +61,7 @@ pub fn fit_rule(target_m: f64, landings: &[(f64, f64)], kind: RuleKind) -> Switc
 
 /// Would one lead per direction (the midrange of the landing leads) keep every landing within
 /// the tolerance?
-pub fn constant_lead_enough(spec: &ControlSpec, e: &Evaluated) -> bool {
+pub(crate) fn constant_lead_enough(spec: &ControlSpec, e: &Evaluated) -> bool {
     spec.directions.iter().all(|&d| {
         let leads: Vec<(f64, f64)> = e
             .points

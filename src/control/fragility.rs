@@ -33,7 +33,7 @@ pub struct Fragility {
 }
 
 /// The fragility of `best` (see [`Fragility`]); the simulations it ran are added to `count`.
-pub fn fragility(
+pub(crate) fn fragility(
     base: &Problem,
     spec: &ControlSpec,
     best: &Evaluated,

@@ -15,15 +15,15 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The lead fixed point stops when the landing error is below this fraction of the tolerance.
-pub const LEAD_SETTLE_FRACTION: f64 = 0.01;
+pub(crate) const LEAD_SETTLE_FRACTION: f64 = 0.01;
 /// Fixed-point iterations of the lead at most.
-pub const LEAD_ITERATIONS: usize = 8;
+pub(crate) const LEAD_ITERATIONS: usize = 8;
 /// Landing runs per point in the search: one, the run switched at the target. At a steady
 /// approach the run-out does not depend on where the decision falls, so its run-out is the
 /// lead; the rule's own run at every point (which decides near the right place) measures the
 /// error that remains, and the answer is landed again with the full fixed point
 /// ([`LEAD_ITERATIONS`]) before its checks.
-pub const SEARCH_LEAD_ITERATIONS: usize = 1;
+pub(crate) const SEARCH_LEAD_ITERATIONS: usize = 1;
 
 /// The lead that lands one envelope point on target, and the run that does.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -42,7 +42,7 @@ pub struct Landing {
 /// module docs (`iterations` runs at most), the valve switching `delay_s` after the crossing;
 /// every simulation run is counted in `runs`. With one iteration the lead is the run-out of the
 /// run switched at the target itself ([`SEARCH_LEAD_ITERATIONS`]).
-pub fn land(
+pub(crate) fn land(
     p: &Problem,
     target_m: f64,
     tolerance_m: f64,

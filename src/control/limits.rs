@@ -11,10 +11,10 @@ use crate::simulate::{Controller, SwitchBy};
 /// The tolerance is reported as active when the answer uses this fraction of it or more (the
 /// search keeps the design points within [`DESIGN_TOLERANCE_FRACTION`](super::DESIGN_TOLERANCE_FRACTION) of it, the masses in
 /// between may come closer).
-pub const ACTIVE_TOLERANCE_USE: f64 = 0.85;
+pub(crate) const ACTIVE_TOLERANCE_USE: f64 = 0.85;
 /// The other limits (pmax, the real-oil peak, the stroke margin) are reported as active when
 /// their use reaches this fraction: the search runs up to them.
-pub const ACTIVE_LIMIT_USE: f64 = 0.97;
+pub(crate) const ACTIVE_LIMIT_USE: f64 = 0.97;
 
 /// One limit of the answer and how much of it is used.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

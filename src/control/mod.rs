@@ -85,7 +85,7 @@ mod verify;
 
 pub use driver::*;
 pub use evaluate::*;
-pub use fit::*;
+pub(crate) use fit::*;
 pub use fragility::*;
 pub use landing::*;
 pub use limits::*;

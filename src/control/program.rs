@@ -27,19 +27,19 @@ use crate::simulate::{simulate_controlled, Controller, Options};
 use rayon::prelude::*;
 
 /// Sampling interval of the landing traces, s.
-pub const TRACE_STEP_S: f64 = 5e-4;
+pub(crate) const TRACE_STEP_S: f64 = 5e-4;
 /// The landing traces start this long before the falling edge, s.
-pub const WINDOW_BEFORE_S: f64 = 0.05;
+pub(crate) const WINDOW_BEFORE_S: f64 = 0.05;
 /// Masses of the error scan.
-pub const LOAD_SCAN_POINTS: usize = 13;
+pub(crate) const LOAD_SCAN_POINTS: usize = 13;
 /// The error scan reaches this fraction of the envelope's mass range beyond each end.
-pub const LOAD_SCAN_OVERHANG: f64 = 0.25;
+pub(crate) const LOAD_SCAN_OVERHANG: f64 = 0.25;
 /// Tolerances of the cycle-time study, as multiples of the one asked.
-pub const TOLERANCE_FACTORS: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
+pub(crate) const TOLERANCE_FACTORS: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
 
 /// Position and speed near the target of one load under the rule.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LandingTrace {
+pub(crate) struct LandingTrace {
     pub point: MovePoint,
     pub time_s: Vec<f64>,
     pub position_m: Vec<f64>,
@@ -52,7 +52,7 @@ pub struct LandingTrace {
 
 /// Final position − target under the rule across the loads, one direction.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LoadScan {
+pub(crate) struct LoadScan {
     pub direction: Direction,
     pub mass_kg: Vec<f64>,
     /// m; NaN where the run failed.
@@ -61,7 +61,7 @@ pub struct LoadScan {
 
 /// The worst cycle time `control` reaches at each tolerance (ascending).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ToleranceScan {
+pub(crate) struct ToleranceScan {
     pub tolerance_m: Vec<f64>,
     /// The search at this tolerance, s; NaN where no design lands every point within it.
     pub searched_s: Vec<f64>,
@@ -71,7 +71,7 @@ pub struct ToleranceScan {
 
 /// The landing of one load under one physics at every scan offset of its check.
 #[derive(Debug, Clone, PartialEq)]
-pub struct OffsetScan {
+pub(crate) struct OffsetScan {
     pub point: MovePoint,
     pub physics: Physics,
     /// Offsets of the first scan after the rising edge, s (evenly over one period).
@@ -82,7 +82,7 @@ pub struct OffsetScan {
 
 /// Everything the control-program report shows besides the `control` answer itself.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ProgramStudy {
+pub(crate) struct ProgramStudy {
     pub landings: Vec<LandingTrace>,
     pub offsets: Vec<OffsetScan>,
     pub scans: Vec<LoadScan>,
@@ -204,7 +204,7 @@ fn tolerance_scan(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Tole
 }
 
 /// The lightest and the heaviest nominal load's landings at every offset, each physics.
-pub fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetScan> {
+pub(crate) fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetScan> {
     let (lo, hi) = spec.mass_range();
     let scan = spec.timing.scan_time_s;
     r.checks
@@ -228,7 +228,7 @@ pub fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetScan> {
 }
 
 /// The studies of the report of `r`, the answer of `control` for `spec`.
-pub fn program_study(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> ProgramStudy {
+pub(crate) fn program_study(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> ProgramStudy {
     ProgramStudy {
         landings: landings(base, spec, r),
         offsets: offset_scans(spec, r),

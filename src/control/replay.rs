@@ -150,7 +150,7 @@ fn timing_sentence([scan, delay]: [f64; 2], [proven_scan, proven_delay]: [f64; 2
 
 impl OutsideKind {
     /// The quantity outside, in words.
-    pub fn sentence(&self) -> String {
+    pub(crate) fn sentence(&self) -> String {
         let len = |x: f64| format_quantity(x, Dim::Length);
         match self {
             Self::Machine {
@@ -273,7 +273,7 @@ pub struct RuleVerdict {
 
 /// What a verdict is judged from: the rule file, the rule as run (its target), the run's
 /// problem and controller, and the machine's differences when replayed elsewhere.
-pub struct Replay<'a> {
+pub(crate) struct Replay<'a> {
     pub file: &'a RuleFile,
     pub rule: &'a SwitchOffRule,
     pub problem: &'a Problem,
@@ -408,7 +408,7 @@ impl Replay<'_> {
 
     /// The verdict on `sim` (and its realistic twin `realistic`, run when the problem's physics
     /// is the paper's).
-    pub fn verdict(
+    pub(crate) fn verdict(
         &self,
         sim: &Simulation,
         realistic: Option<&Result<Simulation, SimError>>,
@@ -478,7 +478,7 @@ impl RuleVerdict {
     /// The limits the run does not meet, in words (empty when it meets them all): the landing,
     /// the peak (with realistic physics too when the proof checked it), then each quantity
     /// outside what was proven.
-    pub fn unmet(&self) -> Vec<String> {
+    pub(crate) fn unmet(&self) -> Vec<String> {
         let mm = |x: f64| format!("{:+.4} mm", x * 1e3);
         let mut out = Vec::new();
         if !self.within_tolerance {
@@ -527,7 +527,7 @@ impl RuleVerdict {
     }
 
     /// Whether the run meets the rule: within the tolerance and pmax, inside what was proven.
-    pub fn met(&self) -> bool {
+    pub(crate) fn met(&self) -> bool {
         self.unmet().is_empty()
     }
 

@@ -24,20 +24,20 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Default PLC task period, s: the fast cyclic task a positioning program runs in (motion
 /// tasks run at 0.25 to 4 ms; a rule proven for one period holds on any shorter one).
-pub const DEFAULT_SCAN_TIME_S: f64 = 1e-3;
+pub(crate) const DEFAULT_SCAN_TIME_S: f64 = 1e-3;
 /// The checks' scan offsets are fine enough that the landing moves by at most this fraction
 /// of the tolerance from one offset to the next.
-pub const OFFSET_GAP_FRACTION: f64 = 0.01;
+pub(crate) const OFFSET_GAP_FRACTION: f64 = 0.01;
 /// Scan offsets of a check at least (with a scan time).
-pub const MIN_OFFSETS: usize = 8;
+pub(crate) const MIN_OFFSETS: usize = 8;
 /// Scan offsets of a check at most (a tolerance far below the scan's spread needs more, but is
 /// out of reach by the scan anyway).
-pub const MAX_OFFSETS: usize = 4096;
+pub(crate) const MAX_OFFSETS: usize = 4096;
 
 /// The delay from the rule's continuous crossing to the falling edge that the leads are fitted
 /// with, s: the middle of the window `[D, D + T)` by scan (so that the scan's spread is centred
 /// on the target), `D` by compare.
-pub fn centred_delay_s(timing: &Controller) -> f64 {
+pub(crate) fn centred_delay_s(timing: &Controller) -> f64 {
     match timing.switch_by {
         SwitchBy::Scan => timing.io_delay_s + 0.5 * timing.scan_time_s,
         SwitchBy::Compare => timing.io_delay_s,
@@ -46,7 +46,7 @@ pub fn centred_delay_s(timing: &Controller) -> f64 {
 
 /// Half the spread of the landing over the scan offsets at speed `|v|`, m: `|v|·T/2` by scan,
 /// 0 by compare.
-pub fn scan_spread_m(timing: &Controller, speed_m_s: f64) -> f64 {
+pub(crate) fn scan_spread_m(timing: &Controller, speed_m_s: f64) -> f64 {
     match timing.switch_by {
         SwitchBy::Scan => 0.5 * speed_m_s.abs() * timing.scan_time_s,
         SwitchBy::Compare => 0.0,
@@ -57,7 +57,7 @@ pub fn scan_spread_m(timing: &Controller, speed_m_s: f64) -> f64 {
 /// scan, so `⌈|v|·T / (OFFSET_GAP_FRACTION·tolerance)⌉ + 1` of them are
 /// [`OFFSET_GAP_FRACTION`] of the tolerance apart; at least [`MIN_OFFSETS`] (compare mode's
 /// landing barely moves with the offset), one without a scan time.
-pub fn offsets(timing: &Controller, speed_m_s: f64, tolerance_m: f64) -> usize {
+pub(crate) fn offsets(timing: &Controller, speed_m_s: f64, tolerance_m: f64) -> usize {
     if timing.scan_time_s == 0.0 {
         return 1;
     }
@@ -78,14 +78,7 @@ pub enum Proof {
 }
 
 impl Proof {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Branched => "branched",
-            Self::Exhaustive => "exhaustive",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Self> {
+    pub(crate) fn from_name(name: &str) -> Option<Self> {
         match name.trim().to_ascii_lowercase().as_str() {
             "branched" => Some(Self::Branched),
             "exhaustive" => Some(Self::Exhaustive),
@@ -95,7 +88,7 @@ impl Proof {
 }
 
 /// The controller at the `i`-th of `n` offsets spread evenly over one scan period.
-pub fn at_offset(timing: &Controller, i: usize, n: usize) -> Controller {
+pub(crate) fn at_offset(timing: &Controller, i: usize, n: usize) -> Controller {
     Controller {
         scan_offset_s: timing.scan_time_s * i as f64 / n as f64,
         ..*timing
@@ -134,7 +127,7 @@ pub struct OffsetRuns {
 
 impl OffsetRuns {
     /// The error of the largest magnitude (signed), m.
-    pub fn worst_error_m(&self) -> f64 {
+    pub(crate) fn worst_error_m(&self) -> f64 {
         if self.error_max_m.abs() >= self.error_min_m.abs() {
             self.error_max_m
         } else {
@@ -210,7 +203,7 @@ fn summarise(physics: Physics, target_m: f64, runs: &[Metrics], approaches: usiz
 /// [`OFFSET_GAP_FRACTION`] of the tolerance apart, at the offsets halfway between them too
 /// (twice at most); the summary, or the first failure. The runs follow `proof`; every run is
 /// counted in `count`.
-pub fn run_offsets(
+pub(crate) fn run_offsets(
     problem: &Problem,
     rule: &SwitchOffRule,
     timing: &Controller,

@@ -47,7 +47,7 @@ struct CsvRow {
 }
 
 /// CSV with the header [`CONTROL_COLUMNS`]; an empty field where a run failed.
-pub fn to_csv(table: &ControlTable) -> String {
+pub(crate) fn to_csv(table: &ControlTable) -> String {
     let mut w = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::new());
@@ -73,7 +73,7 @@ pub fn to_csv(table: &ControlTable) -> String {
 }
 
 /// JSON: the design, what the lead means, and the rows.
-pub fn to_json(table: &ControlTable) -> serde_json::Value {
+pub(crate) fn to_json(table: &ControlTable) -> serde_json::Value {
     json!({
         "design": table.design,
         "response_model": table.response_model,

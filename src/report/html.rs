@@ -4,7 +4,7 @@
 use super::design::{Block, Report};
 
 /// Escape text for HTML content and attribute values.
-pub fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
@@ -21,7 +21,7 @@ pub fn escape(s: &str) -> String {
 
 /// An SVG document ready to inline in HTML5: no XML declaration, no namespace URL (HTML5
 /// parsers put `<svg>` in the SVG namespace without one), scalable through its viewBox.
-pub fn inline_svg(svg: &str) -> String {
+pub(crate) fn inline_svg(svg: &str) -> String {
     let s = svg.trim_start();
     let s = match s.strip_prefix("<?xml") {
         Some(rest) => rest.split_once("?>").map_or(rest, |(_, r)| r).trim_start(),
@@ -48,7 +48,7 @@ fn anchor(i: usize) -> String {
 }
 
 /// Render the report as one HTML page.
-pub fn to_html(report: &Report) -> String {
+pub(crate) fn to_html(report: &Report) -> String {
     let mut s = String::new();
     s.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     s.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");

@@ -9,7 +9,7 @@ use super::design::{Block, Report};
 use serde_json::{json, Map, Value};
 
 /// The report as JSON.
-pub fn to_json(report: &Report) -> Value {
+pub(crate) fn to_json(report: &Report) -> Value {
     let sections: Vec<Value> = report
         .sections
         .iter()

@@ -4,7 +4,7 @@
 use super::design::{Block, Report};
 
 /// The Markdown text and the SVG files it links (`(file name, svg)`).
-pub struct Markdown {
+pub(crate) struct Markdown {
     pub text: String,
     pub files: Vec<(String, String)>,
 }
@@ -15,7 +15,7 @@ fn cell(s: &str) -> String {
 }
 
 /// Render the report as Markdown.
-pub fn to_markdown(report: &Report) -> Markdown {
+pub(crate) fn to_markdown(report: &Report) -> Markdown {
     let mut s = format!("# {}\n\n", report.title);
     let mut files = Vec::new();
     for (i, sec) in report.sections.iter().enumerate() {

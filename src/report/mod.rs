@@ -67,7 +67,7 @@ pub fn time_history_markers(problem: &Problem, sim: &Simulation) -> Vec<Marker> 
 
 /// [`time_history_svg`] with the pressure limit `pmax_pa` drawn across the pressure panel (the
 /// live view of `advisor serve`, where the limit is a setting of the page).
-pub fn time_history_limit_svg(
+pub(crate) fn time_history_limit_svg(
     problem: &Problem,
     sim: &Simulation,
     rows: &[TraceRow],

@@ -7,7 +7,7 @@ use crate::metrics::{litres_per_minute, Metrics, PeakSource};
 use crate::units::{format_fixed, Dim};
 
 /// `cap end (1)`, `rod end (2)`.
-pub fn chamber_label(k: u8) -> &'static str {
+pub(crate) fn chamber_label(k: u8) -> &'static str {
     if k == 1 {
         "cap end (1)"
     } else {
@@ -21,7 +21,7 @@ fn mpa(pa: f64) -> String {
 
 /// The braking peak's origin after its value: `braking overpressure` or, where the braking adds
 /// no rise, `the driving pressure at the falling edge, not a braking rise`.
-pub fn braking_peak_note(m: &Metrics) -> &'static str {
+pub(crate) fn braking_peak_note(m: &Metrics) -> &'static str {
     match m.peak_source {
         PeakSource::Driving => "the driving pressure at the falling edge, not a braking rise",
         _ => "braking overpressure",
@@ -30,7 +30,7 @@ pub fn braking_peak_note(m: &Metrics) -> &'static str {
 
 /// The cells of chamber `k`'s row: falling-edge level, braking rise (with its time), cycle peak
 /// (with its time), stall level, and where its peak comes from.
-pub fn chamber_cells(m: &Metrics, k: u8) -> [String; 5] {
+pub(crate) fn chamber_cells(m: &Metrics, k: u8) -> [String; 5] {
     let c = m.chamber(k);
     let rise = if c.braking_overpressure_pa > 0.0 {
         format!(
@@ -66,14 +66,14 @@ pub fn chamber_cells(m: &Metrics, k: u8) -> [String; 5] {
 
 /// Chamber `k` in one line: `falling edge 2.460 MPa, braking +1.026 MPa to 3.486 MPa at t =
 /// 0.2522 s, cycle peak 3.486 MPa at t = 0.2522 s, stall 0.000 MPa (tank): braking overpressure`.
-pub fn chamber_line(m: &Metrics, k: u8) -> String {
+pub(crate) fn chamber_line(m: &Metrics, k: u8) -> String {
     let [edge, rise, cycle, stall, source] = chamber_cells(m, k);
     format!("falling edge {edge}, braking {rise}, cycle peak {cycle}, stall {stall}: peak from {source}")
 }
 
 /// The rating pressure with its chamber and source: `6.300 MPa (rod end (2), the supply
 /// pressure at a stall)`.
-pub fn rating_text(m: &Metrics) -> String {
+pub(crate) fn rating_text(m: &Metrics) -> String {
     format!(
         "{} ({}, {})",
         mpa(m.rating_pressure_pa),
@@ -83,6 +83,6 @@ pub fn rating_text(m: &Metrics) -> String {
 }
 
 /// The required flow: `76.54 L/min`.
-pub fn flow_text(q_m3_s: f64) -> String {
+pub(crate) fn flow_text(q_m3_s: f64) -> String {
     format!("{:.2} L/min", litres_per_minute(q_m3_s))
 }

@@ -54,7 +54,7 @@ fn curve(model: &Model, j: usize, base: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// One input: the fitted curve and the data; the title names the `filters` (column, SI value)
 /// the data was selected with, e.g. "at m = 57 kg".
-pub fn curve_svg(
+pub(crate) fn curve_svg(
     model: &Model,
     data: &Dataset,
     filters: &[(String, f64)],
@@ -90,7 +90,7 @@ pub fn curve_svg(
 /// Two inputs: slices of the fitted surface (curves against input 0, one per distinct value of
 /// input 1 in the data), each with its data points as dots in the slice's colour (one series:
 /// the curve, then every point as a piece of its own, which the plot draws as a dot).
-pub fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
+pub(crate) fn slices_svg(model: &Model, data: &Dataset) -> Result<String, PlotError> {
     let dx = display(&model.inputs[0].name);
     let dg = display(&model.inputs[1].name);
     let dy = display(&model.response.name);
@@ -138,7 +138,7 @@ fn surface_grid(model: &Model, cells: usize) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64
 
 /// The range `(min, max)` (SI) of the surface [`surface_svg`] draws on `cells` × `cells`
 /// points, when the contour `level` lies outside it, so that no iso-line can be drawn.
-pub fn contour_outside(model: &Model, cells: usize, level: f64) -> Option<(f64, f64)> {
+pub(crate) fn contour_outside(model: &Model, cells: usize, level: f64) -> Option<(f64, f64)> {
     let (_, _, z) = surface_grid(model, cells);
     let (lo, hi) = z
         .iter()
@@ -152,7 +152,11 @@ pub fn contour_outside(model: &Model, cells: usize, level: f64) -> Option<(f64, 
 /// Two inputs: heat map of the fitted surface on `cells` × `cells` points spanning the box
 /// (values printed in the cells), with the optional contour `level` (SI); a level outside the
 /// surface's range is named in the title, as no iso-line shows it.
-pub fn surface_svg(model: &Model, cells: usize, level: Option<f64>) -> Result<String, PlotError> {
+pub(crate) fn surface_svg(
+    model: &Model,
+    cells: usize,
+    level: Option<f64>,
+) -> Result<String, PlotError> {
     let (a, b) = (&model.inputs[0], &model.inputs[1]);
     let (dx, dy, dz) = (
         display(&a.name),

@@ -127,7 +127,7 @@ fn check_distinct_x(t: &Table, x: &str, pts: &[(usize, f64)]) -> Result<(), Swee
 
 /// How a column is shown: axis label, legend symbol, unit and the factor from SI.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Display {
+pub(crate) struct Display {
     pub label: String,
     pub symbol: String,
     pub unit: &'static str,
@@ -136,7 +136,7 @@ pub struct Display {
 
 impl Display {
     /// `label (unit)`.
-    pub fn axis(&self) -> String {
+    pub(crate) fn axis(&self) -> String {
         if self.unit.is_empty() {
             self.label.clone()
         } else {
@@ -145,7 +145,7 @@ impl Display {
     }
 
     /// `symbol = value unit` for a legend.
-    pub fn legend(&self, si: f64) -> String {
+    pub(crate) fn legend(&self, si: f64) -> String {
         format!(
             "{} = {} {}",
             self.symbol,
@@ -158,7 +158,7 @@ impl Display {
 }
 
 /// Readable units for a sweep column.
-pub fn display(column: &str) -> Display {
+pub(crate) fn display(column: &str) -> Display {
     let known: &[(&str, &str, &str, &'static str, f64)] = &[
         ("mass_kg", "mass m", "m", "kg", 1.0),
         ("opening_m", "spool opening x_v", "x_v", "mm", 1e3),
@@ -268,7 +268,7 @@ fn curves_series(
 /// a number is an error naming its row and column, and so are a grouping column mixing numbers
 /// and text and a curve whose rows share an x value (a sweep of more than x drawn without
 /// `group`).
-pub fn line_panels(
+pub(crate) fn line_panels(
     t: &Table,
     title: &str,
     x: &str,
@@ -377,7 +377,7 @@ pub struct ReferenceLines {
 }
 
 /// [`lines_svg`] with reference lines.
-pub fn lines_svg_with(
+pub(crate) fn lines_svg_with(
     t: &Table,
     title: &str,
     x: &str,
@@ -451,7 +451,7 @@ pub fn lines_svg(
 /// Distinct values of `v` after merging those within a relative 1e-4 of each other (a steady
 /// speed is a function of the opening alone, up to solver noise), ascending, with each
 /// input's category index.
-pub fn categories(v: &[f64]) -> (Vec<f64>, Vec<Option<usize>>) {
+pub(crate) fn categories(v: &[f64]) -> (Vec<f64>, Vec<Option<usize>>) {
     let mut sorted: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-4 * a.abs().max(b.abs()).max(1e-300);

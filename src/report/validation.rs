@@ -9,7 +9,7 @@ use crate::validate::{Measured, Validation};
 
 /// One panel per measured signal: measurement as markers (thinned to ≤ 200 points), model as
 /// a line over the measured span.
-pub fn overlay_svg(measured: &Measured, v: &Validation) -> Result<String, PlotError> {
+pub(crate) fn overlay_svg(measured: &Measured, v: &Validation) -> Result<String, PlotError> {
     let t0 = measured.time_s[0];
     let t1 = measured.last_time();
     let dt = ((t1 - t0) / 2000.0).max(1e-6);

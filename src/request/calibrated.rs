@@ -43,7 +43,7 @@ impl Calibrated {
     /// `measured.file`) and `calibrated_k` out of `input`; `None` without a calibration. A
     /// calibrated parameter also given a value in `input` is refused: which one counts would
     /// be a guess.
-    pub fn take(input: &mut Input) -> Result<Option<Self>, InputError> {
+    pub(crate) fn take(input: &mut Input) -> Result<Option<Self>, InputError> {
         let field = Field::option("calibrated");
         let k = input
             .take("calibrated_k")
@@ -114,7 +114,7 @@ impl Calibrated {
     }
 
     /// Set the calibrated values on `problem`.
-    pub fn apply(&self, problem: &mut Problem) -> Result<(), InputError> {
+    pub(crate) fn apply(&self, problem: &mut Problem) -> Result<(), InputError> {
         for c in &self.values {
             problem
                 .set_value(&c.name, Some(c.value))
@@ -126,7 +126,7 @@ impl Calibrated {
     /// The envelope's uncertain parameters of the calibration: each value ±k standard errors,
     /// cut at the parameter's allowed range (a dead volume stays ≥ 0). A parameter also given
     /// a span by `uncertain` (names in `given`) is refused.
-    pub fn uncertain(&self, given: &[Uncertain]) -> Result<Vec<Uncertain>, InputError> {
+    pub(crate) fn uncertain(&self, given: &[Uncertain]) -> Result<Vec<Uncertain>, InputError> {
         self.values
             .iter()
             .map(|c| {

@@ -9,7 +9,7 @@ use crate::optimize::Uncertain;
 use crate::problem::{Direction, Field, InputError, Problem};
 
 /// The directions of `direction` (a name or a list), each once, in order; `None` when absent.
-pub fn directions(input: &mut Input) -> Result<Option<Vec<Direction>>, InputError> {
+pub(crate) fn directions(input: &mut Input) -> Result<Option<Vec<Direction>>, InputError> {
     let Some(v) = input.take("direction") else {
         return Ok(None);
     };
@@ -31,7 +31,7 @@ pub fn directions(input: &mut Input) -> Result<Option<Vec<Direction>>, InputErro
 
 /// The `uncertain` entries as `NAME=±X` texts, in order (each read against the problem once it
 /// is known: [`uncertain_box`]).
-pub fn uncertain_texts(input: &mut Input) -> Result<Vec<String>, InputError> {
+pub(crate) fn uncertain_texts(input: &mut Input) -> Result<Vec<String>, InputError> {
     let mut out = Vec::new();
     for v in input.take_all("uncertain") {
         for (name, amount) in assignments(&v, Field::option("uncertain"))? {
@@ -42,7 +42,7 @@ pub fn uncertain_texts(input: &mut Input) -> Result<Vec<String>, InputError> {
 }
 
 /// The uncertainty box of `texts` on `problem`, with the calibration's spans after them.
-pub fn uncertain_box(
+pub(crate) fn uncertain_box(
     texts: &[String],
     problem: &Problem,
     calibrated: Option<&Calibrated>,
@@ -59,7 +59,7 @@ pub fn uncertain_box(
 }
 
 /// Whether the real-oil check runs: unless `allow_cavitation` waives it.
-pub fn real_oil_check(input: &mut Input) -> Result<bool, InputError> {
+pub(crate) fn real_oil_check(input: &mut Input) -> Result<bool, InputError> {
     Ok(!input
         .take("allow_cavitation")
         .map(|v| flag(&v, Field::option("allow_cavitation")))
@@ -68,7 +68,10 @@ pub fn real_oil_check(input: &mut Input) -> Result<bool, InputError> {
 }
 
 /// `problem` with the calibration's values (unchanged without one).
-pub fn calibrated(mut problem: Problem, c: Option<&Calibrated>) -> Result<Problem, InputError> {
+pub(crate) fn calibrated(
+    mut problem: Problem,
+    c: Option<&Calibrated>,
+) -> Result<Problem, InputError> {
     if let Some(c) = c {
         c.apply(&mut problem)?;
     }
@@ -76,7 +79,7 @@ pub fn calibrated(mut problem: Problem, c: Option<&Calibrated>) -> Result<Proble
 }
 
 /// A required option: its value, or an error with an example.
-pub fn required(input: &mut Input, name: &str, example: &str) -> Result<Value, InputError> {
+pub(crate) fn required(input: &mut Input, name: &str, example: &str) -> Result<Value, InputError> {
     input
         .take(name)
         .ok_or_else(|| InputError::bad(Field::option(name), format!("is required, e.g. {example}")))

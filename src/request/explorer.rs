@@ -27,17 +27,17 @@ use crate::units::{parse_quantity, Dim};
 use serde_json::{json, Value};
 
 /// The envelope around a problem's own mass: ± this fraction of it.
-pub const ENVELOPE_FRACTION: f64 = 1.0 / 3.0;
+pub(crate) const ENVELOPE_FRACTION: f64 = 1.0 / 3.0;
 /// The mass slider reaches this multiple of the envelope's heaviest mass ...
-pub const MASS_SLIDER_FACTOR: f64 = 1.5;
+pub(crate) const MASS_SLIDER_FACTOR: f64 = 1.5;
 /// ... and at least this, kg (the paper's 17–57 kg with room around it).
-pub const MASS_SLIDER_MAX_KG: f64 = 150.0;
+pub(crate) const MASS_SLIDER_MAX_KG: f64 = 150.0;
 /// Where the default move starts and ends, as fractions of the stroke.
-pub const MOVE_FROM_FRACTION: f64 = 0.125;
-pub const MOVE_TARGET_FRACTION: f64 = 0.75;
+pub(crate) const MOVE_FROM_FRACTION: f64 = 0.125;
+pub(crate) const MOVE_TARGET_FRACTION: f64 = 0.75;
 /// The pressure limit the page starts at without a permissible pressure in the problem: the
 /// paper's, Pa.
-pub const DEFAULT_PMAX_PA: f64 = 20.63e6;
+pub(crate) const DEFAULT_PMAX_PA: f64 = 20.63e6;
 
 /// The explorer's start, SI.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -92,7 +92,7 @@ impl ExplorerDefaults {
 }
 
 /// The Structured Text of a rule file (checked and sealed as `simulate --rule` reads it).
-pub fn structured_text(rule: &RuleSource) -> Result<String, InputError> {
+pub(crate) fn structured_text(rule: &RuleSource) -> Result<String, InputError> {
     let file = RuleFile::parse(&rule.text, &rule.origin)?;
     Ok(crate::control::st::structured_text(&file))
 }

@@ -32,17 +32,17 @@ pub const FIT_OPTIONS: &[&str] = &[
 /// The options of a predict request.
 pub const PREDICT_OPTIONS: &[&str] = &["at", "solve_for", "goal", "subject_to"];
 /// The model families by name (`auto` chooses by cross-validation).
-pub const FAMILIES: [&str; 4] = ["auto", "poly", "rbf", "kriging"];
+pub(crate) const FAMILIES: [&str; 4] = ["auto", "poly", "rbf", "kriging"];
 /// Kriging's correlation functions by name.
-pub const KERNELS: [&str; 2] = ["squared-exponential", "matern52"];
+pub(crate) const KERNELS: [&str; 2] = ["squared-exponential", "matern52"];
 /// Kriging's trends by name, of degree 0, 1, 2.
-pub const TRENDS: [&str; 3] = ["constant", "linear", "quadratic"];
+pub(crate) const TRENDS: [&str; 3] = ["constant", "linear", "quadratic"];
 /// The polynomial degrees a fit may be given.
-pub const DEGREES: (u64, u64) = (1, 4);
+pub(crate) const DEGREES: (u64, u64) = (1, 4);
 /// What an inverse question asks for: the largest value (default) or the smallest.
-pub const GOALS: [&str; 2] = ["max", "min"];
+pub(crate) const GOALS: [&str; 2] = ["max", "min"];
 /// Cells per side of the fitted-surface heat map of a fit of two inputs.
-pub const SURFACE_CELLS: usize = 15;
+pub(crate) const SURFACE_CELLS: usize = 15;
 
 /// Where the rows of a fit come from: the text of a sweep CSV and its name for messages.
 #[derive(Debug, Clone, PartialEq)]

@@ -44,7 +44,7 @@ impl Input {
     }
 
     /// Take every value of `name` out (in order); `null` values are dropped.
-    pub fn take_all(&mut self, name: &str) -> Vec<Value> {
+    pub(crate) fn take_all(&mut self, name: &str) -> Vec<Value> {
         let (taken, kept): (Vec<_>, Vec<_>) = self.entries.drain(..).partition(|(k, _)| k == name);
         self.entries = kept;
         taken
@@ -76,7 +76,7 @@ impl Input {
 }
 
 /// What a JSON value is, in a person's words.
-pub fn kind(v: &Value) -> String {
+pub(crate) fn kind(v: &Value) -> String {
     match v {
         Value::Null => "null".into(),
         Value::Bool(b) => format!("a boolean ({b})"),
@@ -98,7 +98,7 @@ fn as_text(v: &Value) -> Option<String> {
 }
 
 /// One quantity of dimension `dim`: a number (SI) or a string with its unit.
-pub fn quantity(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
+pub(crate) fn quantity(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
     match v {
         Value::String(s) => parse_quantity(s, dim).map_err(|c| InputError::unit(field, c)),
         Value::Number(n) => {
@@ -132,7 +132,7 @@ fn example(dim: Dim) -> &'static str {
 /// [`quantity`] of a setting whose value must be positive and finite (a limit, a speed, a
 /// time): outside that is refused naming the range, and a bare number's unit hint is offered
 /// only when the value it suggests would be accepted.
-pub fn positive(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
+pub(crate) fn positive(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
     let x = quantity(v, field.clone(), dim).map_err(|e| match e {
         InputError::Unit { at, field, cause } => {
             let cause = match *cause {
@@ -166,13 +166,21 @@ pub fn positive(v: &Value, field: Field, dim: Dim) -> Result<f64, InputError> {
 }
 
 /// [`positive`] of an optional setting.
-pub fn opt_positive(v: Option<Value>, field: Field, dim: Dim) -> Result<Option<f64>, InputError> {
+pub(crate) fn opt_positive(
+    v: Option<Value>,
+    field: Field,
+    dim: Dim,
+) -> Result<Option<f64>, InputError> {
     v.map(|v| positive(&v, field, dim)).transpose()
 }
 
 /// A positive quantity, or a band of two (`"0.9m/s..1.1m/s"`, a unit on the last end applying
 /// to both, or a list of two): `(low, Some(high))` for a band, `(value, None)` for one value.
-pub fn positive_band(v: &Value, field: Field, dim: Dim) -> Result<(f64, Option<f64>), InputError> {
+pub(crate) fn positive_band(
+    v: &Value,
+    field: Field,
+    dim: Dim,
+) -> Result<(f64, Option<f64>), InputError> {
     let ends: Option<Vec<Value>> = match v {
         Value::String(t) => t.split_once("..").map(|(a, b)| {
             let b = b.trim();
@@ -216,13 +224,17 @@ pub fn positive_band(v: &Value, field: Field, dim: Dim) -> Result<(f64, Option<f
 }
 
 /// [`quantity`] of an optional setting.
-pub fn opt_quantity(v: Option<Value>, field: Field, dim: Dim) -> Result<Option<f64>, InputError> {
+pub(crate) fn opt_quantity(
+    v: Option<Value>,
+    field: Field,
+    dim: Dim,
+) -> Result<Option<f64>, InputError> {
     v.map(|v| quantity(&v, field, dim)).transpose()
 }
 
 /// A list of quantities: a list text (`"17,37,57kg"`, `"0ms..50ms:11"`), one number, or a list
 /// of numbers and quantity strings.
-pub fn quantities(v: &Value, field: Field, dim: Dim) -> Result<Vec<f64>, InputError> {
+pub(crate) fn quantities(v: &Value, field: Field, dim: Dim) -> Result<Vec<f64>, InputError> {
     match v {
         Value::Array(items) => items
             .iter()
@@ -234,7 +246,7 @@ pub fn quantities(v: &Value, field: Field, dim: Dim) -> Result<Vec<f64>, InputEr
 }
 
 /// A whole number in `lo..=hi`: a JSON integer or its digits as text.
-pub fn whole(v: &Value, field: Field, lo: u64, hi: u64) -> Result<u64, InputError> {
+pub(crate) fn whole(v: &Value, field: Field, lo: u64, hi: u64) -> Result<u64, InputError> {
     let n = match v {
         Value::Number(n) => n.as_u64(),
         Value::String(s) => s.trim().parse::<u64>().ok(),
@@ -253,7 +265,7 @@ pub fn whole(v: &Value, field: Field, lo: u64, hi: u64) -> Result<u64, InputErro
 }
 
 /// A yes/no setting: a boolean (or the text `true`/`false`).
-pub fn flag(v: &Value, field: Field) -> Result<bool, InputError> {
+pub(crate) fn flag(v: &Value, field: Field) -> Result<bool, InputError> {
     match v {
         Value::Bool(b) => Ok(*b),
         Value::String(s) if s.eq_ignore_ascii_case("true") => Ok(true),
@@ -266,7 +278,7 @@ pub fn flag(v: &Value, field: Field) -> Result<bool, InputError> {
 }
 
 /// A text (a string; a number as written).
-pub fn text(v: &Value, field: Field) -> Result<String, InputError> {
+pub(crate) fn text(v: &Value, field: Field) -> Result<String, InputError> {
     as_text(v).ok_or_else(|| InputError::bad(field, format!("expected a string, got {}", kind(v))))
 }
 
@@ -290,7 +302,7 @@ pub fn names(v: &Value, field: Field) -> Result<Vec<String>, InputError> {
 
 /// `NAME=VALUE` items: a text `"a=1,b=2"` (split at commas that start a new `NAME=`), a list
 /// of such texts, or a dict `{"a": 1, "b": "2mm"}` (a dict value is kept as its text).
-pub fn assignments(v: &Value, field: Field) -> Result<Vec<(String, String)>, InputError> {
+pub(crate) fn assignments(v: &Value, field: Field) -> Result<Vec<(String, String)>, InputError> {
     let pair = |item: &str| {
         item.split_once('=')
             .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
@@ -327,7 +339,7 @@ fn field_name(f: &Field) -> String {
 
 /// Split `a=1,b=0.1mm..0.5mm,c=3` at the commas before a `NAME=` (a value may hold commas: a
 /// list `0.1,0.5mm`).
-pub fn split_assignments(text: &str) -> Vec<String> {
+pub(crate) fn split_assignments(text: &str) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for part in text.split(',') {
         let starts_item = part

@@ -95,7 +95,7 @@ impl ExitStatus {
     }
 
     /// The status of a run's failure.
-    pub fn of_sim(e: &SimError) -> Self {
+    pub(crate) fn of_sim(e: &SimError) -> Self {
         if e.is_solver() {
             Self::Solver
         } else if matches!(e, SimError::Input(_)) {

@@ -507,7 +507,7 @@ impl OptimizeAnswer {
 }
 
 /// The `timing` option: whether the answer reports the wall time (default no).
-pub fn timing(input: &mut Input) -> Result<bool, InputError> {
+pub(crate) fn timing(input: &mut Input) -> Result<bool, InputError> {
     Ok(input
         .take("timing")
         .map(|v| super::input::flag(&v, Field::option("timing")))
@@ -529,9 +529,6 @@ pub const MOVE_OPTIONS: [&str; 7] = [
 
 /// The seed of the space-filling sample and of the Monte Carlo draws, by default.
 pub const DEFAULT_SEED: u64 = 1;
-
-/// The objectives by name.
-pub const OBJECTIVES: [&str; 3] = ["braking-time", "speed", "cycle-time"];
 
 /// A move's options refused: they are read by the cycle-time objective only.
 fn refuse_move(input: &Input) -> Result<(), InputError> {
@@ -646,7 +643,7 @@ fn samples(input: &mut Input) -> Result<(usize, Option<Shard>), InputError> {
 
 /// The masses of an envelope: an interval `17kg..57kg` (no count), else a list or a counted
 /// range (`17,37,57kg`, `17kg..57kg:5`), one mass, or a list of masses.
-pub fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
+pub(crate) fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
     let field = Field::param("mass");
     if let Some(t) = v.as_str() {
         if let Some((a, b)) = t.split_once("..") {
@@ -667,7 +664,7 @@ pub fn masses(v: &serde_json::Value) -> Result<Masses, InputError> {
 
 /// The braking positions of an envelope: an interval `200mm..700mm` (no count), else a list or a
 /// counted range (`200,450,700mm`, `200mm..700mm:6`), or one position.
-pub fn positions(v: &serde_json::Value) -> Result<Positions, InputError> {
+pub(crate) fn positions(v: &serde_json::Value) -> Result<Positions, InputError> {
     let field = Field::param("switch_off_position");
     if let Some(t) = v.as_str() {
         if let Some((a, b)) = t.split_once("..") {
@@ -688,7 +685,7 @@ pub fn positions(v: &serde_json::Value) -> Result<Positions, InputError> {
 
 /// Bounds `MIN..MAX` (or `MIN,MAX`) of `var`; a unit written only on the last end applies to
 /// both.
-pub fn parse_bounds(
+pub(crate) fn parse_bounds(
     text: &str,
     var: Var,
     field: Field,
@@ -714,7 +711,7 @@ pub fn parse_bounds(
 
 /// The free variables, their box and start points: `free` (default all four, less those in
 /// `given`), bounds from the problem's `[optimize]` table then `bounds`.
-pub fn design_space(
+pub(crate) fn design_space(
     free: Option<&[String]>,
     bounds: &[(Var, f64, f64)],
     given: &[Var],

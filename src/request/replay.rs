@@ -25,7 +25,7 @@ use crate::simulate::{Controller, SwitchOffRule};
 use crate::units::{format_quantity, Dim};
 
 /// The settings a rule brings to a simulate request (besides the problem's parameters).
-pub const OPTIONS: &[&str] = &[
+pub(crate) const OPTIONS: &[&str] = &[
     "rule",
     "target",
     "other_problem",
@@ -45,7 +45,7 @@ pub struct RuleSource {
 
 impl RuleSource {
     /// The `rule` of a request body: a JSON object (the file's content) or the file's text.
-    pub fn of_request(value: serde_json::Value) -> Self {
+    pub(crate) fn of_request(value: serde_json::Value) -> Self {
         Self {
             text: match value {
                 serde_json::Value::String(text) => text,
@@ -73,7 +73,11 @@ pub struct RuleReplay {
 
 impl RuleReplay {
     /// What the verdict is judged from, for the run of `problem` under `controller`.
-    pub fn replay<'a>(&'a self, problem: &'a Problem, controller: &'a Controller) -> Replay<'a> {
+    pub(crate) fn replay<'a>(
+        &'a self,
+        problem: &'a Problem,
+        controller: &'a Controller,
+    ) -> Replay<'a> {
         Replay {
             file: &self.file,
             rule: &self.rule,
@@ -89,7 +93,7 @@ impl RuleReplay {
 /// The problem, the rule and the controller of a simulate request under the rule `rule`, from
 /// the problem of `source` and the settings of `input` (the simulate request's own taken
 /// already); `options` are every name the request knows, for the unknown-name hint.
-pub fn rule_problem(
+pub(crate) fn rule_problem(
     source: &Source,
     mut input: Input,
     rule: &RuleSource,

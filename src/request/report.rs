@@ -46,7 +46,7 @@ impl ReportRequest {
     /// The answer the report is built on: the optimisation, or (`no_optimize`) the problem's
     /// own design judged over the envelope (the envelope view of `advisor serve`). A judged
     /// design needs no free variable: its values are given, so all of them may be.
-    pub fn answer<O: Observer<Evaluation> + Send>(
+    pub(crate) fn answer<O: Observer<Evaluation> + Send>(
         &self,
         observer: &mut O,
     ) -> Result<OptimizeAnswer, RequestError> {

@@ -39,7 +39,7 @@ impl Source {
     }
 
     /// The name of the source in messages: the file's origin, or `paper.toml`.
-    pub fn origin(&self) -> &str {
+    pub(crate) fn origin(&self) -> &str {
         match self {
             Self::Default => "paper.toml",
             Self::Toml { origin, .. } => origin,
@@ -48,12 +48,12 @@ impl Source {
 }
 
 /// Whether `name` is a problem parameter or choice.
-pub fn is_parameter(name: &str) -> bool {
+pub(crate) fn is_parameter(name: &str) -> bool {
     spec(name).is_some() || CHOICE_KEYS.contains(&name)
 }
 
 /// Set parameter `name` of `p` from a value given through the door.
-pub fn set_parameter(p: &mut Problem, name: &str, v: &Value) -> Result<(), InputError> {
+pub(crate) fn set_parameter(p: &mut Problem, name: &str, v: &Value) -> Result<(), InputError> {
     let field = Field::param(name);
     match v {
         Value::Null => p.set_text(name, "none"),
@@ -87,7 +87,7 @@ pub fn problem(
 }
 
 /// [`problem`] on a problem already read.
-pub fn apply(
+pub(crate) fn apply(
     mut p: Problem,
     mut input: Input,
     options: &[&'static str],

@@ -28,7 +28,7 @@ use crate::units::Dim;
 /// The options of a simulate request (besides the problem's parameters and a rule's:
 /// [`replay::OPTIONS`]): `trace_step` samples the time history, kept unless `trace` is false
 /// (the step is checked either way).
-pub const OPTIONS: &[&str] = &["trace_step", "trace", "timing"];
+pub(crate) const OPTIONS: &[&str] = &["trace_step", "trace", "timing"];
 
 /// The trace step of a door that samples every run's time history (Python's trace, the
 /// explorer's figure), s: 0.1 ms, finer than the braking's oscillations resolve.
@@ -208,7 +208,7 @@ impl super::Answer for SimulateAnswer {
 
 impl SimulateAnswer {
     /// The SPEC §4 object (`timing`: with the wall time), and a rule's verdict under `rule`.
-    pub fn json(&self, timing: bool) -> serde_json::Value {
+    pub(crate) fn json(&self, timing: bool) -> serde_json::Value {
         let mut v = simulation_json(
             &self.problem,
             &self.simulation,

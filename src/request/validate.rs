@@ -15,7 +15,7 @@ use crate::validate::{parse_measured, validate, Measured, Validation};
 pub const OPTIONS: &[&str] = &["plot"];
 
 /// A measured series from its text; an error names the file (`origin`).
-pub fn measured(text: &str, origin: &str) -> Result<Measured, InputError> {
+pub(crate) fn measured(text: &str, origin: &str) -> Result<Measured, InputError> {
     parse_measured(text)
         .map_err(|e| InputError::bad(Field::None, e.to_string()).in_file(origin, None))
 }

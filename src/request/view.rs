@@ -16,10 +16,7 @@ use crate::units::Dim;
 
 /// Sampling interval of the view's time history: the trace of a run of 0.6 s in 1200 points,
 /// finer than a pixel of the figure.
-pub const VIEW_TRACE_STEP: &str = "0.5ms";
-
-/// The options of a view (besides the simulate request's).
-pub const OPTIONS: &[&str] = &["pmax"];
+pub(crate) const VIEW_TRACE_STEP: &str = "0.5ms";
 
 /// The pmax a view draws: within the range of a permissible pressure (`permissible_pressure`,
 /// the same quantity), so that the figure's axis holds it.

@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 
 /// Most bytes of one record of a part (a sweep's row is a few hundred): a longer line is a
 /// damaged part, refused before it is held in memory whole.
-pub const MAX_RECORD_BYTES: u64 = 1024 * 1024;
+pub(crate) const MAX_RECORD_BYTES: u64 = 1024 * 1024;
 
 /// Where a part's bytes come from: a file, or memory (tests). Opened once per pass.
 pub trait PartSource {
@@ -522,7 +522,7 @@ pub enum Merged<B> {
 /// destination `bytes` makes. It is made after the first part's header is read and before any
 /// record is: a destination that is refused (an output that is an input) is refused first, and
 /// nothing is written to it unless the merge succeeds up to its last record.
-pub fn merge_by_kind<B: MergeSink, E: From<MergeError>>(
+pub(crate) fn merge_by_kind<B: MergeSink, E: From<MergeError>>(
     parts: &[&dyn PartSource],
     statistics: &mut [(&str, &mut dyn MergeSink)],
     bytes: impl FnOnce() -> Result<B, E>,

@@ -54,7 +54,7 @@ fn value_text(v: &serde_json::Value) -> String {
 }
 
 /// The header line of a sweep over input `columns` (CSV), `None` for JSON lines.
-pub fn header_line(format: RowFormat, columns: &[String]) -> Option<String> {
+pub(crate) fn header_line(format: RowFormat, columns: &[String]) -> Option<String> {
     (format == RowFormat::Csv).then(|| {
         let fixed = METRIC_COLUMNS.iter().chain(&["warnings", "error"]);
         csv_line(columns.iter().cloned().chain(fixed.map(|c| c.to_string())))
@@ -62,7 +62,7 @@ pub fn header_line(format: RowFormat, columns: &[String]) -> Option<String> {
 }
 
 /// The JSON object of one row, keys in column order (no newline).
-pub fn row_json(columns: &[String], row: &Row, spelling: &dyn Spelling) -> String {
+pub(crate) fn row_json(columns: &[String], row: &Row, spelling: &dyn Spelling) -> String {
     let mut parts: Vec<(String, serde_json::Value)> = columns
         .iter()
         .zip(&row.inputs)
@@ -94,7 +94,7 @@ pub fn row_json(columns: &[String], row: &Row, spelling: &dyn Spelling) -> Strin
 }
 
 /// One row as its line, `\n` included.
-pub fn row_line(
+pub(crate) fn row_line(
     format: RowFormat,
     columns: &[String],
     row: &Row,
@@ -123,7 +123,7 @@ pub fn row_line(
 /// study without rows), a flush after each chunk. A part (one shard of a sweep) is written by a
 /// [`PartWriter`]: its [`PartHeader`] line first, each row's global index and checksum, and the
 /// end line with the checksum of the whole part.
-pub struct RowWriter<'s, W: Write> {
+pub(crate) struct RowWriter<'s, W: Write> {
     out: Out<W>,
     format: RowFormat,
     columns: Vec<String>,
@@ -142,7 +142,7 @@ enum Out<W: Write> {
 
 impl<'s, W: Write> RowWriter<'s, W> {
     /// The unsharded sweep's bytes.
-    pub fn new(
+    pub(crate) fn new(
         out: W,
         format: RowFormat,
         columns: Vec<String>,
@@ -160,7 +160,7 @@ impl<'s, W: Write> RowWriter<'s, W> {
     }
 
     /// One shard's part file, described by `part` (its format is the part's).
-    pub fn part(
+    pub(crate) fn part(
         out: W,
         columns: Vec<String>,
         part: PartHeader,
@@ -189,7 +189,7 @@ impl<'s, W: Write> RowWriter<'s, W> {
     }
 
     /// Write the header if no row did (and a part's end line), flush, and give the writer back.
-    pub fn finish(mut self) -> std::io::Result<W> {
+    pub(crate) fn finish(mut self) -> std::io::Result<W> {
         self.start()?;
         match self.out {
             Out::Whole { mut out, .. } => {

@@ -68,22 +68,22 @@ use std::fmt::Write as _;
 use std::io::Write;
 
 /// The layout version of part files written by this build.
-pub const PART_LAYOUT: &str = "v2";
+pub(crate) const PART_LAYOUT: &str = "v2";
 /// Layouts of earlier builds, refused by name.
-pub const OLD_LAYOUTS: [&str; 1] = ["v1"];
+pub(crate) const OLD_LAYOUTS: [&str; 1] = ["v1"];
 /// First word of a part file.
-pub const PART_MAGIC: &str = "#advisor-part";
+pub(crate) const PART_MAGIC: &str = "#advisor-part";
 /// First word of a part's end line.
-pub const PART_END: &str = "#advisor-part-end";
+pub(crate) const PART_END: &str = "#advisor-part-end";
 /// The CSV column a part puts second, and the JSON key: the record's checksum.
-pub const CHECKSUM_COLUMN: &str = "checksum";
+pub(crate) const CHECKSUM_COLUMN: &str = "checksum";
 /// Most shards of one study: the merge holds one open file per part, and a count this large
 /// is already far beyond any `ulimit -n`.
-pub const MAX_SHARDS: usize = 100_000;
+pub(crate) const MAX_SHARDS: usize = 100_000;
 /// `kind` of a sweep's parts.
-pub const SWEEP_KIND: &str = "sweep";
+pub(crate) const SWEEP_KIND: &str = "sweep";
 /// The CSV column a part puts first, and the JSON key.
-pub const ROW_COLUMN: &str = "row";
+pub(crate) const ROW_COLUMN: &str = "row";
 
 /// A bad shard designation.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -107,9 +107,9 @@ pub struct Shard {
 
 impl Shard {
     /// The whole study, unsharded.
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+    pub(crate) const WHOLE: Shard = Shard { index: 0, count: 1 };
 
-    pub fn new(index: usize, count: usize) -> Result<Self, ShardError> {
+    pub(crate) fn new(index: usize, count: usize) -> Result<Self, ShardError> {
         if count == 0 {
             return Err(ShardError::ZeroCount);
         }
@@ -123,7 +123,7 @@ impl Shard {
     }
 
     /// Parse `I/N` (0-based `I`).
-    pub fn parse(text: &str) -> Result<Self, ShardError> {
+    pub(crate) fn parse(text: &str) -> Result<Self, ShardError> {
         let malformed = || ShardError::Malformed { text: text.into() };
         let (i, n) = text.split_once('/').ok_or_else(malformed)?;
         let whole = |s: &str| {
@@ -137,16 +137,16 @@ impl Shard {
         Self::new(whole(i)?, whole(n)?)
     }
 
-    pub fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         self.index
     }
 
-    pub fn count(self) -> usize {
+    pub(crate) fn count(self) -> usize {
         self.count
     }
 
     /// Number of rows of a study of `total` rows that this shard holds.
-    pub fn len(self, total: usize) -> usize {
+    pub(crate) fn len(self, total: usize) -> usize {
         if self.index >= total {
             0
         } else {
@@ -154,18 +154,13 @@ impl Shard {
         }
     }
 
-    /// Whether the shard of a study of `total` rows holds none.
-    pub fn is_empty(self, total: usize) -> bool {
-        self.len(total) == 0
-    }
-
     /// Global index of the shard's `k`-th row.
-    pub fn point(self, k: usize) -> usize {
+    pub(crate) fn point(self, k: usize) -> usize {
         self.index + k * self.count
     }
 
     /// Whether global row `g` belongs to this shard.
-    pub fn owns(self, g: usize) -> bool {
+    pub(crate) fn owns(self, g: usize) -> bool {
         g % self.count == self.index
     }
 }
@@ -194,23 +189,23 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 
 /// [`fnv1a64`] over bytes given in pieces (a file as it is streamed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Fnv1a64(u64);
+pub(crate) struct Fnv1a64(u64);
 
 impl Fnv1a64 {
     const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
     const PRIME: u64 = 0x0000_0100_0000_01b3;
 
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self(Self::OFFSET)
     }
 
-    pub fn update(&mut self, bytes: &[u8]) {
+    pub(crate) fn update(&mut self, bytes: &[u8]) {
         self.0 = bytes
             .iter()
             .fold(self.0, |h, &b| (h ^ u64::from(b)).wrapping_mul(Self::PRIME));
     }
 
-    pub fn finish(self) -> u64 {
+    pub(crate) fn finish(self) -> u64 {
         self.0
     }
 }
@@ -223,7 +218,7 @@ impl Default for Fnv1a64 {
 
 /// The checksum of a record: [`fnv1a64`] of its index as written (`digits`), a comma and the
 /// study's line (newline included).
-pub fn record_checksum(digits: &[u8], line: &[u8]) -> u64 {
+pub(crate) fn record_checksum(digits: &[u8], line: &[u8]) -> u64 {
     let mut h = Fnv1a64::new();
     h.update(digits);
     h.update(b",");
@@ -236,7 +231,7 @@ pub fn record_checksum(digits: &[u8], line: &[u8]) -> u64 {
 /// value's IEEE-754 bits in hex: exact, no formatting question), `choice NAME VALUE`, then
 /// `axis NAME V1,V2,…` in grid order (number axes as bits, choice axes as written, since the
 /// rows repeat the text).
-pub fn sweep_definition(base: &Problem, grid: &Grid, format: RowFormat) -> String {
+pub(crate) fn sweep_definition(base: &Problem, grid: &Grid, format: RowFormat) -> String {
     let bits = |v: Option<f64>| v.map_or("none".to_string(), |x| format!("{:016x}", x.to_bits()));
     let mut s = format!(
         "advisor sweep definition {PART_LAYOUT}\nversion {}\nformat {}\n",
@@ -265,7 +260,7 @@ pub fn sweep_definition(base: &Problem, grid: &Grid, format: RowFormat) -> Strin
 }
 
 /// The identity of a sweep: [`fnv1a64`] of its [`sweep_definition`].
-pub fn sweep_id(base: &Problem, grid: &Grid, format: RowFormat) -> u64 {
+pub(crate) fn sweep_id(base: &Problem, grid: &Grid, format: RowFormat) -> u64 {
     fnv1a64(sweep_definition(base, grid, format).as_bytes())
 }
 
@@ -292,7 +287,7 @@ pub struct PartHeader {
 
 impl PartHeader {
     /// The header of shard `shard` of a sweep.
-    pub fn sweep(base: &Problem, grid: &Grid, format: RowFormat, shard: Shard) -> Self {
+    pub(crate) fn sweep(base: &Problem, grid: &Grid, format: RowFormat, shard: Shard) -> Self {
         Self {
             kind: SWEEP_KIND.into(),
             id: sweep_id(base, grid, format),
@@ -306,7 +301,7 @@ impl PartHeader {
     }
 
     /// The line, `\n` included.
-    pub fn line(&self) -> String {
+    pub(crate) fn line(&self) -> String {
         let seed = self.seed.map(|s| format!(" seed={s}")).unwrap_or_default();
         let problem = self
             .problem
@@ -325,12 +320,12 @@ impl PartHeader {
     }
 
     /// Rows this part must hold.
-    pub fn rows(&self) -> usize {
+    pub(crate) fn rows(&self) -> usize {
         self.shard.len(self.points)
     }
 
     /// Parse a part's first line (with or without its newline); the error says what is wrong.
-    pub fn parse(line: &str) -> Result<Self, String> {
+    pub(crate) fn parse(line: &str) -> Result<Self, String> {
         let mut words = line.trim_end_matches(['\n', '\r']).split(' ');
         if words.next() != Some(PART_MAGIC) {
             return Err(format!("its first line does not start with '{PART_MAGIC}'"));
@@ -405,13 +400,13 @@ impl PartHeader {
 }
 
 /// A part's CSV column header from the study's: `row` and `checksum` first.
-pub fn tag_header(header: &str) -> String {
+pub(crate) fn tag_header(header: &str) -> String {
     format!("{ROW_COLUMN},{CHECKSUM_COLUMN},{header}")
 }
 
 /// A part's record: the study's `line` (`\n` included) with global index `g` and its
 /// [`record_checksum`] in front.
-pub fn tag(format: RowFormat, g: usize, line: &str) -> String {
+pub(crate) fn tag(format: RowFormat, g: usize, line: &str) -> String {
     let digits = g.to_string();
     let sum = record_checksum(digits.as_bytes(), line.as_bytes());
     match format {
@@ -430,7 +425,7 @@ pub fn tag(format: RowFormat, g: usize, line: &str) -> String {
 
 /// A record taken apart by [`untag`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Tagged {
+pub(crate) struct Tagged {
     /// The global index.
     pub row: usize,
     /// The checksum the record carries.
@@ -442,7 +437,7 @@ pub struct Tagged {
 /// The inverse of [`tag`]: the index and checksum of `record`, its study's line appended to
 /// `line`. `None` when the record does not start with an index and a checksum (16 lower-case
 /// hex digits) in the part's form.
-pub fn untag(format: RowFormat, record: &[u8], line: &mut Vec<u8>) -> Option<Tagged> {
+pub(crate) fn untag(format: RowFormat, record: &[u8], line: &mut Vec<u8>) -> Option<Tagged> {
     let rest = match format {
         RowFormat::Csv => record,
         RowFormat::Json => record.strip_prefix(format!("{{\"{ROW_COLUMN}\":").as_bytes())?,
@@ -483,12 +478,12 @@ pub fn untag(format: RowFormat, record: &[u8], line: &mut Vec<u8>) -> Option<Tag
 
 /// A part's last line, `\n` included: the number of records and the checksum of every byte
 /// before it.
-pub fn end_line(rows: usize, checksum: u64) -> String {
+pub(crate) fn end_line(rows: usize, checksum: u64) -> String {
     format!("{PART_END} rows={rows} checksum={checksum:016x}\n")
 }
 
 /// Parse a part's end line (with its newline): `(rows, checksum)`.
-pub fn parse_end_line(line: &[u8]) -> Option<(usize, u64)> {
+pub(crate) fn parse_end_line(line: &[u8]) -> Option<(usize, u64)> {
     let text = std::str::from_utf8(line.strip_suffix(b"\n")?).ok()?;
     let rest = text.strip_prefix(PART_END)?.strip_prefix(" rows=")?;
     let (rows, sum) = rest.split_once(" checksum=")?;
@@ -505,7 +500,7 @@ pub fn parse_end_line(line: &[u8]) -> Option<(usize, u64)> {
 /// Writes one part file as it is streamed: the header line and (CSV) the column header before
 /// the first record (or at [`PartWriter::finish`] for a shard without rows), each record tagged
 /// ([`tag`]), and the end line ([`end_line`]) with the checksum of everything before it.
-pub struct PartWriter<W: Write> {
+pub(crate) struct PartWriter<W: Write> {
     out: W,
     format: RowFormat,
     /// The header lines, until written.
@@ -517,7 +512,7 @@ pub struct PartWriter<W: Write> {
 impl<W: Write> PartWriter<W> {
     /// A part described by `header`; `columns` is the study's CSV column header line (`\n`
     /// included), `None` for JSON lines.
-    pub fn new(out: W, header: &PartHeader, columns: Option<&str>) -> Self {
+    pub(crate) fn new(out: W, header: &PartHeader, columns: Option<&str>) -> Self {
         let mut pending = header.line();
         if let Some(c) = columns {
             pending.push_str(&tag_header(c));
@@ -544,7 +539,7 @@ impl<W: Write> PartWriter<W> {
     }
 
     /// Global row `g`, the study's `line` (`\n` included).
-    pub fn record(&mut self, g: usize, line: &str) -> std::io::Result<()> {
+    pub(crate) fn record(&mut self, g: usize, line: &str) -> std::io::Result<()> {
         self.start()?;
         let record = tag(self.format, g, line);
         self.put(record.as_bytes())?;
@@ -552,12 +547,12 @@ impl<W: Write> PartWriter<W> {
         Ok(())
     }
 
-    pub fn flush(&mut self) -> std::io::Result<()> {
+    pub(crate) fn flush(&mut self) -> std::io::Result<()> {
         self.out.flush()
     }
 
     /// Write the end line, flush, and give the writer back.
-    pub fn finish(mut self) -> std::io::Result<W> {
+    pub(crate) fn finish(mut self) -> std::io::Result<W> {
         self.start()?;
         let end = end_line(self.rows, self.hash.finish());
         self.out.write_all(end.as_bytes())?;
@@ -598,7 +593,7 @@ mod tests {
         }
         assert_eq!(Shard::new(1, 4).unwrap().len(10), 3); // 1, 5, 9
         assert_eq!(Shard::new(3, 4).unwrap().len(10), 2); // 3, 7
-        assert!(Shard::new(5, 8).unwrap().is_empty(5));
+        assert_eq!(Shard::new(5, 8).unwrap().len(5), 0);
     }
 
     #[test]

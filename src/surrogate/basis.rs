@@ -25,14 +25,14 @@ pub enum Transform {
 }
 
 impl Transform {
-    pub fn apply(self, x: f64) -> f64 {
+    pub(crate) fn apply(self, x: f64) -> f64 {
         match self {
             Self::Linear => x,
             Self::Log => x.ln(),
         }
     }
 
-    pub fn invert(self, t: f64) -> f64 {
+    pub(crate) fn invert(self, t: f64) -> f64 {
         match self {
             Self::Linear => t,
             Self::Log => t.exp(),
@@ -48,11 +48,11 @@ pub struct Scale {
 }
 
 impl Scale {
-    pub fn to_unit(&self, t: f64) -> f64 {
+    pub(crate) fn to_unit(self, t: f64) -> f64 {
         2.0 * (t - self.lo) / (self.hi - self.lo) - 1.0
     }
 
-    pub fn from_unit(&self, u: f64) -> f64 {
+    pub(crate) fn of_unit(self, u: f64) -> f64 {
         self.lo + (u + 1.0) * 0.5 * (self.hi - self.lo)
     }
 }
@@ -60,12 +60,12 @@ impl Scale {
 pub use crate::numerics::monomials::{exponents, n_terms, poly_row, poly_row_deriv};
 
 /// Cubic radial function φ(r) = r³.
-pub fn phi(r: f64) -> f64 {
+pub(crate) fn phi(r: f64) -> f64 {
     r * r * r
 }
 
 /// Euclidean distance.
-pub fn dist(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y) * (x - y))
@@ -74,7 +74,7 @@ pub fn dist(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Value of the RBF interpolant `Σ w_j φ(‖u − c_j‖) + a_0 + Σ a_i u_i`.
-pub fn rbf_eval(centers: &[Vec<f64>], weights: &[f64], tail: &[f64], u: &[f64]) -> f64 {
+pub(crate) fn rbf_eval(centers: &[Vec<f64>], weights: &[f64], tail: &[f64], u: &[f64]) -> f64 {
     let radial: f64 = centers
         .iter()
         .zip(weights)
@@ -84,7 +84,13 @@ pub fn rbf_eval(centers: &[Vec<f64>], weights: &[f64], tail: &[f64], u: &[f64]) 
 }
 
 /// ∂/∂u_j of the RBF interpolant: ∂φ(‖u − c‖)/∂u_j = 3 r (u_j − c_j).
-pub fn rbf_deriv(centers: &[Vec<f64>], weights: &[f64], tail: &[f64], u: &[f64], j: usize) -> f64 {
+pub(crate) fn rbf_deriv(
+    centers: &[Vec<f64>],
+    weights: &[f64],
+    tail: &[f64],
+    u: &[f64],
+    j: usize,
+) -> f64 {
     let radial: f64 = centers
         .iter()
         .zip(weights)

@@ -558,7 +558,7 @@ fn constraint_reports(
                 inputs
                     .iter()
                     .zip(q)
-                    .map(|(i, &u)| (i.name.clone(), i.transform.invert(i.scale.from_unit(u))))
+                    .map(|(i, &u)| (i.name.clone(), i.transform.invert(i.scale.of_unit(u))))
                     .collect()
             })
             .collect();

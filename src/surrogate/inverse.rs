@@ -30,7 +30,7 @@ impl Limit {
         }
     }
 
-    pub fn describe(&self) -> String {
+    pub(crate) fn describe(&self) -> String {
         let op = match self.cmp {
             Cmp::Le => "<=",
             Cmp::Ge => ">=",
@@ -41,9 +41,9 @@ impl Limit {
 
 /// Halvings of the inverse questions' bracket at most (the bracket is 1/400 of the box; 2⁻¹⁰⁰ of
 /// it is below any double's resolution, so the bisection ends on floating point first).
-pub const INVERSE_BISECTIONS: u64 = 100;
+pub(crate) const INVERSE_BISECTIONS: u64 = 100;
 /// Steps of the scan from the preferred end of the range before the bisection.
-pub const INVERSE_SCAN_STEPS: usize = 400;
+pub(crate) const INVERSE_SCAN_STEPS: usize = 400;
 
 /// Answer of an inverse question.
 #[derive(Debug, Clone, PartialEq)]

@@ -58,7 +58,7 @@ pub use model::{
 use crate::spelling::{Describe, Plain, Setting, Spelling};
 
 /// Identifies the file format of a model file.
-pub const FORMAT: &str = "advisor-surrogate/1";
+pub(crate) const FORMAT: &str = "advisor-surrogate/1";
 
 /// Errors of fitting and evaluating surrogates; each names the column, row or setting at fault.
 #[derive(Debug, Clone, PartialEq)]
@@ -190,7 +190,7 @@ pub enum SurrogateError {
 
 impl SurrogateError {
     /// True when the question has no answer (a result, not bad input).
-    pub fn is_infeasible(&self) -> bool {
+    pub(crate) fn is_infeasible(&self) -> bool {
         matches!(self, Self::BoxesDisjoint { .. } | Self::NoSolution { .. })
     }
 }
@@ -387,7 +387,7 @@ impl std::error::Error for SurrogateError {}
 
 /// Append each of `items` that `dst` does not hold yet, in order: every warning said once,
 /// however many models or points raise it.
-pub fn extend_once<T: PartialEq>(dst: &mut Vec<T>, items: impl IntoIterator<Item = T>) {
+pub(crate) fn extend_once<T: PartialEq>(dst: &mut Vec<T>, items: impl IntoIterator<Item = T>) {
     for item in items {
         if !dst.contains(&item) {
             dst.push(item);

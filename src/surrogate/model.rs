@@ -207,7 +207,7 @@ impl ModelFile {
 
     /// Every model well formed and finite ([`Model`]'s checks), one model per response: what
     /// [`ModelFile::from_json`] requires of a file, and `fit` of what it writes.
-    pub fn check(&self) -> Result<(), SurrogateError> {
+    pub(crate) fn check(&self) -> Result<(), SurrogateError> {
         for (i, m) in self.models.iter().enumerate() {
             m.check()?;
             if self.models[..i]
@@ -299,7 +299,7 @@ impl Model {
     }
 
     /// Index of input `name`.
-    pub fn input_index(&self, name: &str) -> Option<usize> {
+    pub(crate) fn input_index(&self, name: &str) -> Option<usize> {
         self.inputs.iter().position(|i| i.name == name)
     }
 

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::numerics::accuracy::{rmse, rrmse_pct, Rating};
 
 /// Coefficient of determination.
-pub fn r_squared(y: &[f64], yhat: &[f64]) -> f64 {
+pub(crate) fn r_squared(y: &[f64], yhat: &[f64]) -> f64 {
     let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
     let ss_tot: f64 = y.iter().map(|v| (v - mean) * (v - mean)).sum();
     let ss_res: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b) * (a - b)).sum();
@@ -53,7 +53,7 @@ pub struct Quality {
 impl Quality {
     /// Figures from the data `y`, in-sample predictions `fit` and cross-validated predictions
     /// `cv` (row, prediction: a row may be predicted by several folds).
-    pub fn new(y: &[f64], fit: &[f64], cv: &[(usize, f64)], method: String) -> Self {
+    pub(crate) fn new(y: &[f64], fit: &[f64], cv: &[(usize, f64)], method: String) -> Self {
         let (cv_rmse, cv_rrmse_pct, cv_max_abs_error) = cv_figures(y, cv);
         Self {
             n: y.len(),
@@ -70,7 +70,7 @@ impl Quality {
 
 /// RMSE, RRMSE (%) and largest absolute error of the cross-validated predictions `cv` (row,
 /// prediction) against the data `y`, over every prediction.
-pub fn cv_figures(y: &[f64], cv: &[(usize, f64)]) -> (f64, f64, f64) {
+pub(crate) fn cv_figures(y: &[f64], cv: &[(usize, f64)]) -> (f64, f64, f64) {
     let (actual, predicted): (Vec<f64>, Vec<f64>) = cv.iter().map(|&(i, v)| (y[i], v)).unzip();
     let max = actual
         .iter()

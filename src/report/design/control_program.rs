@@ -28,7 +28,7 @@ pub const PROGRAM_SECTIONS: [&str; 7] = [
 
 /// What the report is about.
 #[derive(Clone, Copy)]
-pub struct ProgramInput<'a> {
+pub(crate) struct ProgramInput<'a> {
     pub problem: &'a Problem,
     pub spec: &'a ControlSpec,
     pub result: &'a ControlResult,
@@ -287,7 +287,7 @@ fn points_section(i: &ProgramInput) -> Section {
 }
 
 /// Build the control-program report: the sections in order ([`PROGRAM_SECTIONS`]).
-pub fn build_program(input: ProgramInput) -> Result<Report, ReportError> {
+pub(crate) fn build_program(input: ProgramInput) -> Result<Report, ReportError> {
     let sections = vec![
         design_section(&input),
         rule_section(&input)?,

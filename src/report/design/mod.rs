@@ -28,7 +28,7 @@ use overview::{comparison_section, problem_section};
 use studies::{map_figures, response_time_section, sensitivity};
 
 /// Why a report could not be built: a figure could not be drawn.
-pub type ReportError = PlotError;
+pub(crate) type ReportError = PlotError;
 
 /// Section headings, in order (the tests look for each).
 pub const SECTIONS: [&str; 12] = [
@@ -96,7 +96,7 @@ pub struct Report {
 
 /// What the report is about.
 #[derive(Clone, Copy)]
-pub struct ReportInput<'a> {
+pub(crate) struct ReportInput<'a> {
     pub problem: &'a Problem,
     pub pmax_pa: f64,
     pub result: &'a OptimizeResult,
@@ -118,7 +118,7 @@ pub struct ReportInput<'a> {
 pub use crate::optimize::robust::{PAPER_MASS_KG, PAPER_OPENING_M, PAPER_RESPONSE_TIME_S};
 
 /// The report warns when the rod comes to rest closer than this fraction of the stroke to an end.
-pub const STROKE_WARNING_FRACTION: f64 = 0.05;
+pub(crate) const STROKE_WARNING_FRACTION: f64 = 0.05;
 
 /// A pressure in MPa with one decimal and a typographic minus (`−0.1 MPa`), for prose.
 fn prose_mpa(pa: f64) -> String {
@@ -238,16 +238,16 @@ fn physics_differences(runs: &[PhysicsRun]) -> String {
 // ---------------------------------------------------------------------------
 // formatting (the same as the `optimize` table)
 
-pub fn fmt_time(s: f64) -> String {
+pub(crate) fn fmt_time(s: f64) -> String {
     format_fixed(s, Dim::Time)
 }
-pub fn fmt_pressure(pa: f64) -> String {
+pub(crate) fn fmt_pressure(pa: f64) -> String {
     format_fixed(pa, Dim::Pressure)
 }
-pub fn fmt_speed(v: f64) -> String {
+pub(crate) fn fmt_speed(v: f64) -> String {
     format_fixed(v, Dim::Velocity)
 }
-pub fn fmt_distance(m: f64) -> String {
+pub(crate) fn fmt_distance(m: f64) -> String {
     format_fixed(m, Dim::Length)
 }
 fn fmt_area(a: Option<f64>) -> String {
@@ -256,12 +256,12 @@ fn fmt_area(a: Option<f64>) -> String {
 
 /// A throttle's area in words, `upper_m2` the upper bound of its search box: the statement
 /// every output gives ([`crate::optimize::throttle_statement`]).
-pub fn fmt_throttle(a: Option<f64>, upper_m2: Option<f64>) -> String {
+pub(crate) fn fmt_throttle(a: Option<f64>, upper_m2: Option<f64>) -> String {
     crate::optimize::throttle_statement(a, upper_m2)
 }
 
 /// [`fmt_throttle`] for a table column ([`crate::optimize::throttle_brief`]).
-pub fn fmt_throttle_short(a: Option<f64>, upper_m2: Option<f64>) -> String {
+pub(crate) fn fmt_throttle_short(a: Option<f64>, upper_m2: Option<f64>) -> String {
     crate::optimize::throttle_brief(a, upper_m2)
 }
 
@@ -351,7 +351,7 @@ fn reference_metrics(a: &DesignAnalysis) -> (Option<Metrics>, Option<Metrics>) {
 }
 
 /// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
-pub fn build(input: ReportInput) -> Result<Report, ReportError> {
+pub(crate) fn build(input: ReportInput) -> Result<Report, ReportError> {
     let ReportInput {
         problem,
         pmax_pa,
@@ -434,7 +434,7 @@ pub fn build(input: ReportInput) -> Result<Report, ReportError> {
 
 /// A point of the envelope in words with its physics: `160 kg retract, bulk_modulus -15 %,
 /// paper physics` (the nominal parameters named as such).
-pub fn point_words(p: &Point, env: &Envelope) -> String {
+pub(crate) fn point_words(p: &Point, env: &Envelope) -> String {
     match p.physics {
         crate::problem::Physics::Realistic => p.label(env),
         other => format!("{}, {} physics", p.label(env), other.name()),
@@ -464,7 +464,7 @@ fn reference_words(problem: &Problem, env: &Envelope) -> String {
 
 /// The envelope in words: `m = 80 kg .. 160 kg, extend and retract, bulk_modulus
 /// 1.479 GPa..2.001 GPa, 200 Monte Carlo samples` (`m = 47 kg, extend` for one point).
-pub fn envelope_words(rr: &RobustResult) -> String {
+pub(crate) fn envelope_words(rr: &RobustResult) -> String {
     let env = &rr.envelope;
     let (lo, hi) = env.masses.range();
     let mut s = if lo == hi {

@@ -62,7 +62,7 @@ fn load_label(l: &LandingTrace) -> String {
 /// (a) position and (b) the settling within `SETTLING_WINDOW_MM` of the target against time,
 /// (c) speed, one line per load; the falling edges marked, the tolerance band around the
 /// target.
-pub fn landing_svg(
+pub(crate) fn landing_svg(
     landings: &[LandingTrace],
     target_of: impl Fn(Direction) -> f64,
     tolerance_m: f64,
@@ -133,7 +133,7 @@ pub fn landing_svg(
 /// The rule of each direction (lead against speed, the table's points joined as the controller
 /// interpolates them) with the envelope points (speed at the falling edge, lead that lands
 /// them) as dots.
-pub fn rule_svg(
+pub(crate) fn rule_svg(
     rules: &[(Direction, SwitchOffRule)],
     points: &[(Direction, f64, f64)],
 ) -> Result<String, PlotError> {
@@ -163,7 +163,7 @@ pub fn rule_svg(
 }
 
 /// Final position − target across the loads, the envelope's ends marked, the tolerance band.
-pub fn error_across_loads_svg(
+pub(crate) fn error_across_loads_svg(
     scans: &[LoadScan],
     envelope_kg: (f64, f64),
     tolerance_m: f64,
@@ -203,7 +203,7 @@ pub fn error_across_loads_svg(
 }
 
 /// The worst cycle time against the tolerance, searched and best known, the one asked marked.
-pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, PlotError> {
+pub(crate) fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, PlotError> {
     let tol: Vec<f64> = scan.tolerance_m.iter().map(|t| t * MM).collect();
     let mut searched = line(
         "the search at this tolerance".into(),
@@ -234,7 +234,7 @@ pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, Plot
 
 /// The final position − target of each load and physics against the scan offset, the
 /// tolerance band.
-pub fn offsets_svg(scans: &[OffsetScan], tolerance_m: f64) -> Result<String, PlotError> {
+pub(crate) fn offsets_svg(scans: &[OffsetScan], tolerance_m: f64) -> Result<String, PlotError> {
     let series = scans
         .iter()
         .map(|s| {

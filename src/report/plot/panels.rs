@@ -68,7 +68,7 @@ pub struct Panel {
 impl Panel {
     /// A panel with left-axis series only: no right axis, markers, reference lines or log axis
     /// (set those fields with struct-update syntax where needed).
-    pub fn new(
+    pub(crate) fn new(
         title: impl Into<String>,
         x_label: impl Into<String>,
         y_label: impl Into<String>,

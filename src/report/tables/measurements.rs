@@ -12,7 +12,7 @@ use crate::validate::{Signal, SignalFit};
 use std::fmt::Write;
 
 /// The dimension of a signal, for showing it in its display unit (MPa, mm).
-pub fn dim(s: Signal) -> Dim {
+pub(crate) fn dim(s: Signal) -> Dim {
     match s {
         Signal::SpoolPosition | Signal::Position => Dim::Length,
         Signal::Velocity => Dim::Velocity,
@@ -22,7 +22,7 @@ pub fn dim(s: Signal) -> Dim {
 }
 
 /// Table of the fit figures.
-pub fn signals_table(s: &mut String, fits: &[SignalFit]) {
+pub(crate) fn signals_table(s: &mut String, fits: &[SignalFit]) {
     let _ = writeln!(
         s,
         "  {:<18} {:>8} {:>16} {:>10}  rating",

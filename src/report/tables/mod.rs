@@ -20,12 +20,12 @@ use crate::units::{format_quantity, Dim};
 use std::fmt::Write;
 
 /// One `label  value` line.
-pub fn line(s: &mut String, label: &str, value: String) {
+pub(crate) fn line(s: &mut String, label: &str, value: String) {
     let _ = writeln!(s, "  {label:<22} {value}");
 }
 
 /// A design in a few words: opening, response time, throttles ([`throttles_brief`]).
-pub fn design_brief(d: &Design, space: &DesignSpace) -> String {
+pub(crate) fn design_brief(d: &Design, space: &DesignSpace) -> String {
     let (a, b) = throttles_brief(d, space);
     format!(
         "opening {}, t_sp {}, throttles A/B {a}/{b}",
@@ -36,7 +36,7 @@ pub fn design_brief(d: &Design, space: &DesignSpace) -> String {
 
 /// Throttles A and B of a design for a table column: "none" for no throttle and for one at the
 /// upper bound of its box in `space`.
-pub fn throttles_brief(d: &Design, space: &DesignSpace) -> (String, String) {
+pub(crate) fn throttles_brief(d: &Design, space: &DesignSpace) -> (String, String) {
     let throttle = |t: Option<f64>, var| {
         crate::report::design::fmt_throttle_short(t, space.bounds(var).map(|b| b.1))
     };
@@ -47,7 +47,7 @@ pub fn throttles_brief(d: &Design, space: &DesignSpace) -> (String, String) {
 }
 
 /// Describe the scenario in one line.
-pub fn scenario_line(p: &Problem) -> String {
+pub(crate) fn scenario_line(p: &Problem) -> String {
     let q = &p.params;
     let throttle = |t: Option<f64>| t.map_or("none".to_string(), |a| format_quantity(a, Dim::Area));
     format!(
@@ -70,7 +70,7 @@ pub fn scenario_line(p: &Problem) -> String {
 /// The header of a run's table: `COMMAND: scenario`, the physics, and every parameter the
 /// scenario line does not show that differs from the paper's problem (set by `--set`, a
 /// problem file or the preset), so that the table says what was run.
-pub fn header(s: &mut String, command: &str, p: &Problem) {
+pub(crate) fn header(s: &mut String, command: &str, p: &Problem) {
     let _ = writeln!(s, "{command}: {}", scenario_line(p));
     let _ = writeln!(s, "physics: {}", p.physics_summary());
     // Shown by the scenario line (or the physics line) already.
@@ -106,7 +106,7 @@ pub fn header(s: &mut String, command: &str, p: &Problem) {
 }
 
 /// Metrics table lines.
-pub fn metrics_table(s: &mut String, m: &Metrics) {
+pub(crate) fn metrics_table(s: &mut String, m: &Metrics) {
     use crate::report::peaks;
     line(s, "steady speed", format!("{:.4} m/s", m.steady_speed_m_s));
     line(

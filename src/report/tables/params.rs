@@ -8,7 +8,7 @@ use std::fmt::Write;
 
 /// One parameter as a row: name, SI unit, default (`None`: absent by default), allowed range
 /// and meaning.
-pub type ParamRow = (
+pub(crate) type ParamRow = (
     &'static str,
     &'static str,
     Option<f64>,
