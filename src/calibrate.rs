@@ -9,7 +9,7 @@
 //!
 //! **Method.** Levenberg–Marquardt with Marquardt's diagonal scaling,
 //! `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, forward-difference Jacobian (columns computed in parallel
-//! with rayon, step `FD_STEP · max(|θ|, 0.01·(hi − lo))` with [`FD_STEP`] = 1e-2, taken backwards at the upper bound),
+//! with rayon, step `FD_STEP · max(|θ|, 0.01·(hi − lo))` with `FD_STEP` = 1e-2, taken backwards at the upper bound),
 //! and projection of every trial point onto the bounds. A parameter sitting on a bound whose
 //! gradient points outwards is held there for that iteration (projected LM with an active
 //! set), so the step is not wasted against the bound. A trial whose simulation fails (e.g. the

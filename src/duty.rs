@@ -1,23 +1,23 @@
 //! What the paper's scenario fixes that a machine does not: where the rod brakes, the volume of
 //! the lines, how well the friction is known, and what valve closes the port. The answer of a
 //! run, re-simulated with each changed, so that every answer says how far its numbers hang on
-//! them ([`check`], [`DutyChecks`]).
+//! them (`check`, [`DutyChecks`]).
 //!
 //! * **Braking position.** With the paper's zero dead volume the trapped oil's stiffness grows as
 //!   `E·S²/V`, `V = S·(distance to the end)`: the nearer the end the rod brakes, the higher the
-//!   peak. The run is repeated braking [`POSITION_SHIFT_FRACTION`] of the stroke nearer the end
+//!   peak. The run is repeated braking `POSITION_SHIFT_FRACTION` of the stroke nearer the end
 //!   it moves towards and as far farther away (position-triggered, from the run-up before it,
 //!   `Problem::run_up_start`), and the answer suggests the range to check
-//!   ([`suggested_range`]).
+//!   (`suggested_range`).
 //! * **Line volume.** The paper's problem has no port, hose or pipe volume, so the trapped oil
 //!   is the chamber's alone; a real line adds its oil and its wall's compliance, and the braking
 //!   peak falls (20.6 → 6.6 MPa at 47 kg, 0.42 mm, an instant valve, with 2 m of ½″ hose per
-//!   port). A problem without any dead or line volume is run again with [`TYPICAL_LINE`] on
+//!   port). A problem without any dead or line volume is run again with `TYPICAL_LINE` on
 //!   both ports, and the answer says what that does to its peak and braking time.
 //! * **Friction.** The braking time is the last instant `|v|` exceeds v_stop: the decay of the
 //!   ringing of the mass on the trapped oil, which the damping sets, that is the friction
-//!   parameters, the least known inputs. The run is repeated at [`FRICTION_FACTORS`] of the
-//!   viscous friction; a change of the braking time beyond [`FRICTION_LARGE`] is said, with the
+//!   parameters, the least known inputs. The run is repeated at `FRICTION_FACTORS` of the
+//!   viscous friction; a change of the braking time beyond `FRICTION_LARGE` is said, with the
 //!   settling time and the peak beside it.
 //! * **Valve.** A response time is a metering time: the port closes over it (SPEC §1), or over
 //!   its last part with an overlap ([`SpoolLaw::metering_time_s`]). A standard on/off valve
@@ -67,7 +67,7 @@ impl TypicalLine {
     }
 }
 
-/// The line-volume check: the run with [`TYPICAL_LINE`] on both ports.
+/// The line-volume check: the run with `TYPICAL_LINE` on both ports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LineCheck {
     pub line: TypicalLine,
@@ -107,9 +107,9 @@ pub(crate) const SOFT_SHIFT_METERING_S: f64 = 0.3;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ValveKind {
-    /// Up to [`ON_OFF_METERING_S`]: a standard on/off solenoid valve.
+    /// Up to `ON_OFF_METERING_S`: a standard on/off solenoid valve.
     OnOff,
-    /// Up to [`SOFT_SHIFT_METERING_S`]: a proportional valve's ramp, a soft-shift valve, or a
+    /// Up to `SOFT_SHIFT_METERING_S`: a proportional valve's ramp, a soft-shift valve, or a
     /// throttle that slows the spool (a pilot choke).
     SoftShift,
     /// Longer: a proportional valve's ramp.
@@ -210,7 +210,7 @@ pub struct FrictionCheck {
     pub viscous_friction_n_s_m: f64,
     /// The braking time's threshold v_stop, m/s.
     pub stop_speed_m_s: f64,
-    /// The runs at [`FRICTION_FACTORS`] of it (`None` where the run failed).
+    /// The runs at `FRICTION_FACTORS` of it (`None` where the run failed).
     pub variants: Vec<Option<Variant>>,
 }
 

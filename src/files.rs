@@ -2,7 +2,7 @@
 //! Python package's `report(out=...)` and `calibrate(out=...)`, the FMU export), so that no
 //! output can replace what is not its own:
 //!
-//! * **What the path is** decides how it is written ([`destination`]). A symbolic link is
+//! * **What the path is** decides how it is written (`destination`). A symbolic link is
 //!   followed to its target (a chain of links too), and the target is written: the link stays
 //!   a link. A regular file, or a path that does not exist yet, is written into a temporary
 //!   file in the same folder and renamed over the destination only when complete and synced
@@ -235,7 +235,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Refuse to write `path` (given by `setting`) if it is one of this run's inputs (noted, or
 /// named in `inputs`: given but not yet read), naming both settings, or if it names what no
-/// output may be written to ([`destination`]). To be called before any work.
+/// output may be written to (`destination`). To be called before any work.
 pub fn check_output(setting: &str, path: &Path, inputs: &[(&str, &Path)]) -> Result<(), FileError> {
     let read: Vec<(String, PathBuf)> = INPUTS.lock().map(|v| v.clone()).unwrap_or_default();
     let named = inputs
@@ -260,7 +260,7 @@ pub fn check_output(setting: &str, path: &Path, inputs: &[(&str, &Path)]) -> Res
 /// An output file: for a regular file, written under a temporary name in its folder and renamed
 /// over the destination by [`AtomicFile::commit`] (dropped without a commit, e.g. on an error,
 /// it removes the temporary file and leaves the destination as it was); for a device or a pipe,
-/// the node itself, written as the bytes come ([`destination`]).
+/// the node itself, written as the bytes come (`destination`).
 pub struct AtomicFile {
     /// The path as given (for messages).
     given: PathBuf,

@@ -16,7 +16,7 @@
 //!
 //! An optional parameter (`throttle_a`, `end_stop_stiffness`, …) is a Float64 whose value 0
 //! means "none": every optional parameter's range excludes 0, so the encoding is unambiguous.
-//! The parameters a controller may retune between steps ([`TUNABLE`]) are `tunable`, the others
+//! The parameters a controller may retune between steps (`TUNABLE`) are `tunable`, the others
 //! `fixed`. `direction` is kept for completeness: in co-simulation the sign of `spool_command`
 //! sets the direction. `pulse_on`, `pulse_off`, `end_time`, `stop_speed` and
 //! `permissible_pressure` describe `advisor simulate`'s scenario and metrics; the FMU keeps them
@@ -73,7 +73,7 @@ pub(crate) fn output_names() -> &'static [&'static str] {
     &TRACE_COLUMNS[1..]
 }
 
-/// The value of output `k` (in [`output_names`] order) of a trace row.
+/// The value of output `k` (in `output_names` order) of a trace row.
 pub fn output_value(row: &TraceRow, k: usize) -> Option<f64> {
     Some(match k {
         0 => row.spool_position_m,
@@ -181,7 +181,7 @@ pub enum Variable {
     Time,
     SpoolCommand,
     ExternalForce,
-    /// Output `k` in [`output_names`] order.
+    /// Output `k` in `output_names` order.
     Output(usize),
     Param(&'static ParamSpec),
     Choice(Choice),

@@ -3,13 +3,13 @@
 //! [`RowSink`] as the points finish.
 //!
 //! * Point order is fixed: the last axis varies fastest, whatever the thread count.
-//! * Memory stays flat: points are evaluated in chunks of [`chunk_size`] (2 × threads × 8); a
+//! * Memory stays flat: points are evaluated in chunks of `chunk_size` (2 × threads × 8); a
 //!   chunk's rows are handed to the sink in order and dropped before the next chunk starts. No
 //!   trajectory is ever kept ([`Options::default`] keeps no steps).
 //! * A point that fails (end of stroke, solver failure, inconsistent parameters) becomes a row
 //!   whose result is the [`PointError`]; the study goes on.
 //!
-//! * A study can run one shard of its rows ([`run_shard`], [`shard::Shard`]: the rows `≡ I mod
+//! * A study can run one shard of its rows (`run_shard`, [`shard::Shard`]: the rows `≡ I mod
 //!   N`), for a cluster's job array; [`merge::merge`] puts the parts back together.
 //!
 //! No printing here: [`rows`] gives the rows their bytes (CSV, JSON lines) for any `Write`, the
@@ -33,7 +33,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 pub(crate) const MAX_POINTS: usize = 100_000_000;
 
 /// The metric columns of a sweep row, in order (SPEC §4). The names are the serde keys of
-/// [`Metrics`]; [`metric_values`] looks the values up by these names, so a renamed field
+/// [`Metrics`]; `metric_values` looks the values up by these names, so a renamed field
 /// fails the unit test instead of silently producing an empty column.
 pub const METRIC_COLUMNS: [&str; 15] = [
     "steady_speed_m_s",

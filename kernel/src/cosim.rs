@@ -8,7 +8,7 @@
 //! * `spool_command` `u ∈ [−1, 1]`: the spool's target is `u · (overlap + opening)`, the port
 //!   opening `u · opening` (the sign is the direction: `u > 0` supplies chamber 1 and extends).
 //!   The spool follows the target through the problem's response law
-//!   ([`crate::model::valve::follow`]): a ramp at `(overlap + opening) / t_sp`, a first-order lag
+//!   (`crate::model::valve::follow`): a ramp at `(overlap + opening) / t_sp`, a first-order lag
 //!   with `t_sp / 3`, or instantly. The spool position is carried across steps, so a ramp
 //!   interrupted by a new command goes on from where it was. The valve's dead time is the
 //!   importer's to model (a transport delay before the input): a problem with one is refused.
@@ -17,7 +17,7 @@
 //!
 //! Within a step the spool law is split where it is not smooth (ramp end, zero crossing,
 //! first-order closing) and the integrator restarts there, as in [`crate::simulate()`]: the same
-//! [`crate::simulate::integrate_phase`], the same solver settings
+//! `crate::simulate::integrate_phase`, the same solver settings
 //! ([`crate::simulate::solver_settings`]), the same stroke-end checks. A step whose inputs and
 //! spool law continue those of the previous one carries the integrator's step size over; any
 //! change restarts it small. Driven with the pulse command at communication points that include

@@ -4,7 +4,7 @@
 //! bound; the doors call it and word its typed errors in their own terms (a flag, a keyword
 //! argument, a resource file).
 //!
-//! * **Files** are read by [`read_input`] / [`read_input_bytes`]: at most [`MAX_INPUT_BYTES`]
+//! * **Files** are read by [`read_input`] / `read_input_bytes`: at most `MAX_INPUT_BYTES`
 //!   (the read stops one byte past the limit, so `/dev/zero` or a named pipe that never ends
 //!   costs 64 MiB, not the machine). Everything parsed from a file is then bounded by its size:
 //!   a CSV line, a JSON or TOML value. Nesting depth is bounded by the parsers themselves
@@ -46,7 +46,7 @@ pub enum ReadError {
         #[source]
         error: std::io::Error,
     },
-    /// The file holds more than [`MAX_INPUT_BYTES`].
+    /// The file holds more than `MAX_INPUT_BYTES`.
     #[error("{setting} {}: larger than {} MiB, the limit of an input file", path.display(), limit_bytes >> 20)]
     TooLarge {
         setting: String,
@@ -82,7 +82,7 @@ impl ReadError {
     }
 }
 
-/// Read the input file `path` given by `setting`, at most [`MAX_INPUT_BYTES`], as UTF-8 text.
+/// Read the input file `path` given by `setting`, at most `MAX_INPUT_BYTES`, as UTF-8 text.
 pub fn read_input(setting: &str, path: &Path) -> Result<String, ReadError> {
     let bytes = read_input_bytes(setting, path)?;
     String::from_utf8(bytes).map_err(|e| ReadError::NotText {

@@ -27,7 +27,7 @@
 //! valve feeds (the pump's relief setting). So each chamber reports the level at the falling
 //! edge, the rise the braking adds above it, its highest pressure over the whole cycle and its
 //! stall level, and says which of them is its peak ([`PeakSource`]); the rating pressure is the
-//! highest of them over both chambers. A rise within [`DRIVING_RISE_FRACTION`] of the supply
+//! highest of them over both chambers. A rise within `DRIVING_RISE_FRACTION` of the supply
 //! pressure counts as none (the peak is the driving pressure).
 //!
 //! **What the braking time measures.** The velocity threshold is crossed for the last time

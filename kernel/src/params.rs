@@ -11,14 +11,14 @@
 //!   violates: `pump_pressure: 100.0000001 MPa is out of range, allowed (0, 100 MPa]`.
 //! * **Unit hints** for a bare number (a number without unit is SI): when it is out of range,
 //!   or a bare pressure below 1000 (SPEC §4), or far outside the paper's range, the hint is the
-//!   same number with another common unit of the dimension ([`crate::units::hint_units`]) that
-//!   lands inside the allowed range and within [`FAR_FACTOR`] of the paper's range, the one
+//!   same number with another common unit of the dimension (`crate::units::hint_units`) that
+//!   lands inside the allowed range and within `FAR_FACTOR` of the paper's range, the one
 //!   nearest the parameter's reference magnitude (its default, else [`ParamSpec::typical`]) in
 //!   decades: `--opening 0.32` → `did you mean 0.32mm?`, `--response-time 20` → `20ms`,
 //!   `--throttle-b 20` → `20mm2`, `transition_pressure=500` → `500Pa` (not `500MPa`, out of
 //!   range), `pump_pressure=63` → `63bar`. No unit fits → no hint. A list of bare numbers gets
 //!   one unit for the whole list (`0.12,0.22,0.32mm`).
-//! * **Notes** (stderr, exit status unchanged): a value more than [`FAR_FACTOR`] outside the
+//! * **Notes** (stderr, exit status unchanged): a value more than `FAR_FACTOR` outside the
 //!   range the paper studies ([`ParamSpec::paper_range`]: mass 17–57 kg, opening 0.12–0.52 mm,
 //!   response time 0–50 ms, pump pressure 2.5–12.5 MPa, pulse edges 0–10 ms and 210–310 ms)
 //!   earns a [`ParamNote`], with a unit hint
@@ -163,7 +163,7 @@ pub(crate) const FAR_FACTOR: f64 = 10.0;
 /// A remark about an accepted value that the user should see (stderr), not an error.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamNote {
-    /// The value is more than [`FAR_FACTOR`] outside the range the paper studies: its figures
+    /// The value is more than `FAR_FACTOR` outside the range the paper studies: its figures
     /// and the trends fitted to them do not describe it. `hint` is set when the value came as a
     /// bare number (SI) and another unit would land in the range (`0.032mm`).
     FarOutsidePaperRange {
@@ -232,7 +232,7 @@ pub struct ParamSpec {
     /// Meaning, for help texts and reports.
     pub doc: &'static str,
     /// The range the paper studies (SI, `lo ≤ hi`), where it has one: values far outside it get
-    /// a [`ParamNote`], and unit hints must land inside its [`FAR_FACTOR`] band.
+    /// a [`ParamNote`], and unit hints must land inside its `FAR_FACTOR` band.
     pub paper_range: Option<(f64, f64)>,
     /// A typical magnitude (SI) for a parameter whose default is absent or zero: the reference
     /// unit hints aim at and range messages take their unit from.

@@ -3,7 +3,7 @@
 //! for the stroke ends, and take the braking metrics from the dense output.
 //!
 //! The run lasts to `t_off + 0.4 s` (or `end_time`) and is extended in 0.4 s chunks while the
-//! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to [`MAX_EXTENSION_S`].
+//! rod still moved (|v| > v_stop) in the last [`SETTLE_S`], up to `MAX_EXTENSION_S`.
 //!
 //! **Position-triggered switch-off**. With `switch_off_position` (or a
 //! [`SwitchOffRule`]) the falling edge is not at `pulse_off` but at the first instant `t_off`
@@ -18,7 +18,7 @@
 //! root is located on the step's dense output (the exact cubic crossing for a plain position,
 //! Illinois regula falsi otherwise), that step is discarded and re-integrated from its start to
 //! `t_off` exactly, and from there the run is the time-triggered run with `pulse_off = t_off`:
-//! the same phases, restart and metrics. The on-phase waits at most [`MAX_TRAVEL_S`]; a rod that
+//! the same phases, restart and metrics. The on-phase waits at most `MAX_TRAVEL_S`; a rod that
 //! never gets there is a [`SimError::SwitchOffNotReached`] naming the position it reached.
 //!
 //! **The controller** ([`Controller`], [`simulate_controlled`]) applies the trigger as a PLC

@@ -3,7 +3,7 @@
 //! stopping distance measured from the falling edge of the command (it includes the travel while
 //! the spool closes), so it depends on the speed (opening) and the moving mass.
 //!
-//! [`study()`] simulates a table of openings × masses, each mass also at −10 % and +10 % (the
+//! `study()` simulates a table of openings × masses, each mass also at −10 % and +10 % (the
 //! spread a PLC program must tolerate when the load is not known exactly), in parallel through
 //! [`mod@crate::study`]. [`ControlTable`] is that table as rows for a control program; the report
 //! layer writes it as CSV or JSON (`report::control`).

@@ -2,7 +2,7 @@
 //! report only formats: every number is a simulation of the full model (no surrogate), and the
 //! studies go through [`crate::study`], so they run in parallel and in a fixed order.
 //!
-//! [`analyse`] takes the optimizer's answer (or a given design, `optimize::given_design`) and
+//! `analyse` takes the optimizer's answer (or a given design, `optimize::given_design`) and
 //! simulates, about 900 runs in all:
 //!
 //! * the design under the paper's ideal liquid and under realistic physics;
@@ -10,12 +10,12 @@
 //! * braking time against spool response time (0–50 ms in 2 ms steps) at the design's opening,
 //!   for the duty's lightest, middle and heaviest mass (one mass: it and ±20 %; paper Fig. 8
 //!   style);
-//! * openings around the design's ([`GRID_FACTORS`]) × the duty's masses ([`DUTY_MASSES`] from
-//!   the lightest to the heaviest of the envelope; one mass: [`GRID_FACTORS`] around it), each
+//! * openings around the design's (`GRID_FACTORS`) × the duty's masses (`DUTY_MASSES` from
+//!   the lightest to the heaviest of the envelope; one mass: `GRID_FACTORS` around it), each
 //!   mass also at ±10 % (kept within the duty's masses), for the speed × mass maps and the
 //!   control-program table ([`control`]), and the same for the baseline;
-//! * the sensitivity of braking time and peak pressure to ±[`SENSITIVITY_STEP`] in each of
-//!   [`SENSITIVITY_PARAMS`] (a parameter at 0 is raised by [`ZERO_VOLUME_STEP_M3`] instead).
+//! * the sensitivity of braking time and peak pressure to ±`SENSITIVITY_STEP` in each of
+//!   `SENSITIVITY_PARAMS` (a parameter at 0 is raised by `ZERO_VOLUME_STEP_M3` instead).
 
 pub mod control;
 

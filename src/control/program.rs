@@ -3,16 +3,16 @@
 //!
 //! * **Landing**: position and speed against time near the target for the lightest and the
 //!   heaviest load of each direction, under the rule with the centred delay (the middle of the
-//!   scan's window, [`super::centred_delay_s`]; [`crate::simulate::simulate_controlled`]),
-//!   sampled every [`TRACE_STEP_S`] from [`WINDOW_BEFORE_S`] before the falling edge to the stop.
+//!   scan's window, `super::centred_delay_s`; [`crate::simulate::simulate_controlled`]),
+//!   sampled every `TRACE_STEP_S` from `WINDOW_BEFORE_S` before the falling edge to the stop.
 //! * **Landing against the scan offset**: the final position − target of the lightest and the
 //!   heaviest load at every scan offset the checks ran, under each physics (taken from the
 //!   checks: nothing is simulated again).
 //! * **Error across the loads**: the final position − target under the rule (centred delay) at
-//!   [`LOAD_SCAN_POINTS`] masses across the envelope's range (and as far again as
-//!   [`LOAD_SCAN_OVERHANG`] of it beyond each end, where the rule was not proven).
+//!   `LOAD_SCAN_POINTS` masses across the envelope's range (and as far again as
+//!   `LOAD_SCAN_OVERHANG` of it beyond each end, where the rule was not proven).
 //! * **Cycle time against the tolerance**: the whole `control` search again at the tolerance
-//!   asked times each of [`TOLERANCE_FACTORS`]: the worst cycle time each search reaches (NaN
+//!   asked times each of `TOLERANCE_FACTORS`: the worst cycle time each search reaches (NaN
 //!   where no design lands within it), and the best one known at each tolerance: a design that
 //!   lands within a tighter tolerance lands within a looser one too, at the same cycle time, so
 //!   the best known is the running minimum over the tighter ones. The search is a multi-start

@@ -5,7 +5,7 @@
 //! switch-off speed beyond the table, a controller whose delays the proof did not cover, or a
 //! proof that did not meet its own limits. The verdict ([`RuleVerdict`]) says in words which
 //! quantity is outside; a run outside the tolerance or what was proven does not meet the rule
-//! ([`RuleVerdict::met`]: exit status 1 at every door).
+//! (`RuleVerdict::met`: exit status 1 at every door).
 //!
 //! **The controller.** The proof covers every delay from the rule's decision to the valve's
 //! falling edge in `[D, D + T]` (I/O delay `D`, task period `T`; `D` alone when switching by
@@ -265,7 +265,7 @@ pub struct RuleVerdict {
     pub rule_fingerprint: String,
     pub run_fingerprint: String,
     pub other_problem: bool,
-    /// The physics the proof checked; the realistic run counts in [`RuleVerdict::met`] when
+    /// The physics the proof checked; the realistic run counts in `RuleVerdict::met` when
     /// it is one of them.
     pub proven_physics: Vec<String>,
     pub realistic: Option<RealisticReplay>,

@@ -4,7 +4,7 @@
 use crate::analysis::control::ControlTable;
 use serde_json::json;
 
-/// CSV columns of [`to_csv`], in order.
+/// CSV columns of `to_csv`, in order.
 pub const CONTROL_COLUMNS: [&str; 9] = [
     "opening_m",
     "steady_speed_m_s",

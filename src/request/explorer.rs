@@ -3,16 +3,16 @@
 //! and not at the paper's:
 //!
 //! * the mass, the problem's own; the envelope's masses, the paper's studied range (17–57 kg)
-//!   for the paper's problem, else the problem's mass ±[`ENVELOPE_FRACTION`] (80–160 kg for a
+//!   for the paper's problem, else the problem's mass ±`ENVELOPE_FRACTION` (80–160 kg for a
 //!   120 kg press: the paper's range is 37 kg ±54 %, a band a duty of one given mass rarely
 //!   needs);
 //! * the envelope's directions, both (a move goes out and back: `control` proves both);
-//! * the mass slider's range, up to [`MASS_SLIDER_FACTOR`] times the envelope's heaviest mass
-//!   (at least [`MASS_SLIDER_MAX_KG`]), so that every mass of the duty lies on it;
-//! * the move of Control, from [`MOVE_FROM_FRACTION`] to [`MOVE_TARGET_FRACTION`] of the stroke
+//! * the mass slider's range, up to `MASS_SLIDER_FACTOR` times the envelope's heaviest mass
+//!   (at least `MASS_SLIDER_MAX_KG`), so that every mass of the duty lies on it;
+//! * the move of Control, from `MOVE_FROM_FRACTION` to `MOVE_TARGET_FRACTION` of the stroke
 //!   (100 → 600 mm on the paper's 800 mm), so that it lies inside any stroke;
 //! * the tolerance, control's default; pmax, the problem's permissible pressure when it has one,
-//!   else [`DEFAULT_PMAX_PA`] (the paper's limit).
+//!   else `DEFAULT_PMAX_PA` (the paper's limit).
 //!
 //! It also turns a rule file into its Structured Text for the page's download.
 

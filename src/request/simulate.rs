@@ -1,7 +1,7 @@
 //! The simulate request: one design's run (`advisor simulate`, `advisor.simulate(...)`,
 //! `POST /api/simulate`), time-triggered, position-triggered (`switch_off_position`, timed by a
 //! controller) or under a rule file's switch-off rule ([`super::replay`]). Its answer's
-//! [`SimulateAnswer::json`] is the SPEC §4 object every door returns, with the rule's verdict
+//! `SimulateAnswer::json` is the SPEC §4 object every door returns, with the rule's verdict
 //! under `rule`; its status (`Answer::status`) is the exit status at every door (1 when a rule's
 //! run lands outside its tolerance or outside what the rule proves). Under the paper's ideal
 //! liquid a run that goes below the vapour pressure also carries the realistic-physics peak of
@@ -36,7 +36,7 @@ pub const DEFAULT_TRACE_STEP_S: f64 = 1e-4;
 /// The same step as the command line's `--trace-step` default writes it.
 pub const DEFAULT_TRACE_STEP: &str = "0.1ms";
 
-/// Every name a simulate request knows besides the problem's parameters: [`OPTIONS`] and a
+/// Every name a simulate request knows besides the problem's parameters: `OPTIONS` and a
 /// rule's (the command line's flags, Python's keywords and the server's keys are these).
 pub fn options() -> Vec<&'static str> {
     OPTIONS.iter().chain(replay::OPTIONS).copied().collect()

@@ -1,7 +1,7 @@
 //! The explorer's views (`advisor serve`'s page): one design's run with its time history drawn
 //! against the pressure limit and the design as a problem file (`POST /api/view`), and the
 //! design judged across its envelope with the envelope's figure (`POST /api/view/envelope`).
-//! The page's trace is sampled at [`VIEW_TRACE_STEP`] unless the request gives a step.
+//! The page's trace is sampled at `VIEW_TRACE_STEP` unless the request gives a step.
 
 use super::input::{opt_positive, Input};
 use super::report::ReportRequest;

@@ -15,7 +15,7 @@
 //!   them, then merge again).
 //!
 //! Shards are interleaved round robin (modulo sharding, see [`super::shard`]): one open file,
-//! one buffered reader and one record (at most [`MAX_RECORD_BYTES`]) per part, so memory grows
+//! one buffered reader and one record (at most `MAX_RECORD_BYTES`) per part, so memory grows
 //! with the number of parts, not with the study. On Linux the default `ulimit -n` of 1024
 //! bounds the parts a merge can open; the error says so.
 //!
@@ -507,7 +507,7 @@ pub fn merge<S: MergeSink + ?Sized>(
     merge_from(parts, first, sink)
 }
 
-/// What [`merge_by_kind`] delivered the records to.
+/// What `merge_by_kind` delivered the records to.
 #[derive(Debug)]
 pub enum Merged<B> {
     /// The study's bytes, to the destination made for them.

@@ -1,4 +1,4 @@
-//! The bytes of a sweep: one [`Row`] as a CSV line or a JSON-lines object, and [`RowWriter`],
+//! The bytes of a sweep: one [`Row`] as a CSV line or a JSON-lines object, and `RowWriter`,
 //! the [`RowSink`] that streams them to any `Write`, whole or as one shard's part file.
 //!
 //! * CSV: a header (varied inputs, [`METRIC_COLUMNS`], `warnings` joined by "; ", `error`),
@@ -11,7 +11,7 @@
 //! The warnings' sentences name settings in the writer's [`Spelling`] (the binary's flags).
 //!
 //! One formatter for both the unsharded sweep and the shards: a part's record is the unsharded
-//! line with its global index and checksum put in front ([`super::shard::tag`]), so that
+//! line with its global index and checksum put in front (`super::shard::tag`), so that
 //! `advisor merge` can give back the unsharded bytes exactly by taking them off again.
 
 use super::shard::{PartHeader, PartWriter};

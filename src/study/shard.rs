@@ -20,8 +20,8 @@
 //! #advisor-part v2 kind=sweep id=5f0c2b0e9d4e1a37 shard=2/4 points=10000 format=csv version=0.1.0 problem=4d424ddeecaaf8ff
 //! ```
 //!
-//! `id` is [`sweep_id`]: the 64-bit FNV-1a hash ([`fnv1a64`]) of the sweep's canonical
-//! definition ([`sweep_definition`]): the advisor version, the output format, every parameter
+//! `id` is `sweep_id`: the 64-bit FNV-1a hash ([`fnv1a64`]) of the sweep's canonical
+//! definition (`sweep_definition`): the advisor version, the output format, every parameter
 //! of the resolved base problem (after the problem file, the flags and `--set`) as the exact
 //! bits of its SI value, the choices, and the grid's axes with their values. `problem` is the
 //! base problem's fingerprint ([`crate::problem::identity`]): the machine the part was made on,
@@ -35,13 +35,13 @@
 //! **Records carry their global 0-based index and a checksum** in front: the CSV line gets
 //! `row` and `checksum` columns first (`row,checksum,mass_kg,…` / `42,9c0d…,37,…`), the JSON
 //! object `"row"` and `"checksum"` keys first (`{"row":42,"checksum":"9c0d…",…}`). Everything
-//! after them is byte for byte the unsharded sweep's line ([`tag`] / [`untag`]), so the merge
-//! does not re-format numbers and cannot change them. The checksum ([`record_checksum`]) is
+//! after them is byte for byte the unsharded sweep's line (`tag` / `untag`), so the merge
+//! does not re-format numbers and cannot change them. The checksum (`record_checksum`) is
 //! FNV-1a 64 of the index as written, a comma and that line (newline included), 16 lower-case
 //! hex digits: a record edited after it was written (a value, a quote, a trailing space, a CR,
 //! an extra field, data moved to another index) no longer matches it, and the merge names it.
 //!
-//! **A part ends with its end line**, written when the last record is ([`PartWriter`]):
+//! **A part ends with its end line**, written when the last record is (`PartWriter`):
 //!
 //! ```text
 //! #advisor-part-end rows=2500 checksum=0c1f9e3b27d85a64
@@ -56,7 +56,7 @@
 //!
 //! Parts of the earlier layout `v1` (no checksums) are refused with a message saying so.
 //!
-//! Nothing here is sweep-specific but [`sweep_definition`] and [`PartHeader::sweep`]: shards,
+//! Nothing here is sweep-specific but `sweep_definition` and `PartHeader::sweep`: shards,
 //! the part header and the tagging work on any stream of records with a global index (e.g.
 //! Monte Carlo samples, sharded the same way, with a `kind` and an id of their own).
 
@@ -267,9 +267,9 @@ pub(crate) fn sweep_id(base: &Problem, grid: &Grid, format: RowFormat) -> u64 {
 /// The first line of a part file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PartHeader {
-    /// What the records are ([`SWEEP_KIND`]).
+    /// What the records are (`SWEEP_KIND`).
     pub kind: String,
-    /// Identity of the whole study ([`sweep_id`]).
+    /// Identity of the whole study (`sweep_id`).
     pub id: u64,
     pub shard: Shard,
     /// Rows of the whole study.
@@ -498,9 +498,9 @@ pub(crate) fn parse_end_line(line: &[u8]) -> Option<(usize, u64)> {
 }
 
 /// Writes one part file as it is streamed: the header line and (CSV) the column header before
-/// the first record (or at [`PartWriter::finish`] for a shard without rows), each record tagged
-/// ([`tag`]), and the end line ([`end_line`]) with the checksum of everything before it.
-pub(crate) struct PartWriter<W: Write> {
+/// the first record (or at `PartWriter::finish` for a shard without rows), each record tagged
+/// (`tag`), and the end line (`end_line`) with the checksum of everything before it.
+pub struct PartWriter<W: Write> {
     out: W,
     format: RowFormat,
     /// The header lines, until written.

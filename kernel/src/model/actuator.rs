@@ -52,12 +52,12 @@ pub const P2: usize = 3;
 pub const Z: usize = 4;
 
 /// The sides of the model's state-dependent switches that the right-hand side takes: end-stop
-/// contact and, under `clamp` cavitation, each chamber's floor. [`Switches::AUTO`] decides them
+/// contact and, under `clamp` cavitation, each chamber's floor. `Switches::AUTO` decides them
 /// from the state, as the model equations read. Across either switch the right-hand side
 /// jumps (the damper force `c·δ'` at contact, the clamped pressure rate at landing on the
 /// floor), which an error-controlled integrator can only pass with steps near round-off; the
-/// simulation driver therefore holds them (see [`Actuator::switches_of`]) and restarts at the
-/// crossing that [`Actuator::next_switch`] locates on the dense output.
+/// simulation driver therefore holds them (see `Actuator::switches_of`) and restarts at the
+/// crossing that `Actuator::next_switch` locates on the dense output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Switches {
     pub contact: Contact,
@@ -497,7 +497,7 @@ impl Actuator {
     }
 
     /// `∂f/∂x_v`, the sensitivity of the right-hand side to the spool position at `xv`; `side`
-    /// (±1, see [`SpoolPhase::side`]) names the ports that open when `xv = 0`, where the
+    /// (±1, see `SpoolPhase::side`) names the ports that open when `xv = 0`, where the
     /// derivative is one-sided. Only the chamber rows depend on the spool: with `q = k·φ(Δp)`
     /// and the line gain `k(k_v)` of the port `k_v = K·|x_v|` in series with throttle and
     /// cushion, `∂q/∂x_v = φ·(k/k_v)³·K·sign(x_v)`.

@@ -18,8 +18,8 @@
 //! `c = √(E_l/ρ)`: the lumped line holds while the round trip `2l/c` is short against the
 //! pressure's rise time (`crate::metrics::Warning::LineWaves` says when it is not). Volumes are floored so the right-hand side stays
 //! finite where the rod presses into an end stop (or a trial stage overshoots an end) with no
-//! dead volume. The floor `m` of a chamber is [`MIN_VOLUME_FRACTION`] of its swept volume `S·L`,
-//! at least [`MIN_VOLUME_M3`]: a numerical guard far below any real dead volume, but one the
+//! dead volume. The floor `m` of a chamber is `MIN_VOLUME_FRACTION` of its swept volume `S·L`,
+//! at least `MIN_VOLUME_M3`: a numerical guard far below any real dead volume, but one the
 //! integrator can resolve (the bend below is `2m/S` of stroke wide, which must not shrink below
 //! the position tolerance of a long stroke, nor the fluid spring `E·S²/m` at the end stiffen
 //! without bound on a large piston). The floor is smooth: with `V` the geometric volume,

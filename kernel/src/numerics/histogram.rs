@@ -1,5 +1,5 @@
 //! Histograms of a sample: equal-width bins over the sample's finite range, with the number of
-//! bins from the square-root choice, `⌈√n⌉` clamped to [`MIN_BINS`]..=[`MAX_BINS`] (a rule of
+//! bins from the square-root choice, `⌈√n⌉` clamped to `MIN_BINS`..=`MAX_BINS` (a rule of
 //! thumb for samples of tens to thousands of values; e.g. Wand, *Am. Stat.* 51 (1997) 59–64).
 //! Non-finite values are not binned but counted apart.
 

@@ -4,7 +4,7 @@
 //! validation against measurements and by the surrogates' cross-validation, tables of rows
 //! held as text ([`table`]: a sweep CSV read back for plots and fits), bisection on a
 //! pass/fail test as an argmin solver ([`bisect`]: the optimizer's baseline, the surrogates'
-//! inverse questions), piecewise-linear interpolation in a table ([`interpolate_clamped`],
+//! inverse questions), piecewise-linear interpolation in a table (`interpolate_clamped`,
 //! the control rule's lead against speed), and histograms of a sample ([`histogram`]: the Monte
 //! Carlo check's), a foreign library's error kept as a source ([`foreign`]), monomials of
 //! several variables ([`monomials`]) and Gaussian-process regression with a polynomial trend

@@ -272,7 +272,7 @@ impl Problem {
     }
 
     /// The fingerprint of the machine this problem describes (see the module's header). The
-    /// machine's optional parts ([`OPTIONAL_PARTS`]) enter it only where they are given.
+    /// machine's optional parts (`OPTIONAL_PARTS`) enter it only where they are given.
     pub fn fingerprint(&self) -> String {
         let base = Problem::default();
         let text: String = self

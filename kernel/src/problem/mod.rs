@@ -339,7 +339,7 @@ impl Problem {
     }
 
     /// Rod position at t = 0, m: the given one; else, for a braking position
-    /// (`switch_off_position`), [`Problem::run_up_start`] before it; else mid-stroke.
+    /// (`switch_off_position`), `Problem::run_up_start` before it; else mid-stroke.
     pub fn initial_position(&self) -> f64 {
         match (
             self.params.initial_position,

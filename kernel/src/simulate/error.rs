@@ -29,10 +29,10 @@ pub enum SimError {
         time_s: f64,
         reason: &'static str,
         /// The damping ratio `c/(2·√(k·m))` of the end stop the rod was pressed on when the
-        /// integrator failed, when below [`LIGHT_STOP_DAMPING_RATIO`]: an almost undamped stiff
+        /// integrator failed, when below `LIGHT_STOP_DAMPING_RATIO`: an almost undamped stiff
         /// contact rings at `√(k/m)` and the integrator must follow every cycle.
         on_stop_damping_ratio: Option<f64>,
-        /// The stop damping that gives [`SUGGESTED_STOP_DAMPING_RATIO`], N·s/m (with the above).
+        /// The stop damping that gives `SUGGESTED_STOP_DAMPING_RATIO`, N·s/m (with the above).
         stop_damping_n_s_m: f64,
     },
     #[error(transparent)]

@@ -1,7 +1,7 @@
 //! Stiff ODE integration, independent of hydraulics.
 //!
 //! An [`OdeSystem`] of fixed dimension `N` supplies `y' = f(t, y)`, its analytic Jacobian
-//! `∂f/∂y` and its time derivative `∂f/∂t`. [`integrate`] advances it from `t0` to `t1` with
+//! `∂f/∂y` and its time derivative `∂f/∂t`. `integrate` advances it from `t0` to `t1` with
 //! one of two L-stable one-step methods ([`Method`]):
 //!
 //! * RODAS4 (default; [`rodas`]): the 6-stage, order-4(3), stiffly accurate Rosenbrock method of
@@ -15,7 +15,7 @@
 //!   `(I − d·h·J)⁻¹` as Shampine recommends for stiff problems.
 //!
 //! Every accepted step is handed to an observer as a [`Step`] (both end points and the end slopes
-//! of the method's cubic dense output), which is also the dense output: [`Step::interpolate`]
+//! of the method's cubic dense output), which is also the dense output: `Step::interpolate`
 //! is that cubic in Hermite form, continuous across steps (TR-BDF2's slopes are the stage
 //! derivatives, so its cubic is also continuous in slope; RODAS4's are those of its own
 //! continuous extension). The observer can stop the integration (event location is done by the

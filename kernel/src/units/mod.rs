@@ -324,9 +324,9 @@ fn generic_bare_hint(number: &str, dim: Dim) -> String {
 pub(crate) const ECHO_CHARS: usize = 60;
 
 /// User input as an error message quotes it: in double quotes (escaped like Rust's `{:?}`),
-/// cut after [`ECHO_CHARS`] characters with `…` and the full length, so that a 10 000-character
+/// cut after `ECHO_CHARS` characters with `…` and the full length, so that a 10 000-character
 /// argument does not flood the terminal: `"aaaa…" (10000 characters)`.
-/// Every message that echoes input goes through this (or [`shorten`]).
+/// Every message that echoes input goes through this (or `shorten`).
 pub fn quote(text: &str) -> String {
     let n = text.chars().count();
     if n <= ECHO_CHARS {
@@ -352,9 +352,9 @@ pub(crate) fn shorten(text: &str) -> std::borrow::Cow<'_, str> {
 /// Longest word [`shorten_words`] leaves whole: long enough for any real path.
 pub(crate) const WORD_CHARS: usize = 240;
 
-/// A whole message with every overlong word (a run of more than [`WORD_CHARS`] non-blank
+/// A whole message with every overlong word (a run of more than `WORD_CHARS` non-blank
 /// characters: an argument echoed by the argument parser, or input some message forgot to
-/// [`quote`]) cut to [`ECHO_CHARS`] like [`shorten`]. The binary passes every error through it.
+/// [`quote`]) cut to `ECHO_CHARS` like `shorten`. The binary passes every error through it.
 pub fn shorten_words(message: &str) -> String {
     let mut out = String::with_capacity(message.len().min(4096));
     let mut word = String::new();

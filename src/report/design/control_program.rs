@@ -1,6 +1,6 @@
 //! The control-program report of `advisor control --report DIR`: the
 //! answer of `control` ([`crate::control::ControlResult`]) and its studies
-//! ([`crate::control::program::ProgramStudy`], simulated below this layer) as a [`Report`] that
+//! (`crate::control::program::ProgramStudy`, simulated below this layer) as a [`Report`] that
 //! the design report's renderers draw ([`crate::report::html`], [`crate::report::markdown`]).
 //! It formats; it simulates nothing.
 

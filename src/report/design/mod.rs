@@ -1,5 +1,5 @@
-//! The design report: one builder, [`build`], turns an optimizer result and the
-//! studies of its design ([`crate::analysis::DesignAnalysis`], simulated below this layer) into
+//! The design report: one builder, `build`, turns an optimizer result and the
+//! studies of its design (`crate::analysis::DesignAnalysis`, simulated below this layer) into
 //! a [`Report`] — sections of paragraphs, lists, tables and SVG figures — that two renderers
 //! draw: [`super::html`] (one self-contained page) and [`super::markdown`] (`report.md` + SVG
 //! files). The builder formats; it simulates nothing. No I/O here.
