@@ -371,7 +371,9 @@ pub(crate) fn evaluate(base: &Problem, grid: &Grid, point: usize) -> Row {
 
 /// Receiver of the rows, in grid order.
 pub trait RowSink {
+    /// What a failed row delivery is.
     type Error;
+    /// Take the next row.
     fn row(&mut self, row: Row) -> Result<(), Self::Error>;
     /// Called after each chunk of rows (a writer flushes here).
     fn end_chunk(&mut self) -> Result<(), Self::Error> {

@@ -1403,3 +1403,99 @@ fn the_use_tree_parser_expands_groups() {
     .collect();
     assert_eq!(got, want);
 }
+
+/// The library's public functions (`pub fn`, in `src/` and the kernel's `kernel/src/` outside
+/// the binary's `cli/` and `main.rs`), at most. The public API is what an embedder needs (the
+/// requests and their answers, problems, parameters and units, `simulate` with its options and
+/// metrics, the output formatting the doors use) and what the other workspace members (the FMU,
+/// the Python package, the benchmarks) and `tests/` use; everything else is `pub(crate)`.
+const MAX_PUBLIC_FNS: usize = 508;
+
+/// The library's public types and constants (`pub struct`, `enum`, `trait`, `const`, `type`,
+/// `static`), at most, counted as [`MAX_PUBLIC_FNS`] is.
+const MAX_PUBLIC_ITEMS: usize = 405;
+
+/// How many public functions and public types or constants a blanked file declares: each
+/// `pub` followed by `fn` (also `const fn`, `async fn`, `unsafe fn`), or by `struct`, `enum`,
+/// `trait`, `const`, `type`, `static`; `pub(crate)` and `pub(super)` are not counted.
+fn public_items(code: &str) -> (usize, usize) {
+    let (mut fns, mut items) = (0, 0);
+    for (k, _) in code.match_indices("pub ") {
+        if code[..k].chars().last().is_some_and(is_ident) {
+            continue;
+        }
+        let mut rest = code[k + 4..].trim_start();
+        let word = |s: &str| -> String { s.chars().take_while(|&c| is_ident(c)).collect() };
+        while ["const", "async", "unsafe"].contains(&word(rest).as_str())
+            && word(rest[word(rest).len()..].trim_start()) == "fn"
+        {
+            rest = rest[word(rest).len()..].trim_start();
+        }
+        match word(rest).as_str() {
+            "fn" => fns += 1,
+            "struct" | "enum" | "trait" | "const" | "type" | "static" => items += 1,
+            _ => {}
+        }
+    }
+    (fns, items)
+}
+
+/// The ratchet on the public API: a problem when the library (`library`: whether a file is the
+/// library's, not a door's) declares more public functions or types than allowed.
+fn check_public_surface(
+    files: &BTreeMap<String, String>,
+    library: &dyn Fn(&str) -> bool,
+    (max_fns, max_items): (usize, usize),
+) -> Vec<String> {
+    let (mut fns, mut items) = (0, 0);
+    for (path, text) in files.iter().filter(|(p, _)| library(p)) {
+        let (f, i) = public_items(&blank(text));
+        fns += f;
+        items += i;
+    }
+    let mut problems = Vec::new();
+    let what = "make the new item pub(crate) (or pub(super)) unless an embedder or another \
+                workspace member needs it, or raise the number deliberately";
+    if fns > max_fns {
+        problems.push(format!(
+            "{fns} pub fn in the library, more than MAX_PUBLIC_FNS = {max_fns}: {what}"
+        ));
+    }
+    if items > max_items {
+        problems.push(format!(
+            "{items} pub struct/enum/trait/const/type/static in the library, more than \
+             MAX_PUBLIC_ITEMS = {max_items}: {what}"
+        ));
+    }
+    problems
+}
+
+#[test]
+fn the_public_api_does_not_grow() {
+    let (files, _) = library_tree();
+    let library = |p: &str| !(p.starts_with("cli/") || p == "main.rs");
+    let problems = check_public_surface(&files, &library, (MAX_PUBLIC_FNS, MAX_PUBLIC_ITEMS));
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn a_new_public_item_fails_the_ratchet() {
+    let files = tree(&[
+        (
+            "a.rs",
+            "pub fn f() {}\npub(crate) fn g() {}\npub const fn h() {}\n// pub fn comment() {}\n",
+        ),
+        (
+            "b.rs",
+            "pub struct S;\npub(super) enum E {}\npub const C: u8 = 1;\n",
+        ),
+        ("cli/c.rs", "pub fn door() {}\npub struct Door;\n"),
+    ]);
+    let library = |p: &str| !p.starts_with("cli/");
+    assert!(check_public_surface(&files, &library, (2, 2)).is_empty());
+    let problems = check_public_surface(&files, &library, (1, 1));
+    assert_eq!(problems.len(), 2, "{problems:?}");
+    assert!(problems[0].starts_with("2 pub fn in the library, more than MAX_PUBLIC_FNS = 1"));
+    assert!(problems[1].starts_with("2 pub struct/enum/trait/const/type/static"));
+    assert!(problems[1].contains("make the new item pub(crate)"));
+}

@@ -22,6 +22,7 @@ use std::sync::Arc;
 pub struct Stop(Arc<AtomicBool>);
 
 impl Stop {
+    /// A stop not yet asked for.
     pub fn new() -> Self {
         Self::default()
     }

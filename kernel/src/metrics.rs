@@ -327,6 +327,7 @@ impl Sticks {
 }
 
 impl Recorder {
+    /// A recorder for a run starting from state `y0`.
     pub fn new(cfg: MetricsConfig, y0: &State) -> Self {
         Self {
             cfg,

@@ -105,6 +105,7 @@ pub struct Bounds {
 }
 
 impl Bounds {
+    /// Whether `v` lies within the bounds.
     pub fn contains(&self, v: f64) -> bool {
         v.is_finite()
             && (v > self.min || (self.min_inclusive && v == self.min))
@@ -242,6 +243,7 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
+    /// This parameter's value in `p` (`None` when unset).
     pub fn get(&self, p: &Params) -> Option<f64> {
         (self.get)(p)
     }

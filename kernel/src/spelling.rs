@@ -116,6 +116,7 @@ impl Field {
 
 /// How a front end writes settings.
 pub trait Spelling {
+    /// How this front end writes `setting` (a flag, a keyword, a key).
     fn spell(&self, setting: Setting<'_>) -> String;
 
     /// How the front end names a field of an input error: a parameter or option as
@@ -153,6 +154,7 @@ impl Spelling for Plain {
 /// A message worded for a front end. `Display` of the library's messages is
 /// `describe(&Plain)`.
 pub trait Describe {
+    /// The message with its settings written by `spelling`.
     fn describe(&self, spelling: &dyn Spelling) -> String;
 }
 

@@ -20,6 +20,7 @@ pub struct Input {
 }
 
 impl Input {
+    /// No options given.
     pub fn new() -> Self {
         Self::default()
     }

@@ -90,6 +90,7 @@ impl ExitStatus {
         ),
     ];
 
+    /// The process exit code.
     pub fn code(self) -> u8 {
         self as u8
     }

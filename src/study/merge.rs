@@ -38,6 +38,7 @@ pub(crate) const MAX_RECORD_BYTES: u64 = 1024 * 1024;
 pub trait PartSource {
     /// Name in messages (the file's path).
     fn name(&self) -> String;
+    /// The part's bytes, from the start.
     fn open(&self) -> std::io::Result<Box<dyn BufRead + '_>>;
 }
 
@@ -192,6 +193,7 @@ pub trait MergeSink {
     fn begin(&mut self, study: &PartHeader, header: Option<&[u8]>) -> std::io::Result<()>;
     /// Global row `g`, as the unsharded study's line (`\n` included).
     fn record(&mut self, g: usize, line: &[u8]) -> std::io::Result<()>;
+    /// After the last record: flush what is held.
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
     }

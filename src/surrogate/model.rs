@@ -185,6 +185,7 @@ pub struct ModelFile {
 }
 
 impl ModelFile {
+    /// A model file of `models` fitted to the data `source`.
     pub fn new(source: &str, models: Vec<Model>) -> Self {
         Self {
             format: FORMAT.into(),
@@ -223,6 +224,7 @@ impl ModelFile {
         Ok(())
     }
 
+    /// The file's JSON text.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("model serialises")
     }
@@ -378,6 +380,7 @@ impl Model {
         Ok((x, warnings))
     }
 
+    /// The inputs' names, as the models take them.
     pub fn input_names(&self) -> Vec<String> {
         self.inputs.iter().map(|i| i.name.clone()).collect()
     }

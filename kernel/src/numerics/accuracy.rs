@@ -30,6 +30,7 @@ impl Rating {
         }
     }
 
+    /// The name as written in messages.
     pub fn name(self) -> &'static str {
         match self {
             Self::Excellent => "excellent",

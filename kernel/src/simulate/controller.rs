@@ -154,6 +154,7 @@ pub enum SwitchBy {
 }
 
 impl SwitchBy {
+    /// The name as written in rule files and options.
     pub fn name(self) -> &'static str {
         match self {
             Self::Scan => "scan",

@@ -49,6 +49,7 @@ pub enum Method {
 impl Method {
     /// Names as written in problem files and `--set method=...`.
     pub(crate) const NAMES: [&'static str; 2] = ["rodas4", "trbdf2"];
+    /// The name as written in problem files.
     pub fn name(self) -> &'static str {
         match self {
             Self::Rodas4 => "rodas4",

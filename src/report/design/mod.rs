@@ -75,6 +75,7 @@ pub enum Block {
     Figure(Figure),
 }
 
+/// A section of the report: its heading and its blocks, in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Section {
     pub heading: String,
