@@ -29,6 +29,7 @@ mod physics;
 mod profile;
 mod rating;
 mod readme;
+mod reference;
 mod report;
 mod results;
 mod rule_files;

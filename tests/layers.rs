@@ -1448,7 +1448,7 @@ fn check_public_surface(
     (max_fns, max_items): (usize, usize),
 ) -> Vec<String> {
     let (mut fns, mut items) = (0, 0);
-    for (path, text) in files.iter().filter(|(p, _)| library(p)) {
+    for (_, text) in files.iter().filter(|(p, _)| library(p)) {
         let (f, i) = public_items(&blank(text));
         fns += f;
         items += i;

@@ -1,0 +1,115 @@
+//! `docs/reference.md` explains every key of the JSON answers: `simulate` (also with a rule
+//! file), `optimize` (one mass, an envelope with an uncertain parameter and Monte Carlo, an
+//! infeasible limit), `control` and `optimize --objective cycle-time` run through the real
+//! binary with `--format json`, and every key of their answers must be named in the page as a
+//! code span (`` `key` ``), so that a new key cannot go undocumented.
+
+use crate::common;
+use common::*;
+use serde_json::Value;
+use std::collections::BTreeSet;
+
+/// Objects whose keys are data, not names of the answer: parameter names (an envelope point's
+/// values and the uncertain box).
+const DATA_KEYED: [&str; 2] = ["parameters", "uncertain"];
+
+/// Every key of `v`, nested objects and arrays included, except inside [`DATA_KEYED`] objects.
+fn keys(v: &Value, out: &mut BTreeSet<String>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                out.insert(k.clone());
+                if !DATA_KEYED.contains(&k.as_str()) {
+                    keys(x, out);
+                }
+            }
+        }
+        Value::Array(a) => a.iter().for_each(|x| keys(x, out)),
+        _ => {}
+    }
+}
+
+/// The keys of `answers` that `doc` does not name as a code span.
+fn undocumented(answers: &[&Value], doc: &str) -> Vec<String> {
+    let mut all = BTreeSet::new();
+    for a in answers {
+        keys(a, &mut all);
+    }
+    all.into_iter()
+        .filter(|k| !doc.contains(&format!("`{k}`")))
+        .collect()
+}
+
+fn reference() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/reference.md");
+    std::fs::read_to_string(path).expect("docs/reference.md")
+}
+
+/// Run `advisor ARGS --format json` expecting exit `code`: its answer.
+fn answer(args: &[&str], code: i32) -> Value {
+    let (got, v, err) = run_advisor_json(args);
+    assert_eq!(got, code, "{args:?}: {err}");
+    v
+}
+
+#[test]
+fn every_key_of_the_answers_is_in_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let rule = dir.path().join("rule.json");
+    let rule = rule.to_str().unwrap();
+    let mv = ["--from", "100mm", "--target", "600mm", "--pmax", PAPER_PMAX];
+    let control = answer(
+        &[&["control"], &mv[..], &["--mass", "47kg", "--out", rule]].concat(),
+        0,
+    );
+    let answers = [
+        answer(&["simulate"], 0),
+        answer(&["simulate", "--rule", rule, "--mass", "47kg"], 0),
+        answer(&["simulate", "--rule", rule], 1),
+        answer(&["optimize", "--pmax", PAPER_PMAX, "--mass", "47"], 0),
+        answer(
+            &[
+                "optimize",
+                "--pmax",
+                PAPER_PMAX,
+                "--mass",
+                "37kg..47kg",
+                "--uncertain",
+                "bulk_modulus=±15%",
+                "--samples",
+                "8",
+            ],
+            0,
+        ),
+        answer(&["optimize", "--pmax", "2MPa", "--mass", "47"], 1),
+        answer(
+            &[
+                &["optimize", "--objective", "cycle-time"],
+                &mv[..],
+                &["--mass", "47kg"],
+            ]
+            .concat(),
+            0,
+        ),
+        control,
+    ];
+    let missing = undocumented(&answers.iter().collect::<Vec<_>>(), &reference());
+    assert!(
+        missing.is_empty(),
+        "keys of the JSON answers not explained in docs/reference.md (add each to its object's \
+         table: key, unit, meaning): {missing:?}"
+    );
+}
+
+#[test]
+fn a_key_missing_from_the_reference_is_found() {
+    let answer: Value = serde_json::from_str(
+        r#"{"metrics": {"braking_time_s": 0.1, "brand_new_s": 1},
+            "points": [{"parameters": {"bulk_modulus": 1e9}, "later_key": null}]}"#,
+    )
+    .unwrap();
+    let doc =
+        "| `metrics` | | |\n| `braking_time_s` | s | |\n| `points` | | |\n| `parameters` | | |";
+    assert_eq!(undocumented(&[&answer], doc), ["brand_new_s", "later_key"]);
+    assert!(undocumented(&[&answer], &reference()).contains(&"brand_new_s".to_string()));
+}
