@@ -1,7 +1,8 @@
 //! `docs/reference.md` explains every key of the JSON answers: `simulate` (also with a rule
 //! file), `optimize` (one mass, an envelope with an uncertain parameter and Monte Carlo, an
 //! infeasible limit), `control` and `optimize --objective cycle-time` run through the real
-//! binary with `--format json`, and every key of their answers must be named in the page as a
+//! binary with `--format json` (and `sweep`, `fit`'s model file, `predict`, `validate` and
+//! `calibrate`), and every key of their answers must be named in the page as a
 //! code span (`` `key` ``), so that a new key cannot go undocumented.
 
 use crate::common;
@@ -10,8 +11,8 @@ use serde_json::Value;
 use std::collections::BTreeSet;
 
 /// Objects whose keys are data, not names of the answer: parameter names (an envelope point's
-/// values and the uncertain box).
-const DATA_KEYED: [&str; 2] = ["parameters", "uncertain"];
+/// values, the uncertain box, a calibration's values, start, bounds and standard errors).
+const DATA_KEYED: [&str; 5] = ["parameters", "uncertain", "uncertainty", "start", "bounds"];
 
 /// Every key of `v`, nested objects and arrays included, except inside [`DATA_KEYED`] objects.
 fn keys(v: &Value, out: &mut BTreeSet<String>) {
@@ -93,6 +94,70 @@ fn every_key_of_the_answers_is_in_the_reference() {
         ),
         control,
     ];
+    let missing = undocumented(&answers.iter().collect::<Vec<_>>(), &reference());
+    assert!(
+        missing.is_empty(),
+        "keys of the JSON answers not explained in docs/reference.md (add each to its object's \
+         table: key, unit, meaning): {missing:?}"
+    );
+}
+
+#[test]
+fn every_key_of_the_data_answers_is_in_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let (grid, model, trace) = (path("grid.csv"), path("model.json"), path("trace.csv"));
+    let (code, rows, err) =
+        run_advisor(&[&["sweep"], &SMALL_GRID[..], &["--format", "json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let mut answers: Vec<Value> = rows
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    let (code, _, err) = run_advisor(&[&["sweep"], &SMALL_GRID[..], &["--out", &grid]].concat());
+    assert_eq!(code, 0, "{err}");
+    let fit = [
+        "fit",
+        "--data",
+        &grid,
+        "--response",
+        "peak_pressure_pa,braking_time_s",
+        "--inputs",
+        "mass_kg,opening_m",
+        "--out",
+        &model,
+    ];
+    assert_eq!(run_advisor(&fit).0, 0);
+    answers.push(serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap());
+    answers.push(answer(
+        &[
+            "predict",
+            "--model",
+            &model,
+            "--at",
+            "mass_kg=37,opening_m=0.3mm",
+        ],
+        0,
+    ));
+    let inverse = [
+        "predict",
+        "--model",
+        &model,
+        "--solve-for",
+        "opening_m",
+        "--max",
+        "--subject-to",
+        "peak_pressure_pa<=20.63MPa",
+        "--at",
+        "mass_kg=37",
+    ];
+    answers.push(answer(&inverse, 0));
+    assert_eq!(run_advisor(&["simulate", "--trace", &trace]).0, 0);
+    answers.push(answer(&["validate", "--measured", &trace], 0));
+    answers.push(answer(
+        &["calibrate", "--measured", &trace, "--free", "dead_volume_a"],
+        0,
+    ));
     let missing = undocumented(&answers.iter().collect::<Vec<_>>(), &reference());
     assert!(
         missing.is_empty(),
