@@ -53,6 +53,16 @@ fn answer(args: &[&str], code: i32) -> Value {
     v
 }
 
+/// Fail naming every key of `answers` that `docs/reference.md` does not explain.
+fn assert_documented(answers: &[Value]) {
+    let missing = undocumented(&answers.iter().collect::<Vec<_>>(), &reference());
+    assert!(
+        missing.is_empty(),
+        "keys of the JSON answers not explained in docs/reference.md (add each to its object's \
+         table: key, unit, meaning): {missing:?}"
+    );
+}
+
 #[test]
 fn every_key_of_the_answers_is_in_the_reference() {
     let dir = tempfile::tempdir().unwrap();
@@ -94,12 +104,7 @@ fn every_key_of_the_answers_is_in_the_reference() {
         ),
         control,
     ];
-    let missing = undocumented(&answers.iter().collect::<Vec<_>>(), &reference());
-    assert!(
-        missing.is_empty(),
-        "keys of the JSON answers not explained in docs/reference.md (add each to its object's \
-         table: key, unit, meaning): {missing:?}"
-    );
+    assert_documented(&answers);
 }
 
 #[test]
@@ -158,12 +163,7 @@ fn every_key_of_the_data_answers_is_in_the_reference() {
         &["calibrate", "--measured", &trace, "--free", "dead_volume_a"],
         0,
     ));
-    let missing = undocumented(&answers.iter().collect::<Vec<_>>(), &reference());
-    assert!(
-        missing.is_empty(),
-        "keys of the JSON answers not explained in docs/reference.md (add each to its object's \
-         table: key, unit, meaning): {missing:?}"
-    );
+    assert_documented(&answers);
 }
 
 #[test]
