@@ -1409,11 +1409,11 @@ fn the_use_tree_parser_expands_groups() {
 /// requests and their answers, problems, parameters and units, `simulate` with its options and
 /// metrics, the output formatting the doors use) and what the other workspace members (the FMU,
 /// the Python package, the benchmarks) and `tests/` use; everything else is `pub(crate)`.
-const MAX_PUBLIC_FNS: usize = 508;
+const MAX_PUBLIC_FNS: usize = 394;
 
 /// The library's public types and constants (`pub struct`, `enum`, `trait`, `const`, `type`,
 /// `static`), at most, counted as [`MAX_PUBLIC_FNS`] is.
-const MAX_PUBLIC_ITEMS: usize = 405;
+const MAX_PUBLIC_ITEMS: usize = 360;
 
 /// How many public functions and public types or constants a blanked file declares: each
 /// `pub` followed by `fn` (also `const fn`, `async fn`, `unsafe fn`), or by `struct`, `enum`,

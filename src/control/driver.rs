@@ -54,7 +54,7 @@ pub struct ControlResult {
     pub feasible: bool,
     /// How much of each limit the answer uses, and what would change it.
     pub limits: LimitsUsed,
-    /// The physics every point was checked under ([`physics_sets`]).
+    /// The physics every point was checked under (`physics_sets`).
     pub physics: Vec<Physics>,
     /// How the objective (the worst cycle time) and the landing move at ±1 % of each free
     /// design variable under the same rule (the cycle-time objective's, one constant lead;

@@ -20,12 +20,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The search lands the design points within this fraction of the tolerance, so that the
 /// rule's own re-simulation (and the masses between them) keep a margin to it.
-pub const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
+pub(crate) const DESIGN_TOLERANCE_FRACTION: f64 = 0.9;
 /// The search keeps the rule's peaks within this fraction of pmax: it runs the rule with the
 /// centred delay, and the checks at every scan offset find peaks a little higher (0.02 % on
 /// the guide's move at 1 ms with `--free opening,response_time --tolerance 1mm`, realistic
 /// physics, where the search ran up to pmax).
-pub const DESIGN_PEAK_FRACTION: f64 = 0.998;
+pub(crate) const DESIGN_PEAK_FRACTION: f64 = 0.998;
 
 /// One envelope point of an evaluated design under one physics: its landing and the rule's
 /// own run there.
@@ -36,7 +36,7 @@ pub struct PointLanding {
     pub metrics: Metrics,
     /// Its final position − target, m.
     pub error_m: f64,
-    /// Half the landing's spread over the scan offsets, m ([`scan_spread_m`]).
+    /// Half the landing's spread over the scan offsets, m (`scan_spread_m`).
     pub spread_m: f64,
 }
 
@@ -46,7 +46,7 @@ pub struct Evaluated {
     pub design: Design,
     /// One rule per direction of the envelope.
     pub rules: Vec<(Direction, SwitchOffRule)>,
-    /// Every point under every physics ([`physics_sets`](super::physics_sets)).
+    /// Every point under every physics (`physics_sets`).
     pub points: Vec<PointLanding>,
     /// Why a point failed, if one did.
     pub failure: Option<(MovePoint, SimError)>,
@@ -60,7 +60,7 @@ pub struct Evaluated {
 }
 
 impl Evaluated {
-    pub fn feasible(&self) -> bool {
+    pub(crate) fn feasible(&self) -> bool {
         self.violation == 0.0
     }
 
@@ -73,7 +73,7 @@ impl Evaluated {
     }
 
     /// Largest |error| of the rule at the centred delay (without the scan's spread), m.
-    pub fn worst_fit_error_m(&self) -> f64 {
+    pub(crate) fn worst_fit_error_m(&self) -> f64 {
         self.points
             .iter()
             .map(|p| p.error_m.abs())
@@ -81,7 +81,7 @@ impl Evaluated {
     }
 
     /// Highest speed at a decision over the envelope, m/s.
-    pub fn top_speed_m_s(&self) -> f64 {
+    pub(crate) fn top_speed_m_s(&self) -> f64 {
         self.points
             .iter()
             .map(|p| p.landing.speed_m_s)
@@ -89,21 +89,21 @@ impl Evaluated {
     }
 
     /// The rule of `direction`.
-    pub fn rule(&self, direction: Direction) -> Option<&SwitchOffRule> {
+    pub(crate) fn rule(&self, direction: Direction) -> Option<&SwitchOffRule> {
         self.rules.iter().find(|r| r.0 == direction).map(|r| &r.1)
     }
 }
 
 /// Land every envelope point of `design` under every physics, fit the rules, and measure
 /// objective and limits.
-pub fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
+pub(crate) fn evaluate(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
     let points = design_points(base, spec);
     let count = AtomicUsize::new(0);
     let runs = land_all(base, spec, design, &points, SEARCH_LEAD_ITERATIONS, &count);
     assess(base, spec, design, &points, runs, &count)
 }
 
-/// [`evaluate`] with the full lead fixed point: the answer before its checks.
+/// `evaluate` with the full lead fixed point: the answer before its checks.
 pub fn reland(base: &Problem, spec: &ControlSpec, design: &Design) -> Evaluated {
     let points = design_points(base, spec);
     let count = AtomicUsize::new(0);

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The lead fixed point stops when the landing error is below this fraction of the tolerance.
-pub const LEAD_SETTLE_FRACTION: f64 = 0.01;
+pub(crate) const LEAD_SETTLE_FRACTION: f64 = 0.01;
 /// Fixed-point iterations of the lead at most.
 pub(crate) const LEAD_ITERATIONS: usize = 8;
 /// Landing runs per point in the search: one, the run switched at the target. At a steady

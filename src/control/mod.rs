@@ -20,12 +20,12 @@
 //!
 //! For one design:
 //!
-//! 1. **Leads.** At each envelope point (a mass and a direction; [`envelope`]) the lead that
+//! 1. **Leads.** At each envelope point (a mass and a direction; `envelope`) the lead that
 //!    lands exactly on target with the centred delay (`centred_delay_s`: `D + T/2` by scan,
 //!    `D` by compare) is found by the fixed point `lead ← lead + s·(x_final − x_target)` on
 //!    position-triggered runs (`s = ±1` by direction); the run-out barely depends on where the
 //!    decision falls, so two or three runs settle it to `LEAD_SETTLE_FRACTION` of the
-//!    tolerance. When the real-oil check applies ([`real_check`]) every point is landed under
+//!    tolerance. When the real-oil check applies (`real_check`) every point is landed under
 //!    realistic physics too, and both landings enter the fit: the rule must hold with either.
 //! 2. **Rule.** Per direction, the points are grouped by speed at the decision (points closer
 //!    than `SPEED_RESOLUTION_M_S` are one table point: a controller cannot tell them apart)
@@ -35,11 +35,11 @@
 //!    `s·(L_k − f(v_k)) ± w_k`, `w_k = |v_k|·T/2` by scan (`scan_spread_m`), 0 by compare.
 //! 3. **Merit.** Objective: the worst cycle time (rising edge to the stop) over the envelope.
 //!    Constraints as normalised values `g ≤ 0`: `peak/(0.998·pmax) − 1`
-//!    ([`DESIGN_PEAK_FRACTION`]: a margin for the scan offsets the search does not run),
-//!    `(|error| + w)/(0.9·tolerance) − 1` ([`DESIGN_TOLERANCE_FRACTION`]: a margin for the
+//!    (`DESIGN_PEAK_FRACTION`: a margin for the scan offsets the search does not run),
+//!    `(|error| + w)/(0.9·tolerance) − 1` (`DESIGN_TOLERANCE_FRACTION`: a margin for the
 //!    masses between the design points), `1 − margin/margin_required` at every point and
 //!    physics; a run that fails (end of stroke, target never reached) violates by
-//!    [`crate::optimize::FAILED_RUN_VIOLATION`]. The rule itself is then simulated at every
+//!    `crate::optimize::FAILED_RUN_VIOLATION`. The rule itself is then simulated at every
 //!    design point and physics with the centred delay, and its peak and its error (plus `w`)
 //!    must meet pmax and the tolerance too: it decides up to the tolerance away from the
 //!    landing run, and the fastest designs lie on the pressure limit, where that moves the peak.
@@ -47,7 +47,7 @@
 //! The design search ([`search`]) is a multi-start compass search with feasibility rules (each
 //! local search an argmin `Solver`) over the optimizer's design space and bounds
 //! ([`crate::optimize::DesignSpace`]), started from the pressure edge (the optimizer's
-//! baseline bisection, [`crate::optimize::baseline_with`], at several response times), the
+//! baseline bisection, `crate::optimize::baseline_with`, at several response times), the
 //! centre and a Latin hypercube.
 //!
 //! **Checks.** The answer is then simulated under the rule as the PLC applies it
@@ -56,14 +56,14 @@
 //! that the landing moves by at most `OFFSET_GAP_FRACTION` of the tolerance from one offset
 //! to the next (measured on the runs and doubled where it is not); the offsets' runs share their
 //! approach ([`Proof`]). Where an in-between mass
-//! lands outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at
+//! lands outside the tolerance its own lead becomes a table point (`MAX_REFINEMENTS` times at
 //! most).
 //!
 //! **Where each step lives.** [`spec`](ControlSpec): what the program must achieve and its
 //! validation; `points`: the envelope's points and their problems; `timing`: the scan's
 //! window, the offsets and the runs over them (`run_offsets`); `landing`: the lead of one
 //! point (`land`); `fit`: the rule fit (`fit_rule`); `evaluate`: one design's merit
-//! ([`evaluate`]); [`search`]: the design search; `verify`: the checks ([`verify()`]);
+//! (`evaluate()`); [`search`]: the design search; `verify`: the checks (`verify()`);
 //! `fragility` and `limits`: how far to trust the answer; `driver`: [`control()`], which runs
 //! them in that order. [`rule_file`], [`st`] and [`program`] carry the answer to the PLC.
 

@@ -9,7 +9,7 @@ use crate::problem::{Direction, Physics, Problem};
 
 /// The physics every point is landed and checked under: the problem's, and realistic physics
 /// when the real-oil check applies.
-pub fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
+pub(crate) fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
     if real_check(base, spec) {
         vec![base.physics, Physics::Realistic]
     } else {
@@ -18,7 +18,7 @@ pub fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
 }
 
 /// `+1` extending, `−1` retracting.
-pub fn sense(d: Direction) -> f64 {
+pub(crate) fn sense(d: Direction) -> f64 {
     match d {
         Direction::Extend => 1.0,
         Direction::Retract => -1.0,
@@ -37,7 +37,7 @@ pub struct MovePoint {
 
 impl MovePoint {
     /// A nominal point.
-    pub fn nominal(mass_kg: f64, direction: Direction) -> Self {
+    pub(crate) fn nominal(mass_kg: f64, direction: Direction) -> Self {
         Self {
             mass_kg,
             direction,
@@ -48,7 +48,7 @@ impl MovePoint {
 
 /// The parameter sets of the envelope: the nominal one, then every corner of the uncertainty
 /// box.
-pub fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
+pub(crate) fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
     let k = spec.uncertain.len() as u32;
     let corners = if k == 0 { 0 } else { 1u32 << k };
     std::iter::once(None)
@@ -57,7 +57,7 @@ pub fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
 }
 
 /// The uncertain parameters' values at `corner` (nominal values for `None`).
-pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f64)> {
+pub(crate) fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f64)> {
     spec.uncertain
         .iter()
         .enumerate()
@@ -74,12 +74,12 @@ pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f6
 
 /// The envelope's points: every mass in every direction at every parameter set. The one place
 /// that says what the envelope is (the optimizer's masses × directions × uncertainty).
-pub fn envelope(spec: &ControlSpec) -> Vec<MovePoint> {
+pub(crate) fn envelope(spec: &ControlSpec) -> Vec<MovePoint> {
     at_masses(spec, &spec.masses_kg)
 }
 
 /// `masses` in every direction at every parameter set.
-pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<MovePoint> {
+pub(crate) fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<MovePoint> {
     let sets = parameter_sets(spec);
     let mut out = Vec::new();
     for &direction in &spec.directions {
@@ -97,7 +97,7 @@ pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<MovePoint> {
 }
 
 /// The problem of one envelope point for a design: the move's start, direction and mass.
-pub fn point_problem(
+pub(crate) fn point_problem(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
@@ -117,7 +117,7 @@ pub fn point_problem(
 }
 
 /// The problem of one envelope point under `physics`.
-pub fn point_problem_under(
+pub(crate) fn point_problem_under(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
@@ -132,12 +132,12 @@ pub fn point_problem_under(
 }
 
 /// Whether the real-oil check applies: asked for, and the problem's physics is the paper's.
-pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
+pub(crate) fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
     spec.realistic_check && base.physics == Physics::Paper
 }
 
 /// Masses between the envelope's masses (midpoints), where the rule is checked besides them.
-pub fn between(masses: &[f64]) -> Vec<f64> {
+pub(crate) fn between(masses: &[f64]) -> Vec<f64> {
     let mut m = masses.to_vec();
     m.sort_by(f64::total_cmp);
     m.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()

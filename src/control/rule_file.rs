@@ -12,7 +12,7 @@
 //! after `control` proved it, and the file is refused naming the part (exit 2): a claim the
 //! file makes about itself (feasible, the worst error, the envelope's masses, the scan time) is
 //! only believed as `control` wrote it. `controller` and `proof` are required, and the
-//! uncertainty box is checked as `--uncertain` is ([`Uncertain::spanning`]).
+//! uncertainty box is checked as `--uncertain` is (`Uncertain::spanning`).
 
 use super::{check_tolerance, ControlResult, ControlSpec};
 use crate::digest::sha256_hex;
@@ -26,10 +26,10 @@ use std::collections::BTreeMap;
 /// Version of the file layout: 2 carries the problem and the seal.
 pub const RULE_FILE_VERSION: u32 = 2;
 /// Largest speed a table may name, m/s (far above any valve-controlled cylinder).
-pub const MAX_TABLE_SPEED_M_S: f64 = 20.0;
+pub(crate) const MAX_TABLE_SPEED_M_S: f64 = 20.0;
 /// Relative rounding allowed at the ends of the envelope's ranges (masses, the uncertainty box)
 /// when judging whether a run lies inside them.
-pub const INSIDE_SLACK: f64 = 1e-9;
+pub(crate) const INSIDE_SLACK: f64 = 1e-9;
 
 /// The problem a rule was made on: where it came from, its fingerprint, what differs from the
 /// paper's, and the canonical parameter set that rebuilds it.
@@ -113,7 +113,7 @@ pub struct FileDesign {
 
 impl FileDesign {
     /// Throttles A and B as every output states them.
-    pub fn throttle_statements(&self) -> [String; 2] {
+    pub(crate) fn throttle_statements(&self) -> [String; 2] {
         [
             throttle_statement(self.throttle_a_m2, self.throttle_a_box_top_m2),
             throttle_statement(self.throttle_b_m2, self.throttle_b_box_top_m2),
@@ -163,7 +163,7 @@ impl FileController {
     }
 
     /// The controller at scan offset 0.
-    pub fn controller(&self) -> Controller {
+    pub(crate) fn controller(&self) -> Controller {
         Controller {
             scan_time_s: self.scan_time_s,
             io_delay_s: self.io_delay_s,
@@ -234,7 +234,7 @@ fn digest<T: Serialize>(part: &str, value: &T) -> String {
 
 impl RuleFile {
     /// The rule file of a `control` answer for `base` (read from `origin`), sealed.
-    pub fn of(base: &Problem, origin: &str, spec: &ControlSpec, r: &ControlResult) -> Self {
+    pub(crate) fn of(base: &Problem, origin: &str, spec: &ControlSpec, r: &ControlResult) -> Self {
         let proof = FileProof {
             physics: r.physics.iter().map(|p| p.name().to_string()).collect(),
             scan_offsets: r.offsets(),
@@ -302,7 +302,7 @@ impl RuleFile {
     }
 
     /// The seal of the file's parts as they are now.
-    pub fn compute_seal(&self) -> Seal {
+    pub(crate) fn compute_seal(&self) -> Seal {
         Seal {
             problem: digest("problem", &self.problem),
             design: digest("design", &self.design),
@@ -329,7 +329,7 @@ impl RuleFile {
     }
 
     /// The parts whose content no longer matches the seal.
-    pub fn unsealed_parts(&self) -> Vec<&'static str> {
+    pub(crate) fn unsealed_parts(&self) -> Vec<&'static str> {
         let now = self.compute_seal();
         let s = &self.seal;
         [
@@ -348,7 +348,7 @@ impl RuleFile {
     }
 
     /// Read and check a rule file; `origin` names it in messages.
-    pub fn parse(text: &str, origin: &str) -> Result<Self, InputError> {
+    pub(crate) fn parse(text: &str, origin: &str) -> Result<Self, InputError> {
         let f: RuleFile = crate::limits::json_as(text).map_err(|e| {
             bad(
                 origin,
@@ -395,7 +395,7 @@ impl RuleFile {
 
     /// The uncertainty box as the runs it covers: each span checked as `--uncertain` checks
     /// one, about the value in the file's problem.
-    pub fn uncertain(&self, problem: &Problem) -> Result<Vec<Uncertain>, InputError> {
+    pub(crate) fn uncertain(&self, problem: &Problem) -> Result<Vec<Uncertain>, InputError> {
         self.envelope
             .uncertain
             .iter()
@@ -412,7 +412,7 @@ impl RuleFile {
     }
 
     /// The move's start and target in `direction`.
-    pub fn move_of(&self, direction: Direction) -> (f64, f64) {
+    pub(crate) fn move_of(&self, direction: Direction) -> (f64, f64) {
         let forward = if self.target_m > self.from_m {
             Direction::Extend
         } else {
@@ -600,7 +600,7 @@ impl RuleFile {
     }
 
     /// The design it carries.
-    pub fn design(&self) -> Design {
+    pub(crate) fn design(&self) -> Design {
         Design {
             opening_m: self.design.opening_m,
             response_time_s: self.design.response_time_s,
@@ -627,7 +627,7 @@ impl RuleFile {
 }
 
 /// `a`, `a and b`, `a, b and c`.
-pub fn join_words(words: &[&str]) -> String {
+pub(crate) fn join_words(words: &[&str]) -> String {
     match words {
         [] => String::new(),
         [one] => one.to_string(),
@@ -636,7 +636,7 @@ pub fn join_words(words: &[&str]) -> String {
 }
 
 /// Whether `v` lies within `lo..hi`, to the rounding of the range's ends.
-pub fn within(v: f64, lo: f64, hi: f64) -> bool {
+pub(crate) fn within(v: f64, lo: f64, hi: f64) -> bool {
     let slack = INSIDE_SLACK * lo.abs().max(hi.abs());
     v >= lo - slack && v <= hi + slack
 }

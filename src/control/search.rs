@@ -3,7 +3,7 @@
 //! design space, each local search an argmin [`Solver`] run by argmin's [`Executor`].
 //!
 //! The cost of a point is a feasibility-rules merit (Deb 2000) folded into one number: a
-//! feasible design costs its worst cycle time (seconds, far below [`INFEASIBLE_OFFSET`]), an
+//! feasible design costs its worst cycle time (seconds, far below `INFEASIBLE_OFFSET`), an
 //! infeasible one `INFEASIBLE_OFFSET + violation`, so every feasible design beats every
 //! infeasible one and infeasible ones compare by their violation. Compass search only compares
 //! costs, so the fold changes nothing but the bookkeeping. Each iteration polls the `2·dim`
@@ -13,20 +13,20 @@
 //! designs form a thin wedge between the pressure limit (too short a response time for the
 //! opening) and the tolerance (too long), and both edges are oblique to the axes, so from a
 //! point on an edge every coordinate step either leaves the wedge or is slower, while a
-//! diagonal one runs along the edge. It stops when `Δ` falls below [`MIN_STEP`] or its
+//! diagonal one runs along the edge. It stops when `Δ` falls below `MIN_STEP` or its
 //! evaluation budget is spent.
 //!
 //! The compass search is local, so it runs from several starts. The candidates are the
-//! pressure edge (for [`EDGE_STARTS`] response times across their bounds, the largest opening
+//! pressure edge (for `EDGE_STARTS` response times across their bounds, the largest opening
 //! whose peak stays within pmax at the heaviest load in the forward direction, throttles open:
 //! the fastest designs that are safe for that response time; at response time 0 this is the
 //! optimizer's baseline), the centre of the cube and a seeded Latin hypercube of
-//! [`SAMPLES_PER_VAR`] points per free variable (McKay, Beckman & Conover 1979), all evaluated
+//! `SAMPLES_PER_VAR` points per free variable (McKay, Beckman & Conover 1979), all evaluated
 //! in one parallel batch. The wedge is too thin for the sample alone to land in it often; the
 //! edge starts lie on its pressure side by construction. The
-//! [`LOCAL_STARTS`] best by the merit start compass searches (in parallel, each with its share
+//! `LOCAL_STARTS` best by the merit start compass searches (in parallel, each with its share
 //! of the budget). The best answer is then searched again from the full first step
-//! ([`RESTARTS`] at most, while that improves it), which reopens a step that halved early.
+//! (`RESTARTS` at most, while that improves it), which reopens a step that halved early.
 //! Everything is deterministic: the same inputs give the same design.
 
 use super::{evaluate, ControlError, ControlSpec, Evaluated, MovePoint};
@@ -45,21 +45,21 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// Added to the violation of an infeasible design (module docs), s.
-pub const INFEASIBLE_OFFSET: f64 = 1e3;
+pub(crate) const INFEASIBLE_OFFSET: f64 = 1e3;
 /// First poll step, in the unit cube.
-pub const INITIAL_STEP: f64 = 0.25;
+pub(crate) const INITIAL_STEP: f64 = 0.25;
 /// The search stops when the poll step falls below this, in the unit cube.
-pub const MIN_STEP: f64 = 1e-3;
+pub(crate) const MIN_STEP: f64 = 1e-3;
 /// Latin-hypercube candidates per free variable.
-pub const SAMPLES_PER_VAR: usize = 8;
+pub(crate) const SAMPLES_PER_VAR: usize = 8;
 /// Compass searches started from the best candidates.
-pub const LOCAL_STARTS: usize = 3;
+pub(crate) const LOCAL_STARTS: usize = 3;
 /// Searches again from the best answer, at most.
-pub const RESTARTS: usize = 2;
+pub(crate) const RESTARTS: usize = 2;
 /// Response times of the pressure-edge starts.
-pub const EDGE_STARTS: usize = 8;
+pub(crate) const EDGE_STARTS: usize = 8;
 /// Seed of the Latin hypercube (any fixed number: the search is reproducible).
-pub const SAMPLE_SEED: u64 = 14;
+pub(crate) const SAMPLE_SEED: u64 = 14;
 
 type Cube = Vec<f64>;
 type CubeState = IterState<Cube, (), (), (), (), f64>;
@@ -123,7 +123,7 @@ impl CostFunction for &Merit<'_> {
 
 /// Compass search on the unit cube (module docs).
 #[derive(Debug, Clone)]
-pub struct CompassSearch {
+pub(crate) struct CompassSearch {
     step: f64,
     min_step: f64,
     /// Evaluations allowed (polls beyond it are not made).
@@ -132,7 +132,7 @@ pub struct CompassSearch {
 }
 
 impl CompassSearch {
-    pub fn new(budget: usize) -> Self {
+    pub(crate) fn new(budget: usize) -> Self {
         Self {
             step: INITIAL_STEP,
             min_step: MIN_STEP,
@@ -328,7 +328,10 @@ fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
 
 /// Search the design (module docs); the best evaluated design, the number of designs
 /// evaluated and the simulations they took.
-pub fn run(base: &Problem, spec: &ControlSpec) -> Result<(Evaluated, usize, usize), ControlError> {
+pub(crate) fn run(
+    base: &Problem,
+    spec: &ControlSpec,
+) -> Result<(Evaluated, usize, usize), ControlError> {
     let merit = Merit {
         base,
         spec,

@@ -19,10 +19,10 @@ use rayon::prelude::*;
 pub const FINAL_POSITION_RESOLUTION_M: f64 = 1e-7;
 /// The largest tolerance, as a fraction of the move: at half the move the rod may stop
 /// anywhere in its second half, which is no positioning task.
-pub const MAX_TOLERANCE_MOVE_FRACTION: f64 = 0.5;
+pub(crate) const MAX_TOLERANCE_MOVE_FRACTION: f64 = 0.5;
 
 /// The smallest tolerance allowed at the problem's `rtol`, m: the lead fixed point settles to
-/// [`LEAD_SETTLE_FRACTION`] of the tolerance, which must not be below the solver's resolution
+/// `LEAD_SETTLE_FRACTION` of the tolerance, which must not be below the solver's resolution
 /// of the final position ([`FINAL_POSITION_RESOLUTION_M`], scaled with rtol, never below its
 /// value at 1e-6).
 pub fn min_tolerance_m(rtol: f64) -> f64 {
@@ -32,7 +32,11 @@ pub fn min_tolerance_m(rtol: f64) -> f64 {
 /// Check a tolerance against its one allowed range (control and the rule file alike): at least
 /// [`min_tolerance_m`], at most [`MAX_TOLERANCE_MOVE_FRACTION`] of the move (`None`: checked
 /// later, against the shortest move, by [`control`](super::control())). The message.
-pub fn check_tolerance(tolerance_m: f64, move_m: Option<f64>, rtol: f64) -> Result<(), String> {
+pub(crate) fn check_tolerance(
+    tolerance_m: f64,
+    move_m: Option<f64>,
+    rtol: f64,
+) -> Result<(), String> {
     let len = |x: f64| format_quantity(x, Dim::Length);
     let lo = min_tolerance_m(rtol);
     let hi = move_m.map_or(f64::INFINITY, |m| MAX_TOLERANCE_MOVE_FRACTION * m.abs());
@@ -176,7 +180,7 @@ impl ControlSpec {
     }
 
     /// The direction of the move `from → target`.
-    pub fn forward(&self) -> Direction {
+    pub(crate) fn forward(&self) -> Direction {
         if self.target_m > self.from_m {
             Direction::Extend
         } else {
@@ -185,7 +189,7 @@ impl ControlSpec {
     }
 
     /// Start and target of the move in `direction`.
-    pub fn move_of(&self, direction: Direction) -> (f64, f64) {
+    pub(crate) fn move_of(&self, direction: Direction) -> (f64, f64) {
         if direction == self.forward() {
             (self.from_m, self.target_m)
         } else {
@@ -194,7 +198,7 @@ impl ControlSpec {
     }
 
     /// Lightest and heaviest mass of the envelope, kg.
-    pub fn mass_range(&self) -> (f64, f64) {
+    pub(crate) fn mass_range(&self) -> (f64, f64) {
         let lo = self.masses_kg.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = self
             .masses_kg
@@ -210,7 +214,7 @@ impl ControlSpec {
 /// than the run-out of the smallest pulse a rule can give (the decision as soon as the rod has
 /// moved, the valve `D` later) at the designs that move the least (opening and throttles at
 /// their lower bounds, the response time at either bound). The largest over the envelope.
-pub fn shortest_move_m(base: &Problem, spec: &ControlSpec) -> f64 {
+pub(crate) fn shortest_move_m(base: &Problem, spec: &ControlSpec) -> f64 {
     use crate::optimize::Var;
     let soonest = Controller::delayed(spec.timing.io_delay_s);
     let mut designs = Vec::new();

@@ -17,13 +17,13 @@
 //! `Execute` while `Busy` is refused: the move under way is stopped (valve to centre) and the
 //! block ends with `Error` and ErrorID 8 (a move restarted from a moving rod is not what was
 //! proven). The targets the block accepts are those the proof covers: the move's target
-//! (extend) and its start (the return move), each within [`TARGET_MATCH_M`]; any other is
+//! (extend) and its start (the return move), each within `TARGET_MATCH_M`; any other is
 //! refused with ErrorID 7 (run `control` for that move).
 //!
 //! **Switching.** Each call (once per scan of the task) reads the position and the speed and
 //! looks the lead up in the table (linear between its points, the end values beyond), whose
 //! leads already hold the scan's half period and the I/O delay (the leads of `control` are
-//! fitted for them: [`super::centred_delay_s`]). With `--switch-by scan` the block centres the
+//! fitted for them: `super::centred_delay_s`). With `--switch-by scan` the block centres the
 //! valve in the first call where the distance still to go is at most the lead. With
 //! `--switch-by compare` it writes the compare position `Target ∓ lead` once, when the distance
 //! still to go is within [`COMPARE_ARM_SCANS`] scans of travel of the lead, and a high-speed
@@ -43,11 +43,11 @@ use std::fmt::Write;
 pub const BLOCK_NAME: &str = "FB_AdvisorStopOnTarget";
 
 /// The default move timeout as a multiple of the proven worst cycle time plus the settling.
-pub const MOVE_TIMEOUT_FACTOR: f64 = 2.0;
+pub(crate) const MOVE_TIMEOUT_FACTOR: f64 = 2.0;
 
 /// How close `Target_mm` must be to a proven target to be that target, m (the rounding of a
 /// REAL target written in mm).
-pub const TARGET_MATCH_M: f64 = 1e-6;
+pub(crate) const TARGET_MATCH_M: f64 = 1e-6;
 
 /// The block's error codes (`ErrorID`) and what each means.
 pub const ERROR_CODES: [(u16, &str); 8] = [

@@ -37,7 +37,7 @@ pub(crate) const MAX_OFFSETS: usize = 4096;
 /// The delay from the rule's continuous crossing to the falling edge that the leads are fitted
 /// with, s: the middle of the window `[D, D + T)` by scan (so that the scan's spread is centred
 /// on the target), `D` by compare.
-pub fn centred_delay_s(timing: &Controller) -> f64 {
+pub(crate) fn centred_delay_s(timing: &Controller) -> f64 {
     match timing.switch_by {
         SwitchBy::Scan => timing.io_delay_s + 0.5 * timing.scan_time_s,
         SwitchBy::Compare => timing.io_delay_s,
@@ -46,7 +46,7 @@ pub fn centred_delay_s(timing: &Controller) -> f64 {
 
 /// Half the spread of the landing over the scan offsets at speed `|v|`, m: `|v|·T/2` by scan,
 /// 0 by compare.
-pub fn scan_spread_m(timing: &Controller, speed_m_s: f64) -> f64 {
+pub(crate) fn scan_spread_m(timing: &Controller, speed_m_s: f64) -> f64 {
     match timing.switch_by {
         SwitchBy::Scan => 0.5 * speed_m_s.abs() * timing.scan_time_s,
         SwitchBy::Compare => 0.0,

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Rounds of table refinement at in-between masses at most.
-pub const MAX_REFINEMENTS: usize = 3;
+pub(crate) const MAX_REFINEMENTS: usize = 3;
 
 /// A point simulated under the rule as the PLC applies it, at every scan offset.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -40,12 +40,12 @@ pub struct Check {
 
 impl Check {
     /// The highest peak with realistic physics, Pa.
-    pub fn realistic_peak_pa(&self) -> Option<f64> {
+    pub(crate) fn realistic_peak_pa(&self) -> Option<f64> {
         self.realistic.as_ref().map(|r| r.peak_pressure_pa)
     }
 
     /// The largest |error| under either physics, m.
-    pub fn worst_error_m(&self) -> f64 {
+    pub(crate) fn worst_error_m(&self) -> f64 {
         let real = self
             .realistic
             .as_ref()
@@ -101,7 +101,7 @@ fn check_at(
 /// Check `best`'s rules at the envelope and in between; refine the tables where an in-between
 /// mass lands outside the tolerance (module docs). The checks, the points whose check failed,
 /// the simulations and the approaches the runs shared ([`super::Proof::Branched`]).
-pub fn verify(
+pub(crate) fn verify(
     base: &Problem,
     spec: &ControlSpec,
     best: &mut Evaluated,

@@ -3,8 +3,8 @@
 //! parameters — and the evaluation of one design over them.
 //!
 //! A design is evaluated at every [`Point`] (in parallel, rayon) and the points fold into one
-//! worst-case [`Evaluation`] ([`worst_case`]): the longest braking time, the highest peak, the
-//! slowest steady speed (of the speed-defining direction, see [`Envelope::speed_direction`]), the
+//! worst-case [`Evaluation`] (`worst_case`): the longest braking time, the highest peak, the
+//! slowest steady speed (of the speed-defining direction, see `Envelope::speed_direction`), the
 //! smallest stroke margin. The optimizer sees only that evaluation (its interface is
 //! "design → Evaluation"), so minimising it minimises the worst case and meeting its limits
 //! meets them at every point. An envelope of one point evaluates to that point's own run, bit
@@ -12,14 +12,14 @@
 //!
 //! Points: every mass × direction × braking position × parameter set, where the parameter sets
 //! are the nominal one and the `2^k` corners of the box of `k` uncertain parameters. A mass
-//! interval is checked at its ends and [`INTERVAL_INTERIOR_MASSES`] interior masses, evenly
+//! interval is checked at its ends and `INTERVAL_INTERIOR_MASSES` interior masses, evenly
 //! spaced; the search adds the masses where it finds the worst case (`Envelope::with_mass`).
 //!
 //! Braking positions ([`Positions`], `Envelope::with_positions`) are the rod positions at the
 //! falling edge the design must hold at: a point with one brakes there (position-triggered,
 //! from the run-up before it, `Problem::run_up_start`) instead of at the problem's pulse. Without
 //! them every point runs the problem's own pulse (the paper's scenario). An interval is checked
-//! at its ends and [`INTERVAL_INTERIOR_POSITIONS`] interior positions: the peak grows towards
+//! at its ends and `INTERVAL_INTERIOR_POSITIONS` interior positions: the peak grows towards
 //! the end the rod moves to, so the ends bind, and the interior ones catch a position where the
 //! run-up or another limit turns.
 //!
@@ -35,13 +35,13 @@ use crate::units::{format_quantity, Dim};
 use rayon::prelude::*;
 
 /// Interior masses checked in a mass interval besides its ends.
-pub const INTERVAL_INTERIOR_MASSES: usize = 3;
+pub(crate) const INTERVAL_INTERIOR_MASSES: usize = 3;
 
 /// At most this many uncertain parameters (`2^k` corners).
-pub const MAX_UNCERTAIN: usize = 8;
+pub(crate) const MAX_UNCERTAIN: usize = 8;
 
 /// Interior braking positions checked in a position interval besides its ends.
-pub const INTERVAL_INTERIOR_POSITIONS: usize = 1;
+pub(crate) const INTERVAL_INTERIOR_POSITIONS: usize = 1;
 
 /// The braking positions of an envelope (rod positions at the falling edge, from the cap end).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -55,7 +55,7 @@ pub enum Positions {
 
 impl Positions {
     /// The positions checked: the list, or the interval's ends and interior positions.
-    pub fn check_points(&self) -> Vec<f64> {
+    pub(crate) fn check_points(&self) -> Vec<f64> {
         match self {
             Self::List { positions_m } => positions_m.clone(),
             Self::Interval { lo_m, hi_m } if lo_m == hi_m => vec![*lo_m],
@@ -69,7 +69,7 @@ impl Positions {
     }
 
     /// Nearest and farthest position from the cap end, m.
-    pub fn range(&self) -> (f64, f64) {
+    pub(crate) fn range(&self) -> (f64, f64) {
         match self {
             Self::List { positions_m } => positions_m
                 .iter()
@@ -93,7 +93,7 @@ pub enum Masses {
 
 impl Masses {
     /// The masses checked: the list, or the interval's ends and interior masses.
-    pub fn check_points(&self) -> Vec<f64> {
+    pub(crate) fn check_points(&self) -> Vec<f64> {
         match self {
             Self::List { masses_kg } => masses_kg.clone(),
             Self::Interval { lo_kg, hi_kg } if lo_kg == hi_kg => vec![*lo_kg],
@@ -107,7 +107,7 @@ impl Masses {
     }
 
     /// Smallest and largest mass, kg.
-    pub fn range(&self) -> (f64, f64) {
+    pub(crate) fn range(&self) -> (f64, f64) {
         match self {
             Self::List { masses_kg } => masses_kg
                 .iter()
@@ -208,7 +208,7 @@ impl Uncertain {
     /// [`Uncertain::parse`] checks a span: a parameter with a value, `lo ≤ value ≤ hi`, both
     /// ends within the parameter's allowed range; `field` names the span in messages (an item
     /// of a rule file's box).
-    pub fn spanning(
+    pub(crate) fn spanning(
         name: &str,
         lo: f64,
         hi: f64,
@@ -253,7 +253,7 @@ impl Uncertain {
 
     /// The span as an output shows it: `bulk_modulus 1.479 GPa..2.001 GPa`, and for a
     /// calibrated one where it comes from (the fitted value ±k standard errors).
-    pub fn span_text(&self) -> String {
+    pub(crate) fn span_text(&self) -> String {
         let q = |x: f64| format_quantity(x, self.dim());
         let mut s = format!("{} {}..{}", self.name, q(self.lo), q(self.hi));
         if let Some(c) = &self.calibrated {
@@ -269,7 +269,7 @@ impl Uncertain {
     }
 
     /// The parameter's dimension.
-    pub fn dim(&self) -> Dim {
+    pub(crate) fn dim(&self) -> Dim {
         spec(&self.name).map_or(Dim::Length, |s| s.dim)
     }
 }
@@ -303,7 +303,7 @@ pub struct Point {
 
 impl Point {
     /// A short label: `57 kg retract, bulk_modulus -15 %, coulomb_friction +30 %`.
-    pub fn label(&self, env: &Envelope) -> String {
+    pub(crate) fn label(&self, env: &Envelope) -> String {
         let mut s = format!(
             "{} {}",
             format_quantity(self.mass_kg, Dim::Mass),
@@ -347,7 +347,7 @@ pub struct Envelope {
 /// step of an optimisation asks again (a round's baseline, the verification of a design the
 /// search already ran there), and the count of simulations is the count of runs made.
 #[derive(Debug, Clone, Default)]
-pub struct Memo(std::sync::Arc<MemoStore>);
+pub(crate) struct Memo(std::sync::Arc<MemoStore>);
 
 /// A run's key: the point's mass (bits), direction, braking position (bits), corner and
 /// physics, and the design's key.
@@ -368,7 +368,7 @@ impl PartialEq for Memo {
 
 impl Memo {
     /// Runs made so far.
-    pub fn simulations(&self) -> usize {
+    pub(crate) fn simulations(&self) -> usize {
         self.0
             .simulations
             .load(std::sync::atomic::Ordering::Relaxed)
@@ -402,7 +402,7 @@ impl Memo {
 
 /// One parameter set of the uncertainty box: its corner (bit i set: parameter i at its upper
 /// end; `None` for the nominal point) and the parameter values by name.
-pub type ParameterSet = (Option<u32>, Vec<(String, f64)>);
+pub(crate) type ParameterSet = (Option<u32>, Vec<(String, f64)>);
 
 impl Envelope {
     /// The envelope of `base` (which carries every other parameter) over `masses`,
@@ -470,7 +470,8 @@ impl Envelope {
     }
 
     /// One scenario only: the problem as it is (a single-mass, nominal run).
-    pub fn single(base: &Problem) -> Self {
+    #[cfg(test)]
+    pub(crate) fn single(base: &Problem) -> Self {
         Self {
             masses: Masses::List {
                 masses_kg: vec![base.params.mass],
@@ -519,7 +520,7 @@ impl Envelope {
     }
 
     /// The problem of a scenario: `base` at the point's mass, direction, parameters and physics.
-    pub fn scenario(base: &Problem, p: &Point) -> Result<Problem, InputError> {
+    pub(crate) fn scenario(base: &Problem, p: &Point) -> Result<Problem, InputError> {
         let mut q = base.clone();
         if p.physics != q.physics {
             q.apply_physics(p.physics);
@@ -537,7 +538,7 @@ impl Envelope {
     }
 
     /// Add one point (its problem checked).
-    pub fn push(&mut self, base: &Problem, p: Point) -> Result<(), InputError> {
+    pub(crate) fn push(&mut self, base: &Problem, p: Point) -> Result<(), InputError> {
         if self.points.contains(&p) {
             return Ok(());
         }
@@ -548,7 +549,7 @@ impl Envelope {
 
     /// Add a mass at every direction, braking position and parameter set (no-op for a mass
     /// already in).
-    pub fn add_mass(&mut self, base: &Problem, mass_kg: f64) -> Result<(), InputError> {
+    pub(crate) fn add_mass(&mut self, base: &Problem, mass_kg: f64) -> Result<(), InputError> {
         let positions: Vec<Option<f64>> = match &self.positions {
             None => vec![None],
             Some(p) => p.check_points().into_iter().map(Some).collect(),
@@ -576,7 +577,7 @@ impl Envelope {
 
     /// The same envelope at every braking position of `positions` (errors name the position
     /// that leaves no run-up or lies outside the stroke).
-    pub fn with_positions(
+    pub(crate) fn with_positions(
         mut self,
         base: &Problem,
         positions: Positions,
@@ -599,7 +600,7 @@ impl Envelope {
 
     /// The same envelope with every design point also checked for its peak under realistic
     /// physics (the real-oil check of a paper-physics design).
-    pub fn with_realistic_check(&self, base: &Problem) -> Result<Self, InputError> {
+    pub(crate) fn with_realistic_check(&self, base: &Problem) -> Result<Self, InputError> {
         let mut env = self.clone();
         for p in self.points.iter().filter(|p| p.role == Role::Design) {
             env.push(
@@ -615,7 +616,7 @@ impl Envelope {
     }
 
     /// A sub-envelope of the points `keep` (indices into `points`).
-    pub fn subset(&self, keep: &[usize]) -> Self {
+    pub(crate) fn subset(&self, keep: &[usize]) -> Self {
         let mut env = self.clone();
         env.points = keep.iter().map(|&i| self.points[i].clone()).collect();
         env.problems = keep.iter().map(|&i| self.problems[i].clone()).collect();
@@ -624,7 +625,7 @@ impl Envelope {
 
     /// The direction whose steady speed is the required one: extend when it is in the envelope
     /// ("the extension speed"), else the first one.
-    pub fn speed_direction(&self) -> Direction {
+    pub(crate) fn speed_direction(&self) -> Direction {
         if self.directions.contains(&Direction::Extend) {
             Direction::Extend
         } else {
@@ -639,7 +640,7 @@ impl Envelope {
 
     /// A design at every point, in parallel, in the order of `points` (each point's run made
     /// once, [`Memo`]).
-    pub fn evaluate_points(&self, d: &Design) -> Vec<Evaluation> {
+    pub(crate) fn evaluate_points(&self, d: &Design) -> Vec<Evaluation> {
         self.points
             .par_iter()
             .zip(&self.problems)
@@ -653,32 +654,27 @@ impl Envelope {
             .collect()
     }
 
-    /// Simulations run at this envelope's points (and its clones' and subsets') so far.
-    pub fn simulations(&self) -> usize {
-        self.memo.simulations()
-    }
-
     /// The envelope's cache of runs (shared with its clones and subsets).
-    pub fn memo(&self) -> Memo {
+    pub(crate) fn memo(&self) -> Memo {
         self.memo.clone()
     }
 
     /// The same points with a cache of their own (a fresh count of simulations).
-    pub fn with_fresh_memo(&self) -> Self {
+    pub(crate) fn with_fresh_memo(&self) -> Self {
         Self {
             memo: Memo::default(),
             ..self.clone()
         }
     }
 
-    /// A design's worst case over the envelope ([`worst_case`]).
+    /// A design's worst case over the envelope (`worst_case`).
     pub fn evaluate(&self, d: &Design) -> Evaluation {
         worst_case(self, d, &self.evaluate_points(d))
     }
 
     /// The uncertain parameters' values as offsets from their nominal values:
     /// `bulk_modulus -15 %, coulomb_friction +30 %` (absolute for a nominal of 0).
-    pub fn parameters_label(&self, parameters: &[(String, f64)]) -> String {
+    pub(crate) fn parameters_label(&self, parameters: &[(String, f64)]) -> String {
         self.uncertain
             .iter()
             .zip(parameters)
@@ -695,13 +691,8 @@ impl Envelope {
     }
 
     /// Number of scenarios.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.points.len()
-    }
-
-    /// True for an envelope without points (never built by [`Envelope::new`]).
-    pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
     }
 }
 
@@ -712,7 +703,7 @@ impl Envelope {
 /// the longest (a magnitude), stroke margin the smallest and the first end contact; the
 /// chambers' peaks those of the highest braking peak's point, the rating pressure the highest.
 /// Peak-check points count for the peaks only. One point: its evaluation unchanged.
-pub fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluation {
+pub(crate) fn worst_case(env: &Envelope, d: &Design, evals: &[Evaluation]) -> Evaluation {
     if evals.len() == 1 {
         return evals[0].clone();
     }

@@ -45,7 +45,7 @@ impl<'a> Evaluator<'a> {
     /// An evaluator whose cache starts with `known` (runs made before the search, the baseline
     /// bisection's), of which `counted` simulations were run (`known` may hold fewer: the
     /// infeasible baseline keeps only its closest run).
-    pub fn new(
+    pub(crate) fn new(
         simulate: &'a (dyn Fn(&Design) -> Evaluation + Sync),
         known: &[Evaluation],
         counted: usize,
@@ -67,7 +67,7 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Evaluate a batch (in parallel; results in input order).
-    pub fn batch(&self, designs: &[Design]) -> Batch {
+    pub(crate) fn batch(&self, designs: &[Design]) -> Batch {
         let mut todo: Vec<Design> = Vec::new();
         {
             let store = self.store.borrow();
@@ -100,12 +100,12 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Every evaluation so far, in evaluation order.
-    pub fn all(&self) -> Ref<'_, [Evaluation]> {
+    pub(crate) fn all(&self) -> Ref<'_, [Evaluation]> {
         Ref::map(self.store.borrow(), |s| &s.all[..])
     }
 
     /// Simulations so far (the ones counted before the first batch included).
-    pub fn simulations(&self) -> usize {
+    pub(crate) fn simulations(&self) -> usize {
         self.offset + self.store.borrow().all.len()
     }
 }

@@ -81,7 +81,7 @@ pub(super) struct Infill<'a> {
 impl<'a> Infill<'a> {
     /// `initial`: the sample simulated first; `budget_per_var`: infill simulations per free
     /// variable of each subspace.
-    pub fn new(
+    pub(crate) fn new(
         prob: &'a Constraints,
         subspaces: &'a [Subspace],
         initial: Vec<Candidate>,
@@ -104,7 +104,7 @@ impl<'a> Infill<'a> {
     }
 
     /// The evaluated points, best first by the feasibility rules (ties in evaluation order).
-    pub fn ranked(&self) -> impl Iterator<Item = (&Candidate, &Evaluation)> {
+    pub(crate) fn ranked(&self) -> impl Iterator<Item = (&Candidate, &Evaluation)> {
         self.ranked
             .iter()
             .map(|&k| (&self.evaluated[k].0, &self.evaluated[k].1))

@@ -39,7 +39,7 @@ pub(super) struct TrustRegion<'a> {
 }
 
 impl<'a> TrustRegion<'a> {
-    pub fn new(prob: &'a Constraints, sub: &'a Subspace, min_step: f64) -> Self {
+    pub(crate) fn new(prob: &'a Constraints, sub: &'a Subspace, min_step: f64) -> Self {
         Self {
             prob,
             sub,

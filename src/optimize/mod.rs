@@ -89,7 +89,7 @@ pub enum Var {
 
 impl Var {
     /// Every variable `--free` accepts.
-    pub const ALL: [Var; 5] = [
+    pub(crate) const ALL: [Var; 5] = [
         Var::Opening,
         Var::ResponseTime,
         Var::ThrottleA,
@@ -105,7 +105,7 @@ impl Var {
     ];
 
     /// Parameter name (as in `--free` and problem files).
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Var::Opening => "opening",
             Var::ResponseTime => "response_time",
@@ -115,7 +115,7 @@ impl Var {
         }
     }
 
-    pub fn from_name(s: &str) -> Option<Var> {
+    pub(crate) fn from_name(s: &str) -> Option<Var> {
         Var::ALL.into_iter().find(|v| v.name() == s)
     }
 
@@ -131,7 +131,7 @@ impl Var {
     }
 
     /// The dimension of the variable's values.
-    pub fn dim(self) -> Dim {
+    pub(crate) fn dim(self) -> Dim {
         match self {
             Var::Opening => Dim::Length,
             Var::ResponseTime => Dim::Time,
@@ -141,7 +141,7 @@ impl Var {
     }
 
     /// Throttle areas are searched on a log scale (their effect is multiplicative).
-    pub fn log_scale(self) -> bool {
+    pub(crate) fn log_scale(self) -> bool {
         matches!(self, Var::ThrottleA | Var::ThrottleB)
     }
 }
@@ -181,7 +181,7 @@ impl Design {
     }
 
     /// The value of a design variable (`None`: a throttle or relief valve that is absent).
-    pub fn get(&self, var: Var) -> Option<f64> {
+    pub(crate) fn get(&self, var: Var) -> Option<f64> {
         match var {
             Var::Opening => Some(self.opening_m),
             Var::ResponseTime => Some(self.response_time_s),
@@ -192,7 +192,7 @@ impl Design {
     }
 
     /// Set a design variable.
-    pub fn set(&mut self, var: Var, x: f64) {
+    pub(crate) fn set(&mut self, var: Var, x: f64) {
         match var {
             Var::Opening => self.opening_m = x,
             Var::ResponseTime => self.response_time_s = x,
@@ -231,7 +231,7 @@ impl Evaluation {
     }
 
     /// Why the run failed, if it did.
-    pub fn failure(&self) -> Option<&SimError> {
+    pub(crate) fn failure(&self) -> Option<&SimError> {
         self.run.as_ref().err()
     }
 }
@@ -252,14 +252,14 @@ pub const DEFAULT_STROKE_MARGIN_FRACTION: f64 = 0.02;
 /// ended on an end stop (the stop brakes, not the valve): larger than a run that succeeded
 /// plausibly has (1000 % over a limit), so that the feasibility rules rank it after every such
 /// run, and finite, so that two failed runs compare equal.
-pub const FAILED_RUN_VIOLATION: f64 = 10.0;
+pub(crate) const FAILED_RUN_VIOLATION: f64 = 10.0;
 
 /// Relative slack of a steady-speed requirement taken from the baseline: a design with the
 /// baseline's opening has the baseline's steady speed to within ~1e-7 relative (integration
 /// noise: the speed is read before the falling edge, which the response time does not touch;
 /// the converged kernel bounds its error at 1e-4), so requiring the baseline's speed exactly would refuse
 /// such a design by a few parts in 10⁸.
-pub const BASELINE_SPEED_SLACK: f64 = 1e-6;
+pub(crate) const BASELINE_SPEED_SLACK: f64 = 1e-6;
 
 /// The steady speed a design must reach when the requirement is the baseline's `speed_m_s`.
 pub fn baseline_speed_requirement(speed_m_s: f64) -> f64 {
@@ -287,7 +287,7 @@ pub struct Limits {
 impl Limits {
     /// The constraint values `g_k` of the limits that are set, in the order peak pressure,
     /// stroke margin, steady speed, braking time, speed cap.
-    pub fn values(&self, m: &Metrics) -> Vec<f64> {
+    pub(crate) fn values(&self, m: &Metrics) -> Vec<f64> {
         let mut g = vec![m.rating_pressure_pa / self.pmax_pa - 1.0];
         g.extend(self.stroke_margin_m.map(|r| 1.0 - m.stroke_margin_m / r));
         g.extend(
@@ -303,12 +303,12 @@ impl Limits {
     }
 
     /// The normalised violation `Σ max(g_k, 0)` of a run that succeeded without end contact.
-    pub fn violation_of(&self, m: &Metrics) -> f64 {
+    pub(crate) fn violation_of(&self, m: &Metrics) -> f64 {
         self.values(m).iter().map(|g| g.max(0.0)).sum()
     }
 
     /// The normalised violation of an evaluated design: 0 when it meets every limit,
-    /// [`FAILED_RUN_VIOLATION`] when its run failed or ended on an end stop.
+    /// `FAILED_RUN_VIOLATION` when its run failed or ended on an end stop.
     pub fn violation(&self, e: &Evaluation) -> f64 {
         e.metrics()
             .filter(|m| m.end_contact_time_s.is_none())
@@ -360,16 +360,16 @@ fn baseline_ok(e: &Evaluation, pmax: f64, stroke_margin_m: f64) -> bool {
 }
 
 /// The baseline bisection stops when the opening is known to this fraction of its upper bound.
-pub const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
+pub(crate) const BASELINE_OPENING_TOLERANCE: f64 = 1e-6;
 
 /// The stroke margin required when none is given: [`DEFAULT_STROKE_MARGIN_FRACTION`] of the
 /// problem's stroke, m.
-pub fn default_stroke_margin(base: &Problem) -> f64 {
+pub(crate) fn default_stroke_margin(base: &Problem) -> f64 {
     DEFAULT_STROKE_MARGIN_FRACTION * base.params.stroke
 }
 
 /// Find the baseline design for a pressure limit, keeping the default stroke margin
-/// ([`baseline_with`] on the plain simulation).
+/// (`baseline_with` on the plain simulation).
 pub fn baseline(
     base: &Problem,
     pmax_pa: f64,
@@ -390,7 +390,7 @@ pub fn baseline(
 /// grows). The smallest and the largest opening, then a bisection between them
 /// ([`crate::numerics::bisect`], argmin's executor) until the opening is known to
 /// [`BASELINE_OPENING_TOLERANCE`] of its upper bound.
-pub fn baseline_with(
+pub(crate) fn baseline_with(
     simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
     pmax_pa: f64,
     stroke_margin_m: f64,

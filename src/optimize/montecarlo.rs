@@ -21,8 +21,8 @@
 //! braking_time_s`, then one line per sample (`exceeds_pmax` 0 or 1; both numbers empty when
 //! the run failed; numbers in Rust's shortest round-trip form, so the merge reads back the very
 //! values), each with its index and checksum, and the end line with the part's checksum
-//! ([`crate::study::shard::PartWriter`]). `advisor merge` checks the parts like a sweep's ([`crate::study::merge`]) and hands
-//! the records to [`ReliabilitySink`], which computes the same [`Reliability`] as the unsharded
+//! (`crate::study::shard::PartWriter`). `advisor merge` checks the parts like a sweep's ([`crate::study::merge`]) and hands
+//! the records to `ReliabilitySink`, which computes the same [`Reliability`] as the unsharded
 //! run, bit for bit. Its memory is one braking time per sample (8 MB per million).
 
 use super::envelope::{Envelope, Masses, Point, Positions, Role};
@@ -38,16 +38,16 @@ use crate::study::shard::{fnv1a64, PartHeader, PartWriter, Shard};
 use rayon::prelude::*;
 
 /// `kind` of a Monte Carlo study's parts.
-pub const SAMPLES_KIND: &str = "samples";
+pub(crate) const SAMPLES_KIND: &str = "samples";
 
 /// Most samples of one unsharded run (`--samples`); a sharded run may have
 /// [`MAX_SHARDED_SAMPLES`].
-pub const MAX_SAMPLES: usize = 100_000;
+pub(crate) const MAX_SAMPLES: usize = 100_000;
 /// Most samples of a sharded Monte Carlo study (all shards together).
-pub const MAX_SHARDED_SAMPLES: usize = 100_000_000;
+pub(crate) const MAX_SHARDED_SAMPLES: usize = 100_000_000;
 
 /// Column header of a samples part, after `row`.
-pub const SAMPLE_COLUMNS: &str = "exceeds_pmax,peak_pressure_pa,braking_time_s";
+pub(crate) const SAMPLE_COLUMNS: &str = "exceeds_pmax,peak_pressure_pa,braking_time_s";
 
 /// Salt of the sample stream (so that it differs from the global sample's with the same seed).
 const SAMPLE_SALT: u64 = 0x005E_ED0F_CA8E;
@@ -112,7 +112,7 @@ impl SampleOutcome {
 }
 
 /// The `n` sample points of the envelope, in sample order.
-pub fn sample_points(base: &Problem, env: &Envelope, n: usize, seed: u64) -> Vec<Point> {
+pub(crate) fn sample_points(base: &Problem, env: &Envelope, n: usize, seed: u64) -> Vec<Point> {
     let mut rng = SplitMix(seed ^ SAMPLE_SALT);
     let (lo, hi) = env.masses.range();
     let pick =
@@ -148,7 +148,7 @@ pub fn sample_points(base: &Problem, env: &Envelope, n: usize, seed: u64) -> Vec
 
 /// The outcomes of design `d` at the samples of `shard` (every sample without one), with their
 /// global indices, in order; simulated in parallel.
-pub fn run_samples(
+pub(crate) fn run_samples(
     base: &Problem,
     env: &Envelope,
     d: &Design,
@@ -173,7 +173,7 @@ pub fn run_samples(
 }
 
 /// The statistics of all `outcomes` of a study seeded with `seed`.
-pub fn reliability_from<'a>(
+pub(crate) fn reliability_from<'a>(
     outcomes: impl IntoIterator<Item = &'a SampleOutcome>,
     seed: u64,
 ) -> Reliability {
@@ -207,7 +207,7 @@ pub fn reliability_from<'a>(
 /// Identity of a Monte Carlo study: the advisor's version and `definition` (the resolved problem,
 /// envelope, settings and the design sampled, as the caller spells them) with the sample count
 /// and seed.
-pub fn samples_id(definition: &str, n: usize, seed: u64) -> u64 {
+pub(crate) fn samples_id(definition: &str, n: usize, seed: u64) -> u64 {
     fnv1a64(
         format!(
             "advisor {} samples\n{definition}\nsamples {n}\nseed {seed}\n",
@@ -220,7 +220,7 @@ pub fn samples_id(definition: &str, n: usize, seed: u64) -> u64 {
 /// The bytes of shard `shard` of a Monte Carlo study on the machine of fingerprint `problem`:
 /// its header line, column header and its samples' records (as [`run_samples`] gave them for
 /// that shard).
-pub fn samples_part(
+pub(crate) fn samples_part(
     definition: &str,
     problem: &str,
     (n, seed): (usize, u64),
@@ -249,14 +249,14 @@ pub fn samples_part(
 /// A merge of a Monte Carlo study's parts into its [`Reliability`]
 /// ([`ReliabilitySink::reliability`] after the merge).
 #[derive(Debug, Default)]
-pub struct ReliabilitySink {
+pub(crate) struct ReliabilitySink {
     seed: u64,
     outcomes: Vec<SampleOutcome>,
 }
 
 impl ReliabilitySink {
     /// The statistics of every record merged.
-    pub fn reliability(&self) -> Reliability {
+    pub(crate) fn reliability(&self) -> Reliability {
         reliability_from(&self.outcomes, self.seed)
     }
 }

@@ -30,7 +30,7 @@ pub(super) struct Forward {
 
 impl Forward {
     /// The same channel, for another phase.
-    pub fn phase(&self, phase: Phase) -> Self {
+    pub(crate) fn phase(&self, phase: Phase) -> Self {
         Self {
             tx: self.tx.clone(),
             phase,
@@ -38,7 +38,7 @@ impl Forward {
     }
 
     /// Tell the caller's observer directly (outside a solver's iterations).
-    pub fn progress(&self, done: usize) {
+    pub(crate) fn progress(&self, done: usize) {
         // A receiver that has gone away (the caller's observer panicked) leaves nothing to tell:
         // the optimisation still stands.
         let _ = self.tx.send(Event::Progress(self.phase, done));

@@ -38,7 +38,7 @@ pub enum Objective {
 
 impl Objective {
     /// The objective's name, as `--objective` takes it.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::BrakingTime => "braking-time",
             Self::Speed => "speed",
@@ -46,15 +46,9 @@ impl Objective {
         }
     }
 
-    /// Whether the objective is a time after the falling edge to minimise at a required speed
-    /// (braking or settling time), as opposed to the speed itself.
-    pub fn is_time(self) -> bool {
-        !matches!(self, Self::Speed)
-    }
-
     /// The time the objective minimises, s (the braking time for the speed objective, whose
     /// limit it is).
-    pub fn time_of(self, m: &crate::metrics::Metrics) -> f64 {
+    pub(crate) fn time_of(self, m: &crate::metrics::Metrics) -> f64 {
         match self {
             Self::SettlingTime => m.settling_time_s,
             _ => m.braking_time_s,
@@ -62,7 +56,7 @@ impl Objective {
     }
 
     /// The time's name in words: `braking time`, `settling time`.
-    pub fn time_name(self) -> &'static str {
+    pub(crate) fn time_name(self) -> &'static str {
         match self {
             Self::SettlingTime => "settling time",
             _ => "braking time",
@@ -163,7 +157,7 @@ pub enum SettingsField {
 impl SettingsField {
     /// The field as a message names it: the limits and the free variables by the setting a
     /// user gives (`pmax`, `free`), the search's own tuning as `Settings::field`.
-    pub fn describe(self, s: &dyn Spelling) -> String {
+    pub(crate) fn describe(self, s: &dyn Spelling) -> String {
         let setting = |name| s.spell(Setting::Name(name));
         match self {
             Self::Pmax => setting("pmax"),
@@ -384,7 +378,7 @@ pub const BASIN_SPEED_RATIO: f64 = 1.25;
 /// The frontier's rows are searched to this trust-region radius (unit cube) at the finest: a
 /// row says what a speed costs in braking time, to a per cent or so, and the last halvings of
 /// the radius below it buy fractions of that for tens of simulations.
-pub const FRONTIER_MIN_STEP: f64 = 1e-2;
+pub(crate) const FRONTIER_MIN_STEP: f64 = 1e-2;
 
 /// Local starts taken from the global sample besides its best ones: the best feasible sample
 /// point of each speed band not yet started from, so that each basin gets a local search.

@@ -48,7 +48,7 @@ pub fn throttle_brief(area_m2: Option<f64>, box_top_m2: Option<f64>) -> String {
 
 impl DesignSpace {
     /// The top of the search box of `var` (when it is free).
-    pub fn box_top(&self, var: Var) -> Option<f64> {
+    pub(crate) fn box_top(&self, var: Var) -> Option<f64> {
         self.bounds(var).map(|b| b.1)
     }
 
@@ -101,7 +101,7 @@ impl DesignSpace {
     }
 }
 
-/// Why [`DesignSpace::from_names`] refuses. `E` is the error of reading one variable's bounds
+/// Why `DesignSpace::from_names` refuses. `E` is the error of reading one variable's bounds
 /// (the caller's parsing of its text).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignSpaceError<E> {
@@ -149,7 +149,7 @@ impl DesignSpace {
     /// the variables whose bounds were asked for explicitly: each must be free. `given` are the
     /// variables given a value in `own`: a free one's value is a start point, which must lie in
     /// its box; the start points are returned beside the box (`own`, or none).
-    pub fn from_names<E>(
+    pub(crate) fn from_names<E>(
         free: Option<&[String]>,
         mut bounds_of: impl FnMut(Var) -> Result<Option<(f64, f64)>, E>,
         bounded: &[Var],

@@ -49,14 +49,14 @@ impl SearchState {
 
     /// The first trust-region radius.
     #[must_use]
-    pub fn radius(mut self, radius: f64) -> Self {
+    pub(crate) fn radius(mut self, radius: f64) -> Self {
         self.radius = radius;
         self
     }
 
     /// At most this many iterations.
     #[must_use]
-    pub fn max_iters(mut self, iters: u64) -> Self {
+    pub(crate) fn max_iters(mut self, iters: u64) -> Self {
         self.max_iters = iters;
         self
     }

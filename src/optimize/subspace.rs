@@ -20,7 +20,7 @@ impl Subspace {
     /// The subspaces searched for the free variables `space` around the problem's own design
     /// `fixed`: the space itself and, when throttles are free along with another variable, the
     /// space without the free throttles (a throttle the user fixed stays).
-    pub fn of(space: &DesignSpace, fixed: Design) -> Vec<Subspace> {
+    pub(crate) fn of(space: &DesignSpace, fixed: Design) -> Vec<Subspace> {
         let mut v = vec![Subspace {
             space: space.clone(),
             fixed,
@@ -49,12 +49,12 @@ impl Subspace {
     }
 
     /// Number of free variables.
-    pub fn dim(&self) -> usize {
+    pub(crate) fn dim(&self) -> usize {
         self.space.vars.len()
     }
 
     /// The design at a point of the unit cube.
-    pub fn design(&self, u: &[f64]) -> Design {
+    pub(crate) fn design(&self, u: &[f64]) -> Design {
         let mut d = self.fixed;
         for (&(var, _, _), x) in self.space.vars.iter().zip(self.space.decode(u)) {
             d.set(var, x);
@@ -66,7 +66,7 @@ impl Subspace {
     /// subspace: a fixed value differs, a free throttle is absent, or a free value is outside its
     /// bounds (the bisection's runs, at t_sp = 0, are not in a box whose response time starts
     /// above 0).
-    pub fn coords(&self, d: &Design) -> Option<Vec<f64>> {
+    pub(crate) fn coords(&self, d: &Design) -> Option<Vec<f64>> {
         let (mut probe, mut reference) = (*d, self.fixed);
         let mut x = Vec::with_capacity(self.dim());
         for &(var, lo, hi) in &self.space.vars {

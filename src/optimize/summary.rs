@@ -60,7 +60,7 @@ impl RobustResult {
     /// The design along the mass range: for each direction (in the envelope's order) and
     /// physics (the problem's, then realistic when checked), the nominal curve and, with an
     /// uncertainty box, the worst over the box.
-    pub fn mass_curves(&self) -> Vec<MassCurve> {
+    pub(crate) fn mass_curves(&self) -> Vec<MassCurve> {
         let env = &self.envelope;
         let mut physics: Vec<Physics> = Vec::new();
         for p in &env.points {
@@ -123,7 +123,7 @@ impl RobustResult {
     }
 
     /// The worst case at each parameter set, nominal first, then the corners in order.
-    pub fn corner_cases(&self) -> Vec<CornerCase> {
+    pub(crate) fn corner_cases(&self) -> Vec<CornerCase> {
         let mut sets: Vec<ParameterSet> = Vec::new();
         for p in &self.envelope.points {
             if !sets.iter().any(|s| s.0 == p.corner) {

@@ -260,7 +260,7 @@ impl std::fmt::Display for ActiveLimit {
 /// Active limits in one phrase: each limit its own clause, the free variables at a bound of the
 /// box one clause for each side (`the search box (bounds): throttle a and throttle b at their
 /// upper bound, 200 mm2 and 200 mm2`).
-pub fn describe_active(limits: &[ActiveLimit], s: &dyn Spelling) -> String {
+pub(crate) fn describe_active(limits: &[ActiveLimit], s: &dyn Spelling) -> String {
     let mut parts: Vec<String> = limits
         .iter()
         .filter(|l| !matches!(l, ActiveLimit::Bound { .. }))
@@ -316,7 +316,7 @@ fn var_dim_of(name: &str) -> Dim {
 impl Limits {
     /// Every limit `e` violates, with its amount (empty when it meets them all). A failed run,
     /// or one that ends on an end stop, is named as such.
-    pub fn violations(&self, e: &Evaluation) -> Vec<Violation> {
+    pub(crate) fn violations(&self, e: &Evaluation) -> Vec<Violation> {
         let m = match &e.run {
             Err(err) => {
                 return vec![Violation::RunFailed {
@@ -366,7 +366,7 @@ impl Limits {
 
     /// The limits `m` sits on (within [`ACTIVE_TOLERANCE`]), and the free variables of `space`
     /// at a bound.
-    pub fn active(
+    pub(crate) fn active(
         &self,
         m: &Metrics,
         design: &super::Design,

@@ -50,10 +50,10 @@ pub const OPTIONS: &[&str] = &[
 
 /// The shapes of the switch-off rule by name: a speed → lead table (`control`'s), one constant
 /// lead per direction (`optimize --objective cycle-time`'s).
-pub const RULES: [&str; 2] = ["speed-table", "constant-lead"];
+pub(crate) const RULES: [&str; 2] = ["speed-table", "constant-lead"];
 
 /// The options of `optimize`'s other objectives, which the cycle-time objective does not use.
-pub const NOT_CYCLE_TIME: [&str; 7] = [
+pub(crate) const NOT_CYCLE_TIME: [&str; 7] = [
     "speed", "tmax", "report", "control", "samples", "bounds", "shard",
 ];
 
@@ -74,13 +74,13 @@ pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 /// and the scan's): the scan's share binds more than the fit's, so a faster task or compare
 /// switching would allow a faster move. (Measured against the error used, not the tolerance:
 /// a coarser fit leaves the scan less of the tolerance without making it bind less.)
-pub const FORCED_SPREAD_FRACTION: f64 = 0.5;
+pub(crate) const FORCED_SPREAD_FRACTION: f64 = 0.5;
 /// Design evaluations of the short search that measures what compare switching would give
 /// when the task period forces the speed down.
-pub const ALTERNATIVE_EVALUATIONS: usize = 100;
+pub(crate) const ALTERNATIVE_EVALUATIONS: usize = 100;
 
 /// The controller the search designs for when no timing is given: a 1 ms scan.
-pub const DEFAULT_CONTROLLER: Controller = Controller {
+pub(crate) const DEFAULT_CONTROLLER: Controller = Controller {
     scan_time_s: DEFAULT_SCAN_TIME_S,
     ..Controller::IDEAL
 };
@@ -100,7 +100,7 @@ pub struct ControlRequest {
 
 /// The controller of the timing settings of `input` (`scan_time`, `io_delay`, `switch_by`,
 /// and `scan_offset` when `with_offset`), each one not given taken from `default`.
-pub fn controller(
+pub(crate) fn controller(
     input: &mut Input,
     default: Controller,
     with_offset: bool,
@@ -161,7 +161,7 @@ impl ControlRequest {
         Self::from_input(source, input)
     }
 
-    /// The request a door was given; `rule` is the shape of the switch-off rule ([`RULES`]: a
+    /// The request a door was given; `rule` is the shape of the switch-off rule (`RULES`: a
     /// speed table by default, one constant lead for `optimize --objective cycle-time`).
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
         let opt = Field::option;
@@ -417,7 +417,7 @@ fn timing_and_proof(input: &mut Input) -> Result<(Controller, Proof), InputError
 
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`
 /// masses without), sorted and each once.
-pub fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputError> {
+pub(crate) fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputError> {
     let field = Field::param("mass");
     let mut m = match v.as_str() {
         Some(t) => {
@@ -457,7 +457,7 @@ impl ControlAnswer {
     }
 
     /// Whether the design lands every point within the tolerance under every limit.
-    pub fn feasible(&self) -> bool {
+    pub(crate) fn feasible(&self) -> bool {
         self.result.feasible
     }
 

@@ -500,7 +500,7 @@ pub(crate) fn parse_end_line(line: &[u8]) -> Option<(usize, u64)> {
 /// Writes one part file as it is streamed: the header line and (CSV) the column header before
 /// the first record (or at `PartWriter::finish` for a shard without rows), each record tagged
 /// (`tag`), and the end line (`end_line`) with the checksum of everything before it.
-pub struct PartWriter<W: Write> {
+pub(crate) struct PartWriter<W: Write> {
     out: W,
     format: RowFormat,
     /// The header lines, until written.

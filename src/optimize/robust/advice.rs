@@ -17,7 +17,7 @@ use crate::units::{format_quantity, Dim};
 
 /// A realistic peak above this fraction of pmax is "nearly" over the limit: a warning, not a
 /// note.
-pub const NEAR_LIMIT_FRACTION: f64 = 0.95;
+pub(crate) const NEAR_LIMIT_FRACTION: f64 = 0.95;
 
 /// The width of the speed band a test-scenario note suggests, as a fraction of the speed
 /// required (the band runs from the requirement to this much above it).
@@ -106,7 +106,7 @@ pub enum Advice {
 
 impl Advice {
     /// Whether the item is a warning or a note.
-    pub fn level(&self) -> Level {
+    pub(crate) fn level(&self) -> Level {
         match self {
             Self::RealisticPeak {
                 rating_pressure_pa,

@@ -66,8 +66,8 @@ fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Ro
     })
 }
 
-/// The neighbours of `d` the fragility is measured at: ±[`FRAGILITY_STEP`] of each free
-/// variable of `space` (±[`FRAGILITY_RESPONSE_TIME_STEP_S`] of the response time), kept
+/// The neighbours of `d` the fragility is measured at: ±`FRAGILITY_STEP` of each free
+/// variable of `space` (±`FRAGILITY_RESPONSE_TIME_STEP_S` of the response time), kept
 /// positive. Shared with the control search's fragility ([`crate::control`]).
 pub fn neighbours(space: &DesignSpace, d: &Design) -> Vec<Design> {
     let mut out = Vec::new();

@@ -2,7 +2,7 @@
 //! checked with real oil, with its fragility and (optionally) its reliability measured.
 //!
 //! The search drivers optimise one evaluation per design; here that evaluation is the worst case
-//! over a set of envelope points ([`crate::optimize::envelope::worst_case`]), and the set grows by outer
+//! over a set of envelope points (`crate::optimize::envelope::worst_case`), and the set grows by outer
 //! approximation (the cutting-plane method of semi-infinite programming, Blankenship & Falk
 //! 1976): search on the *active* points, verify the answer at every point, add the points where
 //! it is worst or violates a limit, search again (warm-started from the last answer) until the
@@ -21,7 +21,7 @@
 //!   infeasible unless the check is waived ([`RobustSettings::realistic_check`]).
 //! * Fragility ([`Robustness`]): braking time and peak over the envelope at ±1 % of each free
 //!   variable (±0.5 ms of the response time). Among the designs found within
-//!   [`NEAR_BEST_FRACTION`] of the best worst-case braking time, the one with the smallest spread
+//!   `NEAR_BEST_FRACTION` of the best worst-case braking time, the one with the smallest spread
 //!   is recommended.
 //! * Reliability ([`Reliability`], with samples): a Monte Carlo check of the recommended design,
 //!   uniform over the masses, directions and uncertainty box; the probability that the peak
@@ -72,15 +72,15 @@ pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
 pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
 
 /// Designs within this fraction of the best worst-case braking time compete on fragility.
-pub const NEAR_BEST_FRACTION: f64 = 0.01;
+pub(crate) const NEAR_BEST_FRACTION: f64 = 0.01;
 /// Relative step of a free design variable in the fragility check.
-pub const FRAGILITY_STEP: f64 = 0.01;
+pub(crate) const FRAGILITY_STEP: f64 = 0.01;
 /// Step of the response time in the fragility check, s.
-pub const FRAGILITY_RESPONSE_TIME_STEP_S: f64 = 0.5e-3;
+pub(crate) const FRAGILITY_RESPONSE_TIME_STEP_S: f64 = 0.5e-3;
 /// The fragility's steps in words, from [`FRAGILITY_STEP`] and
 /// [`FRAGILITY_RESPONSE_TIME_STEP_S`]: `("±1 %", "±0.5 ms")`, so that every sentence about the
 /// fragility says what the check does.
-pub fn fragility_steps() -> (String, String) {
+pub(crate) fn fragility_steps() -> (String, String) {
     (
         format!("±{} %", 100.0 * FRAGILITY_STEP),
         format!(
@@ -92,15 +92,15 @@ pub fn fragility_steps() -> (String, String) {
 
 /// The fragility's neighbourhood in words: `±1 % of each free variable, ±0.5 ms of the response
 /// time`.
-pub fn fragility_neighbourhood() -> String {
+pub(crate) fn fragility_neighbourhood() -> String {
     let (step, time) = fragility_steps();
     format!("{step} of each free variable, {time} of the response time")
 }
 
 /// A braking-time spread above this fraction of the braking time is a fragile answer.
-pub const FRAGILE_SPREAD_FRACTION: f64 = 0.05;
+pub(crate) const FRAGILE_SPREAD_FRACTION: f64 = 0.05;
 /// Masses scanned per direction between an interval's ends after the search.
-pub const INTERVAL_SCAN_MASSES: usize = 9;
+pub(crate) const INTERVAL_SCAN_MASSES: usize = 9;
 
 /// Settings of [`optimize_envelope`] beyond the optimizer's. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq)]
@@ -109,7 +109,7 @@ pub struct RobustSettings {
     /// [true]; false waives it (`allow_cavitation`), and the answer says so.
     pub realistic_check: bool,
     /// Monte Carlo samples of the recommended design \[0: none\] (at most
-    /// [`MAX_SAMPLES`](crate::optimize::montecarlo::MAX_SAMPLES) in one run).
+    /// `MAX_SAMPLES` in one run).
     pub samples: usize,
     /// Simulate only this shard's samples \[None: all\]: the statistics are then left to the
     /// merge of the shards' parts ([`crate::optimize::montecarlo`]); `reliability` is `None`.
