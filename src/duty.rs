@@ -199,6 +199,44 @@ pub struct PositionCheck {
     pub farther: Option<Variant>,
     /// The braking positions to check, m.
     pub suggested_m: (f64, f64),
+    /// The setting the suggestion is given as: `switch_off_position`, or `target` for a
+    /// control program, whose target sets where it brakes.
+    pub setting: &'static str,
+}
+
+impl PositionCheck {
+    /// The check of the run of `problem` whose metrics are `m`, braking at `x_off`, from the
+    /// runs braking nearer the end and farther (`None`: no room or the run failed).
+    fn of(
+        problem: &Problem,
+        m: &Metrics,
+        x_off: f64,
+        [nearer, farther]: [Option<Variant>; 2],
+    ) -> Self {
+        Self {
+            braking_position_m: x_off,
+            peak_pressure_pa: m.peak_pressure_pa,
+            peak_source: m.peak_source,
+            rise: m.braking_rise(),
+            nearer,
+            farther,
+            suggested_m: suggested_range(problem),
+            setting: "switch_off_position",
+        }
+    }
+}
+
+/// The braking-position check alone of the run of `problem` whose metrics are `m` (the same
+/// runs as [`check`]'s), and the simulations it ran.
+pub fn position_check(problem: &Problem, m: &Metrics) -> (PositionCheck, usize) {
+    let x_off = m.final_position_m - m.stopping_distance_m;
+    let jobs = position_jobs(problem, x_off);
+    let done = run_jobs(&jobs);
+    let get = |k: usize| done.iter().find(|d| d.0 == k).and_then(|d| d.1);
+    (
+        PositionCheck::of(problem, m, x_off, [get(0), get(1)]),
+        jobs.len(),
+    )
 }
 
 /// The friction check.
@@ -301,22 +339,10 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
         q.response_model = other_model;
         jobs.push((5, q, problem.params.response_time));
     }
-    use rayon::prelude::*;
-    let done: Vec<(usize, Option<Variant>)> = jobs
-        .par_iter()
-        .map(|(k, q, at)| (*k, run(q).map(|metrics| Variant { at: *at, metrics })))
-        .collect();
+    let done = run_jobs(&jobs);
     let get = |k: usize| done.iter().find(|d| d.0 == k).and_then(|d| d.1);
     DutyChecks {
-        position: position.then(|| PositionCheck {
-            braking_position_m: x_off,
-            peak_pressure_pa: m.peak_pressure_pa,
-            peak_source: m.peak_source,
-            rise: m.braking_rise(),
-            nearer: get(0),
-            farther: get(1),
-            suggested_m: suggested_range(problem),
-        }),
+        position: position.then(|| PositionCheck::of(problem, m, x_off, [get(0), get(1)])),
         line: lined.as_ref().and_then(|q| {
             get(4).map(|v| LineCheck {
                 line: TYPICAL_LINE,
@@ -339,6 +365,14 @@ pub fn check(problem: &Problem, m: &Metrics, position: bool) -> DutyChecks {
 
 /// A re-run of the check: its slot, its problem, and the value it varies (SI).
 type Job = (usize, Problem, f64);
+
+/// The jobs run in parallel: each slot's variant (`None` where the run failed).
+fn run_jobs(jobs: &[Job]) -> Vec<(usize, Option<Variant>)> {
+    use rayon::prelude::*;
+    jobs.par_iter()
+        .map(|(k, q, at)| (*k, run(q).map(|metrics| Variant { at: *at, metrics })))
+        .collect()
+}
 
 /// The runs braking [`POSITION_SHIFT_FRACTION`] of the stroke nearer the end the rod moves
 /// towards (slot 0) and as far farther from it (slot 1), where that lies inside the stroke and
@@ -463,10 +497,7 @@ impl Describe for PositionCheck {
             } else {
                 String::new()
             },
-            s.spell(Setting::Value(
-                "switch_off_position",
-                &range_value(self.suggested_m)
-            ))
+            s.spell(Setting::Value(self.setting, &range_value(self.suggested_m)))
         )
     }
 }

@@ -234,9 +234,14 @@ pub fn control_csv(spec: &ControlSpec, r: &ControlResult) -> Result<String, csv:
         ("throttle_a_m2", opt(d.throttle_a_m2)),
         ("throttle_b_m2", opt(d.throttle_b_m2)),
         ("from_m", spec.from_m.to_string()),
-        ("target_m", spec.target_m.to_string()),
+        ("target_m", spec.target_m().to_string()),
         ("tolerance_m", spec.tolerance_m.to_string()),
-    ] {
+    ]
+    .into_iter()
+    .chain(spec.has_target_range().then(|| {
+        let t: Vec<String> = spec.targets_m.iter().map(f64::to_string).collect();
+        ("targets_m", t.join(" "))
+    })) {
         w.write_record(["design", "", "", "", "", "", "", "", "", "", name, &value])?;
     }
     for (dir, rule) in &r.best.rules {
@@ -358,10 +363,11 @@ pub fn control_command(spec: &ControlSpec) -> String {
     } else {
         String::new()
     };
+    let targets: Vec<String> = spec.targets_m.iter().map(|&t| len(t)).collect();
     format!(
         "advisor control --from {} --target {} --pmax {} --tolerance {} --mass {} --direction {} --scan-time {}{delay} --switch-by {}",
         len(spec.from_m),
-        len(spec.target_m),
+        targets.join(","),
         format_quantity(spec.pmax_pa, Dim::Pressure).replace(' ', ""),
         len(spec.tolerance_m),
         masses.join(","),

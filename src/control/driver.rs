@@ -1,18 +1,20 @@
 //! The driver of `control`: validate, refuse a move no rule can land, search the design, land the
 //! answer again with the full lead fixed point, verify it at every scan offset and physics, and
-//! measure its limits and fragility.
+//! measure its limits, its fragility and how its peak moves with the braking position.
 
 use super::evaluate::{reland, Evaluated};
 use super::fit::constant_lead_enough;
 use super::fragility::{fragility, Fragility};
 use super::limits::{limits, LimitsUsed};
 use super::points::{physics_sets, real_check, MovePoint};
+use super::position::position_checks;
 use super::spec::{bad, shortest_move_m};
 use super::timing::OffsetRuns;
 use super::verify::{verify, Check};
 use super::{search, ControlSpec, RuleKind, MAX_TOLERANCE_MOVE_FRACTION};
+use crate::duty::PositionCheck;
 use crate::numerics::foreign::ForeignError;
-use crate::problem::{InputError, Physics, Problem};
+use crate::problem::{Direction, InputError, Physics, Problem};
 use crate::simulate::SimError;
 use crate::units::{format_quantity, Dim};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -31,6 +33,8 @@ pub struct Counts {
     /// offsets; 0 with [`super::Proof::Exhaustive`]).
     pub proof_approaches: usize,
     pub fragility: usize,
+    /// The braking-position check's runs ([`position_checks`]).
+    pub position: usize,
 }
 
 /// The answer of `control`.
@@ -60,6 +64,8 @@ pub struct ControlResult {
     /// design variable under the same rule (the cycle-time objective's, one constant lead;
     /// `None` for a speed table or an infeasible answer).
     pub fragility: Option<Fragility>,
+    /// How the peak moves with the braking position, per direction ([`position_checks`]).
+    pub positions: Vec<(Direction, PositionCheck)>,
 }
 
 impl ControlResult {
@@ -114,7 +120,7 @@ pub enum ControlError {
 pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
     base.validate()?;
     spec.validate(base)?;
-    let distance = (spec.target_m - spec.from_m).abs();
+    let distance = spec.shortest_distance_m();
     let len = |x: f64| format_quantity(x, Dim::Length);
     // The tolerance is at most half the move (its one range, as in the rule file).
     let by_tolerance = spec.tolerance_m / MAX_TOLERANCE_MOVE_FRACTION;
@@ -171,23 +177,26 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     let fragility = (feasible && spec.rule == RuleKind::ConstantLead)
         .then(|| fragility(base, spec, &best, &count))
         .flatten();
+    let (positions, position_runs) = position_checks(base, spec, &best.design, &checks);
     Ok(ControlResult {
         best,
         checks,
         check_failures,
         constant_lead_enough,
         evaluations,
-        simulations: searched + relanded + checked + count.load(Ordering::Relaxed),
+        simulations: searched + relanded + checked + count.load(Ordering::Relaxed) + position_runs,
         counts: Counts {
             search: searched,
             relanding: relanded,
             proof: checked,
             proof_approaches: approaches,
             fragility: count.load(Ordering::Relaxed),
+            position: position_runs,
         },
         feasible,
         limits,
         physics: physics_sets(base, spec),
         fragility,
+        positions,
     })
 }

@@ -7,7 +7,7 @@
 
 use super::fit::fit_rule;
 use super::landing::{design_points, land_all, Landing, LEAD_ITERATIONS, SEARCH_LEAD_ITERATIONS};
-use super::points::{point_problem_under, MovePoint};
+use super::points::{point_problem_under, rule_at, MovePoint};
 use super::spec::bad;
 use super::timing::{centred_delay_s, scan_spread_m};
 use super::ControlSpec;
@@ -156,7 +156,8 @@ fn run_rules(
                 .and_then(|(_, rule)| {
                     let p = point_problem_under(base, spec, design, &l.point, l.physics);
                     let c = Controller::delayed(delay);
-                    Ok(simulate_controlled(&p, &Options::default(), Some(rule), &c)?.metrics)
+                    let rule = rule_at(spec, rule, &l.point);
+                    Ok(simulate_controlled(&p, &Options::default(), Some(&rule), &c)?.metrics)
                 });
             (l, run)
         })
@@ -218,7 +219,7 @@ pub(crate) fn assess(
                 continue;
             }
         };
-        let (_, target) = spec.move_of(l.point.direction);
+        let (_, target) = spec.move_at(&l.point);
         let error_m = m.final_position_m - target;
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
         violation += point_violation(spec, &m, error_m, spread_m);

@@ -77,7 +77,7 @@ pub fn land(
         |f| (f.position_m, f.velocity_m_s),
     );
     Ok(Landing {
-        point: MovePoint::nominal(p.params.mass, p.direction),
+        point: MovePoint::nominal(p.params.mass, p.direction, target_m),
         physics: p.physics,
         speed_m_s: v_fire.abs(),
         // The run-out of the run kept (from its decision to rest): the lead that lands it.
@@ -109,7 +109,7 @@ pub(crate) fn land_all(
         .par_iter()
         .map(|(pt, physics)| {
             let p = point_problem_under(base, spec, design, pt, *physics);
-            let (_, target) = spec.move_of(pt.direction);
+            let (_, target) = spec.move_at(pt);
             land(&p, target, spec.tolerance_m, delay, iterations, count)
                 .map(|l| Landing { point: *pt, ..l })
         })

@@ -20,7 +20,8 @@
 //!
 //! For one design:
 //!
-//! 1. **Leads.** At each envelope point (a mass and a direction; [`envelope`]) the lead that
+//! 1. **Leads.** At each envelope point (a mass, a direction and a target; [`envelope`]: a
+//!    target range is the program's range of braking positions) the lead that
 //!    lands exactly on target with the centred delay ([`centred_delay_s`]: `D + T/2` by scan,
 //!    `D` by compare) is found by the fixed point `lead ← lead + s·(x_final − x_target)` on
 //!    position-triggered runs (`s = ±1` by direction); the run-out barely depends on where the
@@ -51,20 +52,22 @@
 //! centre and a Latin hypercube.
 //!
 //! **Checks.** The answer is then simulated under the rule as the PLC applies it
-//! ([`crate::simulate::simulate_controlled`]) at the envelope points and at the masses between
-//! them, under each physics, at [`offsets`] scan offsets spread evenly over one period: enough
+//! ([`crate::simulate::simulate_controlled`]) at the envelope points and at the masses and
+//! targets between them, under each physics, at [`offsets`] scan offsets spread evenly over one period: enough
 //! that the landing moves by at most [`OFFSET_GAP_FRACTION`] of the tolerance from one offset
 //! to the next (measured on the runs and doubled where it is not); the offsets' runs share their
-//! approach ([`Proof`]). Where an in-between mass
+//! approach ([`Proof`]). Where an in-between point
 //! lands outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at
-//! most).
+//! most). How the peak moves with the braking position is measured at the worst point of each
+//! direction ([`position_checks`]: two runs a direction).
 //!
 //! **Where each step lives.** [`spec`](ControlSpec): what the program must achieve and its
 //! validation; `points`: the envelope's points and their problems; `timing`: the scan's
 //! window, the offsets and the runs over them ([`run_offsets`]); `landing`: the lead of one
 //! point ([`land`]); `fit`: the rule fit ([`fit_rule`]); `evaluate`: one design's merit
 //! ([`evaluate`]); [`search`]: the design search; `verify`: the checks ([`verify()`]);
-//! `fragility` and `limits`: how far to trust the answer; `driver`: [`control()`], which runs
+//! `fragility` and `limits`: how far to trust the answer; `position`: the peak against the
+//! braking position ([`position_checks`]); `driver`: [`control()`], which runs
 //! them in that order. [`rule_file`], [`st`] and [`program`] carry the answer to the PLC.
 
 mod driver;
@@ -74,6 +77,7 @@ mod fragility;
 mod landing;
 mod limits;
 mod points;
+mod position;
 pub mod program;
 pub mod replay;
 pub mod rule_file;
@@ -90,6 +94,7 @@ pub use fragility::*;
 pub use landing::*;
 pub use limits::*;
 pub use points::*;
+pub use position::*;
 pub use spec::*;
 pub use timing::*;
 pub use verify::*;

@@ -1,11 +1,13 @@
-//! The envelope's points (a mass, a direction and a corner of the uncertainty box) and the
-//! problem of each for a design: the move's start, its direction, the mass and the uncertain
-//! parameters' values; the physics every point is landed and checked under, and the masses
-//! between the envelope's, where the rule is checked besides them.
+//! The envelope's points (a mass, a direction, a target and a corner of the uncertainty box) and
+//! the problem of each for a design: the move's start, its direction, the mass and the uncertain
+//! parameters' values; the rule of a direction at a point's target; the physics every point is
+//! landed and checked under, and the masses and targets between the envelope's, where the rule
+//! is checked besides them.
 
 use super::ControlSpec;
 use crate::optimize::Design;
 use crate::problem::{Direction, Physics, Problem};
+use crate::simulate::SwitchOffRule;
 
 /// The physics every point is landed and checked under: the problem's, and realistic physics
 /// when the real-oil check applies.
@@ -25,11 +27,14 @@ pub fn sense(d: Direction) -> f64 {
     }
 }
 
-/// One point of the envelope: a load, a direction and a parameter set.
+/// One point of the envelope: a load, a direction, a target and a parameter set.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct MovePoint {
     pub mass_kg: f64,
     pub direction: Direction,
+    /// The envelope's target the point moves to (forward) or back from (the return move, whose
+    /// own target is the start), m.
+    pub target_m: f64,
     /// The corner of the uncertainty box (bit `i` set: parameter `i` at its upper end), `None`
     /// for the nominal parameters (the optimizer's `Point::corner`).
     pub corner: Option<u32>,
@@ -37,10 +42,11 @@ pub struct MovePoint {
 
 impl MovePoint {
     /// A nominal point.
-    pub fn nominal(mass_kg: f64, direction: Direction) -> Self {
+    pub fn nominal(mass_kg: f64, direction: Direction, target_m: f64) -> Self {
         Self {
             mass_kg,
             direction,
+            target_m,
             corner: None,
         }
     }
@@ -72,28 +78,49 @@ pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f6
         .collect()
 }
 
-/// The envelope's points: every mass in every direction at every parameter set. The one place
-/// that says what the envelope is (the optimizer's masses × directions × uncertainty).
+/// The envelope's points: every mass in every direction to every target at every parameter set.
+/// The one place that says what the envelope is (the optimizer's masses × directions ×
+/// uncertainty, with the targets as its braking positions).
 pub fn envelope(spec: &ControlSpec) -> Vec<MovePoint> {
-    at_masses(spec, &spec.masses_kg)
+    at_points(spec, &spec.masses_kg, &spec.targets_m)
 }
 
-/// `masses` in every direction at every parameter set.
-pub fn at_masses(spec: &ControlSpec, masses: &[f64]) -> Vec<MovePoint> {
+/// `masses` in every direction to every one of `targets` at every parameter set.
+pub fn at_points(spec: &ControlSpec, masses: &[f64], targets: &[f64]) -> Vec<MovePoint> {
     let sets = parameter_sets(spec);
     let mut out = Vec::new();
     for &direction in &spec.directions {
         for &mass_kg in masses {
-            for &corner in &sets {
-                out.push(MovePoint {
-                    mass_kg,
-                    direction,
-                    corner,
-                });
+            for &target_m in targets {
+                for &corner in &sets {
+                    out.push(MovePoint {
+                        mass_kg,
+                        direction,
+                        target_m,
+                        corner,
+                    });
+                }
             }
         }
     }
     out
+}
+
+/// The points between the envelope's, where the rule is checked besides them: the masses
+/// between the envelope's at each of its targets, and the targets between its targets at each
+/// of its masses.
+pub fn in_between(spec: &ControlSpec) -> Vec<MovePoint> {
+    let mut out = at_points(spec, &between(&spec.masses_kg), &spec.targets_m);
+    out.extend(at_points(spec, &spec.masses_kg, &between(&spec.targets_m)));
+    out
+}
+
+/// `rule` (a direction's table, written for the move's target) at the target of `at`'s move.
+pub fn rule_at(spec: &ControlSpec, rule: &SwitchOffRule, at: &MovePoint) -> SwitchOffRule {
+    SwitchOffRule {
+        target_m: spec.move_at(at).1,
+        ..rule.clone()
+    }
 }
 
 /// The problem of one envelope point for a design: the move's start, direction and mass.
@@ -104,7 +131,7 @@ pub fn point_problem(
     at: &MovePoint,
 ) -> Problem {
     let mut p = design.apply(base);
-    let (start, _) = spec.move_of(at.direction);
+    let (start, _) = spec.move_at(at);
     p.params.mass = at.mass_kg;
     p.params.initial_position = Some(start);
     p.direction = at.direction;
@@ -136,7 +163,8 @@ pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
     spec.realistic_check && base.physics == Physics::Paper
 }
 
-/// Masses between the envelope's masses (midpoints), where the rule is checked besides them.
+/// Values between an envelope's values (midpoints: masses or targets), where the rule is
+/// checked besides them.
 pub fn between(masses: &[f64]) -> Vec<f64> {
     let mut m = masses.to_vec();
     m.sort_by(f64::total_cmp);

@@ -99,7 +99,7 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
             let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
             masses
                 .into_iter()
-                .map(move |mass_kg| MovePoint::nominal(mass_kg, direction))
+                .map(move |mass_kg| MovePoint::nominal(mass_kg, direction, spec.target_m()))
         })
         .collect();
     points
@@ -146,7 +146,7 @@ fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan>
             let error_m = masses
                 .par_iter()
                 .map(|&mass_kg| {
-                    let pt = MovePoint::nominal(mass_kg, direction);
+                    let pt = MovePoint::nominal(mass_kg, direction, spec.target_m());
                     let p = point_problem(base, spec, &r.best.design, &pt);
                     let c = Controller::delayed(centred_delay_s(&spec.timing));
                     simulate_controlled(&p, &Options::default(), Some(rule), &c)
@@ -209,7 +209,11 @@ pub fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetScan> {
     let scan = spec.timing.scan_time_s;
     r.checks
         .iter()
-        .filter(|c| c.point.corner.is_none() && (c.point.mass_kg == lo || c.point.mass_kg == hi))
+        .filter(|c| {
+            c.point.corner.is_none()
+                && c.point.target_m == spec.target_m()
+                && (c.point.mass_kg == lo || c.point.mass_kg == hi)
+        })
         .flat_map(|c| {
             std::iter::once(&c.runs)
                 .chain(c.realistic.as_ref())

@@ -1,7 +1,8 @@
 //! The rule file of `control --out FILE.json`, read back by `simulate --rule FILE.json`: the
 //! problem it was made on (its canonical parameter set, fingerprint and differences from the
-//! paper's: [`crate::problem::identity`]), the design, the move (start, target, tolerance, pmax),
-//! the envelope it was proven for, the controller, the proof and one switch-off table per
+//! paper's: [`crate::problem::identity`]), the design, the move (start, target, tolerance, pmax,
+//! and the proven target range `target_range_m` when `control` was given one), the envelope it
+//! was proven for, the controller, the proof and one switch-off table per
 //! direction. SI values in keys that carry the unit; a table entry with another key
 //! (`leads_mm`) is an error, and so are leads or speeds no actuator of the stroke could have
 //! (a file written in mm, not m).
@@ -87,13 +88,17 @@ pub struct Seal {
     pub rules: String,
 }
 
-/// The move of a rule file as its seal covers it: start, target, tolerance and pmax.
+/// The move of a rule file as its seal covers it: start, target, tolerance and pmax, and the
+/// target range (absent for one target, so that such a file's seal is what it was before
+/// ranges).
 #[derive(Serialize)]
 struct SealedMove {
     from_m: f64,
     target_m: f64,
     tolerance_m: f64,
     pmax_pa: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target_range_m: Option<[f64; 2]>,
 }
 
 /// The design of a rule file (the optimizer's `design` keys), and the top of each throttle's
@@ -204,7 +209,14 @@ pub struct RuleFile {
     pub problem: FileProblem,
     pub design: FileDesign,
     pub from_m: f64,
+    /// The move's target (for a target range, the end farthest from the start: the tables'
+    /// target and a replay's default).
     pub target_m: f64,
+    /// The proven target range `[nearest, farthest]` from the cap end, m (`control --target
+    /// A..B`; absent for one target): every target in it is proven, and the return move from
+    /// every one of them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_range_m: Option<[f64; 2]>,
     pub tolerance_m: f64,
     pub pmax_pa: f64,
     pub envelope: FileEnvelope,
@@ -272,7 +284,11 @@ impl RuleFile {
                 throttle_b_box_top_m2: spec.space.box_top(Var::ThrottleB),
             },
             from_m: spec.from_m,
-            target_m: spec.target_m,
+            target_m: spec.target_m(),
+            target_range_m: spec.has_target_range().then(|| {
+                let (lo, hi) = spec.target_range();
+                [lo, hi]
+            }),
             tolerance_m: spec.tolerance_m,
             pmax_pa: spec.pmax_pa,
             envelope: FileEnvelope {
@@ -313,6 +329,7 @@ impl RuleFile {
                     target_m: self.target_m,
                     tolerance_m: self.tolerance_m,
                     pmax_pa: self.pmax_pa,
+                    target_range_m: self.target_range_m,
                 },
             ),
             envelope: digest("envelope", &self.envelope),
@@ -411,17 +428,39 @@ impl RuleFile {
             .collect()
     }
 
-    /// The move's start and target in `direction`.
-    pub fn move_of(&self, direction: Direction) -> (f64, f64) {
-        let forward = if self.target_m > self.from_m {
+    /// The direction of the move `from → target`.
+    pub fn forward(&self) -> Direction {
+        if self.target_m > self.from_m {
             Direction::Extend
         } else {
             Direction::Retract
-        };
-        if direction == forward {
+        }
+    }
+
+    /// The move's start and target in `direction`.
+    pub fn move_of(&self, direction: Direction) -> (f64, f64) {
+        if direction == self.forward() {
             (self.from_m, self.target_m)
         } else {
             (self.target_m, self.from_m)
+        }
+    }
+
+    /// The proven targets `[nearest, farthest]` from the cap end, m: the range, or the one
+    /// target at both ends.
+    pub fn targets(&self) -> [f64; 2] {
+        self.target_range_m
+            .unwrap_or([self.target_m, self.target_m])
+    }
+
+    /// The proven starts and targets of the move in `direction`, each `[lo, hi]` from the cap
+    /// end: from the start to every proven target, and back from every one of them.
+    pub fn proven_move(&self, direction: Direction) -> ([f64; 2], [f64; 2]) {
+        let from = [self.from_m, self.from_m];
+        if direction == self.forward() {
+            (from, self.targets())
+        } else {
+            (self.targets(), from)
         }
     }
 
@@ -475,8 +514,16 @@ impl RuleFile {
         if self.from_m == self.target_m {
             return key("target_m", "equals from_m: nothing to move".into());
         }
-        // The tolerance's one range (control's): at rtol 1e-6, where the file was proven.
-        check_tolerance(self.tolerance_m, Some(self.target_m - self.from_m), 1e-6)
+        self.consistent_range(stroke)?;
+        // The tolerance's one range (control's), against the shortest move: at rtol 1e-6, where
+        // the file was proven.
+        let nearest = self
+            .targets()
+            .map(|t| t - self.from_m)
+            .into_iter()
+            .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap_or(self.target_m - self.from_m);
+        check_tolerance(self.tolerance_m, Some(nearest), 1e-6)
             .or_else(|m| key("tolerance_m", m))?;
         if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
             return key("pmax_pa", format!("{} Pa must be > 0", self.pmax_pa));
@@ -503,6 +550,44 @@ impl RuleFile {
                 other => key("controller", other.to_string()),
             })?;
         self.consistent_rules()
+    }
+
+    /// The target range: inside the stroke, its ends in order, on the target's side of the
+    /// start and ending at the target (the end farthest from the start).
+    fn consistent_range(&self, stroke: f64) -> Result<(), (String, String)> {
+        let Some([lo, hi]) = self.target_range_m else {
+            return Ok(());
+        };
+        let k = "target_range_m";
+        let len = |x: f64| format!("{x} m");
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi < stroke && lo < hi) {
+            return Err((
+                k.into(),
+                format!(
+                    "[{}, {}] must be two positions inside the problem's stroke (0, {stroke} m), the nearer first",
+                    len(lo),
+                    len(hi)
+                ),
+            ));
+        }
+        let far = if self.forward() == Direction::Extend {
+            hi
+        } else {
+            lo
+        };
+        if (lo - self.from_m) * (hi - self.from_m) <= 0.0 || far != self.target_m {
+            return Err((
+                k.into(),
+                format!(
+                    "[{}, {}] must lie on one side of from_m {} and end at target_m {} (the target farthest from the start)",
+                    len(lo),
+                    len(hi),
+                    len(self.from_m),
+                    len(self.target_m)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The envelope: masses > 0, the lightest not above the heaviest, a direction at least.

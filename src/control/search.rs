@@ -263,9 +263,9 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
 /// the higher of the paper and the realistic peak), throttles open (at their upper bounds).
 /// The first is the optimizer's baseline itself. The simulations they took.
 fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
-    let heaviest = MovePoint::nominal(spec.mass_range().1, spec.forward());
+    let heaviest = MovePoint::nominal(spec.mass_range().1, spec.forward(), spec.target_m());
     let mut p = super::point_problem(base, spec, &Design::of(base), &heaviest);
-    p.params.switch_off_position = Some(spec.target_m);
+    p.params.switch_off_position = Some(spec.target_m());
     let real = super::real_check(base, spec);
     let mut p_real = p.clone();
     p_real.apply_physics(crate::problem::Physics::Realistic);

@@ -1,10 +1,11 @@
-//! What a control program must achieve ([`ControlSpec`]: the move, the envelope's masses and
-//! directions, the limits, the design space, the PLC's timing) and its validation against the
-//! problem: the move inside the stroke and away from its ends, the tolerance within its one
-//! range (above the solver's resolution of the final position, at most half the move), and the
-//! shortest move a rule can land at any design of the space.
+//! What a control program must achieve ([`ControlSpec`]: the move, the envelope's masses,
+//! directions and targets, the limits, the design space, the PLC's timing) and its validation
+//! against the problem: the moves inside the stroke and away from its ends, every target on the
+//! same side of the start, the tolerance within its one range (above the solver's resolution of
+//! the final position, at most half the move), and the shortest move a rule can land at any
+//! design of the space.
 
-use super::points::{envelope, point_problem, sense};
+use super::points::{envelope, point_problem, sense, MovePoint};
 use super::{Proof, LEAD_SETTLE_FRACTION};
 use crate::optimize::{Design, DesignSpace, Uncertain};
 use crate::problem::{Direction, Field, InputError, Problem};
@@ -70,8 +71,11 @@ pub enum RuleKind {
 pub struct ControlSpec {
     /// Start of the move, from the cap end, m.
     pub from_m: f64,
-    /// Target of the move, m.
-    pub target_m: f64,
+    /// Targets of the move, m (ascending, each once; one for a single target): a dimension of
+    /// the envelope like the masses. Where the rod brakes is set by the target, so a target
+    /// range is the control program's range of braking positions. The return move of each
+    /// goes back to `from_m`.
+    pub targets_m: Vec<f64>,
     /// Peak-pressure limit, Pa.
     pub pmax_pa: f64,
     /// Masses of the envelope, kg (ascending; the ends are the lightest and heaviest load).
@@ -113,7 +117,12 @@ impl ControlSpec {
     pub fn validate(&self, base: &Problem) -> Result<(), InputError> {
         let stroke = base.params.stroke;
         let len = |x: f64| format_quantity(x, Dim::Length);
-        for (field, x) in [("from", self.from_m), ("target", self.target_m)] {
+        if self.targets_m.is_empty() {
+            return Err(bad("target", "needs at least one target".into()));
+        }
+        let positions = std::iter::once(("from", self.from_m))
+            .chain(self.targets_m.iter().map(|&t| ("target", t)));
+        for (field, x) in positions.clone() {
             if !(x > 0.0 && x < stroke) {
                 return Err(bad(
                     field,
@@ -125,19 +134,31 @@ impl ControlSpec {
                 ));
             }
         }
-        let forward = self.forward();
-        if self.target_m == self.from_m {
+        if self.targets_m.contains(&self.from_m) {
             return Err(bad(
                 "target",
                 "the target equals the start: nothing to move".into(),
             ));
         }
+        let (lo, hi) = self.target_range();
+        if lo < self.from_m && hi > self.from_m {
+            return Err(bad(
+                "target",
+                format!(
+                    "the targets {} .. {} lie on both sides of the start {}: a target range lies on one side of it (the return moves go back to the start)",
+                    len(lo),
+                    len(hi),
+                    len(self.from_m)
+                ),
+            ));
+        }
+        let forward = self.forward();
         if !self.directions.contains(&forward) {
             return Err(bad(
                 "target",
                 format!(
                     "the target {} lies behind the start {} for {}",
-                    len(self.target_m),
+                    len(self.target_m()),
                     len(self.from_m),
                     self.directions
                         .iter()
@@ -148,7 +169,7 @@ impl ControlSpec {
             ));
         }
         let margin = self.stroke_margin_m;
-        for x in [self.from_m, self.target_m] {
+        for (_, x) in positions {
             if x < margin || stroke - x < margin {
                 return Err(bad(
                     "target",
@@ -175,22 +196,77 @@ impl ControlSpec {
         self.timing.validate()
     }
 
+    /// The move's target: the one farthest from the start (the longest move, braking nearest
+    /// the end it moves towards), the only one for a single target. The rule's tables are
+    /// written for it, and it is the default target of a replay.
+    pub fn target_m(&self) -> f64 {
+        self.targets_m
+            .iter()
+            .copied()
+            .max_by(|a, b| (a - self.from_m).abs().total_cmp(&(b - self.from_m).abs()))
+            .unwrap_or(self.from_m)
+    }
+
+    /// Nearest and farthest target from the cap end, m.
+    pub fn target_range(&self) -> (f64, f64) {
+        let lo = self.targets_m.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = self
+            .targets_m
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    }
+
+    /// The targets in words: `600 mm`, or `200 mm .. 700 mm (3 targets)` for a range.
+    pub fn targets_text(&self) -> String {
+        let len = |x: f64| format_quantity(x, Dim::Length);
+        if !self.has_target_range() {
+            return len(self.target_m());
+        }
+        let (lo, hi) = self.target_range();
+        format!("{} .. {} ({} targets)", len(lo), len(hi), self.targets_m.len())
+    }
+
+    /// Whether the targets are a range (more than one).
+    pub fn has_target_range(&self) -> bool {
+        self.targets_m.len() > 1
+    }
+
     /// The direction of the move `from → target`.
     pub fn forward(&self) -> Direction {
-        if self.target_m > self.from_m {
+        if self.target_m() > self.from_m {
             Direction::Extend
         } else {
             Direction::Retract
         }
     }
 
-    /// Start and target of the move in `direction`.
+    /// Start and target of the move in `direction` to (and back from) [`Self::target_m`].
     pub fn move_of(&self, direction: Direction) -> (f64, f64) {
+        self.move_to(direction, self.target_m())
+    }
+
+    /// Start and target of the move of an envelope point: to its target, or back from it.
+    pub fn move_at(&self, pt: &MovePoint) -> (f64, f64) {
+        self.move_to(pt.direction, pt.target_m)
+    }
+
+    /// Start and target of the move in `direction` to (and back from) `target_m`.
+    fn move_to(&self, direction: Direction, target_m: f64) -> (f64, f64) {
         if direction == self.forward() {
-            (self.from_m, self.target_m)
+            (self.from_m, target_m)
         } else {
-            (self.target_m, self.from_m)
+            (target_m, self.from_m)
         }
+    }
+
+    /// The shortest of the envelope's moves, m.
+    pub fn shortest_distance_m(&self) -> f64 {
+        self.targets_m
+            .iter()
+            .map(|t| (t - self.from_m).abs())
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Lightest and heaviest mass of the envelope, kg.
@@ -258,7 +334,7 @@ mod tests {
     fn the_return_move_goes_back_to_the_start() {
         let spec = ControlSpec {
             from_m: 0.1,
-            target_m: 0.6,
+            targets_m: vec![0.6],
             pmax_pa: 20e6,
             masses_kg: vec![17.0, 57.0],
             directions: vec![Direction::Extend, Direction::Retract],
@@ -286,7 +362,7 @@ mod tests {
             .to_string()
             .contains("behind the start"));
         s = spec.clone();
-        s.target_m = 0.9;
+        s.targets_m = vec![0.9];
         assert!(s
             .validate(&base)
             .unwrap_err()

@@ -1,12 +1,13 @@
 //! Verification: the answer simulated under the rule as the PLC applies it
-//! ([`crate::simulate::simulate_controlled`]) at the envelope points and at the masses between
-//! them, under each physics, at every scan offset ([`super::offsets`]). Where an in-between mass
-//! lands outside the tolerance its own lead becomes a table point ([`MAX_REFINEMENTS`] times at
-//! most).
+//! ([`crate::simulate::simulate_controlled`]) at the envelope points and between them (the
+//! masses between the envelope's at each target, the targets between its targets at each mass:
+//! [`super::in_between`]), under each physics, at every scan offset ([`super::offsets`]). Where an
+//! in-between point lands outside the tolerance its own lead becomes a table point
+//! ([`MAX_REFINEMENTS`] times at most).
 
 use super::evaluate::{assess, no_rule, Evaluated};
 use super::landing::{land, Landing, LEAD_ITERATIONS};
-use super::points::{at_masses, between, envelope, physics_sets, point_problem_under, MovePoint};
+use super::points::{envelope, in_between, physics_sets, point_problem_under, rule_at, MovePoint};
 use super::timing::{centred_delay_s, offsets, run_offsets, OffsetRuns};
 use super::{ControlSpec, RuleKind};
 use crate::metrics::Metrics;
@@ -22,7 +23,8 @@ pub const MAX_REFINEMENTS: usize = 3;
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Check {
     pub point: MovePoint,
-    /// Whether the point is one the design was searched on (else a mass between them).
+    /// Whether the point is one the design was searched on (else a mass or a target between
+    /// them).
     pub design_point: bool,
     /// The run with the largest |error| under the problem's physics.
     pub metrics: Metrics,
@@ -64,16 +66,19 @@ fn check_at(
     n: usize,
     count: &AtomicUsize,
 ) -> Result<Check, SimError> {
-    let rule = best
-        .rule(pt.direction)
-        .ok_or_else(|| no_rule(pt.direction))?;
+    let rule = rule_at(
+        spec,
+        best.rule(pt.direction)
+            .ok_or_else(|| no_rule(pt.direction))?,
+        &pt,
+    );
     let mut physics = physics_sets(base, spec).into_iter();
     let first = physics.next().unwrap_or(base.physics);
     let under = |ph: Physics| {
         let p = point_problem_under(base, spec, &best.design, &pt, ph);
         run_offsets(
             &p,
-            rule,
+            &rule,
             &spec.timing,
             n,
             spec.tolerance_m,
@@ -99,14 +104,14 @@ fn check_at(
 }
 
 /// Check `best`'s rules at the envelope and in between; refine the tables where an in-between
-/// mass lands outside the tolerance (module docs). The checks, the points whose check failed,
+/// point lands outside the tolerance (module docs). The checks, the points whose check failed,
 /// the simulations and the approaches the runs shared ([`super::Proof::Branched`]).
 pub fn verify(
     base: &Problem,
     spec: &ControlSpec,
     best: &mut Evaluated,
 ) -> (Vec<Check>, Vec<(MovePoint, SimError)>, usize, usize) {
-    let mids = between(&spec.masses_kg);
+    let mids = in_between(spec);
     let count = AtomicUsize::new(0);
     let mut approaches = 0;
     let mut extra: Vec<Landing> = Vec::new();
@@ -115,7 +120,7 @@ pub fn verify(
         let n = offsets(&spec.timing, best.top_speed_m_s(), spec.tolerance_m);
         let mut at: Vec<(MovePoint, bool)> =
             envelope(spec).into_iter().map(|p| (p, true)).collect();
-        at.extend(at_masses(spec, &mids).into_iter().map(|p| (p, false)));
+        at.extend(mids.iter().map(|&p| (p, false)));
         let runs: Vec<(MovePoint, Result<Check, SimError>)> = at
             .par_iter()
             .map(|&(pt, design_point)| {
@@ -145,7 +150,7 @@ pub fn verify(
         for pt in outside {
             for physics in physics_sets(base, spec) {
                 let p = point_problem_under(base, spec, &best.design, &pt, physics);
-                let (_, target) = spec.move_of(pt.direction);
+                let (_, target) = spec.move_at(&pt);
                 if let Ok(l) = land(&p, target, spec.tolerance_m, delay, LEAD_ITERATIONS, &count) {
                     extra.push(Landing { point: pt, ..l });
                 }

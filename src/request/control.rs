@@ -1,8 +1,10 @@
 //! The control request: the move over a load envelope that `advisor control`,
 //! `advisor.control(...)` and `POST /api/control` ask (and `optimize --objective cycle-time`,
 //! the same move with one constant lead per direction). It owns the move's rules: the envelope's
-//! masses (a list, or a range with `mass_points` masses), its directions (default the move's own,
-//! from `from` to `target`), the default stroke margin (2 % of the stroke), the PLC's timing
+//! masses (a list, or a range with `mass_points` masses), its targets (one, a list, or a range
+//! `A..B` with [`DEFAULT_TARGET_POINTS`] of them or `A..B:COUNT`: where a control program brakes
+//! is set by its target, so a target range is its range of braking positions), its directions
+//! (default the move's own, from `from` to `target`), the default stroke margin (2 % of the stroke), the PLC's timing
 //! (default a 1 ms scan), the design space and the uncertainty box. Its answer's
 //! [`ControlAnswer::json`] is the rule file's keys and the results, the same for every door.
 
@@ -59,6 +61,9 @@ pub const NOT_CYCLE_TIME: [&str; 7] = [
 
 /// Masses of the envelope when `mass` is a range without a count.
 pub const DEFAULT_MASS_POINTS: usize = 3;
+/// Targets of the envelope when `target` is a range without a count: its ends and its middle,
+/// as the optimizer's braking positions.
+pub const DEFAULT_TARGET_POINTS: usize = 3;
 /// Most masses of such a range.
 pub const MAX_MASS_POINTS: u64 = 1000;
 /// Design evaluations of the search by default.
@@ -177,11 +182,7 @@ impl ControlRequest {
             opt("from"),
             Dim::Length,
         )?;
-        let target_m = quantity(
-            &required(&mut input, "target", "600mm")?,
-            opt("target"),
-            Dim::Length,
-        )?;
+        let targets_m = targets(&required(&mut input, "target", "600mm")?)?;
         let pmax_pa = positive(
             &required(&mut input, "pmax", "20.63MPa")?,
             opt("pmax"),
@@ -213,14 +214,14 @@ impl ControlRequest {
         )?;
         let uncertain = uncertain_box(&uncertain_text, &problem, calibrated.as_ref())?;
         // The move's own direction unless the envelope names others (the return: the other).
-        let forward = if target_m >= from_m {
+        let forward = if targets_m.iter().any(|&t| t >= from_m) {
             Direction::Extend
         } else {
             Direction::Retract
         };
         let spec = ControlSpec {
             from_m,
-            target_m,
+            targets_m,
             pmax_pa,
             masses_kg: masses.unwrap_or_else(|| vec![problem.params.mass]),
             directions: directions.unwrap_or_else(|| vec![forward]),
@@ -351,7 +352,8 @@ fn rule_kind(input: &mut Input) -> Result<RuleKind, InputError> {
 }
 
 /// The switch-off is what a control request designs: a pulse or a switch-off position given
-/// with it is refused.
+/// with it is refused (braking positions are given as a target range: the rod brakes just
+/// before its target).
 fn refuse_switch_off(input: &Input) -> Result<(), InputError> {
     for trigger in ["pulse", "pulse_off", "switch_off_position"] {
         if input.has(trigger) {
@@ -361,7 +363,7 @@ fn refuse_switch_off(input: &Input) -> Result<(), InputError> {
                 } else {
                     Field::param(trigger)
                 },
-                "the switch-off is what is designed here: drop ⟨pulse⟩ and ⟨switch_off_position⟩",
+                "the switch-off is what is designed here: drop ⟨pulse⟩ and ⟨switch_off_position⟩; the rod brakes just before its target, so give the braking positions as a target range, e.g. ⟨target=200mm..700mm⟩ (its ends and middle, or ⟨target=200mm..700mm:5⟩)",
             ));
         }
     }
@@ -415,10 +417,35 @@ fn timing_and_proof(input: &mut Input) -> Result<(Controller, Proof), InputError
     Ok((timing, proof))
 }
 
+/// The targets of a control envelope: one quantity, a list, or a range with or without `:COUNT`
+/// ([`DEFAULT_TARGET_POINTS`] without), sorted and each once.
+fn targets(v: &serde_json::Value) -> Result<Vec<f64>, InputError> {
+    let field = Field::option("target");
+    let many = match v {
+        serde_json::Value::String(t) => t.contains("..") || t.contains(','),
+        v => v.is_array(),
+    };
+    if many {
+        envelope_values(v, DEFAULT_TARGET_POINTS, field, Dim::Length)
+    } else {
+        Ok(vec![quantity(v, field, Dim::Length)?])
+    }
+}
+
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`
 /// masses without), sorted and each once.
 pub fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputError> {
-    let field = Field::param("mass");
+    envelope_values(v, points, Field::param("mass"), Dim::Mass)
+}
+
+/// The values of one dimension of a control envelope (`field`, of `dim`): a list, or a range
+/// with or without `:COUNT` (`points` values without), sorted and each once.
+fn envelope_values(
+    v: &serde_json::Value,
+    points: usize,
+    field: Field,
+    dim: Dim,
+) -> Result<Vec<f64>, InputError> {
     let mut m = match v.as_str() {
         Some(t) => {
             let t = t.trim();
@@ -427,9 +454,9 @@ pub fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputErr
             } else {
                 t.to_string()
             };
-            parse_list(&full, Dim::Mass).map_err(|c| InputError::unit(field, c))?
+            parse_list(&full, dim).map_err(|c| InputError::unit(field, c))?
         }
-        None => super::input::quantities(v, field, Dim::Mass)?,
+        None => super::input::quantities(v, field, dim)?,
     };
     m.sort_by(f64::total_cmp);
     m.dedup();

@@ -49,7 +49,7 @@ fn design_section(i: &ProgramInput) -> Section {
             Block::Text(format!(
                 "Move {} → {} within ±{}, peak pressure ≤ {}, for every load from {} to {} ({} design points), {}; physics: {}; controller: PLC task {}, I/O delay {}, switched by {} (every check at {} scan offsets). {}",
                 format_quantity(s.from_m, Dim::Length),
-                format_quantity(s.target_m, Dim::Length),
+                s.targets_text(),
                 format_quantity(s.tolerance_m, Dim::Length),
                 format_quantity(s.pmax_pa, Dim::Pressure),
                 format_quantity(lo, Dim::Mass),

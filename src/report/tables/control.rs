@@ -76,7 +76,7 @@ fn table_head(title: &str, view: &MoveView) -> String {
         s,
         "{title}: move {} -> {}, tolerance ±{}, pmax {}, masses {} .. {} ({} points), {}",
         len(spec.from_m),
-        len(spec.target_m),
+        spec.targets_text(),
         len(spec.tolerance_m),
         format_quantity(spec.pmax_pa, Dim::Pressure),
         format_quantity(lo, Dim::Mass),
