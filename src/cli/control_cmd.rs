@@ -268,6 +268,7 @@ pub(super) fn answer_text(
                 spec: &req.spec,
                 result: &answer.result,
                 warnings: &answer.warnings(&FLAGS),
+                notes: &answer.notes(&FLAGS),
             },
             &FLAGS,
         ),

@@ -38,6 +38,8 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
             json!({
                 "mass_kg": c.point.mass_kg,
                 "direction": c.point.direction,
+                "start_m": spec.move_at(&c.point).0,
+                "target_m": spec.move_at(&c.point).1,
                 "parameters": control::corner_values(spec, c.point.corner)
                     .into_iter()
                     .map(|(k, v)| (k, json!(v)))
@@ -79,6 +81,10 @@ pub fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFile) -> V
         "evaluations": r.evaluations,
         "simulations": r.simulations,
         "simulations_by_step": r.counts,
+        "targets_m": spec.targets_m,
+        "braking_position": r.positions.iter().map(|(d, p)| json!({
+            "direction": d, "check": p
+        })).collect::<Vec<_>>(),
         "points": checks,
         "failures": r.check_failures.iter().map(|(p, e)| json!({
             "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
@@ -97,8 +103,8 @@ pub fn simulations_text(r: &ControlResult) -> String {
         String::new()
     };
     format!(
-        "{} simulations (search {}, relanding {}, proof {}{from}, fragility {})",
-        r.simulations, c.search, c.relanding, c.proof, c.fragility
+        "{} simulations (search {}, relanding {}, proof {}{from}, fragility {}, braking position {})",
+        r.simulations, c.search, c.relanding, c.proof, c.fragility, c.position
     )
 }
 

@@ -1,7 +1,8 @@
 //! A run under a rule file judged against what the file proves (`simulate --rule`): where it
 //! landed against the tolerance, its peak against pmax, and every way in which the run lies
 //! outside what was proven ([`Outside`]): another machine (replayed there by request), another
-//! design, a mass, direction, uncertain value, target or start outside the envelope, a
+//! design, a mass, direction, uncertain value, target or start outside the envelope (the proven
+//! target range, and the return move's starts in it, when the file has one), a
 //! switch-off speed beyond the table, a controller whose delays the proof did not cover, or a
 //! proof that did not meet its own limits. The verdict ([`RuleVerdict`]) says in words which
 //! quantity is outside; a run outside the tolerance or what was proven does not meet the rule
@@ -12,7 +13,7 @@
 //! compare). A replay's controller is inside when its own interval `[D', D' + T']` lies within
 //! that one and it switches the same way: a faster task with the same I/O delay is inside.
 
-use super::rule_file::{within, FileController, FileEnvelope, RuleFile, INSIDE_SLACK};
+use super::rule_file::{within, FileController, FileEnvelope, RuleFile};
 use super::SPEED_RESOLUTION_M_S;
 use crate::problem::identity::Difference;
 use crate::problem::{Direction, Problem};
@@ -65,13 +66,15 @@ pub enum OutsideKind {
         switch_by: SwitchBy,
         proven: SwitchBy,
     },
+    /// The target outside the proven ones (`[lo, hi]`, one target at both ends).
     Target {
         target_m: f64,
-        proven_m: f64,
+        proven_m: [f64; 2],
     },
+    /// The start outside the proven ones (`[lo, hi]`: the return move's are the target range).
     Start {
         start_m: f64,
-        proven_m: f64,
+        proven_m: [f64; 2],
     },
     /// The file's own proof did not meet its limits.
     ProofFailed {
@@ -207,15 +210,27 @@ impl OutsideKind {
                 switch_by.name(),
                 proven.name()
             ),
-            Self::Target { target_m, proven_m } => format!(
+            Self::Target { target_m, proven_m } if proven_m[0] == proven_m[1] => format!(
                 "target {} is not the proven target {}: the rule was proven for that move only",
                 len(*target_m),
-                len(*proven_m)
+                len(proven_m[0])
             ),
-            Self::Start { start_m, proven_m } => format!(
+            Self::Target { target_m, proven_m } => format!(
+                "target {} {} the proven targets {}: the rule was proven for the moves to those only",
+                len(*target_m),
+                side(*target_m, *proven_m),
+                span(*proven_m, Dim::Length)
+            ),
+            Self::Start { start_m, proven_m } if proven_m[0] == proven_m[1] => format!(
                 "start {} is not the proven start {}",
                 len(*start_m),
-                len(*proven_m)
+                len(proven_m[0])
+            ),
+            Self::Start { start_m, proven_m } => format!(
+                "start {} {} the proven starts {}",
+                len(*start_m),
+                side(*start_m, *proven_m),
+                span(*proven_m, Dim::Length)
             ),
             Self::ProofFailed { worst_error_m } => format!(
                 "the rule's own proof did not meet its limits (worst landing error {})",
@@ -344,18 +359,17 @@ impl Replay<'_> {
         let f = self.file;
         let p = self.problem;
         let mut out: Vec<OutsideKind> = Vec::new();
-        let (start, target) = f.move_of(p.direction);
-        let same = |a: f64, b: f64| (a - b).abs() <= INSIDE_SLACK * a.abs().max(b.abs());
-        if !same(self.rule.target_m, target) {
+        let (starts, targets) = f.proven_move(p.direction);
+        if !within(self.rule.target_m, targets[0], targets[1]) {
             out.push(OutsideKind::Target {
                 target_m: self.rule.target_m,
-                proven_m: target,
+                proven_m: targets,
             });
         }
-        if !same(p.initial_position(), start) {
+        if !within(p.initial_position(), starts[0], starts[1]) {
             out.push(OutsideKind::Start {
                 start_m: p.initial_position(),
-                proven_m: start,
+                proven_m: starts,
             });
         }
         let speeds = table_speeds(self.rule);

@@ -16,8 +16,9 @@
 //! exactly one call and then reset (the call after the one that set them). A rising edge of
 //! `Execute` while `Busy` is refused: the move under way is stopped (valve to centre) and the
 //! block ends with `Error` and ErrorID 8 (a move restarted from a moving rod is not what was
-//! proven). The targets the block accepts are those the proof covers: the move's target
-//! (extend) and its start (the return move), each within [`TARGET_MATCH_M`]; any other is
+//! proven). The targets the block accepts are those the proof covers: the move's target, or
+//! every target of its proven range (`control --target A..B`: `{EXT|RET}_TARGET_MIN_MM ..
+//! _MAX_MM`), and its start (the return move), each within [`TARGET_MATCH_M`]; any other is
 //! refused with ErrorID 7 (run `control` for that move).
 //!
 //! **Switching.** Each call (once per scan of the task) reads the position and the speed and
@@ -180,11 +181,18 @@ fn header(s: &mut String, file: &RuleFile) {
         d.opening_m * 1e3,
         d.response_time_s * 1e3,
     );
+    let target = match file.target_range_m {
+        None => format!("{:.1} mm", file.target_m * 1e3),
+        Some([lo, hi]) => format!(
+            "every target {:.1} mm .. {:.1} mm and back",
+            lo * 1e3,
+            hi * 1e3
+        ),
+    };
     let _ = writeln!(
         s,
-        "   Proven for: the move {:.1} mm -> {:.1} mm ({}), loads {:.1} kg .. {:.1} kg,",
+        "   Proven for: the move {:.1} mm -> {target} ({}), loads {:.1} kg .. {:.1} kg,",
         file.from_m * 1e3,
-        file.target_m * 1e3,
         dirs.join(" and "),
         file.envelope.mass_min_kg,
         file.envelope.mass_max_kg,
@@ -211,7 +219,20 @@ fn header(s: &mut String, file: &RuleFile) {
     );
     let _ = writeln!(s, "   ErrorID:");
     for (code, what) in ERROR_CODES {
-        let _ = writeln!(s, "     {code} {what}");
+        match file.target_range_m {
+            Some([lo, hi]) if code == 7 => {
+                let _ = writeln!(
+                    s,
+                    "     7 target not proven: the rule was proven for the targets {:.1} mm .. {:.1} mm and the return to {:.1} mm only (the _TARGET_MIN_MM .. _TARGET_MAX_MM constants); run advisor control for another",
+                    lo * 1e3,
+                    hi * 1e3,
+                    file.from_m * 1e3
+                );
+            }
+            _ => {
+                let _ = writeln!(s, "     {code} {what}");
+            }
+        }
     }
     let _ = writeln!(s, "*)");
 }
@@ -339,11 +360,27 @@ fn constants(s: &mut String, file: &RuleFile) {
     for (dir, tag) in [(Direction::Extend, "EXT"), (Direction::Retract, "RET")] {
         if let Some(l) = lead_at_rest(file, dir) {
             let _ = writeln!(s, "    {tag}_MIN_MOVE_MM : REAL := {};", real(l * 1e3));
-            let _ = writeln!(
-                s,
-                "    {tag}_TARGET_MM : REAL := {}; (* the proven target of this direction's move *)",
-                real(file.move_of(dir).1 * 1e3)
-            );
+            match file.proven_move(dir).1 {
+                [lo, hi] if lo == hi => {
+                    let _ = writeln!(
+                        s,
+                        "    {tag}_TARGET_MM : REAL := {}; (* the proven target of this direction's move *)",
+                        real(lo * 1e3)
+                    );
+                }
+                [lo, hi] => {
+                    let _ = writeln!(
+                        s,
+                        "    {tag}_TARGET_MIN_MM : REAL := {}; (* the proven targets of this direction's move: this .. *)",
+                        real(lo * 1e3)
+                    );
+                    let _ = writeln!(
+                        s,
+                        "    {tag}_TARGET_MAX_MM : REAL := {}; (* .. to this *)",
+                        real(hi * 1e3)
+                    );
+                }
+            }
         }
     }
     let _ = writeln!(
@@ -450,9 +487,15 @@ fn move_checks(s: &mut String, file: &RuleFile) {
         (Direction::Retract, "RET", "NOT Extending"),
     ] {
         if has(dir) {
+            let [lo, hi] = file.proven_move(dir).1;
+            let (min, max) = if lo == hi {
+                ("TARGET_MM", "TARGET_MM")
+            } else {
+                ("TARGET_MIN_MM", "TARGET_MAX_MM")
+            };
             let _ = writeln!(
                 s,
-                "    ELSIF {cond} AND (Goal_mm < {tag}_TARGET_MM - TARGET_MATCH_MM OR Goal_mm > {tag}_TARGET_MM + TARGET_MATCH_MM) THEN"
+                "    ELSIF {cond} AND (Goal_mm < {tag}_{min} - TARGET_MATCH_MM OR Goal_mm > {tag}_{max} + TARGET_MATCH_MM) THEN"
             );
             let _ = writeln!(s, "        ErrorID := 7;");
             let _ = writeln!(s, "    ELSIF {cond} AND ToGo_mm <= {tag}_MIN_MOVE_MM THEN");

@@ -497,6 +497,7 @@ impl ControlAnswer {
             RuleKind::ConstantLead => cycle_time_json(&self.request.spec, &self.result, &self.file),
         };
         v["results"]["warnings"] = serde_json::json!(self.warnings(&crate::spelling::Plain));
+        v["results"]["notes"] = serde_json::json!(self.notes(&crate::spelling::Plain));
         v["results"]["compare_alternative"] = serde_json::json!(self.alternative);
         v
     }
@@ -548,6 +549,17 @@ impl ControlAnswer {
             out.push(format!("{head}{rest}"));
         }
         out
+    }
+
+    /// What else the user should know: how the peak moves with the braking position (the
+    /// target), per direction, with the target range to check.
+    pub fn notes(&self, spelling: &dyn crate::spelling::Spelling) -> Vec<String> {
+        use crate::spelling::Describe;
+        self.result
+            .positions
+            .iter()
+            .map(|(d, p)| format!("{}: {}", d.name(), p.describe(spelling)))
+            .collect()
     }
 
     /// The rule as an IEC 61131-3 Structured Text function block.

@@ -24,6 +24,8 @@ pub struct MoveView<'a> {
     pub spec: &'a ControlSpec,
     pub result: &'a ControlResult,
     pub warnings: &'a [String],
+    /// What else the answer says: how its peak moves with the braking position.
+    pub notes: &'a [String],
 }
 
 /// `advisor control`: the move, the design, the rule tables, every point checked under the rule,
@@ -52,16 +54,19 @@ pub fn move_table(view: &MoveView, spelling: &dyn Spelling) -> String {
         }
     );
     table_checks(&mut s, view.spec, r, spelling);
-    table_warnings(&mut s, view.warnings);
+    table_warnings(&mut s, view);
     s
 }
 
-/// The warnings of a move's answer, one a line (nothing without any).
-fn table_warnings(s: &mut String, warnings: &[String]) {
-    if !warnings.is_empty() {
-        let _ = writeln!(s, "warnings:");
-        for w in warnings {
-            let _ = writeln!(s, "  - {w}");
+/// The warnings and the notes of a move's answer, one a line under each heading (nothing
+/// without any).
+fn table_warnings(s: &mut String, view: &MoveView) {
+    for (head, lines) in [("warnings", view.warnings), ("notes", view.notes)] {
+        if !lines.is_empty() {
+            let _ = writeln!(s, "{head}:");
+            for w in lines {
+                let _ = writeln!(s, "  - {w}");
+            }
         }
     }
 }
@@ -131,9 +136,11 @@ fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling:
 /// offsets, cycle time and peak (with realistic physics beside, when checked).
 fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
     let n = r.offsets();
+    // A target column only for a target range, so that one target's table stays as it was.
+    let ranged = spec.has_target_range();
     let _ = writeln!(
         s,
-        "checked under the rule as the PLC applies it, at {n} scan offset{} per point (the landing moves by at most {} between neighbouring offsets; * = a mass between the design points):",
+        "checked under the rule as the PLC applies it, at {n} scan offset{} per point (the landing moves by at most {} between neighbouring offsets; * = a mass {}between the design points):",
         if n == 1 { "" } else { "s" },
         format_quantity(
             r.checks
@@ -142,7 +149,8 @@ fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
                 .map(|o| o.largest_gap_m)
                 .fold(0.0, f64::max),
             Dim::Length
-        )
+        ),
+        if ranged { "or a target " } else { "" }
     );
     let real = r
         .checks
@@ -153,6 +161,9 @@ fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
         "  {:<8} {:>8} {:>10} {:>20} {:>8} {:>9}",
         "dir", "mass kg", "speed m/s", "error mm min..max", "cycle s", "peak MPa"
     );
+    if ranged {
+        let _ = write!(s, " {:>10}", "target mm");
+    }
     if real {
         let _ = write!(
             s,
@@ -170,6 +181,7 @@ fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
         dir(a.point.direction)
             .cmp(&dir(b.point.direction))
             .then(a.point.mass_kg.total_cmp(&b.point.mass_kg))
+            .then(a.point.target_m.total_cmp(&b.point.target_m))
     });
     for c in rows {
         let _ = write!(
@@ -183,6 +195,9 @@ fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
             c.runs.cycle_time_s,
             c.runs.peak_pressure_pa / 1e6,
         );
+        if ranged {
+            let _ = write!(s, " {:>10.1}", c.point.target_m * 1e3);
+        }
         if real {
             match (&c.realistic, &c.real_failure) {
                 (Some(o), _) => {
@@ -267,6 +282,6 @@ pub fn cycle_time_table(view: &MoveView, spelling: &dyn Spelling) -> String {
     }
     table_checks(&mut s, spec, r, spelling);
     let _ = writeln!(s, "compare: `{}` {COMPARE_WHY}", control_command(spec));
-    table_warnings(&mut s, view.warnings);
+    table_warnings(&mut s, view);
     s
 }
