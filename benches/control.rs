@@ -15,7 +15,7 @@ use std::time::Duration;
 fn spec(base: &Problem, scan_time_s: f64) -> ControlSpec {
     ControlSpec {
         from_m: 0.1,
-        target_m: 0.6,
+        targets_m: vec![0.6],
         pmax_pa: 20.63e6,
         masses_kg: vec![17.0, 37.0, 57.0],
         directions: vec![Direction::Extend],

@@ -849,6 +849,7 @@ fn hand_rule() -> serde_json::Value {
         },
         from_m: 0.1,
         target_m: 0.6,
+        target_range_m: None,
         tolerance_m: 0.5e-3,
         pmax_pa: 20.63e6,
         envelope: FileEnvelope {
@@ -1204,7 +1205,7 @@ fn test_rule(timing: Controller, directions: &[Direction]) -> (Problem, RuleFile
     let base = Problem::default();
     let spec = ControlSpec {
         from_m: 0.1,
-        target_m: 0.6,
+        targets_m: vec![0.6],
         pmax_pa: 20.63e6,
         masses_kg: vec![17.0, 57.0],
         directions: directions.to_vec(),

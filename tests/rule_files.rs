@@ -30,7 +30,7 @@ fn press_rule() -> RuleFile {
     };
     let spec = ControlSpec {
         from_m: 0.05,
-        target_m: 0.42,
+        targets_m: vec![0.42],
         pmax_pa: 25e6,
         masses_kg: vec![80.0, 160.0],
         directions: vec![Direction::Extend],
