@@ -36,4 +36,5 @@ mod serve;
 mod shard;
 mod solver_physics;
 mod sweep;
+mod target_range;
 mod validate;

@@ -127,8 +127,9 @@ pub struct SimulateArgs {
     /// file's design, start and target apply first, the flags on top.
     #[arg(long, value_name = "FILE.json")]
     pub rule: Option<PathBuf>,
-    /// Target of the rule's move (with --rule), e.g. 550mm: a target other than the proven one
-    /// is run and reported as outside what the rule proves.
+    /// Target of the rule's move (with --rule), e.g. 550mm: any target of the proven range (the
+    /// proven target itself for a rule of one target); another is run and reported as outside
+    /// what the rule proves.
     #[arg(long, value_name = "Q", requires = "rule", allow_hyphen_values = true)]
     pub target: Option<String>,
     /// Replay the rule file (with --rule) on the problem given (--problem, --set) although its
@@ -241,7 +242,8 @@ pub struct OptimizeArgs {
     /// Start of the move of --objective cycle-time, from the cap end, e.g. 100mm.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub from: Option<String>,
-    /// Target of the move of --objective cycle-time, e.g. 600mm.
+    /// Target of the move of --objective cycle-time, e.g. 600mm, or a target range 200mm..700mm
+    /// (as control's).
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub target: Option<String>,
     /// Positioning tolerance of --objective cycle-time.

@@ -22,7 +22,9 @@ pub struct ControlArgs {
     /// Start of the move, from the cap end, e.g. 100mm.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub from: String,
-    /// Target of the move, e.g. 600mm.
+    /// Target of the move, e.g. 600mm; or a target range, e.g. 200mm..700mm (its ends and
+    /// middle; 200mm..700mm:5 or a list for others): the rule is proven at every target of it
+    /// and the return from each, so it is the program's range of braking positions.
     #[arg(long, value_name = "Q", allow_hyphen_values = true)]
     pub target: String,
     /// Peak-pressure limit at every envelope point, e.g. 20.63MPa.

@@ -24,10 +24,10 @@ pub mod table;
 
 /// Piecewise-linear interpolation of the table `(xs, ys)` at `x` (`xs` increasing): linear
 /// between points, the end value beyond either end (a table says nothing outside itself, and a
-/// controller must not extrapolate). `NaN` for an empty table.
+/// controller must not extrapolate). `NaN` for an empty table or a NaN `x`.
 pub fn interpolate_clamped(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     let n = xs.len().min(ys.len());
-    if n == 0 {
+    if n == 0 || x.is_nan() {
         return f64::NAN;
     }
     if x <= xs[0] {

@@ -353,10 +353,12 @@ pub(super) struct OnPhase {
 
 /// The state at the firing `t` from the on-phase's kept steps: on the first step that reaches
 /// `t`, evaluated as the metrics evaluate the falling edge (so that without an I/O delay the
-/// firing's position and speed are those of the edge, to the bit).
+/// firing's position and speed are those of the edge, to the bit). The last step when none
+/// reaches `t`: the step integrated again to the edge may end an ulp before it (`t0 + (te −
+/// t0)` rounds).
 pub(super) fn fired_state(steps: &[Step<N>], t: f64, compare_position_m: Option<f64>) -> Fired {
     let k = steps.partition_point(|s| s.t1 < t);
-    let (position_m, velocity_m_s) = match steps.get(k) {
+    let (position_m, velocity_m_s) = match steps.get(k).or(steps.last()) {
         Some(s) => (s.component(X).eval(t), s.component(V).eval(t)),
         None => (f64::NAN, f64::NAN),
     };
