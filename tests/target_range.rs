@@ -226,17 +226,8 @@ fn the_block_accepts_the_targets_of_the_proven_range_only() {
 
 #[test]
 fn switch_off_at_on_control_is_refused_with_the_advice_to_give_a_target_range() {
-    let (code, _, err) = run_advisor(&[
-        "control",
-        "--from",
-        "100mm",
-        "--target",
-        "600mm",
-        "--pmax",
-        "20.63MPa",
-        "--switch-off-at",
-        "600mm",
-    ]);
+    let args = "control --from 100mm --target 600mm --pmax 20.63MPa --switch-off-at 600mm";
+    let (code, _, err) = run_advisor(&args.split(' ').collect::<Vec<_>>());
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("--switch-off-at")

@@ -134,6 +134,21 @@ fn uncertain_sentence(name: &str, value: f64, proven: [f64; 2]) -> String {
     )
 }
 
+/// A position (`what`: target or start) outside the proven one or range, in words.
+fn position_sentence(what: &str, x: f64, proven: [f64; 2]) -> String {
+    let len = |x: f64| format_quantity(x, Dim::Length);
+    if proven[0] == proven[1] {
+        format!("{what} {} is not the proven {what} {}", len(x), len(proven[0]))
+    } else {
+        format!(
+            "{what} {} {} the proven {what}s {}",
+            len(x),
+            side(x, proven),
+            span(proven, Dim::Length)
+        )
+    }
+}
+
 /// A controller's timing (`[task period, I/O delay]`) outside the proven one, in words: when
 /// each closes the valve after the crossing.
 fn timing_sentence([scan, delay]: [f64; 2], [proven_scan, proven_delay]: [f64; 2]) -> String {
@@ -210,28 +225,18 @@ impl OutsideKind {
                 switch_by.name(),
                 proven.name()
             ),
-            Self::Target { target_m, proven_m } if proven_m[0] == proven_m[1] => format!(
-                "target {} is not the proven target {}: the rule was proven for that move only",
-                len(*target_m),
-                len(proven_m[0])
-            ),
             Self::Target { target_m, proven_m } => format!(
-                "target {} {} the proven targets {}: the rule was proven for the moves to those only",
-                len(*target_m),
-                side(*target_m, *proven_m),
-                span(*proven_m, Dim::Length)
+                "{}: the rule was proven for {} only",
+                position_sentence("target", *target_m, *proven_m),
+                if proven_m[0] == proven_m[1] {
+                    "that move"
+                } else {
+                    "the moves to those"
+                }
             ),
-            Self::Start { start_m, proven_m } if proven_m[0] == proven_m[1] => format!(
-                "start {} is not the proven start {}",
-                len(*start_m),
-                len(proven_m[0])
-            ),
-            Self::Start { start_m, proven_m } => format!(
-                "start {} {} the proven starts {}",
-                len(*start_m),
-                side(*start_m, *proven_m),
-                span(*proven_m, Dim::Length)
-            ),
+            Self::Start { start_m, proven_m } => {
+                position_sentence("start", *start_m, *proven_m)
+            }
             Self::ProofFailed { worst_error_m } => format!(
                 "the rule's own proof did not meet its limits (worst landing error {})",
                 len(*worst_error_m)

@@ -209,13 +209,7 @@ impl ControlSpec {
 
     /// Nearest and farthest target from the cap end, m.
     pub fn target_range(&self) -> (f64, f64) {
-        let lo = self.targets_m.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = self
-            .targets_m
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        (lo, hi)
+        ends(&self.targets_m)
     }
 
     /// The targets in words: `600 mm`, or `200 mm .. 700 mm (3 targets)` for a range.
@@ -271,14 +265,15 @@ impl ControlSpec {
 
     /// Lightest and heaviest mass of the envelope, kg.
     pub fn mass_range(&self) -> (f64, f64) {
-        let lo = self.masses_kg.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = self
-            .masses_kg
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        (lo, hi)
+        ends(&self.masses_kg)
     }
+}
+
+/// The smallest and the largest of `values`.
+fn ends(values: &[f64]) -> (f64, f64) {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo, hi)
 }
 
 /// The shortest move a rule can land at any design of the space, m: a rule's lead at rest must
