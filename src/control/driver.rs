@@ -116,10 +116,9 @@ pub enum ControlError {
     Internal(&'static str),
 }
 
-/// Design the valve settings and the switch-off rule (module docs).
-pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
-    base.validate()?;
-    spec.validate(base)?;
+/// A move no rule can land is refused: shorter than twice the tolerance, or than the run-out
+/// of the least-moving designs (its shortest move, for a target range).
+fn check_move(base: &Problem, spec: &ControlSpec) -> Result<(), ControlError> {
     let distance = spec.shortest_distance_m();
     let len = |x: f64| format_quantity(x, Dim::Length);
     // The tolerance is at most half the move (its one range, as in the rule file).
@@ -149,6 +148,14 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
         )
         .into());
     }
+    Ok(())
+}
+
+/// Design the valve settings and the switch-off rule (module docs).
+pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
+    base.validate()?;
+    spec.validate(base)?;
+    check_move(base, spec)?;
     let (found, evaluations, searched) = search::run(base, spec)?;
     // Landed again with the full fixed point (the search lands each point with one run).
     let mut best = reland(base, spec, &found.design);

@@ -477,40 +477,7 @@ impl RuleFile {
                 );
             }
         }
-        let p = &self.proof;
-        if p.stroke_m != stroke {
-            return key(
-                "proof.stroke_m",
-                format!(
-                    "{} m is not the stroke of the file's problem ({stroke} m)",
-                    p.stroke_m
-                ),
-            );
-        }
-        if p.stop_speed_m_s != problem.params.stop_speed {
-            return key(
-                "proof.stop_speed_m_s",
-                format!(
-                    "{} m/s is not the stop speed of the file's problem ({} m/s)",
-                    p.stop_speed_m_s, problem.params.stop_speed
-                ),
-            );
-        }
-        if p.physics.is_empty() {
-            return key("proof.physics", "names no physics".into());
-        }
-        if let Some(bad) = p.physics.iter().find(|n| Physics::from_name(n).is_none()) {
-            return key(
-                "proof.physics",
-                format!("{bad:?} is not a physics of this advisor (paper, realistic)"),
-            );
-        }
-        if !(p.worst_error_m >= 0.0 && p.worst_error_m.is_finite()) || p.scan_offsets == 0 {
-            return key(
-                "proof",
-                "a worst error >= 0 and at least one scan offset are what a proof records".into(),
-            );
-        }
+        self.consistent_proof(problem)?;
         if self.from_m == self.target_m {
             return key("target_m", "equals from_m: nothing to move".into());
         }
@@ -550,6 +517,48 @@ impl RuleFile {
                 other => key("controller", other.to_string()),
             })?;
         self.consistent_rules()
+    }
+
+    /// The proof: the file's problem's stroke and stop speed, the physics named, a worst
+    /// error and scan offsets a proof records.
+    fn consistent_proof(&self, problem: &Problem) -> Result<(), (String, String)> {
+        let key = |k: &str, m: String| Err((k.to_string(), m));
+        let stroke = problem.params.stroke;
+        let p = &self.proof;
+        if p.stroke_m != stroke {
+            return key(
+                "proof.stroke_m",
+                format!(
+                    "{} m is not the stroke of the file's problem ({stroke} m)",
+                    p.stroke_m
+                ),
+            );
+        }
+        if p.stop_speed_m_s != problem.params.stop_speed {
+            return key(
+                "proof.stop_speed_m_s",
+                format!(
+                    "{} m/s is not the stop speed of the file's problem ({} m/s)",
+                    p.stop_speed_m_s, problem.params.stop_speed
+                ),
+            );
+        }
+        if p.physics.is_empty() {
+            return key("proof.physics", "names no physics".into());
+        }
+        if let Some(bad) = p.physics.iter().find(|n| Physics::from_name(n).is_none()) {
+            return key(
+                "proof.physics",
+                format!("{bad:?} is not a physics of this advisor (paper, realistic)"),
+            );
+        }
+        if !(p.worst_error_m >= 0.0 && p.worst_error_m.is_finite()) || p.scan_offsets == 0 {
+            return key(
+                "proof",
+                "a worst error >= 0 and at least one scan offset are what a proof records".into(),
+            );
+        }
+        Ok(())
     }
 
     /// The target range: inside the stroke, its ends in order, on the target's side of the

@@ -115,6 +115,42 @@ pub(crate) fn bad(field: &str, message: String) -> InputError {
 impl ControlSpec {
     /// Check the move against the stroke and the start, and the other inputs' ranges.
     pub fn validate(&self, base: &Problem) -> Result<(), InputError> {
+        self.validate_positions(base)?;
+        let len = |x: f64| format_quantity(x, Dim::Length);
+        let forward = self.forward();
+        if !self.directions.contains(&forward) {
+            return Err(bad(
+                "target",
+                format!(
+                    "the target {} lies behind the start {} for {}",
+                    len(self.target_m()),
+                    len(self.from_m),
+                    self.directions
+                        .iter()
+                        .map(|d| d.name())
+                        .collect::<Vec<_>>()
+                        .join(",")
+                ),
+            ));
+        }
+        check_tolerance(self.tolerance_m, None, base.params.rtol)
+            .map_err(|m| bad("tolerance", m))?;
+        if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
+            return Err(bad("pmax", "must be > 0".into()));
+        }
+        if self.masses_kg.is_empty() || self.masses_kg.iter().any(|m| !(*m > 0.0 && m.is_finite()))
+        {
+            return Err(bad("mass", "needs at least one mass > 0".into()));
+        }
+        if self.directions.is_empty() {
+            return Err(bad("direction", "needs at least one direction".into()));
+        }
+        self.timing.validate()
+    }
+
+    /// The start and the targets: inside the stroke and out of its margin, no target at the
+    /// start, every target on one side of it.
+    fn validate_positions(&self, base: &Problem) -> Result<(), InputError> {
         let stroke = base.params.stroke;
         let len = |x: f64| format_quantity(x, Dim::Length);
         if self.targets_m.is_empty() {
@@ -152,22 +188,6 @@ impl ControlSpec {
                 ),
             ));
         }
-        let forward = self.forward();
-        if !self.directions.contains(&forward) {
-            return Err(bad(
-                "target",
-                format!(
-                    "the target {} lies behind the start {} for {}",
-                    len(self.target_m()),
-                    len(self.from_m),
-                    self.directions
-                        .iter()
-                        .map(|d| d.name())
-                        .collect::<Vec<_>>()
-                        .join(",")
-                ),
-            ));
-        }
         let margin = self.stroke_margin_m;
         for (_, x) in positions {
             if x < margin || stroke - x < margin {
@@ -181,19 +201,7 @@ impl ControlSpec {
                 ));
             }
         }
-        check_tolerance(self.tolerance_m, None, base.params.rtol)
-            .map_err(|m| bad("tolerance", m))?;
-        if !(self.pmax_pa > 0.0 && self.pmax_pa.is_finite()) {
-            return Err(bad("pmax", "must be > 0".into()));
-        }
-        if self.masses_kg.is_empty() || self.masses_kg.iter().any(|m| !(*m > 0.0 && m.is_finite()))
-        {
-            return Err(bad("mass", "needs at least one mass > 0".into()));
-        }
-        if self.directions.is_empty() {
-            return Err(bad("direction", "needs at least one direction".into()));
-        }
-        self.timing.validate()
+        Ok(())
     }
 
     /// The move's target: the one farthest from the start (the longest move, braking nearest

@@ -132,12 +132,10 @@ fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling:
     summary_lines(s, spec, r, spelling);
 }
 
-/// Every point simulated under the rule: its direction, mass, speed, landing range over the
-/// offsets, cycle time and peak (with realistic physics beside, when checked).
-fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
+/// The heading of the checked points: the offsets and the largest gap between them, and the
+/// columns (the target's for a target range, the realistic runs' when checked).
+fn check_header(s: &mut String, r: &ControlResult, ranged: bool, real: bool) {
     let n = r.offsets();
-    // A target column only for a target range, so that one target's table stays as it was.
-    let ranged = spec.has_target_range();
     let _ = writeln!(
         s,
         "checked under the rule as the PLC applies it, at {n} scan offset{} per point (the landing moves by at most {} between neighbouring offsets; * = a mass {}between the design points):",
@@ -152,10 +150,6 @@ fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
         ),
         if ranged { "or a target " } else { "" }
     );
-    let real = r
-        .checks
-        .iter()
-        .any(|c| c.realistic.is_some() || c.real_failure.is_some());
     let _ = write!(
         s,
         "  {:<8} {:>8} {:>10} {:>20} {:>8} {:>9}",
@@ -171,6 +165,18 @@ fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
             "real: error mm", "cycle s", "peak MPa"
         );
     }
+}
+
+/// Every point simulated under the rule: its direction, mass, speed, landing range over the
+/// offsets, cycle time and peak (with realistic physics beside, when checked).
+fn check_rows(s: &mut String, spec: &ControlSpec, r: &ControlResult) {
+    // A target column only for a target range, so that one target's table stays as it was.
+    let ranged = spec.has_target_range();
+    let real = r
+        .checks
+        .iter()
+        .any(|c| c.realistic.is_some() || c.real_failure.is_some());
+    check_header(s, r, ranged, real);
     s.push('\n');
     let range =
         |o: &OffsetRuns| format!("{:+.4} .. {:+.4}", o.error_min_m * 1e3, o.error_max_m * 1e3);
