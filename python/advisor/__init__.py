@@ -255,7 +255,9 @@ def control(pmax: Value, from_: Value, target: Value, problem: Optional[str] = N
     every load (``advisor control``; ``constant_lead=True`` is ``advisor optimize --objective
     cycle-time``, one lead per direction).
 
-    ``from_`` (``from`` is a Python keyword) and ``target`` the move (``"100mm"``, ``0.6``);
+    ``from_`` (``from`` is a Python keyword) and ``target`` the move (``"100mm"``, ``0.6``;
+    a target range ``"300mm..600mm"``, its ends and middle, or ``"300mm..600mm:5"``, proves
+    every target of it: the program's braking positions);
     ``pmax`` the peak limit; ``mass`` the envelope (a list, or a range ``"17kg..57kg"`` with
     ``mass_points`` masses, default 3); ``direction`` default the move's own, ``"extend,retract"``
     for the move and its return; ``tolerance`` default ±0.5 mm; the PLC's timing: ``scan_time``
