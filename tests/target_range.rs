@@ -70,7 +70,13 @@ fn a_target_range_is_a_dimension_of_the_envelope_and_the_rule_file_carries_it() 
         points.iter().any(|p| {
             p["direction"] == dir
                 && p["design_point"] == design
-                && (p[if dir == "extend" { "target_m" } else { "start_m" }].as_f64().unwrap()
+                && (p[if dir == "extend" {
+                    "target_m"
+                } else {
+                    "start_m"
+                }]
+                .as_f64()
+                .unwrap()
                     - target)
                     .abs()
                     < 1e-12
@@ -101,7 +107,10 @@ fn a_target_range_is_a_dimension_of_the_envelope_and_the_rule_file_carries_it() 
         .filter_map(Value::as_str)
         .collect();
     assert_eq!(notes.len(), 2, "{notes:?}");
-    assert!(notes.iter().all(|n| n.contains("braking 150 mm")), "{notes:?}");
+    assert!(
+        notes.iter().all(|n| n.contains("braking 150 mm")),
+        "{notes:?}"
+    );
     assert!(notes.iter().any(|n| n.contains("target = ")), "{notes:?}");
     let by_step = &r["simulations_by_step"];
     let position = by_step["position"].as_u64().unwrap();
@@ -195,7 +204,9 @@ fn the_block_accepts_the_targets_of_the_proven_range_only() {
     );
     assert!(
         text.contains("every target 300.0 mm .. 600.0 mm and back")
-            && text.contains("7 target not proven: the rule was proven for the targets 300.0 mm .. 600.0 mm"),
+            && text.contains(
+                "7 target not proven: the rule was proven for the targets 300.0 mm .. 600.0 mm"
+            ),
         "{text}"
     );
     let start = |target: f64, position: f64| {
@@ -219,8 +230,18 @@ fn the_block_accepts_the_targets_of_the_proven_range_only() {
     }
     assert_eq!(start(100.0, 450.0), (0, true), "the return");
     // Outside it (and a return to another position than the start).
-    for (target, position) in [(299.99, 100.0), (600.01, 100.0), (250.0, 100.0), (700.0, 100.0), (120.0, 450.0)] {
-        assert_eq!(start(target, position), (7, false), "{target} mm from {position} mm");
+    for (target, position) in [
+        (299.99, 100.0),
+        (600.01, 100.0),
+        (250.0, 100.0),
+        (700.0, 100.0),
+        (120.0, 450.0),
+    ] {
+        assert_eq!(
+            start(target, position),
+            (7, false),
+            "{target} mm from {position} mm"
+        );
     }
 }
 

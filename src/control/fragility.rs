@@ -3,7 +3,7 @@
 //! problem's physics), so the spread is the design's, not the scan's.
 
 use super::evaluate::{no_rule, Evaluated};
-use super::points::{envelope, point_problem_under};
+use super::points::{envelope, point_problem_under, rule_at};
 use super::timing::{run_offsets, OffsetRuns};
 use super::ControlSpec;
 use crate::optimize::Design;
@@ -44,13 +44,16 @@ pub fn fragility(
         let runs: Vec<Result<OffsetRuns, SimError>> = points
             .par_iter()
             .map(|pt| {
-                let rule = best
-                    .rule(pt.direction)
-                    .ok_or_else(|| no_rule(pt.direction))?;
+                let rule = rule_at(
+                    spec,
+                    best.rule(pt.direction)
+                        .ok_or_else(|| no_rule(pt.direction))?,
+                    pt,
+                );
                 let p = point_problem_under(base, spec, d, pt, base.physics);
                 run_offsets(
                     &p,
-                    rule,
+                    &rule,
                     &spec.timing,
                     1,
                     spec.tolerance_m,

@@ -138,7 +138,11 @@ fn uncertain_sentence(name: &str, value: f64, proven: [f64; 2]) -> String {
 fn position_sentence(what: &str, x: f64, proven: [f64; 2]) -> String {
     let len = |x: f64| format_quantity(x, Dim::Length);
     if proven[0] == proven[1] {
-        format!("{what} {} is not the proven {what} {}", len(x), len(proven[0]))
+        format!(
+            "{what} {} is not the proven {what} {}",
+            len(x),
+            len(proven[0])
+        )
     } else {
         format!(
             "{what} {} {} the proven {what}s {}",

@@ -227,7 +227,12 @@ impl ControlSpec {
             return len(self.target_m());
         }
         let (lo, hi) = self.target_range();
-        format!("{} .. {} ({} targets)", len(lo), len(hi), self.targets_m.len())
+        format!(
+            "{} .. {} ({} targets)",
+            len(lo),
+            len(hi),
+            self.targets_m.len()
+        )
     }
 
     /// Whether the targets are a range (more than one).
