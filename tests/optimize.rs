@@ -246,6 +246,49 @@ fn out_of_range_requirements_exit_2_naming_the_flag_and_the_range() {
     }
 }
 
+/// The headline's simulations by step, pinned (solver statistics, as diffsol pins its own):
+/// 166 in all, search 92, fragility 13, frontier 55, proof 6, for the recommended design
+/// (0.4199 mm, 35.2 ms, 0.0688 s) with the other basin near twice the required speed listed and
+/// every frontier row braking faster than the row above it. A change to the search that moves a
+/// count moves this test: say in its note what it bought (`benches/before_after.sh`).
+#[test]
+fn the_headline_simulations_by_step_are_pinned() {
+    let args = [
+        "optimize", "--pmax", PAPER_PMAX, "--mass", "47", "--format", "json",
+    ];
+    let (code, v) = run_json(&args, "2");
+    assert_eq!(code, 0);
+    let sims = &v["simulations"];
+    let count = |k: &str| sims[k].as_u64().unwrap();
+    let by_step = [
+        count("search"),
+        count("fragility"),
+        count("frontier"),
+        count("proof"),
+        count("monte_carlo"),
+    ];
+    assert_eq!(by_step, [92, 13, 55, 6, 0], "{sims}");
+    assert_eq!(count("total"), by_step.iter().sum::<u64>(), "{sims}");
+    let bt = v["metrics"]["braking_time_s"].as_f64().unwrap();
+    let spread = v["robustness"]["objective_spread"].as_f64().unwrap();
+    assert!((bt - 0.06877).abs() <= spread, "braking time {bt} s, spread {spread} s");
+    let opening = v["design"]["opening_m"].as_f64().unwrap();
+    assert!((opening - 0.4199e-3).abs() < 0.005e-3, "opening {opening} m");
+    let alt = v["alternatives"].as_array().unwrap();
+    let mut speeds = alt.iter().filter_map(|a| a["metrics"]["steady_speed_m_s"].as_f64());
+    assert!(
+        speeds.any(|s| (1.7..2.1).contains(&s)),
+        "the second basin near 1.9 m/s is missing: {alt:?}"
+    );
+    let rows: Vec<f64> = v["frontier"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|r| r["braking_time_s"].as_f64())
+        .collect();
+    assert!(rows.windows(2).all(|w| w[0] < w[1]), "frontier {rows:?}");
+}
+
 #[test]
 fn settings_validate_rejects_what_the_search_cannot_use() {
     let ok = Settings::new(20e6);
