@@ -38,6 +38,8 @@ pub(crate) fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFil
             json!({
                 "mass_kg": c.point.mass_kg,
                 "direction": c.point.direction,
+                "start_m": spec.move_at(&c.point).0,
+                "target_m": spec.move_at(&c.point).1,
                 "parameters": control::corner_values(spec, c.point.corner)
                     .into_iter()
                     .map(|(k, v)| (k, json!(v)))
@@ -79,6 +81,10 @@ pub(crate) fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFil
         "evaluations": r.evaluations,
         "simulations": r.simulations,
         "simulations_by_step": r.counts,
+        "targets_m": spec.targets_m,
+        "braking_position": r.positions.iter().map(|(d, p)| json!({
+            "direction": d, "check": p
+        })).collect::<Vec<_>>(),
         "points": checks,
         "failures": r.check_failures.iter().map(|(p, e)| json!({
             "mass_kg": p.mass_kg, "direction": p.direction, "error": e.to_string()
@@ -97,8 +103,8 @@ pub(crate) fn simulations_text(r: &ControlResult) -> String {
         String::new()
     };
     format!(
-        "{} simulations (search {}, relanding {}, proof {}{from}, fragility {})",
-        r.simulations, c.search, c.relanding, c.proof, c.fragility
+        "{} simulations (search {}, relanding {}, proof {}{from}, fragility {}, braking position {})",
+        r.simulations, c.search, c.relanding, c.proof, c.fragility, c.position
     )
 }
 
@@ -238,9 +244,14 @@ pub(crate) fn control_csv(spec: &ControlSpec, r: &ControlResult) -> Result<Strin
         ("throttle_a_m2", opt(d.throttle_a_m2)),
         ("throttle_b_m2", opt(d.throttle_b_m2)),
         ("from_m", spec.from_m.to_string()),
-        ("target_m", spec.target_m.to_string()),
+        ("target_m", spec.target_m().to_string()),
         ("tolerance_m", spec.tolerance_m.to_string()),
-    ] {
+    ]
+    .into_iter()
+    .chain(spec.has_target_range().then(|| {
+        let t: Vec<String> = spec.targets_m.iter().map(f64::to_string).collect();
+        ("targets_m", t.join(" "))
+    })) {
         w.write_record(["design", "", "", "", "", "", "", "", "", "", name, &value])?;
     }
     for (dir, rule) in &r.best.rules {
@@ -362,10 +373,11 @@ pub(crate) fn control_command(spec: &ControlSpec) -> String {
     } else {
         String::new()
     };
+    let targets: Vec<String> = spec.targets_m.iter().map(|&t| len(t)).collect();
     format!(
         "advisor control --from {} --target {} --pmax {} --tolerance {} --mass {} --direction {} --scan-time {}{delay} --switch-by {}",
         len(spec.from_m),
-        len(spec.target_m),
+        targets.join(","),
         format_quantity(spec.pmax_pa, Dim::Pressure).replace(' ', ""),
         len(spec.tolerance_m),
         masses.join(","),
