@@ -159,6 +159,7 @@ pub struct FileController {
 }
 
 impl FileController {
+    /// The controller as the rule file writes it.
     pub fn of(c: &Controller) -> Self {
         Self {
             scan_time_s: c.scan_time_s,

@@ -162,6 +162,7 @@ impl SwitchBy {
         }
     }
 
+    /// The switching named `name` (`scan`, `compare`; any case), if any.
     pub fn from_name(name: &str) -> Option<Self> {
         match name.trim().to_ascii_lowercase().as_str() {
             "scan" => Some(Self::Scan),

@@ -68,7 +68,9 @@ use crate::study::shard::Shard;
 /// The ranges the paper studied (§5): masses, openings, response times. A design or mass outside
 /// them is an extrapolation of the model's validation.
 pub const PAPER_MASS_KG: (f64, f64) = (17.0, 57.0);
+/// The openings the paper studied, m (see [`PAPER_MASS_KG`]).
 pub const PAPER_OPENING_M: (f64, f64) = (0.12e-3, 0.52e-3);
+/// The response times the paper studied, s (see [`PAPER_MASS_KG`]).
 pub const PAPER_RESPONSE_TIME_S: (f64, f64) = (0.0, 0.050);
 
 /// Designs within this fraction of the best worst-case braking time compete on fragility.
