@@ -271,11 +271,19 @@ fn the_headline_simulations_by_step_are_pinned() {
     assert_eq!(count("total"), by_step.iter().sum::<u64>(), "{sims}");
     let bt = v["metrics"]["braking_time_s"].as_f64().unwrap();
     let spread = v["robustness"]["objective_spread"].as_f64().unwrap();
-    assert!((bt - 0.06877).abs() <= spread, "braking time {bt} s, spread {spread} s");
+    assert!(
+        (bt - 0.06877).abs() <= spread,
+        "braking time {bt} s, spread {spread} s"
+    );
     let opening = v["design"]["opening_m"].as_f64().unwrap();
-    assert!((opening - 0.4199e-3).abs() < 0.005e-3, "opening {opening} m");
+    assert!(
+        (opening - 0.4199e-3).abs() < 0.005e-3,
+        "opening {opening} m"
+    );
     let alt = v["alternatives"].as_array().unwrap();
-    let mut speeds = alt.iter().filter_map(|a| a["metrics"]["steady_speed_m_s"].as_f64());
+    let mut speeds = alt
+        .iter()
+        .filter_map(|a| a["metrics"]["steady_speed_m_s"].as_f64());
     assert!(
         speeds.any(|s| (1.7..2.1).contains(&s)),
         "the second basin near 1.9 m/s is missing: {alt:?}"

@@ -22,6 +22,7 @@ use std::sync::Arc;
 pub struct Stop(Arc<AtomicBool>);
 
 impl Stop {
+    /// A stop not yet asked for.
     pub fn new() -> Self {
         Self::default()
     }
@@ -32,7 +33,7 @@ impl Stop {
     }
 
     /// Whether a stop was asked for.
-    pub fn is_requested(&self) -> bool {
+    pub(crate) fn is_requested(&self) -> bool {
         self.0.load(Ordering::Relaxed)
     }
 }

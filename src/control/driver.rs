@@ -33,7 +33,7 @@ pub struct Counts {
     /// offsets; 0 with [`super::Proof::Exhaustive`]).
     pub proof_approaches: usize,
     pub fragility: usize,
-    /// The braking-position check's runs ([`position_checks`]).
+    /// The braking-position check's runs (`position_checks`).
     pub position: usize,
 }
 
@@ -58,19 +58,19 @@ pub struct ControlResult {
     pub feasible: bool,
     /// How much of each limit the answer uses, and what would change it.
     pub limits: LimitsUsed,
-    /// The physics every point was checked under ([`physics_sets`]).
+    /// The physics every point was checked under (`physics_sets`).
     pub physics: Vec<Physics>,
     /// How the objective (the worst cycle time) and the landing move at ±1 % of each free
     /// design variable under the same rule (the cycle-time objective's, one constant lead;
     /// `None` for a speed table or an infeasible answer).
     pub fragility: Option<Fragility>,
-    /// How the peak moves with the braking position, per direction ([`position_checks`]).
+    /// How the peak moves with the braking position, per direction (`position_checks`).
     pub positions: Vec<(Direction, PositionCheck)>,
 }
 
 impl ControlResult {
     /// Largest |error| over the checks and physics, m.
-    pub fn worst_error_m(&self) -> f64 {
+    pub(crate) fn worst_error_m(&self) -> f64 {
         self.checks
             .iter()
             .map(Check::worst_error_m)
@@ -86,7 +86,7 @@ impl ControlResult {
     }
 
     /// Worst cycle time over the checks with realistic physics, s (`None` without the check).
-    pub fn worst_realistic_cycle_time_s(&self) -> Option<f64> {
+    pub(crate) fn worst_realistic_cycle_time_s(&self) -> Option<f64> {
         self.checks
             .iter()
             .filter_map(|c| c.realistic.as_ref().map(|r| r.cycle_time_s))

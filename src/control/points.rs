@@ -11,7 +11,7 @@ use crate::simulate::SwitchOffRule;
 
 /// The physics every point is landed and checked under: the problem's, and realistic physics
 /// when the real-oil check applies.
-pub fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
+pub(crate) fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
     if real_check(base, spec) {
         vec![base.physics, Physics::Realistic]
     } else {
@@ -20,7 +20,7 @@ pub fn physics_sets(base: &Problem, spec: &ControlSpec) -> Vec<Physics> {
 }
 
 /// `+1` extending, `−1` retracting.
-pub fn sense(d: Direction) -> f64 {
+pub(crate) fn sense(d: Direction) -> f64 {
     match d {
         Direction::Extend => 1.0,
         Direction::Retract => -1.0,
@@ -42,7 +42,7 @@ pub struct MovePoint {
 
 impl MovePoint {
     /// A nominal point.
-    pub fn nominal(mass_kg: f64, direction: Direction, target_m: f64) -> Self {
+    pub(crate) fn nominal(mass_kg: f64, direction: Direction, target_m: f64) -> Self {
         Self {
             mass_kg,
             direction,
@@ -54,7 +54,7 @@ impl MovePoint {
 
 /// The parameter sets of the envelope: the nominal one, then every corner of the uncertainty
 /// box.
-pub fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
+pub(crate) fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
     let k = spec.uncertain.len() as u32;
     let corners = if k == 0 { 0 } else { 1u32 << k };
     std::iter::once(None)
@@ -63,7 +63,7 @@ pub fn parameter_sets(spec: &ControlSpec) -> Vec<Option<u32>> {
 }
 
 /// The uncertain parameters' values at `corner` (nominal values for `None`).
-pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f64)> {
+pub(crate) fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f64)> {
     spec.uncertain
         .iter()
         .enumerate()
@@ -81,12 +81,12 @@ pub fn corner_values(spec: &ControlSpec, corner: Option<u32>) -> Vec<(String, f6
 /// The envelope's points: every mass in every direction to every target at every parameter set.
 /// The one place that says what the envelope is (the optimizer's masses × directions ×
 /// uncertainty, with the targets as its braking positions).
-pub fn envelope(spec: &ControlSpec) -> Vec<MovePoint> {
+pub(crate) fn envelope(spec: &ControlSpec) -> Vec<MovePoint> {
     at_points(spec, &spec.masses_kg, &spec.targets_m)
 }
 
 /// `masses` in every direction to every one of `targets` at every parameter set.
-pub fn at_points(spec: &ControlSpec, masses: &[f64], targets: &[f64]) -> Vec<MovePoint> {
+pub(crate) fn at_points(spec: &ControlSpec, masses: &[f64], targets: &[f64]) -> Vec<MovePoint> {
     let sets = parameter_sets(spec);
     let mut out = Vec::new();
     for &direction in &spec.directions {
@@ -109,14 +109,14 @@ pub fn at_points(spec: &ControlSpec, masses: &[f64], targets: &[f64]) -> Vec<Mov
 /// The points between the envelope's, where the rule is checked besides them: the masses
 /// between the envelope's at each of its targets, and the targets between its targets at each
 /// of its masses.
-pub fn in_between(spec: &ControlSpec) -> Vec<MovePoint> {
+pub(crate) fn in_between(spec: &ControlSpec) -> Vec<MovePoint> {
     let mut out = at_points(spec, &between(&spec.masses_kg), &spec.targets_m);
     out.extend(at_points(spec, &spec.masses_kg, &between(&spec.targets_m)));
     out
 }
 
 /// `rule` (a direction's table, written for the move's target) at the target of `at`'s move.
-pub fn rule_at(spec: &ControlSpec, rule: &SwitchOffRule, at: &MovePoint) -> SwitchOffRule {
+pub(crate) fn rule_at(spec: &ControlSpec, rule: &SwitchOffRule, at: &MovePoint) -> SwitchOffRule {
     SwitchOffRule {
         target_m: spec.move_at(at).1,
         ..rule.clone()
@@ -124,7 +124,7 @@ pub fn rule_at(spec: &ControlSpec, rule: &SwitchOffRule, at: &MovePoint) -> Swit
 }
 
 /// The problem of one envelope point for a design: the move's start, direction and mass.
-pub fn point_problem(
+pub(crate) fn point_problem(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
@@ -144,7 +144,7 @@ pub fn point_problem(
 }
 
 /// The problem of one envelope point under `physics`.
-pub fn point_problem_under(
+pub(crate) fn point_problem_under(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,
@@ -159,13 +159,13 @@ pub fn point_problem_under(
 }
 
 /// Whether the real-oil check applies: asked for, and the problem's physics is the paper's.
-pub fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
+pub(crate) fn real_check(base: &Problem, spec: &ControlSpec) -> bool {
     spec.realistic_check && base.physics == Physics::Paper
 }
 
 /// Values between an envelope's values (midpoints: masses or targets), where the rule is
 /// checked besides them.
-pub fn between(masses: &[f64]) -> Vec<f64> {
+pub(crate) fn between(masses: &[f64]) -> Vec<f64> {
     let mut m = masses.to_vec();
     m.sort_by(f64::total_cmp);
     m.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()

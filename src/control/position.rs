@@ -16,12 +16,12 @@ use crate::problem::{Direction, Problem};
 
 /// The suggested target range keeps this fraction of the stroke from the start, so that every
 /// move of it has a run-up.
-pub const SUGGESTED_RUN_UP_FRACTION: f64 = 0.1;
+pub(crate) const SUGGESTED_RUN_UP_FRACTION: f64 = 0.1;
 
 /// The targets to check for `spec`'s move: the braking positions the optimizer suggests
 /// ([`suggested_range`]), on the move's side of the start and a run-up away from it (the
 /// move's own targets where nothing of it is left).
-pub fn suggested_targets(base: &Problem, spec: &ControlSpec) -> (f64, f64) {
+pub(crate) fn suggested_targets(base: &Problem, spec: &ControlSpec) -> (f64, f64) {
     let (lo, hi) = suggested_range(base);
     let run_up = SUGGESTED_RUN_UP_FRACTION * base.params.stroke;
     let (a, b) = match spec.forward() {
@@ -37,7 +37,7 @@ pub fn suggested_targets(base: &Problem, spec: &ControlSpec) -> (f64, f64) {
 
 /// The braking-position check of each direction at its check with the highest peak, and the
 /// simulations they ran.
-pub fn position_checks(
+pub(crate) fn position_checks(
     base: &Problem,
     spec: &ControlSpec,
     design: &Design,

@@ -6,7 +6,7 @@
 //! switch-off speed beyond the table, a controller whose delays the proof did not cover, or a
 //! proof that did not meet its own limits. The verdict ([`RuleVerdict`]) says in words which
 //! quantity is outside; a run outside the tolerance or what was proven does not meet the rule
-//! ([`RuleVerdict::met`]: exit status 1 at every door).
+//! (`RuleVerdict::met`: exit status 1 at every door).
 //!
 //! **The controller.** The proof covers every delay from the rule's decision to the valve's
 //! falling edge in `[D, D + T]` (I/O delay `D`, task period `T`; `D` alone when switching by
@@ -172,7 +172,7 @@ fn timing_sentence([scan, delay]: [f64; 2], [proven_scan, proven_delay]: [f64; 2
 
 impl OutsideKind {
     /// The quantity outside, in words.
-    pub fn sentence(&self) -> String {
+    pub(crate) fn sentence(&self) -> String {
         let len = |x: f64| format_quantity(x, Dim::Length);
         match self {
             Self::Machine {
@@ -289,7 +289,7 @@ pub struct RuleVerdict {
     pub rule_fingerprint: String,
     pub run_fingerprint: String,
     pub other_problem: bool,
-    /// The physics the proof checked; the realistic run counts in [`RuleVerdict::met`] when
+    /// The physics the proof checked; the realistic run counts in `RuleVerdict::met` when
     /// it is one of them.
     pub proven_physics: Vec<String>,
     pub realistic: Option<RealisticReplay>,
@@ -297,7 +297,7 @@ pub struct RuleVerdict {
 
 /// What a verdict is judged from: the rule file, the rule as run (its target), the run's
 /// problem and controller, and the machine's differences when replayed elsewhere.
-pub struct Replay<'a> {
+pub(crate) struct Replay<'a> {
     pub file: &'a RuleFile,
     pub rule: &'a SwitchOffRule,
     pub problem: &'a Problem,
@@ -431,7 +431,7 @@ impl Replay<'_> {
 
     /// The verdict on `sim` (and its realistic twin `realistic`, run when the problem's physics
     /// is the paper's).
-    pub fn verdict(
+    pub(crate) fn verdict(
         &self,
         sim: &Simulation,
         realistic: Option<&Result<Simulation, SimError>>,
@@ -501,7 +501,7 @@ impl RuleVerdict {
     /// The limits the run does not meet, in words (empty when it meets them all): the landing,
     /// the peak (with realistic physics too when the proof checked it), then each quantity
     /// outside what was proven.
-    pub fn unmet(&self) -> Vec<String> {
+    pub(crate) fn unmet(&self) -> Vec<String> {
         let mm = |x: f64| format!("{:+.4} mm", x * 1e3);
         let mut out = Vec::new();
         if !self.within_tolerance {
@@ -550,7 +550,7 @@ impl RuleVerdict {
     }
 
     /// Whether the run meets the rule: within the tolerance and pmax, inside what was proven.
-    pub fn met(&self) -> bool {
+    pub(crate) fn met(&self) -> bool {
         self.unmet().is_empty()
     }
 

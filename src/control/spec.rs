@@ -20,10 +20,10 @@ use rayon::prelude::*;
 pub const FINAL_POSITION_RESOLUTION_M: f64 = 1e-7;
 /// The largest tolerance, as a fraction of the move: at half the move the rod may stop
 /// anywhere in its second half, which is no positioning task.
-pub const MAX_TOLERANCE_MOVE_FRACTION: f64 = 0.5;
+pub(crate) const MAX_TOLERANCE_MOVE_FRACTION: f64 = 0.5;
 
 /// The smallest tolerance allowed at the problem's `rtol`, m: the lead fixed point settles to
-/// [`LEAD_SETTLE_FRACTION`] of the tolerance, which must not be below the solver's resolution
+/// `LEAD_SETTLE_FRACTION` of the tolerance, which must not be below the solver's resolution
 /// of the final position ([`FINAL_POSITION_RESOLUTION_M`], scaled with rtol, never below its
 /// value at 1e-6).
 pub fn min_tolerance_m(rtol: f64) -> f64 {
@@ -33,7 +33,11 @@ pub fn min_tolerance_m(rtol: f64) -> f64 {
 /// Check a tolerance against its one allowed range (control and the rule file alike): at least
 /// [`min_tolerance_m`], at most [`MAX_TOLERANCE_MOVE_FRACTION`] of the move (`None`: checked
 /// later, against the shortest move, by [`control`](super::control())). The message.
-pub fn check_tolerance(tolerance_m: f64, move_m: Option<f64>, rtol: f64) -> Result<(), String> {
+pub(crate) fn check_tolerance(
+    tolerance_m: f64,
+    move_m: Option<f64>,
+    rtol: f64,
+) -> Result<(), String> {
     let len = |x: f64| format_quantity(x, Dim::Length);
     let lo = min_tolerance_m(rtol);
     let hi = move_m.map_or(f64::INFINITY, |m| MAX_TOLERANCE_MOVE_FRACTION * m.abs());
@@ -207,7 +211,7 @@ impl ControlSpec {
     /// The move's target: the one farthest from the start (the longest move, braking nearest
     /// the end it moves towards), the only one for a single target. The rule's tables are
     /// written for it, and it is the default target of a replay.
-    pub fn target_m(&self) -> f64 {
+    pub(crate) fn target_m(&self) -> f64 {
         self.targets_m
             .iter()
             .copied()
@@ -216,12 +220,12 @@ impl ControlSpec {
     }
 
     /// Nearest and farthest target from the cap end, m.
-    pub fn target_range(&self) -> (f64, f64) {
+    pub(crate) fn target_range(&self) -> (f64, f64) {
         ends(&self.targets_m)
     }
 
     /// The targets in words: `600 mm`, or `200 mm .. 700 mm (3 targets)` for a range.
-    pub fn targets_text(&self) -> String {
+    pub(crate) fn targets_text(&self) -> String {
         let len = |x: f64| format_quantity(x, Dim::Length);
         if !self.has_target_range() {
             return len(self.target_m());
@@ -236,12 +240,12 @@ impl ControlSpec {
     }
 
     /// Whether the targets are a range (more than one).
-    pub fn has_target_range(&self) -> bool {
+    pub(crate) fn has_target_range(&self) -> bool {
         self.targets_m.len() > 1
     }
 
     /// The direction of the move `from → target`.
-    pub fn forward(&self) -> Direction {
+    pub(crate) fn forward(&self) -> Direction {
         if self.target_m() > self.from_m {
             Direction::Extend
         } else {
@@ -250,12 +254,12 @@ impl ControlSpec {
     }
 
     /// Start and target of the move in `direction` to (and back from) [`Self::target_m`].
-    pub fn move_of(&self, direction: Direction) -> (f64, f64) {
+    pub(crate) fn move_of(&self, direction: Direction) -> (f64, f64) {
         self.move_to(direction, self.target_m())
     }
 
     /// Start and target of the move of an envelope point: to its target, or back from it.
-    pub fn move_at(&self, pt: &MovePoint) -> (f64, f64) {
+    pub(crate) fn move_at(&self, pt: &MovePoint) -> (f64, f64) {
         self.move_to(pt.direction, pt.target_m)
     }
 
@@ -269,7 +273,7 @@ impl ControlSpec {
     }
 
     /// The shortest of the envelope's moves, m.
-    pub fn shortest_distance_m(&self) -> f64 {
+    pub(crate) fn shortest_distance_m(&self) -> f64 {
         self.targets_m
             .iter()
             .map(|t| (t - self.from_m).abs())
@@ -277,7 +281,7 @@ impl ControlSpec {
     }
 
     /// Lightest and heaviest mass of the envelope, kg.
-    pub fn mass_range(&self) -> (f64, f64) {
+    pub(crate) fn mass_range(&self) -> (f64, f64) {
         ends(&self.masses_kg)
     }
 }
@@ -294,7 +298,7 @@ fn ends(values: &[f64]) -> (f64, f64) {
 /// than the run-out of the smallest pulse a rule can give (the decision as soon as the rod has
 /// moved, the valve `D` later) at the designs that move the least (opening and throttles at
 /// their lower bounds, the response time at either bound). The largest over the envelope.
-pub fn shortest_move_m(base: &Problem, spec: &ControlSpec) -> f64 {
+pub(crate) fn shortest_move_m(base: &Problem, spec: &ControlSpec) -> f64 {
     use crate::optimize::Var;
     let soonest = Controller::delayed(spec.timing.io_delay_s);
     let mut designs = Vec::new();

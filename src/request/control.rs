@@ -2,7 +2,7 @@
 //! `advisor.control(...)` and `POST /api/control` ask (and `optimize --objective cycle-time`,
 //! the same move with one constant lead per direction). It owns the move's rules: the envelope's
 //! masses (a list, or a range with `mass_points` masses), its targets (one, a list, or a range
-//! `A..B` with [`DEFAULT_TARGET_POINTS`] of them or `A..B:COUNT`: where a control program brakes
+//! `A..B` with `DEFAULT_TARGET_POINTS` of them or `A..B:COUNT`: where a control program brakes
 //! is set by its target, so a target range is its range of braking positions), its directions
 //! (default the move's own, from `from` to `target`), the default stroke margin (2 % of the stroke), the PLC's timing
 //! (default a 1 ms scan), the design space and the uncertainty box. Its answer's
@@ -52,10 +52,10 @@ pub const OPTIONS: &[&str] = &[
 
 /// The shapes of the switch-off rule by name: a speed → lead table (`control`'s), one constant
 /// lead per direction (`optimize --objective cycle-time`'s).
-pub const RULES: [&str; 2] = ["speed-table", "constant-lead"];
+pub(crate) const RULES: [&str; 2] = ["speed-table", "constant-lead"];
 
 /// The options of `optimize`'s other objectives, which the cycle-time objective does not use.
-pub const NOT_CYCLE_TIME: [&str; 7] = [
+pub(crate) const NOT_CYCLE_TIME: [&str; 7] = [
     "speed", "tmax", "report", "control", "samples", "bounds", "shard",
 ];
 
@@ -63,7 +63,7 @@ pub const NOT_CYCLE_TIME: [&str; 7] = [
 pub const DEFAULT_MASS_POINTS: usize = 3;
 /// Targets of the envelope when `target` is a range without a count: its ends and its middle,
 /// as the optimizer's braking positions.
-pub const DEFAULT_TARGET_POINTS: usize = 3;
+pub(crate) const DEFAULT_TARGET_POINTS: usize = 3;
 /// Most masses of such a range.
 pub const MAX_MASS_POINTS: u64 = 1000;
 /// Design evaluations of the search by default.
@@ -79,13 +79,13 @@ pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 /// and the scan's): the scan's share binds more than the fit's, so a faster task or compare
 /// switching would allow a faster move. (Measured against the error used, not the tolerance:
 /// a coarser fit leaves the scan less of the tolerance without making it bind less.)
-pub const FORCED_SPREAD_FRACTION: f64 = 0.5;
+pub(crate) const FORCED_SPREAD_FRACTION: f64 = 0.5;
 /// Design evaluations of the short search that measures what compare switching would give
 /// when the task period forces the speed down.
-pub const ALTERNATIVE_EVALUATIONS: usize = 100;
+pub(crate) const ALTERNATIVE_EVALUATIONS: usize = 100;
 
 /// The controller the search designs for when no timing is given: a 1 ms scan.
-pub const DEFAULT_CONTROLLER: Controller = Controller {
+pub(crate) const DEFAULT_CONTROLLER: Controller = Controller {
     scan_time_s: DEFAULT_SCAN_TIME_S,
     ..Controller::IDEAL
 };
@@ -105,7 +105,7 @@ pub struct ControlRequest {
 
 /// The controller of the timing settings of `input` (`scan_time`, `io_delay`, `switch_by`,
 /// and `scan_offset` when `with_offset`), each one not given taken from `default`.
-pub fn controller(
+pub(crate) fn controller(
     input: &mut Input,
     default: Controller,
     with_offset: bool,
@@ -166,7 +166,7 @@ impl ControlRequest {
         Self::from_input(source, input)
     }
 
-    /// The request a door was given; `rule` is the shape of the switch-off rule ([`RULES`]: a
+    /// The request a door was given; `rule` is the shape of the switch-off rule (`RULES`: a
     /// speed table by default, one constant lead for `optimize --objective cycle-time`).
     pub fn from_input(source: &Source, mut input: Input) -> Result<Self, InputError> {
         let opt = Field::option;
@@ -434,7 +434,7 @@ fn targets(v: &serde_json::Value) -> Result<Vec<f64>, InputError> {
 
 /// The masses of a control envelope: a list, or a range with or without `:COUNT` (`points`
 /// masses without), sorted and each once.
-pub fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputError> {
+pub(crate) fn masses(v: &serde_json::Value, points: usize) -> Result<Vec<f64>, InputError> {
     envelope_values(v, points, Field::param("mass"), Dim::Mass)
 }
 
@@ -484,7 +484,7 @@ impl ControlAnswer {
     }
 
     /// Whether the design lands every point within the tolerance under every limit.
-    pub fn feasible(&self) -> bool {
+    pub(crate) fn feasible(&self) -> bool {
         self.result.feasible
     }
 

@@ -3,16 +3,16 @@
 //! and not at the paper's:
 //!
 //! * the mass, the problem's own; the envelope's masses, the paper's studied range (17–57 kg)
-//!   for the paper's problem, else the problem's mass ±[`ENVELOPE_FRACTION`] (80–160 kg for a
+//!   for the paper's problem, else the problem's mass ±`ENVELOPE_FRACTION` (80–160 kg for a
 //!   120 kg press: the paper's range is 37 kg ±54 %, a band a duty of one given mass rarely
 //!   needs);
 //! * the envelope's directions, both (a move goes out and back: `control` proves both);
-//! * the mass slider's range, up to [`MASS_SLIDER_FACTOR`] times the envelope's heaviest mass
-//!   (at least [`MASS_SLIDER_MAX_KG`]), so that every mass of the duty lies on it;
-//! * the move of Control, from [`MOVE_FROM_FRACTION`] to [`MOVE_TARGET_FRACTION`] of the stroke
+//! * the mass slider's range, up to `MASS_SLIDER_FACTOR` times the envelope's heaviest mass
+//!   (at least `MASS_SLIDER_MAX_KG`), so that every mass of the duty lies on it;
+//! * the move of Control, from `MOVE_FROM_FRACTION` to `MOVE_TARGET_FRACTION` of the stroke
 //!   (100 → 600 mm on the paper's 800 mm), so that it lies inside any stroke;
 //! * the tolerance, control's default; pmax, the problem's permissible pressure when it has one,
-//!   else [`DEFAULT_PMAX_PA`] (the paper's limit).
+//!   else `DEFAULT_PMAX_PA` (the paper's limit).
 //!
 //! It also turns a rule file into its Structured Text for the page's download.
 
@@ -27,17 +27,17 @@ use crate::units::{parse_quantity, Dim};
 use serde_json::{json, Value};
 
 /// The envelope around a problem's own mass: ± this fraction of it.
-pub const ENVELOPE_FRACTION: f64 = 1.0 / 3.0;
+pub(crate) const ENVELOPE_FRACTION: f64 = 1.0 / 3.0;
 /// The mass slider reaches this multiple of the envelope's heaviest mass ...
-pub const MASS_SLIDER_FACTOR: f64 = 1.5;
+pub(crate) const MASS_SLIDER_FACTOR: f64 = 1.5;
 /// ... and at least this, kg (the paper's 17–57 kg with room around it).
-pub const MASS_SLIDER_MAX_KG: f64 = 150.0;
+pub(crate) const MASS_SLIDER_MAX_KG: f64 = 150.0;
 /// Where the default move starts and ends, as fractions of the stroke.
-pub const MOVE_FROM_FRACTION: f64 = 0.125;
-pub const MOVE_TARGET_FRACTION: f64 = 0.75;
+pub(crate) const MOVE_FROM_FRACTION: f64 = 0.125;
+pub(crate) const MOVE_TARGET_FRACTION: f64 = 0.75;
 /// The pressure limit the page starts at without a permissible pressure in the problem: the
 /// paper's, Pa.
-pub const DEFAULT_PMAX_PA: f64 = 20.63e6;
+pub(crate) const DEFAULT_PMAX_PA: f64 = 20.63e6;
 
 /// The explorer's start, SI.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -92,7 +92,7 @@ impl ExplorerDefaults {
 }
 
 /// The Structured Text of a rule file (checked and sealed as `simulate --rule` reads it).
-pub fn structured_text(rule: &RuleSource) -> Result<String, InputError> {
+pub(crate) fn structured_text(rule: &RuleSource) -> Result<String, InputError> {
     let file = RuleFile::parse(&rule.text, &rule.origin)?;
     Ok(crate::control::st::structured_text(&file))
 }

@@ -90,12 +90,13 @@ impl ExitStatus {
         ),
     ];
 
+    /// The process exit code.
     pub fn code(self) -> u8 {
         self as u8
     }
 
     /// The status of a run's failure.
-    pub fn of_sim(e: &SimError) -> Self {
+    pub(crate) fn of_sim(e: &SimError) -> Self {
         if e.is_solver() {
             Self::Solver
         } else if matches!(e, SimError::Input(_)) {

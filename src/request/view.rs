@@ -1,7 +1,7 @@
 //! The explorer's views (`advisor serve`'s page): one design's run with its time history drawn
 //! against the pressure limit and the design as a problem file (`POST /api/view`), and the
 //! design judged across its envelope with the envelope's figure (`POST /api/view/envelope`).
-//! The page's trace is sampled at [`VIEW_TRACE_STEP`] unless the request gives a step.
+//! The page's trace is sampled at `VIEW_TRACE_STEP` unless the request gives a step.
 
 use super::input::{opt_positive, Input};
 use super::report::ReportRequest;
@@ -16,10 +16,7 @@ use crate::units::Dim;
 
 /// Sampling interval of the view's time history: the trace of a run of 0.6 s in 1200 points,
 /// finer than a pixel of the figure.
-pub const VIEW_TRACE_STEP: &str = "0.5ms";
-
-/// The options of a view (besides the simulate request's).
-pub const OPTIONS: &[&str] = &["pmax"];
+pub(crate) const VIEW_TRACE_STEP: &str = "0.5ms";
 
 /// The pmax a view draws: within the range of a permissible pressure (`permissible_pressure`,
 /// the same quantity), so that the figure's axis holds it.

@@ -15,7 +15,7 @@
 //!   them, then merge again).
 //!
 //! Shards are interleaved round robin (modulo sharding, see [`super::shard`]): one open file,
-//! one buffered reader and one record (at most [`MAX_RECORD_BYTES`]) per part, so memory grows
+//! one buffered reader and one record (at most `MAX_RECORD_BYTES`) per part, so memory grows
 //! with the number of parts, not with the study. On Linux the default `ulimit -n` of 1024
 //! bounds the parts a merge can open; the error says so.
 //!
@@ -32,12 +32,13 @@ use std::path::{Path, PathBuf};
 
 /// Most bytes of one record of a part (a sweep's row is a few hundred): a longer line is a
 /// damaged part, refused before it is held in memory whole.
-pub const MAX_RECORD_BYTES: u64 = 1024 * 1024;
+pub(crate) const MAX_RECORD_BYTES: u64 = 1024 * 1024;
 
 /// Where a part's bytes come from: a file, or memory (tests). Opened once per pass.
 pub trait PartSource {
     /// Name in messages (the file's path).
     fn name(&self) -> String;
+    /// The part's bytes, from the start.
     fn open(&self) -> std::io::Result<Box<dyn BufRead + '_>>;
 }
 
@@ -192,6 +193,7 @@ pub trait MergeSink {
     fn begin(&mut self, study: &PartHeader, header: Option<&[u8]>) -> std::io::Result<()>;
     /// Global row `g`, as the unsharded study's line (`\n` included).
     fn record(&mut self, g: usize, line: &[u8]) -> std::io::Result<()>;
+    /// After the last record: flush what is held.
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
     }
@@ -507,7 +509,7 @@ pub fn merge<S: MergeSink + ?Sized>(
     merge_from(parts, first, sink)
 }
 
-/// What [`merge_by_kind`] delivered the records to.
+/// What `merge_by_kind` delivered the records to.
 #[derive(Debug)]
 pub enum Merged<B> {
     /// The study's bytes, to the destination made for them.
@@ -522,7 +524,7 @@ pub enum Merged<B> {
 /// destination `bytes` makes. It is made after the first part's header is read and before any
 /// record is: a destination that is refused (an output that is an input) is refused first, and
 /// nothing is written to it unless the merge succeeds up to its last record.
-pub fn merge_by_kind<B: MergeSink, E: From<MergeError>>(
+pub(crate) fn merge_by_kind<B: MergeSink, E: From<MergeError>>(
     parts: &[&dyn PartSource],
     statistics: &mut [(&str, &mut dyn MergeSink)],
     bytes: impl FnOnce() -> Result<B, E>,

@@ -185,6 +185,7 @@ pub struct ModelFile {
 }
 
 impl ModelFile {
+    /// A model file of `models` fitted to the data `source`.
     pub fn new(source: &str, models: Vec<Model>) -> Self {
         Self {
             format: FORMAT.into(),
@@ -207,7 +208,7 @@ impl ModelFile {
 
     /// Every model well formed and finite ([`Model`]'s checks), one model per response: what
     /// [`ModelFile::from_json`] requires of a file, and `fit` of what it writes.
-    pub fn check(&self) -> Result<(), SurrogateError> {
+    pub(crate) fn check(&self) -> Result<(), SurrogateError> {
         for (i, m) in self.models.iter().enumerate() {
             m.check()?;
             if self.models[..i]
@@ -223,6 +224,7 @@ impl ModelFile {
         Ok(())
     }
 
+    /// The file's JSON text.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("model serialises")
     }
@@ -299,7 +301,7 @@ impl Model {
     }
 
     /// Index of input `name`.
-    pub fn input_index(&self, name: &str) -> Option<usize> {
+    pub(crate) fn input_index(&self, name: &str) -> Option<usize> {
         self.inputs.iter().position(|i| i.name == name)
     }
 
@@ -378,6 +380,7 @@ impl Model {
         Ok((x, warnings))
     }
 
+    /// The inputs' names, as the models take them.
     pub fn input_names(&self) -> Vec<String> {
         self.inputs.iter().map(|i| i.name.clone()).collect()
     }

@@ -1,12 +1,12 @@
 //! Histograms of a sample: equal-width bins over the sample's finite range, with the number of
-//! bins from the square-root choice, `⌈√n⌉` clamped to [`MIN_BINS`]..=[`MAX_BINS`] (a rule of
+//! bins from the square-root choice, `⌈√n⌉` clamped to `MIN_BINS`..=`MAX_BINS` (a rule of
 //! thumb for samples of tens to thousands of values; e.g. Wand, *Am. Stat.* 51 (1997) 59–64).
 //! Non-finite values are not binned but counted apart.
 
 /// Fewest bins of a histogram of more than one distinct value.
-pub const MIN_BINS: usize = 5;
+pub(crate) const MIN_BINS: usize = 5;
 /// Most bins of a histogram.
-pub const MAX_BINS: usize = 30;
+pub(crate) const MAX_BINS: usize = 30;
 
 /// Counts of a sample in equal-width bins from `lo` to `hi`.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]

@@ -154,6 +154,7 @@ pub enum SwitchBy {
 }
 
 impl SwitchBy {
+    /// The name as written in rule files and options.
     pub fn name(self) -> &'static str {
         match self {
             Self::Scan => "scan",
@@ -161,6 +162,7 @@ impl SwitchBy {
         }
     }
 
+    /// The switching named `name` (`scan`, `compare`; any case), if any.
     pub fn from_name(name: &str) -> Option<Self> {
         match name.trim().to_ascii_lowercase().as_str() {
             "scan" => Some(Self::Scan),
@@ -247,7 +249,7 @@ impl Controller {
 }
 
 /// Longest scan time and I/O delay a controller may have, s (far beyond any positioning task).
-pub const MAX_SCAN_TIME_S: f64 = 1.0;
+pub(crate) const MAX_SCAN_TIME_S: f64 = 1.0;
 
 /// Where and when the controller fired (its decision; the valve follows `io_delay` later).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

@@ -29,10 +29,10 @@ pub enum SimError {
         time_s: f64,
         reason: &'static str,
         /// The damping ratio `c/(2·√(k·m))` of the end stop the rod was pressed on when the
-        /// integrator failed, when below [`LIGHT_STOP_DAMPING_RATIO`]: an almost undamped stiff
+        /// integrator failed, when below `LIGHT_STOP_DAMPING_RATIO`: an almost undamped stiff
         /// contact rings at `√(k/m)` and the integrator must follow every cycle.
         on_stop_damping_ratio: Option<f64>,
-        /// The stop damping that gives [`SUGGESTED_STOP_DAMPING_RATIO`], N·s/m (with the above).
+        /// The stop damping that gives `SUGGESTED_STOP_DAMPING_RATIO`, N·s/m (with the above).
         stop_damping_n_s_m: f64,
     },
     #[error(transparent)]
@@ -45,10 +45,10 @@ pub enum SimError {
 /// Below this damping ratio an end stop the solver failed on is named in the message: its
 /// contact rings for many cycles (measured: a 3e12 N/m stop on 47 kg, undamped, exhausts the
 /// step budget at rtol 1e-6; 1e4 N·s/m, ratio 4e-4, runs in 25 000 steps).
-pub const LIGHT_STOP_DAMPING_RATIO: f64 = 1e-3;
+pub(crate) const LIGHT_STOP_DAMPING_RATIO: f64 = 1e-3;
 
 /// The damping ratio the message suggests for such a stop (1 % of critical).
-pub const SUGGESTED_STOP_DAMPING_RATIO: f64 = 0.01;
+pub(crate) const SUGGESTED_STOP_DAMPING_RATIO: f64 = 0.01;
 
 /// The advice of a solver failure on an almost undamped end stop (empty otherwise).
 pub(super) fn stop_advice(ratio: Option<f64>, suggested_n_s_m: f64) -> String {
