@@ -13,6 +13,10 @@
 //! test build compiles at a low optimisation level in a fraction of the time. Embedders use it
 //! through `advisor`, which re-exports every module under the same path (`advisor::model`, ...).
 
+// Every public item, field and variant is documented; deny (not warn) so that a new undocumented
+// one fails the build instead of adding a warning nobody reads.
+#![deny(missing_docs)]
+
 pub mod cosim;
 pub mod digest;
 pub mod interrupt;

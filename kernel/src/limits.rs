@@ -41,23 +41,32 @@ pub enum ReadError {
     /// The file could not be opened or read (the system's message).
     #[error("{setting} {}: {error}", path.display())]
     Io {
+        /// The setting that named the file (a flag or a problem-file key).
         setting: String,
+        /// The file's path.
         path: PathBuf,
+        /// The system's error.
         #[source]
         error: std::io::Error,
     },
     /// The file holds more than `MAX_INPUT_BYTES`.
     #[error("{setting} {}: larger than {} MiB, the limit of an input file", path.display(), limit_bytes >> 20)]
     TooLarge {
+        /// The setting that named the file (a flag or a problem-file key).
         setting: String,
+        /// The file's path.
         path: PathBuf,
+        /// The size limit of an input file, bytes.
         limit_bytes: u64,
     },
     /// The file is not UTF-8 text.
     #[error("{setting} {}: not UTF-8 text (invalid byte at offset {offset})", path.display())]
     NotText {
+        /// The setting that named the file (a flag or a problem-file key).
         setting: String,
+        /// The file's path.
         path: PathBuf,
+        /// Byte offset of the first invalid UTF-8 byte.
         offset: usize,
     },
 }

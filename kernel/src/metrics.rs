@@ -91,9 +91,13 @@ pub const DEFAULT_SETTLE_BAND_M: f64 = SETTLE_BAND_FRACTION * DEFAULT_POSITIONIN
 /// What the recorder needs to know about the scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricsConfig {
+    /// Rising edge of the command pulse, s.
     pub t_on: f64,
+    /// Falling edge of the command pulse (the switch-off), s.
     pub t_off: f64,
+    /// v_stop, the braking time's threshold, m/s.
     pub stop_speed_m_s: f64,
+    /// The pressure limit for `time_over_limit_s` (`None`: no limit), Pa.
     pub permissible_pressure_pa: Option<f64>,
     /// Cavitation floor (the pressure states may go below it, the pressures do not), Pa.
     pub pressure_floor_pa: Option<f64>,
@@ -176,15 +180,21 @@ impl ChamberPeaks {
 /// The metrics of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Metrics {
+    /// The rod's mean speed in the steady window before the falling edge (unsigned), m/s.
     pub steady_speed_m_s: f64,
+    /// From the falling edge until the speed stays below v_stop, s.
     pub braking_time_s: f64,
     /// The other candidate braking time when the metric is ill-conditioned: a velocity swing
     /// after the falling edge peaks within [`STOP_SPEED_MARGIN`] of v_stop, so a tiny change of
     /// any input moves the braking time by a swing (`null` otherwise), s.
     pub braking_time_alternative_s: Option<f64>,
+    /// The braking peak: the highest chamber pressure after the falling edge, Pa.
     pub peak_pressure_pa: f64,
+    /// The lowest chamber pressure (gauge; below the vapour pressure is the `cavitation` warning), Pa.
     pub min_pressure_pa: f64,
+    /// Travel from the falling edge to rest, m.
     pub stopping_distance_m: f64,
+    /// Sign changes of the speed during braking, counting only swings above the threshold (SPEC §4).
     pub speed_fluctuations: u32,
     /// From the falling edge to the last instant the rod is farther than `settle_band_m` from
     /// its rest position, s (0 when it never leaves the band after the edge).

@@ -37,70 +37,130 @@ pub const VAPOUR_PRESSURE_PA: f64 = -0.1e6;
 /// Every numeric parameter of a problem, SI. Optional ones are `None` when absent.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
+    /// Supply pressure ps (gauge), Pa.
     pub pump_pressure: f64,
+    /// Tank (return) pressure pr (gauge), Pa.
     pub tank_pressure: f64,
+    /// Spool diameter d (the port area is `pi·d·|xv|`), m.
     pub spool_diameter: f64,
+    /// Piston diameter D, m.
     pub piston_diameter: f64,
+    /// Rod diameter dr (< D), m.
     pub rod_diameter: f64,
+    /// Cap-end area S1, overrides `pi·D²/4`, m².
     pub area_a: Option<f64>,
+    /// Rod-end area S2, overrides `pi·(D² − dr²)/4`, m².
     pub area_b: Option<f64>,
+    /// Stroke L, m.
     pub stroke: f64,
+    /// Orifice flow coefficient Cd.
     pub flow_coefficient: f64,
+    /// Bulk modulus of the liquid E, Pa.
     pub bulk_modulus: f64,
+    /// Density of the liquid rho, kg/m³.
     pub density: f64,
+    /// Coulomb friction Fc (> 0), N.
     pub coulomb_friction: f64,
+    /// Stiction friction Fs (>= Fc), N.
     pub stiction_friction: f64,
+    /// Stribeck velocity vs, m/s.
     pub stribeck_velocity: f64,
+    /// Stribeck exponent n (>= 1 keeps g smooth at v = 0).
     pub stribeck_exponent: f64,
+    /// LuGre bristle stiffness sigma0, N/m.
     pub bristle_stiffness: f64,
+    /// LuGre bristle damping sigma1, N·s/m.
     pub bristle_damping: f64,
+    /// Viscous friction sigma2, N·s/m.
     pub viscous_friction: f64,
+    /// Chamber 1 volume at x = 0, m³.
     pub dead_volume_a: f64,
+    /// Chamber 2 volume at x = L, m³.
     pub dead_volume_b: f64,
+    /// Rod position at t = 0 from the cap end (default: mid-stroke L/2), m.
     pub initial_position: Option<f64>,
+    /// Moving mass m (piston, rod and load), kg.
     pub mass: f64,
+    /// External force F opposing extension, N.
     pub load_force: f64,
+    /// Spool opening xv (displacement when switched), m.
     pub opening: f64,
+    /// Spool response time t_sp (0: instantaneous), s.
     pub response_time: f64,
+    /// Throttle area in line A (valve - chamber 1); absent = none, m².
     pub throttle_a: Option<f64>,
+    /// Throttle area in line B (valve - chamber 2); absent = none, m².
     pub throttle_b: Option<f64>,
+    /// Orifice-law transition pressure dp_t, Pa.
     pub transition_pressure: f64,
+    /// Speed below which the rod counts as stopped v_stop, m/s.
     pub stop_speed: f64,
+    /// Rising edge of the pulse command t_on, s.
     pub pulse_on: f64,
+    /// Falling edge of the pulse command t_off, s.
     pub pulse_off: f64,
+    /// Rod position (from the cap end, like initial_position) at which the command is switched off, the braking position; replaces pulse_off; without initial_position the run starts a quarter of the stroke before it, m.
     pub switch_off_position: Option<f64>,
+    /// End of the run (default t_off + 0.4 s, extended until the rod stops), s.
     pub end_time: Option<f64>,
+    /// Permissible pressure for time_over_limit_s, Pa.
     pub permissible_pressure: Option<f64>,
+    /// Relative tolerance of the integrator.
     pub rtol: f64,
+    /// Cavitation floor (gauge) for cavitation = clamp or vapour, Pa.
     pub vapour_pressure: f64,
+    /// Entrained-air volume fraction at atmospheric pressure (0: constant E).
     pub air_fraction: f64,
+    /// Polytropic index of the entrained air.
     pub polytropic_index: f64,
+    /// End-stop contact stiffness at x = 0 and x = L (absent: reaching an end is an error), N/m.
     pub end_stop_stiffness: Option<f64>,
+    /// End-stop contact damping, N·s/m.
     pub end_stop_damping: f64,
+    /// End cushion: the outlet throttles over this last part of the stroke, m.
     pub cushion_length: Option<f64>,
+    /// Cushion throttle area when fully engaged, m².
     pub cushion_area: f64,
+    /// Laminar internal leakage across the piston, `q = k·(p1 − p2)`, m³/(s·Pa).
     pub piston_leakage: f64,
+    /// Laminar valve leakage P→A, A→T, P→B, B→T, m³/(s·Pa).
     pub valve_leakage: f64,
+    /// Cracking pressure of the cross-port relief valves A→B and B→A (absent: none), Pa.
     pub relief_pressure: Option<f64>,
+    /// Flow gain of the relief valves above cracking, m³/(s·Pa).
     pub relief_gain: f64,
+    /// The pump's flow (absent: as much as the valve draws); above it the supply pressure sags and the pump sets the speed, m³/s.
     pub pump_flow: Option<f64>,
+    /// Half-width of the band around the rest position that settling_time_s waits for (absent: a tenth of the positioning tolerance, 0.05 mm at 0.5 mm), m.
     pub settle_band: Option<f64>,
+    /// Length of the hose or pipe from the valve to chamber 1 (port A); its oil is a dead volume of the chamber (0: none, the paper's scenario), m.
     pub line_a_length: f64,
+    /// Inner diameter of line A (needed with line_a_length), m.
     pub line_a_diameter: Option<f64>,
+    /// Effective bulk modulus of the oil in line A, the wall's compliance included (absent: the oil's, a rigid pipe; hoses 0.3-0.8 GPa, steel pipe about 0.9 E), Pa.
     pub line_a_modulus: Option<f64>,
+    /// Length of the hose or pipe from the valve to chamber 2 (port B) (0: none), m.
     pub line_b_length: f64,
+    /// Inner diameter of line B (needed with line_b_length), m.
     pub line_b_diameter: Option<f64>,
+    /// Effective bulk modulus of the oil in line B, the wall's compliance included (absent: the oil's), Pa.
     pub line_b_modulus: Option<f64>,
+    /// Delay from a command edge to the spool's first motion (solenoid current and force build-up; 0: the paper's valve), s.
     pub valve_dead_time: f64,
+    /// Positive overlap: spool travel from the centre before a port opens; response_time is then the whole travel, overlap + opening (0: the paper's zero-overlap valve), m.
     pub valve_overlap: f64,
 }
 
 /// Allowed interval of a parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
+    /// Lower bound, SI.
     pub min: f64,
+    /// Upper bound, SI.
     pub max: f64,
+    /// Whether `min` itself is allowed.
     pub min_inclusive: bool,
+    /// Whether `max` itself is allowed.
     pub max_inclusive: bool,
 }
 
@@ -168,12 +228,15 @@ pub enum ParamNote {
     /// and the trends fitted to them do not describe it. `hint` is set when the value came as a
     /// bare number (SI) and another unit would land in the range (`0.032mm`).
     FarOutsidePaperRange {
+        /// The parameter's name.
         name: &'static str,
         /// SI
         value: f64,
         /// SI, `lo ≤ hi`
         range: (f64, f64),
+        /// The parameter's dimension.
         dim: Dim,
+        /// The value with a unit that would lie in the paper's range, if one does.
         hint: Option<String>,
     },
 }
@@ -224,9 +287,11 @@ impl std::fmt::Display for ParamNote {
 pub struct ParamSpec {
     /// Problem-file key and `--set` name.
     pub name: &'static str,
+    /// The parameter's dimension (its unit).
     pub dim: Dim,
     /// Default, SI (`None`: absent by default).
     pub default: Option<f64>,
+    /// The allowed range, SI.
     pub bounds: Bounds,
     /// May be absent (`none`).
     pub optional: bool,

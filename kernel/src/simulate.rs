@@ -89,10 +89,13 @@ pub struct Options {
 /// A finished run.
 #[derive(Debug, Clone)]
 pub struct Simulation {
+    /// The braking metrics of the run.
     pub metrics: Metrics,
     /// Where a triggered switch-off fired (`None` for a time-triggered run).
     pub fired: Option<Fired>,
+    /// What needs attention in the run.
     pub warnings: Vec<Warning>,
+    /// The integrator's work (steps, evaluations, decompositions).
     pub stats: Stats,
     /// Time the run ended, s.
     pub end_time_s: f64,
@@ -100,18 +103,26 @@ pub struct Simulation {
     pub steps: Vec<Step<N>>,
     /// Spool phases of the run.
     pub segments: Vec<Segment>,
+    /// The actuator that was simulated.
     pub actuator: Actuator,
 }
 
 /// One row of a time-series trace (SPEC §4 columns).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TraceRow {
+    /// Time, s.
     pub time_s: f64,
+    /// Spool position, m.
     pub spool_position_m: f64,
+    /// Rod position from the cap end, m.
     pub position_m: f64,
+    /// Rod velocity, m/s.
     pub velocity_m_s: f64,
+    /// Chamber 1 (cap end) pressure, Pa.
     pub p1_pa: f64,
+    /// Chamber 2 (rod end) pressure, Pa.
     pub p2_pa: f64,
+    /// Friction force, N.
     pub friction_n: f64,
 }
 

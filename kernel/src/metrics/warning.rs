@@ -12,32 +12,49 @@ use crate::spelling::{Describe, Plain, Setting, Spelling};
 pub enum Warning {
     /// v varied by more than 2 % in the steady window (`None`: the rod had no mean speed
     /// there, so it did not reach one).
-    PulseTooShort { variation: Option<f64> },
+    PulseTooShort {
+        /// Relative variation of the speed in the steady window (fraction).
+        variation: Option<f64>,
+    },
     /// Pressure fell below the cavitation limit.
-    Cavitation { min_pressure_pa: f64 },
+    Cavitation {
+        /// The lowest chamber pressure (gauge), Pa.
+        min_pressure_pa: f64,
+    },
     /// The rod had not come to rest by the end of the run.
-    NotStopped { end_time_s: f64 },
+    NotStopped {
+        /// The end of the simulated run, s.
+        end_time_s: f64,
+    },
     /// The rod ran into an end stop: the braking is the stop's, not the valve's.
-    EndContact { time_s: f64 },
+    EndContact {
+        /// When the rod first touched the end stop, s.
+        time_s: f64,
+    },
     /// A swing after the falling edge peaks within [`super::STOP_SPEED_MARGIN`] of v_stop: the braking
     /// time jumps by a swing for a tiny change of any input.
     BrakingTimeIllConditioned {
+        /// The braking time as measured, s.
         braking_time_s: f64,
         /// The braking time if the swing fell on the other side of v_stop, s.
         alternative_s: f64,
         /// Peak |v| of the swing, m/s.
         swing_peak_m_s: f64,
+        /// v_stop, the braking time's threshold, m/s.
         stop_speed_m_s: f64,
     },
     /// Paper physics went below the vapour pressure; the same run with realistic physics.
     RealisticPeak {
+        /// The braking peak with the paper's ideal liquid, Pa.
         ideal_peak_pa: f64,
+        /// The braking peak of the same run with realistic physics (`None`: that run failed), Pa.
         realistic_peak_pa: Option<f64>,
     },
     /// The rod sticks and slips in the on-phase: a friction limit cycle, not a steady motion.
     StickSlip {
         /// Slowest and fastest signed speed in the steady window, m/s.
         min_speed_m_s: f64,
+        /// Fastest signed speed in the steady window, m/s.
         max_speed_m_s: f64,
         /// Times the rod stuck after slipping during the on-phase.
         sticks: u32,
@@ -55,7 +72,9 @@ pub enum Warning {
     LineWaves {
         /// 1 for line A (chamber 1), 2 for line B.
         line: u8,
+        /// The line's length, m.
         length_m: f64,
+        /// The pressure wave's round trip along the line, s.
         round_trip_s: f64,
         /// From the falling edge to the chamber's braking peak, s.
         rise_time_s: f64,
@@ -63,8 +82,11 @@ pub enum Warning {
     /// The required flow reaches the pump's flow: the supply pressure sags and the pump sets
     /// the speed.
     FlowLimited {
+        /// The driving chamber's area times the steady speed: the flow the valve must pass, m³/s.
         required_flow_m3_s: f64,
+        /// The pump's flow, m³/s.
         pump_flow_m3_s: f64,
+        /// The rod's mean speed in the steady window (unsigned), m/s.
         steady_speed_m_s: f64,
     },
 }

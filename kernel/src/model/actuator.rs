@@ -60,6 +60,7 @@ pub const Z: usize = 4;
 /// crossing that `Actuator::next_switch` locates on the dense output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Switches {
+    /// Which end stop the rod is in contact with, if any.
     pub contact: Contact,
     /// Chambers 1 and 2.
     pub floor: [Floor; 2],
@@ -76,7 +77,9 @@ impl Switches {
 /// Physical constants of one actuator, SI, derived once from a validated problem.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuator {
+    /// The cylinder's geometry (areas, stroke, dead volumes).
     pub cylinder: Cylinder,
+    /// The LuGre friction model.
     pub friction: LuGre,
     /// Liquid: bulk modulus, entrained air, cavitation.
     pub liquid: Liquid,
@@ -120,11 +123,17 @@ pub struct Flows {
     pub q1: f64,
     /// Net flow into chamber 2, m³/s.
     pub q2: f64,
+    /// ∂q1/∂p1, m³/(s·Pa).
     pub dq1_dp1: f64,
+    /// ∂q1/∂p2, m³/(s·Pa).
     pub dq1_dp2: f64,
+    /// ∂q2/∂p1, m³/(s·Pa).
     pub dq2_dp1: f64,
+    /// ∂q2/∂p2, m³/(s·Pa).
     pub dq2_dp2: f64,
+    /// ∂q1/∂x (through the end cushion's throttle), m²/s.
     pub dq1_dx: f64,
+    /// ∂q2/∂x (through the end cushion's throttle), m²/s.
     pub dq2_dx: f64,
 }
 
@@ -676,8 +685,11 @@ impl Actuator {
 /// smooth in time (and without jumps in the state while the switches are held).
 #[derive(Debug, Clone, Copy)]
 pub struct PhaseSystem<'a> {
+    /// The actuator whose equations these are.
     pub actuator: &'a Actuator,
+    /// The spool's motion in this phase.
     pub phase: SpoolPhase,
+    /// The discrete state held fixed over the phase (end-stop contact).
     pub switches: Switches,
 }
 

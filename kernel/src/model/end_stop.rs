@@ -19,7 +19,9 @@
 /// Contact parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EndStops {
+    /// Contact stiffness, N/m.
     pub stiffness_n_m: f64,
+    /// Contact damping, N·s/m.
     pub damping_n_s_m: f64,
 }
 
@@ -98,6 +100,7 @@ impl EndStops {
 /// End cushion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cushion {
+    /// Length of the stroke's last part over which the cushion throttles the outlet, m.
     pub length_m: f64,
     /// Flow gain of the engaged cushion orifice `Cd·A_c·√(2/ρ)`.
     pub gain: f64,

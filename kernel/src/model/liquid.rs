@@ -41,9 +41,15 @@ pub enum Cavitation {
     /// The paper's ideal liquid: any pressure is allowed.
     None,
     /// Pressure held at the floor while the chamber expands (gauge, Pa).
-    Clamp { floor_pa: f64 },
+    Clamp {
+        /// The floor the pressures are clamped to (gauge), Pa.
+        floor_pa: f64,
+    },
     /// Mass-conserving vapour/air void at the floor (gauge, Pa).
-    Vapour { floor_pa: f64 },
+    Vapour {
+        /// The vapour pressure (gauge), Pa.
+        floor_pa: f64,
+    },
 }
 
 /// Which side of the `clamp` floor a chamber is taken to be on (other cavitation models
@@ -73,7 +79,9 @@ pub struct Air {
 pub struct Liquid {
     /// Bulk modulus of the pure liquid E, Pa.
     pub bulk_modulus_pa: f64,
+    /// How the liquid behaves below the vapour pressure.
     pub cavitation: Cavitation,
+    /// Entrained air (`None`: a constant bulk modulus).
     pub air: Option<Air>,
 }
 

@@ -57,12 +57,23 @@ pub enum SpoolPhase {
     /// `x_v = x`.
     Constant(f64),
     /// `x_v = x0 + rate·(t − t0)`.
-    Linear { t0: f64, x0: f64, rate: f64 },
+    Linear {
+        /// Start of the segment, s.
+        t0: f64,
+        /// Spool position at `t0`, m.
+        x0: f64,
+        /// Spool speed, m/s.
+        rate: f64,
+    },
     /// `x_v = target + (x0 − target)·exp(−(t − t0)/tau)`.
     Relax {
+        /// Start of the segment, s.
         t0: f64,
+        /// Spool position at `t0`, m.
         x0: f64,
+        /// The position the spool relaxes towards, m.
         target: f64,
+        /// Time constant, s.
         tau: f64,
     },
 }
@@ -116,8 +127,11 @@ impl SpoolPhase {
 /// One interval of the run with its spool law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
+    /// Start of the segment, s.
     pub t_start: f64,
+    /// End of the segment, s.
     pub t_end: f64,
+    /// The spool's motion over the segment.
     pub phase: SpoolPhase,
 }
 
@@ -139,6 +153,7 @@ pub(crate) const SLIVER_RELATIVE: f64 = 1e-11;
 /// law: the response time is the metering time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpoolLaw {
+    /// The spool law (ramp or first-order).
     pub model: ResponseModel,
     /// The whole travel's time t_sp, s.
     pub response_time_s: f64,
@@ -546,6 +561,7 @@ mod tests {
 /// passes `q = k_r·(Δp − p_c)`, from the higher to the lower chamber.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Relief {
+    /// Cracking pressure, Pa.
     pub cracking_pa: f64,
     /// Flow gain above cracking, m³/(s·Pa).
     pub gain: f64,

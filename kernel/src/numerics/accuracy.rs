@@ -13,9 +13,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Rating {
+    /// RRMSE below 10 %.
     Excellent,
+    /// RRMSE below 20 %.
     Good,
+    /// RRMSE below 30 %.
     Fair,
+    /// RRMSE of 30 % or more.
     Poor,
 }
 

@@ -48,7 +48,9 @@ use super::monomials as basis;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Kernel {
+    /// Gaussian correlation, `exp(-r²/2)`.
     SquaredExponential,
+    /// Matérn correlation with smoothness 5/2.
     Matern52,
 }
 
@@ -117,7 +119,9 @@ pub enum Start {
 /// The hyperparameters: a length scale per input and the nugget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Hyper {
+    /// The kriging correlation lengths, one per input (scaled inputs).
     pub length_scales: Vec<f64>,
+    /// The kriging nugget (relative).
     pub nugget: f64,
 }
 
@@ -139,8 +143,11 @@ pub(crate) struct KrigingFile {
 /// A fitted kriging model in scaled variables, with its factorisation.
 #[derive(Debug, Clone)]
 pub struct Kriging {
+    /// The correlation function.
     pub kernel: Kernel,
+    /// Degree of the polynomial trend.
     pub trend_degree: usize,
+    /// The fitted hyperparameters.
     pub hyper: Hyper,
     terms: Vec<Vec<u32>>,
     centers: Vec<Vec<f64>>,

@@ -24,6 +24,7 @@ use nalgebra::{DMatrix, DVector};
 /// Solution of the constrained least-squares problem.
 #[derive(Debug, Clone)]
 pub struct LsSolution {
+    /// The least-squares coefficients.
     pub coef: Vec<f64>,
     /// One flag per row of G.
     pub active: Vec<bool>,
@@ -32,8 +33,15 @@ pub struct LsSolution {
 /// Why a least-squares solve failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LsError {
+    /// The matrix has fewer independent columns than unknowns.
     #[error("the design matrix has rank {rank} < {cols} coefficients (too few distinct points)")]
-    RankDeficient { rank: usize, cols: usize },
+    RankDeficient {
+        /// Numerical rank of the matrix.
+        rank: usize,
+        /// Number of columns (unknowns).
+        cols: usize,
+    },
+    /// The solver failed (its message).
     #[error("the QP solver stopped with status {0}")]
     Solver(String),
 }
@@ -86,6 +94,7 @@ pub fn solve(a: &DMatrix<f64>, y: &[f64], g: &[Vec<f64>]) -> Result<LsSolution, 
 /// Primal–dual solution of a convex QP.
 #[derive(Debug, Clone)]
 pub struct QpSolution {
+    /// The minimiser.
     pub x: Vec<f64>,
     /// Multipliers of the rows of `A x ≤ b` (≥ 0).
     pub z: Vec<f64>,

@@ -12,14 +12,26 @@ use crate::units::Dim;
 pub enum TableError {
     /// The text is not CSV with a header (the CSV reader's message).
     #[error("{message}")]
-    Csv { message: String },
+    Csv {
+        /// The CSV reader's message.
+        message: String,
+    },
+    /// A column name that the table does not have.
     #[error("no column '{column}' (columns: {available})")]
-    UnknownColumn { column: String, available: String },
+    UnknownColumn {
+        /// The column asked for.
+        column: String,
+        /// The table's columns, listed.
+        available: String,
+    },
     /// A header names a column twice: which one a name means would be a guess.
     #[error("column '{column}' appears twice in the header (columns {first} and {second})")]
     DuplicateColumn {
+        /// The repeated column name.
         column: String,
+        /// Index of its first occurrence.
         first: usize,
+        /// Index of its second occurrence.
         second: usize,
     },
 }
@@ -35,7 +47,9 @@ impl TableError {
 /// A table of rows held as text cells, e.g. a sweep CSV.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
+    /// The header's column names.
     pub columns: Vec<String>,
+    /// The rows, one string per column.
     pub rows: Vec<Vec<String>>,
 }
 

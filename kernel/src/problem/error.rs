@@ -18,7 +18,12 @@ pub enum Location {
     #[default]
     Given,
     /// In a file (`origin` names it), at a line when known.
-    File { origin: String, line: Option<usize> },
+    File {
+        /// Where the problem came from (`paper.toml`, a file's path).
+        origin: String,
+        /// The line in that file (`None`: not from a line).
+        line: Option<usize>,
+    },
 }
 
 impl Location {
@@ -55,8 +60,11 @@ impl Location {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}", self.describe(&Plain))]
 pub enum InputError {
+    /// A quantity that could not be read as a value of its dimension (`cause` says why).
     Unit {
+        /// Where the input came from.
         at: Location,
+        /// The flag or key at fault.
         field: Field,
         /// Boxed: it is the largest variant, and every `Result` carrying an `InputError` pays
         /// for it.
@@ -65,53 +73,86 @@ pub enum InputError {
     /// `value` and `range` are formatted ([`crate::params::ParamSpec::violation_text`],
     /// [`crate::params::ParamSpec::range_text`]); `hint` is empty or `; did you mean 0.32mm?`.
     OutOfRange {
+        /// Where the input came from.
         at: Location,
+        /// The flag or key at fault.
         field: Field,
+        /// The value, shown distinct from the bound it violates.
         value: String,
+        /// The allowed range, in one unit.
         range: String,
+        /// A unit hint, empty or `; did you mean 0.32mm?`.
         hint: String,
     },
     /// A name no parameter (or option) has, read within `within` (a table of a file, an
     /// option; [`Field::None`] at the top level); `closest` is the nearest name, if any is near.
     UnknownParameter {
+        /// Where the input came from.
         at: Location,
+        /// The table or flag the name was given in.
         within: Field,
+        /// The unknown name.
         name: String,
+        /// The closest known name, if one is close.
         closest: Option<String>,
     },
+    /// A choice that is not one of the allowed names.
     BadChoice {
+        /// Where the input came from.
         at: Location,
+        /// The flag or key at fault.
         field: Field,
+        /// The choice as given.
         value: String,
+        /// The allowed choices, listed.
         allowed: String,
     },
+    /// A value that cannot be read (wrong type or syntax).
     BadValue {
+        /// Where the input came from.
         at: Location,
+        /// The flag or key at fault.
         field: Field,
+        /// What is wrong with the value.
         message: String,
     },
     /// Settings that disagree with each other.
     Inconsistent {
+        /// Where the input came from.
         at: Location,
+        /// The flags or keys that contradict each other.
         fields: Vec<Field>,
+        /// What is inconsistent.
         message: String,
     },
     /// A setting that is read only together with another one: `field` needs `needs` (given as
     /// `example`, e.g. `N` for a count).
     Needs {
+        /// The flag or key given.
         field: Field,
+        /// The flag or key it needs.
         needs: Field,
+        /// An example of the input that works.
         example: String,
+        /// Why it is needed.
         why: String,
     },
     /// Two settings that exclude each other.
     Conflict {
+        /// The first of the two settings.
         first: Field,
+        /// The setting that conflicts with it.
         second: Field,
+        /// Why they cannot go together.
         why: String,
     },
     /// A syntax error of a file.
-    Toml { at: Location, message: String },
+    Toml {
+        /// Where the input came from.
+        at: Location,
+        /// The TOML parser's message.
+        message: String,
+    },
 }
 
 impl InputError {

@@ -97,7 +97,9 @@ pub(crate) fn role(name: &str) -> ParamRole {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Canonical {
+    /// Every numeric parameter's value, SI (`None`: absent).
     pub parameters: BTreeMap<String, Option<f64>>,
+    /// Every choice's value, by name.
     pub choices: BTreeMap<String, String>,
 }
 
@@ -105,7 +107,9 @@ pub struct Canonical {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(untagged)]
 pub enum SettingValue {
+    /// A numeric parameter's value, SI (`None`: absent).
     Number(Option<f64>),
+    /// A choice's value.
     Choice(String),
 }
 
@@ -137,7 +141,9 @@ impl SettingValue {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Difference {
+    /// The parameter's or choice's name.
     pub name: String,
+    /// The problem's value (the paper's is alongside).
     pub value: SettingValue,
     /// The other problem's value (the paper's, for [`ProblemIdentity::differs_from_paper`]).
     pub other: SettingValue,
@@ -191,9 +197,13 @@ impl ProblemIdentity {
 /// A machine parameter outside the range the paper studied.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct OutsidePaper {
+    /// The variable's name (a design variable or `mass`).
     pub name: &'static str,
+    /// Its value, SI.
     pub value: f64,
+    /// Lower end of the paper's studied range, SI.
     pub lo: f64,
+    /// Upper end of the paper's studied range, SI.
     pub hi: f64,
 }
 

@@ -143,9 +143,13 @@ pub const TABLE_KEYS: [&str; 2] = ["sweep", "optimize"];
 /// A validated problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
+    /// Every numeric parameter, SI.
     pub params: Params,
+    /// The spool law: ramp or first-order.
     pub response_model: ResponseModel,
+    /// Extend or retract.
     pub direction: Direction,
+    /// The cavitation model: none, clamp or vapour.
     pub cavitation: CavitationModel,
     /// The last preset applied (options set afterwards refine it).
     pub physics: Physics,

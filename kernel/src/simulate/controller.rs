@@ -190,6 +190,7 @@ pub struct Controller {
     pub io_delay_s: f64,
     /// First scan instant after the rising edge, s, in `[0, scan_time)`.
     pub scan_offset_s: f64,
+    /// How the switch-off is decided: by the task's scan or by a compare output.
     pub switch_by: SwitchBy,
 }
 
@@ -254,6 +255,7 @@ pub(crate) const MAX_SCAN_TIME_S: f64 = 1.0;
 /// Where and when the controller fired (its decision; the valve follows `io_delay` later).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Fired {
+    /// When the controller switched the valve off, s.
     pub time_s: f64,
     /// Rod position at the firing, m.
     pub position_m: f64,

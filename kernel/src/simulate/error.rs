@@ -7,26 +7,35 @@ use crate::problem::InputError;
 /// Why a run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
+    /// The rod reached an end of the stroke (no end stops modelled).
     #[error("the rod reached the {end} end of the stroke at t = {time_s:.4} s (x = {position_m:.4} m); use a shorter pulse, a smaller opening or a start position farther from that end")]
     EndOfStroke {
+        /// When the rod reached the end, s.
         time_s: f64,
+        /// Rod position then, m.
         position_m: f64,
+        /// Which end: cap or rod.
         end: &'static str,
     },
+    /// The rod never reached the switch-off position.
     #[error("the rod never reached the switch-off position x = {position_m:.4} m: {why}; it got to x = {reached_m:.4} m by t = {time_s:.3} s")]
     SwitchOffNotReached {
         /// Where the command should have been switched off (for a rule: the target), m.
         position_m: f64,
         /// The farthest position reached in the direction of motion, m.
         reached_m: f64,
+        /// End of the run, s.
         time_s: f64,
+        /// Why the position was not reached.
         why: &'static str,
     },
     /// A numerical failure of the integrator on valid input: a defect of the solver, not a
     /// property of the design (rare: tests/full_range.rs measures how rare).
     #[error("the solver failed at t = {time_s:.6} s ({reason}): a numerical failure, not a result for this design; try a tighter tolerance (rtol = 1e-8) or the other method (method = trbdf2, or rodas4){}", stop_advice(*on_stop_damping_ratio, *stop_damping_n_s_m))]
     Solver {
+        /// When the solver failed, s.
         time_s: f64,
+        /// Why it failed.
         reason: &'static str,
         /// The damping ratio `c/(2·√(k·m))` of the end stop the rod was pressed on when the
         /// integrator failed, when below `LIGHT_STOP_DAMPING_RATIO`: an almost undamped stiff
@@ -35,6 +44,7 @@ pub enum SimError {
         /// The stop damping that gives `SUGGESTED_STOP_DAMPING_RATIO`, N·s/m (with the above).
         stop_damping_n_s_m: f64,
     },
+    /// The input is invalid.
     #[error(transparent)]
     Input(#[from] InputError),
     /// The run was not made: a door asked the library to stop ([`crate::interrupt`]).

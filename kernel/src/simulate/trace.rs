@@ -27,12 +27,17 @@ const TICKS_PER_S: f64 = 1e12;
 #[error("{}", self.describe(&Plain))]
 pub enum TraceError {
     /// Not in (0, [`MAX_TRACE_STEP_S`]] (zero, negative, NaN, too coarse).
-    BadStep { step_s: f64 },
+    BadStep {
+        /// The step asked for, s.
+        step_s: f64,
+    },
     /// The step would give more than `max` samples over this run.
     TooManySamples {
+        /// The step asked for, s.
         step_s: f64,
         /// Samples the step would give (saturated at `u64::MAX`).
         samples: u64,
+        /// The largest number of samples allowed.
         max: usize,
         /// Length of the run, s.
         run_s: f64,

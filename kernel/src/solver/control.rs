@@ -24,6 +24,7 @@ pub(super) fn inv_scale_of<const N: usize>(
 /// Where an integration call ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outcome<const N: usize> {
+    /// How the integration ended.
     pub status: Status,
     /// Time reached.
     pub t: f64,

@@ -170,10 +170,14 @@ impl<const N: usize> Default for SolverSettings<N> {
 /// Why a set of settings is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolverSettingsError {
+    /// A setting outside its allowed range.
     #[error("solver setting {name} = {value} is out of range ({range})")]
     OutOfRange {
+        /// The setting's name.
         name: &'static str,
+        /// Its value.
         value: f64,
+        /// The allowed range.
         range: &'static str,
     },
 }
@@ -275,11 +279,15 @@ impl std::ops::AddAssign for Stats {
 /// and end slopes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step<const N: usize> {
+    /// Start of the step, s.
     pub t0: f64,
+    /// State at the start of the step.
     pub y0: SVector<f64, N>,
     /// Slope of the dense output at `t0`.
     pub f0: SVector<f64, N>,
+    /// End of the step, s.
     pub t1: f64,
+    /// State at the end of the step.
     pub y1: SVector<f64, N>,
     /// Slope of the dense output at `t1`.
     pub f1: SVector<f64, N>,
@@ -356,12 +364,24 @@ pub enum Status {
     /// Reached the requested end time.
     Finished,
     /// The observer asked to stop after the step ending at `t`.
-    Stopped { t: f64 },
+    Stopped {
+        /// End of the last step, s.
+        t: f64,
+    },
     /// The step size fell below the minimum at time `t` (error test or Newton failure).
-    StepSizeTooSmall { t: f64 },
+    StepSizeTooSmall {
+        /// Where it happened, s.
+        t: f64,
+    },
     /// `max_steps` reached at time `t`.
-    TooManySteps { t: f64 },
+    TooManySteps {
+        /// Where it happened, s.
+        t: f64,
+    },
     /// The right-hand side returned a non-finite value at time `t` that step-size reduction
     /// could not cure.
-    NonFinite { t: f64 },
+    NonFinite {
+        /// Where it happened, s.
+        t: f64,
+    },
 }

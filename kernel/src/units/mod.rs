@@ -236,21 +236,39 @@ fn range_example(dim: Dim) -> String {
 pub enum UnitError {
     /// Nothing (or only whitespace) was given.
     #[error("{}: empty, expected {}", quote(.text), expected_phrase(*.dim))]
-    Empty { text: String, dim: Dim },
+    Empty {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// The text does not start with a number.
     #[error("{}: not a number (expected {}, e.g. 2{})", quote(.text), expected_phrase(*.dim), .dim.example_unit())]
-    NotANumber { text: String, dim: Dim },
+    NotANumber {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// NaN, an infinity, or a value that overflows once converted to SI.
     #[error("{}: not a finite number (expected {})", quote(.text), expected_phrase(*.dim))]
-    NotFinite { text: String, dim: Dim },
+    NotFinite {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// The unit is not known at all.
     #[error("{}: unknown {} unit {} ({help})", quote(.text), .dim.name(), quote(.unit))]
     UnknownUnit {
+        /// The text as given.
         text: String,
+        /// The unit that is not known.
         unit: String,
+        /// The dimension expected.
         dim: Dim,
         /// e.g. `use m, mm, cm, um`
         help: String,
@@ -259,8 +277,11 @@ pub enum UnitError {
     /// The unit is known but belongs to another dimension.
     #[error("{}: expected {}, got {} unit", quote(.text), expected_phrase(*.expected), with_article(.got.name()))]
     WrongDimension {
+        /// The text as given.
         text: String,
+        /// The dimension expected.
         expected: Dim,
+        /// The dimension of the unit given.
         got: Dim,
     },
 
@@ -268,39 +289,73 @@ pub enum UnitError {
     /// (`20.63MPa`), or `None` when no unit gives an acceptable value.
     #[error("{}: a bare {} is read as Pa; {}", quote(.text), .dim.name(), bare_advice(.hint.as_deref()))]
     BarePressure {
+        /// The text as given.
         text: String,
+        /// The dimension expected.
         dim: Dim,
+        /// The value with the unit it probably meant, if one fits.
         hint: Option<String>,
     },
 
     /// A list or range was given where a single value is expected.
     #[error("{}: expected a single value ({}), not a list or range{}", quote(.text), expected_phrase(*.dim), if .text.contains(',') { "; write decimals with '.'" } else { "" })]
-    NotSingle { text: String, dim: Dim },
+    NotSingle {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// A list has an empty element (`1,,2` or a trailing comma).
     #[error("{}: empty element in list (expected a list of {} values)", quote(.text), .dim.name())]
-    EmptyElement { text: String, dim: Dim },
+    EmptyElement {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// Malformed range.
     #[error("{}: a range needs START..END:COUNT (expected {} range, e.g. {})", quote(.text), with_article(.dim.name()), range_example(*.dim))]
-    RangeSyntax { text: String, dim: Dim },
+    RangeSyntax {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// COUNT is not a whole number in `1..=MAX_COUNT`.
     #[error("{}: range COUNT {} must be a whole number from 1 to {max} (in {} range)", quote(.text), quote(.count), with_article(.dim.name()))]
     RangeCount {
+        /// The text as given.
         text: String,
+        /// The count as given.
         count: String,
+        /// The largest count allowed.
         max: usize,
+        /// The dimension expected.
         dim: Dim,
     },
 
     /// COUNT = 1 but START != END.
     #[error("{}: a range with COUNT 1 needs START equal to END (in {} range)", quote(.text), with_article(.dim.name()))]
-    RangeSingle { text: String, dim: Dim },
+    RangeSingle {
+        /// The text as given.
+        text: String,
+        /// The dimension expected.
+        dim: Dim,
+    },
 
     /// The list expands to more than `MAX_COUNT` values.
     #[error("{}: the list has more than {max} values (expected a list of {} values)", quote(.text), .dim.name())]
-    ListTooLong { text: String, max: usize, dim: Dim },
+    ListTooLong {
+        /// The text as given.
+        text: String,
+        /// The largest number of elements allowed.
+        max: usize,
+        /// The dimension expected.
+        dim: Dim,
+    },
 }
 
 /// `did you mean 20.63MPa?`, or a plain request for a unit when no hint fits.

@@ -19,11 +19,17 @@ use crate::simulate::{TraceRow, TRACE_COLUMNS};
 /// A signal of the model that a measured file may carry (every trace column but time).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Signal {
+    /// Spool position `spool_position_m`, m.
     SpoolPosition,
+    /// Rod position `position_m`, m.
     Position,
+    /// Rod velocity `velocity_m_s`, m/s.
     Velocity,
+    /// Chamber 1 pressure `p1_pa`, Pa.
     P1,
+    /// Chamber 2 pressure `p2_pa`, Pa.
     P2,
+    /// Friction force `friction_n`, N.
     Friction,
 }
 
@@ -73,8 +79,11 @@ impl Signal {
 /// One measured signal: its samples as (time, value) pairs, time increasing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Channel {
+    /// Which signal.
     pub signal: Signal,
+    /// Sample times, s.
     pub time_s: Vec<f64>,
+    /// Sample values, SI.
     pub value: Vec<f64>,
 }
 
@@ -97,54 +106,100 @@ impl Measured {
 /// What is wrong with a measured file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeasuredError {
+    /// The file is empty.
     #[error(
         "the file is empty: expected a CSV header with time_s and at least one of {}",
         signal_list()
     )]
     Empty,
+    /// The CSV reader's error.
     #[error("CSV: {0}")]
     Csv(String),
+    /// The header has no `time_s`.
     #[error("no time_s column in the header ({found}); a measured file needs time_s and at least one of {}", signal_list())]
-    NoTime { found: String },
+    NoTime {
+        /// The header as found.
+        found: String,
+    },
+    /// The header has columns that are not signals.
     #[error("unknown column(s) {names}: allowed are time_s, {}", signal_list())]
-    UnknownColumns { names: String },
+    UnknownColumns {
+        /// The unknown columns, listed.
+        names: String,
+    },
+    /// A column appears twice.
     #[error("column {name} appears twice")]
-    DuplicateColumn { name: String },
+    DuplicateColumn {
+        /// The repeated column.
+        name: String,
+    },
+    /// The header has no signal column.
     #[error(
         "no signal column besides time_s: add at least one of {}",
         signal_list()
     )]
     NoSignal,
+    /// A row has the wrong number of fields.
     #[error("row {row}: expected {expected} fields as in the header, found {found}")]
     FieldCount {
+        /// The line in the file (the header is line 1).
         row: usize,
+        /// Fields expected (the header's).
         expected: usize,
+        /// Fields found.
         found: usize,
     },
+    /// A field is not a number.
     #[error("row {row}, column {column}: '{text}' is not a finite number")]
     NotANumber {
+        /// The line in the file (the header is line 1).
         row: usize,
+        /// The column.
         column: String,
+        /// The field as given.
         text: String,
     },
+    /// A value is outside what the signal can physically be.
     #[error("row {row}, column {column}: {text} is beyond any measurement (the magnitude of a value in SI units is at most {MAX_MEASURED_SI:e})")]
     Implausible {
+        /// The line in the file (the header is line 1).
         row: usize,
+        /// The column.
         column: String,
+        /// The field as given.
         text: String,
     },
+    /// A row has no time.
     #[error("row {row}, column time_s: a time is needed in every row")]
-    MissingTime { row: usize },
+    MissingTime {
+        /// The line in the file (the header is line 1).
+        row: usize,
+    },
+    /// A time is negative.
     #[error("row {row}, column time_s: {time} s is negative (the run starts at 0)")]
-    NegativeTime { row: usize, time: f64 },
+    NegativeTime {
+        /// The line in the file (the header is line 1).
+        row: usize,
+        /// The time, s.
+        time: f64,
+    },
+    /// The times do not increase.
     #[error("row {row}, column time_s: {time} s is not after the previous row's {previous} s (time must increase strictly)")]
     Unsorted {
+        /// The line in the file (the header is line 1).
         row: usize,
+        /// Its time, s.
         time: f64,
+        /// The previous row's time, s.
         previous: f64,
     },
+    /// Too few rows to compare.
     #[error("only {rows} data row(s): at least 2 are needed")]
-    TooFewRows { rows: usize },
+    TooFewRows {
+        /// Rows read.
+        rows: usize,
+    },
+    /// No sample of any signal.
     #[error("no samples: every signal cell is empty")]
     NoSamples,
 }

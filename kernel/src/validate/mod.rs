@@ -33,16 +33,20 @@ pub use crate::numerics::accuracy::Rating;
 /// Goodness of fit of one signal.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SignalFit {
+    /// The measured signal compared.
     #[serde(skip)]
     pub signal: Signal,
     /// Eq. 13, SI unit of the signal.
     pub rmse: f64,
     /// Eq. 14 with mean |measured|, %; `None` when that mean is ~0.
     pub rrmse_percent: Option<f64>,
+    /// The quality in words (RRMSE below 10, 20, 30 %; `None`: no samples).
     pub rating: Option<Rating>,
+    /// Measured samples compared.
     pub samples: usize,
     /// Mean |measured|, the RRMSE denominator.
     pub mean_abs_measured: f64,
+    /// Why the comparison is limited, if it is.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
 }
@@ -50,7 +54,9 @@ pub struct SignalFit {
 /// The model sampled at the measured instants: one vector per measured channel, same order.
 #[derive(Debug, Clone)]
 pub struct ModelSeries {
+    /// The model's values at the measured times, one series per signal.
     pub values: Vec<Vec<f64>>,
+    /// The model's run.
     pub sim: Simulation,
 }
 
@@ -136,7 +142,9 @@ pub fn compare(measured: &Measured, model: &ModelSeries) -> Vec<SignalFit> {
 /// A validation: the fit figures and the model series they came from.
 #[derive(Debug, Clone)]
 pub struct Validation {
+    /// The comparison of each measured signal.
     pub signals: Vec<SignalFit>,
+    /// The model's series.
     pub model: ModelSeries,
 }
 
