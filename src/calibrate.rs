@@ -54,9 +54,13 @@ pub(crate) const NOT_FITTABLE: [&str; 4] =
 /// One parameter to fit and its bounds (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeParam {
+    /// The parameter's name.
     pub name: &'static str,
+    /// Its start value (the problem's), SI.
     pub start: f64,
+    /// Lower bound of the search, SI.
     pub lo: f64,
+    /// Upper bound of the search, SI.
     pub hi: f64,
 }
 
@@ -79,30 +83,43 @@ pub enum SetupError {
     Unknown(InputError),
     /// A parameter that does not shape the time history (`NOT_FITTABLE`).
     NotFittable {
+        /// The parameter's name.
         name: String,
     },
     /// An optional parameter that is absent: there is no start value.
     Absent {
+        /// The parameter's name.
         name: String,
     },
     /// A start value of 0 gives no default bounds to scale.
     ZeroStart {
+        /// The parameter's name.
         name: String,
     },
+    /// A parameter listed twice in the free list.
     ListedTwice {
+        /// The parameter's name.
         name: String,
     },
+    /// The free list is empty.
     NoneFree,
+    /// A bound outside the parameter's allowed range.
     BoundOutOfRange {
+        /// The parameter's name.
         name: String,
+        /// The bound as given.
         value: String,
+        /// The parameter's allowed range.
         range: String,
     },
+    /// A lower bound not below the upper one.
     BoundsNotIncreasing {
+        /// The parameter's name.
         name: String,
     },
     /// Bounds given for a parameter that is not free.
     BoundsNotFree {
+        /// The parameter's name.
         name: String,
     },
 }
@@ -256,19 +273,25 @@ pub(crate) fn free_params(
 /// Result of a calibration.
 #[derive(Debug, Clone)]
 pub struct Calibration {
+    /// The parameters fitted, with their start values and bounds.
     pub free: Vec<FreeParam>,
     /// Fitted values, in the order of `free`, SI.
     pub values: Vec<f64>,
     /// Standard errors, SI (`None`: not identifiable here).
     pub uncertainty: Vec<Option<f64>>,
+    /// The signals' comparison before the fit (as `signals`).
     pub before: Vec<SignalFit>,
+    /// The signals' comparison after the fit.
     pub after: Vec<SignalFit>,
     /// Cost ½‖r‖² at the start and at the optimum.
     pub cost_before: f64,
+    /// Cost ½‖r‖² at the optimum.
     pub cost_after: f64,
+    /// Iterations of the fit.
     pub iterations: usize,
     /// Simulations run.
     pub evaluations: usize,
+    /// Whether the fit converged.
     pub converged: bool,
     /// Why the fit stopped (argmin's termination status: `SolverConverged` when `converged`,
     /// `MaxItersReached` after `max_iterations`).

@@ -45,7 +45,9 @@ pub(crate) const TYPICAL_LINE: TypicalLine = TypicalLine {
 /// A line on both ports.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TypicalLine {
+    /// The line's length, m.
     pub length_m: f64,
+    /// The line's inner diameter, m.
     pub diameter_m: f64,
     /// Effective bulk modulus of the oil in it, the wall included, Pa.
     pub modulus_pa: f64,
@@ -70,12 +72,15 @@ impl TypicalLine {
 /// The line-volume check: the run with `TYPICAL_LINE` on both ports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LineCheck {
+    /// The typical line.
     pub line: TypicalLine,
     /// Its oil volume per port, and the volume at the liquid's modulus as stiff as it, m³.
     pub volume_m3: f64,
+    /// The volume at the oil's modulus as stiff as the line, m³.
     pub equivalent_volume_m3: f64,
     /// The run's own metrics and the run with the lines.
     pub nominal: Metrics,
+    /// The run with the typical line on each port.
     pub with_lines: Metrics,
 }
 
@@ -162,14 +167,19 @@ pub(crate) fn metering_text(law: &SpoolLaw) -> Option<String> {
 pub struct ValveCheck {
     /// The run's response law and time, s.
     pub response_model: ResponseModel,
+    /// The valve's response time t_sp (0: an instant spool), s.
     pub response_time_s: f64,
     /// How long the port takes to close from full opening ([`SpoolLaw::metering_time_s`]), s.
     pub metering_time_s: f64,
+    /// The spool's travel time through the overlap before the port starts to close, s.
     pub dead_time_s: f64,
+    /// The spool's overlap, m.
     pub overlap_m: f64,
+    /// The kind of valve the response time implies.
     pub kind: ValveKind,
     /// The other law (ramp ↔ first-order), its run at the same `t_sp` (`None`: it failed).
     pub other_model: ResponseModel,
+    /// The run with the other spool law at the same response time (`None`: it failed).
     pub other: Option<Metrics>,
     /// The run's own metrics.
     pub nominal: Metrics,
@@ -180,6 +190,7 @@ pub struct ValveCheck {
 pub struct Variant {
     /// The braking position, m, or the parameter's value (SI).
     pub at: f64,
+    /// The variant's metrics.
     pub metrics: Metrics,
 }
 
@@ -190,6 +201,7 @@ pub struct PositionCheck {
     pub braking_position_m: f64,
     /// Its braking peak, Pa, and where that comes from.
     pub peak_pressure_pa: f64,
+    /// What sets the peak: `braking` (the braking overpressure) or `stall` (the supply pressure at a stall).
     pub peak_source: PeakSource,
     /// The chamber the braking compresses and its braking peak, Pa ([`Metrics::braking_rise`]).
     pub rise: (u8, f64),
@@ -274,9 +286,11 @@ impl FrictionCheck {
 /// What the scenario fixes, checked.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct DutyChecks {
+    /// The braking-position check (`None`: it does not apply).
     pub position: Option<PositionCheck>,
     /// Only for a problem without any dead or line volume.
     pub line: Option<LineCheck>,
+    /// The friction check (`None`: it does not apply).
     pub friction: Option<FrictionCheck>,
     /// Only for a spool with a response time.
     pub valve: Option<ValveCheck>,

@@ -41,18 +41,31 @@ pub enum FileError {
     /// A setting whose value cannot be used (an output equal to an input, two outputs that are
     /// one file).
     #[error("{setting}: {message}")]
-    Setting { setting: String, message: String },
+    Setting {
+        /// The setting that named the file (a flag or a key).
+        setting: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A path that cannot be written as asked (a socket, a pipe with no reader, a folder that
     /// holds foreign files).
     #[error("{setting} {path}: {message}")]
     Path {
+        /// The setting that named the path (a flag or a key).
         setting: String,
+        /// The path as given.
         path: String,
+        /// What is wrong with it.
         message: String,
     },
     /// The system refused the write (the path in full, and the system's message).
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The file's path.
+        path: String,
+        /// The system's message.
+        message: String,
+    },
 }
 
 impl FileError {
@@ -492,9 +505,13 @@ pub fn write_files(outputs: Vec<(String, PathBuf, Vec<u8>)>) -> Result<(), FileE
 /// A folder an output replaces whole ([`write_all`]): `dir` given by `setting`, the `files`
 /// (name, bytes) it will hold, and which names an old folder may hold ([`check_dir`]).
 pub struct Folder<'a> {
+    /// The setting that named the folder (a flag or a key).
     pub setting: &'a str,
+    /// The folder.
     pub dir: &'a Path,
+    /// Whether a file name is one this output writes (an old folder may hold only those).
     pub owned: &'a dyn Fn(&str) -> bool,
+    /// The files it will hold: name and bytes.
     pub files: Vec<(String, Vec<u8>)>,
 }
 

@@ -101,8 +101,11 @@ fn output_doc(k: usize) -> (&'static str, &'static str) {
 /// The enumeration parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Choice {
+    /// The spool law (`response_model`).
     ResponseModel,
+    /// The stroke direction (`direction`).
     Direction,
+    /// The cavitation model (`cavitation`).
     Cavitation,
 }
 
@@ -178,12 +181,17 @@ impl Choice {
 /// What a value reference names.
 #[derive(Debug, Clone, Copy)]
 pub enum Variable {
+    /// The independent variable `time`, s.
     Time,
+    /// The input `spool_command`, −1 … 1: times the opening, its sign the direction.
     SpoolCommand,
+    /// The input `external_force_n`, added to `load_force`, N.
     ExternalForce,
     /// Output `k` in `output_names` order.
     Output(usize),
+    /// A numeric parameter.
     Param(&'static ParamSpec),
+    /// An enumeration parameter.
     Choice(Choice),
 }
 
@@ -540,7 +548,12 @@ pub enum ResourceError {
     Read(#[from] crate::limits::ReadError),
     /// The description's token and the resource file do not belong together.
     #[error("instantiation token {given} does not match resources/problem.toml ({expected}): the FMU's files do not belong together")]
-    Token { given: String, expected: String },
+    Token {
+        /// The token in the model description.
+        given: String,
+        /// The token of the resource file.
+        expected: String,
+    },
     /// The resource file is not a valid problem.
     #[error(transparent)]
     Problem(#[from] InputError),

@@ -29,6 +29,10 @@
 //! `optimize.rs` (the fastest-braking design under a pressure limit); run one with
 //! `cargo run --release --example simulate`.
 
+// Every public item, field and variant is documented; deny (not warn) so that a new undocumented
+// one fails the build instead of adding a warning nobody reads.
+#![deny(missing_docs)]
+
 // The bottom layers are the crate `advisor-kernel` (compiled optimised in every profile: see
 // its header), re-exported under their own names so that every path reads `advisor::model`,
 // `crate::model` inside this crate.

@@ -79,7 +79,9 @@ fn far(s: &crate::params::ParamSpec, x: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(untagged)]
 pub enum InputValue {
+    /// A number, SI.
     Number(f64),
+    /// A choice's name.
     Choice(String),
     /// An optional parameter left absent (`none`): JSON null, `none` in CSV.
     Absent,
@@ -103,7 +105,12 @@ pub enum Origin<'a> {
     Given,
     /// By an entry of table `table` of problem file `file` (`[sweep] mass` of
     /// `problems/figs5-7.toml`): messages locate it.
-    Table { file: &'a str, table: &'a str },
+    Table {
+        /// The problem file.
+        file: &'a str,
+        /// The table in it.
+        table: &'a str,
+    },
 }
 
 /// One named axis of a grid.
@@ -111,6 +118,7 @@ pub enum Origin<'a> {
 pub struct Axis {
     /// Parameter name (`mass`, `opening`, …) or choice key.
     pub name: String,
+    /// The values it takes.
     pub values: Values,
 }
 
@@ -313,7 +321,9 @@ impl Grid {
 /// The metrics and warnings of a point that ran.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointResult {
+    /// The run's metrics.
     pub metrics: Metrics,
+    /// The run's warnings.
     pub warnings: Vec<Warning>,
 }
 
@@ -414,7 +424,9 @@ pub fn task_pool(
 /// Outcome of a study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Summary {
+    /// Points run.
     pub points: usize,
+    /// Points whose run failed.
     pub failed: usize,
 }
 

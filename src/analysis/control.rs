@@ -77,27 +77,36 @@ pub(crate) fn study(
 /// One row of the control table (SI; `None` where the run failed).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ControlRow {
+    /// The spool's opening, m.
     pub opening_m: f64,
+    /// The rod's mean speed in the steady window before the falling edge (unsigned; `None`: the run failed), m/s.
     pub steady_speed_m_s: Option<f64>,
+    /// The moving mass, kg.
     pub mass_kg: f64,
     /// Switch the valve off this far before the target (|stopping distance|).
     pub switch_off_lead_m: Option<f64>,
     /// Lead at mass −10 % and +10 %.
     pub lead_mass_minus_10_m: Option<f64>,
+    /// The lead at mass +10 %, m.
     pub lead_mass_plus_10_m: Option<f64>,
     /// max − min of the three leads.
     pub lead_spread_m: Option<f64>,
     /// Signed stopping distance (x at rest − x at the falling edge) at the nominal mass.
     pub stopping_distance_m: Option<f64>,
+    /// From the falling edge until the speed stays below v_stop (`None`: the run failed), s.
     pub braking_time_s: Option<f64>,
 }
 
 /// The switch-off leads of one design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlTable {
+    /// The design the table is for.
     pub design: Design,
+    /// The spool law: `ramp` or `first-order`.
     pub response_model: String,
+    /// The stroke: `extend` or `retract`.
     pub direction: String,
+    /// One row per opening and mass.
     pub rows: Vec<ControlRow>,
 }
 

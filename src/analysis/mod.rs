@@ -32,8 +32,10 @@ use control::{Cell, ControlTable};
 /// Why a design could not be analysed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AnalysisError {
+    /// The simulation failed.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The input is invalid.
     #[error(transparent)]
     Input(#[from] InputError),
     /// The design to analyse has no run (its simulation failed).

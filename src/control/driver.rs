@@ -32,6 +32,7 @@ pub struct Counts {
     /// Approaches the proof's runs branched from (one per point, physics and refinement of the
     /// offsets; 0 with [`super::Proof::Exhaustive`]).
     pub proof_approaches: usize,
+    /// Simulations of the fragility check.
     pub fragility: usize,
     /// The braking-position check's runs (`position_checks`).
     pub position: usize,
@@ -106,6 +107,7 @@ impl ControlResult {
 /// Why `control` could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControlError {
+    /// The input is invalid.
     #[error(transparent)]
     Input(#[from] InputError),
     /// argmin's executor failed; its error is kept as the source.

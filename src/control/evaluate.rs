@@ -31,6 +31,7 @@ pub(crate) const DESIGN_PEAK_FRACTION: f64 = 0.998;
 /// own run there.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PointLanding {
+    /// The point's landing.
     pub landing: Landing,
     /// The rule's run at the centred delay (module docs, step 3).
     pub metrics: Metrics,
@@ -43,6 +44,7 @@ pub struct PointLanding {
 /// A design evaluated over the envelope.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluated {
+    /// The design evaluated.
     pub design: Design,
     /// One rule per direction of the envelope.
     pub rules: Vec<(Direction, SwitchOffRule)>,

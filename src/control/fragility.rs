@@ -24,9 +24,11 @@ pub struct Fragility {
     /// The neighbours' worst, s, and the spread (max − min over the design and its
     /// neighbours), s.
     pub worst_cycle_time_s: f64,
+    /// The worst cycle time among the neighbours minus the design's, s.
     pub cycle_time_spread_s: f64,
     /// The largest |landing error| of the neighbours under the same rule, m.
     pub worst_error_m: f64,
+    /// Designs simulated around the answer.
     pub neighbours: usize,
     /// Neighbour runs that failed (counted in the worst as infinite).
     pub failed: usize,

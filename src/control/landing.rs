@@ -28,6 +28,7 @@ pub(crate) const SEARCH_LEAD_ITERATIONS: usize = 1;
 /// The lead that lands one envelope point on target, and the run that does.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Landing {
+    /// The envelope point of the move.
     pub point: MovePoint,
     /// The physics it was landed under.
     pub physics: Physics,
@@ -35,6 +36,7 @@ pub struct Landing {
     pub speed_m_s: f64,
     /// Switch-off lead that lands on target, m: the distance from the decision to rest.
     pub lead_m: f64,
+    /// The run's metrics.
     pub metrics: Metrics,
 }
 

@@ -24,6 +24,7 @@ pub struct LimitUse {
     pub name: &'static str,
     /// Fraction of the limit used at the worst point (1: on it).
     pub used: f64,
+    /// Whether the limit binds.
     pub active: bool,
 }
 
@@ -32,6 +33,7 @@ pub struct LimitUse {
 /// scan needs, and whether compare switching is needed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LimitsUsed {
+    /// How much of each limit is used.
     pub uses: Vec<LimitUse>,
     /// The landing error with realistic physics is the larger one (the tolerance binds through
     /// real oil).

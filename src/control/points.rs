@@ -30,7 +30,9 @@ pub(crate) fn sense(d: Direction) -> f64 {
 /// One point of the envelope: a load, a direction, a target and a parameter set.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct MovePoint {
+    /// The moving mass, kg.
     pub mass_kg: f64,
+    /// The stroke: `extend` or `retract`.
     pub direction: Direction,
     /// The envelope's target the point moves to (forward) or back from (the return move, whose
     /// own target is the start), m.

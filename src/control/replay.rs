@@ -28,56 +28,83 @@ use serde::Serialize;
 pub enum OutsideKind {
     /// The run's machine is not the rule's (a deliberate replay on another problem).
     Machine {
+        /// The problem fingerprint the rule was proven for.
         rule_fingerprint: String,
+        /// The run's problem fingerprint.
         run_fingerprint: String,
+        /// Each parameter or choice whose value differs between the two problems.
         differences: Vec<Difference>,
     },
     /// The design differs from the rule's.
     Design {
+        /// Each design setting that differs from the rule's.
         differences: Vec<Difference>,
     },
+    /// The mass lies outside the rule's mass range.
     Mass {
+        /// The run's moving mass, kg.
         mass_kg: f64,
+        /// The rule's mass range `[lo, hi]`, kg.
         proven_kg: [f64; 2],
     },
+    /// The direction is not one the rule was proven for.
     Direction {
+        /// The run's direction.
         direction: Direction,
+        /// The directions the rule was proven for.
         proven: Vec<Direction>,
     },
     /// An uncertain parameter outside its proven span.
     Uncertain {
+        /// The uncertain parameter's name.
         name: String,
+        /// The run's value, SI.
         value: f64,
+        /// The rule's box `[lo, hi]` for it, SI.
         proven: [f64; 2],
     },
     /// The speed at the decision beyond the table's speeds.
     Speed {
+        /// The run's switch-off speed, m/s.
         speed_m_s: f64,
+        /// The rule's table speed range `[lo, hi]`, m/s.
         proven_m_s: [f64; 2],
     },
     /// The controller's delays from the decision to the valve beyond the proven ones.
     Timing {
+        /// The run's PLC task cycle, s.
         scan_time_s: f64,
+        /// The run's input filtering plus output delay, s.
         io_delay_s: f64,
+        /// The scan time the rule was proven for, s.
         proven_scan_time_s: f64,
+        /// The I/O delay the rule was proven for, s.
         proven_io_delay_s: f64,
     },
+    /// The run switches by another mechanism than the rule was proven for.
     SwitchBy {
+        /// The run's switching: `scan` or `compare`.
         switch_by: SwitchBy,
+        /// The switching the rule was proven for.
         proven: SwitchBy,
     },
     /// The target outside the proven ones (`[lo, hi]`, one target at both ends).
     Target {
+        /// The run's target, from the cap end, m.
         target_m: f64,
+        /// The rule's target range `[lo, hi]`, m.
         proven_m: [f64; 2],
     },
     /// The start outside the proven ones (`[lo, hi]`: the return move's are the target range).
     Start {
+        /// The run's start of the move, m.
         start_m: f64,
+        /// The rule's start range `[lo, hi]`, m.
         proven_m: [f64; 2],
     },
     /// The file's own proof did not meet its limits.
     ProofFailed {
+        /// The worst landing error over the proof, m.
         worst_error_m: f64,
     },
 }
@@ -85,8 +112,10 @@ pub enum OutsideKind {
 /// [`OutsideKind`] with its sentence.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Outside {
+    /// Which way the run lies outside, with the run's value and the rule's.
     #[serde(flatten)]
     pub kind: OutsideKind,
+    /// The same as a sentence.
     pub text: String,
 }
 
@@ -253,14 +282,22 @@ impl OutsideKind {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum RealisticReplay {
+    /// The realistic run finished.
     Ran {
+        /// The landing error: final position minus target, m.
         error_m: f64,
+        /// Whether `error_m` is within the tolerance.
         within_tolerance: bool,
+        /// The braking peak, Pa.
         peak_pressure_pa: f64,
+        /// Whether the peak is within pmax.
         within_pmax: bool,
+        /// Start of the run to the end of braking, s.
         cycle_time_s: f64,
     },
+    /// The realistic run failed.
     Failed {
+        /// Why it failed.
         failed: String,
     },
 }
@@ -268,30 +305,45 @@ pub enum RealisticReplay {
 /// A run under a rule file, judged.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RuleVerdict {
+    /// The target, from the cap end, m.
     pub target_m: f64,
+    /// The landing error: final position minus target, m.
     pub error_m: f64,
+    /// The allowed landing error (±), m.
     pub tolerance_m: f64,
+    /// Whether `error_m` is within the tolerance.
     pub within_tolerance: bool,
+    /// The pressure limit, Pa.
     pub pmax_pa: f64,
+    /// Whether the peak is within pmax.
     pub within_pmax: bool,
+    /// The lead the rule chose for the run, m.
     pub lead_m: f64,
     /// |v| when the controller decided (the valve follows the I/O delay later), m/s.
     pub switch_off_speed_m_s: f64,
     /// No [`Outside`]: the run is one the rule was proven for.
     pub inside_envelope: bool,
+    /// Each way the run lies outside what the rule proves (empty: inside).
     pub outside: Vec<Outside>,
+    /// What the rule holds over.
     pub envelope: FileEnvelope,
+    /// The table's speed range `[lo, hi]`, m/s.
     pub table_speeds_m_s: [f64; 2],
+    /// The controller of the run.
     pub controller: Controller,
+    /// The controller the rule was proven for.
     pub proven_controller: FileController,
     /// The rule's machine and the run's (their fingerprints), and whether the run is on
     /// another machine by request.
     pub rule_fingerprint: String,
+    /// The run's problem fingerprint.
     pub run_fingerprint: String,
+    /// Whether the run's problem is not the rule's (a deliberate replay on another machine).
     pub other_problem: bool,
     /// The physics the proof checked; the realistic run counts in `RuleVerdict::met` when
     /// it is one of them.
     pub proven_physics: Vec<String>,
+    /// The same run with realistic physics, when the run's own is the paper's.
     pub realistic: Option<RealisticReplay>,
 }
 

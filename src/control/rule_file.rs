@@ -37,10 +37,15 @@ pub(crate) const INSIDE_SLACK: f64 = 1e-9;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileProblem {
+    /// Where the problem came from (`paper.toml`, a file's path).
     pub origin: String,
+    /// Hash of the problem's values: two answers with one fingerprint ran the same problem.
     pub fingerprint: String,
+    /// Each parameter whose value differs from the paper's: `name`, `value`, `other` (the paper's), SI.
     pub differs_from_paper: Vec<Difference>,
+    /// Every numeric parameter's value, SI (null: absent).
     pub parameters: BTreeMap<String, Option<f64>>,
+    /// Every choice's value, by name.
     pub choices: BTreeMap<String, String>,
 }
 
@@ -78,13 +83,20 @@ impl FileProblem {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Seal {
+    /// SHA-256 of the `problem` part.
     pub problem: String,
+    /// SHA-256 of the `design` part.
     pub design: String,
+    /// SHA-256 of the `move` part.
     #[serde(rename = "move")]
     pub move_: String,
+    /// SHA-256 of the `envelope` part.
     pub envelope: String,
+    /// SHA-256 of the `controller` part.
     pub controller: String,
+    /// SHA-256 of the `proof` part.
     pub proof: String,
+    /// SHA-256 of the `rules` part.
     pub rules: String,
 }
 
@@ -107,12 +119,19 @@ struct SealedMove {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileDesign {
+    /// The spool's opening, m.
     pub opening_m: f64,
+    /// The valve's response time t_sp (0: an instant spool), s.
     pub response_time_s: f64,
+    /// Throttle area on port A (null: none), m².
     pub throttle_a_m2: Option<f64>,
+    /// Throttle area on port B (null: none), m².
     pub throttle_b_m2: Option<f64>,
+    /// The relief valve's setting (null: none), Pa.
     pub relief_pressure_pa: Option<f64>,
+    /// The top of throttle A's search box, when the design sits on it, m².
     pub throttle_a_box_top_m2: Option<f64>,
+    /// The top of throttle B's search box, when the design sits on it, m².
     pub throttle_b_box_top_m2: Option<f64>,
 }
 
@@ -130,9 +149,13 @@ impl FileDesign {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileRule {
+    /// The stroke: `extend` or `retract`.
     pub direction: Direction,
+    /// The target, m.
     pub target_m: f64,
+    /// The table's speeds, ascending, m/s.
     pub speeds_m_s: Vec<f64>,
+    /// The lead at each speed, m.
     pub leads_m: Vec<f64>,
 }
 
@@ -140,8 +163,11 @@ pub struct FileRule {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileEnvelope {
+    /// The lightest mass, kg.
     pub mass_min_kg: f64,
+    /// The heaviest mass, kg.
     pub mass_max_kg: f64,
+    /// The strokes: `extend`, `retract`.
     pub directions: Vec<Direction>,
     /// The uncertainty box the rule was proven over (`control --uncertain`): parameter name →
     /// `[lo, hi]`, SI. Absent (and not written) without one.
@@ -153,8 +179,11 @@ pub struct FileEnvelope {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileController {
+    /// The PLC task's cycle, s.
     pub scan_time_s: f64,
+    /// Input filtering plus output delay, from the decision to the valve's falling edge, s.
     pub io_delay_s: f64,
+    /// `scan` (the task decides) or `compare` (a compare output switches at the position).
     pub switch_by: SwitchBy,
 }
 
@@ -197,6 +226,7 @@ pub struct FileProof {
     pub worst_cycle_time_s: f64,
     /// The problem's stroke and the stroke margin the rule kept, m.
     pub stroke_m: f64,
+    /// Distance left to the nearer end of the stroke at rest, m.
     pub stroke_margin_m: f64,
     /// The stop speed of the braking time (the rod is at rest below it), m/s.
     pub stop_speed_m_s: f64,
@@ -206,9 +236,13 @@ pub struct FileProof {
 /// scripts and are ignored on reading).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RuleFile {
+    /// The rule file's format version.
     pub advisor_rule_version: u32,
+    /// The problem it was proven for.
     pub problem: FileProblem,
+    /// The valve settings.
     pub design: FileDesign,
+    /// The move's start, from the cap end, m.
     pub from_m: f64,
     /// The move's target (for a target range, the end farthest from the start: the tables'
     /// target and a replay's default).
@@ -218,12 +252,19 @@ pub struct RuleFile {
     /// every one of them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_range_m: Option<[f64; 2]>,
+    /// The allowed landing error (±), m.
     pub tolerance_m: f64,
+    /// The pressure limit, Pa.
     pub pmax_pa: f64,
+    /// What the rule holds over: the mass range and the directions.
     pub envelope: FileEnvelope,
+    /// The controller it was proven for.
     pub controller: FileController,
+    /// What was proven.
     pub proof: FileProof,
+    /// One table per direction.
     pub rules: Vec<FileRule>,
+    /// SHA-256 of each part (`problem`, `design`, `move`, `envelope`, `controller`, `proof`, `rules`): an edited file is refused.
     pub seal: Seal,
 }
 

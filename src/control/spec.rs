@@ -93,6 +93,7 @@ pub struct ControlSpec {
     pub stroke_margin_m: f64,
     /// Design variables and bounds (the optimizer's).
     pub space: DesignSpace,
+    /// The switch-off rule to prove.
     pub rule: RuleKind,
     /// Design evaluations of the search at most.
     pub max_evaluations: usize,

@@ -98,11 +98,13 @@ pub(crate) fn at_offset(timing: &Controller, i: usize, n: usize) -> Controller {
 /// The runs of one point under one physics at every scan offset of a check.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct OffsetRuns {
+    /// The physics the runs used.
     pub physics: Physics,
     /// Scan offsets run (evenly over one period).
     pub offsets: usize,
     /// Smallest and largest final position − target over the offsets, m.
     pub error_min_m: f64,
+    /// The largest landing error over the offsets, m.
     pub error_max_m: f64,
     /// Largest step of the landing between neighbouring offsets (by delay), m: the worst case
     /// over every offset lies at most this beyond the ones run.
@@ -110,7 +112,9 @@ pub struct OffsetRuns {
     /// Highest peak (the cycle's highest pressure with the supply level at a stall, what pmax
     /// checks), longest cycle time, highest speed at the decision over the offsets.
     pub peak_pressure_pa: f64,
+    /// Start of the run to the end of braking (switch-off time plus braking time), s.
     pub cycle_time_s: f64,
+    /// The rod's speed at the falling edge, m/s.
     pub switch_off_speed_m_s: f64,
     /// Smallest distance to a stroke end over the offsets, m.
     pub stroke_margin_m: f64,

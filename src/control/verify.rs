@@ -22,6 +22,7 @@ pub(crate) const MAX_REFINEMENTS: usize = 3;
 /// A point simulated under the rule as the PLC applies it, at every scan offset.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Check {
+    /// The envelope point checked.
     pub point: MovePoint,
     /// Whether the point is one the design was searched on (else a mass or a target between
     /// them).

@@ -48,9 +48,17 @@ pub(crate) const INTERVAL_INTERIOR_POSITIONS: usize = 1;
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Positions {
     /// Exactly these positions, m.
-    List { positions_m: Vec<f64> },
+    List {
+        /// The braking positions, m.
+        positions_m: Vec<f64>,
+    },
     /// Every position in `[lo, hi]`, m.
-    Interval { lo_m: f64, hi_m: f64 },
+    Interval {
+        /// The lowest braking position, m.
+        lo_m: f64,
+        /// The highest braking position, m.
+        hi_m: f64,
+    },
 }
 
 impl Positions {
@@ -86,9 +94,17 @@ impl Positions {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Masses {
     /// Exactly these masses, kg.
-    List { masses_kg: Vec<f64> },
+    List {
+        /// The masses, kg.
+        masses_kg: Vec<f64>,
+    },
     /// Every mass in `[lo, hi]`, kg.
-    Interval { lo_kg: f64, hi_kg: f64 },
+    Interval {
+        /// The lightest mass, kg.
+        lo_kg: f64,
+        /// The heaviest mass, kg.
+        hi_kg: f64,
+    },
 }
 
 impl Masses {
@@ -122,9 +138,13 @@ impl Masses {
 /// One uncertain parameter: its nominal value and the box `[lo, hi]` it may lie in (SI).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Uncertain {
+    /// The parameter's name.
     pub name: String,
+    /// Its nominal value, SI.
     pub nominal: f64,
+    /// Lower end of its box, SI.
     pub lo: f64,
+    /// Upper end of its box, SI.
     pub hi: f64,
     /// Where the span comes from when a calibration set it (`None`: given as `NAME=±X`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -287,7 +307,9 @@ pub enum Role {
 /// One scenario of the envelope.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Point {
+    /// The moving mass, kg.
     pub mass_kg: f64,
+    /// The stroke: `extend` or `retract`.
     pub direction: Direction,
     /// The braking position (rod position at the falling edge), m; `None`: the problem's pulse.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -297,7 +319,9 @@ pub struct Point {
     /// Which corner: `None` nominal, `Some(bits)` the corner whose parameter `i` is at its high
     /// end when bit `i` is set.
     pub corner: Option<u32>,
+    /// The physics the point runs with.
     pub physics: Physics,
+    /// Why it is checked.
     pub role: Role,
 }
 
@@ -329,10 +353,13 @@ impl Point {
 /// The operating envelope of a design: see the module docs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
+    /// The masses: an interval or a list.
     pub masses: Masses,
+    /// The strokes: `extend`, `retract`.
     pub directions: Vec<Direction>,
     /// The braking positions (`None`: the problem's own pulse at every point).
     pub positions: Option<Positions>,
+    /// Each uncertain parameter's box.
     pub uncertain: Vec<Uncertain>,
     /// Every scenario, in the order mass × direction × parameter set.
     pub points: Vec<Point>,

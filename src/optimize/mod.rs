@@ -79,9 +79,13 @@ use std::cell::RefCell;
 /// A design variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Var {
+    /// The spool opening.
     Opening,
+    /// The spool response time.
     ResponseTime,
+    /// The throttle area on port A.
     ThrottleA,
+    /// The throttle area on port B.
     ThrottleB,
     /// Cracking pressure of the cross-port relief valves; free only on request.
     ReliefPressure,
@@ -149,9 +153,13 @@ impl Var {
 /// A concrete design (SPEC §4 JSON `design`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Design {
+    /// The spool's opening, m.
     pub opening_m: f64,
+    /// The valve's response time t_sp (0: an instant spool), s.
     pub response_time_s: f64,
+    /// Throttle area on port A (null: none), m².
     pub throttle_a_m2: Option<f64>,
+    /// Throttle area on port B (null: none), m².
     pub throttle_b_m2: Option<f64>,
     /// Relief-valve cracking pressure (null: no relief valves).
     pub relief_pressure_pa: Option<f64>,
@@ -218,6 +226,7 @@ impl Design {
 /// A simulated design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
+    /// The design evaluated.
     pub design: Design,
     /// The run's metrics, or why it failed (end of stroke, solver failure): then the design is
     /// infeasible.
@@ -320,6 +329,7 @@ impl Limits {
 /// within `pmax` (bisection on the opening: the peak grows with it, paper Fig. 6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Baseline {
+    /// The baseline design's evaluation.
     pub evaluation: Evaluation,
     /// Simulations used.
     pub evaluations: usize,
@@ -343,6 +353,7 @@ pub enum OptimizeOutcome {
 /// Why there is no baseline.
 #[derive(Debug, Clone, PartialEq)]
 pub enum BaselineOutcome {
+    /// A baseline exists.
     Found(Baseline),
     /// Even the smallest opening exceeds the limit (or fails): the closest evaluated design.
     Infeasible(Evaluation),

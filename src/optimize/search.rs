@@ -76,6 +76,7 @@ pub struct Settings {
     pub max_speed_m_s: Option<f64>,
     /// Braking-time limit for the speed objective, s [baseline's braking time].
     pub tmax_s: Option<f64>,
+    /// What the search optimises: `braking-time`, `speed` or `settling-time`.
     pub objective: Objective,
     /// Smallest distance the rod may come to either end of the stroke, m
     /// [[`super::DEFAULT_STROKE_MARGIN_FRACTION`] of the stroke].
@@ -138,19 +139,29 @@ impl Settings {
 /// A field of [`Settings`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SettingsField {
+    /// The pressure limit `pmax`.
     Pmax,
+    /// The required speed.
     Speed,
+    /// The braking-time limit `tmax`.
     Tmax,
+    /// The stroke margin.
     StrokeMargin,
     /// The free variables (`space.vars`).
     Free,
     /// The bounds of one free variable.
     Bounds(Var),
+    /// Space-filling samples per free variable.
     SamplesPerVar,
+    /// Infill points per free variable.
     InfillPerVar,
+    /// Iterations of the local search.
     MaxLocalIterations,
+    /// The local search's initial radius.
     InitialRadius,
+    /// The local search's smallest step.
     MinStep,
+    /// The required speeds of the frontier, as fractions.
     FrontierFractions,
 }
 
@@ -179,6 +190,7 @@ impl SettingsField {
 /// A field of [`Settings`] outside its allowed range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SettingsError {
+    /// The setting at fault.
     pub field: SettingsField,
     /// The value, formatted with its unit.
     pub value: String,
@@ -214,6 +226,7 @@ pub enum OptimizeError {
     /// A setting is outside its range.
     #[error(transparent)]
     Settings(#[from] SettingsError),
+    /// A simulation failed.
     #[error(transparent)]
     Sim(#[from] SimError),
     /// A phase's solver failed: argmin's error, kept as the source.
@@ -327,10 +340,15 @@ impl Settings {
 /// One frontier point: the least braking time found at a required speed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FrontierPoint {
+    /// The row's speed requirement, m/s.
     pub required_speed_m_s: f64,
+    /// Its braking time (`None`: no design meets the row), s.
     pub braking_time_s: Option<f64>,
+    /// Its design (`None`: no design meets the row).
     pub design: Option<Design>,
+    /// Its braking peak (`None`: no design meets the row), Pa.
     pub peak_pressure_pa: Option<f64>,
+    /// The row design's steady speed (`None`: no design meets the row), m/s.
     pub steady_speed_m_s: Option<f64>,
     /// The recommended design is this row's (a plot marks it).
     pub recommended: bool,
@@ -345,14 +363,19 @@ pub struct FrontierPoint {
 /// The answer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizeResult {
+    /// Whether the answer meets every limit.
     pub feasible: bool,
+    /// The speed the answer must reach: the baseline's highest under pmax and the stroke margin, or `--speed`, m/s.
     pub required_speed_m_s: f64,
+    /// The braking-time limit (`--tmax`; `None`: none), s.
     pub tmax_s: Option<f64>,
     /// Best design (the closest one by constraint violation when infeasible).
     pub best: Evaluation,
     /// Normalised constraint violation of `best` (0 when feasible).
     pub violation: f64,
+    /// The instant-spool baseline (`None`: none meets the limits).
     pub baseline: Option<Evaluation>,
+    /// The least braking time found at each required speed.
     pub frontier: Vec<FrontierPoint>,
     /// Simulations run (cache hits not counted).
     pub evaluations: usize,
@@ -428,6 +451,7 @@ pub fn alternatives_of(
 /// One run of a phase's argmin solver: what argmin's state says at its end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhaseRun {
+    /// The search phase.
     pub phase: Phase,
     /// The solver's name (argmin's `Solver::name`).
     pub solver: String,

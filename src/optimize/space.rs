@@ -12,6 +12,7 @@ use crate::units::format_quantity;
 /// The searched box: free variables with bounds, in SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignSpace {
+    /// Each free variable with its lower and upper bound, SI.
     pub vars: Vec<(Var, f64, f64)>,
 }
 
@@ -107,22 +108,44 @@ impl DesignSpace {
 pub enum DesignSpaceError<E> {
     /// A free name that is not a design variable.
     #[error("{name}: not a design variable (choose from opening, response_time, throttle_a, throttle_b, relief_pressure)")]
-    UnknownVar { name: String },
+    UnknownVar {
+        /// The name given.
+        name: String,
+    },
     /// Bounds not increasing, outside the parameter's range, or (a throttle area) not above 0.
     #[error("{}={}..{}: the bounds must be increasing and within {}", var.name(), format_quantity(*lo, var.dim()), format_quantity(*hi, var.dim()), bounds_range(*var))]
-    Bounds { var: Var, lo: f64, hi: f64 },
+    Bounds {
+        /// The variable.
+        var: Var,
+        /// The lower bound given, SI.
+        lo: f64,
+        /// The upper bound given, SI.
+        hi: f64,
+    },
     /// Bounds asked for explicitly for a variable that is not free (`given`: it has a value).
     #[error("bounds of {}: not a free variable", var.name())]
-    NotFree { var: Var, given: bool },
+    NotFree {
+        /// The variable.
+        var: Var,
+        /// Whether it has a given value.
+        given: bool,
+    },
     /// No free variable: none named, or every one fixed by a given value (`given`).
     #[error("no free design variable")]
-    NoFree { given: bool },
+    NoFree {
+        /// Whether every variable is fixed by a given value.
+        given: bool,
+    },
     /// The given value of a free variable (its start point) lies outside its box.
     #[error("{}: the given start {} is outside the search box {}..{}", var.name(), format_quantity(*start, var.dim()), format_quantity(*lo, var.dim()), format_quantity(*hi, var.dim()))]
     StartOutside {
+        /// The variable.
         var: Var,
+        /// Its given value, SI.
         start: f64,
+        /// Lower end of its box, SI.
         lo: f64,
+        /// Upper end of its box, SI.
         hi: f64,
     },
     /// Reading a variable's bounds failed.

@@ -13,7 +13,9 @@ use crate::problem::{Direction, Physics};
 /// The design's metrics along the mass range for one direction and physics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MassCurve {
+    /// The stroke: `extend` or `retract`.
     pub direction: Direction,
+    /// The physics of the curve.
     pub physics: Physics,
     /// True: the worst over every parameter set of the box at each mass; false: the nominal
     /// parameters.
@@ -36,9 +38,11 @@ pub struct CornerCase {
     pub parameters: Vec<(String, f64)>,
     /// Longest braking time, s, and the index of its point in the envelope.
     pub braking_time_s: f64,
+    /// Index of the longest braking time's point in the envelope.
     pub braking_time_at: usize,
     /// Highest peak pressure, Pa, and the index of its point.
     pub peak_pressure_pa: f64,
+    /// Index of the highest peak's point in the envelope.
     pub peak_pressure_at: usize,
     /// Highest peak with realistic physics at this parameter set, Pa (when checked).
     pub realistic_peak_pa: Option<f64>,

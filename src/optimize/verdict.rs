@@ -23,38 +23,61 @@ pub const ACTIVE_TOLERANCE: f64 = 0.005;
 pub enum Violation {
     /// The cycle's highest pressure (with the supply level at a stall) exceeds pmax.
     Pmax {
+        /// The braking peak: the highest chamber pressure after the falling edge, Pa.
         peak_pressure_pa: f64,
+        /// The pressure limit, Pa.
         pmax_pa: f64,
+        /// What set a violating peak (as `peak_source`).
         source: PeakSource,
     },
     /// The peak of the same design with realistic physics (cavitating oil, air, end stops)
     /// exceeds pmax.
     RealisticPeak {
+        /// The braking peak with realistic physics, Pa.
         peak_pressure_pa: f64,
+        /// The pressure limit, Pa.
         pmax_pa: f64,
+        /// What set a violating peak (as `peak_source`).
         source: PeakSource,
     },
     /// The rod comes closer to a stroke end than the margin allows.
     StrokeMargin {
+        /// Distance left to the nearer end of the stroke at rest, m.
         stroke_margin_m: f64,
+        /// The margin required, m.
         required_m: f64,
     },
     /// The steady speed (magnitude) is below the required one.
     Speed {
+        /// The rod's mean speed in the steady window (unsigned), m/s.
         steady_speed_m_s: f64,
+        /// The required speed, m/s.
         required_m_s: f64,
     },
     /// The braking time exceeds its limit.
-    BrakingTime { braking_time_s: f64, tmax_s: f64 },
+    BrakingTime {
+        /// From the falling edge until the speed stays below v_stop, s.
+        braking_time_s: f64,
+        /// The braking-time limit (`--tmax`), s.
+        tmax_s: f64,
+    },
     /// The steady speed (magnitude) is above the top of the speed band.
     SpeedCap {
+        /// The rod's mean speed in the steady window (unsigned), m/s.
         steady_speed_m_s: f64,
+        /// The top of the `--speed` band, m/s.
         max_speed_m_s: f64,
     },
     /// The rod ran into an end stop (the stop brakes, not the valve).
-    EndContact { time_s: f64 },
+    EndContact {
+        /// When the rod touched the end stop, s.
+        time_s: f64,
+    },
     /// The run failed (the rod left the stroke, the solver gave up).
-    RunFailed { reason: String },
+    RunFailed {
+        /// Why the run failed.
+        reason: String,
+    },
 }
 
 impl Describe for Violation {
@@ -148,32 +171,50 @@ impl std::fmt::Display for Violation {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "limit", rename_all = "snake_case")]
 pub enum ActiveLimit {
+    /// The braking peak is at `pmax`.
     Pmax {
+        /// The braking peak: the highest chamber pressure after the falling edge, Pa.
         peak_pressure_pa: f64,
+        /// The pressure limit, Pa.
         pmax_pa: f64,
+        /// What sets the peak (as `peak_source`).
         source: PeakSource,
     },
+    /// The stroke margin is at its minimum.
     StrokeMargin {
+        /// Distance left to the nearer end of the stroke at rest, m.
         stroke_margin_m: f64,
+        /// The margin required, m.
         required_m: f64,
     },
+    /// The steady speed is at the required speed.
     Speed {
+        /// The rod's mean speed in the steady window (unsigned), m/s.
         steady_speed_m_s: f64,
+        /// The required speed, m/s.
         required_m_s: f64,
     },
+    /// The braking time is at `tmax`.
     BrakingTime {
+        /// From the falling edge until the speed stays below v_stop, s.
         braking_time_s: f64,
+        /// The braking-time limit (`--tmax`), s.
         tmax_s: f64,
     },
     /// The top of the speed band.
     SpeedCap {
+        /// The rod's mean speed in the steady window (unsigned), m/s.
         steady_speed_m_s: f64,
+        /// The top of the `--speed` band, m/s.
         max_speed_m_s: f64,
     },
     /// A free design variable at a bound of the searched box (SI value).
     Bound {
+        /// The design variable at a bound of the box.
         variable: &'static str,
+        /// Which bound: `min` or `max`.
         side: BoundSide,
+        /// The variable's value, SI.
         value: f64,
     },
 }
@@ -182,7 +223,9 @@ pub enum ActiveLimit {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BoundSide {
+    /// The lower bound.
     Min,
+    /// The upper bound.
     Max,
 }
 

@@ -9,35 +9,50 @@ use crate::numerics::table::{column_suffix, Table, TableError};
 /// Why a sweep plot could not be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepPlotError {
+    /// The CSV cannot be read as a table.
     #[error(transparent)]
     Table(#[from] TableError),
+    /// The figure cannot be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
     /// A cell of a plotted column that is not a finite number, in a row the sweep did not mark
     /// failed (an `error` cell); 1-based data row and file line.
     #[error("row {row} (line {line}), column '{column}': '{text}' is not a finite number")]
     BadValue {
+        /// The data row (1-based).
         row: usize,
+        /// The line in the file.
         line: usize,
+        /// The column.
         column: String,
+        /// The cell as given.
         text: String,
     },
     /// A grouping column with numbers in some rows and text in others (`27kg` beside `17`).
     #[error("row {row} (line {line}), column '{column}': '{text}' is not a number like the column's other values (write SI numbers, as sweep does)")]
     MixedGroup {
+        /// The data row (1-based).
         row: usize,
+        /// The line in the file.
         line: usize,
+        /// The column.
         column: String,
+        /// The cell as given.
         text: String,
     },
     /// Rows of one curve share an x value: the sweep varies another column, and one line
     /// through them would zig-zag.
     #[error("--x {x}: rows {first} and {second} of one curve have the same x ({value}); the sweep varies more than x: give --group with the column that varies ({candidates})")]
     RepeatedX {
+        /// The x column.
         x: String,
+        /// The repeated x value.
         value: String,
+        /// The first row with it.
         first: usize,
+        /// The second row with it.
         second: usize,
+        /// The columns that vary, the candidates for `--group`.
         candidates: String,
     },
 }
@@ -371,6 +386,7 @@ fn share_y_range(panels: &mut [Panel]) {
 /// at values of a y column (drawn on that column's panels), each labelled with its value.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ReferenceLines {
+    /// Values of the x column for vertical lines, SI.
     pub x: Vec<f64>,
     /// (y column, value).
     pub y: Vec<(String, f64)>,

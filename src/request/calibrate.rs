@@ -118,10 +118,13 @@ impl CalibrateRequest {
 /// The answer of a calibrate request.
 #[derive(Debug, Clone)]
 pub struct CalibrateAnswer {
+    /// The calibration.
     pub calibration: Calibration,
     /// The problem the measurement was given on.
     pub identity: crate::problem::ProblemIdentity,
+    /// The measured file's name.
     pub measured_origin: String,
+    /// Rows read from it.
     pub measured_rows: usize,
 }
 

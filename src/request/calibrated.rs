@@ -21,6 +21,7 @@ pub const DEFAULT_K: f64 = 2.0;
 /// One calibrated parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibratedValue {
+    /// The parameter's name.
     pub name: String,
     /// The fitted value, SI.
     pub value: f64,
@@ -31,6 +32,7 @@ pub struct CalibratedValue {
 /// A calibration as a request reads it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibrated {
+    /// The calibrated values, one per fitted parameter.
     pub values: Vec<CalibratedValue>,
     /// Standard errors on either side of each value in the envelope.
     pub k: f64,

@@ -93,10 +93,12 @@ pub(crate) const DEFAULT_CONTROLLER: Controller = Controller {
 /// The question of a control program, typed and SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlRequest {
+    /// The problem to control.
     pub problem: Problem,
     /// Where the problem came from (the problem file, or `paper.toml`), for the rule file and
     /// the outputs that name the problem.
     pub origin: String,
+    /// The move and the controller.
     pub spec: ControlSpec,
     /// Build the control-program report (its studies run the search again at three more
     /// tolerances).
@@ -316,10 +318,13 @@ impl ControlRequest {
 pub struct CompareAlternative {
     /// The design's top speed at a decision, m/s.
     pub speed_m_s: f64,
+    /// The worst cycle time, s.
     pub worst_cycle_time_s: f64,
     /// Every check within the tolerance and pmax.
     pub feasible: bool,
+    /// Designs evaluated.
     pub evaluations: usize,
+    /// Simulations in all.
     pub simulations: usize,
 }
 
@@ -466,7 +471,9 @@ fn envelope_values(
 /// The answer of a control request.
 #[derive(Debug, Clone)]
 pub struct ControlAnswer {
+    /// The request answered.
     pub request: ControlRequest,
+    /// The control result.
     pub result: ControlResult,
     /// The rule file of the answer (`control --out FILE.json`, read back by `simulate --rule`).
     pub file: RuleFile,

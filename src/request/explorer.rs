@@ -42,17 +42,25 @@ pub(crate) const DEFAULT_PMAX_PA: f64 = 20.63e6;
 /// The explorer's start, SI.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ExplorerDefaults {
+    /// The problem the page runs on.
     pub problem: ProblemIdentity,
+    /// The stroke, m.
     pub stroke_m: f64,
+    /// The page's mass, kg.
     pub mass_kg: f64,
     /// The envelope's lightest and heaviest mass.
     pub masses_kg: [f64; 2],
+    /// The page's directions.
     pub directions: Vec<crate::problem::Direction>,
     /// The top of the mass slider.
     pub mass_slider_max_kg: f64,
+    /// The page's move start, m.
     pub from_m: f64,
+    /// The page's target, m.
     pub target_m: f64,
+    /// The page's tolerance, m.
     pub tolerance_m: f64,
+    /// The page's default pressure limit, Pa.
     pub pmax_pa: f64,
 }
 

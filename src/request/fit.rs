@@ -47,17 +47,24 @@ pub(crate) const SURFACE_CELLS: usize = 15;
 /// Where the rows of a fit come from: the text of a sweep CSV and its name for messages.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Data {
+    /// The CSV text.
     pub text: String,
+    /// Its name, for messages.
     pub origin: String,
 }
 
 /// A surrogate fit, typed and SI.
 #[derive(Debug, Clone)]
 pub struct FitRequest {
+    /// The data's name, for messages.
     pub origin: String,
+    /// The rows read.
     pub table: Table,
+    /// The columns to fit.
     pub responses: Vec<String>,
+    /// The columns they are fitted on.
     pub inputs: Vec<String>,
+    /// How to fit.
     pub options: FitOptions,
     /// `(column, SI value)` the rows must match.
     pub filters: Vec<(String, f64)>,
@@ -401,16 +408,22 @@ fn unknown_options(input: Input, options: &[&'static str]) -> Result<(), InputEr
 /// over the data box when the level lies outside it (the heat map then has no iso-line).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitFigure {
+    /// The response drawn (`None`: every response).
     pub response: Option<String>,
+    /// Whether the figure shows slices rather than a surface or curve.
     pub slices: bool,
+    /// The figure as SVG.
     pub svg: String,
+    /// The level asked and the fitted range `(level, lo, hi)`, when the level lies outside it.
     pub contour_outside: Option<(f64, f64, f64)>,
 }
 
 /// The answer of a fit: the model file and the figures.
 #[derive(Debug, Clone)]
 pub struct FitAnswer {
+    /// The model file.
     pub file: ModelFile,
+    /// The figures.
     pub figures: Vec<FitFigure>,
 }
 
@@ -429,9 +442,11 @@ impl Answer for FitAnswer {
 /// A prediction, typed and SI.
 #[derive(Debug, Clone)]
 pub struct PredictRequest {
+    /// One model per response.
     pub models: Vec<Model>,
     /// The files the models came from, for messages.
     pub origins: Vec<String>,
+    /// The inputs given, SI, by name.
     pub at: BTreeMap<String, f64>,
     /// An inverse question: the input solved for, the largest value (else the smallest), the
     /// limits on the responses.
@@ -591,8 +606,11 @@ fn texts(warnings: &[Extrapolation]) -> Vec<String> {
 /// The inverse question of a prediction and its answer.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Inverse {
+    /// The input solved for (`--solve-for`).
     pub solve_for: String,
+    /// `max` or `min`.
     pub goal: &'static str,
+    /// The constraints, as given.
     pub subject_to: Vec<String>,
     /// The solved-for input's value.
     pub solution: BTreeMap<String, f64>,
@@ -605,12 +623,17 @@ pub struct Inverse {
 /// fixed inputs).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PredictAnswer {
+    /// The inverse problem solved (`None`: a forward prediction).
     #[serde(flatten)]
     pub inverse: Option<Inverse>,
+    /// The inputs, SI, by name.
     pub at: BTreeMap<String, f64>,
+    /// Each response's value at `at`, SI, by name.
     pub prediction: BTreeMap<String, f64>,
+    /// The standard errors (`None`: the model gives none).
     #[serde(flatten)]
     pub errors: Option<Errors>,
+    /// Inputs outside the data's box.
     pub extrapolation: Vec<String>,
 }
 
@@ -618,7 +641,9 @@ pub struct PredictAnswer {
 /// point, or the fit's cross-validated RMSE).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Errors {
+    /// Each response's standard error there (kriging).
     pub standard_error: BTreeMap<String, f64>,
+    /// How each error is estimated (`kriging`, `cross_validated`).
     pub standard_error_basis: BTreeMap<String, ErrorBasis>,
 }
 

@@ -19,6 +19,7 @@ const FMI_SYMBOL: &[u8] = b"fmi3DoStep";
 /// An FMU to pack, typed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FmuRequest {
+    /// The problem the FMU simulates.
     pub problem: Problem,
     /// Where the problem came from (the problem file, or `paper.toml`): the FMU names it.
     pub origin: String,
@@ -63,10 +64,13 @@ impl FmuRequest {
 /// A packed FMU: the archive's bytes, for the platform it was packed for.
 #[derive(Debug, Clone)]
 pub struct FmuAnswer {
+    /// The problem the FMU simulates.
     pub problem: Problem,
     /// The problem's origin and fingerprint, as `resources/problem.json` holds them.
     pub identity: ProblemIdentity,
+    /// The FMI 3.0 platform tuple the binary inside is built for (`x86_64-linux`, …).
     pub platform: String,
+    /// The FMU's bytes (a zip archive).
     pub bytes: Vec<u8>,
 }
 

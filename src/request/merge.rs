@@ -16,6 +16,7 @@ use std::path::PathBuf;
 /// A merge: the part files, in any order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MergeRequest {
+    /// The part files.
     pub parts: Vec<PathBuf>,
 }
 
@@ -23,13 +24,16 @@ pub struct MergeRequest {
 /// statistics of a Monte Carlo study.
 #[derive(Debug)]
 pub enum MergeAnswer<W> {
+    /// The merged study's bytes.
     Bytes(W),
+    /// The statistics of merged Monte Carlo parts.
     Reliability(ReliabilityAnswer),
 }
 
 /// The statistics of merged Monte Carlo parts.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ReliabilityAnswer {
+    /// The Monte Carlo check over the merged draws.
     pub reliability: Reliability,
 }
 

@@ -138,20 +138,28 @@ pub trait Answer: serde::Serialize {
 /// Why a request could not be answered.
 #[derive(Debug, thiserror::Error)]
 pub enum RequestError {
+    /// The input is invalid.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// An optimizer setting is out of range.
     #[error(transparent)]
     Settings(#[from] SettingsError),
+    /// A simulation failed.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The optimization failed.
     #[error(transparent)]
     Optimize(Box<OptimizeError>),
+    /// The calibration cannot be set up.
     #[error(transparent)]
     Calibrate(#[from] SetupError),
+    /// An analysis failed.
     #[error(transparent)]
     Analysis(Box<AnalysisError>),
+    /// A figure cannot be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// The control search failed.
     #[error(transparent)]
     Control(Box<crate::control::ControlError>),
     /// A trace step that is refused (before the run, or for this run's length).
@@ -160,12 +168,19 @@ pub enum RequestError {
     /// A surrogate fit or prediction that cannot be made (`context` names the file).
     #[error("{context}{error}")]
     Surrogate {
+        /// The file it concerns, as a prefix of the message.
         context: String,
+        /// Why it failed.
         error: crate::surrogate::SurrogateError,
     },
     /// A data file that cannot be read as its kind (`origin` names it).
     #[error("{origin}: {message}")]
-    Data { origin: String, message: String },
+    Data {
+        /// The data file's name.
+        origin: String,
+        /// Why it cannot be read.
+        message: String,
+    },
     /// Part files that cannot be merged.
     #[error(transparent)]
     Merge(#[from] crate::study::merge::MergeError),

@@ -89,6 +89,7 @@ pub struct OptimizeRequest {
     pub tmax_s: Option<f64>,
     /// Smallest distance to either stroke end, m (default: 2 % of the stroke).
     pub stroke_margin_m: Option<f64>,
+    /// What the search optimises: `braking-time`, `speed` or `settling-time`.
     pub objective: Objective,
     /// Seed of the space-filling sample and of the Monte Carlo draws \[1\].
     pub seed: u64,
@@ -111,12 +112,16 @@ pub struct OptimizeRequest {
 /// the optimizer's and the robust search's settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Study {
+    /// The problem to optimise.
     pub problem: Problem,
     /// The problem the study runs on: where it came from, its fingerprint and what differs
     /// from the paper's (with the envelope's heaviest mass and first direction, as `problem`).
     pub identity: ProblemIdentity,
+    /// The load range, directions and uncertainty to hold over.
     pub envelope: Envelope,
+    /// The search's settings.
     pub settings: Settings,
+    /// The robust checks' settings.
     pub robust: RobustSettings,
     /// The answer's JSON reports the wall time.
     pub timing: bool,
@@ -352,7 +357,9 @@ impl Study {
 /// report's `no_optimize`).
 #[derive(Debug, Clone)]
 pub struct OptimizeAnswer {
+    /// The study answered.
     pub study: Study,
+    /// The robust result.
     pub result: RobustResult,
     /// Wall-clock time of the run, s (in the JSON only when asked: the same question gives the
     /// same bytes).

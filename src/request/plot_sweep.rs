@@ -20,12 +20,18 @@ pub const OPTIONS: &[&str] = &[
 /// What to draw.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepFigure {
+    /// Line plots: one panel per y column, x along the bottom.
     Lines {
+        /// The column whose values split the rows into curves (`None`: one curve).
         group: Option<String>,
+        /// Reference lines to draw.
         refs: ReferenceLines,
     },
+    /// A heat map of `z` over x and the first y column.
     Heatmap {
+        /// The column coloured.
         z: String,
+        /// The level of an iso-line to draw (`None`: none).
         contour: Option<f64>,
     },
 }
@@ -33,11 +39,17 @@ pub enum SweepFigure {
 /// A figure of a sweep, typed and SI.
 #[derive(Debug, Clone)]
 pub struct PlotSweepRequest {
+    /// The data's name, for messages.
     pub origin: String,
+    /// The rows read.
     pub table: Table,
+    /// The figure's title.
     pub title: String,
+    /// The x column.
     pub x: String,
+    /// The y columns.
     pub y: Vec<String>,
+    /// What to draw.
     pub figure: SweepFigure,
 }
 
@@ -168,6 +180,7 @@ impl PlotSweepRequest {
 /// A drawn figure: its SVG text.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PlotAnswer {
+    /// The figure as SVG.
     pub svg: String,
 }
 

@@ -38,6 +38,7 @@ pub(crate) const OPTIONS: &[&str] = &[
 /// A rule file as a door hands it over: its text (or JSON) and the name messages give it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuleSource {
+    /// The file's text.
     pub text: String,
     /// `--rule FILE` on the command line, `rule` in a request body.
     pub origin: String,
@@ -59,6 +60,7 @@ impl RuleSource {
 /// The rule of a simulate request, resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuleReplay {
+    /// The rule file, read and checked.
     pub file: RuleFile,
     /// The file's switch-off table of the run's direction, at the run's target.
     pub rule: SwitchOffRule,
@@ -68,6 +70,7 @@ pub struct RuleReplay {
     pub machine: Vec<Difference>,
     /// The design's differences from the rule's (a design parameter set over the file's).
     pub design: Vec<Difference>,
+    /// Whether the run's problem is not the rule's (a deliberate replay on another machine).
     pub other_problem: bool,
 }
 

@@ -17,6 +17,7 @@ use crate::spelling::Spelling;
 /// The design report of an optimize question.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportRequest {
+    /// The optimize question the report answers.
     pub optimize: OptimizeRequest,
     /// Report the problem's own design (every variable at its value) without optimising; the
     /// baseline is still found for comparison (default: false).
@@ -107,7 +108,9 @@ pub fn control_texts(table: &ControlTable) -> (String, String) {
 /// The answer of a report request.
 #[derive(Debug, Clone)]
 pub struct ReportAnswer {
+    /// The optimize answer.
     pub answer: OptimizeAnswer,
+    /// The design report.
     pub report: Report,
 }
 

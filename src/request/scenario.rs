@@ -26,7 +26,12 @@ pub enum Source {
     #[default]
     Default,
     /// The text of a problem file; `origin` names it in messages (its path).
-    Toml { text: String, origin: String },
+    Toml {
+        /// The file's text.
+        text: String,
+        /// The file's name, for messages.
+        origin: String,
+    },
 }
 
 impl Source {

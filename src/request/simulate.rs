@@ -45,6 +45,7 @@ pub fn options() -> Vec<&'static str> {
 /// One run, typed and SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulateRequest {
+    /// The problem to simulate.
     pub problem: Problem,
     /// Sample the time history every this many seconds (`None`: no trace).
     pub trace_step_s: Option<f64>,
@@ -177,9 +178,13 @@ impl SimulateRequest {
 /// The answer of a simulate request.
 #[derive(Debug, Clone)]
 pub struct SimulateAnswer {
+    /// The problem simulated.
     pub problem: Problem,
+    /// The run.
     pub simulation: Simulation,
+    /// The run's wall time (not reproducible), s.
     pub wall_time_s: f64,
+    /// The trace's sample step, when a trace was asked for, s.
     pub trace_step_s: Option<f64>,
     /// The run judged against its rule file (`None` without one).
     pub verdict: Option<RuleVerdict>,

@@ -34,7 +34,9 @@ pub const OPTIONS: &[&str] = &["axes", "shard"];
 /// the shard to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRequest {
+    /// The problem swept.
     pub problem: Problem,
+    /// The grid of varied inputs.
     pub grid: Grid,
     /// The shard to run, written as a part (`None`: the whole sweep, as plain rows).
     pub shard: Option<Shard>,
@@ -195,6 +197,7 @@ pub enum Column {
 /// columns ([`METRIC_COLUMNS`]), `error` and `warnings`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SweepColumns {
+    /// Each column by name, in order.
     pub columns: Vec<(String, Column)>,
 }
 

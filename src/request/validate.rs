@@ -23,7 +23,9 @@ pub(crate) fn measured(text: &str, origin: &str) -> Result<Measured, InputError>
 /// A validation, typed and SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidateRequest {
+    /// The problem to validate.
     pub problem: Problem,
+    /// The measured signals.
     pub measured: Measured,
     /// The measured file's name, for the output.
     pub measured_origin: String,
@@ -74,10 +76,15 @@ impl ValidateRequest {
 /// The answer of a validation: the figures of each signal, and the overlay when asked.
 #[derive(Debug, Clone)]
 pub struct ValidateAnswer {
+    /// The problem validated.
     pub problem: Problem,
+    /// The comparison with the measurement.
     pub validation: Validation,
+    /// The measured file's name.
     pub measured_origin: String,
+    /// Rows read from it.
     pub measured_rows: usize,
+    /// The overlay figure as SVG, when asked.
     pub figure: Option<String>,
 }
 

@@ -36,7 +36,9 @@ fn drawn_limit(pmax_pa: f64) -> Result<f64, InputError> {
 /// One design's view: its run, and the pressure limit drawn on its figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewRequest {
+    /// The simulation shown.
     pub simulate: SimulateRequest,
+    /// The pressure limit drawn (`None`: none), Pa.
     pub pmax_pa: Option<f64>,
 }
 
@@ -79,8 +81,11 @@ impl ViewRequest {
 /// file of the design.
 #[derive(Debug, Clone)]
 pub struct ViewAnswer {
+    /// The simulate answer shown.
     pub simulate: SimulateAnswer,
+    /// The figure as SVG.
     pub plot_svg: String,
+    /// The problem file to download.
     pub problem_toml: String,
 }
 
@@ -134,8 +139,11 @@ pub fn envelope_view(
 /// The envelope's view: the judged design, its figure, and why it meets no limit (if so).
 #[derive(Debug, Clone)]
 pub struct EnvelopeViewAnswer {
+    /// The envelope answer.
     pub envelope: OptimizeAnswer,
+    /// The figure as SVG.
     pub plot_svg: String,
+    /// Its error message, if any.
     pub message: Option<String>,
 }
 

@@ -65,7 +65,9 @@ impl PartSource for PathBuf {
 /// A part held in memory.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MemoryPart {
+    /// The part's name, for messages.
     pub name: String,
+    /// Its bytes.
     pub bytes: Vec<u8>,
 }
 
@@ -85,7 +87,12 @@ pub enum Place {
     Row(usize),
     /// The `number`-th record (1-based, after the header lines), whose index could not be
     /// read; `after` is the last good row before it.
-    Record { number: usize, after: Option<usize> },
+    Record {
+        /// The record's number (1-based, after the header lines).
+        number: usize,
+        /// The last good row before it.
+        after: Option<usize>,
+    },
     /// The end line, or where it should be.
     End,
 }
@@ -111,40 +118,65 @@ impl std::fmt::Display for Place {
 /// then merge again), 2 for everything else (a damaged file, or a wrong set of files).
 #[derive(Debug, thiserror::Error)]
 pub enum MergeError {
+    /// No part file was given.
     #[error("no part files given")]
     NoParts,
     #[error("{part}: {source}{hint}", hint = if source.raw_os_error() == Some(24) {
         " (the merge holds one open file per part: raise `ulimit -n` above the number of parts)"
     } else { "" })]
+    /// A part could not be read.
     Io {
+        /// The part's name.
         part: String,
+        /// The system's error.
         source: std::io::Error,
     },
+    /// A file that is not a part of a sharded study.
     #[error("{part} is not a part file of a sharded study: {reason}")]
-    NotAPart { part: String, reason: String },
+    NotAPart {
+        /// The file's name.
+        part: String,
+        /// Why it is not a part.
+        reason: String,
+    },
+    /// A part written by another version of advisor.
     #[error("{part} was written by advisor {version}; this is advisor {}: run the shards again with one advisor", env!("CARGO_PKG_VERSION"))]
-    OtherVersion { part: String, version: String },
+    OtherVersion {
+        /// The part's name.
+        part: String,
+        /// The version that wrote it.
+        version: String,
+    },
     #[error("the parts are of {} different studies, refusing to mix them: {}", groups.len(),
         groups.iter().map(|(d, p)| format!("{d}: {}", p.join(", "))).collect::<Vec<_>>().join("; "))]
+    /// Parts of different studies.
     Foreign {
         /// Each study (described) with its parts.
         groups: Vec<(String, Vec<String>)>,
     },
+    /// One shard given twice.
     #[error("shard {shard} is given twice: {first} and {second}")]
     Doubled {
+        /// The shard.
         shard: Shard,
+        /// The first part holding it.
         first: String,
+        /// The second part holding it.
         second: String,
     },
     /// A part that is not as its writer wrote it.
     #[error("{part} (shard {shard}) is damaged at {place}: {message}; refusing to merge it (run shard {shard} again, or copy its file again)")]
     Damaged {
+        /// The part's name.
         part: String,
+        /// Its shard.
         shard: Shard,
         /// The first bad row (or record, or the end).
         place: Place,
+        /// What is wrong there.
         message: String,
     },
+    /// Shards without a part.
     #[error("incomplete: {}", describe_incomplete(*count, missing))]
     Incomplete {
         /// Shard count of the study.
@@ -152,6 +184,7 @@ pub enum MergeError {
         /// Shard indices without a part.
         missing: Vec<usize>,
     },
+    /// The merged rows could not be written.
     #[error("writing the merged rows: {0}")]
     Write(std::io::Error),
 }

@@ -88,14 +88,29 @@ pub(crate) const ROW_COLUMN: &str = "row";
 /// A bad shard designation.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ShardError {
+    /// Not `I/N`.
     #[error("'{text}' is not I/N (expected two whole numbers, e.g. 0/4)")]
-    Malformed { text: String },
+    Malformed {
+        /// The text as given.
+        text: String,
+    },
+    /// A shard count of 0.
     #[error("the shard count N must be at least 1, got 0")]
     ZeroCount,
+    /// A shard count above the maximum.
     #[error("the shard count N must be at most {MAX_SHARDS}, got {count}")]
-    TooMany { count: usize },
+    TooMany {
+        /// The count given.
+        count: usize,
+    },
+    /// An index not below the count.
     #[error("shard index {index} is not below the shard count {count} (indices are 0-based: 0..={last})", last = count - 1)]
-    IndexTooLarge { index: usize, count: usize },
+    IndexTooLarge {
+        /// The index given.
+        index: usize,
+        /// The count given.
+        count: usize,
+    },
 }
 
 /// Shard `index` of `count`: the global rows `g` with `g % count == index`.
@@ -271,9 +286,11 @@ pub struct PartHeader {
     pub kind: String,
     /// Identity of the whole study (`sweep_id`).
     pub id: u64,
+    /// Which shard the part holds.
     pub shard: Shard,
     /// Rows of the whole study.
     pub points: usize,
+    /// The rows' format.
     pub format: RowFormat,
     /// Version of the advisor that wrote it (also inside `id`; here for messages).
     pub version: String,

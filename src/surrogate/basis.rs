@@ -20,7 +20,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Transform {
+    /// The value as it is.
     Linear,
+    /// Its natural logarithm (positive values only).
     Log,
 }
 
@@ -43,7 +45,9 @@ impl Transform {
 /// Affine map of one transformed input onto [-1, 1]: `u = 2 (t − lo)/(hi − lo) − 1`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Scale {
+    /// The transformed value that maps to −1.
     pub lo: f64,
+    /// The transformed value that maps to 1.
     pub hi: f64,
 }
 

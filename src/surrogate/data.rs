@@ -7,9 +7,13 @@ use crate::numerics::table::{column_dim, Table};
 /// Data to fit: rows of inputs and one response.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
+    /// The input columns.
     pub inputs: Vec<String>,
+    /// The response column.
     pub response: String,
+    /// The inputs' values, one row per data point.
     pub x: Vec<Vec<f64>>,
+    /// The response's values, one per data point.
     pub y: Vec<f64>,
     /// Data rows (1-based) left out because the sweep marked them failed (`error` column).
     pub skipped: Vec<usize>,

@@ -21,15 +21,20 @@ use crate::numerics::qp;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Family {
+    /// The best of the others by cross-validation.
     Auto,
+    /// A polynomial.
     Poly,
+    /// A radial basis function interpolant.
     Rbf,
+    /// A kriging (Gaussian process) surface.
     Kriging,
 }
 
 /// Options of a fit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitOptions {
+    /// The model family.
     pub family: Family,
     /// Polynomial degree (1–4); `None`: chosen by cross-validation.
     pub degree: Option<usize>,

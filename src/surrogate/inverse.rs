@@ -10,15 +10,20 @@ use crate::numerics::bisect::{bisect, Bisection};
 /// Comparison of a limit on a response.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cmp {
+    /// `<=`.
     Le,
+    /// `>=`.
     Ge,
 }
 
 /// A limit `response <= value` or `response >= value`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limit {
+    /// The response limited.
     pub response: String,
+    /// Which way.
     pub cmp: Cmp,
+    /// The bound, SI.
     pub value: f64,
 }
 
@@ -54,6 +59,7 @@ pub struct InverseAnswer {
     pub binding: Option<String>,
     /// Predictions of every model at the answer.
     pub prediction: BTreeMap<String, f64>,
+    /// The inputs outside a model's box at the answer.
     pub warnings: Vec<Extrapolation>,
 }
 

@@ -63,127 +63,194 @@ pub(crate) const FORMAT: &str = "advisor-surrogate/1";
 /// Errors of fitting and evaluating surrogates; each names the column, row or setting at fault.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SurrogateError {
+    /// A column the data does not have.
     UnknownColumn {
+        /// The column asked for.
         column: String,
+        /// The data's columns, listed.
         available: String,
     },
+    /// A cell that is not a finite number.
     BadValue {
+        /// The data row (1-based).
         row: usize,
+        /// The line in the file.
         line: usize,
+        /// The column.
         column: String,
+        /// The cell as given.
         text: String,
     },
     /// A log fit of a column with a value ≤ 0.
     NonPositive {
+        /// The column.
         column: String,
+        /// The row with the value.
         row: usize,
+        /// The value.
         value: f64,
     },
     /// An input that does not vary over the data.
     Constant {
+        /// The input's column.
         column: String,
+        /// Its one value.
         value: f64,
     },
+    /// Fewer data points than the model's coefficients need.
     TooFewPoints {
+        /// The model (family and degree).
         what: String,
+        /// Its coefficients.
         terms: usize,
+        /// Data points it needs (cross-validation leaves some out).
         need: usize,
+        /// Data points given.
         n: usize,
     },
+    /// No input column given.
     NoInputs,
     /// An input given twice, or also the response.
     RepeatedInput {
+        /// The column.
         column: String,
     },
     /// No row matches the filters (the first filter's column).
     NoRowMatches {
+        /// The first filter's column.
         column: String,
     },
+    /// No data rows for a response.
     NoData {
+        /// The response.
         response: String,
     },
+    /// A polynomial degree outside 1 to 4.
     DegreeOutOfRange {
+        /// The degree given.
         degree: usize,
     },
     /// `degree` with a family other than poly.
     DegreeWithFamily {
+        /// The family given.
         family: Family,
     },
     /// A monotone constraint on a column that is not an input.
     MonotoneNotInput {
+        /// The column.
         column: String,
+        /// The inputs, listed.
         inputs: String,
     },
     /// Shape constraints on more inputs than the grid supports.
     TooManyShapedInputs {
+        /// The number of shaped inputs.
         dim: usize,
     },
+    /// More points than the dense RBF interpolant handles.
     RbfTooManyPoints {
+        /// Data points given.
         n: usize,
     },
+    /// More points than the kriging likelihood search handles.
     KrigingTooManyPoints {
+        /// Data points given.
         n: usize,
     },
     /// `kernel` or `trend` without `family kriging`.
     KrigingOptionWithFamily,
+    /// A kriging trend degree outside 0 to 2.
     TrendOutOfRange {
+        /// The degree given.
         degree: usize,
     },
     /// No candidate meets the shape constraints (every one was a kriging surface that breaks
     /// them at the grid).
     ShapeNotMet {
+        /// The response.
         response: String,
     },
+    /// Shape constraints asked of an RBF fit (they constrain polynomial fits).
     ShapedRbf,
+    /// A fit failed numerically.
     Numerical {
+        /// The response.
         response: String,
+        /// The model being fitted.
         what: String,
+        /// The numerical failure.
         cause: String,
     },
+    /// A file that is not a model file.
     NotAModelFile {
+        /// Why it is not.
         cause: String,
     },
+    /// A model file of another format.
     WrongFormat {
+        /// The format found.
         found: String,
     },
     /// A model whose parts do not fit together.
     Malformed {
+        /// The response of the model.
         response: String,
+        /// Which part does not fit.
         what: &'static str,
     },
+    /// An inverse question without a limit (`subject_to`).
     NoLimits,
+    /// A limit on a response the model file has no model of.
     NoModelOf {
+        /// The response.
         response: String,
+        /// The responses the file has, listed.
         available: String,
     },
+    /// The input solved for is not an input of a model.
     NotAnInput {
+        /// The input solved for.
         var: String,
+        /// The model's response.
         response: String,
+        /// The model's inputs, listed.
         inputs: String,
     },
     /// The input solved for is also fixed.
     SolvedForIsFixed {
+        /// The input.
         var: String,
     },
+    /// No value given for an input of a model.
     MissingInput {
+        /// The input.
         input: String,
+        /// The model's response.
         response: String,
+        /// The model's inputs, listed.
         inputs: String,
     },
     /// A value ≤ 0 for an input of a log model.
     NonPositiveAt {
+        /// The input.
         input: String,
+        /// The value given.
         value: f64,
     },
     /// An inverse question has no answer inside the box: the models' boxes do not overlap.
     BoxesDisjoint {
+        /// The input solved for.
         var: String,
     },
     /// An inverse question has no answer inside the box: no value meets the limits.
     NoSolution {
+        /// The input solved for.
         var: String,
+        /// Lower end of the box searched.
         lo: f64,
+        /// Upper end of the box searched.
         hi: f64,
+        /// The limits, as given.
         limits: String,
     },
 }
@@ -398,11 +465,17 @@ pub(crate) fn extend_once<T: PartialEq>(dst: &mut Vec<T>, items: impl IntoIterat
 /// A point outside the box a model was fitted on.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Extrapolation {
+    /// The input outside the box.
     pub input: String,
+    /// Its value, in `unit`.
     pub value: f64,
+    /// The smallest value of the input in the data, in `unit`.
     pub min: f64,
+    /// The largest value of the input in the data, in `unit`.
     pub max: f64,
+    /// The input's SI unit, from its column name.
     pub unit: String,
+    /// The response whose model it is.
     pub response: String,
 }
 

@@ -14,12 +14,15 @@ use crate::numerics::kriging::Kriging;
 /// One input of a model: name, unit, fitted box, transform and scaling.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelInput {
+    /// The input's name.
     pub name: String,
+    /// Its SI unit, from the column name.
     pub unit: String,
     /// Smallest value in the data (box lower edge).
     pub min: f64,
     /// Largest value in the data (box upper edge).
     pub max: f64,
+    /// `linear` or `log`.
     pub transform: Transform,
     /// `u = 2 (t − lo)/(hi − lo) − 1` with `t` the transformed value.
     pub scale: Scale,
@@ -34,8 +37,11 @@ impl ModelInput {
 /// The response of a model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Response {
+    /// The response's name.
     pub name: String,
+    /// Its SI unit, from the column name.
     pub unit: String,
+    /// `linear` or `log`.
     pub transform: Transform,
 }
 
@@ -45,17 +51,24 @@ pub struct Response {
 pub enum Surface {
     /// `Σ_k c_k Π_i u_i^{e_ki}`.
     Poly {
+        /// The polynomial's degree.
         degree: usize,
         /// Exponent vector of each term, in the order of `inputs`.
         terms: Vec<Vec<u32>>,
+        /// The coefficients, one per term.
         coefficients: Vec<f64>,
     },
     /// `Σ_j w_j ‖u − u_j‖³ + a_0 + Σ_i a_i u_i`.
     Rbf {
+        /// The radial basis function (`cubic`).
         basis: String,
+        /// The smoothing (0: interpolation).
         smoothing: f64,
+        /// The basis functions' centres (scaled inputs).
         centers: Vec<Vec<f64>>,
+        /// Their weights.
         weights: Vec<f64>,
+        /// The linear tail's coefficients `a_0, a_i`.
         tail: Vec<f64>,
     },
     /// `f(u)ᵀβ + Σ_j w_j r(u − u_j)` with a standard error ([`crate::numerics::kriging`]).
@@ -114,19 +127,23 @@ impl Surface {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConstraintKind {
+    /// The response does not decrease along an input.
     NonDecreasing,
+    /// The response is positive.
     Positive,
 }
 
 /// A shape constraint and where it is active at the solution.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConstraintReport {
+    /// Which constraint.
     pub kind: ConstraintKind,
     /// The input of a `non_decreasing` constraint.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub input: Option<String>,
     /// Grid points per input (the grid is the tensor product, ends included).
     pub grid_per_input: usize,
+    /// Grid points in all.
     pub grid_points: usize,
     /// Number of grid points where the constraint is active (multiplier > tol or tight).
     pub active: usize,
@@ -140,8 +157,11 @@ pub struct ConstraintReport {
 /// One candidate tried in the selection, with its cross-validated figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
+    /// The candidate's description.
     pub model: String,
+    /// Cross-validated RMSE.
     pub cv_rmse: f64,
+    /// Cross-validated relative RMSE, %.
     pub cv_rrmse_pct: f64,
     /// Why a candidate with a better score was not chosen (a kriging surface that breaks a
     /// shape constraint at the grid).
@@ -163,24 +183,34 @@ pub enum ErrorBasis {
 /// A fitted, self-describing surrogate model of one response.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Model {
+    /// The response fitted.
     pub response: Response,
+    /// The inputs.
     pub inputs: Vec<ModelInput>,
+    /// How the inputs are scaled and the prediction is formed, as a formula.
     pub scaling: String,
+    /// The fitted surface.
     pub surface: Surface,
+    /// Fit quality.
     pub quality: Quality,
+    /// The shape constraints imposed (`--monotone`, `--positive`) and where they are active.
     pub constraints: Vec<ConstraintReport>,
     /// Every candidate of the selection (only the chosen one when family and degree are given).
     pub selection: Vec<Candidate>,
     /// Data rows fitted and sweep rows skipped as failed.
     pub rows: usize,
+    /// Rows left out (failed points).
     pub skipped_rows: Vec<usize>,
 }
 
 /// A model file: one or more models.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelFile {
+    /// The model file's format name and version (`advisor-surrogate/1`).
     pub format: String,
+    /// The data file fitted.
     pub source: String,
+    /// One model per response.
     pub models: Vec<Model>,
 }
 

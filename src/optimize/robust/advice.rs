@@ -27,7 +27,9 @@ const SUGGESTED_BAND_FRACTION: f64 = 0.1;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Level {
+    /// Needs attention.
     Warning,
+    /// Context.
     Note,
 }
 
@@ -36,61 +38,94 @@ pub enum Level {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Advice {
     /// The ideal liquid goes below the vapour pressure.
-    Cavitation { min_pressure_pa: f64, at: String },
+    Cavitation {
+        /// The lowest chamber pressure (gauge), Pa.
+        min_pressure_pa: f64,
+        /// The envelope point where it happened (`17 kg extend`).
+        at: String,
+    },
     /// The same design with realistic physics.
     RealisticPeak {
         /// The braking peak, Pa.
         peak_pressure_pa: f64,
         /// The cycle's highest pressure with the supply at a stall (what pmax checks), Pa.
         rating_pressure_pa: f64,
+        /// What sets the rating pressure: `braking` or `stall`.
         rating_source: PeakSource,
+        /// The braking time with realistic physics (`None`: the run failed), s.
         braking_time_s: Option<f64>,
+        /// The pressure limit, Pa.
         pmax_pa: f64,
+        /// The envelope point where it happened (`17 kg extend`).
         at: String,
+        /// Whether the real-oil check was waived (`--allow-cavitation`).
         waived: bool,
     },
     /// The real-oil check was waived.
     CavitationAllowed,
     /// A design variable or mass outside the paper's studied range.
     Extrapolation {
+        /// The variable's name (a design variable or `mass`).
         name: &'static str,
+        /// Its value, SI.
         value: f64,
+        /// Lower end of the paper's studied range, SI.
         lo: f64,
+        /// Upper end of the paper's studied range, SI.
         hi: f64,
     },
     /// Limits the answer sits on.
-    ActiveLimits { limits: Vec<ActiveLimit> },
+    ActiveLimits {
+        /// The limits the answer sits on.
+        limits: Vec<ActiveLimit>,
+    },
     /// The stroke margin binds: the test pulse's length and the start position set the answer,
     /// not the hydraulics.
     TestScenario {
+        /// The command pulse's rising edge, s.
         pulse_on_s: f64,
+        /// The command pulse's falling edge (the switch-off) when timed, s.
         pulse_off_s: f64,
+        /// The rod's start, from the cap end, m.
         initial_position_m: f64,
+        /// The cylinder's stroke, m.
         stroke_m: f64,
+        /// The stroke: `extend` or `retract`.
         direction: Direction,
+        /// The rod's mean speed in the steady window before the falling edge (unsigned), m/s.
         steady_speed_m_s: f64,
         /// The band suggested instead, m/s.
         band_m_s: [f64; 2],
     },
     /// The objective's spread at ±1 % of the design.
     Fragile {
+        /// The objective.
         objective: Objective,
+        /// Its value at the design, SI.
         value: f64,
+        /// Its spread at ±1 % of the design, SI.
         spread: f64,
     },
     /// The least fragile design near the best was recommended instead of the best.
     LeastFragile {
+        /// The objective whose fragility is measured.
         objective: Objective,
+        /// Designs within 1 % of the best the fragility rule chose among.
         candidates: usize,
+        /// The best design it passed over.
         alternative: Alternative,
     },
     /// Monte Carlo samples were asked for over an envelope of one scenario: every draw would
     /// be the same run, so none was drawn.
-    SamplesSkipped { samples: usize },
+    SamplesSkipped {
+        /// The Monte Carlo draws asked for.
+        samples: usize,
+    },
     /// How the peak moves with the braking position (`crate::duty`).
     BrakingPosition(crate::duty::PositionCheck),
     /// The highest braking peak at each braking position of the envelope, per direction.
     PositionSpan {
+        /// The stroke: `extend` or `retract`.
         direction: Direction,
         /// (position m, peak Pa), ascending in position.
         peaks: Vec<(f64, f64)>,

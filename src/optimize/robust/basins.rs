@@ -61,6 +61,7 @@ pub(super) fn rejudge_alternatives(
 /// An alternative answer as the outputs show it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BasinAnswer<'a> {
+    /// The alternative design's evaluation.
     pub evaluation: &'a Evaluation,
     /// The limits it sits on (the words of [`ActiveLimit`]).
     pub active_limits: Vec<ActiveLimit>,

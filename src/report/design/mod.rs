@@ -49,7 +49,9 @@ pub const SECTIONS: [&str; 12] = [
 /// A table: header and rows of formatted cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportTable {
+    /// The column headings.
     pub header: Vec<String>,
+    /// The rows, one string per cell as shown.
     pub rows: Vec<Vec<String>>,
 }
 
@@ -59,33 +61,46 @@ pub struct ReportTable {
 /// that a reader (and a test) can check them against the tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
+    /// The figure's name (its file name without `.svg`).
     pub name: String,
+    /// The figure's caption.
     pub caption: String,
+    /// The figure as SVG.
     pub svg: String,
+    /// The point the figure is drawn at, in words.
     pub point: String,
+    /// The numbers the figure states, by name, SI.
     pub values: Vec<(String, f64)>,
 }
 
 /// A piece of a section.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Block {
+    /// A paragraph.
     Text(String),
+    /// A bulleted list.
     List(Vec<String>),
+    /// A table.
     Table(ReportTable),
+    /// A figure.
     Figure(Figure),
 }
 
 /// A section of the report: its heading and its blocks, in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Section {
+    /// Its heading.
     pub heading: String,
+    /// Its blocks in order.
     pub blocks: Vec<Block>,
 }
 
 /// The whole report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
+    /// The report's title.
     pub title: String,
+    /// The sections in order.
     pub sections: Vec<Section>,
     /// The control-program table shown in its section (also written by `--control`).
     pub control: ControlTable,

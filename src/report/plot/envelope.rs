@@ -13,8 +13,11 @@ use crate::numerics::histogram::Histogram;
 /// A marked point of the envelope figure: the worst case, at its mass.
 #[derive(Clone, Debug)]
 pub struct WorstMark {
+    /// The mass of the worst point, kg.
     pub mass_kg: f64,
+    /// The worst value, SI.
     pub value: f64,
+    /// The point in words (`17 kg extend`).
     pub label: String,
 }
 
@@ -99,8 +102,11 @@ pub fn envelope_svg(f: &EnvelopeFigure) -> Result<String, PlotError> {
 /// One panel of [`histogram_svg`].
 #[derive(Clone, Debug)]
 pub struct HistogramPanel<'a> {
+    /// The panel's title.
     pub title: String,
+    /// The x axis' label.
     pub x_label: String,
+    /// The histogram drawn.
     pub histogram: &'a Histogram,
     /// Display units per SI unit of the histogram's values (1e-6 for Pa → MPa).
     pub scale: f64,

@@ -18,13 +18,19 @@ use super::PlotError;
 /// the first y value is the bottom row.
 #[derive(Clone, Debug)]
 pub struct CellGrid {
+    /// The figure's title.
     pub title: String,
+    /// The x axis' label.
     pub x_label: String,
+    /// The y axis' label.
     pub y_label: String,
     /// Label of the colour bar, e.g. "peak pressure (MPa)".
     pub value_label: String,
+    /// The values labelling the columns.
     pub x: Vec<f64>,
+    /// The values labelling the rows (the first is the bottom row).
     pub y: Vec<f64>,
+    /// The cell values, `z[row][column]` (NaN: missing).
     pub z: Vec<Vec<f64>>,
     /// Formats a z value for the cells and the colour bar.
     pub value_format: fn(f64) -> String,

@@ -21,8 +21,11 @@ use super::PlotError;
 /// One line (optionally with point markers) of a panel.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// The series' name in the legend.
     pub label: String,
+    /// The x values.
     pub x: Vec<f64>,
+    /// The y values.
     pub y: Vec<f64>,
     /// Draw the line dashed.
     pub dashed: bool,
@@ -37,15 +40,20 @@ pub struct Series {
 /// y = `x` in [`Panel::hlines`].
 #[derive(Clone, Debug)]
 pub struct Marker {
+    /// Where the line is drawn, in the axis' units.
     pub x: f64,
+    /// Its label.
     pub label: String,
 }
 
 /// One line-plot panel.
 #[derive(Clone, Debug)]
 pub struct Panel {
+    /// The panel's title.
     pub title: String,
+    /// The x axis' label.
     pub x_label: String,
+    /// The y axis' label.
     pub y_label: String,
     /// Series on the left axis.
     pub series: Vec<Series>,

@@ -19,10 +19,15 @@ use std::fmt::Write;
 /// What a move's table shows: the problem and where it came from, the request's spec, the
 /// result and its warnings.
 pub struct MoveView<'a> {
+    /// The problem the move runs on.
     pub problem: &'a Problem,
+    /// Where the problem came from and its fingerprint.
     pub identity: &'a ProblemIdentity,
+    /// The move asked for.
     pub spec: &'a ControlSpec,
+    /// The control result.
     pub result: &'a ControlResult,
+    /// The answer's warnings.
     pub warnings: &'a [String],
     /// What else the answer says: how its peak moves with the braking position.
     pub notes: &'a [String],

@@ -41,16 +41,21 @@ struct Table<'a> {
 
 /// An optimize answer's parts a table shows.
 pub struct OptimizeView<'a> {
+    /// The problem optimised.
     pub problem: &'a Problem,
     /// Where the problem came from and its fingerprint.
     pub identity: &'a ProblemIdentity,
+    /// The search's settings.
     pub settings: &'a Settings,
+    /// The load range, directions and uncertainty the answer holds over.
     pub envelope: &'a Envelope,
+    /// The robust result.
     pub result: &'a RobustResult,
     /// The wall time, when measured.
     pub wall_time_s: Option<f64>,
     /// False for a given design (`report --no-optimize`).
     pub optimized: bool,
+    /// `recommended`, `infeasible` or `no_baseline`.
     pub outcome: OptimizeOutcome,
 }
 

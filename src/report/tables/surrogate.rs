@@ -76,14 +76,17 @@ pub fn fit_report(m: &Model) -> String {
 
 /// What a prediction's table shows.
 pub struct PredictView<'a> {
+    /// The inputs given, SI, by name.
     pub at: &'a BTreeMap<String, f64>,
     /// The solution of an inverse question.
     pub solution: Option<&'a BTreeMap<String, f64>>,
+    /// Each response's value at `at`, SI, by name.
     pub prediction: &'a BTreeMap<String, f64>,
     /// The standard error of each prediction and its basis.
     pub standard_error: Option<(&'a BTreeMap<String, f64>, &'a BTreeMap<String, ErrorBasis>)>,
     /// What binds an inverse question's solution (`None` inside: the box edge).
     pub binding: Option<Option<&'a str>>,
+    /// The inputs outside the data's box.
     pub extrapolation: &'a [String],
 }
 
