@@ -1039,13 +1039,23 @@ fn functions(code: &str) -> Vec<(String, usize, usize)> {
     out
 }
 
-/// The lines of a blanked file outside its test modules.
-fn non_test_lines(code: &str) -> usize {
-    let tests: usize = test_modules(code)
+/// The lines of a file outside its test modules (`code` is `text` blanked), not counting its
+/// `///` doc comments: the crates deny `missing_docs`, and documenting every field and variant
+/// does not put more in a room.
+fn non_test_lines(code: &str, text: &str) -> usize {
+    let tests: Vec<(usize, usize)> = test_modules(code)
         .iter()
-        .map(|&(a, b)| code[a..=b].matches('\n').count())
-        .sum();
-    code.lines().count() - tests
+        .map(|&(a, b)| (line_at(code, a), line_at(code, b)))
+        .collect();
+    code.lines()
+        .zip(text.lines())
+        .enumerate()
+        .filter(|(i, (c, t))| {
+            let in_test = tests.iter().any(|&(a, b)| a < i + 1 && i + 1 <= b);
+            let doc = c.trim().is_empty() && t.trim_start().starts_with("///");
+            !in_test && !doc
+        })
+        .count()
 }
 
 /// The public types a blanked file declares (`pub struct`, `enum`, `trait`, `type`, `union`).
@@ -1081,7 +1091,7 @@ fn check_sizes(
     for (path, text) in files {
         let code = blank(text);
         if library(path) {
-            let n = non_test_lines(&code);
+            let n = non_test_lines(&code, text);
             if n > MAX_FILE_LINES {
                 problems.push(format!(
                     "{path}: {n} lines of non-test code, more than {MAX_FILE_LINES}: split it by what it does"
@@ -1184,6 +1194,20 @@ fn a_long_file_a_long_function_and_a_name_twice_fail() {
     let files = tree(&[("a.rs", &big), ("c.rs", "pub struct A;\n")]);
     let p = check_sizes(&files, &all, &[]);
     has(&p, "a.rs: 1001 lines of non-test code");
+    // Doc comments do not count; other comments, and a test module's first line, do.
+    let documented = format!("{}pub enum A {{}}\n", "/// x\n".repeat(1500));
+    let files = tree(&[("a.rs", &documented)]);
+    assert!(check_sizes(&files, &all, &[]).is_empty());
+    let commented = format!("{}{documented}", "// x\n".repeat(999));
+    let tested = format!(
+        "{commented}#[cfg(test)]\nmod tests {{\n{}}}\n",
+        "fn t() {}\n".repeat(9)
+    );
+    let files = tree(&[("a.rs", &tested)]);
+    has(
+        &check_sizes(&files, &all, &[]),
+        "a.rs: 1001 lines of non-test code",
+    );
     has(&p, "public types named A in a.rs:1001, c.rs:1");
     // A door's file is not the library's: neither its length nor its names count.
     let door = |p: &str| p != "a.rs";
@@ -1498,4 +1522,54 @@ fn a_new_public_item_fails_the_ratchet() {
     assert!(problems[0].starts_with("2 pub fn in the library, more than MAX_PUBLIC_FNS = 1"));
     assert!(problems[1].starts_with("2 pub struct/enum/trait/const/type/static"));
     assert!(problems[1].contains("make the new item pub(crate)"));
+}
+
+/// The crate roots that must deny `missing_docs`: an undocumented public item, field or variant
+/// then fails the build itself (a warning would scroll by).
+const DOCUMENTED_CRATES: [&str; 2] = ["src/lib.rs", "kernel/src/lib.rs"];
+
+/// The roots among `roots` (path, text) that do not deny `missing_docs` in code (a commented
+/// out attribute does not count).
+fn missing_docs_not_denied(roots: &[(&str, String)]) -> Vec<String> {
+    roots
+        .iter()
+        .filter(|(_, text)| !blank(text).contains("#![deny(missing_docs)]"))
+        .map(|(path, _)| {
+            format!("{path}: no #![deny(missing_docs)]: document the new item instead")
+        })
+        .collect()
+}
+
+#[test]
+fn every_public_item_must_be_documented() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let roots: Vec<(&str, String)> = DOCUMENTED_CRATES
+        .iter()
+        .map(|p| {
+            (
+                *p,
+                std::fs::read_to_string(root.join(p)).expect("crate root"),
+            )
+        })
+        .collect();
+    let problems = missing_docs_not_denied(&roots);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn a_crate_root_without_the_deny_fails() {
+    let roots = [
+        (
+            "a.rs",
+            "//! A.\n#![deny(missing_docs)]\npub mod m;\n".to_string(),
+        ),
+        (
+            "b.rs",
+            "//! B.\n// #![deny(missing_docs)]\n#![warn(missing_docs)]\n".to_string(),
+        ),
+    ];
+    assert_eq!(
+        missing_docs_not_denied(&roots),
+        ["b.rs: no #![deny(missing_docs)]: document the new item instead"]
+    );
 }
