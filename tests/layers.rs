@@ -1051,7 +1051,7 @@ fn non_test_lines(code: &str, text: &str) -> usize {
         .zip(text.lines())
         .enumerate()
         .filter(|(i, (c, t))| {
-            let in_test = tests.iter().any(|&(a, b)| a < i + 1 && i + 1 <= b);
+            let in_test = tests.iter().any(|&(a, b)| a <= *i && *i < b);
             let doc = c.trim().is_empty() && t.trim_start().starts_with("///");
             !in_test && !doc
         })
