@@ -2,15 +2,18 @@
 //! report layer only draws them:
 //!
 //! * **Landing**: position and speed against time near the target for the lightest and the
-//!   heaviest load of each direction, under the rule with the centred delay (the middle of the
-//!   scan's window, [`super::centred_delay_s`]; [`crate::simulate::simulate_controlled`]),
-//!   sampled every [`TRACE_STEP_S`] from [`WINDOW_BEFORE_S`] before the falling edge to the stop.
+//!   heaviest load of each direction at the target nearest to and farthest from the start (the
+//!   ends of a target range, [`landing_targets`]), under the rule with the centred delay (the
+//!   middle of the scan's window, [`super::centred_delay_s`];
+//!   [`crate::simulate::simulate_controlled`]), sampled every [`TRACE_STEP_S`] from
+//!   [`WINDOW_BEFORE_S`] before the falling edge to the stop.
 //! * **Landing against the scan offset**: the final position − target of the lightest and the
-//!   heaviest load at every scan offset the checks ran, under each physics (taken from the
-//!   checks: nothing is simulated again).
+//!   heaviest load at the farthest target at every scan offset the checks ran, under each
+//!   physics (taken from the checks: nothing is simulated again).
 //! * **Error across the loads**: the final position − target under the rule (centred delay) at
 //!   [`LOAD_SCAN_POINTS`] masses across the envelope's range (and as far again as
-//!   [`LOAD_SCAN_OVERHANG`] of it beyond each end, where the rule was not proven).
+//!   [`LOAD_SCAN_OVERHANG`] of it beyond each end, where the rule was not proven), at each of
+//!   the envelope's targets (at most [`LOAD_SCAN_TARGETS`] of them, [`scan_targets`]).
 //! * **Cycle time against the tolerance**: the whole `control` search again at the tolerance
 //!   asked times each of [`TOLERANCE_FACTORS`]: the worst cycle time each search reaches (NaN
 //!   where no design lands within it), and the best one known at each tolerance: a design that
@@ -20,10 +23,12 @@
 //!   global: where they differ, the search at that tolerance stopped in a slower design than
 //!   one found at a tighter tolerance.
 
-use super::{centred_delay_s, control, point_problem, ControlResult, ControlSpec, MovePoint};
+use super::{
+    centred_delay_s, control, point_problem, rule_at, ControlResult, ControlSpec, MovePoint,
+};
 use crate::limits::MAX_TRACE_SAMPLES;
 use crate::problem::{Direction, Physics, Problem};
-use crate::simulate::{simulate_controlled, Controller, Options};
+use crate::simulate::{simulate_controlled, Controller, Options, Simulation};
 use rayon::prelude::*;
 
 /// Sampling interval of the landing traces, s.
@@ -34,6 +39,9 @@ pub const WINDOW_BEFORE_S: f64 = 0.05;
 pub const LOAD_SCAN_POINTS: usize = 13;
 /// The error scan reaches this fraction of the envelope's mass range beyond each end.
 pub const LOAD_SCAN_OVERHANG: f64 = 0.25;
+/// The error scan runs at most this many of the envelope's targets (a figure's legend stays
+/// readable).
+pub const LOAD_SCAN_TARGETS: usize = 5;
 /// Tolerances of the cycle-time study, as multiples of the one asked.
 pub const TOLERANCE_FACTORS: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
 
@@ -50,10 +58,12 @@ pub struct LandingTrace {
     pub stop_time_s: f64,
 }
 
-/// Final position − target under the rule across the loads, one direction.
+/// Final position − target under the rule across the loads, one direction and target.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadScan {
     pub direction: Direction,
+    /// The envelope's target the move goes to (or, returning, comes back from), m.
+    pub target_m: f64,
     pub mass_kg: Vec<f64>,
     /// m; NaN where the run failed.
     pub error_m: Vec<f64>,
@@ -89,27 +99,73 @@ pub struct ProgramStudy {
     pub tolerance: ToleranceScan,
 }
 
-/// The lightest and the heaviest load of each direction under the rule.
+/// The targets the landing figures show: the nearest to the start and the farthest (the one
+/// target when there is one).
+pub fn landing_targets(spec: &ControlSpec) -> Vec<f64> {
+    let far = spec.target_m();
+    let (lo, hi) = spec.target_range();
+    let near = if (lo - spec.from_m).abs() < (hi - spec.from_m).abs() {
+        lo
+    } else {
+        hi
+    };
+    if near == far {
+        vec![far]
+    } else {
+        vec![near, far]
+    }
+}
+
+/// The targets of the error scan: every target of the envelope, or [`LOAD_SCAN_TARGETS`] of
+/// them evenly by rank, the ends included.
+pub fn scan_targets(spec: &ControlSpec) -> Vec<f64> {
+    let (t, k) = (&spec.targets_m, LOAD_SCAN_TARGETS);
+    if t.len() <= k {
+        return t.clone();
+    }
+    (0..k).map(|i| t[i * (t.len() - 1) / (k - 1)]).collect()
+}
+
+/// The run of `pt` under the rule re-targeted to its move, with the centred delay: its problem
+/// and the simulation (`None` without a rule for its direction).
+fn run_at(
+    base: &Problem,
+    spec: &ControlSpec,
+    r: &ControlResult,
+    pt: &MovePoint,
+    options: &Options,
+) -> Option<(Problem, Result<Simulation, crate::simulate::SimError>)> {
+    let rule = rule_at(spec, r.best.rule(pt.direction)?, pt);
+    let p = point_problem(base, spec, &r.best.design, pt);
+    let c = Controller::delayed(centred_delay_s(&spec.timing));
+    let sim = simulate_controlled(&p, options, Some(&rule), &c);
+    Some((p, sim))
+}
+
+/// The lightest and the heaviest load of each direction at each landing target under the rule.
 fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LandingTrace> {
     let (lo, hi) = spec.mass_range();
+    let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
+    let targets = landing_targets(spec);
     let points: Vec<MovePoint> = spec
         .directions
         .iter()
         .flat_map(|&direction| {
-            let masses = if lo == hi { vec![lo] } else { vec![lo, hi] };
-            masses
-                .into_iter()
-                .map(move |mass_kg| MovePoint::nominal(mass_kg, direction, spec.target_m()))
+            targets.iter().flat_map({
+                let masses = &masses;
+                move |&t| {
+                    masses
+                        .iter()
+                        .map(move |&mass_kg| MovePoint::nominal(mass_kg, direction, t))
+                }
+            })
         })
         .collect();
     points
         .par_iter()
         .filter_map(|pt| {
-            let rule = r.best.rule(pt.direction)?;
-            let p = point_problem(base, spec, &r.best.design, pt);
-            let c = Controller::delayed(centred_delay_s(&spec.timing));
-            let sim =
-                simulate_controlled(&p, &Options { keep_steps: true }, Some(rule), &c).ok()?;
+            let (p, sim) = run_at(base, spec, r, pt, &Options { keep_steps: true })?;
+            let sim = sim.ok()?;
             let m = &sim.metrics;
             let from = m.switch_off_time_s - WINDOW_BEFORE_S;
             let stop = p.params.pulse_on + m.cycle_time_s;
@@ -129,7 +185,7 @@ fn landings(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<Landin
         .collect()
 }
 
-/// The error scan of each direction (module docs).
+/// The error scan of each direction and target (module docs).
 fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan> {
     let (lo, hi) = spec.mass_range();
     let over = LOAD_SCAN_OVERHANG * (hi - lo).max(0.2 * hi);
@@ -138,23 +194,26 @@ fn scans(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Vec<LoadScan>
     let masses: Vec<f64> = (0..n)
         .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
         .collect();
+    let targets = scan_targets(spec);
     spec.directions
         .iter()
-        .filter_map(|&direction| {
-            let rule = r.best.rule(direction)?;
-            let (_, target) = spec.move_of(direction);
+        .flat_map(|&direction| targets.iter().map(move |&t| (direction, t)))
+        .filter_map(|(direction, target_m)| {
+            r.best.rule(direction)?;
             let error_m = masses
                 .par_iter()
                 .map(|&mass_kg| {
-                    let pt = MovePoint::nominal(mass_kg, direction, spec.target_m());
-                    let p = point_problem(base, spec, &r.best.design, &pt);
-                    let c = Controller::delayed(centred_delay_s(&spec.timing));
-                    simulate_controlled(&p, &Options::default(), Some(rule), &c)
-                        .map_or(f64::NAN, |s| s.metrics.final_position_m - target)
+                    let pt = MovePoint::nominal(mass_kg, direction, target_m);
+                    let (_, target) = spec.move_at(&pt);
+                    match run_at(base, spec, r, &pt, &Options::default()) {
+                        Some((_, Ok(s))) => s.metrics.final_position_m - target,
+                        _ => f64::NAN,
+                    }
                 })
                 .collect();
             Some(LoadScan {
                 direction,
+                target_m,
                 mass_kg: masses.clone(),
                 error_m,
             })
@@ -203,7 +262,8 @@ fn tolerance_scan(base: &Problem, spec: &ControlSpec, r: &ControlResult) -> Tole
     }
 }
 
-/// The lightest and the heaviest nominal load's landings at every offset, each physics.
+/// The lightest and the heaviest nominal load's landings at the farthest target at every
+/// offset, each physics.
 pub fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetScan> {
     let (lo, hi) = spec.mass_range();
     let scan = spec.timing.scan_time_s;

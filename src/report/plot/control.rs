@@ -2,12 +2,15 @@
 //! ([`panels_svg`]) from studies computed below the report layer
 //! ([`crate::control::program`]): the landing of the lightest and heaviest load, the rule with
 //! the envelope points on it, the positioning error across the loads and the cycle time
-//! against the tolerance. Values in display units: mm, m/s, kg, s.
+//! against the tolerance. Values in display units: mm, m/s, kg, s. Each figure's first panel
+//! title names the target(s) it shows (`about`, worded by the report).
 
 use super::{panels_svg, Marker, Panel, PlotError, Series};
 use crate::control::program::{LandingTrace, LoadScan, OffsetScan, ToleranceScan};
+use crate::control::MovePoint;
 use crate::problem::Direction;
 use crate::simulate::SwitchOffRule;
+use crate::units::{format_quantity, Dim};
 
 /// Width of the figures, px.
 const WIDTH: u32 = 900;
@@ -61,16 +64,17 @@ fn load_label(l: &LandingTrace) -> String {
 
 /// (a) position and (b) the settling within `SETTLING_WINDOW_MM` of the target against time,
 /// (c) speed, one line per load; the falling edges marked, the tolerance band around the
-/// target.
+/// target (`target_of` a point: where its move ends).
 pub fn landing_svg(
     landings: &[LandingTrace],
-    target_of: impl Fn(Direction) -> f64,
+    target_of: impl Fn(&MovePoint) -> f64,
     tolerance_m: f64,
+    about: &str,
 ) -> Result<String, PlotError> {
     let position = landings
         .iter()
         .map(|l| {
-            let target = target_of(l.point.direction);
+            let target = target_of(&l.point);
             // Distance to the target, so that both directions share one axis.
             let to_go = l.position_m.iter().map(|x| (x - target) * MM).collect();
             line(load_label(l), l.time_s.clone(), to_go)
@@ -80,7 +84,7 @@ pub fn landing_svg(
     let settling = landings
         .iter()
         .map(|l| {
-            let target = target_of(l.point.direction);
+            let target = target_of(&l.point);
             let first = l
                 .position_m
                 .iter()
@@ -108,7 +112,7 @@ pub fn landing_svg(
         markers: markers.clone(),
         hlines: band(0.0, tolerance_m * MM),
         ..Panel::new(
-            "(a) position near the target",
+            format!("(a) position near the target, {about}"),
             "time (s)",
             "position - target (mm)",
             position,
@@ -136,6 +140,7 @@ pub fn landing_svg(
 pub fn rule_svg(
     rules: &[(Direction, SwitchOffRule)],
     points: &[(Direction, f64, f64)],
+    about: &str,
 ) -> Result<String, PlotError> {
     let mut series = Vec::new();
     for (d, rule) in rules {
@@ -154,7 +159,7 @@ pub fn rule_svg(
         series.push(dots(format!("envelope points, {}", d.name()), &pts));
     }
     let panel = Panel::new(
-        "switch-off lead against the speed measured at switch-off",
+        format!("switch-off lead against the speed measured at switch-off, {about}"),
         "speed at switch-off (m/s)",
         "lead (mm)",
         series,
@@ -162,25 +167,65 @@ pub fn rule_svg(
     panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
 }
 
-/// Final position − target across the loads, the envelope's ends marked, the tolerance band.
+/// Final position − target across the loads, the envelope's ends marked, the tolerance band:
+/// one panel with a line per direction for one target, else a panel per direction with a line
+/// per target.
 pub fn error_across_loads_svg(
     scans: &[LoadScan],
     envelope_kg: (f64, f64),
     tolerance_m: f64,
+    about: &str,
 ) -> Result<String, PlotError> {
-    let series = scans
-        .iter()
-        .map(|s| {
-            let mut l = line(
-                s.direction.name().to_string(),
-                s.mass_kg.clone(),
-                s.error_m.iter().map(|e| e * MM).collect(),
-            );
-            l.markers = true;
-            l
-        })
-        .collect();
-    let panel = Panel {
+    let ranged = scans.iter().any(|s| s.target_m != scans[0].target_m);
+    let series = |of: &[&LoadScan]| {
+        of.iter()
+            .map(|s| {
+                let label = if ranged {
+                    format_quantity(s.target_m, Dim::Length)
+                } else {
+                    s.direction.name().to_string()
+                };
+                let mut l = line(
+                    label,
+                    s.mass_kg.clone(),
+                    s.error_m.iter().map(|e| e * MM).collect(),
+                );
+                l.markers = true;
+                l
+            })
+            .collect()
+    };
+    let mut directions: Vec<Direction> = scans.iter().map(|s| s.direction).collect();
+    directions.dedup();
+    let panels: Vec<Panel> = if ranged {
+        directions
+            .iter()
+            .map(|&d| {
+                let of: Vec<&LoadScan> = scans.iter().filter(|s| s.direction == d).collect();
+                let title = format!("{}, {about} (one line per target)", d.name());
+                error_panel(title, series(&of), envelope_kg, tolerance_m)
+            })
+            .collect()
+    } else {
+        let of: Vec<&LoadScan> = scans.iter().collect();
+        vec![error_panel(
+            about.into(),
+            series(&of),
+            envelope_kg,
+            tolerance_m,
+        )]
+    };
+    panels_svg(&panels, WIDTH, PANEL_HEIGHT)
+}
+
+/// One panel of the error across the loads, `about` its title's end.
+fn error_panel(
+    about: String,
+    series: Vec<Series>,
+    envelope_kg: (f64, f64),
+    tolerance_m: f64,
+) -> Panel {
+    Panel {
         markers: vec![
             Marker {
                 x: envelope_kg.0,
@@ -193,17 +238,20 @@ pub fn error_across_loads_svg(
         ],
         hlines: band(0.0, tolerance_m * MM),
         ..Panel::new(
-            "positioning error under the rule across the loads",
+            format!("positioning error under the rule across the loads, {about}"),
             "mass (kg)",
             "final position - target (mm)",
             series,
         )
-    };
-    panels_svg(&[panel], WIDTH, PANEL_HEIGHT)
+    }
 }
 
 /// The worst cycle time against the tolerance, searched and best known, the one asked marked.
-pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, PlotError> {
+pub fn cycle_time_svg(
+    scan: &ToleranceScan,
+    asked_m: f64,
+    about: &str,
+) -> Result<String, PlotError> {
     let tol: Vec<f64> = scan.tolerance_m.iter().map(|t| t * MM).collect();
     let mut searched = line(
         "the search at this tolerance".into(),
@@ -223,7 +271,7 @@ pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, Plot
             label: "tolerance asked".into(),
         }],
         ..Panel::new(
-            "worst cycle time over the envelope against the positioning tolerance",
+            format!("worst cycle time over the envelope ({about}) against the tolerance"),
             "tolerance (mm)",
             "worst cycle time (s)",
             vec![searched, best],
@@ -234,7 +282,11 @@ pub fn cycle_time_svg(scan: &ToleranceScan, asked_m: f64) -> Result<String, Plot
 
 /// The final position − target of each load and physics against the scan offset, the
 /// tolerance band.
-pub fn offsets_svg(scans: &[OffsetScan], tolerance_m: f64) -> Result<String, PlotError> {
+pub fn offsets_svg(
+    scans: &[OffsetScan],
+    tolerance_m: f64,
+    about: &str,
+) -> Result<String, PlotError> {
     let series = scans
         .iter()
         .map(|s| {
@@ -255,7 +307,7 @@ pub fn offsets_svg(scans: &[OffsetScan], tolerance_m: f64) -> Result<String, Plo
     let panel = Panel {
         hlines: band(0.0, tolerance_m * MM),
         ..Panel::new(
-            "landing against the offset of the PLC's scan",
+            format!("landing against the offset of the PLC's scan, {about}"),
             "first scan after the rising edge (ms)",
             "final position - target (mm)",
             series,
