@@ -342,6 +342,64 @@ fn control_job_answers_what_the_cli_prints() {
 }
 
 #[test]
+fn control_job_takes_a_target_range_as_the_cli_does() {
+    let s = Server::start(&[]);
+    // The page's Control form sends the target field as typed: a range goes to the request.
+    let body = json!({"from": "100mm", "target": "300mm..600mm", "pmax": PAPER_PMAX,
+        "mass": "17kg..57kg", "mass_points": 2, "direction": "extend,retract",
+        "free": "opening,response_time", "max_evaluations": 30});
+    let (done, _) = s.job("/api/control", &body);
+    assert_eq!(done["status"], 200, "{done}");
+    assert_eq!(done["exit_code"], 0, "{done}");
+    let command = done["command"].as_str().unwrap();
+    assert!(command.contains("--target 300mm..600mm"), "{command}");
+    let r = &done["result"];
+    assert_eq!(r["results"]["targets_m"], json!([0.3, 0.45, 0.6]), "{r}");
+    assert_eq!(r["target_range_m"], json!([0.3, 0.6]));
+    assert_eq!(
+        r["target_m"], 0.6,
+        "the view's move goes to the farthest target"
+    );
+    let (code, out) = cli(&[
+        "control",
+        "--from",
+        "100mm",
+        "--target",
+        "300mm..600mm",
+        "--pmax",
+        PAPER_PMAX,
+        "--mass",
+        "17kg..57kg",
+        "--mass-points",
+        "2",
+        "--direction",
+        "extend,retract",
+        "--free",
+        "opening,response_time",
+        "--max-evaluations",
+        "30",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0);
+    assert_eq!(*r, serde_json::from_str::<Value>(&out).unwrap());
+    // The view under the rule file (the answer without its results): the move to 600 mm.
+    let mut rule = r.clone();
+    rule.as_object_mut().unwrap().remove("results");
+    let v = s.post("/api/view", &json!({ "rule": rule, "mass": "37kg" }));
+    assert_eq!(v.status, 200, "{}", v.body);
+    let v = v.json();
+    assert!(
+        v["rule_lines"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("rule: target 600.000 mm"),
+        "{v}"
+    );
+    assert_eq!(v["message"], Value::Null, "{v}");
+}
+
+#[test]
 fn bad_input_is_400_with_the_key_and_the_range_as_the_cli_says_it() {
     let s = Server::start(&[]);
     // (request, the command line's flags for it, the key named)

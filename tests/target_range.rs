@@ -3,8 +3,9 @@
 //! range at every mass (replayed with `simulate --rule` at the range's ends and middle and at a
 //! mass between the envelope's), a replay outside the range exits 1 naming the target, a sealed
 //! file with an edited range is refused, the function block accepts the proven targets only,
-//! every answer says how the peak moves with the braking position, and `--switch-off-at` is
-//! refused with the advice to give a target range.
+//! every answer says how the peak moves with the braking position, the report shows the range
+//! (its landings at both ends, the error across the loads per target, the targets named in
+//! every figure), and `--switch-off-at` is refused with the advice to give a target range.
 
 use crate::common;
 use common::st::{Block, Val};
@@ -14,14 +15,19 @@ use serde_json::{json, Value};
 const PMAX_PA: f64 = 20.63e6;
 
 /// A small target-range case (two masses, two free variables, a short search, both
-/// directions), run once per test process: its directory (rule.json, rule.st) and its JSON.
+/// directions), run once per test process: its directory (rule.json, rule.st, report/) and its
+/// JSON.
 fn ranged() -> (&'static std::path::Path, &'static Value) {
     static CASE: std::sync::OnceLock<(std::path::PathBuf, Value)> = std::sync::OnceLock::new();
     let (dir, v) = CASE.get_or_init(|| {
         let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("target-range-case");
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let (out, st) = (dir.join("rule.json"), dir.join("rule.st"));
+        let (out, st, report) = (
+            dir.join("rule.json"),
+            dir.join("rule.st"),
+            dir.join("report"),
+        );
         let v = json_of(&[
             "control",
             "--from",
@@ -44,6 +50,8 @@ fn ranged() -> (&'static std::path::Path, &'static Value) {
             out.to_str().unwrap(),
             "--out-st",
             st.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
             "--format",
             "json",
         ]);
@@ -120,6 +128,91 @@ fn a_target_range_is_a_dimension_of_the_envelope_and_the_rule_file_carries_it() 
         .map(|k| by_step[k].as_u64().unwrap())
         .sum();
     assert_eq!(r["simulations"].as_u64().unwrap(), sum);
+}
+
+#[test]
+fn the_report_shows_the_range_in_its_json_and_every_figure() {
+    let report = ranged().0.join("report");
+    let text = std::fs::read_to_string(report.join("report.json")).unwrap();
+    let json: Value = serde_json::from_str(&text).unwrap();
+    let sections = json["sections"].as_array().unwrap();
+    // Every figure's caption and every figure names the target(s) it shows.
+    let figures: Vec<&Value> = sections
+        .iter()
+        .flat_map(|s| s["blocks"].as_array().unwrap())
+        .filter_map(|b| b.get("figure"))
+        .collect();
+    let names: Vec<&str> = figures
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "rule",
+            "landing-nearest",
+            "landing-farthest",
+            "landing-offsets",
+            "error-across-loads",
+            "cycle-time-tolerance"
+        ]
+    );
+    let svg = |name: &str| {
+        let s = std::fs::read_to_string(report.join(format!("{name}.svg"))).unwrap();
+        common::svg::assert_readable(name, &s);
+        s
+    };
+    for f in &figures {
+        let (name, caption) = (f["name"].as_str().unwrap(), f["caption"].as_str().unwrap());
+        let figure = svg(name);
+        let named: &[&str] = match name {
+            "landing-nearest" => &["100 mm → 300 mm and back (nearest target)"],
+            "landing-farthest" | "landing-offsets" => {
+                &["100 mm → 600 mm and back (farthest target)"]
+            }
+            _ => &["targets 300 mm .. 600 mm"],
+        };
+        for n in named {
+            assert!(caption.contains(n), "{name}: {n} in {caption}");
+            assert!(figure.contains(n), "{name}: {n} not in the figure");
+        }
+    }
+    // The landings: the lightest and heaviest load each way at each end.
+    for name in ["landing-nearest", "landing-farthest"] {
+        let s = svg(name);
+        for label in ["17 kg, extend", "57 kg, retract"] {
+            assert!(s.contains(label), "{name}: {label}");
+        }
+    }
+    // The error across the loads: a line per target in each direction's panel.
+    let error = svg("error-across-loads");
+    let texts: Vec<&str> = error.lines().map(str::trim).collect();
+    for label in ["300 mm", "450 mm", "600 mm"] {
+        assert_eq!(texts.iter().filter(|t| **t == label).count(), 2, "{label}");
+    }
+    for label in ["extend, targets", "retract, targets"] {
+        assert!(error.contains(label), "{label}");
+    }
+    // The tables: the error across the loads and every point with their target.
+    let tables: Vec<&Value> = sections
+        .iter()
+        .flat_map(|s| s["blocks"].as_array().unwrap())
+        .filter_map(|b| b.get("table"))
+        .filter(|t| t["header"].as_array().unwrap().contains(&json!("target")))
+        .collect();
+    assert_eq!(tables.len(), 2, "{text}");
+    for t in tables {
+        let targets: Vec<&str> = t["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r[1].as_str().unwrap())
+            .collect();
+        for end in ["300 mm", "450 mm", "600 mm"] {
+            assert!(targets.contains(&end), "{end}: {targets:?}");
+        }
+    }
+    assert!(text.contains("Move 100 mm → 300 mm .. 600 mm (3 targets)"));
 }
 
 /// `simulate --rule` of the case with `extra`: exit status, the JSON's `rule`, stderr.
