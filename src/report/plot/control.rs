@@ -271,7 +271,9 @@ pub fn cycle_time_svg(
             label: "tolerance asked".into(),
         }],
         ..Panel::new(
-            format!("worst cycle time over the envelope ({about}) against the tolerance"),
+            format!(
+                "worst cycle time over the envelope ({about}) against the positioning tolerance"
+            ),
             "tolerance (mm)",
             "worst cycle time (s)",
             vec![searched, best],
