@@ -2,7 +2,7 @@
 // it loads; moving the response-time slider changes the braking time and the plotted curve; the
 // metrics it shows are `advisor simulate --format json`'s for the design it shows (run as the
 // command line the page gives); Optimize and Control move the sliders onto the command line's
-// recommendation. Served with a problem file that is not the paper's (problems/press.toml, a
+// recommendation, and Control takes a target range in its target field. Served with a problem file that is not the paper's (problems/press.toml, a
 // 63/36 mm, 500 mm press of 80-160 kg), the page starts at that problem's duty, and its Optimize
 // and Control show their answers (the command line's numbers), Control's with the rule table,
 // the landing errors per load, the Structured Text and the move under the rule. Screenshots:
@@ -183,6 +183,39 @@ try {
     assert.ok(Math.abs(Number(await page.inputValue("#response_time-number")) - d.response_time_s * 1e3) < 1e-9);
   });
 
+  await check("Control takes a target range in its target field: the command line's answer per load and target, the view's move to the farthest target", async () => {
+    await page.fill("#move-target", "300mm..600mm");
+    await page.click("#control");
+    await page.waitForFunction(() => document.body.dataset.jobDone === "3", null, { timeout: 120000 });
+    const command = await page.textContent("#cmd-job");
+    assert.match(command, /^advisor control --from 100mm --target 300mm\.\.600mm --tolerance 0.5mm --pmax 20.63MPa /);
+    const cli = runShown(command);
+    assert.deepEqual(cli.results.targets_m, [0.3, 0.45, 0.6]);
+    assert.match(await page.textContent("#answer-title"), /^Control: move 100\.0 → 300\.0 \.\. 600\.0 mm \(3 targets\) ±0\.500 mm/);
+    const answer = await page.textContent("#answer-body");
+    assert.ok(answer.includes(`worst cycle time ${cli.results.worst_cycle_time_s.toFixed(4)} s`), "the worst cycle time");
+    for (const r of cli.rules) {
+      for (const lead of r.leads_m) assert.ok(answer.includes((lead * 1e3).toFixed(3)), `the lead ${lead} m`);
+    }
+    const rows = await page.evaluate(() => {
+      const head = [...document.querySelectorAll("#answer-body h3")].find(e => e.textContent.startsWith("landing error per load and target"));
+      const t = head.nextElementSibling;
+      return { head: [...t.querySelectorAll("th")].map(c => c.textContent), rows: [...t.querySelectorAll("tr")].slice(1).map(r => [...r.children].map(c => c.textContent)) };
+    });
+    const col = rows.head.indexOf("move mm");
+    assert.ok(col > 0, `a move column: ${rows.head}`);
+    assert.equal(rows.rows.length, cli.results.points.length);
+    const moves = rows.rows.map(r => r[col]);
+    for (const t of ["300.0", "375.0", "450.0", "525.0", "600.0"]) assert.ok(moves.includes(`100.0 → ${t}`), `the move to ${t} mm: ${moves}`);
+    const points = [...cli.results.points].sort((a, b) => a.direction.localeCompare(b.direction) || a.mass_kg - b.mass_kg || a.start_m - b.start_m || a.target_m - b.target_m);
+    points.forEach((p, i) => assert.equal(rows.rows[i][3], `${(p.error_min_m * 1e3).toFixed(4)} .. ${(p.error_max_m * 1e3).toFixed(4)}`));
+    // The Structured Text of the range: the proven targets.
+    await page.waitForFunction(() => document.getElementById("st-text").textContent.includes("EXT_TARGET_MIN_MM"), null, { timeout: 10000 });
+    await page.waitForFunction(() => document.body.dataset.view === "move" && document.getElementById("cmd-view").textContent.includes("--rule"), null, { timeout: 20000 });
+    assert.match(await page.textContent("#view-title"), /^Move 100\.0 → 600\.0 mm under the rule \(extend, /);
+    await page.fill("#move-target", "600");
+  });
+
   await check("the page loaded nothing from elsewhere and raised no script error", async () => {
     assert.deepEqual(external, []);
     assert.deepEqual(errors, []);
@@ -197,7 +230,7 @@ try {
     await page.fill("#env-hi", "57");
     await page.check("#env-retract");
     await page.click("#optimize");
-    await page.waitForFunction(() => document.body.dataset.jobDone === "3", null, { timeout: 60000 });
+    await page.waitForFunction(() => document.body.dataset.jobDone === "4", null, { timeout: 60000 });
     await page.waitForTimeout(3000);
     await page.screenshot({ path: path.join(root, "docs/serve.png"), fullPage: true });
   }
