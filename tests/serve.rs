@@ -360,27 +360,10 @@ fn control_job_takes_a_target_range_as_the_cli_does() {
         r["target_m"], 0.6,
         "the view's move goes to the farthest target"
     );
-    let (code, out) = cli(&[
-        "control",
-        "--from",
-        "100mm",
-        "--target",
-        "300mm..600mm",
-        "--pmax",
-        PAPER_PMAX,
-        "--mass",
-        "17kg..57kg",
-        "--mass-points",
-        "2",
-        "--direction",
-        "extend,retract",
-        "--free",
-        "opening,response_time",
-        "--max-evaluations",
-        "30",
-        "--format",
-        "json",
-    ]);
+    let mut args = vec!["control"];
+    args.extend(crate::common::TARGET_RANGE_CASE);
+    args.extend(["--format", "json"]);
+    let (code, out) = cli(&args);
     assert_eq!(code, 0);
     assert_eq!(*r, serde_json::from_str::<Value>(&out).unwrap());
     // The view under the rule file (the answer without its results): the move to 600 mm.

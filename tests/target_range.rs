@@ -14,9 +14,8 @@ use serde_json::{json, Value};
 
 const PMAX_PA: f64 = 20.63e6;
 
-/// A small target-range case (two masses, two free variables, a short search, both
-/// directions), run once per test process: its directory (rule.json, rule.st, report/) and its
-/// JSON.
+/// The small target-range case ([`TARGET_RANGE_CASE`]), run once per test process: its
+/// directory (rule.json, rule.st, report/) and its JSON.
 fn ranged() -> (&'static std::path::Path, &'static Value) {
     static CASE: std::sync::OnceLock<(std::path::PathBuf, Value)> = std::sync::OnceLock::new();
     let (dir, v) = CASE.get_or_init(|| {
@@ -28,24 +27,9 @@ fn ranged() -> (&'static std::path::Path, &'static Value) {
             dir.join("rule.st"),
             dir.join("report"),
         );
-        let v = json_of(&[
-            "control",
-            "--from",
-            "100mm",
-            "--target",
-            "300mm..600mm",
-            "--pmax",
-            "20.63MPa",
-            "--mass",
-            "17kg..57kg",
-            "--mass-points",
-            "2",
-            "--direction",
-            "extend,retract",
-            "--free",
-            "opening,response_time",
-            "--max-evaluations",
-            "30",
+        let mut args = vec!["control"];
+        args.extend(TARGET_RANGE_CASE);
+        args.extend([
             "--out",
             out.to_str().unwrap(),
             "--out-st",
@@ -55,6 +39,7 @@ fn ranged() -> (&'static std::path::Path, &'static Value) {
             "--format",
             "json",
         ]);
+        let v = json_of(&args);
         (dir, v)
     });
     (dir.as_path(), v)

@@ -24,6 +24,27 @@ pub const SPEC_METRIC_KEYS: [&str; 7] = [
 /// value: the limit most tests design for.
 pub const PAPER_PMAX: &str = "20.63MPa";
 
+/// A small target-range control case (two masses, two free variables, a short search, both
+/// directions): `control`'s options after the command's name.
+pub const TARGET_RANGE_CASE: [&str; 16] = [
+    "--from",
+    "100mm",
+    "--target",
+    "300mm..600mm",
+    "--pmax",
+    PAPER_PMAX,
+    "--mass",
+    "17kg..57kg",
+    "--mass-points",
+    "2",
+    "--direction",
+    "extend,retract",
+    "--free",
+    "opening,response_time",
+    "--max-evaluations",
+    "30",
+];
+
 /// The `advisor` binary of this build.
 pub fn advisor() -> Command {
     Command::cargo_bin("advisor").expect("binary built")
