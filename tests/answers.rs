@@ -8,15 +8,7 @@ use crate::common;
 use crate::common::PAPER_PMAX;
 use serde_json::Value;
 
-use common::{run_advisor as run, run_advisor_json as json};
-
-fn strings(v: &Value) -> Vec<String> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("not an array: {v}"))
-        .iter()
-        .map(|s| s.as_str().expect("a sentence").to_string())
-        .collect()
-}
+use common::{run_advisor as run, run_advisor_json as json, strings_of};
 
 /// A phrase of two words (letters only, four or more each) said twice in `s`: the output's
 /// "realistic physics ... realistic physics".
@@ -40,7 +32,7 @@ fn repeated_phrase(s: &str) -> Option<String> {
 }
 
 /// Each item one sentence (no ". " inside), no phrase said twice.
-fn check_items(items: &[String]) {
+fn check_items(items: &[&str]) {
     for w in items {
         assert!(!w.contains(". "), "more than one sentence: {w}");
         assert!(
@@ -68,7 +60,7 @@ fn an_answer_set_by_the_stroke_margin_says_the_test_scenario_set_it() {
         args.extend(extra);
         let (code, v, err) = json(&args);
         assert_eq!(code, 0, "{err}");
-        let notes = strings(&v["notes"]);
+        let notes = strings_of(&v["notes"]);
         let note = notes
             .iter()
             .find(|n| n.contains("test scenario, not the hydraulics"))
@@ -78,7 +70,7 @@ fn an_answer_set_by_the_stroke_margin_says_the_test_scenario_set_it() {
             assert!(note.contains(what), "{what} missing: {note}");
         }
         assert!(
-            !strings(&v["warnings"])
+            !strings_of(&v["warnings"])
                 .iter()
                 .any(|w| w.contains("test scenario")),
             "a note, not a warning"
@@ -188,7 +180,7 @@ fn frontiers_are_one_design_per_row_or_say_so_and_mark_the_recommended_design() 
         .fold(f64::INFINITY, f64::min);
     assert!(least <= best_at_top);
     if best_at_top < answer {
-        let rule = strings(&v["notes"])
+        let rule = strings_of(&v["notes"])
             .into_iter()
             .find(|n| n.contains("fragility rule"))
             .expect("the fragility rule's note");
@@ -244,13 +236,13 @@ fn the_headline_warns_of_nothing_and_notes_the_context() {
     // The required flow: 1.0152 m/s × π/4·(40 mm)² = 76.5 L/min, to 1 %.
     let lpm = v["metrics"]["required_flow_m3_s"].as_f64().unwrap() * 6e4;
     assert!((lpm - 76.5).abs() < 0.765, "{lpm} L/min");
-    let warnings = strings(&v["warnings"]);
+    let warnings = strings_of(&v["warnings"]);
     assert!(
         warnings.iter().all(|w| !w.contains("within pmax")),
         "{warnings:?}"
     );
     assert!(warnings.is_empty(), "{warnings:?}");
-    let notes = strings(&v["notes"]);
+    let notes = strings_of(&v["notes"]);
     assert!(notes.iter().any(|n| n.contains("within pmax")), "{notes:?}");
     assert!(
         notes.iter().any(|n| n.contains("the required speed")),
@@ -262,7 +254,7 @@ fn the_headline_warns_of_nothing_and_notes_the_context() {
     assert!(diagnostics.iter().all(|d| d["level"] == "note"));
     // An answer that does warn: extrapolated, fragile (the realistic run), each warning typed.
     let (_, v, _) = json(&REALISTIC_57);
-    let warnings = strings(&v["warnings"]);
+    let warnings = strings_of(&v["warnings"]);
     assert!(warnings
         .iter()
         .any(|w| w.contains("outside the paper's studied range")));
@@ -320,7 +312,7 @@ fn monte_carlo_over_one_scenario_is_skipped_and_says_what_to_add() {
     assert_eq!(code, 0, "{err}");
     assert!(v.get("reliability").is_none(), "no draws, no statistics");
     assert!(v["evaluations"].as_u64().unwrap() < 2000);
-    let notes = strings(&v["notes"]);
+    let notes = strings_of(&v["notes"]);
     let skipped = notes
         .iter()
         .find(|n| n.contains("no Monte Carlo draws"))

@@ -293,12 +293,7 @@ fn the_real_oil_check_is_on_by_default_and_waived_explicitly() {
         .collect();
     // The real-oil result within pmax is context: a note; the ideal liquid's cavitation and
     // the extrapolation are warnings.
-    let notes: Vec<&str> = v["notes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|w| w.as_str().unwrap())
-        .collect();
+    let notes = crate::common::notes_of(&v);
     // Within pmax with room it is a note; within 95 % of pmax it needs attention: a warning.
     let real_oil_said = notes
         .iter()

@@ -2,7 +2,7 @@
 //! rating pressure, the required flow and the pump's limit, the overrunning load and stick-slip,
 //! against hand values.
 
-use crate::common::{advisor, json_of};
+use crate::common::{advisor, json_of, note_of, notes_of};
 use advisor::metrics::{PeakSource, Warning};
 use advisor::problem::Problem;
 use advisor::simulate::{simulate, Options, Simulation};
@@ -466,12 +466,7 @@ fn a_design_over_braking_positions_keeps_pmax_at_every_one() {
             pt["physics"]
         );
     }
-    let notes: Vec<&str> = v["notes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(|n| n.as_str())
-        .collect();
+    let notes = notes_of(&v);
     assert!(
         notes
             .iter()
@@ -517,13 +512,7 @@ fn the_paper_scenario_says_how_the_peak_moves_with_the_braking_position() {
     // As runs started at 550 mm and 250 mm give them: 46.0 MPa and 13.5 MPa.
     assert!((nearer - 46.0e6).abs() < 0.02 * 46.0e6, "{nearer}");
     assert!((farther - 13.5e6).abs() < 0.02 * 13.5e6, "{farther}");
-    let note = v["notes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(|n| n.as_str())
-        .find(|n| n.starts_with("the braking position sets the peak"))
-        .expect("the note");
+    let note = note_of(&v, |n| n.starts_with("the braking position sets the peak"));
     assert!(
         note.contains("150 mm nearer the end (748.3 mm) it is 46.0"),
         "{note}"
@@ -615,13 +604,7 @@ fn lines_lower_the_peak_as_the_trapped_oil_stiffness_says() {
     let line = &v["duty"]["line"];
     let with_lines = line["with_lines"]["peak_pressure_pa"].as_f64().unwrap();
     assert!((with_lines - m.peak_pressure_pa).abs() < 1e-6 * with_lines);
-    let note = v["notes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(|n| n.as_str())
-        .find(|n| n.starts_with("no line volume"))
-        .expect("the note");
+    let note = note_of(&v, |n| n.starts_with("no line volume"));
     assert!(
         note.contains("would be 6.576 MPa instead of 20.64 MPa"),
         "{note}"
@@ -827,13 +810,7 @@ fn a_response_time_comes_with_its_metering_time_and_valve_kind() {
         assert_eq!(valve["metering_time_s"].as_f64().unwrap(), t, "{t_sp}");
         assert_eq!(valve["kind"], kind, "{t_sp}");
         assert_eq!(valve["other_model"], "first-order");
-        let note = v["notes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(|n| n.as_str())
-            .find(|n| n.contains("spool meters the port over"))
-            .unwrap_or_else(|| panic!("{t_sp}: {}", v["notes"]));
+        let note = note_of(&v, |n| n.contains("spool meters the port over"));
         assert!(note.contains("valve_dead_time"), "{note}");
     }
     // The first-order run is the law's own run.

@@ -93,12 +93,7 @@ fn a_target_range_is_a_dimension_of_the_envelope_and_the_rule_file_carries_it() 
         .fold(0.0, f64::max);
     assert_eq!(r["worst_cycle_time_s"].as_f64().unwrap(), worst);
     // How the peak moves with the braking position, counted in the simulations.
-    let notes: Vec<&str> = r["notes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(Value::as_str)
-        .collect();
+    let notes = crate::common::notes_of(r);
     assert_eq!(notes.len(), 2, "{notes:?}");
     assert!(
         notes.iter().all(|n| n.contains("braking 150 mm")),

@@ -20,6 +20,32 @@ pub const SPEC_METRIC_KEYS: [&str; 7] = [
     "peak_chamber",
 ];
 
+/// The sentences of a JSON array of strings (an answer's `notes` or `warnings`); the test fails
+/// on anything else.
+pub fn strings_of(v: &serde_json::Value) -> Vec<&str> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|s| s.as_str().expect("a sentence"))
+        .collect()
+}
+
+/// The notes of a JSON answer.
+pub fn notes_of(v: &serde_json::Value) -> Vec<&str> {
+    strings_of(&v["notes"])
+}
+
+/// The first note of a JSON answer that `which` picks; the test fails listing the notes when
+/// none does.
+pub fn note_of<'a>(v: &'a serde_json::Value, which: impl Fn(&str) -> bool) -> &'a str {
+    let notes = notes_of(v);
+    notes
+        .iter()
+        .copied()
+        .find(|n| which(n))
+        .unwrap_or_else(|| panic!("no such note among {notes:?}"))
+}
+
 /// The permissible pressure of the paper's Figs. 5-7 (and of the headline command), as a flag
 /// value: the limit most tests design for.
 pub const PAPER_PMAX: &str = "20.63MPa";
