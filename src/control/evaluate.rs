@@ -57,6 +57,11 @@ pub struct Evaluated {
     pub worst_cycle_time_s: f64,
     /// Normalised violation of the limits (0: feasible).
     pub violation: f64,
+    /// Each normalised limit `g ≤ 0` at its worst over the points (peak, landing error and
+    /// spread, stroke margin: [`point_limits`]); the search's models are fitted to them.
+    pub limits: [f64; LIMITS],
+    /// Some point's run under the rule touched a stroke end.
+    pub end_contact: bool,
     /// Simulations run to evaluate it.
     pub simulations: usize,
 }
@@ -88,6 +93,13 @@ impl Evaluated {
             .iter()
             .map(|p| p.landing.speed_m_s)
             .fold(0.0, f64::max)
+    }
+
+    /// The objective and the limits the search's models are fitted to; `None` for a design
+    /// whose runs failed or touched a stroke end (no model can tell why).
+    pub(crate) fn model_values(&self) -> Option<(f64, Vec<f64>)> {
+        (self.failure.is_none() && !self.end_contact && self.worst_cycle_time_s.is_finite())
+            .then(|| (self.worst_cycle_time_s, self.limits.to_vec()))
     }
 
     /// The rule of `direction`.
@@ -166,16 +178,18 @@ fn run_rules(
         .collect()
 }
 
-/// The normalised violation of one point's run under the rule (module docs, step 3): the peak
+/// The limits of a design, each normalised as `g ≤ 0`.
+pub(crate) const LIMITS: usize = 3;
+
+/// The normalised limits of one point's run under the rule (module docs, step 3): the peak
 /// against [`DESIGN_PEAK_FRACTION`] of pmax, the error and the scan's spread against
 /// [`DESIGN_TOLERANCE_FRACTION`] of the tolerance, the stroke margin.
-fn point_violation(spec: &ControlSpec, m: &Metrics, error_m: f64, spread_m: f64) -> f64 {
-    let g = [
+fn point_limits(spec: &ControlSpec, m: &Metrics, error_m: f64, spread_m: f64) -> [f64; LIMITS] {
+    [
         m.rating_pressure_pa / (DESIGN_PEAK_FRACTION * spec.pmax_pa) - 1.0,
         (error_m.abs() + spread_m) / (DESIGN_TOLERANCE_FRACTION * spec.tolerance_m) - 1.0,
         1.0 - m.stroke_margin_m / spec.stroke_margin_m.max(1e-12),
-    ];
-    g.iter().map(|g| g.max(0.0)).sum::<f64>()
+    ]
 }
 
 /// Fit the rules to the landings, run the rule at every point, and score them (steps 2 and 3
@@ -211,6 +225,8 @@ pub(crate) fn assess(
     };
     let mut results = Vec::with_capacity(ruled.len());
     let mut worst = 0.0f64;
+    let mut limits = [f64::NEG_INFINITY; LIMITS];
+    let mut end_contact = false;
     let first_physics = points.first().map(|p| p.1);
     for (l, run) in ruled {
         let m = match run {
@@ -224,9 +240,14 @@ pub(crate) fn assess(
         let (_, target) = spec.move_at(&l.point);
         let error_m = m.final_position_m - target;
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
-        violation += point_violation(spec, &m, error_m, spread_m);
+        let g = point_limits(spec, &m, error_m, spread_m);
+        violation += g.iter().map(|g| g.max(0.0)).sum::<f64>();
+        for (worst_g, g) in limits.iter_mut().zip(g) {
+            *worst_g = worst_g.max(g);
+        }
         if m.end_contact_time_s.is_some() {
             violation += FAILED_RUN_VIOLATION;
+            end_contact = true;
         }
         if Some(l.physics) == first_physics {
             worst = worst.max(m.cycle_time_s);
@@ -249,6 +270,8 @@ pub(crate) fn assess(
         },
         failure,
         violation,
+        limits,
+        end_contact,
         simulations: count.load(Ordering::Relaxed),
     }
 }

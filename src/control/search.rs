@@ -32,8 +32,10 @@
 use super::{evaluate, ControlError, ControlSpec, Evaluated, MovePoint};
 use crate::numerics::foreign::ForeignError;
 use crate::optimize::{
-    self as optimize, baseline_with, seeded_latin_hypercube, BaselineOutcome, Design, Var,
+    self as optimize, baseline_with, propose, seeded_latin_hypercube, BaselineOutcome, Design,
+    Region, Samples, SplitMix, Var, EI_STOP,
 };
+use crate::numerics::kriging::Hyper;
 use crate::problem::Problem;
 use argmin::core::{
     CostFunction, Error, Executor, IterState, Problem as ArgminProblem, Solver, State,
@@ -43,6 +45,21 @@ use rayon::prelude::*;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
+
+/// Infill evaluations per free variable, at most (the expected-improvement phase).
+pub(crate) const INFILL_PER_VAR: usize = 10;
+/// The models' hyperparameters are fitted again by maximum likelihood when the usable runs
+/// have grown by this factor since the last fit (in between they are kept).
+pub(crate) const REFIT_GROWTH: f64 = 1.2;
+/// The local phase's first trust-region half-width, and its largest, unit cube.
+pub(crate) const LOCAL_RADIUS: f64 = 0.05;
+pub(crate) const LOCAL_RADIUS_MAX: f64 = 0.2;
+/// Improvements running after which the trust region doubles.
+pub(crate) const SUCCESSES_TO_GROW: usize = 3;
+/// Runs without improvement after which it halves.
+pub(crate) const FAILURES_TO_SHRINK: usize = 2;
+/// An improvement of the local phase is at least this fraction of the centre's merit.
+pub(crate) const IMPROVEMENT: f64 = 1e-5;
 
 /// Added to the violation of an infeasible design (module docs), s.
 pub(crate) const INFEASIBLE_OFFSET: f64 = 1e3;
@@ -91,6 +108,21 @@ impl Merit<'_> {
     fn evaluations(&self) -> usize {
         self.cache.lock().map_or(0, |c| c.len())
     }
+
+    /// Every evaluated design as the models' samples, in the order of their points (the cache's
+    /// own order is not reproducible).
+    fn samples(&self) -> Samples {
+        let mut runs: Vec<(Vec<u64>, Option<(f64, Vec<f64>)>)> = self.cache.lock().map_or_else(
+            |_| Vec::new(),
+            |c| c.iter().map(|(k, e)| (k.clone(), e.model_values())).collect(),
+        );
+        runs.sort_by(|a, b| a.0.cmp(&b.0));
+        let mut samples = Samples::default();
+        for (key, values) in runs {
+            samples.push(key.into_iter().map(f64::from_bits).collect(), values);
+        }
+        samples
+    }
 }
 
 impl CostFunction for Merit<'_> {
@@ -132,9 +164,10 @@ pub(crate) struct CompassSearch {
 }
 
 impl CompassSearch {
-    pub(crate) fn new(budget: usize) -> Self {
+    /// A search with first step `step` (unit cube) and `budget` evaluations.
+    pub(crate) fn new(step: f64, budget: usize) -> Self {
         Self {
-            step: INITIAL_STEP,
+            step,
             min_step: MIN_STEP,
             budget,
             used: 0,
@@ -235,7 +268,10 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
         }
         let kv = argmin::kv!("step" => self.step;);
         Ok(match best {
-            Some((y, cy)) => (state.param(y).cost(cy), Some(kv)),
+            Some((y, cy)) => {
+                self.step = (self.step * std::env::var("EXP").map_or(1.0, |v| v.parse().unwrap())).min(INITIAL_STEP);
+                (state.param(y).cost(cy), Some(kv))
+            }
             None => {
                 self.step *= 0.5;
                 (state.param(x).cost(c), Some(kv))
@@ -252,6 +288,144 @@ impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for Compa
             ))
         } else {
             TerminationStatus::NotTerminated
+        }
+    }
+}
+
+/// The expected-improvement phases on the unit cube (module docs): each iteration fits kriging
+/// models of the worst cycle time and of each limit to every design evaluated so far and
+/// evaluates the point of largest constrained expected improvement
+/// ([`crate::optimize::propose`]), over the whole cube (the global phase) or over a trust
+/// region around the best design (the local phase). The global phase stops when the models
+/// expect less than [`EI_STOP`] of the best cycle time twice running. The local phase doubles
+/// its region after [`SUCCESSES_TO_GROW`] improvements running and halves it after
+/// [`FAILURES_TO_SHRINK`] runs that improve nothing (or that the models expect nothing of),
+/// and stops when it is smaller than [`MIN_STEP`] (Eriksson et al. 2019, "Scalable global
+/// optimization via local Bayesian optimization", NeurIPS: TuRBO's trust region). Both stop
+/// after `budget` evaluations.
+struct ExpectedImprovement {
+    budget: usize,
+    used: usize,
+    quiet: usize,
+    hyper: Option<Vec<Hyper>>,
+    /// Usable runs at the last maximum-likelihood fit.
+    fitted_at: usize,
+    rng: SplitMix,
+    /// The local phase's trust region (`None`: the global phase), its centre's merit, and the
+    /// improvements and failures running.
+    region: Option<Region>,
+    centre_merit: f64,
+    successes: usize,
+    failures: usize,
+    stop: Option<&'static str>,
+}
+
+impl ExpectedImprovement {
+    fn new(budget: usize, region: Option<Region>) -> Self {
+        Self {
+            budget,
+            used: 0,
+            quiet: 0,
+            hyper: None,
+            fitted_at: 0,
+            rng: SplitMix(SAMPLE_SEED),
+            region,
+            centre_merit: f64::INFINITY,
+            successes: 0,
+            failures: 0,
+            stop: None,
+        }
+    }
+
+    /// The local phase's bookkeeping after a run of merit `c` at `u` (struct docs).
+    fn update_region(&mut self, u: &[f64], c: f64, expected: bool) {
+        let Some(region) = self.region.as_mut() else {
+            return;
+        };
+        if c < self.centre_merit - IMPROVEMENT * self.centre_merit.abs() {
+            region.centre = u.to_vec();
+            self.centre_merit = c;
+            self.successes += 1;
+            self.failures = 0;
+        } else {
+            self.failures += 1;
+            self.successes = 0;
+        }
+        if !expected && std::env::var("NE").is_ok() {
+            self.failures = self.failures.max(FAILURES_TO_SHRINK);
+        }
+        if self.successes >= SUCCESSES_TO_GROW {
+            region.radius = (2.0 * region.radius).min(LOCAL_RADIUS_MAX);
+            self.successes = 0;
+        } else if self.failures >= FAILURES_TO_SHRINK {
+            region.radius *= 0.5;
+            self.failures = 0;
+        }
+        if region.radius < MIN_STEP {
+            self.stop = Some("trust region below its smallest step");
+        }
+    }
+}
+
+impl<'m> Solver<&'m Merit<'m>, CubeState> for ExpectedImprovement {
+    fn name(&self) -> &str {
+        "constrained expected improvement on kriging models"
+    }
+
+    fn init(
+        &mut self,
+        problem: &mut ArgminProblem<&'m Merit<'m>>,
+        mut state: CubeState,
+    ) -> Result<(CubeState, Option<KV>), Error> {
+        let x = state
+            .take_param()
+            .ok_or_else(|| Error::msg("the infill needs the best candidate"))?;
+        let c = problem.cost(&x)?;
+        self.centre_merit = c;
+        Ok((state.param(x).cost(c), None))
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut ArgminProblem<&'m Merit<'m>>,
+        state: CubeState,
+    ) -> Result<(CubeState, Option<KV>), Error> {
+        let samples = problem
+            .problem
+            .as_ref()
+            .ok_or_else(|| Error::msg("the search's merit is missing"))?
+            .samples();
+        let refit = samples.len() as f64 >= REFIT_GROWTH * self.fitted_at as f64;
+        if refit {
+            self.fitted_at = samples.len();
+        }
+        let region = self.region.clone();
+        let Some((u, relative)) =
+            propose(&samples, &mut self.hyper, refit, region.as_ref(), &mut self.rng)
+        else {
+            self.stop = Some("no model");
+            return Ok((state, None));
+        };
+        let c = problem.cost(&u)?;
+        self.used += 1;
+        let expected = relative >= EI_STOP;
+        self.quiet = if expected { 0 } else { self.quiet + 1 };
+        if self.region.is_some() {
+            self.update_region(&u, c, expected);
+        } else if self.quiet >= 2 {
+            self.stop = Some("no improvement expected");
+        }
+        if self.used >= self.budget {
+            self.stop = Some("budget spent");
+        }
+        let kv = argmin::kv!("expected improvement" => relative;);
+        Ok((state.param(u).cost(c), Some(kv)))
+    }
+
+    fn terminate(&mut self, _state: &CubeState) -> TerminationStatus {
+        match self.stop {
+            Some(why) => TerminationStatus::Terminated(TerminationReason::SolverExit(why.into())),
+            None => TerminationStatus::NotTerminated,
         }
     }
 }
@@ -357,41 +531,75 @@ pub(crate) fn run(
     order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
     let mut best = (candidates[order[0]].clone(), costs[order[0]]);
     if dim > 0 {
-        let share = spec.max_evaluations.saturating_sub(merit.evaluations()) / LOCAL_STARTS;
-        let answers: Vec<(Cube, f64)> = order
-            .iter()
-            .take(LOCAL_STARTS)
-            .collect::<Vec<_>>()
-            .par_iter()
-            .map(|&&k| local(&merit, candidates[k].clone(), share.max(1)))
-            .collect::<Result<_, _>>()?;
-        for a in answers {
-            if a.1 < best.1 {
-                best = a;
+        let left = |m: &Merit| spec.max_evaluations.saturating_sub(m.evaluations());
+        let t0 = std::time::Instant::now();
+        eprintln!("DBG candidates {} best {}", merit.evaluations(), best.1);
+        let budget = (std::env::var("INF").map_or(INFILL_PER_VAR, |v| v.parse().unwrap()) * dim).min(left(&merit));
+        let mut hyper = None;
+        if budget > 0 {
+            let (found, h) = expected_improvement(&merit, &best.0, budget, None, None)?;
+            hyper = h;
+            if found.1 < best.1 {
+                best = found;
             }
         }
-        for _ in 0..RESTARTS {
-            let left = spec.max_evaluations.saturating_sub(merit.evaluations());
-            if left == 0 {
-                break;
+        eprintln!("DBG infill {} best {} t {:?}", merit.evaluations(), best.1, t0.elapsed());
+        let budget = left(&merit);
+        if budget > 0 {
+            let region = Region {
+                centre: best.0.clone(),
+                radius: std::env::var("LR").map_or(LOCAL_RADIUS, |v| v.parse().unwrap()),
+            };
+            let (found, _) = expected_improvement(&merit, &best.0, budget, Some(region), hyper)?;
+            if found.1 < best.1 {
+                best = found;
             }
-            let again = local(&merit, best.0.clone(), left)?;
-            if again.1 >= best.1 {
-                break;
-            }
-            best = again;
+            eprintln!("DBG local {} best {} t {:?}", merit.evaluations(), best.1, t0.elapsed());
         }
     }
     finish(merit, &best.0, edge_runs)
+}
+
+/// One expected-improvement phase from `start` (`region`: the local phase's trust region;
+/// `hyper`: the models' hyperparameters so far): its best point and merit, and the models'
+/// hyperparameters at its end.
+fn expected_improvement(
+    merit: &Merit,
+    start: &Cube,
+    budget: usize,
+    region: Option<Region>,
+    hyper: Option<Vec<Hyper>>,
+) -> Result<((Cube, f64), Option<Vec<Hyper>>), ControlError> {
+    let mut solver = ExpectedImprovement::new(budget, region);
+    if let Some(h) = hyper {
+        solver.fitted_at = merit.samples().len();
+        solver.hyper = Some(h);
+    }
+    let result = Executor::new(merit, solver)
+        .configure(|s| s.param(start.clone()).max_iters(budget as u64))
+        .run()
+        .map_err(search_error)?;
+    let best = result
+        .state
+        .get_best_param()
+        .cloned()
+        .ok_or_else(|| ControlError::Internal("the infill kept no point"))?;
+    Ok(((best, result.state.get_best_cost()), result.solver.hyper))
 }
 
 fn search_error(e: Error) -> ControlError {
     ControlError::Search(ForeignError::new("the compass search", e))
 }
 
-/// One compass search from `start` with `budget` polls: its best point and cost.
-fn local(merit: &Merit, start: Cube, budget: usize) -> Result<(Cube, f64), ControlError> {
-    let result = Executor::new(merit, CompassSearch::new(budget))
+/// One compass search from `start` with first step `step` and `budget` polls: its best point
+/// and cost.
+fn local(
+    merit: &Merit,
+    start: Cube,
+    step: f64,
+    budget: usize,
+) -> Result<(Cube, f64), ControlError> {
+    let result = Executor::new(merit, CompassSearch::new(step, budget))
         .configure(|s| s.param(start).max_iters(10_000))
         .run()
         .map_err(search_error)?;

@@ -8,10 +8,10 @@ use super::subspace::Subspace;
 use super::{Evaluation, Var};
 
 /// SplitMix64: a small seeded generator for the sample (reproducible, no dependency).
-pub(super) struct SplitMix(pub(super) u64);
+pub(crate) struct SplitMix(pub(crate) u64);
 impl SplitMix {
     /// The next number, uniform in [0, 1).
-    pub(super) fn next_f64(&mut self) -> f64 {
+    pub(crate) fn next_f64(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -30,6 +30,7 @@ use super::subspace::Subspace;
 use super::Evaluation;
 use crate::numerics::kriging::{self, Hyper, Kernel, Kriging, Start};
 use argmin::core::{Error, Problem, Solver, TerminationReason, TerminationStatus, KV};
+use rayon::prelude::*;
 
 /// Why the phase stops: the models expect no further improvement.
 pub(super) const NO_IMPROVEMENT_EXPECTED: &str = "no improvement expected";
@@ -38,7 +39,7 @@ pub(super) const BUDGET_SPENT: &str = "budget spent";
 
 /// The phase stops when the largest constrained expected improvement of every subspace is below
 /// this fraction of the best objective, twice running.
-pub(super) const EI_STOP: f64 = 1e-3;
+pub(crate) const EI_STOP: f64 = 1e-3;
 /// Random points per free variable the acquisition is maximised over, besides perturbations.
 const ACQUISITION_POINTS_PER_VAR: usize = 400;
 /// Perturbations of each of the best runs, at each of two scales (unit cube).
@@ -52,12 +53,6 @@ const MIN_DISTANCE: f64 = 0.01;
 const FAILED_RUN_DISTANCE: f64 = 0.05;
 /// Restarts of the likelihood's maximisation at a model's first fit.
 const RESTARTS: usize = 3;
-
-/// The kriging models of one subspace: the objective's, then each limit's.
-struct Models {
-    f: Kriging,
-    g: Vec<Kriging>,
-}
 
 /// The phase: the initial sample, then infill.
 pub(super) struct Infill<'a> {
@@ -129,121 +124,195 @@ impl<'a> Infill<'a> {
         self.ranked = ranked;
     }
 
-    /// The models of subspace `si` from the runs `ev` holds there; `None` with too few usable
-    /// runs (fewer than the dimension plus two) or a fit that fails.
-    fn models(
-        &mut self,
-        ev: &Evaluator<'_>,
-        si: usize,
-    ) -> Option<(Models, Vec<Vec<f64>>, Vec<Vec<f64>>, Option<f64>)> {
+    /// The runs `ev` holds in subspace `si`, as the models' samples.
+    fn samples(&self, ev: &Evaluator<'_>, si: usize) -> Samples {
         let sub = &self.subspaces[si];
-        let mut u = Vec::new();
-        let mut f = Vec::new();
-        let mut g: Vec<Vec<f64>> = Vec::new();
-        let mut failed = Vec::new();
-        let mut best: Option<f64> = None;
+        let mut samples = Samples::default();
         for e in ev.all().iter() {
             let Some(p) = sub.coords(&e.design) else {
                 continue;
             };
-            match self.prob.model_values(e) {
-                Some((obj, lim)) => {
-                    if g.is_empty() {
-                        g = vec![Vec::new(); lim.len()];
-                    }
-                    if lim.iter().all(|v| *v <= 0.0) {
-                        best = Some(best.map_or(obj, |b: f64| b.min(obj)));
-                    }
-                    for (k, v) in lim.iter().enumerate() {
-                        g[k].push(*v);
-                    }
-                    f.push(obj);
-                    u.push(p);
-                }
-                None => failed.push(p),
-            }
+            samples.push(p, self.prob.model_values(e));
         }
-        if u.len() < sub.dim() + 2 {
-            return None;
-        }
-        let prev = self.hyper[si].take();
-        let start = |k: usize| match &prev {
-            Some(h) => Start::From(h[k].clone()),
-            None => Start::Restarts(RESTARTS),
-        };
-        let fit = |k: usize, y: &[f64]| Kriging::fit(Kernel::Matern52, 0, &u, y, &start(k)).ok();
-        let fm = fit(0, &f)?;
-        let gm: Vec<Kriging> = g
-            .iter()
-            .enumerate()
-            .map(|(k, y)| fit(k + 1, y))
-            .collect::<Option<_>>()?;
-        let mut h = vec![fm.hyper.clone()];
-        h.extend(gm.iter().map(|m| m.hyper.clone()));
-        self.hyper[si] = Some(h);
-        Some((Models { f: fm, g: gm }, u, failed, best))
-    }
-
-    /// The acquisition at `p`: the constrained expected improvement over `best`, or the
-    /// probability of feasibility without a feasible run.
-    fn acquisition(m: &Models, p: &[f64], best: Option<f64>) -> f64 {
-        let feasible: f64 =
-            m.g.iter()
-                .map(|g| {
-                    let (mu, s2) = g.mean_and_variance(p);
-                    kriging::probability_below(0.0, mu, s2.sqrt())
-                })
-                .product();
-        match best {
-            Some(b) => {
-                let (mu, s2) = m.f.mean_and_variance(p);
-                kriging::expected_improvement(b, mu, s2.sqrt()) * feasible
-            }
-            None => feasible,
-        }
+        samples
     }
 
     /// The next point of subspace `si` and its acquisition (relative to `|f*|` when a feasible
     /// run exists), or `None` without models.
-    fn propose(&mut self, ev: &Evaluator<'_>, si: usize) -> Option<(Vec<f64>, f64, bool)> {
-        let (models, known, failed, best) = self.models(ev, si)?;
-        let dim = self.subspaces[si].dim();
-        let mut cands: Vec<Vec<f64>> = (0..ACQUISITION_POINTS_PER_VAR * dim)
-            .map(|_| (0..dim).map(|_| self.rng.next_f64()).collect())
-            .collect();
-        // The best runs' neighbourhoods: where a basin's bottom is refined.
-        let mut order: Vec<usize> = (0..known.len()).collect();
-        let mean_at = |k: usize| models.f.mean(&known[k]);
-        order.sort_by(|&a, &b| mean_at(a).total_cmp(&mean_at(b)));
-        for &k in order.iter().take(PERTURBED_RUNS) {
-            for scale in PERTURBATION_SCALES {
-                for _ in 0..PERTURBATIONS {
-                    let p: Vec<f64> = known[k]
-                        .iter()
-                        .map(|&x| (x + scale * (2.0 * self.rng.next_f64() - 1.0)).clamp(0.0, 1.0))
-                        .collect();
-                    cands.push(p);
-                }
+    fn propose(&mut self, ev: &Evaluator<'_>, si: usize) -> Option<(Vec<f64>, f64)> {
+        let samples = self.samples(ev, si);
+        propose(&samples, &mut self.hyper[si], true, None, &mut self.rng)
+    }
+}
+
+/// What the models are fitted to: every usable run's unit-cube coordinates, objective and
+/// normalised limits, the failed runs' coordinates, and the best feasible objective.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Samples {
+    u: Vec<Vec<f64>>,
+    f: Vec<f64>,
+    g: Vec<Vec<f64>>,
+    failed: Vec<Vec<f64>>,
+    best: Option<f64>,
+}
+
+impl Samples {
+    /// Usable runs.
+    pub(crate) fn len(&self) -> usize {
+        self.u.len()
+    }
+
+    /// Add the run at `p`: its objective and limits, or `None` for a failed run.
+    pub(crate) fn push(&mut self, p: Vec<f64>, values: Option<(f64, Vec<f64>)>) {
+        let Some((obj, lim)) = values else {
+            self.failed.push(p);
+            return;
+        };
+        if self.g.is_empty() {
+            self.g = vec![Vec::new(); lim.len()];
+        }
+        if lim.iter().all(|v| *v <= 0.0) {
+            self.best = Some(self.best.map_or(obj, |b: f64| b.min(obj)));
+        }
+        for (k, v) in lim.iter().enumerate() {
+            if let Some(gk) = self.g.get_mut(k) {
+                gk.push(*v);
             }
         }
-        let far = |p: &[f64], set: &[Vec<f64>], d: f64| {
-            set.iter()
-                .all(|q| p.iter().zip(q).any(|(a, b)| (a - b).abs() > d))
-        };
-        let (p, a) = cands
-            .into_iter()
-            .filter(|p| far(p, &known, MIN_DISTANCE) && far(p, &failed, FAILED_RUN_DISTANCE))
-            .map(|p| {
-                let a = Self::acquisition(&models, &p, best);
-                (p, a)
-            })
-            .max_by(|a, b| a.1.total_cmp(&b.1))?;
-        let relative = match best {
-            Some(b) => a / b.abs().max(1e-300),
-            None => 1.0,
-        };
-        Some((p, relative, best.is_some()))
+        self.f.push(obj);
+        self.u.push(p);
     }
+}
+
+/// A box of the unit cube the acquisition is maximised over: `centre ± radius` in every
+/// coordinate, cut to the cube (a trust region).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Region {
+    /// Its centre, unit cube.
+    pub(crate) centre: Vec<f64>,
+    /// Its half-width, unit cube.
+    pub(crate) radius: f64,
+}
+
+impl Region {
+    fn bounds(&self, j: usize) -> (f64, f64) {
+        let c = self.centre.get(j).copied().unwrap_or(0.5);
+        ((c - self.radius).max(0.0), (c + self.radius).min(1.0))
+    }
+}
+
+/// The kriging models of the samples: the objective's, then each limit's.
+struct Models {
+    f: Kriging,
+    g: Vec<Kriging>,
+}
+
+/// The models of `s` (warm-started from `hyper`, which receives the new hyperparameters; with
+/// `refit == false`, at `hyper` itself when it holds them); `None` with too few usable runs
+/// (fewer than the dimension plus two) or a fit that fails.
+fn models(s: &Samples, hyper: &mut Option<Vec<Hyper>>, refit: bool) -> Option<Models> {
+    let dim = s.u.first().map_or(0, Vec::len);
+    if s.u.len() < dim + 2 {
+        return None;
+    }
+    let prev = hyper.take();
+    let start = |k: usize| match prev.as_ref().and_then(|h| h.get(k)) {
+        Some(h) if refit => Start::From(h.clone()),
+        Some(h) => Start::Fixed(h.clone()),
+        None => Start::Restarts(RESTARTS),
+    };
+    let fit = |k: usize, y: &[f64]| Kriging::fit(Kernel::Matern52, 0, &s.u, y, &start(k)).ok();
+    let fm = fit(0, &s.f)?;
+    let gm: Vec<Kriging> = s
+        .g
+        .iter()
+        .enumerate()
+        .map(|(k, y)| fit(k + 1, y))
+        .collect::<Option<_>>()?;
+    let mut h = vec![fm.hyper.clone()];
+    h.extend(gm.iter().map(|m| m.hyper.clone()));
+    *hyper = Some(h);
+    Some(Models { f: fm, g: gm })
+}
+
+/// The acquisition at `p`: the constrained expected improvement over `best`, or the
+/// probability of feasibility without a feasible run.
+fn acquisition(m: &Models, p: &[f64], best: Option<f64>) -> f64 {
+    let feasible: f64 =
+        m.g.iter()
+            .map(|g| {
+                let (mu, s2) = g.mean_and_variance(p);
+                kriging::probability_below(0.0, mu, s2.sqrt())
+            })
+            .product();
+    match best {
+        Some(b) => {
+            let (mu, s2) = m.f.mean_and_variance(p);
+            kriging::expected_improvement(b, mu, s2.sqrt()) * feasible
+        }
+        None => feasible,
+    }
+}
+
+/// The point of `region` (the unit cube when `None`) that maximises the acquisition of the
+/// samples' models (module docs), and that maximum relative to `|f*|` (1 without a feasible
+/// run); `None` without models. `hyper` warm-starts the fits and receives their
+/// hyperparameters; with `refit == false` the models keep the hyperparameters `hyper` holds (a
+/// fit is most of an iteration's cost, and they move little from one run to the next).
+pub(crate) fn propose(
+    s: &Samples,
+    hyper: &mut Option<Vec<Hyper>>,
+    refit: bool,
+    region: Option<&Region>,
+    rng: &mut SplitMix,
+) -> Option<(Vec<f64>, f64)> {
+    let models = models(s, hyper, refit)?;
+    let known = &s.u;
+    let dim = known.first().map_or(0, Vec::len);
+    let bounds: Vec<(f64, f64)> = (0..dim)
+        .map(|j| region.map_or((0.0, 1.0), |r| r.bounds(j)))
+        .collect();
+    let mut cands: Vec<Vec<f64>> = (0..ACQUISITION_POINTS_PER_VAR * dim)
+        .map(|_| bounds.iter().map(|(lo, hi)| lo + (hi - lo) * rng.next_f64()).collect())
+        .collect();
+    // The best runs' neighbourhoods: where a basin's bottom is refined.
+    let mut order: Vec<usize> = (0..known.len()).collect();
+    let mean_at = |k: usize| models.f.mean(&known[k]);
+    order.sort_by(|&a, &b| mean_at(a).total_cmp(&mean_at(b)));
+    for &k in order.iter().take(PERTURBED_RUNS) {
+        for scale in PERTURBATION_SCALES {
+            for _ in 0..PERTURBATIONS {
+                let p: Vec<f64> = known[k]
+                    .iter()
+                    .zip(&bounds)
+                    .map(|(&x, &(lo, hi))| {
+                        (x + scale * (2.0 * rng.next_f64() - 1.0)).clamp(lo, hi)
+                    })
+                    .collect();
+                cands.push(p);
+            }
+        }
+    }
+    let far = |p: &[f64], set: &[Vec<f64>], d: f64| {
+        set.iter()
+            .all(|q| p.iter().zip(q).any(|(a, b)| (a - b).abs() > d))
+    };
+    // Scored in parallel, the maximum taken in the candidates' order: the same point as a
+    // sequential pass.
+    let scored: Vec<(Vec<f64>, f64)> = cands
+        .into_par_iter()
+        .filter(|p| far(p, known, MIN_DISTANCE) && far(p, &s.failed, FAILED_RUN_DISTANCE))
+        .map(|p| {
+            let a = acquisition(&models, &p, s.best);
+            (p, a)
+        })
+        .collect();
+    let (p, a) = scored.into_iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let relative = match s.best {
+        Some(b) => a / b.abs().max(1e-300),
+        None => 1.0,
+    };
+    Some((p, relative))
 }
 
 impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Infill<'_> {
@@ -269,7 +338,7 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Infill<'_> {
                 if self.spent[si] >= self.budget[si] {
                     continue;
                 }
-                if let Some((p, relative, _)) = self.propose(ev, si) {
+                if let Some((p, relative)) = self.propose(ev, si) {
                     if relative >= EI_STOP {
                         expects = true;
                     }

@@ -57,7 +57,8 @@ mod trust;
 mod verdict;
 
 pub use envelope::{Envelope, Masses, Positions, Uncertain};
-pub(crate) use global::seeded_latin_hypercube;
+pub(crate) use global::{seeded_latin_hypercube, SplitMix};
+pub(crate) use infill::{propose, Region, Samples, EI_STOP};
 pub use robust::{optimize_envelope, RobustResult, RobustSettings};
 pub use space::{throttle_brief, throttle_statement, DesignSpace, DesignSpaceError};
 pub use summary::{CornerCase, MassCurve};
