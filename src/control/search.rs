@@ -1,41 +1,46 @@
-//! The design search of `control`: a multi-start compass search (Kolda, Lewis & Torczon 2003,
-//! "Optimization by direct search", SIAM Review 45, §3) on the unit cube of the optimizer's
-//! design space, each local search an argmin [`Solver`] run by argmin's [`Executor`].
+//! The design search of `control` on the unit cube of the optimizer's design space: a batch of
+//! candidates, then constrained expected improvement on kriging models, over the whole cube and
+//! then in a trust region around the best design. Each phase is an argmin [`Solver`] run by
+//! argmin's [`Executor`]; every design is simulated (the models only choose where).
 //!
-//! The cost of a point is a feasibility-rules merit (Deb 2000) folded into one number: a
+//! The merit of a point is a feasibility-rules merit (Deb 2000) folded into one number: a
 //! feasible design costs its worst cycle time (seconds, far below `INFEASIBLE_OFFSET`), an
 //! infeasible one `INFEASIBLE_OFFSET + violation`, so every feasible design beats every
-//! infeasible one and infeasible ones compare by their violation. Compass search only compares
-//! costs, so the fold changes nothing but the bookkeeping. Each iteration polls the `2·dim`
-//! points `x ± Δ·e_i` (clamped to the cube) and moves to the best one that improves. When none
-//! does, it polls the `2·dim·(dim − 1)` diagonals `x ± Δ·e_i ± Δ·e_j` before it halves `Δ`
-//! (the extra directions `H_k` of a generating set search, Kolda et al. §3.4): the feasible
-//! designs form a thin wedge between the pressure limit (too short a response time for the
-//! opening) and the tolerance (too long), and both edges are oblique to the axes, so from a
-//! point on an edge every coordinate step either leaves the wedge or is slower, while a
-//! diagonal one runs along the edge. It stops when `Δ` falls below `MIN_STEP` or its
-//! evaluation budget is spent.
+//! infeasible one and infeasible ones compare by their violation. The models are fitted to the
+//! parts, not to the merit: the worst cycle time, and each normalised limit `g_k ≤ 0` at its
+//! worst over the envelope ([`Evaluated::model_values`]); a design that failed enters no model.
 //!
-//! The compass search is local, so it runs from several starts. The candidates are the
-//! pressure edge (for `EDGE_STARTS` response times across their bounds, the largest opening
-//! whose peak stays within pmax at the heaviest load in the forward direction, throttles open:
-//! the fastest designs that are safe for that response time; at response time 0 this is the
-//! optimizer's baseline), the centre of the cube and a seeded Latin hypercube of
-//! `SAMPLES_PER_VAR` points per free variable (McKay, Beckman & Conover 1979), all evaluated
-//! in one parallel batch. The wedge is too thin for the sample alone to land in it often; the
-//! edge starts lie on its pressure side by construction. The
-//! `LOCAL_STARTS` best by the merit start compass searches (in parallel, each with its share
-//! of the budget). The best answer is then searched again from the full first step
-//! (`RESTARTS` at most, while that improves it), which reopens a step that halved early.
-//! Everything is deterministic: the same inputs give the same design.
+//! 1. The candidates, all evaluated in one parallel batch: the pressure edge (for
+//!    `EDGE_STARTS` response times across their bounds, the largest opening whose peak stays
+//!    within pmax at the heaviest load in the forward direction, throttles open: the fastest
+//!    designs that are safe for that response time; at response time 0 this is the
+//!    optimizer's baseline), the centre of the cube and a seeded Latin hypercube of
+//!    `SAMPLES_PER_VAR` points per free variable (McKay, Beckman & Conover 1979). The feasible
+//!    designs form a thin wedge between the pressure limit (too short a response time for the
+//!    opening) and the tolerance (too long); the sample alone seldom lands in it, the edge
+//!    starts lie on its pressure side by construction.
+//! 2. The global phase: `INFILL_PER_VAR` runs per free variable at most, each where the models
+//!    expect the largest feasible improvement over the whole cube (the optimizer's acquisition,
+//!    [`crate::optimize::propose`]; Schonlau, Welch & Jones 1998), until they expect less than
+//!    [`EI_STOP`] of the best cycle time twice running.
+//! 3. The local phase: the same acquisition in a box around the best design, which moves to
+//!    each improvement, doubles after `SUCCESSES_TO_GROW` improvements running and halves after
+//!    `FAILURES_TO_SHRINK` runs without one (TuRBO's trust region: Eriksson et al. 2019,
+//!    NeurIPS), until it is narrower than `MIN_STEP` or the evaluation budget is spent. The
+//!    wedge's edges are oblique to the axes; a model-placed step runs along them, where a poll
+//!    along the axes would leave the wedge.
+//!
+//! The models' hyperparameters are fitted by maximum likelihood when the runs have grown by
+//! `REFIT_GROWTH` since the last fit and kept in between. Everything is deterministic: the same
+//! inputs give the same design.
 
 use super::{evaluate, ControlError, ControlSpec, Evaluated, MovePoint};
 use crate::numerics::foreign::ForeignError;
+use crate::numerics::kriging::Hyper;
 use crate::optimize::{
     self as optimize, baseline_with, propose, seeded_latin_hypercube, BaselineOutcome, Design,
     Region, Samples, SplitMix, Var, EI_STOP,
 };
-use crate::numerics::kriging::Hyper;
 use crate::problem::Problem;
 use argmin::core::{
     CostFunction, Error, Executor, IterState, Problem as ArgminProblem, Solver, State,
@@ -47,7 +52,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// Infill evaluations per free variable, at most (the expected-improvement phase).
-pub(crate) const INFILL_PER_VAR: usize = 10;
+pub(crate) const INFILL_PER_VAR: usize = 5;
 /// The models' hyperparameters are fitted again by maximum likelihood when the usable runs
 /// have grown by this factor since the last fit (in between they are kept).
 pub(crate) const REFIT_GROWTH: f64 = 1.2;
@@ -63,16 +68,10 @@ pub(crate) const IMPROVEMENT: f64 = 1e-5;
 
 /// Added to the violation of an infeasible design (module docs), s.
 pub(crate) const INFEASIBLE_OFFSET: f64 = 1e3;
-/// First poll step, in the unit cube.
-pub(crate) const INITIAL_STEP: f64 = 0.25;
-/// The search stops when the poll step falls below this, in the unit cube.
+/// The local phase stops when its trust region is narrower than this, in the unit cube.
 pub(crate) const MIN_STEP: f64 = 1e-3;
 /// Latin-hypercube candidates per free variable.
 pub(crate) const SAMPLES_PER_VAR: usize = 8;
-/// Compass searches started from the best candidates.
-pub(crate) const LOCAL_STARTS: usize = 3;
-/// Searches again from the best answer, at most.
-pub(crate) const RESTARTS: usize = 2;
 /// Response times of the pressure-edge starts.
 pub(crate) const EDGE_STARTS: usize = 8;
 /// Seed of the Latin hypercube (any fixed number: the search is reproducible).
@@ -114,7 +113,11 @@ impl Merit<'_> {
     fn samples(&self) -> Samples {
         let mut runs: Vec<(Vec<u64>, Option<(f64, Vec<f64>)>)> = self.cache.lock().map_or_else(
             |_| Vec::new(),
-            |c| c.iter().map(|(k, e)| (k.clone(), e.model_values())).collect(),
+            |c| {
+                c.iter()
+                    .map(|(k, e)| (k.clone(), e.model_values()))
+                    .collect()
+            },
         );
         runs.sort_by(|a, b| a.0.cmp(&b.0));
         let mut samples = Samples::default();
@@ -150,145 +153,6 @@ impl CostFunction for &Merit<'_> {
 
     fn cost(&self, u: &Cube) -> Result<f64, Error> {
         (**self).cost(u)
-    }
-}
-
-/// Compass search on the unit cube (module docs).
-#[derive(Debug, Clone)]
-pub(crate) struct CompassSearch {
-    step: f64,
-    min_step: f64,
-    /// Evaluations allowed (polls beyond it are not made).
-    budget: usize,
-    used: usize,
-}
-
-impl CompassSearch {
-    /// A search with first step `step` (unit cube) and `budget` evaluations.
-    pub(crate) fn new(step: f64, budget: usize) -> Self {
-        Self {
-            step,
-            min_step: MIN_STEP,
-            budget,
-            used: 0,
-        }
-    }
-
-    /// Poll `x + Δ·d` (clamped to the cube) for every direction `d`: the best point that
-    /// improves on `c`, if one does.
-    fn poll<O: CostFunction<Param = Cube, Output = f64>>(
-        &mut self,
-        problem: &mut ArgminProblem<O>,
-        x: &Cube,
-        c: f64,
-        directions: &[Cube],
-    ) -> Result<Option<(Cube, f64)>, Error> {
-        let mut best: Option<(Cube, f64)> = None;
-        for d in directions {
-            if self.used >= self.budget {
-                break;
-            }
-            let y: Cube = x
-                .iter()
-                .zip(d)
-                .map(|(xi, di)| (xi + self.step * di).clamp(0.0, 1.0))
-                .collect();
-            if y == *x {
-                continue;
-            }
-            let cy = problem.cost(&y)?;
-            self.used += 1;
-            if cy < c && best.as_ref().is_none_or(|b| cy < b.1) {
-                best = Some((y, cy));
-            }
-        }
-        Ok(best)
-    }
-}
-
-/// `±e_i`, `i = 1..dim`.
-fn coordinate_directions(dim: usize) -> Vec<Cube> {
-    (0..dim)
-        .flat_map(|i| {
-            [1.0, -1.0].map(|s| {
-                let mut d = vec![0.0; dim];
-                d[i] = s;
-                d
-            })
-        })
-        .collect()
-}
-
-/// `±e_i ± e_j`, `i < j`.
-fn diagonal_directions(dim: usize) -> Vec<Cube> {
-    let mut out = Vec::new();
-    for i in 0..dim {
-        for j in i + 1..dim {
-            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                let mut d = vec![0.0; dim];
-                d[i] = si;
-                d[j] = sj;
-                out.push(d);
-            }
-        }
-    }
-    out
-}
-
-impl<O: CostFunction<Param = Cube, Output = f64>> Solver<O, CubeState> for CompassSearch {
-    fn name(&self) -> &str {
-        "compass search"
-    }
-
-    fn init(
-        &mut self,
-        problem: &mut ArgminProblem<O>,
-        mut state: CubeState,
-    ) -> Result<(CubeState, Option<KV>), Error> {
-        let x = state
-            .take_param()
-            .ok_or_else(|| Error::msg("compass search needs a start"))?;
-        let c = problem.cost(&x)?;
-        self.used += 1;
-        Ok((state.param(x).cost(c), None))
-    }
-
-    fn next_iter(
-        &mut self,
-        problem: &mut ArgminProblem<O>,
-        mut state: CubeState,
-    ) -> Result<(CubeState, Option<KV>), Error> {
-        let x = state
-            .take_param()
-            .ok_or_else(|| Error::msg("no current point"))?;
-        let c = state.get_cost();
-        let mut best = self.poll(problem, &x, c, &coordinate_directions(x.len()))?;
-        if best.is_none() {
-            best = self.poll(problem, &x, c, &diagonal_directions(x.len()))?;
-        }
-        let kv = argmin::kv!("step" => self.step;);
-        Ok(match best {
-            Some((y, cy)) => {
-                self.step = (self.step * std::env::var("EXP").map_or(1.0, |v| v.parse().unwrap())).min(INITIAL_STEP);
-                (state.param(y).cost(cy), Some(kv))
-            }
-            None => {
-                self.step *= 0.5;
-                (state.param(x).cost(c), Some(kv))
-            }
-        })
-    }
-
-    fn terminate(&mut self, _state: &CubeState) -> TerminationStatus {
-        if self.step < self.min_step {
-            TerminationStatus::Terminated(TerminationReason::SolverConverged)
-        } else if self.used >= self.budget {
-            TerminationStatus::Terminated(TerminationReason::SolverExit(
-                "evaluation budget spent".into(),
-            ))
-        } else {
-            TerminationStatus::NotTerminated
-        }
     }
 }
 
@@ -338,7 +202,7 @@ impl ExpectedImprovement {
     }
 
     /// The local phase's bookkeeping after a run of merit `c` at `u` (struct docs).
-    fn update_region(&mut self, u: &[f64], c: f64, expected: bool) {
+    fn update_region(&mut self, u: &[f64], c: f64) {
         let Some(region) = self.region.as_mut() else {
             return;
         };
@@ -350,9 +214,6 @@ impl ExpectedImprovement {
         } else {
             self.failures += 1;
             self.successes = 0;
-        }
-        if !expected && std::env::var("NE").is_ok() {
-            self.failures = self.failures.max(FAILURES_TO_SHRINK);
         }
         if self.successes >= SUCCESSES_TO_GROW {
             region.radius = (2.0 * region.radius).min(LOCAL_RADIUS_MAX);
@@ -400,9 +261,13 @@ impl<'m> Solver<&'m Merit<'m>, CubeState> for ExpectedImprovement {
             self.fitted_at = samples.len();
         }
         let region = self.region.clone();
-        let Some((u, relative)) =
-            propose(&samples, &mut self.hyper, refit, region.as_ref(), &mut self.rng)
-        else {
+        let Some((u, relative)) = propose(
+            &samples,
+            &mut self.hyper,
+            refit,
+            region.as_ref(),
+            &mut self.rng,
+        ) else {
             self.stop = Some("no model");
             return Ok((state, None));
         };
@@ -411,7 +276,7 @@ impl<'m> Solver<&'m Merit<'m>, CubeState> for ExpectedImprovement {
         let expected = relative >= EI_STOP;
         self.quiet = if expected { 0 } else { self.quiet + 1 };
         if self.region.is_some() {
-            self.update_region(&u, c, expected);
+            self.update_region(&u, c);
         } else if self.quiet >= 2 {
             self.stop = Some("no improvement expected");
         }
@@ -532,9 +397,7 @@ pub(crate) fn run(
     let mut best = (candidates[order[0]].clone(), costs[order[0]]);
     if dim > 0 {
         let left = |m: &Merit| spec.max_evaluations.saturating_sub(m.evaluations());
-        let t0 = std::time::Instant::now();
-        eprintln!("DBG candidates {} best {}", merit.evaluations(), best.1);
-        let budget = (std::env::var("INF").map_or(INFILL_PER_VAR, |v| v.parse().unwrap()) * dim).min(left(&merit));
+        let budget = (INFILL_PER_VAR * dim).min(left(&merit));
         let mut hyper = None;
         if budget > 0 {
             let (found, h) = expected_improvement(&merit, &best.0, budget, None, None)?;
@@ -543,18 +406,16 @@ pub(crate) fn run(
                 best = found;
             }
         }
-        eprintln!("DBG infill {} best {} t {:?}", merit.evaluations(), best.1, t0.elapsed());
         let budget = left(&merit);
         if budget > 0 {
             let region = Region {
                 centre: best.0.clone(),
-                radius: std::env::var("LR").map_or(LOCAL_RADIUS, |v| v.parse().unwrap()),
+                radius: LOCAL_RADIUS,
             };
             let (found, _) = expected_improvement(&merit, &best.0, budget, Some(region), hyper)?;
             if found.1 < best.1 {
                 best = found;
             }
-            eprintln!("DBG local {} best {} t {:?}", merit.evaluations(), best.1, t0.elapsed());
         }
     }
     finish(merit, &best.0, edge_runs)
@@ -589,26 +450,6 @@ fn expected_improvement(
 
 fn search_error(e: Error) -> ControlError {
     ControlError::Search(ForeignError::new("the compass search", e))
-}
-
-/// One compass search from `start` with first step `step` and `budget` polls: its best point
-/// and cost.
-fn local(
-    merit: &Merit,
-    start: Cube,
-    step: f64,
-    budget: usize,
-) -> Result<(Cube, f64), ControlError> {
-    let result = Executor::new(merit, CompassSearch::new(step, budget))
-        .configure(|s| s.param(start).max_iters(10_000))
-        .run()
-        .map_err(search_error)?;
-    let state = result.state;
-    let best = state
-        .get_best_param()
-        .cloned()
-        .ok_or_else(|| ControlError::Internal("the compass search kept no point"))?;
-    Ok((best, state.get_best_cost()))
 }
 
 /// The evaluated design at `u`, the evaluation count and the simulations.

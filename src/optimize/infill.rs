@@ -51,6 +51,9 @@ const PERTURBED_RUNS: usize = 4;
 /// proposed: the models know it already, or cannot tell why it failed.
 const MIN_DISTANCE: f64 = 0.01;
 const FAILED_RUN_DISTANCE: f64 = 0.05;
+/// Inside a trust region the least distance to a run is this fraction of its half-width, when
+/// that is smaller than [`MIN_DISTANCE`].
+const REGION_MIN_DISTANCE: f64 = 0.25;
 /// Restarts of the likelihood's maximisation at a model's first fit.
 const RESTARTS: usize = 3;
 
@@ -223,12 +226,11 @@ fn models(s: &Samples, hyper: &mut Option<Vec<Hyper>>, refit: bool) -> Option<Mo
     };
     let fit = |k: usize, y: &[f64]| Kriging::fit(Kernel::Matern52, 0, &s.u, y, &start(k)).ok();
     let fm = fit(0, &s.f)?;
-    let gm: Vec<Kriging> = s
-        .g
-        .iter()
-        .enumerate()
-        .map(|(k, y)| fit(k + 1, y))
-        .collect::<Option<_>>()?;
+    let gm: Vec<Kriging> =
+        s.g.iter()
+            .enumerate()
+            .map(|(k, y)| fit(k + 1, y))
+            .collect::<Option<_>>()?;
     let mut h = vec![fm.hyper.clone()];
     h.extend(gm.iter().map(|m| m.hyper.clone()));
     *hyper = Some(h);
@@ -273,7 +275,12 @@ pub(crate) fn propose(
         .map(|j| region.map_or((0.0, 1.0), |r| r.bounds(j)))
         .collect();
     let mut cands: Vec<Vec<f64>> = (0..ACQUISITION_POINTS_PER_VAR * dim)
-        .map(|_| bounds.iter().map(|(lo, hi)| lo + (hi - lo) * rng.next_f64()).collect())
+        .map(|_| {
+            bounds
+                .iter()
+                .map(|(lo, hi)| lo + (hi - lo) * rng.next_f64())
+                .collect()
+        })
         .collect();
     // The best runs' neighbourhoods: where a basin's bottom is refined.
     let mut order: Vec<usize> = (0..known.len()).collect();
@@ -285,14 +292,16 @@ pub(crate) fn propose(
                 let p: Vec<f64> = known[k]
                     .iter()
                     .zip(&bounds)
-                    .map(|(&x, &(lo, hi))| {
-                        (x + scale * (2.0 * rng.next_f64() - 1.0)).clamp(lo, hi)
-                    })
+                    .map(|(&x, &(lo, hi))| (x + scale * (2.0 * rng.next_f64() - 1.0)).clamp(lo, hi))
                     .collect();
                 cands.push(p);
             }
         }
     }
+    // Inside a trust region, a quarter of its half-width: the region must keep room for a run.
+    let min_distance = region.map_or(MIN_DISTANCE, |r| {
+        MIN_DISTANCE.min(REGION_MIN_DISTANCE * r.radius)
+    });
     let far = |p: &[f64], set: &[Vec<f64>], d: f64| {
         set.iter()
             .all(|q| p.iter().zip(q).any(|(a, b)| (a - b).abs() > d))
@@ -301,7 +310,7 @@ pub(crate) fn propose(
     // sequential pass.
     let scored: Vec<(Vec<f64>, f64)> = cands
         .into_par_iter()
-        .filter(|p| far(p, known, MIN_DISTANCE) && far(p, &s.failed, FAILED_RUN_DISTANCE))
+        .filter(|p| far(p, known, min_distance) && far(p, &s.failed, FAILED_RUN_DISTANCE))
         .map(|p| {
             let a = acquisition(&models, &p, s.best);
             (p, a)
