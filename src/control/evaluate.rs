@@ -192,6 +192,17 @@ fn point_limits(spec: &ControlSpec, m: &Metrics, error_m: f64, spread_m: f64) ->
     ]
 }
 
+/// Each limit at its worst over `points` (−∞ without points).
+fn worst_limits(spec: &ControlSpec, points: &[PointLanding]) -> [f64; LIMITS] {
+    points.iter().fold([f64::NEG_INFINITY; LIMITS], |mut worst, p| {
+        let g = point_limits(spec, &p.metrics, p.error_m, p.spread_m);
+        for (w, g) in worst.iter_mut().zip(g) {
+            *w = w.max(g);
+        }
+        worst
+    })
+}
+
 /// Fit the rules to the landings, run the rule at every point, and score them (steps 2 and 3
 /// of the module docs); `count` holds the simulations so far and counts the rule's runs.
 pub(crate) fn assess(
@@ -225,8 +236,6 @@ pub(crate) fn assess(
     };
     let mut results = Vec::with_capacity(ruled.len());
     let mut worst = 0.0f64;
-    let mut limits = [f64::NEG_INFINITY; LIMITS];
-    let mut end_contact = false;
     let first_physics = points.first().map(|p| p.1);
     for (l, run) in ruled {
         let m = match run {
@@ -242,12 +251,8 @@ pub(crate) fn assess(
         let spread_m = scan_spread_m(&spec.timing, l.speed_m_s);
         let g = point_limits(spec, &m, error_m, spread_m);
         violation += g.iter().map(|g| g.max(0.0)).sum::<f64>();
-        for (worst_g, g) in limits.iter_mut().zip(g) {
-            *worst_g = worst_g.max(g);
-        }
         if m.end_contact_time_s.is_some() {
             violation += FAILED_RUN_VIOLATION;
-            end_contact = true;
         }
         if Some(l.physics) == first_physics {
             worst = worst.max(m.cycle_time_s);
@@ -262,7 +267,6 @@ pub(crate) fn assess(
     Evaluated {
         design: *design,
         rules,
-        points: results,
         worst_cycle_time_s: if failure.is_some() {
             f64::INFINITY
         } else {
@@ -270,8 +274,9 @@ pub(crate) fn assess(
         },
         failure,
         violation,
-        limits,
-        end_contact,
+        limits: worst_limits(spec, &results),
+        end_contact: results.iter().any(|p| p.metrics.end_contact_time_s.is_some()),
         simulations: count.load(Ordering::Relaxed),
+        points: results,
     }
 }

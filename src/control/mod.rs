@@ -45,11 +45,12 @@
 //!    must meet pmax and the tolerance too: it decides up to the tolerance away from the
 //!    landing run, and the fastest designs lie on the pressure limit, where that moves the peak.
 //!
-//! The design search ([`search`]) is a multi-start compass search with feasibility rules (each
-//! local search an argmin `Solver`) over the optimizer's design space and bounds
-//! ([`crate::optimize::DesignSpace`]), started from the pressure edge (the optimizer's
-//! baseline bisection, `crate::optimize::baseline_with`, at several response times), the
-//! centre and a Latin hypercube.
+//! The design search ([`search`]) ranks designs by feasibility rules over the optimizer's
+//! design space and bounds ([`crate::optimize::DesignSpace`]): a first batch of the pressure
+//! edge (the optimizer's baseline bisection, `crate::optimize::baseline_with`, at several
+//! response times), the centre and a Latin hypercube, then runs placed by constrained
+//! expected improvement on kriging models, over the whole space and then in a trust region
+//! around the best design (each phase an argmin `Solver`).
 //!
 //! **Checks.** The answer is then simulated under the rule as the PLC applies it
 //! ([`crate::simulate::simulate_controlled`]) at the envelope points and at the masses and

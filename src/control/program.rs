@@ -18,9 +18,9 @@
 //!   asked times each of `TOLERANCE_FACTORS`: the worst cycle time each search reaches (NaN
 //!   where no design lands within it), and the best one known at each tolerance: a design that
 //!   lands within a tighter tolerance lands within a looser one too, at the same cycle time, so
-//!   the best known is the running minimum over the tighter ones. The search is a multi-start
-//!   compass search, global enough that the two agree in the studies we ran, but not proven
-//!   global: where they differ, the search at that tolerance stopped in a slower design than
+//!   the best known is the running minimum over the tighter ones. The search (its
+//!   runs placed by kriging models) is global enough that the two agree in the studies we ran,
+//!   but not proven global: where they differ, the search at that tolerance stopped in a slower design than
 //!   one found at a tighter tolerance.
 
 use super::{
