@@ -194,13 +194,15 @@ fn point_limits(spec: &ControlSpec, m: &Metrics, error_m: f64, spread_m: f64) ->
 
 /// Each limit at its worst over `points` (−∞ without points).
 fn worst_limits(spec: &ControlSpec, points: &[PointLanding]) -> [f64; LIMITS] {
-    points.iter().fold([f64::NEG_INFINITY; LIMITS], |mut worst, p| {
-        let g = point_limits(spec, &p.metrics, p.error_m, p.spread_m);
-        for (w, g) in worst.iter_mut().zip(g) {
-            *w = w.max(g);
-        }
-        worst
-    })
+    points
+        .iter()
+        .fold([f64::NEG_INFINITY; LIMITS], |mut worst, p| {
+            let g = point_limits(spec, &p.metrics, p.error_m, p.spread_m);
+            for (w, g) in worst.iter_mut().zip(g) {
+                *w = w.max(g);
+            }
+            worst
+        })
 }
 
 /// Fit the rules to the landings, run the rule at every point, and score them (steps 2 and 3
@@ -275,7 +277,9 @@ pub(crate) fn assess(
         failure,
         violation,
         limits: worst_limits(spec, &results),
-        end_contact: results.iter().any(|p| p.metrics.end_contact_time_s.is_some()),
+        end_contact: results
+            .iter()
+            .any(|p| p.metrics.end_contact_time_s.is_some()),
         simulations: count.load(Ordering::Relaxed),
         points: results,
     }

@@ -52,7 +52,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// Infill evaluations per free variable, at most (the expected-improvement phase).
-pub(crate) const INFILL_PER_VAR: usize = 5;
+pub(crate) const INFILL_PER_VAR: usize = 8;
 /// The models' hyperparameters are fitted again by maximum likelihood when the usable runs
 /// have grown by this factor since the last fit (in between they are kept).
 pub(crate) const REFIT_GROWTH: f64 = 1.2;
