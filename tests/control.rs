@@ -1098,8 +1098,7 @@ fn control_report_has_every_section_and_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     // Two free variables keep the report's four searches (its own and the tolerance figure's
-    // three) to seconds; the throttle at the top of its box reads "200 mm2 (the top of its search box ..." in the
-    // guide's control block (docs/control.md, tests/readme.rs), where the throttles are free.
+    // three) to seconds.
     let mut args: Vec<&str> = CONTROL.to_vec();
     args.extend([
         "--direction",

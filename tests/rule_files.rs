@@ -403,9 +403,8 @@ fn the_structured_text_names_the_problem_it_was_proven_on() {
 
 #[test]
 fn each_throttle_is_stated_once_the_same_in_the_table_the_json_and_the_structured_text() {
-    // The control study of results/control (results/control/regenerate.sh): its throttles sit
-    // at the top of their search box, as simulated and proven. The page shows the JSON's
-    // statement (tests/browser/page.test.mjs).
+    // The control study of results/control (results/control/regenerate.sh). The page shows the
+    // JSON's statement (tests/browser/page.test.mjs).
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/results/control");
     let read = |f: &str| std::fs::read_to_string(format!("{dir}/{f}")).unwrap();
     let v: Value = serde_json::from_str(&read("rule.json")).unwrap();
@@ -413,10 +412,19 @@ fn each_throttle_is_stated_once_the_same_in_the_table_the_json_and_the_structure
         v["throttles"]["a"].as_str().unwrap(),
         v["throttles"]["b"].as_str().unwrap(),
     );
-    assert!(
-        a.starts_with("200 mm2 (the top of its search box"),
-        "{a}: a throttle at the top of its box"
-    );
+    // Each statement is the area simulated (4 significant digits), and says so when that area
+    // is the top of its search box.
+    for (k, text) in [("a", a), ("b", b)] {
+        let area = v["design"][format!("throttle_{k}_m2")].as_f64().unwrap();
+        let top = v["design"][format!("throttle_{k}_box_top_m2")].as_f64().unwrap();
+        let stated: f64 = text.split_whitespace().next().unwrap().parse().unwrap();
+        assert!((stated * 1e-6 / area - 1.0).abs() < 5e-4, "{text}: {area} m2");
+        assert_eq!(
+            text.contains("(the top of its search box"),
+            area == top,
+            "{text}: {area} m2, box top {top} m2"
+        );
+    }
     let table = read("control.txt");
     assert!(
         table.contains(&format!("  throttle A / B         {a} / {b}\n")),
@@ -427,8 +435,4 @@ fn each_throttle_is_stated_once_the_same_in_the_table_the_json_and_the_structure
         st.contains(&format!("throttle A {a}, throttle B {b}.")),
         "{st}"
     );
-    // The file's design is what was simulated: the areas, not "none".
-    let area = v["design"]["throttle_a_m2"].as_f64().unwrap();
-    assert!((area / 2e-4 - 1.0).abs() < 1e-9, "{area}");
-    assert_eq!(v["design"]["throttle_a_box_top_m2"], 2e-4);
 }
