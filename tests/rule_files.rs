@@ -416,9 +416,14 @@ fn each_throttle_is_stated_once_the_same_in_the_table_the_json_and_the_structure
     // is the top of its search box.
     for (k, text) in [("a", a), ("b", b)] {
         let area = v["design"][format!("throttle_{k}_m2")].as_f64().unwrap();
-        let top = v["design"][format!("throttle_{k}_box_top_m2")].as_f64().unwrap();
+        let top = v["design"][format!("throttle_{k}_box_top_m2")]
+            .as_f64()
+            .unwrap();
         let stated: f64 = text.split_whitespace().next().unwrap().parse().unwrap();
-        assert!((stated * 1e-6 / area - 1.0).abs() < 5e-4, "{text}: {area} m2");
+        assert!(
+            (stated * 1e-6 / area - 1.0).abs() < 5e-4,
+            "{text}: {area} m2"
+        );
         assert_eq!(
             text.contains("(the top of its search box"),
             area == top,

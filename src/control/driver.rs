@@ -170,7 +170,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
     // The answer is judged on its checks (the search's margins, DESIGN_TOLERANCE_FRACTION,
     // are the search's): every offset, every physics.
     let holds = |o: &OffsetRuns| {
-        o.error_min_m.abs().max(o.error_max_m.abs()) <= spec.tolerance_m
+        o.worst_bound_m() <= spec.tolerance_m
             && o.peak_pressure_pa <= spec.pmax_pa
             && o.stroke_margin_m >= spec.stroke_margin_m
             && !o.end_contact

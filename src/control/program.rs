@@ -280,11 +280,15 @@ pub(crate) fn offset_scans(spec: &ControlSpec, r: &ControlResult) -> Vec<OffsetS
                 .map(move |o| (c, o))
         })
         .map(|(c, o)| {
-            let n = o.errors_m.len();
+            let n = o.offsets.max(1);
             OffsetScan {
                 point: c.point,
                 physics: o.physics,
-                offset_s: (0..n).map(|i| scan * i as f64 / n as f64).collect(),
+                offset_s: o
+                    .offset_indices
+                    .iter()
+                    .map(|&i| scan * i as f64 / n as f64)
+                    .collect(),
                 error_m: o.errors_m.clone(),
             }
         })

@@ -28,10 +28,15 @@
 //!    `FAILURES_TO_SHRINK` runs without one (TuRBO's trust region: Eriksson et al. 2019,
 //!    NeurIPS), until it is narrower than `MIN_STEP` or the evaluation budget is spent. The
 //!    wedge's edges are oblique to the axes; a model-placed step runs along them, where a poll
-//!    along the axes would leave the wedge.
+//!    along the axes would leave the wedge. It runs again from the best feasible design at
+//!    least `BASIN_DISTANCE` from every start and answer before (`LOCAL_BASINS` in all): the
+//!    throttles and the opening meter the same flow, so a throttled design with a wide opening
+//!    and an open one with a narrow opening are two basins, and which is faster depends on the
+//!    move.
 //!
-//! The models' hyperparameters are fitted by maximum likelihood when the runs have grown by
-//! `REFIT_GROWTH` since the last fit and kept in between. Everything is deterministic: the same
+//! The models' hyperparameters are fitted by maximum likelihood in the global phase when the
+//! runs have grown by `REFIT_GROWTH` since the last fit, and kept in between and in the local
+//! phase (whose runs are close together and say little about the length scales). Everything is deterministic: the same
 //! inputs give the same design.
 
 use super::{evaluate, ControlError, ControlSpec, Evaluated, MovePoint};
@@ -59,6 +64,10 @@ pub(crate) const REFIT_GROWTH: f64 = 1.2;
 /// The local phase's first trust-region half-width, and its largest, unit cube.
 pub(crate) const LOCAL_RADIUS: f64 = 0.05;
 pub(crate) const LOCAL_RADIUS_MAX: f64 = 0.2;
+/// Basins the local phase searches at most: the best design's, then the best design's at least
+/// `BASIN_DISTANCE` (unit cube, in some coordinate) from every start and answer before.
+pub(crate) const LOCAL_BASINS: usize = 2;
+pub(crate) const BASIN_DISTANCE: f64 = 0.25;
 /// Improvements running after which the trust region doubles.
 pub(crate) const SUCCESSES_TO_GROW: usize = 3;
 /// Runs without improvement after which it halves.
@@ -106,6 +115,33 @@ impl Merit<'_> {
 
     fn evaluations(&self) -> usize {
         self.cache.lock().map_or(0, |c| c.len())
+    }
+
+    /// Every evaluated design and its merit, best first (ties in the order of their points).
+    fn ranked(&self) -> Vec<(Cube, f64)> {
+        let mut runs: Vec<(Cube, f64)> = self.cache.lock().map_or_else(
+            |_| Vec::new(),
+            |c| {
+                c.iter()
+                    .map(|(k, e)| {
+                        (
+                            k.iter().map(|b| f64::from_bits(*b)).collect(),
+                            Self::merit(e),
+                        )
+                    })
+                    .collect()
+            },
+        );
+        runs.sort_by(|a, b| {
+            a.1.total_cmp(&b.1).then_with(|| {
+                a.0.iter()
+                    .zip(&b.0)
+                    .map(|(x, y)| x.total_cmp(y))
+                    .find(|o| o.is_ne())
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+        });
+        runs
     }
 
     /// Every evaluated design as the models' samples, in the order of their points (the cache's
@@ -256,7 +292,8 @@ impl<'m> Solver<&'m Merit<'m>, CubeState> for ExpectedImprovement {
             .as_ref()
             .ok_or_else(|| Error::msg("the search's merit is missing"))?
             .samples();
-        let refit = samples.len() as f64 >= REFIT_GROWTH * self.fitted_at as f64;
+        let refit =
+            self.region.is_none() && samples.len() as f64 >= REFIT_GROWTH * self.fitted_at as f64;
         if refit {
             self.fitted_at = samples.len();
         }
@@ -406,16 +443,34 @@ pub(crate) fn run(
                 best = found;
             }
         }
-        let budget = left(&merit);
-        if budget > 0 {
+        // The local phase in each basin: from the best design, then from the best one far
+        // from every start and answer so far (LOCAL_BASINS at most).
+        let mut visited: Vec<Cube> = Vec::new();
+        let mut start = Some(best.clone());
+        for _ in 0..LOCAL_BASINS {
+            let (Some(from), budget) = (start.take(), left(&merit)) else {
+                break;
+            };
+            if budget == 0 {
+                break;
+            }
             let region = Region {
-                centre: best.0.clone(),
+                centre: from.0.clone(),
                 radius: LOCAL_RADIUS,
             };
-            let (found, _) = expected_improvement(&merit, &best.0, budget, Some(region), hyper)?;
+            let (found, h) =
+                expected_improvement(&merit, &from.0, budget, Some(region), hyper.clone())?;
+            hyper = h.or(hyper);
+            visited.extend([from.0, found.0.clone()]);
             if found.1 < best.1 {
                 best = found;
             }
+            start = merit.ranked().into_iter().find(|(u, c)| {
+                *c < INFEASIBLE_OFFSET
+                    && visited
+                        .iter()
+                        .all(|v| v.iter().zip(u).any(|(a, b)| (a - b).abs() > BASIN_DISTANCE))
+            });
         }
     }
     finish(merit, &best.0, edge_runs)

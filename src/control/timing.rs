@@ -13,6 +13,20 @@
 //! landing is that of its own run, bit for bit (the kernel's tests compare them), and the
 //! verdict is that of [`Proof::Exhaustive`] (every offset simulated from the start), which
 //! stays as an option (`control --proof exhaustive`) and in the tests, where both must agree.
+//!
+//! **The proof bounds what it does not run** ([`Proof::Bounded`], the default): of the
+//! offsets' grid it simulates [`BOUNDED_START`] evenly (branched as above) and then only where
+//! the landing is not yet known well enough. Ordered by the falling edge's time `τ` (the
+//! delay from the crossing, which the offset sets up to one wrap per period), the landing
+//! `e(τ)` is smooth: the run-out barely changes within one period. Between two runs neighbouring
+//! in `τ` with grid offsets between them, the landing of those offsets lies within the chord
+//! plus the allowance `h·min(|s − s₋|, |s₊ − s|)/2` (`h` the interval, `s` its chord's slope,
+//! `s₋`, `s₊` its neighbours': a bend inside the interval changes the slope on both sides, one
+//! at a run on one side only). An interval whose allowance exceeds half of
+//! [`OFFSET_GAP_FRACTION`] of the tolerance is halved by a run at its middle offset, and so is
+//! the interval where `τ` wraps (the largest and the smallest delays lie on either side of it)
+//! until its two offsets are neighbours on the grid: so the extreme landings are simulated,
+//! not bounded. The verdict adds the largest remaining allowance to the worst landing.
 
 use crate::metrics::Metrics;
 use crate::problem::{Physics, Problem};
@@ -20,6 +34,7 @@ use crate::simulate::{
     simulate_controlled, Controller, Options, ScanBranches, SimError, SwitchBy, SwitchOffRule,
 };
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Default PLC task period, s: the fast cyclic task a positioning program runs in (motion
@@ -30,6 +45,11 @@ pub(crate) const DEFAULT_SCAN_TIME_S: f64 = 1e-3;
 pub(crate) const OFFSET_GAP_FRACTION: f64 = 0.01;
 /// Scan offsets of a check at least (with a scan time).
 pub(crate) const MIN_OFFSETS: usize = 8;
+/// Offsets of the grid the bounded proof simulates first, evenly spread ([`Proof::Bounded`]).
+pub(crate) const BOUNDED_START: usize = 16;
+/// Rounds of the bounded proof's refinement at most (each halves the intervals it refines: the
+/// grid has at most [`MAX_OFFSETS`] = 2¹² offsets, so a few more than 12 reach every one).
+const BOUNDED_ROUNDS: usize = 24;
 /// Scan offsets of a check at most (a tolerance far below the scan's spread needs more, but is
 /// out of reach by the scan anyway).
 pub(crate) const MAX_OFFSETS: usize = 4096;
@@ -70,8 +90,11 @@ pub(crate) fn offsets(timing: &Controller, speed_m_s: f64, tolerance_m: f64) -> 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Proof {
-    /// One approach per point and physics, every offset's run branched from it at its edge.
+    /// A few offsets per point and physics run (branched), the others bounded from them
+    /// (module docs).
     #[default]
+    Bounded,
+    /// One approach per point and physics, every offset's run branched from it at its edge.
     Branched,
     /// Every offset's run simulated from the start.
     Exhaustive,
@@ -80,6 +103,7 @@ pub enum Proof {
 impl Proof {
     pub(crate) fn from_name(name: &str) -> Option<Self> {
         match name.trim().to_ascii_lowercase().as_str() {
+            "bounded" => Some(Self::Bounded),
             "branched" => Some(Self::Branched),
             "exhaustive" => Some(Self::Exhaustive),
             _ => None,
@@ -100,14 +124,20 @@ pub(crate) fn at_offset(timing: &Controller, i: usize, n: usize) -> Controller {
 pub struct OffsetRuns {
     /// The physics the runs used.
     pub physics: Physics,
-    /// Scan offsets run (evenly over one period).
+    /// Scan offsets checked (a grid evenly over one period): simulated, or bounded from the
+    /// simulated ones ([`Proof::Bounded`]).
     pub offsets: usize,
+    /// Of them, the offsets simulated.
+    pub simulated: usize,
+    /// How far the landing of an offset not simulated may lie beyond the chord between its
+    /// neighbouring runs, m (0 when every offset was simulated).
+    pub bound_m: f64,
     /// Smallest and largest final position − target over the offsets, m.
     pub error_min_m: f64,
     /// The largest landing error over the offsets, m.
     pub error_max_m: f64,
-    /// Largest step of the landing between neighbouring offsets (by delay), m: the worst case
-    /// over every offset lies at most this beyond the ones run.
+    /// Largest step of the landing between neighbouring offsets of the grid (by delay), m:
+    /// between offsets not simulated, their chord's step plus its bound.
     pub largest_gap_m: f64,
     /// Highest peak (the cycle's highest pressure with the supply level at a stall, what pmax
     /// checks), longest cycle time, highest speed at the decision over the offsets.
@@ -122,14 +152,22 @@ pub struct OffsetRuns {
     pub end_contact: bool,
     /// The run with the largest |error|.
     pub worst: Metrics,
-    /// Final position − target at each offset, in the order run (offset `i·T/n`), m.
+    /// Final position − target at each offset simulated, in the order of the grid, m.
     pub errors_m: Vec<f64>,
+    /// The grid index `i` (offset `i·T/offsets`) of each of `errors_m`.
+    pub offset_indices: Vec<usize>,
     /// Approaches simulated for these runs and shared by them ([`Proof::Branched`]; 0 when
     /// each run was simulated from the start).
     pub approaches: usize,
 }
 
 impl OffsetRuns {
+    /// The largest |landing error| over every offset of the grid, simulated or bounded, m:
+    /// what the verdict checks against the tolerance.
+    pub(crate) fn worst_bound_m(&self) -> f64 {
+        self.error_min_m.abs().max(self.error_max_m.abs()) + self.bound_m
+    }
+
     /// The error of the largest magnitude (signed), m.
     pub(crate) fn worst_error_m(&self) -> f64 {
         if self.error_max_m.abs() >= self.error_min_m.abs() {
@@ -160,7 +198,7 @@ fn offset_runs(
                 .collect::<Result<_, SimError>>()?;
             Ok((runs, 0))
         }
-        Proof::Branched => {
+        Proof::Branched | Proof::Bounded => {
             let b = ScanBranches::new(problem, rule, &controllers);
             let runs = (0..b.len())
                 .into_par_iter()
@@ -171,42 +209,63 @@ fn offset_runs(
     }
 }
 
-/// The summary of runs at the offsets `T·i/n`, `i = 0..n` (in that order), which shared
-/// `approaches` approaches.
-fn summarise(physics: Physics, target_m: f64, runs: &[Metrics], approaches: usize) -> OffsetRuns {
-    let errors: Vec<f64> = runs.iter().map(|m| m.final_position_m - target_m).collect();
-    let mut sorted = errors.clone();
-    sorted.sort_by(f64::total_cmp);
-    let gap = sorted.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+/// The summary of the runs `runs` (grid index and metrics, in grid order) on a grid of `n`
+/// offsets, which shared `approaches` approaches; `bound_m` and `largest_gap_m` as the proof
+/// measured them.
+fn summarise(
+    physics: Physics,
+    target_m: f64,
+    n: usize,
+    runs: &[(usize, Metrics)],
+    approaches: usize,
+    bound_m: f64,
+    largest_gap_m: f64,
+) -> OffsetRuns {
+    let errors: Vec<f64> = runs
+        .iter()
+        .map(|(_, m)| m.final_position_m - target_m)
+        .collect();
     let k = (0..runs.len())
         .max_by(|&a, &b| errors[a].abs().total_cmp(&errors[b].abs()))
         .unwrap_or(0);
-    let max = |f: fn(&Metrics) -> f64| runs.iter().map(f).fold(0.0, f64::max);
+    let max = |f: fn(&Metrics) -> f64| runs.iter().map(|(_, m)| f(m)).fold(0.0, f64::max);
     OffsetRuns {
         physics,
-        offsets: runs.len(),
-        error_min_m: sorted.first().copied().unwrap_or(f64::NAN),
-        error_max_m: sorted.last().copied().unwrap_or(f64::NAN),
-        largest_gap_m: gap,
+        offsets: n,
+        simulated: runs.len(),
+        bound_m,
+        error_min_m: errors.iter().copied().reduce(f64::min).unwrap_or(f64::NAN),
+        error_max_m: errors.iter().copied().reduce(f64::max).unwrap_or(f64::NAN),
+        largest_gap_m,
         peak_pressure_pa: max(|m| m.rating_pressure_pa),
         cycle_time_s: max(|m| m.cycle_time_s),
         switch_off_speed_m_s: max(|m| m.switch_off_speed_m_s.abs()),
         stroke_margin_m: runs
             .iter()
-            .map(|m| m.stroke_margin_m)
+            .map(|(_, m)| m.stroke_margin_m)
             .fold(f64::INFINITY, f64::min),
-        end_contact: runs.iter().any(|m| m.end_contact_time_s.is_some()),
-        worst: runs[k],
+        end_contact: runs.iter().any(|(_, m)| m.end_contact_time_s.is_some()),
+        worst: runs[k].1,
+        offset_indices: runs.iter().map(|r| r.0).collect(),
         errors_m: errors,
         approaches,
     }
 }
 
-/// Simulate `rule` at `n` scan offsets of `problem` (the point's move and physics), evenly
-/// over one period, and while neighbouring offsets' landings are more than
-/// [`OFFSET_GAP_FRACTION`] of the tolerance apart, at the offsets halfway between them too
-/// (twice at most); the summary, or the first failure. The runs follow `proof`; every run is
-/// counted in `count`.
+/// The largest step between the landings of `runs` sorted by value, m: with every offset of
+/// the grid run, no landing between lies farther from a run than this.
+fn sorted_gap_m(runs: &[Metrics]) -> f64 {
+    let mut sorted: Vec<f64> = runs.iter().map(|m| m.final_position_m).collect();
+    sorted.sort_by(f64::total_cmp);
+    sorted.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
+}
+
+/// Simulate `rule` at the scan offsets of `problem` (the point's move and physics): a grid of
+/// `n` evenly over one period, all of them ([`Proof::Branched`], [`Proof::Exhaustive`]: while
+/// neighbouring offsets' landings are more than [`OFFSET_GAP_FRACTION`] of the tolerance
+/// apart, at the offsets halfway between them too, twice at most) or a few, bounding the rest
+/// ([`Proof::Bounded`], module docs); the summary, or the first failure. Every run is counted
+/// in `count`.
 pub(crate) fn run_offsets(
     problem: &Problem,
     rule: &SwitchOffRule,
@@ -217,17 +276,19 @@ pub(crate) fn run_offsets(
     count: &AtomicUsize,
 ) -> Result<OffsetRuns, SimError> {
     let n = n.max(1);
+    if proof == Proof::Bounded && timing.scan_time_s > 0.0 && n > BOUNDED_START {
+        return bounded_offsets(problem, rule, timing, n, tolerance_m, count);
+    }
     count.fetch_add(n, Ordering::Relaxed);
     let (mut runs, mut approaches) =
         offset_runs(problem, rule, timing, (0..n).collect(), n, proof)?;
     for _ in 0..2 {
-        let r = summarise(problem.physics, rule.target_m, &runs, approaches);
         let n = runs.len();
         if timing.scan_time_s == 0.0
-            || r.largest_gap_m <= OFFSET_GAP_FRACTION * tolerance_m
+            || sorted_gap_m(&runs) <= OFFSET_GAP_FRACTION * tolerance_m
             || 2 * n > MAX_OFFSETS
         {
-            return Ok(r);
+            break;
         }
         count.fetch_add(n, Ordering::Relaxed);
         let (mid, shared) = offset_runs(
@@ -245,5 +306,139 @@ pub(crate) fn run_offsets(
             .flat_map(|(a, b)| [a, b])
             .collect();
     }
-    Ok(summarise(problem.physics, rule.target_m, &runs, approaches))
+    let gap = sorted_gap_m(&runs);
+    let indexed: Vec<(usize, Metrics)> = runs.into_iter().enumerate().collect();
+    Ok(summarise(
+        problem.physics,
+        rule.target_m,
+        indexed.len(),
+        &indexed,
+        approaches,
+        0.0,
+        gap,
+    ))
+}
+
+/// What the bounded proof knows of a grid from its runs (module docs): the largest allowance
+/// left, the largest step between neighbouring grid offsets, and the offsets to run next.
+struct Chords {
+    bound_m: f64,
+    gap_m: f64,
+    refine: Vec<usize>,
+}
+
+impl Chords {
+    /// From `runs` (grid index → metrics) on a grid of `n`, against `target_m`; an allowance
+    /// above `half_gap_m` is refined.
+    fn of(runs: &BTreeMap<usize, Metrics>, n: usize, target_m: f64, half_gap_m: f64) -> Self {
+        // (grid index, edge time τ, landing error), in grid order.
+        let pts: Vec<(usize, f64, f64)> = runs
+            .iter()
+            .map(|(&i, m)| (i, m.switch_off_time_s, m.final_position_m - target_m))
+            .collect();
+        let forward = |a: usize, b: usize| if b > a { b - a } else { b + n - a };
+        let mut refine = Vec::new();
+        // The wrap of the delay: neighbours in grid order whose edge time falls.
+        for (j, a) in pts.iter().enumerate() {
+            let b = pts[(j + 1) % pts.len()];
+            let w = forward(a.0, b.0);
+            if b.1 < a.1 && w >= 2 {
+                refine.push((a.0 + w / 2) % n);
+            }
+        }
+        // The chords in delay order.
+        let mut order = pts.clone();
+        order.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let slope = |p: (usize, f64, f64), q: (usize, f64, f64)| {
+            if q.1 > p.1 {
+                (q.2 - p.2) / (q.1 - p.1)
+            } else {
+                0.0
+            }
+        };
+        let (mut bound_m, mut gap_m) = (0.0f64, 0.0f64);
+        for j in 0..order.len().saturating_sub(1) {
+            let (p, q) = (order[j], order[j + 1]);
+            let w = forward(p.0, q.0);
+            let s = slope(p, q);
+            let before = (j > 0).then(|| (s - slope(order[j - 1], p)).abs());
+            let after = order.get(j + 2).map(|&r| (slope(q, r) - s).abs());
+            let change = match (before, after) {
+                (Some(a), Some(b)) => a.min(b),
+                (Some(c), None) | (None, Some(c)) => c,
+                (None, None) => f64::INFINITY,
+            };
+            let allowance = if w >= 2 {
+                0.5 * (q.1 - p.1) * change
+            } else {
+                0.0
+            };
+            if allowance > half_gap_m {
+                refine.push((p.0 + w / 2) % n);
+            }
+            bound_m = bound_m.max(allowance);
+            gap_m = gap_m.max((q.2 - p.2).abs() / w as f64 + allowance);
+        }
+        refine.sort_unstable();
+        refine.dedup();
+        Self {
+            bound_m,
+            gap_m,
+            refine,
+        }
+    }
+}
+
+/// The bounded proof ([`Proof::Bounded`], module docs) on a grid of `n` offsets at first
+/// (doubled while neighbouring offsets land more than [`OFFSET_GAP_FRACTION`] of the tolerance
+/// apart).
+fn bounded_offsets(
+    problem: &Problem,
+    rule: &SwitchOffRule,
+    timing: &Controller,
+    n: usize,
+    tolerance_m: f64,
+    count: &AtomicUsize,
+) -> Result<OffsetRuns, SimError> {
+    let gap = OFFSET_GAP_FRACTION * tolerance_m;
+    let target = rule.target_m;
+    let mut n = n;
+    let mut runs: BTreeMap<usize, Metrics> = BTreeMap::new();
+    let mut approaches = 0;
+    let mut todo: Vec<usize> = (0..BOUNDED_START).map(|j| j * n / BOUNDED_START).collect();
+    let mut chords = Chords {
+        bound_m: f64::INFINITY,
+        gap_m: f64::INFINITY,
+        refine: Vec::new(),
+    };
+    for _ in 0..BOUNDED_ROUNDS {
+        todo.retain(|i| !runs.contains_key(i));
+        if !todo.is_empty() {
+            count.fetch_add(todo.len(), Ordering::Relaxed);
+            let (new, shared) =
+                offset_runs(problem, rule, timing, todo.clone(), n, Proof::Bounded)?;
+            approaches += shared;
+            runs.extend(todo.drain(..).zip(new));
+        }
+        chords = Chords::of(&runs, n, target, 0.5 * gap);
+        if !chords.refine.is_empty() {
+            todo = std::mem::take(&mut chords.refine);
+        } else if chords.gap_m > gap && 2 * n <= MAX_OFFSETS {
+            runs = runs.into_iter().map(|(i, m)| (2 * i, m)).collect();
+            n *= 2;
+            todo = Chords::of(&runs, n, target, 0.5 * gap).refine;
+        } else {
+            break;
+        }
+    }
+    let runs: Vec<(usize, Metrics)> = runs.into_iter().collect();
+    Ok(summarise(
+        problem.physics,
+        target,
+        n,
+        &runs,
+        approaches,
+        chords.bound_m,
+        chords.gap_m,
+    ))
 }

@@ -42,6 +42,8 @@ pub(super) const BUDGET_SPENT: &str = "budget spent";
 pub(crate) const EI_STOP: f64 = 1e-3;
 /// Random points per free variable the acquisition is maximised over, besides perturbations.
 const ACQUISITION_POINTS_PER_VAR: usize = 400;
+/// The same inside a trust region, a box a fraction of the cube's width.
+const REGION_POINTS_PER_VAR: usize = 100;
 /// Perturbations of each of the best runs, at each of two scales (unit cube).
 const PERTURBATIONS: usize = 60;
 const PERTURBATION_SCALES: [f64; 2] = [0.05, 0.01];
@@ -274,7 +276,12 @@ pub(crate) fn propose(
     let bounds: Vec<(f64, f64)> = (0..dim)
         .map(|j| region.map_or((0.0, 1.0), |r| r.bounds(j)))
         .collect();
-    let mut cands: Vec<Vec<f64>> = (0..ACQUISITION_POINTS_PER_VAR * dim)
+    let per_var = if region.is_some() {
+        REGION_POINTS_PER_VAR
+    } else {
+        ACQUISITION_POINTS_PER_VAR
+    };
+    let mut cands: Vec<Vec<f64>> = (0..per_var * dim)
         .map(|_| {
             bounds
                 .iter()

@@ -255,7 +255,13 @@ impl ControlRequest {
 
     /// Design the valve settings and the switch-off rule.
     pub fn run(&self) -> Result<ControlAnswer, RequestError> {
-        let result = control::control(&self.problem, &self.spec).map_err(|e| match e {
+        // The compare alternative is searched beside the answer (it is independent of it), and
+        // kept only when the answer's speed is forced down by the task period.
+        let (result, alternative) = rayon::join(
+            || control::control(&self.problem, &self.spec),
+            || self.may_be_forced().then(|| self.alternative()).flatten(),
+        );
+        let result = result.map_err(|e| match e {
             control::ControlError::Input(i) => RequestError::Input(i),
             other => RequestError::Control(Box::new(other)),
         })?;
@@ -271,7 +277,7 @@ impl ControlRequest {
                 })
             })
             .transpose()?;
-        let alternative = self.forced(&result).then(|| self.alternative()).flatten();
+        let alternative = alternative.filter(|_| self.forced(&result));
         Ok(ControlAnswer {
             file: RuleFile::of(&self.problem, &self.origin, &self.spec, &result),
             request: self.clone(),
@@ -285,14 +291,19 @@ impl ControlRequest {
     /// tolerance active, and the scan's spread most of the error that uses it
     /// ([`FORCED_SPREAD_FRACTION`]).
     fn forced(&self, r: &ControlResult) -> bool {
-        let t = &self.spec.timing;
-        t.switch_by == SwitchBy::Scan
-            && t.scan_time_s > 0.0
+        self.may_be_forced()
             && r.limits
                 .uses
                 .iter()
                 .any(|u| u.name == "tolerance" && u.active)
             && r.limits.scan_spread_m >= FORCED_SPREAD_FRACTION * r.limits.tolerance_needed_m
+    }
+
+    /// Whether the task period may force the answer's speed down (`forced` needs the answer):
+    /// switched by the scan, with a scan time.
+    fn may_be_forced(&self) -> bool {
+        let t = &self.spec.timing;
+        t.switch_by == SwitchBy::Scan && t.scan_time_s > 0.0
     }
 
     /// The same move switched by compare (the scan's spread removed), by a short search of
