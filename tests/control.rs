@@ -2085,7 +2085,8 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
 /// The proof that follows the scan (each offset's run branched from one approach per point and
 /// physics) and the exhaustive one (every offset from the start) give the same proof: the same
 /// landings at every offset, point and physics, the same verdict and counts, on a short search
-/// of the guide's move; the branched one shares an approach per point and physics.
+/// of the guide's move; the branched one shares an approach per point and physics. The bounded
+/// one agrees with them within the landing's step between neighbouring offsets.
 #[test]
 #[ignore = "long: two short control searches, every offset proven both ways, ~10 s (cargo test --test all -- --ignored)"]
 fn the_branched_proof_is_the_exhaustive_one() {
@@ -2123,4 +2124,29 @@ fn the_branched_proof_is_the_exhaustive_one() {
     let approaches = sb["proof_approaches"].as_u64().unwrap();
     assert!(approaches >= 10, "{sb}");
     assert!(approaches * 8 < sb["proof"].as_u64().unwrap(), "{sb}");
+    // The bounded proof (the default) runs a few offsets and bounds the rest: the same design
+    // and verdict, the worst landing within 0.01 mm of the exhaustive proof's, every point's
+    // extremes within its largest step between neighbouring offsets of the exhaustive ones, in
+    // a fraction of the runs.
+    let d = run("bounded");
+    let rd = &d["results"];
+    assert_eq!(d["design"], e["design"]);
+    assert_eq!(rd["feasible"], re["feasible"]);
+    let worst = |r: &serde_json::Value| r["worst_error_m"].as_f64().unwrap();
+    assert!((worst(rd) - worst(re)).abs() <= 1e-5, "{} {}", worst(rd), worst(re));
+    let points = |r: &serde_json::Value| r["points"].as_array().unwrap().clone();
+    for (pd, pe) in points(rd).iter().zip(points(re).iter()) {
+        assert_eq!(pd["mass_kg"], pe["mass_kg"]);
+        for (od, oe) in [(pd, pe), (&pd["realistic"], &pe["realistic"])] {
+            let f = |o: &serde_json::Value, k: &str| o[k].as_f64().unwrap();
+            let step = f(od, "largest_gap_m").max(f(oe, "largest_gap_m"));
+            for k in ["error_min_m", "error_max_m"] {
+                assert!((f(od, k) - f(oe, k)).abs() <= step, "{k}: {od} {oe}");
+            }
+            assert!(f(od, "bound_m") <= 0.01 * 0.5e-3, "{od}");
+            assert!(f(od, "simulated") * 4.0 < f(od, "offsets"), "{od}");
+        }
+    }
+    let proof = |r: &serde_json::Value| r["simulations_by_step"]["proof"].as_u64().unwrap();
+    assert!(4 * proof(rd) < proof(re), "{} {}", proof(rd), proof(re));
 }

@@ -81,10 +81,12 @@ pub struct ControlArgs {
     /// The PLC's timing.
     #[command(flatten)]
     pub controller: TimingArgs,
-    /// How the proof runs the scan offsets: branched (the approach simulated once per point and
-    /// physics, every offset's run branched from it at its falling edge; default) or exhaustive
-    /// (every offset's run from the start). The same runs either way, bit for bit.
-    #[arg(long, value_name = "MODE", value_parser = PossibleValuesParser::new(["branched", "exhaustive"]))]
+    /// How the proof runs the scan offsets: bounded (a few offsets per point and physics
+    /// simulated, more where the landing bends and where the delay wraps, the others bounded
+    /// from the chord between their neighbours; default), branched (every offset's run branched
+    /// from one approach per point and physics at its falling edge) or exhaustive (every
+    /// offset's run from the start). Branched and exhaustive give the same runs, bit for bit.
+    #[arg(long, value_name = "MODE", value_parser = PossibleValuesParser::new(["bounded", "branched", "exhaustive"]))]
     pub proof: Option<String>,
     /// The envelope: --mass 17kg..57kg (or a list), --direction extend,retract; the rest as in
     /// simulate.

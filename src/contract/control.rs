@@ -19,6 +19,8 @@ pub(crate) fn offset_json(r: &control::OffsetRuns) -> Value {
     json!({
         "physics": r.physics.name(),
         "offsets": r.offsets,
+        "simulated": r.simulated,
+        "bound_m": r.bound_m,
         "error_min_m": r.error_min_m,
         "error_max_m": r.error_max_m,
         "largest_gap_m": r.largest_gap_m,
@@ -52,6 +54,8 @@ pub(crate) fn control_json(spec: &ControlSpec, r: &ControlResult, file: &RuleFil
                 "error_min_m": c.runs.error_min_m,
                 "error_max_m": c.runs.error_max_m,
                 "offsets": c.runs.offsets,
+                "simulated": c.runs.simulated,
+                "bound_m": c.runs.bound_m,
                 "largest_gap_m": c.runs.largest_gap_m,
                 "cycle_time_s": c.runs.cycle_time_s,
                 "peak_pressure_pa": c.runs.peak_pressure_pa,

@@ -107,8 +107,8 @@ pub struct ControlSpec {
     /// The PLC's timing: scan time, I/O delay and how it switches (the offset is not used: the
     /// checks run over every offset).
     pub timing: Controller,
-    /// How the checks run the scan offsets: branched from one approach per point (default) or
-    /// each from the start; the same runs either way.
+    /// How the checks run the scan offsets: a few of them, the others bounded (default), all
+    /// branched from one approach per point, or all from the start (the same runs as branched).
     pub proof: Proof,
 }
 

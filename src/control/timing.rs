@@ -20,9 +20,12 @@
 //! delay from the crossing, which the offset sets up to one wrap per period), the landing
 //! `e(τ)` is smooth: the run-out barely changes within one period. Between two runs neighbouring
 //! in `τ` with grid offsets between them, the landing of those offsets lies within the chord
-//! plus the allowance `h·min(|s − s₋|, |s₊ − s|)/2` (`h` the interval, `s` its chord's slope,
+//! plus the allowance `h·min(|s − s₋|, |s₊ − s|)` (`h` the interval, `s` its chord's slope,
 //! `s₋`, `s₊` its neighbours': a bend inside the interval changes the slope on both sides, one
-//! at a run on one side only). An interval whose allowance exceeds half of
+//! at a run on one side only; for a kink at a fraction `α` of the interval, with straight
+//! neighbours, the landing lies `2α(1 − α)·h·|Δslope|` off the chord, and the smaller change
+//! is `2·min(α, 1 − α)·|Δslope|`, so the allowance covers it; for a curvature `M` it is about
+//! `M·h²`, eight times the `M·h²/8` the chord can miss). An interval whose allowance exceeds half of
 //! [`OFFSET_GAP_FRACTION`] of the tolerance is halved by a run at its middle offset, and so is
 //! the interval where `τ` wraps (the largest and the smallest delays lie on either side of it)
 //! until its two offsets are neighbours on the grid: so the extreme landings are simulated,
@@ -368,11 +371,7 @@ impl Chords {
                 (Some(c), None) | (None, Some(c)) => c,
                 (None, None) => f64::INFINITY,
             };
-            let allowance = if w >= 2 {
-                0.5 * (q.1 - p.1) * change
-            } else {
-                0.0
-            };
+            let allowance = if w >= 2 { (q.1 - p.1) * change } else { 0.0 };
             if allowance > half_gap_m {
                 refine.push((p.0 + w / 2) % n);
             }
@@ -441,4 +440,65 @@ fn bounded_offsets(
         chords.bound_m,
         chords.gap_m,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs at the grid indices `at` of a grid of `n`, whose edge falls at `tau(i)` and lands at
+    /// `e(τ)` beyond a target at 0.
+    fn runs(
+        at: &[usize],
+        tau: impl Fn(usize) -> f64,
+        e: impl Fn(f64) -> f64,
+    ) -> BTreeMap<usize, Metrics> {
+        at.iter()
+            .map(|&i| {
+                let t = tau(i);
+                let m = Metrics {
+                    switch_off_time_s: t,
+                    final_position_m: e(t),
+                    ..Metrics::default()
+                };
+                (i, m)
+            })
+            .collect()
+    }
+
+    /// The delay of a 1 ms scan over a grid of 64 offsets, wrapping after offset 43.
+    fn sawtooth(i: usize) -> f64 {
+        1e-3 * ((i + 20) % 64) as f64 / 64.0
+    }
+
+    #[test]
+    fn a_linear_landing_is_refined_at_the_wrap_only_and_bounded_by_nothing() {
+        let every_fourth: Vec<usize> = (0..16).map(|j| 4 * j).collect();
+        // 0.8 m/s: the landing moves 12.5 um per offset.
+        let c = Chords::of(&runs(&every_fourth, sawtooth, |t| 0.8 * t), 64, 0.0, 1e-6);
+        // Offsets 40 and 44 hold the wrap (44 + 20 = 64): its middle, 42, is run next.
+        assert_eq!(c.refine, vec![42]);
+        assert!(c.bound_m < 1e-15, "{}", c.bound_m);
+        assert!((c.gap_m - 0.8e-3 / 64.0).abs() < 1e-12, "{}", c.gap_m);
+    }
+
+    #[test]
+    fn a_bend_between_two_runs_is_refined_and_its_allowance_is_the_bound() {
+        let every_fourth: Vec<usize> = (0..16).map(|j| 4 * j).collect();
+        // The landing turns at τ = 0.51 ms (offset 12.64), between the runs at offsets 12 and
+        // 16 (0.5 and 0.5625 ms)...
+        let bend = |t: f64| (t - 0.51e-3).abs();
+        let c = Chords::of(&runs(&every_fourth, sawtooth, bend), 64, 0.0, 1e-9);
+        // ...so their middle, 14, is run next, with the wrap's; nowhere else the slope changes.
+        assert_eq!(c.refine, vec![14, 42]);
+        // The chord there misses the landing by 16.8 um (its value 16.8 um at the turn, where
+        // the landing is 0); the allowance h·min(|Δs|) = 0.0625 ms × 0.32 m/s covers it.
+        let (chord_at_turn, h) = (0.01e-3 + 0.68 * 0.01e-3, 0.0625e-3);
+        assert!((c.bound_m - h * 0.32).abs() < 1e-12, "{}", c.bound_m);
+        assert!(
+            c.bound_m >= chord_at_turn,
+            "{} < {chord_at_turn}",
+            c.bound_m
+        );
+    }
 }

@@ -420,7 +420,7 @@ fn counts_and_masses(input: &mut Input) -> Result<(Option<Vec<f64>>, usize), Inp
 }
 
 /// The controller of a control request and how its checks run the scan offsets (`proof`:
-/// branched, the default, or exhaustive).
+/// bounded, the default, branched or exhaustive).
 fn timing_and_proof(input: &mut Input) -> Result<(Controller, Proof), InputError> {
     let timing = controller(input, DEFAULT_CONTROLLER, false)?;
     let Some(v) = input.take("proof") else {
@@ -429,7 +429,7 @@ fn timing_and_proof(input: &mut Input) -> Result<(Controller, Proof), InputError
     let field = Field::option("proof");
     let t = text(&v, field.clone())?;
     let proof = Proof::from_name(&t)
-        .ok_or_else(|| InputError::bad_choice(field, &t, "branched, exhaustive"))?;
+        .ok_or_else(|| InputError::bad_choice(field, &t, "bounded, branched, exhaustive"))?;
     Ok((timing, proof))
 }
 
