@@ -2133,7 +2133,12 @@ fn the_branched_proof_is_the_exhaustive_one() {
     assert_eq!(d["design"], e["design"]);
     assert_eq!(rd["feasible"], re["feasible"]);
     let worst = |r: &serde_json::Value| r["worst_error_m"].as_f64().unwrap();
-    assert!((worst(rd) - worst(re)).abs() <= 1e-5, "{} {}", worst(rd), worst(re));
+    assert!(
+        (worst(rd) - worst(re)).abs() <= 1e-5,
+        "{} {}",
+        worst(rd),
+        worst(re)
+    );
     let points = |r: &serde_json::Value| r["points"].as_array().unwrap().clone();
     for (pd, pe) in points(rd).iter().zip(points(re).iter()) {
         assert_eq!(pd["mass_kg"], pe["mass_kg"]);

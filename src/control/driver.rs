@@ -94,6 +94,42 @@ impl ControlResult {
             .reduce(f64::max)
     }
 
+    /// Every check's runs under each physics.
+    fn offset_runs(&self) -> impl Iterator<Item = &OffsetRuns> {
+        self.checks
+            .iter()
+            .flat_map(|c| std::iter::once(&c.runs).chain(c.realistic.as_ref()))
+    }
+
+    /// How the checks covered their offsets, in words, when not every offset was simulated
+    /// ([`super::Proof::Bounded`]): how many were, and how far the others may lie; `None` when
+    /// all were.
+    pub(crate) fn bounded_text(&self) -> Option<String> {
+        let (fewest, most) = self.offset_runs().fold((usize::MAX, 0), |(a, b), o| {
+            (a.min(o.simulated), b.max(o.simulated))
+        });
+        if most >= self.offsets() {
+            return None;
+        }
+        let simulated = if fewest == most {
+            format!("{most}")
+        } else {
+            format!("{fewest} to {most}")
+        };
+        let bound = self.offset_runs().map(|o| o.bound_m).fold(0.0, f64::max);
+        Some(format!(
+            "{simulated} of them simulated, the others within {} of the chord between their neighbours",
+            format_quantity(bound, Dim::Length)
+        ))
+    }
+
+    /// The largest step of the landing between neighbouring offsets over the checks, m.
+    pub(crate) fn largest_gap_m(&self) -> f64 {
+        self.offset_runs()
+            .map(|o| o.largest_gap_m)
+            .fold(0.0, f64::max)
+    }
+
     /// Scan offsets per check (the largest count run).
     pub fn offsets(&self) -> usize {
         self.checks

@@ -203,9 +203,12 @@ fn offsets_section(i: &ProgramInput) -> Result<Section, ReportError> {
     let t = &i.spec.timing;
     let text = if t.scan_time_s > 0.0 {
         format!(
-            "The PLC sees the rod once per scan of {}; where the first scan falls after the rising edge is unknown, so every check ran at {} offsets over one period. {}",
+            "The PLC sees the rod once per scan of {}; where the first scan falls after the rising edge is unknown, so every check covered {} offsets over one period{}. {}",
             format_quantity(t.scan_time_s, Dim::Time),
             i.result.offsets(),
+            i.result
+                .bounded_text()
+                .map_or(String::new(), |t| format!(" ({t})")),
             match t.switch_by {
                 crate::simulate::SwitchBy::Scan => "Switched by the scan, the landing spreads by about the travel of one scan (speed × scan time), centred on the target by the leads.",
                 crate::simulate::SwitchBy::Compare => "Switched by a compare output, the landing barely moves with the scan.",

@@ -141,30 +141,9 @@ fn table_checks(s: &mut String, spec: &ControlSpec, r: &ControlResult, spelling:
 /// columns (the target's for a target range, the realistic runs' when checked).
 fn check_header(s: &mut String, r: &ControlResult, ranged: bool, real: bool) {
     let n = r.offsets();
-    let runs = || {
-        r.checks
-            .iter()
-            .flat_map(|c| std::iter::once(&c.runs).chain(c.realistic.as_ref()))
-    };
-    let len = |x: f64| format_quantity(x, Dim::Length);
-    let gap = len(runs().map(|o| o.largest_gap_m).fold(0.0, f64::max));
-    let (fewest, most) = runs().fold((usize::MAX, 0), |(a, b), o| {
-        (a.min(o.simulated), b.max(o.simulated))
-    });
+    let gap = format_quantity(r.largest_gap_m(), Dim::Length);
     // A bounded proof says how many offsets it ran and how far the others may lie.
-    let bounded = if most < n {
-        let simulated = if fewest == most {
-            format!("{most}")
-        } else {
-            format!("{fewest} to {most}")
-        };
-        format!(
-            "{simulated} of them simulated, the others within {} of the chord between their neighbours; ",
-            len(runs().map(|o| o.bound_m).fold(0.0, f64::max))
-        )
-    } else {
-        String::new()
-    };
+    let bounded = r.bounded_text().map_or(String::new(), |t| format!("{t}; "));
     let _ = writeln!(
         s,
         "checked under the rule as the PLC applies it, at {n} scan offset{} per point ({bounded}the landing moves by at most {gap} between neighbouring offsets; * = a mass {}between the design points):",
