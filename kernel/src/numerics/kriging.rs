@@ -349,7 +349,7 @@ impl Kriging {
             .l
             .solve_lower_triangular(&r)
             .unwrap_or_else(|| DVector::zeros(r.len()));
-        let v = &f - self.ft.transpose() * &rt;
+        let v = &f - self.ft.tr_mul(&rt);
         let vt = self
             .rf
             .transpose()
