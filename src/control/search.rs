@@ -58,6 +58,9 @@ use std::sync::Mutex;
 
 /// Infill evaluations per free variable, at most (the expected-improvement phase).
 pub(crate) const INFILL_PER_VAR: usize = 8;
+/// A limit whose normalised value is below `−FAR_INSIDE` at every run gets no model (module
+/// docs): half of its bound away, the acquisition's probability of meeting it is 1.
+pub(crate) const FAR_INSIDE: f64 = 0.5;
 /// The models' hyperparameters are fitted again by maximum likelihood when the usable runs
 /// have grown by this factor since the last fit (in between they are kept).
 pub(crate) const REFIT_GROWTH: f64 = 1.2;
@@ -156,8 +159,22 @@ impl Merit<'_> {
             },
         );
         runs.sort_by(|a, b| a.0.cmp(&b.0));
+        // A limit far inside its bound at every run (the stroke margin, mostly) would only
+        // multiply the acquisition by 1: it gets no model.
+        let width = runs
+            .iter()
+            .find_map(|r| r.1.as_ref().map(|v| v.1.len()))
+            .unwrap_or(0);
+        let modelled: Vec<usize> = (0..width)
+            .filter(|&k| {
+                runs.iter()
+                    .filter_map(|r| r.1.as_ref())
+                    .any(|v| v.1[k] > -FAR_INSIDE)
+            })
+            .collect();
         let mut samples = Samples::default();
         for (key, values) in runs {
+            let values = values.map(|(f, g)| (f, modelled.iter().map(|&k| g[k]).collect()));
             samples.push(key.into_iter().map(f64::from_bits).collect(), values);
         }
         samples

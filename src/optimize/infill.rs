@@ -220,7 +220,8 @@ fn models(s: &Samples, hyper: &mut Option<Vec<Hyper>>, refit: bool) -> Option<Mo
     if s.u.len() < dim + 2 {
         return None;
     }
-    let prev = hyper.take();
+    // Hyperparameters of another set of models (a limit added or dropped) start nothing.
+    let prev = hyper.take().filter(|h| h.len() == 1 + s.g.len());
     let start = |k: usize| match prev.as_ref().and_then(|h| h.get(k)) {
         Some(h) if refit => Start::From(h.clone()),
         Some(h) => Start::Fixed(h.clone()),
