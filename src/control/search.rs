@@ -36,8 +36,10 @@
 //!
 //! The models' hyperparameters are fitted by maximum likelihood in the global phase when the
 //! runs have grown by `REFIT_GROWTH` since the last fit, and kept in between and in the local
-//! phase (whose runs are close together and say little about the length scales). Everything is deterministic: the same
-//! inputs give the same design.
+//! phase (whose runs are close together and say little about the length scales). A limit
+//! farther than `FAR_INSIDE` inside its bound at every run (the stroke margin, mostly) gets no
+//! model: it would multiply the acquisition by 1. Everything is deterministic: the same inputs
+//! give the same design.
 
 use super::{evaluate, ControlError, ControlSpec, Evaluated, MovePoint};
 use crate::numerics::foreign::ForeignError;
@@ -59,7 +61,7 @@ use std::sync::Mutex;
 /// Infill evaluations per free variable, at most (the expected-improvement phase).
 pub(crate) const INFILL_PER_VAR: usize = 8;
 /// A limit whose normalised value is below `−FAR_INSIDE` at every run gets no model (module
-/// docs): half of its bound away, the acquisition's probability of meeting it is 1.
+/// docs): half of its bound away, the probability of meeting it is 1.
 pub(crate) const FAR_INSIDE: f64 = 0.5;
 /// The models' hyperparameters are fitted again by maximum likelihood when the usable runs
 /// have grown by this factor since the last fit (in between they are kept).
@@ -120,45 +122,30 @@ impl Merit<'_> {
         self.cache.lock().map_or(0, |c| c.len())
     }
 
+    /// `value` of every evaluated design, with its point, in the order of the points (the
+    /// cache's own order is not reproducible).
+    fn sorted<T>(&self, value: impl Fn(&Evaluated) -> T) -> Vec<(Cube, T)> {
+        let mut runs: Vec<(&Vec<u64>, T)> = Vec::new();
+        let Ok(cache) = self.cache.lock() else {
+            return Vec::new();
+        };
+        runs.extend(cache.iter().map(|(k, e)| (k, value(e))));
+        runs.sort_by(|a, b| a.0.cmp(b.0));
+        runs.into_iter()
+            .map(|(k, v)| (k.iter().map(|b| f64::from_bits(*b)).collect(), v))
+            .collect()
+    }
+
     /// Every evaluated design and its merit, best first (ties in the order of their points).
     fn ranked(&self) -> Vec<(Cube, f64)> {
-        let mut runs: Vec<(Cube, f64)> = self.cache.lock().map_or_else(
-            |_| Vec::new(),
-            |c| {
-                c.iter()
-                    .map(|(k, e)| {
-                        (
-                            k.iter().map(|b| f64::from_bits(*b)).collect(),
-                            Self::merit(e),
-                        )
-                    })
-                    .collect()
-            },
-        );
-        runs.sort_by(|a, b| {
-            a.1.total_cmp(&b.1).then_with(|| {
-                a.0.iter()
-                    .zip(&b.0)
-                    .map(|(x, y)| x.total_cmp(y))
-                    .find(|o| o.is_ne())
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            })
-        });
+        let mut runs = self.sorted(Self::merit);
+        runs.sort_by(|a, b| a.1.total_cmp(&b.1));
         runs
     }
 
-    /// Every evaluated design as the models' samples, in the order of their points (the cache's
-    /// own order is not reproducible).
+    /// Every evaluated design as the models' samples, in the order of their points.
     fn samples(&self) -> Samples {
-        let mut runs: Vec<(Vec<u64>, Option<(f64, Vec<f64>)>)> = self.cache.lock().map_or_else(
-            |_| Vec::new(),
-            |c| {
-                c.iter()
-                    .map(|(k, e)| (k.clone(), e.model_values()))
-                    .collect()
-            },
-        );
-        runs.sort_by(|a, b| a.0.cmp(&b.0));
+        let runs = self.sorted(Evaluated::model_values);
         // A limit far inside its bound at every run (the stroke margin, mostly) would only
         // multiply the acquisition by 1: it gets no model.
         let width = runs
@@ -173,9 +160,9 @@ impl Merit<'_> {
             })
             .collect();
         let mut samples = Samples::default();
-        for (key, values) in runs {
+        for (u, values) in runs {
             let values = values.map(|(f, g)| (f, modelled.iter().map(|&k| g[k]).collect()));
-            samples.push(key.into_iter().map(f64::from_bits).collect(), values);
+            samples.push(u, values);
         }
         samples
     }
