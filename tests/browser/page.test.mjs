@@ -18,6 +18,8 @@ import { advisor, root, startServer } from "./serve.mjs";
 
 const executablePath = process.env.CHROMIUM || "/usr/bin/chromium";
 let passed = 0, failed = 0;
+// The page writes a value with 10 significant digits: equal to that, relative to its size.
+const close = (shown, value) => Math.abs(shown - value) <= 1e-9 * Math.max(1, Math.abs(value));
 async function check(name, f) {
   const t0 = Date.now();
   try {
@@ -159,8 +161,8 @@ try {
     const cli = runShown(command);
     const d = cli.design;
     const number = async (k) => Number(await page.inputValue(`#${k}-number`));
-    assert.ok(Math.abs(await number("opening") - d.opening_m * 1e3) < 1e-9, "opening");
-    assert.ok(Math.abs(await number("response_time") - d.response_time_s * 1e3) < 1e-9, "response time");
+    assert.ok(close(await number("opening"), d.opening_m * 1e3), "opening");
+    assert.ok(close(await number("response_time"), d.response_time_s * 1e3), "response time");
     for (const k of ["throttle_a", "throttle_b"]) {
       assert.equal(await page.isChecked(`#${k}-on`), d[`${k}_m2`] !== null, k);
     }
@@ -179,8 +181,9 @@ try {
     const command = await page.textContent("#cmd-job");
     assert.match(command, /^advisor control --from 100mm --target 600mm --tolerance 0.5mm --pmax 20.63MPa /);
     const d = runShown(command).design;
-    assert.ok(Math.abs(Number(await page.inputValue("#opening-number")) - d.opening_m * 1e3) < 1e-9);
-    assert.ok(Math.abs(Number(await page.inputValue("#response_time-number")) - d.response_time_s * 1e3) < 1e-9);
+    const shown = async (k) => Number(await page.inputValue(`#${k}-number`));
+    assert.ok(close(await shown("opening"), d.opening_m * 1e3), `opening ${await shown("opening")} mm, the answer's ${d.opening_m * 1e3}`);
+    assert.ok(close(await shown("response_time"), d.response_time_s * 1e3), `response time ${await shown("response_time")} ms, the answer's ${d.response_time_s * 1e3}`);
   });
 
   await check("Control takes a target range in its target field: the command line's answer per load and target, the view's move to the farthest target", async () => {
@@ -286,7 +289,7 @@ try {
       return head ? head.nextElementSibling.querySelectorAll("tr").length - 1 : 0;
     });
     assert.equal(frontierRows, cli.frontier.length);
-    assert.ok(Math.abs(Number(await page.inputValue("#opening-number")) - cli.design.opening_m * 1e3) < 1e-9, "the sliders hold the design");
+    assert.ok(close(Number(await page.inputValue("#opening-number")), cli.design.opening_m * 1e3), "the sliders hold the design");
   });
 
   await check("Control on press.toml shows the rule table, the landing error per load, the worst cycle time and the Structured Text, and the view is the move under the rule", async () => {
