@@ -101,8 +101,8 @@ pub struct Seal {
 }
 
 /// The move of a rule file as its seal covers it: start, target, tolerance and pmax, and the
-/// target range (absent for one target, so that such a file's seal is what it was before
-/// ranges).
+/// target range (absent for one target, so that a one-target file's seal covers the same
+/// fields as a file written without this key).
 #[derive(Serialize)]
 struct SealedMove {
     from_m: f64,

@@ -490,11 +490,9 @@ fn expected_improvement(
     region: Option<Region>,
     hyper: Option<Vec<Hyper>>,
 ) -> Result<((Cube, f64), Option<Vec<Hyper>>), ControlError> {
+    // The local phase keeps the hyperparameters it is given (it never refits them).
     let mut solver = ExpectedImprovement::new(budget, region);
-    if let Some(h) = hyper {
-        solver.fitted_at = merit.samples().len();
-        solver.hyper = Some(h);
-    }
+    solver.hyper = hyper;
     let result = Executor::new(merit, solver)
         .configure(|s| s.param(start.clone()).max_iters(budget as u64))
         .run()
