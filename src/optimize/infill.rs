@@ -76,6 +76,8 @@ pub(super) struct Infill<'a> {
     evaluated: Vec<(Candidate, Evaluation)>,
     ranked: Vec<usize>,
     stop: Option<&'static str>,
+    /// The box the acquisition is maximised over (the unit cube when `None`).
+    region: Option<Region>,
 }
 
 impl<'a> Infill<'a> {
@@ -100,7 +102,15 @@ impl<'a> Infill<'a> {
             evaluated: Vec::new(),
             ranked: Vec::new(),
             stop: None,
+            region: None,
         }
+    }
+
+    /// The same phase with the acquisition maximised over `region` only: a search near a known
+    /// design (the frontier's rows, [`super::search::search_at_speed`]).
+    pub(crate) fn within(mut self, region: Region) -> Self {
+        self.region = Some(region);
+        self
     }
 
     /// The evaluated points, best first by the feasibility rules (ties in evaluation order).
@@ -146,7 +156,7 @@ impl<'a> Infill<'a> {
     /// run exists), or `None` without models.
     fn propose(&mut self, ev: &Evaluator<'_>, si: usize) -> Option<(Vec<f64>, f64)> {
         let samples = self.samples(ev, si);
-        propose(&samples, &mut self.hyper[si], true, None, &mut self.rng)
+        propose(&samples, &mut self.hyper[si], true, self.region.as_ref(), &mut self.rng)
     }
 }
 

@@ -5,7 +5,7 @@
 use super::constraints::Constraints;
 use super::evaluator::{Evaluator, SIMULATIONS};
 use super::global::{candidates, Candidate};
-use super::infill::Infill;
+use super::infill::{Infill, Region};
 use super::local::TrustRegion;
 use super::observe::{forwarding, Forward};
 use super::state::SearchState;
@@ -104,7 +104,10 @@ pub struct Settings {
     pub frontier_fractions: Vec<f64>,
     /// Designs the user gave as start points (a value given for a free variable) \[none\]: they
     /// join the global sample, so the local phase starts from them when they rank among the best.
-    pub starts: Vec<Design>,
+    pub starts: Vec<Design>,    /// Refine the baseline first, before the global phase (the warm start) \[true\]: it sits on
+    /// the active limits, so a few simulations give a good design. A later round of the
+    /// envelope's search turns it off: it starts from the last round's answer (`starts`).
+    pub warm_start: bool,
 }
 
 impl Settings {
@@ -132,6 +135,7 @@ impl Settings {
             max_local_iterations: 200,
             frontier_fractions: vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
             starts: Vec::new(),
+            warm_start: true,
         }
     }
 }
@@ -398,10 +402,21 @@ pub struct OptimizeResult {
 /// two apart and merges the spread of local answers within one basin (a few per cent).
 pub const BASIN_SPEED_RATIO: f64 = 1.25;
 
-/// The frontier's rows are searched to this trust-region radius (unit cube) at the finest: a
-/// row says what a speed costs in braking time, to a per cent or so, and the last halvings of
-/// the radius below it buy fractions of that for tens of simulations.
+/// A local search that does not lead (its start is worse than the best design so far) stops at
+/// this trust-region radius (unit cube): it explores its basin for the alternatives, which say
+/// what the basin costs to a per cent or so, and the last halvings of the radius below it buy
+/// fractions of that for tens of simulations.
 pub(crate) const FRONTIER_MIN_STEP: f64 = 1e-2;
+
+/// A frontier row's search: simulations per free variable, placed by constrained expected
+/// improvement (module `infill`) in a box around the row's start. Three per variable find each
+/// row of the README's runs within 1 % of what the trust region found in 8–13 simulations a row
+/// (and better at the slowest rows, where the trust region stopped early).
+pub(crate) const ROW_SIMULATIONS_PER_VAR: usize = 3;
+
+/// The half-width of that box, unit cube: a row's answer lies this near the faster row's (its
+/// opening scales with the speed, its response time moves a few ms).
+pub(crate) const ROW_RADIUS: f64 = 0.3;
 
 /// Local starts taken from the global sample besides its best ones: the best feasible sample
 /// point of each speed band not yet started from, so that each basin gets a local search.
@@ -591,13 +606,16 @@ impl Search<'_> {
     /// Warm start: the baseline is feasible and sits on the active limits (peak at pmax, speed
     /// at v_req), so refining it first gives a good design in a few simulations; the global
     /// phase then guards against a better basin elsewhere. It is refined in the space without
-    /// throttles (the last one), when the baseline lies in it. The subspace it ran in.
+    /// throttles (the last one), when the baseline lies in it and [`Settings::warm_start`] asks
+    /// for it. The subspace it ran in.
     fn warm_start(
         &mut self,
         baseline: Option<&Evaluation>,
     ) -> Result<Option<usize>, OptimizeError> {
         let warm = self.subspaces.len() - 1;
-        let Some(b) = baseline else { return Ok(None) };
+        let Some(b) = baseline.filter(|_| self.settings.warm_start) else {
+            return Ok(None);
+        };
         let Some(u0) = self.subspaces[warm].coords(&b.design) else {
             return Ok(None);
         };
@@ -713,12 +731,14 @@ fn frontier(
         .collect()
 }
 
-/// The least braking time at a required speed `level`: the local phase alone, from `start`
-/// (feasible at that level), with the designs evaluated so far (`known`) as the models' first
-/// data. For the frontier's rows the search's own designs do not cover: the best feasible design
-/// found (`None` when `start` lies in no searched subspace). The caller's `simulate` counts the
-/// runs.
-pub(crate) fn local_at_speed(
+/// The least braking time at a required speed `level`: from `start` (feasible at that level),
+/// [`ROW_SIMULATIONS_PER_VAR`] simulations per free variable placed by the global phase's
+/// acquisition (module `infill`) in a box of half-width [`ROW_RADIUS`] around it, with the
+/// designs evaluated so far (`known`) as the models' first data. For the frontier's rows the
+/// search's own designs do not cover: the best feasible design found, `start` when nothing
+/// beats it (`None` when `start` lies in no searched subspace). The caller's `simulate` counts
+/// the runs.
+pub(crate) fn search_at_speed(
     base: &Problem,
     s: &Settings,
     simulate: &(dyn Fn(&Design) -> Evaluation + Sync),
@@ -740,11 +760,6 @@ pub(crate) fn local_at_speed(
     else {
         return Ok(None);
     };
-    let coarse = Settings {
-        min_step: s.min_step.max(FRONTIER_MIN_STEP).min(s.initial_radius),
-        ..s.clone()
-    };
-    let s = &coarse;
     let ev = Evaluator::new(simulate, known, 0);
     let best = forwarding(&mut (), Phase::Local, |forward| {
         let mut search = Search {
@@ -757,7 +772,19 @@ pub(crate) fn local_at_speed(
             runs: Vec::new(),
             answers: Vec::new(),
         };
-        search.local(si, u0, start.clone())?;
+        search.keep(start);
+        let row = Infill::new(
+            &prob,
+            &subspaces[si..=si],
+            Vec::new(),
+            ROW_SIMULATIONS_PER_VAR,
+            s.seed,
+        )
+        .within(Region {
+            centre: u0,
+            radius: ROW_RADIUS,
+        });
+        search.run(Phase::Local, row, SearchState::new())?;
         Ok::<_, OptimizeError>(search.best)
     })?;
     Ok(best.filter(|e| prob.score(e).violation == 0.0))

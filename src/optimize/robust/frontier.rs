@@ -2,20 +2,21 @@
 //! for its required speed. The main search aims at the highest requirement, so the designs it
 //! evaluated rarely cover the slower rows: a row whose best evaluated design is a faster row's,
 //! or brakes slower than a faster row's (whose design meets it too), or that has none, is
-//! searched for at its own speed (the local phase, started from the best
-//! design known to meet it, on the points searched). A row that still repeats a faster row's
+//! searched for at its own speed (a few simulations placed by constrained expected improvement
+//! around the best design known to meet it, on the points searched, then judged on every design
+//! point, module `verdict`). A row that still repeats a faster row's
 //! design says so ([`FrontierPoint::same_design_as_m_s`]); the recommended design is marked, as
 //! a row of its own when the fragility rule chose a design no row holds.
 
 use super::Ctx;
 use crate::optimize::envelope::Envelope;
-use crate::optimize::search::local_at_speed;
+use crate::optimize::search::search_at_speed;
 use crate::optimize::{
     Design, Evaluation, FrontierPoint, Objective, OptimizeError, OptimizeResult,
 };
 
 /// Search the rows the evaluated designs do not cover: from the second-fastest row down, a row
-/// whose design is a faster row's (or none) gets the local phase at its speed; `seen` is every
+/// whose design is a faster row's (or none) is searched at its speed; `seen` is every
 /// design the last round evaluated on the `active` points of `check`.
 pub(super) fn complete(
     ctx: &mut Ctx,
@@ -54,7 +55,7 @@ pub(super) fn complete(
             .filter(|e| e.metrics().is_some())
             .min_by(|a, b| bt(a).total_cmp(&bt(b)));
         let Some(start) = start else { continue };
-        let found = local_at_speed(ctx.base, ctx.s, &f, &known, &start, level)?;
+        let found = search_at_speed(ctx.base, ctx.s, &f, &known, &start, level)?;
         let pick = found.filter(|e| bt(e) < bt(&start)).unwrap_or(start);
         if let Some(m) = pick.metrics() {
             let row = &mut r.frontier[i];

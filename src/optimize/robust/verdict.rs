@@ -9,16 +9,17 @@ use crate::optimize::envelope::{Envelope, Point, Role};
 use crate::optimize::{Design, Evaluation, OptimizeError, OptimizeResult, Violation};
 use crate::problem::Physics;
 
-/// The frontier's designs were judged on the searched points: re-judge them on every one.
+/// The frontier's designs were judged on the searched points: re-judge them on every design
+/// point (the paper-physics worst case a row states; the real-oil twins judge the answer only).
 pub(super) fn rejudge_frontier(envs: &Envelopes, r: &mut OptimizeResult) {
     if envs.design.len() <= 1 {
         return;
     }
-    let check = &envs.check;
+    let design = envs.check.subset(&design_points(&envs.check));
     for f in &mut r.frontier {
         let Some(d) = f.design else { continue };
-        let each = check.evaluate_points(&d);
-        let w = design_worst(check, &d, &each).metrics();
+        let each = design.evaluate_points(&d);
+        let w = design_worst(&design, &d, &each).metrics();
         f.braking_time_s = w.map(|m| m.braking_time_s);
         f.peak_pressure_pa = w.map(|m| m.peak_pressure_pa);
         f.steady_speed_m_s = w.map(|m| m.steady_speed_m_s);
