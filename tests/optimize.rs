@@ -247,7 +247,8 @@ fn out_of_range_requirements_exit_2_naming_the_flag_and_the_range() {
 }
 
 /// The headline's simulations by step, pinned (solver statistics, as diffsol pins its own):
-/// 166 in all, search 92, fragility 13, frontier 55, proof 6, for the recommended design
+/// 139 in all, search 92, fragility 13, frontier 28 (the five rows below the required speed, at
+/// most 3 runs per free variable of the 2-variable subspace each), proof 6, for the recommended design
 /// (0.4199 mm, 35.2 ms, 0.0688 s) with the other basin near twice the required speed listed and
 /// every frontier row braking faster than the row above it. A change to the search that moves a
 /// count moves this test: say in its note what it bought (`benches/before_after.sh`).
@@ -267,7 +268,7 @@ fn the_headline_simulations_by_step_are_pinned() {
         count("proof"),
         count("monte_carlo"),
     ];
-    assert_eq!(by_step, [92, 13, 55, 6, 0], "{sims}");
+    assert_eq!(by_step, [92, 13, 28, 6, 0], "{sims}");
     assert_eq!(count("total"), by_step.iter().sum::<u64>(), "{sims}");
     let bt = v["metrics"]["braking_time_s"].as_f64().unwrap();
     let spread = v["robustness"]["objective_spread"].as_f64().unwrap();
@@ -295,6 +296,9 @@ fn the_headline_simulations_by_step_are_pinned() {
         .filter_map(|r| r["braking_time_s"].as_f64())
         .collect();
     assert!(rows.windows(2).all(|w| w[0] < w[1]), "frontier {rows:?}");
+    // The slowest row (half the required speed) as good as the trust region's 0.0499 s, which
+    // took 12 runs where the row's search takes 6.
+    assert!(rows[0] < 0.0499, "frontier {rows:?}");
 }
 
 #[test]

@@ -406,7 +406,7 @@ pub const BASIN_SPEED_RATIO: f64 = 1.25;
 /// this trust-region radius (unit cube): it explores its basin for the alternatives, which say
 /// what the basin costs to a per cent or so, and the last halvings of the radius below it buy
 /// fractions of that for tens of simulations.
-pub(crate) const FRONTIER_MIN_STEP: f64 = 1e-2;
+pub(crate) const ALTERNATIVE_MIN_STEP: f64 = 1e-2;
 
 /// A frontier row's search: simulations per free variable, placed by constrained expected
 /// improvement (module `infill`) in a box around the row's start. Three per variable find each
@@ -679,7 +679,7 @@ impl Search<'_> {
             let min_step = if leads {
                 s.min_step
             } else {
-                s.min_step.max(FRONTIER_MIN_STEP).min(s.initial_radius)
+                s.min_step.max(ALTERNATIVE_MIN_STEP).min(s.initial_radius)
             };
             self.local_to(si, u0, e, min_step)?;
         }
