@@ -104,11 +104,7 @@ pub struct Settings {
     pub frontier_fractions: Vec<f64>,
     /// Designs the user gave as start points (a value given for a free variable) \[none\]: they
     /// join the global sample, so the local phase starts from them when they rank among the best.
-    pub starts: Vec<Design>,    /// Refine the baseline first, before the global phase (the warm start) \[true\]: it sits on
-    /// the active limits, so a few simulations give a good design. A later round of the
-    /// envelope's search turns it off: it starts from the last round's answer (`starts`).
-    pub warm_start: bool,
-}
+    pub starts: Vec<Design>,}
 
 impl Settings {
     /// Defaults for a pressure limit.
@@ -135,7 +131,6 @@ impl Settings {
             max_local_iterations: 200,
             frontier_fractions: vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
             starts: Vec::new(),
-            warm_start: true,
         }
     }
 }
@@ -606,16 +601,13 @@ impl Search<'_> {
     /// Warm start: the baseline is feasible and sits on the active limits (peak at pmax, speed
     /// at v_req), so refining it first gives a good design in a few simulations; the global
     /// phase then guards against a better basin elsewhere. It is refined in the space without
-    /// throttles (the last one), when the baseline lies in it and [`Settings::warm_start`] asks
-    /// for it. The subspace it ran in.
+    /// throttles (the last one), when the baseline lies in it. The subspace it ran in.
     fn warm_start(
         &mut self,
         baseline: Option<&Evaluation>,
     ) -> Result<Option<usize>, OptimizeError> {
         let warm = self.subspaces.len() - 1;
-        let Some(b) = baseline.filter(|_| self.settings.warm_start) else {
-            return Ok(None);
-        };
+        let Some(b) = baseline else { return Ok(None) };
         let Some(u0) = self.subspaces[warm].coords(&b.design) else {
             return Ok(None);
         };

@@ -14,12 +14,9 @@ use crate::optimize::{
 use crate::progress::{Observer, Phase};
 use rayon::prelude::*;
 
-/// Sample points per free variable of a warm-started round: the least sample (`2·dim + 1` per
-/// subspace), the small fresh sample that guards the basin.
-const WARM_SAMPLES_PER_VAR: usize = 1;
-/// Infill of a warm-started round: none. The first round's models found the basins; a later
-/// round only moves the answer to the points that joined, from the last answer.
-const WARM_INFILL_PER_VAR: usize = 0;
+/// Sample points per free variable of a warm-started round (the small fresh sample that guards
+/// the basin).
+const WARM_SAMPLES_PER_VAR: usize = 4;
 /// Local starts of a warm-started round.
 const WARM_LOCAL_STARTS: usize = 2;
 
@@ -123,8 +120,6 @@ pub(super) fn search<O: Observer<Evaluation> + Send>(
             // Warm start from the last answer; a small fresh sample guards the basin.
             settings.starts = vec![round.result.best.design];
             settings.samples_per_var = WARM_SAMPLES_PER_VAR;
-            settings.infill_per_var = WARM_INFILL_PER_VAR;
-            settings.warm_start = false;
             settings.local_starts = WARM_LOCAL_STARTS;
             continue;
         }
