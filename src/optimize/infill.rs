@@ -78,6 +78,11 @@ pub(super) struct Infill<'a> {
     stop: Option<&'static str>,
     /// The box the acquisition is maximised over (the unit cube when `None`).
     region: Option<Region>,
+    /// Refit the hyperparameters by maximum likelihood at every iteration (the global phase), or
+    /// keep them once fitted (a search in a box).
+    refit: bool,
+    /// Whether each subspace's models were fitted once by this phase.
+    fitted: Vec<bool>,
 }
 
 impl<'a> Infill<'a> {
@@ -103,14 +108,34 @@ impl<'a> Infill<'a> {
             ranked: Vec::new(),
             stop: None,
             region: None,
+            refit: true,
+            fitted: vec![false; subspaces.len()],
         }
     }
 
-    /// The same phase with the acquisition maximised over `region` only: a search near a known
-    /// design (the frontier's rows, [`super::search::search_at_speed`]).
-    pub(crate) fn within(mut self, region: Region) -> Self {
+    /// The same phase as a search near a known design (the frontier's rows,
+    /// [`super::search::search_at_speed`]): the acquisition maximised over `region` only, the
+    /// models' hyperparameters `hyper` as they are when `fitted`, else fitted by maximum
+    /// likelihood at the first iteration (from `hyper` when given, from several starts
+    /// otherwise), and kept from then on. The runs of a small box say little about the length
+    /// scales, and a fit is most of an iteration's cost.
+    pub(crate) fn within(
+        mut self,
+        region: Region,
+        hyper: Option<Vec<Hyper>>,
+        fitted: bool,
+    ) -> Self {
         self.region = Some(region);
+        self.hyper = vec![hyper; self.subspaces.len()];
+        self.refit = false;
+        self.fitted = vec![fitted; self.subspaces.len()];
         self
+    }
+
+    /// The hyperparameters of subspace `si`'s models at the last iteration (`None` before a
+    /// fit).
+    pub(crate) fn hyperparameters(&self, si: usize) -> Option<Vec<Hyper>> {
+        self.hyper.get(si).cloned().flatten()
     }
 
     /// The evaluated points, best first by the feasibility rules (ties in evaluation order).
@@ -156,7 +181,15 @@ impl<'a> Infill<'a> {
     /// run exists), or `None` without models.
     fn propose(&mut self, ev: &Evaluator<'_>, si: usize) -> Option<(Vec<f64>, f64)> {
         let samples = self.samples(ev, si);
-        propose(&samples, &mut self.hyper[si], true, self.region.as_ref(), &mut self.rng)
+        let refit = self.refit || !self.fitted[si];
+        self.fitted[si] = true;
+        propose(
+            &samples,
+            &mut self.hyper[si],
+            refit,
+            self.region.as_ref(),
+            &mut self.rng,
+        )
     }
 }
 

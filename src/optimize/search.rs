@@ -15,6 +15,7 @@ use super::{
     BaselineOutcome, Design, DesignSpace, Evaluation, Limits, Var, FAILED_RUN_VIOLATION,
 };
 use crate::numerics::foreign::ForeignError;
+use crate::numerics::kriging::Hyper;
 use crate::problem::{InputError, Problem};
 use crate::progress::{Observer, Phase};
 use crate::simulate::SimError;
@@ -104,7 +105,8 @@ pub struct Settings {
     pub frontier_fractions: Vec<f64>,
     /// Designs the user gave as start points (a value given for a free variable) \[none\]: they
     /// join the global sample, so the local phase starts from them when they rank among the best.
-    pub starts: Vec<Design>,}
+    pub starts: Vec<Design>,
+}
 
 impl Settings {
     /// Defaults for a pressure limit.
@@ -389,6 +391,10 @@ pub struct OptimizeResult {
     /// than the factor [`BASIN_SPEED_RATIO`]. Empty when every local search ended in `best`'s
     /// basin, or nothing was searched.
     pub alternatives: Vec<Evaluation>,
+    /// The global phase's kriging hyperparameters per searched subspace (the objective's, then
+    /// each limit's; `None` where it fitted none): the frontier's row searches start from them
+    /// ([`search_at_speed`]) instead of fitting their own.
+    pub(crate) hyperparameters: Vec<Option<Vec<Hyper>>>,
 }
 
 /// Two designs whose steady speeds differ by more than this factor lie in different basins of
@@ -534,6 +540,8 @@ struct Search<'a> {
     /// The answer of each local search.
     answers: Vec<Evaluation>,
     runs: Vec<PhaseRun>,
+    /// The global phase's hyperparameters per subspace.
+    hyper: Vec<Option<Vec<Hyper>>>,
 }
 
 impl Search<'_> {
@@ -638,6 +646,9 @@ impl Search<'_> {
             s.seed,
         );
         let infill = self.run(Phase::Global, infill, SearchState::new())?;
+        self.hyper = (0..self.subspaces.len())
+            .map(|si| infill.hyperparameters(si))
+            .collect();
         // One start per speed band (basin), its best run, and only where it beats every local
         // answer of that band so far: a run worse than an answer there would end in it.
         let prob = self.prob;
@@ -723,13 +734,41 @@ fn frontier(
         .collect()
 }
 
+/// The frontier rows' kriging hyperparameters per subspace, carried from one row's search to
+/// the next ([`search_at_speed`]): the main search's at first
+/// ([`OptimizeResult::hyperparameters`]), fitted again by maximum likelihood from them at the
+/// first row searched in a subspace (the rows' data hold the local phase's runs too, which the
+/// global phase's fit never saw), then kept. A row's limits differ from another's by an affine
+/// map of the speed limit, which leaves the length scales as they are.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RowModels {
+    hyper: Vec<Option<Vec<Hyper>>>,
+    fitted: Vec<bool>,
+}
+
+impl RowModels {
+    /// The main search's hyperparameters, not yet fitted to the rows' data.
+    pub(crate) fn of(r: &OptimizeResult) -> Self {
+        Self {
+            fitted: vec![false; r.hyperparameters.len()],
+            hyper: r.hyperparameters.clone(),
+        }
+    }
+
+    fn resize(&mut self, n: usize) {
+        let n = n.max(self.hyper.len());
+        self.hyper.resize(n, None);
+        self.fitted.resize(n, false);
+    }
+}
+
 /// The least braking time at a required speed `level`: from `start` (feasible at that level),
 /// [`ROW_SIMULATIONS_PER_VAR`] simulations per free variable placed by the global phase's
 /// acquisition (module `infill`) in a box of half-width [`ROW_RADIUS`] around it, with the
 /// designs evaluated so far (`known`) as the models' first data. For the frontier's rows the
 /// search's own designs do not cover: the best feasible design found, `start` when nothing
 /// beats it (`None` when `start` lies in no searched subspace). The caller's `simulate` counts
-/// the runs.
+/// the runs. `models` carries the models' hyperparameters from row to row ([`RowModels`]).
 pub(crate) fn search_at_speed(
     base: &Problem,
     s: &Settings,
@@ -737,6 +776,7 @@ pub(crate) fn search_at_speed(
     known: &[Evaluation],
     start: &Evaluation,
     level: f64,
+    models: &mut RowModels,
 ) -> Result<Option<Evaluation>, OptimizeError> {
     let prob = Constraints::new(
         Objective::BrakingTime,
@@ -763,8 +803,14 @@ pub(crate) fn search_at_speed(
             best: None,
             runs: Vec::new(),
             answers: Vec::new(),
+            hyper: Vec::new(),
         };
         search.keep(start);
+        models.resize(subspaces.len());
+        let region = Region {
+            centre: u0,
+            radius: ROW_RADIUS,
+        };
         let row = Infill::new(
             &prob,
             &subspaces[si..=si],
@@ -772,11 +818,10 @@ pub(crate) fn search_at_speed(
             ROW_SIMULATIONS_PER_VAR,
             s.seed,
         )
-        .within(Region {
-            centre: u0,
-            radius: ROW_RADIUS,
-        });
-        search.run(Phase::Local, row, SearchState::new())?;
+        .within(region, models.hyper[si].clone(), models.fitted[si]);
+        let row = search.run(Phase::Local, row, SearchState::new())?;
+        models.hyper[si] = row.hyperparameters(0).or(models.hyper[si].take());
+        models.fitted[si] = true;
         Ok::<_, OptimizeError>(search.best)
     })?;
     Ok(best.filter(|e| prob.score(e).violation == 0.0))
@@ -820,6 +865,7 @@ fn without_requirement(
         evaluations: 1,
         phases: Vec::new(),
         alternatives: Vec::new(),
+        hyperparameters: Vec::new(),
     })
 }
 
@@ -868,7 +914,7 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
     // The bisection's runs are designs like any other: the local models reuse them (those that
     // lie in a searched subspace, see `Subspace::coords`).
     let ev = Evaluator::new(simulate, trail, counted);
-    let (best, phases, answers) = forwarding(observer, Phase::Local, |forward| {
+    let (best, phases, answers, hyperparameters) = forwarding(observer, Phase::Local, |forward| {
         let mut search = Search {
             ev: &ev,
             prob: &req.prob,
@@ -878,10 +924,11 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
             best: None,
             answers: Vec::new(),
             runs: Vec::new(),
+            hyper: Vec::new(),
         };
         let warm = search.warm_start(baseline_eval)?;
         search.global_then_local(baseline_eval, warm)?;
-        Ok::<_, OptimizeError>((search.best, search.runs, search.answers))
+        Ok::<_, OptimizeError>((search.best, search.runs, search.answers, search.hyper))
     })?;
     // The global phase always evaluates its sample.
     let best = best.ok_or(OptimizeError::NothingEvaluated)?;
@@ -914,6 +961,7 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
         phases,
         limits: req.prob.limits,
         alternatives,
+        hyperparameters,
     })
 }
 
@@ -963,5 +1011,6 @@ pub(crate) fn judge_given(
         evaluations,
         phases: Vec::new(),
         alternatives: Vec::new(),
+        hyperparameters: Vec::new(),
     }
 }

@@ -10,7 +10,7 @@
 
 use super::Ctx;
 use crate::optimize::envelope::Envelope;
-use crate::optimize::search::search_at_speed;
+use crate::optimize::search::{search_at_speed, RowModels};
 use crate::optimize::{
     Design, Evaluation, FrontierPoint, Objective, OptimizeError, OptimizeResult,
 };
@@ -31,6 +31,7 @@ pub(super) fn complete(
     let sub = check.subset(active);
     let f = |d: &Design| sub.evaluate(d);
     let mut known: Vec<Evaluation> = seen.to_vec();
+    let mut models = RowModels::of(r);
     let n = r.frontier.len();
     for i in (0..n.saturating_sub(1)).rev() {
         let repeats = r.frontier[i]
@@ -55,7 +56,7 @@ pub(super) fn complete(
             .filter(|e| e.metrics().is_some())
             .min_by(|a, b| bt(a).total_cmp(&bt(b)));
         let Some(start) = start else { continue };
-        let found = search_at_speed(ctx.base, ctx.s, &f, &known, &start, level)?;
+        let found = search_at_speed(ctx.base, ctx.s, &f, &known, &start, level, &mut models)?;
         let pick = found.filter(|e| bt(e) < bt(&start)).unwrap_or(start);
         if let Some(m) = pick.metrics() {
             let row = &mut r.frontier[i];
