@@ -21,6 +21,10 @@
 //! stroke) enters no model; candidates near one are not proposed. The phase stops when no
 //! subspace expects an improvement above [`EI_STOP`] of `|f*|` for two iterations running, or
 //! after its budget. The ranking of every run it made gives the local phase its starts.
+//!
+//! In a box ([`Infill::within`]) the same phase searches near a known design: the frontier's
+//! rows, each a few runs around the faster row's design, on models whose hyperparameters are
+//! fitted once and then kept.
 
 use super::constraints::Constraints;
 use super::evaluator::{evaluate_batch, Evaluator};
