@@ -59,9 +59,10 @@ const context = await chromium.launchPersistentContext(profile, {
 });
 const page = context.pages()[0] || await context.newPage();
 const external = [];
-// The server the page is served by (the paper's, then the press's).
-let serving = server.url;
-page.on("request", (r) => { if (!r.url().startsWith(serving) && !r.url().startsWith("data:") && !r.url().startsWith("blob:")) external.push(r.url()); });
+// The servers the page is served by (the paper's, then the press's): the first page may still
+// poll its own server's status while the second server starts, which is not "elsewhere".
+const serving = [server.url];
+page.on("request", (r) => { if (!serving.some((u) => r.url().startsWith(u)) && !r.url().startsWith("data:") && !r.url().startsWith("blob:")) external.push(r.url()); });
 const errors = [];
 page.on("pageerror", (e) => { errors.push(String(e)); console.log(`  page error: ${e}`); });
 
@@ -244,7 +245,7 @@ try {
 // The same page served with a problem file of another machine.
 const press = path.join(root, "problems/press.toml");
 const pressServer = await startServer(["--problem", press]);
-serving = pressServer.url;
+serving.push(pressServer.url);
 try {
   const text = async (id) => page.textContent(`#${id}`);
   await check("served with press.toml, the page starts at the problem's duty: its mass, an envelope around it, a move inside its stroke", async () => {
