@@ -296,8 +296,8 @@ fn the_headline_simulations_by_step_are_pinned() {
         .filter_map(|r| r["braking_time_s"].as_f64())
         .collect();
     assert!(rows.windows(2).all(|w| w[0] < w[1]), "frontier {rows:?}");
-    // The slowest row (half the required speed) as good as the trust region's 0.0499 s, which
-    // took 12 runs where the row's search takes 6.
+    // The slowest row (half the required speed) at least as fast as a trust region's 0.0499 s
+    // from the same start (12 runs, against the row search's 6).
     assert!(rows[0] < 0.0499, "frontier {rows:?}");
 }
 

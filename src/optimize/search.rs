@@ -411,9 +411,9 @@ pub(crate) const ALTERNATIVE_MIN_STEP: f64 = 1e-2;
 
 /// A frontier row's search: simulations per free variable, placed by constrained expected
 /// improvement (module `infill`) in a box around the row's start. Three per variable find the
-/// rows of the headline and of the guide's envelope run as fast as the trust region that took
-/// 8–13 simulations a row (within 0.4 %) or faster, and some rows of other runs up to 5 %
-/// slower (docs/numerics.md, "The frontier's rows").
+/// rows of the headline and of the guide's envelope run within 0.4 % of a trust region's that
+/// spends 8–13 simulations a row, or faster, and some rows of other runs up to 5 % slower
+/// (docs/numerics.md, "The frontier's rows").
 pub(crate) const ROW_SIMULATIONS_PER_VAR: usize = 3;
 
 /// The half-width of that box, unit cube: a row's answer lies this near the faster row's (its
