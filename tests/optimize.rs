@@ -268,7 +268,7 @@ fn the_headline_simulations_by_step_are_pinned() {
         count("proof"),
         count("monte_carlo"),
     ];
-    assert_eq!(by_step, [92, 13, 29, 6, 0], "{sims}");
+    assert_eq!(by_step, [85, 13, 29, 6, 0], "{sims}");
     assert_eq!(count("total"), by_step.iter().sum::<u64>(), "{sims}");
     let bt = v["metrics"]["braking_time_s"].as_f64().unwrap();
     let spread = v["robustness"]["objective_spread"].as_f64().unwrap();

@@ -9,13 +9,17 @@
 //! rules (Δ doubles, up to [`MAX_RADIUS`], when the step used at least half of it); else Δ
 //! halves. Termination (argmin's [`TerminationReason`]): the radius falls below `min_step`
 //! (`SolverConverged`), the iteration limit (`MaxItersReached`, set on the state), or a centre
-//! without a usable run (a failed run or one that ends on an end stop: `SolverExit`).
+//! without a usable run (a failed run or one that ends on an end stop: `SolverExit`), or a centre
+//! that has entered the speed band of a known local answer without beating it (`SolverExit`,
+//! [`MERGED`]): from there the search would only find that basin again.
 //!
 //! Reference: Conn, Scheinberg & Vicente, *Introduction to Derivative-Free Optimization* (SIAM,
 //! 2009), ch. 10–11.
 
 use super::constraints::{Constraints, Values};
 use super::evaluator::{evaluate_batch, Evaluator};
+use super::search::other_basin;
+use super::Evaluation;
 use super::state::SearchState;
 use super::subspace::Subspace;
 use super::trust;
@@ -29,6 +33,8 @@ pub(super) const MAX_RADIUS: f64 = 0.5;
 const SNAP: f64 = 1e-8;
 /// Why a trust region stops at a centre whose run the models cannot use.
 pub(super) const UNUSABLE_CENTRE: &str = "centre without a usable run";
+/// Why a trust region stops in another search's basin.
+pub(super) const MERGED: &str = "merged into a known basin";
 
 /// The model-based trust region of one subspace.
 pub(super) struct TrustRegion<'a> {
@@ -36,6 +42,9 @@ pub(super) struct TrustRegion<'a> {
     sub: &'a Subspace,
     /// The search stops when the radius falls below this, unit cube.
     min_step: f64,
+    /// The answers of earlier local searches: the search stops when its centre lies in one's
+    /// speed band (a successful run in neither of the other's basins) and does not beat it.
+    known: Vec<Evaluation>,
 }
 
 impl<'a> TrustRegion<'a> {
@@ -44,7 +53,25 @@ impl<'a> TrustRegion<'a> {
             prob,
             sub,
             min_step,
+            known: Vec::new(),
         }
+    }
+
+    /// Stop on entering the basin of one of `known` (earlier answers) without beating it.
+    pub(crate) fn merging(mut self, known: Vec<Evaluation>) -> Self {
+        self.known = known;
+        self
+    }
+
+    /// True when `centre` lies in the speed band of a known answer it does not beat.
+    fn merged(&self, centre: &Evaluation) -> bool {
+        let score = self.prob.score(centre);
+        centre.metrics().is_some()
+            && self.known.iter().any(|a| {
+                a.metrics().is_some()
+                    && !other_basin(centre, a)
+                    && !score.better(&self.prob.score(a))
+            })
     }
 
     /// The usable evaluations within `2Δ` of `u` (coordinates and values; `None` for a run the
@@ -188,6 +215,8 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for TrustRegion<'_> {
             .and_then(|e| self.prob.model_values(e));
         if usable.is_none() {
             TerminationStatus::Terminated(unusable())
+        } else if state.centre.as_ref().is_some_and(|c| self.merged(c)) {
+            TerminationStatus::Terminated(TerminationReason::SolverExit(MERGED.into()))
         } else if state.radius < self.min_step {
             TerminationStatus::Terminated(TerminationReason::SolverConverged)
         } else {
@@ -239,6 +268,11 @@ mod tests {
     /// Run one local search from `u0` through argmin's executor; the result's design, the
     /// simulations used and the final state.
     fn local_from(u0: [f64; 2]) -> (Design, usize, SearchState) {
+        local_merging(u0, Vec::new())
+    }
+
+    /// [`local_from`] with the earlier answers `known`.
+    fn local_merging(u0: [f64; 2], known: Vec<Evaluation>) -> (Design, usize, SearchState) {
         let sub = Subspace {
             space: DesignSpace {
                 vars: vec![
@@ -258,7 +292,7 @@ mod tests {
         let ev = Evaluator::new(&closed_form, &[], 0);
         let start = ev.batch(&[sub.design(&u0)]).evaluations.remove(0);
         let score = prob.score(&start);
-        let res = Executor::new(&ev, TrustRegion::new(&prob, &sub, 1e-3))
+        let res = Executor::new(&ev, TrustRegion::new(&prob, &sub, 1e-3).merging(known))
             .configure(|s| {
                 s.centre(u0.to_vec(), start, score)
                     .radius(0.2)
@@ -307,6 +341,38 @@ mod tests {
             assert_eq!(state.get_func_counts()["simulations"] as usize, sims - 1);
             assert!(state.radius < 1e-3 && state.get_iter() < 200);
         }
+    }
+
+    #[test]
+    fn a_search_that_enters_a_known_answers_basin_without_beating_it_stops_there() {
+        // The start at 1.4 m/s lies in another speed band than the optimum's 1 m/s (a factor
+        // above `BASIN_SPEED_RATIO`); the optimum is already a known answer.
+        let u0 = [0.9, 0.1];
+        let (alone, alone_sims, _) = local_from(u0);
+        let optimum = closed_form(&Design {
+            opening_m: 0.4e-3,
+            response_time_s: 0.03,
+            ..alone
+        });
+        let (d, sims, state) = local_merging(u0, vec![optimum.clone()]);
+        assert_eq!(
+            state.get_termination_reason(),
+            Some(&TerminationReason::SolverExit(MERGED.into()))
+        );
+        let centre = closed_form(&d);
+        assert!(!other_basin(&centre, &optimum), "stopped at {} m/s", 2500.0 * d.opening_m);
+        assert!(sims < alone_sims, "{sims} simulations, {alone_sims} without the answer");
+        // An answer in another band (2 m/s) changes nothing.
+        let far = closed_form(&Design {
+            opening_m: 0.8e-3,
+            ..optimum.design
+        });
+        let (d2, sims2, state2) = local_merging(u0, vec![far]);
+        assert_eq!((d2, sims2), (alone, alone_sims));
+        assert_eq!(
+            state2.get_termination_reason(),
+            Some(&TerminationReason::SolverConverged)
+        );
     }
 
     #[test]

@@ -598,7 +598,8 @@ impl Search<'_> {
         min_step: f64,
     ) -> Result<(), OptimizeError> {
         let s = self.settings;
-        let solver = TrustRegion::new(self.prob, &self.subspaces[si], min_step);
+        let solver =
+            TrustRegion::new(self.prob, &self.subspaces[si], min_step).merging(self.answers.clone());
         let score = self.prob.score(&start);
         let state = SearchState::new()
             .centre(u0, start, score)
