@@ -628,7 +628,8 @@ impl Search<'_> {
     /// The global phase (a small sample, then infill by the kriging models), then the local
     /// phase from its best runs that beat every local answer of their basin so far (at most
     /// `local_starts`) and from the best feasible run of each speed band no start or answer
-    /// covers yet.
+    /// covers yet. Each local search knows the answers before it and stops on entering one's
+    /// band without beating it (`local::MERGED`).
     fn global_then_local(
         &mut self,
         baseline: Option<&Evaluation>,
