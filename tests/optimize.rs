@@ -247,7 +247,7 @@ fn out_of_range_requirements_exit_2_naming_the_flag_and_the_range() {
 }
 
 /// The headline's simulations by step, pinned (solver statistics, as diffsol pins its own):
-/// 140 in all, search 92, fragility 13, frontier 29 (the five rows below the required speed, at
+/// 133 in all, search 85, fragility 13, frontier 29 (the five rows below the required speed, at
 /// most 3 runs per free variable of the 2-variable subspace each), proof 6, for the recommended design
 /// (0.4199 mm, 35.2 ms, 0.0688 s) with the other basin near twice the required speed listed and
 /// every frontier row braking faster than the row above it. A change to the search that moves a
