@@ -43,7 +43,8 @@ pub(super) struct TrustRegion<'a> {
     /// The search stops when the radius falls below this, unit cube.
     min_step: f64,
     /// The answers of earlier local searches: the search stops when its centre lies in one's
-    /// speed band (a successful run in neither of the other's basins) and does not beat it.
+    /// speed band (both runs succeeded, steady speeds within `BASIN_SPEED_RATIO` of each other)
+    /// and does not beat it.
     known: Vec<Evaluation>,
 }
 
