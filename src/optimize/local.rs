@@ -19,10 +19,10 @@
 use super::constraints::{Constraints, Values};
 use super::evaluator::{evaluate_batch, Evaluator};
 use super::search::other_basin;
-use super::Evaluation;
 use super::state::SearchState;
 use super::subspace::Subspace;
 use super::trust;
+use super::Evaluation;
 use argmin::core::{Error, Problem, Solver, State, TerminationReason, TerminationStatus, KV};
 
 /// The largest trust-region radius, unit cube: half the box.
@@ -361,8 +361,15 @@ mod tests {
             Some(&TerminationReason::SolverExit(MERGED.into()))
         );
         let centre = closed_form(&d);
-        assert!(!other_basin(&centre, &optimum), "stopped at {} m/s", 2500.0 * d.opening_m);
-        assert!(sims < alone_sims, "{sims} simulations, {alone_sims} without the answer");
+        assert!(
+            !other_basin(&centre, &optimum),
+            "stopped at {} m/s",
+            2500.0 * d.opening_m
+        );
+        assert!(
+            sims < alone_sims,
+            "{sims} simulations, {alone_sims} without the answer"
+        );
         // An answer in another band (2 m/s) changes nothing.
         let far = closed_form(&Design {
             opening_m: 0.8e-3,
