@@ -541,8 +541,6 @@ struct Search<'a> {
     /// The answer of each local search.
     answers: Vec<Evaluation>,
     runs: Vec<PhaseRun>,
-    /// The global phase's hyperparameters per subspace.
-    hyper: Vec<Option<Vec<Hyper>>>,
 }
 
 impl Search<'_> {
@@ -598,8 +596,8 @@ impl Search<'_> {
         min_step: f64,
     ) -> Result<(), OptimizeError> {
         let s = self.settings;
-        let solver =
-            TrustRegion::new(self.prob, &self.subspaces[si], min_step).merging(self.answers.clone());
+        let solver = TrustRegion::new(self.prob, &self.subspaces[si], min_step)
+            .merging(self.answers.clone());
         let score = self.prob.score(&start);
         let state = SearchState::new()
             .centre(u0, start, score)
@@ -629,12 +627,13 @@ impl Search<'_> {
     /// phase from its best runs that beat every local answer of their basin so far (at most
     /// `local_starts`) and from the best feasible run of each speed band no start or answer
     /// covers yet. Each local search knows the answers before it and stops on entering one's
-    /// band without beating it (`local::MERGED`).
+    /// band without beating it (`local::MERGED`). Returns the global phase's kriging
+    /// hyperparameters per subspace ([`OptimizeResult::hyperparameters`]).
     fn global_then_local(
         &mut self,
         baseline: Option<&Evaluation>,
         warm: Option<usize>,
-    ) -> Result<(), OptimizeError> {
+    ) -> Result<Vec<Option<Vec<Hyper>>>, OptimizeError> {
         let s = self.settings;
         let mut candidates = candidates(self.subspaces, s.seed, s.samples_per_var, baseline, warm);
         // The user's start points, in the first space that holds them.
@@ -649,7 +648,7 @@ impl Search<'_> {
             s.seed,
         );
         let infill = self.run(Phase::Global, infill, SearchState::new())?;
-        self.hyper = (0..self.subspaces.len())
+        let hyper = (0..self.subspaces.len())
             .map(|si| infill.hyperparameters(si))
             .collect();
         // One start per speed band (basin), its best run, and only where it beats every local
@@ -689,7 +688,7 @@ impl Search<'_> {
             };
             self.local_to(si, u0, e, min_step)?;
         }
-        Ok(())
+        Ok(hyper)
     }
 }
 
@@ -806,7 +805,6 @@ pub(crate) fn search_at_speed(
             best: None,
             runs: Vec::new(),
             answers: Vec::new(),
-            hyper: Vec::new(),
         };
         search.keep(start);
         models.resize(subspaces.len());
@@ -927,11 +925,10 @@ pub fn optimize_with<O: Observer<Evaluation> + Send>(
             best: None,
             answers: Vec::new(),
             runs: Vec::new(),
-            hyper: Vec::new(),
         };
         let warm = search.warm_start(baseline_eval)?;
-        search.global_then_local(baseline_eval, warm)?;
-        Ok::<_, OptimizeError>((search.best, search.runs, search.answers, search.hyper))
+        let hyper = search.global_then_local(baseline_eval, warm)?;
+        Ok::<_, OptimizeError>((search.best, search.runs, search.answers, hyper))
     })?;
     // The global phase always evaluates its sample.
     let best = best.ok_or(OptimizeError::NothingEvaluated)?;
