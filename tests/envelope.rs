@@ -492,3 +492,44 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
     assert!(err.contains("--allow-cavitation"), "{err}");
     assert!(out.contains("not feasible"), "{out}");
 }
+
+/// The guide's envelope run (docs/designing.md) by outer approximation: it searches on the
+/// lightest and heaviest mass of each direction, then on the two points where the first answer
+/// brakes latest and moves slowest; no real-oil twin joins, for no twin's realistic peak comes
+/// near pmax. Its simulations by step are pinned (solver statistics): a twin searched on with
+/// each of those points took a quarter more of the second round (2353 in all, search 1509).
+#[test]
+fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
+    let (code, v, err) = run_advisor_json(&[
+        "optimize",
+        "--pmax",
+        PAPER_PMAX,
+        "--mass",
+        "17kg..57kg",
+        "--direction",
+        "extend,retract",
+        "--uncertain",
+        "bulk_modulus=±15%,coulomb_friction=±30%",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let c = &v["envelope"]["coverage"];
+    assert_eq!(c["rounds"], 2, "{c}");
+    assert_eq!(c["searched_points"], 6, "{c}");
+    assert_eq!(c["checked_points"], 100, "{c}");
+    let points = v["envelope"]["points"].as_array().unwrap();
+    let realistic = points.iter().filter(|p| p["role"] != "design");
+    for p in realistic {
+        let peak = p["metrics"]["rating_pressure_pa"].as_f64().unwrap();
+        assert!(peak < 0.5 * 20.63e6, "{}: {peak} Pa", p["label"]);
+    }
+    let sims = &v["simulations"];
+    let count = |k: &str| sims[k].as_u64().unwrap();
+    let by_step = [
+        count("search"),
+        count("fragility"),
+        count("frontier"),
+        count("proof"),
+    ];
+    assert_eq!(by_step, [1259, 318, 364, 100], "{sims}");
+    assert_eq!(v["alternatives"].as_array().map(Vec::len), Some(1));
+}

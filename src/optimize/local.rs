@@ -9,9 +9,11 @@
 //! rules (Δ doubles, up to [`MAX_RADIUS`], when the step used at least half of it); else Δ
 //! halves. Termination (argmin's [`TerminationReason`]): the radius falls below `min_step`
 //! (`SolverConverged`), the iteration limit (`MaxItersReached`, set on the state), or a centre
-//! without a usable run (a failed run or one that ends on an end stop: `SolverExit`), or a centre
+//! without a usable run (a failed run or one that ends on an end stop: `SolverExit`), a centre
 //! that has entered the speed band of a known local answer without beating it (`SolverExit`,
-//! [`MERGED`]): from there the search would only find that basin again.
+//! [`MERGED`]): from there the search would only find that basin again, or a poise whose every
+//! point is a failed run already (`SolverExit`, [`FAILED_POISE`]): it would propose the same
+//! runs again, cache hits, until the iteration limit.
 //!
 //! Reference: Conn, Scheinberg & Vicente, *Introduction to Derivative-Free Optimization* (SIAM,
 //! 2009), ch. 10–11.
@@ -31,6 +33,12 @@ pub(super) const MAX_RADIUS: f64 = 0.5;
 /// stops 1e-10 or so short of an active bound, and a design at its bound should be exactly there
 /// (t_sp = 0, not 4e-13 s).
 const SNAP: f64 = 1e-8;
+/// A poise point within this distance (unit cube, each coordinate) of a failed run is that run:
+/// a design decoded from the cube and encoded again moves by an ulp or so.
+const POISE_MATCH: f64 = 1e-9;
+/// Why a trust region stops when every point it must add to its models is a failed run already
+/// (a failed run spans nothing, so the same point would be proposed again and again).
+pub(super) const FAILED_POISE: &str = "its models' next points are failed runs";
 /// Why a trust region stops at a centre whose run the models cannot use.
 pub(super) const UNUSABLE_CENTRE: &str = "centre without a usable run";
 /// Why a trust region stops in another search's basin.
@@ -110,6 +118,13 @@ impl<'a> TrustRegion<'a> {
             .collect()
     }
 
+    /// True when `p` is a failed run of the window (within [`POISE_MATCH`] in every coordinate).
+    fn failed_at(window: &[(Vec<f64>, Option<Values>)], p: &[f64]) -> bool {
+        window
+            .iter()
+            .any(|(q, v)| v.is_none() && q.iter().zip(p).all(|(a, b)| (a - b).abs() <= POISE_MATCH))
+    }
+
     /// The models' step from the centre `u` with values `(f_c, g_c)`, snapped onto the box;
     /// `None` when a model cannot be fitted or the QP fails.
     fn trial(
@@ -169,6 +184,11 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for TrustRegion<'_> {
         let ev = problem.problem.ok_or_else(|| Error::msg("no evaluator"))?;
         let window = self.window(ev, &u, delta);
         let poised = Self::poise(&window, &u, delta);
+        if !poised.is_empty() && poised.iter().all(|p| Self::failed_at(&window, p)) {
+            // Its runs would all be cache hits: the search cannot model past the centre.
+            let why = TerminationReason::SolverExit(FAILED_POISE.into());
+            return Ok((state.terminate_with(why), None));
+        }
         if !poised.is_empty() {
             let designs: Vec<_> = poised.iter().map(|p| self.sub.design(p)).collect();
             let batch = evaluate_batch(problem, &designs)?;
@@ -381,6 +401,50 @@ mod tests {
             state2.get_termination_reason(),
             Some(&TerminationReason::SolverConverged)
         );
+    }
+
+    #[test]
+    fn a_search_whose_next_poise_point_is_a_failed_run_stops_instead_of_repeating_it() {
+        // Runs above 0.5 mm end on an end stop (unusable). From 0.44 mm the first iteration
+        // poises at +Δ in both coordinates; the opening's point (0.52 mm) fails, so the opening
+        // stays unspanned and its poise point would be that failed run again, a cache hit.
+        fn stops_above_half_a_millimetre(d: &Design) -> Evaluation {
+            let mut e = closed_form(d);
+            if let (Ok(m), true) = (&mut e.run, d.opening_m > 0.5e-3) {
+                m.end_contact_time_s = Some(0.1);
+            }
+            e
+        }
+        let sub = Subspace {
+            space: DesignSpace {
+                vars: vec![
+                    (Var::Opening, 0.2e-3, 0.6e-3),
+                    (Var::ResponseTime, 0.0, 0.05),
+                ],
+            },
+            fixed: Design::of(&crate::problem::Problem::default()),
+        };
+        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01, None);
+        let ev = Evaluator::new(&stops_above_half_a_millimetre, &[], 0);
+        let u0 = vec![0.6, 0.5];
+        let start = ev.batch(&[sub.design(&u0)]).evaluations.remove(0);
+        let score = prob.score(&start);
+        let res = Executor::new(&ev, TrustRegion::new(&prob, &sub, 1e-3))
+            .configure(|s| s.centre(u0, start, score).radius(0.2).max_iters(200))
+            .run()
+            .unwrap();
+        let st = res.state();
+        assert_eq!(
+            st.get_termination_reason(),
+            Some(&TerminationReason::SolverExit(FAILED_POISE.into()))
+        );
+        // The start and the two poise points; the second iteration stops (argmin counts it).
+        assert_eq!(ev.simulations(), 3);
+        assert_eq!(st.get_iter(), 2);
+        // The response time's poise point (35 ms) brakes as late as the start (25 ms, as far from
+        // the optimum's 30 ms): the start stays the centre.
+        let c = st.centre.as_ref().unwrap().design;
+        assert!((c.response_time_s - 0.025).abs() < 1e-12, "{c:?}");
     }
 
     #[test]

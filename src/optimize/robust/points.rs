@@ -1,6 +1,6 @@
-//! The envelope's points in the outer approximation: where the search starts, the real-oil
-//! twins, the worst case over the design points, and the cuts, the points where a design breaks
-//! a limit.
+//! The envelope's points in the outer approximation: where the search starts, the design
+//! points, the worst case over them, and the cuts, the points where a design breaks a limit
+//! (a real-oil twin among them where its realistic peak exceeds pmax).
 
 use crate::metrics::Metrics;
 use crate::optimize::envelope::{worst_case, Envelope, Role};
@@ -22,25 +22,6 @@ pub(super) fn initial_points(env: &Envelope) -> Vec<usize> {
         v.push(0);
     }
     v
-}
-
-/// The real-oil twin of each design point in `idx` (same scenario, peak check).
-pub(super) fn with_twins(env: &Envelope, idx: &[usize]) -> Vec<usize> {
-    let mut out = idx.to_vec();
-    for &i in idx {
-        let p = &env.points[i];
-        if let Some(j) = env.points.iter().position(|q| {
-            q.role == Role::PeakCheck
-                && q.mass_kg == p.mass_kg
-                && q.direction == p.direction
-                && q.corner == p.corner
-        }) {
-            if !out.contains(&j) {
-                out.push(j);
-            }
-        }
-    }
-    out
 }
 
 /// Indices of the design points of `env` (not the real-oil checks).

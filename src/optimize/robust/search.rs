@@ -3,7 +3,7 @@
 //! points it breaks joining the active set; and the scan of a mass interval between its check
 //! points, a worse mass joining the envelope.
 
-use super::points::{add_new, design_worst, initial_points, offenders, with_twins, worst_at};
+use super::points::{add_new, design_worst, initial_points, offenders, worst_at};
 use super::{Ctx, Envelopes, INTERVAL_SCAN_MASSES};
 use crate::metrics::Metrics;
 use crate::optimize::envelope::{worst_case, Envelope, Masses, Point, Role};
@@ -171,7 +171,10 @@ fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
 }
 
 /// One round: the search on the `active` points, its answer verified at every checked point;
-/// the points it breaks (with their real-oil twins) join `active`. Also whether they did.
+/// the points it breaks join `active`. Also whether they did. A real-oil twin joins only as an
+/// offender of its own (its realistic peak above pmax, [`offenders`]), not with the design
+/// point it shadows: the twins of the offenders for braking time or speed bind nothing there, and
+/// searching on them cost the guide's envelope run a quarter of its second round.
 fn search_round<O: Observer<Evaluation> + Send>(
     ctx: &mut Ctx,
     check: &Envelope,
@@ -196,7 +199,7 @@ fn search_round<O: Observer<Evaluation> + Send>(
         Vec::new()
     };
     r.evaluations = ctx.sims();
-    let grew = add_new(active, &with_twins(check, &new));
+    let grew = add_new(active, &new);
     let round = Round {
         result: r,
         points: all,
@@ -268,6 +271,6 @@ fn grow(
     let all = envs.check.evaluate_points(&r.best.design);
     *active = initial_points(&envs.check);
     let off = offenders(&envs.check, &all, &r.limits, 0.0);
-    add_new(active, &with_twins(&envs.check, &off));
+    add_new(active, &off);
     Ok(all)
 }
