@@ -1,12 +1,12 @@
 //! The frontier made honest (step 4b of [`super`]): each row is the least braking time found
 //! for its required speed. The main search aims at the highest requirement, so the designs it
-//! evaluated rarely cover the slower rows: a row whose best evaluated design is a faster row's,
-//! or brakes slower than a faster row's (whose design meets it too), or that has none, is
-//! searched for at its own speed (a few simulations placed by constrained expected improvement
-//! around the best design known to meet it, on the points searched, then judged on every design
-//! point, module `verdict`). A row that still repeats a faster row's
-//! design says so ([`FrontierPoint::same_design_as_m_s`]); the recommended design is marked, as
-//! a row of its own when the fragility rule chose a design no row holds.
+//! evaluated rarely cover the slower rows: every row below the top is searched for at its own
+//! speed (a few simulations placed by constrained expected improvement around the best design
+//! known to meet it, on the points searched), then judged on every design point (module
+//! `verdict`). A row that still brakes later there than a faster row's design, which meets its
+//! speed too, takes that design ([`dominated`]); a row that repeats a faster row's design says
+//! so ([`FrontierPoint::same_design_as_m_s`]); the recommended design is marked, as a row of its
+//! own when the fragility rule chose a design no row holds.
 
 use super::Ctx;
 use crate::optimize::envelope::Envelope;
@@ -15,9 +15,10 @@ use crate::optimize::{
     Design, Evaluation, FrontierPoint, Objective, OptimizeError, OptimizeResult,
 };
 
-/// Search the rows the evaluated designs do not cover: from the second-fastest row down, a row
-/// whose design is a faster row's (or none) is searched at its speed; `seen` is every
-/// design the last round evaluated on the `active` points of `check`.
+/// Search every row below the top, from the second-fastest down, at its speed; `seen` is
+/// every design the last round evaluated on the `active` points of `check`. (Searching only the
+/// rows whose best evaluated design was a faster row's, or braked slower than one, left rows of
+/// the guide's envelope run to designs the search had met by chance: up to 4 % slower.)
 pub(super) fn complete(
     ctx: &mut Ctx,
     check: &Envelope,
@@ -34,19 +35,6 @@ pub(super) fn complete(
     let mut models = RowModels::of(r);
     let n = r.frontier.len();
     for i in (0..n.saturating_sub(1)).rev() {
-        let repeats = r.frontier[i]
-            .design
-            .is_none_or(|d| r.frontier[i + 1..].iter().any(|row| row.design == Some(d)));
-        // A faster row's design meets this row too: a row that brakes slower than one is not
-        // the least braking time found for its speed.
-        let faster_bt = r.frontier[i + 1..]
-            .iter()
-            .filter_map(|row| row.braking_time_s)
-            .fold(f64::INFINITY, f64::min);
-        let dominated = r.frontier[i].braking_time_s.is_some_and(|t| t > faster_bt);
-        if !repeats && !dominated {
-            continue;
-        }
         let level = r.frontier[i].required_speed_m_s;
         // The best start known to meet this row: its own design or a faster row's.
         let start = std::iter::once(r.frontier[i].design)
@@ -69,6 +57,30 @@ pub(super) fn complete(
         known.push(pick);
     }
     Ok(())
+}
+
+/// After the rows are judged on every design point: a row that brakes later than a faster
+/// row's design that meets its required speed there takes that design, for a faster row's design
+/// meets this row too (the rows were searched on the active points only, where the order can
+/// differ).
+pub(super) fn dominated(r: &mut OptimizeResult) {
+    let n = r.frontier.len();
+    for i in (0..n.saturating_sub(1)).rev() {
+        let (row, faster) = r.frontier[i..].split_first_mut().expect("i < n");
+        let level = row.required_speed_m_s;
+        let best = faster
+            .iter()
+            .filter(|f| f.steady_speed_m_s.is_some_and(|v| v.abs() >= level))
+            .filter_map(|f| Some((f.braking_time_s?, f)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((t_best, best)) = best else { continue };
+        if row.braking_time_s.is_none_or(|t| t_best < t) {
+            row.design = best.design;
+            row.braking_time_s = best.braking_time_s;
+            row.peak_pressure_pa = best.peak_pressure_pa;
+            row.steady_speed_m_s = best.steady_speed_m_s;
+        }
+    }
 }
 
 /// The braking time of an evaluation (a failed run: infinite).

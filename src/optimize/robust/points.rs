@@ -6,16 +6,20 @@ use crate::metrics::Metrics;
 use crate::optimize::envelope::{worst_case, Envelope, Role};
 use crate::optimize::{Design, Evaluation, Limits};
 
-/// Indices of design points to start from: the lightest and heaviest mass of each direction at
-/// the nominal parameters.
+/// Indices of design points to start from: the heaviest mass of each direction at the nominal
+/// parameters. The heaviest mass carries the most kinetic energy, so it brakes latest and peaks
+/// highest; a lighter mass, a corner of the uncertainty box or a real-oil twin joins where
+/// verification finds it binding ([`offenders`]). Starting from the lightest mass as well cost
+/// the guide's envelope run a third of its search (2041 against 1607 simulations, the same
+/// answer within its fragility spread): no lighter mass bound there.
 pub(super) fn initial_points(env: &Envelope) -> Vec<usize> {
-    let (lo, hi) = env.masses.range();
+    let (_, heaviest) = env.masses.range();
     let mut v: Vec<usize> = env
         .points
         .iter()
         .enumerate()
         .filter(|(_, p)| p.role == Role::Design && p.corner.is_none())
-        .filter(|(_, p)| p.mass_kg == lo || p.mass_kg == hi)
+        .filter(|(_, p)| p.mass_kg == heaviest)
         .map(|(i, _)| i)
         .collect();
     if v.is_empty() {
