@@ -494,10 +494,11 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
 }
 
 /// The guide's envelope run (docs/designing.md) by outer approximation: it searches on the
-/// lightest and heaviest mass of each direction, then on the two points where the first answer
-/// brakes latest and moves slowest; no real-oil twin joins, for no twin's realistic peak comes
-/// near pmax. Its simulations by step are pinned (solver statistics): a twin searched on with
-/// each of those points took a quarter more of the second round (2353 in all, search 1509).
+/// heaviest mass of each direction, then also on the two points where the first answer moves
+/// slowest (27 kg, soft oil, high friction) and brakes latest (57 kg, soft oil, low friction).
+/// No real-oil twin joins, for no twin's realistic peak comes near pmax, and the lightest mass
+/// binds nothing. Its simulations by step are pinned (solver statistics): with each offender's
+/// twin and the lightest mass searched on as well, the run took 2353 (search 1509).
 #[test]
 fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
     let (code, v, err) = run_advisor_json(&[
@@ -514,7 +515,7 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
     assert_eq!(code, 0, "{err}");
     let c = &v["envelope"]["coverage"];
     assert_eq!(c["rounds"], 2, "{c}");
-    assert_eq!(c["searched_points"], 6, "{c}");
+    assert_eq!(c["searched_points"], 4, "{c}");
     assert_eq!(c["checked_points"], 100, "{c}");
     let points = v["envelope"]["points"].as_array().unwrap();
     let realistic = points.iter().filter(|p| p["role"] != "design");
@@ -530,6 +531,6 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
         count("frontier"),
         count("proof"),
     ];
-    assert_eq!(by_step, [1259, 318, 364, 100], "{sims}");
+    assert_eq!(by_step, [999, 312, 374, 102], "{sims}");
     assert_eq!(v["alternatives"].as_array().map(Vec::len), Some(1));
 }
