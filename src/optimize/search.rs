@@ -767,9 +767,8 @@ impl RowModels {
 /// The least braking time at a required speed `level`: from `start` (feasible at that level),
 /// [`ROW_SIMULATIONS_PER_VAR`] simulations per free variable placed by the global phase's
 /// acquisition (module `infill`) in a box of half-width [`ROW_RADIUS`] around it, with the
-/// designs evaluated so far (`known`) as the models' first data. For the frontier's rows the
-/// search's own designs do not cover: the best feasible design found, `start` when nothing
-/// beats it (`None` when `start` lies in no searched subspace). The caller's `simulate` counts
+/// designs evaluated so far (`known`) as the models' first data. For the frontier's rows below
+/// the top: the best feasible design found, `start` when nothing beats it (`None` when `start` lies in no searched subspace). The caller's `simulate` counts
 /// the runs. `models` carries the models' hyperparameters from row to row ([`RowModels`]).
 pub(crate) fn search_at_speed(
     base: &Problem,

@@ -471,7 +471,7 @@ impl Table<'_> {
         }
         let _ = writeln!(
             s,
-            "\nfrontier (least {}braking time found at each required speed{}, searched for where the evaluated designs did not cover it):",
+            "\nfrontier (least {}braking time found at each required speed{}, each row below the top searched for at its own speed):",
             self.worst, self.speed_dir
         );
         let _ = writeln!(
