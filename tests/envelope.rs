@@ -501,17 +501,9 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
 /// twin and the lightest mass searched on as well, the run took 2353 (search 1509).
 #[test]
 fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
-    let (code, v, err) = run_advisor_json(&[
-        "optimize",
-        "--pmax",
-        PAPER_PMAX,
-        "--mass",
-        "17kg..57kg",
-        "--direction",
-        "extend,retract",
-        "--uncertain",
-        "bulk_modulus=±15%,coulomb_friction=±30%",
-    ]);
+    let mut args = vec!["optimize", "--pmax", PAPER_PMAX];
+    args.extend(GUIDE_ENVELOPE);
+    let (code, v, err) = run_advisor_json(&args);
     assert_eq!(code, 0, "{err}");
     let c = &v["envelope"]["coverage"];
     assert_eq!(c["rounds"], 2, "{c}");
@@ -523,14 +515,7 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
         let peak = p["metrics"]["rating_pressure_pa"].as_f64().unwrap();
         assert!(peak < 0.5 * 20.63e6, "{}: {peak} Pa", p["label"]);
     }
-    let sims = &v["simulations"];
-    let count = |k: &str| sims[k].as_u64().unwrap();
-    let by_step = [
-        count("search"),
-        count("fragility"),
-        count("frontier"),
-        count("proof"),
-    ];
-    assert_eq!(by_step, [999, 312, 374, 102], "{sims}");
+    let by_step = simulations_by_step(&v);
+    assert_eq!(by_step, [999, 312, 374, 102, 0], "{}", v["simulations"]);
     assert_eq!(v["alternatives"].as_array().map(Vec::len), Some(1));
 }

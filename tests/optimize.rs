@@ -1,6 +1,6 @@
 //! The optimizer against brute force, its reproducibility, and the `optimize` CLI contract.
 
-use crate::common::PAPER_PMAX;
+use crate::common::{simulations_by_step, PAPER_PMAX};
 use advisor::optimize::{evaluate, optimize, Design, DesignSpace, Settings, Var};
 use advisor::problem::Problem;
 use advisor::progress::{Observer, Phase};
@@ -260,16 +260,8 @@ fn the_headline_simulations_by_step_are_pinned() {
     let (code, v) = run_json(&args, "2");
     assert_eq!(code, 0);
     let sims = &v["simulations"];
-    let count = |k: &str| sims[k].as_u64().unwrap();
-    let by_step = [
-        count("search"),
-        count("fragility"),
-        count("frontier"),
-        count("proof"),
-        count("monte_carlo"),
-    ];
+    let by_step = simulations_by_step(&v);
     assert_eq!(by_step, [85, 13, 29, 6, 0], "{sims}");
-    assert_eq!(count("total"), by_step.iter().sum::<u64>(), "{sims}");
     let bt = v["metrics"]["braking_time_s"].as_f64().unwrap();
     let spread = v["robustness"]["objective_spread"].as_f64().unwrap();
     assert!(

@@ -50,6 +50,33 @@ pub fn note_of<'a>(v: &'a serde_json::Value, which: impl Fn(&str) -> bool) -> &'
 /// value: the limit most tests design for.
 pub const PAPER_PMAX: &str = "20.63MPa";
 
+/// The guide's envelope run (docs/designing.md) after `optimize --pmax`: 17–57 kg, both
+/// directions, soft/stiff oil and low/high friction.
+pub const GUIDE_ENVELOPE: [&str; 6] = [
+    "--mass",
+    "17kg..57kg",
+    "--direction",
+    "extend,retract",
+    "--uncertain",
+    "bulk_modulus=±15%,coulomb_friction=±30%",
+];
+
+/// An answer's simulations by step (`simulations` of its JSON): search, fragility, frontier,
+/// proof, Monte Carlo; and their total, which must be their sum.
+pub fn simulations_by_step(v: &serde_json::Value) -> [u64; 5] {
+    let sims = &v["simulations"];
+    let count = |k: &str| sims[k].as_u64().unwrap();
+    let by_step = [
+        count("search"),
+        count("fragility"),
+        count("frontier"),
+        count("proof"),
+        count("monte_carlo"),
+    ];
+    assert_eq!(count("total"), by_step.iter().sum::<u64>(), "{sims}");
+    by_step
+}
+
 /// A small target-range control case (two masses, two free variables, a short search, both
 /// directions): `control`'s options after the command's name.
 pub const TARGET_RANGE_CASE: [&str; 16] = [
