@@ -497,8 +497,10 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
 /// heaviest mass of each direction, then also on the two points where the first answer moves
 /// slowest (27 kg, soft oil, high friction) and brakes latest (57 kg, soft oil, low friction).
 /// No real-oil twin joins, for no twin's realistic peak comes near pmax, and the lightest mass
-/// binds nothing. Its simulations by step are pinned (solver statistics): with each offender's
-/// twin and the lightest mass searched on as well, the run took 2353 (search 1509).
+/// binds nothing. The second round's trust region starts from the first round's answer. Its
+/// simulations by step are pinned (solver statistics): with each offender's twin and the
+/// lightest mass searched on as well, and the second round's trust region started from the
+/// baseline, the run took 2353 (search 1509).
 #[test]
 fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
     let mut args = vec!["optimize", "--pmax", PAPER_PMAX];
@@ -516,6 +518,6 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
         assert!(peak < 0.5 * 20.63e6, "{}: {peak} Pa", p["label"]);
     }
     let by_step = simulations_by_step(&v);
-    assert_eq!(by_step, [999, 312, 374, 102, 0], "{}", v["simulations"]);
+    assert_eq!(by_step, [863, 312, 374, 102, 0], "{}", v["simulations"]);
     assert_eq!(v["alternatives"].as_array().map(Vec::len), Some(1));
 }

@@ -45,11 +45,19 @@ impl Forward {
     }
 }
 
-impl Observe<SearchState> for Forward {
-    fn observe_iter(&mut self, state: &SearchState, _kv: &KV) -> Result<(), Error> {
-        for (n, e) in &state.trace {
+impl Forward {
+    /// Tell the caller's observer of simulations made outside a solver's iterations (numbered,
+    /// as [`super::evaluator::Batch::fresh`] holds them).
+    pub(crate) fn finished(&self, fresh: &[(usize, Evaluation)]) {
+        for (n, e) in fresh {
             let _ = self.tx.send(Event::Finished(*n, Box::new(e.clone())));
         }
+    }
+}
+
+impl Observe<SearchState> for Forward {
+    fn observe_iter(&mut self, state: &SearchState, _kv: &KV) -> Result<(), Error> {
+        self.finished(&state.trace);
         self.progress(state.simulations);
         Ok(())
     }

@@ -119,6 +119,7 @@ pub(super) fn search<O: Observer<Evaluation> + Send>(
         if grew && rounds < max_rounds {
             // Warm start from the last answer; a small fresh sample guards the basin.
             settings.starts = vec![round.result.best.design];
+            settings.warm_start = Some(round.result.best.design);
             settings.samples_per_var = WARM_SAMPLES_PER_VAR;
             settings.local_starts = WARM_LOCAL_STARTS;
             continue;
