@@ -361,8 +361,9 @@ pub struct FrontierPoint {
     /// This row's design is the one of the row at this faster requirement (m/s): no faster
     /// design was found even when searched for at this row's speed.
     pub same_design_as_m_s: Option<f64>,
-    /// The row's design was found by a search at its own required speed (not only among the
-    /// designs the main search evaluated).
+    /// The row was searched for at its own required speed (not only among the designs the main
+    /// search evaluated); its design may still be a faster row's (`same_design_as_m_s`) when
+    /// that one brakes sooner.
     pub searched: bool,
 }
 
@@ -786,8 +787,8 @@ impl RowModels {
 /// [`ROW_SIMULATIONS_PER_VAR`] simulations per free variable placed by the global phase's
 /// acquisition (module `infill`) in a box of half-width [`ROW_RADIUS`] around it, with the
 /// designs evaluated so far (`known`) as the models' first data. For the frontier's rows below
-/// the top: the best feasible design found, `start` when nothing beats it (`None` when `start` lies in no searched subspace). The caller's `simulate` counts
-/// the runs. `models` carries the models' hyperparameters from row to row ([`RowModels`]).
+/// the top: the best feasible design found, `start` when nothing beats it (`None` when `start`
+/// lies in no searched subspace). The caller's `simulate` counts the runs. `models` carries the models' hyperparameters from row to row ([`RowModels`]).
 pub(crate) fn search_at_speed(
     base: &Problem,
     s: &Settings,

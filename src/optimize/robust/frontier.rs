@@ -18,7 +18,7 @@ use crate::optimize::{
 /// Search every row below the top, from the second-fastest down, at its speed; `seen` is
 /// every design the last round evaluated on the `active` points of `check`. (Searching only the
 /// rows whose best evaluated design was a faster row's, or braked slower than one, left rows of
-/// the guide's envelope run to designs the search had met by chance: up to 4 % slower.)
+/// the guide's envelope run to designs the search had met by chance: up to 8 % slower.)
 pub(super) fn complete(
     ctx: &mut Ctx,
     check: &Envelope,
@@ -66,7 +66,9 @@ pub(super) fn complete(
 pub(super) fn dominated(r: &mut OptimizeResult) {
     let n = r.frontier.len();
     for i in (0..n.saturating_sub(1)).rev() {
-        let (row, faster) = r.frontier[i..].split_first_mut().expect("i < n");
+        let Some((row, faster)) = r.frontier[i..].split_first_mut() else {
+            continue;
+        };
         let level = row.required_speed_m_s;
         let best = faster
             .iter()
