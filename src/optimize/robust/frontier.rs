@@ -59,14 +59,14 @@ pub(super) fn complete(
     Ok(())
 }
 
-/// After the rows are judged on every design point: a row that brakes later than a faster
-/// row's design that meets its required speed there takes that design, for a faster row's design
-/// meets this row too (the rows were searched on the active points only, where the order can
-/// differ).
-pub(super) fn dominated(r: &mut OptimizeResult) {
-    let n = r.frontier.len();
+/// After the rows (slowest requirement first) are judged on every design point: a row that
+/// brakes later than a faster row's design that meets its required speed there takes that
+/// design, for a faster row's design meets this row too (the rows were searched on the active
+/// points only, where the order can differ).
+pub(super) fn dominated(rows: &mut [FrontierPoint]) {
+    let n = rows.len();
     for i in (0..n.saturating_sub(1)).rev() {
-        let Some((row, faster)) = r.frontier[i..].split_first_mut() else {
+        let Some((row, faster)) = rows[i..].split_first_mut() else {
             continue;
         };
         let level = row.required_speed_m_s;
@@ -133,4 +133,53 @@ pub(super) fn mark(r: &mut OptimizeResult) {
         same_design_as_m_s: None,
         searched: false,
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(level: f64, braking_time_s: f64, speed: f64, opening_mm: f64) -> FrontierPoint {
+        FrontierPoint {
+            required_speed_m_s: level,
+            braking_time_s: Some(braking_time_s),
+            design: Some(Design {
+                opening_m: opening_mm * 1e-3,
+                response_time_s: 0.03,
+                throttle_a_m2: None,
+                throttle_b_m2: None,
+                relief_pressure_pa: None,
+            }),
+            peak_pressure_pa: Some(5e6),
+            steady_speed_m_s: Some(speed),
+            recommended: false,
+            same_design_as_m_s: None,
+            searched: true,
+        }
+    }
+
+    #[test]
+    fn a_row_braking_later_than_a_faster_rows_design_that_meets_its_speed_takes_that_design() {
+        // The 0.5 m/s row brakes later than the 0.6 m/s row's design, which moves at 0.62 m/s
+        // on every point: it takes that design. The 0.6 m/s row brakes sooner than the 0.7 m/s
+        // row's and keeps its own.
+        let mut rows = vec![
+            row(0.5, 0.070, 0.51, 0.20),
+            row(0.6, 0.065, 0.62, 0.25),
+            row(0.7, 0.068, 0.71, 0.29),
+        ];
+        dominated(&mut rows);
+        assert_eq!(rows[0].design, rows[1].design);
+        assert_eq!(rows[0].braking_time_s, Some(0.065));
+        assert_eq!(rows[0].steady_speed_m_s, Some(0.62));
+        assert_eq!(rows[0].required_speed_m_s, 0.5);
+        assert_eq!(rows[1].braking_time_s, Some(0.065));
+        assert_eq!(rows[2].braking_time_s, Some(0.068));
+        // A faster row's design that misses this row's speed at some point (0.48 m/s worst
+        // against 0.5 m/s required) does not meet it, however soon it brakes.
+        let mut rows = vec![row(0.5, 0.070, 0.51, 0.20), row(0.6, 0.060, 0.48, 0.25)];
+        dominated(&mut rows);
+        assert_eq!(rows[0].braking_time_s, Some(0.070));
+        assert_eq!(rows[0].design.unwrap().opening_m, 0.20e-3);
+    }
 }

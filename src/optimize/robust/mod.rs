@@ -319,7 +319,7 @@ fn refine(
     sims.fragility = ctx.sims() - sims.search;
     frontier::complete(ctx, &envs.check, active, r, seen)?;
     verdict::rejudge_frontier(envs, r);
-    frontier::dominated(r);
+    frontier::dominated(&mut r.frontier);
     sims.frontier = ctx.sims() - sims.search - sims.fragility;
     basins::rejudge_alternatives(ctx, envs, r, searched_best);
     Ok(robustness)
