@@ -498,9 +498,8 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
 /// slowest (27 kg, soft oil, high friction) and brakes latest (57 kg, soft oil, low friction).
 /// No real-oil twin joins, for no twin's realistic peak comes near pmax, and the lightest mass
 /// binds nothing. The second round's trust region starts from the first round's answer. Its
-/// simulations by step are pinned (solver statistics): with each offender's twin and the
-/// lightest mass searched on as well, and the second round's trust region started from the
-/// baseline, the run took 2353 (search 1509).
+/// simulations by step are pinned (solver statistics): a change that moves them says in its
+/// note what it bought (docs/numerics.md, "Where the envelope's search starts").
 #[test]
 fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
     let mut args = vec!["optimize", "--pmax", PAPER_PMAX];

@@ -617,8 +617,8 @@ impl Search<'_> {
     /// phase then guards against a better basin elsewhere. It is refined in the space without
     /// throttles (the last one), when the baseline lies in it. A design given as
     /// [`Settings::warm_start`] is refined instead, in the first space that holds it (on the
-    /// guide's envelope run the second round's trust region took 23 runs from the first
-    /// round's answer where it took 52 from the baseline). The subspace it ran in.
+    /// guide's envelope run the second round's trust region takes 23 runs from the first
+    /// round's answer, 52 from the baseline). The subspace it ran in.
     fn warm_start(
         &mut self,
         baseline: Option<&Evaluation>,

@@ -16,9 +16,9 @@ use crate::optimize::{
 };
 
 /// Search every row below the top, from the second-fastest down, at its speed; `seen` is
-/// every design the last round evaluated on the `active` points of `check`. (Searching only the
-/// rows whose best evaluated design was a faster row's, or braked slower than one, left rows of
-/// the guide's envelope run to designs the search had met by chance: up to 8 % slower.)
+/// every design the last round evaluated on the `active` points of `check`. A row the evaluated
+/// designs seem to cover may hold a design the search met by chance (on the guide's envelope
+/// run, two such rows braked up to 8 % later than their own search finds).
 pub(super) fn complete(
     ctx: &mut Ctx,
     check: &Envelope,

@@ -9,9 +9,8 @@ use crate::optimize::{Design, Evaluation, Limits};
 /// Indices of design points to start from: the heaviest mass of each direction at the nominal
 /// parameters. The heaviest mass carries the most kinetic energy, so it brakes latest and peaks
 /// highest; a lighter mass, a corner of the uncertainty box or a real-oil twin joins where
-/// verification finds it binding ([`offenders`]). Starting from the lightest mass as well cost
-/// the guide's envelope run a third of its search (2041 against 1607 simulations, the same
-/// answer within its fragility spread): no lighter mass bound there.
+/// verification finds it binding ([`offenders`]), so a mass that binds nothing costs no search
+/// (docs/numerics.md, "Where the envelope's search starts").
 pub(super) fn initial_points(env: &Envelope) -> Vec<usize> {
     let (_, heaviest) = env.masses.range();
     let mut v: Vec<usize> = env

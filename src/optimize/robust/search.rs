@@ -174,8 +174,8 @@ fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
 /// One round: the search on the `active` points, its answer verified at every checked point;
 /// the points it breaks join `active`. Also whether they did. A real-oil twin joins only as an
 /// offender of its own (its realistic peak above pmax, [`offenders`]), not with the design
-/// point it shadows: the twins of the offenders for braking time or speed bind nothing there, and
-/// searching on them cost the guide's envelope run a quarter of its second round.
+/// point it shadows: a point that joins for its braking time or speed says nothing about its
+/// twin's realistic peak, and every point searched on costs a simulation per design.
 fn search_round<O: Observer<Evaluation> + Send>(
     ctx: &mut Ctx,
     check: &Envelope,
