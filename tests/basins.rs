@@ -72,4 +72,7 @@ fn realistic_answer_at_47_kg_lists_the_other_basin() {
         .collect();
     assert!(limits.contains(&"speed"), "{a}");
     assert_eq!(a["beyond_fragility_spread"], true, "{a}");
+    // Its search converged: a local optimum, with no reason to stop given.
+    assert_eq!(a["converged"], true, "{a}");
+    assert_eq!(a["stopped"], serde_json::Value::Null, "{a}");
 }

@@ -281,6 +281,23 @@ fn the_headline_simulations_by_step_are_pinned() {
         speeds.any(|s| (1.7..2.1).contains(&s)),
         "the second basin near 1.9 m/s is missing: {alt:?}"
     );
+    // That basin's search stops at its start, where every run its models need next fails: the
+    // answer says so rather than calling the design a local optimum, in the JSON and the table.
+    assert_eq!(alt[0]["converged"], false, "{}", alt[0]);
+    assert_eq!(
+        alt[0]["stopped"], "its models' next points are failed runs",
+        "{}",
+        alt[0]
+    );
+    let (_, table, _) = crate::common::run_advisor(&args[..5]);
+    let line = table
+        .lines()
+        .find(|l| l.contains("1.8779 m/s: braking time"))
+        .unwrap_or_else(|| panic!("{table}"));
+    assert!(
+        line.contains("its search stopped before converging") && !line.contains("interior minimum"),
+        "{line}"
+    );
     let rows: Vec<f64> = v["frontier"]
         .as_array()
         .unwrap()

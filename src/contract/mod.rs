@@ -294,8 +294,8 @@ pub(crate) fn robust_json(
 
 /// The best local answer of each other basin of the landscape (`optimize --format json`'s
 /// `alternatives`): `[{design, metrics, active_limits: [{limit…, message}],
-/// braking_time_gap_s, beyond_fragility_spread}]`, best first; empty when the search found one
-/// basin.
+/// braking_time_gap_s, beyond_fragility_spread, converged, stopped}]`, best first; empty when the
+/// search found one basin.
 fn alternatives_json(s: &Settings, rr: &RobustResult, spelling: &dyn Spelling) -> Vec<Value> {
     crate::optimize::robust::alternatives(&rr.result, s, rr.robustness.as_ref())
         .into_iter()
@@ -315,6 +315,8 @@ fn alternatives_json(s: &Settings, rr: &RobustResult, spelling: &dyn Spelling) -
                 "active_limits": limits,
                 "braking_time_gap_s": a.braking_time_gap_s,
                 "beyond_fragility_spread": a.beyond_fragility_spread,
+                "converged": a.converged,
+                "stopped": a.stopped,
             })
         })
         .collect()

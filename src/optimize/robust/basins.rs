@@ -14,8 +14,10 @@ use super::points::design_points;
 use super::{Ctx, Envelopes, Robustness};
 use crate::optimize::envelope::worst_case;
 use crate::optimize::{
-    alternatives_of, ActiveLimit, Evaluation, Objective, OptimizeResult, Settings,
+    alternatives_of, ActiveLimit, Design, Evaluation, Objective, OptimizeResult, Settings,
 };
+use crate::progress::Phase;
+use argmin::core::{TerminationReason, TerminationStatus};
 
 /// The alternatives were judged on the searched points: re-judge them on every checked design
 /// point (for one point the search's own runs stand) and keep the best feasible one of each
@@ -70,6 +72,32 @@ pub struct BasinAnswer<'a> {
     /// True when the gap exceeds the recommended design's fragility spread (`None` when the
     /// fragility was not measured).
     pub beyond_fragility_spread: Option<bool>,
+    /// Whether the local search that found it converged (its trust region shrank below the
+    /// minimum step): only then is it a local optimum. `None` when no search of the result
+    /// ended at it.
+    pub converged: Option<bool>,
+    /// Why that search stopped before converging, in words (`None` when it converged).
+    pub stopped: Option<String>,
+}
+
+/// How the local search of `r` that ended at `design` ended: converged, or stopped and why.
+fn search_end(r: &OptimizeResult, design: &Design) -> (Option<bool>, Option<String>) {
+    let run = r
+        .phases
+        .iter()
+        .rev()
+        .find(|p| p.phase == Phase::Local && p.best.as_ref() == Some(design));
+    match run.map(|p| &p.termination) {
+        None => (None, None),
+        Some(TerminationStatus::Terminated(TerminationReason::SolverConverged)) => {
+            (Some(true), None)
+        }
+        Some(TerminationStatus::Terminated(TerminationReason::MaxItersReached)) => {
+            (Some(false), Some("its iteration limit".into()))
+        }
+        Some(TerminationStatus::Terminated(why)) => (Some(false), Some(why.text().to_string())),
+        Some(TerminationStatus::NotTerminated) => (Some(false), Some("not terminated".into())),
+    }
 }
 
 /// The alternatives of `r` (see [`OptimizeResult::alternatives`]), with `robustness` the
@@ -87,7 +115,10 @@ pub fn alternatives<'a>(
         .filter_map(|e| {
             let m = e.metrics()?;
             let gap = m.braking_time_s - best.braking_time_s;
+            let (converged, stopped) = search_end(r, &e.design);
             Some(BasinAnswer {
+                converged,
+                stopped,
                 evaluation: e,
                 active_limits: r.limits.active(&m, &e.design, &s.space),
                 braking_time_gap_s: gap,

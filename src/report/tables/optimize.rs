@@ -406,7 +406,7 @@ impl Table<'_> {
         }
         let _ = writeln!(
             s,
-            "\nanother basin: a local optimum at a different {}steady speed (a speed band `--speed LO..HI` around it designs there):",
+            "\nanother basin: the best design found at a different {}steady speed (a speed band `--speed LO..HI` around it designs there):",
             self.worst
         );
         let spread = self
@@ -428,6 +428,15 @@ impl Table<'_> {
                 .iter()
                 .map(|l| l.describe(self.spelling))
                 .collect();
+            // Only a converged search has found a local optimum, and an interior one only there.
+            let limited = match (&a.stopped, limits.is_empty()) {
+                (None, true) => "no limit (an interior minimum)".to_string(),
+                (None, false) => limits.join(", "),
+                (Some(why), _) => format!(
+                    "{} there; its search stopped before converging ({why}), so a faster design of this basin may lie near it",
+                    if limits.is_empty() { "no limit".to_string() } else { limits.join(", ") }
+                ),
+            };
             let _ = writeln!(
                 s,
                 "  {:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; limited by {}",
@@ -437,7 +446,7 @@ impl Table<'_> {
                 if a.braking_time_gap_s >= 0.0 { "later" } else { "sooner" },
                 format_quantity(m.peak_pressure_pa, Dim::Pressure),
                 design_brief(&a.evaluation.design, &self.stt.space),
-                if limits.is_empty() { "no limit (an interior minimum)".to_string() } else { limits.join(", ") }
+                limited
             );
         }
     }
