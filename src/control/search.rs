@@ -308,6 +308,7 @@ impl<'m> Solver<&'m Merit<'m>, CubeState> for ExpectedImprovement {
             refit,
             region.as_ref(),
             &mut self.rng,
+            None,
         ) else {
             self.stop = Some("no model");
             return Ok((state, None));

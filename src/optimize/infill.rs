@@ -18,9 +18,12 @@
 //! Welch, *J. Global Optim.* 13, 1998, 455–492, for EI); while no run is feasible, the
 //! probability of feasibility alone. The maximum is taken over a seeded random set of points and
 //! perturbations of the best runs (cheap: the models are closed forms). A failed run (end of
-//! stroke) enters no model; candidates near one are not proposed. The phase stops when no
-//! subspace expects an improvement above [`EI_STOP`] of `|f*|` for two iterations running, or
-//! after its budget. The ranking of every run it made gives the local phase its starts.
+//! stroke) enters no model; candidates near one are not proposed. A subspace stops when, two
+//! iterations running, its models expect at their next point less than [`EI_STOP`] of `|f*|`
+//! of improvement over `f*` taken as the best feasible run of every subspace (a design of the
+//! space with throttles counts only if it beats the best without them too, so the subspace
+//! whose best lies far behind stops early), or when its budget is spent; the phase stops when
+//! every subspace has. The ranking of every run it made gives the local phase its starts.
 //!
 //! In a box ([`Infill::within`]) the same phase searches near a known design: the frontier's
 //! rows, each a few runs around the faster row's design, on models whose hyperparameters are
@@ -41,8 +44,8 @@ pub(super) const NO_IMPROVEMENT_EXPECTED: &str = "no improvement expected";
 /// Why the phase stops: its simulations are spent.
 pub(super) const BUDGET_SPENT: &str = "budget spent";
 
-/// The phase stops when the largest constrained expected improvement of every subspace is below
-/// this fraction of the best objective, twice running.
+/// A subspace stops when its largest constrained expected improvement is below this fraction of
+/// the best objective, twice running.
 pub(crate) const EI_STOP: f64 = 1e-3;
 /// Random points per free variable the acquisition is maximised over, besides perturbations.
 const ACQUISITION_POINTS_PER_VAR: usize = 400;
@@ -60,6 +63,8 @@ const FAILED_RUN_DISTANCE: f64 = 0.05;
 /// Inside a trust region the least distance to a run is this fraction of its half-width, when
 /// that is smaller than [`MIN_DISTANCE`].
 const REGION_MIN_DISTANCE: f64 = 0.25;
+/// Iterations running that expect less than [`EI_STOP`] after which a subspace stops.
+const QUIET_ITERATIONS: usize = 2;
 /// Restarts of the likelihood's maximisation at a model's first fit.
 const RESTARTS: usize = 3;
 
@@ -74,8 +79,9 @@ pub(super) struct Infill<'a> {
     rng: SplitMix,
     /// Last iteration's hyperparameters per subspace (objective, then limits).
     hyper: Vec<Option<Vec<Hyper>>>,
-    /// Iterations in a row that expected no improvement.
-    quiet: usize,
+    /// Iterations in a row each subspace expected no improvement (it stops at
+    /// [`QUIET_ITERATIONS`]).
+    quiet: Vec<usize>,
     /// Every point the phase evaluated, and its run.
     evaluated: Vec<(Candidate, Evaluation)>,
     ranked: Vec<usize>,
@@ -107,7 +113,7 @@ impl<'a> Infill<'a> {
             spent: vec![0; subspaces.len()],
             rng: SplitMix(seed ^ 0x1F11_1F11),
             hyper: vec![None; subspaces.len()],
-            quiet: 0,
+            quiet: vec![0; subspaces.len()],
             evaluated: Vec::new(),
             ranked: Vec::new(),
             stop: None,
@@ -181,19 +187,29 @@ impl<'a> Infill<'a> {
         samples
     }
 
-    /// The next point of subspace `si` and its acquisition (relative to `|f*|` when a feasible
-    /// run exists), or `None` without models.
-    fn propose(&mut self, ev: &Evaluator<'_>, si: usize) -> Option<(Vec<f64>, f64)> {
-        let samples = self.samples(ev, si);
+    /// The next point of subspace `si` (its runs `samples`) and its expected improvement over
+    /// `against` (relative to it; see [`propose`]), or `None` without models.
+    fn propose(
+        &mut self,
+        samples: &Samples,
+        si: usize,
+        against: Option<f64>,
+    ) -> Option<(Vec<f64>, f64)> {
         let refit = self.refit || !self.fitted[si];
         self.fitted[si] = true;
         propose(
-            &samples,
+            samples,
             &mut self.hyper[si],
             refit,
             self.region.as_ref(),
             &mut self.rng,
+            against,
         )
+    }
+
+    /// Whether subspace `si` still proposes: budget left, and not quiet.
+    fn open(&self, si: usize) -> bool {
+        self.spent[si] < self.budget[si] && self.quiet[si] < QUIET_ITERATIONS
     }
 }
 
@@ -308,7 +324,9 @@ fn acquisition(m: &Models, p: &[f64], best: Option<f64>) -> f64 {
 
 /// The point of `region` (the unit cube when `None`) that maximises the acquisition of the
 /// samples' models (module docs), and that maximum relative to `|f*|` (1 without a feasible
-/// run); `None` without models. `hyper` warm-starts the fits and receives their
+/// run); `None` without models. With `against`, a best objective of more runs than the
+/// samples' (the global phase's best feasible run of every subspace), the second value is the
+/// acquisition at that point over `against` instead, relative to it. `hyper` warm-starts the fits and receives their
 /// hyperparameters; with `refit == false` the models keep the hyperparameters `hyper` holds (a
 /// fit is most of an iteration's cost, and they move little from one run to the next).
 pub(crate) fn propose(
@@ -317,6 +335,7 @@ pub(crate) fn propose(
     refit: bool,
     region: Option<&Region>,
     rng: &mut SplitMix,
+    against: Option<f64>,
 ) -> Option<(Vec<f64>, f64)> {
     let models = models(s, hyper, refit)?;
     let known = &s.u;
@@ -372,9 +391,10 @@ pub(crate) fn propose(
         })
         .collect();
     let (p, a) = scored.into_iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
-    let relative = match s.best {
-        Some(b) => a / b.abs().max(1e-300),
-        None => 1.0,
+    let relative = match (against, s.best) {
+        (Some(g), _) => acquisition(&models, &p, Some(g)) / g.abs().max(1e-300),
+        (None, Some(b)) => a / b.abs().max(1e-300),
+        (None, None) => 1.0,
     };
     Some((p, relative))
 }
@@ -397,24 +417,41 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Infill<'_> {
                 .problem
                 .as_ref()
                 .ok_or_else(|| Error::msg("the search's evaluator is missing"))?;
-            let mut expects = false;
-            for si in 0..self.subspaces.len() {
-                if self.spent[si] >= self.budget[si] {
+            let samples: Vec<Samples> = (0..self.subspaces.len())
+                .map(|si| self.samples(ev, si))
+                .collect();
+            // The global phase judges every subspace against the best run of all; a search in
+            // a box has one subspace.
+            let against = self
+                .region
+                .is_none()
+                .then(|| samples.iter().filter_map(|s| s.best).reduce(f64::min))
+                .flatten();
+            for (si, samples) in samples.iter().enumerate() {
+                if !self.open(si) {
                     continue;
                 }
-                if let Some((p, relative)) = self.propose(ev, si) {
-                    if relative >= EI_STOP {
-                        expects = true;
-                    }
+                if let Some((p, relative)) = self.propose(samples, si, against) {
+                    self.quiet[si] = if relative >= EI_STOP {
+                        0
+                    } else {
+                        self.quiet[si] + 1
+                    };
                     batch_points.push((si, p));
                     self.spent[si] += 1;
                 }
             }
-            self.quiet = if expects { 0 } else { self.quiet + 1 };
             if batch_points.is_empty() {
                 self.stop = Some(BUDGET_SPENT);
-            } else if self.quiet >= 2 {
-                self.stop = Some(NO_IMPROVEMENT_EXPECTED);
+            } else if (0..self.subspaces.len()).all(|si| !self.open(si)) {
+                // Quiet wherever the budget was not spent.
+                let quiet = (0..self.subspaces.len())
+                    .all(|si| self.quiet[si] >= QUIET_ITERATIONS || self.budget[si] == 0);
+                self.stop = Some(if quiet {
+                    NO_IMPROVEMENT_EXPECTED
+                } else {
+                    BUDGET_SPENT
+                });
             }
         }
         let designs: Vec<_> = batch_points
@@ -446,5 +483,83 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Infill<'_> {
             Some(why) => TerminationStatus::Terminated(TerminationReason::SolverExit(why.into())),
             None => TerminationStatus::NotTerminated,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::global::candidates;
+    use crate::optimize::local::tests::closed_form;
+    use crate::optimize::{Design, DesignSpace, Objective, Var};
+    use argmin::core::{Executor, State};
+
+    /// The closed-form stand-in of module `local` (optimum 0.06 s at 0.4 mm and 30 ms), 0.05 s
+    /// later with a throttle A: the space with the throttle holds no design within 0.05 s of the
+    /// best without it.
+    fn throttle_costs_time(d: &Design) -> Evaluation {
+        let mut e = closed_form(d);
+        if let (Ok(m), Some(_)) = (&mut e.run, d.throttle_a_m2) {
+            m.braking_time_s += 0.05;
+        }
+        e
+    }
+
+    #[test]
+    fn a_subspace_whose_best_lies_far_behind_the_best_of_all_stops_before_its_budget() {
+        let vars = vec![
+            (Var::Opening, 0.2e-3, 0.6e-3),
+            (Var::ResponseTime, 0.0, 0.05),
+        ];
+        let fixed = Design {
+            opening_m: 0.4e-3,
+            response_time_s: 0.0,
+            throttle_a_m2: None,
+            throttle_b_m2: None,
+            relief_pressure_pa: None,
+        };
+        let subspaces = [
+            Subspace {
+                space: DesignSpace { vars: vars.clone() },
+                fixed: Design {
+                    throttle_a_m2: Some(1e-6),
+                    ..fixed
+                },
+            },
+            Subspace {
+                space: DesignSpace { vars },
+                fixed,
+            },
+        ];
+        let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01, None);
+        let ev = Evaluator::new(&throttle_costs_time, &[], 0);
+        let sample = candidates(&subspaces, 1, 2, None, None);
+        let per_space = sample.iter().filter(|c| c.0 == 0).count();
+        let infill = Infill::new(&prob, &subspaces, sample, 8, 1);
+        let res = Executor::new(&ev, infill)
+            .configure(|_| SearchState::new())
+            .run()
+            .unwrap();
+        let runs = |si: usize| {
+            res.solver
+                .evaluated
+                .iter()
+                .filter(|(c, _)| c.0 == si)
+                .count()
+        };
+        // Budgets of 16 infill runs each. The throttled space stops after its first two
+        // proposals, both quiet: its models expect next to nothing below the unthrottled best
+        // (judged against its own best it makes 5). The other goes on until it has converged.
+        let (throttled, open) = (runs(0) - per_space, runs(1) - per_space);
+        assert_eq!(throttled, QUIET_ITERATIONS, "infill runs with the throttle");
+        assert!(
+            open > throttled,
+            "{open} without, {throttled} with the throttle"
+        );
+        // The best run is the unthrottled space's, near the optimum.
+        let best = res.state().centre.as_ref().unwrap();
+        assert_eq!(best.design.throttle_a_m2, None);
+        let t = best.metrics().unwrap().braking_time_s;
+        assert!(t < 0.065, "best {t} s");
     }
 }

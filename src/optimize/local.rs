@@ -251,7 +251,7 @@ fn unusable() -> TerminationReason {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::metrics::Metrics;
     use crate::optimize::{Design, DesignSpace, Evaluation, Objective, Var};
@@ -260,8 +260,8 @@ mod tests {
     /// A closed-form stand-in for the simulation: steady speed 2500 s⁻¹ × opening, braking time
     /// `0.05 + 40 (t_sp − 0.03)² + 100 (opening − 0.3 mm)`, peak 5 MPa. With v_req = 1 m/s the
     /// optimum is on the speed limit: opening 0.4 mm, t_sp 30 ms, t_b = 0.06 s; in the box below
-    /// that is u* = (0.5, 0.6).
-    fn closed_form(d: &Design) -> Evaluation {
+    /// that is u* = (0.5, 0.6). Shared with the global phase's tests (module `infill`).
+    pub(in crate::optimize) fn closed_form(d: &Design) -> Evaluation {
         let m = Metrics {
             steady_speed_m_s: 2500.0 * d.opening_m,
             braking_time_s: 0.05
