@@ -93,6 +93,25 @@ fn report_has_every_section_and_the_optimizers_numbers() {
         assert!(md.contains(&n), "report.md lacks {n}");
         assert!(html.contains(&n), "index.html lacks {n}");
     }
+    // The other basin the command line lists is in the report too, with its braking time and
+    // the word that its search stopped before converging (the JSON's `converged: false`).
+    let alt = &json["alternatives"][0];
+    assert_eq!(alt["converged"], false, "{alt}");
+    let line = format!(
+        "{:.4} m/s: braking time {:.4} s",
+        alt["metrics"]["steady_speed_m_s"].as_f64().unwrap(),
+        alt["metrics"]["braking_time_s"].as_f64().unwrap()
+    );
+    for page in [&md, &html] {
+        let at = page
+            .find(&line)
+            .unwrap_or_else(|| panic!("the report lacks {line}"));
+        let rest = &page[at..at + 600.min(page.len() - at)];
+        assert!(
+            rest.contains("its search stopped before converging"),
+            "{rest}"
+        );
+    }
     // required speed and pmax as given
     let req = format!("{:.4} m/s", json["required_speed_m_s"].as_f64().unwrap());
     assert!(md.contains(&req) && html.contains(&req), "{req}");

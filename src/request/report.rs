@@ -80,6 +80,7 @@ pub fn report_of(answer: &OptimizeAnswer, spelling: &dyn Spelling) -> Result<Rep
         analysis: &analysis,
         robust: &answer.result,
         identity: &st.identity,
+        settings: &st.settings,
     })?)
 }
 

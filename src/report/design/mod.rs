@@ -11,7 +11,7 @@ use crate::analysis::control::ControlTable;
 use crate::analysis::{DesignAnalysis, PhysicsRun};
 use crate::metrics::{Metrics, CAVITATION_PRESSURE_PA};
 use crate::optimize::envelope::{Envelope, Point};
-use crate::optimize::{Design, OptimizeResult, RobustResult};
+use crate::optimize::{Design, OptimizeResult, RobustResult, Settings};
 use crate::params::{Params, PARAMS, VAPOUR_PRESSURE_PA};
 use crate::problem::{Direction, Problem, ProblemIdentity};
 use crate::spelling::{Describe, Spelling};
@@ -128,6 +128,8 @@ pub(crate) struct ReportInput<'a> {
     pub robust: &'a RobustResult,
     /// The problem the report is made on.
     pub identity: &'a ProblemIdentity,
+    /// The optimizer's settings (the design space the other basins' designs are shown in).
+    pub settings: &'a Settings,
 }
 
 /// The ranges the paper studied (§5): masses, openings, response times.
@@ -342,6 +344,7 @@ struct Ctx<'a> {
     a: &'a DesignAnalysis,
     robust: &'a RobustResult,
     identity: &'a ProblemIdentity,
+    settings: &'a Settings,
     /// The problem's parameters.
     q: &'a Params,
     /// The reported design and its metrics at the reference point.
@@ -377,6 +380,7 @@ pub(crate) fn build(input: ReportInput) -> Result<Report, ReportError> {
         analysis: a,
         robust,
         identity,
+        settings,
     } = input;
     let label = if !optimized {
         "given design"
@@ -395,6 +399,7 @@ pub(crate) fn build(input: ReportInput) -> Result<Report, ReportError> {
         a,
         robust,
         identity,
+        settings,
         q: &problem.params,
         design: a.design,
         best: at_design.unwrap_or(a.metrics),
@@ -698,7 +703,29 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
         ));
         blocks.push(frontier_table(&pts));
     }
+    blocks.extend(other_basins(c));
     Ok(section(SECTIONS[4], blocks))
+}
+
+/// The other basins the search found (the command line's "another basin" lines): a design far
+/// from the recommended one, at another steady speed, that the engineer may prefer.
+fn other_basins(c: &Ctx) -> Vec<Block> {
+    let lines = super::tables::optimize::alternative_lines(
+        c.r,
+        c.settings,
+        c.robust.robustness.as_ref(),
+        c.spelling,
+    );
+    if lines.is_empty() || !c.optimized {
+        return Vec::new();
+    }
+    vec![
+        Block::Text(format!(
+            "Another basin: the best design the search found at a different steady speed, each the worst over the envelope ({}); requiring a band of steady speed around it designs there.",
+            c.envelope
+        )),
+        Block::List(lines),
+    ]
 }
 
 /// Where the curves and maps of one direction are: the problem's direction, the nominal

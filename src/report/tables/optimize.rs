@@ -7,7 +7,7 @@ use super::{design_brief, metrics_table, throttles_brief};
 use crate::metrics::{Metrics, DEFAULT_SETTLE_BAND_M};
 use crate::optimize::envelope::Role;
 use crate::optimize::robust::fragility_neighbourhood;
-use crate::optimize::robust::Worst;
+use crate::optimize::robust::{Robustness, Worst};
 use crate::optimize::{
     throttle_statement, Design, DesignSpace, Envelope, Evaluation, Masses, Objective,
     OptimizeOutcome, OptimizeResult, RobustResult, Settings, Var,
@@ -399,9 +399,8 @@ impl Table<'_> {
 
     /// The best local answer of each other basin of the landscape: the engineer chooses.
     fn alternatives(&self, s: &mut String) {
-        let alts =
-            crate::optimize::robust::alternatives(self.r, self.stt, self.rr.robustness.as_ref());
-        if alts.is_empty() || !self.optimized {
+        let lines = alternative_lines(self.r, self.stt, self.rr.robustness.as_ref(), self.spelling);
+        if lines.is_empty() || !self.optimized {
             return;
         }
         let _ = writeln!(
@@ -409,45 +408,8 @@ impl Table<'_> {
             "\nanother basin: the best design found at a different {}steady speed (a speed band `--speed LO..HI` around it designs there):",
             self.worst
         );
-        let spread = self
-            .rr
-            .robustness
-            .as_ref()
-            .map(|rb| rb.braking_time_spread_s);
-        for a in alts {
-            let Some(m) = a.evaluation.metrics() else {
-                continue;
-            };
-            let gap = match (a.beyond_fragility_spread, spread) {
-                (Some(true), Some(w)) => format!(", more than the fragility spread {w:.4} s"),
-                (Some(false), Some(w)) => format!(", within the fragility spread {w:.4} s"),
-                _ => String::new(),
-            };
-            let limits: Vec<String> = a
-                .active_limits
-                .iter()
-                .map(|l| l.describe(self.spelling))
-                .collect();
-            // Only a converged search has found a local optimum, and an interior one only there.
-            let limited = match (&a.stopped, limits.is_empty()) {
-                (None, true) => "no limit (an interior minimum)".to_string(),
-                (None, false) => limits.join(", "),
-                (Some(why), _) => format!(
-                    "{} there; its search stopped before converging ({why}), so a faster design of this basin may lie near it",
-                    if limits.is_empty() { "no limit".to_string() } else { limits.join(", ") }
-                ),
-            };
-            let _ = writeln!(
-                s,
-                "  {:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; limited by {}",
-                m.steady_speed_m_s.abs(),
-                m.braking_time_s,
-                a.braking_time_gap_s.abs(),
-                if a.braking_time_gap_s >= 0.0 { "later" } else { "sooner" },
-                format_quantity(m.peak_pressure_pa, Dim::Pressure),
-                design_brief(&a.evaluation.design, &self.stt.space),
-                limited
-            );
+        for line in lines {
+            let _ = writeln!(s, "  {line}");
         }
     }
 
@@ -768,4 +730,52 @@ fn worst_words(w: &Worst, rr: &RobustResult) -> String {
         format_quantity(w.peak_pressure_pa, Dim::Pressure),
         w.peak_source.text(),
     )
+}
+
+/// One line per other basin of `r` (module `optimize::robust::basins`): its speed, braking time
+/// and gap to the recommended design against the fragility spread of `robustness`, its peak
+/// and design, what limits it, and whether its search converged there. Shared by the table and
+/// the design report.
+pub(crate) fn alternative_lines(
+    r: &OptimizeResult,
+    stt: &Settings,
+    robustness: Option<&Robustness>,
+    spelling: &dyn Spelling,
+) -> Vec<String> {
+    let spread = robustness.map(|rb| rb.braking_time_spread_s);
+    crate::optimize::robust::alternatives(r, stt, robustness)
+        .into_iter()
+        .filter_map(|a| {
+            let m = a.evaluation.metrics()?;
+            let gap = match (a.beyond_fragility_spread, spread) {
+                (Some(true), Some(w)) => format!(", more than the fragility spread {w:.4} s"),
+                (Some(false), Some(w)) => format!(", within the fragility spread {w:.4} s"),
+                _ => String::new(),
+            };
+            let limits: Vec<String> = a
+                .active_limits
+                .iter()
+                .map(|l| l.describe(spelling))
+                .collect();
+            // Only a converged search has found a local optimum, and an interior one only there.
+            let limited = match (&a.stopped, limits.is_empty()) {
+                (None, true) => "no limit (an interior minimum)".to_string(),
+                (None, false) => limits.join(", "),
+                (Some(why), _) => format!(
+                    "{} there; its search stopped before converging ({why}), so a faster design of this basin may lie near it",
+                    if limits.is_empty() { "no limit".to_string() } else { limits.join(", ") }
+                ),
+            };
+            Some(format!(
+                "{:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; limited by {}",
+                m.steady_speed_m_s.abs(),
+                m.braking_time_s,
+                a.braking_time_gap_s.abs(),
+                if a.braking_time_gap_s >= 0.0 { "later" } else { "sooner" },
+                format_quantity(m.peak_pressure_pa, Dim::Pressure),
+                design_brief(&a.evaluation.design, &stt.space),
+                limited
+            ))
+        })
+        .collect()
 }
