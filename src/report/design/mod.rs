@@ -369,6 +369,15 @@ fn reference_metrics(a: &DesignAnalysis) -> (Option<Metrics>, Option<Metrics>) {
     (design, baseline)
 }
 
+/// What the report calls its design.
+fn label_of(optimized: bool, feasible: bool) -> &'static str {
+    match (optimized, feasible) {
+        (false, _) => "given design",
+        (true, true) => "recommended",
+        (true, false) => "closest (infeasible)",
+    }
+}
+
 /// Build the report: the sections in order ([`SECTIONS`]), the warnings gathered on the way.
 pub(crate) fn build(input: ReportInput) -> Result<Report, ReportError> {
     let ReportInput {
@@ -382,13 +391,7 @@ pub(crate) fn build(input: ReportInput) -> Result<Report, ReportError> {
         identity,
         settings,
     } = input;
-    let label = if !optimized {
-        "given design"
-    } else if r.feasible {
-        "recommended"
-    } else {
-        "closest (infeasible)"
-    };
+    let label = label_of(optimized, r.feasible);
     let (at_design, at_baseline) = reference_metrics(a);
     let c = Ctx {
         problem,
