@@ -490,3 +490,28 @@ fn speed_objective_with_bounds_from_the_problem_file() {
     assert!(m["braking_time_s"].as_f64().unwrap() <= 0.1);
     assert!(m["peak_pressure_pa"].as_f64().unwrap() <= 20.63e6);
 }
+
+/// On the press the other basin's search stops on entering the speed band of a better design
+/// found before it: the answer says so in a reader's words, not the search's own.
+#[test]
+fn an_alternative_whose_search_entered_a_better_band_says_so_in_words() {
+    let args = [
+        "optimize",
+        "--problem",
+        "problems/press.toml",
+        "--pmax",
+        "25MPa",
+        "--mass",
+        "80kg..160kg",
+        "--format",
+        "json",
+    ];
+    let (code, v) = run_json(&args, "2");
+    assert_eq!(code, 0);
+    let alt = &v["alternatives"][0];
+    assert_eq!(alt["converged"], false, "{alt}");
+    assert_eq!(
+        alt["stopped"], "it entered the speed band of a better design found before it",
+        "{alt}"
+    );
+}

@@ -326,8 +326,8 @@ fn acquisition(m: &Models, p: &[f64], best: Option<f64>) -> f64 {
 /// samples' models (module docs), and that maximum relative to `|f*|` (1 without a feasible
 /// run); `None` without models. With `against`, a best objective of more runs than the
 /// samples' (the global phase's best feasible run of every subspace), the second value is the
-/// acquisition at that point over `against` instead, relative to it. `hyper` warm-starts the fits and receives their
-/// hyperparameters; with `refit == false` the models keep the hyperparameters `hyper` holds (a
+/// acquisition at that point over `against` instead, relative to it. `hyper` warm-starts the
+/// fits and receives their hyperparameters; with `refit == false` the models keep the hyperparameters `hyper` holds (a
 /// fit is most of an iteration's cost, and they move little from one run to the next).
 pub(crate) fn propose(
     s: &Samples,

@@ -13,6 +13,7 @@
 use super::points::design_points;
 use super::{Ctx, Envelopes, Robustness};
 use crate::optimize::envelope::worst_case;
+use crate::optimize::local::MERGED;
 use crate::optimize::{
     alternatives_of, ActiveLimit, Design, Evaluation, Objective, OptimizeResult, Settings,
 };
@@ -80,6 +81,11 @@ pub struct BasinAnswer<'a> {
     pub stopped: Option<String>,
 }
 
+/// Why a search stopped that entered the speed band of an earlier answer it did not beat
+/// (`local::MERGED`), in a reader's words.
+pub(crate) const ENTERED_A_BETTER_BAND: &str =
+    "it entered the speed band of a better design found before it";
+
 /// How the local search of `r` that ended at `design` ended: converged, or stopped and why.
 fn search_end(r: &OptimizeResult, design: &Design) -> (Option<bool>, Option<String>) {
     let run = r
@@ -94,6 +100,11 @@ fn search_end(r: &OptimizeResult, design: &Design) -> (Option<bool>, Option<Stri
         }
         Some(TerminationStatus::Terminated(TerminationReason::MaxItersReached)) => {
             (Some(false), Some("its iteration limit".into()))
+        }
+        Some(TerminationStatus::Terminated(TerminationReason::SolverExit(why)))
+            if why.as_str() == MERGED =>
+        {
+            (Some(false), Some(ENTERED_A_BETTER_BAND.into()))
         }
         Some(TerminationStatus::Terminated(why)) => (Some(false), Some(why.text().to_string())),
         Some(TerminationStatus::NotTerminated) => (Some(false), Some("not terminated".into())),

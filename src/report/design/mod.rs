@@ -713,13 +713,16 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
 /// The other basins the search found (the command line's "another basin" lines): a design far
 /// from the recommended one, at another steady speed, that the engineer may prefer.
 fn other_basins(c: &Ctx) -> Vec<Block> {
+    if !c.optimized {
+        return Vec::new();
+    }
     let lines = super::tables::optimize::alternative_lines(
         c.r,
         c.settings,
         c.robust.robustness.as_ref(),
         c.spelling,
     );
-    if lines.is_empty() || !c.optimized {
+    if lines.is_empty() {
         return Vec::new();
     }
     vec![

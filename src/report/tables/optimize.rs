@@ -399,8 +399,11 @@ impl Table<'_> {
 
     /// The best local answer of each other basin of the landscape: the engineer chooses.
     fn alternatives(&self, s: &mut String) {
+        if !self.optimized {
+            return;
+        }
         let lines = alternative_lines(self.r, self.stt, self.rr.robustness.as_ref(), self.spelling);
-        if lines.is_empty() || !self.optimized {
+        if lines.is_empty() {
             return;
         }
         let _ = writeln!(
