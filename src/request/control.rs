@@ -82,7 +82,7 @@ pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 pub(crate) const FORCED_SPREAD_FRACTION: f64 = 0.5;
 /// Design evaluations of the short search that measures what compare switching would give
 /// when the task period forces the speed down.
-pub(crate) const ALTERNATIVE_EVALUATIONS: usize = 100;
+pub(crate) const ALTERNATIVE_EVALUATIONS: usize = 60;
 
 /// The controller the search designs for when no timing is given: a 1 ms scan.
 pub(crate) const DEFAULT_CONTROLLER: Controller = Controller {
