@@ -827,7 +827,7 @@ pub(crate) fn search_at_speed(
         search.keep(start);
         models.resize(subspaces.len());
         let region = Region {
-            centre: u0,
+            centre: row_centre(&s.space, &subspaces[si], start, level).unwrap_or(u0),
             radius: ROW_RADIUS,
         };
         let row = Infill::new(
@@ -844,6 +844,24 @@ pub(crate) fn search_at_speed(
         Ok::<_, OptimizeError>(search.best)
     })?;
     Ok(best.filter(|e| prob.score(e).violation == 0.0))
+}
+
+/// The centre of a row's box (unit cube of `sub`): `start`'s design with its opening scaled by
+/// the row's required speed `level` over the start's steady speed, within the opening's bounds.
+/// The opening meters the flow, so a row's answer opens about in proportion to its speed (the
+/// headline's rows: 0.202 mm at 0.5074 m/s, 0.4199 mm at 1.0148 m/s), where the start is the
+/// faster row's design. `None` when the start has no run or the scaled design leaves `sub`.
+fn row_centre(
+    space: &DesignSpace,
+    sub: &Subspace,
+    start: &Evaluation,
+    level: f64,
+) -> Option<Vec<f64>> {
+    let speed = start.metrics()?.steady_speed_m_s.abs();
+    let (_, lo, hi) = *space.vars.iter().find(|v| v.0 == Var::Opening)?;
+    let mut d = start.design;
+    d.set(Var::Opening, (d.opening_m * level / speed).clamp(lo, hi));
+    sub.coords(&d)
 }
 
 /// Without a baseline opening that keeps the limit, and without an explicit speed (or braking
@@ -1030,5 +1048,47 @@ pub(crate) fn judge_given(
         phases: Vec::new(),
         alternatives: Vec::new(),
         hyperparameters: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::local::tests::closed_form;
+
+    /// The closed form's speed is 2500 m/s per metre of opening: a row at half the start's
+    /// speed is centred at half its opening, its response time where the start's is.
+    #[test]
+    fn a_rows_box_is_centred_at_the_opening_scaled_to_its_speed() {
+        let space = DesignSpace {
+            vars: vec![
+                (Var::Opening, 0.1e-3, 0.6e-3),
+                (Var::ResponseTime, 0.0, 0.05),
+            ],
+        };
+        let start = Design {
+            opening_m: 0.4e-3,
+            response_time_s: 0.03,
+            throttle_a_m2: None,
+            throttle_b_m2: None,
+            relief_pressure_pa: None,
+        };
+        let sub = &Subspace::of(&space, start)[0];
+        let run = closed_form(&start);
+        let centre = |level: f64| sub.design(&row_centre(&space, sub, &run, level).unwrap());
+        let half = centre(0.5);
+        approx::assert_relative_eq!(half.opening_m, 0.2e-3, max_relative = 1e-12);
+        approx::assert_relative_eq!(half.response_time_s, 0.03, max_relative = 1e-12);
+        // Far below the start's speed the centre stops at the opening's lower bound.
+        approx::assert_relative_eq!(centre(0.01).opening_m, 0.1e-3, max_relative = 1e-12);
+        let failed = Evaluation {
+            design: start,
+            run: Err(SimError::EndOfStroke {
+                time_s: 0.1,
+                position_m: 1.0,
+                end: "rod",
+            }),
+        };
+        assert_eq!(row_centre(&space, sub, &failed, 0.5), None);
     }
 }
