@@ -291,16 +291,21 @@ fn models(s: &Samples, hyper: &mut Option<Vec<Hyper>>, refit: bool) -> Option<Mo
         None => Start::Restarts(RESTARTS),
     };
     let fit = |k: usize, y: &[f64]| Kriging::fit(Kernel::Matern52, 0, &s.u, y, &start(k)).ok();
-    let fm = fit(0, &s.f)?;
-    let gm: Vec<Kriging> =
-        s.g.iter()
-            .enumerate()
-            .map(|(k, y)| fit(k + 1, y))
-            .collect::<Option<_>>()?;
-    let mut h = vec![fm.hyper.clone()];
-    h.extend(gm.iter().map(|m| m.hyper.clone()));
-    *hyper = Some(h);
-    Some(Models { f: fm, g: gm })
+    // The objective's model, then each limit's. The fits are independent and most of an
+    // iteration's cost (the likelihood's factorisations): they run in parallel, each the same
+    // fit as alone.
+    let responses: Vec<&[f64]> = std::iter::once(&s.f)
+        .chain(&s.g)
+        .map(Vec::as_slice)
+        .collect();
+    let mut fitted: Vec<Kriging> = responses
+        .par_iter()
+        .enumerate()
+        .map(|(k, y)| fit(k, y))
+        .collect::<Option<_>>()?;
+    *hyper = Some(fitted.iter().map(|m| m.hyper.clone()).collect());
+    let f = fitted.remove(0);
+    Some(Models { f, g: fitted })
 }
 
 /// The acquisition at `p`: the constrained expected improvement over `best`, or the
