@@ -81,7 +81,9 @@ pub const DEFAULT_TOLERANCE: &str = "0.5mm";
 /// a coarser fit leaves the scan less of the tolerance without making it bind less.)
 pub(crate) const FORCED_SPREAD_FRACTION: f64 = 0.5;
 /// Design evaluations of the short search that measures what compare switching would give
-/// when the task period forces the speed down.
+/// when the task period forces the speed down. On the README's move 60 find 81 % of the cycle
+/// time that 100 save, for 54 % of the CPU (docs/numerics.md): the warning needs the size of
+/// the gain, and the search runs beside the answer, on the same cores.
 pub(crate) const ALTERNATIVE_EVALUATIONS: usize = 60;
 
 /// The controller the search designs for when no timing is given: a 1 ms scan.
