@@ -192,12 +192,11 @@ pub(super) fn least_fragile(
     // The recommended design's fragility over every point.
     let denv = check.subset(&design_points(check));
     let center = design_worst(check, &r.best.design, all);
-    let robustness = robustness_of(&denv, s, &center).map(|mut rb| {
+    robustness_of(&denv, s, &center).map(|mut rb| {
         rb.candidates = n_cands;
         rb.best_by_objective = passed_over;
         rb
-    });
-    robustness
+    })
 }
 
 /// The values of the free variables of `s` in `d` (an absent throttle at its lower bound).
