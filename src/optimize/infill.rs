@@ -495,8 +495,8 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Infill<'_> {
 mod tests {
     use super::*;
     use crate::optimize::global::candidates;
-    use crate::optimize::local::tests::closed_form;
-    use crate::optimize::{Design, DesignSpace, Objective, Var};
+    use crate::optimize::local::tests::{closed_form, closed_form_subspace};
+    use crate::optimize::{Design, Objective};
     use argmin::core::{Executor, State};
 
     /// The closed-form stand-in of module `local` (optimum 0.06 s at 0.4 mm and 30 ms), 0.05 s
@@ -512,29 +512,16 @@ mod tests {
 
     #[test]
     fn a_subspace_whose_best_lies_far_behind_the_best_of_all_stops_before_its_budget() {
-        let vars = vec![
-            (Var::Opening, 0.2e-3, 0.6e-3),
-            (Var::ResponseTime, 0.0, 0.05),
-        ];
-        let fixed = Design {
-            opening_m: 0.4e-3,
-            response_time_s: 0.0,
-            throttle_a_m2: None,
-            throttle_b_m2: None,
-            relief_pressure_pa: None,
-        };
+        let open = closed_form_subspace();
         let subspaces = [
             Subspace {
-                space: DesignSpace { vars: vars.clone() },
                 fixed: Design {
                     throttle_a_m2: Some(1e-6),
-                    ..fixed
+                    ..open.fixed
                 },
+                ..open.clone()
             },
-            Subspace {
-                space: DesignSpace { vars },
-                fixed,
-            },
+            open,
         ];
         let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01, None);
         let ev = Evaluator::new(&throttle_costs_time, &[], 0);

@@ -286,15 +286,10 @@ pub(super) mod tests {
         }
     }
 
-    /// Run one local search from `u0` through argmin's executor; the result's design, the
-    /// simulations used and the final state.
-    fn local_from(u0: [f64; 2]) -> (Design, usize, SearchState) {
-        local_merging(u0, Vec::new())
-    }
-
-    /// [`local_from`] with the earlier answers `known`.
-    fn local_merging(u0: [f64; 2], known: Vec<Evaluation>) -> (Design, usize, SearchState) {
-        let sub = Subspace {
+    /// The closed form's box: opening 0.2–0.6 mm and response time 0–50 ms free, around a
+    /// design at 0.4 mm and 0 ms without throttles.
+    pub(in crate::optimize) fn closed_form_subspace() -> Subspace {
+        Subspace {
             space: DesignSpace {
                 vars: vec![
                     (Var::Opening, 0.2e-3, 0.6e-3),
@@ -308,7 +303,18 @@ pub(super) mod tests {
                 throttle_b_m2: None,
                 relief_pressure_pa: None,
             },
-        };
+        }
+    }
+
+    /// Run one local search from `u0` through argmin's executor; the result's design, the
+    /// simulations used and the final state.
+    fn local_from(u0: [f64; 2]) -> (Design, usize, SearchState) {
+        local_merging(u0, Vec::new())
+    }
+
+    /// [`local_from`] with the earlier answers `known`.
+    fn local_merging(u0: [f64; 2], known: Vec<Evaluation>) -> (Design, usize, SearchState) {
+        let sub = closed_form_subspace();
         let prob = Constraints::new(Objective::BrakingTime, 20e6, 1.0, f64::INFINITY, 0.01, None);
         let ev = Evaluator::new(&closed_form, &[], 0);
         let start = ev.batch(&[sub.design(&u0)]).evaluations.remove(0);

@@ -1054,33 +1054,26 @@ pub(crate) fn judge_given(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::optimize::local::tests::closed_form;
+    use crate::optimize::local::tests::{closed_form, closed_form_subspace};
 
     /// The closed form's speed is 2500 m/s per metre of opening: a row at half the start's
     /// speed is centred at half its opening, its response time where the start's is.
     #[test]
     fn a_rows_box_is_centred_at_the_opening_scaled_to_its_speed() {
-        let space = DesignSpace {
-            vars: vec![
-                (Var::Opening, 0.1e-3, 0.6e-3),
-                (Var::ResponseTime, 0.0, 0.05),
-            ],
-        };
+        let sub = &closed_form_subspace();
+        let space = &sub.space;
         let start = Design {
-            opening_m: 0.4e-3,
+            opening_m: 0.5e-3,
             response_time_s: 0.03,
-            throttle_a_m2: None,
-            throttle_b_m2: None,
-            relief_pressure_pa: None,
+            ..sub.fixed
         };
-        let sub = &Subspace::of(&space, start)[0];
         let run = closed_form(&start);
-        let centre = |level: f64| sub.design(&row_centre(&space, sub, &run, level).unwrap());
-        let half = centre(0.5);
-        approx::assert_relative_eq!(half.opening_m, 0.2e-3, max_relative = 1e-12);
+        let centre = |level: f64| sub.design(&row_centre(space, sub, &run, level).unwrap());
+        let half = centre(0.625);
+        approx::assert_relative_eq!(half.opening_m, 0.25e-3, max_relative = 1e-12);
         approx::assert_relative_eq!(half.response_time_s, 0.03, max_relative = 1e-12);
         // Far below the start's speed the centre stops at the opening's lower bound.
-        approx::assert_relative_eq!(centre(0.01).opening_m, 0.1e-3, max_relative = 1e-12);
+        approx::assert_relative_eq!(centre(0.01).opening_m, 0.2e-3, max_relative = 1e-12);
         let failed = Evaluation {
             design: start,
             run: Err(SimError::EndOfStroke {
@@ -1089,6 +1082,6 @@ mod tests {
                 end: "rod",
             }),
         };
-        assert_eq!(row_centre(&space, sub, &failed, 0.5), None);
+        assert_eq!(row_centre(space, sub, &failed, 0.5), None);
     }
 }
