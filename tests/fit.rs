@@ -712,7 +712,7 @@ fn off_grid_points(dir: &Path) -> Table {
 
 #[test]
 #[ignore = "long: kriging fits of the Figs. 5-7 grid, ~10 s (cargo test --test all -- --ignored)"]
-fn kriging_beats_egobox_gpx_between_the_grid_points() {
+fn kriging_beats_the_polynomial_and_egobox_gpx_between_the_grid_points() {
     let dir = tempfile::tempdir().unwrap();
     let off = off_grid_points(dir.path());
     let grid = Table::from_csv(&std::fs::read_to_string(FIGS).unwrap()).unwrap();
@@ -723,16 +723,22 @@ fn kriging_beats_egobox_gpx_between_the_grid_points() {
     ] {
         let train = Dataset::from_table(&grid, &inputs, response, &[]).unwrap();
         let test = Dataset::from_table(&off, &inputs, response, &[]).unwrap();
-        let opts = FitOptions {
-            family: Family::Kriging,
-            ..FitOptions::default()
+        let fitted = |family| {
+            let opts = FitOptions {
+                family,
+                ..FitOptions::default()
+            };
+            let m = surrogate::fit(&train, &opts).unwrap();
+            let pred: Vec<f64> = test.x.iter().map(|p| m.predict(p)).collect();
+            (surrogate::quality::rrmse_pct(&test.y, &pred), m)
         };
-        let m = surrogate::fit(&train, &opts).unwrap();
-        let pred: Vec<f64> = test.x.iter().map(|p| m.predict(p)).collect();
-        let held = surrogate::quality::rrmse_pct(&test.y, &pred);
+        // Each family with its own cross-validated choice (kernel and trend; degree).
+        let (held, m) = fitted(Family::Kriging);
+        let (poly, p) = fitted(Family::Poly);
         assert!(
-            held < gpx,
-            "{response}: {held:.3} % vs Gpx {gpx} %: {}",
+            held < gpx && held < poly,
+            "{response}: {held:.3} % vs Gpx {gpx} % and {} {poly:.3} %: {}",
+            p.describe(),
             m.summary()
         );
         // The standard error is of the size of the errors between the points (the grid's five

@@ -37,6 +37,7 @@ pub enum TrendArg {
     Constant,
     Linear,
     Quadratic,
+    Cubic,
 }
 
 /// The request's name of a clap value (`squared-exponential`, `quadratic`).

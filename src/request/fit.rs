@@ -35,8 +35,8 @@ pub const PREDICT_OPTIONS: &[&str] = &["at", "solve_for", "goal", "subject_to"];
 pub(crate) const FAMILIES: [&str; 4] = ["auto", "poly", "rbf", "kriging"];
 /// Kriging's correlation functions by name.
 pub(crate) const KERNELS: [&str; 2] = ["squared-exponential", "matern52"];
-/// Kriging's trends by name, of degree 0, 1, 2.
-pub(crate) const TRENDS: [&str; 3] = ["constant", "linear", "quadratic"];
+/// Kriging's trends by name, of degree 0, 1, 2, 3.
+pub(crate) const TRENDS: [&str; 4] = ["constant", "linear", "quadratic", "cubic"];
 /// The polynomial degrees a fit may be given.
 pub(crate) const DEGREES: (u64, u64) = (1, 4);
 /// What an inverse question asks for: the largest value (default) or the smallest.

@@ -46,7 +46,7 @@ pub struct FitOptions {
     pub positive: bool,
     /// Kriging's correlation function; `None`: chosen by cross-validation.
     pub kernel: Option<Kernel>,
-    /// Kriging's trend degree (0 constant, 1 linear, 2 quadratic); `None`: chosen by
+    /// Kriging's trend degree (0 constant, 1 linear, 2 quadratic, 3 cubic); `None`: chosen by
     /// cross-validation.
     pub trend: Option<usize>,
 }
@@ -195,7 +195,7 @@ fn check_options(opts: &FitOptions) -> Result<(), SurrogateError> {
         if opts.family != Family::Kriging {
             return Err(SurrogateError::KrigingOptionWithFamily);
         }
-        if let Some(d) = opts.trend.filter(|d| *d > 2) {
+        if let Some(d) = opts.trend.filter(|d| !kriging::TREND_DEGREES.contains(d)) {
             return Err(SurrogateError::TrendOutOfRange { degree: d });
         }
     }

@@ -19,7 +19,7 @@
 //!
 //! RBFs are dense (O(n³) per fit), so the family is offered up to 1000 points only.
 //! Kriging ([`crate::numerics::kriging`]): Gaussian-process regression with a squared-exponential or Matérn 5/2
-//! correlation and a constant, linear or quadratic trend, hyperparameters by maximum likelihood
+//! correlation and a constant, linear, quadratic or cubic trend, hyperparameters by maximum likelihood
 //! with restarts, and a standard error at every point; offered up to 400 points. Under shape
 //! constraints a kriging surface is checked at the constraint grid, not constrained: one that
 //! breaks them there is not chosen.
@@ -362,7 +362,7 @@ impl SurrogateError {
                 value("family", "kriging")
             ),
             Self::TrendOutOfRange { degree } => format!(
-                "{}: the trend's degree is 0 (constant), 1 (linear) or 2 (quadratic)",
+                "{}: the trend's degree is 0 (constant), 1 (linear), 2 (quadratic) or 3 (cubic)",
                 value("trend", &degree.to_string())
             ),
             Self::ShapeNotMet { response } => format!(

@@ -8,7 +8,7 @@
 //! y(u) = f(u)ᵀβ + Z(u),   cov(Z(u), Z(u')) = σ² r(u − u'),   observations y_i + ε_i, var ε_i = σ² η
 //! squared exponential:  r(d) = exp(−½ s²)
 //! Matérn 5/2:           r(d) = (1 + √5 s + 5 s²/3) exp(−√5 s)         s² = Σ_k (d_k / ℓ_k)²
-//! trend f:              the monomials of total degree 0, 1 or 2 (constant, linear, quadratic)
+//! trend f:              the monomials of total degree 0 to 3 (constant, linear, quadratic, cubic)
 //! ```
 //!
 //! For given length scales ℓ and nugget η, with `R = [r(u_i − u_j)] + η I = L Lᵀ` (Cholesky) and
@@ -85,15 +85,16 @@ impl Kernel {
     }
 }
 
-/// The trend's total degree: constant, linear or quadratic.
-pub const TREND_DEGREES: [usize; 3] = [0, 1, 2];
+/// The trend's total degree: constant, linear, quadratic or cubic.
+pub const TREND_DEGREES: [usize; 4] = [0, 1, 2, 3];
 
 /// The trend in words.
 pub(crate) fn trend_name(degree: usize) -> &'static str {
     match degree {
         0 => "constant",
         1 => "linear",
-        _ => "quadratic",
+        2 => "quadratic",
+        _ => "cubic",
     }
 }
 
@@ -204,8 +205,8 @@ impl TryFrom<KrigingFile> for Kriging {
         {
             return Err("kriging hyperparameters or data are not finite positive numbers".into());
         }
-        if f.trend_degree > 2 {
-            return Err("kriging trend degree must be 0, 1 or 2".into());
+        if !TREND_DEGREES.contains(&f.trend_degree) {
+            return Err("kriging trend degree must be 0, 1, 2 or 3".into());
         }
         let hyper = Hyper {
             length_scales: f.length_scales,
@@ -688,15 +689,20 @@ mod tests {
 
     #[test]
     fn a_trend_only_response_is_reproduced_by_the_trend() {
-        // y quadratic: the quadratic trend fits it exactly, the process has nothing left.
+        // y of total degree d: the trend of degree d fits it exactly, the process has nothing left.
         let x = grid(4);
-        let y: Vec<f64> = x
-            .iter()
-            .map(|u| 1.0 + u[0] - 2.0 * u[1] + 0.5 * u[0] * u[1])
-            .collect();
-        let k = Kriging::fit(Kernel::Matern52, 2, &x, &y, &Start::Restarts(2)).unwrap();
-        let q = [0.77, 0.13];
-        assert!((k.mean(&q) - (1.0 + 0.77 - 0.26 + 0.5 * 0.77 * 0.13)).abs() < 1e-9);
+        fn quadratic(u: &[f64]) -> f64 {
+            1.0 + u[0] - 2.0 * u[1] + 0.5 * u[0] * u[1]
+        }
+        fn cubic(u: &[f64]) -> f64 {
+            quadratic(u) + 0.3 * u[0].powi(3) - 0.7 * u[0] * u[1] * u[1]
+        }
+        for (degree, f) in [(2, quadratic as fn(&[f64]) -> f64), (3, cubic)] {
+            let y: Vec<f64> = x.iter().map(|u| f(u)).collect();
+            let k = Kriging::fit(Kernel::Matern52, degree, &x, &y, &Start::Restarts(2)).unwrap();
+            let q = [0.77, 0.13];
+            assert!((k.mean(&q) - f(&q)).abs() < 1e-9, "degree {degree}");
+        }
     }
 
     #[test]
