@@ -191,10 +191,33 @@ fn check_move(base: &Problem, spec: &ControlSpec) -> Result<(), ControlError> {
 
 /// Design the valve settings and the switch-off rule (module docs).
 pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, ControlError> {
+    let edge = pressure_edge(base, spec)?;
+    control_from(base, spec, &edge)
+}
+
+/// The pressure edge the search of `spec`'s move starts from ([`search::PressureEdge`]),
+/// after the inputs are checked: found once for searches of the same move switched otherwise.
+pub fn pressure_edge(
+    base: &Problem,
+    spec: &ControlSpec,
+) -> Result<search::PressureEdge, ControlError> {
     base.validate()?;
     spec.validate(base)?;
     check_move(base, spec)?;
-    let (found, evaluations, searched) = search::run(base, spec)?;
+    Ok(search::edge_starts(base, spec))
+}
+
+/// [`control`] from a pressure edge found for the same move ([`pressure_edge`]; `spec` may
+/// differ from the edge's in its timing and its evaluation budget).
+pub fn control_from(
+    base: &Problem,
+    spec: &ControlSpec,
+    edge: &search::PressureEdge,
+) -> Result<ControlResult, ControlError> {
+    base.validate()?;
+    spec.validate(base)?;
+    check_move(base, spec)?;
+    let (found, evaluations, searched) = search::run(base, spec, edge)?;
     // Landed again with the full fixed point (the search lands each point with one run).
     let mut best = reland(base, spec, &found.design);
     let relanded = best.simulations;

@@ -92,6 +92,16 @@ pub(crate) const EDGE_STARTS: usize = 8;
 pub(crate) const SAMPLE_SEED: u64 = 14;
 
 type Cube = Vec<f64>;
+
+/// The search's first candidates on the pressure edge ([`edge_starts`]) and the simulations
+/// that found them. They depend on the move, the load, the space and the limits, not on the
+/// timing or the budget: a search of the same move switched otherwise starts from them too.
+#[derive(Debug, Clone)]
+pub struct PressureEdge {
+    starts: Vec<Cube>,
+    runs: usize,
+}
+
 type CubeState = IterState<Cube, (), (), (), (), f64>;
 
 /// The merit of evaluated designs, cached on the exact point.
@@ -343,7 +353,7 @@ impl<'m> Solver<&'m Merit<'m>, CubeState> for ExpectedImprovement {
 /// direction (the optimizer's baseline bisection, [`baseline_with`]; with the real-oil check,
 /// the higher of the paper and the realistic peak), throttles open (at their upper bounds).
 /// The first is the optimizer's baseline itself. The simulations they took.
-fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
+pub(crate) fn edge_starts(base: &Problem, spec: &ControlSpec) -> PressureEdge {
     let heaviest = MovePoint::nominal(spec.mass_range().1, spec.forward(), spec.target_m());
     let mut p = super::point_problem(base, spec, &Design::of(base), &heaviest);
     p.params.switch_off_position = Some(spec.target_m());
@@ -404,14 +414,18 @@ fn edge_starts(base: &Problem, spec: &ControlSpec) -> (Vec<Cube>, usize) {
             Some(spec.space.encode(&x))
         })
         .collect();
-    (starts, runs.into_inner())
+    PressureEdge {
+        starts,
+        runs: runs.into_inner(),
+    }
 }
 
-/// Search the design (module docs); the best evaluated design, the number of designs
-/// evaluated and the simulations they took.
+/// Search the design (module docs) from the pressure edge `edge` of the move; the best evaluated
+/// design, the number of designs evaluated and the simulations they took (the edge's included).
 pub(crate) fn run(
     base: &Problem,
     spec: &ControlSpec,
+    edge: &PressureEdge,
 ) -> Result<(Evaluated, usize, usize), ControlError> {
     let merit = Merit {
         base,
@@ -419,7 +433,7 @@ pub(crate) fn run(
         cache: Mutex::new(HashMap::new()),
     };
     let dim = spec.space.vars.len();
-    let (mut candidates, edge_runs) = edge_starts(base, spec);
+    let (mut candidates, edge_runs) = (edge.starts.clone(), edge.runs);
     candidates.push(vec![0.5; dim]);
     if dim > 0 {
         candidates.extend(seeded_latin_hypercube(
@@ -507,7 +521,7 @@ fn expected_improvement(
 }
 
 fn search_error(e: Error) -> ControlError {
-    ControlError::Search(ForeignError::new("the compass search", e))
+    ControlError::Search(ForeignError::new("the design search", e))
 }
 
 /// The evaluated design at `u`, the evaluation count and the simulations.

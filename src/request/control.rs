@@ -259,14 +259,21 @@ impl ControlRequest {
     pub fn run(&self) -> Result<ControlAnswer, RequestError> {
         // The compare alternative is searched beside the answer (it is independent of it), and
         // kept only when the answer's speed is forced down by the task period.
-        let (result, alternative) = rayon::join(
-            || control::control(&self.problem, &self.spec),
-            || self.may_be_forced().then(|| self.alternative()).flatten(),
-        );
-        let result = result.map_err(|e| match e {
+        // Both searches start from the move's pressure edge, found once.
+        let failed = |e| match e {
             control::ControlError::Input(i) => RequestError::Input(i),
             other => RequestError::Control(Box::new(other)),
-        })?;
+        };
+        let edge = control::pressure_edge(&self.problem, &self.spec).map_err(failed)?;
+        let (result, alternative) = rayon::join(
+            || control::control_from(&self.problem, &self.spec, &edge),
+            || {
+                self.may_be_forced()
+                    .then(|| self.alternative(&edge))
+                    .flatten()
+            },
+        );
+        let result = result.map_err(failed)?;
         let report = self
             .report
             .then(|| {
@@ -310,11 +317,11 @@ impl ControlRequest {
 
     /// The same move switched by compare (the scan's spread removed), by a short search of
     /// [`ALTERNATIVE_EVALUATIONS`] designs: how much faster the move could be.
-    fn alternative(&self) -> Option<CompareAlternative> {
+    fn alternative(&self, edge: &control::search::PressureEdge) -> Option<CompareAlternative> {
         let mut spec = self.spec.clone();
         spec.timing.switch_by = SwitchBy::Compare;
         spec.max_evaluations = spec.max_evaluations.min(ALTERNATIVE_EVALUATIONS);
-        let r = control::control(&self.problem, &spec).ok()?;
+        let r = control::control_from(&self.problem, &spec, edge).ok()?;
         Some(CompareAlternative {
             speed_m_s: r.limits.speed_m_s,
             worst_cycle_time_s: r.worst_cycle_time_s(),
