@@ -2004,7 +2004,7 @@ fn outputs_naming_one_file_or_one_unwritable_write_nothing() {
 }
 
 #[test]
-#[ignore = "long: three control searches, ~15 s (cargo test --test all -- --ignored)"]
+#[ignore = "long: four control searches, ~15 s (cargo test --test all -- --ignored)"]
 fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
     // At 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
     // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
@@ -2071,6 +2071,21 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
         )),
         "{w}"
     );
+    // The alternative is the compare search of the same move on its budget, started from the
+    // answer's pressure edge (found once for both): the same answer as that search on its own.
+    let budget = alt["evaluations"].as_u64().unwrap().to_string();
+    let own = at(&[
+        "--scan-time",
+        "1ms",
+        "--switch-by",
+        "compare",
+        "--max-evaluations",
+        &budget,
+    ]);
+    let own = &own["results"];
+    assert_eq!(alt["worst_cycle_time_s"], own["worst_cycle_time_s"]);
+    assert_eq!(alt["speed_m_s"], own["limits"]["speed_m_s"]);
+    assert_eq!(alt["simulations"], own["simulations"]);
     // The offsets are fine enough: neighbouring landings within 1 % of the tolerance (their
     // number follows the speed: 95 at this design's, at least 170 at the default answer's).
     for p in v1["results"]["points"].as_array().unwrap() {
