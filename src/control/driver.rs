@@ -197,7 +197,7 @@ pub fn control(base: &Problem, spec: &ControlSpec) -> Result<ControlResult, Cont
 
 /// The pressure edge the search of `spec`'s move starts from ([`search::PressureEdge`]),
 /// after the inputs are checked: found once for searches of the same move switched otherwise.
-pub fn pressure_edge(
+pub(crate) fn pressure_edge(
     base: &Problem,
     spec: &ControlSpec,
 ) -> Result<search::PressureEdge, ControlError> {
@@ -209,7 +209,7 @@ pub fn pressure_edge(
 
 /// [`control`] from a pressure edge found for the same move ([`pressure_edge`]; `spec` may
 /// differ from the edge's in its timing and its evaluation budget).
-pub fn control_from(
+pub(crate) fn control_from(
     base: &Problem,
     spec: &ControlSpec,
     edge: &search::PressureEdge,

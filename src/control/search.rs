@@ -97,7 +97,7 @@ type Cube = Vec<f64>;
 /// that found them. They depend on the move, the load, the space and the limits, not on the
 /// timing or the budget: a search of the same move switched otherwise starts from them too.
 #[derive(Debug, Clone)]
-pub struct PressureEdge {
+pub(crate) struct PressureEdge {
     starts: Vec<Cube>,
     runs: usize,
 }
