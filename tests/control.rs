@@ -2009,7 +2009,7 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
     // At 1 ms the scan's spread (|v|·T, 0.84 mm at 0.84 m/s) is most of
     // the ±0.5 mm tolerance, so the answer runs slower than at 0.1 ms; a compare output
     // switches at the position itself and does not spread with the scan.
-    // Two free variables (the throttles stay open) keep the three searches to a few seconds.
+    // Two free variables (the throttles stay open) keep the four searches to a few seconds.
     let at = |extra: &[&str]| {
         let mut args: Vec<&str> = CONTROL.to_vec();
         args.extend(extra);
@@ -2071,16 +2071,18 @@ fn a_faster_task_or_compare_switching_gives_a_faster_answer() {
         )),
         "{w}"
     );
-    // The alternative is the compare search of the same move on its budget, started from the
-    // answer's pressure edge (found once for both): the same answer as that search on its own.
-    let budget = alt["evaluations"].as_u64().unwrap().to_string();
+    // The alternative is the compare search of the same move on its budget (60 evaluations,
+    // `ALTERNATIVE_EVALUATIONS`, which stop it here), started from the answer's pressure edge
+    // (found once for both): the same answer as that search on its own.
+    assert_eq!(alt["evaluations"], 60);
+    let budget = "60";
     let own = at(&[
         "--scan-time",
         "1ms",
         "--switch-by",
         "compare",
         "--max-evaluations",
-        &budget,
+        budget,
     ]);
     let own = &own["results"];
     assert_eq!(alt["worst_cycle_time_s"], own["worst_cycle_time_s"]);

@@ -189,7 +189,7 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
 }
 
 /// A given degree is 1–4 and only for polynomials; a kernel or trend only for kriging (a trend
-/// 0–2).
+/// 0–3).
 fn check_options(opts: &FitOptions) -> Result<(), SurrogateError> {
     if opts.kernel.is_some() || opts.trend.is_some() {
         if opts.family != Family::Kriging {

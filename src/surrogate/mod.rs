@@ -159,7 +159,7 @@ pub enum SurrogateError {
     },
     /// `kernel` or `trend` without `family kriging`.
     KrigingOptionWithFamily,
-    /// A kriging trend degree outside 0 to 2.
+    /// A kriging trend degree outside 0 to 3.
     TrendOutOfRange {
         /// The degree given.
         degree: usize,

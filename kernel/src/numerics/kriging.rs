@@ -102,6 +102,9 @@ pub(crate) fn trend_name(degree: usize) -> &'static str {
 const LENGTH_SCALE_RANGE: (f64, f64) = (0.02, 20.0);
 /// Bounds of log₁₀ of the nugget η (relative to σ²).
 const LOG10_NUGGET_RANGE: (f64, f64) = (-10.0, -1.0);
+/// A trend's columns count as dependent where a QR diagonal entry is below this fraction of the
+/// factor's largest entry.
+const TREND_RANK_TOLERANCE: f64 = 1e-12;
 /// Likelihood evaluations allowed to one Nelder–Mead run, per hyperparameter.
 const EVALS_PER_PARAMETER: u64 = 120;
 
@@ -253,6 +256,14 @@ impl Kriging {
         if centers.len() <= p {
             return Err(format!(
                 "{} points cannot fit a {} trend ({p} coefficients) and a process",
+                centers.len(),
+                trend_name(trend_degree)
+            ));
+        }
+        if !trend_determined(&basis::exponents(dim, trend_degree), centers) {
+            return Err(format!(
+                "{} points do not determine a {} trend's {p} coefficients (an input takes \
+                 fewer distinct values than the trend's degree plus one)",
                 centers.len(),
                 trend_name(trend_degree)
             ));
@@ -427,6 +438,22 @@ pub fn probability_below(threshold: f64, mean: f64, sd: f64) -> f64 {
     normal_cdf((threshold - mean) / sd)
 }
 
+/// Whether the triangular factor of a QR factorisation has a diagonal entry below
+/// [`TREND_RANK_TOLERANCE`] of its largest entry: its columns are dependent.
+fn rank_deficient(r: &DMatrix<f64>) -> bool {
+    let scale = r.amax().max(1e-300);
+    (0..r.nrows().min(r.ncols())).any(|k| r[(k, k)].abs() <= TREND_RANK_TOLERANCE * scale)
+}
+
+/// Whether the points determine every coefficient of the trend with exponents `terms` (the
+/// trend's matrix F has full column rank; e.g. a cubic in an input needs 4 distinct values of it).
+fn trend_determined(terms: &[Vec<u32>], centers: &[Vec<f64>]) -> bool {
+    let f = DMatrix::from_fn(centers.len(), terms.len(), |i, k| {
+        basis::poly_row(&terms[k..=k], &centers[i])[0]
+    });
+    !rank_deficient(&f.qr().r())
+}
+
 /// The factorisation at one set of hyperparameters.
 struct Factor {
     l: DMatrix<f64>,
@@ -466,7 +493,7 @@ impl Factor {
         let yt = l.solve_lower_triangular(&DVector::from_column_slice(values))?;
         let qr = ft.clone().qr();
         let rf = qr.r();
-        if (0..rf.nrows()).any(|k| rf[(k, k)].abs() <= 1e-12 * rf.amax().max(1e-300)) {
+        if rank_deficient(&rf) {
             return None; // the trend is not identifiable from these points
         }
         let qty = qr.q().transpose() * &yt;
@@ -715,6 +742,19 @@ mod tests {
         let q = [0.3, 0.4];
         assert_eq!(k.mean_and_variance(&q), back.mean_and_variance(&q));
         assert_eq!(k, back);
+    }
+
+    #[test]
+    fn a_trend_the_points_do_not_determine_is_an_error_that_says_so() {
+        // 3 × 5 points: enough for the cubic's 10 coefficients in number, but u₀ takes 3 values,
+        // which determine no u₀³. The quadratic fits.
+        let x: Vec<Vec<f64>> = (0..15)
+            .map(|i| vec![-1.0 + (i / 5) as f64, -1.0 + 0.5 * (i % 5) as f64])
+            .collect();
+        let y: Vec<f64> = x.iter().map(|u| u[0] + u[1] * u[1]).collect();
+        let e = Kriging::fit(Kernel::Matern52, 3, &x, &y, &Start::Restarts(1)).unwrap_err();
+        assert!(e.contains("do not determine a cubic trend"), "{e}");
+        assert!(Kriging::fit(Kernel::Matern52, 2, &x, &y, &Start::Restarts(1)).is_ok());
     }
 
     #[test]
