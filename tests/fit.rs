@@ -652,6 +652,42 @@ fn cli_kriging_prediction_carries_its_standard_error() {
     );
 }
 
+/// A candidate the cross-validation cannot fit is named with its reason, in the table and the
+/// model file: on 4 masses, a level left out leaves 3, which determine no cubic in the mass.
+#[test]
+fn a_candidate_the_cross_validation_cannot_fit_is_named_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = figs5_7_sweep(dir.path(), "22,32,42,52kg", "0.17,0.22,0.27,0.37,0.47mm");
+    let out = dir.path().join("m.json");
+    advisor()
+        .arg("fit")
+        .arg("--data")
+        .arg(&csv)
+        .args(["--response", "peak_pressure_pa", "--inputs", "steady_speed_m_s,mass_kg"])
+        .args(["--family", "kriging", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "not fitted: kriging squared exponential + cubic trend: 15 points do not determine a cubic trend's 10 coefficients",
+        ));
+    let file = ModelFile::from_json(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let names: Vec<&str> = file.models[0]
+        .not_fitted
+        .iter()
+        .map(|c| c.model.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "kriging squared exponential + cubic trend",
+            "kriging Matérn 5/2 + cubic trend"
+        ]
+    );
+    // The others were cross-validated and one of them chosen.
+    assert_eq!(file.models[0].selection.len(), 6);
+}
+
 #[test]
 fn kriging_options_belong_to_the_kriging_family() {
     let dir = tempfile::tempdir().unwrap();
@@ -691,22 +727,23 @@ fn kriging_options_belong_to_the_kriging_family() {
 /// (no foreign code in this project's build).
 const GPX_HELD_OUT_RRMSE_PCT: (f64, f64) = (1.313, 0.117);
 
-/// The Figs. 5–7 scenario simulated between the grid's points: 22–52 kg × 0.17–0.47 mm.
-fn off_grid_points(dir: &Path) -> Table {
-    let csv = dir.join("off.csv");
+/// The Figs. 5–7 scenario swept at these masses and openings into `dir`: the CSV's path.
+fn figs5_7_sweep(dir: &Path, masses: &str, openings: &str) -> std::path::PathBuf {
+    let csv = dir.join("sweep.csv");
     advisor()
         .args(["sweep", "--problem"])
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/figs5-7.toml"))
-        .args([
-            "--mass",
-            "22,32,42,52kg",
-            "--opening",
-            "0.17,0.27,0.37,0.47mm",
-        ])
+        .args(["--mass", masses, "--opening", openings])
         .arg("--out")
         .arg(&csv)
         .assert()
         .success();
+    csv
+}
+
+/// The Figs. 5–7 scenario simulated between the grid's points: 22–52 kg × 0.17–0.47 mm.
+fn off_grid_points(dir: &Path) -> Table {
+    let csv = figs5_7_sweep(dir, "22,32,42,52kg", "0.17,0.27,0.37,0.47mm");
     Table::from_csv(&std::fs::read_to_string(csv).unwrap()).unwrap()
 }
 

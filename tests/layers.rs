@@ -1437,7 +1437,7 @@ const MAX_PUBLIC_FNS: usize = 395;
 
 /// The library's public types and constants (`pub struct`, `enum`, `trait`, `const`, `type`,
 /// `static`), at most, counted as [`MAX_PUBLIC_FNS`] is.
-const MAX_PUBLIC_ITEMS: usize = 360;
+const MAX_PUBLIC_ITEMS: usize = 361;
 
 /// How many public functions and public types or constants a blanked file declares: each
 /// `pub` followed by `fn` (also `const fn`, `async fn`, `unsafe fn`), or by `struct`, `enum`,

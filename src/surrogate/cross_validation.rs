@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use super::fit::{fit_kriging, fit_spec, Prepared, Spec, KRIGING_REFIT_POINTS, KRIGING_RESTARTS};
 use super::quality;
-use super::{Candidate, Dataset, Surface, SurrogateError};
+use super::{Candidate, Dataset, NotFitted, Surface, SurrogateError};
 use crate::numerics::kriging::Start;
 
 /// The outcome of the selection.
@@ -28,6 +28,8 @@ pub(super) struct Selection {
     pub(super) ranked: Vec<(Spec, Vec<(usize, f64)>)>,
     /// Every candidate that could be cross-validated, with its figures.
     pub(super) tried: Vec<Candidate>,
+    /// The others, and why.
+    pub(super) not_fitted: Vec<NotFitted>,
     /// The method in words: "leave-one-out", "k-fold (k = 10)", with the inputs whose levels
     /// were left out: "leave-one-out + levels of steady_speed_m_s, mass_kg".
     pub(super) method: String,
@@ -95,40 +97,23 @@ pub(super) fn select(
     data: &Dataset,
 ) -> Result<Selection, SurrogateError> {
     let n = data.y.len();
-    let dim = data.inputs.len();
     let Plan { folds, method } = plan(&prep.u, &data.inputs);
     let train_min = n - folds.iter().map(Vec::len).max().unwrap_or(0);
     let explicit = candidates.len() == 1;
     let mut tried: Vec<(Spec, Vec<(usize, f64)>)> = Vec::new();
     let mut first_err = None;
+    let mut not_fitted = Vec::new();
     for &spec in candidates {
-        let need = spec.n_coef(dim);
-        if train_min < need || n < 2 {
-            if explicit || first_err.is_none() {
-                let e = SurrogateError::TooFewPoints {
-                    what: format!("{} in {dim} input(s)", spec.name()),
-                    terms: need,
-                    need: need + 1,
-                    n,
-                };
-                if explicit {
-                    return Err(e);
-                }
-                first_err = Some(e);
-            }
-            continue;
-        }
-        match cross_validate(prep, spec, &folds) {
+        match try_candidate(prep, spec, &folds, train_min, data) {
             Ok(cv) => tried.push((spec, cv)),
-            Err(cause) => {
-                let e = SurrogateError::Numerical {
-                    response: data.response.clone(),
-                    what: spec.name(),
-                    cause,
-                };
+            Err((e, reason)) => {
                 if explicit {
                     return Err(e);
                 }
+                not_fitted.push(NotFitted {
+                    model: spec.name(),
+                    reason,
+                });
                 first_err.get_or_insert(e);
             }
         }
@@ -156,7 +141,41 @@ pub(super) fn select(
     Ok(Selection {
         ranked,
         tried: candidates,
+        not_fitted,
         method,
+    })
+}
+
+/// The cross-validated predictions of one candidate, or why it has none: the error (too few
+/// training points for its coefficients, or a fit that failed) and the reason in words.
+fn try_candidate(
+    prep: &Prepared,
+    spec: Spec,
+    folds: &[Vec<usize>],
+    train_min: usize,
+    data: &Dataset,
+) -> Result<Vec<(usize, f64)>, (SurrogateError, String)> {
+    let (n, dim) = (data.y.len(), data.inputs.len());
+    let need = spec.n_coef(dim);
+    if train_min < need || n < 2 {
+        let e = SurrogateError::TooFewPoints {
+            what: format!("{} in {dim} input(s)", spec.name()),
+            terms: need,
+            need: need + 1,
+            n,
+        };
+        return Err((
+            e,
+            format!("{need} coefficients, {train_min} points in the smallest fit"),
+        ));
+    }
+    cross_validate(prep, spec, folds).map_err(|cause| {
+        let e = SurrogateError::Numerical {
+            response: data.response.clone(),
+            what: spec.name(),
+            cause: cause.clone(),
+        };
+        (e, cause)
     })
 }
 

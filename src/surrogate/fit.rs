@@ -183,6 +183,7 @@ pub fn fit(data: &Dataset, opts: &FitOptions) -> Result<Model, SurrogateError> {
         quality,
         constraints: reports,
         selection: selection.tried,
+        not_fitted: selection.not_fitted,
         rows: n,
         skipped_rows: data.skipped.clone(),
     })

@@ -52,7 +52,7 @@ pub use fit::{fit, Family, FitOptions, KRIGING_MAX_POINTS, RBF_MAX_POINTS};
 pub use inverse::{solve_inverse, Cmp, InverseAnswer, Limit};
 pub use model::{
     Candidate, ConstraintKind, ConstraintReport, ErrorBasis, Model, ModelFile, ModelInput,
-    Response, Surface,
+    NotFitted, Response, Surface,
 };
 
 use crate::spelling::{Describe, Plain, Setting, Spelling};

@@ -169,6 +169,17 @@ pub struct Candidate {
     pub note: Option<String>,
 }
 
+/// A candidate of the selection that could not be cross-validated, and why (too few points for
+/// its coefficients, or a fit that failed in some fold, e.g. a trend a level left out leaves
+/// undetermined).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NotFitted {
+    /// The candidate's description.
+    pub model: String,
+    /// Why, in words.
+    pub reason: String,
+}
+
 /// Where a prediction's standard error comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -197,6 +208,9 @@ pub struct Model {
     pub constraints: Vec<ConstraintReport>,
     /// Every candidate of the selection (only the chosen one when family and degree are given).
     pub selection: Vec<Candidate>,
+    /// The candidates that could not be cross-validated, and why (none: absent).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub not_fitted: Vec<NotFitted>,
     /// Data rows fitted and sweep rows skipped as failed.
     pub rows: usize,
     /// Rows left out (failed points).

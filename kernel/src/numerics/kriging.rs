@@ -262,8 +262,8 @@ impl Kriging {
         }
         if !trend_determined(&basis::exponents(dim, trend_degree), centers) {
             return Err(format!(
-                "{} points do not determine a {} trend's {p} coefficients (an input takes \
-                 fewer distinct values than the trend's degree plus one)",
+                "{} points do not determine a {} trend's {p} coefficients: an input takes \
+                 fewer distinct values than the trend's degree plus one",
                 centers.len(),
                 trend_name(trend_degree)
             ));

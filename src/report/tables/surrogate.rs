@@ -64,6 +64,14 @@ pub fn fit_report(m: &Model) -> String {
             ));
         }
     }
+    if !m.not_fitted.is_empty() {
+        let parts: Vec<String> = m
+            .not_fitted
+            .iter()
+            .map(|c| format!("{}: {}", c.model, c.reason))
+            .collect();
+        s.push_str(&format!("  not fitted: {}\n", parts.join("; ")));
+    }
     if !m.skipped_rows.is_empty() {
         s.push_str(&format!(
             "  skipped {} failed sweep row(s): {:?}\n",
