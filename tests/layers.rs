@@ -1433,7 +1433,7 @@ fn the_use_tree_parser_expands_groups() {
 /// requests and their answers, problems, parameters and units, `simulate` with its options and
 /// metrics, the output formatting the doors use) and what the other workspace members (the FMU,
 /// the Python package, the benchmarks) and `tests/` use; everything else is `pub(crate)`.
-const MAX_PUBLIC_FNS: usize = 395;
+const MAX_PUBLIC_FNS: usize = 396;
 
 /// The library's public types and constants (`pub struct`, `enum`, `trait`, `const`, `type`,
 /// `static`), at most, counted as [`MAX_PUBLIC_FNS`] is.

@@ -201,10 +201,16 @@ pub(crate) fn pressure_edge(
     base: &Problem,
     spec: &ControlSpec,
 ) -> Result<search::PressureEdge, ControlError> {
+    check_inputs(base, spec)?;
+    Ok(search::edge_starts(base, spec))
+}
+
+/// The problem, the spec and the move they make, checked (the edge's spec and a search's may
+/// differ, so each is checked).
+fn check_inputs(base: &Problem, spec: &ControlSpec) -> Result<(), ControlError> {
     base.validate()?;
     spec.validate(base)?;
-    check_move(base, spec)?;
-    Ok(search::edge_starts(base, spec))
+    check_move(base, spec)
 }
 
 /// [`control`] from a pressure edge found for the same move ([`pressure_edge`]; `spec` may
@@ -214,9 +220,7 @@ pub(crate) fn control_from(
     spec: &ControlSpec,
     edge: &search::PressureEdge,
 ) -> Result<ControlResult, ControlError> {
-    base.validate()?;
-    spec.validate(base)?;
-    check_move(base, spec)?;
+    check_inputs(base, spec)?;
     let (found, evaluations, searched) = search::run(base, spec, edge)?;
     // Landed again with the full fixed point (the search lands each point with one run).
     let mut best = reland(base, spec, &found.design);

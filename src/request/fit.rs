@@ -35,8 +35,6 @@ pub const PREDICT_OPTIONS: &[&str] = &["at", "solve_for", "goal", "subject_to"];
 pub(crate) const FAMILIES: [&str; 4] = ["auto", "poly", "rbf", "kriging"];
 /// Kriging's correlation functions by name.
 pub(crate) const KERNELS: [&str; 2] = ["squared-exponential", "matern52"];
-/// Kriging's trends by name, of degree 0, 1, 2, 3.
-pub(crate) const TRENDS: [&str; 4] = ["constant", "linear", "quadratic", "cubic"];
 /// The polynomial degrees a fit may be given.
 pub(crate) const DEGREES: (u64, u64) = (1, 4);
 /// What an inverse question asks for: the largest value (default) or the smallest.
@@ -267,7 +265,7 @@ impl FitRequest {
             Some(_) => Some(Kernel::Matern52),
             None => None,
         };
-        let trend = choice(&mut input, "trend", &TRENDS)?;
+        let trend = choice(&mut input, "trend", &crate::numerics::kriging::TREND_NAMES)?;
         let options = FitOptions {
             family: family(family_name, degree, kernel.is_some() || trend.is_some())?,
             degree,

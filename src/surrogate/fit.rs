@@ -196,7 +196,7 @@ fn check_options(opts: &FitOptions) -> Result<(), SurrogateError> {
         if opts.family != Family::Kriging {
             return Err(SurrogateError::KrigingOptionWithFamily);
         }
-        if let Some(d) = opts.trend.filter(|d| !kriging::TREND_DEGREES.contains(d)) {
+        if let Some(d) = opts.trend.filter(|&d| d >= kriging::TREND_NAMES.len()) {
             return Err(SurrogateError::TrendOutOfRange { degree: d });
         }
     }
@@ -342,7 +342,7 @@ fn candidates(opts: &FitOptions, shaped: bool, n: usize) -> Vec<Spec> {
     };
     let trends: Vec<usize> = match opts.trend {
         Some(d) => vec![d],
-        None => kriging::TREND_DEGREES.to_vec(),
+        None => (0..kriging::TREND_NAMES.len()).collect(),
     };
     let kriging = || {
         kernels

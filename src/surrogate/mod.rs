@@ -362,8 +362,9 @@ impl SurrogateError {
                 value("family", "kriging")
             ),
             Self::TrendOutOfRange { degree } => format!(
-                "{}: the trend's degree is 0 (constant), 1 (linear), 2 (quadratic) or 3 (cubic)",
-                value("trend", &degree.to_string())
+                "{}: the trend's degree is {}",
+                value("trend", &degree.to_string()),
+                crate::numerics::kriging::trend_degrees_in_words()
             ),
             Self::ShapeNotMet { response } => format!(
                 "no candidate model of '{response}' meets the shape constraints ({}/{}): use {}",

@@ -85,16 +85,26 @@ impl Kernel {
     }
 }
 
-/// The trend's total degree: constant, linear, quadratic or cubic.
-pub const TREND_DEGREES: [usize; 4] = [0, 1, 2, 3];
+/// The trends by name, indexed by their total degree (the degrees a trend may have are the
+/// indices).
+pub const TREND_NAMES: [&str; 4] = ["constant", "linear", "quadratic", "cubic"];
 
 /// The trend in words.
 pub(crate) fn trend_name(degree: usize) -> &'static str {
-    match degree {
-        0 => "constant",
-        1 => "linear",
-        2 => "quadratic",
-        _ => "cubic",
+    TREND_NAMES.get(degree).copied().unwrap_or("unknown")
+}
+
+/// The trends' degrees and names for a message: `0 (constant), 1 (linear), 2 (quadratic) or
+/// 3 (cubic)`.
+pub fn trend_degrees_in_words() -> String {
+    let named: Vec<String> = TREND_NAMES
+        .iter()
+        .enumerate()
+        .map(|(d, n)| format!("{d} ({n})"))
+        .collect();
+    match named.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => named.join(""),
     }
 }
 
@@ -208,8 +218,11 @@ impl TryFrom<KrigingFile> for Kriging {
         {
             return Err("kriging hyperparameters or data are not finite positive numbers".into());
         }
-        if !TREND_DEGREES.contains(&f.trend_degree) {
-            return Err("kriging trend degree must be 0, 1, 2 or 3".into());
+        if f.trend_degree >= TREND_NAMES.len() {
+            return Err(format!(
+                "the kriging trend's degree must be {}",
+                trend_degrees_in_words()
+            ));
         }
         let hyper = Hyper {
             length_scales: f.length_scales,
@@ -448,10 +461,14 @@ fn rank_deficient(r: &DMatrix<f64>) -> bool {
 /// Whether the points determine every coefficient of the trend with exponents `terms` (the
 /// trend's matrix F has full column rank; e.g. a cubic in an input needs 4 distinct values of it).
 fn trend_determined(terms: &[Vec<u32>], centers: &[Vec<f64>]) -> bool {
-    let f = DMatrix::from_fn(centers.len(), terms.len(), |i, k| {
+    !rank_deficient(&trend_matrix(terms, centers).qr().r())
+}
+
+/// The trend's matrix F: row i the monomials `terms` at `centers[i]`.
+fn trend_matrix(terms: &[Vec<u32>], centers: &[Vec<f64>]) -> DMatrix<f64> {
+    DMatrix::from_fn(centers.len(), terms.len(), |i, k| {
         basis::poly_row(&terms[k..=k], &centers[i])[0]
-    });
-    !rank_deficient(&f.qr().r())
+    })
 }
 
 /// The factorisation at one set of hyperparameters.
@@ -486,10 +503,7 @@ impl Factor {
             }
         }
         let l = r.cholesky()?.l();
-        let f = DMatrix::from_fn(n, terms.len(), |i, k| {
-            basis::poly_row(&terms[k..=k], &centers[i])[0]
-        });
-        let ft = l.solve_lower_triangular(&f)?;
+        let ft = l.solve_lower_triangular(&trend_matrix(terms, centers))?;
         let yt = l.solve_lower_triangular(&DVector::from_column_slice(values))?;
         let qr = ft.clone().qr();
         let rf = qr.r();
@@ -755,6 +769,15 @@ mod tests {
         let e = Kriging::fit(Kernel::Matern52, 3, &x, &y, &Start::Restarts(1)).unwrap_err();
         assert!(e.contains("do not determine a cubic trend"), "{e}");
         assert!(Kriging::fit(Kernel::Matern52, 2, &x, &y, &Start::Restarts(1)).is_ok());
+    }
+
+    #[test]
+    fn the_trends_in_words_name_each_degree() {
+        assert_eq!(
+            trend_degrees_in_words(),
+            "0 (constant), 1 (linear), 2 (quadratic) or 3 (cubic)"
+        );
+        assert_eq!(trend_name(2), "quadratic");
     }
 
     #[test]
