@@ -517,6 +517,6 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
         assert!(peak < 0.5 * 20.63e6, "{}: {peak} Pa", p["label"]);
     }
     let by_step = simulations_by_step(&v);
-    assert_eq!(by_step, [853, 312, 346, 102, 0], "{}", v["simulations"]);
+    assert_eq!(by_step, [847, 312, 342, 102, 0], "{}", v["simulations"]);
     assert_eq!(v["alternatives"].as_array().map(Vec::len), Some(1));
 }

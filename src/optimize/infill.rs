@@ -23,7 +23,9 @@
 //! of improvement over `f*` taken as the best feasible run of every subspace (a design of the
 //! space with throttles counts only if it beats the best without them too, so the subspace
 //! whose best lies far behind stops early), or when its budget is spent; the phase stops when
-//! every subspace has. The ranking of every run it made gives the local phase its starts.
+//! every subspace has. The first quiet point is simulated (its run refines the models that
+//! judge the next), the second is not: its run is expected to improve by less than the
+//! threshold. The ranking of every run it made gives the local phase its starts.
 //!
 //! In a box ([`Infill::within`]) the same phase searches near a known design: the frontier's
 //! rows, each a few runs around the faster row's design, on models whose hyperparameters are
@@ -63,7 +65,9 @@ const FAILED_RUN_DISTANCE: f64 = 0.05;
 /// Inside a trust region the least distance to a run is this fraction of its half-width, when
 /// that is smaller than [`MIN_DISTANCE`].
 const REGION_MIN_DISTANCE: f64 = 0.25;
-/// Iterations running that expect less than [`EI_STOP`] after which a subspace stops.
+/// Iterations running that expect less than [`EI_STOP`] after which a subspace stops; the
+/// last one's point is not simulated, the earlier ones' are (each refines the models that judge
+/// the next).
 const QUIET_ITERATIONS: usize = 2;
 /// Restarts of the likelihood's maximisation at a model's first fit.
 const RESTARTS: usize = 3;
@@ -442,13 +446,15 @@ impl<'e> Solver<&'e Evaluator<'e>, SearchState> for Infill<'_> {
                     } else {
                         self.quiet[si] + 1
                     };
-                    batch_points.push((si, p));
-                    self.spent[si] += 1;
+                    if self.quiet[si] < QUIET_ITERATIONS {
+                        batch_points.push((si, p));
+                        self.spent[si] += 1;
+                    }
                 }
             }
-            if batch_points.is_empty() {
-                self.stop = Some(BUDGET_SPENT);
-            } else if (0..self.subspaces.len()).all(|si| !self.open(si)) {
+            // Empty when every subspace fell quiet (its last point not simulated) or had no
+            // candidate left.
+            if batch_points.is_empty() || (0..self.subspaces.len()).all(|si| !self.open(si)) {
                 // Quiet wherever the budget was not spent.
                 let quiet = (0..self.subspaces.len())
                     .all(|si| self.quiet[si] >= QUIET_ITERATIONS || self.budget[si] == 0);
@@ -541,9 +547,14 @@ mod tests {
         };
         // Budgets of 16 infill runs each. The throttled space stops after its first two
         // proposals, both quiet: its models expect next to nothing below the unthrottled best
-        // (judged against its own best it makes 5). The other goes on until it has converged.
+        // (judged against its own best it makes 5). The first is simulated, the second is not.
+        // The other goes on until it has converged.
         let (throttled, open) = (runs(0) - per_space, runs(1) - per_space);
-        assert_eq!(throttled, QUIET_ITERATIONS, "infill runs with the throttle");
+        assert_eq!(
+            throttled,
+            QUIET_ITERATIONS - 1,
+            "infill runs with the throttle"
+        );
         assert!(
             open > throttled,
             "{open} without, {throttled} with the throttle"
