@@ -295,7 +295,9 @@ fn the_headline_simulations_by_step_are_pinned() {
         .find(|l| l.contains("1.8779 m/s: braking time"))
         .unwrap_or_else(|| panic!("{table}"));
     assert!(
-        line.contains("its search stopped before converging") && !line.contains("interior minimum"),
+        line.contains("no limit active there; its search stopped before converging")
+            && !line.contains("interior minimum")
+            && !line.contains("limited by no limit"),
         "{line}"
     );
     let rows: Vec<f64> = v["frontier"]

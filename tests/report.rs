@@ -112,6 +112,22 @@ fn report_has_every_section_and_the_optimizers_numbers() {
             "{rest}"
         );
     }
+    // One point: the frontier's numbers are that point's runs, said as such, not "worst over
+    // the envelope".
+    let r: Value = serde_json::from_str(&read(&out.join("report.json"))).unwrap();
+    let fr = figure(&r, "frontier");
+    assert_eq!(fr["point"], "47 kg extend, paper physics", "{fr}");
+    let caption = fr["caption"].as_str().unwrap();
+    assert!(
+        caption.contains("each the design's run at 47 kg extend, paper physics"),
+        "{caption}"
+    );
+    let rows = tables(&r, 5);
+    assert_eq!(rows[0].0[..3], ["speed ≥", "braking time", "peak pressure"]);
+    assert!(
+        !md.contains("worst over the envelope ("),
+        "one point has no worst"
+    );
     // required speed and pmax as given
     let req = format!("{:.4} m/s", json["required_speed_m_s"].as_f64().unwrap());
     assert!(md.contains(&req) && html.contains(&req), "{req}");
@@ -685,6 +701,13 @@ fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
             .unwrap()
             .contains(&format!("rating pressure at {at_point}")),
         "{env}"
+    );
+    // The frontier's numbers are each design's worst over the envelope, and say so.
+    let fr = figure(&r, "frontier");
+    assert_eq!(fr["point"], "worst over the envelope", "{fr}");
+    assert_eq!(
+        tables(&r, 5)[0].0[1],
+        "braking time, worst over the envelope"
     );
     // The response-time figure marks the design at the reference point.
     let rt = figure(&r, "response-time");

@@ -361,6 +361,42 @@ struct Ctx<'a> {
     envelope: String,
 }
 
+impl Ctx<'_> {
+    /// True when the envelope has more than one design point (then the answer has a worst).
+    fn many_points(&self) -> bool {
+        self.robust.worst.is_some()
+    }
+
+    /// Where a design's number in the frontier and the other basins comes from: its worst over
+    /// the envelope, or its one run when the envelope is one point.
+    fn taken(&self) -> String {
+        if self.many_points() {
+            format!("the design's worst over the envelope ({})", self.envelope)
+        } else {
+            format!("the design's run at {}", self.reference)
+        }
+    }
+
+    /// A column heading's qualifier for such a number: `, worst over the envelope`, or nothing
+    /// for one point (the caption names it).
+    fn worst_heading(&self) -> &'static str {
+        if self.many_points() {
+            ", worst over the envelope"
+        } else {
+            ""
+        }
+    }
+
+    /// The point a figure of such numbers is at: "worst over the envelope", or the one point.
+    fn worst_point(&self) -> String {
+        if self.many_points() {
+            "worst over the envelope".into()
+        } else {
+            self.reference.clone()
+        }
+    }
+}
+
 /// The metrics of the last history (the design's) and of the first when there are two (the
 /// baseline's): the runs at the reference point.
 fn reference_metrics(a: &DesignAnalysis) -> (Option<Metrics>, Option<Metrics>) {
@@ -616,12 +652,16 @@ fn frontier_marks(c: &Ctx, pts: &[FrontierRow]) -> (Vec<Series>, f64, f64) {
 }
 
 /// The frontier's rows as a table: speed, braking time, peak and the design.
-fn frontier_table(pts: &[FrontierRow]) -> Block {
+fn frontier_table(c: &Ctx, pts: &[FrontierRow]) -> Block {
+    let (braking, peak) = (
+        format!("braking time{}", c.worst_heading()),
+        format!("peak pressure{}", c.worst_heading()),
+    );
     table(
         &[
             "speed ≥",
-            "braking time, worst over the envelope",
-            "peak pressure, worst over the envelope",
+            &braking,
+            &peak,
             "opening",
             "response time",
             "throttle A",
@@ -699,12 +739,12 @@ fn frontier_section(c: &Ctx) -> Result<Section, ReportError> {
         });
         blocks.push(figure_at(
             "frontier",
-            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax, each the design's worst over the envelope ({}).{baseline}", c.envelope),
+            format!("The least braking time the search found for each required steady speed, all with peak ≤ pmax, each {}.{baseline}", c.taken()),
             panels_svg(&[panel], 1000, 420)?,
-            "worst over the envelope".into(),
+            c.worst_point(),
             vec![("recommended_braking_time_s", mark_t), ("recommended_speed_m_s", mark_v)],
         ));
-        blocks.push(frontier_table(&pts));
+        blocks.push(frontier_table(c, &pts));
     }
     blocks.extend(other_basins(c));
     Ok(section(SECTIONS[4], blocks))
@@ -727,8 +767,8 @@ fn other_basins(c: &Ctx) -> Vec<Block> {
     }
     vec![
         Block::Text(format!(
-            "Another basin: the best design the search found at a different steady speed, each the worst over the envelope ({}); requiring a band of steady speed around it designs there.",
-            c.envelope
+            "Another basin: the best design the search found at a different steady speed, each {}; requiring a band of steady speed around it designs there.",
+            c.taken()
         )),
         Block::List(lines),
     ]

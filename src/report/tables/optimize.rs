@@ -761,16 +761,20 @@ pub(crate) fn alternative_lines(
                 .map(|l| l.describe(spelling))
                 .collect();
             // Only a converged search has found a local optimum, and an interior one only there.
+            let active = if limits.is_empty() {
+                "no limit active".to_string()
+            } else {
+                format!("limited by {}", limits.join(", "))
+            };
             let limited = match (&a.stopped, limits.is_empty()) {
-                (None, true) => "no limit (an interior minimum)".to_string(),
-                (None, false) => limits.join(", "),
+                (None, true) => "an interior minimum, no limit active".to_string(),
+                (None, false) => active,
                 (Some(why), _) => format!(
-                    "{} there; its search stopped before converging ({why}), so a faster design of this basin may lie near it",
-                    if limits.is_empty() { "no limit".to_string() } else { limits.join(", ") }
+                    "{active} there; its search stopped before converging ({why}), so a faster design of this basin may lie near it"
                 ),
             };
             Some(format!(
-                "{:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; limited by {}",
+                "{:.4} m/s: braking time {:.4} s ({:.4} s {} than the recommended design{gap}), peak {}; {}; {}",
                 m.steady_speed_m_s.abs(),
                 m.braking_time_s,
                 a.braking_time_gap_s.abs(),
