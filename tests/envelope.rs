@@ -518,5 +518,40 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
     }
     let by_step = simulations_by_step(&v);
     assert_eq!(by_step, [847, 312, 342, 102, 0], "{}", v["simulations"]);
+    // Each frontier row names the points where it is worst. The recommended row's are the
+    // answer's: its braking time's point is the envelope's worst, and its peak is the run at its
+    // peak's point (the envelope's points hold the recommended design's runs).
+    let rows = v["frontier"].as_array().unwrap();
+    for row in rows {
+        for key in ["braking_time_at", "peak_pressure_at"] {
+            let m = row[key]["mass_kg"].as_f64().unwrap_or(f64::NAN);
+            assert!((17.0..=57.0).contains(&m), "{key}: {row}");
+        }
+    }
+    let rec = rows.iter().find(|r| r["recommended"] == true).unwrap();
+    assert_eq!(
+        rec["braking_time_at"], v["envelope"]["worst"]["at"],
+        "{rec}"
+    );
+    let at_peak = points
+        .iter()
+        .find(|p| {
+            p["role"] == "design"
+                && ["mass_kg", "direction", "parameters"]
+                    .iter()
+                    .all(|k| p[*k] == rec["peak_pressure_at"][*k])
+        })
+        .unwrap();
+    assert_eq!(
+        at_peak["metrics"]["peak_pressure_pa"], rec["peak_pressure_pa"],
+        "{rec}"
+    );
+    // Rows share points: 57 kg extend at 15 % soft oil and low friction brakes latest for most.
+    assert!(
+        rows.iter()
+            .filter(|r| r["braking_time_at"] == v["envelope"]["worst"]["at"])
+            .count()
+            >= 2
+    );
     assert_eq!(v["alternatives"].as_array().map(Vec::len), Some(1));
 }

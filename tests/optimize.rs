@@ -273,6 +273,14 @@ fn the_headline_simulations_by_step_are_pinned() {
         (opening - 0.4199e-3).abs() < 0.005e-3,
         "opening {opening} m"
     );
+    // One point: every row is worst there.
+    for row in v["frontier"].as_array().unwrap() {
+        assert_eq!(
+            row["braking_time_at"], v["envelope"]["worst"]["at"],
+            "{row}"
+        );
+        assert_eq!(row["peak_pressure_at"]["mass_kg"], 47.0, "{row}");
+    }
     let alt = v["alternatives"].as_array().unwrap();
     let mut speeds = alt
         .iter()

@@ -705,9 +705,12 @@ fn the_envelope_report_names_every_point_and_its_figures_match_its_tables() {
     // The frontier's numbers are each design's worst over the envelope, and say so.
     let fr = figure(&r, "frontier");
     assert_eq!(fr["point"], "worst over the envelope", "{fr}");
-    assert_eq!(
-        tables(&r, 5)[0].0[1],
-        "braking time, worst over the envelope"
+    let frontier = &tables(&r, 5)[0];
+    assert_eq!(frontier.0[1], "braking time, worst over the envelope");
+    assert_eq!(frontier.0[7..], ["braking time worst at", "peak worst at"]);
+    assert!(
+        frontier.1.iter().all(|row| row[7].contains(" kg ")),
+        "{frontier:?}"
     );
     // The response-time figure marks the design at the reference point.
     let rt = figure(&r, "response-time");

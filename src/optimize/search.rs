@@ -365,6 +365,12 @@ pub struct FrontierPoint {
     /// search evaluated); its design may still be a faster row's (`same_design_as_m_s`) when
     /// that one brakes sooner.
     pub searched: bool,
+    /// Over an envelope of more than one design point: the checked point (an index into
+    /// [`super::robust::RobustResult::envelope`]'s points) where the row's design brakes latest,
+    /// and the one where its pressure peaks highest (`None` at one point or without a design).
+    /// The JSON states the points themselves (`braking_time_at`, `peak_pressure_at`).
+    #[serde(skip)]
+    pub worst_at: Option<(usize, usize)>,
 }
 
 /// The answer.
@@ -750,6 +756,7 @@ fn frontier(
                 recommended: false,
                 same_design_as_m_s: None,
                 searched: false,
+                worst_at: None,
             }
         })
         .collect()

@@ -287,9 +287,15 @@ try {
     assert.deepEqual(await items("notes"), cli.notes);
     const frontierRows = await page.evaluate(() => {
       const head = [...document.querySelectorAll("#answer-body h3")].find(e => e.textContent.startsWith("frontier"));
-      return head ? head.nextElementSibling.querySelectorAll("tr").length - 1 : 0;
+      return head ? [...head.nextElementSibling.querySelectorAll("tr")].slice(1).map(tr => [...tr.querySelectorAll("td")].map(td => td.textContent)) : [];
     });
-    assert.equal(frontierRows, cli.frontier.length);
+    assert.equal(frontierRows.length, cli.frontier.length);
+    // Each row names the points where its braking time and its peak are worst, as the JSON does.
+    frontierRows.forEach((cells, i) => {
+      const f = cli.frontier[i];
+      assert.ok(cells[2].startsWith(`${f.braking_time_at.mass_kg} kg ${f.braking_time_at.direction}`), `row ${i}: ${cells}`);
+      assert.ok(cells[4].startsWith(`${f.peak_pressure_at.mass_kg} kg ${f.peak_pressure_at.direction}`), `row ${i}: ${cells}`);
+    });
     assert.ok(close(Number(await page.inputValue("#opening-number")), cli.design.opening_m * 1e3), "the sliders hold the design");
   });
 

@@ -132,6 +132,7 @@ pub(super) fn mark(r: &mut OptimizeResult) {
         recommended: true,
         same_design_as_m_s: None,
         searched: false,
+        worst_at: None,
     });
 }
 
@@ -155,6 +156,7 @@ mod tests {
             recommended: false,
             same_design_as_m_s: None,
             searched: true,
+            worst_at: None,
         }
     }
 

@@ -260,8 +260,9 @@ pub fn optimize_envelope<O: Observer<Evaluation> + Send>(
     let worst = (envs.design.len() != 1).then(|| verdict::worst_of(&envs.check, &all));
     let (baseline_points, baseline_worst) = baseline_at_the_points(&envs, &r);
     let duty = duty_checks(&mut ctx, &envs.check, &all, &best_design);
-    sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     frontier::mark(&mut r);
+    verdict::locate_frontier(&envs, &mut r);
+    sims.proof = ctx.sims() - sims.search - sims.fragility - sims.frontier;
     // 6. The Monte Carlo check of the recommended design (with samples).
     let (samples_skipped, samples, reliability) = sampled(&mut ctx, &envs.design, &best_design);
     // 7. What the user should know: the limits the answer sits on, the warnings and notes.

@@ -26,6 +26,23 @@ pub(super) fn rejudge_frontier(envs: &Envelopes, r: &mut OptimizeResult) {
     }
 }
 
+/// Over more than one design point, where each row of the frontier is worst: its design's
+/// latest braking and highest braking peak (the row's `peak_pressure_pa`) among the design points (their runs are the memo's, made
+/// by [`rejudge_frontier`] or the search), as indices into `envs.check`.
+pub(super) fn locate_frontier(envs: &Envelopes, r: &mut OptimizeResult) {
+    if envs.design.len() <= 1 {
+        return;
+    }
+    let idx = design_points(&envs.check);
+    let design = envs.check.subset(&idx);
+    for f in &mut r.frontier {
+        let Some(d) = f.design else { continue };
+        let each = design.evaluate_points(&d);
+        let at = |m: fn(&Metrics) -> f64| worst_at(0..each.len(), &each, m).map(|k| idx[k]);
+        f.worst_at = at(|m| m.braking_time_s).zip(at(|m| m.peak_pressure_pa));
+    }
+}
+
 /// The violation given per unmet limit to an answer the search found feasible and the verdict
 /// does not (an infeasible answer keeps the search's own, larger, violation).
 const VERDICT_VIOLATION: f64 = 1e-3;

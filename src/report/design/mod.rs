@@ -657,21 +657,28 @@ fn frontier_table(c: &Ctx, pts: &[FrontierRow]) -> Block {
         format!("braking time{}", c.worst_heading()),
         format!("peak pressure{}", c.worst_heading()),
     );
+    let mut header = vec![
+        "speed ≥",
+        &braking,
+        &peak,
+        "opening",
+        "response time",
+        "throttle A",
+        "throttle B",
+    ];
+    // Over an envelope, the points where each row's braking time and peak are worst.
+    let env = &c.robust.envelope;
+    let label = |i: Option<usize>| i.map_or_else(dash, |i| env.points[i].label(env));
+    if c.many_points() {
+        header.extend(["braking time worst at", "peak worst at"]);
+    }
     table(
-        &[
-            "speed ≥",
-            &braking,
-            &peak,
-            "opening",
-            "response time",
-            "throttle A",
-            "throttle B",
-        ],
+        &header,
         pts.iter()
             .map(|(v, t, f)| {
                 let d = f.design.map(|d| design_values(&d));
                 let dv = |i: usize| d.as_ref().map_or_else(dash, |d| d[i].clone());
-                vec![
+                let mut row = vec![
                     fmt_speed(*v),
                     fmt_time(*t),
                     f.peak_pressure_pa.map_or_else(dash, fmt_pressure),
@@ -679,7 +686,12 @@ fn frontier_table(c: &Ctx, pts: &[FrontierRow]) -> Block {
                     dv(1),
                     dv(2),
                     dv(3),
-                ]
+                ];
+                if c.many_points() {
+                    row.push(label(f.worst_at.map(|w| w.0)));
+                    row.push(label(f.worst_at.map(|w| w.1)));
+                }
+                row
             })
             .collect(),
     )

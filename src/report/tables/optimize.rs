@@ -486,6 +486,38 @@ impl Table<'_> {
                 }
             }
         }
+        self.frontier_points(s);
+    }
+
+    /// Over an envelope, the point where each row is worst, the rows that share one together:
+    /// its braking time's and its peak's.
+    fn frontier_points(&self, s: &mut String) {
+        let env = &self.rr.envelope;
+        for (what, pick) in [("braking time", 0usize), ("peak", 1usize)] {
+            // (point, the rows' speeds) in the order the points first appear.
+            let mut groups: Vec<(usize, Vec<String>)> = Vec::new();
+            for f in &self.r.frontier {
+                let Some(at) = f.worst_at.map(|w| if pick == 0 { w.0 } else { w.1 }) else {
+                    continue;
+                };
+                let v = format!("{:.4}", f.required_speed_m_s);
+                match groups.iter_mut().find(|g| g.0 == at) {
+                    Some(g) if g.1.last() != Some(&v) => g.1.push(v),
+                    Some(_) => {}
+                    None => groups.push((at, vec![v])),
+                }
+            }
+            if groups.is_empty() {
+                continue;
+            }
+            let parts: Vec<String> = groups
+                .iter()
+                .map(|(at, speeds)| {
+                    format!("{} m/s: {}", speeds.join(", "), env.points[*at].label(env))
+                })
+                .collect();
+            let _ = writeln!(s, "  {what} worst at: {}", parts.join("; "));
+        }
     }
 
     /// The warnings, then the notes: one sentence each.
