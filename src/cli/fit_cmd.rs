@@ -8,8 +8,9 @@ use super::error::CliError;
 use super::spelling::FLAGS;
 use super::{files, output};
 use advisor::report::tables::surrogate::{contour_note, fit_report, predict_table, PredictView};
-use advisor::request::fit::{Data, FitRequest, PredictRequest};
+use advisor::request::fit::{Data, FitRequest, PredictRequest, TREND_NAMES};
 use advisor::request::Input;
+use clap::builder::PossibleValuesParser;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 
@@ -29,15 +30,6 @@ pub enum KernelArg {
     SquaredExponential,
     /// (1 + √5 s + 5 s²/3) exp(-√5 s)
     Matern52,
-}
-
-/// `--trend`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum TrendArg {
-    Constant,
-    Linear,
-    Quadratic,
-    Cubic,
 }
 
 /// The request's name of a clap value (`squared-exponential`, `quadratic`).
@@ -84,8 +76,12 @@ pub struct FitArgs {
     #[arg(long, value_enum, allow_hyphen_values = true)]
     pub kernel: Option<KernelArg>,
     /// Kriging's trend (implies --family kriging); default: chosen by cross-validation.
-    #[arg(long, value_enum, allow_hyphen_values = true)]
-    pub trend: Option<TrendArg>,
+    #[arg(
+        long,
+        value_parser = PossibleValuesParser::new(TREND_NAMES),
+        allow_hyphen_values = true
+    )]
+    pub trend: Option<String>,
     /// Fit in log variables: ln y against ln x (a power-law surface).
     #[arg(long)]
     pub log: bool,
@@ -179,8 +175,8 @@ fn fit_input(args: &FitArgs) -> Input {
     if let Some(k) = args.kernel {
         input.push("kernel", value_name(k));
     }
-    if let Some(t) = args.trend {
-        input.push("trend", value_name(t));
+    if let Some(t) = &args.trend {
+        input.push("trend", t.as_str());
     }
     if !args.monotone.is_empty() {
         input.push("monotone", args.monotone.clone());

@@ -33,6 +33,9 @@ pub const FIT_OPTIONS: &[&str] = &[
 pub const PREDICT_OPTIONS: &[&str] = &["at", "solve_for", "goal", "subject_to"];
 /// The model families by name (`auto` chooses by cross-validation).
 pub(crate) const FAMILIES: [&str; 4] = ["auto", "poly", "rbf", "kriging"];
+/// Kriging's trends by name, constant to cubic (the degree is the index): the choices of the
+/// `trend` option.
+pub use crate::numerics::kriging::TREND_NAMES;
 /// Kriging's correlation functions by name.
 pub(crate) const KERNELS: [&str; 2] = ["squared-exponential", "matern52"];
 /// The polynomial degrees a fit may be given.
@@ -265,7 +268,7 @@ impl FitRequest {
             Some(_) => Some(Kernel::Matern52),
             None => None,
         };
-        let trend = choice(&mut input, "trend", &crate::numerics::kriging::TREND_NAMES)?;
+        let trend = choice(&mut input, "trend", &TREND_NAMES)?;
         let options = FitOptions {
             family: family(family_name, degree, kernel.is_some() || trend.is_some())?,
             degree,
