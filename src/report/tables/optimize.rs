@@ -493,11 +493,13 @@ impl Table<'_> {
     /// its braking time's and its peak's.
     fn frontier_points(&self, s: &mut String) {
         let env = &self.rr.envelope;
-        for (what, pick) in [("braking time", 0usize), ("peak", 1usize)] {
+        let braking: fn((usize, usize)) -> usize = |w| w.0;
+        let peak: fn((usize, usize)) -> usize = |w| w.1;
+        for (what, pick) in [("braking time", braking), ("peak", peak)] {
             // (point, the rows' speeds) in the order the points first appear.
             let mut groups: Vec<(usize, Vec<String>)> = Vec::new();
             for f in &self.r.frontier {
-                let Some(at) = f.worst_at.map(|w| if pick == 0 { w.0 } else { w.1 }) else {
+                let Some(at) = f.worst_at.map(pick) else {
                     continue;
                 };
                 let v = format!("{:.4}", f.required_speed_m_s);
