@@ -315,20 +315,13 @@ fn models(s: &Samples, hyper: &mut Option<Vec<Hyper>>, refit: bool) -> Option<Mo
 /// The acquisition at `p`: the constrained expected improvement over `best`, or the
 /// probability of feasibility without a feasible run.
 fn acquisition(m: &Models, p: &[f64], best: Option<f64>) -> f64 {
-    // The product in the limits' order, as `Iterator::product` takes it; once it is 0 it stays
-    // 0 (every factor and the improvement are finite), so the models left are not evaluated:
-    // most of the cube breaks some limit for sure, and each model costs a triangular solve.
-    let mut feasible = 1.0;
-    for g in &m.g {
-        if feasible == 0.0 {
-            return 0.0;
-        }
-        let (mu, s2) = g.mean_and_variance(p);
-        feasible *= kriging::probability_below(0.0, mu, s2.sqrt());
-    }
-    if feasible == 0.0 {
-        return 0.0;
-    }
+    let feasible: f64 =
+        m.g.iter()
+            .map(|g| {
+                let (mu, s2) = g.mean_and_variance(p);
+                kriging::probability_below(0.0, mu, s2.sqrt())
+            })
+            .product();
     match best {
         Some(b) => {
             let (mu, s2) = m.f.mean_and_variance(p);
@@ -521,57 +514,6 @@ mod tests {
             m.braking_time_s += 0.05;
         }
         e
-    }
-
-    /// The acquisition as its definition reads: the product of every limit's probability,
-    /// times the expected improvement.
-    fn acquisition_by_definition(m: &Models, p: &[f64], best: Option<f64>) -> f64 {
-        let feasible: f64 =
-            m.g.iter()
-                .map(|g| {
-                    let (mu, s2) = g.mean_and_variance(p);
-                    kriging::probability_below(0.0, mu, s2.sqrt())
-                })
-                .product();
-        match best {
-            Some(b) => {
-                let (mu, s2) = m.f.mean_and_variance(p);
-                kriging::expected_improvement(b, mu, s2.sqrt()) * feasible
-            }
-            None => feasible,
-        }
-    }
-
-    #[test]
-    fn the_acquisition_skips_the_models_after_a_certain_violation_and_keeps_its_value() {
-        // Two limits on a 7 x 7 grid of the unit square: g1 = 40 (x - 0.5) is broken beyond
-        // any doubt on the right half (its probability underflows to 0 there), g2 = y - 0.8
-        // is met below y = 0.8. The objective is smooth.
-        let mut s = Samples::default();
-        for i in 0..7 {
-            for j in 0..7 {
-                let (x, y) = (i as f64 / 6.0, j as f64 / 6.0);
-                let f = (x - 0.3).powi(2) + (y - 0.4).powi(2);
-                s.push(vec![x, y], Some((f, vec![40.0 * (x - 0.5), y - 0.8])));
-            }
-        }
-        let m = models(&s, &mut None, true).expect("models");
-        let mut zeros = 0;
-        for i in 0..=40 {
-            for j in 0..=40 {
-                let p = [i as f64 / 40.0, j as f64 / 40.0];
-                for best in [s.best, None] {
-                    let (a, b) = (
-                        acquisition(&m, &p, best),
-                        acquisition_by_definition(&m, &p, best),
-                    );
-                    assert_eq!(a.to_bits(), b.to_bits(), "at {p:?}: {a} against {b}");
-                    zeros += usize::from(a == 0.0);
-                }
-            }
-        }
-        // The short cut is taken: most of the right half is certainly infeasible.
-        assert!(zeros > 500, "{zeros} points with no chance of feasibility");
     }
 
     #[test]
