@@ -517,7 +517,7 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
         assert!(peak < 0.5 * 20.63e6, "{}: {peak} Pa", p["label"]);
     }
     let by_step = simulations_by_step(&v);
-    assert_eq!(by_step, [847, 312, 342, 102, 0], "{}", v["simulations"]);
+    assert_eq!(by_step, [703, 312, 350, 102, 0], "{}", v["simulations"]);
     // Each frontier row names the points where it is worst. The recommended row's are the
     // answer's: its braking time's point is the envelope's worst, and its peak is the run at its
     // peak's point (the envelope's points hold the recommended design's runs).

@@ -14,9 +14,6 @@ use crate::optimize::{
 use crate::progress::{Observer, Phase};
 use rayon::prelude::*;
 
-/// Sample points per free variable of a warm-started round (the small fresh sample that guards
-/// the basin).
-const WARM_SAMPLES_PER_VAR: usize = 4;
 /// Local starts of a warm-started round.
 const WARM_LOCAL_STARTS: usize = 2;
 
@@ -117,10 +114,11 @@ pub(super) fn search<O: Observer<Evaluation> + Send>(
         let (round, grew) = search_round(ctx, &envs.check, &mut active, &settings, observer)?;
         let round = last.insert(round);
         if grew && rounds < max_rounds {
-            // Warm start from the last answer; a small fresh sample guards the basin.
+            // Warm start from the last answer; a fresh sample of the first round's size guards
+            // the basin (twice that size took 136 more simulations on the guide's envelope run
+            // for the same answer and alternative, docs/numerics.md).
             settings.starts = vec![round.result.best.design];
             settings.warm_start = Some(round.result.best.design);
-            settings.samples_per_var = WARM_SAMPLES_PER_VAR;
             settings.local_starts = WARM_LOCAL_STARTS;
             continue;
         }
