@@ -773,7 +773,8 @@ fn control_bad_input_exits_2_naming_the_flag() {
     // Rule files: a table that is not monotone, a key with another unit, leads in mm.
     let good = hand_rule();
     let table = |v: &mut serde_json::Value| v["rules"][0].as_object_mut().unwrap().clone();
-    let edits: Vec<(Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    type Edit<'s> = (Box<dyn Fn(&mut serde_json::Value)>, &'s str);
+    let edits: Vec<Edit> = vec![
         (
             Box::new(|v| v["rules"][0]["leads_m"] = serde_json::json!([0.002, 0.001])),
             "not monotone",

@@ -221,7 +221,7 @@ pub fn run_fit(args: &FitArgs) -> Result<String, CliError> {
             files::write_file("--plot", &path, &f.svg)?;
         }
     }
-    files::write_file("--out", &args.out, &answer.file.to_json())?;
+    files::write_file("--out", &args.out, answer.file.to_json())?;
     let text = answer.file.models.iter().map(fit_report).collect();
     output::finish(&answer, text, None)
 }

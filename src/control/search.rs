@@ -103,6 +103,8 @@ pub(crate) struct PressureEdge {
 }
 
 type CubeState = IterState<Cube, (), (), (), (), f64>;
+/// A phase's best point with its merit, and the models' hyperparameters at its end.
+type PhaseEnd = ((Cube, f64), Option<Vec<Hyper>>);
 
 /// The merit of evaluated designs, cached on the exact point.
 struct Merit<'a> {
@@ -504,7 +506,7 @@ fn expected_improvement(
     budget: usize,
     region: Option<Region>,
     hyper: Option<Vec<Hyper>>,
-) -> Result<((Cube, f64), Option<Vec<Hyper>>), ControlError> {
+) -> Result<PhaseEnd, ControlError> {
     // The local phase keeps the hyperparameters it is given (it never refits them).
     let mut solver = ExpectedImprovement::new(budget, region);
     solver.hyper = hyper;

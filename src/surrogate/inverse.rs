@@ -71,7 +71,8 @@ fn common_range(used: &[&Model], var: &str) -> Result<(f64, f64), SurrogateError
             let i = &m.inputs[m.input_index(var).expect("checked")];
             (a.max(i.min), b.min(i.max))
         });
-    if !(hi >= lo) {
+    // Disjoint boxes, or a bound that is not a number.
+    if hi.partial_cmp(&lo).is_none_or(std::cmp::Ordering::is_lt) {
         return Err(SurrogateError::BoxesDisjoint { var: var.into() });
     }
     Ok((lo, hi))

@@ -37,7 +37,7 @@ pub fn notes_of(v: &serde_json::Value) -> Vec<&str> {
 
 /// The first note of a JSON answer that `which` picks; the test fails listing the notes when
 /// none does.
-pub fn note_of<'a>(v: &'a serde_json::Value, which: impl Fn(&str) -> bool) -> &'a str {
+pub fn note_of(v: &serde_json::Value, which: impl Fn(&str) -> bool) -> &str {
     let notes = notes_of(v);
     notes
         .iter()

@@ -333,7 +333,7 @@ pub(super) fn sensitivity(
             fm(1, |m| fmt_pressure(m.peak_pressure_pa)),
         ]);
     }
-    let mut blocks = vec![sensitivity_intro(label, &point, best, zero_note)];
+    let mut blocks = vec![sensitivity_intro(label, point, best, zero_note)];
     blocks.extend(friction.and_then(|(name, bt, st)| friction_note(name, bt, st, best)));
     if !labels.is_empty() {
         blocks.extend(sensitivity_figures(

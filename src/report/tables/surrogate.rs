@@ -82,6 +82,9 @@ pub fn fit_report(m: &Model) -> String {
     s
 }
 
+/// The standard error of each prediction and its basis, by response name.
+pub(crate) type StandardErrors<'a> = (&'a BTreeMap<String, f64>, &'a BTreeMap<String, ErrorBasis>);
+
 /// What a prediction's table shows.
 pub struct PredictView<'a> {
     /// The inputs given, SI, by name.
@@ -91,7 +94,7 @@ pub struct PredictView<'a> {
     /// Each response's value at `at`, SI, by name.
     pub prediction: &'a BTreeMap<String, f64>,
     /// The standard error of each prediction and its basis.
-    pub standard_error: Option<(&'a BTreeMap<String, f64>, &'a BTreeMap<String, ErrorBasis>)>,
+    pub standard_error: Option<StandardErrors<'a>>,
     /// What binds an inverse question's solution (`None` inside: the box edge).
     pub binding: Option<Option<&'a str>>,
     /// The inputs outside the data's box.
