@@ -280,14 +280,12 @@ pub(crate) fn robust_json(
             j
         }).collect::<Vec<_>>(),
     });
-    // Where each frontier row is worst: its own points over an envelope, the one point else.
+    // Where each frontier row is worst.
     if let Some(rows) = v["frontier"].as_array_mut() {
         for (j, f) in rows.iter_mut().zip(&rr.result.frontier) {
-            let one = env.points.first().filter(|_| f.design.is_some());
-            let (bt, pk) = match f.worst_at {
-                Some((b, p)) => (env.points.get(b), env.points.get(p)),
-                None => (one, one),
-            };
+            let (bt, pk) = f.worst_at.map_or((None, None), |(b, p)| {
+                (env.points.get(b), env.points.get(p))
+            });
             j["braking_time_at"] = bt.map_or(Value::Null, point_json);
             j["peak_pressure_at"] = pk.map_or(Value::Null, point_json);
         }

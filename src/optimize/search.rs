@@ -365,9 +365,9 @@ pub struct FrontierPoint {
     /// search evaluated); its design may still be a faster row's (`same_design_as_m_s`) when
     /// that one brakes sooner.
     pub searched: bool,
-    /// Over an envelope of more than one design point: the checked point (an index into
-    /// [`super::robust::RobustResult::envelope`]'s points) where the row's design brakes latest,
-    /// and the one where its pressure peaks highest (`None` at one point or without a design).
+    /// The checked point (an index into [`super::robust::RobustResult::envelope`]'s points)
+    /// where the row's design brakes latest, and the one where its pressure peaks highest (at
+    /// one design point, that point; `None` without a design).
     /// The JSON states the points themselves (`braking_time_at`, `peak_pressure_at`).
     #[serde(skip)]
     pub worst_at: Option<(usize, usize)>,

@@ -26,14 +26,11 @@ pub(super) fn rejudge_frontier(envs: &Envelopes, r: &mut OptimizeResult) {
     }
 }
 
-/// Over more than one design point, where each row of the frontier is worst: its design's
-/// latest braking and highest braking peak (the row's `peak_pressure_pa`) among the design
-/// points, as indices into `envs.check`. The runs are the memo's, made by [`rejudge_frontier`]
+/// Where each row of the frontier is worst: its design's latest braking and highest braking
+/// peak (the row's `peak_pressure_pa`) among the design points, as indices into `envs.check`
+/// (at one design point, that point). The runs are the memo's, made by [`rejudge_frontier`]
 /// or the search.
 pub(super) fn locate_frontier(envs: &Envelopes, r: &mut OptimizeResult) {
-    if envs.design.len() <= 1 {
-        return;
-    }
     let idx = design_points(&envs.check);
     let design = envs.check.subset(&idx);
     for f in &mut r.frontier {

@@ -492,6 +492,10 @@ impl Table<'_> {
     /// Over an envelope, the point where each row is worst, the rows that share one together:
     /// its braking time's and its peak's.
     fn frontier_points(&self, s: &mut String) {
+        // At one design point the envelope's heading names it already.
+        if self.rr.worst.is_none() {
+            return;
+        }
         let env = &self.rr.envelope;
         let braking: fn((usize, usize)) -> usize = |w| w.0;
         let peak: fn((usize, usize)) -> usize = |w| w.1;
