@@ -247,7 +247,8 @@ fn out_of_range_requirements_exit_2_naming_the_flag_and_the_range() {
 }
 
 /// The headline's simulations by step, pinned (solver statistics, as diffsol pins its own):
-/// 114 in all, search 70, fragility 13, frontier 25 (the five rows below the required speed, at
+/// 112 in all, search 70, fragility 11 (one candidate dropped after its first variable's two
+/// steps, its spread already above the least), frontier 25 (the five rows below the required speed, at
 /// most 3 runs per free variable of the 2-variable subspace each), proof 6, for the recommended design
 /// (0.4199 mm, 35.2 ms, 0.0688 s) with the other basin near twice the required speed listed and
 /// every frontier row braking faster than the row above it. A change to the search that moves a
@@ -261,7 +262,7 @@ fn the_headline_simulations_by_step_are_pinned() {
     assert_eq!(code, 0);
     let sims = &v["simulations"];
     let by_step = simulations_by_step(&v);
-    assert_eq!(by_step, [70, 13, 25, 6, 0], "{sims}");
+    assert_eq!(by_step, [70, 11, 25, 6, 0], "{sims}");
     let bt = v["metrics"]["braking_time_s"].as_f64().unwrap();
     let spread = v["robustness"]["objective_spread"].as_f64().unwrap();
     assert!(

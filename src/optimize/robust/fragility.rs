@@ -1,6 +1,8 @@
 //! Fragility (step 4 of [`super`]): braking time and peak over the envelope at ±1 % of each
 //! free variable (±0.5 ms of the response time); among the designs found near the best, the one
-//! with the smallest spread is recommended.
+//! with the smallest spread is recommended. A candidate after the first is measured one variable
+//! at a time and dropped once its spread reaches the least so far: the spread only grows with
+//! more neighbours, so the pick is the one measuring every candidate in full would make.
 
 use super::points::{design_points, design_worst, offenders};
 use super::{Alternative, Ctx, Robustness};
@@ -16,52 +18,108 @@ use rayon::prelude::*;
 /// candidates.
 const DISTINCT_CANDIDATE: f64 = 0.02;
 
-/// The fragility of `d` over `env`'s points: ±step of each free variable, measured on the
-/// braking time and on the objective.
-fn robustness_of(env: &Envelope, s: &Settings, center: &Evaluation) -> Option<Robustness> {
-    let m0 = center.metrics()?;
-    let neighbours = neighbours(&s.space, &center.design);
-    let evals: Vec<Evaluation> = neighbours.par_iter().map(|n| env.evaluate(n)).collect();
-    let speed = |m: &Metrics| m.steady_speed_m_s.abs();
-    let (mut lo, mut hi) = (m0.braking_time_s, m0.braking_time_s);
-    let (mut vlo, mut vhi) = (speed(&m0), speed(&m0));
-    let mut peak = m0.rating_pressure_pa;
-    let time = |m: &Metrics| s.objective.time_of(m);
-    let (mut tlo, mut thi) = (time(&m0), time(&m0));
-    for e in &evals {
+/// The ranges the fragility measures over a centre and the neighbours evaluated so far: braking
+/// time, the objective's time, the steady speed, and the highest rating pressure.
+struct Ranges {
+    braking: (f64, f64),
+    time: (f64, f64),
+    speed: (f64, f64),
+    peak: f64,
+    neighbours: usize,
+}
+
+impl Ranges {
+    fn new(s: &Settings, m0: &Metrics) -> Self {
+        let (bt, t, v) = (m0.braking_time_s, s.objective.time_of(m0), speed(m0));
+        Self {
+            braking: (bt, bt),
+            time: (t, t),
+            speed: (v, v),
+            peak: m0.rating_pressure_pa,
+            neighbours: 0,
+        }
+    }
+
+    /// A neighbour's run joins the ranges; a failed run brakes never and does not move.
+    fn add(&mut self, s: &Settings, e: &Evaluation) {
+        self.neighbours += 1;
+        let widen = |r: &mut (f64, f64), x: f64| *r = (r.0.min(x), r.1.max(x));
         match e.metrics() {
             Some(m) => {
-                lo = lo.min(m.braking_time_s);
-                hi = hi.max(m.braking_time_s);
-                tlo = tlo.min(time(&m));
-                thi = thi.max(time(&m));
-                vlo = vlo.min(speed(&m));
-                vhi = vhi.max(speed(&m));
-                peak = peak.max(m.rating_pressure_pa);
+                widen(&mut self.braking, m.braking_time_s);
+                widen(&mut self.time, s.objective.time_of(&m));
+                widen(&mut self.speed, speed(&m));
+                self.peak = self.peak.max(m.rating_pressure_pa);
             }
             None => {
-                hi = f64::INFINITY;
-                thi = f64::INFINITY;
-                vlo = 0.0;
+                self.braking.1 = f64::INFINITY;
+                self.time.1 = f64::INFINITY;
+                self.speed.0 = 0.0;
             }
         }
     }
-    let (objective, objective_value, objective_worst, objective_spread) = match s.objective {
-        Objective::BrakingTime => ("braking_time", m0.braking_time_s, hi, hi - lo),
-        Objective::SettlingTime => ("settling_time", time(&m0), thi, thi - tlo),
-        Objective::Speed => ("steady_speed", speed(&m0), vlo, vhi - vlo),
+
+    /// The objective's spread so far: it only grows as neighbours join.
+    fn objective_spread(&self, s: &Settings) -> f64 {
+        let r = match s.objective {
+            Objective::BrakingTime => self.braking,
+            Objective::SettlingTime => self.time,
+            Objective::Speed => self.speed,
+        };
+        r.1 - r.0
+    }
+}
+
+fn speed(m: &Metrics) -> f64 {
+    m.steady_speed_m_s.abs()
+}
+
+/// The fragility of `center` over `env`'s points: ±step of each free variable, measured on the
+/// braking time and on the objective. With `beaten`, the spread of a design already compared:
+/// the neighbours are run one variable at a time, and `None` once the objective's spread reaches
+/// it (the spread only grows, so such a design cannot be the least fragile; on the headline this
+/// skips one candidate's second variable, 2 of 13 runs).
+fn robustness_of(
+    env: &Envelope,
+    s: &Settings,
+    center: &Evaluation,
+    beaten: Option<f64>,
+) -> Option<Robustness> {
+    let m0 = center.metrics()?;
+    let neighbours = neighbours(&s.space, &center.design);
+    let mut ranges = Ranges::new(s, &m0);
+    // `neighbours` holds each variable's two steps side by side.
+    let chunk = if beaten.is_some() {
+        2
+    } else {
+        neighbours.len().max(1)
+    };
+    for batch in neighbours.chunks(chunk) {
+        let evals: Vec<Evaluation> = batch.par_iter().map(|n| env.evaluate(n)).collect();
+        for e in &evals {
+            ranges.add(s, e);
+        }
+        if beaten.is_some_and(|b| ranges.objective_spread(s) >= b) {
+            return None;
+        }
+    }
+    let (lo, hi) = ranges.braking;
+    let (objective, objective_value, objective_worst) = match s.objective {
+        Objective::BrakingTime => ("braking_time", m0.braking_time_s, hi),
+        Objective::SettlingTime => ("settling_time", s.objective.time_of(&m0), ranges.time.1),
+        Objective::Speed => ("steady_speed", speed(&m0), ranges.speed.0),
     };
     Some(Robustness {
         braking_time_s: m0.braking_time_s,
         braking_time_spread_s: hi - lo,
         worst_braking_time_s: hi,
-        worst_peak_pressure_pa: peak,
-        neighbours: evals.len(),
+        worst_peak_pressure_pa: ranges.peak,
+        neighbours: ranges.neighbours,
         candidates: 1,
         objective,
         objective_value,
         objective_worst,
-        objective_spread,
+        objective_spread: ranges.objective_spread(s),
         best_by_objective: None,
     })
 }
@@ -154,10 +212,16 @@ pub(super) fn least_fragile(
     let sub_active = check.subset(active);
     let cands = candidates(ctx, &sub_active, r, seen);
     let n_cands = cands.len();
-    let mut scored: Vec<(Evaluation, Robustness)> = cands
-        .iter()
-        .filter_map(|c| robustness_of(&sub_active, s, c).map(|rb| (c.clone(), rb)))
-        .collect();
+    // Each candidate after the first only as far as it can still be the least fragile: the
+    // first, by the objective's order, wins a tie.
+    let mut scored: Vec<(Evaluation, Robustness)> = Vec::new();
+    let mut least: Option<f64> = None;
+    for c in &cands {
+        if let Some(rb) = robustness_of(&sub_active, s, c, least) {
+            least = Some(least.map_or(rb.objective_spread, |l| l.min(rb.objective_spread)));
+            scored.push((c.clone(), rb));
+        }
+    }
     // The best by the objective is the first candidate; the least fragile is recommended.
     let best = scored.first().map(|(e, rb)| {
         let at_margin = e.metrics().is_some_and(|m| {
@@ -192,7 +256,7 @@ pub(super) fn least_fragile(
     // The recommended design's fragility over every point.
     let denv = check.subset(&design_points(check));
     let center = design_worst(check, &r.best.design, all);
-    robustness_of(&denv, s, &center).map(|mut rb| {
+    robustness_of(&denv, s, &center, None).map(|mut rb| {
         rb.candidates = n_cands;
         rb.best_by_objective = passed_over;
         rb
@@ -206,4 +270,47 @@ fn vals(d: &Design, s: &Settings) -> Vec<f64> {
         .iter()
         .map(|&(v, lo, _)| d.get(v).unwrap_or(lo))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::evaluate;
+    use crate::problem::Problem;
+
+    /// The paper's problem at its own design, the settings of the headline (pmax 20.63 MPa).
+    fn paper() -> (Envelope, Settings, Evaluation) {
+        let p = Problem::default();
+        let env = Envelope::single(&p).with_fresh_memo();
+        let s = Settings::new(20.63e6);
+        let centre = evaluate(&p, &Design::of(&p));
+        (env, s, centre)
+    }
+
+    #[test]
+    fn a_candidate_is_measured_only_as_far_as_it_can_still_be_the_least_fragile() {
+        let (env, s, centre) = paper();
+        let full = robustness_of(&env, &s, &centre, None).unwrap();
+        let all = env.memo().simulations();
+        // ±step of the opening and of the response time (the paper's design has no throttle).
+        assert_eq!(full.neighbours, 4);
+        assert_eq!(neighbours(&s.space, &centre.design).len(), 4);
+        assert_eq!(all, full.neighbours);
+        assert!(full.objective_spread > 0.0);
+        // A spread above the full one to beat: every neighbour runs, the same measure.
+        let (env2, _, _) = paper();
+        let loose = robustness_of(&env2, &s, &centre, Some(2.0 * full.objective_spread));
+        assert_eq!(
+            loose.as_ref().map(|r| r.objective_spread),
+            Some(full.objective_spread)
+        );
+        assert_eq!(
+            loose.map(|r| r.worst_peak_pressure_pa),
+            Some(full.worst_peak_pressure_pa)
+        );
+        // A spread of zero to beat: beaten after the first variable's two steps.
+        let (env3, _, _) = paper();
+        assert!(robustness_of(&env3, &s, &centre, Some(0.0)).is_none());
+        assert_eq!(env3.memo().simulations(), 2);
+    }
 }

@@ -148,7 +148,7 @@ struct Ctx<'a> {
     /// The envelope's runs (every step simulates through it, once per design and point).
     memo: Memo,
     /// Simulations outside the envelope's points (the Monte Carlo samples, a real-oil check at
-    /// a point of its own).
+    /// a point of its own, the mass scan's probes).
     other_sims: usize,
 }
 

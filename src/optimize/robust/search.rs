@@ -243,6 +243,7 @@ fn first_worse_mass(ctx: &mut Ctx, envs: &Envelopes, round: &Round, masses: &[f6
             (p.mass_kg, m)
         })
         .collect();
+    ctx.other_sims += probes.len();
     let wm = design_worst(check, &d, &round.points).metrics();
     let worse = evals.iter().find(|(_, m)| match (m, wm) {
         (None, _) => true,
