@@ -274,3 +274,54 @@ fn grow(
     add_new(active, &off);
     Ok(all)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::envelope::Uncertain;
+    use crate::optimize::RobustSettings;
+    use crate::problem::{Direction, Problem};
+
+    /// The guide's envelope (17–57 kg both ways, bulk modulus ±15 %, Coulomb friction ±30 %) at
+    /// 20.63 MPa.
+    fn guide() -> (Problem, Settings, Envelope) {
+        let p = Problem::default();
+        let u = ["bulk_modulus=±15%", "coulomb_friction=±30%"]
+            .map(|t| Uncertain::parse(t, &p).unwrap())
+            .to_vec();
+        let masses = Masses::Interval {
+            lo_kg: 17.0,
+            hi_kg: 57.0,
+        };
+        let env = Envelope::new(&p, masses, &[Direction::Extend, Direction::Retract], u).unwrap();
+        (p, Settings::new(20.63e6), env)
+    }
+
+    #[test]
+    fn the_envelope_baseline_is_the_largest_opening_within_pmax_at_every_point() {
+        let (p, s, env) = guide();
+        let rs = RobustSettings::default();
+        let mut ctx = Ctx::new(&p, &s, &rs, env.memo());
+        let BaselineOutcome::Found(b) = envelope_baseline(&mut ctx, &env, &mut ()).unwrap() else {
+            panic!("no baseline");
+        };
+        let sims = ctx.sims();
+        let d = b.evaluation.design;
+        let peak = |d: &Design| {
+            env.evaluate_points(d)
+                .iter()
+                .map(|e| e.metrics().map_or(f64::INFINITY, |m| m.peak_pressure_pa))
+                .fold(0.0, f64::max)
+        };
+        assert!(peak(&d) <= s.pmax_pa, "{} Pa", peak(&d));
+        let wider = Design {
+            opening_m: d.opening_m * (1.0 + 1e-4),
+            ..d
+        };
+        assert!(peak(&wider) > s.pmax_pa, "{} Pa", peak(&wider));
+        // The bisection on the 2 heaviest nominal points (24), its check at the other 48 design
+        // points, a bisection on those and the point where the first answer breaks pmax (32),
+        // and its check (47).
+        assert_eq!(sims, 151);
+    }
+}
