@@ -499,7 +499,8 @@ fn a_design_over_pmax_with_real_oil_is_not_feasible_and_the_message_says_by_how_
 /// No real-oil twin joins, for no twin's realistic peak comes near pmax, and the lightest mass
 /// binds nothing. The second round's trust region starts from the first round's answer. Its
 /// simulations by step are pinned (solver statistics; the search's count holds the mass scan's
-/// 18 probes, 9 masses per direction): a change that moves them says in its
+/// 18 probes, 9 masses per direction, and the first round's check at the 50 design points only,
+/// for it finds 2 there: its real-oil twins are not run): a change that moves them says in its
 /// note what it bought (docs/numerics.md, "Where the envelope's search starts").
 #[test]
 fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
@@ -518,7 +519,7 @@ fn the_guide_envelope_run_searches_no_real_oil_twin_that_binds_nothing() {
         assert!(peak < 0.5 * 20.63e6, "{}: {peak} Pa", p["label"]);
     }
     let by_step = simulations_by_step(&v);
-    assert_eq!(by_step, [721, 312, 350, 102, 0], "{}", v["simulations"]);
+    assert_eq!(by_step, [671, 312, 350, 102, 0], "{}", v["simulations"]);
     // Each frontier row names the points where it is worst. The recommended row's are the
     // answer's: its braking time's point is the envelope's worst, and its peak is the run at its
     // peak's point (the envelope's points hold the recommended design's runs).

@@ -3,7 +3,7 @@
 //! points it breaks joining the active set; and the scan of a mass interval between its check
 //! points, a worse mass joining the envelope.
 
-use super::points::{add_new, design_worst, initial_points, offenders, worst_at};
+use super::points::{add_new, design_points, design_worst, initial_points, offenders, worst_at};
 use super::{Ctx, Envelopes, INTERVAL_SCAN_MASSES};
 use crate::metrics::Metrics;
 use crate::optimize::envelope::{worst_case, Envelope, Masses, Point, Role};
@@ -111,17 +111,21 @@ pub(super) fn search<O: Observer<Evaluation> + Send>(
     let mut scanned_once = false;
     while rounds < max_rounds.max(1) {
         rounds += 1;
-        let (round, grew) = search_round(ctx, &envs.check, &mut active, &settings, observer)?;
-        let round = last.insert(round);
-        if grew && rounds < max_rounds {
-            // Warm start from the last answer; a fresh sample of the first round's size guards
-            // the basin (twice that size took 136 more simulations on the guide's envelope run
-            // for the same answer and alternative, docs/numerics.md).
-            settings.starts = vec![round.result.best.design];
-            settings.warm_start = Some(round.result.best.design);
-            settings.local_starts = WARM_LOCAL_STARTS;
-            continue;
-        }
+        let more = rounds < max_rounds;
+        let round = match search_round(ctx, &envs.check, &mut active, &settings, more, observer)? {
+            Verified::Superseded(d) => {
+                warm_from(&mut settings, d);
+                continue;
+            }
+            Verified::Judged(round, grew) => {
+                let round = last.insert(*round);
+                if grew && more {
+                    warm_from(&mut settings, round.result.best.design);
+                    continue;
+                }
+                round
+            }
+        };
         // A mass interval: scan between the check points at each direction's worst set.
         if let (Masses::Interval { lo_kg, hi_kg }, false) = (&envs.design.masses, scanned_once) {
             scanned_once = true;
@@ -154,6 +158,15 @@ pub(super) fn search<O: Observer<Evaluation> + Send>(
     })
 }
 
+/// A later round's settings: a warm start from the last answer `d`; a fresh sample of the first
+/// round's size guards the basin (twice that size took 136 more simulations on the guide's
+/// envelope run for the same answer and alternative, docs/numerics.md).
+fn warm_from(settings: &mut Settings, d: Design) {
+    settings.starts = vec![d];
+    settings.warm_start = Some(d);
+    settings.local_starts = WARM_LOCAL_STARTS;
+}
+
 /// No search (`report --no-optimize`): the problem's own design over every checked point. Its
 /// limits are pmax and, only when a speed is given (or the design has one), that speed.
 fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
@@ -169,18 +182,31 @@ fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
     }
 }
 
+/// How a round's answer was verified.
+enum Verified {
+    /// At every checked point; and whether points joined `active`.
+    Judged(Box<Round>, bool),
+    /// It breaks a limit at a design point and another round follows (`more`): the points
+    /// joined, and its real-oil twins were not run (that round's answer is checked with them).
+    /// Its design, the next round's warm start.
+    Superseded(Design),
+}
+
 /// One round: the search on the `active` points, its answer verified at every checked point;
-/// the points it breaks join `active`. Also whether they did. A real-oil twin joins only as an
-/// offender of its own (its realistic peak above pmax, [`offenders`]), not with the design
-/// point it shadows: a point that joins for its braking time or speed says nothing about its
-/// twin's realistic peak, and every point searched on costs a simulation per design.
+/// the points it breaks join `active`. A real-oil twin joins only as an offender of its own
+/// (its realistic peak above pmax, [`offenders`]), not with the design point it shadows: a point
+/// that joins for its braking time or speed says nothing about its twin's realistic peak, and
+/// every point searched on costs a simulation per design. With `more` rounds to come, the
+/// design points are verified first: an answer that breaks a limit there is superseded without
+/// its twins (on the guide's envelope run, 50 runs of the first round's check).
 fn search_round<O: Observer<Evaluation> + Send>(
     ctx: &mut Ctx,
     check: &Envelope,
     active: &mut Vec<usize>,
     settings: &Settings,
+    more: bool,
     observer: &mut O,
-) -> Result<(Round, bool), OptimizeError> {
+) -> Result<Verified, OptimizeError> {
     let sub = check.subset(active);
     let f = |d: &Design| sub.evaluate(d);
     let mut collect = Collect {
@@ -190,10 +216,24 @@ fn search_round<O: Observer<Evaluation> + Send>(
     };
     let mut r = optimize_with(ctx.base, settings, &f, &mut collect)?;
     let seen = collect.seen;
-    let all = check.evaluate_points(&r.best.design);
     let active_bt = r.best.metrics().map_or(f64::INFINITY, |m| m.braking_time_s);
-    let new = if r.feasible || sub.len() == check.len() {
-        offenders(check, &all, &r.limits, active_bt * (1.0 + 1e-9))
+    let bound = active_bt * (1.0 + 1e-9);
+    let judged = r.feasible || sub.len() == check.len();
+    if judged && more {
+        let idx = design_points(check);
+        let designs = check.subset(&idx);
+        let at = designs.evaluate_points(&r.best.design);
+        let new: Vec<usize> = offenders(&designs, &at, &r.limits, bound)
+            .into_iter()
+            .map(|i| idx[i])
+            .collect();
+        if add_new(active, &new) {
+            return Ok(Verified::Superseded(r.best.design));
+        }
+    }
+    let all = check.evaluate_points(&r.best.design);
+    let new = if judged {
+        offenders(check, &all, &r.limits, bound)
     } else {
         Vec::new()
     };
@@ -204,7 +244,7 @@ fn search_round<O: Observer<Evaluation> + Send>(
         points: all,
         seen,
     };
-    Ok((round, grew))
+    Ok(Verified::Judged(Box::new(round), grew))
 }
 
 /// The masses scanned between an interval's ends: the midpoints of
