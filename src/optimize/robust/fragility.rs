@@ -40,7 +40,7 @@ impl Ranges {
         }
     }
 
-    /// A neighbour's run joins the ranges; a failed run brakes never and does not move.
+    /// A neighbour's run joins the ranges; a failed run counts as never braking and standing still.
     fn add(&mut self, s: &Settings, e: &Evaluation) {
         self.neighbours += 1;
         let widen = |r: &mut (f64, f64), x: f64| *r = (r.0.min(x), r.1.max(x));

@@ -186,9 +186,9 @@ fn judge_given(ctx: &mut Ctx, check: &Envelope) -> Round {
 enum Verified {
     /// At every checked point; and whether points joined `active`.
     Judged(Box<Round>, bool),
-    /// It breaks a limit at a design point and another round follows (`more`): the points
-    /// joined, and its real-oil twins were not run (that round's answer is checked with them).
-    /// Its design, the next round's warm start.
+    /// It breaks a limit at a design point and another round follows (`more`): those points
+    /// joined `active`, and its real-oil twins were not run (the last round's answer is checked
+    /// at them). Its design, the next round's warm start.
     Superseded(Design),
 }
 
