@@ -339,6 +339,12 @@ fn control_job_answers_what_the_cli_prints() {
     assert_eq!(code, 0);
     assert_eq!(done["exit_code"], 0);
     assert_eq!(done["result"], serde_json::from_str::<Value>(&out).unwrap());
+    // The job's count is the answer's, though control's search tells no progress.
+    assert_eq!(
+        done["simulations"], done["result"]["results"]["simulations"],
+        "{done}"
+    );
+    assert!(done["simulations"].as_u64().unwrap() > 0);
 }
 
 #[test]

@@ -538,11 +538,11 @@ async fn optimize(State(app): State<Arc<App>>, body: Body) -> Response {
 async fn control(State(app): State<Arc<App>>, body: Body) -> Response {
     submit(app, body, "control", |app, input| {
         let req = ControlRequest::from_input(&app.source, input).map_err(|e| input_error(&e))?;
-        Ok(move |_progress: super::jobs::Progress| {
-            Outcome::of(
-                req.run()
-                    .map(|a| Outcome::answer(&a, a.failure_message(&KEYS))),
-            )
+        Ok(move |mut progress: super::jobs::Progress| {
+            Outcome::of(req.run().map(|a| {
+                progress.counted(a.result.simulations);
+                Outcome::answer(&a, a.failure_message(&KEYS))
+            }))
         })
     })
     .await

@@ -43,6 +43,15 @@ pub struct Jobs {
 #[derive(Clone)]
 pub struct Progress(Arc<Mutex<Job>>);
 
+impl Progress {
+    /// The simulations of a job whose run tells no progress (control), once it is done.
+    pub fn counted(&mut self, simulations: usize) {
+        if let Ok(mut j) = self.0.lock() {
+            j.simulations = j.simulations.max(simulations);
+        }
+    }
+}
+
 impl<T: ?Sized> Observer<T> for Progress {
     fn progress(&mut self, phase: Phase, done: usize, _total: Option<usize>) {
         if let Ok(mut j) = self.0.lock() {
