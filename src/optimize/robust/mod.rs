@@ -18,7 +18,9 @@
 //!   objective's limit.
 //! * Real oil: under paper physics every design point has a peak check with realistic physics
 //!   (cavitating oil, entrained air, end stops); a design whose realistic peak exceeds pmax is
-//!   infeasible unless the check is waived ([`RobustSettings::realistic_check`]).
+//!   infeasible unless the check is waived ([`RobustSettings::realistic_check`]). A round's
+//!   answer runs these twins once it holds at every design point, or in the last round: an
+//!   answer that breaks a limit at a design point is superseded by the next round's.
 //! * Fragility ([`Robustness`]): braking time and peak over the envelope at ±1 % of each free
 //!   variable (±0.5 ms of the response time). Among the designs found within
 //!   `NEAR_BEST_FRACTION` of the best worst-case braking time, the one with the smallest spread

@@ -1,7 +1,8 @@
 //! The search over the envelope by outer approximation (steps 1 to 3 of [`super`]): the
-//! baseline, then rounds of search on the active points, each verified at every point, the
-//! points it breaks joining the active set; and the scan of a mass interval between its check
-//! points, a worse mass joining the envelope.
+//! baseline, then rounds of search on the active points, each verified at every point (an answer
+//! superseded by a next round at the design points only), the points it breaks joining the
+//! active set; and the scan of a mass interval between its check points, a worse mass joining
+//! the envelope.
 
 use super::points::{add_new, design_points, design_worst, initial_points, offenders, worst_at};
 use super::{Ctx, Envelopes, INTERVAL_SCAN_MASSES};
