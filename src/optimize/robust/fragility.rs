@@ -21,6 +21,7 @@ const DISTINCT_CANDIDATE: f64 = 0.02;
 /// The ranges the fragility measures over a centre and the neighbours evaluated so far: braking
 /// time, the objective's time, the steady speed, and the highest rating pressure.
 struct Ranges {
+    objective: Objective,
     braking: (f64, f64),
     time: (f64, f64),
     speed: (f64, f64),
@@ -32,6 +33,7 @@ impl Ranges {
     fn new(s: &Settings, m0: &Metrics) -> Self {
         let (bt, t, v) = (m0.braking_time_s, s.objective.time_of(m0), speed(m0));
         Self {
+            objective: s.objective,
             braking: (bt, bt),
             time: (t, t),
             speed: (v, v),
@@ -41,13 +43,13 @@ impl Ranges {
     }
 
     /// A neighbour's run joins the ranges; a failed run counts as never braking and standing still.
-    fn add(&mut self, s: &Settings, e: &Evaluation) {
+    fn add(&mut self, e: &Evaluation) {
         self.neighbours += 1;
         let widen = |r: &mut (f64, f64), x: f64| *r = (r.0.min(x), r.1.max(x));
         match e.metrics() {
             Some(m) => {
                 widen(&mut self.braking, m.braking_time_s);
-                widen(&mut self.time, s.objective.time_of(&m));
+                widen(&mut self.time, self.objective.time_of(&m));
                 widen(&mut self.speed, speed(&m));
                 self.peak = self.peak.max(m.rating_pressure_pa);
             }
@@ -60,8 +62,8 @@ impl Ranges {
     }
 
     /// The objective's spread so far: it only grows as neighbours join.
-    fn objective_spread(&self, s: &Settings) -> f64 {
-        let r = match s.objective {
+    fn objective_spread(&self) -> f64 {
+        let r = match self.objective {
             Objective::BrakingTime => self.braking,
             Objective::SettlingTime => self.time,
             Objective::Speed => self.speed,
@@ -97,9 +99,9 @@ fn robustness_of(
     for batch in neighbours.chunks(chunk) {
         let evals: Vec<Evaluation> = batch.par_iter().map(|n| env.evaluate(n)).collect();
         for e in &evals {
-            ranges.add(s, e);
+            ranges.add(e);
         }
-        if beaten.is_some_and(|b| ranges.objective_spread(s) >= b) {
+        if beaten.is_some_and(|b| ranges.objective_spread() >= b) {
             return None;
         }
     }
@@ -119,7 +121,7 @@ fn robustness_of(
         objective,
         objective_value,
         objective_worst,
-        objective_spread: ranges.objective_spread(s),
+        objective_spread: ranges.objective_spread(),
         best_by_objective: None,
     })
 }
