@@ -215,12 +215,13 @@ pub(super) fn least_fragile(
     let cands = candidates(ctx, &sub_active, r, seen);
     let n_cands = cands.len();
     // Each candidate after the first only as far as it can still be the least fragile: the
-    // first, by the objective's order, wins a tie.
+    // first, by the objective's order, wins a tie. A candidate measured in full has a smaller
+    // spread than `least`, so its spread is the new least.
     let mut scored: Vec<(Evaluation, Robustness)> = Vec::new();
     let mut least: Option<f64> = None;
     for c in &cands {
         if let Some(rb) = robustness_of(&sub_active, s, c, least) {
-            least = Some(least.map_or(rb.objective_spread, |l| l.min(rb.objective_spread)));
+            least = Some(rb.objective_spread);
             scored.push((c.clone(), rb));
         }
     }
